@@ -1,0 +1,30 @@
+//! `tubecert schema scenario|plan`
+
+use super::Exit;
+
+/// Which format.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum Which {
+    /// `tubecert-scenario/v1`.
+    Scenario,
+    /// `tubecert-plan/v1`.
+    Plan,
+}
+
+/// Arguments of `schema`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The format whose JSON Schema to print.
+    #[arg(value_enum)]
+    pub which: Which,
+}
+
+/// Prints the schema on stdout.
+pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let text = match args.which {
+        Which::Scenario => crate::scenario::SCHEMA,
+        Which::Plan => crate::plan::SCHEMA,
+    };
+    print!("{text}");
+    Ok(Exit::Ok)
+}

@@ -1,0 +1,390 @@
+//! Plans (`tubecert-plan/v1`, JSON; DESIGN §6.2): one tube per agent plus the
+//! negotiation log.
+//!
+//! Reading is strict — duplicate keys and unknown fields are errors, every
+//! structural rule is checked with the field path — so that `check` can accept
+//! *any* plan in this format, hand-written ones included. Writing uses
+//! shortest round-trip number formatting, so a plan written and read back is
+//! bit-identical. Structural validity (finite numbers, contiguous segments from
+//! 0 to the horizon, matching dimensions, one tube per scenario agent) is
+//! checked here; whether the tubes are *safe* is for `check` to prove.
+//!
+//! ```json
+//! { "format": "tubecert-plan/v1", "scenario": "paper-robots-2d",
+//!   "scenario_sha256": "…", "horizon": 200.0,
+//!   "tubes": [ { "agent": "robot-1", "segments": [
+//!       { "t0": 0.0, "t1": 40.0,
+//!         "lower": [[5.1, 5.4, 6.0, 6.2], [9.6, 9.6, 9.5, 9.4]],
+//!         "upper": [[5.4, 5.7, 6.3, 6.5], [9.9, 9.9, 9.8, 9.7]] } ] } ],
+//!   "negotiation": { "status": "resolved", "order": "sequential", "rounds": [] } }
+//! ```
+//! `lower[k]` / `upper[k]` are the Bernstein coefficients of dimension `k` on
+//! `[t0, t1]`, of any degree `0 ..= MAX_DEGREE` (lower and upper may differ).
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::{Issue, Scenario};
+use crate::tube::{Segment, Tube};
+
+/// The format tag of plan files.
+pub const PLAN_FORMAT: &str = "tubecert-plan/v1";
+
+/// JSON Schema of the plan format (`tubecert schema plan`).
+pub const SCHEMA: &str = include_str!("plan.schema.json");
+
+/// Largest plan file accepted, in bytes.
+pub const MAX_PLAN_BYTES: usize = crate::json::MAX_JSON_BYTES;
+
+/// A plan: the tubes and how they were negotiated.
+///
+/// Invariant (when built by [`Plan::from_json_str`] or [`Plan::new`]): the
+/// horizon is finite and positive, every tube ends exactly at it, all tubes
+/// have the same dimension and distinct agents.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Name of the scenario it was made for.
+    pub scenario: String,
+    /// SHA-256 of the scenario's canonical JSON, if recorded.
+    pub scenario_sha256: Option<String>,
+    /// `H`.
+    pub horizon: f64,
+    /// One tube per agent, in scenario order when produced by tubecert.
+    pub tubes: Vec<Tube>,
+    /// The negotiation log, if negotiation ran.
+    pub negotiation: Option<Negotiation>,
+}
+
+/// How negotiation ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NegotiationStatus {
+    /// Every pair certified disjoint by the checker's pairwise query.
+    Resolved,
+    /// Stalemate, deadline or round limit: see `failure`.
+    Failed,
+}
+
+/// The negotiation log (DESIGN §5), one entry per hub turn, like the paper's
+/// "Tube Parameterization" table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Negotiation {
+    /// Outcome.
+    pub status: NegotiationStatus,
+    /// Token order: `sequential` (the paper's) or `priority`.
+    pub order: String,
+    /// Every hub turn, in order.
+    pub rounds: Vec<Round>,
+    /// Why it failed, when it did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<Failure>,
+}
+
+/// A tube and its version (0 = as synthesised; +1 per redefinition).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TubeVersion {
+    /// Agent name.
+    pub agent: String,
+    /// Version number.
+    pub version: u32,
+}
+
+/// The collision a hub found: with whom and over which window.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Collision {
+    /// Agents whose tubes are not certified disjoint from the hub's.
+    pub with: Vec<String>,
+    /// Start of the collision interval `t_lo`.
+    pub t_lo: f64,
+    /// End of the collision interval `t_hi`.
+    pub t_hi: f64,
+}
+
+/// One hub turn.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Round {
+    /// Iteration of the outer loop (1-based).
+    pub iteration: u32,
+    /// The agent holding the token.
+    pub hub: String,
+    /// The other agents' tubes the hub looked at.
+    pub uploaded: Vec<TubeVersion>,
+    /// The collision found, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub collision: Option<Collision>,
+    /// The hub's tube after its turn.
+    pub updated: TubeVersion,
+    /// Freeze time `t_f`, when the hub froze.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t_freeze: Option<f64>,
+}
+
+/// Why negotiation failed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Failure {
+    /// The agents involved.
+    pub agents: Vec<String>,
+    /// The unresolved window `[t_lo, t_hi]`.
+    pub window: [f64; 2],
+    /// The cause, in words.
+    pub cause: String,
+}
+
+/// Why a plan could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// Syntax, shape or structure.
+    #[error("{0}")]
+    Invalid(Issue),
+}
+
+fn invalid(path: impl Into<String>, rule: impl Into<String>) -> PlanError {
+    PlanError::Invalid(Issue {
+        path: path.into(),
+        rule: rule.into(),
+    })
+}
+
+// The file shapes, with unknown fields rejected.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPlan {
+    format: String,
+    scenario: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    scenario_sha256: Option<String>,
+    horizon: f64,
+    tubes: Vec<RawTube>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    negotiation: Option<Negotiation>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTube {
+    agent: String,
+    segments: Vec<RawSegment>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSegment {
+    t0: f64,
+    t1: f64,
+    lower: Vec<Vec<f64>>,
+    upper: Vec<Vec<f64>>,
+}
+
+impl Plan {
+    /// A plan from tubes, checking the invariant.
+    pub fn new(
+        scenario: impl Into<String>,
+        scenario_sha256: Option<String>,
+        tubes: Vec<Tube>,
+        negotiation: Option<Negotiation>,
+    ) -> Result<Plan, PlanError> {
+        let horizon = tubes.first().map(|t| t.horizon()).unwrap_or(f64::NAN);
+        let plan = Plan {
+            scenario: scenario.into(),
+            scenario_sha256,
+            horizon,
+            tubes,
+            negotiation,
+        };
+        plan.check_invariant()?;
+        Ok(plan)
+    }
+
+    fn check_invariant(&self) -> Result<(), PlanError> {
+        if !(self.horizon.is_finite() && self.horizon > 0.0) {
+            return Err(invalid("horizon", format!("must be a positive finite number, found {}", self.horizon)));
+        }
+        if self.tubes.is_empty() {
+            return Err(invalid("tubes", "a plan needs at least one tube"));
+        }
+        let dim = self.tubes[0].dim();
+        let mut names = std::collections::HashSet::new();
+        for (i, t) in self.tubes.iter().enumerate() {
+            if !names.insert(t.agent()) {
+                return Err(invalid(format!("tubes[{i}].agent"), format!("duplicate tube for agent {:?}", t.agent())));
+            }
+            if t.dim() != dim {
+                return Err(invalid(
+                    format!("tubes[{i}]"),
+                    format!("has dimension {}, tubes[0] has {dim}", t.dim()),
+                ));
+            }
+            if t.horizon() != self.horizon {
+                let last = t.segments().len() - 1;
+                return Err(invalid(
+                    format!("tubes[{i}].segments[{last}].t1"),
+                    format!("the last segment must end at the horizon {}, found {}", self.horizon, t.horizon()),
+                ));
+            }
+        }
+        if let Some(h) = &self.scenario_sha256 {
+            if h.len() != 64 || !h.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b)) {
+                return Err(invalid("scenario_sha256", "must be 64 lower-case hex digits"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The tube of `agent`.
+    pub fn tube(&self, agent: &str) -> Option<&Tube> {
+        self.tubes.iter().find(|t| t.agent() == agent)
+    }
+
+    /// Reads and parses a plan file (no scenario check; see [`Plan::validate_against`]).
+    pub fn load(path: &Path) -> Result<Plan, PlanError> {
+        let io = |source| PlanError::Io {
+            path: path.display().to_string(),
+            source,
+        };
+        let meta = std::fs::metadata(path).map_err(io)?;
+        if meta.len() > MAX_PLAN_BYTES as u64 {
+            return Err(invalid("", format!("file is {} bytes, larger than the limit of {MAX_PLAN_BYTES}", meta.len())));
+        }
+        let bytes = std::fs::read(path).map_err(io)?;
+        let text = std::str::from_utf8(&bytes)
+            .map_err(|e| invalid("", format!("not UTF-8 text (invalid byte at offset {})", e.valid_up_to())))?;
+        Plan::from_json_str(text)
+    }
+
+    /// Parses plan JSON, checking every structural rule.
+    pub fn from_json_str(text: &str) -> Result<Plan, PlanError> {
+        let value = crate::json::parse_strict(text).map_err(|e| invalid("", format!("JSON error: {e}")))?;
+        Plan::from_json_value(value)
+    }
+
+    /// Builds a plan from an already parsed JSON value (e.g. one embedded in a
+    /// certificate), checking every structural rule.
+    pub fn from_json_value(value: serde_json::Value) -> Result<Plan, PlanError> {
+        let raw: RawPlan = serde_path_to_error::deserialize(value)
+            .map_err(|e| invalid(e.path().to_string(), e.inner().to_string()))?;
+        if raw.format != PLAN_FORMAT {
+            return Err(invalid("format", format!("unsupported format {:?}: expected {PLAN_FORMAT:?}", raw.format)));
+        }
+        if !raw.horizon.is_finite() || raw.horizon <= 0.0 {
+            return Err(invalid("horizon", format!("must be a positive finite number, found {}", raw.horizon)));
+        }
+        if raw.tubes.len() > crate::scenario::validate::MAX_AGENTS {
+            return Err(invalid("tubes", "more tubes than the agent limit"));
+        }
+        let mut tubes = Vec::with_capacity(raw.tubes.len());
+        for (i, rt) in raw.tubes.into_iter().enumerate() {
+            if rt.segments.len() > crate::tube::MAX_SEGMENTS {
+                return Err(invalid(format!("tubes[{i}].segments"), "too many segments"));
+            }
+            let mut segs = Vec::with_capacity(rt.segments.len());
+            for (j, s) in rt.segments.into_iter().enumerate() {
+                let seg = Segment::new(s.t0, s.t1, s.lower, s.upper)
+                    .map_err(|e| invalid(format!("tubes[{i}].segments[{j}].{}", e.path), e.message))?;
+                segs.push(seg);
+            }
+            let tube = Tube::new(rt.agent, segs).map_err(|e| invalid(format!("tubes[{i}].{}", e.path), e.message))?;
+            tubes.push(tube);
+        }
+        let plan = Plan {
+            scenario: raw.scenario,
+            scenario_sha256: raw.scenario_sha256,
+            horizon: raw.horizon,
+            tubes,
+            negotiation: raw.negotiation,
+        };
+        plan.check_invariant()?;
+        Ok(plan)
+    }
+
+    /// Checks the plan against its scenario: the hash (when recorded), the
+    /// horizon, the dimension, and exactly one tube per scenario agent.
+    pub fn validate_against(&self, scenario: &Scenario) -> Result<(), PlanError> {
+        if let Some(h) = &self.scenario_sha256 {
+            let want = scenario.canonical_sha256();
+            if *h != want {
+                return Err(invalid(
+                    "scenario_sha256",
+                    format!("plan was made for another scenario: recorded {h}, this scenario hashes to {want}"),
+                ));
+            }
+        }
+        if self.horizon != scenario.horizon {
+            return Err(invalid(
+                "horizon",
+                format!("plan horizon {} differs from the scenario horizon {}", self.horizon, scenario.horizon),
+            ));
+        }
+        for (i, t) in self.tubes.iter().enumerate() {
+            if t.dim() != scenario.dimension {
+                return Err(invalid(
+                    format!("tubes[{i}]"),
+                    format!("has dimension {}, the scenario has dimension {}", t.dim(), scenario.dimension),
+                ));
+            }
+            if scenario.agent(t.agent()).is_none() {
+                return Err(invalid(format!("tubes[{i}].agent"), format!("no agent {:?} in the scenario", t.agent())));
+            }
+        }
+        for a in &scenario.agents {
+            if self.tube(&a.name).is_none() {
+                return Err(invalid("tubes", format!("no tube for agent {:?}", a.name)));
+            }
+        }
+        Ok(())
+    }
+
+    /// The plan as a JSON value (the form embedded in certificates).
+    pub fn to_json_value(&self) -> serde_json::Value {
+        let raw = RawPlan {
+            format: PLAN_FORMAT.to_string(),
+            scenario: self.scenario.clone(),
+            scenario_sha256: self.scenario_sha256.clone(),
+            horizon: self.horizon,
+            tubes: self
+                .tubes
+                .iter()
+                .map(|t| RawTube {
+                    agent: t.agent().to_string(),
+                    segments: t
+                        .segments()
+                        .iter()
+                        .map(|s| RawSegment {
+                            t0: s.t0(),
+                            t1: s.t1(),
+                            lower: s.lower_all().to_vec(),
+                            upper: s.upper_all().to_vec(),
+                        })
+                        .collect(),
+                })
+                .collect(),
+            negotiation: self.negotiation.clone(),
+        };
+        serde_json::to_value(raw).expect("plan numbers are finite")
+    }
+
+    /// Pretty JSON text (shortest round-trip numbers).
+    pub fn to_json_string(&self) -> String {
+        let mut s = serde_json::to_string_pretty(&self.to_json_value()).expect("a JSON value serialises");
+        s.push('\n');
+        s
+    }
+
+    /// Writes the plan to `path`.
+    pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        std::fs::write(path, self.to_json_string())
+    }
+}

@@ -1,0 +1,186 @@
+//! Scenarios: the model, the TOML/JSON loader and the validator (DESIGN §6.1).
+//!
+//! A scenario file (`tubecert-scenario/v1`) is read into [`raw`] structs that
+//! reject unknown fields, `[defaults]` are merged into each agent (a table such
+//! as `dynamics` is replaced whole, not merged key by key), and [`validate`]
+//! applies every rule of DESIGN §6.1, collecting all violations with their
+//! field paths. The result is a [`Scenario`] with every setting explicit; its
+//! canonical SHA-256 ([`Scenario::canonical_sha256`]) is the same whichever
+//! syntax the file used.
+//!
+//! Users: every subcommand that takes a scenario; certificates embed the
+//! normalised form.
+
+mod model;
+pub mod raw;
+pub mod validate;
+
+use std::fmt;
+use std::path::Path;
+
+pub use model::*;
+
+/// JSON Schema of the scenario format (`tubecert schema scenario`).
+pub const SCHEMA: &str = include_str!("scenario.schema.json");
+
+/// Largest scenario file accepted, in bytes (a hostile file stops here).
+pub const MAX_SCENARIO_BYTES: usize = 16 * 1024 * 1024;
+
+/// One broken rule: where and what.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Issue {
+    /// Field path, e.g. `agents[2].target.hi[1]` (empty for the whole file).
+    pub path: String,
+    /// The rule, in words.
+    pub rule: String,
+}
+
+impl fmt::Display for Issue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.path.is_empty() {
+            write!(f, "{}", self.rule)
+        } else {
+            write!(f, "{}: {}", self.path, self.rule)
+        }
+    }
+}
+
+/// Why a scenario could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// Larger than [`MAX_SCENARIO_BYTES`].
+    #[error("file is {size} bytes, larger than the limit of {MAX_SCENARIO_BYTES} bytes")]
+    TooLarge {
+        /// Its size.
+        size: u64,
+    },
+    /// Not a TOML/JSON document of the scenario's shape (syntax, types, unknown
+    /// or missing fields).
+    #[error("{0}")]
+    Parse(Issue),
+    /// Parsed, but breaks validation rules (every violation listed).
+    #[error("{}", .0.iter().map(|i| i.to_string()).collect::<Vec<_>>().join("\n"))]
+    Invalid(Vec<Issue>),
+}
+
+impl ScenarioError {
+    /// Every issue (one for I/O and parse errors).
+    pub fn issues(&self) -> Vec<Issue> {
+        match self {
+            ScenarioError::Invalid(v) => v.clone(),
+            ScenarioError::Parse(i) => vec![i.clone()],
+            other => vec![Issue {
+                path: String::new(),
+                rule: other.to_string(),
+            }],
+        }
+    }
+}
+
+/// The syntax of a scenario file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Syntax {
+    /// TOML.
+    Toml,
+    /// JSON.
+    Json,
+}
+
+impl Syntax {
+    /// By file extension (`.json` → JSON, anything else TOML unless the text
+    /// starts with `{`).
+    pub fn guess(path: &Path, text: &str) -> Syntax {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("json") => Syntax::Json,
+            Some(e) if e.eq_ignore_ascii_case("toml") => Syntax::Toml,
+            _ if text.trim_start().starts_with('{') => Syntax::Json,
+            _ => Syntax::Toml,
+        }
+    }
+}
+
+/// Reads, parses and validates a scenario file.
+pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+    let bytes = read_limited(path)?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        ScenarioError::Parse(Issue {
+            path: String::new(),
+            rule: format!("not UTF-8 text (invalid byte at offset {})", e.valid_up_to()),
+        })
+    })?;
+    from_str(text, Syntax::guess(path, text))
+}
+
+/// Reads a file of at most [`MAX_SCENARIO_BYTES`].
+fn read_limited(path: &Path) -> Result<Vec<u8>, ScenarioError> {
+    use std::io::Read;
+    let io = |source| ScenarioError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_SCENARIO_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() > MAX_SCENARIO_BYTES {
+        let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(bytes.len() as u64);
+        return Err(ScenarioError::TooLarge { size });
+    }
+    Ok(bytes)
+}
+
+/// Parses and validates scenario text.
+pub fn from_str(text: &str, syntax: Syntax) -> Result<Scenario, ScenarioError> {
+    let raw = parse(text, syntax)?;
+    validate::validate(&raw).map_err(ScenarioError::Invalid)
+}
+
+fn parse_issue(path: String, rule: String) -> ScenarioError {
+    ScenarioError::Parse(Issue { path, rule })
+}
+
+/// Parses scenario text into the raw (unvalidated) structs.
+pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioError> {
+    if text.len() > MAX_SCENARIO_BYTES {
+        return Err(ScenarioError::TooLarge {
+            size: text.len() as u64,
+        });
+    }
+    if text.trim().is_empty() {
+        return Err(parse_issue(String::new(), "empty file: expected a scenario".into()));
+    }
+    match syntax {
+        Syntax::Toml => {
+            let de = toml::Deserializer::parse(text)
+                .map_err(|e| parse_issue(String::new(), format!("TOML syntax error: {}", one_line(&e.to_string()))))?;
+            serde_path_to_error::deserialize(de).map_err(|e| {
+                let msg = e.inner().message().to_string();
+                parse_issue(e.path().to_string(), one_line(&msg))
+            })
+        }
+        Syntax::Json => {
+            let value = crate::json::parse_strict(text)
+                .map_err(|e| parse_issue(String::new(), format!("JSON error: {e}")))?;
+            serde_path_to_error::deserialize(value)
+                .map_err(|e| parse_issue(e.path().to_string(), one_line(&e.inner().to_string())))
+        }
+    }
+}
+
+/// Collapses a multi-line parser message (TOML errors quote the source) into one line.
+fn one_line(s: &str) -> String {
+    s.split('\n')
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
+}

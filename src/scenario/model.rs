@@ -1,0 +1,256 @@
+//! The validated scenario: every agent field explicit, every rule of DESIGN §6.1
+//! checked. Serialising it gives the *normalised* scenario, whose RFC 8785
+//! canonical JSON is hashed ([`Scenario::canonical_sha256`]) and embedded in
+//! certificates; the normalised form is itself a valid scenario file.
+
+use serde::Serialize;
+
+use crate::interval::IBox;
+
+/// The format tag of scenario files.
+pub const SCENARIO_FORMAT: &str = "tubecert-scenario/v1";
+
+/// A closed axis-aligned box `[lo, hi]`.
+///
+/// Invariant (after validation): finite, same length, `lo ≤ hi` per dimension.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Aabb {
+    /// Lower corner.
+    pub lo: Vec<f64>,
+    /// Upper corner.
+    pub hi: Vec<f64>,
+}
+
+impl Aabb {
+    /// The same box as exact intervals (for the trusted checker).
+    pub fn to_ibox(&self) -> IBox {
+        IBox::from_corners(&self.lo, &self.hi).expect("validated box: finite, lo <= hi")
+    }
+
+    /// Centre (plain `f64`; for producers).
+    pub fn center(&self) -> Vec<f64> {
+        self.lo.iter().zip(&self.hi).map(|(a, b)| 0.5 * (a + b)).collect()
+    }
+
+    /// Extent per dimension (plain `f64`; for producers).
+    pub fn size(&self) -> Vec<f64> {
+        self.lo.iter().zip(&self.hi).map(|(a, b)| b - a).collect()
+    }
+
+    /// The closed boxes share a point (touching counts).
+    pub fn intersects(&self, other: &Aabb) -> bool {
+        (0..self.lo.len()).all(|k| self.lo[k] <= other.hi[k] && other.lo[k] <= self.hi[k])
+    }
+
+    /// `other ⊆ self`.
+    pub fn contains_box(&self, other: &Aabb) -> bool {
+        (0..self.lo.len()).all(|k| self.lo[k] <= other.lo[k] && other.hi[k] <= self.hi[k])
+    }
+}
+
+/// A static obstacle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Obstacle {
+    /// Unique name (`[A-Za-z0-9][A-Za-z0-9_.-]*`).
+    pub name: String,
+    /// Its shape.
+    #[serde(flatten)]
+    pub shape: Shape,
+}
+
+/// Obstacle shapes. Serialised as `box = {...}`, `ball = {...}` or
+/// `convex = {...}`, as in the file.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum Shape {
+    /// An axis-aligned box.
+    #[serde(rename = "box")]
+    Box(Aabb),
+    /// A closed ball.
+    #[serde(rename = "ball")]
+    Ball {
+        /// Centre.
+        center: Vec<f64>,
+        /// Radius `≥ 0`.
+        radius: f64,
+    },
+    /// The convex hull of points.
+    #[serde(rename = "convex")]
+    Convex {
+        /// The points (at least one).
+        points: Vec<Vec<f64>>,
+    },
+}
+
+impl Shape {
+    /// An axis-aligned box enclosing the shape (plain `f64` bounds of a closed
+    /// set; exact for boxes and hulls, and for balls up to rounding of
+    /// `c ± r`, which the caller must widen if it needs rigour).
+    pub fn bounding_box(&self) -> Aabb {
+        match self {
+            Shape::Box(b) => b.clone(),
+            Shape::Ball { center, radius } => Aabb {
+                lo: center.iter().map(|c| (c - radius).next_down()).collect(),
+                hi: center.iter().map(|c| (c + radius).next_up()).collect(),
+            },
+            Shape::Convex { points } => {
+                let d = points[0].len();
+                let mut lo = vec![f64::INFINITY; d];
+                let mut hi = vec![f64::NEG_INFINITY; d];
+                for p in points {
+                    for k in 0..d {
+                        lo[k] = lo[k].min(p[k]);
+                        hi[k] = hi[k].max(p[k]);
+                    }
+                }
+                Aabb { lo, hi }
+            }
+        }
+    }
+}
+
+/// Simulation model of an agent (DESIGN §3.4). Unknown to the controller.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "model")]
+pub enum Dynamics {
+    /// `ẋ = G u + w`, `G` diagonal with unknown gains in `[gain_min, gain_max]`.
+    #[serde(rename = "single_integrator")]
+    SingleIntegrator {
+        /// Smallest gain, `> 0`.
+        gain_min: f64,
+        /// Largest gain, `≥ gain_min`.
+        gain_max: f64,
+    },
+    /// The paper's omnidirectional robot (2-D position plus heading θ).
+    #[serde(rename = "omni")]
+    Omni {
+        /// The band `[θ_lo, θ_hi]` (radians) the heading is kept in, inside
+        /// `(−π/2, π/2)` so that the rotation's symmetric part stays positive
+        /// definite.
+        heading_band: [f64; 2],
+    },
+    /// `ẋ = A x + B u + w` with `B + Bᵀ ≻ 0`.
+    #[serde(rename = "linear")]
+    Linear {
+        /// `A`, `dimension × dimension`, row-major.
+        a: Vec<Vec<f64>>,
+        /// `B`, `dimension × dimension`, row-major.
+        b: Vec<Vec<f64>>,
+    },
+}
+
+impl Dynamics {
+    /// The input-gain bounds `(g_min, g_max)` the side conditions use: the
+    /// smallest and largest factor by which a unit input moves the state along
+    /// its own axis (for `linear`, from the eigenvalues of `(B + Bᵀ)/2` and the
+    /// norm of `B`).
+    pub fn gain_bounds(&self) -> (f64, f64) {
+        match self {
+            Dynamics::SingleIntegrator { gain_min, gain_max } => (*gain_min, *gain_max),
+            Dynamics::Omni { heading_band } => {
+                let m = heading_band[0].abs().max(heading_band[1].abs());
+                (m.cos(), std::f64::consts::SQRT_2)
+            }
+            Dynamics::Linear { b, .. } => {
+                let n = b.len();
+                let mut sym = vec![vec![0.0; n]; n];
+                for i in 0..n {
+                    for j in 0..n {
+                        sym[i][j] = 0.5 * (b[i][j] + b[j][i]);
+                    }
+                }
+                let lmin = super::validate::min_eigenvalue_sym(&sym);
+                let norm: f64 = b.iter().flatten().map(|x| x * x).sum::<f64>().sqrt();
+                (lmin, norm)
+            }
+        }
+    }
+}
+
+/// `controller = { gain = κ }`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Controller {
+    /// κ `> 0`.
+    pub gain: f64,
+}
+
+/// One agent, every setting explicit.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Agent {
+    /// Unique name (`[A-Za-z0-9][A-Za-z0-9_.-]*`, at most 64 characters).
+    pub name: String,
+    /// Start set `S`.
+    pub start: Aabb,
+    /// Target set `T`.
+    pub target: Aabb,
+    /// Prescribed time `t_p` (seconds), `0 < t_p ≤ horizon`.
+    pub deadline: f64,
+    /// Body radius `≥ 0`.
+    pub radius: f64,
+    /// Disturbance bound `|w|_∞ ≤ w̄`, `≥ 0`.
+    pub disturbance: f64,
+    /// Smallest tube width for synthesis, `> 0`.
+    pub min_width: f64,
+    /// Largest tube width for synthesis, `≥ min_width`.
+    pub max_width: f64,
+    /// Simulation model.
+    pub dynamics: Dynamics,
+    /// Controller settings.
+    pub controller: Controller,
+    /// Zero-order-hold period; `None` = continuous evaluation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample_period: Option<f64>,
+    /// Input bound `|u|_∞ ≤ ū`; `None` = unbounded.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input_bound: Option<f64>,
+    /// Negotiation priority (higher first with `--order priority`).
+    pub priority: i64,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scenario {
+    /// Always [`SCENARIO_FORMAT`].
+    pub format: String,
+    /// Scenario name.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// State dimension (2 or 3).
+    pub dimension: usize,
+    /// `H`: the tubes cover `[0, H]` (default: the largest deadline).
+    pub horizon: f64,
+    /// Extra clearance `c ≥ 0` required between bodies and obstacles and
+    /// between bodies (default 0).
+    pub clearance: f64,
+    /// The arena `X`.
+    pub arena: Aabb,
+    /// Static obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// The agents.
+    pub agents: Vec<Agent>,
+}
+
+impl Scenario {
+    /// The normalised scenario as a JSON value (the hashed form).
+    pub fn to_json_value(&self) -> serde_json::Value {
+        serde_json::to_value(self).expect("a validated scenario has only finite numbers")
+    }
+
+    /// RFC 8785 canonical JSON of the normalised scenario.
+    pub fn canonical_json(&self) -> String {
+        crate::cert::canonical::to_canonical_string(&self.to_json_value())
+            .expect("a validated scenario has only finite, f64-exact numbers")
+    }
+
+    /// Lower-case hex SHA-256 of [`Scenario::canonical_json`]: the same
+    /// scenario written as TOML or JSON, with or without `[defaults]`, has the
+    /// same hash.
+    pub fn canonical_sha256(&self) -> String {
+        crate::cert::sha256_hex(self.canonical_json().as_bytes())
+    }
+
+    /// The agent called `name`.
+    pub fn agent(&self, name: &str) -> Option<&Agent> {
+        self.agents.iter().find(|a| a.name == name)
+    }
+}

@@ -1,0 +1,166 @@
+//! The scenario file as written (TOML or JSON), before `[defaults]` are merged
+//! and before validation. Every struct rejects unknown fields, so a typo is an
+//! error naming the field rather than a silently ignored setting.
+//!
+//! Field meanings are documented on the validated model ([`super::Scenario`])
+//! and in the JSON Schema; the raw mirror is not documented twice.
+#![allow(missing_docs)]
+
+use serde::Deserialize;
+
+/// Top level of a `tubecert-scenario/v1` file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScenario {
+    pub format: String,
+    pub name: String,
+    #[serde(default)]
+    pub description: Option<String>,
+    pub dimension: u32,
+    #[serde(default)]
+    pub horizon: Option<f64>,
+    #[serde(default)]
+    pub clearance: Option<f64>,
+    pub arena: RawBox,
+    #[serde(default)]
+    pub obstacles: Vec<RawObstacle>,
+    #[serde(default)]
+    pub defaults: Option<RawAgentFields>,
+    pub agents: Vec<RawAgent>,
+}
+
+/// `{ lo = [...], hi = [...] }`.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct RawBox {
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
+}
+
+/// `{ center = [...], radius = r }`.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct RawBall {
+    pub center: Vec<f64>,
+    pub radius: f64,
+}
+
+/// `{ points = [[...], ...] }`.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct RawConvex {
+    pub points: Vec<Vec<f64>>,
+}
+
+/// An obstacle: a name and exactly one of `box`, `ball`, `convex`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawObstacle {
+    pub name: String,
+    #[serde(default, rename = "box")]
+    pub box_: Option<RawBox>,
+    #[serde(default)]
+    pub ball: Option<RawBall>,
+    #[serde(default)]
+    pub convex: Option<RawConvex>,
+}
+
+/// `dynamics = { model = "...", ... }`: the model's own fields are checked
+/// against the model name during validation.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct RawDynamics {
+    pub model: String,
+    #[serde(default)]
+    pub gain_min: Option<f64>,
+    #[serde(default)]
+    pub gain_max: Option<f64>,
+    #[serde(default)]
+    pub heading_band: Option<Vec<f64>>,
+    #[serde(default)]
+    pub a: Option<Vec<Vec<f64>>>,
+    #[serde(default)]
+    pub b: Option<Vec<Vec<f64>>>,
+}
+
+/// `controller = { gain = κ }`.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct RawController {
+    pub gain: f64,
+}
+
+/// The agent fields that `[defaults]` may provide.
+#[derive(Debug, Deserialize, Clone, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawAgentFields {
+    #[serde(default)]
+    pub deadline: Option<f64>,
+    #[serde(default)]
+    pub radius: Option<f64>,
+    #[serde(default)]
+    pub disturbance: Option<f64>,
+    #[serde(default)]
+    pub min_width: Option<f64>,
+    #[serde(default)]
+    pub max_width: Option<f64>,
+    #[serde(default)]
+    pub dynamics: Option<RawDynamics>,
+    #[serde(default)]
+    pub controller: Option<RawController>,
+    #[serde(default)]
+    pub sample_period: Option<f64>,
+    #[serde(default)]
+    pub input_bound: Option<f64>,
+    #[serde(default)]
+    pub priority: Option<i64>,
+}
+
+/// One `[[agents]]` entry.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawAgent {
+    pub name: String,
+    pub start: RawBox,
+    pub target: RawBox,
+    // The fields of `RawAgentFields`, repeated because serde cannot combine
+    // `flatten` with `deny_unknown_fields`.
+    #[serde(default)]
+    pub deadline: Option<f64>,
+    #[serde(default)]
+    pub radius: Option<f64>,
+    #[serde(default)]
+    pub disturbance: Option<f64>,
+    #[serde(default)]
+    pub min_width: Option<f64>,
+    #[serde(default)]
+    pub max_width: Option<f64>,
+    #[serde(default)]
+    pub dynamics: Option<RawDynamics>,
+    #[serde(default)]
+    pub controller: Option<RawController>,
+    #[serde(default)]
+    pub sample_period: Option<f64>,
+    #[serde(default)]
+    pub input_bound: Option<f64>,
+    #[serde(default)]
+    pub priority: Option<i64>,
+}
+
+impl RawAgent {
+    /// The agent's own settings, each falling back to `defaults`.
+    pub fn merged(&self, d: &RawAgentFields) -> RawAgentFields {
+        RawAgentFields {
+            deadline: self.deadline.or(d.deadline),
+            radius: self.radius.or(d.radius),
+            disturbance: self.disturbance.or(d.disturbance),
+            min_width: self.min_width.or(d.min_width),
+            max_width: self.max_width.or(d.max_width),
+            dynamics: self.dynamics.clone().or_else(|| d.dynamics.clone()),
+            controller: self.controller.clone().or_else(|| d.controller.clone()),
+            sample_period: self.sample_period.or(d.sample_period),
+            input_bound: self.input_bound.or(d.input_bound),
+            priority: self.priority.or(d.priority),
+        }
+    }
+}

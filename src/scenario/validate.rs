@@ -1,0 +1,557 @@
+//! Every validation rule of DESIGN §6.1, applied to a parsed file. Each
+//! violation is an [`Issue`] naming the field path (`agents[2].target.hi[1]`) and
+//! the rule; all violations of a file are collected, not just the first.
+
+use std::collections::HashSet;
+use std::f64::consts::FRAC_PI_2;
+
+use super::model::*;
+use super::raw::*;
+use super::Issue;
+use crate::geometry;
+
+/// Most agents in one scenario.
+pub const MAX_AGENTS: usize = 10_000;
+/// Most obstacles in one scenario.
+pub const MAX_OBSTACLES: usize = 10_000;
+/// Most points of one convex obstacle.
+pub const MAX_HULL_POINTS: usize = 1_000;
+/// Longest agent or obstacle name.
+pub const MAX_NAME_LEN: usize = 64;
+/// Longest scenario name or description.
+pub const MAX_TEXT_LEN: usize = 4096;
+/// Largest magnitude of an integer priority (exact in an `f64`).
+pub const MAX_PRIORITY: i64 = 1 << 53;
+
+struct Ctx {
+    issues: Vec<Issue>,
+    seen: HashSet<(String, String)>,
+}
+
+impl Ctx {
+    fn fail(&mut self, path: impl Into<String>, rule: impl Into<String>) {
+        let issue = Issue {
+            path: path.into(),
+            rule: rule.into(),
+        };
+        // One bad value in [defaults] is reported once, not once per agent.
+        if self.seen.insert((issue.path.clone(), issue.rule.clone())) {
+            self.issues.push(issue);
+        }
+    }
+
+    fn finite(&mut self, path: &str, x: f64) -> bool {
+        if x.is_finite() {
+            true
+        } else {
+            self.fail(path, format!("must be a finite number, found {x}"));
+            false
+        }
+    }
+
+    fn positive(&mut self, path: &str, x: f64) -> bool {
+        if !self.finite(path, x) {
+            return false;
+        }
+        if x > 0.0 {
+            true
+        } else {
+            self.fail(path, format!("must be positive, found {x}"));
+            false
+        }
+    }
+
+    fn non_negative(&mut self, path: &str, x: f64) -> bool {
+        if !self.finite(path, x) {
+            return false;
+        }
+        if x >= 0.0 {
+            true
+        } else {
+            self.fail(path, format!("must not be negative, found {x}"));
+            false
+        }
+    }
+
+    fn vector(&mut self, path: &str, v: &[f64], dim: usize) -> bool {
+        if v.len() != dim {
+            self.fail(
+                path,
+                format!("wrong dimension: has {} entries, the scenario has dimension {dim}", v.len()),
+            );
+            return false;
+        }
+        let mut ok = true;
+        for (k, &x) in v.iter().enumerate() {
+            ok &= self.finite(&format!("{path}[{k}]"), x);
+        }
+        ok
+    }
+
+    fn aabb(&mut self, path: &str, b: &RawBox, dim: usize) -> Option<Aabb> {
+        let ok_lo = self.vector(&format!("{path}.lo"), &b.lo, dim);
+        let ok_hi = self.vector(&format!("{path}.hi"), &b.hi, dim);
+        if !(ok_lo && ok_hi) {
+            return None;
+        }
+        let mut ok = true;
+        for k in 0..dim {
+            if b.lo[k] > b.hi[k] {
+                self.fail(
+                    format!("{path}.hi[{k}]"),
+                    format!("lo > hi: lo[{k}] = {} is greater than hi[{k}] = {}", b.lo[k], b.hi[k]),
+                );
+                ok = false;
+            }
+        }
+        ok.then(|| Aabb {
+            lo: b.lo.clone(),
+            hi: b.hi.clone(),
+        })
+    }
+
+    fn name(&mut self, path: &str, name: &str) {
+        let valid = !name.is_empty()
+            && name.len() <= MAX_NAME_LEN
+            && name.chars().next().is_some_and(|c| c.is_ascii_alphanumeric())
+            && name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+        if !valid {
+            self.fail(
+                path,
+                format!(
+                    "invalid name {name:?}: use 1 to {MAX_NAME_LEN} characters from A-Z a-z 0-9 _ - ., starting with a letter or digit"
+                ),
+            );
+        }
+    }
+}
+
+/// Where a merged agent field came from, for error paths.
+fn source(agent_has: bool, i: usize, field: &str) -> String {
+    if agent_has {
+        format!("agents[{i}].{field}")
+    } else {
+        format!("defaults.{field}")
+    }
+}
+
+/// Validates a parsed file and builds the normalised [`Scenario`].
+pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
+    let mut cx = Ctx {
+        issues: Vec::new(),
+        seen: HashSet::new(),
+    };
+    if raw.format != SCENARIO_FORMAT {
+        cx.fail(
+            "format",
+            format!("unsupported format {:?}: expected {SCENARIO_FORMAT:?}", raw.format),
+        );
+    }
+    if raw.name.is_empty() || raw.name.len() > MAX_TEXT_LEN || raw.name.chars().any(char::is_control) {
+        cx.fail("name", format!("must be 1 to {MAX_TEXT_LEN} characters without control characters"));
+    }
+    let description = raw.description.clone().unwrap_or_default();
+    if description.len() > MAX_TEXT_LEN {
+        cx.fail("description", format!("longer than {MAX_TEXT_LEN} bytes"));
+    }
+    let dim = raw.dimension as usize;
+    if !(dim == 2 || dim == 3) {
+        cx.fail("dimension", format!("must be 2 or 3, found {}", raw.dimension));
+        return Err(cx.issues);
+    }
+
+    // Size limits first: a hostile file stops here before any quadratic work.
+    if raw.agents.is_empty() {
+        cx.fail("agents", "a scenario needs at least one agent");
+    }
+    if raw.agents.len() > MAX_AGENTS {
+        cx.fail("agents", format!("{} agents exceed the limit {MAX_AGENTS}", raw.agents.len()));
+    }
+    if raw.obstacles.len() > MAX_OBSTACLES {
+        cx.fail(
+            "obstacles",
+            format!("{} obstacles exceed the limit {MAX_OBSTACLES}", raw.obstacles.len()),
+        );
+    }
+    if !cx.issues.is_empty() {
+        return Err(cx.issues);
+    }
+
+    let arena = cx.aabb("arena", &raw.arena, dim);
+    if let Some(a) = &arena {
+        for k in 0..dim {
+            if a.lo[k] >= a.hi[k] {
+                cx.fail(format!("arena.hi[{k}]"), "the arena must have positive extent in every dimension");
+            }
+        }
+    }
+    let clearance = raw.clearance.unwrap_or(0.0);
+    cx.non_negative("clearance", clearance);
+
+    let obstacles = validate_obstacles(&mut cx, &raw.obstacles, dim);
+
+    // The horizon defaults to the largest deadline.
+    let defaults = raw.defaults.clone().unwrap_or_default();
+    let merged: Vec<RawAgentFields> = raw.agents.iter().map(|a| a.merged(&defaults)).collect();
+    let largest_deadline = merged
+        .iter()
+        .filter_map(|m| m.deadline)
+        .filter(|d| d.is_finite())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let horizon = match raw.horizon {
+        Some(h) => {
+            cx.positive("horizon", h);
+            h
+        }
+        None => largest_deadline,
+    };
+
+    let mut agents = Vec::with_capacity(raw.agents.len());
+    let mut names = HashSet::new();
+    for (i, (ra, m)) in raw.agents.iter().zip(&merged).enumerate() {
+        let p = format!("agents[{i}]");
+        cx.name(&format!("{p}.name"), &ra.name);
+        if !names.insert(ra.name.as_str()) {
+            cx.fail(format!("{p}.name"), format!("duplicate agent name {:?}", ra.name));
+        }
+        if let Some(agent) = validate_agent(&mut cx, i, ra, m, dim, horizon) {
+            agents.push((i, agent));
+        }
+    }
+
+    // Geometry against the arena and obstacles (only for boxes that parsed).
+    if let Some(arena) = &arena {
+        for (i, a) in &agents {
+            for (set, b) in [("start", &a.start), ("target", &a.target)] {
+                if !arena.contains_box(b) {
+                    cx.fail(format!("agents[{i}].{set}"), format!("{set} set is not inside the arena"));
+                }
+                for o in &obstacles {
+                    if geometry::box_meets_shape(b, 0.0, &o.shape) {
+                        cx.fail(
+                            format!("agents[{i}].{set}"),
+                            format!("{set} set intersects obstacle {:?}", o.name),
+                        );
+                    }
+                }
+            }
+        }
+    }
+    // The paper's Assumption 2: starts pairwise disjoint, targets pairwise
+    // disjoint (closed sets: touching is overlapping).
+    for set in ["start", "target"] {
+        let boxes: Vec<&Aabb> = agents
+            .iter()
+            .map(|(_, a)| if set == "start" { &a.start } else { &a.target })
+            .collect();
+        for (i, j) in overlapping_pairs(&boxes) {
+            let (ri, ai) = (&agents[i].0, &agents[i].1);
+            let rj = agents[j].0;
+            cx.fail(
+                format!("agents[{rj}].{set}"),
+                format!(
+                    "{set} set overlaps the {set} set of agent {:?} (agents[{ri}]); {set} sets must be disjoint",
+                    ai.name
+                ),
+            );
+        }
+    }
+
+    if !cx.issues.is_empty() || arena.is_none() || agents.len() != raw.agents.len() {
+        if cx.issues.is_empty() {
+            cx.fail("agents", "invalid agent");
+        }
+        return Err(cx.issues);
+    }
+    Ok(Scenario {
+        format: SCENARIO_FORMAT.to_string(),
+        name: raw.name.clone(),
+        description,
+        dimension: dim,
+        horizon,
+        clearance,
+        arena: arena.expect("checked above"),
+        obstacles,
+        agents: agents.into_iter().map(|(_, a)| a).collect(),
+    })
+}
+
+/// Pairs `(i, j)`, `i < j`, of boxes that touch or overlap, by sweeping along
+/// dimension 0 (so a large team is not compared pair by pair).
+fn overlapping_pairs(boxes: &[&Aabb]) -> Vec<(usize, usize)> {
+    let mut order: Vec<usize> = (0..boxes.len()).collect();
+    order.sort_by(|&a, &b| boxes[a].lo[0].total_cmp(&boxes[b].lo[0]));
+    let mut out = Vec::new();
+    for (n, &i) in order.iter().enumerate() {
+        for &j in &order[n + 1..] {
+            if boxes[j].lo[0] > boxes[i].hi[0] {
+                break;
+            }
+            if boxes[i].intersects(boxes[j]) {
+                out.push((i.min(j), i.max(j)));
+            }
+        }
+    }
+    out.sort_unstable();
+    out
+}
+
+fn validate_obstacles(cx: &mut Ctx, raw: &[RawObstacle], dim: usize) -> Vec<Obstacle> {
+    let mut out = Vec::new();
+    let mut names = HashSet::new();
+    for (i, o) in raw.iter().enumerate() {
+        let p = format!("obstacles[{i}]");
+        cx.name(&format!("{p}.name"), &o.name);
+        if !names.insert(o.name.as_str()) {
+            cx.fail(format!("{p}.name"), format!("duplicate obstacle name {:?}", o.name));
+        }
+        let given = [o.box_.is_some(), o.ball.is_some(), o.convex.is_some()]
+            .iter()
+            .filter(|&&b| b)
+            .count();
+        if given != 1 {
+            cx.fail(
+                p.clone(),
+                format!("an obstacle needs exactly one of `box`, `ball`, `convex`; found {given}"),
+            );
+            continue;
+        }
+        let shape = if let Some(b) = &o.box_ {
+            cx.aabb(&format!("{p}.box"), b, dim).map(Shape::Box)
+        } else if let Some(b) = &o.ball {
+            let ok = cx.vector(&format!("{p}.ball.center"), &b.center, dim);
+            let ok_r = cx.non_negative(&format!("{p}.ball.radius"), b.radius);
+            (ok && ok_r).then(|| Shape::Ball {
+                center: b.center.clone(),
+                radius: b.radius,
+            })
+        } else {
+            let c = o.convex.as_ref().expect("exactly one shape");
+            if c.points.is_empty() || c.points.len() > MAX_HULL_POINTS {
+                cx.fail(
+                    format!("{p}.convex.points"),
+                    format!("needs 1 to {MAX_HULL_POINTS} points, found {}", c.points.len()),
+                );
+                None
+            } else {
+                let mut ok = true;
+                for (j, pt) in c.points.iter().enumerate() {
+                    ok &= cx.vector(&format!("{p}.convex.points[{j}]"), pt, dim);
+                }
+                ok.then(|| Shape::Convex {
+                    points: c.points.clone(),
+                })
+            }
+        };
+        if let Some(shape) = shape {
+            out.push(Obstacle {
+                name: o.name.clone(),
+                shape,
+            });
+        }
+    }
+    out
+}
+
+fn validate_agent(
+    cx: &mut Ctx,
+    i: usize,
+    ra: &RawAgent,
+    m: &RawAgentFields,
+    dim: usize,
+    horizon: f64,
+) -> Option<Agent> {
+    let p = format!("agents[{i}]");
+    let start = cx.aabb(&format!("{p}.start"), &ra.start, dim);
+    let target = cx.aabb(&format!("{p}.target"), &ra.target, dim);
+    let mut ok = start.is_some() && target.is_some();
+
+    let mut required = |cx: &mut Ctx, v: Option<f64>, field: &str| -> f64 {
+        match v {
+            Some(x) => x,
+            None => {
+                cx.fail(
+                    format!("{p}.{field}"),
+                    format!("missing: set `{field}` on the agent or in [defaults]"),
+                );
+                ok = false;
+                f64::NAN
+            }
+        }
+    };
+    let deadline = required(cx, m.deadline, "deadline");
+    let min_width = required(cx, m.min_width, "min_width");
+    let max_width = required(cx, m.max_width, "max_width");
+    let radius = m.radius.unwrap_or(0.0);
+    let disturbance = m.disturbance.unwrap_or(0.0);
+
+    let src = |has: bool, f: &str| source(has, i, f);
+    if m.deadline.is_some() {
+        let path = src(ra.deadline.is_some(), "deadline");
+        if cx.positive(&path, deadline) && horizon.is_finite() && deadline > horizon {
+            cx.fail(path, format!("deadline {deadline} exceeds the horizon {horizon}"));
+            ok = false;
+        }
+    }
+    ok &= cx.non_negative(&src(ra.radius.is_some(), "radius"), radius);
+    ok &= cx.non_negative(&src(ra.disturbance.is_some(), "disturbance"), disturbance);
+    if m.min_width.is_some() {
+        ok &= cx.positive(&src(ra.min_width.is_some(), "min_width"), min_width);
+    }
+    if m.max_width.is_some() && m.min_width.is_some() {
+        let path = src(ra.max_width.is_some(), "max_width");
+        if cx.positive(&path, max_width) && max_width < min_width {
+            cx.fail(path, format!("max_width {max_width} is smaller than min_width {min_width}"));
+            ok = false;
+        }
+    }
+    if let Some(h) = m.sample_period {
+        ok &= cx.positive(&src(ra.sample_period.is_some(), "sample_period"), h);
+    }
+    if let Some(u) = m.input_bound {
+        ok &= cx.positive(&src(ra.input_bound.is_some(), "input_bound"), u);
+    }
+    let priority = m.priority.unwrap_or(0);
+    if priority.abs() > MAX_PRIORITY {
+        cx.fail(src(ra.priority.is_some(), "priority"), format!("magnitude must be at most 2^53"));
+        ok = false;
+    }
+    let controller = match &m.controller {
+        Some(c) => {
+            ok &= cx.positive(&format!("{}.gain", src(ra.controller.is_some(), "controller")), c.gain);
+            Controller { gain: c.gain }
+        }
+        None => Controller { gain: 1.0 },
+    };
+    let dynamics = match &m.dynamics {
+        Some(d) => validate_dynamics(cx, &src(ra.dynamics.is_some(), "dynamics"), d, dim),
+        None => {
+            cx.fail(format!("{p}.dynamics"), "missing: set `dynamics` on the agent or in [defaults]");
+            None
+        }
+    };
+    if !ok {
+        return None;
+    }
+    Some(Agent {
+        name: ra.name.clone(),
+        start: start?,
+        target: target?,
+        deadline,
+        radius,
+        disturbance,
+        min_width,
+        max_width,
+        dynamics: dynamics?,
+        controller,
+        sample_period: m.sample_period,
+        input_bound: m.input_bound,
+        priority,
+    })
+}
+
+fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Option<Dynamics> {
+    let allowed: &[&str] = match d.model.as_str() {
+        "single_integrator" => &["gain_min", "gain_max"],
+        "omni" => &["heading_band"],
+        "linear" => &["a", "b"],
+        other => {
+            cx.fail(
+                format!("{p}.model"),
+                format!("unknown model {other:?}: expected \"single_integrator\", \"omni\" or \"linear\""),
+            );
+            return None;
+        }
+    };
+    let present = [
+        ("gain_min", d.gain_min.is_some()),
+        ("gain_max", d.gain_max.is_some()),
+        ("heading_band", d.heading_band.is_some()),
+        ("a", d.a.is_some()),
+        ("b", d.b.is_some()),
+    ];
+    let mut ok = true;
+    for (field, has) in present {
+        if has && !allowed.contains(&field) {
+            cx.fail(format!("{p}.{field}"), format!("unknown field for model {:?}", d.model));
+            ok = false;
+        }
+    }
+    let dynamics = match d.model.as_str() {
+        "single_integrator" => {
+            let gmin = d.gain_min.unwrap_or(1.0);
+            let gmax = d.gain_max.unwrap_or(gmin.max(1.0));
+            ok &= cx.positive(&format!("{p}.gain_min"), gmin);
+            if cx.positive(&format!("{p}.gain_max"), gmax) && gmax < gmin {
+                cx.fail(format!("{p}.gain_max"), format!("gain_max {gmax} is smaller than gain_min {gmin}"));
+                ok = false;
+            }
+            Dynamics::SingleIntegrator {
+                gain_min: gmin,
+                gain_max: gmax,
+            }
+        }
+        "omni" => {
+            if dim != 2 {
+                cx.fail(format!("{p}.model"), format!("the omni robot is planar: needs dimension 2, found {dim}"));
+                ok = false;
+            }
+            let band = d.heading_band.clone().unwrap_or(vec![-0.5, 0.5]);
+            let path = format!("{p}.heading_band");
+            if band.len() != 2 {
+                cx.fail(&path, format!("needs two entries [lo, hi], found {}", band.len()));
+                return None;
+            }
+            let fin = cx.finite(&format!("{path}[0]"), band[0]) & cx.finite(&format!("{path}[1]"), band[1]);
+            if fin && !(-FRAC_PI_2 < band[0] && band[0] < band[1] && band[1] < FRAC_PI_2) {
+                cx.fail(&path, "must satisfy -pi/2 < lo < hi < pi/2 (keeps the rotation's symmetric part positive definite)");
+                ok = false;
+            }
+            ok &= fin;
+            Dynamics::Omni {
+                heading_band: [band[0], band[1]],
+            }
+        }
+        _ => {
+            let mut mat = |name: &str, v: &Option<Vec<Vec<f64>>>| -> Option<Vec<Vec<f64>>> {
+                let path = format!("{p}.{name}");
+                let Some(m) = v else {
+                    cx.fail(&path, format!("missing: the linear model needs `{name}`"));
+                    return None;
+                };
+                if m.len() != dim {
+                    cx.fail(&path, format!("wrong dimension: needs {dim} rows, found {}", m.len()));
+                    return None;
+                }
+                let mut good = true;
+                for (r, row) in m.iter().enumerate() {
+                    good &= cx.vector(&format!("{path}[{r}]"), row, dim);
+                }
+                good.then(|| m.clone())
+            };
+            let a = mat("a", &d.a);
+            let b = mat("b", &d.b);
+            let (a, b) = (a?, b?);
+            let n = dim;
+            let sym: Vec<Vec<f64>> = (0..n)
+                .map(|i| (0..n).map(|j| b[i][j] + b[j][i]).collect())
+                .collect();
+            if min_eigenvalue_sym(&sym) <= 0.0 {
+                cx.fail(format!("{p}.b"), "B + Bᵀ must be positive definite (the controller needs a sign-definite input matrix)");
+                ok = false;
+            }
+            Dynamics::Linear { a, b }
+        }
+    };
+    ok.then_some(dynamics)
+}
+
+/// Smallest eigenvalue of a small symmetric matrix (untrusted, `f64`).
+pub(crate) fn min_eigenvalue_sym(m: &[Vec<f64>]) -> f64 {
+    let n = m.len();
+    let mat = nalgebra::DMatrix::from_fn(n, n, |i, j| m[i][j]);
+    let eig = nalgebra::SymmetricEigen::new(mat);
+    eig.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min)
+}
