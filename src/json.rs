@@ -1,6 +1,488 @@
-//! TEMPORARY placeholder until the strict reader lands.
-#![allow(missing_docs)]
-pub fn parse_strict(text: &str) -> Result<serde_json::Value, serde_json::Error> {
-    serde_json::from_str(text)
-}
+//! Strict JSON reading, shared by the scenario, plan and certificate loaders.
+//!
+//! `serde_json::from_str` silently keeps the last of two equal keys in an
+//! object, so `{"verdict":"unsafe","verdict":"safe"}` would read as "safe".
+//! A certificate whose bytes can be read two ways must be rejected, so every
+//! loader reads its input through [`parse_strict`] (or [`parse_strict_bytes`]),
+//! which accepts exactly one JSON document and rejects:
+//! - input longer than [`MAX_JSON_BYTES`];
+//! - arrays and objects nested deeper than [`MAX_JSON_DEPTH`];
+//! - a duplicated key in any object (keys compared after unescaping), naming
+//!   the key and the path of the object that holds it;
+//! - any syntax error or trailing non-whitespace, with line and column;
+//! - for bytes: invalid UTF-8 and a leading byte order mark.
+//!
+//! Parsing is serde_json's own tokenizer driven by a private visitor, so the
+//! resulting [`Value`] is exactly the one `serde_json::from_str` gives for any
+//! input that is accepted (same number handling: integers that fit `i64`/`u64`
+//! stay integers, other numbers are correctly rounded `f64`s). The depth
+//! limit is checked before each nested container is entered, so hostile input
+//! such as a million `[` ends in an error, never a stack overflow.
+
+use serde::de::{self, DeserializeSeed, MapAccess, SeqAccess, Visitor};
+use serde_json::{Map, Value};
+use std::cell::Cell;
+use std::fmt;
+
+/// The largest accepted input, in bytes (64 MiB).
 pub const MAX_JSON_BYTES: usize = 64 * 1024 * 1024;
+
+/// The deepest accepted nesting of arrays and objects (a bare scalar is depth
+/// 0, `[]` depth 1, `[[]]` depth 2).
+pub const MAX_JSON_DEPTH: usize = 64;
+
+/// Why an input was not accepted as strict JSON.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum StrictJsonError {
+    /// The input is longer than `limit` bytes.
+    #[error("JSON input is larger than {limit} bytes")]
+    TooLarge {
+        /// The byte limit, [`MAX_JSON_BYTES`].
+        limit: usize,
+    },
+    /// Arrays and objects are nested deeper than `limit`.
+    #[error("JSON nesting is deeper than {limit} levels")]
+    TooDeep {
+        /// The depth limit, [`MAX_JSON_DEPTH`].
+        limit: usize,
+    },
+    /// An object has the key `key` twice.
+    #[error("duplicate key {key:?} at {}", if path.is_empty() { "top level" } else { path.as_str() })]
+    DuplicateKey {
+        /// The duplicated key, unescaped.
+        key: String,
+        /// Path of the object holding it, e.g. `signature` or `tubes[0]`;
+        /// empty for the top-level object. Keys that are not plain
+        /// identifiers are written `["a key"]`.
+        path: String,
+    },
+    /// The input is not one well-formed JSON document.
+    #[error("JSON syntax error at line {line}, column {column}: {message}")]
+    Syntax {
+        /// 1-based line of the error.
+        line: usize,
+        /// Column of the error within its line (1-based; 0 at end of input
+        /// right after a newline).
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The bytes are not UTF-8.
+    #[error("JSON input is not valid UTF-8 (first bad byte at offset {offset})")]
+    NotUtf8 {
+        /// Byte offset of the first invalid byte.
+        offset: usize,
+    },
+    /// The input starts with a UTF-8 byte order mark, which JSON text must
+    /// not have (RFC 8259 §8.1).
+    #[error("JSON input starts with a UTF-8 byte order mark (BOM); remove it")]
+    Bom,
+}
+
+/// Parses one JSON document strictly (see the module documentation).
+pub fn parse_strict(text: &str) -> Result<Value, StrictJsonError> {
+    check_size(text.len())?;
+    if text.starts_with('\u{feff}') {
+        return Err(StrictJsonError::Bom);
+    }
+    let stash = Cell::new(None);
+    let mut de = serde_json::Deserializer::from_str(text);
+    let seed = Seed {
+        depth: 0,
+        path: &PathNode::Root,
+        stash: &stash,
+    };
+    let result = seed.deserialize(&mut de).and_then(|v| de.end().map(|()| v));
+    result.map_err(|err| stash.take().unwrap_or_else(|| syntax_error(&err)))
+}
+
+/// Like [`parse_strict`], for raw bytes: also rejects invalid UTF-8
+/// ([`StrictJsonError::NotUtf8`]) and a leading BOM ([`StrictJsonError::Bom`]).
+pub fn parse_strict_bytes(bytes: &[u8]) -> Result<Value, StrictJsonError> {
+    check_size(bytes.len())?;
+    if bytes.starts_with(b"\xef\xbb\xbf") {
+        return Err(StrictJsonError::Bom);
+    }
+    let text = std::str::from_utf8(bytes).map_err(|e| StrictJsonError::NotUtf8 {
+        offset: e.valid_up_to(),
+    })?;
+    parse_strict(text)
+}
+
+fn check_size(len: usize) -> Result<(), StrictJsonError> {
+    if len > MAX_JSON_BYTES {
+        return Err(StrictJsonError::TooLarge {
+            limit: MAX_JSON_BYTES,
+        });
+    }
+    Ok(())
+}
+
+fn syntax_error(err: &serde_json::Error) -> StrictJsonError {
+    let (line, column) = (err.line(), err.column());
+    let full = err.to_string();
+    let suffix = format!(" at line {line} column {column}");
+    let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
+    StrictJsonError::Syntax {
+        line,
+        column,
+        message,
+    }
+}
+
+/// Where a value sits in the document, as a chain of parent links on the stack.
+enum PathNode<'a> {
+    Root,
+    Key(&'a str, &'a PathNode<'a>),
+    Index(usize, &'a PathNode<'a>),
+}
+
+impl PathNode<'_> {
+    /// Appends the path: `a.b[0]`, `["a key"][2]`; nothing for the root.
+    fn render_into(&self, out: &mut String) {
+        use fmt::Write as _;
+        match self {
+            PathNode::Root => {}
+            PathNode::Index(i, parent) => {
+                parent.render_into(out);
+                let _ = write!(out, "[{i}]");
+            }
+            PathNode::Key(key, parent) => {
+                parent.render_into(out);
+                let mut chars = key.chars();
+                let plain = chars
+                    .next()
+                    .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+                    && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+                if plain {
+                    if !out.is_empty() {
+                        out.push('.');
+                    }
+                    out.push_str(key);
+                } else {
+                    let quoted = serde_json::to_string(key).unwrap_or_else(|_| format!("{key:?}"));
+                    let _ = write!(out, "[{quoted}]");
+                }
+            }
+        }
+    }
+}
+
+/// Deserializes one value at `path`, `depth` containers deep. The real
+/// reason for a rejection is put in `stash`; serde only carries a placeholder.
+struct Seed<'p, 's> {
+    depth: usize,
+    path: &'p PathNode<'p>,
+    stash: &'s Cell<Option<StrictJsonError>>,
+}
+
+impl<'s> Seed<'_, 's> {
+    fn reject<E: de::Error>(&self, err: StrictJsonError) -> E {
+        let placeholder = E::custom(&err);
+        self.stash.set(Some(err));
+        placeholder
+    }
+
+    /// Called on entering an array or object: rejects it if it would nest
+    /// deeper than [`MAX_JSON_DEPTH`], before any of its content is read.
+    fn enter<E: de::Error>(&self) -> Result<(), E> {
+        if self.depth >= MAX_JSON_DEPTH {
+            return Err(self.reject(StrictJsonError::TooDeep {
+                limit: MAX_JSON_DEPTH,
+            }));
+        }
+        Ok(())
+    }
+
+    /// The seed for a value directly inside this array or object.
+    fn child<'q>(&self, path: &'q PathNode<'q>) -> Seed<'q, 's> {
+        let (depth, stash) = (self.depth + 1, self.stash);
+        Seed { depth, path, stash }
+    }
+}
+
+impl<'de> DeserializeSeed<'de> for Seed<'_, '_> {
+    type Value = Value;
+
+    fn deserialize<D: de::Deserializer<'de>>(self, deserializer: D) -> Result<Value, D::Error> {
+        deserializer.deserialize_any(self)
+    }
+}
+
+impl<'de> Visitor<'de> for Seed<'_, '_> {
+    type Value = Value;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a JSON value")
+    }
+
+    fn visit_bool<E>(self, v: bool) -> Result<Value, E> {
+        Ok(Value::Bool(v))
+    }
+
+    fn visit_i64<E>(self, v: i64) -> Result<Value, E> {
+        Ok(Value::from(v))
+    }
+
+    fn visit_u64<E>(self, v: u64) -> Result<Value, E> {
+        Ok(Value::from(v))
+    }
+
+    fn visit_f64<E>(self, v: f64) -> Result<Value, E> {
+        Ok(Value::from(v)) // serde_json's own rule: non-finite would be null
+    }
+
+    fn visit_str<E>(self, v: &str) -> Result<Value, E> {
+        Ok(Value::String(v.to_owned()))
+    }
+
+    fn visit_string<E>(self, v: String) -> Result<Value, E> {
+        Ok(Value::String(v))
+    }
+
+    fn visit_unit<E>(self) -> Result<Value, E> {
+        Ok(Value::Null)
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
+        self.enter()?;
+        let mut items = Vec::new();
+        loop {
+            let path = PathNode::Index(items.len(), self.path);
+            match seq.next_element_seed(self.child(&path))? {
+                Some(item) => items.push(item),
+                None => return Ok(Value::Array(items)),
+            }
+        }
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Value, A::Error> {
+        self.enter()?;
+        let mut members = Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if members.contains_key(&key) {
+                let mut path = String::new();
+                self.path.render_into(&mut path);
+                return Err(self.reject(StrictJsonError::DuplicateKey { key, path }));
+            }
+            let item = map.next_value_seed(self.child(&PathNode::Key(&key, self.path)))?;
+            members.insert(key, item);
+        }
+        Ok(Value::Object(members))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use serde_json::json;
+
+    fn dup(key: &str, path: &str) -> StrictJsonError {
+        let (key, path) = (key.to_string(), path.to_string());
+        StrictJsonError::DuplicateKey { key, path }
+    }
+
+    #[test]
+    fn duplicate_keys_rejected_with_path() {
+        for (text, key, path) in [
+            (r#"{"a":1,"a":2}"#, "a", ""),
+            (r#"{"a":1,"b":{},"a":1}"#, "a", ""),
+            (r#"{"a":1,"\u0061":2}"#, "a", ""),
+            (
+                r#"{"signature":{"verdict":"unsafe","verdict":"safe"}}"#,
+                "verdict",
+                "signature",
+            ),
+            (r#"{"tubes":[{"id":1},{"id":1,"id":2}]}"#, "id", "tubes[1]"),
+            (r#"{"tubes":[{"id":1,"id":2}]}"#, "id", "tubes[0]"),
+            (r#"[[0,{"k":0,"k":0}]]"#, "k", "[0][1]"),
+            (r#"{"a":{"b":[[{"c":{"":0,"":1}}]]}}"#, "", "a.b[0][0].c"),
+            (r#"{"a b":{"x.y":{"d":1,"d":2}}}"#, "d", r#"["a b"]["x.y"]"#),
+        ] {
+            assert_eq!(parse_strict(text), Err(dup(key, path)), "{text}");
+        }
+        // serde_json itself would have kept the last value.
+        let loose = serde_json::from_str::<Value>(r#"{"a":1,"a":2}"#).ok();
+        assert_eq!(loose, Some(json!({"a": 2})));
+    }
+
+    #[test]
+    fn error_messages_name_the_location() {
+        for (text, expected) in [
+            (
+                r#"{"signature":{"verdict":1,"verdict":2}}"#,
+                r#"duplicate key "verdict" at signature"#,
+            ),
+            (
+                r#"{"tubes":[{"t":0,"t":1}]}"#,
+                r#"duplicate key "t" at tubes[0]"#,
+            ),
+            (r#"{"v":1,"v":1}"#, r#"duplicate key "v" at top level"#),
+            (
+                "{\n  \"a\": [1,,2]\n}",
+                "JSON syntax error at line 2, column 11: expected value",
+            ),
+            (&"[".repeat(100), "JSON nesting is deeper than 64 levels"),
+        ] {
+            let message = parse_strict(text).map_err(|e| e.to_string()).err();
+            assert_eq!(message.as_deref(), Some(expected));
+        }
+    }
+
+    #[test]
+    fn same_key_in_different_objects_is_fine() {
+        let text = r#"{"a":{"id":1,"x":{"id":2}},"b":[{"id":3},{"id":4}],"id":5}"#;
+        let value = json!({"a":{"id":1,"x":{"id":2}},"b":[{"id":3},{"id":4}],"id":5});
+        assert_eq!(parse_strict(text), Ok(value));
+    }
+
+    #[test]
+    fn depth_limit() {
+        let nested = |n: usize| "[".repeat(n) + &"]".repeat(n);
+        assert!(parse_strict(&nested(MAX_JSON_DEPTH)).is_ok());
+        let too_deep = Err(StrictJsonError::TooDeep {
+            limit: MAX_JSON_DEPTH,
+        });
+        assert_eq!(parse_strict(&nested(MAX_JSON_DEPTH + 1)), too_deep);
+        assert_eq!(parse_strict(&nested(100)), too_deep);
+        assert_eq!(parse_strict(&nested(1_000_000)), too_deep);
+        assert_eq!(parse_strict(&"[".repeat(1_000_000)), too_deep);
+        assert_eq!(parse_strict(&r#"{"a":"#.repeat(1_000_000)), too_deep);
+        assert_eq!(parse_strict(&r#"[{"a":"#.repeat(500_000)), too_deep);
+        let objects = |n: usize| r#"{"a":"#.repeat(n) + "0" + &"}".repeat(n);
+        assert!(parse_strict(&objects(MAX_JSON_DEPTH)).is_ok());
+        assert_eq!(parse_strict(&objects(MAX_JSON_DEPTH + 1)), too_deep);
+        assert_eq!(parse_strict_bytes(nested(1_000_000).as_bytes()), too_deep);
+    }
+
+    #[test]
+    fn size_limit() {
+        let big = " ".repeat(MAX_JSON_BYTES) + "0";
+        let too_large = Err(StrictJsonError::TooLarge {
+            limit: MAX_JSON_BYTES,
+        });
+        assert_eq!(parse_strict(&big), too_large);
+        assert_eq!(parse_strict_bytes(big.as_bytes()), too_large);
+        assert_eq!(parse_strict(&big[1..]), Ok(json!(0)));
+    }
+
+    #[test]
+    fn syntax_errors_rejected() {
+        let cases = r#"{} x | [1] [2] | 1 2 | {"a":1}} | [1,] | {"a":1,} | {a:1} | 'a' | NaN | -
+            Infinity | 01 | 1. | .5 | +1 | [1 2] | {"a" 1} | "abc | "\x" | // c | ["\ud800"]
+            1e400 | tru | nul | {"a":1 | [ | { | "\u12" | [1,2"#;
+        let cases = cases
+            .lines()
+            .flat_map(|line| line.split(" | "))
+            .map(str::trim);
+        for text in cases.chain(["", " ", "\n\n", "\"\u{1}\""]) {
+            match parse_strict(text) {
+                Err(StrictJsonError::Syntax { line, message, .. }) => {
+                    assert!(line >= 1 && !message.is_empty(), "{text:?}: {message}");
+                    assert!(!message.contains(" at line "), "{message}");
+                }
+                other => panic!("{text:?} gave {other:?}"),
+            }
+        }
+        let message = "trailing characters".to_string();
+        let trailing = StrictJsonError::Syntax {
+            line: 1,
+            column: 4,
+            message,
+        };
+        assert_eq!(parse_strict("{} x"), Err(trailing));
+        // Trailing whitespace alone is fine.
+        assert_eq!(parse_strict(" {\"a\":[]} \n\t\r "), Ok(json!({"a": []})));
+    }
+
+    #[test]
+    fn numbers_match_serde_json() {
+        let text = r#"[0, -0, 1, -1, 18446744073709551615, 18446744073709551616, -9223372036854775808,
+            -9223372036854775809, 9007199254740993, 1.0, 2.5e-3, 1e308, 1.7976931348623157e308,
+            5e-324, 2e-324, 1e-400, 333333333.33333329, 0.1, 123456789012345678901234567890,
+            2.2250738585072011e-308, 4.9406564584124654e-324]"#;
+        let strict = parse_strict(text).expect("valid");
+        assert_eq!(strict, serde_json::from_str::<Value>(text).expect("valid"));
+        let items = strict.as_array().expect("array");
+        assert_eq!(items[4].as_u64(), Some(u64::MAX));
+        assert!(items[5].is_f64());
+        assert_eq!(items[6].as_i64(), Some(i64::MIN));
+        assert!(items[7].is_f64());
+        assert_eq!(items[8].as_u64(), Some(9007199254740993));
+        let third = items[16].as_f64().map(f64::to_bits);
+        assert_eq!(third, Some(333333333.3333333f64.to_bits()));
+    }
+
+    #[test]
+    fn bytes_entry_point() {
+        use StrictJsonError::{Bom, NotUtf8};
+        for (bytes, expected) in [
+            (&br#"{"a":[1,"x"]}"#[..], Ok(json!({"a":[1,"x"]}))),
+            (b"[\"ok\", \"\xff\"]", Err(NotUtf8 { offset: 8 })),
+            (b"\xc3", Err(NotUtf8 { offset: 0 })),
+            (b"\xef\xbb\xbf{}", Err(Bom)),
+            (br#"{"k":0,"k":0}"#, Err(dup("k", ""))),
+        ] {
+            assert_eq!(parse_strict_bytes(bytes), expected);
+        }
+        assert_eq!(parse_strict("\u{feff}{}"), Err(Bom));
+        assert!(Bom.to_string().contains("byte order mark"));
+    }
+
+    #[test]
+    fn valid_documents_match_serde_json() {
+        let cases = r#"null | true | false | 0 | -1.5e+10 | "" | "\u00e9\ud83d\ude00\n\"" | [] | {}
+            [[],{},[{}]] | {"a":{"b":{"c":[1,2,{"d":null}]}}} | {"":0," ":1,"a b":{"":[]}}
+            { "x" : [ 1 , 2 ] , "y" : "é" } | [1e2, 1E-2, -0.0, 0.5, 10, -10]"#;
+        let cases = cases
+            .lines()
+            .flat_map(|line| line.split(" | "))
+            .map(str::trim);
+        for text in cases.chain(["\n{ \"x\" : [ 1 , 2 ] ,\r\n\t\"y\" : \"é\" }\n"]) {
+            let loose = serde_json::from_str::<Value>(text).expect("valid JSON");
+            assert_eq!(parse_strict(text), Ok(loose), "{text}");
+        }
+    }
+
+    fn any_json() -> impl Strategy<Value = Value> {
+        let leaf = prop_oneof![
+            Just(Value::Null),
+            any::<bool>().prop_map(Value::Bool),
+            any::<f64>().prop_map(Value::from),
+            any::<i64>().prop_map(Value::from),
+            any::<u64>().prop_map(Value::from),
+            any::<String>().prop_map(Value::String),
+        ];
+        leaf.prop_recursive(6, 64, 8, |inner| {
+            prop_oneof![
+                prop::collection::vec(inner.clone(), 0..8).prop_map(Value::Array),
+                prop::collection::vec((any::<String>(), inner), 0..8)
+                    .prop_map(|m| Value::Object(m.into_iter().collect())),
+            ]
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(1000))]
+
+        #[test]
+        fn round_trips_like_serde_json(value in any_json()) {
+            for text in [serde_json::to_string(&value), serde_json::to_string_pretty(&value)] {
+                let text = text.expect("serialisable");
+                let strict = parse_strict(&text).expect("valid document");
+                prop_assert_eq!(&strict, &value);
+                let loose = serde_json::from_str::<Value>(&text).ok();
+                prop_assert_eq!(Some(strict), loose);
+            }
+        }
+
+        #[test]
+        fn hostile_text_never_panics(text in "[\\[\\]{}\":,a-c0-9.eE+\\- \\\\u]{0,64}") {
+            // Whatever strict accepts, serde_json reads the same way.
+            if let Ok(strict) = parse_strict(&text) {
+                prop_assert_eq!(Some(strict), serde_json::from_str::<Value>(&text).ok());
+            }
+        }
+    }
+}

@@ -1,8 +1,496 @@
-//! TEMPORARY placeholder until the RFC 8785 encoder lands.
-#![allow(missing_docs)]
-#[derive(Debug, thiserror::Error)]
-#[error("canonical")]
-pub struct CanonicalError;
-pub fn to_canonical_string(v: &serde_json::Value) -> Result<String, CanonicalError> {
-    Ok(serde_json::to_string(v).unwrap_or_default())
+//! RFC 8785 JSON Canonicalization Scheme (JCS) encoder.
+//!
+//! A certificate is hashed (SHA-256) and signed (Ed25519) over its canonical
+//! bytes, so two parties that hold the same JSON value must produce exactly the
+//! same bytes. This module is that encoder and nothing else. Users: the
+//! certificate signer and verifier in `cert`, and `scenario`, whose
+//! normalised form is hashed over these bytes.
+//!
+//! The rules are those of RFC 8785 §3.2:
+//! - no whitespace anywhere;
+//! - object members sorted by key, keys compared as arrays of UTF-16 code
+//!   units (this differs from UTF-8 byte order for characters above U+FFFF
+//!   versus U+E000..U+FFFF);
+//! - strings escaped per §3.2.2.2: `"` `\` and the controls below U+0020 only,
+//!   everything else written literally as UTF-8;
+//! - numbers written as ECMAScript's `Number.prototype.toString` writes the
+//!   IEEE-754 double (§3.2.2.3), including its round-half-even choice of
+//!   digits. Integers stored as `i64`/`u64` are converted to `f64`; one whose
+//!   canonical text would then differ from its own (e.g. 2^53 + 1) is an
+//!   error, never a silent rounding.
+
+use serde_json::{Map, Number, Value};
+use std::fmt::Write as _;
+
+/// Why a value has no canonical form.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CanonicalError {
+    /// An integer that no IEEE-754 double represents exactly (|n| > 2^53 and
+    /// not a multiple of the spacing there), and whose text is not the
+    /// canonical text of its nearest double either: canonicalising it would
+    /// change the number.
+    #[error("integer {value} is not exactly representable as an IEEE-754 double")]
+    InexactInteger {
+        /// The integer, in decimal.
+        value: String,
+    },
+    /// A number that is not a finite double (NaN, infinity, or a
+    /// representation serde_json cannot turn into `f64`).
+    #[error("number {repr} is not a finite IEEE-754 double")]
+    NotFinite {
+        /// The number as serde_json prints it.
+        repr: String,
+    },
+}
+
+/// The RFC 8785 canonical form of `value`, as a string.
+pub fn to_canonical_string(value: &Value) -> Result<String, CanonicalError> {
+    let mut out = String::new();
+    write_value(&mut out, value)?;
+    Ok(out)
+}
+
+/// The RFC 8785 canonical form of `value`, as the UTF-8 bytes to hash or sign.
+pub fn to_canonical_bytes(value: &Value) -> Result<Vec<u8>, CanonicalError> {
+    to_canonical_string(value).map(String::into_bytes)
+}
+
+/// The ECMAScript `Number.prototype.toString` form of a finite double
+/// (RFC 8785 §3.2.2.3): shortest round-trip digits, `-0` written as `0`.
+pub fn format_f64(x: f64) -> Result<String, CanonicalError> {
+    if !x.is_finite() {
+        return Err(CanonicalError::NotFinite {
+            repr: x.to_string(),
+        });
+    }
+    let mut out = String::new();
+    push_f64(&mut out, x);
+    Ok(out)
+}
+
+fn write_value(out: &mut String, value: &Value) -> Result<(), CanonicalError> {
+    match value {
+        Value::Null => out.push_str("null"),
+        Value::Bool(true) => out.push_str("true"),
+        Value::Bool(false) => out.push_str("false"),
+        Value::Number(n) => push_f64(out, number_to_f64(n)?),
+        Value::String(s) => push_string(out, s),
+        Value::Array(items) => {
+            out.push('[');
+            for (i, item) in items.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                write_value(out, item)?;
+            }
+            out.push(']');
+        }
+        Value::Object(map) => write_object(out, map)?,
+    }
+    Ok(())
+}
+
+fn write_object(out: &mut String, map: &Map<String, Value>) -> Result<(), CanonicalError> {
+    let mut members: Vec<(&String, &Value)> = map.iter().collect();
+    members.sort_by(|a, b| a.0.encode_utf16().cmp(b.0.encode_utf16()));
+    out.push('{');
+    for (i, (key, item)) in members.into_iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        push_string(out, key);
+        out.push(':');
+        write_value(out, item)?;
+    }
+    out.push('}');
+    Ok(())
+}
+
+/// The double a JSON number stands for, refusing any integer that would change.
+fn number_to_f64(n: &Number) -> Result<f64, CanonicalError> {
+    // Accept the integer if the nearest double is exactly it, or if the
+    // integer's decimal text is already the canonical text of that double
+    // (as `89126860329840530` is: canonical output of a double between 2^53
+    // and 1e21 reads back as such an integer, and must canonicalise to
+    // itself). Anything else would be silently changed, so is an error.
+    let exact = |wide: i128, x: f64| {
+        // `x as i128` is exact for every finite double below 2^127 in size, and
+        // an i64/u64 converts to at most 2^64, so this compares exactly.
+        if x as i128 == wide || format_f64(x).ok() == Some(wide.to_string()) {
+            Ok(x)
+        } else {
+            Err(CanonicalError::InexactInteger {
+                value: wide.to_string(),
+            })
+        }
+    };
+    if let Some(i) = n.as_i64() {
+        exact(i128::from(i), i as f64)
+    } else if let Some(u) = n.as_u64() {
+        exact(i128::from(u), u as f64)
+    } else {
+        match n.as_f64() {
+            Some(x) if x.is_finite() => Ok(x),
+            _ => Err(CanonicalError::NotFinite {
+                repr: n.to_string(),
+            }),
+        }
+    }
+}
+
+/// Appends the ECMAScript form of a finite double.
+fn push_f64(out: &mut String, x: f64) {
+    if x == 0.0 {
+        out.push('0'); // both +0 and -0
+        return;
+    }
+    if x < 0.0 {
+        out.push('-');
+    }
+    let (digits, exp10) = ecma_digits(x.abs());
+    let digits = digits.as_str();
+    // Lay the digits out by ECMA-262 Number::toString: value = 0.d1..dk × 10^n.
+    let k = digits.len() as i32;
+    let n = exp10 + 1;
+    if k <= n && n <= 21 {
+        out.push_str(digits);
+        out.extend(std::iter::repeat_n('0', (n - k) as usize));
+    } else if 0 < n && n <= 21 {
+        let (int_part, frac_part) = digits.split_at(n as usize);
+        out.push_str(int_part);
+        out.push('.');
+        out.push_str(frac_part);
+    } else if -6 < n && n <= 0 {
+        out.push_str("0.");
+        out.extend(std::iter::repeat_n('0', (-n) as usize));
+        out.push_str(digits);
+    } else {
+        let (first, rest) = digits.split_at(1);
+        out.push_str(first);
+        if !rest.is_empty() {
+            out.push('.');
+            out.push_str(rest);
+        }
+        let sign = if n < 1 { '-' } else { '+' };
+        let _ = write!(out, "e{sign}{}", (n - 1).unsigned_abs());
+    }
+}
+
+/// The shortest round-trip decimal digits of a finite positive double as
+/// ECMAScript chooses them, without trailing zeros, and the exponent of the
+/// first digit (value ≈ d1.d2..dk × 10^exp).
+///
+/// Rust's `{:e}` gives the shortest digits closest to the value, as
+/// ECMAScript does, but when the value lies exactly halfway between two such
+/// digit strings (RFC 8785 Appendix B: 0x43143ff3c1cb0959 is exactly
+/// 1424953923781206.25) ECMAScript takes the even one and Rust may not.
+fn ecma_digits(ax: f64) -> (String, i32) {
+    let (digits, exp) = split_sci(&format!("{ax:e}"));
+    let k = digits.len();
+    // A tie needs the exact value to be `p5` with p of k digits. Probe with
+    // k + 2 correctly rounded digits first, then confirm with all the digits
+    // (a double has at most 767 significant decimal digits).
+    let (probe, probe_exp) = split_sci(&format!("{ax:.prec$e}", prec = k + 1));
+    let lower = match probe.strip_suffix('5') {
+        Some(p) if probe_exp == exp && p.len() == k => p.to_string(),
+        _ => return (digits, exp),
+    };
+    let (exact, exact_exp) = split_sci(&format!("{ax:.800e}"));
+    if exact_exp != exp
+        || exact.len() != k + 1
+        || !exact.starts_with(&lower)
+        || !exact.ends_with('5')
+    {
+        return (digits, exp);
+    }
+    let (even, even_exp) = if lower.ends_with(['0', '2', '4', '6', '8']) {
+        (lower, exp)
+    } else {
+        increment(&lower, exp)
+    };
+    let (even, even_exp) = trim_zeros(even, even_exp);
+    if even == digits && even_exp == exp {
+        return (digits, exp);
+    }
+    // Use the even neighbour only if it reads back as the same double.
+    let shift = even_exp - (even.len() as i32 - 1);
+    match format!("{even}e{shift}").parse::<f64>() {
+        Ok(back) if back == ax => (even, even_exp),
+        _ => (digits, exp),
+    }
+}
+
+/// Splits Rust's `{:e}` output `d.ddde-x` into its digits (trailing zeros
+/// removed, at least one digit) and its exponent; never fails.
+fn split_sci(sci: &str) -> (String, i32) {
+    let (mantissa, exponent) = sci.split_once('e').unwrap_or((sci, "0"));
+    let digits: String = mantissa.chars().filter(char::is_ascii_digit).collect();
+    trim_zeros(digits, exponent.parse().unwrap_or(0))
+}
+
+fn trim_zeros(mut digits: String, exp: i32) -> (String, i32) {
+    while digits.len() > 1 && digits.ends_with('0') {
+        digits.pop();
+    }
+    (digits, exp)
+}
+
+/// The digit string one unit in its last place larger (`199` → `200`,
+/// `99` → `100` with the exponent raised by one).
+fn increment(digits: &str, exp: i32) -> (String, i32) {
+    let nines = digits.len() - digits.trim_end_matches('9').len();
+    let head = &digits[..digits.len() - nines];
+    match head.chars().last().and_then(|d| d.to_digit(10)) {
+        Some(d) => {
+            let bumped = format!("{}{}", &head[..head.len() - 1], d + 1);
+            (bumped + &"0".repeat(nines), exp)
+        }
+        None => ("1".to_string() + &"0".repeat(nines - 1), exp + 1),
+    }
+}
+
+/// Appends a JSON string literal escaped per RFC 8785 §3.2.2.2.
+fn push_string(out: &mut String, s: &str) {
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\u{8}' => out.push_str("\\b"),
+            '\t' => out.push_str("\\t"),
+            '\n' => out.push_str("\\n"),
+            '\u{c}' => out.push_str("\\f"),
+            '\r' => out.push_str("\\r"),
+            c if c < '\u{20}' => {
+                let _ = write!(out, "\\u{:04x}", u32::from(c));
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use serde_json::json;
+
+    fn canon(text: &str) -> String {
+        let value: Value = serde_json::from_str(text).expect("test JSON parses");
+        to_canonical_string(&value).expect("canonical form exists")
+    }
+
+    /// Checks a table of whitespace-separated `input expected` pairs.
+    fn check_table(table: &str, read: impl Fn(&str) -> f64) {
+        let tokens: Vec<&str> = table.split_whitespace().collect();
+        assert!(tokens.len().is_multiple_of(2) && !tokens.is_empty());
+        for pair in tokens.chunks(2) {
+            let x = read(pair[0]);
+            assert_eq!(format_f64(x).as_deref(), Ok(pair[1]), "{}", pair[0]);
+            assert_eq!(to_canonical_string(&Value::from(x)).as_deref(), Ok(pair[1]));
+        }
+    }
+
+    fn from_hex(hex: &str) -> f64 {
+        f64::from_bits(u64::from_str_radix(hex, 16).expect("hex in table"))
+    }
+
+    #[test]
+    fn appendix_b_numbers() {
+        // RFC 8785 Appendix B (NaN and Infinity rows cannot be JSON values).
+        check_table(
+            "0000000000000000 0                        8000000000000000 0
+             0000000000000001 5e-324                   8000000000000001 -5e-324
+             7fefffffffffffff 1.7976931348623157e+308  ffefffffffffffff -1.7976931348623157e+308
+             4340000000000000 9007199254740992         c340000000000000 -9007199254740992
+             4430000000000000 295147905179352830000    44b52d02c7e14af5 9.999999999999997e+22
+             44b52d02c7e14af6 1e+23                    44b52d02c7e14af7 1.0000000000000001e+23
+             444b1ae4d6e2ef4e 999999999999999700000    444b1ae4d6e2ef4f 999999999999999900000
+             444b1ae4d6e2ef50 1e+21                    3eb0c6f7a0b5ed8c 9.999999999999997e-7
+             3eb0c6f7a0b5ed8d 0.000001                 41b3de4355555553 333333333.3333332
+             41b3de4355555554 333333333.33333325       41b3de4355555555 333333333.3333333
+             41b3de4355555556 333333333.3333334        41b3de4355555557 333333333.33333343
+             becbf647612f3696 -0.0000033333333333333333
+             43143ff3c1cb0959 1424953923781206.2",
+            from_hex,
+        );
+    }
+
+    #[test]
+    fn exact_ties_take_the_even_digit() {
+        // Values exactly halfway between two shortest digit strings, where
+        // Rust's `{:e}` rounds up; expected strings from Node.js `String(x)`.
+        check_table(
+            "42aeb698a4ec2e20 16884796913175.062   c2aeb698a4ec2e20 -16884796913175.062
+             43015d3529895a02 610944689449792.2    41df1eef02ad4000 2088483850.7070312
+             4304c949c4f19b52 731352276022122.2",
+            from_hex,
+        );
+        assert_eq!(increment("199", 0), ("200".to_string(), 0));
+        assert_eq!(increment("123", 0), ("124".to_string(), 0));
+        assert_eq!(increment("99", 4), ("10".to_string(), 5));
+    }
+
+    #[test]
+    fn number_layout_boundaries() {
+        check_table(
+            "1e20 100000000000000000000  1e21 1e+21  1e-7 1e-7  0.000001 0.000001
+             123e-20 1.23e-18  1.5 1.5  -2.0 -2  100 100  0.1 0.1  -0.0 0  1e300 1e+300
+             1.25e-300 1.25e-300  123456789 123456789  2.2250738585072014e-308 2.2250738585072014e-308
+             4.5 4.5  0.002 0.002  1e-27 1e-27  1E30 1e+30  999999999999999999999 1e+21",
+            |text| text.parse().expect("number in table"),
+        );
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert!(matches!(
+                format_f64(x),
+                Err(CanonicalError::NotFinite { .. })
+            ));
+        }
+    }
+
+    #[test]
+    fn integers_exact_or_rejected() {
+        // Exact, or already the canonical text of their double: accepted.
+        for (text, expected) in [
+            ("0", "0"),
+            ("-17", "-17"),
+            ("9007199254740992", "9007199254740992"),
+            ("1152921504606846976", "1152921504606847000"), // 2^60: shortest digits
+            ("1152921504606847000", "1152921504606847000"),
+            ("89126860329840530", "89126860329840530"),
+            ("-89126860329840530", "-89126860329840530"),
+            ("-9223372036854775808", "-9223372036854776000"),
+            ("9223372036854775808", "9223372036854776000"),
+        ] {
+            let value: Value = serde_json::from_str(text).expect("integer");
+            assert!(value.is_i64() || value.is_u64(), "{text}");
+            assert_eq!(to_canonical_string(&value).as_deref(), Ok(expected));
+        }
+        // Would silently change: rejected.
+        for text in "9007199254740993 -9007199254740993 89126860329840531 1152921504606846977
+            18446744073709551615 9223372036854775807 -9223372036854775807"
+            .split_whitespace()
+        {
+            let value: Value = serde_json::from_str(text).expect("integer");
+            let value_text = text.to_string();
+            let err = Err(CanonicalError::InexactInteger { value: value_text });
+            assert_eq!(to_canonical_string(&value), err);
+        }
+        // Nested too: the error is not lost inside a container.
+        assert!(to_canonical_bytes(&json!({"a": [1, {"b": u64::MAX}]})).is_err());
+    }
+
+    #[test]
+    fn rfc_key_sorting_example() {
+        // RFC 8785 §3.2.3.
+        let input = r#"{
+            "\u20ac": "Euro Sign",
+            "\r": "Carriage Return",
+            "\ufb33": "Hebrew Letter Dalet With Dagesh",
+            "1": "One",
+            "\ud83d\ude00": "Emoji: Grinning Face",
+            "\u0080": "Control",
+            "\u00f6": "Latin Small Letter O With Diaeresis"
+        }"#;
+        let expected = "{\"\\r\":\"Carriage Return\",\"1\":\"One\",\"\u{80}\":\"Control\",\
+            \"\u{f6}\":\"Latin Small Letter O With Diaeresis\",\"\u{20ac}\":\"Euro Sign\",\
+            \"\u{1f600}\":\"Emoji: Grinning Face\",\"\u{fb33}\":\"Hebrew Letter Dalet With Dagesh\"}";
+        assert_eq!(canon(input), expected);
+        // UTF-16 order differs from UTF-8 byte order here.
+        assert!("\u{1f600}".as_bytes() > "\u{fb33}".as_bytes());
+    }
+
+    #[test]
+    fn rfc_string_and_literal_example() {
+        // RFC 8785 §3.2.2.
+        let input = r#"{
+            "numbers": [333333333.33333329, 1E30, 4.50, 2e-3, 0.000000000000000000000000001],
+            "string": "\u20ac$\u000F\u000aA'\u0042\u0022\u005c\\\"\/",
+            "literals": [null, true, false]
+        }"#;
+        let expected = r#"{"literals":[null,true,false],"numbers":[333333333.3333333,1e+30,4.5,0.002,1e-27],"string":"€$\u000f\nA'B\"\\\\\"/"}"#;
+        assert_eq!(canon(input), expected);
+    }
+
+    #[test]
+    fn string_escapes() {
+        let s: String =
+            (0u32..0x20).filter_map(char::from_u32).collect::<String>() + "\u{7f}\"\\/é😀";
+        let expected =
+            "\"\\u0000\\u0001\\u0002\\u0003\\u0004\\u0005\\u0006\\u0007\\b\\t\\n\\u000b\\f\\r\
+            \\u000e\\u000f\\u0010\\u0011\\u0012\\u0013\\u0014\\u0015\\u0016\\u0017\\u0018\\u0019\
+            \\u001a\\u001b\\u001c\\u001d\\u001e\\u001f\u{7f}\\\"\\\\/é😀\"";
+        let got = to_canonical_string(&Value::String(s));
+        assert_eq!(got.as_deref(), Ok(expected));
+    }
+
+    #[test]
+    fn nested_objects_and_arrays() {
+        let input = r#" { "z": [ 3, { "b": 1.0, "a": [ ] } , "x" ], "a": { "y": { }, "x": null },
+                         "m": [ [ [ -0.0 ] ] ] } "#;
+        assert_eq!(
+            canon(input),
+            r#"{"a":{"x":null,"y":{}},"m":[[[0]]],"z":[3,{"a":[],"b":1},"x"]}"#
+        );
+        for (value, text) in [(json!([]), "[]"), (json!({}), "{}"), (json!(""), "\"\"")] {
+            assert_eq!(to_canonical_bytes(&value), Ok(text.as_bytes().to_vec()));
+        }
+    }
+
+    fn any_finite_f64() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            any::<u64>().prop_map(f64::from_bits),
+            prop::num::f64::ANY,
+            (0u64..1u64 << 52).prop_map(f64::from_bits), // subnormals and +0
+            (0u64..1u64 << 52).prop_map(|b| -f64::from_bits(b)),
+            (-1e6f64..1e6).prop_map(f64::trunc),
+            (1u64 << 53..u64::MAX).prop_map(|u| u as f64), // integers read back as u64
+            (0i64..1 << 53).prop_map(|i| i as f64 / 4.0 + 1e15), // exact-tie region
+            Just(-0.0),
+            Just(f64::MAX),
+            Just(f64::MIN),
+        ]
+        .prop_filter("finite", |x| x.is_finite())
+    }
+
+    fn any_json() -> impl Strategy<Value = Value> {
+        let leaf = prop_oneof![
+            Just(Value::Null),
+            any::<bool>().prop_map(Value::Bool),
+            any_finite_f64().prop_map(Value::from),
+            (-(1i64 << 53)..=(1i64 << 53)).prop_map(Value::from),
+            any::<String>().prop_map(Value::String),
+        ];
+        leaf.prop_recursive(4, 48, 6, |inner| {
+            prop_oneof![
+                prop::collection::vec(inner.clone(), 0..6).prop_map(Value::Array),
+                prop::collection::vec((any::<String>(), inner), 0..6)
+                    .prop_map(|m| Value::Object(m.into_iter().collect())),
+            ]
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        #[test]
+        fn number_round_trips(x in any_finite_f64()) {
+            let text = format_f64(x).expect("finite");
+            let back: f64 = text.parse().expect("canonical number parses");
+            let want = if x == 0.0 { 0.0f64 } else { x };
+            prop_assert_eq!(back.to_bits(), want.to_bits(), "{} -> {}", x, text);
+            // Canonicalising the reparsed number is idempotent.
+            let value: Value = serde_json::from_str(&text).expect("valid JSON number");
+            prop_assert_eq!(to_canonical_string(&value).expect("canonical"), text);
+        }
+
+        #[test]
+        fn canonicalisation_is_idempotent(value in any_json()) {
+            let once = to_canonical_bytes(&value).expect("canonical");
+            let reparsed: Value = serde_json::from_slice(&once).expect("canonical output is JSON");
+            let twice = to_canonical_bytes(&reparsed).expect("canonical");
+            prop_assert_eq!(once, twice);
+        }
+    }
 }
