@@ -33,6 +33,7 @@ pub mod cli;
 pub mod geometry;
 pub mod interval;
 pub mod json;
+pub mod negotiate;
 pub mod plan;
 pub mod poly;
 pub mod scenario;

@@ -1,0 +1,455 @@
+//! UNTRUSTED. Negotiation: the paper's Algorithm 1 (token passing, freeze and
+//! redefine) with the two fixes of DESIGN §5.
+//!
+//! The hub agent `i` (the token holder, in sequential order or by priority)
+//! asks the certifier's pairwise query which time windows of its tube are not
+//! certified disjoint from each other tube — continuous time, never sampling.
+//! If there are any, their hull is the collision interval `[t_lo, t_hi]`; the
+//! hub freezes at `t_f = t_lo − δ` (the smallest `δ` of a geometric sequence for
+//! which the frozen box `B = R_i(t_f)` is certified disjoint from every other
+//! tube over `[t_f, t_hi]`) and is redefined from `B` to its target over
+//! `[t_hi, t_p]` by the synthesizer.
+//!
+//! - **Fix 1** (continuity): the paper keeps `R_i` up to `t_lo` and then jumps
+//!   back to `R_i(t_lo − δ)`. We switch at `t_f` itself; over `[t_f, t_hi]` the
+//!   tube moves linearly from `B` to the redefined tube's start `R'_i(t_hi) ⊆ B`,
+//!   a box that never leaves `B`. Every join is exact (C⁰).
+//! - **Fix 2** (checked, not assumed): the frozen box is checked with the
+//!   certifier's query before it is used, every pair is re-checked every
+//!   iteration, rounds are bounded and repeated states are detected, so a
+//!   stalemate ends with a report instead of a hang.
+//!
+//! Nothing here is a proof: a resolved negotiation only *proposes* a plan; the
+//! plan is certified (or not) by `check` like any other (`proofs/negotiation.md`).
+//!
+//! The two services negotiation needs are parameters ([`Services`]), so the
+//! algorithm is written once and tested with the real certifier query and
+//! synthesizer.
+
+use std::collections::HashSet;
+
+use crate::plan::{Collision, Failure, Negotiation, NegotiationStatus, Round, TubeVersion};
+use crate::scenario::{Aabb, Scenario};
+use crate::tube::{Segment, Tube};
+
+/// Token order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Order {
+    /// Scenario order (the paper's).
+    #[default]
+    Sequential,
+    /// Higher `priority` first; ties in scenario order.
+    Priority,
+}
+
+impl Order {
+    /// The name written in the log.
+    pub fn name(self) -> &'static str {
+        match self {
+            Order::Sequential => "sequential",
+            Order::Priority => "priority",
+        }
+    }
+}
+
+/// Settings of a negotiation.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// Token order.
+    pub order: Order,
+    /// Most passes of the token around all agents.
+    pub max_iterations: u32,
+    /// First freeze offset `δ_0` as a fraction of the horizon.
+    pub delta0_fraction: f64,
+    /// Growth factor of the geometric sequence of `δ`.
+    pub delta_growth: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Settings {
+        Settings {
+            order: Order::Sequential,
+            max_iterations: 20,
+            delta0_fraction: 1.0 / 2000.0,
+            delta_growth: 2.0,
+        }
+    }
+}
+
+/// The certifier's pairwise query: windows over which two tubes (with their
+/// body radii) are not certified disjoint.
+pub type ConflictQuery<'a> = &'a (dyn Fn(&Tube, f64, &Tube, f64) -> Vec<(f64, f64)> + Sync);
+
+/// The synthesizer's redefinition: agent index, start box, start time.
+pub type Replanner<'a> = &'a (dyn Fn(usize, &Aabb, f64) -> Result<Vec<Segment>, String> + Sync);
+
+/// What negotiation asks of the rest of tubecert.
+pub struct Services<'a> {
+    /// Time windows over which two tubes (with body radii and the scenario
+    /// clearance) are NOT certified disjoint; empty = certified disjoint over
+    /// the whole horizon. (The certifier's pairwise query.)
+    pub conflicts: ConflictQuery<'a>,
+    /// A tube for `agent` from the start set `from` at time `t_start` to its
+    /// target by its deadline, covering `[t_start, H]` (segment times
+    /// absolute). (The synthesizer.)
+    pub replan: Replanner<'a>,
+}
+
+/// The outcome: the final tubes and the log (the plan's `negotiation`).
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// One tube per agent, scenario order.
+    pub tubes: Vec<Tube>,
+    /// The log, with status and failure report.
+    pub log: Negotiation,
+}
+
+impl Outcome {
+    /// Negotiation resolved every conflict.
+    pub fn resolved(&self) -> bool {
+        self.log.status == NegotiationStatus::Resolved
+    }
+}
+
+/// Runs Algorithm 1 on the initial tubes (scenario order).
+pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, settings: &Settings) -> Outcome {
+    let n = initial.len();
+    let mut tubes = initial;
+    let mut versions = vec![0u32; n];
+    let mut rounds = Vec::new();
+    let mut seen: HashSet<Vec<u64>> = HashSet::new();
+    seen.insert(fingerprint(&tubes));
+    let order = token_order(scenario, settings.order);
+    let radius = |i: usize| scenario.agents[i].radius;
+    let name = |i: usize| scenario.agents[i].name.clone();
+
+    let fail = |rounds: Vec<Round>, tubes: Vec<Tube>, agents: Vec<String>, window: [f64; 2], cause: String| Outcome {
+        tubes,
+        log: Negotiation {
+            status: NegotiationStatus::Failed,
+            order: settings.order.name().to_string(),
+            rounds,
+            failure: Some(Failure { agents, window, cause }),
+        },
+    };
+
+    for iteration in 1..=settings.max_iterations {
+        let mut updated = false;
+        for &i in &order {
+            let uploaded: Vec<TubeVersion> = (0..n)
+                .filter(|&j| j != i)
+                .map(|j| TubeVersion {
+                    agent: name(j),
+                    version: versions[j],
+                })
+                .collect();
+            // Collision interval: hull of every window not certified disjoint.
+            let mut with = Vec::new();
+            let mut window: Option<(f64, f64)> = None;
+            for j in (0..n).filter(|&j| j != i) {
+                let w = (services.conflicts)(&tubes[i], radius(i), &tubes[j], radius(j));
+                if let Some((lo, hi)) = hull(&w) {
+                    with.push(name(j));
+                    window = Some(match window {
+                        None => (lo, hi),
+                        Some((a, b)) => (a.min(lo), b.max(hi)),
+                    });
+                }
+            }
+            let Some((t_lo, t_hi)) = window else {
+                rounds.push(Round {
+                    iteration,
+                    hub: name(i),
+                    uploaded,
+                    collision: None,
+                    updated: TubeVersion {
+                        agent: name(i),
+                        version: versions[i],
+                    },
+                    t_freeze: None,
+                });
+                continue;
+            };
+            let collision = Collision {
+                with: with.clone(),
+                t_lo,
+                t_hi,
+            };
+            let mut involved = vec![name(i)];
+            involved.extend(with.iter().cloned());
+            let agent = &scenario.agents[i];
+            let push_round = |rounds: &mut Vec<Round>, t_freeze: Option<f64>, version: u32| {
+                rounds.push(Round {
+                    iteration,
+                    hub: name(i),
+                    uploaded: uploaded.clone(),
+                    collision: Some(collision.clone()),
+                    updated: TubeVersion {
+                        agent: name(i),
+                        version,
+                    },
+                    t_freeze,
+                })
+            };
+            if t_hi >= agent.deadline {
+                push_round(&mut rounds, None, versions[i]);
+                return fail(
+                    rounds,
+                    tubes,
+                    involved,
+                    [t_lo, t_hi],
+                    format!(
+                        "stalemate: {} would have to wait until t = {t_hi} s, past its deadline {} s (a tube it meets stays in its way)",
+                        name(i),
+                        agent.deadline
+                    ),
+                );
+            }
+            let Some((t_f, frozen)) = choose_freeze(scenario, &tubes, i, t_lo, t_hi, services, settings) else {
+                push_round(&mut rounds, None, versions[i]);
+                return fail(
+                    rounds,
+                    tubes,
+                    involved,
+                    [t_lo, t_hi],
+                    format!(
+                        "no safe freeze: no box of {}'s tube before t = {t_lo} s stays clear of the others until t = {t_hi} s",
+                        name(i)
+                    ),
+                );
+            };
+            let redefined = match (services.replan)(i, &frozen, t_hi) {
+                Ok(s) => s,
+                Err(cause) => {
+                    push_round(&mut rounds, Some(t_f), versions[i]);
+                    return fail(
+                        rounds,
+                        tubes,
+                        involved,
+                        [t_lo, t_hi],
+                        format!("cannot redefine {} from the frozen box at t = {t_hi} s: {cause}", name(i)),
+                    );
+                }
+            };
+            match splice(&tubes[i], t_f, &frozen, t_hi, redefined) {
+                Ok(t) => tubes[i] = t,
+                Err(cause) => {
+                    push_round(&mut rounds, Some(t_f), versions[i]);
+                    return fail(rounds, tubes, involved, [t_lo, t_hi], cause);
+                }
+            }
+            versions[i] += 1;
+            updated = true;
+            push_round(&mut rounds, Some(t_f), versions[i]);
+        }
+        if !updated {
+            return Outcome {
+                tubes,
+                log: Negotiation {
+                    status: NegotiationStatus::Resolved,
+                    order: settings.order.name().to_string(),
+                    rounds,
+                    failure: None,
+                },
+            };
+        }
+        if !seen.insert(fingerprint(&tubes)) {
+            let last = rounds.last().and_then(|r| r.collision.clone());
+            let (agents, window) = match last {
+                Some(c) => (c.with, [c.t_lo, c.t_hi]),
+                None => (Vec::new(), [0.0, scenario.horizon]),
+            };
+            return fail(
+                rounds,
+                tubes,
+                agents,
+                window,
+                "stalemate: the tubes returned to an earlier state (negotiation would cycle)".into(),
+            );
+        }
+    }
+    let window = rounds
+        .iter()
+        .rev()
+        .find_map(|r| r.collision.as_ref().map(|c| [c.t_lo, c.t_hi]))
+        .unwrap_or([0.0, scenario.horizon]);
+    let agents = rounds
+        .iter()
+        .rev()
+        .find(|r| r.collision.is_some())
+        .map(|r| {
+            let mut a = vec![r.hub.clone()];
+            a.extend(r.collision.iter().flat_map(|c| c.with.iter().cloned()));
+            a
+        })
+        .unwrap_or_default();
+    fail(
+        rounds,
+        tubes,
+        agents,
+        window,
+        format!("round limit: conflicts remain after {} iterations", settings.max_iterations),
+    )
+}
+
+/// The agents in token order.
+fn token_order(scenario: &Scenario, order: Order) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..scenario.agents.len()).collect();
+    if order == Order::Priority {
+        // Stable sort: ties keep scenario order.
+        idx.sort_by_key(|&i| std::cmp::Reverse(scenario.agents[i].priority));
+    }
+    idx
+}
+
+fn hull(windows: &[(f64, f64)]) -> Option<(f64, f64)> {
+    windows.iter().fold(None, |acc, &(lo, hi)| match acc {
+        None => Some((lo, hi)),
+        Some((a, b)) => Some((a.min(lo), b.max(hi))),
+    })
+}
+
+/// The smallest `δ` of the geometric sequence whose frozen box `R_i(t_lo − δ)`
+/// is certified disjoint from every other tube over `[t_f, t_hi]`.
+fn choose_freeze(
+    scenario: &Scenario,
+    tubes: &[Tube],
+    i: usize,
+    t_lo: f64,
+    t_hi: f64,
+    services: &Services,
+    settings: &Settings,
+) -> Option<(f64, Aabb)> {
+    let mut delta = settings.delta0_fraction * scenario.horizon;
+    let mut candidates = Vec::new();
+    while t_lo - delta > 0.0 {
+        candidates.push(t_lo - delta);
+        delta *= settings.delta_growth;
+    }
+    candidates.push(0.0);
+    for t_f in candidates {
+        let (lo, hi) = tubes[i].eval(t_f);
+        let frozen = Aabb { lo, hi };
+        if frozen.lo.iter().zip(&frozen.hi).any(|(a, b)| a >= b) {
+            continue;
+        }
+        // A probe tube that holds the frozen box over the whole horizon; only
+        // the windows that meet [t_f, t_hi] matter.
+        let Ok(probe) = Tube::new(
+            tubes[i].agent(),
+            vec![constant_segment(0.0, scenario.horizon, &frozen)],
+        ) else {
+            continue;
+        };
+        let clear = (0..tubes.len()).filter(|&j| j != i).all(|j| {
+            (services.conflicts)(&probe, scenario.agents[i].radius, &tubes[j], scenario.agents[j].radius)
+                .iter()
+                .all(|&(a, b)| b < t_f || a > t_hi)
+        });
+        if clear {
+            return Some((t_f, frozen));
+        }
+    }
+    None
+}
+
+/// A degree-0 segment holding `b` over `[t0, t1]`.
+fn constant_segment(t0: f64, t1: f64, b: &Aabb) -> Segment {
+    Segment::new(
+        t0,
+        t1,
+        b.lo.iter().map(|&x| vec![x]).collect(),
+        b.hi.iter().map(|&x| vec![x]).collect(),
+    )
+    .expect("a finite box over t0 < t1 is a valid segment")
+}
+
+/// Left part `[0, τ]` of Bernstein coefficients (de Casteljau, plain `f64`):
+/// its last coefficient is the value at `τ`.
+fn split_left(c: &[f64], tau: f64) -> Vec<f64> {
+    let mut w = c.to_vec();
+    let n = w.len();
+    let mut left = Vec::with_capacity(n);
+    left.push(w[0]);
+    for r in 1..n {
+        for j in 0..n - r {
+            w[j] = (1.0 - tau) * w[j] + tau * w[j + 1];
+        }
+        left.push(w[0]);
+    }
+    left
+}
+
+/// `R_i` on `[0, t_f]`, then a linear move from the frozen box `B = R_i(t_f)`
+/// to the redefined tube's first box over `[t_f, t_hi]`, then the redefined
+/// tube. Joins are made exact by copying the shared values.
+fn splice(old: &Tube, t_f: f64, frozen: &Aabb, t_hi: f64, redefined: Vec<Segment>) -> Result<Tube, String> {
+    let dim = old.dim();
+    let mut segs = Vec::new();
+    if t_f > 0.0 {
+        for s in old.segments() {
+            if s.t1() <= t_f {
+                segs.push(s.clone());
+                continue;
+            }
+            if s.t0() < t_f {
+                let tau = (t_f - s.t0()) / (s.t1() - s.t0());
+                let mut lower: Vec<Vec<f64>> = (0..dim).map(|k| split_left(s.lower_coeffs(k), tau)).collect();
+                let mut upper: Vec<Vec<f64>> = (0..dim).map(|k| split_left(s.upper_coeffs(k), tau)).collect();
+                // The split's end values become exactly the frozen box.
+                for k in 0..dim {
+                    *lower[k].last_mut().expect("non-empty") = frozen.lo[k];
+                    *upper[k].last_mut().expect("non-empty") = frozen.hi[k];
+                }
+                segs.push(Segment::new(s.t0(), t_f, lower, upper).map_err(|e| e.to_string())?);
+            }
+            break;
+        }
+    }
+    let first = redefined.first().ok_or("the synthesizer returned no segment")?;
+    if first.t0() != t_hi {
+        return Err(format!("the redefined tube starts at {} instead of {t_hi}", first.t0()));
+    }
+    // Bridge from B to the redefined tube's first box (which lies inside B).
+    let lower: Vec<Vec<f64>> = (0..dim).map(|k| vec![frozen.lo[k], first.lower_coeffs(k)[0]]).collect();
+    let upper: Vec<Vec<f64>> = (0..dim).map(|k| vec![frozen.hi[k], first.upper_coeffs(k)[0]]).collect();
+    segs.push(Segment::new(t_f, t_hi, lower, upper).map_err(|e| e.to_string())?);
+    segs.extend(redefined);
+    Tube::new(old.agent(), segs).map_err(|e| format!("spliced tube is malformed: {e}"))
+}
+
+/// Bit pattern of every coefficient and breakpoint: equal fingerprints mean
+/// equal tubes (used to detect cycles).
+fn fingerprint(tubes: &[Tube]) -> Vec<u64> {
+    let mut h = Vec::new();
+    for t in tubes {
+        h.push(t.segments().len() as u64);
+        for s in t.segments() {
+            h.push(s.t0().to_bits());
+            for k in 0..s.dim() {
+                h.extend(s.lower_coeffs(k).iter().map(|x| x.to_bits()));
+                h.extend(s.upper_coeffs(k).iter().map(|x| x.to_bits()));
+            }
+        }
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn split_left_ends_at_the_value() {
+        let c = [0.0, 1.0, 3.0, 2.0];
+        let l = split_left(&c, 0.4);
+        assert_eq!(l[0], 0.0);
+        assert!((l[3] - crate::poly::eval_f64(&c, 0.4)).abs() < 1e-12);
+        // The left part, evaluated at s, is the original at 0.4 s.
+        for s in [0.25, 0.5, 0.75] {
+            let a = crate::poly::eval_f64(&l, s);
+            let b = crate::poly::eval_f64(&c, 0.4 * s);
+            assert!((a - b).abs() < 1e-12);
+        }
+    }
+}
