@@ -112,7 +112,12 @@ impl Outcome {
 }
 
 /// Runs Algorithm 1 on the initial tubes (scenario order).
-pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, settings: &Settings) -> Outcome {
+pub fn negotiate(
+    scenario: &Scenario,
+    initial: Vec<Tube>,
+    services: &Services,
+    settings: &Settings,
+) -> Outcome {
     let n = initial.len();
     let mut tubes = initial;
     let mut versions = vec![0u32; n];
@@ -123,13 +128,21 @@ pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, s
     let radius = |i: usize| scenario.agents[i].radius;
     let name = |i: usize| scenario.agents[i].name.clone();
 
-    let fail = |rounds: Vec<Round>, tubes: Vec<Tube>, agents: Vec<String>, window: [f64; 2], cause: String| Outcome {
+    let fail = |rounds: Vec<Round>,
+                tubes: Vec<Tube>,
+                agents: Vec<String>,
+                window: [f64; 2],
+                cause: String| Outcome {
         tubes,
         log: Negotiation {
             status: NegotiationStatus::Failed,
             order: settings.order.name().to_string(),
             rounds,
-            failure: Some(Failure { agents, window, cause }),
+            failure: Some(Failure {
+                agents,
+                window,
+                cause,
+            }),
         },
     };
 
@@ -205,7 +218,9 @@ pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, s
                     ),
                 );
             }
-            let Some((t_f, frozen)) = choose_freeze(scenario, &tubes, i, t_lo, t_hi, services, settings) else {
+            let Some((t_f, frozen)) =
+                choose_freeze(scenario, &tubes, i, t_lo, t_hi, services, settings)
+            else {
                 push_round(&mut rounds, None, versions[i]);
                 return fail(
                     rounds,
@@ -227,7 +242,10 @@ pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, s
                         tubes,
                         involved,
                         [t_lo, t_hi],
-                        format!("cannot redefine {} from the frozen box at t = {t_hi} s: {cause}", name(i)),
+                        format!(
+                            "cannot redefine {} from the frozen box at t = {t_hi} s: {cause}",
+                            name(i)
+                        ),
                     );
                 }
             };
@@ -264,7 +282,8 @@ pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, s
                 tubes,
                 agents,
                 window,
-                "stalemate: the tubes returned to an earlier state (negotiation would cycle)".into(),
+                "stalemate: the tubes returned to an earlier state (negotiation would cycle)"
+                    .into(),
             );
         }
     }
@@ -288,7 +307,10 @@ pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, s
         tubes,
         agents,
         window,
-        format!("round limit: conflicts remain after {} iterations", settings.max_iterations),
+        format!(
+            "round limit: conflicts remain after {} iterations",
+            settings.max_iterations
+        ),
     )
 }
 
@@ -342,9 +364,14 @@ fn choose_freeze(
             continue;
         };
         let clear = (0..tubes.len()).filter(|&j| j != i).all(|j| {
-            (services.conflicts)(&probe, scenario.agents[i].radius, &tubes[j], scenario.agents[j].radius)
-                .iter()
-                .all(|&(a, b)| b < t_f || a > t_hi)
+            (services.conflicts)(
+                &probe,
+                scenario.agents[i].radius,
+                &tubes[j],
+                scenario.agents[j].radius,
+            )
+            .iter()
+            .all(|&(a, b)| b < t_f || a > t_hi)
         });
         if clear {
             return Some((t_f, frozen));
@@ -383,7 +410,13 @@ fn split_left(c: &[f64], tau: f64) -> Vec<f64> {
 /// `R_i` on `[0, t_f]`, then a linear move from the frozen box `B = R_i(t_f)`
 /// to the redefined tube's first box over `[t_f, t_hi]`, then the redefined
 /// tube. Joins are made exact by copying the shared values.
-fn splice(old: &Tube, t_f: f64, frozen: &Aabb, t_hi: f64, redefined: Vec<Segment>) -> Result<Tube, String> {
+fn splice(
+    old: &Tube,
+    t_f: f64,
+    frozen: &Aabb,
+    t_hi: f64,
+    redefined: Vec<Segment>,
+) -> Result<Tube, String> {
     let dim = old.dim();
     let mut segs = Vec::new();
     if t_f > 0.0 {
@@ -394,8 +427,12 @@ fn splice(old: &Tube, t_f: f64, frozen: &Aabb, t_hi: f64, redefined: Vec<Segment
             }
             if s.t0() < t_f {
                 let tau = (t_f - s.t0()) / (s.t1() - s.t0());
-                let mut lower: Vec<Vec<f64>> = (0..dim).map(|k| split_left(s.lower_coeffs(k), tau)).collect();
-                let mut upper: Vec<Vec<f64>> = (0..dim).map(|k| split_left(s.upper_coeffs(k), tau)).collect();
+                let mut lower: Vec<Vec<f64>> = (0..dim)
+                    .map(|k| split_left(s.lower_coeffs(k), tau))
+                    .collect();
+                let mut upper: Vec<Vec<f64>> = (0..dim)
+                    .map(|k| split_left(s.upper_coeffs(k), tau))
+                    .collect();
                 // The split's end values become exactly the frozen box.
                 for k in 0..dim {
                     *lower[k].last_mut().expect("non-empty") = frozen.lo[k];
@@ -406,13 +443,22 @@ fn splice(old: &Tube, t_f: f64, frozen: &Aabb, t_hi: f64, redefined: Vec<Segment
             break;
         }
     }
-    let first = redefined.first().ok_or("the synthesizer returned no segment")?;
+    let first = redefined
+        .first()
+        .ok_or("the synthesizer returned no segment")?;
     if first.t0() != t_hi {
-        return Err(format!("the redefined tube starts at {} instead of {t_hi}", first.t0()));
+        return Err(format!(
+            "the redefined tube starts at {} instead of {t_hi}",
+            first.t0()
+        ));
     }
     // Bridge from B to the redefined tube's first box (which lies inside B).
-    let lower: Vec<Vec<f64>> = (0..dim).map(|k| vec![frozen.lo[k], first.lower_coeffs(k)[0]]).collect();
-    let upper: Vec<Vec<f64>> = (0..dim).map(|k| vec![frozen.hi[k], first.upper_coeffs(k)[0]]).collect();
+    let lower: Vec<Vec<f64>> = (0..dim)
+        .map(|k| vec![frozen.lo[k], first.lower_coeffs(k)[0]])
+        .collect();
+    let upper: Vec<Vec<f64>> = (0..dim)
+        .map(|k| vec![frozen.hi[k], first.upper_coeffs(k)[0]])
+        .collect();
     segs.push(Segment::new(t_f, t_hi, lower, upper).map_err(|e| e.to_string())?);
     segs.extend(redefined);
     Tube::new(old.agent(), segs).map_err(|e| format!("spliced tube is malformed: {e}"))
@@ -438,6 +484,177 @@ fn fingerprint(tubes: &[Tube]) -> Vec<u64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::{self, Syntax};
+
+    /// Two agents on crossing straight lines through (5, 5) at t = 50 s.
+    fn crossing() -> Scenario {
+        let text = r#"
+format = "tubecert-scenario/v1"
+name = "cross"
+dimension = 2
+arena = { lo = [0.0, 0.0], hi = [10.0, 10.0] }
+[defaults]
+deadline = 100.0
+min_width = 0.1
+max_width = 0.5
+dynamics = { model = "single_integrator" }
+[[agents]]
+name = "a"
+start = { lo = [0.75, 4.75], hi = [1.25, 5.25] }
+target = { lo = [8.75, 4.75], hi = [9.25, 5.25] }
+[[agents]]
+name = "b"
+start = { lo = [4.75, 0.75], hi = [5.25, 1.25] }
+target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
+"#;
+        scenario::from_str(text, Syntax::Toml).unwrap()
+    }
+
+    /// A straight tube from box `from` at `t0` to the centre of `to` by `t1`,
+    /// then constant until `h` (test replanner).
+    fn line(from: &Aabb, to: &Aabb, t0: f64, t1: f64, h: f64) -> Vec<Segment> {
+        let half: Vec<f64> = from.size().iter().map(|s| 0.4 * s).collect();
+        let end_c = to.center();
+        let lo_end: Vec<f64> = end_c
+            .iter()
+            .zip(&half)
+            .map(|(c, w)| c - w.min(0.2))
+            .collect();
+        let hi_end: Vec<f64> = end_c
+            .iter()
+            .zip(&half)
+            .map(|(c, w)| c + w.min(0.2))
+            .collect();
+        let start = from.clone();
+        let mut v = vec![Segment::new(
+            t0,
+            t1,
+            (0..2).map(|k| vec![start.lo[k], lo_end[k]]).collect(),
+            (0..2).map(|k| vec![start.hi[k], hi_end[k]]).collect(),
+        )
+        .unwrap()];
+        if t1 < h {
+            v.push(
+                Segment::new(
+                    t1,
+                    h,
+                    lo_end.iter().map(|&x| vec![x]).collect(),
+                    hi_end.iter().map(|&x| vec![x]).collect(),
+                )
+                .unwrap(),
+            );
+        }
+        v
+    }
+
+    /// Test oracle: dense sampling (adequate for these slow, wide tubes; the
+    /// real service is the certifier's continuous-time query).
+    fn sampled_conflicts(a: &Tube, ra: f64, b: &Tube, rb: f64) -> Vec<(f64, f64)> {
+        let h = a.horizon();
+        let n = 20_000;
+        let mut out: Vec<(f64, f64)> = Vec::new();
+        for s in 0..=n {
+            let t = h * s as f64 / n as f64;
+            let (al, ah) = a.eval(t);
+            let (bl, bh) = b.eval(t);
+            let hit = (0..al.len()).all(|k| al[k] - ra <= bh[k] + rb && bl[k] - rb <= ah[k] + ra);
+            if hit {
+                let dt = h / n as f64;
+                match out.last_mut() {
+                    Some(w) if t - w.1 <= 1.5 * dt => w.1 = t + dt,
+                    _ => out.push(((t - dt).max(0.0), t + dt)),
+                }
+            }
+        }
+        out
+    }
+
+    fn initial(s: &Scenario) -> Vec<Tube> {
+        s.agents
+            .iter()
+            .map(|a| {
+                Tube::new(
+                    &a.name,
+                    line(&a.start, &a.target, 0.0, a.deadline, s.horizon),
+                )
+                .unwrap()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn crossing_pair_is_resolved_by_a_continuous_freeze() {
+        let s = crossing();
+        let replan = |i: usize, from: &Aabb, t: f64| -> Result<Vec<Segment>, String> {
+            let a = &s.agents[i];
+            if t >= a.deadline {
+                return Err("no time left".into());
+            }
+            Ok(line(from, &a.target, t, a.deadline, s.horizon))
+        };
+        let services = Services {
+            conflicts: &sampled_conflicts,
+            replan: &replan,
+        };
+        let out = negotiate(&s, initial(&s), &services, &Settings::default());
+        assert!(out.resolved(), "{:?}", out.log.failure);
+        // The first hub met the other around t = 50 s and froze before it.
+        let r = &out.log.rounds[0];
+        let c = r.collision.as_ref().expect("a collision in round 1");
+        assert!(
+            c.t_lo > 30.0 && c.t_lo < 50.0 && c.t_hi > 50.0 && c.t_hi < 70.0,
+            "{c:?}"
+        );
+        let t_f = r.t_freeze.expect("froze");
+        assert!(t_f < c.t_lo);
+        assert_eq!(r.updated.version, 1);
+        // No conflicts remain, and the spliced tube has exact joins.
+        assert!(sampled_conflicts(&out.tubes[0], 0.0, &out.tubes[1], 0.0).is_empty());
+        for t in &out.tubes {
+            for w in t.segments().windows(2) {
+                for k in 0..2 {
+                    assert_eq!(w[0].lower_coeffs(k).last(), w[1].lower_coeffs(k).first());
+                    assert_eq!(w[0].upper_coeffs(k).last(), w[1].upper_coeffs(k).first());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn collision_lasting_past_the_deadline_is_a_stalemate() {
+        // b's target lies on a's straight route: once b has arrived it stays
+        // there, so a would have to wait past its deadline.
+        let mut s = crossing();
+        s.agents[1].target = Aabb {
+            lo: vec![4.75, 4.75],
+            hi: vec![5.25, 5.25],
+        };
+        s.agents[1].deadline = 20.0;
+        let tubes = initial(&s);
+        let replan = |i: usize, from: &Aabb, t: f64| -> Result<Vec<Segment>, String> {
+            Ok(line(
+                from,
+                &s.agents[i].target,
+                t,
+                s.agents[i].deadline,
+                s.horizon,
+            ))
+        };
+        let services = Services {
+            conflicts: &sampled_conflicts,
+            replan: &replan,
+        };
+        let out = negotiate(&s, tubes, &services, &Settings::default());
+        assert!(!out.resolved());
+        let f = out.log.failure.expect("a failure report");
+        assert!(f.cause.contains("stalemate"), "{}", f.cause);
+        assert!(f.agents.contains(&"a".to_string()) && f.agents.contains(&"b".to_string()));
+        // The window is where the arrived agent b is met after its deadline.
+        assert!(
+            f.window[0] < f.window[1] && f.window[1] > s.agents[1].deadline,
+            "{f:?}"
+        );
+    }
 
     #[test]
     fn split_left_ends_at_the_value() {
