@@ -113,7 +113,10 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
     let text = std::str::from_utf8(&bytes).map_err(|e| {
         ScenarioError::Parse(Issue {
             path: String::new(),
-            rule: format!("not UTF-8 text (invalid byte at offset {})", e.valid_up_to()),
+            rule: format!(
+                "not UTF-8 text (invalid byte at offset {})",
+                e.valid_up_to()
+            ),
         })
     })?;
     from_str(text, Syntax::guess(path, text))
@@ -132,7 +135,9 @@ fn read_limited(path: &Path) -> Result<Vec<u8>, ScenarioError> {
         .read_to_end(&mut bytes)
         .map_err(io)?;
     if bytes.len() > MAX_SCENARIO_BYTES {
-        let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(bytes.len() as u64);
+        let size = std::fs::metadata(path)
+            .map(|m| m.len())
+            .unwrap_or(bytes.len() as u64);
         return Err(ScenarioError::TooLarge { size });
     }
     Ok(bytes)
@@ -156,24 +161,70 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
         });
     }
     if text.trim().is_empty() {
-        return Err(parse_issue(String::new(), "empty file: expected a scenario".into()));
+        return Err(parse_issue(
+            String::new(),
+            "empty file: expected a scenario".into(),
+        ));
     }
     match syntax {
         Syntax::Toml => {
-            let de = toml::Deserializer::parse(text)
-                .map_err(|e| parse_issue(String::new(), format!("TOML syntax error: {}", one_line(&e.to_string()))))?;
-            serde_path_to_error::deserialize(de).map_err(|e| {
-                let msg = e.inner().message().to_string();
-                parse_issue(e.path().to_string(), one_line(&msg))
-            })
+            let de = toml::Deserializer::parse(text).map_err(|e| {
+                // The crate's Display quotes the offending source line, which a
+                // hostile file can make megabytes long: report the position and
+                // the message only.
+                let at = e
+                    .span()
+                    .map(|s| line_column(text, s.start))
+                    .map_or_else(String::new, |(line, column)| {
+                        format!(" at line {line}, column {column}")
+                    });
+                parse_issue(
+                    String::new(),
+                    format!("TOML syntax error{at}: {}", one_line(e.message())),
+                )
+            })?;
+            serde_path_to_error::deserialize(de)
+                .map_err(|e| parse_issue(field_path(e.path()), friendly(e.inner().message())))
         }
         Syntax::Json => {
             let value = crate::json::parse_strict(text)
                 .map_err(|e| parse_issue(String::new(), format!("JSON error: {e}")))?;
             serde_path_to_error::deserialize(value)
-                .map_err(|e| parse_issue(e.path().to_string(), one_line(&e.inner().to_string())))
+                .map_err(|e| parse_issue(field_path(e.path()), friendly(&e.inner().to_string())))
         }
     }
+}
+
+/// The path serde reports, with its `.` for the top level made empty.
+pub(crate) fn field_path(path: &serde_path_to_error::Path) -> String {
+    let p = path.to_string();
+    if p == "." {
+        String::new()
+    } else {
+        p
+    }
+}
+
+/// A serde message on one line, with Rust type names replaced by the words of
+/// the file formats (`expected f64` → `expected a number`).
+pub(crate) fn friendly(message: &str) -> String {
+    one_line(message)
+        .replace("expected f64", "expected a number")
+        .replace("expected a string", "expected a string (in quotes)")
+        .replace("expected a sequence", "expected an array")
+        .replace("expected u32", "expected a non-negative integer")
+}
+
+/// 1-based line and column (in characters) of the byte offset `at` of `text`.
+fn line_column(text: &str, at: usize) -> (usize, usize) {
+    let mut at = at.min(text.len());
+    while !text.is_char_boundary(at) {
+        at -= 1;
+    }
+    let before = &text[..at];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, before[line_start..].chars().count() + 1)
 }
 
 /// Collapses a multi-line parser message (TOML errors quote the source) into one line.

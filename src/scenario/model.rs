@@ -29,7 +29,11 @@ impl Aabb {
 
     /// Centre (plain `f64`; for producers).
     pub fn center(&self) -> Vec<f64> {
-        self.lo.iter().zip(&self.hi).map(|(a, b)| 0.5 * (a + b)).collect()
+        self.lo
+            .iter()
+            .zip(&self.hi)
+            .map(|(a, b)| 0.5 * (a + b))
+            .collect()
     }
 
     /// Extent per dimension (plain `f64`; for producers).
@@ -155,11 +159,23 @@ impl Dynamics {
                 let mut sym = vec![vec![0.0; n]; n];
                 for i in 0..n {
                     for j in 0..n {
-                        sym[i][j] = 0.5 * (b[i][j] + b[j][i]);
+                        // Halves first: `b[i][j] + b[j][i]` may overflow.
+                        sym[i][j] = 0.5 * b[i][j] + 0.5 * b[j][i];
                     }
                 }
                 let lmin = super::validate::min_eigenvalue_sym(&sym);
-                let norm: f64 = b.iter().flatten().map(|x| x * x).sum::<f64>().sqrt();
+                // Frobenius norm, scaled so that squaring cannot overflow.
+                let scale = b.iter().flatten().fold(0.0_f64, |m, x| m.max(x.abs()));
+                let norm = if scale > 0.0 {
+                    scale
+                        * b.iter()
+                            .flatten()
+                            .map(|x| (x / scale) * (x / scale))
+                            .sum::<f64>()
+                            .sqrt()
+                } else {
+                    0.0
+                };
                 (lmin, norm)
             }
         }

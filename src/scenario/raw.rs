@@ -6,6 +6,9 @@
 //! and in the JSON Schema; the raw mirror is not documented twice.
 #![allow(missing_docs)]
 
+use std::fmt;
+
+use serde::de::{self, Deserializer, Unexpected, Visitor};
 use serde::Deserialize;
 
 /// Top level of a `tubecert-scenario/v1` file.
@@ -16,7 +19,8 @@ pub struct RawScenario {
     pub name: String,
     #[serde(default)]
     pub description: Option<String>,
-    pub dimension: u32,
+    #[serde(deserialize_with = "dimension")]
+    pub dimension: i64,
     #[serde(default)]
     pub horizon: Option<f64>,
     #[serde(default)]
@@ -112,7 +116,7 @@ pub struct RawAgentFields {
     pub sample_period: Option<f64>,
     #[serde(default)]
     pub input_bound: Option<f64>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "optional_integer")]
     pub priority: Option<i64>,
 }
 
@@ -143,7 +147,7 @@ pub struct RawAgent {
     pub sample_period: Option<f64>,
     #[serde(default)]
     pub input_bound: Option<f64>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "optional_integer")]
     pub priority: Option<i64>,
 }
 
@@ -162,5 +166,69 @@ impl RawAgent {
             input_bound: self.input_bound.or(d.input_bound),
             priority: self.priority.or(d.priority),
         }
+    }
+}
+
+/// Reads an integer field. A number with a decimal point (`2.0`) is rejected
+/// rather than truncated, the same way in TOML and JSON, and the message says
+/// an integer was expected (not serde's `u32`/`i64`).
+fn dimension<'de, D: Deserializer<'de>>(d: D) -> Result<i64, D::Error> {
+    d.deserialize_any(IntegerVisitor("the integer 2 or 3"))
+}
+
+fn optional_integer<'de, D: Deserializer<'de>>(d: D) -> Result<Option<i64>, D::Error> {
+    d.deserialize_option(OptionalInteger)
+}
+
+const INTEGER: &str = "an integer (without a decimal point)";
+
+/// Expects an integer; the text says which.
+struct IntegerVisitor(&'static str);
+
+impl Visitor<'_> for IntegerVisitor {
+    type Value = i64;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(self.0)
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<i64, E> {
+        Ok(v)
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<i64, E> {
+        i64::try_from(v).map_err(|_| E::invalid_value(Unexpected::Unsigned(v), &self))
+    }
+
+    fn visit_i128<E: de::Error>(self, v: i128) -> Result<i64, E> {
+        i64::try_from(v)
+            .map_err(|_| E::invalid_value(Unexpected::Other("an integer beyond 64 bits"), &self))
+    }
+
+    fn visit_u128<E: de::Error>(self, v: u128) -> Result<i64, E> {
+        i64::try_from(v)
+            .map_err(|_| E::invalid_value(Unexpected::Other("an integer beyond 64 bits"), &self))
+    }
+}
+
+struct OptionalInteger;
+
+impl<'de> Visitor<'de> for OptionalInteger {
+    type Value = Option<i64>;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(INTEGER)
+    }
+
+    fn visit_none<E: de::Error>(self) -> Result<Option<i64>, E> {
+        Ok(None)
+    }
+
+    fn visit_unit<E: de::Error>(self) -> Result<Option<i64>, E> {
+        Ok(None)
+    }
+
+    fn visit_some<D: Deserializer<'de>>(self, d: D) -> Result<Option<i64>, D::Error> {
+        d.deserialize_any(IntegerVisitor(INTEGER)).map(Some)
     }
 }

@@ -23,9 +23,16 @@ pub const MAX_TEXT_LEN: usize = 4096;
 /// Largest magnitude of an integer priority (exact in an `f64`).
 pub const MAX_PRIORITY: i64 = 1 << 53;
 
+/// Most issues listed for one file; the rest are counted in a final issue (a
+/// hostile file with 10,000 identical start sets has 50 million overlapping
+/// pairs, which must not become 50 million messages).
+pub const MAX_ISSUES: usize = 100;
+
 struct Ctx {
     issues: Vec<Issue>,
     seen: HashSet<(String, String)>,
+    /// Issues not listed because [`MAX_ISSUES`] were listed already.
+    suppressed: usize,
 }
 
 impl Ctx {
@@ -35,9 +42,32 @@ impl Ctx {
             rule: rule.into(),
         };
         // One bad value in [defaults] is reported once, not once per agent.
-        if self.seen.insert((issue.path.clone(), issue.rule.clone())) {
-            self.issues.push(issue);
+        if self
+            .seen
+            .contains(&(issue.path.clone(), issue.rule.clone()))
+        {
+            return;
         }
+        if self.issues.len() >= MAX_ISSUES {
+            self.suppressed += 1;
+            return;
+        }
+        self.seen.insert((issue.path.clone(), issue.rule.clone()));
+        self.issues.push(issue);
+    }
+
+    /// The issues, with a last one counting those not listed.
+    fn finish(mut self) -> Vec<Issue> {
+        if self.suppressed > 0 {
+            self.issues.push(Issue {
+                path: String::new(),
+                rule: format!(
+                    "... and {} more issues (only the first {MAX_ISSUES} are listed)",
+                    self.suppressed
+                ),
+            });
+        }
+        self.issues
     }
 
     fn finite(&mut self, path: &str, x: f64) -> bool {
@@ -77,7 +107,10 @@ impl Ctx {
         if v.len() != dim {
             self.fail(
                 path,
-                format!("wrong dimension: has {} entries, the scenario has dimension {dim}", v.len()),
+                format!(
+                    "wrong dimension: has {} entries, the scenario has dimension {dim}",
+                    v.len()
+                ),
             );
             return false;
         }
@@ -99,7 +132,10 @@ impl Ctx {
             if b.lo[k] > b.hi[k] {
                 self.fail(
                     format!("{path}.hi[{k}]"),
-                    format!("lo > hi: lo[{k}] = {} is greater than hi[{k}] = {}", b.lo[k], b.hi[k]),
+                    format!(
+                        "lo > hi: lo[{k}] = {} is greater than hi[{k}] = {}",
+                        b.lo[k], b.hi[k]
+                    ),
                 );
                 ok = false;
             }
@@ -113,7 +149,10 @@ impl Ctx {
     fn name(&mut self, path: &str, name: &str) {
         let valid = !name.is_empty()
             && name.len() <= MAX_NAME_LEN
-            && name.chars().next().is_some_and(|c| c.is_ascii_alphanumeric())
+            && name
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphanumeric())
             && name
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
@@ -142,48 +181,70 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
     let mut cx = Ctx {
         issues: Vec::new(),
         seen: HashSet::new(),
+        suppressed: 0,
     };
     if raw.format != SCENARIO_FORMAT {
         cx.fail(
             "format",
-            format!("unsupported format {:?}: expected {SCENARIO_FORMAT:?}", raw.format),
+            format!(
+                "unsupported format {:?}: expected {SCENARIO_FORMAT:?}",
+                raw.format
+            ),
         );
     }
-    if raw.name.is_empty() || raw.name.len() > MAX_TEXT_LEN || raw.name.chars().any(char::is_control) {
-        cx.fail("name", format!("must be 1 to {MAX_TEXT_LEN} characters without control characters"));
+    if raw.name.is_empty()
+        || raw.name.len() > MAX_TEXT_LEN
+        || raw.name.chars().any(char::is_control)
+    {
+        cx.fail(
+            "name",
+            format!("must be 1 to {MAX_TEXT_LEN} characters without control characters"),
+        );
     }
     let description = raw.description.clone().unwrap_or_default();
     if description.len() > MAX_TEXT_LEN {
         cx.fail("description", format!("longer than {MAX_TEXT_LEN} bytes"));
     }
-    let dim = raw.dimension as usize;
-    if !(dim == 2 || dim == 3) {
-        cx.fail("dimension", format!("must be 2 or 3, found {}", raw.dimension));
-        return Err(cx.issues);
-    }
+    let dim = match raw.dimension {
+        2 => 2,
+        3 => 3,
+        other => {
+            cx.fail("dimension", format!("must be 2 or 3, found {other}"));
+            return Err(cx.finish());
+        }
+    };
 
     // Size limits first: a hostile file stops here before any quadratic work.
     if raw.agents.is_empty() {
         cx.fail("agents", "a scenario needs at least one agent");
     }
     if raw.agents.len() > MAX_AGENTS {
-        cx.fail("agents", format!("{} agents exceed the limit {MAX_AGENTS}", raw.agents.len()));
+        cx.fail(
+            "agents",
+            format!("{} agents exceed the limit {MAX_AGENTS}", raw.agents.len()),
+        );
     }
     if raw.obstacles.len() > MAX_OBSTACLES {
         cx.fail(
             "obstacles",
-            format!("{} obstacles exceed the limit {MAX_OBSTACLES}", raw.obstacles.len()),
+            format!(
+                "{} obstacles exceed the limit {MAX_OBSTACLES}",
+                raw.obstacles.len()
+            ),
         );
     }
     if !cx.issues.is_empty() {
-        return Err(cx.issues);
+        return Err(cx.finish());
     }
 
     let arena = cx.aabb("arena", &raw.arena, dim);
     if let Some(a) = &arena {
         for k in 0..dim {
             if a.lo[k] >= a.hi[k] {
-                cx.fail(format!("arena.hi[{k}]"), "the arena must have positive extent in every dimension");
+                cx.fail(
+                    format!("arena.hi[{k}]"),
+                    "the arena must have positive extent in every dimension",
+                );
             }
         }
     }
@@ -214,7 +275,10 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
         let p = format!("agents[{i}]");
         cx.name(&format!("{p}.name"), &ra.name);
         if !names.insert(ra.name.as_str()) {
-            cx.fail(format!("{p}.name"), format!("duplicate agent name {:?}", ra.name));
+            cx.fail(
+                format!("{p}.name"),
+                format!("duplicate agent name {:?}", ra.name),
+            );
         }
         if let Some(agent) = validate_agent(&mut cx, i, ra, m, dim, horizon) {
             agents.push((i, agent));
@@ -226,7 +290,10 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
         for (i, a) in &agents {
             for (set, b) in [("start", &a.start), ("target", &a.target)] {
                 if !arena.contains_box(b) {
-                    cx.fail(format!("agents[{i}].{set}"), format!("{set} set is not inside the arena"));
+                    cx.fail(
+                        format!("agents[{i}].{set}"),
+                        format!("{set} set is not inside the arena"),
+                    );
                 }
                 for o in &obstacles {
                     if geometry::box_meets_shape(b, 0.0, &o.shape) {
@@ -246,7 +313,9 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
             .iter()
             .map(|(_, a)| if set == "start" { &a.start } else { &a.target })
             .collect();
-        for (i, j) in overlapping_pairs(&boxes) {
+        let (pairs, total) = overlapping_pairs(&boxes, MAX_ISSUES);
+        cx.suppressed += total - pairs.len();
+        for (i, j) in pairs {
             let (ri, ai) = (&agents[i].0, &agents[i].1);
             let rj = agents[j].0;
             cx.fail(
@@ -263,7 +332,7 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
         if cx.issues.is_empty() {
             cx.fail("agents", "invalid agent");
         }
-        return Err(cx.issues);
+        return Err(cx.finish());
     }
     Ok(Scenario {
         format: SCENARIO_FORMAT.to_string(),
@@ -279,23 +348,28 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
 }
 
 /// Pairs `(i, j)`, `i < j`, of boxes that touch or overlap, by sweeping along
-/// dimension 0 (so a large team is not compared pair by pair).
-fn overlapping_pairs(boxes: &[&Aabb]) -> Vec<(usize, usize)> {
+/// dimension 0 (so a large team is not compared pair by pair): at most
+/// `limit` of them (those are reported), and the number of all such pairs.
+fn overlapping_pairs(boxes: &[&Aabb], limit: usize) -> (Vec<(usize, usize)>, usize) {
     let mut order: Vec<usize> = (0..boxes.len()).collect();
     order.sort_by(|&a, &b| boxes[a].lo[0].total_cmp(&boxes[b].lo[0]));
     let mut out = Vec::new();
+    let mut total = 0;
     for (n, &i) in order.iter().enumerate() {
         for &j in &order[n + 1..] {
             if boxes[j].lo[0] > boxes[i].hi[0] {
                 break;
             }
             if boxes[i].intersects(boxes[j]) {
-                out.push((i.min(j), i.max(j)));
+                total += 1;
+                if out.len() < limit {
+                    out.push((i.min(j), i.max(j)));
+                }
             }
         }
     }
     out.sort_unstable();
-    out
+    (out, total)
 }
 
 fn validate_obstacles(cx: &mut Ctx, raw: &[RawObstacle], dim: usize) -> Vec<Obstacle> {
@@ -305,7 +379,10 @@ fn validate_obstacles(cx: &mut Ctx, raw: &[RawObstacle], dim: usize) -> Vec<Obst
         let p = format!("obstacles[{i}]");
         cx.name(&format!("{p}.name"), &o.name);
         if !names.insert(o.name.as_str()) {
-            cx.fail(format!("{p}.name"), format!("duplicate obstacle name {:?}", o.name));
+            cx.fail(
+                format!("{p}.name"),
+                format!("duplicate obstacle name {:?}", o.name),
+            );
         }
         let given = [o.box_.is_some(), o.ball.is_some(), o.convex.is_some()]
             .iter()
@@ -332,7 +409,10 @@ fn validate_obstacles(cx: &mut Ctx, raw: &[RawObstacle], dim: usize) -> Vec<Obst
             if c.points.is_empty() || c.points.len() > MAX_HULL_POINTS {
                 cx.fail(
                     format!("{p}.convex.points"),
-                    format!("needs 1 to {MAX_HULL_POINTS} points, found {}", c.points.len()),
+                    format!(
+                        "needs 1 to {MAX_HULL_POINTS} points, found {}",
+                        c.points.len()
+                    ),
                 );
                 None
             } else {
@@ -391,7 +471,10 @@ fn validate_agent(
     if m.deadline.is_some() {
         let path = src(ra.deadline.is_some(), "deadline");
         if cx.positive(&path, deadline) && horizon.is_finite() && deadline > horizon {
-            cx.fail(path, format!("deadline {deadline} exceeds the horizon {horizon}"));
+            cx.fail(
+                path,
+                format!("deadline {deadline} exceeds the horizon {horizon}"),
+            );
             ok = false;
         }
     }
@@ -403,7 +486,10 @@ fn validate_agent(
     if m.max_width.is_some() && m.min_width.is_some() {
         let path = src(ra.max_width.is_some(), "max_width");
         if cx.positive(&path, max_width) && max_width < min_width {
-            cx.fail(path, format!("max_width {max_width} is smaller than min_width {min_width}"));
+            cx.fail(
+                path,
+                format!("max_width {max_width} is smaller than min_width {min_width}"),
+            );
             ok = false;
         }
     }
@@ -414,13 +500,21 @@ fn validate_agent(
         ok &= cx.positive(&src(ra.input_bound.is_some(), "input_bound"), u);
     }
     let priority = m.priority.unwrap_or(0);
-    if priority.abs() > MAX_PRIORITY {
-        cx.fail(src(ra.priority.is_some(), "priority"), format!("magnitude must be at most 2^53"));
+    // `unsigned_abs`: `i64::MIN.abs()` overflows (and wraps to a negative
+    // number in release builds, which would pass the test).
+    if priority.unsigned_abs() > MAX_PRIORITY.unsigned_abs() {
+        cx.fail(
+            src(ra.priority.is_some(), "priority"),
+            format!("magnitude must be at most 2^53 (exact as a JSON number), found {priority}"),
+        );
         ok = false;
     }
     let controller = match &m.controller {
         Some(c) => {
-            ok &= cx.positive(&format!("{}.gain", src(ra.controller.is_some(), "controller")), c.gain);
+            ok &= cx.positive(
+                &format!("{}.gain", src(ra.controller.is_some(), "controller")),
+                c.gain,
+            );
             Controller { gain: c.gain }
         }
         None => Controller { gain: 1.0 },
@@ -428,7 +522,10 @@ fn validate_agent(
     let dynamics = match &m.dynamics {
         Some(d) => validate_dynamics(cx, &src(ra.dynamics.is_some(), "dynamics"), d, dim),
         None => {
-            cx.fail(format!("{p}.dynamics"), "missing: set `dynamics` on the agent or in [defaults]");
+            cx.fail(
+                format!("{p}.dynamics"),
+                "missing: set `dynamics` on the agent or in [defaults]",
+            );
             None
         }
     };
@@ -475,7 +572,14 @@ fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Opti
     let mut ok = true;
     for (field, has) in present {
         if has && !allowed.contains(&field) {
-            cx.fail(format!("{p}.{field}"), format!("unknown field for model {:?}", d.model));
+            cx.fail(
+                format!("{p}.{field}"),
+                format!(
+                    "field not allowed for model {:?} (its fields: model, {})",
+                    d.model,
+                    allowed.join(", ")
+                ),
+            );
             ok = false;
         }
     }
@@ -485,7 +589,10 @@ fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Opti
             let gmax = d.gain_max.unwrap_or(gmin.max(1.0));
             ok &= cx.positive(&format!("{p}.gain_min"), gmin);
             if cx.positive(&format!("{p}.gain_max"), gmax) && gmax < gmin {
-                cx.fail(format!("{p}.gain_max"), format!("gain_max {gmax} is smaller than gain_min {gmin}"));
+                cx.fail(
+                    format!("{p}.gain_max"),
+                    format!("gain_max {gmax} is smaller than gain_min {gmin}"),
+                );
                 ok = false;
             }
             Dynamics::SingleIntegrator {
@@ -495,16 +602,23 @@ fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Opti
         }
         "omni" => {
             if dim != 2 {
-                cx.fail(format!("{p}.model"), format!("the omni robot is planar: needs dimension 2, found {dim}"));
+                cx.fail(
+                    format!("{p}.model"),
+                    format!("the omni robot is planar: needs dimension 2, found {dim}"),
+                );
                 ok = false;
             }
             let band = d.heading_band.clone().unwrap_or(vec![-0.5, 0.5]);
             let path = format!("{p}.heading_band");
             if band.len() != 2 {
-                cx.fail(&path, format!("needs two entries [lo, hi], found {}", band.len()));
+                cx.fail(
+                    &path,
+                    format!("needs two entries [lo, hi], found {}", band.len()),
+                );
                 return None;
             }
-            let fin = cx.finite(&format!("{path}[0]"), band[0]) & cx.finite(&format!("{path}[1]"), band[1]);
+            let fin = cx.finite(&format!("{path}[0]"), band[0])
+                & cx.finite(&format!("{path}[1]"), band[1]);
             if fin && !(-FRAC_PI_2 < band[0] && band[0] < band[1] && band[1] < FRAC_PI_2) {
                 cx.fail(&path, "must satisfy -pi/2 < lo < hi < pi/2 (keeps the rotation's symmetric part positive definite)");
                 ok = false;
@@ -522,7 +636,10 @@ fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Opti
                     return None;
                 };
                 if m.len() != dim {
-                    cx.fail(&path, format!("wrong dimension: needs {dim} rows, found {}", m.len()));
+                    cx.fail(
+                        &path,
+                        format!("wrong dimension: needs {dim} rows, found {}", m.len()),
+                    );
                     return None;
                 }
                 let mut good = true;
@@ -534,11 +651,17 @@ fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Opti
             let a = mat("a", &d.a);
             let b = mat("b", &d.b);
             let (a, b) = (a?, b?);
+            // Scaled by the largest entry so that B + Bᵀ cannot overflow
+            // (1e308 + 1e308 = inf would make the eigenvalues NaN); a NaN or
+            // an eigen-solver that does not converge counts as "not positive
+            // definite".
             let n = dim;
+            let scale = b.iter().flatten().fold(0.0_f64, |m, x| m.max(x.abs()));
             let sym: Vec<Vec<f64>> = (0..n)
-                .map(|i| (0..n).map(|j| b[i][j] + b[j][i]).collect())
+                .map(|i| (0..n).map(|j| b[i][j] / scale + b[j][i] / scale).collect())
                 .collect();
-            if min_eigenvalue_sym(&sym) <= 0.0 {
+            let positive_definite = scale > 0.0 && min_eigenvalue_sym(&sym) > 0.0;
+            if !positive_definite {
                 cx.fail(format!("{p}.b"), "B + Bᵀ must be positive definite (the controller needs a sign-definite input matrix)");
                 ok = false;
             }
@@ -548,10 +671,23 @@ fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Opti
     ok.then_some(dynamics)
 }
 
-/// Smallest eigenvalue of a small symmetric matrix (untrusted, `f64`).
+/// Smallest eigenvalue of a small symmetric matrix (untrusted, `f64`); NaN if
+/// an entry is not finite or the iteration does not converge.
 pub(crate) fn min_eigenvalue_sym(m: &[Vec<f64>]) -> f64 {
     let n = m.len();
+    if m.iter().flatten().any(|x| !x.is_finite()) {
+        return f64::NAN;
+    }
     let mat = nalgebra::DMatrix::from_fn(n, n, |i, j| m[i][j]);
-    let eig = nalgebra::SymmetricEigen::new(mat);
-    eig.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min)
+    match nalgebra::SymmetricEigen::try_new(mat, f64::EPSILON, 10_000) {
+        // `fold` with `f64::min` would skip a NaN eigenvalue.
+        Some(eig) => eig.eigenvalues.iter().copied().fold(f64::INFINITY, |m, x| {
+            if x.is_nan() || m.is_nan() {
+                f64::NAN
+            } else {
+                m.min(x)
+            }
+        }),
+        None => f64::NAN,
+    }
 }

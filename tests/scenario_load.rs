@@ -1,0 +1,931 @@
+//! The scenario loader and validator through the library API: one model and
+//! one canonical hash whichever syntax a file uses, `[defaults]` merging, all
+//! issues of a file collected, size limits, integer/float handling, and
+//! property tests that no input — arbitrary bytes, arbitrary JSON documents,
+//! random mutations of a valid scenario — makes the loaders panic.
+
+use proptest::prelude::*;
+use serde_json::{json, Value};
+use tubecert::scenario::validate::{
+    MAX_AGENTS, MAX_HULL_POINTS, MAX_ISSUES, MAX_NAME_LEN, MAX_OBSTACLES,
+};
+use tubecert::scenario::{
+    self, Controller, Dynamics, Issue, ScenarioError, Shape, Syntax, MAX_SCENARIO_BYTES,
+};
+use tubecert::{Plan, Scenario};
+
+/// Every feature of the format: all three obstacle shapes, all three models,
+/// optional settings, per-agent overrides.
+const KITCHEN_SINK: &str = r#"
+format = "tubecert-scenario/v1"
+name = "kitchen-sink"
+description = "every feature of the format"
+dimension = 2
+horizon = 80.0
+clearance = 0.05
+
+[arena]
+lo = [0.0, 0.0]
+hi = [20.0, 10.0]
+
+[[obstacles]]
+name = "box"
+box = { lo = [9.0, 4.0], hi = [11.0, 6.0] }
+
+[[obstacles]]
+name = "ball"
+ball = { center = [5.0, 8.0], radius = 1.0 }
+
+[[obstacles]]
+name = "hull"
+convex = { points = [[14.0, 1.0], [16.0, 1.0], [15.0, 3.0]] }
+
+[defaults]
+deadline = 60
+radius = 0.1
+disturbance = 0.02
+min_width = 0.1
+max_width = 0.5
+dynamics = { model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }
+controller = { gain = 2.0 }
+sample_period = 0.01
+
+[[agents]]
+name = "a"
+start = { lo = [1.0, 1.0], hi = [2.0, 2.0] }
+target = { lo = [18.0, 8.0], hi = [19.0, 9.0] }
+priority = 3
+
+[[agents]]
+name = "b"
+start = { lo = [18.0, 1.0], hi = [19.0, 2.0] }
+target = { lo = [1.0, 8.0], hi = [2.0, 9.0] }
+deadline = 80.0
+radius = 0.2
+dynamics = { model = "omni", heading_band = [-0.3, 0.4] }
+input_bound = 1.5
+
+[[agents]]
+name = "c.3_x-y"
+start = { lo = [1.0, 4.0], hi = [2.0, 5.0] }
+target = { lo = [18.0, 4.0], hi = [19.0, 5.0] }
+dynamics = { model = "linear", a = [[-0.1, 0.0], [0.0, -0.1]], b = [[1.0, 0.5], [-0.5, 1.0]] }
+controller = { gain = 0.5 }
+priority = -9007199254740992
+"#;
+
+fn toml_ok(text: &str) -> Scenario {
+    scenario::from_str(text, Syntax::Toml)
+        .unwrap_or_else(|e| panic!("valid TOML scenario rejected:\n{e}"))
+}
+
+fn json_ok(value: &Value) -> Scenario {
+    let text = serde_json::to_string_pretty(value).expect("serialisable");
+    scenario::from_str(&text, Syntax::Json)
+        .unwrap_or_else(|e| panic!("valid JSON scenario rejected:\n{e}\n{text}"))
+}
+
+/// The TOML text as a JSON document (same fields, same values).
+fn toml_to_json(text: &str) -> Value {
+    let value: toml::Value = toml::from_str(text).expect("TOML");
+    serde_json::to_value(value).expect("TOML values are JSON values")
+}
+
+fn issues(text: &str, syntax: Syntax) -> Vec<Issue> {
+    match scenario::from_str(text, syntax) {
+        Ok(_) => panic!("invalid scenario accepted:\n{text}"),
+        Err(e) => e.issues(),
+    }
+}
+
+fn shipped(name: &str) -> String {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name);
+    std::fs::read_to_string(path).expect("shipped scenario")
+}
+
+// --- one model, one hash ------------------------------------------------------
+
+#[test]
+fn toml_and_json_give_the_same_scenario_and_hash() {
+    for text in [
+        KITCHEN_SINK.to_string(),
+        shipped("paper-robots-2d.toml"),
+        shipped("paper-drones-3d.toml"),
+        shipped("example1-four-agents.toml"),
+        shipped("head-on-swap.toml"),
+    ] {
+        let from_toml = toml_ok(&text);
+        let from_json = json_ok(&toml_to_json(&text));
+        assert_eq!(from_toml, from_json);
+        assert_eq!(from_toml.canonical_sha256(), from_json.canonical_sha256());
+        assert_eq!(from_toml.canonical_sha256().len(), 64);
+    }
+}
+
+#[test]
+fn defaults_written_out_per_agent_hash_the_same() {
+    let with_defaults = toml_ok(KITCHEN_SINK);
+    let mut doc = toml_to_json(KITCHEN_SINK);
+    let defaults = doc.as_object_mut().unwrap().remove("defaults").unwrap();
+    for agent in doc["agents"].as_array_mut().unwrap() {
+        for (k, v) in defaults.as_object().unwrap() {
+            agent
+                .as_object_mut()
+                .unwrap()
+                .entry(k.clone())
+                .or_insert(v.clone());
+        }
+    }
+    let explicit = json_ok(&doc);
+    assert_eq!(explicit, with_defaults);
+    assert_eq!(
+        explicit.canonical_sha256(),
+        with_defaults.canonical_sha256()
+    );
+}
+
+#[test]
+fn normalised_form_is_a_valid_scenario_with_the_same_hash() {
+    let s = toml_ok(KITCHEN_SINK);
+    let again = json_ok(&s.to_json_value());
+    assert_eq!(again, s);
+    assert_eq!(again.canonical_sha256(), s.canonical_sha256());
+    assert_eq!(again.canonical_json(), s.canonical_json());
+}
+
+#[test]
+fn layout_key_order_and_integer_literals_do_not_change_the_hash() {
+    let base = toml_ok(KITCHEN_SINK);
+    // Integer literals where floats are expected read as the same f64.
+    let ints = KITCHEN_SINK
+        .replace("horizon = 80.0", "horizon = 80")
+        .replace("deadline = 80.0", "deadline = 8e1")
+        .replace("lo = [0.0, 0.0]", "lo = [0, -0.0]")
+        .replace("controller = { gain = 2.0 }", "controller = {gain=2}");
+    assert_eq!(toml_ok(&ints).canonical_sha256(), base.canonical_sha256());
+    // JSON with keys in reverse order and no whitespace.
+    fn reversed(v: &Value) -> Value {
+        match v {
+            Value::Object(m) => {
+                let mut out = serde_json::Map::new();
+                let mut keys: Vec<&String> = m.keys().collect();
+                keys.sort();
+                for k in keys.into_iter().rev() {
+                    out.insert(k.clone(), reversed(&m[k]));
+                }
+                Value::Object(out)
+            }
+            Value::Array(a) => Value::Array(a.iter().map(reversed).collect()),
+            other => other.clone(),
+        }
+    }
+    let text = serde_json::to_string(&reversed(&toml_to_json(KITCHEN_SINK))).unwrap();
+    let s = scenario::from_str(&text, Syntax::Json).expect("valid");
+    assert_eq!(s.canonical_sha256(), base.canonical_sha256());
+}
+
+#[test]
+fn any_change_of_content_changes_the_hash() {
+    let base = toml_ok(KITCHEN_SINK).canonical_sha256();
+    for (old, new) in [
+        ("deadline = 80.0", "deadline = 79.99999999999999"),
+        ("name = \"a\"", "name = \"A\""),
+        (
+            "description = \"every feature of the format\"",
+            "description = \"every feature of the format \"",
+        ),
+        ("priority = 3", "priority = 4"),
+        ("radius = 1.0", "radius = 1.0000000000000002"),
+        ("sample_period = 0.01", ""),
+        ("clearance = 0.05", "clearance = 0.0"),
+    ] {
+        assert_eq!(KITCHEN_SINK.matches(old).count(), 1, "{old}");
+        let changed = toml_ok(&KITCHEN_SINK.replacen(old, new, 1));
+        assert_ne!(changed.canonical_sha256(), base, "{old} -> {new}");
+    }
+    // The horizon defaults to the largest deadline: writing it out changes nothing.
+    let implicit = toml_ok(&KITCHEN_SINK.replacen("horizon = 80.0\n", "", 1));
+    assert_eq!(implicit.horizon, 80.0);
+    assert_eq!(implicit.canonical_sha256(), base);
+}
+
+// --- defaults -------------------------------------------------------------------
+
+#[test]
+fn defaults_are_merged_and_agent_values_override() {
+    let s = toml_ok(KITCHEN_SINK);
+    assert_eq!(s.horizon, 80.0);
+    assert_eq!(s.clearance, 0.05);
+    let [a, b, c] = &s.agents[..] else {
+        panic!("three agents")
+    };
+
+    // a: everything from [defaults]; deadline written as the integer 60.
+    assert_eq!((a.deadline, a.radius, a.disturbance), (60.0, 0.1, 0.02));
+    assert_eq!((a.min_width, a.max_width), (0.1, 0.5));
+    assert_eq!(
+        a.dynamics,
+        Dynamics::SingleIntegrator {
+            gain_min: 0.8,
+            gain_max: 1.2
+        }
+    );
+    assert_eq!(a.controller, Controller { gain: 2.0 });
+    assert_eq!(
+        (a.sample_period, a.input_bound, a.priority),
+        (Some(0.01), None, 3)
+    );
+
+    // b: its own deadline, radius, input bound; its dynamics table replaces the
+    // default one whole (no gain_min/gain_max carried over).
+    assert_eq!((b.deadline, b.radius, b.disturbance), (80.0, 0.2, 0.02));
+    assert_eq!(
+        b.dynamics,
+        Dynamics::Omni {
+            heading_band: [-0.3, 0.4]
+        }
+    );
+    assert_eq!(
+        (b.sample_period, b.input_bound, b.priority),
+        (Some(0.01), Some(1.5), 0)
+    );
+
+    // c: linear dynamics and its own controller; priority -2^53 is allowed.
+    assert!(matches!(&c.dynamics, Dynamics::Linear { b, .. } if b[0] == [1.0, 0.5]));
+    assert_eq!(c.controller, Controller { gain: 0.5 });
+    assert_eq!(c.priority, -(1i64 << 53));
+
+    assert!(matches!(&s.obstacles[1].shape, Shape::Ball { radius, .. } if *radius == 1.0));
+    assert!(matches!(&s.obstacles[2].shape, Shape::Convex { points } if points.len() == 3));
+}
+
+#[test]
+fn settings_absent_everywhere_take_their_documented_defaults() {
+    let text = r#"
+format = "tubecert-scenario/v1"
+name = "bare"
+dimension = 3
+arena = { lo = [0, 0, 0], hi = [1, 1, 1] }
+[[agents]]
+name = "only"
+start = { lo = [0.1, 0.1, 0.1], hi = [0.2, 0.2, 0.2] }
+target = { lo = [0.8, 0.8, 0.8], hi = [0.9, 0.9, 0.9] }
+deadline = 5
+min_width = 0.01
+max_width = 0.05
+dynamics = { model = "single_integrator" }
+"#;
+    let s = toml_ok(text);
+    let a = &s.agents[0];
+    assert_eq!(s.horizon, 5.0);
+    assert_eq!(s.clearance, 0.0);
+    assert_eq!(s.description, "");
+    assert!(s.obstacles.is_empty());
+    assert_eq!((a.radius, a.disturbance, a.priority), (0.0, 0.0, 0));
+    assert_eq!((a.sample_period, a.input_bound), (None, None));
+    assert_eq!(a.controller, Controller { gain: 1.0 });
+    assert_eq!(
+        a.dynamics,
+        Dynamics::SingleIntegrator {
+            gain_min: 1.0,
+            gain_max: 1.0
+        }
+    );
+    // JSON `null` for an optional setting is the same as leaving it out.
+    let mut doc = toml_to_json(text);
+    doc["horizon"] = Value::Null;
+    doc["agents"][0]["priority"] = Value::Null;
+    assert_eq!(json_ok(&doc), s);
+}
+
+#[test]
+fn omni_heading_band_defaults_and_convex_near_miss_is_valid() {
+    // Agent a's start box [1, 2]² overlaps the triangle's bounding box
+    // [0.1, 1.8]² but lies beyond its hypotenuse x + y = 1.9: valid.
+    let text = KITCHEN_SINK
+        .replace(
+            "convex = { points = [[14.0, 1.0], [16.0, 1.0], [15.0, 3.0]] }",
+            "convex = { points = [[0.1, 0.1], [1.8, 0.1], [0.1, 1.8]] }",
+        )
+        .replace(", heading_band = [-0.3, 0.4]", "");
+    let s = toml_ok(&text);
+    assert_eq!(
+        s.agents[1].dynamics,
+        Dynamics::Omni {
+            heading_band: [-0.5, 0.5]
+        }
+    );
+    // [0.5, 1]² is inside the triangle without containing a vertex.
+    let inside = text.replace(
+        "start = { lo = [1.0, 1.0], hi = [2.0, 2.0] }",
+        "start = { lo = [0.5, 0.5], hi = [1.0, 1.0] }",
+    );
+    let found = issues(&inside, Syntax::Toml);
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert_eq!(found[0].path, "agents[0].start");
+    assert!(found[0].rule.contains("intersects obstacle \"hull\""));
+}
+
+// --- all issues collected -----------------------------------------------------------
+
+#[test]
+fn every_issue_of_a_file_is_reported() {
+    let text = KITCHEN_SINK
+        .replacen(
+            "target = { lo = [18.0, 8.0], hi = [19.0, 9.0] }",
+            "target = { lo = [18.0, 8.0], hi = [19.0, nan] }",
+            1,
+        )
+        .replacen("radius = 0.2", "radius = -0.2", 1)
+        .replacen("name = \"hull\"", "name = \"box\"", 1);
+    let found = issues(&text, Syntax::Toml);
+    let got: Vec<(&str, &str)> = found
+        .iter()
+        .map(|i| (i.path.as_str(), i.rule.as_str()))
+        .collect();
+    assert_eq!(got.len(), 3, "{got:#?}");
+    assert_eq!(got[0].0, "obstacles[2].name");
+    assert!(got[0].1.contains("duplicate obstacle name \"box\""));
+    assert_eq!(got[1].0, "agents[0].target.hi[1]");
+    assert!(got[1].1.contains("finite"));
+    assert_eq!(got[2].0, "agents[1].radius");
+    assert!(got[2].1.contains("must not be negative"));
+    // The error's Display lists them one per line.
+    let shown = scenario::from_str(&text, Syntax::Toml)
+        .unwrap_err()
+        .to_string();
+    assert_eq!(shown.lines().count(), 3, "{shown}");
+}
+
+#[test]
+fn a_bad_default_is_reported_once_not_per_agent() {
+    let found = issues(
+        &KITCHEN_SINK.replacen("disturbance = 0.02", "disturbance = -0.02", 1),
+        Syntax::Toml,
+    );
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert_eq!(found[0].path, "defaults.disturbance");
+}
+
+#[test]
+fn parse_errors_name_the_field() {
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "name = \"a\"",
+            "name = \"a\"\ncolour = \"red\"",
+            "agents[0].colour",
+        ),
+        (
+            "name = \"ball\"",
+            "name = \"ball\"\nheight = 1",
+            "obstacles[1].height",
+        ),
+        (
+            "sample_period = 0.01",
+            "sample_period = \"fast\"",
+            "defaults.sample_period",
+        ),
+        ("priority = 3", "priority = 3.0", "agents[0].priority"),
+        (
+            "gain_min = 0.8",
+            "gain_min = true",
+            "defaults.dynamics.gain_min",
+        ),
+        (
+            "lo = [1.0, 4.0]",
+            "lo = [1.0, \"4\"]",
+            "agents[2].start.lo[1]",
+        ),
+    ];
+    for &(old, new, path) in cases {
+        assert_eq!(KITCHEN_SINK.matches(old).count(), 1, "{old}");
+        let text = KITCHEN_SINK.replacen(old, new, 1);
+        for (syntax, text) in [
+            (Syntax::Toml, text.clone()),
+            (
+                Syntax::Json,
+                serde_json::to_string(&toml_to_json(&text)).unwrap(),
+            ),
+        ] {
+            let found = issues(&text, syntax);
+            assert_eq!(found.len(), 1, "{syntax:?} {new}: {found:?}");
+            assert_eq!(found[0].path, path, "{syntax:?} {new}: {found:?}");
+        }
+    }
+}
+
+#[test]
+fn integer_fields_reject_floats_in_both_syntaxes() {
+    for (old, new) in [
+        ("dimension = 2", "dimension = 2.0"),
+        ("priority = 3", "priority = 3.5"),
+    ] {
+        let text = KITCHEN_SINK.replacen(old, new, 1);
+        let t = issues(&text, Syntax::Toml);
+        let j = issues(
+            &serde_json::to_string(&toml_to_json(&text)).unwrap(),
+            Syntax::Json,
+        );
+        assert_eq!(t, j);
+        assert!(t[0].rule.contains("invalid type: floating point"), "{t:?}");
+        assert!(t[0].rule.contains("integer"), "{t:?}");
+    }
+    // 2^53 is the largest priority magnitude; beyond 64 bits is a type error.
+    let p = |v: &str| KITCHEN_SINK.replacen("priority = 3", &format!("priority = {v}"), 1);
+    assert_eq!(toml_ok(&p("9007199254740992")).agents[0].priority, 1 << 53);
+    for v in [
+        "9007199254740993",
+        "-9007199254740993",
+        "9223372036854775807",
+        "-9223372036854775808",
+    ] {
+        let found = issues(&p(v), Syntax::Toml);
+        assert_eq!(found[0].path, "agents[0].priority");
+        assert!(found[0].rule.contains("at most 2^53"), "{v}: {found:?}");
+    }
+    let json = serde_json::to_string(&toml_to_json(KITCHEN_SINK))
+        .unwrap()
+        .replace("\"priority\":3", "\"priority\":18446744073709551615");
+    let found = issues(&json, Syntax::Json);
+    assert_eq!(found[0].path, "agents[0].priority");
+    let huge = issues(&p("99999999999999999999"), Syntax::Toml);
+    assert_eq!(huge[0].path, "agents[0].priority", "{huge:?}");
+}
+
+// --- size limits ------------------------------------------------------------------
+
+/// A valid TOML scenario with `n` agents on a grid of disjoint boxes.
+fn many_agents(n: usize) -> String {
+    let side = (n as f64).sqrt().ceil() as usize;
+    let mut text = format!(
+        "format = \"tubecert-scenario/v1\"\nname = \"many\"\ndimension = 2\n\
+         arena = {{ lo = [0, 0], hi = [{0}, {0}] }}\n\
+         [defaults]\ndeadline = 10\nmin_width = 0.1\nmax_width = 0.2\n\
+         dynamics = {{ model = \"single_integrator\" }}\n",
+        4 * side
+    );
+    for i in 0..n {
+        let (x, y) = (4 * (i % side), 4 * (i / side));
+        text.push_str(&format!(
+            "[[agents]]\nname = \"a{i}\"\nstart = {{ lo = [{x}, {y}], hi = [{}, {}] }}\n\
+             target = {{ lo = [{}, {}], hi = [{}, {}] }}\n",
+            x + 1,
+            y + 1,
+            x + 2,
+            y + 2,
+            x + 3,
+            y + 3
+        ));
+    }
+    text
+}
+
+#[test]
+fn agent_limit() {
+    assert_eq!(toml_ok(&many_agents(MAX_AGENTS)).agents.len(), MAX_AGENTS);
+    let found = issues(&many_agents(MAX_AGENTS + 1), Syntax::Toml);
+    assert_eq!(found.len(), 1);
+    assert_eq!(found[0].path, "agents");
+    assert!(found[0].rule.contains(&format!(
+        "{} agents exceed the limit {MAX_AGENTS}",
+        MAX_AGENTS + 1
+    )));
+}
+
+#[test]
+fn obstacle_and_hull_point_limits() {
+    let obstacles: String = (0..=MAX_OBSTACLES)
+        .map(|i| {
+            format!(
+                "[[obstacles]]\nname = \"o{i}\"\nball = {{ center = [15, 15], radius = 0.1 }}\n"
+            )
+        })
+        .collect();
+    let found = issues(&(many_agents(2) + &obstacles), Syntax::Toml);
+    assert_eq!(found.len(), 1);
+    assert_eq!(found[0].path, "obstacles");
+    assert!(found[0].rule.contains("exceed the limit"));
+
+    let points = |n: usize| vec![[15.0, 15.0]; n];
+    let hull = |n: usize| {
+        format!(
+            "[[obstacles]]\nname = \"h\"\nconvex = {{ points = {} }}\n",
+            serde_json::to_string(&points(n)).unwrap()
+        )
+    };
+    toml_ok(&(many_agents(2) + &hull(MAX_HULL_POINTS)));
+    let found = issues(&(many_agents(2) + &hull(MAX_HULL_POINTS + 1)), Syntax::Toml);
+    assert_eq!(found[0].path, "obstacles[0].convex.points");
+}
+
+#[test]
+fn issue_list_is_capped_for_hostile_files() {
+    // 300 agents with the same start set: 44,850 overlapping pairs.
+    let text = many_agents(300).replace(
+        "start = { lo = [",
+        "start = { lo = [0, 0], hi = [1, 1] } # [",
+    );
+    let found = issues(&text, Syntax::Toml);
+    assert_eq!(found.len(), MAX_ISSUES + 1, "{:?}", &found[..3]);
+    assert!(found[..MAX_ISSUES]
+        .iter()
+        .all(|i| i.rule.contains("start sets must be disjoint")));
+    let last = &found[MAX_ISSUES];
+    assert!(last.rule.contains("more issues"), "{last:?}");
+}
+
+#[test]
+fn name_length_limit() {
+    let ok = "n".repeat(MAX_NAME_LEN);
+    toml_ok(&KITCHEN_SINK.replacen("name = \"a\"", &format!("name = \"{ok}\""), 1));
+    let long = "n".repeat(MAX_NAME_LEN + 1);
+    let found = issues(
+        &KITCHEN_SINK.replacen("name = \"a\"", &format!("name = \"{long}\""), 1),
+        Syntax::Toml,
+    );
+    assert_eq!(found[0].path, "agents[0].name");
+    for bad in ["", "é", "a b", "_a", ".a", "a/b", "a\u{0}"] {
+        let text = KITCHEN_SINK.replacen("name = \"a\"", &format!("name = {}", json!(bad)), 1);
+        let found = issues(&text, Syntax::Toml);
+        assert_eq!(found[0].path, "agents[0].name", "{bad:?}");
+        assert!(found[0].rule.contains("invalid name"), "{bad:?}");
+    }
+}
+
+#[test]
+fn byte_size_limit() {
+    // Exactly at the limit (a valid scenario padded with a comment) is read...
+    let base = KITCHEN_SINK.to_string() + "# ";
+    let pad = MAX_SCENARIO_BYTES - base.len() - 1;
+    let at_limit = base + &"x".repeat(pad) + "\n";
+    assert_eq!(at_limit.len(), MAX_SCENARIO_BYTES);
+    toml_ok(&at_limit);
+    // ...one byte more is refused before parsing, from text and from a file.
+    let over = at_limit + " ";
+    assert!(matches!(
+        scenario::from_str(&over, Syntax::Toml),
+        Err(ScenarioError::TooLarge { size }) if size == MAX_SCENARIO_BYTES as u64 + 1
+    ));
+    let path = std::env::temp_dir().join(format!("tubecert-too-large-{}.toml", std::process::id()));
+    std::fs::write(&path, &over).unwrap();
+    let result = scenario::load(&path);
+    std::fs::remove_file(&path).unwrap();
+    match result {
+        Err(e @ ScenarioError::TooLarge { .. }) => {
+            assert!(e.to_string().contains("larger than the limit"))
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn deep_nesting_is_an_error_not_a_stack_overflow() {
+    let n = 100_000;
+    for text in [
+        format!("format = {}", "[".repeat(n)),
+        format!("format = {}{}", "[".repeat(n), "]".repeat(n)),
+        format!("format = {}1{}", "{a=".repeat(n), "}".repeat(n)),
+        format!("[{}]", vec!["a"; n].join(".")),
+        format!("{} = 1", vec!["a"; n].join(".")),
+        format!("[[{}]]", vec!["a"; n].join(".")),
+    ] {
+        let e = scenario::from_str(&text, Syntax::Toml).unwrap_err();
+        let shown = e.to_string();
+        assert!(
+            shown.starts_with("TOML syntax error at line 1"),
+            "{}",
+            &shown[..shown.len().min(200)]
+        );
+        // The message does not quote the 100 KB line.
+        assert!(shown.len() < 300, "{} bytes", shown.len());
+    }
+    for text in [
+        "[".repeat(n),
+        "{\"a\":".repeat(n),
+        format!("{}{}", "[".repeat(n), "]".repeat(n)),
+    ] {
+        let e = scenario::from_str(&text, Syntax::Json).unwrap_err();
+        assert!(e.to_string().contains("nesting is deeper than"), "{e}");
+        assert!(Plan::from_json_str(&text).is_err());
+    }
+}
+
+#[test]
+fn duplicate_json_keys_are_rejected() {
+    let text = serde_json::to_string(&toml_to_json(KITCHEN_SINK)).unwrap();
+    let dup = text.replacen(
+        "\"clearance\":0.05",
+        "\"clearance\":0.05,\"clearance\":-1.0",
+        1,
+    );
+    assert_ne!(dup, text);
+    let found = issues(&dup, Syntax::Json);
+    assert_eq!(found.len(), 1);
+    assert!(
+        found[0].rule.contains("duplicate key \"clearance\""),
+        "{found:?}"
+    );
+}
+
+#[test]
+fn empty_and_non_utf8_input() {
+    for text in ["", "   \n\t", "\n"] {
+        for syntax in [Syntax::Toml, Syntax::Json] {
+            assert!(issues(text, syntax)[0].rule.contains("empty file"));
+        }
+    }
+    let path = std::env::temp_dir().join(format!("tubecert-garbage-{}.toml", std::process::id()));
+    std::fs::write(&path, b"format = \"\xff\xfe\"").unwrap();
+    let result = scenario::load(&path);
+    std::fs::remove_file(&path).unwrap();
+    let found = result.unwrap_err().issues();
+    assert!(
+        found[0]
+            .rule
+            .contains("not UTF-8 text (invalid byte at offset 10)"),
+        "{found:?}"
+    );
+}
+
+// --- never panic ----------------------------------------------------------------------
+
+fn any_json() -> impl Strategy<Value = Value> {
+    let leaf = prop_oneof![
+        Just(Value::Null),
+        any::<bool>().prop_map(Value::Bool),
+        any::<f64>().prop_map(Value::from),
+        any::<i64>().prop_map(Value::from),
+        any::<u64>().prop_map(Value::from),
+        interesting_number(),
+        "[a-z_]{0,8}".prop_map(Value::String),
+        any::<String>().prop_map(Value::String),
+    ];
+    leaf.prop_recursive(5, 48, 6, |inner| {
+        prop_oneof![
+            prop::collection::vec(inner.clone(), 0..6).prop_map(Value::Array),
+            prop::collection::vec((field_name(), inner), 0..6)
+                .prop_map(|m| Value::Object(m.into_iter().collect())),
+        ]
+    })
+}
+
+/// Field names of the formats (so generated objects reach deep into the
+/// loaders) and some others.
+fn field_name() -> impl Strategy<Value = String> {
+    prop_oneof![
+        prop::sample::select(vec![
+            "format",
+            "name",
+            "description",
+            "dimension",
+            "horizon",
+            "clearance",
+            "arena",
+            "obstacles",
+            "defaults",
+            "agents",
+            "lo",
+            "hi",
+            "box",
+            "ball",
+            "convex",
+            "center",
+            "radius",
+            "points",
+            "start",
+            "target",
+            "deadline",
+            "disturbance",
+            "min_width",
+            "max_width",
+            "dynamics",
+            "model",
+            "gain_min",
+            "gain_max",
+            "heading_band",
+            "a",
+            "b",
+            "controller",
+            "gain",
+            "sample_period",
+            "input_bound",
+            "priority",
+            "scenario",
+            "scenario_sha256",
+            "tubes",
+            "agent",
+            "segments",
+            "t0",
+            "t1",
+            "lower",
+            "upper",
+            "negotiation",
+        ])
+        .prop_map(str::to_string),
+        "[a-z]{1,6}",
+    ]
+}
+
+fn interesting_number() -> impl Strategy<Value = Value> {
+    prop::sample::select(vec![
+        json!(0),
+        json!(-0.0),
+        json!(2),
+        json!(3),
+        json!(-1),
+        json!(1e308),
+        json!(-1e308),
+        json!(f64::MAX),
+        json!(f64::MIN_POSITIVE),
+        json!(5e-324),
+        json!(9007199254740993u64),
+        json!(u64::MAX),
+        json!(i64::MIN),
+        json!(0.1),
+        json!(std::f64::consts::FRAC_PI_2),
+        json!(-std::f64::consts::FRAC_PI_2),
+    ])
+}
+
+/// A mutation of a document at the node with pre-order index `at`.
+#[derive(Debug, Clone)]
+enum Mutation {
+    Delete,
+    Replace(Value),
+    AddField(String, Value),
+    Push(Value),
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    let value = prop_oneof![3 => interesting_number(), 2 => any_json()];
+    prop_oneof![
+        2 => Just(Mutation::Delete),
+        4 => value.clone().prop_map(Mutation::Replace),
+        1 => (field_name(), value.clone()).prop_map(|(k, v)| Mutation::AddField(k, v)),
+        1 => value.prop_map(Mutation::Push),
+    ]
+}
+
+/// Applies `m` at the `at`-th node (pre-order, modulo the node count).
+fn mutate(doc: &mut Value, at: usize, m: &Mutation) {
+    fn count(v: &Value) -> usize {
+        1 + match v {
+            Value::Array(a) => a.iter().map(count).sum(),
+            Value::Object(o) => o.values().map(count).sum(),
+            _ => 0,
+        }
+    }
+    fn walk(v: &mut Value, at: &mut usize, m: &Mutation) -> bool {
+        // Returns true when `v` itself is to be deleted.
+        if *at == 0 {
+            match m {
+                Mutation::Delete => return true,
+                Mutation::Replace(x) => *v = x.clone(),
+                Mutation::AddField(k, x) => {
+                    if let Value::Object(o) = v {
+                        o.insert(k.clone(), x.clone());
+                    } else {
+                        *v = x.clone();
+                    }
+                }
+                Mutation::Push(x) => {
+                    if let Value::Array(a) = v {
+                        a.push(x.clone());
+                    } else {
+                        *v = Value::Array(vec![v.clone(), x.clone()]);
+                    }
+                }
+            }
+            *at = usize::MAX;
+            return false;
+        }
+        *at -= 1;
+        match v {
+            Value::Array(a) => {
+                let mut i = 0;
+                while i < a.len() && *at != usize::MAX {
+                    if walk(&mut a[i], at, m) {
+                        a.remove(i);
+                        *at = usize::MAX;
+                    }
+                    i += 1;
+                }
+            }
+            Value::Object(o) => {
+                let keys: Vec<String> = o.keys().cloned().collect();
+                for k in keys {
+                    if *at == usize::MAX {
+                        break;
+                    }
+                    if walk(o.get_mut(&k).unwrap(), at, m) {
+                        o.remove(&k);
+                        *at = usize::MAX;
+                    }
+                }
+            }
+            _ => {}
+        }
+        false
+    }
+    let mut at = at % count(doc);
+    if walk(doc, &mut at, m) {
+        *doc = Value::Null;
+    }
+}
+
+/// Loads `text` both ways; whatever is accepted must be a consistent scenario.
+fn load_both(json_text: &str, toml_text: Option<&str>) {
+    let mut accepted = Vec::new();
+    if let Ok(s) = scenario::from_str(json_text, Syntax::Json) {
+        accepted.push(s);
+    }
+    if let Some(t) = toml_text {
+        if let Ok(s) = scenario::from_str(t, Syntax::Toml) {
+            accepted.push(s);
+        }
+    }
+    for s in accepted {
+        // An accepted scenario is normalised, hashable, and its normalised
+        // form is accepted again with the same hash.
+        let hash = s.canonical_sha256();
+        let again = scenario::from_str(
+            &serde_json::to_string(&s.to_json_value()).unwrap(),
+            Syntax::Json,
+        )
+        .expect("normalised form is valid");
+        assert_eq!(again.canonical_sha256(), hash);
+    }
+    let _ = Plan::from_json_str(json_text);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn arbitrary_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..512)) {
+        let text = String::from_utf8_lossy(&bytes);
+        let _ = scenario::from_str(&text, Syntax::Toml);
+        let _ = scenario::from_str(&text, Syntax::Json);
+        let _ = Plan::from_json_str(&text);
+    }
+
+    #[test]
+    fn arbitrary_text_of_format_tokens_never_panics(
+        parts in prop::collection::vec(prop::sample::select(vec![
+            "[", "]", "{", "}", "[[", "]]", "=", ",", ".", "\"", "'", "\n", " ", "#", ":", "a", "agents", "lo",
+            "nan", "inf", "-inf", "1e400", "-0.0", "2", "1979-05-27", "true", "\"\"\"", "\\u0000", "é",
+        ]), 0..64),
+    ) {
+        let text: String = parts.concat();
+        let _ = scenario::from_str(&text, Syntax::Toml);
+        let _ = scenario::from_str(&text, Syntax::Json);
+        let _ = Plan::from_json_str(&text);
+    }
+
+    #[test]
+    fn arbitrary_json_documents_never_panic(doc in any_json()) {
+        let text = serde_json::to_string(&doc).unwrap();
+        let toml_text = toml::to_string(&doc).ok();
+        load_both(&text, toml_text.as_deref());
+        let _ = Plan::from_json_value(doc);
+    }
+
+    #[test]
+    fn mutated_scenarios_never_panic(
+        muts in prop::collection::vec((any::<usize>(), mutation()), 1..4),
+        which in 0usize..3,
+    ) {
+        let base = [KITCHEN_SINK.to_string(), shipped("paper-drones-3d.toml"), shipped("head-on-swap.toml")];
+        let mut doc = toml_to_json(&base[which]);
+        for (at, m) in &muts {
+            mutate(&mut doc, *at, m);
+        }
+        let text = serde_json::to_string(&doc).unwrap();
+        let toml_text = toml::to_string(&doc).ok();
+        load_both(&text, toml_text.as_deref());
+    }
+
+    #[test]
+    fn edited_toml_text_never_panics(
+        edits in prop::collection::vec((any::<usize>(), 0usize..8, prop::sample::select(vec![
+            "", "nan", "inf", "-inf", "-0.0", "1e308", "[", "{", "]", "}", "=", "\"", "[[agents]]\n", "\n",
+            "model = \"linear\"", "9223372036854775808", "0", "ball", "convex", "#",
+        ])), 1..4),
+    ) {
+        let mut text = KITCHEN_SINK.to_string();
+        for (at, len, insert) in edits {
+            let mut start = at % (text.len() + 1);
+            while !text.is_char_boundary(start) {
+                start -= 1;
+            }
+            let mut end = (start + len).min(text.len());
+            while !text.is_char_boundary(end) {
+                end -= 1;
+            }
+            text.replace_range(start..end, insert);
+        }
+        load_both("", Some(&text));
+    }
+}
