@@ -20,6 +20,11 @@
 
 mod ibox;
 
+/// Why every operation of this module encloses the exact result
+/// (`proofs/interval.md`; its example runs as a doc test).
+#[doc = include_str!("../../proofs/interval.md")]
+pub mod proof {}
+
 pub use ibox::IBox;
 
 use std::fmt;
@@ -389,7 +394,9 @@ mod tests {
 
     #[test]
     fn division_by_interval_containing_zero_is_refused() {
-        assert!(Interval::ONE.checked_div(Interval::new(-1.0, 1.0).unwrap()).is_none());
+        assert!(Interval::ONE
+            .checked_div(Interval::new(-1.0, 1.0).unwrap())
+            .is_none());
         assert!(Interval::ONE.checked_div(Interval::ZERO).is_none());
         let q = Interval::ONE.checked_div(Interval::point(3.0)).unwrap();
         assert!(q.contains(1.0 / 3.0));

@@ -20,6 +20,11 @@
 
 use crate::interval::Interval;
 
+/// Why every operation of this module encloses the exact result
+/// (`proofs/bernstein.md`; its example runs as a doc test).
+#[doc = include_str!("../../proofs/bernstein.md")]
+pub mod proof {}
+
 /// The largest degree tubecert accepts anywhere (plans, synthesis, checks).
 /// Bounds the cost of a hostile plan: restriction is `O(d³)`.
 pub const MAX_DEGREE: usize = 32;
@@ -38,7 +43,10 @@ impl Bernstein {
     /// # Panics
     /// If `coeffs` is empty.
     pub fn new(coeffs: Vec<Interval>) -> Bernstein {
-        assert!(!coeffs.is_empty(), "a Bernstein polynomial has a coefficient");
+        assert!(
+            !coeffs.is_empty(),
+            "a Bernstein polynomial has a coefficient"
+        );
         Bernstein { coeffs }
     }
 
@@ -156,11 +164,7 @@ impl Bernstein {
             return Bernstein::constant(Interval::ZERO);
         }
         let dd = Interval::point(d as f64);
-        let coeffs = self
-            .coeffs
-            .windows(2)
-            .map(|w| dd * (w[1] - w[0]))
-            .collect();
+        let coeffs = self.coeffs.windows(2).map(|w| dd * (w[1] - w[0])).collect();
         Bernstein { coeffs }
     }
 
@@ -194,7 +198,12 @@ impl Bernstein {
         let a = self.elevate(d);
         let b = other.elevate(d);
         Bernstein {
-            coeffs: a.coeffs.iter().zip(&b.coeffs).map(|(&x, &y)| f(x, y)).collect(),
+            coeffs: a
+                .coeffs
+                .iter()
+                .zip(&b.coeffs)
+                .map(|(&x, &y)| f(x, y))
+                .collect(),
         }
     }
 }
@@ -251,7 +260,10 @@ pub fn derivative_f64(coeffs: &[f64]) -> Vec<f64> {
     if d == 0 {
         return vec![0.0];
     }
-    coeffs.windows(2).map(|w| d as f64 * (w[1] - w[0])).collect()
+    coeffs
+        .windows(2)
+        .map(|w| d as f64 * (w[1] - w[0]))
+        .collect()
 }
 
 #[cfg(test)]
