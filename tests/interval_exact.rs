@@ -504,6 +504,28 @@ proptest! {
     }
 
     #[test]
+    fn box_predicates_and_hull_agree_with_their_dimensions(
+        a in proptest::collection::vec(interval(), 1..=3),
+        b in proptest::collection::vec(interval(), 1..=3),
+    ) {
+        let (x, y) = (IBox::new(a.clone()), IBox::new(b.clone()));
+        let same = a.len() == b.len();
+        prop_assert_eq!(
+            x.encloses(&y),
+            same && a.iter().zip(&b).all(|(p, q)| p.encloses(*q))
+        );
+        prop_assert_eq!(
+            x.intersects(&y),
+            same && a.iter().zip(&b).all(|(p, q)| p.intersect(*q).is_some())
+        );
+        if same {
+            let h = x.hull(&y);
+            prop_assert!(h.encloses(&x) && h.encloses(&y));
+            prop_assert_eq!(h.lo(), a.iter().zip(&b).map(|(p, q)| p.lo().min(q.lo())).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
     fn point_operations_are_tight(a in finite_f64(), b in finite_f64()) {
         // For finite points and finite results: the exact value is enclosed
         // and the enclosure spans at most two ulp steps.
@@ -606,4 +628,14 @@ fn square_of_huge_values_overflows_soundly() {
     assert!(r.lo().is_finite() && r.lo() > 0.0);
     let s = Interval::point(f64::MAX).sqr();
     assert_eq!((s.lo(), s.hi()), (f64::MAX, f64::INFINITY));
+}
+
+#[test]
+#[should_panic(expected = "different dimension")]
+fn hull_of_boxes_of_different_dimension_is_refused_not_truncated() {
+    // Regression: `IBox::hull` zipped the dimensions, so the hull of a 2-D
+    // and a 3-D box was a 2-D box that did not contain the 3-D one.
+    let two = IBox::new(vec![Interval::UNIT; 2]);
+    let three = IBox::new(vec![Interval::UNIT; 3]);
+    let _ = two.hull(&three);
 }

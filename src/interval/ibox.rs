@@ -87,7 +87,16 @@ impl IBox {
     }
 
     /// The smallest box containing both.
+    ///
+    /// # Panics
+    /// If the dimensions differ: there is no such box, and zipping the two
+    /// would silently drop dimensions (a defect of the caller).
     pub fn hull(&self, other: &IBox) -> IBox {
+        assert_eq!(
+            self.dim(),
+            other.dim(),
+            "hull of boxes of different dimension"
+        );
         IBox {
             dims: self
                 .dims
