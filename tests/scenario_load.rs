@@ -7,7 +7,8 @@
 use proptest::prelude::*;
 use serde_json::{json, Value};
 use tubecert::scenario::validate::{
-    MAX_AGENTS, MAX_HULL_POINTS, MAX_ISSUES, MAX_NAME_LEN, MAX_OBSTACLES,
+    HULL_LP_OVERHEAD, MAX_AGENTS, MAX_HULL_POINTS, MAX_HULL_WORK, MAX_ISSUES, MAX_NAME_LEN,
+    MAX_OBSTACLES,
 };
 use tubecert::scenario::{
     self, Controller, Dynamics, Issue, ScenarioError, Shape, Syntax, MAX_SCENARIO_BYTES,
@@ -534,6 +535,55 @@ fn issue_list_is_capped_for_hostile_files() {
         .all(|i| i.rule.contains("start sets must be disjoint")));
     let last = &found[MAX_ISSUES];
     assert!(last.rule.contains("more issues"), "{last:?}");
+}
+
+#[test]
+fn hull_tests_have_a_work_limit() {
+    // `hulls` copies of a 1000-point circle of radius 40 around (50, 50), and
+    // 14 agents whose sets lie in its bounding box's corners, outside the
+    // circle: every set/hull pair needs a linear program.
+    let scenario = |hulls: usize| {
+        let circle: Vec<[f64; 2]> = (0..MAX_HULL_POINTS)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / MAX_HULL_POINTS as f64;
+                [50.0 + 40.0 * a.cos(), 50.0 + 40.0 * a.sin()]
+            })
+            .collect();
+        let points = serde_json::to_string(&circle).unwrap();
+        let mut text = String::from(
+            "format = \"tubecert-scenario/v1\"\nname = \"hulls\"\ndimension = 2\n\
+             arena = { lo = [0, 0], hi = [100, 100] }\n[defaults]\ndeadline = 10\n\
+             min_width = 0.1\nmax_width = 0.2\ndynamics = { model = \"single_integrator\" }\n",
+        );
+        for i in 0..14 {
+            let x = 10 + 2 * i;
+            text += &format!(
+                "[[agents]]\nname = \"a{i}\"\nstart = {{ lo = [{x}, 10], hi = [{}, 11] }}\n\
+                 target = {{ lo = [{x}, 89], hi = [{}, 90] }}\n",
+                x + 1,
+                x + 1
+            );
+        }
+        for j in 0..hulls {
+            text += &format!("[[obstacles]]\nname = \"h{j}\"\nconvex = {{ points = {points} }}\n");
+        }
+        text
+    };
+    // Within the limit, every pair is decided (whatever the LPs answer: the
+    // solver's "almost infeasible" counts as meeting, the cautious side).
+    // 28 LPs of 1050 units each fit in the budget, 8 × 28 do not.
+    const { assert!(28 * (MAX_HULL_POINTS + HULL_LP_OVERHEAD) <= MAX_HULL_WORK) };
+    const { assert!(8 * 28 * (MAX_HULL_POINTS + HULL_LP_OVERHEAD) > MAX_HULL_WORK) };
+    if let Err(e) = scenario::from_str(&scenario(1), Syntax::Toml) {
+        assert!(e.issues().iter().all(|i| i.path != "obstacles"), "{e}");
+    }
+    let found = issues(&scenario(8), Syntax::Toml);
+    let limit: Vec<&Issue> = found.iter().filter(|i| i.path == "obstacles").collect();
+    assert_eq!(limit.len(), 1, "{found:?}");
+    assert!(
+        limit[0].rule.contains("too complex to validate"),
+        "{found:?}"
+    );
 }
 
 #[test]

@@ -287,6 +287,8 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
 
     // Geometry against the arena and obstacles (only for boxes that parsed).
     if let Some(arena) = &arena {
+        let mut hulls = HullBudget::default();
+        let bounds: Vec<Aabb> = obstacles.iter().map(|o| o.shape.bounding_box()).collect();
         for (i, a) in &agents {
             for (set, b) in [("start", &a.start), ("target", &a.target)] {
                 if !arena.contains_box(b) {
@@ -295,8 +297,8 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
                         format!("{set} set is not inside the arena"),
                     );
                 }
-                for o in &obstacles {
-                    if geometry::box_meets_shape(b, 0.0, &o.shape) {
+                for (o, bound) in obstacles.iter().zip(&bounds) {
+                    if b.intersects(bound) && hulls.meets(b, &o.shape) {
                         cx.fail(
                             format!("agents[{i}].{set}"),
                             format!("{set} set intersects obstacle {:?}", o.name),
@@ -304,6 +306,17 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
                     }
                 }
             }
+        }
+        if hulls.exhausted {
+            // Listed even past MAX_ISSUES: it says why the list is incomplete.
+            cx.issues.push(Issue {
+                path: "obstacles".into(),
+                rule: format!(
+                    "too complex to validate: the start and target sets lie near convex obstacles \
+                     so often that testing them exceeds the work limit ({MAX_HULL_WORK} hull points \
+                     in linear programs); use fewer, smaller or simpler convex obstacles"
+                ),
+            });
         }
     }
     // The paper's Assumption 2: starts pairwise disjoint, targets pairwise
@@ -345,6 +358,51 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
         obstacles,
         agents: agents.into_iter().map(|(_, a)| a).collect(),
     })
+}
+
+/// Work limit of the box-versus-hull tests of one scenario, in hull points
+/// summed over the linear programs solved (plus [`HULL_LP_OVERHEAD`] each).
+/// Without it, 2,000 agents near twenty 1,000-point hulls (a 1 MB file) take
+/// hours; with it, the worst case is some seconds. Realistic scenarios stay
+/// far below: an LP is solved only for a box that meets a hull's bounding box
+/// but contains none of its points.
+pub const MAX_HULL_WORK: usize = 200_000;
+
+/// Fixed cost of one LP in the [`MAX_HULL_WORK`] budget.
+pub const HULL_LP_OVERHEAD: usize = 50;
+
+/// Box-versus-shape tests (for a box that meets the shape's bounding box),
+/// counting the work spent on hulls.
+#[derive(Default)]
+struct HullBudget {
+    work: usize,
+    /// An LP was skipped for lack of budget (the scenario is then rejected).
+    exhausted: bool,
+}
+
+impl HullBudget {
+    fn meets(&mut self, b: &Aabb, shape: &Shape) -> bool {
+        match shape {
+            Shape::Box(_) => true,
+            Shape::Ball { center, radius } => {
+                geometry::dist2_point_box(center, &b.lo, &b.hi) <= radius * radius
+            }
+            Shape::Convex { points } => {
+                let inside =
+                    |p: &Vec<f64>| (0..p.len()).all(|k| b.lo[k] <= p[k] && p[k] <= b.hi[k]);
+                if points.iter().any(inside) {
+                    return true;
+                }
+                let cost = points.len() + HULL_LP_OVERHEAD;
+                if self.work + cost > MAX_HULL_WORK {
+                    self.exhausted = true;
+                    return false;
+                }
+                self.work += cost;
+                geometry::hull_meets_box(points, &b.lo, &b.hi)
+            }
+        }
+    }
 }
 
 /// Pairs `(i, j)`, `i < j`, of boxes that touch or overlap, by sweeping along
