@@ -20,12 +20,13 @@ fn validate(args: &[&Path]) -> Output {
         .expect("the tubecert binary runs")
 }
 
-/// The bad files (everything in `malformed/` but the `.expected` files).
+/// The bad files (everything in `malformed/` but the `.expected` files and
+/// the README).
 fn malformed_files() -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(scenarios_dir().join("malformed"))
         .expect("scenarios/malformed exists")
         .map(|e| e.expect("readable directory entry").path())
-        .filter(|p| p.extension().is_none_or(|e| e != "expected"))
+        .filter(|p| p.extension().is_none_or(|e| e != "expected" && e != "md"))
         .collect();
     files.sort();
     files
@@ -267,6 +268,9 @@ fn malformed_files_cover_every_rule() {
         "expected the integer 2 or 3",
         "expected an integer",
         "TOML syntax error at line",
+        "byte order mark",
+        "without control characters",
+        "description: longer than",
     ] {
         assert!(joined.contains(rule), "no malformed file tests {rule:?}");
     }
