@@ -56,7 +56,10 @@ pub fn hull_meets_box(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> bool {
     }
     for k in 0..d {
         let pmin = points.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
-        let pmax = points.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
+        let pmax = points
+            .iter()
+            .map(|p| p[k])
+            .fold(f64::NEG_INFINITY, f64::max);
         if pmax < lo[k] || pmin > hi[k] {
             return false;
         }
@@ -113,6 +116,167 @@ pub fn hull_meets_box(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> bool {
     };
     solver.solve();
     !matches!(solver.solution.status, SolverStatus::PrimalInfeasible)
+}
+
+/// A small LP in Clarabel's form `A x + s = b`, `s` in the cones: returns the
+/// primal solution when the solver reports `Solved`, else `None`.
+fn solve_lp(
+    n: usize,
+    q: Vec<f64>,
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+    b: Vec<f64>,
+    cones: &[SupportedConeT<f64>],
+) -> Option<Vec<f64>> {
+    let m = b.len();
+    let a = CscMatrix::new_from_triplets(m, n, rows, cols, vals);
+    let p = CscMatrix::zeros((n, n));
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .build()
+        .expect("default settings are valid");
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, cones, settings).ok()?;
+    solver.solve();
+    matches!(solver.solution.status, SolverStatus::Solved).then(|| solver.solution.x.clone())
+}
+
+/// Proposes the normal `n` of a hyperplane separating the convex hull of
+/// `points` (on the side `n·x < h`) from the box `[lo, hi]` (on `n·x > h`).
+///
+/// UNTRUSTED: a hint for the checker, which verifies it in interval
+/// arithmetic. First the direction between the centroids; then an LP that
+/// maximises the margin `s` with `|n|_∞ ≤ 1` against the box corners.
+pub fn separating_normal(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> Option<Vec<f64>> {
+    let d = lo.len();
+    if points.is_empty() || d == 0 || d > 8 || points.iter().any(|p| p.len() != d) {
+        return None;
+    }
+    let separates = |n: &[f64]| {
+        let sup = points
+            .iter()
+            .map(|p| p.iter().zip(n).map(|(a, b)| a * b).sum::<f64>())
+            .fold(f64::NEG_INFINITY, f64::max);
+        let inf: f64 = (0..d)
+            .map(|k| {
+                if n[k] >= 0.0 {
+                    n[k] * lo[k]
+                } else {
+                    n[k] * hi[k]
+                }
+            })
+            .sum();
+        inf > sup
+    };
+    let centroid: Vec<f64> = (0..d)
+        .map(|k| points.iter().map(|p| p[k]).sum::<f64>() / points.len() as f64)
+        .collect();
+    let guess: Vec<f64> = (0..d)
+        .map(|k| 0.5 * (lo[k] + hi[k]) - centroid[k])
+        .collect();
+    if separates(&guess) {
+        return Some(guess);
+    }
+    // variables (n_1..n_d, h, s); minimise −s
+    let nv = d + 2;
+    let (mut rows, mut cols, mut vals, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut row = 0;
+    let mut push = |coef: Vec<(usize, f64)>, rhs: f64, rows: &mut Vec<usize>, b: &mut Vec<f64>| {
+        for (c, v) in coef {
+            rows.push(row);
+            cols.push(c);
+            vals.push(v);
+        }
+        b.push(rhs);
+        row += 1;
+    };
+    for p in points {
+        // n·p − h + s ≤ 0
+        let mut c: Vec<(usize, f64)> = (0..d).map(|k| (k, p[k])).collect();
+        c.push((d, -1.0));
+        c.push((d + 1, 1.0));
+        push(c, 0.0, &mut rows, &mut b);
+    }
+    for mask in 0..(1usize << d) {
+        // −n·v + h + s ≤ 0 for every corner v
+        let mut c: Vec<(usize, f64)> = (0..d)
+            .map(|k| (k, -(if mask >> k & 1 == 1 { hi[k] } else { lo[k] })))
+            .collect();
+        c.push((d, 1.0));
+        c.push((d + 1, 1.0));
+        push(c, 0.0, &mut rows, &mut b);
+    }
+    for k in 0..d {
+        push(vec![(k, 1.0)], 1.0, &mut rows, &mut b);
+        push(vec![(k, -1.0)], 1.0, &mut rows, &mut b);
+    }
+    push(vec![(d + 1, 1.0)], 1e6, &mut rows, &mut b);
+    let m = b.len();
+    let mut q = vec![0.0; nv];
+    q[d + 1] = -1.0;
+    let x = solve_lp(
+        nv,
+        q,
+        rows,
+        cols,
+        vals,
+        b,
+        &[SupportedConeT::NonnegativeConeT(m)],
+    )?;
+    (x[d + 1] > 0.0).then(|| x[..d].to_vec())
+}
+
+/// Proposes convex weights `λ ≥ 0`, `Σλ = 1`, so that `Σ λ_j p_j` is as close
+/// to `c` as possible in the max norm (an LP).
+///
+/// UNTRUSTED: the checker encloses the combination in interval arithmetic
+/// and decides itself whether it lies in a box.
+pub fn hull_weights_near(points: &[Vec<f64>], c: &[f64]) -> Option<Vec<f64>> {
+    let d = c.len();
+    let n = points.len();
+    if n == 0 || points.iter().any(|p| p.len() != d) {
+        return None;
+    }
+    // variables (λ_1..λ_n, e); minimise e
+    let nv = n + 1;
+    let (mut rows, mut cols, mut vals, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for j in 0..n {
+        rows.push(0);
+        cols.push(j);
+        vals.push(1.0);
+    }
+    b.push(1.0);
+    let mut row = 1;
+    for j in 0..n {
+        rows.push(row);
+        cols.push(j);
+        vals.push(-1.0);
+        b.push(0.0);
+        row += 1;
+    }
+    for k in 0..d {
+        // Σλp_k − e ≤ c_k and −Σλp_k − e ≤ −c_k
+        for sign in [1.0, -1.0] {
+            for (j, p) in points.iter().enumerate() {
+                rows.push(row);
+                cols.push(j);
+                vals.push(sign * p[k]);
+            }
+            rows.push(row);
+            cols.push(n);
+            vals.push(-1.0);
+            b.push(sign * c[k]);
+            row += 1;
+        }
+    }
+    let mut q = vec![0.0; nv];
+    q[n] = 1.0;
+    let cones = [
+        SupportedConeT::ZeroConeT(1),
+        SupportedConeT::NonnegativeConeT(n + 2 * d),
+    ];
+    let x = solve_lp(nv, q, rows, cols, vals, b, &cones)?;
+    Some(x[..n].iter().map(|w| w.max(0.0)).collect())
 }
 
 #[cfg(test)]

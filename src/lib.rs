@@ -13,7 +13,7 @@
 //! | [`interval`] | outward-rounded interval arithmetic (TRUSTED) |
 //! | [`poly`] | Bernstein polynomials with interval coefficients (TRUSTED) |
 //! | [`tube`] | tubes as contiguous Bernstein segments (TRUSTED) |
-//! | `check` | obligations by branch-and-bound (TRUSTED) |
+//! | [`check`] | obligations by branch-and-bound (TRUSTED) |
 //! | `cert` verification | signature, hashes, witness re-check (TRUSTED) |
 //!
 //! Producers — [`scenario`] validation, synthesis, negotiation, falsification —
@@ -29,6 +29,7 @@
 #![warn(missing_docs)]
 
 pub mod cert;
+pub mod check;
 pub mod cli;
 pub mod geometry;
 pub mod interval;

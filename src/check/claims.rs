@@ -1,0 +1,339 @@
+//! TRUSTED (except the marked search of separating hyperplanes). The claim
+//! of one obligation, as the branch-and-bound sees it: how to prove a slab,
+//! how to re-verify a slab from its recorded separation, and how to find a
+//! certain violation at an instant.
+//!
+//! `prove` may search (which dimension and side, which hyperplane): the search
+//! is only a proposal, every accepted slab goes through the same
+//! [`details`](super::details) routine that [`Claim::verify`] — and therefore
+//! the witness checker — uses.
+
+use super::details::{self, PointView, SlabView, SIDES};
+use super::{Counterexample, Enclosure, Sep};
+use crate::interval::{IBox, Interval};
+use crate::tube::{Segment, Tube};
+
+/// One obligation's claim, with everything it needs.
+#[derive(Clone, Debug)]
+pub(crate) enum Claim<'a> {
+    /// `γ_U − γ_L ≥ w_min` (the join part of `wellformed` is checked apart).
+    Width { tube: &'a Tube, wmin: Interval },
+    /// `R(t) ⊕ ρ ⊆ set` (start, reach-stay, arena).
+    Contain {
+        tube: &'a Tube,
+        set: IBox,
+        rho: Interval,
+        set_name: &'a str,
+    },
+    /// `(R_a ⊕ m) ∩ R_b = ∅`, `m = r_a + r_b + c`.
+    Pair {
+        a: &'a Tube,
+        b: &'a Tube,
+        m: Interval,
+    },
+    /// `(R ⊕ ρ) ∩ box = ∅`, `ρ = r + c`.
+    Box {
+        tube: &'a Tube,
+        o: IBox,
+        rho: Interval,
+        name: &'a str,
+    },
+    /// `(R ⊕ ρ) ∩ ball = ∅`.
+    Ball {
+        tube: &'a Tube,
+        center: Vec<Interval>,
+        radius: Interval,
+        rho: Interval,
+        name: &'a str,
+    },
+    /// `(R ⊕ ρ) ∩ hull(points) = ∅`.
+    Hull {
+        tube: &'a Tube,
+        points: &'a [Vec<f64>],
+        rho: Interval,
+        name: &'a str,
+    },
+}
+
+/// The segment of `tube` that contains the whole slab `[s0, s1]`, or `None` if
+/// the slab straddles a breakpoint or leaves `[0, H]`.
+pub(crate) fn segment_for(tube: &Tube, s0: f64, s1: f64) -> Option<&Segment> {
+    let segs = tube.segments();
+    let i = segs.partition_point(|s| s.t1() <= s0).min(segs.len() - 1);
+    let s = &segs[i];
+    (s.t0() <= s0 && s0 <= s1 && s1 <= s.t1()).then_some(s)
+}
+
+/// An enclosure of `R(t)` for a counterexample.
+fn enclosure(of: &str, v: &PointView) -> Enclosure {
+    let (lo, hi) = v.outer_box();
+    Enclosure {
+        of: of.to_string(),
+        lo,
+        hi,
+    }
+}
+
+fn set_enclosure(of: &str, b: &IBox) -> Enclosure {
+    Enclosure {
+        of: of.to_string(),
+        lo: b.lo(),
+        hi: b.hi(),
+    }
+}
+
+impl<'a> Claim<'a> {
+    /// The tubes involved (the second only for pairs).
+    pub(crate) fn tubes(&self) -> (&'a Tube, Option<&'a Tube>) {
+        match self {
+            Claim::Width { tube, .. }
+            | Claim::Contain { tube, .. }
+            | Claim::Box { tube, .. }
+            | Claim::Ball { tube, .. }
+            | Claim::Hull { tube, .. } => (tube, None),
+            Claim::Pair { a, b, .. } => (a, Some(b)),
+        }
+    }
+
+    fn views(&self, s0: f64, s1: f64) -> Option<(SlabView, Option<SlabView>)> {
+        let (a, b) = self.tubes();
+        let va = SlabView::new(segment_for(a, s0, s1)?, s0, s1);
+        let vb = match b {
+            Some(b) => Some(SlabView::new(segment_for(b, s0, s1)?, s0, s1)),
+            None => None,
+        };
+        Some((va, vb))
+    }
+
+    /// Re-verifies a slab from its recorded separation, without search.
+    /// `Err` says why the slab is not proved.
+    pub(crate) fn verify(&self, s0: f64, s1: f64, sep: &Option<Sep>) -> Result<(), String> {
+        let (va, vb) = self
+            .views(s0, s1)
+            .ok_or_else(|| "slab is not inside one segment of every tube involved".to_string())?;
+        let dim = va.dim();
+        let axis = |sep: &Option<Sep>| match sep {
+            Some(Sep::Axis { dim: k, side }) if *k < dim => Ok((*k, *side)),
+            Some(Sep::Axis { dim: k, .. }) => Err(format!("dimension {k} out of range")),
+            _ => Err("needs an axis separation (dim, side)".to_string()),
+        };
+        let ok = match self {
+            Claim::Width { wmin, .. } => {
+                no_sep(sep)?;
+                details::width_tube(&va, *wmin)
+            }
+            Claim::Contain { set, rho, .. } => {
+                no_sep(sep)?;
+                details::containment_tube_box(&va, set, *rho)
+            }
+            Claim::Ball {
+                center,
+                radius,
+                rho,
+                ..
+            } => {
+                no_sep(sep)?;
+                details::clearance_tube_ball(&va, center, *radius, *rho)
+            }
+            Claim::Pair { m, .. } => {
+                let (k, side) = axis(sep)?;
+                let vb = vb.expect("a pair has two views");
+                details::separation_tube_tube(&va, &vb, *m, k, side)
+            }
+            Claim::Box { o, rho, .. } => {
+                let (k, side) = axis(sep)?;
+                details::clearance_tube_box(&va, o, *rho, k, side)
+            }
+            Claim::Hull { points, rho, .. } => match sep {
+                Some(Sep::Plane { normal }) => {
+                    details::clearance_tube_hull(&va, points, *rho, normal)
+                }
+                _ => return Err("needs a separating hyperplane normal".to_string()),
+            },
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(match (self, sep) {
+                (_, Some(Sep::Axis { dim, side })) => {
+                    format!(
+                        "dimension {dim}, side {side:?}: difference coefficients not all positive"
+                    )
+                }
+                (_, Some(Sep::Plane { .. })) => "the hyperplane does not separate".to_string(),
+                _ => "coefficient bounds do not establish the claim".to_string(),
+            })
+        }
+    }
+
+    /// Tries to prove a slab; returns the separation to record. `hint` carries
+    /// the last hyperplane normal found between slabs (convex obstacles).
+    pub(crate) fn prove(
+        &self,
+        s0: f64,
+        s1: f64,
+        hint: &mut Option<Vec<f64>>,
+    ) -> Option<Option<Sep>> {
+        let (va, vb) = self.views(s0, s1)?;
+        match self {
+            Claim::Width { .. } | Claim::Contain { .. } | Claim::Ball { .. } => {
+                self.verify(s0, s1, &None).ok().map(|_| None)
+            }
+            Claim::Pair { m, .. } => {
+                let vb = vb.expect("a pair has two views");
+                for k in 0..va.dim() {
+                    for side in SIDES {
+                        if details::separation_tube_tube(&va, &vb, *m, k, side) {
+                            return Some(Some(Sep::Axis { dim: k, side }));
+                        }
+                    }
+                }
+                None
+            }
+            Claim::Box { o, rho, .. } => {
+                for k in 0..va.dim() {
+                    for side in SIDES {
+                        if details::clearance_tube_box(&va, o, *rho, k, side) {
+                            return Some(Some(Sep::Axis { dim: k, side }));
+                        }
+                    }
+                }
+                None
+            }
+            Claim::Hull { points, rho, .. } => {
+                if let Some(n) = hint.as_ref() {
+                    if details::clearance_tube_hull(&va, points, *rho, n) {
+                        return Some(Some(Sep::Plane { normal: n.clone() }));
+                    }
+                }
+                // UNTRUSTED proposal: an LP over the slab's outer box inflated by ρ;
+                // only the kernel check below decides.
+                let (lo, hi) = va.outer_box();
+                let r = rho.hi();
+                let lo: Vec<f64> = lo.iter().map(|x| x - r).collect();
+                let hi: Vec<f64> = hi.iter().map(|x| x + r).collect();
+                let n = crate::geometry::separating_normal(points, &lo, &hi)?;
+                if details::clearance_tube_hull(&va, points, *rho, &n) {
+                    *hint = Some(n.clone());
+                    return Some(Some(Sep::Plane { normal: n }));
+                }
+                None
+            }
+        }
+    }
+
+    /// A certain violation at the instant `t ∈ [s0, s1]` (evaluated on the
+    /// segments that hold the slab).
+    pub(crate) fn refute(&self, s0: f64, s1: f64, t: f64) -> Option<Counterexample> {
+        let (a, b) = self.tubes();
+        let pa = PointView::new(segment_for(a, s0, s1)?, t);
+        let ce = |reason: String, boxes: Vec<Enclosure>| Counterexample {
+            time: t,
+            boxes,
+            reason,
+        };
+        match self {
+            Claim::Width { wmin, tube } => details::narrow_tube_at(&pa, *wmin).then(|| {
+                ce(
+                    format!("tube narrower than the minimum width {}", wmin.lo()),
+                    vec![enclosure(tube.agent(), &pa)],
+                )
+            }),
+            Claim::Contain {
+                tube,
+                set,
+                rho,
+                set_name,
+            } => details::escape_tube_box_at(&pa, set, *rho).then(|| {
+                ce(
+                    format!("leaves the {set_name}"),
+                    vec![enclosure(tube.agent(), &pa), set_enclosure(set_name, set)],
+                )
+            }),
+            Claim::Pair { m, .. } => {
+                let b = b.expect("a pair has two tubes");
+                let pb = PointView::new(segment_for(b, s0, s1)?, t);
+                details::collision_tube_tube_at(&pa, &pb, *m).then(|| {
+                    ce(
+                        "the inflated boxes share a point".to_string(),
+                        vec![enclosure(a.agent(), &pa), enclosure(b.agent(), &pb)],
+                    )
+                })
+            }
+            Claim::Box { tube, o, rho, name } => {
+                details::collision_tube_box_at(&pa, o, *rho).then(|| {
+                    ce(
+                        format!("the inflated box meets obstacle {name}"),
+                        vec![enclosure(tube.agent(), &pa), set_enclosure(name, o)],
+                    )
+                })
+            }
+            Claim::Ball {
+                tube,
+                center,
+                radius,
+                rho,
+                name,
+            } => details::collision_tube_ball_at(&pa, center, *radius, *rho).then(|| {
+                let lo = center.iter().map(|c| (*c - *radius).lo()).collect();
+                let hi = center.iter().map(|c| (*c + *radius).hi()).collect();
+                ce(
+                    format!("the inflated box meets ball {name}"),
+                    vec![
+                        enclosure(tube.agent(), &pa),
+                        Enclosure {
+                            of: name.to_string(),
+                            lo,
+                            hi,
+                        },
+                    ],
+                )
+            }),
+            Claim::Hull {
+                tube,
+                points,
+                rho,
+                name,
+            } => {
+                // UNTRUSTED proposal of barycentric weights; the kernel check decides.
+                let (lo, hi) = pa.outer_box();
+                let c: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * a + 0.5 * b).collect();
+                let lambda = crate::geometry::hull_weights_near(points, &c);
+                details::collision_tube_hull_at(&pa, points, *rho, lambda.as_deref()).then(|| {
+                    let (lo, hi) = bounding(points);
+                    ce(
+                        format!("the inflated box meets convex obstacle {name}"),
+                        vec![
+                            enclosure(tube.agent(), &pa),
+                            Enclosure {
+                                of: name.to_string(),
+                                lo,
+                                hi,
+                            },
+                        ],
+                    )
+                })
+            }
+        }
+    }
+}
+
+fn no_sep(sep: &Option<Sep>) -> Result<(), String> {
+    match sep {
+        None => Ok(()),
+        Some(_) => Err("this claim takes no separation data".to_string()),
+    }
+}
+
+fn bounding(points: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
+    let d = points.first().map_or(0, |p| p.len());
+    let mut lo = vec![f64::INFINITY; d];
+    let mut hi = vec![f64::NEG_INFINITY; d];
+    for p in points {
+        for k in 0..d.min(p.len()) {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
+}

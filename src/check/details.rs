@@ -1,0 +1,567 @@
+//! TRUSTED. Per-shape-pair routines of the checker, named
+//! `operation_shape1_shape2` (STYLE.md): each one decides a claim on one time
+//! slab `[s0, s1]` from the restricted Bernstein coefficients of the tube
+//! bounds ([`SlabView`]), or decides a *certain violation* at one instant from
+//! interval point evaluations ([`PointView`]).
+//!
+//! Conventions, used by every routine (argued in `proofs/soundness.md`):
+//!
+//! - a body of radius `r` occupies the box `R(t) ⊕ r` (inflated by `r` in every
+//!   dimension, which contains the ball of radius `r` around any point of
+//!   `R(t)`); clearance `c` is measured in the max norm, so "body and obstacle
+//!   keep clearance `c`" is `(R(t) ⊕ (r + c)) ∩ O = ∅`;
+//! - separation is **strict** (touching is a collision); containment is in a
+//!   closed set, so touching the boundary from inside is allowed;
+//! - a slab routine returns `true` only when the claim holds for every `t` in
+//!   the slab: every coefficient of a difference polynomial is bounded by its
+//!   interval lower bound, and the polynomial is bounded below by its smallest
+//!   coefficient (hull property);
+//! - a point routine returns `true` only when the claim certainly fails at the
+//!   instant, for every real value in the enclosures (including that the
+//!   tube's box is non-empty there).
+
+use crate::interval::{IBox, Interval};
+use crate::poly::Bernstein;
+use crate::tube::Segment;
+
+/// `x + m`, exact when `m` is zero.
+///
+/// `x + [0,0]` is exactly `x` in real arithmetic; skipping the addition avoids
+/// the one-ulp widening, which would make exact touching undecidable.
+pub fn add_margin(x: Interval, m: Interval) -> Interval {
+    if m == Interval::ZERO {
+        x
+    } else {
+        x + m
+    }
+}
+
+/// Sum of non-negative margins (radii, clearance) as an enclosure; exactly
+/// `[0, 0]` when all are zero.
+///
+/// # Panics
+/// If a part is not finite (scenario validation guarantees finite radii).
+pub fn margin(parts: &[f64]) -> Interval {
+    let mut m = Interval::ZERO;
+    for &p in parts {
+        if p != 0.0 {
+            // sum of intervals, each bound widened by one ulp: encloses the real sum
+            m = add_margin(Interval::point(p), m);
+        }
+    }
+    m
+}
+
+/// The parameter τ of time `t` on `seg`, exact at the segment ends.
+///
+/// `τ(t0) = 0` and `τ(t1) = 1` exactly; elsewhere the interval quotient
+/// `(t − t0)/(t1 − t0)` of [`Segment::tau`].
+pub fn tau_at(seg: &Segment, t: f64) -> Interval {
+    if t == seg.t0() {
+        Interval::ZERO
+    } else if t == seg.t1() {
+        Interval::ONE
+    } else {
+        seg.tau(t)
+    }
+}
+
+/// Negation of a Bernstein polynomial, coefficient by coefficient: exact.
+fn neg(p: &Bernstein) -> Bernstein {
+    Bernstein::new(p.coeffs().iter().map(|&c| -c).collect())
+}
+
+/// Encloses the coefficients of `hi − lo − m` (degrees elevated to the larger).
+///
+/// A degree-0 side is folded into the constant, which avoids elevating it.
+pub fn gap(hi: &Bernstein, lo: &Bernstein, m: Interval) -> Bernstein {
+    if lo.degree() == 0 {
+        // hi − c − m: the constant c + m is subtracted from every coefficient
+        // (the Bernstein basis sums to one)
+        hi.add_const(-add_margin(lo.first(), m))
+    } else if hi.degree() == 0 {
+        // c − lo − m = (−lo) + (c − m)
+        let c = if m == Interval::ZERO {
+            hi.first()
+        } else {
+            hi.first() - m
+        };
+        neg(lo).add_const(c)
+    } else {
+        let d = hi.sub(lo);
+        if m == Interval::ZERO {
+            d
+        } else {
+            d.add_const(-m)
+        }
+    }
+}
+
+/// Smallest lower bound of the coefficients: a lower bound of the polynomial
+/// on the whole slab (hull property).
+pub fn min_lo(p: &Bernstein) -> f64 {
+    p.coeffs()
+        .iter()
+        .map(|c| c.lo())
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Largest upper bound of the coefficients: an upper bound of the polynomial
+/// on the whole slab (hull property).
+pub fn max_hi(p: &Bernstein) -> f64 {
+    p.coeffs()
+        .iter()
+        .map(|c| c.hi())
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The tube bounds of one segment restricted to a slab `[s0, s1] ⊆ [t0, t1]`.
+///
+/// Invariant: `lower.len() == upper.len() == dim`; for every `t ∈ [s0, s1]`,
+/// `γ^k(t)` lies in the hull of the corresponding coefficients.
+#[derive(Clone, Debug)]
+pub struct SlabView {
+    /// Restricted `γ_L^k`, one per dimension.
+    pub lower: Vec<Bernstein>,
+    /// Restricted `γ_U^k`, one per dimension.
+    pub upper: Vec<Bernstein>,
+}
+
+impl SlabView {
+    /// Restricts `seg` to `[s0, s1]` (the caller guarantees
+    /// `t0 ≤ s0 ≤ s1 ≤ t1`).
+    pub fn new(seg: &Segment, s0: f64, s1: f64) -> SlabView {
+        let whole = s0 == seg.t0() && s1 == seg.t1();
+        let at_start = s0 == seg.t0() && s1 == seg.t0();
+        let at_end = s0 == seg.t1() && s1 == seg.t1();
+        let (a, b) = (tau_at(seg, s0), tau_at(seg, s1));
+        let view = |p: Bernstein| {
+            if whole {
+                p
+            } else if at_start {
+                // γ(t0) = c_0 exactly (endpoint property)
+                Bernstein::constant(p.first())
+            } else if at_end {
+                // γ(t1) = c_d exactly
+                Bernstein::constant(p.last())
+            } else {
+                // blossoming with interval end parameters encloses the true
+                // restricted coefficients (poly::Bernstein::restrict)
+                p.restrict(a, b)
+            }
+        };
+        SlabView {
+            lower: (0..seg.dim()).map(|k| view(seg.lower(k))).collect(),
+            upper: (0..seg.dim()).map(|k| view(seg.upper(k))).collect(),
+        }
+    }
+
+    /// Number of dimensions.
+    pub fn dim(&self) -> usize {
+        self.lower.len()
+    }
+
+    /// Outer `f64` bounds `(lo, hi)` of the tube over the slab (for untrusted
+    /// searches and reports).
+    pub fn outer_box(&self) -> (Vec<f64>, Vec<f64>) {
+        (
+            self.lower.iter().map(min_lo).collect(),
+            self.upper.iter().map(max_hi).collect(),
+        )
+    }
+}
+
+/// Enclosures of the tube bounds at one instant.
+#[derive(Clone, Debug)]
+pub struct PointView {
+    /// Encloses `γ_L^k(t)`.
+    pub lower: Vec<Interval>,
+    /// Encloses `γ_U^k(t)`.
+    pub upper: Vec<Interval>,
+}
+
+impl PointView {
+    /// Evaluates `seg` at `t ∈ [t0, t1]` (exact coefficients at the ends).
+    pub fn new(seg: &Segment, t: f64) -> PointView {
+        let tau = tau_at(seg, t);
+        let ev = |p: Bernstein| {
+            if t == seg.t0() {
+                p.first()
+            } else if t == seg.t1() {
+                p.last()
+            } else {
+                // de Casteljau in interval arithmetic encloses p(τ) for all τ ∈ tau
+                p.eval(tau)
+            }
+        };
+        PointView {
+            lower: (0..seg.dim()).map(|k| ev(seg.lower(k))).collect(),
+            upper: (0..seg.dim()).map(|k| ev(seg.upper(k))).collect(),
+        }
+    }
+
+    /// The box `R(t)` is certainly non-empty: `γ_L ≤ γ_U` for every value in
+    /// the enclosures.
+    pub fn certainly_nonempty(&self) -> bool {
+        self.lower
+            .iter()
+            .zip(&self.upper)
+            .all(|(l, u)| l.hi() <= u.lo())
+    }
+
+    /// Outer bounds `(lo, hi)` of `R(t)` (for counterexamples).
+    pub fn outer_box(&self) -> (Vec<f64>, Vec<f64>) {
+        (
+            self.lower.iter().map(|i| i.lo()).collect(),
+            self.upper.iter().map(|i| i.hi()).collect(),
+        )
+    }
+}
+
+/// Which side of the other set a tube lies on, along one dimension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Side {
+    /// The (first) tube is below: `other.lo − tube.hi > margin`.
+    Below,
+    /// The (first) tube is above: `tube.lo − other.hi > margin`.
+    Above,
+}
+
+/// Both sides, in search order.
+pub const SIDES: [Side; 2] = [Side::Below, Side::Above];
+
+/// Pair claim on a slab: `R_a ⊕ m` and `R_b` are strictly separated along
+/// dimension `k`, with `a` on `side` of `b`. `m = r_a + r_b + c`.
+pub fn separation_tube_tube(a: &SlabView, b: &SlabView, m: Interval, k: usize, side: Side) -> bool {
+    let g = match side {
+        // γ_L^{b,k} − γ_U^{a,k} − m > 0 on the slab
+        Side::Below => gap(&b.lower[k], &a.upper[k], m),
+        // γ_L^{a,k} − γ_U^{b,k} − m > 0 on the slab
+        Side::Above => gap(&a.lower[k], &b.upper[k], m),
+    };
+    min_lo(&g) > 0.0
+}
+
+/// Pair at an instant: the boxes `R_a(t) ⊕ m` and `R_b(t)` certainly share a
+/// point (both non-empty and overlapping in every dimension, closed sets).
+pub fn collision_tube_tube_at(a: &PointView, b: &PointView, m: Interval) -> bool {
+    a.certainly_nonempty()
+        && b.certainly_nonempty()
+        && (0..a.lower.len()).all(|k| {
+            // overlap of [la − m, ua + m] and [lb, ub]: lb ≤ ua + m and la ≤ ub + m
+            b.lower[k].hi() <= add_margin(a.upper[k], m).lo()
+                && a.lower[k].hi() <= add_margin(b.upper[k], m).lo()
+        })
+}
+
+/// Box obstacle on a slab: `R ⊕ ρ` is strictly separated from the box `o`
+/// along dimension `k` (`side` of the tube relative to the box).
+pub fn clearance_tube_box(v: &SlabView, o: &IBox, rho: Interval, k: usize, side: Side) -> bool {
+    let g = match side {
+        // o.lo − γ_U − ρ > 0
+        Side::Below => gap(&Bernstein::constant(o.get(k).lo_point()), &v.upper[k], rho),
+        // γ_L − o.hi − ρ > 0
+        Side::Above => gap(&v.lower[k], &Bernstein::constant(o.get(k).hi_point()), rho),
+    };
+    min_lo(&g) > 0.0
+}
+
+/// Box obstacle at an instant: `R(t) ⊕ ρ` certainly meets the closed box `o`.
+pub fn collision_tube_box_at(v: &PointView, o: &IBox, rho: Interval) -> bool {
+    v.certainly_nonempty()
+        && (0..v.lower.len()).all(|k| {
+            let (lo, hi) = (o.get(k).lo_point(), o.get(k).hi_point());
+            // [l − ρ, u + ρ] meets [lo, hi]: lo ≤ u + ρ and l ≤ hi + ρ
+            lo.hi() <= add_margin(v.upper[k], rho).lo()
+                && v.lower[k].hi() <= add_margin(hi, rho).lo()
+        })
+}
+
+/// Ball obstacle on a slab: the squared distance from the centre `p` to the
+/// box `R ⊕ ρ` exceeds `radius²` for every `t` in the slab.
+///
+/// Per dimension the distance is `g_k = max(0, γ_L − ρ − p_k, p_k − γ_U − ρ)`;
+/// each term is bounded below by the smallest coefficient of its polynomial,
+/// so `Σ g_k² ≥ Σ max(0, lower bounds)²`. No square root is needed.
+pub fn clearance_tube_ball(v: &SlabView, p: &[Interval], radius: Interval, rho: Interval) -> bool {
+    let mut d2 = Interval::ZERO;
+    for (k, &pk) in p.iter().enumerate() {
+        let above = min_lo(&gap(&v.lower[k], &Bernstein::constant(pk), rho));
+        let below = min_lo(&gap(&Bernstein::constant(pk), &v.upper[k], rho));
+        // g_k ≥ g := max(0, above, below) ≥ 0, so g_k² ≥ g² (exact point g, squared outward)
+        let g = above.max(below).max(0.0);
+        d2 += Interval::point(g).sqr();
+    }
+    d2.lo() > radius.sqr().hi()
+}
+
+/// Ball obstacle at an instant: the squared distance from `p` to `R(t) ⊕ ρ`
+/// is certainly `≤ radius²` (so the closed box meets the closed ball).
+pub fn collision_tube_ball_at(
+    v: &PointView,
+    p: &[Interval],
+    radius: Interval,
+    rho: Interval,
+) -> bool {
+    if !v.certainly_nonempty() {
+        return false;
+    }
+    let mut d2 = Interval::ZERO;
+    for (k, &pk) in p.iter().enumerate() {
+        // upper bounds of γ_L − ρ − p_k and p_k − γ_U − ρ
+        let above = (v.lower[k] - add_margin(pk, rho)).hi();
+        let below = (pk - add_margin(v.upper[k], rho)).hi();
+        let g = above.max(below).max(0.0);
+        d2 += Interval::point(g).sqr();
+    }
+    d2.hi() <= radius.sqr().lo()
+}
+
+/// Convex obstacle on a slab: the hyperplane with normal `n` separates: for
+/// every hull point `n·p < min over R(t) ⊕ ρ of n·x` for every `t` in the slab.
+///
+/// The minimum of `n·x` over a box is `Σ_k n_k · (n_k ≥ 0 ? γ_L^k − ρ : γ_U^k + ρ)`,
+/// a polynomial in `t` whose Bernstein coefficients are formed in interval
+/// arithmetic; its smallest coefficient bounds it below on the slab.
+pub fn clearance_tube_hull(v: &SlabView, points: &[Vec<f64>], rho: Interval, n: &[f64]) -> bool {
+    if n.len() != v.dim()
+        || points.iter().any(|p| p.len() != n.len())
+        || n.iter().any(|x| !x.is_finite())
+    {
+        return false;
+    }
+    let mut support = f64::NEG_INFINITY;
+    for p in points {
+        let mut s = Interval::ZERO;
+        for (k, &pk) in p.iter().enumerate() {
+            s += Interval::point(n[k]) * Interval::point(pk);
+        }
+        support = support.max(s.hi());
+    }
+    let mut q = Bernstein::constant(Interval::ZERO);
+    for (k, &nk) in n.iter().enumerate() {
+        if nk == 0.0 {
+            continue;
+        }
+        let ni = Interval::point(nk);
+        let side = if nk > 0.0 {
+            v.lower[k].add_const(-rho)
+        } else {
+            v.upper[k].add_const(rho)
+        };
+        q = q.add(&side.scale(ni));
+    }
+    min_lo(&q) > support
+}
+
+/// Convex obstacle at an instant: `R(t) ⊕ ρ` certainly contains a point of
+/// the hull: one of the given points, or the point `Σ λ_j p_j / Σ λ_j` for the
+/// (untrusted) non-negative weights `lambda`, enclosed in interval arithmetic.
+pub fn collision_tube_hull_at(
+    v: &PointView,
+    points: &[Vec<f64>],
+    rho: Interval,
+    lambda: Option<&[f64]>,
+) -> bool {
+    if !v.certainly_nonempty() {
+        return false;
+    }
+    let inside = |x: &[Interval]| {
+        x.iter().enumerate().all(|(k, &xk)| {
+            // γ_L − ρ ≤ x ≤ γ_U + ρ for all values
+            (v.lower[k] - rho).hi() <= xk.lo() && xk.hi() <= add_margin(v.upper[k], rho).lo()
+        })
+    };
+    for p in points {
+        let x: Vec<Interval> = p.iter().map(|&c| Interval::point(c)).collect();
+        if x.len() == v.lower.len() && inside(&x) {
+            return true;
+        }
+    }
+    if let Some(l) = lambda {
+        if l.len() != points.len() || l.iter().any(|w| !(w.is_finite() && *w >= 0.0)) {
+            return false;
+        }
+        let mut sum = Interval::ZERO;
+        for &w in l {
+            sum += Interval::point(w);
+        }
+        let d = v.lower.len();
+        let mut x = Vec::with_capacity(d);
+        for k in 0..d {
+            let mut s = Interval::ZERO;
+            for (p, &w) in points.iter().zip(l) {
+                s += Interval::point(w) * Interval::point(p[k]);
+            }
+            // a convex combination of hull points lies in the hull; the quotient
+            // encloses it for the exact weights
+            match s.checked_div(sum) {
+                Some(q) => x.push(q),
+                None => return false,
+            }
+        }
+        return inside(&x);
+    }
+    false
+}
+
+/// Containment on a slab: `R(t) ⊕ ρ ⊆ x` (closed) for every `t` in the slab.
+pub fn containment_tube_box(v: &SlabView, x: &IBox, rho: Interval) -> bool {
+    (0..v.dim()).all(|k| {
+        // γ_L − x.lo − ρ ≥ 0 and x.hi − γ_U − ρ ≥ 0
+        min_lo(&gap(
+            &v.lower[k],
+            &Bernstein::constant(x.get(k).lo_point()),
+            rho,
+        )) >= 0.0
+            && min_lo(&gap(
+                &Bernstein::constant(x.get(k).hi_point()),
+                &v.upper[k],
+                rho,
+            )) >= 0.0
+    })
+}
+
+/// Containment at an instant: `R(t) ⊕ ρ ⊄ x` certainly (the box is
+/// non-empty and pokes out of `x` in some dimension).
+pub fn escape_tube_box_at(v: &PointView, x: &IBox, rho: Interval) -> bool {
+    v.certainly_nonempty()
+        && (0..v.lower.len()).any(|k| {
+            // γ_L − ρ < x.lo, i.e. γ_L < x.lo + ρ; or γ_U + ρ > x.hi
+            v.lower[k].hi() < add_margin(x.get(k).lo_point(), rho).lo()
+                || add_margin(v.upper[k], rho).lo() > x.get(k).hi()
+        })
+}
+
+/// Width on a slab: `γ_U^k − γ_L^k ≥ w_min` in every dimension.
+pub fn width_tube(v: &SlabView, wmin: Interval) -> bool {
+    (0..v.dim()).all(|k| min_lo(&gap(&v.upper[k], &v.lower[k], wmin)) >= 0.0)
+}
+
+/// Width at an instant: `γ_U^k − γ_L^k < w_min` certainly in some dimension.
+pub fn narrow_tube_at(v: &PointView, wmin: Interval) -> bool {
+    (0..v.lower.len()).any(|k| v.upper[k].hi() < add_margin(v.lower[k], wmin).lo())
+}
+
+/// Point intervals of the bounds of one dimension of a box.
+trait Bounds {
+    fn lo_point(self) -> Interval;
+    fn hi_point(self) -> Interval;
+}
+
+impl Bounds for Interval {
+    fn lo_point(self) -> Interval {
+        Interval::point(self.lo())
+    }
+    fn hi_point(self) -> Interval {
+        Interval::point(self.hi())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seg(lo: &[f64], hi: &[f64]) -> Segment {
+        Segment::new(0.0, 1.0, vec![lo.to_vec()], vec![hi.to_vec()]).unwrap()
+    }
+
+    #[test]
+    fn gap_of_exactly_touching_constants_is_not_positive() {
+        let a = SlabView::new(&seg(&[0.0], &[1.0]), 0.0, 1.0);
+        let b = SlabView::new(&seg(&[1.0], &[2.0]), 0.0, 1.0);
+        assert!(!separation_tube_tube(
+            &a,
+            &b,
+            Interval::ZERO,
+            0,
+            Side::Below
+        ));
+        let pa = PointView::new(&seg(&[0.0], &[1.0]), 0.5);
+        let pb = PointView::new(&seg(&[1.0], &[2.0]), 0.5);
+        assert!(collision_tube_tube_at(&pa, &pb, Interval::ZERO));
+    }
+
+    #[test]
+    fn tiny_gap_is_separated_and_not_a_collision() {
+        let a = SlabView::new(&seg(&[0.0, 0.0], &[1.0, 1.0]), 0.0, 1.0);
+        let b = SlabView::new(&seg(&[1.0 + 1e-9], &[2.0]), 0.0, 1.0);
+        assert!(separation_tube_tube(&a, &b, Interval::ZERO, 0, Side::Below));
+        assert!(!separation_tube_tube(
+            &a,
+            &b,
+            Interval::ZERO,
+            0,
+            Side::Above
+        ));
+        assert!(!separation_tube_tube(
+            &a,
+            &b,
+            Interval::point(1e-8),
+            0,
+            Side::Below
+        ));
+    }
+
+    #[test]
+    fn ball_distance_without_square_roots() {
+        // box [0,1]^2, ball at (2, 2), radius sqrt(2) - 0.01 misses; sqrt(2) + 0.01 hits
+        let s = Segment::new(
+            0.0,
+            1.0,
+            vec![vec![0.0], vec![0.0]],
+            vec![vec![1.0], vec![1.0]],
+        )
+        .unwrap();
+        let v = SlabView::new(&s, 0.0, 1.0);
+        let p = [Interval::point(2.0), Interval::point(2.0)];
+        let r2 = std::f64::consts::SQRT_2;
+        assert!(clearance_tube_ball(
+            &v,
+            &p,
+            Interval::point(r2 - 0.01),
+            Interval::ZERO
+        ));
+        assert!(!clearance_tube_ball(
+            &v,
+            &p,
+            Interval::point(r2 + 0.01),
+            Interval::ZERO
+        ));
+        let pv = PointView::new(&s, 0.5);
+        assert!(collision_tube_ball_at(
+            &pv,
+            &p,
+            Interval::point(r2 + 0.01),
+            Interval::ZERO
+        ));
+        assert!(!collision_tube_ball_at(
+            &pv,
+            &p,
+            Interval::point(r2 - 0.01),
+            Interval::ZERO
+        ));
+    }
+
+    #[test]
+    fn hull_separated_by_diagonal_plane_only() {
+        let s = Segment::new(
+            0.0,
+            1.0,
+            vec![vec![1.2], vec![1.2]],
+            vec![vec![1.5], vec![1.5]],
+        )
+        .unwrap();
+        let v = SlabView::new(&s, 0.0, 1.0);
+        let tri = vec![vec![0.0, 0.0], vec![2.0, 0.0], vec![0.0, 2.0]];
+        assert!(clearance_tube_hull(&v, &tri, Interval::ZERO, &[1.0, 1.0]));
+        assert!(!clearance_tube_hull(&v, &tri, Interval::ZERO, &[1.0, 0.0]));
+        assert!(!clearance_tube_hull(
+            &v,
+            &tri,
+            Interval::point(0.3),
+            &[1.0, 1.0]
+        ));
+    }
+}

@@ -1,0 +1,765 @@
+//! TRUSTED. The certifier: obligations of DESIGN §3.3 proved by interval
+//! branch-and-bound over time, with witnesses and counterexamples.
+//!
+//! Users: `tubecert check` (the CLI), certificate issuing and `verify` (which
+//! re-checks witnesses with [`verify_witness`]), and negotiation, through the
+//! pairwise query [`pair_conflicts`]. This module never imports the producers
+//! (synthesis, negotiation, falsification, reports); the only untrusted code
+//! it calls are the floating-point searches of [`crate::geometry`] that
+//! *propose* separating hyperplanes and barycentric weights, which the
+//! interval kernel then verifies.
+//!
+//! Every obligation gets a [`Verdict`] — an answer, not an error:
+//! `Certified(witness)`, `Refuted(counterexample)` or `Inconclusive(window)`.
+//! `Err` is only for bad input ([`CheckError`]).
+//!
+//! | id | claim | window |
+//! |---|---|---|
+//! | `wellformed/<a>` | exact C⁰ joins, `γ_U − γ_L ≥ w_min` | `[0, H]` |
+//! | `start/<a>` | `R(0) ⊆ S` | `t = 0` |
+//! | `reach-stay/<a>` | `R(t) ⊆ T` | `[t_p, H]` |
+//! | `arena/<a>` | `R(t) ⊕ r ⊆ X` | `[0, H]` |
+//! | `obstacle/<a>/<o>` | `(R(t) ⊕ (r + c)) ∩ O = ∅` (box, ball, convex hull) | `[0, H]` |
+//! | `pair/<a>/<b>` | `(R_a(t) ⊕ (r_a + r_b + c)) ∩ R_b(t) = ∅` | `[0, H]` |
+//!
+//! Inflation `⊕ r` is by `r` in every dimension (a box containing the body
+//! ball), so clearance `c` is measured in the max norm. Separation is strict:
+//! touching is a collision. Containment is closed.
+//!
+//! The per-shape routines are in [`details`]; the soundness argument follows.
+//!
+#![doc = include_str!("../../proofs/soundness.md")]
+
+mod broad;
+mod claims;
+pub mod details;
+mod search;
+pub mod side;
+mod witness;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::interval::Interval;
+use crate::plan::{Plan, PlanError};
+use crate::scenario::{Scenario, Shape};
+use crate::tube::Tube;
+
+pub use broad::{candidate_pairs, segment_box, verify_broad, SegmentBox};
+pub use details::Side;
+pub use side::{side_conditions, wall_speed, SideConditions};
+pub use witness::{verify_witness, SlabProof, Witness, WitnessError};
+
+use claims::Claim;
+use details::margin;
+use search::{branch_and_bound, Mode, Outcome};
+
+/// The checker's limits. Recorded in reports and certificates: a verdict is
+/// only meaningful together with them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Settings {
+    /// Largest bisection depth below a merged-breakpoint slab.
+    pub max_depth: u32,
+    /// Slabs narrower than this (seconds) are not bisected.
+    pub min_slab: f64,
+    /// Most slabs examined per obligation; the rest is unresolved.
+    pub max_slabs: u64,
+    /// Pairwise query only: refuted slabs are bisected down to this width
+    /// (seconds) to delimit the collision windows.
+    pub conflict_resolution: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Settings {
+        Settings {
+            max_depth: 40,
+            min_slab: 1e-9,
+            max_slabs: 100_000,
+            conflict_resolution: 1e-2,
+        }
+    }
+}
+
+/// How a slab is separated (recorded in witnesses).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Sep {
+    /// Along dimension `dim`, the (first) tube on `side` of the other set.
+    Axis {
+        /// The dimension.
+        dim: usize,
+        /// The side.
+        side: Side,
+    },
+    /// A hyperplane with this normal: hull points have `n·p` below every
+    /// `n·x` of the inflated tube box.
+    Plane {
+        /// The normal `n` (any scale).
+        normal: Vec<f64>,
+    },
+}
+
+/// An enclosure of a set at the counterexample time: `R(t)` of an agent, or
+/// an obstacle's or region's bounding box.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Enclosure {
+    /// Agent, obstacle or region name.
+    pub of: String,
+    /// Lower corner (outer bound).
+    pub lo: Vec<f64>,
+    /// Upper corner (outer bound).
+    pub hi: Vec<f64>,
+}
+
+/// A certain violation: at `time`, for every real value in the enclosures,
+/// the claim fails.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Counterexample {
+    /// The instant (seconds).
+    pub time: f64,
+    /// The boxes involved: the tube(s) `R(t)` (not inflated) and the other set.
+    pub boxes: Vec<Enclosure>,
+    /// What fails, in words.
+    pub reason: String,
+}
+
+/// The part of an obligation's window that the search could not decide.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Window {
+    /// Start of the first unresolved slab.
+    pub t0: f64,
+    /// End of the last unresolved slab.
+    pub t1: f64,
+    /// Unresolved slabs (at most 16 listed).
+    pub pieces: Vec<[f64; 2]>,
+    /// Number of unresolved slabs.
+    pub count: usize,
+}
+
+/// The answer for one obligation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    /// Holds for all `t` in the window; the witness lets `verify` re-check it.
+    Certified(Witness),
+    /// Fails for certain at the counterexample's time.
+    Refuted(Counterexample),
+    /// Neither, within the settings' limits.
+    Inconclusive(Window),
+}
+
+impl Verdict {
+    /// `certified`, `refuted` or `inconclusive`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Verdict::Certified(_) => "certified",
+            Verdict::Refuted(_) => "refuted",
+            Verdict::Inconclusive(_) => "inconclusive",
+        }
+    }
+
+    /// Is it certified?
+    pub fn is_certified(&self) -> bool {
+        matches!(self, Verdict::Certified(_))
+    }
+}
+
+/// What an obligation is about (indices into the scenario's agents and
+/// obstacles).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// `wellformed/<a>`.
+    Wellformed {
+        /// Agent index.
+        agent: usize,
+    },
+    /// `start/<a>`.
+    Start {
+        /// Agent index.
+        agent: usize,
+    },
+    /// `reach-stay/<a>`.
+    ReachStay {
+        /// Agent index.
+        agent: usize,
+    },
+    /// `arena/<a>`.
+    Arena {
+        /// Agent index.
+        agent: usize,
+    },
+    /// `obstacle/<a>/<o>`.
+    Obstacle {
+        /// Agent index.
+        agent: usize,
+        /// Obstacle index.
+        obstacle: usize,
+    },
+    /// `pair/<a>/<b>`, `a < b`.
+    Pair {
+        /// First agent index.
+        a: usize,
+        /// Second agent index.
+        b: usize,
+    },
+}
+
+impl Kind {
+    /// `wellformed`, `start`, `reach-stay`, `arena`, `obstacle` or `pair`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Kind::Wellformed { .. } => "wellformed",
+            Kind::Start { .. } => "start",
+            Kind::ReachStay { .. } => "reach-stay",
+            Kind::Arena { .. } => "arena",
+            Kind::Obstacle { .. } => "obstacle",
+            Kind::Pair { .. } => "pair",
+        }
+    }
+}
+
+/// One obligation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Obligation {
+    /// `kind/agent[/other]`, e.g. `pair/robot-1/robot-2`.
+    pub id: String,
+    /// What it is about.
+    pub kind: Kind,
+    /// Agent names involved.
+    pub agents: Vec<String>,
+    /// The time window `[w0, w1]` it is claimed over.
+    pub window: [f64; 2],
+}
+
+/// An obligation and its verdict.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObligationResult {
+    /// The obligation.
+    pub obligation: Obligation,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Slabs examined by the search (0 for broad-phase pairs).
+    pub slabs: u64,
+}
+
+/// Overall outcome: refuted if any obligation is, else inconclusive if any
+/// is, else certified.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Overall {
+    /// Every obligation certified.
+    Certified,
+    /// At least one refuted.
+    Refuted,
+    /// None refuted, at least one inconclusive.
+    Inconclusive,
+}
+
+/// Counts of the work done.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Stats {
+    /// Agent pairs in the plan.
+    pub pairs: u64,
+    /// Pairs left by the broad phase for the narrow phase.
+    pub narrow_pairs: u64,
+    /// Slabs examined over all obligations.
+    pub slabs: u64,
+}
+
+/// Everything `check` found.
+#[derive(Clone, Debug)]
+pub struct CheckReport {
+    /// The limits used.
+    pub settings: Settings,
+    /// One result per obligation, in [`Problem::obligations`] order.
+    pub results: Vec<ObligationResult>,
+    /// Per agent, in scenario order.
+    pub side_conditions: Vec<SideConditions>,
+    /// Work done.
+    pub stats: Stats,
+}
+
+impl CheckReport {
+    /// The overall outcome.
+    pub fn overall(&self) -> Overall {
+        if self
+            .results
+            .iter()
+            .any(|r| matches!(r.verdict, Verdict::Refuted(_)))
+        {
+            Overall::Refuted
+        } else if self
+            .results
+            .iter()
+            .any(|r| matches!(r.verdict, Verdict::Inconclusive(_)))
+        {
+            Overall::Inconclusive
+        } else {
+            Overall::Certified
+        }
+    }
+}
+
+/// Bad input: the plan does not belong to the scenario, or a query's
+/// arguments are invalid.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckError {
+    /// The plan does not match the scenario.
+    #[error("plan does not match the scenario: {0}")]
+    Plan(#[from] PlanError),
+    /// Invalid arguments.
+    #[error("{0}")]
+    Input(String),
+}
+
+/// A scenario with a plan that matches it: the checker's view of the input.
+#[derive(Clone, Debug)]
+pub struct Problem<'a> {
+    scenario: &'a Scenario,
+    tubes: Vec<&'a Tube>,
+}
+
+impl<'a> Problem<'a> {
+    /// Checks that the plan belongs to the scenario ([`Plan::validate_against`]).
+    pub fn new(scenario: &'a Scenario, plan: &'a Plan) -> Result<Problem<'a>, CheckError> {
+        plan.validate_against(scenario)?;
+        let tubes = scenario
+            .agents
+            .iter()
+            .map(|a| {
+                plan.tube(&a.name)
+                    .ok_or_else(|| CheckError::Input(format!("no tube for agent {:?}", a.name)))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Problem { scenario, tubes })
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &'a Scenario {
+        self.scenario
+    }
+
+    /// The tube of agent `i` (scenario order).
+    pub fn tube(&self, i: usize) -> &'a Tube {
+        self.tubes[i]
+    }
+
+    fn half_margin(&self, i: usize) -> Interval {
+        broad::half_margin(self.scenario.agents[i].radius, self.scenario.clearance)
+    }
+
+    /// Every obligation, in a fixed order: per agent (scenario order)
+    /// `wellformed`, `start`, `reach-stay`, `arena`, `obstacle/…` (scenario
+    /// order); then pairs `(a, b)`, `a < b`, lexicographically.
+    pub fn obligations(&self) -> Vec<Obligation> {
+        let s = self.scenario;
+        let mut out = Vec::new();
+        for (i, a) in s.agents.iter().enumerate() {
+            for kind in [
+                Kind::Wellformed { agent: i },
+                Kind::Start { agent: i },
+                Kind::ReachStay { agent: i },
+                Kind::Arena { agent: i },
+            ] {
+                out.push(self.obligation(
+                    kind,
+                    format!("{}/{}", kind.name(), a.name),
+                    vec![a.name.clone()],
+                ));
+            }
+            for (o, obs) in s.obstacles.iter().enumerate() {
+                let kind = Kind::Obstacle {
+                    agent: i,
+                    obstacle: o,
+                };
+                out.push(self.obligation(
+                    kind,
+                    format!("obstacle/{}/{}", a.name, obs.name),
+                    vec![a.name.clone()],
+                ));
+            }
+        }
+        for i in 0..s.agents.len() {
+            for j in i + 1..s.agents.len() {
+                let (a, b) = (&s.agents[i].name, &s.agents[j].name);
+                out.push(self.obligation(
+                    Kind::Pair { a: i, b: j },
+                    format!("pair/{a}/{b}"),
+                    vec![a.clone(), b.clone()],
+                ));
+            }
+        }
+        out
+    }
+
+    fn obligation(&self, kind: Kind, id: String, agents: Vec<String>) -> Obligation {
+        Obligation {
+            id,
+            kind,
+            agents,
+            window: self.window(&kind),
+        }
+    }
+
+    /// The obligation with this id (as written in reports and certificates).
+    pub fn obligation_by_id(&self, id: &str) -> Option<Obligation> {
+        let s = self.scenario;
+        let agent = |n: &str| s.agents.iter().position(|a| a.name == n);
+        let parts: Vec<&str> = id.split('/').collect();
+        let kind = match parts.as_slice() {
+            ["wellformed", a] => Kind::Wellformed { agent: agent(a)? },
+            ["start", a] => Kind::Start { agent: agent(a)? },
+            ["reach-stay", a] => Kind::ReachStay { agent: agent(a)? },
+            ["arena", a] => Kind::Arena { agent: agent(a)? },
+            ["obstacle", a, o] => Kind::Obstacle {
+                agent: agent(a)?,
+                obstacle: s.obstacles.iter().position(|x| x.name == *o)?,
+            },
+            ["pair", a, b] => {
+                let (a, b) = (agent(a)?, agent(b)?);
+                if a >= b {
+                    return None;
+                }
+                Kind::Pair { a, b }
+            }
+            _ => return None,
+        };
+        let agents = parts[1..parts.len().min(if kind.name() == "pair" { 3 } else { 2 })]
+            .iter()
+            .map(|x| x.to_string())
+            .collect();
+        Some(self.obligation(kind, id.to_string(), agents))
+    }
+
+    /// The window `[w0, w1]` of an obligation.
+    pub fn window(&self, kind: &Kind) -> [f64; 2] {
+        let h = self.scenario.horizon;
+        match *kind {
+            Kind::Start { .. } => [0.0, 0.0],
+            Kind::ReachStay { agent } => [self.scenario.agents[agent].deadline.min(h), h],
+            _ => [0.0, h],
+        }
+    }
+
+    pub(crate) fn claim(&self, kind: &Kind) -> Claim<'a> {
+        let s = self.scenario;
+        let c = s.clearance;
+        match *kind {
+            Kind::Wellformed { agent } => Claim::Width {
+                tube: self.tubes[agent],
+                wmin: Interval::point(s.agents[agent].min_width),
+            },
+            Kind::Start { agent } => Claim::Contain {
+                tube: self.tubes[agent],
+                set: s.agents[agent].start.to_ibox(),
+                rho: Interval::ZERO,
+                set_name: "start set",
+            },
+            Kind::ReachStay { agent } => Claim::Contain {
+                tube: self.tubes[agent],
+                set: s.agents[agent].target.to_ibox(),
+                rho: Interval::ZERO,
+                set_name: "target set",
+            },
+            Kind::Arena { agent } => Claim::Contain {
+                tube: self.tubes[agent],
+                set: s.arena.to_ibox(),
+                rho: margin(&[s.agents[agent].radius]),
+                set_name: "arena",
+            },
+            Kind::Obstacle { agent, obstacle } => {
+                let tube = self.tubes[agent];
+                let rho = margin(&[s.agents[agent].radius, c]);
+                let o = &s.obstacles[obstacle];
+                match &o.shape {
+                    Shape::Box(b) => Claim::Box {
+                        tube,
+                        o: b.to_ibox(),
+                        rho,
+                        name: &o.name,
+                    },
+                    Shape::Ball { center, radius } => Claim::Ball {
+                        tube,
+                        center: center.iter().map(|&x| Interval::point(x)).collect(),
+                        radius: Interval::point(*radius),
+                        rho,
+                        name: &o.name,
+                    },
+                    Shape::Convex { points } => Claim::Hull {
+                        tube,
+                        points,
+                        rho,
+                        name: &o.name,
+                    },
+                }
+            }
+            Kind::Pair { a, b } => Claim::Pair {
+                a: self.tubes[a],
+                b: self.tubes[b],
+                m: margin(&[s.agents[a].radius, s.agents[b].radius, c]),
+            },
+        }
+    }
+}
+
+/// The exact-C⁰-join part of `wellformed`: at every breakpoint the last
+/// coefficient of each bound equals the next segment's first, bit for bit.
+pub(crate) fn check_joins(tube: &Tube) -> Result<(), Counterexample> {
+    for w in tube.segments().windows(2) {
+        let (p, n) = (&w[0], &w[1]);
+        for k in 0..p.dim() {
+            let joins = [
+                (p.lower_coeffs(k), n.lower_coeffs(k), "lower"),
+                (p.upper_coeffs(k), n.upper_coeffs(k), "upper"),
+            ];
+            for (a, b, side) in joins {
+                let (x, y) = (a[a.len() - 1], b[0]);
+                if x != y {
+                    let end = |s: &crate::tube::Segment| Enclosure {
+                        of: tube.agent().to_string(),
+                        lo: (0..s.dim()).map(|k| s.lower_coeffs(k)[0]).collect(),
+                        hi: (0..s.dim()).map(|k| s.upper_coeffs(k)[0]).collect(),
+                    };
+                    let mut before = end(p);
+                    before.lo = (0..p.dim())
+                        .map(|k| *p.lower_coeffs(k).last().expect("non-empty"))
+                        .collect();
+                    before.hi = (0..p.dim())
+                        .map(|k| *p.upper_coeffs(k).last().expect("non-empty"))
+                        .collect();
+                    return Err(Counterexample {
+                        time: p.t1(),
+                        boxes: vec![before, end(n)],
+                        reason: format!("{side} bound of dimension {k} jumps from {x} to {y} (not an exact C0 join)"),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn verdict_of(out: Outcome) -> Verdict {
+    if let Some((_, ce)) = out.refuted.into_iter().next() {
+        return Verdict::Refuted(ce);
+    }
+    if let (Some(first), Some(last)) = (out.unresolved.first(), out.unresolved.last()) {
+        return Verdict::Inconclusive(Window {
+            t0: first[0],
+            t1: last[1],
+            pieces: out.unresolved.iter().take(16).copied().collect(),
+            count: out.unresolved.len(),
+        });
+    }
+    Verdict::Certified(Witness::Slabs { slabs: out.proofs })
+}
+
+fn run_claim(claim: &Claim<'_>, window: [f64; 2], settings: &Settings, mode: Mode) -> Outcome {
+    let (a, b) = claim.tubes();
+    let bps = a
+        .breakpoints()
+        .into_iter()
+        .chain(b.map(|t| t.breakpoints()).unwrap_or_default());
+    let cuts = search::cuts(window[0], window[1], bps);
+    let mut hint = None;
+    branch_and_bound(
+        &cuts,
+        settings,
+        mode,
+        |s0, s1| claim.prove(s0, s1, &mut hint),
+        |s0, s1, t| claim.refute(s0, s1, t),
+    )
+}
+
+/// Decides one obligation by branch-and-bound (no broad phase).
+pub fn check_obligation(
+    problem: &Problem<'_>,
+    ob: &Obligation,
+    settings: &Settings,
+) -> ObligationResult {
+    let done = |verdict, slabs| ObligationResult {
+        obligation: ob.clone(),
+        verdict,
+        slabs,
+    };
+    if let Kind::Wellformed { agent } = ob.kind {
+        if let Err(ce) = check_joins(problem.tube(agent)) {
+            return done(Verdict::Refuted(ce), 0);
+        }
+    }
+    let claim = problem.claim(&ob.kind);
+    let out = run_claim(
+        &claim,
+        problem.window(&ob.kind),
+        settings,
+        Mode::FirstRefutation,
+    );
+    let slabs = out.examined;
+    done(verdict_of(out), slabs)
+}
+
+/// Checks every obligation of a plan against its scenario. Obligations are
+/// decided in parallel; the result order is [`Problem::obligations`] order
+/// regardless of the thread count.
+pub fn check(
+    scenario: &Scenario,
+    plan: &Plan,
+    settings: &Settings,
+) -> Result<CheckReport, CheckError> {
+    let problem = Problem::new(scenario, plan)?;
+    let obligations = problem.obligations();
+    let n = scenario.agents.len();
+    let rho: Vec<Interval> = (0..n).map(|i| problem.half_margin(i)).collect();
+    let narrow = candidate_pairs(&problem.tubes, &rho, scenario.horizon);
+    let results: Vec<ObligationResult> = obligations
+        .par_iter()
+        .map(|ob| {
+            if let Kind::Pair { a, b } = ob.kind {
+                if narrow.binary_search(&(a, b)).is_err()
+                    && verify_broad(problem.tube(a), rho[a], problem.tube(b), rho[b])
+                {
+                    return ObligationResult {
+                        obligation: ob.clone(),
+                        verdict: Verdict::Certified(Witness::BroadPhase),
+                        slabs: 0,
+                    };
+                }
+            }
+            check_obligation(&problem, ob, settings)
+        })
+        .collect();
+    let side_conditions = scenario
+        .agents
+        .iter()
+        .enumerate()
+        .map(|(i, a)| side_conditions(a, problem.tube(i), scenario))
+        .collect();
+    let stats = Stats {
+        pairs: (n * n.saturating_sub(1) / 2) as u64,
+        narrow_pairs: narrow.len() as u64,
+        slabs: results.iter().map(|r| r.slabs).sum(),
+    };
+    Ok(CheckReport {
+        settings: settings.clone(),
+        results,
+        side_conditions,
+        stats,
+    })
+}
+
+/// The answer of the pairwise query [`pair_conflicts`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PairReport {
+    /// Maximal time windows `[t0, t1]` not certified disjoint, in time order
+    /// and disjoint from each other (adjacent slabs merged). Everything
+    /// outside them is certified disjoint.
+    pub conflicts: Vec<[f64; 2]>,
+    /// Certain collisions found (time and both boxes), in the order found.
+    pub collisions: Vec<Counterexample>,
+    /// Slabs examined.
+    pub slabs: u64,
+}
+
+impl PairReport {
+    /// Certified disjoint over the whole window.
+    pub fn is_disjoint(&self) -> bool {
+        self.conflicts.is_empty()
+    }
+
+    /// The hull `[t_lo, t_hi]` of the conflict windows (negotiation's
+    /// collision interval), if any.
+    pub fn window(&self) -> Option<[f64; 2]> {
+        Some([self.conflicts.first()?[0], self.conflicts.last()?[1]])
+    }
+}
+
+/// Pairwise query for negotiation: where are the tubes `a` (body radius `ra`)
+/// and `b` (radius `rb`) **not** certified disjoint with clearance
+/// `clearance`, over `[0, min(H_a, H_b)]`?
+///
+/// The answer comes from the same continuous-time branch-and-bound as the
+/// `pair` obligation (never from sampling): the conflict windows are unions
+/// of slabs that could not be certified — each either holds a certain
+/// collision (listed in `collisions`, with its time and both boxes) or was
+/// left unresolved at the settings' limits. Refuted slabs are bisected down to
+/// `settings.conflict_resolution` seconds, so the windows are tight to about
+/// that width. A disjoint answer (`conflicts` empty) is as rigorous as a
+/// certified `pair` obligation.
+///
+/// `Err` for bad input: different dimensions, or radii or clearance that
+/// are negative or not finite.
+pub fn pair_conflicts(
+    a: &Tube,
+    ra: f64,
+    b: &Tube,
+    rb: f64,
+    clearance: f64,
+    settings: &Settings,
+) -> Result<PairReport, CheckError> {
+    if a.dim() != b.dim() {
+        return Err(CheckError::Input(format!(
+            "tubes of {} and {} have dimensions {} and {}",
+            a.agent(),
+            b.agent(),
+            a.dim(),
+            b.dim()
+        )));
+    }
+    for (what, x) in [
+        ("radius of a", ra),
+        ("radius of b", rb),
+        ("clearance", clearance),
+    ] {
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(CheckError::Input(format!(
+                "{what} must be a non-negative finite number, found {x}"
+            )));
+        }
+    }
+    let empty = PairReport {
+        conflicts: Vec::new(),
+        collisions: Vec::new(),
+        slabs: 0,
+    };
+    if verify_broad(
+        a,
+        broad::half_margin(ra, clearance),
+        b,
+        broad::half_margin(rb, clearance),
+    ) {
+        return Ok(empty);
+    }
+    let claim = Claim::Pair {
+        a,
+        b,
+        m: margin(&[ra, rb, clearance]),
+    };
+    let h = a.horizon().min(b.horizon());
+    let mode = Mode::Exhaustive {
+        resolution: settings.conflict_resolution,
+    };
+    let out = run_claim(&claim, [0.0, h], settings, mode);
+    let mut windows: Vec<[f64; 2]> = out
+        .unresolved
+        .iter()
+        .copied()
+        .chain(out.refuted.iter().map(|(w, _)| *w))
+        .collect();
+    windows.sort_by(|x, y| x[0].total_cmp(&y[0]));
+    let mut conflicts: Vec<[f64; 2]> = Vec::new();
+    for w in windows {
+        match conflicts.last_mut() {
+            Some(last) if w[0] <= last[1] => last[1] = last[1].max(w[1]),
+            _ => conflicts.push(w),
+        }
+    }
+    Ok(PairReport {
+        conflicts,
+        collisions: out.violations,
+        slabs: out.examined,
+    })
+}

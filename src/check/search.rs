@@ -1,0 +1,120 @@
+//! TRUSTED. Branch-and-bound over time (DESIGN §3.3).
+//!
+//! The window is cut at the merged segment breakpoints of the tubes involved;
+//! each piece is a slab that lies inside one segment of every tube. A slab is
+//! *proved* when the claim's slab routine succeeds; otherwise the claim is
+//! tested for a certain violation at the slab midpoint (an instant); otherwise
+//! the slab is bisected, until the depth limit, the minimum slab width or the
+//! slab budget is reached, and what is left is *unresolved*. The search only
+//! ever reports what the slab and point routines established: no slab is
+//! dropped silently.
+
+use super::witness::SlabProof;
+use super::{Counterexample, Sep, Settings};
+
+/// What to do after a certain violation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Mode {
+    /// Stop: one counterexample decides the obligation.
+    FirstRefutation,
+    /// Keep going, bisecting refuted slabs down to `resolution` seconds, so
+    /// that every window not certified is delimited (pairwise query).
+    Exhaustive {
+        /// Refuted slabs narrower than this are not bisected further.
+        resolution: f64,
+    },
+}
+
+/// The result of one search.
+#[derive(Debug, Default)]
+pub(crate) struct Outcome {
+    /// Proved slabs, in time order, tiling everything that is not in
+    /// `unresolved` or `refuted`.
+    pub proofs: Vec<SlabProof>,
+    /// Leaf slabs neither proved nor refuted.
+    pub unresolved: Vec<[f64; 2]>,
+    /// Leaf slabs with a certain violation (and the violation found).
+    pub refuted: Vec<([f64; 2], Counterexample)>,
+    /// Every certain violation found, also on slabs bisected further.
+    pub violations: Vec<Counterexample>,
+    /// Slabs examined.
+    pub examined: u64,
+}
+
+/// The cuts of window `[w0, w1]`: `w0`, the breakpoints strictly inside, `w1`
+/// (one value if the window is an instant).
+pub(crate) fn cuts(w0: f64, w1: f64, breakpoints: impl IntoIterator<Item = f64>) -> Vec<f64> {
+    let mut c: Vec<f64> = breakpoints
+        .into_iter()
+        .filter(|&t| w0 < t && t < w1)
+        .collect();
+    c.push(w0);
+    c.push(w1);
+    c.sort_by(f64::total_cmp);
+    c.dedup();
+    c
+}
+
+/// Runs the search over the slabs between consecutive `cuts` (or the single
+/// instant if there is one cut). `prove(s0, s1)` returns the separation data
+/// of a proved slab; `refute(s0, s1, t)` a certain violation at `t ∈ [s0, s1]`.
+pub(crate) fn branch_and_bound(
+    cuts: &[f64],
+    settings: &Settings,
+    mode: Mode,
+    mut prove: impl FnMut(f64, f64) -> Option<Option<Sep>>,
+    mut refute: impl FnMut(f64, f64, f64) -> Option<Counterexample>,
+) -> Outcome {
+    let mut out = Outcome::default();
+    let roots: Vec<[f64; 2]> = if cuts.len() == 1 {
+        vec![[cuts[0], cuts[0]]]
+    } else {
+        cuts.windows(2).map(|w| [w[0], w[1]]).collect()
+    };
+    let mut stack: Vec<([f64; 2], u32)> = Vec::new();
+    for root in roots {
+        stack.push((root, 0));
+        while let Some(([s0, s1], depth)) = stack.pop() {
+            if out.examined >= settings.max_slabs {
+                // budget exhausted: everything left is unresolved, in time order
+                out.unresolved.push([s0, s1]);
+                continue;
+            }
+            out.examined += 1;
+            if let Some(sep) = prove(s0, s1) {
+                out.proofs.push(SlabProof { t: [s0, s1], sep });
+                continue;
+            }
+            let m = if s0 == s1 { s0 } else { 0.5 * s0 + 0.5 * s1 };
+            let splittable =
+                depth < settings.max_depth && s1 - s0 > settings.min_slab && s0 < m && m < s1;
+            if let Some(ce) = refute(s0, s1, m) {
+                match mode {
+                    Mode::FirstRefutation => {
+                        out.refuted.push(([s0, s1], ce.clone()));
+                        out.violations.push(ce);
+                        return out;
+                    }
+                    Mode::Exhaustive { resolution } => {
+                        out.violations.push(ce.clone());
+                        if splittable && s1 - s0 > resolution {
+                            stack.push(([m, s1], depth + 1));
+                            stack.push(([s0, m], depth + 1));
+                        } else {
+                            out.refuted.push(([s0, s1], ce));
+                        }
+                    }
+                }
+                continue;
+            }
+            if splittable {
+                // right half first on the stack so the left half is examined first
+                stack.push(([m, s1], depth + 1));
+                stack.push(([s0, m], depth + 1));
+            } else {
+                out.unresolved.push([s0, s1]);
+            }
+        }
+    }
+    out
+}

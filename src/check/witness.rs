@@ -1,0 +1,161 @@
+//! TRUSTED. Witnesses of certified obligations, and the witness checker that
+//! re-checks them **without search** (used by `tubecert verify`).
+//!
+//! A witness is compact data that go into signed certificates:
+//!
+//! ```json
+//! {"by": "slabs", "slabs": [
+//!    {"t": [0.0, 12.5], "sep": {"axis": {"dim": 1, "side": "below"}}},
+//!    {"t": [12.5, 20.0], "sep": {"plane": {"normal": [0.7, -0.3]}}},
+//!    {"t": [20.0, 40.0]} ]}
+//! {"by": "broad-phase"}
+//! ```
+//!
+//! - `slabs`: the slabs must tile the obligation's window exactly (first
+//!   starts at its start, each ends where the next begins, bit for bit, the
+//!   last ends at its end; an instant window has the single slab `[t, t]`);
+//!   each slab lies inside one segment of every tube involved; on each, the
+//!   checker recomputes the restricted difference coefficients and verifies
+//!   the recorded separation (`axis`: dimension and side of a pair or box
+//!   obstacle; `plane`: the hyperplane normal for a convex obstacle; none for
+//!   containment, width and balls, whose bounds need no choice).
+//! - `broad-phase`: a pair whose inflated space-time segment boxes never
+//!   overlap; re-verified by a merge over both segment lists.
+
+use serde::{Deserialize, Serialize};
+
+use super::claims::Claim;
+use super::{broad, Kind, Obligation, Problem, Sep};
+
+/// One proved slab: `t = [s0, s1]` and the separation used (if the claim
+/// needs one).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlabProof {
+    /// The slab `[s0, s1]`, `s0 ≤ s1`.
+    pub t: [f64; 2],
+    /// How it is separated; absent for claims that need no choice.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sep: Option<Sep>,
+}
+
+/// Why an obligation is certified.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "by", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Witness {
+    /// Slabs tiling the window, each with its separation.
+    Slabs {
+        /// In time order.
+        slabs: Vec<SlabProof>,
+    },
+    /// (Pairs only.) The inflated space-time boxes of the two tubes' segments
+    /// never overlap.
+    BroadPhase,
+}
+
+/// Where and why a witness was rejected.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{}{obligation}: {message}", slab.map(|s| format!("slab [{}, {}] s, ", s[0], s[1])).unwrap_or_default())]
+pub struct WitnessError {
+    /// The obligation id.
+    pub obligation: String,
+    /// The slab that failed, if one did.
+    pub slab: Option<[f64; 2]>,
+    /// What failed.
+    pub message: String,
+}
+
+/// Re-checks the witness of a certified obligation, without search.
+pub fn verify_witness(
+    problem: &Problem<'_>,
+    ob: &Obligation,
+    witness: &Witness,
+) -> Result<(), WitnessError> {
+    let fail = |slab: Option<[f64; 2]>, message: String| WitnessError {
+        obligation: ob.id.clone(),
+        slab,
+        message,
+    };
+    let claim = problem.claim(&ob.kind);
+    if let Kind::Wellformed { agent } = ob.kind {
+        if let Err(e) = super::check_joins(problem.tube(agent)) {
+            return Err(fail(None, e.reason));
+        }
+    }
+    let [w0, w1] = problem.window(&ob.kind);
+    match witness {
+        Witness::BroadPhase => {
+            let Kind::Pair { a, b } = ob.kind else {
+                return Err(fail(
+                    None,
+                    "a broad-phase witness is only valid for pairs".to_string(),
+                ));
+            };
+            let (ra, rb) = (problem.half_margin(a), problem.half_margin(b));
+            if broad::verify_broad(problem.tube(a), ra, problem.tube(b), rb) {
+                Ok(())
+            } else {
+                Err(fail(None, "inflated segment boxes overlap".to_string()))
+            }
+        }
+        Witness::Slabs { slabs } => {
+            check_tiling(slabs, w0, w1).map_err(|(s, m)| fail(s, m))?;
+            verify_slabs(&claim, slabs).map_err(|(s, m)| fail(Some(s), m))
+        }
+    }
+}
+
+/// Every slab re-verified from its recorded separation.
+pub(crate) fn verify_slabs(
+    claim: &Claim<'_>,
+    slabs: &[SlabProof],
+) -> Result<(), ([f64; 2], String)> {
+    for s in slabs {
+        claim.verify(s.t[0], s.t[1], &s.sep).map_err(|m| (s.t, m))?;
+    }
+    Ok(())
+}
+
+/// The slabs tile `[w0, w1]` exactly.
+fn check_tiling(slabs: &[SlabProof], w0: f64, w1: f64) -> Result<(), (Option<[f64; 2]>, String)> {
+    let (Some(first), Some(last)) = (slabs.first(), slabs.last()) else {
+        return Err((None, "no slabs".to_string()));
+    };
+    if first.t[0] != w0 {
+        return Err((
+            Some(first.t),
+            format!("the first slab must start at the window start {w0}"),
+        ));
+    }
+    if last.t[1] != w1 {
+        return Err((
+            Some(last.t),
+            format!("the last slab must end at the window end {w1}"),
+        ));
+    }
+    for s in slabs {
+        let ok = if w0 == w1 {
+            s.t[0] == s.t[1] && slabs.len() == 1
+        } else {
+            s.t[0] < s.t[1]
+        };
+        if !ok {
+            return Err((
+                Some(s.t),
+                "slab is empty, inverted or not finite".to_string(),
+            ));
+        }
+    }
+    for w in slabs.windows(2) {
+        if w[0].t[1] != w[1].t[0] {
+            return Err((
+                Some(w[1].t),
+                format!(
+                    "slabs must be contiguous: previous slab ends at {}",
+                    w[0].t[1]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
