@@ -226,17 +226,20 @@ pub fn separating_normal(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> Option<
     (x[d + 1] > 0.0).then(|| x[..d].to_vec())
 }
 
-/// Proposes convex weights `λ ≥ 0`, `Σλ = 1`, so that `Σ λ_j p_j` is as close
-/// to `c` as possible in the max norm (an LP).
+/// Proposes convex weights `λ ≥ 0`, `Σλ = 1`, so that `Σ λ_j p_j` lies as
+/// deep inside the box `[lo, hi]` as possible (an LP minimising `e` with
+/// `|Σλp − c|_k ≤ e·h_k`, `c` the centre, `h` the half-widths).
 ///
 /// UNTRUSTED: the checker encloses the combination in interval arithmetic
-/// and decides itself whether it lies in a box.
-pub fn hull_weights_near(points: &[Vec<f64>], c: &[f64]) -> Option<Vec<f64>> {
-    let d = c.len();
+/// and decides itself whether it lies in the box.
+pub fn hull_weights_in_box(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> Option<Vec<f64>> {
+    let d = lo.len();
     let n = points.len();
-    if n == 0 || points.iter().any(|p| p.len() != d) {
+    if n == 0 || hi.len() != d || points.iter().any(|p| p.len() != d) {
         return None;
     }
+    let c: Vec<f64> = lo.iter().zip(hi).map(|(a, b)| 0.5 * a + 0.5 * b).collect();
+    let hw: Vec<f64> = lo.iter().zip(hi).map(|(a, b)| (0.5 * (b - a)).max(1e-12)).collect();
     // variables (λ_1..λ_n, e); minimise e
     let nv = n + 1;
     let (mut rows, mut cols, mut vals, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -255,7 +258,7 @@ pub fn hull_weights_near(points: &[Vec<f64>], c: &[f64]) -> Option<Vec<f64>> {
         row += 1;
     }
     for k in 0..d {
-        // Σλp_k − e ≤ c_k and −Σλp_k − e ≤ −c_k
+        // Σλp_k − e·h_k ≤ c_k and −Σλp_k − e·h_k ≤ −c_k
         for sign in [1.0, -1.0] {
             for (j, p) in points.iter().enumerate() {
                 rows.push(row);
@@ -264,7 +267,7 @@ pub fn hull_weights_near(points: &[Vec<f64>], c: &[f64]) -> Option<Vec<f64>> {
             }
             rows.push(row);
             cols.push(n);
-            vals.push(-1.0);
+            vals.push(-hw[k]);
             b.push(sign * c[k]);
             row += 1;
         }

@@ -297,8 +297,10 @@ impl<'a> Claim<'a> {
             } => {
                 // UNTRUSTED proposal of barycentric weights; the kernel check decides.
                 let (lo, hi) = pa.outer_box();
-                let c: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * a + 0.5 * b).collect();
-                let lambda = crate::geometry::hull_weights_near(points, &c);
+                let r = rho.hi();
+                let lo: Vec<f64> = lo.iter().map(|x| x - r).collect();
+                let hi: Vec<f64> = hi.iter().map(|x| x + r).collect();
+                let lambda = crate::geometry::hull_weights_in_box(points, &lo, &hi);
                 details::collision_tube_hull_at(&pa, points, *rho, lambda.as_deref()).then(|| {
                     let (lo, hi) = bounding(points);
                     ce(

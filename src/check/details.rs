@@ -24,16 +24,27 @@ use crate::interval::{IBox, Interval};
 use crate::poly::Bernstein;
 use crate::tube::Segment;
 
-/// `x + m`, exact when `m` is zero.
+/// `x + m`, exact when `m` is zero or when both are points whose sum is a
+/// double.
 ///
-/// `x + [0,0]` is exactly `x` in real arithmetic; skipping the addition avoids
-/// the one-ulp widening, which would make exact touching undecidable.
+/// `x + [0,0]` is exactly `x`; for points, Knuth's TwoSum gives the exact
+/// rounding error of `a + b` in round-to-nearest (no overflow: `s` finite), so
+/// an error of zero proves `a + b = s` exactly. Avoiding the one-ulp widening
+/// in these cases keeps exact touching decidable (`1.0 + 0.5` vs `1.5`).
 pub fn add_margin(x: Interval, m: Interval) -> Interval {
     if m == Interval::ZERO {
-        x
-    } else {
-        x + m
+        return x;
     }
+    if x.lo() == x.hi() && m.lo() == m.hi() {
+        let (a, b) = (x.lo(), m.lo());
+        let s = a + b;
+        let bb = s - a;
+        let err = (a - (s - bb)) + (b - bb);
+        if s.is_finite() && bb.is_finite() && err == 0.0 {
+            return Interval::point(s);
+        }
+    }
+    x + m
 }
 
 /// Sum of non-negative margins (radii, clearance) as an enclosure; exactly
