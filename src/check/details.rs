@@ -77,35 +77,35 @@ pub fn tau_at(seg: &Segment, t: f64) -> Interval {
     }
 }
 
-/// Negation of a Bernstein polynomial, coefficient by coefficient: exact.
-fn neg(p: &Bernstein) -> Bernstein {
-    Bernstein::new(p.coeffs().iter().map(|&c| -c).collect())
+/// Coefficients of `p` written with degree `d ≥ p.degree()`.
+///
+/// A constant's Bernstein coefficients are all equal to it at every degree
+/// (the basis sums to one), so degree 0 is broadcast exactly; other degrees
+/// are elevated in interval arithmetic.
+fn coeffs_at(p: &Bernstein, d: usize) -> Vec<Interval> {
+    if p.degree() == d {
+        p.coeffs().to_vec()
+    } else if p.degree() == 0 {
+        vec![p.first(); d + 1]
+    } else {
+        p.elevate(d).coeffs().to_vec()
+    }
 }
 
-/// Encloses the coefficients of `hi − lo − m` (degrees elevated to the larger).
+/// Encloses the coefficients of `hi − lo − m` (degrees brought to the larger).
 ///
-/// A degree-0 side is folded into the constant, which avoids elevating it.
+/// Each coefficient is `(h_j − l_j) − m` by [`add_margin`], so differences of
+/// equal points are exactly zero (touching stays decidable).
 pub fn gap(hi: &Bernstein, lo: &Bernstein, m: Interval) -> Bernstein {
-    if lo.degree() == 0 {
-        // hi − c − m: the constant c + m is subtracted from every coefficient
-        // (the Bernstein basis sums to one)
-        hi.add_const(-add_margin(lo.first(), m))
-    } else if hi.degree() == 0 {
-        // c − lo − m = (−lo) + (c − m)
-        let c = if m == Interval::ZERO {
-            hi.first()
-        } else {
-            hi.first() - m
-        };
-        neg(lo).add_const(c)
-    } else {
-        let d = hi.sub(lo);
-        if m == Interval::ZERO {
-            d
-        } else {
-            d.add_const(-m)
-        }
-    }
+    let d = hi.degree().max(lo.degree());
+    let (h, l) = (coeffs_at(hi, d), coeffs_at(lo, d));
+    // hi − lo − m = Σ (h_j − l_j − m) B_j: the basis sums to one; negation is exact
+    Bernstein::new(
+        h.iter()
+            .zip(&l)
+            .map(|(&x, &y)| add_margin(add_margin(x, -y), -m))
+            .collect(),
+    )
 }
 
 /// Smallest lower bound of the coefficients: a lower bound of the polynomial
@@ -158,7 +158,17 @@ impl SlabView {
             } else {
                 // blossoming with interval end parameters encloses the true
                 // restricted coefficients (poly::Bernstein::restrict)
-                p.restrict(a, b)
+                let mut c = p.restrict(a, b).coeffs().to_vec();
+                // the end coefficients of a restriction are the end values
+                // p(τ(s0)), p(τ(s1)): exactly c_0 at t0 and c_d at t1
+                let n = c.len() - 1;
+                if s0 == seg.t0() {
+                    c[0] = p.first();
+                }
+                if s1 == seg.t1() {
+                    c[n] = p.last();
+                }
+                Bernstein::new(c)
             }
         };
         SlabView {

@@ -7,6 +7,7 @@
 //! negotiation failed, falsified · `2` usage, input or I/O error ·
 //! `3` inconclusive.
 
+pub mod check;
 mod schema;
 mod validate;
 
@@ -71,6 +72,10 @@ pub enum Command {
     /// Validate scenario files (every file is reported; exit 0 only if all are valid).
     #[command(after_help = EXIT_CODES)]
     Validate(validate::Args),
+    /// Check every obligation of a plan (continuous time, interval arithmetic):
+    /// verdicts, witnesses, counterexamples and side conditions.
+    #[command(after_help = EXIT_CODES)]
+    Check(check::Args),
     /// Print the JSON Schema of a file format.
     Schema(schema::Args),
 }
@@ -79,6 +84,7 @@ pub enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<Exit> {
     match cli.command {
         Command::Validate(a) => validate::run(a),
+        Command::Check(a) => check::run(a),
         Command::Schema(a) => schema::run(a),
     }
 }
