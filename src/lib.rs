@@ -36,6 +36,7 @@ pub mod json;
 pub mod plan;
 pub mod poly;
 pub mod scenario;
+pub mod synth;
 pub mod tube;
 
 pub use interval::{IBox, Interval};

@@ -1,0 +1,605 @@
+//! UNTRUSTED tube synthesis (DESIGN §4): for one agent, a smooth
+//! piecewise-Bernstein tube from its start set to its target set through free
+//! space, safe by construction — and re-checked by `check` anyway.
+//!
+//! Pipeline per agent ([`synthesize`]):
+//! 1. pick a centre in the start and target sets with room for the minimum
+//!    width grown by the body radius, clearance and margin;
+//! 2. for tube widths from `max_width` down to `min_width` (geometric
+//!    levels): inflate the obstacles by half the width + radius + clearance +
+//!    margin and find a path by A* ([`path`]); grow a corridor of overlapping
+//!    free boxes along it ([`corridor`]); allocate the time up to the
+//!    deadline in proportion to path length; solve the QP ([`qp`]);
+//! 3. post-process the floating-point solution so that the tube is safe by a
+//!    margin: the QP already works in boxes shrunk by the margin; the
+//!    coefficients are clamped into boxes shrunk by half of it, shared end
+//!    points are copied so that joins are exact (`c_d` of one segment equals
+//!    `c_0` of the next, bit for bit), and a constant segment holds the tube
+//!    in the target from the deadline to the horizon;
+//! 4. self-check the result with the hull argument ([`verify`]); a tube that
+//!    fails is never returned.
+//!
+//! Failures are answers ([`Cause`]), never panics. Users: `tubecert plan`,
+//! negotiation (through [`synthesize_from`], which replans from a frozen box at
+//! a later time), benchmarks and property tests; random scenarios for them come
+//! from [`gen`].
+
+pub mod corridor;
+pub mod gen;
+pub mod path;
+pub mod qp;
+pub mod space;
+pub mod verify;
+
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+
+use crate::scenario::{Aabb, Agent, Scenario};
+use crate::tube::{Segment, Tube};
+use corridor::Cell;
+pub use space::World;
+
+/// Synthesis settings.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// Bernstein degree of every moving segment (≥ 3; ≥ 5 gives `C²` joins).
+    pub degree: usize,
+    /// Safety margin as a fraction of the arena's largest extent: boxes are
+    /// shrunk, and obstacles inflated, by it.
+    pub margin: f64,
+    /// Number of tube widths tried, from `max_width` down to `min_width`.
+    pub levels: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Settings {
+        Settings {
+            degree: 5,
+            margin: 1e-5,
+            levels: 4,
+        }
+    }
+}
+
+/// Why no tube was synthesized for an agent.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Cause {
+    /// A* found no path, or no corridor covered it, at any width.
+    #[error("no path from start to target through free space, at any tube width from {widest} down to {narrowest} (body radius and clearance included)")]
+    NoPath {
+        /// Widest tube tried.
+        widest: f64,
+        /// Narrowest tube tried (the minimum width).
+        narrowest: f64,
+    },
+    /// No sub-box of the start set fits the minimum width, clear of the
+    /// arena walls and obstacles once grown by radius and clearance.
+    #[error("start set too small: no box of the minimum width {min_width} fits inside it with body radius {radius} clear of walls and obstacles")]
+    StartTooSmall {
+        /// The agent's minimum width.
+        min_width: f64,
+        /// Body radius plus clearance.
+        radius: f64,
+    },
+    /// Like [`Cause::StartTooSmall`], for the target set.
+    #[error("target set too small: no box of the minimum width {min_width} fits inside it with body radius {radius} clear of walls and obstacles")]
+    TargetTooSmall {
+        /// The agent's minimum width.
+        min_width: f64,
+        /// Body radius plus clearance.
+        radius: f64,
+    },
+    /// `g_min·ū − w̄ − f̄ ≤ 0`: the input cannot even reject the disturbance.
+    #[error("input bound too small: g_min*u - disturbance - drift = {available} leaves no wall speed")]
+    InputTooWeak {
+        /// `g_min·ū − w̄ − f̄`.
+        available: f64,
+    },
+    /// The distance to cover in the time left needs walls faster than the
+    /// input bound allows.
+    #[error("deadline too short for the input bound: {distance} m in {time} s needs more than the wall speed {available} m/s the input bound allows")]
+    DeadlineTooShort {
+        /// Distance to cover (gap between the sets, or path length).
+        distance: f64,
+        /// Time available.
+        time: f64,
+        /// Largest wall speed allowed.
+        available: f64,
+    },
+    /// No time between the start time and the deadline.
+    #[error("no time left: start time {t_start} is not before the deadline {deadline}")]
+    NoTime {
+        /// Start time of the request.
+        t_start: f64,
+        /// The deadline.
+        deadline: f64,
+    },
+    /// The QP solver ended without `Solved`.
+    #[error("QP solver ended with status {status} at tube width {width}")]
+    Solver {
+        /// Clarabel's status.
+        status: String,
+        /// Path width tried.
+        width: f64,
+    },
+    /// The post-processed tube failed the self-check (a bug or a numerical
+    /// slip; never returned as success).
+    #[error("synthesized tube failed its self-check: {0}")]
+    SelfCheck(String),
+}
+
+/// A failure for a named agent.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("agent {agent}: {cause}")]
+pub struct SynthFailure {
+    /// The agent.
+    pub agent: String,
+    /// Why.
+    pub cause: Cause,
+}
+
+/// What synthesis did, for the `plan` summary.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// Tube segments (moving segments plus the stay segment, if any).
+    pub segments: usize,
+    /// Corridor boxes.
+    pub boxes: usize,
+    /// Largest `|dγ/dt|` bound from derivative coefficients (m/s).
+    pub wall_speed: f64,
+    /// Wall-speed limit from the input bound, if any.
+    pub speed_limit: Option<f64>,
+    /// Smallest coefficient width `min_j (upper_j − lower_j)` (a lower bound
+    /// on the tube width).
+    pub min_width: f64,
+    /// Tube width of the path search that succeeded.
+    pub path_width: f64,
+    /// Length of the path.
+    pub path_length: f64,
+    /// Interior-point iterations of the QP.
+    pub qp_iterations: u32,
+    /// Wall-clock time.
+    pub elapsed: Duration,
+}
+
+/// A synthesized tube and its report.
+#[derive(Debug, Clone)]
+pub struct Synthesis {
+    /// The tube over `[0, H]`.
+    pub tube: Tube,
+    /// What it took.
+    pub report: Report,
+}
+
+/// How a requested tube starts.
+#[derive(Debug, Clone)]
+pub enum StartSpec {
+    /// `R(t_start)` inside this box (the agent's start set).
+    Within(Aabb),
+    /// `R(t_start)` equal to this box (negotiation's frozen box `B`; must be
+    /// free of obstacles when grown by radius and clearance).
+    Exactly(Aabb),
+}
+
+/// A synthesis request: the hook for negotiation (DESIGN §5 step 3), which
+/// redefines a tube from a frozen box at a later time.
+#[derive(Debug, Clone)]
+pub struct Request<'a> {
+    /// The agent (its target, deadline, widths, radius and bounds are used).
+    pub agent: &'a Agent,
+    /// Where the new piece starts, in time.
+    pub t_start: f64,
+    /// How it starts, in space.
+    pub start: StartSpec,
+    /// Zero velocity (and acceleration) at `t_start`, so that the piece
+    /// joins a frozen, constant segment smoothly.
+    pub rest_at_start: bool,
+}
+
+/// Synthesizes the tube of `scenario.agents[index]` over `[0, H]`.
+pub fn synthesize(world: &World, scenario: &Scenario, index: usize, settings: &Settings) -> Result<Synthesis, SynthFailure> {
+    let agent = &scenario.agents[index];
+    let req = Request {
+        agent,
+        t_start: 0.0,
+        start: StartSpec::Within(agent.start.clone()),
+        rest_at_start: false,
+    };
+    let fail = |cause| SynthFailure {
+        agent: agent.name.clone(),
+        cause,
+    };
+    let (segments, report) = synthesize_from(world, scenario, &req, settings).map_err(fail)?;
+    let tube = Tube::new(agent.name.clone(), segments).map_err(|e| fail(Cause::SelfCheck(e.to_string())))?;
+    let margin = settings.margin * world.scale() / 8.0;
+    verify::single_agent(scenario, agent, &tube, margin).map_err(|v| fail(Cause::SelfCheck(v)))?;
+    Ok(Synthesis { tube, report })
+}
+
+/// Synthesizes every agent independently (in parallel; the result is in
+/// scenario order and does not depend on the thread count).
+///
+/// Negotiation (DESIGN §5) takes these tubes as version 0 and resolves the
+/// pairs the checker cannot certify disjoint; until it exists `tubecert plan`
+/// uses these tubes as they are.
+pub fn plan_independently(scenario: &Scenario, settings: &Settings) -> Vec<Result<Synthesis, SynthFailure>> {
+    let world = World::new(scenario);
+    (0..scenario.agents.len())
+        .into_par_iter()
+        .map(|i| synthesize(&world, scenario, i, settings))
+        .collect()
+}
+
+/// A centre `p` in `set` such that the cube of half-width `half` around it
+/// lies in `set` and, grown by `body`, in free space. Tries the centre of
+/// the set (clamped into the feasible range) first, then a lattice of
+/// candidates by distance to the centre.
+fn choose_point(world: &World, set: &Aabb, half: f64, body: f64) -> Option<Vec<f64>> {
+    let d = world.dim;
+    let mut flo = vec![0.0; d];
+    let mut fhi = vec![0.0; d];
+    for k in 0..d {
+        flo[k] = (set.lo[k] + half).max(world.arena.lo[k] + half + body);
+        fhi[k] = (set.hi[k] - half).min(world.arena.hi[k] - half - body);
+        if flo[k] > fhi[k] {
+            return None;
+        }
+    }
+    let centre = set.center();
+    let first: Vec<f64> = (0..d).map(|k| centre[k].clamp(flo[k], fhi[k])).collect();
+    let ok = |p: &[f64]| {
+        let c = Cell::cube(p, half);
+        world.box_free(&c.lo, &c.hi, body)
+    };
+    if ok(&first) {
+        return Some(first);
+    }
+    const N: usize = 7;
+    let mut cands: Vec<Vec<f64>> = Vec::new();
+    let steps = |k: usize| (0..N).map(move |i| i as f64 / (N - 1) as f64).map(move |f| (k, f));
+    let grid1: Vec<Vec<f64>> = (0..d)
+        .map(|k| steps(k).map(|(k, f)| flo[k] + f * (fhi[k] - flo[k])).collect())
+        .collect();
+    let mut idx = vec![0usize; d];
+    loop {
+        cands.push((0..d).map(|k| grid1[k][idx[k]]).collect());
+        let mut k = 0;
+        while k < d {
+            idx[k] += 1;
+            if idx[k] < N {
+                break;
+            }
+            idx[k] = 0;
+            k += 1;
+        }
+        if k == d {
+            break;
+        }
+    }
+    let dist2 = |p: &[f64]| (0..d).map(|k| (p[k] - centre[k]).powi(2)).sum::<f64>();
+    cands.sort_by(|a, b| dist2(a).total_cmp(&dist2(b)));
+    cands.into_iter().find(|p| ok(p))
+}
+
+/// Synthesizes the segments of a tube from `req.t_start` to the horizon:
+/// moving segments up to the agent's deadline, then (if the horizon is
+/// later) one constant segment inside the target. The negotiation hook: the
+/// caller splices the result after its frozen segment (the first
+/// coefficient equals the frozen box exactly with [`StartSpec::Exactly`]).
+pub fn synthesize_from(world: &World, scenario: &Scenario, req: &Request, settings: &Settings) -> Result<(Vec<Segment>, Report), Cause> {
+    let clock = Instant::now();
+    let agent = req.agent;
+    let d = world.dim;
+    let deadline = agent.deadline;
+    let t_move = deadline - req.t_start;
+    if !(t_move > 0.0) {
+        return Err(Cause::NoTime {
+            t_start: req.t_start,
+            deadline,
+        });
+    }
+    let delta = settings.margin * world.scale();
+    let body = agent.radius + world.clearance + delta;
+    let limit = verify::speed_limit(scenario, agent);
+    if let Some(v) = limit {
+        if v <= 0.0 {
+            return Err(Cause::InputTooWeak { available: v });
+        }
+    }
+    let qp_speed = limit.map(|v| v * (1.0 - 1e-3));
+
+    // Start and target centres with room for the minimum width.
+    let half0 = 0.5 * agent.min_width + 2.0 * delta;
+    let (p_s, seed, start_con) = match &req.start {
+        StartSpec::Within(s) => {
+            let p = choose_point(world, s, half0, body).ok_or(Cause::StartTooSmall {
+                min_width: agent.min_width,
+                radius: agent.radius + world.clearance,
+            })?;
+            let con = Cell {
+                lo: s.lo.clone(),
+                hi: s.hi.clone(),
+            }
+            .shrink(delta);
+            (p, None, qp::StartCon::Within(con))
+        }
+        StartSpec::Exactly(b) => {
+            let seed = Cell {
+                lo: b.lo.clone(),
+                hi: b.hi.clone(),
+            };
+            let half: Vec<f64> = b.size().iter().map(|x| 0.5 * x).collect();
+            (
+                b.center(),
+                Some(seed),
+                qp::StartCon::Exactly {
+                    centre: b.center(),
+                    half,
+                },
+            )
+        }
+    };
+    let target = &agent.target;
+    let p_t = choose_point(world, target, half0, body).ok_or(Cause::TargetTooSmall {
+        min_width: agent.min_width,
+        radius: agent.radius + world.clearance,
+    })?;
+    if let Some(v) = limit {
+        // Necessary: the walls must cross the gap between the sets in time.
+        let start_box = match &req.start {
+            StartSpec::Within(s) | StartSpec::Exactly(s) => s,
+        };
+        let gap = (0..d)
+            .map(|k| (target.lo[k] - start_box.hi[k]).max(start_box.lo[k] - target.hi[k]).max(0.0))
+            .fold(0.0, f64::max);
+        if gap > v * t_move {
+            return Err(Cause::DeadlineTooShort {
+                distance: gap,
+                time: t_move,
+                available: v,
+            });
+        }
+    }
+
+    let levels = width_levels(agent.min_width, agent.max_width, settings.levels);
+    let mut cause = Cause::NoPath {
+        widest: agent.max_width,
+        narrowest: agent.min_width,
+    };
+    let grow_limit = (2.0 * agent.max_width).max(0.1 * world.scale());
+    for &w in &levels {
+        let halo = 0.5 * w + 2.0 * delta;
+        let Some(path) = path::find(world, &p_s, &p_t, halo, halo + body) else {
+            continue;
+        };
+        let Some(cor) = corridor::build(world, &path, halo, body, grow_limit, seed.as_ref()) else {
+            continue;
+        };
+        let path_length = path::length(&path);
+        if let Some(v) = limit {
+            if path_length > v * t_move {
+                cause = Cause::DeadlineTooShort {
+                    distance: path_length,
+                    time: t_move,
+                    available: v,
+                };
+                continue;
+            }
+        }
+        let times = allocate(&cor.lengths, req.t_start, deadline, agent.max_width);
+        let durations: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+        if durations.iter().any(|&x| !(x > 0.0)) {
+            return Err(Cause::NoTime {
+                t_start: req.t_start,
+                deadline,
+            });
+        }
+        let problem = qp::Problem {
+            dim: d,
+            degree: settings.degree.max(3),
+            boxes: cor.boxes.iter().map(|b| b.shrink(delta)).collect(),
+            durations,
+            start: start_con.clone(),
+            rest_at_start: req.rest_at_start,
+            target: Cell {
+                lo: target.lo.clone(),
+                hi: target.hi.clone(),
+            }
+            .shrink(delta),
+            half_min: 0.5 * agent.min_width + 0.5 * delta,
+            half_max: 0.5 * agent.max_width,
+            speed: qp_speed,
+        };
+        let coeffs = match qp::solve(&problem) {
+            Ok(c) => c,
+            Err(status) => {
+                cause = if qp_speed.is_some() && qp::solve(&qp::Problem { speed: None, ..problem.clone() }).is_ok() {
+                    Cause::DeadlineTooShort {
+                        distance: path_length,
+                        time: t_move,
+                        available: limit.unwrap_or(0.0),
+                    }
+                } else {
+                    Cause::Solver {
+                        status: format!("{status:?}"),
+                        width: w,
+                    }
+                };
+                continue;
+            }
+        };
+        let segments = assemble(&problem, &coeffs, &times, &req.start, target, scenario.horizon, delta)
+            .map_err(Cause::SelfCheck)?;
+        if let Err(v) = verify::segments(scenario, agent, &segments, delta / 8.0) {
+            cause = Cause::SelfCheck(v);
+            continue;
+        }
+        let report = report(&segments, &cor, w, path_length, limit, coeffs.iterations, clock.elapsed());
+        return Ok((segments, report));
+    }
+    Err(cause)
+}
+
+/// Widths `max, …, min`, geometrically spaced.
+fn width_levels(min: f64, max: f64, levels: usize) -> Vec<f64> {
+    if levels <= 1 || max <= min * (1.0 + 1e-9) {
+        return vec![min];
+    }
+    let r = (min / max).powf(1.0 / (levels - 1) as f64);
+    let mut out: Vec<f64> = (0..levels - 1).map(|i| max * r.powi(i as i32)).collect();
+    out.push(min);
+    out
+}
+
+/// Segment times from `t0` to exactly `t1`, in proportion to the path length
+/// per box plus a pad (so a box that carries little path still gets time to
+/// turn in).
+fn allocate(lengths: &[f64], t0: f64, t1: f64, pad_len: f64) -> Vec<f64> {
+    let total: f64 = lengths.iter().sum();
+    let pad = pad_len.max(0.05 * total).max(1e-9);
+    let weights: Vec<f64> = lengths.iter().map(|l| l + pad).collect();
+    let wsum: f64 = weights.iter().sum();
+    let mut times = vec![t0];
+    let mut acc = 0.0;
+    for w in &weights[..weights.len() - 1] {
+        acc += w;
+        times.push(t0 + (t1 - t0) * acc / wsum);
+    }
+    times.push(t1);
+    times
+}
+
+/// Turns the QP solution into segments that are safe by a margin: clamp
+/// into the boxes shrunk by `δ/2`, copy shared end points, pin an exact
+/// start box, append the stay segment.
+fn assemble(
+    p: &qp::Problem,
+    sol: &qp::Coefficients,
+    times: &[f64],
+    start: &StartSpec,
+    target: &Aabb,
+    horizon: f64,
+    delta: f64,
+) -> Result<Vec<Segment>, String> {
+    let segs = p.boxes.len();
+    let n = p.degree;
+    let d = p.dim;
+    // p.boxes are shrunk by δ; the clamp boxes by δ/2.
+    let relax = |c: &Cell| c.shrink(-0.5 * delta);
+    let tgt = Cell {
+        lo: target.lo.clone(),
+        hi: target.hi.clone(),
+    }
+    .shrink(0.5 * delta);
+    let mut lower = vec![vec![vec![0.0; n + 1]; d]; segs];
+    let mut upper = lower.clone();
+    for s in 0..segs {
+        let b = relax(&p.boxes[s]);
+        for k in 0..d {
+            for j in 0..=n {
+                let (c, h) = (sol.c[s][k][j], sol.h[s][k][j]);
+                let mut lo = (c - h).max(b.lo[k]);
+                let mut hi = (c + h).min(b.hi[k]);
+                if s == 0 && j == 0 {
+                    if let StartSpec::Within(st) = start {
+                        lo = lo.max(st.lo[k] + 0.5 * delta);
+                        hi = hi.min(st.hi[k] - 0.5 * delta);
+                    }
+                }
+                if s == segs - 1 && j == n {
+                    lo = lo.max(tgt.lo[k]);
+                    hi = hi.min(tgt.hi[k]);
+                }
+                lower[s][k][j] = lo;
+                upper[s][k][j] = hi;
+            }
+        }
+    }
+    for s in 1..segs {
+        for k in 0..d {
+            lower[s][k][0] = lower[s - 1][k][n];
+            upper[s][k][0] = upper[s - 1][k][n];
+        }
+    }
+    if let StartSpec::Exactly(b) = start {
+        for k in 0..d {
+            lower[0][k][0] = b.lo[k];
+            upper[0][k][0] = b.hi[k];
+        }
+    }
+    let mut out = Vec::with_capacity(segs + 1);
+    for s in 0..segs {
+        out.push(Segment::new(times[s], times[s + 1], lower[s].clone(), upper[s].clone()).map_err(|e| e.to_string())?);
+    }
+    let t_p = times[segs];
+    if horizon > t_p {
+        let lo: Vec<Vec<f64>> = (0..d).map(|k| vec![lower[segs - 1][k][n]]).collect();
+        let hi: Vec<Vec<f64>> = (0..d).map(|k| vec![upper[segs - 1][k][n]]).collect();
+        out.push(Segment::new(t_p, horizon, lo, hi).map_err(|e| e.to_string())?);
+    }
+    Ok(out)
+}
+
+fn report(
+    segments: &[Segment],
+    cor: &corridor::Corridor,
+    path_width: f64,
+    path_length: f64,
+    speed_limit: Option<f64>,
+    qp_iterations: u32,
+    elapsed: Duration,
+) -> Report {
+    let mut wall_speed: f64 = 0.0;
+    let mut min_width = f64::INFINITY;
+    for s in segments {
+        let len = s.t1() - s.t0();
+        for k in 0..s.dim() {
+            let (l, u) = (s.lower_coeffs(k), s.upper_coeffs(k));
+            for c in [l, u] {
+                for dc in crate::poly::derivative_f64(c) {
+                    wall_speed = wall_speed.max(dc.abs() / len);
+                }
+            }
+            for (a, b) in l.iter().zip(u) {
+                min_width = min_width.min(b - a);
+            }
+        }
+    }
+    Report {
+        segments: segments.len(),
+        boxes: cor.boxes.len(),
+        wall_speed,
+        speed_limit,
+        min_width,
+        path_width,
+        path_length,
+        qp_iterations,
+        elapsed,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn width_levels_run_from_max_to_min() {
+        let l = width_levels(0.1, 0.4, 3);
+        assert_eq!(l.len(), 3);
+        assert_eq!(l[0], 0.4);
+        assert_eq!(l[2], 0.1);
+        assert!((l[1] - 0.2).abs() < 1e-12);
+        assert_eq!(width_levels(0.2, 0.2, 4), vec![0.2]);
+    }
+
+    #[test]
+    fn allocation_ends_exactly_at_the_deadline() {
+        let t = allocate(&[1.0, 3.0, 0.0], 0.0, 100.0, 0.4);
+        assert_eq!(t.len(), 4);
+        assert_eq!(t[0], 0.0);
+        assert_eq!(t[3], 100.0);
+        assert!(t.windows(2).all(|w| w[1] > w[0]));
+        assert!(t[2] - t[1] > t[1] - t[0]);
+    }
+}
