@@ -7,6 +7,8 @@
 //! negotiation failed, falsified · `2` usage, input or I/O error ·
 //! `3` inconclusive.
 
+mod gen;
+mod plan;
 mod schema;
 mod validate;
 
@@ -73,6 +75,12 @@ pub enum Command {
     Validate(validate::Args),
     /// Print the JSON Schema of a file format.
     Schema(schema::Args),
+    /// Synthesize a tube per agent and write the plan (JSON).
+    #[command(after_help = EXIT_CODES)]
+    Plan(plan::Args),
+    /// Write a random valid scenario, deterministic for a seed.
+    #[command(after_help = EXIT_CODES)]
+    Gen(gen::Args),
 }
 
 /// Runs a parsed command line.
@@ -80,5 +88,7 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
     match cli.command {
         Command::Validate(a) => validate::run(a),
         Command::Schema(a) => schema::run(a),
+        Command::Plan(a) => plan::run(a),
+        Command::Gen(a) => gen::run(a),
     }
 }

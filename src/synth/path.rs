@@ -1,13 +1,14 @@
 //! UNTRUSTED path search: A* on a lattice over the arena (2-D and 3-D).
 //!
 //! The lattice spacing adapts to the arena, the smallest obstacle and the
-//! tube width being tried, within a node budget. A node is free when its
-//! cell, grown by the clearance `ρ` (half the tube width + body radius +
-//! clearance + margin), misses every obstacle (conservative test). Moves go
-//! to all `3^d − 1` neighbours without cutting corners: a diagonal move needs
-//! every cell of the block it crosses free, which makes the bounding box of
-//! the two nodes, grown by `ρ`, free as well. The corridor builder relies on
-//! that.
+//! tube width being tried, within a node budget. A node is free when the
+//! cube of half-width `max(ρ, spacing/2)` around it is free (conservative
+//! test), `ρ` being half the tube width + body radius + clearance + margin.
+//! Moves go to all `3^d − 1` neighbours without cutting corners: a diagonal
+//! move needs every node of the block it spans free. Then the bounding box of
+//! the two nodes, grown by `ρ`, is free as well — each of its points is
+//! within `max(ρ, spacing/2)` (per dimension) of some node of the block. The
+//! corridor builder relies on that.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -38,19 +39,67 @@ impl Grid {
             .map(|s| ((s / spacing).ceil() as usize).clamp(1, cap))
             .collect();
         let cell: Vec<f64> = (0..dim).map(|k| size[k] / n[k] as f64).collect();
+        // Test half-width: every point within ρ of a move's bounding box is
+        // within this of some node of the block the move spans.
+        let half = (0..dim).map(|k| 0.5 * cell[k]).fold(rho, f64::max);
         let total: usize = n.iter().product();
         let mut g = Grid {
             dim,
             n,
             cell,
             lo: world.arena.lo.clone(),
-            free: vec![false; total],
+            free: vec![true; total],
         };
-        let mut lo = vec![0.0; dim];
-        let mut hi = vec![0.0; dim];
+        // Arena walls: per dimension, the node indices whose test cube fits.
+        let fits: Vec<Vec<bool>> = (0..dim)
+            .map(|k| {
+                (0..g.n[k])
+                    .map(|i| {
+                        let c = g.lo[k] + (i as f64 + 0.5) * g.cell[k];
+                        c - half >= world.arena.lo[k] && c + half <= world.arena.hi[k]
+                    })
+                    .collect()
+            })
+            .collect();
         for id in 0..total {
-            g.cell_box(id, &mut lo, &mut hi);
-            g.free[id] = world.box_free_fast(&lo, &hi, rho);
+            let c = g.coords(id);
+            g.free[id] = (0..dim).all(|k| fits[k][c[k]]);
+        }
+        // Obstacles: only the nodes near each one's bounding box.
+        for o in 0..world.obstacle_count() {
+            let (olo, ohi) = world.obstacle_bounds(o);
+            let mut range = [(0usize, 0usize); 3];
+            let mut empty = false;
+            for k in 0..dim {
+                let a = ((olo[k] - half - g.lo[k]) / g.cell[k] - 0.5).floor().max(0.0) as usize;
+                let b = (((ohi[k] + half - g.lo[k]) / g.cell[k] - 0.5).ceil().max(0.0) as usize).min(g.n[k] - 1);
+                empty |= a > b;
+                range[k] = (a, b);
+            }
+            if empty {
+                continue;
+            }
+            let mut c = [range[0].0, range[1].0, range[2].0];
+            loop {
+                let ci: Vec<i64> = (0..dim).map(|k| c[k] as i64).collect();
+                let id = g.id(&ci).expect("index within the grid");
+                if g.free[id] {
+                    let p = g.centre(id);
+                    g.free[id] = world.misses_obstacle_fast(o, &p, &p, half);
+                }
+                let mut k = 0;
+                while k < dim {
+                    c[k] += 1;
+                    if c[k] <= range[k].1 {
+                        break;
+                    }
+                    c[k] = range[k].0;
+                    k += 1;
+                }
+                if k == dim {
+                    break;
+                }
+            }
         }
         g
     }
@@ -78,14 +127,6 @@ impl Grid {
     fn centre(&self, id: usize) -> Vec<f64> {
         let c = self.coords(id);
         (0..self.dim).map(|k| self.lo[k] + (c[k] as f64 + 0.5) * self.cell[k]).collect()
-    }
-
-    fn cell_box(&self, id: usize, lo: &mut [f64], hi: &mut [f64]) {
-        let c = self.coords(id);
-        for k in 0..self.dim {
-            lo[k] = self.lo[k] + c[k] as f64 * self.cell[k];
-            hi[k] = lo[k] + self.cell[k];
-        }
     }
 
     /// Lattice coordinates of the node nearest below `p` (may be off the grid).

@@ -159,6 +159,22 @@ impl World {
             })
     }
 
+    /// Number of obstacles.
+    pub fn obstacle_count(&self) -> usize {
+        self.obstacles.len()
+    }
+
+    /// Bounding box `(lo, hi)` of obstacle `i`.
+    pub fn obstacle_bounds(&self, i: usize) -> (&[f64], &[f64]) {
+        (&self.obstacles[i].lo, &self.obstacles[i].hi)
+    }
+
+    /// Conservative, one obstacle: `true` ⇒ the box grown by `rho` misses
+    /// obstacle `i`.
+    pub fn misses_obstacle_fast(&self, i: usize, lo: &[f64], hi: &[f64], rho: f64) -> bool {
+        self.misses_fast(&self.obstacles[i], lo, hi, rho) == Some(true)
+    }
+
     /// `Some(true)`: certainly misses; `Some(false)`: certainly meets (boxes
     /// and balls); `None`: a hull the k-DOP could not separate.
     fn misses_fast(&self, o: &Prepared, lo: &[f64], hi: &[f64], rho: f64) -> Option<bool> {

@@ -1,0 +1,393 @@
+//! Tube synthesis (issue 4): every shipped scenario plans, every tube passes
+//! the single-agent obligations (checked here independently of the
+//! synthesizer: a coefficient-hull argument plus a dense sampling check),
+//! failures name the agent and the cause, and arenas with a planted free
+//! channel always yield a tube.
+
+use std::path::Path;
+
+use proptest::prelude::*;
+use tubecert::geometry::box_meets_shape;
+use tubecert::plan::Plan;
+use tubecert::scenario::{self, Aabb, Agent, Scenario, Syntax};
+use tubecert::synth::{self, gen, Cause, Request, Settings, StartSpec, World};
+use tubecert::tube::Tube;
+
+/// The hull argument, written independently of `synth::verify`: on every
+/// segment `R(t)` lies in `[min lower_j, max upper_j]`; grown by the radius
+/// and clearance plus `margin` that box must be in the arena and clear of
+/// every obstacle. Also exact joins, coefficient widths, start, reach-stay.
+fn hull_check(s: &Scenario, a: &Agent, tube: &Tube, margin: f64) {
+    let d = s.dimension;
+    let segs = tube.segments();
+    assert_eq!(tube.horizon(), s.horizon, "{}: horizon", a.name);
+    for w in segs.windows(2) {
+        for k in 0..d {
+            assert_eq!(w[0].lower_coeffs(k).last().unwrap().to_bits(), w[1].lower_coeffs(k)[0].to_bits());
+            assert_eq!(w[0].upper_coeffs(k).last().unwrap().to_bits(), w[1].upper_coeffs(k)[0].to_bits());
+        }
+    }
+    let r = a.radius + s.clearance + margin;
+    for (i, seg) in segs.iter().enumerate() {
+        let lo: Vec<f64> = (0..d).map(|k| seg.lower_coeffs(k).iter().copied().fold(f64::INFINITY, f64::min)).collect();
+        let hi: Vec<f64> = (0..d).map(|k| seg.upper_coeffs(k).iter().copied().fold(f64::NEG_INFINITY, f64::max)).collect();
+        for k in 0..d {
+            assert!(lo[k] - r > s.arena.lo[k] && hi[k] + r < s.arena.hi[k], "{} segment {i} leaves the arena", a.name);
+            for (l, u) in seg.lower_coeffs(k).iter().zip(seg.upper_coeffs(k)) {
+                assert!(u - l > a.min_width, "{} segment {i} too narrow", a.name);
+            }
+        }
+        let hull = Aabb { lo: lo.clone(), hi: hi.clone() };
+        for o in &s.obstacles {
+            assert!(!box_meets_shape(&hull, r, &o.shape), "{} segment {i} meets {}", a.name, o.name);
+        }
+        if seg.t0() >= a.deadline {
+            assert!(a.target.contains_box(&hull), "{} segment {i} leaves the target after t_p", a.name);
+        }
+    }
+    let (l0, u0) = tube.eval(0.0);
+    let first = &segs[0];
+    for k in 0..d {
+        assert!(first.lower_coeffs(k)[0] >= a.start.lo[k] && first.upper_coeffs(k)[0] <= a.start.hi[k]);
+        assert_eq!(l0[k], first.lower_coeffs(k)[0]);
+        assert_eq!(u0[k], first.upper_coeffs(k)[0]);
+    }
+    let (lp, up) = tube.eval(a.deadline);
+    let at_tp = Aabb { lo: lp, hi: up };
+    assert!(a.target.contains_box(&at_tp), "{}: R(t_p) not in the target", a.name);
+}
+
+/// Dense sampling: R(t) grown by the radius inside the arena and clear of
+/// the obstacles, width ≥ w_min, inside the target after t_p.
+fn dense_check(s: &Scenario, a: &Agent, tube: &Tube) {
+    let r = a.radius + s.clearance;
+    let n = 4000;
+    for i in 0..=n {
+        let t = s.horizon * i as f64 / n as f64;
+        let (lo, hi) = tube.eval(t);
+        let b = Aabb { lo: lo.clone(), hi: hi.clone() };
+        for k in 0..s.dimension {
+            assert!(hi[k] - lo[k] >= a.min_width, "{} t={t}: width", a.name);
+            assert!(lo[k] - r >= s.arena.lo[k] && hi[k] + r <= s.arena.hi[k], "{} t={t}: arena", a.name);
+        }
+        for o in &s.obstacles {
+            assert!(!box_meets_shape(&b, r, &o.shape), "{} t={t}: meets {}", a.name, o.name);
+        }
+        if t >= a.deadline {
+            assert!(a.target.contains_box(&b), "{} t={t}: not in target", a.name);
+        }
+    }
+}
+
+fn check_all(s: &Scenario) -> Vec<Tube> {
+    let results = synth::plan_independently(s, &Settings::default());
+    let mut tubes = Vec::new();
+    for (a, r) in s.agents.iter().zip(results) {
+        let syn = r.unwrap_or_else(|e| panic!("{}: {e}", s.name));
+        hull_check(s, a, &syn.tube, 0.0);
+        dense_check(s, a, &syn.tube);
+        assert!(syn.report.min_width >= a.min_width);
+        if let Some(v) = synth::verify::speed_limit(s, a) {
+            assert!(syn.report.wall_speed <= v);
+        }
+        tubes.push(syn.tube);
+    }
+    tubes
+}
+
+#[test]
+fn every_shipped_scenario_plans_and_passes_the_single_agent_obligations() {
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml" || e == "json") {
+            let s = scenario::load(&path).unwrap();
+            let tubes = check_all(&s);
+            // The plan is well formed and belongs to its scenario.
+            let plan = Plan::new(s.name.clone(), Some(s.canonical_sha256()), tubes, None).unwrap();
+            let back = Plan::from_json_str(&plan.to_json_string()).unwrap();
+            back.validate_against(&s).unwrap();
+            assert_eq!(back, plan);
+            names.push(s.name);
+        }
+    }
+    names.sort();
+    assert_eq!(names, ["example1-four-agents", "head-on-swap", "paper-drones-3d", "paper-robots-2d"]);
+}
+
+#[test]
+fn planning_is_deterministic() {
+    let s = scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-robots-2d.toml")).unwrap();
+    let a: Vec<Tube> = synth::plan_independently(&s, &Settings::default()).into_iter().map(|r| r.unwrap().tube).collect();
+    let b: Vec<Tube> = synth::plan_independently(&s, &Settings::default()).into_iter().map(|r| r.unwrap().tube).collect();
+    assert_eq!(a, b);
+}
+
+fn scenario_text(arena_hi: &str, obstacles: &str, defaults: &str, start: &str, target: &str) -> Scenario {
+    let defaults = if defaults.contains("deadline") {
+        defaults.to_string()
+    } else {
+        format!("deadline = 50.0\n{defaults}")
+    };
+    let text = format!(
+        r#"
+format = "tubecert-scenario/v1"
+name = "t"
+dimension = 2
+[arena]
+lo = [0.0, 0.0]
+hi = {arena_hi}
+{obstacles}
+[defaults]
+min_width = 0.1
+max_width = 0.4
+disturbance = 0.02
+dynamics = {{ model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }}
+{defaults}
+[[agents]]
+name = "solo"
+start = {start}
+target = {target}
+"#
+    );
+    scenario::from_str(&text, Syntax::Toml).unwrap()
+}
+
+fn only_failure(s: &Scenario) -> Cause {
+    let r = synth::plan_independently(s, &Settings::default()).pop().unwrap();
+    let f = r.expect_err("must fail");
+    assert_eq!(f.agent, "solo");
+    assert!(f.to_string().starts_with("agent solo: "));
+    f.cause
+}
+
+const START: &str = "{ lo = [0.5, 0.5], hi = [1.0, 1.0] }";
+const TARGET: &str = "{ lo = [8.5, 0.5], hi = [9.0, 1.0] }";
+
+#[test]
+fn a_wall_without_a_gap_is_no_path() {
+    let wall = "[[obstacles]]\nname = \"wall\"\nbox = { lo = [4.0, 0.0], hi = [5.0, 10.0] }";
+    let s = scenario_text("[10.0, 10.0]", wall, "", START, TARGET);
+    assert!(matches!(only_failure(&s), Cause::NoPath { .. }));
+}
+
+#[test]
+fn a_gap_narrower_than_the_body_is_no_path_and_a_wider_one_plans() {
+    // Gap of 0.25 at y ∈ [5, 5.25]: a w_min = 0.1 tube needs 0.1 + 2·0.1.
+    let wall = |top: f64| {
+        format!(
+            "[[obstacles]]\nname = \"low\"\nbox = {{ lo = [4.0, 0.0], hi = [5.0, 5.0] }}\n[[obstacles]]\nname = \"high\"\nbox = {{ lo = [4.0, {top}], hi = [5.0, 10.0] }}"
+        )
+    };
+    let s = scenario_text("[10.0, 10.0]", &wall(5.25), "radius = 0.1", START, TARGET);
+    assert!(matches!(only_failure(&s), Cause::NoPath { .. }));
+    let s = scenario_text("[10.0, 10.0]", &wall(5.6), "radius = 0.1", START, TARGET);
+    let tubes = check_all(&s);
+    // Through the gap the tube is narrower than max_width.
+    let (lo, hi) = tubes[0].eval(25.0);
+    assert!(hi[1] - lo[1] < 0.4 + 1e-9);
+}
+
+#[test]
+fn a_start_smaller_than_the_minimum_width_is_reported() {
+    let s = scenario_text("[10.0, 10.0]", "", "", "{ lo = [0.5, 0.5], hi = [0.55, 1.0] }", TARGET);
+    assert!(matches!(only_failure(&s), Cause::StartTooSmall { .. }));
+    let s = scenario_text("[10.0, 10.0]", "", "", START, "{ lo = [8.5, 0.5], hi = [9.0, 0.58] }");
+    assert!(matches!(only_failure(&s), Cause::TargetTooSmall { .. }));
+}
+
+#[test]
+fn a_start_at_the_wall_with_a_body_radius_too_large_is_reported() {
+    // The start touches x = 0 and is 0.2 wide: radius 0.08 leaves 0.12 for
+    // the tube (≥ w_min = 0.1, it plans); radius 0.12 leaves 0.08 (it fails).
+    let start = "{ lo = [0.0, 0.5], hi = [0.2, 1.0] }";
+    let s = scenario_text("[10.0, 10.0]", "", "radius = 0.08", start, TARGET);
+    check_all(&s);
+    let s = scenario_text("[10.0, 10.0]", "", "radius = 0.12", start, TARGET);
+    assert!(matches!(only_failure(&s), Cause::StartTooSmall { .. }));
+}
+
+#[test]
+fn deadline_too_short_for_the_input_bound_is_reported() {
+    // 8 m in 5 s needs 1.6 m/s; g_min·ū − w̄ = 0.8 − 0.02 = 0.78.
+    let s = scenario_text("[10.0, 10.0]", "", "input_bound = 1.0\ndeadline = 5.0", START, TARGET);
+    match only_failure(&s) {
+        Cause::DeadlineTooShort { available, .. } => assert!((available - 0.78).abs() < 1e-12),
+        c => panic!("{c:?}"),
+    }
+    // 8 m in 20 s is 0.4 m/s on average; a smooth profile needs more at its
+    // peak but stays below 0.78 — it plans and respects the limit.
+    let s = scenario_text("[10.0, 10.0]", "", "input_bound = 1.0\ndeadline = 20.0", START, TARGET);
+    check_all(&s);
+    // An input that cannot beat the disturbance.
+    let s = scenario_text("[10.0, 10.0]", "", "input_bound = 0.02", START, TARGET);
+    assert!(matches!(only_failure(&s), Cause::InputTooWeak { .. }));
+}
+
+#[test]
+fn convex_and_ball_obstacles_are_avoided_in_three_dimensions() {
+    let text = r#"
+format = "tubecert-scenario/v1"
+name = "3d"
+dimension = 3
+horizon = 80.0
+[arena]
+lo = [0.0, 0.0, 0.0]
+hi = [6.0, 6.0, 6.0]
+[[obstacles]]
+name = "ball"
+ball = { center = [3.0, 3.0, 3.0], radius = 1.2 }
+[[obstacles]]
+name = "tet"
+convex = { points = [[1.5, 1.0, 0.0], [4.5, 1.0, 0.0], [3.0, 5.0, 0.0], [3.0, 3.0, 2.5]] }
+[defaults]
+deadline = 60.0
+radius = 0.05
+min_width = 0.1
+max_width = 0.3
+dynamics = { model = "single_integrator" }
+[[agents]]
+name = "a"
+start = { lo = [0.5, 2.75, 2.75], hi = [1.0, 3.25, 3.25] }
+target = { lo = [5.0, 2.75, 2.75], hi = [5.5, 3.25, 3.25] }
+[[agents]]
+name = "b"
+start = { lo = [3.0, 0.2, 0.5], hi = [3.5, 0.7, 1.0] }
+target = { lo = [3.0, 5.3, 0.5], hi = [3.5, 5.8, 1.0] }
+"#;
+    let s = scenario::from_str(text, Syntax::Toml).unwrap();
+    let tubes = check_all(&s);
+    // A stay segment holds each tube from its deadline to the horizon.
+    for t in &tubes {
+        let last = t.segments().last().unwrap();
+        assert_eq!((last.t0(), last.t1(), last.max_degree()), (60.0, 80.0, 0));
+    }
+}
+
+#[test]
+fn replanning_from_a_frozen_box_starts_exactly_there() {
+    let s = scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/head-on-swap.toml")).unwrap();
+    let world = World::new(&s);
+    let first = synth::synthesize(&world, &s, 0, &Settings::default()).unwrap();
+    let t_f = 20.0;
+    let (lo, hi) = first.tube.eval(t_f);
+    let frozen = Aabb { lo, hi };
+    let req = Request {
+        agent: &s.agents[0],
+        t_start: 30.0,
+        start: StartSpec::Exactly(frozen.clone()),
+        rest_at_start: true,
+    };
+    let (segs, _) = synth::synthesize_from(&world, &s, &req, &Settings::default()).unwrap();
+    assert_eq!(segs[0].t0(), 30.0);
+    assert_eq!(segs.last().unwrap().t1(), s.horizon);
+    for k in 0..2 {
+        assert_eq!(segs[0].lower_coeffs(k)[0], frozen.lo[k]);
+        assert_eq!(segs[0].upper_coeffs(k)[0], frozen.hi[k]);
+        // At rest: the first control points coincide (zero slope).
+        let c = segs[0].lower_coeffs(k);
+        assert!((c[1] - c[0]).abs() < 1e-6);
+    }
+    synth::verify::segments(&s, &s.agents[0], &segs, 0.0).unwrap();
+    let later = Request { t_start: 61.0, ..req };
+    assert!(matches!(synth::synthesize_from(&world, &s, &later, &Settings::default()), Err(Cause::NoTime { .. })));
+}
+
+#[test]
+fn generated_scenarios_plan_and_their_tubes_pass() {
+    for dim in [2, 3] {
+        for seed in 0..3 {
+            let (_, s) = gen::generate(&gen::GenParams::new(4, dim, 10, seed)).unwrap();
+            let results = synth::plan_independently(&s, &Settings::default());
+            let mut ok = 0;
+            for (a, r) in s.agents.iter().zip(results) {
+                match r {
+                    Ok(syn) => {
+                        hull_check(&s, a, &syn.tube, 0.0);
+                        dense_check(&s, a, &syn.tube);
+                        ok += 1;
+                    }
+                    Err(e) => eprintln!("{}: {e}", s.name),
+                }
+            }
+            assert!(ok >= 3, "{}: only {ok} of 4 agents planned", s.name);
+        }
+    }
+}
+
+/// A wall across the arena (x ∈ [wx, wx + thick]) with a planted gap, start
+/// on the left, target on the right, and extra obstacles kept away from the
+/// channel start → gap → target.
+fn planted(dim: usize, wx: f64, thick: f64, gap_lo: f64, gap: f64, extras: &[(f64, f64, f64)], radius: f64) -> Scenario {
+    let side = 10.0;
+    let v = |x: &[f64]| format!("[{}]", x.iter().map(|y| format!("{y:?}")).collect::<Vec<_>>().join(", "));
+    let mut obs = String::new();
+    let mut push = |name: &str, lo: Vec<f64>, hi: Vec<f64>| {
+        obs += &format!("[[obstacles]]\nname = \"{name}\"\nbox = {{ lo = {}, hi = {} }}\n", v(&lo), v(&hi));
+    };
+    let ext = |xy: [f64; 2], z: f64| {
+        let mut p = xy.to_vec();
+        if dim == 3 {
+            p.push(z);
+        }
+        p
+    };
+    // Below and above the gap in y (full depth in z); in 3-D also below and
+    // above it in z, leaving a square hole.
+    push("below", ext([wx, 0.0], 0.0), ext([wx + thick, gap_lo], side));
+    push("above", ext([wx, gap_lo + gap], 0.0), ext([wx + thick, side], side));
+    if dim == 3 {
+        push("floor", vec![wx, gap_lo, 0.0], vec![wx + thick, gap_lo + gap, gap_lo]);
+        push("ceiling", vec![wx, gap_lo, gap_lo + gap], vec![wx + thick, gap_lo + gap, side]);
+    }
+    let mid = gap_lo + 0.5 * gap;
+    let start_c = vec![1.0; dim];
+    let target_c = vec![9.0; dim];
+    let hole: Vec<f64> = (0..dim).map(|k| if k == 0 { wx + 0.5 * thick } else { mid }).collect();
+    // Channel legs: start → hole and hole → target, as boxes grown by 0.8.
+    let legs = [(start_c.clone(), hole.clone()), (hole.clone(), target_c.clone())];
+    for (i, &(x, y, r)) in extras.iter().enumerate() {
+        let mut c = vec![x, y];
+        if dim == 3 {
+            c.push(0.5 * (x + y));
+        }
+        let clear = legs.iter().all(|(a, b)| {
+            (0..dim).any(|k| c[k] + r < a[k].min(b[k]) - 0.8 || c[k] - r > a[k].max(b[k]) + 0.8)
+        }) && (c[0] + r < wx - 0.3 || c[0] - r > wx + thick + 0.3);
+        if clear {
+            obs += &format!("[[obstacles]]\nname = \"x{i}\"\nball = {{ center = {}, radius = {r:?} }}\n", v(&c));
+        }
+    }
+    let set = |c: &[f64]| {
+        let lo: Vec<f64> = c.iter().map(|x| x - 0.25).collect();
+        let hi: Vec<f64> = c.iter().map(|x| x + 0.25).collect();
+        format!("{{ lo = {}, hi = {} }}", v(&lo), v(&hi))
+    };
+    let text = format!(
+        "format = \"tubecert-scenario/v1\"\nname = \"planted\"\ndimension = {dim}\n[arena]\nlo = {}\nhi = {}\n{obs}\n[defaults]\ndeadline = 200.0\nradius = {radius:?}\nmin_width = 0.1\nmax_width = 0.4\ndisturbance = 0.02\ninput_bound = 1.0\ndynamics = {{ model = \"single_integrator\", gain_min = 0.8, gain_max = 1.2 }}\n[[agents]]\nname = \"a\"\nstart = {}\ntarget = {}\n",
+        v(&vec![0.0; dim]),
+        v(&vec![side; dim]),
+        set(&start_c),
+        set(&target_c)
+    );
+    scenario::from_str(&text, Syntax::Toml).unwrap_or_else(|e| panic!("{e}\n{text}"))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, .. ProptestConfig::default() })]
+
+    #[test]
+    fn a_planted_channel_always_yields_a_safe_tube(
+        dim in 2usize..=3,
+        wx in 3.0f64..6.0,
+        thick in 0.05f64..1.5,
+        gap_lo in 1.5f64..7.5,
+        gap in 0.5f64..1.5,
+        radius in 0.0f64..0.08,
+        extras in proptest::collection::vec((0.5f64..9.5, 0.5f64..9.5, 0.1f64..0.8), 0..8),
+    ) {
+        let s = planted(dim, wx, thick, gap_lo, gap, &extras, radius);
+        let tubes = check_all(&s);
+        prop_assert_eq!(tubes.len(), 1);
+    }
+}
