@@ -23,38 +23,80 @@ fn hull_check(s: &Scenario, a: &Agent, tube: &Tube, margin: f64) {
     assert_eq!(tube.horizon(), s.horizon, "{}: horizon", a.name);
     for w in segs.windows(2) {
         for k in 0..d {
-            assert_eq!(w[0].lower_coeffs(k).last().unwrap().to_bits(), w[1].lower_coeffs(k)[0].to_bits());
-            assert_eq!(w[0].upper_coeffs(k).last().unwrap().to_bits(), w[1].upper_coeffs(k)[0].to_bits());
+            assert_eq!(
+                w[0].lower_coeffs(k).last().unwrap().to_bits(),
+                w[1].lower_coeffs(k)[0].to_bits()
+            );
+            assert_eq!(
+                w[0].upper_coeffs(k).last().unwrap().to_bits(),
+                w[1].upper_coeffs(k)[0].to_bits()
+            );
         }
     }
     let r = a.radius + s.clearance + margin;
     for (i, seg) in segs.iter().enumerate() {
-        let lo: Vec<f64> = (0..d).map(|k| seg.lower_coeffs(k).iter().copied().fold(f64::INFINITY, f64::min)).collect();
-        let hi: Vec<f64> = (0..d).map(|k| seg.upper_coeffs(k).iter().copied().fold(f64::NEG_INFINITY, f64::max)).collect();
+        let lo: Vec<f64> = (0..d)
+            .map(|k| {
+                seg.lower_coeffs(k)
+                    .iter()
+                    .copied()
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        let hi: Vec<f64> = (0..d)
+            .map(|k| {
+                seg.upper_coeffs(k)
+                    .iter()
+                    .copied()
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect();
         for k in 0..d {
-            assert!(lo[k] - r > s.arena.lo[k] && hi[k] + r < s.arena.hi[k], "{} segment {i} leaves the arena", a.name);
+            assert!(
+                lo[k] - r > s.arena.lo[k] && hi[k] + r < s.arena.hi[k],
+                "{} segment {i} leaves the arena",
+                a.name
+            );
             for (l, u) in seg.lower_coeffs(k).iter().zip(seg.upper_coeffs(k)) {
                 assert!(u - l > a.min_width, "{} segment {i} too narrow", a.name);
             }
         }
-        let hull = Aabb { lo: lo.clone(), hi: hi.clone() };
+        let hull = Aabb {
+            lo: lo.clone(),
+            hi: hi.clone(),
+        };
         for o in &s.obstacles {
-            assert!(!box_meets_shape(&hull, r, &o.shape), "{} segment {i} meets {}", a.name, o.name);
+            assert!(
+                !box_meets_shape(&hull, r, &o.shape),
+                "{} segment {i} meets {}",
+                a.name,
+                o.name
+            );
         }
         if seg.t0() >= a.deadline {
-            assert!(a.target.contains_box(&hull), "{} segment {i} leaves the target after t_p", a.name);
+            assert!(
+                a.target.contains_box(&hull),
+                "{} segment {i} leaves the target after t_p",
+                a.name
+            );
         }
     }
     let (l0, u0) = tube.eval(0.0);
     let first = &segs[0];
     for k in 0..d {
-        assert!(first.lower_coeffs(k)[0] >= a.start.lo[k] && first.upper_coeffs(k)[0] <= a.start.hi[k]);
+        assert!(
+            first.lower_coeffs(k)[0] >= a.start.lo[k] && first.upper_coeffs(k)[0] <= a.start.hi[k]
+        );
         assert_eq!(l0[k], first.lower_coeffs(k)[0]);
         assert_eq!(u0[k], first.upper_coeffs(k)[0]);
     }
     let (lp, up) = tube.eval(a.deadline);
     let at_tp = Aabb { lo: lp, hi: up };
-    assert!(a.target.contains_box(&at_tp), "{}: R(t_p) not in the target", a.name);
+    assert!(
+        a.target.contains_box(&at_tp),
+        "{}: R(t_p) not in the target",
+        a.name
+    );
 }
 
 /// Dense sampling: R(t) grown by the radius inside the arena and clear of
@@ -65,13 +107,25 @@ fn dense_check(s: &Scenario, a: &Agent, tube: &Tube) {
     for i in 0..=n {
         let t = s.horizon * i as f64 / n as f64;
         let (lo, hi) = tube.eval(t);
-        let b = Aabb { lo: lo.clone(), hi: hi.clone() };
+        let b = Aabb {
+            lo: lo.clone(),
+            hi: hi.clone(),
+        };
         for k in 0..s.dimension {
             assert!(hi[k] - lo[k] >= a.min_width, "{} t={t}: width", a.name);
-            assert!(lo[k] - r >= s.arena.lo[k] && hi[k] + r <= s.arena.hi[k], "{} t={t}: arena", a.name);
+            assert!(
+                lo[k] - r >= s.arena.lo[k] && hi[k] + r <= s.arena.hi[k],
+                "{} t={t}: arena",
+                a.name
+            );
         }
         for o in &s.obstacles {
-            assert!(!box_meets_shape(&b, r, &o.shape), "{} t={t}: meets {}", a.name, o.name);
+            assert!(
+                !box_meets_shape(&b, r, &o.shape),
+                "{} t={t}: meets {}",
+                a.name,
+                o.name
+            );
         }
         if t >= a.deadline {
             assert!(a.target.contains_box(&b), "{} t={t}: not in target", a.name);
@@ -98,7 +152,8 @@ fn check_all(s: &Scenario) -> Vec<Tube> {
 #[test]
 fn every_shipped_scenario_plans_and_passes_the_single_agent_obligations() {
     let mut names = Vec::new();
-    for entry in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")).unwrap() {
+    for entry in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")).unwrap()
+    {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml" || e == "json") {
             let s = scenario::load(&path).unwrap();
@@ -112,18 +167,41 @@ fn every_shipped_scenario_plans_and_passes_the_single_agent_obligations() {
         }
     }
     names.sort();
-    assert_eq!(names, ["example1-four-agents", "head-on-swap", "paper-drones-3d", "paper-robots-2d"]);
+    assert_eq!(
+        names,
+        [
+            "example1-four-agents",
+            "head-on-swap",
+            "paper-drones-3d",
+            "paper-robots-2d"
+        ]
+    );
 }
 
 #[test]
 fn planning_is_deterministic() {
-    let s = scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-robots-2d.toml")).unwrap();
-    let a: Vec<Tube> = synth::plan_independently(&s, &Settings::default()).into_iter().map(|r| r.unwrap().tube).collect();
-    let b: Vec<Tube> = synth::plan_independently(&s, &Settings::default()).into_iter().map(|r| r.unwrap().tube).collect();
+    let s = scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-robots-2d.toml"),
+    )
+    .unwrap();
+    let a: Vec<Tube> = synth::plan_independently(&s, &Settings::default())
+        .into_iter()
+        .map(|r| r.unwrap().tube)
+        .collect();
+    let b: Vec<Tube> = synth::plan_independently(&s, &Settings::default())
+        .into_iter()
+        .map(|r| r.unwrap().tube)
+        .collect();
     assert_eq!(a, b);
 }
 
-fn scenario_text(arena_hi: &str, obstacles: &str, defaults: &str, start: &str, target: &str) -> Scenario {
+fn scenario_text(
+    arena_hi: &str,
+    obstacles: &str,
+    defaults: &str,
+    start: &str,
+    target: &str,
+) -> Scenario {
     let defaults = if defaults.contains("deadline") {
         defaults.to_string()
     } else {
@@ -154,7 +232,9 @@ target = {target}
 }
 
 fn only_failure(s: &Scenario) -> Cause {
-    let r = synth::plan_independently(s, &Settings::default()).pop().unwrap();
+    let r = synth::plan_independently(s, &Settings::default())
+        .pop()
+        .unwrap();
     let f = r.expect_err("must fail");
     assert_eq!(f.agent, "solo");
     assert!(f.to_string().starts_with("agent solo: "));
@@ -190,9 +270,21 @@ fn a_gap_narrower_than_the_body_is_no_path_and_a_wider_one_plans() {
 
 #[test]
 fn a_start_smaller_than_the_minimum_width_is_reported() {
-    let s = scenario_text("[10.0, 10.0]", "", "", "{ lo = [0.5, 0.5], hi = [0.55, 1.0] }", TARGET);
+    let s = scenario_text(
+        "[10.0, 10.0]",
+        "",
+        "",
+        "{ lo = [0.5, 0.5], hi = [0.55, 1.0] }",
+        TARGET,
+    );
     assert!(matches!(only_failure(&s), Cause::StartTooSmall { .. }));
-    let s = scenario_text("[10.0, 10.0]", "", "", START, "{ lo = [8.5, 0.5], hi = [9.0, 0.58] }");
+    let s = scenario_text(
+        "[10.0, 10.0]",
+        "",
+        "",
+        START,
+        "{ lo = [8.5, 0.5], hi = [9.0, 0.58] }",
+    );
     assert!(matches!(only_failure(&s), Cause::TargetTooSmall { .. }));
 }
 
@@ -210,14 +302,26 @@ fn a_start_at_the_wall_with_a_body_radius_too_large_is_reported() {
 #[test]
 fn deadline_too_short_for_the_input_bound_is_reported() {
     // 8 m in 5 s needs 1.6 m/s; g_min·ū − w̄ = 0.8 − 0.02 = 0.78.
-    let s = scenario_text("[10.0, 10.0]", "", "input_bound = 1.0\ndeadline = 5.0", START, TARGET);
+    let s = scenario_text(
+        "[10.0, 10.0]",
+        "",
+        "input_bound = 1.0\ndeadline = 5.0",
+        START,
+        TARGET,
+    );
     match only_failure(&s) {
         Cause::DeadlineTooShort { available, .. } => assert!((available - 0.78).abs() < 1e-12),
         c => panic!("{c:?}"),
     }
     // 8 m in 20 s is 0.4 m/s on average; a smooth profile needs more at its
     // peak but stays below 0.78 — it plans and respects the limit.
-    let s = scenario_text("[10.0, 10.0]", "", "input_bound = 1.0\ndeadline = 20.0", START, TARGET);
+    let s = scenario_text(
+        "[10.0, 10.0]",
+        "",
+        "input_bound = 1.0\ndeadline = 20.0",
+        START,
+        TARGET,
+    );
     check_all(&s);
     // An input that cannot beat the disturbance.
     let s = scenario_text("[10.0, 10.0]", "", "input_bound = 0.02", START, TARGET);
@@ -266,7 +370,9 @@ target = { lo = [3.0, 5.3, 0.5], hi = [3.5, 5.8, 1.0] }
 
 #[test]
 fn replanning_from_a_frozen_box_starts_exactly_there() {
-    let s = scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/head-on-swap.toml")).unwrap();
+    let s =
+        scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/head-on-swap.toml"))
+            .unwrap();
     let world = World::new(&s);
     let first = synth::synthesize(&world, &s, 0, &Settings::default()).unwrap();
     let t_f = 20.0;
@@ -289,8 +395,14 @@ fn replanning_from_a_frozen_box_starts_exactly_there() {
         assert!((c[1] - c[0]).abs() < 1e-6);
     }
     synth::verify::segments(&s, &s.agents[0], &segs, 0.0).unwrap();
-    let later = Request { t_start: 61.0, ..req };
-    assert!(matches!(synth::synthesize_from(&world, &s, &later, &Settings::default()), Err(Cause::NoTime { .. })));
+    let later = Request {
+        t_start: 61.0,
+        ..req
+    };
+    assert!(matches!(
+        synth::synthesize_from(&world, &s, &later, &Settings::default()),
+        Err(Cause::NoTime { .. })
+    ));
 }
 
 #[test]
@@ -318,12 +430,32 @@ fn generated_scenarios_plan_and_their_tubes_pass() {
 /// A wall across the arena (x ∈ [wx, wx + thick]) with a planted gap, start
 /// on the left, target on the right, and extra obstacles kept away from the
 /// channel start → gap → target.
-fn planted(dim: usize, wx: f64, thick: f64, gap_lo: f64, gap: f64, extras: &[(f64, f64, f64)], radius: f64) -> Scenario {
+fn planted(
+    dim: usize,
+    wx: f64,
+    thick: f64,
+    gap_lo: f64,
+    gap: f64,
+    extras: &[(f64, f64, f64)],
+    radius: f64,
+) -> Scenario {
     let side = 10.0;
-    let v = |x: &[f64]| format!("[{}]", x.iter().map(|y| format!("{y:?}")).collect::<Vec<_>>().join(", "));
+    let v = |x: &[f64]| {
+        format!(
+            "[{}]",
+            x.iter()
+                .map(|y| format!("{y:?}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
     let mut obs = String::new();
     let mut push = |name: &str, lo: Vec<f64>, hi: Vec<f64>| {
-        obs += &format!("[[obstacles]]\nname = \"{name}\"\nbox = {{ lo = {}, hi = {} }}\n", v(&lo), v(&hi));
+        obs += &format!(
+            "[[obstacles]]\nname = \"{name}\"\nbox = {{ lo = {}, hi = {} }}\n",
+            v(&lo),
+            v(&hi)
+        );
     };
     let ext = |xy: [f64; 2], z: f64| {
         let mut p = xy.to_vec();
@@ -334,18 +466,39 @@ fn planted(dim: usize, wx: f64, thick: f64, gap_lo: f64, gap: f64, extras: &[(f6
     };
     // Below and above the gap in y (full depth in z); in 3-D also below and
     // above it in z, leaving a square hole.
-    push("below", ext([wx, 0.0], 0.0), ext([wx + thick, gap_lo], side));
-    push("above", ext([wx, gap_lo + gap], 0.0), ext([wx + thick, side], side));
+    push(
+        "below",
+        ext([wx, 0.0], 0.0),
+        ext([wx + thick, gap_lo], side),
+    );
+    push(
+        "above",
+        ext([wx, gap_lo + gap], 0.0),
+        ext([wx + thick, side], side),
+    );
     if dim == 3 {
-        push("floor", vec![wx, gap_lo, 0.0], vec![wx + thick, gap_lo + gap, gap_lo]);
-        push("ceiling", vec![wx, gap_lo, gap_lo + gap], vec![wx + thick, gap_lo + gap, side]);
+        push(
+            "floor",
+            vec![wx, gap_lo, 0.0],
+            vec![wx + thick, gap_lo + gap, gap_lo],
+        );
+        push(
+            "ceiling",
+            vec![wx, gap_lo, gap_lo + gap],
+            vec![wx + thick, gap_lo + gap, side],
+        );
     }
     let mid = gap_lo + 0.5 * gap;
     let start_c = vec![1.0; dim];
     let target_c = vec![9.0; dim];
-    let hole: Vec<f64> = (0..dim).map(|k| if k == 0 { wx + 0.5 * thick } else { mid }).collect();
+    let hole: Vec<f64> = (0..dim)
+        .map(|k| if k == 0 { wx + 0.5 * thick } else { mid })
+        .collect();
     // Channel legs: start → hole and hole → target, as boxes grown by 0.8.
-    let legs = [(start_c.clone(), hole.clone()), (hole.clone(), target_c.clone())];
+    let legs = [
+        (start_c.clone(), hole.clone()),
+        (hole.clone(), target_c.clone()),
+    ];
     for (i, &(x, y, r)) in extras.iter().enumerate() {
         let mut c = vec![x, y];
         if dim == 3 {
@@ -355,7 +508,10 @@ fn planted(dim: usize, wx: f64, thick: f64, gap_lo: f64, gap: f64, extras: &[(f6
             (0..dim).any(|k| c[k] + r < a[k].min(b[k]) - 0.8 || c[k] - r > a[k].max(b[k]) + 0.8)
         }) && (c[0] + r < wx - 0.3 || c[0] - r > wx + thick + 0.3);
         if clear {
-            obs += &format!("[[obstacles]]\nname = \"x{i}\"\nball = {{ center = {}, radius = {r:?} }}\n", v(&c));
+            obs += &format!(
+                "[[obstacles]]\nname = \"x{i}\"\nball = {{ center = {}, radius = {r:?} }}\n",
+                v(&c)
+            );
         }
     }
     let set = |c: &[f64]| {

@@ -38,11 +38,17 @@ pub struct Args {
 /// Runs `gen`.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
     if !(args.radius.is_finite() && args.radius >= 0.0 && args.radius <= 1.0) {
-        eprintln!("tubecert: --radius must be in [0, 1], found {}", args.radius);
+        eprintln!(
+            "tubecert: --radius must be in [0, 1], found {}",
+            args.radius
+        );
         return Ok(Exit::BadInput);
     }
     if !(args.input_bound.is_finite() && args.input_bound >= 0.0) {
-        eprintln!("tubecert: --input-bound must be a non-negative number, found {}", args.input_bound);
+        eprintln!(
+            "tubecert: --input-bound must be a non-negative number, found {}",
+            args.input_bound
+        );
         return Ok(Exit::BadInput);
     }
     let params = GenParams {
@@ -58,7 +64,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         }
     };
     match &args.output {
-        Some(path) => std::fs::write(path, &text).with_context(|| format!("writing {}", path.display()))?,
+        Some(path) => {
+            std::fs::write(path, &text).with_context(|| format!("writing {}", path.display()))?
+        }
         None => print!("{text}"),
     }
     Ok(Exit::Ok)

@@ -65,7 +65,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             Ok(s) => {
                 let rep = &s.report;
                 if args.format == Format::Human && !args.quiet {
-                    let limit = rep.speed_limit.map_or("unbounded".to_string(), |v| format!("{v:.3}"));
+                    let limit = rep
+                        .speed_limit
+                        .map_or("unbounded".to_string(), |v| format!("{v:.3}"));
                     println!(
                         "  {}: {} segments, wall speed {:.4} m/s (limit {limit}), min width {:.4} m, path width {:.3} m, path {:.2} m, {:.1} ms",
                         agent.name,
@@ -99,8 +101,13 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let written = if failed {
         None
     } else {
-        let plan = Plan::new(scenario.name.clone(), Some(scenario.canonical_sha256()), tubes, negotiation)
-            .context("assembling the plan")?;
+        let plan = Plan::new(
+            scenario.name.clone(),
+            Some(scenario.canonical_sha256()),
+            tubes,
+            negotiation,
+        )
+        .context("assembling the plan")?;
         plan.save(&args.output)
             .with_context(|| format!("writing {}", args.output.display()))?;
         Some(args.output.display().to_string())

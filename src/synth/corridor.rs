@@ -28,8 +28,18 @@ impl Cell {
 
     fn hull(&self, other: &Cell) -> Cell {
         Cell {
-            lo: self.lo.iter().zip(&other.lo).map(|(a, b)| a.min(*b)).collect(),
-            hi: self.hi.iter().zip(&other.hi).map(|(a, b)| a.max(*b)).collect(),
+            lo: self
+                .lo
+                .iter()
+                .zip(&other.lo)
+                .map(|(a, b)| a.min(*b))
+                .collect(),
+            hi: self
+                .hi
+                .iter()
+                .zip(&other.hi)
+                .map(|(a, b)| a.max(*b))
+                .collect(),
         }
     }
 
@@ -52,8 +62,18 @@ impl Cell {
     /// Intersection (may be empty: `lo > hi`).
     pub fn intersect(&self, other: &Cell) -> Cell {
         Cell {
-            lo: self.lo.iter().zip(&other.lo).map(|(a, b)| a.max(*b)).collect(),
-            hi: self.hi.iter().zip(&other.hi).map(|(a, b)| a.min(*b)).collect(),
+            lo: self
+                .lo
+                .iter()
+                .zip(&other.lo)
+                .map(|(a, b)| a.max(*b))
+                .collect(),
+            hi: self
+                .hi
+                .iter()
+                .zip(&other.hi)
+                .map(|(a, b)| a.min(*b))
+                .collect(),
         }
     }
 }

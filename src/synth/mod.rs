@@ -24,6 +24,10 @@
 //! a later time), benchmarks and property tests; random scenarios for them come
 //! from [`gen`].
 
+// Index loops over dimensions and coefficients read like the formulas they
+// implement; iterator chains would hide which index is which.
+#![allow(clippy::needless_range_loop)]
+
 pub mod corridor;
 pub mod gen;
 pub mod path;
@@ -91,7 +95,9 @@ pub enum Cause {
         radius: f64,
     },
     /// `g_min·ū − w̄ − f̄ ≤ 0`: the input cannot even reject the disturbance.
-    #[error("input bound too small: g_min*u - disturbance - drift = {available} leaves no wall speed")]
+    #[error(
+        "input bound too small: g_min*u - disturbance - drift = {available} leaves no wall speed"
+    )]
     InputTooWeak {
         /// `g_min·ū − w̄ − f̄`.
         available: f64,
@@ -198,7 +204,12 @@ pub struct Request<'a> {
 }
 
 /// Synthesizes the tube of `scenario.agents[index]` over `[0, H]`.
-pub fn synthesize(world: &World, scenario: &Scenario, index: usize, settings: &Settings) -> Result<Synthesis, SynthFailure> {
+pub fn synthesize(
+    world: &World,
+    scenario: &Scenario,
+    index: usize,
+    settings: &Settings,
+) -> Result<Synthesis, SynthFailure> {
     let agent = &scenario.agents[index];
     let req = Request {
         agent,
@@ -211,7 +222,8 @@ pub fn synthesize(world: &World, scenario: &Scenario, index: usize, settings: &S
         cause,
     };
     let (segments, report) = synthesize_from(world, scenario, &req, settings).map_err(fail)?;
-    let tube = Tube::new(agent.name.clone(), segments).map_err(|e| fail(Cause::SelfCheck(e.to_string())))?;
+    let tube = Tube::new(agent.name.clone(), segments)
+        .map_err(|e| fail(Cause::SelfCheck(e.to_string())))?;
     let margin = settings.margin * world.scale() / 8.0;
     verify::single_agent(scenario, agent, &tube, margin).map_err(|v| fail(Cause::SelfCheck(v)))?;
     Ok(Synthesis { tube, report })
@@ -223,7 +235,10 @@ pub fn synthesize(world: &World, scenario: &Scenario, index: usize, settings: &S
 /// Negotiation (DESIGN §5) takes these tubes as version 0 and resolves the
 /// pairs the checker cannot certify disjoint; until it exists `tubecert plan`
 /// uses these tubes as they are.
-pub fn plan_independently(scenario: &Scenario, settings: &Settings) -> Vec<Result<Synthesis, SynthFailure>> {
+pub fn plan_independently(
+    scenario: &Scenario,
+    settings: &Settings,
+) -> Vec<Result<Synthesis, SynthFailure>> {
     let world = World::new(scenario);
     (0..scenario.agents.len())
         .into_par_iter()
@@ -257,9 +272,17 @@ fn choose_point(world: &World, set: &Aabb, half: f64, body: f64) -> Option<Vec<f
     }
     const N: usize = 7;
     let mut cands: Vec<Vec<f64>> = Vec::new();
-    let steps = |k: usize| (0..N).map(move |i| i as f64 / (N - 1) as f64).map(move |f| (k, f));
+    let steps = |k: usize| {
+        (0..N)
+            .map(move |i| i as f64 / (N - 1) as f64)
+            .map(move |f| (k, f))
+    };
     let grid1: Vec<Vec<f64>> = (0..d)
-        .map(|k| steps(k).map(|(k, f)| flo[k] + f * (fhi[k] - flo[k])).collect())
+        .map(|k| {
+            steps(k)
+                .map(|(k, f)| flo[k] + f * (fhi[k] - flo[k]))
+                .collect()
+        })
         .collect();
     let mut idx = vec![0usize; d];
     loop {
@@ -287,13 +310,18 @@ fn choose_point(world: &World, set: &Aabb, half: f64, body: f64) -> Option<Vec<f
 /// later) one constant segment inside the target. The negotiation hook: the
 /// caller splices the result after its frozen segment (the first
 /// coefficient equals the frozen box exactly with [`StartSpec::Exactly`]).
-pub fn synthesize_from(world: &World, scenario: &Scenario, req: &Request, settings: &Settings) -> Result<(Vec<Segment>, Report), Cause> {
+pub fn synthesize_from(
+    world: &World,
+    scenario: &Scenario,
+    req: &Request,
+    settings: &Settings,
+) -> Result<(Vec<Segment>, Report), Cause> {
     let clock = Instant::now();
     let agent = req.agent;
     let d = world.dim;
     let deadline = agent.deadline;
     let t_move = deadline - req.t_start;
-    if !(t_move > 0.0) {
+    if t_move.is_nan() || t_move <= 0.0 {
         return Err(Cause::NoTime {
             t_start: req.t_start,
             deadline,
@@ -351,7 +379,11 @@ pub fn synthesize_from(world: &World, scenario: &Scenario, req: &Request, settin
             StartSpec::Within(s) | StartSpec::Exactly(s) => s,
         };
         let gap = (0..d)
-            .map(|k| (target.lo[k] - start_box.hi[k]).max(start_box.lo[k] - target.hi[k]).max(0.0))
+            .map(|k| {
+                (target.lo[k] - start_box.hi[k])
+                    .max(start_box.lo[k] - target.hi[k])
+                    .max(0.0)
+            })
             .fold(0.0, f64::max);
         if gap > v * t_move {
             return Err(Cause::DeadlineTooShort {
@@ -389,7 +421,7 @@ pub fn synthesize_from(world: &World, scenario: &Scenario, req: &Request, settin
         }
         let times = allocate(&cor.lengths, req.t_start, deadline, agent.max_width);
         let durations: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-        if durations.iter().any(|&x| !(x > 0.0)) {
+        if durations.iter().any(|&x| x.is_nan() || x <= 0.0) {
             return Err(Cause::NoTime {
                 t_start: req.t_start,
                 deadline,
@@ -414,7 +446,13 @@ pub fn synthesize_from(world: &World, scenario: &Scenario, req: &Request, settin
         let coeffs = match qp::solve(&problem) {
             Ok(c) => c,
             Err(status) => {
-                cause = if qp_speed.is_some() && qp::solve(&qp::Problem { speed: None, ..problem.clone() }).is_ok() {
+                cause = if qp_speed.is_some()
+                    && qp::solve(&qp::Problem {
+                        speed: None,
+                        ..problem.clone()
+                    })
+                    .is_ok()
+                {
                     Cause::DeadlineTooShort {
                         distance: path_length,
                         time: t_move,
@@ -429,13 +467,29 @@ pub fn synthesize_from(world: &World, scenario: &Scenario, req: &Request, settin
                 continue;
             }
         };
-        let segments = assemble(&problem, &coeffs, &times, &req.start, target, scenario.horizon, delta)
-            .map_err(Cause::SelfCheck)?;
+        let segments = assemble(
+            &problem,
+            &coeffs,
+            &times,
+            &req.start,
+            target,
+            scenario.horizon,
+            delta,
+        )
+        .map_err(Cause::SelfCheck)?;
         if let Err(v) = verify::segments(scenario, agent, &segments, delta / 8.0) {
             cause = Cause::SelfCheck(v);
             continue;
         }
-        let report = report(&segments, &cor, w, path_length, limit, coeffs.iterations, clock.elapsed());
+        let report = report(
+            &segments,
+            &cor,
+            w,
+            path_length,
+            limit,
+            coeffs.iterations,
+            clock.elapsed(),
+        );
         return Ok((segments, report));
     }
     Err(cause)
@@ -530,7 +584,10 @@ fn assemble(
     }
     let mut out = Vec::with_capacity(segs + 1);
     for s in 0..segs {
-        out.push(Segment::new(times[s], times[s + 1], lower[s].clone(), upper[s].clone()).map_err(|e| e.to_string())?);
+        out.push(
+            Segment::new(times[s], times[s + 1], lower[s].clone(), upper[s].clone())
+                .map_err(|e| e.to_string())?,
+        );
     }
     let t_p = times[segs];
     if horizon > t_p {

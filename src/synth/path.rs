@@ -71,8 +71,13 @@ impl Grid {
             let mut range = [(0usize, 0usize); 3];
             let mut empty = false;
             for k in 0..dim {
-                let a = ((olo[k] - half - g.lo[k]) / g.cell[k] - 0.5).floor().max(0.0) as usize;
-                let b = (((ohi[k] + half - g.lo[k]) / g.cell[k] - 0.5).ceil().max(0.0) as usize).min(g.n[k] - 1);
+                let a = ((olo[k] - half - g.lo[k]) / g.cell[k] - 0.5)
+                    .floor()
+                    .max(0.0) as usize;
+                let b = (((ohi[k] + half - g.lo[k]) / g.cell[k] - 0.5)
+                    .ceil()
+                    .max(0.0) as usize)
+                    .min(g.n[k] - 1);
                 empty |= a > b;
                 range[k] = (a, b);
             }
@@ -126,7 +131,9 @@ impl Grid {
 
     fn centre(&self, id: usize) -> Vec<f64> {
         let c = self.coords(id);
-        (0..self.dim).map(|k| self.lo[k] + (c[k] as f64 + 0.5) * self.cell[k]).collect()
+        (0..self.dim)
+            .map(|k| self.lo[k] + (c[k] as f64 + 0.5) * self.cell[k])
+            .collect()
     }
 
     /// Lattice coordinates of the node nearest below `p` (may be off the grid).
@@ -174,7 +181,11 @@ impl PartialOrd for Open {
 }
 
 fn dist(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// Bounding box of two points.
@@ -247,13 +258,21 @@ pub fn find(world: &World, from: &[f64], to: &[f64], half: f64, rho: f64) -> Opt
         let g0 = dist(from, &grid.centre(s));
         if g0 < g[s] {
             g[s] = g0;
-            heap.push(Open { f: g0 + h(s), id: s });
+            heap.push(Open {
+                f: g0 + h(s),
+                id: s,
+            });
         }
     }
     let offs = offsets(dim);
     let step: Vec<f64> = offs
         .iter()
-        .map(|o| (0..dim).map(|k| (o[k] as f64 * grid.cell[k]).powi(2)).sum::<f64>().sqrt())
+        .map(|o| {
+            (0..dim)
+                .map(|k| (o[k] as f64 * grid.cell[k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
         .collect();
     let mut goal = None;
     while let Some(Open { id, .. }) = heap.pop() {
@@ -268,7 +287,9 @@ pub fn find(world: &World, from: &[f64], to: &[f64], half: f64, rho: f64) -> Opt
         let c = grid.coords(id);
         'moves: for (o, len) in offs.iter().zip(&step) {
             let nc = [c[0] as i64 + o[0], c[1] as i64 + o[1], c[2] as i64 + o[2]];
-            let Some(nid) = grid.id(&nc[..dim]) else { continue };
+            let Some(nid) = grid.id(&nc[..dim]) else {
+                continue;
+            };
             if closed[nid] || !grid.free[nid] {
                 continue;
             }
@@ -292,7 +313,10 @@ pub fn find(world: &World, from: &[f64], to: &[f64], half: f64, rho: f64) -> Opt
             if ng < g[nid] {
                 g[nid] = ng;
                 parent[nid] = id;
-                heap.push(Open { f: ng + h(nid), id: nid });
+                heap.push(Open {
+                    f: ng + h(nid),
+                    id: nid,
+                });
             }
         }
     }
@@ -357,7 +381,9 @@ target = {{ lo = [9.0, 0.5], hi = [9.5, 1.0] }}
         let w = walled(7.0);
         let rho = 0.25;
         let p = find(&w, &[1.0, 1.0], &[9.0, 1.0], 0.2, rho).expect("a path through the gap");
-        assert!(p.iter().any(|q| q[0] > 4.0 && q[0] < 5.0 && q[1] > 7.0 && q[1] < 8.0));
+        assert!(p
+            .iter()
+            .any(|q| q[0] > 4.0 && q[0] < 5.0 && q[1] > 7.0 && q[1] < 8.0));
         for l in p.windows(2) {
             let (lo, hi) = bbox2(&l[0], &l[1]);
             assert!(w.box_free(&lo, &hi, rho), "{l:?}");

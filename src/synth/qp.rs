@@ -19,7 +19,9 @@
 //! returned as a failure for the caller to retry or report.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
 
 use super::corridor::Cell;
 
@@ -196,7 +198,13 @@ pub fn solve(p: &Problem) -> Result<Coefficients, SolverStatus> {
             let ls = segs - 1;
             let rest = if c2 { 2 } else { 1 };
             for r in 0..rest {
-                eq.push(&[(idx(ls, k, w, n - r), 1.0), (idx(ls, k, w, n - r - 1), -1.0)], 0.0);
+                eq.push(
+                    &[
+                        (idx(ls, k, w, n - r), 1.0),
+                        (idx(ls, k, w, n - r - 1), -1.0),
+                    ],
+                    0.0,
+                );
             }
             if p.rest_at_start {
                 for r in 0..rest {
@@ -213,8 +221,14 @@ pub fn solve(p: &Problem) -> Result<Coefficients, SolverStatus> {
     // Inequalities A x ≤ b.
     let contain = |rows: &mut Rows, s: usize, k: usize, j: usize, cell: &Cell| {
         // lo ≤ c − h  ⇔  −c + h ≤ −lo;   c + h ≤ hi.
-        rows.push(&[(idx(s, k, 0, j), -1.0), (idx(s, k, 1, j), 1.0)], -cell.lo[k]);
-        rows.push(&[(idx(s, k, 0, j), 1.0), (idx(s, k, 1, j), 1.0)], cell.hi[k]);
+        rows.push(
+            &[(idx(s, k, 0, j), -1.0), (idx(s, k, 1, j), 1.0)],
+            -cell.lo[k],
+        );
+        rows.push(
+            &[(idx(s, k, 0, j), 1.0), (idx(s, k, 1, j), 1.0)],
+            cell.hi[k],
+        );
     };
     for s in 0..segs {
         for k in 0..d {
@@ -303,13 +317,17 @@ pub fn solve(p: &Problem) -> Result<Coefficients, SolverStatus> {
     b.extend(ineq.b.iter());
     let m = b.len();
     let am = CscMatrix::new_from_triplets(m, nvar, rows, cols, vals);
-    let cones = [SupportedConeT::ZeroConeT(m_eq), SupportedConeT::NonnegativeConeT(m - m_eq)];
+    let cones = [
+        SupportedConeT::ZeroConeT(m_eq),
+        SupportedConeT::NonnegativeConeT(m - m_eq),
+    ];
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(200)
         .build()
         .expect("constant settings are valid");
-    let mut solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, settings).map_err(|_| SolverStatus::NumericalError)?;
+    let mut solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, settings)
+        .map_err(|_| SolverStatus::NumericalError)?;
     solver.solve();
     let sol = &solver.solution;
     if sol.status != SolverStatus::Solved || sol.x.iter().any(|x| !x.is_finite()) {
@@ -318,7 +336,11 @@ pub fn solve(p: &Problem) -> Result<Coefficients, SolverStatus> {
     let x = &sol.x;
     let get = |w: usize| -> Vec<Vec<Vec<f64>>> {
         (0..segs)
-            .map(|s| (0..d).map(|k| (0..n1).map(|j| x[idx(s, k, w, j)]).collect()).collect())
+            .map(|s| {
+                (0..d)
+                    .map(|k| (0..n1).map(|j| x[idx(s, k, w, j)]).collect())
+                    .collect()
+            })
             .collect()
     };
     Ok(Coefficients {
@@ -355,7 +377,10 @@ mod tests {
     }
 
     fn unit_problem(speed: Option<f64>) -> Problem {
-        let cell = |lo: [f64; 2], hi: [f64; 2]| Cell { lo: lo.to_vec(), hi: hi.to_vec() };
+        let cell = |lo: [f64; 2], hi: [f64; 2]| Cell {
+            lo: lo.to_vec(),
+            hi: hi.to_vec(),
+        };
         Problem {
             dim: 2,
             degree: 5,
@@ -379,12 +404,15 @@ mod tests {
                 for j in 0..6 {
                     let (c, h) = (sol.c[s][k][j], sol.h[s][k][j]);
                     assert!(c - h >= b.lo[k] - 1e-7 && c + h <= b.hi[k] + 1e-7);
-                    assert!(h >= 0.05 - 1e-7 && h <= 0.2 + 1e-7);
+                    assert!((0.05 - 1e-7..=0.2 + 1e-7).contains(&h));
                 }
             }
         }
         assert!((sol.c[0][0][5] - sol.c[1][0][0]).abs() < 1e-7);
-        assert!(sol.c[1][1][5] + sol.h[1][1][5] <= 6.0 + 1e-7 && sol.c[1][1][5] - sol.h[1][1][5] >= 5.0 - 1e-7);
+        assert!(
+            sol.c[1][1][5] + sol.h[1][1][5] <= 6.0 + 1e-7
+                && sol.c[1][1][5] - sol.h[1][1][5] >= 5.0 - 1e-7
+        );
     }
 
     #[test]

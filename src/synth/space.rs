@@ -86,7 +86,12 @@ impl World {
                     Shape::Convex { points } => {
                         let support = directions
                             .iter()
-                            .map(|u| points.iter().map(|p| dot(u, p)).fold(f64::NEG_INFINITY, f64::max))
+                            .map(|u| {
+                                points
+                                    .iter()
+                                    .map(|p| dot(u, p))
+                                    .fold(f64::NEG_INFINITY, f64::max)
+                            })
                             .collect();
                         let mut c = vec![0.0; dim];
                         for p in points {
@@ -138,7 +143,11 @@ impl World {
     /// Conservative: `true` ⇒ the box grown by `rho` is inside the arena and
     /// misses every obstacle; `false` may be a false alarm for convex hulls.
     pub fn box_free_fast(&self, lo: &[f64], hi: &[f64], rho: f64) -> bool {
-        self.in_arena(lo, hi, rho) && self.obstacles.iter().all(|o| self.misses_fast(o, lo, hi, rho) == Some(true))
+        self.in_arena(lo, hi, rho)
+            && self
+                .obstacles
+                .iter()
+                .all(|o| self.misses_fast(o, lo, hi, rho) == Some(true))
     }
 
     /// The box grown by `rho` is inside the arena and misses every obstacle
@@ -146,17 +155,20 @@ impl World {
     /// cannot).
     pub fn box_free(&self, lo: &[f64], hi: &[f64], rho: f64) -> bool {
         self.in_arena(lo, hi, rho)
-            && self.obstacles.iter().all(|o| match self.misses_fast(o, lo, hi, rho) {
-                Some(m) => m,
-                None => {
-                    let Shape::Convex { points } = &o.shape else {
-                        unreachable!("only hulls are undecided")
-                    };
-                    let glo: Vec<f64> = lo.iter().map(|x| x - rho).collect();
-                    let ghi: Vec<f64> = hi.iter().map(|x| x + rho).collect();
-                    !geometry::hull_meets_box(points, &glo, &ghi)
-                }
-            })
+            && self
+                .obstacles
+                .iter()
+                .all(|o| match self.misses_fast(o, lo, hi, rho) {
+                    Some(m) => m,
+                    None => {
+                        let Shape::Convex { points } = &o.shape else {
+                            unreachable!("only hulls are undecided")
+                        };
+                        let glo: Vec<f64> = lo.iter().map(|x| x - rho).collect();
+                        let ghi: Vec<f64> = hi.iter().map(|x| x + rho).collect();
+                        !geometry::hull_meets_box(points, &glo, &ghi)
+                    }
+                })
     }
 
     /// Number of obstacles.
@@ -195,14 +207,18 @@ impl World {
                 // plane separates them.
                 let b: Vec<f64> = (0..d).map(|k| 0.5 * (lo[k] + hi[k])).collect();
                 let e: Vec<f64> = (0..d).map(|k| 0.5 * (hi[k] - lo[k]) + rho).collect();
-                let box_min = |u: &[f64]| dot(u, &b) - (0..d).map(|k| u[k].abs() * e[k]).sum::<f64>();
+                let box_min =
+                    |u: &[f64]| dot(u, &b) - (0..d).map(|k| u[k].abs() * e[k]).sum::<f64>();
                 for (u, s) in self.directions.iter().zip(&o.support) {
                     if box_min(u) > *s {
                         return Some(true);
                     }
                 }
                 let u: Vec<f64> = (0..d).map(|k| b[k] - o.centroid[k]).collect();
-                let s = points.iter().map(|p| dot(&u, p)).fold(f64::NEG_INFINITY, f64::max);
+                let s = points
+                    .iter()
+                    .map(|p| dot(&u, p))
+                    .fold(f64::NEG_INFINITY, f64::max);
                 if box_min(&u) > s {
                     return Some(true);
                 }

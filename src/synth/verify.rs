@@ -24,11 +24,20 @@ pub type Violation = String;
 /// and `obstacle` for `agent`'s tube; `margin ≥ 0` is demanded on top of
 /// every inequality that touching would break. Also checks the wall-speed
 /// condition when the agent has an input bound.
-pub fn single_agent(scenario: &Scenario, agent: &Agent, tube: &Tube, margin: f64) -> Result<(), Violation> {
+pub fn single_agent(
+    scenario: &Scenario,
+    agent: &Agent,
+    tube: &Tube,
+    margin: f64,
+) -> Result<(), Violation> {
     let a = &agent.name;
     let d = scenario.dimension;
     if tube.horizon() != scenario.horizon {
-        return Err(format!("wellformed/{a}: tube ends at {}, horizon is {}", tube.horizon(), scenario.horizon));
+        return Err(format!(
+            "wellformed/{a}: tube ends at {}, horizon is {}",
+            tube.horizon(),
+            scenario.horizon
+        ));
     }
     let s0 = &tube.segments()[0];
     let st = &agent.start;
@@ -41,14 +50,24 @@ pub fn single_agent(scenario: &Scenario, agent: &Agent, tube: &Tube, margin: f64
 /// The checks of [`single_agent`] that apply to a piece of a tube (a
 /// redefinition from some time on): joins, widths, arena, obstacles,
 /// reach-stay and wall speed.
-pub fn segments(scenario: &Scenario, agent: &Agent, segs: &[Segment], margin: f64) -> Result<(), Violation> {
+pub fn segments(
+    scenario: &Scenario,
+    agent: &Agent,
+    segs: &[Segment],
+    margin: f64,
+) -> Result<(), Violation> {
     let a = &agent.name;
     let d = scenario.dimension;
     for (i, w) in segs.windows(2).enumerate() {
         for k in 0..d {
             let join = |x: &[f64], y: &[f64]| x[x.len() - 1].to_bits() == y[0].to_bits();
-            if !join(w[0].lower_coeffs(k), w[1].lower_coeffs(k)) || !join(w[0].upper_coeffs(k), w[1].upper_coeffs(k)) {
-                return Err(format!("wellformed/{a}: join {i}/{} in dimension {k} is not exact", i + 1));
+            if !join(w[0].lower_coeffs(k), w[1].lower_coeffs(k))
+                || !join(w[0].upper_coeffs(k), w[1].upper_coeffs(k))
+            {
+                return Err(format!(
+                    "wellformed/{a}: join {i}/{} in dimension {k} is not exact",
+                    i + 1
+                ));
             }
         }
     }
@@ -60,9 +79,13 @@ pub fn segments(scenario: &Scenario, agent: &Agent, segs: &[Segment], margin: f6
         for k in 0..d {
             let (l, u) = (s.lower_coeffs(k), s.upper_coeffs(k));
             if l.len() != u.len() {
-                return Err(format!("wellformed/{a}: segment {i} dimension {k}: lower and upper degrees differ"));
+                return Err(format!(
+                    "wellformed/{a}: segment {i} dimension {k}: lower and upper degrees differ"
+                ));
             }
-            if let Some(j) = (0..l.len()).find(|&j| !(u[j] - l[j] >= agent.min_width + margin)) {
+            if let Some(j) = (0..l.len())
+                .find(|&j| (u[j] - l[j]).is_nan() || u[j] - l[j] < agent.min_width + margin)
+            {
                 return Err(format!(
                     "wellformed/{a}: segment {i} dimension {k} coefficient {j}: width {} < w_min {}",
                     u[j] - l[j],
@@ -81,27 +104,47 @@ pub fn segments(scenario: &Scenario, agent: &Agent, segs: &[Segment], margin: f6
         let grow = inflate + margin;
         let ar = &scenario.arena;
         if (0..d).any(|k| !(lo[k] - grow >= ar.lo[k] && hi[k] + grow <= ar.hi[k])) {
-            return Err(format!("arena/{a}: segment {i} hull {lo:?}..{hi:?} grown by {inflate} leaves the arena"));
+            return Err(format!(
+                "arena/{a}: segment {i} hull {lo:?}..{hi:?} grown by {inflate} leaves the arena"
+            ));
         }
-        let hull = crate::scenario::Aabb { lo: lo.clone(), hi: hi.clone() };
+        let hull = crate::scenario::Aabb {
+            lo: lo.clone(),
+            hi: hi.clone(),
+        };
         for o in &scenario.obstacles {
             if geometry::box_meets_shape(&hull, grow, &o.shape) {
-                return Err(format!("obstacle/{a}/{}: segment {i} hull {lo:?}..{hi:?} meets the obstacle", o.name));
+                return Err(format!(
+                    "obstacle/{a}/{}: segment {i} hull {lo:?}..{hi:?} meets the obstacle",
+                    o.name
+                ));
             }
         }
         // reach-stay: segments that overlap [t_p, H] must lie in T, and the
         // segment ending at t_p must end in T.
         let t = &agent.target;
-        let inside = |lo: &[f64], hi: &[f64]| (0..d).all(|k| lo[k] >= t.lo[k] + margin && hi[k] <= t.hi[k] - margin);
+        let inside = |lo: &[f64], hi: &[f64]| {
+            (0..d).all(|k| lo[k] >= t.lo[k] + margin && hi[k] <= t.hi[k] - margin)
+        };
         if s.t1() > agent.deadline && !inside(&lo, &hi) {
-            return Err(format!("reach-stay/{a}: segment {i} on [{}, {}] leaves the target", s.t0(), s.t1()));
+            return Err(format!(
+                "reach-stay/{a}: segment {i} on [{}, {}] leaves the target",
+                s.t0(),
+                s.t1()
+            ));
         }
         if s.t1() == agent.deadline || (s.t0() <= agent.deadline && agent.deadline <= s.t1()) {
             let tau = s.tau_f64(agent.deadline);
-            let lo_p: Vec<f64> = (0..d).map(|k| crate::poly::eval_f64(s.lower_coeffs(k), tau)).collect();
-            let hi_p: Vec<f64> = (0..d).map(|k| crate::poly::eval_f64(s.upper_coeffs(k), tau)).collect();
+            let lo_p: Vec<f64> = (0..d)
+                .map(|k| crate::poly::eval_f64(s.lower_coeffs(k), tau))
+                .collect();
+            let hi_p: Vec<f64> = (0..d)
+                .map(|k| crate::poly::eval_f64(s.upper_coeffs(k), tau))
+                .collect();
             if !inside(&lo_p, &hi_p) {
-                return Err(format!("reach-stay/{a}: R(t_p) = {lo_p:?}..{hi_p:?} is not inside the target"));
+                return Err(format!(
+                    "reach-stay/{a}: R(t_p) = {lo_p:?}..{hi_p:?} is not inside the target"
+                ));
             }
         }
     }
@@ -125,7 +168,9 @@ pub fn speed_limit(scenario: &Scenario, agent: &Agent) -> Option<f64> {
             .map(|row| {
                 row.iter()
                     .enumerate()
-                    .map(|(j, x)| x.abs() * scenario.arena.lo[j].abs().max(scenario.arena.hi[j].abs()))
+                    .map(|(j, x)| {
+                        x.abs() * scenario.arena.lo[j].abs().max(scenario.arena.hi[j].abs())
+                    })
                     .sum::<f64>()
             })
             .fold(0.0, f64::max),
