@@ -38,6 +38,7 @@ pub mod negotiate;
 pub mod plan;
 pub mod poly;
 pub mod scenario;
+pub mod synth;
 pub mod tube;
 
 pub use interval::{IBox, Interval};

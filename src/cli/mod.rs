@@ -8,6 +8,8 @@
 //! `3` inconclusive.
 
 pub mod check;
+mod gen;
+mod plan;
 mod schema;
 mod validate;
 
@@ -78,6 +80,12 @@ pub enum Command {
     Check(check::Args),
     /// Print the JSON Schema of a file format.
     Schema(schema::Args),
+    /// Synthesize a tube per agent and write the plan (JSON).
+    #[command(after_help = EXIT_CODES)]
+    Plan(plan::Args),
+    /// Write a random valid scenario, deterministic for a seed.
+    #[command(after_help = EXIT_CODES)]
+    Gen(gen::Args),
 }
 
 /// Runs a parsed command line.
@@ -86,5 +94,7 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
         Command::Validate(a) => validate::run(a),
         Command::Check(a) => check::run(a),
         Command::Schema(a) => schema::run(a),
+        Command::Plan(a) => plan::run(a),
+        Command::Gen(a) => gen::run(a),
     }
 }
