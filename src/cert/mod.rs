@@ -1,9 +1,34 @@
 //! Certificates (DESIGN §6.3): RFC 8785 canonical JSON, SHA-256 and Ed25519.
 //!
-//! This module so far holds the pieces the scenario and plan formats need:
-//! the canonical JSON encoder ([`canonical`]) and hashing.
+//! | module | role |
+//! |---|---|
+//! | [`canonical`] | RFC 8785 canonical JSON: the bytes that are hashed and signed |
+//! | [`keys`] | Ed25519 keys as PKCS#8 / SPKI PEM files, key ids |
+//! | [`model`] | the certificate format, field by field, and the body builder |
+//! | [`sign`] | signing a body |
+//! | [`verify`] | verification (TRUSTED): signature by a given key, hashes, consistency, witness re-check hook |
+//! | [`time`] | `issued_at` from the clock or `SOURCE_DATE_EPOCH` |
+//! | [`tamper`] | tampered variants of a certificate, each with the rejection it must get |
+//!
+//! Users: `certify` builds a [`model::CertificateBody`] and signs it with
+//! [`sign::sign`]; `verify` calls [`verify::verify_text`]; `keygen` calls
+//! [`keys::write_key_pair`].
 
 pub mod canonical;
+pub mod keys;
+pub mod model;
+pub mod sign;
+pub mod tamper;
+pub mod time;
+pub mod verify;
+
+pub use model::{
+    CertificateBody, CertificateVerdict, FalsificationRecord, ObligationRecord, ObligationVerdict,
+};
+pub use sign::sign;
+pub use verify::{
+    verify_text, NoWitnessChecker, Rejection, Verified, WitnessChecker, WitnessOutcome,
+};
 
 use sha2::{Digest, Sha256};
 

@@ -7,8 +7,10 @@
 //! negotiation failed, falsified · `2` usage, input or I/O error ·
 //! `3` inconclusive.
 
+mod keygen;
 mod schema;
 mod validate;
+mod verify;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
@@ -73,6 +75,11 @@ pub enum Command {
     Validate(validate::Args),
     /// Print the JSON Schema of a file format.
     Schema(schema::Args),
+    /// Generate an Ed25519 key pair for signing certificates (tubecert.key 0600 + tubecert.pub).
+    Keygen(keygen::Args),
+    /// Verify signed certificates against the given public keys only (exit 0 only if every one verifies as certified).
+    #[command(after_help = EXIT_CODES)]
+    Verify(verify::Args),
 }
 
 /// Runs a parsed command line.
@@ -80,5 +87,7 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
     match cli.command {
         Command::Validate(a) => validate::run(a),
         Command::Schema(a) => schema::run(a),
+        Command::Keygen(a) => keygen::run(a),
+        Command::Verify(a) => verify::run(a),
     }
 }

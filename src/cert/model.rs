@@ -1,0 +1,426 @@
+//! The certificate format `tubecert-certificate/v1` (DESIGN §6.3), field by
+//! field. This module defines the body that `certify` fills in and
+//! [`super::sign`] signs, and that [`super::verify`] reads back with every
+//! unknown field rejected.
+//!
+//! A certificate is one JSON object: the **body** members below plus
+//! `signature`. The signature is Ed25519 over the RFC 8785 canonical JSON
+//! ([`crate::cert::canonical`]) of the body — the object *without* its
+//! `signature` member — so any formatting or member order of the file
+//! verifies, and any change of a value does not.
+//!
+//! ```text
+//! {
+//!   "format": "tubecert-certificate/v1",
+//!   "tool": { "name": "tubecert", "version": "0.1.0" },
+//!   "issued_at": "2023-11-14T22:13:20Z",
+//!   "scenario": { "sha256": "…", "content": { …normalised scenario… } },
+//!   "plan": { "sha256": "…", "content": { …tubecert-plan/v1… } },
+//!   "checker": { "settings": { … } },
+//!   "obligations": [ { "id": "pair/robot-1/robot-2", "kind": "pair",
+//!                      "agents": ["robot-1", "robot-2"], "verdict": "certified",
+//!                      "detail": { … }, "witness": { … } }, … ],
+//!   "side_conditions": [ { … }, … ],
+//!   "falsification": { "seed": "1234", "cases": 256, "failed": 0,
+//!                      "agents": [ { … }, … ], "counterexamples": [] },
+//!   "verdict": "certified",
+//!   "signature": { "alg": "ed25519", "key_id": "sha256:…", "value": "…base64…" }
+//! }
+//! ```
+//!
+//! | member | meaning |
+//! |---|---|
+//! | `format` | always [`CERTIFICATE_FORMAT`]; anything else is rejected before any other check |
+//! | `tool.name`, `tool.version` | the program that issued it (`tubecert`, its crate version) |
+//! | `issued_at` | RFC 3339 UTC with whole seconds, `YYYY-MM-DDTHH:MM:SSZ`; from `SOURCE_DATE_EPOCH` when set ([`crate::cert::time`]) |
+//! | `scenario.content` | the normalised scenario, [`Scenario::to_json_value`]: every default explicit |
+//! | `scenario.sha256` | lower-case hex SHA-256 of the canonical JSON of `scenario.content` (= [`Scenario::canonical_sha256`]) |
+//! | `plan.content` | the plan checked, [`Plan::to_json_value`] (`tubecert-plan/v1`) |
+//! | `plan.sha256` | lower-case hex SHA-256 of the canonical JSON of `plan.content` |
+//! | `checker.settings` | the checker's settings (depth, minimum slab width, …), as the checker writes them |
+//! | `obligations[]` | one [`ObligationRecord`] per obligation: `id` (e.g. `obstacle/robot-1/pillar`), `kind` (`wellformed`, `start`, `reach-stay`, `arena`, `obstacle`, `pair`), `agents` involved, `verdict` (`certified` / `refuted` / `inconclusive`), `detail` (counterexample or window, checker-defined), `witness` (what lets `verify` re-check the claim without search, checker-defined) |
+//! | `side_conditions[]` | the side conditions of DESIGN §3.3 (wall speed, sampled-data hint), one object each, as the checker writes them |
+//! | `falsification.seed` | the campaign's seed, a `u64` written as a decimal **string** (canonical JSON numbers are doubles, exact only up to 2^53) |
+//! | `falsification.cases` | number of simulated cases run |
+//! | `falsification.failed` | how many of them left their tube; `0` ⇔ `counterexamples` is empty |
+//! | `falsification.agents[]` | per-agent summary (cases, worst normalised error, …), as the falsifier writes it |
+//! | `falsification.counterexamples[]` | failing cases, shrunk, replayable, as the falsifier writes them |
+//! | `verdict` | [`derive_verdict`] of the obligations and the campaign: `certified` only if there is at least one obligation, every obligation is `certified` and no case failed; else `refuted` if an obligation is refuted, else `falsified` if a case failed, else `inconclusive` |
+//! | `signature.alg` | always `ed25519` |
+//! | `signature.key_id` | `sha256:` + hex SHA-256 of the signer's raw 32-byte public key; a hint for choosing among the keys given to `verify`, never a reason to trust |
+//! | `signature.value` | standard base64 (with padding) of the 64-byte Ed25519 signature of the canonical body |
+//!
+//! The parts whose shape belongs to other modules (`witness`, `detail`,
+//! `checker.settings`, side conditions, per-agent summaries,
+//! counterexamples) are kept here as plain JSON values; their owners
+//! convert to and from them.
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::plan::Plan;
+use crate::scenario::Scenario;
+
+/// The format tag of certificates.
+pub const CERTIFICATE_FORMAT: &str = "tubecert-certificate/v1";
+
+/// The only signature algorithm.
+pub const SIGNATURE_ALG: &str = "ed25519";
+
+/// The certificate body: everything that is signed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CertificateBody {
+    /// Always [`CERTIFICATE_FORMAT`].
+    pub format: String,
+    /// The issuing program.
+    pub tool: Tool,
+    /// `YYYY-MM-DDTHH:MM:SSZ`.
+    pub issued_at: String,
+    /// The normalised scenario and its hash.
+    pub scenario: Embedded,
+    /// The plan and its hash.
+    pub plan: Embedded,
+    /// The checker's settings.
+    pub checker: Checker,
+    /// Every obligation with its verdict and witness.
+    pub obligations: Vec<ObligationRecord>,
+    /// Side conditions, as the checker writes them.
+    pub side_conditions: Vec<Value>,
+    /// The falsification campaign.
+    pub falsification: FalsificationRecord,
+    /// The overall verdict, [`derive_verdict`] of the above.
+    pub verdict: CertificateVerdict,
+}
+
+/// `tool {name, version}`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tool {
+    /// `tubecert`.
+    pub name: String,
+    /// The crate version.
+    pub version: String,
+}
+
+impl Tool {
+    /// This program.
+    pub fn this() -> Tool {
+        Tool {
+            name: env!("CARGO_PKG_NAME").to_string(),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+        }
+    }
+}
+
+/// An embedded document with the SHA-256 of its canonical JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Embedded {
+    /// Lower-case hex SHA-256 of the RFC 8785 canonical JSON of `content`.
+    pub sha256: String,
+    /// The document.
+    pub content: Value,
+}
+
+/// `checker {settings}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checker {
+    /// As the checker writes them.
+    pub settings: Value,
+}
+
+/// The verdict of one obligation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObligationVerdict {
+    /// Proved for every time of its range.
+    Certified,
+    /// Certainly violated somewhere (see `detail`).
+    Refuted,
+    /// Neither proved nor refuted within the checker's limits (see `detail`).
+    Inconclusive,
+}
+
+/// One obligation of DESIGN §3.3.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObligationRecord {
+    /// Unique id, e.g. `pair/robot-1/robot-2`.
+    pub id: String,
+    /// `wellformed`, `start`, `reach-stay`, `arena`, `obstacle` or `pair`.
+    pub kind: String,
+    /// The agents involved (one, or two for `pair`).
+    pub agents: Vec<String>,
+    /// Its verdict.
+    pub verdict: ObligationVerdict,
+    /// Counterexample, window or other explanation (checker-defined).
+    pub detail: Value,
+    /// What lets `verify` re-check the verdict without search (checker-defined).
+    pub witness: Value,
+}
+
+/// The falsification campaign.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FalsificationRecord {
+    /// The seed (a decimal string in the file; see the module table).
+    #[serde(with = "decimal_u64")]
+    pub seed: u64,
+    /// Number of cases run.
+    pub cases: u64,
+    /// Number of cases that left their tube.
+    pub failed: u64,
+    /// Per-agent summaries (falsifier-defined).
+    pub agents: Vec<Value>,
+    /// Failing cases (falsifier-defined).
+    pub counterexamples: Vec<Value>,
+}
+
+impl FalsificationRecord {
+    /// A campaign that ran no case (e.g. `--cases 0`).
+    pub fn none(seed: u64) -> FalsificationRecord {
+        FalsificationRecord {
+            seed,
+            cases: 0,
+            failed: 0,
+            agents: Vec::new(),
+            counterexamples: Vec::new(),
+        }
+    }
+}
+
+/// The overall verdict of a certificate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CertificateVerdict {
+    /// Every obligation certified and no falsification case failed.
+    Certified,
+    /// Some obligation refuted.
+    Refuted,
+    /// No obligation refuted, but a falsification case failed.
+    Falsified,
+    /// Otherwise (an obligation inconclusive, or no obligation at all).
+    Inconclusive,
+}
+
+impl CertificateVerdict {
+    /// The word used in the file.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            CertificateVerdict::Certified => "certified",
+            CertificateVerdict::Refuted => "refuted",
+            CertificateVerdict::Falsified => "falsified",
+            CertificateVerdict::Inconclusive => "inconclusive",
+        }
+    }
+}
+
+impl std::fmt::Display for CertificateVerdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// The overall verdict the obligations and the campaign imply: refuted
+/// beats falsified beats inconclusive; `certified` needs at least one
+/// obligation, all certified, and no failed case.
+pub fn derive_verdict(
+    obligations: &[ObligationRecord],
+    falsification: &FalsificationRecord,
+) -> CertificateVerdict {
+    if obligations
+        .iter()
+        .any(|o| o.verdict == ObligationVerdict::Refuted)
+    {
+        CertificateVerdict::Refuted
+    } else if falsification.failed > 0 || !falsification.counterexamples.is_empty() {
+        CertificateVerdict::Falsified
+    } else if obligations.is_empty()
+        || obligations
+            .iter()
+            .any(|o| o.verdict != ObligationVerdict::Certified)
+    {
+        CertificateVerdict::Inconclusive
+    } else {
+        CertificateVerdict::Certified
+    }
+}
+
+/// Why a body could not be built.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BodyError {
+    /// A value has no canonical JSON form (a non-finite number or an integer
+    /// beyond 2^53).
+    #[error("{what} has no canonical JSON form: {source}")]
+    NotCanonical {
+        /// Which part.
+        what: &'static str,
+        /// The encoder's reason.
+        source: super::canonical::CanonicalError,
+    },
+    /// The plan is not a plan for the scenario.
+    #[error("the plan does not fit the scenario: {0}")]
+    PlanMismatch(String),
+}
+
+/// SHA-256 (lower-case hex) of the canonical JSON of `value`.
+pub fn canonical_sha256(value: &Value) -> Result<String, super::canonical::CanonicalError> {
+    super::canonical::to_canonical_bytes(value).map(|b| super::sha256_hex(&b))
+}
+
+impl CertificateBody {
+    /// The body for `plan` checked against `scenario`: embeds both with
+    /// their hashes and computes the verdict with [`derive_verdict`]. The
+    /// remaining parts are as the checker and falsifier produced them;
+    /// `issued_at` comes from [`crate::cert::time::issued_at_now`] in
+    /// `certify`.
+    pub fn new(
+        scenario: &Scenario,
+        plan: &Plan,
+        checker_settings: Value,
+        obligations: Vec<ObligationRecord>,
+        side_conditions: Vec<Value>,
+        falsification: FalsificationRecord,
+        issued_at: String,
+    ) -> Result<CertificateBody, BodyError> {
+        plan.validate_against(scenario)
+            .map_err(|e| BodyError::PlanMismatch(e.to_string()))?;
+        let scenario_content = scenario.to_json_value();
+        let plan_content = plan.to_json_value();
+        let not_canonical = |what| move |source| BodyError::NotCanonical { what, source };
+        let scenario_sha256 =
+            canonical_sha256(&scenario_content).map_err(not_canonical("the scenario"))?;
+        let plan_sha256 = canonical_sha256(&plan_content).map_err(not_canonical("the plan"))?;
+        let verdict = derive_verdict(&obligations, &falsification);
+        let body = CertificateBody {
+            format: CERTIFICATE_FORMAT.to_string(),
+            tool: Tool::this(),
+            issued_at,
+            scenario: Embedded {
+                sha256: scenario_sha256,
+                content: scenario_content,
+            },
+            plan: Embedded {
+                sha256: plan_sha256,
+                content: plan_content,
+            },
+            checker: Checker {
+                settings: checker_settings,
+            },
+            obligations,
+            side_conditions,
+            falsification,
+            verdict,
+        };
+        // Fail here, not at signing, if a producer put e.g. a huge integer
+        // into a witness.
+        super::canonical::to_canonical_bytes(&body.to_json_value())
+            .map_err(not_canonical("the certificate body"))?;
+        Ok(body)
+    }
+
+    /// The body as a JSON object (what is signed, after canonicalisation).
+    pub fn to_json_value(&self) -> Value {
+        serde_json::to_value(self).expect("a certificate body serialises to JSON")
+    }
+}
+
+/// `signature {alg, key_id, value}`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SignatureRecord {
+    /// Always [`SIGNATURE_ALG`].
+    pub alg: String,
+    /// `sha256:` + hex SHA-256 of the raw public key (a hint).
+    pub key_id: String,
+    /// Standard padded base64 of the 64-byte signature.
+    pub value: String,
+}
+
+/// `u64` as a decimal JSON string (canonical JSON numbers are doubles).
+mod decimal_u64 {
+    use serde::{de, Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &u64, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&v.to_string())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+        let s = String::deserialize(d)?;
+        // Only plain digits, no sign, no leading zeros (one spelling per value).
+        let ok = !s.is_empty()
+            && s.bytes().all(|b| b.is_ascii_digit())
+            && (s == "0" || !s.starts_with('0'));
+        if !ok {
+            return Err(de::Error::custom(format!(
+                "seed {s:?} is not a decimal u64 without leading zeros"
+            )));
+        }
+        s.parse()
+            .map_err(|_| de::Error::custom(format!("seed {s:?} is larger than a u64")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ob(v: ObligationVerdict) -> ObligationRecord {
+        ObligationRecord {
+            id: "start/a".into(),
+            kind: "start".into(),
+            agents: vec!["a".into()],
+            verdict: v,
+            detail: Value::Null,
+            witness: Value::Null,
+        }
+    }
+
+    #[test]
+    fn verdict_rules() {
+        use CertificateVerdict as C;
+        use ObligationVerdict as O;
+        let none = FalsificationRecord::none(1);
+        let mut failed = FalsificationRecord::none(1);
+        failed.cases = 10;
+        failed.failed = 1;
+        assert_eq!(derive_verdict(&[ob(O::Certified)], &none), C::Certified);
+        assert_eq!(derive_verdict(&[], &none), C::Inconclusive);
+        assert_eq!(
+            derive_verdict(&[ob(O::Certified), ob(O::Inconclusive)], &none),
+            C::Inconclusive
+        );
+        assert_eq!(derive_verdict(&[ob(O::Certified)], &failed), C::Falsified);
+        assert_eq!(
+            derive_verdict(&[ob(O::Inconclusive)], &failed),
+            C::Falsified
+        );
+        assert_eq!(derive_verdict(&[ob(O::Refuted)], &failed), C::Refuted);
+        assert_eq!(
+            derive_verdict(&[ob(O::Inconclusive), ob(O::Refuted)], &none),
+            C::Refuted
+        );
+    }
+
+    #[test]
+    fn seed_is_a_decimal_string() {
+        let mut f = FalsificationRecord::none(u64::MAX);
+        let v = serde_json::to_value(&f).expect("serialises");
+        assert_eq!(v["seed"], Value::String("18446744073709551615".into()));
+        let back: FalsificationRecord = serde_json::from_value(v).expect("reads back");
+        assert_eq!(back, f);
+        f.seed = 0;
+        let v = serde_json::to_value(&f).expect("serialises");
+        assert_eq!(v["seed"], Value::String("0".into()));
+        for bad in ["", "01", "-1", "1.0", "18446744073709551616", " 1"] {
+            let mut v = v.clone();
+            v["seed"] = Value::String(bad.into());
+            assert!(
+                serde_json::from_value::<FalsificationRecord>(v).is_err(),
+                "{bad:?}"
+            );
+        }
+    }
+}

@@ -1,0 +1,427 @@
+//! Tampered variants of a valid certificate, each with the verdict
+//! `verify` must reach on it (issue 7, `certificates/tampered/`).
+//!
+//! Not part of the trusted path: this is test tooling that makes the
+//! adversarial inputs. [`variants`] takes the text of a certificate that
+//! verifies and returns, for each kind of tampering, the edited text and the
+//! [`Rejection::code`] it must be rejected with (or that it must still
+//! verify, for the pretty-printed and key-reordered copies). The edits need
+//! no secret key: "another key" re-signs with a fixed, publicly derived
+//! throw-away key ([`other_key`]). Run it on a file with
+//! `cargo run --example tamper -- CERT.json OUTDIR [--pubkey PUB.pem]`,
+//! which also writes `manifest.json` (file → expected outcome) so that a
+//! test can check a committed directory.
+//!
+//! [`Rejection::code`]: super::verify::Rejection::code
+
+use std::path::Path;
+
+use ed25519_dalek::SigningKey;
+use serde_json::{Map, Value};
+
+use super::keys::key_id;
+use super::model::{
+    canonical_sha256, derive_verdict, CertificateVerdict, FalsificationRecord, ObligationRecord,
+};
+use super::sign::{sign_value, to_file_text};
+
+/// What `verify` must do with a variant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Expect {
+    /// Accept it (same content, other layout).
+    Verifies,
+    /// Reject it with this [`super::verify::Rejection::code`].
+    Rejected(&'static str),
+}
+
+impl Expect {
+    /// `verifies` or the rejection code (the manifest's `expect` field).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Expect::Verifies => "verifies",
+            Expect::Rejected(code) => code,
+        }
+    }
+}
+
+/// One tampered (or merely reformatted) certificate.
+#[derive(Debug, Clone)]
+pub struct Variant {
+    /// File stem, e.g. `verdict-flipped`.
+    pub name: &'static str,
+    /// What was done.
+    pub description: String,
+    /// The certificate text.
+    pub text: String,
+    /// What `verify` must do with it.
+    pub expect: Expect,
+}
+
+/// Why the variants could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum TamperError {
+    /// The input is not JSON.
+    #[error("the input is not JSON: {0}")]
+    NotJson(String),
+    /// The input lacks a part that a variant edits.
+    #[error("the input has no {0}: is it a tubecert certificate with tubes and obligations?")]
+    Missing(&'static str),
+    /// Re-signing failed.
+    #[error("re-signing failed: {0}")]
+    Sign(#[from] super::sign::SignError),
+    /// Writing failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+}
+
+/// The throw-away "another key": its seed is the SHA-256 of a fixed
+/// public string, so the tampered files are reproducible. It is not secret
+/// and must never sign anything real.
+pub fn other_key() -> SigningKey {
+    use sha2::{Digest, Sha256};
+    let seed: [u8; 32] =
+        Sha256::digest(b"tubecert tamper tooling: another key (public, test only)").into();
+    SigningKey::from_bytes(&seed)
+}
+
+fn get_mut<'a>(
+    v: &'a mut Value,
+    pointer: &str,
+    what: &'static str,
+) -> Result<&'a mut Value, TamperError> {
+    v.pointer_mut(pointer).ok_or(TamperError::Missing(what))
+}
+
+fn body_of(cert: &Value) -> Value {
+    let mut body = cert.clone();
+    if let Value::Object(m) = &mut body {
+        m.remove("signature");
+    }
+    body
+}
+
+fn rehash(cert: &mut Value, part: &str) -> Result<(), TamperError> {
+    let content = cert
+        .pointer(&format!("/{part}/content"))
+        .ok_or(TamperError::Missing("embedded content"))?;
+    let h = canonical_sha256(content).map_err(|e| TamperError::NotJson(e.to_string()))?;
+    *get_mut(cert, &format!("/{part}/sha256"), "embedded sha256")? = Value::String(h);
+    Ok(())
+}
+
+/// The tampered variants of `text` (a certificate that verifies), in a fixed
+/// order. See the module documentation.
+pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
+    let cert = crate::json::parse_strict(text).map_err(|e| TamperError::NotJson(e.to_string()))?;
+    let mut out = Vec::new();
+    let mut push = |name, description: &str, value: &Value, expect| {
+        out.push(Variant {
+            name,
+            description: description.to_string(),
+            text: to_file_text(value),
+            expect,
+        })
+    };
+    const COEFF: &str = "/plan/content/tubes/0/segments/0/lower/0/0";
+
+    // A tube coefficient moved outwards by 0.25, the plan hash left alone.
+    let mut c = cert.clone();
+    let x = get_mut(&mut c, COEFF, "tube coefficient")?;
+    *x = Value::from(
+        x.as_f64()
+            .ok_or(TamperError::Missing("numeric tube coefficient"))?
+            - 0.25,
+    );
+    push(
+        "tube-coefficient-edited",
+        "plan: tubes[0].segments[0].lower[0][0] decreased by 0.25, plan.sha256 kept",
+        &c,
+        Expect::Rejected("plan-hash-mismatch"),
+    );
+    // The same with the plan hash recomputed: only the signature catches it.
+    rehash(&mut c, "plan")?;
+    push(
+        "tube-coefficient-edited-rehashed",
+        "plan: tubes[0].segments[0].lower[0][0] decreased by 0.25, plan.sha256 recomputed",
+        &c,
+        Expect::Rejected("bad-signature"),
+    );
+
+    // Another scenario (renamed, redescribed) with its own correct hash.
+    let mut c = cert.clone();
+    *get_mut(&mut c, "/scenario/content/name", "scenario name")? =
+        Value::String("swapped-scenario".into());
+    *get_mut(
+        &mut c,
+        "/scenario/content/description",
+        "scenario description",
+    )? = Value::String("a different scenario swapped in".into());
+    rehash(&mut c, "scenario")?;
+    let plan_names_scenario = cert
+        .pointer("/plan/content/scenario_sha256")
+        .is_some_and(|v| v.is_string());
+    push(
+        "scenario-swapped",
+        "scenario.content replaced by another scenario, scenario.sha256 recomputed",
+        &c,
+        Expect::Rejected(if plan_names_scenario {
+            "plan-scenario-mismatch"
+        } else {
+            "bad-signature"
+        }),
+    );
+
+    // One obligation removed.
+    let mut c = cert.clone();
+    let obligations = get_mut(&mut c, "/obligations", "obligations")?
+        .as_array_mut()
+        .ok_or(TamperError::Missing("obligations array"))?;
+    if obligations.is_empty() {
+        return Err(TamperError::Missing("obligation"));
+    }
+    obligations.remove(0);
+    let remaining: Result<Vec<ObligationRecord>, _> =
+        serde_json::from_value(Value::Array(obligations.clone()));
+    let falsification: Result<FalsificationRecord, _> =
+        serde_json::from_value(cert.get("falsification").cloned().unwrap_or(Value::Null));
+    let recorded: Result<CertificateVerdict, _> =
+        serde_json::from_value(cert.get("verdict").cloned().unwrap_or(Value::Null));
+    let still_consistent = match (remaining, falsification, recorded) {
+        (Ok(r), Ok(f), Ok(v)) => derive_verdict(&r, &f) == v,
+        _ => {
+            return Err(TamperError::Missing(
+                "well-formed obligations, falsification and verdict",
+            ))
+        }
+    };
+    push(
+        "obligation-removed",
+        "obligations[0] deleted",
+        &c,
+        Expect::Rejected(if still_consistent {
+            "bad-signature"
+        } else {
+            "inconsistent"
+        }),
+    );
+
+    // The verdict flipped.
+    let mut c = cert.clone();
+    let v = get_mut(&mut c, "/verdict", "verdict")?;
+    *v = Value::String(
+        if v == "certified" {
+            "refuted"
+        } else {
+            "certified"
+        }
+        .into(),
+    );
+    push(
+        "verdict-flipped",
+        "verdict flipped (certified <-> refuted)",
+        &c,
+        Expect::Rejected("inconsistent"),
+    );
+
+    // Re-signed by a key that is not given to verify.
+    let other = other_key();
+    let c = sign_value(&body_of(&cert), &other)?;
+    push(
+        "other-key",
+        "body re-signed by a throw-away key that is not given to verify",
+        &c,
+        Expect::Rejected("unknown-key"),
+    );
+
+    // The genuine signature, but key_id naming another key.
+    let mut c = cert.clone();
+    *get_mut(&mut c, "/signature/key_id", "signature.key_id")? =
+        Value::String(key_id(&other.verifying_key()));
+    push(
+        "key-id-edited",
+        "signature.key_id replaced by the id of another key, signature kept",
+        &c,
+        Expect::Rejected("key-id-mismatch"),
+    );
+
+    // The signature truncated by 4 base64 characters (3 bytes).
+    let mut c = cert.clone();
+    let s = get_mut(&mut c, "/signature/value", "signature.value")?;
+    let t = s
+        .as_str()
+        .ok_or(TamperError::Missing("signature.value string"))?;
+    *s = Value::String(t[..t.len().saturating_sub(4)].to_string());
+    push(
+        "signature-truncated",
+        "signature.value cut short by 4 base64 characters",
+        &c,
+        Expect::Rejected("malformed-signature"),
+    );
+
+    // Another algorithm named.
+    let mut c = cert.clone();
+    *get_mut(&mut c, "/signature/alg", "signature.alg")? = Value::String("rsa-pss".into());
+    push(
+        "signature-alg-changed",
+        "signature.alg changed to rsa-pss",
+        &c,
+        Expect::Rejected("unsupported-algorithm"),
+    );
+
+    // An unknown field.
+    let mut c = cert.clone();
+    get_mut(&mut c, "/tool", "tool")?
+        .as_object_mut()
+        .ok_or(TamperError::Missing("tool object"))?
+        .insert("comment".into(), Value::String("an extra field".into()));
+    push(
+        "unknown-field",
+        "tool.comment added",
+        &c,
+        Expect::Rejected("unknown-field"),
+    );
+
+    // A duplicated key: a second top-level "verdict" before the genuine one.
+    let recorded = cert
+        .get("verdict")
+        .and_then(Value::as_str)
+        .unwrap_or("certified");
+    let other_verdict = if recorded == "certified" {
+        "refuted"
+    } else {
+        "certified"
+    };
+    let pretty = to_file_text(&cert);
+    let dup = match pretty.strip_prefix("{\n") {
+        Some(rest) => format!("{{\n  \"verdict\": \"{other_verdict}\",\n{rest}"),
+        None => return Err(TamperError::Missing("top-level object")),
+    };
+    out.push(Variant {
+        name: "duplicate-key",
+        description: format!(
+            "a second top-level \"verdict\": \"{other_verdict}\" inserted before the genuine one"
+        ),
+        text: dup,
+        expect: Expect::Rejected("duplicate-key"),
+    });
+    let mut push = |name, description: &str, value: &Value, expect| {
+        out.push(Variant {
+            name,
+            description: description.to_string(),
+            text: to_file_text(value),
+            expect,
+        })
+    };
+
+    // A number rewritten to the nearest other double (one ulp up).
+    let mut c = cert.clone();
+    let x = get_mut(&mut c, "/scenario/content/arena/hi/0", "scenario arena")?;
+    let f = x
+        .as_f64()
+        .ok_or(TamperError::Missing("numeric arena bound"))?;
+    *x = Value::from(f.next_up());
+    push(
+        "number-nearest-float",
+        "scenario.content.arena.hi[0] rewritten to the next double up",
+        &c,
+        Expect::Rejected("scenario-hash-mismatch"),
+    );
+
+    // The format version changed.
+    let mut c = cert.clone();
+    *get_mut(&mut c, "/format", "format")? = Value::String("tubecert-certificate/v2".into());
+    push(
+        "format-changed",
+        "format changed to tubecert-certificate/v2",
+        &c,
+        Expect::Rejected("bad-format"),
+    );
+
+    // Same content, other layouts: these must verify.
+    let mut indented = Vec::new();
+    {
+        use serde::Serialize as _;
+        let fmt = serde_json::ser::PrettyFormatter::with_indent(b"\t");
+        let mut ser = serde_json::Serializer::with_formatter(&mut indented, fmt);
+        cert.serialize(&mut ser)
+            .expect("writing JSON to memory cannot fail");
+    }
+    out.push(Variant {
+        name: "pretty-printed",
+        description: "re-indented with tabs (same content)".into(),
+        text: String::from_utf8(indented).expect("serde_json writes UTF-8"),
+        expect: Expect::Verifies,
+    });
+    let mut reordered = String::new();
+    write_reversed(&mut reordered, &cert);
+    reordered.push('\n');
+    out.push(Variant {
+        name: "key-reordered",
+        description: "every object's members in reverse order, no whitespace (same content)".into(),
+        text: reordered,
+        expect: Expect::Verifies,
+    });
+    Ok(out)
+}
+
+/// Compact JSON with every object's members in reverse key order.
+fn write_reversed(out: &mut String, v: &Value) {
+    match v {
+        Value::Object(m) => {
+            out.push('{');
+            let members: Vec<(&String, &Value)> = m.iter().rev().collect();
+            for (i, (k, v)) in members.into_iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                out.push_str(&Value::String(k.clone()).to_string());
+                out.push(':');
+                write_reversed(out, v);
+            }
+            out.push('}');
+        }
+        Value::Array(a) => {
+            out.push('[');
+            for (i, v) in a.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                write_reversed(out, v);
+            }
+            out.push(']');
+        }
+        other => out.push_str(&other.to_string()),
+    }
+}
+
+/// Writes each variant as `dir/NAME.json` and `dir/manifest.json`
+/// (`{"variants": [{"file", "description", "expect"}]}`, `expect` being
+/// `verifies` or a rejection code).
+pub fn write_variants(dir: &Path, variants: &[Variant]) -> Result<(), TamperError> {
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |source| TamperError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let mut manifest = Vec::new();
+    for v in variants {
+        let file = format!("{}.json", v.name);
+        let path = dir.join(&file);
+        std::fs::write(&path, &v.text).map_err(io(&path))?;
+        let mut entry = Map::new();
+        entry.insert("file".into(), Value::String(file));
+        entry.insert("description".into(), Value::String(v.description.clone()));
+        entry.insert("expect".into(), Value::String(v.expect.as_str().into()));
+        manifest.push(Value::Object(entry));
+    }
+    let path = dir.join("manifest.json");
+    let mut doc = Map::new();
+    doc.insert("variants".into(), Value::Array(manifest));
+    std::fs::write(&path, to_file_text(&Value::Object(doc))).map_err(io(&path))?;
+    Ok(())
+}

@@ -1,0 +1,586 @@
+//! Certificate verification (TRUSTED; DESIGN §6.3). Used by `tubecert verify`.
+//!
+//! [`verify_text`] believes nothing the file says about itself. In order:
+//! 1. the text is strict JSON ([`crate::json::parse_strict`]: a duplicated
+//!    key, which a lax reader would silently resolve, is a rejection);
+//! 2. it is an object whose `format` is [`CERTIFICATE_FORMAT`];
+//! 3. it has exactly the fields of the format (typed reading with unknown
+//!    fields rejected, with their path);
+//! 4. the signature is `ed25519` and decodes to 64 bytes;
+//! 5. `scenario.sha256` and `plan.sha256` are the SHA-256 of the canonical
+//!    JSON of the embedded contents;
+//! 6. the embedded scenario re-validates and is in normal form, the embedded
+//!    plan re-loads and fits the scenario;
+//! 7. the records are consistent: unique obligation ids naming scenario
+//!    agents, a coherent campaign, `issued_at` well formed, and the top-level
+//!    `verdict` the one [`derive_verdict`] gives;
+//! 8. the signature verifies (strictly) under one of the keys given — and
+//!    only those: the embedded `key_id` only chooses among them;
+//! 9. the obligations are re-checked from their witnesses by the
+//!    [`WitnessChecker`] plugged in.
+//!
+//! The signed bytes are the canonical JSON of the body **as received** (the
+//! parsed object minus `signature`), never of a re-serialised struct, so a
+//! field the typed reader might normalise cannot slip past the signature.
+//! Content checks run before the signature so that each rejection names
+//! the most specific reason; they only read, so their order cannot accept
+//! anything the signature would refuse.
+
+use std::fmt;
+
+use base64::Engine as _;
+use ed25519_dalek::{Signature, VerifyingKey};
+use serde::de::DeserializeOwned;
+use serde_json::Value;
+
+use super::keys::key_id;
+use super::model::{
+    canonical_sha256, derive_verdict, CertificateBody, ObligationRecord, SignatureRecord,
+    CERTIFICATE_FORMAT, SIGNATURE_ALG,
+};
+use crate::json::StrictJsonError;
+use crate::plan::Plan;
+use crate::scenario::{self, Scenario, Syntax};
+
+/// Why a certificate was rejected. Each variant is one reason; its
+/// [`Rejection::code`] is a stable machine-readable name.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Rejection {
+    /// Not one well-formed JSON document (syntax, size, nesting, encoding).
+    Syntax {
+        /// The reader's message.
+        detail: String,
+    },
+    /// An object has a key twice.
+    DuplicateKey {
+        /// The key.
+        key: String,
+        /// Path of the object.
+        path: String,
+    },
+    /// Not a JSON object, or `format` is missing or not [`CERTIFICATE_FORMAT`].
+    BadFormat {
+        /// What was found.
+        found: String,
+    },
+    /// No `signature` member.
+    MissingSignature,
+    /// A member the format does not have.
+    UnknownField {
+        /// Its path, e.g. `tool.comment`.
+        path: String,
+    },
+    /// A member of the wrong type, or a missing one.
+    BadField {
+        /// Its path.
+        path: String,
+        /// What is wrong.
+        detail: String,
+    },
+    /// `signature.alg` is not `ed25519`.
+    UnsupportedAlgorithm {
+        /// The algorithm named.
+        alg: String,
+    },
+    /// `signature.value` is not standard base64 of 64 bytes.
+    MalformedSignature {
+        /// What is wrong.
+        detail: String,
+    },
+    /// The body has no canonical JSON form, so no signature can be over it.
+    NotCanonical {
+        /// The encoder's reason.
+        detail: String,
+    },
+    /// `scenario.sha256` is not the hash of the embedded scenario.
+    ScenarioHashMismatch {
+        /// As recorded.
+        recorded: String,
+        /// Of the content.
+        computed: String,
+    },
+    /// `plan.sha256` is not the hash of the embedded plan.
+    PlanHashMismatch {
+        /// As recorded.
+        recorded: String,
+        /// Of the content.
+        computed: String,
+    },
+    /// The embedded scenario does not validate.
+    BadScenario {
+        /// The loader's issues.
+        detail: String,
+    },
+    /// The embedded plan does not load.
+    BadPlan {
+        /// The loader's issue.
+        detail: String,
+    },
+    /// The embedded plan is not a plan for the embedded scenario.
+    PlanScenarioMismatch {
+        /// Why.
+        detail: String,
+    },
+    /// The records contradict each other (or the verdict does not follow).
+    Inconsistent {
+        /// What.
+        what: String,
+    },
+    /// Signed (per its `key_id`) by a key not given to verify, and no given
+    /// key verifies the signature.
+    UnknownKey {
+        /// The recorded key id.
+        key_id: String,
+    },
+    /// A given key verifies the signature, but the recorded `key_id` names
+    /// another key.
+    KeyIdMismatch {
+        /// As recorded.
+        recorded: String,
+        /// Of the key that verifies.
+        actual: String,
+    },
+    /// The signature does not verify under the key it names.
+    BadSignature {
+        /// The key tried.
+        key_id: String,
+    },
+    /// The witness checker refuted an obligation's record.
+    WitnessRejected {
+        /// The obligation id.
+        obligation: String,
+        /// The checker's reason.
+        detail: String,
+    },
+}
+
+impl Rejection {
+    /// Stable kebab-case name of the reason (JSON output, JUnit, the
+    /// tampered-certificates manifest).
+    pub fn code(&self) -> &'static str {
+        match self {
+            Rejection::Syntax { .. } => "syntax",
+            Rejection::DuplicateKey { .. } => "duplicate-key",
+            Rejection::BadFormat { .. } => "bad-format",
+            Rejection::MissingSignature => "missing-signature",
+            Rejection::UnknownField { .. } => "unknown-field",
+            Rejection::BadField { .. } => "bad-field",
+            Rejection::UnsupportedAlgorithm { .. } => "unsupported-algorithm",
+            Rejection::MalformedSignature { .. } => "malformed-signature",
+            Rejection::NotCanonical { .. } => "not-canonical",
+            Rejection::ScenarioHashMismatch { .. } => "scenario-hash-mismatch",
+            Rejection::PlanHashMismatch { .. } => "plan-hash-mismatch",
+            Rejection::BadScenario { .. } => "bad-scenario",
+            Rejection::BadPlan { .. } => "bad-plan",
+            Rejection::PlanScenarioMismatch { .. } => "plan-scenario-mismatch",
+            Rejection::Inconsistent { .. } => "inconsistent",
+            Rejection::UnknownKey { .. } => "unknown-key",
+            Rejection::KeyIdMismatch { .. } => "key-id-mismatch",
+            Rejection::BadSignature { .. } => "bad-signature",
+            Rejection::WitnessRejected { .. } => "witness-rejected",
+        }
+    }
+}
+
+impl fmt::Display for Rejection {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Rejection::Syntax { detail } => write!(f, "not strict JSON: {detail}"),
+            Rejection::DuplicateKey { key, path } => {
+                let at = if path.is_empty() {
+                    "the top level"
+                } else {
+                    path
+                };
+                write!(
+                    f,
+                    "duplicate key {key:?} at {at}: the file can be read two ways"
+                )
+            }
+            Rejection::BadFormat { found } => {
+                write!(f, "not a {CERTIFICATE_FORMAT} certificate: {found}")
+            }
+            Rejection::MissingSignature => write!(f, "no `signature` member"),
+            Rejection::UnknownField { path } => write!(f, "unknown field {path}"),
+            Rejection::BadField { path, detail } => write!(f, "{path}: {detail}"),
+            Rejection::UnsupportedAlgorithm { alg } => {
+                write!(
+                    f,
+                    "signature.alg {alg:?} is not supported (only {SIGNATURE_ALG:?})"
+                )
+            }
+            Rejection::MalformedSignature { detail } => {
+                write!(f, "malformed signature.value: {detail}")
+            }
+            Rejection::NotCanonical { detail } => {
+                write!(f, "the body has no canonical JSON form: {detail}")
+            }
+            Rejection::ScenarioHashMismatch { recorded, computed } => write!(
+                f,
+                "scenario.sha256 is {recorded} but the embedded scenario hashes to {computed}"
+            ),
+            Rejection::PlanHashMismatch { recorded, computed } => {
+                write!(
+                    f,
+                    "plan.sha256 is {recorded} but the embedded plan hashes to {computed}"
+                )
+            }
+            Rejection::BadScenario { detail } => {
+                write!(f, "the embedded scenario is invalid: {detail}")
+            }
+            Rejection::BadPlan { detail } => write!(f, "the embedded plan is invalid: {detail}"),
+            Rejection::PlanScenarioMismatch { detail } => {
+                write!(
+                    f,
+                    "the embedded plan does not fit the embedded scenario: {detail}"
+                )
+            }
+            Rejection::Inconsistent { what } => write!(f, "inconsistent certificate: {what}"),
+            Rejection::UnknownKey { key_id } => {
+                write!(f, "signed by a key not given to verify (key_id {key_id})")
+            }
+            Rejection::KeyIdMismatch { recorded, actual } => write!(
+                f,
+                "signature.key_id is {recorded} but the signature is by the given key {actual}"
+            ),
+            Rejection::BadSignature { key_id } => {
+                write!(
+                    f,
+                    "bad signature: the body does not verify under key {key_id}"
+                )
+            }
+            Rejection::WitnessRejected { obligation, detail } => {
+                write!(
+                    f,
+                    "obligation {obligation}: witness re-check failed: {detail}"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for Rejection {}
+
+/// What the witness re-check said about an authentic, consistent certificate.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum WitnessOutcome {
+    /// Every obligation's recorded verdict was re-established from its
+    /// witness, and the obligations are all those the scenario requires.
+    Rechecked,
+    /// No re-check was done (no checker plugged in).
+    NotRechecked {
+        /// Why.
+        why: String,
+    },
+}
+
+/// The hook for the trusted witness checker of `src/check/`.
+///
+/// Called only on an authentic certificate (signature verified, hashes
+/// matching, scenario and plan re-loaded and fitting). The implementation
+/// must confirm that `obligations` is the complete list the scenario
+/// requires, and that each recorded verdict follows from its witness on
+/// `plan` with the trusted kernel, without search; any failure is an `Err`
+/// naming the obligation.
+pub trait WitnessChecker {
+    /// Re-checks the obligation records.
+    fn recheck(
+        &self,
+        scenario: &Scenario,
+        plan: &Plan,
+        obligations: &[ObligationRecord],
+    ) -> Result<WitnessOutcome, Rejection>;
+}
+
+/// The checker used until the trusted checker is plugged in: checks
+/// nothing and says so.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoWitnessChecker;
+
+impl WitnessChecker for NoWitnessChecker {
+    fn recheck(
+        &self,
+        _: &Scenario,
+        _: &Plan,
+        _: &[ObligationRecord],
+    ) -> Result<WitnessOutcome, Rejection> {
+        Ok(WitnessOutcome::NotRechecked {
+            why: "not yet re-checked: no witness checker is available in this build".into(),
+        })
+    }
+}
+
+/// An accepted certificate.
+#[derive(Debug, Clone)]
+pub struct Verified {
+    /// The body, typed.
+    pub body: CertificateBody,
+    /// The re-loaded scenario.
+    pub scenario: Scenario,
+    /// The re-loaded plan.
+    pub plan: Plan,
+    /// Key id of the given key that verified the signature.
+    pub key_id: String,
+    /// What the witness checker said.
+    pub witnesses: WitnessOutcome,
+}
+
+/// The exact bytes a certificate's signature is over: the RFC 8785 canonical
+/// JSON of the parsed object without its `signature` member (for
+/// `--dump-canonical`; it checks nothing else).
+pub fn signed_bytes(text: &str) -> Result<Vec<u8>, Rejection> {
+    let mut value = parse(text)?;
+    let Value::Object(members) = &mut value else {
+        return Err(Rejection::BadFormat {
+            found: "not a JSON object".into(),
+        });
+    };
+    members.remove("signature");
+    super::canonical::to_canonical_bytes(&value).map_err(|e| Rejection::NotCanonical {
+        detail: e.to_string(),
+    })
+}
+
+/// The signature bytes of a certificate (for exporting to other tools).
+pub fn signature_bytes(text: &str) -> Result<Vec<u8>, Rejection> {
+    let value = parse(text)?;
+    let sig = value
+        .get("signature")
+        .cloned()
+        .ok_or(Rejection::MissingSignature)?;
+    let record: SignatureRecord = typed(sig, "signature")?;
+    decode_signature(&record.value).map(|s| s.to_bytes().to_vec())
+}
+
+fn parse(text: &str) -> Result<Value, Rejection> {
+    crate::json::parse_strict(text).map_err(|e| match e {
+        StrictJsonError::DuplicateKey { key, path } => Rejection::DuplicateKey { key, path },
+        other => Rejection::Syntax {
+            detail: other.to_string(),
+        },
+    })
+}
+
+/// Typed reading with the path of the first problem; `prefix` is the path
+/// of `value` in the certificate.
+fn typed<T: DeserializeOwned>(value: Value, prefix: &str) -> Result<T, Rejection> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let inner = e.path().to_string();
+        let path = match (prefix.is_empty(), inner.as_str()) {
+            (true, _) => inner.clone(),
+            (false, ".") => prefix.to_string(),
+            (false, _) => format!("{prefix}.{inner}"),
+        };
+        let msg = e.inner().to_string();
+        if let Some(rest) = msg.strip_prefix("unknown field `") {
+            // serde's path ends at the object holding the unknown field.
+            let name = rest.split('`').next().unwrap_or_default();
+            let path = if path == "." || path.is_empty() {
+                name.to_string()
+            } else {
+                format!("{path}.{name}")
+            };
+            Rejection::UnknownField { path }
+        } else {
+            Rejection::BadField { path, detail: msg }
+        }
+    })
+}
+
+fn decode_signature(value: &str) -> Result<Signature, Rejection> {
+    let bytes = base64::engine::general_purpose::STANDARD
+        .decode(value)
+        .map_err(|e| Rejection::MalformedSignature {
+            detail: format!("not standard padded base64: {e}"),
+        })?;
+    let array: [u8; 64] =
+        bytes
+            .as_slice()
+            .try_into()
+            .map_err(|_| Rejection::MalformedSignature {
+                detail: format!("{} bytes, an Ed25519 signature has 64", bytes.len()),
+            })?;
+    Ok(Signature::from_bytes(&array))
+}
+
+fn inconsistent(what: impl Into<String>) -> Rejection {
+    Rejection::Inconsistent { what: what.into() }
+}
+
+/// Verifies certificate text against the trusted `keys` (see the module
+/// documentation for every step).
+pub fn verify_text(
+    text: &str,
+    keys: &[VerifyingKey],
+    checker: &dyn WitnessChecker,
+) -> Result<Verified, Rejection> {
+    // 1-2. Strict JSON, object, format first (a future format is named as such).
+    let mut value = parse(text)?;
+    let Value::Object(members) = &mut value else {
+        return Err(Rejection::BadFormat {
+            found: "not a JSON object".into(),
+        });
+    };
+    match members.get("format") {
+        Some(Value::String(s)) if s == CERTIFICATE_FORMAT => {}
+        Some(other) => {
+            return Err(Rejection::BadFormat {
+                found: format!("format is {other}"),
+            })
+        }
+        None => {
+            return Err(Rejection::BadFormat {
+                found: "no `format` member".into(),
+            })
+        }
+    }
+    // 3. Split off the signature; the rest, as received, is what was signed.
+    let signature_value = members
+        .remove("signature")
+        .ok_or(Rejection::MissingSignature)?;
+    let signature: SignatureRecord = typed(signature_value, "signature")?;
+    let body: CertificateBody = typed(value.clone(), "")?;
+    // 4.
+    if signature.alg != SIGNATURE_ALG {
+        return Err(Rejection::UnsupportedAlgorithm { alg: signature.alg });
+    }
+    let sig = decode_signature(&signature.value)?;
+    let signed =
+        super::canonical::to_canonical_bytes(&value).map_err(|e| Rejection::NotCanonical {
+            detail: e.to_string(),
+        })?;
+    // 5. Hashes of the embedded documents (their canonical forms exist: the
+    // whole body's does).
+    let hash = |v: &Value| {
+        canonical_sha256(v).map_err(|e| Rejection::NotCanonical {
+            detail: e.to_string(),
+        })
+    };
+    let scenario_hash = hash(&body.scenario.content)?;
+    if scenario_hash != body.scenario.sha256 {
+        return Err(Rejection::ScenarioHashMismatch {
+            recorded: body.scenario.sha256.clone(),
+            computed: scenario_hash,
+        });
+    }
+    let plan_hash = hash(&body.plan.content)?;
+    if plan_hash != body.plan.sha256 {
+        return Err(Rejection::PlanHashMismatch {
+            recorded: body.plan.sha256.clone(),
+            computed: plan_hash,
+        });
+    }
+    // 6. Re-load what was hashed.
+    let scenario_text =
+        serde_json::to_string(&body.scenario.content).expect("a JSON value serialises");
+    let scenario =
+        scenario::from_str(&scenario_text, Syntax::Json).map_err(|e| Rejection::BadScenario {
+            detail: e.to_string().replace('\n', "; "),
+        })?;
+    if scenario.canonical_sha256() != scenario_hash {
+        return Err(inconsistent(
+            "scenario.content is not in normal form (it re-validates to a different scenario)",
+        ));
+    }
+    let plan =
+        Plan::from_json_value(body.plan.content.clone()).map_err(|e| Rejection::BadPlan {
+            detail: e.to_string(),
+        })?;
+    plan.validate_against(&scenario)
+        .map_err(|e| Rejection::PlanScenarioMismatch {
+            detail: e.to_string(),
+        })?;
+    // 7.
+    check_consistency(&body, &scenario)?;
+    // 8. Only the given keys; the recorded key id chooses the first to try.
+    let recorded = &signature.key_id;
+    let mut order: Vec<&VerifyingKey> = keys.iter().filter(|k| key_id(k) == *recorded).collect();
+    let named_given = !order.is_empty();
+    order.extend(keys.iter().filter(|k| key_id(k) != *recorded));
+    let verifier = order
+        .into_iter()
+        .find(|k| k.verify_strict(&signed, &sig).is_ok());
+    let verifier = match verifier {
+        Some(k) => k,
+        None if named_given => {
+            return Err(Rejection::BadSignature {
+                key_id: recorded.clone(),
+            })
+        }
+        None => {
+            return Err(Rejection::UnknownKey {
+                key_id: recorded.clone(),
+            })
+        }
+    };
+    let actual = key_id(verifier);
+    if actual != *recorded {
+        return Err(Rejection::KeyIdMismatch {
+            recorded: recorded.clone(),
+            actual,
+        });
+    }
+    // 9.
+    let witnesses = checker.recheck(&scenario, &plan, &body.obligations)?;
+    Ok(Verified {
+        body,
+        scenario,
+        plan,
+        key_id: actual,
+        witnesses,
+    })
+}
+
+/// Step 7: the records agree with each other and with the scenario.
+fn check_consistency(body: &CertificateBody, scenario: &Scenario) -> Result<(), Rejection> {
+    if super::time::parse_rfc3339_utc(&body.issued_at).is_none() {
+        return Err(inconsistent(format!(
+            "issued_at {:?} is not of the form YYYY-MM-DDTHH:MM:SSZ",
+            body.issued_at
+        )));
+    }
+    let mut ids = std::collections::HashSet::new();
+    for (i, o) in body.obligations.iter().enumerate() {
+        if !ids.insert(o.id.as_str()) {
+            return Err(inconsistent(format!(
+                "obligations[{i}]: id {:?} appears twice",
+                o.id
+            )));
+        }
+        if o.agents.is_empty() {
+            return Err(inconsistent(format!(
+                "obligations[{i}] ({}): names no agent",
+                o.id
+            )));
+        }
+        if let Some(a) = o.agents.iter().find(|a| scenario.agent(a).is_none()) {
+            return Err(inconsistent(format!(
+                "obligations[{i}] ({}): no agent {a:?} in the scenario",
+                o.id
+            )));
+        }
+    }
+    let f = &body.falsification;
+    if f.failed > f.cases {
+        return Err(inconsistent(format!(
+            "falsification: {} failed cases out of {} run",
+            f.failed, f.cases
+        )));
+    }
+    if (f.failed == 0) != f.counterexamples.is_empty() || f.counterexamples.len() as u64 > f.failed
+    {
+        return Err(inconsistent(format!(
+            "falsification: {} failed cases but {} counterexamples",
+            f.failed,
+            f.counterexamples.len()
+        )));
+    }
+    let derived = derive_verdict(&body.obligations, f);
+    if derived != body.verdict {
+        return Err(inconsistent(format!(
+            "verdict is {} but the obligations and the falsification campaign give {derived}",
+            body.verdict
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,273 @@
+//! `tubecert verify CERT.json... --pubkey PUB.pem...`: checks certificates
+//! with [`crate::cert::verify::verify_text`] against the given public keys
+//! only, and reports every certificate.
+//!
+//! Outputs:
+//! - human: one line per certificate, `FILE: verified (…)` or
+//!   `FILE: REJECTED [code]: reason`;
+//! - `--format json`: `{"certificates": [ … ]}` with, per file, `file`,
+//!   `verified` (bool) and then either `verdict`, `key_id`, `scenario`,
+//!   `obligations`, `witnesses` (`rechecked` / `not-rechecked`) and
+//!   `witnesses_note`, or `reason {code, message}`, or `error` (unreadable);
+//! - `--junit FILE`: one `<testcase>` per certificate, a `<failure>` (type =
+//!   the rejection code, or `verdict-…`) unless it verified as certified;
+//! - `--dump-canonical FILE` (one certificate only): the exact signed bytes,
+//!   and `--dump-signature FILE` the raw 64-byte signature, so that
+//!   `openssl pkeyutl -verify -pubin -inkey PUB.pem -rawin -in CANON
+//!   -sigfile SIG` checks the signature independently.
+//!
+//! Exit status, worst over all certificates: `0` verified with verdict
+//! `certified`; `1` rejected, or verified with verdict `refuted` or
+//! `falsified`; `3` verified with verdict `inconclusive`; `2` a certificate
+//! or key could not be read.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+use serde_json::{json, Value};
+
+use super::{Exit, Format};
+use crate::cert::keys;
+use crate::cert::model::CertificateVerdict;
+use crate::cert::verify::{self, NoWitnessChecker, Rejection, Verified, WitnessOutcome};
+
+/// Arguments of `verify`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Certificate files.
+    #[arg(required = true)]
+    pub certificates: Vec<PathBuf>,
+    /// Trusted public keys (SPKI PEM); a certificate signed by any other key is rejected.
+    #[arg(long = "pubkey", required = true, num_args = 1..)]
+    pub pubkeys: Vec<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
+    /// Also write a JUnit XML report here.
+    #[arg(long)]
+    pub junit: Option<PathBuf>,
+    /// Write the exact signed bytes (RFC 8785 canonical body) here; one certificate only.
+    #[arg(long)]
+    pub dump_canonical: Option<PathBuf>,
+    /// Write the raw 64-byte signature here; one certificate only.
+    #[arg(long)]
+    pub dump_signature: Option<PathBuf>,
+    /// Print nothing for certificates that verify as certified.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The outcome for one file.
+enum Outcome {
+    Unreadable(String),
+    Rejected(Rejection),
+    Verified(Box<Verified>),
+}
+
+impl Outcome {
+    fn exit(&self) -> Exit {
+        match self {
+            Outcome::Unreadable(_) => Exit::BadInput,
+            Outcome::Rejected(_) => Exit::Failed,
+            Outcome::Verified(v) => match v.body.verdict {
+                CertificateVerdict::Certified => Exit::Ok,
+                CertificateVerdict::Refuted | CertificateVerdict::Falsified => Exit::Failed,
+                CertificateVerdict::Inconclusive => Exit::Inconclusive,
+            },
+        }
+    }
+}
+
+fn read_certificate(path: &Path) -> Result<String, String> {
+    use std::io::Read;
+    let limit = crate::json::MAX_JSON_BYTES as u64;
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > limit {
+        return Err(format!("larger than {limit} bytes"));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
+/// Verifies every certificate and reports each.
+pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let dumping = args.dump_canonical.is_some() || args.dump_signature.is_some();
+    if dumping && args.certificates.len() != 1 {
+        anyhow::bail!("--dump-canonical and --dump-signature take exactly one certificate");
+    }
+    let mut keys = Vec::with_capacity(args.pubkeys.len());
+    for p in &args.pubkeys {
+        keys.push(keys::read_public_key(p).context("reading a --pubkey")?);
+    }
+    let mut exit = Exit::Ok;
+    let mut reports = Vec::new();
+    let mut outcomes = Vec::new();
+    for path in &args.certificates {
+        let outcome = match read_certificate(path) {
+            Err(e) => Outcome::Unreadable(e),
+            Ok(text) => {
+                if let Some(out) = &args.dump_canonical {
+                    let bytes = verify::signed_bytes(&text).map_err(|r| {
+                        anyhow::anyhow!("{}: cannot dump the signed bytes: {r}", path.display())
+                    })?;
+                    std::fs::write(out, bytes)
+                        .with_context(|| format!("writing {}", out.display()))?;
+                }
+                if let Some(out) = &args.dump_signature {
+                    let bytes = verify::signature_bytes(&text).map_err(|r| {
+                        anyhow::anyhow!("{}: cannot dump the signature: {r}", path.display())
+                    })?;
+                    std::fs::write(out, bytes)
+                        .with_context(|| format!("writing {}", out.display()))?;
+                }
+                match verify::verify_text(&text, &keys, &NoWitnessChecker) {
+                    Ok(v) => Outcome::Verified(Box::new(v)),
+                    Err(r) => Outcome::Rejected(r),
+                }
+            }
+        };
+        exit = exit.worst(outcome.exit());
+        let file = path.display().to_string();
+        if args.format == Format::Human {
+            print_human(&file, &outcome, args.quiet);
+        }
+        reports.push(json_report(&file, &outcome));
+        outcomes.push((file, outcome));
+    }
+    if args.format == Format::Json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({ "certificates": reports }))?
+        );
+    }
+    if let Some(path) = &args.junit {
+        std::fs::write(path, junit(&outcomes))
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(exit)
+}
+
+fn witness_note(w: &WitnessOutcome) -> (&'static str, String) {
+    match w {
+        WitnessOutcome::Rechecked => (
+            "rechecked",
+            "every obligation re-checked from its witness".into(),
+        ),
+        WitnessOutcome::NotRechecked { why } => ("not-rechecked", why.clone()),
+    }
+}
+
+fn print_human(file: &str, outcome: &Outcome, quiet: bool) {
+    match outcome {
+        Outcome::Unreadable(e) => eprintln!("{file}: cannot read: {e}"),
+        Outcome::Rejected(r) => println!("{file}: REJECTED [{}]: {r}", r.code()),
+        Outcome::Verified(v) => {
+            if quiet && v.body.verdict == CertificateVerdict::Certified {
+                return;
+            }
+            let (_, note) = witness_note(&v.witnesses);
+            println!(
+                "{file}: verified: verdict {}, scenario {:?}, {} obligations, signed by {}, issued {}; witnesses: {note}",
+                v.body.verdict,
+                v.scenario.name,
+                v.body.obligations.len(),
+                v.key_id,
+                v.body.issued_at
+            );
+        }
+    }
+}
+
+fn json_report(file: &str, outcome: &Outcome) -> Value {
+    match outcome {
+        Outcome::Unreadable(e) => json!({ "file": file, "verified": false, "error": e }),
+        Outcome::Rejected(r) => json!({
+            "file": file,
+            "verified": false,
+            "reason": { "code": r.code(), "message": r.to_string() },
+        }),
+        Outcome::Verified(v) => {
+            let (code, note) = witness_note(&v.witnesses);
+            json!({
+                "file": file,
+                "verified": true,
+                "verdict": v.body.verdict.as_str(),
+                "key_id": v.key_id,
+                "scenario": v.scenario.name,
+                "obligations": v.body.obligations.len(),
+                "issued_at": v.body.issued_at,
+                "witnesses": code,
+                "witnesses_note": note,
+            })
+        }
+    }
+}
+
+fn xml_escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            // Characters XML 1.0 cannot carry at all.
+            c if (c as u32) < 0x20 && !matches!(c, '\t' | '\n' | '\r') => out.push('\u{fffd}'),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+fn junit(outcomes: &[(String, Outcome)]) -> String {
+    let mut failures = 0;
+    let mut errors = 0;
+    let mut cases = String::new();
+    for (file, o) in outcomes {
+        let name = xml_escape(file);
+        let body = match o {
+            Outcome::Unreadable(e) => {
+                errors += 1;
+                format!("<error type=\"unreadable\" message=\"{}\"/>", xml_escape(e))
+            }
+            Outcome::Rejected(r) => {
+                failures += 1;
+                format!(
+                    "<failure type=\"{}\" message=\"{}\"/>",
+                    r.code(),
+                    xml_escape(&r.to_string())
+                )
+            }
+            Outcome::Verified(v) if v.body.verdict != CertificateVerdict::Certified => {
+                failures += 1;
+                format!(
+                    "<failure type=\"verdict-{0}\" message=\"authentic certificate with verdict {0}\"/>",
+                    v.body.verdict
+                )
+            }
+            Outcome::Verified(_) => String::new(),
+        };
+        if body.is_empty() {
+            cases.push_str(&format!(
+                "    <testcase classname=\"tubecert.verify\" name=\"{name}\"/>\n"
+            ));
+        } else {
+            cases.push_str(&format!(
+                "    <testcase classname=\"tubecert.verify\" name=\"{name}\">\n      {body}\n    </testcase>\n"
+            ));
+        }
+    }
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites>\n  <testsuite name=\"tubecert verify\" tests=\"{}\" failures=\"{failures}\" errors=\"{errors}\">\n{cases}  </testsuite>\n</testsuites>\n",
+        outcomes.len()
+    )
+}
