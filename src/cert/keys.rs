@@ -17,7 +17,7 @@ use std::fs;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use ed25519_dalek::pkcs8::spki::der::{self, pem::LineEnding, Document};
+use ed25519_dalek::pkcs8::spki::der::{self, pem::LineEnding};
 use ed25519_dalek::pkcs8::spki::SubjectPublicKeyInfoRef;
 use ed25519_dalek::pkcs8::{
     DecodePrivateKey, DecodePublicKey, EncodePrivateKey, EncodePublicKey, PrivateKeyInfo,
@@ -151,7 +151,7 @@ pub fn parse_secret_key_pem(text: &str, name: &str) -> Result<SigningKey, KeyErr
             })
         }
     }
-    let info = PrivateKeyInfo::try_from(doc.as_bytes())
+    let info = PrivateKeyInfo::try_from(doc.as_slice())
         .map_err(|e| garbled(name, format!("PKCS#8: {e}")))?;
     let oid = info.algorithm.oid.to_string();
     if oid != ED25519_OID {
@@ -160,7 +160,7 @@ pub fn parse_secret_key_pem(text: &str, name: &str) -> Result<SigningKey, KeyErr
             oid,
         });
     }
-    SigningKey::from_pkcs8_der(doc.as_bytes()).map_err(|e| KeyError::Invalid {
+    SigningKey::from_pkcs8_der(&doc).map_err(|e| KeyError::Invalid {
         path: name.into(),
         detail: e.to_string(),
     })
@@ -187,7 +187,7 @@ pub fn parse_public_key_pem(text: &str, name: &str) -> Result<VerifyingKey, KeyE
             })
         }
     }
-    let info = SubjectPublicKeyInfoRef::try_from(doc.as_bytes())
+    let info = SubjectPublicKeyInfoRef::try_from(doc.as_slice())
         .map_err(|e| garbled(name, format!("SPKI: {e}")))?;
     let oid = info.algorithm.oid.to_string();
     if oid != ED25519_OID {
@@ -196,7 +196,7 @@ pub fn parse_public_key_pem(text: &str, name: &str) -> Result<VerifyingKey, KeyE
             oid,
         });
     }
-    let key = VerifyingKey::from_public_key_der(doc.as_bytes()).map_err(|e| KeyError::Invalid {
+    let key = VerifyingKey::from_public_key_der(&doc).map_err(|e| KeyError::Invalid {
         path: name.into(),
         detail: e.to_string(),
     })?;
@@ -216,18 +216,24 @@ fn garbled(name: &str, detail: String) -> KeyError {
     }
 }
 
-fn decode_pem(text: &str, name: &str) -> Result<(String, Document), KeyError> {
+/// The label and DER bytes of the single PEM block in `text`; the DER is
+/// not parsed yet, so that the label can be judged first.
+fn decode_pem(
+    text: &str,
+    name: &str,
+) -> Result<(String, der::zeroize::Zeroizing<Vec<u8>>), KeyError> {
     if !text.trim_start().starts_with("-----BEGIN ") {
         return Err(garbled(name, "no `-----BEGIN …-----` line".into()));
     }
     // The PEM decoder wants exactly one block with nothing around it but
     // line breaks; tolerate surrounding whitespace as openssl does.
-    let trimmed = text.trim();
-    let mut owned = String::with_capacity(trimmed.len() + 1);
-    owned.push_str(trimmed);
+    let mut owned = String::with_capacity(text.len() + 1);
+    owned.push_str(text.trim());
     owned.push('\n');
-    let (label, doc) = Document::from_pem(&owned).map_err(|e| garbled(name, e.to_string()))?;
-    Ok((label.to_string(), doc))
+    let (label, der) =
+        der::pem::decode_vec(owned.as_bytes()).map_err(|e| garbled(name, e.to_string()))?;
+    // Zeroizing: for a secret key these bytes are the key.
+    Ok((label.to_string(), der::zeroize::Zeroizing::new(der)))
 }
 
 fn read_text(path: &Path) -> Result<String, KeyError> {

@@ -9,15 +9,15 @@
 //! no secret key: "another key" re-signs with a fixed, publicly derived
 //! throw-away key ([`other_key`]). Run it on a file with
 //! `cargo run --example tamper -- CERT.json OUTDIR [--pubkey PUB.pem]`,
-//! which also writes `manifest.json` (file → expected outcome) so that a
-//! test can check a committed directory.
+//! which also writes [`EXPECTED_FILE`] (file → expected outcome) so that a
+//! test can check a committed directory with [`check_dir`].
 //!
 //! [`Rejection::code`]: super::verify::Rejection::code
 
 use std::path::Path;
 
 use ed25519_dalek::SigningKey;
-use serde_json::{Map, Value};
+use serde_json::Value;
 
 use super::keys::key_id;
 use super::model::{
@@ -249,7 +249,7 @@ pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
         Expect::Rejected("key-id-mismatch"),
     );
 
-    // The signature truncated by 4 base64 characters (3 bytes).
+    // The signature truncated by its last 4 base64 characters (64 -> 63 bytes).
     let mut c = cert.clone();
     let s = get_mut(&mut c, "/signature/value", "signature.value")?;
     let t = s
@@ -399,29 +399,91 @@ fn write_reversed(out: &mut String, v: &Value) {
     }
 }
 
-/// Writes each variant as `dir/NAME.json` and `dir/manifest.json`
-/// (`{"variants": [{"file", "description", "expect"}]}`, `expect` being
-/// `verifies` or a rejection code).
+/// Name of the expectations file [`write_variants`] writes next to the
+/// variants (not `.json`, so that `verify DIR/*.json` does not pick it up).
+pub const EXPECTED_FILE: &str = "expected.tsv";
+
+/// Writes each variant as `dir/NAME.json` and the expectations file
+/// `dir/expected.tsv`: one line per variant, `FILE<TAB>EXPECT<TAB>DESCRIPTION`,
+/// `EXPECT` being `verifies` or a rejection code.
 pub fn write_variants(dir: &Path, variants: &[Variant]) -> Result<(), TamperError> {
     let io = |path: &Path| {
         let path = path.display().to_string();
         move |source| TamperError::Io { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let mut manifest = Vec::new();
+    let mut expected = String::from(
+        "# file\texpect (verifies or the tubecert verify rejection code)\tdescription\n",
+    );
     for v in variants {
         let file = format!("{}.json", v.name);
         let path = dir.join(&file);
         std::fs::write(&path, &v.text).map_err(io(&path))?;
-        let mut entry = Map::new();
-        entry.insert("file".into(), Value::String(file));
-        entry.insert("description".into(), Value::String(v.description.clone()));
-        entry.insert("expect".into(), Value::String(v.expect.as_str().into()));
-        manifest.push(Value::Object(entry));
+        expected.push_str(&format!(
+            "{file}\t{}\t{}\n",
+            v.expect.as_str(),
+            v.description.replace(['\t', '\n'], " ")
+        ));
     }
-    let path = dir.join("manifest.json");
-    let mut doc = Map::new();
-    doc.insert("variants".into(), Value::Array(manifest));
-    std::fs::write(&path, to_file_text(&Value::Object(doc))).map_err(io(&path))?;
+    let path = dir.join(EXPECTED_FILE);
+    std::fs::write(&path, expected).map_err(io(&path))?;
     Ok(())
+}
+
+/// One line of a checked directory: the file, what was expected, what
+/// `verify` said (`verifies` or the rejection code).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Checked {
+    /// File name inside the directory.
+    pub file: String,
+    /// From `expected.tsv`.
+    pub expected: String,
+    /// What verification gave.
+    pub got: String,
+}
+
+impl Checked {
+    /// Whether the outcome is the expected one.
+    pub fn ok(&self) -> bool {
+        self.expected == self.got
+    }
+}
+
+/// Verifies every file listed in `dir/expected.tsv` with `keys` and
+/// `checker` (for a test over a committed `certificates/tampered/`).
+pub fn check_dir(
+    dir: &Path,
+    keys: &[ed25519_dalek::VerifyingKey],
+    checker: &dyn super::verify::WitnessChecker,
+) -> Result<Vec<Checked>, TamperError> {
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |source| TamperError::Io { path, source }
+    };
+    let list = dir.join(EXPECTED_FILE);
+    let text = std::fs::read_to_string(&list).map_err(io(&list))?;
+    let mut out = Vec::new();
+    for line in text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+    {
+        let mut cols = line.split('\t');
+        let (Some(file), Some(expected)) = (cols.next(), cols.next()) else {
+            return Err(TamperError::Missing(
+                "FILE<TAB>EXPECT columns in expected.tsv",
+            ));
+        };
+        let path = dir.join(file);
+        let cert = std::fs::read_to_string(&path).map_err(io(&path))?;
+        let got = match super::verify::verify_text(&cert, keys, checker) {
+            Ok(_) => "verifies".to_string(),
+            Err(r) => r.code().to_string(),
+        };
+        out.push(Checked {
+            file: file.to_string(),
+            expected: expected.to_string(),
+            got,
+        });
+    }
+    Ok(out)
 }

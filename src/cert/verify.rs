@@ -373,10 +373,13 @@ fn typed<T: DeserializeOwned>(value: Value, prefix: &str) -> Result<T, Rejection
         };
         let msg = e.inner().to_string();
         if let Some(rest) = msg.strip_prefix("unknown field `") {
-            // serde's path ends at the object holding the unknown field.
+            // serde_path_to_error's path normally ends with the unknown key;
+            // append it if a serde version stops at the enclosing object.
             let name = rest.split('`').next().unwrap_or_default();
             let path = if path == "." || path.is_empty() {
                 name.to_string()
+            } else if path == name || path.ends_with(&format!(".{name}")) {
+                path
             } else {
                 format!("{path}.{name}")
             };

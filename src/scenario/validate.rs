@@ -465,7 +465,7 @@ fn validate_agent(
     if priority.abs() > MAX_PRIORITY {
         cx.fail(
             src(ra.priority.is_some(), "priority"),
-            format!("magnitude must be at most 2^53"),
+            "magnitude must be at most 2^53".to_string(),
         );
         ok = false;
     }

@@ -1,0 +1,361 @@
+//! `tubecert keygen` and `tubecert verify` as a user runs them: file modes,
+//! exit codes, reports, and an independent check of the signature with
+//! `openssl pkeyutl` on the dumped canonical body.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+use tubecert::cert::model::ObligationVerdict;
+
+fn tubecert(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tubecert"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tubecert-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn write_pub(dir: &Path, n: u8) -> PathBuf {
+    let p = dir.join(format!("key{n}.pub"));
+    std::fs::write(
+        &p,
+        tubecert::cert::keys::public_key_pem(&common::key(n).verifying_key()),
+    )
+    .unwrap();
+    p
+}
+
+#[test]
+fn keygen_writes_a_0600_secret_key_and_never_prints_it() {
+    let dir = tmpdir("keygen");
+    let out = dir.join("keys");
+    let o = tubecert(&["keygen", "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let secret = std::fs::read_to_string(out.join("tubecert.key")).unwrap();
+    assert!(secret.starts_with("-----BEGIN PRIVATE KEY-----\n"));
+    let pubkey = std::fs::read_to_string(out.join("tubecert.pub")).unwrap();
+    assert!(pubkey.starts_with("-----BEGIN PUBLIC KEY-----\n"));
+    // Nothing of the secret's base64 on stdout or stderr.
+    let b64 = secret.lines().nth(1).unwrap();
+    assert!(!stdout(&o).contains(b64) && !stderr(&o).contains(b64));
+    assert!(!stdout(&o).contains("BEGIN PRIVATE KEY"));
+    let vk = tubecert::cert::keys::read_public_key(&out.join("tubecert.pub")).unwrap();
+    let sk = tubecert::cert::keys::read_secret_key(&out.join("tubecert.key")).unwrap();
+    assert_eq!(sk.verifying_key(), vk);
+    assert!(
+        stdout(&o).contains(&tubecert::cert::keys::key_id(&vk)),
+        "{}",
+        stdout(&o)
+    );
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(out.join("tubecert.key"))
+            .unwrap()
+            .permissions()
+            .mode();
+        assert_eq!(mode & 0o777, 0o600, "mode {mode:o}");
+    }
+    // A second run refuses to overwrite, and leaves the key alone.
+    let o = tubecert(&["keygen", "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("already exists"), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(out.join("tubecert.key")).unwrap(),
+        secret
+    );
+    // --force replaces it, still 0600.
+    let o = tubecert(&["keygen", "--out", s(&out), "--force"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_ne!(
+        std::fs::read_to_string(out.join("tubecert.key")).unwrap(),
+        secret
+    );
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(out.join("tubecert.key"))
+            .unwrap()
+            .permissions()
+            .mode();
+        assert_eq!(mode & 0o777, 0o600, "mode {mode:o}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn verify_exit_codes_and_reports() {
+    let dir = tmpdir("verify");
+    let pub1 = write_pub(&dir, 1);
+    let good = dir.join("good.json");
+    std::fs::write(
+        &good,
+        common::certificate_text(&common::body(), &common::key(1)),
+    )
+    .unwrap();
+    let other = dir.join("other-key.json");
+    std::fs::write(
+        &other,
+        common::certificate_text(&common::body(), &common::key(2)),
+    )
+    .unwrap();
+    let refuted = dir.join("refuted.json");
+    let body = common::body_with(ObligationVerdict::Refuted, common::falsification());
+    std::fs::write(&refuted, common::certificate_text(&body, &common::key(1))).unwrap();
+    let inconclusive = dir.join("inconclusive.json");
+    let body = common::body_with(ObligationVerdict::Inconclusive, common::falsification());
+    std::fs::write(
+        &inconclusive,
+        common::certificate_text(&body, &common::key(1)),
+    )
+    .unwrap();
+
+    let o = tubecert(&["verify", s(&good), "--pubkey", s(&pub1)]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+    assert!(
+        stdout(&o).contains("verified: verdict certified"),
+        "{}",
+        stdout(&o)
+    );
+
+    let o = tubecert(&["verify", s(&inconclusive), "--pubkey", s(&pub1)]);
+    assert_eq!(o.status.code(), Some(3), "{}", stdout(&o));
+
+    let junit = dir.join("junit.xml");
+    let o = tubecert(&[
+        "verify",
+        s(&good),
+        s(&other),
+        s(&refuted),
+        "--pubkey",
+        s(&pub1),
+        "--junit",
+        s(&junit),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let report: Value = serde_json::from_str(&stdout(&o)).expect("one JSON document on stdout");
+    let certs = report["certificates"].as_array().unwrap();
+    assert_eq!(certs.len(), 3);
+    assert_eq!(certs[0]["verified"], true);
+    assert_eq!(certs[0]["verdict"], "certified");
+    assert_eq!(certs[1]["verified"], false);
+    assert_eq!(certs[1]["reason"]["code"], "unknown-key");
+    assert_eq!(certs[2]["verified"], true);
+    assert_eq!(certs[2]["verdict"], "refuted");
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert_eq!(xml.matches("<testcase ").count(), 3, "{xml}");
+    assert!(
+        xml.contains("tests=\"3\" failures=\"2\" errors=\"0\""),
+        "{xml}"
+    );
+    assert!(xml.contains("type=\"unknown-key\""), "{xml}");
+    assert!(xml.contains("type=\"verdict-refuted\""), "{xml}");
+
+    // Both keys given: the other-key certificate now verifies too.
+    let pub2 = write_pub(&dir, 2);
+    let o = tubecert(&[
+        "verify",
+        s(&good),
+        s(&other),
+        "--pubkey",
+        s(&pub1),
+        s(&pub2),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+
+    // Unreadable certificate: 2, and the batch keeps going.
+    let o = tubecert(&[
+        "verify",
+        s(&dir.join("missing.json")),
+        s(&good),
+        "--pubkey",
+        s(&pub1),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stdout(&o).contains("good.json: verified"), "{}", stdout(&o));
+
+    // A secret key given as --pubkey: 2, with the reason.
+    let sk = dir.join("secret.pem");
+    std::fs::write(
+        &sk,
+        tubecert::cert::keys::secret_key_pem(&common::key(1)).as_bytes(),
+    )
+    .unwrap();
+    let o = tubecert(&["verify", s(&good), "--pubkey", s(&sk)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("secret (private) key"),
+        "{}",
+        stderr(&o)
+    );
+
+    // A garbled certificate is a rejection (1) naming the reason.
+    let bad = dir.join("garbled.json");
+    std::fs::write(&bad, "{\"format\": ").unwrap();
+    let o = tubecert(&["verify", s(&bad), "--pubkey", s(&pub1)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stdout(&o).contains("REJECTED [syntax]"), "{}", stdout(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn dump_canonical_is_verified_by_openssl() {
+    let dir = tmpdir("openssl");
+    let pub1 = write_pub(&dir, 1);
+    let cert = dir.join("cert.json");
+    let text = common::certificate_text(&common::body(), &common::key(1));
+    std::fs::write(&cert, &text).unwrap();
+    let canon = dir.join("canon.bin");
+    let sig_dump = dir.join("sig-dump.bin");
+    let o = tubecert(&[
+        "verify",
+        s(&cert),
+        "--pubkey",
+        s(&pub1),
+        "--dump-canonical",
+        s(&canon),
+        "--dump-signature",
+        s(&sig_dump),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let dumped = std::fs::read(&canon).unwrap();
+    assert_eq!(
+        dumped,
+        tubecert::cert::canonical::to_canonical_bytes(&common::body().to_json_value()).unwrap()
+    );
+    // Decode the base64 signature ourselves; it matches --dump-signature.
+    use base64::Engine as _;
+    let v: Value = serde_json::from_str(&text).unwrap();
+    let sig = base64::engine::general_purpose::STANDARD
+        .decode(v["signature"]["value"].as_str().unwrap())
+        .unwrap();
+    assert_eq!(sig.len(), 64);
+    assert_eq!(std::fs::read(&sig_dump).unwrap(), sig);
+    let sig_file = dir.join("sig.bin");
+    std::fs::write(&sig_file, &sig).unwrap();
+
+    let openssl = |inkey: &Path, input: &Path| {
+        Command::new("openssl")
+            .args([
+                "pkeyutl",
+                "-verify",
+                "-pubin",
+                "-inkey",
+                s(inkey),
+                "-rawin",
+                "-in",
+                s(input),
+                "-sigfile",
+            ])
+            .arg(&sig_file)
+            .output()
+    };
+    let o = match openssl(&pub1, &canon) {
+        Ok(o) => o,
+        Err(e) => {
+            println!("note: openssl not runnable ({e}); skipping the independent signature check");
+            let _ = std::fs::remove_dir_all(&dir);
+            return;
+        }
+    };
+    assert!(
+        o.status.success(),
+        "openssl rejected: {}{}",
+        stdout(&o),
+        stderr(&o)
+    );
+    assert!(
+        stdout(&o).contains("Signature Verified Successfully"),
+        "{}",
+        stdout(&o)
+    );
+    // One byte changed: openssl refuses too.
+    let mut bytes = dumped.clone();
+    let i = bytes.iter().position(|&b| b == b'4').unwrap();
+    bytes[i] = b'5';
+    let tampered = dir.join("tampered.bin");
+    std::fs::write(&tampered, bytes).unwrap();
+    let o = openssl(&pub1, &tampered).unwrap();
+    assert!(!o.status.success(), "openssl accepted a changed body");
+    // Another key: openssl refuses.
+    let pub2 = write_pub(&dir, 2);
+    let o = openssl(&pub2, &canon).unwrap();
+    assert!(!o.status.success(), "openssl accepted another key");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn openssl_generated_keys_sign_and_verify() {
+    let dir = tmpdir("openssl-keys");
+    let sk = dir.join("k.pem");
+    let pk = dir.join("k.pub");
+    let gen = Command::new("openssl")
+        .args(["genpkey", "-algorithm", "ed25519", "-out", s(&sk)])
+        .output();
+    match gen {
+        Ok(o) if o.status.success() => {}
+        other => {
+            println!("note: openssl genpkey unavailable ({other:?}); skipping");
+            let _ = std::fs::remove_dir_all(&dir);
+            return;
+        }
+    }
+    let o = Command::new("openssl")
+        .args(["pkey", "-in", s(&sk), "-pubout", "-out", s(&pk)])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let key =
+        tubecert::cert::keys::read_secret_key(&sk).expect("openssl's PKCS#8 Ed25519 key reads");
+    let vk = tubecert::cert::keys::read_public_key(&pk).expect("openssl's SPKI Ed25519 key reads");
+    assert_eq!(key.verifying_key(), vk);
+    let cert = dir.join("cert.json");
+    std::fs::write(&cert, common::certificate_text(&common::body(), &key)).unwrap();
+    let o = tubecert(&["verify", s(&cert), "--pubkey", s(&pk)]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+    // An RSA key is named as the wrong algorithm.
+    let rsa = dir.join("rsa.pem");
+    let o = Command::new("openssl")
+        .args([
+            "genpkey",
+            "-algorithm",
+            "rsa",
+            "-pkeyopt",
+            "rsa_keygen_bits:1024",
+            "-out",
+            s(&rsa),
+        ])
+        .output()
+        .unwrap();
+    if o.status.success() {
+        let err = tubecert::cert::keys::read_secret_key(&rsa).unwrap_err();
+        assert!(
+            matches!(err, tubecert::cert::keys::KeyError::WrongAlgorithm { .. }),
+            "{err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,489 @@
+//! Signing and verification of certificates: round trip, every tampering
+//! rejected for its own reason, layout independence, and the property that
+//! any change to any value of a body is rejected.
+
+mod common;
+
+use serde_json::Value;
+use tubecert::cert::model::{CertificateVerdict, ObligationVerdict};
+use tubecert::cert::verify::{
+    signed_bytes, verify_text, NoWitnessChecker, Rejection, WitnessChecker, WitnessOutcome,
+};
+use tubecert::cert::{canonical, tamper, ObligationRecord};
+use tubecert::{Plan, Scenario};
+
+fn verify(text: &str) -> Result<tubecert::cert::Verified, Rejection> {
+    verify_text(text, &[common::key(1).verifying_key()], &NoWitnessChecker)
+}
+
+fn code(r: Result<tubecert::cert::Verified, Rejection>) -> &'static str {
+    match r {
+        Ok(_) => "verifies",
+        Err(e) => e.code(),
+    }
+}
+
+#[test]
+fn sign_then_verify_round_trip() {
+    let body = common::body();
+    assert_eq!(body.verdict, CertificateVerdict::Certified);
+    let text = common::certificate_text(&body, &common::key(1));
+    let v = verify(&text).expect("a fresh certificate verifies");
+    assert_eq!(v.body, body);
+    assert_eq!(v.scenario, common::scenario());
+    assert_eq!(v.plan, common::plan(&v.scenario));
+    assert_eq!(
+        v.key_id,
+        tubecert::cert::keys::key_id(&common::key(1).verifying_key())
+    );
+    assert!(matches!(v.witnesses, WitnessOutcome::NotRechecked { .. }));
+    // The seed above 2^53 survives exactly.
+    assert_eq!(v.body.falsification.seed, 12_345_678_901_234_567_890);
+}
+
+#[test]
+fn same_inputs_and_key_give_identical_bytes() {
+    let a = common::certificate_text(&common::body(), &common::key(1));
+    let b = common::certificate_text(&common::body(), &common::key(1));
+    assert_eq!(a, b);
+}
+
+#[test]
+fn verify_accepts_any_of_several_given_keys() {
+    let text = common::certificate_text(&common::body(), &common::key(2));
+    let keys = [
+        common::key(1).verifying_key(),
+        common::key(2).verifying_key(),
+    ];
+    assert!(verify_text(&text, &keys, &NoWitnessChecker).is_ok());
+}
+
+#[test]
+fn signature_by_a_key_not_given_is_rejected() {
+    let text = common::certificate_text(&common::body(), &common::key(2));
+    let err = verify(&text).unwrap_err();
+    assert_eq!(err.code(), "unknown-key", "{err}");
+    assert!(err.to_string().contains("not given to verify"), "{err}");
+}
+
+#[test]
+fn truncated_signature_is_rejected() {
+    let mut cert: Value =
+        serde_json::from_str(&common::certificate_text(&common::body(), &common::key(1))).unwrap();
+    let s = cert["signature"]["value"].as_str().unwrap().to_string();
+    for cut in [1, 4, s.len() - 4, s.len()] {
+        cert["signature"]["value"] = Value::String(s[..s.len() - cut].to_string());
+        let err = verify(&cert.to_string()).unwrap_err();
+        assert_eq!(err.code(), "malformed-signature", "cut {cut}: {err}");
+    }
+}
+
+#[test]
+fn signature_of_another_body_is_bad_signature() {
+    // A genuine signature by the given key, but over a different body.
+    let other = common::body_with(ObligationVerdict::Certified, {
+        let mut f = common::falsification();
+        f.cases = 65;
+        f
+    });
+    let good: Value =
+        serde_json::from_str(&common::certificate_text(&common::body(), &common::key(1))).unwrap();
+    let mut moved: Value =
+        serde_json::from_str(&common::certificate_text(&other, &common::key(1))).unwrap();
+    moved["signature"] = good["signature"].clone();
+    let err = verify(&moved.to_string()).unwrap_err();
+    assert_eq!(err.code(), "bad-signature", "{err}");
+}
+
+#[test]
+fn duplicated_key_is_rejected() {
+    let text = common::certificate_text(&common::body(), &common::key(1));
+    let dup = text.replacen(
+        "\"issued_at\":",
+        "\"issued_at\": \"2020-01-01T00:00:00Z\",\n  \"issued_at\":",
+        1,
+    );
+    assert_ne!(dup, text);
+    match verify(&dup) {
+        Err(Rejection::DuplicateKey { key, path }) => {
+            assert_eq!(key, "issued_at");
+            assert_eq!(path, "");
+        }
+        other => panic!("expected a duplicate-key rejection, got {other:?}"),
+    }
+}
+
+#[test]
+fn unknown_fields_are_rejected_with_their_path() {
+    let cert: Value =
+        serde_json::from_str(&common::certificate_text(&common::body(), &common::key(1))).unwrap();
+    for (pointer, path) in [
+        ("", "extra"),
+        ("/tool", "tool.extra"),
+        ("/signature", "signature.extra"),
+        ("/falsification", "falsification.extra"),
+        ("/obligations/3", "obligations[3].extra"),
+        ("/scenario", "scenario.extra"),
+    ] {
+        let mut c = cert.clone();
+        c.pointer_mut(pointer)
+            .unwrap()
+            .as_object_mut()
+            .unwrap()
+            .insert("extra".into(), Value::Bool(true));
+        match verify(&c.to_string()) {
+            Err(Rejection::UnknownField { path: p }) => assert_eq!(p, path),
+            other => panic!("{pointer}: expected unknown-field, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn pretty_printed_and_reordered_copies_verify() {
+    let text = common::certificate_text(&common::body(), &common::key(1));
+    let value: Value = serde_json::from_str(&text).unwrap();
+    let compact = serde_json::to_string(&value).unwrap();
+    assert!(verify(&compact).is_ok());
+    let variants = tamper::variants(&text).expect("variants");
+    for name in ["pretty-printed", "key-reordered"] {
+        let v = variants
+            .iter()
+            .find(|v| v.name == name)
+            .expect("variant exists");
+        assert_ne!(v.text, text);
+        assert!(
+            verify(&v.text).is_ok(),
+            "{name}: {:?}",
+            verify(&v.text).err()
+        );
+        assert_eq!(
+            signed_bytes(&v.text).unwrap(),
+            signed_bytes(&text).unwrap(),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn signed_bytes_are_the_canonical_body() {
+    let body = common::body();
+    let text = common::certificate_text(&body, &common::key(1));
+    let want = canonical::to_canonical_bytes(&body.to_json_value()).unwrap();
+    assert_eq!(signed_bytes(&text).unwrap(), want);
+    // And they are what the signature is over.
+    use base64::Engine as _;
+    let cert: Value = serde_json::from_str(&text).unwrap();
+    let sig = base64::engine::general_purpose::STANDARD
+        .decode(cert["signature"]["value"].as_str().unwrap())
+        .unwrap();
+    let sig = ed25519_dalek::Signature::from_slice(&sig).unwrap();
+    common::key(1)
+        .verifying_key()
+        .verify_strict(&want, &sig)
+        .expect("signature over the canonical body");
+    // Canonical: sorted keys, no whitespace.
+    let s = String::from_utf8(want).unwrap();
+    assert!(
+        s.starts_with(
+            "{\"checker\":{\"settings\":{\"max_depth\":24,\"min_slab\":0.000001,\"threads\":1}},"
+        ),
+        "{s}"
+    );
+    assert!(!s.contains('\n'));
+}
+
+#[test]
+fn every_tampered_variant_gets_its_own_reason() {
+    let text = common::certificate_text(&common::body(), &common::key(1));
+    let variants = tamper::variants(&text).expect("variants");
+    assert!(variants.len() >= 12, "{} variants", variants.len());
+    let mut rejected_codes = std::collections::BTreeSet::new();
+    for v in &variants {
+        let got = code(verify(&v.text));
+        assert_eq!(got, v.expect.as_str(), "{}: {}", v.name, v.description);
+        if got != "verifies" {
+            rejected_codes.insert(got);
+        }
+    }
+    // At least ten different reasons among the tampered ones.
+    assert!(rejected_codes.len() >= 10, "{rejected_codes:?}");
+}
+
+#[test]
+fn tamper_variants_written_to_disk_match_their_expectations() {
+    let text = common::certificate_text(&common::body(), &common::key(1));
+    let dir = std::env::temp_dir().join(format!("tubecert-tamper-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    tamper::write_variants(&dir, &tamper::variants(&text).unwrap()).unwrap();
+    let checked =
+        tamper::check_dir(&dir, &[common::key(1).verifying_key()], &NoWitnessChecker).unwrap();
+    assert!(checked.len() >= 12);
+    for c in &checked {
+        assert!(c.ok(), "{c:?}");
+    }
+    // The check can fail: with another key, nothing verifies as expected.
+    let wrong =
+        tamper::check_dir(&dir, &[common::key(9).verifying_key()], &NoWitnessChecker).unwrap();
+    assert!(wrong.iter().any(|c| !c.ok()));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn refuted_and_falsified_certificates_are_authentic_with_their_verdict() {
+    let refuted = common::body_with(ObligationVerdict::Refuted, common::falsification());
+    assert_eq!(refuted.verdict, CertificateVerdict::Refuted);
+    let v = verify(&common::certificate_text(&refuted, &common::key(1))).expect("authentic");
+    assert_eq!(v.body.verdict, CertificateVerdict::Refuted);
+
+    let mut f = common::falsification();
+    f.failed = 2;
+    f.counterexamples = vec![
+        serde_json::json!({"agent": "south", "t": 3.5}),
+        serde_json::json!({"agent": "north"}),
+    ];
+    let falsified = common::body_with(ObligationVerdict::Certified, f);
+    assert_eq!(falsified.verdict, CertificateVerdict::Falsified);
+    assert!(verify(&common::certificate_text(&falsified, &common::key(1))).is_ok());
+
+    let inconclusive = common::body_with(ObligationVerdict::Inconclusive, common::falsification());
+    assert_eq!(inconclusive.verdict, CertificateVerdict::Inconclusive);
+    assert!(verify(&common::certificate_text(&inconclusive, &common::key(1))).is_ok());
+}
+
+#[test]
+fn signed_but_inconsistent_records_are_rejected() {
+    // A producer bug signed with the genuine key: the verdict does not follow.
+    let mut body = common::body_with(ObligationVerdict::Refuted, common::falsification());
+    body.verdict = CertificateVerdict::Certified;
+    let err = verify(&common::certificate_text(&body, &common::key(1))).unwrap_err();
+    assert_eq!(err.code(), "inconsistent", "{err}");
+
+    let mut body = common::body();
+    body.falsification.failed = 1; // but no counterexample
+    body.verdict = CertificateVerdict::Falsified;
+    let err = verify(&common::certificate_text(&body, &common::key(1))).unwrap_err();
+    assert_eq!(err.code(), "inconsistent", "{err}");
+
+    let mut body = common::body();
+    body.obligations[1].id = body.obligations[0].id.clone();
+    let err = verify(&common::certificate_text(&body, &common::key(1))).unwrap_err();
+    assert!(err.to_string().contains("appears twice"), "{err}");
+
+    let mut body = common::body();
+    body.obligations[0].agents = vec!["nobody".into()];
+    let err = verify(&common::certificate_text(&body, &common::key(1))).unwrap_err();
+    assert!(err.to_string().contains("no agent \"nobody\""), "{err}");
+
+    let mut body = common::body();
+    body.issued_at = "yesterday".into();
+    let err = verify(&common::certificate_text(&body, &common::key(1))).unwrap_err();
+    assert!(err.to_string().contains("issued_at"), "{err}");
+}
+
+#[test]
+fn certificate_for_another_scenario_is_rejected_by_hash() {
+    // A signed certificate whose plan is for another scenario cannot be built…
+    let s = common::scenario();
+    let mut other = s.clone();
+    other.name = "another".into();
+    let p = common::plan(&other);
+    let err = tubecert::cert::CertificateBody::new(
+        &s,
+        &p,
+        Value::Null,
+        vec![],
+        vec![],
+        tubecert::cert::FalsificationRecord::none(0),
+        "2023-11-14T22:13:20Z".into(),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("another scenario"), "{err}");
+    // …and an embedded scenario swapped after signing is caught.
+    let text = common::certificate_text(&common::body(), &common::key(1));
+    let mut cert: Value = serde_json::from_str(&text).unwrap();
+    cert["scenario"]["content"] = other.to_json_value();
+    assert_eq!(
+        verify(&cert.to_string()).unwrap_err().code(),
+        "scenario-hash-mismatch"
+    );
+    cert["scenario"]["sha256"] = Value::String(other.canonical_sha256());
+    assert_eq!(
+        verify(&cert.to_string()).unwrap_err().code(),
+        "plan-scenario-mismatch"
+    );
+}
+
+#[test]
+fn non_normal_scenario_content_is_rejected() {
+    // Drop an explicit default (priority) from the embedded scenario and
+    // re-hash and re-sign: it re-validates, but to a different normal form.
+    let body = common::body();
+    let mut v = body.to_json_value();
+    v["scenario"]["content"]["agents"][0]
+        .as_object_mut()
+        .unwrap()
+        .remove("priority");
+    let h = tubecert::cert::model::canonical_sha256(&v["scenario"]["content"]).unwrap();
+    v["scenario"]["sha256"] = Value::String(h);
+    let signed = tubecert::cert::sign::sign_value(&v, &common::key(1)).unwrap();
+    let err = verify(&signed.to_string()).unwrap_err();
+    assert_eq!(err.code(), "inconsistent", "{err}");
+    assert!(err.to_string().contains("normal form"), "{err}");
+}
+
+#[test]
+fn the_witness_checker_is_consulted_last_and_its_rejection_stands() {
+    struct Refuse;
+    impl WitnessChecker for Refuse {
+        fn recheck(
+            &self,
+            s: &Scenario,
+            p: &Plan,
+            o: &[ObligationRecord],
+        ) -> Result<WitnessOutcome, Rejection> {
+            assert_eq!(s.name, "cert-test-pair");
+            assert_eq!(p.tubes.len(), 2);
+            Err(Rejection::WitnessRejected {
+                obligation: o[0].id.clone(),
+                detail: "slab [0, 10]: no separating dimension".into(),
+            })
+        }
+    }
+    struct Accept;
+    impl WitnessChecker for Accept {
+        fn recheck(
+            &self,
+            _: &Scenario,
+            _: &Plan,
+            _: &[ObligationRecord],
+        ) -> Result<WitnessOutcome, Rejection> {
+            Ok(WitnessOutcome::Rechecked)
+        }
+    }
+    let text = common::certificate_text(&common::body(), &common::key(1));
+    let keys = [common::key(1).verifying_key()];
+    let err = verify_text(&text, &keys, &Refuse).unwrap_err();
+    assert_eq!(err.code(), "witness-rejected");
+    assert!(err.to_string().contains("wellformed/south"), "{err}");
+    assert_eq!(
+        verify_text(&text, &keys, &Accept).unwrap().witnesses,
+        WitnessOutcome::Rechecked
+    );
+    // Not consulted for a certificate signed by an unknown key.
+    let other = common::certificate_text(&common::body(), &common::key(5));
+    assert_eq!(
+        verify_text(&other, &keys, &Refuse).unwrap_err().code(),
+        "unknown-key"
+    );
+}
+
+/// Every single-point change of a body value: each number to the next
+/// double up, each bool flipped, each string edited, each null replaced,
+/// each array element deleted and one appended, each object member deleted
+/// and one added.
+fn mutations(v: &Value, pointer: String, out: &mut Vec<(String, Value)>) {
+    let at = |out: &mut Vec<(String, Value)>, desc: String, new: Value| out.push((desc, new));
+    match v {
+        Value::Number(n) => {
+            let x = n.as_f64().expect("finite");
+            at(
+                out,
+                format!("{pointer}: next float"),
+                Value::from(x.next_up()),
+            );
+        }
+        Value::Bool(b) => at(out, format!("{pointer}: flipped"), Value::Bool(!b)),
+        Value::String(s) => {
+            at(
+                out,
+                format!("{pointer}: appended"),
+                Value::String(format!("{s}x")),
+            );
+            if !s.is_empty() {
+                let mut t: Vec<char> = s.chars().collect();
+                t[0] = if t[0] == 'a' { 'b' } else { 'a' };
+                at(
+                    out,
+                    format!("{pointer}: first char"),
+                    Value::String(t.into_iter().collect()),
+                );
+            }
+        }
+        Value::Null => at(out, format!("{pointer}: null to false"), Value::Bool(false)),
+        Value::Array(a) => {
+            for i in 0..a.len() {
+                let mut b = a.clone();
+                b.remove(i);
+                at(
+                    out,
+                    format!("{pointer}: element {i} deleted"),
+                    Value::Array(b),
+                );
+            }
+            let mut b = a.clone();
+            b.push(a.last().cloned().unwrap_or(Value::Null));
+            at(out, format!("{pointer}: element appended"), Value::Array(b));
+            for (i, e) in a.iter().enumerate() {
+                mutations(e, format!("{pointer}/{i}"), out);
+            }
+        }
+        Value::Object(m) => {
+            for k in m.keys() {
+                let mut b = m.clone();
+                b.remove(k);
+                at(
+                    out,
+                    format!("{pointer}: member {k} deleted"),
+                    Value::Object(b),
+                );
+            }
+            let mut b = m.clone();
+            b.insert("zz_added".into(), Value::from(1));
+            at(out, format!("{pointer}: member added"), Value::Object(b));
+            for (k, e) in m {
+                mutations(e, format!("{pointer}/{k}"), out);
+            }
+        }
+    }
+}
+
+#[test]
+fn property_any_change_to_any_body_value_is_rejected() {
+    let text = common::certificate_text(&common::body(), &common::key(1));
+    let cert: Value = serde_json::from_str(&text).unwrap();
+    let mut body = cert.clone();
+    body.as_object_mut().unwrap().remove("signature");
+    let mut muts = Vec::new();
+    mutations(&body, String::new(), &mut muts);
+    assert!(muts.len() > 300, "only {} mutations", muts.len());
+    let keys = [common::key(1).verifying_key()];
+    let mut reasons = std::collections::BTreeMap::<&str, usize>::new();
+    for (desc, new) in &muts {
+        let pointer = desc.split(':').next().unwrap();
+        let mut c = cert.clone();
+        if pointer.is_empty() {
+            // The whole body replaced: keep the signature member.
+            let mut n = new.clone();
+            n.as_object_mut()
+                .unwrap()
+                .insert("signature".into(), cert["signature"].clone());
+            c = n;
+        } else {
+            *c.pointer_mut(pointer).unwrap() = new.clone();
+        }
+        match verify_text(
+            &serde_json::to_string_pretty(&c).unwrap(),
+            &keys,
+            &NoWitnessChecker,
+        ) {
+            Ok(_) => panic!("accepted a changed body: {desc}"),
+            Err(e) => *reasons.entry(e.code()).or_default() += 1,
+        }
+    }
+    eprintln!("{} mutations, rejected as {reasons:?}", muts.len());
+    // The signature is what catches edits of free-form parts.
+    assert!(
+        reasons.get("bad-signature").copied().unwrap_or(0) > 50,
+        "{reasons:?}"
+    );
+}

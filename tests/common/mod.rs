@@ -1,0 +1,154 @@
+//! Test certificates built from a small in-memory scenario, a hand-made plan
+//! of simple tubes, and placeholder obligation records (the real checker and
+//! falsifier records are plugged in by `certify`).
+
+#![allow(dead_code)]
+
+use ed25519_dalek::SigningKey;
+use serde_json::{json, Value};
+use tubecert::cert::model::{
+    CertificateBody, FalsificationRecord, ObligationRecord, ObligationVerdict,
+};
+use tubecert::scenario::{self, Scenario, Syntax};
+use tubecert::{Plan, Segment, Tube};
+
+pub const SCENARIO: &str = r#"
+format = "tubecert-scenario/v1"
+name = "cert-test-pair"
+description = "two agents on parallel lanes"
+dimension = 2
+
+[arena]
+lo = [0.0, 0.0]
+hi = [10.0, 4.0]
+
+[[obstacles]]
+name = "pillar"
+box = { lo = [4.5, 1.5], hi = [5.5, 2.5] }
+
+[defaults]
+deadline = 20.0
+radius = 0.1
+disturbance = 0.02
+min_width = 0.1
+max_width = 0.4
+dynamics = { model = "single_integrator" }
+controller = { gain = 1.0 }
+
+[[agents]]
+name = "south"
+start  = { lo = [0.5, 0.25], hi = [1.0, 0.75] }
+target = { lo = [9.0, 0.25], hi = [9.5, 0.75] }
+
+[[agents]]
+name = "north"
+start  = { lo = [0.5, 3.25], hi = [1.0, 3.75] }
+target = { lo = [9.0, 3.25], hi = [9.5, 3.75] }
+"#;
+
+pub fn scenario() -> Scenario {
+    scenario::from_str(SCENARIO, Syntax::Toml).expect("the test scenario is valid")
+}
+
+/// Two segments per agent: a cubic ramp along x, then a constant box.
+pub fn plan(s: &Scenario) -> Plan {
+    let tubes = s
+        .agents
+        .iter()
+        .map(|a| {
+            let (ylo, yhi) = (a.start.lo[1] + 0.05, a.start.hi[1] - 0.05);
+            let ramp = Segment::new(
+                0.0,
+                10.0,
+                vec![vec![0.6, 3.0, 6.0, 9.1], vec![ylo]],
+                vec![vec![0.9, 3.3, 6.3, 9.4], vec![yhi]],
+            )
+            .expect("valid segment");
+            let stay = Segment::new(
+                10.0,
+                s.horizon,
+                vec![vec![9.1], vec![ylo]],
+                vec![vec![9.4], vec![yhi]],
+            )
+            .expect("valid segment");
+            Tube::new(a.name.clone(), vec![ramp, stay]).expect("valid tube")
+        })
+        .collect();
+    Plan::new(s.name.clone(), Some(s.canonical_sha256()), tubes, None).expect("valid plan")
+}
+
+pub fn obligations(s: &Scenario, verdict_of_last: ObligationVerdict) -> Vec<ObligationRecord> {
+    let mut out = Vec::new();
+    for a in &s.agents {
+        for kind in ["wellformed", "start", "reach-stay", "arena"] {
+            out.push(ObligationRecord {
+                id: format!("{kind}/{}", a.name),
+                kind: kind.into(),
+                agents: vec![a.name.clone()],
+                verdict: ObligationVerdict::Certified,
+                detail: Value::Null,
+                witness: json!({ "slabs": [{ "t": [0.0, 10.0], "dim": 0, "side": "lower", "margin": 0.125 }] }),
+            });
+        }
+        out.push(ObligationRecord {
+            id: format!("obstacle/{}/pillar", a.name),
+            kind: "obstacle".into(),
+            agents: vec![a.name.clone()],
+            verdict: ObligationVerdict::Certified,
+            detail: json!({ "note": "separated in y" }),
+            witness: json!({ "slabs": [{ "t": [0.0, 20.0], "dim": 1, "side": "upper", "certain": true }] }),
+        });
+    }
+    out.push(ObligationRecord {
+        id: "pair/south/north".into(),
+        kind: "pair".into(),
+        agents: vec!["south".into(), "north".into()],
+        verdict: verdict_of_last,
+        detail: Value::Null,
+        witness: json!({ "broad_phase": false, "slabs": [{ "t": [0.0, 20.0], "dim": 1, "gap": 2.4 }] }),
+    });
+    out
+}
+
+pub fn falsification() -> FalsificationRecord {
+    FalsificationRecord {
+        // Above 2^53: must survive as a decimal string.
+        seed: 12_345_678_901_234_567_890,
+        cases: 64,
+        failed: 0,
+        agents: vec![
+            json!({ "agent": "south", "cases": 32, "worst_error": 0.4375, "inside": true }),
+            json!({ "agent": "north", "cases": 32, "worst_error": 0.5, "inside": true }),
+        ],
+        counterexamples: vec![],
+    }
+}
+
+pub fn body_with(last: ObligationVerdict, f: FalsificationRecord) -> CertificateBody {
+    let s = scenario();
+    let p = plan(&s);
+    CertificateBody::new(
+        &s,
+        &p,
+        json!({ "max_depth": 24, "min_slab": 1e-6, "threads": 1 }),
+        obligations(&s, last),
+        vec![json!({ "agent": "south", "kind": "wall-speed", "value": 0.91, "holds": true })],
+        f,
+        tubecert::cert::time::issued_at_from_source_date_epoch("1700000000").expect("valid epoch"),
+    )
+    .expect("the test body builds")
+}
+
+pub fn body() -> CertificateBody {
+    body_with(ObligationVerdict::Certified, falsification())
+}
+
+/// A fixed test key (never use for anything real).
+pub fn key(n: u8) -> SigningKey {
+    SigningKey::from_bytes(&[n; 32])
+}
+
+/// A signed certificate, as the text of a file.
+pub fn certificate_text(body: &CertificateBody, k: &SigningKey) -> String {
+    tubecert::cert::sign::to_file_text(&tubecert::cert::sign(body, k).expect("signs"))
+}
