@@ -487,3 +487,119 @@ fn property_any_change_to_any_body_value_is_rejected() {
         "{reasons:?}"
     );
 }
+
+#[test]
+fn schema_lists_exactly_the_certificate_members() {
+    let schema: Value =
+        serde_json::from_str(tubecert::cert::model::SCHEMA).expect("the schema is JSON");
+    let cert: Value =
+        serde_json::from_str(&common::certificate_text(&common::body(), &common::key(1))).unwrap();
+    let mut required: Vec<&str> = schema["required"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    required.sort();
+    let members: Vec<&str> = cert
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    assert_eq!(required, members);
+    for part in ["falsification", "signature", "tool", "checker"] {
+        let mut req: Vec<&str> = schema["properties"][part]["required"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
+        req.sort();
+        let got: Vec<&str> = cert[part]
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(String::as_str)
+            .collect();
+        assert_eq!(req, got, "{part}");
+    }
+}
+
+#[test]
+fn non_normal_plan_content_is_rejected() {
+    // An explicit `"negotiation": null` loads as no negotiation, which
+    // re-serialises without the member: not the bytes that were hashed.
+    let mut v = common::body().to_json_value();
+    v["plan"]["content"]
+        .as_object_mut()
+        .unwrap()
+        .insert("negotiation".into(), Value::Null);
+    let h = tubecert::cert::model::canonical_sha256(&v["plan"]["content"]).unwrap();
+    v["plan"]["sha256"] = Value::String(h);
+    let signed = tubecert::cert::sign::sign_value(&v, &common::key(1)).unwrap();
+    let err = verify(&signed.to_string()).unwrap_err();
+    assert_eq!(err.code(), "inconsistent", "{err}");
+    assert!(
+        err.to_string()
+            .contains("plan.content is not in normal form"),
+        "{err}"
+    );
+}
+
+#[test]
+fn every_repository_scenario_round_trips_through_a_certificate() {
+    // The verifier re-validates the embedded normalised scenario: that must
+    // work for every scenario shape we ship (boxes, balls, hulls, all
+    // dynamics models), not only the test one.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let s =
+            tubecert::scenario::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let tubes = s
+            .agents
+            .iter()
+            .map(|a| {
+                let seg = tubecert::Segment::new(
+                    0.0,
+                    s.horizon,
+                    a.start.lo.iter().map(|&x| vec![x]).collect(),
+                    a.start.hi.iter().map(|&x| vec![x]).collect(),
+                )
+                .unwrap();
+                tubecert::Tube::new(a.name.clone(), vec![seg]).unwrap()
+            })
+            .collect();
+        let p = Plan::new(s.name.clone(), Some(s.canonical_sha256()), tubes, None).unwrap();
+        let body = tubecert::cert::CertificateBody::new(
+            &s,
+            &p,
+            Value::Null,
+            s.agents
+                .iter()
+                .map(|a| ObligationRecord {
+                    id: format!("start/{}", a.name),
+                    kind: "start".into(),
+                    agents: vec![a.name.clone()],
+                    verdict: ObligationVerdict::Certified,
+                    detail: Value::Null,
+                    witness: Value::Null,
+                })
+                .collect(),
+            vec![],
+            tubecert::cert::FalsificationRecord::none(7),
+            "2023-11-14T22:13:20Z".into(),
+        )
+        .unwrap();
+        let text = common::certificate_text(&body, &common::key(1));
+        let v = verify(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(v.scenario, s, "{}", path.display());
+        n += 1;
+    }
+    assert!(n >= 4, "only {n} scenarios found");
+}

@@ -64,6 +64,9 @@ use crate::scenario::Scenario;
 /// The format tag of certificates.
 pub const CERTIFICATE_FORMAT: &str = "tubecert-certificate/v1";
 
+/// JSON Schema of the certificate format (`tubecert schema certificate`).
+pub const SCHEMA: &str = include_str!("certificate.schema.json");
+
 /// The only signature algorithm.
 pub const SIGNATURE_ALG: &str = "ed25519";
 

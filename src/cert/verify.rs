@@ -9,8 +9,10 @@
 //! 4. the signature is `ed25519` and decodes to 64 bytes;
 //! 5. `scenario.sha256` and `plan.sha256` are the SHA-256 of the canonical
 //!    JSON of the embedded contents;
-//! 6. the embedded scenario re-validates and is in normal form, the embedded
-//!    plan re-loads and fits the scenario;
+//! 6. the embedded scenario re-validates and the embedded plan re-loads,
+//!    both in normal form (re-serialising them gives the hashed bytes, so
+//!    what is checked is exactly what was hashed and signed), and the plan
+//!    fits the scenario;
 //! 7. the records are consistent: unique obligation ids naming scenario
 //!    agents, a coherent campaign, `issued_at` well formed, and the top-level
 //!    `verdict` the one [`derive_verdict`] gives;
@@ -489,6 +491,11 @@ pub fn verify_text(
         Plan::from_json_value(body.plan.content.clone()).map_err(|e| Rejection::BadPlan {
             detail: e.to_string(),
         })?;
+    if hash(&plan.to_json_value())? != plan_hash {
+        return Err(inconsistent(
+            "plan.content is not in normal form (it re-loads to a different plan)",
+        ));
+    }
     plan.validate_against(&scenario)
         .map_err(|e| Rejection::PlanScenarioMismatch {
             detail: e.to_string(),

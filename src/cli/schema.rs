@@ -1,4 +1,4 @@
-//! `tubecert schema scenario|plan`
+//! `tubecert schema scenario|plan|certificate`
 
 use super::Exit;
 
@@ -9,6 +9,8 @@ pub enum Which {
     Scenario,
     /// `tubecert-plan/v1`.
     Plan,
+    /// `tubecert-certificate/v1`.
+    Certificate,
 }
 
 /// Arguments of `schema`.
@@ -24,6 +26,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let text = match args.which {
         Which::Scenario => crate::scenario::SCHEMA,
         Which::Plan => crate::plan::SCHEMA,
+        Which::Certificate => crate::cert::model::SCHEMA,
     };
     print!("{text}");
     Ok(Exit::Ok)
