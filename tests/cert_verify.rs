@@ -603,3 +603,14 @@ fn every_repository_scenario_round_trips_through_a_certificate() {
     }
     assert!(n >= 4, "only {n} scenarios found");
 }
+
+#[test]
+fn a_witness_without_canonical_form_is_a_signing_error_not_a_panic() {
+    let mut body = common::body();
+    body.obligations[0].witness = serde_json::json!({ "count": u64::MAX });
+    let err = tubecert::cert::sign(&body, &common::key(1)).unwrap_err();
+    assert!(
+        matches!(err, tubecert::cert::sign::SignError::NotCanonical(_)),
+        "{err}"
+    );
+}

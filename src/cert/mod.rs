@@ -13,6 +13,16 @@
 //! Users: `certify` builds a [`model::CertificateBody`] and signs it with
 //! [`sign::sign`]; `verify` calls [`verify::verify_text`]; `keygen` calls
 //! [`keys::write_key_pair`].
+//!
+//! ## Checking a signature without tubecert
+//! ```text
+//! tubecert verify CERT.json --pubkey tubecert.pub \
+//!     --dump-canonical body.bin --dump-signature sig.bin
+//! openssl pkeyutl -verify -pubin -inkey tubecert.pub -rawin -in body.bin -sigfile sig.bin
+//! ```
+//! `body.bin` is the RFC 8785 canonical JSON of the certificate without its
+//! `signature` member; `sig.bin` is `signature.value` base64-decoded
+//! (`jq -r .signature.value CERT.json | base64 -d > sig.bin` does the same).
 
 pub mod canonical;
 pub mod keys;

@@ -317,10 +317,9 @@ impl CertificateBody {
             falsification,
             verdict,
         };
-        // Fail here, not at signing, if a producer put e.g. a huge integer
-        // into a witness.
-        super::canonical::to_canonical_bytes(&body.to_json_value())
-            .map_err(not_canonical("the certificate body"))?;
+        // A value without canonical form elsewhere (say an integer beyond
+        // 2^53 in a witness) is reported by signing, which canonicalises
+        // the whole body anyway.
         Ok(body)
     }
 
