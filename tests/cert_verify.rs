@@ -71,7 +71,8 @@ fn truncated_signature_is_rejected() {
     let mut cert: Value =
         serde_json::from_str(&common::certificate_text(&common::body(), &common::key(1))).unwrap();
     let s = cert["signature"]["value"].as_str().unwrap().to_string();
-    for cut in [1, 4, s.len() - 4, s.len()] {
+    // 2 = just the `==` padding: unpadded base64 is not accepted either.
+    for cut in [1, 2, 4, s.len() - 4, s.len()] {
         cert["signature"]["value"] = Value::String(s[..s.len() - cut].to_string());
         let err = verify(&cert.to_string()).unwrap_err();
         assert_eq!(err.code(), "malformed-signature", "cut {cut}: {err}");
@@ -377,52 +378,55 @@ fn the_witness_checker_is_consulted_last_and_its_rejection_stands() {
     );
 }
 
+/// A single-point change: JSON pointer of the changed value, what was done,
+/// and the new value.
+struct Mutation {
+    pointer: String,
+    what: String,
+    new: Value,
+}
+
+/// RFC 6901 escaping of one pointer segment.
+fn escape(k: &str) -> String {
+    k.replace('~', "~0").replace('/', "~1")
+}
+
 /// Every single-point change of a body value: each number to the next
 /// double up, each bool flipped, each string edited, each null replaced,
 /// each array element deleted and one appended, each object member deleted
 /// and one added.
-fn mutations(v: &Value, pointer: String, out: &mut Vec<(String, Value)>) {
-    let at = |out: &mut Vec<(String, Value)>, desc: String, new: Value| out.push((desc, new));
+fn mutations(v: &Value, pointer: String, out: &mut Vec<Mutation>) {
+    let mut at = |what: String, new: Value| {
+        out.push(Mutation {
+            pointer: pointer.clone(),
+            what,
+            new,
+        })
+    };
     match v {
         Value::Number(n) => {
             let x = n.as_f64().expect("finite");
-            at(
-                out,
-                format!("{pointer}: next float"),
-                Value::from(x.next_up()),
-            );
+            at("next float".into(), Value::from(x.next_up()));
         }
-        Value::Bool(b) => at(out, format!("{pointer}: flipped"), Value::Bool(!b)),
+        Value::Bool(b) => at("flipped".into(), Value::Bool(!b)),
         Value::String(s) => {
-            at(
-                out,
-                format!("{pointer}: appended"),
-                Value::String(format!("{s}x")),
-            );
+            at("appended".into(), Value::String(format!("{s}x")));
             if !s.is_empty() {
                 let mut t: Vec<char> = s.chars().collect();
                 t[0] = if t[0] == 'a' { 'b' } else { 'a' };
-                at(
-                    out,
-                    format!("{pointer}: first char"),
-                    Value::String(t.into_iter().collect()),
-                );
+                at("first char".into(), Value::String(t.into_iter().collect()));
             }
         }
-        Value::Null => at(out, format!("{pointer}: null to false"), Value::Bool(false)),
+        Value::Null => at("null to false".into(), Value::Bool(false)),
         Value::Array(a) => {
             for i in 0..a.len() {
                 let mut b = a.clone();
                 b.remove(i);
-                at(
-                    out,
-                    format!("{pointer}: element {i} deleted"),
-                    Value::Array(b),
-                );
+                at(format!("element {i} deleted"), Value::Array(b));
             }
             let mut b = a.clone();
             b.push(a.last().cloned().unwrap_or(Value::Null));
-            at(out, format!("{pointer}: element appended"), Value::Array(b));
+            at("element appended".into(), Value::Array(b));
             for (i, e) in a.iter().enumerate() {
                 mutations(e, format!("{pointer}/{i}"), out);
             }
@@ -431,52 +435,55 @@ fn mutations(v: &Value, pointer: String, out: &mut Vec<(String, Value)>) {
             for k in m.keys() {
                 let mut b = m.clone();
                 b.remove(k);
-                at(
-                    out,
-                    format!("{pointer}: member {k} deleted"),
-                    Value::Object(b),
-                );
+                at(format!("member {k:?} deleted"), Value::Object(b));
             }
             let mut b = m.clone();
             b.insert("zz_added".into(), Value::from(1));
-            at(out, format!("{pointer}: member added"), Value::Object(b));
+            at("member added".into(), Value::Object(b));
             for (k, e) in m {
-                mutations(e, format!("{pointer}/{k}"), out);
+                mutations(e, format!("{pointer}/{}", escape(k)), out);
             }
         }
     }
+}
+
+/// `cert` with the body change `m` applied (the signature kept).
+fn apply(cert: &Value, m: &Mutation) -> Value {
+    if m.pointer.is_empty() {
+        let mut n = m.new.clone();
+        n.as_object_mut()
+            .unwrap()
+            .insert("signature".into(), cert["signature"].clone());
+        n
+    } else {
+        let mut c = cert.clone();
+        *c.pointer_mut(&m.pointer)
+            .expect("the pointer was built from this tree") = m.new.clone();
+        c
+    }
+}
+
+fn body_mutations(cert: &Value) -> Vec<Mutation> {
+    let mut body = cert.clone();
+    body.as_object_mut().unwrap().remove("signature");
+    let mut muts = Vec::new();
+    mutations(&body, String::new(), &mut muts);
+    muts
 }
 
 #[test]
 fn property_any_change_to_any_body_value_is_rejected() {
     let text = common::certificate_text(&common::body(), &common::key(1));
     let cert: Value = serde_json::from_str(&text).unwrap();
-    let mut body = cert.clone();
-    body.as_object_mut().unwrap().remove("signature");
-    let mut muts = Vec::new();
-    mutations(&body, String::new(), &mut muts);
+    let muts = body_mutations(&cert);
     assert!(muts.len() > 300, "only {} mutations", muts.len());
     let keys = [common::key(1).verifying_key()];
     let mut reasons = std::collections::BTreeMap::<&str, usize>::new();
-    for (desc, new) in &muts {
-        let pointer = desc.split(':').next().unwrap();
-        let mut c = cert.clone();
-        if pointer.is_empty() {
-            // The whole body replaced: keep the signature member.
-            let mut n = new.clone();
-            n.as_object_mut()
-                .unwrap()
-                .insert("signature".into(), cert["signature"].clone());
-            c = n;
-        } else {
-            *c.pointer_mut(pointer).unwrap() = new.clone();
-        }
-        match verify_text(
-            &serde_json::to_string_pretty(&c).unwrap(),
-            &keys,
-            &NoWitnessChecker,
-        ) {
-            Ok(_) => panic!("accepted a changed body: {desc}"),
+    for m in &muts {
+        let c = apply(&cert, m);
+        let pretty = serde_json::to_string_pretty(&c).unwrap();
+        match verify_text(&pretty, &keys, &NoWitnessChecker) {
+            Ok(_) => panic!("accepted a changed body: {} {}", m.pointer, m.what),
             Err(e) => *reasons.entry(e.code()).or_default() += 1,
         }
     }
@@ -486,6 +493,68 @@ fn property_any_change_to_any_body_value_is_rejected() {
         reasons.get("bad-signature").copied().unwrap_or(0) > 50,
         "{reasons:?}"
     );
+}
+
+mod random_bodies {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Arbitrary JSON for the free-form parts: any Unicode strings (keys
+    /// too, so `/`, `~` and `:` occur), any finite doubles (including -0,
+    /// subnormals, huge and tiny exponents), exact integers.
+    fn json_leaf() -> impl Strategy<Value = Value> {
+        prop_oneof![
+            Just(Value::Null),
+            any::<bool>().prop_map(Value::Bool),
+            (-(1i64 << 53)..(1i64 << 53)).prop_map(Value::from),
+            any::<f64>()
+                .prop_filter("finite", |x| x.is_finite())
+                .prop_map(Value::from),
+            ".{0,12}".prop_map(Value::String),
+        ]
+    }
+
+    fn json_tree() -> impl Strategy<Value = Value> {
+        json_leaf().prop_recursive(3, 24, 4, |inner| {
+            prop_oneof![
+                prop::collection::vec(inner.clone(), 0..4).prop_map(Value::Array),
+                prop::collection::btree_map("[a-z/~:]{0,3}|.{0,6}", inner, 0..4)
+                    .prop_map(|m| Value::Object(m.into_iter().collect())),
+            ]
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+        #[test]
+        fn random_free_form_parts_verify_in_any_layout_and_any_change_is_rejected(
+            witness in json_tree(),
+            detail in json_tree(),
+            settings in json_tree(),
+            pick in any::<prop::sample::Index>(),
+        ) {
+            let mut body = common::body();
+            body.obligations[2].witness = witness;
+            body.obligations[5].detail = detail;
+            body.checker.settings = settings;
+            let text = common::certificate_text(&body, &common::key(1));
+            let v = verify(&text).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            prop_assert_eq!(&v.body, &body);
+            for variant in tamper::variants(&text).unwrap() {
+                if variant.expect == tamper::Expect::Verifies {
+                    prop_assert!(verify(&variant.text).is_ok(), "{}", variant.name);
+                }
+            }
+            // One random single-point change anywhere in the body, the
+            // random parts included.
+            let cert: Value = serde_json::from_str(&text).unwrap();
+            let muts = body_mutations(&cert);
+            let m = &muts[pick.index(muts.len())];
+            let c = apply(&cert, m);
+            prop_assert!(verify(&c.to_string()).is_err(), "accepted: {} {}", m.pointer, m.what);
+        }
+    }
 }
 
 #[test]
