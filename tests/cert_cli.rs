@@ -212,6 +212,28 @@ fn verify_exit_codes_and_reports() {
         stderr(&o)
     );
 
+    // --dump-canonical needs exactly one certificate.
+    let o = tubecert(&[
+        "verify",
+        s(&good),
+        s(&good),
+        "--pubkey",
+        s(&pub1),
+        "--dump-canonical",
+        s(&dir.join("c.bin")),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("exactly one certificate"),
+        "{}",
+        stderr(&o)
+    );
+
+    // --quiet prints nothing for a certified certificate.
+    let o = tubecert(&["verify", s(&good), "--pubkey", s(&pub1), "--quiet"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(stdout(&o), "");
+
     // A garbled certificate is a rejection (1) naming the reason.
     let bad = dir.join("garbled.json");
     std::fs::write(&bad, "{\"format\": ").unwrap();

@@ -683,3 +683,47 @@ fn a_witness_without_canonical_form_is_a_signing_error_not_a_panic() {
         "{err}"
     );
 }
+
+#[test]
+fn wrongly_typed_members_name_their_path() {
+    let cert: Value =
+        serde_json::from_str(&common::certificate_text(&common::body(), &common::key(1))).unwrap();
+    for (pointer, new, path) in [
+        ("/falsification/seed", Value::from(5), "falsification.seed"),
+        (
+            "/falsification/cases",
+            Value::from(-1),
+            "falsification.cases",
+        ),
+        (
+            "/obligations/0/verdict",
+            Value::from("safe"),
+            "obligations[0].verdict",
+        ),
+        ("/signature/key_id", Value::from(7), "signature.key_id"),
+        ("/verdict", Value::Null, "verdict"),
+    ] {
+        let mut c = cert.clone();
+        *c.pointer_mut(pointer).unwrap() = new;
+        match verify(&c.to_string()) {
+            Err(Rejection::BadField { path: p, .. }) => assert_eq!(p, path, "{pointer}"),
+            other => panic!("{pointer}: expected bad-field, got {other:?}"),
+        }
+    }
+    let mut c = cert.clone();
+    c.as_object_mut().unwrap().remove("plan");
+    match verify(&c.to_string()) {
+        Err(Rejection::BadField { detail, .. }) => {
+            assert!(detail.contains("missing field `plan`"), "{detail}")
+        }
+        other => panic!("expected bad-field, got {other:?}"),
+    }
+    let mut c = cert;
+    c.as_object_mut().unwrap().remove("signature");
+    assert_eq!(
+        verify(&c.to_string()).unwrap_err().code(),
+        "missing-signature"
+    );
+    assert_eq!(verify("[1, 2]").unwrap_err().code(), "bad-format");
+    assert_eq!(verify("{\"a\": 1} x").unwrap_err().code(), "syntax");
+}

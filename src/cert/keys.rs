@@ -343,6 +343,16 @@ mod tests {
     }
 
     #[test]
+    fn crlf_and_surrounding_whitespace_are_accepted() {
+        let pem = public_key_pem(&fixed_key(4).verifying_key()).replace('\n', "\r\n");
+        let text = format!("\n  {pem}\n\n");
+        assert_eq!(
+            parse_public_key_pem(&text, "p").expect("CRLF PEM reads"),
+            fixed_key(4).verifying_key()
+        );
+    }
+
+    #[test]
     fn key_id_is_sha256_of_raw_public_key() {
         let vk = fixed_key(1).verifying_key();
         let id = key_id(&vk);
