@@ -370,6 +370,14 @@ fn the_witness_checker_is_consulted_last_and_its_rejection_stands() {
         verify_text(&text, &keys, &Accept).unwrap().witnesses,
         WitnessOutcome::Rechecked
     );
+    // A closure plugs in as well.
+    let seen = std::cell::Cell::new(0);
+    let closure = |_: &Scenario, _: &Plan, o: &[ObligationRecord]| {
+        seen.set(o.len());
+        Ok(WitnessOutcome::Rechecked)
+    };
+    assert!(verify_text(&text, &keys, &closure).is_ok());
+    assert_eq!(seen.get(), 11);
     // Not consulted for a certificate signed by an unknown key.
     let other = common::certificate_text(&common::body(), &common::key(5));
     assert_eq!(

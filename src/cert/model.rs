@@ -194,6 +194,26 @@ impl FalsificationRecord {
     }
 }
 
+/// The falsification seed `certify` uses when none is given: the first 8
+/// bytes (big-endian) of SHA-256 of `tubecert-falsification-seed/v1`, the
+/// scenario hash and the plan hash, each followed by a newline. A
+/// certificate is thus reproducible without extra flags, and another plan
+/// gets another campaign.
+pub fn default_seed(scenario_sha256: &str, plan_sha256: &str) -> u64 {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    for part in [
+        "tubecert-falsification-seed/v1",
+        scenario_sha256,
+        plan_sha256,
+    ] {
+        h.update(part.as_bytes());
+        h.update(b"\n");
+    }
+    let d = h.finalize();
+    u64::from_be_bytes(d[..8].try_into().expect("a SHA-256 digest has 32 bytes"))
+}
+
 /// The overall verdict of a certificate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -403,6 +423,23 @@ mod tests {
         assert_eq!(
             derive_verdict(&[ob(O::Inconclusive), ob(O::Refuted)], &none),
             C::Refuted
+        );
+    }
+
+    #[test]
+    fn default_seed_depends_on_both_hashes() {
+        let (a, b) = ("a".repeat(64), "b".repeat(64));
+        assert_eq!(default_seed(&a, &b), default_seed(&a, &b));
+        assert_ne!(default_seed(&a, &b), default_seed(&b, &a));
+        assert_ne!(default_seed(&a, &b), default_seed(&a, &a));
+        // Pinned: changing the derivation changes every certificate.
+        let d = {
+            use sha2::{Digest, Sha256};
+            Sha256::digest(format!("tubecert-falsification-seed/v1\n{a}\n{b}\n").as_bytes())
+        };
+        assert_eq!(
+            default_seed(&a, &b),
+            u64::from_be_bytes(d[..8].try_into().unwrap())
         );
     }
 

@@ -294,6 +294,22 @@ pub trait WitnessChecker {
     ) -> Result<WitnessOutcome, Rejection>;
 }
 
+/// Any function of the right shape is a witness checker, so a caller can
+/// plug in `|scenario, plan, obligations| …` directly.
+impl<F> WitnessChecker for F
+where
+    F: Fn(&Scenario, &Plan, &[ObligationRecord]) -> Result<WitnessOutcome, Rejection>,
+{
+    fn recheck(
+        &self,
+        scenario: &Scenario,
+        plan: &Plan,
+        obligations: &[ObligationRecord],
+    ) -> Result<WitnessOutcome, Rejection> {
+        self(scenario, plan, obligations)
+    }
+}
+
 /// The checker used until the trusted checker is plugged in: checks
 /// nothing and says so.
 #[derive(Debug, Clone, Copy, Default)]
