@@ -5,7 +5,7 @@
 //! | [`canonical`] | RFC 8785 canonical JSON: the bytes that are hashed and signed |
 //! | [`keys`] | Ed25519 keys as PKCS#8 / SPKI PEM files, key ids |
 //! | [`model`] | the certificate format, field by field, and the body builder |
-//! | [`sign`] | signing a body |
+//! | [`mod@sign`] | signing a body |
 //! | [`verify`] | verification (TRUSTED): signature by a given key, hashes, consistency, witness re-check hook |
 //! | [`time`] | `issued_at` from the clock or `SOURCE_DATE_EPOCH` |
 //! | [`tamper`] | tampered variants of a certificate, each with the rejection it must get |

@@ -1,6 +1,6 @@
 //! The certificate format `tubecert-certificate/v1` (DESIGN §6.3), field by
 //! field. This module defines the body that `certify` fills in and
-//! [`super::sign`] signs, and that [`super::verify`] reads back with every
+//! [`super::sign()`] signs, and that [`super::verify`] reads back with every
 //! unknown field rejected.
 //!
 //! A certificate is one JSON object: the **body** members below plus
