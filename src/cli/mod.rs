@@ -10,8 +10,10 @@
 pub mod check;
 mod gen;
 mod plan;
+mod keygen;
 mod schema;
 mod validate;
+mod verify;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
@@ -86,6 +88,11 @@ pub enum Command {
     /// Write a random valid scenario, deterministic for a seed.
     #[command(after_help = EXIT_CODES)]
     Gen(gen::Args),
+    /// Generate an Ed25519 key pair for signing certificates (tubecert.key 0600 + tubecert.pub).
+    Keygen(keygen::Args),
+    /// Verify signed certificates against the given public keys only (exit 0 only if every one verifies as certified).
+    #[command(after_help = EXIT_CODES)]
+    Verify(verify::Args),
 }
 
 /// Runs a parsed command line.
@@ -96,5 +103,7 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
         Command::Schema(a) => schema::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Gen(a) => gen::run(a),
+        Command::Keygen(a) => keygen::run(a),
+        Command::Verify(a) => verify::run(a),
     }
 }
