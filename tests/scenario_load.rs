@@ -418,6 +418,35 @@ fn parse_errors_name_the_field() {
 }
 
 #[test]
+fn keys_with_control_characters_cannot_forge_report_lines() {
+    let key = "a\nscenarios/x.toml: valid \u{1b}[31m";
+    let mut doc = toml_to_json(KITCHEN_SINK);
+    doc["agents"][0][key] = json!(1);
+    let toml_text = KITCHEN_SINK.replacen(
+        "priority = 3",
+        &format!("priority = 3\n{} = 1", serde_json::to_string(key).unwrap()),
+        1,
+    );
+    let mut plan =
+        json!({"format": "tubecert-plan/v1", "scenario": "s", "horizon": 1.0, "tubes": []});
+    plan[key] = json!(0);
+    for e in [
+        scenario::from_str(&doc.to_string(), Syntax::Json)
+            .unwrap_err()
+            .to_string(),
+        scenario::from_str(&toml_text, Syntax::Toml)
+            .unwrap_err()
+            .to_string(),
+        Plan::from_json_str(&plan.to_string())
+            .unwrap_err()
+            .to_string(),
+    ] {
+        assert!(!e.chars().any(char::is_control), "{e:?}");
+        assert!(e.contains("a\\nscenarios/x.toml: valid \\u{1b}[31m"), "{e}");
+    }
+}
+
+#[test]
 fn integer_fields_reject_floats_in_both_syntaxes() {
     for (old, new) in [
         ("dimension = 2", "dimension = 2.0"),

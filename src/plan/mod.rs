@@ -329,8 +329,8 @@ impl Plan {
 
     /// Parses plan JSON, checking every structural rule.
     pub fn from_json_str(text: &str) -> Result<Plan, PlanError> {
-        let value =
-            crate::json::parse_strict(text).map_err(|e| invalid("", format!("JSON error: {e}")))?;
+        let value = crate::json::parse_strict(text)
+            .map_err(|e| invalid("", crate::scenario::friendly(&format!("JSON error: {e}"))))?;
         Plan::from_json_value(value)
     }
 

@@ -188,27 +188,43 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
         }
         Syntax::Json => {
             let value = crate::json::parse_strict(text)
-                .map_err(|e| parse_issue(String::new(), format!("JSON error: {e}")))?;
+                .map_err(|e| parse_issue(String::new(), printable(&format!("JSON error: {e}"))))?;
             serde_path_to_error::deserialize(value)
                 .map_err(|e| parse_issue(field_path(e.path()), friendly(&e.inner().to_string())))
         }
     }
 }
 
-/// The path serde reports, with its `.` for the top level made empty.
+/// The path serde reports, with its `.` for the top level made empty and
+/// control characters of keys escaped (a key such as `"a\nfile: valid"` must
+/// not forge a line of the report, nor a key with ESC drive the terminal).
 pub(crate) fn field_path(path: &serde_path_to_error::Path) -> String {
     let p = path.to_string();
     if p == "." {
         String::new()
     } else {
-        p
+        printable(&p)
     }
 }
 
-/// A serde message on one line, with Rust type names replaced by the words of
-/// the file formats (`expected f64` → `expected a number`).
+/// `s` with every control character escaped (`\n`, `\u{1b}`).
+fn printable(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// A serde message on one line (control characters escaped), with Rust type
+/// names replaced by the words of the file formats (`expected f64` →
+/// `expected a number`).
 pub(crate) fn friendly(message: &str) -> String {
-    one_line(message)
+    printable(message)
         .replace("expected f64", "expected a number")
         .replace("expected a string", "expected a string (in quotes)")
         .replace("expected a sequence", "expected an array")
@@ -227,11 +243,14 @@ fn line_column(text: &str, at: usize) -> (usize, usize) {
     (line, before[line_start..].chars().count() + 1)
 }
 
-/// Collapses a multi-line parser message (TOML errors quote the source) into one line.
+/// Collapses a multi-line parser message into one line, with the control
+/// characters that remain (from quoted keys and values) escaped.
 fn one_line(s: &str) -> String {
-    s.split('\n')
+    let joined = s
+        .split('\n')
         .map(str::trim)
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
-        .join(" ")
+        .join(" ");
+    printable(&joined)
 }
