@@ -669,6 +669,7 @@ fn deep_nesting_is_an_error_not_a_stack_overflow() {
         format!("[{}]", vec!["a"; n].join(".")),
         format!("{} = 1", vec!["a"; n].join(".")),
         format!("[[{}]]", vec!["a"; n].join(".")),
+        format!("format = {}", "[{a=".repeat(n / 2)),
     ] {
         let e = scenario::from_str(&text, Syntax::Toml).unwrap_err();
         let shown = e.to_string();
