@@ -169,13 +169,18 @@ impl RawAgent {
     }
 }
 
-/// Reads an integer field. A number with a decimal point (`2.0`) is rejected
-/// rather than truncated, the same way in TOML and JSON, and the message says
-/// an integer was expected (not serde's `u32`/`i64`).
+// Integer fields (`dimension`, `priority`). A number with a decimal point
+// (`2.0`) is rejected rather than truncated, the same way in TOML and JSON,
+// and the message says what was expected in the words of the format (not
+// serde's `u32`/`i64`). Range rules (2 or 3; |priority| ≤ 2^53) are applied
+// by the validator.
+
+/// Reads `dimension`.
 fn dimension<'de, D: Deserializer<'de>>(d: D) -> Result<i64, D::Error> {
     d.deserialize_any(IntegerVisitor("the integer 2 or 3"))
 }
 
+/// Reads an optional integer (`priority`); JSON `null` is absent.
 fn optional_integer<'de, D: Deserializer<'de>>(d: D) -> Result<Option<i64>, D::Error> {
     d.deserialize_option(OptionalInteger)
 }
@@ -211,6 +216,7 @@ impl Visitor<'_> for IntegerVisitor {
     }
 }
 
+/// [`IntegerVisitor`] behind an `Option`.
 struct OptionalInteger;
 
 impl<'de> Visitor<'de> for OptionalInteger {
