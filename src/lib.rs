@@ -36,6 +36,8 @@ pub mod json;
 pub mod negotiate;
 pub mod plan;
 pub mod poly;
+pub mod proofs;
+pub mod report;
 pub mod scenario;
 pub mod tube;
 

@@ -7,6 +7,7 @@
 //! negotiation failed, falsified · `2` usage, input or I/O error ·
 //! `3` inconclusive.
 
+mod report;
 mod schema;
 mod validate;
 
@@ -73,6 +74,8 @@ pub enum Command {
     Validate(validate::Args),
     /// Print the JSON Schema of a file format.
     Schema(schema::Args),
+    /// Write the auditor report of a certificate: self-contained HTML, or Markdown for pull requests.
+    Report(report::Args),
 }
 
 /// Runs a parsed command line.
@@ -80,5 +83,6 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
     match cli.command {
         Command::Validate(a) => validate::run(a),
         Command::Schema(a) => schema::run(a),
+        Command::Report(a) => report::run(a),
     }
 }

@@ -1,0 +1,125 @@
+//! `tubecert report CERT.json -o REPORT.html [--format html|md] [--html-link URL]`
+//!
+//! Writes the auditor report of a certificate ([`crate::report`]). With
+//! `--format md` it writes the Markdown summary to `-o` and, next to it, the
+//! SVG figures it links (`<stem>-arena-xy.svg`, ...); with `--html-link URL`
+//! the Markdown links to the anchors of the HTML report at `URL` instead and
+//! no figure files are written. Without `--format`, an output file ending in
+//! `.md` selects Markdown. The report presents and verifies nothing; exit 0
+//! when it was written, 2 for unreadable input or I/O errors.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+
+use super::Exit;
+use crate::report;
+
+/// The report's format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ReportFormat {
+    /// One self-contained HTML file with inline SVG figures.
+    Html,
+    /// A Markdown summary for pull-request comments, plus the SVG figures it links.
+    Md,
+}
+
+/// Arguments of `report`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The certificate (`tubecert-certificate/v1` JSON).
+    pub certificate: PathBuf,
+    /// Output file.
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+    /// Output format (default: md if the output ends in `.md`, else html).
+    #[arg(long, value_enum)]
+    pub format: Option<ReportFormat>,
+    /// Markdown only: link figures to `URL#fig-...` anchors of the HTML report
+    /// instead of writing SVG files next to the Markdown file.
+    #[arg(long, value_name = "URL")]
+    pub html_link: Option<String>,
+    /// Print nothing on success.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn read_certificate(path: &Path) -> anyhow::Result<serde_json::Value> {
+    let meta = std::fs::metadata(path).with_context(|| format!("reading {}", path.display()))?;
+    if meta.len() > crate::json::MAX_JSON_BYTES as u64 {
+        anyhow::bail!(
+            "{}: file is larger than {} bytes",
+            path.display(),
+            crate::json::MAX_JSON_BYTES
+        );
+    }
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    crate::json::parse_strict_bytes(&bytes).with_context(|| format!("reading {}", path.display()))
+}
+
+/// Writes the report.
+pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let cert = match read_certificate(&args.certificate) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("tubecert: {e:#}");
+            return Ok(Exit::BadInput);
+        }
+    };
+    let md = args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("md"));
+    let format = args.format.unwrap_or(if md {
+        ReportFormat::Md
+    } else {
+        ReportFormat::Html
+    });
+    let result = match format {
+        ReportFormat::Html => report::render_html(&cert).map(|html| (html, Vec::new())),
+        ReportFormat::Md => {
+            let stem = args
+                .output
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "report".into());
+            let options = report::MarkdownOptions {
+                figure_stem: stem,
+                html_link: args.html_link.clone(),
+            };
+            report::render_markdown(&cert, &options).map(|r| (r.text, r.figures))
+        }
+    };
+    let (text, figures) = match result {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("tubecert: {}: {e}", args.certificate.display());
+            return Ok(Exit::BadInput);
+        }
+    };
+    let dir = args
+        .output
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let write = |path: &Path, text: &str| {
+        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+    };
+    let mut written = vec![args.output.display().to_string()];
+    let outcome = write(&args.output, &text).and_then(|()| {
+        for f in &figures {
+            let p = dir.join(&f.file_name);
+            write(&p, &f.svg)?;
+            written.push(p.display().to_string());
+        }
+        Ok(())
+    });
+    if let Err(e) = outcome {
+        eprintln!("tubecert: {e:#}");
+        return Ok(Exit::BadInput);
+    }
+    if !args.quiet {
+        println!("wrote {}", written.join(", "));
+    }
+    Ok(Exit::Ok)
+}

@@ -1,0 +1,270 @@
+//! The Markdown summary for pull-request comments: verdict, counts, failing
+//! obligations, worst margins, hashes, and links to the figures.
+
+use std::fmt::Write as _;
+
+use serde_json::Value;
+
+use super::plot::short;
+use super::view::{summary_failures, summary_margin, CertView};
+use super::{Figures, ReportError};
+
+/// Failing obligations listed in the summary (the rest is counted).
+const MAX_MD_FAILING: usize = 15;
+
+/// Agents listed under worst margins.
+const MAX_MD_MARGINS: usize = 5;
+
+/// Where the Markdown summary's figure links point.
+#[derive(Debug, Clone, Default)]
+pub struct MarkdownOptions {
+    /// File-name stem of the figure files written next to the Markdown file:
+    /// figures are linked as `<stem>-<figure id>.svg` (e.g.
+    /// `REPORT-arena-xy.svg`). Empty means `report`.
+    pub figure_stem: String,
+    /// If set, figures are linked as anchors of the HTML report at this
+    /// address (`<html_link>#fig-arena-xy`) and no figure files are returned.
+    pub html_link: Option<String>,
+}
+
+/// A figure file that the Markdown links to.
+#[derive(Debug, Clone)]
+pub struct FigureFile {
+    /// File name (no directory), to be written next to the Markdown file.
+    pub file_name: String,
+    /// The standalone SVG document.
+    pub svg: String,
+}
+
+/// The Markdown text and the figure files it links.
+#[derive(Debug, Clone)]
+pub struct MarkdownReport {
+    /// The Markdown.
+    pub text: String,
+    /// Figure files (empty when linking to an HTML report).
+    pub figures: Vec<FigureFile>,
+}
+
+fn md_escape(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}
+
+fn icon(v: &str) -> &'static str {
+    match v {
+        "certified" => "✅",
+        "refuted" | "falsified" => "❌",
+        _ => "⚠️",
+    }
+}
+
+fn num(x: Option<f64>) -> String {
+    x.map(short).unwrap_or_else(|| "—".into())
+}
+
+/// Renders the Markdown summary of a certificate.
+pub fn render_markdown(
+    cert: &Value,
+    options: &MarkdownOptions,
+) -> Result<MarkdownReport, ReportError> {
+    let view = CertView::read(cert).map_err(ReportError::NotACertificate)?;
+    let figs = Figures::build(&view)?;
+    let mut o = String::new();
+    let name = view
+        .scenario
+        .as_ref()
+        .map(|s| s.name.clone())
+        .unwrap_or_else(|_| "certificate".into());
+    let _ = writeln!(
+        o,
+        "## {} tubecert: `{}` is **{}**\n",
+        icon(&view.verdict),
+        md_escape(&name),
+        view.verdict
+    );
+    if let Ok(s) = &view.scenario {
+        let _ = writeln!(
+            o,
+            "{} agents · {} obstacles · dimension {} · horizon {} s · issued {} by {}\n",
+            s.agents.len(),
+            s.obstacles.len(),
+            s.dimension,
+            short(s.horizon),
+            view.issued_at.as_deref().unwrap_or("—"),
+            view.tool.as_deref().unwrap_or("—")
+        );
+    }
+    let _ = writeln!(
+        o,
+        "| obligations | certified | refuted | inconclusive |\n|---|---|---|---|"
+    );
+    let _ = writeln!(
+        o,
+        "| {} | {} | {} | {} |\n",
+        view.obligations.len(),
+        view.count("certified"),
+        view.count("refuted"),
+        view.count("inconclusive")
+    );
+    let failing: Vec<_> = view.failing().collect();
+    if !failing.is_empty() {
+        let _ = writeln!(
+            o,
+            "### Failing obligations\n\n| obligation | verdict | t | detail |\n|---|---|---|---|"
+        );
+        for ob in failing.iter().take(MAX_MD_FAILING) {
+            let (t, detail) = match ob.counterexample() {
+                Some(c) => {
+                    let boxes: Vec<String> = c
+                        .boxes
+                        .iter()
+                        .map(|b| {
+                            format!(
+                                "{} {:?}–{:?}",
+                                b.of,
+                                b.lo.iter().map(|x| short(*x)).collect::<Vec<_>>(),
+                                b.hi.iter().map(|x| short(*x)).collect::<Vec<_>>()
+                            )
+                        })
+                        .collect();
+                    let mut d = c.reason.unwrap_or_default();
+                    if !boxes.is_empty() {
+                        if !d.is_empty() {
+                            d.push_str("; ");
+                        }
+                        d.push_str(&boxes.join("; ").replace('"', ""));
+                    }
+                    (num(c.time), d)
+                }
+                None => {
+                    let mut d = ob.detail.to_string();
+                    if d.len() > 120 {
+                        d.truncate(
+                            d.char_indices()
+                                .take_while(|(i, _)| *i < 120)
+                                .last()
+                                .map(|(i, _)| i)
+                                .unwrap_or(0),
+                        );
+                        d.push('…');
+                    }
+                    ("—".into(), d)
+                }
+            };
+            let _ = writeln!(
+                o,
+                "| `{}` | {} | {} | {} |",
+                md_escape(&ob.id),
+                ob.verdict,
+                t,
+                md_escape(&detail)
+            );
+        }
+        if failing.len() > MAX_MD_FAILING {
+            let _ = writeln!(o, "\n…and {} more.", failing.len() - MAX_MD_FAILING);
+        }
+        o.push('\n');
+    }
+    if let Some(f) = &view.falsification {
+        let _ = writeln!(
+            o,
+            "### Falsification\n\n{} cases, {} failed (seed `{}`).\n",
+            f.cases.map(|c| c.to_string()).unwrap_or_else(|| "—".into()),
+            f.failed
+                .map(|c| c.to_string())
+                .unwrap_or_else(|| "—".into()),
+            f.seed.as_deref().unwrap_or("—")
+        );
+        for c in f.counterexamples.iter().take(3) {
+            let _ = writeln!(
+                o,
+                "- ❌ agent `{}` left its tube at t = {} s (margin {})",
+                c.agent.as_deref().unwrap_or("?"),
+                num(c.time),
+                num(c.margin)
+            );
+        }
+        let mut margins: Vec<(String, f64, u64)> = f
+            .agents
+            .iter()
+            .filter_map(|a| {
+                Some((
+                    a.get("agent")
+                        .and_then(Value::as_str)
+                        .unwrap_or("?")
+                        .to_string(),
+                    summary_margin(a)?,
+                    summary_failures(a).unwrap_or(0),
+                ))
+            })
+            .collect();
+        margins.sort_by(|a, b| a.1.total_cmp(&b.1));
+        if !margins.is_empty() {
+            let _ = writeln!(o, "\n| agent | worst margin | failures |\n|---|---|---|");
+            for (a, m, fl) in margins.iter().take(MAX_MD_MARGINS) {
+                let _ = writeln!(o, "| `{}` | {} | {} |", md_escape(a), short(*m), fl);
+            }
+        }
+        o.push('\n');
+    }
+    let _ = writeln!(o, "### Hashes\n");
+    let _ = writeln!(
+        o,
+        "- scenario sha256 `{}`",
+        view.scenario_sha256.as_deref().unwrap_or("—")
+    );
+    let _ = writeln!(
+        o,
+        "- plan sha256 `{}`",
+        view.plan_sha256.as_deref().unwrap_or("—")
+    );
+    match &view.signature {
+        Some(s) => {
+            let _ = writeln!(
+                o,
+                "- signature {} by key `{}`",
+                s.alg.as_deref().unwrap_or("?"),
+                s.key_id.as_deref().unwrap_or("—")
+            );
+        }
+        None => {
+            let _ = writeln!(o, "- **not signed**");
+        }
+    }
+    // Figures: the arena and the counterexamples (per-agent figures are in the HTML report).
+    let stem = if options.figure_stem.is_empty() {
+        "report"
+    } else {
+        options.figure_stem.as_str()
+    };
+    let mut files = Vec::new();
+    let linked: Vec<_> = figs
+        .arena
+        .iter()
+        .chain(figs.counterexamples.iter())
+        .collect();
+    if !linked.is_empty() {
+        let _ = writeln!(o, "\n### Figures\n");
+        for f in linked {
+            let target = match &options.html_link {
+                Some(url) => format!("{url}#fig-{}", f.id),
+                None => {
+                    let file_name = format!("{stem}-{}.svg", f.id);
+                    files.push(super::markdown::FigureFile {
+                        file_name: file_name.clone(),
+                        svg: f.svg.clone(),
+                    });
+                    file_name
+                }
+            };
+            let _ = writeln!(o, "- [{}]({target})", md_escape(&f.title));
+        }
+    }
+    let _ = writeln!(
+        o,
+        "\nThis summary verifies nothing. Verify with `tubecert verify CERT.json --pubkey PUB.pem` (or `openssl pkeyutl -verify` on the body from `--dump-canonical`)."
+    );
+    Ok(MarkdownReport {
+        text: o,
+        figures: files,
+    })
+}

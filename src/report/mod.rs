@@ -1,0 +1,330 @@
+//! The auditor report: a certificate presented as one self-contained HTML
+//! file with inline SVG figures ([`render_html`]), or as a Markdown summary
+//! short enough for a pull-request comment ([`render_markdown`]). Used by
+//! `tubecert report` and `tubecert demo`.
+//!
+//! The report is a **consumer of the documented certificate format**
+//! (DESIGN §6.3, `tubecert-certificate/v1`). It reads the certificate as a
+//! JSON value; the embedded scenario and plan are read with their own
+//! readers, and the parts whose shape belongs to the checker and the
+//! falsifier (obligation `detail` and `witness`, side conditions, per-agent
+//! summaries, counterexamples) are shown generically — tables of their keys
+//! and values — with the well-known parts (a counterexample's `time` and
+//! `boxes`, a witness's `slabs`, a summary's worst margin, a trace's states)
+//! picked out under plausible keys. A missing field is shown as absent,
+//! never an error.
+//!
+//! **The report verifies nothing.** It says so, and prints the commands that
+//! do: `tubecert verify CERT.json --pubkey PUB.pem`, or the `openssl` route on
+//! the canonical body.
+//!
+//! ## HTML
+//! One file, no external assets, no JavaScript (collapsible parts use
+//! `<details>`; styling is inline CSS). Sections, each an `<h2>` with an id:
+//! `summary`, `arena` (obstacles, start and target sets, each tube as boxes
+//! swept at sampled times in its own colour, frozen boxes of negotiation,
+//! boxes of refuted obligations in red; for 3-D the x-y and x-z
+//! projections), `tubes` (per agent and dimension γ_L, γ_U over time with
+//! collision intervals in red and freeze windows `[t_f, t_hi]` in blue),
+//! `negotiation`, `obligations`, `side-conditions`, `falsification`,
+//! `checker`, `signature`. A refuted or falsified certificate opens with a
+//! red banner giving the counterexample (obligation, time, boxes; or agent,
+//! time, margin).
+//!
+//! Large teams stay readable: tables list the failing and inconclusive rows
+//! and count the certified ones (the rest collapsed, at most
+//! [`MAX_TABLE_ROWS`] rows each), per-agent figures are drawn for at most
+//! [`MAX_TUBE_FIGURES`] agents (failing ones first, with a note), and the
+//! arena figure samples fewer boxes per agent as the team grows.
+//!
+//! ## Markdown
+//! [`render_markdown`] returns the text and the figures it links. By default
+//! the figures are SVG files to be written next to the Markdown file
+//! (`<stem>-arena-xy.svg`, ...), linked by relative name; with
+//! [`MarkdownOptions::html_link`] set, the links point to anchors of the HTML
+//! report at that address instead (`URL#fig-arena-xy`), and no figure files
+//! are returned.
+
+mod html;
+mod markdown;
+mod plot;
+pub mod sample;
+mod view;
+
+use std::collections::HashMap;
+
+use serde_json::Value;
+
+pub use markdown::{render_markdown, MarkdownOptions, MarkdownReport};
+
+use plot::{AgentMarks, Overlay};
+use view::{CertView, NamedBox};
+
+/// Most per-agent tube figures drawn in one report.
+pub const MAX_TUBE_FIGURES: usize = 12;
+
+/// Most rows printed in one table (the rest is counted).
+pub const MAX_TABLE_ROWS: usize = 300;
+
+/// Most falsification counterexamples drawn as figures.
+const MAX_CEX_FIGURES: usize = 4;
+
+/// Boxes drawn in the arena figure, shared by all agents.
+const ARENA_BOX_BUDGET: usize = 2400;
+
+/// Why a report could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// The input is not a tubecert certificate (not an object, or another format).
+    #[error("not a tubecert certificate: {0}")]
+    NotACertificate(String),
+    /// A figure could not be drawn.
+    #[error("drawing a figure: {0}")]
+    Plot(String),
+}
+
+/// Renders the certificate as one self-contained HTML page.
+pub fn render_html(cert: &Value) -> Result<String, ReportError> {
+    let view = CertView::read(cert).map_err(ReportError::NotACertificate)?;
+    let figures = Figures::build(&view)?;
+    Ok(html::render(&view, &figures))
+}
+
+/// One drawn figure.
+pub(crate) struct Figure {
+    /// Anchor id in the HTML report, also the file name stem in Markdown
+    /// (`arena-xy`, `tube-robot-1`, `cex-1`).
+    pub id: String,
+    /// Caption.
+    pub title: String,
+    /// The SVG document.
+    pub svg: String,
+}
+
+/// Every figure of a report, and the notes on what was left out.
+pub(crate) struct Figures {
+    pub arena: Vec<Figure>,
+    pub tubes: Vec<Figure>,
+    pub counterexamples: Vec<Figure>,
+    pub notes: Vec<String>,
+}
+
+/// A safe id fragment from a name.
+pub(crate) fn slug(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect()
+}
+
+/// Marks per agent: collision intervals and freeze windows from the
+/// negotiation log, instants of counterexamples.
+pub(crate) fn agent_marks(view: &CertView) -> HashMap<String, AgentMarks> {
+    let mut m: HashMap<String, AgentMarks> = HashMap::new();
+    if let Some(n) = &view.negotiation {
+        for r in &n.rounds {
+            let t_hi = r.collision.as_ref().and_then(|c| c.t_hi);
+            if let Some(c) = &r.collision {
+                if let (Some(lo), Some(hi)) = (c.t_lo, c.t_hi) {
+                    m.entry(r.hub.clone())
+                        .or_default()
+                        .collisions
+                        .push((lo, hi));
+                    for w in &c.with {
+                        m.entry(w.clone()).or_default().collisions.push((lo, hi));
+                    }
+                }
+            }
+            if let Some(tf) = r.t_freeze {
+                m.entry(r.hub.clone())
+                    .or_default()
+                    .freezes
+                    .push((tf, t_hi.unwrap_or(tf).max(tf)));
+            }
+        }
+    }
+    for o in &view.obligations {
+        if let Some(c) = o.counterexample() {
+            if let Some(t) = c.time {
+                for a in &o.agents {
+                    m.entry(a.clone()).or_default().events.push(t);
+                }
+            }
+        }
+    }
+    if let Some(f) = &view.falsification {
+        for c in &f.counterexamples {
+            if let (Some(a), Some(t)) = (&c.agent, c.time) {
+                m.entry(a.clone()).or_default().events.push(t);
+            }
+        }
+    }
+    m
+}
+
+/// The boxes of refuted obligations, with their instants.
+fn refuted_boxes(view: &CertView) -> Vec<(f64, NamedBox)> {
+    view.obligations
+        .iter()
+        .filter_map(|o| o.counterexample())
+        .flat_map(|c| {
+            let t = c.time.unwrap_or(f64::NAN);
+            c.boxes.into_iter().map(move |b| (t, b))
+        })
+        .take(40)
+        .collect()
+}
+
+impl Figures {
+    fn build(view: &CertView) -> Result<Figures, ReportError> {
+        let mut figs = Figures {
+            arena: Vec::new(),
+            tubes: Vec::new(),
+            counterexamples: Vec::new(),
+            notes: Vec::new(),
+        };
+        let (scenario, plan) = match (&view.scenario, &view.plan) {
+            (Ok(s), Ok(p)) => (s, p),
+            (s, p) => {
+                if let Err(e) = s {
+                    figs.notes.push(format!(
+                        "No figures: the embedded scenario could not be read ({e})."
+                    ));
+                }
+                if let Err(e) = p {
+                    figs.notes.push(format!(
+                        "No figures: the embedded plan could not be read ({e})."
+                    ));
+                }
+                return Ok(figs);
+            }
+        };
+        let dim = scenario
+            .dimension
+            .min(plan.tubes.first().map(|t| t.dim()).unwrap_or(0));
+        if dim < 2 || plan.tubes.iter().any(|t| t.dim() != scenario.dimension) {
+            figs.notes.push(
+                "No figures: the plan's dimension does not match the scenario's.".to_string(),
+            );
+            return Ok(figs);
+        }
+        let marks = agent_marks(view);
+        let refuted = refuted_boxes(view);
+        let samples = (ARENA_BOX_BUDGET / plan.tubes.len().max(1)).clamp(3, 40);
+        let projections: &[(usize, usize)] = if dim >= 3 {
+            &[(0, 1), (0, 2)]
+        } else {
+            &[(0, 1)]
+        };
+        for &(a, b) in projections {
+            let svg = plot::arena_svg(scenario, plan, (a, b), &marks, &refuted, samples)
+                .map_err(ReportError::Plot)?;
+            let names = ["x", "y", "z"];
+            figs.arena.push(Figure {
+                id: format!("arena-{}{}", names[a], names[b]),
+                title: format!("Arena, {}-{} projection", names[a], names[b]),
+                svg,
+            });
+        }
+        if samples < 40 {
+            figs.notes.push(format!(
+                "The arena figure shows each tube at {samples} sampled times (fewer for larger teams)."
+            ));
+        }
+        // Per-agent figures: agents in trouble first, then in plan order.
+        let mut order: Vec<String> = Vec::new();
+        let mut push = |a: &str| {
+            if plan.tube(a).is_some() && !order.iter().any(|o| o == a) {
+                order.push(a.to_string());
+            }
+        };
+        for o in view.failing() {
+            for a in &o.agents {
+                push(a);
+            }
+        }
+        if let Some(f) = &view.falsification {
+            for c in &f.counterexamples {
+                if let Some(a) = &c.agent {
+                    push(a);
+                }
+            }
+        }
+        for t in &plan.tubes {
+            if marks
+                .get(t.agent())
+                .is_some_and(|m| !m.collisions.is_empty() || !m.freezes.is_empty())
+            {
+                push(t.agent());
+            }
+        }
+        for t in &plan.tubes {
+            push(t.agent());
+        }
+        let total = order.len();
+        order.truncate(MAX_TUBE_FIGURES);
+        if total > order.len() {
+            figs.notes.push(format!(
+                "Tubes over time are drawn for {} of {total} agents (agents of failing obligations, counterexamples and negotiated collisions first).",
+                order.len()
+            ));
+        }
+        let index = |a: &str| plan.tubes.iter().position(|t| t.agent() == a).unwrap_or(0);
+        for a in &order {
+            let tube = plan.tube(a).expect("listed agents have tubes");
+            let m = marks.get(a.as_str()).cloned().unwrap_or_default();
+            let svg = plot::tube_svg(tube, scenario.agent(a), plot::colour(index(a)), &m, None)
+                .map_err(ReportError::Plot)?;
+            figs.tubes.push(Figure {
+                id: format!("tube-{}", slug(a)),
+                title: format!("Tube of {a}"),
+                svg,
+            });
+        }
+        // Falsification counterexamples: the state against the tube.
+        if let Some(f) = &view.falsification {
+            for (i, c) in f.counterexamples.iter().enumerate().take(MAX_CEX_FIGURES) {
+                let Some(tube) = c.agent.as_deref().and_then(|a| plan.tube(a)) else {
+                    continue;
+                };
+                let mut points = c.trajectory.clone();
+                if points.is_empty() {
+                    if let Some(x0) = &c.initial_state {
+                        points.push((0.0, x0.clone()));
+                    }
+                    if let (Some(t), Some(x)) = (c.time, &c.state) {
+                        points.push((t, x.clone()));
+                    }
+                }
+                let mut m = AgentMarks::default();
+                m.events.extend(c.time);
+                let svg = plot::tube_svg(
+                    tube,
+                    scenario.agent(tube.agent()),
+                    plot::colour(index(tube.agent())),
+                    &m,
+                    Some(&Overlay { points }),
+                )
+                .map_err(ReportError::Plot)?;
+                figs.counterexamples.push(Figure {
+                    id: format!("cex-{}", i + 1),
+                    title: format!(
+                        "Falsification counterexample {} ({}): state and tube over time",
+                        i + 1,
+                        tube.agent()
+                    ),
+                    svg,
+                });
+            }
+        }
+        Ok(figs)
+    }
+}
+
+#[cfg(test)]
+mod tests;

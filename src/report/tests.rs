@@ -1,0 +1,312 @@
+use serde_json::{json, Value};
+
+use super::sample::{certificate, Sample};
+use super::*;
+
+const SECTIONS: [&str; 9] = [
+    "Summary",
+    "Arena",
+    "Tubes over time",
+    "Negotiation",
+    "Obligations",
+    "Side conditions",
+    "Falsification",
+    "Checker settings",
+    "Signature and re-verification",
+];
+
+/// Checks that every tag we (and plotters) emit is closed in order.
+fn assert_balanced(html: &str) {
+    const VOID: [&str; 6] = ["meta", "br", "hr", "img", "input", "link"];
+    let mut stack: Vec<String> = Vec::new();
+    let mut rest = html;
+    while let Some(i) = rest.find('<') {
+        rest = &rest[i..];
+        let end = rest.find('>').expect("every tag is closed by >");
+        let tag = &rest[1..end];
+        rest = &rest[end + 1..];
+        if tag.starts_with('!') || tag.starts_with('?') {
+            continue;
+        }
+        if let Some(name) = tag.strip_prefix('/') {
+            let open = stack
+                .pop()
+                .unwrap_or_else(|| panic!("</{name}> closes nothing"));
+            assert_eq!(open, name.trim(), "</{name}> closes <{open}>");
+            continue;
+        }
+        let name: String = tag
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric())
+            .collect();
+        assert!(!name.is_empty(), "bad tag <{tag}>");
+        if tag.ends_with('/') || VOID.contains(&name.as_str()) {
+            continue;
+        }
+        stack.push(name);
+    }
+    assert!(stack.is_empty(), "unclosed tags: {stack:?}");
+}
+
+fn assert_self_contained(html: &str) {
+    for bad in ["<script", "src=", "http://", "https://", "@import", "url("] {
+        assert!(!html.contains(bad), "the report contains {bad:?}");
+    }
+}
+
+fn svg_count(html: &str) -> usize {
+    html.matches("<svg").count()
+}
+
+#[test]
+fn balance_checker_rejects_misnested_tags() {
+    assert!(std::panic::catch_unwind(|| assert_balanced("<div><p></div></p>")).is_err());
+    assert!(std::panic::catch_unwind(|| assert_balanced("<div>")).is_err());
+    assert_balanced("<div><br><rect/></div>");
+}
+
+#[test]
+fn certified_2d_report_has_every_section_and_one_figure_per_plot() {
+    let html = render_html(&certificate(Sample::Certified2d)).expect("renders");
+    for s in SECTIONS {
+        assert!(html.contains(&format!("{s}</h2>")), "missing section {s}");
+    }
+    // One arena projection and one tube figure per agent.
+    assert_eq!(svg_count(&html), 1 + 3);
+    assert!(html.contains("id=\"fig-arena-xy\""));
+    assert!(!html.contains("id=\"fig-arena-xz\""));
+    for a in ["robot-1", "robot-2", "robot-3"] {
+        assert!(
+            html.contains(&format!("id=\"fig-tube-{a}\"")),
+            "no tube figure for {a}"
+        );
+    }
+    assert!(
+        !html.contains("class=\"banner\""),
+        "a certified report has no counterexample banner"
+    );
+    assert!(html.contains("verdict v-certified"));
+    assert!(html.contains("it verifies nothing"));
+    assert_self_contained(&html);
+    assert_balanced(&html);
+}
+
+#[test]
+fn negotiation_table_shows_the_freeze() {
+    let html = render_html(&certificate(Sample::Certified2d)).expect("renders");
+    // robot-2 froze at t_f = 30 against robot-1 over [38, 44] and became v1.
+    assert!(html.contains("<td>robot-2</td><td>robot-1 v0, robot-3 v0</td><td>with robot-1</td><td>robot-2 v1</td><td>[38, 44]</td><td>30</td>"), "{}", &html[html.find("id=\"negotiation\"").unwrap()..][..1500]);
+    // The freeze window is labelled in the arena.
+    assert!(html.contains("freeze t_f=30"));
+}
+
+#[test]
+fn three_d_report_has_xy_and_xz_projections() {
+    let html = render_html(&certificate(Sample::Certified3d)).expect("renders");
+    assert!(html.contains("id=\"fig-arena-xy\""));
+    assert!(html.contains("id=\"fig-arena-xz\""));
+    assert_eq!(svg_count(&html), 2 + 3);
+    // Three panels (x, y, z) per tube figure: the z axis label appears.
+    let tube = &html[html.find("id=\"fig-tube-drone-1\"").expect("tube figure")..];
+    let tube = &tube[..tube.find("</figure>").expect("closed")];
+    assert_eq!(tube.matches(">\nγ_L\n</text>").count(), 1, "one legend");
+    assert!(tube.contains(">\nz\n</text>"), "a z panel");
+    assert_balanced(&html);
+    assert_self_contained(&html);
+}
+
+#[test]
+fn refuted_certificate_opens_with_the_counterexample() {
+    let html = render_html(&certificate(Sample::Refuted2d)).expect("renders");
+    let banner = html
+        .find("class=\"banner\"")
+        .expect("a counterexample banner");
+    let summary = html.find("id=\"summary\"").expect("summary");
+    assert!(banner < summary, "the banner comes before the summary");
+    let b = &html[banner
+        ..html[banner..]
+            .find("</div>")
+            .map(|e| banner + e)
+            .expect("banner closes")];
+    assert!(
+        b.contains("<code>pair/robot-1/robot-2</code> is refuted</b> at t = <b>40</b>"),
+        "{b}"
+    );
+    // The boxes of both agents at t = 40: robot-1 centred at (5, 5), half width 0.3.
+    assert!(
+        b.contains("<td>robot-1</td><td>[4.7, 4.7]</td><td>[5.3, 5.3]</td>"),
+        "{b}"
+    );
+    assert!(
+        b.contains("Falsified: agent robot-2</b> left its tube at t = <b>62</b> s (margin -0.02)"),
+        "{b}"
+    );
+    assert!(html.contains("verdict v-refuted"));
+    // Arena + 3 tubes + the falsification counterexample against its tube.
+    assert_eq!(svg_count(&html), 1 + 3 + 1);
+    assert!(html.contains("id=\"fig-cex-1\""));
+    assert!(html.contains("Negotiation failed:"));
+    // The inconclusive obstacle shows its window.
+    assert!(html.contains("obstacle/robot-3/B1"));
+    assert_balanced(&html);
+    assert_self_contained(&html);
+}
+
+#[test]
+fn large_team_report_summarises_and_stays_small() {
+    let cert = certificate(Sample::Large(300));
+    let n_obligations = cert["obligations"].as_array().map(Vec::len).unwrap_or(0);
+    assert_eq!(n_obligations, 300 * 4 + 300 * 299 / 2);
+    let html = render_html(&cert).expect("renders");
+    assert!(html.len() < 3_000_000, "report is {} bytes", html.len());
+    assert_eq!(svg_count(&html), 1 + MAX_TUBE_FIGURES);
+    assert!(html.contains(&format!(
+        "Tubes over time are drawn for {MAX_TUBE_FIGURES} of 300 agents"
+    )));
+    assert!(html.contains(&format!("{} certified obligations", n_obligations)));
+    assert!(html.contains(&format!(
+        "… and {} more rows not listed.",
+        n_obligations - MAX_TABLE_ROWS
+    )));
+    // Quiet negotiation turns are counted, not listed; the uploaded lists are summarised.
+    assert!(html.contains("turns without a collision are not listed"));
+    assert!(html.contains("299 tubes"));
+    assert_balanced(&html);
+    assert_self_contained(&html);
+}
+
+#[test]
+fn markdown_summary_links_figure_files() {
+    let opts = MarkdownOptions {
+        figure_stem: "REPORT".into(),
+        html_link: None,
+    };
+    let md = render_markdown(&certificate(Sample::Refuted2d), &opts).expect("renders");
+    let t = &md.text;
+    assert!(
+        t.starts_with("## ❌ tubecert: `sample-robots-2d` is **refuted**"),
+        "{t}"
+    );
+    assert!(t.contains("| 24 | 22 | 1 | 1 |"), "{t}");
+    assert!(
+        t.contains("| `pair/robot-1/robot-2` | refuted | 40 |"),
+        "{t}"
+    );
+    assert!(t.contains("agent `robot-2` left its tube at t = 62 s (margin -0.02)"));
+    assert!(
+        t.contains("| `robot-2` | -0.02 | 1 |"),
+        "worst margin first: {t}"
+    );
+    let cert = certificate(Sample::Refuted2d);
+    let sha = cert["plan"]["sha256"].as_str().expect("sha");
+    assert!(t.contains(sha));
+    let names: Vec<&str> = md.figures.iter().map(|f| f.file_name.as_str()).collect();
+    assert_eq!(names, ["REPORT-arena-xy.svg", "REPORT-cex-1.svg"]);
+    for n in names {
+        assert!(t.contains(&format!("]({n})")), "{n} is linked");
+    }
+    assert!(md.figures[0].svg.starts_with("<svg"));
+    assert!(t.lines().count() < 60, "short enough for a comment");
+}
+
+#[test]
+fn markdown_summary_can_link_the_html_report() {
+    let opts = MarkdownOptions {
+        figure_stem: String::new(),
+        html_link: Some("report.html".into()),
+    };
+    let md = render_markdown(&certificate(Sample::Certified3d), &opts).expect("renders");
+    assert!(md.figures.is_empty());
+    assert!(md.text.contains("](report.html#fig-arena-xy)"));
+    assert!(md.text.contains("](report.html#fig-arena-xz)"));
+    assert!(md.text.contains("is **certified**"));
+    assert!(!md.text.contains("### Failing obligations"));
+}
+
+#[test]
+fn missing_parts_are_shown_as_absent() {
+    let html =
+        render_html(&json!({"format": "tubecert-certificate/v1", "verdict": "inconclusive"}))
+            .expect("renders");
+    for s in SECTIONS {
+        assert!(html.contains(&format!("{s}</h2>")), "missing section {s}");
+    }
+    assert!(html.contains("could not be read"));
+    assert!(html.contains("not signed"));
+    assert_eq!(svg_count(&html), 0);
+    assert_balanced(&html);
+    let md = render_markdown(
+        &json!({"verdict": "certified"}),
+        &MarkdownOptions::default(),
+    )
+    .expect("renders");
+    assert!(md.text.contains("**not signed**"));
+}
+
+#[test]
+fn plan_with_an_unknown_negotiation_field_still_draws_the_tubes() {
+    let mut cert = certificate(Sample::Certified2d);
+    cert["plan"]["content"]["negotiation"]["rounds"][0]["future_field"] = json!(1);
+    let html = render_html(&cert).expect("renders");
+    assert_eq!(svg_count(&html), 1 + 3);
+    assert!(
+        html.contains("[38, 44]"),
+        "the lenient log reader still lists the collision"
+    );
+}
+
+#[test]
+fn non_certificates_are_rejected() {
+    assert!(matches!(
+        render_html(&json!([1, 2])),
+        Err(ReportError::NotACertificate(_))
+    ));
+    assert!(matches!(
+        render_html(&json!({"format": "tubecert-plan/v1"})),
+        Err(ReportError::NotACertificate(_))
+    ));
+}
+
+#[test]
+fn text_from_the_certificate_is_escaped() {
+    let mut cert = certificate(Sample::Certified2d);
+    cert["obligations"][0]["verdict"] = json!("inconclusive");
+    cert["obligations"][0]["detail"] = json!({"note": "<script>alert(1)</script>"});
+    cert["side_conditions"] = json!([{"agent": "<b>x</b>", "status": "violated"}]);
+    let html = render_html(&cert).expect("renders");
+    assert!(html.contains("&lt;script&gt;alert(1)&lt;/script&gt;"));
+    assert!(html.contains("&lt;b&gt;x&lt;/b&gt;"));
+    assert_self_contained(&html);
+    assert_balanced(&html);
+}
+
+#[test]
+fn witness_sizes_count_slabs() {
+    let html = render_html(&certificate(Sample::Certified2d)).expect("renders");
+    assert!(html.contains("<td>slabs (2)</td>"));
+    assert!(html.contains("<td>broad-phase (1)</td>"));
+}
+
+#[test]
+fn falsification_counterexample_without_trace_shows_its_values() {
+    let mut cert = certificate(Sample::Refuted2d);
+    let cex = &mut cert["falsification"]["counterexamples"][0];
+    cex.as_object_mut().expect("object").remove("trace");
+    cex["violation"] = json!({"t": 61.5, "dim": 1});
+    let html = render_html(&cert).expect("renders");
+    // Initial and final state drawn as two points against the tube.
+    assert!(html.contains("id=\"fig-cex-1\""));
+    assert!(html.contains("<th>violation</th>"));
+    assert_balanced(&html);
+}
+
+#[test]
+fn side_condition_with_a_bad_status_is_detected() {
+    use super::html::bad_status;
+    assert!(bad_status(&json!({"input": {"status": "violated"}})));
+    assert!(!bad_status(
+        &json!({"input": {"status": "ok"}, "sampling": null})
+    ));
+    assert!(bad_status(&json!([{"holds": false}])));
+    let _: Value = json!(null);
+}
