@@ -5,6 +5,7 @@
 #   .ci/browser-check.sh REPORT.html SCREENSHOT.png
 #
 # Installs chromium with apt-get if it is missing (CI runs as root).
+# WINDOW_SIZE=W,H sets the screenshot size (default 1400,5000).
 set -euo pipefail
 
 if [ $# -ne 2 ]; then
@@ -37,7 +38,7 @@ flags=(--headless --no-sandbox --disable-gpu --disable-quic --no-first-run
 "$browser" "${flags[@]}" --user-data-dir="$work/profile-dom" --dump-dom "file://$report" \
     >"$work/dom.html" 2>"$work/dom.log" || { cat "$work/dom.log" >&2; echo "browser-check: chromium failed" >&2; exit 1; }
 # 2. The screenshot.
-"$browser" "${flags[@]}" --user-data-dir="$work/profile-shot" --window-size=1400,5000 \
+"$browser" "${flags[@]}" --user-data-dir="$work/profile-shot" --window-size=${WINDOW_SIZE:-1400,5000} \
     --screenshot="$shot" "file://$report" >"$work/shot.log" 2>&1 || { cat "$work/shot.log" >&2; echo "browser-check: chromium failed" >&2; exit 1; }
 
 fail=0

@@ -336,6 +336,12 @@ pub fn certificate(sample: Sample) -> Value {
             let scn = scenario_2d();
             let tubes = tubes_for(&scn, &[]);
             let mut neg = negotiation(&scn, &[(1, 0, 38.0, 44.0, 30.0)]);
+            // The hub found the collision but could not freeze: nothing changed.
+            for r in &mut neg.rounds {
+                r.t_freeze = None;
+                r.updated.version = 0;
+                r.uploaded.iter_mut().for_each(|u| u.version = 0);
+            }
             neg.status = NegotiationStatus::Failed;
             neg.failure = Some(Failure {
                 agents: vec!["robot-1".into(), "robot-2".into()],

@@ -310,3 +310,28 @@ fn side_condition_with_a_bad_status_is_detected() {
     assert!(bad_status(&json!([{"holds": false}])));
     let _: Value = json!(null);
 }
+
+#[test]
+fn falsified_certificate_shows_the_agent_and_margin_in_the_banner() {
+    let mut cert = certificate(Sample::Certified2d);
+    cert["verdict"] = json!("falsified");
+    cert["falsification"]["failed"] = json!(1);
+    cert["falsification"]["counterexamples"] =
+        json!([{"agent": "robot-3", "violation": {"t": 12.5, "e": 1.03}}]);
+    let html = render_html(&cert).expect("renders");
+    let banner = html.find("class=\"banner\"").expect("a banner");
+    assert!(banner < html.find("id=\"summary\"").expect("summary"));
+    assert!(html.contains(
+        "Falsified: agent robot-3</b> left its tube at t = <b>12.5</b> s (margin -0.03)"
+    ));
+    // No state recorded: the figure shows the tube with the instant marked,
+    // and the values are listed.
+    let fig = &html[html.find("id=\"fig-cex-1\"").expect("figure")..];
+    let fig = &fig[..fig.find("</figure>").expect("closed")];
+    assert!(
+        !fig.contains(">\nstate\n</text>"),
+        "no state legend without a state"
+    );
+    assert!(html.contains("<th>violation</th>"));
+    assert_balanced(&html);
+}
