@@ -165,16 +165,43 @@ fn short_full(x: f64) -> String {
 
 /// A table of objects: one column per key (in order of first appearance).
 fn object_table(rows: &[&Value]) -> String {
+    object_table_with(rows, &[], 16)
+}
+
+/// Per-agent falsification summaries: the telling columns first.
+const SUMMARY_COLUMNS: [&str; 9] = [
+    "agent",
+    "cases",
+    "failures",
+    "worst_margin",
+    "worst_margin_time",
+    "worst_settled_margin",
+    "first_failure",
+    "stalled",
+    "model",
+];
+
+/// A table of objects with the `preferred` keys first, at most `max_cols`
+/// columns (a note counts the keys left out).
+fn object_table_with(rows: &[&Value], preferred: &[&str], max_cols: usize) -> String {
     let mut keys: Vec<String> = Vec::new();
+    let mut all: Vec<String> = Vec::new();
+    for p in preferred {
+        if rows.iter().any(|r| r.get(*p).is_some()) {
+            all.push(p.to_string());
+        }
+    }
     for r in rows {
         if let Some(m) = r.as_object() {
             for k in m.keys() {
-                if !keys.contains(k) && keys.len() < 16 {
-                    keys.push(k.clone());
+                if !all.contains(k) {
+                    all.push(k.clone());
                 }
             }
         }
     }
+    let left_out = all.len().saturating_sub(max_cols);
+    keys.extend(all.into_iter().take(max_cols));
     let mut o = String::from("<table><tr>");
     if keys.is_empty() {
         o.push_str("<th>value</th></tr>");
@@ -201,6 +228,9 @@ fn object_table(rows: &[&Value]) -> String {
         }
     }
     o.push_str("</table>");
+    if left_out > 0 {
+        let _ = write!(o, "<p class=\"note\">{left_out} more fields not shown.</p>");
+    }
     o
 }
 
@@ -759,8 +789,10 @@ fn falsification(o: &mut String, view: &CertView, figs: &Figures) {
             ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
         });
         o.push_str("<h3>Worst margins</h3>\n<p>Per agent, sorted by failures then worst margin 1 − max|e| (smaller is closer to a wall).</p>\n");
-        o.push_str(&object_table(
+        o.push_str(&object_table_with(
             &sorted.iter().take(10).copied().collect::<Vec<_>>(),
+            &SUMMARY_COLUMNS,
+            SUMMARY_COLUMNS.len(),
         ));
         if sorted.len() > 10 {
             let _ = write!(
@@ -768,12 +800,14 @@ fn falsification(o: &mut String, view: &CertView, figs: &Figures) {
                 "\n<details><summary>all {} agents</summary>",
                 sorted.len()
             );
-            o.push_str(&object_table(
+            o.push_str(&object_table_with(
                 &sorted
                     .iter()
                     .take(MAX_TABLE_ROWS)
                     .copied()
                     .collect::<Vec<_>>(),
+                &SUMMARY_COLUMNS,
+                16,
             ));
             o.push_str("</details>");
         }

@@ -312,7 +312,7 @@ fn side_conditions(scn: &Scenario, plan: &Plan) -> Vec<Value> {
             let (lo, _) = t.eval_derivative(1.0);
             let v = lo.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             json!({"agent": a.name, "wall_speed": v, "input": null,
-                   "sampling": {"sample_period": 0.01, "limit": 0.05, "status": "ok"}})
+                   "sampling": {"sample_period": 0.01, "limit": 0.05, "status": "holds"}})
         })
         .collect()
 }
@@ -322,9 +322,10 @@ fn falsification_agents(scn: &Scenario) -> Vec<Value> {
         .iter()
         .enumerate()
         .map(|(i, a)| {
-            json!({"agent": a.name, "cases": 64, "failures": 0,
+            json!({"agent": a.name, "model": "single_integrator", "cases": 64, "failures": 0, "stalled": 0,
                    "worst_margin": 0.2 + 0.5 * ((i * 7919) % 101) as f64 / 101.0,
-                   "t_worst": 10.0 + (i % 50) as f64, "adversary": "push-out"})
+                   "worst_margin_time": 10.0 + (i % 50) as f64, "first_failure": null,
+                   "settings": {"step": 0.01, "sample_period": null}})
         })
         .collect()
 }
@@ -430,6 +431,8 @@ pub fn certificate(sample: Sample) -> Value {
         falsification["failed"] = json!(1);
         falsification["agents"][1]["failures"] = json!(1);
         falsification["agents"][1]["worst_margin"] = json!(-0.02);
+        falsification["agents"][1]["first_failure"] =
+            json!({"case": 17, "t": 62.0, "dim": 1, "e": 1.02});
         falsification["counterexamples"] = json!([{
             "agent": "robot-2", "adversary": "push-out", "time": 62.0, "margin": -0.02,
             "initial_state": trace[0]["x"], "state": x_end, "sample_period": 0.5, "trace": trace}]);

@@ -335,3 +335,36 @@ fn falsified_certificate_shows_the_agent_and_margin_in_the_banner() {
     assert!(html.contains("<th>violation</th>"));
     assert_balanced(&html);
 }
+
+#[test]
+fn wrapped_counterexample_detail_is_still_found() {
+    let mut cert = certificate(Sample::Refuted2d);
+    let obs = cert["obligations"].as_array_mut().expect("array");
+    let ob = obs
+        .iter_mut()
+        .find(|o| o["verdict"] == "refuted")
+        .expect("a refuted obligation");
+    let detail = ob["detail"].take();
+    ob["detail"] = json!({ "refuted": detail });
+    let html = render_html(&cert).expect("renders");
+    assert!(html.contains("<code>pair/robot-1/robot-2</code> is refuted</b> at t = <b>40</b>"));
+}
+
+#[test]
+fn falsification_summary_puts_the_telling_columns_first() {
+    let html = render_html(&certificate(Sample::Refuted2d)).expect("renders");
+    let at = html.find("<h3>Worst margins</h3>").expect("worst margins");
+    let table = &html[at..];
+    assert!(
+        table.contains("<tr><th>agent</th><th>cases</th><th>failures</th><th>worst_margin</th><th>worst_margin_time</th>"),
+        "{}",
+        &table[..600]
+    );
+    // robot-2 failed: it comes first.
+    let first_row = &table[table.find("<tr><td>").expect("rows")..];
+    assert!(
+        first_row.starts_with("<tr><td>robot-2</td>"),
+        "{}",
+        &first_row[..200]
+    );
+}

@@ -418,7 +418,12 @@ impl ObView {
         if self.verdict != "refuted" {
             return None;
         }
-        let d = &self.detail;
+        // The documented shape is `{time, boxes, reason}`; accept it wrapped
+        // once, too.
+        let d = ["counterexample", "refuted"]
+            .iter()
+            .find_map(|k| self.detail.get(*k).filter(|v| v.is_object()))
+            .unwrap_or(&self.detail);
         let boxes = lookup(d, &["boxes", "enclosures"])
             .and_then(Value::as_array)
             .map(|a| {
@@ -436,7 +441,7 @@ impl ObView {
             })
             .unwrap_or_default();
         Some(CexView {
-            time: lookup_f64(d, &["time", "t", "counterexample.time"]),
+            time: lookup_f64(d, &["time", "t"]),
             boxes,
             reason: lookup(d, &["reason", "message"]).and_then(|r| r.as_str().map(str::to_string)),
         })
