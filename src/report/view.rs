@@ -195,7 +195,7 @@ impl CertView {
             .trim()
             .to_string()
         });
-        let section = |k: &str| obj.get(k).cloned().unwrap_or(Value::Null);
+        let section = |k: &str| obj.get(k).unwrap_or(&Value::Null);
         let scenario_v = section("scenario");
         let plan_v = section("plan");
         let scenario = match scenario_v.get("content") {
@@ -206,10 +206,9 @@ impl CertView {
                 }),
             None => Err("the certificate has no scenario.content".into()),
         };
-        let plan_content = plan_v.get("content").cloned();
-        let plan = read_plan(plan_content.as_ref());
+        let plan_content = plan_v.get("content");
+        let plan = read_plan(plan_content);
         let negotiation = plan_content
-            .as_ref()
             .and_then(|c| c.get("negotiation"))
             .filter(|n| n.is_object())
             .map(read_negotiation);
@@ -240,8 +239,8 @@ impl CertView {
             tool,
             issued_at: get_str(cert, "issued_at"),
             verdict: get_str(cert, "verdict").unwrap_or_else(|| "unknown".into()),
-            scenario_sha256: get_str(&scenario_v, "sha256"),
-            plan_sha256: get_str(&plan_v, "sha256"),
+            scenario_sha256: get_str(scenario_v, "sha256"),
+            plan_sha256: get_str(plan_v, "sha256"),
             scenario,
             plan,
             negotiation,
@@ -274,11 +273,15 @@ fn read_plan(content: Option<&Value>) -> Result<Plan, String> {
     match Plan::from_json_value(content.clone()) {
         Ok(p) => Ok(p),
         Err(first) => {
-            let mut stripped = content.clone();
-            if let Some(o) = stripped.as_object_mut() {
-                o.remove("negotiation");
-            }
-            Plan::from_json_value(stripped).map_err(|_| first.to_string())
+            let stripped: serde_json::Map<String, Value> = match content.as_object() {
+                Some(o) => o
+                    .iter()
+                    .filter(|(k, _)| *k != "negotiation")
+                    .map(|(k, v)| (k.clone(), v.clone()))
+                    .collect(),
+                None => return Err(first.to_string()),
+            };
+            Plan::from_json_value(Value::Object(stripped)).map_err(|_| first.to_string())
         }
     }
 }
