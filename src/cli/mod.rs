@@ -11,6 +11,7 @@ pub mod check;
 mod gen;
 mod plan;
 mod keygen;
+mod report;
 mod schema;
 mod validate;
 mod verify;
@@ -93,6 +94,8 @@ pub enum Command {
     /// Verify signed certificates against the given public keys only (exit 0 only if every one verifies as certified).
     #[command(after_help = EXIT_CODES)]
     Verify(verify::Args),
+    /// Write the auditor report of a certificate: self-contained HTML, or Markdown for pull requests.
+    Report(report::Args),
 }
 
 /// Runs a parsed command line.
@@ -105,5 +108,6 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
         Command::Gen(a) => gen::run(a),
         Command::Keygen(a) => keygen::run(a),
         Command::Verify(a) => verify::run(a),
+        Command::Report(a) => report::run(a),
     }
 }
