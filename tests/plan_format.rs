@@ -54,6 +54,7 @@ fn negotiation() -> Negotiation {
                 }),
                 updated: v("robot-1", 1),
                 t_freeze: Some(-0.0),
+                action: None,
             },
             Round {
                 iteration: 2,
@@ -62,6 +63,7 @@ fn negotiation() -> Negotiation {
                 collision: None,
                 updated: v("robot-2", 0),
                 t_freeze: None,
+                action: None,
             },
         ],
         failure: Some(Failure {

@@ -1,20 +1,37 @@
 //! `tubecert plan SCENARIO -o PLAN.json`: synthesize a tube per agent and
 //! write the plan (DESIGN §6.2).
 //!
-//! Until negotiation exists every agent is planned independently; the plan
-//! then carries no negotiation log, and pairs of tubes may still collide
-//! (`tubecert check` says which). Exit 0 when every agent has a tube, 1 when
-//! some agent has none (each failure names the agent and the cause), 2 for
-//! bad input or I/O errors.
+//! Every agent is first planned independently; then negotiation (DESIGN §5,
+//! the paper's Algorithm 1 with its fixes) resolves the pairs that the
+//! certifier's pairwise query cannot certify disjoint, and its log is written
+//! into the plan and printed as a table like the paper's "Tube
+//! Parameterization" table. `--no-negotiate` skips it.
+//!
+//! Exit 0 when every agent has a tube and negotiation resolved (or was
+//! skipped), 1 when some agent has none (each failure names the agent and the
+//! cause) or negotiation failed (the report names the agents, the window and
+//! the cause; the unresolved plan is still written, with status `failed`), 2
+//! for bad input or I/O errors.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
 
 use super::{Exit, Format};
-use crate::plan::Plan;
+use crate::negotiate::{self, Order};
+use crate::plan::{Negotiation, NegotiationStatus, Plan};
 use crate::scenario;
 use crate::synth::{self, Settings};
+
+/// Token order on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum OrderArg {
+    /// Scenario order (the paper's).
+    #[default]
+    Sequential,
+    /// Higher `priority` first.
+    Priority,
+}
 
 /// Arguments of `plan`.
 #[derive(Debug, clap::Args)]
@@ -33,6 +50,15 @@ pub struct Args {
     /// Print nothing on success.
     #[arg(long)]
     pub quiet: bool,
+    /// Skip negotiation: write the independently planned tubes.
+    #[arg(long)]
+    pub no_negotiate: bool,
+    /// Token order of negotiation.
+    #[arg(long, value_enum, default_value_t)]
+    pub order: OrderArg,
+    /// Most passes of the negotiation token around all agents.
+    #[arg(long, default_value_t = 20)]
+    pub max_iterations: u32,
 }
 
 /// Runs `plan`.
@@ -52,10 +78,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     };
     let clock = std::time::Instant::now();
     let results = synth::plan_independently(&scenario, &settings);
-    // Negotiation (DESIGN §5) plugs in here: it takes these tubes as version 0
-    // and returns the resolved tubes with its log for `Plan::new`.
-    let negotiation = None;
-    let total = clock.elapsed();
+    let synth_time = clock.elapsed();
 
     let mut rows = Vec::new();
     let mut tubes = Vec::new();
@@ -98,6 +121,46 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             }
         }
     }
+    let mut negotiation: Option<Negotiation> = None;
+    if !failed && !args.no_negotiate {
+        let nsettings = negotiate::Settings {
+            order: match args.order {
+                OrderArg::Sequential => Order::Sequential,
+                OrderArg::Priority => Order::Priority,
+            },
+            max_iterations: args.max_iterations,
+            ..negotiate::Settings::default()
+        };
+        let outcome = negotiate::negotiate_with_tubecert(
+            &scenario,
+            std::mem::take(&mut tubes),
+            &settings,
+            &crate::check::Settings::default(),
+            &nsettings,
+        );
+        tubes = outcome.tubes;
+        negotiation = Some(outcome.log);
+    }
+    let total = clock.elapsed();
+    let negotiation_failed = negotiation
+        .as_ref()
+        .is_some_and(|n| n.status == NegotiationStatus::Failed);
+    if args.format == Format::Human && !args.quiet {
+        if let Some(n) = &negotiation {
+            print!("{}", negotiation_table(n));
+        }
+    }
+    if let Some(f) = negotiation.as_ref().and_then(|n| n.failure.as_ref()) {
+        if args.format == Format::Human {
+            eprintln!(
+                "tubecert: negotiation failed: {} (agents {}, window [{}, {}] s)",
+                f.cause,
+                f.agents.join(", "),
+                f.window[0],
+                f.window[1]
+            );
+        }
+    }
     let written = if failed {
         None
     } else {
@@ -105,7 +168,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             scenario.name.clone(),
             Some(scenario.canonical_sha256()),
             tubes,
-            negotiation,
+            negotiation.clone(),
         )
         .context("assembling the plan")?;
         plan.save(&args.output)
@@ -116,11 +179,20 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         Format::Human => {
             if let Some(out) = &written {
                 if !args.quiet {
+                    let how = match &negotiation {
+                        None => "planned independently (negotiation not run)".to_string(),
+                        Some(n) => format!(
+                            "planned, negotiation {} after {} turns",
+                            if n.status == NegotiationStatus::Resolved { "resolved" } else { "FAILED" },
+                            n.rounds.len()
+                        ),
+                    };
                     println!(
-                        "{}: {} agents planned independently (negotiation not run) in {:.1} ms -> {out}",
+                        "{}: {} agents {how} in {:.1} ms (synthesis {:.1} ms) -> {out}",
                         scenario.name,
                         scenario.agents.len(),
-                        total.as_secs_f64() * 1e3
+                        total.as_secs_f64() * 1e3,
+                        synth_time.as_secs_f64() * 1e3
                     );
                 }
             } else {
@@ -130,11 +202,57 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         Format::Json => {
             let doc = serde_json::json!({
                 "scenario": scenario.name, "feasible": !failed, "plan": written,
-                "negotiation": "not run", "agents": rows,
+                "negotiation": negotiation, "agents": rows,
                 "millis": total.as_secs_f64() * 1e3,
             });
             println!("{}", serde_json::to_string_pretty(&doc)?);
         }
     }
-    Ok(if failed { Exit::Failed } else { Exit::Ok })
+    Ok(if failed || negotiation_failed {
+        Exit::Failed
+    } else {
+        Exit::Ok
+    })
+}
+
+/// The negotiation log as a table like the paper's "Tube Parameterization"
+/// table: one row per hub turn.
+pub fn negotiation_table(n: &Negotiation) -> String {
+    let mut out = String::new();
+    out.push_str(&format!(
+        "negotiation ({} order): {}\n",
+        n.order,
+        if n.status == NegotiationStatus::Resolved { "resolved" } else { "failed" }
+    ));
+    out.push_str(&format!(
+        "  {:>4}  {:<14} {:<34} {:<24} {:<16} {:<22} {}\n",
+        "iter", "hub", "tubes uploaded", "collision case", "updated tube", "[t_lo, t_hi] s", "t_f s"
+    ));
+    for r in &n.rounds {
+        let uploaded: Vec<String> = r.uploaded.iter().map(|v| format!("{}@v{}", v.agent, v.version)).collect();
+        let mut uploaded = uploaded.join(",");
+        if uploaded.len() > 34 {
+            uploaded.truncate(31);
+            uploaded.push_str("...");
+        }
+        let (case, window) = match &r.collision {
+            Some(c) => (
+                format!("R_{} meets {}", r.hub, c.with.join(",")),
+                format!("[{:.3}, {:.3}]", c.t_lo, c.t_hi),
+            ),
+            None => ("-".to_string(), "-".to_string()),
+        };
+        let t_f = r.t_freeze.map_or("-".to_string(), |t| format!("{t:.3}"));
+        out.push_str(&format!(
+            "  {:>4}  {:<14} {:<34} {:<24} {:<16} {:<22} {}\n",
+            r.iteration,
+            r.hub,
+            uploaded,
+            case,
+            format!("{}@v{}", r.updated.agent, r.updated.version),
+            window,
+            t_f
+        ));
+    }
+    out
 }

@@ -83,6 +83,10 @@ pub type ConflictQuery<'a> = &'a (dyn Fn(&Tube, f64, &Tube, f64) -> Vec<(f64, f6
 /// The synthesizer's redefinition: agent index, start box, start time.
 pub type Replanner<'a> = &'a (dyn Fn(usize, &Aabb, f64) -> Result<Vec<Segment>, String> + Sync);
 
+/// The synthesizer's reroute: agent index and extra static boxes to avoid; a
+/// whole new tube from the agent's start set.
+pub type Rerouter<'a> = &'a (dyn Fn(usize, &[Aabb]) -> Result<Vec<Segment>, String> + Sync);
+
 /// What negotiation asks of the rest of tubecert.
 pub struct Services<'a> {
     /// Time windows over which two tubes (with body radii and the scenario
@@ -93,6 +97,9 @@ pub struct Services<'a> {
     /// target by its deadline, covering `[t_start, H]` (segment times
     /// absolute). (The synthesizer.)
     pub replan: Replanner<'a>,
+    /// A whole new tube for `agent` from its start set that avoids the given
+    /// boxes as well as the obstacles. (The synthesizer.)
+    pub reroute: Rerouter<'a>,
 }
 
 /// The outcome: the final tubes and the log (the plan's `negotiation`).
@@ -111,13 +118,70 @@ impl Outcome {
     }
 }
 
-/// Runs Algorithm 1 on the initial tubes (scenario order).
-pub fn negotiate(
+/// Runs Algorithm 1 with the real services: the certifier's pairwise query
+/// ([`crate::check::pair_conflicts`]) and the synthesizer's redefinition from
+/// a frozen box ([`crate::synth::synthesize_from`] with
+/// [`StartSpec::Exactly`](crate::synth::StartSpec::Exactly) and rest at the
+/// start).
+pub fn negotiate_with_tubecert(
     scenario: &Scenario,
     initial: Vec<Tube>,
-    services: &Services,
+    synth_settings: &crate::synth::Settings,
+    check_settings: &crate::check::Settings,
     settings: &Settings,
 ) -> Outcome {
+    use crate::synth::{self, Request, StartSpec, World};
+    let world = World::new(scenario);
+    let clearance = scenario.clearance;
+    let conflicts = |a: &Tube, ra: f64, b: &Tube, rb: f64| -> Vec<(f64, f64)> {
+        match crate::check::pair_conflicts(a, ra, b, rb, clearance, check_settings) {
+            Ok(r) => r.conflicts.iter().map(|w| (w[0], w[1])).collect(),
+            // Bad input cannot be certified: treat the whole horizon as a conflict.
+            Err(_) => vec![(0.0, a.horizon().min(b.horizon()))],
+        }
+    };
+    let replan = |i: usize, from: &Aabb, t_start: f64| -> Result<Vec<Segment>, String> {
+        let req = Request {
+            agent: &scenario.agents[i],
+            t_start,
+            start: StartSpec::Exactly(from.clone()),
+            rest_at_start: true,
+        };
+        synth::synthesize_from(&world, scenario, &req, synth_settings)
+            .map(|(segments, _)| segments)
+            .map_err(|cause| cause.to_string())
+    };
+    let reroute = |i: usize, avoid: &[Aabb]| -> Result<Vec<Segment>, String> {
+        let mut detour = scenario.clone();
+        for (k, b) in avoid.iter().enumerate() {
+            detour.obstacles.push(crate::scenario::Obstacle {
+                name: format!("negotiation-sweep-{k}"),
+                shape: crate::scenario::Shape::Box(b.clone()),
+            });
+        }
+        let world = World::new(&detour);
+        synth::synthesize(&world, &detour, i, synth_settings)
+            .map(|s| s.tube.segments().to_vec())
+            .map_err(|f| f.cause.to_string())
+    };
+    let services = Services {
+        conflicts: &conflicts,
+        replan: &replan,
+        reroute: &reroute,
+    };
+    negotiate(scenario, initial, &services, settings)
+}
+
+/// Runs Algorithm 1 on the initial tubes (scenario order).
+///
+/// Each hub turn: find the collision interval; if there is one, try the
+/// moves in order — freeze and redefine (the paper's move), then reroute
+/// around the other tubes' sweep over the collision window (a hub that has
+/// already been redefined twice tries the reroute first, which breaks
+/// head-on ping-pong). If neither is possible the hub *waits*: the conflict
+/// is left to the other agents' turns. A pass in which nobody changed while
+/// conflicts remain is a stalemate.
+pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, settings: &Settings) -> Outcome {
     let n = initial.len();
     let mut tubes = initial;
     let mut versions = vec![0u32; n];
@@ -127,27 +191,17 @@ pub fn negotiate(
     let order = token_order(scenario, settings.order);
     let radius = |i: usize| scenario.agents[i].radius;
     let name = |i: usize| scenario.agents[i].name.clone();
-
-    let fail = |rounds: Vec<Round>,
-                tubes: Vec<Tube>,
-                agents: Vec<String>,
-                window: [f64; 2],
-                cause: String| Outcome {
-        tubes,
-        log: Negotiation {
-            status: NegotiationStatus::Failed,
-            order: settings.order.name().to_string(),
-            rounds,
-            failure: Some(Failure {
-                agents,
-                window,
-                cause,
-            }),
-        },
+    let log = |rounds: Vec<Round>, status, failure| Negotiation {
+        status,
+        order: settings.order.name().to_string(),
+        rounds,
+        failure,
     };
 
     for iteration in 1..=settings.max_iterations {
         let mut updated = false;
+        // The first unresolved conflict of this pass: (agents, window, cause).
+        let mut stuck: Option<Failure> = None;
         for &i in &order {
             let uploaded: Vec<TubeVersion> = (0..n)
                 .filter(|&j| j != i)
@@ -162,156 +216,221 @@ pub fn negotiate(
             for j in (0..n).filter(|&j| j != i) {
                 let w = (services.conflicts)(&tubes[i], radius(i), &tubes[j], radius(j));
                 if let Some((lo, hi)) = hull(&w) {
-                    with.push(name(j));
+                    with.push(j);
                     window = Some(match window {
                         None => (lo, hi),
                         Some((a, b)) => (a.min(lo), b.max(hi)),
                     });
                 }
             }
+            let mut round = Round {
+                iteration,
+                hub: name(i),
+                uploaded,
+                collision: None,
+                updated: TubeVersion {
+                    agent: name(i),
+                    version: versions[i],
+                },
+                t_freeze: None,
+                action: None,
+            };
             let Some((t_lo, t_hi)) = window else {
-                rounds.push(Round {
-                    iteration,
-                    hub: name(i),
-                    uploaded,
-                    collision: None,
-                    updated: TubeVersion {
-                        agent: name(i),
-                        version: versions[i],
-                    },
-                    t_freeze: None,
-                });
+                rounds.push(round);
                 continue;
             };
-            let collision = Collision {
-                with: with.clone(),
+            round.collision = Some(Collision {
+                with: with.iter().map(|&j| name(j)).collect(),
                 t_lo,
                 t_hi,
-            };
-            let mut involved = vec![name(i)];
-            involved.extend(with.iter().cloned());
-            let agent = &scenario.agents[i];
-            let push_round = |rounds: &mut Vec<Round>, t_freeze: Option<f64>, version: u32| {
-                rounds.push(Round {
-                    iteration,
-                    hub: name(i),
-                    uploaded: uploaded.clone(),
-                    collision: Some(collision.clone()),
-                    updated: TubeVersion {
-                        agent: name(i),
-                        version,
-                    },
-                    t_freeze,
-                })
-            };
-            if t_hi >= agent.deadline {
-                push_round(&mut rounds, None, versions[i]);
-                return fail(
-                    rounds,
-                    tubes,
-                    involved,
-                    [t_lo, t_hi],
-                    format!(
-                        "stalemate: {} would have to wait until t = {t_hi} s, past its deadline {} s (a tube it meets stays in its way)",
-                        name(i),
-                        agent.deadline
-                    ),
-                );
-            }
-            let Some((t_f, frozen)) =
-                choose_freeze(scenario, &tubes, i, t_lo, t_hi, services, settings)
-            else {
-                push_round(&mut rounds, None, versions[i]);
-                return fail(
-                    rounds,
-                    tubes,
-                    involved,
-                    [t_lo, t_hi],
-                    format!(
-                        "no safe freeze: no box of {}'s tube before t = {t_lo} s stays clear of the others until t = {t_hi} s",
-                        name(i)
-                    ),
-                );
-            };
-            let redefined = match (services.replan)(i, &frozen, t_hi) {
-                Ok(s) => s,
-                Err(cause) => {
-                    push_round(&mut rounds, Some(t_f), versions[i]);
-                    return fail(
-                        rounds,
-                        tubes,
-                        involved,
-                        [t_lo, t_hi],
-                        format!(
-                            "cannot redefine {} from the frozen box at t = {t_hi} s: {cause}",
-                            name(i)
-                        ),
-                    );
-                }
-            };
-            match splice(&tubes[i], t_f, &frozen, t_hi, redefined) {
-                Ok(t) => tubes[i] = t,
-                Err(cause) => {
-                    push_round(&mut rounds, Some(t_f), versions[i]);
-                    return fail(rounds, tubes, involved, [t_lo, t_hi], cause);
+            });
+            let reroute_first = versions[i] >= 2;
+            let mut causes = Vec::new();
+            let mut result: Option<(Tube, &'static str, Option<f64>)> = None;
+            for attempt in if reroute_first { [1, 0] } else { [0, 1] } {
+                let r = if attempt == 0 {
+                    freeze_move(scenario, &tubes, i, t_lo, t_hi, services, settings).map(|(t, t_f)| (t, "freeze", Some(t_f)))
+                } else {
+                    reroute_move(scenario, &tubes, i, &with, t_lo, t_hi, services).map(|t| (t, "reroute", None))
+                };
+                match r {
+                    Ok(x) => {
+                        result = Some(x);
+                        break;
+                    }
+                    Err(c) => causes.push(c),
                 }
             }
-            versions[i] += 1;
-            updated = true;
-            push_round(&mut rounds, Some(t_f), versions[i]);
+            match result {
+                Some((tube, action, t_f)) => {
+                    tubes[i] = tube;
+                    versions[i] += 1;
+                    updated = true;
+                    round.updated.version = versions[i];
+                    round.t_freeze = t_f;
+                    round.action = Some(action.to_string());
+                }
+                None => {
+                    round.action = Some("wait".to_string());
+                    if stuck.is_none() {
+                        let mut agents = vec![name(i)];
+                        agents.extend(with.iter().map(|&j| name(j)));
+                        stuck = Some(Failure {
+                            agents,
+                            window: [t_lo, t_hi],
+                            cause: causes.join("; "),
+                        });
+                    }
+                }
+            }
+            rounds.push(round);
         }
         if !updated {
-            return Outcome {
-                tubes,
-                log: Negotiation {
-                    status: NegotiationStatus::Resolved,
-                    order: settings.order.name().to_string(),
-                    rounds,
-                    failure: None,
+            return match stuck {
+                None => Outcome {
+                    tubes,
+                    log: log(rounds, NegotiationStatus::Resolved, None),
                 },
+                Some(mut f) => {
+                    f.cause = format!("stalemate: no agent can resolve its conflicts ({})", f.cause);
+                    Outcome {
+                        tubes,
+                        log: log(rounds, NegotiationStatus::Failed, Some(f)),
+                    }
+                }
             };
         }
         if !seen.insert(fingerprint(&tubes)) {
-            let last = rounds.last().and_then(|r| r.collision.clone());
-            let (agents, window) = match last {
-                Some(c) => (c.with, [c.t_lo, c.t_hi]),
-                None => (Vec::new(), [0.0, scenario.horizon]),
-            };
-            return fail(
-                rounds,
+            let f = stuck.unwrap_or(Failure {
+                agents: Vec::new(),
+                window: [0.0, scenario.horizon],
+                cause: String::new(),
+            });
+            return Outcome {
                 tubes,
-                agents,
-                window,
-                "stalemate: the tubes returned to an earlier state (negotiation would cycle)"
-                    .into(),
-            );
+                log: log(
+                    rounds,
+                    NegotiationStatus::Failed,
+                    Some(Failure {
+                        cause: "stalemate: the tubes returned to an earlier state (negotiation would cycle)".into(),
+                        ..f
+                    }),
+                ),
+            };
         }
     }
-    let window = rounds
-        .iter()
-        .rev()
-        .find_map(|r| r.collision.as_ref().map(|c| [c.t_lo, c.t_hi]))
-        .unwrap_or([0.0, scenario.horizon]);
-    let agents = rounds
-        .iter()
-        .rev()
-        .find(|r| r.collision.is_some())
-        .map(|r| {
-            let mut a = vec![r.hub.clone()];
-            a.extend(r.collision.iter().flat_map(|c| c.with.iter().cloned()));
-            a
-        })
-        .unwrap_or_default();
-    fail(
-        rounds,
+    let last = rounds.iter().rev().find(|r| r.collision.is_some());
+    let failure = Failure {
+        agents: last
+            .map(|r| {
+                let mut a = vec![r.hub.clone()];
+                a.extend(r.collision.iter().flat_map(|c| c.with.iter().cloned()));
+                a
+            })
+            .unwrap_or_default(),
+        window: last
+            .and_then(|r| r.collision.as_ref().map(|c| [c.t_lo, c.t_hi]))
+            .unwrap_or([0.0, scenario.horizon]),
+        cause: format!("round limit: conflicts remain after {} iterations", settings.max_iterations),
+    };
+    Outcome {
         tubes,
-        agents,
-        window,
+        log: log(rounds, NegotiationStatus::Failed, Some(failure)),
+    }
+}
+
+/// The paper's move: freeze at `t_f = t_lo − δ` and redefine from the frozen
+/// box at `t_hi`.
+fn freeze_move(
+    scenario: &Scenario,
+    tubes: &[Tube],
+    i: usize,
+    t_lo: f64,
+    t_hi: f64,
+    services: &Services,
+    settings: &Settings,
+) -> Result<(Tube, f64), String> {
+    let agent = &scenario.agents[i];
+    if t_hi >= agent.deadline {
+        return Err(format!(
+            "{} would have to wait until t = {t_hi} s, past its deadline {} s",
+            agent.name, agent.deadline
+        ));
+    }
+    let (t_f, frozen) = choose_freeze(scenario, tubes, i, t_lo, t_hi, services, settings).ok_or_else(|| {
         format!(
-            "round limit: conflicts remain after {} iterations",
-            settings.max_iterations
-        ),
-    )
+            "no box of {}'s tube before t = {t_lo} s stays clear of the others until t = {t_hi} s",
+            agent.name
+        )
+    })?;
+    let redefined = (services.replan)(i, &frozen, t_hi)
+        .map_err(|cause| format!("cannot redefine {} from the frozen box at t = {t_hi} s: {cause}", agent.name))?;
+    let tube = splice(&tubes[i], t_f, &frozen, t_hi, redefined)?;
+    Ok((tube, t_f))
+}
+
+/// The reroute move: a new tube from the start, avoiding (as static boxes)
+/// the other tubes' sweep around the collision window. The window is widened
+/// (`[t_lo − Δ, t_hi + Δ]`, `Δ` from the horizon down to 0) as far as the swept
+/// boxes leave the hub's start and target free, so that the new route keeps
+/// well away from the other agents' paths (a head-on swap then passes the
+/// obstacle on the other side).
+fn reroute_move(
+    scenario: &Scenario,
+    tubes: &[Tube],
+    i: usize,
+    with: &[usize],
+    t_lo: f64,
+    t_hi: f64,
+    services: &Services,
+) -> Result<Tube, String> {
+    let agent = &scenario.agents[i];
+    let pad = agent.radius + scenario.clearance;
+    let grow = |b: &Aabb, r: f64| Aabb {
+        lo: b.lo.iter().map(|x| x - r).collect(),
+        hi: b.hi.iter().map(|x| x + r).collect(),
+    };
+    let start = grow(&agent.start, pad);
+    let target = grow(&agent.target, pad);
+    let mut delta = scenario.horizon;
+    let mut tried = 0;
+    while tried < 12 {
+        tried += 1;
+        let boxes: Vec<Aabb> = with
+            .iter()
+            .map(|&j| {
+                let r = scenario.agents[j].radius;
+                grow(&swept(&tubes[j], (t_lo - delta).max(0.0), (t_hi + delta).min(scenario.horizon)), r)
+            })
+            .collect();
+        let free = boxes.iter().all(|b| !b.intersects(&start) && !b.intersects(&target));
+        if free {
+            if let Ok(segs) = (services.reroute)(i, &boxes) {
+                return Tube::new(agent.name.clone(), segs).map_err(|e| format!("rerouted tube is malformed: {e}"));
+            }
+        }
+        if delta == 0.0 {
+            break;
+        }
+        delta = if delta < 1e-3 * scenario.horizon { 0.0 } else { delta / 2.0 };
+    }
+    Err(format!("no route for {} around the others' sweep over [{t_lo}, {t_hi}] s", agent.name))
+}
+
+/// Hull of a tube's boxes sampled over `[t0, t1]` (untrusted; a hint for
+/// routing, which the checker re-verifies).
+fn swept(tube: &Tube, t0: f64, t1: f64) -> Aabb {
+    let (mut lo, mut hi) = tube.eval(t0);
+    let steps = 64;
+    for s in 1..=steps {
+        let t = t0 + (t1 - t0) * s as f64 / steps as f64;
+        let (l, h) = tube.eval(t);
+        for k in 0..lo.len() {
+            lo[k] = lo[k].min(l[k]);
+            hi[k] = hi[k].max(h[k]);
+        }
+    }
+    Aabb { lo, hi }
 }
 
 /// The agents in token order.
@@ -592,9 +711,11 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
             }
             Ok(line(from, &a.target, t, a.deadline, s.horizon))
         };
+        let reroute = |_: usize, _: &[Aabb]| -> Result<Vec<Segment>, String> { Err("no reroute in this test".into()) };
         let services = Services {
             conflicts: &sampled_conflicts,
             replan: &replan,
+            reroute: &reroute,
         };
         let out = negotiate(&s, initial(&s), &services, &Settings::default());
         assert!(out.resolved(), "{:?}", out.log.failure);
@@ -640,9 +761,11 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
                 s.horizon,
             ))
         };
+        let reroute = |_: usize, _: &[Aabb]| -> Result<Vec<Segment>, String> { Err("no reroute in this test".into()) };
         let services = Services {
             conflicts: &sampled_conflicts,
             replan: &replan,
+            reroute: &reroute,
         };
         let out = negotiate(&s, tubes, &services, &Settings::default());
         assert!(!out.resolved());

@@ -151,6 +151,11 @@ pub struct Round {
     /// Freeze time `t_f`, when the hub froze.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub t_freeze: Option<f64>,
+    /// What the hub did about the collision: `freeze` (freeze and redefine),
+    /// `reroute` (a new route around the other tubes' sweep), or `wait`
+    /// (neither was possible; left to the other agents' turns).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub action: Option<String>,
 }
 
 /// Why negotiation failed.

@@ -247,6 +247,7 @@ fn negotiation(scn: &Scenario, collisions: &[(usize, usize, f64, f64, f64)]) -> 
                 }),
                 updated: version(hub, u32::from(c.is_some())),
                 t_freeze: c.map(|c| c.4),
+                action: None,
             }
         })
         .collect();
