@@ -145,8 +145,9 @@ fn solve_lp(
 /// `points` (on the side `n·x < h`) from the box `[lo, hi]` (on `n·x > h`).
 ///
 /// UNTRUSTED: a hint for the checker, which verifies it in interval
-/// arithmetic. First the direction between the centroids; then an LP that
-/// maximises the margin `s` with `|n|_∞ ≤ 1` against the box corners.
+/// arithmetic. First the axis directions, then the direction between the
+/// centroids; then an LP that maximises the margin `s` with `|n|_∞ ≤ 1`
+/// against the box corners.
 pub fn separating_normal(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> Option<Vec<f64>> {
     let d = lo.len();
     if points.is_empty() || d == 0 || d > 8 || points.iter().any(|p| p.len() != d) {
@@ -168,6 +169,15 @@ pub fn separating_normal(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> Option<
             .sum();
         inf > sup
     };
+    for k in 0..d {
+        for sign in [1.0, -1.0] {
+            let mut n = vec![0.0; d];
+            n[k] = sign;
+            if separates(&n) {
+                return Some(n);
+            }
+        }
+    }
     let centroid: Vec<f64> = (0..d)
         .map(|k| points.iter().map(|p| p[k]).sum::<f64>() / points.len() as f64)
         .collect();

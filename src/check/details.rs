@@ -312,7 +312,8 @@ pub fn clearance_tube_ball(v: &SlabView, p: &[Interval], radius: Interval, rho: 
         let below = min_lo(&gap(&Bernstein::constant(pk), &v.upper[k], rho));
         // g_k ≥ g := max(0, above, below) ≥ 0, so g_k² ≥ g² (exact point g, squared outward)
         let g = above.max(below).max(0.0);
-        d2 += Interval::point(g).sqr();
+        // lower bounds are never +∞ (an interval's lo is at most f64::MAX)
+        d2 += Interval::try_point(g).unwrap_or(Interval::ZERO).sqr();
     }
     d2.lo() > radius.sqr().hi()
 }
@@ -333,8 +334,11 @@ pub fn collision_tube_ball_at(
         // upper bounds of γ_L − ρ − p_k and p_k − γ_U − ρ
         let above = (v.lower[k] - add_margin(pk, rho)).hi();
         let below = (pk - add_margin(v.upper[k], rho)).hi();
-        let g = above.max(below).max(0.0);
-        d2 += Interval::point(g).sqr();
+        // an overflowed (infinite) upper bound proves nothing
+        let Some(g) = Interval::try_point(above.max(below).max(0.0)) else {
+            return false;
+        };
+        d2 += g.sqr();
     }
     d2.hi() <= radius.sqr().lo()
 }
