@@ -11,7 +11,8 @@
 //! 10 s of the horizon and its time is extrapolated ×10 (said in the output);
 //! the planted pairs are always sampled over the whole horizon.
 //!
-//! Run: `cargo run --release --example check_bench [N...]`
+//! Run: `cargo run --release --example check_bench [N...]` (set
+//! `CHECK_BENCH_NO_SAMPLER=1` to skip the baseline).
 
 use std::time::Instant;
 
@@ -303,6 +304,9 @@ fn main() {
             report.stats.narrow_pairs,
             report.stats.slabs,
         );
+        if std::env::var_os("CHECK_BENCH_NO_SAMPLER").is_some() {
+            continue;
+        }
         let tubes: Vec<&Tube> = b
             .scenario
             .agents

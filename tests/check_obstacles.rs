@@ -203,10 +203,32 @@ fn hostile_huge_coefficients_do_not_panic() {
     let obstacles = format!("{}{}{}", obstacle_box(1.5), ball(2.0, 0.9), hull(0.2));
     let s = scenario(2, 2, 100.0, 0.1, 0.1, &obstacles);
     let big = f64::MAX;
-    let a = tube("a0", vec![seg(0.0, 100.0, vec![vec![-big, big, -big], vec![big]], vec![vec![big, big, big], vec![big]])]);
-    let b = tube("a1", vec![seg(0.0, 1e-300, vec![vec![-big], vec![-big]], vec![vec![big], vec![big]]), still(1e-300, 100.0, &[-big, -big], &[big, big])]);
+    let a = tube(
+        "a0",
+        vec![seg(
+            0.0,
+            100.0,
+            vec![vec![-big, big, -big], vec![big]],
+            vec![vec![big, big, big], vec![big]],
+        )],
+    );
+    let b = tube(
+        "a1",
+        vec![
+            seg(
+                0.0,
+                1e-300,
+                vec![vec![-big], vec![-big]],
+                vec![vec![big], vec![big]],
+            ),
+            still(1e-300, 100.0, &[-big, -big], &[big, big]),
+        ],
+    );
     let p = plan(&s, vec![a, b]);
-    let settings = tubecert::check::Settings { max_slabs: 2000, ..Default::default() };
+    let settings = tubecert::check::Settings {
+        max_slabs: 2000,
+        ..Default::default()
+    };
     let r = tubecert::check::check(&s, &p, &settings).unwrap();
     // nothing panics; a0 lies at y = f64::MAX, far above every obstacle (true);
     // a1 covers the whole plane, so nothing involving it is certified

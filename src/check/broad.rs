@@ -71,19 +71,31 @@ fn separated(a: &SegmentBox, b: &SegmentBox) -> bool {
         .any(|((al, ah), (bl, bh))| ah < bl || bh < al)
 }
 
+/// The inflated boxes of every segment of a tube, in time order.
+pub fn segment_boxes(tube: &Tube, rho: Interval) -> Vec<SegmentBox> {
+    tube.segments()
+        .iter()
+        .map(|s| segment_box(s, rho))
+        .collect()
+}
+
 /// TRUSTED. The pair is disjoint over `[0, H]` by the broad phase: for every
 /// two segments of `a` and `b` that share a merged slab, the inflated boxes
 /// (by `ρ_a = r_a + c/2` and `ρ_b = r_b + c/2`) are strictly separated in some
 /// dimension. Linear in the number of segments.
 pub fn verify_broad(a: &Tube, rho_a: Interval, b: &Tube, rho_b: Interval) -> bool {
-    let (sa, sb) = (a.segments(), b.segments());
+    verify_broad_boxes(&segment_boxes(a, rho_a), &segment_boxes(b, rho_b))
+}
+
+/// TRUSTED. [`verify_broad`] on boxes computed by [`segment_boxes`].
+pub fn verify_broad_boxes(sa: &[SegmentBox], sb: &[SegmentBox]) -> bool {
     let (mut i, mut j) = (0, 0);
     while i < sa.len() && j < sb.len() {
-        if !separated(&segment_box(&sa[i], rho_a), &segment_box(&sb[j], rho_b)) {
+        if !separated(&sa[i], &sb[j]) {
             return false;
         }
         // advance whichever segment ends first (both at a common breakpoint)
-        let (ea, eb) = (sa[i].t1(), sb[j].t1());
+        let (ea, eb) = (sa[i].t[1], sb[j].t[1]);
         if ea <= eb {
             i += 1;
         }
@@ -97,14 +109,14 @@ pub fn verify_broad(a: &Tube, rho_a: Interval, b: &Tube, rho_b: Interval) -> boo
 /// Candidate pairs `(i, j)`, `i < j`, whose inflated space-time boxes overlap
 /// somewhere (closed time intervals). Every pair not returned has no
 /// overlapping segment boxes at all. Deterministic (sorted, deduplicated).
-pub fn candidate_pairs(tubes: &[&Tube], rho: &[Interval], horizon: f64) -> Vec<(usize, usize)> {
-    let mut items: Vec<(usize, SegmentBox)> = Vec::new();
-    for (i, t) in tubes.iter().enumerate() {
-        for s in t.segments() {
-            items.push((i, segment_box(s, rho[i])));
+pub fn candidate_pairs(boxes: &[Vec<SegmentBox>], horizon: f64) -> Vec<(usize, usize)> {
+    let mut items: Vec<(usize, &SegmentBox)> = Vec::new();
+    for (i, bs) in boxes.iter().enumerate() {
+        for b in bs {
+            items.push((i, b));
         }
     }
-    let nb = (items.len() / tubes.len().max(1)).clamp(1, 64) * 4;
+    let nb = (items.len() / boxes.len().max(1)).clamp(1, 64) * 4;
     let width = horizon / nb as f64;
     let mut buckets: Vec<Vec<usize>> = vec![Vec::new(); nb];
     for (idx, (_, b)) in items.iter().enumerate() {

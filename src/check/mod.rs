@@ -45,7 +45,9 @@ use crate::plan::{Plan, PlanError};
 use crate::scenario::{Scenario, Shape};
 use crate::tube::Tube;
 
-pub use broad::{candidate_pairs, segment_box, verify_broad, SegmentBox};
+pub use broad::{
+    candidate_pairs, segment_box, segment_boxes, verify_broad, verify_broad_boxes, SegmentBox,
+};
 pub use details::Side;
 pub use side::{side_conditions, wall_speed, SideConditions};
 pub use witness::{verify_witness, SlabProof, Witness, WitnessError};
@@ -321,6 +323,8 @@ pub enum CheckError {
 pub struct Problem<'a> {
     scenario: &'a Scenario,
     tubes: Vec<&'a Tube>,
+    /// Per agent, the broad-phase boxes inflated by `r + c/2`.
+    boxes: Vec<Vec<SegmentBox>>,
 }
 
 impl<'a> Problem<'a> {
@@ -335,7 +339,17 @@ impl<'a> Problem<'a> {
                     .ok_or_else(|| CheckError::Input(format!("no tube for agent {:?}", a.name)))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Problem { scenario, tubes })
+        let boxes = scenario
+            .agents
+            .iter()
+            .zip(&tubes)
+            .map(|(a, t)| segment_boxes(t, broad::half_margin(a.radius, scenario.clearance)))
+            .collect();
+        Ok(Problem {
+            scenario,
+            tubes,
+            boxes,
+        })
     }
 
     /// The scenario.
@@ -348,8 +362,9 @@ impl<'a> Problem<'a> {
         self.tubes[i]
     }
 
-    fn half_margin(&self, i: usize) -> Interval {
-        broad::half_margin(self.scenario.agents[i].radius, self.scenario.clearance)
+    /// Broad phase: the pair's inflated segment boxes never overlap.
+    fn broad_disjoint(&self, a: usize, b: usize) -> bool {
+        verify_broad_boxes(&self.boxes[a], &self.boxes[b])
     }
 
     /// Every obligation, in a fixed order: per agent (scenario order)
@@ -613,15 +628,12 @@ pub fn check(
     let problem = Problem::new(scenario, plan)?;
     let obligations = problem.obligations();
     let n = scenario.agents.len();
-    let rho: Vec<Interval> = (0..n).map(|i| problem.half_margin(i)).collect();
-    let narrow = candidate_pairs(&problem.tubes, &rho, scenario.horizon);
+    let narrow = candidate_pairs(&problem.boxes, scenario.horizon);
     let results: Vec<ObligationResult> = obligations
         .par_iter()
         .map(|ob| {
             if let Kind::Pair { a, b } = ob.kind {
-                if narrow.binary_search(&(a, b)).is_err()
-                    && verify_broad(problem.tube(a), rho[a], problem.tube(b), rho[b])
-                {
+                if narrow.binary_search(&(a, b)).is_err() && problem.broad_disjoint(a, b) {
                     return ObligationResult {
                         obligation: ob.clone(),
                         verdict: Verdict::Certified(Witness::BroadPhase),

@@ -25,7 +25,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::claims::Claim;
-use super::{broad, Kind, Obligation, Problem, Sep};
+use super::{Kind, Obligation, Problem, Sep};
 
 /// One proved slab: `t = [s0, s1]` and the separation used (if the claim
 /// needs one).
@@ -91,8 +91,7 @@ pub fn verify_witness(
                     "a broad-phase witness is only valid for pairs".to_string(),
                 ));
             };
-            let (ra, rb) = (problem.half_margin(a), problem.half_margin(b));
-            if broad::verify_broad(problem.tube(a), ra, problem.tube(b), rb) {
+            if problem.broad_disjoint(a, b) {
                 Ok(())
             } else {
                 Err(fail(None, "inflated segment boxes overlap".to_string()))
