@@ -205,3 +205,30 @@ fn many_agents_in_separate_lanes_are_certified() {
         );
     }
 }
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let p = planted(
+        3,
+        200.0,
+        90.0,
+        110.0,
+        100.0034,
+        0.5,
+        -1e-6,
+        &[17.0, 99.0, 150.0],
+    );
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| check::check(&p.scenario, &p.plan, &Settings::default()).unwrap())
+    };
+    let (one, four) = (run(1), run(4));
+    assert_eq!(one.results, four.results);
+    assert!(one
+        .results
+        .iter()
+        .any(|r| matches!(r.verdict, Verdict::Refuted(_))));
+}

@@ -170,3 +170,81 @@ pub fn side_conditions(agent: &Agent, tube: &Tube, scenario: &Scenario) -> SideC
         sampling,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tube::Segment;
+
+    fn tube(lo: Vec<f64>, hi: Vec<f64>, t1: f64) -> Tube {
+        let s = Segment::new(0.0, t1, vec![lo, vec![0.0]], vec![hi, vec![1.0]]).unwrap();
+        Tube::new("a", vec![s]).unwrap()
+    }
+
+    #[test]
+    fn wall_speed_of_a_linear_tube_is_its_slope_rounded_up() {
+        // x bounds move 10 m in 20 s: 0.5 m/s
+        let v = wall_speed(&tube(vec![0.0, 10.0], vec![1.0, 11.0], 20.0));
+        assert!((0.5..0.5 + 1e-12).contains(&v), "{v}");
+        // a cubic with interior control points: the bound is the largest coefficient slope
+        let v = wall_speed(&tube(
+            vec![0.0, 3.0, -3.0, 0.0],
+            vec![1.0, 4.0, -2.0, 1.0],
+            3.0,
+        ));
+        // τ-derivative coefficients 3·(3, −6, 3) = (9, −18, 9); divided by 3 s: 6 m/s
+        assert!((6.0..6.0 + 1e-12).contains(&v), "{v}");
+    }
+
+    fn scenario(extra: &str, dynamics: &str) -> Scenario {
+        let t = format!(
+            "format = \"tubecert-scenario/v1\"\nname = \"s\"\ndimension = 2\n[arena]\nlo = [-2.0, -2.0]\nhi = [20.0, 20.0]\n\
+             [[agents]]\nname = \"a\"\nstart = {{ lo = [-1.0, -1.0], hi = [2.0, 2.0] }}\ntarget = {{ lo = [10.0, 10.0], hi = [12.0, 12.0] }}\n\
+             deadline = 20.0\nradius = 0.0\ndisturbance = 0.1\nmin_width = 0.2\nmax_width = 1.0\n\
+             dynamics = {dynamics}\ncontroller = {{ gain = 2.0 }}\n{extra}"
+        );
+        crate::scenario::from_str(&t, crate::scenario::Syntax::Toml).unwrap()
+    }
+
+    #[test]
+    fn input_bound_condition_holds_and_fails() {
+        let tb = tube(vec![0.0, 10.0], vec![1.0, 11.0], 20.0);
+        let si = "{ model = \"single_integrator\", gain_min = 0.8, gain_max = 1.2 }";
+        // 0.8 · 1.0 ≥ 0 + 0.1 + 0.5
+        let s = scenario("input_bound = 1.0", si);
+        let c = side_conditions(&s.agents[0], &tb, &s);
+        assert_eq!(c.input.as_ref().unwrap().status, Status::Holds);
+        // 0.8 · 0.5 < 0.6
+        let s = scenario("input_bound = 0.5", si);
+        let c = side_conditions(&s.agents[0], &tb, &s);
+        assert_eq!(c.input.as_ref().unwrap().status, Status::Fails);
+        assert!(c.sampling.is_none());
+        // linear drift: A = diag(1, 0) over the arena x ∈ [-2, 20] gives f̄ = 20
+        let lin =
+            "{ model = \"linear\", a = [[1.0, 0.0], [0.0, 0.0]], b = [[1.0, 0.0], [0.0, 1.0]] }";
+        let s = scenario("input_bound = 10.0", lin);
+        let c = side_conditions(&s.agents[0], &tb, &s);
+        let i = c.input.unwrap();
+        assert!(i.drift >= 20.0 && i.drift < 20.0 + 1e-12);
+        assert_eq!(i.status, Status::Fails);
+    }
+
+    #[test]
+    fn sampling_hint_compares_with_w_min_squared_over_8_g_max_kappa() {
+        let tb = tube(vec![0.0, 10.0], vec![1.0, 11.0], 20.0);
+        let si = "{ model = \"single_integrator\", gain_min = 0.8, gain_max = 1.25 }";
+        // limit = 0.04 / (8 · 1.25 · 2) = 0.002
+        let s = scenario("sample_period = 0.001", si);
+        let c = side_conditions(&s.agents[0], &tb, &s).sampling.unwrap();
+        assert_eq!(c.status, Status::Holds);
+        assert!((c.limit - 0.002).abs() < 1e-12);
+        let s = scenario("sample_period = 0.01", si);
+        assert_eq!(
+            side_conditions(&s.agents[0], &tb, &s)
+                .sampling
+                .unwrap()
+                .status,
+            Status::Fails
+        );
+    }
+}

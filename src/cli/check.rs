@@ -224,25 +224,6 @@ fn print_human(report: &CheckReport, quiet: bool) {
     );
 }
 
-/// One obligation result as JSON (the element of `obligations`).
-pub fn result_json(r: &ObligationResult) -> serde_json::Value {
-    let mut v = serde_json::json!({
-        "id": r.obligation.id,
-        "kind": r.obligation.kind.name(),
-        "agents": r.obligation.agents,
-        "window": r.obligation.window,
-        "verdict": r.verdict.name(),
-        "slabs": r.slabs,
-    });
-    let (key, detail) = match &r.verdict {
-        Verdict::Certified(w) => ("witness", serde_json::to_value(w)),
-        Verdict::Refuted(c) => ("counterexample", serde_json::to_value(c)),
-        Verdict::Inconclusive(w) => ("unresolved", serde_json::to_value(w)),
-    };
-    v[key] = detail.expect("verdict data are finite numbers and strings");
-    v
-}
-
 /// The whole report as the `tubecert-check/v1` JSON document.
 pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json::Value {
     let (c, f, i) = counts(report);
@@ -261,7 +242,7 @@ pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json
             "narrow_pairs": report.stats.narrow_pairs,
             "slabs": report.stats.slabs,
         },
-        "obligations": report.results.iter().map(result_json).collect::<Vec<_>>(),
+        "obligations": report.results.iter().map(ObligationResult::to_json).collect::<Vec<_>>(),
         "side_conditions": report.side_conditions,
     })
 }
