@@ -139,3 +139,27 @@ fn cli_exit_codes_json_and_junit() {
     assert_eq!(xml.matches("<testcase ").count(), obs.len());
     assert_eq!(xml.matches("<failure type=\"refuted\"").count(), 1);
 }
+
+#[test]
+fn obligation_ids_round_trip_and_json_witnesses_re_verify() {
+    // what `verify` will do: read obligations by id and witnesses from JSON
+    let sc = scenario::load(&dir().join("../head-on-swap.toml")).unwrap();
+    let plan = Plan::load(&dir().join("head-on-swap-safe.json")).unwrap();
+    let report = check::check(&sc, &plan, &Settings::default()).unwrap();
+    let pr = check::Problem::new(&sc, &plan).unwrap();
+    assert_eq!(pr.obligations().len(), report.results.len());
+    for r in &report.results {
+        let ob = pr.obligation_by_id(&r.obligation.id).expect("id parses");
+        assert_eq!(ob, r.obligation);
+        let json = r.to_json();
+        assert_eq!(json["verdict"], "certified");
+        let w: check::Witness = serde_json::from_value(json["witness"].clone()).unwrap();
+        check::verify_witness(&pr, &ob, &w).unwrap();
+    }
+    assert!(
+        pr.obligation_by_id("pair/east/west").is_none(),
+        "pairs are ordered"
+    );
+    assert!(pr.obligation_by_id("pair/west/nobody").is_none());
+    assert!(pr.obligation_by_id("bogus/west").is_none());
+}
