@@ -174,11 +174,13 @@ impl<'a> Claim<'a> {
         s1: f64,
         hint: &mut Option<Vec<f64>>,
     ) -> Option<Option<Sep>> {
+        if let Claim::Width { .. } | Claim::Contain { .. } | Claim::Ball { .. } = self {
+            // nothing to choose: proving is verifying
+            return self.verify(s0, s1, &None).ok().map(|_| None);
+        }
         let (va, vb) = self.views(s0, s1)?;
         match self {
-            Claim::Width { .. } | Claim::Contain { .. } | Claim::Ball { .. } => {
-                self.verify(s0, s1, &None).ok().map(|_| None)
-            }
+            Claim::Width { .. } | Claim::Contain { .. } | Claim::Ball { .. } => None,
             Claim::Pair { m, .. } => {
                 let vb = vb.expect("a pair has two views");
                 for k in 0..va.dim() {
