@@ -226,7 +226,7 @@ pub fn negotiation_table(n: &Negotiation) -> String {
     ));
     out.push_str(&format!(
         "  {:>4}  {:<14} {:<34} {:<24} {:<16} {:<22} {}\n",
-        "iter", "hub", "tubes uploaded", "collision case", "updated tube", "[t_lo, t_hi] s", "t_f s"
+        "iter", "hub", "tubes uploaded", "collision case", "updated tube", "[t_lo, t_hi] s", "action"
     ));
     for r in &n.rounds {
         let uploaded: Vec<String> = r.uploaded.iter().map(|v| format!("{}@v{}", v.agent, v.version)).collect();
@@ -242,7 +242,11 @@ pub fn negotiation_table(n: &Negotiation) -> String {
             ),
             None => ("-".to_string(), "-".to_string()),
         };
-        let t_f = r.t_freeze.map_or("-".to_string(), |t| format!("{t:.3}"));
+        let t_f = match (r.action.as_deref(), r.t_freeze) {
+            (Some("freeze"), Some(t)) => format!("freeze at t_f = {t:.3}"),
+            (Some(a), _) => a.to_string(),
+            (None, _) => "-".to_string(),
+        };
         out.push_str(&format!(
             "  {:>4}  {:<14} {:<34} {:<24} {:<16} {:<22} {}\n",
             r.iteration,

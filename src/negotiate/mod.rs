@@ -249,7 +249,8 @@ pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, s
             let mut result: Option<(Tube, &'static str, Option<f64>)> = None;
             for attempt in if reroute_first { [1, 0] } else { [0, 1] } {
                 let r = if attempt == 0 {
-                    freeze_move(scenario, &tubes, i, t_lo, t_hi, services, settings).map(|(t, t_f)| (t, "freeze", Some(t_f)))
+                    freeze_move(scenario, &tubes, i, &with, t_lo, t_hi, services, settings)
+                        .map(|(t, t_f)| (t, "freeze", Some(t_f)))
                 } else {
                     reroute_move(scenario, &tubes, i, &with, t_lo, t_hi, services).map(|t| (t, "reroute", None))
                 };
@@ -341,10 +342,12 @@ pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, s
 
 /// The paper's move: freeze at `t_f = t_lo − δ` and redefine from the frozen
 /// box at `t_hi`.
+#[allow(clippy::too_many_arguments)]
 fn freeze_move(
     scenario: &Scenario,
     tubes: &[Tube],
     i: usize,
+    with: &[usize],
     t_lo: f64,
     t_hi: f64,
     services: &Services,
@@ -355,6 +358,13 @@ fn freeze_move(
         return Err(format!(
             "{} would have to wait until t = {t_hi} s, past its deadline {} s",
             agent.name, agent.deadline
+        ));
+    }
+    // An agent that has arrived stays: waiting for it cannot end the conflict.
+    if let Some(&j) = with.iter().find(|&&j| parked_from(&tubes[j], t_lo)) {
+        return Err(format!(
+            "{} stays at its target from before t = {t_lo} s on, across {}'s route: waiting cannot help",
+            scenario.agents[j].name, agent.name
         ));
     }
     let (t_f, frozen) = choose_freeze(scenario, tubes, i, t_lo, t_hi, services, settings).ok_or_else(|| {
@@ -415,6 +425,19 @@ fn reroute_move(
         delta = if delta < 1e-3 * scenario.horizon { 0.0 } else { delta / 2.0 };
     }
     Err(format!("no route for {} around the others' sweep over [{t_lo}, {t_hi}] s", agent.name))
+}
+
+/// The tube holds one constant box over `[t, H]` (its agent has arrived).
+fn parked_from(tube: &Tube, t: f64) -> bool {
+    let segs = &tube.segments()[tube.segment_index(t)..];
+    let first = &segs[0];
+    let constant = |s: &Segment| {
+        (0..s.dim()).all(|k| {
+            let same = |c: &[f64], v: f64| c.iter().all(|&x| x == v);
+            same(s.lower_coeffs(k), first.lower_coeffs(k)[0]) && same(s.upper_coeffs(k), first.upper_coeffs(k)[0])
+        })
+    };
+    segs.iter().all(constant)
 }
 
 /// Hull of a tube's boxes sampled over `[t0, t1]` (untrusted; a hint for
@@ -771,6 +794,7 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
         assert!(!out.resolved());
         let f = out.log.failure.expect("a failure report");
         assert!(f.cause.contains("stalemate"), "{}", f.cause);
+        assert!(f.cause.contains("waiting cannot help"), "{}", f.cause);
         assert!(f.agents.contains(&"a".to_string()) && f.agents.contains(&"b".to_string()));
         // The window is where the arrived agent b is met after its deadline.
         assert!(
