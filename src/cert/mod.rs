@@ -7,6 +7,7 @@
 //! | [`model`] | the certificate format, field by field, and the body builder |
 //! | [`mod@sign`] | signing a body |
 //! | [`verify`] | verification (TRUSTED): signature by a given key, hashes, consistency, witness re-check hook |
+//! | [`obligations`] | checker results as records, and the trusted witness checker `verify` plugs in (TRUSTED) |
 //! | [`time`] | `issued_at` from the clock or `SOURCE_DATE_EPOCH` |
 //! | [`tamper`] | tampered variants of a certificate, each with the rejection it must get |
 //!
@@ -27,6 +28,7 @@
 pub mod canonical;
 pub mod keys;
 pub mod model;
+pub mod obligations;
 pub mod sign;
 pub mod tamper;
 pub mod time;

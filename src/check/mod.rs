@@ -50,7 +50,7 @@ pub use broad::{
 };
 pub use details::Side;
 pub use side::{side_conditions, wall_speed, SideConditions};
-pub use witness::{verify_witness, SlabProof, Witness, WitnessError};
+pub use witness::{verify_verdict, verify_witness, SlabProof, Witness, WitnessError};
 
 use claims::Claim;
 use details::margin;

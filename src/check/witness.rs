@@ -25,7 +25,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::claims::Claim;
-use super::{Kind, Obligation, Problem, Sep};
+use super::{Kind, Obligation, Problem, Sep, Verdict};
 
 /// One proved slab: `t = [s0, s1]` and the separation used (if the claim
 /// needs one).
@@ -100,6 +100,44 @@ pub fn verify_witness(
         Witness::Slabs { slabs } => {
             check_tiling(slabs, w0, w1).map_err(|(s, m)| fail(s, m))?;
             verify_slabs(&claim, slabs).map_err(|(s, m)| fail(Some(s), m))
+        }
+    }
+}
+
+/// Re-checks a recorded verdict without search (what `tubecert verify` runs
+/// for every obligation of a certificate):
+///
+/// - **certified**: its witness is re-verified ([`verify_witness`]);
+/// - **refuted**: the claim is re-evaluated rigorously at the
+///   counterexample's instant, which must lie in the obligation's window, and
+///   must certainly fail there (for `wellformed`, an inexact C⁰ join also
+///   counts). The recorded boxes are not trusted, only the time;
+/// - **inconclusive**: claims nothing, so there is nothing to re-check.
+pub fn verify_verdict(problem: &Problem<'_>, ob: &Obligation, verdict: &Verdict) -> Result<(), WitnessError> {
+    match verdict {
+        Verdict::Certified(w) => verify_witness(problem, ob, w),
+        Verdict::Inconclusive(_) => Ok(()),
+        Verdict::Refuted(ce) => {
+            let fail = |message: String| WitnessError {
+                obligation: ob.id.clone(),
+                slab: None,
+                message,
+            };
+            if let Kind::Wellformed { agent } = ob.kind {
+                if super::check_joins(problem.tube(agent)).is_err() {
+                    return Ok(());
+                }
+            }
+            let t = ce.time;
+            let [w0, w1] = problem.window(&ob.kind);
+            if !(t.is_finite() && w0 <= t && t <= w1) {
+                return Err(fail(format!("counterexample time {t} is outside the window [{w0}, {w1}]")));
+            }
+            if problem.claim(&ob.kind).refute(t, t, t).is_some() {
+                Ok(())
+            } else {
+                Err(fail(format!("no certain violation at the counterexample time t = {t} s")))
+            }
         }
     }
 }

@@ -20,6 +20,10 @@
 //! `certified`; `1` rejected, or verified with verdict `refuted` or
 //! `falsified`; `3` verified with verdict `inconclusive`; `2` a certificate
 //! or key could not be read.
+//!
+//! Every obligation is re-checked from its witness by the trusted checker
+//! ([`crate::cert::obligations::TrustedWitnessChecker`], no search);
+//! `--full` also re-derives everything from scratch and requires agreement.
 
 use std::path::{Path, PathBuf};
 
@@ -29,7 +33,8 @@ use serde_json::{json, Value};
 use super::{Exit, Format};
 use crate::cert::keys;
 use crate::cert::model::CertificateVerdict;
-use crate::cert::verify::{self, NoWitnessChecker, Rejection, Verified, WitnessOutcome};
+use crate::cert::obligations::{FullRecheck, TrustedWitnessChecker};
+use crate::cert::verify::{self, Rejection, Verified, WitnessChecker, WitnessOutcome};
 
 /// Arguments of `verify`.
 #[derive(Debug, clap::Args)]
@@ -55,6 +60,20 @@ pub struct Args {
     /// Print nothing for certificates that verify as certified.
     #[arg(long)]
     pub quiet: bool,
+    /// Also re-derive every obligation from scratch (full search with the
+    /// recorded checker settings); it must agree with the certificate.
+    #[arg(long)]
+    pub full: bool,
+}
+
+/// The checker settings a certificate records (defaults if unreadable: the
+/// full re-derivation then still must agree, or the certificate is rejected).
+fn recorded_settings(text: &str) -> crate::check::Settings {
+    crate::json::parse_strict(text)
+        .ok()
+        .and_then(|v| v.pointer("/checker/settings").cloned())
+        .and_then(|s| serde_json::from_value(s).ok())
+        .unwrap_or_default()
 }
 
 /// The outcome for one file.
@@ -128,7 +147,16 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     std::fs::write(out, bytes)
                         .with_context(|| format!("writing {}", out.display()))?;
                 }
-                match verify::verify_text(&text, &keys, &NoWitnessChecker) {
+                let full;
+                let checker: &dyn WitnessChecker = if args.full {
+                    full = FullRecheck {
+                        settings: recorded_settings(&text),
+                    };
+                    &full
+                } else {
+                    &TrustedWitnessChecker
+                };
+                match verify::verify_text(&text, &keys, checker) {
                     Ok(v) => Outcome::Verified(Box::new(v)),
                     Err(r) => Outcome::Rejected(r),
                 }

@@ -1,0 +1,178 @@
+//! TRUSTED glue between the checker and certificates: the checker's results
+//! as certificate records, and the witness checker that `verify` plugs in.
+//!
+//! Record layout (`obligations[]` of a certificate):
+//!
+//! | field | certified | refuted | inconclusive |
+//! |---|---|---|---|
+//! | `detail.window` | `[w0, w1]`, the obligation's time window | same | same |
+//! | `detail.slabs` | slabs the search examined | same | same |
+//! | `detail.counterexample` | — | `{time, boxes, reason}` ([`check::Counterexample`]) | — |
+//! | `detail.unresolved` | — | — | `{t0, t1, pieces, count}` ([`check::Window`]) |
+//! | `witness` | [`check::Witness`]: `{"by": "slabs", "slabs": [...]}` or `{"by": "broad-phase"}` | `null` | `null` |
+//!
+//! [`TrustedWitnessChecker`] re-derives the list of obligations from the
+//! embedded scenario and plan, requires the records to be exactly that list
+//! (same ids, kinds and agents), and re-checks every recorded verdict with
+//! [`check::verify_verdict`]: witnesses without search, counterexamples by a
+//! rigorous evaluation at their instant. Only the time of a counterexample is
+//! used; its recorded boxes are not believed.
+
+use std::collections::HashMap;
+
+use rayon::prelude::*;
+use serde_json::{json, Value};
+
+use super::model::{ObligationRecord, ObligationVerdict};
+use super::verify::{Rejection, WitnessChecker, WitnessOutcome};
+use crate::check::{self, CheckReport, Counterexample, ObligationResult, Problem, Verdict, Witness};
+use crate::plan::Plan;
+use crate::scenario::Scenario;
+
+/// One checker result as a certificate record.
+pub fn record(r: &ObligationResult) -> ObligationRecord {
+    let mut detail = json!({ "window": r.obligation.window, "slabs": r.slabs });
+    let (verdict, witness) = match &r.verdict {
+        Verdict::Certified(w) => (
+            ObligationVerdict::Certified,
+            serde_json::to_value(w).expect("witness data are finite"),
+        ),
+        Verdict::Refuted(c) => {
+            detail["counterexample"] = serde_json::to_value(c).expect("finite");
+            (ObligationVerdict::Refuted, Value::Null)
+        }
+        Verdict::Inconclusive(w) => {
+            detail["unresolved"] = serde_json::to_value(w).expect("finite");
+            (ObligationVerdict::Inconclusive, Value::Null)
+        }
+    };
+    ObligationRecord {
+        id: r.obligation.id.clone(),
+        kind: r.obligation.kind.name().to_string(),
+        agents: r.obligation.agents.clone(),
+        verdict,
+        detail,
+        witness,
+    }
+}
+
+/// Every result of a check as records, in the checker's order.
+pub fn records(report: &CheckReport) -> Vec<ObligationRecord> {
+    report.results.iter().map(record).collect()
+}
+
+/// The recorded verdict, typed (the counterexample or witness parsed).
+fn verdict_of(rec: &ObligationRecord) -> Result<Verdict, String> {
+    match rec.verdict {
+        ObligationVerdict::Certified => serde_json::from_value::<Witness>(rec.witness.clone())
+            .map(Verdict::Certified)
+            .map_err(|e| format!("unreadable witness: {e}")),
+        ObligationVerdict::Refuted => {
+            let c = rec
+                .detail
+                .get("counterexample")
+                .ok_or("a refuted record needs detail.counterexample")?;
+            serde_json::from_value::<Counterexample>(c.clone())
+                .map(Verdict::Refuted)
+                .map_err(|e| format!("unreadable counterexample: {e}"))
+        }
+        ObligationVerdict::Inconclusive => {
+            let w = rec
+                .detail
+                .get("unresolved")
+                .ok_or("an inconclusive record needs detail.unresolved")?;
+            serde_json::from_value::<check::Window>(w.clone())
+                .map(Verdict::Inconclusive)
+                .map_err(|e| format!("unreadable window: {e}"))
+        }
+    }
+}
+
+/// The witness checker of `tubecert verify`: the trusted checker, no search.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct TrustedWitnessChecker;
+
+impl WitnessChecker for TrustedWitnessChecker {
+    fn recheck(
+        &self,
+        scenario: &Scenario,
+        plan: &Plan,
+        obligations: &[ObligationRecord],
+    ) -> Result<WitnessOutcome, Rejection> {
+        let reject = |obligation: &str, detail: String| Rejection::WitnessRejected {
+            obligation: obligation.to_string(),
+            detail,
+        };
+        let problem = Problem::new(scenario, plan).map_err(|e| reject("", e.to_string()))?;
+        let required = problem.obligations();
+        let by_id: HashMap<&str, &check::Obligation> =
+            required.iter().map(|o| (o.id.as_str(), o)).collect();
+        if obligations.len() != required.len() {
+            return Err(reject(
+                "",
+                format!(
+                    "the scenario and plan require {} obligations, the certificate records {}",
+                    required.len(),
+                    obligations.len()
+                ),
+            ));
+        }
+        // Ids are unique (checked before this hook), so equal counts and every
+        // record known means the records are exactly the required list.
+        let outcomes: Vec<Result<(), Rejection>> = obligations
+            .par_iter()
+            .map(|rec| {
+                let ob = by_id
+                    .get(rec.id.as_str())
+                    .ok_or_else(|| reject(&rec.id, "not an obligation of this scenario and plan".into()))?;
+                if rec.kind != ob.kind.name() || rec.agents != ob.agents {
+                    return Err(reject(&rec.id, "kind or agents differ from the obligation".into()));
+                }
+                let verdict = verdict_of(rec).map_err(|m| reject(&rec.id, m))?;
+                check::verify_verdict(&problem, ob, &verdict).map_err(|e| reject(&rec.id, e.to_string()))
+            })
+            .collect();
+        outcomes.into_iter().collect::<Result<Vec<()>, Rejection>>()?;
+        Ok(WitnessOutcome::Rechecked)
+    }
+}
+
+/// `verify --full`: the witness re-check, then the whole check re-derived
+/// from scratch (with the certificate's recorded checker settings), which
+/// must reach the same verdict for every obligation.
+#[derive(Debug, Clone)]
+pub struct FullRecheck {
+    /// The checker settings to re-derive with.
+    pub settings: check::Settings,
+}
+
+impl WitnessChecker for FullRecheck {
+    fn recheck(
+        &self,
+        scenario: &Scenario,
+        plan: &Plan,
+        obligations: &[ObligationRecord],
+    ) -> Result<WitnessOutcome, Rejection> {
+        TrustedWitnessChecker.recheck(scenario, plan, obligations)?;
+        let fresh = check::check(scenario, plan, &self.settings).map_err(|e| Rejection::WitnessRejected {
+            obligation: String::new(),
+            detail: format!("re-deriving failed: {e}"),
+        })?;
+        let by_id: HashMap<&str, &ObligationResult> =
+            fresh.results.iter().map(|r| (r.obligation.id.as_str(), r)).collect();
+        for rec in obligations {
+            let now = by_id.get(rec.id.as_str()).map(|r| record(r).verdict);
+            if now != Some(rec.verdict) {
+                return Err(Rejection::WitnessRejected {
+                    obligation: rec.id.clone(),
+                    detail: format!(
+                        "re-derived from scratch the verdict is {}, the certificate records {:?}",
+                        now.map_or("missing".to_string(), |v| format!("{v:?}")),
+                        rec.verdict
+                    ),
+                });
+            }
+        }
+        Ok(WitnessOutcome::Rechecked)
+    }
+}
