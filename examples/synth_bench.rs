@@ -18,6 +18,8 @@ fn main() {
         let mut times = Vec::new();
         let mut failures = Vec::new();
         let mut segments = 0usize;
+        let mut search = Vec::new();
+        let mut qp = Vec::new();
         for seed in 0..count {
             let (_, s) =
                 gen::generate(&gen::GenParams::new(per, dim, 10, seed)).expect("generator");
@@ -27,7 +29,11 @@ fn main() {
                 let r = synth::synthesize(&world, &s, i, &settings);
                 times.push(t.elapsed().as_secs_f64() * 1e3);
                 match r {
-                    Ok(syn) => segments += syn.report.segments,
+                    Ok(syn) => {
+                        segments += syn.report.segments;
+                        search.push(syn.report.search_time.as_secs_f64() * 1e3);
+                        qp.push(syn.report.qp_time.as_secs_f64() * 1e3);
+                    }
                     Err(e) => failures.push(format!("{} {e}", s.name)),
                 }
             }
@@ -43,6 +49,15 @@ fn main() {
             times.iter().sum::<f64>() / n as f64,
             failures.len(),
             segments as f64 / (n - failures.len()).max(1) as f64
+        );
+        let median = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v.get(v.len() / 2).copied().unwrap_or(0.0)
+        };
+        println!(
+            "      median split: path search + corridor {:.2} ms, QP + post-processing {:.2} ms",
+            median(&mut search),
+            median(&mut qp)
         );
         for f in failures.iter().take(5) {
             println!("  failed: {f}");

@@ -323,6 +323,16 @@ fn deadline_too_short_for_the_input_bound_is_reported() {
         TARGET,
     );
     check_all(&s);
+    // 8 m in 11.5 s is 0.70 m/s on average, 90% of the limit: it takes the
+    // retries (split segments, moving start) but still plans within it.
+    let s = scenario_text(
+        "[10.0, 10.0]",
+        "",
+        "input_bound = 1.0\ndeadline = 11.5",
+        START,
+        TARGET,
+    );
+    check_all(&s);
     // An input that cannot beat the disturbance.
     let s = scenario_text("[10.0, 10.0]", "", "input_bound = 0.02", START, TARGET);
     assert!(matches!(only_failure(&s), Cause::InputTooWeak { .. }));

@@ -69,9 +69,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                         .speed_limit
                         .map_or("unbounded".to_string(), |v| format!("{v:.3}"));
                     println!(
-                        "  {}: {} segments, wall speed {:.4} m/s (limit {limit}), min width {:.4} m, path width {:.3} m, path {:.2} m, {:.1} ms",
+                        "  {}: {} segment{}, wall speed {:.4} m/s (limit {limit}), min width {:.4} m, path width {:.3} m, path {:.2} m, {:.1} ms",
                         agent.name,
                         rep.segments,
+                        if rep.segments == 1 { "" } else { "s" },
                         rep.wall_speed,
                         rep.min_width,
                         rep.path_width,
@@ -117,9 +118,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             if let Some(out) = &written {
                 if !args.quiet {
                     println!(
-                        "{}: {} agents planned independently (negotiation not run) in {:.1} ms -> {out}",
+                        "{}: {} agent{} planned independently (negotiation not run) in {:.1} ms -> {out}",
                         scenario.name,
                         scenario.agents.len(),
+                        if scenario.agents.len() == 1 { "" } else { "s" },
                         total.as_secs_f64() * 1e3
                     );
                 }

@@ -163,9 +163,14 @@ pub struct Report {
     pub path_width: f64,
     /// Length of the path.
     pub path_length: f64,
-    /// Interior-point iterations of the QP.
+    /// Interior-point iterations of the QP (the last one solved).
     pub qp_iterations: u32,
-    /// Wall-clock time.
+    /// Time spent choosing centres, searching the path and growing the
+    /// corridor (all width levels tried).
+    pub search_time: Duration,
+    /// Time spent in the QP and post-processing.
+    pub qp_time: Duration,
+    /// Wall-clock time in total.
     pub elapsed: Duration,
 }
 
@@ -221,11 +226,13 @@ pub fn synthesize(
         agent: agent.name.clone(),
         cause,
     };
-    let (segments, report) = synthesize_from(world, scenario, &req, settings).map_err(fail)?;
+    // Agents start at rest where the deadline allows it; otherwise the tube
+    // may start moving.
+    let (segments, report) =
+        synthesize_impl(world, scenario, &req, settings, true).map_err(fail)?;
     let tube = Tube::new(agent.name.clone(), segments)
         .map_err(|e| fail(Cause::SelfCheck(e.to_string())))?;
-    let margin = settings.margin * world.scale() / 8.0;
-    verify::single_agent(scenario, agent, &tube, margin).map_err(|v| fail(Cause::SelfCheck(v)))?;
+    verify::start(scenario, agent, &tube).map_err(|v| fail(Cause::SelfCheck(v)))?;
     Ok(Synthesis { tube, report })
 }
 
@@ -315,6 +322,18 @@ pub fn synthesize_from(
     scenario: &Scenario,
     req: &Request,
     settings: &Settings,
+) -> Result<(Vec<Segment>, Report), Cause> {
+    synthesize_impl(world, scenario, req, settings, false)
+}
+
+/// [`synthesize_from`]; with `prefer_rest`, a start at rest is tried first
+/// even when the request does not require one.
+fn synthesize_impl(
+    world: &World,
+    scenario: &Scenario,
+    req: &Request,
+    settings: &Settings,
+    prefer_rest: bool,
 ) -> Result<(Vec<Segment>, Report), Cause> {
     let clock = Instant::now();
     let agent = req.agent;
@@ -419,40 +438,69 @@ pub fn synthesize_from(
                 continue;
             }
         }
-        let times = allocate(&cor.lengths, req.t_start, deadline, agent.max_width);
-        let durations: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-        if durations.iter().any(|&x| x.is_nan() || x <= 0.0) {
-            return Err(Cause::NoTime {
-                t_start: req.t_start,
-                deadline,
-            });
-        }
-        let problem = qp::Problem {
-            dim: d,
-            degree: settings.degree.max(3),
-            boxes: cor.boxes.iter().map(|b| b.shrink(delta)).collect(),
-            durations,
-            start: start_con.clone(),
-            rest_at_start: req.rest_at_start,
-            target: Cell {
-                lo: target.lo.clone(),
-                hi: target.hi.clone(),
+        let base_times = allocate(&cor.lengths, req.t_start, deadline, agent.max_width);
+        let search_done = clock.elapsed();
+        // With a speed limit, a QP that fails is retried with every segment
+        // split in two and then four (derivative control points then bound
+        // the true speed more tightly), and finally, if the start at rest was
+        // only preferred, with a moving start. Only after the last attempt
+        // does one more solve without the speed limit tell a deadline that
+        // is too short from a solver failure.
+        let mut attempts = vec![(req.rest_at_start || prefer_rest, 1)];
+        if qp_speed.is_some() {
+            attempts.extend([(attempts[0].0, 2), (attempts[0].0, 4)]);
+            if prefer_rest && !req.rest_at_start {
+                attempts.push((false, 4));
             }
-            .shrink(delta),
-            half_min: 0.5 * agent.min_width + 0.5 * delta,
-            half_max: 0.5 * agent.max_width,
-            speed: qp_speed,
-        };
-        let coeffs = match qp::solve(&problem) {
-            Ok(c) => c,
-            Err(status) => {
-                cause = if qp_speed.is_some()
+        }
+        let mut solved = None;
+        let mut last = None;
+        for &(rest, split) in &attempts {
+            let times = subdivide(&base_times, split);
+            let durations: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+            if durations.iter().any(|&x| x.is_nan() || x <= 0.0) {
+                return Err(Cause::NoTime {
+                    t_start: req.t_start,
+                    deadline,
+                });
+            }
+            let problem = qp::Problem {
+                dim: d,
+                degree: settings.degree.max(3),
+                boxes: cor
+                    .boxes
+                    .iter()
+                    .flat_map(|b| std::iter::repeat_n(b.shrink(delta), split))
+                    .collect(),
+                durations,
+                start: start_con.clone(),
+                rest_at_start: rest,
+                target: Cell {
+                    lo: target.lo.clone(),
+                    hi: target.hi.clone(),
+                }
+                .shrink(delta),
+                half_min: 0.5 * agent.min_width + 0.5 * delta,
+                half_max: 0.5 * agent.max_width,
+                speed: qp_speed,
+            };
+            match qp::solve(&problem) {
+                Ok(c) => {
+                    solved = Some((problem, c, times));
+                    break;
+                }
+                Err(status) => last = Some((problem, status)),
+            }
+        }
+        if solved.is_none() {
+            if let Some((problem, status)) = last {
+                let speed_only = qp_speed.is_some()
                     && qp::solve(&qp::Problem {
                         speed: None,
-                        ..problem.clone()
+                        ..problem
                     })
-                    .is_ok()
-                {
+                    .is_ok();
+                cause = if speed_only {
                     Cause::DeadlineTooShort {
                         distance: path_length,
                         time: t_move,
@@ -464,8 +512,10 @@ pub fn synthesize_from(
                         width: w,
                     }
                 };
-                continue;
             }
+        }
+        let Some((problem, coeffs, times)) = solved else {
+            continue;
         };
         let segments = assemble(
             &problem,
@@ -477,19 +527,21 @@ pub fn synthesize_from(
             delta,
         )
         .map_err(Cause::SelfCheck)?;
-        if let Err(v) = verify::segments(scenario, agent, &segments, delta / 8.0) {
+        if let Err(v) = verify::segments_in(world, scenario, agent, &segments, delta / 8.0) {
             cause = Cause::SelfCheck(v);
             continue;
         }
-        let report = report(
-            &segments,
-            &cor,
-            w,
+        let elapsed = clock.elapsed();
+        let report = Report {
+            boxes: cor.boxes.len(),
+            path_width: w,
             path_length,
-            limit,
-            coeffs.iterations,
-            clock.elapsed(),
-        );
+            qp_iterations: coeffs.iterations,
+            search_time: search_done,
+            qp_time: elapsed - search_done,
+            elapsed,
+            ..measure(&segments, limit)
+        };
         return Ok((segments, report));
     }
     Err(cause)
@@ -598,15 +650,8 @@ fn assemble(
     Ok(out)
 }
 
-fn report(
-    segments: &[Segment],
-    cor: &corridor::Corridor,
-    path_width: f64,
-    path_length: f64,
-    speed_limit: Option<f64>,
-    qp_iterations: u32,
-    elapsed: Duration,
-) -> Report {
+/// The figures of a finished tube (timings and search figures left zero).
+fn measure(segments: &[Segment], speed_limit: Option<f64>) -> Report {
     let mut wall_speed: f64 = 0.0;
     let mut min_width = f64::INFINITY;
     for s in segments {
@@ -625,15 +670,30 @@ fn report(
     }
     Report {
         segments: segments.len(),
-        boxes: cor.boxes.len(),
+        boxes: 0,
         wall_speed,
         speed_limit,
         min_width,
-        path_width,
-        path_length,
-        qp_iterations,
-        elapsed,
+        path_width: 0.0,
+        path_length: 0.0,
+        qp_iterations: 0,
+        search_time: Duration::ZERO,
+        qp_time: Duration::ZERO,
+        elapsed: Duration::ZERO,
     }
+}
+
+/// Splits every interval of `times` into `parts` equal pieces, keeping the
+/// original break points exactly.
+fn subdivide(times: &[f64], parts: usize) -> Vec<f64> {
+    let mut out = vec![times[0]];
+    for w in times.windows(2) {
+        for i in 1..parts {
+            out.push(w[0] + (w[1] - w[0]) * i as f64 / parts as f64);
+        }
+        out.push(w[1]);
+    }
+    out
 }
 
 #[cfg(test)]

@@ -21,33 +21,42 @@ const MAX_NODES_2D: usize = 200;
 const MAX_NODES_3D: usize = 48;
 
 /// A lattice over the arena with an occupancy map for one clearance.
+/// Nodes sit at `origin + i·cell` per dimension; the origin is chosen so that
+/// the anchor (the path's start) is a node, which lets a start in a slot
+/// barely wider than the tube leave along the slot.
 struct Grid {
     dim: usize,
-    n: Vec<usize>,
-    cell: Vec<f64>,
-    lo: Vec<f64>,
+    n: [usize; 3],
+    cell: [f64; 3],
+    origin: [f64; 3],
     free: Vec<bool>,
 }
 
 impl Grid {
-    fn new(world: &World, spacing: f64, rho: f64) -> Grid {
+    fn new(world: &World, spacing: f64, rho: f64, anchor: &[f64]) -> Grid {
         let dim = world.dim;
         let cap = if dim == 2 { MAX_NODES_2D } else { MAX_NODES_3D };
         let size = world.arena.size();
-        let n: Vec<usize> = size
-            .iter()
-            .map(|s| ((s / spacing).ceil() as usize).clamp(1, cap))
-            .collect();
-        let cell: Vec<f64> = (0..dim).map(|k| size[k] / n[k] as f64).collect();
+        let (alo, ahi) = (&world.arena.lo, &world.arena.hi);
+        let mut n = [1usize; 3];
+        let mut cell = [1.0f64; 3];
+        let mut origin = [0.0f64; 3];
+        for k in 0..dim {
+            cell[k] = spacing.max(size[k] / cap as f64);
+            let a = anchor[k].clamp(alo[k], ahi[k]);
+            let below = ((a - alo[k]) / cell[k]).floor();
+            origin[k] = a - below * cell[k];
+            n[k] = (((ahi[k] - origin[k]) / cell[k]).floor() as usize + 1).clamp(1, cap + 1);
+        }
         // Test half-width: every point within ρ of a move's bounding box is
         // within this of some node of the block the move spans.
         let half = (0..dim).map(|k| 0.5 * cell[k]).fold(rho, f64::max);
-        let total: usize = n.iter().product();
+        let total: usize = n[..dim].iter().product();
         let mut g = Grid {
             dim,
             n,
             cell,
-            lo: world.arena.lo.clone(),
+            origin,
             free: vec![true; total],
         };
         // Arena walls: per dimension, the node indices whose test cube fits.
@@ -55,8 +64,8 @@ impl Grid {
             .map(|k| {
                 (0..g.n[k])
                     .map(|i| {
-                        let c = g.lo[k] + (i as f64 + 0.5) * g.cell[k];
-                        c - half >= world.arena.lo[k] && c + half <= world.arena.hi[k]
+                        let c = g.origin[k] + i as f64 * g.cell[k];
+                        c - half >= alo[k] && c + half <= ahi[k]
                     })
                     .collect()
             })
@@ -66,17 +75,14 @@ impl Grid {
             g.free[id] = (0..dim).all(|k| fits[k][c[k]]);
         }
         // Obstacles: only the nodes near each one's bounding box.
+        let mut p = [0.0f64; 3];
         for o in 0..world.obstacle_count() {
             let (olo, ohi) = world.obstacle_bounds(o);
             let mut range = [(0usize, 0usize); 3];
             let mut empty = false;
             for k in 0..dim {
-                let a = ((olo[k] - half - g.lo[k]) / g.cell[k] - 0.5)
-                    .floor()
-                    .max(0.0) as usize;
-                let b = (((ohi[k] + half - g.lo[k]) / g.cell[k] - 0.5)
-                    .ceil()
-                    .max(0.0) as usize)
+                let a = ((olo[k] - half - g.origin[k]) / g.cell[k]).floor().max(0.0) as usize;
+                let b = (((ohi[k] + half - g.origin[k]) / g.cell[k]).ceil().max(0.0) as usize)
                     .min(g.n[k] - 1);
                 empty |= a > b;
                 range[k] = (a, b);
@@ -86,11 +92,10 @@ impl Grid {
             }
             let mut c = [range[0].0, range[1].0, range[2].0];
             loop {
-                let ci: Vec<i64> = (0..dim).map(|k| c[k] as i64).collect();
-                let id = g.id(&ci).expect("index within the grid");
+                let id = g.index(&c);
                 if g.free[id] {
-                    let p = g.centre(id);
-                    g.free[id] = world.misses_obstacle_fast(o, &p, &p, half);
+                    g.centre_into(id, &mut p);
+                    g.free[id] = world.misses_obstacle_fast(o, &p[..dim], &p[..dim], half);
                 }
                 let mut k = 0;
                 while k < dim {
@@ -118,6 +123,14 @@ impl Grid {
         c
     }
 
+    fn index(&self, c: &[usize; 3]) -> usize {
+        let mut id = 0;
+        for k in (0..self.dim).rev() {
+            id = id * self.n[k] + c[k];
+        }
+        id
+    }
+
     fn id(&self, c: &[i64]) -> Option<usize> {
         let mut id = 0;
         for k in (0..self.dim).rev() {
@@ -129,22 +142,33 @@ impl Grid {
         Some(id)
     }
 
-    fn centre(&self, id: usize) -> Vec<f64> {
+    fn centre_into(&self, id: usize, p: &mut [f64; 3]) {
         let c = self.coords(id);
-        (0..self.dim)
-            .map(|k| self.lo[k] + (c[k] as f64 + 0.5) * self.cell[k])
-            .collect()
+        for k in 0..self.dim {
+            p[k] = self.origin[k] + c[k] as f64 * self.cell[k];
+        }
     }
 
-    /// Lattice coordinates of the node nearest below `p` (may be off the grid).
+    fn centre(&self, id: usize) -> Vec<f64> {
+        let mut p = [0.0; 3];
+        self.centre_into(id, &mut p);
+        p[..self.dim].to_vec()
+    }
+
+    /// Lattice coordinates of the node at or below `p` (may be off the grid).
     fn floor(&self, p: &[f64]) -> [i64; 3] {
         let mut c = [0; 3];
         for k in 0..self.dim {
-            c[k] = ((p[k] - self.lo[k]) / self.cell[k] - 0.5).floor() as i64;
+            c[k] = ((p[k] - self.origin[k]) / self.cell[k]).floor() as i64;
         }
         c
     }
 }
+
+/// Weight of the distance-to-go in A*: slightly above 1 expands far fewer
+/// nodes, at the price of paths up to that factor longer than the lattice
+/// optimum (the corridor smooths them anyway).
+const HEURISTIC_WEIGHT: f64 = 1.2;
 
 /// Offsets of the `3^d − 1` neighbours.
 fn offsets(dim: usize) -> Vec<[i64; 3]> {
@@ -217,7 +241,7 @@ pub fn find(world: &World, from: &[f64], to: &[f64], half: f64, rho: f64) -> Opt
     if free_link(from, to) {
         return Some(vec![from.to_vec(), to.to_vec()]);
     }
-    let grid = Grid::new(world, spacing(world, half), rho);
+    let grid = Grid::new(world, spacing(world, half), rho, from);
     let dim = grid.dim;
     // Connect the end points to free lattice nodes near them (within one
     // cell beyond the enclosing cell), testing each link exactly.
@@ -253,13 +277,17 @@ pub fn find(world: &World, from: &[f64], to: &[f64], half: f64, rho: f64) -> Opt
     let mut parent = vec![usize::MAX; total];
     let mut closed = vec![false; total];
     let mut heap = BinaryHeap::new();
-    let h = |id: usize| dist(&grid.centre(id), to);
+    let h = |id: usize| {
+        let mut p = [0.0; 3];
+        grid.centre_into(id, &mut p);
+        dist(&p[..dim], to)
+    };
     for &s in &sources {
         let g0 = dist(from, &grid.centre(s));
         if g0 < g[s] {
             g[s] = g0;
             heap.push(Open {
-                f: g0 + h(s),
+                f: g0 + HEURISTIC_WEIGHT * h(s),
                 id: s,
             });
         }
@@ -274,6 +302,24 @@ pub fn find(world: &World, from: &[f64], to: &[f64], half: f64, rho: f64) -> Opt
                 .sqrt()
         })
         .collect();
+    // No corner cutting: the other nodes of the block a move spans, per move.
+    let blocks: Vec<Vec<[i64; 3]>> = offs
+        .iter()
+        .map(|o| {
+            let nz: Vec<usize> = (0..dim).filter(|&k| o[k] != 0).collect();
+            (1..(1u32 << nz.len()).saturating_sub(1))
+                .map(|mask| {
+                    let mut b = [0i64; 3];
+                    for (bit, &k) in nz.iter().enumerate() {
+                        if mask & (1 << bit) != 0 {
+                            b[k] = o[k];
+                        }
+                    }
+                    b
+                })
+                .collect()
+        })
+        .collect();
     let mut goal = None;
     while let Some(Open { id, .. }) = heap.pop() {
         if closed[id] {
@@ -285,28 +331,20 @@ pub fn find(world: &World, from: &[f64], to: &[f64], half: f64, rho: f64) -> Opt
             break;
         }
         let c = grid.coords(id);
-        'moves: for (o, len) in offs.iter().zip(&step) {
-            let nc = [c[0] as i64 + o[0], c[1] as i64 + o[1], c[2] as i64 + o[2]];
+        let c = [c[0] as i64, c[1] as i64, c[2] as i64];
+        'moves: for ((o, len), block) in offs.iter().zip(&step).zip(&blocks) {
+            let nc = [c[0] + o[0], c[1] + o[1], c[2] + o[2]];
             let Some(nid) = grid.id(&nc[..dim]) else {
                 continue;
             };
             if closed[nid] || !grid.free[nid] {
                 continue;
             }
-            // No corner cutting: every cell of the block spanned by the move.
-            let nz: Vec<usize> = (0..dim).filter(|&k| o[k] != 0).collect();
-            if nz.len() > 1 {
-                for mask in 1..(1u32 << nz.len()) - 1 {
-                    let mut bc = [c[0] as i64, c[1] as i64, c[2] as i64];
-                    for (b, &k) in nz.iter().enumerate() {
-                        if mask & (1 << b) != 0 {
-                            bc[k] += o[k];
-                        }
-                    }
-                    match grid.id(&bc[..dim]) {
-                        Some(b) if grid.free[b] => {}
-                        _ => continue 'moves,
-                    }
+            for b in block {
+                let bc = [c[0] + b[0], c[1] + b[1], c[2] + b[2]];
+                match grid.id(&bc[..dim]) {
+                    Some(bid) if grid.free[bid] => {}
+                    _ => continue 'moves,
                 }
             }
             let ng = g[id] + len;
@@ -314,7 +352,7 @@ pub fn find(world: &World, from: &[f64], to: &[f64], half: f64, rho: f64) -> Opt
                 g[nid] = ng;
                 parent[nid] = id;
                 heap.push(Open {
-                    f: ng + h(nid),
+                    f: ng + HEURISTIC_WEIGHT * h(nid),
                     id: nid,
                 });
             }

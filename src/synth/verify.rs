@@ -15,6 +15,8 @@ use crate::geometry;
 use crate::scenario::{Agent, Scenario};
 use crate::tube::{Segment, Tube};
 
+use super::World;
+
 /// The first obligation the tube fails, in words (`"obstacle/robot-1/O3:
 /// segment 4 hull meets the obstacle"`).
 pub type Violation = String;
@@ -30,6 +32,13 @@ pub fn single_agent(
     tube: &Tube,
     margin: f64,
 ) -> Result<(), Violation> {
+    start(scenario, agent, tube)?;
+    segments(scenario, agent, tube.segments(), margin)
+}
+
+/// The checks of [`single_agent`] that concern the whole tube: it ends at
+/// the horizon and `R(0) ⊆ S`.
+pub fn start(scenario: &Scenario, agent: &Agent, tube: &Tube) -> Result<(), Violation> {
     let a = &agent.name;
     let d = scenario.dimension;
     if tube.horizon() != scenario.horizon {
@@ -44,13 +53,35 @@ pub fn single_agent(
     if (0..d).any(|k| !(s0.lower_coeffs(k)[0] >= st.lo[k] && s0.upper_coeffs(k)[0] <= st.hi[k])) {
         return Err(format!("start/{a}: R(0) is not inside the start set"));
     }
-    segments(scenario, agent, tube.segments(), margin)
+    Ok(())
 }
 
 /// The checks of [`single_agent`] that apply to a piece of a tube (a
 /// redefinition from some time on): joins, widths, arena, obstacles,
 /// reach-stay and wall speed.
 pub fn segments(
+    scenario: &Scenario,
+    agent: &Agent,
+    segs: &[Segment],
+    margin: f64,
+) -> Result<(), Violation> {
+    check_segments(None, scenario, agent, segs, margin)
+}
+
+/// [`segments`], skipping the hull-versus-box LP wherever the prepared
+/// world's conservative k-DOP test already separates (same verdicts, faster).
+pub fn segments_in(
+    world: &World,
+    scenario: &Scenario,
+    agent: &Agent,
+    segs: &[Segment],
+    margin: f64,
+) -> Result<(), Violation> {
+    check_segments(Some(world), scenario, agent, segs, margin)
+}
+
+fn check_segments(
+    world: Option<&World>,
     scenario: &Scenario,
     agent: &Agent,
     segs: &[Segment],
@@ -112,7 +143,10 @@ pub fn segments(
             lo: lo.clone(),
             hi: hi.clone(),
         };
-        for o in &scenario.obstacles {
+        for (n, o) in scenario.obstacles.iter().enumerate() {
+            if world.is_some_and(|w| w.misses_obstacle_fast(n, &lo, &hi, grow)) {
+                continue;
+            }
             if geometry::box_meets_shape(&hull, grow, &o.shape) {
                 return Err(format!(
                     "obstacle/{a}/{}: segment {i} hull {lo:?}..{hi:?} meets the obstacle",
