@@ -9,9 +9,10 @@ use std::path::Path;
 use proptest::prelude::*;
 use tubecert::geometry::box_meets_shape;
 use tubecert::plan::Plan;
-use tubecert::scenario::{self, Aabb, Agent, Scenario, Syntax};
+use tubecert::scenario::{self, Aabb, Agent, Scenario, Shape, Syntax};
 use tubecert::synth::{self, gen, Cause, Request, Settings, StartSpec, World};
 use tubecert::tube::Tube;
+use tubecert::Interval;
 
 /// The hull argument, written independently of `synth::verify`: on every
 /// segment `R(t)` lies in `[min lower_j, max upper_j]`; grown by the radius
@@ -99,6 +100,86 @@ fn hull_check(s: &Scenario, a: &Agent, tube: &Tube, margin: f64) {
     );
 }
 
+/// The hull argument in the trusted interval kernel (what the certifier does
+/// at the least): coefficient ranges as intervals, inflated by the radius and
+/// clearance with outward rounding, certainly inside the arena, certainly
+/// apart from box and ball obstacles, coefficient widths certainly ≥ w_min,
+/// and after the deadline certainly inside the target.
+fn interval_check(s: &Scenario, a: &Agent, tube: &Tube) {
+    let r = Interval::point(a.radius) + Interval::point(s.clearance);
+    let d = s.dimension;
+    for (i, seg) in tube.segments().iter().enumerate() {
+        let mut lo_r = Vec::new();
+        let mut hi_r = Vec::new();
+        for k in 0..d {
+            let (l, u) = (seg.lower(k), seg.upper(k));
+            for c in u.sub(&l).coeffs() {
+                assert!(c.lo() >= a.min_width, "{} segment {i}: width {c:?}", a.name);
+            }
+            if let (Some(ub), tubecert::scenario::Dynamics::SingleIntegrator { gain_min, .. }) =
+                (a.input_bound, &a.dynamics)
+            {
+                // Wall speed: sup |dγ/dt| ≤ max_j |c'_j| / (t1 − t0) < g_min·ū − w̄.
+                let v = Interval::point(*gain_min) * Interval::point(ub)
+                    - Interval::point(a.disturbance);
+                for poly in [&l, &u] {
+                    for c in poly.derivative().coeffs() {
+                        let speed = c
+                            .abs()
+                            .checked_div(seg.length())
+                            .expect("segment length > 0");
+                        assert!(
+                            speed.certainly_lt(v),
+                            "{} segment {i}: wall speed {speed:?}",
+                            a.name
+                        );
+                    }
+                }
+            }
+            let (lr, ur) = (l.range(), u.range());
+            lo_r.push(lr - r);
+            hi_r.push(ur + r);
+            assert!(
+                lo_r[k].lo() >= s.arena.lo[k] && hi_r[k].hi() <= s.arena.hi[k],
+                "{} segment {i}: arena",
+                a.name
+            );
+            if seg.t0() >= a.deadline {
+                assert!(
+                    lr.lo() >= a.target.lo[k] && ur.hi() <= a.target.hi[k],
+                    "{} segment {i}: target",
+                    a.name
+                );
+            }
+        }
+        for o in &s.obstacles {
+            let apart = match &o.shape {
+                Shape::Box(b) => (0..d).any(|k| {
+                    hi_r[k].certainly_lt(Interval::point(b.lo[k]))
+                        || Interval::point(b.hi[k]).certainly_lt(lo_r[k])
+                }),
+                Shape::Ball { center, radius } => {
+                    // A lower bound of the squared distance from the centre
+                    // to the inflated hull, against an upper bound of R².
+                    let mut dist2 = Interval::ZERO;
+                    for k in 0..d {
+                        let c = Interval::point(center[k]);
+                        let g = (c - hi_r[k]).lo().max((lo_r[k] - c).lo()).max(0.0);
+                        dist2 = dist2 + Interval::point(g).sqr();
+                    }
+                    Interval::point(*radius).sqr().certainly_lt(dist2)
+                }
+                Shape::Convex { .. } => true, // left to the f64 hull check and the certifier
+            };
+            assert!(
+                apart,
+                "{} segment {i}: not certainly apart from {}",
+                a.name, o.name
+            );
+        }
+    }
+}
+
 /// Dense sampling: R(t) grown by the radius inside the arena and clear of
 /// the obstacles, width ≥ w_min, inside the target after t_p.
 fn dense_check(s: &Scenario, a: &Agent, tube: &Tube) {
@@ -139,6 +220,7 @@ fn check_all(s: &Scenario) -> Vec<Tube> {
     for (a, r) in s.agents.iter().zip(results) {
         let syn = r.unwrap_or_else(|e| panic!("{}: {e}", s.name));
         hull_check(s, a, &syn.tube, 0.0);
+        interval_check(s, a, &syn.tube);
         dense_check(s, a, &syn.tube);
         assert!(syn.report.min_width >= a.min_width);
         if let Some(v) = synth::verify::speed_limit(s, a) {
@@ -202,11 +284,16 @@ fn scenario_text(
     start: &str,
     target: &str,
 ) -> Scenario {
-    let defaults = if defaults.contains("deadline") {
-        defaults.to_string()
-    } else {
-        format!("deadline = 50.0\n{defaults}")
-    };
+    let mut defaults = defaults.to_string();
+    for (key, value) in [
+        ("deadline", "50.0"),
+        ("min_width", "0.1"),
+        ("max_width", "0.4"),
+    ] {
+        if !defaults.contains(key) {
+            defaults = format!("{key} = {value}\n{defaults}");
+        }
+    }
     let text = format!(
         r#"
 format = "tubecert-scenario/v1"
@@ -217,8 +304,6 @@ lo = [0.0, 0.0]
 hi = {arena_hi}
 {obstacles}
 [defaults]
-min_width = 0.1
-max_width = 0.4
 disturbance = 0.02
 dynamics = {{ model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }}
 {defaults}
@@ -266,6 +351,32 @@ fn a_gap_narrower_than_the_body_is_no_path_and_a_wider_one_plans() {
     // Through the gap the tube is narrower than max_width.
     let (lo, hi) = tubes[0].eval(25.0);
     assert!(hi[1] - lo[1] < 0.4 + 1e-9);
+}
+
+#[test]
+fn equal_minimum_and_maximum_width_plans() {
+    let s = scenario_text(
+        "[10.0, 10.0]",
+        "",
+        "min_width = 0.2\nmax_width = 0.2",
+        START,
+        TARGET,
+    );
+    let tubes = check_all(&s);
+    let (lo, hi) = tubes[0].eval(25.0);
+    assert!((hi[0] - lo[0] - 0.2).abs() < 1e-3);
+}
+
+#[test]
+fn a_start_inside_a_narrow_slot_plans_out_along_the_slot() {
+    // The slot y ∈ (4.79, 5.21) for x ∈ [0, 2] is 0.42 high; with radius
+    // 0.05 a tube at most 0.32 wide fits, narrower than max_width.
+    let slot = "[[obstacles]]\nname = \"floor\"\nbox = { lo = [0.0, 4.5], hi = [2.0, 4.79] }\n[[obstacles]]\nname = \"roof\"\nbox = { lo = [0.0, 5.21], hi = [2.0, 5.5] }";
+    let start = "{ lo = [0.2, 4.8], hi = [0.7, 5.2] }";
+    let s = scenario_text("[10.0, 10.0]", slot, "radius = 0.05", start, TARGET);
+    let tubes = check_all(&s);
+    let (lo, hi) = tubes[0].eval(0.0);
+    assert!(hi[1] - lo[1] <= 0.32 + 1e-9 && hi[1] - lo[1] >= 0.1);
 }
 
 #[test]
@@ -426,6 +537,7 @@ fn generated_scenarios_plan_and_their_tubes_pass() {
                 match r {
                     Ok(syn) => {
                         hull_check(&s, a, &syn.tube, 0.0);
+                        interval_check(&s, a, &syn.tube);
                         dense_check(&s, a, &syn.tube);
                         ok += 1;
                     }

@@ -481,7 +481,9 @@ fn synthesize_impl(
                 }
                 .shrink(delta),
                 half_min: 0.5 * agent.min_width + 0.5 * delta,
-                half_max: 0.5 * agent.max_width,
+                // With min_width = max_width the margin goes above the maximum
+                // (a synthesis bound, not an obligation).
+                half_max: (0.5 * agent.max_width).max(0.5 * agent.min_width + delta),
                 speed: qp_speed,
             };
             match qp::solve(&problem) {
