@@ -165,7 +165,7 @@ fn interval_check(s: &Scenario, a: &Agent, tube: &Tube) {
                     for k in 0..d {
                         let c = Interval::point(center[k]);
                         let g = (c - hi_r[k]).lo().max((lo_r[k] - c).lo()).max(0.0);
-                        dist2 = dist2 + Interval::point(g).sqr();
+                        dist2 += Interval::point(g).sqr();
                     }
                     Interval::point(*radius).sqr().certainly_lt(dist2)
                 }
