@@ -260,6 +260,66 @@ fn every_shipped_scenario_plans_and_passes_the_single_agent_obligations() {
     );
 }
 
+/// Slope of a bound at the end (`at_end`) or start of a segment, from its
+/// coefficients.
+fn slope(c: &[f64], len: f64, at_end: bool) -> f64 {
+    let n = c.len() - 1;
+    if n == 0 {
+        return 0.0;
+    }
+    let d = if at_end { c[n] - c[n - 1] } else { c[1] - c[0] };
+    n as f64 * d / len
+}
+
+#[test]
+fn joins_are_c1_and_the_tube_arrives_at_rest() {
+    for name in [
+        "paper-robots-2d.toml",
+        "head-on-swap.toml",
+        "paper-drones-3d.toml",
+    ] {
+        let s = scenario::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("scenarios")
+                .join(name),
+        )
+        .unwrap();
+        for r in synth::plan_independently(&s, &Settings::default()) {
+            let tube = r.unwrap().tube;
+            for w in tube.segments().windows(2) {
+                let (a, b) = (&w[0], &w[1]);
+                for k in 0..s.dimension {
+                    for (ca, cb) in [
+                        (a.lower_coeffs(k), b.lower_coeffs(k)),
+                        (a.upper_coeffs(k), b.upper_coeffs(k)),
+                    ] {
+                        let (ea, sb) = (
+                            slope(ca, a.t1() - a.t0(), true),
+                            slope(cb, b.t1() - b.t0(), false),
+                        );
+                        assert!(
+                            (ea - sb).abs() <= 1e-6 * (1.0 + ea.abs()),
+                            "{}: slope {ea} vs {sb} at t = {}",
+                            tube.agent(),
+                            a.t1()
+                        );
+                    }
+                }
+            }
+            let last_moving = tube
+                .segments()
+                .iter()
+                .rev()
+                .find(|seg| seg.max_degree() > 0)
+                .unwrap();
+            for k in 0..s.dimension {
+                let c = last_moving.lower_coeffs(k);
+                assert!(slope(c, last_moving.t1() - last_moving.t0(), true).abs() < 1e-6);
+            }
+        }
+    }
+}
+
 #[test]
 fn planning_is_deterministic() {
     let s = scenario::load(
@@ -652,7 +712,7 @@ fn planted(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, .. ProptestConfig::default() })]
 
     #[test]
     fn a_planted_channel_always_yields_a_safe_tube(
@@ -667,5 +727,17 @@ proptest! {
         let s = planted(dim, wx, thick, gap_lo, gap, &extras, radius);
         let tubes = check_all(&s);
         prop_assert_eq!(tubes.len(), 1);
+        // The tube crosses the wall, and where it does it is inside the gap.
+        let mut crossed = false;
+        for i in 0..=2000 {
+            let (lo, hi) = tubes[0].eval(200.0 * i as f64 / 2000.0);
+            if hi[0] > wx && lo[0] < wx + thick {
+                crossed = true;
+                for k in 1..dim {
+                    prop_assert!(lo[k] - radius > gap_lo && hi[k] + radius < gap_lo + gap);
+                }
+            }
+        }
+        prop_assert!(crossed);
     }
 }
