@@ -741,3 +741,35 @@ proptest! {
         prop_assert!(crossed);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, .. ProptestConfig::default() })]
+
+    /// Random generated scenarios: every tube synthesized passes the checks;
+    /// the only acceptable failure is a genuine lack of a path.
+    #[test]
+    fn generated_scenarios_give_safe_tubes_or_no_path(
+        seed in any::<u64>(),
+        dim in 2usize..=3,
+        obstacles in 0usize..25,
+        radius in 0.0f64..0.1,
+        bounded in any::<bool>(),
+    ) {
+        let params = gen::GenParams {
+            radius,
+            input_bound: bounded.then_some(1.0),
+            ..gen::GenParams::new(4, dim, obstacles, seed)
+        };
+        let (_, s) = gen::generate(&params).unwrap();
+        for (a, r) in s.agents.iter().zip(synth::plan_independently(&s, &Settings::default())) {
+            match r {
+                Ok(syn) => {
+                    hull_check(&s, a, &syn.tube, 0.0);
+                    interval_check(&s, a, &syn.tube);
+                    dense_check(&s, a, &syn.tube);
+                }
+                Err(e) => prop_assert!(matches!(e.cause, Cause::NoPath { .. }), "{}: {e}", s.name),
+            }
+        }
+    }
+}
