@@ -60,7 +60,7 @@ impl Default for Settings {
     fn default() -> Settings {
         Settings {
             degree: 5,
-            margin: 1e-5,
+            margin: 1e-6,
             levels: 4,
         }
     }
