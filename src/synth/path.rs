@@ -222,7 +222,7 @@ fn bbox2(a: &[f64], b: &[f64]) -> (Vec<f64>, Vec<f64>) {
 
 /// Lattice spacing for a search at tube half-width `half`: fine enough to
 /// see passages about as wide as the tube and the smallest obstacle, coarse
-/// enough to stay within the node budget (enforced by [`Grid::new`]).
+/// enough to stay within the node budget (enforced when the lattice is built).
 pub fn spacing(world: &World, half: f64) -> f64 {
     let size = world.arena.size();
     let min_extent = size.iter().copied().fold(f64::INFINITY, f64::min);
