@@ -11,7 +11,7 @@ use tubecert::geometry::box_meets_shape;
 use tubecert::plan::Plan;
 use tubecert::scenario::{self, Aabb, Agent, Scenario, Shape, Syntax};
 use tubecert::synth::{self, gen, Cause, Request, Settings, StartSpec, World};
-use tubecert::tube::Tube;
+use tubecert::tube::{Segment, Tube};
 use tubecert::Interval;
 
 /// The hull argument, written independently of `synth::verify`: on every
@@ -576,6 +576,28 @@ fn replanning_from_a_frozen_box_starts_exactly_there() {
         assert!((c[1] - c[0]).abs() < 1e-6);
     }
     synth::verify::segments(&s, &s.agents[0], &segs, 0.0).unwrap();
+    // The whole negotiation splice: head up to t_f, frozen B on [t_f, 30],
+    // the new piece from 30: one tube with exact joins that passes.
+    let (mut head, b) = synth::freeze(&first.tube, t_f).unwrap();
+    assert_eq!(head.last().unwrap().t1(), t_f);
+    for k in 0..2 {
+        assert!((b.lo[k] - frozen.lo[k]).abs() < 1e-12 && (b.hi[k] - frozen.hi[k]).abs() < 1e-12);
+    }
+    let d = s.dimension;
+    let constant = |v: &[f64]| v.iter().map(|x| vec![*x]).collect::<Vec<_>>();
+    head.push(Segment::new(t_f, 30.0, constant(&b.lo), constant(&b.hi)).unwrap());
+    let req_b = Request {
+        start: StartSpec::Exactly(b.clone()),
+        ..req.clone()
+    };
+    let (tail, _) = synth::synthesize_from(&world, &s, &req_b, &Settings::default()).unwrap();
+    head.extend(tail);
+    let spliced = Tube::new("west", head).unwrap();
+    synth::verify::single_agent(&s, &s.agents[0], &spliced, 0.0).unwrap();
+    hull_check(&s, &s.agents[0], &spliced, 0.0);
+    interval_check(&s, &s.agents[0], &spliced);
+    dense_check(&s, &s.agents[0], &spliced);
+    assert_eq!(d, 2);
     let later = Request {
         t_start: 61.0,
         ..req

@@ -549,6 +549,60 @@ fn synthesize_impl(
     Err(cause)
 }
 
+/// Cuts a tube at the freeze time `t_f` (negotiation, DESIGN §5 step 2):
+/// the segments covering `[0, t_f]` — the one containing `t_f` restricted by
+/// de Casteljau subdivision in `f64` (its new coefficients are convex
+/// combinations of the old ones, so it stays inside the old hull up to
+/// rounding, which the synthesis margin absorbs) — and the frozen box
+/// `B = R(t_f)`, equal bit for bit to the last coefficients of the head.
+///
+/// The negotiator then appends a constant segment `B` on `[t_f, t_hi]` and
+/// the piece [`synthesize_from`] returns for a [`Request`] starting at `t_hi`
+/// with [`StartSpec::Exactly`]`(B)` and `rest_at_start`; every join is exact.
+/// `None` when `t_f` is outside `(0, H)`.
+pub fn freeze(tube: &Tube, t_f: f64) -> Option<(Vec<Segment>, Aabb)> {
+    if t_f.is_nan() || t_f <= 0.0 || t_f >= tube.horizon() {
+        return None;
+    }
+    let mut head = Vec::new();
+    for s in tube.segments() {
+        if s.t1() <= t_f {
+            head.push(s.clone());
+            if s.t1() == t_f {
+                break;
+            }
+            continue;
+        }
+        let tau = (t_f - s.t0()) / (s.t1() - s.t0());
+        let left = |c: &[f64]| -> Vec<f64> {
+            let mut w = c.to_vec();
+            let mut out = vec![w[0]];
+            for r in 1..w.len() {
+                for j in 0..w.len() - r {
+                    w[j] = (1.0 - tau) * w[j] + tau * w[j + 1];
+                }
+                out.push(w[0]);
+            }
+            out
+        };
+        let lower = s.lower_all().iter().map(|c| left(c)).collect();
+        let upper = s.upper_all().iter().map(|c| left(c)).collect();
+        head.push(Segment::new(s.t0(), t_f, lower, upper).ok()?);
+        break;
+    }
+    let last = head.last()?;
+    let d = last.dim();
+    let b = Aabb {
+        lo: (0..d)
+            .map(|k| *last.lower_coeffs(k).last().expect("non-empty"))
+            .collect(),
+        hi: (0..d)
+            .map(|k| *last.upper_coeffs(k).last().expect("non-empty"))
+            .collect(),
+    };
+    Some((head, b))
+}
+
 /// Widths `max, …, min`, geometrically spaced.
 fn width_levels(min: f64, max: f64, levels: usize) -> Vec<f64> {
     if levels <= 1 || max <= min * (1.0 + 1e-9) {
@@ -701,6 +755,37 @@ fn subdivide(times: &[f64], parts: usize) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn freeze_cuts_inside_a_segment_and_at_a_breakpoint() {
+        let seg = |t0: f64, t1: f64, lo: Vec<f64>, hi: Vec<f64>| {
+            Segment::new(t0, t1, vec![lo], vec![hi]).unwrap()
+        };
+        let tube = Tube::new(
+            "a",
+            vec![
+                seg(0.0, 2.0, vec![0.0, 1.0, 2.0], vec![1.0, 2.0, 3.0]),
+                seg(2.0, 4.0, vec![2.0], vec![3.0]),
+            ],
+        )
+        .unwrap();
+        // γ_L(t) = t on [0, 2] (quadratic Bernstein form of a line).
+        let (head, b) = freeze(&tube, 1.0).unwrap();
+        assert_eq!(head.len(), 1);
+        assert_eq!((head[0].t0(), head[0].t1()), (0.0, 1.0));
+        assert_eq!(head[0].lower_coeffs(0), &[0.0, 0.5, 1.0]);
+        assert_eq!((b.lo[0], b.hi[0]), (1.0, 2.0));
+        let (head, b) = freeze(&tube, 2.0).unwrap();
+        assert_eq!(head.len(), 1);
+        assert_eq!((b.lo[0], b.hi[0]), (2.0, 3.0));
+        let (head, _) = freeze(&tube, 3.0).unwrap();
+        assert_eq!(head.len(), 2);
+        assert!(
+            freeze(&tube, 0.0).is_none()
+                && freeze(&tube, 4.0).is_none()
+                && freeze(&tube, f64::NAN).is_none()
+        );
+    }
 
     #[test]
     fn width_levels_run_from_max_to_min() {
