@@ -223,6 +223,7 @@ fn check_all(s: &Scenario) -> Vec<Tube> {
         interval_check(s, a, &syn.tube);
         dense_check(s, a, &syn.tube);
         assert!(syn.report.min_width >= a.min_width);
+        assert!(syn.report.c1_gap < 1e-5, "{}: C1 gap {}", a.name, syn.report.c1_gap);
         if let Some(v) = synth::verify::speed_limit(s, a) {
             assert!(syn.report.wall_speed <= v);
         }

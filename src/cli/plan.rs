@@ -84,6 +84,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     "agent": agent.name, "ok": true, "segments": rep.segments,
                     "corridor_boxes": rep.boxes, "wall_speed": rep.wall_speed,
                     "speed_limit": rep.speed_limit, "min_width": rep.min_width,
+                    "c1_gap": rep.c1_gap,
                     "path_width": rep.path_width, "path_length": rep.path_length,
                     "qp_iterations": rep.qp_iterations,
                     "millis": rep.elapsed.as_secs_f64() * 1e3,

@@ -159,6 +159,9 @@ pub struct Report {
     /// Smallest coefficient width `min_j (upper_j − lower_j)` (a lower bound
     /// on the tube width).
     pub min_width: f64,
+    /// Largest jump of `dγ/dt` at a join (m/s): the joins are `C¹` up to the
+    /// solver's accuracy and the post-processing clamps, so this is tiny.
+    pub c1_gap: f64,
     /// Tube width of the path search that succeeded.
     pub path_width: f64,
     /// Length of the path.
@@ -724,9 +727,30 @@ fn measure(segments: &[Segment], speed_limit: Option<f64>) -> Report {
             }
         }
     }
+    let slope = |c: &[f64], len: f64, end: bool| -> f64 {
+        let n = c.len() - 1;
+        match (n, end) {
+            (0, _) => 0.0,
+            (_, true) => n as f64 * (c[n] - c[n - 1]) / len,
+            (_, false) => n as f64 * (c[1] - c[0]) / len,
+        }
+    };
+    let mut c1_gap: f64 = 0.0;
+    for w in segments.windows(2) {
+        let (la, lb) = (w[0].t1() - w[0].t0(), w[1].t1() - w[1].t0());
+        for k in 0..w[0].dim() {
+            for (a, b) in [
+                (w[0].lower_coeffs(k), w[1].lower_coeffs(k)),
+                (w[0].upper_coeffs(k), w[1].upper_coeffs(k)),
+            ] {
+                c1_gap = c1_gap.max((slope(a, la, true) - slope(b, lb, false)).abs());
+            }
+        }
+    }
     Report {
         segments: segments.len(),
         boxes: 0,
+        c1_gap,
         wall_speed,
         speed_limit,
         min_width,
