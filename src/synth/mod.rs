@@ -19,10 +19,16 @@
 //! 4. self-check the result with the hull argument ([`verify`]); a tube that
 //!    fails is never returned.
 //!
+//! Retries, in order of cost: a narrower path width when no path or corridor
+//! exists; with an input bound, segments split in two and four when the
+//! wall-speed constraint makes the QP infeasible; and for the initial plan a
+//! moving start when a start at rest (preferred) is too slow. Solver statuses
+//! other than `Solved` are never accepted.
+//!
 //! Failures are answers ([`Cause`]), never panics. Users: `tubecert plan`,
-//! negotiation (through [`synthesize_from`], which replans from a frozen box at
-//! a later time), benchmarks and property tests; random scenarios for them come
-//! from [`gen`].
+//! negotiation (through [`freeze`] and [`synthesize_from`], which replans from
+//! a frozen box at a later time), benchmarks and property tests; random
+//! scenarios for them come from [`gen`].
 
 // Index loops over dimensions and coefficients read like the formulas they
 // implement; iterator chains would hide which index is which.
