@@ -223,7 +223,12 @@ fn check_all(s: &Scenario) -> Vec<Tube> {
         interval_check(s, a, &syn.tube);
         dense_check(s, a, &syn.tube);
         assert!(syn.report.min_width >= a.min_width);
-        assert!(syn.report.c1_gap < 1e-5, "{}: C1 gap {}", a.name, syn.report.c1_gap);
+        assert!(
+            syn.report.c1_gap < 1e-5,
+            "{}: C1 gap {}",
+            a.name,
+            syn.report.c1_gap
+        );
         if let Some(v) = synth::verify::speed_limit(s, a) {
             assert!(syn.report.wall_speed <= v);
         }
@@ -607,6 +612,47 @@ fn replanning_from_a_frozen_box_starts_exactly_there() {
         synth::synthesize_from(&world, &s, &later, &Settings::default()),
         Err(Cause::NoTime { .. })
     ));
+}
+
+#[test]
+fn replanning_from_a_narrow_frozen_box_next_to_an_obstacle() {
+    // B is barely wider than w_min = 0.1 and next to the pillar once grown by
+    // the radius 0.1: not even the narrowest search cube fits around its
+    // centre, so the corridor starts with B itself as a box.
+    let s =
+        scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/head-on-swap.toml"))
+            .unwrap();
+    let world = World::new(&s);
+    // x: width 0.10002 (w_min + 2δ, δ = 1e-5 of the 10 m arena), right side
+    // 1.5δ from the pillar once grown by the radius.
+    let b = Aabb {
+        lo: vec![4.299965, 2.0],
+        hi: vec![4.399985, 2.15],
+    };
+    let req = Request {
+        agent: &s.agents[0],
+        t_start: 10.0,
+        start: StartSpec::Exactly(b.clone()),
+        rest_at_start: true,
+    };
+    let (segs, _) = synth::synthesize_from(&world, &s, &req, &Settings::default()).unwrap();
+    for k in 0..2 {
+        assert_eq!(&segs[0].lower_coeffs(k)[..3], &[b.lo[k]; 3]);
+        assert_eq!(&segs[0].upper_coeffs(k)[..3], &[b.hi[k]; 3]);
+    }
+    synth::verify::segments(&s, &s.agents[0], &segs, 0.0).unwrap();
+    let mut all = vec![Segment::new(
+        0.0,
+        10.0,
+        vec![vec![b.lo[0]], vec![b.lo[1]]],
+        vec![vec![b.hi[0]], vec![b.hi[1]]],
+    )
+    .unwrap()];
+    all.extend(segs);
+    let tube = Tube::new("west", all).unwrap();
+    // Not a full plan (R(0) = B is not in the start set): check the rest.
+    dense_check(&s, &s.agents[0], &tube);
+    interval_check(&s, &s.agents[0], &tube);
 }
 
 #[test]

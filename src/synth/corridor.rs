@@ -26,7 +26,8 @@ impl Cell {
         (0..self.lo.len()).all(|k| self.lo[k] <= other.lo[k] && other.hi[k] <= self.hi[k])
     }
 
-    fn hull(&self, other: &Cell) -> Cell {
+    /// The smallest box containing both.
+    pub fn hull(&self, other: &Cell) -> Cell {
         Cell {
             lo: self
                 .lo
@@ -89,7 +90,8 @@ pub struct Corridor {
 
 /// Builds the corridor along `path` with halo `halo` (half the tube width
 /// plus margins) and body inflation `body` (radius + clearance + margin).
-/// `seed`, if given, must lie in the first box (a frozen start box).
+/// `seed`, if given, must lie in the first box (a frozen start box; the path
+/// must start inside it).
 /// `None` when some piece of the path has no free box.
 pub fn build(
     world: &World,
@@ -146,7 +148,7 @@ pub fn build(
 
 /// Pushes each face of a free box outwards while it stays free: doubling
 /// steps from `step` up to `limit`, then a few bisections.
-fn grow(world: &World, mut c: Cell, step: f64, limit: f64, body: f64) -> Cell {
+pub fn grow(world: &World, mut c: Cell, step: f64, limit: f64, body: f64) -> Cell {
     let free = |c: &Cell| world.box_free(&c.lo, &c.hi, body);
     let d = c.lo.len();
     for k in 0..d {

@@ -365,6 +365,7 @@ fn synthesize_impl(
     }
     let qp_speed = limit.map(|v| v * (1.0 - 1e-3));
 
+    let grow_limit = (2.0 * agent.max_width).max(0.1 * world.scale());
     // Start and target centres with room for the minimum width.
     let half0 = 0.5 * agent.min_width + 2.0 * delta;
     let (p_s, seed, start_con) = match &req.start {
@@ -386,8 +387,22 @@ fn synthesize_impl(
                 hi: b.hi.clone(),
             };
             let half: Vec<f64> = b.size().iter().map(|x| 0.5 * x).collect();
+            // The path starts where the minimum width has room inside B grown
+            // into the free space around it (the corridor's first box
+            // contains that growth, so the next box overlaps it there).
+            let grown = if world.box_free(&seed.lo, &seed.hi, body) {
+                corridor::grow(world, seed.clone(), half0, grow_limit, body)
+            } else {
+                seed.clone()
+            };
+            let room = Aabb {
+                lo: grown.lo.clone(),
+                hi: grown.hi.clone(),
+            };
+            let p = choose_point(world, &room, half0, body).unwrap_or_else(|| b.center());
+            let seed = grown;
             (
-                b.center(),
+                p,
                 Some(seed),
                 qp::StartCon::Exactly {
                     centre: b.center(),
@@ -427,7 +442,6 @@ fn synthesize_impl(
         widest: agent.max_width,
         narrowest: agent.min_width,
     };
-    let grow_limit = (2.0 * agent.max_width).max(0.1 * world.scale());
     for &w in &levels {
         let halo = 0.5 * w + 2.0 * delta;
         let Some(path) = path::find(world, &p_s, &p_t, halo, halo + body) else {
@@ -665,8 +679,18 @@ fn assemble(
     .shrink(0.5 * delta);
     let mut lower = vec![vec![vec![0.0; n + 1]; d]; segs];
     let mut upper = lower.clone();
+    let exact = match start {
+        StartSpec::Exactly(b) => Some(Cell {
+            lo: b.lo.clone(),
+            hi: b.hi.clone(),
+        }),
+        StartSpec::Within(_) => None,
+    };
     for s in 0..segs {
-        let b = relax(&p.boxes[s]);
+        let b = match (&exact, s) {
+            (Some(e), 0) => relax(&p.boxes[0]).hull(e),
+            _ => relax(&p.boxes[s]),
+        };
         for k in 0..d {
             for j in 0..=n {
                 let (c, h) = (sol.c[s][k][j], sol.h[s][k][j]);
@@ -694,9 +718,18 @@ fn assemble(
         }
     }
     if let StartSpec::Exactly(b) = start {
+        // The start, and the points the rest condition ties to it, are B
+        // exactly (so the join with the frozen segment is exact and C¹).
+        let tied = match (p.rest_at_start, n >= 5) {
+            (false, _) => 0,
+            (true, true) => 2,
+            (true, false) => 1,
+        };
         for k in 0..d {
-            lower[0][k][0] = b.lo[k];
-            upper[0][k][0] = b.hi[k];
+            for j in 0..=tied {
+                lower[0][k][j] = b.lo[k];
+                upper[0][k][j] = b.hi[k];
+            }
         }
     }
     let mut out = Vec::with_capacity(segs + 1);

@@ -230,12 +230,33 @@ pub fn solve(p: &Problem) -> Result<Coefficients, SolverStatus> {
             cell.hi[k],
         );
     };
+    // Under an exact start, segment 0 may use the start box itself (which
+    // can touch the corridor box that the margin shrank) and its widths.
+    let mut box0 = p.boxes[0].clone();
+    let mut hmin0 = vec![p.half_min; d];
+    let mut hmax0 = vec![p.half_max; d];
+    if let StartCon::Exactly { centre, half } = &p.start {
+        let b = Cell {
+            lo: (0..d).map(|k| centre[k] - half[k]).collect(),
+            hi: (0..d).map(|k| centre[k] + half[k]).collect(),
+        };
+        box0 = box0.hull(&b);
+        for k in 0..d {
+            hmin0[k] = hmin0[k].min(half[k]);
+            hmax0[k] = hmax0[k].max(half[k]);
+        }
+    }
     for s in 0..segs {
         for k in 0..d {
+            let (cell, hmin, hmax) = if s == 0 {
+                (&box0, hmin0[k], hmax0[k])
+            } else {
+                (&p.boxes[s], p.half_min, p.half_max)
+            };
             for j in 0..n1 {
-                contain(&mut ineq, s, k, j, &p.boxes[s]);
-                ineq.push(&[(idx(s, k, 1, j), -1.0)], -p.half_min);
-                ineq.push(&[(idx(s, k, 1, j), 1.0)], p.half_max);
+                contain(&mut ineq, s, k, j, cell);
+                ineq.push(&[(idx(s, k, 1, j), -1.0)], -hmin);
+                ineq.push(&[(idx(s, k, 1, j), 1.0)], hmax);
             }
             if let Some(v) = p.speed {
                 // dγ/dt control points: n (x_{j+1} − x_j) / T_s, x = c ± h.
