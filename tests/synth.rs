@@ -9,9 +9,10 @@ use std::path::Path;
 use proptest::prelude::*;
 use tubecert::geometry::box_meets_shape;
 use tubecert::plan::Plan;
-use tubecert::scenario::{self, Aabb, Agent, Scenario, Syntax};
+use tubecert::scenario::{self, Aabb, Agent, Scenario, Shape, Syntax};
 use tubecert::synth::{self, gen, Cause, Request, Settings, StartSpec, World};
-use tubecert::tube::Tube;
+use tubecert::tube::{Segment, Tube};
+use tubecert::Interval;
 
 /// The hull argument, written independently of `synth::verify`: on every
 /// segment `R(t)` lies in `[min lower_j, max upper_j]`; grown by the radius
@@ -99,6 +100,86 @@ fn hull_check(s: &Scenario, a: &Agent, tube: &Tube, margin: f64) {
     );
 }
 
+/// The hull argument in the trusted interval kernel (what the certifier does
+/// at the least): coefficient ranges as intervals, inflated by the radius and
+/// clearance with outward rounding, certainly inside the arena, certainly
+/// apart from box and ball obstacles, coefficient widths certainly ≥ w_min,
+/// and after the deadline certainly inside the target.
+fn interval_check(s: &Scenario, a: &Agent, tube: &Tube) {
+    let r = Interval::point(a.radius) + Interval::point(s.clearance);
+    let d = s.dimension;
+    for (i, seg) in tube.segments().iter().enumerate() {
+        let mut lo_r = Vec::new();
+        let mut hi_r = Vec::new();
+        for k in 0..d {
+            let (l, u) = (seg.lower(k), seg.upper(k));
+            for c in u.sub(&l).coeffs() {
+                assert!(c.lo() >= a.min_width, "{} segment {i}: width {c:?}", a.name);
+            }
+            if let (Some(ub), tubecert::scenario::Dynamics::SingleIntegrator { gain_min, .. }) =
+                (a.input_bound, &a.dynamics)
+            {
+                // Wall speed: sup |dγ/dt| ≤ max_j |c'_j| / (t1 − t0) < g_min·ū − w̄.
+                let v = Interval::point(*gain_min) * Interval::point(ub)
+                    - Interval::point(a.disturbance);
+                for poly in [&l, &u] {
+                    for c in poly.derivative().coeffs() {
+                        let speed = c
+                            .abs()
+                            .checked_div(seg.length())
+                            .expect("segment length > 0");
+                        assert!(
+                            speed.certainly_lt(v),
+                            "{} segment {i}: wall speed {speed:?}",
+                            a.name
+                        );
+                    }
+                }
+            }
+            let (lr, ur) = (l.range(), u.range());
+            lo_r.push(lr - r);
+            hi_r.push(ur + r);
+            assert!(
+                lo_r[k].lo() >= s.arena.lo[k] && hi_r[k].hi() <= s.arena.hi[k],
+                "{} segment {i}: arena",
+                a.name
+            );
+            if seg.t0() >= a.deadline {
+                assert!(
+                    lr.lo() >= a.target.lo[k] && ur.hi() <= a.target.hi[k],
+                    "{} segment {i}: target",
+                    a.name
+                );
+            }
+        }
+        for o in &s.obstacles {
+            let apart = match &o.shape {
+                Shape::Box(b) => (0..d).any(|k| {
+                    hi_r[k].certainly_lt(Interval::point(b.lo[k]))
+                        || Interval::point(b.hi[k]).certainly_lt(lo_r[k])
+                }),
+                Shape::Ball { center, radius } => {
+                    // A lower bound of the squared distance from the centre
+                    // to the inflated hull, against an upper bound of R².
+                    let mut dist2 = Interval::ZERO;
+                    for k in 0..d {
+                        let c = Interval::point(center[k]);
+                        let g = (c - hi_r[k]).lo().max((lo_r[k] - c).lo()).max(0.0);
+                        dist2 += Interval::point(g).sqr();
+                    }
+                    Interval::point(*radius).sqr().certainly_lt(dist2)
+                }
+                Shape::Convex { .. } => true, // left to the f64 hull check and the certifier
+            };
+            assert!(
+                apart,
+                "{} segment {i}: not certainly apart from {}",
+                a.name, o.name
+            );
+        }
+    }
+}
+
 /// Dense sampling: R(t) grown by the radius inside the arena and clear of
 /// the obstacles, width ≥ w_min, inside the target after t_p.
 fn dense_check(s: &Scenario, a: &Agent, tube: &Tube) {
@@ -139,8 +220,15 @@ fn check_all(s: &Scenario) -> Vec<Tube> {
     for (a, r) in s.agents.iter().zip(results) {
         let syn = r.unwrap_or_else(|e| panic!("{}: {e}", s.name));
         hull_check(s, a, &syn.tube, 0.0);
+        interval_check(s, a, &syn.tube);
         dense_check(s, a, &syn.tube);
         assert!(syn.report.min_width >= a.min_width);
+        assert!(
+            syn.report.c1_gap < 1e-5,
+            "{}: C1 gap {}",
+            a.name,
+            syn.report.c1_gap
+        );
         if let Some(v) = synth::verify::speed_limit(s, a) {
             assert!(syn.report.wall_speed <= v);
         }
@@ -178,6 +266,66 @@ fn every_shipped_scenario_plans_and_passes_the_single_agent_obligations() {
     );
 }
 
+/// Slope of a bound at the end (`at_end`) or start of a segment, from its
+/// coefficients.
+fn slope(c: &[f64], len: f64, at_end: bool) -> f64 {
+    let n = c.len() - 1;
+    if n == 0 {
+        return 0.0;
+    }
+    let d = if at_end { c[n] - c[n - 1] } else { c[1] - c[0] };
+    n as f64 * d / len
+}
+
+#[test]
+fn joins_are_c1_and_the_tube_arrives_at_rest() {
+    for name in [
+        "paper-robots-2d.toml",
+        "head-on-swap.toml",
+        "paper-drones-3d.toml",
+    ] {
+        let s = scenario::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("scenarios")
+                .join(name),
+        )
+        .unwrap();
+        for r in synth::plan_independently(&s, &Settings::default()) {
+            let tube = r.unwrap().tube;
+            for w in tube.segments().windows(2) {
+                let (a, b) = (&w[0], &w[1]);
+                for k in 0..s.dimension {
+                    for (ca, cb) in [
+                        (a.lower_coeffs(k), b.lower_coeffs(k)),
+                        (a.upper_coeffs(k), b.upper_coeffs(k)),
+                    ] {
+                        let (ea, sb) = (
+                            slope(ca, a.t1() - a.t0(), true),
+                            slope(cb, b.t1() - b.t0(), false),
+                        );
+                        assert!(
+                            (ea - sb).abs() <= 1e-6 * (1.0 + ea.abs()),
+                            "{}: slope {ea} vs {sb} at t = {}",
+                            tube.agent(),
+                            a.t1()
+                        );
+                    }
+                }
+            }
+            let last_moving = tube
+                .segments()
+                .iter()
+                .rev()
+                .find(|seg| seg.max_degree() > 0)
+                .unwrap();
+            for k in 0..s.dimension {
+                let c = last_moving.lower_coeffs(k);
+                assert!(slope(c, last_moving.t1() - last_moving.t0(), true).abs() < 1e-6);
+            }
+        }
+    }
+}
+
 #[test]
 fn planning_is_deterministic() {
     let s = scenario::load(
@@ -202,11 +350,16 @@ fn scenario_text(
     start: &str,
     target: &str,
 ) -> Scenario {
-    let defaults = if defaults.contains("deadline") {
-        defaults.to_string()
-    } else {
-        format!("deadline = 50.0\n{defaults}")
-    };
+    let mut defaults = defaults.to_string();
+    for (key, value) in [
+        ("deadline", "50.0"),
+        ("min_width", "0.1"),
+        ("max_width", "0.4"),
+    ] {
+        if !defaults.contains(key) {
+            defaults = format!("{key} = {value}\n{defaults}");
+        }
+    }
     let text = format!(
         r#"
 format = "tubecert-scenario/v1"
@@ -217,8 +370,6 @@ lo = [0.0, 0.0]
 hi = {arena_hi}
 {obstacles}
 [defaults]
-min_width = 0.1
-max_width = 0.4
 disturbance = 0.02
 dynamics = {{ model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }}
 {defaults}
@@ -266,6 +417,32 @@ fn a_gap_narrower_than_the_body_is_no_path_and_a_wider_one_plans() {
     // Through the gap the tube is narrower than max_width.
     let (lo, hi) = tubes[0].eval(25.0);
     assert!(hi[1] - lo[1] < 0.4 + 1e-9);
+}
+
+#[test]
+fn equal_minimum_and_maximum_width_plans() {
+    let s = scenario_text(
+        "[10.0, 10.0]",
+        "",
+        "min_width = 0.2\nmax_width = 0.2",
+        START,
+        TARGET,
+    );
+    let tubes = check_all(&s);
+    let (lo, hi) = tubes[0].eval(25.0);
+    assert!((hi[0] - lo[0] - 0.2).abs() < 1e-3);
+}
+
+#[test]
+fn a_start_inside_a_narrow_slot_plans_out_along_the_slot() {
+    // The slot y ∈ (4.79, 5.21) for x ∈ [0, 2] is 0.42 high; with radius
+    // 0.05 a tube at most 0.32 wide fits, narrower than max_width.
+    let slot = "[[obstacles]]\nname = \"floor\"\nbox = { lo = [0.0, 4.5], hi = [2.0, 4.79] }\n[[obstacles]]\nname = \"roof\"\nbox = { lo = [0.0, 5.21], hi = [2.0, 5.5] }";
+    let start = "{ lo = [0.2, 4.8], hi = [0.7, 5.2] }";
+    let s = scenario_text("[10.0, 10.0]", slot, "radius = 0.05", start, TARGET);
+    let tubes = check_all(&s);
+    let (lo, hi) = tubes[0].eval(0.0);
+    assert!(hi[1] - lo[1] <= 0.32 + 1e-9 && hi[1] - lo[1] >= 0.1);
 }
 
 #[test]
@@ -319,6 +496,16 @@ fn deadline_too_short_for_the_input_bound_is_reported() {
         "[10.0, 10.0]",
         "",
         "input_bound = 1.0\ndeadline = 20.0",
+        START,
+        TARGET,
+    );
+    check_all(&s);
+    // 8 m in 11.5 s is 0.70 m/s on average, 90% of the limit: it takes the
+    // retries (split segments, moving start) but still plans within it.
+    let s = scenario_text(
+        "[10.0, 10.0]",
+        "",
+        "input_bound = 1.0\ndeadline = 11.5",
         START,
         TARGET,
     );
@@ -395,6 +582,28 @@ fn replanning_from_a_frozen_box_starts_exactly_there() {
         assert!((c[1] - c[0]).abs() < 1e-6);
     }
     synth::verify::segments(&s, &s.agents[0], &segs, 0.0).unwrap();
+    // The whole negotiation splice: head up to t_f, frozen B on [t_f, 30],
+    // the new piece from 30: one tube with exact joins that passes.
+    let (mut head, b) = synth::freeze(&first.tube, t_f).unwrap();
+    assert_eq!(head.last().unwrap().t1(), t_f);
+    for k in 0..2 {
+        assert!((b.lo[k] - frozen.lo[k]).abs() < 1e-12 && (b.hi[k] - frozen.hi[k]).abs() < 1e-12);
+    }
+    let d = s.dimension;
+    let constant = |v: &[f64]| v.iter().map(|x| vec![*x]).collect::<Vec<_>>();
+    head.push(Segment::new(t_f, 30.0, constant(&b.lo), constant(&b.hi)).unwrap());
+    let req_b = Request {
+        start: StartSpec::Exactly(b.clone()),
+        ..req.clone()
+    };
+    let (tail, _) = synth::synthesize_from(&world, &s, &req_b, &Settings::default()).unwrap();
+    head.extend(tail);
+    let spliced = Tube::new("west", head).unwrap();
+    synth::verify::single_agent(&s, &s.agents[0], &spliced, 0.0).unwrap();
+    hull_check(&s, &s.agents[0], &spliced, 0.0);
+    interval_check(&s, &s.agents[0], &spliced);
+    dense_check(&s, &s.agents[0], &spliced);
+    assert_eq!(d, 2);
     let later = Request {
         t_start: 61.0,
         ..req
@@ -403,6 +612,47 @@ fn replanning_from_a_frozen_box_starts_exactly_there() {
         synth::synthesize_from(&world, &s, &later, &Settings::default()),
         Err(Cause::NoTime { .. })
     ));
+}
+
+#[test]
+fn replanning_from_a_narrow_frozen_box_next_to_an_obstacle() {
+    // B is barely wider than w_min = 0.1 and next to the pillar once grown by
+    // the radius 0.1: not even the narrowest search cube fits around its
+    // centre, so the corridor starts with B itself as a box.
+    let s =
+        scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/head-on-swap.toml"))
+            .unwrap();
+    let world = World::new(&s);
+    // x: width 0.10002 (w_min + 2δ, δ = 1e-5 of the 10 m arena), right side
+    // 1.5δ from the pillar once grown by the radius.
+    let b = Aabb {
+        lo: vec![4.299965, 2.0],
+        hi: vec![4.399985, 2.15],
+    };
+    let req = Request {
+        agent: &s.agents[0],
+        t_start: 10.0,
+        start: StartSpec::Exactly(b.clone()),
+        rest_at_start: true,
+    };
+    let (segs, _) = synth::synthesize_from(&world, &s, &req, &Settings::default()).unwrap();
+    for k in 0..2 {
+        assert_eq!(&segs[0].lower_coeffs(k)[..3], &[b.lo[k]; 3]);
+        assert_eq!(&segs[0].upper_coeffs(k)[..3], &[b.hi[k]; 3]);
+    }
+    synth::verify::segments(&s, &s.agents[0], &segs, 0.0).unwrap();
+    let mut all = vec![Segment::new(
+        0.0,
+        10.0,
+        vec![vec![b.lo[0]], vec![b.lo[1]]],
+        vec![vec![b.hi[0]], vec![b.hi[1]]],
+    )
+    .unwrap()];
+    all.extend(segs);
+    let tube = Tube::new("west", all).unwrap();
+    // Not a full plan (R(0) = B is not in the start set): check the rest.
+    dense_check(&s, &s.agents[0], &tube);
+    interval_check(&s, &s.agents[0], &tube);
 }
 
 #[test]
@@ -416,6 +666,7 @@ fn generated_scenarios_plan_and_their_tubes_pass() {
                 match r {
                     Ok(syn) => {
                         hull_check(&s, a, &syn.tube, 0.0);
+                        interval_check(&s, a, &syn.tube);
                         dense_check(&s, a, &syn.tube);
                         ok += 1;
                     }
@@ -530,7 +781,7 @@ fn planted(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, .. ProptestConfig::default() })]
 
     #[test]
     fn a_planted_channel_always_yields_a_safe_tube(
@@ -545,5 +796,49 @@ proptest! {
         let s = planted(dim, wx, thick, gap_lo, gap, &extras, radius);
         let tubes = check_all(&s);
         prop_assert_eq!(tubes.len(), 1);
+        // The tube crosses the wall, and where it does it is inside the gap.
+        let mut crossed = false;
+        for i in 0..=2000 {
+            let (lo, hi) = tubes[0].eval(200.0 * i as f64 / 2000.0);
+            if hi[0] > wx && lo[0] < wx + thick {
+                crossed = true;
+                for k in 1..dim {
+                    prop_assert!(lo[k] - radius > gap_lo && hi[k] + radius < gap_lo + gap);
+                }
+            }
+        }
+        prop_assert!(crossed);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, .. ProptestConfig::default() })]
+
+    /// Random generated scenarios: every tube synthesized passes the checks;
+    /// the only acceptable failure is a genuine lack of a path.
+    #[test]
+    fn generated_scenarios_give_safe_tubes_or_no_path(
+        seed in any::<u64>(),
+        dim in 2usize..=3,
+        obstacles in 0usize..25,
+        radius in 0.0f64..0.1,
+        bounded in any::<bool>(),
+    ) {
+        let params = gen::GenParams {
+            radius,
+            input_bound: bounded.then_some(1.0),
+            ..gen::GenParams::new(4, dim, obstacles, seed)
+        };
+        let (_, s) = gen::generate(&params).unwrap();
+        for (a, r) in s.agents.iter().zip(synth::plan_independently(&s, &Settings::default())) {
+            match r {
+                Ok(syn) => {
+                    hull_check(&s, a, &syn.tube, 0.0);
+                    interval_check(&s, a, &syn.tube);
+                    dense_check(&s, a, &syn.tube);
+                }
+                Err(e) => prop_assert!(matches!(e.cause, Cause::NoPath { .. }), "{}: {e}", s.name),
+            }
+        }
     }
 }

@@ -92,9 +92,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                         .speed_limit
                         .map_or("unbounded".to_string(), |v| format!("{v:.3}"));
                     println!(
-                        "  {}: {} segments, wall speed {:.4} m/s (limit {limit}), min width {:.4} m, path width {:.3} m, path {:.2} m, {:.1} ms",
+                        "  {}: {} segment{}, wall speed {:.4} m/s (limit {limit}), min width {:.4} m, path width {:.3} m, path {:.2} m, {:.1} ms",
                         agent.name,
                         rep.segments,
+                        if rep.segments == 1 { "" } else { "s" },
                         rep.wall_speed,
                         rep.min_width,
                         rep.path_width,
@@ -106,6 +107,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     "agent": agent.name, "ok": true, "segments": rep.segments,
                     "corridor_boxes": rep.boxes, "wall_speed": rep.wall_speed,
                     "speed_limit": rep.speed_limit, "min_width": rep.min_width,
+                    "c1_gap": rep.c1_gap,
                     "path_width": rep.path_width, "path_length": rep.path_length,
                     "qp_iterations": rep.qp_iterations,
                     "millis": rep.elapsed.as_secs_f64() * 1e3,

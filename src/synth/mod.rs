@@ -19,10 +19,16 @@
 //! 4. self-check the result with the hull argument ([`verify`]); a tube that
 //!    fails is never returned.
 //!
+//! Retries, in order of cost: a narrower path width when no path or corridor
+//! exists; with an input bound, segments split in two and four when the
+//! wall-speed constraint makes the QP infeasible; and for the initial plan a
+//! moving start when a start at rest (preferred) is too slow. Solver statuses
+//! other than `Solved` are never accepted.
+//!
 //! Failures are answers ([`Cause`]), never panics. Users: `tubecert plan`,
-//! negotiation (through [`synthesize_from`], which replans from a frozen box at
-//! a later time), benchmarks and property tests; random scenarios for them come
-//! from [`gen`].
+//! negotiation (through [`freeze`] and [`synthesize_from`], which replans from
+//! a frozen box at a later time), benchmarks and property tests; random
+//! scenarios for them come from [`gen`].
 
 // Index loops over dimensions and coefficients read like the formulas they
 // implement; iterator chains would hide which index is which.
@@ -60,7 +66,7 @@ impl Default for Settings {
     fn default() -> Settings {
         Settings {
             degree: 5,
-            margin: 1e-5,
+            margin: 1e-6,
             levels: 4,
         }
     }
@@ -159,13 +165,21 @@ pub struct Report {
     /// Smallest coefficient width `min_j (upper_j − lower_j)` (a lower bound
     /// on the tube width).
     pub min_width: f64,
+    /// Largest jump of `dγ/dt` at a join (m/s): the joins are `C¹` up to the
+    /// solver's accuracy and the post-processing clamps, so this is tiny.
+    pub c1_gap: f64,
     /// Tube width of the path search that succeeded.
     pub path_width: f64,
     /// Length of the path.
     pub path_length: f64,
-    /// Interior-point iterations of the QP.
+    /// Interior-point iterations of the QP (the last one solved).
     pub qp_iterations: u32,
-    /// Wall-clock time.
+    /// Time spent choosing centres, searching the path and growing the
+    /// corridor (all width levels tried).
+    pub search_time: Duration,
+    /// Time spent in the QP and post-processing.
+    pub qp_time: Duration,
+    /// Wall-clock time in total.
     pub elapsed: Duration,
 }
 
@@ -221,11 +235,13 @@ pub fn synthesize(
         agent: agent.name.clone(),
         cause,
     };
-    let (segments, report) = synthesize_from(world, scenario, &req, settings).map_err(fail)?;
+    // Agents start at rest where the deadline allows it; otherwise the tube
+    // may start moving.
+    let (segments, report) =
+        synthesize_impl(world, scenario, &req, settings, true).map_err(fail)?;
     let tube = Tube::new(agent.name.clone(), segments)
         .map_err(|e| fail(Cause::SelfCheck(e.to_string())))?;
-    let margin = settings.margin * world.scale() / 8.0;
-    verify::single_agent(scenario, agent, &tube, margin).map_err(|v| fail(Cause::SelfCheck(v)))?;
+    verify::start(scenario, agent, &tube).map_err(|v| fail(Cause::SelfCheck(v)))?;
     Ok(Synthesis { tube, report })
 }
 
@@ -316,6 +332,18 @@ pub fn synthesize_from(
     req: &Request,
     settings: &Settings,
 ) -> Result<(Vec<Segment>, Report), Cause> {
+    synthesize_impl(world, scenario, req, settings, false)
+}
+
+/// [`synthesize_from`]; with `prefer_rest`, a start at rest is tried first
+/// even when the request does not require one.
+fn synthesize_impl(
+    world: &World,
+    scenario: &Scenario,
+    req: &Request,
+    settings: &Settings,
+    prefer_rest: bool,
+) -> Result<(Vec<Segment>, Report), Cause> {
     let clock = Instant::now();
     let agent = req.agent;
     let d = world.dim;
@@ -337,6 +365,7 @@ pub fn synthesize_from(
     }
     let qp_speed = limit.map(|v| v * (1.0 - 1e-3));
 
+    let grow_limit = (2.0 * agent.max_width).max(0.1 * world.scale());
     // Start and target centres with room for the minimum width.
     let half0 = 0.5 * agent.min_width + 2.0 * delta;
     let (p_s, seed, start_con) = match &req.start {
@@ -358,8 +387,22 @@ pub fn synthesize_from(
                 hi: b.hi.clone(),
             };
             let half: Vec<f64> = b.size().iter().map(|x| 0.5 * x).collect();
+            // The path starts where the minimum width has room inside B grown
+            // into the free space around it (the corridor's first box
+            // contains that growth, so the next box overlaps it there).
+            let grown = if world.box_free(&seed.lo, &seed.hi, body) {
+                corridor::grow(world, seed.clone(), half0, grow_limit, body)
+            } else {
+                seed.clone()
+            };
+            let room = Aabb {
+                lo: grown.lo.clone(),
+                hi: grown.hi.clone(),
+            };
+            let p = choose_point(world, &room, half0, body).unwrap_or_else(|| b.center());
+            let seed = grown;
             (
-                b.center(),
+                p,
                 Some(seed),
                 qp::StartCon::Exactly {
                     centre: b.center(),
@@ -399,7 +442,6 @@ pub fn synthesize_from(
         widest: agent.max_width,
         narrowest: agent.min_width,
     };
-    let grow_limit = (2.0 * agent.max_width).max(0.1 * world.scale());
     for &w in &levels {
         let halo = 0.5 * w + 2.0 * delta;
         let Some(path) = path::find(world, &p_s, &p_t, halo, halo + body) else {
@@ -419,40 +461,71 @@ pub fn synthesize_from(
                 continue;
             }
         }
-        let times = allocate(&cor.lengths, req.t_start, deadline, agent.max_width);
-        let durations: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-        if durations.iter().any(|&x| x.is_nan() || x <= 0.0) {
-            return Err(Cause::NoTime {
-                t_start: req.t_start,
-                deadline,
-            });
-        }
-        let problem = qp::Problem {
-            dim: d,
-            degree: settings.degree.max(3),
-            boxes: cor.boxes.iter().map(|b| b.shrink(delta)).collect(),
-            durations,
-            start: start_con.clone(),
-            rest_at_start: req.rest_at_start,
-            target: Cell {
-                lo: target.lo.clone(),
-                hi: target.hi.clone(),
+        let base_times = allocate(&cor.lengths, req.t_start, deadline, agent.max_width);
+        let search_done = clock.elapsed();
+        // With a speed limit, a QP that fails is retried with every segment
+        // split in two and then four (derivative control points then bound
+        // the true speed more tightly), and finally, if the start at rest was
+        // only preferred, with a moving start. Only after the last attempt
+        // does one more solve without the speed limit tell a deadline that
+        // is too short from a solver failure.
+        let mut attempts = vec![(req.rest_at_start || prefer_rest, 1)];
+        if qp_speed.is_some() {
+            attempts.extend([(attempts[0].0, 2), (attempts[0].0, 4)]);
+            if prefer_rest && !req.rest_at_start {
+                attempts.push((false, 4));
             }
-            .shrink(delta),
-            half_min: 0.5 * agent.min_width + 0.5 * delta,
-            half_max: 0.5 * agent.max_width,
-            speed: qp_speed,
-        };
-        let coeffs = match qp::solve(&problem) {
-            Ok(c) => c,
-            Err(status) => {
-                cause = if qp_speed.is_some()
+        }
+        let mut solved = None;
+        let mut last = None;
+        for &(rest, split) in &attempts {
+            let times = subdivide(&base_times, split);
+            let durations: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+            if durations.iter().any(|&x| x.is_nan() || x <= 0.0) {
+                return Err(Cause::NoTime {
+                    t_start: req.t_start,
+                    deadline,
+                });
+            }
+            let problem = qp::Problem {
+                dim: d,
+                degree: settings.degree.max(3),
+                boxes: cor
+                    .boxes
+                    .iter()
+                    .flat_map(|b| std::iter::repeat_n(b.shrink(delta), split))
+                    .collect(),
+                durations,
+                start: start_con.clone(),
+                rest_at_start: rest,
+                target: Cell {
+                    lo: target.lo.clone(),
+                    hi: target.hi.clone(),
+                }
+                .shrink(delta),
+                half_min: 0.5 * agent.min_width + 0.5 * delta,
+                // With min_width = max_width the margin goes above the maximum
+                // (a synthesis bound, not an obligation).
+                half_max: (0.5 * agent.max_width).max(0.5 * agent.min_width + delta),
+                speed: qp_speed,
+            };
+            match qp::solve(&problem) {
+                Ok(c) => {
+                    solved = Some((problem, c, times));
+                    break;
+                }
+                Err(status) => last = Some((problem, status)),
+            }
+        }
+        if solved.is_none() {
+            if let Some((problem, status)) = last {
+                let speed_only = qp_speed.is_some()
                     && qp::solve(&qp::Problem {
                         speed: None,
-                        ..problem.clone()
+                        ..problem
                     })
-                    .is_ok()
-                {
+                    .is_ok();
+                cause = if speed_only {
                     Cause::DeadlineTooShort {
                         distance: path_length,
                         time: t_move,
@@ -464,8 +537,10 @@ pub fn synthesize_from(
                         width: w,
                     }
                 };
-                continue;
             }
+        }
+        let Some((problem, coeffs, times)) = solved else {
+            continue;
         };
         let segments = assemble(
             &problem,
@@ -477,22 +552,78 @@ pub fn synthesize_from(
             delta,
         )
         .map_err(Cause::SelfCheck)?;
-        if let Err(v) = verify::segments(scenario, agent, &segments, delta / 8.0) {
+        if let Err(v) = verify::segments_in(world, scenario, agent, &segments, delta / 8.0) {
             cause = Cause::SelfCheck(v);
             continue;
         }
-        let report = report(
-            &segments,
-            &cor,
-            w,
+        let elapsed = clock.elapsed();
+        let report = Report {
+            boxes: cor.boxes.len(),
+            path_width: w,
             path_length,
-            limit,
-            coeffs.iterations,
-            clock.elapsed(),
-        );
+            qp_iterations: coeffs.iterations,
+            search_time: search_done,
+            qp_time: elapsed - search_done,
+            elapsed,
+            ..measure(&segments, limit)
+        };
         return Ok((segments, report));
     }
     Err(cause)
+}
+
+/// Cuts a tube at the freeze time `t_f` (negotiation, DESIGN §5 step 2):
+/// the segments covering `[0, t_f]` — the one containing `t_f` restricted by
+/// de Casteljau subdivision in `f64` (its new coefficients are convex
+/// combinations of the old ones, so it stays inside the old hull up to
+/// rounding, which the synthesis margin absorbs) — and the frozen box
+/// `B = R(t_f)`, equal bit for bit to the last coefficients of the head.
+///
+/// The negotiator then appends a constant segment `B` on `[t_f, t_hi]` and
+/// the piece [`synthesize_from`] returns for a [`Request`] starting at `t_hi`
+/// with [`StartSpec::Exactly`]`(B)` and `rest_at_start`; every join is exact.
+/// `None` when `t_f` is outside `(0, H)`.
+pub fn freeze(tube: &Tube, t_f: f64) -> Option<(Vec<Segment>, Aabb)> {
+    if t_f.is_nan() || t_f <= 0.0 || t_f >= tube.horizon() {
+        return None;
+    }
+    let mut head = Vec::new();
+    for s in tube.segments() {
+        if s.t1() <= t_f {
+            head.push(s.clone());
+            if s.t1() == t_f {
+                break;
+            }
+            continue;
+        }
+        let tau = (t_f - s.t0()) / (s.t1() - s.t0());
+        let left = |c: &[f64]| -> Vec<f64> {
+            let mut w = c.to_vec();
+            let mut out = vec![w[0]];
+            for r in 1..w.len() {
+                for j in 0..w.len() - r {
+                    w[j] = (1.0 - tau) * w[j] + tau * w[j + 1];
+                }
+                out.push(w[0]);
+            }
+            out
+        };
+        let lower = s.lower_all().iter().map(|c| left(c)).collect();
+        let upper = s.upper_all().iter().map(|c| left(c)).collect();
+        head.push(Segment::new(s.t0(), t_f, lower, upper).ok()?);
+        break;
+    }
+    let last = head.last()?;
+    let d = last.dim();
+    let b = Aabb {
+        lo: (0..d)
+            .map(|k| *last.lower_coeffs(k).last().expect("non-empty"))
+            .collect(),
+        hi: (0..d)
+            .map(|k| *last.upper_coeffs(k).last().expect("non-empty"))
+            .collect(),
+    };
+    Some((head, b))
 }
 
 /// Widths `max, …, min`, geometrically spaced.
@@ -548,8 +679,18 @@ fn assemble(
     .shrink(0.5 * delta);
     let mut lower = vec![vec![vec![0.0; n + 1]; d]; segs];
     let mut upper = lower.clone();
+    let exact = match start {
+        StartSpec::Exactly(b) => Some(Cell {
+            lo: b.lo.clone(),
+            hi: b.hi.clone(),
+        }),
+        StartSpec::Within(_) => None,
+    };
     for s in 0..segs {
-        let b = relax(&p.boxes[s]);
+        let b = match (&exact, s) {
+            (Some(e), 0) => relax(&p.boxes[0]).hull(e),
+            _ => relax(&p.boxes[s]),
+        };
         for k in 0..d {
             for j in 0..=n {
                 let (c, h) = (sol.c[s][k][j], sol.h[s][k][j]);
@@ -577,9 +718,18 @@ fn assemble(
         }
     }
     if let StartSpec::Exactly(b) = start {
+        // The start, and the points the rest condition ties to it, are B
+        // exactly (so the join with the frozen segment is exact and C¹).
+        let tied = match (p.rest_at_start, n >= 5) {
+            (false, _) => 0,
+            (true, true) => 2,
+            (true, false) => 1,
+        };
         for k in 0..d {
-            lower[0][k][0] = b.lo[k];
-            upper[0][k][0] = b.hi[k];
+            for j in 0..=tied {
+                lower[0][k][j] = b.lo[k];
+                upper[0][k][j] = b.hi[k];
+            }
         }
     }
     let mut out = Vec::with_capacity(segs + 1);
@@ -598,15 +748,8 @@ fn assemble(
     Ok(out)
 }
 
-fn report(
-    segments: &[Segment],
-    cor: &corridor::Corridor,
-    path_width: f64,
-    path_length: f64,
-    speed_limit: Option<f64>,
-    qp_iterations: u32,
-    elapsed: Duration,
-) -> Report {
+/// The figures of a finished tube (timings and search figures left zero).
+fn measure(segments: &[Segment], speed_limit: Option<f64>) -> Report {
     let mut wall_speed: f64 = 0.0;
     let mut min_width = f64::INFINITY;
     for s in segments {
@@ -623,22 +766,89 @@ fn report(
             }
         }
     }
+    let slope = |c: &[f64], len: f64, end: bool| -> f64 {
+        let n = c.len() - 1;
+        match (n, end) {
+            (0, _) => 0.0,
+            (_, true) => n as f64 * (c[n] - c[n - 1]) / len,
+            (_, false) => n as f64 * (c[1] - c[0]) / len,
+        }
+    };
+    let mut c1_gap: f64 = 0.0;
+    for w in segments.windows(2) {
+        let (la, lb) = (w[0].t1() - w[0].t0(), w[1].t1() - w[1].t0());
+        for k in 0..w[0].dim() {
+            for (a, b) in [
+                (w[0].lower_coeffs(k), w[1].lower_coeffs(k)),
+                (w[0].upper_coeffs(k), w[1].upper_coeffs(k)),
+            ] {
+                c1_gap = c1_gap.max((slope(a, la, true) - slope(b, lb, false)).abs());
+            }
+        }
+    }
     Report {
         segments: segments.len(),
-        boxes: cor.boxes.len(),
+        boxes: 0,
+        c1_gap,
         wall_speed,
         speed_limit,
         min_width,
-        path_width,
-        path_length,
-        qp_iterations,
-        elapsed,
+        path_width: 0.0,
+        path_length: 0.0,
+        qp_iterations: 0,
+        search_time: Duration::ZERO,
+        qp_time: Duration::ZERO,
+        elapsed: Duration::ZERO,
     }
+}
+
+/// Splits every interval of `times` into `parts` equal pieces, keeping the
+/// original break points exactly.
+fn subdivide(times: &[f64], parts: usize) -> Vec<f64> {
+    let mut out = vec![times[0]];
+    for w in times.windows(2) {
+        for i in 1..parts {
+            out.push(w[0] + (w[1] - w[0]) * i as f64 / parts as f64);
+        }
+        out.push(w[1]);
+    }
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn freeze_cuts_inside_a_segment_and_at_a_breakpoint() {
+        let seg = |t0: f64, t1: f64, lo: Vec<f64>, hi: Vec<f64>| {
+            Segment::new(t0, t1, vec![lo], vec![hi]).unwrap()
+        };
+        let tube = Tube::new(
+            "a",
+            vec![
+                seg(0.0, 2.0, vec![0.0, 1.0, 2.0], vec![1.0, 2.0, 3.0]),
+                seg(2.0, 4.0, vec![2.0], vec![3.0]),
+            ],
+        )
+        .unwrap();
+        // γ_L(t) = t on [0, 2] (quadratic Bernstein form of a line).
+        let (head, b) = freeze(&tube, 1.0).unwrap();
+        assert_eq!(head.len(), 1);
+        assert_eq!((head[0].t0(), head[0].t1()), (0.0, 1.0));
+        assert_eq!(head[0].lower_coeffs(0), &[0.0, 0.5, 1.0]);
+        assert_eq!((b.lo[0], b.hi[0]), (1.0, 2.0));
+        let (head, b) = freeze(&tube, 2.0).unwrap();
+        assert_eq!(head.len(), 1);
+        assert_eq!((b.lo[0], b.hi[0]), (2.0, 3.0));
+        let (head, _) = freeze(&tube, 3.0).unwrap();
+        assert_eq!(head.len(), 2);
+        assert!(
+            freeze(&tube, 0.0).is_none()
+                && freeze(&tube, 4.0).is_none()
+                && freeze(&tube, f64::NAN).is_none()
+        );
+    }
 
     #[test]
     fn width_levels_run_from_max_to_min() {
