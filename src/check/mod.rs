@@ -736,6 +736,56 @@ pub fn pair_conflicts(
     clearance: f64,
     settings: &Settings,
 ) -> Result<PairReport, CheckError> {
+    let h = a.horizon().min(b.horizon());
+    pair_conflicts_within(a, ra, b, rb, clearance, [0.0, h], settings)
+}
+
+/// Are the tubes certified disjoint over the window `[w0, w1]`? Like
+/// [`pair_conflicts_within`], but stops at the first slab that is refuted or
+/// left unresolved (negotiation's check of a candidate frozen box).
+pub fn pair_disjoint_within(
+    a: &Tube,
+    ra: f64,
+    b: &Tube,
+    rb: f64,
+    clearance: f64,
+    window: [f64; 2],
+    settings: &Settings,
+) -> Result<bool, CheckError> {
+    let report = pair_conflicts_mode(a, ra, b, rb, clearance, window, settings, Mode::FirstRefutation)?;
+    Ok(report.conflicts.is_empty())
+}
+
+/// [`pair_conflicts`] restricted to the time window `[w0, w1]` (clamped to
+/// both horizons): everything in the window outside the returned conflicts is
+/// certified disjoint. Negotiation uses it to check a frozen box over
+/// `[t_f, t_hi]` only.
+pub fn pair_conflicts_within(
+    a: &Tube,
+    ra: f64,
+    b: &Tube,
+    rb: f64,
+    clearance: f64,
+    window: [f64; 2],
+    settings: &Settings,
+) -> Result<PairReport, CheckError> {
+    let mode = Mode::Exhaustive {
+        resolution: settings.conflict_resolution,
+    };
+    pair_conflicts_mode(a, ra, b, rb, clearance, window, settings, mode)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn pair_conflicts_mode(
+    a: &Tube,
+    ra: f64,
+    b: &Tube,
+    rb: f64,
+    clearance: f64,
+    window: [f64; 2],
+    settings: &Settings,
+    mode: Mode,
+) -> Result<PairReport, CheckError> {
     if a.dim() != b.dim() {
         return Err(CheckError::Input(format!(
             "tubes of {} and {} have dimensions {} and {}",
@@ -775,10 +825,14 @@ pub fn pair_conflicts(
         m: margin(&[ra, rb, clearance]),
     };
     let h = a.horizon().min(b.horizon());
-    let mode = Mode::Exhaustive {
-        resolution: settings.conflict_resolution,
-    };
-    let out = run_claim(&claim, [0.0, h], settings, mode);
+    let (w0, w1) = (window[0].max(0.0), window[1].min(h));
+    if !(w0 <= w1) {
+        return Err(CheckError::Input(format!(
+            "window [{}, {}] is empty or outside [0, {h}]",
+            window[0], window[1]
+        )));
+    }
+    let out = run_claim(&claim, [w0, w1], settings, mode);
     let mut windows: Vec<[f64; 2]> = out
         .unresolved
         .iter()

@@ -76,9 +76,13 @@ impl Default for Settings {
     }
 }
 
-/// The certifier's pairwise query: windows over which two tubes (with their
-/// body radii) are not certified disjoint.
-pub type ConflictQuery<'a> = &'a (dyn Fn(&Tube, f64, &Tube, f64) -> Vec<(f64, f64)> + Sync);
+/// The certifier's pairwise query: windows within `[w0, w1]` over which two
+/// tubes (with their body radii) are not certified disjoint.
+pub type ConflictQuery<'a> = &'a (dyn Fn(&Tube, f64, &Tube, f64, [f64; 2]) -> Vec<(f64, f64)> + Sync);
+
+/// The certifier's yes/no query: are two tubes (with their body radii)
+/// certified disjoint over `[w0, w1]`?
+pub type DisjointQuery<'a> = &'a (dyn Fn(&Tube, f64, &Tube, f64, [f64; 2]) -> bool + Sync);
 
 /// The synthesizer's redefinition: agent index, start box, start time.
 pub type Replanner<'a> = &'a (dyn Fn(usize, &Aabb, f64) -> Result<Vec<Segment>, String> + Sync);
@@ -93,6 +97,9 @@ pub struct Services<'a> {
     /// clearance) are NOT certified disjoint; empty = certified disjoint over
     /// the whole horizon. (The certifier's pairwise query.)
     pub conflicts: ConflictQuery<'a>,
+    /// Certified disjoint over a window? (The certifier's query, stopping at
+    /// the first doubt.)
+    pub disjoint: DisjointQuery<'a>,
     /// A tube for `agent` from the start set `from` at time `t_start` to its
     /// target by its deadline, covering `[t_start, H]` (segment times
     /// absolute). (The synthesizer.)
@@ -133,12 +140,15 @@ pub fn negotiate_with_tubecert(
     use crate::synth::{self, Request, StartSpec, World};
     let world = World::new(scenario);
     let clearance = scenario.clearance;
-    let conflicts = |a: &Tube, ra: f64, b: &Tube, rb: f64| -> Vec<(f64, f64)> {
-        match crate::check::pair_conflicts(a, ra, b, rb, clearance, check_settings) {
+    let conflicts = |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| -> Vec<(f64, f64)> {
+        match crate::check::pair_conflicts_within(a, ra, b, rb, clearance, w, check_settings) {
             Ok(r) => r.conflicts.iter().map(|w| (w[0], w[1])).collect(),
-            // Bad input cannot be certified: treat the whole horizon as a conflict.
-            Err(_) => vec![(0.0, a.horizon().min(b.horizon()))],
+            // Bad input cannot be certified: treat the whole window as a conflict.
+            Err(_) => vec![(w[0], w[1])],
         }
+    };
+    let disjoint = |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| -> bool {
+        crate::check::pair_disjoint_within(a, ra, b, rb, clearance, w, check_settings).unwrap_or(false)
     };
     let replan = |i: usize, from: &Aabb, t_start: f64| -> Result<Vec<Segment>, String> {
         let req = Request {
@@ -166,6 +176,7 @@ pub fn negotiate_with_tubecert(
     };
     let services = Services {
         conflicts: &conflicts,
+        disjoint: &disjoint,
         replan: &replan,
         reroute: &reroute,
     };
@@ -214,7 +225,7 @@ pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, s
             let mut with = Vec::new();
             let mut window: Option<(f64, f64)> = None;
             for j in (0..n).filter(|&j| j != i) {
-                let w = (services.conflicts)(&tubes[i], radius(i), &tubes[j], radius(j));
+                let w = (services.conflicts)(&tubes[i], radius(i), &tubes[j], radius(j), [0.0, scenario.horizon]);
                 if let Some((lo, hi)) = hull(&w) {
                     with.push(j);
                     window = Some(match window {
@@ -497,8 +508,8 @@ fn choose_freeze(
         if frozen.lo.iter().zip(&frozen.hi).any(|(a, b)| a >= b) {
             continue;
         }
-        // A probe tube that holds the frozen box over the whole horizon; only
-        // the windows that meet [t_f, t_hi] matter.
+        // A probe tube that holds the frozen box; it is queried over
+        // [t_f, t_hi] only.
         let Ok(probe) = Tube::new(
             tubes[i].agent(),
             vec![constant_segment(0.0, scenario.horizon, &frozen)],
@@ -506,14 +517,13 @@ fn choose_freeze(
             continue;
         };
         let clear = (0..tubes.len()).filter(|&j| j != i).all(|j| {
-            (services.conflicts)(
+            (services.disjoint)(
                 &probe,
                 scenario.agents[i].radius,
                 &tubes[j],
                 scenario.agents[j].radius,
+                [t_f, t_hi],
             )
-            .iter()
-            .all(|&(a, b)| b < t_f || a > t_hi)
         });
         if clear {
             return Some((t_f, frozen));
@@ -691,12 +701,15 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
 
     /// Test oracle: dense sampling (adequate for these slow, wide tubes; the
     /// real service is the certifier's continuous-time query).
-    fn sampled_conflicts(a: &Tube, ra: f64, b: &Tube, rb: f64) -> Vec<(f64, f64)> {
+    fn sampled_conflicts(a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]) -> Vec<(f64, f64)> {
         let h = a.horizon();
         let n = 20_000;
         let mut out: Vec<(f64, f64)> = Vec::new();
         for s in 0..=n {
             let t = h * s as f64 / n as f64;
+            if t < w[0] || t > w[1] {
+                continue;
+            }
             let (al, ah) = a.eval(t);
             let (bl, bh) = b.eval(t);
             let hit = (0..al.len()).all(|k| al[k] - ra <= bh[k] + rb && bl[k] - rb <= ah[k] + ra);
@@ -735,8 +748,11 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
             Ok(line(from, &a.target, t, a.deadline, s.horizon))
         };
         let reroute = |_: usize, _: &[Aabb]| -> Result<Vec<Segment>, String> { Err("no reroute in this test".into()) };
+        let sampled_disjoint =
+            |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| sampled_conflicts(a, ra, b, rb, w).is_empty();
         let services = Services {
             conflicts: &sampled_conflicts,
+            disjoint: &sampled_disjoint,
             replan: &replan,
             reroute: &reroute,
         };
@@ -753,7 +769,7 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
         assert!(t_f < c.t_lo);
         assert_eq!(r.updated.version, 1);
         // No conflicts remain, and the spliced tube has exact joins.
-        assert!(sampled_conflicts(&out.tubes[0], 0.0, &out.tubes[1], 0.0).is_empty());
+        assert!(sampled_conflicts(&out.tubes[0], 0.0, &out.tubes[1], 0.0, [0.0, 100.0]).is_empty());
         for t in &out.tubes {
             for w in t.segments().windows(2) {
                 for k in 0..2 {
@@ -785,8 +801,11 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
             ))
         };
         let reroute = |_: usize, _: &[Aabb]| -> Result<Vec<Segment>, String> { Err("no reroute in this test".into()) };
+        let sampled_disjoint =
+            |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| sampled_conflicts(a, ra, b, rb, w).is_empty();
         let services = Services {
             conflicts: &sampled_conflicts,
+            disjoint: &sampled_disjoint,
             replan: &replan,
             reroute: &reroute,
         };
