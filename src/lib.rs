@@ -30,6 +30,7 @@
 
 pub mod cert;
 pub mod cli;
+pub mod control;
 pub mod geometry;
 pub mod interval;
 pub mod json;

@@ -1,0 +1,286 @@
+//! UNTRUSTED. The paper's spatiotemporal-tube controller, simulation models
+//! and an RK4 simulator (DESIGN §3.4).
+//!
+//! Per state dimension `k`, with `γ_L, γ_U` the tube bounds at time `t`:
+//!
+//! ```text
+//! e  = (x − (γ_U + γ_L)/2) / ((γ_U − γ_L)/2)      in (−1, 1) inside the tube
+//! ε  = ln((1+e)/(1−e))                            (= 2·atanh e)
+//! ξ  = 4 / ((1 − e²)(γ_U − γ_L))
+//! u  = −κ · ξ · ε
+//! ```
+//!
+//! The law ([`stt_input`], [`TubeController`]) is evaluated from the tube
+//! alone: it never sees the model. `|e| ≥ 1` (or a tube of non-positive width,
+//! or a non-finite state) is a [`TubeExit`] — reported, never clipped and never
+//! turned into a NaN input.
+//!
+//! The models of [`dynamics`] are what the *simulator* uses; the unknown
+//! parameters (single-integrator gains) are drawn by the falsifier within
+//! their declared bounds. [`sim`] integrates the closed loop with RK4 substeps
+//! (see its docs for how the substep is chosen so integration error is not
+//! mistaken for a controller failure).
+//!
+//! Users: `falsify` (campaigns and replays), benchmarks, property tests. The
+//! certificate never relies on a simulation; it only reports the campaign.
+//!
+//! All state vectors are [`State`] = `Vector3<f64>` (static size): positions
+//! are 2-D or 3-D, the omni robot is `(x1, x2, θ)`; unused components are 0.
+
+pub mod dynamics;
+pub mod sim;
+
+use nalgebra::Vector3;
+
+use crate::tube::Tube;
+
+pub use dynamics::Plant;
+pub use sim::{simulate, Disturbance, SimResult, SimSettings, Violation};
+
+/// Largest state dimension handled (positions in 3-D, or 2-D plus heading).
+pub const MAX_STATE_DIM: usize = 3;
+
+/// A state, input or disturbance vector (unused components are 0).
+pub type State = Vector3<f64>;
+
+/// The normalised error `e = (x − centre)/(half width)` of `x` in `[lo, hi]`.
+/// Not finite when `hi == lo`.
+#[inline]
+pub fn normalized_error(x: f64, lo: f64, hi: f64) -> f64 {
+    (x - 0.5 * (hi + lo)) / (0.5 * (hi - lo))
+}
+
+/// The control law in one dimension: `u = −κ ξ ε` for the normalised error
+/// `e` in a band of width `width`. `None` when `|e| ≥ 1`, `e` is NaN, or the
+/// width is not positive: the state is not inside the tube and the law is
+/// undefined there.
+#[inline]
+pub fn stt_input(kappa: f64, e: f64, width: f64) -> Option<f64> {
+    if !(e.abs() < 1.0) || !(width > 0.0) {
+        return None;
+    }
+    // ε = ln((1+e)/(1−e)) = 2 atanh(e); atanh is accurate near 0 and near ±1.
+    let eps = 2.0 * e.atanh();
+    // 1 − e² factored so it keeps its relative accuracy for e near ±1.
+    let xi = 4.0 / ((1.0 - e) * (1.0 + e) * width);
+    Some(-kappa * xi * eps)
+}
+
+/// `|du/dx|` of the law at `e` (the local stiffness it adds to the loop),
+/// `16 κ (1 + e ε) / (w² (1 − e²)²)`. Used by the simulator to pick substeps.
+#[inline]
+pub fn stt_stiffness(kappa: f64, e: f64, width: f64) -> f64 {
+    let one_m = (1.0 - e) * (1.0 + e);
+    let eps = 2.0 * e.atanh();
+    16.0 * kappa * (1.0 + e * eps) / (width * width * one_m * one_m)
+}
+
+/// A constant band, e.g. the omni robot's heading band `[θ_lo, θ_hi]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Band {
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound (`> lo`).
+    pub hi: f64,
+}
+
+/// The state left its tube (or its band): dimension and normalised error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TubeExit {
+    /// State dimension (for omni, 2 is the heading).
+    pub dim: usize,
+    /// The normalised error there (`|e| ≥ 1`, or NaN/∞ for a degenerate tube
+    /// or a non-finite state).
+    pub e: f64,
+}
+
+/// The tube controller of one agent: the law applied per dimension to the
+/// agent's tube (positions) and, for the omni robot, to a constant heading
+/// band. Holds no model.
+#[derive(Debug, Clone)]
+pub struct TubeController<'a> {
+    tube: &'a Tube,
+    kappa: f64,
+    heading: Option<Band>,
+}
+
+/// What the controller computes at one instant: per dimension the normalised
+/// error, the band width and the input.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ControlEval {
+    /// Normalised errors (`|e| < 1` when the evaluation succeeded).
+    pub e: [f64; MAX_STATE_DIM],
+    /// Band widths `γ_U − γ_L`.
+    pub width: [f64; MAX_STATE_DIM],
+    /// The law's input (before any saturation).
+    pub u: State,
+}
+
+impl<'a> TubeController<'a> {
+    /// A controller for `tube` with gain `κ > 0`; `heading` adds a constant
+    /// band for one more state component (the omni robot's θ).
+    ///
+    /// Panics if the tube has more than `MAX_STATE_DIM` dimensions together
+    /// with the heading (callers check the scenario dimension first).
+    pub fn new(tube: &'a Tube, kappa: f64, heading: Option<Band>) -> TubeController<'a> {
+        let n = tube.dim() + usize::from(heading.is_some());
+        assert!(
+            n <= MAX_STATE_DIM,
+            "state dimension {n} exceeds {MAX_STATE_DIM}"
+        );
+        TubeController {
+            tube,
+            kappa,
+            heading,
+        }
+    }
+
+    /// The tube.
+    pub fn tube(&self) -> &Tube {
+        self.tube
+    }
+
+    /// κ.
+    pub fn kappa(&self) -> f64 {
+        self.kappa
+    }
+
+    /// The heading band, if any.
+    pub fn heading(&self) -> Option<Band> {
+        self.heading
+    }
+
+    /// Number of controlled state components (tube dimensions + heading).
+    pub fn state_dim(&self) -> usize {
+        self.tube.dim() + usize::from(self.heading.is_some())
+    }
+
+    /// The bands `[lo, hi]` of every controlled component at time `t`.
+    #[inline]
+    pub fn bands(&self, t: f64, lo: &mut [f64; MAX_STATE_DIM], hi: &mut [f64; MAX_STATE_DIM]) {
+        let d = self.tube.dim();
+        self.tube.eval_into(t, &mut lo[..d], &mut hi[..d]);
+        if let Some(b) = self.heading {
+            lo[d] = b.lo;
+            hi[d] = b.hi;
+        }
+    }
+
+    /// Normalised errors of `x` at `t` and the largest `|e|`; `Err` names the
+    /// first component outside its band.
+    #[inline]
+    pub fn errors(&self, t: f64, x: &State) -> Result<([f64; MAX_STATE_DIM], f64), TubeExit> {
+        let mut lo = [0.0; MAX_STATE_DIM];
+        let mut hi = [0.0; MAX_STATE_DIM];
+        self.bands(t, &mut lo, &mut hi);
+        let mut e = [0.0; MAX_STATE_DIM];
+        let mut m = 0.0f64;
+        for k in 0..self.state_dim() {
+            e[k] = normalized_error(x[k], lo[k], hi[k]);
+            if !(e[k].abs() < 1.0) || !(hi[k] > lo[k]) {
+                return Err(TubeExit { dim: k, e: e[k] });
+            }
+            m = m.max(e[k].abs());
+        }
+        Ok((e, m))
+    }
+
+    /// Evaluates the law at `(t, x)`. `Err` when some component is not
+    /// strictly inside its band.
+    #[inline]
+    pub fn evaluate(&self, t: f64, x: &State) -> Result<ControlEval, TubeExit> {
+        let mut lo = [0.0; MAX_STATE_DIM];
+        let mut hi = [0.0; MAX_STATE_DIM];
+        self.bands(t, &mut lo, &mut hi);
+        let mut out = ControlEval::default();
+        for k in 0..self.state_dim() {
+            let w = hi[k] - lo[k];
+            let e = normalized_error(x[k], lo[k], hi[k]);
+            match stt_input(self.kappa, e, w) {
+                Some(u) => {
+                    out.e[k] = e;
+                    out.width[k] = w;
+                    out.u[k] = u;
+                }
+                None => return Err(TubeExit { dim: k, e }),
+            }
+        }
+        Ok(out)
+    }
+
+    /// The state with normalised errors `e` at time `t` (for building initial
+    /// states inside the tube).
+    pub fn state_from_errors(&self, t: f64, e: &[f64]) -> State {
+        let mut lo = [0.0; MAX_STATE_DIM];
+        let mut hi = [0.0; MAX_STATE_DIM];
+        self.bands(t, &mut lo, &mut hi);
+        let mut x = State::zeros();
+        for k in 0..self.state_dim().min(e.len()) {
+            x[k] = 0.5 * (hi[k] + lo[k]) + e[k] * 0.5 * (hi[k] - lo[k]);
+        }
+        x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tube::Segment;
+
+    fn band_tube(lo: f64, hi: f64) -> Tube {
+        Tube::new(
+            "a",
+            vec![Segment::new(0.0, 1.0, vec![vec![lo]], vec![vec![hi]]).unwrap()],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn law_matches_the_closed_form_and_pushes_inward() {
+        // e = 0.5, w = 2: ε = ln 3, ξ = 4 / (0.75 · 2), u = −κ ξ ε.
+        let u = stt_input(2.0, 0.5, 2.0).unwrap();
+        let want = -2.0 * (4.0 / (0.75 * 2.0)) * 3.0f64.ln();
+        assert!((u - want).abs() < 1e-12, "{u} vs {want}");
+        assert!(stt_input(1.0, -0.3, 1.0).unwrap() > 0.0);
+        assert_eq!(stt_input(1.0, 0.0, 1.0).unwrap(), 0.0);
+    }
+
+    #[test]
+    fn outside_the_tube_is_an_exit_not_a_nan_or_a_clip() {
+        assert_eq!(stt_input(1.0, 1.0, 1.0), None);
+        assert_eq!(stt_input(1.0, -1.0000001, 1.0), None);
+        assert_eq!(stt_input(1.0, f64::NAN, 1.0), None);
+        assert_eq!(stt_input(1.0, 0.0, 0.0), None);
+        let tube = band_tube(0.0, 1.0);
+        let c = TubeController::new(&tube, 1.0, None);
+        let exit = c.evaluate(0.5, &State::new(1.0, 0.0, 0.0)).unwrap_err();
+        assert_eq!(exit, TubeExit { dim: 0, e: 1.0 });
+        assert!(c.evaluate(0.5, &State::new(f64::NAN, 0.0, 0.0)).is_err());
+        // Just inside: a large, finite, inward input.
+        let ev = c.evaluate(0.5, &State::new(1.0 - 1e-12, 0.0, 0.0)).unwrap();
+        assert!(ev.u[0].is_finite() && ev.u[0] < -1e10);
+    }
+
+    #[test]
+    fn heading_band_is_a_controlled_component() {
+        let seg = Segment::new(
+            0.0,
+            1.0,
+            vec![vec![0.0], vec![0.0]],
+            vec![vec![1.0], vec![1.0]],
+        )
+        .unwrap();
+        let tube = Tube::new("r", vec![seg]).unwrap();
+        let c = TubeController::new(&tube, 1.0, Some(Band { lo: -0.5, hi: 0.5 }));
+        assert_eq!(c.state_dim(), 3);
+        let ev = c.evaluate(0.0, &State::new(0.5, 0.5, 0.25)).unwrap();
+        assert_eq!(ev.e[2], 0.5);
+        assert!(ev.u[2] < 0.0);
+        assert_eq!(
+            c.evaluate(0.0, &State::new(0.5, 0.5, 0.5)).unwrap_err().dim,
+            2
+        );
+        let x = c.state_from_errors(0.0, &[0.5, -0.5, 0.0]);
+        assert_eq!((x[0], x[1], x[2]), (0.75, 0.25, 0.0));
+    }
+}

@@ -1,0 +1,611 @@
+//! Closed-loop simulation: RK4 substeps, optional zero-order hold and input
+//! saturation, disturbance from an adversary (DESIGN §3.4).
+//!
+//! ## Loop
+//! - **continuous evaluation** (`sample_period = None`): the law is part of
+//!   the vector field and is evaluated at every RK4 stage;
+//! - **sampled** (`sample_period = Some(h)`): the law is evaluated at
+//!   `t = k·h` and held until the next sample; substeps end on sample times.
+//!
+//! In both cases `|u_k|` is clipped to `input_bound` when one is given — the
+//! *plant's* input saturates; the law itself is never clipped. The
+//! [`Disturbance`] is asked for `w` at the start of each substep (given the
+//! normalised errors there, so feedback adversaries such as push-out work) and
+//! held over the substep; substeps end on the times it declares as switches,
+//! on tube breakpoints and on sample times, so no substep straddles a jump.
+//!
+//! A case **fails** when `|e| ≥ 1` in some component at the end of a substep
+//! (or at a sample, or, with continuous evaluation, at an RK4 stage).
+//!
+//! ## Why integration error is not reported as a controller failure
+//! Near the centre of a tube of width `w` the law acts like a linear feedback
+//! of rate `λ₀ = 16 κ g / w²` (g the largest input gain); closer to a wall the
+//! rate grows like `16 κ g (1 + e ε) / (w² (1 − e²)²)` ([`super::stt_stiffness`]).
+//! An explicit method on such a stiff loop would oscillate and "leave" the tube
+//! numerically although the exact solution does not. Three measures prevent
+//! that:
+//! 1. with continuous evaluation each substep is at most `stiffness / λ(x)`
+//!    with `λ(x)` the local rate at the current state (saturated components
+//!    add no stiffness), so RK4 (stable for `|λh| ≤ 2.78`) stays in its stable,
+//!    contracting region even next to a wall;
+//! 2. the base step ([`SimSettings::choose`]) is `min(stiffness/λ₀, shortest
+//!    tube segment / 16, sample period)`, so the tube's own motion (degree ≤ a
+//!    few per segment) is resolved;
+//! 3. a substep that ends outside the tube (or whose stage leaves it) is
+//!    **retried with half the step** down to `min_step`; only a substep that
+//!    leaves at the smallest step is a violation. A true exit (saturation,
+//!    a too-long hold) survives halving, a numerical one does not — and the
+//!    reported time is located to within `min_step`.
+//!
+//! The tests below compare runs at the default step with runs at half of it
+//! (margins agree to ~1e-6) and start just inside corners, where the input is
+//! ~1e10, without a false violation.
+
+use super::dynamics::Plant;
+use super::{stt_stiffness, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM};
+
+/// The adversary's side of the loop.
+pub trait Disturbance {
+    /// `w` over the substep starting at `t`, given the normalised errors at
+    /// `t`. Must satisfy `|w|_∞ ≤ w̄` for the agent's bound.
+    fn at(&mut self, t: f64, e: &[f64; MAX_STATE_DIM]) -> State;
+    /// The first time strictly after `t` at which `w` may jump (`+∞` if never).
+    fn next_switch(&self, t: f64) -> f64;
+}
+
+/// No disturbance.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoDisturbance;
+
+impl Disturbance for NoDisturbance {
+    fn at(&mut self, _t: f64, _e: &[f64; MAX_STATE_DIM]) -> State {
+        State::zeros()
+    }
+    fn next_switch(&self, _t: f64) -> f64 {
+        f64::INFINITY
+    }
+}
+
+/// A constant disturbance.
+#[derive(Debug, Clone, Copy)]
+pub struct ConstantDisturbance(pub State);
+
+impl Disturbance for ConstantDisturbance {
+    fn at(&mut self, _t: f64, _e: &[f64; MAX_STATE_DIM]) -> State {
+        self.0
+    }
+    fn next_switch(&self, _t: f64) -> f64 {
+        f64::INFINITY
+    }
+}
+
+/// Simulation settings.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSettings {
+    /// Largest substep (s).
+    pub step: f64,
+    /// Continuous evaluation: each substep is at most `stiffness / λ(x)`.
+    pub stiffness: f64,
+    /// Smallest substep the halving retry goes down to (s).
+    pub min_step: f64,
+    /// Zero-order-hold period (s); `None` = continuous evaluation.
+    pub sample_period: Option<f64>,
+    /// Plant input saturation `|u_k| ≤ ū`; `None` = unbounded.
+    pub input_bound: Option<f64>,
+    /// Substep budget; a run that needs more ends as *stalled* (neither a
+    /// pass nor a violation).
+    pub max_substeps: u64,
+}
+
+/// Default `stiffness` (RK4 is stable up to `|λh| ≈ 2.78`).
+pub const DEFAULT_STIFFNESS: f64 = 1.0;
+
+impl SimSettings {
+    /// The default settings for a controller and plant (see the module docs):
+    /// `step = min(stiffness/λ₀, shortest segment/16, sample period)` with
+    /// `λ₀ = 16 κ g_max / w_min²`, `w_min` the smallest band width (sampled).
+    pub fn choose(
+        ctrl: &TubeController,
+        plant: &Plant,
+        sample_period: Option<f64>,
+        input_bound: Option<f64>,
+    ) -> SimSettings {
+        let w_min = min_width(ctrl);
+        let lambda0 = 16.0 * ctrl.kappa() * plant.input_gain_bound() / (w_min * w_min)
+            + plant.drift_stiffness(0.0);
+        let seg_min = ctrl
+            .tube()
+            .segments()
+            .iter()
+            .map(|s| s.t1() - s.t0())
+            .fold(f64::INFINITY, f64::min);
+        let mut step = (DEFAULT_STIFFNESS / lambda0).min(seg_min / 16.0);
+        if let Some(h) = sample_period {
+            step = step.min(h);
+        }
+        let horizon = ctrl.tube().horizon();
+        let nominal = (horizon / step).ceil();
+        SimSettings {
+            step,
+            stiffness: DEFAULT_STIFFNESS,
+            min_step: 1e-18,
+            sample_period,
+            input_bound,
+            max_substeps: (64.0 * nominal) as u64 + 1_000_000,
+        }
+    }
+}
+
+/// The smallest band width of the controller's bands, sampled at 33 points
+/// per segment (untrusted; it only picks a step).
+pub fn min_width(ctrl: &TubeController) -> f64 {
+    let mut w = f64::INFINITY;
+    let mut lo = [0.0; MAX_STATE_DIM];
+    let mut hi = [0.0; MAX_STATE_DIM];
+    for s in ctrl.tube().segments() {
+        for i in 0..=32 {
+            let t = s.t0() + (s.t1() - s.t0()) * (i as f64 / 32.0);
+            ctrl.bands(t, &mut lo, &mut hi);
+            for k in 0..ctrl.state_dim() {
+                w = w.min(hi[k] - lo[k]);
+            }
+        }
+    }
+    w
+}
+
+/// The state left its tube.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Violation {
+    /// When (end of the failing substep, or the sample / stage time).
+    pub t: f64,
+    /// Which component.
+    pub dim: usize,
+    /// Its normalised error (`|e| ≥ 1`, or not finite).
+    pub e: f64,
+}
+
+/// The outcome of one simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimResult {
+    /// Accepted RK4 substeps (rejected halving attempts not counted).
+    pub substeps: u64,
+    /// RK4 steps computed, including rejected attempts.
+    pub rk4_steps: u64,
+    /// Largest `|e|` over all substep ends before any violation.
+    pub max_abs_e: f64,
+    /// When it occurred.
+    pub t_max_abs_e: f64,
+    /// The first violation, if any.
+    pub violation: Option<Violation>,
+    /// The substep budget ran out before the horizon (inconclusive).
+    pub stalled: bool,
+    /// Time reached.
+    pub t_end: f64,
+    /// State reached.
+    pub state: State,
+}
+
+impl SimResult {
+    /// `1 − max |e|`; for a violation `1 − |e|` at the violation (`≤ 0`;
+    /// `−f64::MAX` when `e` is not finite).
+    pub fn margin(&self) -> f64 {
+        let m = match &self.violation {
+            Some(v) => 1.0 - v.e.abs(),
+            None => 1.0 - self.max_abs_e,
+        };
+        if m.is_finite() {
+            m
+        } else {
+            -f64::MAX
+        }
+    }
+
+    /// Time of [`SimResult::margin`].
+    pub fn margin_time(&self) -> f64 {
+        self.violation.map_or(self.t_max_abs_e, |v| v.t)
+    }
+}
+
+#[inline]
+fn saturate(mut u: State, n: usize, bound: Option<f64>) -> State {
+    if let Some(b) = bound {
+        for k in 0..n {
+            u[k] = u[k].clamp(-b, b);
+        }
+    }
+    u
+}
+
+/// The local rate of the loop at a controller evaluation (see module docs).
+#[inline]
+fn local_stiffness(
+    ev: &ControlEval,
+    n: usize,
+    ctrl: &TubeController,
+    plant: &Plant,
+    bound: Option<f64>,
+) -> f64 {
+    let g = plant.input_gain_bound();
+    let mut lam = 0.0f64;
+    let mut umax = 0.0f64;
+    for k in 0..n {
+        let saturated = bound.is_some_and(|b| ev.u[k].abs() >= b);
+        if !saturated {
+            lam = lam.max(g * stt_stiffness(ctrl.kappa(), ev.e[k], ev.width[k]));
+        }
+        umax = umax.max(bound.map_or(ev.u[k].abs(), |b| ev.u[k].abs().min(b)));
+    }
+    lam + plant.drift_stiffness(umax)
+}
+
+/// Simulates the closed loop from `x0` at `t = 0` to the tube's horizon.
+pub fn simulate<D: Disturbance>(
+    ctrl: &TubeController,
+    plant: &Plant,
+    x0: State,
+    dist: &mut D,
+    s: &SimSettings,
+) -> SimResult {
+    let n = ctrl.state_dim();
+    let tube = ctrl.tube();
+    let horizon = tube.horizon();
+    let mut res = SimResult {
+        substeps: 0,
+        rk4_steps: 0,
+        max_abs_e: 0.0,
+        t_max_abs_e: 0.0,
+        violation: None,
+        stalled: false,
+        t_end: 0.0,
+        state: x0,
+    };
+    let mut t = 0.0f64;
+    let mut x = x0;
+    let mut e_now = match ctrl.errors(0.0, &x) {
+        Ok((e, m)) => {
+            res.max_abs_e = m;
+            e
+        }
+        Err(exit) => {
+            res.violation = Some(Violation {
+                t: 0.0,
+                dim: exit.dim,
+                e: exit.e,
+            });
+            return res;
+        }
+    };
+    let mut held = State::zeros();
+    let mut sample_k: u64 = 0;
+    let mut next_sample = 0.0f64;
+    let fail = |res: &mut SimResult, t: f64, exit: TubeExit, x: State| {
+        res.violation = Some(Violation {
+            t,
+            dim: exit.dim,
+            e: exit.e,
+        });
+        res.t_end = t;
+        res.state = x;
+    };
+
+    while t < horizon {
+        if res.rk4_steps >= s.max_substeps {
+            res.stalled = true;
+            break;
+        }
+        // Zero-order hold: sample at k·h.
+        if let Some(hs) = s.sample_period {
+            if t >= next_sample {
+                match ctrl.evaluate(t, &x) {
+                    Ok(ev) => held = saturate(ev.u, n, s.input_bound),
+                    Err(exit) => {
+                        fail(&mut res, t, exit, x);
+                        return res;
+                    }
+                }
+                while next_sample <= t {
+                    sample_k += 1;
+                    next_sample = sample_k as f64 * hs;
+                }
+            }
+        }
+        let w = dist.at(t, &e_now);
+        let seg_end = tube.segments()[tube.segment_index(t)].t1();
+        let mut t_event = horizon.min(dist.next_switch(t));
+        if seg_end > t {
+            t_event = t_event.min(seg_end);
+        }
+        if s.sample_period.is_some() {
+            t_event = t_event.min(next_sample);
+        }
+        // The first stage (and, when continuous, the local stiffness).
+        let (k1, mut h) = if s.sample_period.is_some() {
+            (plant.rhs(&x, &held, &w), s.step)
+        } else {
+            match ctrl.evaluate(t, &x) {
+                Ok(ev) => {
+                    let lam = local_stiffness(&ev, n, ctrl, plant, s.input_bound);
+                    let u = saturate(ev.u, n, s.input_bound);
+                    (plant.rhs(&x, &u, &w), s.step.min(s.stiffness / lam))
+                }
+                Err(exit) => {
+                    fail(&mut res, t, exit, x);
+                    return res;
+                }
+            }
+        };
+        let floor = s.min_step.max(4.0 * ulp(t));
+        h = h.max(floor);
+        loop {
+            let t_new = if t + h >= t_event { t_event } else { t + h };
+            let h_eff = t_new - t;
+            res.rk4_steps += 1;
+            let step = rk4(ctrl, plant, t, &x, &k1, h_eff, &w, &held, s, n).and_then(|xn| {
+                ctrl.errors(t_new, &xn)
+                    .map(|(e, m)| (xn, e, m))
+                    .map_err(|ex| (t_new, ex))
+            });
+            match step {
+                Ok((xn, e, m)) => {
+                    t = t_new;
+                    x = xn;
+                    e_now = e;
+                    res.substeps += 1;
+                    if m > res.max_abs_e {
+                        res.max_abs_e = m;
+                        res.t_max_abs_e = t;
+                    }
+                    break;
+                }
+                Err((tv, exit)) => {
+                    if h_eff > floor {
+                        h = 0.5 * h_eff;
+                    } else {
+                        fail(&mut res, tv, exit, x);
+                        return res;
+                    }
+                }
+            }
+        }
+    }
+    res.t_end = t;
+    res.state = x;
+    res
+}
+
+/// One RK4 step of length `h` from `(t, x)` with first stage `k1`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn rk4(
+    ctrl: &TubeController,
+    plant: &Plant,
+    t: f64,
+    x: &State,
+    k1: &State,
+    h: f64,
+    w: &State,
+    held: &State,
+    s: &SimSettings,
+    n: usize,
+) -> Result<State, (f64, TubeExit)> {
+    let f = |tt: f64, xx: &State| -> Result<State, (f64, TubeExit)> {
+        if s.sample_period.is_some() {
+            Ok(plant.rhs(xx, held, w))
+        } else {
+            let ev = ctrl.evaluate(tt, xx).map_err(|e| (tt, e))?;
+            Ok(plant.rhs(xx, &saturate(ev.u, n, s.input_bound), w))
+        }
+    };
+    let half = 0.5 * h;
+    let k2 = f(t + half, &(x + k1 * half))?;
+    let k3 = f(t + half, &(x + k2 * half))?;
+    let k4 = f(t + h, &(x + k3 * h))?;
+    let xn = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+    for k in 0..MAX_STATE_DIM {
+        if !xn[k].is_finite() {
+            return Err((
+                t + h,
+                TubeExit {
+                    dim: k,
+                    e: f64::NAN,
+                },
+            ));
+        }
+    }
+    Ok(xn)
+}
+
+/// Distance from `t` to the next larger `f64` (for `t ≥ 0`).
+fn ulp(t: f64) -> f64 {
+    t.abs().next_up() - t.abs()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::Band;
+    use crate::tube::{Segment, Tube};
+
+    /// A 1-D tube moving from [0, 0.4] to [2, 2.4] over [0, 10] (cubic).
+    fn moving_tube() -> Tube {
+        Tube::new(
+            "a",
+            vec![Segment::new(
+                0.0,
+                10.0,
+                vec![vec![0.0, 0.0, 2.0, 2.0]],
+                vec![vec![0.4, 0.4, 2.4, 2.4]],
+            )
+            .unwrap()],
+        )
+        .unwrap()
+    }
+
+    fn si(g: f64) -> Plant {
+        Plant::SingleIntegrator {
+            gains: State::new(g, 0.0, 0.0),
+        }
+    }
+
+    #[test]
+    fn continuous_loop_stays_inside_against_a_constant_push() {
+        let tube = moving_tube();
+        let c = TubeController::new(&tube, 1.0, None);
+        let p = si(0.8);
+        let s = SimSettings::choose(&c, &p, None, None);
+        let x0 = c.state_from_errors(0.0, &[0.9]);
+        let r = simulate(
+            &c,
+            &p,
+            x0,
+            &mut ConstantDisturbance(State::new(0.05, 0.0, 0.0)),
+            &s,
+        );
+        assert_eq!(r.violation, None);
+        assert!(!r.stalled);
+        assert_eq!(r.t_end, 10.0);
+        assert!(
+            (r.max_abs_e - 0.9).abs() < 1e-12,
+            "the start is the worst point: {}",
+            r.max_abs_e
+        );
+        // The end state sits near the centre, pushed slightly outward.
+        let (e, _) = c.errors(10.0, &r.state).unwrap();
+        assert!(e[0] > 0.0 && e[0] < 0.05, "{}", e[0]);
+    }
+
+    #[test]
+    fn halving_the_default_step_does_not_change_the_result() {
+        let tube = moving_tube();
+        let c = TubeController::new(&tube, 1.0, None);
+        for (g, e0, w) in [(0.8, 0.5, 0.05), (1.2, -0.99, -0.05), (1.0, 0.0, 0.02)] {
+            let p = si(g);
+            let s = SimSettings::choose(&c, &p, None, None);
+            let half = SimSettings {
+                step: 0.5 * s.step,
+                stiffness: 0.5 * s.stiffness,
+                ..s
+            };
+            let x0 = c.state_from_errors(0.0, &[e0]);
+            let d = State::new(w, 0.0, 0.0);
+            let a = simulate(&c, &p, x0, &mut ConstantDisturbance(d), &s);
+            let b = simulate(&c, &p, x0, &mut ConstantDisturbance(d), &half);
+            assert_eq!((a.violation, b.violation), (None, None));
+            assert!(b.substeps > a.substeps);
+            assert!(
+                (a.state[0] - b.state[0]).abs() < 1e-6,
+                "{} vs {}",
+                a.state[0],
+                b.state[0]
+            );
+            assert!((a.max_abs_e - b.max_abs_e).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn starting_just_inside_a_corner_is_not_a_false_violation() {
+        let seg = Segment::new(
+            0.0,
+            5.0,
+            vec![vec![0.0, 1.0], vec![0.0, 0.0]],
+            vec![vec![0.4, 1.4], vec![0.3, 0.3]],
+        )
+        .unwrap();
+        let tube = Tube::new("b", vec![seg]).unwrap();
+        let c = TubeController::new(&tube, 1.0, None);
+        let p = Plant::SingleIntegrator {
+            gains: State::new(1.2, 0.8, 0.0),
+        };
+        let s = SimSettings::choose(&c, &p, None, None);
+        for delta in [1e-3, 1e-6, 1e-7] {
+            let x0 = c.state_from_errors(0.0, &[1.0 - delta, -(1.0 - delta)]);
+            let w = State::new(0.05, -0.05, 0.0);
+            let r = simulate(&c, &p, x0, &mut ConstantDisturbance(w), &s);
+            assert_eq!(r.violation, None, "delta {delta}");
+            assert!(!r.stalled);
+        }
+    }
+
+    #[test]
+    fn too_long_a_hold_leaves_the_tube_and_halving_keeps_the_violation() {
+        let tube = moving_tube();
+        let c = TubeController::new(&tube, 1.0, None);
+        let p = si(1.0);
+        // Hint: h < w²/(8 g κ) = 0.02; take 10 times that.
+        let s = SimSettings::choose(&c, &p, Some(0.2), None);
+        let x0 = c.state_from_errors(0.0, &[0.1]);
+        let a = simulate(&c, &p, x0, &mut NoDisturbance, &s);
+        let v = a.violation.expect("an unstable hold must leave the tube");
+        let b = simulate(
+            &c,
+            &p,
+            x0,
+            &mut NoDisturbance,
+            &SimSettings {
+                step: 0.5 * s.step,
+                ..s
+            },
+        );
+        let vb = b.violation.expect("still leaves at half the step");
+        assert!((v.t - vb.t).abs() < 1e-9, "{} vs {}", v.t, vb.t);
+        assert!(a.margin() <= 0.0);
+    }
+
+    #[test]
+    fn saturation_below_the_wall_speed_leaves_the_tube() {
+        let tube = moving_tube();
+        let c = TubeController::new(&tube, 1.0, None);
+        let p = si(1.0);
+        // The tube moves at up to 0.3 m/s; the input may only reach 0.1.
+        let s = SimSettings::choose(&c, &p, None, Some(0.1));
+        let r = simulate(
+            &c,
+            &p,
+            c.state_from_errors(0.0, &[0.0]),
+            &mut NoDisturbance,
+            &s,
+        );
+        let v = r.violation.expect("saturated input cannot keep up");
+        assert_eq!(v.dim, 0);
+        assert!(v.e <= -1.0 && v.t > 0.0 && v.t < 10.0);
+        // Unsaturated, the same run stays inside.
+        let ok = simulate(
+            &c,
+            &p,
+            c.state_from_errors(0.0, &[0.0]),
+            &mut NoDisturbance,
+            &SimSettings {
+                input_bound: None,
+                ..s
+            },
+        );
+        assert_eq!(ok.violation, None);
+    }
+
+    #[test]
+    fn omni_heading_stays_in_its_band() {
+        let seg = Segment::new(
+            0.0,
+            20.0,
+            vec![vec![0.0, 1.0], vec![0.0, 1.0]],
+            vec![vec![0.4, 1.4], vec![0.4, 1.4]],
+        )
+        .unwrap();
+        let tube = Tube::new("r", vec![seg]).unwrap();
+        let c = TubeController::new(&tube, 1.0, Some(Band { lo: -0.5, hi: 0.5 }));
+        let p = Plant::Omni;
+        let s = SimSettings::choose(&c, &p, None, None);
+        let x0 = c.state_from_errors(0.0, &[0.9, -0.9, 0.95]);
+        let r = simulate(
+            &c,
+            &p,
+            x0,
+            &mut ConstantDisturbance(State::new(0.05, 0.05, -0.05)),
+            &s,
+        );
+        assert_eq!(r.violation, None);
+        assert!(r.state[2].abs() < 0.5);
+    }
+}
