@@ -56,10 +56,7 @@ pub fn hull_meets_box(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> bool {
     }
     for k in 0..d {
         let pmin = points.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
-        let pmax = points
-            .iter()
-            .map(|p| p[k])
-            .fold(f64::NEG_INFINITY, f64::max);
+        let pmax = points.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
         if pmax < lo[k] || pmin > hi[k] {
             return false;
         }

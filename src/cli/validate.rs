@@ -61,10 +61,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         }
     }
     if args.format == Format::Json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&serde_json::json!({ "files": reports }))?
-        );
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "files": reports }))?);
     }
     Ok(exit)
 }

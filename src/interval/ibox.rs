@@ -68,12 +68,7 @@ impl IBox {
 
     /// `other ⊆ self` (closed boxes).
     pub fn encloses(&self, other: &IBox) -> bool {
-        self.dim() == other.dim()
-            && self
-                .dims
-                .iter()
-                .zip(&other.dims)
-                .all(|(a, b)| a.encloses(*b))
+        self.dim() == other.dim() && self.dims.iter().zip(&other.dims).all(|(a, b)| a.encloses(*b))
     }
 
     /// The two closed boxes share a point (touching counts).

@@ -389,9 +389,7 @@ mod tests {
 
     #[test]
     fn division_by_interval_containing_zero_is_refused() {
-        assert!(Interval::ONE
-            .checked_div(Interval::new(-1.0, 1.0).unwrap())
-            .is_none());
+        assert!(Interval::ONE.checked_div(Interval::new(-1.0, 1.0).unwrap()).is_none());
         assert!(Interval::ONE.checked_div(Interval::ZERO).is_none());
         let q = Interval::ONE.checked_div(Interval::point(3.0)).unwrap();
         assert!(q.contains(1.0 / 3.0));

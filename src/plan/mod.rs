@@ -211,10 +211,7 @@ impl Plan {
 
     fn check_invariant(&self) -> Result<(), PlanError> {
         if !(self.horizon.is_finite() && self.horizon > 0.0) {
-            return Err(invalid(
-                "horizon",
-                format!("must be a positive finite number, found {}", self.horizon),
-            ));
+            return Err(invalid("horizon", format!("must be a positive finite number, found {}", self.horizon)));
         }
         if self.tubes.is_empty() {
             return Err(invalid("tubes", "a plan needs at least one tube"));
@@ -223,10 +220,7 @@ impl Plan {
         let mut names = std::collections::HashSet::new();
         for (i, t) in self.tubes.iter().enumerate() {
             if !names.insert(t.agent()) {
-                return Err(invalid(
-                    format!("tubes[{i}].agent"),
-                    format!("duplicate tube for agent {:?}", t.agent()),
-                ));
+                return Err(invalid(format!("tubes[{i}].agent"), format!("duplicate tube for agent {:?}", t.agent())));
             }
             if t.dim() != dim {
                 return Err(invalid(
@@ -238,24 +232,13 @@ impl Plan {
                 let last = t.segments().len() - 1;
                 return Err(invalid(
                     format!("tubes[{i}].segments[{last}].t1"),
-                    format!(
-                        "the last segment must end at the horizon {}, found {}",
-                        self.horizon,
-                        t.horizon()
-                    ),
+                    format!("the last segment must end at the horizon {}, found {}", self.horizon, t.horizon()),
                 ));
             }
         }
         if let Some(h) = &self.scenario_sha256 {
-            if h.len() != 64
-                || !h
-                    .bytes()
-                    .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
-            {
-                return Err(invalid(
-                    "scenario_sha256",
-                    "must be 64 lower-case hex digits",
-                ));
+            if h.len() != 64 || !h.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b)) {
+                return Err(invalid("scenario_sha256", "must be 64 lower-case hex digits"));
             }
         }
         Ok(())
@@ -274,31 +257,17 @@ impl Plan {
         };
         let meta = std::fs::metadata(path).map_err(io)?;
         if meta.len() > MAX_PLAN_BYTES as u64 {
-            return Err(invalid(
-                "",
-                format!(
-                    "file is {} bytes, larger than the limit of {MAX_PLAN_BYTES}",
-                    meta.len()
-                ),
-            ));
+            return Err(invalid("", format!("file is {} bytes, larger than the limit of {MAX_PLAN_BYTES}", meta.len())));
         }
         let bytes = std::fs::read(path).map_err(io)?;
-        let text = std::str::from_utf8(&bytes).map_err(|e| {
-            invalid(
-                "",
-                format!(
-                    "not UTF-8 text (invalid byte at offset {})",
-                    e.valid_up_to()
-                ),
-            )
-        })?;
+        let text = std::str::from_utf8(&bytes)
+            .map_err(|e| invalid("", format!("not UTF-8 text (invalid byte at offset {})", e.valid_up_to())))?;
         Plan::from_json_str(text)
     }
 
     /// Parses plan JSON, checking every structural rule.
     pub fn from_json_str(text: &str) -> Result<Plan, PlanError> {
-        let value =
-            crate::json::parse_strict(text).map_err(|e| invalid("", format!("JSON error: {e}")))?;
+        let value = crate::json::parse_strict(text).map_err(|e| invalid("", format!("JSON error: {e}")))?;
         Plan::from_json_value(value)
     }
 
@@ -308,19 +277,10 @@ impl Plan {
         let raw: RawPlan = serde_path_to_error::deserialize(value)
             .map_err(|e| invalid(e.path().to_string(), e.inner().to_string()))?;
         if raw.format != PLAN_FORMAT {
-            return Err(invalid(
-                "format",
-                format!(
-                    "unsupported format {:?}: expected {PLAN_FORMAT:?}",
-                    raw.format
-                ),
-            ));
+            return Err(invalid("format", format!("unsupported format {:?}: expected {PLAN_FORMAT:?}", raw.format)));
         }
         if !raw.horizon.is_finite() || raw.horizon <= 0.0 {
-            return Err(invalid(
-                "horizon",
-                format!("must be a positive finite number, found {}", raw.horizon),
-            ));
+            return Err(invalid("horizon", format!("must be a positive finite number, found {}", raw.horizon)));
         }
         if raw.tubes.len() > crate::scenario::validate::MAX_AGENTS {
             return Err(invalid("tubes", "more tubes than the agent limit"));
@@ -332,13 +292,11 @@ impl Plan {
             }
             let mut segs = Vec::with_capacity(rt.segments.len());
             for (j, s) in rt.segments.into_iter().enumerate() {
-                let seg = Segment::new(s.t0, s.t1, s.lower, s.upper).map_err(|e| {
-                    invalid(format!("tubes[{i}].segments[{j}].{}", e.path), e.message)
-                })?;
+                let seg = Segment::new(s.t0, s.t1, s.lower, s.upper)
+                    .map_err(|e| invalid(format!("tubes[{i}].segments[{j}].{}", e.path), e.message))?;
                 segs.push(seg);
             }
-            let tube = Tube::new(rt.agent, segs)
-                .map_err(|e| invalid(format!("tubes[{i}].{}", e.path), e.message))?;
+            let tube = Tube::new(rt.agent, segs).map_err(|e| invalid(format!("tubes[{i}].{}", e.path), e.message))?;
             tubes.push(tube);
         }
         let plan = Plan {
@@ -367,28 +325,18 @@ impl Plan {
         if self.horizon != scenario.horizon {
             return Err(invalid(
                 "horizon",
-                format!(
-                    "plan horizon {} differs from the scenario horizon {}",
-                    self.horizon, scenario.horizon
-                ),
+                format!("plan horizon {} differs from the scenario horizon {}", self.horizon, scenario.horizon),
             ));
         }
         for (i, t) in self.tubes.iter().enumerate() {
             if t.dim() != scenario.dimension {
                 return Err(invalid(
                     format!("tubes[{i}]"),
-                    format!(
-                        "has dimension {}, the scenario has dimension {}",
-                        t.dim(),
-                        scenario.dimension
-                    ),
+                    format!("has dimension {}, the scenario has dimension {}", t.dim(), scenario.dimension),
                 ));
             }
             if scenario.agent(t.agent()).is_none() {
-                return Err(invalid(
-                    format!("tubes[{i}].agent"),
-                    format!("no agent {:?} in the scenario", t.agent()),
-                ));
+                return Err(invalid(format!("tubes[{i}].agent"), format!("no agent {:?} in the scenario", t.agent())));
             }
         }
         for a in &scenario.agents {
@@ -430,8 +378,7 @@ impl Plan {
 
     /// Pretty JSON text (shortest round-trip numbers).
     pub fn to_json_string(&self) -> String {
-        let mut s =
-            serde_json::to_string_pretty(&self.to_json_value()).expect("a JSON value serialises");
+        let mut s = serde_json::to_string_pretty(&self.to_json_value()).expect("a JSON value serialises");
         s.push('\n');
         s
     }

@@ -38,10 +38,7 @@ impl Bernstein {
     /// # Panics
     /// If `coeffs` is empty.
     pub fn new(coeffs: Vec<Interval>) -> Bernstein {
-        assert!(
-            !coeffs.is_empty(),
-            "a Bernstein polynomial has a coefficient"
-        );
+        assert!(!coeffs.is_empty(), "a Bernstein polynomial has a coefficient");
         Bernstein { coeffs }
     }
 
@@ -159,7 +156,11 @@ impl Bernstein {
             return Bernstein::constant(Interval::ZERO);
         }
         let dd = Interval::point(d as f64);
-        let coeffs = self.coeffs.windows(2).map(|w| dd * (w[1] - w[0])).collect();
+        let coeffs = self
+            .coeffs
+            .windows(2)
+            .map(|w| dd * (w[1] - w[0]))
+            .collect();
         Bernstein { coeffs }
     }
 
@@ -193,12 +194,7 @@ impl Bernstein {
         let a = self.elevate(d);
         let b = other.elevate(d);
         Bernstein {
-            coeffs: a
-                .coeffs
-                .iter()
-                .zip(&b.coeffs)
-                .map(|(&x, &y)| f(x, y))
-                .collect(),
+            coeffs: a.coeffs.iter().zip(&b.coeffs).map(|(&x, &y)| f(x, y)).collect(),
         }
     }
 }
@@ -255,10 +251,7 @@ pub fn derivative_f64(coeffs: &[f64]) -> Vec<f64> {
     if d == 0 {
         return vec![0.0];
     }
-    coeffs
-        .windows(2)
-        .map(|w| d as f64 * (w[1] - w[0]))
-        .collect()
+    coeffs.windows(2).map(|w| d as f64 * (w[1] - w[0])).collect()
 }
 
 #[cfg(test)]

@@ -113,10 +113,7 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
     let text = std::str::from_utf8(&bytes).map_err(|e| {
         ScenarioError::Parse(Issue {
             path: String::new(),
-            rule: format!(
-                "not UTF-8 text (invalid byte at offset {})",
-                e.valid_up_to()
-            ),
+            rule: format!("not UTF-8 text (invalid byte at offset {})", e.valid_up_to()),
         })
     })?;
     from_str(text, Syntax::guess(path, text))
@@ -135,9 +132,7 @@ fn read_limited(path: &Path) -> Result<Vec<u8>, ScenarioError> {
         .read_to_end(&mut bytes)
         .map_err(io)?;
     if bytes.len() > MAX_SCENARIO_BYTES {
-        let size = std::fs::metadata(path)
-            .map(|m| m.len())
-            .unwrap_or(bytes.len() as u64);
+        let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(bytes.len() as u64);
         return Err(ScenarioError::TooLarge { size });
     }
     Ok(bytes)
@@ -161,19 +156,12 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
         });
     }
     if text.trim().is_empty() {
-        return Err(parse_issue(
-            String::new(),
-            "empty file: expected a scenario".into(),
-        ));
+        return Err(parse_issue(String::new(), "empty file: expected a scenario".into()));
     }
     match syntax {
         Syntax::Toml => {
-            let de = toml::Deserializer::parse(text).map_err(|e| {
-                parse_issue(
-                    String::new(),
-                    format!("TOML syntax error: {}", one_line(&e.to_string())),
-                )
-            })?;
+            let de = toml::Deserializer::parse(text)
+                .map_err(|e| parse_issue(String::new(), format!("TOML syntax error: {}", one_line(&e.to_string()))))?;
             serde_path_to_error::deserialize(de).map_err(|e| {
                 let msg = e.inner().message().to_string();
                 parse_issue(e.path().to_string(), one_line(&msg))

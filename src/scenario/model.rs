@@ -29,11 +29,7 @@ impl Aabb {
 
     /// Centre (plain `f64`; for producers).
     pub fn center(&self) -> Vec<f64> {
-        self.lo
-            .iter()
-            .zip(&self.hi)
-            .map(|(a, b)| 0.5 * (a + b))
-            .collect()
+        self.lo.iter().zip(&self.hi).map(|(a, b)| 0.5 * (a + b)).collect()
     }
 
     /// Extent per dimension (plain `f64`; for producers).

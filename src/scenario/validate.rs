@@ -77,10 +77,7 @@ impl Ctx {
         if v.len() != dim {
             self.fail(
                 path,
-                format!(
-                    "wrong dimension: has {} entries, the scenario has dimension {dim}",
-                    v.len()
-                ),
+                format!("wrong dimension: has {} entries, the scenario has dimension {dim}", v.len()),
             );
             return false;
         }
@@ -102,10 +99,7 @@ impl Ctx {
             if b.lo[k] > b.hi[k] {
                 self.fail(
                     format!("{path}.hi[{k}]"),
-                    format!(
-                        "lo > hi: lo[{k}] = {} is greater than hi[{k}] = {}",
-                        b.lo[k], b.hi[k]
-                    ),
+                    format!("lo > hi: lo[{k}] = {} is greater than hi[{k}] = {}", b.lo[k], b.hi[k]),
                 );
                 ok = false;
             }
@@ -119,10 +113,7 @@ impl Ctx {
     fn name(&mut self, path: &str, name: &str) {
         let valid = !name.is_empty()
             && name.len() <= MAX_NAME_LEN
-            && name
-                .chars()
-                .next()
-                .is_some_and(|c| c.is_ascii_alphanumeric())
+            && name.chars().next().is_some_and(|c| c.is_ascii_alphanumeric())
             && name
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
@@ -155,20 +146,11 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
     if raw.format != SCENARIO_FORMAT {
         cx.fail(
             "format",
-            format!(
-                "unsupported format {:?}: expected {SCENARIO_FORMAT:?}",
-                raw.format
-            ),
+            format!("unsupported format {:?}: expected {SCENARIO_FORMAT:?}", raw.format),
         );
     }
-    if raw.name.is_empty()
-        || raw.name.len() > MAX_TEXT_LEN
-        || raw.name.chars().any(char::is_control)
-    {
-        cx.fail(
-            "name",
-            format!("must be 1 to {MAX_TEXT_LEN} characters without control characters"),
-        );
+    if raw.name.is_empty() || raw.name.len() > MAX_TEXT_LEN || raw.name.chars().any(char::is_control) {
+        cx.fail("name", format!("must be 1 to {MAX_TEXT_LEN} characters without control characters"));
     }
     let description = raw.description.clone().unwrap_or_default();
     if description.len() > MAX_TEXT_LEN {
@@ -176,10 +158,7 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
     }
     let dim = raw.dimension as usize;
     if !(dim == 2 || dim == 3) {
-        cx.fail(
-            "dimension",
-            format!("must be 2 or 3, found {}", raw.dimension),
-        );
+        cx.fail("dimension", format!("must be 2 or 3, found {}", raw.dimension));
         return Err(cx.issues);
     }
 
@@ -188,18 +167,12 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
         cx.fail("agents", "a scenario needs at least one agent");
     }
     if raw.agents.len() > MAX_AGENTS {
-        cx.fail(
-            "agents",
-            format!("{} agents exceed the limit {MAX_AGENTS}", raw.agents.len()),
-        );
+        cx.fail("agents", format!("{} agents exceed the limit {MAX_AGENTS}", raw.agents.len()));
     }
     if raw.obstacles.len() > MAX_OBSTACLES {
         cx.fail(
             "obstacles",
-            format!(
-                "{} obstacles exceed the limit {MAX_OBSTACLES}",
-                raw.obstacles.len()
-            ),
+            format!("{} obstacles exceed the limit {MAX_OBSTACLES}", raw.obstacles.len()),
         );
     }
     if !cx.issues.is_empty() {
@@ -210,10 +183,7 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
     if let Some(a) = &arena {
         for k in 0..dim {
             if a.lo[k] >= a.hi[k] {
-                cx.fail(
-                    format!("arena.hi[{k}]"),
-                    "the arena must have positive extent in every dimension",
-                );
+                cx.fail(format!("arena.hi[{k}]"), "the arena must have positive extent in every dimension");
             }
         }
     }
@@ -244,10 +214,7 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
         let p = format!("agents[{i}]");
         cx.name(&format!("{p}.name"), &ra.name);
         if !names.insert(ra.name.as_str()) {
-            cx.fail(
-                format!("{p}.name"),
-                format!("duplicate agent name {:?}", ra.name),
-            );
+            cx.fail(format!("{p}.name"), format!("duplicate agent name {:?}", ra.name));
         }
         if let Some(agent) = validate_agent(&mut cx, i, ra, m, dim, horizon) {
             agents.push((i, agent));
@@ -259,10 +226,7 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
         for (i, a) in &agents {
             for (set, b) in [("start", &a.start), ("target", &a.target)] {
                 if !arena.contains_box(b) {
-                    cx.fail(
-                        format!("agents[{i}].{set}"),
-                        format!("{set} set is not inside the arena"),
-                    );
+                    cx.fail(format!("agents[{i}].{set}"), format!("{set} set is not inside the arena"));
                 }
                 for o in &obstacles {
                     if geometry::box_meets_shape(b, 0.0, &o.shape) {
@@ -341,10 +305,7 @@ fn validate_obstacles(cx: &mut Ctx, raw: &[RawObstacle], dim: usize) -> Vec<Obst
         let p = format!("obstacles[{i}]");
         cx.name(&format!("{p}.name"), &o.name);
         if !names.insert(o.name.as_str()) {
-            cx.fail(
-                format!("{p}.name"),
-                format!("duplicate obstacle name {:?}", o.name),
-            );
+            cx.fail(format!("{p}.name"), format!("duplicate obstacle name {:?}", o.name));
         }
         let given = [o.box_.is_some(), o.ball.is_some(), o.convex.is_some()]
             .iter()
@@ -371,10 +332,7 @@ fn validate_obstacles(cx: &mut Ctx, raw: &[RawObstacle], dim: usize) -> Vec<Obst
             if c.points.is_empty() || c.points.len() > MAX_HULL_POINTS {
                 cx.fail(
                     format!("{p}.convex.points"),
-                    format!(
-                        "needs 1 to {MAX_HULL_POINTS} points, found {}",
-                        c.points.len()
-                    ),
+                    format!("needs 1 to {MAX_HULL_POINTS} points, found {}", c.points.len()),
                 );
                 None
             } else {
@@ -433,10 +391,7 @@ fn validate_agent(
     if m.deadline.is_some() {
         let path = src(ra.deadline.is_some(), "deadline");
         if cx.positive(&path, deadline) && horizon.is_finite() && deadline > horizon {
-            cx.fail(
-                path,
-                format!("deadline {deadline} exceeds the horizon {horizon}"),
-            );
+            cx.fail(path, format!("deadline {deadline} exceeds the horizon {horizon}"));
             ok = false;
         }
     }
@@ -448,10 +403,7 @@ fn validate_agent(
     if m.max_width.is_some() && m.min_width.is_some() {
         let path = src(ra.max_width.is_some(), "max_width");
         if cx.positive(&path, max_width) && max_width < min_width {
-            cx.fail(
-                path,
-                format!("max_width {max_width} is smaller than min_width {min_width}"),
-            );
+            cx.fail(path, format!("max_width {max_width} is smaller than min_width {min_width}"));
             ok = false;
         }
     }
@@ -463,18 +415,12 @@ fn validate_agent(
     }
     let priority = m.priority.unwrap_or(0);
     if priority.abs() > MAX_PRIORITY {
-        cx.fail(
-            src(ra.priority.is_some(), "priority"),
-            format!("magnitude must be at most 2^53"),
-        );
+        cx.fail(src(ra.priority.is_some(), "priority"), format!("magnitude must be at most 2^53"));
         ok = false;
     }
     let controller = match &m.controller {
         Some(c) => {
-            ok &= cx.positive(
-                &format!("{}.gain", src(ra.controller.is_some(), "controller")),
-                c.gain,
-            );
+            ok &= cx.positive(&format!("{}.gain", src(ra.controller.is_some(), "controller")), c.gain);
             Controller { gain: c.gain }
         }
         None => Controller { gain: 1.0 },
@@ -482,10 +428,7 @@ fn validate_agent(
     let dynamics = match &m.dynamics {
         Some(d) => validate_dynamics(cx, &src(ra.dynamics.is_some(), "dynamics"), d, dim),
         None => {
-            cx.fail(
-                format!("{p}.dynamics"),
-                "missing: set `dynamics` on the agent or in [defaults]",
-            );
+            cx.fail(format!("{p}.dynamics"), "missing: set `dynamics` on the agent or in [defaults]");
             None
         }
     };
@@ -532,10 +475,7 @@ fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Opti
     let mut ok = true;
     for (field, has) in present {
         if has && !allowed.contains(&field) {
-            cx.fail(
-                format!("{p}.{field}"),
-                format!("unknown field for model {:?}", d.model),
-            );
+            cx.fail(format!("{p}.{field}"), format!("unknown field for model {:?}", d.model));
             ok = false;
         }
     }
@@ -545,10 +485,7 @@ fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Opti
             let gmax = d.gain_max.unwrap_or(gmin.max(1.0));
             ok &= cx.positive(&format!("{p}.gain_min"), gmin);
             if cx.positive(&format!("{p}.gain_max"), gmax) && gmax < gmin {
-                cx.fail(
-                    format!("{p}.gain_max"),
-                    format!("gain_max {gmax} is smaller than gain_min {gmin}"),
-                );
+                cx.fail(format!("{p}.gain_max"), format!("gain_max {gmax} is smaller than gain_min {gmin}"));
                 ok = false;
             }
             Dynamics::SingleIntegrator {
@@ -558,23 +495,16 @@ fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Opti
         }
         "omni" => {
             if dim != 2 {
-                cx.fail(
-                    format!("{p}.model"),
-                    format!("the omni robot is planar: needs dimension 2, found {dim}"),
-                );
+                cx.fail(format!("{p}.model"), format!("the omni robot is planar: needs dimension 2, found {dim}"));
                 ok = false;
             }
             let band = d.heading_band.clone().unwrap_or(vec![-0.5, 0.5]);
             let path = format!("{p}.heading_band");
             if band.len() != 2 {
-                cx.fail(
-                    &path,
-                    format!("needs two entries [lo, hi], found {}", band.len()),
-                );
+                cx.fail(&path, format!("needs two entries [lo, hi], found {}", band.len()));
                 return None;
             }
-            let fin = cx.finite(&format!("{path}[0]"), band[0])
-                & cx.finite(&format!("{path}[1]"), band[1]);
+            let fin = cx.finite(&format!("{path}[0]"), band[0]) & cx.finite(&format!("{path}[1]"), band[1]);
             if fin && !(-FRAC_PI_2 < band[0] && band[0] < band[1] && band[1] < FRAC_PI_2) {
                 cx.fail(&path, "must satisfy -pi/2 < lo < hi < pi/2 (keeps the rotation's symmetric part positive definite)");
                 ok = false;
@@ -592,10 +522,7 @@ fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Opti
                     return None;
                 };
                 if m.len() != dim {
-                    cx.fail(
-                        &path,
-                        format!("wrong dimension: needs {dim} rows, found {}", m.len()),
-                    );
+                    cx.fail(&path, format!("wrong dimension: needs {dim} rows, found {}", m.len()));
                     return None;
                 }
                 let mut good = true;
@@ -626,8 +553,5 @@ pub(crate) fn min_eigenvalue_sym(m: &[Vec<f64>]) -> f64 {
     let n = m.len();
     let mat = nalgebra::DMatrix::from_fn(n, n, |i, j| m[i][j]);
     let eig = nalgebra::SymmetricEigen::new(mat);
-    eig.eigenvalues
-        .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min)
+    eig.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min)
 }

@@ -68,10 +68,7 @@ impl Segment {
             return Err(err("t1", "must be a finite number"));
         }
         if t0 >= t1 {
-            return Err(err(
-                "t1",
-                format!("must be greater than t0 = {t0}, found {t1}"),
-            ));
+            return Err(err("t1", format!("must be greater than t0 = {t0}, found {t1}")));
         }
         if lower.is_empty() {
             return Err(err("lower", "needs one coefficient list per dimension"));
@@ -89,10 +86,7 @@ impl Segment {
         for (side, polys) in [("lower", &lower), ("upper", &upper)] {
             for (k, c) in polys.iter().enumerate() {
                 if c.is_empty() {
-                    return Err(err(
-                        format!("{side}[{k}]"),
-                        "needs at least one coefficient",
-                    ));
+                    return Err(err(format!("{side}[{k}]"), "needs at least one coefficient"));
                 }
                 if c.len() > MAX_DEGREE + 1 {
                     return Err(err(
@@ -209,19 +203,13 @@ impl Tube {
         if segments.len() > MAX_SEGMENTS {
             return Err(err(
                 "segments",
-                format!(
-                    "{} segments exceed the limit {MAX_SEGMENTS}",
-                    segments.len()
-                ),
+                format!("{} segments exceed the limit {MAX_SEGMENTS}", segments.len()),
             ));
         }
         if segments[0].t0 != 0.0 {
             return Err(err(
                 "segments[0].t0",
-                format!(
-                    "the first segment must start at 0, found {}",
-                    segments[0].t0
-                ),
+                format!("the first segment must start at 0, found {}", segments[0].t0),
             ));
         }
         let dim = segments[0].dim();
@@ -302,10 +290,7 @@ impl Tube {
         let tau = s.tau_f64(t);
         let len = s.t1 - s.t0;
         let d = |c: &Vec<f64>| poly::eval_f64(&poly::derivative_f64(c), tau) / len;
-        (
-            s.lower.iter().map(d).collect(),
-            s.upper.iter().map(d).collect(),
-        )
+        (s.lower.iter().map(d).collect(), s.upper.iter().map(d).collect())
     }
 
     /// Breakpoints `t_0 = 0, t_1, …, H`.
@@ -328,10 +313,7 @@ mod tests {
     fn contiguous_tube_is_accepted_and_evaluates() {
         let t = Tube::new(
             "a",
-            vec![
-                seg(0.0, 1.0, &[0.0, 1.0], &[1.0, 2.0]),
-                seg(1.0, 3.0, &[1.0], &[2.0]),
-            ],
+            vec![seg(0.0, 1.0, &[0.0, 1.0], &[1.0, 2.0]), seg(1.0, 3.0, &[1.0], &[2.0])],
         )
         .unwrap();
         assert_eq!(t.horizon(), 3.0);
@@ -343,11 +325,8 @@ mod tests {
 
     #[test]
     fn gap_between_segments_is_rejected_with_its_path() {
-        let e = Tube::new(
-            "a",
-            vec![seg(0.0, 1.0, &[0.0], &[1.0]), seg(1.5, 2.0, &[0.0], &[1.0])],
-        )
-        .unwrap_err();
+        let e = Tube::new("a", vec![seg(0.0, 1.0, &[0.0], &[1.0]), seg(1.5, 2.0, &[0.0], &[1.0])])
+            .unwrap_err();
         assert_eq!(e.path, "segments[1].t0");
         assert!(e.message.contains("contiguous"));
     }
@@ -355,21 +334,12 @@ mod tests {
     #[test]
     fn late_start_and_bad_segments_are_rejected() {
         assert_eq!(
-            Tube::new("a", vec![seg(0.5, 1.0, &[0.0], &[1.0])])
-                .unwrap_err()
-                .path,
+            Tube::new("a", vec![seg(0.5, 1.0, &[0.0], &[1.0])]).unwrap_err().path,
             "segments[0].t0"
         );
+        assert_eq!(Segment::new(1.0, 1.0, vec![vec![0.0]], vec![vec![1.0]]).unwrap_err().path, "t1");
         assert_eq!(
-            Segment::new(1.0, 1.0, vec![vec![0.0]], vec![vec![1.0]])
-                .unwrap_err()
-                .path,
-            "t1"
-        );
-        assert_eq!(
-            Segment::new(0.0, 1.0, vec![vec![0.0, f64::NAN]], vec![vec![1.0]])
-                .unwrap_err()
-                .path,
+            Segment::new(0.0, 1.0, vec![vec![0.0, f64::NAN]], vec![vec![1.0]]).unwrap_err().path,
             "lower[0][1]"
         );
         assert_eq!(
@@ -378,12 +348,7 @@ mod tests {
                 .path,
             "upper"
         );
-        assert_eq!(
-            Segment::new(0.0, 1.0, vec![vec![]], vec![vec![1.0]])
-                .unwrap_err()
-                .path,
-            "lower[0]"
-        );
+        assert_eq!(Segment::new(0.0, 1.0, vec![vec![]], vec![vec![1.0]]).unwrap_err().path, "lower[0]");
         assert!(Tube::new("a", vec![]).is_err());
     }
 
