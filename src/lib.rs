@@ -31,6 +31,7 @@
 pub mod cert;
 pub mod cli;
 pub mod control;
+pub mod falsify;
 pub mod geometry;
 pub mod interval;
 pub mod json;

@@ -7,6 +7,7 @@
 //! negotiation failed, falsified · `2` usage, input or I/O error ·
 //! `3` inconclusive.
 
+mod falsify;
 mod schema;
 mod validate;
 
@@ -73,6 +74,9 @@ pub enum Command {
     Validate(validate::Args),
     /// Print the JSON Schema of a file format.
     Schema(schema::Args),
+    /// Falsification campaign against the tube controller (or --replay a counterexample).
+    #[command(after_help = EXIT_CODES)]
+    Falsify(falsify::Args),
 }
 
 /// Runs a parsed command line.
@@ -80,5 +84,6 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
     match cli.command {
         Command::Validate(a) => validate::run(a),
         Command::Schema(a) => schema::run(a),
+        Command::Falsify(a) => falsify::run(a),
     }
 }

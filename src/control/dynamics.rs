@@ -99,7 +99,7 @@ impl Plant {
     }
 
     /// `ẋ = f(x, u, w)`.
-    #[inline]
+    #[inline(always)]
     pub fn rhs(&self, x: &State, u: &State, w: &State) -> State {
         match self {
             Plant::SingleIntegrator { gains } => gains.component_mul(u) + w,

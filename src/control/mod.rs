@@ -59,8 +59,8 @@ pub fn stt_input(kappa: f64, e: f64, width: f64) -> Option<f64> {
     if !(e.abs() < 1.0) || !(width > 0.0) {
         return None;
     }
-    // ε = ln((1+e)/(1−e)) = 2 atanh(e); atanh is accurate near 0 and near ±1.
-    let eps = 2.0 * e.atanh();
+    // ε = ln((1+e)/(1−e)) = ln(1 + 2e/(1−e)); ln_1p keeps it accurate near 0.
+    let eps = (2.0 * e / (1.0 - e)).ln_1p();
     // 1 − e² factored so it keeps its relative accuracy for e near ±1.
     let xi = 4.0 / ((1.0 - e) * (1.0 + e) * width);
     Some(-kappa * xi * eps)
@@ -70,8 +70,13 @@ pub fn stt_input(kappa: f64, e: f64, width: f64) -> Option<f64> {
 /// `16 κ (1 + e ε) / (w² (1 − e²)²)`. Used by the simulator to pick substeps.
 #[inline]
 pub fn stt_stiffness(kappa: f64, e: f64, width: f64) -> f64 {
+    stiffness_with_eps(kappa, e, 2.0 * e.atanh(), width)
+}
+
+/// [`stt_stiffness`] with `ε` already known.
+#[inline]
+pub(crate) fn stiffness_with_eps(kappa: f64, e: f64, eps: f64, width: f64) -> f64 {
     let one_m = (1.0 - e) * (1.0 + e);
-    let eps = 2.0 * e.atanh();
     16.0 * kappa * (1.0 + e * eps) / (width * width * one_m * one_m)
 }
 
@@ -102,6 +107,72 @@ pub struct TubeController<'a> {
     tube: &'a Tube,
     kappa: f64,
     heading: Option<Band>,
+    fast: Vec<FastSegment>,
+}
+
+/// A segment's centre `(γ_U + γ_L)/2` and half width `(γ_U − γ_L)/2` per
+/// dimension as cubic polynomials in `τ` (monomial form, converted from the
+/// Bernstein coefficients in `f64`), for the simulator's inner loop: three
+/// fused multiply-adds per value instead of a de Casteljau pass. Only for
+/// segments of degree ≤ 3; others are evaluated through [`Tube::eval_into`].
+#[derive(Debug, Clone, Copy)]
+struct FastSegment {
+    t0: f64,
+    t1: f64,
+    inv_len: f64,
+    cubic: bool,
+    centre: [[f64; 4]; MAX_STATE_DIM],
+    half: [[f64; 4]; MAX_STATE_DIM],
+}
+
+/// Monomial coefficients of Bernstein coefficients of degree ≤ 3.
+fn monomial(b: &[f64]) -> [f64; 4] {
+    match *b {
+        [b0] => [b0, 0.0, 0.0, 0.0],
+        [b0, b1] => [b0, b1 - b0, 0.0, 0.0],
+        [b0, b1, b2] => [b0, 2.0 * (b1 - b0), b0 - 2.0 * b1 + b2, 0.0],
+        [b0, b1, b2, b3] => [
+            b0,
+            3.0 * (b1 - b0),
+            3.0 * (b0 - 2.0 * b1 + b2),
+            -b0 + 3.0 * (b1 - b2) + b3,
+        ],
+        _ => [0.0; 4],
+    }
+}
+
+#[inline]
+fn horner(c: &[f64; 4], tau: f64) -> f64 {
+    ((c[3] * tau + c[2]) * tau + c[1]) * tau + c[0]
+}
+
+fn fast_segments(tube: &Tube) -> Vec<FastSegment> {
+    tube.segments()
+        .iter()
+        .map(|s| {
+            let cubic = s.max_degree() <= 3;
+            let mut centre = [[0.0; 4]; MAX_STATE_DIM];
+            let mut half = [[0.0; 4]; MAX_STATE_DIM];
+            if cubic {
+                for k in 0..s.dim().min(MAX_STATE_DIM) {
+                    let lo = monomial(s.lower_coeffs(k));
+                    let hi = monomial(s.upper_coeffs(k));
+                    for j in 0..4 {
+                        centre[k][j] = 0.5 * (hi[j] + lo[j]);
+                        half[k][j] = 0.5 * (hi[j] - lo[j]);
+                    }
+                }
+            }
+            FastSegment {
+                t0: s.t0(),
+                t1: s.t1(),
+                inv_len: 1.0 / (s.t1() - s.t0()),
+                cubic,
+                centre,
+                half,
+            }
+        })
+        .collect()
 }
 
 /// What the controller computes at one instant: per dimension the normalised
@@ -112,6 +183,10 @@ pub struct ControlEval {
     pub e: [f64; MAX_STATE_DIM],
     /// Band widths `γ_U − γ_L`.
     pub width: [f64; MAX_STATE_DIM],
+    /// `ε = ln((1+e)/(1−e))` per component.
+    pub eps: [f64; MAX_STATE_DIM],
+    /// `max_k |e_k|`.
+    pub max_abs_e: f64,
     /// The law's input (before any saturation).
     pub u: State,
 }
@@ -132,6 +207,34 @@ impl<'a> TubeController<'a> {
             tube,
             kappa,
             heading,
+            fast: fast_segments(tube),
+        }
+    }
+
+    /// Centre and half width of every controlled component at `t`.
+    #[inline]
+    pub fn centre_half(&self, t: f64, c: &mut [f64; MAX_STATE_DIM], r: &mut [f64; MAX_STATE_DIM]) {
+        let d = self.tube.dim();
+        let i = self.fast.partition_point(|s| s.t1 <= t).min(self.fast.len() - 1);
+        let s = &self.fast[i];
+        if s.cubic {
+            let tau = ((t - s.t0) * s.inv_len).clamp(0.0, 1.0);
+            for k in 0..d {
+                c[k] = horner(&s.centre[k], tau);
+                r[k] = horner(&s.half[k], tau);
+            }
+        } else {
+            let mut lo = [0.0; MAX_STATE_DIM];
+            let mut hi = [0.0; MAX_STATE_DIM];
+            self.tube.eval_into(t, &mut lo[..d], &mut hi[..d]);
+            for k in 0..d {
+                c[k] = 0.5 * (hi[k] + lo[k]);
+                r[k] = 0.5 * (hi[k] - lo[k]);
+            }
+        }
+        if let Some(b) = self.heading {
+            c[d] = 0.5 * (b.hi + b.lo);
+            r[d] = 0.5 * (b.hi - b.lo);
         }
     }
 
@@ -170,14 +273,14 @@ impl<'a> TubeController<'a> {
     /// first component outside its band.
     #[inline]
     pub fn errors(&self, t: f64, x: &State) -> Result<([f64; MAX_STATE_DIM], f64), TubeExit> {
-        let mut lo = [0.0; MAX_STATE_DIM];
-        let mut hi = [0.0; MAX_STATE_DIM];
-        self.bands(t, &mut lo, &mut hi);
+        let mut c = [0.0; MAX_STATE_DIM];
+        let mut r = [0.0; MAX_STATE_DIM];
+        self.centre_half(t, &mut c, &mut r);
         let mut e = [0.0; MAX_STATE_DIM];
         let mut m = 0.0f64;
         for k in 0..self.state_dim() {
-            e[k] = normalized_error(x[k], lo[k], hi[k]);
-            if !(e[k].abs() < 1.0) || !(hi[k] > lo[k]) {
+            e[k] = (x[k] - c[k]) / r[k];
+            if !(e[k].abs() < 1.0) || !(r[k] > 0.0) {
                 return Err(TubeExit { dim: k, e: e[k] });
             }
             m = m.max(e[k].abs());
@@ -189,21 +292,28 @@ impl<'a> TubeController<'a> {
     /// strictly inside its band.
     #[inline]
     pub fn evaluate(&self, t: f64, x: &State) -> Result<ControlEval, TubeExit> {
-        let mut lo = [0.0; MAX_STATE_DIM];
-        let mut hi = [0.0; MAX_STATE_DIM];
-        self.bands(t, &mut lo, &mut hi);
+        let mut c = [0.0; MAX_STATE_DIM];
+        let mut r = [0.0; MAX_STATE_DIM];
+        self.centre_half(t, &mut c, &mut r);
         let mut out = ControlEval::default();
         for k in 0..self.state_dim() {
-            let w = hi[k] - lo[k];
-            let e = normalized_error(x[k], lo[k], hi[k]);
-            match stt_input(self.kappa, e, w) {
-                Some(u) => {
-                    out.e[k] = e;
-                    out.width[k] = w;
-                    out.u[k] = u;
-                }
-                None => return Err(TubeExit { dim: k, e }),
+            let w = 2.0 * r[k];
+            let e = (x[k] - c[k]) / r[k];
+            if !(e.abs() < 1.0) || !(w > 0.0) {
+                return Err(TubeExit { dim: k, e });
             }
+            // As in `stt_input`, keeping ε for the simulator's step choice.
+            // `ln` is about twice as fast as `ln_1p`; near e = 0 it loses
+            // relative accuracy in ε but its absolute error stays ~1e-16,
+            // far below anything the simulation resolves.
+            let one_m = 1.0 - e;
+            let eps = ((1.0 + e) / one_m).ln();
+            let xi = 4.0 / (one_m * (1.0 + e) * w);
+            out.e[k] = e;
+            out.width[k] = w;
+            out.eps[k] = eps;
+            out.u[k] = -self.kappa * xi * eps;
+            out.max_abs_e = out.max_abs_e.max(e.abs());
         }
         Ok(out)
     }
@@ -211,12 +321,12 @@ impl<'a> TubeController<'a> {
     /// The state with normalised errors `e` at time `t` (for building initial
     /// states inside the tube).
     pub fn state_from_errors(&self, t: f64, e: &[f64]) -> State {
-        let mut lo = [0.0; MAX_STATE_DIM];
-        let mut hi = [0.0; MAX_STATE_DIM];
-        self.bands(t, &mut lo, &mut hi);
+        let mut c = [0.0; MAX_STATE_DIM];
+        let mut r = [0.0; MAX_STATE_DIM];
+        self.centre_half(t, &mut c, &mut r);
         let mut x = State::zeros();
         for k in 0..self.state_dim().min(e.len()) {
-            x[k] = 0.5 * (hi[k] + lo[k]) + e[k] * 0.5 * (hi[k] - lo[k]);
+            x[k] = c[k] + e[k] * r[k];
         }
         x
     }
@@ -259,6 +369,36 @@ mod tests {
         // Just inside: a large, finite, inward input.
         let ev = c.evaluate(0.5, &State::new(1.0 - 1e-12, 0.0, 0.0)).unwrap();
         assert!(ev.u[0].is_finite() && ev.u[0] < -1e10);
+    }
+
+    #[test]
+    fn fast_evaluation_agrees_with_the_tube_and_the_one_dimensional_law() {
+        let segs = vec![
+            Segment::new(0.0, 2.0, vec![vec![0.0, 0.5, 1.5, 2.0], vec![1.0, 1.0]], vec![vec![0.4, 1.0, 1.9, 2.4], vec![1.3, 1.6]]).unwrap(),
+            Segment::new(2.0, 3.0, vec![vec![2.0, 2.1, 2.0], vec![1.0]], vec![vec![2.4, 2.5, 2.6], vec![1.6]]).unwrap(),
+            // Degree 4: evaluated through the tube.
+            Segment::new(3.0, 4.0, vec![vec![2.0, 2.0, 2.0, 2.0, 2.0], vec![1.0]], vec![vec![2.6, 2.0, 3.0, 2.0, 2.6], vec![1.6]]).unwrap(),
+        ];
+        let tube = Tube::new("a", segs).unwrap();
+        let ctl = TubeController::new(&tube, 1.5, None);
+        for i in 0..=80 {
+            let t = i as f64 * 0.05;
+            let (lo, hi) = tube.eval(t);
+            let mut c = [0.0; 3];
+            let mut r = [0.0; 3];
+            ctl.centre_half(t, &mut c, &mut r);
+            for k in 0..2 {
+                assert!((c[k] - 0.5 * (lo[k] + hi[k])).abs() < 1e-12, "t {t} k {k}");
+                assert!((r[k] - 0.5 * (hi[k] - lo[k])).abs() < 1e-12, "t {t} k {k}");
+            }
+            let x = State::new(0.3 * lo[0] + 0.7 * hi[0], 0.5 * (lo[1] + hi[1]) + 0.01, 0.0);
+            let ev = ctl.evaluate(t, &x).unwrap();
+            for k in 0..2 {
+                let e = normalized_error(x[k], lo[k], hi[k]);
+                let u = stt_input(1.5, e, hi[k] - lo[k]).unwrap();
+                assert!((ev.u[k] - u).abs() <= 1e-9 * u.abs().max(1.0), "t {t}: {} vs {u}", ev.u[k]);
+            }
+        }
     }
 
     #[test]

@@ -42,7 +42,7 @@
 //! ~1e10, without a false violation.
 
 use super::dynamics::Plant;
-use super::{stt_stiffness, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM};
+use super::{stiffness_with_eps, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM};
 
 /// The adversary's side of the loop.
 pub trait Disturbance {
@@ -96,6 +96,12 @@ pub struct SimSettings {
     /// Substep budget; a run that needs more ends as *stalled* (neither a
     /// pass nor a violation).
     pub max_substeps: u64,
+    /// Reporting only: [`SimResult::max_abs_e_settled`] looks at `t ≥` this
+    /// (s), after the start transient. The default is `100/λ₀`: even from
+    /// `e = 1 − 10⁻⁷`, `ε` decays at least like `e^{−λ₀' t}` (`λ₀'` with the
+    /// smallest gain), so by then the start's closeness to a wall is gone and
+    /// what remains is the disturbance's and the tube motion's effect.
+    pub settle_time: f64,
 }
 
 /// Default `stiffness` (RK4 is stable up to `|λh| ≈ 2.78`).
@@ -133,6 +139,7 @@ impl SimSettings {
             sample_period,
             input_bound,
             max_substeps: (64.0 * nominal) as u64 + 1_000_000,
+            settle_time: (100.0 / lambda0).min(0.5 * horizon),
         }
     }
 }
@@ -177,6 +184,10 @@ pub struct SimResult {
     pub max_abs_e: f64,
     /// When it occurred.
     pub t_max_abs_e: f64,
+    /// Largest `|e|` over substep ends at `t ≥ settle_time` (0 if none).
+    pub max_abs_e_settled: f64,
+    /// When it occurred.
+    pub t_max_abs_e_settled: f64,
     /// The first violation, if any.
     pub violation: Option<Violation>,
     /// The substep budget ran out before the horizon (inconclusive).
@@ -206,6 +217,20 @@ impl SimResult {
     pub fn margin_time(&self) -> f64 {
         self.violation.map_or(self.t_max_abs_e, |v| v.t)
     }
+
+    /// `1 − max |e|` over `t ≥ settle_time` ([`SimResult::margin`] for a
+    /// violation).
+    pub fn settled_margin(&self) -> f64 {
+        match self.violation {
+            Some(_) => self.margin(),
+            None => 1.0 - self.max_abs_e_settled,
+        }
+    }
+
+    /// Time of [`SimResult::settled_margin`].
+    pub fn settled_margin_time(&self) -> f64 {
+        self.violation.map_or(self.t_max_abs_e_settled, |v| v.t)
+    }
 }
 
 #[inline]
@@ -233,7 +258,7 @@ fn local_stiffness(
     for k in 0..n {
         let saturated = bound.is_some_and(|b| ev.u[k].abs() >= b);
         if !saturated {
-            lam = lam.max(g * stt_stiffness(ctrl.kappa(), ev.e[k], ev.width[k]));
+            lam = lam.max(g * stiffness_with_eps(ctrl.kappa(), ev.e[k], ev.eps[k], ev.width[k]));
         }
         umax = umax.max(bound.map_or(ev.u[k].abs(), |b| ev.u[k].abs().min(b)));
     }
@@ -251,44 +276,42 @@ pub fn simulate<D: Disturbance>(
     let n = ctrl.state_dim();
     let tube = ctrl.tube();
     let horizon = tube.horizon();
+    let sampled = s.sample_period.is_some();
     let mut res = SimResult {
         substeps: 0,
         rk4_steps: 0,
         max_abs_e: 0.0,
         t_max_abs_e: 0.0,
+        max_abs_e_settled: 0.0,
+        t_max_abs_e_settled: s.settle_time.min(horizon),
         violation: None,
         stalled: false,
         t_end: 0.0,
         state: x0,
     };
-    let mut t = 0.0f64;
-    let mut x = x0;
-    let mut e_now = match ctrl.errors(0.0, &x) {
-        Ok((e, m)) => {
-            res.max_abs_e = m;
-            e
-        }
-        Err(exit) => {
-            res.violation = Some(Violation {
-                t: 0.0,
-                dim: exit.dim,
-                e: exit.e,
-            });
-            return res;
-        }
-    };
-    let mut held = State::zeros();
-    let mut sample_k: u64 = 0;
-    let mut next_sample = 0.0f64;
     let fail = |res: &mut SimResult, t: f64, exit: TubeExit, x: State| {
-        res.violation = Some(Violation {
-            t,
-            dim: exit.dim,
-            e: exit.e,
-        });
+        res.violation = Some(Violation { t, dim: exit.dim, e: exit.e });
         res.t_end = t;
         res.state = x;
     };
+    let mut t = 0.0f64;
+    let mut x = x0;
+    // The controller at the current state: with continuous evaluation it is
+    // also the first RK4 stage of the next substep.
+    let mut now = match ctrl.evaluate(0.0, &x) {
+        Ok(ev) => ev,
+        Err(exit) => {
+            fail(&mut res, 0.0, exit, x);
+            return res;
+        }
+    };
+    res.max_abs_e = now.max_abs_e;
+    if s.settle_time <= 0.0 {
+        res.max_abs_e_settled = now.max_abs_e;
+    }
+    let mut held = State::zeros();
+    let mut sample_k: u64 = 0;
+    let mut next_sample = 0.0f64;
 
     while t < horizon {
         if res.rk4_steps >= s.max_substeps {
@@ -298,43 +321,28 @@ pub fn simulate<D: Disturbance>(
         // Zero-order hold: sample at k·h.
         if let Some(hs) = s.sample_period {
             if t >= next_sample {
-                match ctrl.evaluate(t, &x) {
-                    Ok(ev) => held = saturate(ev.u, n, s.input_bound),
-                    Err(exit) => {
-                        fail(&mut res, t, exit, x);
-                        return res;
-                    }
-                }
+                held = saturate(now.u, n, s.input_bound);
                 while next_sample <= t {
                     sample_k += 1;
                     next_sample = sample_k as f64 * hs;
                 }
             }
         }
-        let w = dist.at(t, &e_now);
+        let w = dist.at(t, &now.e);
         let seg_end = tube.segments()[tube.segment_index(t)].t1();
         let mut t_event = horizon.min(dist.next_switch(t));
         if seg_end > t {
             t_event = t_event.min(seg_end);
         }
-        if s.sample_period.is_some() {
+        if sampled {
             t_event = t_event.min(next_sample);
         }
-        // The first stage (and, when continuous, the local stiffness).
-        let (k1, mut h) = if s.sample_period.is_some() {
+        let (k1, mut h) = if sampled {
             (plant.rhs(&x, &held, &w), s.step)
         } else {
-            match ctrl.evaluate(t, &x) {
-                Ok(ev) => {
-                    let lam = local_stiffness(&ev, n, ctrl, plant, s.input_bound);
-                    let u = saturate(ev.u, n, s.input_bound);
-                    (plant.rhs(&x, &u, &w), s.step.min(s.stiffness / lam))
-                }
-                Err(exit) => {
-                    fail(&mut res, t, exit, x);
-                    return res;
-                }
-            }
+            let lam = local_stiffness(&now, n, ctrl, plant, s.input_bound);
+            let u = saturate(now.u, n, s.input_bound);
+            (plant.rhs(&x, &u, &w), s.step.min(s.stiffness / lam))
         };
         let floor = s.min_step.max(4.0 * ulp(t));
         h = h.max(floor);
@@ -342,20 +350,21 @@ pub fn simulate<D: Disturbance>(
             let t_new = if t + h >= t_event { t_event } else { t + h };
             let h_eff = t_new - t;
             res.rk4_steps += 1;
-            let step = rk4(ctrl, plant, t, &x, &k1, h_eff, &w, &held, s, n).and_then(|xn| {
-                ctrl.errors(t_new, &xn)
-                    .map(|(e, m)| (xn, e, m))
-                    .map_err(|ex| (t_new, ex))
-            });
+            let step = rk4(ctrl, plant, t, &x, &k1, h_eff, &w, &held, s, n)
+                .and_then(|xn| ctrl.evaluate(t_new, &xn).map(|ev| (xn, ev)).map_err(|ex| (t_new, ex)));
             match step {
-                Ok((xn, e, m)) => {
+                Ok((xn, ev)) => {
                     t = t_new;
                     x = xn;
-                    e_now = e;
+                    now = ev;
                     res.substeps += 1;
-                    if m > res.max_abs_e {
-                        res.max_abs_e = m;
+                    if now.max_abs_e > res.max_abs_e {
+                        res.max_abs_e = now.max_abs_e;
                         res.t_max_abs_e = t;
+                    }
+                    if t >= s.settle_time && now.max_abs_e > res.max_abs_e_settled {
+                        res.max_abs_e_settled = now.max_abs_e;
+                        res.t_max_abs_e_settled = t;
                     }
                     break;
                 }

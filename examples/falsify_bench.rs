@@ -1,0 +1,91 @@
+//! Falsification benchmarks; prints its figures.
+//!
+//! `cargo run --release --example falsify_bench [-- CASES]`
+//!
+//! - RK4 substeps per second on one core, for `single_integrator` (a
+//!   paper-drones-3d tube, 3-D) and `omni` (a paper-robots-2d tube, 2-D plus
+//!   heading), continuous evaluation, constant disturbance;
+//! - campaign cases per second on the paper scenarios with straight-line
+//!   tubes (`tubecert::falsify::simple`), default settings, on a 1-thread
+//!   pool and on the default rayon pool.
+
+use std::time::Instant;
+
+use tubecert::control::sim::ConstantDisturbance;
+use tubecert::control::{simulate, Band, Plant, SimSettings, State, TubeController};
+use tubecert::falsify::{run_campaign, simple::straight_line_plan, CampaignConfig};
+
+fn scenario(name: &str) -> tubecert::Scenario {
+    let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    tubecert::scenario::load(std::path::Path::new(&path)).expect("bundled scenario")
+}
+
+/// CPU time of this thread in seconds (Linux `/proc/thread-self/schedstat`),
+/// so that figures are per core even on a loaded machine; `None` elsewhere.
+fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+fn substeps_per_second(label: &str, ctrl: &TubeController, plant: &Plant, x0: State, w: State) {
+    let s = SimSettings::choose(ctrl, plant, None, None);
+    let mut steps = 0u64;
+    let start = Instant::now();
+    let cpu0 = thread_cpu_seconds();
+    let mut runs = 0;
+    while start.elapsed().as_secs_f64() < 2.0 {
+        let r = simulate(ctrl, plant, x0, &mut ConstantDisturbance(w), &s);
+        assert!(r.violation.is_none());
+        steps += r.rk4_steps;
+        runs += 1;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let cpu = cpu0.and_then(|c0| thread_cpu_seconds().map(|c1| c1 - c0)).unwrap_or(wall);
+    println!(
+        "{label:<18} {:>8.2e} RK4 substeps per CPU-second ({:.2e} per wall-second; {runs} runs of {} substeps, step {:.3e} s)",
+        steps as f64 / cpu,
+        steps as f64 / wall,
+        steps / runs,
+        s.step
+    );
+}
+
+fn main() {
+    let cases: u32 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(tubecert::falsify::DEFAULT_CASES);
+    let drones = scenario("paper-drones-3d");
+    let robots = scenario("paper-robots-2d");
+    let dplan = straight_line_plan(&drones, 3, 2).expect("plan");
+    let rplan = straight_line_plan(&robots, 3, 2).expect("plan");
+
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+    one.install(|| {
+        let tube = &dplan.tubes[0];
+        let c = TubeController::new(tube, 1.0, None);
+        let p = Plant::SingleIntegrator { gains: State::new(0.8, 1.0, 1.2) };
+        substeps_per_second("single_integrator", &c, &p, c.state_from_errors(0.0, &[0.5, -0.5, 0.2]), State::new(0.02, -0.02, 0.02));
+        let tube = &rplan.tubes[0];
+        let c = TubeController::new(tube, 1.0, Some(Band { lo: -0.5, hi: 0.5 }));
+        substeps_per_second("omni", &c, &Plant::Omni, c.state_from_errors(0.0, &[0.5, -0.5, 0.2]), State::new(0.05, -0.05, 0.05));
+    });
+
+    for (sc, plan) in [(&robots, &rplan), (&drones, &dplan)] {
+        let cfg = CampaignConfig { cases, ..CampaignConfig::default() };
+        for (label, threads) in [("1 thread", 1), ("default pool", 0)] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+            let start = Instant::now();
+            let r = pool.install(|| run_campaign(sc, plan, &cfg, None)).expect("campaign");
+            let secs = start.elapsed().as_secs_f64();
+            let n: u64 = r.agents.iter().map(|a| a.cases).sum();
+            let sub: u64 = r.agents.iter().map(|a| a.substeps).sum();
+            println!(
+                "campaign {:<16} {label:<12} ({} threads): {n} cases in {secs:.2} s = {:.1} cases/s, {:.2e} substeps/s, {} failures",
+                sc.name,
+                pool.current_num_threads(),
+                n as f64 / secs,
+                sub as f64 / secs,
+                r.failures()
+            );
+        }
+    }
+}

@@ -1,0 +1,208 @@
+//! `tubecert falsify SCENARIO PLAN.json [--cases N] [--seed S] [--adversary …]
+//! [--shard I/N] [--save DIR] [--replay FILE] [--format human|json] [--junit FILE]`
+//!
+//! Runs a falsification campaign ([`crate::falsify`]) against the tube
+//! controller on every agent of the plan, or replays a saved counterexample.
+//! The JSON output is the campaign report, whose format is documented in
+//! [`crate::falsify::report`]; `--replay` with `--format json` prints
+//! `{"replay": {...}}` with the re-simulated violation.
+//!
+//! Exit codes: 0 no case failed · 1 some case left its tube (or a replay
+//! reproduced its violation) · 2 bad input · 3 inconclusive (a case ran out of
+//! its substep budget, or a replay did not reproduce).
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use anyhow::Context;
+
+use super::{Exit, Format};
+use crate::falsify::adversary::AdversaryKind;
+use crate::falsify::counterexample::{self, Counterexample};
+use crate::falsify::report::{render_human, render_junit};
+use crate::falsify::{self as fz, CampaignConfig, Shard};
+use crate::plan::Plan;
+use crate::scenario;
+
+/// Arguments of `falsify`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML or JSON).
+    pub scenario: PathBuf,
+    /// Plan file (JSON).
+    pub plan: PathBuf,
+    /// Cases per agent (over all shards).
+    #[arg(long, default_value_t = fz::DEFAULT_CASES)]
+    pub cases: u32,
+    /// Seed of the campaign.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Which adversary generates the disturbances.
+    #[arg(long, value_enum, default_value_t = AdversaryKind::All)]
+    pub adversary: AdversaryKind,
+    /// Run only shard I of N (1-based): the cases i with i mod N = I − 1.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<Shard>,
+    /// Directory for counterexample files [default: tubecert-counterexamples].
+    #[arg(long, value_name = "DIR")]
+    pub save: Option<PathBuf>,
+    /// Replay a counterexample file instead of running a campaign.
+    #[arg(long, value_name = "FILE")]
+    pub replay: Option<PathBuf>,
+    /// Override the simulation step (seconds).
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Bound on proptest's shrinking steps for a failure.
+    #[arg(long, default_value_t = fz::DEFAULT_MAX_SHRINK_ITERS)]
+    pub max_shrink_iters: u32,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
+    /// Also write JUnit XML here.
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    /// No progress and no human summary.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn bad(e: impl std::fmt::Display) -> anyhow::Result<Exit> {
+    eprintln!("tubecert falsify: {e}");
+    Ok(Exit::BadInput)
+}
+
+/// Runs `falsify`.
+pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let sc = match scenario::load(&args.scenario) {
+        Ok(s) => s,
+        Err(e) => return bad(format!("{}: {e}", args.scenario.display())),
+    };
+    let plan = match Plan::load(&args.plan) {
+        Ok(p) => p,
+        Err(e) => return bad(format!("{}: {e}", args.plan.display())),
+    };
+    if let Some(path) = &args.replay {
+        return replay(&args, &sc, &plan, path);
+    }
+    let cfg = CampaignConfig {
+        cases: args.cases,
+        seed: args.seed,
+        adversary: args.adversary,
+        shard: args.shard.unwrap_or(Shard::ALL),
+        max_shrink_iters: args.max_shrink_iters,
+        step: args.step,
+    };
+    let show_progress = !args.quiet && std::io::stderr().is_terminal();
+    let last = AtomicU64::new(0);
+    let progress = |done: u64, total: u64| {
+        // About 100 updates per campaign, on the terminal only.
+        let pct = done * 100 / total.max(1);
+        if last.fetch_max(pct, Ordering::Relaxed) < pct || done == total {
+            let mut err = std::io::stderr().lock();
+            let _ = write!(err, "\rfalsify: {done}/{total} cases ({pct}%)");
+            if done == total {
+                let _ = writeln!(err);
+            }
+        }
+    };
+    let progress_ref: Option<&(dyn Fn(u64, u64) + Sync)> = if show_progress { Some(&progress) } else { None };
+    let mut report = match fz::run_campaign(&sc, &plan, &cfg, progress_ref) {
+        Ok(r) => r,
+        Err(e) => return bad(e),
+    };
+    let dir = args.save.clone().unwrap_or_else(|| PathBuf::from(counterexample::DEFAULT_DIR));
+    for a in &mut report.agents {
+        if let Some(cx) = &a.counterexample {
+            let path = cx
+                .save(&dir)
+                .with_context(|| format!("saving a counterexample under {}", dir.display()))?;
+            a.counterexample_file = Some(path.display().to_string());
+        }
+    }
+    match args.format {
+        Format::Human => {
+            if !args.quiet || report.failures() > 0 {
+                print!("{}", render_human(&report));
+            }
+        }
+        Format::Json => println!("{}", serde_json::to_string_pretty(&report)?),
+    }
+    if let Some(j) = &args.junit {
+        std::fs::write(j, render_junit(&report)).with_context(|| format!("writing {}", j.display()))?;
+    }
+    Ok(if report.failures() > 0 {
+        Exit::Failed
+    } else if report.stalled() > 0 {
+        Exit::Inconclusive
+    } else {
+        Exit::Ok
+    })
+}
+
+fn replay(args: &Args, sc: &scenario::Scenario, plan: &Plan, path: &std::path::Path) -> anyhow::Result<Exit> {
+    let cx = match Counterexample::load(path) {
+        Ok(c) => c,
+        Err(e) => return bad(format!("{}: {e}", path.display())),
+    };
+    let out = match counterexample::replay(sc, plan, &cx) {
+        Ok(o) => o,
+        Err(e) => return bad(format!("{}: {e}", path.display())),
+    };
+    let v = out.result.violation;
+    match args.format {
+        Format::Human => {
+            match v {
+                Some(v) => println!(
+                    "replay {}: agent {} left its tube at t = {} s, component {}, e = {} ({})",
+                    path.display(),
+                    cx.agent,
+                    v.t,
+                    v.dim,
+                    v.e,
+                    if out.reproduced {
+                        "reproduced: same time and component as recorded"
+                    } else {
+                        "differs from the recorded violation"
+                    }
+                ),
+                None => println!(
+                    "replay {}: agent {} stayed in its tube (worst margin {}): the recorded violation at t = {} s was NOT reproduced",
+                    path.display(),
+                    cx.agent,
+                    out.result.margin(),
+                    cx.violation.t
+                ),
+            }
+        }
+        Format::Json => {
+            let j = serde_json::json!({ "replay": {
+                "file": path.display().to_string(),
+                "agent": cx.agent,
+                "reproduced": out.result.violation.is_some() && out.reproduced,
+                "recorded": cx.violation,
+                "violation": v.map(|v| serde_json::json!({"t": v.t, "dim": v.dim, "e": fz::finite(v.e)})),
+                "margin": out.result.margin(),
+                "substeps": out.result.substeps,
+            }});
+            println!("{}", serde_json::to_string_pretty(&j)?);
+        }
+    }
+    if let Some(j) = &args.junit {
+        let xml = format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"tubecert falsify replay\" tests=\"1\" failures=\"{}\">\n  <testsuite name=\"replay\" tests=\"1\" failures=\"{0}\">\n    <testcase classname=\"falsify.replay\" name=\"{}\">{}</testcase>\n  </testsuite>\n</testsuites>\n",
+            u8::from(v.is_some()),
+            crate::falsify::report::xml_escape(&cx.agent),
+            if let Some(v) = v {
+                format!("<failure message=\"left its tube at t = {} s, component {}\"/>", v.t, v.dim)
+            } else {
+                String::new()
+            }
+        );
+        std::fs::write(j, xml).with_context(|| format!("writing {}", j.display()))?;
+    }
+    Ok(match (v.is_some(), out.reproduced) {
+        (true, _) => Exit::Failed,
+        (false, _) => Exit::Inconclusive,
+    })
+}

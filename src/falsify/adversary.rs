@@ -1,0 +1,473 @@
+//! Adversaries as proptest strategies (DESIGN §3.5), and the disturbances
+//! they drive.
+//!
+//! A generated case is a [`CaseInput`]: the initial state as normalised
+//! errors `e0 ∈ (−1, 1)` per controlled component (so it lies in `int R(0)`;
+//! a quarter of the cases start *just inside* a face or a corner, at
+//! `1 − 10^-k`, `k ∈ [1, 7]`), the unknown model parameters (single-integrator
+//! gains, the bounds themselves included), and a disturbance **program**: a
+//! list of pieces, each held for a duration, of one of three [`Mode`]s:
+//!
+//! - `Constant(f)`: `w = w̄·f`, `f ∈ [−1, 1]ⁿ` (the `random` adversary is a
+//!   sequence of these with random switching times: piecewise constant);
+//! - `PushOut`: `w_k = w̄·sign(e_k)` — toward the nearest wall (feedback);
+//! - `Chatter { signs, period }`: `w = ±w̄·signs`, the sign flipping every
+//!   `period` (the sample period when there is one).
+//!
+//! `all` mixes the three pure adversaries with programs whose pieces switch
+//! between modes. Every `|w|_∞ ≤ w̄` by construction. proptest shrinks e0
+//! toward the centre, drops pieces and simplifies modes.
+
+use proptest::collection::vec;
+use proptest::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::control::{Disturbance, State, MAX_STATE_DIM};
+
+/// Which adversary generates the disturbances.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum AdversaryKind {
+    /// Piecewise-constant disturbances with random switching times.
+    Random,
+    /// `w = w̄·sign(e)`: always toward the nearest wall.
+    PushOut,
+    /// Sign flips every sample period.
+    Chatter,
+    /// All of the above and programs mixing them.
+    All,
+}
+
+impl AdversaryKind {
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            AdversaryKind::Random => "random",
+            AdversaryKind::PushOut => "push-out",
+            AdversaryKind::Chatter => "chatter",
+            AdversaryKind::All => "all",
+        }
+    }
+}
+
+/// One kind of disturbance piece.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Mode {
+    /// `w = w̄·f` with `f ∈ [−1, 1]` per component.
+    Constant(Vec<f64>),
+    /// `w_k = w̄·sign(e_k)` (`+w̄` at `e_k = 0`).
+    PushOut,
+    /// `w = w̄·signs·(−1)^j` on the `j`-th period of the piece.
+    Chatter {
+        /// `±1` per component.
+        signs: Vec<f64>,
+        /// Flip period (s), `> 0`.
+        period: f64,
+    },
+}
+
+/// A piece of a disturbance program.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Piece {
+    /// How long it lasts (s); the last piece lasts to the horizon.
+    pub duration: f64,
+    /// What it does.
+    pub mode: Mode,
+}
+
+/// One generated case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseInput {
+    /// Initial normalised errors, one per controlled component, in `(−1, 1)`.
+    pub e0: Vec<f64>,
+    /// Single-integrator gains (empty for the other models).
+    pub gains: Vec<f64>,
+    /// The disturbance program.
+    pub program: Vec<Piece>,
+}
+
+/// What a case may range over for one agent.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseSpace {
+    /// Controlled components (tube dimensions + heading).
+    pub n: usize,
+    /// Tube (position) dimensions.
+    pub pos_dim: usize,
+    /// The horizon (s).
+    pub horizon: f64,
+    /// The simulation step (s): the shortest switching time considered.
+    pub step: f64,
+    /// The sample period, if the loop is sampled.
+    pub sample_period: Option<f64>,
+    /// Single-integrator gain bounds, if that is the model.
+    pub gain_bounds: Option<(f64, f64)>,
+    /// The adversary.
+    pub adversary: AdversaryKind,
+}
+
+fn coordinate() -> BoxedStrategy<f64> {
+    prop_oneof![
+        3 => -0.999f64..=0.999,
+        1 => near_wall(),
+    ]
+    .boxed()
+}
+
+/// `±(1 − 10^-k)`, `k ∈ [1, 7]`: just inside a wall.
+fn near_wall() -> BoxedStrategy<f64> {
+    (any::<bool>(), 1.0f64..=7.0)
+        .prop_map(|(neg, k)| {
+            let v = 1.0 - 10f64.powf(-k);
+            if neg {
+                -v
+            } else {
+                v
+            }
+        })
+        .boxed()
+}
+
+fn initial_errors(n: usize) -> BoxedStrategy<Vec<f64>> {
+    prop_oneof![
+        3 => vec(coordinate(), n),
+        1 => vec(near_wall(), n),
+    ]
+    .boxed()
+}
+
+fn gains(space: &CaseSpace) -> BoxedStrategy<Vec<f64>> {
+    match space.gain_bounds {
+        None => Just(Vec::new()).boxed(),
+        Some((lo, hi)) if lo == hi => Just(vec![lo; space.pos_dim]).boxed(),
+        Some((lo, hi)) => vec(prop_oneof![1 => Just(lo), 1 => Just(hi), 2 => lo..=hi], space.pos_dim).boxed(),
+    }
+}
+
+fn fraction() -> BoxedStrategy<f64> {
+    prop_oneof![2 => Just(1.0), 2 => Just(-1.0), 1 => -1.0f64..=1.0].boxed()
+}
+
+fn sign() -> BoxedStrategy<f64> {
+    prop_oneof![Just(1.0), Just(-1.0)].boxed()
+}
+
+/// A duration, log-uniform between `10·step` and the horizon.
+fn duration(space: &CaseSpace) -> BoxedStrategy<f64> {
+    let lo = (10.0 * space.step).min(space.horizon).log10();
+    let hi = space.horizon.log10();
+    if hi <= lo {
+        return Just(space.horizon).boxed();
+    }
+    (lo..=hi).prop_map(|u| 10f64.powf(u)).boxed()
+}
+
+fn constant(n: usize) -> BoxedStrategy<Mode> {
+    vec(fraction(), n).prop_map(Mode::Constant).boxed()
+}
+
+fn chatter(space: &CaseSpace) -> BoxedStrategy<Mode> {
+    let period: BoxedStrategy<f64> = match space.sample_period {
+        Some(h) => (1u32..=4).prop_map(move |m| m as f64 * h).boxed(),
+        None => {
+            let lo = space.step.log10();
+            let hi = (100.0 * space.step).min(space.horizon).log10().max(lo);
+            (lo..=hi).prop_map(|u| 10f64.powf(u)).boxed()
+        }
+    };
+    (vec(sign(), space.n), period)
+        .prop_map(|(signs, period)| Mode::Chatter { signs, period })
+        .boxed()
+}
+
+fn program(space: &CaseSpace) -> BoxedStrategy<Vec<Piece>> {
+    let whole = space.horizon;
+    let random = vec((duration(space), constant(space.n)), 1..=24)
+        .prop_map(|ps| ps.into_iter().map(|(duration, mode)| Piece { duration, mode }).collect())
+        .boxed();
+    let push = Just(vec![Piece { duration: whole, mode: Mode::PushOut }]).boxed();
+    let chat = chatter(space)
+        .prop_map(move |mode| vec![Piece { duration: whole, mode }])
+        .boxed();
+    match space.adversary {
+        AdversaryKind::Random => random,
+        AdversaryKind::PushOut => push,
+        AdversaryKind::Chatter => chat,
+        AdversaryKind::All => {
+            let any_mode = prop_oneof![constant(space.n), Just(Mode::PushOut), chatter(space)];
+            let mixed = vec((duration(space), any_mode), 1..=12)
+                .prop_map(|ps| ps.into_iter().map(|(duration, mode)| Piece { duration, mode }).collect())
+                .boxed();
+            prop_oneof![push, random, chat, mixed].boxed()
+        }
+    }
+}
+
+/// The strategy of one agent's cases.
+pub fn case_strategy(space: &CaseSpace) -> BoxedStrategy<CaseInput> {
+    (initial_errors(space.n), gains(space), program(space))
+        .prop_map(|(e0, gains, program)| CaseInput { e0, gains, program })
+        .boxed()
+}
+
+/// A disturbance program played in closed loop.
+#[derive(Debug, Clone)]
+pub struct ProgramDisturbance {
+    starts: Vec<f64>,
+    modes: Vec<Mode>,
+    wbar: f64,
+    n: usize,
+}
+
+impl ProgramDisturbance {
+    /// Plays `program` with bound `w̄` on `n` components.
+    pub fn new(program: &[Piece], wbar: f64, n: usize) -> ProgramDisturbance {
+        let mut starts = Vec::with_capacity(program.len());
+        let mut t = 0.0;
+        for p in program {
+            starts.push(t);
+            t += p.duration;
+        }
+        ProgramDisturbance {
+            starts,
+            modes: program.iter().map(|p| p.mode.clone()).collect(),
+            wbar,
+            n,
+        }
+    }
+
+    fn piece(&self, t: f64) -> Option<usize> {
+        let i = self.starts.partition_point(|&s| s <= t);
+        i.checked_sub(1)
+    }
+}
+
+/// The index `j ≥ 0` of the chatter period containing `t` (so that
+/// `start + j·p ≤ t < start + (j+1)·p` in floating point).
+fn chatter_index(start: f64, period: f64, t: f64) -> u64 {
+    let mut j = ((t - start) / period).floor().max(0.0) as u64;
+    while j > 0 && start + j as f64 * period > t {
+        j -= 1;
+    }
+    while start + (j + 1) as f64 * period <= t {
+        j += 1;
+    }
+    j
+}
+
+impl Disturbance for ProgramDisturbance {
+    fn at(&mut self, t: f64, e: &[f64; MAX_STATE_DIM]) -> State {
+        let mut w = State::zeros();
+        let Some(i) = self.piece(t) else { return w };
+        match &self.modes[i] {
+            Mode::Constant(f) => {
+                for k in 0..self.n.min(f.len()) {
+                    w[k] = self.wbar * f[k].clamp(-1.0, 1.0);
+                }
+            }
+            Mode::PushOut => {
+                for k in 0..self.n {
+                    w[k] = if e[k] >= 0.0 { self.wbar } else { -self.wbar };
+                }
+            }
+            Mode::Chatter { signs, period } => {
+                let j = chatter_index(self.starts[i], *period, t);
+                let s = if j % 2 == 0 { 1.0 } else { -1.0 };
+                for k in 0..self.n.min(signs.len()) {
+                    w[k] = self.wbar * s * signs[k].clamp(-1.0, 1.0);
+                }
+            }
+        }
+        w
+    }
+
+    fn next_switch(&self, t: f64) -> f64 {
+        let i = self.starts.partition_point(|&s| s <= t);
+        let next_piece = self.starts.get(i).copied().unwrap_or(f64::INFINITY);
+        let flip = match i.checked_sub(1).map(|j| (j, &self.modes[j])) {
+            Some((j, Mode::Chatter { period, .. })) => {
+                let s = self.starts[j];
+                s + (chatter_index(s, *period, t) + 1) as f64 * period
+            }
+            _ => f64::INFINITY,
+        };
+        next_piece.min(flip)
+    }
+}
+
+/// One point of a realised disturbance trace: `w` from `t` until the next
+/// point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TracePoint {
+    /// From this time (s).
+    pub t: f64,
+    /// The value, one entry per controlled component.
+    pub w: Vec<f64>,
+}
+
+/// Records what another disturbance did: a point whenever the value changes
+/// or a declared switch time is reached, so that playing the trace back
+/// ([`TraceDisturbance`]) gives the simulator the same substep grid and the
+/// same run bit for bit.
+#[derive(Debug, Clone)]
+pub struct Recording<D> {
+    inner: D,
+    n: usize,
+    pending: f64,
+    /// The trace so far.
+    pub trace: Vec<TracePoint>,
+}
+
+impl<D: Disturbance> Recording<D> {
+    /// Records `inner` on `n` components.
+    pub fn new(inner: D, n: usize) -> Recording<D> {
+        Recording {
+            inner,
+            n,
+            pending: f64::NEG_INFINITY,
+            trace: Vec::new(),
+        }
+    }
+}
+
+impl<D: Disturbance> Disturbance for Recording<D> {
+    fn at(&mut self, t: f64, e: &[f64; MAX_STATE_DIM]) -> State {
+        let w = self.inner.at(t, e);
+        let wv: Vec<f64> = (0..self.n).map(|k| w[k]).collect();
+        let changed = self.trace.last().is_none_or(|p| p.w != wv);
+        if changed || t >= self.pending {
+            self.trace.push(TracePoint { t, w: wv });
+        }
+        self.pending = self.inner.next_switch(t);
+        w
+    }
+
+    fn next_switch(&self, t: f64) -> f64 {
+        self.inner.next_switch(t)
+    }
+}
+
+/// Plays back a recorded trace (open loop).
+#[derive(Debug, Clone)]
+pub struct TraceDisturbance {
+    trace: Vec<TracePoint>,
+}
+
+impl TraceDisturbance {
+    /// Plays `trace` (sorted by time).
+    pub fn new(trace: Vec<TracePoint>) -> TraceDisturbance {
+        TraceDisturbance { trace }
+    }
+}
+
+impl Disturbance for TraceDisturbance {
+    fn at(&mut self, t: f64, _e: &[f64; MAX_STATE_DIM]) -> State {
+        let i = self.trace.partition_point(|p| p.t <= t);
+        let mut w = State::zeros();
+        if let Some(p) = i.checked_sub(1).map(|j| &self.trace[j]) {
+            for (k, &v) in p.w.iter().enumerate().take(MAX_STATE_DIM) {
+                w[k] = v;
+            }
+        }
+        w
+    }
+
+    fn next_switch(&self, t: f64) -> f64 {
+        let i = self.trace.partition_point(|p| p.t <= t);
+        self.trace.get(i).map_or(f64::INFINITY, |p| p.t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+
+    fn space(adversary: AdversaryKind) -> CaseSpace {
+        CaseSpace {
+            n: 3,
+            pos_dim: 3,
+            horizon: 100.0,
+            step: 1e-3,
+            sample_period: None,
+            gain_bounds: Some((0.8, 1.2)),
+            adversary,
+        }
+    }
+
+    #[test]
+    fn generated_cases_respect_every_bound() {
+        let mut runner = TestRunner::deterministic();
+        for kind in [AdversaryKind::Random, AdversaryKind::PushOut, AdversaryKind::Chatter, AdversaryKind::All] {
+            let s = space(kind);
+            let strat = case_strategy(&s);
+            let mut near = 0;
+            for _ in 0..200 {
+                let c = strat.new_tree(&mut runner).unwrap().current();
+                assert_eq!(c.e0.len(), 3);
+                assert!(c.e0.iter().all(|e| e.abs() < 1.0), "{:?}", c.e0);
+                near += usize::from(c.e0.iter().any(|e| e.abs() > 0.999));
+                assert!(c.gains.iter().all(|g| (0.8..=1.2).contains(g)));
+                assert!(!c.program.is_empty());
+                for p in &c.program {
+                    assert!(p.duration > 0.0);
+                    match (&p.mode, kind) {
+                        (Mode::Constant(f), AdversaryKind::Random | AdversaryKind::All) => {
+                            assert!(f.iter().all(|x| x.abs() <= 1.0))
+                        }
+                        (Mode::PushOut, AdversaryKind::PushOut | AdversaryKind::All) => {}
+                        (Mode::Chatter { period, .. }, AdversaryKind::Chatter | AdversaryKind::All) => {
+                            assert!(*period >= 1e-3)
+                        }
+                        (m, k) => panic!("mode {m:?} from adversary {k:?}"),
+                    }
+                }
+            }
+            assert!(near > 10, "{kind:?}: cases just inside a wall are generated ({near})");
+        }
+    }
+
+    #[test]
+    fn push_out_points_toward_the_nearest_wall_and_chatter_flips() {
+        let mut d = ProgramDisturbance::new(&[Piece { duration: 1.0, mode: Mode::PushOut }], 0.1, 2);
+        let w = d.at(0.0, &[0.3, -0.2, 0.0]);
+        assert_eq!((w[0], w[1], w[2]), (0.1, -0.1, 0.0));
+        let prog = [
+            Piece { duration: 1.0, mode: Mode::Constant(vec![0.5, -1.0]) },
+            Piece { duration: 1.0, mode: Mode::Chatter { signs: vec![1.0, -1.0], period: 0.25 } },
+        ];
+        let mut d = ProgramDisturbance::new(&prog, 0.2, 2);
+        assert_eq!(d.at(0.5, &[0.0; 3]), State::new(0.1, -0.2, 0.0));
+        assert_eq!(d.next_switch(0.5), 1.0);
+        assert_eq!(d.at(1.0, &[0.0; 3]), State::new(0.2, -0.2, 0.0));
+        assert_eq!(d.next_switch(1.0), 1.25);
+        assert_eq!(d.at(1.25, &[0.0; 3]), State::new(-0.2, 0.2, 0.0));
+        assert_eq!(d.at(1.6, &[0.0; 3]), State::new(0.2, -0.2, 0.0));
+        // The last piece lasts forever.
+        assert_eq!(d.next_switch(5.0), 5.0 + 0.25 - (5.0f64 - 1.0) % 0.25);
+    }
+
+    #[test]
+    fn a_recorded_trace_plays_back_the_same_values_and_switches() {
+        let prog = [
+            Piece { duration: 0.3, mode: Mode::PushOut },
+            Piece { duration: 0.3, mode: Mode::Constant(vec![1.0]) },
+        ];
+        let mut rec = Recording::new(ProgramDisturbance::new(&prog, 0.1, 1), 1);
+        let times = [0.0, 0.1, 0.2, 0.3, 0.4, 0.6];
+        let errs = [0.5, -0.5, -0.5, 0.0, 0.0, 0.0];
+        let got: Vec<State> = times.iter().zip(errs).map(|(&t, e)| rec.at(t, &[e, 0.0, 0.0])).collect();
+        let mut play = TraceDisturbance::new(rec.trace.clone());
+        for (t, w) in times.iter().zip(&got) {
+            assert_eq!(play.at(*t, &[0.0; 3]), *w);
+        }
+        let ts: Vec<f64> = rec.trace.iter().map(|p| p.t).collect();
+        // 0.2 repeats 0.1's value; the last piece lasts forever, so 0.6 is no switch.
+        assert_eq!(ts, vec![0.0, 0.1, 0.3]);
+        assert_eq!(play.next_switch(0.1), 0.3);
+    }
+}

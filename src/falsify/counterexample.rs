@@ -1,0 +1,288 @@
+//! Counterexample files (`tubecert-counterexample/v1`, JSON) and their replay.
+//!
+//! A counterexample holds **values**, not only a seed: the initial state, the
+//! drawn model parameters, the realised disturbance trace (piecewise
+//! constant: `w` from each point's `t` to the next point's), the simulation
+//! settings, which agent and tube (SHA-256 of the tube's canonical JSON), the
+//! scenario and plan hashes, and the violation found (time, component,
+//! normalised error). The shrunk adversary program and the seed/case that
+//! produced it are kept for the record; replay does not need them.
+//!
+//! ```json
+//! { "format": "tubecert-counterexample/v1",
+//!   "scenario": "paper-robots-2d", "scenario_sha256": "…", "plan_sha256": "…",
+//!   "agent": "robot-1", "tube_sha256": "…", "model": "omni",
+//!   "kappa": 1.0, "disturbance_bound": 0.05,
+//!   "settings": { "step": 0.007, "stiffness": 1.0, "min_step": 1e-18,
+//!                 "sample_period": 0.5, "input_bound": null, "max_substeps": 2000000,
+//!                 "settle_time": 0.7 },
+//!   "initial_state": [5.2, 9.7, 0.1], "gains": [],
+//!   "disturbance": [ { "t": 0.0, "w": [0.05, -0.05, 0.05] }, … ],
+//!   "violation": { "t": 0.5, "dim": 0, "e": 1.7 },
+//!   "seed": 0, "case": 3, "adversary": "all", "initial_errors": [0.1, 0.4, 0.2],
+//!   "program": [ … ] }
+//! ```
+//!
+//! [`replay`] re-simulates from these values (the trace played open loop) and
+//! reports whether the same violation occurs at the same time — bit for bit,
+//! since the recorded trace reproduces the original substep grid.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::adversary::{AdversaryKind, CaseInput, Piece, TraceDisturbance, TracePoint};
+use super::{check_settings, finite, model_name, plan_sha256, tube_sha256s, AgentSetup, CampaignConfig, FalsifyError};
+use crate::control::{simulate, SimResult, SimSettings, State, MAX_STATE_DIM};
+use crate::plan::Plan;
+use crate::scenario::Scenario;
+
+/// The format tag of counterexample files.
+pub const COUNTEREXAMPLE_FORMAT: &str = "tubecert-counterexample/v1";
+
+/// The default directory for counterexamples (relative to the working directory).
+pub const DEFAULT_DIR: &str = "tubecert-counterexamples";
+
+/// Most trace points accepted in a file.
+pub const MAX_TRACE_POINTS: usize = 10_000_000;
+
+/// Where and how the state left its tube.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ViolationRecord {
+    /// Time (s).
+    pub t: f64,
+    /// Component (for omni, 2 is the heading).
+    pub dim: usize,
+    /// Normalised error (`None` when not finite).
+    pub e: Option<f64>,
+}
+
+/// A saved counterexample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Counterexample {
+    /// Always [`COUNTEREXAMPLE_FORMAT`].
+    pub format: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Scenario canonical SHA-256.
+    pub scenario_sha256: String,
+    /// Plan canonical SHA-256.
+    pub plan_sha256: String,
+    /// The agent.
+    pub agent: String,
+    /// SHA-256 of the agent's tube.
+    pub tube_sha256: String,
+    /// Model name.
+    pub model: String,
+    /// κ.
+    pub kappa: f64,
+    /// `w̄`.
+    pub disturbance_bound: f64,
+    /// Simulation settings.
+    pub settings: SimSettings,
+    /// Initial state (one entry per controlled component).
+    pub initial_state: Vec<f64>,
+    /// Single-integrator gains (empty for the other models).
+    pub gains: Vec<f64>,
+    /// The realised disturbance, piecewise constant.
+    pub disturbance: Vec<TracePoint>,
+    /// The violation.
+    pub violation: ViolationRecord,
+    /// Campaign seed.
+    pub seed: u64,
+    /// Case index.
+    pub case: u64,
+    /// Adversary of the campaign.
+    pub adversary: AdversaryKind,
+    /// The shrunk case's initial normalised errors.
+    pub initial_errors: Vec<f64>,
+    /// The shrunk case's adversary program.
+    pub program: Vec<Piece>,
+}
+
+impl Counterexample {
+    /// A counterexample from a shrunk case and its recorded run.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        scenario: &Scenario,
+        scenario_sha256: &str,
+        plan_sha256: &str,
+        s: &AgentSetup,
+        cfg: &CampaignConfig,
+        case: u64,
+        input: &CaseInput,
+        run: &SimResult,
+        trace: Vec<TracePoint>,
+    ) -> Counterexample {
+        let x0 = s.initial_state(input);
+        let v = run.violation.unwrap_or(crate::control::Violation {
+            t: run.t_end,
+            dim: 0,
+            e: f64::NAN,
+        });
+        Counterexample {
+            format: COUNTEREXAMPLE_FORMAT.to_string(),
+            scenario: scenario.name.clone(),
+            scenario_sha256: scenario_sha256.to_string(),
+            plan_sha256: plan_sha256.to_string(),
+            agent: s.agent.name.clone(),
+            tube_sha256: s.tube_sha256.clone(),
+            model: model_name(&s.agent.dynamics).to_string(),
+            kappa: s.agent.controller.gain,
+            disturbance_bound: s.agent.disturbance,
+            settings: s.settings,
+            initial_state: (0..s.state_dim()).map(|k| x0[k]).collect(),
+            gains: input.gains.clone(),
+            disturbance: trace,
+            violation: ViolationRecord {
+                t: v.t,
+                dim: v.dim,
+                e: finite(v.e),
+            },
+            seed: cfg.seed,
+            case,
+            adversary: cfg.adversary,
+            initial_errors: input.e0.clone(),
+            program: input.program.clone(),
+        }
+    }
+
+    /// The file name it is saved under.
+    pub fn file_name(&self) -> String {
+        let clean = |s: &str| -> String {
+            s.chars()
+                .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' { c } else { '_' })
+                .collect()
+        };
+        format!(
+            "{}-{}-seed{}-case{}.json",
+            clean(&self.scenario),
+            clean(&self.agent),
+            self.seed,
+            self.case
+        )
+    }
+
+    /// Pretty JSON (shortest round-trip numbers, so values read back are
+    /// bit-identical).
+    pub fn to_json_string(&self) -> String {
+        let mut s = serde_json::to_string_pretty(self).expect("counterexample numbers are finite");
+        s.push('\n');
+        s
+    }
+
+    /// Writes it into `dir` (created if needed) and returns the path.
+    pub fn save(&self, dir: &Path) -> std::io::Result<PathBuf> {
+        std::fs::create_dir_all(dir)?;
+        let path = dir.join(self.file_name());
+        std::fs::write(&path, self.to_json_string())?;
+        Ok(path)
+    }
+
+    /// Parses a counterexample file's text.
+    pub fn from_json_str(text: &str) -> Result<Counterexample, FalsifyError> {
+        let value = crate::json::parse_strict(text).map_err(|e| FalsifyError::Counterexample(format!("JSON error: {e}")))?;
+        let cx: Counterexample = serde_path_to_error::deserialize(value)
+            .map_err(|e| FalsifyError::Counterexample(format!("{}: {}", e.path(), e.inner())))?;
+        if cx.format != COUNTEREXAMPLE_FORMAT {
+            return Err(FalsifyError::Counterexample(format!(
+                "unsupported format {:?}: expected {COUNTEREXAMPLE_FORMAT:?}",
+                cx.format
+            )));
+        }
+        Ok(cx)
+    }
+
+    /// Reads a counterexample file.
+    pub fn load(path: &Path) -> Result<Counterexample, FalsifyError> {
+        let meta = std::fs::metadata(path)
+            .map_err(|e| FalsifyError::Counterexample(format!("cannot read {}: {e}", path.display())))?;
+        if meta.len() > crate::json::MAX_JSON_BYTES as u64 {
+            return Err(FalsifyError::Counterexample(format!("{} is too large", path.display())));
+        }
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| FalsifyError::Counterexample(format!("cannot read {}: {e}", path.display())))?;
+        Counterexample::from_json_str(&text)
+    }
+}
+
+/// The result of a replay.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayOutcome {
+    /// The re-simulation.
+    pub result: SimResult,
+    /// A violation occurred at the recorded time, in the recorded component.
+    pub reproduced: bool,
+}
+
+/// Re-simulates a counterexample against its scenario and plan (checked by
+/// hash), from the stored values alone.
+pub fn replay(scenario: &Scenario, plan: &Plan, cx: &Counterexample) -> Result<ReplayOutcome, FalsifyError> {
+    let bad = |m: String| FalsifyError::Counterexample(m);
+    plan.validate_against(scenario)?;
+    let sh = scenario.canonical_sha256();
+    if cx.scenario_sha256 != sh {
+        return Err(bad(format!(
+            "made for another scenario: recorded scenario_sha256 {}, this scenario hashes to {sh}",
+            cx.scenario_sha256
+        )));
+    }
+    let ph = plan_sha256(plan);
+    if cx.plan_sha256 != ph {
+        return Err(bad(format!(
+            "made for another plan: recorded plan_sha256 {}, this plan hashes to {ph}",
+            cx.plan_sha256
+        )));
+    }
+    let agent = scenario
+        .agent(&cx.agent)
+        .ok_or_else(|| bad(format!("agent: no agent {:?} in the scenario", cx.agent)))?;
+    let tube = plan.tube(&cx.agent).ok_or_else(|| bad(format!("agent: no tube for {:?}", cx.agent)))?;
+    let th = tube_sha256s(plan)
+        .into_iter()
+        .find(|(a, _)| *a == cx.agent)
+        .map(|(_, h)| h)
+        .unwrap_or_default();
+    if cx.tube_sha256 != th {
+        return Err(bad(format!("tube_sha256: recorded {}, the plan's tube hashes to {th}", cx.tube_sha256)));
+    }
+    if cx.kappa != agent.controller.gain || cx.disturbance_bound != agent.disturbance {
+        return Err(bad("kappa / disturbance_bound differ from the scenario's".into()));
+    }
+    check_settings(&cx.settings).map_err(bad)?;
+    let setup = AgentSetup::new(agent, tube, th, Some(cx.settings), None)?;
+    let n = setup.state_dim();
+    if cx.initial_state.len() != n || cx.initial_state.iter().any(|x| !x.is_finite()) {
+        return Err(bad(format!("initial_state: needs {n} finite numbers")));
+    }
+    if cx.disturbance.len() > MAX_TRACE_POINTS {
+        return Err(bad("disturbance: too many points".into()));
+    }
+    let wbar = agent.disturbance;
+    let mut last_t = f64::NEG_INFINITY;
+    for (i, p) in cx.disturbance.iter().enumerate() {
+        if !(p.t.is_finite() && p.t > last_t) {
+            return Err(bad(format!("disturbance[{i}].t: times must be finite and increasing")));
+        }
+        last_t = p.t;
+        if p.w.len() != n {
+            return Err(bad(format!("disturbance[{i}].w: needs {n} entries")));
+        }
+        if let Some(k) = p.w.iter().position(|w| !(w.abs() <= wbar)) {
+            return Err(bad(format!("disturbance[{i}].w[{k}]: exceeds the bound {wbar}")));
+        }
+    }
+    let plant = setup.plant(&cx.gains).map_err(|e| bad(format!("gains: {e}")))?;
+    let mut x0 = State::zeros();
+    for k in 0..n.min(MAX_STATE_DIM) {
+        x0[k] = cx.initial_state[k];
+    }
+    let mut d = TraceDisturbance::new(cx.disturbance.clone());
+    let result = simulate(&setup.controller(), &plant, x0, &mut d, &setup.settings);
+    let reproduced = result
+        .violation
+        .is_some_and(|v| v.t == cx.violation.t && v.dim == cx.violation.dim);
+    Ok(ReplayOutcome { result, reproduced })
+}

@@ -1,0 +1,426 @@
+//! Campaign summaries: the JSON format, the human text, JUnit XML, and the
+//! deterministic merge of shard summaries.
+//!
+//! ## JSON format (`tubecert falsify --format json`, `tubecert-falsify/v1`)
+//! One document on stdout:
+//! ```json
+//! { "format": "tubecert-falsify/v1",
+//!   "scenario": "paper-robots-2d", "scenario_sha256": "…", "plan_sha256": "…",
+//!   "seed": 0, "cases_per_agent": 100, "adversary": "all",
+//!   "shard_count": 1, "shards": [1], "max_shrink_iters": 128,
+//!   "agents": [
+//!     { "agent": "robot-1", "model": "omni", "tube_sha256": "…",
+//!       "kappa": 1.0, "disturbance": 0.05,
+//!       "settings": { "step": 0.0071, "stiffness": 1.0, "min_step": 1e-18,
+//!                     "sample_period": null, "input_bound": null, "max_substeps": 1830000,
+//!                     "settle_time": 0.7 },
+//!       "cases": 100, "failures": 0, "stalled": 0, "substeps": 2830000,
+//!       "worst_margin": 1e-7, "worst_margin_time": 0.0, "worst_case": 17,
+//!       "worst_settled_margin": 0.98, "worst_settled_margin_time": 12.5, "worst_settled_case": 3,
+//!       "first_failure": null, "counterexample_file": null } ] }
+//! ```
+//! - `cases`: cases run in the shards listed in `shards` (1-based, of
+//!   `shard_count`); case `i` belongs to shard `i mod shard_count + 1`;
+//! - `worst_margin`: the smallest `1 − max_t |e(t)|` over the cases (`≤ 0`
+//!   for a failure: `1 − |e|` at the violation; `−1.8e308` when `e` was not
+//!   finite), at `worst_margin_time` seconds in case `worst_case`; `null` when
+//!   no case ran;
+//! - `worst_settled_margin`: the same over `t ≥ settings.settle_time`, after
+//!   the start transient (cases start as close as `1 − 10⁻⁷` to a wall, so
+//!   the overall worst margin is usually the start's);
+//! - `failures`: cases with `|e| ≥ 1` at some substep; `first_failure`: the
+//!   lowest such case `{case, t, dim, e}` (`e` null when not finite);
+//! - `stalled`: cases whose substep budget ran out (inconclusive);
+//! - `counterexample_file`: where the shrunk first failure was saved.
+//!
+//! [`merge`] of the reports of all shards of a campaign equals the report of
+//! the unsharded campaign, field for field.
+
+use serde::{Deserialize, Serialize};
+
+use super::adversary::AdversaryKind;
+use super::counterexample::Counterexample;
+use super::{model_name, AgentSetup};
+use crate::control::SimSettings;
+
+/// The format tag of campaign reports.
+pub const REPORT_FORMAT: &str = "tubecert-falsify/v1";
+
+/// The first failing case of an agent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FailureSummary {
+    /// Case index (0-based).
+    pub case: u64,
+    /// Time of the violation (s).
+    pub t: f64,
+    /// Component.
+    pub dim: usize,
+    /// Normalised error there (`None` when not finite).
+    pub e: Option<f64>,
+}
+
+/// One agent's results.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AgentSummary {
+    /// The agent.
+    pub agent: String,
+    /// The simulation model.
+    pub model: String,
+    /// SHA-256 of its tube's canonical JSON.
+    pub tube_sha256: String,
+    /// κ.
+    pub kappa: f64,
+    /// `w̄`.
+    pub disturbance: f64,
+    /// Simulation settings.
+    pub settings: SimSettings,
+    /// Cases run.
+    pub cases: u64,
+    /// Cases that left the tube.
+    pub failures: u64,
+    /// Cases whose substep budget ran out.
+    pub stalled: u64,
+    /// Accepted RK4 substeps over all cases.
+    pub substeps: u64,
+    /// Smallest margin `1 − max |e|`.
+    pub worst_margin: Option<f64>,
+    /// When.
+    pub worst_margin_time: Option<f64>,
+    /// In which case.
+    pub worst_case: Option<u64>,
+    /// Smallest margin after the start transient (`t ≥ settings.settle_time`).
+    pub worst_settled_margin: Option<f64>,
+    /// When.
+    pub worst_settled_margin_time: Option<f64>,
+    /// In which case.
+    pub worst_settled_case: Option<u64>,
+    /// The first failing case.
+    pub first_failure: Option<FailureSummary>,
+    /// Where its counterexample was saved (set by the command line).
+    #[serde(default)]
+    pub counterexample_file: Option<String>,
+    /// The shrunk counterexample of `first_failure` (not part of the JSON
+    /// summary; it goes to its own file).
+    #[serde(skip)]
+    pub counterexample: Option<Counterexample>,
+}
+
+impl AgentSummary {
+    /// A summary with no case run yet.
+    pub fn empty(s: &AgentSetup) -> AgentSummary {
+        AgentSummary {
+            agent: s.agent.name.clone(),
+            model: model_name(&s.agent.dynamics).to_string(),
+            tube_sha256: s.tube_sha256.clone(),
+            kappa: s.agent.controller.gain,
+            disturbance: s.agent.disturbance,
+            settings: s.settings,
+            cases: 0,
+            failures: 0,
+            stalled: 0,
+            substeps: 0,
+            worst_margin: None,
+            worst_margin_time: None,
+            worst_case: None,
+            worst_settled_margin: None,
+            worst_settled_margin_time: None,
+            worst_settled_case: None,
+            first_failure: None,
+            counterexample_file: None,
+            counterexample: None,
+        }
+    }
+}
+
+/// A campaign's (or shard's) summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignReport {
+    /// Always [`REPORT_FORMAT`].
+    pub format: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Scenario canonical SHA-256.
+    pub scenario_sha256: String,
+    /// Plan canonical SHA-256.
+    pub plan_sha256: String,
+    /// The seed.
+    pub seed: u64,
+    /// Cases per agent over all shards.
+    pub cases_per_agent: u32,
+    /// The adversary.
+    pub adversary: AdversaryKind,
+    /// Shards the campaign is split into.
+    pub shard_count: u32,
+    /// The shards (1-based) this report covers, ascending.
+    pub shards: Vec<u32>,
+    /// Bound on shrinking steps.
+    pub max_shrink_iters: u32,
+    /// Per agent, in scenario order.
+    pub agents: Vec<AgentSummary>,
+}
+
+impl CampaignReport {
+    /// Total failing cases.
+    pub fn failures(&self) -> u64 {
+        self.agents.iter().map(|a| a.failures).sum()
+    }
+
+    /// Total stalled cases.
+    pub fn stalled(&self) -> u64 {
+        self.agents.iter().map(|a| a.stalled).sum()
+    }
+
+    /// Whether every shard is included.
+    pub fn complete(&self) -> bool {
+        self.shards.len() == self.shard_count as usize
+    }
+}
+
+/// Why shard reports cannot be merged.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("cannot merge campaign reports: {0}")]
+pub struct MergeError(pub String);
+
+/// Merges the reports of shards of one campaign (same scenario, plan, seed,
+/// cases, adversary, shard count, settings; disjoint shards). The result does
+/// not depend on the order of `reports`, and merging all shards gives the
+/// unsharded report.
+pub fn merge(reports: &[CampaignReport]) -> Result<CampaignReport, MergeError> {
+    let first = reports.first().ok_or_else(|| MergeError("no reports".into()))?;
+    let mut out = first.clone();
+    out.shards.clear();
+    for a in &mut out.agents {
+        a.cases = 0;
+        a.failures = 0;
+        a.stalled = 0;
+        a.substeps = 0;
+        a.worst_margin = None;
+        a.worst_margin_time = None;
+        a.worst_case = None;
+        a.worst_settled_margin = None;
+        a.worst_settled_margin_time = None;
+        a.worst_settled_case = None;
+        a.first_failure = None;
+        a.counterexample_file = None;
+        a.counterexample = None;
+    }
+    for r in reports {
+        let same = r.format == first.format
+            && r.scenario_sha256 == first.scenario_sha256
+            && r.plan_sha256 == first.plan_sha256
+            && r.seed == first.seed
+            && r.cases_per_agent == first.cases_per_agent
+            && r.adversary == first.adversary
+            && r.shard_count == first.shard_count
+            && r.max_shrink_iters == first.max_shrink_iters
+            && r.agents.len() == first.agents.len();
+        if !same {
+            return Err(MergeError(
+                "reports are from different campaigns (scenario, plan, seed, cases, adversary or shard count differ)"
+                    .into(),
+            ));
+        }
+        for &s in &r.shards {
+            if s == 0 || s > r.shard_count {
+                return Err(MergeError(format!("shard {s} is not in 1..={}", r.shard_count)));
+            }
+            if out.shards.contains(&s) {
+                return Err(MergeError(format!("shard {s}/{} appears twice", r.shard_count)));
+            }
+            out.shards.push(s);
+        }
+        for (m, a) in out.agents.iter_mut().zip(&r.agents) {
+            if a.agent != m.agent || a.tube_sha256 != m.tube_sha256 || a.settings != m.settings {
+                return Err(MergeError(format!("agent {} differs between reports", a.agent)));
+            }
+            m.cases += a.cases;
+            m.failures += a.failures;
+            m.stalled += a.stalled;
+            m.substeps += a.substeps;
+            if let (Some(wm), Some(wc)) = (a.worst_margin, a.worst_case) {
+                // Smallest margin; ties go to the lower case index, as in a
+                // single run (which scans cases in order).
+                let better = match (m.worst_margin, m.worst_case) {
+                    (Some(mm), Some(mc)) => wm < mm || (wm == mm && wc < mc),
+                    _ => true,
+                };
+                if better {
+                    m.worst_margin = a.worst_margin;
+                    m.worst_margin_time = a.worst_margin_time;
+                    m.worst_case = a.worst_case;
+                }
+            }
+            if let (Some(wm), Some(wc)) = (a.worst_settled_margin, a.worst_settled_case) {
+                let better = match (m.worst_settled_margin, m.worst_settled_case) {
+                    (Some(mm), Some(mc)) => wm < mm || (wm == mm && wc < mc),
+                    _ => true,
+                };
+                if better {
+                    m.worst_settled_margin = a.worst_settled_margin;
+                    m.worst_settled_margin_time = a.worst_settled_margin_time;
+                    m.worst_settled_case = a.worst_settled_case;
+                }
+            }
+            if let Some(f) = &a.first_failure {
+                if m.first_failure.as_ref().is_none_or(|g| f.case < g.case) {
+                    m.first_failure = Some(f.clone());
+                    m.counterexample_file = a.counterexample_file.clone();
+                    m.counterexample = a.counterexample.clone();
+                }
+            }
+        }
+    }
+    out.shards.sort_unstable();
+    Ok(out)
+}
+
+fn settings_text(s: &SimSettings) -> String {
+    let eval = match s.sample_period {
+        Some(h) => format!("zero-order hold {h} s"),
+        None => "continuous evaluation".into(),
+    };
+    let sat = match s.input_bound {
+        Some(b) => format!("|u| ≤ {b}"),
+        None => "unbounded input".into(),
+    };
+    format!("step {:.3e} s, {eval}, {sat}", s.step)
+}
+
+/// The report for people: one line per agent, then the totals.
+pub fn render_human(r: &CampaignReport) -> String {
+    let mut out = format!(
+        "falsify {}: seed {}, adversary {}, {} cases per agent, shard{} {} of {}\n",
+        r.scenario,
+        r.seed,
+        r.adversary.name(),
+        r.cases_per_agent,
+        if r.shards.len() == 1 { "" } else { "s" },
+        r.shards.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(","),
+        r.shard_count
+    );
+    for a in &r.agents {
+        let worst = match (a.worst_margin, a.worst_margin_time, a.worst_case) {
+            (Some(m), Some(t), Some(c)) => format!("worst margin {m:.6} at t = {t:.4} s (case {c})"),
+            _ => "no cases".into(),
+        };
+        let settled = match (a.worst_settled_margin, a.worst_settled_margin_time, a.worst_settled_case) {
+            (Some(m), Some(t), Some(c)) => format!(
+                ", after the start transient ({:.3} s) {m:.6} at t = {t:.4} s (case {c})",
+                a.settings.settle_time
+            ),
+            _ => String::new(),
+        };
+        out.push_str(&format!(
+            "  {}: {} cases, {} failures{}, {worst}{settled}; {} {}, κ = {}, w̄ = {}\n",
+            a.agent,
+            a.cases,
+            a.failures,
+            if a.stalled > 0 { format!(", {} stalled", a.stalled) } else { String::new() },
+            a.model,
+            settings_text(&a.settings),
+            a.kappa,
+            a.disturbance
+        ));
+        if let Some(f) = &a.first_failure {
+            let e = f.e.map_or("not finite".to_string(), |e| format!("{e:.6}"));
+            out.push_str(&format!(
+                "    first failure: case {}, component {} left its tube at t = {:.6} s (e = {e})\n",
+                f.case, f.dim, f.t
+            ));
+        }
+        if let Some(p) = &a.counterexample_file {
+            out.push_str(&format!("    counterexample saved: {p}\n"));
+        }
+    }
+    let verdict = if r.failures() > 0 {
+        "FALSIFIED"
+    } else if r.stalled() > 0 {
+        "INCONCLUSIVE"
+    } else {
+        "no violation found"
+    };
+    out.push_str(&format!(
+        "{verdict}: {} failing cases, {} stalled\n",
+        r.failures(),
+        r.stalled()
+    ));
+    out
+}
+
+/// XML-escapes text for attributes and element content.
+pub fn xml_escape(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&apos;"),
+            c if (c as u32) < 0x20 && c != '\n' && c != '\t' => o.push(' '),
+            c => o.push(c),
+        }
+    }
+    o
+}
+
+/// JUnit XML: one test suite, one test case per agent (failed if any case
+/// failed, skipped-with-message if stalled only).
+pub fn render_junit(r: &CampaignReport) -> String {
+    let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    out.push_str(&format!(
+        "<testsuites name=\"tubecert falsify\" tests=\"{}\" failures=\"{}\">\n",
+        r.agents.len(),
+        r.agents.iter().filter(|a| a.failures > 0).count()
+    ));
+    out.push_str(&format!(
+        "  <testsuite name=\"falsify/{}\" tests=\"{}\" failures=\"{}\">\n",
+        xml_escape(&r.scenario),
+        r.agents.len(),
+        r.agents.iter().filter(|a| a.failures > 0).count()
+    ));
+    for a in &r.agents {
+        out.push_str(&format!(
+            "    <testcase classname=\"falsify.{}\" name=\"{}\">\n",
+            xml_escape(&r.scenario),
+            xml_escape(&a.agent)
+        ));
+        if let Some(f) = &a.first_failure {
+            let msg = format!(
+                "{} of {} cases left the tube; first: case {} at t = {} s, component {}{}",
+                a.failures,
+                a.cases,
+                f.case,
+                f.t,
+                f.dim,
+                a.counterexample_file
+                    .as_ref()
+                    .map(|p| format!(" (counterexample {p})"))
+                    .unwrap_or_default()
+            );
+            out.push_str(&format!("      <failure message=\"{}\"/>\n", xml_escape(&msg)));
+        } else if a.stalled > 0 {
+            out.push_str(&format!(
+                "      <skipped message=\"{} cases ran out of their substep budget\"/>\n",
+                a.stalled
+            ));
+        }
+        out.push_str(&format!(
+            "      <system-out>{}</system-out>\n",
+            xml_escape(&format!(
+                "{} cases, worst margin {:?} at t = {:?} s, seed {}, {}",
+                a.cases,
+                a.worst_margin,
+                a.worst_margin_time,
+                r.seed,
+                settings_text(&a.settings)
+            ))
+        ));
+        out.push_str("    </testcase>\n");
+    }
+    out.push_str("  </testsuite>\n</testsuites>\n");
+    out
+}
