@@ -97,12 +97,16 @@ pub struct SimSettings {
     /// pass nor a violation).
     pub max_substeps: u64,
     /// Reporting only: [`SimResult::max_abs_e_settled`] looks at `t ≥` this
-    /// (s), after the start transient. The default is `100/λ₀`: even from
+    /// (s), after the start transient. The default is `1000/λ₀` (at most a
+    /// tenth of the horizon): even from
     /// `e = 1 − 10⁻⁷`, `ε` decays at least like `e^{−λ₀' t}` (`λ₀'` with the
     /// smallest gain), so by then the start's closeness to a wall is gone and
     /// what remains is the disturbance's and the tube motion's effect.
     pub settle_time: f64,
 }
+
+/// How far a failing substep is halved, relative to its first attempt.
+pub const HALVING_DEPTH: f64 = 1.0 / (1u64 << 40) as f64;
 
 /// Default `stiffness` (RK4 is stable up to `|λh| ≈ 2.78`).
 pub const DEFAULT_STIFFNESS: f64 = 1.0;
@@ -139,7 +143,7 @@ impl SimSettings {
             sample_period,
             input_bound,
             max_substeps: (64.0 * nominal) as u64 + 1_000_000,
-            settle_time: (100.0 / lambda0).min(0.5 * horizon),
+            settle_time: (1000.0 / lambda0).min(0.1 * horizon),
         }
     }
 }
@@ -344,8 +348,14 @@ pub fn simulate<D: Disturbance>(
             let u = saturate(now.u, n, s.input_bound);
             (plant.rhs(&x, &u, &w), s.step.min(s.stiffness / lam))
         };
-        let floor = s.min_step.max(4.0 * ulp(t));
-        h = h.max(floor);
+        // Retries halve down to 2⁻⁴⁰ of this substep's first attempt (and
+        // never below `min_step` or the time resolution at `t`): a state
+        // resting within rounding distance of a wall that every step would
+        // cross is then reported, instead of creeping on in steps too small
+        // to move it.
+        h = h.max(s.min_step.max(4.0 * ulp(t)));
+        let floor = s.min_step.max(4.0 * ulp(t)).max(h * HALVING_DEPTH);
+        let mut last_fail: Option<(f64, TubeExit)> = None;
         loop {
             let t_new = if t + h >= t_event { t_event } else { t + h };
             let h_eff = t_new - t;
@@ -353,6 +363,14 @@ pub fn simulate<D: Disturbance>(
             let step = rk4(ctrl, plant, t, &x, &k1, h_eff, &w, &held, s, n)
                 .and_then(|xn| ctrl.evaluate(t_new, &xn).map(|ev| (xn, ev)).map_err(|ex| (t_new, ex)));
             match step {
+                Ok((xn, _)) if last_fail.is_some_and(|(_, ex)| xn[ex.dim] == x[ex.dim]) => {
+                    // The state sits within rounding of the wall it was
+                    // crossing: a step short enough to stay inside no longer
+                    // moves it, while the longer one left. That is the exit.
+                    let (tv, exit) = last_fail.expect("checked by the guard");
+                    fail(&mut res, tv, exit, x);
+                    return res;
+                }
                 Ok((xn, ev)) => {
                     t = t_new;
                     x = xn;
@@ -370,6 +388,7 @@ pub fn simulate<D: Disturbance>(
                 }
                 Err((tv, exit)) => {
                     if h_eff > floor {
+                        last_fail = Some((tv, exit));
                         h = 0.5 * h_eff;
                     } else {
                         fail(&mut res, tv, exit, x);

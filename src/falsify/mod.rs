@@ -15,7 +15,8 @@
 //! - results do not depend on the number of threads (cases run in parallel
 //!   with rayon, outcomes are collected in case order);
 //! - `--shard I/N` (1-based) runs the cases `i` with `i mod N = I − 1`, and
-//!   [`report::merge`] of the `N` shard reports equals the unsharded report.
+//!   [`report::merge`] of the `N` shard reports equals the unsharded report
+//!   (up to the shard bookkeeping).
 //!
 //! ## Failures
 //! The first failing case of an agent (lowest index) is shrunk by proptest

@@ -34,7 +34,8 @@
 //! - `counterexample_file`: where the shrunk first failure was saved.
 //!
 //! [`merge`] of the reports of all shards of a campaign equals the report of
-//! the unsharded campaign, field for field.
+//! the unsharded campaign field for field, except `shard_count` and `shards`
+//! (which say how it was split).
 
 use serde::{Deserialize, Serialize};
 
@@ -187,7 +188,7 @@ pub struct MergeError(pub String);
 /// Merges the reports of shards of one campaign (same scenario, plan, seed,
 /// cases, adversary, shard count, settings; disjoint shards). The result does
 /// not depend on the order of `reports`, and merging all shards gives the
-/// unsharded report.
+/// unsharded report (up to `shard_count` and `shards`).
 pub fn merge(reports: &[CampaignReport]) -> Result<CampaignReport, MergeError> {
     let first = reports.first().ok_or_else(|| MergeError("no reports".into()))?;
     let mut out = first.clone();

@@ -1,0 +1,269 @@
+//! Falsification campaigns end to end: the paper scenarios on straight-line
+//! tubes (no violation), planted failures (a hold far above the sampled-data
+//! hint, an input bound below the wall-speed condition) found, shrunk, saved
+//! and replayed; shards and threads do not change the result; the command
+//! line's exit codes and outputs.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use tubecert::falsify::adversary::AdversaryKind;
+use tubecert::falsify::counterexample::{replay, Counterexample};
+use tubecert::falsify::report::merge;
+use tubecert::falsify::simple::straight_line_plan;
+use tubecert::falsify::{run_campaign, CampaignConfig, Shard, DEFAULT_CASES};
+use tubecert::{Plan, Scenario};
+
+fn scenario(name: &str) -> Scenario {
+    let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    tubecert::scenario::load(Path::new(&path)).expect("bundled scenario")
+}
+
+fn plan(sc: &Scenario) -> Plan {
+    straight_line_plan(sc, 3, 2).expect("straight-line plan")
+}
+
+/// The paper's robots with every agent's sample period set far above the
+/// §3.3 hint `h < w_min²/(8 g_max κ)` (0.4² / (8·√2) ≈ 0.014 s).
+fn robots_with_long_hold() -> Scenario {
+    let mut sc = scenario("paper-robots-2d");
+    for a in &mut sc.agents {
+        a.sample_period = Some(0.5);
+    }
+    sc
+}
+
+/// The paper's drones with an input bound below the wall-speed condition
+/// `g_min·ū ≥ w̄ + v_wall` (0.8·0.01 < 0.02).
+fn drones_with_weak_input() -> Scenario {
+    let mut sc = scenario("paper-drones-3d");
+    for a in &mut sc.agents {
+        a.input_bound = Some(0.01);
+    }
+    sc
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tubecert-falsify-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "1,000 cases per agent: run with --release")]
+fn paper_scenarios_with_their_disturbance_survive_a_thousand_cases_per_agent() {
+    for name in ["paper-robots-2d", "paper-drones-3d"] {
+        let sc = scenario(name);
+        let p = plan(&sc);
+        let cfg = CampaignConfig { cases: 1000, seed: 7, ..CampaignConfig::default() };
+        let r = run_campaign(&sc, &p, &cfg, None).expect("campaign runs");
+        assert_eq!(r.failures(), 0, "{name}: {}", tubecert::falsify::report::render_human(&r));
+        assert_eq!(r.stalled(), 0);
+        for a in &r.agents {
+            assert_eq!(a.cases, 1000);
+            let m = a.worst_margin.expect("cases ran");
+            assert!(m > 0.0 && m < 1e-6, "{name}/{}: starts just inside a wall: {m}", a.agent);
+            let settled = a.worst_settled_margin.expect("cases ran");
+            // The declared disturbance moves the state only slightly off centre.
+            assert!(settled > 0.9, "{name}/{}: settled margin {settled}", a.agent);
+            assert!(a.worst_margin_time.is_some() && a.worst_settled_margin_time.is_some());
+        }
+    }
+}
+
+#[test]
+fn default_campaign_on_the_paper_drones_finds_no_violation() {
+    let sc = scenario("paper-drones-3d");
+    let cfg = CampaignConfig { cases: if cfg!(debug_assertions) { 4 } else { DEFAULT_CASES }, ..CampaignConfig::default() };
+    let r = run_campaign(&sc, &plan(&sc), &cfg, None).unwrap();
+    assert_eq!((r.failures(), r.stalled()), (0, 0));
+    assert!(r.agents.iter().all(|a| a.counterexample.is_none()));
+}
+
+fn assert_found_shrunk_and_replayed(sc: &Scenario, what: &str) {
+    let p = plan(sc);
+    let cfg = CampaignConfig::default();
+    let r = run_campaign(sc, &p, &cfg, None).unwrap();
+    let dir = temp_dir(what);
+    for a in &r.agents {
+        assert!(a.failures > 0, "{what}: {} not falsified within {} cases", a.agent, cfg.cases);
+        let first = a.first_failure.as_ref().expect("a first failure");
+        let cx = a.counterexample.as_ref().expect("shrunk counterexample");
+        assert_eq!((cx.agent.as_str(), cx.case), (a.agent.as_str(), first.case));
+        // Shrinking never makes the case "bigger": it still fails, and its
+        // initial offsets are no farther out than the original's.
+        let original = tubecert::falsify::generate_case(
+            &tubecert::falsify::AgentSetup::new(
+                sc.agent(&a.agent).unwrap(),
+                p.tube(&a.agent).unwrap(),
+                a.tube_sha256.clone(),
+                None,
+                None,
+            )
+            .unwrap(),
+            &cfg,
+            first.case,
+        )
+        .unwrap();
+        let norm = |e: &[f64]| e.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(norm(&cx.initial_errors) <= norm(&original.e0));
+        assert!(cx.program.len() <= original.program.len());
+        // Saved as values, read back bit for bit, replayed to the same violation.
+        let path = cx.save(&dir).unwrap();
+        let back = Counterexample::load(&path).unwrap();
+        assert_eq!(&back, cx);
+        let out = replay(sc, &p, &back).unwrap();
+        assert!(out.reproduced, "{what}: replay of {} gave {:?}, recorded {:?}", a.agent, out.result.violation, back.violation);
+        let v = out.result.violation.unwrap();
+        assert_eq!((v.t, v.dim), (back.violation.t, back.violation.dim));
+    }
+}
+
+#[test]
+fn a_hold_far_above_the_sampled_data_hint_is_falsified_shrunk_and_replayed() {
+    assert_found_shrunk_and_replayed(&robots_with_long_hold(), "long-hold");
+}
+
+#[test]
+fn an_input_bound_below_the_wall_speed_condition_is_falsified_shrunk_and_replayed() {
+    assert_found_shrunk_and_replayed(&drones_with_weak_input(), "weak-input");
+}
+
+#[test]
+fn a_replay_against_another_plan_is_rejected() {
+    let sc = robots_with_long_hold();
+    let p = plan(&sc);
+    let cfg = CampaignConfig { cases: 4, ..CampaignConfig::default() };
+    let r = run_campaign(&sc, &p, &cfg, None).unwrap();
+    let cx = r.agents[0].counterexample.clone().expect("falsified");
+    let other = straight_line_plan(&sc, 1, 1).unwrap();
+    let e = replay(&sc, &other, &cx).unwrap_err().to_string();
+    assert!(e.contains("another plan"), "{e}");
+    let mut tampered = cx.clone();
+    tampered.disturbance[0].w[0] = 1.0;
+    let e = replay(&sc, &p, &tampered).unwrap_err().to_string();
+    assert!(e.contains("exceeds the bound"), "{e}");
+}
+
+#[test]
+fn shards_merge_into_the_unsharded_campaign_in_any_order() {
+    let sc = robots_with_long_hold();
+    let p = plan(&sc);
+    let base = CampaignConfig { cases: 9, adversary: AdversaryKind::All, ..CampaignConfig::default() };
+    let whole = run_campaign(&sc, &p, &base, None).unwrap();
+    let shards: Vec<_> = (1..=3)
+        .map(|i| run_campaign(&sc, &p, &CampaignConfig { shard: Shard { index: i, count: 3 }, ..base.clone() }, None).unwrap())
+        .collect();
+    assert_eq!(shards.iter().map(|s| s.agents[0].cases).collect::<Vec<_>>(), vec![3, 3, 3]);
+    let merged = merge(&shards).unwrap();
+    assert!(merged.complete());
+    assert_eq!((merged.shard_count, merged.shards.clone()), (3, vec![1, 2, 3]));
+    // Everything but the shard bookkeeping equals the unsharded run.
+    let unsharded = |mut r: tubecert::falsify::report::CampaignReport| {
+        r.shard_count = 1;
+        r.shards = vec![1];
+        r
+    };
+    assert_eq!(unsharded(merged), whole);
+    let reversed: Vec<_> = shards.iter().rev().cloned().collect();
+    assert_eq!(unsharded(merge(&reversed).unwrap()), whole);
+    // Overlapping or foreign shards are refused.
+    assert!(merge(&[shards[0].clone(), shards[0].clone()]).is_err());
+    let other_seed = run_campaign(&sc, &p, &CampaignConfig { seed: 1, shard: Shard { index: 2, count: 3 }, ..base.clone() }, None).unwrap();
+    assert!(merge(&[shards[0].clone(), other_seed]).is_err());
+    assert!(!merge(&shards[..2]).unwrap().complete());
+}
+
+#[test]
+fn results_do_not_depend_on_the_number_of_threads() {
+    let sc = drones_with_weak_input();
+    let p = plan(&sc);
+    let cfg = CampaignConfig { cases: 6, ..CampaignConfig::default() };
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run_campaign(&sc, &p, &cfg, None).unwrap())
+    };
+    assert_eq!(run(1), run(3));
+}
+
+fn tubecert(args: &[&str], cwd: &Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tubecert"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run tubecert");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn write_inputs(dir: &Path, sc: &Scenario) -> (String, String) {
+    let s = dir.join("scenario.json");
+    std::fs::write(&s, serde_json::to_string_pretty(&sc.to_json_value()).unwrap()).unwrap();
+    let p = dir.join("plan.json");
+    plan(sc).save(&p).unwrap();
+    (s.display().to_string(), p.display().to_string())
+}
+
+#[test]
+fn cli_reports_a_planted_failure_saves_it_in_the_working_directory_and_replays_it() {
+    let dir = temp_dir("cli-fail");
+    let (s, p) = write_inputs(&dir, &robots_with_long_hold());
+    let junit = dir.join("junit.xml");
+    let (code, out, err) = tubecert(
+        &["falsify", &s, &p, "--cases", "3", "--format", "json", "--junit", junit.to_str().unwrap()],
+        &dir,
+    );
+    assert_eq!(code, 1, "{out}{err}");
+    let report: serde_json::Value = serde_json::from_str(&out).expect("one JSON document");
+    assert_eq!(report["format"], "tubecert-falsify/v1");
+    let a0 = &report["agents"][0];
+    assert_eq!(a0["cases"], 3);
+    assert!(a0["failures"].as_u64().unwrap() > 0);
+    let file = a0["counterexample_file"].as_str().expect("saved").to_string();
+    assert!(file.starts_with("tubecert-counterexamples"), "{file}");
+    assert!(dir.join(&file).is_file());
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert!(xml.contains("<failure") && xml.contains("robot-1"));
+    let (code, out, _) = tubecert(&["falsify", &s, &p, "--replay", &file], &dir);
+    assert_eq!(code, 1, "{out}");
+    assert!(out.contains("reproduced"), "{out}");
+    let (code, out, _) = tubecert(&["falsify", &s, &p, "--replay", &file, "--format", "json"], &dir);
+    assert_eq!(code, 1);
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["replay"]["reproduced"], true);
+    assert_eq!(j["replay"]["violation"]["t"], j["replay"]["recorded"]["t"]);
+}
+
+#[test]
+fn cli_passes_a_clean_campaign_and_rejects_bad_input() {
+    let dir = temp_dir("cli-ok");
+    let (s, p) = write_inputs(&dir, &scenario("paper-drones-3d"));
+    let save = dir.join("cx");
+    let (code, out, err) = tubecert(
+        &["falsify", &s, &p, "--cases", "2", "--seed", "5", "--shard", "1/2", "--save", save.to_str().unwrap()],
+        &dir,
+    );
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("drone-6: 1 cases, 0 failures"), "{out}");
+    assert!(!save.exists(), "nothing to save");
+    for bad in [
+        vec!["falsify", &s, &p, "--shard", "3/2"],
+        vec!["falsify", &s, "missing.json"],
+        vec!["falsify", &s, &p, "--step", "-1"],
+        vec!["falsify", &s, &p, "--replay", "missing.json"],
+    ] {
+        let (code, out, err) = tubecert(&bad, &dir);
+        assert_eq!(code, 2, "{bad:?}: {out}{err}");
+    }
+    // A plan for another scenario.
+    let (s2, _) = write_inputs(&temp_dir("cli-other"), &scenario("paper-robots-2d"));
+    let (code, _, err) = tubecert(&["falsify", &s2, &p], &dir);
+    assert_eq!(code, 2, "{err}");
+}
