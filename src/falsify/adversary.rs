@@ -333,6 +333,22 @@ impl<D: Disturbance> Recording<D> {
     }
 }
 
+impl<D: Disturbance> Recording<D> {
+    /// The trace, ended with the last switch time that was declared but not
+    /// reached (the simulator's last substep ended on or before it; playing it
+    /// back needs the same event so the last substeps, and the violation time,
+    /// come out the same).
+    pub fn finish(mut self) -> Vec<TracePoint> {
+        if let Some(last) = self.trace.last() {
+            if self.pending.is_finite() && self.pending > last.t {
+                let w = last.w.clone();
+                self.trace.push(TracePoint { t: self.pending, w });
+            }
+        }
+        self.trace
+    }
+}
+
 impl<D: Disturbance> Disturbance for Recording<D> {
     fn at(&mut self, t: f64, e: &[f64; MAX_STATE_DIM]) -> State {
         let w = self.inner.at(t, e);
@@ -461,11 +477,12 @@ mod tests {
         let times = [0.0, 0.1, 0.2, 0.3, 0.4, 0.6];
         let errs = [0.5, -0.5, -0.5, 0.0, 0.0, 0.0];
         let got: Vec<State> = times.iter().zip(errs).map(|(&t, e)| rec.at(t, &[e, 0.0, 0.0])).collect();
-        let mut play = TraceDisturbance::new(rec.trace.clone());
+        let trace = rec.finish();
+        let mut play = TraceDisturbance::new(trace.clone());
         for (t, w) in times.iter().zip(&got) {
             assert_eq!(play.at(*t, &[0.0; 3]), *w);
         }
-        let ts: Vec<f64> = rec.trace.iter().map(|p| p.t).collect();
+        let ts: Vec<f64> = trace.iter().map(|p| p.t).collect();
         // 0.2 repeats 0.1's value; the last piece lasts forever, so 0.6 is no switch.
         assert_eq!(ts, vec![0.0, 0.1, 0.3]);
         assert_eq!(play.next_switch(0.1), 0.3);

@@ -312,7 +312,7 @@ impl AgentSetup {
         let n = self.state_dim();
         let mut d = Recording::new(ProgramDisturbance::new(&input.program, self.agent.disturbance, n), n);
         let r = simulate(&self.controller(), &plant, self.initial_state(input), &mut d, &self.settings);
-        Ok((r, d.trace))
+        Ok((r, d.finish()))
     }
 }
 
