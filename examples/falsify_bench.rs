@@ -41,7 +41,9 @@ fn substeps_per_second(label: &str, ctrl: &TubeController, plant: &Plant, x0: St
         runs += 1;
     }
     let wall = start.elapsed().as_secs_f64();
-    let cpu = cpu0.and_then(|c0| thread_cpu_seconds().map(|c1| c1 - c0)).unwrap_or(wall);
+    let cpu = cpu0
+        .and_then(|c0| thread_cpu_seconds().map(|c1| c1 - c0))
+        .unwrap_or(wall);
     println!(
         "{label:<18} {:>8.2e} RK4 substeps per CPU-second ({:.2e} per wall-second; {runs} runs of {} substeps, step {:.3e} s)",
         steps as f64 / cpu,
@@ -52,29 +54,57 @@ fn substeps_per_second(label: &str, ctrl: &TubeController, plant: &Plant, x0: St
 }
 
 fn main() {
-    let cases: u32 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(tubecert::falsify::DEFAULT_CASES);
+    let cases: u32 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(tubecert::falsify::DEFAULT_CASES);
     let drones = scenario("paper-drones-3d");
     let robots = scenario("paper-robots-2d");
     let dplan = straight_line_plan(&drones, 3, 2).expect("plan");
     let rplan = straight_line_plan(&robots, 3, 2).expect("plan");
 
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
     one.install(|| {
         let tube = &dplan.tubes[0];
         let c = TubeController::new(tube, 1.0, None);
-        let p = Plant::SingleIntegrator { gains: State::new(0.8, 1.0, 1.2) };
-        substeps_per_second("single_integrator", &c, &p, c.state_from_errors(0.0, &[0.5, -0.5, 0.2]), State::new(0.02, -0.02, 0.02));
+        let p = Plant::SingleIntegrator {
+            gains: State::new(0.8, 1.0, 1.2),
+        };
+        substeps_per_second(
+            "single_integrator",
+            &c,
+            &p,
+            c.state_from_errors(0.0, &[0.5, -0.5, 0.2]),
+            State::new(0.02, -0.02, 0.02),
+        );
         let tube = &rplan.tubes[0];
         let c = TubeController::new(tube, 1.0, Some(Band { lo: -0.5, hi: 0.5 }));
-        substeps_per_second("omni", &c, &Plant::Omni, c.state_from_errors(0.0, &[0.5, -0.5, 0.2]), State::new(0.05, -0.05, 0.05));
+        substeps_per_second(
+            "omni",
+            &c,
+            &Plant::Omni,
+            c.state_from_errors(0.0, &[0.5, -0.5, 0.2]),
+            State::new(0.05, -0.05, 0.05),
+        );
     });
 
     for (sc, plan) in [(&robots, &rplan), (&drones, &dplan)] {
-        let cfg = CampaignConfig { cases, ..CampaignConfig::default() };
+        let cfg = CampaignConfig {
+            cases,
+            ..CampaignConfig::default()
+        };
         for (label, threads) in [("1 thread", 1), ("default pool", 0)] {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
             let start = Instant::now();
-            let r = pool.install(|| run_campaign(sc, plan, &cfg, None)).expect("campaign");
+            let r = pool
+                .install(|| run_campaign(sc, plan, &cfg, None))
+                .expect("campaign");
             let secs = start.elapsed().as_secs_f64();
             let n: u64 = r.agents.iter().map(|a| a.cases).sum();
             let sub: u64 = r.agents.iter().map(|a| a.substeps).sum();

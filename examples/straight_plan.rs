@@ -14,6 +14,10 @@ fn main() -> anyhow::Result<()> {
     let pieces = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(2);
     let plan = tubecert::falsify::simple::straight_line_plan(&sc, degree, pieces)?;
     plan.save(&PathBuf::from(&args[1]))?;
-    println!("wrote {} ({} tubes, degree {degree}, {pieces} motion segments)", args[1], plan.tubes.len());
+    println!(
+        "wrote {} ({} tubes, degree {degree}, {pieces} motion segments)",
+        args[1],
+        plan.tubes.len()
+    );
     Ok(())
 }

@@ -18,7 +18,9 @@ use proptest::test_runner::FileFailurePersistence;
 
 use tubecert::control::sim::NoDisturbance;
 use tubecert::control::{simulate, Plant, SimSettings, State, TubeController};
-use tubecert::falsify::adversary::{CaseInput, Mode, Piece, ProgramDisturbance, Recording, TraceDisturbance};
+use tubecert::falsify::adversary::{
+    CaseInput, Mode, Piece, ProgramDisturbance, Recording, TraceDisturbance,
+};
 use tubecert::falsify::Shard;
 use tubecert::tube::{Segment, Tube};
 
@@ -40,7 +42,10 @@ fn tube_strategy() -> impl Strategy<Value = Tube> {
     (1usize..=3, 1usize..=3).prop_flat_map(|(dim, segs)| {
         (
             proptest::collection::vec(0.5f64..2.0, segs),
-            proptest::collection::vec(proptest::collection::vec((-0.5f64..0.5, 0.1f64..0.5), 3 * segs + 1), dim),
+            proptest::collection::vec(
+                proptest::collection::vec((-0.5f64..0.5, 0.1f64..0.5), 3 * segs + 1),
+                dim,
+            ),
         )
             .prop_map(move |(lens, dims)| {
                 let mut segments = Vec::new();
@@ -73,9 +78,11 @@ fn tube_strategy() -> impl Strategy<Value = Tube> {
 
 fn disturbance_program(n: usize) -> impl Strategy<Value = Vec<Piece>> {
     proptest::collection::vec(
-        (0.01f64..1.0, proptest::collection::vec(-1.0f64..=1.0, n)).prop_map(|(duration, f)| Piece {
-            duration,
-            mode: Mode::Constant(f),
+        (0.01f64..1.0, proptest::collection::vec(-1.0f64..=1.0, n)).prop_map(|(duration, f)| {
+            Piece {
+                duration,
+                mode: Mode::Constant(f),
+            }
         }),
         1..8,
     )

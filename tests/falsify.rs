@@ -44,7 +44,10 @@ fn drones_with_weak_input() -> Scenario {
 }
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tubecert-falsify-test-{}-{name}", std::process::id()));
+    let d = std::env::temp_dir().join(format!(
+        "tubecert-falsify-test-{}-{name}",
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("temp dir");
     d
@@ -56,17 +59,34 @@ fn paper_scenarios_with_their_disturbance_survive_a_thousand_cases_per_agent() {
     for name in ["paper-robots-2d", "paper-drones-3d"] {
         let sc = scenario(name);
         let p = plan(&sc);
-        let cfg = CampaignConfig { cases: 1000, seed: 7, ..CampaignConfig::default() };
+        let cfg = CampaignConfig {
+            cases: 1000,
+            seed: 7,
+            ..CampaignConfig::default()
+        };
         let r = run_campaign(&sc, &p, &cfg, None).expect("campaign runs");
-        assert_eq!(r.failures(), 0, "{name}: {}", tubecert::falsify::report::render_human(&r));
+        assert_eq!(
+            r.failures(),
+            0,
+            "{name}: {}",
+            tubecert::falsify::report::render_human(&r)
+        );
         assert_eq!(r.stalled(), 0);
         for a in &r.agents {
             assert_eq!(a.cases, 1000);
             let m = a.worst_margin.expect("cases ran");
-            assert!(m > 0.0 && m < 1e-6, "{name}/{}: starts just inside a wall: {m}", a.agent);
+            assert!(
+                m > 0.0 && m < 1e-6,
+                "{name}/{}: starts just inside a wall: {m}",
+                a.agent
+            );
             let settled = a.worst_settled_margin.expect("cases ran");
             // The declared disturbance moves the state only slightly off centre.
-            assert!(settled > 0.9, "{name}/{}: settled margin {settled}", a.agent);
+            assert!(
+                settled > 0.9,
+                "{name}/{}: settled margin {settled}",
+                a.agent
+            );
             assert!(a.worst_margin_time.is_some() && a.worst_settled_margin_time.is_some());
         }
     }
@@ -75,7 +95,14 @@ fn paper_scenarios_with_their_disturbance_survive_a_thousand_cases_per_agent() {
 #[test]
 fn default_campaign_on_the_paper_drones_finds_no_violation() {
     let sc = scenario("paper-drones-3d");
-    let cfg = CampaignConfig { cases: if cfg!(debug_assertions) { 4 } else { DEFAULT_CASES }, ..CampaignConfig::default() };
+    let cfg = CampaignConfig {
+        cases: if cfg!(debug_assertions) {
+            4
+        } else {
+            DEFAULT_CASES
+        },
+        ..CampaignConfig::default()
+    };
     let r = run_campaign(&sc, &plan(&sc), &cfg, None).unwrap();
     assert_eq!((r.failures(), r.stalled()), (0, 0));
     assert!(r.agents.iter().all(|a| a.counterexample.is_none()));
@@ -87,7 +114,12 @@ fn assert_found_shrunk_and_replayed(sc: &Scenario, what: &str) {
     let r = run_campaign(sc, &p, &cfg, None).unwrap();
     let dir = temp_dir(what);
     for a in &r.agents {
-        assert!(a.failures > 0, "{what}: {} not falsified within {} cases", a.agent, cfg.cases);
+        assert!(
+            a.failures > 0,
+            "{what}: {} not falsified within {} cases",
+            a.agent,
+            cfg.cases
+        );
         let first = a.first_failure.as_ref().expect("a first failure");
         let cx = a.counterexample.as_ref().expect("shrunk counterexample");
         assert_eq!((cx.agent.as_str(), cx.case), (a.agent.as_str(), first.case));
@@ -114,7 +146,11 @@ fn assert_found_shrunk_and_replayed(sc: &Scenario, what: &str) {
         let back = Counterexample::load(&path).unwrap();
         assert_eq!(&back, cx);
         let out = replay(sc, &p, &back).unwrap();
-        assert!(out.reproduced, "{what}: replay of {} gave {:?}, recorded {:?}", a.agent, out.result.violation, back.violation);
+        assert!(
+            out.reproduced,
+            "{what}: replay of {} gave {:?}, recorded {:?}",
+            a.agent, out.result.violation, back.violation
+        );
         let v = out.result.violation.unwrap();
         assert_eq!((v.t, v.dim), (back.violation.t, back.violation.dim));
     }
@@ -134,7 +170,10 @@ fn an_input_bound_below_the_wall_speed_condition_is_falsified_shrunk_and_replaye
 fn a_replay_against_another_plan_is_rejected() {
     let sc = robots_with_long_hold();
     let p = plan(&sc);
-    let cfg = CampaignConfig { cases: 4, ..CampaignConfig::default() };
+    let cfg = CampaignConfig {
+        cases: 4,
+        ..CampaignConfig::default()
+    };
     let r = run_campaign(&sc, &p, &cfg, None).unwrap();
     let cx = r.agents[0].counterexample.clone().expect("falsified");
     let other = straight_line_plan(&sc, 1, 1).unwrap();
@@ -150,15 +189,36 @@ fn a_replay_against_another_plan_is_rejected() {
 fn shards_merge_into_the_unsharded_campaign_in_any_order() {
     let sc = robots_with_long_hold();
     let p = plan(&sc);
-    let base = CampaignConfig { cases: 9, adversary: AdversaryKind::All, ..CampaignConfig::default() };
+    let base = CampaignConfig {
+        cases: 9,
+        adversary: AdversaryKind::All,
+        ..CampaignConfig::default()
+    };
     let whole = run_campaign(&sc, &p, &base, None).unwrap();
     let shards: Vec<_> = (1..=3)
-        .map(|i| run_campaign(&sc, &p, &CampaignConfig { shard: Shard { index: i, count: 3 }, ..base.clone() }, None).unwrap())
+        .map(|i| {
+            run_campaign(
+                &sc,
+                &p,
+                &CampaignConfig {
+                    shard: Shard { index: i, count: 3 },
+                    ..base.clone()
+                },
+                None,
+            )
+            .unwrap()
+        })
         .collect();
-    assert_eq!(shards.iter().map(|s| s.agents[0].cases).collect::<Vec<_>>(), vec![3, 3, 3]);
+    assert_eq!(
+        shards.iter().map(|s| s.agents[0].cases).collect::<Vec<_>>(),
+        vec![3, 3, 3]
+    );
     let merged = merge(&shards).unwrap();
     assert!(merged.complete());
-    assert_eq!((merged.shard_count, merged.shards.clone()), (3, vec![1, 2, 3]));
+    assert_eq!(
+        (merged.shard_count, merged.shards.clone()),
+        (3, vec![1, 2, 3])
+    );
     // Everything but the shard bookkeeping equals the unsharded run.
     let unsharded = |mut r: tubecert::falsify::report::CampaignReport| {
         r.shard_count = 1;
@@ -170,7 +230,17 @@ fn shards_merge_into_the_unsharded_campaign_in_any_order() {
     assert_eq!(unsharded(merge(&reversed).unwrap()), whole);
     // Overlapping or foreign shards are refused.
     assert!(merge(&[shards[0].clone(), shards[0].clone()]).is_err());
-    let other_seed = run_campaign(&sc, &p, &CampaignConfig { seed: 1, shard: Shard { index: 2, count: 3 }, ..base.clone() }, None).unwrap();
+    let other_seed = run_campaign(
+        &sc,
+        &p,
+        &CampaignConfig {
+            seed: 1,
+            shard: Shard { index: 2, count: 3 },
+            ..base.clone()
+        },
+        None,
+    )
+    .unwrap();
     assert!(merge(&[shards[0].clone(), other_seed]).is_err());
     assert!(!merge(&shards[..2]).unwrap().complete());
 }
@@ -179,7 +249,10 @@ fn shards_merge_into_the_unsharded_campaign_in_any_order() {
 fn results_do_not_depend_on_the_number_of_threads() {
     let sc = drones_with_weak_input();
     let p = plan(&sc);
-    let cfg = CampaignConfig { cases: 6, ..CampaignConfig::default() };
+    let cfg = CampaignConfig {
+        cases: 6,
+        ..CampaignConfig::default()
+    };
     let run = |threads| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -205,7 +278,11 @@ fn tubecert(args: &[&str], cwd: &Path) -> (i32, String, String) {
 
 fn write_inputs(dir: &Path, sc: &Scenario) -> (String, String) {
     let s = dir.join("scenario.json");
-    std::fs::write(&s, serde_json::to_string_pretty(&sc.to_json_value()).unwrap()).unwrap();
+    std::fs::write(
+        &s,
+        serde_json::to_string_pretty(&sc.to_json_value()).unwrap(),
+    )
+    .unwrap();
     let p = dir.join("plan.json");
     plan(sc).save(&p).unwrap();
     (s.display().to_string(), p.display().to_string())
@@ -217,7 +294,17 @@ fn cli_reports_a_planted_failure_saves_it_in_the_working_directory_and_replays_i
     let (s, p) = write_inputs(&dir, &robots_with_long_hold());
     let junit = dir.join("junit.xml");
     let (code, out, err) = tubecert(
-        &["falsify", &s, &p, "--cases", "3", "--format", "json", "--junit", junit.to_str().unwrap()],
+        &[
+            "falsify",
+            &s,
+            &p,
+            "--cases",
+            "3",
+            "--format",
+            "json",
+            "--junit",
+            junit.to_str().unwrap(),
+        ],
         &dir,
     );
     assert_eq!(code, 1, "{out}{err}");
@@ -226,7 +313,10 @@ fn cli_reports_a_planted_failure_saves_it_in_the_working_directory_and_replays_i
     let a0 = &report["agents"][0];
     assert_eq!(a0["cases"], 3);
     assert!(a0["failures"].as_u64().unwrap() > 0);
-    let file = a0["counterexample_file"].as_str().expect("saved").to_string();
+    let file = a0["counterexample_file"]
+        .as_str()
+        .expect("saved")
+        .to_string();
     assert!(file.starts_with("tubecert-counterexamples"), "{file}");
     assert!(dir.join(&file).is_file());
     let xml = std::fs::read_to_string(&junit).unwrap();
@@ -234,7 +324,10 @@ fn cli_reports_a_planted_failure_saves_it_in_the_working_directory_and_replays_i
     let (code, out, _) = tubecert(&["falsify", &s, &p, "--replay", &file], &dir);
     assert_eq!(code, 1, "{out}");
     assert!(out.contains("reproduced"), "{out}");
-    let (code, out, _) = tubecert(&["falsify", &s, &p, "--replay", &file, "--format", "json"], &dir);
+    let (code, out, _) = tubecert(
+        &["falsify", &s, &p, "--replay", &file, "--format", "json"],
+        &dir,
+    );
     assert_eq!(code, 1);
     let j: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(j["replay"]["reproduced"], true);
@@ -247,7 +340,19 @@ fn cli_passes_a_clean_campaign_and_rejects_bad_input() {
     let (s, p) = write_inputs(&dir, &scenario("paper-drones-3d"));
     let save = dir.join("cx");
     let (code, out, err) = tubecert(
-        &["falsify", &s, &p, "--cases", "2", "--seed", "5", "--shard", "1/2", "--save", save.to_str().unwrap()],
+        &[
+            "falsify",
+            &s,
+            &p,
+            "--cases",
+            "2",
+            "--seed",
+            "5",
+            "--shard",
+            "1/2",
+            "--save",
+            save.to_str().unwrap(),
+        ],
         &dir,
     );
     assert_eq!(code, 0, "{out}{err}");

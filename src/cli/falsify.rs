@@ -106,12 +106,16 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             }
         }
     };
-    let progress_ref: Option<&(dyn Fn(u64, u64) + Sync)> = if show_progress { Some(&progress) } else { None };
+    let progress_ref: Option<&(dyn Fn(u64, u64) + Sync)> =
+        if show_progress { Some(&progress) } else { None };
     let mut report = match fz::run_campaign(&sc, &plan, &cfg, progress_ref) {
         Ok(r) => r,
         Err(e) => return bad(e),
     };
-    let dir = args.save.clone().unwrap_or_else(|| PathBuf::from(counterexample::DEFAULT_DIR));
+    let dir = args
+        .save
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(counterexample::DEFAULT_DIR));
     for a in &mut report.agents {
         if let Some(cx) = &a.counterexample {
             let path = cx
@@ -129,7 +133,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         Format::Json => println!("{}", serde_json::to_string_pretty(&report)?),
     }
     if let Some(j) = &args.junit {
-        std::fs::write(j, render_junit(&report)).with_context(|| format!("writing {}", j.display()))?;
+        std::fs::write(j, render_junit(&report))
+            .with_context(|| format!("writing {}", j.display()))?;
     }
     Ok(if report.failures() > 0 {
         Exit::Failed
@@ -140,7 +145,12 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     })
 }
 
-fn replay(args: &Args, sc: &scenario::Scenario, plan: &Plan, path: &std::path::Path) -> anyhow::Result<Exit> {
+fn replay(
+    args: &Args,
+    sc: &scenario::Scenario,
+    plan: &Plan,
+    path: &std::path::Path,
+) -> anyhow::Result<Exit> {
     let cx = match Counterexample::load(path) {
         Ok(c) => c,
         Err(e) => return bad(format!("{}: {e}", path.display())),

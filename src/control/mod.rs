@@ -30,6 +30,9 @@
 pub mod dynamics;
 pub mod sim;
 
+#[doc = include_str!("../../proofs/controller.md")]
+pub mod invariance {}
+
 use nalgebra::Vector3;
 
 use crate::tube::Tube;
@@ -42,6 +45,18 @@ pub const MAX_STATE_DIM: usize = 3;
 
 /// A state, input or disturbance vector (unused components are 0).
 pub type State = Vector3<f64>;
+
+/// `|e| < 1`; false for NaN.
+#[inline]
+fn strictly_inside(e: f64) -> bool {
+    e.abs() < 1.0
+}
+
+/// `w > 0`; false for NaN.
+#[inline]
+fn is_positive(w: f64) -> bool {
+    w > 0.0
+}
 
 /// The normalised error `e = (x − centre)/(half width)` of `x` in `[lo, hi]`.
 /// Not finite when `hi == lo`.
@@ -56,7 +71,7 @@ pub fn normalized_error(x: f64, lo: f64, hi: f64) -> f64 {
 /// undefined there.
 #[inline]
 pub fn stt_input(kappa: f64, e: f64, width: f64) -> Option<f64> {
-    if !(e.abs() < 1.0) || !(width > 0.0) {
+    if !strictly_inside(e) || !is_positive(width) {
         return None;
     }
     // ε = ln((1+e)/(1−e)) = ln(1 + 2e/(1−e)); ln_1p keeps it accurate near 0.
@@ -215,7 +230,10 @@ impl<'a> TubeController<'a> {
     #[inline]
     pub fn centre_half(&self, t: f64, c: &mut [f64; MAX_STATE_DIM], r: &mut [f64; MAX_STATE_DIM]) {
         let d = self.tube.dim();
-        let i = self.fast.partition_point(|s| s.t1 <= t).min(self.fast.len() - 1);
+        let i = self
+            .fast
+            .partition_point(|s| s.t1 <= t)
+            .min(self.fast.len() - 1);
         let s = &self.fast[i];
         if s.cubic {
             let tau = ((t - s.t0) * s.inv_len).clamp(0.0, 1.0);
@@ -280,7 +298,7 @@ impl<'a> TubeController<'a> {
         let mut m = 0.0f64;
         for k in 0..self.state_dim() {
             e[k] = (x[k] - c[k]) / r[k];
-            if !(e[k].abs() < 1.0) || !(r[k] > 0.0) {
+            if !strictly_inside(e[k]) || !is_positive(r[k]) {
                 return Err(TubeExit { dim: k, e: e[k] });
             }
             m = m.max(e[k].abs());
@@ -299,7 +317,7 @@ impl<'a> TubeController<'a> {
         for k in 0..self.state_dim() {
             let w = 2.0 * r[k];
             let e = (x[k] - c[k]) / r[k];
-            if !(e.abs() < 1.0) || !(w > 0.0) {
+            if !strictly_inside(e) || !is_positive(w) {
                 return Err(TubeExit { dim: k, e });
             }
             // As in `stt_input`, keeping ε for the simulator's step choice.
@@ -374,10 +392,28 @@ mod tests {
     #[test]
     fn fast_evaluation_agrees_with_the_tube_and_the_one_dimensional_law() {
         let segs = vec![
-            Segment::new(0.0, 2.0, vec![vec![0.0, 0.5, 1.5, 2.0], vec![1.0, 1.0]], vec![vec![0.4, 1.0, 1.9, 2.4], vec![1.3, 1.6]]).unwrap(),
-            Segment::new(2.0, 3.0, vec![vec![2.0, 2.1, 2.0], vec![1.0]], vec![vec![2.4, 2.5, 2.6], vec![1.6]]).unwrap(),
+            Segment::new(
+                0.0,
+                2.0,
+                vec![vec![0.0, 0.5, 1.5, 2.0], vec![1.0, 1.0]],
+                vec![vec![0.4, 1.0, 1.9, 2.4], vec![1.3, 1.6]],
+            )
+            .unwrap(),
+            Segment::new(
+                2.0,
+                3.0,
+                vec![vec![2.0, 2.1, 2.0], vec![1.0]],
+                vec![vec![2.4, 2.5, 2.6], vec![1.6]],
+            )
+            .unwrap(),
             // Degree 4: evaluated through the tube.
-            Segment::new(3.0, 4.0, vec![vec![2.0, 2.0, 2.0, 2.0, 2.0], vec![1.0]], vec![vec![2.6, 2.0, 3.0, 2.0, 2.6], vec![1.6]]).unwrap(),
+            Segment::new(
+                3.0,
+                4.0,
+                vec![vec![2.0, 2.0, 2.0, 2.0, 2.0], vec![1.0]],
+                vec![vec![2.6, 2.0, 3.0, 2.0, 2.6], vec![1.6]],
+            )
+            .unwrap(),
         ];
         let tube = Tube::new("a", segs).unwrap();
         let ctl = TubeController::new(&tube, 1.5, None);
@@ -396,7 +432,11 @@ mod tests {
             for k in 0..2 {
                 let e = normalized_error(x[k], lo[k], hi[k]);
                 let u = stt_input(1.5, e, hi[k] - lo[k]).unwrap();
-                assert!((ev.u[k] - u).abs() <= 1e-9 * u.abs().max(1.0), "t {t}: {} vs {u}", ev.u[k]);
+                assert!(
+                    (ev.u[k] - u).abs() <= 1e-9 * u.abs().max(1.0),
+                    "t {t}: {} vs {u}",
+                    ev.u[k]
+                );
             }
         }
     }

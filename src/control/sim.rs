@@ -294,7 +294,11 @@ pub fn simulate<D: Disturbance>(
         state: x0,
     };
     let fail = |res: &mut SimResult, t: f64, exit: TubeExit, x: State| {
-        res.violation = Some(Violation { t, dim: exit.dim, e: exit.e });
+        res.violation = Some(Violation {
+            t,
+            dim: exit.dim,
+            e: exit.e,
+        });
         res.t_end = t;
         res.state = x;
     };
@@ -360,8 +364,11 @@ pub fn simulate<D: Disturbance>(
             let t_new = if t + h >= t_event { t_event } else { t + h };
             let h_eff = t_new - t;
             res.rk4_steps += 1;
-            let step = rk4(ctrl, plant, t, &x, &k1, h_eff, &w, &held, s, n)
-                .and_then(|xn| ctrl.evaluate(t_new, &xn).map(|ev| (xn, ev)).map_err(|ex| (t_new, ex)));
+            let step = rk4(ctrl, plant, t, &x, &k1, h_eff, &w, &held, s, n).and_then(|xn| {
+                ctrl.evaluate(t_new, &xn)
+                    .map(|ev| (xn, ev))
+                    .map_err(|ex| (t_new, ex))
+            });
             match step {
                 Ok((xn, _)) if last_fail.is_some_and(|(_, ex)| xn[ex.dim] == x[ex.dim]) => {
                     // The state sits within rounding of the wall it was

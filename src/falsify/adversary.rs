@@ -142,7 +142,11 @@ fn gains(space: &CaseSpace) -> BoxedStrategy<Vec<f64>> {
     match space.gain_bounds {
         None => Just(Vec::new()).boxed(),
         Some((lo, hi)) if lo == hi => Just(vec![lo; space.pos_dim]).boxed(),
-        Some((lo, hi)) => vec(prop_oneof![1 => Just(lo), 1 => Just(hi), 2 => lo..=hi], space.pos_dim).boxed(),
+        Some((lo, hi)) => vec(
+            prop_oneof![1 => Just(lo), 1 => Just(hi), 2 => lo..=hi],
+            space.pos_dim,
+        )
+        .boxed(),
     }
 }
 
@@ -185,11 +189,24 @@ fn chatter(space: &CaseSpace) -> BoxedStrategy<Mode> {
 fn program(space: &CaseSpace) -> BoxedStrategy<Vec<Piece>> {
     let whole = space.horizon;
     let random = vec((duration(space), constant(space.n)), 1..=24)
-        .prop_map(|ps| ps.into_iter().map(|(duration, mode)| Piece { duration, mode }).collect())
+        .prop_map(|ps| {
+            ps.into_iter()
+                .map(|(duration, mode)| Piece { duration, mode })
+                .collect()
+        })
         .boxed();
-    let push = Just(vec![Piece { duration: whole, mode: Mode::PushOut }]).boxed();
+    let push = Just(vec![Piece {
+        duration: whole,
+        mode: Mode::PushOut,
+    }])
+    .boxed();
     let chat = chatter(space)
-        .prop_map(move |mode| vec![Piece { duration: whole, mode }])
+        .prop_map(move |mode| {
+            vec![Piece {
+                duration: whole,
+                mode,
+            }]
+        })
         .boxed();
     match space.adversary {
         AdversaryKind::Random => random,
@@ -198,7 +215,11 @@ fn program(space: &CaseSpace) -> BoxedStrategy<Vec<Piece>> {
         AdversaryKind::All => {
             let any_mode = prop_oneof![constant(space.n), Just(Mode::PushOut), chatter(space)];
             let mixed = vec((duration(space), any_mode), 1..=12)
-                .prop_map(|ps| ps.into_iter().map(|(duration, mode)| Piece { duration, mode }).collect())
+                .prop_map(|ps| {
+                    ps.into_iter()
+                        .map(|(duration, mode)| Piece { duration, mode })
+                        .collect()
+                })
                 .boxed();
             prop_oneof![push, random, chat, mixed].boxed()
         }
@@ -274,7 +295,7 @@ impl Disturbance for ProgramDisturbance {
             }
             Mode::Chatter { signs, period } => {
                 let j = chatter_index(self.starts[i], *period, t);
-                let s = if j % 2 == 0 { 1.0 } else { -1.0 };
+                let s = if j.is_multiple_of(2) { 1.0 } else { -1.0 };
                 for k in 0..self.n.min(signs.len()) {
                     w[k] = self.wbar * s * signs[k].clamp(-1.0, 1.0);
                 }
@@ -418,7 +439,12 @@ mod tests {
     #[test]
     fn generated_cases_respect_every_bound() {
         let mut runner = TestRunner::deterministic();
-        for kind in [AdversaryKind::Random, AdversaryKind::PushOut, AdversaryKind::Chatter, AdversaryKind::All] {
+        for kind in [
+            AdversaryKind::Random,
+            AdversaryKind::PushOut,
+            AdversaryKind::Chatter,
+            AdversaryKind::All,
+        ] {
             let s = space(kind);
             let strat = case_strategy(&s);
             let mut near = 0;
@@ -436,25 +462,47 @@ mod tests {
                             assert!(f.iter().all(|x| x.abs() <= 1.0))
                         }
                         (Mode::PushOut, AdversaryKind::PushOut | AdversaryKind::All) => {}
-                        (Mode::Chatter { period, .. }, AdversaryKind::Chatter | AdversaryKind::All) => {
+                        (
+                            Mode::Chatter { period, .. },
+                            AdversaryKind::Chatter | AdversaryKind::All,
+                        ) => {
                             assert!(*period >= 1e-3)
                         }
                         (m, k) => panic!("mode {m:?} from adversary {k:?}"),
                     }
                 }
             }
-            assert!(near > 10, "{kind:?}: cases just inside a wall are generated ({near})");
+            assert!(
+                near > 10,
+                "{kind:?}: cases just inside a wall are generated ({near})"
+            );
         }
     }
 
     #[test]
     fn push_out_points_toward_the_nearest_wall_and_chatter_flips() {
-        let mut d = ProgramDisturbance::new(&[Piece { duration: 1.0, mode: Mode::PushOut }], 0.1, 2);
+        let mut d = ProgramDisturbance::new(
+            &[Piece {
+                duration: 1.0,
+                mode: Mode::PushOut,
+            }],
+            0.1,
+            2,
+        );
         let w = d.at(0.0, &[0.3, -0.2, 0.0]);
         assert_eq!((w[0], w[1], w[2]), (0.1, -0.1, 0.0));
         let prog = [
-            Piece { duration: 1.0, mode: Mode::Constant(vec![0.5, -1.0]) },
-            Piece { duration: 1.0, mode: Mode::Chatter { signs: vec![1.0, -1.0], period: 0.25 } },
+            Piece {
+                duration: 1.0,
+                mode: Mode::Constant(vec![0.5, -1.0]),
+            },
+            Piece {
+                duration: 1.0,
+                mode: Mode::Chatter {
+                    signs: vec![1.0, -1.0],
+                    period: 0.25,
+                },
+            },
         ];
         let mut d = ProgramDisturbance::new(&prog, 0.2, 2);
         assert_eq!(d.at(0.5, &[0.0; 3]), State::new(0.1, -0.2, 0.0));
@@ -470,13 +518,23 @@ mod tests {
     #[test]
     fn a_recorded_trace_plays_back_the_same_values_and_switches() {
         let prog = [
-            Piece { duration: 0.3, mode: Mode::PushOut },
-            Piece { duration: 0.3, mode: Mode::Constant(vec![1.0]) },
+            Piece {
+                duration: 0.3,
+                mode: Mode::PushOut,
+            },
+            Piece {
+                duration: 0.3,
+                mode: Mode::Constant(vec![1.0]),
+            },
         ];
         let mut rec = Recording::new(ProgramDisturbance::new(&prog, 0.1, 1), 1);
         let times = [0.0, 0.1, 0.2, 0.3, 0.4, 0.6];
         let errs = [0.5, -0.5, -0.5, 0.0, 0.0, 0.0];
-        let got: Vec<State> = times.iter().zip(errs).map(|(&t, e)| rec.at(t, &[e, 0.0, 0.0])).collect();
+        let got: Vec<State> = times
+            .iter()
+            .zip(errs)
+            .map(|(&t, e)| rec.at(t, &[e, 0.0, 0.0]))
+            .collect();
         let trace = rec.finish();
         let mut play = TraceDisturbance::new(trace.clone());
         for (t, w) in times.iter().zip(&got) {

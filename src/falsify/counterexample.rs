@@ -32,7 +32,10 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::adversary::{AdversaryKind, CaseInput, Piece, TraceDisturbance, TracePoint};
-use super::{check_settings, finite, model_name, plan_sha256, tube_sha256s, AgentSetup, CampaignConfig, FalsifyError};
+use super::{
+    check_settings, finite, model_name, plan_sha256, tube_sha256s, AgentSetup, CampaignConfig,
+    FalsifyError,
+};
 use crate::control::{simulate, SimResult, SimSettings, State, MAX_STATE_DIM};
 use crate::plan::Plan;
 use crate::scenario::Scenario;
@@ -153,7 +156,13 @@ impl Counterexample {
     pub fn file_name(&self) -> String {
         let clean = |s: &str| -> String {
             s.chars()
-                .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' { c } else { '_' })
+                .map(|c| {
+                    if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' {
+                        c
+                    } else {
+                        '_'
+                    }
+                })
                 .collect()
         };
         format!(
@@ -183,7 +192,8 @@ impl Counterexample {
 
     /// Parses a counterexample file's text.
     pub fn from_json_str(text: &str) -> Result<Counterexample, FalsifyError> {
-        let value = crate::json::parse_strict(text).map_err(|e| FalsifyError::Counterexample(format!("JSON error: {e}")))?;
+        let value = crate::json::parse_strict(text)
+            .map_err(|e| FalsifyError::Counterexample(format!("JSON error: {e}")))?;
         let cx: Counterexample = serde_path_to_error::deserialize(value)
             .map_err(|e| FalsifyError::Counterexample(format!("{}: {}", e.path(), e.inner())))?;
         if cx.format != COUNTEREXAMPLE_FORMAT {
@@ -197,13 +207,18 @@ impl Counterexample {
 
     /// Reads a counterexample file.
     pub fn load(path: &Path) -> Result<Counterexample, FalsifyError> {
-        let meta = std::fs::metadata(path)
-            .map_err(|e| FalsifyError::Counterexample(format!("cannot read {}: {e}", path.display())))?;
+        let meta = std::fs::metadata(path).map_err(|e| {
+            FalsifyError::Counterexample(format!("cannot read {}: {e}", path.display()))
+        })?;
         if meta.len() > crate::json::MAX_JSON_BYTES as u64 {
-            return Err(FalsifyError::Counterexample(format!("{} is too large", path.display())));
+            return Err(FalsifyError::Counterexample(format!(
+                "{} is too large",
+                path.display()
+            )));
         }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| FalsifyError::Counterexample(format!("cannot read {}: {e}", path.display())))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            FalsifyError::Counterexample(format!("cannot read {}: {e}", path.display()))
+        })?;
         Counterexample::from_json_str(&text)
     }
 }
@@ -219,7 +234,11 @@ pub struct ReplayOutcome {
 
 /// Re-simulates a counterexample against its scenario and plan (checked by
 /// hash), from the stored values alone.
-pub fn replay(scenario: &Scenario, plan: &Plan, cx: &Counterexample) -> Result<ReplayOutcome, FalsifyError> {
+pub fn replay(
+    scenario: &Scenario,
+    plan: &Plan,
+    cx: &Counterexample,
+) -> Result<ReplayOutcome, FalsifyError> {
     let bad = |m: String| FalsifyError::Counterexample(m);
     plan.validate_against(scenario)?;
     let sh = scenario.canonical_sha256();
@@ -239,17 +258,24 @@ pub fn replay(scenario: &Scenario, plan: &Plan, cx: &Counterexample) -> Result<R
     let agent = scenario
         .agent(&cx.agent)
         .ok_or_else(|| bad(format!("agent: no agent {:?} in the scenario", cx.agent)))?;
-    let tube = plan.tube(&cx.agent).ok_or_else(|| bad(format!("agent: no tube for {:?}", cx.agent)))?;
+    let tube = plan
+        .tube(&cx.agent)
+        .ok_or_else(|| bad(format!("agent: no tube for {:?}", cx.agent)))?;
     let th = tube_sha256s(plan)
         .into_iter()
         .find(|(a, _)| *a == cx.agent)
         .map(|(_, h)| h)
         .unwrap_or_default();
     if cx.tube_sha256 != th {
-        return Err(bad(format!("tube_sha256: recorded {}, the plan's tube hashes to {th}", cx.tube_sha256)));
+        return Err(bad(format!(
+            "tube_sha256: recorded {}, the plan's tube hashes to {th}",
+            cx.tube_sha256
+        )));
     }
     if cx.kappa != agent.controller.gain || cx.disturbance_bound != agent.disturbance {
-        return Err(bad("kappa / disturbance_bound differ from the scenario's".into()));
+        return Err(bad(
+            "kappa / disturbance_bound differ from the scenario's".into()
+        ));
     }
     check_settings(&cx.settings).map_err(bad)?;
     let setup = AgentSetup::new(agent, tube, th, Some(cx.settings), None)?;
@@ -264,17 +290,23 @@ pub fn replay(scenario: &Scenario, plan: &Plan, cx: &Counterexample) -> Result<R
     let mut last_t = f64::NEG_INFINITY;
     for (i, p) in cx.disturbance.iter().enumerate() {
         if !(p.t.is_finite() && p.t > last_t) {
-            return Err(bad(format!("disturbance[{i}].t: times must be finite and increasing")));
+            return Err(bad(format!(
+                "disturbance[{i}].t: times must be finite and increasing"
+            )));
         }
         last_t = p.t;
         if p.w.len() != n {
             return Err(bad(format!("disturbance[{i}].w: needs {n} entries")));
         }
-        if let Some(k) = p.w.iter().position(|w| !(w.abs() <= wbar)) {
-            return Err(bad(format!("disturbance[{i}].w[{k}]: exceeds the bound {wbar}")));
+        if let Some(k) = p.w.iter().position(|w| w.is_nan() || w.abs() > wbar) {
+            return Err(bad(format!(
+                "disturbance[{i}].w[{k}]: exceeds the bound {wbar}"
+            )));
         }
     }
-    let plant = setup.plant(&cx.gains).map_err(|e| bad(format!("gains: {e}")))?;
+    let plant = setup
+        .plant(&cx.gains)
+        .map_err(|e| bad(format!("gains: {e}")))?;
     let mut x0 = State::zeros();
     for k in 0..n.min(MAX_STATE_DIM) {
         x0[k] = cx.initial_state[k];

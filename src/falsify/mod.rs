@@ -42,12 +42,16 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::control::{simulate, Band, Plant, SimResult, SimSettings, State, TubeController, MAX_STATE_DIM};
+use crate::control::{
+    simulate, Band, Plant, SimResult, SimSettings, State, TubeController, MAX_STATE_DIM,
+};
 use crate::plan::{Plan, PlanError};
 use crate::scenario::{Agent, Dynamics, Scenario};
 use crate::tube::Tube;
 
-use adversary::{case_strategy, AdversaryKind, CaseInput, CaseSpace, ProgramDisturbance, Recording, TracePoint};
+use adversary::{
+    case_strategy, AdversaryKind, CaseInput, CaseSpace, ProgramDisturbance, Recording, TracePoint,
+};
 use counterexample::Counterexample;
 use report::{AgentSummary, CampaignReport, FailureSummary};
 
@@ -163,7 +167,11 @@ pub fn plan_sha256(plan: &Plan) -> String {
 /// SHA-256 of each tube's canonical JSON, by agent, in plan order.
 pub fn tube_sha256s(plan: &Plan) -> Vec<(String, String)> {
     let v = plan.to_json_value();
-    let tubes = v.get("tubes").and_then(|t| t.as_array()).cloned().unwrap_or_default();
+    let tubes = v
+        .get("tubes")
+        .and_then(|t| t.as_array())
+        .cloned()
+        .unwrap_or_default();
     plan.tubes
         .iter()
         .zip(tubes)
@@ -221,7 +229,10 @@ impl AgentSetup {
             return Err(err(format!("state dimension {n} exceeds {MAX_STATE_DIM}")));
         }
         if !(agent.controller.gain > 0.0 && agent.controller.gain.is_finite()) {
-            return Err(err(format!("controller gain must be positive, found {}", agent.controller.gain)));
+            return Err(err(format!(
+                "controller gain must be positive, found {}",
+                agent.controller.gain
+            )));
         }
         let mut setup = AgentSetup {
             agent: agent.clone(),
@@ -239,14 +250,23 @@ impl AgentSetup {
             },
         };
         // The step is chosen for the worst gains the model allows.
-        let worst = setup.plant(&setup.worst_gains()).map_err(|e| err(e.to_string()))?;
+        let worst = setup
+            .plant(&setup.worst_gains())
+            .map_err(|e| err(e.to_string()))?;
         let mut s = match settings {
             Some(s) => s,
-            None => SimSettings::choose(&setup.controller(), &worst, agent.sample_period, agent.input_bound),
+            None => SimSettings::choose(
+                &setup.controller(),
+                &worst,
+                agent.sample_period,
+                agent.input_bound,
+            ),
         };
         if let Some(h) = step {
             if !(h > 0.0 && h.is_finite()) {
-                return Err(FalsifyError::Settings(format!("--step must be a positive number, found {h}")));
+                return Err(FalsifyError::Settings(format!(
+                    "--step must be a positive number, found {h}"
+                )));
             }
             s.max_substeps = (64.0 * (tube.horizon() / h).ceil()) as u64 + 1_000_000;
             s.step = h;
@@ -302,16 +322,32 @@ impl AgentSetup {
     /// Simulates one case.
     pub fn run(&self, input: &CaseInput) -> Result<SimResult, String> {
         let plant = self.plant(&input.gains).map_err(|e| e.to_string())?;
-        let mut d = ProgramDisturbance::new(&input.program, self.agent.disturbance, self.state_dim());
-        Ok(simulate(&self.controller(), &plant, self.initial_state(input), &mut d, &self.settings))
+        let mut d =
+            ProgramDisturbance::new(&input.program, self.agent.disturbance, self.state_dim());
+        Ok(simulate(
+            &self.controller(),
+            &plant,
+            self.initial_state(input),
+            &mut d,
+            &self.settings,
+        ))
     }
 
     /// Simulates one case, recording the disturbance it applied.
     pub fn run_recorded(&self, input: &CaseInput) -> Result<(SimResult, Vec<TracePoint>), String> {
         let plant = self.plant(&input.gains).map_err(|e| e.to_string())?;
         let n = self.state_dim();
-        let mut d = Recording::new(ProgramDisturbance::new(&input.program, self.agent.disturbance, n), n);
-        let r = simulate(&self.controller(), &plant, self.initial_state(input), &mut d, &self.settings);
+        let mut d = Recording::new(
+            ProgramDisturbance::new(&input.program, self.agent.disturbance, n),
+            n,
+        );
+        let r = simulate(
+            &self.controller(),
+            &plant,
+            self.initial_state(input),
+            &mut d,
+            &self.settings,
+        );
         Ok((r, d.finish()))
     }
 }
@@ -325,7 +361,9 @@ pub fn check_settings(s: &SimSettings) -> Result<(), String> {
         if x > 0.0 && x.is_finite() {
             Ok(())
         } else {
-            Err(format!("settings.{name} must be a positive finite number, found {x}"))
+            Err(format!(
+                "settings.{name} must be a positive finite number, found {x}"
+            ))
         }
     };
     pos("step", s.step)?;
@@ -377,7 +415,11 @@ pub fn case_runner(seed: u64, agent: &str, case: u64, max_shrink_iters: u32) -> 
 }
 
 /// Generates case `case` of an agent (the value proptest's runner draws first).
-pub fn generate_case(setup: &AgentSetup, cfg: &CampaignConfig, case: u64) -> Result<CaseInput, String> {
+pub fn generate_case(
+    setup: &AgentSetup,
+    cfg: &CampaignConfig,
+    case: u64,
+) -> Result<CaseInput, String> {
     let strategy = case_strategy(&setup.space(cfg.adversary));
     let mut runner = case_runner(cfg.seed, &setup.agent.name, case, 0);
     let tree = strategy.new_tree(&mut runner).map_err(|e| e.to_string())?;
@@ -423,12 +465,17 @@ pub fn run_campaign(
 ) -> Result<CampaignReport, FalsifyError> {
     plan.validate_against(scenario)?;
     if cfg.shard.count == 0 || cfg.shard.index == 0 || cfg.shard.index > cfg.shard.count {
-        return Err(FalsifyError::Settings(format!("invalid shard {}", cfg.shard)));
+        return Err(FalsifyError::Settings(format!(
+            "invalid shard {}",
+            cfg.shard
+        )));
     }
     let hashes = tube_sha256s(plan);
     let mut setups = Vec::with_capacity(scenario.agents.len());
     for a in &scenario.agents {
-        let tube = plan.tube(&a.name).expect("validate_against: one tube per agent");
+        let tube = plan
+            .tube(&a.name)
+            .expect("validate_against: one tube per agent");
         let h = hashes
             .iter()
             .find(|(n, _)| *n == a.name)
@@ -447,7 +494,9 @@ pub fn run_setups(
     cfg: &CampaignConfig,
     progress: Option<&(dyn Fn(u64, u64) + Sync)>,
 ) -> Result<CampaignReport, FalsifyError> {
-    let cases: Vec<u64> = (0..u64::from(cfg.cases)).filter(|&i| cfg.shard.contains(i)).collect();
+    let cases: Vec<u64> = (0..u64::from(cfg.cases))
+        .filter(|&i| cfg.shard.contains(i))
+        .collect();
     let jobs: Vec<(usize, u64)> = (0..setups.len())
         .flat_map(|a| cases.iter().map(move |&i| (a, i)))
         .collect();

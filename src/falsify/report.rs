@@ -190,7 +190,9 @@ pub struct MergeError(pub String);
 /// not depend on the order of `reports`, and merging all shards gives the
 /// unsharded report (up to `shard_count` and `shards`).
 pub fn merge(reports: &[CampaignReport]) -> Result<CampaignReport, MergeError> {
-    let first = reports.first().ok_or_else(|| MergeError("no reports".into()))?;
+    let first = reports
+        .first()
+        .ok_or_else(|| MergeError("no reports".into()))?;
     let mut out = first.clone();
     out.shards.clear();
     for a in &mut out.agents {
@@ -226,16 +228,25 @@ pub fn merge(reports: &[CampaignReport]) -> Result<CampaignReport, MergeError> {
         }
         for &s in &r.shards {
             if s == 0 || s > r.shard_count {
-                return Err(MergeError(format!("shard {s} is not in 1..={}", r.shard_count)));
+                return Err(MergeError(format!(
+                    "shard {s} is not in 1..={}",
+                    r.shard_count
+                )));
             }
             if out.shards.contains(&s) {
-                return Err(MergeError(format!("shard {s}/{} appears twice", r.shard_count)));
+                return Err(MergeError(format!(
+                    "shard {s}/{} appears twice",
+                    r.shard_count
+                )));
             }
             out.shards.push(s);
         }
         for (m, a) in out.agents.iter_mut().zip(&r.agents) {
             if a.agent != m.agent || a.tube_sha256 != m.tube_sha256 || a.settings != m.settings {
-                return Err(MergeError(format!("agent {} differs between reports", a.agent)));
+                return Err(MergeError(format!(
+                    "agent {} differs between reports",
+                    a.agent
+                )));
             }
             m.cases += a.cases;
             m.failures += a.failures;
@@ -299,15 +310,25 @@ pub fn render_human(r: &CampaignReport) -> String {
         r.adversary.name(),
         r.cases_per_agent,
         if r.shards.len() == 1 { "" } else { "s" },
-        r.shards.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(","),
+        r.shards
+            .iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .join(","),
         r.shard_count
     );
     for a in &r.agents {
         let worst = match (a.worst_margin, a.worst_margin_time, a.worst_case) {
-            (Some(m), Some(t), Some(c)) => format!("worst margin {m:.6} at t = {t:.4} s (case {c})"),
+            (Some(m), Some(t), Some(c)) => {
+                format!("worst margin {m:.6} at t = {t:.4} s (case {c})")
+            }
             _ => "no cases".into(),
         };
-        let settled = match (a.worst_settled_margin, a.worst_settled_margin_time, a.worst_settled_case) {
+        let settled = match (
+            a.worst_settled_margin,
+            a.worst_settled_margin_time,
+            a.worst_settled_case,
+        ) {
             (Some(m), Some(t), Some(c)) => format!(
                 ", after the start transient ({:.3} s) {m:.6} at t = {t:.4} s (case {c})",
                 a.settings.settle_time
@@ -319,7 +340,11 @@ pub fn render_human(r: &CampaignReport) -> String {
             a.agent,
             a.cases,
             a.failures,
-            if a.stalled > 0 { format!(", {} stalled", a.stalled) } else { String::new() },
+            if a.stalled > 0 {
+                format!(", {} stalled", a.stalled)
+            } else {
+                String::new()
+            },
             a.model,
             settings_text(&a.settings),
             a.kappa,
@@ -402,7 +427,10 @@ pub fn render_junit(r: &CampaignReport) -> String {
                     .map(|p| format!(" (counterexample {p})"))
                     .unwrap_or_default()
             );
-            out.push_str(&format!("      <failure message=\"{}\"/>\n", xml_escape(&msg)));
+            out.push_str(&format!(
+                "      <failure message=\"{}\"/>\n",
+                xml_escape(&msg)
+            ));
         } else if a.stalled > 0 {
             out.push_str(&format!(
                 "      <skipped message=\"{} cases ran out of their substep budget\"/>\n",

@@ -43,7 +43,11 @@ fn motion(a: f64, b: f64, degree: usize) -> Vec<f64> {
 
 /// A plan with one straight-line tube per agent (see the module docs);
 /// `degree` in 1..=3, `pieces ≥ 1` segments for the motion.
-pub fn straight_line_plan(scenario: &Scenario, degree: usize, pieces: usize) -> Result<Plan, PlanError> {
+pub fn straight_line_plan(
+    scenario: &Scenario,
+    degree: usize,
+    pieces: usize,
+) -> Result<Plan, PlanError> {
     let pieces = pieces.max(1);
     let degree = degree.clamp(1, 3);
     let mut tubes = Vec::with_capacity(scenario.agents.len());
@@ -67,7 +71,11 @@ pub fn straight_line_plan(scenario: &Scenario, degree: usize, pieces: usize) -> 
         let mut t0 = 0.0;
         for i in 0..pieces {
             let remaining = pieces - i;
-            let t1 = if remaining == 1 { tp } else { tp * (i + 1) as f64 / pieces as f64 };
+            let t1 = if remaining == 1 {
+                tp
+            } else {
+                tp * (i + 1) as f64 / pieces as f64
+            };
             let mut centre = Vec::with_capacity(d);
             for r in rest.iter_mut() {
                 if remaining == 1 {
@@ -85,13 +93,25 @@ pub fn straight_line_plan(scenario: &Scenario, degree: usize, pieces: usize) -> 
             let hold: Vec<Vec<f64>> = (0..d).map(|k| vec![tc[k]]).collect();
             segs.push(bounds(tp, scenario.horizon, &hold, &width, pieces)?);
         }
-        let tube = Tube::new(a.name.clone(), segs).map_err(|e| PlanError::Invalid(issue(e.path, e.message)))?;
+        let tube = Tube::new(a.name.clone(), segs)
+            .map_err(|e| PlanError::Invalid(issue(e.path, e.message)))?;
         tubes.push(tube);
     }
-    Plan::new(scenario.name.clone(), Some(scenario.canonical_sha256()), tubes, None)
+    Plan::new(
+        scenario.name.clone(),
+        Some(scenario.canonical_sha256()),
+        tubes,
+        None,
+    )
 }
 
-fn bounds(t0: f64, t1: f64, centre: &[Vec<f64>], width: &[f64], i: usize) -> Result<Segment, PlanError> {
+fn bounds(
+    t0: f64,
+    t1: f64,
+    centre: &[Vec<f64>],
+    width: &[f64],
+    i: usize,
+) -> Result<Segment, PlanError> {
     let lower = centre
         .iter()
         .zip(width)
@@ -102,7 +122,8 @@ fn bounds(t0: f64, t1: f64, centre: &[Vec<f64>], width: &[f64], i: usize) -> Res
         .zip(width)
         .map(|(c, w)| c.iter().map(|x| x + 0.5 * w).collect())
         .collect();
-    Segment::new(t0, t1, lower, upper).map_err(|e| PlanError::Invalid(issue(format!("segments[{i}].{}", e.path), e.message)))
+    Segment::new(t0, t1, lower, upper)
+        .map_err(|e| PlanError::Invalid(issue(format!("segments[{i}].{}", e.path), e.message)))
 }
 
 fn issue(path: String, rule: String) -> crate::scenario::Issue {
@@ -129,7 +150,11 @@ mod tests {
 
     #[test]
     fn straight_plans_start_in_the_start_set_and_end_in_the_target() {
-        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper-drones-3d.toml")).unwrap();
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scenarios/paper-drones-3d.toml"
+        ))
+        .unwrap();
         let sc = crate::scenario::from_str(&text, crate::scenario::Syntax::Toml).unwrap();
         for (deg, pieces) in [(1, 1), (2, 2), (3, 3)] {
             let plan = straight_line_plan(&sc, deg, pieces).unwrap();

@@ -415,7 +415,7 @@ fn validate_agent(
     }
     let priority = m.priority.unwrap_or(0);
     if priority.abs() > MAX_PRIORITY {
-        cx.fail(src(ra.priority.is_some(), "priority"), format!("magnitude must be at most 2^53"));
+        cx.fail(src(ra.priority.is_some(), "priority"), "magnitude must be at most 2^53".to_string());
         ok = false;
     }
     let controller = match &m.controller {
