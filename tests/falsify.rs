@@ -372,3 +372,63 @@ fn cli_passes_a_clean_campaign_and_rejects_bad_input() {
     let (code, _, err) = tubecert(&["falsify", &s2, &p], &dir);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn a_linear_model_with_a_sign_definite_input_matrix_stays_in_its_tube() {
+    let text = r#"
+format = "tubecert-scenario/v1"
+name = "linear-pair"
+dimension = 2
+[arena]
+lo = [0.0, 0.0]
+hi = [10.0, 10.0]
+[defaults]
+deadline = 20.0
+disturbance = 0.05
+min_width = 0.1
+max_width = 0.4
+dynamics = { model = "linear", a = [[0.0, 0.1], [-0.1, 0.0]], b = [[1.0, 0.3], [-0.3, 0.8]] }
+controller = { gain = 1.0 }
+[[agents]]
+name = "a"
+start = { lo = [1.0, 1.0], hi = [1.5, 1.5] }
+target = { lo = [8.0, 1.0], hi = [8.5, 1.5] }
+[[agents]]
+name = "b"
+start = { lo = [1.0, 8.0], hi = [1.5, 8.5] }
+target = { lo = [8.0, 8.0], hi = [8.5, 8.5] }
+"#;
+    let sc = tubecert::scenario::from_str(text, tubecert::scenario::Syntax::Toml)
+        .expect("valid scenario");
+    let cfg = CampaignConfig {
+        cases: if cfg!(debug_assertions) { 4 } else { 50 },
+        ..CampaignConfig::default()
+    };
+    let r = run_campaign(&sc, &plan(&sc), &cfg, None).unwrap();
+    assert_eq!(
+        (r.failures(), r.stalled()),
+        (0, 0),
+        "{}",
+        tubecert::falsify::report::render_human(&r)
+    );
+    assert!(r
+        .agents
+        .iter()
+        .all(|a| a.model == "linear" && a.worst_settled_margin.unwrap() > 0.5));
+    // Saturated below what the drift, disturbance and wall speed need: it leaves.
+    let mut weak = sc.clone();
+    for a in &mut weak.agents {
+        a.input_bound = Some(0.03);
+    }
+    let r = run_campaign(
+        &weak,
+        &plan(&weak),
+        &CampaignConfig {
+            cases: 4,
+            ..CampaignConfig::default()
+        },
+        None,
+    )
+    .unwrap();
+    assert!(r.agents.iter().all(|a| a.failures > 0));
+}
