@@ -432,3 +432,61 @@ target = { lo = [8.0, 8.0], hi = [8.5, 8.5] }
     .unwrap();
     assert!(r.agents.iter().all(|a| a.failures > 0));
 }
+
+#[test]
+fn cli_merges_shard_reports_into_the_unsharded_report() {
+    let dir = temp_dir("cli-merge");
+    let (s, p) = write_inputs(&dir, &robots_with_long_hold());
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "falsify",
+            s.as_str(),
+            p.as_str(),
+            "--cases",
+            "4",
+            "--format",
+            "json",
+        ];
+        args.extend_from_slice(extra);
+        let (code, out, err) = tubecert(&args, &dir);
+        assert_eq!(code, 1, "{out}{err}");
+        out
+    };
+    let whole: serde_json::Value = serde_json::from_str(&run(&[])).unwrap();
+    for i in 1..=2 {
+        std::fs::write(
+            dir.join(format!("shard{i}.json")),
+            run(&["--shard", &format!("{i}/2")]),
+        )
+        .unwrap();
+    }
+    let merged: serde_json::Value =
+        serde_json::from_str(&run(&["--merge", "shard2.json", "shard1.json"])).unwrap();
+    assert_eq!(merged["shards"], serde_json::json!([1, 2]));
+    assert_eq!(merged["shard_count"], 2);
+    for key in ["agents", "seed", "cases_per_agent", "plan_sha256"] {
+        assert_eq!(merged[key], whole[key], "{key}");
+    }
+    // The same shard twice, or a report of another plan, is bad input.
+    let (code, _, err) = tubecert(
+        &["falsify", &s, &p, "--merge", "shard1.json", "shard1.json"],
+        &dir,
+    );
+    assert_eq!(code, 2, "{err}");
+    let other = dir.join("other.json");
+    straight_line_plan(&robots_with_long_hold(), 1, 1)
+        .unwrap()
+        .save(&other)
+        .unwrap();
+    let (code, _, err) = tubecert(
+        &[
+            "falsify",
+            &s,
+            other.to_str().unwrap(),
+            "--merge",
+            "shard1.json",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 2, "{err}");
+}

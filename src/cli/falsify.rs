@@ -2,7 +2,9 @@
 //! [--shard I/N] [--save DIR] [--replay FILE] [--format human|json] [--junit FILE]`
 //!
 //! Runs a falsification campaign ([`crate::falsify`]) against the tube
-//! controller on every agent of the plan, or replays a saved counterexample.
+//! controller on every agent of the plan, replays a saved counterexample
+//! (`--replay FILE`), or merges the JSON reports of shards (`--merge
+//! REPORT...`, deterministic: the same as one unsharded run).
 //! The JSON output is the campaign report, whose format is documented in
 //! [`crate::falsify::report`]; `--replay` with `--format json` prints
 //! `{"replay": {...}}` with the re-simulated violation.
@@ -20,7 +22,7 @@ use anyhow::Context;
 use super::{Exit, Format};
 use crate::falsify::adversary::AdversaryKind;
 use crate::falsify::counterexample::{self, Counterexample};
-use crate::falsify::report::{render_human, render_junit};
+use crate::falsify::report::{render_human, render_junit, CampaignReport};
 use crate::falsify::{self as fz, CampaignConfig, Shard};
 use crate::plan::Plan;
 use crate::scenario;
@@ -50,6 +52,10 @@ pub struct Args {
     /// Replay a counterexample file instead of running a campaign.
     #[arg(long, value_name = "FILE")]
     pub replay: Option<PathBuf>,
+    /// Merge shard reports (`--format json` outputs of `--shard I/N` runs for
+    /// this scenario and plan) instead of running a campaign.
+    #[arg(long, value_name = "REPORT", num_args = 1.., conflicts_with = "replay")]
+    pub merge: Vec<PathBuf>,
     /// Override the simulation step (seconds).
     #[arg(long)]
     pub step: Option<f64>,
@@ -84,6 +90,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     };
     if let Some(path) = &args.replay {
         return replay(&args, &sc, &plan, path);
+    }
+    if !args.merge.is_empty() {
+        return merge_reports(&args, &sc, &plan);
     }
     let cfg = CampaignConfig {
         cases: args.cases,
@@ -124,16 +133,20 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             a.counterexample_file = Some(path.display().to_string());
         }
     }
+    output(&args, &report)
+}
+
+fn output(args: &Args, report: &CampaignReport) -> anyhow::Result<Exit> {
     match args.format {
         Format::Human => {
             if !args.quiet || report.failures() > 0 {
-                print!("{}", render_human(&report));
+                print!("{}", render_human(report));
             }
         }
-        Format::Json => println!("{}", serde_json::to_string_pretty(&report)?),
+        Format::Json => println!("{}", serde_json::to_string_pretty(report)?),
     }
     if let Some(j) = &args.junit {
-        std::fs::write(j, render_junit(&report))
+        std::fs::write(j, render_junit(report))
             .with_context(|| format!("writing {}", j.display()))?;
     }
     Ok(if report.failures() > 0 {
@@ -143,6 +156,54 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     } else {
         Exit::Ok
     })
+}
+
+/// `--merge`: reads shard reports, checks they belong to this scenario and
+/// plan, merges them ([`crate::falsify::report::merge`]) and reports like a
+/// campaign (exit 1 if any merged case failed).
+fn merge_reports(args: &Args, sc: &scenario::Scenario, plan: &Plan) -> anyhow::Result<Exit> {
+    let mut reports = Vec::with_capacity(args.merge.len());
+    let (sh, ph) = (sc.canonical_sha256(), fz::plan_sha256(plan));
+    for path in &args.merge {
+        let text = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            Err(e) => return bad(format!("{}: {e}", path.display())),
+        };
+        let value = match crate::json::parse_strict(&text) {
+            Ok(v) => v,
+            Err(e) => return bad(format!("{}: JSON error: {e}", path.display())),
+        };
+        let r: CampaignReport = match serde_path_to_error::deserialize(value) {
+            Ok(r) => r,
+            Err(e) => return bad(format!("{}: {}: {}", path.display(), e.path(), e.inner())),
+        };
+        if r.format != crate::falsify::report::REPORT_FORMAT {
+            return bad(format!(
+                "{}: not a campaign report (format {:?})",
+                path.display(),
+                r.format
+            ));
+        }
+        if r.scenario_sha256 != sh || r.plan_sha256 != ph {
+            return bad(format!(
+                "{}: a report for another scenario or plan",
+                path.display()
+            ));
+        }
+        reports.push(r);
+    }
+    match crate::falsify::report::merge(&reports) {
+        Ok(m) => {
+            if !m.complete() && !args.quiet {
+                eprintln!(
+                    "tubecert falsify: merged shards {:?} of {}: the campaign is incomplete",
+                    m.shards, m.shard_count
+                );
+            }
+            output(args, &m)
+        }
+        Err(e) => bad(e),
+    }
 }
 
 fn replay(
