@@ -2,9 +2,11 @@
 //!
 //! `cargo run --release --example falsify_bench [-- CASES]`
 //!
-//! - RK4 substeps per second on one core, for `single_integrator` (a
-//!   paper-drones-3d tube, 3-D) and `omni` (a paper-robots-2d tube, 2-D plus
-//!   heading), continuous evaluation, constant disturbance;
+//! - RK4 substeps per CPU-second on one thread, for `single_integrator`
+//!   (an example1-four-agents tube, 2-D; a paper-drones-3d tube, 3-D, also
+//!   with a 1 ms zero-order hold) and `omni` (a paper-robots-2d tube, 2-D
+//!   plus heading), continuous evaluation unless noted, constant disturbance
+//!   (with continuous evaluation every substep evaluates the law 4 times);
 //! - campaign cases per second on the paper scenarios with straight-line
 //!   tubes (`tubecert::falsify::simple`), default settings, on a 1-thread
 //!   pool and on the default rayon pool.
@@ -28,8 +30,15 @@ fn thread_cpu_seconds() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
-fn substeps_per_second(label: &str, ctrl: &TubeController, plant: &Plant, x0: State, w: State) {
-    let s = SimSettings::choose(ctrl, plant, None, None);
+fn substeps_per_second(
+    label: &str,
+    ctrl: &TubeController,
+    plant: &Plant,
+    x0: State,
+    w: State,
+    hold: Option<f64>,
+) {
+    let s = SimSettings::choose(ctrl, plant, hold, None);
     let mut steps = 0u64;
     let start = Instant::now();
     let cpu0 = thread_cpu_seconds();
@@ -45,7 +54,7 @@ fn substeps_per_second(label: &str, ctrl: &TubeController, plant: &Plant, x0: St
         .and_then(|c0| thread_cpu_seconds().map(|c1| c1 - c0))
         .unwrap_or(wall);
     println!(
-        "{label:<18} {:>8.2e} RK4 substeps per CPU-second ({:.2e} per wall-second; {runs} runs of {} substeps, step {:.3e} s)",
+        "{label:<34} {:>8.2e} RK4 substeps per CPU-second ({:.2e} per wall-second; {runs} runs of {} substeps, step {:.3e} s)",
         steps as f64 / cpu,
         steps as f64 / wall,
         steps / runs,
@@ -67,27 +76,49 @@ fn main() {
         .num_threads(1)
         .build()
         .expect("pool");
+    let four = scenario("example1-four-agents");
+    let fplan = straight_line_plan(&four, 3, 2).expect("plan");
     one.install(|| {
+        let tube = &fplan.tubes[0];
+        let c = TubeController::new(tube, 1.0, None);
+        let p = Plant::SingleIntegrator {
+            gains: State::new(1.0, 1.0, 0.0),
+        };
+        let x0 = c.state_from_errors(0.0, &[0.5, -0.5]);
+        substeps_per_second(
+            "single_integrator 2-D",
+            &c,
+            &p,
+            x0,
+            State::new(0.02, -0.02, 0.0),
+            None,
+        );
         let tube = &dplan.tubes[0];
         let c = TubeController::new(tube, 1.0, None);
         let p = Plant::SingleIntegrator {
             gains: State::new(0.8, 1.0, 1.2),
         };
+        let x0 = c.state_from_errors(0.0, &[0.5, -0.5, 0.2]);
+        let w = State::new(0.02, -0.02, 0.02);
+        substeps_per_second("single_integrator 3-D", &c, &p, x0, w, None);
         substeps_per_second(
-            "single_integrator",
+            "single_integrator 3-D, hold 1 ms",
             &c,
             &p,
-            c.state_from_errors(0.0, &[0.5, -0.5, 0.2]),
-            State::new(0.02, -0.02, 0.02),
+            x0,
+            w,
+            Some(1e-3),
         );
         let tube = &rplan.tubes[0];
         let c = TubeController::new(tube, 1.0, Some(Band { lo: -0.5, hi: 0.5 }));
+        let x0 = c.state_from_errors(0.0, &[0.5, -0.5, 0.2]);
         substeps_per_second(
             "omni",
             &c,
             &Plant::Omni,
-            c.state_from_errors(0.0, &[0.5, -0.5, 0.2]),
+            x0,
             State::new(0.05, -0.05, 0.05),
+            None,
         );
     });
 
