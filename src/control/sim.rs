@@ -105,6 +105,10 @@ pub struct SimSettings {
     pub settle_time: f64,
 }
 
+/// The largest substep budget [`SimSettings::choose`] gives a run (a run
+/// that would need more is reported as stalled, not run for hours).
+pub const MAX_SUBSTEPS: u64 = 1_000_000_000;
+
 /// How far a failing substep is halved, relative to its first attempt.
 pub const HALVING_DEPTH: f64 = 1.0 / (1u64 << 40) as f64;
 
@@ -142,7 +146,7 @@ impl SimSettings {
             min_step: 1e-18,
             sample_period,
             input_bound,
-            max_substeps: (64.0 * nominal) as u64 + 1_000_000,
+            max_substeps: ((64.0 * nominal) as u64 + 1_000_000).min(MAX_SUBSTEPS),
             settle_time: (1000.0 / lambda0).min(0.1 * horizon),
         }
     }

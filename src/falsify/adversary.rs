@@ -332,7 +332,7 @@ pub struct TracePoint {
 /// Records what another disturbance did: a point whenever the value changes
 /// or a declared switch time is reached, so that playing the trace back
 /// ([`TraceDisturbance`]) gives the simulator the same substep grid and the
-/// same run bit for bit.
+/// same violation at the same time (see `property-tests/`).
 #[derive(Debug, Clone)]
 pub struct Recording<D> {
     inner: D,

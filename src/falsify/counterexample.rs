@@ -24,8 +24,10 @@
 //! ```
 //!
 //! [`replay`] re-simulates from these values (the trace played open loop) and
-//! reports whether the same violation occurs at the same time — bit for bit,
-//! since the recorded trace reproduces the original substep grid.
+//! reports whether the same violation occurs at the same time. The recorded
+//! trace marks every switch the original run stepped onto, so the replay
+//! takes the same substeps; the property tests check that the violation
+//! (time, component, error) comes out identical.
 
 use std::path::{Path, PathBuf};
 

@@ -77,7 +77,7 @@ impl Shard {
 
     /// Whether case `i` (0-based) belongs to this shard.
     pub fn contains(&self, case: u64) -> bool {
-        case % u64::from(self.count) == u64::from(self.index - 1)
+        case % u64::from(self.count.max(1)) + 1 == u64::from(self.index)
     }
 }
 
@@ -268,7 +268,8 @@ impl AgentSetup {
                     "--step must be a positive number, found {h}"
                 )));
             }
-            s.max_substeps = (64.0 * (tube.horizon() / h).ceil()) as u64 + 1_000_000;
+            s.max_substeps = ((64.0 * (tube.horizon() / h).ceil()) as u64 + 1_000_000)
+                .min(crate::control::sim::MAX_SUBSTEPS);
             s.step = h;
         }
         check_settings(&s).map_err(err)?;
@@ -464,12 +465,6 @@ pub fn run_campaign(
     progress: Option<&(dyn Fn(u64, u64) + Sync)>,
 ) -> Result<CampaignReport, FalsifyError> {
     plan.validate_against(scenario)?;
-    if cfg.shard.count == 0 || cfg.shard.index == 0 || cfg.shard.index > cfg.shard.count {
-        return Err(FalsifyError::Settings(format!(
-            "invalid shard {}",
-            cfg.shard
-        )));
-    }
     let hashes = tube_sha256s(plan);
     let mut setups = Vec::with_capacity(scenario.agents.len());
     for a in &scenario.agents {
@@ -494,6 +489,12 @@ pub fn run_setups(
     cfg: &CampaignConfig,
     progress: Option<&(dyn Fn(u64, u64) + Sync)>,
 ) -> Result<CampaignReport, FalsifyError> {
+    if cfg.shard.count == 0 || cfg.shard.index == 0 || cfg.shard.index > cfg.shard.count {
+        return Err(FalsifyError::Settings(format!(
+            "invalid shard {}",
+            cfg.shard
+        )));
+    }
     let cases: Vec<u64> = (0..u64::from(cfg.cases))
         .filter(|&i| cfg.shard.contains(i))
         .collect();
