@@ -31,6 +31,8 @@
 pub mod cert;
 pub mod check;
 pub mod cli;
+pub mod control;
+pub mod falsify;
 pub mod geometry;
 pub mod interval;
 pub mod json;

@@ -12,6 +12,7 @@ mod gen;
 mod plan;
 mod keygen;
 mod report;
+mod falsify;
 mod schema;
 mod validate;
 mod verify;
@@ -96,6 +97,9 @@ pub enum Command {
     Verify(verify::Args),
     /// Write the auditor report of a certificate: self-contained HTML, or Markdown for pull requests.
     Report(report::Args),
+    /// Falsification campaign against the tube controller (or --replay a counterexample).
+    #[command(after_help = EXIT_CODES)]
+    Falsify(falsify::Args),
 }
 
 /// Runs a parsed command line.
@@ -109,5 +113,6 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
         Command::Keygen(a) => keygen::run(a),
         Command::Verify(a) => verify::run(a),
         Command::Report(a) => report::run(a),
+        Command::Falsify(a) => falsify::run(a),
     }
 }
