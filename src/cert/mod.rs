@@ -7,6 +7,7 @@
 //! | [`model`] | the certificate format, field by field, and the body builder |
 //! | [`mod@sign`] | signing a body |
 //! | [`verify`] | verification (TRUSTED): signature by a given key, hashes, consistency, witness re-check hook |
+//! | [`certify`] | issuing: check, falsify, build the body, sign (a producer) |
 //! | [`obligations`] | checker results as records, and the trusted witness checker `verify` plugs in (TRUSTED) |
 //! | [`time`] | `issued_at` from the clock or `SOURCE_DATE_EPOCH` |
 //! | [`tamper`] | tampered variants of a certificate, each with the rejection it must get |
@@ -26,6 +27,7 @@
 //! (`jq -r .signature.value CERT.json | base64 -d > sig.bin` does the same).
 
 pub mod canonical;
+pub mod certify;
 pub mod keys;
 pub mod model;
 pub mod obligations;

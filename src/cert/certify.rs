@@ -1,0 +1,158 @@
+//! Issuing certificates (`tubecert certify`, `tubecert demo`): check the plan,
+//! run the falsification campaign, build the body and sign it.
+//!
+//! This is a producer: it runs the trusted checker and the (untrusted)
+//! falsifier and records what they found; `verify` believes none of it and
+//! re-checks every obligation from its witness.
+//!
+//! The falsification seed defaults to [`default_seed`] of the scenario and
+//! plan hashes, and `issued_at` comes from `SOURCE_DATE_EPOCH` when it is set,
+//! so the same inputs and key give a byte-identical certificate (the checker
+//! and the campaign are deterministic regardless of the thread count).
+
+use ed25519_dalek::SigningKey;
+use serde_json::Value;
+
+use super::model::{default_seed, BodyError, CertificateBody, FalsificationRecord};
+use super::obligations;
+use super::sign::{sign, SignError};
+use super::time::{issued_at_now, TimeError};
+use crate::check::{self, CheckReport};
+use crate::falsify::adversary::AdversaryKind;
+use crate::falsify::{self, report::CampaignReport, CampaignConfig, FalsifyError};
+use crate::plan::Plan;
+use crate::scenario::Scenario;
+
+/// What `certify` runs.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Falsification cases per agent.
+    pub cases: u32,
+    /// Falsification seed; `None` = [`default_seed`] of the hashes.
+    pub seed: Option<u64>,
+    /// The adversary.
+    pub adversary: AdversaryKind,
+    /// Checker limits (recorded in the certificate).
+    pub check: check::Settings,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            cases: falsify::DEFAULT_CASES,
+            seed: None,
+            adversary: AdversaryKind::All,
+            check: check::Settings::default(),
+        }
+    }
+}
+
+/// A signed certificate and what went into it.
+#[derive(Debug, Clone)]
+pub struct Issued {
+    /// The signed certificate (write it with [`super::sign::to_file_text`]).
+    pub certificate: Value,
+    /// Its body, typed.
+    pub body: CertificateBody,
+    /// The checker's report.
+    pub check: CheckReport,
+    /// The campaign's report.
+    pub campaign: CampaignReport,
+}
+
+/// Why a certificate could not be issued (bad input or an internal fault; a
+/// refuted or falsified plan still gets a certificate with that verdict).
+#[derive(Debug, thiserror::Error)]
+pub enum CertifyError {
+    /// The checker refused the input.
+    #[error("checking: {0}")]
+    Check(#[from] check::CheckError),
+    /// The falsifier refused the input.
+    #[error("falsification: {0}")]
+    Falsify(#[from] FalsifyError),
+    /// The body could not be built.
+    #[error("building the certificate: {0}")]
+    Body(#[from] BodyError),
+    /// `issued_at` could not be determined.
+    #[error("issue time: {0}")]
+    Time(#[from] TimeError),
+    /// Signing failed.
+    #[error("signing: {0}")]
+    Sign(#[from] SignError),
+}
+
+/// Checks, falsifies, builds and signs.
+pub fn issue(scenario: &Scenario, plan: &Plan, opts: &Options, key: &SigningKey) -> Result<Issued, CertifyError> {
+    let report = check::check(scenario, plan, &opts.check)?;
+    let scenario_sha = scenario.canonical_sha256();
+    let plan_sha = super::model::canonical_sha256(&plan.to_json_value()).map_err(|source| BodyError::NotCanonical {
+        what: "the plan",
+        source,
+    })?;
+    let seed = opts.seed.unwrap_or_else(|| default_seed(&scenario_sha, &plan_sha));
+    let cfg = CampaignConfig {
+        cases: opts.cases,
+        seed,
+        adversary: opts.adversary,
+        ..CampaignConfig::default()
+    };
+    let campaign = falsify::run_campaign(scenario, plan, &cfg, None)?;
+    let falsification = falsification_record(&campaign);
+    let side_conditions = report
+        .side_conditions
+        .iter()
+        .map(|s| serde_json::to_value(s).expect("side conditions serialise"))
+        .collect();
+    let settings = serde_json::to_value(&report.settings).expect("settings serialise");
+    let body = CertificateBody::new(
+        scenario,
+        plan,
+        settings,
+        obligations::records(&report),
+        side_conditions,
+        falsification,
+        issued_at_now()?,
+    )?;
+    let certificate = sign(&body, key)?;
+    Ok(Issued {
+        certificate,
+        body,
+        check: report,
+        campaign,
+    })
+}
+
+/// The campaign as the certificate records it: per-agent summaries (without
+/// machine-local file paths) and the shrunk counterexamples as values. A
+/// `u64` seed is written as a decimal string, since canonical JSON numbers are
+/// exact only up to 2^53.
+pub fn falsification_record(c: &CampaignReport) -> FalsificationRecord {
+    let agents = c
+        .agents
+        .iter()
+        .map(|a| {
+            let mut a = a.clone();
+            a.counterexample_file = None;
+            serde_json::to_value(&a).expect("summaries serialise")
+        })
+        .collect();
+    let counterexamples = c
+        .agents
+        .iter()
+        .filter_map(|a| a.counterexample.as_ref())
+        .map(|cx| {
+            let mut v = serde_json::to_value(cx).expect("counterexamples serialise");
+            if let Some(s) = v.get_mut("seed") {
+                *s = Value::String(cx.seed.to_string());
+            }
+            v
+        })
+        .collect();
+    FalsificationRecord {
+        seed: c.seed,
+        cases: c.agents.iter().map(|a| a.cases).sum(),
+        failed: c.failures(),
+        agents,
+        counterexamples,
+    }
+}
