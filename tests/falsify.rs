@@ -357,6 +357,10 @@ fn cli_passes_a_clean_campaign_and_rejects_bad_input() {
     );
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("drone-6: 1 cases, 0 failures"), "{out}");
+    assert!(
+        !err.contains("cases ("),
+        "no progress line when stderr is not a terminal: {err}"
+    );
     assert!(!save.exists(), "nothing to save");
     for bad in [
         vec!["falsify", &s, &p, "--shard", "3/2"],
