@@ -7,7 +7,9 @@
 //! negotiation failed, falsified · `2` usage, input or I/O error ·
 //! `3` inconclusive.
 
+mod certify;
 pub mod check;
+mod demo;
 mod gen;
 mod plan;
 mod keygen;
@@ -100,6 +102,13 @@ pub enum Command {
     /// Falsification campaign against the tube controller (or --replay a counterexample).
     #[command(after_help = EXIT_CODES)]
     Falsify(falsify::Args),
+    /// Plan (unless a plan is given), check, falsify and write a signed certificate.
+    #[command(after_help = EXIT_CODES)]
+    Certify(certify::Args),
+    /// The whole pipeline on the embedded paper 2-D scenario: plan, check,
+    /// falsify, certify with a generated key, verify, report.
+    #[command(after_help = EXIT_CODES)]
+    Demo(demo::Args),
 }
 
 /// Runs a parsed command line.
@@ -114,5 +123,7 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
         Command::Verify(a) => verify::run(a),
         Command::Report(a) => report::run(a),
         Command::Falsify(a) => falsify::run(a),
+        Command::Certify(a) => certify::run(a),
+        Command::Demo(a) => demo::run(a),
     }
 }

@@ -219,7 +219,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
 
 /// The negotiation log as a table like the paper's "Tube Parameterization"
 /// table: one row per hub turn.
-pub fn negotiation_table(n: &Negotiation) -> String {
+pub(crate) fn negotiation_table(n: &Negotiation) -> String {
     let mut out = String::new();
     out.push_str(&format!(
         "negotiation ({} order): {}\n",

@@ -1,0 +1,186 @@
+//! `tubecert certify SCENARIO [--plan PLAN.json] --key KEY.pem -o CERT.json`:
+//! plans (if no plan is given), checks, runs a falsification campaign and
+//! writes the signed certificate (format: [`crate::cert::model`]).
+//!
+//! The campaign's cases and seed are recorded; the default seed is derived
+//! from the scenario and plan hashes, and `issued_at` from `SOURCE_DATE_EPOCH`
+//! when set, so the same inputs and key give a byte-identical certificate.
+//! A refuted or falsified result is still written, with that verdict.
+//!
+//! Exit: `0` certified, `1` refuted or falsified (or planning failed),
+//! `3` inconclusive, `2` bad input or I/O error.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+
+use super::{Exit, Format};
+use crate::cert::certify::{self, Issued, Options};
+use crate::cert::model::CertificateVerdict;
+use crate::cert::{keys, sign};
+use crate::falsify::adversary::AdversaryKind;
+use crate::plan::Plan;
+use crate::scenario::{self, Scenario};
+
+/// Arguments of `certify`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML or JSON).
+    pub scenario: PathBuf,
+    /// The plan to certify; without it the scenario is planned first (synthesis and negotiation).
+    #[arg(long)]
+    pub plan: Option<PathBuf>,
+    /// Secret key (PKCS#8 PEM, from `tubecert keygen`).
+    #[arg(long)]
+    pub key: PathBuf,
+    /// Where to write the certificate.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Falsification cases per agent (recorded in the certificate).
+    #[arg(long, default_value_t = crate::falsify::DEFAULT_CASES)]
+    pub cases: u32,
+    /// Falsification seed (default: derived from the scenario and plan hashes).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Falsification adversary.
+    #[arg(long, value_enum, default_value_t = AdversaryKind::All)]
+    pub adversary: AdversaryKind,
+    /// Output format of the summary.
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
+    /// Print nothing but errors.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Loads the scenario, printing every issue; `None` means bad input.
+pub(crate) fn load_scenario(path: &std::path::Path) -> Option<Scenario> {
+    match scenario::load(path) {
+        Ok(s) => Some(s),
+        Err(e) => {
+            for i in e.issues() {
+                eprintln!("{}: {i}", path.display());
+            }
+            None
+        }
+    }
+}
+
+/// The exit code of a certificate verdict.
+pub(crate) fn exit_of(v: CertificateVerdict) -> Exit {
+    match v {
+        CertificateVerdict::Certified => Exit::Ok,
+        CertificateVerdict::Refuted | CertificateVerdict::Falsified => Exit::Failed,
+        CertificateVerdict::Inconclusive => Exit::Inconclusive,
+    }
+}
+
+/// One line per counted outcome, for people.
+pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
+    let b = &issued.body;
+    let count = |v: crate::cert::ObligationVerdict| b.obligations.iter().filter(|o| o.verdict == v).count();
+    let mut out = vec![format!(
+        "obligations: {} certified, {} refuted, {} inconclusive",
+        count(crate::cert::ObligationVerdict::Certified),
+        count(crate::cert::ObligationVerdict::Refuted),
+        count(crate::cert::ObligationVerdict::Inconclusive)
+    )];
+    for o in b.obligations.iter().filter(|o| o.verdict != crate::cert::ObligationVerdict::Certified) {
+        out.push(format!("  {} {:?}", o.id, o.verdict));
+    }
+    let worst = issued
+        .campaign
+        .agents
+        .iter()
+        .filter_map(|a| a.worst_settled_margin.map(|m| (m, a.agent.as_str())))
+        .min_by(|x, y| x.0.total_cmp(&y.0));
+    out.push(format!(
+        "falsification: {} cases (seed {}), {} failed{}",
+        b.falsification.cases,
+        b.falsification.seed,
+        b.falsification.failed,
+        worst.map_or(String::new(), |(m, a)| format!(", worst settled margin {m:.4} ({a})"))
+    ));
+    out.push(format!("verdict: {}", b.verdict.as_str()));
+    out
+}
+
+/// Runs `certify`.
+pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let Some(scenario) = load_scenario(&args.scenario) else {
+        return Ok(Exit::BadInput);
+    };
+    let key = match keys::read_secret_key(&args.key) {
+        Ok(k) => k,
+        Err(e) => {
+            eprintln!("tubecert: {e}");
+            return Ok(Exit::BadInput);
+        }
+    };
+    let plan = match &args.plan {
+        Some(p) => {
+            let plan = match Plan::load(p) {
+                Ok(plan) => plan,
+                Err(e) => {
+                    eprintln!("{}: {e}", p.display());
+                    return Ok(Exit::BadInput);
+                }
+            };
+            if let Err(e) = plan.validate_against(&scenario) {
+                eprintln!("{}: {e}", p.display());
+                return Ok(Exit::BadInput);
+            }
+            plan
+        }
+        None => match crate::negotiate::plan_scenario(
+            &scenario,
+            &crate::synth::Settings::default(),
+            &crate::negotiate::Settings::default(),
+        ) {
+            Ok(p) => p,
+            Err(cause) => {
+                eprintln!("tubecert: planning {} failed: {cause}", scenario.name);
+                return Ok(Exit::Failed);
+            }
+        },
+    };
+    let opts = Options {
+        cases: args.cases,
+        seed: args.seed,
+        adversary: args.adversary,
+        ..Options::default()
+    };
+    let clock = std::time::Instant::now();
+    let issued = certify::issue(&scenario, &plan, &opts, &key).context("issuing the certificate")?;
+    std::fs::write(&args.output, sign::to_file_text(&issued.certificate))
+        .with_context(|| format!("writing {}", args.output.display()))?;
+    match args.format {
+        Format::Human => {
+            if !args.quiet {
+                for l in summary_lines(&issued) {
+                    println!("{l}");
+                }
+                println!(
+                    "{}: certificate written to {} in {:.2} s (key {})",
+                    scenario.name,
+                    args.output.display(),
+                    clock.elapsed().as_secs_f64(),
+                    keys::key_id(&key.verifying_key())
+                );
+            }
+        }
+        Format::Json => {
+            let doc = serde_json::json!({
+                "scenario": scenario.name,
+                "certificate": args.output.display().to_string(),
+                "verdict": issued.body.verdict.as_str(),
+                "obligations": issued.body.obligations.len(),
+                "falsification": { "seed": issued.body.falsification.seed.to_string(), "cases": issued.body.falsification.cases, "failed": issued.body.falsification.failed },
+                "key_id": keys::key_id(&key.verifying_key()),
+                "seconds": clock.elapsed().as_secs_f64(),
+            });
+            println!("{}", serde_json::to_string_pretty(&doc)?);
+        }
+    }
+    Ok(exit_of(issued.body.verdict))
+}
