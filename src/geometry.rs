@@ -249,7 +249,11 @@ pub fn hull_weights_in_box(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> Optio
         return None;
     }
     let c: Vec<f64> = lo.iter().zip(hi).map(|(a, b)| 0.5 * a + 0.5 * b).collect();
-    let hw: Vec<f64> = lo.iter().zip(hi).map(|(a, b)| (0.5 * (b - a)).max(1e-12)).collect();
+    let hw: Vec<f64> = lo
+        .iter()
+        .zip(hi)
+        .map(|(a, b)| (0.5 * (b - a)).max(1e-12))
+        .collect();
     // variables (λ_1..λ_n, e); minimise e
     let nv = n + 1;
     let (mut rows, mut cols, mut vals, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());

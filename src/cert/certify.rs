@@ -82,14 +82,23 @@ pub enum CertifyError {
 }
 
 /// Checks, falsifies, builds and signs.
-pub fn issue(scenario: &Scenario, plan: &Plan, opts: &Options, key: &SigningKey) -> Result<Issued, CertifyError> {
+pub fn issue(
+    scenario: &Scenario,
+    plan: &Plan,
+    opts: &Options,
+    key: &SigningKey,
+) -> Result<Issued, CertifyError> {
     let report = check::check(scenario, plan, &opts.check)?;
     let scenario_sha = scenario.canonical_sha256();
-    let plan_sha = super::model::canonical_sha256(&plan.to_json_value()).map_err(|source| BodyError::NotCanonical {
-        what: "the plan",
-        source,
+    let plan_sha = super::model::canonical_sha256(&plan.to_json_value()).map_err(|source| {
+        BodyError::NotCanonical {
+            what: "the plan",
+            source,
+        }
     })?;
-    let seed = opts.seed.unwrap_or_else(|| default_seed(&scenario_sha, &plan_sha));
+    let seed = opts
+        .seed
+        .unwrap_or_else(|| default_seed(&scenario_sha, &plan_sha));
     let cfg = CampaignConfig {
         cases: opts.cases,
         seed,

@@ -25,7 +25,9 @@ use serde_json::{json, Value};
 
 use super::model::{ObligationRecord, ObligationVerdict};
 use super::verify::{Rejection, WitnessChecker, WitnessOutcome};
-use crate::check::{self, CheckReport, Counterexample, ObligationResult, Problem, Verdict, Witness};
+use crate::check::{
+    self, CheckReport, Counterexample, ObligationResult, Problem, Verdict, Witness,
+};
 use crate::plan::Plan;
 use crate::scenario::Scenario;
 
@@ -122,17 +124,26 @@ impl WitnessChecker for TrustedWitnessChecker {
         let outcomes: Vec<Result<(), Rejection>> = obligations
             .par_iter()
             .map(|rec| {
-                let ob = by_id
-                    .get(rec.id.as_str())
-                    .ok_or_else(|| reject(&rec.id, "not an obligation of this scenario and plan".into()))?;
+                let ob = by_id.get(rec.id.as_str()).ok_or_else(|| {
+                    reject(
+                        &rec.id,
+                        "not an obligation of this scenario and plan".into(),
+                    )
+                })?;
                 if rec.kind != ob.kind.name() || rec.agents != ob.agents {
-                    return Err(reject(&rec.id, "kind or agents differ from the obligation".into()));
+                    return Err(reject(
+                        &rec.id,
+                        "kind or agents differ from the obligation".into(),
+                    ));
                 }
                 let verdict = verdict_of(rec).map_err(|m| reject(&rec.id, m))?;
-                check::verify_verdict(&problem, ob, &verdict).map_err(|e| reject(&rec.id, e.to_string()))
+                check::verify_verdict(&problem, ob, &verdict)
+                    .map_err(|e| reject(&rec.id, e.to_string()))
             })
             .collect();
-        outcomes.into_iter().collect::<Result<Vec<()>, Rejection>>()?;
+        outcomes
+            .into_iter()
+            .collect::<Result<Vec<()>, Rejection>>()?;
         Ok(WitnessOutcome::Rechecked)
     }
 }
@@ -154,12 +165,17 @@ impl WitnessChecker for FullRecheck {
         obligations: &[ObligationRecord],
     ) -> Result<WitnessOutcome, Rejection> {
         TrustedWitnessChecker.recheck(scenario, plan, obligations)?;
-        let fresh = check::check(scenario, plan, &self.settings).map_err(|e| Rejection::WitnessRejected {
-            obligation: String::new(),
-            detail: format!("re-deriving failed: {e}"),
+        let fresh = check::check(scenario, plan, &self.settings).map_err(|e| {
+            Rejection::WitnessRejected {
+                obligation: String::new(),
+                detail: format!("re-deriving failed: {e}"),
+            }
         })?;
-        let by_id: HashMap<&str, &ObligationResult> =
-            fresh.results.iter().map(|r| (r.obligation.id.as_str(), r)).collect();
+        let by_id: HashMap<&str, &ObligationResult> = fresh
+            .results
+            .iter()
+            .map(|r| (r.obligation.id.as_str(), r))
+            .collect();
         for rec in obligations {
             let now = by_id.get(rec.id.as_str()).map(|r| record(r).verdict);
             if now != Some(rec.verdict) {

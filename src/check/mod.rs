@@ -752,7 +752,16 @@ pub fn pair_disjoint_within(
     window: [f64; 2],
     settings: &Settings,
 ) -> Result<bool, CheckError> {
-    let report = pair_conflicts_mode(a, ra, b, rb, clearance, window, settings, Mode::FirstRefutation)?;
+    let report = pair_conflicts_mode(
+        a,
+        ra,
+        b,
+        rb,
+        clearance,
+        window,
+        settings,
+        Mode::FirstRefutation,
+    )?;
     Ok(report.conflicts.is_empty())
 }
 

@@ -113,7 +113,11 @@ pub fn verify_witness(
 ///   must certainly fail there (for `wellformed`, an inexact C⁰ join also
 ///   counts). The recorded boxes are not trusted, only the time;
 /// - **inconclusive**: claims nothing, so there is nothing to re-check.
-pub fn verify_verdict(problem: &Problem<'_>, ob: &Obligation, verdict: &Verdict) -> Result<(), WitnessError> {
+pub fn verify_verdict(
+    problem: &Problem<'_>,
+    ob: &Obligation,
+    verdict: &Verdict,
+) -> Result<(), WitnessError> {
     match verdict {
         Verdict::Certified(w) => verify_witness(problem, ob, w),
         Verdict::Inconclusive(_) => Ok(()),
@@ -131,12 +135,16 @@ pub fn verify_verdict(problem: &Problem<'_>, ob: &Obligation, verdict: &Verdict)
             let t = ce.time;
             let [w0, w1] = problem.window(&ob.kind);
             if !(t.is_finite() && w0 <= t && t <= w1) {
-                return Err(fail(format!("counterexample time {t} is outside the window [{w0}, {w1}]")));
+                return Err(fail(format!(
+                    "counterexample time {t} is outside the window [{w0}, {w1}]"
+                )));
             }
             if problem.claim(&ob.kind).refute(t, t, t).is_some() {
                 Ok(())
             } else {
-                Err(fail(format!("no certain violation at the counterexample time t = {t} s")))
+                Err(fail(format!(
+                    "no certain violation at the counterexample time t = {t} s"
+                )))
             }
         }
     }

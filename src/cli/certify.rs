@@ -78,14 +78,19 @@ pub(crate) fn exit_of(v: CertificateVerdict) -> Exit {
 /// One line per counted outcome, for people.
 pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
     let b = &issued.body;
-    let count = |v: crate::cert::ObligationVerdict| b.obligations.iter().filter(|o| o.verdict == v).count();
+    let count =
+        |v: crate::cert::ObligationVerdict| b.obligations.iter().filter(|o| o.verdict == v).count();
     let mut out = vec![format!(
         "obligations: {} certified, {} refuted, {} inconclusive",
         count(crate::cert::ObligationVerdict::Certified),
         count(crate::cert::ObligationVerdict::Refuted),
         count(crate::cert::ObligationVerdict::Inconclusive)
     )];
-    for o in b.obligations.iter().filter(|o| o.verdict != crate::cert::ObligationVerdict::Certified) {
+    for o in b
+        .obligations
+        .iter()
+        .filter(|o| o.verdict != crate::cert::ObligationVerdict::Certified)
+    {
         out.push(format!("  {} {:?}", o.id, o.verdict));
     }
     let worst = issued
@@ -99,7 +104,9 @@ pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
         b.falsification.cases,
         b.falsification.seed,
         b.falsification.failed,
-        worst.map_or(String::new(), |(m, a)| format!(", worst settled margin {m:.4} ({a})"))
+        worst.map_or(String::new(), |(m, a)| format!(
+            ", worst settled margin {m:.4} ({a})"
+        ))
     ));
     out.push(format!("verdict: {}", b.verdict.as_str()));
     out
@@ -151,7 +158,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         ..Options::default()
     };
     let clock = std::time::Instant::now();
-    let issued = certify::issue(&scenario, &plan, &opts, &key).context("issuing the certificate")?;
+    let issued =
+        certify::issue(&scenario, &plan, &opts, &key).context("issuing the certificate")?;
     std::fs::write(&args.output, sign::to_file_text(&issued.certificate))
         .with_context(|| format!("writing {}", args.output.display()))?;
     match args.format {

@@ -48,7 +48,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let file = |name: &str| dir.join(name);
     let clock = std::time::Instant::now();
 
-    let scenario = scenario::from_str(DEMO_SCENARIO, Syntax::Toml).context("the embedded scenario")?;
+    let scenario =
+        scenario::from_str(DEMO_SCENARIO, Syntax::Toml).context("the embedded scenario")?;
     write(&file("scenario.toml"), DEMO_SCENARIO)?;
     println!(
         "scenario  {}: {} agents, {} obstacles, t_p = {} s (the paper's case study 1)",
@@ -180,7 +181,15 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let certified = issued.body.verdict == CertificateVerdict::Certified;
     println!(
         "verdict   {}",
-        if certified && verified_ok { "CERTIFIED and verified" } else { "NOT certified" }
+        if certified && verified_ok {
+            "CERTIFIED and verified"
+        } else {
+            "NOT certified"
+        }
     );
-    Ok(if certified && verified_ok { Exit::Ok } else { Exit::Failed })
+    Ok(if certified && verified_ok {
+        Exit::Ok
+    } else {
+        Exit::Failed
+    })
 }

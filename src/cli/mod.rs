@@ -10,11 +10,11 @@
 mod certify;
 pub mod check;
 mod demo;
-mod gen;
-mod plan;
-mod keygen;
-mod report;
 mod falsify;
+mod gen;
+mod keygen;
+mod plan;
+mod report;
 mod schema;
 mod validate;
 mod verify;

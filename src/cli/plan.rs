@@ -185,7 +185,11 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                         None => "planned independently (negotiation not run)".to_string(),
                         Some(n) => format!(
                             "planned, negotiation {} after {} turns",
-                            if n.status == NegotiationStatus::Resolved { "resolved" } else { "FAILED" },
+                            if n.status == NegotiationStatus::Resolved {
+                                "resolved"
+                            } else {
+                                "FAILED"
+                            },
                             n.rounds.len()
                         ),
                     };
@@ -224,14 +228,28 @@ pub(crate) fn negotiation_table(n: &Negotiation) -> String {
     out.push_str(&format!(
         "negotiation ({} order): {}\n",
         n.order,
-        if n.status == NegotiationStatus::Resolved { "resolved" } else { "failed" }
+        if n.status == NegotiationStatus::Resolved {
+            "resolved"
+        } else {
+            "failed"
+        }
     ));
     out.push_str(&format!(
         "  {:>4}  {:<14} {:<34} {:<24} {:<16} {:<22} {}\n",
-        "iter", "hub", "tubes uploaded", "collision case", "updated tube", "[t_lo, t_hi] s", "action"
+        "iter",
+        "hub",
+        "tubes uploaded",
+        "collision case",
+        "updated tube",
+        "[t_lo, t_hi] s",
+        "action"
     ));
     for r in &n.rounds {
-        let uploaded: Vec<String> = r.uploaded.iter().map(|v| format!("{}@v{}", v.agent, v.version)).collect();
+        let uploaded: Vec<String> = r
+            .uploaded
+            .iter()
+            .map(|v| format!("{}@v{}", v.agent, v.version))
+            .collect();
         let mut uploaded = uploaded.join(",");
         if uploaded.len() > 34 {
             uploaded.truncate(31);

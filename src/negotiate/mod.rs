@@ -78,7 +78,8 @@ impl Default for Settings {
 
 /// The certifier's pairwise query: windows within `[w0, w1]` over which two
 /// tubes (with their body radii) are not certified disjoint.
-pub type ConflictQuery<'a> = &'a (dyn Fn(&Tube, f64, &Tube, f64, [f64; 2]) -> Vec<(f64, f64)> + Sync);
+pub type ConflictQuery<'a> =
+    &'a (dyn Fn(&Tube, f64, &Tube, f64, [f64; 2]) -> Vec<(f64, f64)> + Sync);
 
 /// The certifier's yes/no query: are two tubes (with their body radii)
 /// certified disjoint over `[w0, w1]`?
@@ -185,7 +186,8 @@ pub fn negotiate_with_tubecert(
         }
     };
     let disjoint = |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| -> bool {
-        crate::check::pair_disjoint_within(a, ra, b, rb, clearance, w, check_settings).unwrap_or(false)
+        crate::check::pair_disjoint_within(a, ra, b, rb, clearance, w, check_settings)
+            .unwrap_or(false)
     };
     let replan = |i: usize, from: &Aabb, t_start: f64| -> Result<Vec<Segment>, String> {
         let req = Request {
@@ -229,7 +231,12 @@ pub fn negotiate_with_tubecert(
 /// head-on ping-pong). If neither is possible the hub *waits*: the conflict
 /// is left to the other agents' turns. A pass in which nobody changed while
 /// conflicts remain is a stalemate.
-pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, settings: &Settings) -> Outcome {
+pub fn negotiate(
+    scenario: &Scenario,
+    initial: Vec<Tube>,
+    services: &Services,
+    settings: &Settings,
+) -> Outcome {
     let n = initial.len();
     let mut tubes = initial;
     let mut versions = vec![0u32; n];
@@ -262,7 +269,13 @@ pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, s
             let mut with = Vec::new();
             let mut window: Option<(f64, f64)> = None;
             for j in (0..n).filter(|&j| j != i) {
-                let w = (services.conflicts)(&tubes[i], radius(i), &tubes[j], radius(j), [0.0, scenario.horizon]);
+                let w = (services.conflicts)(
+                    &tubes[i],
+                    radius(i),
+                    &tubes[j],
+                    radius(j),
+                    [0.0, scenario.horizon],
+                );
                 if let Some((lo, hi)) = hull(&w) {
                     with.push(j);
                     window = Some(match window {
@@ -300,7 +313,8 @@ pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, s
                     freeze_move(scenario, &tubes, i, &with, t_lo, t_hi, services, settings)
                         .map(|(t, t_f)| (t, "freeze", Some(t_f)))
                 } else {
-                    reroute_move(scenario, &tubes, i, &with, t_lo, t_hi, services).map(|t| (t, "reroute", None))
+                    reroute_move(scenario, &tubes, i, &with, t_lo, t_hi, services)
+                        .map(|t| (t, "reroute", None))
                 };
                 match r {
                     Ok(x) => {
@@ -341,7 +355,10 @@ pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, s
                     log: log(rounds, NegotiationStatus::Resolved, None),
                 },
                 Some(mut f) => {
-                    f.cause = format!("stalemate: no agent can resolve its conflicts ({})", f.cause);
+                    f.cause = format!(
+                        "stalemate: no agent can resolve its conflicts ({})",
+                        f.cause
+                    );
                     Outcome {
                         tubes,
                         log: log(rounds, NegotiationStatus::Failed, Some(f)),
@@ -380,7 +397,10 @@ pub fn negotiate(scenario: &Scenario, initial: Vec<Tube>, services: &Services, s
         window: last
             .and_then(|r| r.collision.as_ref().map(|c| [c.t_lo, c.t_hi]))
             .unwrap_or([0.0, scenario.horizon]),
-        cause: format!("round limit: conflicts remain after {} iterations", settings.max_iterations),
+        cause: format!(
+            "round limit: conflicts remain after {} iterations",
+            settings.max_iterations
+        ),
     };
     Outcome {
         tubes,
@@ -415,14 +435,19 @@ fn freeze_move(
             scenario.agents[j].name, agent.name
         ));
     }
-    let (t_f, frozen) = choose_freeze(scenario, tubes, i, t_lo, t_hi, services, settings).ok_or_else(|| {
-        format!(
+    let (t_f, frozen) = choose_freeze(scenario, tubes, i, t_lo, t_hi, services, settings)
+        .ok_or_else(|| {
+            format!(
             "no box of {}'s tube before t = {t_lo} s stays clear of the others until t = {t_hi} s",
             agent.name
         )
+        })?;
+    let redefined = (services.replan)(i, &frozen, t_hi).map_err(|cause| {
+        format!(
+            "cannot redefine {} from the frozen box at t = {t_hi} s: {cause}",
+            agent.name
+        )
     })?;
-    let redefined = (services.replan)(i, &frozen, t_hi)
-        .map_err(|cause| format!("cannot redefine {} from the frozen box at t = {t_hi} s: {cause}", agent.name))?;
     let tube = splice(&tubes[i], t_f, &frozen, t_hi, redefined)?;
     Ok((tube, t_f))
 }
@@ -458,21 +483,38 @@ fn reroute_move(
             .iter()
             .map(|&j| {
                 let r = scenario.agents[j].radius;
-                grow(&swept(&tubes[j], (t_lo - delta).max(0.0), (t_hi + delta).min(scenario.horizon)), r)
+                grow(
+                    &swept(
+                        &tubes[j],
+                        (t_lo - delta).max(0.0),
+                        (t_hi + delta).min(scenario.horizon),
+                    ),
+                    r,
+                )
             })
             .collect();
-        let free = boxes.iter().all(|b| !b.intersects(&start) && !b.intersects(&target));
+        let free = boxes
+            .iter()
+            .all(|b| !b.intersects(&start) && !b.intersects(&target));
         if free {
             if let Ok(segs) = (services.reroute)(i, &boxes) {
-                return Tube::new(agent.name.clone(), segs).map_err(|e| format!("rerouted tube is malformed: {e}"));
+                return Tube::new(agent.name.clone(), segs)
+                    .map_err(|e| format!("rerouted tube is malformed: {e}"));
             }
         }
         if delta == 0.0 {
             break;
         }
-        delta = if delta < 1e-3 * scenario.horizon { 0.0 } else { delta / 2.0 };
+        delta = if delta < 1e-3 * scenario.horizon {
+            0.0
+        } else {
+            delta / 2.0
+        };
     }
-    Err(format!("no route for {} around the others' sweep over [{t_lo}, {t_hi}] s", agent.name))
+    Err(format!(
+        "no route for {} around the others' sweep over [{t_lo}, {t_hi}] s",
+        agent.name
+    ))
 }
 
 /// The tube holds one constant box over `[t, H]` (its agent has arrived).
@@ -482,7 +524,8 @@ fn parked_from(tube: &Tube, t: f64) -> bool {
     let constant = |s: &Segment| {
         (0..s.dim()).all(|k| {
             let same = |c: &[f64], v: f64| c.iter().all(|&x| x == v);
-            same(s.lower_coeffs(k), first.lower_coeffs(k)[0]) && same(s.upper_coeffs(k), first.upper_coeffs(k)[0])
+            same(s.lower_coeffs(k), first.lower_coeffs(k)[0])
+                && same(s.upper_coeffs(k), first.upper_coeffs(k)[0])
         })
     };
     segs.iter().all(constant)
@@ -784,9 +827,12 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
             }
             Ok(line(from, &a.target, t, a.deadline, s.horizon))
         };
-        let reroute = |_: usize, _: &[Aabb]| -> Result<Vec<Segment>, String> { Err("no reroute in this test".into()) };
-        let sampled_disjoint =
-            |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| sampled_conflicts(a, ra, b, rb, w).is_empty();
+        let reroute = |_: usize, _: &[Aabb]| -> Result<Vec<Segment>, String> {
+            Err("no reroute in this test".into())
+        };
+        let sampled_disjoint = |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| {
+            sampled_conflicts(a, ra, b, rb, w).is_empty()
+        };
         let services = Services {
             conflicts: &sampled_conflicts,
             disjoint: &sampled_disjoint,
@@ -837,9 +883,12 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
                 s.horizon,
             ))
         };
-        let reroute = |_: usize, _: &[Aabb]| -> Result<Vec<Segment>, String> { Err("no reroute in this test".into()) };
-        let sampled_disjoint =
-            |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| sampled_conflicts(a, ra, b, rb, w).is_empty();
+        let reroute = |_: usize, _: &[Aabb]| -> Result<Vec<Segment>, String> {
+            Err("no reroute in this test".into())
+        };
+        let sampled_disjoint = |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| {
+            sampled_conflicts(a, ra, b, rb, w).is_empty()
+        };
         let services = Services {
             conflicts: &sampled_conflicts,
             disjoint: &sampled_disjoint,
