@@ -15,8 +15,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use tubecert::cert::obligations::TrustedWitnessChecker;
 use tubecert::cert::tamper;
-use tubecert::cert::verify::{verify_text, NoWitnessChecker};
+use tubecert::cert::verify::verify_text;
 
 fn main() -> ExitCode {
     match run() {
@@ -43,7 +44,7 @@ fn run() -> Result<ExitCode, Box<dyn std::error::Error>> {
     }
     let text = std::fs::read_to_string(&cert).map_err(|e| format!("{}: {e}", cert.display()))?;
     if !keys.is_empty() {
-        verify_text(&text, &keys, &NoWitnessChecker)
+        verify_text(&text, &keys, &TrustedWitnessChecker)
             .map_err(|r| format!("{} does not verify to begin with: {r}", cert.display()))?;
     }
     let variants = tamper::variants(&text)?;
@@ -55,7 +56,7 @@ fn run() -> Result<ExitCode, Box<dyn std::error::Error>> {
             println!("{}: expect {}", file.display(), v.expect.as_str());
             continue;
         }
-        let got = match verify_text(&v.text, &keys, &NoWitnessChecker) {
+        let got = match verify_text(&v.text, &keys, &TrustedWitnessChecker) {
             Ok(_) => "verifies".to_string(),
             Err(r) => r.code().to_string(),
         };

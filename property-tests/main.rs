@@ -154,10 +154,14 @@ proptest! {
 
     #[test]
     fn an_input_bound_below_the_wall_speed_is_always_left(
-        speed in 0.5f64..2.0, width in 0.2f64..1.0, e0 in -0.9f64..0.9, frac in 0.1f64..0.9,
+        speed in 0.5f64..2.0, width in 0.2f64..1.0, e0 in -0.9f64..0.9, frac in 0.1f64..0.5,
     ) {
         // A 1-D band moving at `speed` for 4 s; the input may only reach
-        // `frac · speed`, and push-out adds to the lag.
+        // `frac · speed`, and push-out adds to the lag. The lag grows at
+        // least (1 − frac)·speed ≥ 0.25 m/s, so within 4 s it exceeds the
+        // largest width (1 m): the state must leave, from any start. (With
+        // frac up to 0.9 the lag could stay below the width — a regression
+        // found `speed = 0.5, width = 0.88, frac = 0.9` staying inside.)
         let seg = Segment::new(0.0, 4.0, vec![vec![0.0, 4.0 * speed]], vec![vec![width, width + 4.0 * speed]]).unwrap();
         let tube = Tube::new("w", vec![seg]).unwrap();
         let c = TubeController::new(&tube, 1.0, None);

@@ -187,7 +187,7 @@ fn signed_bytes_are_the_canonical_body() {
     let s = String::from_utf8(want).unwrap();
     assert!(
         s.starts_with(
-            "{\"checker\":{\"settings\":{\"max_depth\":24,\"min_slab\":0.000001,\"threads\":1}},"
+            "{\"checker\":{\"settings\":{\"conflict_resolution\":0.01,\"max_depth\":40,\"max_slabs\":100000,\"min_slab\":1e-9}},"
         ),
         "{s}"
     );

@@ -261,7 +261,8 @@ fn every_shipped_scenario_plans_and_passes_the_single_agent_obligations() {
             "example1-four-agents",
             "head-on-swap",
             "paper-drones-3d",
-            "paper-robots-2d"
+            "paper-robots-2d",
+            "stalemate-corridor"
         ]
     );
 }

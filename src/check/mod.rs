@@ -835,7 +835,7 @@ fn pair_conflicts_mode(
     };
     let h = a.horizon().min(b.horizon());
     let (w0, w1) = (window[0].max(0.0), window[1].min(h));
-    if !(w0 <= w1) {
+    if w0.is_nan() || w1.is_nan() || w0 > w1 {
         return Err(CheckError::Input(format!(
             "window [{}, {}] is empty or outside [0, {h}]",
             window[0], window[1]

@@ -124,15 +124,44 @@ pub fn falsification() -> FalsificationRecord {
     }
 }
 
+/// A body whose obligation records are the real checker's, so that the
+/// trusted witness re-check of `tubecert verify` accepts them. `Refuted`:
+/// the north tube is moved into the south lane (the pair collides);
+/// `Inconclusive`: the checker runs with no slab budget (nothing decided
+/// beyond the broad phase); `Certified`: the plan as it is.
 pub fn body_with(last: ObligationVerdict, f: FalsificationRecord) -> CertificateBody {
     let s = scenario();
-    let p = plan(&s);
+    let mut p = plan(&s);
+    let mut settings = tubecert::check::Settings::default();
+    match last {
+        ObligationVerdict::Certified => {}
+        ObligationVerdict::Refuted => {
+            let south = p.tubes[0].segments().to_vec();
+            p = Plan::new(
+                s.name.clone(),
+                Some(s.canonical_sha256()),
+                vec![
+                    p.tubes[0].clone(),
+                    Tube::new("north", south).expect("valid tube"),
+                ],
+                None,
+            )
+            .expect("valid plan");
+        }
+        ObligationVerdict::Inconclusive => settings.max_slabs = 0,
+    }
+    let report = tubecert::check::check(&s, &p, &settings).expect("the test plan checks");
+    let records = tubecert::cert::obligations::records(&report);
     CertificateBody::new(
         &s,
         &p,
-        json!({ "max_depth": 24, "min_slab": 1e-6, "threads": 1 }),
-        obligations(&s, last),
-        vec![json!({ "agent": "south", "kind": "wall-speed", "value": 0.91, "holds": true })],
+        serde_json::to_value(&report.settings).expect("settings serialise"),
+        records,
+        report
+            .side_conditions
+            .iter()
+            .map(|c| serde_json::to_value(c).expect("serialise"))
+            .collect(),
         f,
         tubecert::cert::time::issued_at_from_source_date_epoch("1700000000").expect("valid epoch"),
     )

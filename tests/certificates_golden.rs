@@ -1,0 +1,63 @@
+//! The committed certificates (`certificates/`): every golden certificate
+//! verifies with the committed test-only public key and the trusted witness
+//! checker, covers every solvable scenario, and every tampered variant in
+//! `certificates/tampered/` gets exactly the outcome listed for it.
+
+use std::path::Path;
+
+use tubecert::cert::keys;
+use tubecert::cert::model::CertificateVerdict;
+use tubecert::cert::obligations::{FullRecheck, TrustedWitnessChecker};
+use tubecert::cert::tamper;
+use tubecert::cert::verify::verify_text;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+const SOLVABLE: [&str; 4] = [
+    "paper-robots-2d",
+    "paper-drones-3d",
+    "example1-four-agents",
+    "head-on-swap",
+];
+
+fn test_key() -> ed25519_dalek::VerifyingKey {
+    keys::read_public_key(&Path::new(ROOT).join("certificates/TEST-ONLY-signing-key.pub.pem"))
+        .expect("the committed test public key reads")
+}
+
+#[test]
+fn every_solvable_scenario_has_a_verifying_certified_certificate() {
+    let key = test_key();
+    for name in SOLVABLE {
+        let path = Path::new(ROOT).join(format!("certificates/{name}.json"));
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let v = verify_text(&text, &[key], &TrustedWitnessChecker)
+            .unwrap_or_else(|r| panic!("{name}: rejected: {r}"));
+        assert_eq!(v.body.verdict, CertificateVerdict::Certified, "{name}");
+        // The embedded scenario is the one in scenarios/.
+        let s = tubecert::scenario::load(&Path::new(ROOT).join(format!("scenarios/{name}.toml")))
+            .unwrap();
+        assert_eq!(v.body.scenario.sha256, s.canonical_sha256(), "{name}");
+        // Re-deriving everything from scratch agrees.
+        let full = FullRecheck {
+            settings: tubecert::check::Settings::default(),
+        };
+        verify_text(&text, &[key], &full).unwrap_or_else(|r| panic!("{name}: --full: {r}"));
+    }
+}
+
+#[test]
+fn every_tampered_certificate_is_rejected_for_its_own_reason() {
+    let dir = Path::new(ROOT).join("certificates/tampered");
+    let checked = tamper::check_dir(&dir, &[test_key()], &TrustedWitnessChecker)
+        .expect("the tampered directory reads");
+    assert!(checked.len() >= 12, "only {} variants", checked.len());
+    let bad: Vec<String> = checked
+        .iter()
+        .filter(|c| !c.ok())
+        .map(|c| format!("{}: expected {}, got {}", c.file, c.expected, c.got))
+        .collect();
+    assert!(bad.is_empty(), "{bad:#?}");
+    let rejections = checked.iter().filter(|c| c.expected != "verifies").count();
+    assert!(rejections >= 10, "{rejections} rejections");
+}
