@@ -28,6 +28,11 @@
 
 use std::collections::HashSet;
 
+/// What a resolved negotiation guarantees, why it terminates, and the two
+/// gaps in the paper's argument that the fixes close.
+#[doc = include_str!("../../proofs/negotiation.md")]
+pub mod proof {}
+
 use crate::plan::{Collision, Failure, Negotiation, NegotiationStatus, Round, TubeVersion};
 use crate::scenario::{Aabb, Scenario};
 use crate::tube::{Segment, Tube};

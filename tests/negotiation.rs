@@ -1,0 +1,178 @@
+//! Negotiation end to end, with the real certifier query and synthesizer:
+//! a "resolved" negotiation never yields a plan that the checker refutes
+//! (property test on random crossing scenarios from `gen`), the shipped
+//! scenarios resolve, the Example-1 case needs more than one round because
+//! resolving one pair creates a new collision, and the stalemate scenario ends
+//! with a report naming both agents.
+
+use std::path::Path;
+
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+use tubecert::check::{self, Verdict};
+use tubecert::negotiate;
+use tubecert::plan::{NegotiationStatus, Plan};
+use tubecert::scenario::{self, Scenario};
+use tubecert::synth::{self, gen};
+
+fn plan(s: &Scenario) -> Plan {
+    negotiate::plan_scenario(
+        s,
+        &synth::Settings::default(),
+        &negotiate::Settings::default(),
+    )
+    .unwrap_or_else(|e| panic!("{}: synthesis failed: {e}", s.name))
+}
+
+fn shipped(name: &str) -> Scenario {
+    scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml")))
+        .unwrap()
+}
+
+#[test]
+fn shipped_solvable_scenarios_resolve_to_certified_plans() {
+    for name in [
+        "paper-robots-2d",
+        "paper-drones-3d",
+        "example1-four-agents",
+        "head-on-swap",
+    ] {
+        let s = shipped(name);
+        let p = plan(&s);
+        let log = p.negotiation.as_ref().expect("negotiation ran");
+        assert_eq!(
+            log.status,
+            NegotiationStatus::Resolved,
+            "{name}: {:?}",
+            log.failure
+        );
+        let r = check::check(&s, &p, &check::Settings::default()).unwrap();
+        assert_eq!(r.overall(), check::Overall::Certified, "{name}");
+    }
+}
+
+#[test]
+fn example1_resolution_creates_a_new_collision_with_a_third_agent() {
+    let p = plan(&shipped("example1-four-agents"));
+    let log = p.negotiation.unwrap();
+    assert_eq!(log.status, NegotiationStatus::Resolved);
+    let hits: Vec<(u32, String, Vec<String>)> = log
+        .rounds
+        .iter()
+        .filter_map(|r| {
+            r.collision
+                .as_ref()
+                .map(|c| (r.iteration, r.hub.clone(), c.with.clone()))
+        })
+        .collect();
+    // Two colliding pairs, 1-3 and 2-4, then agent 4 meets the redefined agent 1.
+    assert!(
+        hits.iter()
+            .any(|(_, h, w)| h == "agent-1" && w.contains(&"agent-3".to_string())),
+        "{hits:?}"
+    );
+    assert!(
+        hits.iter()
+            .any(|(_, h, w)| h == "agent-2" && w.contains(&"agent-4".to_string())),
+        "{hits:?}"
+    );
+    assert!(
+        hits.iter()
+            .any(|(_, h, w)| h == "agent-4" && w.contains(&"agent-1".to_string())),
+        "{hits:?}"
+    );
+    assert!(log.rounds.iter().map(|r| r.iteration).max().unwrap() >= 2);
+    // The paper's fix 1: each freeze is before its collision interval.
+    for r in &log.rounds {
+        if let (Some(c), Some(t_f)) = (&r.collision, r.t_freeze) {
+            assert!(t_f < c.t_lo, "{r:?}");
+        }
+    }
+}
+
+#[test]
+fn stalemate_ends_with_a_report_naming_both_agents() {
+    let s = shipped("stalemate-corridor");
+    let p = plan(&s);
+    let log = p.negotiation.clone().unwrap();
+    assert_eq!(log.status, NegotiationStatus::Failed);
+    let f = log.failure.expect("a failure report");
+    assert!(f.cause.contains("stalemate"), "{}", f.cause);
+    assert!(f.agents.contains(&"through".to_string()) && f.agents.contains(&"parker".to_string()));
+    assert!(f.window[0] <= f.window[1]);
+    // And the checker agrees that the unresolved plan is not safe.
+    let r = check::check(&s, &p, &check::Settings::default()).unwrap();
+    assert_ne!(r.overall(), check::Overall::Certified);
+}
+
+proptest! {
+    #![proptest_config(Config {
+        cases: 12,
+        failure_persistence: None,
+        rng_seed: RngSeed::Fixed(20261213),
+        ..Config::default()
+    })]
+
+    /// On random scenarios from `gen` (whose straight routes cross often),
+    /// negotiation either resolves — and then the checker certifies every
+    /// pair — or reports a failure naming agents; a "resolved" plan that the
+    /// checker refutes never happens.
+    #[test]
+    fn negotiation_never_resolves_to_a_refuted_plan(seed in 0u64..1_000_000, agents in 3usize..7, dim in 2usize..4) {
+        let (_, s) = gen::generate(&gen::GenParams::new(agents, dim, 2, seed)).unwrap();
+        let Ok(p) = negotiate::plan_scenario(&s, &synth::Settings::default(), &negotiate::Settings::default()) else {
+            // A synthesis failure is an honest answer, not a resolved plan.
+            return Ok(());
+        };
+        let log = p.negotiation.clone().unwrap();
+        let r = check::check(&s, &p, &check::Settings::default()).unwrap();
+        match log.status {
+            NegotiationStatus::Resolved => {
+                for res in &r.results {
+                    if res.obligation.id.starts_with("pair/") {
+                        prop_assert!(matches!(res.verdict, Verdict::Certified(_)), "{}: {:?}", res.obligation.id, res.verdict);
+                    }
+                    prop_assert!(!matches!(res.verdict, Verdict::Refuted(_)), "{}: {:?}", res.obligation.id, res.verdict);
+                }
+            }
+            NegotiationStatus::Failed => {
+                let f = log.failure.unwrap();
+                prop_assert!(!f.agents.is_empty() && !f.cause.is_empty());
+            }
+        }
+    }
+}
+
+#[test]
+fn random_scenarios_do_exercise_negotiation() {
+    // The property above is only worth something if the generated scenarios
+    // really collide before negotiation: count them.
+    let mut negotiated = 0;
+    let mut resolved = 0;
+    for seed in 1..=10u64 {
+        let (_, s) = gen::generate(&gen::GenParams::new(6, 2, 2, seed)).unwrap();
+        let Ok(p) = negotiate::plan_scenario(
+            &s,
+            &synth::Settings::default(),
+            &negotiate::Settings::default(),
+        ) else {
+            continue;
+        };
+        let log = p.negotiation.unwrap();
+        if log.rounds.iter().any(|r| r.collision.is_some()) {
+            negotiated += 1;
+            if log.status == NegotiationStatus::Resolved {
+                resolved += 1;
+            }
+        }
+    }
+    assert!(
+        negotiated >= 3,
+        "only {negotiated} of 10 scenarios needed negotiation"
+    );
+    assert!(
+        resolved >= 1,
+        "none of the {negotiated} negotiated scenarios resolved"
+    );
+    eprintln!("{negotiated} of 10 random scenarios needed negotiation, {resolved} resolved");
+}
