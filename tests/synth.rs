@@ -251,6 +251,23 @@ fn every_shipped_scenario_plans_and_passes_the_single_agent_obligations() {
             let back = Plan::from_json_str(&plan.to_json_string()).unwrap();
             back.validate_against(&s).unwrap();
             assert_eq!(back, plan);
+            // The trusted certifier certifies every single-agent obligation
+            // (pairs are negotiation's business: tests/negotiation.rs).
+            let report =
+                tubecert::check::check(&s, &plan, &tubecert::check::Settings::default()).unwrap();
+            for r in report
+                .results
+                .iter()
+                .filter(|r| !r.obligation.id.starts_with("pair/"))
+            {
+                assert!(
+                    r.verdict.is_certified(),
+                    "{}: {}: {:?}",
+                    s.name,
+                    r.obligation.id,
+                    r.verdict
+                );
+            }
             names.push(s.name);
         }
     }
@@ -797,6 +814,13 @@ proptest! {
         let s = planted(dim, wx, thick, gap_lo, gap, &extras, radius);
         let tubes = check_all(&s);
         prop_assert_eq!(tubes.len(), 1);
+        // The trusted certifier agrees: every single-agent obligation
+        // (wellformed, start, reach-stay, arena, each obstacle) is certified.
+        let plan = tubecert::Plan::new(s.name.clone(), Some(s.canonical_sha256()), tubes.clone(), None).unwrap();
+        let report = tubecert::check::check(&s, &plan, &tubecert::check::Settings::default()).unwrap();
+        for r in &report.results {
+            prop_assert!(r.verdict.is_certified(), "{}: {:?}", r.obligation.id, r.verdict);
+        }
         // The tube crosses the wall, and where it does it is inside the gap.
         let mut crossed = false;
         for i in 0..=2000 {
