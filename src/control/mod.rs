@@ -125,54 +125,69 @@ pub struct TubeController<'a> {
     fast: Vec<FastSegment>,
 }
 
+/// Largest segment degree evaluated in monomial form by the simulator.
+const FAST_DEGREE: usize = 8;
+
 /// A segment's centre `(γ_U + γ_L)/2` and half width `(γ_U − γ_L)/2` per
-/// dimension as cubic polynomials in `τ` (monomial form, converted from the
-/// Bernstein coefficients in `f64`), for the simulator's inner loop: three
-/// fused multiply-adds per value instead of a de Casteljau pass. Only for
-/// segments of degree ≤ 3; others are evaluated through [`Tube::eval_into`].
+/// dimension as polynomials in `τ` (monomial form, converted from the
+/// Bernstein coefficients in `f64`), for the simulator's inner loop: `d`
+/// fused multiply-adds per value instead of a de Casteljau pass (`d(d+1)/2`
+/// interpolations). Only for segments of degree ≤ [`FAST_DEGREE`] (the
+/// synthesizer writes degree 5), where the conversion's rounding stays far
+/// below the widths involved; others are evaluated through
+/// [`Tube::eval_into`]. Untrusted, like the whole simulator.
 #[derive(Debug, Clone, Copy)]
 struct FastSegment {
     t0: f64,
     t1: f64,
     inv_len: f64,
-    cubic: bool,
-    centre: [[f64; 4]; MAX_STATE_DIM],
-    half: [[f64; 4]; MAX_STATE_DIM],
+    /// `None`: evaluate with [`Tube::eval_into`].
+    degree: Option<usize>,
+    centre: [[f64; FAST_DEGREE + 1]; MAX_STATE_DIM],
+    half: [[f64; FAST_DEGREE + 1]; MAX_STATE_DIM],
 }
 
-/// Monomial coefficients of Bernstein coefficients of degree ≤ 3.
-fn monomial(b: &[f64]) -> [f64; 4] {
-    match *b {
-        [b0] => [b0, 0.0, 0.0, 0.0],
-        [b0, b1] => [b0, b1 - b0, 0.0, 0.0],
-        [b0, b1, b2] => [b0, 2.0 * (b1 - b0), b0 - 2.0 * b1 + b2, 0.0],
-        [b0, b1, b2, b3] => [
-            b0,
-            3.0 * (b1 - b0),
-            3.0 * (b0 - 2.0 * b1 + b2),
-            -b0 + 3.0 * (b1 - b2) + b3,
-        ],
-        _ => [0.0; 4],
+/// Monomial coefficients `a_k = C(n,k) Σ_i (−1)^(k−i) C(k,i) b_i` of
+/// Bernstein coefficients `b` of degree `n ≤ d` (padded with zeros to `d`).
+fn monomial(b: &[f64], d: usize) -> [f64; FAST_DEGREE + 1] {
+    let n = b.len() - 1;
+    let binom = |n: usize, k: usize| -> f64 {
+        (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
+    };
+    let mut a = [0.0; FAST_DEGREE + 1];
+    for (k, ak) in a.iter_mut().enumerate().take(n.min(d) + 1) {
+        let mut sum = 0.0;
+        for (i, &bi) in b.iter().enumerate().take(k + 1) {
+            let sign = if (k - i) % 2 == 0 { 1.0 } else { -1.0 };
+            sum += sign * binom(k, i) * bi;
+        }
+        *ak = binom(n, k) * sum;
     }
+    a
 }
 
 #[inline]
-fn horner(c: &[f64; 4], tau: f64) -> f64 {
-    ((c[3] * tau + c[2]) * tau + c[1]) * tau + c[0]
+fn horner(c: &[f64; FAST_DEGREE + 1], d: usize, tau: f64) -> f64 {
+    let mut v = c[d];
+    for j in (0..d).rev() {
+        v = v * tau + c[j];
+    }
+    v
 }
 
 fn fast_segments(tube: &Tube) -> Vec<FastSegment> {
     tube.segments()
         .iter()
         .map(|s| {
-            let cubic = s.max_degree() <= 3;
-            let mut centre = [[0.0; 4]; MAX_STATE_DIM];
-            let mut half = [[0.0; 4]; MAX_STATE_DIM];
-            if cubic {
+            let d = s.max_degree();
+            let degree = (d <= FAST_DEGREE).then_some(d);
+            let mut centre = [[0.0; FAST_DEGREE + 1]; MAX_STATE_DIM];
+            let mut half = [[0.0; FAST_DEGREE + 1]; MAX_STATE_DIM];
+            if degree.is_some() {
                 for k in 0..s.dim().min(MAX_STATE_DIM) {
-                    let lo = monomial(s.lower_coeffs(k));
-                    let hi = monomial(s.upper_coeffs(k));
-                    for j in 0..4 {
+                    let lo = monomial(s.lower_coeffs(k), d);
+                    let hi = monomial(s.upper_coeffs(k), d);
+                    for j in 0..=d {
                         centre[k][j] = 0.5 * (hi[j] + lo[j]);
                         half[k][j] = 0.5 * (hi[j] - lo[j]);
                     }
@@ -182,7 +197,7 @@ fn fast_segments(tube: &Tube) -> Vec<FastSegment> {
                 t0: s.t0(),
                 t1: s.t1(),
                 inv_len: 1.0 / (s.t1() - s.t0()),
-                cubic,
+                degree,
                 centre,
                 half,
             }
@@ -235,11 +250,11 @@ impl<'a> TubeController<'a> {
             .partition_point(|s| s.t1 <= t)
             .min(self.fast.len() - 1);
         let s = &self.fast[i];
-        if s.cubic {
+        if let Some(deg) = s.degree {
             let tau = ((t - s.t0) * s.inv_len).clamp(0.0, 1.0);
             for k in 0..d {
-                c[k] = horner(&s.centre[k], tau);
-                r[k] = horner(&s.half[k], tau);
+                c[k] = horner(&s.centre[k], deg, tau);
+                r[k] = horner(&s.half[k], deg, tau);
             }
         } else {
             let mut lo = [0.0; MAX_STATE_DIM];
@@ -353,6 +368,29 @@ impl<'a> TubeController<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn monomial_form_matches_de_casteljau_up_to_degree_eight() {
+        // Deterministic pseudo-random coefficients of the size tubes have.
+        let mut x = 0.123_456_789_f64;
+        let mut next = || {
+            x = (x * 3.987 + 0.311).fract();
+            10.0 * x - 2.0
+        };
+        for d in 0..=FAST_DEGREE {
+            let b: Vec<f64> = (0..=d).map(|_| next()).collect();
+            let a = monomial(&b, d);
+            for i in 0..=50 {
+                let tau = i as f64 / 50.0;
+                let want = crate::poly::eval_f64(&b, tau);
+                let got = horner(&a, d, tau);
+                assert!(
+                    (want - got).abs() < 1e-11,
+                    "degree {d}, tau {tau}: {want} vs {got}"
+                );
+            }
+        }
+    }
     use crate::tube::Segment;
 
     fn band_tube(lo: f64, hi: f64) -> Tube {
