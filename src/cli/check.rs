@@ -52,6 +52,7 @@ use anyhow::Context;
 use super::{Exit, Format};
 use crate::check::{self, side::Status, CheckReport, ObligationResult, Overall, Settings, Verdict};
 use crate::plan::Plan;
+use crate::report::xml_escape;
 use crate::scenario;
 
 /// Arguments of `check`.
@@ -245,22 +246,6 @@ pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json
         "obligations": report.results.iter().map(ObligationResult::to_json).collect::<Vec<_>>(),
         "side_conditions": report.side_conditions,
     })
-}
-
-fn xml_escape(s: &str) -> String {
-    let mut o = String::with_capacity(s.len());
-    for ch in s.chars() {
-        match ch {
-            '&' => o.push_str("&amp;"),
-            '<' => o.push_str("&lt;"),
-            '>' => o.push_str("&gt;"),
-            '"' => o.push_str("&quot;"),
-            '\'' => o.push_str("&apos;"),
-            c if (c as u32) < 0x20 && c != '\n' && c != '\t' => o.push(' '),
-            c => o.push(c),
-        }
-    }
-    o
 }
 
 /// JUnit XML: one test case per obligation.

@@ -35,6 +35,7 @@ use crate::cert::keys;
 use crate::cert::model::CertificateVerdict;
 use crate::cert::obligations::{FullRecheck, TrustedWitnessChecker};
 use crate::cert::verify::{self, Rejection, Verified, WitnessChecker, WitnessOutcome};
+use crate::report::xml_escape;
 
 /// Arguments of `verify`.
 #[derive(Debug, clap::Args)]
@@ -237,23 +238,6 @@ fn json_report(file: &str, outcome: &Outcome) -> Value {
             })
         }
     }
-}
-
-fn xml_escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            // Characters XML 1.0 cannot carry at all.
-            c if (c as u32) < 0x20 && !matches!(c, '\t' | '\n' | '\r') => out.push('\u{fffd}'),
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 fn junit(outcomes: &[(String, Outcome)]) -> String {

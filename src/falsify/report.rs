@@ -43,6 +43,7 @@ use super::adversary::AdversaryKind;
 use super::counterexample::Counterexample;
 use super::{model_name, AgentSetup};
 use crate::control::SimSettings;
+pub use crate::report::xml_escape;
 
 /// The format tag of campaign reports.
 pub const REPORT_FORMAT: &str = "tubecert-falsify/v1";
@@ -374,23 +375,6 @@ pub fn render_human(r: &CampaignReport) -> String {
         r.stalled()
     ));
     out
-}
-
-/// XML-escapes text for attributes and element content.
-pub fn xml_escape(s: &str) -> String {
-    let mut o = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => o.push_str("&amp;"),
-            '<' => o.push_str("&lt;"),
-            '>' => o.push_str("&gt;"),
-            '"' => o.push_str("&quot;"),
-            '\'' => o.push_str("&apos;"),
-            c if (c as u32) < 0x20 && c != '\n' && c != '\t' => o.push(' '),
-            c => o.push(c),
-        }
-    }
-    o
 }
 
 /// JUnit XML: one test suite, one test case per agent (failed if any case

@@ -440,7 +440,7 @@ fn freeze_move(
             scenario.agents[j].name, agent.name
         ));
     }
-    let (t_f, frozen) = choose_freeze(scenario, tubes, i, t_lo, t_hi, services, settings)
+    let (t_f, head, frozen) = choose_freeze(scenario, tubes, i, t_lo, t_hi, services, settings)
         .ok_or_else(|| {
             format!(
             "no box of {}'s tube before t = {t_lo} s stays clear of the others until t = {t_hi} s",
@@ -453,7 +453,7 @@ fn freeze_move(
             agent.name
         )
     })?;
-    let tube = splice(&tubes[i], t_f, &frozen, t_hi, redefined)?;
+    let tube = splice(tubes[i].agent(), head, t_f, &frozen, t_hi, redefined)?;
     Ok((tube, t_f))
 }
 
@@ -579,7 +579,7 @@ fn choose_freeze(
     t_hi: f64,
     services: &Services,
     settings: &Settings,
-) -> Option<(f64, Aabb)> {
+) -> Option<(f64, Vec<Segment>, Aabb)> {
     let mut delta = settings.delta0_fraction * scenario.horizon;
     let mut candidates = Vec::new();
     while t_lo - delta > 0.0 {
@@ -588,8 +588,9 @@ fn choose_freeze(
     }
     candidates.push(0.0);
     for t_f in candidates {
-        let (lo, hi) = tubes[i].eval(t_f);
-        let frozen = Aabb { lo, hi };
+        let Some((head, frozen)) = cut(&tubes[i], t_f) else {
+            continue;
+        };
         if frozen.lo.iter().zip(&frozen.hi).any(|(a, b)| a >= b) {
             continue;
         }
@@ -611,10 +612,26 @@ fn choose_freeze(
             )
         });
         if clear {
-            return Some((t_f, frozen));
+            return Some((t_f, head, frozen));
         }
     }
     None
+}
+
+/// The tube cut at `t_f`: the head on `[0, t_f]` and the frozen box
+/// `B = R(t_f)`, bit-equal to the head's end ([`crate::synth::freeze`]);
+/// at `t_f = 0` the head is empty and `B = R(0)`.
+fn cut(tube: &Tube, t_f: f64) -> Option<(Vec<Segment>, Aabb)> {
+    if t_f == 0.0 {
+        let s = &tube.segments()[0];
+        let d = s.dim();
+        let b = Aabb {
+            lo: (0..d).map(|k| s.lower_coeffs(k)[0]).collect(),
+            hi: (0..d).map(|k| s.upper_coeffs(k)[0]).collect(),
+        };
+        return Some((Vec::new(), b));
+    }
+    crate::synth::freeze(tube, t_f)
 }
 
 /// A degree-0 segment holding `b` over `[t0, t1]`.
@@ -628,58 +645,20 @@ fn constant_segment(t0: f64, t1: f64, b: &Aabb) -> Segment {
     .expect("a finite box over t0 < t1 is a valid segment")
 }
 
-/// Left part `[0, τ]` of Bernstein coefficients (de Casteljau, plain `f64`):
-/// its last coefficient is the value at `τ`.
-fn split_left(c: &[f64], tau: f64) -> Vec<f64> {
-    let mut w = c.to_vec();
-    let n = w.len();
-    let mut left = Vec::with_capacity(n);
-    left.push(w[0]);
-    for r in 1..n {
-        for j in 0..n - r {
-            w[j] = (1.0 - tau) * w[j] + tau * w[j + 1];
-        }
-        left.push(w[0]);
-    }
-    left
-}
-
-/// `R_i` on `[0, t_f]`, then a linear move from the frozen box `B = R_i(t_f)`
-/// to the redefined tube's first box over `[t_f, t_hi]`, then the redefined
-/// tube. Joins are made exact by copying the shared values.
+/// The head of `R_i` on `[0, t_f]` (ending exactly in the frozen box
+/// `B = R_i(t_f)`), then a linear move from `B` to the redefined tube's first
+/// box over `[t_f, t_hi]`, then the redefined tube. Joins are exact: the
+/// bridge copies the shared values.
 fn splice(
-    old: &Tube,
+    agent: &str,
+    head: Vec<Segment>,
     t_f: f64,
     frozen: &Aabb,
     t_hi: f64,
     redefined: Vec<Segment>,
 ) -> Result<Tube, String> {
-    let dim = old.dim();
-    let mut segs = Vec::new();
-    if t_f > 0.0 {
-        for s in old.segments() {
-            if s.t1() <= t_f {
-                segs.push(s.clone());
-                continue;
-            }
-            if s.t0() < t_f {
-                let tau = (t_f - s.t0()) / (s.t1() - s.t0());
-                let mut lower: Vec<Vec<f64>> = (0..dim)
-                    .map(|k| split_left(s.lower_coeffs(k), tau))
-                    .collect();
-                let mut upper: Vec<Vec<f64>> = (0..dim)
-                    .map(|k| split_left(s.upper_coeffs(k), tau))
-                    .collect();
-                // The split's end values become exactly the frozen box.
-                for k in 0..dim {
-                    *lower[k].last_mut().expect("non-empty") = frozen.lo[k];
-                    *upper[k].last_mut().expect("non-empty") = frozen.hi[k];
-                }
-                segs.push(Segment::new(s.t0(), t_f, lower, upper).map_err(|e| e.to_string())?);
-            }
-            break;
-        }
-    }
+    let dim = frozen.lo.len();
+    let mut segs = head;
     let first = redefined
         .first()
         .ok_or("the synthesizer returned no segment")?;
@@ -698,7 +677,7 @@ fn splice(
         .collect();
     segs.push(Segment::new(t_f, t_hi, lower, upper).map_err(|e| e.to_string())?);
     segs.extend(redefined);
-    Tube::new(old.agent(), segs).map_err(|e| format!("spliced tube is malformed: {e}"))
+    Tube::new(agent, segs).map_err(|e| format!("spliced tube is malformed: {e}"))
 }
 
 /// Bit pattern of every coefficient and breakpoint: equal fingerprints mean
@@ -911,19 +890,5 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
             f.window[0] < f.window[1] && f.window[1] > s.agents[1].deadline,
             "{f:?}"
         );
-    }
-
-    #[test]
-    fn split_left_ends_at_the_value() {
-        let c = [0.0, 1.0, 3.0, 2.0];
-        let l = split_left(&c, 0.4);
-        assert_eq!(l[0], 0.0);
-        assert!((l[3] - crate::poly::eval_f64(&c, 0.4)).abs() < 1e-12);
-        // The left part, evaluated at s, is the original at 0.4 s.
-        for s in [0.25, 0.5, 0.75] {
-            let a = crate::poly::eval_f64(&l, s);
-            let b = crate::poly::eval_f64(&c, 0.4 * s);
-            assert!((a - b).abs() < 1e-12);
-        }
     }
 }
