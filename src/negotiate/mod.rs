@@ -270,25 +270,26 @@ pub fn negotiate(
                     version: versions[j],
                 })
                 .collect();
-            // Collision interval: hull of every window not certified disjoint.
-            let mut with = Vec::new();
-            let mut window: Option<(f64, f64)> = None;
-            for j in (0..n).filter(|&j| j != i) {
-                let w = (services.conflicts)(
-                    &tubes[i],
-                    radius(i),
-                    &tubes[j],
-                    radius(j),
-                    [0.0, scenario.horizon],
-                );
-                if let Some((lo, hi)) = hull(&w) {
-                    with.push(j);
-                    window = Some(match window {
-                        None => (lo, hi),
-                        Some((a, b)) => (a.min(lo), b.max(hi)),
-                    });
-                }
-            }
+            // Collision interval: the first connected part of the union of
+            // every window not certified disjoint (see `first_conflict`).
+            let per_agent: Vec<(usize, Vec<(f64, f64)>)> = (0..n)
+                .filter(|&j| j != i)
+                .map(|j| {
+                    let w = (services.conflicts)(
+                        &tubes[i],
+                        radius(i),
+                        &tubes[j],
+                        radius(j),
+                        [0.0, scenario.horizon],
+                    );
+                    (j, w)
+                })
+                .filter(|(_, w)| !w.is_empty())
+                .collect();
+            let (window, with) = match first_conflict(&per_agent) {
+                Some((w, with)) => (Some(w), with),
+                None => (None, Vec::new()),
+            };
             let mut round = Round {
                 iteration,
                 hub: name(i),
@@ -552,6 +553,34 @@ fn swept(tube: &Tube, t0: f64, t1: f64) -> Aabb {
     Aabb { lo, hi }
 }
 
+/// The hub's collision interval: the first connected part `[t_lo, t_hi]` of
+/// the union of its conflict windows with every other agent, and the agents
+/// whose windows meet it. (The paper takes the hull of *all* conflicts; a hub
+/// with several separate conflicts would then wait through all of them at
+/// once, often past its deadline. Later conflicts are resolved in later turns,
+/// and every pair is re-checked every pass, so nothing is lost.)
+fn first_conflict(per_agent: &[(usize, Vec<(f64, f64)>)]) -> Option<((f64, f64), Vec<usize>)> {
+    let mut all: Vec<(f64, f64)> = per_agent
+        .iter()
+        .flat_map(|(_, w)| w.iter().copied())
+        .collect();
+    all.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let (mut lo, mut hi) = *all.first()?;
+    for &(a, b) in &all[1..] {
+        if a > hi {
+            break;
+        }
+        hi = hi.max(b);
+    }
+    let with = per_agent
+        .iter()
+        .filter(|(_, w)| w.iter().any(|&(a, b)| a <= hi && b >= lo))
+        .map(|(j, _)| *j)
+        .collect();
+    lo = lo.max(0.0);
+    Some(((lo, hi), with))
+}
+
 /// The agents in token order.
 fn token_order(scenario: &Scenario, order: Order) -> Vec<usize> {
     let mut idx: Vec<usize> = (0..scenario.agents.len()).collect();
@@ -560,13 +589,6 @@ fn token_order(scenario: &Scenario, order: Order) -> Vec<usize> {
         idx.sort_by_key(|&i| std::cmp::Reverse(scenario.agents[i].priority));
     }
     idx
-}
-
-fn hull(windows: &[(f64, f64)]) -> Option<(f64, f64)> {
-    windows.iter().fold(None, |acc, &(lo, hi)| match acc {
-        None => Some((lo, hi)),
-        Some((a, b)) => Some((a.min(lo), b.max(hi))),
-    })
 }
 
 /// The smallest `δ` of the geometric sequence whose frozen box `R_i(t_lo − δ)`
@@ -701,6 +723,22 @@ fn fingerprint(tubes: &[Tube]) -> Vec<u64> {
 mod tests {
     use super::*;
     use crate::scenario::{self, Syntax};
+
+    #[test]
+    fn collision_interval_is_the_first_connected_conflict() {
+        // Agent 1 conflicts over [1, 2] and [5, 6]; agent 2 over [1.5, 3];
+        // agent 3 only later, over [5.5, 7]: the hub first waits for [1, 3]
+        // with agents 1 and 2, not through [1, 7] with everyone.
+        let per_agent = vec![
+            (1, vec![(1.0, 2.0), (5.0, 6.0)]),
+            (2, vec![(1.5, 3.0)]),
+            (3, vec![(5.5, 7.0)]),
+        ];
+        let (w, with) = first_conflict(&per_agent).unwrap();
+        assert_eq!(w, (1.0, 3.0));
+        assert_eq!(with, vec![1, 2]);
+        assert!(first_conflict(&[]).is_none());
+    }
 
     /// Two agents on crossing straight lines through (5, 5) at t = 50 s.
     fn crossing() -> Scenario {
