@@ -91,7 +91,11 @@ pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
         .iter()
         .filter(|o| o.verdict != crate::cert::ObligationVerdict::Certified)
     {
-        out.push(format!("  {} {:?}", o.id, o.verdict));
+        out.push(format!(
+            "  {} {}",
+            o.id,
+            format!("{:?}", o.verdict).to_lowercase()
+        ));
     }
     let worst = issued
         .campaign
