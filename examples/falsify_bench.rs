@@ -8,14 +8,18 @@
 //!   plus heading), continuous evaluation unless noted, constant disturbance
 //!   (with continuous evaluation every substep evaluates the law 4 times);
 //! - campaign cases per second on the paper scenarios with straight-line
-//!   tubes (`tubecert::falsify::simple`), default settings, on a 1-thread
+//!   tubes (`tests/support/straight_line.rs`), default settings, on a 1-thread
 //!   pool and on the default rayon pool.
 
 use std::time::Instant;
 
 use tubecert::control::sim::ConstantDisturbance;
 use tubecert::control::{simulate, Band, Plant, SimSettings, State, TubeController};
-use tubecert::falsify::{run_campaign, simple::straight_line_plan, CampaignConfig};
+use tubecert::falsify::{run_campaign, CampaignConfig};
+
+#[path = "../tests/support/straight_line.rs"]
+mod straight_line;
+use straight_line::straight_line_plan;
 
 fn scenario(name: &str) -> tubecert::Scenario {
     let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));

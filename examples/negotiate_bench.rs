@@ -11,7 +11,7 @@
 use std::time::Instant;
 
 use tubecert::check;
-use tubecert::negotiate;
+use tubecert::{negotiate, pipeline};
 use tubecert::plan::NegotiationStatus;
 use tubecert::synth::{self, gen};
 
@@ -40,7 +40,7 @@ fn main() {
                 }
             };
             let clock = Instant::now();
-            let p = match negotiate::plan_scenario(
+            let p = match pipeline::plan_scenario(
                 &s,
                 &synth::Settings::default(),
                 &negotiate::Settings::default(),

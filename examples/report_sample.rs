@@ -12,7 +12,9 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use tubecert::report::sample::{certificate, Sample};
+#[path = "../tests/support/sample.rs"]
+mod sample;
+use sample::{certificate, Sample};
 use tubecert::report::{render_html, render_markdown, MarkdownOptions};
 
 fn main() -> anyhow::Result<()> {

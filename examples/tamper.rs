@@ -16,7 +16,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use tubecert::cert::obligations::TrustedWitnessChecker;
-use tubecert::cert::tamper;
+#[path = "../tests/support/tamper.rs"]
+mod tamper;
 use tubecert::cert::verify::verify_text;
 
 fn main() -> ExitCode {

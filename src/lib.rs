@@ -23,11 +23,17 @@
 //! ## Formats
 //! - scenarios (`tubecert-scenario/v1`, TOML or JSON): [`scenario`];
 //! - plans (`tubecert-plan/v1`, JSON): [`plan`];
-//! - canonical JSON for hashing and signing: [`cert::canonical`].
+//! - canonical JSON for hashing and signing: [`canonical`].
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+// Lets the test tooling in `tests/support/` (written against the public
+// `tubecert::` paths) be included in this crate's own unit tests.
+#[cfg(test)]
+extern crate self as tubecert;
+
+pub mod canonical;
 pub mod cert;
 pub mod check;
 pub mod cli;
@@ -37,12 +43,14 @@ pub mod geometry;
 pub mod interval;
 pub mod json;
 pub mod negotiate;
+pub mod pipeline;
 pub mod plan;
 pub mod poly;
 pub mod proofs;
 pub mod report;
 pub mod scenario;
 pub mod synth;
+pub mod text;
 pub mod tube;
 
 pub use interval::{IBox, Interval};

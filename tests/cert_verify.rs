@@ -10,7 +10,10 @@ use tubecert::cert::model::{CertificateVerdict, ObligationVerdict};
 use tubecert::cert::verify::{
     signed_bytes, verify_text, NoWitnessChecker, Rejection, WitnessChecker, WitnessOutcome,
 };
-use tubecert::cert::{canonical, tamper, ObligationRecord};
+use tubecert::cert::{canonical, ObligationRecord};
+
+#[path = "support/tamper.rs"]
+mod tamper;
 use tubecert::{Plan, Scenario};
 
 fn verify(text: &str) -> Result<tubecert::cert::Verified, Rejection> {

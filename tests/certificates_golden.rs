@@ -8,7 +8,8 @@ use std::path::Path;
 use tubecert::cert::keys;
 use tubecert::cert::model::CertificateVerdict;
 use tubecert::cert::obligations::{FullRecheck, TrustedWitnessChecker};
-use tubecert::cert::tamper;
+#[path = "support/tamper.rs"]
+mod tamper;
 use tubecert::cert::verify::verify_text;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");

@@ -10,7 +10,9 @@ use std::process::Command;
 use tubecert::falsify::adversary::AdversaryKind;
 use tubecert::falsify::counterexample::{replay, Counterexample};
 use tubecert::falsify::report::merge;
-use tubecert::falsify::simple::straight_line_plan;
+#[path = "support/straight_line.rs"]
+mod straight_line;
+use straight_line::straight_line_plan;
 use tubecert::falsify::{run_campaign, CampaignConfig, Shard, DEFAULT_CASES};
 use tubecert::{Plan, Scenario};
 

@@ -10,13 +10,13 @@ use std::path::Path;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use tubecert::check::{self, Verdict};
-use tubecert::negotiate;
+use tubecert::{negotiate, pipeline};
 use tubecert::plan::{NegotiationStatus, Plan};
 use tubecert::scenario::{self, Scenario};
 use tubecert::synth::{self, gen};
 
 fn plan(s: &Scenario) -> Plan {
-    negotiate::plan_scenario(
+    pipeline::plan_scenario(
         s,
         &synth::Settings::default(),
         &negotiate::Settings::default(),
@@ -120,7 +120,7 @@ proptest! {
     #[test]
     fn negotiation_never_resolves_to_a_refuted_plan(seed in 0u64..1_000_000, agents in 3usize..7, dim in 2usize..4) {
         let (_, s) = gen::generate(&gen::GenParams::new(agents, dim, 2, seed)).unwrap();
-        let Ok(p) = negotiate::plan_scenario(&s, &synth::Settings::default(), &negotiate::Settings::default()) else {
+        let Ok(p) = pipeline::plan_scenario(&s, &synth::Settings::default(), &negotiate::Settings::default()) else {
             // A synthesis failure is an honest answer, not a resolved plan.
             return Ok(());
         };
@@ -151,7 +151,7 @@ fn random_scenarios_do_exercise_negotiation() {
     let mut resolved = 0;
     for seed in 1..=10u64 {
         let (_, s) = gen::generate(&gen::GenParams::new(6, 2, 2, seed)).unwrap();
-        let Ok(p) = negotiate::plan_scenario(
+        let Ok(p) = pipeline::plan_scenario(
             &s,
             &synth::Settings::default(),
             &negotiate::Settings::default(),

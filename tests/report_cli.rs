@@ -4,7 +4,9 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use tubecert::report::sample::{certificate, Sample};
+#[path = "support/sample.rs"]
+mod sample;
+use sample::{certificate, Sample};
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("tubecert-report-cli-{}-{name}", std::process::id()));

@@ -104,7 +104,7 @@ pub enum KeyError {
 
 /// `sha256:` + lower-case hex SHA-256 of the raw 32-byte public key.
 pub fn key_id(key: &VerifyingKey) -> String {
-    format!("sha256:{}", super::sha256_hex(key.as_bytes()))
+    format!("sha256:{}", crate::canonical::sha256_hex(key.as_bytes()))
 }
 
 /// A new secret key from the operating system's random number generator.
@@ -358,7 +358,7 @@ mod tests {
         let id = key_id(&vk);
         assert_eq!(
             id,
-            format!("sha256:{}", crate::cert::sha256_hex(&vk.to_bytes()))
+            format!("sha256:{}", crate::canonical::sha256_hex(&vk.to_bytes()))
         );
         assert_eq!(id.len(), "sha256:".len() + 64);
         assert_ne!(id, key_id(&fixed_key(2).verifying_key()));

@@ -2,15 +2,16 @@
 //!
 //! | module | role |
 //! |---|---|
-//! | [`canonical`] | RFC 8785 canonical JSON: the bytes that are hashed and signed |
 //! | [`keys`] | Ed25519 keys as PKCS#8 / SPKI PEM files, key ids |
 //! | [`model`] | the certificate format, field by field, and the body builder |
 //! | [`mod@sign`] | signing a body |
 //! | [`verify`] | verification (TRUSTED): signature by a given key, hashes, consistency, witness re-check hook |
-//! | [`certify`] | issuing: check, falsify, build the body, sign (a producer) |
 //! | [`obligations`] | checker results as records, and the trusted witness checker `verify` plugs in (TRUSTED) |
 //! | [`time`] | `issued_at` from the clock or `SOURCE_DATE_EPOCH` |
-//! | [`tamper`] | tampered variants of a certificate, each with the rejection it must get |
+//!
+//! RFC 8785 canonical JSON and SHA-256 live in [`crate::canonical`] (re-exported
+//! here as [`canonical`] and [`sha256_hex`]); issuing (check, falsify, sign)
+//! is orchestration, in [`crate::pipeline::certify`].
 //!
 //! Users: `certify` builds a [`model::CertificateBody`] and signs it with
 //! [`sign::sign`]; `verify` calls [`verify::verify_text`]; `keygen` calls
@@ -26,32 +27,18 @@
 //! `signature` member; `sig.bin` is `signature.value` base64-decoded
 //! (`jq -r .signature.value CERT.json | base64 -d > sig.bin` does the same).
 
-pub mod canonical;
-pub mod certify;
 pub mod keys;
 pub mod model;
 pub mod obligations;
 pub mod sign;
-pub mod tamper;
 pub mod time;
 pub mod verify;
 
 pub use model::{
     CertificateBody, CertificateVerdict, FalsificationRecord, ObligationRecord, ObligationVerdict,
 };
+pub use crate::canonical::{self, sha256_hex};
 pub use sign::sign;
 pub use verify::{
     verify_text, NoWitnessChecker, Rejection, Verified, WitnessChecker, WitnessOutcome,
 };
-
-use sha2::{Digest, Sha256};
-
-/// Lower-case hex SHA-256 of `bytes`.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    let digest = Sha256::digest(bytes);
-    let mut s = String::with_capacity(64);
-    for b in digest {
-        s.push_str(&format!("{b:02x}"));
-    }
-    s
-}

@@ -5,7 +5,7 @@
 //!
 //! A certificate is one JSON object: the **body** members below plus
 //! `signature`. The signature is Ed25519 over the RFC 8785 canonical JSON
-//! ([`crate::cert::canonical`]) of the body — the object *without* its
+//! ([`crate::canonical`]) of the body — the object *without* its
 //! `signature` member — so any formatting or member order of the file
 //! verifies, and any change of a value does not.
 //!
@@ -281,7 +281,7 @@ pub enum BodyError {
         /// Which part.
         what: &'static str,
         /// The encoder's reason.
-        source: super::canonical::CanonicalError,
+        source: crate::canonical::CanonicalError,
     },
     /// The plan is not a plan for the scenario.
     #[error("the plan does not fit the scenario: {0}")]
@@ -289,8 +289,8 @@ pub enum BodyError {
 }
 
 /// SHA-256 (lower-case hex) of the canonical JSON of `value`.
-pub fn canonical_sha256(value: &Value) -> Result<String, super::canonical::CanonicalError> {
-    super::canonical::to_canonical_bytes(value).map(|b| super::sha256_hex(&b))
+pub fn canonical_sha256(value: &Value) -> Result<String, crate::canonical::CanonicalError> {
+    crate::canonical::to_canonical_bytes(value).map(|b| crate::canonical::sha256_hex(&b))
 }
 
 impl CertificateBody {

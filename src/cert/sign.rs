@@ -10,7 +10,7 @@ use base64::Engine as _;
 use ed25519_dalek::{Signer as _, SigningKey};
 use serde_json::{Map, Value};
 
-use super::canonical::{self, CanonicalError};
+use crate::canonical::{self, CanonicalError};
 use super::keys::key_id;
 use super::model::{CertificateBody, SignatureRecord, SIGNATURE_ALG};
 

@@ -354,7 +354,7 @@ pub fn signed_bytes(text: &str) -> Result<Vec<u8>, Rejection> {
         });
     };
     members.remove("signature");
-    super::canonical::to_canonical_bytes(&value).map_err(|e| Rejection::NotCanonical {
+    crate::canonical::to_canonical_bytes(&value).map_err(|e| Rejection::NotCanonical {
         detail: e.to_string(),
     })
 }
@@ -467,7 +467,7 @@ pub fn verify_text(
     }
     let sig = decode_signature(&signature.value)?;
     let signed =
-        super::canonical::to_canonical_bytes(&value).map_err(|e| Rejection::NotCanonical {
+        crate::canonical::to_canonical_bytes(&value).map_err(|e| Rejection::NotCanonical {
             detail: e.to_string(),
         })?;
     // 5. Hashes of the embedded documents (their canonical forms exist: the

@@ -15,7 +15,7 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 
 use super::{Exit, Format};
-use crate::cert::certify::{self, Issued, Options};
+use crate::pipeline::certify::{self, Issued, Options};
 use crate::cert::model::CertificateVerdict;
 use crate::cert::{keys, sign};
 use crate::falsify::adversary::AdversaryKind;
@@ -143,7 +143,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             }
             plan
         }
-        None => match crate::negotiate::plan_scenario(
+        None => match crate::pipeline::plan_scenario(
             &scenario,
             &crate::synth::Settings::default(),
             &crate::negotiate::Settings::default(),

@@ -52,7 +52,7 @@ use anyhow::Context;
 use super::{Exit, Format};
 use crate::check::{self, side::Status, CheckReport, ObligationResult, Overall, Settings, Verdict};
 use crate::plan::Plan;
-use crate::report::xml_escape;
+use crate::text::xml_escape;
 use crate::scenario;
 
 /// Arguments of `check`.

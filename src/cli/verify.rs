@@ -35,7 +35,7 @@ use crate::cert::keys;
 use crate::cert::model::CertificateVerdict;
 use crate::cert::obligations::{FullRecheck, TrustedWitnessChecker};
 use crate::cert::verify::{self, Rejection, Verified, WitnessChecker, WitnessOutcome};
-use crate::report::xml_escape;
+use crate::text::xml_escape;
 
 /// Arguments of `verify`.
 #[derive(Debug, clap::Args)]

@@ -30,7 +30,6 @@
 pub mod adversary;
 pub mod counterexample;
 pub mod report;
-pub mod simple;
 
 use std::fmt;
 use std::str::FromStr;
@@ -155,8 +154,8 @@ pub enum FalsifyError {
 
 /// Lower-case hex SHA-256 of the RFC 8785 canonical JSON of a value.
 pub fn json_sha256(v: &serde_json::Value) -> String {
-    let text = crate::cert::canonical::to_canonical_string(v).unwrap_or_else(|_| v.to_string());
-    crate::cert::sha256_hex(text.as_bytes())
+    let text = crate::canonical::to_canonical_string(v).unwrap_or_else(|_| v.to_string());
+    crate::canonical::sha256_hex(text.as_bytes())
 }
 
 /// SHA-256 of the plan's canonical JSON.

@@ -43,7 +43,7 @@ use super::adversary::AdversaryKind;
 use super::counterexample::Counterexample;
 use super::{model_name, AgentSetup};
 use crate::control::SimSettings;
-pub use crate::report::xml_escape;
+pub use crate::text::xml_escape;
 
 /// The format tag of campaign reports.
 pub const REPORT_FORMAT: &str = "tubecert-falsify/v1";

@@ -48,8 +48,9 @@
 mod html;
 mod markdown;
 mod plot;
-pub mod sample;
 mod view;
+
+pub use crate::text::xml_escape;
 
 use std::collections::HashMap;
 
@@ -327,23 +328,7 @@ impl Figures {
 }
 
 #[cfg(test)]
+#[path = "../../tests/support/sample.rs"]
+mod sample;
+#[cfg(test)]
 mod tests;
-
-/// XML-escapes text for attributes and element content (JUnit reports of
-/// `check`, `falsify` and `verify`): the five predefined entities, and
-/// characters XML 1.0 cannot carry at all replaced by U+FFFD.
-pub fn xml_escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c if (c as u32) < 0x20 && !matches!(c, '\t' | '\n' | '\r') => out.push('\u{fffd}'),
-            c => out.push(c),
-        }
-    }
-    out
-}

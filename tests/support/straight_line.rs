@@ -8,10 +8,15 @@
 //! zero slope at both ends), split into equal segments, and then stays put
 //! until the horizon. It ignores obstacles and other agents: it is *not* a
 //! planner, and its plans are for exercising the controller.
+//!
+//! Test tooling (`tests/support/`), not part of the shipped library: included
+//! with `#[path]` by the tests and examples that need it.
 
-use crate::plan::{Plan, PlanError};
-use crate::scenario::Scenario;
-use crate::tube::{Segment, Tube};
+#![allow(dead_code)]
+
+use tubecert::plan::{Plan, PlanError};
+use tubecert::scenario::Scenario;
+use tubecert::tube::{Segment, Tube};
 
 /// Splits Bernstein coefficients at `τ` into those of `[0, τ]` and `[τ, 1]`
 /// (de Casteljau; the shared endpoint is the same `f64` in both).
@@ -126,8 +131,8 @@ fn bounds(
         .map_err(|e| PlanError::Invalid(issue(format!("segments[{i}].{}", e.path), e.message)))
 }
 
-fn issue(path: String, rule: String) -> crate::scenario::Issue {
-    crate::scenario::Issue { path, rule }
+fn issue(path: String, rule: String) -> tubecert::scenario::Issue {
+    tubecert::scenario::Issue { path, rule }
 }
 
 #[cfg(test)]
@@ -141,10 +146,10 @@ mod tests {
         assert_eq!(l[3], r[0]);
         for i in 0..=8 {
             let s = i as f64 / 8.0;
-            let whole_l = crate::poly::eval_f64(&c, 0.25 * s);
-            let whole_r = crate::poly::eval_f64(&c, 0.25 + 0.75 * s);
-            assert!((crate::poly::eval_f64(&l, s) - whole_l).abs() < 1e-12);
-            assert!((crate::poly::eval_f64(&r, s) - whole_r).abs() < 1e-12);
+            let whole_l = tubecert::poly::eval_f64(&c, 0.25 * s);
+            let whole_r = tubecert::poly::eval_f64(&c, 0.25 + 0.75 * s);
+            assert!((tubecert::poly::eval_f64(&l, s) - whole_l).abs() < 1e-12);
+            assert!((tubecert::poly::eval_f64(&r, s) - whole_r).abs() < 1e-12);
         }
     }
 
@@ -155,7 +160,7 @@ mod tests {
             "/scenarios/paper-drones-3d.toml"
         ))
         .unwrap();
-        let sc = crate::scenario::from_str(&text, crate::scenario::Syntax::Toml).unwrap();
+        let sc = tubecert::scenario::from_str(&text, tubecert::scenario::Syntax::Toml).unwrap();
         for (deg, pieces) in [(1, 1), (2, 2), (3, 3)] {
             let plan = straight_line_plan(&sc, deg, pieces).unwrap();
             plan.validate_against(&sc).unwrap();

@@ -11,7 +11,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
-use crate::scenario::{Aabb, Shape};
+use super::{Aabb, Shape};
 
 /// Squared Euclidean distance from point `c` to the closed box `[lo, hi]`.
 pub fn dist2_point_box(c: &[f64], lo: &[f64], hi: &[f64]) -> f64 {

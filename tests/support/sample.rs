@@ -6,12 +6,17 @@
 //! documented shapes (`detail` of a refuted obligation with `time`, `boxes`,
 //! `reason`; witnesses `{"by": "slabs", "slabs": [...]}`), and the signature
 //! is a dummy value. They exist to exercise every part of the report.
+//!
+//! Test tooling (`tests/support/`), not part of the shipped library: included
+//! with `#[path]` by the tests and examples that need it.
+
+#![allow(dead_code)]
 
 use serde_json::{json, Value};
 
-use crate::plan::{Collision, Failure, Negotiation, NegotiationStatus, Plan, Round, TubeVersion};
-use crate::scenario::{self, Scenario, Syntax};
-use crate::tube::{Segment, Tube};
+use tubecert::plan::{Collision, Failure, Negotiation, NegotiationStatus, Plan, Round, TubeVersion};
+use tubecert::scenario::{self, Scenario, Syntax};
+use tubecert::tube::{Segment, Tube};
 
 /// Which sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -260,8 +265,8 @@ fn negotiation(scn: &Scenario, collisions: &[(usize, usize, f64, f64, f64)]) -> 
 }
 
 fn sha(v: &Value) -> String {
-    crate::cert::sha256_hex(
-        crate::cert::canonical::to_canonical_string(v)
+    tubecert::canonical::sha256_hex(
+        tubecert::canonical::to_canonical_string(v)
             .expect("sample values are canonical")
             .as_bytes(),
     )

@@ -12,25 +12,30 @@
 //! which also writes [`EXPECTED_FILE`] (file → expected outcome) so that a
 //! test can check a committed directory with [`check_dir`].
 //!
-//! [`Rejection::code`]: super::verify::Rejection::code
+//! [`Rejection::code`]: tubecert::cert::verify::Rejection::code
+//!
+//! Test tooling (`tests/support/`), not part of the shipped library: included
+//! with `#[path]` by the tests and examples that need it.
+
+#![allow(dead_code)]
 
 use std::path::Path;
 
 use ed25519_dalek::SigningKey;
 use serde_json::Value;
 
-use super::keys::key_id;
-use super::model::{
+use tubecert::cert::keys::key_id;
+use tubecert::cert::model::{
     canonical_sha256, derive_verdict, CertificateVerdict, FalsificationRecord, ObligationRecord,
 };
-use super::sign::{sign_value, to_file_text};
+use tubecert::cert::sign::{sign_value, to_file_text};
 
 /// What `verify` must do with a variant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Expect {
     /// Accept it (same content, other layout).
     Verifies,
-    /// Reject it with this [`super::verify::Rejection::code`].
+    /// Reject it with this [`tubecert::cert::verify::Rejection::code`].
     Rejected(&'static str),
 }
 
@@ -68,7 +73,7 @@ pub enum TamperError {
     Missing(&'static str),
     /// Re-signing failed.
     #[error("re-signing failed: {0}")]
-    Sign(#[from] super::sign::SignError),
+    Sign(#[from] tubecert::cert::sign::SignError),
     /// Writing failed.
     #[error("{path}: {source}")]
     Io {
@@ -117,7 +122,7 @@ fn rehash(cert: &mut Value, part: &str) -> Result<(), TamperError> {
 /// The tampered variants of `text` (a certificate that verifies), in a fixed
 /// order. See the module documentation.
 pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
-    let cert = crate::json::parse_strict(text).map_err(|e| TamperError::NotJson(e.to_string()))?;
+    let cert = tubecert::json::parse_strict(text).map_err(|e| TamperError::NotJson(e.to_string()))?;
     let mut out = Vec::new();
     let mut push = |name, description: &str, value: &Value, expect| {
         out.push(Variant {
@@ -454,7 +459,7 @@ impl Checked {
 pub fn check_dir(
     dir: &Path,
     keys: &[ed25519_dalek::VerifyingKey],
-    checker: &dyn super::verify::WitnessChecker,
+    checker: &dyn tubecert::cert::verify::WitnessChecker,
 ) -> Result<Vec<Checked>, TamperError> {
     let io = |path: &Path| {
         let path = path.display().to_string();
@@ -475,7 +480,7 @@ pub fn check_dir(
         };
         let path = dir.join(file);
         let cert = std::fs::read_to_string(&path).map_err(io(&path))?;
-        let got = match super::verify::verify_text(&cert, keys, checker) {
+        let got = match tubecert::cert::verify::verify_text(&cert, keys, checker) {
             Ok(_) => "verifies".to_string(),
             Err(r) => r.code().to_string(),
         };

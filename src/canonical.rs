@@ -1,7 +1,8 @@
-//! RFC 8785 JSON Canonicalization Scheme (JCS) encoder.
+//! RFC 8785 JSON Canonicalization Scheme (JCS) encoder, and the SHA-256 hex
+//! digest ([`sha256_hex`]) taken over its bytes (TRUSTED).
 //!
 //! A certificate is hashed (SHA-256) and signed (Ed25519) over its canonical
-//! bytes, so two parties that hold the same JSON value must produce exactly the
+//! bytes (and scenarios and plans are hashed over them), so two parties that hold the same JSON value must produce exactly the
 //! same bytes. This module is that encoder and nothing else. Users: the
 //! certificate signer and verifier in `cert`, and `scenario`, whose
 //! normalised form is hashed over these bytes.
@@ -20,7 +21,18 @@
 //!   error, never a silent rounding.
 
 use serde_json::{Map, Number, Value};
+use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
+
+/// Lower-case hex SHA-256 of `bytes`.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let digest = Sha256::digest(bytes);
+    let mut s = String::with_capacity(64);
+    for b in digest {
+        s.push_str(&format!("{b:02x}"));
+    }
+    s
+}
 
 /// Why a value has no canonical form.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

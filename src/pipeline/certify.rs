@@ -13,10 +13,10 @@
 use ed25519_dalek::SigningKey;
 use serde_json::Value;
 
-use super::model::{default_seed, BodyError, CertificateBody, FalsificationRecord};
-use super::obligations;
-use super::sign::{sign, SignError};
-use super::time::{issued_at_now, TimeError};
+use crate::cert::model::{default_seed, BodyError, CertificateBody, FalsificationRecord};
+use crate::cert::obligations;
+use crate::cert::sign::{sign, SignError};
+use crate::cert::time::{issued_at_now, TimeError};
 use crate::check::{self, CheckReport};
 use crate::falsify::adversary::AdversaryKind;
 use crate::falsify::{self, report::CampaignReport, CampaignConfig, FalsifyError};
@@ -50,7 +50,7 @@ impl Default for Options {
 /// A signed certificate and what went into it.
 #[derive(Debug, Clone)]
 pub struct Issued {
-    /// The signed certificate (write it with [`super::sign::to_file_text`]).
+    /// The signed certificate (write it with [`crate::cert::sign::to_file_text`]).
     pub certificate: Value,
     /// Its body, typed.
     pub body: CertificateBody,
@@ -90,7 +90,7 @@ pub fn issue(
 ) -> Result<Issued, CertifyError> {
     let report = check::check(scenario, plan, &opts.check)?;
     let scenario_sha = scenario.canonical_sha256();
-    let plan_sha = super::model::canonical_sha256(&plan.to_json_value()).map_err(|source| {
+    let plan_sha = crate::cert::model::canonical_sha256(&plan.to_json_value()).map_err(|source| {
         BodyError::NotCanonical {
             what: "the plan",
             source,
