@@ -1,4 +1,4 @@
-//! Benchmark of `check` (DESIGN §9): random plans with N agents in 3-D,
+//! Benchmark of `check` (docs/design.md §9): random plans with N agents in 3-D,
 //! horizon 100 s, ten degree-5 segments per tube, for N = 10, 100, 1000, plus
 //! planted pairs whose tubes overlap for about 0.27 ms between two
 //! millisecond grid points.

@@ -11,9 +11,9 @@
 use std::time::Instant;
 
 use tubecert::check;
-use tubecert::{negotiate, pipeline};
 use tubecert::plan::NegotiationStatus;
 use tubecert::synth::{self, gen};
+use tubecert::{negotiate, pipeline};
 
 fn main() {
     let seeds: u64 = std::env::args()

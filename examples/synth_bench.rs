@@ -1,5 +1,5 @@
 //! Benchmark: per-agent tube synthesis time on generated 10-obstacle arenas
-//! in 2-D and 3-D (DESIGN §9 target: median under 10 ms per agent).
+//! in 2-D and 3-D (docs/design.md §9 target: median under 10 ms per agent).
 //!
 //! `cargo run --release --example synth_bench [-- AGENTS_PER_SCENARIO SCENARIOS]`
 //! (defaults 10 and 12: 120 agents per dimension). Single-threaded, so the

@@ -1,5 +1,5 @@
 //! Property tests of the tube controller and the falsifier's machinery
-//! (DESIGN §3.4, §3.5). Failures are persisted to
+//! (docs/design.md §3.4, §3.5). Failures are persisted to
 //! `property-tests/regressions/*.txt` (committed; proptest replays them first).
 //!
 //! - invariance: random continuous tubes of positive width, random

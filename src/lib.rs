@@ -14,11 +14,26 @@
 //! | [`poly`] | Bernstein polynomials with interval coefficients (TRUSTED) |
 //! | [`tube`] | tubes as contiguous Bernstein segments (TRUSTED) |
 //! | [`check`] | obligations by branch-and-bound (TRUSTED) |
-//! | `cert` verification | signature, hashes, witness re-check (TRUSTED) |
+//! | [`cert`] | certificate format, signing, keys; verification: signature, hashes, witness re-check (TRUSTED) |
+//! | [`canonical`] | RFC 8785 canonical JSON and SHA-256 (TRUSTED) |
+//! | [`json`] | the strict JSON reader (TRUSTED) |
+//! | [`plan`] | the plan format and its strict reader (TRUSTED) |
 //!
-//! Producers — [`scenario`] validation, synthesis, negotiation, falsification —
-//! may use floating point, heuristics and solvers; every safety claim is
-//! re-established by the checker from the plan alone.
+//! About 7,300 lines with their unit tests (interval 550, poly 344, tube
+//! 397, check 2,526, cert 2,032, canonical 508, json 488, plan 484;
+//! `cargo test --release --test architecture -- --nocapture` prints the
+//! current count). [`geometry`] (shape types) and [`scenario`] are the
+//! validated input the trusted path reads; their floating-point helpers are
+//! advice that the checker re-proves.
+//!
+//! Producers — synthesis, negotiation, the controller, falsification — may use
+//! floating point, heuristics and solvers; every safety claim is
+//! re-established by the checker from the plan alone. [`pipeline`] runs them
+//! in order (plan, certify, demo) for the CLI.
+//!
+//! The modules form layers without cycles: `docs/architecture.md` in the
+//! repository has the table of which module may import which, and
+//! `tests/architecture.rs` enforces it. File formats: `docs/formats.md`.
 //!
 //! ## Formats
 //! - scenarios (`tubecert-scenario/v1`, TOML or JSON): [`scenario`];

@@ -41,7 +41,9 @@ type Graph = BTreeMap<String, BTreeMap<String, String>>;
 /// The table between `<!-- layers:begin -->` and `<!-- layers:end -->`:
 /// rows `| layer | `module` | trust | role |`.
 fn parse_table(doc: &str) -> Table {
-    let begin = doc.find("<!-- layers:begin -->").expect("layers:begin marker");
+    let begin = doc
+        .find("<!-- layers:begin -->")
+        .expect("layers:begin marker");
     let end = doc.find("<!-- layers:end -->").expect("layers:end marker");
     let mut t = Table::new();
     for line in doc[begin..end].lines() {
@@ -60,7 +62,10 @@ fn parse_table(doc: &str) -> Table {
         };
         for m in cells[2].split(',') {
             let m = m.trim().trim_matches('`').to_string();
-            assert!(t.insert(m.clone(), Row { layer, trust }).is_none(), "{m} listed twice");
+            assert!(
+                t.insert(m.clone(), Row { layer, trust }).is_none(),
+                "{m} listed twice"
+            );
         }
     }
     assert!(!t.is_empty(), "empty layer table");
@@ -323,7 +328,11 @@ fn references(
 }
 
 /// Builds the graph of top-level modules from `(path below src, source)`.
-fn graph(files: &[(PathBuf, String)], modules: &BTreeSet<String>, roots: &BTreeMap<String, String>) -> Graph {
+fn graph(
+    files: &[(PathBuf, String)],
+    modules: &BTreeSet<String>,
+    roots: &BTreeMap<String, String>,
+) -> Graph {
     let mut g = Graph::new();
     for (rel, src) in files {
         let path = module_path(rel);
@@ -412,7 +421,10 @@ fn violations(g: &Graph, table: &Table) -> Vec<String> {
 }
 
 fn rust_files(dir: &Path, base: &Path, out: &mut Vec<(PathBuf, String)>) {
-    let mut entries: Vec<_> = std::fs::read_dir(dir).expect("src reads").flatten().collect();
+    let mut entries: Vec<_> = std::fs::read_dir(dir)
+        .expect("src reads")
+        .flatten()
+        .collect();
     entries.sort_by_key(|e| e.path());
     for e in entries {
         let p = e.path();
@@ -467,7 +479,10 @@ fn real_graph() -> (Graph, Vec<(PathBuf, String)>) {
 }
 
 fn real_table() -> Table {
-    parse_table(&std::fs::read_to_string(Path::new(ROOT).join("docs/architecture.md")).expect("docs/architecture.md"))
+    parse_table(
+        &std::fs::read_to_string(Path::new(ROOT).join("docs/architecture.md"))
+            .expect("docs/architecture.md"),
+    )
 }
 
 #[test]
@@ -483,10 +498,16 @@ fn the_module_graph_keeps_the_documented_layers() {
     let src = Path::new(ROOT).join("src");
     let (modules, _) = crate_root(&std::fs::read_to_string(src.join("lib.rs")).unwrap());
     for m in &modules {
-        assert!(table.contains_key(m), "module {m} is missing from docs/architecture.md");
+        assert!(
+            table.contains_key(m),
+            "module {m} is missing from docs/architecture.md"
+        );
     }
     for m in table.keys() {
-        assert!(modules.contains(m), "docs/architecture.md lists {m}, which lib.rs does not declare");
+        assert!(
+            modules.contains(m),
+            "docs/architecture.md lists {m}, which lib.rs does not declare"
+        );
     }
     // The library must not name itself (`tubecert::…`) outside the binary:
     // such paths would bypass this analysis.
@@ -495,7 +516,11 @@ fn the_module_graph_keeps_the_documented_layers() {
         let selfref = t
             .windows(2)
             .any(|w| w[0] == Tok::Ident("tubecert".into()) && w[1] == Tok::Colons);
-        assert!(!selfref, "{} uses a tubecert:: path inside the library", rel.display());
+        assert!(
+            !selfref,
+            "{} uses a tubecert:: path inside the library",
+            rel.display()
+        );
     }
     let v = violations(&g, &table);
     assert!(v.is_empty(), "architecture violations:\n{}", v.join("\n"));
@@ -549,13 +574,20 @@ fn a_cycle_through_grouped_imports_and_super_chains_is_detected() {
     assert_eq!(g["a"].keys().collect::<Vec<_>>(), ["b"]);
     assert_eq!(g["b"].keys().collect::<Vec<_>>(), ["c"]);
     assert_eq!(g["c"].keys().collect::<Vec<_>>(), ["d"]);
-    assert_eq!(g["d"].keys().collect::<Vec<_>>(), ["a"], "comments and strings are not imports");
+    assert_eq!(
+        g["d"].keys().collect::<Vec<_>>(),
+        ["a"],
+        "comments and strings are not imports"
+    );
     let c = find_cycle(&g).expect("a -> b -> c -> d -> a is a cycle");
     assert_eq!(c.first(), c.last());
     assert_eq!(c.len(), 5);
     let v = violations(&g, &synthetic_table());
     assert!(v.iter().any(|s| s.starts_with("import cycle")), "{v:?}");
-    assert!(v.iter().any(|s| s.starts_with("a (layer 0) imports b")), "{v:?}");
+    assert!(
+        v.iter().any(|s| s.starts_with("a (layer 0) imports b")),
+        "{v:?}"
+    );
 }
 
 #[test]
@@ -563,22 +595,36 @@ fn a_trusted_module_importing_an_untrusted_one_is_detected() {
     // `super::` inside an inline module of a top-level file, and a name
     // re-exported at the crate root, both count.
     let g = synthetic(&[
-        ("a.rs", "mod tests { use super::super::d::Thing; }\nfn f() -> crate::Thing { todo!() }\n"),
+        (
+            "a.rs",
+            "mod tests { use super::super::d::Thing; }\nfn f() -> crate::Thing { todo!() }\n",
+        ),
         ("b.rs", "use super::c::X;\n"),
     ]);
     assert_eq!(g["a"].keys().collect::<Vec<_>>(), ["d"]);
     assert!(find_cycle(&g).is_none());
     let v = violations(&g, &synthetic_table());
-    assert!(v.iter().any(|s| s.starts_with("trusted a imports untrusted d")), "{v:?}");
+    assert!(
+        v.iter()
+            .any(|s| s.starts_with("trusted a imports untrusted d")),
+        "{v:?}"
+    );
     // b -> c: same layer, not below.
-    assert!(v.iter().any(|s| s.starts_with("b (layer 1) imports c (layer 1)")), "{v:?}");
+    assert!(
+        v.iter()
+            .any(|s| s.starts_with("b (layer 1) imports c (layer 1)")),
+        "{v:?}"
+    );
 }
 
 #[test]
 fn a_clean_stack_passes() {
     let g = synthetic(&[
         ("d.rs", "use crate::{a, b::X, c::{Y}};\n"),
-        ("c.rs", "use crate::a::Z; fn f(c: char) -> bool { c == '\"' || c == '{' }\n"),
+        (
+            "c.rs",
+            "use crate::a::Z; fn f(c: char) -> bool { c == '\"' || c == '{' }\n",
+        ),
         ("b.rs", "let r = r#\"crate::d\"#;\nuse crate::a::W;\n"),
     ]);
     assert_eq!(g["d"].len(), 3);

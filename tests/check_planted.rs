@@ -1,4 +1,4 @@
-//! Generators that plant the answer (DESIGN §10): plans safe by construction
+//! Generators that plant the answer (docs/design.md §10): plans safe by construction
 //! are never refuted (and, with gaps ≥ 1e-9, certified); plans with a planted
 //! overlap are never certified (and are refuted at a time inside the overlap).
 //!

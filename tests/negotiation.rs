@@ -10,10 +10,10 @@ use std::path::Path;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use tubecert::check::{self, Verdict};
-use tubecert::{negotiate, pipeline};
 use tubecert::plan::{NegotiationStatus, Plan};
 use tubecert::scenario::{self, Scenario};
 use tubecert::synth::{self, gen};
+use tubecert::{negotiate, pipeline};
 
 fn plan(s: &Scenario) -> Plan {
     pipeline::plan_scenario(

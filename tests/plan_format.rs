@@ -1,4 +1,4 @@
-//! The plan format (`tubecert-plan/v1`, DESIGN §6.2): a plan written and read
+//! The plan format (`tubecert-plan/v1`, docs/formats.md §2): a plan written and read
 //! back is bit-identical; every structural rule is enforced with its field
 //! path; `validate_against` ties a plan to its scenario; no JSON input makes
 //! the loader panic.

@@ -1,4 +1,4 @@
-//! Ed25519 signing keys as PEM files (DESIGN §6.3).
+//! Ed25519 signing keys as PEM files (docs/formats.md §3).
 //!
 //! Secret keys are PKCS#8 (`-----BEGIN PRIVATE KEY-----`, RFC 8410), public
 //! keys SubjectPublicKeyInfo (`-----BEGIN PUBLIC KEY-----`), so that

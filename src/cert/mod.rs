@@ -1,4 +1,4 @@
-//! Certificates (DESIGN §6.3): RFC 8785 canonical JSON, SHA-256 and Ed25519.
+//! Certificates (docs/formats.md §3): RFC 8785 canonical JSON, SHA-256 and Ed25519.
 //!
 //! | module | role |
 //! |---|---|
@@ -34,10 +34,10 @@ pub mod sign;
 pub mod time;
 pub mod verify;
 
+pub use crate::canonical::{self, sha256_hex};
 pub use model::{
     CertificateBody, CertificateVerdict, FalsificationRecord, ObligationRecord, ObligationVerdict,
 };
-pub use crate::canonical::{self, sha256_hex};
 pub use sign::sign;
 pub use verify::{
     verify_text, NoWitnessChecker, Rejection, Verified, WitnessChecker, WitnessOutcome,

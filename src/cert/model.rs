@@ -1,4 +1,4 @@
-//! The certificate format `tubecert-certificate/v1` (DESIGN §6.3), field by
+//! The certificate format `tubecert-certificate/v1` (docs/formats.md §3), field by
 //! field. This module defines the body that `certify` fills in and
 //! [`super::sign()`] signs, and that [`super::verify`] reads back with every
 //! unknown field rejected.
@@ -39,7 +39,7 @@
 //! | `plan.sha256` | lower-case hex SHA-256 of the canonical JSON of `plan.content` |
 //! | `checker.settings` | the checker's settings (depth, minimum slab width, …), as the checker writes them |
 //! | `obligations[]` | one [`ObligationRecord`] per obligation: `id` (e.g. `obstacle/robot-1/pillar`), `kind` (`wellformed`, `start`, `reach-stay`, `arena`, `obstacle`, `pair`), `agents` involved, `verdict` (`certified` / `refuted` / `inconclusive`), `detail` (counterexample or window, checker-defined), `witness` (what lets `verify` re-check the claim without search, checker-defined) |
-//! | `side_conditions[]` | the side conditions of DESIGN §3.3 (wall speed, sampled-data hint), one object each, as the checker writes them |
+//! | `side_conditions[]` | the side conditions of docs/design.md §3.3 (wall speed, sampled-data hint), one object each, as the checker writes them |
 //! | `falsification.seed` | the campaign's seed, a `u64` written as a decimal **string** (canonical JSON numbers are doubles, exact only up to 2^53) |
 //! | `falsification.cases` | number of simulated cases run |
 //! | `falsification.failed` | how many of them left their tube; `0` ⇔ `counterexamples` is empty |
@@ -146,7 +146,7 @@ pub enum ObligationVerdict {
     Inconclusive,
 }
 
-/// One obligation of DESIGN §3.3.
+/// One obligation of docs/design.md §3.3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObligationRecord {

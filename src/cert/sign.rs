@@ -1,4 +1,4 @@
-//! Signing a certificate body (DESIGN §6.3). Used by `certify` and by the
+//! Signing a certificate body (docs/formats.md §3). Used by `certify` and by the
 //! tampering tooling (which re-signs with another key).
 //!
 //! The signature is Ed25519 over the RFC 8785 canonical JSON of the body;
@@ -10,9 +10,9 @@ use base64::Engine as _;
 use ed25519_dalek::{Signer as _, SigningKey};
 use serde_json::{Map, Value};
 
-use crate::canonical::{self, CanonicalError};
 use super::keys::key_id;
 use super::model::{CertificateBody, SignatureRecord, SIGNATURE_ALG};
+use crate::canonical::{self, CanonicalError};
 
 /// Why a body could not be signed.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

@@ -1,4 +1,4 @@
-//! Certificate verification (TRUSTED; DESIGN §6.3). Used by `tubecert verify`.
+//! Certificate verification (TRUSTED; docs/formats.md §3). Used by `tubecert verify`.
 //!
 //! [`verify_text`] believes nothing the file says about itself. In order:
 //! 1. the text is strict JSON ([`crate::json::parse_strict`]: a duplicated

@@ -1,4 +1,4 @@
-//! Broad phase for pairs (DESIGN §3.3): space-time AABBs per segment (time
+//! Broad phase for pairs (docs/design.md §3.3): space-time AABBs per segment (time
 //! interval × coefficient hull, inflated by `r + c/2`), sweep-and-prune on
 //! time buckets, then on the first space dimension.
 //!

@@ -1,4 +1,4 @@
-//! TRUSTED. The certifier: obligations of DESIGN §3.3 proved by interval
+//! TRUSTED. The certifier: obligations of docs/design.md §3.3 proved by interval
 //! branch-and-bound over time, with witnesses and counterexamples.
 //!
 //! Users: `tubecert check` (the CLI), certificate issuing and `verify` (which

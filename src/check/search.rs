@@ -1,4 +1,4 @@
-//! TRUSTED. Branch-and-bound over time (DESIGN §3.3).
+//! TRUSTED. Branch-and-bound over time (docs/design.md §3.3).
 //!
 //! The window is cut at the merged segment breakpoints of the tubes involved;
 //! each piece is a slab that lies inside one segment of every tube. A slab is

@@ -1,4 +1,4 @@
-//! Side conditions (DESIGN §3.3), reported next to the obligations; they do
+//! Side conditions (docs/design.md §3.3), reported next to the obligations; they do
 //! not change the verdict.
 //!
 //! - `wall_speed`: a rigorous upper bound of `sup |dγ/dt|` over all bounds of

@@ -15,10 +15,10 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 
 use super::{Exit, Format};
-use crate::pipeline::certify::{self, Issued, Options};
 use crate::cert::model::CertificateVerdict;
 use crate::cert::{keys, sign};
 use crate::falsify::adversary::AdversaryKind;
+use crate::pipeline::certify::{self, Issued, Options};
 use crate::plan::Plan;
 use crate::scenario::{self, Scenario};
 

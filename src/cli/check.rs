@@ -1,4 +1,4 @@
-//! `tubecert check SCENARIO PLAN.json`: every obligation of DESIGN §3.3, its
+//! `tubecert check SCENARIO PLAN.json`: every obligation of docs/design.md §3.3, its
 //! verdict, the side conditions, and an exit code (0 certified, 1 refuted,
 //! 3 inconclusive, 2 bad input).
 //!
@@ -52,8 +52,8 @@ use anyhow::Context;
 use super::{Exit, Format};
 use crate::check::{self, side::Status, CheckReport, ObligationResult, Overall, Settings, Verdict};
 use crate::plan::Plan;
-use crate::text::xml_escape;
 use crate::scenario;
+use crate::text::xml_escape;
 
 /// Arguments of `check`.
 #[derive(Debug, clap::Args)]

@@ -1,4 +1,4 @@
-//! The command line (DESIGN §7): clap definitions, one file per subcommand.
+//! The command line (the README, "Commands"): clap definitions, one file per subcommand.
 //!
 //! Every subcommand returns an [`Exit`] code; `main` only maps it to the
 //! process exit status and prints the error chain of an `Err`.

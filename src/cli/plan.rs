@@ -1,7 +1,7 @@
 //! `tubecert plan SCENARIO -o PLAN.json`: synthesize a tube per agent and
-//! write the plan (DESIGN §6.2).
+//! write the plan (docs/formats.md §2).
 //!
-//! Every agent is first planned independently; then negotiation (DESIGN §5,
+//! Every agent is first planned independently; then negotiation (docs/design.md §5,
 //! the paper's Algorithm 1 with its fixes) resolves the pairs that the
 //! certifier's pairwise query cannot certify disjoint, and its log is written
 //! into the plan and printed as a table like the paper's "Tube

@@ -1,4 +1,4 @@
-//! Simulation models (DESIGN §3.4). The controller never sees them; the
+//! Simulation models (docs/design.md §3.4). The controller never sees them; the
 //! simulator and the falsifier do.
 //!
 //! - `single_integrator`: `ẋ = G u + w`, `G = diag(g)` with unknown gains

@@ -1,5 +1,5 @@
 //! UNTRUSTED. The paper's spatiotemporal-tube controller, simulation models
-//! and an RK4 simulator (DESIGN §3.4).
+//! and an RK4 simulator (docs/design.md §3.4).
 //!
 //! Per state dimension `k`, with `γ_L, γ_U` the tube bounds at time `t`:
 //!

@@ -1,5 +1,5 @@
 //! Closed-loop simulation: RK4 substeps, optional zero-order hold and input
-//! saturation, disturbance from an adversary (DESIGN §3.4).
+//! saturation, disturbance from an adversary (docs/design.md §3.4).
 //!
 //! ## Loop
 //! - **continuous evaluation** (`sample_period = None`): the law is part of

@@ -1,4 +1,4 @@
-//! Adversaries as proptest strategies (DESIGN §3.5), and the disturbances
+//! Adversaries as proptest strategies (docs/design.md §3.5), and the disturbances
 //! they drive.
 //!
 //! A generated case is a [`CaseInput`]: the initial state as normalised

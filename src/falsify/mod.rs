@@ -1,4 +1,4 @@
-//! UNTRUSTED. Falsification campaigns against the tube controller (DESIGN §3.5).
+//! UNTRUSTED. Falsification campaigns against the tube controller (docs/design.md §3.5).
 //!
 //! For every agent of a plan, a campaign simulates `N` cases of the closed
 //! loop ([`crate::control`]) — the controller on the agent's tube, the model

@@ -1,7 +1,7 @@
 //! TRUSTED. Outward-rounded interval arithmetic on `f64`.
 //!
 //! Every safety claim tubecert makes is proved with this kernel, so it is kept
-//! small enough to audit line by line. The rule is the one of DESIGN §3.2: each
+//! small enough to audit line by line. The rule is the one of docs/design.md §3.2: each
 //! bound of `+ − × ÷` is the round-to-nearest IEEE result widened by one ulp with
 //! [`f64::next_down`] / [`f64::next_up`]. A correctly rounded result lies within
 //! half an ulp of the exact value, so the widened interval encloses the exact

@@ -1,5 +1,5 @@
 //! UNTRUSTED. Negotiation: the paper's Algorithm 1 (token passing, freeze and
-//! redefine) with the two fixes of DESIGN §5.
+//! redefine) with the two fixes of docs/design.md §5.
 //!
 //! The hub agent `i` (the token holder, in sequential order or by priority)
 //! asks the certifier's pairwise query which time windows of its tube are not
@@ -130,7 +130,6 @@ impl Outcome {
         self.log.status == NegotiationStatus::Resolved
     }
 }
-
 
 /// Runs Algorithm 1 with the real services: the certifier's pairwise query
 /// ([`crate::check::pair_conflicts`]) and the synthesizer's redefinition from

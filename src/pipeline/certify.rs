@@ -90,12 +90,13 @@ pub fn issue(
 ) -> Result<Issued, CertifyError> {
     let report = check::check(scenario, plan, &opts.check)?;
     let scenario_sha = scenario.canonical_sha256();
-    let plan_sha = crate::cert::model::canonical_sha256(&plan.to_json_value()).map_err(|source| {
-        BodyError::NotCanonical {
-            what: "the plan",
-            source,
-        }
-    })?;
+    let plan_sha =
+        crate::cert::model::canonical_sha256(&plan.to_json_value()).map_err(|source| {
+            BodyError::NotCanonical {
+                what: "the plan",
+                source,
+            }
+        })?;
     let seed = opts
         .seed
         .unwrap_or_else(|| default_seed(&scenario_sha, &plan_sha));

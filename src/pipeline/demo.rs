@@ -140,8 +140,7 @@ pub fn run(dir: &Path, cases: u32) -> Result<Demo, DemoError> {
     write(&files.certificate, &text)?;
 
     // 6. Verify the written file with the trusted checker, as an auditor would.
-    let pubkey =
-        keys::read_public_key(&files.public_key).context("reading the demo public key")?;
+    let pubkey = keys::read_public_key(&files.public_key).context("reading the demo public key")?;
     let verified = verify::verify_text(&text, &[pubkey], &TrustedWitnessChecker);
     let body = verify::signed_bytes(&text).map_err(|r| anyhow::anyhow!("{r}"))?;
     let sig = verify::signature_bytes(&text).map_err(|r| anyhow::anyhow!("{r}"))?;

@@ -1,4 +1,4 @@
-//! Plans (`tubecert-plan/v1`, JSON; DESIGN §6.2): one tube per agent plus the
+//! Plans (`tubecert-plan/v1`, JSON; docs/formats.md §2): one tube per agent plus the
 //! negotiation log.
 //!
 //! Reading is strict — duplicate keys and unknown fields are errors, every
@@ -66,7 +66,7 @@ pub enum NegotiationStatus {
     Failed,
 }
 
-/// The negotiation log (DESIGN §5), one entry per hub turn, like the paper's
+/// The negotiation log (docs/design.md §5), one entry per hub turn, like the paper's
 /// "Tube Parameterization" table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -1,7 +1,7 @@
 //! TRUSTED. Polynomials in Bernstein form on the parameter domain `τ ∈ [0, 1]`.
 //!
 //! A tube bound on a segment `[t0, t1]` is `γ(t) = Σ_j c_j · C(d,j) τ^j (1−τ)^(d−j)`
-//! with `τ = (t − t0)/(t1 − t0)` (DESIGN §3.1). Coefficients are [`Interval`]s, so
+//! with `τ = (t − t0)/(t1 − t0)` (docs/design.md §3.1). Coefficients are [`Interval`]s, so
 //! every operation here returns an *enclosure*: for every real polynomial whose
 //! coefficients lie in the input intervals, the true result lies in the output.
 //! The two facts the checker builds on, argued in `proofs/bernstein.md`:

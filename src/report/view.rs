@@ -1,6 +1,6 @@
 //! A lenient view of a certificate for presentation.
 //!
-//! The report reads the documented JSON format (DESIGN §6.3) as a
+//! The report reads the documented JSON format (docs/formats.md §3) as a
 //! [`serde_json::Value`] and picks out what it shows. The stable parts — the
 //! embedded scenario and plan — are read with the ordinary strict readers;
 //! the parts whose shape belongs to other modules (obligation `detail` and

@@ -1,9 +1,9 @@
-//! Scenarios: the model, the TOML/JSON loader and the validator (DESIGN §6.1).
+//! Scenarios: the model, the TOML/JSON loader and the validator (docs/formats.md §1).
 //!
 //! A scenario file (`tubecert-scenario/v1`) is read into [`raw`] structs that
 //! reject unknown fields, `[defaults]` are merged into each agent (a table such
 //! as `dynamics` is replaced whole, not merged key by key), and [`validate`]
-//! applies every rule of DESIGN §6.1, collecting all violations with their
+//! applies every rule of docs/formats.md §1, collecting all violations with their
 //! field paths. The result is a [`Scenario`] with every setting explicit; its
 //! canonical SHA-256 ([`Scenario::canonical_sha256`]) is the same whichever
 //! syntax the file used.

@@ -1,4 +1,4 @@
-//! The validated scenario: every agent field explicit, every rule of DESIGN §6.1
+//! The validated scenario: every agent field explicit, every rule of docs/formats.md §1
 //! checked. Serialising it gives the *normalised* scenario, whose RFC 8785
 //! canonical JSON is hashed ([`Scenario::canonical_sha256`]) and embedded in
 //! certificates; the normalised form is itself a valid scenario file.
@@ -20,7 +20,7 @@ pub struct Obstacle {
     pub shape: Shape,
 }
 
-/// Simulation model of an agent (DESIGN §3.4). Unknown to the controller.
+/// Simulation model of an agent (docs/design.md §3.4). Unknown to the controller.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "model")]
 pub enum Dynamics {

@@ -1,4 +1,4 @@
-//! Every validation rule of DESIGN §6.1, applied to a parsed file. Each
+//! Every validation rule of docs/formats.md §1, applied to a parsed file. Each
 //! violation is an [`Issue`] naming the field path (`agents[2].target.hi[1]`) and
 //! the rule; all violations of a file are collected, not just the first.
 

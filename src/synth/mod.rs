@@ -1,4 +1,4 @@
-//! UNTRUSTED tube synthesis (DESIGN §4): for one agent, a smooth
+//! UNTRUSTED tube synthesis (docs/design.md §4): for one agent, a smooth
 //! piecewise-Bernstein tube from its start set to its target set through free
 //! space, safe by construction — and re-checked by `check` anyway.
 //!
@@ -202,7 +202,7 @@ pub enum StartSpec {
     Exactly(Aabb),
 }
 
-/// A synthesis request: the hook for negotiation (DESIGN §5 step 3), which
+/// A synthesis request: the hook for negotiation (docs/design.md §5 step 3), which
 /// redefines a tube from a frozen box at a later time.
 #[derive(Debug, Clone)]
 pub struct Request<'a> {
@@ -248,7 +248,7 @@ pub fn synthesize(
 /// Synthesizes every agent independently (in parallel; the result is in
 /// scenario order and does not depend on the thread count).
 ///
-/// Negotiation (DESIGN §5) takes these tubes as version 0 and resolves the
+/// Negotiation (docs/design.md §5) takes these tubes as version 0 and resolves the
 /// pairs the checker cannot certify disjoint; until it exists `tubecert plan`
 /// uses these tubes as they are.
 pub fn plan_independently(
@@ -572,7 +572,7 @@ fn synthesize_impl(
     Err(cause)
 }
 
-/// Cuts a tube at the freeze time `t_f` (negotiation, DESIGN §5 step 2):
+/// Cuts a tube at the freeze time `t_f` (negotiation, docs/design.md §5 step 2):
 /// the segments covering `[0, t_f]` — the one containing `t_f` restricted by
 /// de Casteljau subdivision in `f64` (its new coefficients are convex
 /// combinations of the old ones, so it stays inside the old hull up to

@@ -1,4 +1,4 @@
-//! UNTRUSTED: the tube QP of DESIGN §4 step 5, solved with Clarabel.
+//! UNTRUSTED: the tube QP of docs/design.md §4 step 5, solved with Clarabel.
 //!
 //! Unknowns, per corridor segment `s` and dimension `k`: the Bernstein
 //! coefficients of the centre `c(τ)` and the half-width `h(τ)` (degree `n`).

@@ -10,7 +10,7 @@
 //!   [`crate::geometry`] when the k-DOP cannot decide. Corridor boxes use it.
 //!
 //! Inflation is per dimension (a box grown by `ρ` is `[lo − ρ, hi + ρ]`), which
-//! is how the obligations inflate a tube by the body radius (DESIGN §3.3).
+//! is how the obligations inflate a tube by the body radius (docs/design.md §3.3).
 //! Touching counts as blocked. Nothing here is a proof; the certifier re-checks
 //! the finished tube with the interval kernel.
 

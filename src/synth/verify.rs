@@ -190,7 +190,7 @@ fn check_segments(
     Ok(())
 }
 
-/// The wall-speed limit `g_min·ū − w̄ − f̄` the input bound allows (DESIGN
+/// The wall-speed limit `g_min·ū − w̄ − f̄` the input bound allows (docs/design.md
 /// §3.3; `f̄` bounds the drift `|A x|_∞` of a linear model over the arena),
 /// or `None` without an input bound.
 pub fn speed_limit(scenario: &Scenario, agent: &Agent) -> Option<f64> {

@@ -1,5 +1,5 @@
 //! TRUSTED. Spatiotemporal tubes: contiguous segments of per-dimension
-//! Bernstein bounds (DESIGN §3.1).
+//! Bernstein bounds (docs/design.md §3.1).
 //!
 //! `R(t) = Π_k [γ_L^k(t), γ_U^k(t)]` for `t ∈ [0, H]`, stored as segments
 //! `[t_0 = 0, t_1], …, [t_{m−1}, H]`. On each segment each bound is a polynomial

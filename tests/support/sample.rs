@@ -14,7 +14,9 @@
 
 use serde_json::{json, Value};
 
-use tubecert::plan::{Collision, Failure, Negotiation, NegotiationStatus, Plan, Round, TubeVersion};
+use tubecert::plan::{
+    Collision, Failure, Negotiation, NegotiationStatus, Plan, Round, TubeVersion,
+};
 use tubecert::scenario::{self, Scenario, Syntax};
 use tubecert::tube::{Segment, Tube};
 

@@ -122,7 +122,8 @@ fn rehash(cert: &mut Value, part: &str) -> Result<(), TamperError> {
 /// The tampered variants of `text` (a certificate that verifies), in a fixed
 /// order. See the module documentation.
 pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
-    let cert = tubecert::json::parse_strict(text).map_err(|e| TamperError::NotJson(e.to_string()))?;
+    let cert =
+        tubecert::json::parse_strict(text).map_err(|e| TamperError::NotJson(e.to_string()))?;
     let mut out = Vec::new();
     let mut push = |name, description: &str, value: &Value, expect| {
         out.push(Variant {
