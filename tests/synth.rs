@@ -588,6 +588,7 @@ fn replanning_from_a_frozen_box_starts_exactly_there() {
         t_start: 30.0,
         start: StartSpec::Exactly(frozen.clone()),
         rest_at_start: true,
+        timed: Vec::new(),
     };
     let (segs, _) = synth::synthesize_from(&world, &s, &req, &Settings::default()).unwrap();
     assert_eq!(segs[0].t0(), 30.0);
@@ -652,6 +653,7 @@ fn replanning_from_a_narrow_frozen_box_next_to_an_obstacle() {
         t_start: 10.0,
         start: StartSpec::Exactly(b.clone()),
         rest_at_start: true,
+        timed: Vec::new(),
     };
     let (segs, _) = synth::synthesize_from(&world, &s, &req, &Settings::default()).unwrap();
     for k in 0..2 {

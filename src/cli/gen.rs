@@ -1,6 +1,7 @@
 //! `tubecert gen --agents N --dim D --obstacles M --seed S -o SCENARIO.toml`:
 //! write a random valid scenario (see [`crate::synth::gen`]); the same
-//! arguments always give the same file.
+//! arguments always give the same file. `--layout circle` writes the
+//! antipodal circle instead.
 
 use std::path::PathBuf;
 
@@ -9,9 +10,23 @@ use anyhow::Context;
 use super::Exit;
 use crate::synth::gen::{self, GenParams};
 
+/// Layout of the generated scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum Layout {
+    /// Random starts, targets and obstacles.
+    #[default]
+    Random,
+    /// The antipodal circle: robots on a circle, each to the opposite point
+    /// (2-D, no obstacles; `--obstacles` and `--seed` are ignored).
+    Circle,
+}
+
 /// Arguments of `gen`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    /// Layout.
+    #[arg(long, value_enum, default_value_t)]
+    pub layout: Layout,
     /// Number of agents.
     #[arg(long, default_value_t = 3)]
     pub agents: usize,
@@ -56,7 +71,11 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         input_bound: (args.input_bound > 0.0).then_some(args.input_bound),
         ..GenParams::new(args.agents, args.dim, args.obstacles, args.seed)
     };
-    let text = match gen::generate(&params) {
+    let made = match args.layout {
+        Layout::Random => gen::generate(&params),
+        Layout::Circle => gen::circle(&params),
+    };
+    let text = match made {
         Ok((text, _)) => text,
         Err(e) => {
             eprintln!("tubecert: {e}");

@@ -33,6 +33,18 @@ pub enum OrderArg {
     Priority,
 }
 
+/// Negotiation method on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum MethodArg {
+    /// Prioritized planning in space-time, then Algorithm 1 as repair.
+    #[default]
+    Prioritized,
+    /// Algorithm 1 with the space-time move, conflict-degree token order.
+    Degree,
+    /// The paper's Algorithm 1 (with our two fixes) exactly.
+    Paper,
+}
+
 /// Arguments of `plan`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -53,6 +65,11 @@ pub struct Args {
     /// Skip negotiation: write the independently planned tubes.
     #[arg(long)]
     pub no_negotiate: bool,
+    /// Negotiation method: `prioritized` (default; each agent plans in
+    /// space-time around those planned before it, then Algorithm 1 repairs),
+    /// `degree`, or `paper` (the paper's Algorithm 1 exactly).
+    #[arg(long, value_enum, default_value_t)]
+    pub method: MethodArg,
     /// Token order of negotiation.
     #[arg(long, value_enum, default_value_t)]
     pub order: OrderArg,
@@ -126,6 +143,11 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let mut negotiation: Option<Negotiation> = None;
     if !failed && !args.no_negotiate {
         let nsettings = negotiate::Settings {
+            method: match args.method {
+                MethodArg::Prioritized => negotiate::Method::Prioritized,
+                MethodArg::Degree => negotiate::Method::Degree,
+                MethodArg::Paper => negotiate::Method::Paper,
+            },
             order: match args.order {
                 OrderArg::Sequential => Order::Sequential,
                 OrderArg::Priority => Order::Priority,

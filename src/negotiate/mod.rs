@@ -28,6 +28,8 @@
 
 use std::collections::HashSet;
 
+pub mod priority;
+
 /// What a resolved negotiation guarantees, why it terminates, and the two
 /// gaps in the paper's argument that the fixes close.
 #[doc = include_str!("../../proofs/negotiation.md")]
@@ -57,10 +59,40 @@ impl Order {
     }
 }
 
+/// Which negotiation runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Prioritized planning in space-time (each agent, in token order, plans
+    /// its tube around the tubes already planned), then Algorithm 1 turns as
+    /// repair with the space-time move first ([`priority`]). The default.
+    #[default]
+    Prioritized,
+    /// Algorithm 1 from the independent tubes, with the space-time move
+    /// tried first in every hub turn and the token passed in order of
+    /// conflict degree (most conflicts first).
+    Degree,
+    /// The paper's Algorithm 1 with our two fixes, exactly as published
+    /// (freeze, reroute, wait; no space-time move).
+    Paper,
+}
+
+impl Method {
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Prioritized => "prioritized",
+            Method::Degree => "degree",
+            Method::Paper => "paper",
+        }
+    }
+}
+
 /// Settings of a negotiation.
 #[derive(Debug, Clone)]
 pub struct Settings {
-    /// Token order.
+    /// Which negotiation.
+    pub method: Method,
+    /// Token order (the paper's method; the others break ties by it).
     pub order: Order,
     /// Most passes of the token around all agents.
     pub max_iterations: u32,
@@ -73,6 +105,7 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Settings {
         Settings {
+            method: Method::default(),
             order: Order::Sequential,
             max_iterations: 20,
             delta0_fraction: 1.0 / 2000.0,
@@ -97,6 +130,12 @@ pub type Replanner<'a> = &'a (dyn Fn(usize, &Aabb, f64) -> Result<Vec<Segment>, 
 /// whole new tube from the agent's start set.
 pub type Rerouter<'a> = &'a (dyn Fn(usize, &[Aabb]) -> Result<Vec<Segment>, String> + Sync);
 
+/// The synthesizer's space-time move: agent index, the agents whose tubes
+/// it must avoid, and every current tube; a whole new tube from the agent's
+/// start set that waits for or passes around the avoided tubes.
+pub type SpaceTimeMove<'a> =
+    &'a (dyn Fn(usize, &[usize], &[Tube]) -> Result<Vec<Segment>, String> + Sync);
+
 /// What negotiation asks of the rest of tubecert.
 pub struct Services<'a> {
     /// Time windows over which two tubes (with body radii and the scenario
@@ -113,6 +152,9 @@ pub struct Services<'a> {
     /// A whole new tube for `agent` from its start set that avoids the given
     /// boxes as well as the obstacles. (The synthesizer.)
     pub reroute: Rerouter<'a>,
+    /// The space-time move, tried first in every hub turn when present
+    /// (`None` for the paper's method).
+    pub spacetime: Option<SpaceTimeMove<'a>>,
 }
 
 /// The outcome: the final tubes and the log (the plan's `negotiation`).
@@ -200,6 +242,7 @@ pub fn negotiate_with_tubecert(
             t_start,
             start: StartSpec::Exactly(from.clone()),
             rest_at_start: true,
+            timed: Vec::new(),
         };
         synth::synthesize_from(&world, scenario, &req, synth_settings)
             .map(|(segments, _)| segments)
@@ -218,13 +261,38 @@ pub fn negotiate_with_tubecert(
             .map(|s| s.tube.segments().to_vec())
             .map_err(|f| f.cause.to_string())
     };
+    let spacetime = |i: usize, avoid: &[usize], tubes: &[Tube]| -> Result<Vec<Segment>, String> {
+        let agent = &scenario.agents[i];
+        let others: Vec<(&Tube, f64)> = avoid
+            .iter()
+            .filter(|&&j| j != i)
+            .map(|&j| (&tubes[j], scenario.agents[j].radius))
+            .collect();
+        let moving =
+            synth::spacetime::Moving::new(scenario.dimension, &others, 0.5 * agent.max_width);
+        let req = Request {
+            agent,
+            t_start: 0.0,
+            start: StartSpec::Within(agent.start.clone()),
+            rest_at_start: false,
+            timed: Vec::new(),
+        };
+        synth::spacetime::synthesize_spacetime(&world, scenario, &req, &moving, synth_settings)
+            .map(|(segments, _)| segments)
+            .map_err(|cause| cause.to_string())
+    };
     let services = Services {
         conflicts: &conflicts,
         disjoint: &disjoint,
         replan: &replan,
         reroute: &reroute,
+        spacetime: (settings.method != Method::Paper).then_some(&spacetime as SpaceTimeMove),
     };
-    negotiate(scenario, initial, &services, settings)
+    match settings.method {
+        Method::Paper => negotiate(scenario, initial, &services, settings),
+        Method::Prioritized => priority::prioritized(scenario, initial, &services, settings),
+        Method::Degree => priority::by_degree(scenario, initial, &services, settings),
+    }
 }
 
 /// Runs Algorithm 1 on the initial tubes (scenario order).
@@ -243,26 +311,54 @@ pub fn negotiate(
     settings: &Settings,
 ) -> Outcome {
     let n = initial.len();
+    let order = token_order(scenario, settings.order);
+    negotiate_from(
+        scenario,
+        initial,
+        vec![0; n],
+        Vec::new(),
+        &order,
+        1,
+        services,
+        settings,
+    )
+}
+
+/// [`negotiate`] from given tube versions, after the rounds already logged,
+/// with an explicit token order and numbering passes from `first`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn negotiate_from(
+    scenario: &Scenario,
+    initial: Vec<Tube>,
+    mut versions: Vec<u32>,
+    mut rounds: Vec<Round>,
+    order: &[usize],
+    first: u32,
+    services: &Services,
+    settings: &Settings,
+) -> Outcome {
+    let n = initial.len();
     let mut tubes = initial;
-    let mut versions = vec![0u32; n];
-    let mut rounds = Vec::new();
     let mut seen: HashSet<Vec<u64>> = HashSet::new();
     seen.insert(fingerprint(&tubes));
-    let order = token_order(scenario, settings.order);
     let radius = |i: usize| scenario.agents[i].radius;
     let name = |i: usize| scenario.agents[i].name.clone();
+    let order_name = match settings.method {
+        Method::Paper => settings.order.name(),
+        m => m.name(),
+    };
     let log = |rounds: Vec<Round>, status, failure| Negotiation {
         status,
-        order: settings.order.name().to_string(),
+        order: order_name.to_string(),
         rounds,
         failure,
     };
 
-    for iteration in 1..=settings.max_iterations {
+    for iteration in first..first + settings.max_iterations {
         let mut updated = false;
         // The first unresolved conflict of this pass: (agents, window, cause).
         let mut stuck: Option<Failure> = None;
-        for &i in &order {
+        for &i in order {
             let uploaded: Vec<TubeVersion> = (0..n)
                 .filter(|&j| j != i)
                 .map(|j| TubeVersion {
@@ -314,13 +410,19 @@ pub fn negotiate(
             let reroute_first = versions[i] >= 2;
             let mut causes = Vec::new();
             let mut result: Option<(Tube, &'static str, Option<f64>)> = None;
-            for attempt in if reroute_first { [1, 0] } else { [0, 1] } {
-                let r = if attempt == 0 {
-                    freeze_move(scenario, &tubes, i, &with, t_lo, t_hi, services, settings)
-                        .map(|(t, t_f)| (t, "freeze", Some(t_f)))
-                } else {
-                    reroute_move(scenario, &tubes, i, &with, t_lo, t_hi, services)
-                        .map(|t| (t, "reroute", None))
+            let mut attempts: Vec<u8> = Vec::new();
+            if services.spacetime.is_some() {
+                attempts.push(2);
+            }
+            attempts.extend(if reroute_first { [1, 0] } else { [0, 1] });
+            for attempt in attempts {
+                let r = match attempt {
+                    0 => freeze_move(scenario, &tubes, i, &with, t_lo, t_hi, services, settings)
+                        .map(|(t, t_f)| (t, "freeze", Some(t_f))),
+                    1 => reroute_move(scenario, &tubes, i, &with, t_lo, t_hi, services)
+                        .map(|t| (t, "reroute", None)),
+                    _ => priority::spacetime_move(scenario, &tubes, i, services)
+                        .map(|t| (t, "spacetime", None)),
                 };
                 match r {
                     Ok(x) => {
@@ -405,7 +507,7 @@ pub fn negotiate(
             .unwrap_or([0.0, scenario.horizon]),
         cause: format!(
             "round limit: conflicts remain after {} iterations",
-            settings.max_iterations
+            first + settings.max_iterations - 1
         ),
     };
     Outcome {
@@ -860,6 +962,7 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
             disjoint: &sampled_disjoint,
             replan: &replan,
             reroute: &reroute,
+            spacetime: None,
         };
         let out = negotiate(&s, initial(&s), &services, &Settings::default());
         assert!(out.resolved(), "{:?}", out.log.failure);
@@ -916,6 +1019,7 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
             disjoint: &sampled_disjoint,
             replan: &replan,
             reroute: &reroute,
+            spacetime: None,
         };
         let out = negotiate(&s, tubes, &services, &Settings::default());
         assert!(!out.resolved());

@@ -39,6 +39,8 @@ pub mod gen;
 pub mod path;
 pub mod qp;
 pub mod space;
+pub mod spacetime;
+pub mod timed;
 pub mod verify;
 
 use std::time::{Duration, Instant};
@@ -215,6 +217,16 @@ pub struct Request<'a> {
     /// Zero velocity (and acceleration) at `t_start`, so that the piece
     /// joins a frozen, constant segment smoothly.
     pub rest_at_start: bool,
+    /// Time-indexed corridor constraints: `(B, [a, b])` asks for
+    /// `R(t) ⊆ B` for every `t ∈ [a, b]` (an instant when `a = b`). The
+    /// segments get breakpoints at `a` and `b`; every segment inside
+    /// `[a, b]` is kept in `B` (its box is intersected with `B`), an instant
+    /// pins the control point at the breakpoint, and a constraint reaching
+    /// past the deadline also holds the arrival box (and so the stay
+    /// segment) in `B`. The part before `t_start` is the caller's. Checked
+    /// again on the finished segments ([`timed::verify`]). Empty for a plain
+    /// request; waypoint windows and the space-time move use it.
+    pub timed: Vec<(Aabb, [f64; 2])>,
 }
 
 /// Synthesizes the tube of `scenario.agents[index]` over `[0, H]`.
@@ -230,6 +242,7 @@ pub fn synthesize(
         t_start: 0.0,
         start: StartSpec::Within(agent.start.clone()),
         rest_at_start: false,
+        timed: Vec::new(),
     };
     let fail = |cause| SynthFailure {
         agent: agent.name.clone(),
@@ -335,6 +348,349 @@ pub fn synthesize_from(
     synthesize_impl(world, scenario, req, settings, false)
 }
 
+/// A time-indexed corridor: the tube lies in box `k` over its time interval
+/// (consecutive intervals abut, consecutive boxes overlap). The space-time
+/// search of [`spacetime`] produces one; [`synthesize_through`] turns it into
+/// a tube.
+pub type TimedCorridor = Vec<(Aabb, [f64; 2])>;
+
+/// Like [`synthesize_from`], but through a given time-indexed corridor
+/// instead of a path search and a time allocation: `corridor[k] = (B_k,
+/// [a_k, b_k])` asks for `R(t) ⊆ B_k` on `[a_k, b_k]`; the intervals must
+/// run from `req.t_start` to the agent's deadline without gaps, and the last
+/// box must meet the target. Segment breakpoints are the `a_k` (split further
+/// when the wall-speed limit needs it), and `req.timed` applies on top.
+pub fn synthesize_through(
+    world: &World,
+    scenario: &Scenario,
+    req: &Request,
+    corridor: &[(Aabb, [f64; 2])],
+    settings: &Settings,
+) -> Result<(Vec<Segment>, Report), Cause> {
+    let clock = Instant::now();
+    let ctx = Ctx::new(world, scenario, req, settings, false)?;
+    let deadline = req.agent.deadline;
+    let bad = |why: String| Cause::SelfCheck(format!("malformed time-indexed corridor: {why}"));
+    let (Some(first), Some(last)) = (corridor.first(), corridor.last()) else {
+        return Err(bad("no box".into()));
+    };
+    if first.1[0] != req.t_start || last.1[1] != deadline {
+        return Err(bad(format!(
+            "it covers [{}, {}] instead of [{}, {deadline}]",
+            first.1[0], last.1[1], req.t_start
+        )));
+    }
+    let mut times = vec![req.t_start];
+    for (k, (_, w)) in corridor.iter().enumerate() {
+        if w[0] != *times.last().expect("non-empty") || !(w[1] > w[0]) {
+            return Err(bad(format!(
+                "interval {k} [{}, {}] does not continue",
+                w[0], w[1]
+            )));
+        }
+        times.push(w[1]);
+    }
+    let boxes: Vec<Cell> = corridor
+        .iter()
+        .map(|(b, _)| Cell {
+            lo: b.lo.clone(),
+            hi: b.hi.clone(),
+        })
+        .collect();
+    let mut length = 0.0;
+    for w in corridor.windows(2) {
+        let (a, b) = (w[0].0.center(), w[1].0.center());
+        length += (0..a.len())
+            .map(|k| (a[k] - b[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+    }
+    let search_done = clock.elapsed();
+    let width = req.agent.max_width;
+    let (segments, iterations) = ctx.solve(&boxes, &times, width, length)?;
+    let elapsed = clock.elapsed();
+    let report = Report {
+        boxes: boxes.len(),
+        path_width: width,
+        path_length: length,
+        qp_iterations: iterations,
+        search_time: search_done,
+        qp_time: elapsed - search_done,
+        elapsed,
+        ..measure(&segments, ctx.limit)
+    };
+    Ok((segments, report))
+}
+
+/// What every corridor-to-tube step needs: the request and the margins,
+/// the start and target conditions.
+struct Ctx<'a> {
+    world: &'a World,
+    scenario: &'a Scenario,
+    req: &'a Request<'a>,
+    settings: &'a Settings,
+    prefer_rest: bool,
+    delta: f64,
+    body: f64,
+    limit: Option<f64>,
+    qp_speed: Option<f64>,
+    start_con: qp::StartCon,
+    /// The grown start box under an exact start (the first corridor box
+    /// contains it).
+    seed: Option<Cell>,
+    /// A start point with room for the minimum width.
+    p_s: Vec<f64>,
+    /// A target point with room for the minimum width.
+    p_t: Vec<f64>,
+}
+
+impl<'a> Ctx<'a> {
+    fn new(
+        world: &'a World,
+        scenario: &'a Scenario,
+        req: &'a Request<'a>,
+        settings: &'a Settings,
+        prefer_rest: bool,
+    ) -> Result<Ctx<'a>, Cause> {
+        let agent = req.agent;
+        let d = world.dim;
+        let deadline = agent.deadline;
+        let t_move = deadline - req.t_start;
+        if t_move.is_nan() || t_move <= 0.0 {
+            return Err(Cause::NoTime {
+                t_start: req.t_start,
+                deadline,
+            });
+        }
+        let delta = settings.margin * world.scale();
+        let body = agent.radius + world.clearance + delta;
+        let limit = verify::speed_limit(scenario, agent);
+        if let Some(v) = limit {
+            if v <= 0.0 {
+                return Err(Cause::InputTooWeak { available: v });
+            }
+        }
+        let qp_speed = limit.map(|v| v * (1.0 - 1e-3));
+
+        let grow_limit = (2.0 * agent.max_width).max(0.1 * world.scale());
+        // Start and target centres with room for the minimum width.
+        let half0 = 0.5 * agent.min_width + 2.0 * delta;
+        let (p_s, seed, start_con) = match &req.start {
+            StartSpec::Within(s) => {
+                let p = choose_point(world, s, half0, body).ok_or(Cause::StartTooSmall {
+                    min_width: agent.min_width,
+                    radius: agent.radius + world.clearance,
+                })?;
+                let con = Cell {
+                    lo: s.lo.clone(),
+                    hi: s.hi.clone(),
+                }
+                .shrink(delta);
+                (p, None, qp::StartCon::Within(con))
+            }
+            StartSpec::Exactly(b) => {
+                let seed = Cell {
+                    lo: b.lo.clone(),
+                    hi: b.hi.clone(),
+                };
+                let half: Vec<f64> = b.size().iter().map(|x| 0.5 * x).collect();
+                // The path starts where the minimum width has room inside B grown
+                // into the free space around it (the corridor's first box
+                // contains that growth, so the next box overlaps it there).
+                let grown = if world.box_free(&seed.lo, &seed.hi, body) {
+                    corridor::grow(world, seed.clone(), half0, grow_limit, body)
+                } else {
+                    seed.clone()
+                };
+                let room = Aabb {
+                    lo: grown.lo.clone(),
+                    hi: grown.hi.clone(),
+                };
+                let p = choose_point(world, &room, half0, body).unwrap_or_else(|| b.center());
+                let seed = grown;
+                (
+                    p,
+                    Some(seed),
+                    qp::StartCon::Exactly {
+                        centre: b.center(),
+                        half,
+                    },
+                )
+            }
+        };
+        let target = &agent.target;
+        let p_t = choose_point(world, target, half0, body).ok_or(Cause::TargetTooSmall {
+            min_width: agent.min_width,
+            radius: agent.radius + world.clearance,
+        })?;
+        if let Some(v) = limit {
+            // Necessary: the walls must cross the gap between the sets in time.
+            let start_box = match &req.start {
+                StartSpec::Within(s) | StartSpec::Exactly(s) => s,
+            };
+            let gap = (0..d)
+                .map(|k| {
+                    (target.lo[k] - start_box.hi[k])
+                        .max(start_box.lo[k] - target.hi[k])
+                        .max(0.0)
+                })
+                .fold(0.0, f64::max);
+            if gap > v * t_move {
+                return Err(Cause::DeadlineTooShort {
+                    distance: gap,
+                    time: t_move,
+                    available: v,
+                });
+            }
+        }
+        Ok(Ctx {
+            world,
+            scenario,
+            req,
+            settings,
+            prefer_rest,
+            delta,
+            body,
+            limit,
+            qp_speed,
+            start_con,
+            seed,
+            p_s,
+            p_t,
+        })
+    }
+
+    /// The QP stage: boxes (not yet shrunk) and segment times from
+    /// `t_start` to the deadline, then the post-processing and the
+    /// self-check. `Err` carries the cause to report if no width works.
+    fn solve(
+        &self,
+        boxes: &[Cell],
+        base_times: &[f64],
+        width: f64,
+        path_length: f64,
+    ) -> Result<(Vec<Segment>, u32), Cause> {
+        let req = self.req;
+        let agent = req.agent;
+        let (d, delta) = (self.world.dim, self.delta);
+        let deadline = agent.deadline;
+        let t_move = deadline - req.t_start;
+        // With a speed limit, a QP that fails is retried with every segment
+        // split in two and then four (derivative control points then bound
+        // the true speed more tightly), and finally, if the start at rest was
+        // only preferred, with a moving start. Only after the last attempt
+        // does one more solve without the speed limit tell a deadline that
+        // is too short from a solver failure.
+        let mut attempts = vec![(req.rest_at_start || self.prefer_rest, 1)];
+        if self.qp_speed.is_some() {
+            attempts.extend([(attempts[0].0, 2), (attempts[0].0, 4)]);
+            if self.prefer_rest && !req.rest_at_start {
+                attempts.push((false, 4));
+            }
+        }
+        let target_cell = Cell {
+            lo: agent.target.lo.clone(),
+            hi: agent.target.hi.clone(),
+        };
+        let mut solved = None;
+        let mut last = None;
+        for &(rest, split) in &attempts {
+            let times = subdivide(base_times, split);
+            let split_boxes: Vec<Cell> = boxes
+                .iter()
+                .flat_map(|b| std::iter::repeat_n(b.clone(), split))
+                .collect();
+            let timed = timed::apply(
+                split_boxes,
+                times,
+                &target_cell,
+                &req.timed,
+                settings_degree(self.settings),
+            );
+            let durations: Vec<f64> = timed.times.windows(2).map(|w| w[1] - w[0]).collect();
+            if durations.iter().any(|&x| x.is_nan() || x <= 0.0) {
+                return Err(Cause::NoTime {
+                    t_start: req.t_start,
+                    deadline,
+                });
+            }
+            let problem = qp::Problem {
+                dim: d,
+                degree: settings_degree(self.settings),
+                boxes: timed.boxes.iter().map(|b| b.shrink(delta)).collect(),
+                durations,
+                start: self.start_con.clone(),
+                rest_at_start: rest,
+                target: timed.target.shrink(delta),
+                half_min: 0.5 * agent.min_width + 0.5 * delta,
+                // With min_width = max_width the margin goes above the maximum
+                // (a synthesis bound, not an obligation).
+                half_max: (0.5 * agent.max_width).max(0.5 * agent.min_width + delta),
+                speed: self.qp_speed,
+                pinned: timed
+                    .pinned
+                    .iter()
+                    .map(|(s, j, c)| (*s, *j, c.shrink(delta)))
+                    .collect(),
+            };
+            match qp::solve(&problem) {
+                Ok(c) => {
+                    solved = Some((problem, c, timed.times, timed.target));
+                    break;
+                }
+                Err(status) => last = Some((problem, status)),
+            }
+        }
+        let Some((problem, coeffs, times, target)) = solved else {
+            let Some((problem, status)) = last else {
+                return Err(Cause::NoPath {
+                    widest: agent.max_width,
+                    narrowest: agent.min_width,
+                });
+            };
+            let speed_only = self.qp_speed.is_some()
+                && qp::solve(&qp::Problem {
+                    speed: None,
+                    ..problem
+                })
+                .is_ok();
+            return Err(if speed_only {
+                Cause::DeadlineTooShort {
+                    distance: path_length,
+                    time: t_move,
+                    available: self.limit.unwrap_or(0.0),
+                }
+            } else {
+                Cause::Solver {
+                    status: format!("{status:?}"),
+                    width,
+                }
+            });
+        };
+        let segments = assemble(
+            &problem,
+            &coeffs,
+            &times,
+            &req.start,
+            &Aabb {
+                lo: target.lo,
+                hi: target.hi,
+            },
+            self.scenario.horizon,
+            delta,
+        )
+        .map_err(Cause::SelfCheck)?;
+        verify::segments_in(self.world, self.scenario, agent, &segments, delta / 8.0)
+            .map_err(Cause::SelfCheck)?;
+        timed::verify(&segments, &req.timed).map_err(Cause::SelfCheck)?;
+        Ok((segments, coeffs.iterations))
+    }
+}
+
+fn settings_degree(s: &Settings) -> usize {
+    s.degree.max(3)
+}
+
 /// [`synthesize_from`]; with `prefer_rest`, a start at rest is tried first
 /// even when the request does not require one.
 fn synthesize_impl(
@@ -345,98 +701,12 @@ fn synthesize_impl(
     prefer_rest: bool,
 ) -> Result<(Vec<Segment>, Report), Cause> {
     let clock = Instant::now();
+    let ctx = Ctx::new(world, scenario, req, settings, prefer_rest)?;
     let agent = req.agent;
-    let d = world.dim;
     let deadline = agent.deadline;
     let t_move = deadline - req.t_start;
-    if t_move.is_nan() || t_move <= 0.0 {
-        return Err(Cause::NoTime {
-            t_start: req.t_start,
-            deadline,
-        });
-    }
-    let delta = settings.margin * world.scale();
-    let body = agent.radius + world.clearance + delta;
-    let limit = verify::speed_limit(scenario, agent);
-    if let Some(v) = limit {
-        if v <= 0.0 {
-            return Err(Cause::InputTooWeak { available: v });
-        }
-    }
-    let qp_speed = limit.map(|v| v * (1.0 - 1e-3));
-
+    let (delta, body, limit) = (ctx.delta, ctx.body, ctx.limit);
     let grow_limit = (2.0 * agent.max_width).max(0.1 * world.scale());
-    // Start and target centres with room for the minimum width.
-    let half0 = 0.5 * agent.min_width + 2.0 * delta;
-    let (p_s, seed, start_con) = match &req.start {
-        StartSpec::Within(s) => {
-            let p = choose_point(world, s, half0, body).ok_or(Cause::StartTooSmall {
-                min_width: agent.min_width,
-                radius: agent.radius + world.clearance,
-            })?;
-            let con = Cell {
-                lo: s.lo.clone(),
-                hi: s.hi.clone(),
-            }
-            .shrink(delta);
-            (p, None, qp::StartCon::Within(con))
-        }
-        StartSpec::Exactly(b) => {
-            let seed = Cell {
-                lo: b.lo.clone(),
-                hi: b.hi.clone(),
-            };
-            let half: Vec<f64> = b.size().iter().map(|x| 0.5 * x).collect();
-            // The path starts where the minimum width has room inside B grown
-            // into the free space around it (the corridor's first box
-            // contains that growth, so the next box overlaps it there).
-            let grown = if world.box_free(&seed.lo, &seed.hi, body) {
-                corridor::grow(world, seed.clone(), half0, grow_limit, body)
-            } else {
-                seed.clone()
-            };
-            let room = Aabb {
-                lo: grown.lo.clone(),
-                hi: grown.hi.clone(),
-            };
-            let p = choose_point(world, &room, half0, body).unwrap_or_else(|| b.center());
-            let seed = grown;
-            (
-                p,
-                Some(seed),
-                qp::StartCon::Exactly {
-                    centre: b.center(),
-                    half,
-                },
-            )
-        }
-    };
-    let target = &agent.target;
-    let p_t = choose_point(world, target, half0, body).ok_or(Cause::TargetTooSmall {
-        min_width: agent.min_width,
-        radius: agent.radius + world.clearance,
-    })?;
-    if let Some(v) = limit {
-        // Necessary: the walls must cross the gap between the sets in time.
-        let start_box = match &req.start {
-            StartSpec::Within(s) | StartSpec::Exactly(s) => s,
-        };
-        let gap = (0..d)
-            .map(|k| {
-                (target.lo[k] - start_box.hi[k])
-                    .max(start_box.lo[k] - target.hi[k])
-                    .max(0.0)
-            })
-            .fold(0.0, f64::max);
-        if gap > v * t_move {
-            return Err(Cause::DeadlineTooShort {
-                distance: gap,
-                time: t_move,
-                available: v,
-            });
-        }
-    }
-
     let levels = width_levels(agent.min_width, agent.max_width, settings.levels);
     let mut cause = Cause::NoPath {
         widest: agent.max_width,
@@ -444,10 +714,11 @@ fn synthesize_impl(
     };
     for &w in &levels {
         let halo = 0.5 * w + 2.0 * delta;
-        let Some(path) = path::find(world, &p_s, &p_t, halo, halo + body) else {
+        let Some(path) = path::find(world, &ctx.p_s, &ctx.p_t, halo, halo + body) else {
             continue;
         };
-        let Some(cor) = corridor::build(world, &path, halo, body, grow_limit, seed.as_ref()) else {
+        let Some(cor) = corridor::build(world, &path, halo, body, grow_limit, ctx.seed.as_ref())
+        else {
             continue;
         };
         let path_length = path::length(&path);
@@ -463,105 +734,22 @@ fn synthesize_impl(
         }
         let base_times = allocate(&cor.lengths, req.t_start, deadline, agent.max_width);
         let search_done = clock.elapsed();
-        // With a speed limit, a QP that fails is retried with every segment
-        // split in two and then four (derivative control points then bound
-        // the true speed more tightly), and finally, if the start at rest was
-        // only preferred, with a moving start. Only after the last attempt
-        // does one more solve without the speed limit tell a deadline that
-        // is too short from a solver failure.
-        let mut attempts = vec![(req.rest_at_start || prefer_rest, 1)];
-        if qp_speed.is_some() {
-            attempts.extend([(attempts[0].0, 2), (attempts[0].0, 4)]);
-            if prefer_rest && !req.rest_at_start {
-                attempts.push((false, 4));
+        let (segments, iterations) = match ctx.solve(&cor.boxes, &base_times, w, path_length) {
+            Ok(x) => x,
+            Err(Cause::NoTime { t_start, deadline }) => {
+                return Err(Cause::NoTime { t_start, deadline })
             }
-        }
-        let mut solved = None;
-        let mut last = None;
-        for &(rest, split) in &attempts {
-            let times = subdivide(&base_times, split);
-            let durations: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-            if durations.iter().any(|&x| x.is_nan() || x <= 0.0) {
-                return Err(Cause::NoTime {
-                    t_start: req.t_start,
-                    deadline,
-                });
+            Err(c) => {
+                cause = c;
+                continue;
             }
-            let problem = qp::Problem {
-                dim: d,
-                degree: settings.degree.max(3),
-                boxes: cor
-                    .boxes
-                    .iter()
-                    .flat_map(|b| std::iter::repeat_n(b.shrink(delta), split))
-                    .collect(),
-                durations,
-                start: start_con.clone(),
-                rest_at_start: rest,
-                target: Cell {
-                    lo: target.lo.clone(),
-                    hi: target.hi.clone(),
-                }
-                .shrink(delta),
-                half_min: 0.5 * agent.min_width + 0.5 * delta,
-                // With min_width = max_width the margin goes above the maximum
-                // (a synthesis bound, not an obligation).
-                half_max: (0.5 * agent.max_width).max(0.5 * agent.min_width + delta),
-                speed: qp_speed,
-            };
-            match qp::solve(&problem) {
-                Ok(c) => {
-                    solved = Some((problem, c, times));
-                    break;
-                }
-                Err(status) => last = Some((problem, status)),
-            }
-        }
-        if solved.is_none() {
-            if let Some((problem, status)) = last {
-                let speed_only = qp_speed.is_some()
-                    && qp::solve(&qp::Problem {
-                        speed: None,
-                        ..problem
-                    })
-                    .is_ok();
-                cause = if speed_only {
-                    Cause::DeadlineTooShort {
-                        distance: path_length,
-                        time: t_move,
-                        available: limit.unwrap_or(0.0),
-                    }
-                } else {
-                    Cause::Solver {
-                        status: format!("{status:?}"),
-                        width: w,
-                    }
-                };
-            }
-        }
-        let Some((problem, coeffs, times)) = solved else {
-            continue;
         };
-        let segments = assemble(
-            &problem,
-            &coeffs,
-            &times,
-            &req.start,
-            target,
-            scenario.horizon,
-            delta,
-        )
-        .map_err(Cause::SelfCheck)?;
-        if let Err(v) = verify::segments_in(world, scenario, agent, &segments, delta / 8.0) {
-            cause = Cause::SelfCheck(v);
-            continue;
-        }
         let elapsed = clock.elapsed();
         let report = Report {
             boxes: cor.boxes.len(),
             path_width: w,
             path_length,
-            qp_iterations: coeffs.iterations,
+            qp_iterations: iterations,
             search_time: search_done,
             qp_time: elapsed - search_done,
             elapsed,
@@ -571,7 +759,6 @@ fn synthesize_impl(
     }
     Err(cause)
 }
-
 /// Cuts a tube at the freeze time `t_f` (negotiation, DESIGN §5 step 2):
 /// the segments covering `[0, t_f]` — the one containing `t_f` restricted by
 /// de Casteljau subdivision in `f64` (its new coefficients are convex
@@ -705,6 +892,12 @@ fn assemble(
                 if s == segs - 1 && j == n {
                     lo = lo.max(tgt.lo[k]);
                     hi = hi.min(tgt.hi[k]);
+                }
+                for (ps, pj, cell) in &p.pinned {
+                    if (*ps, *pj) == (s, j) {
+                        lo = lo.max(cell.lo[k] - 0.5 * delta);
+                        hi = hi.min(cell.hi[k] + 0.5 * delta);
+                    }
                 }
                 lower[s][k][j] = lo;
                 upper[s][k][j] = hi;

@@ -24,16 +24,16 @@ const MAX_NODES_3D: usize = 48;
 /// Nodes sit at `origin + i·cell` per dimension; the origin is chosen so that
 /// the anchor (the path's start) is a node, which lets a start in a slot
 /// barely wider than the tube leave along the slot.
-struct Grid {
-    dim: usize,
-    n: [usize; 3],
-    cell: [f64; 3],
-    origin: [f64; 3],
-    free: Vec<bool>,
+pub(super) struct Grid {
+    pub(super) dim: usize,
+    pub(super) n: [usize; 3],
+    pub(super) cell: [f64; 3],
+    pub(super) origin: [f64; 3],
+    pub(super) free: Vec<bool>,
 }
 
 impl Grid {
-    fn new(world: &World, spacing: f64, rho: f64, anchor: &[f64]) -> Grid {
+    pub(super) fn new(world: &World, spacing: f64, rho: f64, anchor: &[f64]) -> Grid {
         let dim = world.dim;
         let cap = if dim == 2 { MAX_NODES_2D } else { MAX_NODES_3D };
         let size = world.arena.size();
@@ -114,7 +114,7 @@ impl Grid {
         g
     }
 
-    fn coords(&self, mut id: usize) -> [usize; 3] {
+    pub(super) fn coords(&self, mut id: usize) -> [usize; 3] {
         let mut c = [0; 3];
         for k in 0..self.dim {
             c[k] = id % self.n[k];
@@ -123,7 +123,7 @@ impl Grid {
         c
     }
 
-    fn index(&self, c: &[usize; 3]) -> usize {
+    pub(super) fn index(&self, c: &[usize; 3]) -> usize {
         let mut id = 0;
         for k in (0..self.dim).rev() {
             id = id * self.n[k] + c[k];
@@ -131,7 +131,7 @@ impl Grid {
         id
     }
 
-    fn id(&self, c: &[i64]) -> Option<usize> {
+    pub(super) fn id(&self, c: &[i64]) -> Option<usize> {
         let mut id = 0;
         for k in (0..self.dim).rev() {
             if c[k] < 0 || c[k] >= self.n[k] as i64 {
@@ -142,21 +142,21 @@ impl Grid {
         Some(id)
     }
 
-    fn centre_into(&self, id: usize, p: &mut [f64; 3]) {
+    pub(super) fn centre_into(&self, id: usize, p: &mut [f64; 3]) {
         let c = self.coords(id);
         for k in 0..self.dim {
             p[k] = self.origin[k] + c[k] as f64 * self.cell[k];
         }
     }
 
-    fn centre(&self, id: usize) -> Vec<f64> {
+    pub(super) fn centre(&self, id: usize) -> Vec<f64> {
         let mut p = [0.0; 3];
         self.centre_into(id, &mut p);
         p[..self.dim].to_vec()
     }
 
     /// Lattice coordinates of the node at or below `p` (may be off the grid).
-    fn floor(&self, p: &[f64]) -> [i64; 3] {
+    pub(super) fn floor(&self, p: &[f64]) -> [i64; 3] {
         let mut c = [0; 3];
         for k in 0..self.dim {
             c[k] = ((p[k] - self.origin[k]) / self.cell[k]).floor() as i64;
@@ -168,10 +168,10 @@ impl Grid {
 /// Weight of the distance-to-go in A*: slightly above 1 expands far fewer
 /// nodes, at the price of paths up to that factor longer than the lattice
 /// optimum (the corridor smooths them anyway).
-const HEURISTIC_WEIGHT: f64 = 1.2;
+pub(super) const HEURISTIC_WEIGHT: f64 = 1.2;
 
 /// Offsets of the `3^d − 1` neighbours.
-fn offsets(dim: usize) -> Vec<[i64; 3]> {
+pub(super) fn offsets(dim: usize) -> Vec<[i64; 3]> {
     let mut out = Vec::new();
     let r = |k: usize| if k < dim { -1..=1 } else { 0..=0 };
     for x in r(0) {
@@ -204,7 +204,7 @@ impl PartialOrd for Open {
     }
 }
 
-fn dist(a: &[f64], b: &[f64]) -> f64 {
+pub(super) fn dist(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
         .map(|(x, y)| (x - y) * (x - y))
@@ -213,7 +213,7 @@ fn dist(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Bounding box of two points.
-fn bbox2(a: &[f64], b: &[f64]) -> (Vec<f64>, Vec<f64>) {
+pub(super) fn bbox2(a: &[f64], b: &[f64]) -> (Vec<f64>, Vec<f64>) {
     (
         a.iter().zip(b).map(|(x, y)| x.min(*y)).collect(),
         a.iter().zip(b).map(|(x, y)| x.max(*y)).collect(),

@@ -62,6 +62,11 @@ pub struct Problem {
     pub half_max: f64,
     /// Wall-speed limit for every derivative control point, if any.
     pub speed: Option<f64>,
+    /// Extra containment of single control points: `(s, j, B)` keeps
+    /// `[c_j − h_j, c_j + h_j]` of segment `s` inside `B` (already shrunk by
+    /// the margin). At `j = 0` or `j = n` that is the tube's box at the
+    /// segment's end time exactly (an instant of a time-indexed constraint).
+    pub pinned: Vec<(usize, usize, Cell)>,
 }
 
 /// The solved coefficients: `c[s][k]` and `h[s][k]`, `degree + 1` each.
@@ -284,6 +289,11 @@ pub fn solve(p: &Problem) -> Result<Coefficients, SolverStatus> {
             contain(&mut ineq, 0, k, 0, cell);
         }
         contain(&mut ineq, segs - 1, k, n, &p.target);
+        for (s, j, cell) in &p.pinned {
+            if *s < segs && *j < n1 {
+                contain(&mut ineq, *s, k, *j, cell);
+            }
+        }
     }
 
     // Objective: Σ_s (1/T_s³) ∫ |x''|² over c and h, plus μ Σ (h − h_max)².
@@ -413,6 +423,7 @@ mod tests {
             half_min: 0.05,
             half_max: 0.2,
             speed,
+            pinned: Vec::new(),
         }
     }
 

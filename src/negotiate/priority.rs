@@ -1,0 +1,172 @@
+//! UNTRUSTED. Prioritized planning in space-time, with Algorithm 1 as repair
+//! (the default [`Method::Prioritized`](super::Method::Prioritized)), and
+//! Algorithm 1 with the space-time move in conflict-degree token order
+//! ([`Method::Degree`](super::Method::Degree)).
+//!
+//! **Prioritized planning.** The agents take turns in token order (higher
+//! `priority` first, ties in scenario order). An agent whose independent
+//! tube is certified disjoint (by the certifier's pairwise query) from every
+//! tube planned before it keeps it. Otherwise it is replanned in space-time
+//! around the planned tubes ([`Services::spacetime`]: safe-interval search
+//! over the synthesizer's lattice with the planned tubes as moving obstacles,
+//! then the QP through the time-indexed corridor); if that fails it keeps its
+//! independent tube and the conflict is left to the repair. This pass is
+//! logged as iteration 1: one round per agent, with the conflict its
+//! independent tube had with the planned ones (if any), `uploaded` = the
+//! planned tubes, and the action `spacetime` (replanned) or `wait` (kept).
+//!
+//! **Repair.** Then Algorithm 1 runs from iteration 2 on every pair (not only
+//! the planned ones), with the space-time move tried first in each hub turn
+//! (around every other tube), then the paper's freeze and the reroute. Its
+//! stalemate and cycle detection and its round limit are unchanged, so a
+//! genuinely impossible case still ends with a report naming the agents, the
+//! window and the cause.
+
+use super::{negotiate_from, token_order, Outcome, Services, Settings};
+use crate::plan::{Collision, Round, TubeVersion};
+use crate::scenario::Scenario;
+use crate::tube::Tube;
+
+/// The space-time move of a hub turn: a new tube from the start set around
+/// every other agent's current tube.
+pub(super) fn spacetime_move(
+    scenario: &Scenario,
+    tubes: &[Tube],
+    i: usize,
+    services: &Services,
+) -> Result<Tube, String> {
+    let Some(st) = services.spacetime else {
+        return Err("no space-time move".into());
+    };
+    let avoid: Vec<usize> = (0..tubes.len()).filter(|&j| j != i).collect();
+    let segments = st(i, &avoid, tubes).map_err(|c| {
+        format!(
+            "no space-time route for {} around the other tubes: {c}",
+            scenario.agents[i].name
+        )
+    })?;
+    Tube::new(tubes[i].agent(), segments).map_err(|e| format!("space-time tube is malformed: {e}"))
+}
+
+/// Conflict windows of agent `i`'s tube with each agent of `others`
+/// (non-empty ones only).
+fn conflicts_with(
+    scenario: &Scenario,
+    tubes: &[Tube],
+    i: usize,
+    others: impl Iterator<Item = usize>,
+    services: &Services,
+) -> Vec<(usize, Vec<(f64, f64)>)> {
+    others
+        .filter(|&j| j != i)
+        .map(|j| {
+            let w = (services.conflicts)(
+                &tubes[i],
+                scenario.agents[i].radius,
+                &tubes[j],
+                scenario.agents[j].radius,
+                [0.0, scenario.horizon],
+            );
+            (j, w)
+        })
+        .filter(|(_, w)| !w.is_empty())
+        .collect()
+}
+
+/// Prioritized planning in space-time, then Algorithm 1 as repair.
+pub fn prioritized(
+    scenario: &Scenario,
+    initial: Vec<Tube>,
+    services: &Services,
+    settings: &Settings,
+) -> Outcome {
+    let n = initial.len();
+    let order = token_order(scenario, settings.order);
+    let mut tubes = initial;
+    let mut versions = vec![0u32; n];
+    let mut planned = vec![false; n];
+    let mut rounds = Vec::new();
+    let name = |i: usize| scenario.agents[i].name.clone();
+    for &i in &order {
+        let before: Vec<usize> = (0..n).filter(|&j| planned[j]).collect();
+        let mut round = Round {
+            iteration: 1,
+            hub: name(i),
+            uploaded: before
+                .iter()
+                .map(|&j| TubeVersion {
+                    agent: name(j),
+                    version: versions[j],
+                })
+                .collect(),
+            collision: None,
+            updated: TubeVersion {
+                agent: name(i),
+                version: versions[i],
+            },
+            t_freeze: None,
+            action: None,
+        };
+        let per_agent = conflicts_with(scenario, &tubes, i, before.iter().copied(), services);
+        if !per_agent.is_empty() {
+            let all: Vec<(f64, f64)> = per_agent
+                .iter()
+                .flat_map(|(_, w)| w.iter().copied())
+                .collect();
+            let t_lo = all.iter().map(|w| w.0).fold(f64::INFINITY, f64::min);
+            let t_hi = all.iter().map(|w| w.1).fold(f64::NEG_INFINITY, f64::max);
+            round.collision = Some(Collision {
+                with: per_agent.iter().map(|(j, _)| name(*j)).collect(),
+                t_lo: t_lo.max(0.0),
+                t_hi,
+            });
+            let replanned = services
+                .spacetime
+                .ok_or_else(|| "no space-time move".to_string())
+                .and_then(|st| st(i, &before, &tubes))
+                .and_then(|segs| Tube::new(tubes[i].agent(), segs).map_err(|e| e.to_string()));
+            match replanned {
+                Ok(t) => {
+                    tubes[i] = t;
+                    versions[i] += 1;
+                    round.updated.version = versions[i];
+                    round.action = Some("spacetime".into());
+                }
+                Err(_) => round.action = Some("wait".into()),
+            }
+        }
+        planned[i] = true;
+        rounds.push(round);
+    }
+    negotiate_from(
+        scenario, tubes, versions, rounds, &order, 2, services, settings,
+    )
+}
+
+/// Algorithm 1 with the space-time move, the token passed in order of
+/// conflict degree of the independent tubes (most conflicting agents first;
+/// ties by the settings' order).
+pub fn by_degree(
+    scenario: &Scenario,
+    initial: Vec<Tube>,
+    services: &Services,
+    settings: &Settings,
+) -> Outcome {
+    let n = initial.len();
+    let base = token_order(scenario, settings.order);
+    let degree: Vec<usize> = (0..n)
+        .map(|i| conflicts_with(scenario, &initial, i, 0..n, services).len())
+        .collect();
+    let mut order = base;
+    order.sort_by_key(|&i| std::cmp::Reverse(degree[i]));
+    negotiate_from(
+        scenario,
+        initial,
+        vec![0; n],
+        Vec::new(),
+        &order,
+        1,
+        services,
+        settings,
+    )
+}

@@ -1,0 +1,720 @@
+//! UNTRUSTED space-time planning: a tube that waits, detours or passes behind
+//! other agents whose tubes are already fixed.
+//!
+//! **Moving obstacles** ([`Moving`]). Every segment of every other tube is cut
+//! in time into pieces short enough that the agent moves about a tube width
+//! per piece; each piece's coefficient hull (restricted by de Casteljau
+//! subdivision) contains `R_j(t)` over the piece (hull property), and grown by
+//! the other agent's radius it is one *swept box* — a box in space over a time
+//! slab. The swept boxes go into a bounding-volume hierarchy (parry's
+//! [`Bvh`], over the first two space coordinates and time; the third space
+//! coordinate, in 3-D, is filtered exactly), which answers "which swept boxes
+//! meet this box during this time window?".
+//!
+//! **Search** ([`search`]): safe-interval path planning (SIPP, Phillips and
+//! Likhachev 2011) on the synthesizer's lattice ([`super::path`]). A node's
+//! *safe intervals* are the maximal time intervals during which its cube
+//! (half the tube width plus margins), grown by the agent's radius and the
+//! clearance, misses every swept box. A state is (node, safe interval), its
+//! cost the earliest arrival time; a move to a neighbour at the nominal speed
+//! departs as early as possible (waiting at the node, within its safe
+//! interval) such that the move's box — the bounding box of both nodes grown
+//! by the cube — misses every swept box over the move's time, and arrives in a
+//! safe interval of the neighbour. The goal is the target point in a safe
+//! interval that lasts to the horizon (the agent stays there). A* with the
+//! straight-line time to go as heuristic; a budget of expansions bounds the
+//! work.
+//!
+//! **Result**: the waits and moves become a time-indexed corridor
+//! (`(box, [t0, t1])` pairs), consecutive steps merged greedily while the
+//! merged box stays clear of obstacles and of every swept box over the merged
+//! window; [`synthesize_spacetime`] hands it to the QP
+//! ([`super::synthesize_through`]) with the arrival cube held over
+//! `[deadline, H]`. Every box is clear of the others over its interval, so the
+//! tube is clear of them — up to floating point, which is why negotiation
+//! re-checks the pair with the certifier's query and `check` decides.
+//!
+//! parry's types stay inside this module.
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+use std::time::Instant;
+
+use parry3d_f64::bounding_volume::Aabb as PAabb;
+use parry3d_f64::math::Vector;
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
+
+use super::corridor::Cell;
+use super::path::{self, Grid};
+use super::space::World;
+use super::{Cause, Ctx, Report, Request, Scenario, Settings};
+use crate::scenario::Aabb;
+use crate::tube::{Segment, Tube};
+
+/// One swept box: `R_j(t)` grown by `r_j` lies in `[lo, hi]` for `t ∈ t`.
+#[derive(Debug, Clone)]
+struct Swept {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    t: [f64; 2],
+}
+
+/// Other agents' tubes as time-varying obstacles (swept boxes in a BVH).
+pub struct Moving {
+    dim: usize,
+    boxes: Vec<Swept>,
+    bvh: Bvh,
+}
+
+impl std::fmt::Debug for Moving {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Moving")
+            .field("dim", &self.dim)
+            .field("swept_boxes", &self.boxes.len())
+            .finish()
+    }
+}
+
+/// De Casteljau: the Bernstein coefficients of `c` restricted to `[a, b] ⊆
+/// [0, 1]` (in `f64`; the hull is widened by a relative `1e-12` afterwards).
+fn restrict(c: &[f64], a: f64, b: f64) -> Vec<f64> {
+    let left = |c: &[f64], tau: f64| -> Vec<f64> {
+        let mut w = c.to_vec();
+        let mut out = vec![w[0]];
+        for r in 1..w.len() {
+            for j in 0..w.len() - r {
+                w[j] = (1.0 - tau) * w[j] + tau * w[j + 1];
+            }
+            out.push(w[0]);
+        }
+        out
+    };
+    let right = |c: &[f64], tau: f64| -> Vec<f64> {
+        let mut w: Vec<f64> = c.iter().rev().copied().collect();
+        w = left(&w, 1.0 - tau);
+        w.reverse();
+        w
+    };
+    if b < 1.0 {
+        let l = left(c, b);
+        if a <= 0.0 {
+            return l;
+        }
+        right(&l, a / b)
+    } else if a > 0.0 {
+        right(c, a)
+    } else {
+        c.to_vec()
+    }
+}
+
+fn to_p(lo: &[f64], hi: &[f64], t: [f64; 2]) -> PAabb {
+    PAabb::new(
+        Vector::new(lo[0], lo[1], t[0]),
+        Vector::new(hi[0], hi[1], t[1]),
+    )
+}
+
+impl Moving {
+    /// Swept boxes of `tubes` (each with its body radius), cut so that each
+    /// piece moves by at most about `step` in every coordinate.
+    pub fn new(dim: usize, tubes: &[(&Tube, f64)], step: f64) -> Moving {
+        let mut boxes = Vec::new();
+        for (tube, r) in tubes {
+            for s in tube.segments() {
+                add_segment(&mut boxes, s, *r, step);
+            }
+        }
+        let leaves: Vec<PAabb> = boxes.iter().map(|b| to_p(&b.lo, &b.hi, b.t)).collect();
+        let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &leaves);
+        Moving { dim, boxes, bvh }
+    }
+
+    /// Number of swept boxes.
+    pub fn len(&self) -> usize {
+        self.boxes.len()
+    }
+
+    /// No swept boxes at all.
+    pub fn is_empty(&self) -> bool {
+        self.boxes.is_empty()
+    }
+
+    /// The swept boxes that meet `[lo − ρ, hi + ρ]` during `window` (closed:
+    /// touching counts), as indices.
+    fn meeting<'a>(
+        &'a self,
+        lo: &'a [f64],
+        hi: &'a [f64],
+        rho: f64,
+        window: [f64; 2],
+    ) -> impl Iterator<Item = &'a Swept> + 'a {
+        let glo: Vec<f64> = lo.iter().map(|x| x - rho).collect();
+        let ghi: Vec<f64> = hi.iter().map(|x| x + rho).collect();
+        let q = to_p(&glo, &ghi, window);
+        let hits: Vec<u32> = self.bvh.intersect_aabb(&q).collect();
+        let d = self.dim;
+        hits.into_iter().filter_map(move |i| {
+            let b = &self.boxes[i as usize];
+            let meets = b.t[0] <= window[1]
+                && b.t[1] >= window[0]
+                && (0..d).all(|k| b.lo[k] <= ghi[k] && glo[k] <= b.hi[k]);
+            meets.then_some(b)
+        })
+    }
+
+    /// `None` when `[lo − ρ, hi + ρ]` misses every swept box during
+    /// `window`; otherwise the latest end time of a box it meets.
+    pub fn blocked_until(&self, lo: &[f64], hi: &[f64], rho: f64, window: [f64; 2]) -> Option<f64> {
+        self.meeting(lo, hi, rho, window)
+            .map(|b| b.t[1])
+            .reduce(f64::max)
+    }
+
+    /// The maximal sub-intervals of `window` during which `[lo − ρ, hi + ρ]`
+    /// misses every swept box (open at the blocked ends in truth; returned
+    /// closed, the search keeps a move's box clear on its own).
+    pub fn safe_intervals(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
+        rho: f64,
+        window: [f64; 2],
+    ) -> Vec<(f64, f64)> {
+        let mut busy: Vec<(f64, f64)> = self
+            .meeting(lo, hi, rho, window)
+            .map(|b| (b.t[0], b.t[1]))
+            .collect();
+        busy.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut out = Vec::new();
+        let mut t = window[0];
+        for (a, b) in busy {
+            if a > t {
+                out.push((t, a));
+            }
+            t = t.max(b);
+        }
+        if t < window[1] {
+            out.push((t, window[1]));
+        }
+        out
+    }
+}
+
+fn add_segment(out: &mut Vec<Swept>, s: &Segment, r: f64, step: f64) {
+    let d = s.dim();
+    let (t0, t1) = (s.t0(), s.t1());
+    let mut extent: f64 = 0.0;
+    for k in 0..d {
+        for c in [s.lower_coeffs(k), s.upper_coeffs(k)] {
+            let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            extent = extent.max(hi - lo);
+        }
+    }
+    let pieces = if step > 0.0 {
+        ((extent / step).ceil() as usize).clamp(1, 64)
+    } else {
+        1
+    };
+    for p in 0..pieces {
+        let (a, b) = (p as f64 / pieces as f64, (p + 1) as f64 / pieces as f64);
+        let mut lo = Vec::with_capacity(d);
+        let mut hi = Vec::with_capacity(d);
+        for k in 0..d {
+            let l = restrict(s.lower_coeffs(k), a, b);
+            let u = restrict(s.upper_coeffs(k), a, b);
+            let l = l.iter().copied().fold(f64::INFINITY, f64::min);
+            let u = u.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let pad = 1e-12 * (1.0 + l.abs().max(u.abs()));
+            lo.push(l - r - pad);
+            hi.push(u + r + pad);
+        }
+        let ta = if p == 0 { t0 } else { t0 + (t1 - t0) * a };
+        let tb = if p + 1 == pieces {
+            t1
+        } else {
+            t0 + (t1 - t0) * b
+        };
+        out.push(Swept {
+            lo,
+            hi,
+            t: [ta, tb],
+        });
+    }
+}
+
+/// What the search needs.
+#[derive(Debug, Clone)]
+pub struct Query<'a> {
+    /// Static environment.
+    pub world: &'a World,
+    /// The other agents.
+    pub moving: &'a Moving,
+    /// Start point (the tube's centre at `t_start`).
+    pub from: Vec<f64>,
+    /// Target point.
+    pub to: Vec<f64>,
+    /// Half-width of the cube the tube occupies around a node.
+    pub halo: f64,
+    /// The agent's radius + clearance + margin.
+    pub body: f64,
+    /// Start time.
+    pub t_start: f64,
+    /// Latest arrival at the target.
+    pub deadline: f64,
+    /// The scenario horizon (the target must stay free until then).
+    pub horizon: f64,
+    /// Speed of the search's moves (m/s).
+    pub speed: f64,
+    /// Most states expanded.
+    pub max_expansions: usize,
+}
+
+/// One step of the search's answer: the tube stays in `cell` over `t`.
+pub type Step = (Cell, [f64; 2]);
+
+#[derive(PartialEq)]
+struct Open {
+    f: f64,
+    id: usize,
+}
+impl Eq for Open {}
+impl Ord for Open {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.f.total_cmp(&self.f).then(o.id.cmp(&self.id))
+    }
+}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+struct State {
+    node: usize,
+    interval: (f64, f64),
+    arrival: f64,
+    departure_from_parent: f64,
+    parent: usize,
+}
+
+/// Safe-interval search from `q.from` at `q.t_start` to `q.to`; the steps
+/// (waits and moves) cover `[t_start, deadline]` without gaps. `None` when
+/// no route exists on the lattice within the deadline and the budget.
+pub fn search(q: &Query) -> Option<Vec<Step>> {
+    let world = q.world;
+    let dim = world.dim;
+    let rho = q.halo + q.body;
+    let grid = Grid::new(world, path::spacing(world, q.halo), rho, &q.from);
+    let total = grid.free.len();
+    let (start_id, goal_id) = (total, total + 1);
+    let pos = |id: usize| -> Vec<f64> {
+        if id == start_id {
+            q.from.clone()
+        } else if id == goal_id {
+            q.to.clone()
+        } else {
+            grid.centre(id)
+        }
+    };
+    let cube = |p: &[f64]| Cell::cube(p, q.halo);
+    let static_link = |a: &[f64], b: &[f64]| {
+        let (lo, hi) = path::bbox2(a, b);
+        world.box_free(&lo, &hi, rho)
+    };
+    let window = [q.t_start, q.horizon];
+    let mut intervals: HashMap<usize, Vec<(f64, f64)>> = HashMap::new();
+    let mut safe = |id: usize| -> Vec<(f64, f64)> {
+        intervals
+            .entry(id)
+            .or_insert_with(|| {
+                let c = cube(&pos(id));
+                q.moving.safe_intervals(&c.lo, &c.hi, q.body, window)
+            })
+            .clone()
+    };
+    let near = |p: &[f64]| -> Vec<usize> {
+        let f = grid.floor(p);
+        let mut out = Vec::new();
+        let r = |k: usize| if k < dim { -1..=2 } else { 0..=0 };
+        for x in r(0) {
+            for y in r(1) {
+                for z in r(2) {
+                    let c = [f[0] + x, f[1] + y, f[2] + z];
+                    if let Some(id) = grid.id(&c[..dim]) {
+                        if grid.free[id] && static_link(p, &grid.centre(id)) {
+                            out.push(id);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    };
+    let sources = near(&q.from);
+    let sinks: std::collections::HashSet<usize> = near(&q.to).into_iter().collect();
+    let direct = static_link(&q.from, &q.to);
+    let offs = path::offsets(dim);
+    let blocks: Vec<Vec<[i64; 3]>> = offs
+        .iter()
+        .map(|o| {
+            let nz: Vec<usize> = (0..dim).filter(|&k| o[k] != 0).collect();
+            (1..(1u32 << nz.len()).saturating_sub(1))
+                .map(|mask| {
+                    let mut b = [0i64; 3];
+                    for (bit, &k) in nz.iter().enumerate() {
+                        if mask & (1 << bit) != 0 {
+                            b[k] = o[k];
+                        }
+                    }
+                    b
+                })
+                .collect()
+        })
+        .collect();
+    let neighbours = |id: usize| -> Vec<usize> {
+        let mut out = Vec::new();
+        if id == start_id {
+            out.extend(sources.iter().copied());
+            if direct {
+                out.push(goal_id);
+            }
+            return out;
+        }
+        if id == goal_id {
+            return out;
+        }
+        let c = grid.coords(id);
+        let c = [c[0] as i64, c[1] as i64, c[2] as i64];
+        'moves: for (o, block) in offs.iter().zip(&blocks) {
+            let nc = [c[0] + o[0], c[1] + o[1], c[2] + o[2]];
+            let Some(nid) = grid.id(&nc[..dim]) else {
+                continue;
+            };
+            if !grid.free[nid] {
+                continue;
+            }
+            for b in block {
+                let bc = [c[0] + b[0], c[1] + b[1], c[2] + b[2]];
+                match grid.id(&bc[..dim]) {
+                    Some(bid) if grid.free[bid] => {}
+                    _ => continue 'moves,
+                }
+            }
+            out.push(nid);
+        }
+        if sinks.contains(&id) {
+            out.push(goal_id);
+        }
+        out
+    };
+    let h = |p: &[f64]| path::dist(p, &q.to) / q.speed;
+    // The last wait at the target must leave the QP some time to settle.
+    let settle = 0.005 * (q.deadline - q.t_start);
+    let latest = q.deadline - settle;
+
+    let mut states: Vec<State> = Vec::new();
+    let mut best: HashMap<(usize, u64), usize> = HashMap::new();
+    let mut closed: std::collections::HashSet<usize> = std::collections::HashSet::new();
+    let mut heap = BinaryHeap::new();
+    let start_iv = safe(start_id);
+    let first = start_iv
+        .iter()
+        .find(|iv| iv.0 <= q.t_start && iv.1 >= q.t_start)?;
+    if first.0 > q.t_start {
+        return None;
+    }
+    states.push(State {
+        node: start_id,
+        interval: *first,
+        arrival: q.t_start,
+        departure_from_parent: q.t_start,
+        parent: usize::MAX,
+    });
+    heap.push(Open {
+        f: q.t_start + h(&q.from),
+        id: 0,
+    });
+    let mut expansions = 0;
+    let mut found = None;
+    while let Some(Open { id: sid, .. }) = heap.pop() {
+        if !closed.insert(sid) {
+            continue;
+        }
+        let (node, arrival, iv_end) = {
+            let s = &states[sid];
+            (s.node, s.arrival, s.interval.1)
+        };
+        if node == goal_id {
+            found = Some(sid);
+            break;
+        }
+        expansions += 1;
+        if expansions > q.max_expansions {
+            return None;
+        }
+        let pu = pos(node);
+        for nid in neighbours(node) {
+            let pv = pos(nid);
+            let dt = (path::dist(&pu, &pv) / q.speed).max(1e-9);
+            if arrival + dt + h(&pv) > latest {
+                continue;
+            }
+            let (blo, bhi) = path::bbox2(&pu, &pv);
+            let mbox = Cell {
+                lo: blo.iter().map(|x| x - q.halo).collect(),
+                hi: bhi.iter().map(|x| x + q.halo).collect(),
+            };
+            for iv in safe(nid) {
+                if nid == goal_id && iv.1 < q.horizon {
+                    continue;
+                }
+                if iv.1 < arrival + dt {
+                    continue;
+                }
+                let mut dep = arrival.max(iv.0 - dt).max(arrival);
+                let mut ok = false;
+                for _ in 0..6 {
+                    let arr = dep + dt;
+                    if arr > iv.1 || arr > iv_end || arr > latest || arr < iv.0 {
+                        if arr < iv.0 {
+                            dep = iv.0 - dt;
+                            continue;
+                        }
+                        break;
+                    }
+                    match q
+                        .moving
+                        .blocked_until(&mbox.lo, &mbox.hi, q.body, [dep, arr])
+                    {
+                        None => {
+                            ok = true;
+                            break;
+                        }
+                        Some(t) => dep = t.max(dep) + 1e-6 * (q.horizon - q.t_start).max(1e-9),
+                    }
+                }
+                if !ok {
+                    continue;
+                }
+                let arr = dep + dt;
+                let key = (nid, iv.0.to_bits());
+                let better = match best.get(&key) {
+                    Some(&other) => arr < states[other].arrival,
+                    None => true,
+                };
+                if better && !best.get(&key).is_some_and(|o| closed.contains(o)) {
+                    let new = states.len();
+                    states.push(State {
+                        node: nid,
+                        interval: iv,
+                        arrival: arr,
+                        departure_from_parent: dep,
+                        parent: sid,
+                    });
+                    best.insert(key, new);
+                    heap.push(Open {
+                        f: arr + path::HEURISTIC_WEIGHT * h(&pv),
+                        id: new,
+                    });
+                }
+            }
+        }
+    }
+    let goal = found?;
+    let mut chain = vec![goal];
+    let mut cur = goal;
+    while states[cur].parent != usize::MAX {
+        cur = states[cur].parent;
+        chain.push(cur);
+    }
+    chain.reverse();
+    let mut steps: Vec<Step> = Vec::new();
+    let mut push = |c: Cell, a: f64, b: f64| {
+        if b > a {
+            steps.push((c, [a, b]));
+        }
+    };
+    for w in chain.windows(2) {
+        let (s, n) = (&states[w[0]], &states[w[1]]);
+        let (pu, pv) = (pos(s.node), pos(n.node));
+        push(cube(&pu), s.arrival, n.departure_from_parent);
+        let (blo, bhi) = path::bbox2(&pu, &pv);
+        push(
+            Cell {
+                lo: blo.iter().map(|x| x - q.halo).collect(),
+                hi: bhi.iter().map(|x| x + q.halo).collect(),
+            },
+            n.departure_from_parent,
+            n.arrival,
+        );
+    }
+    let last = &states[goal];
+    push(cube(&q.to), last.arrival, q.deadline);
+    // Close rounding gaps: every step starts where the previous one ended.
+    for i in 1..steps.len() {
+        steps[i].1[0] = steps[i - 1].1[1];
+    }
+    steps.retain(|s| s.1[1] > s.1[0]);
+    if let Some(s) = steps.last_mut() {
+        s.1[1] = q.deadline;
+    }
+    if let Some(s) = steps.first_mut() {
+        s.1[0] = q.t_start;
+    }
+    (!steps.is_empty()).then_some(steps)
+}
+
+/// Merges consecutive steps while the hull of their boxes stays free of
+/// obstacles (grown by `body`) and of every swept box over the merged time;
+/// the last step (the wait at the target) is kept on its own.
+pub fn merge(world: &World, moving: &Moving, steps: &[Step], body: f64) -> Vec<Step> {
+    let mut out: Vec<Step> = Vec::new();
+    let n = steps.len();
+    for (i, s) in steps.iter().enumerate() {
+        if let Some(last) = out.last_mut() {
+            if i + 1 < n {
+                let hull = last.0.hull(&s.0);
+                let w = [last.1[0], s.1[1]];
+                if world.box_free(&hull.lo, &hull.hi, body)
+                    && moving.blocked_until(&hull.lo, &hull.hi, body, w).is_none()
+                {
+                    *last = (hull, w);
+                    continue;
+                }
+            }
+        }
+        out.push(s.clone());
+    }
+    out
+}
+
+/// Synthesizes the agent's tube from `req.t_start` (a start set, or an exact
+/// box) around the other agents' tubes in `moving`: space-time search, then
+/// the QP through the time-indexed corridor. Tube widths are tried from
+/// narrow-but-roomy (1.5 × the minimum) to the minimum.
+pub fn synthesize_spacetime(
+    world: &World,
+    scenario: &Scenario,
+    req: &Request,
+    moving: &Moving,
+    settings: &Settings,
+) -> Result<(Vec<Segment>, Report), Cause> {
+    let clock = Instant::now();
+    let ctx = Ctx::new(world, scenario, req, settings, false)?;
+    let agent = req.agent;
+    let span = agent.deadline - req.t_start;
+    let straight = path::dist(&ctx.p_s, &ctx.p_t);
+    let speed = match ctx.limit {
+        Some(v) => 0.4 * v,
+        None => (4.0 * straight / span).max(1e-3 * world.scale() / span),
+    };
+    let mut widths = vec![(1.5 * agent.min_width).min(agent.max_width)];
+    if widths[0] > agent.min_width {
+        widths.push(agent.min_width);
+    }
+    let mut cause = Cause::NoPath {
+        widest: widths[0],
+        narrowest: agent.min_width,
+    };
+    for w in widths {
+        let halo = 0.5 * w + 2.0 * ctx.delta;
+        let q = Query {
+            world,
+            moving,
+            from: ctx.p_s.clone(),
+            to: ctx.p_t.clone(),
+            halo,
+            body: ctx.body,
+            t_start: req.t_start,
+            deadline: agent.deadline,
+            horizon: scenario.horizon,
+            speed,
+            max_expansions: 400_000,
+        };
+        let Some(steps) = search(&q) else {
+            continue;
+        };
+        let merged = merge(world, moving, &steps, ctx.body);
+        let corridor: Vec<(Aabb, [f64; 2])> = merged
+            .iter()
+            .map(|(c, t)| {
+                (
+                    Aabb {
+                        lo: c.lo.clone(),
+                        hi: c.hi.clone(),
+                    },
+                    *t,
+                )
+            })
+            .collect();
+        // The arrival cube is clear of the others until the horizon: keep
+        // the stay segment inside it.
+        let goal = Cell::cube(&ctx.p_t, halo);
+        let mut timed = req.timed.clone();
+        timed.push((
+            Aabb {
+                lo: goal.lo,
+                hi: goal.hi,
+            },
+            [agent.deadline, scenario.horizon],
+        ));
+        let req2 = Request {
+            timed,
+            ..req.clone()
+        };
+        match super::synthesize_through(world, scenario, &req2, &corridor, settings) {
+            Ok((segments, mut report)) => {
+                report.path_width = w;
+                report.elapsed = clock.elapsed();
+                return Ok((segments, report));
+            }
+            Err(c) => cause = c,
+        }
+    }
+    Err(cause)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn restriction_keeps_the_polynomial() {
+        // x(τ) = τ (linear, degree 2 Bernstein [0, 0.5, 1]) on [0.25, 0.75].
+        let r = restrict(&[0.0, 0.5, 1.0], 0.25, 0.75);
+        assert!((r[0] - 0.25).abs() < 1e-15 && (r[2] - 0.75).abs() < 1e-15);
+        assert!((r[1] - 0.5).abs() < 1e-15);
+    }
+
+    fn line_tube(y: f64, t0: f64, t1: f64) -> Tube {
+        // A box of half-width 0.2 moving from x = 0 to x = 10 at height y.
+        let seg = Segment::new(
+            t0,
+            t1,
+            vec![vec![-0.2, 9.8], vec![y - 0.2, y - 0.2]],
+            vec![vec![0.2, 10.2], vec![y + 0.2, y + 0.2]],
+        )
+        .unwrap();
+        Tube::new("other", vec![seg]).unwrap()
+    }
+
+    #[test]
+    fn swept_boxes_find_the_time_a_passer_by_is_near() {
+        let t = line_tube(5.0, 0.0, 10.0);
+        let m = Moving::new(2, &[(&t, 0.0)], 0.5);
+        assert!(m.len() >= 20);
+        // The passer-by is at x = 5 around t = 5 s.
+        let iv = m.safe_intervals(&[4.9, 4.9], &[5.1, 5.1], 0.0, [0.0, 10.0]);
+        assert_eq!(iv.len(), 2, "{iv:?}");
+        assert!(iv[0].1 > 4.0 && iv[0].1 < 5.0, "{iv:?}");
+        assert!(iv[1].0 > 5.0 && iv[1].0 < 6.0, "{iv:?}");
+        assert!(m
+            .blocked_until(&[4.9, 4.9], &[5.1, 5.1], 0.0, [0.0, 1.0])
+            .is_none());
+        assert!(m
+            .blocked_until(&[4.9, 8.0], &[5.1, 8.1], 0.0, [0.0, 10.0])
+            .is_none());
+    }
+}
