@@ -8,6 +8,8 @@
 //!
 //! Per setting and method: resolved / tried, median and worst wall time of
 //! `plan` (synthesis + negotiation; a capped instance counts with the cap),
+//! the median CPU time of `plan` (user + system, all threads; the machine is
+//! shared, so wall time depends on the load),
 //! and over the resolved instances the mean sum of arrival times and the mean
 //! makespan (arrival = start of the trailing run of segments whose
 //! coefficient hull lies in the target; an upper bound).
@@ -103,6 +105,20 @@ fn arrivals(s: &Scenario, p: &Plan) -> Vec<f64> {
         .collect()
 }
 
+/// CPU seconds of this process so far (user + system, from /proc; 0 where
+/// there is none).
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // Fields after the command name in parentheses; utime and stime are the
+    // 14th and 15th fields, in clock ticks (100 per second on Linux).
+    let rest = stat.rsplit_once(')').map(|x| x.1).unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    (tick(11) + tick(12)) / 100.0
+}
+
 /// Child mode: plan and check one instance, print one result line.
 fn child(setting: &str, seed: u64, m: Method) {
     let s = match instance(setting, seed) {
@@ -117,8 +133,10 @@ fn child(setting: &str, seed: u64, m: Method) {
         method: m,
         ..negotiate::Settings::default()
     };
+    let cpu0 = cpu_seconds();
     let p = negotiate::plan_scenario(&s, &synth::Settings::default(), &settings);
     let secs = clock.elapsed().as_secs_f64();
+    let cpu = cpu_seconds() - cpu0;
     let p = match p {
         Ok(p) => p,
         Err(e) => {
@@ -144,7 +162,7 @@ fn child(setting: &str, seed: u64, m: Method) {
     let sum: f64 = arr.iter().sum();
     let makespan = arr.iter().copied().fold(0.0, f64::max);
     let status = if certified { "certified" } else { "refuted" };
-    println!("RESULT {status} {secs} {sum} {makespan} -");
+    println!("RESULT {status} {secs} {sum} {makespan} cpu={cpu:.2}");
 }
 
 struct Outcome {
@@ -265,13 +283,14 @@ fn main() {
         rayon::current_num_threads()
     );
     println!(
-        "{:<32} {:<12} {:>9} {:>9} {:>9} {:>11} {:>9}",
-        "setting", "method", "resolved", "median s", "worst s", "sum arr s", "makespan"
+        "{:<32} {:<12} {:>9} {:>9} {:>9} {:>9} {:>11} {:>9}",
+        "setting", "method", "resolved", "median s", "worst s", "cpu med", "sum arr s", "makespan"
     );
     for setting in &expanded {
         let seeds = seeds_of(setting).min(max_seeds);
         for m in &methods {
             let (mut ok, mut times, mut sums, mut spans) = (0, Vec::new(), Vec::new(), Vec::new());
+            let mut cpus = Vec::new();
             let mut notes = Vec::new();
             let reps = if setting.starts_with("shipped:") {
                 repeat
@@ -289,11 +308,18 @@ fn main() {
                 let o = best.expect("one run");
                 if verbose {
                     println!(
-                        "    {setting} seed {seed} {m}: {} {:.2} s {}",
+                        "    {setting} seed {seed} {m}: {} {:.2} s wall {}",
                         o.status, o.secs, o.note
                     );
                 }
                 times.push(o.secs);
+                if let Some(c) = o
+                    .note
+                    .strip_prefix("cpu=")
+                    .and_then(|c| c.parse::<f64>().ok())
+                {
+                    cpus.push(c);
+                }
                 if o.status == "certified" {
                     ok += 1;
                     sums.push(o.sum);
@@ -311,12 +337,13 @@ fn main() {
                 }
             };
             println!(
-                "{:<32} {:<12} {:>9} {:>9.2} {:>9.2} {:>11.1} {:>9.1}",
+                "{:<32} {:<12} {:>9} {:>9.2} {:>9.2} {:>9.2} {:>11.1} {:>9.1}",
                 setting,
                 m,
                 format!("{ok}/{seeds}"),
                 median(&mut times),
                 worst,
+                median(&mut cpus),
                 mean(&sums),
                 mean(&spans)
             );

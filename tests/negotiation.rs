@@ -16,12 +16,16 @@ use tubecert::scenario::{self, Scenario};
 use tubecert::synth::{self, gen};
 
 fn plan(s: &Scenario) -> Plan {
-    negotiate::plan_scenario(
-        s,
-        &synth::Settings::default(),
-        &negotiate::Settings::default(),
-    )
-    .unwrap_or_else(|e| panic!("{}: synthesis failed: {e}", s.name))
+    plan_with(s, negotiate::Method::default())
+}
+
+fn plan_with(s: &Scenario, method: negotiate::Method) -> Plan {
+    let settings = negotiate::Settings {
+        method,
+        ..negotiate::Settings::default()
+    };
+    negotiate::plan_scenario(s, &synth::Settings::default(), &settings)
+        .unwrap_or_else(|e| panic!("{}: synthesis failed: {e}", s.name))
 }
 
 fn shipped(name: &str) -> Scenario {
@@ -31,14 +35,21 @@ fn shipped(name: &str) -> Scenario {
 
 #[test]
 fn shipped_solvable_scenarios_resolve_to_certified_plans() {
-    for name in [
+    for (name, method) in [
         "paper-robots-2d",
         "paper-drones-3d",
         "example1-four-agents",
         "head-on-swap",
-    ] {
+    ]
+    .into_iter()
+    .flat_map(|n| {
+        [
+            (n, negotiate::Method::Prioritized),
+            (n, negotiate::Method::Paper),
+        ]
+    }) {
         let s = shipped(name);
-        let p = plan(&s);
+        let p = plan_with(&s, method);
         let log = p.negotiation.as_ref().expect("negotiation ran");
         assert_eq!(
             log.status,
@@ -47,13 +58,35 @@ fn shipped_solvable_scenarios_resolve_to_certified_plans() {
             log.failure
         );
         let r = check::check(&s, &p, &check::Settings::default()).unwrap();
-        assert_eq!(r.overall(), check::Overall::Certified, "{name}");
+        assert_eq!(r.overall(), check::Overall::Certified, "{name} {method:?}");
     }
 }
 
 #[test]
+fn antipodal_circle_of_eight_resolves_in_space_time_and_certifies() {
+    let (_, s) = gen::circle(&gen::GenParams::new(8, 2, 0, 0)).unwrap();
+    let p = plan(&s);
+    let log = p.negotiation.clone().unwrap();
+    assert_eq!(log.status, NegotiationStatus::Resolved, "{:?}", log.failure);
+    assert_eq!(log.order, "prioritized");
+    // Everyone crosses the centre: the space-time move did the work.
+    assert!(
+        log.rounds
+            .iter()
+            .filter(|r| r.action.as_deref() == Some("spacetime"))
+            .count()
+            >= 4,
+        "{:?}",
+        log.rounds
+    );
+    let r = check::check(&s, &p, &check::Settings::default()).unwrap();
+    assert_eq!(r.overall(), check::Overall::Certified);
+}
+
+#[test]
 fn example1_resolution_creates_a_new_collision_with_a_third_agent() {
-    let p = plan(&shipped("example1-four-agents"));
+    // The paper's table: Algorithm 1 exactly (--method paper).
+    let p = plan_with(&shipped("example1-four-agents"), negotiate::Method::Paper);
     let log = p.negotiation.unwrap();
     assert_eq!(log.status, NegotiationStatus::Resolved);
     let hits: Vec<(u32, String, Vec<String>)> = log
@@ -92,8 +125,17 @@ fn example1_resolution_creates_a_new_collision_with_a_third_agent() {
 
 #[test]
 fn stalemate_ends_with_a_report_naming_both_agents() {
+    for method in [negotiate::Method::Prioritized, negotiate::Method::Paper] {
+        stalemate_with(method);
+    }
+}
+
+fn stalemate_with(method: negotiate::Method) {
     let s = shipped("stalemate-corridor");
-    let p = plan(&s);
+    let clock = std::time::Instant::now();
+    let p = plan_with(&s, method);
+    // Bounded time (generous for a loaded machine; it takes about a second).
+    assert!(clock.elapsed().as_secs() < 120);
     let log = p.negotiation.clone().unwrap();
     assert_eq!(log.status, NegotiationStatus::Failed);
     let f = log.failure.expect("a failure report");
@@ -118,9 +160,13 @@ proptest! {
     /// pair — or reports a failure naming agents; a "resolved" plan that the
     /// checker refutes never happens.
     #[test]
-    fn negotiation_never_resolves_to_a_refuted_plan(seed in 0u64..1_000_000, agents in 3usize..7, dim in 2usize..4) {
+    fn negotiation_never_resolves_to_a_refuted_plan(seed in 0u64..1_000_000, agents in 3usize..7, dim in 2usize..4, paper in proptest::bool::ANY) {
         let (_, s) = gen::generate(&gen::GenParams::new(agents, dim, 2, seed)).unwrap();
-        let Ok(p) = negotiate::plan_scenario(&s, &synth::Settings::default(), &negotiate::Settings::default()) else {
+        let settings = negotiate::Settings {
+            method: if paper { negotiate::Method::Paper } else { negotiate::Method::Prioritized },
+            ..negotiate::Settings::default()
+        };
+        let Ok(p) = negotiate::plan_scenario(&s, &synth::Settings::default(), &settings) else {
             // A synthesis failure is an honest answer, not a resolved plan.
             return Ok(());
         };

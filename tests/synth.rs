@@ -869,3 +869,151 @@ proptest! {
         }
     }
 }
+
+/// Two agents on crossing straight lines in an open 10 m arena (a: west to
+/// east at y = 5, b: south to north at x = 5), both with deadline 60 s.
+fn crossing_pair() -> Scenario {
+    let text = r#"
+format = "tubecert-scenario/v1"
+name = "cross"
+dimension = 2
+arena = { lo = [0.0, 0.0], hi = [10.0, 10.0] }
+[defaults]
+deadline = 60.0
+radius = 0.05
+min_width = 0.1
+max_width = 0.4
+dynamics = { model = "single_integrator" }
+input_bound = 1.0
+[[agents]]
+name = "a"
+start = { lo = [0.75, 4.75], hi = [1.25, 5.25] }
+target = { lo = [8.75, 4.75], hi = [9.25, 5.25] }
+[[agents]]
+name = "b"
+start = { lo = [4.75, 0.75], hi = [5.25, 1.25] }
+target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
+"#;
+    scenario::from_str(text, Syntax::Toml).unwrap()
+}
+
+#[test]
+fn time_indexed_constraints_hold_the_tube_in_their_boxes_over_their_windows() {
+    let s = crossing_pair();
+    let world = World::new(&s);
+    let w1 = Aabb {
+        lo: vec![2.0, 4.6],
+        hi: vec![3.0, 5.4],
+    };
+    let w2 = Aabb {
+        lo: vec![7.0, 4.6],
+        hi: vec![8.0, 5.4],
+    };
+    let req = Request {
+        agent: &s.agents[0],
+        t_start: 0.0,
+        start: StartSpec::Within(s.agents[0].start.clone()),
+        rest_at_start: false,
+        timed: vec![(w1.clone(), [10.0, 20.0]), (w2.clone(), [40.0, 40.0])],
+    };
+    let (segs, _) = synth::synthesize_from(&world, &s, &req, &Settings::default()).unwrap();
+    assert!(segs.iter().any(|x| x.t0() == 10.0) && segs.iter().any(|x| x.t0() == 20.0));
+    assert!(segs.iter().any(|x| x.t0() == 40.0));
+    synth::timed::verify(&segs, &req.timed).unwrap();
+    let tube = Tube::new("a", segs).unwrap();
+    synth::verify::single_agent(&s, &s.agents[0], &tube, 0.0).unwrap();
+    // Independently, by evaluation: inside W1 all over [10, 20], inside W2 at 40.
+    let inside = |b: &Aabb, t: f64| {
+        let (lo, hi) = tube.eval(t);
+        (0..2).all(|k| lo[k] >= b.lo[k] && hi[k] <= b.hi[k])
+    };
+    for i in 0..=200 {
+        let t = 10.0 + 10.0 * i as f64 / 200.0;
+        assert!(inside(&w1, t), "R({t}) leaves W1");
+    }
+    assert!(inside(&w2, 40.0));
+    // Without the constraints the tube is elsewhere at 40 s (the constraint
+    // did something).
+    let plain = Request {
+        timed: Vec::new(),
+        ..req.clone()
+    };
+    let (free, _) = synth::synthesize_from(&world, &s, &plain, &Settings::default()).unwrap();
+    let free = Tube::new("a", free).unwrap();
+    let (lo, hi) = free.eval(40.0);
+    assert!(!(0..2).all(|k| lo[k] >= w2.lo[k] && hi[k] <= w2.hi[k]));
+}
+
+#[test]
+fn the_space_time_move_waits_for_or_passes_another_agent_and_the_certifier_agrees() {
+    let s = crossing_pair();
+    let world = World::new(&s);
+    let a = synth::synthesize(&world, &s, 0, &Settings::default())
+        .unwrap()
+        .tube;
+    let b = synth::synthesize(&world, &s, 1, &Settings::default())
+        .unwrap()
+        .tube;
+    // The independent tubes meet at the crossing.
+    let before = tubecert::check::pair_conflicts(
+        &a,
+        0.05,
+        &b,
+        0.05,
+        0.0,
+        &tubecert::check::Settings::default(),
+    )
+    .unwrap();
+    assert!(!before.is_disjoint());
+    let moving = synth::spacetime::Moving::new(2, &[(&b, 0.05)], 0.2);
+    let req = Request {
+        agent: &s.agents[0],
+        t_start: 0.0,
+        start: StartSpec::Within(s.agents[0].start.clone()),
+        rest_at_start: false,
+        timed: Vec::new(),
+    };
+    let (segs, _) =
+        synth::spacetime::synthesize_spacetime(&world, &s, &req, &moving, &Settings::default())
+            .unwrap();
+    let a2 = Tube::new("a", segs).unwrap();
+    synth::verify::single_agent(&s, &s.agents[0], &a2, 0.0).unwrap();
+    let after = tubecert::check::pair_conflicts(
+        &a2,
+        0.05,
+        &b,
+        0.05,
+        0.0,
+        &tubecert::check::Settings::default(),
+    )
+    .unwrap();
+    assert!(after.is_disjoint(), "{:?}", after.conflicts);
+}
+
+#[test]
+fn the_space_time_search_fails_when_the_target_is_held_by_another() {
+    // b parks on a's target from t = 0: no safe interval at the target lasts
+    // to the horizon, so there is no space-time route (an answer, not a hang).
+    let s = crossing_pair();
+    let world = World::new(&s);
+    let held = Aabb {
+        lo: vec![8.5, 4.5],
+        hi: vec![9.5, 5.5],
+    };
+    let moving = synth::spacetime::Moving::with_boxes(2, &[], 0.2, &[(held, [0.0, 60.0])]);
+    let req = Request {
+        agent: &s.agents[0],
+        t_start: 0.0,
+        start: StartSpec::Within(s.agents[0].start.clone()),
+        rest_at_start: false,
+        timed: Vec::new(),
+    };
+    assert!(synth::spacetime::synthesize_spacetime(
+        &world,
+        &s,
+        &req,
+        &moving,
+        &Settings::default()
+    )
+    .is_err());
+}

@@ -131,10 +131,12 @@ pub type Replanner<'a> = &'a (dyn Fn(usize, &Aabb, f64) -> Result<Vec<Segment>, 
 pub type Rerouter<'a> = &'a (dyn Fn(usize, &[Aabb]) -> Result<Vec<Segment>, String> + Sync);
 
 /// The synthesizer's space-time move: agent index, the agents whose tubes
-/// it must avoid, and every current tube; a whole new tube from the agent's
-/// start set that waits for or passes around the avoided tubes.
+/// it must avoid, the agents not planned yet (whose start sets early on and
+/// target sets after their deadlines it keeps clear of), and every current
+/// tube; a whole new tube from the agent's start set that waits for or
+/// passes around the avoided tubes.
 pub type SpaceTimeMove<'a> =
-    &'a (dyn Fn(usize, &[usize], &[Tube]) -> Result<Vec<Segment>, String> + Sync);
+    &'a (dyn Fn(usize, &[usize], &[usize], &[Tube]) -> Result<Vec<Segment>, String> + Sync);
 
 /// What negotiation asks of the rest of tubecert.
 pub struct Services<'a> {
@@ -261,15 +263,34 @@ pub fn negotiate_with_tubecert(
             .map(|s| s.tube.segments().to_vec())
             .map_err(|f| f.cause.to_string())
     };
-    let spacetime = |i: usize, avoid: &[usize], tubes: &[Tube]| -> Result<Vec<Segment>, String> {
+    let spacetime = |i: usize,
+                     avoid: &[usize],
+                     reserve: &[usize],
+                     tubes: &[Tube]|
+     -> Result<Vec<Segment>, String> {
         let agent = &scenario.agents[i];
         let others: Vec<(&Tube, f64)> = avoid
             .iter()
             .filter(|&&j| j != i)
             .map(|&j| (&tubes[j], scenario.agents[j].radius))
             .collect();
-        let moving =
-            synth::spacetime::Moving::new(scenario.dimension, &others, 0.5 * agent.max_width);
+        let grow = |b: &Aabb, r: f64| Aabb {
+            lo: b.lo.iter().map(|x| x - r).collect(),
+            hi: b.hi.iter().map(|x| x + r).collect(),
+        };
+        let early = 0.05 * scenario.horizon;
+        let mut held: Vec<(Aabb, [f64; 2])> = Vec::new();
+        for &j in reserve.iter().filter(|&&j| j != i) {
+            let a = &scenario.agents[j];
+            held.push((grow(&a.start, a.radius), [0.0, early.min(a.deadline)]));
+            held.push((grow(&a.target, a.radius), [a.deadline, scenario.horizon]));
+        }
+        let moving = synth::spacetime::Moving::with_boxes(
+            scenario.dimension,
+            &others,
+            0.5 * agent.max_width,
+            &held,
+        );
         let req = Request {
             agent,
             t_start: 0.0,
@@ -341,6 +362,8 @@ pub(crate) fn negotiate_from(
     let mut tubes = initial;
     let mut seen: HashSet<Vec<u64>> = HashSet::new();
     seen.insert(fingerprint(&tubes));
+    let mut memo: std::collections::HashMap<(usize, usize, u32, u32), Vec<(f64, f64)>> =
+        std::collections::HashMap::new();
     let radius = |i: usize| scenario.agents[i].radius;
     let name = |i: usize| scenario.agents[i].name.clone();
     let order_name = match settings.method {
@@ -368,20 +391,40 @@ pub(crate) fn negotiate_from(
                 .collect();
             // Collision interval: the first connected part of the union of
             // every window not certified disjoint (see `first_conflict`).
-            let per_agent: Vec<(usize, Vec<(f64, f64)>)> = (0..n)
-                .filter(|&j| j != i)
-                .map(|j| {
-                    let w = (services.conflicts)(
-                        &tubes[i],
-                        radius(i),
-                        &tubes[j],
-                        radius(j),
-                        [0.0, scenario.horizon],
-                    );
-                    (j, w)
-                })
-                .filter(|(_, w)| !w.is_empty())
-                .collect();
+            let query = |j: usize| {
+                (services.conflicts)(
+                    &tubes[i],
+                    radius(i),
+                    &tubes[j],
+                    radius(j),
+                    [0.0, scenario.horizon],
+                )
+            };
+            let per_agent: Vec<(usize, Vec<(f64, f64)>)> = if settings.method == Method::Paper {
+                (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| (j, query(j)))
+                    .filter(|(_, w)| !w.is_empty())
+                    .collect()
+            } else {
+                // The query is deterministic: a pair whose two tubes have not
+                // changed since it was asked gets the same answer. Queries
+                // run in parallel (results in agent order).
+                use rayon::prelude::*;
+                let fresh: Vec<(usize, Vec<(f64, f64)>)> = (0..n)
+                    .into_par_iter()
+                    .filter(|&j| j != i && !memo.contains_key(&(i, j, versions[i], versions[j])))
+                    .map(|j| (j, query(j)))
+                    .collect();
+                for (j, w) in fresh {
+                    memo.insert((i, j, versions[i], versions[j]), w);
+                }
+                (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| (j, memo[&(i, j, versions[i], versions[j])].clone()))
+                    .filter(|(_, w)| !w.is_empty())
+                    .collect()
+            };
             let (window, with) = match first_conflict(&per_agent) {
                 Some((w, with)) => (Some(w), with),
                 None => (None, Vec::new()),

@@ -39,7 +39,7 @@ pub(super) fn spacetime_move(
         return Err("no space-time move".into());
     };
     let avoid: Vec<usize> = (0..tubes.len()).filter(|&j| j != i).collect();
-    let segments = st(i, &avoid, tubes).map_err(|c| {
+    let segments = st(i, &avoid, &[], tubes).map_err(|c| {
         format!(
             "no space-time route for {} around the other tubes: {c}",
             scenario.agents[i].name
@@ -120,11 +120,19 @@ pub fn prioritized(
                 t_lo: t_lo.max(0.0),
                 t_hi,
             });
+            let later: Vec<usize> = (0..n).filter(|&j| !planned[j] && j != i).collect();
             let replanned = services
                 .spacetime
                 .ok_or_else(|| "no space-time move".to_string())
-                .and_then(|st| st(i, &before, &tubes))
+                .and_then(|st| {
+                    // Keeping clear of the later agents' starts and targets
+                    // is a courtesy; without it the route may still exist.
+                    st(i, &before, &later, &tubes).or_else(|_| st(i, &before, &[], &tubes))
+                })
                 .and_then(|segs| Tube::new(tubes[i].agent(), segs).map_err(|e| e.to_string()));
+            if let (Err(e), Ok(_)) = (&replanned, std::env::var("TUBECERT_DEBUG_SPACETIME")) {
+                eprintln!("prioritized: {} kept its tube: {e}", name(i));
+            }
             match replanned {
                 Ok(t) => {
                     tubes[i] = t;

@@ -85,6 +85,14 @@ pub enum Cause {
         /// Narrowest tube tried (the minimum width).
         narrowest: f64,
     },
+    /// The space-time search found no route around the other agents.
+    #[error("no space-time route at tube width {width}: {reason}")]
+    NoSpaceTimeRoute {
+        /// Tube width of the last search.
+        width: f64,
+        /// Why, in words.
+        reason: String,
+    },
     /// No sub-box of the start set fits the minimum width, clear of the
     /// arena walls and obstacles once grown by radius and clearance.
     #[error("start set too small: no box of the minimum width {min_width} fits inside it with body radius {radius} clear of walls and obstacles")]

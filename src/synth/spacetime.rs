@@ -119,10 +119,30 @@ impl Moving {
     /// Swept boxes of `tubes` (each with its body radius), cut so that each
     /// piece moves by at most about `step` in every coordinate.
     pub fn new(dim: usize, tubes: &[(&Tube, f64)], step: f64) -> Moving {
+        Moving::with_boxes(dim, tubes, step, &[])
+    }
+
+    /// [`Moving::new`] plus boxes held over time windows (reserved space:
+    /// another agent's start set early on, its target after its deadline).
+    pub fn with_boxes(
+        dim: usize,
+        tubes: &[(&Tube, f64)],
+        step: f64,
+        held: &[(Aabb, [f64; 2])],
+    ) -> Moving {
         let mut boxes = Vec::new();
         for (tube, r) in tubes {
             for s in tube.segments() {
                 add_segment(&mut boxes, s, *r, step);
+            }
+        }
+        for (b, t) in held {
+            if t[1] >= t[0] {
+                boxes.push(Swept {
+                    lo: b.lo.clone(),
+                    hi: b.hi.clone(),
+                    t: *t,
+                });
             }
         }
         let leaves: Vec<PAabb> = boxes.iter().map(|b| to_p(&b.lo, &b.hi, b.t)).collect();
@@ -301,8 +321,9 @@ struct State {
 
 /// Safe-interval search from `q.from` at `q.t_start` to `q.to`; the steps
 /// (waits and moves) cover `[t_start, deadline]` without gaps. `None` when
-/// no route exists on the lattice within the deadline and the budget.
-pub fn search(q: &Query) -> Option<Vec<Step>> {
+/// no route exists on the lattice within the deadline and the budget (the
+/// reason in words).
+pub fn search(q: &Query) -> Result<Vec<Step>, String> {
     let world = q.world;
     let dim = world.dim;
     let rho = q.halo + q.body;
@@ -419,12 +440,15 @@ pub fn search(q: &Query) -> Option<Vec<Step>> {
     let mut closed: std::collections::HashSet<usize> = std::collections::HashSet::new();
     let mut heap = BinaryHeap::new();
     let start_iv = safe(start_id);
-    let first = start_iv
+    let Some(first) = start_iv
         .iter()
-        .find(|iv| iv.0 <= q.t_start && iv.1 >= q.t_start)?;
-    if first.0 > q.t_start {
-        return None;
-    }
+        .find(|iv| iv.0 <= q.t_start && iv.1 >= q.t_start)
+    else {
+        return Err(format!(
+            "another agent is at the start at t = {} s",
+            q.t_start
+        ));
+    };
     states.push(State {
         node: start_id,
         interval: *first,
@@ -452,7 +476,10 @@ pub fn search(q: &Query) -> Option<Vec<Step>> {
         }
         expansions += 1;
         if expansions > q.max_expansions {
-            return None;
+            return Err(format!(
+                "the search budget of {} states ran out",
+                q.max_expansions
+            ));
         }
         let pu = pos(node);
         for nid in neighbours(node) {
@@ -522,7 +549,14 @@ pub fn search(q: &Query) -> Option<Vec<Step>> {
             }
         }
     }
-    let goal = found?;
+    let Some(goal) = found else {
+        let held = safe(goal_id).last().is_none_or(|iv| iv.1 < q.horizon);
+        return Err(if held {
+            "another agent holds the target until the horizon".to_string()
+        } else {
+            format!("no route reaches the target by t = {latest} s around the other agents")
+        });
+    };
     let mut chain = vec![goal];
     let mut cur = goal;
     while states[cur].parent != usize::MAX {
@@ -563,7 +597,10 @@ pub fn search(q: &Query) -> Option<Vec<Step>> {
     if let Some(s) = steps.first_mut() {
         s.1[0] = q.t_start;
     }
-    (!steps.is_empty()).then_some(steps)
+    if steps.is_empty() {
+        return Err("no time to move".into());
+    }
+    Ok(steps)
 }
 
 /// Merges consecutive steps while the hull of their boxes stays free of
@@ -611,11 +648,13 @@ pub fn synthesize_spacetime(
         None => (4.0 * straight / span).max(1e-3 * world.scale() / span),
     };
     let mut widths = vec![(1.5 * agent.min_width).min(agent.max_width)];
+    // Widths in the messages are rounded to a micrometre.
+    let widths_shown = (widths[0] * 1e6).round() / 1e6;
     if widths[0] > agent.min_width {
         widths.push(agent.min_width);
     }
     let mut cause = Cause::NoPath {
-        widest: widths[0],
+        widest: widths_shown,
         narrowest: agent.min_width,
     };
     for w in widths {
@@ -633,8 +672,15 @@ pub fn synthesize_spacetime(
             speed,
             max_expansions: 400_000,
         };
-        let Some(steps) = search(&q) else {
-            continue;
+        let steps = match search(&q) {
+            Ok(s) => s,
+            Err(why) => {
+                cause = Cause::NoSpaceTimeRoute {
+                    width: (w * 1e6).round() / 1e6,
+                    reason: why,
+                };
+                continue;
+            }
         };
         let merged = merge(world, moving, &steps, ctx.body);
         let corridor: Vec<(Aabb, [f64; 2])> = merged
