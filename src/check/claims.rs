@@ -18,7 +18,9 @@ use crate::tube::{Segment, Tube};
 pub(crate) enum Claim<'a> {
     /// `γ_U − γ_L ≥ w_min` (the join part of `wellformed` is checked apart).
     Width { tube: &'a Tube, wmin: Interval },
-    /// `R(t) ⊕ ρ ⊆ set` (start, reach-stay, arena).
+    /// `γ_U − γ_L ≤ w_max` in every dimension (`max-width`).
+    MaxWidth { tube: &'a Tube, wmax: Interval },
+    /// `R(t) ⊕ ρ ⊆ set` (start, window, reach-stay, arena).
     Contain {
         tube: &'a Tube,
         set: IBox,
@@ -87,6 +89,7 @@ impl<'a> Claim<'a> {
     pub(crate) fn tubes(&self) -> (&'a Tube, Option<&'a Tube>) {
         match self {
             Claim::Width { tube, .. }
+            | Claim::MaxWidth { tube, .. }
             | Claim::Contain { tube, .. }
             | Claim::Box { tube, .. }
             | Claim::Ball { tube, .. }
@@ -121,6 +124,10 @@ impl<'a> Claim<'a> {
             Claim::Width { wmin, .. } => {
                 no_sep(sep)?;
                 details::width_tube(&va, *wmin)
+            }
+            Claim::MaxWidth { wmax, .. } => {
+                no_sep(sep)?;
+                details::max_width_tube(&va, *wmax)
             }
             Claim::Contain { set, rho, .. } => {
                 no_sep(sep)?;
@@ -174,13 +181,20 @@ impl<'a> Claim<'a> {
         s1: f64,
         hint: &mut Option<Vec<f64>>,
     ) -> Option<Option<Sep>> {
-        if let Claim::Width { .. } | Claim::Contain { .. } | Claim::Ball { .. } = self {
+        if let Claim::Width { .. }
+        | Claim::MaxWidth { .. }
+        | Claim::Contain { .. }
+        | Claim::Ball { .. } = self
+        {
             // nothing to choose: proving is verifying
             return self.verify(s0, s1, &None).ok().map(|_| None);
         }
         let (va, vb) = self.views(s0, s1)?;
         match self {
-            Claim::Width { .. } | Claim::Contain { .. } | Claim::Ball { .. } => None,
+            Claim::Width { .. }
+            | Claim::MaxWidth { .. }
+            | Claim::Contain { .. }
+            | Claim::Ball { .. } => None,
             Claim::Pair { m, .. } => {
                 let vb = vb.expect("a pair has two views");
                 for k in 0..va.dim() {
@@ -238,6 +252,12 @@ impl<'a> Claim<'a> {
             Claim::Width { wmin, tube } => details::narrow_tube_at(&pa, *wmin).then(|| {
                 ce(
                     format!("tube narrower than the minimum width {}", wmin.lo()),
+                    vec![enclosure(tube.agent(), &pa)],
+                )
+            }),
+            Claim::MaxWidth { wmax, tube } => details::wide_tube_at(&pa, *wmax).then(|| {
+                ce(
+                    format!("tube wider than the maximum width {}", wmax.hi()),
                     vec![enclosure(tube.agent(), &pa)],
                 )
             }),

@@ -469,6 +469,19 @@ pub fn narrow_tube_at(v: &PointView, wmin: Interval) -> bool {
     (0..v.lower.len()).any(|k| v.upper[k].hi() < add_margin(v.lower[k], wmin).lo())
 }
 
+/// Width cap on a slab: `γ_U^k − γ_L^k ≤ w_max` for every `t` and every
+/// dimension `k`, from the coefficients of `γ_L^k + w_max − γ_U^k` (all
+/// lower bounds `≥ 0`; touching the cap is allowed).
+pub fn max_width_tube(v: &SlabView, wmax: Interval) -> bool {
+    (0..v.dim()).all(|k| min_lo(&gap(&v.lower[k], &v.upper[k], -wmax)) >= 0.0)
+}
+
+/// Width cap at an instant: `γ_U^k − γ_L^k > w_max` certainly in some
+/// dimension.
+pub fn wide_tube_at(v: &PointView, wmax: Interval) -> bool {
+    (0..v.lower.len()).any(|k| v.upper[k].lo() > add_margin(v.lower[k], wmax).hi())
+}
+
 /// Point intervals of the bounds of one dimension of a box.
 trait Bounds {
     fn lo_point(self) -> Interval;

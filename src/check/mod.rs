@@ -19,7 +19,9 @@
 //! | `start/<a>` | `R(0) ⊆ S` | `t = 0` |
 //! | `reach-stay/<a>` | `R(t) ⊆ T` | `[t_p, H]` |
 //! | `arena/<a>` | `R(t) ⊕ r ⊆ X` | `[0, H]` |
-//! | `obstacle/<a>/<o>` | `(R(t) ⊕ (r + c)) ∩ O = ∅` (box, ball, convex hull) | `[0, H]` |
+//! | `max-width/<a>` | `γ_U − γ_L ≤ w_max` in every dimension (only with `check_max_width`) | `[0, H]` |
+//! | `window/<a>/<k>` | `R(t) ⊆ W_k` (the agent's `k`-th window, 0-based) | `[from_k, to_k]` |
+//! | `obstacle/<a>/<o>` | `(R(t) ⊕ (r + c)) ∩ O = ∅` (box, ball, convex hull) | `[0, H]`, or the obstacle's `active` interval |
 //! | `pair/<a>/<b>` | `(R_a(t) ⊕ (r_a + r_b + c)) ∩ R_b(t) = ∅` | `[0, H]` |
 //!
 //! Inflation `⊕ r` is by `r` in every dimension (a box containing the body
@@ -194,6 +196,18 @@ pub enum Kind {
         /// Agent index.
         agent: usize,
     },
+    /// `max-width/<a>`.
+    MaxWidth {
+        /// Agent index.
+        agent: usize,
+    },
+    /// `window/<a>/<k>`.
+    Window {
+        /// Agent index.
+        agent: usize,
+        /// Index into the agent's windows.
+        window: usize,
+    },
     /// `obstacle/<a>/<o>`.
     Obstacle {
         /// Agent index.
@@ -211,13 +225,16 @@ pub enum Kind {
 }
 
 impl Kind {
-    /// `wellformed`, `start`, `reach-stay`, `arena`, `obstacle` or `pair`.
+    /// `wellformed`, `max-width`, `start`, `window`, `reach-stay`, `arena`,
+    /// `obstacle` or `pair`.
     pub fn name(&self) -> &'static str {
         match self {
             Kind::Wellformed { .. } => "wellformed",
             Kind::Start { .. } => "start",
             Kind::ReachStay { .. } => "reach-stay",
             Kind::Arena { .. } => "arena",
+            Kind::MaxWidth { .. } => "max-width",
+            Kind::Window { .. } => "window",
             Kind::Obstacle { .. } => "obstacle",
             Kind::Pair { .. } => "pair",
         }
@@ -392,23 +409,33 @@ impl<'a> Problem<'a> {
     }
 
     /// Every obligation, in a fixed order: per agent (scenario order)
-    /// `wellformed`, `start`, `reach-stay`, `arena`, `obstacle/…` (scenario
-    /// order); then pairs `(a, b)`, `a < b`, lexicographically.
+    /// `wellformed`, `max-width` (if the agent asks for it), `start`,
+    /// `window/…` (window order), `reach-stay`, `arena`, `obstacle/…`
+    /// (scenario order); then pairs `(a, b)`, `a < b`, lexicographically.
+    /// Scenarios without the temporal fields get exactly the obligations
+    /// they had before those fields existed.
     pub fn obligations(&self) -> Vec<Obligation> {
         let s = self.scenario;
         let mut out = Vec::new();
         for (i, a) in s.agents.iter().enumerate() {
-            for kind in [
-                Kind::Wellformed { agent: i },
-                Kind::Start { agent: i },
-                Kind::ReachStay { agent: i },
-                Kind::Arena { agent: i },
-            ] {
-                out.push(self.obligation(
-                    kind,
-                    format!("{}/{}", kind.name(), a.name),
-                    vec![a.name.clone()],
-                ));
+            let mut kinds = vec![Kind::Wellformed { agent: i }];
+            if a.check_max_width {
+                kinds.push(Kind::MaxWidth { agent: i });
+            }
+            kinds.push(Kind::Start { agent: i });
+            let windows = (0..a.windows.len()).map(|k| Kind::Window {
+                agent: i,
+                window: k,
+            });
+            kinds.extend(windows);
+            kinds.push(Kind::ReachStay { agent: i });
+            kinds.push(Kind::Arena { agent: i });
+            for kind in kinds {
+                let id = match kind {
+                    Kind::Window { window, .. } => format!("window/{}/{window}", a.name),
+                    _ => format!("{}/{}", kind.name(), a.name),
+                };
+                out.push(self.obligation(kind, id, vec![a.name.clone()]));
             }
             for (o, obs) in s.obstacles.iter().enumerate() {
                 let kind = Kind::Obstacle {
@@ -454,6 +481,22 @@ impl<'a> Problem<'a> {
             ["start", a] => Kind::Start { agent: agent(a)? },
             ["reach-stay", a] => Kind::ReachStay { agent: agent(a)? },
             ["arena", a] => Kind::Arena { agent: agent(a)? },
+            ["max-width", a] => {
+                let agent = agent(a)?;
+                if !s.agents[agent].check_max_width {
+                    return None;
+                }
+                Kind::MaxWidth { agent }
+            }
+            ["window", a, k] => {
+                let agent = agent(a)?;
+                let window: usize = k.parse().ok()?;
+                // the canonical spelling only (`01`, `+1` are not ids)
+                if window.to_string() != *k || window >= s.agents[agent].windows.len() {
+                    return None;
+                }
+                Kind::Window { agent, window }
+            }
             ["obstacle", a, o] => Kind::Obstacle {
                 agent: agent(a)?,
                 obstacle: s.obstacles.iter().position(|x| x.name == *o)?,
@@ -474,12 +517,18 @@ impl<'a> Problem<'a> {
         Some(self.obligation(kind, id.to_string(), agents))
     }
 
-    /// The window `[w0, w1]` of an obligation.
+    /// The window `[w0, w1]` of an obligation (closed).
     pub fn window(&self, kind: &Kind) -> [f64; 2] {
-        let h = self.scenario.horizon;
+        let s = self.scenario;
+        let h = s.horizon;
         match *kind {
             Kind::Start { .. } => [0.0, 0.0],
-            Kind::ReachStay { agent } => [self.scenario.agents[agent].deadline.min(h), h],
+            Kind::ReachStay { agent } => [s.agents[agent].deadline.min(h), h],
+            Kind::Window { agent, window } => {
+                let w = &s.agents[agent].windows[window];
+                [w.from, w.to]
+            }
+            Kind::Obstacle { obstacle, .. } => s.obstacles[obstacle].active_window(h),
             _ => [0.0, h],
         }
     }
@@ -503,6 +552,16 @@ impl<'a> Problem<'a> {
                 set: s.agents[agent].target.to_ibox(),
                 rho: Interval::ZERO,
                 set_name: "target set",
+            },
+            Kind::MaxWidth { agent } => Claim::MaxWidth {
+                tube: self.tubes[agent],
+                wmax: Interval::point(s.agents[agent].max_width),
+            },
+            Kind::Window { agent, window } => Claim::Contain {
+                tube: self.tubes[agent],
+                set: s.agents[agent].windows[window].set.to_ibox(),
+                rho: Interval::ZERO,
+                set_name: "window set",
             },
             Kind::Arena { agent } => Claim::Contain {
                 tube: self.tubes[agent],

@@ -211,6 +211,7 @@ pub fn negotiate_with_tubecert(
             detour.obstacles.push(crate::scenario::Obstacle {
                 name: format!("negotiation-sweep-{k}"),
                 shape: crate::scenario::Shape::Box(b.clone()),
+                active: None,
             });
         }
         let world = World::new(&detour);

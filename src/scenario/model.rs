@@ -52,7 +52,7 @@ impl Aabb {
     }
 }
 
-/// A static obstacle.
+/// An obstacle: static, or present only on a closed time interval.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Obstacle {
     /// Unique name (`[A-Za-z0-9][A-Za-z0-9_.-]*`).
@@ -60,6 +60,42 @@ pub struct Obstacle {
     /// Its shape.
     #[serde(flatten)]
     pub shape: Shape,
+    /// `active = [t0, t1]`: the obstacle exists for `t ∈ [t0, t1]` only
+    /// (closed, `0 ≤ t0 ≤ t1 ≤ H`). `None` = the whole horizon, and then
+    /// absent from the normalised form (so static obstacles hash as before;
+    /// `active = [0, H]` is normalised to `None`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub active: Option<[f64; 2]>,
+}
+
+impl Obstacle {
+    /// The closed interval on which the obstacle exists, within `[0, horizon]`.
+    pub fn active_window(&self, horizon: f64) -> [f64; 2] {
+        match self.active {
+            Some([t0, t1]) => [t0.max(0.0), t1.min(horizon)],
+            None => [0.0, horizon],
+        }
+    }
+
+    /// Does the obstacle exist at some instant of the closed interval
+    /// `[t0, t1]` (horizon `horizon`)?
+    pub fn active_during(&self, t0: f64, t1: f64, horizon: f64) -> bool {
+        let [a0, a1] = self.active_window(horizon);
+        a0 <= t1 && t0 <= a1
+    }
+}
+
+/// A timed window of an agent: `R(t) ⊆ box` for every `t ∈ [from, to]`
+/// (closed; `from = to` is an instant).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimedWindow {
+    /// The window set `W`.
+    #[serde(rename = "box")]
+    pub set: Aabb,
+    /// Start of the interval (seconds), `0 ≤ from ≤ to`.
+    pub from: f64,
+    /// End of the interval (seconds), `to ≤ deadline ≤ H`.
+    pub to: f64,
 }
 
 /// Obstacle shapes. Serialised as `box = {...}`, `ball = {...}` or
@@ -204,10 +240,24 @@ pub struct Agent {
     pub radius: f64,
     /// Disturbance bound `|w|_∞ ≤ w̄`, `≥ 0`.
     pub disturbance: f64,
-    /// Smallest tube width for synthesis, `> 0`.
+    /// Smallest tube width, `> 0` (checked by `wellformed/<a>`). Default when
+    /// left out: half the smaller of `max_width` (if given) and the smallest
+    /// side `m` of the start, target and window boxes.
     pub min_width: f64,
-    /// Largest tube width for synthesis, `≥ min_width`.
+    /// Largest tube width for synthesis, `≥ min_width`; an obligation
+    /// (`max-width/<a>`) only when [`Agent::check_max_width`] is set. Default
+    /// when left out: `max(m, min_width)`, `m` as for `min_width`.
     pub max_width: f64,
+    /// Check `γ_U − γ_L ≤ max_width` in every dimension on `[0, H]` as the
+    /// obligation `max-width/<a>` (default `false`, then absent from the
+    /// normalised form).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub check_max_width: bool,
+    /// Timed windows, ordered by time, each ending by the deadline (default
+    /// none, then absent from the normalised form). Obligations
+    /// `window/<a>/<k>`, `k` the 0-based index.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub windows: Vec<TimedWindow>,
     /// Simulation model.
     pub dynamics: Dynamics,
     /// Controller settings.

@@ -67,6 +67,18 @@ pub struct RawObstacle {
     pub ball: Option<RawBall>,
     #[serde(default)]
     pub convex: Option<RawConvex>,
+    #[serde(default)]
+    pub active: Option<Vec<f64>>,
+}
+
+/// One entry of an agent's `windows`: `{ box = {...}, from = t0, to = t1 }`.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct RawWindow {
+    #[serde(rename = "box")]
+    pub box_: RawBox,
+    pub from: f64,
+    pub to: f64,
 }
 
 /// `dynamics = { model = "...", ... }`: the model's own fields are checked
@@ -118,6 +130,8 @@ pub struct RawAgentFields {
     pub input_bound: Option<f64>,
     #[serde(default, deserialize_with = "optional_integer")]
     pub priority: Option<i64>,
+    #[serde(default)]
+    pub check_max_width: Option<bool>,
 }
 
 /// One `[[agents]]` entry.
@@ -127,6 +141,9 @@ pub struct RawAgent {
     pub name: String,
     pub start: RawBox,
     pub target: RawBox,
+    /// Per agent only (not a `[defaults]` field).
+    #[serde(default)]
+    pub windows: Option<Vec<RawWindow>>,
     // The fields of `RawAgentFields`, repeated because serde cannot combine
     // `flatten` with `deny_unknown_fields`.
     #[serde(default)]
@@ -149,6 +166,8 @@ pub struct RawAgent {
     pub input_bound: Option<f64>,
     #[serde(default, deserialize_with = "optional_integer")]
     pub priority: Option<i64>,
+    #[serde(default)]
+    pub check_max_width: Option<bool>,
 }
 
 impl RawAgent {
@@ -165,6 +184,7 @@ impl RawAgent {
             sample_period: self.sample_period.or(d.sample_period),
             input_bound: self.input_bound.or(d.input_bound),
             priority: self.priority.or(d.priority),
+            check_max_width: self.check_max_width.or(d.check_max_width),
         }
     }
 }

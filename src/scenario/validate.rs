@@ -20,6 +20,8 @@ pub const MAX_HULL_POINTS: usize = 1_000;
 pub const MAX_NAME_LEN: usize = 64;
 /// Longest scenario name or description.
 pub const MAX_TEXT_LEN: usize = 4096;
+/// Most timed windows of one agent.
+pub const MAX_WINDOWS: usize = 1_000;
 /// Largest magnitude of an integer priority (exact in an `f64`).
 pub const MAX_PRIORITY: i64 = 1 << 53;
 
@@ -251,8 +253,6 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
     let clearance = raw.clearance.unwrap_or(0.0);
     cx.non_negative("clearance", clearance);
 
-    let obstacles = validate_obstacles(&mut cx, &raw.obstacles, dim);
-
     // The horizon defaults to the largest deadline.
     let defaults = raw.defaults.clone().unwrap_or_default();
     let merged: Vec<RawAgentFields> = raw.agents.iter().map(|a| a.merged(&defaults)).collect();
@@ -268,6 +268,7 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
         }
         None => largest_deadline,
     };
+    let obstacles = validate_obstacles(&mut cx, &raw.obstacles, dim, horizon);
 
     let mut agents = Vec::with_capacity(raw.agents.len());
     let mut names = HashSet::new();
@@ -290,21 +291,47 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
         let mut hulls = HullBudget::default();
         let bounds: Vec<Aabb> = obstacles.iter().map(|o| o.shape.bounding_box()).collect();
         for (i, a) in &agents {
-            for (set, b) in [("start", &a.start), ("target", &a.target)] {
+            // Each set with the closed time interval on which the tube must be
+            // inside it: an obstacle matters only if it is active then.
+            let mut sets = vec![
+                (format!("agents[{i}].start"), "start set".to_string(), &a.start, [0.0, 0.0]),
+                (
+                    format!("agents[{i}].target"),
+                    "target set".to_string(),
+                    &a.target,
+                    [a.deadline.min(horizon), horizon],
+                ),
+            ];
+            for (k, w) in a.windows.iter().enumerate() {
+                sets.push((
+                    format!("agents[{i}].windows[{k}].box"),
+                    format!("window {k}"),
+                    &w.set,
+                    [w.from, w.to],
+                ));
+            }
+            for (path, what, b, [t0, t1]) in sets {
                 if !arena.contains_box(b) {
-                    cx.fail(
-                        format!("agents[{i}].{set}"),
-                        format!("{set} set is not inside the arena"),
-                    );
+                    cx.fail(&path, format!("{what} is not inside the arena"));
                 }
                 for (o, bound) in obstacles.iter().zip(&bounds) {
-                    if b.intersects(bound) && hulls.meets(b, &o.shape) {
+                    if o.active_during(t0, t1, horizon)
+                        && b.intersects(bound)
+                        && hulls.meets(b, &o.shape)
+                    {
+                        let when = match o.active {
+                            Some([a0, a1]) => format!(" (active on [{a0}, {a1}])"),
+                            None => String::new(),
+                        };
                         cx.fail(
-                            format!("agents[{i}].{set}"),
-                            format!("{set} set intersects obstacle {:?}", o.name),
+                            &path,
+                            format!("{what} intersects obstacle {:?}{when}", o.name),
                         );
                     }
                 }
+            }
+            if !a.windows.is_empty() {
+                reachable_in_time(&mut cx, *i, a, arena);
             }
         }
         if hulls.exhausted {
@@ -430,7 +457,95 @@ fn overlapping_pairs(boxes: &[&Aabb], limit: usize) -> (Vec<(usize, usize)>, usi
     (out, total)
 }
 
-fn validate_obstacles(cx: &mut Ctx, raw: &[RawObstacle], dim: usize) -> Vec<Obstacle> {
+/// A bound on `|ẋ|_∞` that no admissible input and disturbance exceeds
+/// (`None` without an input bound): `g_max·ū + w̄` for the single integrator
+/// and the omni robot (`|R(θ)u|_∞ ≤ √2·ū`), and `max_i Σ_j |a_ij|·max|x_j| +
+/// max_i Σ_j |b_ij|·ū + w̄` over the arena for the linear model. Generous on
+/// purpose: it only rejects windows that *no* trajectory can connect.
+fn speed_bound(a: &Agent, arena: &Aabb) -> Option<f64> {
+    let u = a.input_bound?;
+    let w = a.disturbance;
+    let v = match &a.dynamics {
+        Dynamics::SingleIntegrator { gain_max, .. } => gain_max * u + w,
+        Dynamics::Omni { .. } => std::f64::consts::SQRT_2 * u + w,
+        Dynamics::Linear { a: am, b } => {
+            let xmax: Vec<f64> = (0..arena.lo.len())
+                .map(|j| arena.lo[j].abs().max(arena.hi[j].abs()))
+                .collect();
+            let drift = am
+                .iter()
+                .map(|row| row.iter().zip(&xmax).map(|(x, m)| x.abs() * m).sum::<f64>())
+                .fold(0.0, f64::max);
+            let gain = b
+                .iter()
+                .map(|row| row.iter().map(|x| x.abs()).sum::<f64>())
+                .fold(0.0, f64::max);
+            drift + gain * u + w
+        }
+    };
+    v.is_finite().then_some(v)
+}
+
+/// Consecutive tasks of an agent (start set at 0, its windows, the target at
+/// the deadline) must be connectable under the input bound: the max-norm gap
+/// between two consecutive boxes may not exceed the [`speed_bound`] times the
+/// time between them. The error names both.
+fn reachable_in_time(cx: &mut Ctx, i: usize, a: &Agent, arena: &Aabb) {
+    let Some(v) = speed_bound(a, arena) else {
+        return;
+    };
+    // (path, name, box, from, to)
+    let mut tasks = vec![(
+        format!("agents[{i}].start"),
+        "the start set".to_string(),
+        &a.start,
+        0.0,
+        0.0,
+    )];
+    for (k, w) in a.windows.iter().enumerate() {
+        tasks.push((
+            format!("agents[{i}].windows[{k}]"),
+            format!("windows[{k}]"),
+            &w.set,
+            w.from,
+            w.to,
+        ));
+    }
+    tasks.push((
+        format!("agents[{i}].target"),
+        "the target set".to_string(),
+        &a.target,
+        a.deadline,
+        a.deadline,
+    ));
+    for pair in tasks.windows(2) {
+        let (_, prev, pb, _, end) = &pair[0];
+        let (path, next, nb, begin, _) = &pair[1];
+        let gap = (0..pb.lo.len())
+            .map(|k| (nb.lo[k] - pb.hi[k]).max(pb.lo[k] - nb.hi[k]).max(0.0))
+            .fold(0.0, f64::max);
+        let dt = (begin - end).max(0.0);
+        // a relative tolerance: only a clearly impossible move is an error
+        if gap > v * dt * (1.0 + 1e-9) + 1e-12 {
+            cx.fail(
+                path,
+                format!(
+                    "impossible speed between {prev} (until t = {end}) and {next} (from t = {begin}): \
+                     they are {gap} apart (max norm), more than the {} that the largest speed {v} \
+                     (gain x input_bound + disturbance) covers in {dt} s",
+                    v * dt
+                ),
+            );
+        }
+    }
+}
+
+fn validate_obstacles(
+    cx: &mut Ctx,
+    raw: &[RawObstacle],
+    dim: usize,
+    horizon: f64,
+) -> Vec<Obstacle> {
     let mut out = Vec::new();
     let mut names = HashSet::new();
     for (i, o) in raw.iter().enumerate() {
@@ -483,10 +598,47 @@ fn validate_obstacles(cx: &mut Ctx, raw: &[RawObstacle], dim: usize) -> Vec<Obst
                 })
             }
         };
-        if let Some(shape) = shape {
+        let active = match &o.active {
+            None => Some(None),
+            Some(v) => {
+                let path = format!("{p}.active");
+                if v.len() != 2 {
+                    cx.fail(
+                        &path,
+                        format!("needs two entries [t0, t1] (seconds), found {}", v.len()),
+                    );
+                    None
+                } else if cx.finite(&format!("{path}[0]"), v[0])
+                    & cx.finite(&format!("{path}[1]"), v[1])
+                {
+                    if !(0.0 <= v[0] && v[0] <= v[1]) {
+                        cx.fail(
+                            &path,
+                            format!("must satisfy 0 <= t0 <= t1, found [{}, {}]", v[0], v[1]),
+                        );
+                        None
+                    } else if horizon.is_finite() && v[1] > horizon {
+                        cx.fail(
+                            &path,
+                            format!("ends at {} after the horizon {horizon}", v[1]),
+                        );
+                        None
+                    } else if v[0] == 0.0 && v[1] == horizon {
+                        // the whole horizon: the same as leaving it out
+                        Some(None)
+                    } else {
+                        Some(Some([v[0], v[1]]))
+                    }
+                } else {
+                    None
+                }
+            }
+        };
+        if let (Some(shape), Some(active)) = (shape, active) {
             out.push(Obstacle {
                 name: o.name.clone(),
                 shape,
+                active,
             });
         }
     }
@@ -520,8 +672,17 @@ fn validate_agent(
         }
     };
     let deadline = required(cx, m.deadline, "deadline");
-    let min_width = required(cx, m.min_width, "min_width");
-    let max_width = required(cx, m.max_width, "max_width");
+    let windows = validate_windows(cx, &p, ra, dim, horizon, m.deadline);
+    ok &= windows.is_some();
+    let windows = windows.unwrap_or_default();
+    let (min_width, max_width) = match width_defaults(&start, &target, &windows, m) {
+        Ok(w) => w,
+        Err(rule) => {
+            cx.fail(format!("{p}.min_width"), rule);
+            ok = false;
+            (f64::NAN, f64::NAN)
+        }
+    };
     let radius = m.radius.unwrap_or(0.0);
     let disturbance = m.disturbance.unwrap_or(0.0);
 
@@ -540,6 +701,9 @@ fn validate_agent(
     ok &= cx.non_negative(&src(ra.disturbance.is_some(), "disturbance"), disturbance);
     if m.min_width.is_some() {
         ok &= cx.positive(&src(ra.min_width.is_some(), "min_width"), min_width);
+    }
+    if m.max_width.is_some() && m.min_width.is_none() {
+        ok &= cx.positive(&src(ra.max_width.is_some(), "max_width"), max_width);
     }
     if m.max_width.is_some() && m.min_width.is_some() {
         let path = src(ra.max_width.is_some(), "max_width");
@@ -599,12 +763,142 @@ fn validate_agent(
         disturbance,
         min_width,
         max_width,
+        check_max_width: m.check_max_width.unwrap_or(false),
+        windows,
         dynamics: dynamics?,
         controller,
         sample_period: m.sample_period,
         input_bound: m.input_bound,
         priority,
     })
+}
+
+/// `min_width` and `max_width`, each as given or derived from `m`, the
+/// smallest side of the start, target and window boxes: `max_width =
+/// max(m, min_width)` and `min_width = min(m, max_width) / 2`. `Err` if a
+/// default is needed and `m` is not positive (a box of zero extent).
+fn width_defaults(
+    start: &Option<Aabb>,
+    target: &Option<Aabb>,
+    windows: &[TimedWindow],
+    m: &RawAgentFields,
+) -> Result<(f64, f64), String> {
+    if let (Some(lo), Some(hi)) = (m.min_width, m.max_width) {
+        return Ok((lo, hi));
+    }
+    let (Some(start), Some(target)) = (start, target) else {
+        // reported at the boxes; no default to derive
+        return Ok((f64::NAN, f64::NAN));
+    };
+    let mut smallest = f64::INFINITY;
+    let mut which = String::new();
+    let named = [("start set", start), ("target set", target)]
+        .into_iter()
+        .map(|(n, b)| (n.to_string(), b))
+        .chain(
+            windows
+                .iter()
+                .enumerate()
+                .map(|(k, w)| (format!("window {k}"), &w.set)),
+        );
+    for (name, b) in named {
+        for (k, side) in b.size().into_iter().enumerate() {
+            if side < smallest {
+                smallest = side;
+                which = format!("{name}, dimension {k}");
+            }
+        }
+    }
+    if !(smallest > 0.0 && smallest.is_finite()) {
+        return Err(format!(
+            "missing, and no default can be derived: the smallest side of the start, target and \
+             window boxes is {smallest} ({which}); set `min_width` and `max_width`"
+        ));
+    }
+    let max_width = m.max_width.unwrap_or(match m.min_width {
+        Some(lo) => smallest.max(lo),
+        None => smallest,
+    });
+    let min_width = m.min_width.unwrap_or(0.5 * smallest.min(max_width));
+    Ok((min_width, max_width))
+}
+
+/// The agent's `windows`: boxes, `0 ≤ from ≤ to ≤ min(deadline, H)`, ordered
+/// by time without overlap (`from_k ≥ to_{k-1}`). `None` if any is invalid.
+fn validate_windows(
+    cx: &mut Ctx,
+    p: &str,
+    ra: &RawAgent,
+    dim: usize,
+    horizon: f64,
+    deadline: Option<f64>,
+) -> Option<Vec<TimedWindow>> {
+    let Some(raw) = &ra.windows else {
+        return Some(Vec::new());
+    };
+    if raw.len() > MAX_WINDOWS {
+        cx.fail(
+            format!("{p}.windows"),
+            format!("{} windows exceed the limit {MAX_WINDOWS}", raw.len()),
+        );
+        return None;
+    }
+    let mut out = Vec::with_capacity(raw.len());
+    let mut ok = true;
+    for (k, w) in raw.iter().enumerate() {
+        let wp = format!("{p}.windows[{k}]");
+        let set = cx.aabb(&format!("{wp}.box"), &w.box_, dim);
+        let times = cx.non_negative(&format!("{wp}.from"), w.from)
+            & cx.non_negative(&format!("{wp}.to"), w.to);
+        if !(set.is_some() && times) {
+            ok = false;
+            continue;
+        }
+        if w.from > w.to {
+            cx.fail(
+                format!("{wp}.to"),
+                format!("from {} is after to {} (an instant has from = to)", w.from, w.to),
+            );
+            ok = false;
+        }
+        if horizon.is_finite() && w.to > horizon {
+            cx.fail(
+                format!("{wp}.to"),
+                format!("window ends at {} after the horizon {horizon}", w.to),
+            );
+            ok = false;
+        } else if let Some(d) = deadline.filter(|d| d.is_finite() && w.to > *d) {
+            cx.fail(
+                format!("{wp}.to"),
+                format!(
+                    "window ends at {} after the deadline {d}: the target is the last task \
+                     (reach-stay covers [deadline, horizon])",
+                    w.to
+                ),
+            );
+            ok = false;
+        }
+        if let Some(prev) = out.last().map(|x: &TimedWindow| x.to) {
+            if w.from < prev {
+                cx.fail(
+                    format!("{wp}.from"),
+                    format!(
+                        "windows must be ordered by time without overlap: windows[{k}] starts at {} \
+                         before windows[{}] ends at {prev}",
+                        w.from,
+                        k - 1
+                    ),
+                );
+                ok = false;
+            }
+        }
+        out.push(TimedWindow {
+            set: set.expect("checked"),
+            from: w.from,
+            to: w.to,
+        });
+    }
+    ok.then_some(out)
 }
 
 fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Option<Dynamics> {
