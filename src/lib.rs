@@ -34,6 +34,7 @@ pub mod cli;
 pub mod control;
 pub mod falsify;
 pub mod geometry;
+pub mod import;
 pub mod interval;
 pub mod json;
 pub mod negotiate;

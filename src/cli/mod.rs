@@ -12,6 +12,7 @@ pub mod check;
 mod demo;
 mod falsify;
 mod gen;
+mod import;
 mod keygen;
 mod plan;
 mod report;
@@ -92,6 +93,10 @@ pub enum Command {
     /// Write a random valid scenario, deterministic for a seed.
     #[command(after_help = EXIT_CODES)]
     Gen(gen::Args),
+    /// Convert polynomial tubes in the monomial basis (other tools' output)
+    /// soundly into a plan.
+    #[command(after_help = EXIT_CODES)]
+    Import(import::Args),
     /// Generate an Ed25519 key pair for signing certificates (tubecert.key 0600 + tubecert.pub).
     Keygen(keygen::Args),
     /// Verify signed certificates against the given public keys only (exit 0 only if every one verifies as certified).
@@ -119,6 +124,7 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
         Command::Schema(a) => schema::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Gen(a) => gen::run(a),
+        Command::Import(a) => import::run(a),
         Command::Keygen(a) => keygen::run(a),
         Command::Verify(a) => verify::run(a),
         Command::Report(a) => report::run(a),

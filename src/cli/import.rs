@@ -1,0 +1,87 @@
+//! `tubecert import TUBES.json [--scenario SCENARIO] -o PLAN.json`: polynomial
+//! tubes in the monomial basis (layout: [`crate::import`]) converted soundly
+//! into a plan.
+//!
+//! Prints the largest coefficient widening and every join where the source is
+//! certainly discontinuous (left as a jump: `check` then refutes
+//! `wellformed/<agent>`). Exit `0` converted, `1` converted but with a
+//! discontinuous join (the plan is still written), `2` bad input or I/O.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+
+use super::Exit;
+use crate::import;
+use crate::scenario;
+
+/// Arguments of `import`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The tubes in monomial form (`tubecert-import/v1` JSON).
+    pub input: PathBuf,
+    /// The scenario the plan is for: names and hashes it into the plan and
+    /// checks that the plan matches it (agents, dimension, horizon).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Where to write the plan (JSON).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Print nothing but problems.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Converts, writes the plan, reports widening and discontinuities.
+pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let sc = match &args.scenario {
+        Some(p) => match scenario::load(p) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                for i in e.issues() {
+                    eprintln!("{}: {i}", p.display());
+                }
+                return Ok(Exit::BadInput);
+            }
+        },
+        None => None,
+    };
+    let imported = match import::load(&args.input, sc.as_ref()) {
+        Ok(i) => i,
+        Err(e) => {
+            eprintln!("{}: {e}", args.input.display());
+            return Ok(Exit::BadInput);
+        }
+    };
+    imported
+        .plan
+        .save(&args.output)
+        .with_context(|| format!("writing {}", args.output.display()))?;
+    for d in &imported.discontinuities {
+        eprintln!(
+            "DISCONTINUOUS {}: at t = {} s, {} bound of dimension {} jumps from [{}, {}] to [{}, {}] in the source (left as a jump: wellformed/{} will be refuted)",
+            d.agent, d.time, d.side, d.dim, d.before[0], d.before[1], d.after[0], d.after[1], d.agent
+        );
+    }
+    if !args.quiet {
+        println!(
+            "{}: {} tubes, {} segments imported into {} (largest coefficient widening {:e}; {} discontinuous joins)",
+            args.input.display(),
+            imported.plan.tubes.len(),
+            imported
+                .plan
+                .tubes
+                .iter()
+                .map(|t| t.segments().len())
+                .sum::<usize>(),
+            args.output.display(),
+            imported.widening,
+            imported.discontinuities.len()
+        );
+    }
+    Ok(if imported.discontinuities.is_empty() {
+        Exit::Ok
+    } else {
+        Exit::Failed
+    })
+}
