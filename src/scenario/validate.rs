@@ -294,7 +294,12 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
             // Each set with the closed time interval on which the tube must be
             // inside it: an obstacle matters only if it is active then.
             let mut sets = vec![
-                (format!("agents[{i}].start"), "start set".to_string(), &a.start, [0.0, 0.0]),
+                (
+                    format!("agents[{i}].start"),
+                    "start set".to_string(),
+                    &a.start,
+                    [0.0, 0.0],
+                ),
                 (
                     format!("agents[{i}].target"),
                     "target set".to_string(),
@@ -857,7 +862,10 @@ fn validate_windows(
         if w.from > w.to {
             cx.fail(
                 format!("{wp}.to"),
-                format!("from {} is after to {} (an instant has from = to)", w.from, w.to),
+                format!(
+                    "from {} is after to {} (an instant has from = to)",
+                    w.from, w.to
+                ),
             );
             ok = false;
         }
