@@ -38,7 +38,7 @@
 //! | `plan.content` | the plan checked, [`Plan::to_json_value`] (`tubecert-plan/v1`) |
 //! | `plan.sha256` | lower-case hex SHA-256 of the canonical JSON of `plan.content` |
 //! | `checker.settings` | the checker's settings (depth, minimum slab width, …), as the checker writes them |
-//! | `obligations[]` | one [`ObligationRecord`] per obligation: `id` (e.g. `obstacle/robot-1/pillar`), `kind` (`wellformed`, `start`, `reach-stay`, `arena`, `obstacle`, `pair`), `agents` involved, `verdict` (`certified` / `refuted` / `inconclusive`), `detail` (counterexample or window, checker-defined), `witness` (what lets `verify` re-check the claim without search, checker-defined) |
+//! | `obligations[]` | one [`ObligationRecord`] per obligation: `id` (e.g. `obstacle/robot-1/pillar`), `kind` (`wellformed`, `max-width`, `start`, `window`, `reach-stay`, `arena`, `obstacle`, `pair`), `agents` involved, `verdict` (`certified` / `refuted` / `inconclusive`), `detail` (counterexample or window, checker-defined), `witness` (what lets `verify` re-check the claim without search, checker-defined) |
 //! | `side_conditions[]` | the side conditions of DESIGN §3.3 (wall speed, sampled-data hint), one object each, as the checker writes them |
 //! | `falsification.seed` | the campaign's seed, a `u64` written as a decimal **string** (canonical JSON numbers are doubles, exact only up to 2^53) |
 //! | `falsification.cases` | number of simulated cases run |
@@ -152,7 +152,8 @@ pub enum ObligationVerdict {
 pub struct ObligationRecord {
     /// Unique id, e.g. `pair/robot-1/robot-2`.
     pub id: String,
-    /// `wellformed`, `start`, `reach-stay`, `arena`, `obstacle` or `pair`.
+    /// `wellformed`, `max-width`, `start`, `window`, `reach-stay`, `arena`,
+    /// `obstacle` or `pair`.
     pub kind: String,
     /// The agents involved (one, or two for `pair`).
     pub agents: Vec<String>,

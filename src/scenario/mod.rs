@@ -10,6 +10,24 @@
 //!
 //! Users: every subcommand that takes a scenario; certificates embed the
 //! normalised form.
+//!
+//! # Temporal fields (optional; absent from the normalised form when not given)
+//!
+//! - agent `windows = [{ box = {lo, hi}, from, to }, …]`: `R(t) ⊆ box` on
+//!   the closed `[from, to]` (an instant if equal); ordered by time without
+//!   overlap, inside the arena, ending by the deadline, not meeting an
+//!   obstacle active during the window, and reachable from the previous task
+//!   under the input bound (see [`validate`]). Per agent only, not in
+//!   `[defaults]`. Obligations `window/<agent>/<k>`.
+//! - agent (or `[defaults]`) `check_max_width = true`: the obligation
+//!   `max-width/<agent>`.
+//! - `min_width` / `max_width` may be left out: with `m` the smallest side of
+//!   the start, target and window boxes, `max_width = max(m, min_width)` and
+//!   `min_width = min(m, max_width) / 2`; the normalised form states them.
+//! - obstacle `active = [t0, t1]`, `0 ≤ t0 ≤ t1 ≤ H`: present only then
+//!   (default the whole horizon; `[0, H]` normalises to absent).
+//!
+//! The whole description, with the obligations, is `docs/temporal.md`.
 
 mod model;
 pub mod raw;
