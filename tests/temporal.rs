@@ -589,3 +589,87 @@ fn import_cli_exit_codes() {
     assert_eq!(code, 2, "{stderr}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn temporal_mission_scenarios_are_valid() {
+    let m = load("scenarios/temporal/omni-five-waypoints.toml");
+    let a = &m.agents[0];
+    assert_eq!(a.windows.len(), 5);
+    assert!(a.check_max_width);
+    assert_eq!((a.min_width, a.max_width), (0.42, 0.45));
+    let times: Vec<[f64; 2]> = a.windows.iter().map(|w| [w.from, w.to]).collect();
+    assert_eq!(
+        times,
+        [
+            [0.0, 1.0],
+            [3.0, 4.0],
+            [6.0, 7.0],
+            [9.0, 10.0],
+            [12.0, 13.0]
+        ]
+    );
+    let p = load("scenarios/temporal/patrol-three.toml");
+    assert_eq!(p.agents.len(), 3);
+    let forklift = p.obstacles.iter().find(|o| o.name == "forklift").unwrap();
+    assert_eq!(forklift.active, Some([6.0, 12.0]));
+    assert!(p.agents.iter().all(|a| !a.windows.is_empty()));
+}
+
+#[test]
+fn certify_and_verify_with_and_without_full() {
+    let dir = std::env::temp_dir().join(format!("tubecert-temporal-cert-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let d = dir.to_str().unwrap();
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_tubecert"))
+            .args(args)
+            .current_dir(root().join("scenarios/plans"))
+            .output()
+            .expect("run tubecert");
+        (
+            out.status.code().unwrap_or(-1),
+            String::from_utf8_lossy(&out.stdout).into_owned()
+                + &String::from_utf8_lossy(&out.stderr),
+        )
+    };
+    assert_eq!(run(&["keygen", "--out", d]).0, 0);
+    let key = format!("{d}/tubecert.key");
+    let public = format!("{d}/tubecert.pub");
+    for (plan, want) in [
+        ("windows-2d-touch-end.json", 0),
+        ("windows-2d-too-wide.json", 1),
+    ] {
+        let cert = format!("{d}/{plan}.cert.json");
+        let (code, out) = run(&[
+            "certify",
+            "windows-2d.toml",
+            "--plan",
+            plan,
+            "--key",
+            &key,
+            "-o",
+            &cert,
+            "--cases",
+            "8",
+        ]);
+        assert_eq!(code, want, "{out}");
+        let text = std::fs::read_to_string(&cert).unwrap();
+        for id in [
+            "\"window/rover/0\"",
+            "\"window/rover/1\"",
+            "\"max-width/rover\"",
+        ] {
+            assert!(text.contains(id), "{id}");
+        }
+        for full in [false, true] {
+            let mut args = vec!["verify", cert.as_str(), "--pubkey", public.as_str()];
+            if full {
+                args.push("--full");
+            }
+            let (code, out) = run(&args);
+            assert_eq!(code, want, "{out}");
+            assert!(out.contains("verified: verdict"), "{out}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
