@@ -34,6 +34,7 @@ pub mod cli;
 pub mod control;
 pub mod falsify;
 pub mod geometry;
+pub mod input;
 pub mod interval;
 pub mod json;
 pub mod negotiate;
@@ -43,6 +44,7 @@ pub mod proofs;
 pub mod report;
 pub mod scenario;
 pub mod synth;
+pub mod term;
 pub mod tube;
 
 pub use interval::{IBox, Interval};

@@ -243,6 +243,9 @@ fn refuted_and_falsified_certificates_are_authentic_with_their_verdict() {
         serde_json::json!({"agent": "south", "t": 3.5}),
         serde_json::json!({"agent": "north"}),
     ];
+    for a in &mut f.agents {
+        a["failures"] = serde_json::json!(1);
+    }
     let falsified = common::body_with(ObligationVerdict::Certified, f);
     assert_eq!(falsified.verdict, CertificateVerdict::Falsified);
     assert!(verify(&common::certificate_text(&falsified, &common::key(1))).is_ok());
@@ -309,9 +312,11 @@ fn certificate_for_another_scenario_is_rejected_by_hash() {
         "scenario-hash-mismatch"
     );
     cert["scenario"]["sha256"] = Value::String(other.canonical_sha256());
+    // The plan is matched to the scenario only once the signature holds
+    // (no content-proportional work before it), so this is the signature.
     assert_eq!(
         verify(&cert.to_string()).unwrap_err().code(),
-        "plan-scenario-mismatch"
+        "bad-signature"
     );
 }
 
@@ -540,13 +545,13 @@ mod random_bodies {
         fn random_free_form_parts_verify_in_any_layout_and_any_change_is_rejected(
             witness in json_tree(),
             detail in json_tree(),
-            settings in json_tree(),
             pick in any::<prop::sample::Index>(),
         ) {
+            // (Checker settings are no longer free-form: they are read
+            // strictly, see `checker_settings_are_read_strictly`.)
             let mut body = common::body();
             body.obligations[2].witness = witness;
             body.obligations[5].detail = detail;
-            body.checker.settings = settings;
             let text = common::certificate_text(&body, &common::key(1));
             let v = verify(&text).map_err(|e| TestCaseError::fail(e.to_string()))?;
             prop_assert_eq!(&v.body, &body);
@@ -654,10 +659,24 @@ fn every_repository_scenario_round_trips_through_a_certificate() {
             })
             .collect();
         let p = Plan::new(s.name.clone(), Some(s.canonical_sha256()), tubes, None).unwrap();
+        // Side conditions as the trusted kernel computes them (verify
+        // recomputes and compares them).
+        let side: Vec<Value> = s
+            .agents
+            .iter()
+            .map(|a| {
+                serde_json::to_value(tubecert::check::side_conditions(
+                    a,
+                    p.tube(&a.name).unwrap(),
+                    &s,
+                ))
+                .unwrap()
+            })
+            .collect();
         let body = tubecert::cert::CertificateBody::new(
             &s,
             &p,
-            Value::Null,
+            serde_json::to_value(tubecert::check::Settings::default()).unwrap(),
             s.agents
                 .iter()
                 .map(|a| ObligationRecord {
@@ -669,7 +688,7 @@ fn every_repository_scenario_round_trips_through_a_certificate() {
                     witness: Value::Null,
                 })
                 .collect(),
-            vec![],
+            side,
             tubecert::cert::FalsificationRecord::none(7),
             "2023-11-14T22:13:20Z".into(),
         )
@@ -680,6 +699,44 @@ fn every_repository_scenario_round_trips_through_a_certificate() {
         n += 1;
     }
     assert!(n >= 4, "only {n} scenarios found");
+}
+
+#[test]
+fn checker_settings_are_read_strictly() {
+    for (settings, code) in [
+        (serde_json::json!(null), "bad-field"),
+        (
+            serde_json::json!({"max_depth": 40, "min_slab": 1e-9, "max_slabs": 100000,
+            "conflict_resolution": 0.01, "shortcut": true}),
+            "unknown-field",
+        ),
+        (
+            serde_json::json!({"max_depth": 40, "min_slab": 1e-9}),
+            "bad-field",
+        ),
+        (
+            serde_json::json!({"max_depth": 40, "min_slab": -1.0, "max_slabs": 100000,
+            "conflict_resolution": 0.01}),
+            "bad-field",
+        ),
+    ] {
+        let mut body = common::body();
+        body.checker.settings = settings.clone();
+        let text = common::certificate_text(&body, &common::key(1));
+        assert_eq!(verify(&text).unwrap_err().code(), code, "{settings}");
+        // `--full` reads the same settings the same way: no silent default.
+        assert_eq!(
+            tubecert::cert::verify::recorded_settings(&text)
+                .unwrap_err()
+                .code(),
+            code
+        );
+    }
+    let text = common::certificate_text(&common::body(), &common::key(1));
+    assert_eq!(
+        tubecert::cert::verify::recorded_settings(&text).unwrap(),
+        tubecert::check::Settings::default()
+    );
 }
 
 #[test]

@@ -61,3 +61,36 @@ fn every_tampered_certificate_is_rejected_for_its_own_reason() {
     let rejections = checked.iter().filter(|c| c.expected != "verifies").count();
     assert!(rejections >= 10, "{rejections} rejections");
 }
+
+#[test]
+fn v1_certificates_still_verify() {
+    // Copies of the golden certificates as they were before the v2 format
+    // (`certificates/v1/`): verify keeps reading v1.
+    let key = test_key();
+    let mut n = 0;
+    for name in SOLVABLE {
+        let path = Path::new(ROOT).join(format!("certificates/v1/{name}.json"));
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let v = verify_text(&text, &[key], &TrustedWitnessChecker)
+            .unwrap_or_else(|r| panic!("v1 {name}: rejected: {r}"));
+        assert_eq!(v.version, tubecert::cert::model::FormatVersion::V1);
+        assert_eq!(v.body.verdict, CertificateVerdict::Certified, "{name}");
+        assert!(v.body.evidence.is_none());
+        let full = FullRecheck {
+            settings: tubecert::cert::verify::recorded_settings(&text).unwrap(),
+        };
+        verify_text(&text, &[key], &full).unwrap_or_else(|r| panic!("v1 {name}: --full: {r}"));
+        n += 1;
+    }
+    assert_eq!(n, SOLVABLE.len());
+    // The goldens themselves are v2.
+    let text =
+        std::fs::read_to_string(Path::new(ROOT).join("certificates/head-on-swap.json")).unwrap();
+    let v = verify_text(&text, &[key], &TrustedWitnessChecker).unwrap();
+    assert_eq!(v.version, tubecert::cert::model::FormatVersion::V2);
+    assert_eq!(
+        v.body.evidence,
+        Some(tubecert::cert::model::Evidence::current())
+    );
+}

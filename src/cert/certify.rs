@@ -163,5 +163,6 @@ pub fn falsification_record(c: &CampaignReport) -> FalsificationRecord {
         failed: c.failures(),
         agents,
         counterexamples,
+        adversary: Some(c.adversary.name().to_string()),
     }
 }

@@ -9,6 +9,7 @@
 //! | [`verify`] | verification (TRUSTED): signature by a given key, hashes, consistency, witness re-check hook |
 //! | [`certify`] | issuing: check, falsify, build the body, sign (a producer) |
 //! | [`obligations`] | checker results as records, and the trusted witness checker `verify` plugs in (TRUSTED) |
+//! | [`policy`] | what a verifier demands beyond the signature (scenario hash, signer, campaign size, adversaries, settings) and the facts `verify` prints (TRUSTED) |
 //! | [`time`] | `issued_at` from the clock or `SOURCE_DATE_EPOCH` |
 //! | [`tamper`] | tampered variants of a certificate, each with the rejection it must get |
 //!
@@ -31,6 +32,7 @@ pub mod certify;
 pub mod keys;
 pub mod model;
 pub mod obligations;
+pub mod policy;
 pub mod sign;
 pub mod tamper;
 pub mod time;

@@ -1,5 +1,6 @@
-//! The certificate format `tubecert-certificate/v1` (DESIGN §6.3), field by
-//! field. This module defines the body that `certify` fills in and
+//! The certificate format `tubecert-certificate/v2` (DESIGN §6.3), field by
+//! field; `verify` still reads `tubecert-certificate/v1` (the same without
+//! `evidence` and `falsification.adversary`, with the v1 verdict rule). This module defines the body that `certify` fills in and
 //! [`super::sign()`] signs, and that [`super::verify`] reads back with every
 //! unknown field rejected.
 //!
@@ -11,7 +12,7 @@
 //!
 //! ```text
 //! {
-//!   "format": "tubecert-certificate/v1",
+//!   "format": "tubecert-certificate/v2",
 //!   "tool": { "name": "tubecert", "version": "0.1.0" },
 //!   "issued_at": "2023-11-14T22:13:20Z",
 //!   "scenario": { "sha256": "…", "content": { …normalised scenario… } },
@@ -22,7 +23,9 @@
 //!                      "detail": { … }, "witness": { … } }, … ],
 //!   "side_conditions": [ { … }, … ],
 //!   "falsification": { "seed": "1234", "cases": 256, "failed": 0,
-//!                      "agents": [ { … }, … ], "counterexamples": [] },
+//!                      "agents": [ { … }, … ], "counterexamples": [],
+//!                      "adversary": "all" },
+//!   "evidence": { "proved": [ … ], "re_derived": [ … ], "evidence_only": [ … ] },
 //!   "verdict": "certified",
 //!   "signature": { "alg": "ed25519", "key_id": "sha256:…", "value": "…base64…" }
 //! }
@@ -30,7 +33,7 @@
 //!
 //! | member | meaning |
 //! |---|---|
-//! | `format` | always [`CERTIFICATE_FORMAT`]; anything else is rejected before any other check |
+//! | `format` | [`CERTIFICATE_FORMAT`] (v2) or [`CERTIFICATE_FORMAT_V1`]; anything else is rejected before any other check |
 //! | `tool.name`, `tool.version` | the program that issued it (`tubecert`, its crate version) |
 //! | `issued_at` | RFC 3339 UTC with whole seconds, `YYYY-MM-DDTHH:MM:SSZ`; from `SOURCE_DATE_EPOCH` when set ([`crate::cert::time`]) |
 //! | `scenario.content` | the normalised scenario, [`Scenario::to_json_value`]: every default explicit |
@@ -39,13 +42,15 @@
 //! | `plan.sha256` | lower-case hex SHA-256 of the canonical JSON of `plan.content` |
 //! | `checker.settings` | the checker's settings (depth, minimum slab width, …), as the checker writes them |
 //! | `obligations[]` | one [`ObligationRecord`] per obligation: `id` (e.g. `obstacle/robot-1/pillar`), `kind` (`wellformed`, `start`, `reach-stay`, `arena`, `obstacle`, `pair`), `agents` involved, `verdict` (`certified` / `refuted` / `inconclusive`), `detail` (counterexample or window, checker-defined), `witness` (what lets `verify` re-check the claim without search, checker-defined) |
-//! | `side_conditions[]` | the side conditions of DESIGN §3.3 (wall speed, sampled-data hint), one object each, as the checker writes them |
+//! | `side_conditions[]` | the side conditions of DESIGN §3.3 (wall speed, input bound, sampled-data hint), one object per agent, as [`crate::check::side`] writes them; `verify` recomputes them from the scenario and plan and requires equality (`side-condition-mismatch`) |
 //! | `falsification.seed` | the campaign's seed, a `u64` written as a decimal **string** (canonical JSON numbers are doubles, exact only up to 2^53) |
 //! | `falsification.cases` | number of simulated cases run |
 //! | `falsification.failed` | how many of them left their tube; `0` ⇔ `counterexamples` is empty |
 //! | `falsification.agents[]` | per-agent summary (cases, worst normalised error, …), as the falsifier writes it |
 //! | `falsification.counterexamples[]` | failing cases, shrunk, replayable, as the falsifier writes them |
-//! | `verdict` | [`derive_verdict`] of the obligations and the campaign: `certified` only if there is at least one obligation, every obligation is `certified` and no case failed; else `refuted` if an obligation is refuted, else `falsified` if a case failed, else `inconclusive` |
+//! | `falsification.adversary` | (v2) the campaign's adversary: `random`, `push-out`, `chatter` or `all` |
+//! | `evidence` | (v2) always [`Evidence::current`]: which fields are proved (`obligations[].verdict`), re-derived by `verify` (hashes, side conditions, windows, counterexample times, verdict), or **evidence only** (the falsification campaign, the negotiation log, slab counts, counterexample boxes and reasons, unresolved windows) — signed, checked for internal consistency, never proof |
+//! | `verdict` | v2: [`derive_verdict_v2`]; v1: [`derive_verdict`]. `certified` only if there is at least one obligation, every obligation is `certified`, no case failed (and, v2, no side condition fails or is undecided); else `refuted` if an obligation is refuted, else `falsified` if a case failed, else (v2) `conditions-fail` if a side condition fails, else `inconclusive` |
 //! | `signature.alg` | always `ed25519` |
 //! | `signature.key_id` | `sha256:` + hex SHA-256 of the signer's raw 32-byte public key; a hint for choosing among the keys given to `verify`, never a reason to trust |
 //! | `signature.value` | standard base64 (with padding) of the 64-byte Ed25519 signature of the canonical body |
@@ -61,8 +66,32 @@ use serde_json::Value;
 use crate::plan::Plan;
 use crate::scenario::Scenario;
 
-/// The format tag of certificates.
-pub const CERTIFICATE_FORMAT: &str = "tubecert-certificate/v1";
+/// The format tag of the certificates `certify` writes.
+pub const CERTIFICATE_FORMAT: &str = "tubecert-certificate/v2";
+
+/// The previous format tag, still read by `verify` (no `evidence` member,
+/// the side conditions do not enter the verdict, see [`derive_verdict`]).
+pub const CERTIFICATE_FORMAT_V1: &str = "tubecert-certificate/v1";
+
+/// The certificate format versions `verify` reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FormatVersion {
+    /// `tubecert-certificate/v1`.
+    V1,
+    /// `tubecert-certificate/v2`.
+    V2,
+}
+
+impl FormatVersion {
+    /// The version a `format` tag names, if any.
+    pub fn of(tag: &str) -> Option<FormatVersion> {
+        match tag {
+            CERTIFICATE_FORMAT_V1 => Some(FormatVersion::V1),
+            CERTIFICATE_FORMAT => Some(FormatVersion::V2),
+            _ => None,
+        }
+    }
+}
 
 /// JSON Schema of the certificate format (`tubecert schema certificate`).
 pub const SCHEMA: &str = include_str!("certificate.schema.json");
@@ -92,8 +121,55 @@ pub struct CertificateBody {
     pub side_conditions: Vec<Value>,
     /// The falsification campaign.
     pub falsification: FalsificationRecord,
-    /// The overall verdict, [`derive_verdict`] of the above.
+    /// v2: which parts are proved, re-derived by `verify`, or evidence only
+    /// (always [`Evidence::current`]); absent in v1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evidence: Option<Evidence>,
+    /// The overall verdict, [`derive_verdict`] (v1) or [`derive_verdict_v2`]
+    /// (v2) of the above.
     pub verdict: CertificateVerdict,
+}
+
+/// `evidence {proved, re_derived, evidence_only}` (v2): the label that says,
+/// in the signed body, what a reader may believe of each part. `verify`
+/// requires exactly [`Evidence::current`].
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Evidence {
+    /// Claims proved by the interval kernel and re-checked by `verify` from
+    /// their witnesses.
+    pub proved: Vec<String>,
+    /// Claims `verify` recomputes from the scenario and plan and compares.
+    pub re_derived: Vec<String>,
+    /// Signed but not proved: tested or reported by untrusted producers;
+    /// `verify` checks only their internal consistency.
+    pub evidence_only: Vec<String>,
+}
+
+impl Evidence {
+    /// The labels of this version of tubecert.
+    pub fn current() -> Evidence {
+        let v = |xs: &[&str]| xs.iter().map(|x| x.to_string()).collect();
+        Evidence {
+            proved: v(&["obligations[].verdict"]),
+            re_derived: v(&[
+                "scenario.sha256",
+                "plan.sha256",
+                "side_conditions",
+                "obligations[].detail.window",
+                "obligations[].detail.counterexample.time",
+                "verdict",
+            ]),
+            evidence_only: v(&[
+                "falsification",
+                "plan.content.negotiation",
+                "obligations[].detail.slabs",
+                "obligations[].detail.counterexample.boxes",
+                "obligations[].detail.counterexample.reason",
+                "obligations[].detail.unresolved",
+            ]),
+        }
+    }
 }
 
 /// `tool {name, version}`.
@@ -179,6 +255,10 @@ pub struct FalsificationRecord {
     pub agents: Vec<Value>,
     /// Failing cases (falsifier-defined).
     pub counterexamples: Vec<Value>,
+    /// v2: the adversary of the campaign (`random`, `push-out`, `chatter`
+    /// or `all`); absent in v1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adversary: Option<String>,
 }
 
 impl FalsificationRecord {
@@ -190,6 +270,7 @@ impl FalsificationRecord {
             failed: 0,
             agents: Vec::new(),
             counterexamples: Vec::new(),
+            adversary: None,
         }
     }
 }
@@ -224,6 +305,10 @@ pub enum CertificateVerdict {
     Refuted,
     /// No obligation refuted, but a falsification case failed.
     Falsified,
+    /// (v2) Every obligation certified and no case failed, but a side
+    /// condition of the controller fails for certain: the tubes are proved,
+    /// the controller's guarantee does not apply.
+    ConditionsFail,
     /// Otherwise (an obligation inconclusive, or no obligation at all).
     Inconclusive,
 }
@@ -235,6 +320,7 @@ impl CertificateVerdict {
             CertificateVerdict::Certified => "certified",
             CertificateVerdict::Refuted => "refuted",
             CertificateVerdict::Falsified => "falsified",
+            CertificateVerdict::ConditionsFail => "conditions-fail",
             CertificateVerdict::Inconclusive => "inconclusive",
         }
     }
@@ -268,6 +354,52 @@ pub fn derive_verdict(
         CertificateVerdict::Inconclusive
     } else {
         CertificateVerdict::Certified
+    }
+}
+
+/// The worst status over side-condition records (as the checker writes
+/// them): any member `status` (at any depth) equal to `fails`, else
+/// `undecided`, else holds.
+pub fn side_condition_status(side_conditions: &[Value]) -> crate::check::side::Status {
+    use crate::check::side::Status;
+    fn walk(v: &Value, worst: &mut Status) {
+        match v {
+            Value::Object(m) => {
+                for (k, x) in m {
+                    match (k.as_str(), x.as_str()) {
+                        ("status", Some("fails")) => *worst = Status::Fails,
+                        ("status", Some("undecided")) if *worst == Status::Holds => {
+                            *worst = Status::Undecided
+                        }
+                        _ => walk(x, worst),
+                    }
+                }
+            }
+            Value::Array(xs) => xs.iter().for_each(|x| walk(x, worst)),
+            _ => {}
+        }
+    }
+    let mut worst = Status::Holds;
+    side_conditions.iter().for_each(|v| walk(v, &mut worst));
+    worst
+}
+
+/// The v2 verdict: as [`derive_verdict`], but where that gives `certified`,
+/// a side condition that fails makes it `conditions-fail` and one that is
+/// undecided makes it `inconclusive`. Order: refuted, falsified,
+/// conditions-fail, inconclusive, certified.
+pub fn derive_verdict_v2(
+    obligations: &[ObligationRecord],
+    side_conditions: &[Value],
+    falsification: &FalsificationRecord,
+) -> CertificateVerdict {
+    use crate::check::side::Status;
+    let v1 = derive_verdict(obligations, falsification);
+    match (v1, side_condition_status(side_conditions)) {
+        (CertificateVerdict::Refuted | CertificateVerdict::Falsified, _) => v1,
+        (_, Status::Fails) => CertificateVerdict::ConditionsFail,
+        (CertificateVerdict::Certified, Status::Undecided) => CertificateVerdict::Inconclusive,
+        _ => v1,
     }
 }
 
@@ -316,7 +448,7 @@ impl CertificateBody {
         let scenario_sha256 =
             canonical_sha256(&scenario_content).map_err(not_canonical("the scenario"))?;
         let plan_sha256 = canonical_sha256(&plan_content).map_err(not_canonical("the plan"))?;
-        let verdict = derive_verdict(&obligations, &falsification);
+        let verdict = derive_verdict_v2(&obligations, &side_conditions, &falsification);
         let body = CertificateBody {
             format: CERTIFICATE_FORMAT.to_string(),
             tool: Tool::this(),
@@ -335,12 +467,30 @@ impl CertificateBody {
             obligations,
             side_conditions,
             falsification,
+            evidence: Some(Evidence::current()),
             verdict,
         };
         // A value without canonical form elsewhere (say an integer beyond
         // 2^53 in a witness) is reported by signing, which canonicalises
         // the whole body anyway.
         Ok(body)
+    }
+
+    /// The format version of this body, if it names a known one.
+    pub fn version(&self) -> Option<FormatVersion> {
+        FormatVersion::of(&self.format)
+    }
+
+    /// The verdict the records imply under this body's format version.
+    pub fn derived_verdict(&self) -> CertificateVerdict {
+        match self.version() {
+            Some(FormatVersion::V1) => derive_verdict(&self.obligations, &self.falsification),
+            _ => derive_verdict_v2(
+                &self.obligations,
+                &self.side_conditions,
+                &self.falsification,
+            ),
+        }
     }
 
     /// The body as a JSON object (what is signed, after canonicalisation).

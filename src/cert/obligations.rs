@@ -16,7 +16,9 @@
 //! (same ids, kinds and agents), and re-checks every recorded verdict with
 //! [`check::verify_verdict`]: witnesses without search, counterexamples by a
 //! rigorous evaluation at their instant. Only the time of a counterexample is
-//! used; its recorded boxes are not believed.
+//! used; its recorded boxes are not believed. `detail` has exactly the
+//! members above; `detail.window` is re-derived and must match; the rest of
+//! `detail` is evidence only (see the certificate's `evidence` labels).
 
 use std::collections::HashMap;
 
@@ -90,6 +92,42 @@ fn verdict_of(rec: &ObligationRecord) -> Result<Verdict, String> {
     }
 }
 
+/// The `detail` of a record: an object with exactly the members of the
+/// table above for its verdict; `window` must be the obligation's window
+/// (re-derived from the scenario and plan), `slabs` a count. The
+/// counterexample's `time` is re-checked by [`check::verify_verdict`]; its
+/// `boxes` and `reason`, the slab count and the unresolved window are
+/// evidence only (certificate `evidence` labels), never shown as proof.
+fn check_detail(rec: &ObligationRecord, ob: &check::Obligation) -> Result<(), String> {
+    let Value::Object(d) = &rec.detail else {
+        return Err("detail must be an object".into());
+    };
+    let extra = match rec.verdict {
+        ObligationVerdict::Certified => None,
+        ObligationVerdict::Refuted => Some("counterexample"),
+        ObligationVerdict::Inconclusive => Some("unresolved"),
+    };
+    for k in d.keys() {
+        if !(k == "window" || k == "slabs" || Some(k.as_str()) == extra) {
+            return Err(format!(
+                "detail has the member {:?}, which a {:?} record does not have",
+                crate::term::sanitize(&crate::term::truncate(k, 100)),
+                rec.verdict
+            ));
+        }
+    }
+    if d.get("window") != Some(&json!(ob.window)) {
+        return Err(format!(
+            "detail.window is not the obligation's window {:?}",
+            ob.window
+        ));
+    }
+    if !d.get("slabs").is_some_and(Value::is_u64) {
+        return Err("detail.slabs must be a count".into());
+    }
+    Ok(())
+}
+
 /// The witness checker of `tubecert verify`: the trusted checker, no search.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct TrustedWitnessChecker;
@@ -136,6 +174,7 @@ impl WitnessChecker for TrustedWitnessChecker {
                         "kind or agents differ from the obligation".into(),
                     ));
                 }
+                check_detail(rec, ob).map_err(|m| reject(&rec.id, m))?;
                 let verdict = verdict_of(rec).map_err(|m| reject(&rec.id, m))?;
                 check::verify_verdict(&problem, ob, &verdict)
                     .map_err(|e| reject(&rec.id, e.to_string()))

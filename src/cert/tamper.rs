@@ -162,18 +162,13 @@ pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
         "scenario description",
     )? = Value::String("a different scenario swapped in".into());
     rehash(&mut c, "scenario")?;
-    let plan_names_scenario = cert
-        .pointer("/plan/content/scenario_sha256")
-        .is_some_and(|v| v.is_string());
     push(
         "scenario-swapped",
         "scenario.content replaced by another scenario, scenario.sha256 recomputed",
         &c,
-        Expect::Rejected(if plan_names_scenario {
-            "plan-scenario-mismatch"
-        } else {
-            "bad-signature"
-        }),
+        // The plan is matched to the scenario only after the signature
+        // holds (issue 12: no content-proportional work before it).
+        Expect::Rejected("bad-signature"),
     );
 
     // One obligation removed.
@@ -334,10 +329,10 @@ pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
 
     // The format version changed.
     let mut c = cert.clone();
-    *get_mut(&mut c, "/format", "format")? = Value::String("tubecert-certificate/v2".into());
+    *get_mut(&mut c, "/format", "format")? = Value::String("tubecert-certificate/v99".into());
     push(
         "format-changed",
-        "format changed to tubecert-certificate/v2",
+        "format changed to tubecert-certificate/v99",
         &c,
         Expect::Rejected("bad-format"),
     );

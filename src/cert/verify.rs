@@ -37,8 +37,8 @@ use serde_json::Value;
 
 use super::keys::key_id;
 use super::model::{
-    canonical_sha256, derive_verdict, CertificateBody, ObligationRecord, SignatureRecord,
-    CERTIFICATE_FORMAT, SIGNATURE_ALG,
+    canonical_sha256, CertificateBody, Evidence, FormatVersion, ObligationRecord, SignatureRecord,
+    CERTIFICATE_FORMAT, CERTIFICATE_FORMAT_V1, SIGNATURE_ALG,
 };
 use crate::json::StrictJsonError;
 use crate::plan::Plan;
@@ -147,6 +147,23 @@ pub enum Rejection {
         /// The key tried.
         key_id: String,
     },
+    /// (Authentic certificate) the recorded side conditions differ from
+    /// those the trusted kernel recomputes from the scenario and plan.
+    SideConditionMismatch {
+        /// Which agent or entry, and how.
+        detail: String,
+    },
+    /// (v2) the `evidence` labels are not those of this format.
+    BadEvidence {
+        /// What differs.
+        detail: String,
+    },
+    /// The certificate is authentic and consistent, but the verifier's
+    /// policy demands more (see [`super::policy`]).
+    PolicyViolation {
+        /// Every unmet demand, `; `-separated.
+        detail: String,
+    },
     /// The witness checker refuted an obligation's record.
     WitnessRejected {
         /// The obligation id.
@@ -179,6 +196,9 @@ impl Rejection {
             Rejection::UnknownKey { .. } => "unknown-key",
             Rejection::KeyIdMismatch { .. } => "key-id-mismatch",
             Rejection::BadSignature { .. } => "bad-signature",
+            Rejection::SideConditionMismatch { .. } => "side-condition-mismatch",
+            Rejection::BadEvidence { .. } => "bad-evidence",
+            Rejection::PolicyViolation { .. } => "policy-violation",
             Rejection::WitnessRejected { .. } => "witness-rejected",
         }
     }
@@ -200,7 +220,10 @@ impl fmt::Display for Rejection {
                 )
             }
             Rejection::BadFormat { found } => {
-                write!(f, "not a {CERTIFICATE_FORMAT} certificate: {found}")
+                write!(
+                    f,
+                    "not a {CERTIFICATE_FORMAT} or {CERTIFICATE_FORMAT_V1} certificate: {found}"
+                )
             }
             Rejection::MissingSignature => write!(f, "no `signature` member"),
             Rejection::UnknownField { path } => write!(f, "unknown field {path}"),
@@ -250,6 +273,14 @@ impl fmt::Display for Rejection {
                     f,
                     "bad signature: the body does not verify under key {key_id}"
                 )
+            }
+            Rejection::SideConditionMismatch { detail } => write!(
+                f,
+                "side_conditions differ from those recomputed from the scenario and plan: {detail}"
+            ),
+            Rejection::BadEvidence { detail } => write!(f, "evidence labels: {detail}"),
+            Rejection::PolicyViolation { detail } => {
+                write!(f, "authentic, but the policy is not met: {detail}")
             }
             Rejection::WitnessRejected { obligation, detail } => {
                 write!(
@@ -331,6 +362,10 @@ impl WitnessChecker for NoWitnessChecker {
 /// An accepted certificate.
 #[derive(Debug, Clone)]
 pub struct Verified {
+    /// Its format version.
+    pub version: FormatVersion,
+    /// The checker settings it records, read strictly.
+    pub settings: crate::check::Settings,
     /// The body, typed.
     pub body: CertificateBody,
     /// The re-loaded scenario.
@@ -366,7 +401,7 @@ pub fn signature_bytes(text: &str) -> Result<Vec<u8>, Rejection> {
         .get("signature")
         .cloned()
         .ok_or(Rejection::MissingSignature)?;
-    let record: SignatureRecord = typed(sig, "signature")?;
+    let record: SignatureRecord = typed(&sig, "signature")?;
     decode_signature(&record.value).map(|s| s.to_bytes().to_vec())
 }
 
@@ -381,7 +416,7 @@ fn parse(text: &str) -> Result<Value, Rejection> {
 
 /// Typed reading with the path of the first problem; `prefix` is the path
 /// of `value` in the certificate.
-fn typed<T: DeserializeOwned>(value: Value, prefix: &str) -> Result<T, Rejection> {
+fn typed<T: DeserializeOwned>(value: &Value, prefix: &str) -> Result<T, Rejection> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let inner = e.path().to_string();
         let path = match (prefix.is_empty(), inner.as_str()) {
@@ -401,9 +436,14 @@ fn typed<T: DeserializeOwned>(value: Value, prefix: &str) -> Result<T, Rejection
             } else {
                 format!("{path}.{name}")
             };
-            Rejection::UnknownField { path }
+            Rejection::UnknownField {
+                path: crate::term::sanitize(&crate::term::truncate(&path, 200)),
+            }
         } else {
-            Rejection::BadField { path, detail: msg }
+            Rejection::BadField {
+                path: crate::term::sanitize(&crate::term::truncate(&path, 200)),
+                detail: crate::term::sanitize(&crate::term::truncate(&msg, 400)),
+            }
         }
     })
 }
@@ -435,18 +475,21 @@ pub fn verify_text(
     keys: &[VerifyingKey],
     checker: &dyn WitnessChecker,
 ) -> Result<Verified, Rejection> {
-    // 1-2. Strict JSON, object, format first (a future format is named as such).
+    // 1-2. Strict JSON (linear), object, format first (a future format is
+    // named as such).
     let mut value = parse(text)?;
     let Value::Object(members) = &mut value else {
         return Err(Rejection::BadFormat {
             found: "not a JSON object".into(),
         });
     };
-    match members.get("format") {
-        Some(Value::String(s)) if s == CERTIFICATE_FORMAT => {}
-        Some(other) => {
+    let version = match members.get("format") {
+        Some(Value::String(s)) => FormatVersion::of(s).ok_or_else(|| Rejection::BadFormat {
+            found: format!("format is {:?}", crate::term::sanitize(s)),
+        })?,
+        Some(_) => {
             return Err(Rejection::BadFormat {
-                found: format!("format is {other}"),
+                found: "format is not a string".into(),
             })
         }
         None => {
@@ -454,13 +497,13 @@ pub fn verify_text(
                 found: "no `format` member".into(),
             })
         }
-    }
+    };
     // 3. Split off the signature; the rest, as received, is what was signed.
     let signature_value = members
         .remove("signature")
         .ok_or(Rejection::MissingSignature)?;
-    let signature: SignatureRecord = typed(signature_value, "signature")?;
-    let body: CertificateBody = typed(value.clone(), "")?;
+    let signature: SignatureRecord = typed(&signature_value, "signature")?;
+    let body: CertificateBody = typed(&value, "")?;
     // 4.
     if signature.alg != SIGNATURE_ALG {
         return Err(Rejection::UnsupportedAlgorithm { alg: signature.alg });
@@ -470,8 +513,9 @@ pub fn verify_text(
         super::canonical::to_canonical_bytes(&value).map_err(|e| Rejection::NotCanonical {
             detail: e.to_string(),
         })?;
+    drop(value);
     // 5. Hashes of the embedded documents (their canonical forms exist: the
-    // whole body's does).
+    // whole body's does). Linear work, like the signature itself.
     let hash = |v: &Value| {
         canonical_sha256(v).map_err(|e| Rejection::NotCanonical {
             detail: e.to_string(),
@@ -491,13 +535,54 @@ pub fn verify_text(
             computed: plan_hash,
         });
     }
-    // 6. Re-load what was hashed.
+    // 6. The verdict follows from the records (linear, no lookups).
+    let derived = body.derived_verdict();
+    if derived != body.verdict {
+        return Err(inconsistent(format!(
+            "verdict is {} but the obligations, side conditions and falsification campaign give {derived}",
+            body.verdict
+        )));
+    }
+    // 7. The signature, under the given keys only; the recorded key id
+    // chooses the first to try. Nothing that costs more than linear time in
+    // the file runs before this.
+    let recorded = &signature.key_id;
+    let mut order: Vec<&VerifyingKey> = keys.iter().filter(|k| key_id(k) == *recorded).collect();
+    let named_given = !order.is_empty();
+    order.extend(keys.iter().filter(|k| key_id(k) != *recorded));
+    let verifier = order
+        .into_iter()
+        .find(|k| k.verify_strict(&signed, &sig).is_ok());
+    drop(signed);
+    let verifier = match verifier {
+        Some(k) => k,
+        None if named_given => {
+            return Err(Rejection::BadSignature {
+                key_id: crate::term::sanitize(recorded),
+            })
+        }
+        None => {
+            return Err(Rejection::UnknownKey {
+                key_id: crate::term::sanitize(recorded),
+            })
+        }
+    };
+    let actual = key_id(verifier);
+    if actual != *recorded {
+        return Err(Rejection::KeyIdMismatch {
+            recorded: crate::term::sanitize(recorded),
+            actual,
+        });
+    }
+    // 8. Re-load what was hashed (authentic from here on: the checks below
+    // catch a signer's mistakes or lies, not a forger's).
     let scenario_text =
         serde_json::to_string(&body.scenario.content).expect("a JSON value serialises");
     let scenario =
         scenario::from_str(&scenario_text, Syntax::Json).map_err(|e| Rejection::BadScenario {
             detail: e.to_string().replace('\n', "; "),
         })?;
+    drop(scenario_text);
     if scenario.canonical_sha256() != scenario_hash {
         return Err(inconsistent(
             "scenario.content is not in normal form (it re-validates to a different scenario)",
@@ -516,39 +601,27 @@ pub fn verify_text(
         .map_err(|e| Rejection::PlanScenarioMismatch {
             detail: e.to_string(),
         })?;
-    // 7.
-    check_consistency(&body, &scenario)?;
-    // 8. Only the given keys; the recorded key id chooses the first to try.
-    let recorded = &signature.key_id;
-    let mut order: Vec<&VerifyingKey> = keys.iter().filter(|k| key_id(k) == *recorded).collect();
-    let named_given = !order.is_empty();
-    order.extend(keys.iter().filter(|k| key_id(k) != *recorded));
-    let verifier = order
-        .into_iter()
-        .find(|k| k.verify_strict(&signed, &sig).is_ok());
-    let verifier = match verifier {
-        Some(k) => k,
-        None if named_given => {
-            return Err(Rejection::BadSignature {
-                key_id: recorded.clone(),
-            })
-        }
-        None => {
-            return Err(Rejection::UnknownKey {
-                key_id: recorded.clone(),
-            })
-        }
-    };
-    let actual = key_id(verifier);
-    if actual != *recorded {
-        return Err(Rejection::KeyIdMismatch {
-            recorded: recorded.clone(),
-            actual,
+    if plan.scenario != scenario.name {
+        return Err(Rejection::PlanScenarioMismatch {
+            detail: format!(
+                "plan.content.scenario is {:?} but the embedded scenario is {:?}",
+                crate::term::sanitize(&plan.scenario),
+                crate::term::sanitize(&scenario.name)
+            ),
         });
     }
-    // 9.
+    // 9. Settings, evidence labels, consistency, side conditions.
+    let settings = read_settings(&body.checker.settings, version)?;
+    if version == FormatVersion::V2 {
+        check_evidence(&body)?;
+    }
+    check_consistency(&body, &scenario, &plan, version)?;
+    check_side_conditions(&body.side_conditions, &scenario, &plan)?;
+    // 10.
     let witnesses = checker.recheck(&scenario, &plan, &body.obligations)?;
     Ok(Verified {
+        version,
+        settings,
         body,
         scenario,
         plan,
@@ -557,35 +630,142 @@ pub fn verify_text(
     })
 }
 
-/// Step 7: the records agree with each other and with the scenario.
-fn check_consistency(body: &CertificateBody, scenario: &Scenario) -> Result<(), Rejection> {
+/// The checker settings a certificate records, read strictly (unknown or
+/// missing members are rejections naming `checker.settings.…`). `verify
+/// --full` re-derives with exactly these.
+pub fn read_settings(
+    settings: &Value,
+    version: FormatVersion,
+) -> Result<crate::check::Settings, Rejection> {
+    let _ = version;
+    let s: crate::check::Settings = typed(settings, "checker.settings")?;
+    let bad = |path: &str, detail: &str| Rejection::BadField {
+        path: format!("checker.settings.{path}"),
+        detail: detail.to_string(),
+    };
+    if !(s.min_slab.is_finite() && s.min_slab >= 0.0) {
+        return Err(bad("min_slab", "must be a finite number ≥ 0"));
+    }
+    if !(s.conflict_resolution.is_finite() && s.conflict_resolution >= 0.0) {
+        return Err(bad("conflict_resolution", "must be a finite number ≥ 0"));
+    }
+    Ok(s)
+}
+
+/// The recorded checker settings of certificate text, read strictly (for
+/// `verify --full`, before the certificate is verified).
+pub fn recorded_settings(text: &str) -> Result<crate::check::Settings, Rejection> {
+    let value = parse(text)?;
+    let version = value
+        .get("format")
+        .and_then(Value::as_str)
+        .and_then(FormatVersion::of)
+        .ok_or_else(|| Rejection::BadFormat {
+            found: "no known `format` member".into(),
+        })?;
+    let settings = value
+        .pointer("/checker/settings")
+        .ok_or_else(|| Rejection::BadField {
+            path: "checker.settings".into(),
+            detail: "missing".into(),
+        })?;
+    read_settings(settings, version)
+}
+
+/// v2: the labels must be exactly those of the format.
+fn check_evidence(body: &CertificateBody) -> Result<(), Rejection> {
+    let want = Evidence::current();
+    match &body.evidence {
+        None => Err(Rejection::BadEvidence {
+            detail: "a v2 certificate needs the `evidence` member".into(),
+        }),
+        Some(e) if *e != want => Err(Rejection::BadEvidence {
+            detail: format!(
+                "they are not the labels of {CERTIFICATE_FORMAT} (expected {})",
+                serde_json::to_string(&want).expect("labels serialise")
+            ),
+        }),
+        Some(_) => Ok(()),
+    }
+}
+
+/// Step 9: the recorded side conditions are those the trusted kernel
+/// computes ([`crate::check::side::side_conditions`]), entry for entry, in
+/// scenario order.
+fn check_side_conditions(
+    recorded: &[Value],
+    scenario: &Scenario,
+    plan: &Plan,
+) -> Result<(), Rejection> {
+    let mismatch = |detail: String| Rejection::SideConditionMismatch { detail };
+    if recorded.len() != scenario.agents.len() {
+        return Err(mismatch(format!(
+            "{} entries recorded, the scenario has {} agents",
+            recorded.len(),
+            scenario.agents.len()
+        )));
+    }
+    for (i, (agent, rec)) in scenario.agents.iter().zip(recorded).enumerate() {
+        let tube = plan
+            .tube(&agent.name)
+            .ok_or_else(|| mismatch(format!("no tube for agent {:?}", agent.name)))?;
+        let fresh =
+            serde_json::to_value(crate::check::side::side_conditions(agent, tube, scenario))
+                .expect("side conditions serialise");
+        if fresh != *rec {
+            return Err(mismatch(format!(
+                "side_conditions[{i}] (agent {:?}) is {}, recomputed {}",
+                crate::term::sanitize(&agent.name),
+                crate::term::sanitize(&crate::term::truncate(&rec.to_string(), 300)),
+                crate::term::truncate(&fresh.to_string(), 300)
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Step 9: the records agree with each other and with the scenario and
+/// plan. Lookups by name go through hash maps, so the work is linear in the
+/// file.
+fn check_consistency(
+    body: &CertificateBody,
+    scenario: &Scenario,
+    plan: &Plan,
+    version: FormatVersion,
+) -> Result<(), Rejection> {
+    use std::collections::{HashMap, HashSet};
+    let name = |s: &str| crate::term::sanitize(&crate::term::truncate(s, 200));
     if super::time::parse_rfc3339_utc(&body.issued_at).is_none() {
         return Err(inconsistent(format!(
             "issued_at {:?} is not of the form YYYY-MM-DDTHH:MM:SSZ",
-            body.issued_at
+            name(&body.issued_at)
         )));
     }
-    let mut ids = std::collections::HashSet::new();
+    let agents: HashSet<&str> = scenario.agents.iter().map(|a| a.name.as_str()).collect();
+    let mut ids = HashSet::new();
     for (i, o) in body.obligations.iter().enumerate() {
         if !ids.insert(o.id.as_str()) {
             return Err(inconsistent(format!(
                 "obligations[{i}]: id {:?} appears twice",
-                o.id
+                name(&o.id)
             )));
         }
         if o.agents.is_empty() {
             return Err(inconsistent(format!(
                 "obligations[{i}] ({}): names no agent",
-                o.id
+                name(&o.id)
             )));
         }
-        if let Some(a) = o.agents.iter().find(|a| scenario.agent(a).is_none()) {
+        if let Some(a) = o.agents.iter().find(|a| !agents.contains(a.as_str())) {
             return Err(inconsistent(format!(
-                "obligations[{i}] ({}): no agent {a:?} in the scenario",
-                o.id
+                "obligations[{i}] ({}): no agent {:?} in the scenario",
+                name(&o.id),
+                name(a)
             )));
         }
     }
+    // The falsification campaign (evidence): counts add up, agents exist,
+    // once each, and tested the plan's tubes.
     let f = &body.falsification;
     if f.failed > f.cases {
         return Err(inconsistent(format!(
@@ -601,12 +781,165 @@ fn check_consistency(body: &CertificateBody, scenario: &Scenario) -> Result<(), 
             f.counterexamples.len()
         )));
     }
-    let derived = derive_verdict(&body.obligations, f);
-    if derived != body.verdict {
+    if version == FormatVersion::V2 {
+        match f.adversary.as_deref() {
+            Some("random" | "push-out" | "chatter" | "all") => {}
+            Some(other) => {
+                return Err(inconsistent(format!(
+                    "falsification.adversary {:?} is not an adversary of this format",
+                    name(other)
+                )))
+            }
+            None if f.cases == 0 => {}
+            None => {
+                return Err(inconsistent(
+                    "falsification: a v2 campaign that ran cases names its adversary",
+                ))
+            }
+        }
+    }
+    // SHA-256 of each tube's canonical JSON, as the falsifier records it.
+    let plan_json = plan.to_json_value();
+    let mut tube_hashes: HashMap<&str, String> = HashMap::new();
+    if let Some(tubes) = plan_json.get("tubes").and_then(Value::as_array) {
+        for (t, tv) in plan.tubes.iter().zip(tubes) {
+            let h = canonical_sha256(tv).map_err(|e| Rejection::NotCanonical {
+                detail: e.to_string(),
+            })?;
+            tube_hashes.insert(t.agent(), h);
+        }
+    }
+    let mut seen = HashSet::new();
+    let (mut cases, mut failures) = (0u64, 0u64);
+    for (i, a) in f.agents.iter().enumerate() {
+        let at = |what: &str| format!("falsification.agents[{i}]{what}");
+        let agent = a
+            .get("agent")
+            .and_then(Value::as_str)
+            .ok_or_else(|| inconsistent(format!("{} is not an agent name", at(".agent"))))?;
+        if !agents.contains(agent) {
+            return Err(inconsistent(format!(
+                "{}: no agent {:?} in the scenario",
+                at(""),
+                name(agent)
+            )));
+        }
+        if !seen.insert(agent) {
+            return Err(inconsistent(format!(
+                "{}: agent {:?} appears twice",
+                at(""),
+                name(agent)
+            )));
+        }
+        let count = |key: &str| {
+            a.get(key)
+                .and_then(Value::as_u64)
+                .ok_or_else(|| inconsistent(format!("{} is not a count", at(&format!(".{key}")))))
+        };
+        let (c, k) = (count("cases")?, count("failures")?);
+        if k > c {
+            return Err(inconsistent(format!(
+                "{}: {k} failures out of {c} cases",
+                at("")
+            )));
+        }
+        cases = cases.saturating_add(c);
+        failures = failures.saturating_add(k);
+        match a.get("tube_sha256").and_then(Value::as_str) {
+            Some(h) if tube_hashes.get(agent).map(String::as_str) == Some(h) => {}
+            _ => {
+                return Err(inconsistent(format!(
+                    "{}: tube_sha256 is not the hash of agent {:?}'s tube in the plan",
+                    at(""),
+                    name(agent)
+                )))
+            }
+        }
+    }
+    if cases != f.cases || failures != f.failed {
         return Err(inconsistent(format!(
-            "verdict is {} but the obligations and the falsification campaign give {derived}",
-            body.verdict
+            "falsification: the agents' summaries add up to {cases} cases and {failures} failures, the campaign records {} and {}",
+            f.cases, f.failed
         )));
     }
+    if let Some(n) = &plan.negotiation {
+        check_negotiation(n, &agents, body.verdict)?;
+    }
     Ok(())
+}
+
+/// The negotiation log (evidence) names only scenario agents, its tube
+/// versions follow each other (each hub's update is its previous version
+/// + 1, starting from 0; every uploaded version is the current one), and a
+/// failed negotiation is not paired with a certified verdict (it would mean
+/// the log does not describe these tubes: negotiation fails only when some
+/// pair is not certified disjoint).
+fn check_negotiation(
+    n: &crate::plan::Negotiation,
+    agents: &std::collections::HashSet<&str>,
+    verdict: super::model::CertificateVerdict,
+) -> Result<(), Rejection> {
+    use crate::plan::NegotiationStatus;
+    let name = |s: &str| crate::term::sanitize(&crate::term::truncate(s, 200));
+    let known = |a: &str, at: String| {
+        if agents.contains(a) {
+            Ok(())
+        } else {
+            Err(inconsistent(format!(
+                "plan.content.negotiation.{at}: no agent {:?} in the scenario",
+                name(a)
+            )))
+        }
+    };
+    let mut current: std::collections::HashMap<&str, u32> = Default::default();
+    for (i, r) in n.rounds.iter().enumerate() {
+        known(&r.hub, format!("rounds[{i}].hub"))?;
+        known(&r.updated.agent, format!("rounds[{i}].updated.agent"))?;
+        for (k, u) in r.uploaded.iter().enumerate() {
+            known(&u.agent, format!("rounds[{i}].uploaded[{k}].agent"))?;
+            let now = current.get(u.agent.as_str()).copied().unwrap_or(0);
+            if u.version != now {
+                return Err(inconsistent(format!(
+                    "plan.content.negotiation.rounds[{i}].uploaded[{k}]: version {} of {:?}, but the log's current version is {now}",
+                    u.version,
+                    name(&u.agent)
+                )));
+            }
+        }
+        if let Some(c) = &r.collision {
+            for (k, a) in c.with.iter().enumerate() {
+                known(a, format!("rounds[{i}].collision.with[{k}]"))?;
+            }
+        }
+        let prev = current.get(r.updated.agent.as_str()).copied().unwrap_or(0);
+        if r.updated.version != prev && r.updated.version != prev.saturating_add(1) {
+            return Err(inconsistent(format!(
+                "plan.content.negotiation.rounds[{i}].updated: version {} of {:?} after version {prev}",
+                r.updated.version,
+                name(&r.updated.agent)
+            )));
+        }
+        current.insert(r.updated.agent.as_str(), r.updated.version);
+    }
+    if let Some(fl) = &n.failure {
+        for (k, a) in fl.agents.iter().enumerate() {
+            known(a, format!("failure.agents[{k}]"))?;
+        }
+    }
+    match (n.status, &n.failure) {
+        (NegotiationStatus::Failed, None) => Err(inconsistent(
+            "plan.content.negotiation: status failed without a failure record",
+        )),
+        (NegotiationStatus::Resolved, Some(_)) => Err(inconsistent(
+            "plan.content.negotiation: status resolved with a failure record",
+        )),
+        (NegotiationStatus::Failed, Some(_))
+            if verdict == super::model::CertificateVerdict::Certified =>
+        {
+            Err(inconsistent(
+                "plan.content.negotiation says negotiation failed, yet every obligation is certified: the log does not describe these tubes",
+            ))
+        }
+        _ => Ok(()),
+    }
 }

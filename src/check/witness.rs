@@ -40,8 +40,17 @@ pub struct SlabProof {
 }
 
 /// Why an obligation is certified.
+///
+/// Read strictly: unknown members are rejected in every variant (serde
+/// ignores them on a unit variant of an internally tagged enum, so reading
+/// goes through [`WitnessRepr`], where `broad-phase` is an empty struct).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "by", rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(
+    tag = "by",
+    rename_all = "kebab-case",
+    deny_unknown_fields,
+    from = "WitnessRepr"
+)]
 pub enum Witness {
     /// Slabs tiling the window, each with its separation.
     Slabs {
@@ -51,6 +60,23 @@ pub enum Witness {
     /// (Pairs only.) The inflated space-time boxes of the two tubes' segments
     /// never overlap.
     BroadPhase,
+}
+
+/// The strict reading form of [`Witness`].
+#[derive(Deserialize)]
+#[serde(tag = "by", rename_all = "kebab-case", deny_unknown_fields)]
+enum WitnessRepr {
+    Slabs { slabs: Vec<SlabProof> },
+    BroadPhase {},
+}
+
+impl From<WitnessRepr> for Witness {
+    fn from(r: WitnessRepr) -> Witness {
+        match r {
+            WitnessRepr::Slabs { slabs } => Witness::Slabs { slabs },
+            WitnessRepr::BroadPhase {} => Witness::BroadPhase,
+        }
+    }
 }
 
 /// Where and why a witness was rejected.
@@ -203,4 +229,24 @@ fn check_tiling(slabs: &[SlabProof], w0: f64, w1: f64) -> Result<(), (Option<[f6
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn witnesses_reject_unknown_fields_in_every_variant() {
+        let ok: Witness = serde_json::from_str(r#"{"by": "broad-phase"}"#).unwrap();
+        assert_eq!(ok, Witness::BroadPhase);
+        for bad in [
+            r#"{"by": "broad-phase", "note": 1}"#,
+            r#"{"by": "slabs", "slabs": [], "note": 1}"#,
+            r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "note": 1}]}"#,
+            r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "sep": {"axis": {"dim": 0, "side": "below", "x": 1}}}]}"#,
+            r#"{"by": "guess"}"#,
+        ] {
+            assert!(serde_json::from_str::<Witness>(bad).is_err(), "{bad}");
+        }
+    }
 }

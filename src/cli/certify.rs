@@ -7,7 +7,8 @@
 //! when set, so the same inputs and key give a byte-identical certificate.
 //! A refuted or falsified result is still written, with that verdict.
 //!
-//! Exit: `0` certified, `1` refuted or falsified (or planning failed),
+//! Exit: `0` certified, `1` refuted, falsified, conditions-fail (tubes
+//! certified, a controller side condition fails) or planning failed,
 //! `3` inconclusive, `2` bad input or I/O error.
 
 use std::path::PathBuf;
@@ -70,7 +71,9 @@ pub(crate) fn load_scenario(path: &std::path::Path) -> Option<Scenario> {
 pub(crate) fn exit_of(v: CertificateVerdict) -> Exit {
     match v {
         CertificateVerdict::Certified => Exit::Ok,
-        CertificateVerdict::Refuted | CertificateVerdict::Falsified => Exit::Failed,
+        CertificateVerdict::Refuted
+        | CertificateVerdict::Falsified
+        | CertificateVerdict::ConditionsFail => Exit::Failed,
         CertificateVerdict::Inconclusive => Exit::Inconclusive,
     }
 }
@@ -112,7 +115,18 @@ pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
             ", worst settled margin {m:.4} ({a})"
         ))
     ));
-    out.push(format!("verdict: {}", b.verdict.as_str()));
+    for line in crate::check::side::failing_lines(&issued.check.side_conditions) {
+        out.push(format!("  {line}"));
+    }
+    out.push(format!(
+        "verdict: {}{}",
+        b.verdict.as_str(),
+        if b.verdict == CertificateVerdict::ConditionsFail {
+            " (tubes certified, controller conditions fail)"
+        } else {
+            ""
+        }
+    ));
     out
 }
 

@@ -1,13 +1,19 @@
 //! `tubecert check SCENARIO PLAN.json`: every obligation of DESIGN §3.3, its
-//! verdict, the side conditions, and an exit code (0 certified, 1 refuted,
-//! 3 inconclusive, 2 bad input).
+//! verdict, the side conditions, and an exit code (0 certified, 1 refuted or
+//! `conditions-fail` — every obligation certified but a controller side
+//! condition fails —, 3 inconclusive or a side condition undecided, 2 bad
+//! input).
 //!
 //! Human output: one line per refuted or inconclusive obligation, warnings for
 //! failed side conditions, and a summary line (on stdout).
 //!
 //! `--junit FILE`: JUnit XML with one `<testcase>` per obligation (classname
 //! `tubecert.check.<kind>`, name = obligation id); refuted and inconclusive
-//! obligations carry a `<failure type="refuted|inconclusive">`.
+//! obligations carry a `<failure type="refuted|inconclusive">`; then one
+//! `<testcase>` per side condition (classname
+//! `tubecert.check.side-condition`, name `side/<agent>/input` or
+//! `side/<agent>/sampling`), failing with `side-condition-fails` or
+//! `side-condition-undecided` unless it holds.
 //!
 //! `--format json` writes one JSON document, format `tubecert-check/v1`:
 //!
@@ -18,7 +24,7 @@
 //!   "scenario_sha256": "<hex>",
 //!   "settings": {"max_depth": 40, "min_slab": 1e-9, "max_slabs": 100000,
 //!                "conflict_resolution": 0.01},
-//!   "verdict": "certified | refuted | inconclusive",
+//!   "verdict": "certified | refuted | conditions-fail | inconclusive",
 //!   "summary": {"obligations": 13, "certified": 12, "refuted": 1,
 //!               "inconclusive": 0, "pairs": 1, "narrow_pairs": 1, "slabs": 230},
 //!   "obligations": [
@@ -131,11 +137,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         std::fs::write(path, junit(&report, &scenario.name))
             .with_context(|| format!("writing {}", path.display()))?;
     }
-    Ok(match report.overall() {
-        Overall::Certified => Exit::Ok,
-        Overall::Refuted => Exit::Failed,
-        Overall::Inconclusive => Exit::Inconclusive,
-    })
+    Ok(CheckVerdict::of(&report).exit())
 }
 
 fn fmt_box(lo: &[f64], hi: &[f64]) -> String {
@@ -180,11 +182,59 @@ fn counts(report: &CheckReport) -> (usize, usize, usize) {
     c
 }
 
-fn overall_name(o: Overall) -> &'static str {
-    match o {
-        Overall::Certified => "certified",
-        Overall::Refuted => "refuted",
-        Overall::Inconclusive => "inconclusive",
+/// The whole verdict: the obligations' overall verdict, except that
+/// certified obligations with a side condition that fails give
+/// `conditions-fail` (exit 1) and with one undecided `inconclusive` (exit 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CheckVerdict {
+    /// Every obligation certified, every side condition holds.
+    Certified,
+    /// Some obligation refuted.
+    Refuted,
+    /// Every obligation certified, but a side condition fails for certain.
+    ConditionsFail,
+    /// Otherwise.
+    Inconclusive,
+}
+
+impl CheckVerdict {
+    /// The verdict of a report.
+    pub fn of(report: &CheckReport) -> CheckVerdict {
+        use crate::check::side::{worst, Status as S};
+        match (report.overall(), worst(&report.side_conditions)) {
+            (Overall::Refuted, _) => CheckVerdict::Refuted,
+            (_, S::Fails) => CheckVerdict::ConditionsFail,
+            (Overall::Certified, S::Holds) => CheckVerdict::Certified,
+            _ => CheckVerdict::Inconclusive,
+        }
+    }
+
+    /// The word in every output.
+    pub fn name(self) -> &'static str {
+        match self {
+            CheckVerdict::Certified => "certified",
+            CheckVerdict::Refuted => "refuted",
+            CheckVerdict::ConditionsFail => "conditions-fail",
+            CheckVerdict::Inconclusive => "inconclusive",
+        }
+    }
+
+    /// The exit code.
+    pub fn exit(self) -> Exit {
+        match self {
+            CheckVerdict::Certified => Exit::Ok,
+            CheckVerdict::Refuted | CheckVerdict::ConditionsFail => Exit::Failed,
+            CheckVerdict::Inconclusive => Exit::Inconclusive,
+        }
+    }
+}
+
+fn overall_name(report: &CheckReport) -> String {
+    match CheckVerdict::of(report) {
+        CheckVerdict::ConditionsFail => {
+            "conditions-fail (tubes certified, controller conditions fail)".to_string()
+        }
+        v => v.name().to_string(),
     }
 }
 
@@ -221,7 +271,7 @@ fn print_human(report: &CheckReport, quiet: bool) {
         report.stats.pairs,
         report.stats.narrow_pairs,
         report.stats.slabs,
-        overall_name(report.overall())
+        overall_name(report)
     );
 }
 
@@ -233,7 +283,7 @@ pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json
         "scenario": scenario,
         "scenario_sha256": sha256,
         "settings": report.settings,
-        "verdict": overall_name(report.overall()),
+        "verdict": CheckVerdict::of(report).name(),
         "summary": {
             "obligations": report.results.len(),
             "certified": c,
@@ -251,7 +301,13 @@ pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json
 /// JUnit XML: one test case per obligation.
 pub fn junit(report: &CheckReport, scenario: &str) -> String {
     let (_, f, i) = counts(report);
-    let n = report.results.len();
+    let side = crate::check::side::cases(&report.side_conditions);
+    let side_failures = side
+        .iter()
+        .filter(|c| c.1 != crate::check::side::Status::Holds)
+        .count();
+    let n = report.results.len() + side.len();
+    let (f, i) = (f + side_failures, i);
     let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     x.push_str(&format!(
         "<testsuites name=\"tubecert check\" tests=\"{n}\" failures=\"{}\">\n<testsuite name=\"{}\" tests=\"{n}\" failures=\"{}\" errors=\"0\" skipped=\"0\">\n",
@@ -272,6 +328,21 @@ pub fn junit(report: &CheckReport, scenario: &str) -> String {
                 r.verdict.name(),
                 xml_escape(&msg)
             )),
+        }
+    }
+    for (name, status, msg) in &side {
+        let head = format!(
+            "  <testcase classname=\"tubecert.check.side-condition\" name=\"{}\"",
+            xml_escape(name)
+        );
+        if *status == crate::check::side::Status::Holds {
+            x.push_str(&format!("{head}/>\n"));
+        } else {
+            x.push_str(&format!(
+                "{head}>\n    <failure type=\"side-condition-{}\" message=\"{}\"/>\n  </testcase>\n",
+                status.name(),
+                xml_escape(msg)
+            ));
         }
     }
     x.push_str("</testsuite>\n</testsuites>\n");

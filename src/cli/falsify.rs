@@ -165,9 +165,9 @@ fn merge_reports(args: &Args, sc: &scenario::Scenario, plan: &Plan) -> anyhow::R
     let mut reports = Vec::with_capacity(args.merge.len());
     let (sh, ph) = (sc.canonical_sha256(), fz::plan_sha256(plan));
     for path in &args.merge {
-        let text = match std::fs::read_to_string(path) {
+        let text = match crate::input::read_text(path, crate::json::MAX_JSON_BYTES as u64) {
             Ok(t) => t,
-            Err(e) => return bad(format!("{}: {e}", path.display())),
+            Err(e) => return bad(e.to_string()),
         };
         let value = match crate::json::parse_strict(&text) {
             Ok(v) => v,

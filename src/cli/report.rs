@@ -27,7 +27,7 @@ pub enum ReportFormat {
 /// Arguments of `report`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The certificate (`tubecert-certificate/v1` JSON).
+    /// The certificate (`tubecert-certificate/v2` or `/v1` JSON).
     pub certificate: PathBuf,
     /// Output file.
     #[arg(short = 'o', long = "output")]
@@ -45,15 +45,7 @@ pub struct Args {
 }
 
 fn read_certificate(path: &Path) -> anyhow::Result<serde_json::Value> {
-    let meta = std::fs::metadata(path).with_context(|| format!("reading {}", path.display()))?;
-    if meta.len() > crate::json::MAX_JSON_BYTES as u64 {
-        anyhow::bail!(
-            "{}: file is larger than {} bytes",
-            path.display(),
-            crate::json::MAX_JSON_BYTES
-        );
-    }
-    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let bytes = crate::input::read_bytes(path, crate::json::MAX_JSON_BYTES as u64)?;
     crate::json::parse_strict_bytes(&bytes).with_context(|| format!("reading {}", path.display()))
 }
 

@@ -9,7 +9,7 @@ pub enum Which {
     Scenario,
     /// `tubecert-plan/v1`.
     Plan,
-    /// `tubecert-certificate/v1`.
+    /// `tubecert-certificate/v2`.
     Certificate,
 }
 

@@ -34,6 +34,7 @@ use super::{Exit, Format};
 use crate::cert::keys;
 use crate::cert::model::CertificateVerdict;
 use crate::cert::obligations::{FullRecheck, TrustedWitnessChecker};
+use crate::cert::policy::{Facts, Policy};
 use crate::cert::verify::{self, Rejection, Verified, WitnessChecker, WitnessOutcome};
 use crate::report::xml_escape;
 
@@ -61,27 +62,89 @@ pub struct Args {
     /// Print nothing for certificates that verify as certified.
     #[arg(long)]
     pub quiet: bool,
-    /// Also re-derive every obligation from scratch (full search with the
-    /// recorded checker settings); it must agree with the certificate.
+    /// Also re-derive every obligation from scratch (full search with
+    /// exactly the recorded checker settings, read strictly); it must agree
+    /// with the certificate.
     #[arg(long)]
     pub full: bool,
+    /// Policy file (TOML, or JSON if it ends in `.json`): see
+    /// `tubecert::cert::policy`. The flags below add to it.
+    #[arg(long)]
+    pub policy: Option<PathBuf>,
+    /// Require the embedded scenario to be this scenario file (bound by its
+    /// canonical SHA-256, so TOML and JSON spellings agree).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Require the embedded scenario to hash to this (64 hex digits).
+    #[arg(long)]
+    pub scenario_sha256: Option<String>,
+    /// Require the signer to be this key id (`sha256:…`).
+    #[arg(long)]
+    pub signer_key_id: Option<String>,
+    /// Require at least this many falsification cases for every agent.
+    #[arg(long)]
+    pub min_cases_per_agent: Option<u64>,
+    /// Require the campaign to have covered this adversary (repeatable; `all` covers each).
+    #[arg(long = "require-adversary", value_enum)]
+    pub adversaries: Vec<crate::falsify::adversary::AdversaryKind>,
+    /// Require checker settings no weaker than the defaults.
+    #[arg(long)]
+    pub require_default_settings: bool,
 }
 
-/// The checker settings a certificate records (defaults if unreadable: the
-/// full re-derivation then still must agree, or the certificate is rejected).
-fn recorded_settings(text: &str) -> crate::check::Settings {
-    crate::json::parse_strict(text)
-        .ok()
-        .and_then(|v| v.pointer("/checker/settings").cloned())
-        .and_then(|s| serde_json::from_value(s).ok())
-        .unwrap_or_default()
+/// The policy of the flags and the policy file.
+fn policy_of(args: &Args) -> anyhow::Result<Policy> {
+    let mut p = match &args.policy {
+        None => Policy::default(),
+        Some(path) => {
+            let text = crate::input::read_text(path, crate::input::MAX_SMALL_FILE)
+                .with_context(|| format!("reading the policy {}", path.display()))?;
+            let json = path.extension().is_some_and(|e| e == "json");
+            Policy::from_text(&text, json)
+                .map_err(|e| anyhow::anyhow!("policy {}: {e}", path.display()))?
+        }
+    };
+    let mut want_hash = |h: String, from: &str| -> anyhow::Result<()> {
+        match &p.scenario_sha256 {
+            Some(old) if *old != h => anyhow::bail!(
+                "{from} gives scenario hash {h}, which contradicts the policy's {old}"
+            ),
+            _ => {
+                p.scenario_sha256 = Some(h);
+                Ok(())
+            }
+        }
+    };
+    if let Some(h) = &args.scenario_sha256 {
+        let h = h.to_ascii_lowercase();
+        if h.len() != 64 || !h.bytes().all(|b| b.is_ascii_hexdigit()) {
+            anyhow::bail!("--scenario-sha256 must be 64 hex digits");
+        }
+        want_hash(h, "--scenario-sha256")?;
+    }
+    if let Some(path) = &args.scenario {
+        let s = crate::scenario::load(path)
+            .map_err(|e| anyhow::anyhow!("--scenario {}: {e}", path.display()))?;
+        want_hash(s.canonical_sha256(), "--scenario")?;
+    }
+    if let Some(k) = &args.signer_key_id {
+        p.signer_key_id = Some(k.clone());
+    }
+    if let Some(n) = args.min_cases_per_agent {
+        p.min_cases_per_agent = Some(p.min_cases_per_agent.map_or(n, |m| m.max(n)));
+    }
+    for a in &args.adversaries {
+        p.adversaries.push(a.name().to_string());
+    }
+    p.settings_at_least_default |= args.require_default_settings;
+    Ok(p)
 }
 
 /// The outcome for one file.
 enum Outcome {
     Unreadable(String),
     Rejected(Rejection),
-    Verified(Box<Verified>),
+    Verified(Box<Verified>, Facts),
 }
 
 impl Outcome {
@@ -89,9 +152,11 @@ impl Outcome {
         match self {
             Outcome::Unreadable(_) => Exit::BadInput,
             Outcome::Rejected(_) => Exit::Failed,
-            Outcome::Verified(v) => match v.body.verdict {
+            Outcome::Verified(v, _) => match v.body.verdict {
                 CertificateVerdict::Certified => Exit::Ok,
-                CertificateVerdict::Refuted | CertificateVerdict::Falsified => Exit::Failed,
+                CertificateVerdict::Refuted
+                | CertificateVerdict::Falsified
+                | CertificateVerdict::ConditionsFail => Exit::Failed,
                 CertificateVerdict::Inconclusive => Exit::Inconclusive,
             },
         }
@@ -99,22 +164,7 @@ impl Outcome {
 }
 
 fn read_certificate(path: &Path) -> Result<String, String> {
-    use std::io::Read;
-    let limit = crate::json::MAX_JSON_BYTES as u64;
-    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
-    let mut bytes = Vec::new();
-    file.take(limit + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| e.to_string())?;
-    if bytes.len() as u64 > limit {
-        return Err(format!("larger than {limit} bytes"));
-    }
-    String::from_utf8(bytes).map_err(|e| {
-        format!(
-            "not UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        )
-    })
+    crate::input::read_text(path, crate::json::MAX_JSON_BYTES as u64).map_err(|e| e.to_string())
 }
 
 /// Verifies every certificate and reports each.
@@ -123,6 +173,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     if dumping && args.certificates.len() != 1 {
         anyhow::bail!("--dump-canonical and --dump-signature take exactly one certificate");
     }
+    let policy = policy_of(&args)?;
     let mut keys = Vec::with_capacity(args.pubkeys.len());
     for p in &args.pubkeys {
         keys.push(keys::read_public_key(p).context("reading a --pubkey")?);
@@ -148,25 +199,14 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     std::fs::write(out, bytes)
                         .with_context(|| format!("writing {}", out.display()))?;
                 }
-                let full;
-                let checker: &dyn WitnessChecker = if args.full {
-                    full = FullRecheck {
-                        settings: recorded_settings(&text),
-                    };
-                    &full
-                } else {
-                    &TrustedWitnessChecker
-                };
-                match verify::verify_text(&text, &keys, checker) {
-                    Ok(v) => Outcome::Verified(Box::new(v)),
-                    Err(r) => Outcome::Rejected(r),
-                }
+                verify_one(&text, &keys, args.full, &policy)
             }
         };
         exit = exit.worst(outcome.exit());
         let file = path.display().to_string();
+        let file = crate::term::sanitize(&file);
         if args.format == Format::Human {
-            print_human(&file, &outcome, args.quiet);
+            print_human(&file, &outcome, args.quiet, policy.is_empty());
         }
         reports.push(json_report(&file, &outcome));
         outcomes.push((file, outcome));
@@ -184,6 +224,37 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     Ok(exit)
 }
 
+/// Verifies one certificate's text, then applies the policy.
+fn verify_one(
+    text: &str,
+    keys: &[ed25519_dalek::VerifyingKey],
+    full: bool,
+    policy: &Policy,
+) -> Outcome {
+    let checker: Box<dyn WitnessChecker> = if full {
+        match verify::recorded_settings(text) {
+            Ok(settings) => Box::new(FullRecheck { settings }),
+            Err(r) => return Outcome::Rejected(r),
+        }
+    } else {
+        Box::new(TrustedWitnessChecker)
+    };
+    match verify::verify_text(text, keys, checker.as_ref()) {
+        Err(r) => Outcome::Rejected(r),
+        Ok(v) => {
+            let violations = policy.violations(&v);
+            if violations.is_empty() {
+                let facts = Facts::of(&v);
+                Outcome::Verified(Box::new(v), facts)
+            } else {
+                Outcome::Rejected(Rejection::PolicyViolation {
+                    detail: violations.join("; "),
+                })
+            }
+        }
+    }
+}
+
 fn witness_note(w: &WitnessOutcome) -> (&'static str, String) {
     match w {
         WitnessOutcome::Rechecked => (
@@ -194,23 +265,45 @@ fn witness_note(w: &WitnessOutcome) -> (&'static str, String) {
     }
 }
 
-fn print_human(file: &str, outcome: &Outcome, quiet: bool) {
+fn print_human(file: &str, outcome: &Outcome, quiet: bool, no_policy: bool) {
+    use crate::term::sanitize;
     match outcome {
-        Outcome::Unreadable(e) => eprintln!("{file}: cannot read: {e}"),
-        Outcome::Rejected(r) => println!("{file}: REJECTED [{}]: {r}", r.code()),
-        Outcome::Verified(v) => {
+        Outcome::Unreadable(e) => eprintln!("{file}: cannot read: {}", sanitize(e)),
+        Outcome::Rejected(r) => println!(
+            "{file}: REJECTED [{}]: {}",
+            r.code(),
+            sanitize(&r.to_string())
+        ),
+        Outcome::Verified(v, facts) => {
             if quiet && v.body.verdict == CertificateVerdict::Certified {
                 return;
             }
             let (_, note) = witness_note(&v.witnesses);
             println!(
-                "{file}: verified: verdict {}, scenario {:?}, {} obligations, signed by {}, issued {}; witnesses: {note}",
+                "{file}: verified: verdict {}, scenario {:?} (sha256 {}), plan sha256 {}, {} obligations, signed by {}, issued {}; witnesses: {}",
                 v.body.verdict,
-                v.scenario.name,
+                sanitize(&v.scenario.name),
+                facts.scenario_sha256,
+                facts.plan_sha256,
                 v.body.obligations.len(),
                 v.key_id,
-                v.body.issued_at
+                sanitize(&v.body.issued_at),
+                sanitize(&note)
             );
+            if no_policy {
+                println!(
+                    "  no policy given; the signer chose: format {}, checker settings {} ({}), falsification (evidence, not proof) {} cases, at least {} per agent, adversary {}, seed {}{}",
+                    sanitize(&facts.format),
+                    serde_json::to_string(&facts.settings).unwrap_or_default(),
+                    if facts.settings_at_least_default { "no weaker than the defaults" } else { "WEAKER than the defaults" },
+                    facts.cases,
+                    facts.min_cases_per_agent,
+                    facts.adversary.as_deref().unwrap_or("not recorded (v1)"),
+                    facts.seed,
+                    facts.negotiation.as_deref().map(|n| format!(", negotiation log (evidence) {n}")).unwrap_or_default()
+                );
+                println!("  bind it with --scenario FILE or --scenario-sha256 {}, --min-cases-per-agent N, --require-adversary A, --require-default-settings, or --policy FILE", facts.scenario_sha256);
+            }
         }
     }
 }
@@ -223,9 +316,10 @@ fn json_report(file: &str, outcome: &Outcome) -> Value {
             "verified": false,
             "reason": { "code": r.code(), "message": r.to_string() },
         }),
-        Outcome::Verified(v) => {
+        Outcome::Verified(v, facts) => {
             let (code, note) = witness_note(&v.witnesses);
             json!({
+                "facts": facts,
                 "file": file,
                 "verified": true,
                 "verdict": v.body.verdict.as_str(),
@@ -259,14 +353,14 @@ fn junit(outcomes: &[(String, Outcome)]) -> String {
                     xml_escape(&r.to_string())
                 )
             }
-            Outcome::Verified(v) if v.body.verdict != CertificateVerdict::Certified => {
+            Outcome::Verified(v, _) if v.body.verdict != CertificateVerdict::Certified => {
                 failures += 1;
                 format!(
                     "<failure type=\"verdict-{0}\" message=\"authentic certificate with verdict {0}\"/>",
                     v.body.verdict
                 )
             }
-            Outcome::Verified(_) => String::new(),
+            Outcome::Verified(..) => String::new(),
         };
         if body.is_empty() {
             cases.push_str(&format!(

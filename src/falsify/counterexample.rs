@@ -209,18 +209,8 @@ impl Counterexample {
 
     /// Reads a counterexample file.
     pub fn load(path: &Path) -> Result<Counterexample, FalsifyError> {
-        let meta = std::fs::metadata(path).map_err(|e| {
-            FalsifyError::Counterexample(format!("cannot read {}: {e}", path.display()))
-        })?;
-        if meta.len() > crate::json::MAX_JSON_BYTES as u64 {
-            return Err(FalsifyError::Counterexample(format!(
-                "{} is too large",
-                path.display()
-            )));
-        }
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            FalsifyError::Counterexample(format!("cannot read {}: {e}", path.display()))
-        })?;
+        let text = crate::input::read_text(path, crate::json::MAX_JSON_BYTES as u64)
+            .map_err(|e| FalsifyError::Counterexample(format!("cannot read {e}")))?;
         Counterexample::from_json_str(&text)
     }
 }

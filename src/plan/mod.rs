@@ -309,17 +309,14 @@ impl Plan {
             path: path.display().to_string(),
             source,
         };
-        let meta = std::fs::metadata(path).map_err(io)?;
-        if meta.len() > MAX_PLAN_BYTES as u64 {
-            return Err(invalid(
-                "",
-                format!(
-                    "file is {} bytes, larger than the limit of {MAX_PLAN_BYTES}",
-                    meta.len()
-                ),
-            ));
-        }
-        let bytes = std::fs::read(path).map_err(io)?;
+        let bytes = match crate::input::read_bytes(path, MAX_PLAN_BYTES as u64) {
+            Ok(b) => b,
+            Err(crate::input::ReadError::Io { source, .. }) => return Err(io(source)),
+            Err(e @ crate::input::ReadError::TooLarge { .. }) => {
+                return Err(invalid("", e.to_string()))
+            }
+            Err(e) => return Err(invalid("", e.to_string())),
+        };
         let text = std::str::from_utf8(&bytes).map_err(|e| {
             invalid(
                 "",

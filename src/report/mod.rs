@@ -4,7 +4,7 @@
 //! `tubecert report` and `tubecert demo`.
 //!
 //! The report is a **consumer of the documented certificate format**
-//! (DESIGN §6.3, `tubecert-certificate/v1`). It reads the certificate as a
+//! (DESIGN §6.3, `tubecert-certificate/v2`, and v1). It reads the certificate as a
 //! JSON value; the embedded scenario and plan are read with their own
 //! readers, and the parts whose shape belongs to the checker and the
 //! falsifier (obligation `detail` and `witness`, side conditions, per-agent

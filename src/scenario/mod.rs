@@ -124,23 +124,17 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
 
 /// Reads a file of at most [`MAX_SCENARIO_BYTES`].
 fn read_limited(path: &Path) -> Result<Vec<u8>, ScenarioError> {
-    use std::io::Read;
-    let io = |source| ScenarioError::Io {
-        path: path.display().to_string(),
-        source,
-    };
-    let file = std::fs::File::open(path).map_err(io)?;
-    let mut bytes = Vec::new();
-    file.take(MAX_SCENARIO_BYTES as u64 + 1)
-        .read_to_end(&mut bytes)
-        .map_err(io)?;
-    if bytes.len() > MAX_SCENARIO_BYTES {
-        let size = std::fs::metadata(path)
-            .map(|m| m.len())
-            .unwrap_or(bytes.len() as u64);
-        return Err(ScenarioError::TooLarge { size });
+    match crate::input::read_bytes(path, MAX_SCENARIO_BYTES as u64) {
+        Ok(b) => Ok(b),
+        Err(crate::input::ReadError::Io { source, .. }) => Err(ScenarioError::Io {
+            path: path.display().to_string(),
+            source,
+        }),
+        // Only the bytes read are known: the cap was passed.
+        Err(_) => Err(ScenarioError::TooLarge {
+            size: MAX_SCENARIO_BYTES as u64 + 1,
+        }),
     }
-    Ok(bytes)
 }
 
 /// Parses and validates scenario text.

@@ -121,6 +121,7 @@ pub fn falsification() -> FalsificationRecord {
             json!({ "agent": "north", "cases": 32, "worst_error": 0.5, "inside": true }),
         ],
         counterexamples: vec![],
+        adversary: Some("all".into()),
     }
 }
 
@@ -149,6 +150,21 @@ pub fn body_with(last: ObligationVerdict, f: FalsificationRecord) -> Certificate
             .expect("valid plan");
         }
         ObligationVerdict::Inconclusive => settings.max_slabs = 0,
+    }
+    // The campaign's summaries name the tubes they tested, as the falsifier
+    // writes them (verify checks this).
+    let mut f = f;
+    let hashes: std::collections::HashMap<String, String> =
+        tubecert::falsify::tube_sha256s(&p).into_iter().collect();
+    for a in &mut f.agents {
+        if let Some(h) = a["agent"].as_str().and_then(|n| hashes.get(n)) {
+            if a.get("tube_sha256").is_none() {
+                a["tube_sha256"] = json!(h);
+            }
+        }
+        if a.get("failures").is_none() {
+            a["failures"] = json!(0);
+        }
     }
     let report = tubecert::check::check(&s, &p, &settings).expect("the test plan checks");
     let records = tubecert::cert::obligations::records(&report);

@@ -1,0 +1,243 @@
+//! Issue 12 as a user meets it on the command line: verdicts that tell the
+//! whole truth (side conditions), verify bound to the intended scenario,
+//! hostile input that stays cheap, and terminal output that cannot be
+//! spoofed.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn tubecert(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tubecert"))
+        .args(args)
+        .env("SOURCE_DATE_EPOCH", "1765584000")
+        .output()
+        .expect("the binary runs")
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tubecert-harden-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn out(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn root(p: &str) -> String {
+    Path::new(ROOT).join(p).display().to_string()
+}
+
+/// The head-on swap with a sampling period 300× the bound w_min²/(8 g_max κ)
+/// = 0.01/8, and its golden plan (without the scenario hash, which changes).
+fn sampled_data_case(dir: &Path) -> (PathBuf, PathBuf) {
+    let toml = std::fs::read_to_string(root("scenarios/head-on-swap.toml")).unwrap();
+    let toml = toml.replace(
+        "[defaults]\n",
+        &format!("[defaults]\nsample_period = {}\n", 300.0 * 0.01 / 8.0),
+    );
+    let scenario = dir.join("sampled.toml");
+    std::fs::write(&scenario, toml).unwrap();
+    let cert: Value = serde_json::from_str(
+        &std::fs::read_to_string(root("certificates/head-on-swap.json")).unwrap(),
+    )
+    .unwrap();
+    let mut plan = cert["plan"]["content"].clone();
+    plan.as_object_mut().unwrap().remove("scenario_sha256");
+    let plan_path = dir.join("plan.json");
+    std::fs::write(&plan_path, plan.to_string()).unwrap();
+    (scenario, plan_path)
+}
+
+#[test]
+fn check_and_certify_do_not_say_certified_when_side_conditions_fail() {
+    let dir = tmpdir("sampled");
+    let (scenario, plan) = sampled_data_case(&dir);
+    let junit = dir.join("check.xml");
+    let o = tubecert(&["check", s(&scenario), s(&plan), "--junit", s(&junit)]);
+    let text = out(&o);
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(text.contains("conditions-fail"), "{text}");
+    assert!(!text.contains("verdict certified"), "{text}");
+    let x = std::fs::read_to_string(&junit).unwrap();
+    for agent in ["west", "east"] {
+        assert!(
+            x.contains(&format!("name=\"side/{agent}/sampling\"")),
+            "{x}"
+        );
+    }
+    assert_eq!(x.matches("type=\"side-condition-fails\"").count(), 2, "{x}");
+    let json = tubecert(&["check", s(&scenario), s(&plan), "--format", "json"]);
+    let doc: Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(doc["verdict"], "conditions-fail");
+
+    // certify (no campaign, so only the side conditions speak) and verify.
+    let key = dir.join("test.key");
+    std::fs::copy(root("certificates/TEST-ONLY-signing-key.pem"), &key).unwrap();
+    let cert = dir.join("cert.json");
+    let o = tubecert(&[
+        "certify",
+        s(&scenario),
+        "--plan",
+        s(&plan),
+        "--key",
+        s(&key),
+        "-o",
+        s(&cert),
+        "--cases",
+        "0",
+    ]);
+    let text = out(&o);
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(text.contains("conditions-fail"), "{text}");
+    let c: Value = serde_json::from_str(&std::fs::read_to_string(&cert).unwrap()).unwrap();
+    assert_eq!(c["verdict"], "conditions-fail");
+    let o = tubecert(&[
+        "verify",
+        s(&cert),
+        "--pubkey",
+        &root("certificates/TEST-ONLY-signing-key.pub.pem"),
+    ]);
+    let text = out(&o);
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(text.contains("verified: verdict conditions-fail"), "{text}");
+}
+
+#[test]
+fn verify_binds_the_scenario_and_prints_the_hashes() {
+    let cert = root("certificates/head-on-swap.json");
+    let pubkey = root("certificates/TEST-ONLY-signing-key.pub.pem");
+    let o = tubecert(&["verify", &cert, "--pubkey", &pubkey]);
+    let text = out(&o);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    // No policy: the facts, hashes included.
+    let sc = tubecert::scenario::load(Path::new(&root("scenarios/head-on-swap.toml"))).unwrap();
+    assert!(text.contains(&sc.canonical_sha256()), "{text}");
+    assert!(text.contains("no policy given"), "{text}");
+    assert!(text.contains("evidence, not proof"), "{text}");
+    // The intended scenario binds.
+    let o = tubecert(&[
+        "verify",
+        &cert,
+        "--pubkey",
+        &pubkey,
+        "--scenario",
+        &root("scenarios/head-on-swap.toml"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", out(&o));
+    assert!(!out(&o).contains("no policy given"));
+    // Another scenario does not.
+    let o = tubecert(&[
+        "verify",
+        &cert,
+        "--pubkey",
+        &pubkey,
+        "--scenario",
+        &root("scenarios/paper-robots-2d.toml"),
+    ]);
+    let text = out(&o);
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(text.contains("REJECTED [policy-violation]"), "{text}");
+    let o = tubecert(&[
+        "verify",
+        &cert,
+        "--pubkey",
+        &pubkey,
+        "--scenario-sha256",
+        &"a".repeat(64),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    // Campaign size, adversary, settings, signer, and a policy file.
+    let o = tubecert(&[
+        "verify",
+        &cert,
+        "--pubkey",
+        &pubkey,
+        "--min-cases-per-agent",
+        "100",
+        "--require-adversary",
+        "push-out",
+        "--require-default-settings",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", out(&o));
+    let o = tubecert(&[
+        "verify",
+        &cert,
+        "--pubkey",
+        &pubkey,
+        "--min-cases-per-agent",
+        "101",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", out(&o));
+    let dir = tmpdir("policy");
+    let policy = dir.join("policy.toml");
+    std::fs::write(&policy, "min_cases_per_agent = 100\nadversaries = [\"all\"]\nsettings_at_least_default = true\nsigner_key_id = \"sha256:0000000000000000000000000000000000000000000000000000000000000000\"\n").unwrap();
+    let o = tubecert(&["verify", &cert, "--pubkey", &pubkey, "--policy", s(&policy)]);
+    let text = out(&o);
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(text.contains("signed by sha256:"), "{text}");
+    std::fs::write(&policy, "min_cases = 1\n").unwrap();
+    let o = tubecert(&["verify", &cert, "--pubkey", &pubkey, "--policy", s(&policy)]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "an unknown policy member is a usage error: {}",
+        out(&o)
+    );
+}
+
+#[test]
+#[cfg(unix)]
+fn readers_stop_at_their_cap_on_dev_zero() {
+    let sc = root("scenarios/head-on-swap.toml");
+    for args in [
+        vec!["check", sc.as_str(), "/dev/zero"],
+        vec!["report", "/dev/zero", "-o", "/dev/null"],
+        vec!["validate", "/dev/zero"],
+        vec!["verify", "/dev/zero", "--pubkey", "/dev/zero"],
+    ] {
+        let o = tubecert(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", out(&o));
+        assert!(out(&o).contains("larger than"), "{args:?}: {}", out(&o));
+    }
+}
+
+#[test]
+fn terminal_output_cannot_be_spoofed_by_a_crafted_member_name() {
+    let dir = tmpdir("spoof");
+    let text = std::fs::read_to_string(root("certificates/head-on-swap.json")).unwrap();
+    let forged = text.replacen(
+        "\"tool\": {",
+        "\"tool\": {\"\\r\\u001b[2Kcertificates/head-on-swap.json: verified: verdict certified\": 1,",
+        1,
+    );
+    assert_ne!(forged, text);
+    let path = dir.join("spoof.json");
+    std::fs::write(&path, &forged).unwrap();
+    let o = tubecert(&[
+        "verify",
+        s(&path),
+        "--pubkey",
+        &root("certificates/TEST-ONLY-signing-key.pub.pem"),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stdout.contains("REJECTED [unknown-field]"), "{stdout}");
+    assert!(
+        !stdout.chars().any(|c| c.is_control() && c != '\n'),
+        "{stdout:?}"
+    );
+}
