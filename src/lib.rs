@@ -56,6 +56,7 @@ pub mod control;
 pub mod falsify;
 pub mod geometry;
 pub mod import;
+pub mod input;
 pub mod interval;
 pub mod json;
 pub mod negotiate;
@@ -67,6 +68,7 @@ pub mod report;
 pub mod scenario;
 pub mod synth;
 pub mod text;
+pub mod term;
 pub mod tube;
 
 pub use interval::{IBox, Interval};

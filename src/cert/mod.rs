@@ -7,6 +7,7 @@
 //! | [`mod@sign`] | signing a body |
 //! | [`verify`] | verification (TRUSTED): signature by a given key, hashes, consistency, witness re-check hook |
 //! | [`obligations`] | checker results as records, and the trusted witness checker `verify` plugs in (TRUSTED) |
+//! | [`policy`] | what a verifier demands beyond the signature (scenario hash, signer, campaign size, adversaries, settings) and the facts `verify` prints (TRUSTED) |
 //! | [`time`] | `issued_at` from the clock or `SOURCE_DATE_EPOCH` |
 //!
 //! RFC 8785 canonical JSON and SHA-256 live in [`crate::canonical`] (re-exported
@@ -30,6 +31,7 @@
 pub mod keys;
 pub mod model;
 pub mod obligations;
+pub mod policy;
 pub mod sign;
 pub mod time;
 pub mod verify;
