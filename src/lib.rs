@@ -36,6 +36,7 @@ pub mod falsify;
 pub mod geometry;
 pub mod interval;
 pub mod json;
+pub mod junit;
 pub mod negotiate;
 pub mod plan;
 pub mod poly;

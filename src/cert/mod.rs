@@ -2,6 +2,7 @@
 //!
 //! | module | role |
 //! |---|---|
+//! | [`attest`] | a certificate as an in-toto Statement v1 in a signed DSSE envelope |
 //! | [`canonical`] | RFC 8785 canonical JSON: the bytes that are hashed and signed |
 //! | [`keys`] | Ed25519 keys as PKCS#8 / SPKI PEM files, key ids |
 //! | [`model`] | the certificate format, field by field, and the body builder |
@@ -26,6 +27,7 @@
 //! `signature` member; `sig.bin` is `signature.value` base64-decoded
 //! (`jq -r .signature.value CERT.json | base64 -d > sig.bin` does the same).
 
+pub mod attest;
 pub mod canonical;
 pub mod certify;
 pub mod keys;

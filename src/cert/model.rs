@@ -48,6 +48,7 @@
 //! | `verdict` | [`derive_verdict`] of the obligations and the campaign: `certified` only if there is at least one obligation, every obligation is `certified` and no case failed; else `refuted` if an obligation is refuted, else `falsified` if a case failed, else `inconclusive` |
 //! | `signature.alg` | always `ed25519` |
 //! | `signature.key_id` | `sha256:` + hex SHA-256 of the signer's raw 32-byte public key; a hint for choosing among the keys given to `verify`, never a reason to trust |
+//! | `signature.spki_sha256` | optional: `SHA256:` + hex SHA-256 of the signer's DER SubjectPublicKeyInfo (`openssl pkey -pubin -in PUB.pem -outform DER \| sha256sum`); a hint that must match the verifying key when present |
 //! | `signature.value` | standard base64 (with padding) of the 64-byte Ed25519 signature of the canonical body |
 //!
 //! The parts whose shape belongs to other modules (`witness`, `detail`,
@@ -359,6 +360,12 @@ pub struct SignatureRecord {
     pub key_id: String,
     /// Standard padded base64 of the 64-byte signature.
     pub value: String,
+    /// [`crate::cert::keys::spki_key_id`] of the signer: `SHA256:` + hex
+    /// SHA-256 of the DER SPKI (the fingerprint OpenSSL and cosign users
+    /// compute). Outside the signed body, a hint like `key_id`; when present
+    /// it must name the key that verifies. Absent in older certificates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spki_sha256: Option<String>,
 }
 
 /// `u64` as a decimal JSON string (canonical JSON numbers are doubles).

@@ -48,6 +48,7 @@ pub fn sign_value(body: &Value, key: &SigningKey) -> Result<Value, SignError> {
         alg: SIGNATURE_ALG.to_string(),
         key_id: key_id(&key.verifying_key()),
         value: base64::engine::general_purpose::STANDARD.encode(signature.to_bytes()),
+        spki_sha256: Some(super::keys::spki_key_id(&key.verifying_key())),
     };
     let mut out: Map<String, Value> = members.clone();
     out.insert(

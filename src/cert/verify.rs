@@ -546,6 +546,15 @@ pub fn verify_text(
             actual,
         });
     }
+    if let Some(spki) = &signature.spki_sha256 {
+        let actual = super::keys::spki_key_id(verifier);
+        if *spki != actual {
+            return Err(Rejection::KeyIdMismatch {
+                recorded: spki.clone(),
+                actual,
+            });
+        }
+    }
     // 9.
     let witnesses = checker.recheck(&scenario, &plan, &body.obligations)?;
     Ok(Verified {

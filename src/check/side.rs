@@ -30,6 +30,17 @@ pub enum Status {
     Undecided,
 }
 
+impl Status {
+    /// `holds`, `fails` or `undecided` (as in the JSON).
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Holds => "holds",
+            Status::Fails => "fails",
+            Status::Undecided => "undecided",
+        }
+    }
+}
+
 /// The input-bound necessary condition `g_min·ū ≥ f̄ + w̄ + v_wall`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct InputCondition {

@@ -30,9 +30,26 @@ pub struct Args {
     /// The plan to certify; without it the scenario is planned first (synthesis and negotiation).
     #[arg(long)]
     pub plan: Option<PathBuf>,
-    /// Secret key (PKCS#8 PEM, from `tubecert keygen`).
+    /// Secret key (PKCS#8 PEM from `tubecert keygen`; `-` reads standard input; default: $TUBECERT_KEY).
     #[arg(long)]
-    pub key: PathBuf,
+    pub key: Option<PathBuf>,
+    /// Refuse a secret key file that group or others may read (otherwise a warning).
+    #[arg(long)]
+    pub strict: bool,
+    /// Sign and write the certificate even when negotiation ended in a
+    /// stalemate (its verdict is then `refuted`); without it a stalemate
+    /// writes no certificate and exits 1.
+    #[arg(long)]
+    pub sign_stalemate: bool,
+    /// Also write the in-toto / DSSE attestation next to the certificate (`<name>.intoto.json`).
+    #[arg(long)]
+    pub attest: bool,
+    /// JUnit output (one test case per obligation, side condition and falsified agent).
+    #[command(flatten)]
+    pub junit: crate::junit::JunitArgs,
+    /// The checker's limits (recorded in the certificate).
+    #[command(flatten)]
+    pub limits: super::check::Limits,
     /// Where to write the certificate.
     #[arg(short, long)]
     pub output: PathBuf,
@@ -91,11 +108,12 @@ pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
         .iter()
         .filter(|o| o.verdict != crate::cert::ObligationVerdict::Certified)
     {
-        out.push(format!(
-            "  {} {}",
-            o.id,
-            format!("{:?}", o.verdict).to_lowercase()
-        ));
+        let name = match o.verdict {
+            crate::cert::ObligationVerdict::Certified => "certified",
+            crate::cert::ObligationVerdict::Refuted => "refuted",
+            crate::cert::ObligationVerdict::Inconclusive => "inconclusive",
+        };
+        out.push(format!("  {} {name}", o.id));
     }
     let worst = issued
         .campaign
@@ -121,8 +139,15 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let Some(scenario) = load_scenario(&args.scenario) else {
         return Ok(Exit::BadInput);
     };
-    let key = match keys::read_secret_key(&args.key) {
+    let key = match super::keysource::load(args.key.as_deref(), args.strict) {
         Ok(k) => k,
+        Err(e) => {
+            eprintln!("tubecert: {e}");
+            return Ok(Exit::BadInput);
+        }
+    };
+    let check = match args.limits.settings() {
+        Ok(s) => s,
         Err(e) => {
             eprintln!("tubecert: {e}");
             return Ok(Exit::BadInput);
@@ -155,30 +180,105 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             }
         },
     };
+    let stalemate = plan
+        .negotiation
+        .as_ref()
+        .filter(|n| n.status == crate::plan::NegotiationStatus::Failed)
+        .map(|n| {
+            n.failure
+                .as_ref()
+                .map_or("negotiation failed".to_string(), |f| {
+                    format!(
+                        "{} (agents {}, window [{}, {}] s)",
+                        f.cause,
+                        f.agents.join(", "),
+                        f.window[0],
+                        f.window[1]
+                    )
+                })
+        });
+    if let Some(why) = &stalemate {
+        eprintln!("tubecert: {}: negotiation stalemate: {why}", scenario.name);
+    }
     let opts = Options {
         cases: args.cases,
         seed: args.seed,
         adversary: args.adversary,
-        ..Options::default()
+        check,
     };
     let clock = std::time::Instant::now();
     let issued =
         certify::issue(&scenario, &plan, &opts, &key).context("issuing the certificate")?;
+    let mut suite = crate::junit::Suite::new("certify", &scenario.name);
+    suite.file = Some(args.scenario.display().to_string());
+    suite.time = clock.elapsed().as_secs_f64();
+    for (c, _) in super::gate::certificate_cases("certify", &issued.body) {
+        suite.cases.push(c);
+    }
+    if let Some(why) = &stalemate {
+        suite.cases.insert(
+            0,
+            crate::junit::Case::new(
+                "certify",
+                "plan",
+                "plan/negotiation",
+                crate::junit::Outcome::Failure {
+                    kind: "stalemate".into(),
+                    message: format!("negotiation stalemate: {why}"),
+                    detail: String::new(),
+                },
+            ),
+        );
+    }
+    args.junit.write(&[suite])?;
+    if stalemate.is_some() && !args.sign_stalemate {
+        if !args.quiet {
+            for l in summary_lines(&issued) {
+                println!("{l}");
+            }
+        }
+        eprintln!(
+            "tubecert: {}: STALEMATE: no certificate written (the plan is refuted; --sign-stalemate signs it anyway)",
+            scenario.name
+        );
+        return Ok(Exit::Failed);
+    }
     std::fs::write(&args.output, sign::to_file_text(&issued.certificate))
         .with_context(|| format!("writing {}", args.output.display()))?;
+    let attestation = if args.attest {
+        let name = args
+            .output
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let stem = name.strip_suffix(".json").unwrap_or(&name).to_string();
+        let path = args.output.with_file_name(format!("{stem}.intoto.json"));
+        let env = crate::cert::attest::envelope(&issued.certificate, &key)?;
+        std::fs::write(&path, env).with_context(|| format!("writing {}", path.display()))?;
+        Some(path)
+    } else {
+        None
+    };
     match args.format {
         Format::Human => {
             if !args.quiet {
                 for l in summary_lines(&issued) {
                     println!("{l}");
                 }
+                if stalemate.is_some() {
+                    println!("negotiation: STALEMATE (signed with --sign-stalemate)");
+                }
                 println!(
-                    "{}: certificate written to {} in {:.2} s (key {})",
+                    "{}: certificate written to {} in {:.2} s (key {}, {})",
                     scenario.name,
                     args.output.display(),
                     clock.elapsed().as_secs_f64(),
-                    keys::key_id(&key.verifying_key())
+                    keys::key_id(&key.verifying_key()),
+                    keys::spki_key_id(&key.verifying_key())
                 );
+                if let Some(p) = &attestation {
+                    println!("attestation (in-toto / DSSE) written to {}", p.display());
+                }
             }
         }
         Format::Json => {
@@ -189,6 +289,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 "obligations": issued.body.obligations.len(),
                 "falsification": { "seed": issued.body.falsification.seed.to_string(), "cases": issued.body.falsification.cases, "failed": issued.body.falsification.failed },
                 "key_id": keys::key_id(&key.verifying_key()),
+                "spki_sha256": keys::spki_key_id(&key.verifying_key()),
+                "stalemate": stalemate,
+                "attestation": attestation.map(|p| p.display().to_string()),
                 "seconds": clock.elapsed().as_secs_f64(),
             });
             println!("{}", serde_json::to_string_pretty(&doc)?);

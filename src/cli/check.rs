@@ -5,9 +5,10 @@
 //! Human output: one line per refuted or inconclusive obligation, warnings for
 //! failed side conditions, and a summary line (on stdout).
 //!
-//! `--junit FILE`: JUnit XML with one `<testcase>` per obligation (classname
-//! `tubecert.check.<kind>`, name = obligation id); refuted and inconclusive
-//! obligations carry a `<failure type="refuted|inconclusive">`.
+//! `--junit FILE`: JUnit XML ([`crate::junit`]) with one `<testcase>` per
+//! obligation (classname `tubecert.check.<kind>`, name = obligation id) and
+//! per side condition; refuted and inconclusive obligations carry a
+//! `<failure type="refuted|inconclusive">`.
 //!
 //! `--format json` writes one JSON document, format `tubecert-check/v1`:
 //!
@@ -51,8 +52,8 @@ use anyhow::Context;
 
 use super::{Exit, Format};
 use crate::check::{self, side::Status, CheckReport, ObligationResult, Overall, Settings, Verdict};
+use crate::junit::{self, JunitArgs};
 use crate::plan::Plan;
-use crate::report::xml_escape;
 use crate::scenario;
 
 /// Arguments of `check`.
@@ -65,12 +66,20 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
-    /// Also write JUnit XML (one test case per obligation) to this file.
-    #[arg(long, value_name = "FILE")]
-    pub junit: Option<PathBuf>,
+    /// JUnit output.
+    #[command(flatten)]
+    pub junit: JunitArgs,
     /// Human output: only the summary line.
     #[arg(long)]
     pub quiet: bool,
+    /// The checker's limits.
+    #[command(flatten)]
+    pub limits: Limits,
+}
+
+/// The checker's limits (`check`, `certify`, `gate`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct Limits {
     /// Largest bisection depth.
     #[arg(long, default_value_t = Settings::default().max_depth)]
     pub max_depth: u32,
@@ -80,6 +89,21 @@ pub struct Args {
     /// Most slabs examined per obligation.
     #[arg(long, default_value_t = Settings::default().max_slabs)]
     pub max_slabs: u64,
+}
+
+impl Limits {
+    /// The checker settings, or the message for a bad `--min-slab`.
+    pub fn settings(&self) -> Result<Settings, String> {
+        if !(self.min_slab.is_finite() && self.min_slab >= 0.0) {
+            return Err("--min-slab must be a non-negative number".into());
+        }
+        Ok(Settings {
+            max_depth: self.max_depth,
+            min_slab: self.min_slab,
+            max_slabs: self.max_slabs,
+            ..Settings::default()
+        })
+    }
 }
 
 /// Runs the checker and reports.
@@ -100,16 +124,14 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             return Ok(Exit::BadInput);
         }
     };
-    if !(args.min_slab.is_finite() && args.min_slab >= 0.0) {
-        eprintln!("tubecert: --min-slab must be a non-negative number");
-        return Ok(Exit::BadInput);
-    }
-    let settings = Settings {
-        max_depth: args.max_depth,
-        min_slab: args.min_slab,
-        max_slabs: args.max_slabs,
-        ..Settings::default()
+    let settings = match args.limits.settings() {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("tubecert: {e}");
+            return Ok(Exit::BadInput);
+        }
     };
+    let clock = std::time::Instant::now();
     let report = match check::check(&scenario, &plan, &settings) {
         Ok(r) => r,
         Err(e) => {
@@ -127,10 +149,13 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             );
         }
     }
-    if let Some(path) = &args.junit {
-        std::fs::write(path, junit(&report, &scenario.name))
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
+    args.junit.write(&[junit_suite(
+        "check",
+        &report,
+        &scenario.name,
+        Some(&args.scenario),
+        clock.elapsed().as_secs_f64(),
+    )])?;
     Ok(match report.overall() {
         Overall::Certified => Exit::Ok,
         Overall::Refuted => Exit::Failed,
@@ -199,16 +224,16 @@ fn print_human(report: &CheckReport, quiet: bool) {
             if let Some(i) = &s.input {
                 if i.status != Status::Holds {
                     println!(
-                        "side condition {}: input bound: g_min*u = {} vs drift + disturbance + wall speed = {} ({:?})",
-                        s.agent, i.available, i.needed, i.status
+                        "side condition {}: input bound: g_min*u = {} vs drift + disturbance + wall speed = {} ({})",
+                        s.agent, i.available, i.needed, i.status.name()
                     );
                 }
             }
             if let Some(h) = &s.sampling {
                 if h.status != Status::Holds {
                     println!(
-                        "side condition {}: sample period {} s is not below w_min^2/(8 g_max kappa) = {} s ({:?})",
-                        s.agent, h.sample_period, h.limit, h.status
+                        "side condition {}: sample period {} s is not below w_min^2/(8 g_max kappa) = {} s ({})",
+                        s.agent, h.sample_period, h.limit, h.status.name()
                     );
                 }
             }
@@ -248,32 +273,94 @@ pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json
     })
 }
 
-/// JUnit XML: one test case per obligation.
-pub fn junit(report: &CheckReport, scenario: &str) -> String {
-    let (_, f, i) = counts(report);
-    let n = report.results.len();
-    let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    x.push_str(&format!(
-        "<testsuites name=\"tubecert check\" tests=\"{n}\" failures=\"{}\">\n<testsuite name=\"{}\" tests=\"{n}\" failures=\"{}\" errors=\"0\" skipped=\"0\">\n",
-        f + i,
-        xml_escape(scenario),
-        f + i
-    ));
+/// The `check` results as a JUnit suite `COMMAND/SCENARIO`: one test case
+/// per obligation (`tubecert.COMMAND.<kind>`; refuted and inconclusive →
+/// failure of that type) and one per side condition
+/// (`tubecert.COMMAND.side-condition`, named `side/<agent>/input` or
+/// `side/<agent>/sampling`; fails → failure, undecided → skipped). Side
+/// conditions do not change the verdict (DESIGN §3.3); they are reported.
+pub fn junit_suite(
+    command: &str,
+    report: &CheckReport,
+    scenario: &str,
+    file: Option<&std::path::Path>,
+    seconds: f64,
+) -> junit::Suite {
+    let mut suite = junit::Suite::new(command, scenario);
+    suite.file = file.map(|f| f.display().to_string());
+    suite.time = seconds;
+    suite
+        .properties
+        .push(("verdict".into(), overall_name(report.overall()).into()));
     for r in &report.results {
-        let head = format!(
-            "  <testcase classname=\"tubecert.check.{}\" name=\"{}\"",
+        let outcome = match (&r.verdict, describe(r)) {
+            (Verdict::Certified(_), _) | (_, None) => junit::Outcome::Passed,
+            (Verdict::Refuted(_), Some(msg)) => junit::Outcome::Failure {
+                kind: "refuted".into(),
+                message: msg,
+                detail: serde_json::to_string_pretty(&r.to_json()).unwrap_or_default(),
+            },
+            (Verdict::Inconclusive(_), Some(msg)) => junit::Outcome::Failure {
+                kind: "inconclusive".into(),
+                message: msg,
+                detail: serde_json::to_string_pretty(&r.to_json()).unwrap_or_default(),
+            },
+        };
+        suite.cases.push(junit::Case::new(
+            command,
             r.obligation.kind.name(),
-            xml_escape(&r.obligation.id)
-        );
-        match describe(r) {
-            None => x.push_str(&format!("{head}/>\n")),
-            Some(msg) => x.push_str(&format!(
-                "{head}>\n    <failure type=\"{}\" message=\"{}\"/>\n  </testcase>\n",
-                r.verdict.name(),
-                xml_escape(&msg)
-            )),
+            &r.obligation.id,
+            outcome,
+        ));
+    }
+    for s in &report.side_conditions {
+        let mut push = |what: &str, status: Status, text: String| {
+            let outcome = match status {
+                Status::Holds => junit::Outcome::Passed,
+                Status::Fails => junit::Outcome::Failure {
+                    kind: "side-condition-fails".into(),
+                    message: text.clone(),
+                    detail: String::new(),
+                },
+                Status::Undecided => junit::Outcome::Skipped {
+                    message: text.clone(),
+                },
+            };
+            let mut case = junit::Case::new(
+                command,
+                "side-condition",
+                &format!("side/{}/{what}", s.agent),
+                outcome,
+            );
+            case.output = text;
+            suite.cases.push(case);
+        };
+        if let Some(i) = &s.input {
+            push(
+                "input",
+                i.status,
+                format!(
+                    "input bound of {}: g_min*u = {} vs drift + disturbance + wall speed = {} ({})",
+                    s.agent,
+                    i.available,
+                    i.needed,
+                    i.status.name()
+                ),
+            );
+        }
+        if let Some(h) = &s.sampling {
+            push(
+                "sampling",
+                h.status,
+                format!(
+                    "sample period of {}: {} s vs w_min^2/(8 g_max kappa) = {} s ({})",
+                    s.agent,
+                    h.sample_period,
+                    h.limit,
+                    h.status.name()
+                ),
+            );
         }
     }
-    x.push_str("</testsuite>\n</testsuites>\n");
-    x
+    suite
 }

@@ -11,7 +11,8 @@
 //!
 //! Exit codes: 0 no case failed · 1 some case left its tube (or a replay
 //! reproduced its violation) · 2 bad input · 3 inconclusive (a case ran out of
-//! its substep budget, or a replay did not reproduce).
+//! its substep budget, a replay did not reproduce, or `--merge` was given
+//! the reports of only some of the shards: a partial campaign never passes).
 
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -22,8 +23,9 @@ use anyhow::Context;
 use super::{Exit, Format};
 use crate::falsify::adversary::AdversaryKind;
 use crate::falsify::counterexample::{self, Counterexample};
-use crate::falsify::report::{render_human, render_junit, CampaignReport};
+use crate::falsify::report::{junit_suite, render_human, CampaignReport};
 use crate::falsify::{self as fz, CampaignConfig, Shard};
+use crate::junit::{self, JunitArgs};
 use crate::plan::Plan;
 use crate::scenario;
 
@@ -65,9 +67,9 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
-    /// Also write JUnit XML here.
-    #[arg(long, value_name = "FILE")]
-    pub junit: Option<PathBuf>,
+    /// JUnit output.
+    #[command(flatten)]
+    pub junit: JunitArgs,
     /// No progress and no human summary.
     #[arg(long)]
     pub quiet: bool,
@@ -117,6 +119,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     };
     let progress_ref: Option<&(dyn Fn(u64, u64) + Sync)> =
         if show_progress { Some(&progress) } else { None };
+    let clock = std::time::Instant::now();
     let mut report = match fz::run_campaign(&sc, &plan, &cfg, progress_ref) {
         Ok(r) => r,
         Err(e) => return bad(e),
@@ -133,10 +136,22 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             a.counterexample_file = Some(path.display().to_string());
         }
     }
-    output(&args, &report)
+    output(&args, &report, clock.elapsed().as_secs_f64())
 }
 
-fn output(args: &Args, report: &CampaignReport) -> anyhow::Result<Exit> {
+/// The exit code of a campaign report: `1` if a case failed, else `3` if a
+/// case stalled or (merged reports) shards are missing, else `0`.
+pub fn exit_of(report: &CampaignReport) -> Exit {
+    if report.failures() > 0 {
+        Exit::Failed
+    } else if report.stalled() > 0 || !report.complete() {
+        Exit::Inconclusive
+    } else {
+        Exit::Ok
+    }
+}
+
+fn output(args: &Args, report: &CampaignReport, seconds: f64) -> anyhow::Result<Exit> {
     match args.format {
         Format::Human => {
             if !args.quiet || report.failures() > 0 {
@@ -145,23 +160,20 @@ fn output(args: &Args, report: &CampaignReport) -> anyhow::Result<Exit> {
         }
         Format::Json => println!("{}", serde_json::to_string_pretty(report)?),
     }
-    if let Some(j) = &args.junit {
-        std::fs::write(j, render_junit(report))
-            .with_context(|| format!("writing {}", j.display()))?;
-    }
-    Ok(if report.failures() > 0 {
-        Exit::Failed
-    } else if report.stalled() > 0 {
-        Exit::Inconclusive
-    } else {
-        Exit::Ok
-    })
+    args.junit.write(&[junit_suite(
+        "falsify",
+        report,
+        Some(&args.scenario),
+        seconds,
+    )])?;
+    Ok(exit_of(report))
 }
 
 /// `--merge`: reads shard reports, checks they belong to this scenario and
 /// plan, merges them ([`crate::falsify::report::merge`]) and reports like a
 /// campaign (exit 1 if any merged case failed).
 fn merge_reports(args: &Args, sc: &scenario::Scenario, plan: &Plan) -> anyhow::Result<Exit> {
+    let clock = std::time::Instant::now();
     let mut reports = Vec::with_capacity(args.merge.len());
     let (sh, ph) = (sc.canonical_sha256(), fz::plan_sha256(plan));
     for path in &args.merge {
@@ -194,13 +206,14 @@ fn merge_reports(args: &Args, sc: &scenario::Scenario, plan: &Plan) -> anyhow::R
     }
     match crate::falsify::report::merge(&reports) {
         Ok(m) => {
-            if !m.complete() && !args.quiet {
+            if !m.complete() {
+                // Always said, even with --quiet: the exit code is not 0.
                 eprintln!(
-                    "tubecert falsify: merged shards {:?} of {}: the campaign is incomplete",
+                    "tubecert falsify: merged shards {:?} of {}: the campaign is incomplete (exit 3 unless a case failed)",
                     m.shards, m.shard_count
                 );
             }
-            output(args, &m)
+            output(args, &m, clock.elapsed().as_secs_f64())
         }
         Err(e) => bad(e),
     }
@@ -259,19 +272,22 @@ fn replay(
             println!("{}", serde_json::to_string_pretty(&j)?);
         }
     }
-    if let Some(j) = &args.junit {
-        let xml = format!(
-            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"tubecert falsify replay\" tests=\"1\" failures=\"{}\">\n  <testsuite name=\"replay\" tests=\"1\" failures=\"{0}\">\n    <testcase classname=\"falsify.replay\" name=\"{}\">{}</testcase>\n  </testsuite>\n</testsuites>\n",
-            u8::from(v.is_some()),
-            crate::falsify::report::xml_escape(&cx.agent),
-            if let Some(v) = v {
-                format!("<failure message=\"left its tube at t = {} s, component {}\"/>", v.t, v.dim)
-            } else {
-                String::new()
-            }
-        );
-        std::fs::write(j, xml).with_context(|| format!("writing {}", j.display()))?;
-    }
+    let outcome = match v {
+        Some(v) => junit::Outcome::Failure {
+            kind: "falsified".into(),
+            message: format!("left its tube at t = {} s, component {}", v.t, v.dim),
+            detail: String::new(),
+        },
+        None => junit::Outcome::Skipped {
+            message: "the recorded violation was not reproduced".into(),
+        },
+    };
+    let mut suite = junit::Suite::new("falsify", &sc.name);
+    suite.file = Some(args.scenario.display().to_string());
+    suite
+        .cases
+        .push(junit::Case::new("falsify", "replay", &cx.agent, outcome));
+    args.junit.write(&[suite])?;
     Ok(match (v.is_some(), out.reproduced) {
         (true, _) => Exit::Failed,
         (false, _) => Exit::Inconclusive,

@@ -7,12 +7,15 @@
 //! negotiation failed, falsified · `2` usage, input or I/O error ·
 //! `3` inconclusive.
 
+mod attest;
 mod certify;
 pub mod check;
 mod demo;
 mod falsify;
+mod gate;
 mod gen;
 mod keygen;
+mod keysource;
 mod plan;
 mod report;
 mod schema;
@@ -105,10 +108,33 @@ pub enum Command {
     /// Plan (unless a plan is given), check, falsify and write a signed certificate.
     #[command(after_help = EXIT_CODES)]
     Certify(certify::Args),
+    /// The CI gate: certify (or, --unsigned, check and falsify) every
+    /// scenario; one JUnit file, GitHub annotations, one exit code.
+    #[command(after_help = EXIT_CODES)]
+    Gate(gate::Args),
+    /// Write the in-toto / DSSE attestation of a certificate.
+    #[command(after_help = EXIT_CODES)]
+    Attest(attest::Args),
     /// The whole pipeline on the embedded paper 2-D scenario: plan, check,
     /// falsify, certify with a generated key, verify, report.
     #[command(after_help = EXIT_CODES)]
     Demo(demo::Args),
+}
+
+/// The text of an error and its causes, `: `-separated, without repeating a
+/// cause whose text the previous message already ends with (errors that
+/// print their source, such as `path: No such file or directory (os error
+/// 2)`, would otherwise show it twice).
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut out = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !out.ends_with(&c) {
+            out.push_str(": ");
+            out.push_str(&c);
+        }
+    }
+    out
 }
 
 /// Runs a parsed command line.
@@ -125,5 +151,7 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
         Command::Falsify(a) => falsify::run(a),
         Command::Certify(a) => certify::run(a),
         Command::Demo(a) => demo::run(a),
+        Command::Gate(a) => gate::run(a),
+        Command::Attest(a) => attest::run(a),
     }
 }

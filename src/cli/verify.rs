@@ -35,23 +35,24 @@ use crate::cert::keys;
 use crate::cert::model::CertificateVerdict;
 use crate::cert::obligations::{FullRecheck, TrustedWitnessChecker};
 use crate::cert::verify::{self, Rejection, Verified, WitnessChecker, WitnessOutcome};
-use crate::report::xml_escape;
+use crate::junit::{Case, Outcome as Case_, Suite};
 
 /// Arguments of `verify`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Certificate files.
-    #[arg(required = true)]
+    /// Certificate files, or DSSE attestations of certificates (`tubecert attest`).
     pub certificates: Vec<PathBuf>,
-    /// Trusted public keys (SPKI PEM); a certificate signed by any other key is rejected.
+    /// Trusted public keys (SPKI PEM); a certificate signed by any other key
+    /// is rejected. Files given here that are JSON documents (cosign's order,
+    /// `verify --pubkey PUB.pem CERT.json`) are taken as certificates.
     #[arg(long = "pubkey", required = true, num_args = 1..)]
     pub pubkeys: Vec<PathBuf>,
     /// Output format.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
-    /// Also write a JUnit XML report here.
-    #[arg(long)]
-    pub junit: Option<PathBuf>,
+    /// JUnit output.
+    #[command(flatten)]
+    pub junit: crate::junit::JunitArgs,
     /// Write the exact signed bytes (RFC 8785 canonical body) here; one certificate only.
     #[arg(long)]
     pub dump_canonical: Option<PathBuf>,
@@ -80,6 +81,7 @@ fn recorded_settings(text: &str) -> crate::check::Settings {
 /// The outcome for one file.
 enum Outcome {
     Unreadable(String),
+    Envelope(crate::cert::attest::AttestError),
     Rejected(Rejection),
     Verified(Box<Verified>),
 }
@@ -88,7 +90,7 @@ impl Outcome {
     fn exit(&self) -> Exit {
         match self {
             Outcome::Unreadable(_) => Exit::BadInput,
-            Outcome::Rejected(_) => Exit::Failed,
+            Outcome::Rejected(_) | Outcome::Envelope(_) => Exit::Failed,
             Outcome::Verified(v) => match v.body.verdict {
                 CertificateVerdict::Certified => Exit::Ok,
                 CertificateVerdict::Refuted | CertificateVerdict::Falsified => Exit::Failed,
@@ -98,7 +100,22 @@ impl Outcome {
     }
 }
 
-fn read_certificate(path: &Path) -> Result<String, String> {
+/// Whether a file is a JSON document rather than a PEM key (its first
+/// non-blank byte is `{`).
+fn looks_like_json(path: &Path) -> bool {
+    use std::io::Read;
+    let mut head = [0u8; 64];
+    let n = std::fs::File::open(path)
+        .and_then(|mut f| f.read(&mut head))
+        .unwrap_or(0);
+    head[..n]
+        .iter()
+        .find(|b| !b.is_ascii_whitespace())
+        .is_some_and(|&b| b == b'{')
+}
+
+/// Reads a certificate file as UTF-8 text, at most the JSON size limit.
+pub(crate) fn read_certificate(path: &Path) -> Result<String, String> {
     use std::io::Read;
     let limit = crate::json::MAX_JSON_BYTES as u64;
     let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
@@ -119,6 +136,18 @@ fn read_certificate(path: &Path) -> Result<String, String> {
 
 /// Verifies every certificate and reports each.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let mut args = args;
+    // cosign's order: `--pubkey PUB.pem CERT.json` gives the certificate to --pubkey.
+    let (certs, pubkeys): (Vec<PathBuf>, Vec<PathBuf>) =
+        args.pubkeys.drain(..).partition(|p| looks_like_json(p));
+    args.certificates.extend(certs);
+    args.pubkeys = pubkeys;
+    if args.certificates.is_empty() {
+        anyhow::bail!("no certificate given (tubecert verify CERT.json... --pubkey PUB.pem)");
+    }
+    if args.pubkeys.is_empty() {
+        anyhow::bail!("no public key given (--pubkey PUB.pem)");
+    }
     let dumping = args.dump_canonical.is_some() || args.dump_signature.is_some();
     if dumping && args.certificates.len() != 1 {
         anyhow::bail!("--dump-canonical and --dump-signature take exactly one certificate");
@@ -131,9 +160,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let mut reports = Vec::new();
     let mut outcomes = Vec::new();
     for path in &args.certificates {
-        let outcome = match read_certificate(path) {
+        let outcome = match read_certificate(path).and_then(|t| open_envelope(t, &keys)) {
             Err(e) => Outcome::Unreadable(e),
-            Ok(text) => {
+            Ok(Err(r)) => Outcome::Envelope(r),
+            Ok(Ok((text, signer))) => {
                 if let Some(out) = &args.dump_canonical {
                     let bytes = verify::signed_bytes(&text).map_err(|r| {
                         anyhow::anyhow!("{}: cannot dump the signed bytes: {r}", path.display())
@@ -157,7 +187,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 } else {
                     &TrustedWitnessChecker
                 };
-                match verify::verify_text(&text, &keys, checker) {
+                // An envelope's certificate must be signed by the envelope's key.
+                let trusted = signer.map_or(keys.clone(), |k| vec![k]);
+                match verify::verify_text(&text, &trusted, checker) {
                     Ok(v) => Outcome::Verified(Box::new(v)),
                     Err(r) => Outcome::Rejected(r),
                 }
@@ -177,10 +209,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             serde_json::to_string_pretty(&json!({ "certificates": reports }))?
         );
     }
-    if let Some(path) = &args.junit {
-        std::fs::write(path, junit(&outcomes))
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
+    args.junit.write(&junit_suites(&outcomes))?;
     Ok(exit)
 }
 
@@ -198,6 +227,7 @@ fn print_human(file: &str, outcome: &Outcome, quiet: bool) {
     match outcome {
         Outcome::Unreadable(e) => eprintln!("{file}: cannot read: {e}"),
         Outcome::Rejected(r) => println!("{file}: REJECTED [{}]: {r}", r.code()),
+        Outcome::Envelope(r) => println!("{file}: REJECTED [{}]: {r}", r.code()),
         Outcome::Verified(v) => {
             if quiet && v.body.verdict == CertificateVerdict::Certified {
                 return;
@@ -218,6 +248,11 @@ fn print_human(file: &str, outcome: &Outcome, quiet: bool) {
 fn json_report(file: &str, outcome: &Outcome) -> Value {
     match outcome {
         Outcome::Unreadable(e) => json!({ "file": file, "verified": false, "error": e }),
+        Outcome::Envelope(r) => json!({
+            "file": file,
+            "verified": false,
+            "reason": { "code": r.code(), "message": r.to_string() },
+        }),
         Outcome::Rejected(r) => json!({
             "file": file,
             "verified": false,
@@ -240,46 +275,116 @@ fn json_report(file: &str, outcome: &Outcome) -> Value {
     }
 }
 
-fn junit(outcomes: &[(String, Outcome)]) -> String {
-    let mut failures = 0;
-    let mut errors = 0;
-    let mut cases = String::new();
-    for (file, o) in outcomes {
-        let name = xml_escape(file);
-        let body = match o {
-            Outcome::Unreadable(e) => {
-                errors += 1;
-                format!("<error type=\"unreadable\" message=\"{}\"/>", xml_escape(e))
-            }
-            Outcome::Rejected(r) => {
-                failures += 1;
-                format!(
-                    "<failure type=\"{}\" message=\"{}\"/>",
-                    r.code(),
-                    xml_escape(&r.to_string())
-                )
-            }
-            Outcome::Verified(v) if v.body.verdict != CertificateVerdict::Certified => {
-                failures += 1;
-                format!(
-                    "<failure type=\"verdict-{0}\" message=\"authentic certificate with verdict {0}\"/>",
-                    v.body.verdict
-                )
-            }
-            Outcome::Verified(_) => String::new(),
-        };
-        if body.is_empty() {
-            cases.push_str(&format!(
-                "    <testcase classname=\"tubecert.verify\" name=\"{name}\"/>\n"
-            ));
-        } else {
-            cases.push_str(&format!(
-                "    <testcase classname=\"tubecert.verify\" name=\"{name}\">\n      {body}\n    </testcase>\n"
-            ));
+/// A DSSE envelope is opened (its signature checked against the given keys
+/// only, its statement against its certificate) and its certificate returned
+/// with the signer; any other text is returned as it is.
+#[allow(clippy::type_complexity)]
+fn open_envelope(
+    text: String,
+    keys: &[ed25519_dalek::VerifyingKey],
+) -> Result<
+    Result<(String, Option<ed25519_dalek::VerifyingKey>), crate::cert::attest::AttestError>,
+    String,
+> {
+    use crate::cert::attest;
+    match crate::json::parse_strict(&text) {
+        Ok(v) if attest::is_envelope(&v) => {
+            Ok(attest::open(&v, keys).map(|o| (o.certificate, Some(o.key))))
         }
+        _ => Ok(Ok((text, None))),
     }
-    format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites>\n  <testsuite name=\"tubecert verify\" tests=\"{}\" failures=\"{failures}\" errors=\"{errors}\">\n{cases}  </testsuite>\n</testsuites>\n",
-        outcomes.len()
-    )
+}
+
+/// One JUnit suite `verify/FILE` per certificate: `certificate/verify`
+/// (authentic and consistent, or the rejection code as the failure type),
+/// then, for a verified certificate, one case per obligation, side condition
+/// and falsified agent, as `gate` writes them.
+fn junit_suites(outcomes: &[(String, Outcome)]) -> Vec<Suite> {
+    let mut suites = Vec::new();
+    for (file, o) in outcomes {
+        let mut suite = Suite::new("verify", file);
+        suite.file = Some(file.clone());
+        let first = match o {
+            Outcome::Unreadable(e) => Case_::Error {
+                kind: "unreadable".into(),
+                message: e.clone(),
+            },
+            Outcome::Envelope(r) => Case_::Failure {
+                kind: r.code().into(),
+                message: r.to_string(),
+                detail: String::new(),
+            },
+            Outcome::Rejected(r) => Case_::Failure {
+                kind: r.code().into(),
+                message: r.to_string(),
+                detail: String::new(),
+            },
+            Outcome::Verified(v) if v.body.verdict != CertificateVerdict::Certified => {
+                Case_::Failure {
+                    kind: format!("verdict-{}", v.body.verdict),
+                    message: format!(
+                        "authentic certificate (key {}) for scenario {:?} with verdict {}: {}",
+                        v.key_id,
+                        v.scenario.name,
+                        v.body.verdict,
+                        not_certified(&v.body)
+                    ),
+                    detail: String::new(),
+                }
+            }
+            Outcome::Verified(_) => Case_::Passed,
+        };
+        suite.cases.push(Case::new(
+            "verify",
+            "certificate",
+            "certificate/verify",
+            first,
+        ));
+        if let Outcome::Verified(v) = o {
+            suite
+                .properties
+                .push(("scenario".into(), v.scenario.name.clone()));
+            suite.properties.push(("key_id".into(), v.key_id.clone()));
+            for (c, _) in super::gate::certificate_cases("verify", &v.body) {
+                suite.cases.push(c);
+            }
+        }
+        suites.push(suite);
+    }
+    suites
+}
+
+/// What keeps a verified certificate from `certified`, in a few words.
+fn not_certified(body: &crate::cert::CertificateBody) -> String {
+    let bad: Vec<String> = body
+        .obligations
+        .iter()
+        .filter(|o| o.verdict != crate::cert::ObligationVerdict::Certified)
+        .map(|o| o.id.clone())
+        .collect();
+    let mut parts = Vec::new();
+    if !bad.is_empty() {
+        parts.push(format!(
+            "{} {} not certified ({})",
+            bad.len(),
+            if bad.len() == 1 {
+                "obligation"
+            } else {
+                "obligations"
+            },
+            bad.join(", ")
+        ));
+    }
+    if body.falsification.failed > 0 {
+        parts.push(format!(
+            "{} falsification {} failed",
+            body.falsification.failed,
+            if body.falsification.failed == 1 {
+                "case"
+            } else {
+                "cases"
+            }
+        ));
+    }
+    parts.join("; ")
 }

@@ -377,63 +377,93 @@ pub fn render_human(r: &CampaignReport) -> String {
     out
 }
 
-/// JUnit XML: one test suite, one test case per agent (failed if any case
-/// failed, skipped-with-message if stalled only).
-pub fn render_junit(r: &CampaignReport) -> String {
-    let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    out.push_str(&format!(
-        "<testsuites name=\"tubecert falsify\" tests=\"{}\" failures=\"{}\">\n",
-        r.agents.len(),
-        r.agents.iter().filter(|a| a.failures > 0).count()
-    ));
-    out.push_str(&format!(
-        "  <testsuite name=\"falsify/{}\" tests=\"{}\" failures=\"{}\">\n",
-        xml_escape(&r.scenario),
-        r.agents.len(),
-        r.agents.iter().filter(|a| a.failures > 0).count()
-    ));
+/// The campaign as a JUnit suite `COMMAND/SCENARIO` ([`crate::junit`]):
+/// one test case per agent (`tubecert.COMMAND.agent`), failed if any case
+/// left the tube, skipped if cases stalled only; an incomplete merge (shards
+/// missing) is an extra errored case `campaign/shards`.
+pub fn junit_suite(
+    command: &str,
+    r: &CampaignReport,
+    file: Option<&std::path::Path>,
+    seconds: f64,
+) -> crate::junit::Suite {
+    use crate::junit::{Case, Outcome, Suite};
+    let mut suite = Suite::new(command, &r.scenario);
+    suite.file = file.map(|f| f.display().to_string());
+    suite.time = seconds;
+    suite.properties.push(("seed".into(), r.seed.to_string()));
+    suite
+        .properties
+        .push(("adversary".into(), r.adversary.name().into()));
     for a in &r.agents {
-        out.push_str(&format!(
-            "    <testcase classname=\"falsify.{}\" name=\"{}\">\n",
-            xml_escape(&r.scenario),
-            xml_escape(&a.agent)
-        ));
-        if let Some(f) = &a.first_failure {
-            let msg = format!(
-                "{} of {} cases left the tube; first: case {} at t = {} s, component {}{}",
-                a.failures,
-                a.cases,
-                f.case,
-                f.t,
-                f.dim,
-                a.counterexample_file
-                    .as_ref()
-                    .map(|p| format!(" (counterexample {p})"))
-                    .unwrap_or_default()
-            );
-            out.push_str(&format!(
-                "      <failure message=\"{}\"/>\n",
-                xml_escape(&msg)
-            ));
+        let outcome = if let Some(f) = &a.first_failure {
+            Outcome::Failure {
+                kind: "falsified".into(),
+                message: format!(
+                    "{} of {} {} left the tube; first: case {} at t = {} s, component {}{}",
+                    a.failures,
+                    a.cases,
+                    plural(a.cases, "case"),
+                    f.case,
+                    f.t,
+                    f.dim,
+                    a.counterexample_file
+                        .as_ref()
+                        .map(|p| format!(" (counterexample {p})"))
+                        .unwrap_or_default()
+                ),
+                detail: String::new(),
+            }
         } else if a.stalled > 0 {
-            out.push_str(&format!(
-                "      <skipped message=\"{} cases ran out of their substep budget\"/>\n",
-                a.stalled
-            ));
-        }
-        out.push_str(&format!(
-            "      <system-out>{}</system-out>\n",
-            xml_escape(&format!(
-                "{} cases, worst margin {:?} at t = {:?} s, seed {}, {}",
-                a.cases,
-                a.worst_margin,
-                a.worst_margin_time,
-                r.seed,
-                settings_text(&a.settings)
-            ))
-        ));
-        out.push_str("    </testcase>\n");
+            Outcome::Skipped {
+                message: format!(
+                    "{} {} ran out of their substep budget",
+                    a.stalled,
+                    plural(a.stalled, "case")
+                ),
+            }
+        } else {
+            Outcome::Passed
+        };
+        let mut case = Case::new(command, "agent", &a.agent, outcome);
+        case.output = format!(
+            "{} {}, worst margin {} at t = {} s, seed {}, {}",
+            a.cases,
+            plural(a.cases, "case"),
+            opt_num(a.worst_margin),
+            opt_num(a.worst_margin_time),
+            r.seed,
+            settings_text(&a.settings)
+        );
+        suite.cases.push(case);
     }
-    out.push_str("  </testsuite>\n</testsuites>\n");
-    out
+    if !r.complete() {
+        suite.cases.push(Case::new(
+            command,
+            "campaign",
+            "campaign/shards",
+            Outcome::Error {
+                kind: "incomplete".into(),
+                message: format!(
+                    "only shards {:?} of {} were merged",
+                    r.shards, r.shard_count
+                ),
+            },
+        ));
+    }
+    suite
+}
+
+/// `word` or `words` for a count.
+pub fn plural(n: u64, word: &str) -> String {
+    if n == 1 {
+        word.to_string()
+    } else {
+        format!("{word}s")
+    }
+}
+
+/// A number, or `none`.
+fn opt_num(x: Option<f64>) -> String {
+    x.map_or_else(|| "none".to_string(), |v| v.to_string())
 }

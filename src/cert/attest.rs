@@ -1,0 +1,288 @@
+//! Attestations: a certificate as an in-toto Statement v1 in a DSSE
+//! envelope, for supply-chain tooling (in-toto, SLSA verifiers, policy
+//! engines) that reads attestations rather than tubecert certificates.
+//!
+//! ```text
+//! { "payloadType": "application/vnd.in-toto+json",
+//!   "payload": base64(statement),
+//!   "signatures": [ { "keyid": "SHA256:<hex of the DER SPKI>", "sig": base64(Ed25519(PAE)) } ] }
+//!
+//! statement = { "_type": "https://in-toto.io/Statement/v1",
+//!   "subject": [ { "name": "scenario/<name>", "digest": { "sha256": scenario.sha256 } },
+//!                { "name": "plan/<name>",     "digest": { "sha256": plan.sha256 } } ],
+//!   "predicateType": "https://tubecert.dev/attestation/certificate/v1",
+//!   "predicate": <the certificate: its body members and its `signature`> }
+//! ```
+//!
+//! - The subjects' digests are the SHA-256 of the RFC 8785 canonical JSON of
+//!   the embedded scenario and plan (`tubecert extract` writes those exact
+//!   bytes, so `sha256sum` of the extracted files gives them).
+//! - The predicate is the certificate body; its own `signature` member is
+//!   kept, so an extracted predicate still verifies as a certificate.
+//! - The DSSE signature is Ed25519, with the certificate's key, over
+//!   `PAE(payloadType, payload) = "DSSEv1" SP len(type) SP type SP
+//!   len(payload) SP payload` (lengths in ASCII decimal), as the DSSE
+//!   protocol defines; `keyid` is the SPKI fingerprint
+//!   ([`super::keys::spki_key_id`]), a hint only.
+//! - The payload is the canonical JSON of the statement.
+//!
+//! [`open`] (used by `tubecert verify`) checks the envelope against the
+//! given keys only, then the statement's type, predicate type and subjects
+//! against the certificate; the certificate itself then goes through
+//! [`super::verify::verify_text`] like any certificate file, and must be
+//! signed by the same key as the envelope.
+
+use base64::Engine as _;
+use ed25519_dalek::{Signature, Signer as _, SigningKey, VerifyingKey};
+use serde_json::{json, Value};
+
+use super::keys::spki_key_id;
+
+/// DSSE `payloadType` of in-toto statements.
+pub const PAYLOAD_TYPE: &str = "application/vnd.in-toto+json";
+/// in-toto Statement v1 `_type`.
+pub const STATEMENT_TYPE: &str = "https://in-toto.io/Statement/v1";
+/// The predicate type of tubecert certificates.
+pub const PREDICATE_TYPE: &str = "https://tubecert.dev/attestation/certificate/v1";
+
+/// Why an envelope could not be written or opened.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum AttestError {
+    /// The envelope is not DSSE JSON of the expected shape.
+    #[error("not a DSSE envelope: {0}")]
+    Malformed(String),
+    /// The payload type is not in-toto's.
+    #[error("payloadType is {0:?}, not {PAYLOAD_TYPE:?}")]
+    PayloadType(String),
+    /// No signature verifies under a given key.
+    #[error("no envelope signature verifies under the given keys")]
+    BadSignature,
+    /// The statement is not a tubecert certificate statement.
+    #[error("statement: {0}")]
+    Statement(String),
+}
+
+impl AttestError {
+    /// A stable machine-readable name.
+    pub fn code(&self) -> &'static str {
+        match self {
+            AttestError::Malformed(_) => "malformed-envelope",
+            AttestError::PayloadType(_) => "envelope-payload-type",
+            AttestError::BadSignature => "envelope-bad-signature",
+            AttestError::Statement(_) => "envelope-statement",
+        }
+    }
+}
+
+/// DSSE's pre-authentication encoding.
+pub fn pae(payload_type: &str, payload: &[u8]) -> Vec<u8> {
+    let mut out = format!(
+        "DSSEv1 {} {payload_type} {} ",
+        payload_type.len(),
+        payload.len()
+    )
+    .into_bytes();
+    out.extend_from_slice(payload);
+    out
+}
+
+fn digest_of(cert: &Value, what: &str) -> Result<String, AttestError> {
+    cert.pointer(&format!("/{what}/sha256"))
+        .and_then(Value::as_str)
+        .map(str::to_string)
+        .ok_or_else(|| AttestError::Statement(format!("the certificate has no {what}.sha256")))
+}
+
+fn subjects(cert: &Value) -> Result<Value, AttestError> {
+    let name = cert
+        .pointer("/scenario/content/name")
+        .and_then(Value::as_str)
+        .unwrap_or("scenario");
+    Ok(json!([
+        { "name": format!("scenario/{name}"), "digest": { "sha256": digest_of(cert, "scenario")? } },
+        { "name": format!("plan/{name}"), "digest": { "sha256": digest_of(cert, "plan")? } },
+    ]))
+}
+
+/// The in-toto statement of a signed certificate.
+pub fn statement(certificate: &Value) -> Result<Value, AttestError> {
+    Ok(json!({
+        "_type": STATEMENT_TYPE,
+        "subject": subjects(certificate)?,
+        "predicateType": PREDICATE_TYPE,
+        "predicate": certificate,
+    }))
+}
+
+/// The DSSE envelope (file text, pretty JSON and a newline) of a signed
+/// certificate, signed with `key`.
+pub fn envelope(certificate: &Value, key: &SigningKey) -> Result<String, AttestError> {
+    let st = statement(certificate)?;
+    let payload = super::canonical::to_canonical_bytes(&st)
+        .map_err(|e| AttestError::Statement(format!("no canonical form: {e}")))?;
+    let sig = key.sign(&pae(PAYLOAD_TYPE, &payload));
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let env = json!({
+        "payloadType": PAYLOAD_TYPE,
+        "payload": b64.encode(&payload),
+        "signatures": [ { "keyid": spki_key_id(&key.verifying_key()), "sig": b64.encode(sig.to_bytes()) } ],
+    });
+    let mut s = serde_json::to_string_pretty(&env).expect("JSON serialises");
+    s.push('\n');
+    Ok(s)
+}
+
+/// Whether a parsed JSON document looks like a DSSE envelope (so `verify`
+/// treats it as one).
+pub fn is_envelope(v: &Value) -> bool {
+    v.get("payloadType").is_some() && v.get("signatures").is_some()
+}
+
+/// An opened envelope: the key that signed it and the certificate text.
+#[derive(Debug, Clone)]
+pub struct Opened {
+    /// The given key whose signature verified.
+    pub key: VerifyingKey,
+    /// The predicate, the certificate, as JSON text (for `verify_text`).
+    pub certificate: String,
+}
+
+/// Checks an envelope against the given keys only, and its statement
+/// against its certificate (see the module documentation).
+pub fn open(envelope: &Value, keys: &[VerifyingKey]) -> Result<Opened, AttestError> {
+    let bad = |m: &str| AttestError::Malformed(m.to_string());
+    let obj = envelope
+        .as_object()
+        .ok_or_else(|| bad("not a JSON object"))?;
+    for k in obj.keys() {
+        if !matches!(k.as_str(), "payloadType" | "payload" | "signatures") {
+            return Err(bad(&format!("unknown member {k:?}")));
+        }
+    }
+    let ptype = obj
+        .get("payloadType")
+        .and_then(Value::as_str)
+        .ok_or_else(|| bad("payloadType must be a string"))?;
+    if ptype != PAYLOAD_TYPE {
+        return Err(AttestError::PayloadType(ptype.into()));
+    }
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let payload = obj
+        .get("payload")
+        .and_then(Value::as_str)
+        .ok_or_else(|| bad("payload must be a string"))
+        .and_then(|p| {
+            b64.decode(p)
+                .map_err(|e| bad(&format!("payload is not base64: {e}")))
+        })?;
+    let sigs = obj
+        .get("signatures")
+        .and_then(Value::as_array)
+        .filter(|a| !a.is_empty())
+        .ok_or_else(|| bad("signatures must be a non-empty array"))?;
+    let signed = pae(ptype, &payload);
+    let mut signer = None;
+    'outer: for s in sigs {
+        let Some(sig) = s.get("sig").and_then(Value::as_str) else {
+            return Err(bad("a signature has no `sig` string"));
+        };
+        let Ok(bytes) = b64.decode(sig) else {
+            continue;
+        };
+        let Ok(sig) = Signature::from_slice(&bytes) else {
+            continue;
+        };
+        for k in keys {
+            if k.verify_strict(&signed, &sig).is_ok() {
+                signer = Some(*k);
+                break 'outer;
+            }
+        }
+    }
+    let key = signer.ok_or(AttestError::BadSignature)?;
+    let text = std::str::from_utf8(&payload)
+        .map_err(|_| AttestError::Statement("payload is not UTF-8".into()))?;
+    let st = crate::json::parse_strict(text)
+        .map_err(|e| AttestError::Statement(format!("payload is not JSON: {e}")))?;
+    let field = |k: &str| {
+        st.get(k)
+            .ok_or_else(|| AttestError::Statement(format!("no {k}")))
+    };
+    if field("_type")? != STATEMENT_TYPE {
+        return Err(AttestError::Statement(format!(
+            "_type is {}, not {STATEMENT_TYPE}",
+            field("_type")?
+        )));
+    }
+    if field("predicateType")? != PREDICATE_TYPE {
+        return Err(AttestError::Statement(format!(
+            "predicateType is {}, not {PREDICATE_TYPE}",
+            field("predicateType")?
+        )));
+    }
+    let cert = field("predicate")?;
+    if *field("subject")? != subjects(cert)? {
+        return Err(AttestError::Statement(
+            "the subjects do not name the certificate's scenario and plan digests".into(),
+        ));
+    }
+    Ok(Opened {
+        key,
+        certificate: serde_json::to_string(cert).expect("JSON serialises"),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pae_matches_the_dsse_definition() {
+        // The DSSE protocol's own example.
+        assert_eq!(
+            pae("http://example.com/HelloWorld", b"hello world"),
+            b"DSSEv1 29 http://example.com/HelloWorld 11 hello world".to_vec()
+        );
+    }
+
+    fn cert() -> Value {
+        json!({ "scenario": { "sha256": "aa", "content": { "name": "s" } },
+                "plan": { "sha256": "bb", "content": {} }, "signature": {} })
+    }
+
+    #[test]
+    fn round_trip_and_tampering() {
+        let key = SigningKey::from_bytes(&[7; 32]);
+        let text = envelope(&cert(), &key).unwrap();
+        let env: Value = serde_json::from_str(&text).unwrap();
+        let o = open(&env, &[key.verifying_key()]).unwrap();
+        assert_eq!(
+            serde_json::from_str::<Value>(&o.certificate).unwrap(),
+            cert()
+        );
+        // Another key.
+        let other = SigningKey::from_bytes(&[8; 32]).verifying_key();
+        assert!(matches!(
+            open(&env, &[other]),
+            Err(AttestError::BadSignature)
+        ));
+        // A changed payload.
+        let mut t = env.clone();
+        let b64 = base64::engine::general_purpose::STANDARD;
+        let mut p = b64.decode(t["payload"].as_str().unwrap()).unwrap();
+        let i = p.iter().position(|&b| b == b'a').unwrap();
+        p[i] = b'c';
+        t["payload"] = Value::String(b64.encode(&p));
+        assert!(matches!(
+            open(&t, &[key.verifying_key()]),
+            Err(AttestError::BadSignature)
+        ));
+        // Another payload type.
+        let mut t = env.clone();
+        t["payloadType"] = json!("application/json");
+        assert!(matches!(
+            open(&t, &[key.verifying_key()]),
+            Err(AttestError::PayloadType(_))
+        ));
+    }
+}
