@@ -11,6 +11,7 @@ mod attest;
 mod certify;
 pub mod check;
 mod demo;
+mod extract;
 mod falsify;
 mod gate;
 mod gen;
@@ -115,6 +116,9 @@ pub enum Command {
     /// Write the in-toto / DSSE attestation of a certificate.
     #[command(after_help = EXIT_CODES)]
     Attest(attest::Args),
+    /// Write the scenario, plan and counterexamples embedded in a certificate as files.
+    #[command(after_help = EXIT_CODES)]
+    Extract(extract::Args),
     /// The whole pipeline on the embedded paper 2-D scenario: plan, check,
     /// falsify, certify with a generated key, verify, report.
     #[command(after_help = EXIT_CODES)]
@@ -153,5 +157,6 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
         Command::Demo(a) => demo::run(a),
         Command::Gate(a) => gate::run(a),
         Command::Attest(a) => attest::run(a),
+        Command::Extract(a) => extract::run(a),
     }
 }

@@ -95,7 +95,10 @@ pub struct Counterexample {
     pub disturbance: Vec<TracePoint>,
     /// The violation.
     pub violation: ViolationRecord,
-    /// Campaign seed.
+    /// Campaign seed: a JSON number in counterexample files; read also as
+    /// the decimal string certificates write (canonical JSON numbers are
+    /// exact only up to 2^53), so an embedded counterexample replays as is.
+    #[serde(deserialize_with = "seed_number_or_string")]
     pub seed: u64,
     /// Case index.
     pub case: u64,
@@ -319,4 +322,31 @@ pub fn replay(
         .violation
         .is_some_and(|v| v.t == cx.violation.t && v.dim == cx.violation.dim);
     Ok(ReplayOutcome { result, reproduced })
+}
+
+/// A `u64` seed written as a JSON number or as a decimal string (digits
+/// only, no leading zeros).
+fn seed_number_or_string<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+    use serde::de::Error as _;
+    #[derive(serde::Deserialize)]
+    #[serde(untagged)]
+    enum Seed {
+        Number(u64),
+        Text(String),
+    }
+    match <Seed as serde::Deserialize>::deserialize(d)? {
+        Seed::Number(n) => Ok(n),
+        Seed::Text(s) => {
+            let ok = !s.is_empty()
+                && s.bytes().all(|b| b.is_ascii_digit())
+                && (s == "0" || !s.starts_with('0'));
+            if !ok {
+                return Err(D::Error::custom(format!(
+                    "seed {s:?} is not a decimal u64 without leading zeros"
+                )));
+            }
+            s.parse()
+                .map_err(|_| D::Error::custom(format!("seed {s:?} is larger than a u64")))
+        }
+    }
 }
