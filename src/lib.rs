@@ -45,6 +45,7 @@ pub mod report;
 pub mod scenario;
 pub mod synth;
 pub mod tube;
+pub mod words;
 
 pub use interval::{IBox, Interval};
 pub use plan::Plan;

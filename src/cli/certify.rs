@@ -139,6 +139,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let Some(scenario) = load_scenario(&args.scenario) else {
         return Ok(Exit::BadInput);
     };
+    if let Err(e) = super::check_writable(&args.output) {
+        eprintln!("tubecert: {e}");
+        return Ok(Exit::BadInput);
+    }
     let key = match super::keysource::load(args.key.as_deref(), args.strict) {
         Ok(k) => k,
         Err(e) => {

@@ -241,9 +241,9 @@ fn print_human(report: &CheckReport, quiet: bool) {
     }
     let (c, f, i) = counts(report);
     println!(
-        "{} obligations: {c} certified, {f} refuted, {i} inconclusive; {} pairs, {} after the broad phase; {} slabs; verdict {}",
-        report.results.len(),
-        report.stats.pairs,
+        "{}: {c} certified, {f} refuted, {i} inconclusive; {}, {} after the broad phase; {} slabs; verdict {}",
+        crate::words::count(report.results.len() as u64, "obligation"),
+        crate::words::count(report.stats.pairs, "pair"),
         report.stats.narrow_pairs,
         report.stats.slabs,
         overall_name(report.overall())

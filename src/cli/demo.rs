@@ -52,10 +52,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         scenario::from_str(DEMO_SCENARIO, Syntax::Toml).context("the embedded scenario")?;
     write(&file("scenario.toml"), DEMO_SCENARIO)?;
     println!(
-        "scenario  {}: {} agents, {} obstacles, t_p = {} s (the paper's case study 1)",
+        "scenario  {}: {}, {}, t_p = {} s (the paper's case study 1)",
         scenario.name,
-        scenario.agents.len(),
-        scenario.obstacles.len(),
+        crate::words::count(scenario.agents.len() as u64, "agent"),
+        crate::words::count(scenario.obstacles.len() as u64, "obstacle"),
         scenario.horizon
     );
 

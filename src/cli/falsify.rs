@@ -136,22 +136,28 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             a.counterexample_file = Some(path.display().to_string());
         }
     }
-    output(&args, &report, clock.elapsed().as_secs_f64())
+    output(&args, &report, clock.elapsed().as_secs_f64(), false)
 }
 
 /// The exit code of a campaign report: `1` if a case failed, else `3` if a
-/// case stalled or (merged reports) shards are missing, else `0`.
-pub fn exit_of(report: &CampaignReport) -> Exit {
+/// case stalled or, for a merge (`merged`), shards are missing, else `0`.
+/// (A single `--shard I/N` run is complete for what it was asked.)
+pub fn exit_of(report: &CampaignReport, merged: bool) -> Exit {
     if report.failures() > 0 {
         Exit::Failed
-    } else if report.stalled() > 0 || !report.complete() {
+    } else if report.stalled() > 0 || (merged && !report.complete()) {
         Exit::Inconclusive
     } else {
         Exit::Ok
     }
 }
 
-fn output(args: &Args, report: &CampaignReport, seconds: f64) -> anyhow::Result<Exit> {
+fn output(
+    args: &Args,
+    report: &CampaignReport,
+    seconds: f64,
+    merged: bool,
+) -> anyhow::Result<Exit> {
     match args.format {
         Format::Human => {
             if !args.quiet || report.failures() > 0 {
@@ -165,8 +171,9 @@ fn output(args: &Args, report: &CampaignReport, seconds: f64) -> anyhow::Result<
         report,
         Some(&args.scenario),
         seconds,
+        merged,
     )])?;
-    Ok(exit_of(report))
+    Ok(exit_of(report, merged))
 }
 
 /// `--merge`: reads shard reports, checks they belong to this scenario and
@@ -213,7 +220,7 @@ fn merge_reports(args: &Args, sc: &scenario::Scenario, plan: &Plan) -> anyhow::R
                     m.shards, m.shard_count
                 );
             }
-            output(args, &m, clock.elapsed().as_secs_f64())
+            output(args, &m, clock.elapsed().as_secs_f64(), true)
         }
         Err(e) => bad(e),
     }

@@ -72,6 +72,11 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             return Ok(Exit::BadInput);
         }
     };
+    // Fail before the work, not after it, on an output that cannot be written.
+    if let Err(e) = super::check_writable(&args.output) {
+        eprintln!("tubecert: {e}");
+        return Ok(Exit::BadInput);
+    }
     let settings = Settings {
         degree: args.degree as usize,
         ..Settings::default()

@@ -4,8 +4,9 @@
 //! `--format md` it writes the Markdown summary to `-o` and, next to it, the
 //! SVG figures it links (`<stem>-arena-xy.svg`, ...); with `--html-link URL`
 //! the Markdown links to the anchors of the HTML report at `URL` instead and
-//! no figure files are written. Without `--format`, an output file ending in
-//! `.md` selects Markdown. The report presents and verifies nothing; exit 0
+//! no figure files are written. Without `--format`, the output's extension
+//! decides: `.md` / `.markdown` Markdown, `.html` / `.htm` HTML, anything
+//! else (`-o x.txt`) is refused with exit 2 rather than guessed. The report presents and verifies nothing; exit 0
 //! when it was written, 2 for unreadable input or I/O errors.
 
 use std::path::{Path, PathBuf};
@@ -66,15 +67,23 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             return Ok(Exit::BadInput);
         }
     };
-    let md = args
+    let ext = args
         .output
         .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("md"));
-    let format = args.format.unwrap_or(if md {
-        ReportFormat::Md
-    } else {
-        ReportFormat::Html
-    });
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let format = match (args.format, ext.as_deref()) {
+        (Some(f), _) => f,
+        (None, Some("md" | "markdown")) => ReportFormat::Md,
+        (None, Some("html" | "htm")) => ReportFormat::Html,
+        (None, other) => {
+            eprintln!(
+                "tubecert report: cannot tell the format from {} ({}): name it .html or .md, or give --format html|md",
+                args.output.display(),
+                other.map_or("no extension".to_string(), |e| format!("extension .{e}"))
+            );
+            return Ok(Exit::BadInput);
+        }
+    };
     let result = match format {
         ReportFormat::Html => report::render_html(&cert).map(|html| (html, Vec::new())),
         ReportFormat::Md => {

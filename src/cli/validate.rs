@@ -28,10 +28,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             Ok(s) => {
                 if args.format == Format::Human && !args.quiet {
                     println!(
-                        "{}: valid ({} agents, {} obstacles, dimension {}, horizon {} s, sha256 {})",
+                        "{}: valid ({}, {}, dimension {}, horizon {} s, sha256 {})",
                         path.display(),
-                        s.agents.len(),
-                        s.obstacles.len(),
+                        crate::words::count(s.agents.len() as u64, "agent"),
+                        crate::words::count(s.obstacles.len() as u64, "obstacle"),
                         s.dimension,
                         s.horizon,
                         s.canonical_sha256()

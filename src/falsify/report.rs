@@ -337,10 +337,10 @@ pub fn render_human(r: &CampaignReport) -> String {
             _ => String::new(),
         };
         out.push_str(&format!(
-            "  {}: {} cases, {} failures{}, {worst}{settled}; {} {}, κ = {}, w̄ = {}\n",
+            "  {}: {}, {}{}, {worst}{settled}; {} {}, κ = {}, w̄ = {}\n",
             a.agent,
-            a.cases,
-            a.failures,
+            crate::words::count(a.cases, "case"),
+            crate::words::count(a.failures, "failure"),
             if a.stalled > 0 {
                 format!(", {} stalled", a.stalled)
             } else {
@@ -370,8 +370,8 @@ pub fn render_human(r: &CampaignReport) -> String {
         "no violation found"
     };
     out.push_str(&format!(
-        "{verdict}: {} failing cases, {} stalled\n",
-        r.failures(),
+        "{verdict}: {} failing, {} stalled\n",
+        crate::words::count(r.failures(), "case"),
         r.stalled()
     ));
     out
@@ -379,13 +379,14 @@ pub fn render_human(r: &CampaignReport) -> String {
 
 /// The campaign as a JUnit suite `COMMAND/SCENARIO` ([`crate::junit`]):
 /// one test case per agent (`tubecert.COMMAND.agent`), failed if any case
-/// left the tube, skipped if cases stalled only; an incomplete merge (shards
-/// missing) is an extra errored case `campaign/shards`.
+/// left the tube, skipped if cases stalled only; an incomplete merge
+/// (`merged`, shards missing) is an extra errored case `campaign/shards`.
 pub fn junit_suite(
     command: &str,
     r: &CampaignReport,
     file: Option<&std::path::Path>,
     seconds: f64,
+    merged: bool,
 ) -> crate::junit::Suite {
     use crate::junit::{Case, Outcome, Suite};
     let mut suite = Suite::new(command, &r.scenario);
@@ -437,7 +438,7 @@ pub fn junit_suite(
         );
         suite.cases.push(case);
     }
-    if !r.complete() {
+    if merged && !r.complete() {
         suite.cases.push(Case::new(
             command,
             "campaign",

@@ -472,9 +472,9 @@ fn summary(o: &mut String, view: &CertView) {
                 o,
                 "team",
                 format!(
-                    "{} agents, {} obstacles, dimension {}, horizon {} s",
-                    s.agents.len(),
-                    s.obstacles.len(),
+                    "{}, {}, dimension {}, horizon {} s",
+                    crate::words::count(s.agents.len() as u64, "agent"),
+                    crate::words::count(s.obstacles.len() as u64, "obstacle"),
                     s.dimension,
                     short(s.horizon)
                 ),

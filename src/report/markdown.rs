@@ -84,9 +84,9 @@ pub fn render_markdown(
     if let Ok(s) = &view.scenario {
         let _ = writeln!(
             o,
-            "{} agents · {} obstacles · dimension {} · horizon {} s · issued {} by {}\n",
-            s.agents.len(),
-            s.obstacles.len(),
+            "{} · {} · dimension {} · horizon {} s · issued {} by {}\n",
+            crate::words::count(s.agents.len() as u64, "agent"),
+            crate::words::count(s.obstacles.len() as u64, "obstacle"),
             s.dimension,
             short(s.horizon),
             view.issued_at.as_deref().unwrap_or("—"),
@@ -119,10 +119,16 @@ pub fn render_markdown(
                         .iter()
                         .map(|b| {
                             format!(
-                                "{} {:?}–{:?}",
+                                "{} [{}]–[{}]",
                                 b.of,
-                                b.lo.iter().map(|x| short(*x)).collect::<Vec<_>>(),
-                                b.hi.iter().map(|x| short(*x)).collect::<Vec<_>>()
+                                b.lo.iter()
+                                    .map(|x| short(*x))
+                                    .collect::<Vec<_>>()
+                                    .join(", "),
+                                b.hi.iter()
+                                    .map(|x| short(*x))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
                             )
                         })
                         .collect();
