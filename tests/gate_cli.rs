@@ -1,0 +1,582 @@
+//! The CI-facing commands as a CI job runs them: `gate`, `attest`,
+//! `extract`, the JUnit files, key sources, and one test per fault of issue
+//! 13's list (each fails if the fault comes back).
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_tubecert"));
+    c.current_dir(ROOT).env_remove("TUBECERT_KEY");
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("the binary runs")
+}
+
+fn code(o: &Output) -> i32 {
+    o.status.code().unwrap_or(-1)
+}
+
+fn out(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn err(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tubecert-gate-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const SWAP: &str = "scenarios/head-on-swap.toml";
+const PUB: &str = "certificates/TEST-ONLY-signing-key.pub.pem";
+
+/// The test-only key as a user keeps it (mode 0600).
+fn key(dir: &Path) -> PathBuf {
+    let k = dir.join("test.key");
+    std::fs::copy(
+        Path::new(ROOT).join("certificates/TEST-ONLY-signing-key.pem"),
+        &k,
+    )
+    .unwrap();
+    set_mode(&k, 0o600);
+    k
+}
+
+fn set_mode(p: &Path, mode: u32) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        std::fs::set_permissions(p, std::fs::Permissions::from_mode(mode)).unwrap();
+    }
+    let _ = (p, mode);
+}
+
+fn swap_plan(dir: &Path) -> PathBuf {
+    let p = dir.join("head-on-swap.plan.json");
+    let o = run(&["plan", SWAP, "-o", s(&p), "--quiet"]);
+    assert_eq!(code(&o), 0, "{}", err(&o));
+    p
+}
+
+/// The paper robots with a sample period far above the sampled-data hint:
+/// falsified, with a failing side condition.
+fn held_scenario(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(Path::new(ROOT).join("scenarios/paper-robots-2d.toml"))
+        .unwrap()
+        .replace(
+            "controller = { gain = 1.0 }",
+            "controller = { gain = 1.0 }\nsample_period = 0.5",
+        );
+    let p = dir.join("held.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn gate_fails_a_refuted_plan_with_junit_and_an_annotation_at_the_agent() {
+    let dir = tmp("refuted");
+    let plans = dir.join("plans");
+    std::fs::create_dir_all(&plans).unwrap();
+    std::fs::copy(
+        Path::new(ROOT).join("scenarios/plans/head-on-swap-collide.json"),
+        plans.join("head-on-swap.plan.json"),
+    )
+    .unwrap();
+    let junit = dir.join("junit.xml");
+    let o = run(&[
+        "gate",
+        SWAP,
+        "--plan-dir",
+        s(&plans),
+        "--unsigned",
+        "--cases",
+        "8",
+        "--junit",
+        s(&junit),
+        "--github",
+        "--out-dir",
+        s(&dir.join("certs")),
+    ]);
+    assert_eq!(code(&o), 1, "{}{}", out(&o), err(&o));
+    let x = std::fs::read_to_string(&junit).unwrap();
+    assert!(x.contains("<testsuite name=\"gate/head-on-swap\""), "{x}");
+    assert!(x.contains("file=\"scenarios/head-on-swap.toml\""), "{x}");
+    assert!(x.contains("<failure type=\"refuted\""), "{x}");
+    assert!(
+        x.contains("classname=\"tubecert.gate.agent\""),
+        "one case per falsified agent"
+    );
+    assert!(x.contains("name=\"certificate/verify\""), "{x}");
+    // The line of `name = "west"` (the pair's first agent).
+    let text = std::fs::read_to_string(Path::new(ROOT).join(SWAP)).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.contains("name = \"west\""))
+        .unwrap()
+        + 1;
+    assert!(
+        out(&o).contains(&format!(
+            "::error file=scenarios/head-on-swap.toml,line={line},"
+        )),
+        "{}",
+        out(&o)
+    );
+    assert!(
+        !dir.join("certs").exists(),
+        "--unsigned writes no certificate"
+    );
+}
+
+#[test]
+fn gate_signs_verifies_and_attests_with_the_key_from_the_environment() {
+    let dir = tmp("signed");
+    let k = std::fs::read_to_string(key(&dir)).unwrap();
+    let junit = dir.join("junit.xml");
+    let certs = dir.join("certs");
+    let o = bin()
+        .args([
+            "gate",
+            SWAP,
+            "--cases",
+            "8",
+            "--attest",
+            "--junit",
+            s(&junit),
+            "--out-dir",
+            s(&certs),
+        ])
+        .env("TUBECERT_KEY", &k)
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    let cert = certs.join("head-on-swap.cert.json");
+    let env = certs.join("head-on-swap.intoto.json");
+    let v = run(&["verify", s(&cert), s(&env), "--pubkey", PUB]);
+    assert_eq!(code(&v), 0, "{}{}", out(&v), err(&v));
+    let x = std::fs::read_to_string(&junit).unwrap();
+    assert!(x.contains("errors=\"0\"") && x.contains("timestamp=\"") && x.contains(" time=\""));
+    assert!(x.contains("classname=\"tubecert.gate.pair\""), "{x}");
+    // Tampering with the envelope's payload is rejected.
+    let mut e: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&env).unwrap()).unwrap();
+    use base64::Engine as _;
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let p = b64.decode(e["payload"].as_str().unwrap()).unwrap();
+    let p = String::from_utf8(p)
+        .unwrap()
+        .replacen("\"certified\"", "\"refuted\"", 1);
+    e["payload"] = serde_json::Value::String(b64.encode(p));
+    let t = dir.join("tampered.intoto.json");
+    std::fs::write(&t, e.to_string()).unwrap();
+    let v = run(&["verify", s(&t), "--pubkey", PUB]);
+    assert_eq!(code(&v), 1, "{}", out(&v));
+    assert!(out(&v).contains("envelope-bad-signature"), "{}", out(&v));
+}
+
+#[test]
+fn merging_an_incomplete_campaign_never_exits_0() {
+    let dir = tmp("merge");
+    let plan = swap_plan(&dir);
+    let o = run(&[
+        "falsify",
+        SWAP,
+        s(&plan),
+        "--cases",
+        "8",
+        "--shard",
+        "1/2",
+        "--format",
+        "json",
+        "--quiet",
+    ]);
+    assert_eq!(
+        code(&o),
+        0,
+        "a single shard run is complete for what it was asked"
+    );
+    let shard = dir.join("shard1.json");
+    std::fs::write(&shard, o.stdout).unwrap();
+    let junit = dir.join("junit.xml");
+    let o = run(&[
+        "falsify",
+        SWAP,
+        s(&plan),
+        "--cases",
+        "8",
+        "--merge",
+        s(&shard),
+        "--quiet",
+        "--junit",
+        s(&junit),
+    ]);
+    assert_eq!(code(&o), 3, "{}", err(&o));
+    assert!(err(&o).contains("incomplete"));
+    assert!(std::fs::read_to_string(&junit)
+        .unwrap()
+        .contains("<error type=\"incomplete\""));
+}
+
+#[test]
+fn extract_writes_hashed_bytes_and_embedded_counterexamples_replay() {
+    let dir = tmp("extract");
+    let k = key(&dir);
+    let sc = held_scenario(&dir);
+    let cert = dir.join("held.cert.json");
+    let o = run(&[
+        "certify",
+        s(&sc),
+        "--key",
+        s(&k),
+        "--cases",
+        "16",
+        "-o",
+        s(&cert),
+        "--quiet",
+    ]);
+    assert_eq!(code(&o), 1, "falsified: {}", err(&o));
+    let (fs, fp, cx) = (dir.join("s.json"), dir.join("p.json"), dir.join("cx"));
+    let o = run(&[
+        "extract",
+        s(&cert),
+        "--pubkey",
+        PUB,
+        "--scenario",
+        s(&fs),
+        "--plan",
+        s(&fp),
+        "--counterexamples",
+        s(&cx),
+    ]);
+    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cert).unwrap()).unwrap();
+    let sha = |p: &Path| tubecert::cert::sha256_hex(&std::fs::read(p).unwrap());
+    assert_eq!(sha(&fs), c["scenario"]["sha256"].as_str().unwrap());
+    assert_eq!(sha(&fp), c["plan"]["sha256"].as_str().unwrap());
+    // The certificate writes the seed as a string; it replays as it is.
+    assert!(c["falsification"]["counterexamples"][0]["seed"].is_string());
+    let raw = dir.join("raw.json");
+    std::fs::write(&raw, c["falsification"]["counterexamples"][0].to_string()).unwrap();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&cx)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert!(!files.is_empty());
+    files.push(raw);
+    for f in files {
+        let o = run(&["falsify", s(&fs), s(&fp), "--replay", s(&f)]);
+        assert_eq!(code(&o), 1, "{}: {}{}", f.display(), out(&o), err(&o));
+        assert!(out(&o).contains("reproduced"), "{}", out(&o));
+    }
+}
+
+#[test]
+fn certify_writes_junit_and_takes_the_checker_limits() {
+    let dir = tmp("certify");
+    let k = key(&dir);
+    let plan = swap_plan(&dir);
+    let junit = dir.join("junit.xml");
+    let cert = dir.join("c.json");
+    let o = run(&[
+        "certify",
+        SWAP,
+        "--plan",
+        s(&plan),
+        "--key",
+        s(&k),
+        "--cases",
+        "4",
+        "-o",
+        s(&cert),
+        "--junit",
+        s(&junit),
+        "--max-slabs",
+        "1",
+        "--quiet",
+    ]);
+    assert_eq!(
+        code(&o),
+        3,
+        "one slab per obligation leaves pairs inconclusive: {}",
+        err(&o)
+    );
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cert).unwrap()).unwrap();
+    assert_eq!(c["checker"]["settings"]["max_slabs"], 1);
+    let x = std::fs::read_to_string(&junit).unwrap();
+    assert!(
+        x.contains("<testsuite name=\"certify/head-on-swap\""),
+        "{x}"
+    );
+    assert!(x.contains("<failure type=\"inconclusive\""), "{x}");
+}
+
+#[test]
+fn certify_does_not_sign_a_stalemate_silently() {
+    let dir = tmp("stalemate");
+    let k = key(&dir);
+    let cert = dir.join("c.json");
+    let o = run(&[
+        "certify",
+        "scenarios/stalemate-corridor.toml",
+        "--key",
+        s(&k),
+        "--cases",
+        "4",
+        "-o",
+        s(&cert),
+    ]);
+    assert_eq!(code(&o), 1);
+    assert!(
+        err(&o).contains("stalemate") && err(&o).contains("STALEMATE"),
+        "{}",
+        err(&o)
+    );
+    assert!(!cert.exists(), "no certificate without --sign-stalemate");
+    let o = run(&[
+        "certify",
+        "scenarios/stalemate-corridor.toml",
+        "--key",
+        s(&k),
+        "--cases",
+        "4",
+        "-o",
+        s(&cert),
+        "--sign-stalemate",
+    ]);
+    assert_eq!(code(&o), 1);
+    assert!(out(&o).contains("STALEMATE"), "{}", out(&o));
+    assert!(cert.exists());
+}
+
+#[test]
+fn verify_accepts_cosigns_argument_order_and_details_its_junit() {
+    let dir = tmp("verify");
+    let junit = dir.join("junit.xml");
+    let o = run(&[
+        "verify",
+        "--pubkey",
+        PUB,
+        "certificates/head-on-swap.json",
+        "--junit",
+        s(&junit),
+    ]);
+    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    let x = std::fs::read_to_string(&junit).unwrap();
+    assert!(x.contains("name=\"certificate/verify\""), "{x}");
+    assert!(
+        x.contains("classname=\"tubecert.verify.pair\""),
+        "one case per obligation: {x}"
+    );
+}
+
+#[test]
+fn broken_pipe_exits_cleanly() {
+    let dir = tmp("pipe");
+    let mut child = bin()
+        .args([
+            "plan",
+            "scenarios/example1-four-agents.toml",
+            "-o",
+            s(&dir.join("p.json")),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(code(&o), 0, "{}", err(&o));
+    assert!(!err(&o).contains("panicked"), "{}", err(&o));
+}
+
+#[test]
+fn no_rust_debug_text_and_counted_nouns() {
+    let dir = tmp("words");
+    let sc = held_scenario(&dir);
+    let plan = dir.join("p.json");
+    assert_eq!(code(&run(&["plan", s(&sc), "-o", s(&plan), "--quiet"])), 0);
+    let o = run(&["check", s(&sc), s(&plan)]);
+    assert!(out(&o).contains("(fails)"), "{}", out(&o));
+    assert!(!out(&o).contains("(Fails)"));
+    let junit = dir.join("f.xml");
+    run(&[
+        "falsify",
+        s(&sc),
+        s(&plan),
+        "--cases",
+        "4",
+        "--quiet",
+        "--junit",
+        s(&junit),
+        "--save",
+        s(&dir),
+    ]);
+    let x = std::fs::read_to_string(&junit).unwrap();
+    assert!(!x.contains("Some(") && !x.contains("None"), "{x}");
+    let o = run(&["validate", SWAP]);
+    assert!(out(&o).contains("(2 agents, 1 obstacle,"), "{}", out(&o));
+}
+
+#[test]
+fn io_errors_are_said_once() {
+    let o = run(&[
+        "verify",
+        "certificates/head-on-swap.json",
+        "--pubkey",
+        "/nonexistent/key.pub",
+    ]);
+    assert_eq!(code(&o), 2);
+    assert_eq!(
+        err(&o).matches("No such file or directory").count(),
+        1,
+        "{}",
+        err(&o)
+    );
+}
+
+#[test]
+fn report_refuses_an_extension_it_cannot_render() {
+    let dir = tmp("report");
+    let o = run(&[
+        "report",
+        "certificates/head-on-swap.json",
+        "-o",
+        s(&dir.join("x.txt")),
+    ]);
+    assert_eq!(code(&o), 2);
+    assert!(err(&o).contains("--format"), "{}", err(&o));
+    assert!(!dir.join("x.txt").exists());
+}
+
+#[test]
+fn plan_checks_its_output_before_working() {
+    let o = run(&[
+        "plan",
+        "scenarios/paper-drones-3d.toml",
+        "-o",
+        "/nonexistent-dir/p.json",
+    ]);
+    assert_eq!(code(&o), 2);
+    assert!(err(&o).contains("cannot write"), "{}", err(&o));
+    // Refused before synthesis: no per-agent synthesis line was printed.
+    assert!(out(&o).is_empty(), "{}", out(&o));
+}
+
+#[test]
+fn keys_from_stdin_and_loose_modes() {
+    let dir = tmp("keys");
+    let k = key(&dir);
+    let plan = swap_plan(&dir);
+    let cert = dir.join("c.json");
+    let mut child = bin()
+        .args([
+            "certify",
+            SWAP,
+            "--plan",
+            s(&plan),
+            "--key",
+            "-",
+            "--cases",
+            "2",
+            "-o",
+            s(&cert),
+            "--quiet",
+        ])
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(&std::fs::read(&k).unwrap())
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(code(&o), 0, "{}", err(&o));
+    #[cfg(unix)]
+    {
+        set_mode(&k, 0o644);
+        let o = run(&[
+            "certify",
+            SWAP,
+            "--plan",
+            s(&plan),
+            "--key",
+            s(&k),
+            "--cases",
+            "2",
+            "-o",
+            s(&cert),
+            "--quiet",
+        ]);
+        assert_eq!(code(&o), 0);
+        assert!(
+            err(&o).contains("warning") && err(&o).contains("0644"),
+            "{}",
+            err(&o)
+        );
+        let o = run(&[
+            "certify",
+            SWAP,
+            "--plan",
+            s(&plan),
+            "--key",
+            s(&k),
+            "--cases",
+            "2",
+            "-o",
+            s(&cert),
+            "--quiet",
+            "--strict",
+        ]);
+        assert_eq!(code(&o), 2, "{}", err(&o));
+    }
+    let o = run(&[
+        "certify",
+        SWAP,
+        "--plan",
+        s(&plan),
+        "--cases",
+        "2",
+        "-o",
+        s(&cert),
+    ]);
+    assert_eq!(code(&o), 2);
+    assert!(err(&o).contains("TUBECERT_KEY"), "{}", err(&o));
+}
+
+#[test]
+fn the_spki_key_id_is_the_fingerprint_of_the_der_public_key() {
+    let text = std::fs::read_to_string(Path::new(ROOT).join(PUB)).unwrap();
+    let k = tubecert::cert::keys::parse_public_key_pem(&text, "pub").unwrap();
+    // The PEM body is the DER SubjectPublicKeyInfo.
+    let b64: String = text.lines().filter(|l| !l.starts_with("-----")).collect();
+    use base64::Engine as _;
+    let der = base64::engine::general_purpose::STANDARD
+        .decode(b64)
+        .unwrap();
+    assert_eq!(tubecert::cert::keys::spki_der(&k), der);
+    assert_eq!(
+        tubecert::cert::keys::spki_key_id(&k),
+        format!("SHA256:{}", tubecert::cert::sha256_hex(&der))
+    );
+    let c =
+        std::fs::read_to_string(Path::new(ROOT).join("certificates/head-on-swap.json")).unwrap();
+    assert!(c.contains(&tubecert::cert::keys::spki_key_id(&k)));
+}
