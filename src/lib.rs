@@ -59,6 +59,7 @@ pub mod import;
 pub mod input;
 pub mod interval;
 pub mod json;
+pub mod junit;
 pub mod negotiate;
 pub mod pipeline;
 pub mod plan;
@@ -70,6 +71,7 @@ pub mod synth;
 pub mod text;
 pub mod term;
 pub mod tube;
+pub mod words;
 
 pub use interval::{IBox, Interval};
 pub use plan::Plan;

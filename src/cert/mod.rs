@@ -2,6 +2,7 @@
 //!
 //! | module | role |
 //! |---|---|
+//! | [`attest`] | a certificate as an in-toto Statement v1 in a signed DSSE envelope |
 //! | [`keys`] | Ed25519 keys as PKCS#8 / SPKI PEM files, key ids |
 //! | [`model`] | the certificate format, field by field, and the body builder |
 //! | [`mod@sign`] | signing a body |
@@ -28,6 +29,7 @@
 //! `signature` member; `sig.bin` is `signature.value` base64-decoded
 //! (`jq -r .signature.value CERT.json | base64 -d > sig.bin` does the same).
 
+pub mod attest;
 pub mod keys;
 pub mod model;
 pub mod obligations;

@@ -574,6 +574,15 @@ pub fn verify_text(
             actual,
         });
     }
+    if let Some(spki) = &signature.spki_sha256 {
+        let actual = super::keys::spki_key_id(verifier);
+        if *spki != actual {
+            return Err(Rejection::KeyIdMismatch {
+                recorded: crate::term::sanitize(spki),
+                actual,
+            });
+        }
+    }
     // 8. Re-load what was hashed (authentic from here on: the checks below
     // catch a signer's mistakes or lies, not a forger's).
     let scenario_text =

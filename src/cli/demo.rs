@@ -40,10 +40,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     };
     let (scenario, issued, files) = (&d.scenario, &d.issued, &d.files);
     println!(
-        "scenario  {}: {} agents, {} obstacles, t_p = {} s (the paper's case study 1)",
+        "scenario  {}: {}, {}, t_p = {} s (the paper's case study 1)",
         scenario.name,
-        scenario.agents.len(),
-        scenario.obstacles.len(),
+        crate::words::count(scenario.agents.len() as u64, "agent"),
+        crate::words::count(scenario.obstacles.len() as u64, "obstacle"),
         scenario.horizon
     );
     if let Some(n) = &d.plan.negotiation {

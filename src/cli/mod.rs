@@ -7,13 +7,17 @@
 //! negotiation failed, falsified · `2` usage, input or I/O error ·
 //! `3` inconclusive.
 
+mod attest;
 mod certify;
 pub mod check;
 mod demo;
+mod extract;
 mod falsify;
+mod gate;
 mod gen;
 mod import;
 mod keygen;
+mod keysource;
 mod plan;
 mod report;
 mod schema;
@@ -110,10 +114,63 @@ pub enum Command {
     /// Plan (unless a plan is given), check, falsify and write a signed certificate.
     #[command(after_help = EXIT_CODES)]
     Certify(certify::Args),
+    /// The CI gate: certify (or, --unsigned, check and falsify) every
+    /// scenario; one JUnit file, GitHub annotations, one exit code.
+    #[command(after_help = EXIT_CODES)]
+    Gate(gate::Args),
+    /// Write the in-toto / DSSE attestation of a certificate.
+    #[command(after_help = EXIT_CODES)]
+    Attest(attest::Args),
+    /// Write the scenario, plan and counterexamples embedded in a certificate as files.
+    #[command(after_help = EXIT_CODES)]
+    Extract(extract::Args),
     /// The whole pipeline on the embedded paper 2-D scenario: plan, check,
     /// falsify, certify with a generated key, verify, report.
     #[command(after_help = EXIT_CODES)]
     Demo(demo::Args),
+}
+
+/// The text of an error and its causes, `: `-separated, without repeating a
+/// cause whose text the previous message already ends with (errors that
+/// print their source, such as `path: No such file or directory (os error
+/// 2)`, would otherwise show it twice).
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut out = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !out.ends_with(&c) {
+            out.push_str(": ");
+            out.push_str(&c);
+        }
+    }
+    out
+}
+
+/// Whether `path` can be written, checked without changing anything: an
+/// existing file is opened for writing (not truncated); otherwise the file
+/// is created and removed again.
+pub fn check_writable(path: &std::path::Path) -> Result<(), String> {
+    let fail = |e: std::io::Error| format!("cannot write {}: {e}", path.display());
+    if path.is_dir() {
+        return Err(format!(
+            "cannot write {}: it is a directory",
+            path.display()
+        ));
+    }
+    if path.exists() {
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map(drop)
+            .map_err(fail)
+    } else {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path)
+            .map_err(fail)?;
+        std::fs::remove_file(path).map_err(fail)
+    }
 }
 
 /// Runs a parsed command line.
@@ -131,5 +188,8 @@ pub fn run(cli: Cli) -> anyhow::Result<Exit> {
         Command::Falsify(a) => falsify::run(a),
         Command::Certify(a) => certify::run(a),
         Command::Demo(a) => demo::run(a),
+        Command::Gate(a) => gate::run(a),
+        Command::Attest(a) => attest::run(a),
+        Command::Extract(a) => extract::run(a),
     }
 }
