@@ -1,30 +1,47 @@
-//! Benchmark of `check` (DESIGN §9): random plans with N agents in 3-D,
-//! horizon 100 s, ten degree-5 segments per tube, for N = 10, 100, 1000, plus
-//! planted pairs whose tubes overlap for about 0.27 ms between two
-//! millisecond grid points.
+//! Benchmark of `check` at fleet scale (issue 15): random formation plans of
+//! N agents in 3-D, horizon 100 s, four degree-5 segments per tube, plus
+//! planted collisions (three of about 0.27 ms between two millisecond grid
+//! points, two of a few hundred ms).
 //!
-//! Prints, per N: check time, obligations, pairs left by the broad phase,
-//! slabs examined, pair verdicts, planted collisions found; witness
-//! re-verification time; and a baseline dense sampling checker at 1 ms steps
-//! (benchmark code only, never a checking mode) with the ratio and the
-//! planted collisions it missed. For N = 1000 the sampler runs on the first
-//! 10 s of the horizon and its time is extrapolated ×10 (said in the output);
-//! the planted pairs are always sampled over the whole horizon.
+//! The fleet flies in formation: every agent follows the same sweep of
+//! (40, 15, 5) m over the horizon plus its own random degree-5 wiggle of up
+//! to 2 m per axis around its cell of a 5 m grid, so no two formation tubes
+//! meet, but many neighbours' boxes do (they are the sweep's candidates and
+//! go to branch-and-bound).
 //!
-//! Run: `cargo run --release --example check_bench [N...]` (set
-//! `CHECK_BENCH_NO_SAMPLER=1` to skip the baseline).
+//! Prints, per N: `check` time **with its JSON report written** (as
+//! `tubecert check --format json` writes it), report size, obligations,
+//! candidates, slabs, planted collisions refuted; the 1 ms time-sampling
+//! baseline (benchmark code only, never a checking mode) on the same plan
+//! with the same rayon threads: per instant every tube's box in f64, then
+//! sort-and-sweep on x reusing the previous instant's order (its best broad
+//! phase); the ratio check / sampler; and the certificate of the check
+//! (size, sign and verify times, verify with the trusted witness checker).
+//! Memory: run under `/usr/bin/time -v` with one N.
+//!
+//! Run: `cargo run --release --example check_bench [N...]` (default 1000
+//! 10000). `CHECK_BENCH_NO_SAMPLER=1` skips the baseline,
+//! `CHECK_BENCH_SAMPLE_SECONDS=T` samples only the first T seconds and
+//! extrapolates (said in the output), `CHECK_BENCH_MAX_PIECE=S` sets the
+//! sweep's piece length, `CHECK_BENCH_NO_CERT=1` skips the certificate.
 
 use std::time::Instant;
 
-use tubecert::check::{self, Problem, Settings, Verdict};
+use rayon::prelude::*;
+use serde_json::json;
+use tubecert::cert::model::{CertificateBody, FalsificationRecord};
+use tubecert::cert::obligations::{records, TrustedWitnessChecker};
+use tubecert::cert::verify::verify_text;
+use tubecert::check::{self, bulk, Settings, Verdict};
 use tubecert::scenario::{self, Syntax};
 use tubecert::tube::{Segment, Tube};
 use tubecert::Plan;
 
 const H: f64 = 100.0;
-const SEGS: usize = 10;
+const SEGS: usize = 4;
 const HW: f64 = 0.15;
-const PLANTED: usize = 5;
+const CELL: f64 = 4.0;
+const SWEEP: [f64; 3] = [40.0, 15.0, 5.0];
 
 struct Rng(u64);
 impl Rng {
@@ -52,18 +69,13 @@ fn pt(p: &[f64]) -> String {
     )
 }
 
-/// Degree-5 coefficients of the linear function from `a` to `b` (exact
-/// joins: the ends are `a` and `b` themselves).
+/// Degree-5 coefficients of the linear function from `a` to `b`.
 fn linear5(a: f64, b: f64) -> Vec<f64> {
     (0..=5)
-        .map(|j| {
-            if j == 0 {
-                a
-            } else if j == 5 {
-                b
-            } else {
-                a + (b - a) * j as f64 / 5.0
-            }
+        .map(|j| match j {
+            0 => a,
+            5 => b,
+            _ => a + (b - a) * j as f64 / 5.0,
         })
         .collect()
 }
@@ -71,78 +83,61 @@ fn linear5(a: f64, b: f64) -> Vec<f64> {
 struct Bench {
     scenario: tubecert::Scenario,
     plan: Plan,
-    planted: Vec<(String, String)>,
+    /// Planted pairs and whether the collision is shorter than 1 ms.
+    planted: Vec<(String, String, bool)>,
+}
+
+fn agent_toml(name: &str, s: [f64; 3], g: [f64; 3]) -> String {
+    let lo = |c: [f64; 3]| c.map(|x| x - 2.0 * HW);
+    let hi = |c: [f64; 3]| c.map(|x| x + 2.0 * HW);
+    format!(
+        "[[agents]]\nname = \"{name}\"\nstart = {{ lo = {}, hi = {} }}\ntarget = {{ lo = {}, hi = {} }}\n",
+        pt(&lo(s)),
+        pt(&hi(s)),
+        pt(&lo(g)),
+        pt(&hi(g))
+    )
 }
 
 fn build(n: usize, seed: u64) -> Bench {
     let mut rng = Rng(seed);
     let side = (n as f64).cbrt().ceil() as usize;
-    let cell = 5.0;
-    let l = side as f64 * cell;
-    let cells: Vec<[f64; 3]> = (0..side * side * side)
-        .map(|i| {
-            let (x, y, z) = (i % side, (i / side) % side, i / (side * side));
-            [
-                (x as f64 + 0.5) * cell,
-                (y as f64 + 0.5) * cell,
-                (z as f64 + 0.5) * cell,
-            ]
-        })
-        .collect();
-    let mut perm: Vec<usize> = (0..cells.len()).collect();
-    for i in (1..perm.len()).rev() {
-        let j = (rng.next() * (i + 1) as f64) as usize % (i + 1);
-        perm.swap(i, j);
-    }
+    let l = side as f64 * CELL;
+    let top = l + SWEEP[2] + 10.0;
     let mut toml = format!(
-        "format = \"tubecert-scenario/v1\"\nname = \"bench-{n}\"\ndimension = 3\nhorizon = {H:?}\n\
-         [arena]\nlo = [-5.0, -5.0, -5.0]\nhi = [{}, {}, {}]\n[defaults]\ndeadline = {H:?}\nradius = 0.0\n\
+        "format = \"tubecert-scenario/v1\"\nname = \"fleet-{n}\"\ndimension = 3\nhorizon = {H:?}\n\
+         [arena]\nlo = [-10.0, -10.0, -10.0]\nhi = [{:?}, {:?}, {:?}]\n[defaults]\ndeadline = {H:?}\nradius = 0.0\n\
          disturbance = 0.01\nmin_width = 0.1\nmax_width = 1.0\ndynamics = {{ model = \"single_integrator\" }}\n\
          controller = {{ gain = 1.0 }}\n",
-        l.max(45.0) + 5.0,
-        l + 5.0,
-        l + 20.0
+        (l + SWEEP[0] + 10.0).max(60.0),
+        l + SWEEP[1] + 10.0,
+        top + 10.0
     );
     let mut tubes = Vec::new();
     for i in 0..n {
-        let s = cells[i];
-        // targets on the same grid, shifted by half a cell so they never meet starts
-        let g = cells[perm[i]].map(|x| x + 0.5 * cell);
-        let g = [g[0].min(l), g[1].min(l), g[2].min(l)];
-        let lo = |c: [f64; 3]| c.map(|x| x - 2.0 * HW);
-        let hi = |c: [f64; 3]| c.map(|x| x + 2.0 * HW);
-        toml.push_str(&format!(
-            "[[agents]]\nname = \"r{i}\"\nstart = {{ lo = {}, hi = {} }}\ntarget = {{ lo = {}, hi = {} }}\n",
-            pt(&lo(s)),
-            pt(&hi(s)),
-            pt(&lo(g)),
-            pt(&hi(g))
-        ));
-        let mut way: Vec<[f64; 3]> = (0..=SEGS)
+        let (x, y, z) = (i % side, (i / side) % side, i / (side * side));
+        let home = [x, y, z].map(|c| (c as f64 + 0.5) * CELL);
+        // waypoints: formation position + wiggle (|wiggle| ≤ 1.5, ends 0)
+        let way: Vec<[f64; 3]> = (0..=SEGS)
             .map(|k| {
                 let f = k as f64 / SEGS as f64;
                 let mut w = [0.0; 3];
                 for d in 0..3 {
-                    w[d] = s[d]
-                        + (g[d] - s[d]) * f
-                        + if k == 0 || k == SEGS {
-                            0.0
-                        } else {
-                            rng.sym(2.0)
-                        };
+                    let wig = if k == 0 || k == SEGS { 0.0 } else { rng.sym(1.5) };
+                    w[d] = home[d] + SWEEP[d] * f + wig;
                 }
                 w
             })
             .collect();
-        way[0] = s;
-        way[SEGS] = g;
+        let goal = way[SEGS];
+        toml.push_str(&agent_toml(&format!("r{i}"), way[0], goal));
         let mut segs = Vec::new();
         for k in 0..SEGS {
             let (mut lower, mut upper) = (Vec::new(), Vec::new());
             for (&a, &b) in way[k].iter().zip(&way[k + 1]) {
                 let mut c = linear5(a, b);
                 for cj in c.iter_mut().take(5).skip(1) {
-                    *cj += rng.sym(0.5);
+                    *cj += rng.sym(0.35);
                 }
                 lower.push(c.iter().map(|x| x - HW).collect::<Vec<_>>());
                 upper.push(c.iter().map(|x| x + HW).collect::<Vec<_>>());
@@ -153,39 +148,29 @@ fn build(n: usize, seed: u64) -> Bench {
         }
         tubes.push(Tube::new(format!("r{i}"), segs).expect("contiguous"));
     }
-    // planted pairs above the random region: q's upper y-bound climbs 1e-5 m
-    // above p's lower y-bound at t_j = k + 0.0005 s and falls back
+    // planted pairs above the fleet: q's upper y-bound climbs `depth` m above
+    // p's lower y-bound at t_j = k + 0.0005 s and falls back (overlap about
+    // 0.27 ms for depth 1e-5, a few hundred ms for depth 1e-2)
     let mut planted = Vec::new();
-    for j in 0..PLANTED {
+    for j in 0..5 {
+        let depth = if j < 3 { 1e-5 } else { 1e-2 };
         let x = 5.0 + 8.0 * j as f64;
-        let z = l + 10.0;
+        let z = top;
         let tj = 17.0005 + 13.0 * j as f64;
         let (p, q) = (format!("p{j}"), format!("q{j}"));
         let pbox = ([x - HW, 5.0 - HW, z - HW], [x + HW, 5.0 + HW, z + HW]);
-        let peak = 5.0 - HW + 1e-5;
+        let peak = 5.0 - HW + depth;
         let qlo_y = 2.0 - HW;
-        let qc = [x, 2.0, z];
-        for (name, c) in [(&p, [x, 5.0, z]), (&q, qc)] {
-            let lo = c.map(|v| v - 2.0 * HW);
-            let hi = c.map(|v| v + 2.0 * HW);
-            toml.push_str(&format!(
-                "[[agents]]\nname = \"{name}\"\nstart = {{ lo = {}, hi = {} }}\ntarget = {{ lo = {}, hi = {} }}\n",
-                pt(&lo),
-                pt(&hi),
-                pt(&lo),
-                pt(&hi)
-            ));
-        }
-        let still = |b: &([f64; 3], [f64; 3])| {
-            Segment::new(
-                0.0,
-                H,
-                b.0.iter().map(|&v| vec![v]).collect(),
-                b.1.iter().map(|&v| vec![v]).collect(),
-            )
-            .expect("finite")
-        };
-        tubes.push(Tube::new(p.clone(), vec![still(&pbox)]).expect("tube"));
+        toml.push_str(&agent_toml(&p, [x, 5.0, z], [x, 5.0, z]));
+        toml.push_str(&agent_toml(&q, [x, 2.0, z], [x, 2.0, z]));
+        let still = Segment::new(
+            0.0,
+            H,
+            pbox.0.iter().map(|&v| vec![v]).collect(),
+            pbox.1.iter().map(|&v| vec![v]).collect(),
+        )
+        .expect("finite");
+        tubes.push(Tube::new(p.clone(), vec![still]).expect("tube"));
         let q_up = |a: f64, b: f64| vec![vec![x + HW], linear5(a, b), vec![z + HW]];
         let q_lo = |a: f64, b: f64| vec![vec![x - HW], linear5(a, b), vec![z - HW]];
         let w = 2.0 * HW;
@@ -194,7 +179,7 @@ fn build(n: usize, seed: u64) -> Bench {
         let down =
             Segment::new(tj, H, q_lo(peak - w, qlo_y), q_up(peak, qlo_y + w)).expect("finite");
         tubes.push(Tube::new(q.clone(), vec![up, down]).expect("tube"));
-        planted.push((p, q));
+        planted.push((p, q, j < 3));
     }
     let scenario =
         scenario::from_str(&toml, Syntax::Toml).unwrap_or_else(|e| panic!("{:?}", e.issues()));
@@ -206,36 +191,127 @@ fn build(n: usize, seed: u64) -> Bench {
     }
 }
 
-/// Dense sampling baseline at step `dt` over `[0, t_end]`: per instant, every
-/// box evaluated in f64, then sweep-and-prune on x. Returns colliding pairs.
-fn sample(tubes: &[&Tube], dt: f64, t_end: f64) -> Vec<(usize, usize)> {
-    let n = tubes.len();
-    let mut lo = vec![[0.0f64; 3]; n];
-    let mut hi = vec![[0.0f64; 3]; n];
-    let mut l = [0.0; 3];
-    let mut h = [0.0; 3];
-    let mut order: Vec<usize> = (0..n).collect();
-    let mut hits = Vec::new();
-    let steps = (t_end / dt).round() as usize;
-    for k in 0..=steps {
-        let t = k as f64 * dt;
-        for (i, tb) in tubes.iter().enumerate() {
-            tb.eval_into(t, &mut l, &mut h);
-            lo[i] = l;
-            hi[i] = h;
-        }
-        order.sort_unstable_by(|&a, &b| lo[a][0].total_cmp(&lo[b][0]));
-        for (ai, &a) in order.iter().enumerate() {
-            for &b in &order[ai + 1..] {
-                if lo[b][0] > hi[a][0] {
-                    break;
-                }
-                if (1..3).all(|d| lo[a][d] <= hi[b][d] && lo[b][d] <= hi[a][d]) {
-                    hits.push((a.min(b), a.max(b)));
-                }
+/// Monomial (power-basis) coefficients of Bernstein coefficients `b` in the
+/// segment parameter, for Horner evaluation (sampler only, f64).
+fn monomial(b: &[f64]) -> Vec<f64> {
+    let d = b.len() - 1;
+    let binom = |n: usize, k: usize| -> f64 {
+        (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
+    };
+    (0..=d)
+        .map(|j| {
+            let mut s = 0.0;
+            for i in 0..=j {
+                let sign = if (j - i) % 2 == 0 { 1.0 } else { -1.0 };
+                s += sign * binom(j, i) * b[i];
             }
+            binom(d, j) * s
+        })
+        .collect()
+}
+
+/// A tube prepared for fast f64 sampling: per segment, the start time, the
+/// inverse length and the monomial coefficients of every bound.
+struct FastTube {
+    segs: Vec<(f64, f64, f64, Vec<[Vec<f64>; 2]>)>,
+}
+
+impl FastTube {
+    fn new(t: &Tube) -> FastTube {
+        FastTube {
+            segs: t
+                .segments()
+                .iter()
+                .map(|s| {
+                    let dims = (0..s.dim())
+                        .map(|k| [monomial(s.lower_coeffs(k)), monomial(s.upper_coeffs(k))])
+                        .collect();
+                    (s.t0(), s.t1(), 1.0 / (s.t1() - s.t0()), dims)
+                })
+                .collect(),
         }
     }
+
+    /// Box at `t`; `cursor` is the segment of the previous (earlier) call.
+    #[inline]
+    fn eval(&self, t: f64, cursor: &mut usize, lo: &mut [f64; 3], hi: &mut [f64; 3]) {
+        while *cursor + 1 < self.segs.len() && self.segs[*cursor].1 <= t {
+            *cursor += 1;
+        }
+        let (t0, _, inv, dims) = &self.segs[*cursor];
+        let tau = ((t - t0) * inv).clamp(0.0, 1.0);
+        for (k, [l, h]) in dims.iter().enumerate() {
+            lo[k] = l.iter().rev().fold(0.0, |acc, &c| acc * tau + c);
+            hi[k] = h.iter().rev().fold(0.0, |acc, &c| acc * tau + c);
+        }
+    }
+}
+
+/// 1 ms sampling baseline over `[0, t_end]`, instants split over the rayon
+/// pool in contiguous chunks: per instant every box in f64 (Horner, segment
+/// cursors), insertion sort on the best axis from the previous instant's
+/// order (nearly sorted: linear), sweep-and-prune. Returns the colliding
+/// pairs seen.
+fn sample(tubes: &[&Tube], dt: f64, t_end: f64) -> Vec<(usize, usize)> {
+    let fast: Vec<FastTube> = tubes.iter().map(|t| FastTube::new(t)).collect();
+    let n = tubes.len();
+    let steps = (t_end / dt).round() as usize + 1;
+    let chunks = rayon::current_num_threads() * 8;
+    let per = steps.div_ceil(chunks);
+    let mut hits: Vec<(usize, usize)> = (0..chunks)
+        .into_par_iter()
+        .flat_map_iter(|c| {
+            let mut lo = vec![[0.0f64; 3]; n];
+            let mut hi = vec![[0.0f64; 3]; n];
+            let mut cursor = vec![0usize; n];
+            let mut order: Vec<usize> = (0..n).collect();
+            let mut hits = Vec::new();
+            let mut axis = 0;
+            for (step, k) in (c * per..((c + 1) * per).min(steps)).enumerate() {
+                let t = k as f64 * dt;
+                for i in 0..n {
+                    fast[i].eval(t, &mut cursor[i], &mut lo[i], &mut hi[i]);
+                }
+                if step % 1000 == 0 {
+                    // re-choose the sweep axis: least total extent per spread
+                    let mut best = f64::INFINITY;
+                    for d in 0..3 {
+                        let (mut a, mut b, mut e) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+                        for i in 0..n {
+                            a = a.min(lo[i][d]);
+                            b = b.max(hi[i][d]);
+                            e += hi[i][d] - lo[i][d];
+                        }
+                        if e / (b - a) < best {
+                            best = e / (b - a);
+                            axis = d;
+                        }
+                    }
+                }
+                // insertion sort: the order changes little between instants
+                for i in 1..n {
+                    let mut j = i;
+                    while j > 0 && lo[order[j - 1]][axis] > lo[order[j]][axis] {
+                        order.swap(j - 1, j);
+                        j -= 1;
+                    }
+                }
+                for (ai, &a) in order.iter().enumerate() {
+                    for &b in &order[ai + 1..] {
+                        if lo[b][axis] > hi[a][axis] {
+                            break;
+                        }
+                        if (0..3).all(|d| lo[a][d] <= hi[b][d] && lo[b][d] <= hi[a][d]) {
+                            hits.push((a.min(b), a.max(b)));
+                        }
+                    }
+                }
+            }
+            hits.sort_unstable();
+            hits.dedup();
+            hits
+        })
+        .collect();
     hits.sort_unstable();
     hits.dedup();
     hits
@@ -246,27 +322,29 @@ fn main() {
         .skip(1)
         .filter_map(|a| a.parse().ok())
         .collect();
-    let ns = if ns.is_empty() {
-        vec![10, 100, 1000]
-    } else {
-        ns
-    };
+    let ns = if ns.is_empty() { vec![1000, 10_000] } else { ns };
+    let env_f = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+    let max_piece = env_f("CHECK_BENCH_MAX_PIECE").unwrap_or(bulk::DEFAULT_MAX_PIECE);
     println!(
-        "check benchmark: 3-D, horizon {H} s, {SEGS} degree-5 segments per tube, {PLANTED} planted pairs overlapping ~0.27 ms; rayon threads: {}",
+        "check benchmark: 3-D formation fleets, horizon {H} s, {SEGS} degree-5 segments per tube, 5 planted collisions (3 of ~0.27 ms); sweep pieces <= {max_piece} s; rayon threads: {}",
         rayon::current_num_threads()
     );
     let settings = Settings::default();
     for n in ns {
         let b = build(n, 42 + n as u64);
-        let agents = b.scenario.agents.len();
         let t = Instant::now();
-        let report = check::check(&b.scenario, &b.plan, &settings).expect("plan matches");
+        let report = check::check_with_pieces(&b.scenario, &b.plan, &settings, max_piece)
+            .expect("plan matches");
+        let json = tubecert::cli::check::to_json(&report, &b.scenario.name, "0".repeat(64).as_str());
+        let text = serde_json::to_string_pretty(&json).expect("json");
+        let path = std::env::temp_dir().join(format!("check_bench_{n}.json"));
+        std::fs::write(&path, &text).expect("write report");
         let check_s = t.elapsed().as_secs_f64();
         let (mut cert, mut refu, mut inc) = (0, 0, 0);
         for r in report
             .results
             .iter()
-            .filter(|r| r.obligation.id.starts_with("pair/"))
+            .filter(|r| r.obligation.id.starts_with("pair"))
         {
             match r.verdict {
                 Verdict::Certified(_) => cert += 1,
@@ -274,67 +352,85 @@ fn main() {
                 Verdict::Inconclusive(_) => inc += 1,
             }
         }
-        let found = b
-            .planted
-            .iter()
-            .filter(|(p, q)| {
-                let id = format!("pair/{p}/{q}");
-                report
-                    .results
-                    .iter()
-                    .any(|r| r.obligation.id == id && matches!(r.verdict, Verdict::Refuted(_)))
-            })
-            .count();
-        let pr = Problem::new(&b.scenario, &b.plan).expect("plan matches");
-        let t = Instant::now();
-        let mut bad = 0;
-        for r in &report.results {
-            if let Verdict::Certified(w) = &r.verdict {
-                if check::verify_witness(&pr, &r.obligation, w).is_err() {
-                    bad += 1;
-                }
-            }
-        }
-        let verify_s = t.elapsed().as_secs_f64();
+        let refuted = |p: &str, q: &str| {
+            let id = format!("pair/{p}/{q}");
+            report
+                .results
+                .iter()
+                .any(|r| r.obligation.id == id && matches!(r.verdict, Verdict::Refuted(_)))
+        };
+        let found = b.planted.iter().filter(|(p, q, _)| refuted(p, q)).count();
         println!(
-            "N = {n} (+{} planted agents): check {check_s:.3} s; {} obligations; {} pairs, {} left by the broad phase; {} slabs examined; pairs certified {cert}, refuted {refu}, inconclusive {inc}; planted collisions found {found}/{PLANTED}; witness re-check {verify_s:.3} s ({bad} rejected)",
-            2 * PLANTED,
+            "N = {n} (+10 planted agents): check + JSON report {check_s:.3} s; report {:.2} MB; {} obligations; {} pairs: {} in bulk, {} candidates; {} slabs; pair records certified {cert}, refuted {refu}, inconclusive {inc}; planted collisions refuted {found}/{}",
+            text.len() as f64 / 1e6,
             report.results.len(),
             report.stats.pairs,
+            report.stats.pairs - report.stats.narrow_pairs,
             report.stats.narrow_pairs,
             report.stats.slabs,
+            b.planted.len(),
         );
-        if std::env::var_os("CHECK_BENCH_NO_SAMPLER").is_some() {
-            continue;
+        drop(text);
+        if std::env::var_os("CHECK_BENCH_NO_SAMPLER").is_none() {
+            let tubes: Vec<&Tube> = b
+                .scenario
+                .agents
+                .iter()
+                .map(|a| b.plan.tube(&a.name).expect("tube"))
+                .collect();
+            let t_end = env_f("CHECK_BENCH_SAMPLE_SECONDS").unwrap_or(H).min(H);
+            let t = Instant::now();
+            let hits = sample(&tubes, 1e-3, t_end);
+            let sample_s = t.elapsed().as_secs_f64() * (H / t_end);
+            let index = |name: &str| b.scenario.agents.iter().position(|a| a.name == name);
+            let missed: Vec<String> = b
+                .planted
+                .iter()
+                .filter(|(p, q, _)| {
+                    let (i, j) = (index(p).expect("agent"), index(q).expect("agent"));
+                    !hits.contains(&(i.min(j), i.max(j)))
+                })
+                .map(|(p, q, short)| format!("{p}/{q}{}", if *short { " (<1 ms)" } else { "" }))
+                .collect();
+            println!(
+                "        1 ms sampler: {sample_s:.3} s{}; {} colliding pairs seen; planted collisions missed: {}/{} {missed:?}; ratio check/sampler = {:.3}",
+                if t_end < H { format!(" (extrapolated x{} from the first {t_end} s)", H / t_end) } else { String::new() },
+                hits.len(),
+                missed.len(),
+                b.planted.len(),
+                check_s / sample_s,
+            );
         }
-        let tubes: Vec<&Tube> = b
-            .scenario
-            .agents
-            .iter()
-            .map(|a| b.plan.tube(&a.name).expect("tube"))
-            .collect();
-        let (t_end, factor) = if agents > 500 {
-            (10.0, H / 10.0)
-        } else {
-            (H, 1.0)
-        };
-        let t = Instant::now();
-        let hits = sample(&tubes, 1e-3, t_end);
-        let sample_s = t.elapsed().as_secs_f64() * factor;
-        let mut missed = 0;
-        for (p, q) in &b.planted {
-            let pt = b.plan.tube(p).expect("tube");
-            let qt = b.plan.tube(q).expect("tube");
-            if sample(&[pt, qt], 1e-3, H).is_empty() {
-                missed += 1;
-            }
+        if std::env::var_os("CHECK_BENCH_NO_CERT").is_none() {
+            let key = ed25519_dalek::SigningKey::from_bytes(&[42; 32]);
+            let t = Instant::now();
+            let body = CertificateBody::new(
+                &b.scenario,
+                &b.plan,
+                serde_json::to_value(&settings).expect("settings"),
+                records(&report),
+                vec![json!(null); 0],
+                FalsificationRecord::none(1),
+                "2026-12-18T00:00:00Z".into(),
+            )
+            .expect("body builds");
+            let build_s = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let signed = tubecert::cert::sign(&body, &key).expect("signs");
+            let sign_s = t.elapsed().as_secs_f64();
+            let text = tubecert::cert::sign::to_file_text(&signed);
+            let t = Instant::now();
+            let v = verify_text(&text, &[key.verifying_key()], &TrustedWitnessChecker);
+            let verify_s = t.elapsed().as_secs_f64();
+            println!(
+                "        certificate: {:.2} MB, {} records; build {build_s:.3} s, sign {sign_s:.3} s, verify (trusted witness re-check) {verify_s:.3} s: {}",
+                text.len() as f64 / 1e6,
+                body.obligations.len(),
+                match v {
+                    Ok(_) => "accepted".to_string(),
+                    Err(e) => format!("REJECTED: {e}"),
+                }
+            );
         }
-        println!(
-            "        1 ms sampler: {sample_s:.3} s{}; {} colliding pairs seen{}; check is {:.1}x faster; planted collisions missed by the sampler: {missed}/{PLANTED}",
-            if factor > 1.0 { format!(" (extrapolated x{factor} from the first {t_end} s)") } else { String::new() },
-            hits.len(),
-            if factor > 1.0 { " in that window" } else { "" },
-            sample_s / check_s,
-        );
     }
 }

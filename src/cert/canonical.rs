@@ -187,6 +187,25 @@ fn push_f64(out: &mut String, x: f64) {
 fn ecma_digits(ax: f64) -> (String, i32) {
     let (digits, exp) = split_sci(&format!("{ax:e}"));
     let k = digits.len();
+    // A tie is x = (P + 1/2)·10^q with q = exp − k + 1, P an integer, i.e.
+    // x = (2P + 1)·5^q·2^(q − 1). For q ≥ 1 that is an integer; for q ≤ 0,
+    // x·2^(1 − q) = (2P + 1)/5^(−q) is dyadic with a power-of-5 denominator,
+    // hence an integer. Scaling by a power of two is exact (no underflow:
+    // the factor is ≥ 2); if either test fails there is no tie, which is
+    // almost always the case, and the slow exact probes below are skipped.
+    let q = exp - k as i32 + 1;
+    let scaled = if q >= 1 {
+        Some(ax)
+    } else if 1 - q <= 1023 {
+        Some(ax * 2f64.powi(1 - q))
+    } else {
+        None
+    };
+    if let Some(y) = scaled {
+        if y.is_finite() && y.fract() != 0.0 {
+            return (digits, exp);
+        }
+    }
     // A tie needs the exact value to be `p5` with p of k digits. Probe with
     // k + 2 correctly rounded digits first, then confirm with all the digits
     // (a double has at most 767 significant decimal digits).

@@ -61,8 +61,15 @@ use serde_json::Value;
 use crate::plan::Plan;
 use crate::scenario::Scenario;
 
-/// The format tag of certificates.
-pub const CERTIFICATE_FORMAT: &str = "tubecert-certificate/v1";
+/// The format tag of the certificates this build writes.
+pub const CERTIFICATE_FORMAT: &str = CERTIFICATE_FORMAT_V2;
+
+/// Version 1: one `pair/<a>/<b>` record per pair. Still read by `verify`.
+pub const CERTIFICATE_FORMAT_V1: &str = "tubecert-certificate/v1";
+
+/// Version 2: pairs certified in bulk by one `pairs/broad` record (sweep
+/// witness); `pair/<a>/<b>` records only for the sweep's candidate pairs.
+pub const CERTIFICATE_FORMAT_V2: &str = "tubecert-certificate/v2";
 
 /// JSON Schema of the certificate format (`tubecert schema certificate`).
 pub const SCHEMA: &str = include_str!("certificate.schema.json");

@@ -9,10 +9,17 @@
 //! | `detail.slabs` | slabs the search examined | same | same |
 //! | `detail.counterexample` | — | `{time, boxes, reason}` ([`check::Counterexample`]) | — |
 //! | `detail.unresolved` | — | — | `{t0, t1, pieces, count}` ([`check::Window`]) |
-//! | `witness` | [`check::Witness`]: `{"by": "slabs", "slabs": [...]}` or `{"by": "broad-phase"}` | `null` | `null` |
+//! | `witness` | [`check::Witness`]: `{"by": "slabs", "slabs": [...]}`, `{"by": "broad-phase"}` or (`pairs/broad`) `{"by": "sweep", "max_piece", "pieces", "candidates", "pairs"}` | `null` | `null` |
+//!
+//! Layouts: a `tubecert-certificate/v2` certificate has one `pairs/broad`
+//! record (kind `pairs`, agents: every agent) for all pairs certified in
+//! bulk, and a `pair/<a>/<b>` record for exactly the sweep's candidate pairs;
+//! a `tubecert-certificate/v1` certificate has one `pair/<a>/<b>` record per
+//! pair and no `pairs/broad`.
 //!
 //! [`TrustedWitnessChecker`] re-derives the list of obligations from the
-//! embedded scenario and plan, requires the records to be exactly that list
+//! embedded scenario and plan (for v2 by re-running the sweep of the
+//! `pairs/broad` witness), requires the records to be exactly that list
 //! (same ids, kinds and agents), and re-checks every recorded verdict with
 //! [`check::verify_verdict`]: witnesses without search, counterexamples by a
 //! rigorous evaluation at their instant. Only the time of a counterexample is
@@ -106,14 +113,39 @@ impl WitnessChecker for TrustedWitnessChecker {
             detail,
         };
         let problem = Problem::new(scenario, plan).map_err(|e| reject("", e.to_string()))?;
-        let required = problem.obligations();
+        // Layout: with a `pairs/broad` record (v2), the pairs are certified in
+        // bulk and exactly the sweep's candidates have their own record;
+        // without (v1), every pair has its own record. `verify` ties the
+        // layout to the format (step 7).
+        let bulk = obligations.iter().find(|r| r.id == check::bulk::ID);
+        let required = match bulk {
+            None => problem.obligations_v1(),
+            Some(rec) => {
+                if rec.verdict != ObligationVerdict::Certified {
+                    return Err(reject(
+                        &rec.id,
+                        "pairs/broad must be certified by a sweep witness".into(),
+                    ));
+                }
+                let witness = serde_json::from_value::<Witness>(rec.witness.clone())
+                    .map_err(|e| reject(&rec.id, format!("unreadable witness: {e}")))?;
+                let sweep = check::bulk::verify_sweep(&problem, &witness)
+                    .map_err(|m| reject(&rec.id, m))?;
+                problem.obligations_for(&sweep)
+            }
+        };
         let by_id: HashMap<&str, &check::Obligation> =
             required.iter().map(|o| (o.id.as_str(), o)).collect();
         if obligations.len() != required.len() {
+            let missing = required
+                .iter()
+                .find(|o| !obligations.iter().any(|r| r.id == o.id))
+                .map(|o| format!("; no record for {}", o.id))
+                .unwrap_or_default();
             return Err(reject(
                 "",
                 format!(
-                    "the scenario and plan require {} obligations, the certificate records {}",
+                    "the scenario and plan require {} obligations, the certificate records {}{missing}",
                     required.len(),
                     obligations.len()
                 ),
@@ -135,6 +167,10 @@ impl WitnessChecker for TrustedWitnessChecker {
                         &rec.id,
                         "kind or agents differ from the obligation".into(),
                     ));
+                }
+                if ob.kind == check::Kind::PairsBroad {
+                    // re-checked above, once: the sweep is the costly part
+                    return Ok(());
                 }
                 let verdict = verdict_of(rec).map_err(|m| reject(&rec.id, m))?;
                 check::verify_verdict(&problem, ob, &verdict)
@@ -165,7 +201,17 @@ impl WitnessChecker for FullRecheck {
         obligations: &[ObligationRecord],
     ) -> Result<WitnessOutcome, Rejection> {
         TrustedWitnessChecker.recheck(scenario, plan, obligations)?;
-        let fresh = check::check(scenario, plan, &self.settings).map_err(|e| {
+        // the piece length the certificate's sweep used (v2), else the default
+        let max_piece = obligations
+            .iter()
+            .find(|r| r.id == check::bulk::ID)
+            .and_then(|r| serde_json::from_value::<Witness>(r.witness.clone()).ok())
+            .and_then(|w| match w {
+                Witness::Sweep { max_piece, .. } => Some(max_piece),
+                _ => None,
+            })
+            .unwrap_or(check::bulk::DEFAULT_MAX_PIECE);
+        let fresh = check::check_with_pieces(scenario, plan, &self.settings, max_piece).map_err(|e| {
             Rejection::WitnessRejected {
                 obligation: String::new(),
                 detail: format!("re-deriving failed: {e}"),
@@ -176,8 +222,17 @@ impl WitnessChecker for FullRecheck {
             .iter()
             .map(|r| (r.obligation.id.as_str(), r))
             .collect();
+        let v1 = !obligations.iter().any(|r| r.id == check::bulk::ID);
         for rec in obligations {
-            let now = by_id.get(rec.id.as_str()).map(|r| record(r).verdict);
+            let mut now = by_id.get(rec.id.as_str()).map(|r| record(r).verdict);
+            if now.is_none() && v1 && rec.kind == "pair" {
+                // a v1 record of a pair the fresh check certified in bulk
+                now = fresh
+                    .results
+                    .iter()
+                    .any(|r| r.obligation.kind == check::Kind::PairsBroad)
+                    .then_some(ObligationVerdict::Certified);
+            }
             if now != Some(rec.verdict) {
                 return Err(Rejection::WitnessRejected {
                     obligation: rec.id.clone(),

@@ -3,7 +3,8 @@
 //! [`verify_text`] believes nothing the file says about itself. In order:
 //! 1. the text is strict JSON ([`crate::json::parse_strict`]: a duplicated
 //!    key, which a lax reader would silently resolve, is a rejection);
-//! 2. it is an object whose `format` is [`CERTIFICATE_FORMAT`];
+//! 2. it is an object whose `format` is [`CERTIFICATE_FORMAT_V1`] or
+//!    [`CERTIFICATE_FORMAT_V2`] (v2 certifies pairs in bulk, `pairs/broad`);
 //! 3. it has exactly the fields of the format (typed reading with unknown
 //!    fields rejected, with their path);
 //! 4. the signature is `ed25519` and decodes to 64 bytes;
@@ -38,7 +39,7 @@ use serde_json::Value;
 use super::keys::key_id;
 use super::model::{
     canonical_sha256, derive_verdict, CertificateBody, ObligationRecord, SignatureRecord,
-    CERTIFICATE_FORMAT, SIGNATURE_ALG,
+    CERTIFICATE_FORMAT, CERTIFICATE_FORMAT_V1, CERTIFICATE_FORMAT_V2, SIGNATURE_ALG,
 };
 use crate::json::StrictJsonError;
 use crate::plan::Plan;
@@ -443,7 +444,7 @@ pub fn verify_text(
         });
     };
     match members.get("format") {
-        Some(Value::String(s)) if s == CERTIFICATE_FORMAT => {}
+        Some(Value::String(s)) if s == CERTIFICATE_FORMAT_V1 || s == CERTIFICATE_FORMAT_V2 => {}
         Some(other) => {
             return Err(Rejection::BadFormat {
                 found: format!("format is {other}"),
@@ -563,6 +564,18 @@ fn check_consistency(body: &CertificateBody, scenario: &Scenario) -> Result<(), 
         return Err(inconsistent(format!(
             "issued_at {:?} is not of the form YYYY-MM-DDTHH:MM:SSZ",
             body.issued_at
+        )));
+    }
+    // the pair layout is the format's: v2 certifies pairs in bulk
+    let bulk = body
+        .obligations
+        .iter()
+        .any(|o| o.id == crate::check::bulk::ID);
+    if bulk != (body.format == CERTIFICATE_FORMAT_V2) {
+        return Err(inconsistent(format!(
+            "a {} certificate {} a pairs/broad record",
+            body.format,
+            if bulk { "cannot have" } else { "must have" }
         )));
     }
     let mut ids = std::collections::HashSet::new();

@@ -20,7 +20,8 @@
 //! | `reach-stay/<a>` | `R(t) ⊆ T` | `[t_p, H]` |
 //! | `arena/<a>` | `R(t) ⊕ r ⊆ X` | `[0, H]` |
 //! | `obstacle/<a>/<o>` | `(R(t) ⊕ (r + c)) ∩ O = ∅` (box, ball, convex hull) | `[0, H]` |
-//! | `pair/<a>/<b>` | `(R_a(t) ⊕ (r_a + r_b + c)) ∩ R_b(t) = ∅` | `[0, H]` |
+//! | `pairs/broad` | every pair that is not a candidate of the piece sweep satisfies the `pair` claim (one record, witness `sweep`; [`bulk`]) | `[0, H]` |
+//! | `pair/<a>/<b>` | `(R_a(t) ⊕ (r_a + r_b + c)) ∩ R_b(t) = ∅`, for the candidate pairs of the sweep | `[0, H]` |
 //!
 //! Inflation `⊕ r` is by `r` in every dimension (a box containing the body
 //! ball), so clearance `c` is measured in the max norm. Separation is strict:
@@ -31,6 +32,7 @@
 #![doc = include_str!("../../proofs/soundness.md")]
 
 mod broad;
+pub mod bulk;
 mod claims;
 pub mod details;
 mod search;
@@ -201,6 +203,8 @@ pub enum Kind {
         /// Obstacle index.
         obstacle: usize,
     },
+    /// `pairs/broad`: every pair that is not a sweep candidate.
+    PairsBroad,
     /// `pair/<a>/<b>`, `a < b`.
     Pair {
         /// First agent index.
@@ -211,7 +215,8 @@ pub enum Kind {
 }
 
 impl Kind {
-    /// `wellformed`, `start`, `reach-stay`, `arena`, `obstacle` or `pair`.
+    /// `wellformed`, `start`, `reach-stay`, `arena`, `obstacle`, `pairs`
+    /// (the bulk `pairs/broad`) or `pair`.
     pub fn name(&self) -> &'static str {
         match self {
             Kind::Wellformed { .. } => "wellformed",
@@ -219,6 +224,7 @@ impl Kind {
             Kind::ReachStay { .. } => "reach-stay",
             Kind::Arena { .. } => "arena",
             Kind::Obstacle { .. } => "obstacle",
+            Kind::PairsBroad => "pairs",
             Kind::Pair { .. } => "pair",
         }
     }
@@ -290,7 +296,8 @@ pub enum Overall {
 pub struct Stats {
     /// Agent pairs in the plan.
     pub pairs: u64,
-    /// Pairs left by the broad phase for the narrow phase.
+    /// Candidate pairs of the piece sweep: the pairs with their own
+    /// `pair/<a>/<b>` obligation (every other pair is in `pairs/broad`).
     pub narrow_pairs: u64,
     /// Slabs examined over all obligations.
     pub slabs: u64,
@@ -386,15 +393,87 @@ impl<'a> Problem<'a> {
         self.tubes[i]
     }
 
+    /// Per agent, the broad-phase inflation `r + c/2`.
+    pub fn half_margins(&self) -> Vec<Interval> {
+        self.scenario
+            .agents
+            .iter()
+            .map(|a| broad::half_margin(a.radius, self.scenario.clearance))
+            .collect()
+    }
+
+    /// The piece sweep of `pairs/broad` with pieces of at most `max_piece`
+    /// seconds ([`bulk`]): the number of pieces and the candidate pairs.
+    pub fn sweep(&self, max_piece: f64) -> bulk::Sweep {
+        let pieces = bulk::piece_boxes(&self.tubes, &self.half_margins(), max_piece);
+        let n = self.tubes.len();
+        let buckets = bulk::bucket_count(pieces.len(), n, self.scenario.horizon, max_piece);
+        let candidates = bulk::candidates(&pieces, self.scenario.horizon, buckets);
+        bulk::Sweep {
+            max_piece,
+            pieces: pieces.len() as u64,
+            candidates,
+        }
+    }
+
     /// Broad phase: the pair's inflated segment boxes never overlap.
     fn broad_disjoint(&self, a: usize, b: usize) -> bool {
         verify_broad_boxes(&self.boxes[a], &self.boxes[b])
     }
 
-    /// Every obligation, in a fixed order: per agent (scenario order)
-    /// `wellformed`, `start`, `reach-stay`, `arena`, `obstacle/…` (scenario
-    /// order); then pairs `(a, b)`, `a < b`, lexicographically.
+    /// The obligations of [`check`], in a fixed order: the per-agent ones
+    /// ([`Problem::agent_obligations`]), `pairs/broad`, then the candidate
+    /// pairs of the sweep with the default piece length
+    /// ([`bulk::DEFAULT_MAX_PIECE`]), lexicographically.
     pub fn obligations(&self) -> Vec<Obligation> {
+        self.obligations_for(&self.sweep(bulk::DEFAULT_MAX_PIECE))
+    }
+
+    /// The obligations when `sweep` certifies the pairs in bulk: per-agent
+    /// ones, `pairs/broad`, then `pair/<a>/<b>` for each candidate
+    /// (`O(N + K)`, never all pairs).
+    pub fn obligations_for(&self, sweep: &bulk::Sweep) -> Vec<Obligation> {
+        let s = self.scenario;
+        let mut out = self.agent_obligations();
+        out.push(self.obligation(
+            Kind::PairsBroad,
+            bulk::ID.to_string(),
+            s.agents.iter().map(|a| a.name.clone()).collect(),
+        ));
+        for &(i, j) in &sweep.candidates {
+            let (i, j) = (i as usize, j as usize);
+            let (a, b) = (&s.agents[i].name, &s.agents[j].name);
+            out.push(self.obligation(
+                Kind::Pair { a: i, b: j },
+                format!("pair/{a}/{b}"),
+                vec![a.clone(), b.clone()],
+            ));
+        }
+        out
+    }
+
+    /// The obligations of a `tubecert-certificate/v1` certificate: the
+    /// per-agent ones, then every pair `(a, b)`, `a < b`, lexicographically
+    /// (quadratic; only for reading v1 certificates).
+    pub fn obligations_v1(&self) -> Vec<Obligation> {
+        let s = self.scenario;
+        let mut out = self.agent_obligations();
+        for i in 0..s.agents.len() {
+            for j in i + 1..s.agents.len() {
+                let (a, b) = (&s.agents[i].name, &s.agents[j].name);
+                out.push(self.obligation(
+                    Kind::Pair { a: i, b: j },
+                    format!("pair/{a}/{b}"),
+                    vec![a.clone(), b.clone()],
+                ));
+            }
+        }
+        out
+    }
+
+    /// Per agent (scenario order): `wellformed`, `start`, `reach-stay`,
+    /// `arena`, `obstacle/…` (scenario order).
+    pub fn agent_obligations(&self) -> Vec<Obligation> {
         let s = self.scenario;
         let mut out = Vec::new();
         for (i, a) in s.agents.iter().enumerate() {
@@ -422,16 +501,6 @@ impl<'a> Problem<'a> {
                 ));
             }
         }
-        for i in 0..s.agents.len() {
-            for j in i + 1..s.agents.len() {
-                let (a, b) = (&s.agents[i].name, &s.agents[j].name);
-                out.push(self.obligation(
-                    Kind::Pair { a: i, b: j },
-                    format!("pair/{a}/{b}"),
-                    vec![a.clone(), b.clone()],
-                ));
-            }
-        }
         out
     }
 
@@ -448,6 +517,10 @@ impl<'a> Problem<'a> {
     pub fn obligation_by_id(&self, id: &str) -> Option<Obligation> {
         let s = self.scenario;
         let agent = |n: &str| s.agents.iter().position(|a| a.name == n);
+        if id == bulk::ID {
+            let agents = s.agents.iter().map(|a| a.name.clone()).collect();
+            return Some(self.obligation(Kind::PairsBroad, id.to_string(), agents));
+        }
         let parts: Vec<&str> = id.split('/').collect();
         let kind = match parts.as_slice() {
             ["wellformed", a] => Kind::Wellformed { agent: agent(a)? },
@@ -484,10 +557,13 @@ impl<'a> Problem<'a> {
         }
     }
 
-    pub(crate) fn claim(&self, kind: &Kind) -> Claim<'a> {
+    /// The claim of an obligation; `None` for `pairs/broad`, which is
+    /// decided by the sweep ([`bulk`]), not by branch-and-bound.
+    pub(crate) fn claim(&self, kind: &Kind) -> Option<Claim<'a>> {
         let s = self.scenario;
         let c = s.clearance;
-        match *kind {
+        Some(match *kind {
+            Kind::PairsBroad => return None,
             Kind::Wellformed { agent } => Claim::Width {
                 tube: self.tubes[agent],
                 wmin: Interval::point(s.agents[agent].min_width),
@@ -541,7 +617,7 @@ impl<'a> Problem<'a> {
                 b: self.tubes[b],
                 m: margin(&[s.agents[a].radius, s.agents[b].radius, c]),
             },
-        }
+        })
     }
 }
 
@@ -630,7 +706,11 @@ pub fn check_obligation(
             return done(Verdict::Refuted(ce), 0);
         }
     }
-    let claim = problem.claim(&ob.kind);
+    let Some(claim) = problem.claim(&ob.kind) else {
+        // pairs/broad: the sweep with the default piece length
+        let sweep = problem.sweep(bulk::DEFAULT_MAX_PIECE);
+        return done(Verdict::Certified(sweep.witness(problem.scenario.agents.len())), 0);
+    };
     let out = run_claim(
         &claim,
         problem.window(&ob.kind),
@@ -643,21 +723,41 @@ pub fn check_obligation(
 
 /// Checks every obligation of a plan against its scenario. Obligations are
 /// decided in parallel; the result order is [`Problem::obligations`] order
-/// regardless of the thread count.
+/// regardless of the thread count. Pairs are certified in bulk by the piece
+/// sweep (`pairs/broad`); only its candidate pairs get their own obligation,
+/// so time and memory grow with the agents plus the candidates.
 pub fn check(
     scenario: &Scenario,
     plan: &Plan,
     settings: &Settings,
 ) -> Result<CheckReport, CheckError> {
+    check_with_pieces(scenario, plan, settings, bulk::DEFAULT_MAX_PIECE)
+}
+
+/// [`check`] with the sweep's pieces at most `max_piece` seconds long (what
+/// `verify --full` re-derives with, and what the benchmark varies).
+pub fn check_with_pieces(
+    scenario: &Scenario,
+    plan: &Plan,
+    settings: &Settings,
+    max_piece: f64,
+) -> Result<CheckReport, CheckError> {
     let problem = Problem::new(scenario, plan)?;
-    let obligations = problem.obligations();
+    let sweep = problem.sweep(max_piece);
+    let obligations = problem.obligations_for(&sweep);
     let n = scenario.agents.len();
-    let narrow = candidate_pairs(&problem.boxes, scenario.horizon);
     let results: Vec<ObligationResult> = obligations
         .par_iter()
         .map(|ob| {
+            if ob.kind == Kind::PairsBroad {
+                return ObligationResult {
+                    obligation: ob.clone(),
+                    verdict: Verdict::Certified(sweep.witness(n)),
+                    slabs: 0,
+                };
+            }
             if let Kind::Pair { a, b } = ob.kind {
-                if narrow.binary_search(&(a, b)).is_err() && problem.broad_disjoint(a, b) {
+                if problem.broad_disjoint(a, b) {
                     return ObligationResult {
                         obligation: ob.clone(),
                         verdict: Verdict::Certified(Witness::BroadPhase),
@@ -676,7 +776,7 @@ pub fn check(
         .collect();
     let stats = Stats {
         pairs: (n * n.saturating_sub(1) / 2) as u64,
-        narrow_pairs: narrow.len() as u64,
+        narrow_pairs: sweep.candidates.len() as u64,
         slabs: results.iter().map(|r| r.slabs).sum(),
     };
     Ok(CheckReport {

@@ -21,6 +21,11 @@
 //!   containment, width and balls, whose bounds need no choice).
 //! - `broad-phase`: a pair whose inflated space-time segment boxes never
 //!   overlap; re-verified by a merge over both segment lists.
+//! - `sweep` (`pairs/broad` only): `{"by": "sweep", "max_piece": 2.0,
+//!   "pieces": 16000, "candidates": 12, "pairs": 499488}`; re-verified by
+//!   re-running the deterministic piece sweep ([`super::bulk`]) and comparing
+//!   the counts. That every candidate has its own record is checked by the
+//!   certificate's witness checker, which sees all records.
 
 use serde::{Deserialize, Serialize};
 
@@ -51,6 +56,19 @@ pub enum Witness {
     /// (Pairs only.) The inflated space-time boxes of the two tubes' segments
     /// never overlap.
     BroadPhase,
+    /// (`pairs/broad` only.) The piece sweep of [`super::bulk`]: pieces of at
+    /// most `max_piece` seconds; every pair that is not one of the
+    /// `candidates` is disjoint. Re-checked by re-running the sweep.
+    Sweep {
+        /// Largest piece duration (seconds).
+        max_piece: f64,
+        /// Pieces over all agents.
+        pieces: u64,
+        /// Candidate pairs (each has its own `pair/<a>/<b>` record).
+        candidates: u64,
+        /// Pairs certified in bulk: all pairs minus the candidates.
+        pairs: u64,
+    },
 }
 
 /// Where and why a witness was rejected.
@@ -76,7 +94,14 @@ pub fn verify_witness(
         slab,
         message,
     };
-    let claim = problem.claim(&ob.kind);
+    if ob.kind == Kind::PairsBroad {
+        return super::bulk::verify_sweep(problem, witness)
+            .map(|_| ())
+            .map_err(|m| fail(None, m));
+    }
+    let Some(claim) = problem.claim(&ob.kind) else {
+        return Err(fail(None, "no claim for this obligation".to_string()));
+    };
     if let Kind::Wellformed { agent } = ob.kind {
         if let Err(e) = super::check_joins(problem.tube(agent)) {
             return Err(fail(None, e.reason));
@@ -97,6 +122,10 @@ pub fn verify_witness(
                 Err(fail(None, "inflated segment boxes overlap".to_string()))
             }
         }
+        Witness::Sweep { .. } => Err(fail(
+            None,
+            "a sweep witness is only valid for pairs/broad".to_string(),
+        )),
         Witness::Slabs { slabs } => {
             check_tiling(slabs, w0, w1).map_err(|(s, m)| fail(s, m))?;
             verify_slabs(&claim, slabs).map_err(|(s, m)| fail(Some(s), m))
@@ -139,7 +168,12 @@ pub fn verify_verdict(
                     "counterexample time {t} is outside the window [{w0}, {w1}]"
                 )));
             }
-            if problem.claim(&ob.kind).refute(t, t, t).is_some() {
+            let Some(claim) = problem.claim(&ob.kind) else {
+                return Err(fail(
+                    "pairs/broad holds by construction of the sweep; it cannot be refuted".into(),
+                ));
+            };
+            if claim.refute(t, t, t).is_some() {
                 Ok(())
             } else {
                 Err(fail(format!(

@@ -3,7 +3,11 @@
 //! 3 inconclusive, 2 bad input).
 //!
 //! Human output: one line per refuted or inconclusive obligation, warnings for
-//! failed side conditions, and a summary line (on stdout).
+//! failed side conditions, and a summary line (on stdout). Pairs separated by
+//! the piece sweep are one obligation, `pairs/broad` (counted in the summary
+//! as pairs in bulk); only the sweep's candidate pairs have their own
+//! `pair/<a>/<b>` obligation, so the output, the JSON report and the JUnit
+//! file grow with the agents plus the candidates, not with all pairs.
 //!
 //! `--junit FILE`: JUnit XML with one `<testcase>` per obligation (classname
 //! `tubecert.check.<kind>`, name = obligation id); refuted and inconclusive
@@ -20,8 +24,13 @@
 //!                "conflict_resolution": 0.01},
 //!   "verdict": "certified | refuted | inconclusive",
 //!   "summary": {"obligations": 13, "certified": 12, "refuted": 1,
-//!               "inconclusive": 0, "pairs": 1, "narrow_pairs": 1, "slabs": 230},
+//!               "inconclusive": 0, "pairs": 1, "narrow_pairs": 1,
+//!               "bulk_pairs": 0, "slabs": 230},
 //!   "obligations": [
+//!     {"id": "pairs/broad", "kind": "pairs", "agents": ["west", "east"],
+//!      "window": [0.0, 60.0], "verdict": "certified", "slabs": 0,
+//!      "witness": {"by": "sweep", "max_piece": 2.0, "pieces": 64,
+//!                  "candidates": 1, "pairs": 0}},
 //!     {"id": "pair/west/east", "kind": "pair", "agents": ["west", "east"],
 //!      "window": [0.0, 60.0], "verdict": "certified", "slabs": 9,
 //!      "witness": {"by": "slabs", "slabs": [{"t": [0.0, 30.0],
@@ -216,9 +225,10 @@ fn print_human(report: &CheckReport, quiet: bool) {
     }
     let (c, f, i) = counts(report);
     println!(
-        "{} obligations: {c} certified, {f} refuted, {i} inconclusive; {} pairs, {} after the broad phase; {} slabs; verdict {}",
+        "{} obligations: {c} certified, {f} refuted, {i} inconclusive; {} pairs: {} in bulk (pairs/broad), {} candidates checked one by one; {} slabs; verdict {}",
         report.results.len(),
         report.stats.pairs,
+        report.stats.pairs - report.stats.narrow_pairs,
         report.stats.narrow_pairs,
         report.stats.slabs,
         overall_name(report.overall())
@@ -241,6 +251,7 @@ pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json
             "inconclusive": i,
             "pairs": report.stats.pairs,
             "narrow_pairs": report.stats.narrow_pairs,
+            "bulk_pairs": report.stats.pairs - report.stats.narrow_pairs,
             "slabs": report.stats.slabs,
         },
         "obligations": report.results.iter().map(ObligationResult::to_json).collect::<Vec<_>>(),

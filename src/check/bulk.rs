@@ -1,0 +1,440 @@
+//! TRUSTED. Pairs certified in bulk: the `pairs/broad` obligation and its
+//! sweep witness (argument in `proofs/broad.md`).
+//!
+//! Every segment of every tube is cut into `2^k` pieces of equal parameter
+//! length (the smallest `k ≤` [`MAX_PIECE_DEPTH`] with `len / 2^k ≤
+//! max_piece`). Each piece gets a space-time box: an outward-rounded
+//! enclosure of its time interval, and the hull of the Bernstein
+//! coefficients of both tube bounds on the piece (computed by de Casteljau
+//! bisection in interval arithmetic), inflated by `r + c/2`. The box contains
+//! `R(t) ⊕ (r + c/2)` for every `t` of the piece.
+//!
+//! The **candidate pairs** are the agent pairs with two pieces whose boxes
+//! meet (closed intervals in time and in every space dimension).
+//! [`candidates`] enumerates exactly that set, without ever looking at the
+//! other pairs: time buckets, then per bucket a sort-and-sweep on one space
+//! axis. Every pair *not* a candidate is disjoint over `[0, H]`: at each
+//! instant both agents are in pieces whose boxes contain them, those pieces
+//! share the instant, so the boxes are strictly apart in some dimension.
+//!
+//! The witness `{"by": "sweep", "max_piece", "pieces", "candidates",
+//! "pairs"}` fixes the piece length; `verify` recomputes the pieces from the
+//! embedded plan, re-runs [`candidates`] (it is deterministic: it returns a
+//! set, sorted), checks the counts, and requires one `pair/<a>/<b>` record
+//! per candidate, each re-checked on its own. Cost `O(P log P + X)` for `P`
+//! pieces and `X` piece pairs overlapping on the sweep axis within a bucket.
+
+use rayon::prelude::*;
+
+use crate::interval::Interval;
+use crate::tube::{Segment, Tube};
+
+/// Deepest bisection of a segment (at most `2^10` pieces per segment).
+pub const MAX_PIECE_DEPTH: u32 = 10;
+
+/// Default largest piece duration (seconds), chosen by measurement
+/// (`examples/check_bench.rs`).
+pub const DEFAULT_MAX_PIECE: f64 = 2.0;
+
+/// The id of the bulk obligation.
+pub const ID: &str = "pairs/broad";
+
+/// What the piece sweep found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sweep {
+    /// The largest piece duration used.
+    pub max_piece: f64,
+    /// Pieces over all agents.
+    pub pieces: u64,
+    /// The candidate pairs `(a, b)`, `a < b`, sorted.
+    pub candidates: Vec<(u32, u32)>,
+}
+
+impl Sweep {
+    /// The `pairs/broad` witness for a plan of `agents` agents.
+    pub fn witness(&self, agents: usize) -> super::Witness {
+        let n = agents as u64;
+        let all = n * n.saturating_sub(1) / 2;
+        super::Witness::Sweep {
+            max_piece: self.max_piece,
+            pieces: self.pieces,
+            candidates: self.candidates.len() as u64,
+            pairs: all - self.candidates.len() as u64,
+        }
+    }
+}
+
+/// Re-runs the sweep of a `pairs/broad` witness and checks its counts: the
+/// piece length must be a positive finite number, the number of pieces,
+/// candidates and bulk pairs those the sweep gives. Returns the sweep, whose
+/// candidates must each have their own record (the caller checks that).
+pub fn verify_sweep(problem: &super::Problem<'_>, witness: &super::Witness) -> Result<Sweep, String> {
+    let super::Witness::Sweep {
+        max_piece,
+        pieces,
+        candidates,
+        pairs,
+    } = witness
+    else {
+        return Err("pairs/broad needs a sweep witness".to_string());
+    };
+    if !(max_piece.is_finite() && *max_piece > 0.0) {
+        return Err(format!("max_piece must be a positive finite number, found {max_piece}"));
+    }
+    let sweep = problem.sweep(*max_piece);
+    let again = sweep.witness(problem.scenario().agents.len());
+    if again != *witness {
+        let super::Witness::Sweep {
+            pieces: p,
+            candidates: c,
+            pairs: b,
+            ..
+        } = again
+        else {
+            unreachable!("Sweep::witness gives a sweep witness")
+        };
+        return Err(format!(
+            "the sweep gives {p} pieces, {c} candidate pairs and {b} pairs in bulk; the witness records {pieces}, {candidates} and {pairs}"
+        ));
+    }
+    Ok(sweep)
+}
+
+/// Space dimensions stored per piece (the scenario has 2 or 3; unused
+/// dimensions are `[0, 0]` for every piece, so they always overlap).
+const D: usize = 3;
+
+/// One piece's inflated space-time box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PieceBox {
+    /// Agent index (scenario order).
+    pub agent: u32,
+    /// Encloses the piece's time interval.
+    pub t: [f64; 2],
+    /// Lower corner (outer bound).
+    pub lo: [f64; D],
+    /// Upper corner (outer bound).
+    pub hi: [f64; D],
+}
+
+/// Bisection depth of a segment of duration `len`: the smallest `k` with
+/// `len / 2^k ≤ max_piece`, at most [`MAX_PIECE_DEPTH`]. Deterministic
+/// (halving is exact).
+pub fn piece_depth(len: f64, max_piece: f64) -> u32 {
+    let mut k = 0;
+    let mut l = len;
+    while k < MAX_PIECE_DEPTH && !(l <= max_piece) {
+        l *= 0.5;
+        k += 1;
+    }
+    k
+}
+
+const N: usize = crate::poly::MAX_DEGREE + 1;
+
+/// De Casteljau at `τ = 1/2` in interval arithmetic: `left` and `right`
+/// receive the coefficients of the two halves (enclosures of the exact ones:
+/// each entry is an interval sum halved, rounded outward).
+fn bisect(c: &[Interval], left: &mut [Interval; N], right: &mut [Interval; N]) {
+    let half = Interval::point(0.5);
+    let n = c.len();
+    let mut w = [Interval::ZERO; N];
+    w[..n].copy_from_slice(c);
+    left[0] = w[0];
+    right[n - 1] = w[n - 1];
+    for level in 1..n {
+        for i in 0..n - level {
+            w[i] = (w[i] + w[i + 1]) * half;
+        }
+        left[level] = w[0];
+        right[n - 1 - level] = w[n - 1 - level];
+    }
+}
+
+/// Calls `emit(j, lo, hi)` for the `2^depth` dyadic pieces `j` of the
+/// polynomial with coefficients `c`, in time order, with the hull of the
+/// piece's coefficients (allocation-free: the recursion keeps its halves on
+/// the stack).
+fn leaves(c: &[Interval], depth: u32, j: usize, emit: &mut impl FnMut(usize, f64, f64)) {
+    if depth == 0 {
+        let (l, h) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+            (l.min(x.lo()), h.max(x.hi()))
+        });
+        emit(j, l, h);
+        return;
+    }
+    let mut left = [Interval::ZERO; N];
+    let mut right = [Interval::ZERO; N];
+    bisect(c, &mut left, &mut right);
+    let n = c.len();
+    leaves(&left[..n], depth - 1, 2 * j, emit);
+    leaves(&right[..n], depth - 1, 2 * j + 1, emit);
+}
+
+/// Appends the inflated boxes of the `2^depth` pieces of `seg`, in time
+/// order. Per dimension the box is the hull of the coefficients of both
+/// `γ_L` and `γ_U` on the piece, minus/plus `ρ` (outward rounded).
+fn segment_pieces(agent: u32, seg: &Segment, rho: Interval, max_piece: f64, out: &mut Vec<PieceBox>) {
+    let len = seg.t1() - seg.t0();
+    let depth = piece_depth(len, max_piece);
+    let count = 1usize << depth;
+    let first = out.len();
+    let t0 = Interval::point(seg.t0());
+    let span = Interval::point(seg.t1()) - t0;
+    for j in 0..count {
+        // piece j is τ ∈ [j/2^k, (j+1)/2^k] exactly (the ratio is a double)
+        let at = |i: usize| -> Interval {
+            if i == 0 {
+                Interval::point(seg.t0())
+            } else if i == count {
+                Interval::point(seg.t1())
+            } else {
+                t0 + span * Interval::point(i as f64 / count as f64)
+            }
+        };
+        out.push(PieceBox {
+            agent,
+            t: [at(j).lo(), at(j + 1).hi()],
+            lo: [0.0; D],
+            hi: [0.0; D],
+        });
+    }
+    let mut coeffs = [Interval::ZERO; N];
+    for k in 0..seg.dim().min(D) {
+        for (side, c) in [seg.lower_coeffs(k), seg.upper_coeffs(k)].into_iter().enumerate() {
+            for (x, &v) in coeffs.iter_mut().zip(c) {
+                *x = Interval::point(v);
+            }
+            let pieces = &mut out[first..];
+            leaves(&coeffs[..c.len()], depth, 0, &mut |j, l, h| {
+                let p = &mut pieces[j];
+                if side == 0 {
+                    p.lo[k] = l;
+                    p.hi[k] = h;
+                } else {
+                    p.lo[k] = p.lo[k].min(l);
+                    p.hi[k] = p.hi[k].max(h);
+                }
+            });
+        }
+        for p in &mut out[first..] {
+            p.lo[k] = (Interval::point(p.lo[k]) - rho).lo();
+            p.hi[k] = (Interval::point(p.hi[k]) + rho).hi();
+        }
+    }
+}
+
+/// Every piece box of every tube (agent order, then time order); `rho[i]` is
+/// agent `i`'s inflation `r + c/2`.
+pub fn piece_boxes(tubes: &[&Tube], rho: &[Interval], max_piece: f64) -> Vec<PieceBox> {
+    let per: Vec<Vec<PieceBox>> = tubes
+        .par_iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let mut out = Vec::new();
+            for s in t.segments() {
+                segment_pieces(i as u32, s, rho[i], max_piece, &mut out);
+            }
+            out
+        })
+        .collect();
+    per.concat()
+}
+
+/// Closed boxes meet in time and in every space dimension.
+#[inline]
+fn meet(a: &PieceBox, b: &PieceBox) -> bool {
+    a.t[0] <= b.t[1]
+        && b.t[0] <= a.t[1]
+        && (0..D).all(|k| a.lo[k] <= b.hi[k] && b.lo[k] <= a.hi[k])
+}
+
+/// Exactly the agent pairs `(a, b)`, `a < b`, with two pieces whose boxes
+/// meet ([`meet`]): sorted, without duplicates. The bucketing and the sweep
+/// axis only decide the work done, never the answer (`proofs/broad.md`).
+pub fn candidates(pieces: &[PieceBox], horizon: f64, buckets: usize) -> Vec<(u32, u32)> {
+    let nb = buckets.max(1);
+    let width = if horizon > 0.0 { horizon / nb as f64 } else { 1.0 };
+    // monotone in t: floor of a correctly rounded division, clamped
+    let bucket = |t: f64| -> usize { ((t / width).floor().max(0.0) as usize).min(nb - 1) };
+    let mut members: Vec<Vec<u32>> = vec![Vec::new(); nb];
+    for (idx, p) in pieces.iter().enumerate() {
+        for m in &mut members[bucket(p.t[0])..=bucket(p.t[1])] {
+            m.push(idx as u32);
+        }
+    }
+    let mut pairs: Vec<(u32, u32)> = members
+        .par_iter_mut()
+        .enumerate()
+        .map(|(b, list)| {
+            let mut found = Vec::new();
+            if list.len() < 2 {
+                return found;
+            }
+            let axis = sweep_axis(pieces, list);
+            list.sort_unstable_by(|&x, &y| {
+                pieces[x as usize].lo[axis].total_cmp(&pieces[y as usize].lo[axis])
+            });
+            for (i, &x) in list.iter().enumerate() {
+                let p = &pieces[x as usize];
+                for &y in &list[i + 1..] {
+                    let q = &pieces[y as usize];
+                    if q.lo[axis] > p.hi[axis] {
+                        break;
+                    }
+                    // a meeting pair is reported once: in the bucket of the
+                    // later start, an instant both pieces contain
+                    if p.agent != q.agent && meet(p, q) && bucket(p.t[0].max(q.t[0])) == b {
+                        found.push((p.agent.min(q.agent), p.agent.max(q.agent)));
+                    }
+                }
+            }
+            found.sort_unstable();
+            found.dedup();
+            found
+        })
+        .flatten()
+        .collect();
+    pairs.par_sort_unstable();
+    pairs.dedup();
+    pairs
+}
+
+/// The axis with the fewest expected overlaps: smallest total extent
+/// relative to the spread of the boxes (work only, never the answer).
+fn sweep_axis(pieces: &[PieceBox], list: &[u32]) -> usize {
+    let mut best = (0, f64::INFINITY);
+    for k in 0..D {
+        let (mut lo, mut hi, mut ext) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+        for &x in list {
+            let p = &pieces[x as usize];
+            lo = lo.min(p.lo[k]);
+            hi = hi.max(p.hi[k]);
+            ext += p.hi[k] - p.lo[k];
+        }
+        let spread = hi - lo;
+        let score = if spread > 0.0 { ext / spread } else { f64::INFINITY };
+        if score < best.1 {
+            best = (k, score);
+        }
+    }
+    best.0
+}
+
+/// Time buckets for `pieces` pieces of `agents` agents: about one bucket per
+/// piece length (work only).
+pub fn bucket_count(pieces: usize, agents: usize, horizon: f64, max_piece: f64) -> usize {
+    let per_agent = pieces / agents.max(1);
+    let by_len = if max_piece > 0.0 && horizon.is_finite() {
+        (horizon / max_piece).ceil().min(65_536.0) as usize
+    } else {
+        1
+    };
+    by_len.min(per_agent.max(1) * 2).clamp(1, 65_536)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seg(t0: f64, t1: f64, lo: Vec<Vec<f64>>, hi: Vec<Vec<f64>>) -> Segment {
+        Segment::new(t0, t1, lo, hi).expect("finite")
+    }
+
+    #[test]
+    fn depth_halves_until_short_enough() {
+        assert_eq!(piece_depth(25.0, 25.0), 0);
+        assert_eq!(piece_depth(25.0, 12.5), 1);
+        assert_eq!(piece_depth(25.0, 3.0), 4);
+        assert_eq!(piece_depth(25.0, 1e-300), MAX_PIECE_DEPTH);
+        assert_eq!(piece_depth(25.0, f64::NAN), MAX_PIECE_DEPTH);
+    }
+
+    #[test]
+    fn piece_boxes_enclose_the_tube_and_tighten_with_depth() {
+        // x from 0 to 10 along a parabola-ish Bernstein curve, width 0.2
+        let lo = vec![vec![0.0, 8.0, 10.0], vec![0.0, 0.0, 0.0]];
+        let hi = vec![vec![0.2, 8.2, 10.2], vec![0.2, 0.2, 0.2]];
+        let tube = Tube::new("a", vec![seg(0.0, 8.0, lo, hi)]).expect("tube");
+        let rho = Interval::point(0.5);
+        for max_piece in [8.0, 2.0, 0.5] {
+            let ps = piece_boxes(&[&tube], &[rho], max_piece);
+            assert_eq!(ps.len(), 1 << piece_depth(8.0, max_piece));
+            for i in 0..=800 {
+                let t = i as f64 * 0.01;
+                let (l, h) = tube.eval(t);
+                let inside = ps.iter().any(|p| {
+                    p.t[0] <= t
+                        && t <= p.t[1]
+                        && (0..2).all(|k| p.lo[k] <= l[k] - 0.5 && h[k] + 0.5 <= p.hi[k])
+                });
+                assert!(inside, "t = {t} not enclosed at max_piece {max_piece}");
+            }
+            // pieces cover [0, 8] in order, contiguous
+            assert_eq!(ps[0].t[0], 0.0);
+            assert_eq!(ps[ps.len() - 1].t[1], 8.0);
+            for w in ps.windows(2) {
+                assert!(w[1].t[0] <= w[0].t[1]);
+            }
+        }
+        let coarse = piece_boxes(&[&tube], &[rho], 8.0)[0];
+        let fine = piece_boxes(&[&tube], &[rho], 0.5)[0];
+        assert!(fine.hi[0] < coarse.hi[0]);
+    }
+
+    /// The quadratic reference: every pair of pieces compared.
+    fn brute(pieces: &[PieceBox]) -> Vec<(u32, u32)> {
+        let mut out = Vec::new();
+        for p in pieces {
+            for q in pieces {
+                if p.agent < q.agent && meet(p, q) {
+                    out.push((p.agent, q.agent));
+                }
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    #[test]
+    fn candidates_are_exactly_the_meeting_pairs_for_any_bucketing() {
+        let mut s = 12345u64;
+        let mut rnd = move || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for round in 0..40 {
+            let n = 30 + round;
+            let mut pieces = Vec::new();
+            for a in 0..n {
+                let mut t = 0.0;
+                while t < 10.0 {
+                    let t1 = if rnd() < 0.1 { 10.0 } else { (t + 3.0 * rnd()).min(10.0) };
+                    let c = [20.0 * rnd(), 20.0 * rnd(), 5.0 * rnd()];
+                    let e = [2.0 * rnd(), 2.0 * rnd(), rnd()];
+                    pieces.push(PieceBox {
+                        agent: a,
+                        t: [t, t1],
+                        lo: [c[0] - e[0], c[1] - e[1], c[2] - e[2]],
+                        hi: [c[0] + e[0], c[1] + e[1], c[2] + e[2]],
+                    });
+                    t = t1;
+                }
+            }
+            // touching boxes meet (closed): plant one exact touch
+            pieces[0].hi[0] = 100.0;
+            pieces[0].lo = [100.0 - 1.0, 50.0, 50.0];
+            pieces[0].hi = [100.0, 51.0, 51.0];
+            let last = pieces.len() - 1;
+            pieces[last].t = [pieces[0].t[1], 10.0];
+            pieces[last].lo = [100.0, 51.0, 51.0];
+            pieces[last].hi = [101.0, 52.0, 52.0];
+            let want = brute(&pieces);
+            assert!(want.contains(&(0, n - 1)));
+            for nb in [1, 2, 3, 7, 64, 1000] {
+                assert_eq!(candidates(&pieces, 10.0, nb), want, "buckets {nb}");
+            }
+        }
+    }
+}
