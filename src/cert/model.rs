@@ -68,7 +68,12 @@ use crate::plan::Plan;
 use crate::scenario::Scenario;
 
 /// The format tag of the certificates `certify` writes.
-pub const CERTIFICATE_FORMAT: &str = "tubecert-certificate/v2";
+pub const CERTIFICATE_FORMAT: &str = CERTIFICATE_FORMAT_V2;
+
+/// Version 2: evidence labels, side conditions in the verdict, pairs
+/// certified in bulk by one `pairs/broad` record (sweep witness) with
+/// `pair/<a>/<b>` records only for the sweep's candidate pairs.
+pub const CERTIFICATE_FORMAT_V2: &str = "tubecert-certificate/v2";
 
 /// The previous format tag, still read by `verify` (no `evidence` member,
 /// the side conditions do not enter the verdict, see [`derive_verdict`]).

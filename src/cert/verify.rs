@@ -3,7 +3,8 @@
 //! [`verify_text`] believes nothing the file says about itself. In order:
 //! 1. the text is strict JSON ([`crate::json::parse_strict`]: a duplicated
 //!    key, which a lax reader would silently resolve, is a rejection);
-//! 2. it is an object whose `format` is [`CERTIFICATE_FORMAT`];
+//! 2. it is an object whose `format` is [`CERTIFICATE_FORMAT_V1`] or
+//!    [`CERTIFICATE_FORMAT_V2`] (v2 certifies pairs in bulk, `pairs/broad`);
 //! 3. it has exactly the fields of the format (typed reading with unknown
 //!    fields rejected, with their path);
 //! 4. the signature is `ed25519` and decodes to 64 bytes;
@@ -748,6 +749,18 @@ fn check_consistency(
         return Err(inconsistent(format!(
             "issued_at {:?} is not of the form YYYY-MM-DDTHH:MM:SSZ",
             name(&body.issued_at)
+        )));
+    }
+    // the pair layout is the format's: v2 certifies pairs in bulk
+    let bulk = body
+        .obligations
+        .iter()
+        .any(|o| o.id == crate::check::bulk::ID);
+    if bulk != (version == FormatVersion::V2) {
+        return Err(inconsistent(format!(
+            "a {} certificate {} a pairs/broad record",
+            name(&body.format),
+            if bulk { "cannot have" } else { "must have" }
         )));
     }
     let agents: HashSet<&str> = scenario.agents.iter().map(|a| a.name.as_str()).collect();

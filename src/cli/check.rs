@@ -5,7 +5,11 @@
 //! input).
 //!
 //! Human output: one line per refuted or inconclusive obligation, warnings for
-//! failed side conditions, and a summary line (on stdout).
+//! failed side conditions, and a summary line (on stdout). Pairs separated by
+//! the piece sweep are one obligation, `pairs/broad` (counted in the summary
+//! as pairs in bulk); only the sweep's candidate pairs have their own
+//! `pair/<a>/<b>` obligation, so the output, the JSON report and the JUnit
+//! file grow with the agents plus the candidates, not with all pairs.
 //!
 //! `--junit FILE`: JUnit XML ([`crate::junit`]) with one `<testcase>` per
 //! obligation (classname `tubecert.check.<kind>`, name = obligation id);
@@ -26,8 +30,13 @@
 //!                "conflict_resolution": 0.01},
 //!   "verdict": "certified | refuted | conditions-fail | inconclusive",
 //!   "summary": {"obligations": 13, "certified": 12, "refuted": 1,
-//!               "inconclusive": 0, "pairs": 1, "narrow_pairs": 1, "slabs": 230},
+//!               "inconclusive": 0, "pairs": 1, "narrow_pairs": 1,
+//!               "bulk_pairs": 0, "slabs": 230},
 //!   "obligations": [
+//!     {"id": "pairs/broad", "kind": "pairs", "agents": ["west", "east"],
+//!      "window": [0.0, 60.0], "verdict": "certified", "slabs": 0,
+//!      "witness": {"by": "sweep", "max_piece": 2.0, "pieces": 64,
+//!                  "candidates": 1, "pairs": 0}},
 //!     {"id": "pair/west/east", "kind": "pair", "agents": ["west", "east"],
 //!      "window": [0.0, 60.0], "verdict": "certified", "slabs": 9,
 //!      "witness": {"by": "slabs", "slabs": [{"t": [0.0, 30.0],
@@ -290,9 +299,10 @@ fn print_human(report: &CheckReport, quiet: bool) {
     }
     let (c, f, i) = counts(report);
     println!(
-        "{}: {c} certified, {f} refuted, {i} inconclusive; {}, {} after the broad phase; {} slabs; verdict {}",
+        "{}: {c} certified, {f} refuted, {i} inconclusive; {}: {} in bulk (pairs/broad), {} checked one by one; {} slabs; verdict {}",
         crate::words::count(report.results.len() as u64, "obligation"),
         crate::words::count(report.stats.pairs, "pair"),
+        report.stats.pairs - report.stats.narrow_pairs,
         report.stats.narrow_pairs,
         report.stats.slabs,
         overall_name(report)
@@ -315,6 +325,7 @@ pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json
             "inconclusive": i,
             "pairs": report.stats.pairs,
             "narrow_pairs": report.stats.narrow_pairs,
+            "bulk_pairs": report.stats.pairs - report.stats.narrow_pairs,
             "slabs": report.stats.slabs,
         },
         "obligations": report.results.iter().map(ObligationResult::to_json).collect::<Vec<_>>(),
