@@ -87,17 +87,6 @@ pub struct SideConditions {
     pub sampling: Option<SamplingCondition>,
 }
 
-impl Status {
-    /// `holds`, `fails` or `undecided`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Status::Holds => "holds",
-            Status::Fails => "fails",
-            Status::Undecided => "undecided",
-        }
-    }
-}
-
 /// Each side condition of `all` as a test case: `(name, status, message)`
 /// with names `side/<agent>/input` and `side/<agent>/sampling` (only the
 /// conditions that apply; the wall speed is a bound, not a condition).

@@ -37,7 +37,8 @@ use super::check::Limits;
 use super::{keysource, Exit};
 use crate::cert::model::{CertificateBody, CertificateVerdict, ObligationVerdict};
 use crate::cert::obligations::TrustedWitnessChecker;
-use crate::cert::{certify, keys, sign, verify};
+use crate::cert::{keys, sign, verify};
+use crate::pipeline::certify;
 use crate::falsify::adversary::AdversaryKind;
 use crate::junit::{Case, JunitArgs, Outcome, Suite};
 use crate::plan::{NegotiationStatus, Plan};
@@ -359,7 +360,7 @@ fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow
                 }
             }
         }
-        None => match crate::negotiate::plan_scenario(
+        None => match crate::pipeline::plan_scenario(
             &scenario,
             &crate::synth::Settings::default(),
             &crate::negotiate::Settings::default(),
