@@ -850,6 +850,8 @@ fn validate_windows(
     }
     let mut out = Vec::with_capacity(raw.len());
     let mut ok = true;
+    // the last window that parsed: its index and end
+    let mut last: Option<(usize, f64)> = None;
     for (k, w) in raw.iter().enumerate() {
         let wp = format!("{p}.windows[{k}]");
         let set = cx.aabb(&format!("{wp}.box"), &w.box_, dim);
@@ -886,20 +888,20 @@ fn validate_windows(
             );
             ok = false;
         }
-        if let Some(prev) = out.last().map(|x: &TimedWindow| x.to) {
+        if let Some((j, prev)) = last {
             if w.from < prev {
                 cx.fail(
                     format!("{wp}.from"),
                     format!(
                         "windows must be ordered by time without overlap: windows[{k}] starts at {} \
-                         before windows[{}] ends at {prev}",
-                        w.from,
-                        k - 1
+                         before windows[{j}] ends at {prev}",
+                        w.from
                     ),
                 );
                 ok = false;
             }
         }
+        last = Some((k, w.to));
         out.push(TimedWindow {
             set: set.expect("checked"),
             from: w.from,
