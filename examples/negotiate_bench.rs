@@ -17,9 +17,13 @@
 //! ```text
 //! cargo run --release --example negotiate_bench -- \
 //!     [--settings g2-10,g2-20,g2-50,g2-100,g2-200,g3-20,g3-50,circle-8,circle-16,circle-32,shipped] \
-//!     [--methods prioritized,paper] [--seeds N] [--cap SECONDS] [--repeat R]
+//!     [--methods prioritized,paper] [--seeds N] [--cap SECONDS] \
+//!     [--baseline-cap SECONDS] [--repeat R] [--verbose]
 //! ```
 //!
+//! `--cap` (default 120 s) stops an instance that runs longer (it counts as
+//! unresolved, with the cap as its time); `--baseline-cap` (default 60 s) is
+//! the cap of the paper's method, which can run for minutes on large teams.
 //! `--seeds N` caps the number of seeds of every setting (the issue's counts
 //! otherwise: 20, 20, 10, 3, 3, 10, 10); `--repeat R` plans the shipped
 //! scenarios R times and keeps the best time.
@@ -244,6 +248,7 @@ fn main() {
     let mut methods: Vec<String> = vec!["prioritized".into(), "paper".into()];
     let mut max_seeds = u64::MAX;
     let mut cap = 120.0;
+    let mut baseline_cap = 60.0;
     let mut repeat = 1;
     let mut verbose = false;
     let mut i = 1;
@@ -254,6 +259,7 @@ fn main() {
             "--methods" => methods = val().split(',').map(String::from).collect(),
             "--seeds" => max_seeds = val().parse().expect("--seeds N"),
             "--cap" => cap = val().parse().expect("--cap SECONDS"),
+            "--baseline-cap" => baseline_cap = val().parse().expect("--baseline-cap SECONDS"),
             "--repeat" => repeat = val().parse().expect("--repeat R"),
             "--verbose" => {
                 verbose = true;
@@ -278,7 +284,7 @@ fn main() {
         })
         .collect();
     println!(
-        "negotiation benchmark: methods {}, cap {cap} s per instance, {} threads",
+        "negotiation benchmark: methods {}, cap {cap} s per instance ({baseline_cap} s for paper), {} threads",
         methods.join(","),
         rayon::current_num_threads()
     );
@@ -300,7 +306,8 @@ fn main() {
             for seed in 1..=seeds {
                 let mut best: Option<Outcome> = None;
                 for _ in 0..reps {
-                    let o = run_child(setting, seed, m, cap);
+                    let c = if m == "paper" { baseline_cap } else { cap };
+                    let o = run_child(setting, seed, m, c);
                     if best.as_ref().is_none_or(|b| o.secs < b.secs) {
                         best = Some(o);
                     }

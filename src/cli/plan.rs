@@ -1,8 +1,10 @@
 //! `tubecert plan SCENARIO -o PLAN.json`: synthesize a tube per agent and
 //! write the plan (DESIGN §6.2).
 //!
-//! Every agent is first planned independently; then negotiation (DESIGN §5,
-//! the paper's Algorithm 1 with its fixes) resolves the pairs that the
+//! Every agent is first planned independently; then negotiation (by default
+//! prioritized planning in space-time with Algorithm 1 as repair;
+//! `--method paper` for DESIGN §5, the paper's Algorithm 1 with its fixes,
+//! alone) resolves the pairs that the
 //! certifier's pairwise query cannot certify disjoint, and its log is written
 //! into the plan and printed as a table like the paper's "Tube
 //! Parameterization" table. `--no-negotiate` skips it.

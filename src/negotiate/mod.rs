@@ -19,6 +19,13 @@
 //!   iteration, rounds are bounded and repeated states are detected, so a
 //!   stalemate ends with a report instead of a hang.
 //!
+//! - **Methods** ([`Method`]): the default `prioritized` runs prioritized
+//!   planning in space-time first and this loop as repair, with the space-time
+//!   move ([`Services::spacetime`]) tried first in every hub turn
+//!   ([`priority`]); `degree` runs this loop with the space-time move in
+//!   conflict-degree token order; `paper` runs it exactly as published (with
+//!   the two fixes).
+//!
 //! Nothing here is a proof: a resolved negotiation only *proposes* a plan; the
 //! plan is certified (or not) by `check` like any other (`proofs/negotiation.md`).
 //!
@@ -407,21 +414,26 @@ pub(crate) fn negotiate_from(
                     .filter(|(_, w)| !w.is_empty())
                     .collect()
             } else {
-                // The query is deterministic: a pair whose two tubes have not
-                // changed since it was asked gets the same answer. Queries
-                // run in parallel (results in agent order).
+                // A pair whose two tubes have not changed since it was asked
+                // (in either order: outside its windows the pair is
+                // certified disjoint, whichever tube came first) keeps its
+                // answer. Queries run in parallel (results in agent order).
                 use rayon::prelude::*;
+                let key = |j: usize| {
+                    let (a, b) = (i.min(j), i.max(j));
+                    (a, b, versions[a], versions[b])
+                };
                 let fresh: Vec<(usize, Vec<(f64, f64)>)> = (0..n)
                     .into_par_iter()
-                    .filter(|&j| j != i && !memo.contains_key(&(i, j, versions[i], versions[j])))
+                    .filter(|&j| j != i && !memo.contains_key(&key(j)))
                     .map(|j| (j, query(j)))
                     .collect();
                 for (j, w) in fresh {
-                    memo.insert((i, j, versions[i], versions[j]), w);
+                    memo.insert(key(j), w);
                 }
                 (0..n)
                     .filter(|&j| j != i)
-                    .map(|j| (j, memo[&(i, j, versions[i], versions[j])].clone()))
+                    .map(|j| (j, memo[&key(j)].clone()))
                     .filter(|(_, w)| !w.is_empty())
                     .collect()
             };

@@ -49,28 +49,30 @@ pub(super) fn spacetime_move(
 }
 
 /// Conflict windows of agent `i`'s tube with each agent of `others`
-/// (non-empty ones only).
+/// (non-empty ones only). The yes/no query (which stops at the first doubt)
+/// sorts the pairs first; only the doubtful ones get the exhaustive query.
+/// Queries run in parallel; the result is in the order of `others`.
 fn conflicts_with(
     scenario: &Scenario,
     tubes: &[Tube],
     i: usize,
-    others: impl Iterator<Item = usize>,
+    others: &[usize],
     services: &Services,
 ) -> Vec<(usize, Vec<(f64, f64)>)> {
-    others
-        .filter(|&j| j != i)
-        .map(|j| {
-            let w = (services.conflicts)(
-                &tubes[i],
-                scenario.agents[i].radius,
-                &tubes[j],
-                scenario.agents[j].radius,
-                [0.0, scenario.horizon],
-            );
-            (j, w)
+    use rayon::prelude::*;
+    let r = |j: usize| scenario.agents[j].radius;
+    let whole = [0.0, scenario.horizon];
+    let found: Vec<Option<(usize, Vec<(f64, f64)>)>> = others
+        .par_iter()
+        .map(|&j| {
+            if j == i || (services.disjoint)(&tubes[i], r(i), &tubes[j], r(j), whole) {
+                return None;
+            }
+            let w = (services.conflicts)(&tubes[i], r(i), &tubes[j], r(j), whole);
+            (!w.is_empty()).then_some((j, w))
         })
-        .filter(|(_, w)| !w.is_empty())
-        .collect()
+        .collect();
+    found.into_iter().flatten().collect()
 }
 
 /// Prioritized planning in space-time, then Algorithm 1 as repair.
@@ -107,7 +109,7 @@ pub fn prioritized(
             t_freeze: None,
             action: None,
         };
-        let per_agent = conflicts_with(scenario, &tubes, i, before.iter().copied(), services);
+        let per_agent = conflicts_with(scenario, &tubes, i, &before, services);
         if !per_agent.is_empty() {
             let all: Vec<(f64, f64)> = per_agent
                 .iter()
@@ -162,8 +164,9 @@ pub fn by_degree(
 ) -> Outcome {
     let n = initial.len();
     let base = token_order(scenario, settings.order);
+    let all: Vec<usize> = (0..n).collect();
     let degree: Vec<usize> = (0..n)
-        .map(|i| conflicts_with(scenario, &initial, i, 0..n, services).len())
+        .map(|i| conflicts_with(scenario, &initial, i, &all, services).len())
         .collect();
     let mut order = base;
     order.sort_by_key(|&i| std::cmp::Reverse(degree[i]));

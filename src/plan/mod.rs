@@ -73,7 +73,8 @@ pub enum NegotiationStatus {
 pub struct Negotiation {
     /// Outcome.
     pub status: NegotiationStatus,
-    /// Token order: `sequential` (the paper's) or `priority`.
+    /// Token order: `sequential` (the paper's) or `priority` for the paper's
+    /// method; `prioritized` or `degree` for the space-time methods.
     pub order: String,
     /// Every hub turn, in order.
     pub rounds: Vec<Round>,
@@ -152,8 +153,9 @@ pub struct Round {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub t_freeze: Option<f64>,
     /// What the hub did about the collision: `freeze` (freeze and redefine),
-    /// `reroute` (a new route around the other tubes' sweep), or `wait`
-    /// (neither was possible; left to the other agents' turns).
+    /// `reroute` (a new route around the other tubes' sweep), `spacetime`
+    /// (a new tube planned in space-time around the other tubes), or `wait`
+    /// (no move was possible; left to the other agents' turns).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub action: Option<String>,
 }

@@ -291,6 +291,23 @@ pub struct Query<'a> {
     pub max_expansions: usize,
 }
 
+/// Why the search found no route.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NoRoute {
+    /// The start cube is not clear at the start time.
+    #[error("another agent is at the start at t = {0} s")]
+    StartHeld(f64),
+    /// No safe interval at the target lasts to the horizon.
+    #[error("another agent holds the target until the horizon")]
+    TargetHeld,
+    /// Every route around the others arrives too late.
+    #[error("no route reaches the target by t = {0} s around the other agents")]
+    Late(f64),
+    /// The budget of expanded states ran out.
+    #[error("the search budget of {0} states ran out")]
+    Budget(usize),
+}
+
 /// One step of the search's answer: the tube stays in `cell` over `t`.
 pub type Step = (Cell, [f64; 2]);
 
@@ -323,7 +340,7 @@ struct State {
 /// (waits and moves) cover `[t_start, deadline]` without gaps. `None` when
 /// no route exists on the lattice within the deadline and the budget (the
 /// reason in words).
-pub fn search(q: &Query) -> Result<Vec<Step>, String> {
+pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
     let world = q.world;
     let dim = world.dim;
     let rho = q.halo + q.body;
@@ -444,10 +461,7 @@ pub fn search(q: &Query) -> Result<Vec<Step>, String> {
         .iter()
         .find(|iv| iv.0 <= q.t_start && iv.1 >= q.t_start)
     else {
-        return Err(format!(
-            "another agent is at the start at t = {} s",
-            q.t_start
-        ));
+        return Err(NoRoute::StartHeld(q.t_start));
     };
     states.push(State {
         node: start_id,
@@ -476,10 +490,7 @@ pub fn search(q: &Query) -> Result<Vec<Step>, String> {
         }
         expansions += 1;
         if expansions > q.max_expansions {
-            return Err(format!(
-                "the search budget of {} states ran out",
-                q.max_expansions
-            ));
+            return Err(NoRoute::Budget(q.max_expansions));
         }
         let pu = pos(node);
         for nid in neighbours(node) {
@@ -504,7 +515,9 @@ pub fn search(q: &Query) -> Result<Vec<Step>, String> {
                 let mut ok = false;
                 for _ in 0..6 {
                     let arr = dep + dt;
-                    if arr > iv.1 || arr > iv_end || arr > latest || arr < iv.0 {
+                    // Leaving the node before its safe interval ends is
+                    // enough: the move's box covers it from then on.
+                    if arr > iv.1 || dep > iv_end || arr > latest || arr < iv.0 {
                         if arr < iv.0 {
                             dep = iv.0 - dt;
                             continue;
@@ -552,9 +565,9 @@ pub fn search(q: &Query) -> Result<Vec<Step>, String> {
     let Some(goal) = found else {
         let held = safe(goal_id).last().is_none_or(|iv| iv.1 < q.horizon);
         return Err(if held {
-            "another agent holds the target until the horizon".to_string()
+            NoRoute::TargetHeld
         } else {
-            format!("no route reaches the target by t = {latest} s around the other agents")
+            NoRoute::Late(latest)
         });
     };
     let mut chain = vec![goal];
@@ -598,7 +611,7 @@ pub fn search(q: &Query) -> Result<Vec<Step>, String> {
         s.1[0] = q.t_start;
     }
     if steps.is_empty() {
-        return Err("no time to move".into());
+        return Err(NoRoute::Late(latest));
     }
     Ok(steps)
 }
@@ -643,9 +656,15 @@ pub fn synthesize_spacetime(
     let agent = req.agent;
     let span = agent.deadline - req.t_start;
     let straight = path::dist(&ctx.p_s, &ctx.p_t);
-    let speed = match ctx.limit {
-        Some(v) => 0.4 * v,
-        None => (4.0 * straight / span).max(1e-3 * world.scale() / span),
+    // Nominal speeds of the search's moves: comfortably below the wall-speed
+    // limit (the QP must also fit the tube's turns), then faster when every
+    // route at the first speed arrives too late.
+    let speeds = match ctx.limit {
+        Some(v) => [0.4 * v, 0.7 * v],
+        None => {
+            let s = (4.0 * straight / span).max(1e-3 * world.scale() / span);
+            [s, 2.0 * s]
+        }
     };
     let mut widths = vec![(1.5 * agent.min_width).min(agent.max_width)];
     // Widths in the messages are rounded to a micrometre.
@@ -657,7 +676,15 @@ pub fn synthesize_spacetime(
         widest: widths_shown,
         narrowest: agent.min_width,
     };
-    for w in widths {
+    let attempts: Vec<(f64, f64)> = widths
+        .iter()
+        .flat_map(|&w| speeds.iter().map(move |&v| (w, v)))
+        .collect();
+    let mut late = true;
+    for (n, &(w, speed)) in attempts.iter().enumerate() {
+        if n % 2 == 1 && !late {
+            continue;
+        }
         let halo = 0.5 * w + 2.0 * ctx.delta;
         let q = Query {
             world,
@@ -675,13 +702,16 @@ pub fn synthesize_spacetime(
         let steps = match search(&q) {
             Ok(s) => s,
             Err(why) => {
+                late = matches!(why, NoRoute::Late(_));
                 cause = Cause::NoSpaceTimeRoute {
                     width: (w * 1e6).round() / 1e6,
-                    reason: why,
+                    reason: why.to_string(),
                 };
                 continue;
             }
         };
+        // A route was found: a QP failure is not about lateness.
+        late = false;
         let merged = merge(world, moving, &steps, ctx.body);
         let corridor: Vec<(Aabb, [f64; 2])> = merged
             .iter()
