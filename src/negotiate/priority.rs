@@ -27,6 +27,9 @@ use crate::plan::{Collision, Round, TubeVersion};
 use crate::scenario::Scenario;
 use crate::tube::Tube;
 
+/// An agent and its conflict windows with the hub.
+type AgentWindows = (usize, Vec<(f64, f64)>);
+
 /// The space-time move of a hub turn: a new tube from the start set around
 /// every other agent's current tube.
 pub(super) fn spacetime_move(
@@ -62,7 +65,7 @@ fn conflicts_with(
     use rayon::prelude::*;
     let r = |j: usize| scenario.agents[j].radius;
     let whole = [0.0, scenario.horizon];
-    let found: Vec<Option<(usize, Vec<(f64, f64)>)>> = others
+    let found: Vec<Option<AgentWindows>> = others
         .par_iter()
         .map(|&j| {
             if j == i || (services.disjoint)(&tubes[i], r(i), &tubes[j], r(j), whole) {
