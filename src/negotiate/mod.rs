@@ -249,6 +249,9 @@ pub fn negotiate_with_tubecert(
             held.push((grow(&a.start, a.radius), [0.0, early.min(a.deadline)]));
             held.push((grow(&a.target, a.radius), [a.deadline, scenario.horizon]));
         }
+        // Timed obstacles are moving obstacles: boxes held over their
+        // active intervals (the search's world keeps the permanent ones).
+        held.extend(world.timed_obstacles(scenario.horizon));
         let moving = synth::spacetime::Moving::with_boxes(
             scenario.dimension,
             &others,
@@ -551,11 +554,15 @@ fn freeze_move(
         ));
     }
     let (t_f, head, frozen) = choose_freeze(scenario, tubes, i, t_lo, t_hi, services, settings)
-        .ok_or_else(|| {
-            format!(
-            "no box of {}'s tube before t = {t_lo} s stays clear of the others until t = {t_hi} s",
-            agent.name
-        )
+        .map_err(|broken| match broken {
+            Some((k, w)) => format!(
+                "every freeze of {} before t = {t_lo} s held until t = {t_hi} s would break its window {k} [{}, {}] s",
+                agent.name, w[0], w[1]
+            ),
+            None => format!(
+                "no box of {}'s tube before t = {t_lo} s stays clear of the others until t = {t_hi} s",
+                agent.name
+            ),
         })?;
     let redefined = (services.replan)(i, &frozen, t_hi).map_err(|cause| {
         format!(
@@ -701,7 +708,12 @@ fn token_order(scenario: &Scenario, order: Order) -> Vec<usize> {
 }
 
 /// The smallest `δ` of the geometric sequence whose frozen box `R_i(t_lo − δ)`
-/// is certified disjoint from every other tube over `[t_f, t_hi]`.
+/// is certified disjoint from every other tube over `[t_f, t_hi]` and
+/// breaks none of the agent's windows (a freeze holds `B` over `[t_f, t_hi]`:
+/// a window meeting that interval must contain `B`, and the redefined tube
+/// must still make every later window). `Err` carries the last window that
+/// ruled a candidate out, if any.
+#[allow(clippy::type_complexity)]
 fn choose_freeze(
     scenario: &Scenario,
     tubes: &[Tube],
@@ -710,7 +722,9 @@ fn choose_freeze(
     t_hi: f64,
     services: &Services,
     settings: &Settings,
-) -> Option<(f64, Vec<Segment>, Aabb)> {
+) -> Result<(f64, Vec<Segment>, Aabb), Option<(usize, [f64; 2])>> {
+    let agent = &scenario.agents[i];
+    let mut broken = None;
     let mut delta = settings.delta0_fraction * scenario.horizon;
     let mut candidates = Vec::new();
     while t_lo - delta > 0.0 {
@@ -723,6 +737,10 @@ fn choose_freeze(
             continue;
         };
         if frozen.lo.iter().zip(&frozen.hi).any(|(a, b)| a >= b) {
+            continue;
+        }
+        if let Some(w) = crate::synth::mission::window_broken_by_hold(agent, &frozen, t_f, t_hi) {
+            broken = Some(w);
             continue;
         }
         // A probe tube that holds the frozen box; it is queried over
@@ -743,10 +761,10 @@ fn choose_freeze(
             )
         });
         if clear {
-            return Some((t_f, head, frozen));
+            return Ok((t_f, head, frozen));
         }
     }
-    None
+    Err(broken)
 }
 
 /// The tube cut at `t_f`: the head on `[0, t_f]` and the frozen box

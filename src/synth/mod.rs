@@ -36,6 +36,7 @@
 
 pub mod corridor;
 pub mod gen;
+pub mod mission;
 pub mod path;
 pub mod qp;
 pub mod space;
@@ -257,9 +258,14 @@ pub fn synthesize(
         cause,
     };
     // Agents start at rest where the deadline allows it; otherwise the tube
-    // may start moving.
-    let (segments, report) =
-        synthesize_impl(world, scenario, &req, settings, true).map_err(fail)?;
+    // may start moving. Missions (windows, timed obstacles) go through every
+    // window in order.
+    let (segments, report) = if mission::is_mission(scenario, agent) {
+        mission::synthesize_mission(world, scenario, &req, settings)
+    } else {
+        synthesize_impl(world, scenario, &req, settings, true)
+    }
+    .map_err(fail)?;
     let tube = Tube::new(agent.name.clone(), segments)
         .map_err(|e| fail(Cause::SelfCheck(e.to_string())))?;
     verify::start(scenario, agent, &tube).map_err(|v| fail(Cause::SelfCheck(v)))?;
@@ -353,6 +359,9 @@ pub fn synthesize_from(
     req: &Request,
     settings: &Settings,
 ) -> Result<(Vec<Segment>, Report), Cause> {
+    if mission::is_mission(scenario, req.agent) {
+        return mission::synthesize_mission(world, scenario, req, settings);
+    }
     synthesize_impl(world, scenario, req, settings, false)
 }
 

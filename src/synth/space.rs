@@ -20,6 +20,10 @@ use crate::scenario::{Aabb, Scenario, Shape};
 /// An obstacle prepared for fast queries.
 #[derive(Debug, Clone)]
 struct Prepared {
+    /// Index in the scenario's obstacle list.
+    index: usize,
+    /// Closed interval on which the obstacle exists.
+    active: [f64; 2],
     shape: Shape,
     /// Bounding box (for the broad phase).
     lo: Vec<f64>,
@@ -80,7 +84,8 @@ impl World {
         let obstacles = scenario
             .obstacles
             .iter()
-            .map(|o| {
+            .enumerate()
+            .map(|(index, o)| {
                 let bb = o.shape.bounding_box();
                 let (support, centroid) = match &o.shape {
                     Shape::Convex { points } => {
@@ -104,6 +109,8 @@ impl World {
                     _ => (Vec::new(), Vec::new()),
                 };
                 Prepared {
+                    index,
+                    active: o.active_window(scenario.horizon),
                     shape: o.shape.clone(),
                     lo: bb.lo,
                     hi: bb.hi,
@@ -119,6 +126,56 @@ impl World {
             obstacles,
             directions,
         }
+    }
+
+    /// The same environment with only the obstacles that exist at some
+    /// instant of the closed interval `[t0, t1]` (a timed obstacle blocks
+    /// space only while it is active). Queries by obstacle index
+    /// ([`World::misses_obstacle_fast`]) keep the scenario's numbering.
+    pub fn during(&self, t0: f64, t1: f64) -> World {
+        World {
+            obstacles: self
+                .obstacles
+                .iter()
+                .filter(|o| o.active[0] <= t1 && t0 <= o.active[1])
+                .cloned()
+                .collect(),
+            ..self.clone()
+        }
+    }
+
+    /// The same environment with only the obstacles that exist over the
+    /// whole of `[0, horizon]` (timed obstacles are then handled as moving
+    /// ones, [`World::timed_obstacles`]).
+    pub fn permanent(&self, horizon: f64) -> World {
+        World {
+            obstacles: self
+                .obstacles
+                .iter()
+                .filter(|o| o.active[0] <= 0.0 && o.active[1] >= horizon)
+                .cloned()
+                .collect(),
+            ..self.clone()
+        }
+    }
+
+    /// The obstacles that exist only part of `[0, horizon]`: bounding box
+    /// and active interval (for the space-time search, which treats them as
+    /// boxes held over a time window — conservative for balls and hulls).
+    pub fn timed_obstacles(&self, horizon: f64) -> Vec<(Aabb, [f64; 2])> {
+        self.obstacles
+            .iter()
+            .filter(|o| !(o.active[0] <= 0.0 && o.active[1] >= horizon))
+            .map(|o| {
+                (
+                    Aabb {
+                        lo: o.lo.clone(),
+                        hi: o.hi.clone(),
+                    },
+                    o.active,
+                )
+            })
+            .collect()
     }
 
     /// Largest extent of the arena (the length scale for margins).
@@ -171,7 +228,7 @@ impl World {
                 })
     }
 
-    /// Number of obstacles.
+    /// Number of obstacles (in this world; see [`World::during`]).
     pub fn obstacle_count(&self) -> usize {
         self.obstacles.len()
     }
@@ -182,9 +239,25 @@ impl World {
     }
 
     /// Conservative, one obstacle: `true` ⇒ the box grown by `rho` misses
-    /// obstacle `i`.
+    /// obstacle `i` of this world (`0..obstacle_count()`).
     pub fn misses_obstacle_fast(&self, i: usize, lo: &[f64], hi: &[f64], rho: f64) -> bool {
         self.misses_fast(&self.obstacles[i], lo, hi, rho) == Some(true)
+    }
+
+    /// [`World::misses_obstacle_fast`] for the scenario's obstacle number
+    /// `index` (`false` when this world does not hold it, see
+    /// [`World::during`]).
+    pub fn misses_scenario_obstacle_fast(
+        &self,
+        index: usize,
+        lo: &[f64],
+        hi: &[f64],
+        rho: f64,
+    ) -> bool {
+        self.obstacles
+            .iter()
+            .find(|o| o.index == index)
+            .is_some_and(|o| self.misses_fast(o, lo, hi, rho) == Some(true))
     }
 
     /// `Some(true)`: certainly misses; `Some(false)`: certainly meets (boxes

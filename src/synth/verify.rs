@@ -144,7 +144,12 @@ fn check_segments(
             hi: hi.clone(),
         };
         for (n, o) in scenario.obstacles.iter().enumerate() {
-            if world.is_some_and(|w| w.misses_obstacle_fast(n, &lo, &hi, grow)) {
+            // A timed obstacle matters only on segments that overlap its
+            // active interval (closed: a shared instant counts).
+            if !o.active_during(s.t0(), s.t1(), scenario.horizon) {
+                continue;
+            }
+            if world.is_some_and(|w| w.misses_scenario_obstacle_fast(n, &lo, &hi, grow)) {
                 continue;
             }
             if geometry::box_meets_shape(&hull, grow, &o.shape) {
