@@ -641,8 +641,14 @@ impl<'a> Ctx<'a> {
                 target: timed.target.shrink(delta),
                 half_min: 0.5 * agent.min_width + 0.5 * delta,
                 // With min_width = max_width the margin goes above the maximum
-                // (a synthesis bound, not an obligation).
-                half_max: (0.5 * agent.max_width).max(0.5 * agent.min_width + delta),
+                // (a synthesis bound), unless the maximum is an obligation
+                // (`check_max_width`): then the widths stay below it by a
+                // quarter margin wherever the minimum leaves room.
+                half_max: if agent.check_max_width {
+                    (0.5 * agent.max_width - 0.25 * delta).max(0.5 * agent.min_width + 0.5 * delta)
+                } else {
+                    (0.5 * agent.max_width).max(0.5 * agent.min_width + delta)
+                },
                 speed: self.qp_speed,
                 pinned: timed
                     .pinned
