@@ -30,10 +30,10 @@ use std::time::{Duration, Instant};
 
 use tubecert::check;
 use tubecert::negotiate::{self, Method};
+use tubecert::pipeline;
 use tubecert::plan::{NegotiationStatus, Plan};
 use tubecert::scenario::{self, Scenario};
 use tubecert::synth::{self, gen};
-use tubecert::pipeline;
 
 const SHIPPED: [&str; 5] = [
     "paper-robots-2d",

@@ -52,7 +52,10 @@ fn certified(s: &Scenario, p: &Plan) -> Vec<String> {
 fn the_authors_five_waypoint_mission_is_one_certified_tube() {
     let s = load("scenarios/temporal/omni-five-waypoints.toml");
     // The file says what the issue says.
-    assert_eq!((s.arena.lo.clone(), s.arena.hi.clone()), (vec![0.0, 0.0], vec![20.0, 20.0]));
+    assert_eq!(
+        (s.arena.lo.clone(), s.arena.hi.clone()),
+        (vec![0.0, 0.0], vec![20.0, 20.0])
+    );
     let obs: Vec<(Vec<f64>, Vec<f64>)> = s
         .obstacles
         .iter()
@@ -69,17 +72,40 @@ fn the_authors_five_waypoint_mission_is_one_certified_tube() {
         ]
     );
     let a = &s.agents[0];
-    assert_eq!((a.min_width, a.max_width, a.check_max_width), (0.42, 0.45, true));
-    let (s_box, t1, t2) = ([4.0, 4.0, 5.0, 5.0], [8.0, 14.0, 9.0, 15.0], [14.0, 8.0, 15.0, 9.0]);
-    let want = [(s_box, 0.0, 1.0), (t1, 3.0, 4.0), (t2, 6.0, 7.0), (t1, 9.0, 10.0), (t2, 12.0, 13.0)];
+    assert_eq!(
+        (a.min_width, a.max_width, a.check_max_width),
+        (0.42, 0.45, true)
+    );
+    let (s_box, t1, t2) = (
+        [4.0, 4.0, 5.0, 5.0],
+        [8.0, 14.0, 9.0, 15.0],
+        [14.0, 8.0, 15.0, 9.0],
+    );
+    let want = [
+        (s_box, 0.0, 1.0),
+        (t1, 3.0, 4.0),
+        (t2, 6.0, 7.0),
+        (t1, 9.0, 10.0),
+        (t2, 12.0, 13.0),
+    ];
     assert_eq!(a.windows.len(), want.len());
     for (w, (b, from, to)) in a.windows.iter().zip(want) {
         assert_eq!(
-            (w.set.lo[0], w.set.lo[1], w.set.hi[0], w.set.hi[1], w.from, w.to),
+            (
+                w.set.lo[0],
+                w.set.lo[1],
+                w.set.hi[0],
+                w.set.hi[1],
+                w.from,
+                w.to
+            ),
             (b[0], b[1], b[2], b[3], from, to)
         );
     }
-    assert_eq!((a.target.lo.clone(), a.deadline, s.horizon), (vec![18.0, 18.0], 17.0, 18.0));
+    assert_eq!(
+        (a.target.lo.clone(), a.deadline, s.horizon),
+        (vec![18.0, 18.0], 17.0, 18.0)
+    );
 
     let p = plan_with(&s, Method::default()).unwrap();
     assert_eq!(p.tubes.len(), 1, "one tube for the whole mission");
@@ -93,7 +119,10 @@ fn the_authors_five_waypoint_mission_is_one_certified_tube() {
     let breaks: Vec<f64> = p.tubes[0].segments().iter().map(|g| g.t0()).collect();
     for w in &a.windows {
         for t in [w.from, w.to] {
-            assert!(t == 0.0 || breaks.contains(&t), "no break at {t}: {breaks:?}");
+            assert!(
+                t == 0.0 || breaks.contains(&t),
+                "no break at {t}: {breaks:?}"
+            );
         }
     }
 }
@@ -106,7 +135,10 @@ fn the_patrol_with_a_timed_forklift_negotiates_and_certifies() {
     assert_eq!(log.status, NegotiationStatus::Resolved);
     let ids = certified(&s, &p);
     assert!(ids.iter().any(|i| i == "obstacle/p3/forklift"));
-    assert!(ids.iter().filter(|i| i.starts_with("pair/")).count() == 3, "{ids:?}");
+    assert!(
+        ids.iter().filter(|i| i.starts_with("pair/")).count() == 3,
+        "{ids:?}"
+    );
 }
 
 /// East must be at the junction on [5, 6] s, exactly when north passes it.
@@ -125,9 +157,14 @@ fn negotiation_never_freezes_an_agent_through_its_window() {
             .rounds
             .iter()
             .any(|r| r.hub == "east" && r.action.as_deref() == Some("freeze"));
-        assert!(!east_froze, "{method:?}: east was frozen through its window");
         assert!(
-            log.rounds.iter().any(|r| r.action.is_some() && r.action.as_deref() != Some("wait")),
+            !east_froze,
+            "{method:?}: east was frozen through its window"
+        );
+        assert!(
+            log.rounds
+                .iter()
+                .any(|r| r.action.is_some() && r.action.as_deref() != Some("wait")),
             "{method:?}: negotiation had something to resolve"
         );
     }

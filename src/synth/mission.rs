@@ -208,7 +208,8 @@ fn begin(
                 ));
             }
             let seed = cell(b);
-            let half0 = 0.5 * req.agent.min_width + 2.0 * (body - req.agent.radius - world.clearance);
+            let half0 =
+                0.5 * req.agent.min_width + 2.0 * (body - req.agent.radius - world.clearance);
             let grown = if at_start.box_free(&seed.lo, &seed.hi, body) {
                 corridor::grow(&at_start, seed.clone(), half0, grow_limit, body)
             } else {
@@ -253,7 +254,10 @@ fn corridor_through(
             room = room.intersect(&prev);
         }
         if !nonempty(&room) {
-            return Err(format!("{} cannot be entered from the box before it", task.label));
+            return Err(format!(
+                "{} cannot be entered from the box before it",
+                task.label
+            ));
         }
         let q = choose_point(&task.world, &aabb(&room), halo, body).ok_or_else(|| {
             format!(
@@ -295,7 +299,15 @@ fn corridor_through(
                     }
                 }
                 Legs::SpaceTime { moving, permanent } => spacetime_leg(
-                    permanent, moving, &p, &q, halo, body, t, task, speed_limit,
+                    permanent,
+                    moving,
+                    &p,
+                    &q,
+                    halo,
+                    body,
+                    t,
+                    task,
+                    speed_limit,
                     scenario.horizon,
                 ),
             }
@@ -418,10 +430,7 @@ fn spacetime_leg(
     for w in merged.windows(2) {
         length += path::dist(&aabb(&w[0].0).center(), &aabb(&w[1].0).center());
     }
-    Ok((
-        merged.iter().map(|(c, t)| (aabb(c), *t)).collect(),
-        length,
-    ))
+    Ok((merged.iter().map(|(c, t)| (aabb(c), *t)).collect(), length))
 }
 
 /// The mission tube with the given legs, trying the widths in order.

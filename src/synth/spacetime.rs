@@ -640,7 +640,9 @@ pub fn synthesize_spacetime(
 ) -> Result<(Vec<Segment>, Report), Cause> {
     if super::mission::is_mission(scenario, req.agent) {
         // Through every window; `moving` holds the timed obstacles.
-        return super::mission::synthesize_mission_spacetime(world, scenario, req, moving, settings);
+        return super::mission::synthesize_mission_spacetime(
+            world, scenario, req, moving, settings,
+        );
     }
     let clock = Instant::now();
     let ctx = Ctx::new(world, scenario, req, settings, false)?;
