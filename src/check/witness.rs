@@ -84,8 +84,16 @@ pub enum Witness {
 #[derive(Deserialize)]
 #[serde(tag = "by", rename_all = "kebab-case", deny_unknown_fields)]
 enum WitnessRepr {
-    Slabs { slabs: Vec<SlabProof> },
+    Slabs {
+        slabs: Vec<SlabProof>,
+    },
     BroadPhase {},
+    Sweep {
+        max_piece: f64,
+        pieces: u64,
+        candidates: u64,
+        pairs: u64,
+    },
 }
 
 impl From<WitnessRepr> for Witness {
@@ -93,6 +101,17 @@ impl From<WitnessRepr> for Witness {
         match r {
             WitnessRepr::Slabs { slabs } => Witness::Slabs { slabs },
             WitnessRepr::BroadPhase {} => Witness::BroadPhase,
+            WitnessRepr::Sweep {
+                max_piece,
+                pieces,
+                candidates,
+                pairs,
+            } => Witness::Sweep {
+                max_piece,
+                pieces,
+                candidates,
+                pairs,
+            },
         }
     }
 }
