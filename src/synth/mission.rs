@@ -424,7 +424,7 @@ fn spacetime_leg(
         speed,
         max_expansions: 400_000,
     };
-    let steps = spacetime::search(&q)?;
+    let steps = spacetime::search(&q).map_err(|e| e.to_string())?;
     let merged = spacetime::merge(permanent, moving, &steps, body);
     let mut length = 0.0;
     for w in merged.windows(2) {
