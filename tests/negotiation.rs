@@ -125,15 +125,41 @@ fn example1_resolution_creates_a_new_collision_with_a_third_agent() {
 
 #[test]
 fn stalemate_ends_with_a_report_naming_both_agents() {
-    for method in [negotiate::Method::Prioritized, negotiate::Method::Paper] {
-        stalemate_with(method);
-    }
+    // The paper's Algorithm 1 only delays `through`, and `parker` then sits
+    // on its only path: a stalemate.
+    stalemate_with(&shipped("stalemate-corridor"), negotiate::Method::Paper);
+    // With `parker` starting inside the corridor too, the corridor is never
+    // free: no method can help, and the default one says so.
+    stalemate_with(&blocked_corridor(), negotiate::Method::Prioritized);
 }
 
-fn stalemate_with(method: negotiate::Method) {
+/// `stalemate-corridor` with `parker` starting inside the corridor (west of
+/// its target): `through` can never pass, at any time.
+fn blocked_corridor() -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/stalemate-corridor.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let from = "start  = { lo = [9.0, 0.25], hi = [9.5, 0.75] }";
+    assert!(text.contains(from));
+    let text = text.replace(from, "start  = { lo = [3.25, 1.25], hi = [3.75, 1.75] }");
+    scenario::from_str(&text, scenario::Syntax::Toml).unwrap()
+}
+
+#[test]
+fn the_space_time_move_passes_before_the_parker_arrives() {
+    // stalemate-corridor is not impossible: `parker` reaches the corridor
+    // only by its deadline, and `through` can pass before. The default
+    // method finds that, and the checker certifies it.
     let s = shipped("stalemate-corridor");
+    let p = plan(&s);
+    let log = p.negotiation.clone().unwrap();
+    assert_eq!(log.status, NegotiationStatus::Resolved, "{:?}", log.failure);
+    let r = check::check(&s, &p, &check::Settings::default()).unwrap();
+    assert_eq!(r.overall(), check::Overall::Certified);
+}
+
+fn stalemate_with(s: &Scenario, method: negotiate::Method) {
     let clock = std::time::Instant::now();
-    let p = plan_with(&s, method);
+    let p = plan_with(s, method);
     // Bounded time (generous for a loaded machine; it takes about a second).
     assert!(clock.elapsed().as_secs() < 120);
     let log = p.negotiation.clone().unwrap();
@@ -143,7 +169,7 @@ fn stalemate_with(method: negotiate::Method) {
     assert!(f.agents.contains(&"through".to_string()) && f.agents.contains(&"parker".to_string()));
     assert!(f.window[0] <= f.window[1]);
     // And the checker agrees that the unresolved plan is not safe.
-    let r = check::check(&s, &p, &check::Settings::default()).unwrap();
+    let r = check::check(s, &p, &check::Settings::default()).unwrap();
     assert_ne!(r.overall(), check::Overall::Certified);
 }
 

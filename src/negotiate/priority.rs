@@ -135,9 +135,6 @@ pub fn prioritized(
                     st(i, &before, &later, &tubes).or_else(|_| st(i, &before, &[], &tubes))
                 })
                 .and_then(|segs| Tube::new(tubes[i].agent(), segs).map_err(|e| e.to_string()));
-            if let (Err(e), Ok(_)) = (&replanned, std::env::var("TUBECERT_DEBUG_SPACETIME")) {
-                eprintln!("prioritized: {} kept its tube: {e}", name(i));
-            }
             match replanned {
                 Ok(t) => {
                     tubes[i] = t;
