@@ -123,7 +123,11 @@ fn build(n: usize, seed: u64) -> Bench {
                 let f = k as f64 / SEGS as f64;
                 let mut w = [0.0; 3];
                 for d in 0..3 {
-                    let wig = if k == 0 || k == SEGS { 0.0 } else { rng.sym(1.5) };
+                    let wig = if k == 0 || k == SEGS {
+                        0.0
+                    } else {
+                        rng.sym(1.5)
+                    };
                     w[d] = home[d] + SWEEP[d] * f + wig;
                 }
                 w
@@ -322,7 +326,11 @@ fn main() {
         .skip(1)
         .filter_map(|a| a.parse().ok())
         .collect();
-    let ns = if ns.is_empty() { vec![1000, 10_000] } else { ns };
+    let ns = if ns.is_empty() {
+        vec![1000, 10_000]
+    } else {
+        ns
+    };
     let env_f = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
     let max_piece = env_f("CHECK_BENCH_MAX_PIECE").unwrap_or(bulk::DEFAULT_MAX_PIECE);
     println!(
@@ -335,7 +343,8 @@ fn main() {
         let t = Instant::now();
         let report = check::check_with_pieces(&b.scenario, &b.plan, &settings, max_piece)
             .expect("plan matches");
-        let json = tubecert::cli::check::to_json(&report, &b.scenario.name, "0".repeat(64).as_str());
+        let json =
+            tubecert::cli::check::to_json(&report, &b.scenario.name, "0".repeat(64).as_str());
         let text = serde_json::to_string_pretty(&json).expect("json");
         let path = std::env::temp_dir().join(format!("check_bench_{n}.json"));
         std::fs::write(&path, &text).expect("write report");

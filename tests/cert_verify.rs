@@ -736,3 +736,249 @@ fn wrongly_typed_members_name_their_path() {
     assert_eq!(verify("[1, 2]").unwrap_err().code(), "bad-format");
     assert_eq!(verify("{\"a\": 1} x").unwrap_err().code(), "syntax");
 }
+
+/// A v2 certificate of a real check (pairs in bulk), signed with test key 1,
+/// for the `bulk_*` tamper tests; its scenario has candidate pairs.
+fn bulk_certificate() -> (Value, Scenario) {
+    let golden = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/certificates/v1/example1-four-agents.json"
+    ))
+    .expect("v1 fixture");
+    let v = verify_text(&golden, &[], &NoWitnessChecker).err();
+    assert!(v.is_some(), "no key given: the fixture cannot verify");
+    let cert: Value = serde_json::from_str(&golden).expect("json");
+    let text = serde_json::to_string(&cert["scenario"]["content"]).expect("json");
+    let scenario =
+        tubecert::scenario::from_str(&text, tubecert::scenario::Syntax::Json).expect("scenario");
+    let plan = Plan::from_json_value(cert["plan"]["content"].clone()).expect("plan");
+    let settings = tubecert::check::Settings::default();
+    let report = tubecert::check::check(&scenario, &plan, &settings).expect("checks");
+    let body = tubecert::cert::model::CertificateBody::new(
+        &scenario,
+        &plan,
+        serde_json::to_value(&settings).expect("settings"),
+        tubecert::cert::obligations::records(&report),
+        vec![],
+        tubecert::cert::model::FalsificationRecord::none(1),
+        "2026-12-18T00:00:00Z".into(),
+    )
+    .expect("body");
+    assert_eq!(body.format, "tubecert-certificate/v2");
+    (
+        tubecert::cert::sign(&body, &common::key(1)).expect("signs"),
+        scenario,
+    )
+}
+
+fn trusted(cert: &Value) -> Result<tubecert::cert::Verified, Rejection> {
+    verify_text(
+        &tubecert::cert::sign::to_file_text(cert),
+        &[common::key(1).verifying_key()],
+        &tubecert::cert::obligations::TrustedWitnessChecker,
+    )
+}
+
+/// Re-derives the verdict from the records and re-signs with test key 1, so
+/// only the witness checker can object.
+fn resign(cert: &Value) -> Value {
+    let mut body = cert.clone();
+    body.as_object_mut().expect("object").remove("signature");
+    let records: Vec<ObligationRecord> =
+        serde_json::from_value(body["obligations"].clone()).expect("records");
+    let f = serde_json::from_value(body["falsification"].clone()).expect("falsification");
+    body["verdict"] =
+        serde_json::to_value(tubecert::cert::model::derive_verdict(&records, &f)).expect("verdict");
+    let body: tubecert::cert::model::CertificateBody = serde_json::from_value(body).expect("body");
+    tubecert::cert::sign(&body, &common::key(1)).expect("signs")
+}
+
+fn obligations_mut(cert: &mut Value) -> &mut Vec<Value> {
+    cert["obligations"].as_array_mut().expect("array")
+}
+
+fn witness_rejected(r: Result<tubecert::cert::Verified, Rejection>, what: &str) -> String {
+    match r {
+        Err(e @ Rejection::WitnessRejected { .. }) => e.to_string(),
+        Err(e) => panic!("{what}: rejected for another reason: {e}"),
+        Ok(_) => panic!("{what}: accepted"),
+    }
+}
+
+#[test]
+fn bulk_certificate_verifies_with_candidates_only() {
+    let (cert, scenario) = bulk_certificate();
+    trusted(&cert).expect("the v2 certificate verifies");
+    let records = cert["obligations"].as_array().expect("array");
+    let n = scenario.agents.len();
+    let pairs = records.iter().filter(|r| r["kind"] == "pair").count();
+    let bulk: Vec<&Value> = records
+        .iter()
+        .filter(|r| r["id"] == "pairs/broad")
+        .collect();
+    assert_eq!(bulk.len(), 1);
+    let w = &bulk[0]["witness"];
+    assert_eq!(w["by"], "sweep");
+    assert_eq!(w["candidates"].as_u64(), Some(pairs as u64));
+    assert_eq!(
+        w["pairs"].as_u64().unwrap() + pairs as u64,
+        (n * (n - 1) / 2) as u64
+    );
+    assert!(pairs >= 1, "the scenario has candidate pairs");
+    assert!(w["pairs"].as_u64().unwrap() >= 1, "and pairs in bulk");
+}
+
+#[test]
+fn bulk_removing_a_candidate_record_is_rejected() {
+    let (mut cert, _) = bulk_certificate();
+    let obs = obligations_mut(&mut cert);
+    let i = obs
+        .iter()
+        .position(|r| r["kind"] == "pair")
+        .expect("a candidate");
+    let id = obs[i]["id"].as_str().unwrap().to_string();
+    obs.remove(i);
+    let msg = witness_rejected(trusted(&resign(&cert)), "candidate removed");
+    assert!(msg.contains(&id), "{msg}");
+}
+
+#[test]
+fn bulk_record_for_a_pair_that_is_no_candidate_is_rejected() {
+    let (mut cert, scenario) = bulk_certificate();
+    let names: Vec<String> = scenario.agents.iter().map(|a| a.name.clone()).collect();
+    let obs = obligations_mut(&mut cert);
+    let have: Vec<String> = obs
+        .iter()
+        .map(|r| r["id"].as_str().unwrap().to_string())
+        .collect();
+    let mut extra = None;
+    for i in 0..names.len() {
+        for j in i + 1..names.len() {
+            let id = format!("pair/{}/{}", names[i], names[j]);
+            if !have.contains(&id) && extra.is_none() {
+                extra = Some((id, names[i].clone(), names[j].clone()));
+            }
+        }
+    }
+    let (id, a, b) = extra.expect("a pair in bulk");
+    let template = obs
+        .iter()
+        .find(|r| r["kind"] == "pair")
+        .expect("pair")
+        .clone();
+    let mut rec = template;
+    rec["id"] = Value::String(id);
+    rec["agents"] = serde_json::json!([a, b]);
+    rec["witness"] = serde_json::json!({"by": "broad-phase"});
+    obs.push(rec);
+    witness_rejected(trusted(&resign(&cert)), "extra pair record");
+}
+
+#[test]
+fn bulk_witness_counts_and_piece_length_are_bound() {
+    let (cert, _) = bulk_certificate();
+    let bulk_index = cert["obligations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|r| r["id"] == "pairs/broad")
+        .unwrap();
+    for (field, value) in [
+        ("pieces", serde_json::json!(1)),
+        ("candidates", serde_json::json!(0)),
+        ("pairs", serde_json::json!(6)),
+        ("max_piece", serde_json::json!(1000.0)),
+        ("max_piece", serde_json::json!(-1.0)),
+        ("max_piece", serde_json::json!(0.0)),
+    ] {
+        let mut c = cert.clone();
+        obligations_mut(&mut c)[bulk_index]["witness"][field] = value.clone();
+        witness_rejected(trusted(&resign(&c)), &format!("{field} = {value}"));
+    }
+    // not certified, or certified by another witness
+    let mut c = cert.clone();
+    obligations_mut(&mut c)[bulk_index]["witness"] = serde_json::json!({"by": "broad-phase"});
+    witness_rejected(trusted(&resign(&c)), "broad-phase witness for pairs/broad");
+    let mut c = cert.clone();
+    let rec = &mut obligations_mut(&mut c)[bulk_index];
+    rec["verdict"] = Value::String("inconclusive".into());
+    rec["witness"] = Value::Null;
+    rec["detail"]["unresolved"] =
+        serde_json::json!({"t0": 0.0, "t1": 1.0, "pieces": [[0.0, 1.0]], "count": 1});
+    witness_rejected(trusted(&resign(&c)), "inconclusive pairs/broad");
+}
+
+#[test]
+fn bulk_dropping_an_agent_is_rejected() {
+    let (cert, scenario) = bulk_certificate();
+    let gone = scenario.agents[0].name.clone();
+    // the agent's own records removed
+    let mut c = cert.clone();
+    obligations_mut(&mut c).retain(|r| r["agents"] != serde_json::json!([gone.clone()]));
+    witness_rejected(trusted(&resign(&c)), "agent's records dropped");
+    // the agent dropped from pairs/broad's agents
+    let mut c = cert.clone();
+    for r in obligations_mut(&mut c) {
+        if r["id"] == "pairs/broad" {
+            r["agents"]
+                .as_array_mut()
+                .unwrap()
+                .retain(|a| *a != Value::String(gone.clone()));
+        }
+    }
+    witness_rejected(trusted(&resign(&c)), "agent dropped from pairs/broad");
+}
+
+#[test]
+fn bulk_a_tube_moved_into_another_is_rejected_after_rehashing() {
+    // Move every coefficient of one tube of a pair in bulk onto the other
+    // tube: their boxes now meet, so the pair is a candidate without a record.
+    let (cert, scenario) = bulk_certificate();
+    let records = cert["obligations"].as_array().unwrap();
+    let names: Vec<String> = scenario.agents.iter().map(|a| a.name.clone()).collect();
+    let mut bulk_pair = None;
+    for i in 0..names.len() {
+        for j in i + 1..names.len() {
+            let id = format!("pair/{}/{}", names[i], names[j]);
+            if bulk_pair.is_none() && !records.iter().any(|r| r["id"] == id.as_str()) {
+                bulk_pair = Some((i, j));
+            }
+        }
+    }
+    let (i, j) = bulk_pair.expect("a pair in bulk");
+    let mut c = cert.clone();
+    let tubes = c["plan"]["content"]["tubes"].as_array_mut().unwrap();
+    let find = |tubes: &Vec<Value>, name: &str| {
+        tubes.iter().position(|t| t["agent"] == name).expect("tube")
+    };
+    let (ti, tj) = (find(tubes, &names[i]), find(tubes, &names[j]));
+    let segments = tubes[ti]["segments"].clone();
+    tubes[tj]["segments"] = segments;
+    let h = tubecert::cert::model::canonical_sha256(&c["plan"]["content"]).expect("canonical");
+    c["plan"]["sha256"] = Value::String(h);
+    let r = trusted(&resign(&c));
+    assert!(r.is_err(), "a moved tube must not verify");
+    if let Err(e) = r {
+        assert!(
+            matches!(
+                e,
+                Rejection::WitnessRejected { .. } | Rejection::PlanScenarioMismatch { .. }
+            ),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn layout_is_tied_to_the_format() {
+    let (cert, _) = bulk_certificate();
+    let mut c = cert.clone();
+    c["format"] = Value::String("tubecert-certificate/v1".into());
+    let c = {
+        let mut body = c;
+        body.as_object_mut().unwrap().remove("signature");
+        let body: tubecert::cert::model::CertificateBody = serde_json::from_value(body).unwrap();
+        tubecert::cert::sign(&body, &common::key(1)).unwrap()
+    };
+    assert_eq!(code(trusted(&c)), "inconsistent");
+}

@@ -61,3 +61,47 @@ fn every_tampered_certificate_is_rejected_for_its_own_reason() {
     let rejections = checked.iter().filter(|c| c.expected != "verifies").count();
     assert!(rejections >= 10, "{rejections} rejections");
 }
+
+#[test]
+fn version_1_certificates_still_verify_with_one_record_per_pair() {
+    let key = test_key();
+    for name in SOLVABLE {
+        let path = Path::new(ROOT).join(format!("certificates/v1/{name}.json"));
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let v = verify_text(&text, &[key], &TrustedWitnessChecker)
+            .unwrap_or_else(|r| panic!("v1 {name}: rejected: {r}"));
+        assert_eq!(v.body.format, "tubecert-certificate/v1", "{name}");
+        let n = v.scenario.agents.len();
+        let pairs = v
+            .body
+            .obligations
+            .iter()
+            .filter(|o| o.kind == "pair")
+            .count();
+        assert_eq!(pairs, n * (n - 1) / 2, "{name}: one record per pair");
+        let full = FullRecheck {
+            settings: tubecert::check::Settings::default(),
+        };
+        verify_text(&text, &[key], &full).unwrap_or_else(|r| panic!("v1 {name}: --full: {r}"));
+    }
+}
+
+#[test]
+fn golden_certificates_are_version_2_with_pairs_in_bulk() {
+    for name in SOLVABLE {
+        let path = Path::new(ROOT).join(format!("certificates/{name}.json"));
+        let text = std::fs::read_to_string(&path).expect("reads");
+        let v = verify_text(&text, &[test_key()], &TrustedWitnessChecker).expect("verifies");
+        assert_eq!(v.body.format, "tubecert-certificate/v2", "{name}");
+        assert_eq!(
+            v.body
+                .obligations
+                .iter()
+                .filter(|o| o.id == "pairs/broad")
+                .count(),
+            1,
+            "{name}"
+        );
+    }
+}

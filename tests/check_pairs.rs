@@ -191,13 +191,24 @@ fn far_apart_pair_is_certified_by_the_broad_phase() {
     );
     let p = plan(&s, vec![a, b]);
     let r = check::check(&s, &p, &Settings::default()).unwrap();
-    let pair = r
+    // in bulk: no record of its own, `pairs/broad` certified by the sweep
+    assert!(r.results.iter().all(|r| r.obligation.id != "pair/a0/a1"));
+    let bulk = r
         .results
         .iter()
-        .find(|r| r.obligation.id == "pair/a0/a1")
+        .find(|r| r.obligation.id == "pairs/broad")
         .unwrap();
-    assert_eq!(pair.verdict, Verdict::Certified(Witness::BroadPhase));
+    match &bulk.verdict {
+        Verdict::Certified(Witness::Sweep {
+            candidates, pairs, ..
+        }) => assert_eq!((*candidates, *pairs), (0, 1)),
+        other => panic!("pairs/broad: {other:?}"),
+    }
     assert_eq!(r.stats.narrow_pairs, 0);
+    // the segment-level broad phase agrees for the pair on its own
+    let pr = check::Problem::new(&s, &p).unwrap();
+    let ob = pr.obligation_by_id("pair/a0/a1").unwrap();
+    assert!(check::verify_witness(&pr, &ob, &Witness::BroadPhase).is_ok());
 }
 
 #[test]

@@ -81,7 +81,8 @@ pub const SIGNATURE_ALG: &str = "ed25519";
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CertificateBody {
-    /// Always [`CERTIFICATE_FORMAT`].
+    /// [`CERTIFICATE_FORMAT_V2`] when the pairs are certified in bulk (a
+    /// `pairs/broad` record), else [`CERTIFICATE_FORMAT_V1`].
     pub format: String,
     /// The issuing program.
     pub tool: Tool,
@@ -325,7 +326,13 @@ impl CertificateBody {
         let plan_sha256 = canonical_sha256(&plan_content).map_err(not_canonical("the plan"))?;
         let verdict = derive_verdict(&obligations, &falsification);
         let body = CertificateBody {
-            format: CERTIFICATE_FORMAT.to_string(),
+            // the pair layout decides the version: bulk pairs exist in v2 only
+            format: if obligations.iter().any(|o| o.id == crate::check::bulk::ID) {
+                CERTIFICATE_FORMAT_V2
+            } else {
+                CERTIFICATE_FORMAT_V1
+            }
+            .to_string(),
             tool: Tool::this(),
             issued_at,
             scenario: Embedded {

@@ -211,12 +211,13 @@ impl WitnessChecker for FullRecheck {
                 _ => None,
             })
             .unwrap_or(check::bulk::DEFAULT_MAX_PIECE);
-        let fresh = check::check_with_pieces(scenario, plan, &self.settings, max_piece).map_err(|e| {
-            Rejection::WitnessRejected {
-                obligation: String::new(),
-                detail: format!("re-deriving failed: {e}"),
-            }
-        })?;
+        let fresh =
+            check::check_with_pieces(scenario, plan, &self.settings, max_piece).map_err(|e| {
+                Rejection::WitnessRejected {
+                    obligation: String::new(),
+                    detail: format!("re-deriving failed: {e}"),
+                }
+            })?;
         let by_id: HashMap<&str, &ObligationResult> = fresh
             .results
             .iter()

@@ -334,10 +334,10 @@ pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
 
     // The format version changed.
     let mut c = cert.clone();
-    *get_mut(&mut c, "/format", "format")? = Value::String("tubecert-certificate/v2".into());
+    *get_mut(&mut c, "/format", "format")? = Value::String("tubecert-certificate/v3".into());
     push(
         "format-changed",
-        "format changed to tubecert-certificate/v2",
+        "format changed to tubecert-certificate/v3 (a future version)",
         &c,
         Expect::Rejected("bad-format"),
     );

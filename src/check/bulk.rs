@@ -23,6 +23,8 @@
 //! set, sorted), checks the counts, and requires one `pair/<a>/<b>` record
 //! per candidate, each re-checked on its own. Cost `O(P log P + X)` for `P`
 //! pieces and `X` piece pairs overlapping on the sweep axis within a bucket.
+//!
+#![doc = include_str!("../../proofs/broad.md")]
 
 use rayon::prelude::*;
 
@@ -68,7 +70,10 @@ impl Sweep {
 /// piece length must be a positive finite number, the number of pieces,
 /// candidates and bulk pairs those the sweep gives. Returns the sweep, whose
 /// candidates must each have their own record (the caller checks that).
-pub fn verify_sweep(problem: &super::Problem<'_>, witness: &super::Witness) -> Result<Sweep, String> {
+pub fn verify_sweep(
+    problem: &super::Problem<'_>,
+    witness: &super::Witness,
+) -> Result<Sweep, String> {
     let super::Witness::Sweep {
         max_piece,
         pieces,
@@ -79,7 +84,9 @@ pub fn verify_sweep(problem: &super::Problem<'_>, witness: &super::Witness) -> R
         return Err("pairs/broad needs a sweep witness".to_string());
     };
     if !(max_piece.is_finite() && *max_piece > 0.0) {
-        return Err(format!("max_piece must be a positive finite number, found {max_piece}"));
+        return Err(format!(
+            "max_piece must be a positive finite number, found {max_piece}"
+        ));
     }
     let sweep = problem.sweep(*max_piece);
     let again = sweep.witness(problem.scenario().agents.len());
@@ -157,9 +164,11 @@ fn bisect(c: &[Interval], left: &mut [Interval; N], right: &mut [Interval; N]) {
 /// the stack).
 fn leaves(c: &[Interval], depth: u32, j: usize, emit: &mut impl FnMut(usize, f64, f64)) {
     if depth == 0 {
-        let (l, h) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
-            (l.min(x.lo()), h.max(x.hi()))
-        });
+        let (l, h) = c
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+                (l.min(x.lo()), h.max(x.hi()))
+            });
         emit(j, l, h);
         return;
     }
@@ -174,7 +183,13 @@ fn leaves(c: &[Interval], depth: u32, j: usize, emit: &mut impl FnMut(usize, f64
 /// Appends the inflated boxes of the `2^depth` pieces of `seg`, in time
 /// order. Per dimension the box is the hull of the coefficients of both
 /// `γ_L` and `γ_U` on the piece, minus/plus `ρ` (outward rounded).
-fn segment_pieces(agent: u32, seg: &Segment, rho: Interval, max_piece: f64, out: &mut Vec<PieceBox>) {
+fn segment_pieces(
+    agent: u32,
+    seg: &Segment,
+    rho: Interval,
+    max_piece: f64,
+    out: &mut Vec<PieceBox>,
+) {
     let len = seg.t1() - seg.t0();
     let depth = piece_depth(len, max_piece);
     let count = 1usize << depth;
@@ -201,7 +216,10 @@ fn segment_pieces(agent: u32, seg: &Segment, rho: Interval, max_piece: f64, out:
     }
     let mut coeffs = [Interval::ZERO; N];
     for k in 0..seg.dim().min(D) {
-        for (side, c) in [seg.lower_coeffs(k), seg.upper_coeffs(k)].into_iter().enumerate() {
+        for (side, c) in [seg.lower_coeffs(k), seg.upper_coeffs(k)]
+            .into_iter()
+            .enumerate()
+        {
             for (x, &v) in coeffs.iter_mut().zip(c) {
                 *x = Interval::point(v);
             }
@@ -218,8 +236,13 @@ fn segment_pieces(agent: u32, seg: &Segment, rho: Interval, max_piece: f64, out:
             });
         }
         for p in &mut out[first..] {
-            p.lo[k] = (Interval::point(p.lo[k]) - rho).lo();
-            p.hi[k] = (Interval::point(p.hi[k]) + rho).hi();
+            // an overflowed hull end is already infinite: nothing to inflate
+            if let Some(l) = Interval::try_point(p.lo[k]) {
+                p.lo[k] = (l - rho).lo();
+            }
+            if let Some(h) = Interval::try_point(p.hi[k]) {
+                p.hi[k] = (h + rho).hi();
+            }
         }
     }
 }
@@ -244,9 +267,7 @@ pub fn piece_boxes(tubes: &[&Tube], rho: &[Interval], max_piece: f64) -> Vec<Pie
 /// Closed boxes meet in time and in every space dimension.
 #[inline]
 fn meet(a: &PieceBox, b: &PieceBox) -> bool {
-    a.t[0] <= b.t[1]
-        && b.t[0] <= a.t[1]
-        && (0..D).all(|k| a.lo[k] <= b.hi[k] && b.lo[k] <= a.hi[k])
+    a.t[0] <= b.t[1] && b.t[0] <= a.t[1] && (0..D).all(|k| a.lo[k] <= b.hi[k] && b.lo[k] <= a.hi[k])
 }
 
 /// Exactly the agent pairs `(a, b)`, `a < b`, with two pieces whose boxes
@@ -254,7 +275,11 @@ fn meet(a: &PieceBox, b: &PieceBox) -> bool {
 /// axis only decide the work done, never the answer (`proofs/broad.md`).
 pub fn candidates(pieces: &[PieceBox], horizon: f64, buckets: usize) -> Vec<(u32, u32)> {
     let nb = buckets.max(1);
-    let width = if horizon > 0.0 { horizon / nb as f64 } else { 1.0 };
+    let width = if horizon > 0.0 {
+        horizon / nb as f64
+    } else {
+        1.0
+    };
     // monotone in t: floor of a correctly rounded division, clamped
     let bucket = |t: f64| -> usize { ((t / width).floor().max(0.0) as usize).min(nb - 1) };
     let mut members: Vec<Vec<u32>> = vec![Vec::new(); nb];
@@ -313,7 +338,11 @@ fn sweep_axis(pieces: &[PieceBox], list: &[u32]) -> usize {
             ext += p.hi[k] - p.lo[k];
         }
         let spread = hi - lo;
-        let score = if spread > 0.0 { ext / spread } else { f64::INFINITY };
+        let score = if spread > 0.0 {
+            ext / spread
+        } else {
+            f64::INFINITY
+        };
         if score < best.1 {
             best = (k, score);
         }
@@ -401,7 +430,9 @@ mod tests {
     fn candidates_are_exactly_the_meeting_pairs_for_any_bucketing() {
         let mut s = 12345u64;
         let mut rnd = move || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         for round in 0..40 {
@@ -410,7 +441,11 @@ mod tests {
             for a in 0..n {
                 let mut t = 0.0;
                 while t < 10.0 {
-                    let t1 = if rnd() < 0.1 { 10.0 } else { (t + 3.0 * rnd()).min(10.0) };
+                    let t1 = if rnd() < 0.1 {
+                        10.0
+                    } else {
+                        (t + 3.0 * rnd()).min(10.0)
+                    };
                     let c = [20.0 * rnd(), 20.0 * rnd(), 5.0 * rnd()];
                     let e = [2.0 * rnd(), 2.0 * rnd(), rnd()];
                     pieces.push(PieceBox {

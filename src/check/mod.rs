@@ -709,7 +709,10 @@ pub fn check_obligation(
     let Some(claim) = problem.claim(&ob.kind) else {
         // pairs/broad: the sweep with the default piece length
         let sweep = problem.sweep(bulk::DEFAULT_MAX_PIECE);
-        return done(Verdict::Certified(sweep.witness(problem.scenario.agents.len())), 0);
+        return done(
+            Verdict::Certified(sweep.witness(problem.scenario.agents.len())),
+            0,
+        );
     };
     let out = run_claim(
         &claim,

@@ -205,6 +205,16 @@ fn fast_segments(tube: &Tube) -> Vec<FastSegment> {
         .collect()
 }
 
+/// The centre and half widths of the bands at one time, kept between
+/// controller evaluations ([`TubeController::evaluate_cached`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BandCache {
+    valid: bool,
+    t: f64,
+    c: [f64; MAX_STATE_DIM],
+    r: [f64; MAX_STATE_DIM],
+}
+
 /// What the controller computes at one instant: per dimension the normalised
 /// error, the band width and the input.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -325,9 +335,26 @@ impl<'a> TubeController<'a> {
     /// strictly inside its band.
     #[inline]
     pub fn evaluate(&self, t: f64, x: &State) -> Result<ControlEval, TubeExit> {
-        let mut c = [0.0; MAX_STATE_DIM];
-        let mut r = [0.0; MAX_STATE_DIM];
-        self.centre_half(t, &mut c, &mut r);
+        self.evaluate_cached(t, x, &mut BandCache::default())
+    }
+
+    /// [`TubeController::evaluate`], reusing the centre and half widths of
+    /// the last call with the same time `t` (bit for bit): RK4's two middle
+    /// stages share their time, and so do its last stage and the next
+    /// substep's first. The result is identical to `evaluate`'s.
+    #[inline]
+    pub fn evaluate_cached(
+        &self,
+        t: f64,
+        x: &State,
+        cache: &mut BandCache,
+    ) -> Result<ControlEval, TubeExit> {
+        if cache.t.to_bits() != t.to_bits() || !cache.valid {
+            self.centre_half(t, &mut cache.c, &mut cache.r);
+            cache.t = t;
+            cache.valid = true;
+        }
+        let (c, r) = (&cache.c, &cache.r);
         let mut out = ControlEval::default();
         for k in 0..self.state_dim() {
             let w = 2.0 * r[k];

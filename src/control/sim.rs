@@ -42,7 +42,9 @@
 //! ~1e10, without a false violation.
 
 use super::dynamics::Plant;
-use super::{stiffness_with_eps, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM};
+use super::{
+    stiffness_with_eps, BandCache, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM,
+};
 
 /// The adversary's side of the loop.
 pub trait Disturbance {
@@ -310,7 +312,8 @@ pub fn simulate<D: Disturbance>(
     let mut x = x0;
     // The controller at the current state: with continuous evaluation it is
     // also the first RK4 stage of the next substep.
-    let mut now = match ctrl.evaluate(0.0, &x) {
+    let mut cache = BandCache::default();
+    let mut now = match ctrl.evaluate_cached(0.0, &x, &mut cache) {
         Ok(ev) => ev,
         Err(exit) => {
             fail(&mut res, 0.0, exit, x);
@@ -368,11 +371,12 @@ pub fn simulate<D: Disturbance>(
             let t_new = if t + h >= t_event { t_event } else { t + h };
             let h_eff = t_new - t;
             res.rk4_steps += 1;
-            let step = rk4(ctrl, plant, t, &x, &k1, h_eff, &w, &held, s, n).and_then(|xn| {
-                ctrl.evaluate(t_new, &xn)
-                    .map(|ev| (xn, ev))
-                    .map_err(|ex| (t_new, ex))
-            });
+            let step =
+                rk4(ctrl, plant, t, &x, &k1, h_eff, &w, &held, s, n, &mut cache).and_then(|xn| {
+                    ctrl.evaluate_cached(t_new, &xn, &mut cache)
+                        .map(|ev| (xn, ev))
+                        .map_err(|ex| (t_new, ex))
+                });
             match step {
                 Ok((xn, _)) if last_fail.is_some_and(|(_, ex)| xn[ex.dim] == x[ex.dim]) => {
                     // The state sits within rounding of the wall it was
@@ -428,12 +432,13 @@ fn rk4(
     held: &State,
     s: &SimSettings,
     n: usize,
+    cache: &mut BandCache,
 ) -> Result<State, (f64, TubeExit)> {
-    let f = |tt: f64, xx: &State| -> Result<State, (f64, TubeExit)> {
+    let mut f = |tt: f64, xx: &State| -> Result<State, (f64, TubeExit)> {
         if s.sample_period.is_some() {
             Ok(plant.rhs(xx, held, w))
         } else {
-            let ev = ctrl.evaluate(tt, xx).map_err(|e| (tt, e))?;
+            let ev = ctrl.evaluate_cached(tt, xx, cache).map_err(|e| (tt, e))?;
             Ok(plant.rhs(xx, &saturate(ev.u, n, s.input_bound), w))
         }
     };
