@@ -99,7 +99,10 @@ fn agent_toml(name: &str, s: [f64; 3], g: [f64; 3]) -> String {
     )
 }
 
+/// `n` agents in all: `n − 10` in formation and the 10 planted ones (the
+/// scenario format allows at most 10,000 agents).
 fn build(n: usize, seed: u64) -> Bench {
+    let n = n.saturating_sub(10);
     let mut rng = Rng(seed);
     let side = (n as f64).cbrt().ceil() as usize;
     let l = side as f64 * CELL;
@@ -321,6 +324,21 @@ fn sample(tubes: &[&Tube], dt: f64, t_end: f64) -> Vec<(usize, usize)> {
     hits
 }
 
+/// CPU time of the whole process (all threads) in seconds, from
+/// `/proc/self/stat` (user + system, clock ticks of 10 ms); 0 elsewhere.
+/// The machine is shared: CPU time tells what the run costs when wall time
+/// is inflated by other load.
+fn process_cpu_seconds() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    let after = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    // fields 14 and 15 of stat (utime, stime) are 11 and 12 after the name
+    (ticks(11) + ticks(12)) / 100.0
+}
+
 fn main() {
     let ns: Vec<usize> = std::env::args()
         .skip(1)
@@ -341,6 +359,7 @@ fn main() {
     for n in ns {
         let b = build(n, 42 + n as u64);
         let t = Instant::now();
+        let cpu0 = process_cpu_seconds();
         let report = check::check_with_pieces(&b.scenario, &b.plan, &settings, max_piece)
             .expect("plan matches");
         let json =
@@ -349,6 +368,7 @@ fn main() {
         let path = std::env::temp_dir().join(format!("check_bench_{n}.json"));
         std::fs::write(&path, &text).expect("write report");
         let check_s = t.elapsed().as_secs_f64();
+        let check_cpu = process_cpu_seconds() - cpu0;
         let (mut cert, mut refu, mut inc) = (0, 0, 0);
         for r in report
             .results
@@ -370,7 +390,7 @@ fn main() {
         };
         let found = b.planted.iter().filter(|(p, q, _)| refuted(p, q)).count();
         println!(
-            "N = {n} (+10 planted agents): check + JSON report {check_s:.3} s; report {:.2} MB; {} obligations; {} pairs: {} in bulk, {} candidates; {} slabs; pair records certified {cert}, refuted {refu}, inconclusive {inc}; planted collisions refuted {found}/{}",
+            "N = {n} agents (10 of them planted): check + JSON report {check_s:.3} s ({check_cpu:.2} CPU-s); report {:.2} MB; {} obligations; {} pairs: {} in bulk, {} candidates; {} slabs; pair records certified {cert}, refuted {refu}, inconclusive {inc}; planted collisions refuted {found}/{}",
             text.len() as f64 / 1e6,
             report.results.len(),
             report.stats.pairs,
@@ -389,8 +409,10 @@ fn main() {
                 .collect();
             let t_end = env_f("CHECK_BENCH_SAMPLE_SECONDS").unwrap_or(H).min(H);
             let t = Instant::now();
+            let cpu0 = process_cpu_seconds();
             let hits = sample(&tubes, 1e-3, t_end);
             let sample_s = t.elapsed().as_secs_f64() * (H / t_end);
+            let sample_cpu = (process_cpu_seconds() - cpu0) * (H / t_end);
             let index = |name: &str| b.scenario.agents.iter().position(|a| a.name == name);
             let missed: Vec<String> = b
                 .planted
@@ -402,12 +424,13 @@ fn main() {
                 .map(|(p, q, short)| format!("{p}/{q}{}", if *short { " (<1 ms)" } else { "" }))
                 .collect();
             println!(
-                "        1 ms sampler: {sample_s:.3} s{}; {} colliding pairs seen; planted collisions missed: {}/{} {missed:?}; ratio check/sampler = {:.3}",
+                "        1 ms sampler: {sample_s:.3} s ({sample_cpu:.2} CPU-s){}; {} colliding pairs seen; planted collisions missed: {}/{} {missed:?}; ratio check/sampler = {:.3} wall, {:.3} CPU",
                 if t_end < H { format!(" (extrapolated x{} from the first {t_end} s)", H / t_end) } else { String::new() },
                 hits.len(),
                 missed.len(),
                 b.planted.len(),
                 check_s / sample_s,
+                check_cpu / sample_cpu,
             );
         }
         if std::env::var_os("CHECK_BENCH_NO_CERT").is_none() {
@@ -429,10 +452,12 @@ fn main() {
             let sign_s = t.elapsed().as_secs_f64();
             let text = tubecert::cert::sign::to_file_text(&signed);
             let t = Instant::now();
+            let cpu0 = process_cpu_seconds();
             let v = verify_text(&text, &[key.verifying_key()], &TrustedWitnessChecker);
             let verify_s = t.elapsed().as_secs_f64();
+            let verify_cpu = process_cpu_seconds() - cpu0;
             println!(
-                "        certificate: {:.2} MB, {} records; build {build_s:.3} s, sign {sign_s:.3} s, verify (trusted witness re-check) {verify_s:.3} s: {}",
+                "        certificate: {:.2} MB, {} records; build {build_s:.3} s, sign {sign_s:.3} s, verify (trusted witness re-check) {verify_s:.3} s ({verify_cpu:.2} CPU-s): {}",
                 text.len() as f64 / 1e6,
                 body.obligations.len(),
                 match v {

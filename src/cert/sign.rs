@@ -57,9 +57,61 @@ pub fn sign_value(body: &Value, key: &SigningKey) -> Result<Value, SignError> {
     Ok(Value::Object(out))
 }
 
-/// The text of a certificate file: pretty-printed JSON and a final newline.
+/// The text of a certificate file: pretty-printed JSON (two-space indent,
+/// arrays of numbers, strings and literals kept on one line, so that a
+/// plan's coefficients do not take a line each) and a final newline.
 pub fn to_file_text(certificate: &Value) -> String {
-    let mut s = serde_json::to_string_pretty(certificate).expect("a JSON value serialises");
+    let mut s = String::new();
+    write_pretty(&mut s, certificate, 0);
     s.push('\n');
     s
+}
+
+fn scalar(v: &Value) -> bool {
+    !matches!(v, Value::Array(_) | Value::Object(_))
+}
+
+fn write_pretty(out: &mut String, v: &Value, depth: usize) {
+    let indent = |out: &mut String, d: usize| {
+        out.push('\n');
+        out.extend(std::iter::repeat_n(' ', 2 * d));
+    };
+    match v {
+        Value::Array(items) if !items.is_empty() => {
+            out.push('[');
+            if items.iter().all(scalar) {
+                for (i, x) in items.iter().enumerate() {
+                    if i > 0 {
+                        out.push_str(", ");
+                    }
+                    out.push_str(&x.to_string());
+                }
+            } else {
+                for (i, x) in items.iter().enumerate() {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    indent(out, depth + 1);
+                    write_pretty(out, x, depth + 1);
+                }
+                indent(out, depth);
+            }
+            out.push(']');
+        }
+        Value::Object(members) if !members.is_empty() => {
+            out.push('{');
+            for (i, (k, x)) in members.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                indent(out, depth + 1);
+                out.push_str(&Value::String(k.clone()).to_string());
+                out.push_str(": ");
+                write_pretty(out, x, depth + 1);
+            }
+            indent(out, depth);
+            out.push('}');
+        }
+        other => out.push_str(&other.to_string()),
+    }
 }

@@ -578,6 +578,8 @@ fn check_consistency(body: &CertificateBody, scenario: &Scenario) -> Result<(), 
             if bulk { "cannot have" } else { "must have" }
         )));
     }
+    let names: std::collections::HashSet<&str> =
+        scenario.agents.iter().map(|a| a.name.as_str()).collect();
     let mut ids = std::collections::HashSet::new();
     for (i, o) in body.obligations.iter().enumerate() {
         if !ids.insert(o.id.as_str()) {
@@ -592,7 +594,7 @@ fn check_consistency(body: &CertificateBody, scenario: &Scenario) -> Result<(), 
                 o.id
             )));
         }
-        if let Some(a) = o.agents.iter().find(|a| scenario.agent(a).is_none()) {
+        if let Some(a) = o.agents.iter().find(|a| !names.contains(a.as_str())) {
             return Err(inconsistent(format!(
                 "obligations[{i}] ({}): no agent {a:?} in the scenario",
                 o.id

@@ -362,11 +362,15 @@ impl<'a> Problem<'a> {
     /// Checks that the plan belongs to the scenario ([`Plan::validate_against`]).
     pub fn new(scenario: &'a Scenario, plan: &'a Plan) -> Result<Problem<'a>, CheckError> {
         plan.validate_against(scenario)?;
+        let by_name: std::collections::HashMap<&str, &Tube> =
+            plan.tubes.iter().map(|t| (t.agent(), t)).collect();
         let tubes = scenario
             .agents
             .iter()
             .map(|a| {
-                plan.tube(&a.name)
+                by_name
+                    .get(a.name.as_str())
+                    .copied()
                     .ok_or_else(|| CheckError::Input(format!("no tube for agent {:?}", a.name)))
             })
             .collect::<Result<Vec<_>, _>>()?;

@@ -414,6 +414,10 @@ impl Plan {
                 ),
             ));
         }
+        // hashed names: a plan of N agents is validated in O(N), not O(N²)
+        let agents: std::collections::HashSet<&str> =
+            scenario.agents.iter().map(|a| a.name.as_str()).collect();
+        let tubes: std::collections::HashSet<&str> = self.tubes.iter().map(|t| t.agent()).collect();
         for (i, t) in self.tubes.iter().enumerate() {
             if t.dim() != scenario.dimension {
                 return Err(invalid(
@@ -425,7 +429,7 @@ impl Plan {
                     ),
                 ));
             }
-            if scenario.agent(t.agent()).is_none() {
+            if !agents.contains(t.agent()) {
                 return Err(invalid(
                     format!("tubes[{i}].agent"),
                     format!("no agent {:?} in the scenario", t.agent()),
@@ -433,7 +437,7 @@ impl Plan {
             }
         }
         for a in &scenario.agents {
-            if self.tube(&a.name).is_none() {
+            if !tubes.contains(a.name.as_str()) {
                 return Err(invalid("tubes", format!("no tube for agent {:?}", a.name)));
             }
         }
