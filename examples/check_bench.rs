@@ -413,18 +413,18 @@ fn main() {
             let hits = sample(&tubes, 1e-3, t_end);
             let sample_s = t.elapsed().as_secs_f64() * (H / t_end);
             let sample_cpu = (process_cpu_seconds() - cpu0) * (H / t_end);
-            let index = |name: &str| b.scenario.agents.iter().position(|a| a.name == name);
+            // the planted pairs sampled on their own over the whole horizon
             let missed: Vec<String> = b
                 .planted
                 .iter()
                 .filter(|(p, q, _)| {
-                    let (i, j) = (index(p).expect("agent"), index(q).expect("agent"));
-                    !hits.contains(&(i.min(j), i.max(j)))
+                    let pair = [b.plan.tube(p).expect("tube"), b.plan.tube(q).expect("tube")];
+                    sample(&pair, 1e-3, H).is_empty()
                 })
                 .map(|(p, q, short)| format!("{p}/{q}{}", if *short { " (<1 ms)" } else { "" }))
                 .collect();
             println!(
-                "        1 ms sampler: {sample_s:.3} s ({sample_cpu:.2} CPU-s){}; {} colliding pairs seen; planted collisions missed: {}/{} {missed:?}; ratio check/sampler = {:.3} wall, {:.3} CPU",
+                "        1 ms sampler: {sample_s:.3} s ({sample_cpu:.2} CPU-s){}; {} colliding pairs seen; planted collisions missed (planted pairs sampled over the whole horizon): {}/{} {missed:?}; ratio check/sampler = {:.3} wall, {:.3} CPU",
                 if t_end < H { format!(" (extrapolated x{} from the first {t_end} s)", H / t_end) } else { String::new() },
                 hits.len(),
                 missed.len(),

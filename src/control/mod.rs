@@ -439,6 +439,31 @@ mod tests {
     }
 
     #[test]
+    fn cached_evaluation_is_bit_identical_and_matches_the_reference_law() {
+        let tube = band_tube(-1.0, 3.0);
+        let c = TubeController::new(&tube, 1.5, None);
+        let mut cache = BandCache::default();
+        for i in 0..2000 {
+            let t = (i / 4) as f64 * 0.0005; // four evaluations per time, as RK4 does
+            let e_want = -0.999 + 1.998 * ((i * 7919) % 2000) as f64 / 2000.0;
+            let x = c.state_from_errors(t, &[e_want, 0.0, 0.0]);
+            let plain = c.evaluate(t, &x).unwrap();
+            let cached = c.evaluate_cached(t, &x, &mut cache).unwrap();
+            assert_eq!(plain, cached, "t = {t}");
+            // the reference formula ε = ln(1 + e) − ln(1 − e) (both
+            // arguments exact for |e| ≥ 1/2, where ε is ill-conditioned;
+            // libm's atanh goes through log1p(2e/(1−e)) and is less
+            // accurate near ±1), and u = stt_input (the ln_1p form)
+            let e = plain.e[0];
+            let reference = (1.0 + e).ln() - (1.0 - e).ln();
+            let d = (plain.eps[0] - reference).abs();
+            assert!(d <= 1e-14, "e = {e}: eps {} vs {reference}", plain.eps[0]);
+            let u = stt_input(1.5, e, plain.width[0]).unwrap();
+            assert!((plain.u[0] - u).abs() <= 1e-12 * (1.0 + u.abs()), "e = {e}");
+        }
+    }
+
+    #[test]
     fn outside_the_tube_is_an_exit_not_a_nan_or_a_clip() {
         assert_eq!(stt_input(1.0, 1.0, 1.0), None);
         assert_eq!(stt_input(1.0, -1.0000001, 1.0), None);
