@@ -208,9 +208,9 @@ fn monomial(b: &[f64]) -> Vec<f64> {
     (0..=d)
         .map(|j| {
             let mut s = 0.0;
-            for i in 0..=j {
+            for (i, &bi) in b.iter().enumerate().take(j + 1) {
                 let sign = if (j - i) % 2 == 0 { 1.0 } else { -1.0 };
-                s += sign * binom(j, i) * b[i];
+                s += sign * binom(j, i) * bi;
             }
             binom(d, j) * s
         })
@@ -220,8 +220,11 @@ fn monomial(b: &[f64]) -> Vec<f64> {
 /// A tube prepared for fast f64 sampling: per segment, the start time, the
 /// inverse length and the monomial coefficients of every bound.
 struct FastTube {
-    segs: Vec<(f64, f64, f64, Vec<[Vec<f64>; 2]>)>,
+    segs: Vec<FastSegment>,
 }
+
+/// `(t0, t1, 1/(t1 − t0), per dimension [lower, upper] monomial coefficients)`.
+type FastSegment = (f64, f64, f64, Vec<[Vec<f64>; 2]>);
 
 impl FastTube {
     fn new(t: &Tube) -> FastTube {

@@ -130,7 +130,9 @@ pub struct PieceBox {
 pub fn piece_depth(len: f64, max_piece: f64) -> u32 {
     let mut k = 0;
     let mut l = len;
-    while k < MAX_PIECE_DEPTH && !(l <= max_piece) {
+    // NaN never compares: a NaN piece length gives the deepest split
+    use std::cmp::Ordering::{Equal, Less};
+    while k < MAX_PIECE_DEPTH && !matches!(l.partial_cmp(&max_piece), Some(Less | Equal)) {
         l *= 0.5;
         k += 1;
     }
