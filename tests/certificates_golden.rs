@@ -77,6 +77,14 @@ fn v1_certificates_still_verify() {
             .unwrap_or_else(|r| panic!("v1 {name}: rejected: {r}"));
         assert_eq!(v.version, tubecert::cert::model::FormatVersion::V1);
         assert_eq!(v.body.verdict, CertificateVerdict::Certified, "{name}");
+        let agents = v.scenario.agents.len();
+        let pairs = v
+            .body
+            .obligations
+            .iter()
+            .filter(|o| o.kind == "pair")
+            .count();
+        assert_eq!(pairs, agents * (agents - 1) / 2, "{name}: one record per pair");
         assert!(v.body.evidence.is_none());
         let full = FullRecheck {
             settings: tubecert::cert::verify::recorded_settings(&text).unwrap(),
@@ -94,4 +102,23 @@ fn v1_certificates_still_verify() {
         v.body.evidence,
         Some(tubecert::cert::model::Evidence::current())
     );
+}
+
+#[test]
+fn golden_certificates_are_version_2_with_pairs_in_bulk() {
+    for name in SOLVABLE {
+        let path = Path::new(ROOT).join(format!("certificates/{name}.json"));
+        let text = std::fs::read_to_string(&path).expect("reads");
+        let v = verify_text(&text, &[test_key()], &TrustedWitnessChecker).expect("verifies");
+        assert_eq!(v.body.format, "tubecert-certificate/v2", "{name}");
+        assert_eq!(
+            v.body
+                .obligations
+                .iter()
+                .filter(|o| o.id == "pairs/broad")
+                .count(),
+            1,
+            "{name}"
+        );
+    }
 }

@@ -378,11 +378,15 @@ impl<'a> Problem<'a> {
     /// Checks that the plan belongs to the scenario ([`Plan::validate_against`]).
     pub fn new(scenario: &'a Scenario, plan: &'a Plan) -> Result<Problem<'a>, CheckError> {
         plan.validate_against(scenario)?;
+        let by_name: std::collections::HashMap<&str, &Tube> =
+            plan.tubes.iter().map(|t| (t.agent(), t)).collect();
         let tubes = scenario
             .agents
             .iter()
             .map(|a| {
-                plan.tube(&a.name)
+                by_name
+                    .get(a.name.as_str())
+                    .copied()
                     .ok_or_else(|| CheckError::Input(format!("no tube for agent {:?}", a.name)))
             })
             .collect::<Result<Vec<_>, _>>()?;
@@ -764,7 +768,10 @@ pub fn check_obligation(
     let Some(claim) = problem.claim(&ob.kind) else {
         // pairs/broad: the sweep with the default piece length
         let sweep = problem.sweep(bulk::DEFAULT_MAX_PIECE);
-        return done(Verdict::Certified(sweep.witness(problem.scenario.agents.len())), 0);
+        return done(
+            Verdict::Certified(sweep.witness(problem.scenario.agents.len())),
+            0,
+        );
     };
     let out = run_claim(
         &claim,

@@ -205,6 +205,16 @@ fn fast_segments(tube: &Tube) -> Vec<FastSegment> {
         .collect()
 }
 
+/// The centre and half widths of the bands at one time, kept between
+/// controller evaluations ([`TubeController::evaluate_cached`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BandCache {
+    valid: bool,
+    t: f64,
+    c: [f64; MAX_STATE_DIM],
+    r: [f64; MAX_STATE_DIM],
+}
+
 /// What the controller computes at one instant: per dimension the normalised
 /// error, the band width and the input.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -325,9 +335,26 @@ impl<'a> TubeController<'a> {
     /// strictly inside its band.
     #[inline]
     pub fn evaluate(&self, t: f64, x: &State) -> Result<ControlEval, TubeExit> {
-        let mut c = [0.0; MAX_STATE_DIM];
-        let mut r = [0.0; MAX_STATE_DIM];
-        self.centre_half(t, &mut c, &mut r);
+        self.evaluate_cached(t, x, &mut BandCache::default())
+    }
+
+    /// [`TubeController::evaluate`], reusing the centre and half widths of
+    /// the last call with the same time `t` (bit for bit): RK4's two middle
+    /// stages share their time, and so do its last stage and the next
+    /// substep's first. The result is identical to `evaluate`'s.
+    #[inline]
+    pub fn evaluate_cached(
+        &self,
+        t: f64,
+        x: &State,
+        cache: &mut BandCache,
+    ) -> Result<ControlEval, TubeExit> {
+        if cache.t.to_bits() != t.to_bits() || !cache.valid {
+            self.centre_half(t, &mut cache.c, &mut cache.r);
+            cache.t = t;
+            cache.valid = true;
+        }
+        let (c, r) = (&cache.c, &cache.r);
         let mut out = ControlEval::default();
         for k in 0..self.state_dim() {
             let w = 2.0 * r[k];
@@ -409,6 +436,31 @@ mod tests {
         assert!((u - want).abs() < 1e-12, "{u} vs {want}");
         assert!(stt_input(1.0, -0.3, 1.0).unwrap() > 0.0);
         assert_eq!(stt_input(1.0, 0.0, 1.0).unwrap(), 0.0);
+    }
+
+    #[test]
+    fn cached_evaluation_is_bit_identical_and_matches_the_reference_law() {
+        let tube = band_tube(-1.0, 3.0);
+        let c = TubeController::new(&tube, 1.5, None);
+        let mut cache = BandCache::default();
+        for i in 0..2000 {
+            let t = (i / 4) as f64 * 0.0005; // four evaluations per time, as RK4 does
+            let e_want = -0.999 + 1.998 * ((i * 7919) % 2000) as f64 / 2000.0;
+            let x = c.state_from_errors(t, &[e_want, 0.0, 0.0]);
+            let plain = c.evaluate(t, &x).unwrap();
+            let cached = c.evaluate_cached(t, &x, &mut cache).unwrap();
+            assert_eq!(plain, cached, "t = {t}");
+            // the reference formula ε = ln(1 + e) − ln(1 − e) (both
+            // arguments exact for |e| ≥ 1/2, where ε is ill-conditioned;
+            // libm's atanh goes through log1p(2e/(1−e)) and is less
+            // accurate near ±1), and u = stt_input (the ln_1p form)
+            let e = plain.e[0];
+            let reference = (1.0 + e).ln() - (1.0 - e).ln();
+            let d = (plain.eps[0] - reference).abs();
+            assert!(d <= 1e-14, "e = {e}: eps {} vs {reference}", plain.eps[0]);
+            let u = stt_input(1.5, e, plain.width[0]).unwrap();
+            assert!((plain.u[0] - u).abs() <= 1e-12 * (1.0 + u.abs()), "e = {e}");
+        }
     }
 
     #[test]
