@@ -312,6 +312,9 @@ pub fn negotiate(
     )
 }
 
+/// Conflict windows of a pair of tube versions `(i, j, version_i, version_j)`.
+type PairMemo = std::collections::HashMap<(usize, usize, u32, u32), Vec<(f64, f64)>>;
+
 /// [`negotiate`] from given tube versions, after the rounds already logged,
 /// with an explicit token order and numbering passes from `first`.
 #[allow(clippy::too_many_arguments)]
@@ -329,8 +332,7 @@ pub(crate) fn negotiate_from(
     let mut tubes = initial;
     let mut seen: HashSet<Vec<u64>> = HashSet::new();
     seen.insert(fingerprint(&tubes));
-    let mut memo: std::collections::HashMap<(usize, usize, u32, u32), Vec<(f64, f64)>> =
-        std::collections::HashMap::new();
+    let mut memo: PairMemo = std::collections::HashMap::new();
     let radius = |i: usize| scenario.agents[i].radius;
     let name = |i: usize| scenario.agents[i].name.clone();
     let order_name = match settings.method {

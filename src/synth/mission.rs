@@ -411,6 +411,17 @@ fn spacetime_leg(
     // The goal must stay safe through the dwell (to the horizon for the
     // target, which is held there).
     let hold = task.hold.min(horizon);
+    let goal = Cell::cube(to, halo);
+    let free_to_the_end = moving
+        .safe_intervals(&goal.lo, &goal.hi, body, [t0, hold.max(task.from)])
+        .last()
+        .is_some_and(|iv| iv.1 >= hold.max(task.from));
+    if !free_to_the_end {
+        return Err(format!(
+            "its centre is not free of the other agents and timed obstacles until t = {} s",
+            hold.max(task.from)
+        ));
+    }
     let q = Query {
         world: permanent,
         moving,

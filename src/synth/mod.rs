@@ -399,7 +399,9 @@ pub fn synthesize_through(
     }
     let mut times = vec![req.t_start];
     for (k, (_, w)) in corridor.iter().enumerate() {
-        if w[0] != *times.last().expect("non-empty") || !(w[1] > w[0]) {
+        if w[0] != *times.last().expect("non-empty")
+            || w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater)
+        {
             return Err(bad(format!(
                 "interval {k} [{}, {}] does not continue",
                 w[0], w[1]

@@ -254,10 +254,12 @@ impl World {
         hi: &[f64],
         rho: f64,
     ) -> bool {
-        self.obstacles
-            .iter()
-            .find(|o| o.index == index)
-            .is_some_and(|o| self.misses_fast(o, lo, hi, rho) == Some(true))
+        // A full world keeps the scenario's order: look there first.
+        let o = match self.obstacles.get(index) {
+            Some(o) if o.index == index => Some(o),
+            _ => self.obstacles.iter().find(|o| o.index == index),
+        };
+        o.is_some_and(|o| self.misses_fast(o, lo, hi, rho) == Some(true))
     }
 
     /// `Some(true)`: certainly misses; `Some(false)`: certainly meets (boxes
