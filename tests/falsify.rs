@@ -356,10 +356,12 @@ fn cli_passes_a_clean_campaign_and_rejects_bad_input() {
         &dir,
     );
     assert_eq!(code, 0, "{out}{err}");
-    assert!(out.contains("drone-6: 1 cases, 0 failures"), "{out}");
+    assert!(out.contains("drone-6: 1 case, 0 failures"), "{out}");
+    // Off a terminal progress comes as lines at a bounded rate (issue 13):
+    // a run this short prints only the final one.
     assert!(
-        !err.contains("cases ("),
-        "no progress line when stderr is not a terminal: {err}"
+        err.matches("cases (").count() <= 1 && !err.contains('\r'),
+        "progress off a terminal: lines, at most one for a short run: {err}"
     );
     assert!(!save.exists(), "nothing to save");
     for bad in [

@@ -580,3 +580,58 @@ fn the_spki_key_id_is_the_fingerprint_of_the_der_public_key() {
         std::fs::read_to_string(Path::new(ROOT).join("certificates/head-on-swap.json")).unwrap();
     assert!(c.contains(&tubecert::cert::keys::spki_key_id(&k)));
 }
+
+#[test]
+fn campaigns_stop_at_their_limits_and_put_totals_first() {
+    let dir = tmp("limits");
+    let sc = held_scenario(&dir);
+    let plan = dir.join("p.json");
+    assert_eq!(code(&run(&["plan", s(&sc), "-o", s(&plan), "--quiet"])), 0);
+    let o = run(&[
+        "falsify",
+        s(&sc),
+        s(&plan),
+        "--cases",
+        "200",
+        "--max-failures",
+        "2",
+        "--format",
+        "json",
+        "--save",
+        s(&dir),
+    ]);
+    assert_eq!(code(&o), 1, "{}", err(&o));
+    let text = out(&o);
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert!(v["totals"]["failures"].as_u64().unwrap() >= 2);
+    assert!(
+        v["totals"]["cases"].as_u64().unwrap() < 600,
+        "stopped early: {}",
+        v["totals"]
+    );
+    assert!(v["stopped"].as_str().unwrap().contains("failure limit 2"));
+    assert!(
+        text.find("\"totals\"").unwrap() < text.find("\"scenario\"").unwrap(),
+        "totals at the top"
+    );
+    let o = run(&[
+        "falsify",
+        s(&sc),
+        s(&plan),
+        "--cases",
+        "200",
+        "--time-limit",
+        "0",
+        "--format",
+        "json",
+        "--quiet",
+    ]);
+    assert_eq!(
+        code(&o),
+        3,
+        "a campaign stopped before any case is inconclusive: {}",
+        err(&o)
+    );
+    let v: serde_json::Value = serde_json::from_str(&out(&o)).unwrap();
+    assert_eq!(v["totals"]["cases"], 0);
+}

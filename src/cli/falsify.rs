@@ -16,7 +16,7 @@
 
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::Ordering;
 
 use anyhow::Context;
 
@@ -73,6 +73,12 @@ pub struct Args {
     /// No progress and no human summary.
     #[arg(long)]
     pub quiet: bool,
+    /// Start no new case after this many seconds (the report says it stopped; exit 3 unless a case failed).
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
+    /// Start no new case once this many cases have failed.
+    #[arg(long, value_name = "N")]
+    pub max_failures: Option<u64>,
 }
 
 fn bad(e: impl std::fmt::Display) -> anyhow::Result<Exit> {
@@ -104,23 +110,23 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         max_shrink_iters: args.max_shrink_iters,
         step: args.step,
     };
-    let show_progress = !args.quiet && std::io::stderr().is_terminal();
-    let last = AtomicU64::new(0);
-    let progress = |done: u64, total: u64| {
-        // About 100 updates per campaign, on the terminal only.
-        let pct = done * 100 / total.max(1);
-        if last.fetch_max(pct, Ordering::Relaxed) < pct || done == total {
-            let mut err = std::io::stderr().lock();
-            let _ = write!(err, "\rfalsify: {done}/{total} cases ({pct}%)");
-            if done == total {
-                let _ = writeln!(err);
+    let limits = fz::Limits {
+        deadline: match args.time_limit {
+            Some(t) if t.is_finite() && t >= 0.0 => {
+                Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(t.min(1e9)))
             }
-        }
+            Some(_) => return bad("--time-limit must be a non-negative number of seconds"),
+            None => None,
+        },
+        max_failures: args.max_failures,
+        ..fz::Limits::default()
     };
+    let progress = Progress::new(std::io::stderr().is_terminal(), &limits);
+    let progress_fn = |done: u64, total: u64| progress.update(done, total);
     let progress_ref: Option<&(dyn Fn(u64, u64) + Sync)> =
-        if show_progress { Some(&progress) } else { None };
+        if args.quiet { None } else { Some(&progress_fn) };
     let clock = std::time::Instant::now();
-    let mut report = match fz::run_campaign(&sc, &plan, &cfg, progress_ref) {
+    let mut report = match fz::run_campaign_limited(&sc, &plan, &cfg, progress_ref, &limits) {
         Ok(r) => r,
         Err(e) => return bad(e),
     };
@@ -139,13 +145,89 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     output(&args, &report, clock.elapsed().as_secs_f64(), false)
 }
 
+/// Progress lines on standard error: on a terminal one line rewritten at
+/// most 10 times a second; elsewhere (CI logs) a new line at most every
+/// [`Progress::LOG_INTERVAL`] and at the end. Each says the cases done, the
+/// failures so far, the elapsed time and an estimate of the time left.
+struct Progress<'a> {
+    terminal: bool,
+    start: std::time::Instant,
+    last: std::sync::Mutex<Option<std::time::Instant>>,
+    limits: &'a fz::Limits,
+}
+
+impl<'a> Progress<'a> {
+    /// Between two lines in a log.
+    const LOG_INTERVAL: std::time::Duration = std::time::Duration::from_secs(5);
+
+    fn new(terminal: bool, limits: &'a fz::Limits) -> Progress<'a> {
+        Progress {
+            terminal,
+            start: std::time::Instant::now(),
+            last: std::sync::Mutex::new(None),
+            limits,
+        }
+    }
+
+    fn update(&self, done: u64, total: u64) {
+        let interval = if self.terminal {
+            std::time::Duration::from_millis(100)
+        } else {
+            Self::LOG_INTERVAL
+        };
+        let now = std::time::Instant::now();
+        let end = done == total;
+        {
+            let Ok(mut last) = self.last.try_lock() else {
+                if !end {
+                    return;
+                }
+                return self.print(done, total, now, end);
+            };
+            if !end && last.is_some_and(|l| now - l < interval) {
+                return;
+            }
+            if !end && last.is_none() && now - self.start < interval && !self.terminal {
+                return;
+            }
+            *last = Some(now);
+        }
+        self.print(done, total, now, end);
+    }
+
+    fn print(&self, done: u64, total: u64, now: std::time::Instant, end: bool) {
+        let elapsed = (now - self.start).as_secs_f64();
+        let left = if done > 0 {
+            elapsed * (total - done) as f64 / done as f64
+        } else {
+            0.0
+        };
+        let failures = self.limits.failures.load(Ordering::Relaxed);
+        let line = format!(
+            "falsify: {done}/{total} cases ({}%), {}, {elapsed:.1} s elapsed, about {left:.1} s left",
+            done * 100 / total.max(1),
+            crate::words::count(failures, "failure")
+        );
+        let mut err = std::io::stderr().lock();
+        let _ = if self.terminal {
+            write!(err, "\r{line}")
+        } else {
+            writeln!(err, "{line}")
+        };
+        if self.terminal && end {
+            let _ = writeln!(err);
+        }
+    }
+}
+
 /// The exit code of a campaign report: `1` if a case failed, else `3` if a
-/// case stalled or, for a merge (`merged`), shards are missing, else `0`.
+/// case stalled, the campaign stopped early, or, for a merge (`merged`),
+/// shards are missing, else `0`.
 /// (A single `--shard I/N` run is complete for what it was asked.)
 pub fn exit_of(report: &CampaignReport, merged: bool) -> Exit {
     if report.failures() > 0 {
         Exit::Failed
-    } else if report.stalled() > 0 || (merged && !report.complete()) {
+    } else if report.stalled() > 0 || report.stopped.is_some() || (merged && !report.complete()) {
         Exit::Inconclusive
     } else {
         Exit::Ok

@@ -464,6 +464,31 @@ pub fn run_campaign(
     cfg: &CampaignConfig,
     progress: Option<&(dyn Fn(u64, u64) + Sync)>,
 ) -> Result<CampaignReport, FalsifyError> {
+    run_campaign_limited(scenario, plan, cfg, progress, &Limits::default())
+}
+
+/// Early stops of a campaign (`falsify --time-limit`, `--max-failures`).
+/// A stopped campaign reports the cases it ran and says why it stopped
+/// (`CampaignReport::stopped`); which cases ran then depends on timing, so
+/// only an unstopped campaign is reproducible case for case.
+#[derive(Debug, Default)]
+pub struct Limits {
+    /// Start no case after this instant.
+    pub deadline: Option<std::time::Instant>,
+    /// Start no case once this many cases have failed.
+    pub max_failures: Option<u64>,
+    /// Failing cases so far (updated by the campaign; progress lines read it).
+    pub failures: AtomicU64,
+}
+
+/// [`run_campaign`] with early stops.
+pub fn run_campaign_limited(
+    scenario: &Scenario,
+    plan: &Plan,
+    cfg: &CampaignConfig,
+    progress: Option<&(dyn Fn(u64, u64) + Sync)>,
+    limits: &Limits,
+) -> Result<CampaignReport, FalsifyError> {
     plan.validate_against(scenario)?;
     let hashes = tube_sha256s(plan);
     let mut setups = Vec::with_capacity(scenario.agents.len());
@@ -478,7 +503,7 @@ pub fn run_campaign(
             .unwrap_or_default();
         setups.push(AgentSetup::new(a, tube, h, None, cfg.step)?);
     }
-    run_setups(scenario, plan, &setups, cfg, progress)
+    run_setups_limited(scenario, plan, &setups, cfg, progress, limits)
 }
 
 /// [`run_campaign`] on prepared agents (e.g. with changed settings).
@@ -488,6 +513,18 @@ pub fn run_setups(
     setups: &[AgentSetup],
     cfg: &CampaignConfig,
     progress: Option<&(dyn Fn(u64, u64) + Sync)>,
+) -> Result<CampaignReport, FalsifyError> {
+    run_setups_limited(scenario, plan, setups, cfg, progress, &Limits::default())
+}
+
+/// [`run_setups`] with early stops.
+pub fn run_setups_limited(
+    scenario: &Scenario,
+    plan: &Plan,
+    setups: &[AgentSetup],
+    cfg: &CampaignConfig,
+    progress: Option<&(dyn Fn(u64, u64) + Sync)>,
+    limits: &Limits,
 ) -> Result<CampaignReport, FalsifyError> {
     if cfg.shard.count == 0 || cfg.shard.index == 0 || cfg.shard.index > cfg.shard.count {
         return Err(FalsifyError::Settings(format!(
@@ -503,17 +540,37 @@ pub fn run_setups(
         .collect();
     let total = jobs.len() as u64;
     let done = AtomicU64::new(0);
-    let outcomes: Vec<Result<CaseOutcome, String>> = jobs
+    // 0 = not stopped, 1 = time limit, 2 = failure limit.
+    let stop = std::sync::atomic::AtomicU8::new(0);
+    let outcomes: Vec<Result<Option<CaseOutcome>, String>> = jobs
         .par_iter()
         .map(|&(a, i)| {
+            if limits
+                .deadline
+                .is_some_and(|d| std::time::Instant::now() >= d)
+            {
+                let _ = stop.compare_exchange(0, 1, Ordering::Relaxed, Ordering::Relaxed);
+            }
+            if limits
+                .max_failures
+                .is_some_and(|m| limits.failures.load(Ordering::Relaxed) >= m)
+            {
+                let _ = stop.compare_exchange(0, 2, Ordering::Relaxed, Ordering::Relaxed);
+            }
+            if stop.load(Ordering::Relaxed) != 0 {
+                return Ok(None);
+            }
             let s = &setups[a];
             let input = generate_case(s, cfg, i)?;
             let r = s.run(&input)?;
+            if r.violation.is_some() {
+                limits.failures.fetch_add(1, Ordering::Relaxed);
+            }
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = progress {
                 p(n, total);
             }
-            Ok(CaseOutcome {
+            Ok(Some(CaseOutcome {
                 margin: r.margin(),
                 time: r.margin_time(),
                 settled: r.settled_margin(),
@@ -521,7 +578,7 @@ pub fn run_setups(
                 violation: r.violation,
                 stalled: r.stalled,
                 substeps: r.substeps,
-            })
+            }))
         })
         .collect();
 
@@ -537,6 +594,7 @@ pub fn run_setups(
                     agent: s.agent.name.clone(),
                     message: format!("case {i}: {e}"),
                 })?;
+            let Some(o) = o else { continue };
             sum.cases += 1;
             sum.substeps += o.substeps;
             sum.stalled += u64::from(o.stalled);
@@ -594,8 +652,22 @@ pub fn run_setups(
     for (sum, cx) in summaries.iter_mut().zip(cxs) {
         sum.counterexample = cx?;
     }
-    Ok(CampaignReport {
+    let stopped = match stop.load(Ordering::Relaxed) {
+        1 => Some(format!(
+            "time limit reached after {} of {total} cases",
+            done.load(Ordering::Relaxed)
+        )),
+        2 => Some(format!(
+            "failure limit {} reached after {} of {total} cases",
+            limits.max_failures.unwrap_or(0),
+            done.load(Ordering::Relaxed)
+        )),
+        _ => None,
+    };
+    let mut out = CampaignReport {
         format: report::REPORT_FORMAT.to_string(),
+        totals: report::Totals::default(),
+        stopped,
         scenario: scenario.name.clone(),
         scenario_sha256,
         plan_sha256: plan_sha,
@@ -606,7 +678,9 @@ pub fn run_setups(
         shards: vec![cfg.shard.index],
         max_shrink_iters: cfg.max_shrink_iters,
         agents: summaries,
-    })
+    };
+    out.totals = report::Totals::of(&out);
+    Ok(out)
 }
 
 /// `Some(x)` when finite (JSON has no NaN or ∞).

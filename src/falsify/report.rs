@@ -5,6 +5,8 @@
 //! One document on stdout:
 //! ```json
 //! { "format": "tubecert-falsify/v1",
+//!   "totals": { "agents": 3, "cases": 300, "failures": 0, "stalled": 0 },
+//!   "stopped": "time limit reached after 120 of 300 cases",   (only when stopped early)
 //!   "scenario": "paper-robots-2d", "scenario_sha256": "…", "plan_sha256": "…",
 //!   "seed": 0, "cases_per_agent": 100, "adversary": "all",
 //!   "shard_count": 1, "shards": [1], "max_shrink_iters": 128,
@@ -142,6 +144,14 @@ impl AgentSummary {
 pub struct CampaignReport {
     /// Always [`REPORT_FORMAT`].
     pub format: String,
+    /// Sums over the agents, first so that a reader sees them at the top
+    /// (recomputed when reports are merged; optional in older reports).
+    #[serde(default)]
+    pub totals: Totals,
+    /// Why the campaign stopped early (`--time-limit`, `--max-failures`);
+    /// absent when every case ran.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<String>,
     /// Scenario name.
     pub scenario: String,
     /// Scenario canonical SHA-256.
@@ -162,6 +172,32 @@ pub struct CampaignReport {
     pub max_shrink_iters: u32,
     /// Per agent, in scenario order.
     pub agents: Vec<AgentSummary>,
+}
+
+/// `totals`: sums over the agents of a report.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Totals {
+    /// Agents.
+    pub agents: u64,
+    /// Cases run over all agents.
+    pub cases: u64,
+    /// Failing cases.
+    pub failures: u64,
+    /// Stalled cases.
+    pub stalled: u64,
+}
+
+impl Totals {
+    /// The sums of a report.
+    pub fn of(r: &CampaignReport) -> Totals {
+        Totals {
+            agents: r.agents.len() as u64,
+            cases: r.agents.iter().map(|a| a.cases).sum(),
+            failures: r.failures(),
+            stalled: r.stalled(),
+        }
+    }
 }
 
 impl CampaignReport {
@@ -287,6 +323,8 @@ pub fn merge(reports: &[CampaignReport]) -> Result<CampaignReport, MergeError> {
         }
     }
     out.shards.sort_unstable();
+    out.stopped = reports.iter().find_map(|r| r.stopped.clone());
+    out.totals = Totals::of(&out);
     Ok(out)
 }
 
