@@ -167,11 +167,18 @@ fn verify_exit_codes_and_reports() {
     assert_eq!(certs[2]["verified"], true);
     assert_eq!(certs[2]["verdict"], "refuted");
     let xml = std::fs::read_to_string(&junit).unwrap();
-    assert_eq!(xml.matches("<testcase ").count(), 3, "{xml}");
-    assert!(
-        xml.contains("tests=\"3\" failures=\"2\" errors=\"0\""),
+    // One suite per certificate, each opening with `certificate/verify`;
+    // verified certificates also list their obligations (issue 13).
+    assert_eq!(xml.matches("<testsuite ").count(), 3, "{xml}");
+    assert_eq!(
+        xml.matches("name=\"certificate/verify\"").count(),
+        3,
         "{xml}"
     );
+    assert!(xml.contains("classname=\"tubecert.verify.pair\""), "{xml}");
+    let suites: Vec<&str> = xml.split("<testsuite ").skip(1).collect();
+    assert!(suites[0].contains("failures=\"0\" errors=\"0\""), "{xml}");
+    assert!(suites[1].contains("tests=\"1\" failures=\"1\""), "{xml}");
     assert!(xml.contains("type=\"unknown-key\""), "{xml}");
     assert!(xml.contains("type=\"verdict-refuted\""), "{xml}");
 

@@ -287,6 +287,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         }
         Format::Json => {
             let doc = serde_json::json!({
+                "format": "tubecert-certify/v1",
                 "scenario": scenario.name,
                 "certificate": args.output.display().to_string(),
                 "verdict": issued.body.verdict.as_str(),

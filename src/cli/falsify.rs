@@ -349,7 +349,7 @@ fn replay(
             }
         }
         Format::Json => {
-            let j = serde_json::json!({ "replay": {
+            let j = serde_json::json!({ "format": "tubecert-replay/v1", "replay": {
                 "file": path.display().to_string(),
                 "agent": cx.agent,
                 "reproduced": out.result.violation.is_some() && out.reproduced,

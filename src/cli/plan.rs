@@ -212,6 +212,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         }
         Format::Json => {
             let doc = serde_json::json!({
+                "format": "tubecert-plan-summary/v1",
                 "scenario": scenario.name, "feasible": !failed, "plan": written,
                 "negotiation": negotiation, "agents": rows,
                 "millis": total.as_secs_f64() * 1e3,

@@ -1,4 +1,6 @@
-//! `tubecert schema scenario|plan|certificate`
+//! `tubecert schema NAME`: the JSON Schema (draft 2020-12) of every file
+//! format and of every `--format json` output. Input formats live with their
+//! readers; output schemas in `schemas/`.
 
 use super::Exit;
 
@@ -11,6 +13,24 @@ pub enum Which {
     Plan,
     /// `tubecert-certificate/v1`.
     Certificate,
+    /// `check --format json` (`tubecert-check/v1`).
+    Check,
+    /// `falsify --format json` (`tubecert-falsify/v1`).
+    Falsify,
+    /// Counterexample files (`tubecert-counterexample/v1`).
+    Counterexample,
+    /// `falsify --replay … --format json` (`tubecert-replay/v1`).
+    Replay,
+    /// `validate --format json` (`tubecert-validate/v1`).
+    Validate,
+    /// `verify --format json` (`tubecert-verify/v1`).
+    Verify,
+    /// `plan --format json` (`tubecert-plan-summary/v1`).
+    PlanSummary,
+    /// `certify --format json` (`tubecert-certify/v1`).
+    Certify,
+    /// DSSE attestation envelopes (`attest`, `certify --attest`).
+    Attestation,
 }
 
 /// Arguments of `schema`.
@@ -21,13 +41,26 @@ pub struct Args {
     pub which: Which,
 }
 
-/// Prints the schema on stdout.
-pub fn run(args: Args) -> anyhow::Result<Exit> {
-    let text = match args.which {
+/// The schema text of a format.
+pub fn text(which: Which) -> &'static str {
+    match which {
         Which::Scenario => crate::scenario::SCHEMA,
         Which::Plan => crate::plan::SCHEMA,
         Which::Certificate => crate::cert::model::SCHEMA,
-    };
-    print!("{text}");
+        Which::Check => include_str!("../../schemas/check.schema.json"),
+        Which::Falsify => include_str!("../../schemas/falsify.schema.json"),
+        Which::Counterexample => include_str!("../../schemas/counterexample.schema.json"),
+        Which::Replay => include_str!("../../schemas/replay.schema.json"),
+        Which::Validate => include_str!("../../schemas/validate.schema.json"),
+        Which::Verify => include_str!("../../schemas/verify.schema.json"),
+        Which::PlanSummary => include_str!("../../schemas/plan-summary.schema.json"),
+        Which::Certify => include_str!("../../schemas/certify.schema.json"),
+        Which::Attestation => include_str!("../../schemas/attestation.schema.json"),
+    }
+}
+
+/// Prints the schema on stdout.
+pub fn run(args: Args) -> anyhow::Result<Exit> {
+    print!("{}", text(args.which));
     Ok(Exit::Ok)
 }

@@ -63,7 +63,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     if args.format == Format::Json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&serde_json::json!({ "files": reports }))?
+            serde_json::to_string_pretty(
+                &serde_json::json!({ "format": "tubecert-validate/v1", "files": reports })
+            )?
         );
     }
     Ok(exit)

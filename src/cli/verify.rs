@@ -206,7 +206,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     if args.format == Format::Json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&json!({ "certificates": reports }))?
+            serde_json::to_string_pretty(
+                &json!({ "format": "tubecert-verify/v1", "certificates": reports })
+            )?
         );
     }
     args.junit.write(&junit_suites(&outcomes))?;
