@@ -594,13 +594,22 @@ fn schema_lists_exactly_the_certificate_members() {
             .map(|v| v.as_str().unwrap())
             .collect();
         req.sort();
+        // Optional members the schema lists (signature.spki_sha256, absent
+        // in older certificates) are present but not required.
         let got: Vec<&str> = cert[part]
             .as_object()
             .unwrap()
             .keys()
             .map(String::as_str)
+            .filter(|k| !(part == "signature" && *k == "spki_sha256"))
             .collect();
         assert_eq!(req, got, "{part}");
+        for k in cert[part].as_object().unwrap().keys() {
+            assert!(
+                schema["properties"][part]["properties"].get(k).is_some(),
+                "{part}.{k}"
+            );
+        }
     }
 }
 

@@ -136,8 +136,19 @@ fn cli_exit_codes_json_and_junit() {
     assert!(doc["side_conditions"][1]["sampling"]["status"] == "fails");
     let xml = std::fs::read_to_string(&junit).unwrap();
     std::fs::remove_file(&junit).ok();
-    assert_eq!(xml.matches("<testcase ").count(), obs.len());
+    // One case per obligation and one per side condition (issue 13).
+    let sides = xml
+        .matches("classname=\"tubecert.check.side-condition\"")
+        .count();
+    assert_eq!(xml.matches("<testcase ").count() - sides, obs.len());
+    assert!(sides >= 1, "{xml}");
     assert_eq!(xml.matches("<failure type=\"refuted\"").count(), 1);
+    assert_eq!(
+        xml.matches("<failure type=\"side-condition-fails\"")
+            .count(),
+        1,
+        "{xml}"
+    );
 }
 
 #[test]
