@@ -88,3 +88,15 @@ fn committed_forgeries_get_their_listed_outcome() {
     assert!(n >= 20, "{n} variants");
     assert!(bad.is_empty(), "{bad:#?}");
 }
+
+#[test]
+fn a_large_forged_certificate_is_rejected_at_the_signature() {
+    // ~6.4 MB of agents and obligation records with both hashes recomputed:
+    // the signature fails, and it is checked before anything that grows
+    // faster than the file (timing: `cargo run --release --example dos_verify`).
+    let text =
+        std::fs::read_to_string(Path::new(ROOT).join("certificates/head-on-swap.json")).unwrap();
+    let forged = resigned::forged_large(&text, 6_400_000);
+    assert!(forged.len() > 5_000_000, "{}", forged.len());
+    assert_eq!(outcome(&forged, None), "bad-signature");
+}

@@ -185,6 +185,14 @@ fn push_f64(out: &mut String, x: f64) {
 /// digit strings (RFC 8785 Appendix B: 0x43143ff3c1cb0959 is exactly
 /// 1424953923781206.25) ECMAScript takes the even one and Rust may not.
 fn ecma_digits(ax: f64) -> (String, i32) {
+    if !may_tie(ax) {
+        return split_sci(&format!("{ax:e}"));
+    }
+    ecma_digits_exact(ax)
+}
+
+/// [`ecma_digits`] without the [`may_tie`] filter.
+fn ecma_digits_exact(ax: f64) -> (String, i32) {
     let (digits, exp) = split_sci(&format!("{ax:e}"));
     let k = digits.len();
     // A tie needs the exact value to be `p5` with p of k digits. Probe with
@@ -218,6 +226,39 @@ fn ecma_digits(ax: f64) -> (String, i32) {
         Ok(back) if back == ax => (even, even_exp),
         _ => (digits, exp),
     }
+}
+
+/// Whether the exact decimal value of the finite positive double `ax` has
+/// at most 18 significant digits — a necessary condition for a tie between
+/// two shortest digit strings of at most 17 digits. `ax = m·2^e` with `m`
+/// odd: for `e ≥ 0` the value is an integer whose shortest digits are exact
+/// or end in an even digit (no tie); for `e = −q < 0` its exact digits are
+/// those of the odd integer `m·5^q`, more than 18 of them once
+/// `m·5^q ≥ 10^18` (always for `q ≥ 26`). This skips the two slow exact
+/// formattings below for nearly every double.
+fn may_tie(ax: f64) -> bool {
+    let bits = ax.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let frac = bits & ((1u64 << 52) - 1);
+    let (mut m, mut e) = if biased == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1u64 << 52), biased - 1075)
+    };
+    if m == 0 {
+        return false;
+    }
+    let tz = m.trailing_zeros();
+    m >>= tz;
+    e += tz as i32;
+    if e >= 0 {
+        return false;
+    }
+    let q = (-e) as u32;
+    if q >= 26 {
+        return false;
+    }
+    (m as u128) * 5u128.pow(q) < 1_000_000_000_000_000_000u128
 }
 
 /// Splits Rust's `{:e}` output `d.ddde-x` into its digits (trailing zeros
@@ -315,6 +356,17 @@ mod tests {
              43143ff3c1cb0959 1424953923781206.2",
             from_hex,
         );
+    }
+
+    #[test]
+    fn the_tie_filter_keeps_the_appendix_b_tie() {
+        // 1424953923781206.25 (RFC 8785 Appendix B) is a tie: it must reach
+        // the slow path; typical coefficients do not.
+        assert!(may_tie(f64::from_bits(0x43143ff3c1cb0959)));
+        assert!(may_tie(0.5) && may_tie(0.25));
+        assert!(!may_tie(0.1));
+        assert!(!may_tie(0.8502118152785747));
+        assert!(!may_tie(1e300) && !may_tie(3.0));
     }
 
     #[test]
@@ -473,6 +525,14 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        #[test]
+        fn the_tie_filter_never_changes_the_digits(x in any_finite_f64()) {
+            let ax = x.abs();
+            if ax > 0.0 {
+                prop_assert_eq!(ecma_digits(ax), ecma_digits_exact(ax));
+            }
+        }
 
         #[test]
         fn number_round_trips(x in any_finite_f64()) {

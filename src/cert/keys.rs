@@ -272,13 +272,47 @@ pub struct KeyPairFiles {
     pub key_id: String,
 }
 
+/// Writes `bytes` to `path` (in `dir`) without ever following a symlink:
+/// into a new temporary file in `dir` (`create_new`, so an existing file or
+/// symlink of that name is an error, and on unix with `mode` set by `open`,
+/// never readable by others even briefly), synced, then renamed over
+/// `path` — which replaces a symlink at `path` itself, not its target.
+fn replace_file(dir: &Path, path: &Path, bytes: &[u8], mode: u32) -> std::io::Result<()> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let mut opts = fs::OpenOptions::new();
+    opts.write(true).create_new(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        opts.mode(mode);
+    }
+    #[cfg(not(unix))]
+    let _ = mode;
+    let written = (|| {
+        let mut f = opts.open(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    written
+}
+
 /// Writes `key` as `dir/tubecert.key` (PKCS#8 PEM) and `dir/tubecert.pub`
 /// (SPKI PEM), creating `dir` if needed.
 ///
 /// The secret key is written to a new temporary file in `dir` that is
 /// created with mode 0600 (on unix; the mode is set by `open`, so the file is
 /// never readable by others, not even briefly) and then renamed into place.
-/// Existing key files are refused unless `force`.
+/// Existing key files are refused unless `force`; with `force` they are
+/// replaced, and a symlink in their place is replaced itself — its target
+/// is never written (both files go through [`replace_file`]).
 pub fn write_key_pair(dir: &Path, key: &SigningKey, force: bool) -> Result<KeyPairFiles, KeyError> {
     let io = |path: &Path| {
         let path = path.display().to_string();
@@ -297,26 +331,9 @@ pub fn write_key_pair(dir: &Path, key: &SigningKey, force: bool) -> Result<KeyPa
             }
         }
     }
-    let tmp = dir.join(format!(".{SECRET_KEY_FILE}.tmp-{}", std::process::id()));
-    let mut opts = fs::OpenOptions::new();
-    opts.write(true).create_new(true);
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::OpenOptionsExt;
-        opts.mode(0o600);
-    }
-    let written = (|| {
-        let mut f = opts.open(&tmp)?;
-        f.write_all(secret_key_pem(key).as_bytes())?;
-        f.sync_all()?;
-        fs::rename(&tmp, &secret)
-    })();
-    if let Err(e) = written {
-        let _ = fs::remove_file(&tmp);
-        return Err(io(&secret)(e));
-    }
+    replace_file(dir, &secret, secret_key_pem(key).as_bytes(), 0o600).map_err(io(&secret))?;
     let vk = key.verifying_key();
-    fs::write(&public, public_key_pem(&vk)).map_err(io(&public))?;
+    replace_file(dir, &public, public_key_pem(&vk).as_bytes(), 0o644).map_err(io(&public))?;
     Ok(KeyPairFiles {
         secret,
         public,
@@ -327,6 +344,36 @@ pub fn write_key_pair(dir: &Path, key: &SigningKey, force: bool) -> Result<KeyPa
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    #[cfg(unix)]
+    fn force_replaces_symlinks_and_never_writes_their_targets() {
+        let dir =
+            std::env::temp_dir().join(format!("tubecert-keys-symlink-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        let victim = dir.join("victim.txt");
+        let victim_secret = dir.join("victim-secret.txt");
+        fs::write(&victim, "precious").unwrap();
+        fs::write(&victim_secret, "precious too").unwrap();
+        let keys = dir.join("keys");
+        fs::create_dir_all(&keys).unwrap();
+        std::os::unix::fs::symlink(&victim, keys.join(PUBLIC_KEY_FILE)).unwrap();
+        std::os::unix::fs::symlink(&victim_secret, keys.join(SECRET_KEY_FILE)).unwrap();
+        assert!(matches!(
+            write_key_pair(&keys, &fixed_key(3), false),
+            Err(KeyError::Exists { .. })
+        ));
+        write_key_pair(&keys, &fixed_key(3), true).unwrap();
+        assert_eq!(fs::read_to_string(&victim).unwrap(), "precious");
+        assert_eq!(fs::read_to_string(&victim_secret).unwrap(), "precious too");
+        for f in [PUBLIC_KEY_FILE, SECRET_KEY_FILE] {
+            let m = fs::symlink_metadata(keys.join(f)).unwrap();
+            assert!(m.file_type().is_file(), "{f} is still a symlink");
+        }
+        read_public_key(&keys.join(PUBLIC_KEY_FILE)).unwrap();
+        let _ = fs::remove_dir_all(&dir);
+    }
 
     fn fixed_key(byte: u8) -> SigningKey {
         SigningKey::from_bytes(&[byte; 32])

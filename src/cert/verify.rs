@@ -417,7 +417,16 @@ fn parse(text: &str) -> Result<Value, Rejection> {
 /// Typed reading with the path of the first problem; `prefix` is the path
 /// of `value` in the certificate.
 fn typed<T: DeserializeOwned>(value: &Value, prefix: &str) -> Result<T, Rejection> {
-    serde_path_to_error::deserialize(value).map_err(|e| {
+    serde_path_to_error::deserialize(value).map_err(|e| typed_error(e, prefix))
+}
+
+/// As [`typed`], consuming the tree (strings and arrays are moved, not copied).
+fn typed_owned<T: DeserializeOwned>(value: Value, prefix: &str) -> Result<T, Rejection> {
+    serde_path_to_error::deserialize(value).map_err(|e| typed_error(e, prefix))
+}
+
+fn typed_error(e: serde_path_to_error::Error<serde_json::Error>, prefix: &str) -> Rejection {
+    {
         let inner = e.path().to_string();
         let path = match (prefix.is_empty(), inner.as_str()) {
             (true, _) => inner.clone(),
@@ -445,7 +454,7 @@ fn typed<T: DeserializeOwned>(value: &Value, prefix: &str) -> Result<T, Rejectio
                 detail: crate::term::sanitize(&crate::term::truncate(&msg, 400)),
             }
         }
-    })
+    }
 }
 
 fn decode_signature(value: &str) -> Result<Signature, Rejection> {
@@ -503,17 +512,18 @@ pub fn verify_text(
         .remove("signature")
         .ok_or(Rejection::MissingSignature)?;
     let signature: SignatureRecord = typed(&signature_value, "signature")?;
-    let body: CertificateBody = typed(&value, "")?;
+    // The signed bytes first, then the typed body is read by moving the
+    // parsed tree (no deep copy: peak memory stays near one tree).
+    let signed =
+        super::canonical::to_canonical_bytes(&value).map_err(|e| Rejection::NotCanonical {
+            detail: e.to_string(),
+        })?;
+    let body: CertificateBody = typed_owned(value, "")?;
     // 4.
     if signature.alg != SIGNATURE_ALG {
         return Err(Rejection::UnsupportedAlgorithm { alg: signature.alg });
     }
     let sig = decode_signature(&signature.value)?;
-    let signed =
-        super::canonical::to_canonical_bytes(&value).map_err(|e| Rejection::NotCanonical {
-            detail: e.to_string(),
-        })?;
-    drop(value);
     // 5. Hashes of the embedded documents (their canonical forms exist: the
     // whole body's does). Linear work, like the signature itself.
     let hash = |v: &Value| {

@@ -297,3 +297,36 @@ pub fn manifest_line(f: &Forged) -> String {
         f.description
     )
 }
+
+/// A forged certificate of about `target` bytes built from `text`: the
+/// scenario grown to thousands of agents and the obligations to tens of
+/// thousands of records naming them, with both hashes recomputed, so that
+/// only the signature (which is not renewed) is wrong. Before issue 12,
+/// `verify` spent minutes on such a file before it looked at the signature.
+pub fn forged_large(text: &str, target: usize) -> String {
+    let mut cert: Value = serde_json::from_str(text).expect("a certificate is JSON");
+    let agent0 = cert["scenario"]["content"]["agents"][0].clone();
+    let ob0 = cert["obligations"][0].clone();
+    let per_agent = agent0.to_string().len() + 2 * ob0.to_string().len();
+    let n = (target / per_agent).max(10);
+    let agents: Vec<Value> = (0..n)
+        .map(|i| {
+            let mut a = agent0.clone();
+            a["name"] = json!(format!("forged-agent-{i}"));
+            a
+        })
+        .collect();
+    let obligations: Vec<Value> = (0..2 * n)
+        .map(|i| {
+            let mut o = ob0.clone();
+            o["id"] = json!(format!("wellformed/forged-agent-{}/{i}", i / 2));
+            o["agents"] = json!([format!("forged-agent-{}", n - 1 - i / 2)]);
+            o
+        })
+        .collect();
+    cert["scenario"]["content"]["agents"] = Value::Array(agents);
+    cert["obligations"] = Value::Array(obligations);
+    rehash(&mut cert, "scenario");
+    rehash(&mut cert, "plan");
+    serde_json::to_string(&cert).expect("serialises")
+}
