@@ -38,6 +38,7 @@ pub mod input;
 pub mod interval;
 pub mod json;
 pub mod negotiate;
+pub mod nonfinite;
 pub mod plan;
 pub mod poly;
 pub mod proofs;

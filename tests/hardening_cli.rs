@@ -241,3 +241,26 @@ fn terminal_output_cannot_be_spoofed_by_a_crafted_member_name() {
         "{stdout:?}"
     );
 }
+
+#[test]
+fn infinite_enclosure_bounds_are_written_so_that_verify_reads_them() {
+    // An enclosure of a huge obstacle can be unbounded; serde_json would
+    // write ±∞ as null, which then reads back as "unreadable counterexample".
+    let c = tubecert::check::Counterexample {
+        time: 1.5,
+        boxes: vec![tubecert::check::Enclosure {
+            of: "moon".into(),
+            lo: vec![f64::NEG_INFINITY, 0.0],
+            hi: vec![1.0, f64::INFINITY],
+        }],
+        reason: "inside".into(),
+    };
+    let v = serde_json::to_value(&c).unwrap();
+    assert!(!v.to_string().contains("null"), "{v}");
+    assert_eq!(v["boxes"][0]["lo"][0], "-inf");
+    assert_eq!(v["boxes"][0]["hi"][1], "+inf");
+    let back: tubecert::check::Counterexample = serde_json::from_value(v.clone()).unwrap();
+    assert_eq!(back, c);
+    // …and the canonical form (what is signed) exists.
+    tubecert::cert::canonical::to_canonical_bytes(&v).unwrap();
+}

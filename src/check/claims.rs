@@ -224,11 +224,19 @@ impl<'a> Claim<'a> {
         }
     }
 
-    /// A certain violation at the instant `t ∈ [s0, s1]` (evaluated on the
-    /// segments that hold the slab).
+    /// A certain violation at the instant `t ∈ [s0, s1]`.
+    ///
+    /// **Join rule** (one rule for `check` and `verify`, stated in
+    /// `proofs/soundness.md`): `R(t)` at an instant is evaluated on the
+    /// segment [`segment_for`]`(t, t)` picks — the one that *starts* at `t`
+    /// when `t` is a join, the last one at `H`. The slab `[s0, s1]` only
+    /// says where the search looked; when its midpoint rounds onto the join
+    /// at `s1`, the refutation is still judged by the rule, so a
+    /// counterexample `check` records is one `verify` re-establishes.
     pub(crate) fn refute(&self, s0: f64, s1: f64, t: f64) -> Option<Counterexample> {
+        debug_assert!(s0 <= t && t <= s1);
         let (a, b) = self.tubes();
-        let pa = PointView::new(segment_for(a, s0, s1)?, t);
+        let pa = PointView::new(segment_for(a, t, t)?, t);
         let ce = |reason: String, boxes: Vec<Enclosure>| Counterexample {
             time: t,
             boxes,
@@ -254,7 +262,7 @@ impl<'a> Claim<'a> {
             }),
             Claim::Pair { m, .. } => {
                 let b = b.expect("a pair has two tubes");
-                let pb = PointView::new(segment_for(b, s0, s1)?, t);
+                let pb = PointView::new(segment_for(b, t, t)?, t);
                 details::collision_tube_tube_at(&pa, &pb, *m).then(|| {
                     ce(
                         "the inflated boxes share a point".to_string(),

@@ -109,9 +109,12 @@ pub enum Sep {
 pub struct Enclosure {
     /// Agent, obstacle or region name.
     pub of: String,
-    /// Lower corner (outer bound).
+    /// Lower corner (outer bound; `"-inf"` in JSON if unbounded, see
+    /// [`crate::nonfinite`]).
+    #[serde(with = "crate::nonfinite::vec")]
     pub lo: Vec<f64>,
-    /// Upper corner (outer bound).
+    /// Upper corner (outer bound; `"+inf"` in JSON if unbounded).
+    #[serde(with = "crate::nonfinite::vec")]
     pub hi: Vec<f64>,
 }
 

@@ -38,12 +38,15 @@ pub struct InputCondition {
     /// `ū`.
     pub input_bound: f64,
     /// Upper bound of the drift `f̄`.
+    #[serde(with = "crate::nonfinite::one")]
     pub drift: f64,
     /// `w̄`.
     pub disturbance: f64,
     /// Lower bound of `g_min·ū`.
+    #[serde(with = "crate::nonfinite::one")]
     pub available: f64,
     /// Upper bound of `f̄ + w̄ + v_wall`.
+    #[serde(with = "crate::nonfinite::one")]
     pub needed: f64,
     /// Outcome.
     pub status: Status,
@@ -55,6 +58,7 @@ pub struct SamplingCondition {
     /// `h`.
     pub sample_period: f64,
     /// Enclosure bound of `w_min² / (8·g_max·κ)` (its lower end).
+    #[serde(with = "crate::nonfinite::one")]
     pub limit: f64,
     /// Outcome.
     pub status: Status,
@@ -67,6 +71,7 @@ pub struct SideConditions {
     pub agent: String,
     /// Upper bound of the wall speed `sup |dγ/dt|` (m/s); `+∞` if a segment is
     /// too short to divide by.
+    #[serde(with = "crate::nonfinite::one")]
     pub wall_speed: f64,
     /// With an input bound.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -191,11 +196,12 @@ pub fn side_conditions(agent: &Agent, tube: &Tube, scenario: &Scenario) -> SideC
     let v = wall_speed(tube);
     let (gmin, gmax) = agent.dynamics.gain_bounds();
     let input = agent.input_bound.and_then(|u| {
+        // The drift bound overflows to +∞ for a huge `A` or arena: then the
+        // needed side is unbounded above (never a panic).
         let f = drift_bound(agent, scenario);
-        let avail = Interval::try_point(gmin)? * Interval::point(u);
-        let need = Interval::point(f)
-            + Interval::point(agent.disturbance)
-            + Interval::try_point(v).unwrap_or(Interval::ENTIRE);
+        let up = |x: f64| Interval::try_point(x).unwrap_or(Interval::ENTIRE);
+        let avail = Interval::try_point(gmin)? * up(u);
+        let need = up(f) + up(agent.disturbance) + up(v);
         Some(InputCondition {
             gain_min: gmin,
             input_bound: u,
@@ -207,12 +213,12 @@ pub fn side_conditions(agent: &Agent, tube: &Tube, scenario: &Scenario) -> SideC
         })
     });
     let sampling = agent.sample_period.and_then(|h| {
-        let w = Interval::point(agent.min_width);
+        let w = Interval::try_point(agent.min_width)?;
         let den = Interval::point(8.0)
             * Interval::try_point(gmax)?
-            * Interval::point(agent.controller.gain);
+            * Interval::try_point(agent.controller.gain)?;
         let limit = w.sqr().checked_div(den)?;
-        let status = if Interval::point(h).hi() < limit.lo() {
+        let status = if h < limit.lo() {
             Status::Holds
         } else if h >= limit.hi() {
             Status::Fails
@@ -289,6 +295,23 @@ mod tests {
         let i = c.input.unwrap();
         assert!(i.drift >= 20.0 && i.drift < 20.0 + 1e-12);
         assert_eq!(i.status, Status::Fails);
+    }
+
+    #[test]
+    fn a_huge_drift_bound_is_unbounded_not_a_panic() {
+        // A = 1e308 (all entries) over an arena of size 20 overflows the drift bound.
+        let tb = tube(vec![0.0, 10.0], vec![1.0, 11.0], 20.0);
+        let lin = "{ model = \"linear\", a = [[1e308, 1e308], [1e308, 1e308]], b = [[1.0, 0.0], [0.0, 1.0]] }";
+        let s = scenario("input_bound = 10.0", lin);
+        let c = side_conditions(&s.agents[0], &tb, &s);
+        let i = c.input.clone().unwrap();
+        assert_eq!(i.drift, f64::INFINITY);
+        assert_eq!(i.needed, f64::INFINITY);
+        assert_ne!(i.status, Status::Holds);
+        // Written with "+inf", never null, and read back by the same rule.
+        let j = serde_json::to_value(&c).unwrap();
+        assert_eq!(j["input"]["drift"], "+inf");
+        assert!(!j.to_string().contains("null"));
     }
 
     #[test]
