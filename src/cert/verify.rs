@@ -3,30 +3,42 @@
 //! [`verify_text`] believes nothing the file says about itself. In order:
 //! 1. the text is strict JSON ([`crate::json::parse_strict`]: a duplicated
 //!    key, which a lax reader would silently resolve, is a rejection);
-//! 2. it is an object whose `format` is [`CERTIFICATE_FORMAT`];
-//! 3. it has exactly the fields of the format (typed reading with unknown
-//!    fields rejected, with their path);
-//! 4. the signature is `ed25519` and decodes to 64 bytes;
-//! 5. `scenario.sha256` and `plan.sha256` are the SHA-256 of the canonical
-//!    JSON of the embedded contents;
+//! 2. it is an object whose `format` is [`CERTIFICATE_FORMAT`] (v2) or
+//!    [`CERTIFICATE_FORMAT_V1`] (the version decides the verdict rule and
+//!    whether `evidence` is required);
+//! 3. the signature record is read, the canonical bytes of the body are
+//!    computed, and the body is read with unknown fields rejected (with their
+//!    path); the signature is `ed25519` of 64 bytes;
+//! 4. `scenario.sha256` and `plan.sha256` are the SHA-256 of the canonical
+//!    JSON of the embedded contents, and the top-level `verdict` is the one
+//!    the records give;
+//! 5. the signature verifies (strictly) under one of the keys given — and
+//!    only those: the embedded `key_id` only chooses among them. Steps 1–5
+//!    are linear in the file; nothing that grows faster (re-validation, name
+//!    lookups, witnesses) runs before the signature holds, so a forged file
+//!    costs about as much as reading it;
 //! 6. the embedded scenario re-validates and the embedded plan re-loads,
-//!    both in normal form (re-serialising them gives the hashed bytes, so
-//!    what is checked is exactly what was hashed and signed), and the plan
-//!    fits the scenario;
-//! 7. the records are consistent: unique obligation ids naming scenario
-//!    agents, a coherent campaign, `issued_at` well formed, and the top-level
-//!    `verdict` the one [`derive_verdict`] gives;
-//! 8. the signature verifies (strictly) under one of the keys given — and
-//!    only those: the embedded `key_id` only chooses among them;
-//! 9. the obligations are re-checked from their witnesses by the
-//!    [`WitnessChecker`] plugged in.
+//!    both in normal form (re-serialising them gives the hashed bytes), the
+//!    plan fits the scenario, and `plan.content.scenario` names it;
+//! 7. `checker.settings` read strictly ([`read_settings`]); v2: `evidence`
+//!    is exactly [`Evidence::current`];
+//! 8. the records are consistent (name lookups through hash maps): unique
+//!    obligation ids naming scenario agents, `issued_at` well formed, a
+//!    coherent falsification campaign (agents exist once each, counts add
+//!    up, the tested tubes are the plan's, a known adversary) and a coherent
+//!    negotiation log (agents exist, versions follow, a failed log is not
+//!    paired with a certified verdict) — both are evidence, never proof;
+//! 9. the side conditions are those the trusted kernel recomputes
+//!    ([`Rejection::SideConditionMismatch`]);
+//! 10. the obligations are re-checked from their witnesses by the
+//!     [`WitnessChecker`] plugged in.
 //!
 //! The signed bytes are the canonical JSON of the body **as received** (the
 //! parsed object minus `signature`), never of a re-serialised struct, so a
 //! field the typed reader might normalise cannot slip past the signature.
-//! Content checks run before the signature so that each rejection names
-//! the most specific reason; they only read, so their order cannot accept
-//! anything the signature would refuse.
+//! Every string from the file that reaches a message is sanitized for the
+//! terminal ([`crate::term`]). A policy ([`super::policy`]) is applied by
+//! the caller on the [`Verified`] result.
 
 use std::fmt;
 
@@ -880,7 +892,7 @@ fn check_consistency(
 
 /// The negotiation log (evidence) names only scenario agents, its tube
 /// versions follow each other (each hub's update is its previous version
-/// + 1, starting from 0; every uploaded version is the current one), and a
+/// plus one, starting from 0; every uploaded version is the current one), and a
 /// failed negotiation is not paired with a certified verdict (it would mean
 /// the log does not describe these tubes: negotiation fails only when some
 /// pair is not certified disjoint).
