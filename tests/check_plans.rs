@@ -136,8 +136,21 @@ fn cli_exit_codes_json_and_junit() {
     assert!(doc["side_conditions"][1]["sampling"]["status"] == "fails");
     let xml = std::fs::read_to_string(&junit).unwrap();
     std::fs::remove_file(&junit).ok();
-    assert_eq!(xml.matches("<testcase ").count(), obs.len());
+    // One test case per obligation, then one per side condition (issue 12).
+    let sides: usize = doc["side_conditions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| usize::from(c.get("input").is_some()) + usize::from(c.get("sampling").is_some()))
+        .sum();
+    assert!(sides >= 1);
+    assert_eq!(xml.matches("<testcase ").count(), obs.len() + sides);
     assert_eq!(xml.matches("<failure type=\"refuted\"").count(), 1);
+    assert!(xml.contains("name=\"side/b/sampling\""), "{xml}");
+    assert!(
+        xml.contains("<failure type=\"side-condition-fails\""),
+        "{xml}"
+    );
 }
 
 #[test]

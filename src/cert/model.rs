@@ -50,7 +50,7 @@
 //! | `falsification.counterexamples[]` | failing cases, shrunk, replayable, as the falsifier writes them |
 //! | `falsification.adversary` | (v2) the campaign's adversary: `random`, `push-out`, `chatter` or `all` |
 //! | `evidence` | (v2) always [`Evidence::current`]: which fields are proved (`obligations[].verdict`), re-derived by `verify` (hashes, side conditions, windows, counterexample times, verdict), or **evidence only** (the falsification campaign, the negotiation log, slab counts, counterexample boxes and reasons, unresolved windows) — signed, checked for internal consistency, never proof |
-//! | `verdict` | v2: [`derive_verdict_v2`]; v1: [`derive_verdict`]. `certified` only if there is at least one obligation, every obligation is `certified`, no case failed (and, v2, no side condition fails or is undecided); else `refuted` if an obligation is refuted, else `falsified` if a case failed, else (v2) `conditions-fail` if a side condition fails, else `inconclusive` |
+//! | `verdict` | v2: [`derive_verdict_v2`]; v1: [`derive_verdict`]. `certified` only if there is at least one obligation, every obligation is `certified`, no case failed (and, v2, no side condition fails or is undecided); else `refuted` if an obligation is refuted, else `falsified` if a case failed, else `inconclusive`; (v2) what would be `certified` is `conditions-fail` if a side condition fails and `inconclusive` if one is undecided |
 //! | `signature.alg` | always `ed25519` |
 //! | `signature.key_id` | `sha256:` + hex SHA-256 of the signer's raw 32-byte public key; a hint for choosing among the keys given to `verify`, never a reason to trust |
 //! | `signature.value` | standard base64 (with padding) of the 64-byte Ed25519 signature of the canonical body |
@@ -385,9 +385,9 @@ pub fn side_condition_status(side_conditions: &[Value]) -> crate::check::side::S
 }
 
 /// The v2 verdict: as [`derive_verdict`], but where that gives `certified`,
-/// a side condition that fails makes it `conditions-fail` and one that is
-/// undecided makes it `inconclusive`. Order: refuted, falsified,
-/// conditions-fail, inconclusive, certified.
+/// a side condition that fails makes it `conditions-fail` (the tubes are
+/// certified, the controller conditions fail) and one that is undecided
+/// makes it `inconclusive`.
 pub fn derive_verdict_v2(
     obligations: &[ObligationRecord],
     side_conditions: &[Value],
@@ -396,8 +396,7 @@ pub fn derive_verdict_v2(
     use crate::check::side::Status;
     let v1 = derive_verdict(obligations, falsification);
     match (v1, side_condition_status(side_conditions)) {
-        (CertificateVerdict::Refuted | CertificateVerdict::Falsified, _) => v1,
-        (_, Status::Fails) => CertificateVerdict::ConditionsFail,
+        (CertificateVerdict::Certified, Status::Fails) => CertificateVerdict::ConditionsFail,
         (CertificateVerdict::Certified, Status::Undecided) => CertificateVerdict::Inconclusive,
         _ => v1,
     }

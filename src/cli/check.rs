@@ -182,9 +182,9 @@ fn counts(report: &CheckReport) -> (usize, usize, usize) {
     c
 }
 
-/// The whole verdict: the obligations' overall verdict, except that
-/// certified obligations with a side condition that fails give
-/// `conditions-fail` (exit 1) and with one undecided `inconclusive` (exit 3).
+/// The whole verdict: the obligations' overall verdict, except that when
+/// every obligation is certified, a side condition that fails gives
+/// `conditions-fail` (exit 1) and one undecided `inconclusive` (exit 3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CheckVerdict {
     /// Every obligation certified, every side condition holds.
@@ -203,7 +203,7 @@ impl CheckVerdict {
         use crate::check::side::{worst, Status as S};
         match (report.overall(), worst(&report.side_conditions)) {
             (Overall::Refuted, _) => CheckVerdict::Refuted,
-            (_, S::Fails) => CheckVerdict::ConditionsFail,
+            (Overall::Certified, S::Fails) => CheckVerdict::ConditionsFail,
             (Overall::Certified, S::Holds) => CheckVerdict::Certified,
             _ => CheckVerdict::Inconclusive,
         }

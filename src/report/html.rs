@@ -41,6 +41,11 @@ pub(crate) fn esc(s: &str) -> String {
             '>' => o.push_str("&gt;"),
             '"' => o.push_str("&quot;"),
             '\'' => o.push_str("&#39;"),
+            // Control characters and bidi overrides never reach the page
+            // (the one sanitizer of `crate::term`, as `\u{…}` text).
+            c if crate::term::is_unsafe(c) && c != '\n' => {
+                o.push_str(&crate::term::sanitize(&c.to_string()))
+            }
             c => o.push(c),
         }
     }
@@ -387,7 +392,9 @@ fn banner(o: &mut String, view: &CertView) {
                 "<p><b>Falsified: agent {}</b> left its tube at t = <b>{}</b> s (margin {}).",
                 esc(c.agent.as_deref().unwrap_or("?")),
                 num(c.time),
-                num(c.margin)
+                c.margin
+                    .map(super::md_text::sci)
+                    .unwrap_or_else(|| "—".into())
             );
             if let Some(x) = &c.state {
                 let _ = write!(o, " State there: {}.", fmt_vec(x));
@@ -409,7 +416,7 @@ fn banner(o: &mut String, view: &CertView) {
 }
 
 /// The whole page.
-pub(crate) fn render(view: &CertView, figs: &Figures) -> String {
+pub(crate) fn render(view: &CertView, figs: &Figures, cert: &Value) -> String {
     let mut o = String::with_capacity(1 << 16);
     let name = view
         .scenario
@@ -431,6 +438,7 @@ pub(crate) fn render(view: &CertView, figs: &Figures) -> String {
     o.push_str("<nav><a href=\"#summary\">Summary</a><a href=\"#arena\">Arena</a><a href=\"#tubes\">Tubes</a><a href=\"#negotiation\">Negotiation</a><a href=\"#obligations\">Obligations</a><a href=\"#side-conditions\">Side conditions</a><a href=\"#falsification\">Falsification</a><a href=\"#checker\">Checker</a><a href=\"#signature\">Signature</a></nav>\n");
     banner(&mut o, view);
     summary(&mut o, view);
+    claims(&mut o, view, cert);
     arena(&mut o, view, figs);
     tubes(&mut o, figs);
     negotiation(&mut o, view);
@@ -446,6 +454,20 @@ pub(crate) fn render(view: &CertView, figs: &Figures) -> String {
     signature(&mut o, view);
     o.push_str("</body>\n</html>\n");
     o
+}
+
+/// "What this certificate proves" and "What was tested"
+/// ([`super::claims_text`]), every sentence escaped.
+fn claims(o: &mut String, view: &CertView, cert: &Value) {
+    o.push_str("<section id=\"proves\">\n<h2>What this certificate proves</h2>\n<ul>");
+    for line in super::claims_text::proves(view) {
+        let _ = write!(o, "<li>{}</li>", esc(&line));
+    }
+    o.push_str("</ul>\n</section>\n<section id=\"tested\">\n<h2>What was tested</h2>\n<ul>");
+    for line in super::claims_text::tested(view, cert) {
+        let _ = write!(o, "<li>{}</li>", esc(&line));
+    }
+    o.push_str("</ul>\n</section>\n");
 }
 
 fn summary(o: &mut String, view: &CertView) {
@@ -823,7 +845,9 @@ fn falsification(o: &mut String, view: &CertView, figs: &Figures) {
                 i + 1,
                 esc(c.agent.as_deref().unwrap_or("?")),
                 num(c.time),
-                num(c.margin)
+                c.margin
+                    .map(super::md_text::sci)
+                    .unwrap_or_else(|| "—".into())
             );
             if let Some(fig) = figs
                 .counterexamples

@@ -46,7 +46,11 @@ pub struct MarkdownReport {
 }
 
 fn md_escape(s: &str) -> String {
-    s.replace('|', "\\|").replace('\n', " ")
+    super::md_text::text(s)
+}
+
+fn md_code(s: &str) -> String {
+    super::md_text::code(s)
 }
 
 fn icon(v: &str) -> &'static str {
@@ -76,10 +80,10 @@ pub fn render_markdown(
         .unwrap_or_else(|_| "certificate".into());
     let _ = writeln!(
         o,
-        "## {} tubecert: `{}` is **{}**\n",
+        "## {} tubecert: {} is **{}**\n",
         icon(&view.verdict),
         md_escape(&name),
-        view.verdict
+        md_escape(&view.verdict)
     );
     if let Ok(s) = &view.scenario {
         let _ = writeln!(
@@ -89,8 +93,8 @@ pub fn render_markdown(
             s.obstacles.len(),
             s.dimension,
             short(s.horizon),
-            view.issued_at.as_deref().unwrap_or("—"),
-            view.tool.as_deref().unwrap_or("—")
+            md_escape(view.issued_at.as_deref().unwrap_or("—")),
+            md_escape(view.tool.as_deref().unwrap_or("—"))
         );
     }
     let _ = writeln!(
@@ -105,6 +109,15 @@ pub fn render_markdown(
         view.count("refuted"),
         view.count("inconclusive")
     );
+    let _ = writeln!(o, "### What this certificate proves\n");
+    for line in super::claims_text::proves(&view) {
+        let _ = writeln!(o, "- {}", md_escape(&line));
+    }
+    let _ = writeln!(o, "\n### What was tested\n");
+    for line in super::claims_text::tested(&view, cert) {
+        let _ = writeln!(o, "- {}", md_escape(&line));
+    }
+    o.push('\n');
     let failing: Vec<_> = view.failing().collect();
     if !failing.is_empty() {
         let _ = writeln!(
@@ -152,10 +165,10 @@ pub fn render_markdown(
             };
             let _ = writeln!(
                 o,
-                "| `{}` | {} | {} | {} |",
+                "| {} | {} | {} | {} |",
                 md_escape(&ob.id),
-                ob.verdict,
-                t,
+                md_escape(&ob.verdict),
+                md_escape(&t),
                 md_escape(&detail)
             );
         }
@@ -167,20 +180,29 @@ pub fn render_markdown(
     if let Some(f) = &view.falsification {
         let _ = writeln!(
             o,
-            "### Falsification\n\n{} cases, {} failed (seed `{}`).\n",
+            "### Falsification\n\n{} cases, {} failed (seed {}).\n",
             f.cases.map(|c| c.to_string()).unwrap_or_else(|| "—".into()),
             f.failed
                 .map(|c| c.to_string())
                 .unwrap_or_else(|| "—".into()),
-            f.seed.as_deref().unwrap_or("—")
+            md_code(f.seed.as_deref().unwrap_or("—"))
         );
         for c in f.counterexamples.iter().take(3) {
             let _ = writeln!(
                 o,
-                "- ❌ agent `{}` left its tube at t = {} s (margin {})",
-                c.agent.as_deref().unwrap_or("?"),
+                "- ❌ agent {} left its tube at t = {} s (margin {})",
+                md_escape(c.agent.as_deref().unwrap_or("?")),
                 num(c.time),
-                num(c.margin)
+                c.margin
+                    .map(super::md_text::sci)
+                    .unwrap_or_else(|| "—".into())
+            );
+        }
+        if f.counterexamples.len() > 3 {
+            let _ = writeln!(
+                o,
+                "- …and {} more counterexamples (all in the HTML report)",
+                f.counterexamples.len() - 3
             );
         }
         let mut margins: Vec<(String, f64, u64)> = f
@@ -201,7 +223,13 @@ pub fn render_markdown(
         if !margins.is_empty() {
             let _ = writeln!(o, "\n| agent | worst margin | failures |\n|---|---|---|");
             for (a, m, fl) in margins.iter().take(MAX_MD_MARGINS) {
-                let _ = writeln!(o, "| `{}` | {} | {} |", md_escape(a), short(*m), fl);
+                let _ = writeln!(
+                    o,
+                    "| {} | {} | {} |",
+                    md_escape(a),
+                    super::md_text::sci(*m),
+                    fl
+                );
             }
         }
         o.push('\n');
@@ -209,21 +237,21 @@ pub fn render_markdown(
     let _ = writeln!(o, "### Hashes\n");
     let _ = writeln!(
         o,
-        "- scenario sha256 `{}`",
-        view.scenario_sha256.as_deref().unwrap_or("—")
+        "- scenario sha256 {}",
+        md_code(view.scenario_sha256.as_deref().unwrap_or("—"))
     );
     let _ = writeln!(
         o,
-        "- plan sha256 `{}`",
-        view.plan_sha256.as_deref().unwrap_or("—")
+        "- plan sha256 {}",
+        md_code(view.plan_sha256.as_deref().unwrap_or("—"))
     );
     match &view.signature {
         Some(s) => {
             let _ = writeln!(
                 o,
-                "- signature {} by key `{}`",
-                s.alg.as_deref().unwrap_or("?"),
-                s.key_id.as_deref().unwrap_or("—")
+                "- signature {} by key {}",
+                md_escape(s.alg.as_deref().unwrap_or("?")),
+                md_code(s.key_id.as_deref().unwrap_or("—"))
             );
         }
         None => {

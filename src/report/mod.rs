@@ -45,8 +45,10 @@
 //! report at that address instead (`URL#fig-arena-xy`), and no figure files
 //! are returned.
 
+mod claims_text;
 mod html;
 mod markdown;
+pub mod md_text;
 mod plot;
 pub mod sample;
 mod view;
@@ -87,7 +89,7 @@ pub enum ReportError {
 pub fn render_html(cert: &Value) -> Result<String, ReportError> {
     let view = CertView::read(cert).map_err(ReportError::NotACertificate)?;
     let figures = Figures::build(&view)?;
-    Ok(html::render(&view, &figures))
+    Ok(html::render(&view, &figures, cert))
 }
 
 /// One drawn figure.
@@ -122,23 +124,31 @@ pub(crate) fn slug(s: &str) -> String {
         .collect()
 }
 
-/// Marks per agent: collision intervals and freeze windows from the
-/// negotiation log, instants of counterexamples.
+/// Marks per agent: the final plan's freeze windows from the negotiation
+/// log, instants of counterexamples (collision intervals stay empty: they
+/// belong to earlier tube versions).
 pub(crate) fn agent_marks(view: &CertView) -> HashMap<String, AgentMarks> {
     let mut m: HashMap<String, AgentMarks> = HashMap::new();
     if let Some(n) = &view.negotiation {
+        // Only the final plan: the freeze window of the round that made each
+        // agent's final tube version. Earlier versions' freezes and every
+        // collision interval (found on earlier versions) are history, shown
+        // in the negotiation table only.
+        let mut last: HashMap<&str, u64> = HashMap::new();
+        for r in &n.rounds {
+            if let Some((a, v)) = &r.updated {
+                let e = last.entry(a.as_str()).or_insert(*v);
+                *e = (*e).max(*v);
+            }
+        }
         for r in &n.rounds {
             let t_hi = r.collision.as_ref().and_then(|c| c.t_hi);
-            if let Some(c) = &r.collision {
-                if let (Some(lo), Some(hi)) = (c.t_lo, c.t_hi) {
-                    m.entry(r.hub.clone())
-                        .or_default()
-                        .collisions
-                        .push((lo, hi));
-                    for w in &c.with {
-                        m.entry(w.clone()).or_default().collisions.push((lo, hi));
-                    }
-                }
+            let made_final = match &r.updated {
+                Some((a, v)) => *a == r.hub && last.get(a.as_str()) == Some(v),
+                None => false,
+            };
+            if !made_final {
+                continue;
             }
             if let Some(tf) = r.t_freeze {
                 m.entry(r.hub.clone())

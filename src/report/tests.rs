@@ -138,7 +138,7 @@ fn refuted_certificate_opens_with_the_counterexample() {
         "{b}"
     );
     assert!(
-        b.contains("Falsified: agent robot-2</b> left its tube at t = <b>62</b> s (margin -0.02)"),
+        b.contains("Falsified: agent robot-2</b> left its tube at t = <b>62</b> s (margin -2e-2)"),
         "{b}"
     );
     assert!(html.contains("verdict v-refuted"));
@@ -184,17 +184,21 @@ fn markdown_summary_links_figure_files() {
     let md = render_markdown(&certificate(Sample::Refuted2d), &opts).expect("renders");
     let t = &md.text;
     assert!(
-        t.starts_with("## ❌ tubecert: `sample-robots-2d` is **refuted**"),
+        t.starts_with("## ❌ tubecert: sample-robots-2d is **refuted**"),
         "{t}"
     );
     assert!(t.contains("| 24 | 22 | 1 | 1 |"), "{t}");
+    assert!(t.contains("| pair/robot-1/robot-2 | refuted | 40 |"), "{t}");
+    // Margins in scientific notation (never rounded to 0).
     assert!(
-        t.contains("| `pair/robot-1/robot-2` | refuted | 40 |"),
+        t.contains("agent robot-2 left its tube at t = 62 s (margin -2e-2)"),
         "{t}"
     );
-    assert!(t.contains("agent `robot-2` left its tube at t = 62 s (margin -0.02)"));
+    assert!(t.contains("### What this certificate proves"), "{t}");
+    assert!(t.contains("### What was tested"), "{t}");
+    assert!(t.contains("evidence only"), "{t}");
     assert!(
-        t.contains("| `robot-2` | -0.02 | 1 |"),
+        t.contains("| robot-2 | -2e-2 | 1 |"),
         "worst margin first: {t}"
     );
     let cert = certificate(Sample::Refuted2d);
@@ -322,7 +326,7 @@ fn falsified_certificate_shows_the_agent_and_margin_in_the_banner() {
     let banner = html.find("class=\"banner\"").expect("a banner");
     assert!(banner < html.find("id=\"summary\"").expect("summary"));
     assert!(html.contains(
-        "Falsified: agent robot-3</b> left its tube at t = <b>12.5</b> s (margin -0.03)"
+        "Falsified: agent robot-3</b> left its tube at t = <b>12.5</b> s (margin -3e-2)"
     ));
     // No state recorded: the figure shows the tube with the instant marked,
     // and the values are listed.

@@ -1,0 +1,119 @@
+//! The two sections every report has, as plain sentences (each medium
+//! escapes them): **what this certificate proves** — by interval
+//! arithmetic, for all times — and **what was tested** — by falsification,
+//! as evidence only. Nothing here is verified: the sentences restate the
+//! certificate's records.
+
+use std::collections::BTreeMap;
+
+use serde_json::Value;
+
+use super::view::CertView;
+
+/// What each obligation kind proves, in words.
+fn kind_sentence(kind: &str) -> &'static str {
+    match kind {
+        "wellformed" => {
+            "the tube is well formed: finite, joined continuously, at least the minimum width"
+        }
+        "start" => "the tube starts inside the start set: R(0) ⊆ S",
+        "reach-stay" => {
+            "the tube reaches the target by the deadline and stays there to the horizon"
+        }
+        "arena" => "the tube, grown by the body radius, stays inside the arena",
+        "obstacle" => "the tube, grown by the body radius and clearance, never meets the obstacle",
+        "pair" => {
+            "the two tubes, grown by both radii and the clearance, never meet, up to the horizon"
+        }
+        _ => "an obligation of this format",
+    }
+}
+
+/// Lines of "What this certificate proves".
+pub(crate) fn proves(view: &CertView) -> Vec<String> {
+    let mut by_kind: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
+    for o in &view.obligations {
+        let e = by_kind.entry(o.kind.as_str()).or_default();
+        e.0 += 1;
+        if o.verdict == "certified" {
+            e.1 += 1;
+        }
+    }
+    let mut out = vec![
+        "Method: interval branch-and-bound over the Bernstein form of every tube bound, with outward rounding, for every instant of each obligation's window (continuous time, not samples). Each certified obligation carries a witness that `tubecert verify` re-checks without search.".to_string(),
+    ];
+    for (kind, (n, ok)) in &by_kind {
+        out.push(format!(
+            "{kind}: {ok} of {n} certified ({})",
+            kind_sentence(kind)
+        ));
+    }
+    if let Ok(s) = &view.scenario {
+        let mut models: Vec<String> = s
+            .agents
+            .iter()
+            .map(|a| {
+                serde_json::to_value(&a.dynamics)
+                    .ok()
+                    .and_then(|v| v.get("model").and_then(Value::as_str).map(str::to_string))
+                    .unwrap_or_else(|| "?".into())
+            })
+            .collect();
+        models.sort();
+        models.dedup();
+        let wmax = s.agents.iter().map(|a| a.disturbance).fold(0.0, f64::max);
+        out.push(format!(
+            "Assumptions: the proof is about the tubes. That a robot stays in its tube is the controller's guarantee, which assumes the dynamics model ({}), disturbances bounded by {} (largest over agents), and the side conditions below.",
+            models.join(", "),
+            super::md_text::sci(wmax)
+        ));
+    }
+    let statuses: Vec<String> = view
+        .side_conditions
+        .iter()
+        .flat_map(|sc| {
+            let agent = sc
+                .get("agent")
+                .and_then(Value::as_str)
+                .unwrap_or("?")
+                .to_string();
+            ["input", "sampling"].into_iter().filter_map(move |k| {
+                let st = sc.get(k)?.get("status")?.as_str()?;
+                Some(format!("{agent} {k}: {st}"))
+            })
+        })
+        .collect();
+    out.push(if statuses.is_empty() {
+        "Side conditions: none apply (no input bound or sampling period given); wall speeds are reported as bounds.".to_string()
+    } else {
+        format!("Side conditions: {}.", statuses.join(", "))
+    });
+    if let Some(s) = &view.checker_settings {
+        out.push(format!(
+            "Checker limits: {} (an obligation not decided within them is inconclusive, never certified).",
+            s
+        ));
+    }
+    out
+}
+
+/// Lines of "What was tested".
+pub(crate) fn tested(view: &CertView, cert: &Value) -> Vec<String> {
+    let Some(f) = &view.falsification else {
+        return vec!["No falsification campaign is recorded.".into()];
+    };
+    let adversary = cert
+        .pointer("/falsification/adversary")
+        .and_then(Value::as_str)
+        .unwrap_or("not recorded");
+    vec![
+        format!(
+            "Falsification campaign: {} simulated cases, {} failed; adversary {}; seed {}.",
+            f.cases.map_or("?".into(), |c| c.to_string()),
+            f.failed.map_or("?".into(), |c| c.to_string()),
+            adversary,
+            f.seed.as_deref().unwrap_or("?")
+        ),
+        "This is evidence only: the campaign samples initial states and disturbances and cannot show that no failure exists. It is signed but not proved, and `tubecert verify` checks only its consistency.".into(),
+    ]
+}
