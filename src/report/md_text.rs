@@ -17,9 +17,9 @@
 //!   `\u{…}` text ([`crate::term::sanitize`]), so a value stays on its line
 //!   and table row.
 //!
-//! [`code`] is for values that are meant to be shown as code (hashes): only
-//! plain `[0-9A-Za-z:._-]` text is put in a code span; anything else goes
-//! through [`text`].
+//! [`code`] is for values that are meant to be shown as code (hashes, key
+//! ids, seeds): only plain `[0-9A-Za-z:]` text is put in a code span;
+//! anything else goes through [`text`].
 
 /// ASCII punctuation that can start Markdown syntax inside a line (the
 /// values are never placed at the start of a line, where `-`, `+`, `.`
@@ -62,13 +62,10 @@ pub fn text(s: &str) -> String {
     out
 }
 
-/// `s` as an inline code span if it is plain (`[0-9A-Za-z:._-]`), else as
+/// `s` as an inline code span if it is plain (`[0-9A-Za-z:]`), else as
 /// [`text`].
 pub fn code(s: &str) -> String {
-    if !s.is_empty()
-        && s.chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, ':' | '.' | '_' | '-'))
-    {
+    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == ':') {
         format!("`{s}`")
     } else {
         text(s)
