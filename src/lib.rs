@@ -61,6 +61,7 @@ pub mod interval;
 pub mod json;
 pub mod junit;
 pub mod negotiate;
+pub mod nonfinite;
 pub mod pipeline;
 pub mod plan;
 pub mod poly;

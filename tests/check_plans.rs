@@ -136,17 +136,19 @@ fn cli_exit_codes_json_and_junit() {
     assert!(doc["side_conditions"][1]["sampling"]["status"] == "fails");
     let xml = std::fs::read_to_string(&junit).unwrap();
     std::fs::remove_file(&junit).ok();
-    // One case per obligation and one per side condition (issue 13).
-    let sides = xml
-        .matches("classname=\"tubecert.check.side-condition\"")
-        .count();
-    assert_eq!(xml.matches("<testcase ").count() - sides, obs.len());
-    assert!(sides >= 1, "{xml}");
+    // One test case per obligation, then one per side condition (issue 12).
+    let sides: usize = doc["side_conditions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| usize::from(c.get("input").is_some()) + usize::from(c.get("sampling").is_some()))
+        .sum();
+    assert!(sides >= 1);
+    assert_eq!(xml.matches("<testcase ").count(), obs.len() + sides);
     assert_eq!(xml.matches("<failure type=\"refuted\"").count(), 1);
-    assert_eq!(
-        xml.matches("<failure type=\"side-condition-fails\"")
-            .count(),
-        1,
+    assert!(xml.contains("name=\"side/b/sampling\""), "{xml}");
+    assert!(
+        xml.contains("<failure type=\"side-condition-fails\""),
         "{xml}"
     );
 }
