@@ -6,7 +6,9 @@
 
 use proptest::prelude::*;
 use serde_json::Value;
-use tubecert::report::sample::{certificate, Sample};
+#[path = "support/sample.rs"]
+mod sample;
+use sample::{certificate, Sample};
 use tubecert::report::{render_html, render_markdown, MarkdownOptions};
 
 const PIECES: [&str; 12] = [
