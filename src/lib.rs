@@ -69,8 +69,8 @@ pub mod proofs;
 pub mod report;
 pub mod scenario;
 pub mod synth;
-pub mod text;
 pub mod term;
+pub mod text;
 pub mod tube;
 pub mod words;
 

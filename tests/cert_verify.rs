@@ -828,7 +828,11 @@ fn bulk_certificate() -> (Value, Scenario) {
         &plan,
         serde_json::to_value(&settings).expect("settings"),
         tubecert::cert::obligations::records(&report),
-        vec![],
+        report
+            .side_conditions
+            .iter()
+            .map(|c| serde_json::to_value(c).expect("side condition"))
+            .collect(),
         tubecert::cert::model::FalsificationRecord::none(1),
         "2026-12-18T00:00:00Z".into(),
     )
@@ -856,8 +860,12 @@ fn resign(cert: &Value) -> Value {
     let records: Vec<ObligationRecord> =
         serde_json::from_value(body["obligations"].clone()).expect("records");
     let f = serde_json::from_value(body["falsification"].clone()).expect("falsification");
-    body["verdict"] =
-        serde_json::to_value(tubecert::cert::model::derive_verdict(&records, &f)).expect("verdict");
+    let sides: Vec<Value> =
+        serde_json::from_value(body["side_conditions"].clone()).expect("side conditions");
+    body["verdict"] = serde_json::to_value(tubecert::cert::model::derive_verdict_v2(
+        &records, &sides, &f,
+    ))
+    .expect("verdict");
     let body: tubecert::cert::model::CertificateBody = serde_json::from_value(body).expect("body");
     tubecert::cert::sign(&body, &common::key(1)).expect("signs")
 }
@@ -1025,6 +1033,18 @@ fn bulk_a_tube_moved_into_another_is_rejected_after_rehashing() {
     tubes[tj]["segments"] = segments;
     let h = tubecert::cert::model::canonical_sha256(&c["plan"]["content"]).expect("canonical");
     c["plan"]["sha256"] = Value::String(h);
+    // The forger also restates the side conditions of the moved tube, so only
+    // the witness checker can object.
+    let plan = Plan::from_json_value(c["plan"]["content"].clone()).expect("plan");
+    let sides: Vec<Value> = scenario
+        .agents
+        .iter()
+        .zip(&plan.tubes)
+        .map(|(a, t)| {
+            serde_json::to_value(tubecert::check::side_conditions(a, t, &scenario)).expect("json")
+        })
+        .collect();
+    c["side_conditions"] = Value::Array(sides);
     let r = trusted(&resign(&c));
     assert!(r.is_err(), "a moved tube must not verify");
     if let Err(e) = r {

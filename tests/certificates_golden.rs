@@ -84,7 +84,11 @@ fn v1_certificates_still_verify() {
             .iter()
             .filter(|o| o.kind == "pair")
             .count();
-        assert_eq!(pairs, agents * (agents - 1) / 2, "{name}: one record per pair");
+        assert_eq!(
+            pairs,
+            agents * (agents - 1) / 2,
+            "{name}: one record per pair"
+        );
         assert!(v.body.evidence.is_none());
         let full = FullRecheck {
             settings: tubecert::cert::verify::recorded_settings(&text).unwrap(),

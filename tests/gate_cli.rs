@@ -169,7 +169,7 @@ fn gate_signs_verifies_and_attests_with_the_key_from_the_environment() {
     assert_eq!(code(&v), 0, "{}{}", out(&v), err(&v));
     let x = std::fs::read_to_string(&junit).unwrap();
     assert!(x.contains("errors=\"0\"") && x.contains("timestamp=\"") && x.contains(" time=\""));
-    assert!(x.contains("classname=\"tubecert.gate.pair\""), "{x}");
+    assert!(x.contains("classname=\"tubecert.gate.pairs\""), "{x}");
     // Tampering with the envelope's payload is rejected.
     let mut e: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&env).unwrap()).unwrap();
@@ -330,9 +330,20 @@ fn certify_does_not_sign_a_stalemate_silently() {
     let dir = tmp("stalemate");
     let k = key(&dir);
     let cert = dir.join("c.json");
+    // The shipped stalemate-corridor is solved by the default space-time
+    // negotiation (through passes before parker arrives); with parker starting
+    // inside the corridor no method can help, so planning must stall.
+    let shipped = std::fs::read_to_string("scenarios/stalemate-corridor.toml").unwrap();
+    let blocked_text = shipped.replace(
+        "start  = { lo = [9.0, 0.25], hi = [9.5, 0.75] }",
+        "start  = { lo = [3.25, 1.25], hi = [3.75, 1.75] }",
+    );
+    assert_ne!(blocked_text, shipped, "the corridor edit applies");
+    let blocked = dir.join("blocked.toml");
+    std::fs::write(&blocked, blocked_text).unwrap();
     let o = run(&[
         "certify",
-        "scenarios/stalemate-corridor.toml",
+        s(&blocked),
         "--key",
         s(&k),
         "--cases",
@@ -349,7 +360,7 @@ fn certify_does_not_sign_a_stalemate_silently() {
     assert!(!cert.exists(), "no certificate without --sign-stalemate");
     let o = run(&[
         "certify",
-        "scenarios/stalemate-corridor.toml",
+        s(&blocked),
         "--key",
         s(&k),
         "--cases",
@@ -379,7 +390,8 @@ fn verify_accepts_cosigns_argument_order_and_details_its_junit() {
     let x = std::fs::read_to_string(&junit).unwrap();
     assert!(x.contains("name=\"certificate/verify\""), "{x}");
     assert!(
-        x.contains("classname=\"tubecert.verify.pair\""),
+        x.contains("classname=\"tubecert.verify.pairs\"")
+            && x.contains("name=\"pairs/broad\""),
         "one case per obligation: {x}"
     );
 }

@@ -243,6 +243,7 @@ fn window_and_width_cap_obligations_in_order_with_their_windows() {
         ("window/rover/1", [8.0, 8.0]),
         ("reach-stay/rover", [10.0, 10.0]),
         ("arena/rover", [0.0, 10.0]),
+        ("pairs/broad", [0.0, 10.0]),
     ];
     assert_eq!(
         ids,

@@ -135,10 +135,9 @@ fn the_patrol_with_a_timed_forklift_negotiates_and_certifies() {
     assert_eq!(log.status, NegotiationStatus::Resolved);
     let ids = certified(&s, &p);
     assert!(ids.iter().any(|i| i == "obstacle/p3/forklift"));
-    assert!(
-        ids.iter().filter(|i| i.starts_with("pair/")).count() == 3,
-        "{ids:?}"
-    );
+    // Every pair is certified: in bulk by `pairs/broad` (v2), or by its own
+    // record when the piece sweep makes it a candidate.
+    assert!(ids.iter().any(|i| i == "pairs/broad"), "{ids:?}");
 }
 
 /// East must be at the junction on [5, 6] s, exactly when north passes it.

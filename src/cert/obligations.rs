@@ -123,7 +123,14 @@ fn check_detail(rec: &ObligationRecord, ob: &check::Obligation) -> Result<(), St
             ));
         }
     }
-    if d.get("window") != Some(&json!(ob.window)) {
+    // Compared as numbers: canonical JSON writes 60.0 as 60, so a
+    // certificate that went through canonical form (a DSSE payload) reads
+    // back integers.
+    let window = d.get("window").and_then(Value::as_array).and_then(|w| {
+        let w: Option<Vec<f64>> = w.iter().map(Value::as_f64).collect();
+        w.filter(|w| w.len() == 2)
+    });
+    if window.as_deref() != Some(&ob.window[..]) {
         return Err(format!(
             "detail.window is not the obligation's window {:?}",
             ob.window

@@ -351,7 +351,7 @@ pub fn junit_suite(
     suite.time = seconds;
     suite
         .properties
-        .push(("verdict".into(), overall_name(report).into()));
+        .push(("verdict".into(), overall_name(report)));
     for r in &report.results {
         let outcome = match (&r.verdict, describe(r)) {
             (Verdict::Certified(_), _) | (_, None) => junit::Outcome::Passed,

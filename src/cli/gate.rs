@@ -38,9 +38,9 @@ use super::{keysource, Exit};
 use crate::cert::model::{CertificateBody, CertificateVerdict, ObligationVerdict};
 use crate::cert::obligations::TrustedWitnessChecker;
 use crate::cert::{keys, sign, verify};
-use crate::pipeline::certify;
 use crate::falsify::adversary::AdversaryKind;
 use crate::junit::{Case, JunitArgs, Outcome, Suite};
+use crate::pipeline::certify;
 use crate::plan::{NegotiationStatus, Plan};
 use crate::scenario::Scenario;
 

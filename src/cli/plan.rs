@@ -23,7 +23,7 @@ use super::{Exit, Format};
 use crate::negotiate::{self, Order};
 use crate::plan::{Negotiation, NegotiationStatus, Plan};
 use crate::scenario;
-use crate::synth::{self, Settings};
+use crate::synth::Settings;
 
 /// Token order on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -100,79 +100,66 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         degree: args.degree as usize,
         ..Settings::default()
     };
-    let clock = std::time::Instant::now();
-    let results = synth::plan_independently(&scenario, &settings);
-    let synth_time = clock.elapsed();
-
+    let nsettings = (!args.no_negotiate).then(|| negotiate::Settings {
+        method: match args.method {
+            MethodArg::Prioritized => negotiate::Method::Prioritized,
+            MethodArg::Degree => negotiate::Method::Degree,
+            MethodArg::Paper => negotiate::Method::Paper,
+        },
+        order: match args.order {
+            OrderArg::Sequential => Order::Sequential,
+            OrderArg::Priority => Order::Priority,
+        },
+        max_iterations: args.max_iterations,
+        ..negotiate::Settings::default()
+    });
     let mut rows = Vec::new();
-    let mut tubes = Vec::new();
-    let mut failed = false;
-    for (agent, r) in scenario.agents.iter().zip(&results) {
-        match r {
-            Ok(s) => {
-                let rep = &s.report;
-                if args.format == Format::Human && !args.quiet {
-                    let limit = rep
-                        .speed_limit
-                        .map_or("unbounded".to_string(), |v| format!("{v:.3}"));
-                    println!(
-                        "  {}: {} segment{}, wall speed {:.4} m/s (limit {limit}), min width {:.4} m, path width {:.3} m, path {:.2} m, {:.1} ms",
-                        agent.name,
-                        rep.segments,
-                        if rep.segments == 1 { "" } else { "s" },
-                        rep.wall_speed,
-                        rep.min_width,
-                        rep.path_width,
-                        rep.path_length,
-                        rep.elapsed.as_secs_f64() * 1e3
-                    );
+    let mut report = |results: &crate::pipeline::Synthesized| {
+        for (agent, r) in scenario.agents.iter().zip(results) {
+            match r {
+                Ok(s) => {
+                    let rep = &s.report;
+                    if args.format == Format::Human && !args.quiet {
+                        let limit = rep
+                            .speed_limit
+                            .map_or("unbounded".to_string(), |v| format!("{v:.3}"));
+                        println!(
+                            "  {}: {} segment{}, wall speed {:.4} m/s (limit {limit}), min width {:.4} m, path width {:.3} m, path {:.2} m, {:.1} ms",
+                            agent.name,
+                            rep.segments,
+                            if rep.segments == 1 { "" } else { "s" },
+                            rep.wall_speed,
+                            rep.min_width,
+                            rep.path_width,
+                            rep.path_length,
+                            rep.elapsed.as_secs_f64() * 1e3
+                        );
+                    }
+                    rows.push(serde_json::json!({
+                        "agent": agent.name, "ok": true, "segments": rep.segments,
+                        "corridor_boxes": rep.boxes, "wall_speed": rep.wall_speed,
+                        "speed_limit": rep.speed_limit, "min_width": rep.min_width,
+                        "c1_gap": rep.c1_gap,
+                        "path_width": rep.path_width, "path_length": rep.path_length,
+                        "qp_iterations": rep.qp_iterations,
+                        "millis": rep.elapsed.as_secs_f64() * 1e3,
+                    }));
                 }
-                rows.push(serde_json::json!({
-                    "agent": agent.name, "ok": true, "segments": rep.segments,
-                    "corridor_boxes": rep.boxes, "wall_speed": rep.wall_speed,
-                    "speed_limit": rep.speed_limit, "min_width": rep.min_width,
-                    "c1_gap": rep.c1_gap,
-                    "path_width": rep.path_width, "path_length": rep.path_length,
-                    "qp_iterations": rep.qp_iterations,
-                    "millis": rep.elapsed.as_secs_f64() * 1e3,
-                }));
-                tubes.push(s.tube.clone());
-            }
-            Err(f) => {
-                failed = true;
-                if args.format == Format::Human {
-                    eprintln!("tubecert: {f}");
+                Err(f) => {
+                    if args.format == Format::Human {
+                        eprintln!("tubecert: {f}");
+                    }
+                    rows.push(serde_json::json!({ "agent": agent.name, "ok": false, "cause": f.cause.to_string() }));
                 }
-                rows.push(serde_json::json!({ "agent": agent.name, "ok": false, "cause": f.cause.to_string() }));
             }
         }
-    }
-    let mut negotiation: Option<Negotiation> = None;
-    if !failed && !args.no_negotiate {
-        let nsettings = negotiate::Settings {
-            method: match args.method {
-                MethodArg::Prioritized => negotiate::Method::Prioritized,
-                MethodArg::Degree => negotiate::Method::Degree,
-                MethodArg::Paper => negotiate::Method::Paper,
-            },
-            order: match args.order {
-                OrderArg::Sequential => Order::Sequential,
-                OrderArg::Priority => Order::Priority,
-            },
-            max_iterations: args.max_iterations,
-            ..negotiate::Settings::default()
-        };
-        let outcome = negotiate::negotiate_with_tubecert(
-            &scenario,
-            std::mem::take(&mut tubes),
-            &settings,
-            &crate::check::Settings::default(),
-            &nsettings,
-        );
-        tubes = outcome.tubes;
-        negotiation = Some(outcome.log);
-    }
-    let total = clock.elapsed();
+    };
+    let planned =
+        crate::pipeline::plan_steps(&scenario, &settings, nsettings.as_ref(), &mut report);
+    let (synth_time, total) = (planned.synth_time, planned.total);
+    let failed = planned.synthesis_failed();
+    let negotiation: Option<Negotiation> = planned.negotiation;
+    let tubes = planned.tubes;
     let negotiation_failed = negotiation
         .as_ref()
         .is_some_and(|n| n.status == NegotiationStatus::Failed);

@@ -17,4 +17,4 @@ pub mod certify;
 pub mod demo;
 pub mod plan;
 
-pub use plan::plan_scenario;
+pub use plan::{plan_scenario, plan_steps, Planned, Synthesized};
