@@ -390,8 +390,7 @@ fn verify_accepts_cosigns_argument_order_and_details_its_junit() {
     let x = std::fs::read_to_string(&junit).unwrap();
     assert!(x.contains("name=\"certificate/verify\""), "{x}");
     assert!(
-        x.contains("classname=\"tubecert.verify.pairs\"")
-            && x.contains("name=\"pairs/broad\""),
+        x.contains("classname=\"tubecert.verify.pairs\"") && x.contains("name=\"pairs/broad\""),
         "one case per obligation: {x}"
     );
 }
