@@ -289,7 +289,8 @@ fn window_and_width_cap_obligations_in_order_with_their_windows() {
     // the plan names the scenario by name only, so it still matches
     let pr = pr.unwrap();
     assert!(pr.obligation_by_id("max-width/rover").is_none());
-    assert_eq!(pr.obligations().len(), 6);
+    // the six per-agent obligations without max-width, then `pairs/broad`
+    assert_eq!(pr.obligations().len(), 7);
 }
 
 #[test]
