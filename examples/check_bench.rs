@@ -28,7 +28,6 @@
 use std::time::Instant;
 
 use rayon::prelude::*;
-use serde_json::json;
 use tubecert::cert::model::{CertificateBody, FalsificationRecord};
 use tubecert::cert::obligations::{records, TrustedWitnessChecker};
 use tubecert::cert::verify::verify_text;
@@ -444,7 +443,11 @@ fn main() {
                 &b.plan,
                 serde_json::to_value(&settings).expect("settings"),
                 records(&report),
-                vec![json!(null); 0],
+                report
+                    .side_conditions
+                    .iter()
+                    .map(|c| serde_json::to_value(c).expect("side condition"))
+                    .collect(),
                 FalsificationRecord::none(1),
                 "2026-12-18T00:00:00Z".into(),
             )
