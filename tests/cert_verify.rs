@@ -621,6 +621,64 @@ fn schema_lists_exactly_the_certificate_members() {
     }
 }
 
+/// The certificate schema's shared definitions are the same as in the
+/// schemas of the outputs they come from (`check`, `falsify`, counterexample
+/// files), so the certificate cannot drift from what the checker and the
+/// falsifier write.
+#[test]
+fn certificate_schema_shares_the_output_definitions() {
+    let read = |text: &str| -> Value { serde_json::from_str(text).expect("the schema is JSON") };
+    let cert = read(tubecert::cert::model::SCHEMA);
+    let check = read(include_str!("../schemas/check.schema.json"));
+    let falsify = read(include_str!("../schemas/falsify.schema.json"));
+    let cx = read(include_str!("../schemas/counterexample.schema.json"));
+    let defs = &cert["$defs"];
+    for name in ["bound", "box", "side", "witness", "sep"] {
+        assert_eq!(defs[name], check["$defs"][name], "$defs/{name}");
+    }
+    assert_eq!(defs["falsify_agent"], falsify["$defs"]["agent"]);
+    let ob = &check["$defs"]["obligation"]["properties"];
+    for member in ["window", "slabs", "counterexample", "unresolved"] {
+        assert_eq!(
+            defs["detail"]["properties"][member], ob[member],
+            "detail.{member}"
+        );
+    }
+    for (k, v) in cx.as_object().unwrap() {
+        if !k.starts_with('$') && k != "title" && k != "description" {
+            assert_eq!(&defs["counterexample"][k], v, "counterexample.{k}");
+        }
+    }
+    // Nothing left untyped: the members the issue named have a definition.
+    let props = &cert["properties"];
+    assert_eq!(
+        props["checker"]["properties"]["settings"]["$ref"],
+        "#/$defs/settings"
+    );
+    assert_eq!(props["side_conditions"]["items"]["$ref"], "#/$defs/side");
+    assert_eq!(
+        props["falsification"]["properties"]["agents"]["items"]["$ref"],
+        "#/$defs/falsify_agent"
+    );
+    let settings: Vec<&str> = defs["settings"]["required"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    let recorded = serde_json::to_value(tubecert::check::Settings::default()).unwrap();
+    let mut members: Vec<&str> = recorded
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    members.sort();
+    let mut settings = settings;
+    settings.sort();
+    assert_eq!(settings, members, "checker settings members");
+}
+
 #[test]
 fn non_normal_plan_content_is_rejected() {
     // An explicit `"negotiation": null` loads as no negotiation, which
