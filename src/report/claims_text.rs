@@ -10,6 +10,25 @@ use serde_json::Value;
 
 use super::view::CertView;
 
+/// A piece of a sentence: text, or a command set as code. Each medium
+/// renders both (`<code>` in HTML, a code span in Markdown) and escapes the
+/// text; certificate strings are only ever [`Span::Text`].
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Span {
+    /// Plain text (may come from the certificate).
+    Text(String),
+    /// A command, from this module only.
+    Code(&'static str),
+}
+
+/// One sentence of a section.
+pub(crate) type Line = Vec<Span>;
+
+/// A sentence without code.
+fn plain(s: String) -> Line {
+    vec![Span::Text(s)]
+}
+
 /// What each obligation kind proves, in words.
 fn kind_sentence(kind: &str) -> &'static str {
     match kind {
@@ -25,12 +44,17 @@ fn kind_sentence(kind: &str) -> &'static str {
         "pair" => {
             "the two tubes, grown by both radii and the clearance, never meet, up to the horizon"
         }
+        "pairs" => {
+            "every pair not listed on its own: their tubes, grown by both radii and the clearance, never meet, shown in bulk by a sweep that verify re-runs"
+        }
+        "window" => "the tube lies inside the waypoint's region for its whole time window",
+        "max-width" => "the tube is never wider than the scenario's maximum width",
         _ => "an obligation of this format",
     }
 }
 
 /// Lines of "What this certificate proves".
-pub(crate) fn proves(view: &CertView) -> Vec<String> {
+pub(crate) fn proves(view: &CertView) -> Vec<Line> {
     let mut by_kind: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
     for o in &view.obligations {
         let e = by_kind.entry(o.kind.as_str()).or_default();
@@ -39,14 +63,16 @@ pub(crate) fn proves(view: &CertView) -> Vec<String> {
             e.1 += 1;
         }
     }
-    let mut out = vec![
-        "Method: interval branch-and-bound over the Bernstein form of every tube bound, with outward rounding, for every instant of each obligation's window (continuous time, not samples). Each certified obligation carries a witness that `tubecert verify` re-checks without search.".to_string(),
-    ];
+    let mut out = vec![vec![
+        Span::Text("Method: interval branch-and-bound over the Bernstein form of every tube bound, with outward rounding, for every instant of each obligation's window (continuous time, not samples). Each certified obligation carries a witness that ".into()),
+        Span::Code("tubecert verify"),
+        Span::Text(" re-checks without search.".into()),
+    ]];
     for (kind, (n, ok)) in &by_kind {
-        out.push(format!(
+        out.push(plain(format!(
             "{kind}: {ok} of {n} certified ({})",
             kind_sentence(kind)
-        ));
+        )));
     }
     if let Ok(s) = &view.scenario {
         let mut models: Vec<String> = s
@@ -62,11 +88,11 @@ pub(crate) fn proves(view: &CertView) -> Vec<String> {
         models.sort();
         models.dedup();
         let wmax = s.agents.iter().map(|a| a.disturbance).fold(0.0, f64::max);
-        out.push(format!(
+        out.push(plain(format!(
             "Assumptions: the proof is about the tubes. That a robot stays in its tube is the controller's guarantee, which assumes the dynamics model ({}), disturbances bounded by {} (largest over agents), and the side conditions below.",
             models.join(", "),
             super::md_text::sci(wmax)
-        ));
+        )));
     }
     let statuses: Vec<String> = view
         .side_conditions
@@ -83,37 +109,41 @@ pub(crate) fn proves(view: &CertView) -> Vec<String> {
             })
         })
         .collect();
-    out.push(if statuses.is_empty() {
+    out.push(plain(if statuses.is_empty() {
         "Side conditions: none apply (no input bound or sampling period given); wall speeds are reported as bounds.".to_string()
     } else {
         format!("Side conditions: {}.", statuses.join(", "))
-    });
+    }));
     if let Some(s) = &view.checker_settings {
-        out.push(format!(
+        out.push(plain(format!(
             "Checker limits: {} (an obligation not decided within them is inconclusive, never certified).",
             s
-        ));
+        )));
     }
     out
 }
 
 /// Lines of "What was tested".
-pub(crate) fn tested(view: &CertView, cert: &Value) -> Vec<String> {
+pub(crate) fn tested(view: &CertView, cert: &Value) -> Vec<Line> {
     let Some(f) = &view.falsification else {
-        return vec!["No falsification campaign is recorded.".into()];
+        return vec![plain("No falsification campaign is recorded.".into())];
     };
     let adversary = cert
         .pointer("/falsification/adversary")
         .and_then(Value::as_str)
         .unwrap_or("not recorded");
     vec![
-        format!(
+        plain(format!(
             "Falsification campaign: {} simulated cases, {} failed; adversary {}; seed {}.",
             f.cases.map_or("?".into(), |c| c.to_string()),
             f.failed.map_or("?".into(), |c| c.to_string()),
             adversary,
             f.seed.as_deref().unwrap_or("?")
-        ),
-        "This is evidence only: the campaign samples initial states and disturbances and cannot show that no failure exists. It is signed but not proved, and `tubecert verify` checks only its consistency.".into(),
+        )),
+        vec![
+            Span::Text("This is evidence only: the campaign samples initial states and disturbances and cannot show that no failure exists. It is signed but not proved, and ".into()),
+            Span::Code("tubecert verify"),
+            Span::Text(" checks only its consistency.".into()),
+        ],
     ]
 }

@@ -461,13 +461,24 @@ pub(crate) fn render(view: &CertView, figs: &Figures, cert: &Value) -> String {
 fn claims(o: &mut String, view: &CertView, cert: &Value) {
     o.push_str("<section id=\"proves\">\n<h2>What this certificate proves</h2>\n<ul>");
     for line in super::claims_text::proves(view) {
-        let _ = write!(o, "<li>{}</li>", esc(&line));
+        let _ = write!(o, "<li>{}</li>", line_html(&line));
     }
     o.push_str("</ul>\n</section>\n<section id=\"tested\">\n<h2>What was tested</h2>\n<ul>");
     for line in super::claims_text::tested(view, cert) {
-        let _ = write!(o, "<li>{}</li>", esc(&line));
+        let _ = write!(o, "<li>{}</li>", line_html(&line));
     }
     o.push_str("</ul>\n</section>\n");
+}
+
+/// A sentence as HTML: text escaped, commands in `<code>`.
+fn line_html(line: &super::claims_text::Line) -> String {
+    use super::claims_text::Span;
+    line.iter()
+        .map(|s| match s {
+            Span::Text(t) => esc(t),
+            Span::Code(c) => format!("<code>{}</code>", esc(c)),
+        })
+        .collect()
 }
 
 fn summary(o: &mut String, view: &CertView) {

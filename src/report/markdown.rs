@@ -53,6 +53,18 @@ fn md_code(s: &str) -> String {
     super::md_text::code(s)
 }
 
+/// A sentence as Markdown: text escaped, commands as code spans (they are
+/// this program's own constants, without backticks).
+fn line_md(line: &super::claims_text::Line) -> String {
+    use super::claims_text::Span;
+    line.iter()
+        .map(|s| match s {
+            Span::Text(t) => md_escape(t),
+            Span::Code(c) => format!("`{c}`"),
+        })
+        .collect()
+}
+
 fn icon(v: &str) -> &'static str {
     match v {
         "certified" => "✅",
@@ -111,11 +123,11 @@ pub fn render_markdown(
     );
     let _ = writeln!(o, "### What this certificate proves\n");
     for line in super::claims_text::proves(&view) {
-        let _ = writeln!(o, "- {}", md_escape(&line));
+        let _ = writeln!(o, "- {}", line_md(&line));
     }
     let _ = writeln!(o, "\n### What was tested\n");
     for line in super::claims_text::tested(&view, cert) {
-        let _ = writeln!(o, "- {}", md_escape(&line));
+        let _ = writeln!(o, "- {}", line_md(&line));
     }
     o.push('\n');
     let failing: Vec<_> = view.failing().collect();

@@ -178,6 +178,69 @@ pub(crate) fn agent_marks(view: &CertView) -> HashMap<String, AgentMarks> {
     m
 }
 
+/// Most close-ups of refuted obligations in a report.
+const MAX_REFUTED_FIGURES: usize = 5;
+
+/// The view of a close-up on boxes at instant `t`: their union on the axes
+/// `(a, b)`, padded by half its extent (at least 2 % of the arena's), so the
+/// gap or overlap fills the figure. `None` without a finite box.
+fn close_up(
+    scenario: &crate::scenario::Scenario,
+    t: f64,
+    boxes: &[NamedBox],
+    (a, b): (usize, usize),
+) -> Option<plot::Zoom> {
+    let mut x = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut y = x;
+    for bx in boxes {
+        let (Some(&xl), Some(&xh), Some(&yl), Some(&yh)) =
+            (bx.lo.get(a), bx.hi.get(a), bx.lo.get(b), bx.hi.get(b))
+        else {
+            continue;
+        };
+        if [xl, xh, yl, yh].iter().all(|v| v.is_finite()) {
+            x = (x.0.min(xl), x.1.max(xh));
+            y = (y.0.min(yl), y.1.max(yh));
+        }
+    }
+    if !(t.is_finite() && x.0 <= x.1 && y.0 <= y.1) {
+        return None;
+    }
+    let pad = |(lo, hi): (f64, f64), k: usize| {
+        let arena = scenario.arena.hi[k] - scenario.arena.lo[k];
+        let p = (0.5 * (hi - lo)).max(0.02 * arena).max(f64::MIN_POSITIVE);
+        (lo - p, hi + p)
+    };
+    Some(plot::Zoom {
+        t,
+        x: pad(x, a),
+        y: pad(y, b),
+    })
+}
+
+/// The time window of a counterexample close-up around the violation at
+/// `t`: a hundredth of the horizon either side, widened to include the last
+/// recorded state before it.
+fn violation_window(t: f64, horizon: f64, points: &[(f64, Vec<f64>)]) -> (f64, f64) {
+    let before = points
+        .iter()
+        .map(|p| p.0)
+        .filter(|&s| s < t)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let w = (horizon / 100.0).max(if before.is_finite() {
+        1.2 * (t - before)
+    } else {
+        0.0
+    });
+    let (t0, t1) = ((t - w).max(0.0), (t + w).min(horizon));
+    if t1 - t0 < 2.0 * w {
+        // At an end of the horizon: keep the window's width.
+        ((t1 - 2.0 * w).max(0.0), (t0 + 2.0 * w).min(horizon))
+    } else {
+        (t0, t1)
+    }
+}
+
 /// The boxes of refuted obligations, with their instants.
 fn refuted_boxes(view: &CertView) -> Vec<(f64, NamedBox)> {
     view.obligations
@@ -233,7 +296,7 @@ impl Figures {
             &[(0, 1)]
         };
         for &(a, b) in projections {
-            let svg = plot::arena_svg(scenario, plan, (a, b), &marks, &refuted, samples)
+            let svg = plot::arena_svg(scenario, plan, (a, b), &marks, &refuted, samples, None)
                 .map_err(ReportError::Plot)?;
             let names = ["x", "y", "z"];
             figs.arena.push(Figure {
@@ -241,6 +304,32 @@ impl Figures {
                 title: format!("Arena, {}-{} projection", names[a], names[b]),
                 svg,
             });
+        }
+        // Close-ups of refuted obligations: each at its instant, zoomed onto
+        // its boxes (the first projection).
+        let (a, b) = projections[0];
+        let refutations: Vec<_> = view.failing().filter(|o| o.verdict == "refuted").collect();
+        for (i, o) in refutations.iter().take(MAX_REFUTED_FIGURES).enumerate() {
+            let Some(c) = o.counterexample() else {
+                continue;
+            };
+            let Some(zoom) = c.time.and_then(|t| close_up(scenario, t, &c.boxes, (a, b))) else {
+                continue;
+            };
+            let own: Vec<(f64, NamedBox)> = c.boxes.into_iter().map(|bx| (zoom.t, bx)).collect();
+            let svg = plot::arena_svg(scenario, plan, (a, b), &marks, &own, samples, Some(&zoom))
+                .map_err(ReportError::Plot)?;
+            figs.arena.push(Figure {
+                id: format!("refuted-{}", i + 1),
+                title: format!("Refuted {} at t = {}: close-up", o.id, plot::short(zoom.t)),
+                svg,
+            });
+        }
+        if refutations.len() > MAX_REFUTED_FIGURES {
+            figs.notes.push(format!(
+                "Close-ups are drawn for {MAX_REFUTED_FIGURES} of {} refuted obligations.",
+                refutations.len()
+            ));
         }
         if samples < 40 {
             figs.notes.push(format!(
@@ -289,8 +378,15 @@ impl Figures {
         for a in &order {
             let tube = plan.tube(a).expect("listed agents have tubes");
             let m = marks.get(a.as_str()).cloned().unwrap_or_default();
-            let svg = plot::tube_svg(tube, scenario.agent(a), plot::colour(index(a)), &m, None)
-                .map_err(ReportError::Plot)?;
+            let svg = plot::tube_svg(
+                tube,
+                scenario.agent(a),
+                plot::colour(index(a)),
+                &m,
+                None,
+                None,
+            )
+            .map_err(ReportError::Plot)?;
             figs.tubes.push(Figure {
                 id: format!("tube-{}", slug(a)),
                 title: format!("Tube of {a}"),
@@ -314,12 +410,14 @@ impl Figures {
                 }
                 let mut m = AgentMarks::default();
                 m.events.extend(c.time);
+                let window = c.time.map(|t| violation_window(t, tube.horizon(), &points));
                 let svg = plot::tube_svg(
                     tube,
                     scenario.agent(tube.agent()),
                     plot::colour(index(tube.agent())),
                     &m,
                     Some(&Overlay { points }),
+                    window,
                 )
                 .map_err(ReportError::Plot)?;
                 figs.counterexamples.push(Figure {

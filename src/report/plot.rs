@@ -34,6 +34,37 @@ pub(crate) struct Overlay {
     pub points: Vec<(f64, Vec<f64>)>,
 }
 
+/// A close-up of the arena: the instant drawn and the ranges of the two
+/// projected axes.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Zoom {
+    /// The instant whose boxes are drawn.
+    pub t: f64,
+    /// Range of the first projected axis.
+    pub x: (f64, f64),
+    /// Range of the second.
+    pub y: (f64, f64),
+}
+
+impl Zoom {
+    /// The part of the rectangle `[p, q]` inside the view, if any.
+    fn clip(&self, p: (f64, f64), q: (f64, f64)) -> Option<[(f64, f64); 2]> {
+        let lo = (p.0.max(self.x.0), p.1.max(self.y.0));
+        let hi = (q.0.min(self.x.1), q.1.min(self.y.1));
+        (lo.0 <= hi.0 && lo.1 <= hi.1).then_some([lo, hi])
+    }
+
+    /// The point moved into the view.
+    fn clamp(&self, p: (f64, f64)) -> (f64, f64) {
+        (p.0.clamp(self.x.0, self.x.1), p.1.clamp(self.y.0, self.y.1))
+    }
+
+    /// Whether the point lies in the view.
+    fn shows(&self, p: (f64, f64)) -> bool {
+        self.clamp(p) == p
+    }
+}
+
 fn pe<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
@@ -118,6 +149,8 @@ fn axis_name(k: usize) -> String {
 /// The arena projected on dimensions `(a, b)`: obstacles, start and target
 /// sets, every tube swept as boxes at `samples` times up to its deadline,
 /// the frozen boxes of negotiation, and the boxes of refuted obligations.
+/// With a `zoom`, only its view is drawn, every tube as its box at the
+/// zoom's instant (a close-up of a violation).
 pub(crate) fn arena_svg(
     scenario: &Scenario,
     plan: &Plan,
@@ -125,9 +158,20 @@ pub(crate) fn arena_svg(
     marks: &HashMap<String, AgentMarks>,
     refuted: &[(f64, NamedBox)],
     samples: usize,
+    zoom: Option<&Zoom>,
 ) -> Result<String, String> {
-    let (x0, x1) = padded(scenario.arena.lo[a], scenario.arena.hi[a]);
-    let (y0, y1) = padded(scenario.arena.lo[b], scenario.arena.hi[b]);
+    let ((x0, x1), (y0, y1)) = match zoom {
+        Some(z) => (z.x, z.y),
+        None => (
+            padded(scenario.arena.lo[a], scenario.arena.hi[a]),
+            padded(scenario.arena.lo[b], scenario.arena.hi[b]),
+        ),
+    };
+    let view = zoom.cloned().unwrap_or(Zoom {
+        t: f64::NAN,
+        x: (x0, x1),
+        y: (y0, y1),
+    });
     let plot_w = 620.0;
     let plot_h = (plot_w * (y1 - y0) / (x1 - x0)).clamp(220.0, 760.0);
     let size = (plot_w as u32 + 80, plot_h as u32 + 70);
@@ -135,7 +179,15 @@ pub(crate) fn arena_svg(
     {
         let root = SVGBackend::with_string(&mut buf, size).into_drawing_area();
         root.fill(&WHITE).map_err(pe)?;
-        let caption = format!("arena, {}-{} projection", axis_name(a), axis_name(b));
+        let caption = match zoom {
+            Some(z) => format!(
+                "close-up at t = {}, {}-{} projection",
+                short(z.t),
+                axis_name(a),
+                axis_name(b)
+            ),
+            None => format!("arena, {}-{} projection", axis_name(a), axis_name(b)),
+        };
         let mut chart = ChartBuilder::on(&root)
             .caption(caption, ("sans-serif", 16))
             .margin(10)
@@ -150,13 +202,15 @@ pub(crate) fn arena_svg(
             .y_desc(axis_name(b))
             .draw()
             .map_err(pe)?;
+        // Rectangles are clipped to the view (plotters does not clip).
+        let clip = |lo: &[f64], hi: &[f64]| view.clip((lo[a], lo[b]), (hi[a], hi[b]));
         let rect = |lo: &[f64], hi: &[f64]| [(lo[a], lo[b]), (hi[a], hi[b])];
         // The arena itself.
         chart
-            .draw_series(std::iter::once(Rectangle::new(
-                rect(&scenario.arena.lo, &scenario.arena.hi),
-                BLACK.stroke_width(1),
-            )))
+            .draw_series(
+                clip(&scenario.arena.lo, &scenario.arena.hi)
+                    .map(|r| Rectangle::new(r, BLACK.stroke_width(1))),
+            )
             .map_err(pe)?;
         // Obstacles.
         let grey = RGBColor(110, 110, 110);
@@ -165,14 +219,17 @@ pub(crate) fn arena_svg(
             match &o.shape {
                 Shape::Box(bx) => {
                     chart
-                        .draw_series(std::iter::once(Rectangle::new(rect(&bx.lo, &bx.hi), style)))
+                        .draw_series(clip(&bx.lo, &bx.hi).map(|r| Rectangle::new(r, style)))
                         .map_err(pe)?;
                 }
                 Shape::Ball { center, radius } => {
                     let pts: Vec<(f64, f64)> = (0..48)
                         .map(|j| {
                             let th = j as f64 * std::f64::consts::TAU / 48.0;
-                            (center[a] + radius * th.cos(), center[b] + radius * th.sin())
+                            view.clamp((
+                                center[a] + radius * th.cos(),
+                                center[b] + radius * th.sin(),
+                            ))
                         })
                         .collect();
                     chart
@@ -180,7 +237,7 @@ pub(crate) fn arena_svg(
                         .map_err(pe)?;
                 }
                 Shape::Convex { points } => {
-                    let h = hull_2d(points.iter().map(|p| (p[a], p[b])).collect());
+                    let h = hull_2d(points.iter().map(|p| view.clamp((p[a], p[b]))).collect());
                     if h.len() >= 3 {
                         chart
                             .draw_series(std::iter::once(Polygon::new(h, style)))
@@ -192,9 +249,8 @@ pub(crate) fn arena_svg(
                     }
                 }
             }
-            if scenario.obstacles.len() <= 40 {
-                let bb = o.shape.bounding_box();
-                let c = bb.center();
+            let c = o.shape.bounding_box().center();
+            if scenario.obstacles.len() <= 40 && view.shows((c[a], c[b])) {
                 chart
                     .draw_series(std::iter::once(Text::new(
                         o.name.clone(),
@@ -212,11 +268,33 @@ pub(crate) fn arena_svg(
                 .map(|g| g.deadline)
                 .unwrap_or(plan.horizon)
                 .min(plan.horizon);
+            if let Some(z) = zoom {
+                // The close-up: the box at the instant, outlined and named.
+                let (lo, hi) = tube.eval(z.t.clamp(0.0, plan.horizon));
+                if let Some(r) = clip(&lo, &hi) {
+                    chart
+                        .draw_series([
+                            Rectangle::new(r, col.mix(0.25).filled()),
+                            Rectangle::new(r, col.stroke_width(2)),
+                        ])
+                        .map_err(pe)?;
+                    if labels {
+                        chart
+                            .draw_series(std::iter::once(Text::new(
+                                tube.agent().to_string(),
+                                r[0],
+                                ("sans-serif", 11).into_font().color(&col),
+                            )))
+                            .map_err(pe)?;
+                    }
+                }
+                continue;
+            }
             let n = samples.max(2);
             let boxes = (0..n).map(|j| {
                 let t = until * j as f64 / (n - 1) as f64;
                 let (lo, hi) = tube.eval(t);
-                Rectangle::new(rect(&lo, &hi), col.mix(0.13).filled())
+                Rectangle::new([(lo[a], lo[b]), (hi[a], hi[b])], col.mix(0.13).filled())
             });
             chart.draw_series(boxes).map_err(pe)?;
             if let Some(g) = agent {
@@ -270,21 +348,25 @@ pub(crate) fn arena_svg(
         }
         // Boxes of refuted obligations, in red on top.
         for (t, bx) in refuted {
-            if bx.lo.len() > a.max(b) && bx.hi.len() > a.max(b) {
-                chart
-                    .draw_series([
-                        Rectangle::new(rect(&bx.lo, &bx.hi), RED.mix(0.25).filled()),
-                        Rectangle::new(rect(&bx.lo, &bx.hi), RED.stroke_width(2)),
-                    ])
-                    .map_err(pe)?;
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        format!("{} @ t={}", bx.of, short(*t)),
-                        (bx.hi[a], bx.hi[b]),
-                        ("sans-serif", 11).into_font().color(&RED),
-                    )))
-                    .map_err(pe)?;
+            if bx.lo.len() <= a.max(b) || bx.hi.len() <= a.max(b) {
+                continue;
             }
+            let Some(r) = clip(&bx.lo, &bx.hi) else {
+                continue;
+            };
+            chart
+                .draw_series([
+                    Rectangle::new(r, RED.mix(0.25).filled()),
+                    Rectangle::new(r, RED.stroke_width(2)),
+                ])
+                .map_err(pe)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{} @ t={}", bx.of, short(*t)),
+                    r[1],
+                    ("sans-serif", 11).into_font().color(&RED),
+                )))
+                .map_err(pe)?;
         }
         root.present().map_err(pe)?;
     }
@@ -305,27 +387,36 @@ pub(crate) fn short(x: f64) -> String {
 /// γ_L and γ_U of one tube over `[0, H]`, one panel per dimension, with the
 /// collision intervals (red) and freeze windows (blue) shaded, the target
 /// interval (green) after the deadline, counterexample instants as red
-/// lines, and an optional state trajectory.
+/// lines, and an optional state trajectory. With a `window` `[t0, t1]`
+/// only that time range is drawn, and the value axes fit what is in it (a
+/// close-up of a violation).
 pub(crate) fn tube_svg(
     tube: &Tube,
     agent: Option<&Agent>,
     col: RGBColor,
     marks: &AgentMarks,
     overlay: Option<&Overlay>,
+    window: Option<(f64, f64)>,
 ) -> Result<String, String> {
     let d = tube.dim();
     let h = tube.horizon();
+    let (w0, w1) = window
+        .filter(|(t0, t1)| t0.is_finite() && t1.is_finite() && t0 < t1)
+        .map_or((0.0, h), |(t0, t1)| (t0.max(0.0), t1.min(h)));
+    let (w0, w1) = if w0 < w1 { (w0, w1) } else { (0.0, h) };
+    let zoomed = (w0, w1) != (0.0, h);
+    let inside = |t: f64| t.is_finite() && (w0..=w1).contains(&t);
     let panel_h = 170u32;
     let size = (760u32, panel_h * d as u32 + 30);
     // Sample times: uniform plus every breakpoint, so kinks are drawn.
     let mut times: Vec<f64> = (0..CURVE_POINTS)
-        .map(|j| h * j as f64 / (CURVE_POINTS - 1) as f64)
+        .map(|j| w0 + (w1 - w0) * j as f64 / (CURVE_POINTS - 1) as f64)
         .collect();
     times.extend(tube.breakpoints());
     for m in marks.freezes.iter().chain(&marks.collisions) {
         times.extend([m.0, m.1]);
     }
-    times.retain(|t| t.is_finite() && (0.0..=h).contains(t));
+    times.retain(|&t| inside(t));
     times.sort_by(f64::total_cmp);
     times.dedup();
     let samples: Vec<(f64, Vec<f64>, Vec<f64>)> = times
@@ -342,7 +433,16 @@ pub(crate) fn tube_svg(
         let (title, body) = root.split_vertically(26);
         title
             .draw(&Text::new(
-                format!("tube of {} (γ_L, γ_U over time)", tube.agent()),
+                if zoomed {
+                    format!(
+                        "tube of {} (γ_L, γ_U), close-up on t ∈ [{}, {}]",
+                        tube.agent(),
+                        short(w0),
+                        short(w1)
+                    )
+                } else {
+                    format!("tube of {} (γ_L, γ_U over time)", tube.agent())
+                },
                 (10, 6),
                 ("sans-serif", 15).into_font(),
             ))
@@ -354,12 +454,12 @@ pub(crate) fn tube_svg(
                 .iter()
                 .map(|s| s.2[k])
                 .fold(f64::NEG_INFINITY, f64::max);
-            if let Some(g) = agent {
+            if let Some(g) = agent.filter(|_| !zoomed) {
                 lo = lo.min(g.target.lo[k]).min(g.start.lo[k]);
                 hi = hi.max(g.target.hi[k]).max(g.start.hi[k]);
             }
             if let Some(o) = overlay {
-                for (_, x) in &o.points {
+                for (_, x) in o.points.iter().filter(|(t, _)| inside(*t)) {
                     if let Some(v) = x.get(k).filter(|v| v.is_finite()) {
                         lo = lo.min(*v);
                         hi = hi.max(*v);
@@ -371,7 +471,7 @@ pub(crate) fn tube_svg(
                 .margin(6)
                 .x_label_area_size(if k + 1 == d { 28 } else { 18 })
                 .y_label_area_size(52)
-                .build_cartesian_2d(0.0..h, y0..y1)
+                .build_cartesian_2d(w0..w1, y0..y1)
                 .map_err(pe)?;
             chart
                 .configure_mesh()
@@ -381,19 +481,21 @@ pub(crate) fn tube_svg(
                 .draw()
                 .map_err(pe)?;
             let band = |(t0, t1): (f64, f64), c: RGBColor| {
-                Rectangle::new([(t0, y0), (t1, y1)], c.mix(0.16).filled())
+                Rectangle::new([(t0.max(w0), y0), (t1.min(w1), y1)], c.mix(0.16).filled())
             };
+            let shown = |&&(t0, t1): &&(f64, f64)| t0 <= w1 && t1 >= w0;
             chart
-                .draw_series(marks.collisions.iter().map(|&w| band(w, RED)))
+                .draw_series(marks.collisions.iter().filter(shown).map(|&w| band(w, RED)))
                 .map_err(pe)?;
             chart
-                .draw_series(marks.freezes.iter().map(|&w| band(w, BLUE)))
+                .draw_series(marks.freezes.iter().filter(shown).map(|&w| band(w, BLUE)))
                 .map_err(pe)?;
-            if let Some(g) = agent {
+            if let Some(g) = agent.filter(|g| g.deadline.min(h) < w1) {
                 let green = RGBColor(0, 150, 60);
+                let (lo_k, hi_k) = (g.target.lo[k].clamp(y0, y1), g.target.hi[k].clamp(y0, y1));
                 chart
                     .draw_series(std::iter::once(Rectangle::new(
-                        [(g.deadline.min(h), g.target.lo[k]), (h, g.target.hi[k])],
+                        [(g.deadline.min(h).max(w0), lo_k), (w1, hi_k)],
                         green.mix(0.15).filled(),
                     )))
                     .map_err(pe)?;
@@ -419,7 +521,7 @@ pub(crate) fn tube_svg(
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 16, y)], dark.stroke_width(2))
                 });
-            for &t in &marks.events {
+            for &t in marks.events.iter().filter(|&&t| inside(t)) {
                 chart
                     .draw_series(std::iter::once(PathElement::new(
                         vec![(t, y0), (t, y1)],
@@ -431,6 +533,7 @@ pub(crate) fn tube_svg(
                 let pts: Vec<(f64, f64)> = o
                     .points
                     .iter()
+                    .filter(|(t, _)| inside(*t))
                     .filter_map(|(t, x)| x.get(k).map(|v| (*t, *v)))
                     .filter(|p| p.0.is_finite() && p.1.is_finite())
                     .collect();

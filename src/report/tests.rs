@@ -142,9 +142,11 @@ fn refuted_certificate_opens_with_the_counterexample() {
         "{b}"
     );
     assert!(html.contains("verdict v-refuted"));
-    // Arena + 3 tubes + the falsification counterexample against its tube.
-    assert_eq!(svg_count(&html), 1 + 3 + 1);
+    // Arena + the refuted pair's close-up + 3 tubes + the falsification
+    // counterexample against its tube.
+    assert_eq!(svg_count(&html), 1 + 1 + 3 + 1);
     assert!(html.contains("id=\"fig-cex-1\""));
+    assert!(html.contains("id=\"fig-refuted-1\""));
     assert!(html.contains("Negotiation failed:"));
     // The inconclusive obstacle shows its window.
     assert!(html.contains("obstacle/robot-3/B1"));
@@ -196,6 +198,10 @@ fn markdown_summary_links_figure_files() {
     );
     assert!(t.contains("### What this certificate proves"), "{t}");
     assert!(t.contains("### What was tested"), "{t}");
+    assert!(
+        t.contains("a witness that `tubecert verify` re-checks"),
+        "the command is a code span, not escaped backticks: {t}"
+    );
     assert!(t.contains("evidence only"), "{t}");
     assert!(
         t.contains("| robot-2 | -2e-2 | 1 |"),
@@ -205,7 +211,14 @@ fn markdown_summary_links_figure_files() {
     let sha = cert["plan"]["sha256"].as_str().expect("sha");
     assert!(t.contains(sha));
     let names: Vec<&str> = md.figures.iter().map(|f| f.file_name.as_str()).collect();
-    assert_eq!(names, ["REPORT-arena-xy.svg", "REPORT-cex-1.svg"]);
+    assert_eq!(
+        names,
+        [
+            "REPORT-arena-xy.svg",
+            "REPORT-refuted-1.svg",
+            "REPORT-cex-1.svg"
+        ]
+    );
     for n in names {
         assert!(t.contains(&format!("]({n})")), "{n} is linked");
     }
@@ -371,4 +384,73 @@ fn falsification_summary_puts_the_telling_columns_first() {
         "{}",
         &first_row[..200]
     );
+}
+
+/// The claims sections set commands as `<code>`, never as literal
+/// backticks, and every kind present has its own sentence.
+#[test]
+fn html_claims_set_commands_as_code() {
+    let html = render_html(&certificate(Sample::Refuted2d)).expect("renders");
+    let start = html
+        .find("<section id=\"proves\">")
+        .expect("proves section");
+    let tested = html
+        .find("<section id=\"tested\">")
+        .expect("tested section");
+    let end = tested + html[tested..].find("</section>").expect("closed");
+    let claims = &html[start..end];
+    assert!(claims.contains("<code>tubecert verify</code>"), "{claims}");
+    assert!(!claims.contains('`'), "no literal backticks: {claims}");
+    assert!(!claims.contains("an obligation of this format"), "{claims}");
+}
+
+/// Counterexample figures are close-ups: the refuted pair at its instant
+/// on a view fitted to its boxes, the falsification counterexample on a
+/// time window around the violation.
+#[test]
+fn counterexample_figures_zoom_onto_the_violation() {
+    use super::plot::Zoom;
+    let cert = certificate(Sample::Refuted2d);
+    let view = view::CertView::read(&cert).expect("a certificate");
+    let figs = Figures::build(&view).expect("figures");
+    let close = figs
+        .arena
+        .iter()
+        .find(|f| f.id == "refuted-1")
+        .expect("a close-up of the refuted pair");
+    assert!(
+        close.title.contains("pair/robot-1/robot-2"),
+        "{}",
+        close.title
+    );
+    assert!(close.svg.contains("close-up at t = 40"), "{}", close.title);
+    // The view: the boxes' union padded by half its extent (robot-1's box
+    // at t = 40 is [4.7, 5.3]²), far smaller than the 10 m arena.
+    let scenario = view.scenario.as_ref().expect("scenario");
+    let c = view
+        .failing()
+        .find(|o| o.verdict == "refuted")
+        .and_then(|o| o.counterexample())
+        .expect("counterexample");
+    let z: Zoom = close_up(scenario, 40.0, &c.boxes, (0, 1)).expect("a view");
+    assert!(
+        z.x.0 <= 4.7 && z.x.1 >= 5.3 && z.y.0 <= 4.7 && z.y.1 >= 5.3,
+        "{z:?}"
+    );
+    let arena = scenario.arena.hi[0] - scenario.arena.lo[0];
+    assert!(z.x.1 - z.x.0 < 0.5 * arena, "zoomed: {z:?}");
+    // The falsification counterexample at t = 62 of a 100 s horizon: a
+    // window around it, not the whole horizon.
+    let cex = figs
+        .counterexamples
+        .first()
+        .expect("a counterexample figure");
+    assert!(cex.svg.contains("close-up on t ∈ ["), "{}", &cex.svg[..400]);
+    let (t0, t1) = violation_window(62.0, 100.0, &[(0.0, vec![]), (61.0, vec![])]);
+    assert!(t0 <= 61.0 && 62.0 < t1 && t1 - t0 < 5.0, "{t0} {t1}");
+    // At the end of the horizon the window keeps its width.
+    let (t0, t1) = violation_window(100.0, 100.0, &[]);
+    assert_eq!((t0, t1), (98.0, 100.0));
+    // No box, no close-up.
+    assert!(close_up(scenario, 40.0, &[], (0, 1)).is_none());
 }
