@@ -23,7 +23,9 @@
 //! 10000). `CHECK_BENCH_NO_SAMPLER=1` skips the baseline,
 //! `CHECK_BENCH_SAMPLE_SECONDS=T` samples only the first T seconds and
 //! extrapolates (said in the output), `CHECK_BENCH_MAX_PIECE=S` sets the
-//! sweep's piece length, `CHECK_BENCH_NO_CERT=1` skips the certificate.
+//! sweep's piece length, `CHECK_BENCH_NO_CERT=1` skips the certificate,
+//! `CHECK_BENCH_CERT_OUT=FILE.json` also writes it (and `FILE.pub.pem`), to
+//! measure `tubecert verify` under `/usr/bin/time -v`.
 
 use std::time::Instant;
 
@@ -457,6 +459,20 @@ fn main() {
             let signed = tubecert::cert::sign(&body, &key).expect("signs");
             let sign_s = t.elapsed().as_secs_f64();
             let text = tubecert::cert::sign::to_file_text(&signed);
+            if let Some(path) = std::env::var_os("CHECK_BENCH_CERT_OUT") {
+                // For measuring `tubecert verify` itself (peak memory with
+                // `/usr/bin/time -v`); the public key is the bench's fixed
+                // test key.
+                std::fs::write(&path, &text).expect("write certificate");
+                let pem = tubecert::cert::keys::public_key_pem(&key.verifying_key());
+                let mut pub_path = std::path::PathBuf::from(&path);
+                pub_path.set_extension("pub.pem");
+                std::fs::write(&pub_path, pem).expect("write public key");
+                println!(
+                    "        certificate written (public key {})",
+                    pub_path.display()
+                );
+            }
             let t = Instant::now();
             let cpu0 = process_cpu_seconds();
             let v = verify_text(&text, &[key.verifying_key()], &TrustedWitnessChecker);

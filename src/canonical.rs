@@ -19,8 +19,19 @@
 //!   digits. Integers stored as `i64`/`u64` are converted to `f64`; one whose
 //!   canonical text would then differ from its own (e.g. 2^53 + 1) is an
 //!   error, never a silent rounding.
+//!
+//! Two entry points give the same bytes: [`to_canonical_bytes`] for a
+//! [`Value`] a producer holds, and [`canonical_text`] /
+//! [`canonical_members`] for untrusted text, read by the strict reader
+//! ([`crate::json::build_strict`], its size, depth and duplicate-key rules)
+//! straight into canonical text, without building a tree: its memory stays
+//! a small multiple of the input whatever the input's shape (a tree of
+//! small objects costs some 90 bytes per input byte). `verify` hashes and
+//! checks the signature this way before it builds anything.
 
 use serde_json::{Map, Number, Value};
+
+use crate::json::{Build, BuildError, StrictJsonError};
 use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
 
@@ -78,6 +89,200 @@ pub fn format_f64(x: f64) -> Result<String, CanonicalError> {
     let mut out = String::new();
     push_f64(&mut out, x);
     Ok(out)
+}
+
+/// Why untrusted text has no canonical form.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum TextError {
+    /// It is not strict JSON ([`crate::json`]).
+    #[error(transparent)]
+    Json(#[from] StrictJsonError),
+    /// A value has no canonical form.
+    #[error(transparent)]
+    Canonical(#[from] CanonicalError),
+}
+
+impl From<BuildError<CanonicalError>> for TextError {
+    fn from(e: BuildError<CanonicalError>) -> TextError {
+        match e {
+            BuildError::Json(e) => TextError::Json(e),
+            BuildError::Build(e) => TextError::Canonical(e),
+        }
+    }
+}
+
+/// A value read from text as its canonical form; the document's own object
+/// is kept as its members, so one can be left out ([`CanonicalMembers`]).
+enum Canon {
+    Text(String),
+    Root(CanonMembers),
+}
+
+impl Canon {
+    fn into_text(self) -> String {
+        match self {
+            Canon::Text(t) => t,
+            Canon::Root(m) => m.joined(None),
+        }
+    }
+}
+
+/// The members of an object being read into canonical text: every key and
+/// value text in one buffer (no allocation per member), spans into it, and
+/// key hashes for the duplicate check.
+#[derive(Default)]
+struct CanonMembers {
+    buf: String,
+    /// `(key start, key end = value start, value end)` in `buf`.
+    spans: Vec<(usize, usize, usize)>,
+    /// Key hash → index of the first member with it (a hash shared by
+    /// another key sends the duplicate check to a scan).
+    first: std::collections::HashMap<u64, usize>,
+}
+
+impl CanonMembers {
+    fn key(&self, i: usize) -> &str {
+        &self.buf[self.spans[i].0..self.spans[i].1]
+    }
+
+    fn value(&self, i: usize) -> &str {
+        &self.buf[self.spans[i].1..self.spans[i].2]
+    }
+
+    fn hash(key: &str) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        key.hash(&mut h);
+        h.finish()
+    }
+
+    /// Puts the members in the order of RFC 8785: keys as UTF-16 code units.
+    fn sort(&mut self) {
+        let mut spans = std::mem::take(&mut self.spans);
+        spans.sort_by(|a, b| {
+            let key = |s: &(usize, usize, usize)| self.buf[s.0..s.1].encode_utf16();
+            key(a).cmp(key(b))
+        });
+        self.spans = spans;
+    }
+
+    /// `{"k":v,…}` of the (sorted) members, without `omit`.
+    fn joined(&self, omit: Option<&str>) -> String {
+        let mut out = String::with_capacity(self.buf.len() + 4 * self.spans.len() + 2);
+        out.push('{');
+        for i in (0..self.spans.len()).filter(|&i| Some(self.key(i)) != omit) {
+            if out.len() > 1 {
+                out.push(',');
+            }
+            push_string(&mut out, self.key(i));
+            out.push(':');
+            out.push_str(self.value(i));
+        }
+        out.push('}');
+        out
+    }
+}
+
+impl Build for Canon {
+    type Error = CanonicalError;
+    type Members = CanonMembers;
+    type Items = String;
+    fn null() -> Canon {
+        Canon::Text("null".into())
+    }
+    fn bool(v: bool) -> Canon {
+        Canon::Text(if v { "true" } else { "false" }.into())
+    }
+    fn number(n: Number) -> Result<Canon, CanonicalError> {
+        let mut out = String::new();
+        push_f64(&mut out, number_to_f64(&n)?);
+        Ok(Canon::Text(out))
+    }
+    fn float(v: f64) -> Result<Canon, CanonicalError> {
+        format_f64(v).map(Canon::Text)
+    }
+    fn string(s: String) -> Canon {
+        let mut out = String::with_capacity(s.len() + 2);
+        push_string(&mut out, &s);
+        Canon::Text(out)
+    }
+    fn push(items: &mut String, item: Canon) {
+        items.push(if items.is_empty() { '[' } else { ',' });
+        items.push_str(&item.into_text());
+    }
+    fn array(mut items: String) -> Result<Canon, CanonicalError> {
+        if items.is_empty() {
+            items.push('[');
+        }
+        items.push(']');
+        Ok(Canon::Text(items))
+    }
+    fn has(members: &CanonMembers, key: &str) -> bool {
+        match members.first.get(&CanonMembers::hash(key)) {
+            None => false,
+            Some(&i) if members.key(i) == key => true,
+            Some(_) => (0..members.spans.len()).any(|i| members.key(i) == key),
+        }
+    }
+    fn insert(members: &mut CanonMembers, key: String, value: Canon) {
+        let start = members.buf.len();
+        members.buf.push_str(&key);
+        let mid = members.buf.len();
+        members.buf.push_str(&value.into_text());
+        let index = members.spans.len();
+        members.spans.push((start, mid, members.buf.len()));
+        members
+            .first
+            .entry(CanonMembers::hash(&key))
+            .or_insert(index);
+    }
+    fn object(mut members: CanonMembers, depth: usize) -> Result<Canon, CanonicalError> {
+        members.sort();
+        Ok(if depth == 0 {
+            Canon::Root(members)
+        } else {
+            Canon::Text(members.joined(None))
+        })
+    }
+}
+
+/// The canonical form of the JSON document `text`, read strictly and
+/// without a tree: the same bytes as [`to_canonical_bytes`] of the value
+/// [`crate::json::parse_strict`] would give.
+pub fn canonical_text(text: &str) -> Result<String, TextError> {
+    Ok(crate::json::build_strict::<Canon>(text)?.into_text())
+}
+
+/// A document object's members in canonical order, each with the canonical
+/// text of its value ([`canonical_members`]).
+pub struct CanonicalMembers(CanonMembers);
+
+impl CanonicalMembers {
+    /// The canonical text of member `key`'s value.
+    pub fn get(&self, key: &str) -> Option<&str> {
+        (0..self.0.spans.len())
+            .find(|&i| self.0.key(i) == key)
+            .map(|i| self.0.value(i))
+    }
+
+    /// The member names, in canonical order.
+    pub fn keys(&self) -> impl Iterator<Item = &str> {
+        (0..self.0.spans.len()).map(|i| self.0.key(i))
+    }
+
+    /// The canonical form of the object without member `omit`.
+    pub fn canonical_without(&self, omit: &str) -> String {
+        self.0.joined(Some(omit))
+    }
+}
+
+/// The members of the JSON object `text` (read as [`canonical_text`]
+/// reads), or `None` if the document is not an object.
+pub fn canonical_members(text: &str) -> Result<Option<CanonicalMembers>, TextError> {
+    Ok(match crate::json::build_strict::<Canon>(text)? {
+        Canon::Root(m) => Some(CanonicalMembers(m)),
+        Canon::Text(_) => None,
+    })
 }
 
 fn write_value(out: &mut String, value: &Value) -> Result<(), CanonicalError> {
@@ -509,6 +714,57 @@ mod tests {
     }
 
     #[test]
+    fn text_entry_points_follow_the_strict_reader() {
+        // The strict reader's rules, and the encoder's number rules.
+        assert!(matches!(
+            canonical_text(r#"{"a":1,"a":2}"#),
+            Err(TextError::Json(StrictJsonError::DuplicateKey { .. }))
+        ));
+        assert!(matches!(
+            canonical_text(&"[".repeat(100_000)),
+            Err(TextError::Json(StrictJsonError::TooDeep { .. }))
+        ));
+        assert!(matches!(
+            canonical_text("9007199254740993"),
+            Err(TextError::Canonical(CanonicalError::InexactInteger { .. }))
+        ));
+        assert!(matches!(canonical_text("[1,]"), Err(TextError::Json(_))));
+        // The RFC's sorting example, and members of the document object.
+        let text = r#"{"\u20ac":"Euro Sign","\r":"Carriage Return","\ufb33":"Hebrew","1":"One","\ud83d\ude00":"Emoji","\u0080":"Control","\u00f6":"o"}"#;
+        let value: Value = serde_json::from_str(text).expect("json");
+        let want = to_canonical_string(&value).expect("canonical");
+        assert_eq!(canonical_text(text).expect("canonical"), want);
+        let members = canonical_members(text).expect("ok").expect("object");
+        let keys: Vec<&str> = members.keys().collect();
+        assert_eq!(
+            keys,
+            [
+                "\r",
+                "1",
+                "\u{80}",
+                "\u{f6}",
+                "\u{20ac}",
+                "\u{1f600}",
+                "\u{fb33}"
+            ]
+        );
+        assert_eq!(members.get("1"), Some("\"One\""));
+        assert_eq!(
+            members.canonical_without("1"),
+            to_canonical_string(&{
+                let mut v = value.clone();
+                v.as_object_mut().expect("object").remove("1");
+                v
+            })
+            .expect("canonical")
+        );
+        assert_eq!(
+            canonical_text(" [ 1.0 , -0 , 1e2 ] ").expect("ok"),
+            "[1,0,100]"
+        );
+    }
+
+    #[test]
     fn nested_objects_and_arrays() {
         let input = r#" { "z": [ 3, { "b": 1.0, "a": [ ] } , "x" ], "a": { "y": { }, "x": null },
                          "m": [ [ [ -0.0 ] ] ] } "#;
@@ -574,6 +830,33 @@ mod tests {
             // Canonicalising the reparsed number is idempotent.
             let value: Value = serde_json::from_str(&text).expect("valid JSON number");
             prop_assert_eq!(to_canonical_string(&value).expect("canonical"), text);
+        }
+
+        #[test]
+        fn text_and_value_give_the_same_bytes(value in any_json(), pretty in any::<bool>()) {
+            let text = if pretty {
+                serde_json::to_string_pretty(&value)
+            } else {
+                serde_json::to_string(&value)
+            }
+            .expect("serialisable");
+            let want = to_canonical_string(&value).expect("canonical");
+            prop_assert_eq!(canonical_text(&text).expect("canonical"), want.clone());
+            if let Value::Object(map) = &value {
+                let members = canonical_members(&text).expect("canonical").expect("object");
+                for (k, v) in map {
+                    let own = to_canonical_string(v).expect("c");
+                    prop_assert_eq!(members.get(k), Some(own.as_str()));
+                    let mut rest = map.clone();
+                    rest.remove(k);
+                    prop_assert_eq!(
+                        members.canonical_without(k),
+                        to_canonical_string(&Value::Object(rest)).expect("c")
+                    );
+                }
+            } else {
+                prop_assert!(canonical_members(&text).expect("canonical").is_none());
+            }
         }
 
         #[test]

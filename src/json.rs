@@ -81,19 +81,110 @@ pub enum StrictJsonError {
 
 /// Parses one JSON document strictly (see the module documentation).
 pub fn parse_strict(text: &str) -> Result<Value, StrictJsonError> {
-    check_size(text.len())?;
+    build_strict::<Value>(text).map_err(|e| match e {
+        BuildError::Json(e) => e,
+        BuildError::Build(never) => match never {},
+    })
+}
+
+/// What a strict reading builds from the document, bottom up, instead of a
+/// [`Value`]: the canonical text (`canonical`), or a summary that needs no
+/// tree at all. The strict rules (size, BOM, depth, duplicate keys, syntax)
+/// are the reader's and the same for every builder.
+pub trait Build: Sized {
+    /// Why the builder refuses a value (e.g. a number without canonical form).
+    type Error;
+    /// The members of an object being read.
+    type Members: Default;
+    /// `null`.
+    fn null() -> Self;
+    /// `true` or `false`.
+    fn bool(v: bool) -> Self;
+    /// A number, as serde_json reads it (integers that fit stay integers).
+    fn number(n: serde_json::Number) -> Result<Self, Self::Error>;
+    /// A finite number that is not an integer serde_json keeps exactly.
+    fn float(v: f64) -> Result<Self, Self::Error>;
+    /// A string, unescaped.
+    fn string(s: String) -> Self;
+    /// The items of an array being read.
+    type Items: Default;
+    /// Adds an item to the array being read.
+    fn push(items: &mut Self::Items, item: Self);
+    /// The array.
+    fn array(items: Self::Items) -> Result<Self, Self::Error>;
+    /// Whether the object being read already has the key.
+    fn has(object: &Self::Members, key: &str) -> bool;
+    /// Adds a member (its key is new).
+    fn insert(object: &mut Self::Members, key: String, value: Self);
+    /// The object, `depth` containers deep (0: the document itself).
+    fn object(object: Self::Members, depth: usize) -> Result<Self, Self::Error>;
+}
+
+/// Why a strict reading with a [`Build`]er failed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum BuildError<E> {
+    /// The reader's rules.
+    Json(StrictJsonError),
+    /// The builder's.
+    Build(E),
+}
+
+/// Reads one document strictly (the rules of [`parse_strict`]) into `B`.
+pub fn build_strict<B: Build>(text: &str) -> Result<B, BuildError<B::Error>> {
+    check_size(text.len()).map_err(BuildError::Json)?;
     if text.starts_with('\u{feff}') {
-        return Err(StrictJsonError::Bom);
+        return Err(BuildError::Json(StrictJsonError::Bom));
     }
     let stash = Cell::new(None);
     let mut de = serde_json::Deserializer::from_str(text);
-    let seed = Seed {
+    let seed = Seed::<B> {
         depth: 0,
         path: &PathNode::Root,
         stash: &stash,
+        built: std::marker::PhantomData,
     };
     let result = seed.deserialize(&mut de).and_then(|v| de.end().map(|()| v));
-    result.map_err(|err| stash.take().unwrap_or_else(|| syntax_error(&err)))
+    result.map_err(|err| {
+        stash
+            .take()
+            .unwrap_or_else(|| BuildError::Json(syntax_error(&err)))
+    })
+}
+
+impl Build for Value {
+    type Error = std::convert::Infallible;
+    type Members = Map<String, Value>;
+    fn null() -> Value {
+        Value::Null
+    }
+    fn bool(v: bool) -> Value {
+        Value::Bool(v)
+    }
+    fn number(n: serde_json::Number) -> Result<Value, Self::Error> {
+        Ok(Value::Number(n))
+    }
+    fn float(v: f64) -> Result<Value, Self::Error> {
+        Ok(Value::from(v)) // serde_json's own rule: non-finite would be null
+    }
+    fn string(s: String) -> Value {
+        Value::String(s)
+    }
+    type Items = Vec<Value>;
+    fn push(items: &mut Vec<Value>, item: Value) {
+        items.push(item);
+    }
+    fn array(items: Vec<Value>) -> Result<Value, Self::Error> {
+        Ok(Value::Array(items))
+    }
+    fn has(object: &Self::Members, key: &str) -> bool {
+        object.contains_key(key)
+    }
+    fn insert(object: &mut Self::Members, key: String, value: Value) {
+        object.insert(key, value);
+    }
+    fn object(object: Self::Members, _depth: usize) -> Result<Value, Self::Error> {
+        Ok(Value::Object(object))
+    }
 }
 
 /// Like [`parse_strict`], for raw bytes: also rejects invalid UTF-8
@@ -170,17 +261,26 @@ impl PathNode<'_> {
 
 /// Deserializes one value at `path`, `depth` containers deep. The real
 /// reason for a rejection is put in `stash`; serde only carries a placeholder.
-struct Seed<'p, 's> {
+struct Seed<'p, 's, B: Build> {
     depth: usize,
     path: &'p PathNode<'p>,
-    stash: &'s Cell<Option<StrictJsonError>>,
+    stash: &'s Cell<Option<BuildError<B::Error>>>,
+    built: std::marker::PhantomData<B>,
 }
 
-impl<'s> Seed<'_, 's> {
+impl<'s, B: Build> Seed<'_, 's, B> {
     fn reject<E: de::Error>(&self, err: StrictJsonError) -> E {
         let placeholder = E::custom(&err);
-        self.stash.set(Some(err));
+        self.stash.set(Some(BuildError::Json(err)));
         placeholder
+    }
+
+    /// The builder's refusal, stashed like the reader's.
+    fn refuse<E: de::Error, T>(&self, r: Result<T, B::Error>) -> Result<T, E> {
+        r.map_err(|e| {
+            self.stash.set(Some(BuildError::Build(e)));
+            E::custom("refused by the builder")
+        })
     }
 
     /// Called on entering an array or object: rejects it if it would nest
@@ -195,80 +295,86 @@ impl<'s> Seed<'_, 's> {
     }
 
     /// The seed for a value directly inside this array or object.
-    fn child<'q>(&self, path: &'q PathNode<'q>) -> Seed<'q, 's> {
+    fn child<'q>(&self, path: &'q PathNode<'q>) -> Seed<'q, 's, B> {
         let (depth, stash) = (self.depth + 1, self.stash);
-        Seed { depth, path, stash }
+        Seed {
+            depth,
+            path,
+            stash,
+            built: std::marker::PhantomData,
+        }
     }
 }
 
-impl<'de> DeserializeSeed<'de> for Seed<'_, '_> {
-    type Value = Value;
+impl<'de, B: Build> DeserializeSeed<'de> for Seed<'_, '_, B> {
+    type Value = B;
 
-    fn deserialize<D: de::Deserializer<'de>>(self, deserializer: D) -> Result<Value, D::Error> {
+    fn deserialize<D: de::Deserializer<'de>>(self, deserializer: D) -> Result<B, D::Error> {
         deserializer.deserialize_any(self)
     }
 }
 
-impl<'de> Visitor<'de> for Seed<'_, '_> {
-    type Value = Value;
+impl<'de, B: Build> Visitor<'de> for Seed<'_, '_, B> {
+    type Value = B;
 
     fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str("a JSON value")
     }
 
-    fn visit_bool<E>(self, v: bool) -> Result<Value, E> {
-        Ok(Value::Bool(v))
+    fn visit_bool<E>(self, v: bool) -> Result<B, E> {
+        Ok(B::bool(v))
     }
 
-    fn visit_i64<E>(self, v: i64) -> Result<Value, E> {
-        Ok(Value::from(v))
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<B, E> {
+        self.refuse(B::number(v.into()))
     }
 
-    fn visit_u64<E>(self, v: u64) -> Result<Value, E> {
-        Ok(Value::from(v))
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<B, E> {
+        self.refuse(B::number(v.into()))
     }
 
-    fn visit_f64<E>(self, v: f64) -> Result<Value, E> {
-        Ok(Value::from(v)) // serde_json's own rule: non-finite would be null
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<B, E> {
+        self.refuse(B::float(v))
     }
 
-    fn visit_str<E>(self, v: &str) -> Result<Value, E> {
-        Ok(Value::String(v.to_owned()))
+    fn visit_str<E>(self, v: &str) -> Result<B, E> {
+        Ok(B::string(v.to_owned()))
     }
 
-    fn visit_string<E>(self, v: String) -> Result<Value, E> {
-        Ok(Value::String(v))
+    fn visit_string<E>(self, v: String) -> Result<B, E> {
+        Ok(B::string(v))
     }
 
-    fn visit_unit<E>(self) -> Result<Value, E> {
-        Ok(Value::Null)
+    fn visit_unit<E>(self) -> Result<B, E> {
+        Ok(B::null())
     }
 
-    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<B, A::Error> {
         self.enter()?;
-        let mut items = Vec::new();
-        loop {
-            let path = PathNode::Index(items.len(), self.path);
+        let mut items = B::Items::default();
+        for index in 0.. {
+            let path = PathNode::Index(index, self.path);
             match seq.next_element_seed(self.child(&path))? {
-                Some(item) => items.push(item),
-                None => return Ok(Value::Array(items)),
+                Some(item) => B::push(&mut items, item),
+                None => break,
             }
         }
+        self.refuse(B::array(items))
     }
 
-    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Value, A::Error> {
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<B, A::Error> {
         self.enter()?;
-        let mut members = Map::new();
+        let mut members = B::Members::default();
         while let Some(key) = map.next_key::<String>()? {
-            if members.contains_key(&key) {
+            if B::has(&members, &key) {
                 let mut path = String::new();
                 self.path.render_into(&mut path);
                 return Err(self.reject(StrictJsonError::DuplicateKey { key, path }));
             }
             let item = map.next_value_seed(self.child(&PathNode::Key(&key, self.path)))?;
-            members.insert(key, item);
+            B::insert(&mut members, key, item);
         }
-        Ok(Value::Object(members))
+        self.refuse(B::object(members, self.depth))
     }
 }
 

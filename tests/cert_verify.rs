@@ -27,13 +27,20 @@ fn code(r: Result<tubecert::cert::Verified, Rejection>) -> &'static str {
     }
 }
 
+/// A body as the bytes that are signed: `verify` returns the body read from
+/// them, so it equals the signed body as canonical JSON (where `1.0` and `1`
+/// are one number), not necessarily as a tree of `Value`s.
+fn signed_form(body: &tubecert::cert::model::CertificateBody) -> String {
+    tubecert::canonical::to_canonical_string(&body.to_json_value()).expect("canonical")
+}
+
 #[test]
 fn sign_then_verify_round_trip() {
     let body = common::body();
     assert_eq!(body.verdict, CertificateVerdict::Certified);
     let text = common::certificate_text(&body, &common::key(1));
     let v = verify(&text).expect("a fresh certificate verifies");
-    assert_eq!(v.body, body);
+    assert_eq!(signed_form(&v.body), signed_form(&body));
     assert_eq!(v.scenario, common::scenario());
     assert_eq!(v.plan, common::plan(&v.scenario));
     assert_eq!(
@@ -557,7 +564,7 @@ mod random_bodies {
             body.obligations[5].detail = detail;
             let text = common::certificate_text(&body, &common::key(1));
             let v = verify(&text).map_err(|e| TestCaseError::fail(e.to_string()))?;
-            prop_assert_eq!(&v.body, &body);
+            prop_assert_eq!(signed_form(&v.body), signed_form(&body));
             for variant in tamper::variants(&text).unwrap() {
                 if variant.expect == tamper::Expect::Verifies {
                     prop_assert!(verify(&variant.text).is_ok(), "{}", variant.name);

@@ -138,6 +138,20 @@ pub fn is_envelope(v: &Value) -> bool {
     v.get("payloadType").is_some() && v.get("signatures").is_some()
 }
 
+/// Whether JSON text is an object with the envelope's members (as
+/// [`is_envelope`]), found by skipping over the text without building
+/// anything: a certificate is not read twice as a tree.
+pub fn looks_like_envelope(text: &str) -> bool {
+    #[derive(serde::Deserialize)]
+    struct Probe {
+        #[serde(rename = "payloadType")]
+        payload_type: Option<serde::de::IgnoredAny>,
+        signatures: Option<serde::de::IgnoredAny>,
+    }
+    serde_json::from_str::<Probe>(text)
+        .is_ok_and(|p| p.payload_type.is_some() && p.signatures.is_some())
+}
+
 /// An opened envelope: the key that signed it and the certificate text.
 #[derive(Debug, Clone)]
 pub struct Opened {

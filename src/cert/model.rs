@@ -106,9 +106,15 @@ pub const SCHEMA: &str = include_str!("certificate.schema.json");
 pub const SIGNATURE_ALG: &str = "ed25519";
 
 /// The certificate body: everything that is signed.
+///
+/// `V` holds the free-form parts (embedded documents, `detail`, `witness`,
+/// settings, side conditions, falsification summaries): [`Value`] for the
+/// body a producer fills in and `verify` reads once the signature holds;
+/// `&RawValue` (their text) for the shape `verify` reads before, so
+/// nothing proportional to a forger's content is built ([`super::verify`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CertificateBody {
+pub struct CertificateBody<V = Value> {
     /// [`CERTIFICATE_FORMAT_V2`] when the pairs are certified in bulk (a
     /// `pairs/broad` record), else [`CERTIFICATE_FORMAT_V1`].
     pub format: String,
@@ -117,17 +123,17 @@ pub struct CertificateBody {
     /// `YYYY-MM-DDTHH:MM:SSZ`.
     pub issued_at: String,
     /// The normalised scenario and its hash.
-    pub scenario: Embedded,
+    pub scenario: Embedded<V>,
     /// The plan and its hash.
-    pub plan: Embedded,
+    pub plan: Embedded<V>,
     /// The checker's settings.
-    pub checker: Checker,
+    pub checker: Checker<V>,
     /// Every obligation with its verdict and witness.
-    pub obligations: Vec<ObligationRecord>,
+    pub obligations: Vec<ObligationRecord<V>>,
     /// Side conditions, as the checker writes them.
-    pub side_conditions: Vec<Value>,
+    pub side_conditions: Vec<V>,
     /// The falsification campaign.
-    pub falsification: FalsificationRecord,
+    pub falsification: FalsificationRecord<V>,
     /// v2: which parts are proved, re-derived by `verify`, or evidence only
     /// (always [`Evidence::current`]); absent in v1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -202,19 +208,19 @@ impl Tool {
 /// An embedded document with the SHA-256 of its canonical JSON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Embedded {
+pub struct Embedded<V = Value> {
     /// Lower-case hex SHA-256 of the RFC 8785 canonical JSON of `content`.
     pub sha256: String,
     /// The document.
-    pub content: Value,
+    pub content: V,
 }
 
 /// `checker {settings}`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Checker {
+pub struct Checker<V = Value> {
     /// As the checker writes them.
-    pub settings: Value,
+    pub settings: V,
 }
 
 /// The verdict of one obligation.
@@ -232,7 +238,7 @@ pub enum ObligationVerdict {
 /// One obligation of docs/design.md §3.3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ObligationRecord {
+pub struct ObligationRecord<V = Value> {
     /// Unique id, e.g. `pair/robot-1/robot-2`.
     pub id: String,
     /// `wellformed`, `max-width`, `start`, `window`, `reach-stay`, `arena`,
@@ -243,15 +249,15 @@ pub struct ObligationRecord {
     /// Its verdict.
     pub verdict: ObligationVerdict,
     /// Counterexample, window or other explanation (checker-defined).
-    pub detail: Value,
+    pub detail: V,
     /// What lets `verify` re-check the verdict without search (checker-defined).
-    pub witness: Value,
+    pub witness: V,
 }
 
 /// The falsification campaign.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct FalsificationRecord {
+pub struct FalsificationRecord<V = Value> {
     /// The seed (a decimal string in the file; see the module table).
     #[serde(with = "decimal_u64")]
     pub seed: u64,
@@ -260,9 +266,9 @@ pub struct FalsificationRecord {
     /// Number of cases that left their tube.
     pub failed: u64,
     /// Per-agent summaries (falsifier-defined).
-    pub agents: Vec<Value>,
+    pub agents: Vec<V>,
     /// Failing cases (falsifier-defined).
-    pub counterexamples: Vec<Value>,
+    pub counterexamples: Vec<V>,
     /// v2: the adversary of the campaign (`random`, `push-out`, `chatter`
     /// or `all`); absent in v1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -343,9 +349,9 @@ impl std::fmt::Display for CertificateVerdict {
 /// The overall verdict the obligations and the campaign imply: refuted
 /// beats falsified beats inconclusive; `certified` needs at least one
 /// obligation, all certified, and no failed case.
-pub fn derive_verdict(
-    obligations: &[ObligationRecord],
-    falsification: &FalsificationRecord,
+pub fn derive_verdict<V>(
+    obligations: &[ObligationRecord<V>],
+    falsification: &FalsificationRecord<V>,
 ) -> CertificateVerdict {
     if obligations
         .iter()
@@ -362,6 +368,118 @@ pub fn derive_verdict(
         CertificateVerdict::Inconclusive
     } else {
         CertificateVerdict::Certified
+    }
+}
+
+/// A free-form part of a certificate as [`Value`] or as its text: what the
+/// verdict rule reads from side-condition records.
+pub trait FreeForm {
+    /// The worst `status` member at any depth: `fails`, else `undecided`,
+    /// else holds ([`side_condition_status`]).
+    fn worst_status(&self) -> crate::check::side::Status;
+}
+
+impl FreeForm for Value {
+    fn worst_status(&self) -> crate::check::side::Status {
+        side_condition_status(std::slice::from_ref(self))
+    }
+}
+
+impl FreeForm for &serde_json::value::RawValue {
+    /// Read from the text with the strict reader, without a tree. Text the
+    /// reader refuses (never the case inside a certificate that was read)
+    /// counts as `undecided`, so it can never make a verdict `certified`.
+    fn worst_status(&self) -> crate::check::side::Status {
+        crate::json::build_strict::<StatusScan>(self.get())
+            .map_or(crate::check::side::Status::Undecided, |s| s.worst())
+    }
+}
+
+/// [`FreeForm::worst_status`] of text, built bottom up by the strict reader.
+enum StatusScan {
+    /// A string, and the status it names (`fails` or `undecided`), if any.
+    Str(Option<crate::check::side::Status>),
+    /// Anything else: the worst status inside it.
+    Worst(crate::check::side::Status),
+}
+
+impl StatusScan {
+    fn worst(&self) -> crate::check::side::Status {
+        match self {
+            StatusScan::Str(_) => crate::check::side::Status::Holds,
+            StatusScan::Worst(s) => *s,
+        }
+    }
+}
+
+/// The members of an object [`StatusScan`] reads: their keys (the strict
+/// reader's duplicate check) and the worst status so far.
+#[derive(Default)]
+struct ScannedMembers {
+    keys: std::collections::BTreeSet<String>,
+    worst: Option<crate::check::side::Status>,
+}
+
+/// The worse of two statuses: fails, then undecided, then holds.
+fn worse(
+    a: crate::check::side::Status,
+    b: crate::check::side::Status,
+) -> crate::check::side::Status {
+    use crate::check::side::Status;
+    match (a, b) {
+        (Status::Fails, _) | (_, Status::Fails) => Status::Fails,
+        (Status::Undecided, _) | (_, Status::Undecided) => Status::Undecided,
+        _ => Status::Holds,
+    }
+}
+
+impl crate::json::Build for StatusScan {
+    type Error = std::convert::Infallible;
+    type Members = ScannedMembers;
+    fn null() -> StatusScan {
+        StatusScan::Worst(crate::check::side::Status::Holds)
+    }
+    fn bool(_: bool) -> StatusScan {
+        StatusScan::null()
+    }
+    fn number(_: serde_json::Number) -> Result<StatusScan, Self::Error> {
+        Ok(StatusScan::null())
+    }
+    fn float(_: f64) -> Result<StatusScan, Self::Error> {
+        Ok(StatusScan::null())
+    }
+    fn string(s: String) -> StatusScan {
+        use crate::check::side::Status;
+        StatusScan::Str(match s.as_str() {
+            "fails" => Some(Status::Fails),
+            "undecided" => Some(Status::Undecided),
+            _ => None,
+        })
+    }
+    type Items = Option<crate::check::side::Status>;
+    fn push(items: &mut Self::Items, item: StatusScan) {
+        *items = Some(worse(items.unwrap_or(item.worst()), item.worst()));
+    }
+    fn array(items: Self::Items) -> Result<StatusScan, Self::Error> {
+        Ok(StatusScan::Worst(
+            items.unwrap_or(crate::check::side::Status::Holds),
+        ))
+    }
+    fn has(members: &Self::Members, key: &str) -> bool {
+        members.keys.contains(key)
+    }
+    fn insert(members: &mut Self::Members, key: String, value: StatusScan) {
+        let named = match (&value, key.as_str()) {
+            (StatusScan::Str(Some(s)), "status") => *s,
+            _ => value.worst(),
+        };
+        members.worst = Some(worse(members.worst.unwrap_or(named), named));
+        members.keys.insert(key);
+    }
+    fn object(members: Self::Members, _depth: usize) -> Result<StatusScan, Self::Error> {
+        Ok(StatusScan::Worst(
+            members.worst.unwrap_or(crate::check::side::Status::Holds),
+        ))
     }
 }
 
@@ -396,14 +514,17 @@ pub fn side_condition_status(side_conditions: &[Value]) -> crate::check::side::S
 /// a side condition that fails makes it `conditions-fail` (the tubes are
 /// certified, the controller conditions fail) and one that is undecided
 /// makes it `inconclusive`.
-pub fn derive_verdict_v2(
-    obligations: &[ObligationRecord],
-    side_conditions: &[Value],
-    falsification: &FalsificationRecord,
+pub fn derive_verdict_v2<V: FreeForm>(
+    obligations: &[ObligationRecord<V>],
+    side_conditions: &[V],
+    falsification: &FalsificationRecord<V>,
 ) -> CertificateVerdict {
     use crate::check::side::Status;
     let v1 = derive_verdict(obligations, falsification);
-    match (v1, side_condition_status(side_conditions)) {
+    let status = side_conditions
+        .iter()
+        .fold(Status::Holds, |w, c| worse(w, c.worst_status()));
+    match (v1, status) {
         (CertificateVerdict::Certified, Status::Fails) => CertificateVerdict::ConditionsFail,
         (CertificateVerdict::Certified, Status::Undecided) => CertificateVerdict::Inconclusive,
         _ => v1,
@@ -489,6 +610,13 @@ impl CertificateBody {
         Ok(body)
     }
 
+    /// The body as a JSON object (what is signed, after canonicalisation).
+    pub fn to_json_value(&self) -> Value {
+        serde_json::to_value(self).expect("a certificate body serialises to JSON")
+    }
+}
+
+impl<V: FreeForm> CertificateBody<V> {
     /// The format version of this body, if it names a known one.
     pub fn version(&self) -> Option<FormatVersion> {
         FormatVersion::of(&self.format)
@@ -504,11 +632,6 @@ impl CertificateBody {
                 &self.falsification,
             ),
         }
-    }
-
-    /// The body as a JSON object (what is signed, after canonicalisation).
-    pub fn to_json_value(&self) -> Value {
-        serde_json::to_value(self).expect("a certificate body serialises to JSON")
     }
 }
 

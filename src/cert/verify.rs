@@ -1,23 +1,30 @@
 //! Certificate verification (TRUSTED; docs/formats.md §3). Used by `tubecert verify`.
 //!
 //! [`verify_text`] believes nothing the file says about itself. In order:
-//! 1. the text is strict JSON ([`crate::json::parse_strict`]: a duplicated
-//!    key, which a lax reader would silently resolve, is a rejection);
+//! 1. the text is strict JSON (the rules of [`crate::json::parse_strict`]:
+//!    a duplicated key, which a lax reader would silently resolve, is a
+//!    rejection), read straight into the canonical text of each top-level
+//!    member ([`crate::canonical::canonical_members`]) without building a
+//!    tree;
 //! 2. it is an object whose `format` is [`CERTIFICATE_FORMAT`] (v2) or
 //!    [`CERTIFICATE_FORMAT_V1`] (the version decides the verdict rule,
 //!    whether `evidence` is required, and the pair layout: v2 certifies
 //!    pairs in bulk with one `pairs/broad` record);
 //! 3. the signature record is read, the canonical bytes of the body are
-//!    computed, and the body is read with unknown fields rejected (with their
-//!    path); the signature is `ed25519` of 64 bytes;
+//!    joined, and the body's shape is read from them with unknown fields
+//!    rejected (with their path) and every free-form part left as text
+//!    ([`CertificateBody`]`<&RawValue>`); the signature is `ed25519` of 64
+//!    bytes;
 //! 4. `scenario.sha256` and `plan.sha256` are the SHA-256 of the canonical
 //!    JSON of the embedded contents, and the top-level `verdict` is the one
 //!    the records give;
 //! 5. the signature verifies (strictly) under one of the keys given — and
 //!    only those: the embedded `key_id` only chooses among them. Steps 1–5
-//!    are linear in the file; nothing that grows faster (re-validation, name
+//!    are linear in the file and build nothing in proportion to it beyond
+//!    its canonical text; nothing that grows faster (re-validation, name
 //!    lookups, witnesses) runs before the signature holds, so a forged file
-//!    costs about as much as reading it;
+//!    costs about as much as reading it, in time and in memory; only then is
+//!    the body read as values;
 //! 6. the embedded scenario re-validates and the embedded plan re-loads,
 //!    both in normal form (re-serialising them gives the hashed bytes), the
 //!    plan fits the scenario, and `plan.content.scenario` names it;
@@ -35,8 +42,9 @@
 //!     [`WitnessChecker`] plugged in.
 //!
 //! The signed bytes are the canonical JSON of the body **as received** (the
-//! parsed object minus `signature`), never of a re-serialised struct, so a
-//! field the typed reader might normalise cannot slip past the signature.
+//! document minus `signature`), never of a re-serialised struct, so a
+//! field the typed reader might normalise cannot slip past the signature;
+//! the typed readings are of those same bytes.
 //! Every string from the file that reaches a message is sanitized for the
 //! terminal ([`crate::term`]). A policy ([`super::policy`]) is applied by
 //! the caller on the [`Verified`] result.
@@ -53,9 +61,11 @@ use super::model::{
     canonical_sha256, CertificateBody, Evidence, FormatVersion, ObligationRecord, SignatureRecord,
     CERTIFICATE_FORMAT, CERTIFICATE_FORMAT_V1, SIGNATURE_ALG,
 };
+use crate::canonical::{canonical_members, canonical_text, TextError};
 use crate::json::StrictJsonError;
 use crate::plan::Plan;
 use crate::scenario::{self, Scenario, Syntax};
+use serde_json::value::RawValue;
 
 /// Why a certificate was rejected. Each variant is one reason; its
 /// [`Rejection::code`] is a stable machine-readable name.
@@ -395,27 +405,52 @@ pub struct Verified {
 /// JSON of the parsed object without its `signature` member (for
 /// `--dump-canonical`; it checks nothing else).
 pub fn signed_bytes(text: &str) -> Result<Vec<u8>, Rejection> {
-    let mut value = parse(text)?;
-    let Value::Object(members) = &mut value else {
-        return Err(Rejection::BadFormat {
-            found: "not a JSON object".into(),
-        });
-    };
-    members.remove("signature");
-    crate::canonical::to_canonical_bytes(&value).map_err(|e| Rejection::NotCanonical {
-        detail: e.to_string(),
-    })
+    let members = canonical_members(text)?.ok_or_else(|| Rejection::BadFormat {
+        found: "not a JSON object".into(),
+    })?;
+    Ok(members.canonical_without("signature").into_bytes())
 }
 
 /// The signature bytes of a certificate (for exporting to other tools).
 pub fn signature_bytes(text: &str) -> Result<Vec<u8>, Rejection> {
-    let value = parse(text)?;
+    let value = some_members(text, &["signature"])?;
     let sig = value
         .get("signature")
         .cloned()
         .ok_or(Rejection::MissingSignature)?;
     let record: SignatureRecord = typed(&sig, "signature")?;
     decode_signature(&record.value).map(|s| s.to_bytes().to_vec())
+}
+
+/// The object of the named top-level members of JSON text, read strictly;
+/// the other members are read (and checked) as text only, never as values.
+fn some_members(text: &str, names: &[&str]) -> Result<Value, Rejection> {
+    let members = canonical_members(text)?.ok_or_else(|| Rejection::BadFormat {
+        found: "not a JSON object".into(),
+    })?;
+    let mut out = serde_json::Map::new();
+    for name in names {
+        if let Some(t) = members.get(name) {
+            out.insert(name.to_string(), parse(t)?);
+        }
+    }
+    Ok(Value::Object(out))
+}
+
+impl From<TextError> for Rejection {
+    fn from(e: TextError) -> Rejection {
+        match e {
+            TextError::Json(StrictJsonError::DuplicateKey { key, path }) => {
+                Rejection::DuplicateKey { key, path }
+            }
+            TextError::Json(other) => Rejection::Syntax {
+                detail: other.to_string(),
+            },
+            TextError::Canonical(e) => Rejection::NotCanonical {
+                detail: e.to_string(),
+            },
+        }
+    }
 }
 
 fn parse(text: &str) -> Result<Value, Rejection> {
@@ -433,9 +468,15 @@ fn typed<T: DeserializeOwned>(value: &Value, prefix: &str) -> Result<T, Rejectio
     serde_path_to_error::deserialize(value).map_err(|e| typed_error(e, prefix))
 }
 
-/// As [`typed`], consuming the tree (strings and arrays are moved, not copied).
-fn typed_owned<T: DeserializeOwned>(value: Value, prefix: &str) -> Result<T, Rejection> {
-    serde_path_to_error::deserialize(value).map_err(|e| typed_error(e, prefix))
+/// Typed reading of JSON text with the path of the first problem (serde's
+/// position suffix, which would point into the canonical text, is dropped).
+fn typed_text<'a, T: serde::Deserialize<'a>>(text: &'a str, prefix: &str) -> Result<T, Rejection> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| typed_error(e, prefix))?;
+    de.end().map_err(|e| Rejection::Syntax {
+        detail: e.to_string(),
+    })?;
+    Ok(value)
 }
 
 fn typed_error(e: serde_path_to_error::Error<serde_json::Error>, prefix: &str) -> Rejection {
@@ -446,7 +487,10 @@ fn typed_error(e: serde_path_to_error::Error<serde_json::Error>, prefix: &str) -
             (false, ".") => prefix.to_string(),
             (false, _) => format!("{prefix}.{inner}"),
         };
-        let msg = e.inner().to_string();
+        let inner = e.inner();
+        let full = inner.to_string();
+        let suffix = format!(" at line {} column {}", inner.line(), inner.column());
+        let msg = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
         if let Some(rest) = msg.strip_prefix("unknown field `") {
             // serde_path_to_error's path normally ends with the unknown key;
             // append it if a serde version stops at the enclosing object.
@@ -497,19 +541,18 @@ pub fn verify_text(
     keys: &[VerifyingKey],
     checker: &dyn WitnessChecker,
 ) -> Result<Verified, Rejection> {
-    // 1-2. Strict JSON (linear), object, format first (a future format is
-    // named as such).
-    let mut value = parse(text)?;
-    let Value::Object(members) = &mut value else {
-        return Err(Rejection::BadFormat {
-            found: "not a JSON object".into(),
-        });
-    };
-    let version = match members.get("format") {
-        Some(Value::String(s)) => FormatVersion::of(s).ok_or_else(|| Rejection::BadFormat {
-            found: format!("format is {:?}", crate::term::sanitize(s)),
+    // 1-2. Strict JSON read straight into the canonical text of each
+    // top-level member (linear time; no tree, so memory stays a small
+    // multiple of the file whatever its shape), an object, format first (a
+    // future format is named as such).
+    let members = canonical_members(text)?.ok_or_else(|| Rejection::BadFormat {
+        found: "not a JSON object".into(),
+    })?;
+    let version = match members.get("format").map(serde_json::from_str::<String>) {
+        Some(Ok(s)) => FormatVersion::of(&s).ok_or_else(|| Rejection::BadFormat {
+            found: format!("format is {:?}", crate::term::sanitize(&s)),
         })?,
-        Some(_) => {
+        Some(Err(_)) => {
             return Err(Rejection::BadFormat {
                 found: "format is not a string".into(),
             })
@@ -520,63 +563,63 @@ pub fn verify_text(
             })
         }
     };
-    // 3. Split off the signature; the rest, as received, is what was signed.
-    let signature_value = members
-        .remove("signature")
+    // 3. Split off the signature; the canonical rest, as received, is what
+    // was signed. The body's shape is read from those bytes with the
+    // free-form parts left as text (`&RawValue`): unknown fields are
+    // rejected with their path, and nothing proportional to the content is
+    // built before the signature holds.
+    let signature_text = members
+        .get("signature")
         .ok_or(Rejection::MissingSignature)?;
-    let signature: SignatureRecord = typed(&signature_value, "signature")?;
-    // The signed bytes first, then the typed body is read by moving the
-    // parsed tree (no deep copy: peak memory stays near one tree).
-    let signed =
-        super::canonical::to_canonical_bytes(&value).map_err(|e| Rejection::NotCanonical {
-            detail: e.to_string(),
-        })?;
-    let body: CertificateBody = typed_owned(value, "")?;
+    let signature: SignatureRecord = typed_text(signature_text, "signature")?;
+    let signed = members.canonical_without("signature");
+    drop(members);
+    let shape: CertificateBody<&RawValue> = typed_text(&signed, "")?;
     // 4.
     if signature.alg != SIGNATURE_ALG {
         return Err(Rejection::UnsupportedAlgorithm { alg: signature.alg });
     }
     let sig = decode_signature(&signature.value)?;
-    // 5. Hashes of the embedded documents (their canonical forms exist: the
-    // whole body's does). Linear work, like the signature itself.
-    let hash = |v: &Value| {
-        canonical_sha256(v).map_err(|e| Rejection::NotCanonical {
-            detail: e.to_string(),
-        })
+    // 5. Hashes of the embedded documents (canonical text, hashed). Linear
+    // work, like the signature itself.
+    let hash = |raw: &RawValue| -> Result<String, Rejection> {
+        Ok(crate::canonical::sha256_hex(
+            canonical_text(raw.get())?.as_bytes(),
+        ))
     };
-    let scenario_hash = hash(&body.scenario.content)?;
-    if scenario_hash != body.scenario.sha256 {
+    let scenario_hash = hash(shape.scenario.content)?;
+    if scenario_hash != shape.scenario.sha256 {
         return Err(Rejection::ScenarioHashMismatch {
-            recorded: body.scenario.sha256.clone(),
+            recorded: shape.scenario.sha256.clone(),
             computed: scenario_hash,
         });
     }
-    let plan_hash = hash(&body.plan.content)?;
-    if plan_hash != body.plan.sha256 {
+    let plan_hash = hash(shape.plan.content)?;
+    if plan_hash != shape.plan.sha256 {
         return Err(Rejection::PlanHashMismatch {
-            recorded: body.plan.sha256.clone(),
+            recorded: shape.plan.sha256.clone(),
             computed: plan_hash,
         });
     }
     // 6. The verdict follows from the records (linear, no lookups).
-    let derived = body.derived_verdict();
-    if derived != body.verdict {
+    let derived = shape.derived_verdict();
+    if derived != shape.verdict {
         return Err(inconsistent(format!(
             "verdict is {} but the obligations, side conditions and falsification campaign give {derived}",
-            body.verdict
+            shape.verdict
         )));
     }
+    drop(shape);
     // 7. The signature, under the given keys only; the recorded key id
     // chooses the first to try. Nothing that costs more than linear time in
-    // the file runs before this.
+    // the file, or builds anything in proportion to it, runs before this.
     let recorded = &signature.key_id;
     let mut order: Vec<&VerifyingKey> = keys.iter().filter(|k| key_id(k) == *recorded).collect();
     let named_given = !order.is_empty();
     order.extend(keys.iter().filter(|k| key_id(k) != *recorded));
     let verifier = order
         .into_iter()
-        .find(|k| k.verify_strict(&signed, &sig).is_ok());
-    drop(signed);
+        .find(|k| k.verify_strict(signed.as_bytes(), &sig).is_ok());
     let verifier = match verifier {
         Some(k) => k,
         None if named_given => {
@@ -606,6 +649,15 @@ pub fn verify_text(
             });
         }
     }
+    // The body, typed, from the signed bytes (authentic: what the signer
+    // wrote, free of duplicate keys).
+    let mut body: CertificateBody = typed_text(&signed, "")?;
+    drop(signed);
+    let hash = |v: &Value| {
+        canonical_sha256(v).map_err(|e| Rejection::NotCanonical {
+            detail: e.to_string(),
+        })
+    };
     // 8. Re-load what was hashed (authentic from here on: the checks below
     // catch a signer's mistakes or lies, not a forger's).
     let scenario_text =
@@ -620,11 +672,16 @@ pub fn verify_text(
             "scenario.content is not in normal form (it re-validates to a different scenario)",
         ));
     }
-    let plan =
-        Plan::from_json_value(body.plan.content.clone()).map_err(|e| Rejection::BadPlan {
+    // The plan is read from the content itself (no copy of the tree), which
+    // is then replaced by the plan's normal form: the same canonical bytes,
+    // or the certificate is rejected.
+    let plan = Plan::from_json_value(std::mem::take(&mut body.plan.content)).map_err(|e| {
+        Rejection::BadPlan {
             detail: e.to_string(),
-        })?;
-    if hash(&plan.to_json_value())? != plan_hash {
+        }
+    })?;
+    body.plan.content = plan.to_json_value();
+    if hash(&body.plan.content)? != plan_hash {
         return Err(inconsistent(
             "plan.content is not in normal form (it re-loads to a different plan)",
         ));
@@ -687,7 +744,7 @@ pub fn read_settings(
 /// The recorded checker settings of certificate text, read strictly (for
 /// `verify --full`, before the certificate is verified).
 pub fn recorded_settings(text: &str) -> Result<crate::check::Settings, Rejection> {
-    let value = parse(text)?;
+    let value = some_members(text, &["format", "checker"])?;
     let version = value
         .get("format")
         .and_then(Value::as_str)

@@ -388,6 +388,9 @@ fn open_envelope(
     String,
 > {
     use crate::cert::attest;
+    if !attest::looks_like_envelope(&text) {
+        return Ok(Ok((text, None)));
+    }
     match crate::json::parse_strict(&text) {
         Ok(v) if attest::is_envelope(&v) => {
             Ok(attest::open(&v, keys).map(|o| (o.certificate, Some(o.key))))
