@@ -11,7 +11,8 @@
 //!
 //! Prints, per N: `check` time **with its JSON report written** (as
 //! `tubecert check --format json` writes it), report size, obligations,
-//! candidates, slabs, planted collisions refuted; the 1 ms time-sampling
+//! candidates, slabs, work units (total, largest per obligation, budget),
+//! planted collisions refuted; the 1 ms time-sampling
 //! baseline (benchmark code only, never a checking mode) on the same plan
 //! with the same rayon threads: per instant every tube's box in f64, then
 //! sort-and-sweep on x reusing the previous instant's order (its best broad
@@ -392,13 +393,16 @@ fn main() {
         };
         let found = b.planted.iter().filter(|(p, q, _)| refuted(p, q)).count();
         println!(
-            "N = {n} agents (10 of them planted): check + JSON report {check_s:.3} s ({check_cpu:.2} CPU-s); report {:.2} MB; {} obligations; {} pairs: {} in bulk, {} candidates; {} slabs; pair records certified {cert}, refuted {refu}, inconclusive {inc}; planted collisions refuted {found}/{}",
+            "N = {n} agents (10 of them planted): check + JSON report {check_s:.3} s ({check_cpu:.2} CPU-s); report {:.2} MB; {} obligations; {} pairs: {} in bulk, {} candidates; {} slabs; work {} units, at most {} in one obligation (budget {}); pair records certified {cert}, refuted {refu}, inconclusive {inc}; planted collisions refuted {found}/{}",
             text.len() as f64 / 1e6,
             report.results.len(),
             report.stats.pairs,
             report.stats.pairs - report.stats.narrow_pairs,
             report.stats.narrow_pairs,
             report.stats.slabs,
+            report.stats.work,
+            report.results.iter().map(|r| r.work).max().unwrap_or(0),
+            report.settings.max_work,
             b.planted.len(),
         );
         drop(text);

@@ -190,7 +190,7 @@ fn signed_bytes_are_the_canonical_body() {
     let s = String::from_utf8(want).unwrap();
     assert!(
         s.starts_with(
-            "{\"checker\":{\"settings\":{\"conflict_resolution\":0.01,\"max_depth\":40,\"max_slabs\":100000,\"min_slab\":1e-9}},"
+            "{\"checker\":{\"settings\":{\"conflict_resolution\":0.01,\"max_depth\":40,\"max_slabs\":100000,\"max_work\":250000000,\"min_slab\":1e-9}},"
         ),
         "{s}"
     );
@@ -719,8 +719,30 @@ fn checker_settings_are_read_strictly() {
         (serde_json::json!(null), "bad-field"),
         (
             serde_json::json!({"max_depth": 40, "min_slab": 1e-9, "max_slabs": 100000,
-            "conflict_resolution": 0.01, "shortcut": true}),
+            "max_work": 250000000, "conflict_resolution": 0.01, "shortcut": true}),
             "unknown-field",
+        ),
+        // v2 records the work budget: missing, negative, fractional or not a
+        // number is a rejection naming the member, never a default
+        (
+            serde_json::json!({"max_depth": 40, "min_slab": 1e-9, "max_slabs": 100000,
+            "conflict_resolution": 0.01}),
+            "bad-field",
+        ),
+        (
+            serde_json::json!({"max_depth": 40, "min_slab": 1e-9, "max_slabs": 100000,
+            "max_work": -1, "conflict_resolution": 0.01}),
+            "bad-field",
+        ),
+        (
+            serde_json::json!({"max_depth": 40, "min_slab": 1e-9, "max_slabs": 100000,
+            "max_work": 1.5, "conflict_resolution": 0.01}),
+            "bad-field",
+        ),
+        (
+            serde_json::json!({"max_depth": 40, "min_slab": 1e-9, "max_slabs": 100000,
+            "max_work": "250000000", "conflict_resolution": 0.01}),
+            "bad-field",
         ),
         (
             serde_json::json!({"max_depth": 40, "min_slab": 1e-9}),
@@ -749,6 +771,65 @@ fn checker_settings_are_read_strictly() {
         tubecert::cert::verify::recorded_settings(&text).unwrap(),
         tubecert::check::Settings::default()
     );
+}
+
+#[test]
+fn v1_settings_have_no_work_budget_and_re_derive_without_one() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("certificates/v1");
+    let text = std::fs::read_to_string(dir.join("head-on-swap.json")).unwrap();
+    let s = tubecert::cert::verify::recorded_settings(&text).unwrap();
+    assert_eq!(s.max_work, u64::MAX, "v1 checkers had no work limit");
+    assert_eq!(s.max_slabs, tubecert::check::Settings::default().max_slabs);
+    // one that records a budget (a v1-layout body written by today's
+    // checker) is re-derived with exactly that budget; other members stay
+    // strict
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["checker"]["settings"]["max_work"] = serde_json::json!(1);
+    let s = tubecert::cert::verify::recorded_settings(&v.to_string()).unwrap();
+    assert_eq!(s.max_work, 1);
+    v["checker"]["settings"]["max_work"] = serde_json::json!(-1);
+    let e = tubecert::cert::verify::recorded_settings(&v.to_string()).unwrap_err();
+    assert_eq!(e.code(), "bad-field", "{e}");
+    v["checker"]["settings"]["shortcut"] = serde_json::json!(true);
+    v["checker"]["settings"]["max_work"] = serde_json::json!(1);
+    let e = tubecert::cert::verify::recorded_settings(&v.to_string()).unwrap_err();
+    assert_eq!(e.code(), "unknown-field", "{e}");
+}
+
+#[test]
+fn verify_full_re_derives_with_exactly_the_recorded_work_budget() {
+    use tubecert::cert::obligations::FullRecheck;
+    // a plan checked with no work at all: every slab-searched obligation is
+    // inconclusive, and the certificate records max_work = 0
+    let s = common::scenario();
+    let p = common::plan(&s);
+    let settings = tubecert::check::Settings {
+        max_work: 0,
+        ..tubecert::check::Settings::default()
+    };
+    let report = tubecert::check::check(&s, &p, &settings).unwrap();
+    assert!(report
+        .results
+        .iter()
+        .any(|r| matches!(r.verdict, tubecert::check::Verdict::Inconclusive(_))));
+    let mut body = common::body();
+    body.checker.settings = serde_json::to_value(&report.settings).unwrap();
+    body.obligations = tubecert::cert::obligations::records(&report);
+    body.verdict = body.derived_verdict();
+    assert_eq!(body.verdict, CertificateVerdict::Inconclusive);
+    let text = common::certificate_text(&body, &common::key(1));
+    let keys = [common::key(1).verifying_key()];
+    let full = |text: &str| {
+        let settings = tubecert::cert::verify::recorded_settings(text).unwrap();
+        verify_text(text, &keys, &FullRecheck { settings })
+    };
+    let v = full(&text).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(v.settings.max_work, 0);
+    // the same records re-signed with the default budget: re-derived with
+    // that budget the obligations are certified, not inconclusive
+    body.checker.settings = serde_json::to_value(tubecert::check::Settings::default()).unwrap();
+    let text = common::certificate_text(&body, &common::key(1));
+    assert_eq!(full(&text).unwrap_err().code(), "witness-rejected");
 }
 
 #[test]

@@ -141,6 +141,7 @@ pub fn at_least_default(s: &Settings) -> bool {
     s.max_depth >= d.max_depth
         && s.min_slab <= d.min_slab
         && s.max_slabs >= d.max_slabs
+        && s.max_work >= d.max_work
         && s.conflict_resolution <= d.conflict_resolution
 }
 

@@ -665,12 +665,19 @@ pub fn verify_text(
 /// The checker settings a certificate records, read strictly (unknown or
 /// missing members are rejections naming `checker.settings.…`). `verify
 /// --full` re-derives with exactly these.
+///
+/// v2 records the work budget `max_work` (required). v1 checkers had none:
+/// in a v1 certificate the member is optional, and without it the
+/// certificate is re-derived with no work limit (`u64::MAX`), as it was
+/// made.
 pub fn read_settings(
     settings: &Value,
     version: FormatVersion,
 ) -> Result<crate::check::Settings, Rejection> {
-    let _ = version;
-    let s: crate::check::Settings = typed(settings, "checker.settings")?;
+    let s: crate::check::Settings = match version {
+        FormatVersion::V2 => typed(settings, "checker.settings")?,
+        FormatVersion::V1 => typed::<SettingsV1>(settings, "checker.settings")?.into(),
+    };
     let bad = |path: &str, detail: &str| Rejection::BadField {
         path: format!("checker.settings.{path}"),
         detail: detail.to_string(),
@@ -682,6 +689,31 @@ pub fn read_settings(
         return Err(bad("conflict_resolution", "must be a finite number ≥ 0"));
     }
     Ok(s)
+}
+
+/// `checker.settings` of a `tubecert-certificate/v1` certificate: the v2
+/// settings with the work budget optional.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SettingsV1 {
+    max_depth: u32,
+    min_slab: f64,
+    max_slabs: u64,
+    #[serde(default)]
+    max_work: Option<u64>,
+    conflict_resolution: f64,
+}
+
+impl From<SettingsV1> for crate::check::Settings {
+    fn from(s: SettingsV1) -> crate::check::Settings {
+        crate::check::Settings {
+            max_depth: s.max_depth,
+            min_slab: s.min_slab,
+            max_slabs: s.max_slabs,
+            max_work: s.max_work.unwrap_or(u64::MAX),
+            conflict_resolution: s.conflict_resolution,
+        }
+    }
 }
 
 /// The recorded checker settings of certificate text, read strictly (for

@@ -9,6 +9,7 @@
 //! the witness checker — uses.
 
 use super::details::{self, PointView, SlabView, SIDES};
+use super::search::{Budget, LP_UNITS_PER_ENTRY};
 use super::{Counterexample, Enclosure, Sep};
 use crate::interval::{IBox, Interval};
 use crate::tube::{Segment, Tube};
@@ -66,6 +67,34 @@ pub(crate) fn segment_for(tube: &Tube, s0: f64, s1: f64) -> Option<&Segment> {
     (s.t0() <= s0 && s0 <= s1 && s1 <= s.t1()).then_some(s)
 }
 
+/// Work units of restricting every bound of `seg` to a slab: `(d + 1)³` per
+/// bound polynomial of degree `d` (`Bernstein::restrict` runs `d + 1`
+/// de Casteljau passes of at most `d + 1` levels over `d + 1` coefficients).
+fn restrict_units(seg: &Segment) -> u64 {
+    bound_units(seg, 3)
+}
+
+/// Work units of evaluating every bound of `seg` at an instant: `(d + 1)²`
+/// per bound (one de Casteljau pass).
+fn eval_units(seg: &Segment) -> u64 {
+    bound_units(seg, 2)
+}
+
+fn bound_units(seg: &Segment, power: u32) -> u64 {
+    let n = |c: &[f64]| (c.len() as u64).saturating_pow(power);
+    (0..seg.dim()).fold(0u64, |acc, k| {
+        acc.saturating_add(n(seg.lower_coeffs(k)))
+            .saturating_add(n(seg.upper_coeffs(k)))
+    })
+}
+
+/// Work units of one pass over a hull's points (`points × dimension`).
+fn hull_units(points: &[Vec<f64>]) -> u64 {
+    points
+        .iter()
+        .fold(0u64, |acc, p| acc.saturating_add(p.len() as u64))
+}
+
 /// An enclosure of `R(t)` for a counterexample.
 fn enclosure(of: &str, v: &PointView) -> Enclosure {
     let (lo, hi) = v.outer_box();
@@ -98,22 +127,48 @@ impl<'a> Claim<'a> {
         }
     }
 
-    fn views(&self, s0: f64, s1: f64) -> Option<(SlabView, Option<SlabView>)> {
+    /// The restricted views of the slab, paid for from `budget` (`None` if
+    /// the slab is not inside one segment of every tube, or the budget
+    /// refuses).
+    fn views(&self, s0: f64, s1: f64, budget: &Budget) -> Option<(SlabView, Option<SlabView>)> {
         let (a, b) = self.tubes();
-        let va = SlabView::new(segment_for(a, s0, s1)?, s0, s1);
-        let vb = match b {
-            Some(b) => Some(SlabView::new(segment_for(b, s0, s1)?, s0, s1)),
+        let sa = segment_for(a, s0, s1)?;
+        let sb = match b {
+            Some(b) => Some(segment_for(b, s0, s1)?),
             None => None,
         };
-        Some((va, vb))
+        let units = restrict_units(sa).saturating_add(sb.map_or(0, restrict_units));
+        if !budget.charge(units) {
+            return None;
+        }
+        Some((
+            SlabView::new(sa, s0, s1),
+            sb.map(|s| SlabView::new(s, s0, s1)),
+        ))
     }
 
-    /// Re-verifies a slab from its recorded separation, without search.
+    /// Re-verifies a slab from its recorded separation, without search
+    /// (the witness checker's entry point: no budget).
     /// `Err` says why the slab is not proved.
     pub(crate) fn verify(&self, s0: f64, s1: f64, sep: &Option<Sep>) -> Result<(), String> {
-        let (va, vb) = self
-            .views(s0, s1)
-            .ok_or_else(|| "slab is not inside one segment of every tube involved".to_string())?;
+        self.verify_within(s0, s1, sep, &Budget::unlimited())
+    }
+
+    /// [`Claim::verify`], paying the work from `budget`.
+    fn verify_within(
+        &self,
+        s0: f64,
+        s1: f64,
+        sep: &Option<Sep>,
+        budget: &Budget,
+    ) -> Result<(), String> {
+        let (va, vb) = self.views(s0, s1, budget).ok_or_else(|| {
+            if budget.exhausted() {
+                "the work budget is spent".to_string()
+            } else {
+                "slab is not inside one segment of every tube involved".to_string()
+            }
+        })?;
         let dim = va.dim();
         let axis = |sep: &Option<Sep>| match sep {
             Some(Sep::Axis { dim: k, side }) if *k < dim => Ok((*k, *side)),
@@ -153,6 +208,9 @@ impl<'a> Claim<'a> {
             }
             Claim::Hull { points, rho, .. } => match sep {
                 Some(Sep::Plane { normal }) => {
+                    if !budget.charge(hull_units(points)) {
+                        return Err("the work budget is spent".to_string());
+                    }
                     details::clearance_tube_hull(&va, points, *rho, normal)
                 }
                 _ => return Err("needs a separating hyperplane normal".to_string()),
@@ -175,11 +233,13 @@ impl<'a> Claim<'a> {
 
     /// Tries to prove a slab; returns the separation to record. `hint` carries
     /// the last hyperplane normal found between slabs (convex obstacles).
+    /// The work is paid from `budget`; `None` if it refuses.
     pub(crate) fn prove(
         &self,
         s0: f64,
         s1: f64,
         hint: &mut Option<Vec<f64>>,
+        budget: &Budget,
     ) -> Option<Option<Sep>> {
         if let Claim::Width { .. }
         | Claim::MaxWidth { .. }
@@ -187,9 +247,9 @@ impl<'a> Claim<'a> {
         | Claim::Ball { .. } = self
         {
             // nothing to choose: proving is verifying
-            return self.verify(s0, s1, &None).ok().map(|_| None);
+            return self.verify_within(s0, s1, &None, budget).ok().map(|_| None);
         }
-        let (va, vb) = self.views(s0, s1)?;
+        let (va, vb) = self.views(s0, s1, budget)?;
         match self {
             Claim::Width { .. }
             | Claim::MaxWidth { .. }
@@ -217,10 +277,18 @@ impl<'a> Claim<'a> {
                 None
             }
             Claim::Hull { points, rho, .. } => {
+                let pass = hull_units(points);
                 if let Some(n) = hint.as_ref() {
+                    if !budget.charge(pass) {
+                        return None;
+                    }
                     if details::clearance_tube_hull(&va, points, *rho, n) {
                         return Some(Some(Sep::Plane { normal: n.clone() }));
                     }
+                }
+                // the LP, then the kernel check of its normal
+                if !budget.charge(pass.saturating_mul(LP_UNITS_PER_ENTRY).saturating_add(pass)) {
+                    return None;
                 }
                 // UNTRUSTED proposal: an LP over the slab's outer box inflated by ρ;
                 // only the kernel check below decides.
@@ -247,10 +315,32 @@ impl<'a> Claim<'a> {
     /// says where the search looked; when its midpoint rounds onto the join
     /// at `s1`, the refutation is still judged by the rule, so a
     /// counterexample `check` records is one `verify` re-establishes.
-    pub(crate) fn refute(&self, s0: f64, s1: f64, t: f64) -> Option<Counterexample> {
+    ///
+    /// The work is paid from `budget`; `None` if it refuses.
+    pub(crate) fn refute(
+        &self,
+        s0: f64,
+        s1: f64,
+        t: f64,
+        budget: &Budget,
+    ) -> Option<Counterexample> {
         debug_assert!(s0 <= t && t <= s1);
         let (a, b) = self.tubes();
-        let pa = PointView::new(segment_for(a, t, t)?, t);
+        let sa = segment_for(a, t, t)?;
+        let sb = match b {
+            Some(b) => Some(segment_for(b, t, t)?),
+            None => None,
+        };
+        let mut units = eval_units(sa).saturating_add(sb.map_or(0, eval_units));
+        if let Claim::Hull { points, .. } = self {
+            // the LP for barycentric weights, the vertex pass and the combination
+            let pass = hull_units(points);
+            units = units.saturating_add(pass.saturating_mul(LP_UNITS_PER_ENTRY + 2));
+        }
+        if !budget.charge(units) {
+            return None;
+        }
+        let pa = PointView::new(sa, t);
         let ce = |reason: String, boxes: Vec<Enclosure>| Counterexample {
             time: t,
             boxes,
@@ -282,7 +372,7 @@ impl<'a> Claim<'a> {
             }),
             Claim::Pair { m, .. } => {
                 let b = b.expect("a pair has two tubes");
-                let pb = PointView::new(segment_for(b, t, t)?, t);
+                let pb = PointView::new(sb.expect("a pair has two segments"), t);
                 details::collision_tube_tube_at(&pa, &pb, *m).then(|| {
                     ce(
                         "the inflated boxes share a point".to_string(),

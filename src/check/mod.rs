@@ -25,6 +25,11 @@
 //! | `pairs/broad` | every pair that is not a candidate of the piece sweep satisfies the `pair` claim (one record, witness `sweep`; [`bulk`]) | `[0, H]` |
 //! | `pair/<a>/<b>` | `(R_a(t) ⊕ (r_a + r_b + c)) ∩ R_b(t) = ∅`, for the candidate pairs of the sweep | `[0, H]` |
 //!
+//! Every search is bounded per obligation by [`Settings`]: bisection depth,
+//! minimum slab width, slab count and work ([`Settings::max_work`], counted
+//! in deterministic kernel operations); what a limit leaves undecided is
+//! `Inconclusive`, never certified.
+//!
 //! Inflation `⊕ r` is by `r` in every dimension (a box containing the body
 //! ball), so clearance `c` is measured in the max norm. Separation is strict:
 //! touching is a collision. Containment is closed.
@@ -58,7 +63,7 @@ pub use witness::{verify_verdict, verify_witness, SlabProof, Witness, WitnessErr
 
 use claims::Claim;
 use details::margin;
-use search::{branch_and_bound, Mode, Outcome};
+use search::{branch_and_bound, Budget, Mode, Outcome};
 
 /// The checker's limits. Recorded in reports and certificates: a verdict is
 /// only meaningful together with them.
@@ -71,10 +76,28 @@ pub struct Settings {
     pub min_slab: f64,
     /// Most slabs examined per obligation; the rest is unresolved.
     pub max_slabs: u64,
+    /// Most work per obligation, in kernel work units; when spent, the slab
+    /// being examined and every later one are unresolved. Units are
+    /// deterministic counts (the same with any thread count): restricting a
+    /// bound polynomial of degree `d` to a slab costs `(d + 1)³`, evaluating
+    /// it at an instant `(d + 1)²`, one pass of the kernel over a convex
+    /// obstacle's points `P · D` (points × dimension), and one untrusted LP
+    /// over them `1000 · P · D`. A charge is made before the work it pays
+    /// for and refused if it does not fit, so an obligation never spends
+    /// more than `max_work`.
+    pub max_work: u64,
     /// Pairwise query only: refuted slabs are bisected down to this width
     /// (seconds) to delimit the collision windows.
     pub conflict_resolution: f64,
 }
+
+/// The default [`Settings::max_work`]: `2.5·10⁸` work units per obligation.
+/// On the hostile plans of `tests/check_budget.rs` (degree-32 bounds one ulp
+/// apart; a 1,000-point convex obstacle one ulp away) that is about two
+/// seconds of one core; a pair of 2-D degree-5 tubes costs about 2,000 units
+/// per slab, so for such plans `max_slabs` still binds first. The shipped
+/// scenarios spend at most about 14,000 units on any obligation.
+pub const DEFAULT_MAX_WORK: u64 = 250_000_000;
 
 impl Default for Settings {
     fn default() -> Settings {
@@ -82,6 +105,7 @@ impl Default for Settings {
             max_depth: 40,
             min_slab: 1e-9,
             max_slabs: 100_000,
+            max_work: DEFAULT_MAX_WORK,
             conflict_resolution: 1e-2,
         }
     }
@@ -271,11 +295,14 @@ pub struct ObligationResult {
     pub verdict: Verdict,
     /// Slabs examined by the search (0 for broad-phase pairs).
     pub slabs: u64,
+    /// Work units spent by the search ([`Settings::max_work`]; 0 for
+    /// broad-phase pairs and `pairs/broad`).
+    pub work: u64,
 }
 
 impl ObligationResult {
     /// The result as JSON: `id`, `kind`, `agents`, `window`, `verdict`,
-    /// `slabs`, and `witness` (certified), `counterexample` (refuted) or
+    /// `slabs`, `work`, and `witness` (certified), `counterexample` (refuted) or
     /// `unresolved` (inconclusive). The element of `obligations` in
     /// `tubecert check --format json` (documented in `cli::check`).
     pub fn to_json(&self) -> serde_json::Value {
@@ -286,6 +313,7 @@ impl ObligationResult {
             "window": self.obligation.window,
             "verdict": self.verdict.name(),
             "slabs": self.slabs,
+            "work": self.work,
         });
         let (key, detail) = match &self.verdict {
             Verdict::Certified(w) => ("witness", serde_json::to_value(w)),
@@ -320,6 +348,8 @@ pub struct Stats {
     pub narrow_pairs: u64,
     /// Slabs examined over all obligations.
     pub slabs: u64,
+    /// Work units spent over all obligations.
+    pub work: u64,
 }
 
 /// Everything `check` found.
@@ -743,12 +773,14 @@ fn run_claim(claim: &Claim<'_>, window: [f64; 2], settings: &Settings, mode: Mod
         .chain(b.map(|t| t.breakpoints()).unwrap_or_default());
     let cuts = search::cuts(window[0], window[1], bps);
     let mut hint = None;
+    let budget = Budget::new(settings.max_work);
     branch_and_bound(
         &cuts,
         settings,
         mode,
-        |s0, s1| claim.prove(s0, s1, &mut hint),
-        |s0, s1, t| claim.refute(s0, s1, t),
+        &budget,
+        |s0, s1| claim.prove(s0, s1, &mut hint, &budget),
+        |s0, s1, t| claim.refute(s0, s1, t, &budget),
     )
 }
 
@@ -758,14 +790,15 @@ pub fn check_obligation(
     ob: &Obligation,
     settings: &Settings,
 ) -> ObligationResult {
-    let done = |verdict, slabs| ObligationResult {
+    let done = |verdict, slabs, work| ObligationResult {
         obligation: ob.clone(),
         verdict,
         slabs,
+        work,
     };
     if let Kind::Wellformed { agent } = ob.kind {
         if let Err(ce) = check_joins(problem.tube(agent)) {
-            return done(Verdict::Refuted(ce), 0);
+            return done(Verdict::Refuted(ce), 0, 0);
         }
     }
     let Some(claim) = problem.claim(&ob.kind) else {
@@ -773,6 +806,7 @@ pub fn check_obligation(
         let sweep = problem.sweep(bulk::DEFAULT_MAX_PIECE);
         return done(
             Verdict::Certified(sweep.witness(problem.scenario.agents.len())),
+            0,
             0,
         );
     };
@@ -782,8 +816,8 @@ pub fn check_obligation(
         settings,
         Mode::FirstRefutation,
     );
-    let slabs = out.examined;
-    done(verdict_of(out), slabs)
+    let (slabs, work) = (out.examined, out.work);
+    done(verdict_of(out), slabs, work)
 }
 
 /// Checks every obligation of a plan against its scenario. Obligations are
@@ -819,6 +853,7 @@ pub fn check_with_pieces(
                     obligation: ob.clone(),
                     verdict: Verdict::Certified(sweep.witness(n)),
                     slabs: 0,
+                    work: 0,
                 };
             }
             if let Kind::Pair { a, b } = ob.kind {
@@ -827,6 +862,7 @@ pub fn check_with_pieces(
                         obligation: ob.clone(),
                         verdict: Verdict::Certified(Witness::BroadPhase),
                         slabs: 0,
+                        work: 0,
                     };
                 }
             }
@@ -843,6 +879,9 @@ pub fn check_with_pieces(
         pairs: (n * n.saturating_sub(1) / 2) as u64,
         narrow_pairs: sweep.candidates.len() as u64,
         slabs: results.iter().map(|r| r.slabs).sum(),
+        work: results
+            .iter()
+            .fold(0u64, |acc, r| acc.saturating_add(r.work)),
     };
     Ok(CheckReport {
         settings: settings.clone(),
@@ -863,6 +902,8 @@ pub struct PairReport {
     pub collisions: Vec<Counterexample>,
     /// Slabs examined.
     pub slabs: u64,
+    /// Work units spent ([`Settings::max_work`]).
+    pub work: u64,
 }
 
 impl PairReport {
@@ -984,6 +1025,7 @@ fn pair_conflicts_mode(
         conflicts: Vec::new(),
         collisions: Vec::new(),
         slabs: 0,
+        work: 0,
     };
     if verify_broad(
         a,
@@ -1025,5 +1067,6 @@ fn pair_conflicts_mode(
         conflicts,
         collisions: out.violations,
         slabs: out.examined,
+        work: out.work,
     })
 }

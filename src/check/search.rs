@@ -4,13 +4,85 @@
 //! each piece is a slab that lies inside one segment of every tube. A slab is
 //! *proved* when the claim's slab routine succeeds; otherwise the claim is
 //! tested for a certain violation at the slab midpoint (an instant); otherwise
-//! the slab is bisected, until the depth limit, the minimum slab width or the
-//! slab budget is reached, and what is left is *unresolved*. The search only
-//! ever reports what the slab and point routines established: no slab is
-//! dropped silently.
+//! the slab is bisected, until the depth limit, the minimum slab width, the
+//! slab budget or the work budget ([`Budget`]) is reached, and what is left is
+//! *unresolved*. The search only ever reports what the slab and point routines
+//! established: no slab is dropped silently.
+
+use std::cell::Cell;
 
 use super::witness::SlabProof;
 use super::{Counterexample, Sep, Settings};
+
+/// Work units charged per coefficient entry (hull point × dimension) for one
+/// untrusted LP over a convex obstacle's points ([`crate::geometry`]'s
+/// `separating_normal`, `hull_weights_in_box`): an interior-point solve costs
+/// far more than one interval operation per entry.
+pub(crate) const LP_UNITS_PER_ENTRY: u64 = 1_000;
+
+/// The work budget of one obligation, in deterministic kernel operations
+/// (the unit is documented at [`super::Settings::max_work`]).
+///
+/// Every charge is made *before* the operation it pays for, and refused if
+/// it would take the total above the maximum: then the operation is not
+/// done, the budget is marked exhausted, and the search leaves the slab and
+/// every later one unresolved. So `spent ≤ max` always, and since one
+/// obligation's search is sequential, the count is the same with any number
+/// of threads.
+#[derive(Debug)]
+pub(crate) struct Budget {
+    max: u64,
+    spent: Cell<u64>,
+    exhausted: Cell<bool>,
+}
+
+impl Budget {
+    /// A budget of `max` units.
+    pub(crate) fn new(max: u64) -> Budget {
+        Budget {
+            max,
+            spent: Cell::new(0),
+            exhausted: Cell::new(false),
+        }
+    }
+
+    /// No limit (re-checking a witness, whose size the file bounds).
+    pub(crate) fn unlimited() -> Budget {
+        Budget::new(u64::MAX)
+    }
+
+    /// Pays `units` if they fit in what is left; `false` (and exhausted from
+    /// then on) if not.
+    pub(crate) fn charge(&self, units: u64) -> bool {
+        if self.exhausted.get() {
+            return false;
+        }
+        if self.max == u64::MAX {
+            self.spent.set(self.spent.get().saturating_add(units));
+            return true;
+        }
+        match self.spent.get().checked_add(units) {
+            Some(total) if total <= self.max => {
+                self.spent.set(total);
+                true
+            }
+            _ => {
+                self.exhausted.set(true);
+                false
+            }
+        }
+    }
+
+    /// Units spent.
+    pub(crate) fn spent(&self) -> u64 {
+        self.spent.get()
+    }
+
+    /// A charge was refused.
+    pub(crate) fn exhausted(&self) -> bool {
+        self.exhausted.get()
+    }
+}
 
 /// What to do after a certain violation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -39,6 +111,8 @@ pub(crate) struct Outcome {
     pub violations: Vec<Counterexample>,
     /// Slabs examined.
     pub examined: u64,
+    /// Work units spent (at most `settings.max_work`).
+    pub work: u64,
 }
 
 /// The cuts of window `[w0, w1]`: `w0`, the breakpoints strictly inside, `w1`
@@ -58,10 +132,13 @@ pub(crate) fn cuts(w0: f64, w1: f64, breakpoints: impl IntoIterator<Item = f64>)
 /// Runs the search over the slabs between consecutive `cuts` (or the single
 /// instant if there is one cut). `prove(s0, s1)` returns the separation data
 /// of a proved slab; `refute(s0, s1, t)` a certain violation at `t ∈ [s0, s1]`.
+/// Both charge their work to `budget`; once it is exhausted, the slab being
+/// examined and every later one are unresolved.
 pub(crate) fn branch_and_bound(
     cuts: &[f64],
     settings: &Settings,
     mode: Mode,
+    budget: &Budget,
     mut prove: impl FnMut(f64, f64) -> Option<Option<Sep>>,
     mut refute: impl FnMut(f64, f64, f64) -> Option<Counterexample>,
 ) -> Outcome {
@@ -75,8 +152,8 @@ pub(crate) fn branch_and_bound(
     for root in roots {
         stack.push((root, 0));
         while let Some(([s0, s1], depth)) = stack.pop() {
-            if out.examined >= settings.max_slabs {
-                // budget exhausted: everything left is unresolved, in time order
+            if out.examined >= settings.max_slabs || budget.exhausted() {
+                // a budget is exhausted: everything left is unresolved, in time order
                 out.unresolved.push([s0, s1]);
                 continue;
             }
@@ -85,14 +162,25 @@ pub(crate) fn branch_and_bound(
                 out.proofs.push(SlabProof { t: [s0, s1], sep });
                 continue;
             }
+            if budget.exhausted() {
+                // the proof attempt could not be paid for
+                out.unresolved.push([s0, s1]);
+                continue;
+            }
             let m = if s0 == s1 { s0 } else { 0.5 * s0 + 0.5 * s1 };
             let splittable =
                 depth < settings.max_depth && s1 - s0 > settings.min_slab && s0 < m && m < s1;
-            if let Some(ce) = refute(s0, s1, m) {
+            let refuted = refute(s0, s1, m);
+            if refuted.is_none() && budget.exhausted() {
+                out.unresolved.push([s0, s1]);
+                continue;
+            }
+            if let Some(ce) = refuted {
                 match mode {
                     Mode::FirstRefutation => {
                         out.refuted.push(([s0, s1], ce.clone()));
                         out.violations.push(ce);
+                        out.work = budget.spent();
                         return out;
                     }
                     Mode::Exhaustive { resolution } => {
@@ -116,5 +204,6 @@ pub(crate) fn branch_and_bound(
             }
         }
     }
+    out.work = budget.spent();
     out
 }

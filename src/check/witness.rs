@@ -218,7 +218,10 @@ pub fn verify_verdict(
                     "pairs/broad holds by construction of the sweep; it cannot be refuted".into(),
                 ));
             };
-            if claim.refute(t, t, t).is_some() {
+            if claim
+                .refute(t, t, t, &super::search::Budget::unlimited())
+                .is_some()
+            {
                 Ok(())
             } else {
                 Err(fail(format!(

@@ -27,18 +27,18 @@
 //!   "scenario": "head-on-swap",
 //!   "scenario_sha256": "<hex>",
 //!   "settings": {"max_depth": 40, "min_slab": 1e-9, "max_slabs": 100000,
-//!                "conflict_resolution": 0.01},
+//!                "max_work": 250000000, "conflict_resolution": 0.01},
 //!   "verdict": "certified | refuted | conditions-fail | inconclusive",
 //!   "summary": {"obligations": 13, "certified": 12, "refuted": 1,
 //!               "inconclusive": 0, "pairs": 1, "narrow_pairs": 1,
-//!               "bulk_pairs": 0, "slabs": 230},
+//!               "bulk_pairs": 0, "slabs": 230, "work": 51200},
 //!   "obligations": [
 //!     {"id": "pairs/broad", "kind": "pairs", "agents": ["west", "east"],
-//!      "window": [0.0, 60.0], "verdict": "certified", "slabs": 0,
+//!      "window": [0.0, 60.0], "verdict": "certified", "slabs": 0, "work": 0,
 //!      "witness": {"by": "sweep", "max_piece": 2.0, "pieces": 64,
 //!                  "candidates": 1, "pairs": 0}},
 //!     {"id": "pair/west/east", "kind": "pair", "agents": ["west", "east"],
-//!      "window": [0.0, 60.0], "verdict": "certified", "slabs": 9,
+//!      "window": [0.0, 60.0], "verdict": "certified", "slabs": 9, "work": 1152,
 //!      "witness": {"by": "slabs", "slabs": [{"t": [0.0, 30.0],
 //!                  "sep": {"axis": {"dim": 1, "side": "below"}}}]}},
 //!     {"id": "obstacle/west/pillar", …, "verdict": "refuted",
@@ -103,6 +103,10 @@ pub struct Limits {
     /// Most slabs examined per obligation.
     #[arg(long, default_value_t = Settings::default().max_slabs)]
     pub max_slabs: u64,
+    /// Most work per obligation, in kernel work units (`check::Settings::max_work`;
+    /// at most 2^53, so that certificates record it exactly).
+    #[arg(long, default_value_t = Settings::default().max_work)]
+    pub max_work: u64,
 }
 
 impl Limits {
@@ -111,10 +115,20 @@ impl Limits {
         if !(self.min_slab.is_finite() && self.min_slab >= 0.0) {
             return Err("--min-slab must be a non-negative number".into());
         }
+        // canonical JSON (RFC 8785) writes numbers as doubles: larger counts
+        // would not be recorded exactly in a certificate
+        const EXACT: u64 = 1 << 53;
+        if self.max_work > EXACT {
+            return Err(format!("--max-work must be at most 2^53 = {EXACT}"));
+        }
+        if self.max_slabs > EXACT {
+            return Err(format!("--max-slabs must be at most 2^53 = {EXACT}"));
+        }
         Ok(Settings {
             max_depth: self.max_depth,
             min_slab: self.min_slab,
             max_slabs: self.max_slabs,
+            max_work: self.max_work,
             ..Settings::default()
         })
     }
@@ -197,8 +211,8 @@ fn describe(r: &ObligationResult) -> Option<String> {
             ))
         }
         Verdict::Inconclusive(w) => Some(format!(
-            "INCONCLUSIVE {}: window [{}, {}] s not decided ({} slab(s) unresolved within the limits)",
-            r.obligation.id, w.t0, w.t1, w.count
+            "INCONCLUSIVE {}: window [{}, {}] s not decided ({} slab(s) unresolved within the limits; {} slab(s), {} work units spent)",
+            r.obligation.id, w.t0, w.t1, w.count, r.slabs, r.work
         )),
     }
 }
@@ -327,6 +341,7 @@ pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json
             "narrow_pairs": report.stats.narrow_pairs,
             "bulk_pairs": report.stats.pairs - report.stats.narrow_pairs,
             "slabs": report.stats.slabs,
+            "work": report.stats.work,
         },
         "obligations": report.results.iter().map(ObligationResult::to_json).collect::<Vec<_>>(),
         "side_conditions": report.side_conditions,

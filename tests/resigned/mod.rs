@@ -158,6 +158,32 @@ pub fn variants(text: &str, key: &SigningKey) -> Vec<Forged> {
         &|b| b["checker"]["settings"]["max_slabs"] = json!(1),
     );
     push(
+        "settings-work-budget-weaker",
+        "checker.settings.max_work set to 1: witnesses still verify, but a policy demanding default settings rejects it",
+        "policy-violation",
+        Some(json!({"settings_at_least_default": true})),
+        &|b| b["checker"]["settings"]["max_work"] = json!(1),
+    );
+    push(
+        "settings-work-budget-removed",
+        "checker.settings.max_work deleted: a v2 certificate must record its work budget (verify --full would otherwise guess one)",
+        "bad-field",
+        no.clone(),
+        &|b| {
+            b["checker"]["settings"]
+                .as_object_mut()
+                .expect("settings object")
+                .remove("max_work");
+        },
+    );
+    push(
+        "settings-work-budget-fractional",
+        "checker.settings.max_work set to 2.5e8 written as a non-integer 250000000.5",
+        "bad-field",
+        no.clone(),
+        &|b| b["checker"]["settings"]["max_work"] = json!(250000000.5),
+    );
+    push(
         "negotiation-failed",
         "plan.content.negotiation says failed (with a failure record), plan.sha256 recomputed",
         "inconsistent",
