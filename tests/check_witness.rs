@@ -135,6 +135,17 @@ fn mutations(w: &Witness) -> Vec<(String, Witness)> {
                 });
                 out.push((format!("slab {i} plane replaced by axis"), mk(s)));
             }
+            Some(Sep::Euclidean {}) => {
+                // recorded only where no axis separates, so none does now
+                for (dim, side) in [(0, Side::Below), (1, Side::Above)] {
+                    let mut s = slabs.clone();
+                    s[i].sep = Some(Sep::Axis { dim, side });
+                    out.push((format!("slab {i} euclidean replaced by an axis"), mk(s)));
+                }
+                let mut s = slabs.clone();
+                s[i].sep = None;
+                out.push((format!("slab {i} separation dropped"), mk(s)));
+            }
             None => {
                 let mut s = slabs.clone();
                 s[i].sep = Some(Sep::Axis {

@@ -28,20 +28,20 @@ pub(crate) enum Claim<'a> {
         rho: Interval,
         set_name: &'a str,
     },
-    /// `(R_a ⊕ m) ∩ R_b = ∅`, `m = r_a + r_b + c`.
+    /// `dist₂(R_a, R_b) > m`, `m = r_a + r_b + c` (round bodies).
     Pair {
         a: &'a Tube,
         b: &'a Tube,
         m: Interval,
     },
-    /// `(R ⊕ ρ) ∩ box = ∅`, `ρ = r + c`.
+    /// `dist₂(R, box) > ρ`, `ρ = r + c` (round body).
     Box {
         tube: &'a Tube,
         o: IBox,
         rho: Interval,
         name: &'a str,
     },
-    /// `(R ⊕ ρ) ∩ ball = ∅`.
+    /// `dist₂(R, centre) > radius + ρ` (round body, round obstacle).
     Ball {
         tube: &'a Tube,
         center: Vec<Interval>,
@@ -49,7 +49,8 @@ pub(crate) enum Claim<'a> {
         rho: Interval,
         name: &'a str,
     },
-    /// `(R ⊕ ρ) ∩ hull(points) = ∅`.
+    /// `(R ⊕ ρ) ∩ hull(points) = ∅` (box growth: a convex obstacle keeps the
+    /// max-norm rule).
     Hull {
         tube: &'a Tube,
         points: &'a [Vec<f64>],
@@ -173,7 +174,7 @@ impl<'a> Claim<'a> {
         let axis = |sep: &Option<Sep>| match sep {
             Some(Sep::Axis { dim: k, side }) if *k < dim => Ok((*k, *side)),
             Some(Sep::Axis { dim: k, .. }) => Err(format!("dimension {k} out of range")),
-            _ => Err("needs an axis separation (dim, side)".to_string()),
+            _ => Err("needs an axis separation (dim, side) or euclidean".to_string()),
         };
         let ok = match self {
             Claim::Width { wmin, .. } => {
@@ -198,13 +199,21 @@ impl<'a> Claim<'a> {
                 details::clearance_tube_ball(&va, center, *radius, *rho)
             }
             Claim::Pair { m, .. } => {
-                let (k, side) = axis(sep)?;
                 let vb = vb.expect("a pair has two views");
-                details::separation_tube_tube(&va, &vb, *m, k, side)
+                if let Some(Sep::Euclidean {}) = sep {
+                    details::separation_tube_tube_euclidean(&va, &vb, *m)
+                } else {
+                    let (k, side) = axis(sep)?;
+                    details::separation_tube_tube(&va, &vb, *m, k, side)
+                }
             }
             Claim::Box { o, rho, .. } => {
-                let (k, side) = axis(sep)?;
-                details::clearance_tube_box(&va, o, *rho, k, side)
+                if let Some(Sep::Euclidean {}) = sep {
+                    details::clearance_tube_box_euclidean(&va, o, *rho)
+                } else {
+                    let (k, side) = axis(sep)?;
+                    details::clearance_tube_box(&va, o, *rho, k, side)
+                }
             }
             Claim::Hull { points, rho, .. } => match sep {
                 Some(Sep::Plane { normal }) => {
@@ -226,6 +235,9 @@ impl<'a> Claim<'a> {
                     )
                 }
                 (_, Some(Sep::Plane { .. })) => "the hyperplane does not separate".to_string(),
+                (_, Some(Sep::Euclidean {})) => {
+                    "the Euclidean gap bounds do not exceed the radii and clearance".to_string()
+                }
                 _ => "coefficient bounds do not establish the claim".to_string(),
             })
         }
@@ -257,6 +269,7 @@ impl<'a> Claim<'a> {
             | Claim::Ball { .. } => None,
             Claim::Pair { m, .. } => {
                 let vb = vb.expect("a pair has two views");
+                // box growth first (one axis), then the Euclidean bound
                 for k in 0..va.dim() {
                     for side in SIDES {
                         if details::separation_tube_tube(&va, &vb, *m, k, side) {
@@ -264,7 +277,8 @@ impl<'a> Claim<'a> {
                         }
                     }
                 }
-                None
+                details::separation_tube_tube_euclidean(&va, &vb, *m)
+                    .then_some(Some(Sep::Euclidean {}))
             }
             Claim::Box { o, rho, .. } => {
                 for k in 0..va.dim() {
@@ -274,7 +288,8 @@ impl<'a> Claim<'a> {
                         }
                     }
                 }
-                None
+                details::clearance_tube_box_euclidean(&va, o, *rho)
+                    .then_some(Some(Sep::Euclidean {}))
             }
             Claim::Hull { points, rho, .. } => {
                 let pass = hull_units(points);
@@ -375,7 +390,7 @@ impl<'a> Claim<'a> {
                 let pb = PointView::new(sb.expect("a pair has two segments"), t);
                 details::collision_tube_tube_at(&pa, &pb, *m).then(|| {
                     ce(
-                        "the inflated boxes share a point".to_string(),
+                        "the bodies meet: the Euclidean distance between the boxes is at most r_a + r_b + c".to_string(),
                         vec![enclosure(a.agent(), &pa), enclosure(b.agent(), &pb)],
                     )
                 })
@@ -383,7 +398,7 @@ impl<'a> Claim<'a> {
             Claim::Box { tube, o, rho, name } => {
                 details::collision_tube_box_at(&pa, o, *rho).then(|| {
                     ce(
-                        format!("the inflated box meets obstacle {name}"),
+                        format!("the body meets obstacle {name}: the Euclidean distance from the box to it is at most r + c"),
                         vec![enclosure(tube.agent(), &pa), set_enclosure(name, o)],
                     )
                 })
@@ -398,7 +413,7 @@ impl<'a> Claim<'a> {
                 let lo = center.iter().map(|c| (*c - *radius).lo()).collect();
                 let hi = center.iter().map(|c| (*c + *radius).hi()).collect();
                 ce(
-                    format!("the inflated box meets ball {name}"),
+                    format!("the body meets ball {name}: the Euclidean distance from the box to its centre is at most radius + r + c"),
                     vec![
                         enclosure(tube.agent(), &pa),
                         Enclosure {

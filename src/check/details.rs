@@ -6,10 +6,19 @@
 //!
 //! Conventions, used by every routine (argued in `proofs/soundness.md`):
 //!
-//! - a body of radius `r` occupies the box `R(t) ⊕ r` (inflated by `r` in every
-//!   dimension, which contains the ball of radius `r` around any point of
-//!   `R(t)`); clearance `c` is measured in the max norm, so "body and obstacle
-//!   keep clearance `c`" is `(R(t) ⊕ (r + c)) ∩ O = ∅`;
+//! - a body of radius `r` is the closed ball of radius `r` around a point of
+//!   `R(t)`. Pairs, ball obstacles and box obstacles are **refuted** only when
+//!   the round bodies really meet: an upper bound of the squared Euclidean
+//!   distance between the boxes `R_a(t)`, `R_b(t)` (or between `R(t)` and the
+//!   obstacle) is at most a lower bound of `(r_a + r_b + c)²` (`(r + c)²`,
+//!   `(radius + r + c)²`), with no square root. They are **certified** on a
+//!   slab either by box growth (`R ⊕ m` strictly separated along one axis —
+//!   sufficient, because the Euclidean distance is at least the max-norm
+//!   one) or by the Euclidean bound itself (lower bounds `ĝ_k` of the
+//!   per-dimension gaps, `Σ ĝ_k² > m²`). Convex obstacles keep box growth
+//!   `(R(t) ⊕ (r + c)) ∩ hull = ∅` for both (documented in
+//!   `proofs/soundness.md`: a refutation there means the *box* grown by
+//!   `r + c` meets the hull);
 //! - separation is **strict** (touching is a collision); containment is in a
 //!   closed set, so touching the boundary from inside is allowed;
 //! - a slab routine returns `true` only when the claim holds for every `t` in
@@ -124,6 +133,75 @@ pub fn max_hi(p: &Bernstein) -> f64 {
         .iter()
         .map(|c| c.hi())
         .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// `x²` for `x ≥ 0`: the exact point when the product is exact
+/// (TwoProduct: `fma(x, x, −p) = 0` proves `x·x = p`), else `[x·x]` rounded
+/// outward.
+fn square(x: f64) -> Interval {
+    let p = x * x;
+    if p.is_finite() && x.mul_add(x, -p) == 0.0 {
+        return Interval::point(p);
+    }
+    Interval::point(x).sqr()
+}
+
+/// Encloses `m²` for an enclosure `m ⊆ [0, ∞)` of a sum of radii and
+/// clearance (exact when `m` is a point whose square is exact).
+fn square_of(m: Interval) -> Interval {
+    if m.lo() == m.hi() {
+        square(m.lo())
+    } else {
+        m.sqr()
+    }
+}
+
+/// Encloses `Σ g_k²` for non-negative, finite `g_k` (exact when every
+/// square and every partial sum is, by [`square`] and [`add_margin`]).
+fn sum_of_squares(g: &[f64]) -> Interval {
+    g.iter()
+        .fold(Interval::ZERO, |acc, &x| add_margin(square(x), acc))
+}
+
+/// Lower bound over a slab of the gap between the closed intervals
+/// `[la(t), ua(t)]` and `[lb(t), ub(t)]`: `max(0, lb − ua, la − ub)`, each
+/// branch bounded below by its smallest coefficient (hull property).
+fn interval_gap_lo(la: &Bernstein, ua: &Bernstein, lb: &Bernstein, ub: &Bernstein) -> f64 {
+    let b_above = min_lo(&gap(lb, ua, Interval::ZERO));
+    let a_above = min_lo(&gap(la, ub, Interval::ZERO));
+    // NaN cannot occur (coefficients are finite or ±∞ bounds, never NaN);
+    // max with 0 also maps −∞ to 0
+    b_above.max(a_above).max(0.0)
+}
+
+/// Upper bound at an instant of the gap `max(0, lb − ua, la − ub)` between
+/// the closed intervals `[la, ua]` and `[lb, ub]`; exactly 0 when they
+/// certainly overlap (`lb ≤ ua` and `la ≤ ub` for all values), `None` if the
+/// bound is not finite (it proves nothing).
+fn interval_gap_hi(la: Interval, ua: Interval, lb: Interval, ub: Interval) -> Option<f64> {
+    if lb.hi() <= ua.lo() && la.hi() <= ub.lo() {
+        return Some(0.0);
+    }
+    // upper bounds of lb − ua and la − ub (exact for points by TwoSum)
+    let g = add_margin(lb, -ua)
+        .hi()
+        .max(add_margin(la, -ub).hi())
+        .max(0.0);
+    g.is_finite().then_some(g)
+}
+
+/// Certification by the Euclidean bound: `Σ ĝ_k² > m²` for lower bounds
+/// `ĝ_k ≥ 0` of the per-dimension gaps.
+fn euclidean_clear(g_lo: &[f64], m: Interval) -> bool {
+    // lower bounds are never +∞ (an interval's lo is at most f64::MAX); an
+    // overflowing sum of squares is +∞, still a valid lower bound
+    sum_of_squares(g_lo).lo() > square_of(m).hi()
+}
+
+/// Contact by the Euclidean bound: `Σ g_k² ≤ m²` for upper bounds `g_k` of
+/// the per-dimension gaps.
+fn euclidean_meet(g_hi: &[f64], m: Interval) -> bool {
+    sum_of_squares(g_hi).hi() <= square_of(m).lo()
 }
 
 /// The tube bounds of one segment restricted to a slab `[s0, s1] ⊆ [t0, t1]`.
@@ -264,16 +342,35 @@ pub fn separation_tube_tube(a: &SlabView, b: &SlabView, m: Interval, k: usize, s
     min_lo(&g) > 0.0
 }
 
-/// Pair at an instant: the boxes `R_a(t) ⊕ m` and `R_b(t)` certainly share a
-/// point (both non-empty and overlapping in every dimension, closed sets).
+/// Pair claim on a slab, by the Euclidean bound: the squared Euclidean
+/// distance between the boxes `R_a(t)` and `R_b(t)` exceeds `m²` for every
+/// `t` in the slab (`Σ ĝ_k² > m²`, `ĝ_k` lower bounds of the per-dimension
+/// gaps; the witness separation `euclidean`). Certifies slabs near a
+/// diagonal corner that no single axis separates.
+pub fn separation_tube_tube_euclidean(a: &SlabView, b: &SlabView, m: Interval) -> bool {
+    let g: Vec<f64> = (0..a.dim())
+        .map(|k| interval_gap_lo(&a.lower[k], &a.upper[k], &b.lower[k], &b.upper[k]))
+        .collect();
+    euclidean_clear(&g, m)
+}
+
+/// Pair at an instant: the round bodies certainly meet: both boxes are
+/// non-empty and the squared Euclidean distance between `R_a(t)` and
+/// `R_b(t)` is certainly at most `m²` (`m = r_a + r_b + c`; touching is
+/// contact). Then there are states `x ∈ R_a(t)`, `y ∈ R_b(t)` with
+/// `|x − y| ≤ r_a + r_b + c`.
 pub fn collision_tube_tube_at(a: &PointView, b: &PointView, m: Interval) -> bool {
-    a.certainly_nonempty()
-        && b.certainly_nonempty()
-        && (0..a.lower.len()).all(|k| {
-            // overlap of [la − m, ua + m] and [lb, ub]: lb ≤ ua + m and la ≤ ub + m
-            b.lower[k].hi() <= add_margin(a.upper[k], m).lo()
-                && a.lower[k].hi() <= add_margin(b.upper[k], m).lo()
-        })
+    if !(a.certainly_nonempty() && b.certainly_nonempty()) {
+        return false;
+    }
+    let mut g = Vec::with_capacity(a.lower.len());
+    for k in 0..a.lower.len() {
+        match interval_gap_hi(a.lower[k], a.upper[k], b.lower[k], b.upper[k]) {
+            Some(x) => g.push(x),
+            None => return false,
+        }
+    }
+    euclidean_meet(&g, m)
 }
 
 /// Box obstacle on a slab: `R ⊕ ρ` is strictly separated from the box `o`
@@ -288,38 +385,66 @@ pub fn clearance_tube_box(v: &SlabView, o: &IBox, rho: Interval, k: usize, side:
     min_lo(&g) > 0.0
 }
 
-/// Box obstacle at an instant: `R(t) ⊕ ρ` certainly meets the closed box `o`.
-pub fn collision_tube_box_at(v: &PointView, o: &IBox, rho: Interval) -> bool {
-    v.certainly_nonempty()
-        && (0..v.lower.len()).all(|k| {
+/// Box obstacle on a slab, by the Euclidean bound: the squared Euclidean
+/// distance between `R(t)` and the box `o` exceeds `ρ²` (`ρ = r + c`) for
+/// every `t` in the slab (witness separation `euclidean`).
+pub fn clearance_tube_box_euclidean(v: &SlabView, o: &IBox, rho: Interval) -> bool {
+    let g: Vec<f64> = (0..v.dim())
+        .map(|k| {
             let (lo, hi) = (o.get(k).lo_point(), o.get(k).hi_point());
-            // [l − ρ, u + ρ] meets [lo, hi]: lo ≤ u + ρ and l ≤ hi + ρ
-            lo.hi() <= add_margin(v.upper[k], rho).lo()
-                && v.lower[k].hi() <= add_margin(hi, rho).lo()
+            interval_gap_lo(
+                &v.lower[k],
+                &v.upper[k],
+                &Bernstein::constant(lo),
+                &Bernstein::constant(hi),
+            )
         })
+        .collect();
+    euclidean_clear(&g, rho)
 }
 
-/// Ball obstacle on a slab: the squared distance from the centre `p` to the
-/// box `R ⊕ ρ` exceeds `radius²` for every `t` in the slab.
-///
-/// Per dimension the distance is `g_k = max(0, γ_L − ρ − p_k, p_k − γ_U − ρ)`;
-/// each term is bounded below by the smallest coefficient of its polynomial,
-/// so `Σ g_k² ≥ Σ max(0, lower bounds)²`. No square root is needed.
-pub fn clearance_tube_ball(v: &SlabView, p: &[Interval], radius: Interval, rho: Interval) -> bool {
-    let mut d2 = Interval::ZERO;
-    for (k, &pk) in p.iter().enumerate() {
-        let above = min_lo(&gap(&v.lower[k], &Bernstein::constant(pk), rho));
-        let below = min_lo(&gap(&Bernstein::constant(pk), &v.upper[k], rho));
-        // g_k ≥ g := max(0, above, below) ≥ 0, so g_k² ≥ g² (exact point g, squared outward)
-        let g = above.max(below).max(0.0);
-        // lower bounds are never +∞ (an interval's lo is at most f64::MAX)
-        d2 += Interval::try_point(g).unwrap_or(Interval::ZERO).sqr();
+/// Box obstacle at an instant: the body certainly meets the closed box `o`:
+/// `R(t)` is non-empty and its squared Euclidean distance to `o` is
+/// certainly at most `ρ²`.
+pub fn collision_tube_box_at(v: &PointView, o: &IBox, rho: Interval) -> bool {
+    if !v.certainly_nonempty() {
+        return false;
     }
-    d2.lo() > radius.sqr().hi()
+    let mut g = Vec::with_capacity(v.lower.len());
+    for k in 0..v.lower.len() {
+        let (lo, hi) = (o.get(k).lo_point(), o.get(k).hi_point());
+        match interval_gap_hi(v.lower[k], v.upper[k], lo, hi) {
+            Some(x) => g.push(x),
+            None => return false,
+        }
+    }
+    euclidean_meet(&g, rho)
 }
 
-/// Ball obstacle at an instant: the squared distance from `p` to `R(t) ⊕ ρ`
-/// is certainly `≤ radius²` (so the closed box meets the closed ball).
+/// Ball obstacle on a slab: the squared Euclidean distance from the centre
+/// `p` to the box `R(t)` exceeds `(radius + ρ)²` for every `t` in the slab
+/// (`ρ = r + c`: the body ball and the obstacle ball keep clearance `c`).
+///
+/// Per dimension the distance is `g_k = max(0, γ_L − p_k, p_k − γ_U)`;
+/// each branch is bounded below by the smallest coefficient of its
+/// polynomial, so `Σ g_k² ≥ Σ ĝ_k²` with `ĝ_k = max(0, lower bounds)`. No
+/// square root is needed.
+pub fn clearance_tube_ball(v: &SlabView, p: &[Interval], radius: Interval, rho: Interval) -> bool {
+    let g: Vec<f64> = p
+        .iter()
+        .enumerate()
+        .map(|(k, &pk)| {
+            let c = Bernstein::constant(pk);
+            interval_gap_lo(&v.lower[k], &v.upper[k], &c, &c)
+        })
+        .collect();
+    euclidean_clear(&g, add_margin(radius, rho))
+}
+
+/// Ball obstacle at an instant: `R(t)` is non-empty and the squared
+/// distance from `p` to it is certainly `≤ (radius + ρ)²`: the box point
+/// nearest to the centre is a state whose body meets the closed ball
+/// (clearance included).
 pub fn collision_tube_ball_at(
     v: &PointView,
     p: &[Interval],
@@ -329,18 +454,15 @@ pub fn collision_tube_ball_at(
     if !v.certainly_nonempty() {
         return false;
     }
-    let mut d2 = Interval::ZERO;
+    let mut g = Vec::with_capacity(p.len());
     for (k, &pk) in p.iter().enumerate() {
-        // upper bounds of γ_L − ρ − p_k and p_k − γ_U − ρ
-        let above = (v.lower[k] - add_margin(pk, rho)).hi();
-        let below = (pk - add_margin(v.upper[k], rho)).hi();
         // an overflowed (infinite) upper bound proves nothing
-        let Some(g) = Interval::try_point(above.max(below).max(0.0)) else {
-            return false;
-        };
-        d2 += g.sqr();
+        match interval_gap_hi(v.lower[k], v.upper[k], pk, pk) {
+            Some(x) => g.push(x),
+            None => return false,
+        }
     }
-    d2.hi() <= radius.sqr().lo()
+    euclidean_meet(&g, add_margin(radius, rho))
 }
 
 /// Convex obstacle on a slab: the hyperplane with normal `n` separates: for

@@ -128,6 +128,10 @@ pub enum Sep {
         /// The normal `n` (any scale).
         normal: Vec<f64>,
     },
+    /// (Pairs and box obstacles.) The Euclidean bound: lower bounds `ĝ_k` of
+    /// the per-dimension gaps between the boxes have `Σ ĝ_k² > m²`
+    /// (`{"euclidean": {}}`; no data, no other member).
+    Euclidean {},
 }
 
 /// An enclosure of a set at the counterexample time: `R(t)` of an agent, or

@@ -7,7 +7,8 @@
 //! {"by": "slabs", "slabs": [
 //!    {"t": [0.0, 12.5], "sep": {"axis": {"dim": 1, "side": "below"}}},
 //!    {"t": [12.5, 20.0], "sep": {"plane": {"normal": [0.7, -0.3]}}},
-//!    {"t": [20.0, 40.0]} ]}
+//!    {"t": [20.0, 30.0], "sep": {"euclidean": {}}},
+//!    {"t": [30.0, 40.0]} ]}
 //! {"by": "broad-phase"}
 //! ```
 //!
@@ -17,8 +18,11 @@
 //!   each slab lies inside one segment of every tube involved; on each, the
 //!   checker recomputes the restricted difference coefficients and verifies
 //!   the recorded separation (`axis`: dimension and side of a pair or box
-//!   obstacle; `plane`: the hyperplane normal for a convex obstacle; none for
-//!   containment, width and balls, whose bounds need no choice).
+//!   obstacle, separated by box growth; `euclidean`: a pair or box obstacle
+//!   whose per-dimension gap lower bounds give a squared Euclidean distance
+//!   above the squared radii plus clearance, no data; `plane`: the
+//!   hyperplane normal for a convex obstacle; none for containment, width
+//!   and balls, whose bounds need no choice).
 //! - `broad-phase`: a pair whose inflated space-time segment boxes never
 //!   overlap; re-verified by a merge over both segment lists.
 //! - `sweep` (`pairs/broad` only): `{"by": "sweep", "max_piece": 2.0,
@@ -295,12 +299,32 @@ mod tests {
     fn witnesses_reject_unknown_fields_in_every_variant() {
         let ok: Witness = serde_json::from_str(r#"{"by": "broad-phase"}"#).unwrap();
         assert_eq!(ok, Witness::BroadPhase);
+        let e: Witness = serde_json::from_str(
+            r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "sep": {"euclidean": {}}}]}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            e,
+            Witness::Slabs {
+                slabs: vec![SlabProof {
+                    t: [0.0, 1.0],
+                    sep: Some(Sep::Euclidean {})
+                }]
+            }
+        );
+        assert_eq!(
+            serde_json::to_string(&Sep::Euclidean {}).unwrap(),
+            r#"{"euclidean":{}}"#
+        );
         for bad in [
             r#"{"by": "broad-phase", "note": 1}"#,
             r#"{"by": "slabs", "slabs": [], "note": 1}"#,
             r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "note": 1}]}"#,
             r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "sep": {"axis": {"dim": 0, "side": "below", "x": 1}}}]}"#,
             r#"{"by": "guess"}"#,
+            r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "sep": {"euclidean": {"dim": 0}}}]}"#,
+            r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "sep": {"euclidean": null}}]}"#,
+            r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "sep": {"euclidean": {}, "axis": {"dim": 0, "side": "below"}}}]}"#,
         ] {
             assert!(serde_json::from_str::<Witness>(bad).is_err(), "{bad}");
         }
