@@ -40,7 +40,7 @@
 //! | `scenario.sha256` | lower-case hex SHA-256 of the canonical JSON of `scenario.content` (= [`Scenario::canonical_sha256`]) |
 //! | `plan.content` | the plan checked, [`Plan::to_json_value`] (`tubecert-plan/v1`) |
 //! | `plan.sha256` | lower-case hex SHA-256 of the canonical JSON of `plan.content` |
-//! | `checker.settings` | the checker's settings (depth, minimum slab width, …), as the checker writes them |
+//! | `checker.settings` | the checker's settings `{max_depth, min_slab, max_slabs, max_work, conflict_resolution}` (`check::Settings`; `max_work` is the work budget per obligation, v2 only), as the checker writes them; read strictly by `verify` |
 //! | `obligations[]` | one [`ObligationRecord`] per obligation: `id` (e.g. `obstacle/robot-1/pillar`), `kind` (`wellformed`, `max-width`, `start`, `window`, `reach-stay`, `arena`, `obstacle`, `pair`), `agents` involved, `verdict` (`certified` / `refuted` / `inconclusive`), `detail` (counterexample or window, checker-defined), `witness` (what lets `verify` re-check the claim without search, checker-defined) |
 //! | `side_conditions[]` | the side conditions of docs/design.md §3.3 (wall speed, input bound, sampled-data hint), one object per agent, as [`crate::check::side`] writes them; `verify` recomputes them from the scenario and plan and requires equality (`side-condition-mismatch`) |
 //! | `falsification.seed` | the campaign's seed, a `u64` written as a decimal **string** (canonical JSON numbers are doubles, exact only up to 2^53) |

@@ -21,18 +21,24 @@
 //! | `arena/<a>` | `R(t) ⊕ r ⊆ X` | `[0, H]` |
 //! | `max-width/<a>` | `γ_U − γ_L ≤ w_max` in every dimension (only with `check_max_width`) | `[0, H]` |
 //! | `window/<a>/<k>` | `R(t) ⊆ W_k` (the agent's `k`-th window, 0-based) | `[from_k, to_k]` |
-//! | `obstacle/<a>/<o>` | `(R(t) ⊕ (r + c)) ∩ O = ∅` (box, ball, convex hull) | `[0, H]`, or the obstacle's `active` interval |
+//! | `obstacle/<a>/<o>` | box, ball: `dist₂(R(t), O) > r + c`; convex hull: `(R(t) ⊕ (r + c)) ∩ O = ∅` | `[0, H]`, or the obstacle's `active` interval |
 //! | `pairs/broad` | every pair that is not a candidate of the piece sweep satisfies the `pair` claim (one record, witness `sweep`; [`bulk`]) | `[0, H]` |
-//! | `pair/<a>/<b>` | `(R_a(t) ⊕ (r_a + r_b + c)) ∩ R_b(t) = ∅`, for the candidate pairs of the sweep | `[0, H]` |
+//! | `pair/<a>/<b>` | `dist₂(R_a(t), R_b(t)) > r_a + r_b + c`, for the candidate pairs of the sweep | `[0, H]` |
 //!
 //! Every search is bounded per obligation by [`Settings`]: bisection depth,
 //! minimum slab width, slab count and work ([`Settings::max_work`], counted
 //! in deterministic kernel operations); what a limit leaves undecided is
 //! `Inconclusive`, never certified.
 //!
-//! Inflation `⊕ r` is by `r` in every dimension (a box containing the body
-//! ball), so clearance `c` is measured in the max norm. Separation is strict:
-//! touching is a collision. Containment is closed.
+//! Bodies are round: `dist₂` is the Euclidean distance between the boxes
+//! (or to the ball's centre, the ball obstacle's radius added to `r + c`),
+//! so a pair or a ball or box obstacle is refuted only when the round bodies
+//! really meet with clearance `c`. A slab is certified either by box growth
+//! (`R ⊕ m` strictly separated along one axis, sufficient) or by the
+//! Euclidean bound (witness separation `euclidean`). Convex hulls keep box
+//! growth `⊕ ρ` (by `ρ` in every dimension, a box containing the body ball)
+//! for both verdicts. Separation is strict: touching is a collision.
+//! Containment is closed (`arena`: `R(t) ⊕ r ⊆ X` is exact for a box arena).
 //!
 //! The per-shape routines are in [`details`]; the soundness argument follows.
 //!
