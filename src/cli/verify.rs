@@ -146,7 +146,7 @@ enum Outcome {
     Unreadable(String),
     Envelope(crate::cert::attest::AttestError),
     Rejected(Rejection),
-    Verified(Box<Verified>, Facts),
+    Verified(Box<Verified>, Box<Facts>),
 }
 
 impl Outcome {
@@ -277,7 +277,7 @@ fn verify_one(
             let violations = policy.violations(&v);
             if violations.is_empty() {
                 let facts = Facts::of(&v);
-                Outcome::Verified(Box::new(v), facts)
+                Outcome::Verified(Box::new(v), Box::new(facts))
             } else {
                 Outcome::Rejected(Rejection::PolicyViolation {
                     detail: violations.join("; "),

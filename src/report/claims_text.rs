@@ -21,9 +21,11 @@ fn kind_sentence(kind: &str) -> &'static str {
             "the tube reaches the target by the deadline and stays there to the horizon"
         }
         "arena" => "the tube, grown by the body radius, stays inside the arena",
-        "obstacle" => "the tube, grown by the body radius and clearance, never meets the obstacle",
+        "obstacle" => {
+            "the round body keeps the clearance from a box or ball obstacle (Euclidean distance from the tube above radius plus clearance); the tube, grown by radius and clearance in every dimension, never meets a convex obstacle"
+        }
         "pair" => {
-            "the two tubes, grown by both radii and the clearance, never meet, up to the horizon"
+            "the two round bodies keep the clearance from each other (Euclidean distance between the tubes above both radii plus the clearance), up to the horizon"
         }
         _ => "an obligation of this format",
     }
