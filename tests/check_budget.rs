@@ -326,3 +326,57 @@ fn check_cli_takes_max_work_and_rejects_counts_above_2_pow_53() {
     assert_eq!(code, 2);
     std::fs::remove_dir_all(std::path::Path::new(sp).parent().unwrap()).ok();
 }
+
+#[test]
+fn certify_records_the_budget_and_verify_full_re_derives_with_it() {
+    // the hostile pair, certified with a small budget: inconclusive (exit 3),
+    // the budget recorded; verify --full re-derives with exactly it and
+    // reaches the same verdicts (exit 3: authentic, inconclusive)
+    let (s, p) = degree_32_one_ulp_apart();
+    let (sp, pp) = write_files(&s, &p, "certify");
+    let dir = sp.parent().unwrap().to_path_buf();
+    let (code, _) = tubecert(&["keygen", "--out", dir.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    let key = dir.join("tubecert.key");
+    let cert = dir.join("c.json");
+    let (code, out) = tubecert(&[
+        "certify",
+        sp.to_str().unwrap(),
+        "--plan",
+        pp.to_str().unwrap(),
+        "--key",
+        key.to_str().unwrap(),
+        "--cases",
+        "4",
+        "--max-work",
+        "3000000",
+        "-o",
+        cert.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 3, "{out}");
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cert).unwrap()).unwrap();
+    assert_eq!(c["checker"]["settings"]["max_work"], 3_000_000);
+    assert_eq!(c["verdict"], "inconclusive");
+    let pubkey = dir.join("tubecert.pub");
+    let (code, out) = tubecert(&[
+        "verify",
+        "--full",
+        cert.to_str().unwrap(),
+        "--pubkey",
+        pubkey.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 3, "{out}");
+    // a policy demanding default settings rejects the weaker budget
+    let (code, out) = tubecert(&[
+        "verify",
+        cert.to_str().unwrap(),
+        "--pubkey",
+        pubkey.to_str().unwrap(),
+        "--require-default-settings",
+    ]);
+    assert_eq!(code, 1, "{out}");
+    assert!(out.contains("weaker than the defaults"), "{out}");
+    std::fs::remove_dir_all(dir).ok();
+}
