@@ -1,0 +1,80 @@
+//! The hostile plans of the checker review (issue 12, point 6) against the
+//! work budget: writes each (scenario JSON + plan JSON) to a directory, then
+//! checks it with the default settings and prints, per plan, the verdict,
+//! the slabs and work units of its undecided obligation, the budget, and
+//! the wall time (best of `RUNS`, default 3; note the load with `uptime`).
+//! Without the budget only `max_slabs` (100,000 slabs per obligation)
+//! bounded them: about 57× (degree 32) and 1,000× (hull) the slabs the
+//! default budget allows, each slab costing the same.
+//!
+//! Run: `cargo run --release --example hostile_plans [DIR]` (default: a
+//! temporary directory). Then `tubecert check DIR/NAME.scenario.json
+//! DIR/NAME.plan.json` exits 3.
+
+#[path = "../tests/support/hostile.rs"]
+mod hostile;
+
+use std::time::Instant;
+
+use tubecert::check::{self, Settings, Verdict};
+
+fn main() {
+    let dir = std::env::args()
+        .nth(1)
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::env::temp_dir().join("tubecert-hostile-plans"));
+    std::fs::create_dir_all(&dir).expect("create the output directory");
+    let runs: usize = std::env::var("RUNS")
+        .ok()
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(3);
+    let settings = Settings::default();
+    for (name, (s, p), id) in [
+        (
+            "degree-32-one-ulp-apart",
+            hostile::degree_32_one_ulp_apart(),
+            "pair/a0/a1",
+        ),
+        (
+            "hull-1000-one-ulp-away",
+            hostile::hull_one_ulp_away(),
+            "obstacle/a0/wall",
+        ),
+    ] {
+        let sp = dir.join(format!("{name}.scenario.json"));
+        let pp = dir.join(format!("{name}.plan.json"));
+        std::fs::write(&sp, s.to_json_value().to_string()).expect("write the scenario");
+        p.save(&pp).expect("write the plan");
+        let mut best = f64::INFINITY;
+        let mut last = None;
+        for _ in 0..runs.max(1) {
+            let t = Instant::now();
+            let r = check::check(&s, &p, &settings).expect("the plan fits its scenario");
+            best = best.min(t.elapsed().as_secs_f64());
+            last = Some(r);
+        }
+        let r = last.expect("at least one run");
+        let ob = r
+            .results
+            .iter()
+            .find(|x| x.obligation.id == id)
+            .expect("the hostile obligation");
+        let unresolved = match &ob.verdict {
+            Verdict::Inconclusive(w) => w.count,
+            _ => 0,
+        };
+        println!(
+            "{name}: overall {:?}; {id} {} ({unresolved} slabs unresolved), {} slabs, {} work units of {} ({:.0}%); check {best:.2} s (best of {runs}); files {} ({} bytes) and {} ({} bytes)",
+            r.overall(),
+            ob.verdict.name(),
+            ob.slabs,
+            ob.work,
+            settings.max_work,
+            100.0 * ob.work as f64 / settings.max_work as f64,
+            sp.display(),
+            std::fs::metadata(&sp).map(|m| m.len()).unwrap_or(0),
+            pp.display(),
+            std::fs::metadata(&pp).map(|m| m.len()).unwrap_or(0),
+        );
+    }
+}
