@@ -207,3 +207,55 @@ pub(crate) fn branch_and_bound(
     out.work = budget.spent();
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_budget_refuses_the_charge_that_does_not_fit_and_stays_spent() {
+        let b = Budget::new(10);
+        assert!(b.charge(4) && b.charge(6));
+        assert_eq!(b.spent(), 10);
+        assert!(!b.exhausted());
+        assert!(!b.charge(1));
+        assert!(b.exhausted());
+        // once exhausted, even a charge of 0 is refused: the search stops
+        assert!(!b.charge(0));
+        assert_eq!(b.spent(), 10);
+        let b = Budget::new(5);
+        assert!(!b.charge(6));
+        assert_eq!(b.spent(), 0);
+        let b = Budget::new(u64::MAX - 1);
+        assert!(b.charge(u64::MAX - 1));
+        assert!(!b.charge(u64::MAX));
+        let u = Budget::unlimited();
+        assert!(u.charge(u64::MAX) && u.charge(u64::MAX));
+        assert!(!u.exhausted());
+    }
+
+    #[test]
+    fn an_exhausted_budget_leaves_every_remaining_slab_unresolved_in_time_order() {
+        let settings = Settings::default();
+        let budget = Budget::new(3);
+        // each proof attempt costs 1 and fails; refutations find nothing
+        let out = branch_and_bound(
+            &[0.0, 1.0, 2.0, 3.0],
+            &settings,
+            Mode::FirstRefutation,
+            &budget,
+            |_, _| {
+                budget.charge(1);
+                None
+            },
+            |_, _, _| None,
+        );
+        assert!(out.proofs.is_empty() && out.refuted.is_empty());
+        assert_eq!(out.work, 3);
+        assert_eq!(out.examined, 4, "the fourth attempt is refused");
+        let starts: Vec<f64> = out.unresolved.iter().map(|w| w[0]).collect();
+        assert!(starts.windows(2).all(|w| w[0] <= w[1]), "{starts:?}");
+        assert_eq!(out.unresolved.first().map(|w| w[0]), Some(0.0));
+        assert_eq!(out.unresolved.last().map(|w| w[1]), Some(3.0));
+    }
+}
