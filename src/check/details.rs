@@ -705,6 +705,60 @@ mod tests {
     }
 
     #[test]
+    fn diagonal_boxes_are_separated_by_the_euclidean_bound_only() {
+        // [0,1]² and [1.5,2]²: gap 0.5 per axis, Euclidean 0.5·√2 ≈ 0.707
+        let square_box = |lo: f64, hi: f64| {
+            Segment::new(0.0, 1.0, vec![vec![lo], vec![lo]], vec![vec![hi], vec![hi]]).unwrap()
+        };
+        let a = square_box(0.0, 1.0);
+        let b = square_box(1.5, 2.0);
+        let (va, vb) = (SlabView::new(&a, 0.0, 1.0), SlabView::new(&b, 0.0, 1.0));
+        let (pa, pb) = (PointView::new(&a, 0.5), PointView::new(&b, 0.5));
+        let m = Interval::point(0.6);
+        for k in 0..2 {
+            for side in SIDES {
+                assert!(!separation_tube_tube(&va, &vb, m, k, side));
+            }
+        }
+        assert!(separation_tube_tube_euclidean(&va, &vb, m));
+        assert!(!collision_tube_tube_at(&pa, &pb, m));
+        // m = 0.75 > 0.707: the bodies meet
+        let m = Interval::point(0.75);
+        assert!(!separation_tube_tube_euclidean(&va, &vb, m));
+        assert!(collision_tube_tube_at(&pa, &pb, m));
+        // m = 0.5 exactly: 0.5 along each axis is touching in the max norm
+        // (refuted by the old rule), 0.707 in the Euclidean one: certified
+        let m = Interval::point(0.5);
+        assert!(separation_tube_tube_euclidean(&va, &vb, m));
+        assert!(!collision_tube_tube_at(&pa, &pb, m));
+    }
+
+    #[test]
+    fn exact_squares_keep_touching_decidable() {
+        assert_eq!(square(0.5), Interval::point(0.25));
+        assert_eq!(sum_of_squares(&[0.5, 0.5]), Interval::point(0.5));
+        // 0.1² is not a double: an outward enclosure
+        let s = square(0.1);
+        assert!(s.lo() < s.hi() && s.lo() <= 0.01 && 0.01 <= s.hi());
+        // gaps of boxes [0,1] and [1.5,2] (points): exactly 0.5
+        let g = interval_gap_hi(
+            Interval::point(0.0),
+            Interval::point(1.0),
+            Interval::point(1.5),
+            Interval::point(2.0),
+        );
+        assert_eq!(g, Some(0.5));
+        // overlapping intervals: exactly 0
+        let g = interval_gap_hi(
+            Interval::point(0.0),
+            Interval::point(1.0),
+            Interval::point(1.0),
+            Interval::point(2.0),
+        );
+        assert_eq!(g, Some(0.0));
+    }
+
+    #[test]
     fn hull_separated_by_diagonal_plane_only() {
         let s = Segment::new(
             0.0,
