@@ -7,7 +7,7 @@
 use proptest::prelude::*;
 use serde_json::{json, Value};
 use tubecert::scenario::validate::{
-    HULL_LP_OVERHEAD, MAX_AGENTS, MAX_HULL_POINTS, MAX_HULL_WORK, MAX_ISSUES, MAX_NAME_LEN,
+    HULL_TEST_OVERHEAD, MAX_AGENTS, MAX_HULL_POINTS, MAX_HULL_WORK, MAX_ISSUES, MAX_NAME_LEN,
     MAX_OBSTACLES,
 };
 use tubecert::scenario::{
@@ -601,8 +601,8 @@ fn hull_tests_have_a_work_limit() {
     // Within the limit, every pair is decided (whatever the LPs answer: the
     // solver's "almost infeasible" counts as meeting, the cautious side).
     // 28 LPs of 1050 units each fit in the budget, 8 × 28 do not.
-    const { assert!(28 * (MAX_HULL_POINTS + HULL_LP_OVERHEAD) <= MAX_HULL_WORK) };
-    const { assert!(8 * 28 * (MAX_HULL_POINTS + HULL_LP_OVERHEAD) > MAX_HULL_WORK) };
+    const { assert!(28 * (MAX_HULL_POINTS + HULL_TEST_OVERHEAD) <= MAX_HULL_WORK) };
+    const { assert!(8 * 28 * (MAX_HULL_POINTS + HULL_TEST_OVERHEAD) > MAX_HULL_WORK) };
     if let Err(e) = scenario::from_str(&scenario(1), Syntax::Toml) {
         assert!(e.issues().iter().all(|i| i.path != "obstacles"), "{e}");
     }

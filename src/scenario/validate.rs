@@ -288,7 +288,7 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
 
     // Geometry against the arena and obstacles (only for boxes that parsed).
     if let Some(arena) = &arena {
-        let mut hulls = HullBudget::default();
+        let mut hulls = HullBudget::new(&obstacles);
         let bounds: Vec<Aabb> = obstacles.iter().map(|o| o.shape.bounding_box()).collect();
         for (i, a) in &agents {
             // Each set with the closed time interval on which the tube must be
@@ -319,10 +319,10 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
                 if !arena.contains_box(b) {
                     cx.fail(&path, format!("{what} is not inside the arena"));
                 }
-                for (o, bound) in obstacles.iter().zip(&bounds) {
+                for (n, (o, bound)) in obstacles.iter().zip(&bounds).enumerate() {
                     if o.active_during(t0, t1, horizon)
                         && b.intersects(bound)
-                        && hulls.meets(b, &o.shape)
+                        && hulls.meets(b, n)
                     {
                         let when = match o.active {
                             Some([a0, a1]) => format!(" (active on [{a0}, {a1}])"),
@@ -346,7 +346,7 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
                 rule: format!(
                     "too complex to validate: the start and target sets lie near convex obstacles \
                      so often that testing them exceeds the work limit ({MAX_HULL_WORK} hull points \
-                     in linear programs); use fewer, smaller or simpler convex obstacles"
+                     in intersection tests); use fewer, smaller or simpler convex obstacles"
                 ),
             });
         }
@@ -393,47 +393,57 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
 }
 
 /// Work limit of the box-versus-hull tests of one scenario, in hull points
-/// summed over the linear programs solved (plus [`HULL_LP_OVERHEAD`] each).
-/// Without it, 2,000 agents near twenty 1,000-point hulls (a 1 MB file) take
-/// hours; with it, the worst case is some seconds. Realistic scenarios stay
-/// far below: an LP is solved only for a box that meets a hull's bounding box
-/// but contains none of its points.
+/// summed over the GJK tests run (plus [`HULL_TEST_OVERHEAD`] each).
+/// Each hull is built once (parry) and every test scans its vertices a few
+/// times, so 2,000 agents near twenty 1,000-point hulls (a 1 MB file) would
+/// still cost minutes; with the limit the worst case is well under a second.
+/// Realistic scenarios stay far below: a test runs only for a box that meets
+/// a hull's bounding box but contains none of its points.
 pub const MAX_HULL_WORK: usize = 200_000;
 
-/// Fixed cost of one LP in the [`MAX_HULL_WORK`] budget.
-pub const HULL_LP_OVERHEAD: usize = 50;
+/// Fixed cost of one box-versus-hull test in the [`MAX_HULL_WORK`] budget.
+pub const HULL_TEST_OVERHEAD: usize = 50;
 
 /// Box-versus-shape tests (for a box that meets the shape's bounding box),
-/// counting the work spent on hulls.
-#[derive(Default)]
-struct HullBudget {
+/// counting the work spent on hulls. Obstacles are prepared (hulls built by
+/// parry) on first use.
+struct HullBudget<'a> {
+    shapes: &'a [Obstacle],
+    prepared: Vec<Option<geometry::Collider>>,
     work: usize,
-    /// An LP was skipped for lack of budget (the scenario is then rejected).
+    /// A test was skipped for lack of budget (the scenario is then rejected).
     exhausted: bool,
 }
 
-impl HullBudget {
-    fn meets(&mut self, b: &Aabb, shape: &Shape) -> bool {
-        match shape {
-            Shape::Box(_) => true,
-            Shape::Ball { center, radius } => {
-                geometry::dist2_point_box(center, &b.lo, &b.hi) <= radius * radius
-            }
-            Shape::Convex { points } => {
-                let inside =
-                    |p: &Vec<f64>| (0..p.len()).all(|k| b.lo[k] <= p[k] && p[k] <= b.hi[k]);
-                if points.iter().any(inside) {
-                    return true;
-                }
-                let cost = points.len() + HULL_LP_OVERHEAD;
-                if self.work + cost > MAX_HULL_WORK {
-                    self.exhausted = true;
-                    return false;
-                }
-                self.work += cost;
-                geometry::hull_meets_box(points, &b.lo, &b.hi)
+impl<'a> HullBudget<'a> {
+    fn new(shapes: &'a [Obstacle]) -> Self {
+        HullBudget {
+            shapes,
+            prepared: vec![None; shapes.len()],
+            work: 0,
+            exhausted: false,
+        }
+    }
+
+    /// Obstacle `i` meets the closed box `b`.
+    fn meets(&mut self, b: &Aabb, i: usize) -> bool {
+        let shape = &self.shapes[i].shape;
+        if let Shape::Convex { points } = shape {
+            let inside = |p: &Vec<f64>| (0..p.len()).all(|k| b.lo[k] <= p[k] && p[k] <= b.hi[k]);
+            if points.iter().any(inside) {
+                return true;
             }
         }
+        let collider = self.prepared[i].get_or_insert_with(|| geometry::Collider::new(shape));
+        if let geometry::Collider::Hull(h) = collider {
+            let cost = h.vertex_count() + HULL_TEST_OVERHEAD;
+            if self.work + cost > MAX_HULL_WORK {
+                self.exhausted = true;
+                return false;
+            }
+            self.work += cost;
+        }
+        collider.meets_box(&b.lo, &b.hi)
     }
 }
 

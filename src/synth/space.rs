@@ -1,13 +1,13 @@
 //! UNTRUSTED free-space queries for the synthesizer: "is this box, grown by a
 //! radius, inside the arena and clear of every obstacle?".
 //!
-//! Two strengths of answer:
-//! - [`World::box_free_fast`] is *conservative*: `true` means free, `false`
-//!   means "maybe blocked". Convex hulls are approximated from outside by a
-//!   k-DOP (support values in a fixed set of directions), so no LP is solved.
-//!   The A* occupancy grid uses it for every cell.
-//! - [`World::box_free`] falls back to the exact hull-versus-box LP of
-//!   [`crate::geometry`] when the k-DOP cannot decide. Corridor boxes use it.
+//! Every obstacle is prepared once as a [`geometry::Collider`]: boxes by
+//! interval overlap, balls by parry's point-to-cuboid distance, convex hulls
+//! by parry (hull built once, GJK against each query box; degenerate hulls —
+//! points, segments, plates — included). After the bounding-box broad phase
+//! the answer is exact up to floating point, so [`World::box_free_fast`]
+//! (the A* occupancy grid, every cell) and [`World::box_free`] (corridor
+//! boxes) give the same answer; both names are kept for their callers.
 //!
 //! Inflation is per dimension (a box grown by `ρ` is `[lo − ρ, hi + ρ]`), which
 //! is how the obligations inflate a tube by the body radius (docs/design.md §3.3).
@@ -15,7 +15,7 @@
 //! the finished tube with the interval kernel.
 
 use crate::geometry;
-use crate::scenario::{Aabb, Scenario, Shape};
+use crate::scenario::{Aabb, Scenario};
 
 /// An obstacle prepared for fast queries.
 #[derive(Debug, Clone)]
@@ -24,14 +24,11 @@ struct Prepared {
     index: usize,
     /// Closed interval on which the obstacle exists.
     active: [f64; 2],
-    shape: Shape,
+    /// The shape, prepared for GJK queries.
+    shape: geometry::Collider,
     /// Bounding box (for the broad phase).
     lo: Vec<f64>,
     hi: Vec<f64>,
-    /// For convex hulls: the support value `max_p u·p` for every k-DOP
-    /// direction, and the centroid.
-    support: Vec<f64>,
-    centroid: Vec<f64>,
 }
 
 /// The static environment of a scenario: arena and obstacles.
@@ -44,78 +41,24 @@ pub struct World {
     /// The scenario's clearance `c ≥ 0`, added to every inflation.
     pub clearance: f64,
     obstacles: Vec<Prepared>,
-    directions: Vec<Vec<f64>>,
-}
-
-/// k-DOP directions: 16 in the plane, the 26 of `{−1,0,1}³ ∖ 0` in space.
-fn directions(dim: usize) -> Vec<Vec<f64>> {
-    if dim == 2 {
-        (0..16)
-            .map(|k| {
-                let a = k as f64 * std::f64::consts::PI / 8.0;
-                vec![a.cos(), a.sin()]
-            })
-            .collect()
-    } else {
-        let mut out = Vec::new();
-        for x in -1i32..=1 {
-            for y in -1i32..=1 {
-                for z in -1i32..=1 {
-                    if (x, y, z) != (0, 0, 0) {
-                        let n = ((x * x + y * y + z * z) as f64).sqrt();
-                        out.push(vec![x as f64 / n, y as f64 / n, z as f64 / n]);
-                    }
-                }
-            }
-        }
-        out
-    }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 impl World {
     /// Prepares the arena and obstacles of a validated scenario.
     pub fn new(scenario: &Scenario) -> World {
         let dim = scenario.dimension;
-        let directions = directions(dim);
         let obstacles = scenario
             .obstacles
             .iter()
             .enumerate()
             .map(|(index, o)| {
                 let bb = o.shape.bounding_box();
-                let (support, centroid) = match &o.shape {
-                    Shape::Convex { points } => {
-                        let support = directions
-                            .iter()
-                            .map(|u| {
-                                points
-                                    .iter()
-                                    .map(|p| dot(u, p))
-                                    .fold(f64::NEG_INFINITY, f64::max)
-                            })
-                            .collect();
-                        let mut c = vec![0.0; dim];
-                        for p in points {
-                            for k in 0..dim {
-                                c[k] += p[k] / points.len() as f64;
-                            }
-                        }
-                        (support, c)
-                    }
-                    _ => (Vec::new(), Vec::new()),
-                };
                 Prepared {
                     index,
                     active: o.active_window(scenario.horizon),
-                    shape: o.shape.clone(),
+                    shape: geometry::Collider::new(&o.shape),
                     lo: bb.lo,
                     hi: bb.hi,
-                    support,
-                    centroid,
                 }
             })
             .collect();
@@ -124,7 +67,6 @@ impl World {
             arena: scenario.arena.clone(),
             clearance: scenario.clearance,
             obstacles,
-            directions,
         }
     }
 
@@ -197,35 +139,16 @@ impl World {
         (0..self.dim).all(|k| lo[k] - rho >= self.arena.lo[k] && hi[k] + rho <= self.arena.hi[k])
     }
 
-    /// Conservative: `true` ⇒ the box grown by `rho` is inside the arena and
-    /// misses every obstacle; `false` may be a false alarm for convex hulls.
+    /// `true` ⇒ the box grown by `rho` is inside the arena and misses every
+    /// obstacle (the grid's name for [`World::box_free`]).
     pub fn box_free_fast(&self, lo: &[f64], hi: &[f64], rho: f64) -> bool {
-        self.in_arena(lo, hi, rho)
-            && self
-                .obstacles
-                .iter()
-                .all(|o| self.misses_fast(o, lo, hi, rho) == Some(true))
+        self.box_free(lo, hi, rho)
     }
 
     /// The box grown by `rho` is inside the arena and misses every obstacle
-    /// (exact up to floating point; the LP decides convex hulls the k-DOP
-    /// cannot).
+    /// (exact up to floating point; touching counts as blocked).
     pub fn box_free(&self, lo: &[f64], hi: &[f64], rho: f64) -> bool {
-        self.in_arena(lo, hi, rho)
-            && self
-                .obstacles
-                .iter()
-                .all(|o| match self.misses_fast(o, lo, hi, rho) {
-                    Some(m) => m,
-                    None => {
-                        let Shape::Convex { points } = &o.shape else {
-                            unreachable!("only hulls are undecided")
-                        };
-                        let glo: Vec<f64> = lo.iter().map(|x| x - rho).collect();
-                        let ghi: Vec<f64> = hi.iter().map(|x| x + rho).collect();
-                        !geometry::hull_meets_box(points, &glo, &ghi)
-                    }
-                })
+        self.in_arena(lo, hi, rho) && self.obstacles.iter().all(|o| misses(o, lo, hi, rho))
     }
 
     /// Number of obstacles (in this world; see [`World::during`]).
@@ -238,10 +161,10 @@ impl World {
         (&self.obstacles[i].lo, &self.obstacles[i].hi)
     }
 
-    /// Conservative, one obstacle: `true` ⇒ the box grown by `rho` misses
+    /// One obstacle: `true` ⇒ the box grown by `rho` misses
     /// obstacle `i` of this world (`0..obstacle_count()`).
     pub fn misses_obstacle_fast(&self, i: usize, lo: &[f64], hi: &[f64], rho: f64) -> bool {
-        self.misses_fast(&self.obstacles[i], lo, hi, rho) == Some(true)
+        misses(&self.obstacles[i], lo, hi, rho)
     }
 
     /// [`World::misses_obstacle_fast`] for the scenario's obstacle number
@@ -259,48 +182,23 @@ impl World {
             Some(o) if o.index == index => Some(o),
             _ => self.obstacles.iter().find(|o| o.index == index),
         };
-        o.is_some_and(|o| self.misses_fast(o, lo, hi, rho) == Some(true))
+        o.is_some_and(|o| misses(o, lo, hi, rho))
     }
+}
 
-    /// `Some(true)`: certainly misses; `Some(false)`: certainly meets (boxes
-    /// and balls); `None`: a hull the k-DOP could not separate.
-    fn misses_fast(&self, o: &Prepared, lo: &[f64], hi: &[f64], rho: f64) -> Option<bool> {
-        let d = self.dim;
-        if (0..d).any(|k| lo[k] - rho > o.hi[k] || hi[k] + rho < o.lo[k]) {
-            return Some(true);
-        }
-        match &o.shape {
-            Shape::Box(_) => Some(false),
-            Shape::Ball { center, radius } => {
-                let glo: Vec<f64> = lo.iter().map(|x| x - rho).collect();
-                let ghi: Vec<f64> = hi.iter().map(|x| x + rho).collect();
-                Some(geometry::dist2_point_box(center, &glo, &ghi) > radius * radius)
-            }
-            Shape::Convex { points } => {
-                // Box centre b, half-extents e + ρ: min over the box of u·x is
-                // u·b − Σ|u_k|(e_k + ρ); if it exceeds max over the hull, a
-                // plane separates them.
-                let b: Vec<f64> = (0..d).map(|k| 0.5 * (lo[k] + hi[k])).collect();
-                let e: Vec<f64> = (0..d).map(|k| 0.5 * (hi[k] - lo[k]) + rho).collect();
-                let box_min =
-                    |u: &[f64]| dot(u, &b) - (0..d).map(|k| u[k].abs() * e[k]).sum::<f64>();
-                for (u, s) in self.directions.iter().zip(&o.support) {
-                    if box_min(u) > *s {
-                        return Some(true);
-                    }
-                }
-                let u: Vec<f64> = (0..d).map(|k| b[k] - o.centroid[k]).collect();
-                let s = points
-                    .iter()
-                    .map(|p| dot(&u, p))
-                    .fold(f64::NEG_INFINITY, f64::max);
-                if box_min(&u) > s {
-                    return Some(true);
-                }
-                None
-            }
-        }
+/// The box `[lo, hi]` grown by `rho` misses the obstacle (bounding boxes
+/// first, then the prepared shape).
+fn misses(o: &Prepared, lo: &[f64], hi: &[f64], rho: f64) -> bool {
+    let d = lo.len();
+    if (0..d).any(|k| lo[k] - rho > o.hi[k] || hi[k] + rho < o.lo[k]) {
+        return true;
     }
+    if let geometry::Collider::Box(_) = o.shape {
+        return false;
+    }
+    let glo: Vec<f64> = lo.iter().map(|x| x - rho).collect();
+    let ghi: Vec<f64> = hi.iter().map(|x| x + rho).collect();
+    !o.shape.meets_box(&glo, &ghi)
 }
 
 #[cfg(test)]

@@ -68,8 +68,9 @@ pub fn segments(
     check_segments(None, scenario, agent, segs, margin)
 }
 
-/// [`segments`], skipping the hull-versus-box LP wherever the prepared
-/// world's conservative k-DOP test already separates (same verdicts, faster).
+/// [`segments`], using the prepared world's obstacles (hulls built once by
+/// parry) wherever they separate, instead of preparing each shape per
+/// segment (same verdicts, faster).
 pub fn segments_in(
     world: &World,
     scenario: &Scenario,
