@@ -164,6 +164,13 @@ pub struct Services<'a> {
     /// The space-time move, tried first in every hub turn when present
     /// (`None` for the paper's method).
     pub spacetime: Option<SpaceTimeMove<'a>>,
+    /// The scenario clearance, when [`Services::conflicts`] is the
+    /// certifier's geometric query: then only the candidate pairs of a
+    /// broad phase (a BVH over every tube's segment boxes, grown by
+    /// `r + c/2`) are asked, every other pair being apart box by box, as the
+    /// certifier's own broad phase would find. `None`: every pair is asked
+    /// (for queries that are not geometric, as in tests).
+    pub broad_phase: Option<f64>,
 }
 
 /// The outcome: the final tubes and the log (the plan's `negotiation`).
@@ -282,6 +289,7 @@ pub fn negotiate_with_tubecert(
         replan: &replan,
         reroute: &reroute,
         spacetime: (settings.method != Method::Paper).then_some(&spacetime as SpaceTimeMove),
+        broad_phase: Some(clearance),
     };
     match settings.method {
         Method::Paper => negotiate(scenario, initial, &services, settings),
@@ -307,6 +315,7 @@ pub fn negotiate(
 ) -> Outcome {
     let n = initial.len();
     let order = token_order(scenario, settings.order);
+    let mut pairs = Pairs::new(scenario, services, settings.method == Method::Paper);
     negotiate_from(
         scenario,
         initial,
@@ -316,11 +325,108 @@ pub fn negotiate(
         1,
         services,
         settings,
+        &mut pairs,
     )
 }
 
 /// Answers of the pairwise query by (agent, agent, version, version).
 type PairMemo = std::collections::HashMap<(usize, usize, u32, u32), Vec<(f64, f64)>>;
+
+/// The pairwise queries of one negotiation: which pairs to ask (the broad
+/// phase, [`Services::broad_phase`]) and the answers kept per tube version.
+pub(crate) struct Pairs<'s> {
+    scenario: &'s Scenario,
+    services: &'s Services<'s>,
+    /// The paper's method: sequential, every query asked afresh (as
+    /// published); otherwise answers are kept by version and fresh ones are
+    /// asked in parallel, the yes/no query first.
+    paper: bool,
+    memo: PairMemo,
+    /// The broad phase's BVH and the versions it was built for.
+    broad: Option<(crate::synth::spacetime::Moving, Vec<u32>)>,
+}
+
+impl<'s> Pairs<'s> {
+    pub(crate) fn new(scenario: &'s Scenario, services: &'s Services<'s>, paper: bool) -> Self {
+        Pairs {
+            scenario,
+            services,
+            paper,
+            memo: PairMemo::new(),
+            broad: None,
+        }
+    }
+
+    /// The agents of `others` (not `i`) that the broad phase cannot rule out
+    /// for agent `i` (all of them without a broad phase).
+    fn candidates(&mut self, tubes: &[Tube], versions: &[u32], i: usize, others: &[usize]) -> Vec<usize> {
+        let others = others.iter().copied().filter(|&j| j != i);
+        let Some(clearance) = self.services.broad_phase else {
+            return others.collect();
+        };
+        let half = |j: usize| self.scenario.agents[j].radius + 0.5 * clearance;
+        if self.broad.as_ref().is_none_or(|(_, v)| v != versions) {
+            let list: Vec<(&Tube, f64)> = tubes.iter().enumerate().map(|(j, t)| (t, half(j))).collect();
+            let moving = crate::synth::spacetime::Moving::new(self.scenario.dimension, &list, 0.0);
+            self.broad = Some((moving, versions.to_vec()));
+        }
+        let (moving, _) = self.broad.as_ref().expect("built above");
+        let near = moving.owners_meeting(&tubes[i], half(i));
+        others.filter(|j| near.binary_search(j).is_ok()).collect()
+    }
+
+    /// Conflict windows of agent `i`'s tube with each agent of `others`
+    /// (non-empty ones only, in the order of `others`): everything outside
+    /// them is certified disjoint by the certifier's query (or apart in the
+    /// broad phase).
+    pub(crate) fn windows(
+        &mut self,
+        tubes: &[Tube],
+        versions: &[u32],
+        i: usize,
+        others: &[usize],
+    ) -> Vec<(usize, Vec<(f64, f64)>)> {
+        use rayon::prelude::*;
+        let candidates = self.candidates(tubes, versions, i, others);
+        let (scenario, services) = (self.scenario, self.services);
+        let r = |j: usize| scenario.agents[j].radius;
+        let whole = [0.0, scenario.horizon];
+        let query = |j: usize| (services.conflicts)(&tubes[i], r(i), &tubes[j], r(j), whole);
+        if self.paper {
+            return candidates
+                .into_iter()
+                .map(|j| (j, query(j)))
+                .filter(|(_, w)| !w.is_empty())
+                .collect();
+        }
+        // A pair whose two tubes have not changed since it was asked (in
+        // either order: outside its windows the pair is certified disjoint,
+        // whichever tube came first) keeps its answer.
+        let key = |j: usize| {
+            let (a, b) = (i.min(j), i.max(j));
+            (a, b, versions[a], versions[b])
+        };
+        let fresh: Vec<(usize, Vec<(f64, f64)>)> = candidates
+            .par_iter()
+            .filter(|&&j| !self.memo.contains_key(&key(j)))
+            .map(|&j| {
+                if (services.disjoint)(&tubes[i], r(i), &tubes[j], r(j), whole) {
+                    (j, Vec::new())
+                } else {
+                    (j, query(j))
+                }
+            })
+            .collect();
+        for (j, w) in fresh {
+            self.memo.insert(key(j), w);
+        }
+        candidates
+            .into_iter()
+            .map(|j| (j, self.memo[&key(j)].clone()))
+            .filter(|(_, w)| !w.is_empty())
+            .collect()
+    }
+}
 
 /// [`negotiate`] from given tube versions, after the rounds already logged,
 /// with an explicit token order and numbering passes from `first`.
@@ -334,13 +440,13 @@ pub(crate) fn negotiate_from(
     first: u32,
     services: &Services,
     settings: &Settings,
+    pairs: &mut Pairs,
 ) -> Outcome {
     let n = initial.len();
     let mut tubes = initial;
     let mut seen: HashSet<Vec<u64>> = HashSet::new();
     seen.insert(fingerprint(&tubes));
-    let mut memo: PairMemo = std::collections::HashMap::new();
-    let radius = |i: usize| scenario.agents[i].radius;
+    let all: Vec<usize> = (0..n).collect();
     let name = |i: usize| scenario.agents[i].name.clone();
     let order_name = match settings.method {
         Method::Paper => settings.order.name(),
@@ -367,45 +473,7 @@ pub(crate) fn negotiate_from(
                 .collect();
             // Collision interval: the first connected part of the union of
             // every window not certified disjoint (see `first_conflict`).
-            let query = |j: usize| {
-                (services.conflicts)(
-                    &tubes[i],
-                    radius(i),
-                    &tubes[j],
-                    radius(j),
-                    [0.0, scenario.horizon],
-                )
-            };
-            let per_agent: Vec<(usize, Vec<(f64, f64)>)> = if settings.method == Method::Paper {
-                (0..n)
-                    .filter(|&j| j != i)
-                    .map(|j| (j, query(j)))
-                    .filter(|(_, w)| !w.is_empty())
-                    .collect()
-            } else {
-                // A pair whose two tubes have not changed since it was asked
-                // (in either order: outside its windows the pair is
-                // certified disjoint, whichever tube came first) keeps its
-                // answer. Queries run in parallel (results in agent order).
-                use rayon::prelude::*;
-                let key = |j: usize| {
-                    let (a, b) = (i.min(j), i.max(j));
-                    (a, b, versions[a], versions[b])
-                };
-                let fresh: Vec<(usize, Vec<(f64, f64)>)> = (0..n)
-                    .into_par_iter()
-                    .filter(|&j| j != i && !memo.contains_key(&key(j)))
-                    .map(|j| (j, query(j)))
-                    .collect();
-                for (j, w) in fresh {
-                    memo.insert(key(j), w);
-                }
-                (0..n)
-                    .filter(|&j| j != i)
-                    .map(|j| (j, memo[&key(j)].clone()))
-                    .filter(|(_, w)| !w.is_empty())
-                    .collect()
-            };
+            let per_agent = pairs.windows(&tubes, &versions, i, &all);
             let (window, with) = match first_conflict(&per_agent) {
                 Some((w, with)) => (Some(w), with),
                 None => (None, Vec::new()),
@@ -1002,6 +1070,7 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
             replan: &replan,
             reroute: &reroute,
             spacetime: None,
+            broad_phase: None,
         };
         let out = negotiate(&s, initial(&s), &services, &Settings::default());
         assert!(out.resolved(), "{:?}", out.log.failure);
@@ -1059,6 +1128,7 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
             replan: &replan,
             reroute: &reroute,
             spacetime: None,
+            broad_phase: None,
         };
         let out = negotiate(&s, tubes, &services, &Settings::default());
         assert!(!out.resolved());

@@ -22,13 +22,10 @@
 //! genuinely impossible case still ends with a report naming the agents, the
 //! window and the cause.
 
-use super::{negotiate_from, token_order, Outcome, Services, Settings};
+use super::{negotiate_from, token_order, Outcome, Pairs, Services, Settings};
 use crate::plan::{Collision, Round, TubeVersion};
 use crate::scenario::Scenario;
 use crate::tube::Tube;
-
-/// An agent and its conflict windows with the hub.
-type AgentWindows = (usize, Vec<(f64, f64)>);
 
 /// The space-time move of a hub turn: a new tube from the start set around
 /// every other agent's current tube.
@@ -51,33 +48,6 @@ pub(super) fn spacetime_move(
     Tube::new(tubes[i].agent(), segments).map_err(|e| format!("space-time tube is malformed: {e}"))
 }
 
-/// Conflict windows of agent `i`'s tube with each agent of `others`
-/// (non-empty ones only). The yes/no query (which stops at the first doubt)
-/// sorts the pairs first; only the doubtful ones get the exhaustive query.
-/// Queries run in parallel; the result is in the order of `others`.
-fn conflicts_with(
-    scenario: &Scenario,
-    tubes: &[Tube],
-    i: usize,
-    others: &[usize],
-    services: &Services,
-) -> Vec<(usize, Vec<(f64, f64)>)> {
-    use rayon::prelude::*;
-    let r = |j: usize| scenario.agents[j].radius;
-    let whole = [0.0, scenario.horizon];
-    let found: Vec<Option<AgentWindows>> = others
-        .par_iter()
-        .map(|&j| {
-            if j == i || (services.disjoint)(&tubes[i], r(i), &tubes[j], r(j), whole) {
-                return None;
-            }
-            let w = (services.conflicts)(&tubes[i], r(i), &tubes[j], r(j), whole);
-            (!w.is_empty()).then_some((j, w))
-        })
-        .collect();
-    found.into_iter().flatten().collect()
-}
-
 /// Prioritized planning in space-time, then Algorithm 1 as repair.
 pub fn prioritized(
     scenario: &Scenario,
@@ -87,6 +57,7 @@ pub fn prioritized(
 ) -> Outcome {
     let n = initial.len();
     let order = token_order(scenario, settings.order);
+    let mut pairs = Pairs::new(scenario, services, false);
     let mut tubes = initial;
     let mut versions = vec![0u32; n];
     let mut planned = vec![false; n];
@@ -112,7 +83,7 @@ pub fn prioritized(
             t_freeze: None,
             action: None,
         };
-        let per_agent = conflicts_with(scenario, &tubes, i, &before, services);
+        let per_agent = pairs.windows(&tubes, &versions, i, &before);
         if !per_agent.is_empty() {
             let all: Vec<(f64, f64)> = per_agent
                 .iter()
@@ -149,7 +120,7 @@ pub fn prioritized(
         rounds.push(round);
     }
     negotiate_from(
-        scenario, tubes, versions, rounds, &order, 2, services, settings,
+        scenario, tubes, versions, rounds, &order, 2, services, settings, &mut pairs,
     )
 }
 
@@ -165,8 +136,10 @@ pub fn by_degree(
     let n = initial.len();
     let base = token_order(scenario, settings.order);
     let all: Vec<usize> = (0..n).collect();
+    let mut pairs = Pairs::new(scenario, services, false);
+    let versions = vec![0; n];
     let degree: Vec<usize> = (0..n)
-        .map(|i| conflicts_with(scenario, &initial, i, &all, services).len())
+        .map(|i| pairs.windows(&initial, &versions, i, &all).len())
         .collect();
     let mut order = base;
     order.sort_by_key(|&i| std::cmp::Reverse(degree[i]));
@@ -179,5 +152,6 @@ pub fn by_degree(
         1,
         services,
         settings,
+        &mut pairs,
     )
 }

@@ -155,6 +155,90 @@ impl Grid {
         p[..self.dim].to_vec()
     }
 
+    /// Free lattice nodes near `p` (within one cell beyond the enclosing
+    /// cell) that `link(p, node centre)` accepts: how a path's end points
+    /// join the lattice.
+    pub(super) fn near(&self, p: &[f64], link: impl Fn(&[f64], &[f64]) -> bool) -> Vec<usize> {
+        let dim = self.dim;
+        let f = self.floor(p);
+        let mut out = Vec::new();
+        let r = |k: usize| if k < dim { -1..=2 } else { 0..=0 };
+        for x in r(0) {
+            for y in r(1) {
+                for z in r(2) {
+                    let c = [f[0] + x, f[1] + y, f[2] + z];
+                    if let Some(id) = self.id(&c[..dim]) {
+                        if self.free[id] && link(p, &self.centre(id)) {
+                            out.push(id);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The moves of the lattice: the `3^d − 1` neighbour offsets, their
+    /// lengths, and per move the other nodes of the block it spans.
+    pub(super) fn moves(&self) -> Moves {
+        let dim = self.dim;
+        let offs = offsets(dim);
+        let len = offs
+            .iter()
+            .map(|o| {
+                (0..dim)
+                    .map(|k| (o[k] as f64 * self.cell[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .collect();
+        let blocks = offs
+            .iter()
+            .map(|o| {
+                let nz: Vec<usize> = (0..dim).filter(|&k| o[k] != 0).collect();
+                (1..(1u32 << nz.len()).saturating_sub(1))
+                    .map(|mask| {
+                        let mut b = [0i64; 3];
+                        for (bit, &k) in nz.iter().enumerate() {
+                            if mask & (1 << bit) != 0 {
+                                b[k] = o[k];
+                            }
+                        }
+                        b
+                    })
+                    .collect()
+            })
+            .collect();
+        Moves { offs, len, blocks }
+    }
+
+    /// The free neighbours of node `id` reachable without cutting a corner
+    /// (every node of the block the move spans is free), with the move's
+    /// length.
+    pub(super) fn neighbours(&self, id: usize, moves: &Moves, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        let dim = self.dim;
+        let c = self.coords(id);
+        let c = [c[0] as i64, c[1] as i64, c[2] as i64];
+        'moves: for ((o, len), block) in moves.offs.iter().zip(&moves.len).zip(&moves.blocks) {
+            let nc = [c[0] + o[0], c[1] + o[1], c[2] + o[2]];
+            let Some(nid) = self.id(&nc[..dim]) else {
+                continue;
+            };
+            if !self.free[nid] {
+                continue;
+            }
+            for b in block {
+                let bc = [c[0] + b[0], c[1] + b[1], c[2] + b[2]];
+                match self.id(&bc[..dim]) {
+                    Some(bid) if self.free[bid] => {}
+                    _ => continue 'moves,
+                }
+            }
+            out.push((nid, *len));
+        }
+    }
+
     /// Lattice coordinates of the node at or below `p` (may be off the grid).
     pub(super) fn floor(&self, p: &[f64]) -> [i64; 3] {
         let mut c = [0; 3];
@@ -170,8 +254,15 @@ impl Grid {
 /// optimum (the corridor smooths them anyway).
 pub(super) const HEURISTIC_WEIGHT: f64 = 1.2;
 
+/// The lattice's moves ([`Grid::moves`]).
+pub(super) struct Moves {
+    offs: Vec<[i64; 3]>,
+    len: Vec<f64>,
+    blocks: Vec<Vec<[i64; 3]>>,
+}
+
 /// Offsets of the `3^d − 1` neighbours.
-pub(super) fn offsets(dim: usize) -> Vec<[i64; 3]> {
+fn offsets(dim: usize) -> Vec<[i64; 3]> {
     let mut out = Vec::new();
     let r = |k: usize| if k < dim { -1..=1 } else { 0..=0 };
     for x in r(0) {
@@ -186,10 +277,11 @@ pub(super) fn offsets(dim: usize) -> Vec<[i64; 3]> {
     out
 }
 
+/// An open entry of an A* queue: priority `f`, node or state `id`.
 #[derive(PartialEq)]
-struct Open {
-    f: f64,
-    id: usize,
+pub(super) struct Open {
+    pub(super) f: f64,
+    pub(super) id: usize,
 }
 impl Eq for Open {}
 impl Ord for Open {
@@ -243,26 +335,9 @@ pub fn find(world: &World, from: &[f64], to: &[f64], half: f64, rho: f64) -> Opt
     }
     let grid = Grid::new(world, spacing(world, half), rho, from);
     let dim = grid.dim;
-    // Connect the end points to free lattice nodes near them (within one
-    // cell beyond the enclosing cell), testing each link exactly.
-    let near = |p: &[f64]| -> Vec<usize> {
-        let f = grid.floor(p);
-        let mut out = Vec::new();
-        let r = |k: usize| if k < dim { -1..=2 } else { 0..=0 };
-        for x in r(0) {
-            for y in r(1) {
-                for z in r(2) {
-                    let c = [f[0] + x, f[1] + y, f[2] + z];
-                    if let Some(id) = grid.id(&c[..dim]) {
-                        if grid.free[id] && free_link(p, &grid.centre(id)) {
-                            out.push(id);
-                        }
-                    }
-                }
-            }
-        }
-        out
-    };
+    // Connect the end points to free lattice nodes near them, testing each
+    // link exactly.
+    let near = |p: &[f64]| grid.near(p, free_link);
     let sources = near(from);
     let sinks = near(to);
     if sources.is_empty() || sinks.is_empty() {
@@ -292,34 +367,8 @@ pub fn find(world: &World, from: &[f64], to: &[f64], half: f64, rho: f64) -> Opt
             });
         }
     }
-    let offs = offsets(dim);
-    let step: Vec<f64> = offs
-        .iter()
-        .map(|o| {
-            (0..dim)
-                .map(|k| (o[k] as f64 * grid.cell[k]).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .collect();
-    // No corner cutting: the other nodes of the block a move spans, per move.
-    let blocks: Vec<Vec<[i64; 3]>> = offs
-        .iter()
-        .map(|o| {
-            let nz: Vec<usize> = (0..dim).filter(|&k| o[k] != 0).collect();
-            (1..(1u32 << nz.len()).saturating_sub(1))
-                .map(|mask| {
-                    let mut b = [0i64; 3];
-                    for (bit, &k) in nz.iter().enumerate() {
-                        if mask & (1 << bit) != 0 {
-                            b[k] = o[k];
-                        }
-                    }
-                    b
-                })
-                .collect()
-        })
-        .collect();
+    let moves = grid.moves();
+    let mut next = Vec::new();
     let mut goal = None;
     while let Some(Open { id, .. }) = heap.pop() {
         if closed[id] {
@@ -330,22 +379,10 @@ pub fn find(world: &World, from: &[f64], to: &[f64], half: f64, rho: f64) -> Opt
             goal = Some(id);
             break;
         }
-        let c = grid.coords(id);
-        let c = [c[0] as i64, c[1] as i64, c[2] as i64];
-        'moves: for ((o, len), block) in offs.iter().zip(&step).zip(&blocks) {
-            let nc = [c[0] + o[0], c[1] + o[1], c[2] + o[2]];
-            let Some(nid) = grid.id(&nc[..dim]) else {
+        grid.neighbours(id, &moves, &mut next);
+        for &(nid, len) in &next {
+            if closed[nid] {
                 continue;
-            };
-            if closed[nid] || !grid.free[nid] {
-                continue;
-            }
-            for b in block {
-                let bc = [c[0] + b[0], c[1] + b[1], c[2] + b[2]];
-                match grid.id(&bc[..dim]) {
-                    Some(bid) if grid.free[bid] => {}
-                    _ => continue 'moves,
-                }
             }
             let ng = g[id] + len;
             if ng < g[nid] {

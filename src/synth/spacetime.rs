@@ -36,7 +36,6 @@
 //!
 //! parry's types stay inside this module.
 
-use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 use std::time::Instant;
 
@@ -45,7 +44,7 @@ use parry3d_f64::math::Vector;
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
 
 use super::corridor::Cell;
-use super::path::{self, Grid};
+use super::path::{self, Grid, Open};
 use super::space::World;
 use super::{Cause, Ctx, Report, Request, Scenario, Settings};
 use crate::scenario::Aabb;
@@ -57,6 +56,8 @@ struct Swept {
     lo: Vec<f64>,
     hi: Vec<f64>,
     t: [f64; 2],
+    /// Index of the tube it comes from (`u32::MAX` for held boxes).
+    owner: u32,
 }
 
 /// Other agents' tubes as time-varying obstacles (swept boxes in a BVH).
@@ -131,9 +132,9 @@ impl Moving {
         held: &[(Aabb, [f64; 2])],
     ) -> Moving {
         let mut boxes = Vec::new();
-        for (tube, r) in tubes {
+        for (owner, (tube, r)) in tubes.iter().enumerate() {
             for s in tube.segments() {
-                add_segment(&mut boxes, s, *r, step);
+                add_segment(&mut boxes, s, *r, step, owner as u32);
             }
         }
         for (b, t) in held {
@@ -142,6 +143,7 @@ impl Moving {
                     lo: b.lo.clone(),
                     hi: b.hi.clone(),
                     t: *t,
+                    owner: u32::MAX,
                 });
             }
         }
@@ -183,6 +185,30 @@ impl Moving {
         })
     }
 
+    /// The tubes (indices into the list [`Moving::new`] was given) with a
+    /// swept box that meets a segment box of `tube` grown by `r` (one box per
+    /// segment: the coefficient hull over the segment's time interval,
+    /// closed, touching counts), in increasing order. With `step = 0` for
+    /// the others too, these are the candidate pairs of the certifier's
+    /// broad phase: a tube not listed has every segment box apart from
+    /// `tube`'s (padded outward by a relative `1e-12`), so the certifier's
+    /// own boxes, inside these, are apart as well.
+    pub fn owners_meeting(&self, tube: &Tube, r: f64) -> Vec<usize> {
+        let mut mine = Vec::new();
+        for s in tube.segments() {
+            add_segment(&mut mine, s, r, 0.0, u32::MAX);
+        }
+        let mut out: Vec<usize> = mine
+            .iter()
+            .flat_map(|b| self.meeting(&b.lo, &b.hi, 0.0, b.t))
+            .filter(|b| b.owner != u32::MAX)
+            .map(|b| b.owner as usize)
+            .collect();
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
     /// `None` when `[lo − ρ, hi + ρ]` misses every swept box during
     /// `window`; otherwise the latest end time of a box it meets.
     pub fn blocked_until(&self, lo: &[f64], hi: &[f64], rho: f64, window: [f64; 2]) -> Option<f64> {
@@ -221,7 +247,7 @@ impl Moving {
     }
 }
 
-fn add_segment(out: &mut Vec<Swept>, s: &Segment, r: f64, step: f64) {
+fn add_segment(out: &mut Vec<Swept>, s: &Segment, r: f64, step: f64, owner: u32) {
     let d = s.dim();
     let (t0, t1) = (s.t0(), s.t1());
     let mut extent: f64 = 0.0;
@@ -260,6 +286,7 @@ fn add_segment(out: &mut Vec<Swept>, s: &Segment, r: f64, step: f64) {
             lo,
             hi,
             t: [ta, tb],
+            owner,
         });
     }
 }
@@ -311,23 +338,6 @@ pub enum NoRoute {
 /// One step of the search's answer: the tube stays in `cell` over `t`.
 pub type Step = (Cell, [f64; 2]);
 
-#[derive(PartialEq)]
-struct Open {
-    f: f64,
-    id: usize,
-}
-impl Eq for Open {}
-impl Ord for Open {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.f.total_cmp(&self.f).then(o.id.cmp(&self.id))
-    }
-}
-impl PartialOrd for Open {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-
 struct State {
     node: usize,
     interval: (f64, f64),
@@ -342,7 +352,6 @@ struct State {
 /// reason in words).
 pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
     let world = q.world;
-    let dim = world.dim;
     let rho = q.halo + q.body;
     let grid = Grid::new(world, path::spacing(world, q.halo), rho, &q.from);
     let total = grid.free.len();
@@ -372,45 +381,11 @@ pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
             })
             .clone()
     };
-    let near = |p: &[f64]| -> Vec<usize> {
-        let f = grid.floor(p);
-        let mut out = Vec::new();
-        let r = |k: usize| if k < dim { -1..=2 } else { 0..=0 };
-        for x in r(0) {
-            for y in r(1) {
-                for z in r(2) {
-                    let c = [f[0] + x, f[1] + y, f[2] + z];
-                    if let Some(id) = grid.id(&c[..dim]) {
-                        if grid.free[id] && static_link(p, &grid.centre(id)) {
-                            out.push(id);
-                        }
-                    }
-                }
-            }
-        }
-        out
-    };
+    let near = |p: &[f64]| grid.near(p, static_link);
     let sources = near(&q.from);
     let sinks: std::collections::HashSet<usize> = near(&q.to).into_iter().collect();
     let direct = static_link(&q.from, &q.to);
-    let offs = path::offsets(dim);
-    let blocks: Vec<Vec<[i64; 3]>> = offs
-        .iter()
-        .map(|o| {
-            let nz: Vec<usize> = (0..dim).filter(|&k| o[k] != 0).collect();
-            (1..(1u32 << nz.len()).saturating_sub(1))
-                .map(|mask| {
-                    let mut b = [0i64; 3];
-                    for (bit, &k) in nz.iter().enumerate() {
-                        if mask & (1 << bit) != 0 {
-                            b[k] = o[k];
-                        }
-                    }
-                    b
-                })
-                .collect()
-        })
-        .collect();
+    let moves = grid.moves();
     let neighbours = |id: usize| -> Vec<usize> {
         let mut out = Vec::new();
         if id == start_id {
@@ -423,25 +398,9 @@ pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
         if id == goal_id {
             return out;
         }
-        let c = grid.coords(id);
-        let c = [c[0] as i64, c[1] as i64, c[2] as i64];
-        'moves: for (o, block) in offs.iter().zip(&blocks) {
-            let nc = [c[0] + o[0], c[1] + o[1], c[2] + o[2]];
-            let Some(nid) = grid.id(&nc[..dim]) else {
-                continue;
-            };
-            if !grid.free[nid] {
-                continue;
-            }
-            for b in block {
-                let bc = [c[0] + b[0], c[1] + b[1], c[2] + b[2]];
-                match grid.id(&bc[..dim]) {
-                    Some(bid) if grid.free[bid] => {}
-                    _ => continue 'moves,
-                }
-            }
-            out.push(nid);
-        }
+        let mut next = Vec::new();
+        grid.neighbours(id, &moves, &mut next);
+        out.extend(next.iter().map(|&(nid, _)| nid));
         if sinks.contains(&id) {
             out.push(goal_id);
         }
