@@ -162,27 +162,32 @@ impl Moving {
         self.boxes.is_empty()
     }
 
-    /// The swept boxes that meet `[lo − ρ, hi + ρ]` during `window` (closed:
-    /// touching counts), as indices.
-    fn meeting<'a>(
-        &'a self,
-        lo: &'a [f64],
-        hi: &'a [f64],
+    /// Calls `f` on every swept box that meets `[lo − ρ, hi + ρ]` during
+    /// `window` (closed: touching counts).
+    fn for_each_meeting(
+        &self,
+        lo: &[f64],
+        hi: &[f64],
         rho: f64,
         window: [f64; 2],
-    ) -> impl Iterator<Item = &'a Swept> + 'a {
-        let glo: Vec<f64> = lo.iter().map(|x| x - rho).collect();
-        let ghi: Vec<f64> = hi.iter().map(|x| x + rho).collect();
-        let q = to_p(&glo, &ghi, window);
-        let hits: Vec<u32> = self.bvh.intersect_aabb(&q).collect();
+        mut f: impl FnMut(&Swept),
+    ) {
         let d = self.dim;
-        hits.into_iter().filter_map(move |i| {
+        let (mut glo, mut ghi) = ([0.0f64; 3], [0.0f64; 3]);
+        for k in 0..d {
+            glo[k] = lo[k] - rho;
+            ghi[k] = hi[k] + rho;
+        }
+        let q = to_p(&glo, &ghi, window);
+        for i in self.bvh.intersect_aabb(&q) {
             let b = &self.boxes[i as usize];
             let meets = b.t[0] <= window[1]
                 && b.t[1] >= window[0]
                 && (0..d).all(|k| b.lo[k] <= ghi[k] && glo[k] <= b.hi[k]);
-            meets.then_some(b)
-        })
+            if meets {
+                f(b);
+            }
+        }
     }
 
     /// The tubes (indices into the list [`Moving::new`] was given) with a
@@ -198,12 +203,14 @@ impl Moving {
         for s in tube.segments() {
             add_segment(&mut mine, s, r, 0.0, u32::MAX);
         }
-        let mut out: Vec<usize> = mine
-            .iter()
-            .flat_map(|b| self.meeting(&b.lo, &b.hi, 0.0, b.t))
-            .filter(|b| b.owner != u32::MAX)
-            .map(|b| b.owner as usize)
-            .collect();
+        let mut out: Vec<usize> = Vec::new();
+        for b in &mine {
+            self.for_each_meeting(&b.lo, &b.hi, 0.0, b.t, |s| {
+                if s.owner != u32::MAX {
+                    out.push(s.owner as usize);
+                }
+            });
+        }
         out.sort_unstable();
         out.dedup();
         out
@@ -212,9 +219,11 @@ impl Moving {
     /// `None` when `[lo − ρ, hi + ρ]` misses every swept box during
     /// `window`; otherwise the latest end time of a box it meets.
     pub fn blocked_until(&self, lo: &[f64], hi: &[f64], rho: f64, window: [f64; 2]) -> Option<f64> {
-        self.meeting(lo, hi, rho, window)
-            .map(|b| b.t[1])
-            .reduce(f64::max)
+        let mut until: Option<f64> = None;
+        self.for_each_meeting(lo, hi, rho, window, |b| {
+            until = Some(until.map_or(b.t[1], |u| u.max(b.t[1])));
+        });
+        until
     }
 
     /// The maximal sub-intervals of `window` during which `[lo − ρ, hi + ρ]`
@@ -227,10 +236,8 @@ impl Moving {
         rho: f64,
         window: [f64; 2],
     ) -> Vec<(f64, f64)> {
-        let mut busy: Vec<(f64, f64)> = self
-            .meeting(lo, hi, rho, window)
-            .map(|b| (b.t[0], b.t[1]))
-            .collect();
+        let mut busy: Vec<(f64, f64)> = Vec::new();
+        self.for_each_meeting(lo, hi, rho, window, |b| busy.push((b.t[0], b.t[1])));
         busy.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut out = Vec::new();
         let mut t = window[0];
@@ -335,6 +342,30 @@ pub enum NoRoute {
     Budget(usize),
 }
 
+/// A fast hasher for the search's small integer keys (multiply-rotate, as
+/// in rustc's FxHash; no protection against hostile keys is needed here).
+#[derive(Default, Clone, Copy)]
+struct Fx(u64);
+
+impl std::hash::Hasher for Fx {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_usize(&mut self, x: usize) {
+        self.write_u64(x as u64);
+    }
+}
+
+type FastHash = std::hash::BuildHasherDefault<Fx>;
+
 /// One step of the search's answer: the tube stays in `cell` over `t`.
 pub type Step = (Cell, [f64; 2]);
 
@@ -356,55 +387,59 @@ pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
     let grid = Grid::new(world, path::spacing(world, q.halo), rho, &q.from);
     let total = grid.free.len();
     let (start_id, goal_id) = (total, total + 1);
-    let pos = |id: usize| -> Vec<f64> {
+    let dim = world.dim;
+    let pos3 = |id: usize| -> [f64; 3] {
+        let mut p = [0.0; 3];
         if id == start_id {
-            q.from.clone()
+            p[..dim].copy_from_slice(&q.from);
         } else if id == goal_id {
-            q.to.clone()
+            p[..dim].copy_from_slice(&q.to);
         } else {
-            grid.centre(id)
+            grid.centre_into(id, &mut p);
         }
+        p
     };
+    let pos = |id: usize| -> Vec<f64> { pos3(id)[..dim].to_vec() };
     let cube = |p: &[f64]| Cell::cube(p, q.halo);
     let static_link = |a: &[f64], b: &[f64]| {
         let (lo, hi) = path::bbox2(a, b);
         world.box_free(&lo, &hi, rho)
     };
     let window = [q.t_start, q.horizon];
-    let mut intervals: HashMap<usize, Vec<(f64, f64)>> = HashMap::new();
-    let mut safe = |id: usize| -> Vec<(f64, f64)> {
-        intervals
-            .entry(id)
-            .or_insert_with(|| {
-                let c = cube(&pos(id));
-                q.moving.safe_intervals(&c.lo, &c.hi, q.body, window)
-            })
-            .clone()
+    // Safe intervals per node, computed on first use.
+    let mut intervals: Vec<Option<Vec<(f64, f64)>>> = vec![None; total + 2];
+    let safe = |intervals: &mut Vec<Option<Vec<(f64, f64)>>>, id: usize| {
+        if intervals[id].is_none() {
+            let c = cube(&pos(id));
+            intervals[id] = Some(q.moving.safe_intervals(&c.lo, &c.hi, q.body, window));
+        }
     };
     let near = |p: &[f64]| grid.near(p, static_link);
     let sources = near(&q.from);
-    let sinks: std::collections::HashSet<usize> = near(&q.to).into_iter().collect();
+    let mut is_sink = vec![false; total];
+    for id in near(&q.to) {
+        is_sink[id] = true;
+    }
     let direct = static_link(&q.from, &q.to);
     let moves = grid.moves();
-    let neighbours = |id: usize| -> Vec<usize> {
-        let mut out = Vec::new();
+    let mut lattice_next: Vec<(usize, f64)> = Vec::new();
+    let mut neighbours = |id: usize, out: &mut Vec<usize>| {
+        out.clear();
         if id == start_id {
             out.extend(sources.iter().copied());
             if direct {
                 out.push(goal_id);
             }
-            return out;
+            return;
         }
         if id == goal_id {
-            return out;
+            return;
         }
-        let mut next = Vec::new();
-        grid.neighbours(id, &moves, &mut next);
-        out.extend(next.iter().map(|&(nid, _)| nid));
-        if sinks.contains(&id) {
+        grid.neighbours(id, &moves, &mut lattice_next);
+        out.extend(lattice_next.iter().map(|&(nid, _)| nid));
+        if is_sink[id] {
             out.push(goal_id);
         }
-        out
     };
     let h = |p: &[f64]| path::dist(p, &q.to) / q.speed;
     // The last wait at the target must leave the QP some time to settle.
@@ -412,10 +447,12 @@ pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
     let latest = q.deadline - settle;
 
     let mut states: Vec<State> = Vec::new();
-    let mut best: HashMap<(usize, u64), usize> = HashMap::new();
-    let mut closed: std::collections::HashSet<usize> = std::collections::HashSet::new();
+    // Per state: expanded. Per (node, safe interval start): the best state.
+    let mut closed: Vec<bool> = Vec::new();
+    let mut best: HashMap<(usize, u64), usize, FastHash> = HashMap::default();
     let mut heap = BinaryHeap::new();
-    let start_iv = safe(start_id);
+    safe(&mut intervals, start_id);
+    let start_iv = intervals[start_id].as_deref().unwrap_or_default();
     let Some(first) = start_iv
         .iter()
         .find(|iv| iv.0 <= q.t_start && iv.1 >= q.t_start)
@@ -429,16 +466,19 @@ pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
         departure_from_parent: q.t_start,
         parent: usize::MAX,
     });
+    closed.push(false);
     heap.push(Open {
         f: q.t_start + h(&q.from),
         id: 0,
     });
     let mut expansions = 0;
     let mut found = None;
+    let mut next: Vec<usize> = Vec::new();
     while let Some(Open { id: sid, .. }) = heap.pop() {
-        if !closed.insert(sid) {
+        if closed[sid] {
             continue;
         }
+        closed[sid] = true;
         let (node, arrival, iv_end) = {
             let s = &states[sid];
             (s.node, s.arrival, s.interval.1)
@@ -451,19 +491,24 @@ pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
         if expansions > q.max_expansions {
             return Err(NoRoute::Budget(q.max_expansions));
         }
-        let pu = pos(node);
-        for nid in neighbours(node) {
-            let pv = pos(nid);
-            let dt = (path::dist(&pu, &pv) / q.speed).max(1e-9);
-            if arrival + dt + h(&pv) > latest {
+        let pu3 = pos3(node);
+        let pu = &pu3[..dim];
+        neighbours(node, &mut next);
+        for &nid in &next {
+            let pv3 = pos3(nid);
+            let pv = &pv3[..dim];
+            let dt = (path::dist(pu, pv) / q.speed).max(1e-9);
+            if arrival + dt + h(pv) > latest {
                 continue;
             }
-            let (blo, bhi) = path::bbox2(&pu, &pv);
-            let mbox = Cell {
-                lo: blo.iter().map(|x| x - q.halo).collect(),
-                hi: bhi.iter().map(|x| x + q.halo).collect(),
-            };
-            for iv in safe(nid) {
+            // The move's box: both nodes' bounding box grown by the cube.
+            let (mut mlo, mut mhi) = ([0.0f64; 3], [0.0f64; 3]);
+            for k in 0..dim {
+                mlo[k] = pu[k].min(pv[k]) - q.halo;
+                mhi[k] = pu[k].max(pv[k]) + q.halo;
+            }
+            safe(&mut intervals, nid);
+            for &iv in intervals[nid].as_deref().unwrap_or_default() {
                 if nid == goal_id && iv.1 < q.horizon {
                     continue;
                 }
@@ -485,7 +530,7 @@ pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
                     }
                     match q
                         .moving
-                        .blocked_until(&mbox.lo, &mbox.hi, q.body, [dep, arr])
+                        .blocked_until(&mlo[..dim], &mhi[..dim], q.body, [dep, arr])
                     {
                         None => {
                             ok = true;
@@ -499,11 +544,9 @@ pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
                 }
                 let arr = dep + dt;
                 let key = (nid, iv.0.to_bits());
-                let better = match best.get(&key) {
-                    Some(&other) => arr < states[other].arrival,
-                    None => true,
-                };
-                if better && !best.get(&key).is_some_and(|o| closed.contains(o)) {
+                let old = best.get(&key).copied();
+                let better = old.is_none_or(|o| arr < states[o].arrival);
+                if better && !old.is_some_and(|o| closed[o]) {
                     let new = states.len();
                     states.push(State {
                         node: nid,
@@ -512,9 +555,10 @@ pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
                         departure_from_parent: dep,
                         parent: sid,
                     });
+                    closed.push(false);
                     best.insert(key, new);
                     heap.push(Open {
-                        f: arr + path::HEURISTIC_WEIGHT * h(&pv),
+                        f: arr + path::HEURISTIC_WEIGHT * h(pv),
                         id: new,
                     });
                 }
@@ -522,7 +566,12 @@ pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
         }
     }
     let Some(goal) = found else {
-        let held = safe(goal_id).last().is_none_or(|iv| iv.1 < q.horizon);
+        safe(&mut intervals, goal_id);
+        let held = intervals[goal_id]
+            .as_deref()
+            .unwrap_or_default()
+            .last()
+            .is_none_or(|iv| iv.1 < q.horizon);
         return Err(if held {
             NoRoute::TargetHeld
         } else {
