@@ -570,7 +570,8 @@ fn issue_list_is_capped_for_hostile_files() {
 fn hull_tests_have_a_work_limit() {
     // `hulls` copies of a 1000-point circle of radius 40 around (50, 50), and
     // 14 agents whose sets lie in its bounding box's corners, outside the
-    // circle: every set/hull pair needs a linear program.
+    // circle: every set/hull pair needs a GJK test over the hull's 1000
+    // vertices.
     let scenario = |hulls: usize| {
         let circle: Vec<[f64; 2]> = (0..MAX_HULL_POINTS)
             .map(|k| {
@@ -598,9 +599,9 @@ fn hull_tests_have_a_work_limit() {
         }
         text
     };
-    // Within the limit, every pair is decided (whatever the LPs answer: the
-    // solver's "almost infeasible" counts as meeting, the cautious side).
-    // 28 LPs of 1050 units each fit in the budget, 8 × 28 do not.
+    // Within the limit, every pair is decided (whatever GJK answers: a run
+    // that does not converge counts as meeting, the cautious side).
+    // 28 tests of 1050 units each fit in the budget, 8 × 28 do not.
     const { assert!(28 * (MAX_HULL_POINTS + HULL_TEST_OVERHEAD) <= MAX_HULL_WORK) };
     const { assert!(8 * 28 * (MAX_HULL_POINTS + HULL_TEST_OVERHEAD) > MAX_HULL_WORK) };
     if let Err(e) = scenario::from_str(&scenario(1), Syntax::Toml) {

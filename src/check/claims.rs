@@ -222,8 +222,9 @@ impl<'a> Claim<'a> {
                         return Some(Some(Sep::Plane { normal: n.clone() }));
                     }
                 }
-                // UNTRUSTED proposal: an LP over the slab's outer box inflated by ρ;
-                // only the kernel check below decides.
+                // UNTRUSTED proposal (axis directions, then parry's GJK closest
+                // points) against the slab's outer box inflated by ρ; only the
+                // kernel check below decides.
                 let (lo, hi) = va.outer_box();
                 let r = rho.hi();
                 let lo: Vec<f64> = lo.iter().map(|x| x - r).collect();
