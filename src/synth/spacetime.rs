@@ -23,7 +23,9 @@
 //! safe interval of the neighbour. The goal is the target point in a safe
 //! interval that lasts to the horizon (the agent stays there). A* with the
 //! straight-line time to go as heuristic; a budget of expansions bounds the
-//! work.
+//! work. A search whose target has no safe interval lasting to the horizon,
+//! or whose last one opens after the latest arrival, fails before expanding
+//! anything (the answer the exhausted search would give).
 //!
 //! **Result**: the waits and moves become a time-indexed corridor
 //! (`(box, [t0, t1])` pairs), consecutive steps merged greedily while the
@@ -451,6 +453,18 @@ pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
     let mut closed: Vec<bool> = Vec::new();
     let mut best: HashMap<(usize, u64), usize, FastHash> = HashMap::default();
     let mut heap = BinaryHeap::new();
+    // The goal is the target in a safe interval that lasts to the horizon,
+    // entered by `latest`: without one, no search can succeed (the same
+    // answer the exhausted search would give, without the search).
+    safe(&mut intervals, goal_id);
+    match intervals[goal_id].as_deref().unwrap_or_default().last() {
+        Some(iv) if iv.1 >= q.horizon => {
+            if iv.0 > latest {
+                return Err(NoRoute::Late(latest));
+            }
+        }
+        _ => return Err(NoRoute::TargetHeld),
+    }
     safe(&mut intervals, start_id);
     let start_iv = intervals[start_id].as_deref().unwrap_or_default();
     let Some(first) = start_iv
