@@ -116,7 +116,10 @@ fn hostile_degenerate_hulls_never_panic() {
         let r = std::panic::catch_unwind(|| load(&text));
         let r = r.unwrap_or_else(|_| panic!("validation panicked on {points}"));
         if let Err(issues) = r {
-            assert!(issues.iter().all(|(p, _)| p.starts_with("agents[0].")), "{issues:?}");
+            assert!(
+                issues.iter().all(|(p, _)| p.starts_with("agents[0].")),
+                "{issues:?}"
+            );
         }
     }
 }

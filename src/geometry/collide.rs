@@ -63,7 +63,11 @@ fn cuboid(lo: &[f64], hi: &[f64]) -> (Cuboid, Pose) {
             .zip(hi.get(k))
             .map_or(1.0, |(a, b)| (0.5 * b - 0.5 * a).max(0.0))
     };
-    let mid = |k: usize| lo.get(k).zip(hi.get(k)).map_or(0.0, |(a, b)| 0.5 * a + 0.5 * b);
+    let mid = |k: usize| {
+        lo.get(k)
+            .zip(hi.get(k))
+            .map_or(0.0, |(a, b)| 0.5 * a + 0.5 * b)
+    };
     (
         Cuboid::new(Vector::new(half(0), half(1), half(2))),
         Pose::from_translation(Vector::new(mid(0), mid(1), mid(2))),
@@ -168,7 +172,9 @@ fn reduce(pts: Vec<Vector>) -> Vec<Vector> {
     }
     // Normalise into [−1, 1]³ (halves first: no overflow near f64::MAX), so
     // parry's tolerances are relative to the obstacle.
-    let lo = pts.iter().fold(Vector::splat(f64::INFINITY), |a, p| a.min(*p));
+    let lo = pts
+        .iter()
+        .fold(Vector::splat(f64::INFINITY), |a, p| a.min(*p));
     let hi = pts
         .iter()
         .fold(Vector::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
@@ -197,7 +203,10 @@ fn reduce(pts: Vec<Vector>) -> Vec<Vector> {
             Err(_) => return pts,
         }
     }
-    let kept: Vec<Vector> = (0..norm.len()).filter(|&i| keep[i]).map(|i| norm[i]).collect();
+    let kept: Vec<Vector> = (0..norm.len())
+        .filter(|&i| keep[i])
+        .map(|i| norm[i])
+        .collect();
     if kept.is_empty() {
         return pts;
     }
@@ -223,7 +232,10 @@ fn reduce(pts: Vec<Vector>) -> Vec<Vector> {
     for i in missed {
         keep[i] = true;
     }
-    (0..pts.len()).filter(|&i| keep[i]).map(|i| pts[i]).collect()
+    (0..pts.len())
+        .filter(|&i| keep[i])
+        .map(|i| pts[i])
+        .collect()
 }
 
 /// An obstacle shape prepared for repeated box queries (hulls built once).
@@ -317,7 +329,13 @@ pub fn separating_normal(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> Option<
             .map(|p| p.iter().zip(n).map(|(a, b)| a * b).sum::<f64>())
             .fold(f64::NEG_INFINITY, f64::max);
         let inf: f64 = (0..d)
-            .map(|k| if n[k] >= 0.0 { n[k] * lo[k] } else { n[k] * hi[k] })
+            .map(|k| {
+                if n[k] >= 0.0 {
+                    n[k] * lo[k]
+                } else {
+                    n[k] * hi[k]
+                }
+            })
             .sum();
         inf > sup
     };
@@ -429,7 +447,9 @@ mod tests {
         let n = separating_normal(&plate, &[0.5, 0.5, 1.1], &[0.6, 0.6, 1.2]).unwrap();
         assert_eq!(n, vec![0.0, 0.0, 1.0]);
         // collinear in space, and huge coordinates: no panic, nothing lost
-        let line: Vec<Vec<f64>> = (0..4).map(|k| vec![k as f64 * 1e300, 0.0, -1e300]).collect();
+        let line: Vec<Vec<f64>> = (0..4)
+            .map(|k| vec![k as f64 * 1e300, 0.0, -1e300])
+            .collect();
         let l = Hull::new(&line);
         assert!(l.vertex_count() >= 2);
         assert!(l.meets_box(&[2.9e300, -1.0, -1.1e300], &[3.1e300, 1.0, -0.9e300]));
@@ -457,6 +477,9 @@ mod tests {
         let t = Hull::new(&tet);
         assert!(!t.meets_box(&[0.4, 0.4, 0.4], &[0.6, 0.6, 0.6]));
         let n = separating_normal(&tet, &[0.4, 0.4, 0.4], &[0.6, 0.6, 0.6]).unwrap();
-        assert!(n.iter().all(|x| (x - n[0]).abs() < 1e-9 && *x > 0.0), "{n:?}");
+        assert!(
+            n.iter().all(|x| (x - n[0]).abs() < 1e-9 && *x > 0.0),
+            "{n:?}"
+        );
     }
 }

@@ -12,7 +12,6 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
-
 /// A small LP in Clarabel's form `A x + s = b`, `s` in the cones: returns the
 /// primal solution when the solver reports `Solved`, else `None`.
 fn solve_lp(
@@ -107,6 +106,9 @@ mod tests {
         assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-6);
         let x: f64 = w.iter().zip(&tri).map(|(l, p)| l * p[0]).sum();
         let y: f64 = w.iter().zip(&tri).map(|(l, p)| l * p[1]).sum();
-        assert!((0.2..=0.4).contains(&x) && (0.2..=0.4).contains(&y), "{x} {y}");
+        assert!(
+            (0.2..=0.4).contains(&x) && (0.2..=0.4).contains(&y),
+            "{x} {y}"
+        );
     }
 }

@@ -359,14 +359,24 @@ impl<'s> Pairs<'s> {
 
     /// The agents of `others` (not `i`) that the broad phase cannot rule out
     /// for agent `i` (all of them without a broad phase).
-    fn candidates(&mut self, tubes: &[Tube], versions: &[u32], i: usize, others: &[usize]) -> Vec<usize> {
+    fn candidates(
+        &mut self,
+        tubes: &[Tube],
+        versions: &[u32],
+        i: usize,
+        others: &[usize],
+    ) -> Vec<usize> {
         let others = others.iter().copied().filter(|&j| j != i);
         let Some(clearance) = self.services.broad_phase else {
             return others.collect();
         };
         let half = |j: usize| self.scenario.agents[j].radius + 0.5 * clearance;
         if self.broad.as_ref().is_none_or(|(_, v)| v != versions) {
-            let list: Vec<(&Tube, f64)> = tubes.iter().enumerate().map(|(j, t)| (t, half(j))).collect();
+            let list: Vec<(&Tube, f64)> = tubes
+                .iter()
+                .enumerate()
+                .map(|(j, t)| (t, half(j)))
+                .collect();
             let moving = crate::synth::spacetime::Moving::new(self.scenario.dimension, &list, 0.0);
             self.broad = Some((moving, versions.to_vec()));
         }

@@ -320,9 +320,7 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
                     cx.fail(&path, format!("{what} is not inside the arena"));
                 }
                 for (n, (o, bound)) in obstacles.iter().zip(&bounds).enumerate() {
-                    if o.active_during(t0, t1, horizon)
-                        && b.intersects(bound)
-                        && hulls.meets(b, n)
+                    if o.active_during(t0, t1, horizon) && b.intersects(bound) && hulls.meets(b, n)
                     {
                         let when = match o.active {
                             Some([a0, a1]) => format!(" (active on [{a0}, {a1}])"),
