@@ -271,7 +271,7 @@ impl Collider {
     pub fn meets_box(&self, lo: &[f64], hi: &[f64]) -> bool {
         match self {
             Collider::Box(o) => (0..lo.len()).all(|k| lo[k] <= o.hi[k] && o.lo[k] <= hi[k]),
-            Collider::Ball { radius, .. } => self.distance_to_box(lo, hi) <= 0.0 || *radius < 0.0,
+            Collider::Ball { .. } => self.distance_to_box(lo, hi) <= 0.0,
             Collider::Hull(h) => h.meets_box(lo, hi),
         }
     }

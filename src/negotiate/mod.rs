@@ -313,19 +313,32 @@ pub fn negotiate(
     services: &Services,
     settings: &Settings,
 ) -> Outcome {
-    let n = initial.len();
     let order = token_order(scenario, settings.order);
     let mut pairs = Pairs::new(scenario, services, settings.method == Method::Paper);
+    negotiate_fresh(scenario, initial, &order, services, settings, &mut pairs)
+}
+
+/// [`negotiate_from`] the initial tubes (version 0, nothing logged yet,
+/// passes numbered from 1) in the given token order.
+pub(crate) fn negotiate_fresh(
+    scenario: &Scenario,
+    initial: Vec<Tube>,
+    order: &[usize],
+    services: &Services,
+    settings: &Settings,
+    pairs: &mut Pairs,
+) -> Outcome {
+    let n = initial.len();
     negotiate_from(
         scenario,
         initial,
         vec![0; n],
         Vec::new(),
-        &order,
+        order,
         1,
         services,
         settings,
-        &mut pairs,
+        pairs,
     )
 }
 

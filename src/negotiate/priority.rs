@@ -22,7 +22,7 @@
 //! genuinely impossible case still ends with a report naming the agents, the
 //! window and the cause.
 
-use super::{negotiate_from, token_order, Outcome, Pairs, Services, Settings};
+use super::{negotiate_fresh, negotiate_from, token_order, Outcome, Pairs, Services, Settings};
 use crate::plan::{Collision, Round, TubeVersion};
 use crate::scenario::Scenario;
 use crate::tube::Tube;
@@ -143,15 +143,5 @@ pub fn by_degree(
         .collect();
     let mut order = base;
     order.sort_by_key(|&i| std::cmp::Reverse(degree[i]));
-    negotiate_from(
-        scenario,
-        initial,
-        vec![0; n],
-        Vec::new(),
-        &order,
-        1,
-        services,
-        settings,
-        &mut pairs,
-    )
+    negotiate_fresh(scenario, initial, &order, services, settings, &mut pairs)
 }
