@@ -87,8 +87,8 @@ pub struct Settings {
     /// deterministic counts (the same with any thread count): restricting a
     /// bound polynomial of degree `d` to a slab costs `(d + 1)³`, evaluating
     /// it at an instant `(d + 1)²`, one pass of the kernel over a convex
-    /// obstacle's points `P · D` (points × dimension), and one untrusted LP
-    /// over them `1000 · P · D`. A charge is made before the work it pays
+    /// obstacle's points `P · D` (points × dimension), and one untrusted
+    /// proposal search over them (GJK or LP) `1000 · P · D`. A charge is made before the work it pays
     /// for and refused if it does not fit, so an obligation never spends
     /// more than `max_work`.
     pub max_work: u64,

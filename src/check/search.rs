@@ -15,9 +15,10 @@ use super::witness::SlabProof;
 use super::{Counterexample, Sep, Settings};
 
 /// Work units charged per coefficient entry (hull point × dimension) for one
-/// untrusted LP over a convex obstacle's points ([`crate::geometry`]'s
-/// `separating_normal`, `hull_weights_in_box`): an interior-point solve costs
-/// far more than one interval operation per entry.
+/// untrusted proposal search over a convex obstacle's points
+/// ([`crate::geometry`]'s `separating_normal` by parry's GJK,
+/// `hull_weights_in_box` by an LP): such a search costs far more than one
+/// interval operation per entry.
 pub(crate) const LP_UNITS_PER_ENTRY: u64 = 1_000;
 
 /// The work budget of one obligation, in deterministic kernel operations
