@@ -2,7 +2,9 @@
 //!
 //! `cargo run --release --example falsify_bench [-- CASES]`
 //!
-//! - RK4 substeps per CPU-second on one thread, for `single_integrator`
+//! - RK4 substeps per CPU-second on one thread, best of 5 rounds, before
+//!   (`simulate_reference`: the scalar reference law at every stage, the
+//!   scheme before issue 15) and after (`simulate`), for `single_integrator`
 //!   (an example1-four-agents tube, 2-D; a paper-drones-3d tube, 3-D, also
 //!   with a 1 ms zero-order hold) and `omni` (a paper-robots-2d tube, 2-D
 //!   plus heading), continuous evaluation unless noted, constant disturbance
@@ -13,6 +15,7 @@
 
 use std::time::Instant;
 
+use tubecert::control::sim::simulate_reference;
 use tubecert::control::sim::ConstantDisturbance;
 use tubecert::control::{simulate, Band, Plant, SimSettings, State, TubeController};
 use tubecert::falsify::{run_campaign, CampaignConfig};
@@ -34,6 +37,30 @@ fn thread_cpu_seconds() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
+/// Best of `RUNS` timed rounds (each ≥ 0.4 s of CPU) of one loop, in RK4
+/// substeps per CPU-second of this thread.
+const RUNS: usize = 5;
+
+fn rate(sim: &dyn Fn() -> u64) -> (f64, u64) {
+    let mut best = 0.0f64;
+    let mut per_run = 0;
+    for _ in 0..RUNS {
+        let start = Instant::now();
+        let cpu0 = thread_cpu_seconds();
+        let mut steps = 0u64;
+        while start.elapsed().as_secs_f64() < 0.4 {
+            per_run = sim();
+            steps += per_run;
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let cpu = cpu0
+            .and_then(|c0| thread_cpu_seconds().map(|c1| c1 - c0))
+            .unwrap_or(wall);
+        best = best.max(steps as f64 / cpu);
+    }
+    (best, per_run)
+}
+
 fn substeps_per_second(
     label: &str,
     ctrl: &TubeController,
@@ -43,26 +70,17 @@ fn substeps_per_second(
     hold: Option<f64>,
 ) {
     let s = SimSettings::choose(ctrl, plant, hold, None);
-    let mut steps = 0u64;
-    let start = Instant::now();
-    let cpu0 = thread_cpu_seconds();
-    let mut runs = 0;
-    while start.elapsed().as_secs_f64() < 2.0 {
-        let r = simulate(ctrl, plant, x0, &mut ConstantDisturbance(w), &s);
-        assert!(r.violation.is_none());
-        steps += r.rk4_steps;
-        runs += 1;
-    }
-    let wall = start.elapsed().as_secs_f64();
-    let cpu = cpu0
-        .and_then(|c0| thread_cpu_seconds().map(|c1| c1 - c0))
-        .unwrap_or(wall);
+    let fast = simulate(ctrl, plant, x0, &mut ConstantDisturbance(w), &s);
+    let reference = simulate_reference(ctrl, plant, x0, &mut ConstantDisturbance(w), &s);
+    assert!(fast.violation.is_none() && reference.violation.is_none());
+    let (before, n) =
+        rate(&|| simulate_reference(ctrl, plant, x0, &mut ConstantDisturbance(w), &s).rk4_steps);
+    let (after, _) = rate(&|| simulate(ctrl, plant, x0, &mut ConstantDisturbance(w), &s).rk4_steps);
     println!(
-        "{label:<34} {:>8.2e} RK4 substeps per CPU-second ({:.2e} per wall-second; {runs} runs of {} substeps, step {:.3e} s)",
-        steps as f64 / cpu,
-        steps as f64 / wall,
-        steps / runs,
-        s.step
+        "{label:<34} before {before:>8.2e}  after {after:>8.2e} RK4 substeps per CPU-second  ({:.2}x; {n} substeps a run, step {:.3e} s; end states differ by {:.1e})",
+        after / before,
+        s.step,
+        (fast.state - reference.state).amax()
     );
 }
 
@@ -76,6 +94,15 @@ fn main() {
     let dplan = straight_line_plan(&drones, 3, 2).expect("plan");
     let rplan = straight_line_plan(&robots, 3, 2).expect("plan");
 
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!(
+        "load average (1, 5, 15 min): {}",
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    println!("substeps: best of {RUNS} rounds; before = simulate_reference (scalar law, libm ln, divisions), after = simulate (fast bands and law)");
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()

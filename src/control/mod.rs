@@ -28,6 +28,7 @@
 //! are 2-D or 3-D, the omni robot is `(x1, x2, θ)`; unused components are 0.
 
 pub mod dynamics;
+pub mod fast;
 pub mod sim;
 
 #[doc = include_str!("../../proofs/controller.md")]
@@ -38,6 +39,8 @@ use nalgebra::Vector3;
 use crate::tube::Tube;
 
 pub use dynamics::Plant;
+pub use fast::Bands;
+use fast::FastSegment;
 pub use sim::{simulate, Disturbance, SimResult, SimSettings, Violation};
 
 /// Largest state dimension handled (positions in 3-D, or 2-D plus heading).
@@ -122,97 +125,9 @@ pub struct TubeController<'a> {
     tube: &'a Tube,
     kappa: f64,
     heading: Option<Band>,
+    /// Controlled components (tube dimensions + heading).
+    n: usize,
     fast: Vec<FastSegment>,
-}
-
-/// Largest segment degree evaluated in monomial form by the simulator.
-const FAST_DEGREE: usize = 8;
-
-/// A segment's centre `(γ_U + γ_L)/2` and half width `(γ_U − γ_L)/2` per
-/// dimension as polynomials in `τ` (monomial form, converted from the
-/// Bernstein coefficients in `f64`), for the simulator's inner loop: `d`
-/// fused multiply-adds per value instead of a de Casteljau pass (`d(d+1)/2`
-/// interpolations). Only for segments of degree ≤ [`FAST_DEGREE`] (the
-/// synthesizer writes degree 5), where the conversion's rounding stays far
-/// below the widths involved; others are evaluated through
-/// [`Tube::eval_into`]. Untrusted, like the whole simulator.
-#[derive(Debug, Clone, Copy)]
-struct FastSegment {
-    t0: f64,
-    t1: f64,
-    inv_len: f64,
-    /// `None`: evaluate with [`Tube::eval_into`].
-    degree: Option<usize>,
-    centre: [[f64; FAST_DEGREE + 1]; MAX_STATE_DIM],
-    half: [[f64; FAST_DEGREE + 1]; MAX_STATE_DIM],
-}
-
-/// Monomial coefficients `a_k = C(n,k) Σ_i (−1)^(k−i) C(k,i) b_i` of
-/// Bernstein coefficients `b` of degree `n ≤ d` (padded with zeros to `d`).
-fn monomial(b: &[f64], d: usize) -> [f64; FAST_DEGREE + 1] {
-    let n = b.len() - 1;
-    let binom = |n: usize, k: usize| -> f64 {
-        (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
-    };
-    let mut a = [0.0; FAST_DEGREE + 1];
-    for (k, ak) in a.iter_mut().enumerate().take(n.min(d) + 1) {
-        let mut sum = 0.0;
-        for (i, &bi) in b.iter().enumerate().take(k + 1) {
-            let sign = if (k - i) % 2 == 0 { 1.0 } else { -1.0 };
-            sum += sign * binom(k, i) * bi;
-        }
-        *ak = binom(n, k) * sum;
-    }
-    a
-}
-
-#[inline]
-fn horner(c: &[f64; FAST_DEGREE + 1], d: usize, tau: f64) -> f64 {
-    let mut v = c[d];
-    for j in (0..d).rev() {
-        v = v * tau + c[j];
-    }
-    v
-}
-
-fn fast_segments(tube: &Tube) -> Vec<FastSegment> {
-    tube.segments()
-        .iter()
-        .map(|s| {
-            let d = s.max_degree();
-            let degree = (d <= FAST_DEGREE).then_some(d);
-            let mut centre = [[0.0; FAST_DEGREE + 1]; MAX_STATE_DIM];
-            let mut half = [[0.0; FAST_DEGREE + 1]; MAX_STATE_DIM];
-            if degree.is_some() {
-                for k in 0..s.dim().min(MAX_STATE_DIM) {
-                    let lo = monomial(s.lower_coeffs(k), d);
-                    let hi = monomial(s.upper_coeffs(k), d);
-                    for j in 0..=d {
-                        centre[k][j] = 0.5 * (hi[j] + lo[j]);
-                        half[k][j] = 0.5 * (hi[j] - lo[j]);
-                    }
-                }
-            }
-            FastSegment {
-                t0: s.t0(),
-                t1: s.t1(),
-                inv_len: 1.0 / (s.t1() - s.t0()),
-                degree,
-                centre,
-                half,
-            }
-        })
-        .collect()
-}
-
-/// The centre and half widths of the bands at one time, kept between
-/// controller evaluations ([`TubeController::evaluate_cached`]).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct BandCache {
-    valid: bool,
-    t: f64,
-    c: [f64; MAX_STATE_DIM],
-    r: [f64; MAX_STATE_DIM],
 }
 
 /// What the controller computes at one instant: per dimension the normalised
@@ -225,6 +140,9 @@ pub struct ControlEval {
     pub width: [f64; MAX_STATE_DIM],
     /// `ε = ln((1+e)/(1−e))` per component.
     pub eps: [f64; MAX_STATE_DIM],
+    /// `|du/dx|` per component ([`stt_stiffness`]), for the simulator's
+    /// step choice.
+    pub stiffness: [f64; MAX_STATE_DIM],
     /// `max_k |e_k|`.
     pub max_abs_e: f64,
     /// The law's input (before any saturation).
@@ -247,38 +165,57 @@ impl<'a> TubeController<'a> {
             tube,
             kappa,
             heading,
-            fast: fast_segments(tube),
+            n,
+            fast: fast::fast_segments(tube, heading.map(|b| (b.lo, b.hi))),
         }
     }
 
-    /// Centre and half width of every controlled component at `t`.
+    /// The index of the tube segment whose bands hold at `t` (the later one
+    /// at a breakpoint, as [`Tube::segment_index`]), trying `hint` and the
+    /// segment after it first.
     #[inline]
-    pub fn centre_half(&self, t: f64, c: &mut [f64; MAX_STATE_DIM], r: &mut [f64; MAX_STATE_DIM]) {
-        let d = self.tube.dim();
-        let i = self
-            .fast
-            .partition_point(|s| s.t1 <= t)
-            .min(self.fast.len() - 1);
-        let s = &self.fast[i];
-        if let Some(deg) = s.degree {
-            let tau = ((t - s.t0) * s.inv_len).clamp(0.0, 1.0);
-            for k in 0..d {
-                c[k] = horner(&s.centre[k], deg, tau);
-                r[k] = horner(&s.half[k], deg, tau);
-            }
-        } else {
-            let mut lo = [0.0; MAX_STATE_DIM];
-            let mut hi = [0.0; MAX_STATE_DIM];
-            self.tube.eval_into(t, &mut lo[..d], &mut hi[..d]);
-            for k in 0..d {
-                c[k] = 0.5 * (hi[k] + lo[k]);
-                r[k] = 0.5 * (hi[k] - lo[k]);
-            }
+    pub fn segment_at(&self, t: f64, hint: usize) -> usize {
+        fast::segment_at(&self.fast, t, hint)
+    }
+
+    /// `[t0, t1]` of segment `seg`.
+    #[inline]
+    pub fn segment_span(&self, seg: usize) -> (f64, f64) {
+        let s = &self.fast[seg];
+        (s.t0, s.t1)
+    }
+
+    /// The bands of every controlled component at `t`, evaluated on segment
+    /// `seg` (which must be [`TubeController::segment_at`]`(t, _)`) in the
+    /// simulator's fast form ([`fast`]).
+    #[inline(always)]
+    pub fn bands_at(&self, seg: usize, t: f64) -> Bands {
+        fast::bands(
+            &self.fast,
+            seg,
+            t,
+            self.state_dim(),
+            self.tube,
+            self.heading.map(|b| (b.lo, b.hi)),
+        )
+    }
+
+    /// The bands at `t` from the tube's Bernstein form (the reference for
+    /// [`TubeController::bands_at`]).
+    pub fn reference_bands(&self, t: f64) -> Bands {
+        let mut lo = [0.0; MAX_STATE_DIM];
+        let mut hi = [0.0; MAX_STATE_DIM];
+        self.bands(t, &mut lo, &mut hi);
+        let mut b = Bands {
+            r: [1.0; MAX_STATE_DIM],
+            ..Bands::default()
+        };
+        for k in 0..self.state_dim() {
+            b.c[k] = 0.5 * (hi[k] + lo[k]);
+            b.r[k] = 0.5 * (hi[k] - lo[k]);
+            b.inv_r[k] = 1.0 / b.r[k];
         }
-        if let Some(b) = self.heading {
-            c[d] = 0.5 * (b.hi + b.lo);
-            r[d] = 0.5 * (b.hi - b.lo);
-        }
+        b
     }
 
     /// The tube.
@@ -297,8 +234,9 @@ impl<'a> TubeController<'a> {
     }
 
     /// Number of controlled state components (tube dimensions + heading).
+    #[inline(always)]
     pub fn state_dim(&self) -> usize {
-        self.tube.dim() + usize::from(self.heading.is_some())
+        self.n
     }
 
     /// The bands `[lo, hi]` of every controlled component at time `t`.
@@ -314,47 +252,43 @@ impl<'a> TubeController<'a> {
 
     /// Normalised errors of `x` at `t` and the largest `|e|`; `Err` names the
     /// first component outside its band.
-    #[inline]
     pub fn errors(&self, t: f64, x: &State) -> Result<([f64; MAX_STATE_DIM], f64), TubeExit> {
-        let mut c = [0.0; MAX_STATE_DIM];
-        let mut r = [0.0; MAX_STATE_DIM];
-        self.centre_half(t, &mut c, &mut r);
-        let mut e = [0.0; MAX_STATE_DIM];
-        let mut m = 0.0f64;
-        for k in 0..self.state_dim() {
-            e[k] = (x[k] - c[k]) / r[k];
-            if !strictly_inside(e[k]) || !is_positive(r[k]) {
-                return Err(TubeExit { dim: k, e: e[k] });
-            }
-            m = m.max(e[k].abs());
-        }
-        Ok((e, m))
+        self.evaluate(t, x).map(|ev| (ev.e, ev.max_abs_e))
     }
 
-    /// Evaluates the law at `(t, x)`. `Err` when some component is not
-    /// strictly inside its band.
-    #[inline]
+    /// Evaluates the law at `(t, x)` with the reference scheme: bands from
+    /// the tube's Bernstein form, then [`TubeController::law_reference`].
+    /// `Err` when some component is not strictly inside its band.
     pub fn evaluate(&self, t: f64, x: &State) -> Result<ControlEval, TubeExit> {
-        self.evaluate_cached(t, x, &mut BandCache::default())
+        self.law_reference(&self.reference_bands(t), x)
     }
 
-    /// [`TubeController::evaluate`], reusing the centre and half widths of
-    /// the last call with the same time `t` (bit for bit): RK4's two middle
-    /// stages share their time, and so do its last stage and the next
-    /// substep's first. The result is identical to `evaluate`'s.
-    #[inline]
-    pub fn evaluate_cached(
+    /// The law at `x` in `bands` with the simulator's fast scheme
+    /// ([`fast::law`]).
+    #[inline(always)]
+    pub fn law(&self, bands: &Bands, x: &State) -> Result<ControlEval, TubeExit> {
+        fast::law(self.kappa, self.state_dim(), bands, x)
+    }
+
+    /// [`TubeController::law`] given the normalised errors `e` of the state
+    /// (unused components 0), e.g. formed as `(x − c)/r + k·(h/r)` at an RK4
+    /// stage.
+    #[inline(always)]
+    pub fn law_at_errors(
         &self,
-        t: f64,
-        x: &State,
-        cache: &mut BandCache,
+        bands: &Bands,
+        e: &[f64; MAX_STATE_DIM],
     ) -> Result<ControlEval, TubeExit> {
-        if cache.t.to_bits() != t.to_bits() || !cache.valid {
-            self.centre_half(t, &mut cache.c, &mut cache.r);
-            cache.t = t;
-            cache.valid = true;
-        }
-        let (c, r) = (&cache.c, &cache.r);
+        fast::law_at_errors(self.kappa, self.state_dim(), bands, e)
+    }
+
+    /// The law at `x` in `bands`, scalar reference formulas: `e = (x − c)/r`,
+    /// `ε = ln((1+e)/(1−e))` with libm's `ln`, `ξ = 4/((1 − e²) w)`, one
+    /// division each (the simulator's scheme before issue 15; kept as the
+    /// baseline of `falsify_bench` and as the oracle of the tests).
+    #[inline]
+    pub fn law_reference(&self, bands: &Bands, x: &State) -> Result<ControlEval, TubeExit> {
+        let (c, r) = (&bands.c, &bands.r);
         let mut out = ControlEval::default();
         for k in 0..self.state_dim() {
             let w = 2.0 * r[k];
@@ -362,16 +296,13 @@ impl<'a> TubeController<'a> {
             if !strictly_inside(e) || !is_positive(w) {
                 return Err(TubeExit { dim: k, e });
             }
-            // As in `stt_input`, keeping ε for the simulator's step choice.
-            // `ln` is about twice as fast as `ln_1p`; near e = 0 it loses
-            // relative accuracy in ε but its absolute error stays ~1e-16,
-            // far below anything the simulation resolves.
             let one_m = 1.0 - e;
             let eps = ((1.0 + e) / one_m).ln();
             let xi = 4.0 / (one_m * (1.0 + e) * w);
             out.e[k] = e;
             out.width[k] = w;
             out.eps[k] = eps;
+            out.stiffness[k] = stiffness_with_eps(self.kappa, e, eps, w);
             out.u[k] = -self.kappa * xi * eps;
             out.max_abs_e = out.max_abs_e.max(e.abs());
         }
@@ -381,12 +312,10 @@ impl<'a> TubeController<'a> {
     /// The state with normalised errors `e` at time `t` (for building initial
     /// states inside the tube).
     pub fn state_from_errors(&self, t: f64, e: &[f64]) -> State {
-        let mut c = [0.0; MAX_STATE_DIM];
-        let mut r = [0.0; MAX_STATE_DIM];
-        self.centre_half(t, &mut c, &mut r);
+        let b = self.bands_at(self.segment_at(t, 0), t);
         let mut x = State::zeros();
         for k in 0..self.state_dim().min(e.len()) {
-            x[k] = c[k] + e[k] * r[k];
+            x[k] = b.c[k] + e[k] * b.r[k];
         }
         x
     }
@@ -396,28 +325,6 @@ impl<'a> TubeController<'a> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn monomial_form_matches_de_casteljau_up_to_degree_eight() {
-        // Deterministic pseudo-random coefficients of the size tubes have.
-        let mut x = 0.123_456_789_f64;
-        let mut next = || {
-            x = (x * 3.987 + 0.311).fract();
-            10.0 * x - 2.0
-        };
-        for d in 0..=FAST_DEGREE {
-            let b: Vec<f64> = (0..=d).map(|_| next()).collect();
-            let a = monomial(&b, d);
-            for i in 0..=50 {
-                let tau = i as f64 / 50.0;
-                let want = crate::poly::eval_f64(&b, tau);
-                let got = horner(&a, d, tau);
-                assert!(
-                    (want - got).abs() < 1e-11,
-                    "degree {d}, tau {tau}: {want} vs {got}"
-                );
-            }
-        }
-    }
     use crate::tube::Segment;
 
     fn band_tube(lo: f64, hi: f64) -> Tube {
@@ -439,27 +346,30 @@ mod tests {
     }
 
     #[test]
-    fn cached_evaluation_is_bit_identical_and_matches_the_reference_law() {
+    fn fast_and_reference_evaluation_agree_and_match_the_closed_form() {
         let tube = band_tube(-1.0, 3.0);
         let c = TubeController::new(&tube, 1.5, None);
-        let mut cache = BandCache::default();
         for i in 0..2000 {
-            let t = (i / 4) as f64 * 0.0005; // four evaluations per time, as RK4 does
+            let t = (i / 4) as f64 * 0.0005;
             let e_want = -0.999 + 1.998 * ((i * 7919) % 2000) as f64 / 2000.0;
             let x = c.state_from_errors(t, &[e_want, 0.0, 0.0]);
             let plain = c.evaluate(t, &x).unwrap();
-            let cached = c.evaluate_cached(t, &x, &mut cache).unwrap();
-            assert_eq!(plain, cached, "t = {t}");
+            let fast = c.law(&c.bands_at(c.segment_at(t, 0), t), &x).unwrap();
             // the reference formula ε = ln(1 + e) − ln(1 − e) (both
-            // arguments exact for |e| ≥ 1/2, where ε is ill-conditioned;
-            // libm's atanh goes through log1p(2e/(1−e)) and is less
-            // accurate near ±1), and u = stt_input (the ln_1p form)
-            let e = plain.e[0];
-            let reference = (1.0 + e).ln() - (1.0 - e).ln();
-            let d = (plain.eps[0] - reference).abs();
-            assert!(d <= 1e-14, "e = {e}: eps {} vs {reference}", plain.eps[0]);
-            let u = stt_input(1.5, e, plain.width[0]).unwrap();
-            assert!((plain.u[0] - u).abs() <= 1e-12 * (1.0 + u.abs()), "e = {e}");
+            // arguments exact for |e| ≥ 1/2, where ε is ill-conditioned),
+            // and u = stt_input (the ln_1p form)
+            for ev in [plain, fast] {
+                let e = ev.e[0];
+                assert!((e - e_want).abs() < 1e-12, "{e} vs {e_want}");
+                let reference = (1.0 + e).ln() - (1.0 - e).ln();
+                let d = (ev.eps[0] - reference).abs();
+                assert!(d <= 1e-14, "e = {e}: eps {} vs {reference}", ev.eps[0]);
+                let u = stt_input(1.5, e, ev.width[0]).unwrap();
+                assert!((ev.u[0] - u).abs() <= 1e-12 * (1.0 + u.abs()), "e = {e}");
+                let st = stt_stiffness(1.5, e, ev.width[0]);
+                assert!((ev.stiffness[0] - st).abs() <= 1e-12 * st, "e = {e}");
+            }
+            assert!((plain.u[0] - fast.u[0]).abs() <= 1e-12 * (1.0 + plain.u[0].abs()));
         }
     }
 
@@ -510,15 +420,14 @@ mod tests {
         for i in 0..=80 {
             let t = i as f64 * 0.05;
             let (lo, hi) = tube.eval(t);
-            let mut c = [0.0; 3];
-            let mut r = [0.0; 3];
-            ctl.centre_half(t, &mut c, &mut r);
+            let b = ctl.bands_at(ctl.segment_at(t, 0), t);
+            let (c, r) = (b.c, b.r);
             for k in 0..2 {
                 assert!((c[k] - 0.5 * (lo[k] + hi[k])).abs() < 1e-12, "t {t} k {k}");
                 assert!((r[k] - 0.5 * (hi[k] - lo[k])).abs() < 1e-12, "t {t} k {k}");
             }
             let x = State::new(0.3 * lo[0] + 0.7 * hi[0], 0.5 * (lo[1] + hi[1]) + 0.01, 0.0);
-            let ev = ctl.evaluate(t, &x).unwrap();
+            let ev = ctl.law(&b, &x).unwrap();
             for k in 0..2 {
                 let e = normalized_error(x[k], lo[k], hi[k]);
                 let u = stt_input(1.5, e, hi[k] - lo[k]).unwrap();

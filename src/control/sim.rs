@@ -28,9 +28,12 @@
 //!    with `λ(x)` the local rate at the current state (saturated components
 //!    add no stiffness), so RK4 (stable for `|λh| ≤ 2.78`) stays in its stable,
 //!    contracting region even next to a wall;
-//! 2. the base step ([`SimSettings::choose`]) is `min(stiffness/λ₀, shortest
-//!    tube segment / 16, sample period)`, so the tube's own motion (degree ≤ a
-//!    few per segment) is resolved;
+//! 2. the base step ([`SimSettings::choose`]) is `min(stiffness/λ₀, sample
+//!    period)`, and each substep is at most a sixteenth of the tube segment
+//!    it is in (the **local rule**; substeps also end on segment
+//!    boundaries), so the tube's own motion (degree ≤ a few per segment) is
+//!    resolved — and a very short segment (10⁻¹² s) costs its own sixteen
+//!    substeps, not a tiny step over the whole horizon;
 //! 3. a substep that ends outside the tube (or whose stage leaves it) is
 //!    **retried with half the step** down to `min_step`; only a substep that
 //!    leaves at the smallest step is a violation. A true exit (saturation,
@@ -40,11 +43,18 @@
 //! The tests below compare runs at the default step with runs at half of it
 //! (margins agree to ~1e-6) and start just inside corners, where the input is
 //! ~1e10, without a false violation.
+//!
+//! ## Cost
+//! With continuous evaluation a substep evaluates the law four times (the
+//! first stage is the previous substep's end) and the bands twice (`t + h/2`
+//! is shared by two stages, `t + h` by the last stage and the end check);
+//! both use the fast forms of [`super::fast`]. [`simulate_reference`] runs
+//! the same stepping with the scalar reference law, as the baseline of
+//! `examples/falsify_bench.rs` and the oracle of the tests.
 
 use super::dynamics::Plant;
-use super::{
-    stiffness_with_eps, BandCache, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM,
-};
+use super::{Bands, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM};
+use crate::tube::Tube;
 
 /// The adversary's side of the loop.
 pub trait Disturbance {
@@ -119,8 +129,11 @@ pub const DEFAULT_STIFFNESS: f64 = 1.0;
 
 impl SimSettings {
     /// The default settings for a controller and plant (see the module docs):
-    /// `step = min(stiffness/λ₀, shortest segment/16, sample period)` with
-    /// `λ₀ = 16 κ g_max / w_min²`, `w_min` the smallest band width (sampled).
+    /// `step = min(stiffness/λ₀, sample period)` with
+    /// `λ₀ = 16 κ g_max / w_min²`, `w_min` the smallest band width (sampled);
+    /// each substep is further limited to a sixteenth of the segment it is
+    /// in (the local rule, applied by [`simulate`]), and the substep budget
+    /// is [`substep_budget`].
     pub fn choose(
         ctrl: &TubeController,
         plant: &Plant,
@@ -130,27 +143,47 @@ impl SimSettings {
         let w_min = min_width(ctrl);
         let lambda0 = 16.0 * ctrl.kappa() * plant.input_gain_bound() / (w_min * w_min)
             + plant.drift_stiffness(0.0);
-        let seg_min = ctrl
-            .tube()
-            .segments()
-            .iter()
-            .map(|s| s.t1() - s.t0())
-            .fold(f64::INFINITY, f64::min);
-        let mut step = (DEFAULT_STIFFNESS / lambda0).min(seg_min / 16.0);
+        let mut step = DEFAULT_STIFFNESS / lambda0;
         if let Some(h) = sample_period {
             step = step.min(h);
         }
         let horizon = ctrl.tube().horizon();
-        let nominal = (horizon / step).ceil();
         SimSettings {
             step,
             stiffness: DEFAULT_STIFFNESS,
             min_step: 1e-18,
             sample_period,
             input_bound,
-            max_substeps: ((64.0 * nominal) as u64 + 1_000_000).min(MAX_SUBSTEPS),
+            max_substeps: substep_budget(ctrl.tube(), step),
             settle_time: (1000.0 / lambda0).min(0.1 * horizon),
         }
+    }
+}
+
+/// Substeps per segment at least: a substep is at most `1/16` of the
+/// segment it is in, so the tube's own motion (degree ≤ a few per segment)
+/// is resolved.
+pub const SEGMENT_SUBSTEPS: f64 = 16.0;
+
+/// The substep budget of a run with largest substep `step`: 64 times the
+/// nominal count `Σ_segments ⌈len / min(step, len/16)⌉` (stiffness and
+/// halving may shorten substeps), plus 10⁶, at most [`MAX_SUBSTEPS`]. A
+/// segment counts 16 substeps however short it is, so a plan with a
+/// 10⁻¹² s segment needs no more budget than one without.
+pub fn substep_budget(tube: &Tube, step: f64) -> u64 {
+    let nominal: f64 = tube
+        .segments()
+        .iter()
+        .map(|s| {
+            let len = s.t1() - s.t0();
+            (len / step.min(len / SEGMENT_SUBSTEPS)).ceil()
+        })
+        .sum();
+    let budget = 64.0 * nominal + 1_000_000.0;
+    if budget >= MAX_SUBSTEPS as f64 || budget.is_nan() {
+        MAX_SUBSTEPS
+    } else {
+        budget as u64
     }
 }
 
@@ -255,22 +288,19 @@ fn saturate(mut u: State, n: usize, bound: Option<f64>) -> State {
 
 /// The local rate of the loop at a controller evaluation (see module docs).
 #[inline]
-fn local_stiffness(
-    ev: &ControlEval,
-    n: usize,
-    ctrl: &TubeController,
-    plant: &Plant,
-    bound: Option<f64>,
-) -> f64 {
-    let g = plant.input_gain_bound();
+fn local_stiffness(ev: &ControlEval, n: usize, g: f64, plant: &Plant, bound: Option<f64>) -> f64 {
     let mut lam = 0.0f64;
     let mut umax = 0.0f64;
     for k in 0..n {
         let saturated = bound.is_some_and(|b| ev.u[k].abs() >= b);
-        if !saturated {
-            lam = lam.max(g * stiffness_with_eps(ctrl.kappa(), ev.e[k], ev.eps[k], ev.width[k]));
+        // `lam` and `umax` stay non-NaN: `x > NaN` is false.
+        if !saturated && g * ev.stiffness[k] > lam {
+            lam = g * ev.stiffness[k];
         }
-        umax = umax.max(bound.map_or(ev.u[k].abs(), |b| ev.u[k].abs().min(b)));
+        let uk = bound.map_or(ev.u[k].abs(), |b| ev.u[k].abs().min(b));
+        if uk > umax {
+            umax = uk;
+        }
     }
     lam + plant.drift_stiffness(umax)
 }
@@ -283,10 +313,50 @@ pub fn simulate<D: Disturbance>(
     dist: &mut D,
     s: &SimSettings,
 ) -> SimResult {
+    run::<true, D>(ctrl, plant, x0, dist, s)
+}
+
+/// [`simulate`] with the law evaluated by the scalar reference formulas
+/// ([`TubeController::law_reference`]: divisions and libm's `ln` at every
+/// stage, the scheme before issue 15) instead of the fast ones
+/// ([`super::fast`]). Same stepping. Used as the baseline of
+/// `falsify_bench` and as the oracle of the tests; campaigns use
+/// [`simulate`].
+pub fn simulate_reference<D: Disturbance>(
+    ctrl: &TubeController,
+    plant: &Plant,
+    x0: State,
+    dist: &mut D,
+    s: &SimSettings,
+) -> SimResult {
+    run::<false, D>(ctrl, plant, x0, dist, s)
+}
+
+#[inline(always)]
+fn law<const FAST: bool>(
+    ctrl: &TubeController,
+    b: &Bands,
+    x: &State,
+) -> Result<ControlEval, TubeExit> {
+    if FAST {
+        ctrl.law(b, x)
+    } else {
+        ctrl.law_reference(b, x)
+    }
+}
+
+fn run<const FAST: bool, D: Disturbance>(
+    ctrl: &TubeController,
+    plant: &Plant,
+    x0: State,
+    dist: &mut D,
+    s: &SimSettings,
+) -> SimResult {
     let n = ctrl.state_dim();
     let tube = ctrl.tube();
     let horizon = tube.horizon();
     let sampled = s.sample_period.is_some();
+    let g = plant.input_gain_bound();
     let mut res = SimResult {
         substeps: 0,
         rk4_steps: 0,
@@ -310,10 +380,10 @@ pub fn simulate<D: Disturbance>(
     };
     let mut t = 0.0f64;
     let mut x = x0;
+    let mut seg = ctrl.segment_at(0.0, 0);
     // The controller at the current state: with continuous evaluation it is
     // also the first RK4 stage of the next substep.
-    let mut cache = BandCache::default();
-    let mut now = match ctrl.evaluate_cached(0.0, &x, &mut cache) {
+    let mut now = match law::<FAST>(ctrl, &ctrl.bands_at(seg, 0.0), &x) {
         Ok(ev) => ev,
         Err(exit) => {
             fail(&mut res, 0.0, exit, x);
@@ -344,7 +414,8 @@ pub fn simulate<D: Disturbance>(
             }
         }
         let w = dist.at(t, &now.e);
-        let seg_end = tube.segments()[tube.segment_index(t)].t1();
+        seg = ctrl.segment_at(t, seg);
+        let (seg_start, seg_end) = ctrl.segment_span(seg);
         let mut t_event = horizon.min(dist.next_switch(t));
         if seg_end > t {
             t_event = t_event.min(seg_end);
@@ -352,12 +423,22 @@ pub fn simulate<D: Disturbance>(
         if sampled {
             t_event = t_event.min(next_sample);
         }
+        // The local rule: at most a sixteenth of the segment we are in.
+        let local = s.step.min((seg_end - seg_start) / SEGMENT_SUBSTEPS);
         let (k1, mut h) = if sampled {
-            (plant.rhs(&x, &held, &w), s.step)
+            (plant.rhs(&x, &held, &w), local)
         } else {
-            let lam = local_stiffness(&now, n, ctrl, plant, s.input_bound);
+            let lam = local_stiffness(&now, n, g, plant, s.input_bound);
             let u = saturate(now.u, n, s.input_bound);
-            (plant.rhs(&x, &u, &w), s.step.min(s.stiffness / lam))
+            // As `local.min(stiffness / lam)`, but the common case is a
+            // predicted branch: the next stage times (and their bands) then
+            // do not wait for this evaluation's stiffness.
+            let hs = if lam * local <= s.stiffness {
+                local
+            } else {
+                local.min(s.stiffness / lam)
+            };
+            (plant.rhs(&x, &u, &w), hs)
         };
         // Retries halve down to 2⁻⁴⁰ of this substep's first attempt (and
         // never below `min_step` or the time resolution at `t`): a state
@@ -371,12 +452,22 @@ pub fn simulate<D: Disturbance>(
             let t_new = if t + h >= t_event { t_event } else { t + h };
             let h_eff = t_new - t;
             res.rk4_steps += 1;
-            let step =
-                rk4(ctrl, plant, t, &x, &k1, h_eff, &w, &held, s, n, &mut cache).and_then(|xn| {
-                    ctrl.evaluate_cached(t_new, &xn, &mut cache)
-                        .map(|ev| (xn, ev))
-                        .map_err(|ex| (t_new, ex))
-                });
+            // The bands of the stage times: t + h/2 (two stages) and t_new
+            // (the last stage and the end of the substep).
+            let seg_new = ctrl.segment_at(t_new, seg);
+            let end = ctrl.bands_at(seg_new, t_new);
+            let step = if sampled {
+                rk4_held(plant, &x, &k1, h_eff, &w, &held, t_new)
+            } else {
+                let t_mid = t + 0.5 * h_eff;
+                let mid = ctrl.bands_at(ctrl.segment_at(t_mid, seg), t_mid);
+                rk4::<FAST>(ctrl, plant, t, &x, &k1, h_eff, &w, s, n, &mid, &end, t_new)
+            }
+            .and_then(|xn| {
+                law::<FAST>(ctrl, &end, &xn)
+                    .map(|ev| (xn, ev))
+                    .map_err(|ex| (t_new, ex))
+            });
             match step {
                 Ok((xn, _)) if last_fail.is_some_and(|(_, ex)| xn[ex.dim] == x[ex.dim]) => {
                     // The state sits within rounding of the wall it was
@@ -418,39 +509,13 @@ pub fn simulate<D: Disturbance>(
     res
 }
 
-/// One RK4 step of length `h` from `(t, x)` with first stage `k1`.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-fn rk4(
-    ctrl: &TubeController,
-    plant: &Plant,
-    t: f64,
-    x: &State,
-    k1: &State,
-    h: f64,
-    w: &State,
-    held: &State,
-    s: &SimSettings,
-    n: usize,
-    cache: &mut BandCache,
-) -> Result<State, (f64, TubeExit)> {
-    let mut f = |tt: f64, xx: &State| -> Result<State, (f64, TubeExit)> {
-        if s.sample_period.is_some() {
-            Ok(plant.rhs(xx, held, w))
-        } else {
-            let ev = ctrl.evaluate_cached(tt, xx, cache).map_err(|e| (tt, e))?;
-            Ok(plant.rhs(xx, &saturate(ev.u, n, s.input_bound), w))
-        }
-    };
-    let half = 0.5 * h;
-    let k2 = f(t + half, &(x + k1 * half))?;
-    let k3 = f(t + half, &(x + k2 * half))?;
-    let k4 = f(t + h, &(x + k3 * h))?;
-    let xn = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+/// `Err` at `t_new` naming the first non-finite component of `xn`.
+#[inline(always)]
+fn finite(xn: State, t_new: f64) -> Result<State, (f64, TubeExit)> {
     for k in 0..MAX_STATE_DIM {
         if !xn[k].is_finite() {
             return Err((
-                t + h,
+                t_new,
                 TubeExit {
                     dim: k,
                     e: f64::NAN,
@@ -459,6 +524,134 @@ fn rk4(
         }
     }
     Ok(xn)
+}
+
+/// One RK4 step of length `h` with the input held (sampled loop).
+#[inline(always)]
+fn rk4_held(
+    plant: &Plant,
+    x: &State,
+    k1: &State,
+    h: f64,
+    w: &State,
+    held: &State,
+    t_new: f64,
+) -> Result<State, (f64, TubeExit)> {
+    let half = 0.5 * h;
+    let k2 = plant.rhs(&(x + k1 * half), held, w);
+    let k3 = plant.rhs(&(x + k2 * half), held, w);
+    let k4 = plant.rhs(&(x + k3 * h), held, w);
+    finite(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), t_new)
+}
+
+/// `ẋ` at an RK4 stage `(tt, xx)` with the law evaluated in the bands `b`;
+/// `e` are the normalised errors of `xx` (fast scheme only).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn stage<const FAST: bool>(
+    ctrl: &TubeController,
+    plant: &Plant,
+    b: &Bands,
+    tt: f64,
+    xx: &State,
+    e: &[f64; MAX_STATE_DIM],
+    w: &State,
+    n: usize,
+    bound: Option<f64>,
+) -> Result<State, (f64, TubeExit)> {
+    let ev = if FAST {
+        ctrl.law_at_errors(b, e)
+    } else {
+        ctrl.law_reference(b, xx)
+    }
+    .map_err(|e| (tt, e))?;
+    Ok(plant.rhs(xx, &saturate(ev.u, n, bound), w))
+}
+
+/// The normalised errors of `x + k·hh` in `b`, as
+/// `(x − c)/r + k·(hh/r)`: the first term and the factor do not depend on
+/// the previous stage, so a stage's chain is one multiply-add long.
+#[inline(always)]
+fn stage_errors(
+    base: &[f64; MAX_STATE_DIM],
+    coef: &[f64; MAX_STATE_DIM],
+    k: &State,
+) -> [f64; MAX_STATE_DIM] {
+    let mut e = [0.0; MAX_STATE_DIM];
+    for j in 0..MAX_STATE_DIM {
+        e[j] = base[j] + k[j] * coef[j];
+    }
+    e
+}
+
+#[inline(always)]
+fn base_coef(x: &State, b: &Bands, hh: f64) -> ([f64; MAX_STATE_DIM], [f64; MAX_STATE_DIM]) {
+    let mut base = [0.0; MAX_STATE_DIM];
+    let mut coef = [0.0; MAX_STATE_DIM];
+    for j in 0..MAX_STATE_DIM {
+        base[j] = (x[j] - b.c[j]) * b.inv_r[j];
+        coef[j] = hh * b.inv_r[j];
+    }
+    (base, coef)
+}
+
+/// One RK4 step of length `h` from `(t, x)` with first stage `k1`, the law
+/// evaluated at the stages in the bands `mid` (at `t + h/2`) and `end` (at
+/// `t_new = t + h`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn rk4<const FAST: bool>(
+    ctrl: &TubeController,
+    plant: &Plant,
+    t: f64,
+    x: &State,
+    k1: &State,
+    h: f64,
+    w: &State,
+    s: &SimSettings,
+    n: usize,
+    mid: &Bands,
+    end: &Bands,
+    t_new: f64,
+) -> Result<State, (f64, TubeExit)> {
+    let half = 0.5 * h;
+    let bound = s.input_bound;
+    let (bm, cm) = base_coef(x, mid, half);
+    let (be, ce) = base_coef(x, end, h);
+    let k2 = stage::<FAST>(
+        ctrl,
+        plant,
+        mid,
+        t + half,
+        &(x + k1 * half),
+        &stage_errors(&bm, &cm, k1),
+        w,
+        n,
+        bound,
+    )?;
+    let k3 = stage::<FAST>(
+        ctrl,
+        plant,
+        mid,
+        t + half,
+        &(x + k2 * half),
+        &stage_errors(&bm, &cm, &k2),
+        w,
+        n,
+        bound,
+    )?;
+    let k4 = stage::<FAST>(
+        ctrl,
+        plant,
+        end,
+        t_new,
+        &(x + k3 * h),
+        &stage_errors(&be, &ce, &k3),
+        w,
+        n,
+        bound,
+    )?;
+    finite(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), t_new)
 }
 
 /// Distance from `t` to the next larger `f64` (for `t ≥ 0`).

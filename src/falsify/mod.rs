@@ -267,8 +267,7 @@ impl AgentSetup {
                     "--step must be a positive number, found {h}"
                 )));
             }
-            s.max_substeps = ((64.0 * (tube.horizon() / h).ceil()) as u64 + 1_000_000)
-                .min(crate::control::sim::MAX_SUBSTEPS);
+            s.max_substeps = crate::control::sim::substep_budget(tube, h);
             s.step = h;
         }
         check_settings(&s).map_err(err)?;

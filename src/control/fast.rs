@@ -1,0 +1,615 @@
+//! UNTRUSTED. The simulator's inner loop: the bands of a tube segment and the
+//! control law, evaluated cheaply (docs/design.md §3.4; issue 15).
+//!
+//! The simulator evaluates the law at every RK4 stage, four times per
+//! substep, so these two evaluations are its whole cost:
+//!
+//! - **bands** ([`FastSegment`]): each segment's centre `(γ_U + γ_L)/2` and
+//!   half width `(γ_U − γ_L)/2` are converted once, when the controller is
+//!   built, from Bernstein form to Taylor coefficients about the segment's
+//!   midpoint, `p(τ) = Σ c_j (τ − ½)^j`, stored per coefficient for all
+//!   components at once. One band evaluation is then `d` multiply-adds per
+//!   component (Horner) instead of a de Casteljau pass, and it is done twice
+//!   per substep (the stage times `t + h/2`, shared by two stages, and
+//!   `t + h`, shared by the last stage and the next substep's first). The
+//!   coefficients come from de Casteljau's triangle at `τ = ½` (averages,
+//!   then forward differences, `c_k = C(n,k) Δ^k w^{(n−k)}_0`): the
+//!   midpoint basis on `|τ − ½| ≤ ½` keeps the rounding of the conversion
+//!   within about `2^d` ulps of the coefficients' magnitude, and the half
+//!   width is converted from the difference of the bounds, so its error
+//!   scales with the width, not with the position. Segments of degree above
+//!   [`FAST_DEGREE`] are evaluated with [`crate::tube::Tube::eval_into`].
+//! - **the law** ([`law`]): `ε = ln(1+e) − ln(1−e)` with a table-driven
+//!   `ln` ([`ln`]: 128-entry table, degree-6 Taylor remainder, absolute error
+//!   within about 2 ulps of the result) that is inlined and branch-free, so
+//!   the six logarithms of a 3-D stage run in parallel; `1/r` is computed
+//!   once per band and `1/(1 − e²)` once per stage, so a stage has one
+//!   division per component.
+//!
+//! The reference for both is the scalar evaluation in [`super`]
+//! ([`super::TubeController::evaluate`], `libm` logarithm, divisions,
+//! Bernstein bands); the tests here compare them on random tubes and states.
+
+use std::sync::LazyLock;
+
+use super::{ControlEval, State, TubeExit, MAX_STATE_DIM};
+use crate::tube::{Segment, Tube};
+
+/// Largest segment degree evaluated in Taylor form (the synthesizer writes
+/// degree 5).
+pub const FAST_DEGREE: usize = 8;
+
+/// The centre and half widths of every controlled component at one time,
+/// with the reciprocals of the half widths.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Bands {
+    /// Centres `(γ_U + γ_L)/2` (unused components 0).
+    pub c: [f64; MAX_STATE_DIM],
+    /// Half widths `(γ_U − γ_L)/2` (unused components 1).
+    pub r: [f64; MAX_STATE_DIM],
+    /// `1/r` (unused components 0, so their error is 0).
+    pub inv_r: [f64; MAX_STATE_DIM],
+}
+
+/// One segment in the simulator's form (see the module docs).
+#[derive(Debug, Clone, Copy)]
+pub struct FastSegment {
+    /// Start (s).
+    pub t0: f64,
+    /// End (s).
+    pub t1: f64,
+    inv_len: f64,
+    /// `None`: degree above [`FAST_DEGREE`], evaluated through the tube.
+    degree: Option<usize>,
+    /// `centre[j][k]`: coefficient of `(τ − ½)^j` of component `k`.
+    centre: [[f64; MAX_STATE_DIM]; FAST_DEGREE + 1],
+    /// Same for the half width.
+    half: [[f64; MAX_STATE_DIM]; FAST_DEGREE + 1],
+}
+
+/// Taylor coefficients about `τ = ½` of the Bernstein polynomial `b`
+/// (degree `n = b.len() − 1 ≤ FAST_DEGREE`), zero-padded.
+pub fn midpoint_taylor(b: &[f64]) -> [f64; FAST_DEGREE + 1] {
+    let n = b.len() - 1;
+    debug_assert!(n <= FAST_DEGREE);
+    // tri[j] = the first point of de Casteljau level j at τ = ½; we need
+    // every level's points, so keep the current level and, at level n − k,
+    // take the k-th forward difference of its k + 1 points.
+    let mut level = [0.0f64; FAST_DEGREE + 1];
+    level[..=n].copy_from_slice(b);
+    let mut out = [0.0f64; FAST_DEGREE + 1];
+    let binom = |n: usize, k: usize| -> f64 {
+        (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
+    };
+    for j in 0..=n {
+        // `level[..=n−j]` holds de Casteljau level j; it has n − j + 1
+        // points and gives the coefficient of degree k = n − j.
+        let k = n - j;
+        let mut d = [0.0f64; FAST_DEGREE + 1];
+        d[..=k].copy_from_slice(&level[..=k]);
+        for round in 0..k {
+            for i in 0..k - round {
+                d[i] = d[i + 1] - d[i];
+            }
+        }
+        out[k] = binom(n, k) * d[0];
+        for i in 0..k {
+            level[i] = 0.5 * (level[i] + level[i + 1]);
+        }
+    }
+    out
+}
+
+impl FastSegment {
+    /// The segment with an optional constant band for component `dim`
+    /// (the omni robot's heading).
+    pub fn new(s: &Segment, heading: Option<(f64, f64)>) -> FastSegment {
+        let d = s.max_degree();
+        let degree = (d <= FAST_DEGREE).then_some(d);
+        let mut centre = [[0.0; MAX_STATE_DIM]; FAST_DEGREE + 1];
+        let mut half = [[0.0; MAX_STATE_DIM]; FAST_DEGREE + 1];
+        let dim = s.dim().min(MAX_STATE_DIM);
+        if degree.is_some() {
+            for k in 0..dim {
+                let (lo, hi) = (s.lower_coeffs(k), s.upper_coeffs(k));
+                let (c, h) = if lo.len() == hi.len() {
+                    let sum: Vec<f64> = lo.iter().zip(hi).map(|(l, u)| 0.5 * (u + l)).collect();
+                    let dif: Vec<f64> = lo.iter().zip(hi).map(|(l, u)| 0.5 * (u - l)).collect();
+                    (midpoint_taylor(&sum), midpoint_taylor(&dif))
+                } else {
+                    let (l, u) = (midpoint_taylor(lo), midpoint_taylor(hi));
+                    let mut c = [0.0; FAST_DEGREE + 1];
+                    let mut h = [0.0; FAST_DEGREE + 1];
+                    for j in 0..=FAST_DEGREE {
+                        c[j] = 0.5 * (u[j] + l[j]);
+                        h[j] = 0.5 * (u[j] - l[j]);
+                    }
+                    (c, h)
+                };
+                for j in 0..=d {
+                    centre[j][k] = c[j];
+                    half[j][k] = h[j];
+                }
+            }
+        }
+        if let Some((lo, hi)) = heading {
+            if dim < MAX_STATE_DIM {
+                centre[0][dim] = 0.5 * (hi + lo);
+                half[0][dim] = 0.5 * (hi - lo);
+            }
+        }
+        // Unused components: centre 0, half width 1 (their bands are never
+        // read as exits; `inv_r` is zeroed in `bands`).
+        let used = dim + usize::from(heading.is_some());
+        for k in used.min(MAX_STATE_DIM)..MAX_STATE_DIM {
+            half[0][k] = 1.0;
+        }
+        FastSegment {
+            t0: s.t0(),
+            t1: s.t1(),
+            inv_len: 1.0 / (s.t1() - s.t0()),
+            degree,
+            centre,
+            half,
+        }
+    }
+}
+
+/// The segments of `tube` in the simulator's form.
+pub fn fast_segments(tube: &Tube, heading: Option<(f64, f64)>) -> Vec<FastSegment> {
+    tube.segments()
+        .iter()
+        .map(|s| FastSegment::new(s, heading))
+        .collect()
+}
+
+/// The index of the segment holding `t` (the later one at a breakpoint,
+/// clamped to the first and last), trying `hint` and its successor first.
+#[inline]
+pub fn segment_at(segs: &[FastSegment], t: f64, hint: usize) -> usize {
+    let last = segs.len() - 1;
+    let h = hint.min(last);
+    let holds = |i: usize| (i == 0 || segs[i].t0 <= t) && (i == last || t < segs[i].t1);
+    if holds(h) {
+        h
+    } else if h < last && holds(h + 1) {
+        h + 1
+    } else {
+        segs.partition_point(|s| s.t1 <= t).min(last)
+    }
+}
+
+/// The bands of segment `seg` at `t` (`n` controlled components; `tube`
+/// evaluates segments of degree above [`FAST_DEGREE`]).
+#[inline(always)]
+pub fn bands(
+    segs: &[FastSegment],
+    seg: usize,
+    t: f64,
+    n: usize,
+    tube: &Tube,
+    heading: Option<(f64, f64)>,
+) -> Bands {
+    let s = &segs[seg];
+    let mut b = Bands::default();
+    match s.degree {
+        Some(deg) => {
+            let x = ((t - s.t0) * s.inv_len).clamp(0.0, 1.0) - 0.5;
+            let mut c = s.centre[deg];
+            let mut r = s.half[deg];
+            for j in (0..deg).rev() {
+                for k in 0..MAX_STATE_DIM {
+                    c[k] = c[k] * x + s.centre[j][k];
+                    r[k] = r[k] * x + s.half[j][k];
+                }
+            }
+            b.c = c;
+            b.r = r;
+        }
+        None => {
+            let d = tube.dim();
+            let mut lo = [0.0; MAX_STATE_DIM];
+            let mut hi = [0.0; MAX_STATE_DIM];
+            tube.eval_into(t, &mut lo[..d], &mut hi[..d]);
+            b.r = [1.0; MAX_STATE_DIM];
+            for k in 0..d {
+                b.c[k] = 0.5 * (hi[k] + lo[k]);
+                b.r[k] = 0.5 * (hi[k] - lo[k]);
+            }
+            if let Some((lo, hi)) = heading {
+                b.c[d] = 0.5 * (hi + lo);
+                b.r[d] = 0.5 * (hi - lo);
+            }
+        }
+    }
+    for k in 0..MAX_STATE_DIM {
+        b.inv_r[k] = if k < n { 1.0 / b.r[k] } else { 0.0 };
+    }
+    b
+}
+
+/// `ln 2` split so that `k · LN2_HI` is exact for `|k| < 2¹¹` (fdlibm).
+const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-01;
+const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+/// The bit pattern of 0.6875: arguments are reduced to `z ∈ [0.6875, 1.375)`.
+const OFF: u64 = 0x3fe6_0000_0000_0000;
+const TABLE_BITS: u32 = 7;
+const TABLE: usize = 1 << TABLE_BITS;
+
+/// `1/c_i` and `−ln(1/c_i)` for the 128 subintervals of `[0.6875, 1.375)`.
+struct LnTable {
+    invc: [f64; TABLE],
+    logc: [f64; TABLE],
+}
+
+static LN_TABLE: LazyLock<LnTable> = LazyLock::new(|| {
+    let mut t = LnTable {
+        invc: [0.0; TABLE],
+        logc: [0.0; TABLE],
+    };
+    for i in 0..TABLE {
+        // Subinterval i holds the z whose bits are OFF + [i, i+1)·2⁴⁵.
+        let a = f64::from_bits(OFF + ((i as u64) << (52 - TABLE_BITS)));
+        let b = f64::from_bits(OFF + ((i as u64 + 1) << (52 - TABLE_BITS)));
+        let invc = 1.0 / (0.5 * (a + b));
+        t.invc[i] = invc;
+        // ln z = ln(z · invc) − ln(invc); libm's ln is within 1 ulp.
+        t.logc[i] = -invc.ln();
+    }
+    t
+});
+
+/// `ln y_j` for positive normal finite `y_j` (others give unspecified
+/// values, never a panic), `N` at a time so that the steps vectorise and
+/// the table loads overlap. Branch-free: `y = 2^k z`, `z ∈ [0.6875,
+/// 1.375)`, `r = z/c − 1` with `c` the centre of `z`'s table subinterval
+/// (`|r| < 0.004`), and `ln(1+r)` by its Taylor series to degree 6
+/// (remainder `< r⁷/7 < 3·10⁻¹⁸`). The product `z · (1/c)` is rounded once
+/// (absolute error `≤ 2⁻⁵³` in `r`), so each result is within about
+/// `2·10⁻¹⁶ + 1 ulp` of `ln y_j`.
+#[inline(always)]
+fn ln_n<const N: usize>(y: &[f64; N], t: &LnTable) -> [f64; N] {
+    let mut tmp = [0u64; N];
+    let mut z = [0.0f64; N];
+    let mut k = [0.0f64; N];
+    for j in 0..N {
+        let bits = y[j].to_bits();
+        tmp[j] = bits.wrapping_sub(OFF);
+        z[j] = f64::from_bits(bits.wrapping_sub(tmp[j] & (0xfff << 52)));
+        // k = tmp >> 52 (arithmetic) as f64, without an integer
+        // conversion: k + 2048 fits 12 bits, and 2⁵² + m is exact.
+        let kb = tmp[j].wrapping_add(2048 << 52) >> 52;
+        k[j] = f64::from_bits(0x4330_0000_0000_0000 | kb) - (4_503_599_627_370_496.0 + 2048.0);
+    }
+    let mut invc = [0.0f64; N];
+    let mut logc = [0.0f64; N];
+    for j in 0..N {
+        let i = ((tmp[j] >> (52 - TABLE_BITS)) as usize) & (TABLE - 1);
+        invc[j] = t.invc[i];
+        logc[j] = t.logc[i];
+    }
+    let mut out = [0.0f64; N];
+    for j in 0..N {
+        // Off the critical path: k ln 2 + ln c (k·LN2_HI is exact).
+        let w = k[j] * LN2_HI + logc[j];
+        let r = z[j] * invc[j] - 1.0;
+        // ln(1+r) − r = r²·(−1/2 + r/3 + r²·(−1/4 + r/5 − r²/6)), in
+        // Estrin's scheme (short dependency chains; the terms shrink by
+        // |r| < 0.004 each, so the grouping costs no accuracy).
+        let r2 = r * r;
+        let a = -0.5 + r * (1.0 / 3.0);
+        let b = (-0.25 + r * 0.2) + r2 * (-1.0 / 6.0);
+        let p = r2 * (a + r2 * b);
+        // |r + p| < 0.004 is added last to w, so the one rounding that
+        // matters is that of the result (1/2 ulp), plus ln c's (1 ulp of
+        // |ln c| < 0.37).
+        out[j] = w + ((r + p) + k[j] * LN2_LO);
+    }
+    out
+}
+
+/// `ln y` (see [`ln_n`]); for tests and callers outside the loop.
+pub fn ln(y: f64) -> f64 {
+    ln_n(&[y], &LN_TABLE)[0]
+}
+
+/// The law at state `x` in `bands` with gain `kappa` and `n` controlled
+/// components (see the module docs); `Err` names the first component that
+/// is not strictly inside its band (or whose band has no positive width).
+#[inline(always)]
+pub fn law(kappa: f64, n: usize, b: &Bands, x: &State) -> Result<ControlEval, TubeExit> {
+    law_with(kappa, n, b, x, &LN_TABLE)
+}
+
+#[inline(always)]
+fn law_with(
+    kappa: f64,
+    n: usize,
+    b: &Bands,
+    x: &State,
+    tab: &LnTable,
+) -> Result<ControlEval, TubeExit> {
+    let mut e = [0.0f64; MAX_STATE_DIM];
+    for k in 0..MAX_STATE_DIM {
+        e[k] = (x[k] - b.c[k]) * b.inv_r[k];
+    }
+    law_at_errors_with(kappa, n, b, &e, tab)
+}
+
+/// [`law`] given the normalised errors `e` of the state (unused components
+/// must be 0).
+#[inline(always)]
+pub fn law_at_errors(
+    kappa: f64,
+    n: usize,
+    b: &Bands,
+    e: &[f64; MAX_STATE_DIM],
+) -> Result<ControlEval, TubeExit> {
+    law_at_errors_with(kappa, n, b, e, &LN_TABLE)
+}
+
+#[inline(always)]
+fn law_at_errors_with(
+    kappa: f64,
+    n: usize,
+    b: &Bands,
+    e: &[f64; MAX_STATE_DIM],
+    tab: &LnTable,
+) -> Result<ControlEval, TubeExit> {
+    const D: usize = MAX_STATE_DIM;
+    for k in 0..n.min(D) {
+        // `!(|e| < 1)` and `!(r > 0)` are true for NaN too.
+        if !(e[k].abs() < 1.0) || !(b.r[k] > 0.0) {
+            return Err(TubeExit { dim: k, e: e[k] });
+        }
+    }
+    // ε = ln(1+e) − ln(1−e): for |e| ≥ ½ both arguments are exact or
+    // rounded once; near 0 the two terms have opposite signs, so the
+    // difference does not cancel (absolute error ~1e-16).
+    let mut y = [0.0f64; 2 * D];
+    for k in 0..D {
+        y[k] = 1.0 + e[k];
+        y[D + k] = 1.0 - e[k];
+    }
+    let l = ln_n(&y, tab);
+    let mut out = ControlEval::default();
+    for k in 0..D {
+        let eps = l[k] - l[D + k];
+        // 1 − e² factored so it keeps its relative accuracy near ±1.
+        let inv_d = 1.0 / (y[k] * y[D + k]);
+        let s = inv_d * b.inv_r[k];
+        out.e[k] = e[k];
+        out.width[k] = 2.0 * b.r[k];
+        out.eps[k] = eps;
+        // u = −κ ξ ε, ξ = 4/((1 − e²) w) = 2 · inv_d · inv_r.
+        out.u[k] = -2.0 * kappa * s * eps;
+        // |du/dx| = 16 κ (1 + e ε) / (w² (1 − e²)²) = 4 κ (1 + e ε) inv_d² inv_r².
+        out.stiffness[k] = 4.0 * kappa * (1.0 + e[k] * eps) * s * s;
+    }
+    // No NaN here (checked above; unused components are 0), so a plain
+    // comparison does (`f64::max` would add NaN handling).
+    let mut m = 0.0f64;
+    for v in e {
+        if v.abs() > m {
+            m = v.abs();
+        }
+    }
+    out.max_abs_e = m;
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::{stt_input, TubeController};
+
+    /// A deterministic generator (SplitMix64) so failures reproduce.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn range(&mut self, lo: f64, hi: f64) -> f64 {
+            lo + (hi - lo) * self.next()
+        }
+    }
+
+    #[test]
+    fn table_logarithm_is_within_two_ulps_of_libm() {
+        let mut rng = Rng(1);
+        let mut ys: Vec<f64> = (0..200_000)
+            .map(|_| 10f64.powf(rng.range(-17.0, 17.0)))
+            .collect();
+        ys.extend([1.0, 0.5, 2.0, 1.375, 0.6875, f64::MIN_POSITIVE, 1e300]);
+        ys.extend((0..1000).map(|i| 1.0 + (i as f64 - 500.0) * 1e-6));
+        for y in ys {
+            let (got, want) = (ln(y), y.ln());
+            let tol = 2.0 * (want.abs().next_up() - want.abs()) + 2.5e-16;
+            assert!((got - want).abs() <= tol, "ln({y:e}): {got:e} vs {want:e}");
+        }
+    }
+
+    #[test]
+    fn midpoint_taylor_form_matches_de_casteljau_up_to_degree_eight() {
+        let mut rng = Rng(7);
+        for d in 0..=FAST_DEGREE {
+            for _ in 0..50 {
+                let b: Vec<f64> = (0..=d).map(|_| rng.range(-100.0, 100.0)).collect();
+                let a = midpoint_taylor(&b);
+                let scale = b.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                for i in 0..=64 {
+                    let tau = i as f64 / 64.0;
+                    let want = crate::poly::eval_f64(&b, tau);
+                    let x = tau - 0.5;
+                    let got = (0..=d).rev().fold(0.0, |v, j| v * x + a[j]);
+                    assert!(
+                        (want - got).abs() <= 1e-12 * scale,
+                        "degree {d}, tau {tau}: {want} vs {got}"
+                    );
+                }
+            }
+        }
+    }
+
+    fn random_tube(rng: &mut Rng, dim: usize) -> Tube {
+        let mut segs = Vec::new();
+        let mut t = 0.0;
+        for _ in 0..(1 + (rng.next() * 6.0) as usize) {
+            let len = 10f64.powf(rng.range(-12.0, 2.0));
+            let d = (rng.next() * (FAST_DEGREE as f64 + 2.99)) as usize; // up to 10
+            let (mut lo, mut hi) = (Vec::new(), Vec::new());
+            for _ in 0..dim {
+                let base = rng.range(-1e3, 1e3);
+                let l: Vec<f64> = (0..=d).map(|_| base + rng.range(-50.0, 50.0)).collect();
+                let u: Vec<f64> = l.iter().map(|v| v + rng.range(1e-3, 10.0)).collect();
+                lo.push(l);
+                hi.push(u);
+            }
+            segs.push(Segment::new(t, t + len, lo, hi).unwrap());
+            t += len;
+        }
+        Tube::new("r", segs).unwrap()
+    }
+
+    #[test]
+    fn fast_bands_match_the_bernstein_reference_on_random_tubes() {
+        let mut rng = Rng(42);
+        for case in 0..300 {
+            let dim = 1 + case % 3;
+            let tube = random_tube(&mut rng, dim);
+            let segs = fast_segments(&tube, None);
+            let mut hint = 0;
+            for i in 0..=200 {
+                let t = tube.horizon() * (i as f64 / 200.0);
+                let seg = segment_at(&segs, t, hint);
+                assert_eq!(seg, tube.segment_index(t), "case {case}, t {t}");
+                hint = seg;
+                let b = bands(&segs, seg, t, dim, &tube, None);
+                let (lo, hi) = tube.eval(t);
+                let s = &tube.segments()[seg];
+                for k in 0..dim {
+                    let scale = s
+                        .lower_coeffs(k)
+                        .iter()
+                        .chain(s.upper_coeffs(k))
+                        .fold(0.0f64, |m, v| m.max(v.abs()));
+                    let (c, r) = (0.5 * (hi[k] + lo[k]), 0.5 * (hi[k] - lo[k]));
+                    assert!(
+                        (b.c[k] - c).abs() <= 1e-12 * scale,
+                        "case {case} t {t} k {k}: centre {} vs {c}",
+                        b.c[k]
+                    );
+                    assert!(
+                        (b.r[k] - r).abs() <= 1e-12 * scale,
+                        "case {case} t {t} k {k}: half width {} vs {r}",
+                        b.r[k]
+                    );
+                    assert_eq!(b.inv_r[k], 1.0 / b.r[k]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fast_law_matches_the_reference_law_on_random_states() {
+        let mut rng = Rng(3);
+        let tube = random_tube(&mut rng, 3);
+        let ctl = TubeController::new(&tube, 1.7, None);
+        let segs = fast_segments(&tube, None);
+        let mut skipped = 0;
+        for i in 0..20_000 {
+            let t = rng.range(0.0, tube.horizon());
+            let b = bands(&segs, segment_at(&segs, t, 0), t, 3, &tube, None);
+            // errors spread over (−1, 1), with many just inside a wall
+            let e: Vec<f64> = (0..3)
+                .map(|_| {
+                    let v = if i % 3 == 0 {
+                        1.0 - 10f64.powf(rng.range(-13.0, -1.0))
+                    } else {
+                        rng.range(0.0, 0.999_999)
+                    };
+                    if rng.next() < 0.5 {
+                        -v
+                    } else {
+                        v
+                    }
+                })
+                .collect();
+            let x = State::new(
+                b.c[0] + e[0] * b.r[0],
+                b.c[1] + e[1] * b.r[1],
+                b.c[2] + e[2] * b.r[2],
+            );
+            // The same bands: this compares the law (the bands have their
+            // own test above). With positions ~1e3 and widths ~1e-3, x
+            // rounds by up to 1e-10 of the width, so a state meant 1e-13
+            // inside may be outside: both must then say so.
+            let (fast, reference) = match (law(1.7, 3, &b, &x), ctl.law_reference(&b, &x)) {
+                (Ok(f), Ok(r)) => (f, r),
+                (Err(f), Err(r)) => {
+                    assert_eq!(f.dim, r.dim);
+                    skipped += 1;
+                    continue;
+                }
+                (f, r) => panic!("fast {f:?} vs reference {r:?}"),
+            };
+            for k in 0..3 {
+                let ek = fast.e[k];
+                let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
+                // e itself: the reference divides by r where the fast path
+                // multiplies by 1/r.
+                assert!(
+                    (ek - reference.e[k]).abs() <= 1e-12 * (1.0 + ek.abs()),
+                    "e {ek} vs {}",
+                    reference.e[k]
+                );
+                // The law and the stiffness at the same e, against the
+                // reference formulas with ε = ln(1+e) − ln(1−e) in libm
+                // (`stt_input`'s `ln_1p(2e/(1−e))` loses up to 1e-9 of ε
+                // next to −1, where `2e/(1−e)` rounds; both arguments here
+                // are exact for |e| ≥ ½).
+                let w = 2.0 * b.r[k];
+                let eps_ref = (1.0 + ek).ln() - (1.0 - ek).ln();
+                let u = -1.7 * 4.0 / ((1.0 - ek) * (1.0 + ek) * w) * eps_ref;
+                assert!(
+                    rel(fast.u[k], u) <= 1e-12 || (fast.u[k] - u).abs() < 1e-14 / w,
+                    "u at e={ek}: {} vs {u}",
+                    fast.u[k]
+                );
+                if ek.abs() < 0.5 {
+                    let u = stt_input(1.7, ek, w).unwrap();
+                    assert!(rel(fast.u[k], u) <= 1e-12 || (fast.u[k] - u).abs() < 1e-14 / w);
+                }
+                let st = crate::control::stiffness_with_eps(1.7, ek, eps_ref, w);
+                assert!(rel(fast.stiffness[k], st) <= 1e-12, "stiffness at e={ek}");
+                assert!((fast.eps[k] - eps_ref).abs() <= 1e-15 * (1.0 + eps_ref.abs()));
+            }
+        }
+        assert!(skipped < 200, "{skipped} states outside");
+    }
+
+    #[test]
+    fn outside_or_degenerate_bands_are_exits() {
+        let b = Bands {
+            c: [0.0, 0.0, 0.0],
+            r: [1.0, 0.0, 1.0],
+            inv_r: [1.0, f64::INFINITY, 0.0],
+        };
+        let exit = law(1.0, 2, &b, &State::new(0.5, 0.0, 0.0)).unwrap_err();
+        assert_eq!(exit.dim, 1);
+        let exit = law(1.0, 1, &b, &State::new(-1.0, 0.0, 0.0)).unwrap_err();
+        assert_eq!(exit, TubeExit { dim: 0, e: -1.0 });
+        assert!(law(1.0, 1, &b, &State::new(f64::NAN, 0.0, 0.0)).is_err());
+        // An unused component never exits and gets no input.
+        let unused = Bands {
+            inv_r: [1.0, 0.0, 0.0],
+            ..b
+        };
+        let ok = law(1.0, 1, &unused, &State::new(0.25, 3.0, 7.0)).unwrap();
+        assert_eq!((ok.u[1], ok.u[2], ok.e[2]), (0.0, 0.0, 0.0));
+    }
+}
