@@ -498,3 +498,89 @@ fn cli_merges_shard_reports_into_the_unsharded_report() {
     );
     assert_eq!(code, 2, "{err}");
 }
+
+/// `tube` with its last segment split 10⁻¹² s after its start (de
+/// Casteljau): the same bands, one more breakpoint.
+fn with_picosecond_segment(tube: &tubecert::tube::Tube) -> tubecert::tube::Tube {
+    use tubecert::tube::{Segment, Tube};
+    let segs = tube.segments();
+    let last = &segs[segs.len() - 1];
+    let cut = last.t0() + 1e-12;
+    assert!(cut > last.t0() && cut < last.t1());
+    let tau = (cut - last.t0()) / (last.t1() - last.t0());
+    let halves = |c: &[Vec<f64>]| -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        c.iter().map(|p| straight_line::split(p, tau)).unzip()
+    };
+    let (lo_a, lo_b) = halves(last.lower_all());
+    let (hi_a, hi_b) = halves(last.upper_all());
+    let mut out = segs[..segs.len() - 1].to_vec();
+    out.push(Segment::new(last.t0(), cut, lo_a, hi_a).unwrap());
+    out.push(Segment::new(cut, last.t1(), lo_b, hi_b).unwrap());
+    Tube::new(tube.agent(), out).unwrap()
+}
+
+#[test]
+fn cli_campaign_on_a_plan_with_a_picosecond_segment_finishes_without_stalling() {
+    // Issue 12: one 1e-12 s segment made the global step 6e-14 s, so
+    // `falsify --cases 1` (and `certify`) ran 10⁹ substeps per case and
+    // stalled. With the local rule the segment costs 16 substeps. (On the
+    // old rule this test stalls; the time limit only ends it sooner.)
+    let dir = temp_dir("cli-picosecond");
+    let sc = scenario("head-on-swap");
+    let mut p = plan(&sc);
+    let plain = run_campaign(
+        &sc,
+        &p,
+        &CampaignConfig {
+            cases: 1,
+            ..CampaignConfig::default()
+        },
+        None,
+    )
+    .unwrap();
+    for t in &mut p.tubes {
+        *t = with_picosecond_segment(t);
+    }
+    let s = dir.join("scenario.json");
+    std::fs::write(
+        &s,
+        serde_json::to_string_pretty(&sc.to_json_value()).unwrap(),
+    )
+    .unwrap();
+    let pp = dir.join("plan.json");
+    p.save(&pp).unwrap();
+    let (code, out, err) = tubecert(
+        &[
+            "falsify",
+            s.to_str().unwrap(),
+            pp.to_str().unwrap(),
+            "--cases",
+            "1",
+            "--format",
+            "json",
+            "--time-limit",
+            "300",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 0, "{out}{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON report");
+    assert_eq!(v["totals"]["cases"], 2, "{out}");
+    assert_eq!(v["totals"]["stalled"], 0, "{out}");
+    assert_eq!(v["totals"]["failures"], 0, "{out}");
+    assert!(v["stopped"].is_null(), "{out}");
+    for (a, before) in v["agents"].as_array().unwrap().iter().zip(&plain.agents) {
+        // The same step as without the short segment (up to the sampling
+        // of the smallest width, which now also samples the short
+        // segment), and about the same substeps, not 10⁹.
+        let step = a["settings"]["step"].as_f64().unwrap();
+        assert!((step - before.settings.step).abs() <= 1e-9 * step, "{a}");
+        let n = a["substeps"].as_u64().unwrap();
+        assert!(
+            n >= 16 && n <= 2 * before.substeps + 1000,
+            "{}: {n} substeps, {} without the short segment",
+            before.agent,
+            before.substeps
+        );
+    }
+}

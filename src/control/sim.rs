@@ -821,6 +821,91 @@ mod tests {
         assert_eq!(ok.violation, None);
     }
 
+    /// A 1-D tube moving over [0, 5] and resting over [5, 10]; with
+    /// `tiny`, the rest starts with a 10⁻¹² s segment.
+    fn resting_tube(tiny: bool) -> Tube {
+        let rest = |t0: f64, t1: f64| Segment::new(t0, t1, vec![vec![1.0]], vec![vec![1.4]]);
+        let mut segs =
+            vec![Segment::new(0.0, 5.0, vec![vec![0.0, 1.0]], vec![vec![0.4, 1.4]]).unwrap()];
+        if tiny {
+            segs.push(rest(5.0, 5.0 + 1e-12).unwrap());
+            segs.push(rest(5.0 + 1e-12, 10.0).unwrap());
+        } else {
+            segs.push(rest(5.0, 10.0).unwrap());
+        }
+        Tube::new("a", segs).unwrap()
+    }
+
+    #[test]
+    fn a_picosecond_segment_costs_a_handful_of_substeps() {
+        // Issue 12: the step was min(…, shortest segment / 16) for the whole
+        // run, so one 1e-12 s segment made 1e14 substeps (stalled at the
+        // budget after hours). Now only the substeps inside it are short.
+        let (whole, tiny) = (resting_tube(false), resting_tube(true));
+        for hold in [None, Some(1e-3)] {
+            let (cw, ct) = (
+                TubeController::new(&whole, 1.0, None),
+                TubeController::new(&tiny, 1.0, None),
+            );
+            let p = si(1.0);
+            let (sw, st) = (
+                SimSettings::choose(&cw, &p, hold, None),
+                SimSettings::choose(&ct, &p, hold, None),
+            );
+            assert_eq!(
+                sw.step, st.step,
+                "the short segment does not shrink the step"
+            );
+            assert!(st.max_substeps <= sw.max_substeps + 64 * 17, "{st:?}");
+            let x0 = cw.state_from_errors(0.0, &[0.5]);
+            let d = State::new(0.03, 0.0, 0.0);
+            let a = simulate(&cw, &p, x0, &mut ConstantDisturbance(d), &sw);
+            // The same budget as the run without the short segment.
+            let b = simulate(&ct, &p, x0, &mut ConstantDisturbance(d), &st);
+            assert!(!a.stalled && !b.stalled, "hold {hold:?}");
+            assert_eq!((a.violation, b.violation), (None, None));
+            assert_eq!((a.t_end, b.t_end), (10.0, 10.0));
+            // Sixteen substeps in the short segment, and at most a couple
+            // more for landing on its two ends.
+            assert!(
+                b.substeps <= a.substeps + 16 + 2 && b.substeps >= a.substeps + 16,
+                "hold {hold:?}: {} vs {} substeps",
+                b.substeps,
+                a.substeps
+            );
+            assert!((a.state[0] - b.state[0]).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn fast_and_reference_evaluation_give_the_same_runs() {
+        let tube = moving_tube();
+        let c = TubeController::new(&tube, 1.0, None);
+        for (g, e0, w, hold) in [
+            (0.8, 0.5, 0.05, None),
+            (1.2, -0.99, -0.05, None),
+            (1.0, 1.0 - 1e-7, 0.04, None),
+            (1.0, 0.3, 0.05, Some(0.01)),
+        ] {
+            let p = si(g);
+            let s = SimSettings::choose(&c, &p, hold, None);
+            let x0 = c.state_from_errors(0.0, &[e0]);
+            let d = State::new(w, 0.0, 0.0);
+            let a = simulate(&c, &p, x0, &mut ConstantDisturbance(d), &s);
+            let b = simulate_reference(&c, &p, x0, &mut ConstantDisturbance(d), &s);
+            assert_eq!((a.violation, b.violation), (None, None));
+            let close = |u: f64, v: f64| (u - v).abs() <= 1e-9 * (1.0 + v.abs());
+            assert!(
+                close(a.state[0], b.state[0]),
+                "{} vs {}",
+                a.state[0],
+                b.state[0]
+            );
+            assert!(close(a.max_abs_e, b.max_abs_e));
+            assert!(a.substeps.abs_diff(b.substeps) <= a.substeps / 1000 + 2);
+        }
+    }
+
     #[test]
     fn omni_heading_stays_in_its_band() {
         let seg = Segment::new(

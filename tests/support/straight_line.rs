@@ -20,7 +20,7 @@ use tubecert::tube::{Segment, Tube};
 
 /// Splits Bernstein coefficients at `τ` into those of `[0, τ]` and `[τ, 1]`
 /// (de Casteljau; the shared endpoint is the same `f64` in both).
-fn split(c: &[f64], tau: f64) -> (Vec<f64>, Vec<f64>) {
+pub fn split(c: &[f64], tau: f64) -> (Vec<f64>, Vec<f64>) {
     let mut w = c.to_vec();
     let n = w.len();
     let mut left = Vec::with_capacity(n);
