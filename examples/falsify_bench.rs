@@ -61,6 +61,18 @@ fn rate(sim: &dyn Fn() -> u64) -> (f64, u64) {
     (best, per_run)
 }
 
+/// CPU time of the whole process in seconds (Linux `/proc/self/stat`,
+/// utime + stime in clock ticks of 10 ms); `None` elsewhere.
+fn process_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are the
+    // 14th and 15th fields of the line.
+    let rest = s.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 fn substeps_per_second(
     label: &str,
     ctrl: &TubeController,
@@ -164,17 +176,23 @@ fn main() {
                 .build()
                 .expect("pool");
             let start = Instant::now();
+            let cpu0 = process_cpu_seconds();
             let r = pool
                 .install(|| run_campaign(sc, plan, &cfg, None))
                 .expect("campaign");
             let secs = start.elapsed().as_secs_f64();
+            let cpu = cpu0.and_then(|c0| process_cpu_seconds().map(|c1| c1 - c0));
             let n: u64 = r.agents.iter().map(|a| a.cases).sum();
             let sub: u64 = r.agents.iter().map(|a| a.substeps).sum();
+            // Cases per CPU-second stays constant when the campaign scales
+            // (no serial phase, no contention); cases per wall-second then
+            // grows with the cores the machine actually gives us.
             println!(
-                "campaign {:<16} {label:<12} ({} threads): {n} cases in {secs:.2} s = {:.1} cases/s, {:.2e} substeps/s, {} failures",
+                "campaign {:<16} {label:<12} ({} threads): {n} cases in {secs:.2} s = {:.1} cases/s, {} cases per CPU-second, {:.2e} substeps/s, {} failures",
                 sc.name,
                 pool.current_num_threads(),
                 n as f64 / secs,
+                cpu.map_or("?".to_string(), |c| format!("{:.1}", n as f64 / c)),
                 sub as f64 / secs,
                 r.failures()
             );
