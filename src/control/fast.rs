@@ -141,8 +141,8 @@ impl FastSegment {
         // Unused components: centre 0, half width 1 (their bands are never
         // read as exits; `inv_r` is zeroed in `bands`).
         let used = dim + usize::from(heading.is_some());
-        for k in used.min(MAX_STATE_DIM)..MAX_STATE_DIM {
-            half[0][k] = 1.0;
+        for h in half[0].iter_mut().skip(used) {
+            *h = 1.0;
         }
         FastSegment {
             t0: s.t0(),
@@ -229,8 +229,8 @@ pub fn bands(
 }
 
 /// `ln 2` split so that `k · LN2_HI` is exact for `|k| < 2¹¹` (fdlibm).
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-01;
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 /// The bit pattern of 0.6875: arguments are reduced to `z ∈ [0.6875, 1.375)`.
 const OFF: u64 = 0x3fe6_0000_0000_0000;
 const TABLE_BITS: u32 = 7;
@@ -357,10 +357,11 @@ fn law_at_errors_with(
     tab: &LnTable,
 ) -> Result<ControlEval, TubeExit> {
     const D: usize = MAX_STATE_DIM;
-    for k in 0..n.min(D) {
-        // `!(|e| < 1)` and `!(r > 0)` are true for NaN too.
-        if !(e[k].abs() < 1.0) || !(b.r[k] > 0.0) {
-            return Err(TubeExit { dim: k, e: e[k] });
+    for (k, (&ek, &rk)) in e.iter().zip(&b.r).enumerate().take(n) {
+        // Written so that NaN fails: `|e| < 1` and `r > 0` are false for it.
+        let inside = ek.abs() < 1.0 && rk > 0.0;
+        if !inside {
+            return Err(TubeExit { dim: k, e: ek });
         }
     }
     // ε = ln(1+e) − ln(1−e): for |e| ≥ ½ both arguments are exact or
