@@ -19,7 +19,8 @@
 //! parameters (single-integrator gains) are drawn by the falsifier within
 //! their declared bounds. [`sim`] integrates the closed loop with RK4 substeps
 //! (see its docs for how the substep is chosen so integration error is not
-//! mistaken for a controller failure).
+//! mistaken for a controller failure); [`fast`] is its inner loop (bands and
+//! law evaluated cheaply, checked against the reference evaluation here).
 //!
 //! Users: `falsify` (campaigns and replays), benchmarks, property tests. The
 //! certificate never relies on a simulation; it only reports the campaign.

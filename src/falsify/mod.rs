@@ -540,8 +540,12 @@ pub fn run_setups_limited(
     let done = AtomicU64::new(0);
     // 0 = not stopped, 1 = time limit, 2 = failure limit.
     let stop = std::sync::atomic::AtomicU8::new(0);
+    // One task per case: cases of one agent can cost 15× those of another
+    // (a narrower tube means a shorter step), and with the default splitting
+    // a thread could be left with a run of expensive ones at the end.
     let outcomes: Vec<Result<Option<CaseOutcome>, String>> = jobs
         .par_iter()
+        .with_max_len(1)
         .map(|&(a, i)| {
             if limits
                 .deadline
