@@ -193,16 +193,26 @@ proptest! {
             let mut rec = Recording::new(ProgramDisturbance::new(&prog, wbar, n), n);
             let a = simulate(&c, &p, x0, &mut rec, &s);
             let b = simulate(&c, &p, x0, &mut TraceDisturbance::new(rec.finish()), &s);
-            // The same violation at the same time, exactly, and the same end
-            // state up to rounding. (Where the original halved a substep
-            // and the trace then marks a switch, the replay's grid can
-            // differ by an ulp; substep counts may differ slightly.)
-            prop_assert_eq!(a.violation, b.violation);
+            // The same violation (component and time exactly), and the same
+            // end state and errors up to rounding. (Where the original halved
+            // a substep and the trace then marks a switch, the replay's grid
+            // can differ by an ulp, so the states differ by rounding and so
+            // do the normalised errors computed from them; substep counts may
+            // differ slightly.)
+            let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * (1.0 + x.abs());
+            match (a.violation, b.violation) {
+                (Some(va), Some(vb)) => {
+                    prop_assert_eq!((va.t, va.dim), (vb.t, vb.dim));
+                    prop_assert!(close(va.e, vb.e), "{} vs {}", va.e, vb.e);
+                }
+                (va, vb) => prop_assert_eq!(va, vb),
+            }
             prop_assert_eq!(a.t_end, b.t_end);
             for k in 0..n {
-                prop_assert!((a.state[k] - b.state[k]).abs() <= 1e-12 * (1.0 + a.state[k].abs()));
+                prop_assert!(close(a.state[k], b.state[k]));
             }
-            prop_assert_eq!((a.max_abs_e, a.t_max_abs_e), (b.max_abs_e, b.t_max_abs_e));
+            prop_assert_eq!(a.t_max_abs_e, b.t_max_abs_e);
+            prop_assert!(close(a.max_abs_e, b.max_abs_e), "{} vs {}", a.max_abs_e, b.max_abs_e);
         }
     }
 
