@@ -692,6 +692,53 @@ mod tests {
         }
     }
 
+    /// The text reading of side-condition statuses (what `verify` uses
+    /// before the signature) agrees with the value reading.
+    #[test]
+    fn side_condition_status_from_text_matches_the_values() {
+        use crate::check::side::Status;
+        use serde_json::value::RawValue;
+        for (text, want) in [
+            (r#"{"agent":"a","wall_speed":1.5}"#, Status::Holds),
+            (r#"{"agent":"a","input":{"status":"holds"}}"#, Status::Holds),
+            (
+                r#"{"agent":"a","input":{"status":"undecided"}}"#,
+                Status::Undecided,
+            ),
+            (
+                r#"{"agent":"a","input":{"status":"fails"},"sampling":{"status":"undecided"}}"#,
+                Status::Fails,
+            ),
+            (
+                r#"{"agent":"fails","x":"undecided","status":["fails"]}"#,
+                Status::Holds,
+            ),
+            (
+                r#"{"a":[{"b":{"status":"fails"}}],"status":"holds"}"#,
+                Status::Fails,
+            ),
+            (
+                r#"[{"status":"undecided"},[{"status":"holds"}]]"#,
+                Status::Undecided,
+            ),
+            (r#"{"status":{"status":"fails"}}"#, Status::Fails),
+            ("null", Status::Holds),
+        ] {
+            let value: Value = serde_json::from_str(text).expect("json");
+            assert_eq!(
+                side_condition_status(std::slice::from_ref(&value)),
+                want,
+                "{text}"
+            );
+            assert_eq!(value.worst_status(), want, "{text}");
+            let raw: &RawValue = serde_json::from_str(text).expect("raw");
+            assert_eq!(raw.worst_status(), want, "{text}");
+        }
+        // Text the strict reader refuses can never count as holding.
+        let dup: &RawValue = serde_json::from_str(r#"{"k":1,"k":2}"#).expect("raw");
+        assert_eq!(dup.worst_status(), Status::Undecided);
+    }
+
     #[test]
     fn verdict_rules() {
         use CertificateVerdict as C;
