@@ -153,27 +153,8 @@ impl Suite {
     }
 }
 
-/// Escapes text for XML attributes and content: the predefined entities,
-/// tab / newline / carriage return as character references (so attribute
-/// values keep them), other characters XML 1.0 cannot carry as U+FFFD.
-pub fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            '\n' => out.push_str("&#10;"),
-            '\r' => out.push_str("&#13;"),
-            '\t' => out.push_str("&#9;"),
-            c if (c as u32) < 0x20 || matches!(c, '\u{fffe}' | '\u{ffff}') => out.push('\u{fffd}'),
-            c => out.push(c),
-        }
-    }
-    out
-}
+/// Escapes text for XML attributes and content ([`crate::text::xml_escape`]).
+pub use crate::text::xml_escape as escape;
 
 /// A token for schema attributes of type `xs:token` with `minLength 1`:
 /// whitespace runs collapsed, `-` if empty.

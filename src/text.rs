@@ -5,9 +5,10 @@
 //! - [`xml_escape`]: XML attributes and element content (the JUnit reports
 //!   of `check`, `falsify` and `verify`).
 
-/// XML-escapes text for attributes and element content (JUnit reports of
-/// `check`, `falsify` and `verify`): the five predefined entities, and
-/// characters XML 1.0 cannot carry at all replaced by U+FFFD.
+/// Escapes text for XML attributes and element content (the JUnit reports
+/// of every command): the five predefined entities, tab / newline /
+/// carriage return as character references (so attribute values keep
+/// them), and characters XML 1.0 cannot carry at all as U+FFFD.
 pub fn xml_escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
@@ -17,7 +18,10 @@ pub fn xml_escape(s: &str) -> String {
             '>' => out.push_str("&gt;"),
             '"' => out.push_str("&quot;"),
             '\'' => out.push_str("&apos;"),
-            c if (c as u32) < 0x20 && !matches!(c, '\t' | '\n' | '\r') => out.push('\u{fffd}'),
+            '\n' => out.push_str("&#10;"),
+            '\r' => out.push_str("&#13;"),
+            '\t' => out.push_str("&#9;"),
+            c if (c as u32) < 0x20 || matches!(c, '\u{fffe}' | '\u{ffff}') => out.push('\u{fffd}'),
             c => out.push(c),
         }
     }
