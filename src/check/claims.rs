@@ -322,6 +322,21 @@ impl<'a> Claim<'a> {
         }
     }
 
+    /// The claim is certainly violated at every instant of `[s0, s1]`, so no
+    /// sub-slab can be proved (pairs only: [`details::collision_tube_tube_throughout`];
+    /// `false` for the other claims). The exhaustive pairwise query uses it
+    /// to stop bisecting inside a conflict window; it decides nothing else.
+    /// The work is paid from `budget`; `false` if it refuses.
+    pub(crate) fn violated_throughout(&self, s0: f64, s1: f64, budget: &Budget) -> bool {
+        let Claim::Pair { m, .. } = self else {
+            return false;
+        };
+        match self.views(s0, s1, budget) {
+            Some((va, Some(vb))) => details::collision_tube_tube_throughout(&va, &vb, *m),
+            _ => false,
+        }
+    }
+
     /// A certain violation at the instant `t ∈ [s0, s1]`.
     ///
     /// **Join rule** (one rule for `check` and `verify`, stated in

@@ -373,6 +373,34 @@ pub fn collision_tube_tube_at(a: &PointView, b: &PointView, m: Interval) -> bool
     euclidean_meet(&g, m)
 }
 
+/// Pair on a slab: the round bodies certainly meet at *every* instant of the
+/// slab: both boxes are non-empty throughout (`γ_U^k − γ_L^k ≥ 0`, smallest
+/// coefficient) and, with `g_k` an upper bound over the slab of the gap
+/// `max(0, γ_L^{b,k} − γ_U^{a,k}, γ_L^{a,k} − γ_U^{b,k})` (largest
+/// coefficients, hull property), `Σ g_k² ≤ m²`. Then the instant test
+/// [`collision_tube_tube_at`]'s conclusion holds at every `t` of the slab, so
+/// no part of the slab can be certified; the pairwise query uses it to stop
+/// bisecting the inside of a conflict window (it proves no safety claim).
+pub fn collision_tube_tube_throughout(a: &SlabView, b: &SlabView, m: Interval) -> bool {
+    let nonempty = |v: &SlabView| {
+        (0..v.dim()).all(|k| min_lo(&gap(&v.upper[k], &v.lower[k], Interval::ZERO)) >= 0.0)
+    };
+    if !(nonempty(a) && nonempty(b)) {
+        return false;
+    }
+    let mut g = Vec::with_capacity(a.dim());
+    for k in 0..a.dim() {
+        let x = max_hi(&gap(&b.lower[k], &a.upper[k], Interval::ZERO))
+            .max(max_hi(&gap(&a.lower[k], &b.upper[k], Interval::ZERO)))
+            .max(0.0);
+        if !x.is_finite() {
+            return false;
+        }
+        g.push(x);
+    }
+    euclidean_meet(&g, m)
+}
+
 /// Box obstacle on a slab: `R ⊕ ρ` is strictly separated from the box `o`
 /// along dimension `k` (`side` of the tube relative to the box).
 pub fn clearance_tube_box(v: &SlabView, o: &IBox, rho: Interval, k: usize, side: Side) -> bool {

@@ -776,6 +776,19 @@ fn verdict_of(out: Outcome) -> Verdict {
 }
 
 fn run_claim(claim: &Claim<'_>, window: [f64; 2], settings: &Settings, mode: Mode) -> Outcome {
+    run_claim_with(claim, window, settings, mode, true)
+}
+
+/// [`run_claim`]; `stop_inside` lets the exhaustive mode stop at slabs
+/// violated throughout (off only in the test that shows it changes no
+/// window).
+fn run_claim_with(
+    claim: &Claim<'_>,
+    window: [f64; 2],
+    settings: &Settings,
+    mode: Mode,
+    stop_inside: bool,
+) -> Outcome {
     let (a, b) = claim.tubes();
     let bps = a
         .breakpoints()
@@ -791,6 +804,7 @@ fn run_claim(claim: &Claim<'_>, window: [f64; 2], settings: &Settings, mode: Mod
         &budget,
         |s0, s1| claim.prove(s0, s1, &mut hint, &budget),
         |s0, s1, t| claim.refute(s0, s1, t, &budget),
+        |s0, s1| stop_inside && claim.violated_throughout(s0, s1, &budget),
     )
 }
 
@@ -1059,6 +1073,17 @@ fn pair_conflicts_mode(
         )));
     }
     let out = run_claim(&claim, [w0, w1], settings, mode);
+    Ok(PairReport {
+        conflicts: conflict_windows(&out),
+        collisions: out.violations,
+        slabs: out.examined,
+        work: out.work,
+    })
+}
+
+/// The slabs of a search not proved (unresolved or refuted), in time order,
+/// touching ones merged.
+fn conflict_windows(out: &Outcome) -> Vec<[f64; 2]> {
     let mut windows: Vec<[f64; 2]> = out
         .unresolved
         .iter()
@@ -1073,10 +1098,103 @@ fn pair_conflicts_mode(
             _ => conflicts.push(w),
         }
     }
-    Ok(PairReport {
-        conflicts,
-        collisions: out.violations,
-        slabs: out.examined,
-        work: out.work,
-    })
+    conflicts
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tube::Segment;
+
+    /// A small deterministic generator (xorshift).
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn range(&mut self, lo: f64, hi: f64) -> f64 {
+            lo + (hi - lo) * self.next()
+        }
+    }
+
+    /// A tube of `n` segments of degree 3 in `dim` dimensions over `[0, 10]`,
+    /// continuous at the joins, width between 0.2 and 1 (random centres
+    /// inside `[0, 4]`, so random pairs meet often).
+    fn random_tube(rng: &mut Rng, name: &str, dim: usize, n: usize) -> Tube {
+        let mut segs = Vec::new();
+        let mut start: Vec<(f64, f64)> = (0..dim)
+            .map(|_| {
+                let c = rng.range(0.0, 4.0);
+                let r = rng.range(0.1, 0.5);
+                (c - r, c + r)
+            })
+            .collect();
+        for i in 0..n {
+            let (t0, t1) = (10.0 * i as f64 / n as f64, 10.0 * (i + 1) as f64 / n as f64);
+            let (mut lower, mut upper) = (Vec::new(), Vec::new());
+            let mut end = Vec::new();
+            for &(l0, u0) in start.iter() {
+                let mut lo = vec![l0];
+                let mut up = vec![u0];
+                for _ in 0..3 {
+                    let c = rng.range(0.0, 4.0);
+                    let r = rng.range(0.1, 0.5);
+                    lo.push(c - r);
+                    up.push(c + r);
+                }
+                end.push((lo[3], up[3]));
+                lower.push(lo);
+                upper.push(up);
+            }
+            segs.push(Segment::new(t0, t1, lower, upper).unwrap());
+            start = end;
+        }
+        Tube::new(name, segs).unwrap()
+    }
+
+    /// Stopping at slabs violated throughout changes no conflict window of
+    /// the exhaustive pairwise query (the union of the leaves is the same),
+    /// and it examines fewer slabs where a window is long.
+    #[test]
+    fn stopping_inside_conflict_windows_keeps_every_window() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let settings = Settings::default();
+        let mode = Mode::Exhaustive {
+            resolution: settings.conflict_resolution,
+        };
+        let (mut saved, mut conflicting) = (0u64, 0);
+        for case in 0..60 {
+            let dim = 2 + case % 2;
+            let a = random_tube(&mut rng, "a", dim, 1 + case % 3);
+            let b = random_tube(&mut rng, "b", dim, 1 + (case / 3) % 3);
+            let m = margin(&[rng.range(0.0, 0.3), rng.range(0.0, 0.3), 0.05]);
+            let claim = Claim::Pair { a: &a, b: &b, m };
+            let fast = run_claim_with(&claim, [0.0, 10.0], &settings, mode, true);
+            let full = run_claim_with(&claim, [0.0, 10.0], &settings, mode, false);
+            assert_eq!(
+                conflict_windows(&fast),
+                conflict_windows(&full),
+                "case {case}"
+            );
+            assert!(fast.examined <= full.examined, "case {case}");
+            assert!(fast.refuted.iter().all(|(w, _)| full
+                .violations
+                .iter()
+                .any(|v| w[0] <= v.time && v.time <= w[1])));
+            saved += full.examined - fast.examined;
+            conflicting += usize::from(!conflict_windows(&full).is_empty());
+        }
+        assert!(
+            conflicting >= 20,
+            "the generator makes pairs that meet: {conflicting}"
+        );
+        assert!(
+            saved > 1000,
+            "long windows are not tiled: {saved} slabs saved"
+        );
+    }
 }

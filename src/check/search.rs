@@ -91,7 +91,11 @@ pub(crate) enum Mode {
     /// Stop: one counterexample decides the obligation.
     FirstRefutation,
     /// Keep going, bisecting refuted slabs down to `resolution` seconds, so
-    /// that every window not certified is delimited (pairwise query).
+    /// that every window not certified is delimited (pairwise query). A
+    /// refuted slab on which the claim is violated throughout (the
+    /// `throughout` test of [`branch_and_bound`]) is a leaf at once: none of
+    /// its parts could be proved, so bisecting it would only tile it with
+    /// refuted leaves of the same union.
     Exhaustive {
         /// Refuted slabs narrower than this are not bisected further.
         resolution: f64,
@@ -132,9 +136,12 @@ pub(crate) fn cuts(w0: f64, w1: f64, breakpoints: impl IntoIterator<Item = f64>)
 
 /// Runs the search over the slabs between consecutive `cuts` (or the single
 /// instant if there is one cut). `prove(s0, s1)` returns the separation data
-/// of a proved slab; `refute(s0, s1, t)` a certain violation at `t ∈ [s0, s1]`.
-/// Both charge their work to `budget`; once it is exhausted, the slab being
-/// examined and every later one are unresolved.
+/// of a proved slab; `refute(s0, s1, t)` a certain violation at `t ∈ [s0, s1]`;
+/// `throughout(s0, s1)` whether the claim is certainly violated at every
+/// instant of the slab (asked only in [`Mode::Exhaustive`], of a refuted slab
+/// that would otherwise be bisected). All charge their work to `budget`; once
+/// it is exhausted, the slab being examined and every later one are
+/// unresolved.
 pub(crate) fn branch_and_bound(
     cuts: &[f64],
     settings: &Settings,
@@ -142,6 +149,7 @@ pub(crate) fn branch_and_bound(
     budget: &Budget,
     mut prove: impl FnMut(f64, f64) -> Option<Option<Sep>>,
     mut refute: impl FnMut(f64, f64, f64) -> Option<Counterexample>,
+    mut throughout: impl FnMut(f64, f64) -> bool,
 ) -> Outcome {
     let mut out = Outcome::default();
     let roots: Vec<[f64; 2]> = if cuts.len() == 1 {
@@ -186,7 +194,7 @@ pub(crate) fn branch_and_bound(
                     }
                     Mode::Exhaustive { resolution } => {
                         out.violations.push(ce.clone());
-                        if splittable && s1 - s0 > resolution {
+                        if splittable && s1 - s0 > resolution && !throughout(s0, s1) {
                             stack.push(([m, s1], depth + 1));
                             stack.push(([s0, m], depth + 1));
                         } else {
@@ -250,6 +258,7 @@ mod tests {
                 None
             },
             |_, _, _| None,
+            |_, _| false,
         );
         assert!(out.proofs.is_empty() && out.refuted.is_empty());
         assert_eq!(out.work, 3);
