@@ -532,8 +532,10 @@ pub(crate) fn negotiate_from(
             attempts.extend(if reroute_first { [1, 0] } else { [0, 1] });
             for attempt in attempts {
                 let r = match attempt {
-                    0 => freeze_move(scenario, &tubes, i, &with, t_lo, t_hi, services, settings)
-                        .map(|(t, t_f)| (t, "freeze", Some(t_f))),
+                    0 => freeze_move(
+                        scenario, &tubes, i, &with, &all, t_lo, t_hi, services, settings,
+                    )
+                    .map(|(t, t_f)| (t, "freeze", Some(t_f))),
                     1 => reroute_move(scenario, &tubes, i, &with, t_lo, t_hi, services)
                         .map(|t| (t, "reroute", None)),
                     _ => priority::spacetime_move(scenario, &tubes, i, services)
@@ -632,13 +634,16 @@ pub(crate) fn negotiate_from(
 }
 
 /// The paper's move: freeze at `t_f = t_lo − δ` and redefine from the frozen
-/// box at `t_hi`.
+/// box at `t_hi`. The frozen box must be certified clear of the tubes of
+/// `others` (every other agent in Algorithm 1; the planned ones in the
+/// prioritized pass) over `[t_f, t_hi]`.
 #[allow(clippy::too_many_arguments)]
-fn freeze_move(
+pub(crate) fn freeze_move(
     scenario: &Scenario,
     tubes: &[Tube],
     i: usize,
     with: &[usize],
+    others: &[usize],
     t_lo: f64,
     t_hi: f64,
     services: &Services,
@@ -658,7 +663,8 @@ fn freeze_move(
             scenario.agents[j].name, agent.name
         ));
     }
-    let (t_f, head, frozen) = choose_freeze(scenario, tubes, i, t_lo, t_hi, services, settings)
+    let (t_f, head, frozen) =
+        choose_freeze(scenario, tubes, i, others, t_lo, t_hi, services, settings)
         .map_err(|broken| match broken {
             Some((k, w)) => format!(
                 "every freeze of {} before t = {t_lo} s held until t = {t_hi} s would break its window {k} [{}, {}] s",
@@ -780,7 +786,9 @@ fn swept(tube: &Tube, t0: f64, t1: f64) -> Aabb {
 /// with several separate conflicts would then wait through all of them at
 /// once, often past its deadline. Later conflicts are resolved in later turns,
 /// and every pair is re-checked every pass, so nothing is lost.)
-fn first_conflict(per_agent: &[(usize, Vec<(f64, f64)>)]) -> Option<((f64, f64), Vec<usize>)> {
+pub(crate) fn first_conflict(
+    per_agent: &[(usize, Vec<(f64, f64)>)],
+) -> Option<((f64, f64), Vec<usize>)> {
     let mut all: Vec<(f64, f64)> = per_agent
         .iter()
         .flat_map(|(_, w)| w.iter().copied())
@@ -813,16 +821,18 @@ fn token_order(scenario: &Scenario, order: Order) -> Vec<usize> {
 }
 
 /// The smallest `δ` of the geometric sequence whose frozen box `R_i(t_lo − δ)`
-/// is certified disjoint from every other tube over `[t_f, t_hi]` and
+/// is certified disjoint from the tubes of `others` (`i` is skipped) over
+/// `[t_f, t_hi]` and
 /// breaks none of the agent's windows (a freeze holds `B` over `[t_f, t_hi]`:
 /// a window meeting that interval must contain `B`, and the redefined tube
 /// must still make every later window). `Err` carries the last window that
 /// ruled a candidate out, if any.
-#[allow(clippy::type_complexity)]
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 fn choose_freeze(
     scenario: &Scenario,
     tubes: &[Tube],
     i: usize,
+    others: &[usize],
     t_lo: f64,
     t_hi: f64,
     services: &Services,
@@ -856,7 +866,7 @@ fn choose_freeze(
         ) else {
             continue;
         };
-        let clear = (0..tubes.len()).filter(|&j| j != i).all(|j| {
+        let clear = others.iter().copied().filter(|&j| j != i).all(|j| {
             (services.disjoint)(
                 &probe,
                 scenario.agents[i].radius,

@@ -6,14 +6,21 @@
 //! **Prioritized planning.** The agents take turns in token order (higher
 //! `priority` first, ties in scenario order). An agent whose independent
 //! tube is certified disjoint (by the certifier's pairwise query) from every
-//! tube planned before it keeps it. Otherwise it is replanned in space-time
+//! tube planned before it keeps it. Otherwise the cheap move is tried first:
+//! the paper's freeze before its first conflict with the planned tubes (the
+//! frozen box certified clear of them until the conflict ends, then the tube
+//! redefined from it), kept only if the new tube is certified disjoint from
+//! every planned tube. When it is not, the agent is replanned in space-time
 //! around the planned tubes ([`Services::spacetime`]: safe-interval search
 //! over the synthesizer's lattice with the planned tubes as moving obstacles,
-//! then the QP through the time-indexed corridor); if that fails it keeps its
-//! independent tube and the conflict is left to the repair. This pass is
-//! logged as iteration 1: one round per agent, with the conflict its
+//! then the QP through the time-indexed corridor); if that fails too it
+//! keeps its independent tube and the conflict is left to the repair. This
+//! pass is logged as iteration 1: one round per agent, with the conflict its
 //! independent tube had with the planned ones (if any), `uploaded` = the
-//! planned tubes, and the action `spacetime` (replanned) or `wait` (kept).
+//! planned tubes, and the action `freeze` (with its `t_freeze`), `spacetime`
+//! (replanned) or `wait` (kept). A single wait resolves most conflicts of
+//! a few agents, and costs one QP where the space-time search explores the
+//! lattice while the other agent passes.
 //!
 //! **Repair.** Then Algorithm 1 runs from iteration 2 on every pair (not only
 //! the planned ones), with the space-time move tried first in each hub turn
@@ -22,7 +29,12 @@
 //! genuinely impossible case still ends with a report naming the agents, the
 //! window and the cause.
 
-use super::{negotiate_fresh, negotiate_from, token_order, Outcome, Pairs, Services, Settings};
+use rayon::prelude::*;
+
+use super::{
+    first_conflict, freeze_move, negotiate_fresh, negotiate_from, token_order, Outcome, Pairs,
+    Services, Settings,
+};
 use crate::plan::{Collision, Round, TubeVersion};
 use crate::scenario::Scenario;
 use crate::tube::Tube;
@@ -96,6 +108,30 @@ pub fn prioritized(
                 t_lo: t_lo.max(0.0),
                 t_hi,
             });
+            let r = |j: usize| scenario.agents[j].radius;
+            let whole = [0.0, scenario.horizon];
+            let frozen = first_conflict(&per_agent)
+                .and_then(|((t_lo, t_hi), with)| {
+                    freeze_move(
+                        scenario, &tubes, i, &with, &before, t_lo, t_hi, services, settings,
+                    )
+                    .ok()
+                })
+                .filter(|(t, _)| {
+                    before
+                        .par_iter()
+                        .all(|&j| (services.disjoint)(t, r(i), &tubes[j], r(j), whole))
+                });
+            if let Some((t, t_f)) = frozen {
+                tubes[i] = t;
+                versions[i] += 1;
+                round.updated.version = versions[i];
+                round.t_freeze = Some(t_f);
+                round.action = Some("freeze".into());
+                planned[i] = true;
+                rounds.push(round);
+                continue;
+            }
             let later: Vec<usize> = (0..n).filter(|&j| !planned[j] && j != i).collect();
             let replanned = services
                 .spacetime

@@ -21,9 +21,9 @@
 //! interval) such that the move's box — the bounding box of both nodes grown
 //! by the cube — misses every swept box over the move's time, and arrives in a
 //! safe interval of the neighbour. The goal is the target point in a safe
-//! interval that lasts to the horizon (the agent stays there). A* with the
-//! straight-line time to go as heuristic; a budget of expansions bounds the
-//! work. A search whose target has no safe interval lasting to the horizon,
+//! interval that lasts to the horizon (the agent stays there). Weighted A*
+//! ([`SPACETIME_HEURISTIC_WEIGHT`]) with the straight-line time to go as
+//! heuristic; a budget of expansions bounds the work. A search whose target has no safe interval lasting to the horizon,
 //! or whose last one opens after the latest arrival, fails before expanding
 //! anything (the answer the exhausted search would give).
 //!
@@ -51,6 +51,18 @@ use super::space::World;
 use super::{Cause, Ctx, Report, Request, Scenario, Settings};
 use crate::scenario::Aabb;
 use crate::tube::{Segment, Tube};
+
+/// Weight of the heuristic in the space-time search's `f = arrival + w · h`
+/// (weighted A*: the first route found arrives within `w` times the
+/// earliest arrival on the lattice). With `w` near 1 a route that must wait
+/// for another agent expands every state that could still arrive earlier,
+/// which in 3-D is most of the lattice (34k states, 0.35 s for one drone of
+/// `paper-drones-3d` at `w = 1.2`; 1 state at `w = 3`). Chosen with
+/// `examples/negotiate_bench` over the generated teams, circles and shipped
+/// scenarios: every instance resolves at 1.2, 2, 3 and 4, the sums of
+/// arrival times differ by under 1 %, and 3 is the fastest on the shipped
+/// scenarios.
+pub(crate) const SPACETIME_HEURISTIC_WEIGHT: f64 = 3.0;
 
 /// One swept box: `R_j(t)` grown by `r_j` lies in `[lo, hi]` for `t ∈ t`.
 #[derive(Debug, Clone)]
@@ -572,7 +584,7 @@ pub fn search(q: &Query) -> Result<Vec<Step>, NoRoute> {
                     closed.push(false);
                     best.insert(key, new);
                     heap.push(Open {
-                        f: arr + path::HEURISTIC_WEIGHT * h(pv),
+                        f: arr + SPACETIME_HEURISTIC_WEIGHT * h(pv),
                         id: new,
                     });
                 }
