@@ -148,11 +148,39 @@ pub fn build(
 
 /// Pushes each face of a free box outwards while it stays free: doubling
 /// steps from `step` up to `limit`, then a few bisections.
-pub fn grow(world: &World, mut c: Cell, step: f64, limit: f64, body: f64) -> Cell {
-    let free = |c: &Cell| world.box_free(&c.lo, &c.hi, body);
+///
+/// Before a face moves, parry's distance query bounds how far the grown box
+/// is from every obstacle ([`World::obstacle_distance`]): a push shorter than
+/// that adds only points within that distance of the box, so it is free if
+/// it stays in the arena, and its obstacle tests are skipped. The answers,
+/// hence the boxes, are those of the tests themselves.
+pub fn grow(world: &World, c: Cell, step: f64, limit: f64, body: f64) -> Cell {
+    grow_with(world, c, step, limit, body, true)
+}
+
+fn grow_with(
+    world: &World,
+    mut c: Cell,
+    step: f64,
+    limit: f64,
+    body: f64,
+    use_distance: bool,
+) -> Cell {
     let d = c.lo.len();
     for k in 0..d {
         for upper in [false, true] {
+            let near = if use_distance {
+                world.obstacle_distance(&c.lo, &c.hi, body)
+            } else {
+                0.0
+            };
+            let free = |n: &Cell, a: f64| {
+                if a < near {
+                    world.in_arena(&n.lo, &n.hi, body)
+                } else {
+                    world.box_free(&n.lo, &n.hi, body)
+                }
+            };
             let moved = |c: &Cell, a: f64| {
                 let mut n = c.clone();
                 if upper {
@@ -166,7 +194,7 @@ pub fn grow(world: &World, mut c: Cell, step: f64, limit: f64, body: f64) -> Cel
             let mut bad = None;
             let mut a = step;
             while a <= limit {
-                if free(&moved(&c, a)) {
+                if free(&moved(&c, a), a) {
                     good = a;
                     a *= 2.0;
                 } else {
@@ -177,7 +205,7 @@ pub fn grow(world: &World, mut c: Cell, step: f64, limit: f64, body: f64) -> Cel
             if let Some(mut hi) = bad {
                 for _ in 0..3 {
                     let mid = 0.5 * (good + hi);
-                    if free(&moved(&c, mid)) {
+                    if free(&moved(&c, mid), mid) {
                         good = mid;
                     } else {
                         hi = mid;
@@ -190,4 +218,93 @@ pub fn grow(world: &World, mut c: Cell, step: f64, limit: f64, body: f64) -> Cel
         }
     }
     c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{from_str, Syntax};
+
+    /// The distance skip changes no grown box: random boxes in an arena of
+    /// boxes, balls and hulls grow to the same cells with and without it.
+    #[test]
+    fn distance_skip_grows_the_same_boxes() {
+        for dim in [2usize, 3] {
+            let v = |x: &[f64]| {
+                format!(
+                    "[{}]",
+                    x[..dim]
+                        .iter()
+                        .map(|a| a.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            };
+            let text = format!(
+                r#"
+format = "tubecert-scenario/v1"
+name = "g"
+dimension = {dim}
+[arena]
+lo = {lo}
+hi = {hi}
+[[obstacles]]
+name = "box"
+box = {{ lo = {b0}, hi = {b1} }}
+[[obstacles]]
+name = "ball"
+ball = {{ center = {c}, radius = 0.8 }}
+[[obstacles]]
+name = "hull"
+convex = {{ points = [{p0}, {p1}, {p2}, {p3}] }}
+[defaults]
+deadline = 10.0
+min_width = 0.1
+max_width = 0.4
+dynamics = {{ model = "single_integrator" }}
+[[agents]]
+name = "a"
+start = {{ lo = {s0}, hi = {s1} }}
+target = {{ lo = {t0}, hi = {t1} }}
+"#,
+                lo = v(&[0.0; 3]),
+                hi = v(&[10.0; 3]),
+                b0 = v(&[2.0, 6.0, 2.0]),
+                b1 = v(&[3.0, 8.0, 4.0]),
+                c = v(&[7.0, 7.0, 7.0]),
+                p0 = v(&[5.0, 2.0, 5.0]),
+                p1 = v(&[7.0, 2.5, 5.5]),
+                p2 = v(&[6.0, 4.0, 6.0]),
+                p3 = v(&[6.0, 3.0, 7.5]),
+                s0 = v(&[0.5; 3]),
+                s1 = v(&[1.0; 3]),
+                t0 = v(&[9.0; 3]),
+                t1 = v(&[9.5; 3]),
+            );
+            let s = from_str(&text, Syntax::Toml).expect("valid scenario");
+            let world = World::new(&s);
+            let mut seed = 0x2545_f491_4f6c_dd1du64;
+            let mut next = || {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                (seed >> 11) as f64 / (1u64 << 53) as f64
+            };
+            let mut grown = 0;
+            for _ in 0..300 {
+                let p: Vec<f64> = (0..dim).map(|_| 0.5 + 9.0 * next()).collect();
+                let cell = Cell::cube(&p, 0.05 + 0.2 * next());
+                let body = 0.1 * next();
+                if !world.box_free(&cell.lo, &cell.hi, body) {
+                    continue;
+                }
+                let fast = grow_with(&world, cell.clone(), 0.05, 4.0, body, true);
+                let slow = grow_with(&world, cell.clone(), 0.05, 4.0, body, false);
+                assert_eq!(fast, slow, "dim {dim}, start {cell:?}, body {body}");
+                assert!(world.box_free(&fast.lo, &fast.hi, body));
+                grown += usize::from(fast != cell);
+            }
+            assert!(grown > 100, "dim {dim}: only {grown} boxes grew");
+        }
+    }
 }

@@ -151,6 +151,34 @@ impl World {
         self.in_arena(lo, hi, rho) && self.obstacles.iter().all(|o| misses(o, lo, hi, rho))
     }
 
+    /// A lower bound of the Euclidean distance from the box grown by `rho`
+    /// to the nearest obstacle (0 when it meets one; infinite without
+    /// obstacles): parry's GJK distance for balls and hulls, the exact gap
+    /// for boxes, each shrunk by a relative `1e-6` for the rounding of the
+    /// two queries. Any box within that distance of the grown box misses
+    /// every obstacle too ([`super::corridor::grow`] skips its tests there).
+    pub fn obstacle_distance(&self, lo: &[f64], hi: &[f64], rho: f64) -> f64 {
+        let glo: Vec<f64> = lo.iter().map(|x| x - rho).collect();
+        let ghi: Vec<f64> = hi.iter().map(|x| x + rho).collect();
+        let mut best = f64::INFINITY;
+        for o in &self.obstacles {
+            // the bounding boxes' gap is a lower bound of the shape's: skip
+            // shapes that cannot be nearer than the nearest so far
+            let bound = (0..self.dim)
+                .map(|k| (o.lo[k] - ghi[k]).max(glo[k] - o.hi[k]).max(0.0).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if bound >= best {
+                continue;
+            }
+            best = best.min(o.shape.distance_to_box(&glo, &ghi));
+            if best <= 0.0 {
+                return 0.0;
+            }
+        }
+        best * (1.0 - 1e-6)
+    }
+
     /// Number of obstacles (in this world; see [`World::during`]).
     pub fn obstacle_count(&self) -> usize {
         self.obstacles.len()
