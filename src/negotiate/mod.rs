@@ -241,6 +241,8 @@ pub fn negotiate_with_tubecert(
             .map(|s| s.tube.segments().to_vec())
             .map_err(|f| f.cause.to_string())
     };
+    // The others' pieces, cut once per tube version for every space-time move.
+    let swept = synth::spacetime::SweptCache::default();
     let spacetime = |i: usize,
                      avoid: &[usize],
                      reserve: &[usize],
@@ -266,11 +268,12 @@ pub fn negotiate_with_tubecert(
         // Timed obstacles are moving obstacles: boxes held over their
         // active intervals (the search's world keeps the permanent ones).
         held.extend(world.timed_obstacles(scenario.horizon));
-        let moving = synth::spacetime::Moving::with_boxes(
+        let moving = synth::spacetime::Moving::with_boxes_cached(
             scenario.dimension,
             &others,
             0.5 * agent.max_width,
             &held,
+            Some(&swept),
         );
         let req = Request {
             agent,
@@ -357,6 +360,8 @@ pub(crate) struct Pairs<'s> {
     memo: PairMemo,
     /// The broad phase's BVH and the versions it was built for.
     broad: Option<(crate::synth::spacetime::Moving, Vec<u32>)>,
+    /// Every tube's segment boxes, kept while the tube is unchanged.
+    swept: crate::synth::spacetime::SweptCache,
 }
 
 impl<'s> Pairs<'s> {
@@ -367,6 +372,7 @@ impl<'s> Pairs<'s> {
             paper,
             memo: PairMemo::new(),
             broad: None,
+            swept: Default::default(),
         }
     }
 
@@ -390,7 +396,13 @@ impl<'s> Pairs<'s> {
                 .enumerate()
                 .map(|(j, t)| (t, half(j)))
                 .collect();
-            let moving = crate::synth::spacetime::Moving::new(self.scenario.dimension, &list, 0.0);
+            let moving = crate::synth::spacetime::Moving::with_boxes_cached(
+                self.scenario.dimension,
+                &list,
+                0.0,
+                &[],
+                Some(&self.swept),
+            );
             self.broad = Some((moving, versions.to_vec()));
         }
         let (moving, _) = self.broad.as_ref().expect("built above");

@@ -64,11 +64,12 @@ use crate::tube::{Segment, Tube};
 /// scenarios.
 pub(crate) const SPACETIME_HEURISTIC_WEIGHT: f64 = 3.0;
 
-/// One swept box: `R_j(t)` grown by `r_j` lies in `[lo, hi]` for `t ∈ t`.
-#[derive(Debug, Clone)]
+/// One swept box: `R_j(t)` grown by `r_j` lies in `[lo, hi]` for `t ∈ t`
+/// (coordinates past the dimension are 0).
+#[derive(Debug, Clone, Copy)]
 struct Swept {
-    lo: Vec<f64>,
-    hi: Vec<f64>,
+    lo: [f64; 3],
+    hi: [f64; 3],
     t: [f64; 2],
     /// Index of the tube it comes from (`u32::MAX` for held boxes).
     owner: u32,
@@ -123,6 +124,106 @@ fn restrict(c: &[f64], a: f64, b: f64) -> Vec<f64> {
     }
 }
 
+/// The hull `(min, max)` of the Bernstein coefficients of `c` restricted to
+/// `[a, b]`: the same arithmetic as [`restrict`], in a stack buffer for up
+/// to 24 coefficients (the swept boxes of a negotiation are built from
+/// thousands of pieces).
+fn restricted_hull(c: &[f64], a: f64, b: f64) -> (f64, f64) {
+    const N: usize = 24;
+    let n = c.len();
+    if n > N {
+        let r = restrict(c, a, b);
+        return hull_of(&r);
+    }
+    // left(c, tau) of `restrict`: the coefficients on [0, tau]
+    fn left(c: &[f64], tau: f64, out: &mut [f64]) {
+        let n = c.len();
+        let mut w = [0.0f64; N];
+        w[..n].copy_from_slice(c);
+        out[0] = w[0];
+        for r in 1..n {
+            for j in 0..n - r {
+                w[j] = (1.0 - tau) * w[j] + tau * w[j + 1];
+            }
+            out[r] = w[0];
+        }
+    }
+    // right(c, tau): the coefficients on [tau, 1]
+    fn right(c: &[f64], tau: f64, out: &mut [f64]) {
+        let n = c.len();
+        let mut rev = [0.0f64; N];
+        for (k, x) in c.iter().rev().enumerate() {
+            rev[k] = *x;
+        }
+        let mut l = [0.0f64; N];
+        left(&rev[..n], 1.0 - tau, &mut l[..n]);
+        for k in 0..n {
+            out[k] = l[n - 1 - k];
+        }
+    }
+    let mut out = [0.0f64; N];
+    if b < 1.0 {
+        let mut l = [0.0f64; N];
+        left(c, b, &mut l[..n]);
+        if a <= 0.0 {
+            return hull_of(&l[..n]);
+        }
+        right(&l[..n], a / b, &mut out[..n]);
+    } else if a > 0.0 {
+        right(c, a, &mut out[..n]);
+    } else {
+        return hull_of(c);
+    }
+    hull_of(&out[..n])
+}
+
+fn hull_of(c: &[f64]) -> (f64, f64) {
+    (
+        c.iter().copied().fold(f64::INFINITY, f64::min),
+        c.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    )
+}
+
+/// The swept boxes of tubes already cut, by tube content, radius and piece
+/// length (a negotiation replans one agent at a time around the same
+/// others, whose pieces would otherwise be restricted again on every move).
+/// Keys are a hash of every coefficient and breakpoint: a collision could
+/// only mislead this untrusted producer, whose tubes the checker decides.
+#[derive(Debug, Default)]
+pub struct SweptCache {
+    map: std::sync::Mutex<HashMap<(u64, u64, u64), std::sync::Arc<Vec<Swept>>>>,
+}
+
+impl SweptCache {
+    fn boxes(&self, tube: &Tube, r: f64, step: f64) -> std::sync::Arc<Vec<Swept>> {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        for s in tube.segments() {
+            s.t0().to_bits().hash(&mut h);
+            s.t1().to_bits().hash(&mut h);
+            for k in 0..s.dim() {
+                for c in [s.lower_coeffs(k), s.upper_coeffs(k)] {
+                    c.len().hash(&mut h);
+                    for x in c {
+                        x.to_bits().hash(&mut h);
+                    }
+                }
+            }
+        }
+        let key = (h.finish(), r.to_bits(), step.to_bits());
+        let mut map = self.map.lock().unwrap_or_else(|e| e.into_inner());
+        map.entry(key)
+            .or_insert_with(|| {
+                let mut out = Vec::new();
+                for s in tube.segments() {
+                    add_segment(&mut out, s, r, step, u32::MAX);
+                }
+                std::sync::Arc::new(out)
+            })
+            .clone()
+    }
+}
+
 fn to_p(lo: &[f64], hi: &[f64], t: [f64; 2]) -> PAabb {
     PAabb::new(
         Vector::new(lo[0], lo[1], t[0]),
@@ -145,17 +246,41 @@ impl Moving {
         step: f64,
         held: &[(Aabb, [f64; 2])],
     ) -> Moving {
+        Moving::with_boxes_cached(dim, tubes, step, held, None)
+    }
+
+    /// [`Moving::with_boxes`], taking each tube's pieces from `cache` when
+    /// they were cut before (the same boxes).
+    pub fn with_boxes_cached(
+        dim: usize,
+        tubes: &[(&Tube, f64)],
+        step: f64,
+        held: &[(Aabb, [f64; 2])],
+        cache: Option<&SweptCache>,
+    ) -> Moving {
         let mut boxes = Vec::new();
         for (owner, (tube, r)) in tubes.iter().enumerate() {
-            for s in tube.segments() {
-                add_segment(&mut boxes, s, *r, step, owner as u32);
+            let first = boxes.len();
+            match cache {
+                Some(c) => boxes.extend(c.boxes(tube, *r, step).iter().copied()),
+                None => {
+                    for s in tube.segments() {
+                        add_segment(&mut boxes, s, *r, step, u32::MAX);
+                    }
+                }
+            }
+            for b in &mut boxes[first..] {
+                b.owner = owner as u32;
             }
         }
         for (b, t) in held {
             if t[1] >= t[0] {
+                let (mut lo, mut hi) = ([0.0; 3], [0.0; 3]);
+                lo[..dim].copy_from_slice(&b.lo[..dim]);
+                hi[..dim].copy_from_slice(&b.hi[..dim]);
                 boxes.push(Swept {
-                    lo: b.lo.clone(),
-                    hi: b.hi.clone(),
+                    lo,
+                    hi,
                     t: *t,
                     owner: u32::MAX,
                 });
@@ -286,16 +411,13 @@ fn add_segment(out: &mut Vec<Swept>, s: &Segment, r: f64, step: f64, owner: u32)
     };
     for p in 0..pieces {
         let (a, b) = (p as f64 / pieces as f64, (p + 1) as f64 / pieces as f64);
-        let mut lo = Vec::with_capacity(d);
-        let mut hi = Vec::with_capacity(d);
-        for k in 0..d {
-            let l = restrict(s.lower_coeffs(k), a, b);
-            let u = restrict(s.upper_coeffs(k), a, b);
-            let l = l.iter().copied().fold(f64::INFINITY, f64::min);
-            let u = u.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (mut lo, mut hi) = ([0.0; 3], [0.0; 3]);
+        for k in 0..d.min(3) {
+            let (l, _) = restricted_hull(s.lower_coeffs(k), a, b);
+            let (_, u) = restricted_hull(s.upper_coeffs(k), a, b);
             let pad = 1e-12 * (1.0 + l.abs().max(u.abs()));
-            lo.push(l - r - pad);
-            hi.push(u + r + pad);
+            lo[k] = l - r - pad;
+            hi[k] = u + r + pad;
         }
         let ta = if p == 0 { t0 } else { t0 + (t1 - t0) * a };
         let tb = if p + 1 == pieces {
@@ -802,6 +924,54 @@ mod tests {
         let r = restrict(&[0.0, 0.5, 1.0], 0.25, 0.75);
         assert!((r[0] - 0.25).abs() < 1e-15 && (r[2] - 0.75).abs() < 1e-15);
         assert!((r[1] - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn restricted_hull_is_the_hull_of_the_restriction_bit_for_bit() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in 1..=30 {
+            for _ in 0..20 {
+                let c: Vec<f64> = (0..n).map(|_| 20.0 * next() - 10.0).collect();
+                let (mut a, mut b) = (next(), next());
+                if a > b {
+                    std::mem::swap(&mut a, &mut b);
+                }
+                for (a, b) in [(a, b), (0.0, b), (a, 1.0), (0.0, 1.0)] {
+                    let r = restrict(&c, a, b);
+                    let (lo, hi) = restricted_hull(&c, a, b);
+                    assert_eq!(lo.to_bits(), hull_of(&r).0.to_bits(), "n {n} [{a}, {b}]");
+                    assert_eq!(hi.to_bits(), hull_of(&r).1.to_bits(), "n {n} [{a}, {b}]");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn cached_swept_boxes_are_the_boxes_cut_afresh() {
+        let a = line_tube(1.0, 0.0, 10.0);
+        let b = line_tube(3.0, 0.0, 10.0);
+        let cache = SweptCache::default();
+        for _ in 0..2 {
+            for (list, step) in [(vec![(&a, 0.1), (&b, 0.2)], 0.5), (vec![(&b, 0.2)], 0.25)] {
+                let fresh = Moving::with_boxes(2, &list, step, &[]);
+                let cached = Moving::with_boxes_cached(2, &list, step, &[], Some(&cache));
+                assert_eq!(fresh.len(), cached.len());
+                for (x, y) in fresh.boxes.iter().zip(&cached.boxes) {
+                    assert_eq!((x.lo, x.hi, x.t, x.owner), (y.lo, y.hi, y.t, y.owner));
+                }
+            }
+        }
+        assert_eq!(
+            cache.map.lock().unwrap().len(),
+            3,
+            "one entry per tube, radius and step"
+        );
     }
 
     fn line_tube(y: f64, t0: f64, t1: f64) -> Tube {
