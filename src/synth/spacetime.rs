@@ -191,8 +191,11 @@ fn hull_of(c: &[f64]) -> (f64, f64) {
 /// only mislead this untrusted producer, whose tubes the checker decides.
 #[derive(Debug, Default)]
 pub struct SweptCache {
-    map: std::sync::Mutex<HashMap<(u64, u64, u64), std::sync::Arc<Vec<Swept>>>>,
+    map: std::sync::Mutex<HashMap<SweptKey, std::sync::Arc<Vec<Swept>>>>,
 }
+
+/// (hash of the tube, radius bits, piece length bits).
+type SweptKey = (u64, u64, u64);
 
 impl SweptCache {
     fn boxes(&self, tube: &Tube, r: f64, step: f64) -> std::sync::Arc<Vec<Swept>> {
