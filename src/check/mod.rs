@@ -953,7 +953,9 @@ impl PairReport {
 /// collision (listed in `collisions`, with its time and both boxes) or was
 /// left unresolved at the settings' limits. Refuted slabs are bisected down to
 /// `settings.conflict_resolution` seconds, so the windows are tight to about
-/// that width. A disjoint answer (`conflicts` empty) is as rigorous as a
+/// that width; a refuted slab on which the bodies certainly meet throughout
+/// is not bisected (no part of it could be certified), so only a window's
+/// ends cost bisections. A disjoint answer (`conflicts` empty) is as rigorous as a
 /// certified `pair` obligation.
 ///
 /// `Err` for bad input: different dimensions, or radii or clearance that
