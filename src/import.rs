@@ -189,13 +189,14 @@ pub fn parse(text: &str) -> Result<RawImport, ImportError> {
             format!("larger than the limit of {MAX_IMPORT_BYTES} bytes"),
         ));
     }
-    let value = crate::json::parse_strict(text)
-        .map_err(|e| invalid("", format!("JSON error: {e}").escape_default().to_string()))?;
-    let raw: RawImport = serde_path_to_error::deserialize(value).map_err(|e| {
-        invalid(
+    let raw: RawImport = crate::json::read_strict(text).map_err(|e| match e {
+        crate::json::ReadError::Strict(e) => {
+            invalid("", format!("JSON error: {e}").escape_default().to_string())
+        }
+        crate::json::ReadError::Typed(e) => invalid(
             crate::scenario::field_path(e.path()),
             crate::scenario::friendly(&e.inner().to_string()),
-        )
+        ),
     })?;
     if raw.format != IMPORT_FORMAT {
         return Err(invalid(

@@ -118,6 +118,16 @@ pub trait Build: Sized {
     fn insert(object: &mut Self::Members, key: String, value: Self);
     /// The object, `depth` containers deep (0: the document itself).
     fn object(object: Self::Members, depth: usize) -> Result<Self, Self::Error>;
+    /// A string, borrowed (builders that keep no strings need not copy it).
+    fn str(s: &str) -> Self {
+        Self::string(s.to_owned())
+    }
+    /// A duplicated key of a complete object that [`Build::has`] let pass
+    /// (a builder may check large objects once, at their end): the key whose
+    /// second occurrence comes first. `None` by default.
+    fn duplicate(_object: &Self::Members) -> Option<String> {
+        None
+    }
 }
 
 /// Why a strict reading with a [`Build`]er failed.
@@ -187,6 +197,156 @@ impl Build for Value {
     }
 }
 
+/// Checks that `text` is one strict JSON document (the rules of
+/// [`parse_strict`], the same errors) while building nothing: memory stays
+/// within the keys of the objects open at a time (their text plus 4 bytes a
+/// key), whatever the document. [`read_strict`] checks with this first, then
+/// reads the typed structs straight from the text.
+///
+/// Objects of up to [`SMALL_OBJECT`] members are checked for duplicate keys
+/// as each key is read, exactly like [`parse_strict`]; a larger object (no
+/// file format of tubecert has one) is checked once, at its end, by sorting
+/// its keys, so an error later inside such an object may be reported before
+/// its duplicate. The duplicate reported is the same: the key whose second
+/// occurrence comes first.
+pub fn check_strict(text: &str) -> Result<(), StrictJsonError> {
+    build_strict::<Checked>(text)
+        .map(|_| ())
+        .map_err(|e| match e {
+            BuildError::Json(e) => e,
+            BuildError::Build(never) => match never {},
+        })
+}
+
+/// [`check_strict`] for raw bytes, with the rules of [`parse_strict_bytes`].
+pub fn check_strict_bytes(bytes: &[u8]) -> Result<&str, StrictJsonError> {
+    check_size(bytes.len())?;
+    if bytes.starts_with(b"\xef\xbb\xbf") {
+        return Err(StrictJsonError::Bom);
+    }
+    let text = std::str::from_utf8(bytes).map_err(|e| StrictJsonError::NotUtf8 {
+        offset: e.valid_up_to(),
+    })?;
+    check_strict(text)?;
+    Ok(text)
+}
+
+/// Why [`read_strict`] refused a document.
+#[derive(Debug)]
+pub enum ReadError {
+    /// Not strict JSON ([`check_strict`]).
+    Strict(StrictJsonError),
+    /// Strict JSON, but not of the type's shape; the error names the field
+    /// path and ends with serde_json's " at line L column C".
+    Typed(serde_path_to_error::Error<serde_json::Error>),
+}
+
+/// Reads `T` strictly: [`check_strict`] (no tree), then `T` straight from
+/// the text (no [`Value`] in between), with the field path of an error.
+/// Numbers are read exactly as through a [`Value`]: the same parser makes
+/// the same visitor calls (`u64`/`i64` for integers that fit, else a
+/// correctly rounded `f64`). What the typed pass allocates is the type's
+/// own: readers bound their lists where the format has a limit.
+pub fn read_strict<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ReadError> {
+    check_strict(text).map_err(ReadError::Strict)?;
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(ReadError::Typed)?;
+    // `check_strict` has seen the document end; this only confirms it.
+    de.end().map_err(|e| ReadError::Strict(syntax_error(&e)))?;
+    Ok(value)
+}
+
+/// Objects with at most this many members have their keys compared as they
+/// are read ([`check_strict`]).
+pub const SMALL_OBJECT: usize = 32;
+
+/// The [`Build`]er of [`check_strict`]: keeps nothing but the keys of the
+/// objects being read.
+struct Checked;
+
+/// The keys of one open object, unescaped, end to end in one string.
+#[derive(Default)]
+struct KeySet {
+    text: String,
+    ends: Vec<u32>,
+}
+
+impl KeySet {
+    fn key(&self, i: usize) -> &str {
+        let start = if i == 0 { 0 } else { self.ends[i - 1] as usize };
+        &self.text[start..self.ends[i] as usize]
+    }
+}
+
+impl Build for Checked {
+    type Error = std::convert::Infallible;
+    type Members = KeySet;
+    type Items = ();
+    fn null() -> Self {
+        Checked
+    }
+    fn bool(_: bool) -> Self {
+        Checked
+    }
+    fn number(_: serde_json::Number) -> Result<Self, Self::Error> {
+        Ok(Checked)
+    }
+    fn float(_: f64) -> Result<Self, Self::Error> {
+        Ok(Checked)
+    }
+    fn string(_: String) -> Self {
+        Checked
+    }
+    fn str(_: &str) -> Self {
+        Checked
+    }
+    fn push(_: &mut (), _: Self) {}
+    fn array(_: ()) -> Result<Self, Self::Error> {
+        Ok(Checked)
+    }
+    fn has(object: &KeySet, key: &str) -> bool {
+        object.ends.len() < SMALL_OBJECT && (0..object.ends.len()).any(|i| object.key(i) == key)
+    }
+    fn insert(object: &mut KeySet, key: String, _: Self) {
+        object.text.push_str(&key);
+        // The text is at most MAX_JSON_BYTES long, and unescaping shortens.
+        object
+            .ends
+            .push(u32::try_from(object.text.len()).unwrap_or(u32::MAX));
+    }
+    fn object(_: KeySet, _: usize) -> Result<Self, Self::Error> {
+        Ok(Checked)
+    }
+    fn duplicate(object: &KeySet) -> Option<String> {
+        let n = object.ends.len();
+        if n <= SMALL_OBJECT {
+            return None; // every key was compared as it came
+        }
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        order.sort_unstable_by(|&a, &b| {
+            let (a, b) = (a as usize, b as usize);
+            object.key(a).cmp(object.key(b)).then(a.cmp(&b))
+        });
+        // In each run of equal keys the second entry is the key's second
+        // occurrence; the earliest of those is what a key-by-key check finds.
+        let mut first_repeat: Option<u32> = None;
+        let mut k = 0;
+        while k + 1 < n {
+            let head = order[k] as usize;
+            let mut end = k + 1;
+            while end < n && object.key(order[end] as usize) == object.key(head) {
+                end += 1;
+            }
+            if end - k >= 2 {
+                let second = order[k + 1];
+                first_repeat = Some(first_repeat.map_or(second, |f| f.min(second)));
+            }
+            k = end;
+        }
+        first_repeat.map(|i| object.key(i as usize).to_owned())
+    }
+}
+
 /// Like [`parse_strict`], for raw bytes: also rejects invalid UTF-8
 /// ([`StrictJsonError::NotUtf8`]) and a leading BOM ([`StrictJsonError::Bom`]).
 pub fn parse_strict_bytes(bytes: &[u8]) -> Result<Value, StrictJsonError> {
@@ -209,11 +369,16 @@ fn check_size(len: usize) -> Result<(), StrictJsonError> {
     Ok(())
 }
 
+/// serde_json's message without its " at line L column C".
+pub fn message_without_position(err: &serde_json::Error) -> String {
+    let full = err.to_string();
+    let suffix = format!(" at line {} column {}", err.line(), err.column());
+    full.strip_suffix(&suffix).unwrap_or(&full).to_string()
+}
+
 fn syntax_error(err: &serde_json::Error) -> StrictJsonError {
     let (line, column) = (err.line(), err.column());
-    let full = err.to_string();
-    let suffix = format!(" at line {line} column {column}");
-    let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
+    let message = message_without_position(err);
     StrictJsonError::Syntax {
         line,
         column,
@@ -338,7 +503,7 @@ impl<'de, B: Build> Visitor<'de> for Seed<'_, '_, B> {
     }
 
     fn visit_str<E>(self, v: &str) -> Result<B, E> {
-        Ok(B::string(v.to_owned()))
+        Ok(B::str(v))
     }
 
     fn visit_string<E>(self, v: String) -> Result<B, E> {
@@ -373,6 +538,11 @@ impl<'de, B: Build> Visitor<'de> for Seed<'_, '_, B> {
             }
             let item = map.next_value_seed(self.child(&PathNode::Key(&key, self.path)))?;
             B::insert(&mut members, key, item);
+        }
+        if let Some(key) = B::duplicate(&members) {
+            let mut path = String::new();
+            self.path.render_into(&mut path);
+            return Err(self.reject(StrictJsonError::DuplicateKey { key, path }));
         }
         self.refuse(B::object(members, self.depth))
     }
@@ -551,6 +721,96 @@ mod tests {
         }
     }
 
+    /// `check_strict` gives exactly `parse_strict`'s verdict.
+    fn same_verdict(text: &str) {
+        assert_eq!(check_strict(text).err(), parse_strict(text).err(), "{text}");
+    }
+
+    #[test]
+    fn check_strict_agrees_with_parse_strict() {
+        for text in [
+            r#"{"a":1,"a":2}"#,
+            r#"{"tubes":[{"id":1},{"id":1,"id":2}]}"#,
+            r#"{"a b":{"x.y":{"d":1,"d":2}}}"#,
+            "{\n  \"a\": [1,,2]\n}",
+            "{} x",
+            r#"[1e400]"#,
+            r#"{"a":{"b":[[{"c":{"":0,"":1}}]]}}"#,
+            " {\"a\":[]} ",
+        ] {
+            same_verdict(text);
+        }
+        same_verdict(&"[".repeat(1_000_000));
+        same_verdict(&r#"{"a":"#.repeat(100));
+        assert!(check_strict(&" ".repeat(MAX_JSON_BYTES + 1)).is_err());
+        assert_eq!(
+            check_strict_bytes(b"\xef\xbb\xbf{}"),
+            Err(StrictJsonError::Bom)
+        );
+        assert_eq!(check_strict_bytes(b"[1]"), Ok("[1]"));
+    }
+
+    #[test]
+    fn large_objects_report_the_first_repeated_key() {
+        // More members than SMALL_OBJECT: checked at the object's end, with
+        // the same key reported as a key-by-key check would.
+        let keys = |n: usize| (0..n).map(|i| format!("\"k{i}\":0")).collect::<Vec<_>>();
+        for extra in [
+            vec![r#""k40":1"#, r#""k3":1"#],
+            vec![r#""k3":1"#, r#""k40":1"#],
+            vec![r#""k99":1"#, r#""k99":2"#, r#""k5":0"#],
+        ] {
+            let mut members = keys(SMALL_OBJECT + 20);
+            members.extend(extra.iter().map(|s| s.to_string()));
+            let text = format!("{{\"x\":[{{{}}}]}}", members.join(","));
+            same_verdict(&text);
+        }
+        let mut members = keys(SMALL_OBJECT + 100);
+        members.push(r#""k7":1"#.into());
+        let text = format!("{{{}}}", members.join(","));
+        assert_eq!(check_strict(&text), Err(dup("k7", "")));
+        let unique = format!("{{{}}}", keys(5000).join(","));
+        assert_eq!(check_strict(&unique), Ok(()));
+        // Escaped keys are compared unescaped, also in large objects.
+        let mut members = keys(SMALL_OBJECT + 1);
+        members.push(r#""\u006b1":1"#.into());
+        same_verdict(&format!("{{{}}}", members.join(",")));
+    }
+
+    #[test]
+    fn typed_reading_matches_the_value_route() {
+        #[derive(serde::Deserialize, Debug, PartialEq)]
+        struct T {
+            xs: Vec<f64>,
+            n: Option<i64>,
+        }
+        let text = r#"{"xs":[0, -0, 1, 18446744073709551615, 18446744073709551616,
+            9007199254740993, 2.5e-3, 1e308, 5e-324, 2e-324, 1e-400, 333333333.33333329, 0.1,
+            123456789012345678901234567890, 2.2250738585072011e-308, -9223372036854775809],
+            "n": -5}"#;
+        let typed: T = read_strict(text).expect("valid");
+        let via_value: T = serde_json::from_value(parse_strict(text).expect("valid")).expect("T");
+        let bits = |t: &T| t.xs.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&typed), bits(&via_value));
+        assert_eq!(typed.n, Some(-5));
+        // The strict rules come first; a typed error names the field.
+        assert!(matches!(
+            read_strict::<T>(r#"{"xs":[],"xs":[1]}"#),
+            Err(ReadError::Strict(StrictJsonError::DuplicateKey { .. }))
+        ));
+        match read_strict::<T>(r#"{"xs":[1,"a"]}"#) {
+            Err(ReadError::Typed(e)) => {
+                assert_eq!(e.path().to_string(), "xs[1]");
+                assert!(
+                    e.inner().to_string().ends_with("at line 1 column 12"),
+                    "{e}"
+                );
+                assert!(!message_without_position(e.inner()).contains("line"));
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
     fn any_json() -> impl Strategy<Value = Value> {
         let leaf = prop_oneof![
             Just(Value::Null),
@@ -581,6 +841,17 @@ mod tests {
                 let loose = serde_json::from_str::<Value>(&text).ok();
                 prop_assert_eq!(Some(strict), loose);
             }
+        }
+
+        #[test]
+        fn check_strict_agrees_on_any_document(value in any_json()) {
+            let text = serde_json::to_string(&value).expect("serialisable");
+            prop_assert_eq!(check_strict(&text), Ok(()));
+        }
+
+        #[test]
+        fn check_strict_agrees_on_hostile_text(text in "[\\[\\]{}\":,a-c0-9.eE+\\- \\\\u]{0,64}") {
+            prop_assert_eq!(check_strict(&text).err(), parse_strict(&text).err());
         }
 
         #[test]

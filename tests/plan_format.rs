@@ -896,3 +896,39 @@ proptest! {
         }
     }
 }
+
+/// Lists with a limit stop at it while read (issue 12: a hostile plan costs
+/// the limit's memory, not its size's), with the same words as the checks
+/// after reading, and the hostile rest is only counted.
+#[test]
+fn lists_stop_at_their_limits_while_read() {
+    let mut v = doc();
+    v["tubes"][0]["segments"][0]["lower"] = json!(vec![vec![1.0]; 4]);
+    rejected_with(
+        v,
+        "tubes[0].segments[0].lower",
+        "4 dimensions exceed the limit 3",
+    );
+    let mut v = doc();
+    v["tubes"][0]["segments"][0]["upper"][0] = json!(vec![2.0; 5000]);
+    rejected_with(
+        v,
+        "tubes[0].segments[0].upper[0]",
+        &format!("degree 4999 exceeds the limit {MAX_DEGREE}"),
+    );
+    let mut v = doc();
+    let one = v["tubes"][1]["segments"][0].clone();
+    v["tubes"][1]["segments"] = json!(vec![one; tubecert::tube::MAX_SEGMENTS + 1]);
+    rejected_with(v, "tubes[1].segments", "too many segments");
+    let mut v = doc();
+    let one = v["tubes"][1].clone();
+    let max = tubecert::scenario::validate::MAX_AGENTS;
+    v["tubes"] = json!(vec![one; max + 1]);
+    rejected_with(v, "tubes", "more tubes than the agent limit");
+    // Typed errors keep serde_json's position (the plan has one syntax).
+    let mut v = doc();
+    v["horizon"] = json!("long");
+    let (path, rule) = rejection(&v.to_string());
+    assert_eq!(path, "horizon");
+    assert!(rule.contains("at line 1 column"), "{rule}");
+}

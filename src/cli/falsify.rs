@@ -270,13 +270,14 @@ fn merge_reports(args: &Args, sc: &scenario::Scenario, plan: &Plan) -> anyhow::R
             Ok(t) => t,
             Err(e) => return bad(e.to_string()),
         };
-        let value = match crate::json::parse_strict(&text) {
-            Ok(v) => v,
-            Err(e) => return bad(format!("{}: JSON error: {e}", path.display())),
-        };
-        let r: CampaignReport = match serde_path_to_error::deserialize(value) {
+        let r: CampaignReport = match crate::json::read_strict(&text) {
             Ok(r) => r,
-            Err(e) => return bad(format!("{}: {}: {}", path.display(), e.path(), e.inner())),
+            Err(crate::json::ReadError::Strict(e)) => {
+                return bad(format!("{}: JSON error: {e}", path.display()))
+            }
+            Err(crate::json::ReadError::Typed(e)) => {
+                return bad(format!("{}: {}: {}", path.display(), e.path(), e.inner()))
+            }
         };
         if r.format != crate::falsify::report::REPORT_FORMAT {
             return bad(format!(

@@ -197,10 +197,14 @@ impl Counterexample {
 
     /// Parses a counterexample file's text.
     pub fn from_json_str(text: &str) -> Result<Counterexample, FalsifyError> {
-        let value = crate::json::parse_strict(text)
-            .map_err(|e| FalsifyError::Counterexample(format!("JSON error: {e}")))?;
-        let cx: Counterexample = serde_path_to_error::deserialize(value)
-            .map_err(|e| FalsifyError::Counterexample(format!("{}: {}", e.path(), e.inner())))?;
+        let cx: Counterexample = crate::json::read_strict(text).map_err(|e| match e {
+            crate::json::ReadError::Strict(e) => {
+                FalsifyError::Counterexample(format!("JSON error: {e}"))
+            }
+            crate::json::ReadError::Typed(e) => {
+                FalsifyError::Counterexample(format!("{}: {}", e.path(), e.inner()))
+            }
+        })?;
         if cx.format != COUNTEREXAMPLE_FORMAT {
             return Err(FalsifyError::Counterexample(format!(
                 "unsupported format {:?}: expected {COUNTEREXAMPLE_FORMAT:?}",
@@ -317,26 +321,29 @@ pub fn replay(
 /// A `u64` seed written as a JSON number or as a decimal string (digits
 /// only, no leading zeros).
 fn seed_number_or_string<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
-    use serde::de::Error as _;
-    #[derive(serde::Deserialize)]
-    #[serde(untagged)]
-    enum Seed {
-        Number(u64),
-        Text(String),
-    }
-    match <Seed as serde::Deserialize>::deserialize(d)? {
-        Seed::Number(n) => Ok(n),
-        Seed::Text(s) => {
+    // A visitor, not an untagged enum: serde buffers an untagged value whole,
+    // and a hostile `seed` can be 64 MB of array.
+    struct Seed;
+    impl serde::de::Visitor<'_> for Seed {
+        type Value = u64;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a u64 seed, as a number or a decimal string")
+        }
+        fn visit_u64<E: serde::de::Error>(self, n: u64) -> Result<u64, E> {
+            Ok(n)
+        }
+        fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<u64, E> {
             let ok = !s.is_empty()
                 && s.bytes().all(|b| b.is_ascii_digit())
                 && (s == "0" || !s.starts_with('0'));
             if !ok {
-                return Err(D::Error::custom(format!(
+                return Err(E::custom(format!(
                     "seed {s:?} is not a decimal u64 without leading zeros"
                 )));
             }
             s.parse()
-                .map_err(|_| D::Error::custom(format!("seed {s:?} is larger than a u64")))
+                .map_err(|_| E::custom(format!("seed {s:?} is larger than a u64")))
         }
     }
+    d.deserialize_any(Seed)
 }

@@ -204,6 +204,7 @@ struct RawPlan {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     scenario_sha256: Option<String>,
     horizon: f64,
+    #[serde(deserialize_with = "tubes")]
     tubes: Vec<RawTube>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     negotiation: Option<Negotiation>,
@@ -213,6 +214,7 @@ struct RawPlan {
 #[serde(deny_unknown_fields)]
 struct RawTube {
     agent: String,
+    #[serde(deserialize_with = "segments")]
     segments: Vec<RawSegment>,
 }
 
@@ -221,8 +223,52 @@ struct RawTube {
 struct RawSegment {
     t0: f64,
     t1: f64,
+    #[serde(deserialize_with = "bounds")]
     lower: Vec<Vec<f64>>,
+    #[serde(deserialize_with = "bounds")]
     upper: Vec<Vec<f64>>,
+}
+
+// The lists of a plan keep at most their limit while read and count the
+// rest (`crate::input::bounded_vec`): a hostile plan costs the limits'
+// memory, not its size's. The messages are those of the checks after
+// reading.
+
+fn tubes<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<RawTube>, D::Error> {
+    let max = crate::scenario::validate::MAX_AGENTS;
+    crate::input::bounded_vec(d, max, |_| "more tubes than the agent limit".into())
+}
+
+fn segments<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<RawSegment>, D::Error> {
+    crate::input::bounded_vec(d, crate::tube::MAX_SEGMENTS, |_| "too many segments".into())
+}
+
+/// `lower` / `upper`: one coefficient list per dimension (a scenario has 2
+/// or 3), each of at most `MAX_DEGREE + 1` coefficients.
+fn bounds<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
+    crate::input::bounded_vec::<_, Coefficients>(d, MAX_PLAN_DIMENSION, |n| {
+        format!("{n} dimensions exceed the limit {MAX_PLAN_DIMENSION} (a scenario has 2 or 3)")
+    })
+    .map(|v| v.into_iter().map(|c| c.0).collect())
+}
+
+/// Most dimensions of a plan's tubes (a scenario has 2 or 3).
+pub const MAX_PLAN_DIMENSION: usize = 3;
+
+struct Coefficients(Vec<f64>);
+
+impl<'de> Deserialize<'de> for Coefficients {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let max = crate::poly::MAX_DEGREE + 1;
+        crate::input::bounded_vec(d, max, |n| {
+            format!(
+                "degree {} exceeds the limit {}",
+                n - 1,
+                crate::poly::MAX_DEGREE
+            )
+        })
+        .map(Coefficients)
+    }
 }
 
 impl Plan {
@@ -333,9 +379,17 @@ impl Plan {
 
     /// Parses plan JSON, checking every structural rule.
     pub fn from_json_str(text: &str) -> Result<Plan, PlanError> {
-        let value = crate::json::parse_strict(text)
-            .map_err(|e| invalid("", crate::scenario::friendly(&format!("JSON error: {e}"))))?;
-        Plan::from_json_value(value)
+        // Checked strictly without a tree, then read straight from the text.
+        let raw: RawPlan = crate::json::read_strict(text).map_err(|e| match e {
+            crate::json::ReadError::Strict(e) => {
+                invalid("", crate::scenario::friendly(&format!("JSON error: {e}")))
+            }
+            crate::json::ReadError::Typed(e) => invalid(
+                crate::scenario::field_path(e.path()),
+                crate::scenario::friendly(&e.inner().to_string()),
+            ),
+        })?;
+        Plan::from_raw(raw)
     }
 
     /// Builds a plan from an already parsed JSON value (e.g. one embedded in a
@@ -347,6 +401,11 @@ impl Plan {
                 crate::scenario::friendly(&e.inner().to_string()),
             )
         })?;
+        Plan::from_raw(raw)
+    }
+
+    /// Checks every structural rule of the plan as read.
+    fn from_raw(raw: RawPlan) -> Result<Plan, PlanError> {
         if raw.format != PLAN_FORMAT {
             return Err(invalid(
                 "format",

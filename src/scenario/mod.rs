@@ -199,10 +199,18 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
                 .map_err(|e| parse_issue(field_path(e.path()), friendly(e.inner().message())))
         }
         Syntax::Json => {
-            let value = crate::json::parse_strict(text)
-                .map_err(|e| parse_issue(String::new(), printable(&format!("JSON error: {e}"))))?;
-            serde_path_to_error::deserialize(value)
-                .map_err(|e| parse_issue(field_path(e.path()), friendly(&e.inner().to_string())))
+            // Checked strictly without a tree, then read straight from the text.
+            crate::json::read_strict(text).map_err(|e| match e {
+                crate::json::ReadError::Strict(e) => {
+                    parse_issue(String::new(), printable(&format!("JSON error: {e}")))
+                }
+                // Without serde_json's position: the same words as TOML's
+                // (the field path says where).
+                crate::json::ReadError::Typed(e) => parse_issue(
+                    field_path(e.path()),
+                    friendly(&crate::json::message_without_position(e.inner())),
+                ),
+            })
         }
     }
 }

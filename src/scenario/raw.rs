@@ -26,10 +26,11 @@ pub struct RawScenario {
     #[serde(default)]
     pub clearance: Option<f64>,
     pub arena: RawBox,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "obstacles")]
     pub obstacles: Vec<RawObstacle>,
     #[serde(default)]
     pub defaults: Option<RawAgentFields>,
+    #[serde(deserialize_with = "agents")]
     pub agents: Vec<RawAgent>,
 }
 
@@ -53,6 +54,7 @@ pub struct RawBall {
 #[derive(Debug, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct RawConvex {
+    #[serde(deserialize_with = "points")]
     pub points: Vec<Vec<f64>>,
 }
 
@@ -142,7 +144,7 @@ pub struct RawAgent {
     pub start: RawBox,
     pub target: RawBox,
     /// Per agent only (not a `[defaults]` field).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "windows")]
     pub windows: Option<Vec<RawWindow>>,
     // The fields of `RawAgentFields`, repeated because serde cannot combine
     // `flatten` with `deny_unknown_fields`.
@@ -187,6 +189,39 @@ impl RawAgent {
             check_max_width: self.check_max_width.or(d.check_max_width),
         }
     }
+}
+
+// Lists with a limit (agents, obstacles, a hull's points, an agent's
+// windows) keep at most that many items while read, and count the rest: a
+// hostile list costs the limit's memory, not the file's. The messages are
+// the validator's for the same limits.
+
+fn agents<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<RawAgent>, D::Error> {
+    use super::validate::MAX_AGENTS;
+    crate::input::bounded_vec(d, MAX_AGENTS, |n| {
+        format!("{n} agents exceed the limit {MAX_AGENTS}")
+    })
+}
+
+fn obstacles<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<RawObstacle>, D::Error> {
+    use super::validate::MAX_OBSTACLES;
+    crate::input::bounded_vec(d, MAX_OBSTACLES, |n| {
+        format!("{n} obstacles exceed the limit {MAX_OBSTACLES}")
+    })
+}
+
+fn points<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
+    use super::validate::MAX_HULL_POINTS;
+    crate::input::bounded_vec(d, MAX_HULL_POINTS, |n| {
+        format!("needs 1 to {MAX_HULL_POINTS} points, found {n}")
+    })
+}
+
+fn windows<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<RawWindow>>, D::Error> {
+    use super::validate::MAX_WINDOWS;
+    crate::input::bounded_option(d, MAX_WINDOWS, |n| {
+        format!("{n} windows exceed the limit {MAX_WINDOWS}")
+    })
 }
 
 // Integer fields (`dimension`, `priority`). A number with a decimal point

@@ -1,0 +1,182 @@
+#!/usr/bin/env python3
+"""Peak memory of every file reader on hostile input (issue 12, point 4):
+TOML and JSON scenarios (`validate`), a plan (`check S P`), a campaign
+shard (`falsify S P --merge`) and a certificate (`report`), each made of
+the shapes that cost the most per input byte (tiny objects, tiny numbers,
+tables, arrays of arrays), near the reader's size limit. Usage:
+`reader_memory.py TUBECERT WORKDIR [CASE...]`. Prints the peak resident size
+per case and exits 1 if one is above 4x the file size plus 64 MiB (a small
+multiple of the input), or if the exit code is not 1 or 2 (a refusal; never
+a panic or a kill)."""
+import json
+import os
+import subprocess
+import sys
+import time
+
+LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
+SCENARIO_BYTES = 16 * 1024 * 1024 - 4096  # just under the scenario limit
+JSON_BYTES = 60 << 20  # under the 64 MiB JSON limit
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SCENARIO = f"{ROOT}/scenarios/head-on-swap.toml"
+PLAN = f"{ROOT}/scenarios/plans/head-on-swap-safe.json"
+CERT = f"{ROOT}/certificates/head-on-swap.json"
+
+TOML_HEAD = """format = "tubecert-scenario/v1"
+name = "hostile"
+dimension = 2
+horizon = 10.0
+arena = { lo = [0.0, 0.0], hi = [10.0, 10.0] }
+
+[[agents]]
+name = "a"
+start = { lo = [1.0, 1.0], hi = [2.0, 2.0] }
+target = { lo = [8.0, 8.0], hi = [9.0, 9.0] }
+"""
+
+
+def repeat(unit: str, budget: int, sep: str = ",") -> str:
+    """`unit` joined by `sep`, about `budget` bytes."""
+    return sep.join([unit] * (budget // (len(unit) + len(sep))))
+
+
+def toml_obstacles() -> str:
+    """~225,000 `[[obstacles]]` tables (more than the obstacle limit)."""
+    unit = '[[obstacles]]\nname = "o"\nbox = { lo = [3.0, 3.0], hi = [4.0, 4.0] }\n'
+    return TOML_HEAD + repeat(unit, SCENARIO_BYTES - len(TOML_HEAD), "")
+
+
+def toml_numbers() -> str:
+    return "junk = [" + repeat("0", SCENARIO_BYTES - 16) + "]\n" + TOML_HEAD
+
+
+def toml_inline_tables() -> str:
+    return "junk = [" + repeat("{}", SCENARIO_BYTES - 16) + "]\n" + TOML_HEAD
+
+
+def toml_points() -> str:
+    """Convex obstacles at the point limit: arrays of short arrays."""
+    points = "[" + repeat("[0,0]", 1000 * 6) + "]"
+    unit = f'[[obstacles]]\nname = "o"\nconvex = {{ points = {points} }}\n'
+    return TOML_HEAD + repeat(unit, SCENARIO_BYTES - len(TOML_HEAD), "")
+
+
+def json_scenario() -> str:
+    """A JSON scenario whose obstacle list is long and well formed."""
+    head = json.dumps({"format": "tubecert-scenario/v1", "name": "hostile", "dimension": 2,
+                       "horizon": 10.0, "arena": {"lo": [0, 0], "hi": [10, 10]}})
+    unit = '{"name":"o","box":{"lo":[3,3],"hi":[4,4]}}'
+    return head[:-1] + ', "obstacles": [' + repeat(unit, SCENARIO_BYTES - len(head) - 20) + "]}"
+
+
+def json_scenario_points() -> str:
+    head = json.dumps({"format": "tubecert-scenario/v1", "name": "hostile", "dimension": 2,
+                       "horizon": 10.0, "arena": {"lo": [0, 0], "hi": [10, 10]}})
+    unit = '{"name":"o","convex":{"points":[' + repeat("[0]", 1000 * 4) + "]}}"
+    return head[:-1] + ', "obstacles": [' + repeat(unit, SCENARIO_BYTES - len(head) - 20) + "]}"
+
+
+def json_scenario_junk() -> str:
+    return '{"junk": [' + repeat('{"a":0}', SCENARIO_BYTES - 16) + "]}"
+
+
+def plan_junk() -> str:
+    base = json.load(open(PLAN))
+    return json.dumps(base)[:-1] + ', "junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
+
+
+def plan_coefficients() -> str:
+    """One segment whose `lower` is millions of empty polynomials."""
+    base = json.load(open(PLAN))
+    base["tubes"][0]["segments"][0]["lower"] = "__junk__"
+    return json.dumps(base).replace('"__junk__"', "[" + repeat("[]", JSON_BYTES) + "]", 1)
+
+
+def plan_segments() -> str:
+    base = json.load(open(PLAN))
+    seg = json.dumps(base["tubes"][0]["segments"][0], separators=(",", ":"))
+    base["tubes"][0]["segments"] = "__junk__"
+    return json.dumps(base).replace('"__junk__"', "[" + repeat(seg, JSON_BYTES) + "]", 1)
+
+
+def shard_junk() -> str:
+    return '{"format": "tubecert-falsify/v1", "junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
+
+
+def shard_shards() -> str:
+    return '{"shards": [' + repeat("0", JSON_BYTES) + "]}"
+
+
+def cert_junk() -> str:
+    base = json.load(open(CERT))
+    return json.dumps(base)[:-1] + ', "junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
+
+
+def cert_detail() -> str:
+    base = json.load(open(CERT))
+    base["obligations"][0]["detail"]["junk"] = "__junk__"
+    return json.dumps(base).replace('"__junk__"', "[" + repeat("[0]", JSON_BYTES) + "]", 1)
+
+
+def cases(tubecert: str):
+    validate = lambda p: [tubecert, "validate", p]
+    check = lambda p: [tubecert, "check", SCENARIO, p]
+    merge = lambda p: [tubecert, "falsify", SCENARIO, PLAN, "--merge", p, "--quiet"]
+    report = lambda p: [tubecert, "report", p, "-o", p + ".html"]
+    return [
+        ("toml-obstacles", toml_obstacles, "toml", validate),
+        ("toml-numbers", toml_numbers, "toml", validate),
+        ("toml-inline-tables", toml_inline_tables, "toml", validate),
+        ("toml-points", toml_points, "toml", validate),
+        ("json-scenario", json_scenario, "json", validate),
+        ("json-scenario-points", json_scenario_points, "json", validate),
+        ("json-scenario-junk", json_scenario_junk, "json", validate),
+        ("plan-junk", plan_junk, "json", check),
+        ("plan-coefficients", plan_coefficients, "json", check),
+        ("plan-segments", plan_segments, "json", check),
+        ("shard-junk", shard_junk, "json", merge),
+        ("shard-numbers", shard_shards, "json", merge),
+        ("report-junk", cert_junk, "json", report),
+        ("report-detail", cert_detail, "json", report),
+    ]
+
+
+def main() -> int:
+    if sys.argv[1] == "--make":  # a child writes one file
+        name, path = sys.argv[2:4]
+        make = next(m for n, m, _, _ in cases("") if n == name)
+        with open(path, "w") as f:
+            f.write(make())
+        return 0
+    tubecert, work = sys.argv[1:3]
+    only = set(sys.argv[3:])
+    failed = 0
+    for name, _, ext, command in cases(tubecert):
+        if only and name not in only:
+            continue
+        path = f"{work}/hostile-{name}.{ext}"
+        # Made by a child: a child's peak (ru_maxrss) starts from its
+        # parent's resident size at fork, so this process stays small.
+        subprocess.run([sys.executable, __file__, "--make", name, path], check=True)
+        size = os.path.getsize(path)
+        start = time.monotonic()
+        with open(f"{path}.out", "w") as out:
+            child = subprocess.Popen(command(path), stdout=out, stderr=subprocess.STDOUT)
+            _, status, usage = os.wait4(child.pid, 0)  # this child's own peak
+        seconds = time.monotonic() - start
+        code = os.waitstatus_to_exitcode(status)
+        said = " ".join(open(f"{path}.out", errors="replace").read().split())
+        peak = usage.ru_maxrss * 1024
+        ok = code in (1, 2) and peak <= LIMIT_FACTOR * size + LIMIT_EXTRA
+        mark = "ok" if ok else "FAIL"
+        print(f"{mark} {name}: {size / 1e6:.1f} MB, peak {peak / 1e6:.0f} MB ({peak / size:.1f}x), "
+              f"{seconds:.1f} s, exit {code}: {said[:150]}", flush=True)
+        if not os.environ.get("KEEP"):
+            os.remove(path)
+        if not ok:
+            failed += 1
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
