@@ -31,6 +31,7 @@
 
 mod model;
 pub mod raw;
+pub mod toml_scan;
 pub mod validate;
 
 use std::fmt;
@@ -180,23 +181,9 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
     }
     match syntax {
         Syntax::Toml => {
-            let de = toml::Deserializer::parse(text).map_err(|e| {
-                // The crate's Display quotes the offending source line, which a
-                // hostile file can make megabytes long: report the position and
-                // the message only.
-                let at = e
-                    .span()
-                    .map(|s| line_column(text, s.start))
-                    .map_or_else(String::new, |(line, column)| {
-                        format!(" at line {line}, column {column}")
-                    });
-                parse_issue(
-                    String::new(),
-                    format!("TOML syntax error{at}: {}", one_line(e.message())),
-                )
-            })?;
-            serde_path_to_error::deserialize(de)
-                .map_err(|e| parse_issue(field_path(e.path()), friendly(e.inner().message())))
+            // Bounds the document tree before the `toml` crate builds it.
+            toml_scan::scan(text)?;
+            parse_toml_tree(text)
         }
         Syntax::Json => {
             // Checked strictly without a tree, then read straight from the text.
@@ -213,6 +200,27 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
             })
         }
     }
+}
+
+/// The `toml` crate's reading: its document tree, then the typed structs.
+fn parse_toml_tree(text: &str) -> Result<raw::RawScenario, ScenarioError> {
+    let de = toml::Deserializer::parse(text).map_err(|e| {
+        // The crate's Display quotes the offending source line, which a
+        // hostile file can make megabytes long: report the position and
+        // the message only.
+        let at = e
+            .span()
+            .map(|s| line_column(text, s.start))
+            .map_or_else(String::new, |(line, column)| {
+                format!(" at line {line}, column {column}")
+            });
+        parse_issue(
+            String::new(),
+            format!("TOML syntax error{at}: {}", one_line(e.message())),
+        )
+    })?;
+    serde_path_to_error::deserialize(de)
+        .map_err(|e| parse_issue(field_path(e.path()), friendly(e.inner().message())))
 }
 
 /// The path serde reports, with its `.` for the top level made empty and

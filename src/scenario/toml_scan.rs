@@ -1,0 +1,401 @@
+//! A scan of a TOML scenario's tokens that bounds what the `toml` crate's
+//! document tree will cost, before that tree is built (issue 12).
+//!
+//! The `toml` crate reads a document into a spanned tree first (some 150
+//! bytes a number, 200 an inline table, a few KB a `[[table]]`), so a 16 MiB
+//! file of `x = [0,0,0,…]` cost 1.3 GB. This scan walks the lexer's tokens
+//! (`toml_parser`, the crate's own lexer) in memory that does not grow with
+//! the file, and refuses, with the line and column:
+//! - an array of more than [`MAX_TOML_ITEMS`] items (the longest list of
+//!   the format: agents and obstacles; no valid scenario has a longer one);
+//! - arrays and inline tables nested deeper than [`MAX_TOML_DEPTH`];
+//! - a top-level key that is not a scenario field (serde's own message, the
+//!   one the typed reading would give after the tree);
+//! - more `[[agents]]` or `[[obstacles]]` tables than the format's limits
+//!   (the validator's message, with the full count);
+//! - a document whose tree would be too large: values weighted by their
+//!   cost in the tree (a scalar or array 1, an inline table 2, a table
+//!   header 16) above [`MAX_TOML_WEIGHT`]. `gen` output at the agent and
+//!   obstacle limits (10,000 each, 3-D) weighs half of that; a larger
+//!   scenario is refused with the advice to write it as JSON, whose reader
+//!   builds no tree at all (`crate::json::read_strict`).
+//!
+//! Syntax is the `toml` parser's business: the scan only counts, so a
+//! malformed file it passes is reported by the parser as before. On a valid
+//! document the counts are exact (a scalar is a run of atom, dot and string
+//! tokens; keys are told from values by the `=` and `,` of their table).
+//!
+//! Why a scan and not a reader without a tree: the weight is what the tree
+//! costs, and a legitimate scenario's tree already costs some 50 bytes per
+//! byte of TOML (`gen` at the limits: 3.2 MB of TOML, 170 MB peak), so no cap
+//! proportional to the file can both admit every valid scenario and hold the
+//! tree to a small multiple of the file. The scan bounds the tree absolutely
+//! instead (see `.ci/reader_memory.py` for the measured peaks: the three
+//! hostile shapes that cost 1.1–3.9 GB now end in the scan in under a second
+//! at about 1.3x the file; a file just under the weight limit peaks near
+//! 300 MB). A TOML reader that builds no tree (events straight into the
+//! typed structs, with TOML's table semantics) would remove the bound; until
+//! then, very large scenarios belong in JSON.
+
+use super::{line_column, parse_issue, ScenarioError};
+use toml_parser::lexer::TokenKind;
+
+/// Most items of one TOML array (inline or of tables), the format's longest
+/// list ([`super::validate::MAX_AGENTS`], [`super::validate::MAX_OBSTACLES`]).
+pub const MAX_TOML_ITEMS: usize = 10_000;
+
+/// Deepest nesting of arrays and inline tables the scan follows (a scenario
+/// needs 3; above the `toml` parser's own limit, whose message is kept for
+/// depths between the two).
+pub const MAX_TOML_DEPTH: usize = 128;
+
+/// Largest weight of a TOML scenario's values (see the module docs): about
+/// 300 MB of the `toml` crate's tree at most, twice the weight of `gen`
+/// output at the agent and obstacle limits (10,000 each, 3-D: 740,000).
+pub const MAX_TOML_WEIGHT: usize = 1_500_000;
+
+/// The top-level fields of a scenario ([`super::raw::RawScenario`]; a test
+/// pins the message against the typed reading's).
+pub(super) const TOP_FIELDS: &[&str] = &[
+    "format",
+    "name",
+    "description",
+    "dimension",
+    "horizon",
+    "clearance",
+    "arena",
+    "obstacles",
+    "defaults",
+    "agents",
+];
+
+enum Frame {
+    Array { items: usize },
+    Inline { key_next: bool },
+}
+
+/// Scans `text` (see the module docs).
+pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
+    let source = toml_parser::Source::new(text);
+    let at = |start: usize| {
+        let (line, column) = line_column(text, start);
+        format!("line {line}, column {column}")
+    };
+    let mut stack: Vec<Frame> = Vec::new();
+    let mut weight = 0usize;
+    let mut in_scalar = false;
+    // Statement state, outside any array or inline table.
+    let mut line_start = true;
+    let mut in_header = 0usize; // 1: `[t]`, 2: `[[t]]`
+    let mut header_path = String::new();
+    let mut first_key: Option<String> = None;
+    let mut key_open = false; // reading the key of a `key = value` statement
+    let mut at_root = true; // no header yet
+    let (mut agents, mut obstacles) = (0usize, 0usize);
+    let mut tokens = source.lex().peekable();
+    while let Some(token) = tokens.next() {
+        let kind = token.kind();
+        let span = token.span();
+        let raw = &text[span.start()..span.end()];
+        let scalar_part = matches!(
+            kind,
+            TokenKind::Atom
+                | TokenKind::Dot
+                | TokenKind::BasicString
+                | TokenKind::LiteralString
+                | TokenKind::MlBasicString
+                | TokenKind::MlLiteralString
+        );
+        if in_header > 0 {
+            match kind {
+                TokenKind::RightSquareBracket => {
+                    if in_header == 2 {
+                        if let Some(t) = tokens.peek() {
+                            if t.kind() == TokenKind::RightSquareBracket {
+                                tokens.next();
+                            }
+                        }
+                        // Only the top-level lists have a file-wide limit;
+                        // nested ones (`[[agents.windows]]`) are per parent
+                        // and weighed with the rest.
+                        match header_path.as_str() {
+                            "agents" => agents += 1,
+                            "obstacles" => obstacles += 1,
+                            _ => {}
+                        }
+                    }
+                    if let Some(first) = first_key.take() {
+                        unknown_top(&first)?;
+                    }
+                    in_header = 0;
+                    at_root = false;
+                    weight += 16;
+                }
+                TokenKind::Whitespace | TokenKind::Dot => {
+                    if kind == TokenKind::Dot {
+                        header_path.push('.');
+                    }
+                }
+                _ => {
+                    let key = unquote(kind, raw);
+                    if first_key.is_none() && header_path.is_empty() {
+                        first_key = key.clone();
+                    }
+                    header_path.push_str(key.as_deref().unwrap_or("\u{0}"));
+                }
+            }
+            continue;
+        }
+        if stack.is_empty() && line_start {
+            match kind {
+                TokenKind::Whitespace | TokenKind::Comment | TokenKind::Newline => continue,
+                TokenKind::LeftSquareBracket => {
+                    in_header = 1;
+                    if let Some(t) = tokens.peek() {
+                        if t.kind() == TokenKind::LeftSquareBracket {
+                            tokens.next();
+                            in_header = 2;
+                        }
+                    }
+                    header_path.clear();
+                    first_key = None;
+                    line_start = false;
+                    continue;
+                }
+                _ => {
+                    // The key of a `key = value` statement.
+                    line_start = false;
+                    key_open = true;
+                    first_key = if at_root { unquote(kind, raw) } else { None };
+                    continue;
+                }
+            }
+        }
+        if key_open {
+            if kind == TokenKind::Equals {
+                key_open = false;
+                if let Some(first) = first_key.take() {
+                    unknown_top(&first)?;
+                }
+            }
+            continue;
+        }
+        // Inside a value.
+        if kind == TokenKind::Newline && stack.is_empty() {
+            line_start = true;
+            in_scalar = false;
+            continue;
+        }
+        let in_key = matches!(stack.last(), Some(Frame::Inline { key_next: true }));
+        if in_key {
+            match kind {
+                TokenKind::Equals => {
+                    if let Some(Frame::Inline { key_next }) = stack.last_mut() {
+                        *key_next = false;
+                    }
+                }
+                TokenKind::RightCurlyBracket => {
+                    stack.pop();
+                }
+                _ => {}
+            }
+            continue;
+        }
+        let starts_value = match kind {
+            TokenKind::LeftSquareBracket | TokenKind::LeftCurlyBracket => true,
+            _ => scalar_part && !in_scalar,
+        };
+        in_scalar = scalar_part;
+        if starts_value {
+            weight += if kind == TokenKind::LeftCurlyBracket {
+                2
+            } else {
+                1
+            };
+            if weight > MAX_TOML_WEIGHT {
+                return Err(parse_issue(
+                    String::new(),
+                    format!(
+                        "TOML scenario too large to read (more values than the limit of \
+                         {MAX_TOML_WEIGHT}, at {}): write a scenario this large as JSON, whose \
+                         reader needs no document tree",
+                        at(span.start())
+                    ),
+                ));
+            }
+            if let Some(Frame::Array { items }) = stack.last_mut() {
+                *items += 1;
+                if *items > MAX_TOML_ITEMS {
+                    return Err(too_many(&at(span.start())));
+                }
+            }
+        }
+        match kind {
+            TokenKind::LeftSquareBracket | TokenKind::LeftCurlyBracket => {
+                if stack.len() >= MAX_TOML_DEPTH {
+                    return Err(parse_issue(
+                        String::new(),
+                        format!(
+                            "TOML arrays and inline tables nested deeper than {MAX_TOML_DEPTH} \
+                             levels at {}",
+                            at(span.start())
+                        ),
+                    ));
+                }
+                stack.push(if kind == TokenKind::LeftSquareBracket {
+                    Frame::Array { items: 0 }
+                } else {
+                    Frame::Inline { key_next: true }
+                });
+            }
+            TokenKind::RightSquareBracket | TokenKind::RightCurlyBracket => {
+                stack.pop();
+            }
+            TokenKind::Comma => {
+                if let Some(Frame::Inline { key_next }) = stack.last_mut() {
+                    *key_next = true;
+                }
+            }
+            _ => {}
+        }
+    }
+    use super::validate::{MAX_AGENTS, MAX_OBSTACLES};
+    if agents > MAX_AGENTS {
+        let rule = format!("{agents} agents exceed the limit {MAX_AGENTS}");
+        return Err(parse_issue("agents".into(), rule));
+    }
+    if obstacles > MAX_OBSTACLES {
+        let rule = format!("{obstacles} obstacles exceed the limit {MAX_OBSTACLES}");
+        return Err(parse_issue("obstacles".into(), rule));
+    }
+    Ok(())
+}
+
+fn too_many(at: &str) -> ScenarioError {
+    parse_issue(
+        String::new(),
+        format!(
+            "TOML array of more than {MAX_TOML_ITEMS} items at {at} (no list of a scenario \
+             is longer)"
+        ),
+    )
+}
+
+/// A key's text: bare, or quoted without escapes (`None` for an escaped
+/// key, which the scan leaves to the typed reading).
+fn unquote(kind: TokenKind, raw: &str) -> Option<String> {
+    match kind {
+        TokenKind::Atom => Some(raw.to_string()),
+        TokenKind::LiteralString => raw
+            .strip_prefix('\'')
+            .and_then(|r| r.strip_suffix('\''))
+            .map(str::to_string),
+        TokenKind::BasicString => raw
+            .strip_prefix('"')
+            .and_then(|r| r.strip_suffix('"'))
+            .filter(|r| !r.contains('\\'))
+            .map(str::to_string),
+        _ => None,
+    }
+}
+
+/// Refuses a top-level key that is not a scenario field, in serde's words.
+fn unknown_top(key: &str) -> Result<(), ScenarioError> {
+    if TOP_FIELDS.contains(&key) {
+        return Ok(());
+    }
+    let e = <serde::de::value::Error as serde::de::Error>::unknown_field(key, TOP_FIELDS);
+    Err(parse_issue(
+        super::printable(key),
+        super::friendly(&e.to_string()),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEAD: &str = "format = \"tubecert-scenario/v1\"\nname = \"s\"\ndimension = 2\n\
+        arena = { lo = [0.0, 0.0], hi = [10.0, 10.0] }\n\n[[agents]]\nname = \"a\"\n\
+        start = { lo = [1.0, 1.0], hi = [2.0, 2.0] }\ntarget = { lo = [8.0, 8.0], hi = [9.0, 9.0] }\n";
+
+    fn rule(text: &str) -> String {
+        match scan(text) {
+            Err(ScenarioError::Parse(i)) => i.to_string(),
+            other => panic!("scan gave {other:?}"),
+        }
+    }
+
+    #[test]
+    fn valid_documents_pass() {
+        assert!(scan(HEAD).is_ok());
+        let tricky = format!(
+            "{HEAD}deadline = 1.5e+2 # a comment\nradius = -0.0\n[agents.dynamics]\n\
+             model = 'linear'\na = [[1, 0], [0, 1]]\nb = [\n  [1, 0], # row\n  [0, 1],\n]\n\
+             [[agents.windows]]\nbox = {{ lo = [1, 1], hi = [2, 2] }}\nfrom = 1\nto = 2\n\
+             [[\"obstacles\"]]\nname = \"o\"\nball.center = [5, 5]\nball.radius = 1\n"
+        );
+        assert!(scan(&tricky).is_ok());
+        let items = |n: usize| vec!["0"; n].join(", ");
+        // Exactly the limit passes the scan (the typed reading refuses it).
+        assert!(scan(&format!("{HEAD}deadline = [{}]\n", items(MAX_TOML_ITEMS))).is_ok());
+        let long = format!("{HEAD}deadline = [{}]\n", items(MAX_TOML_ITEMS + 1));
+        assert!(
+            rule(&long).contains("array of more than 10000 items at line 10, column 30013"),
+            "{}",
+            rule(&long)
+        );
+        let tables = format!(
+            "{HEAD}deadline = [{}]\n",
+            vec!["{a = [1, {b = 2}]}"; 10_001].join(",")
+        );
+        assert!(rule(&tables).contains("more than 10000 items"));
+    }
+
+    #[test]
+    fn unknown_top_level_keys_have_the_typed_readings_message() {
+        for text in [
+            format!("junk = [0, 0, 0]\n{HEAD}"),
+            format!("{HEAD}"),
+            format!("junk.a = 1\n{HEAD}"),
+            format!("{HEAD}[junk]\nx = 1\n"),
+            format!("{HEAD}[[junk]]\nx = 1\n"),
+            format!("'junk' = 1\n{HEAD}"),
+        ] {
+            let scanned = scan(&text).err().map(|e| e.to_string());
+            let typed = super::super::parse_toml_tree(&text)
+                .err()
+                .map(|e| e.to_string());
+            if text == HEAD {
+                assert_eq!(scanned, None);
+            } else {
+                assert_eq!(scanned, typed, "{text}");
+            }
+        }
+    }
+
+    #[test]
+    fn limits_of_agents_obstacles_depth_and_weight() {
+        let agent = "[[agents]]\nname = \"b\"\n";
+        let many = format!("{HEAD}{}", agent.repeat(super::super::validate::MAX_AGENTS));
+        assert_eq!(rule(&many), "agents: 10001 agents exceed the limit 10000");
+        let obstacle = "[[obstacles]]\nname = \"o\"\n";
+        let many = format!("{HEAD}{}", obstacle.repeat(10_002));
+        assert_eq!(
+            rule(&many),
+            "obstacles: 10002 obstacles exceed the limit 10000"
+        );
+        let deep = format!("{HEAD}deadline = {}\n", "[".repeat(100_000));
+        assert!(rule(&deep).contains("nested deeper than 128 levels"));
+        let heavy = format!(
+            "{HEAD}{}",
+            "[agents.dynamics]\nmodel = [0, 0]\n".repeat(100_000)
+        );
+        assert!(
+            rule(&heavy).contains("TOML scenario too large to read"),
+            "{}",
+            rule(&heavy)
+        );
+        assert!(rule(&heavy).contains("as JSON"));
+    }
+}
