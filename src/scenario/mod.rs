@@ -11,6 +11,12 @@
 //! Users: every subcommand that takes a scenario; certificates embed the
 //! normalised form.
 //!
+//! Reading is bounded (issue 12): JSON is checked strictly without a tree
+//! and read straight into [`raw`] ([`crate::json::read_strict`]); TOML is
+//! first scanned token by token ([`toml_scan`], which documents why a scan
+//! and its limits) and only then read by the `toml` crate. Lists with a limit
+//! stop at it while read, in both syntaxes.
+//!
 //! # Temporal fields (optional; absent from the normalised form when not given)
 //!
 //! - agent `windows = [{ box = {lo, hi}, from, to }, …]`: `R(t) ⊆ box` on

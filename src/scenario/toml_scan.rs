@@ -8,7 +8,8 @@
 //! the file, and refuses, with the line and column:
 //! - an array of more than [`MAX_TOML_ITEMS`] items (the longest list of
 //!   the format: agents and obstacles; no valid scenario has a longer one);
-//! - arrays and inline tables nested deeper than [`MAX_TOML_DEPTH`];
+//! - arrays, inline tables and dotted keys nested deeper than
+//!   [`MAX_TOML_DEPTH`] (as a syntax error, like the parser's own limit);
 //! - a top-level key that is not a scenario field (serde's own message, the
 //!   one the typed reading would give after the tree);
 //! - more `[[agents]]` or `[[obstacles]]` tables than the format's limits
@@ -90,6 +91,7 @@ pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
     let mut header_path = String::new();
     let mut first_key: Option<String> = None;
     let mut key_open = false; // reading the key of a `key = value` statement
+    let mut key_depth = 0usize; // dots in the key being read
     let mut at_root = true; // no header yet
     let (mut agents, mut obstacles) = (0usize, 0usize);
     let mut tokens = source.lex().peekable();
@@ -134,6 +136,10 @@ pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
                 TokenKind::Whitespace | TokenKind::Dot => {
                     if kind == TokenKind::Dot {
                         header_path.push('.');
+                        key_depth += 1;
+                        if key_depth > MAX_TOML_DEPTH {
+                            return Err(too_deep(&at(span.start())));
+                        }
                     }
                 }
                 _ => {
@@ -159,6 +165,7 @@ pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
                     }
                     header_path.clear();
                     first_key = None;
+                    key_depth = 0;
                     line_start = false;
                     continue;
                 }
@@ -166,12 +173,19 @@ pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
                     // The key of a `key = value` statement.
                     line_start = false;
                     key_open = true;
+                    key_depth = 0;
                     first_key = if at_root { unquote(kind, raw) } else { None };
                     continue;
                 }
             }
         }
         if key_open {
+            if kind == TokenKind::Dot {
+                key_depth += 1;
+                if key_depth > MAX_TOML_DEPTH {
+                    return Err(too_deep(&at(span.start())));
+                }
+            }
             if kind == TokenKind::Equals {
                 key_open = false;
                 if let Some(first) = first_key.take() {
@@ -233,14 +247,7 @@ pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
         match kind {
             TokenKind::LeftSquareBracket | TokenKind::LeftCurlyBracket => {
                 if stack.len() >= MAX_TOML_DEPTH {
-                    return Err(parse_issue(
-                        String::new(),
-                        format!(
-                            "TOML arrays and inline tables nested deeper than {MAX_TOML_DEPTH} \
-                             levels at {}",
-                            at(span.start())
-                        ),
-                    ));
+                    return Err(too_deep(&at(span.start())));
                 }
                 stack.push(if kind == TokenKind::LeftSquareBracket {
                     Frame::Array { items: 0 }
@@ -269,6 +276,14 @@ pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
         return Err(parse_issue("obstacles".into(), rule));
     }
     Ok(())
+}
+
+/// In the words of the parser's own depth error (a syntax error).
+fn too_deep(at: &str) -> ScenarioError {
+    parse_issue(
+        String::new(),
+        format!("TOML syntax error at {at}: nested deeper than {MAX_TOML_DEPTH} levels"),
+    )
 }
 
 fn too_many(at: &str) -> ScenarioError {
@@ -356,7 +371,7 @@ mod tests {
     fn unknown_top_level_keys_have_the_typed_readings_message() {
         for text in [
             format!("junk = [0, 0, 0]\n{HEAD}"),
-            format!("{HEAD}"),
+            HEAD.to_string(),
             format!("junk.a = 1\n{HEAD}"),
             format!("{HEAD}[junk]\nx = 1\n"),
             format!("{HEAD}[[junk]]\nx = 1\n"),
@@ -386,7 +401,10 @@ mod tests {
             "obstacles: 10002 obstacles exceed the limit 10000"
         );
         let deep = format!("{HEAD}deadline = {}\n", "[".repeat(100_000));
+        assert!(rule(&deep).starts_with("TOML syntax error at line 10"));
         assert!(rule(&deep).contains("nested deeper than 128 levels"));
+        let dotted = format!("{}.x = 1\n{HEAD}", vec!["agents"; 200].join("."));
+        assert!(rule(&dotted).contains("nested deeper than 128 levels"));
         let heavy = format!(
             "{HEAD}{}",
             "[agents.dynamics]\nmodel = [0, 0]\n".repeat(100_000)
