@@ -282,7 +282,10 @@ pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
 fn too_deep(at: &str) -> ScenarioError {
     parse_issue(
         String::new(),
-        format!("TOML syntax error at {at}: nested deeper than {MAX_TOML_DEPTH} levels"),
+        format!(
+            "TOML syntax error at {at}: nested deeper than {MAX_TOML_DEPTH} levels (max recursion \
+             depth met)"
+        ),
     )
 }
 
