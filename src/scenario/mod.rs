@@ -11,6 +11,12 @@
 //! Users: every subcommand that takes a scenario; certificates embed the
 //! normalised form.
 //!
+//! Reading is bounded (issue 12): JSON is checked strictly without a tree
+//! and read straight into [`raw`] ([`crate::json::read_strict`]); TOML is
+//! first scanned token by token ([`toml_scan`], which documents why a scan
+//! and its limits) and only then read by the `toml` crate. Lists with a limit
+//! stop at it while read, in both syntaxes.
+//!
 //! # Temporal fields (optional; absent from the normalised form when not given)
 //!
 //! - agent `windows = [{ box = {lo, hi}, from, to }, …]`: `R(t) ⊆ box` on
@@ -31,6 +37,7 @@
 
 mod model;
 pub mod raw;
+pub mod toml_scan;
 pub mod validate;
 
 use std::fmt;
@@ -180,31 +187,46 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
     }
     match syntax {
         Syntax::Toml => {
-            let de = toml::Deserializer::parse(text).map_err(|e| {
-                // The crate's Display quotes the offending source line, which a
-                // hostile file can make megabytes long: report the position and
-                // the message only.
-                let at = e
-                    .span()
-                    .map(|s| line_column(text, s.start))
-                    .map_or_else(String::new, |(line, column)| {
-                        format!(" at line {line}, column {column}")
-                    });
-                parse_issue(
-                    String::new(),
-                    format!("TOML syntax error{at}: {}", one_line(e.message())),
-                )
-            })?;
-            serde_path_to_error::deserialize(de)
-                .map_err(|e| parse_issue(field_path(e.path()), friendly(e.inner().message())))
+            // Bounds the document tree before the `toml` crate builds it.
+            toml_scan::scan(text)?;
+            parse_toml_tree(text)
         }
         Syntax::Json => {
-            let value = crate::json::parse_strict(text)
-                .map_err(|e| parse_issue(String::new(), printable(&format!("JSON error: {e}"))))?;
-            serde_path_to_error::deserialize(value)
-                .map_err(|e| parse_issue(field_path(e.path()), friendly(&e.inner().to_string())))
+            // Checked strictly without a tree, then read straight from the text.
+            crate::json::read_strict(text).map_err(|e| match e {
+                crate::json::ReadError::Strict(e) => {
+                    parse_issue(String::new(), printable(&format!("JSON error: {e}")))
+                }
+                // Without serde_json's position: the same words as TOML's
+                // (the field path says where).
+                crate::json::ReadError::Typed(e) => parse_issue(
+                    field_path(e.path()),
+                    friendly(&crate::json::message_without_position(e.inner())),
+                ),
+            })
         }
     }
+}
+
+/// The `toml` crate's reading: its document tree, then the typed structs.
+fn parse_toml_tree(text: &str) -> Result<raw::RawScenario, ScenarioError> {
+    let de = toml::Deserializer::parse(text).map_err(|e| {
+        // The crate's Display quotes the offending source line, which a
+        // hostile file can make megabytes long: report the position and
+        // the message only.
+        let at = e
+            .span()
+            .map(|s| line_column(text, s.start))
+            .map_or_else(String::new, |(line, column)| {
+                format!(" at line {line}, column {column}")
+            });
+        parse_issue(
+            String::new(),
+            format!("TOML syntax error{at}: {}", one_line(e.message())),
+        )
+    })?;
+    serde_path_to_error::deserialize(de)
+        .map_err(|e| parse_issue(field_path(e.path()), friendly(e.inner().message())))
 }
 
 /// The path serde reports, with its `.` for the top level made empty and
