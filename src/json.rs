@@ -220,15 +220,20 @@ pub fn check_strict(text: &str) -> Result<(), StrictJsonError> {
 
 /// [`check_strict`] for raw bytes, with the rules of [`parse_strict_bytes`].
 pub fn check_strict_bytes(bytes: &[u8]) -> Result<&str, StrictJsonError> {
+    let text = strict_text(bytes)?;
+    check_strict(text)?;
+    Ok(text)
+}
+
+/// The bytes as JSON text: within [`MAX_JSON_BYTES`], no leading BOM, UTF-8.
+fn strict_text(bytes: &[u8]) -> Result<&str, StrictJsonError> {
     check_size(bytes.len())?;
     if bytes.starts_with(b"\xef\xbb\xbf") {
         return Err(StrictJsonError::Bom);
     }
-    let text = std::str::from_utf8(bytes).map_err(|e| StrictJsonError::NotUtf8 {
+    std::str::from_utf8(bytes).map_err(|e| StrictJsonError::NotUtf8 {
         offset: e.valid_up_to(),
-    })?;
-    check_strict(text)?;
-    Ok(text)
+    })
 }
 
 /// Why [`read_strict`] refused a document.
@@ -350,14 +355,7 @@ impl Build for Checked {
 /// Like [`parse_strict`], for raw bytes: also rejects invalid UTF-8
 /// ([`StrictJsonError::NotUtf8`]) and a leading BOM ([`StrictJsonError::Bom`]).
 pub fn parse_strict_bytes(bytes: &[u8]) -> Result<Value, StrictJsonError> {
-    check_size(bytes.len())?;
-    if bytes.starts_with(b"\xef\xbb\xbf") {
-        return Err(StrictJsonError::Bom);
-    }
-    let text = std::str::from_utf8(bytes).map_err(|e| StrictJsonError::NotUtf8 {
-        offset: e.valid_up_to(),
-    })?;
-    parse_strict(text)
+    parse_strict(strict_text(bytes)?)
 }
 
 fn check_size(len: usize) -> Result<(), StrictJsonError> {
