@@ -14,11 +14,12 @@ use std::path::Path;
 /// Cap for small inputs (policy files and the like): 1 MiB.
 pub const MAX_SMALL_FILE: u64 = 1024 * 1024;
 
-/// Why a file could not be read.
-#[derive(Debug, thiserror::Error)]
+/// Why a file could not be read. Shown as `path: reason`;
+/// [`ReadError::reason`] is the reason alone, for callers that name the
+/// file themselves.
+#[derive(Debug)]
 pub enum ReadError {
     /// The operating system refused.
-    #[error("{path}: {source}")]
     Io {
         /// The file.
         path: String,
@@ -26,7 +27,6 @@ pub enum ReadError {
         source: std::io::Error,
     },
     /// More than the cap.
-    #[error("{path}: larger than the limit of {limit} bytes")]
     TooLarge {
         /// The file.
         path: String,
@@ -34,13 +34,49 @@ pub enum ReadError {
         limit: u64,
     },
     /// Not UTF-8.
-    #[error("{path}: not UTF-8 text (invalid byte at offset {offset})")]
     NotUtf8 {
         /// The file.
         path: String,
         /// First invalid byte.
         offset: usize,
     },
+}
+
+impl ReadError {
+    /// The file, as shown (control characters replaced).
+    pub fn path(&self) -> &str {
+        match self {
+            ReadError::Io { path, .. }
+            | ReadError::TooLarge { path, .. }
+            | ReadError::NotUtf8 { path, .. } => path,
+        }
+    }
+
+    /// Why, without the file's name.
+    pub fn reason(&self) -> String {
+        match self {
+            ReadError::Io { source, .. } => source.to_string(),
+            ReadError::TooLarge { limit, .. } => format!("larger than the limit of {limit} bytes"),
+            ReadError::NotUtf8 { offset, .. } => {
+                format!("not UTF-8 text (invalid byte at offset {offset})")
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for ReadError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.path(), self.reason())
+    }
+}
+
+impl std::error::Error for ReadError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ReadError::Io { source, .. } => Some(source),
+            _ => None,
+        }
+    }
 }
 
 fn shown(path: &Path) -> String {

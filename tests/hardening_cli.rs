@@ -212,6 +212,8 @@ fn readers_stop_at_their_cap_on_dev_zero() {
         let o = tubecert(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", out(&o));
         assert!(out(&o).contains("larger than"), "{args:?}: {}", out(&o));
+        // The message names the file once.
+        assert_eq!(out(&o).matches("/dev/zero:").count(), 1, "{}", out(&o));
     }
 }
 

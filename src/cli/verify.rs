@@ -182,7 +182,8 @@ fn looks_like_json(path: &Path) -> bool {
 /// Reads a certificate file as UTF-8 text, at most the JSON size limit
 /// (bytes read, not the size metadata reports).
 pub(crate) fn read_certificate(path: &Path) -> Result<String, String> {
-    crate::input::read_text(path, crate::json::MAX_JSON_BYTES as u64).map_err(|e| e.to_string())
+    // The caller names the file: the reason alone.
+    crate::input::read_text(path, crate::json::MAX_JSON_BYTES as u64).map_err(|e| e.reason())
 }
 
 /// Verifies every certificate and reports each.

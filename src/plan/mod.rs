@@ -360,10 +360,8 @@ impl Plan {
         let bytes = match crate::input::read_bytes(path, MAX_PLAN_BYTES as u64) {
             Ok(b) => b,
             Err(crate::input::ReadError::Io { source, .. }) => return Err(io(source)),
-            Err(e @ crate::input::ReadError::TooLarge { .. }) => {
-                return Err(invalid("", e.to_string()))
-            }
-            Err(e) => return Err(invalid("", e.to_string())),
+            // The caller names the file: the reason alone.
+            Err(e) => return Err(invalid("", e.reason())),
         };
         let text = std::str::from_utf8(&bytes).map_err(|e| {
             invalid(
