@@ -37,12 +37,12 @@ fn main() -> anyhow::Result<()> {
             serde_json::to_string_pretty(&cert)?,
         )?;
         let t = Instant::now();
-        let html = render_html(&cert)?;
+        let html = render_html(&cert.to_string())?;
         let html_time = t.elapsed();
         std::fs::write(dir.join(format!("{name}.html")), &html)?;
         let t = Instant::now();
         let md = render_markdown(
-            &cert,
+            &cert.to_string(),
             &MarkdownOptions {
                 figure_stem: name.to_string(),
                 html_link: None,

@@ -62,7 +62,7 @@ fn check(payload: &str) -> Result<(), TestCaseError> {
     for sample in [Sample::Refuted2d, Sample::Certified3d] {
         let mut cert = certificate(sample);
         poison(&mut cert, payload, "");
-        let md = render_markdown(&cert, &MarkdownOptions::default()).expect("renders");
+        let md = render_markdown(&cert.to_string(), &MarkdownOptions::default()).expect("renders");
         let live = live_md(&md.text);
         for bad in [
             "<img", "<script", "](http", "`code`", "\r", "\u{1b}", "www.evil", "&lt;",
@@ -79,7 +79,7 @@ fn check(payload: &str) -> Result<(), TestCaseError> {
             let n = line.matches('|').count();
             prop_assert!(n == 4 || n == 5, "row with {} pipes: {:?}", n, line);
         }
-        let html = render_html(&cert).expect("renders");
+        let html = render_html(&cert.to_string()).expect("renders");
         for bad in ["<img", "<script", "\u{1b}", "\r"] {
             prop_assert!(
                 !html.contains(bad),

@@ -45,15 +45,30 @@ pub struct Args {
     pub quiet: bool,
 }
 
-fn read_certificate(path: &Path) -> anyhow::Result<serde_json::Value> {
-    let bytes = crate::input::read_bytes(path, crate::json::MAX_JSON_BYTES as u64)?;
-    crate::json::parse_strict_bytes(&bytes).with_context(|| format!("reading {}", path.display()))
+/// The certificate's bytes, at most `MAX_JSON_BYTES` read (a device or a
+/// growing file is cut off there, not read to its end).
+fn read_certificate(path: &Path) -> anyhow::Result<Vec<u8>> {
+    Ok(crate::input::read_bytes(
+        path,
+        crate::json::MAX_JSON_BYTES as u64,
+    )?)
 }
 
 /// Writes the report.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
-    let cert = match read_certificate(&args.certificate) {
-        Ok(c) => c,
+    let bytes = match read_certificate(&args.certificate) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("tubecert: {e:#}");
+            return Ok(Exit::BadInput);
+        }
+    };
+    // Strict JSON (size, depth, duplicate keys), checked without a tree; the
+    // report then reads the text itself ([`report`]'s view).
+    let cert = match crate::json::check_strict_bytes(&bytes)
+        .with_context(|| format!("reading {}", args.certificate.display()))
+    {
+        Ok(text) => text,
         Err(e) => {
             eprintln!("tubecert: {e:#}");
             return Ok(Exit::BadInput);
@@ -77,7 +92,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         }
     };
     let result = match format {
-        ReportFormat::Html => report::render_html(&cert).map(|html| (html, Vec::new())),
+        ReportFormat::Html => report::render_html_checked(cert).map(|html| (html, Vec::new())),
         ReportFormat::Md => {
             let stem = args
                 .output
@@ -88,7 +103,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 figure_stem: stem,
                 html_link: args.html_link.clone(),
             };
-            report::render_markdown(&cert, &options).map(|r| (r.text, r.figures))
+            report::render_markdown_checked(cert, &options).map(|r| (r.text, r.figures))
         }
     };
     let (text, figures) = match result {

@@ -148,10 +148,10 @@ pub fn run(dir: &Path, cases: u32) -> Result<Demo, DemoError> {
     write(&files.signature, sig)?;
 
     // 7. Report.
-    let html = report::render_html(&issued.certificate).context("rendering the report")?;
+    let html = report::render_html(&text).context("rendering the report")?;
     write(&files.report, html)?;
     let md = report::render_markdown(
-        &issued.certificate,
+        &text,
         &MarkdownOptions {
             figure_stem: "report".into(),
             html_link: None,

@@ -58,12 +58,10 @@ fn kind_sentence(kind: &str) -> &'static str {
 /// Lines of "What this certificate proves".
 pub(crate) fn proves(view: &CertView) -> Vec<Line> {
     let mut by_kind: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
-    for o in &view.obligations {
-        let e = by_kind.entry(o.kind.as_str()).or_default();
-        e.0 += 1;
-        if o.verdict == "certified" {
-            e.1 += 1;
-        }
+    for (kind, c) in &view.obligations.kinds {
+        let e = by_kind.entry(kind.as_str()).or_default();
+        e.0 += c.iter().sum::<usize>();
+        e.1 += c[0];
     }
     let mut out = vec![vec![
         Span::Text("Method: interval branch-and-bound over the Bernstein form of every tube bound, with outward rounding, for every instant of each obligation's window (continuous time, not samples). Each certified obligation carries a witness that ".into()),
@@ -74,6 +72,15 @@ pub(crate) fn proves(view: &CertView) -> Vec<Line> {
         out.push(plain(format!(
             "{kind}: {ok} of {n} certified ({})",
             kind_sentence(kind)
+        )));
+    }
+    let c = view.obligations.other_kinds;
+    if c.iter().sum::<usize>() > 0 {
+        out.push(plain(format!(
+            "obligations of further kinds (past the first {}): {} of {} certified",
+            super::view::MAX_KINDS,
+            c[0],
+            c.iter().sum::<usize>()
         )));
     }
     if let Ok(s) = &view.scenario {
@@ -96,25 +103,11 @@ pub(crate) fn proves(view: &CertView) -> Vec<Line> {
             super::md_text::sci(wmax)
         )));
     }
-    let statuses: Vec<String> = view
-        .side_conditions
-        .iter()
-        .flat_map(|sc| {
-            let agent = sc
-                .get("agent")
-                .and_then(Value::as_str)
-                .unwrap_or("?")
-                .to_string();
-            ["input", "sampling"].into_iter().filter_map(move |k| {
-                let st = sc.get(k)?.get("status")?.as_str()?;
-                Some(format!("{agent} {k}: {st}"))
-            })
-        })
-        .collect();
+    let statuses = &view.side_conditions.statuses;
     out.push(plain(if statuses.is_empty() {
         "Side conditions: none apply (no input bound or sampling period given); wall speeds are reported as bounds.".to_string()
     } else {
-        format!("Side conditions: {}.", statuses.join(", "))
+        format!("Side conditions: {statuses}.")
     }));
     if let Some(s) = &view.checker_settings {
         out.push(plain(format!(
@@ -126,14 +119,11 @@ pub(crate) fn proves(view: &CertView) -> Vec<Line> {
 }
 
 /// Lines of "What was tested".
-pub(crate) fn tested(view: &CertView, cert: &Value) -> Vec<Line> {
+pub(crate) fn tested(view: &CertView) -> Vec<Line> {
     let Some(f) = &view.falsification else {
         return vec![plain("No falsification campaign is recorded.".into())];
     };
-    let adversary = cert
-        .pointer("/falsification/adversary")
-        .and_then(Value::as_str)
-        .unwrap_or("not recorded");
+    let adversary = f.adversary.as_deref().unwrap_or("not recorded");
     vec![
         plain(format!(
             "Falsification campaign: {} simulated cases, {} failed; adversary {}; seed {}.",

@@ -5,14 +5,10 @@ use std::fmt::Write as _;
 use serde_json::Value;
 
 use super::plot::{colour_hex, short};
-use super::view::{summary_failures, summary_margin, CertView, ObView};
+use super::view::{
+    CertView, ObView, UploadedView, MAX_KINDS, MAX_QUIET_ROUNDS, MAX_UPLOADED_LISTED,
+};
 use super::{Figure, Figures, MAX_TABLE_ROWS};
-
-/// Negotiation logs longer than this show only the rounds with a collision.
-const MAX_QUIET_ROUNDS: usize = 60;
-
-/// Uploaded-tube lists longer than this are summarised.
-const MAX_UPLOADED_LISTED: usize = 8;
 
 const CSS: &str = "
 body{font-family:system-ui,-apple-system,'Segoe UI',Roboto,sans-serif;margin:0 auto;max-width:1180px;padding:0 18px 40px;color:#1d1d1f;line-height:1.4}
@@ -302,11 +298,12 @@ fn cex_cell(ob: &ObView) -> String {
     } else if ob.verdict == "certified" {
         String::new()
     } else {
-        value_html(&ob.detail, 1)
+        value_html(&ob.detail(), 1)
     }
 }
 
-fn obligation_rows(o: &mut String, rows: &[&ObView]) {
+/// The first [`MAX_TABLE_ROWS`] of `rows`, of `total` in all.
+fn obligation_rows(o: &mut String, rows: &[ObView], total: usize) {
     o.push_str("<table><tr><th>id</th><th>kind</th><th>agents</th><th>verdict</th><th>witness</th><th>counterexample / detail</th></tr>");
     for ob in rows.iter().take(MAX_TABLE_ROWS) {
         let wit = match (ob.witness_by(), ob.witness_size()) {
@@ -328,30 +325,27 @@ fn obligation_rows(o: &mut String, rows: &[&ObView]) {
         );
     }
     o.push_str("</table>");
-    if rows.len() > MAX_TABLE_ROWS {
+    if total > MAX_TABLE_ROWS {
         let _ = write!(
             o,
             "<p class=\"note\">… and {} more rows not listed.</p>",
-            rows.len() - MAX_TABLE_ROWS
+            total - MAX_TABLE_ROWS
         );
     }
 }
 
 fn banner(o: &mut String, view: &CertView) {
-    let refuted: Vec<&ObView> = view
-        .obligations
-        .iter()
-        .filter(|ob| ob.verdict == "refuted")
-        .collect();
+    let refuted = &view.obligations.refuted;
+    let refuted_total = view.count("refuted");
     let falsified = view
         .falsification
         .as_ref()
         .map(|f| {
-            f.counterexamples.len()
-                + usize::from(f.counterexamples.is_empty() && f.failed.unwrap_or(0) > 0)
+            f.counterexamples_total
+                + usize::from(f.counterexamples_total == 0 && f.failed.unwrap_or(0) > 0)
         })
         .unwrap_or(0);
-    if refuted.is_empty() && falsified == 0 {
+    if refuted_total == 0 && falsified == 0 {
         return;
     }
     o.push_str("<div class=\"banner\" id=\"counterexample\">\n<h2>Counterexample</h2>\n");
@@ -382,8 +376,8 @@ fn banner(o: &mut String, view: &CertView) {
             }
         }
     }
-    if refuted.len() > 5 {
-        let _ = write!(o, "<p>… and {} more refuted obligations (see <a href=\"#obligations\">Obligations</a>).</p>", refuted.len() - 5);
+    if refuted_total > 5 {
+        let _ = write!(o, "<p>… and {} more refuted obligations (see <a href=\"#obligations\">Obligations</a>).</p>", refuted_total - 5);
     }
     if let Some(f) = &view.falsification {
         for c in f.counterexamples.iter().take(3) {
@@ -404,7 +398,7 @@ fn banner(o: &mut String, view: &CertView) {
             }
             o.push_str("</p>");
         }
-        if f.counterexamples.is_empty() && f.failed.unwrap_or(0) > 0 {
+        if f.counterexamples_total == 0 && f.failed.unwrap_or(0) > 0 {
             let _ = write!(
                 o,
                 "<p><b>Falsified:</b> {} case(s) failed; no counterexample is recorded.</p>",
@@ -416,7 +410,7 @@ fn banner(o: &mut String, view: &CertView) {
 }
 
 /// The whole page.
-pub(crate) fn render(view: &CertView, figs: &Figures, cert: &Value) -> String {
+pub(crate) fn render(view: &CertView, figs: &Figures) -> String {
     let mut o = String::with_capacity(1 << 16);
     let name = view
         .scenario
@@ -438,7 +432,7 @@ pub(crate) fn render(view: &CertView, figs: &Figures, cert: &Value) -> String {
     o.push_str("<nav><a href=\"#summary\">Summary</a><a href=\"#arena\">Arena</a><a href=\"#tubes\">Tubes</a><a href=\"#negotiation\">Negotiation</a><a href=\"#obligations\">Obligations</a><a href=\"#side-conditions\">Side conditions</a><a href=\"#falsification\">Falsification</a><a href=\"#checker\">Checker</a><a href=\"#signature\">Signature</a></nav>\n");
     banner(&mut o, view);
     summary(&mut o, view);
-    claims(&mut o, view, cert);
+    claims(&mut o, view);
     arena(&mut o, view, figs);
     tubes(&mut o, figs);
     negotiation(&mut o, view);
@@ -458,13 +452,13 @@ pub(crate) fn render(view: &CertView, figs: &Figures, cert: &Value) -> String {
 
 /// "What this certificate proves" and "What was tested"
 /// ([`super::claims_text`]), every sentence escaped.
-fn claims(o: &mut String, view: &CertView, cert: &Value) {
+fn claims(o: &mut String, view: &CertView) {
     o.push_str("<section id=\"proves\">\n<h2>What this certificate proves</h2>\n<ul>");
     for line in super::claims_text::proves(view) {
         let _ = write!(o, "<li>{}</li>", line_html(&line));
     }
     o.push_str("</ul>\n</section>\n<section id=\"tested\">\n<h2>What was tested</h2>\n<ul>");
-    for line in super::claims_text::tested(view, cert) {
+    for line in super::claims_text::tested(view) {
         let _ = write!(o, "<li>{}</li>", line_html(&line));
     }
     o.push_str("</ul>\n</section>\n");
@@ -531,7 +525,7 @@ fn summary(o: &mut String, view: &CertView) {
         "obligations",
         format!(
             "{} total: {} certified, {} refuted, {} inconclusive",
-            view.obligations.len(),
+            view.obligations.total,
             view.count("certified"),
             view.count("refuted"),
             view.count("inconclusive")
@@ -558,7 +552,7 @@ fn summary(o: &mut String, view: &CertView) {
             format!(
                 "{}, {} rounds",
                 esc(n.status.as_deref().unwrap_or("—")),
-                n.rounds.len()
+                n.rounds_total
             ),
         );
     }
@@ -603,22 +597,23 @@ fn tubes(o: &mut String, figs: &Figures) {
     o.push_str("</section>\n");
 }
 
-fn versions(list: &[(String, u64)]) -> String {
-    if list.len() <= MAX_UPLOADED_LISTED {
+fn versions(list: &UploadedView) -> String {
+    if list.len <= MAX_UPLOADED_LISTED {
         let s: Vec<String> = list
+            .first
             .iter()
             .map(|(a, v)| format!("{} v{v}", esc(a)))
             .collect();
         return s.join(", ");
     }
     let changed: Vec<String> = list
+        .changed
         .iter()
-        .filter(|(_, v)| *v > 0)
         .take(MAX_UPLOADED_LISTED)
         .map(|(a, v)| format!("{} v{v}", esc(a)))
         .collect();
-    let n_changed = list.iter().filter(|(_, v)| *v > 0).count();
-    let mut s = format!("{} tubes", list.len());
+    let n_changed = list.changed_total;
+    let mut s = format!("{} tubes", list.len);
     if n_changed > 0 {
         let _ = write!(s, "; redefined: {}", changed.join(", "));
         if n_changed > changed.len() {
@@ -641,7 +636,7 @@ fn negotiation(o: &mut String, view: &CertView) {
         "<p>Status: <b>{}</b>; token order: {}; {} hub turns.</p>",
         esc(n.status.as_deref().unwrap_or("—")),
         esc(n.order.as_deref().unwrap_or("—")),
-        n.rounds.len()
+        n.rounds_total
     );
     if let Some(f) = &n.failure {
         let _ = writeln!(
@@ -650,13 +645,13 @@ fn negotiation(o: &mut String, view: &CertView) {
             value_html(f, 0)
         );
     }
-    let quiet = n.rounds.iter().filter(|r| r.collision.is_none()).count();
-    let shown: Vec<_> = if n.rounds.len() > MAX_QUIET_ROUNDS {
-        n.rounds.iter().filter(|r| r.collision.is_some()).collect()
+    let quiet = n.rounds_total - n.collision_total;
+    let (shown, shown_total) = if n.rounds_total > MAX_QUIET_ROUNDS {
+        (&n.collision_rounds, n.collision_total)
     } else {
-        n.rounds.iter().collect()
+        (&n.first_rounds, n.rounds_total)
     };
-    if !shown.is_empty() {
+    if shown_total > 0 {
         o.push_str("<table><tr><th>iteration</th><th>hub</th><th>tubes uploaded</th><th>collision case</th><th>updated tube</th><th>[t_lo, t_hi]</th><th>t_f</th></tr>");
         for r in shown.iter().take(MAX_TABLE_ROWS) {
             let (case, window) = match &r.collision {
@@ -679,15 +674,15 @@ fn negotiation(o: &mut String, view: &CertView) {
             );
         }
         o.push_str("</table>\n");
-        if shown.len() > MAX_TABLE_ROWS {
+        if shown_total > MAX_TABLE_ROWS {
             let _ = writeln!(
                 o,
                 "<p class=\"note\">… and {} more turns with a collision.</p>",
-                shown.len() - MAX_TABLE_ROWS
+                shown_total - MAX_TABLE_ROWS
             );
         }
     }
-    if shown.len() < n.rounds.len() {
+    if shown_total < n.rounds_total {
         let _ = writeln!(
             o,
             "<p class=\"note\">{quiet} turns without a collision are not listed.</p>"
@@ -701,31 +696,16 @@ fn obligations(o: &mut String, view: &CertView) {
     let _ = writeln!(
         o,
         "<p>{} obligations: {} certified, {} refuted, {} inconclusive. Witness = how the claim is proved and the number of slabs or entries the witness lists.</p>",
-        view.obligations.len(),
+        view.obligations.total,
         view.count("certified"),
         view.count("refuted"),
         view.count("inconclusive")
     );
     // Counts per kind.
-    let mut kinds: Vec<(String, [usize; 3])> = Vec::new();
-    for ob in &view.obligations {
-        let i = match kinds.iter().position(|(k, _)| *k == ob.kind) {
-            Some(i) => i,
-            None => {
-                kinds.push((ob.kind.clone(), [0; 3]));
-                kinds.len() - 1
-            }
-        };
-        let slot = match ob.verdict.as_str() {
-            "certified" => 0,
-            "refuted" => 1,
-            _ => 2,
-        };
-        kinds[i].1[slot] += 1;
-    }
+    let kinds = &view.obligations.kinds;
     if !kinds.is_empty() {
         o.push_str("<table><tr><th>kind</th><th>certified</th><th>refuted</th><th>inconclusive / other</th></tr>");
-        for (k, c) in &kinds {
+        for (k, c) in kinds {
             let _ = write!(
                 o,
                 "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
@@ -735,25 +715,31 @@ fn obligations(o: &mut String, view: &CertView) {
                 c[2]
             );
         }
+        let c = view.obligations.other_kinds;
+        if c.iter().sum::<usize>() > 0 {
+            let _ = write!(
+                o,
+                "<tr><td>… other kinds (past {MAX_KINDS})</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                c[0],
+                c[1],
+                c[2]
+            );
+        }
         o.push_str("</table>\n");
     }
-    let failing: Vec<&ObView> = view.failing().collect();
-    if !failing.is_empty() {
+    let ob = &view.obligations;
+    if ob.failing_total > 0 {
         o.push_str("<h3>Refuted and inconclusive</h3>\n");
-        obligation_rows(o, &failing);
+        obligation_rows(o, &ob.failing, ob.failing_total);
     }
-    let certified: Vec<&ObView> = view
-        .obligations
-        .iter()
-        .filter(|ob| ob.verdict == "certified")
-        .collect();
-    if !certified.is_empty() {
+    let certified = view.count("certified");
+    if certified > 0 {
         let _ = write!(
             o,
             "\n<details><summary>{} certified obligations</summary>\n",
-            certified.len()
+            certified
         );
-        obligation_rows(o, &certified);
+        obligation_rows(o, &ob.certified, certified);
         o.push_str("\n</details>\n");
     }
     o.push_str("</section>\n");
@@ -762,28 +748,21 @@ fn obligations(o: &mut String, view: &CertView) {
 fn side_conditions(o: &mut String, view: &CertView) {
     o.push_str("<section id=\"side-conditions\">\n<h2>Side conditions</h2>\n");
     o.push_str("<p>Necessary conditions of the controller (wall speed against the input bound, sampled-data hint), as the checker recorded them.</p>\n");
-    if view.side_conditions.is_empty() {
+    let sc = &view.side_conditions;
+    if sc.total == 0 {
         o.push_str("<p class=\"note\">None recorded.</p>\n");
     } else {
-        let bad: Vec<&Value> = view
-            .side_conditions
-            .iter()
-            .filter(|v| bad_status(v))
-            .collect();
-        let all: Vec<&Value> = view.side_conditions.iter().take(MAX_TABLE_ROWS).collect();
-        if view.side_conditions.len() <= 30 {
+        let all: Vec<&Value> = sc.rows.iter().collect();
+        if sc.total <= 30 {
             o.push_str(&object_table(&all));
         } else {
             let _ = writeln!(
                 o,
                 "<p>{} entries, {} with a status other than ok.</p>",
-                view.side_conditions.len(),
-                bad.len()
+                sc.total, sc.bad_total
             );
-            if !bad.is_empty() {
-                o.push_str(&object_table(
-                    &bad.iter().take(MAX_TABLE_ROWS).copied().collect::<Vec<_>>(),
-                ));
+            if sc.bad_total > 0 {
+                o.push_str(&object_table(&sc.bad.iter().collect::<Vec<_>>()));
             }
             o.push_str("<details><summary>all entries</summary>");
             o.push_str(&object_table(&all));
@@ -809,29 +788,20 @@ fn falsification(o: &mut String, view: &CertView, figs: &Figures) {
             .map(|c| c.to_string())
             .unwrap_or_else(|| "—".into())
     );
-    if !f.agents.is_empty() {
-        let mut sorted: Vec<&Value> = f.agents.iter().collect();
-        sorted.sort_by(|a, b| {
-            let key = |v: &Value| {
-                (
-                    summary_failures(v).unwrap_or(0) == 0,
-                    summary_margin(v).unwrap_or(f64::INFINITY),
-                )
-            };
-            let (ka, kb) = (key(a), key(b));
-            ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
-        });
+    if f.agents_total > 0 {
+        // Sorted as read: agents with failures first, then by worst margin.
+        let sorted: Vec<&Value> = f.agents.iter().collect();
         o.push_str("<h3>Worst margins</h3>\n<p>Per agent, sorted by failures then worst margin 1 − max|e| (smaller is closer to a wall).</p>\n");
         o.push_str(&object_table_with(
             &sorted.iter().take(10).copied().collect::<Vec<_>>(),
             &SUMMARY_COLUMNS,
             SUMMARY_COLUMNS.len(),
         ));
-        if sorted.len() > 10 {
+        if f.agents_total > 10 {
             let _ = write!(
                 o,
                 "\n<details><summary>all {} agents</summary>",
-                sorted.len()
+                f.agents_total
             );
             o.push_str(&object_table_with(
                 &sorted
@@ -846,8 +816,8 @@ fn falsification(o: &mut String, view: &CertView, figs: &Figures) {
         }
         o.push('\n');
     }
-    if !f.counterexamples.is_empty() {
-        let _ = writeln!(o, "<h3>Counterexamples ({})</h3>", f.counterexamples.len());
+    if f.counterexamples_total > 0 {
+        let _ = writeln!(o, "<h3>Counterexamples ({})</h3>", f.counterexamples_total);
         o.push_str("<p>Replay one with <code>tubecert falsify SCENARIO PLAN.json --replay FILE</code> after saving its JSON.</p>\n");
         for (i, c) in f.counterexamples.iter().enumerate().take(MAX_TABLE_ROWS) {
             let _ = write!(

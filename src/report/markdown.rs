@@ -3,10 +3,8 @@
 
 use std::fmt::Write as _;
 
-use serde_json::Value;
-
 use super::plot::short;
-use super::view::{summary_failures, summary_margin, CertView};
+use super::view::CertView;
 use super::{Figures, ReportError};
 
 /// Failing obligations listed in the summary (the rest is counted).
@@ -79,7 +77,16 @@ fn num(x: Option<f64>) -> String {
 
 /// Renders the Markdown summary of a certificate.
 pub fn render_markdown(
-    cert: &Value,
+    cert: &str,
+    options: &MarkdownOptions,
+) -> Result<MarkdownReport, ReportError> {
+    crate::json::check_strict(cert)?;
+    render_markdown_checked(cert, options)
+}
+
+/// [`render_markdown`] of text already checked by `json::check_strict`.
+pub(crate) fn render_markdown_checked(
+    cert: &str,
     options: &MarkdownOptions,
 ) -> Result<MarkdownReport, ReportError> {
     let view = CertView::read(cert).map_err(ReportError::NotACertificate)?;
@@ -116,7 +123,7 @@ pub fn render_markdown(
     let _ = writeln!(
         o,
         "| {} | {} | {} | {} |\n",
-        view.obligations.len(),
+        view.obligations.total,
         view.count("certified"),
         view.count("refuted"),
         view.count("inconclusive")
@@ -126,12 +133,13 @@ pub fn render_markdown(
         let _ = writeln!(o, "- {}", line_md(&line));
     }
     let _ = writeln!(o, "\n### What was tested\n");
-    for line in super::claims_text::tested(&view, cert) {
+    for line in super::claims_text::tested(&view) {
         let _ = writeln!(o, "- {}", line_md(&line));
     }
     o.push('\n');
-    let failing: Vec<_> = view.failing().collect();
-    if !failing.is_empty() {
+    let failing = &view.obligations.failing;
+    let failing_total = view.obligations.failing_total;
+    if failing_total > 0 {
         let _ = writeln!(
             o,
             "### Failing obligations\n\n| obligation | verdict | t | detail |\n|---|---|---|---|"
@@ -167,7 +175,7 @@ pub fn render_markdown(
                     (num(c.time), d)
                 }
                 None => {
-                    let mut d = ob.detail.to_string();
+                    let mut d = ob.detail().to_string();
                     if d.len() > 120 {
                         d.truncate(
                             d.char_indices()
@@ -190,8 +198,8 @@ pub fn render_markdown(
                 md_escape(&detail)
             );
         }
-        if failing.len() > MAX_MD_FAILING {
-            let _ = writeln!(o, "\n…and {} more.", failing.len() - MAX_MD_FAILING);
+        if failing_total > MAX_MD_FAILING {
+            let _ = writeln!(o, "\n…and {} more.", failing_total - MAX_MD_FAILING);
         }
         o.push('\n');
     }
@@ -216,28 +224,15 @@ pub fn render_markdown(
                     .unwrap_or_else(|| "—".into())
             );
         }
-        if f.counterexamples.len() > 3 {
+        if f.counterexamples_total > 3 {
             let _ = writeln!(
                 o,
                 "- …and {} more counterexamples (all in the HTML report)",
-                f.counterexamples.len() - 3
+                f.counterexamples_total - 3
             );
         }
-        let mut margins: Vec<(String, f64, u64)> = f
-            .agents
-            .iter()
-            .filter_map(|a| {
-                Some((
-                    a.get("agent")
-                        .and_then(Value::as_str)
-                        .unwrap_or("?")
-                        .to_string(),
-                    summary_margin(a)?,
-                    summary_failures(a).unwrap_or(0),
-                ))
-            })
-            .collect();
-        margins.sort_by(|a, b| a.1.total_cmp(&b.1));
+        // The smallest margins, smallest first (as read).
+        let margins = &f.margins;
         if !margins.is_empty() {
             let _ = writeln!(o, "\n| agent | worst margin | failures |\n|---|---|---|");
             for (a, m, fl) in margins.iter().take(MAX_MD_MARGINS) {

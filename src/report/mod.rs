@@ -4,9 +4,12 @@
 //! `tubecert report` and `tubecert demo`.
 //!
 //! The report is a **consumer of the documented certificate format**
-//! (docs/formats.md §3, `tubecert-certificate/v2`, and v1). It reads the certificate as a
-//! JSON value; the embedded scenario and plan are read with their own
-//! readers, and the parts whose shape belongs to the checker and the
+//! (docs/formats.md §3, `tubecert-certificate/v2`, and v1). It takes the
+//! certificate's text, checks it as strict JSON (`json::check_strict`: size,
+//! depth, duplicate keys) and reads it without a tree of the whole (the
+//! `view` module: borrowed members, lists element by element, so memory
+//! stays a small multiple of the file); the embedded scenario and plan are
+//! read with their own strict readers, and the parts whose shape belongs to the checker and the
 //! falsifier (obligation `detail` and `witness`, side conditions, per-agent
 //! summaries, counterexamples) are shown generically — tables of their keys
 //! and values — with the well-known parts (a counterexample's `time` and
@@ -56,8 +59,7 @@ pub use crate::text::xml_escape;
 
 use std::collections::HashMap;
 
-use serde_json::Value;
-
+pub(crate) use markdown::render_markdown_checked;
 pub use markdown::{render_markdown, MarkdownOptions, MarkdownReport};
 
 use plot::{AgentMarks, Overlay};
@@ -81,16 +83,25 @@ pub enum ReportError {
     /// The input is not a tubecert certificate (not an object, or another format).
     #[error("not a tubecert certificate: {0}")]
     NotACertificate(String),
+    /// The input is not one strict JSON document.
+    #[error("not strict JSON: {0}")]
+    Json(#[from] crate::json::StrictJsonError),
     /// A figure could not be drawn.
     #[error("drawing a figure: {0}")]
     Plot(String),
 }
 
-/// Renders the certificate as one self-contained HTML page.
-pub fn render_html(cert: &Value) -> Result<String, ReportError> {
+/// Renders the certificate (its JSON text) as one self-contained HTML page.
+pub fn render_html(cert: &str) -> Result<String, ReportError> {
+    crate::json::check_strict(cert)?;
+    render_html_checked(cert)
+}
+
+/// [`render_html`] of text already checked by `json::check_strict`.
+pub(crate) fn render_html_checked(cert: &str) -> Result<String, ReportError> {
     let view = CertView::read(cert).map_err(ReportError::NotACertificate)?;
     let figures = Figures::build(&view)?;
-    Ok(html::render(&view, &figures, cert))
+    Ok(html::render(&view, &figures))
 }
 
 /// One drawn figure.
@@ -131,48 +142,20 @@ pub(crate) fn slug(s: &str) -> String {
 pub(crate) fn agent_marks(view: &CertView) -> HashMap<String, AgentMarks> {
     let mut m: HashMap<String, AgentMarks> = HashMap::new();
     if let Some(n) = &view.negotiation {
-        // Only the final plan: the freeze window of the round that made each
-        // agent's final tube version. Earlier versions' freezes and every
-        // collision interval (found on earlier versions) are history, shown
-        // in the negotiation table only.
-        let mut last: HashMap<&str, u64> = HashMap::new();
-        for r in &n.rounds {
-            if let Some((a, v)) = &r.updated {
-                let e = last.entry(a.as_str()).or_insert(*v);
-                *e = (*e).max(*v);
-            }
-        }
-        for r in &n.rounds {
-            let t_hi = r.collision.as_ref().and_then(|c| c.t_hi);
-            let made_final = match &r.updated {
-                Some((a, v)) => *a == r.hub && last.get(a.as_str()) == Some(v),
-                None => false,
-            };
-            if !made_final {
-                continue;
-            }
-            if let Some(tf) = r.t_freeze {
-                m.entry(r.hub.clone())
-                    .or_default()
-                    .freezes
-                    .push((tf, t_hi.unwrap_or(tf).max(tf)));
-            }
+        // Only the final plan: the freeze windows of the turns that made
+        // each agent's final tube version. Earlier versions' freezes and
+        // every collision interval (found on earlier versions) are history,
+        // shown in the negotiation table only.
+        for (a, f) in &n.final_freezes {
+            m.entry(a.clone()).or_default().freezes.extend(f);
         }
     }
-    for o in &view.obligations {
-        if let Some(c) = o.counterexample() {
-            if let Some(t) = c.time {
-                for a in &o.agents {
-                    m.entry(a.clone()).or_default().events.push(t);
-                }
-            }
-        }
+    for (a, ts) in &view.obligations.events {
+        m.entry(a.clone()).or_default().events.extend(ts);
     }
     if let Some(f) = &view.falsification {
-        for c in &f.counterexamples {
-            if let (Some(a), Some(t)) = (&c.agent, c.time) {
-                m.entry(a.clone()).or_default().events.push(t);
-            }
+        for (a, ts) in &f.events {
+            m.entry(a.clone()).or_default().events.extend(ts);
         }
     }
     m
@@ -241,19 +224,6 @@ fn violation_window(t: f64, horizon: f64, points: &[(f64, Vec<f64>)]) -> (f64, f
     }
 }
 
-/// The boxes of refuted obligations, with their instants.
-fn refuted_boxes(view: &CertView) -> Vec<(f64, NamedBox)> {
-    view.obligations
-        .iter()
-        .filter_map(|o| o.counterexample())
-        .flat_map(|c| {
-            let t = c.time.unwrap_or(f64::NAN);
-            c.boxes.into_iter().map(move |b| (t, b))
-        })
-        .take(40)
-        .collect()
-}
-
 impl Figures {
     fn build(view: &CertView) -> Result<Figures, ReportError> {
         let mut figs = Figures {
@@ -288,7 +258,7 @@ impl Figures {
             return Ok(figs);
         }
         let marks = agent_marks(view);
-        let refuted = refuted_boxes(view);
+        let refuted = view.obligations.refuted_boxes.clone();
         let samples = (ARENA_BOX_BUDGET / plan.tubes.len().max(1)).clamp(3, 40);
         let projections: &[(usize, usize)] = if dim >= 3 {
             &[(0, 1), (0, 2)]
@@ -308,7 +278,7 @@ impl Figures {
         // Close-ups of refuted obligations: each at its instant, zoomed onto
         // its boxes (the first projection).
         let (a, b) = projections[0];
-        let refutations: Vec<_> = view.failing().filter(|o| o.verdict == "refuted").collect();
+        let refutations = &view.obligations.refuted;
         for (i, o) in refutations.iter().take(MAX_REFUTED_FIGURES).enumerate() {
             let Some(c) = o.counterexample() else {
                 continue;
@@ -325,10 +295,10 @@ impl Figures {
                 svg,
             });
         }
-        if refutations.len() > MAX_REFUTED_FIGURES {
+        let refuted_total = view.count("refuted");
+        if refuted_total > MAX_REFUTED_FIGURES {
             figs.notes.push(format!(
-                "Close-ups are drawn for {MAX_REFUTED_FIGURES} of {} refuted obligations.",
-                refutations.len()
+                "Close-ups are drawn for {MAX_REFUTED_FIGURES} of {refuted_total} refuted obligations."
             ));
         }
         if samples < 40 {
@@ -343,16 +313,12 @@ impl Figures {
                 order.push(a.to_string());
             }
         };
-        for o in view.failing() {
-            for a in &o.agents {
-                push(a);
-            }
+        for a in &view.obligations.failing_agents {
+            push(a);
         }
         if let Some(f) = &view.falsification {
-            for c in &f.counterexamples {
-                if let Some(a) = &c.agent {
-                    push(a);
-                }
+            for a in &f.cex_agents {
+                push(a);
             }
         }
         for t in &plan.tubes {

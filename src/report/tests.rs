@@ -3,6 +3,17 @@ use serde_json::{json, Value};
 use super::sample::{certificate, Sample};
 use super::*;
 
+/// [`super::render_html`] of a certificate built as a value, given as its
+/// text (the report reads text).
+fn render_html(cert: &Value) -> Result<String, ReportError> {
+    super::render_html(&cert.to_string())
+}
+
+/// [`super::render_markdown`] of a certificate built as a value.
+fn render_markdown(cert: &Value, options: &MarkdownOptions) -> Result<MarkdownReport, ReportError> {
+    super::render_markdown(&cert.to_string(), options)
+}
+
 const SECTIONS: [&str; 9] = [
     "Summary",
     "Arena",
@@ -411,7 +422,8 @@ fn html_claims_set_commands_as_code() {
 fn counterexample_figures_zoom_onto_the_violation() {
     use super::plot::Zoom;
     let cert = certificate(Sample::Refuted2d);
-    let view = view::CertView::read(&cert).expect("a certificate");
+    let text = cert.to_string();
+    let view = view::CertView::read(&text).expect("a certificate");
     let figs = Figures::build(&view).expect("figures");
     let close = figs
         .arena
@@ -428,8 +440,9 @@ fn counterexample_figures_zoom_onto_the_violation() {
     // at t = 40 is [4.7, 5.3]²), far smaller than the 10 m arena.
     let scenario = view.scenario.as_ref().expect("scenario");
     let c = view
-        .failing()
-        .find(|o| o.verdict == "refuted")
+        .obligations
+        .refuted
+        .first()
         .and_then(|o| o.counterexample())
         .expect("counterexample");
     let z: Zoom = close_up(scenario, 40.0, &c.boxes, (0, 1)).expect("a view");
@@ -453,4 +466,232 @@ fn counterexample_figures_zoom_onto_the_violation() {
     assert_eq!((t0, t1), (98.0, 100.0));
     // No box, no close-up.
     assert!(close_up(scenario, 40.0, &[], (0, 1)).is_none());
+}
+
+// ---- The text reader (issue 12: no tree of the whole certificate) ----
+
+/// The witness size and method as the report computed them from a tree
+/// before it read text: the reference for the text reader.
+fn witness_reference(w: &Value) -> (Option<usize>, Option<String>) {
+    let size = match w {
+        Value::Null => None,
+        Value::Array(a) => Some(a.len()),
+        Value::Object(o) => ["slabs", "entries", "pieces", "items"]
+            .iter()
+            .find_map(|k| o.get(*k).and_then(Value::as_array).map(Vec::len))
+            .or_else(|| o.values().find_map(|x| x.as_array().map(Vec::len)))
+            .or(Some(1)),
+        _ => Some(1),
+    };
+    let by = view::get_str(w, "by").or_else(|| view::get_str(w, "kind"));
+    (size, by)
+}
+
+#[test]
+fn witness_shape_from_text_matches_the_tree() {
+    let shapes = [
+        json!(null),
+        json!(7),
+        json!("slabs"),
+        json!([]),
+        json!([1, [2, 3], {"a": 1}]),
+        json!({}),
+        json!({"by": "slabs", "slabs": [[0, 1], [1, 2], [2, 3]]}),
+        json!({"kind": "broad-phase", "pairs": [1, 2], "entries": {"x": 1}}),
+        json!({"by": 2.5, "zeta": [1], "alpha": [1, 2], "mid": "x"}),
+        json!({"by": true, "kind": "k", "items": [], "pieces": [1, 2]}),
+        json!({"by": {"nested": 1}, "kind": 12, "z": [[]]}),
+        json!({"by": -3, "only": {"slabs": [1, 2, 3]}}),
+        json!({"by": null, "kind": null, "entries": null, "b": [1], "a": "x"}),
+    ];
+    for w in shapes {
+        let cert = json!({"obligations": [{"id": "o", "verdict": "certified", "witness": w}]});
+        let text = cert.to_string();
+        let v = view::CertView::read(&text).expect("a certificate");
+        let ob = &v.obligations.certified[0];
+        assert_eq!(
+            (ob.witness_size(), ob.witness_by()),
+            witness_reference(&w),
+            "{w}"
+        );
+    }
+}
+
+/// Odd shapes anywhere are shown as absent or generically, never a
+/// failure, in both formats.
+#[test]
+fn odd_shaped_members_are_lenient() {
+    let certs = [
+        json!({"obligations": {"not": "a list"}, "side_conditions": 5, "tool": null,
+               "checker": {"settings": null}, "signature": [1], "falsification": "x"}),
+        json!({"obligations": [1, "two", null, [], {"id": 3, "agents": "a", "verdict": 4}],
+               "falsification": {"agents": {"a": 1}, "counterexamples": 7, "cases": "many"},
+               "scenario": {"content": null}, "plan": {"content": [1]}}),
+        json!({"plan": {"content": {"negotiation": {"rounds": {"r": 1}, "failure": 3}}},
+               "side_conditions": [null, [], {"input": "x"}, {"input": {"status": 1}}],
+               "obligations": [{"verdict": "refuted", "detail": [1, 2], "witness": "w"}]}),
+    ];
+    for cert in &certs {
+        let html = render_html(&cert).unwrap_or_else(|e| panic!("{cert}: {e}"));
+        for s in SECTIONS {
+            assert!(html.contains(&format!("{s}</h2>")), "missing section {s}");
+        }
+        assert_balanced(&html);
+        render_markdown(&cert, &MarkdownOptions::default())
+            .unwrap_or_else(|e| panic!("{cert}: {e}"));
+    }
+    // Records that are not objects still count, as verdict "unknown".
+    let html = render_html(&certs[1]).expect("renders");
+    assert!(
+        html.contains("5 total: 0 certified, 0 refuted, 0 inconclusive"),
+        "{html}"
+    );
+}
+
+#[test]
+fn text_that_is_not_strict_json_is_an_error() {
+    for bad in ["", "not json", "{\"a\": 1", "{\"a\":1,\"a\":2}", "[1] [2]"] {
+        assert!(
+            matches!(super::render_html(bad), Err(ReportError::Json(_))),
+            "{bad:?}"
+        );
+        assert!(
+            matches!(
+                super::render_markdown(bad, &MarkdownOptions::default()),
+                Err(ReportError::Json(_))
+            ),
+            "{bad:?}"
+        );
+    }
+    assert!(matches!(
+        super::render_html(" [1, 2] "),
+        Err(ReportError::NotACertificate(_))
+    ));
+    assert!(matches!(
+        super::render_html("\"tubecert-certificate/v2\""),
+        Err(ReportError::NotACertificate(_))
+    ));
+}
+
+/// Counts cover every record while only the listed rows are kept.
+#[test]
+fn many_obligations_are_counted_and_listed_up_to_the_limit() {
+    let mut cert = certificate(Sample::Refuted2d);
+    let n = 3 * MAX_TABLE_ROWS;
+    let extra: Vec<Value> = (0..n)
+        .map(|i| {
+            let verdict = ["certified", "inconclusive", "refuted"][i % 3];
+            json!({"id": format!("extra/{i}"), "kind": "extra", "agents": ["robot-1"],
+                   "verdict": verdict, "detail": {"time": 1.0 + i as f64}})
+        })
+        .collect();
+    let before = cert["obligations"].as_array().expect("list").len();
+    cert["obligations"]
+        .as_array_mut()
+        .expect("list")
+        .extend(extra);
+    let text = cert.to_string();
+    let view = view::CertView::read(&text).expect("a certificate");
+    let o = &view.obligations;
+    assert_eq!(o.total, before + n);
+    assert!(o.failing.len() == MAX_TABLE_ROWS && o.certified.len() <= MAX_TABLE_ROWS);
+    assert_eq!(o.failing_total, o.total - view.count("certified"));
+    assert!(view.count("refuted") > MAX_REFUTED_FIGURES);
+    assert_eq!(o.refuted.len(), MAX_REFUTED_FIGURES);
+    // Every refuted instant is a mark on robot-1's tube.
+    let marks = agent_marks(&view);
+    assert!(
+        marks["robot-1"].events.len() >= n / 3,
+        "{:?}",
+        marks["robot-1"]
+    );
+    assert!(marks["robot-1"].events.contains(&(1.0 + (n - 1) as f64)));
+    let html = super::render_html(&text).expect("renders");
+    assert!(html.contains(&format!(
+        "<tr><td>extra</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+        n / 3,
+        n / 3,
+        n / 3
+    )));
+    assert!(html.contains(&format!(
+        "… and {} more rows not listed.",
+        o.failing_total - MAX_TABLE_ROWS
+    )));
+    assert!(html.contains(&format!(
+        "… and {} more refuted obligations",
+        view.count("refuted") - 5
+    )));
+}
+
+/// A part too large to read as a whole is shown as its size; the kinds
+/// past the limit are counted together.
+#[test]
+fn oversized_parts_and_too_many_kinds_are_summarised() {
+    let mut cert = certificate(Sample::Certified2d);
+    let big: Vec<Value> = (0..view::MAX_VALUE_BYTES / 2 + 16)
+        .map(|_| json!(0))
+        .collect();
+    cert["side_conditions"] = json!([{"agent": "robot-1", "junk": big}]);
+    cert["checker"]["settings"] = json!({"junk": big});
+    let kinds: Vec<Value> = (0..view::MAX_KINDS + 7)
+        .map(
+            |i| json!({"id": format!("k{i}"), "kind": format!("kind-{i}"), "verdict": "certified"}),
+        )
+        .collect();
+    cert["obligations"] = json!(kinds);
+    let html = render_html(&cert).expect("renders");
+    // The side condition's row, the settings' section and their line under
+    // "What this certificate proves".
+    assert_eq!(html.matches("bytes of JSON, not shown)").count(), 3);
+    assert!(html.contains(&format!(
+        "<tr><td>… other kinds (past {})</td><td>7</td><td>0</td><td>0</td></tr>",
+        view::MAX_KINDS
+    )));
+    assert!(html.contains(&format!(
+        "obligations of further kinds (past the first {}): 7 of 7 certified",
+        view::MAX_KINDS
+    )));
+    assert_balanced(&html);
+}
+
+/// The falsification tables keep the order of the whole list: the summaries
+/// with failures first, then by worst margin, ties in file order.
+#[test]
+fn falsification_summaries_are_sorted_over_the_whole_list() {
+    let mut cert = certificate(Sample::Certified2d);
+    let n = 4 * MAX_TABLE_ROWS + 3;
+    let agents: Vec<Value> = (0..n)
+        .map(|i| {
+            json!({"agent": format!("a{i}"), "failures": u64::from(i == n - 1),
+                   "worst_margin": ((i * 7919) % 1000) as f64 / 1000.0})
+        })
+        .collect();
+    let reference: Vec<String> = {
+        let mut v: Vec<(bool, f64, usize)> = (0..n)
+            .map(|i| (i != n - 1, ((i * 7919) % 1000) as f64 / 1000.0, i))
+            .collect();
+        v.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
+        v.iter().map(|x| format!("a{}", x.2)).collect()
+    };
+    cert["falsification"]["agents"] = json!(agents);
+    let text = cert.to_string();
+    let view = view::CertView::read(&text).expect("a certificate");
+    let f = view.falsification.as_ref().expect("falsification");
+    assert_eq!(f.agents_total, n);
+    let got: Vec<String> = f
+        .agents
+        .iter()
+        .map(|a| a["agent"].as_str().expect("name").to_string())
+        .collect();
+    assert_eq!(got, reference[..MAX_TABLE_ROWS]);
+    let smallest: Vec<&str> = f.margins.iter().map(|m| m.0.as_str()).collect();
+    let mut by_margin: Vec<(f64, usize)> = (0..n)
+        .map(|i| (((i * 7919) % 1000) as f64 / 1000.0, i))
+        .collect();
+    by_margin.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let expect: Vec<String> = by_margin[..view::MAX_MARGINS]
+        .iter()
+        .map(|x| format!("a{}", x.1))
+        .collect();
+    assert_eq!(smallest, expect);
 }
