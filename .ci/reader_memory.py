@@ -8,8 +8,8 @@ tables, arrays of arrays), near the reader's size limit. Usage:
 per case and exits 1 if one is above 4x the file size plus 64 MiB (a small
 multiple of the input; one TOML case has an absolute bound, see ABSOLUTE),
 or if the exit code is not 1 or 2 (a refusal; never a panic or a kill).
-The report cases run only when named (they still cost 4-6 GB: `report`
-reads its certificate into a tree) and are printed, not held to the bound."""
+`report` presents what it can read, so its cases must exit 0, 1 or 2
+(REPORTS; a hostile certificate is still a report), held to the same bound."""
 import json
 import os
 import subprocess
@@ -24,6 +24,8 @@ ABSOLUTE = {"toml-weight-limit": 450 << 20}
 # are read as one small heap list each (Vec<Vec<f64>>), some 14 bytes of
 # memory per byte of `[0],` (19x on 16 MiB of valid-count hulls).
 KNOWN_OPEN = {"json-scenario-points", "toml-points-under-limit"}
+# `report` writes a report of what it can read: exit 0 is fine too.
+REPORTS = "report-"
 SCENARIO_BYTES = 16 * 1024 * 1024 - 4096  # just under the scenario limit
 JSON_BYTES = 60 << 20  # under the 64 MiB JSON limit
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -135,6 +137,73 @@ def cert_detail() -> str:
     return json.dumps(base).replace('"__junk__"', "[" + repeat("[0]", JSON_BYTES) + "]", 1)
 
 
+def cert_with(path: list, unit: str, budget: int = JSON_BYTES) -> str:
+    """The golden certificate with the list at `path` made of `unit`s."""
+    base = json.load(open(CERT))
+    node = base
+    for k in path[:-1]:
+        node = node[k]
+    node[path[-1]] = "__junk__"
+    return json.dumps(base).replace('"__junk__"', "[" + repeat(unit, budget) + "]", 1)
+
+
+def cert_obligations() -> str:
+    """Millions of tiny obligation records (each still counted)."""
+    return cert_with(["obligations"], "{}")
+
+
+def cert_refutations() -> str:
+    """Refuted records naming a plan agent, with a counterexample each (each
+    instant becomes a mark on the agent's tube)."""
+    unit = '{"verdict":"refuted","agents":["west"],"detail":{"time":1,"boxes":[]}}'
+    return cert_with(["obligations"], unit)
+
+
+def cert_broad() -> str:
+    """A bulk `pairs/broad` witness of tiny entries (it is counted, not built)."""
+    base = json.load(open(CERT))
+    ob = {"id": "pairs/broad", "kind": "pairs/broad", "agents": [], "verdict": "certified",
+          "witness": {"by": "broad-phase", "pairs": "__junk__"}}
+    base["obligations"].append(ob)
+    return json.dumps(base).replace('"__junk__"', "[" + repeat("[0,1]", JSON_BYTES) + "]", 1)
+
+
+def cert_plan_segments() -> str:
+    """A huge plan content: one tube of many segments (the plan reader's own
+    bound, below the segment limit), read strictly inside the certificate."""
+    base = json.load(open(CERT))
+    seg = json.dumps(base["plan"]["content"]["tubes"][0]["segments"][0], separators=(",", ":"))
+    return cert_with(["plan", "content", "tubes", 0, "segments"], seg)
+
+
+def cert_rounds() -> str:
+    """A negotiation log of millions of well-formed hub turns."""
+    unit = ('{"hub":"west","iteration":1,"updated":{"agent":"west","version":0},'
+            '"uploaded":[{"agent":"east","version":1}]}')
+    return cert_with(["plan", "content", "negotiation", "rounds"], unit)
+
+
+def cert_side_conditions() -> str:
+    """Tiny side conditions with a status each (every status is listed)."""
+    return cert_with(["side_conditions"], '{"input":{"status":""}}')
+
+
+def cert_falsification() -> str:
+    """Tiny per-agent summaries with a margin each (sorted while read)."""
+    return cert_with(["falsification", "agents"], '{"worst_margin":0}')
+
+
+def cert_names() -> str:
+    """One obligation naming millions of agents (the first few are read)."""
+    return cert_with(["obligations", 0, "agents"], '"west"')
+
+
+def cert_counterexamples() -> str:
+    """Tiny falsification counterexamples on a plan agent (each instant a
+    mark, once)."""
+    return cert_with(["falsification", "counterexamples"], '{"agent":"west","t":1}')
+
+
 def cases(tubecert: str):
     validate = lambda p: [tubecert, "validate", p]
     check = lambda p: [tubecert, "check", SCENARIO, p]
@@ -156,6 +225,15 @@ def cases(tubecert: str):
         ("shard-numbers", shard_shards, "json", merge),
         ("report-junk", cert_junk, "json", report),
         ("report-detail", cert_detail, "json", report),
+        ("report-obligations", cert_obligations, "json", report),
+        ("report-refutations", cert_refutations, "json", report),
+        ("report-broad-witness", cert_broad, "json", report),
+        ("report-plan-segments", cert_plan_segments, "json", report),
+        ("report-rounds", cert_rounds, "json", report),
+        ("report-side-conditions", cert_side_conditions, "json", report),
+        ("report-falsification", cert_falsification, "json", report),
+        ("report-counterexamples", cert_counterexamples, "json", report),
+        ("report-agent-names", cert_names, "json", report),
     ]
 
 
@@ -172,8 +250,6 @@ def main() -> int:
     for name, _, ext, command in cases(tubecert):
         if only and name not in only:
             continue
-        if not only and name.startswith("report-"):
-            continue  # opt-in: 5 GB and 20 s each until `report` is bounded
         path = f"{work}/hostile-{name}.{ext}"
         # Made by a child: a child's peak (ru_maxrss) starts from its
         # parent's resident size at fork, so this process stays small.
@@ -188,8 +264,8 @@ def main() -> int:
         said = " ".join(open(f"{path}.out", errors="replace").read().split())
         peak = usage.ru_maxrss * 1024
         limit = ABSOLUTE.get(name, LIMIT_FACTOR * size + LIMIT_EXTRA)
-        ok = code in (1, 2) and peak <= limit
-        if name.startswith("report-") or name in KNOWN_OPEN:
+        ok = code in ((0, 1, 2) if name.startswith(REPORTS) else (1, 2)) and peak <= limit
+        if name in KNOWN_OPEN:
             ok = code in (0, 1, 2)  # measured, not yet bounded (see above)
             mark = "open" if peak > limit else "ok"
         else:
@@ -198,6 +274,8 @@ def main() -> int:
               f"{seconds:.1f} s, exit {code}: {said[:150]}", flush=True)
         if not os.environ.get("KEEP"):
             os.remove(path)
+            if os.path.exists(path + ".html"):
+                os.remove(path + ".html")  # a report's output
         if not ok:
             failed += 1
     return 1 if failed else 0

@@ -210,6 +210,35 @@ struct RawPlan {
     negotiation: Option<Negotiation>,
 }
 
+/// Strict JSON, read straight from the text (no tree), with the path of a
+/// typed error.
+fn read_raw<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, PlanError> {
+    crate::json::read_strict(text).map_err(|e| match e {
+        crate::json::ReadError::Strict(e) => {
+            invalid("", crate::scenario::friendly(&format!("JSON error: {e}")))
+        }
+        crate::json::ReadError::Typed(e) => invalid(
+            crate::scenario::field_path(e.path()),
+            crate::scenario::friendly(&e.inner().to_string()),
+        ),
+    })
+}
+
+/// [`RawPlan`] with the negotiation log skipped (any JSON value).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPlanSkippingLog {
+    format: String,
+    scenario: String,
+    #[serde(default)]
+    scenario_sha256: Option<String>,
+    horizon: f64,
+    #[serde(deserialize_with = "tubes")]
+    tubes: Vec<RawTube>,
+    #[serde(default, rename = "negotiation")]
+    _negotiation: Option<serde::de::IgnoredAny>,
+}
+
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTube {
@@ -379,17 +408,23 @@ impl Plan {
 
     /// Parses plan JSON, checking every structural rule.
     pub fn from_json_str(text: &str) -> Result<Plan, PlanError> {
-        // Checked strictly without a tree, then read straight from the text.
-        let raw: RawPlan = crate::json::read_strict(text).map_err(|e| match e {
-            crate::json::ReadError::Strict(e) => {
-                invalid("", crate::scenario::friendly(&format!("JSON error: {e}")))
-            }
-            crate::json::ReadError::Typed(e) => invalid(
-                crate::scenario::field_path(e.path()),
-                crate::scenario::friendly(&e.inner().to_string()),
-            ),
-        })?;
-        Plan::from_raw(raw)
+        Plan::from_raw(read_raw(text)?)
+    }
+
+    /// [`Plan::from_json_str`] with the negotiation log skipped unread (the
+    /// plan has none; every other rule is checked): for a reader that reads
+    /// the log its own way, such as the report, so that a long log costs no
+    /// typed copy.
+    pub fn from_json_str_without_log(text: &str) -> Result<Plan, PlanError> {
+        let raw: RawPlanSkippingLog = read_raw(text)?;
+        Plan::from_raw(RawPlan {
+            format: raw.format,
+            scenario: raw.scenario,
+            scenario_sha256: raw.scenario_sha256,
+            horizon: raw.horizon,
+            tubes: raw.tubes,
+            negotiation: None,
+        })
     }
 
     /// Builds a plan from an already parsed JSON value (e.g. one embedded in a

@@ -22,7 +22,7 @@
 use std::collections::{HashMap, HashSet};
 use std::fmt;
 
-use serde::de::{self, Deserialize, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
+use serde::de::{Deserialize, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
 use serde_json::value::RawValue;
 use serde_json::Value;
 
@@ -49,6 +49,17 @@ pub(crate) const MAX_KINDS: usize = MAX_TABLE_ROWS;
 
 /// Boxes of refuted obligations drawn in the arena figure.
 const MAX_REFUTED_BOXES: usize = 40;
+
+/// Counterexample instants marked per agent and source (obligations,
+/// falsification): distinct, the first ones.
+pub(crate) const MAX_EVENTS: usize = 100;
+
+/// Names read from one list of agents (an obligation's, a collision's);
+/// the rest is counted.
+pub(crate) const MAX_NAMES: usize = 64;
+
+/// Side condition statuses listed (two per agent of the largest team).
+const MAX_STATUSES: usize = 2 * crate::scenario::validate::MAX_AGENTS;
 
 /// Per-agent worst margins kept for the Markdown summary.
 pub(crate) const MAX_MARGINS: usize = 16;
@@ -462,17 +473,25 @@ fn each<'a>(raw: &'a RawValue, mut f: impl FnMut(&'a RawValue)) -> bool {
     de.deserialize_seq(Each(&mut f)).is_ok()
 }
 
-/// The strings of an array (other elements skipped).
+/// The strings of an array (other elements skipped), the first
+/// [`MAX_NAMES`] of them, then `… (N in all)` if there are more.
 fn raw_strings(raw: Option<&RawValue>) -> Vec<String> {
     let mut out = Vec::new();
+    let mut n = 0usize;
     if let Some(raw) = raw {
         each(raw, |x| {
             if x.get().starts_with('"') {
                 if let Ok(s) = serde_json::from_str::<String>(x.get()) {
-                    out.push(s);
+                    n += 1;
+                    if n <= MAX_NAMES {
+                        out.push(s);
+                    }
                 }
             }
         });
+    }
+    if n > MAX_NAMES {
+        out.push(format!("… ({n} in all)"));
     }
     out
 }
@@ -481,36 +500,6 @@ fn raw_strings(raw: Option<&RawValue>) -> Vec<String> {
 fn raw_version(raw: Option<&RawValue>) -> Option<(String, u64)> {
     let v: Version = members(raw?)?;
     Some((raw_str(v.agent)?, raw_u64(v.version).unwrap_or(0)))
-}
-
-/// The object's text without the member `name` (for a second reading).
-fn without_member(raw: &RawValue, name: &str) -> Option<String> {
-    struct Rebuild<'n>(&'n str);
-    impl<'de> Visitor<'de> for Rebuild<'_> {
-        type Value = String;
-        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-            f.write_str("an object")
-        }
-        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<String, A::Error> {
-            let mut out = String::from("{");
-            while let Some(k) = map.next_key::<std::borrow::Cow<'de, str>>()? {
-                let v = map.next_value::<&'de RawValue>()?;
-                if k == self.0 {
-                    continue;
-                }
-                if out.len() > 1 {
-                    out.push(',');
-                }
-                out.push_str(&serde_json::to_string(&k).map_err(de::Error::custom)?);
-                out.push(':');
-                out.push_str(v.get());
-            }
-            out.push('}');
-            Ok(out)
-        }
-    }
-    let mut de = serde_json::Deserializer::from_str(raw.get());
-    de.deserialize_map(Rebuild(name)).ok()
 }
 
 impl<'a> CertView<'a> {
@@ -607,21 +596,12 @@ impl<'a> CertView<'a> {
     }
 }
 
-/// The plan, strictly; if only the negotiation log does not fit the plan
-/// reader (its shape is still evolving), the tubes without it.
+/// The plan's tubes, strictly; the negotiation log is skipped (its shape is
+/// still evolving, and the report reads it leniently on its own, see
+/// [`read_negotiation`]), so a long log costs no typed copy.
 fn read_plan(content: Option<&RawValue>) -> Result<Plan, String> {
     let content = content.ok_or_else(|| "the certificate has no plan.content".to_string())?;
-    match Plan::from_json_str(content.get()) {
-        Ok(p) => Ok(p),
-        Err(first) => {
-            let has_log = members::<PlanContent>(content).is_some_and(|c| c.negotiation.is_some());
-            if !has_log {
-                return Err(first.to_string());
-            }
-            let stripped = without_member(content, "negotiation").ok_or(first.to_string())?;
-            Plan::from_json_str(&stripped).map_err(|_| first.to_string())
-        }
-    }
+    Plan::from_json_str_without_log(content.get()).map_err(|e| e.to_string())
 }
 
 impl<'a> Obligations<'a> {
@@ -666,7 +646,7 @@ impl<'a> Obligations<'a> {
             if let Some(t) = c.time {
                 for a in &ob.agents {
                     if plan_agents.contains(a.as_str()) {
-                        self.events.entry(a.clone()).or_default().push(t);
+                        mark(&mut self.events, a, t);
                     }
                 }
             }
@@ -707,8 +687,20 @@ impl<'a> Obligations<'a> {
     }
 }
 
+/// Marks the instant `t` on agent `a`, once, up to [`MAX_EVENTS`] instants.
+fn mark(events: &mut HashMap<String, Vec<f64>>, a: &str, t: f64) {
+    if let Some(ts) = events.get_mut(a) {
+        if ts.len() < MAX_EVENTS && !ts.contains(&t) {
+            ts.push(t);
+        }
+    } else {
+        events.insert(a.to_string(), vec![t]);
+    }
+}
+
 fn read_side_conditions(raw: Option<&RawValue>, budget: &mut Budget) -> SideView {
     let mut side = SideView::default();
+    let mut statuses = 0usize;
     let mut add = |x: &RawValue| {
         let v = value_of(x);
         side.total += 1;
@@ -719,10 +711,13 @@ fn read_side_conditions(raw: Option<&RawValue>, budget: &mut Budget) -> SideView
                 .and_then(|s| s.get("status"))
                 .and_then(Value::as_str)
             {
-                if !side.statuses.is_empty() {
-                    side.statuses.push_str(", ");
+                statuses += 1;
+                if statuses <= MAX_STATUSES {
+                    if !side.statuses.is_empty() {
+                        side.statuses.push_str(", ");
+                    }
+                    side.statuses.push_str(&format!("{agent} {k}: {st}"));
                 }
-                side.statuses.push_str(&format!("{agent} {k}: {st}"));
             }
         }
         let bad = super::html::bad_status(&v);
@@ -745,6 +740,10 @@ fn read_side_conditions(raw: Option<&RawValue>, budget: &mut Budget) -> SideView
                 add(r);
             }
         }
+    }
+    if statuses > MAX_STATUSES {
+        let more = statuses - MAX_STATUSES;
+        side.statuses.push_str(&format!(", … ({more} more)"));
     }
     side
 }
@@ -946,7 +945,7 @@ fn read_falsification(
                 .filter(|a| plan_agents.contains(a.as_str()))
             {
                 if let Some(t) = c.time {
-                    fv.events.entry(a.clone()).or_default().push(t);
+                    mark(&mut fv.events, a, t);
                 }
                 if fv.cex_agents.len() < MAX_TUBE_FIGURES && !fv.cex_agents.contains(a) {
                     fv.cex_agents.push(a.clone());
