@@ -115,3 +115,78 @@ fn report_rejects_duplicate_keys_and_other_formats_with_exit_2() {
     ]);
     assert_eq!(code, 2);
 }
+
+/// Text that is not JSON at all is a clear input error (exit 2), and no
+/// report is written.
+#[test]
+fn report_of_a_file_that_is_not_json_is_exit_2() {
+    let d = scratch("notjson");
+    let out = d.join("R.html");
+    for (name, text) in [
+        ("words.json", "this is not JSON"),
+        (
+            "cut.json",
+            "{\"format\": \"tubecert-certificate/v2\", \"obligations\": [{}",
+        ),
+        ("two.json", "{} {}"),
+    ] {
+        let p = d.join(name);
+        std::fs::write(&p, text).expect("write");
+        let (code, _, err) = tubecert(&[
+            "report".as_ref(),
+            p.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ]);
+        assert_eq!(code, 2, "{name}: {err}");
+        assert!(
+            err.contains("reading") && err.contains(name),
+            "{name}: {err}"
+        );
+        assert!(!out.exists(), "{name}");
+    }
+}
+
+/// A golden certificate with a hundred thousand extra tiny obligation
+/// records (the shape that cost a tree ~90 bytes a byte): every record is
+/// counted, every odd one shown as absent.
+#[test]
+fn report_counts_every_record_of_a_long_obligation_list() {
+    let d = scratch("long");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text =
+        std::fs::read_to_string(root.join("certificates/head-on-swap.json")).expect("golden");
+    let mut cert: serde_json::Value = serde_json::from_str(&text).expect("json");
+    let list = cert["obligations"].as_array_mut().expect("list");
+    let before = list.len();
+    let n = 100_000;
+    list.extend((0..n).map(|i| match i % 3 {
+        0 => serde_json::json!({}),
+        1 => serde_json::json!([]),
+        _ => serde_json::json!({"verdict": "certified", "kind": "extra", "witness": [i]}),
+    }));
+    let p = d.join("long.json");
+    std::fs::write(&p, cert.to_string()).expect("write");
+    let out = d.join("R.html");
+    let (code, _, err) = tubecert(&[
+        "report".as_ref(),
+        p.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(&out).expect("report");
+    let certified = before + n / 3;
+    assert!(
+        html.contains(&format!(
+            "{} total: {certified} certified, 0 refuted, 0 inconclusive",
+            before + n
+        )),
+        "counts"
+    );
+    assert!(html.contains(&format!(
+        "<tr><td>extra</td><td>{}</td><td>0</td><td>0</td></tr>",
+        n / 3
+    )));
+    assert!(html.contains(&format!("… and {} more rows not listed.", n - n / 3 - 300)));
+}

@@ -598,14 +598,17 @@ fn many_obligations_are_counted_and_listed_up_to_the_limit() {
     assert_eq!(o.failing_total, o.total - view.count("certified"));
     assert!(view.count("refuted") > MAX_REFUTED_FIGURES);
     assert_eq!(o.refuted.len(), MAX_REFUTED_FIGURES);
-    // Every refuted instant is a mark on robot-1's tube.
+    // The refuted instants are marks on robot-1's tube: distinct, the first
+    // MAX_EVENTS of them (the sample's own at t = 40 first).
     let marks = agent_marks(&view);
-    assert!(
-        marks["robot-1"].events.len() >= n / 3,
-        "{:?}",
-        marks["robot-1"]
-    );
-    assert!(marks["robot-1"].events.contains(&(1.0 + (n - 1) as f64)));
+    let events = &marks["robot-1"].events;
+    assert_eq!(events.len(), view::MAX_EVENTS, "{events:?}");
+    assert_eq!(events[0], 40.0);
+    assert_eq!(events[1], 1.0 + 2.0, "the first extra refutation (i = 2)");
+    let mut distinct = events.clone();
+    distinct.sort_by(f64::total_cmp);
+    distinct.dedup();
+    assert_eq!(distinct.len(), events.len());
     let html = super::render_html(&text).expect("renders");
     assert!(html.contains(&format!(
         "<tr><td>extra</td><td>{}</td><td>{}</td><td>{}</td></tr>",
@@ -694,4 +697,25 @@ fn falsification_summaries_are_sorted_over_the_whole_list() {
         .map(|x| format!("a{}", x.1))
         .collect();
     assert_eq!(smallest, expect);
+}
+
+/// The report reads the plan's tubes strictly and its log on its own: the
+/// plan reader without the log checks everything else.
+#[test]
+fn plan_without_log_reads_the_tubes_and_skips_any_log() {
+    let cert = certificate(Sample::Certified2d);
+    let content = &cert["plan"]["content"];
+    let full = crate::plan::Plan::from_json_str(&content.to_string()).expect("a plan");
+    let mut odd = content.clone();
+    odd["negotiation"] = json!({"rounds": "not a list", "future": [1, 2]});
+    let skipped = crate::plan::Plan::from_json_str_without_log(&odd.to_string()).expect("read");
+    assert!(full.negotiation.is_some() && skipped.negotiation.is_none());
+    assert_eq!(full.tubes, skipped.tubes);
+    let mut unknown = content.clone();
+    unknown["junk"] = json!(1);
+    let e = crate::plan::Plan::from_json_str_without_log(&unknown.to_string()).unwrap_err();
+    assert!(e.to_string().contains("junk"), "{e}");
+    let mut bad = content.clone();
+    bad["horizon"] = json!(-1);
+    assert!(crate::plan::Plan::from_json_str_without_log(&bad.to_string()).is_err());
 }
