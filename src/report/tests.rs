@@ -532,12 +532,12 @@ fn odd_shaped_members_are_lenient() {
                "obligations": [{"verdict": "refuted", "detail": [1, 2], "witness": "w"}]}),
     ];
     for cert in &certs {
-        let html = render_html(&cert).unwrap_or_else(|e| panic!("{cert}: {e}"));
+        let html = render_html(cert).unwrap_or_else(|e| panic!("{cert}: {e}"));
         for s in SECTIONS {
             assert!(html.contains(&format!("{s}</h2>")), "missing section {s}");
         }
         assert_balanced(&html);
-        render_markdown(&cert, &MarkdownOptions::default())
+        render_markdown(cert, &MarkdownOptions::default())
             .unwrap_or_else(|e| panic!("{cert}: {e}"));
     }
     // Records that are not objects still count, as verdict "unknown".

@@ -732,13 +732,10 @@ fn read_side_conditions(raw: Option<&RawValue>, budget: &mut Budget) -> SideView
             side.rows.push(budget.keep(n, v));
         }
     };
-    match raw {
-        None => {}
-        Some(r) if r.get() == "null" => {}
-        Some(r) => {
-            if !each(r, &mut add) {
-                add(r);
-            }
+    // A list element by element; `null` is none; anything else one entry.
+    if let Some(r) = raw.filter(|r| r.get() != "null") {
+        if !each(r, &mut add) {
+            add(r);
         }
     }
     if statuses > MAX_STATUSES {
