@@ -169,8 +169,9 @@ def cert_broad() -> str:
 
 
 def cert_plan_segments() -> str:
-    """A huge plan content: one tube of many segments (the plan reader's own
-    bound, below the segment limit), read strictly inside the certificate."""
+    """A huge plan content: one tube of more segments than the limit, read by
+    the strict plan reader inside the certificate (it stops at the limit; the
+    report says the plan could not be read)."""
     base = json.load(open(CERT))
     seg = json.dumps(base["plan"]["content"]["tubes"][0]["segments"][0], separators=(",", ":"))
     return cert_with(["plan", "content", "tubes", 0, "segments"], seg)
@@ -184,7 +185,7 @@ def cert_rounds() -> str:
 
 
 def cert_side_conditions() -> str:
-    """Tiny side conditions with a status each (every status is listed)."""
+    """Tiny side conditions with a status each (the first 20,000 listed)."""
     return cert_with(["side_conditions"], '{"input":{"status":""}}')
 
 
