@@ -837,7 +837,7 @@ fn falsification(o: &mut String, view: &CertView, figs: &Figures) {
             {
                 figure(o, fig);
             }
-            o.push_str(&value_html(&c.raw, 0));
+            o.push_str(&value_html(&c.value(), 0));
             o.push('\n');
         }
     }

@@ -719,3 +719,32 @@ fn plan_without_log_reads_the_tubes_and_skips_any_log() {
     bad["horizon"] = json!(-1);
     assert!(crate::plan::Plan::from_json_str_without_log(&bad.to_string()).is_err());
 }
+
+/// Counterexamples are read as values one at a time, when shown: many large
+/// ones are all shown in full, past the budget of kept values.
+#[test]
+fn many_large_counterexamples_are_all_shown() {
+    let mut cert = certificate(Sample::Refuted2d);
+    let trace: Vec<Value> = (0..1000)
+        .map(|i| json!({"t": i as f64 * 0.01, "x": [1.0 + i as f64, 2.0]}))
+        .collect();
+    let n = 60;
+    let cexes: Vec<Value> = (0..n)
+        .map(|i| json!({"agent": "robot-1", "time": 10.0 + i as f64, "trajectory": trace}))
+        .collect();
+    let total: usize = cexes.iter().map(|c| c.to_string().len()).sum();
+    assert!(total > 2 * view::VALUE_BUDGET, "{total}");
+    cert["falsification"]["counterexamples"] = json!(cexes);
+    let html = render_html(&cert).expect("renders");
+    assert!(!html.contains("bytes of JSON, not shown"));
+    assert!(html.contains(&format!("<h3>Counterexamples ({n})</h3>")));
+    assert!(html.contains(&format!(
+        "<h4>Counterexample {n}: agent robot-1, t = {}",
+        10 + n - 1
+    )));
+    assert_eq!(
+        html.matches("1000 entries").count(),
+        n,
+        "each trace summarised"
+    );
+}

@@ -79,7 +79,7 @@ pub(crate) struct CertView<'a> {
     pub checker_settings: Option<Value>,
     pub obligations: Obligations<'a>,
     pub side_conditions: SideView,
-    pub falsification: Option<FalsView>,
+    pub falsification: Option<FalsView<'a>>,
     pub signature: Option<SigView>,
 }
 
@@ -206,7 +206,7 @@ pub(crate) struct CollisionView {
 }
 
 /// The falsification campaign.
-pub(crate) struct FalsView {
+pub(crate) struct FalsView<'a> {
     pub seed: Option<String>,
     pub cases: Option<u64>,
     pub failed: Option<u64>,
@@ -222,7 +222,7 @@ pub(crate) struct FalsView {
     /// Number of counterexamples.
     pub counterexamples_total: usize,
     /// The first [`MAX_TABLE_ROWS`] counterexamples.
-    pub counterexamples: Vec<FalsCex>,
+    pub counterexamples: Vec<FalsCex<'a>>,
     /// Counterexample instants per agent of the plan.
     pub events: HashMap<String, Vec<f64>>,
     /// Agents of the plan with a counterexample, first seen first (at most
@@ -231,8 +231,9 @@ pub(crate) struct FalsView {
 }
 
 /// One falsification counterexample, with the parts found under plausible keys.
-pub(crate) struct FalsCex {
-    pub raw: Value,
+pub(crate) struct FalsCex<'a> {
+    /// Its text (read as a value when shown, [`FalsCex::value`]).
+    raw: &'a RawValue,
     pub agent: Option<String>,
     pub time: Option<f64>,
     pub margin: Option<f64>,
@@ -887,12 +888,12 @@ fn margin_order(a: &(String, f64, u64), b: &(String, f64, u64)) -> std::cmp::Ord
     a.1.total_cmp(&b.1)
 }
 
-fn read_falsification(
-    raw: &RawValue,
+fn read_falsification<'a>(
+    raw: &'a RawValue,
     plan_agents: &HashSet<&str>,
     budget: &mut Budget,
-) -> FalsView {
-    let f: Fals = members_or_default(Some(raw));
+) -> FalsView<'a> {
+    let f: Fals<'a> = members_or_default(Some(raw));
     let mut agents_total = 0;
     let mut by_summary = Smallest::new(MAX_TABLE_ROWS);
     let mut by_margin = Smallest::new(MAX_MARGINS);
@@ -935,7 +936,7 @@ fn read_falsification(
             let i = fv.counterexamples_total;
             fv.counterexamples_total += 1;
             let v = value_of(x);
-            let c = read_falsification_cex(v, i < MAX_CEX_FIGURES);
+            let c = read_falsification_cex(x, &v, i < MAX_CEX_FIGURES);
             if let Some(a) = c
                 .agent
                 .as_ref()
@@ -949,18 +950,17 @@ fn read_falsification(
                 }
             }
             if fv.counterexamples.len() < MAX_TABLE_ROWS {
-                let raw = budget.keep(x.get().len(), c.raw);
-                fv.counterexamples.push(FalsCex { raw, ..c });
+                fv.counterexamples.push(c);
             }
         });
     }
     fv
 }
 
-fn read_falsification_cex(v: Value, with_trajectory: bool) -> FalsCex {
+fn read_falsification_cex<'a>(raw: &'a RawValue, v: &Value, with_trajectory: bool) -> FalsCex<'a> {
     let state_keys = ["x", "state", "position", "p"];
     let trajectory = if with_trajectory {
-        lookup(&v, &["trajectory", "trace", "states"])
+        lookup(v, &["trajectory", "trace", "states"])
             .and_then(Value::as_array)
             .map(|a| {
                 a.iter()
@@ -976,7 +976,7 @@ fn read_falsification_cex(v: Value, with_trajectory: bool) -> FalsCex {
         Vec::new()
     };
     FalsCex {
-        agent: lookup(&v, &["agent", "case.agent"]).and_then(|a| a.as_str().map(str::to_string)),
+        agent: lookup(v, &["agent", "case.agent"]).and_then(|a| a.as_str().map(str::to_string)),
         time: lookup_f64(
             &v,
             &[
@@ -988,9 +988,9 @@ fn read_falsification_cex(v: Value, with_trajectory: bool) -> FalsCex {
                 "t_worst",
             ],
         ),
-        margin: lookup_f64(&v, &["margin", "worst_margin", "violation.margin"])
-            .or_else(|| lookup_f64(&v, &["max_abs_e", "violation.e", "e"]).map(|e| 1.0 - e.abs())),
-        initial_state: lookup(&v, &["initial_state", "x0", "state0", "input.x0"])
+        margin: lookup_f64(v, &["margin", "worst_margin", "violation.margin"])
+            .or_else(|| lookup_f64(v, &["max_abs_e", "violation.e", "e"]).map(|e| 1.0 - e.abs())),
+        initial_state: lookup(v, &["initial_state", "x0", "state0", "input.x0"])
             .and_then(as_vec_f64),
         state: lookup(
             &v,
@@ -998,7 +998,14 @@ fn read_falsification_cex(v: Value, with_trajectory: bool) -> FalsCex {
         )
         .and_then(as_vec_f64),
         trajectory,
-        raw: v,
+        raw,
+    }
+}
+
+impl FalsCex<'_> {
+    /// The whole counterexample as a [`Value`] (its size if too large).
+    pub fn value(&self) -> Value {
+        value_of(self.raw)
     }
 }
 
