@@ -205,6 +205,19 @@ def cert_counterexamples() -> str:
     return cert_with(["falsification", "counterexamples"], '{"agent":"west","t":1}')
 
 
+def cert_value_parts() -> str:
+    """Counterexamples and side conditions of ~200 KB of tiny objects each:
+    the parts a table shows as values (each read alone, under a size cap,
+    and those kept within a budget)."""
+    tiny = '{"junk":[' + repeat('{"a":0}', 200_000) + "]}"
+    base = json.load(open(CERT))
+    base["falsification"]["counterexamples"] = "__cex__"
+    base["side_conditions"] = "__side__"
+    half = JSON_BYTES // 2
+    return (json.dumps(base).replace('"__cex__"', "[" + repeat(tiny, half) + "]", 1)
+            .replace('"__side__"', "[" + repeat(tiny, half) + "]", 1))
+
+
 def cases(tubecert: str):
     validate = lambda p: [tubecert, "validate", p]
     check = lambda p: [tubecert, "check", SCENARIO, p]
@@ -235,6 +248,7 @@ def cases(tubecert: str):
         ("report-falsification", cert_falsification, "json", report),
         ("report-counterexamples", cert_counterexamples, "json", report),
         ("report-agent-names", cert_names, "json", report),
+        ("report-value-parts", cert_value_parts, "json", report),
     ]
 
 
