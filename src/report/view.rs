@@ -11,10 +11,11 @@
 //! ([`MAX_TABLE_ROWS`]), the marks of the figures. The parts whose shape
 //! belongs to other modules (obligation `detail` and `witness`, side
 //! conditions, falsification summaries and counterexamples) are looked up
-//! under plausible keys and otherwise shown generically; the few of them a
-//! table shows become a [`Value`] each, of at most [`MAX_VALUE_BYTES`] of
-//! text, and all of them together at most [`VALUE_BUDGET`] (a larger one is
-//! shown as its size). So memory stays a small multiple of the file whatever
+//! under plausible keys and otherwise shown generically; the few of them
+//! the report shows become a [`Value`] each, of at most [`MAX_VALUE_BYTES`]
+//! of text (a larger one is shown as its size): details and counterexamples
+//! one at a time when shown, the rows a table needs together (side
+//! conditions, summaries, settings) within [`VALUE_BUDGET`] in all. So memory stays a small multiple of the file whatever
 //! its shape. A missing or unexpected field never makes the report fail: it
 //! is shown as absent. Nothing here is verified — that is `tubecert
 //! verify`'s job.
@@ -978,7 +979,7 @@ fn read_falsification_cex<'a>(raw: &'a RawValue, v: &Value, with_trajectory: boo
     FalsCex {
         agent: lookup(v, &["agent", "case.agent"]).and_then(|a| a.as_str().map(str::to_string)),
         time: lookup_f64(
-            &v,
+            v,
             &[
                 "time",
                 "t",
@@ -993,7 +994,7 @@ fn read_falsification_cex<'a>(raw: &'a RawValue, v: &Value, with_trajectory: boo
         initial_state: lookup(v, &["initial_state", "x0", "state0", "input.x0"])
             .and_then(as_vec_f64),
         state: lookup(
-            &v,
+            v,
             &["state", "final_state", "violation.state", "violation.x"],
         )
         .and_then(as_vec_f64),
