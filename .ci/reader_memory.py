@@ -24,6 +24,8 @@ ABSOLUTE = {"toml-weight-limit": 450 << 20}
 # are read as one small heap list each (Vec<Vec<f64>>), some 14 bytes of
 # memory per byte of `[0],` (19x on 16 MiB of valid-count hulls).
 KNOWN_OPEN = {"json-scenario-points", "toml-points-under-limit"}
+# Valid files (exit 0): what a file costs once read, validated and hashed.
+VALID = {"json-hulls-2d", "json-hulls-3d", "json-hulls-long-numbers"}
 SCENARIO_BYTES = 16 * 1024 * 1024 - 4096  # just under the scenario limit
 JSON_BYTES = 60 << 20  # under the 64 MiB JSON limit
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -93,6 +95,25 @@ def json_scenario_points() -> str:
     return head[:-1] + ', "obstacles": [' + repeat(unit, SCENARIO_BYTES - len(head) - 20) + "]}"
 
 
+def json_hulls(dim: int, coordinate: str) -> str:
+    """A valid scenario (exit 0) of as many 1,000-point hulls as fit: the
+    reading, the validation and the canonical hash of large hulls."""
+    head = json.dumps({"format": "tubecert-scenario/v1", "name": "hostile", "dimension": dim,
+                       "horizon": 10.0, "arena": {"lo": [0] * dim, "hi": [10] * dim},
+                       "agents": [{"name": "a", "start": {"lo": [1] * dim, "hi": [2] * dim},
+                                   "target": {"lo": [8] * dim, "hi": [9] * dim},
+                                   "deadline": 10, "controller": {"gain": 1},
+                                   "dynamics": {"model": "single_integrator"}}]})
+    point = "[" + ",".join([coordinate] * dim) + "]"
+    units = []
+    budget = SCENARIO_BYTES - len(head) - 20
+    while budget > 0:
+        unit = '{"name":"o%d","convex":{"points":[%s]}}' % (len(units), ",".join([point] * 1000))
+        budget -= len(unit) + 1
+        units.append(unit)
+    return head[:-1] + ', "obstacles": [' + ",".join(units[:-1]) + "]}"
+
+
 def json_scenario_junk() -> str:
     return '{"junk": [' + repeat('{"a":0}', SCENARIO_BYTES - 16) + "]}"
 
@@ -149,6 +170,9 @@ def cases(tubecert: str):
         ("json-scenario", json_scenario, "json", validate),
         ("json-scenario-points", json_scenario_points, "json", validate),
         ("json-scenario-junk", json_scenario_junk, "json", validate),
+        ("json-hulls-2d", lambda: json_hulls(2, "5"), "json", validate),
+        ("json-hulls-3d", lambda: json_hulls(3, "5"), "json", validate),
+        ("json-hulls-long-numbers", lambda: json_hulls(2, "9e15"), "json", validate),
         ("plan-junk", plan_junk, "json", check),
         ("plan-coefficients", plan_coefficients, "json", check),
         ("plan-segments", plan_segments, "json", check),
@@ -188,7 +212,7 @@ def main() -> int:
         said = " ".join(open(f"{path}.out", errors="replace").read().split())
         peak = usage.ru_maxrss * 1024
         limit = ABSOLUTE.get(name, LIMIT_FACTOR * size + LIMIT_EXTRA)
-        ok = code in (1, 2) and peak <= limit
+        ok = code in ((0,) if name in VALID else (1, 2)) and peak <= limit
         if name.startswith("report-") or name in KNOWN_OPEN:
             ok = code in (0, 1, 2)  # measured, not yet bounded (see above)
             mark = "open" if peak > limit else "ok"

@@ -547,6 +547,520 @@ fn push_string(out: &mut String, s: &str) {
     out.push('"');
 }
 
+/// Writes the canonical form of a serialisable value (the bytes of
+/// [`to_canonical_string`] of `serde_json::to_value(value)`) to `out`, as
+/// it goes: no tree and no buffer of the text (issue 12: a scenario's tree
+/// cost some 100 bytes a hull point). Each object is serialised once to
+/// learn its keys and then once per key, in canonical order, writing only
+/// that member, so only the keys are ever held. An error (a shape the tree
+/// would map in ways this does not follow: enum variants with data outside
+/// `flatten`, byte strings, keys that are not strings, a key twice) means
+/// "take the tree": callers fall back to [`to_canonical_string`].
+pub fn write_canonical<T: serde::Serialize + ?Sized>(
+    value: &T,
+    out: &mut dyn std::fmt::Write,
+) -> Result<(), StreamError> {
+    match value.serialize(stream::Keys)? {
+        Some(mut keys) => {
+            keys.sort_by(|a, b| a.encode_utf16().cmp(b.encode_utf16()));
+            if keys.windows(2).any(|w| w[0] == w[1]) {
+                return Err(StreamError("a key twice".into()));
+            }
+            put(out, "{")?;
+            for (i, key) in keys.iter().enumerate() {
+                let mut text = String::new();
+                if i > 0 {
+                    text.push(',');
+                }
+                push_string(&mut text, key);
+                text.push(':');
+                put(out, &text)?;
+                value.serialize(stream::Pick { key, out })?;
+            }
+            put(out, "}")
+        }
+        None => value.serialize(stream::Direct { out }),
+    }
+}
+
+/// Lower-case hex SHA-256 of [`write_canonical`]'s bytes, hashed as written.
+pub fn sha256_of_serialized<T: serde::Serialize + ?Sized>(
+    value: &T,
+) -> Result<String, StreamError> {
+    struct Hasher(Sha256);
+    impl std::fmt::Write for Hasher {
+        fn write_str(&mut self, s: &str) -> std::fmt::Result {
+            self.0.update(s.as_bytes());
+            Ok(())
+        }
+    }
+    let mut h = Hasher(Sha256::new());
+    write_canonical(value, &mut h)?;
+    let mut s = String::with_capacity(64);
+    for b in h.0.finalize() {
+        s.push_str(&format!("{b:02x}"));
+    }
+    Ok(s)
+}
+
+/// Why [`write_canonical`] did not write a value (the caller takes the
+/// tree instead).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("no streamed canonical form: {0}")]
+pub struct StreamError(String);
+
+impl serde::ser::Error for StreamError {
+    fn custom<M: std::fmt::Display>(msg: M) -> Self {
+        StreamError(msg.to_string())
+    }
+}
+
+fn put(out: &mut dyn std::fmt::Write, s: &str) -> Result<(), StreamError> {
+    out.write_str(s)
+        .map_err(|_| StreamError("the output refused".into()))
+}
+
+/// The three passes of [`write_canonical`]: [`stream::Keys`] (an object's
+/// keys, or `None` for any other value), [`stream::Pick`] (one member's
+/// value of an object) and [`stream::Direct`] (a value that is not an
+/// object).
+mod stream {
+    use super::{number_to_f64, push_f64, push_string, put, write_canonical, StreamError};
+    use serde::ser::{self, Impossible, Serialize};
+    use serde_json::Number;
+    use std::fmt::Write;
+
+    type R<T> = Result<T, StreamError>;
+
+    fn unsupported<T>(what: &str) -> R<T> {
+        Err(StreamError(format!("{what} is not streamed")))
+    }
+
+    /// A map key as the tree holds it (a string).
+    fn key_text<T: Serialize + ?Sized>(key: &T) -> R<String> {
+        match serde_json::to_value(key) {
+            Ok(serde_json::Value::String(s)) => Ok(s),
+            _ => unsupported("a key that is not a string"),
+        }
+    }
+
+    /// Every scalar method of a serializer in terms of `$scalar(text)`
+    /// (the canonical text of the scalar).
+    macro_rules! scalars {
+        () => {
+            fn serialize_bool(self, v: bool) -> R<Self::Ok> {
+                self.scalar(if v { "true" } else { "false" })
+            }
+            fn serialize_i8(self, v: i8) -> R<Self::Ok> {
+                self.serialize_i64(v.into())
+            }
+            fn serialize_i16(self, v: i16) -> R<Self::Ok> {
+                self.serialize_i64(v.into())
+            }
+            fn serialize_i32(self, v: i32) -> R<Self::Ok> {
+                self.serialize_i64(v.into())
+            }
+            fn serialize_i64(self, v: i64) -> R<Self::Ok> {
+                self.number(Number::from(v))
+            }
+            fn serialize_u8(self, v: u8) -> R<Self::Ok> {
+                self.serialize_u64(v.into())
+            }
+            fn serialize_u16(self, v: u16) -> R<Self::Ok> {
+                self.serialize_u64(v.into())
+            }
+            fn serialize_u32(self, v: u32) -> R<Self::Ok> {
+                self.serialize_u64(v.into())
+            }
+            fn serialize_u64(self, v: u64) -> R<Self::Ok> {
+                self.number(Number::from(v))
+            }
+            fn serialize_f32(self, v: f32) -> R<Self::Ok> {
+                self.serialize_f64(v.into())
+            }
+            fn serialize_f64(self, v: f64) -> R<Self::Ok> {
+                // The tree holds a non-finite double as `null`.
+                match Number::from_f64(v) {
+                    Some(n) => self.number(n),
+                    None => self.scalar("null"),
+                }
+            }
+            fn serialize_char(self, v: char) -> R<Self::Ok> {
+                self.serialize_str(v.encode_utf8(&mut [0; 4]))
+            }
+            fn serialize_str(self, v: &str) -> R<Self::Ok> {
+                let mut text = String::with_capacity(v.len() + 2);
+                push_string(&mut text, v);
+                self.scalar(&text)
+            }
+            fn serialize_bytes(self, _: &[u8]) -> R<Self::Ok> {
+                unsupported("a byte string")
+            }
+            fn serialize_none(self) -> R<Self::Ok> {
+                self.scalar("null")
+            }
+            fn serialize_unit(self) -> R<Self::Ok> {
+                self.scalar("null")
+            }
+            fn serialize_unit_struct(self, _: &'static str) -> R<Self::Ok> {
+                self.scalar("null")
+            }
+            fn serialize_unit_variant(
+                self,
+                _: &'static str,
+                _: u32,
+                variant: &'static str,
+            ) -> R<Self::Ok> {
+                self.serialize_str(variant)
+            }
+            fn serialize_newtype_variant<T: Serialize + ?Sized>(
+                self,
+                _: &'static str,
+                _: u32,
+                _: &'static str,
+                _: &T,
+            ) -> R<Self::Ok> {
+                unsupported("an enum variant with data")
+            }
+            fn serialize_tuple_variant(
+                self,
+                _: &'static str,
+                _: u32,
+                _: &'static str,
+                _: usize,
+            ) -> R<Self::SerializeTupleVariant> {
+                unsupported("an enum variant with data")
+            }
+            fn serialize_struct_variant(
+                self,
+                _: &'static str,
+                _: u32,
+                _: &'static str,
+                _: usize,
+            ) -> R<Self::SerializeStructVariant> {
+                unsupported("an enum variant with data")
+            }
+        };
+    }
+
+    /// An object's keys (`Some`), or `None` for any other value.
+    pub(super) struct Keys;
+
+    /// The keys of the object being serialised (a map's pending key is
+    /// taken from its entry).
+    pub(super) struct KeyList(Vec<String>);
+
+    impl Keys {
+        fn scalar(self, _: &str) -> R<Option<Vec<String>>> {
+            Ok(None)
+        }
+        fn number(self, _: Number) -> R<Option<Vec<String>>> {
+            Ok(None)
+        }
+    }
+
+    impl ser::Serializer for Keys {
+        type Ok = Option<Vec<String>>;
+        type Error = StreamError;
+        type SerializeSeq = Ignore;
+        type SerializeTuple = Ignore;
+        type SerializeTupleStruct = Ignore;
+        type SerializeTupleVariant = Impossible<Self::Ok, StreamError>;
+        type SerializeMap = KeyList;
+        type SerializeStruct = KeyList;
+        type SerializeStructVariant = Impossible<Self::Ok, StreamError>;
+        scalars!();
+        fn serialize_some<T: Serialize + ?Sized>(self, v: &T) -> R<Self::Ok> {
+            v.serialize(self)
+        }
+        fn serialize_newtype_struct<T: Serialize + ?Sized>(
+            self,
+            _: &'static str,
+            v: &T,
+        ) -> R<Self::Ok> {
+            v.serialize(self)
+        }
+        fn serialize_seq(self, _: Option<usize>) -> R<Ignore> {
+            Ok(Ignore)
+        }
+        fn serialize_tuple(self, _: usize) -> R<Ignore> {
+            Ok(Ignore)
+        }
+        fn serialize_tuple_struct(self, _: &'static str, _: usize) -> R<Ignore> {
+            Ok(Ignore)
+        }
+        fn serialize_map(self, _: Option<usize>) -> R<KeyList> {
+            Ok(KeyList(Vec::new()))
+        }
+        fn serialize_struct(self, _: &'static str, _: usize) -> R<KeyList> {
+            Ok(KeyList(Vec::new()))
+        }
+    }
+
+    /// The items of a list, skipped (only objects have keys).
+    pub(super) struct Ignore;
+
+    impl ser::SerializeSeq for Ignore {
+        type Ok = Option<Vec<String>>;
+        type Error = StreamError;
+        fn serialize_element<T: Serialize + ?Sized>(&mut self, _: &T) -> R<()> {
+            Ok(())
+        }
+        fn end(self) -> R<Self::Ok> {
+            Ok(None)
+        }
+    }
+
+    impl ser::SerializeTuple for Ignore {
+        type Ok = Option<Vec<String>>;
+        type Error = StreamError;
+        fn serialize_element<T: Serialize + ?Sized>(&mut self, _: &T) -> R<()> {
+            Ok(())
+        }
+        fn end(self) -> R<Self::Ok> {
+            Ok(None)
+        }
+    }
+
+    impl ser::SerializeTupleStruct for Ignore {
+        type Ok = Option<Vec<String>>;
+        type Error = StreamError;
+        fn serialize_field<T: Serialize + ?Sized>(&mut self, _: &T) -> R<()> {
+            Ok(())
+        }
+        fn end(self) -> R<Self::Ok> {
+            Ok(None)
+        }
+    }
+
+    impl ser::SerializeMap for KeyList {
+        type Ok = Option<Vec<String>>;
+        type Error = StreamError;
+        fn serialize_key<T: Serialize + ?Sized>(&mut self, key: &T) -> R<()> {
+            self.0.push(key_text(key)?);
+            Ok(())
+        }
+        fn serialize_value<T: Serialize + ?Sized>(&mut self, _: &T) -> R<()> {
+            Ok(())
+        }
+        fn end(self) -> R<Self::Ok> {
+            Ok(Some(self.0))
+        }
+    }
+
+    impl ser::SerializeStruct for KeyList {
+        type Ok = Option<Vec<String>>;
+        type Error = StreamError;
+        fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, _: &T) -> R<()> {
+            self.0.push(key.to_string());
+            Ok(())
+        }
+        fn end(self) -> R<Self::Ok> {
+            Ok(Some(self.0))
+        }
+    }
+
+    /// Writes the value of member `key` of the object being serialised.
+    pub(super) struct Pick<'a, 'o> {
+        pub(super) key: &'a str,
+        pub(super) out: &'a mut (dyn Write + 'o),
+    }
+
+    /// [`Pick`] inside the object, with a map's pending key.
+    pub(super) struct Picking<'a, 'o> {
+        key: &'a str,
+        out: &'a mut (dyn Write + 'o),
+        pending: Option<String>,
+    }
+
+    impl Pick<'_, '_> {
+        fn scalar(self, _: &str) -> R<()> {
+            unsupported("a member of a value that is not an object")
+        }
+        fn number(self, _: Number) -> R<()> {
+            unsupported("a member of a value that is not an object")
+        }
+    }
+
+    impl<'a, 'o> ser::Serializer for Pick<'a, 'o> {
+        type Ok = ();
+        type Error = StreamError;
+        type SerializeSeq = Impossible<(), StreamError>;
+        type SerializeTuple = Impossible<(), StreamError>;
+        type SerializeTupleStruct = Impossible<(), StreamError>;
+        type SerializeTupleVariant = Impossible<(), StreamError>;
+        type SerializeMap = Picking<'a, 'o>;
+        type SerializeStruct = Picking<'a, 'o>;
+        type SerializeStructVariant = Impossible<(), StreamError>;
+        scalars!();
+        fn serialize_some<T: Serialize + ?Sized>(self, v: &T) -> R<()> {
+            v.serialize(self)
+        }
+        fn serialize_newtype_struct<T: Serialize + ?Sized>(self, _: &'static str, v: &T) -> R<()> {
+            v.serialize(self)
+        }
+        fn serialize_seq(self, _: Option<usize>) -> R<Self::SerializeSeq> {
+            unsupported("a member of a list")
+        }
+        fn serialize_tuple(self, _: usize) -> R<Self::SerializeTuple> {
+            unsupported("a member of a list")
+        }
+        fn serialize_tuple_struct(self, _: &'static str, _: usize) -> R<Self::SerializeTuple> {
+            unsupported("a member of a list")
+        }
+        fn serialize_map(self, _: Option<usize>) -> R<Picking<'a, 'o>> {
+            Ok(Picking {
+                key: self.key,
+                out: self.out,
+                pending: None,
+            })
+        }
+        fn serialize_struct(self, _: &'static str, _: usize) -> R<Picking<'a, 'o>> {
+            self.serialize_map(None)
+        }
+    }
+
+    impl ser::SerializeMap for Picking<'_, '_> {
+        type Ok = ();
+        type Error = StreamError;
+        fn serialize_key<T: Serialize + ?Sized>(&mut self, key: &T) -> R<()> {
+            self.pending = Some(key_text(key)?);
+            Ok(())
+        }
+        fn serialize_value<T: Serialize + ?Sized>(&mut self, value: &T) -> R<()> {
+            if self.pending.take().as_deref() == Some(self.key) {
+                write_canonical(value, self.out)?;
+            }
+            Ok(())
+        }
+        fn end(self) -> R<()> {
+            Ok(())
+        }
+    }
+
+    impl ser::SerializeStruct for Picking<'_, '_> {
+        type Ok = ();
+        type Error = StreamError;
+        fn serialize_field<T: Serialize + ?Sized>(
+            &mut self,
+            key: &'static str,
+            value: &T,
+        ) -> R<()> {
+            if key == self.key {
+                write_canonical(value, self.out)?;
+            }
+            Ok(())
+        }
+        fn end(self) -> R<()> {
+            Ok(())
+        }
+    }
+
+    /// Writes a value that is not an object (its items through
+    /// [`write_canonical`]).
+    pub(super) struct Direct<'a, 'o> {
+        pub(super) out: &'a mut (dyn Write + 'o),
+    }
+
+    /// The items of a list being written (`first`: none written yet).
+    pub(super) struct Items<'a, 'o> {
+        out: &'a mut (dyn Write + 'o),
+        first: bool,
+    }
+
+    impl Direct<'_, '_> {
+        fn scalar(self, text: &str) -> R<()> {
+            put(self.out, text)
+        }
+        fn number(self, n: Number) -> R<()> {
+            let x = number_to_f64(&n).map_err(|e| StreamError(e.to_string()))?;
+            let mut text = String::new();
+            push_f64(&mut text, x);
+            put(self.out, &text)
+        }
+    }
+
+    impl<'a, 'o> ser::Serializer for Direct<'a, 'o> {
+        type Ok = ();
+        type Error = StreamError;
+        type SerializeSeq = Items<'a, 'o>;
+        type SerializeTuple = Items<'a, 'o>;
+        type SerializeTupleStruct = Items<'a, 'o>;
+        type SerializeTupleVariant = Impossible<(), StreamError>;
+        type SerializeMap = Impossible<(), StreamError>;
+        type SerializeStruct = Impossible<(), StreamError>;
+        type SerializeStructVariant = Impossible<(), StreamError>;
+        scalars!();
+        fn serialize_some<T: Serialize + ?Sized>(self, v: &T) -> R<()> {
+            v.serialize(self)
+        }
+        fn serialize_newtype_struct<T: Serialize + ?Sized>(self, _: &'static str, v: &T) -> R<()> {
+            v.serialize(self)
+        }
+        fn serialize_seq(self, _: Option<usize>) -> R<Items<'a, 'o>> {
+            put(self.out, "[")?;
+            Ok(Items {
+                out: self.out,
+                first: true,
+            })
+        }
+        fn serialize_tuple(self, _: usize) -> R<Items<'a, 'o>> {
+            self.serialize_seq(None)
+        }
+        fn serialize_tuple_struct(self, _: &'static str, _: usize) -> R<Items<'a, 'o>> {
+            self.serialize_seq(None)
+        }
+        fn serialize_map(self, _: Option<usize>) -> R<Self::SerializeMap> {
+            unsupported("an object outside the keys pass")
+        }
+        fn serialize_struct(self, _: &'static str, _: usize) -> R<Self::SerializeStruct> {
+            unsupported("an object outside the keys pass")
+        }
+    }
+
+    impl Items<'_, '_> {
+        fn item<T: Serialize + ?Sized>(&mut self, v: &T) -> R<()> {
+            if !std::mem::take(&mut self.first) {
+                put(self.out, ",")?;
+            }
+            write_canonical(v, self.out)
+        }
+    }
+
+    impl ser::SerializeSeq for Items<'_, '_> {
+        type Ok = ();
+        type Error = StreamError;
+        fn serialize_element<T: Serialize + ?Sized>(&mut self, v: &T) -> R<()> {
+            self.item(v)
+        }
+        fn end(self) -> R<()> {
+            put(self.out, "]")
+        }
+    }
+
+    impl ser::SerializeTuple for Items<'_, '_> {
+        type Ok = ();
+        type Error = StreamError;
+        fn serialize_element<T: Serialize + ?Sized>(&mut self, v: &T) -> R<()> {
+            self.item(v)
+        }
+        fn end(self) -> R<()> {
+            put(self.out, "]")
+        }
+    }
+
+    impl ser::SerializeTupleStruct for Items<'_, '_> {
+        type Ok = ();
+        type Error = StreamError;
+        fn serialize_field<T: Serialize + ?Sized>(&mut self, v: &T) -> R<()> {
+            self.item(v)
+        }
+        fn end(self) -> R<()> {
+            put(self.out, "]")
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -556,6 +1070,104 @@ mod tests {
     fn canon(text: &str) -> String {
         let value: Value = serde_json::from_str(text).expect("test JSON parses");
         to_canonical_string(&value).expect("canonical form exists")
+    }
+
+    /// [`write_canonical`] of `v` is the canonical form of its tree.
+    fn streamed_is_tree<T: serde::Serialize>(v: &T) -> String {
+        let tree = to_canonical_string(&serde_json::to_value(v).unwrap()).unwrap();
+        let mut streamed = String::new();
+        write_canonical(v, &mut streamed).expect("streamed");
+        assert_eq!(streamed, tree);
+        assert_eq!(
+            sha256_of_serialized(v).unwrap(),
+            sha256_hex(tree.as_bytes())
+        );
+        tree
+    }
+
+    #[test]
+    fn streamed_serialisation_is_the_trees_canonical_form() {
+        use serde::Serialize;
+        #[derive(Serialize)]
+        #[serde(tag = "model")]
+        enum Tagged {
+            #[serde(rename = "b")]
+            B { z: f64, a: Vec<Vec<f64>> },
+        }
+        #[derive(Serialize)]
+        enum Shape {
+            #[serde(rename = "box")]
+            Box(Inner),
+            #[serde(rename = "convex")]
+            Convex { points: Vec<[f64; 2]> },
+        }
+        #[derive(Serialize)]
+        struct Inner {
+            lo: Vec<f64>,
+            hi: Vec<f64>,
+        }
+        #[derive(Serialize)]
+        struct Outer {
+            name: String,
+            #[serde(flatten)]
+            shape: Shape,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            active: Option<[f64; 2]>,
+            tagged: Tagged,
+            #[serde(rename = "\u{e000}")]
+            private_use: u64,
+            #[serde(rename = "\u{10000}")]
+            astral: i64,
+            unit: (),
+            none: Option<u8>,
+            text: &'static str,
+            map: std::collections::BTreeMap<String, bool>,
+        }
+        let outer = |shape, active| Outer {
+            name: "o\n\"1\u{1f}".into(),
+            shape,
+            active,
+            tagged: Tagged::B {
+                z: -0.0,
+                a: vec![vec![1e21, 1e-7, 0.1], vec![]],
+            },
+            private_use: 1 << 53,
+            astral: -5,
+            unit: (),
+            none: None,
+            text: "\u{7f}é",
+            map: [("b".to_string(), true), ("a".to_string(), false)].into(),
+        };
+        let text = streamed_is_tree(&outer(
+            Shape::Convex {
+                points: vec![[1.5, 2.0], [9e15, -3.0]],
+            },
+            Some([0.0, 1.0]),
+        ));
+        // UTF-16 order: U+10000 (a surrogate pair) before U+E000.
+        assert!(text.find("\u{10000}").unwrap() < text.find("\u{e000}").unwrap());
+        assert!(text.contains(r#""convex":{"points":[[1.5,2],[9000000000000000,-3]]}"#));
+        streamed_is_tree(&outer(
+            Shape::Box(Inner {
+                lo: vec![0.0],
+                hi: vec![1.0],
+            }),
+            None,
+        ));
+        streamed_is_tree(&vec![Some(1u8), None]);
+        streamed_is_tree(&"x");
+        // An integer without an exact double has no canonical form here
+        // either (the caller's fallback reports it as the tree does).
+        assert!(write_canonical(&((1u64 << 53) + 1), &mut String::new()).is_err());
+        // Variants with data outside `flatten` are left to the tree.
+        assert!(write_canonical(
+            &Shape::Box(Inner {
+                lo: vec![],
+                hi: vec![]
+            }),
+            &mut String::new()
+        )
+        .is_err());
     }
 
     /// Checks a table of whitespace-separated `input expected` pairs.

@@ -1010,3 +1010,207 @@ proptest! {
         load_both("", Some(&text));
     }
 }
+
+// --- bounded reading of hulls and the streamed hash (issue 12) ----------------
+
+/// Every scenario file under `scenarios/` (recursively) that loads.
+fn bundled_valid() -> Vec<(std::path::PathBuf, Scenario)> {
+    let mut found = Vec::new();
+    let mut dirs = vec![std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).expect("scenarios dir") {
+            let path = entry.expect("entry").path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|e| e == "toml" || e == "json") {
+                if let Ok(s) = scenario::load(&path) {
+                    found.push((path, s));
+                }
+            }
+        }
+    }
+    found
+}
+
+/// The streamed canonical form and hash are the tree's, byte for byte.
+fn assert_streamed_is_tree(s: &Scenario, what: &str) {
+    let tree = s.canonical_json_from_tree();
+    assert_eq!(s.canonical_json(), tree, "{what}");
+    assert_eq!(
+        s.canonical_sha256(),
+        tubecert::canonical::sha256_hex(tree.as_bytes()),
+        "{what}"
+    );
+}
+
+#[test]
+fn streamed_canonical_form_is_the_trees_on_bundled_and_generated_scenarios() {
+    let bundled = bundled_valid();
+    assert!(bundled.len() >= 5, "{bundled:?}");
+    for (path, s) in &bundled {
+        assert_streamed_is_tree(s, &path.display().to_string());
+        // The normalised form read back (as JSON) is the same scenario.
+        let again = json_ok(&s.to_json_value());
+        assert_eq!(&again, s, "{}", path.display());
+    }
+    for text in [KITCHEN_SINK.to_string(), shipped("paper-drones-3d.toml")] {
+        assert_streamed_is_tree(&toml_ok(&text), "inline");
+    }
+    let dir = std::env::temp_dir().join(format!("tubecert-gen-hash-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (i, args) in [
+        [
+            "--agents",
+            "7",
+            "--obstacles",
+            "12",
+            "--dim",
+            "2",
+            "--seed",
+            "3",
+        ],
+        [
+            "--agents",
+            "5",
+            "--obstacles",
+            "9",
+            "--dim",
+            "3",
+            "--seed",
+            "11",
+        ],
+        [
+            "--agents",
+            "40",
+            "--obstacles",
+            "60",
+            "--dim",
+            "3",
+            "--seed",
+            "1",
+        ],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let out = dir.join(format!("gen{i}.toml"));
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_tubecert"))
+            .arg("gen")
+            .args(args)
+            .arg("-o")
+            .arg(&out)
+            .status()
+            .expect("gen runs");
+        assert!(status.success(), "gen {args:?}");
+        let s = scenario::load(&out).expect("generated scenario loads");
+        assert_streamed_is_tree(&s, &format!("gen {args:?}"));
+        let again = json_ok(&s.to_json_value());
+        assert_eq!(again, s);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A scenario whose obstacle `h` has the points `points` (JSON text).
+fn hull_scenario(dim: usize, points: &str) -> Value {
+    let v = |x: f64| vec![x; dim];
+    json!({
+        "format": "tubecert-scenario/v1", "name": "hulls", "dimension": dim,
+        "arena": { "lo": v(0.0), "hi": v(20.0) },
+        "obstacles": [
+            { "name": "b", "box": { "lo": v(15.0), "hi": v(16.0) } },
+            { "name": "h", "convex": { "points": serde_json::from_str::<Value>(points).unwrap() } },
+        ],
+        "agents": [{ "name": "a", "start": { "lo": v(1.0), "hi": v(2.0) },
+                     "target": { "lo": v(4.0), "hi": v(5.0) }, "deadline": 10,
+                     "dynamics": { "model": "single_integrator" }, "controller": { "gain": 1 } }],
+    })
+}
+
+#[test]
+fn hull_points_read_as_rows_keep_every_value_and_message() {
+    // Valid hulls in 2-D and 3-D: the points as written, in order.
+    for (dim, text) in [
+        (2, "[[10, 10], [12.5, 10], [10, 1e1], [11, 1.25e1]]"),
+        (
+            3,
+            "[[10, 10, 10], [12, 10, 10], [10, 12, 10], [10, 10, 12.75]]",
+        ),
+    ] {
+        let doc = hull_scenario(dim, text);
+        let want: Vec<Vec<f64>> = serde_json::from_str(text).unwrap();
+        let toml_text = toml::to_string(&doc).expect("as TOML");
+        for s in [json_ok(&doc), toml_ok(&toml_text)] {
+            match &s.obstacles[1].shape {
+                Shape::Convex { points } => {
+                    assert_eq!(points.dim(), dim);
+                    assert_eq!(points.to_rows(), want);
+                    assert_eq!(&points[3], want[3].as_slice());
+                }
+                other => panic!("not a hull: {other:?}"),
+            }
+            assert_streamed_is_tree(&s, text);
+        }
+    }
+    // Points of the wrong length, uneven ones among them, and longer than
+    // any dimension: each named with its number of entries.
+    let doc = hull_scenario(2, "[[10, 10], [10], [], [10, 10, 10, 10, 10], [11, 11]]");
+    let found = issues(&doc.to_string(), Syntax::Json);
+    let rules: Vec<String> = found.iter().map(|i| i.to_string()).collect();
+    assert_eq!(
+        rules,
+        [
+            "obstacles[1].convex.points[1]: wrong dimension: has 1 entries, the scenario has dimension 2",
+            "obstacles[1].convex.points[2]: wrong dimension: has 0 entries, the scenario has dimension 2",
+            "obstacles[1].convex.points[3]: wrong dimension: has 5 entries, the scenario has dimension 2",
+        ]
+    );
+    let toml_found = issues(&toml::to_string(&doc).unwrap(), Syntax::Toml);
+    assert_eq!(toml_found, found);
+    // All points three long in a 2-D scenario: every one is named.
+    let found = issues(
+        &hull_scenario(2, "[[1, 1, 1], [2, 2, 2]]").to_string(),
+        Syntax::Json,
+    );
+    assert_eq!(found.len(), 2, "{found:?}");
+    assert!(found[1].rule.contains("has 3 entries"));
+    // Non-finite coordinates (TOML only) are named to the entry.
+    let toml_text = format!(
+        "{}",
+        toml::to_string(&hull_scenario(2, "[[10, 10], [11, 11]]"))
+            .unwrap()
+            .replace("[11, 11]", "[11, nan]")
+            .replace("[11.0, 11.0]", "[11.0, nan]")
+    );
+    let found = issues(&toml_text, Syntax::Toml);
+    assert_eq!(
+        found[0].path, "obstacles[1].convex.points[1][1]",
+        "{found:?}"
+    );
+    assert!(found[0].rule.contains("finite"));
+    // A non-number entry is a parse error with its path, past the third
+    // entry as well (every entry is read as a number).
+    for (points, path) in [
+        (
+            r#"[[10, 10], [10, "x"]]"#,
+            "obstacles[1].convex.points[1][1]",
+        ),
+        (
+            r#"[[10, 10], [10, 10, 10, "x"]]"#,
+            "obstacles[1].convex.points[1][3]",
+        ),
+        (r#"[[10, 10], 7]"#, "obstacles[1].convex.points[1]"),
+    ] {
+        let found = issues(&hull_scenario(2, points).to_string(), Syntax::Json);
+        assert_eq!(found[0].path, path, "{points}: {found:?}");
+    }
+    // The point limit, in both syntaxes, with the full count.
+    let many = serde_json::to_string(&vec![[10.0, 10.0]; MAX_HULL_POINTS + 7]).unwrap();
+    let doc = hull_scenario(2, &many);
+    for found in [
+        issues(&doc.to_string(), Syntax::Json),
+        issues(&toml::to_string(&doc).unwrap(), Syntax::Toml),
+    ] {
+        assert_eq!(found[0].path, "obstacles[1].convex.points");
+        assert_eq!(found[0].rule, "needs 1 to 1000 points, found 1007");
+    }
+}

@@ -53,7 +53,7 @@ pub(crate) enum Claim<'a> {
     /// max-norm rule).
     Hull {
         tube: &'a Tube,
-        points: &'a [Vec<f64>],
+        points: &'a crate::geometry::Points,
         rho: Interval,
         name: &'a str,
     },
@@ -90,7 +90,7 @@ fn bound_units(seg: &Segment, power: u32) -> u64 {
 }
 
 /// Work units of one pass over a hull's points (`points × dimension`).
-fn hull_units(points: &[Vec<f64>]) -> u64 {
+fn hull_units(points: &crate::geometry::Points) -> u64 {
     points
         .iter()
         .fold(0u64, |acc, p| acc.saturating_add(p.len() as u64))
@@ -478,7 +478,7 @@ fn no_sep(sep: &Option<Sep>) -> Result<(), String> {
     }
 }
 
-fn bounding(points: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
+fn bounding(points: &crate::geometry::Points) -> (Vec<f64>, Vec<f64>) {
     let d = points.first().map_or(0, |p| p.len());
     let mut lo = vec![f64::INFINITY; d];
     let mut hi = vec![f64::NEG_INFINITY; d];

@@ -499,7 +499,12 @@ pub fn collision_tube_ball_at(
 /// The minimum of `n·x` over a box is `Σ_k n_k · (n_k ≥ 0 ? γ_L^k − ρ : γ_U^k + ρ)`,
 /// a polynomial in `t` whose Bernstein coefficients are formed in interval
 /// arithmetic; its smallest coefficient bounds it below on the slab.
-pub fn clearance_tube_hull(v: &SlabView, points: &[Vec<f64>], rho: Interval, n: &[f64]) -> bool {
+pub fn clearance_tube_hull(
+    v: &SlabView,
+    points: &crate::geometry::Points,
+    rho: Interval,
+    n: &[f64],
+) -> bool {
     if n.len() != v.dim()
         || points.iter().any(|p| p.len() != n.len())
         || n.iter().any(|x| !x.is_finite())
@@ -535,7 +540,7 @@ pub fn clearance_tube_hull(v: &SlabView, points: &[Vec<f64>], rho: Interval, n: 
 /// (untrusted) non-negative weights `lambda`, enclosed in interval arithmetic.
 pub fn collision_tube_hull_at(
     v: &PointView,
-    points: &[Vec<f64>],
+    points: &crate::geometry::Points,
     rho: Interval,
     lambda: Option<&[f64]>,
 ) -> bool {
@@ -650,6 +655,10 @@ impl Bounds for Interval {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn rows(v: &[Vec<f64>]) -> crate::geometry::Points {
+        crate::geometry::Points::from_rows(v).expect("rows of one length")
+    }
 
     fn seg(lo: &[f64], hi: &[f64]) -> Segment {
         Segment::new(0.0, 1.0, vec![lo.to_vec()], vec![hi.to_vec()]).unwrap()
@@ -797,11 +806,21 @@ mod tests {
         .unwrap();
         let v = SlabView::new(&s, 0.0, 1.0);
         let tri = vec![vec![0.0, 0.0], vec![2.0, 0.0], vec![0.0, 2.0]];
-        assert!(clearance_tube_hull(&v, &tri, Interval::ZERO, &[1.0, 1.0]));
-        assert!(!clearance_tube_hull(&v, &tri, Interval::ZERO, &[1.0, 0.0]));
+        assert!(clearance_tube_hull(
+            &v,
+            &rows(&tri),
+            Interval::ZERO,
+            &[1.0, 1.0]
+        ));
         assert!(!clearance_tube_hull(
             &v,
-            &tri,
+            &rows(&tri),
+            Interval::ZERO,
+            &[1.0, 0.0]
+        ));
+        assert!(!clearance_tube_hull(
+            &v,
+            &rows(&tri),
             Interval::point(0.3),
             &[1.0, 1.0]
         ));

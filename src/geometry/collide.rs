@@ -121,8 +121,8 @@ impl Hull {
     /// Builds the hull of `points` (all of the same dimension, 2 or 3,
     /// finite; an empty set gives an empty hull that meets nothing).
     /// Never panics.
-    pub fn new(points: &[Vec<f64>]) -> Hull {
-        let dim = points.first().map_or(3, Vec::len);
+    pub fn new(points: &crate::geometry::Points) -> Hull {
+        let dim = points.first().map_or(3, <[f64]>::len);
         let mut pts: Vec<Vector> = points
             .iter()
             .filter(|p| p.len() == dim && (2..=3).contains(&dim))
@@ -315,7 +315,11 @@ pub fn box_meets_shape(b: &Aabb, r: f64, shape: &Shape) -> bool {
 /// arithmetic. First the axis directions (exact in the kernel's arithmetic),
 /// then the direction between GJK's closest points, which is the
 /// largest-margin separating direction of the two sets.
-pub fn separating_normal(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> Option<Vec<f64>> {
+pub fn separating_normal(
+    points: &crate::geometry::Points,
+    lo: &[f64],
+    hi: &[f64],
+) -> Option<Vec<f64>> {
     let d = lo.len();
     if points.is_empty() || !(2..=3).contains(&d) || hi.len() != d {
         return None;
@@ -358,6 +362,10 @@ pub fn separating_normal(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> Option<
 mod tests {
     use super::*;
 
+    fn rows(v: &[Vec<f64>]) -> crate::geometry::Points {
+        crate::geometry::Points::from_rows(v).expect("rows of one length")
+    }
+
     fn tri() -> Vec<Vec<f64>> {
         vec![vec![0.0, 0.0], vec![2.0, 0.0], vec![0.0, 2.0]]
     }
@@ -365,20 +373,20 @@ mod tests {
     #[test]
     fn box_beyond_the_hypotenuse_misses_the_triangle() {
         // Bounding boxes overlap, but the box lies past the line x + y = 2.
-        let h = Hull::new(&tri());
+        let h = Hull::new(&rows(&tri()));
         assert!(!h.meets_box(&[1.2, 1.2], &[1.5, 1.5]));
         assert!((h.distance_to_box(&[1.2, 1.2], &[1.5, 1.5]) - 0.4 / 2f64.sqrt()).abs() < 1e-9);
-        let n = separating_normal(&tri(), &[1.2, 1.2], &[1.5, 1.5]).unwrap();
+        let n = separating_normal(&rows(&tri()), &[1.2, 1.2], &[1.5, 1.5]).unwrap();
         assert!((n[0] - n[1]).abs() < 1e-9 && n[0] > 0.0, "{n:?}");
     }
 
     #[test]
     fn box_inside_or_touching_the_triangle_meets_it() {
-        let h = Hull::new(&tri());
+        let h = Hull::new(&rows(&tri()));
         assert!(h.meets_box(&[0.2, 0.2], &[0.4, 0.4]));
         // touching the hypotenuse at (1, 1)
         assert!(h.meets_box(&[1.0, 1.0], &[1.5, 1.5]));
-        assert!(separating_normal(&tri(), &[1.0, 1.0], &[1.5, 1.5]).is_none());
+        assert!(separating_normal(&rows(&tri()), &[1.0, 1.0], &[1.5, 1.5]).is_none());
         // a box containing the whole triangle
         assert!(h.meets_box(&[-1.0, -1.0], &[3.0, 3.0]));
     }
@@ -410,7 +418,7 @@ mod tests {
         pts.push(vec![0.5, 0.5]);
         pts.push(vec![2.0, 0.0]);
         pts.push(vec![1.0, 0.0]); // on an edge
-        let h = Hull::new(&pts);
+        let h = Hull::new(&rows(&pts));
         assert_eq!(h.vertex_count(), 3, "{:?}", h.vertices());
         // a 1000-point circle keeps every point
         let circle: Vec<Vec<f64>> = (0..1000)
@@ -419,19 +427,19 @@ mod tests {
                 vec![50.0 + 40.0 * a.cos(), 50.0 + 40.0 * a.sin()]
             })
             .collect();
-        assert_eq!(Hull::new(&circle).vertex_count(), 1000);
+        assert_eq!(Hull::new(&rows(&circle)).vertex_count(), 1000);
     }
 
     #[test]
     fn degenerate_hulls_are_points_segments_and_plates() {
         // one point (repeated)
-        let p = Hull::new(&[vec![1.0, 1.0], vec![1.0, 1.0]]);
+        let p = Hull::new(&rows(&[vec![1.0, 1.0], vec![1.0, 1.0]]));
         assert_eq!(p.vertex_count(), 1);
         assert!(p.meets_box(&[1.0, 0.0], &[2.0, 2.0]));
         assert!(!p.meets_box(&[1.1, 0.0], &[2.0, 2.0]));
         // collinear points in the plane: a segment from (0,0) to (4,4)
         let seg: Vec<Vec<f64>> = (0..5).map(|k| vec![k as f64, k as f64]).collect();
-        let s = Hull::new(&seg);
+        let s = Hull::new(&rows(&seg));
         assert_eq!(s.vertex_count(), 2, "{:?}", s.vertices());
         assert!(s.meets_box(&[1.9, 1.9], &[2.1, 2.1]));
         assert!(!s.meets_box(&[2.2, 1.0], &[3.0, 1.9]));
@@ -440,17 +448,17 @@ mod tests {
             .iter()
             .map(|q| vec![q[0], q[1], 1.0])
             .collect();
-        let pl = Hull::new(&plate);
+        let pl = Hull::new(&rows(&plate));
         assert_eq!(pl.vertex_count(), 4, "{:?}", pl.vertices());
         assert!(pl.meets_box(&[0.5, 0.5, 0.9], &[0.6, 0.6, 1.1]));
         assert!(!pl.meets_box(&[0.5, 0.5, 1.1], &[0.6, 0.6, 1.2]));
-        let n = separating_normal(&plate, &[0.5, 0.5, 1.1], &[0.6, 0.6, 1.2]).unwrap();
+        let n = separating_normal(&rows(&plate), &[0.5, 0.5, 1.1], &[0.6, 0.6, 1.2]).unwrap();
         assert_eq!(n, vec![0.0, 0.0, 1.0]);
         // collinear in space, and huge coordinates: no panic, nothing lost
         let line: Vec<Vec<f64>> = (0..4)
             .map(|k| vec![k as f64 * 1e300, 0.0, -1e300])
             .collect();
-        let l = Hull::new(&line);
+        let l = Hull::new(&rows(&line));
         assert!(l.vertex_count() >= 2);
         assert!(l.meets_box(&[2.9e300, -1.0, -1.1e300], &[3.1e300, 1.0, -0.9e300]));
     }
@@ -462,7 +470,7 @@ mod tests {
             .map(|m| (0..3).map(|k| (m >> k & 1) as f64).collect())
             .collect();
         cube.push(vec![0.5, 0.5, 0.5]);
-        let h = Hull::new(&cube);
+        let h = Hull::new(&rows(&cube));
         assert_eq!(h.vertex_count(), 8);
         assert!(h.meets_box(&[0.4, 0.4, 0.4], &[0.6, 0.6, 0.6]));
         assert!(!h.meets_box(&[1.1, 0.0, 0.0], &[2.0, 1.0, 1.0]));
@@ -474,9 +482,9 @@ mod tests {
             vec![0.0, 1.0, 0.0],
             vec![0.0, 0.0, 1.0],
         ];
-        let t = Hull::new(&tet);
+        let t = Hull::new(&rows(&tet));
         assert!(!t.meets_box(&[0.4, 0.4, 0.4], &[0.6, 0.6, 0.6]));
-        let n = separating_normal(&tet, &[0.4, 0.4, 0.4], &[0.6, 0.6, 0.6]).unwrap();
+        let n = separating_normal(&rows(&tet), &[0.4, 0.4, 0.4], &[0.6, 0.6, 0.6]).unwrap();
         assert!(
             n.iter().all(|x| (x - n[0]).abs() < 1e-9 && *x > 0.0),
             "{n:?}"

@@ -41,7 +41,11 @@ fn solve_lp(
 ///
 /// UNTRUSTED: the checker encloses the combination in interval arithmetic
 /// and decides itself whether it lies in the box.
-pub fn hull_weights_in_box(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> Option<Vec<f64>> {
+pub fn hull_weights_in_box(
+    points: &crate::geometry::Points,
+    lo: &[f64],
+    hi: &[f64],
+) -> Option<Vec<f64>> {
     let d = lo.len();
     let n = points.len();
     if n == 0 || hi.len() != d || points.iter().any(|p| p.len() != d) {
@@ -99,10 +103,14 @@ pub fn hull_weights_in_box(points: &[Vec<f64>], lo: &[f64], hi: &[f64]) -> Optio
 mod tests {
     use super::*;
 
+    fn rows(v: &[Vec<f64>]) -> crate::geometry::Points {
+        crate::geometry::Points::from_rows(v).expect("rows of one length")
+    }
+
     #[test]
     fn weights_put_a_combination_inside_the_box() {
         let tri = vec![vec![0.0, 0.0], vec![2.0, 0.0], vec![0.0, 2.0]];
-        let w = hull_weights_in_box(&tri, &[0.2, 0.2], &[0.4, 0.4]).unwrap();
+        let w = hull_weights_in_box(&rows(&tri), &[0.2, 0.2], &[0.4, 0.4]).unwrap();
         assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-6);
         let x: f64 = w.iter().zip(&tri).map(|(l, p)| l * p[0]).sum();
         let y: f64 = w.iter().zip(&tri).map(|(l, p)| l * p[1]).sum();

@@ -14,4 +14,4 @@ pub mod shape;
 
 pub use collide::{box_meets_shape, separating_normal, Collider, Hull};
 pub use float::hull_weights_in_box;
-pub use shape::{Aabb, Shape};
+pub use shape::{Aabb, Points, Shape};

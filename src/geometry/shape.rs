@@ -69,7 +69,7 @@ pub enum Shape {
     #[serde(rename = "convex")]
     Convex {
         /// The points (at least one).
-        points: Vec<Vec<f64>>,
+        points: Points,
     },
 }
 
@@ -85,7 +85,7 @@ impl Shape {
                 hi: center.iter().map(|c| (c + radius).next_up()).collect(),
             },
             Shape::Convex { points } => {
-                let d = points[0].len();
+                let d = points.dim();
                 let mut lo = vec![f64::INFINITY; d];
                 let mut hi = vec![f64::NEG_INFINITY; d];
                 for p in points {
@@ -97,5 +97,98 @@ impl Shape {
                 Aabb { lo, hi }
             }
         }
+    }
+}
+
+/// The points of a convex obstacle, all of one dimension: one flat list of
+/// coordinates, row after row (16 bytes a planar point, where a list per
+/// point cost 56: issue 12's bounded reading). Serialised as an array of
+/// arrays, as in the file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Points {
+    /// Coordinates of a point (at least 1).
+    dim: usize,
+    /// `len × dim` coordinates.
+    coords: Vec<f64>,
+}
+
+impl Points {
+    /// The points whose coordinates, `dim` a point, are `coords` (`None`
+    /// if `dim` is 0 or does not divide their number).
+    pub fn from_flat(dim: usize, coords: Vec<f64>) -> Option<Points> {
+        (dim > 0 && coords.len() % dim == 0).then_some(Points { dim, coords })
+    }
+
+    /// The points `rows` (`None` if they differ in length, or are empty
+    /// lists; no rows gives no points of dimension 1).
+    pub fn from_rows<R: AsRef<[f64]>>(rows: &[R]) -> Option<Points> {
+        let dim = rows.first().map_or(1, |r| r.as_ref().len());
+        if rows.iter().any(|r| r.as_ref().len() != dim) {
+            return None;
+        }
+        Points::from_flat(
+            dim,
+            rows.iter()
+                .flat_map(|r| r.as_ref().iter().copied())
+                .collect(),
+        )
+    }
+
+    /// Coordinates of each point.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.coords.len() / self.dim
+    }
+
+    /// No points.
+    pub fn is_empty(&self) -> bool {
+        self.coords.is_empty()
+    }
+
+    /// The points in order, each as its coordinates.
+    pub fn iter(&self) -> std::slice::ChunksExact<'_, f64> {
+        self.coords.chunks_exact(self.dim)
+    }
+
+    /// The first point.
+    pub fn first(&self) -> Option<&[f64]> {
+        self.iter().next()
+    }
+
+    /// Point `i`.
+    pub fn get(&self, i: usize) -> Option<&[f64]> {
+        self.coords.get(i * self.dim..(i + 1) * self.dim)
+    }
+
+    /// One list per point.
+    pub fn to_rows(&self) -> Vec<Vec<f64>> {
+        self.iter().map(<[f64]>::to_vec).collect()
+    }
+}
+
+impl<'a> IntoIterator for &'a Points {
+    type Item = &'a [f64];
+    type IntoIter = std::slice::ChunksExact<'a, f64>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
+impl std::ops::Index<usize> for Points {
+    type Output = [f64];
+
+    fn index(&self, i: usize) -> &[f64] {
+        &self.coords[i * self.dim..(i + 1) * self.dim]
+    }
+}
+
+impl Serialize for Points {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.iter())
     }
 }

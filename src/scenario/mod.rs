@@ -165,7 +165,7 @@ fn read_limited(path: &Path) -> Result<Vec<u8>, ScenarioError> {
 /// Parses and validates scenario text.
 pub fn from_str(text: &str, syntax: Syntax) -> Result<Scenario, ScenarioError> {
     let raw = parse(text, syntax)?;
-    validate::validate(&raw).map_err(ScenarioError::Invalid)
+    validate::validate(raw).map_err(ScenarioError::Invalid)
 }
 
 fn parse_issue(path: String, rule: String) -> ScenarioError {

@@ -54,8 +54,159 @@ pub struct RawBall {
 #[derive(Debug, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct RawConvex {
-    #[serde(deserialize_with = "points")]
-    pub points: Vec<Vec<f64>>,
+    pub points: RawPoints,
+}
+
+/// A hull's points as written, in fixed-size rows rather than one heap list
+/// a point (which cost 56 bytes a planar point, 19x a file of hulls): the
+/// first [`RawPoints::KEPT`] coordinates of each point in one flat list,
+/// and each point's number of entries only when the points differ in it.
+/// At most [`super::validate::MAX_HULL_POINTS`] points are kept (the rest
+/// counted, as the other bounded lists); every entry is still read as a
+/// number, so a bad entry has its path.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RawPoints {
+    /// The kept coordinates, point after point.
+    coords: Vec<f64>,
+    /// The number of entries of every point read so far, while they agree.
+    width: usize,
+    /// Each point's number of entries, once two points differ (else empty).
+    widths: Vec<u32>,
+    /// Points read.
+    len: usize,
+}
+
+impl RawPoints {
+    /// Coordinates kept per point: the largest dimension (a longer point
+    /// is refused by its number of entries alone).
+    pub const KEPT: usize = 3;
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// No points.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Each point: its number of entries and its kept coordinates.
+    pub fn iter(&self) -> impl Iterator<Item = (usize, &[f64])> {
+        let mut at = 0;
+        (0..self.len).map(move |j| {
+            let n = if self.widths.is_empty() {
+                self.width
+            } else {
+                self.widths[j] as usize
+            };
+            let kept = &self.coords[at..at + n.min(Self::KEPT)];
+            at += kept.len();
+            (n, kept)
+        })
+    }
+
+    /// The points as one flat list of `dim` coordinates each, when every
+    /// point has `dim` entries (`dim` at most [`RawPoints::KEPT`]; the list
+    /// is taken, leaving none).
+    pub fn take_rows(&mut self, dim: usize) -> Option<crate::geometry::Points> {
+        if self.widths.is_empty() && (self.width == dim || self.len == 0) && dim <= Self::KEPT {
+            self.len = 0;
+            crate::geometry::Points::from_flat(dim, std::mem::take(&mut self.coords))
+        } else {
+            None
+        }
+    }
+
+    fn push_width(&mut self, n: usize) {
+        // A point of more than 2^32 entries cannot fit in a file's limit.
+        let n = n.min(u32::MAX as usize);
+        if self.len == 0 {
+            self.width = n;
+        } else if !self.widths.is_empty() {
+            self.widths.push(n as u32);
+        } else if n != self.width {
+            self.widths = vec![self.width as u32; self.len];
+            self.widths.push(n as u32);
+        }
+        self.len += 1;
+    }
+}
+
+impl<'de> Deserialize<'de> for RawPoints {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<RawPoints, D::Error> {
+        d.deserialize_seq(PointsVisitor)
+    }
+}
+
+/// The outer list: at most `MAX_HULL_POINTS` points kept, the rest counted
+/// (the validator's message for the same limit).
+struct PointsVisitor;
+
+impl<'de> Visitor<'de> for PointsVisitor {
+    type Value = RawPoints;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a sequence") // serde's own word for a Vec
+    }
+
+    fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<RawPoints, A::Error> {
+        use super::validate::MAX_HULL_POINTS;
+        let mut points = RawPoints::default();
+        while points.len < MAX_HULL_POINTS {
+            match seq.next_element_seed(PointSeed(&mut points.coords))? {
+                Some(n) => points.push_width(n),
+                None => {
+                    points.coords.shrink_to_fit();
+                    points.widths.shrink_to_fit();
+                    return Ok(points);
+                }
+            }
+        }
+        let mut count = points.len;
+        while seq.next_element::<de::IgnoredAny>()?.is_some() {
+            count += 1;
+        }
+        if count == points.len {
+            points.coords.shrink_to_fit();
+            points.widths.shrink_to_fit();
+            return Ok(points);
+        }
+        Err(de::Error::custom(format!(
+            "needs 1 to {MAX_HULL_POINTS} points, found {count}"
+        )))
+    }
+}
+
+/// One point: its first [`RawPoints::KEPT`] numbers appended to the flat
+/// list, every entry read as a number; the value is its number of entries.
+struct PointSeed<'a>(&'a mut Vec<f64>);
+
+impl<'de> de::DeserializeSeed<'de> for PointSeed<'_> {
+    type Value = usize;
+
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<usize, D::Error> {
+        d.deserialize_seq(self)
+    }
+}
+
+impl<'de> Visitor<'de> for PointSeed<'_> {
+    type Value = usize;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a sequence")
+    }
+
+    fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<usize, A::Error> {
+        let mut n = 0usize;
+        while let Some(x) = seq.next_element::<f64>()? {
+            if n < RawPoints::KEPT {
+                self.0.push(x);
+            }
+            n += 1;
+        }
+        Ok(n)
+    }
 }
 
 /// An obstacle: a name and exactly one of `box`, `ball`, `convex`.
@@ -191,8 +342,8 @@ impl RawAgent {
     }
 }
 
-// Lists with a limit (agents, obstacles, a hull's points, an agent's
-// windows) keep at most that many items while read, and count the rest: a
+// Lists with a limit (agents, obstacles, an agent's windows; a hull's
+// points: [`RawPoints`]) keep at most that many items while read, and count the rest: a
 // hostile list costs the limit's memory, not the file's. The messages are
 // the validator's for the same limits.
 
@@ -207,13 +358,6 @@ fn obstacles<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<RawObstacle>, D::Err
     use super::validate::MAX_OBSTACLES;
     crate::input::bounded_vec(d, MAX_OBSTACLES, |n| {
         format!("{n} obstacles exceed the limit {MAX_OBSTACLES}")
-    })
-}
-
-fn points<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
-    use super::validate::MAX_HULL_POINTS;
-    crate::input::bounded_vec(d, MAX_HULL_POINTS, |n| {
-        format!("needs 1 to {MAX_HULL_POINTS} points, found {n}")
     })
 }
 

@@ -107,20 +107,22 @@ impl Ctx {
 
     fn vector(&mut self, path: &str, v: &[f64], dim: usize) -> bool {
         if v.len() != dim {
-            self.fail(
-                path,
-                format!(
-                    "wrong dimension: has {} entries, the scenario has dimension {dim}",
-                    v.len()
-                ),
-            );
-            return false;
+            return self.wrong_dimension(path, v.len(), dim);
         }
         let mut ok = true;
         for (k, &x) in v.iter().enumerate() {
             ok &= self.finite(&format!("{path}[{k}]"), x);
         }
         ok
+    }
+
+    /// A vector of `n` entries where `dim` are needed (always `false`).
+    fn wrong_dimension(&mut self, path: &str, n: usize, dim: usize) -> bool {
+        self.fail(
+            path,
+            format!("wrong dimension: has {n} entries, the scenario has dimension {dim}"),
+        );
+        false
     }
 
     fn aabb(&mut self, path: &str, b: &RawBox, dim: usize) -> Option<Aabb> {
@@ -179,7 +181,7 @@ fn source(agent_has: bool, i: usize, field: &str) -> String {
 }
 
 /// Validates a parsed file and builds the normalised [`Scenario`].
-pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
+pub fn validate(mut raw: RawScenario) -> Result<Scenario, Vec<Issue>> {
     let mut cx = Ctx {
         issues: Vec::new(),
         seen: HashSet::new(),
@@ -268,7 +270,7 @@ pub fn validate(raw: &RawScenario) -> Result<Scenario, Vec<Issue>> {
         }
         None => largest_deadline,
     };
-    let obstacles = validate_obstacles(&mut cx, &raw.obstacles, dim, horizon);
+    let obstacles = validate_obstacles(&mut cx, &mut raw.obstacles, dim, horizon);
 
     let mut agents = Vec::with_capacity(raw.agents.len());
     let mut names = HashSet::new();
@@ -427,7 +429,7 @@ impl<'a> HullBudget<'a> {
     fn meets(&mut self, b: &Aabb, i: usize) -> bool {
         let shape = &self.shapes[i].shape;
         if let Shape::Convex { points } = shape {
-            let inside = |p: &Vec<f64>| (0..p.len()).all(|k| b.lo[k] <= p[k] && p[k] <= b.hi[k]);
+            let inside = |p: &[f64]| (0..p.len()).all(|k| b.lo[k] <= p[k] && p[k] <= b.hi[k]);
             if points.iter().any(inside) {
                 return true;
             }
@@ -555,13 +557,13 @@ fn reachable_in_time(cx: &mut Ctx, i: usize, a: &Agent, arena: &Aabb) {
 
 fn validate_obstacles(
     cx: &mut Ctx,
-    raw: &[RawObstacle],
+    raw: &mut [RawObstacle],
     dim: usize,
     horizon: f64,
 ) -> Vec<Obstacle> {
     let mut out = Vec::new();
     let mut names = HashSet::new();
-    for (i, o) in raw.iter().enumerate() {
+    for (i, o) in raw.iter_mut().enumerate() {
         let p = format!("obstacles[{i}]");
         cx.name(&format!("{p}.name"), &o.name);
         if !names.insert(o.name.as_str()) {
@@ -591,7 +593,7 @@ fn validate_obstacles(
                 radius: b.radius,
             })
         } else {
-            let c = o.convex.as_ref().expect("exactly one shape");
+            let c = o.convex.as_mut().expect("exactly one shape");
             if c.points.is_empty() || c.points.len() > MAX_HULL_POINTS {
                 cx.fail(
                     format!("{p}.convex.points"),
@@ -603,12 +605,18 @@ fn validate_obstacles(
                 None
             } else {
                 let mut ok = true;
-                for (j, pt) in c.points.iter().enumerate() {
-                    ok &= cx.vector(&format!("{p}.convex.points[{j}]"), pt, dim);
+                for (j, (n, kept)) in c.points.iter().enumerate() {
+                    let path = format!("{p}.convex.points[{j}]");
+                    ok &= if n == dim {
+                        cx.vector(&path, kept, dim)
+                    } else {
+                        cx.wrong_dimension(&path, n, dim)
+                    };
                 }
-                ok.then(|| Shape::Convex {
-                    points: c.points.clone(),
-                })
+                // Moved, not copied: the rows read are the shape's.
+                ok.then(|| c.points.take_rows(dim))
+                    .flatten()
+                    .map(|points| Shape::Convex { points })
             }
         };
         let active = match &o.active {
