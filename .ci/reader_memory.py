@@ -7,7 +7,8 @@ tables, arrays of arrays), near the reader's size limit. Usage:
 `reader_memory.py TUBECERT WORKDIR [CASE...]`. Prints the peak resident size
 per case and exits 1 if one is above 4x the file size plus 64 MiB (a small
 multiple of the input; one TOML case has an absolute bound, see ABSOLUTE),
-or if the exit code is not 1 or 2 (a refusal; never a panic or a kill).
+or if the exit code is not 1 or 2 (a refusal; never a panic or a kill), or
+not 0 for the valid files of VALID (read, validated and hashed).
 The report cases run only when named (they still cost 4-6 GB: `report`
 reads its certificate into a tree) and are printed, not held to the bound."""
 import json
@@ -20,12 +21,12 @@ LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
 # TOML builds the toml crate's tree, bounded absolutely by the scan's weight
 # limit rather than by the file (scenario::toml_scan): this case's bound.
 ABSOLUTE = {"toml-weight-limit": 450 << 20}
-# Measured and printed, not yet held to the bound: a scenario's hull points
-# are read as one small heap list each (Vec<Vec<f64>>), some 14 bytes of
-# memory per byte of `[0],` (19x on 16 MiB of valid-count hulls).
-KNOWN_OPEN = {"json-scenario-points", "toml-points-under-limit"}
+# Measured and printed, not yet held to the bound (none at the moment: hull
+# points are read as fixed-size rows and the canonical hash is streamed, so
+# the hull cases meet the bound, `json-hulls-*` valid files included).
+KNOWN_OPEN: set = set()
 # Valid files (exit 0): what a file costs once read, validated and hashed.
-VALID = {"json-hulls-2d", "json-hulls-3d", "json-hulls-long-numbers"}
+VALID = {"json-agents-windows", "json-hulls-2d", "json-hulls-3d", "json-hulls-long-numbers"}
 SCENARIO_BYTES = 16 * 1024 * 1024 - 4096  # just under the scenario limit
 JSON_BYTES = 60 << 20  # under the 64 MiB JSON limit
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -114,6 +115,46 @@ def json_hulls(dim: int, coordinate: str) -> str:
     return head[:-1] + ', "obstacles": [' + ",".join(units[:-1]) + "]}"
 
 
+def json_agent_field(path: str, unit: str) -> str:
+    """A scenario whose agent field `path` (e.g. `start.lo`) is a list of
+    `unit` as long as the file allows: the lists without a limit of their own
+    (vectors, matrix rows)."""
+    agent = {"name": "a", "start": {"lo": [1, 1], "hi": [2, 2]},
+             "target": {"lo": [8, 8], "hi": [9, 9]}, "dynamics": {"model": "linear"}}
+    *outer, last = path.split(".")
+    node = agent
+    for key in outer:
+        node = node[key]
+    node[last] = "__body__"
+    head = json.dumps({"format": "tubecert-scenario/v1", "name": "hostile", "dimension": 2,
+                       "arena": {"lo": [0, 0], "hi": [10, 10]}, "agents": [agent]})
+    body = "[" + repeat(unit, SCENARIO_BYTES - len(head) - 20) + "]"
+    return head.replace('"__body__"', body, 1)
+
+
+def json_agents_windows() -> str:
+    """Agents of 1,000 windows each (the per-agent limit), as many as fit."""
+    window = '{"box":{"lo":[%d,1],"hi":[%d.5,2]},"from":%d,"to":%d}'
+    head = json.dumps({"format": "tubecert-scenario/v1", "name": "hostile", "dimension": 2,
+                       "arena": {"lo": [0, 0], "hi": [10000, 10]}, "agents": "__body__",
+                       "defaults": {"deadline": 3000, "dynamics": {"model": "single_integrator"},
+                                    "controller": {"gain": 1}, "input_bound": 1}})
+    # Valid (exit 0): agent i's windows lie in column i, one second each.
+    windows = ",".join(window % (4, 4, 2 * k + 1, 2 * k + 1) for k in range(1000))
+    agent = ('{"name":"a%d","start":{"lo":[%d,1],"hi":[%d.5,2]},"target":{"lo":[%d,8],"hi":[%d.5,9]},'
+             '"windows":[' + windows + "]}")
+    agents, budget = [], SCENARIO_BYTES - len(head) - 16
+    while True:
+        i = len(agents)
+        text = (agent.replace("[4,1]", "[%d,1]" % (4 * i)).replace("[4.5,2]", "[%d.5,2]" % (4 * i))
+                % (i, 4 * i, 4 * i, 4 * i, 4 * i))
+        budget -= len(text) + 1
+        if budget < 0:
+            break
+        agents.append(text)
+    return head.replace('"__body__"', "[" + ",".join(agents) + "]")
+
+
 def json_scenario_junk() -> str:
     return '{"junk": [' + repeat('{"a":0}', SCENARIO_BYTES - 16) + "]}"
 
@@ -170,6 +211,11 @@ def cases(tubecert: str):
         ("json-scenario", json_scenario, "json", validate),
         ("json-scenario-points", json_scenario_points, "json", validate),
         ("json-scenario-junk", json_scenario_junk, "json", validate),
+        ("json-long-vector", lambda: json_agent_field("start.lo", "0"), "json", validate),
+        ("json-matrix-rows", lambda: json_agent_field("dynamics.a", "[0]"), "json", validate),
+        ("json-windows", lambda: json_agent_field(
+            "windows", '{"box":{"lo":[0,0],"hi":[0,0]},"from":0,"to":0}'), "json", validate),
+        ("json-agents-windows", json_agents_windows, "json", validate),
         ("json-hulls-2d", lambda: json_hulls(2, "5"), "json", validate),
         ("json-hulls-3d", lambda: json_hulls(3, "5"), "json", validate),
         ("json-hulls-long-numbers", lambda: json_hulls(2, "9e15"), "json", validate),

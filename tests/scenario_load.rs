@@ -1174,13 +1174,10 @@ fn hull_points_read_as_rows_keep_every_value_and_message() {
     assert_eq!(found.len(), 2, "{found:?}");
     assert!(found[1].rule.contains("has 3 entries"));
     // Non-finite coordinates (TOML only) are named to the entry.
-    let toml_text = format!(
-        "{}",
-        toml::to_string(&hull_scenario(2, "[[10, 10], [11, 11]]"))
-            .unwrap()
-            .replace("[11, 11]", "[11, nan]")
-            .replace("[11.0, 11.0]", "[11.0, nan]")
-    );
+    let toml_text = toml::to_string(&hull_scenario(2, "[[10, 10], [11, 11]]"))
+        .unwrap()
+        .replace("[11, 11]", "[11, nan]")
+        .replace("[11.0, 11.0]", "[11.0, nan]");
     let found = issues(&toml_text, Syntax::Toml);
     assert_eq!(
         found[0].path, "obstacles[1].convex.points[1][1]",

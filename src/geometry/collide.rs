@@ -126,7 +126,7 @@ impl Hull {
         let mut pts: Vec<Vector> = points
             .iter()
             .filter(|p| p.len() == dim && (2..=3).contains(&dim))
-            .map(|p| lift(p))
+            .map(lift)
             .collect();
         pts.sort_by(|a, b| {
             (a.x, a.y, a.z)
@@ -352,7 +352,7 @@ pub fn separating_normal(
             }
         }
     }
-    let lifted: Vec<Vector> = points.iter().map(|p| lift(p)).collect();
+    let lifted: Vec<Vector> = points.iter().map(lift).collect();
     let (p1, p2, _) = closest(&lifted, lo, hi)?;
     let n = (p2 - p1).to_array()[..d].to_vec();
     separates(&n).then_some(n)

@@ -116,7 +116,7 @@ impl Points {
     /// The points whose coordinates, `dim` a point, are `coords` (`None`
     /// if `dim` is 0 or does not divide their number).
     pub fn from_flat(dim: usize, coords: Vec<f64>) -> Option<Points> {
-        (dim > 0 && coords.len() % dim == 0).then_some(Points { dim, coords })
+        (dim > 0 && coords.len().is_multiple_of(dim)).then_some(Points { dim, coords })
     }
 
     /// The points `rows` (`None` if they differ in length, or are empty

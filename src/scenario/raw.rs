@@ -247,9 +247,63 @@ pub struct RawDynamics {
     #[serde(default)]
     pub heading_band: Option<Vec<f64>>,
     #[serde(default)]
-    pub a: Option<Vec<Vec<f64>>>,
+    pub a: Option<RawMatrix>,
     #[serde(default)]
-    pub b: Option<Vec<Vec<f64>>>,
+    pub b: Option<RawMatrix>,
+}
+
+/// A matrix as written: its first [`RawMatrix::KEPT`] rows, and the number
+/// of rows. A matrix has as many rows as the dimension (at most 3), so more
+/// are refused by their number alone, and only counted: a list of a million
+/// one-entry rows cost 56 bytes a row (33x the file). Every row is still
+/// read as a list of numbers, so a bad entry has its path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawMatrix {
+    /// The kept rows.
+    pub rows: Vec<Vec<f64>>,
+    /// Rows written.
+    pub len: usize,
+}
+
+impl RawMatrix {
+    /// Rows kept: the largest dimension.
+    pub const KEPT: usize = 3;
+}
+
+impl<'de> Deserialize<'de> for RawMatrix {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<RawMatrix, D::Error> {
+        struct Rows;
+        impl<'de> Visitor<'de> for Rows {
+            type Value = RawMatrix;
+
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a sequence")
+            }
+
+            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<RawMatrix, A::Error> {
+                let mut m = RawMatrix {
+                    rows: Vec::new(),
+                    len: 0,
+                };
+                while m.rows.len() < RawMatrix::KEPT {
+                    match seq.next_element::<Vec<f64>>()? {
+                        Some(row) => m.rows.push(row),
+                        None => break,
+                    }
+                }
+                m.len = m.rows.len();
+                if m.len == RawMatrix::KEPT {
+                    let mut skipped = Vec::new();
+                    while seq.next_element_seed(PointSeed(&mut skipped))?.is_some() {
+                        skipped.clear();
+                        m.len += 1;
+                    }
+                }
+                Ok(m)
+            }
+        }
+        d.deserialize_seq(Rows)
+    }
 }
 
 /// `controller = { gain = κ }`.

@@ -1007,24 +1007,24 @@ fn validate_dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Opti
             }
         }
         _ => {
-            let mut mat = |name: &str, v: &Option<Vec<Vec<f64>>>| -> Option<Vec<Vec<f64>>> {
+            let mut mat = |name: &str, v: &Option<RawMatrix>| -> Option<Vec<Vec<f64>>> {
                 let path = format!("{p}.{name}");
                 let Some(m) = v else {
                     cx.fail(&path, format!("missing: the linear model needs `{name}`"));
                     return None;
                 };
-                if m.len() != dim {
+                if m.len != dim || m.rows.len() != dim {
                     cx.fail(
                         &path,
-                        format!("wrong dimension: needs {dim} rows, found {}", m.len()),
+                        format!("wrong dimension: needs {dim} rows, found {}", m.len),
                     );
                     return None;
                 }
                 let mut good = true;
-                for (r, row) in m.iter().enumerate() {
+                for (r, row) in m.rows.iter().enumerate() {
                     good &= cx.vector(&format!("{path}[{r}]"), row, dim);
                 }
-                good.then(|| m.clone())
+                good.then(|| m.rows.clone())
             };
             let a = mat("a", &d.a);
             let b = mat("b", &d.b);
