@@ -18,15 +18,17 @@ import sys
 import time
 
 LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
-# TOML builds the toml crate's tree, bounded absolutely by the scan's weight
-# limit rather than by the file (scenario::toml_scan): this case's bound.
+# An invalid TOML file is read whole by the toml crate (for its error), a
+# tree bounded absolutely by the scan's weight limit rather than by the file
+# (scenario::toml_scan): this case's bound. Valid files are read one
+# [[agents]]/[[obstacles]] table at a time (toml-gen-limits, toml-hulls).
 ABSOLUTE = {"toml-weight-limit": 450 << 20}
 # Measured and printed, not yet held to the bound (none at the moment: hull
 # points are read as fixed-size rows and the canonical hash is streamed, so
 # the hull cases meet the bound, `json-hulls-*` valid files included).
 KNOWN_OPEN: set = set()
 # Valid files (exit 0): what a file costs once read, validated and hashed.
-VALID = {"json-agents-windows", "json-hulls-2d", "json-hulls-3d", "json-hulls-long-numbers"}
+VALID = {"toml-gen-limits", "toml-hulls", "json-agents-windows", "json-hulls-2d", "json-hulls-3d", "json-hulls-long-numbers"}
 SCENARIO_BYTES = 16 * 1024 * 1024 - 4096  # just under the scenario limit
 JSON_BYTES = 60 << 20  # under the 64 MiB JSON limit
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -94,6 +96,25 @@ def json_scenario_points() -> str:
                        "horizon": 10.0, "arena": {"lo": [0, 0], "hi": [10, 10]}})
     unit = '{"name":"o","convex":{"points":[' + repeat("[0]", 1000 * 4) + "]}}"
     return head[:-1] + ', "obstacles": [' + repeat(unit, SCENARIO_BYTES - len(head) - 20) + "]}"
+
+
+def toml_gen_limits() -> str:
+    """A valid TOML scenario of `gen` at the agent and obstacle limits (3-D)."""
+    out = subprocess.run([os.environ["TUBECERT"], "gen",
+                          "--agents", "10000", "--obstacles", "10000", "--dim", "3"],
+                         check=True, capture_output=True, text=True)
+    return out.stdout
+
+
+def toml_hulls() -> str:
+    """A valid TOML scenario of 1,000-point hulls up to the weight limit."""
+    points = "[" + ",".join("[5,5]" for _ in range(1000)) + "]"
+    head = TOML_HEAD.replace('name = "a"\n', 'name = "a"\ndeadline = 10\n'
+                             'dynamics = { model = "single_integrator" }\n'
+                             'controller = { gain = 1 }\n')
+    units = [f'[[obstacles]]\nname = "o{i}"\nconvex = {{ points = {points} }}\n'
+             for i in range(490)]
+    return head + "".join(units)
 
 
 def json_hulls(dim: int, coordinate: str) -> str:
@@ -208,6 +229,8 @@ def cases(tubecert: str):
         ("toml-numbers", toml_numbers, "toml", validate),
         ("toml-inline-tables", toml_inline_tables, "toml", validate),
         ("toml-points", toml_points, "toml", validate),
+        ("toml-gen-limits", toml_gen_limits, "toml", validate),
+        ("toml-hulls", toml_hulls, "toml", validate),
         ("json-scenario", json_scenario, "json", validate),
         ("json-scenario-points", json_scenario_points, "json", validate),
         ("json-scenario-junk", json_scenario_junk, "json", validate),
@@ -237,6 +260,7 @@ def main() -> int:
             f.write(make())
         return 0
     tubecert, work = sys.argv[1:3]
+    os.environ["TUBECERT"] = tubecert  # for the child that runs `gen`
     only = set(sys.argv[3:])
     failed = 0
     for name, _, ext, command in cases(tubecert):

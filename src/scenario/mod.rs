@@ -14,8 +14,12 @@
 //! Reading is bounded (issue 12): JSON is checked strictly without a tree
 //! and read straight into [`raw`] ([`crate::json::read_strict`]); TOML is
 //! first scanned token by token ([`toml_scan`], which documents why a scan
-//! and its limits) and only then read by the `toml` crate. Lists with a limit
-//! stop at it while read, in both syntaxes.
+//! and its limits) and only then read by the `toml` crate: a valid file one
+//! `[[agents]]` or `[[obstacles]]` table at a time (`parse_toml_pieces`),
+//! anything else whole, for its error. Lists with a limit stop at it while
+//! read, in both syntaxes; a hull's points are fixed-size rows
+//! ([`raw::RawPoints`]), and the normalised form is hashed as serialised
+//! ([`crate::canonical::write_canonical`]).
 //!
 //! # Temporal fields (optional; absent from the normalised form when not given)
 //!
@@ -188,8 +192,13 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
     match syntax {
         Syntax::Toml => {
             // Bounds the document tree before the `toml` crate builds it.
-            toml_scan::scan(text)?;
-            parse_toml_tree(text)
+            let layout = toml_scan::scan(text)?;
+            match parse_toml_pieces(text, &layout) {
+                Some(raw) => Ok(raw),
+                // Not valid, or not laid out in pieces: the whole
+                // document's reading, and its errors, as before.
+                None => parse_toml_tree(text),
+            }
         }
         Syntax::Json => {
             // Checked strictly without a tree, then read straight from the text.
@@ -205,6 +214,96 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
                 ),
             })
         }
+    }
+}
+
+/// A valid TOML scenario read one piece at a time (issue 12): each
+/// `[[agents]]` or `[[obstacles]]` table with the tables under it is a
+/// document of its own, read into its typed struct before the next is
+/// parsed, and the rest (the top level, `[arena]`, `[defaults]`, …) is one
+/// small document; so the `toml` crate's tree, some 150 bytes a number,
+/// exists for one piece at a time rather than for the file. The pieces
+/// partition the text at table headers, and a layout whose pieces could
+/// mean something else than the whole is not split ([`toml_scan::Layout`]),
+/// so a valid file reads as the same structs. `None` on any error or such a
+/// layout: the caller then reads the whole document, whose errors (with
+/// their line, column and field path) are the ones to report.
+fn parse_toml_pieces(text: &str, layout: &toml_scan::Layout) -> Option<raw::RawScenario> {
+    use toml_scan::Header;
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Agents {
+        agents: Vec<raw::RawAgent>,
+    }
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Obstacles {
+        obstacles: Vec<raw::RawObstacle>,
+    }
+    if layout.irregular {
+        return None;
+    }
+    let has = |h| layout.headers.iter().any(|&(_, k)| k == h);
+    // Empty lists where the pieces go (the top level has no such key).
+    let mut top = String::new();
+    if has(Header::Agent) {
+        top.push_str("agents = []\n");
+    }
+    if has(Header::Obstacle) {
+        top.push_str("obstacles = []\n");
+    }
+    let (mut agents, mut obstacles) = (Vec::new(), Vec::new());
+    let mut piece = (Header::Root, 0usize);
+    let ends = layout
+        .headers
+        .iter()
+        .copied()
+        .chain(std::iter::once((text.len(), Header::Root)));
+    for (at, header) in ends {
+        let next = match (piece.0, header) {
+            (Header::Agent, Header::AgentChild) | (Header::Obstacle, Header::ObstacleChild) => {
+                continue
+            }
+            // A table under an agent or obstacle that is not the last one.
+            (_, Header::AgentChild | Header::ObstacleChild) => return None,
+            (Header::Root, Header::Root) if at < text.len() => continue,
+            _ => (header, at),
+        };
+        let body = &text[piece.1..at];
+        match piece.0 {
+            Header::Agent => {
+                let mut one = toml::from_str::<Agents>(body).ok()?.agents;
+                if one.len() != 1 {
+                    return None;
+                }
+                agents.append(&mut one);
+            }
+            Header::Obstacle => {
+                let mut one = toml::from_str::<Obstacles>(body).ok()?.obstacles;
+                if one.len() != 1 {
+                    return None;
+                }
+                obstacles.append(&mut one);
+            }
+            _ => {
+                // Each top-level piece starts at a header or at the start
+                // of the file; the newline keeps the previous piece's last
+                // line apart if the file's line ends are unusual.
+                if !top.is_empty() && !top.ends_with('\n') {
+                    top.push('\n');
+                }
+                top.push_str(body);
+            }
+        }
+        piece = next;
+    }
+    let mut raw: raw::RawScenario = toml::from_str(&top).ok()?;
+    if raw.agents.is_empty() && raw.obstacles.is_empty() {
+        raw.agents = agents;
+        raw.obstacles = obstacles;
+        Some(raw)
+    } else {
+        None
     }
 }
 
@@ -287,4 +386,113 @@ fn one_line(s: &str) -> String {
         .collect::<Vec<_>>()
         .join(" ");
     printable(&joined)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The raw structs of the piecewise and the whole reading of `text`,
+    /// compared field by field (their `Debug` form), and whether pieces
+    /// were used.
+    fn pieces_match_whole(text: &str) -> bool {
+        let layout = toml_scan::scan(text).expect("scan passes");
+        let whole = parse_toml_tree(text);
+        match parse_toml_pieces(text, &layout) {
+            Some(raw) => {
+                let whole = whole
+                    .unwrap_or_else(|e| panic!("pieces read what the whole refuses: {e}\n{text}"));
+                assert_eq!(format!("{raw:?}"), format!("{whole:?}"), "{text}");
+                true
+            }
+            None => false,
+        }
+    }
+
+    const HEAD: &str = "format = \"tubecert-scenario/v1\"\nname = \"s\" # c\ndimension = 2\n";
+
+    #[test]
+    fn every_bundled_toml_scenario_reads_the_same_in_pieces() {
+        let mut dirs = vec![std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")];
+        let mut split = 0;
+        while let Some(dir) = dirs.pop() {
+            for entry in std::fs::read_dir(&dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    dirs.push(path);
+                } else if path.extension().is_some_and(|e| e == "toml") {
+                    let text = std::fs::read_to_string(&path).unwrap();
+                    if toml_scan::scan(&text).is_ok() && parse_toml_tree(&text).is_ok() {
+                        split += usize::from(pieces_match_whole(&text));
+                    }
+                }
+            }
+        }
+        assert!(split >= 8, "{split} bundled scenarios read in pieces");
+    }
+
+    #[test]
+    fn layouts_read_in_pieces_or_whole_give_the_same_structs_and_errors() {
+        let agent = |n: &str| {
+            format!(
+                "[[agents]]\nname = \"{n}\"\nstart = {{ lo = [1, 1], hi = [2, 2] }}\n\
+                 target.lo = [8, 8]\ntarget.hi = [9, 9]\n"
+            )
+        };
+        let sub = "[agents.dynamics]\nmodel = \"linear\"\na = [[0, 1], [1, 0]]\n\
+                   [[agents.windows]]\nbox = { lo = [1, 1], hi = [2, 2] }\nfrom = 1\nto = 2\n\
+                   [[ agents . windows ]]\nbox = { lo = [1, 1], hi = [2, 2] }\nfrom = 3\nto = 4\n";
+        let obstacle = "[[obstacles]]\nname = \"o\"\nconvex = { points = [[1, 2], [3, 4]] }\n\
+                        [obstacles.ball]\ncenter = [1, 1]\nradius = 1\n";
+        let regular = [
+            // Tables in any order, sub-tables, dotted keys, comments, CRLF.
+            format!("{HEAD}[arena]\nlo = [0, 0]\nhi = [9, 9]\n{}{sub}{obstacle}[defaults]\nradius = 0.1\n{}", agent("a"), agent("b")),
+            format!("{HEAD}arena = {{ lo = [0, 0], hi = [9, 9] }}\n{obstacle}{}[defaults.dynamics]\nmodel = 'omni'\n[\"defaults\"]\nradius = 1_000\n{}{sub}", agent("a"), agent("b")),
+            format!("{HEAD}{}[arena]\nlo = [0, 0]\nhi = [9, 9]\n", agent("x").replace("[[agents]]", "[[\"agents\"]]")).replace('\n', "\r\n"),
+            format!("{HEAD}arena = {{ lo = [0, 0], hi = [1, 1] }}\n{}", agent("solo")),
+        ];
+        for text in &regular {
+            assert!(pieces_match_whole(text), "not read in pieces:\n{text}");
+        }
+        // Layouts the pieces could read otherwise: read whole, as before.
+        for text in [
+            format!("{HEAD}agents = [{{ name = 'a' }}]\n{obstacle}"),
+            format!(
+                "{HEAD}{}[defaults]\n[agents.dynamics]\nmodel = 'omni'\n",
+                agent("a")
+            ),
+            format!("{HEAD}agents.x = 1\n{}", agent("a")),
+            format!("{HEAD}[agents]\nx = 1\n"),
+            format!("{HEAD}[\"agents.x\"]\ny = 1\n{}", agent("a")),
+            format!("{HEAD}[agents.\"a\\u0062\"]\ny = 1\n{}", agent("a")),
+        ] {
+            let layout = toml_scan::scan(&text);
+            if let Ok(layout) = layout {
+                assert!(parse_toml_pieces(&text, &layout).is_none(), "{text}");
+            }
+        }
+        // Invalid files: no pieces; the whole document's error.
+        for text in [
+            format!("{HEAD}{}junk = [0, 0]\n{}", agent("a"), agent("b")),
+            format!("{HEAD}{}name = \"again\"\n", agent("a")),
+            format!(
+                "{HEAD}[arena]\nlo = [0, 0]\n{}[arena]\nhi = [1, 1]\n",
+                agent("a")
+            ),
+            format!("{HEAD}[[agents]\nname = \"a\"\n"),
+            format!("{HEAD}{}start = {{ lo = [1, 1] \n", agent("a")),
+            format!(
+                "{HEAD}{}{sub}[agents.dynamics]\nmodel = 'omni'\n",
+                agent("a")
+            ),
+        ] {
+            if let Ok(layout) = toml_scan::scan(&text) {
+                assert!(parse_toml_pieces(&text, &layout).is_none(), "{text}");
+                let e = parse(&text, Syntax::Toml).err().map(|e| e.to_string());
+                let whole = parse_toml_tree(&text).err().map(|e| e.to_string());
+                assert!(e.is_some(), "{text}");
+                assert_eq!(e, whole, "{text}");
+            }
+        }
+    }
 }

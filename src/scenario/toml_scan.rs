@@ -34,9 +34,14 @@
 //! instead (see `.ci/reader_memory.py` for the measured peaks: the three
 //! hostile shapes that cost 1.1–3.9 GB now end in the scan in under a second
 //! at about 1.3x the file; a file just under the weight limit peaks near
-//! 300 MB). A TOML reader that builds no tree (events straight into the
-//! typed structs, with TOML's table semantics) would remove the bound; until
-//! then, very large scenarios belong in JSON.
+//! 300 MB). The scan also records the table headers ([`Layout`]): a valid
+//! file is then read one `[[agents]]`/`[[obstacles]]` table at a time
+//! (`super::parse_toml_pieces`; `gen` at the limits peaks at 30 MB), so the
+//! weight bound is met only by files read whole: invalid ones (for their
+//! error) and unusual layouts. A TOML reader that builds no tree (events
+//! straight into the typed structs, with TOML's table semantics and the
+//! same errors) would remove it; until then, very large scenarios belong in
+//! JSON.
 
 use super::{line_column, parse_issue, ScenarioError};
 use toml_parser::lexer::TokenKind;
@@ -70,13 +75,44 @@ pub(super) const TOP_FIELDS: &[&str] = &[
     "agents",
 ];
 
+/// Where a table header of the document starts, and what it opens (the
+/// scan's record of the layout, for `super::parse_toml_pieces`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Header {
+    /// `[[agents]]`.
+    Agent,
+    /// `[[obstacles]]`.
+    Obstacle,
+    /// A table under the last agent (`[agents.dynamics]`, `[[agents.windows]]`).
+    AgentChild,
+    /// A table under the last obstacle.
+    ObstacleChild,
+    /// Any other table (`[arena]`, `[defaults]`, …).
+    Root,
+}
+
+/// The document's table headers in order, and whether its layout is one
+/// `super::parse_toml_pieces` reads piece by piece: no top-level key
+/// `agents` or `obstacles` outside their `[[…]]` headers, no `[agents]`
+/// table, no escaped key or quoted key with a dot in a header, and no
+/// top-level key it cannot read.
+#[derive(Debug, Default)]
+pub(super) struct Layout {
+    /// `(byte offset of the header's first `[`, what it opens)`.
+    pub(super) headers: Vec<(usize, Header)>,
+    /// Something the pieces could read differently from the whole.
+    pub(super) irregular: bool,
+}
+
 enum Frame {
     Array { items: usize },
     Inline { key_next: bool },
 }
 
-/// Scans `text` (see the module docs).
-pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
+/// Scans `text` (see the module docs), and records its layout.
+pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
+    let mut layout = Layout::default();
+    let mut header_start = 0usize;
     let source = toml_parser::Source::new(text);
     let at = |start: usize| {
         let (line, column) = line_column(text, start);
@@ -126,6 +162,20 @@ pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
                             _ => {}
                         }
                     }
+                    let path = header_path.as_str();
+                    let header = match path {
+                        "agents" if in_header == 2 => Some(Header::Agent),
+                        "obstacles" if in_header == 2 => Some(Header::Obstacle),
+                        "agents" | "obstacles" => None,
+                        _ if path.contains('\u{0}') => None,
+                        _ if path.starts_with("agents.") => Some(Header::AgentChild),
+                        _ if path.starts_with("obstacles.") => Some(Header::ObstacleChild),
+                        _ => Some(Header::Root),
+                    };
+                    match header {
+                        Some(h) => layout.headers.push((header_start, h)),
+                        None => layout.irregular = true,
+                    }
                     if let Some(first) = first_key.take() {
                         unknown_top(&first)?;
                     }
@@ -147,6 +197,8 @@ pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
                     if first_key.is_none() && header_path.is_empty() {
                         first_key = key.clone();
                     }
+                    // A quoted key with a dot is not a path of two keys.
+                    let key = key.filter(|k| kind == TokenKind::Atom || !k.contains('.'));
                     header_path.push_str(key.as_deref().unwrap_or("\u{0}"));
                 }
             }
@@ -156,6 +208,7 @@ pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
             match kind {
                 TokenKind::Whitespace | TokenKind::Comment | TokenKind::Newline => continue,
                 TokenKind::LeftSquareBracket => {
+                    header_start = span.start();
                     in_header = 1;
                     if let Some(t) = tokens.peek() {
                         if t.kind() == TokenKind::LeftSquareBracket {
@@ -175,6 +228,11 @@ pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
                     key_open = true;
                     key_depth = 0;
                     first_key = if at_root { unquote(kind, raw) } else { None };
+                    if at_root
+                        && !matches!(first_key.as_deref(), Some(k) if k != "agents" && k != "obstacles")
+                    {
+                        layout.irregular = true;
+                    }
                     continue;
                 }
             }
@@ -275,7 +333,7 @@ pub(super) fn scan(text: &str) -> Result<(), ScenarioError> {
         let rule = format!("{obstacles} obstacles exceed the limit {MAX_OBSTACLES}");
         return Err(parse_issue("obstacles".into(), rule));
     }
-    Ok(())
+    Ok(layout)
 }
 
 /// In the words of the parser's own depth error (a syntax error).
