@@ -18,11 +18,13 @@ import sys
 import time
 
 LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
-# An invalid TOML file is read whole by the toml crate (for its error), a
-# tree bounded absolutely by the scan's weight limit rather than by the file
-# (scenario::toml_scan): this case's bound. Valid files are read one
-# [[agents]]/[[obstacles]] table at a time (toml-gen-limits, toml-hulls).
-ABSOLUTE = {"toml-weight-limit": 450 << 20}
+# TOML is read one [[agents]]/[[obstacles]] table at a time, each table's
+# tree in turn (toml-weight-limit, toml-gen-limits, toml-hulls); a layout the
+# pieces could read otherwise (an inline `agents = [...]`) or a syntax error
+# is read whole by the toml crate, for the error's line and column: a tree
+# bounded absolutely by the scan's weight limit rather than by the file
+# (scenario::toml_scan), these cases' bound.
+ABSOLUTE = {"toml-inline-agents": 450 << 20, "toml-one-agent": 450 << 20, "toml-syntax-error-at-end": 450 << 20}
 # Measured and printed, not yet held to the bound (none at the moment: hull
 # points are read as fixed-size rows and the canonical hash is streamed, so
 # the hull cases meet the bound, `json-hulls-*` valid files included).
@@ -81,6 +83,25 @@ def toml_weight_limit() -> str:
     The one case with an absolute bound (see scenario::toml_scan)."""
     agent = '[[agents]]\nname = "a"\njunk = [' + ",".join(["0"] * 9000) + "]\n"
     return TOML_HEAD + agent * 160
+
+
+def toml_inline_agents() -> str:
+    """The weight-limit junk in agents written inline (`agents = [...]`):
+    a layout read whole."""
+    agent = '{ name = "a", junk = [' + ",".join(["0"] * 9000) + "] }"
+    head = TOML_HEAD.split("[[agents]]")[0]
+    return head + "agents = [\n" + ",\n".join([agent] * 160) + "\n]\n"
+
+
+def toml_one_agent() -> str:
+    """The weight-limit junk in one `[[agents]]` table (one piece)."""
+    junk = "".join(f"junk{i} = [" + ",".join(["0"] * 9000) + "]\n" for i in range(160))
+    return TOML_HEAD + junk
+
+
+def toml_syntax_error_at_end() -> str:
+    """The weight-limit junk, then a syntax error: read whole for its line."""
+    return toml_weight_limit() + "x = = 1\n"
 
 
 def json_scenario() -> str:
@@ -225,6 +246,9 @@ def cases(tubecert: str):
     report = lambda p: [tubecert, "report", p, "-o", p + ".html"]
     return [
         ("toml-weight-limit", toml_weight_limit, "toml", validate),
+        ("toml-inline-agents", toml_inline_agents, "toml", validate),
+        ("toml-one-agent", toml_one_agent, "toml", validate),
+        ("toml-syntax-error-at-end", toml_syntax_error_at_end, "toml", validate),
         ("toml-obstacles", toml_obstacles, "toml", validate),
         ("toml-numbers", toml_numbers, "toml", validate),
         ("toml-inline-tables", toml_inline_tables, "toml", validate),

@@ -194,8 +194,8 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
             // Bounds the document tree before the `toml` crate builds it.
             let layout = toml_scan::scan(text)?;
             match parse_toml_pieces(text, &layout) {
-                Some(raw) => Ok(raw),
-                // Not valid, or not laid out in pieces: the whole
+                Some(read) => read,
+                // A syntax error, or not laid out in pieces: the whole
                 // document's reading, and its errors, as before.
                 None => parse_toml_tree(text),
             }
@@ -217,18 +217,28 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
     }
 }
 
-/// A valid TOML scenario read one piece at a time (issue 12): each
-/// `[[agents]]` or `[[obstacles]]` table with the tables under it is a
-/// document of its own, read into its typed struct before the next is
-/// parsed, and the rest (the top level, `[arena]`, `[defaults]`, …) is one
-/// small document; so the `toml` crate's tree, some 150 bytes a number,
-/// exists for one piece at a time rather than for the file. The pieces
-/// partition the text at table headers, and a layout whose pieces could
-/// mean something else than the whole is not split ([`toml_scan::Layout`]),
-/// so a valid file reads as the same structs. `None` on any error or such a
-/// layout: the caller then reads the whole document, whose errors (with
-/// their line, column and field path) are the ones to report.
-fn parse_toml_pieces(text: &str, layout: &toml_scan::Layout) -> Option<raw::RawScenario> {
+/// A TOML scenario read one piece at a time (issue 12): each `[[agents]]`
+/// or `[[obstacles]]` table with the tables under it is a document of its
+/// own, read into its typed struct before the next is parsed, and the rest
+/// (the top level, `[arena]`, `[defaults]`, …) is one small document; so the
+/// `toml` crate's tree, some 150 bytes a number, exists for one piece at a
+/// time rather than for the file. The pieces partition the text at table
+/// headers, and a layout whose pieces could mean something else than the
+/// whole is not split ([`toml_scan::Layout`]), so a valid file reads as the
+/// same structs.
+///
+/// A typed error is the whole document's: the `toml` crate reads a table's
+/// keys in sorted order, so the whole reading meets, first, the agents (in
+/// order), then the other top-level fields but `obstacles`, then the
+/// obstacles, then the top level's missing fields; the first error in that
+/// order is reported, with the agent's or obstacle's index in its path.
+/// `None` for a layout not split or a piece that does not parse (a syntax
+/// error): the caller then reads the whole document, for its error's line
+/// and column.
+fn parse_toml_pieces(
+    text: &str,
+    layout: &toml_scan::Layout,
+) -> Option<Result<raw::RawScenario, ScenarioError>> {
     use toml_scan::Header;
     #[derive(serde::Deserialize)]
     #[serde(deny_unknown_fields)]
@@ -239,6 +249,28 @@ fn parse_toml_pieces(text: &str, layout: &toml_scan::Layout) -> Option<raw::RawS
     #[serde(deny_unknown_fields)]
     struct Obstacles {
         obstacles: Vec<raw::RawObstacle>,
+    }
+    /// A piece read: `None` if it does not parse, else its value or its
+    /// typed error.
+    fn read<T: serde::de::DeserializeOwned>(body: &str) -> Option<Result<T, Issue>> {
+        let de = toml::Deserializer::parse(body).ok()?;
+        Some(serde_path_to_error::deserialize(de).map_err(|e| Issue {
+            path: field_path(e.path()),
+            rule: friendly(e.inner().message()),
+        }))
+    }
+    /// The one item of a piece's list, or its error at index `k` of the
+    /// file's list (`None`: not one item, or an error elsewhere).
+    fn one<T>(read: Result<Vec<T>, Issue>, list: &str, k: usize) -> Option<Result<T, Issue>> {
+        match read {
+            Ok(mut items) if items.len() == 1 => items.pop().map(Ok),
+            Ok(_) => None,
+            Err(mut issue) => {
+                let rest = issue.path.strip_prefix(&format!("{list}[0]"))?;
+                issue.path = format!("{list}[{k}]{rest}");
+                Some(Err(issue))
+            }
+        }
     }
     if layout.irregular {
         return None;
@@ -253,6 +285,7 @@ fn parse_toml_pieces(text: &str, layout: &toml_scan::Layout) -> Option<raw::RawS
         top.push_str("obstacles = []\n");
     }
     let (mut agents, mut obstacles) = (Vec::new(), Vec::new());
+    let (mut agent_error, mut obstacle_error) = (None, None);
     let mut piece = (Header::Root, 0usize);
     let ends = layout
         .headers
@@ -272,18 +305,27 @@ fn parse_toml_pieces(text: &str, layout: &toml_scan::Layout) -> Option<raw::RawS
         let body = &text[piece.1..at];
         match piece.0 {
             Header::Agent => {
-                let mut one = toml::from_str::<Agents>(body).ok()?.agents;
-                if one.len() != 1 {
-                    return None;
+                // Every piece before the first error was read: its index.
+                let k = agents.len();
+                match one(read::<Agents>(body)?.map(|a| a.agents), "agents", k)? {
+                    Ok(a) => agents.push(a),
+                    Err(e) => {
+                        agent_error.get_or_insert(e);
+                    }
                 }
-                agents.append(&mut one);
             }
             Header::Obstacle => {
-                let mut one = toml::from_str::<Obstacles>(body).ok()?.obstacles;
-                if one.len() != 1 {
-                    return None;
+                let k = obstacles.len();
+                match one(
+                    read::<Obstacles>(body)?.map(|o| o.obstacles),
+                    "obstacles",
+                    k,
+                )? {
+                    Ok(o) => obstacles.push(o),
+                    Err(e) => {
+                        obstacle_error.get_or_insert(e);
+                    }
                 }
-                obstacles.append(&mut one);
             }
             _ => {
                 // Each top-level piece starts at a header or at the start
@@ -297,13 +339,27 @@ fn parse_toml_pieces(text: &str, layout: &toml_scan::Layout) -> Option<raw::RawS
         }
         piece = next;
     }
-    let mut raw: raw::RawScenario = toml::from_str(&top).ok()?;
-    if raw.agents.is_empty() && raw.obstacles.is_empty() {
-        raw.agents = agents;
-        raw.obstacles = obstacles;
-        Some(raw)
-    } else {
-        None
+    let top = read::<raw::RawScenario>(&top)?;
+    let error = |issue: Issue| Some(Err(ScenarioError::Parse(issue)));
+    if let Some(e) = agent_error {
+        return error(e);
+    }
+    if let Err(e) = &top {
+        if !e.path.is_empty() {
+            return error(e.clone());
+        }
+    }
+    if let Some(e) = obstacle_error {
+        return error(e);
+    }
+    match top {
+        Err(e) => error(e),
+        Ok(mut raw) if raw.agents.is_empty() && raw.obstacles.is_empty() => {
+            raw.agents = agents;
+            raw.obstacles = obstacles;
+            Some(Ok(raw))
+        }
+        Ok(_) => None,
     }
 }
 
@@ -399,7 +455,8 @@ mod tests {
         let layout = toml_scan::scan(text).expect("scan passes");
         let whole = parse_toml_tree(text);
         match parse_toml_pieces(text, &layout) {
-            Some(raw) => {
+            Some(Err(e)) => panic!("pieces refuse a valid file: {e}\n{text}"),
+            Some(Ok(raw)) => {
                 let whole = whole
                     .unwrap_or_else(|e| panic!("pieces read what the whole refuses: {e}\n{text}"));
                 assert_eq!(format!("{raw:?}"), format!("{whole:?}"), "{text}");
@@ -471,9 +528,8 @@ mod tests {
                 assert!(parse_toml_pieces(&text, &layout).is_none(), "{text}");
             }
         }
-        // Invalid files: no pieces; the whole document's error.
+        // Syntax errors: no pieces; the whole document's error.
         for text in [
-            format!("{HEAD}{}junk = [0, 0]\n{}", agent("a"), agent("b")),
             format!("{HEAD}{}name = \"again\"\n", agent("a")),
             format!(
                 "{HEAD}[arena]\nlo = [0, 0]\n{}[arena]\nhi = [1, 1]\n",
@@ -485,14 +541,52 @@ mod tests {
                 "{HEAD}{}{sub}[agents.dynamics]\nmodel = 'omni'\n",
                 agent("a")
             ),
+            // A syntax error after a typed one: the syntax error is first.
+            format!("{HEAD}{}junk = 1\n{}x = = 1\n", agent("a"), agent("b")),
         ] {
-            if let Ok(layout) = toml_scan::scan(&text) {
-                assert!(parse_toml_pieces(&text, &layout).is_none(), "{text}");
-                let e = parse(&text, Syntax::Toml).err().map(|e| e.to_string());
-                let whole = parse_toml_tree(&text).err().map(|e| e.to_string());
-                assert!(e.is_some(), "{text}");
-                assert_eq!(e, whole, "{text}");
-            }
+            let layout = toml_scan::scan(&text).expect("scan passes");
+            assert!(parse_toml_pieces(&text, &layout).is_none(), "{text}");
+            let e = parse(&text, Syntax::Toml).err().map(|e| e.to_string());
+            let whole = parse_toml_tree(&text).err().map(|e| e.to_string());
+            assert!(e.is_some(), "{text}");
+            assert_eq!(e, whole, "{text}");
+        }
+        // Typed errors: read in pieces, the whole document's first error
+        // (agents, then the other top-level fields, then obstacles, then the
+        // top level's missing fields), with the item's index.
+        let arena = "arena = { lo = [0, 0], hi = [9, 9] }\n";
+        let bad_obstacle = "[[obstacles]]\nname = 3\n";
+        for text in [
+            format!(
+                "{HEAD}{arena}{}{}zzz = [0, 0]\ndeadline = 3\nradius = 'x'\n{}",
+                agent("a"),
+                agent("b"),
+                agent("c")
+            ),
+            format!(
+                "{HEAD}{arena}{}{}{sub}[agents.dynamics.x]\n",
+                agent("a"),
+                agent("b")
+            ),
+            format!(
+                "{HEAD}{bad_obstacle}{arena}{}[[agents]]\nname = 'z'\n",
+                agent("a")
+            ),
+            format!("{HEAD}{bad_obstacle}[arena]\nlo = 'x'\n{}", agent("a")),
+            format!("{HEAD}{bad_obstacle}{}", agent("a")),
+            format!("{HEAD}{arena}{obstacle}{}", agent("a")).replace("dimension = 2\n", ""),
+            format!("format = 1\n{arena}{obstacle}{bad_obstacle}{}", agent("a")),
+            format!("{HEAD}{arena}{obstacle}{bad_obstacle}"),
+            format!(
+                "{HEAD}{arena}{}[defaults]\nradius = 'r'\n{bad_obstacle}",
+                agent("a")
+            ),
+        ] {
+            let layout = toml_scan::scan(&text).expect("scan passes");
+            let pieces = parse_toml_pieces(&text, &layout).map(|r| r.err().map(|e| e.to_string()));
+            let whole = parse_toml_tree(&text).err().map(|e| e.to_string());
+            assert!(whole.is_some(), "{text}");
+            assert_eq!(pieces, Some(whole), "{text}");
         }
     }
 }

@@ -34,11 +34,11 @@
 //! instead (see `.ci/reader_memory.py` for the measured peaks: the three
 //! hostile shapes that cost 1.1–3.9 GB now end in the scan in under a second
 //! at about 1.3x the file; a file just under the weight limit peaks near
-//! 300 MB). The scan also records the table headers ([`Layout`]): a valid
-//! file is then read one `[[agents]]`/`[[obstacles]]` table at a time
+//! 300 MB). The scan also records the table headers ([`Layout`]): a file is
+//! then read one `[[agents]]`/`[[obstacles]]` table at a time
 //! (`super::parse_toml_pieces`; `gen` at the limits peaks at 30 MB), so the
-//! weight bound is met only by files read whole: invalid ones (for their
-//! error) and unusual layouts. A TOML reader that builds no tree (events
+//! weight bound is met only by files read whole (a syntax error, for its
+//! line and column; unusual layouts) and by one table holding it all. A TOML reader that builds no tree (events
 //! straight into the typed structs, with TOML's table semantics and the
 //! same errors) would remove it; until then, very large scenarios belong in
 //! JSON.
