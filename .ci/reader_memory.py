@@ -24,7 +24,7 @@ LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
 # is read whole by the toml crate, for the error's line and column: a tree
 # bounded absolutely by the scan's weight limit rather than by the file
 # (scenario::toml_scan), these cases' bound.
-ABSOLUTE = {"toml-inline-agents": 450 << 20, "toml-one-agent": 450 << 20, "toml-syntax-error-at-end": 450 << 20}
+ABSOLUTE = {"toml-inline-agents": 450 << 20, "toml-syntax-error-at-end": 450 << 20}
 # Measured and printed, not yet held to the bound (none at the moment: hull
 # points are read as fixed-size rows and the canonical hash is streamed, so
 # the hull cases meet the bound, `json-hulls-*` valid files included).

@@ -38,7 +38,8 @@
 //! then read one `[[agents]]`/`[[obstacles]]` table at a time
 //! (`super::parse_toml_pieces`; `gen` at the limits peaks at 30 MB), so the
 //! weight bound is met only by files read whole (a syntax error, for its
-//! line and column; unusual layouts) and by one table holding it all. A TOML reader that builds no tree (events
+//! line and column; unusual layouts). One such table is refused above
+//! [`MAX_TOML_TABLE_WEIGHT`], far above any valid agent or obstacle. A TOML reader that builds no tree (events
 //! straight into the typed structs, with TOML's table semantics and the
 //! same errors) would remove it; until then, very large scenarios belong in
 //! JSON.
@@ -59,6 +60,14 @@ pub const MAX_TOML_DEPTH: usize = 128;
 /// 300 MB of the `toml` crate's tree at most, twice the weight of `gen`
 /// output at the agent and obstacle limits (10,000 each, 3-D: 740,000).
 pub const MAX_TOML_WEIGHT: usize = 1_500_000;
+
+/// Largest weight of one `[[agents]]` or `[[obstacles]]` table with the
+/// tables under it, the piece read at a time (`super::parse_toml_pieces`;
+/// some 15 MB of tree). No valid agent or obstacle comes near: 1,000
+/// windows written as `[[agents.windows]]` and `[agents.windows.box]` tables
+/// in 3-D weigh 42,000, a 1,000-point hull in 3-D 4,000; a heavier table
+/// holds more than a limit allows or fields that do not exist.
+pub const MAX_TOML_TABLE_WEIGHT: usize = 100_000;
 
 /// The top-level fields of a scenario ([`super::raw::RawScenario`]; a test
 /// pins the message against the typed reading's).
@@ -120,6 +129,9 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
     };
     let mut stack: Vec<Frame> = Vec::new();
     let mut weight = 0usize;
+    // The weight of the `[[agents]]`/`[[obstacles]]` table being read, and
+    // where its header starts.
+    let mut table: Option<(usize, usize, &str)> = None;
     let mut in_scalar = false;
     // Statement state, outside any array or inline table.
     let mut line_start = true;
@@ -175,6 +187,15 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
                     match header {
                         Some(h) => layout.headers.push((header_start, h)),
                         None => layout.irregular = true,
+                    }
+                    table = match header {
+                        Some(Header::Agent) => Some((0, header_start, "agent")),
+                        Some(Header::Obstacle) => Some((0, header_start, "obstacle")),
+                        Some(Header::AgentChild | Header::ObstacleChild) => table,
+                        _ => None,
+                    };
+                    if let Some((w, _, _)) = &mut table {
+                        *w += 16;
                     }
                     if let Some(first) = first_key.take() {
                         unknown_top(&first)?;
@@ -284,6 +305,25 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
             } else {
                 1
             };
+            if let Some((w, start, what)) = &mut table {
+                *w += if kind == TokenKind::LeftCurlyBracket {
+                    2
+                } else {
+                    1
+                };
+                if *w > MAX_TOML_TABLE_WEIGHT {
+                    return Err(parse_issue(
+                        String::new(),
+                        format!(
+                            "TOML table too large to read: the {what} whose table starts at {} \
+                             has more values than the limit of {MAX_TOML_TABLE_WEIGHT} (at {}); \
+                             no valid {what} comes near",
+                            at(*start),
+                            at(span.start())
+                        ),
+                    ));
+                }
+            }
             if weight > MAX_TOML_WEIGHT {
                 return Err(parse_issue(
                     String::new(),
@@ -395,6 +435,8 @@ mod tests {
         arena = { lo = [0.0, 0.0], hi = [10.0, 10.0] }\n\n[[agents]]\nname = \"a\"\n\
         start = { lo = [1.0, 1.0], hi = [2.0, 2.0] }\ntarget = { lo = [8.0, 8.0], hi = [9.0, 9.0] }\n";
 
+    const HEAD_AGENT: &str = "[[agents]]\nname = \"b\"\n";
+
     fn rule(text: &str) -> String {
         match scan(text) {
             Err(ScenarioError::Parse(i)) => i.to_string(),
@@ -466,9 +508,16 @@ mod tests {
         assert!(rule(&deep).contains("nested deeper than 128 levels"));
         let dotted = format!("{}.x = 1\n{HEAD}", vec!["agents"; 200].join("."));
         assert!(rule(&dotted).contains("nested deeper than 128 levels"));
-        let heavy = format!(
+        // Under one agent, this is the table limit's (below); spread over
+        // agents, the file's.
+        let one_table = format!(
             "{HEAD}{}",
             "[agents.dynamics]\nmodel = [0, 0]\n".repeat(100_000)
+        );
+        assert!(rule(&one_table).contains("TOML table too large to read: the agent"));
+        let heavy = format!(
+            "{HEAD}{}",
+            "[[agents]]\n[agents.dynamics]\nmodel = [0, 0]\n".repeat(100_000)
         );
         assert!(
             rule(&heavy).contains("TOML scenario too large to read"),
@@ -476,5 +525,32 @@ mod tests {
             rule(&heavy)
         );
         assert!(rule(&heavy).contains("as JSON"));
+        // One agent or obstacle table (with its sub-tables) has its own
+        // limit, far above any valid one.
+        let junk = |n: usize| format!("junk = [{}]\n", vec!["0"; n].join(","));
+        let heavy_agent = format!("{HEAD}{}", junk(9_000).repeat(12));
+        assert_eq!(
+            rule(&heavy_agent),
+            "TOML table too large to read: the agent whose table starts at line 6, column 1 \
+             has more values than the limit of 100000 (at line 21, column 1919); no valid \
+             agent comes near"
+        );
+        let windows = "[[agents.windows]]\nfrom = 1\nto = 2\n[agents.windows.box]\n\
+                       lo = [1, 1, 1]\nhi = [2, 2, 2]\n"
+            .repeat(1000);
+        let hull = format!(
+            "[[obstacles]]\nname = 'h'\nconvex.points = [{}]\n",
+            vec!["[1, 2, 3]"; 1000].join(", ")
+        );
+        assert!(scan(&format!("{HEAD}{windows}{hull}{HEAD_AGENT}{windows}")).is_ok());
+        let obstacle = format!(
+            "[[obstacles]]\nname = 'o'\n{}[obstacles.ball]\n",
+            junk(9_000).repeat(12)
+        );
+        assert!(rule(&format!("{HEAD}{obstacle}"))
+            .contains("the obstacle whose table starts at line 10"));
+        // Counted per table: twelve agents of the same junk pass the scan.
+        let agents = format!("{HEAD_AGENT}{}", junk(9_000)).repeat(12);
+        assert!(scan(&format!("{HEAD}{agents}")).is_ok());
     }
 }
