@@ -589,4 +589,92 @@ mod tests {
             assert_eq!(pieces, Some(whole), "{text}");
         }
     }
+
+    /// A scenario of every table kind, one line a statement.
+    const LINES: &str = "format = \"tubecert-scenario/v1\"\nname = \"p\"\ndimension = 2\n\
+        [arena]\nlo = [0, 0]\nhi = [10, 10]\n[[obstacles]]\nname = \"o1\"\n\
+        box = { lo = [4, 4], hi = [5, 5] }\n[[obstacles]]\nname = \"o2\"\n\
+        [obstacles.convex]\npoints = [[6, 6], [7, 6], [6, 7]]\n[defaults]\ndeadline = 10\n\
+        [defaults.dynamics]\nmodel = \"single_integrator\"\n[[agents]]\nname = \"a\"\n\
+        start = { lo = [1, 1], hi = [2, 2] }\ntarget.lo = [8, 8]\ntarget.hi = [9, 9]\n\
+        [agents.controller]\ngain = 1\n[[agents.windows]]\nbox = { lo = [1, 1], hi = [3, 3] }\n\
+        from = 1\nto = 2\n[[agents]]\nname = \"b\"\nstart = { lo = [3, 1], hi = [3.5, 2] }\n\
+        target = { lo = [8, 1], hi = [9, 2] }\nradius = 0.1\n";
+
+    /// Lines a mutation may insert: valid and invalid statements, headers
+    /// of every kind, syntax errors.
+    const EXTRA: &[&str] = &[
+        "junk = 1",
+        "name = 5",
+        "start = 3",
+        "deadline = 'x'",
+        "radius = 2",
+        "[defaults]",
+        "[arena]",
+        "[agents.dynamics]",
+        "model = 'omni'",
+        "[[agents]]",
+        "[[obstacles]]",
+        "[obstacles.ball]",
+        "center = [1, 1]",
+        "x = = 1",
+        "[[agents.windows]]",
+        "from = 3",
+        "agents = []",
+        "[agents]",
+        "dimension = 3.0",
+        "lo = 'x'",
+        "# comment",
+        "",
+        "hi = [1, 2, 3]",
+        "format = 2",
+        "[[\"agents\"]]",
+        "[ obstacles . convex ]",
+    ];
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+
+        /// Whatever the layout and whatever is wrong, the reading in pieces
+        /// gives what the whole document's reading gives: the same structs or
+        /// the same error.
+        #[test]
+        fn pieces_read_what_the_whole_reads(
+            edits in proptest::collection::vec((0usize..64, 0usize..64, 0u8..4), 0..6)
+        ) {
+            let mut lines: Vec<String> = LINES.lines().map(str::to_string).collect();
+            for (at, what, how) in edits {
+                let at = at % (lines.len() + 1);
+                match how {
+                    0 => lines.insert(at, EXTRA[what % EXTRA.len()].to_string()),
+                    1 if at < lines.len() => {
+                        lines.remove(at);
+                    }
+                    2 if at < lines.len() => {
+                        let line = lines[at].clone();
+                        lines.insert(what % (lines.len() + 1), line);
+                    }
+                    _ => {
+                        let j = what % lines.len();
+                        if at < lines.len() {
+                            lines.swap(at, j);
+                        }
+                    }
+                }
+            }
+            let text = lines.join("\n") + "\n";
+            let show = |r: Result<raw::RawScenario, ScenarioError>| match r {
+                Ok(raw) => format!("{raw:?}"),
+                Err(e) => format!("error: {e}"),
+            };
+            if toml_scan::scan(&text).is_ok() {
+                proptest::prop_assert_eq!(
+                    show(parse(&text, Syntax::Toml)),
+                    show(parse_toml_tree(&text)),
+                    "{}",
+                    text
+                );
+            }
+        }
+    }
 }
