@@ -25,10 +25,12 @@ LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
 # bounded absolutely by the scan's weight limit rather than by the file
 # (scenario::toml_scan), these cases' bound.
 ABSOLUTE = {"toml-inline-agents": 450 << 20, "toml-syntax-error-at-end": 450 << 20}
-# Measured and printed, not yet held to the bound (none at the moment: hull
-# points are read as fixed-size rows and the canonical hash is streamed, so
-# the hull cases meet the bound, `json-hulls-*` valid files included).
-KNOWN_OPEN: set = set()
+# Measured and printed, not yet held to the bound: the toml crate lexes a
+# document (or a piece) into a vector of tokens and one of events before its
+# tree, ~48 bytes a token, and blank or comment lines are tokens the scan's
+# weight does not count (16 MiB of newlines: ~800 MB). (The hull cases meet
+# the bound: points are fixed-size rows and the canonical hash is streamed.)
+KNOWN_OPEN = {"toml-blank-lines", "toml-comment-lines"}
 # Valid files (exit 0): what a file costs once read, validated and hashed.
 VALID = {"toml-gen-limits", "toml-hulls", "json-agents-windows", "json-hulls-2d", "json-hulls-3d", "json-hulls-long-numbers"}
 SCENARIO_BYTES = 16 * 1024 * 1024 - 4096  # just under the scenario limit
@@ -97,6 +99,14 @@ def toml_one_agent() -> str:
     """The weight-limit junk in one `[[agents]]` table (one piece)."""
     junk = "".join(f"junk{i} = [" + ",".join(["0"] * 9000) + "]\n" for i in range(160))
     return TOML_HEAD + junk
+
+
+def toml_blank_lines() -> str:
+    return TOML_HEAD + "\n" * (SCENARIO_BYTES - len(TOML_HEAD))
+
+
+def toml_comment_lines() -> str:
+    return TOML_HEAD + "#\n" * ((SCENARIO_BYTES - len(TOML_HEAD)) // 2)
 
 
 def toml_syntax_error_at_end() -> str:
@@ -249,6 +259,8 @@ def cases(tubecert: str):
         ("toml-inline-agents", toml_inline_agents, "toml", validate),
         ("toml-one-agent", toml_one_agent, "toml", validate),
         ("toml-syntax-error-at-end", toml_syntax_error_at_end, "toml", validate),
+        ("toml-blank-lines", toml_blank_lines, "toml", validate),
+        ("toml-comment-lines", toml_comment_lines, "toml", validate),
         ("toml-obstacles", toml_obstacles, "toml", validate),
         ("toml-numbers", toml_numbers, "toml", validate),
         ("toml-inline-tables", toml_inline_tables, "toml", validate),
