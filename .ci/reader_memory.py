@@ -7,7 +7,8 @@ tables, arrays of arrays), near the reader's size limit. Usage:
 `reader_memory.py TUBECERT WORKDIR [CASE...]`. Prints the peak resident size
 per case and exits 1 if one is above 4x the file size plus 64 MiB (a small
 multiple of the input; one TOML case has an absolute bound, see ABSOLUTE),
-or if the exit code is not 1 or 2 (a refusal; never a panic or a kill).
+or if the exit code is not 1 or 2 (a refusal; never a panic or a kill), or
+not 0 for the valid files of VALID (read, validated and hashed).
 `report` presents what it can read, so its cases must exit 0, 1 or 2
 (REPORTS; a hostile certificate is still a report), held to the same bound."""
 import json
@@ -17,13 +18,21 @@ import sys
 import time
 
 LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
-# TOML builds the toml crate's tree, bounded absolutely by the scan's weight
-# limit rather than by the file (scenario::toml_scan): this case's bound.
-ABSOLUTE = {"toml-weight-limit": 450 << 20}
-# Measured and printed, not yet held to the bound: a scenario's hull points
-# are read as one small heap list each (Vec<Vec<f64>>), some 14 bytes of
-# memory per byte of `[0],` (19x on 16 MiB of valid-count hulls).
-KNOWN_OPEN = {"json-scenario-points", "toml-points-under-limit"}
+# TOML is read one [[agents]]/[[obstacles]] table at a time, each table's
+# tree in turn (toml-weight-limit, toml-gen-limits, toml-hulls); a layout the
+# pieces could read otherwise (an inline `agents = [...]`) or a syntax error
+# is read whole by the toml crate, for the error's line and column: a tree
+# bounded absolutely by the scan's weight limit rather than by the file
+# (scenario::toml_scan), these cases' bound.
+ABSOLUTE = {"toml-inline-agents": 450 << 20, "toml-syntax-error-at-end": 450 << 20}
+# Measured and printed, not yet held to the bound: the toml crate lexes a
+# document (or a piece) into a vector of tokens and one of events before its
+# tree, ~48 bytes a token, and blank or comment lines are tokens the scan's
+# weight does not count (16 MiB of newlines: ~800 MB). (The hull cases meet
+# the bound: points are fixed-size rows and the canonical hash is streamed.)
+KNOWN_OPEN = {"toml-blank-lines", "toml-comment-lines"}
+# Valid files (exit 0): what a file costs once read, validated and hashed.
+VALID = {"toml-gen-limits", "toml-hulls", "json-agents-windows", "json-hulls-2d", "json-hulls-3d", "json-hulls-long-numbers"}
 # `report` writes a report of what it can read: exit 0 is fine too.
 REPORTS = "report-"
 SCENARIO_BYTES = 16 * 1024 * 1024 - 4096  # just under the scenario limit
@@ -80,6 +89,33 @@ def toml_weight_limit() -> str:
     return TOML_HEAD + agent * 160
 
 
+def toml_inline_agents() -> str:
+    """The weight-limit junk in agents written inline (`agents = [...]`):
+    a layout read whole."""
+    agent = '{ name = "a", junk = [' + ",".join(["0"] * 9000) + "] }"
+    head = TOML_HEAD.split("[[agents]]")[0]
+    return head + "agents = [\n" + ",\n".join([agent] * 160) + "\n]\n"
+
+
+def toml_one_agent() -> str:
+    """The weight-limit junk in one `[[agents]]` table (one piece)."""
+    junk = "".join(f"junk{i} = [" + ",".join(["0"] * 9000) + "]\n" for i in range(160))
+    return TOML_HEAD + junk
+
+
+def toml_blank_lines() -> str:
+    return TOML_HEAD + "\n" * (SCENARIO_BYTES - len(TOML_HEAD))
+
+
+def toml_comment_lines() -> str:
+    return TOML_HEAD + "#\n" * ((SCENARIO_BYTES - len(TOML_HEAD)) // 2)
+
+
+def toml_syntax_error_at_end() -> str:
+    """The weight-limit junk, then a syntax error: read whole for its line."""
+    return toml_weight_limit() + "x = = 1\n"
+
+
 def json_scenario() -> str:
     """A JSON scenario whose obstacle list is long and well formed."""
     head = json.dumps({"format": "tubecert-scenario/v1", "name": "hostile", "dimension": 2,
@@ -93,6 +129,84 @@ def json_scenario_points() -> str:
                        "horizon": 10.0, "arena": {"lo": [0, 0], "hi": [10, 10]}})
     unit = '{"name":"o","convex":{"points":[' + repeat("[0]", 1000 * 4) + "]}}"
     return head[:-1] + ', "obstacles": [' + repeat(unit, SCENARIO_BYTES - len(head) - 20) + "]}"
+
+
+def toml_gen_limits() -> str:
+    """A valid TOML scenario of `gen` at the agent and obstacle limits (3-D)."""
+    out = subprocess.run([os.environ["TUBECERT"], "gen",
+                          "--agents", "10000", "--obstacles", "10000", "--dim", "3"],
+                         check=True, capture_output=True, text=True)
+    return out.stdout
+
+
+def toml_hulls() -> str:
+    """A valid TOML scenario of 1,000-point hulls up to the weight limit."""
+    points = "[" + ",".join("[5,5]" for _ in range(1000)) + "]"
+    head = TOML_HEAD.replace('name = "a"\n', 'name = "a"\ndeadline = 10\n'
+                             'dynamics = { model = "single_integrator" }\n'
+                             'controller = { gain = 1 }\n')
+    units = [f'[[obstacles]]\nname = "o{i}"\nconvex = {{ points = {points} }}\n'
+             for i in range(490)]
+    return head + "".join(units)
+
+
+def json_hulls(dim: int, coordinate: str) -> str:
+    """A valid scenario (exit 0) of as many 1,000-point hulls as fit: the
+    reading, the validation and the canonical hash of large hulls."""
+    head = json.dumps({"format": "tubecert-scenario/v1", "name": "hostile", "dimension": dim,
+                       "horizon": 10.0, "arena": {"lo": [0] * dim, "hi": [10] * dim},
+                       "agents": [{"name": "a", "start": {"lo": [1] * dim, "hi": [2] * dim},
+                                   "target": {"lo": [8] * dim, "hi": [9] * dim},
+                                   "deadline": 10, "controller": {"gain": 1},
+                                   "dynamics": {"model": "single_integrator"}}]})
+    point = "[" + ",".join([coordinate] * dim) + "]"
+    units = []
+    budget = SCENARIO_BYTES - len(head) - 20
+    while budget > 0:
+        unit = '{"name":"o%d","convex":{"points":[%s]}}' % (len(units), ",".join([point] * 1000))
+        budget -= len(unit) + 1
+        units.append(unit)
+    return head[:-1] + ', "obstacles": [' + ",".join(units[:-1]) + "]}"
+
+
+def json_agent_field(path: str, unit: str) -> str:
+    """A scenario whose agent field `path` (e.g. `start.lo`) is a list of
+    `unit` as long as the file allows: the lists without a limit of their own
+    (vectors, matrix rows)."""
+    agent = {"name": "a", "start": {"lo": [1, 1], "hi": [2, 2]},
+             "target": {"lo": [8, 8], "hi": [9, 9]}, "dynamics": {"model": "linear"}}
+    *outer, last = path.split(".")
+    node = agent
+    for key in outer:
+        node = node[key]
+    node[last] = "__body__"
+    head = json.dumps({"format": "tubecert-scenario/v1", "name": "hostile", "dimension": 2,
+                       "arena": {"lo": [0, 0], "hi": [10, 10]}, "agents": [agent]})
+    body = "[" + repeat(unit, SCENARIO_BYTES - len(head) - 20) + "]"
+    return head.replace('"__body__"', body, 1)
+
+
+def json_agents_windows() -> str:
+    """Agents of 1,000 windows each (the per-agent limit), as many as fit."""
+    window = '{"box":{"lo":[%d,1],"hi":[%d.5,2]},"from":%d,"to":%d}'
+    head = json.dumps({"format": "tubecert-scenario/v1", "name": "hostile", "dimension": 2,
+                       "arena": {"lo": [0, 0], "hi": [10000, 10]}, "agents": "__body__",
+                       "defaults": {"deadline": 3000, "dynamics": {"model": "single_integrator"},
+                                    "controller": {"gain": 1}, "input_bound": 1}})
+    # Valid (exit 0): agent i's windows lie in column i, one second each.
+    windows = ",".join(window % (4, 4, 2 * k + 1, 2 * k + 1) for k in range(1000))
+    agent = ('{"name":"a%d","start":{"lo":[%d,1],"hi":[%d.5,2]},"target":{"lo":[%d,8],"hi":[%d.5,9]},'
+             '"windows":[' + windows + "]}")
+    agents, budget = [], SCENARIO_BYTES - len(head) - 16
+    while True:
+        i = len(agents)
+        text = (agent.replace("[4,1]", "[%d,1]" % (4 * i)).replace("[4.5,2]", "[%d.5,2]" % (4 * i))
+                % (i, 4 * i, 4 * i, 4 * i, 4 * i))
+        budget -= len(text) + 1
+        if budget < 0:
+            break
+        agents.append(text)
+    return head.replace('"__body__"', "[" + ",".join(agents) + "]")
 
 
 def json_scenario_junk() -> str:
@@ -225,13 +339,28 @@ def cases(tubecert: str):
     report = lambda p: [tubecert, "report", p, "-o", p + ".html"]
     return [
         ("toml-weight-limit", toml_weight_limit, "toml", validate),
+        ("toml-inline-agents", toml_inline_agents, "toml", validate),
+        ("toml-one-agent", toml_one_agent, "toml", validate),
+        ("toml-syntax-error-at-end", toml_syntax_error_at_end, "toml", validate),
+        ("toml-blank-lines", toml_blank_lines, "toml", validate),
+        ("toml-comment-lines", toml_comment_lines, "toml", validate),
         ("toml-obstacles", toml_obstacles, "toml", validate),
         ("toml-numbers", toml_numbers, "toml", validate),
         ("toml-inline-tables", toml_inline_tables, "toml", validate),
         ("toml-points", toml_points, "toml", validate),
+        ("toml-gen-limits", toml_gen_limits, "toml", validate),
+        ("toml-hulls", toml_hulls, "toml", validate),
         ("json-scenario", json_scenario, "json", validate),
         ("json-scenario-points", json_scenario_points, "json", validate),
         ("json-scenario-junk", json_scenario_junk, "json", validate),
+        ("json-long-vector", lambda: json_agent_field("start.lo", "0"), "json", validate),
+        ("json-matrix-rows", lambda: json_agent_field("dynamics.a", "[0]"), "json", validate),
+        ("json-windows", lambda: json_agent_field(
+            "windows", '{"box":{"lo":[0,0],"hi":[0,0]},"from":0,"to":0}'), "json", validate),
+        ("json-agents-windows", json_agents_windows, "json", validate),
+        ("json-hulls-2d", lambda: json_hulls(2, "5"), "json", validate),
+        ("json-hulls-3d", lambda: json_hulls(3, "5"), "json", validate),
+        ("json-hulls-long-numbers", lambda: json_hulls(2, "9e15"), "json", validate),
         ("plan-junk", plan_junk, "json", check),
         ("plan-coefficients", plan_coefficients, "json", check),
         ("plan-segments", plan_segments, "json", check),
@@ -260,6 +389,7 @@ def main() -> int:
             f.write(make())
         return 0
     tubecert, work = sys.argv[1:3]
+    os.environ["TUBECERT"] = tubecert  # for the child that runs `gen`
     only = set(sys.argv[3:])
     failed = 0
     for name, _, ext, command in cases(tubecert):
@@ -279,7 +409,13 @@ def main() -> int:
         said = " ".join(open(f"{path}.out", errors="replace").read().split())
         peak = usage.ru_maxrss * 1024
         limit = ABSOLUTE.get(name, LIMIT_FACTOR * size + LIMIT_EXTRA)
-        ok = code in ((0, 1, 2) if name.startswith(REPORTS) else (1, 2)) and peak <= limit
+        if name in VALID:
+            codes = (0,)
+        elif name.startswith(REPORTS):
+            codes = (0, 1, 2)
+        else:
+            codes = (1, 2)
+        ok = code in codes and peak <= limit
         if name in KNOWN_OPEN:
             ok = code in (0, 1, 2)  # measured, not yet bounded (see above)
             mark = "open" if peak > limit else "ok"

@@ -14,8 +14,12 @@
 //! Reading is bounded (issue 12): JSON is checked strictly without a tree
 //! and read straight into [`raw`] ([`crate::json::read_strict`]); TOML is
 //! first scanned token by token ([`toml_scan`], which documents why a scan
-//! and its limits) and only then read by the `toml` crate. Lists with a limit
-//! stop at it while read, in both syntaxes.
+//! and its limits) and only then read by the `toml` crate: a valid file one
+//! `[[agents]]` or `[[obstacles]]` table at a time (`parse_toml_pieces`),
+//! anything else whole, for its error. Lists with a limit stop at it while
+//! read, in both syntaxes; a hull's points are fixed-size rows
+//! ([`raw::RawPoints`]), and the normalised form is hashed as serialised
+//! ([`crate::canonical::write_canonical`]).
 //!
 //! # Temporal fields (optional; absent from the normalised form when not given)
 //!
@@ -165,7 +169,7 @@ fn read_limited(path: &Path) -> Result<Vec<u8>, ScenarioError> {
 /// Parses and validates scenario text.
 pub fn from_str(text: &str, syntax: Syntax) -> Result<Scenario, ScenarioError> {
     let raw = parse(text, syntax)?;
-    validate::validate(&raw).map_err(ScenarioError::Invalid)
+    validate::validate(raw).map_err(ScenarioError::Invalid)
 }
 
 fn parse_issue(path: String, rule: String) -> ScenarioError {
@@ -188,8 +192,13 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
     match syntax {
         Syntax::Toml => {
             // Bounds the document tree before the `toml` crate builds it.
-            toml_scan::scan(text)?;
-            parse_toml_tree(text)
+            let layout = toml_scan::scan(text)?;
+            match parse_toml_pieces(text, &layout) {
+                Some(read) => read,
+                // A syntax error, or not laid out in pieces: the whole
+                // document's reading, and its errors, as before.
+                None => parse_toml_tree(text),
+            }
         }
         Syntax::Json => {
             // Checked strictly without a tree, then read straight from the text.
@@ -205,6 +214,152 @@ pub fn parse(text: &str, syntax: Syntax) -> Result<raw::RawScenario, ScenarioErr
                 ),
             })
         }
+    }
+}
+
+/// A TOML scenario read one piece at a time (issue 12): each `[[agents]]`
+/// or `[[obstacles]]` table with the tables under it is a document of its
+/// own, read into its typed struct before the next is parsed, and the rest
+/// (the top level, `[arena]`, `[defaults]`, …) is one small document; so the
+/// `toml` crate's tree, some 150 bytes a number, exists for one piece at a
+/// time rather than for the file. The pieces partition the text at table
+/// headers, and a layout whose pieces could mean something else than the
+/// whole is not split ([`toml_scan::Layout`]), so a valid file reads as the
+/// same structs.
+///
+/// A typed error is the whole document's: the `toml` crate reads a table's
+/// keys in sorted order, so the whole reading meets, first, the agents (in
+/// order), then the other top-level fields but `obstacles`, then the
+/// obstacles, then the top level's missing fields; the first error in that
+/// order is reported, with the agent's or obstacle's index in its path.
+/// `None` for a layout not split or a piece that does not parse (a syntax
+/// error): the caller then reads the whole document, for its error's line
+/// and column.
+fn parse_toml_pieces(
+    text: &str,
+    layout: &toml_scan::Layout,
+) -> Option<Result<raw::RawScenario, ScenarioError>> {
+    use toml_scan::Header;
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Agents {
+        agents: Vec<raw::RawAgent>,
+    }
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Obstacles {
+        obstacles: Vec<raw::RawObstacle>,
+    }
+    /// A piece read: `None` if it does not parse, else its value or its
+    /// typed error.
+    fn read<T: serde::de::DeserializeOwned>(body: &str) -> Option<Result<T, Issue>> {
+        let de = toml::Deserializer::parse(body).ok()?;
+        Some(serde_path_to_error::deserialize(de).map_err(|e| Issue {
+            path: field_path(e.path()),
+            rule: friendly(e.inner().message()),
+        }))
+    }
+    /// The one item of a piece's list, or its error at index `k` of the
+    /// file's list (`None`: not one item, or an error elsewhere).
+    fn one<T>(read: Result<Vec<T>, Issue>, list: &str, k: usize) -> Option<Result<T, Issue>> {
+        match read {
+            Ok(mut items) if items.len() == 1 => items.pop().map(Ok),
+            Ok(_) => None,
+            Err(mut issue) => {
+                let rest = issue.path.strip_prefix(&format!("{list}[0]"))?;
+                issue.path = format!("{list}[{k}]{rest}");
+                Some(Err(issue))
+            }
+        }
+    }
+    if layout.irregular {
+        return None;
+    }
+    let has = |h| layout.headers.iter().any(|&(_, k)| k == h);
+    // Empty lists where the pieces go (the top level has no such key).
+    let mut top = String::new();
+    if has(Header::Agent) {
+        top.push_str("agents = []\n");
+    }
+    if has(Header::Obstacle) {
+        top.push_str("obstacles = []\n");
+    }
+    let (mut agents, mut obstacles) = (Vec::new(), Vec::new());
+    let (mut agent_error, mut obstacle_error) = (None, None);
+    let mut piece = (Header::Root, 0usize);
+    let ends = layout
+        .headers
+        .iter()
+        .copied()
+        .chain(std::iter::once((text.len(), Header::Root)));
+    for (at, header) in ends {
+        let next = match (piece.0, header) {
+            (Header::Agent, Header::AgentChild) | (Header::Obstacle, Header::ObstacleChild) => {
+                continue
+            }
+            // A table under an agent or obstacle that is not the last one.
+            (_, Header::AgentChild | Header::ObstacleChild) => return None,
+            (Header::Root, Header::Root) if at < text.len() => continue,
+            _ => (header, at),
+        };
+        let body = &text[piece.1..at];
+        match piece.0 {
+            Header::Agent => {
+                // Every piece before the first error was read: its index.
+                let k = agents.len();
+                match one(read::<Agents>(body)?.map(|a| a.agents), "agents", k)? {
+                    Ok(a) => agents.push(a),
+                    Err(e) => {
+                        agent_error.get_or_insert(e);
+                    }
+                }
+            }
+            Header::Obstacle => {
+                let k = obstacles.len();
+                match one(
+                    read::<Obstacles>(body)?.map(|o| o.obstacles),
+                    "obstacles",
+                    k,
+                )? {
+                    Ok(o) => obstacles.push(o),
+                    Err(e) => {
+                        obstacle_error.get_or_insert(e);
+                    }
+                }
+            }
+            _ => {
+                // Each top-level piece starts at a header or at the start
+                // of the file; the newline keeps the previous piece's last
+                // line apart if the file's line ends are unusual.
+                if !top.is_empty() && !top.ends_with('\n') {
+                    top.push('\n');
+                }
+                top.push_str(body);
+            }
+        }
+        piece = next;
+    }
+    let top = read::<raw::RawScenario>(&top)?;
+    let error = |issue: Issue| Some(Err(ScenarioError::Parse(issue)));
+    if let Some(e) = agent_error {
+        return error(e);
+    }
+    if let Err(e) = &top {
+        if !e.path.is_empty() {
+            return error(e.clone());
+        }
+    }
+    if let Some(e) = obstacle_error {
+        return error(e);
+    }
+    match top {
+        Err(e) => error(e),
+        Ok(mut raw) if raw.agents.is_empty() && raw.obstacles.is_empty() => {
+            raw.agents = agents;
+            raw.obstacles = obstacles;
+            Some(Ok(raw))
+        }
+        Ok(_) => None,
     }
 }
 
@@ -287,4 +442,239 @@ fn one_line(s: &str) -> String {
         .collect::<Vec<_>>()
         .join(" ");
     printable(&joined)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The raw structs of the piecewise and the whole reading of `text`,
+    /// compared field by field (their `Debug` form), and whether pieces
+    /// were used.
+    fn pieces_match_whole(text: &str) -> bool {
+        let layout = toml_scan::scan(text).expect("scan passes");
+        let whole = parse_toml_tree(text);
+        match parse_toml_pieces(text, &layout) {
+            Some(Err(e)) => panic!("pieces refuse a valid file: {e}\n{text}"),
+            Some(Ok(raw)) => {
+                let whole = whole
+                    .unwrap_or_else(|e| panic!("pieces read what the whole refuses: {e}\n{text}"));
+                assert_eq!(format!("{raw:?}"), format!("{whole:?}"), "{text}");
+                true
+            }
+            None => false,
+        }
+    }
+
+    const HEAD: &str = "format = \"tubecert-scenario/v1\"\nname = \"s\" # c\ndimension = 2\n";
+
+    #[test]
+    fn every_bundled_toml_scenario_reads_the_same_in_pieces() {
+        let mut dirs = vec![std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")];
+        let mut split = 0;
+        while let Some(dir) = dirs.pop() {
+            for entry in std::fs::read_dir(&dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    dirs.push(path);
+                } else if path.extension().is_some_and(|e| e == "toml") {
+                    let text = std::fs::read_to_string(&path).unwrap();
+                    if toml_scan::scan(&text).is_ok() && parse_toml_tree(&text).is_ok() {
+                        split += usize::from(pieces_match_whole(&text));
+                    }
+                }
+            }
+        }
+        assert!(split >= 8, "{split} bundled scenarios read in pieces");
+    }
+
+    #[test]
+    fn layouts_read_in_pieces_or_whole_give_the_same_structs_and_errors() {
+        let agent = |n: &str| {
+            format!(
+                "[[agents]]\nname = \"{n}\"\nstart = {{ lo = [1, 1], hi = [2, 2] }}\n\
+                 target.lo = [8, 8]\ntarget.hi = [9, 9]\n"
+            )
+        };
+        let sub = "[agents.dynamics]\nmodel = \"linear\"\na = [[0, 1], [1, 0]]\n\
+                   [[agents.windows]]\nbox = { lo = [1, 1], hi = [2, 2] }\nfrom = 1\nto = 2\n\
+                   [[ agents . windows ]]\nbox = { lo = [1, 1], hi = [2, 2] }\nfrom = 3\nto = 4\n";
+        let obstacle = "[[obstacles]]\nname = \"o\"\nconvex = { points = [[1, 2], [3, 4]] }\n\
+                        [obstacles.ball]\ncenter = [1, 1]\nradius = 1\n";
+        let regular = [
+            // Tables in any order, sub-tables, dotted keys, comments, CRLF.
+            format!("{HEAD}[arena]\nlo = [0, 0]\nhi = [9, 9]\n{}{sub}{obstacle}[defaults]\nradius = 0.1\n{}", agent("a"), agent("b")),
+            format!("{HEAD}arena = {{ lo = [0, 0], hi = [9, 9] }}\n{obstacle}{}[defaults.dynamics]\nmodel = 'omni'\n[\"defaults\"]\nradius = 1_000\n{}{sub}", agent("a"), agent("b")),
+            format!("{HEAD}{}[arena]\nlo = [0, 0]\nhi = [9, 9]\n", agent("x").replace("[[agents]]", "[[\"agents\"]]")).replace('\n', "\r\n"),
+            format!("{HEAD}arena = {{ lo = [0, 0], hi = [1, 1] }}\n{}", agent("solo")),
+        ];
+        for text in &regular {
+            assert!(pieces_match_whole(text), "not read in pieces:\n{text}");
+        }
+        // Layouts the pieces could read otherwise: read whole, as before.
+        for text in [
+            format!("{HEAD}agents = [{{ name = 'a' }}]\n{obstacle}"),
+            format!(
+                "{HEAD}{}[defaults]\n[agents.dynamics]\nmodel = 'omni'\n",
+                agent("a")
+            ),
+            format!("{HEAD}agents.x = 1\n{}", agent("a")),
+            format!("{HEAD}[agents]\nx = 1\n"),
+            format!("{HEAD}[\"agents.x\"]\ny = 1\n{}", agent("a")),
+            format!("{HEAD}[agents.\"a\\u0062\"]\ny = 1\n{}", agent("a")),
+        ] {
+            let layout = toml_scan::scan(&text);
+            if let Ok(layout) = layout {
+                assert!(parse_toml_pieces(&text, &layout).is_none(), "{text}");
+            }
+        }
+        // Syntax errors: no pieces; the whole document's error.
+        for text in [
+            format!("{HEAD}{}name = \"again\"\n", agent("a")),
+            format!(
+                "{HEAD}[arena]\nlo = [0, 0]\n{}[arena]\nhi = [1, 1]\n",
+                agent("a")
+            ),
+            format!("{HEAD}[[agents]\nname = \"a\"\n"),
+            format!("{HEAD}{}start = {{ lo = [1, 1] \n", agent("a")),
+            format!(
+                "{HEAD}{}{sub}[agents.dynamics]\nmodel = 'omni'\n",
+                agent("a")
+            ),
+            // A syntax error after a typed one: the syntax error is first.
+            format!("{HEAD}{}junk = 1\n{}x = = 1\n", agent("a"), agent("b")),
+        ] {
+            let layout = toml_scan::scan(&text).expect("scan passes");
+            assert!(parse_toml_pieces(&text, &layout).is_none(), "{text}");
+            let e = parse(&text, Syntax::Toml).err().map(|e| e.to_string());
+            let whole = parse_toml_tree(&text).err().map(|e| e.to_string());
+            assert!(e.is_some(), "{text}");
+            assert_eq!(e, whole, "{text}");
+        }
+        // Typed errors: read in pieces, the whole document's first error
+        // (agents, then the other top-level fields, then obstacles, then the
+        // top level's missing fields), with the item's index.
+        let arena = "arena = { lo = [0, 0], hi = [9, 9] }\n";
+        let bad_obstacle = "[[obstacles]]\nname = 3\n";
+        for text in [
+            format!(
+                "{HEAD}{arena}{}{}zzz = [0, 0]\ndeadline = 3\nradius = 'x'\n{}",
+                agent("a"),
+                agent("b"),
+                agent("c")
+            ),
+            format!(
+                "{HEAD}{arena}{}{}{sub}[agents.dynamics.x]\n",
+                agent("a"),
+                agent("b")
+            ),
+            format!(
+                "{HEAD}{bad_obstacle}{arena}{}[[agents]]\nname = 'z'\n",
+                agent("a")
+            ),
+            format!("{HEAD}{bad_obstacle}[arena]\nlo = 'x'\n{}", agent("a")),
+            format!("{HEAD}{bad_obstacle}{}", agent("a")),
+            format!("{HEAD}{arena}{obstacle}{}", agent("a")).replace("dimension = 2\n", ""),
+            format!("format = 1\n{arena}{obstacle}{bad_obstacle}{}", agent("a")),
+            format!("{HEAD}{arena}{obstacle}{bad_obstacle}"),
+            format!(
+                "{HEAD}{arena}{}[defaults]\nradius = 'r'\n{bad_obstacle}",
+                agent("a")
+            ),
+        ] {
+            let layout = toml_scan::scan(&text).expect("scan passes");
+            let pieces = parse_toml_pieces(&text, &layout).map(|r| r.err().map(|e| e.to_string()));
+            let whole = parse_toml_tree(&text).err().map(|e| e.to_string());
+            assert!(whole.is_some(), "{text}");
+            assert_eq!(pieces, Some(whole), "{text}");
+        }
+    }
+
+    /// A scenario of every table kind, one line a statement.
+    const LINES: &str = "format = \"tubecert-scenario/v1\"\nname = \"p\"\ndimension = 2\n\
+        [arena]\nlo = [0, 0]\nhi = [10, 10]\n[[obstacles]]\nname = \"o1\"\n\
+        box = { lo = [4, 4], hi = [5, 5] }\n[[obstacles]]\nname = \"o2\"\n\
+        [obstacles.convex]\npoints = [[6, 6], [7, 6], [6, 7]]\n[defaults]\ndeadline = 10\n\
+        [defaults.dynamics]\nmodel = \"single_integrator\"\n[[agents]]\nname = \"a\"\n\
+        start = { lo = [1, 1], hi = [2, 2] }\ntarget.lo = [8, 8]\ntarget.hi = [9, 9]\n\
+        [agents.controller]\ngain = 1\n[[agents.windows]]\nbox = { lo = [1, 1], hi = [3, 3] }\n\
+        from = 1\nto = 2\n[[agents]]\nname = \"b\"\nstart = { lo = [3, 1], hi = [3.5, 2] }\n\
+        target = { lo = [8, 1], hi = [9, 2] }\nradius = 0.1\n";
+
+    /// Lines a mutation may insert: valid and invalid statements, headers
+    /// of every kind, syntax errors.
+    const EXTRA: &[&str] = &[
+        "junk = 1",
+        "name = 5",
+        "start = 3",
+        "deadline = 'x'",
+        "radius = 2",
+        "[defaults]",
+        "[arena]",
+        "[agents.dynamics]",
+        "model = 'omni'",
+        "[[agents]]",
+        "[[obstacles]]",
+        "[obstacles.ball]",
+        "center = [1, 1]",
+        "x = = 1",
+        "[[agents.windows]]",
+        "from = 3",
+        "agents = []",
+        "[agents]",
+        "dimension = 3.0",
+        "lo = 'x'",
+        "# comment",
+        "",
+        "hi = [1, 2, 3]",
+        "format = 2",
+        "[[\"agents\"]]",
+        "[ obstacles . convex ]",
+    ];
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+
+        /// Whatever the layout and whatever is wrong, the reading in pieces
+        /// gives what the whole document's reading gives: the same structs or
+        /// the same error.
+        #[test]
+        fn pieces_read_what_the_whole_reads(
+            edits in proptest::collection::vec((0usize..64, 0usize..64, 0u8..4), 0..6)
+        ) {
+            let mut lines: Vec<String> = LINES.lines().map(str::to_string).collect();
+            for (at, what, how) in edits {
+                let at = at % (lines.len() + 1);
+                match how {
+                    0 => lines.insert(at, EXTRA[what % EXTRA.len()].to_string()),
+                    1 if at < lines.len() => {
+                        lines.remove(at);
+                    }
+                    2 if at < lines.len() => {
+                        let line = lines[at].clone();
+                        lines.insert(what % (lines.len() + 1), line);
+                    }
+                    _ => {
+                        let j = what % lines.len();
+                        if at < lines.len() {
+                            lines.swap(at, j);
+                        }
+                    }
+                }
+            }
+            let text = lines.join("\n") + "\n";
+            let show = |r: Result<raw::RawScenario, ScenarioError>| match r {
+                Ok(raw) => format!("{raw:?}"),
+                Err(e) => format!("error: {e}"),
+            };
+            if toml_scan::scan(&text).is_ok() {
+                proptest::prop_assert_eq!(
+                    show(parse(&text, Syntax::Toml)),
+                    show(parse_toml_tree(&text)),
+                    "{}",
+                    text
+                );
+            }
+        }
+    }
 }
