@@ -25,12 +25,12 @@ LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
 # bounded absolutely by the scan's weight limit rather than by the file
 # (scenario::toml_scan), these cases' bound.
 ABSOLUTE = {"toml-inline-agents": 450 << 20, "toml-syntax-error-at-end": 450 << 20}
-# Measured and printed, not yet held to the bound: the toml crate lexes a
-# document (or a piece) into a vector of tokens and one of events before its
-# tree, ~48 bytes a token, and blank or comment lines are tokens the scan's
-# weight does not count (16 MiB of newlines: ~800 MB). (The hull cases meet
-# the bound: points are fixed-size rows and the canonical hash is streamed.)
-KNOWN_OPEN = {"toml-blank-lines", "toml-comment-lines"}
+# Measured and printed, not yet held to the bound (none today). The toml
+# crate lexes a document (or a piece) into a vector of tokens and one of
+# events before its tree, ~50 bytes a token; blank space, line breaks and
+# comments, which weigh nothing in the tree, are capped by the scan
+# (MAX_TOML_FILLER), so 16 MiB of blank lines end in the scan.
+KNOWN_OPEN: set = set()
 # Valid files (exit 0): what a file costs once read, validated and hashed.
 VALID = {"toml-gen-limits", "toml-hulls", "json-agents-windows", "json-hulls-2d", "json-hulls-3d", "json-hulls-long-numbers"}
 # `report` writes a report of what it can read: exit 0 is fine too.
@@ -105,6 +105,13 @@ def toml_one_agent() -> str:
 
 def toml_blank_lines() -> str:
     return TOML_HEAD + "\n" * (SCENARIO_BYTES - len(TOML_HEAD))
+
+
+def toml_blank_lines_under_limit() -> str:
+    """Blank lines just under the scan's limit of blank space, line breaks
+    and comments (MAX_TOML_FILLER): parsed by the toml crate, whose token
+    and event vectors (~50 bytes a token) are this case's cost."""
+    return TOML_HEAD + "\n" * (1_200_000 - 1000)
 
 
 def toml_comment_lines() -> str:
@@ -344,6 +351,7 @@ def cases(tubecert: str):
         ("toml-syntax-error-at-end", toml_syntax_error_at_end, "toml", validate),
         ("toml-blank-lines", toml_blank_lines, "toml", validate),
         ("toml-comment-lines", toml_comment_lines, "toml", validate),
+        ("toml-blank-lines-under-limit", toml_blank_lines_under_limit, "toml", validate),
         ("toml-obstacles", toml_obstacles, "toml", validate),
         ("toml-numbers", toml_numbers, "toml", validate),
         ("toml-inline-tables", toml_inline_tables, "toml", validate),

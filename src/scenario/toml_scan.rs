@@ -14,6 +14,8 @@
 //!   one the typed reading would give after the tree);
 //! - more `[[agents]]` or `[[obstacles]]` tables than the format's limits
 //!   (the validator's message, with the full count);
+//! - more than [`MAX_TOML_FILLER`] tokens of blank space, line breaks and
+//!   comments (the crate keeps every token before its tree);
 //! - a document whose tree would be too large: values weighted by their
 //!   cost in the tree (a scalar or array 1, an inline table 2, a table
 //!   header 16) above [`MAX_TOML_WEIGHT`]. `gen` output at the agent and
@@ -60,6 +62,14 @@ pub const MAX_TOML_DEPTH: usize = 128;
 /// 300 MB of the `toml` crate's tree at most, twice the weight of `gen`
 /// output at the agent and obstacle limits (10,000 each, 3-D: 740,000).
 pub const MAX_TOML_WEIGHT: usize = 1_500_000;
+
+/// Most whitespace, newline and comment tokens in a TOML scenario. They
+/// weigh nothing in the tree, but the `toml` crate keeps every token, and
+/// an event for it, in vectors before its tree (about 50 bytes a token: a
+/// 16 MiB file of blank lines peaked at 827 MB). `gen` output at the agent
+/// and obstacle limits (10,000 each, 3-D) has about 600,000; this limit is
+/// twice that, some 60 MB of tokens at most.
+pub const MAX_TOML_FILLER: usize = 1_200_000;
 
 /// Largest weight of one `[[agents]]` or `[[obstacles]]` table with the
 /// tables under it, the piece read at a time (`super::parse_toml_pieces`;
@@ -129,6 +139,7 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
     };
     let mut stack: Vec<Frame> = Vec::new();
     let mut weight = 0usize;
+    let mut filler = 0usize;
     // The weight of the `[[agents]]`/`[[obstacles]]` table being read, and
     // where its header starts.
     let mut table: Option<(usize, usize, &str)> = None;
@@ -147,6 +158,23 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
         let kind = token.kind();
         let span = token.span();
         let raw = &text[span.start()..span.end()];
+        if matches!(
+            kind,
+            TokenKind::Whitespace | TokenKind::Newline | TokenKind::Comment
+        ) {
+            filler += 1;
+            if filler > MAX_TOML_FILLER {
+                return Err(parse_issue(
+                    String::new(),
+                    format!(
+                        "TOML scenario too large to read (more blank space, line breaks and \
+                         comments than the limit of {MAX_TOML_FILLER} tokens, at {}): write a \
+                         scenario this large as JSON, whose reader needs no document tree",
+                        at(span.start())
+                    ),
+                ));
+            }
+        }
         let scalar_part = matches!(
             kind,
             TokenKind::Atom
@@ -490,6 +518,41 @@ mod tests {
                 assert_eq!(scanned, typed, "{text}");
             }
         }
+    }
+
+    #[test]
+    fn blank_space_line_breaks_and_comments_have_a_limit() {
+        // Exactly the limit passes (the head's own filler counted first).
+        let own = toml_parser::Source::new(HEAD)
+            .lex()
+            .filter(|t| {
+                matches!(
+                    t.kind(),
+                    TokenKind::Whitespace | TokenKind::Newline | TokenKind::Comment
+                )
+            })
+            .count();
+        let at_limit = format!("{HEAD}{}", "\n".repeat(MAX_TOML_FILLER - own));
+        assert!(scan(&at_limit).is_ok());
+        let blank = format!("{at_limit}\n");
+        let line = HEAD.matches('\n').count() + MAX_TOML_FILLER - own + 1;
+        assert_eq!(
+            rule(&blank),
+            format!(
+                "TOML scenario too large to read (more blank space, line breaks and comments \
+                 than the limit of 1200000 tokens, at line {line}, column 1): write a scenario \
+                 this large as JSON, whose reader needs no document tree"
+            )
+        );
+        // Comments and runs of blank space count one token each.
+        let comments = format!("{HEAD}{}", "#\n".repeat(MAX_TOML_FILLER / 2 + 1));
+        assert!(rule(&comments).contains("than the limit of 1200000 tokens"));
+        let spaced = format!("{HEAD}{}", "  \t # note\n".repeat(MAX_TOML_FILLER / 3 + 1));
+        assert!(
+            rule(&spaced).contains("than the limit of 1200000 tokens"),
+            "{}",
+            rule(&spaced)
+        );
     }
 
     #[test]
