@@ -85,10 +85,11 @@ pub enum ScenarioError {
         /// The OS error.
         source: std::io::Error,
     },
-    /// Larger than [`MAX_SCENARIO_BYTES`].
-    #[error("file is {size} bytes, larger than the limit of {MAX_SCENARIO_BYTES} bytes")]
+    /// Larger than [`MAX_SCENARIO_BYTES`]. The message gives no size: a
+    /// file is read only up to the limit (`/dev/zero` has no size).
+    #[error("larger than the limit of {MAX_SCENARIO_BYTES} bytes")]
     TooLarge {
-        /// Its size.
+        /// Its size (for a file read from disk, the limit + 1: at least).
         size: u64,
     },
     /// Not a TOML/JSON document of the scenario's shape (syntax, types, unknown
