@@ -157,7 +157,8 @@ pub struct Imported {
 #[derive(Debug, thiserror::Error)]
 pub enum ImportError {
     /// The file could not be read.
-    #[error("cannot read {path}: {source}")]
+    // Callers name the file: the message does not repeat it.
+    #[error("cannot read: {source}")]
     Io {
         /// The file.
         path: String,

@@ -70,14 +70,9 @@ impl std::fmt::Display for ReadError {
     }
 }
 
-impl std::error::Error for ReadError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            ReadError::Io { source, .. } => Some(source),
-            _ => None,
-        }
-    }
-}
+/// No `source`: the OS error is part of the message already, and a chain
+/// (`anyhow`'s `{:#}`) would print it twice.
+impl std::error::Error for ReadError {}
 
 fn shown(path: &Path) -> String {
     crate::term::sanitize(&path.display().to_string())

@@ -218,6 +218,38 @@ fn readers_stop_at_their_cap_on_dev_zero() {
 }
 
 #[test]
+fn a_missing_file_is_named_once_with_one_reason() {
+    let dir = tmpdir("missing");
+    let missing = dir.join("missing-file.json");
+    let m = s(&missing);
+    let sc = root("scenarios/head-on-swap.toml");
+    let plan = root("scenarios/plans/head-on-swap-safe.json");
+    let key = root("certificates/TEST-ONLY-signing-key.pub.pem");
+    let out_path = dir.join("out");
+    let out_file = s(&out_path);
+    for args in [
+        vec!["validate", m],
+        vec!["plan", m, "-o", out_file],
+        vec!["check", m, plan.as_str()],
+        vec!["check", sc.as_str(), m],
+        vec!["falsify", sc.as_str(), m],
+        vec!["report", m, "-o", out_file],
+        vec!["verify", m, "--pubkey", key.as_str()],
+        vec!["import", m, "-o", out_file],
+    ] {
+        let o = tubecert(&args);
+        let said = out(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {said}");
+        assert_eq!(
+            said.matches("missing-file.json").count(),
+            1,
+            "{args:?}: {said}"
+        );
+        assert_eq!(said.matches("os error 2").count(), 1, "{args:?}: {said}");
+    }
+}
+
+#[test]
 fn terminal_output_cannot_be_spoofed_by_a_crafted_member_name() {
     let dir = tmpdir("spoof");
     let text = std::fs::read_to_string(root("certificates/head-on-swap.json")).unwrap();

@@ -176,7 +176,8 @@ pub struct Failure {
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
     /// The file could not be read.
-    #[error("cannot read {path}: {source}")]
+    // Callers name the file: the message does not repeat it.
+    #[error("cannot read: {source}")]
     Io {
         /// The file.
         path: String,

@@ -78,7 +78,8 @@ impl fmt::Display for Issue {
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("cannot read {path}: {source}")]
+    // Callers name the file: the message does not repeat it.
+    #[error("cannot read: {source}")]
     Io {
         /// The file.
         path: String,
