@@ -389,3 +389,52 @@ fn openssl_generated_keys_sign_and_verify() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A generated team with an input bound: its side conditions hold numbers
+/// such as a drift of `0.0` and a bound of `1.0`, which the certificate
+/// writes as `0` and `1` (canonical JSON). `verify` recomputes the side
+/// conditions and must compare them as signed, not as trees whose number
+/// kinds differ (it rejected every such certificate as
+/// `side-condition-mismatch`).
+#[test]
+fn a_generated_team_with_an_input_bound_is_certified_and_verified() {
+    let dir = tmpdir("gen-input-bound");
+    let o = tubecert(&["gen", "--agents", "3", "--obstacles", "2", "--seed", "77"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let scenario = dir.join("team.toml");
+    std::fs::write(&scenario, &o.stdout).unwrap();
+    assert!(stdout(&o).contains("input_bound = 1.0"), "{}", stdout(&o));
+    let keys = dir.join("keys");
+    let o = tubecert(&["keygen", "--out", s(&keys)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let cert = dir.join("team.json");
+    let o = tubecert(&[
+        "certify",
+        s(&scenario),
+        "--key",
+        s(&keys.join("tubecert.key")),
+        "-o",
+        s(&cert),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&cert).unwrap();
+    // An integral number in the side conditions (written `0.0`, signed as
+    // `0` in the canonical body that verify reads).
+    assert!(text.contains("\"drift\": 0.0,"), "{text}");
+    for full in [false, true] {
+        let mut args = vec!["verify", s(&cert), "--pubkey"];
+        let key = keys.join("tubecert.pub");
+        args.push(s(&key));
+        if full {
+            args.push("--full");
+        }
+        let o = tubecert(&args);
+        assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+        assert!(
+            stdout(&o).contains("verified: verdict certified"),
+            "{}",
+            stdout(&o)
+        );
+    }
+}

@@ -833,12 +833,17 @@ fn check_side_conditions(
         let fresh =
             serde_json::to_value(crate::check::side::side_conditions(agent, tube, scenario))
                 .expect("side conditions serialise");
-        if fresh != *rec {
+        // Compared in canonical form, as they were signed: the certificate
+        // writes `0.0` as `0`, which reads back as an integer, so the two
+        // trees differ in number kind where the values are equal.
+        let canonical = |v: &Value| crate::canonical::to_canonical_string(v).ok();
+        let (rec_text, fresh_text) = (canonical(rec), canonical(&fresh));
+        if rec_text.is_none() || rec_text != fresh_text {
             return Err(mismatch(format!(
                 "side_conditions[{i}] (agent {:?}) is {}, recomputed {}",
                 crate::term::sanitize(&agent.name),
                 crate::term::sanitize(&crate::term::truncate(&rec.to_string(), 300)),
-                crate::term::truncate(&fresh.to_string(), 300)
+                crate::term::truncate(&fresh_text.unwrap_or_default(), 300)
             )));
         }
     }
