@@ -6,7 +6,7 @@ the shapes that cost the most per input byte (tiny objects, tiny numbers,
 tables, arrays of arrays), near the reader's size limit. Usage:
 `reader_memory.py TUBECERT WORKDIR [CASE...]`. Prints the peak resident size
 per case and exits 1 if one is above 4x the file size plus 64 MiB (a small
-multiple of the input; one TOML case has an absolute bound, see ABSOLUTE),
+multiple of the input),
 or if the exit code is not 1 or 2 (a refusal; never a panic or a kill), or
 not 0 for the valid files of VALID (read, validated and hashed).
 `report` presents what it can read, so its cases must exit 0, 1 or 2
@@ -18,19 +18,12 @@ import sys
 import time
 
 LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
-# TOML is read one [[agents]]/[[obstacles]] table at a time, each table's
-# tree in turn (toml-weight-limit, toml-gen-limits, toml-hulls); a layout the
-# pieces could read otherwise (an inline `agents = [...]`) or a syntax error
-# is read whole by the toml crate, for the error's line and column: a tree
-# bounded absolutely by the scan's weight limit rather than by the file
-# (scenario::toml_scan), these cases' bound.
-ABSOLUTE = {"toml-inline-agents": 450 << 20, "toml-syntax-error-at-end": 450 << 20}
-# Measured and printed, not yet held to the bound (none today). The toml
-# crate lexes a document (or a piece) into a vector of tokens and one of
-# events before its tree, ~50 bytes a token; blank space, line breaks and
-# comments, which weigh nothing in the tree, are capped by the scan
-# (MAX_TOML_FILLER), so 16 MiB of blank lines end in the scan.
-KNOWN_OPEN: set = set()
+# TOML is read one piece at a time: an [[agents]]/[[obstacles]] table with
+# its sub-tables, or the rest of the document, or the whole of a small file
+# whose layout is not read in pieces; the scan holds each piece to a weight
+# and a number of tokens (scenario::toml_scan), and a syntax error is found
+# region by region (scenario::toml_read), so every TOML case is held to the
+# same bound as the rest.
 # Valid files (exit 0): what a file costs once read, validated and hashed.
 VALID = {"toml-gen-limits", "toml-hulls", "json-agents-windows", "json-hulls-2d", "json-hulls-3d", "json-hulls-long-numbers"}
 # `report` writes a report of what it can read: exit 0 is fine too.
@@ -108,10 +101,10 @@ def toml_blank_lines() -> str:
 
 
 def toml_blank_lines_under_limit() -> str:
-    """Blank lines just under the scan's limit of blank space, line breaks
-    and comments (MAX_TOML_FILLER): parsed by the toml crate, whose token
-    and event vectors (~50 bytes a token) are this case's cost."""
-    return TOML_HEAD + "\n" * (1_200_000 - 1000)
+    """Blank lines just under the scan's limit of tokens in one piece
+    (MAX_TOML_PIECE_TOKENS): parsed by the toml crate, whose token and event
+    vectors (~50 bytes a token) are this case's cost."""
+    return TOML_HEAD + "\n" * (500_000 - 1000)
 
 
 def toml_comment_lines() -> str:
@@ -119,8 +112,22 @@ def toml_comment_lines() -> str:
 
 
 def toml_syntax_error_at_end() -> str:
-    """The weight-limit junk, then a syntax error: read whole for its line."""
+    """The weight-limit junk, then a syntax error: the crate's first pass
+    (syntax) is run region by region, for the error's line."""
     return toml_weight_limit() + "x = = 1\n"
+
+
+def toml_syntax_error_after_blank_pieces() -> str:
+    """Agents of blank lines just under the token limit of a piece, then a
+    syntax error at the end: every region is lexed before the error is found."""
+    agent = '[[agents]]\nname = "a"\n' + "\n" * (500_000 - 1000)
+    return TOML_HEAD + agent * ((SCENARIO_BYTES - len(TOML_HEAD)) // len(agent)) + "x = = 1\n"
+
+
+def toml_punctuation(unit: str) -> str:
+    """A top-level value of one punctuation token repeated (a syntax error
+    the scan does not see: no value holds them)."""
+    return "description = " + unit * ((SCENARIO_BYTES - 32) // len(unit)) + "\n" + TOML_HEAD
 
 
 def json_scenario() -> str:
@@ -349,6 +356,13 @@ def cases(tubecert: str):
         ("toml-inline-agents", toml_inline_agents, "toml", validate),
         ("toml-one-agent", toml_one_agent, "toml", validate),
         ("toml-syntax-error-at-end", toml_syntax_error_at_end, "toml", validate),
+        ("toml-syntax-error-after-blank-pieces", toml_syntax_error_after_blank_pieces, "toml",
+         validate),
+        ("toml-commas", lambda: toml_punctuation(","), "toml", validate),
+        ("toml-equals", lambda: toml_punctuation("="), "toml", validate),
+        ("toml-dots", lambda: "description = 1" + toml_punctuation(".1")[len("description = "):],
+         "toml", validate),
+        ("toml-brackets", lambda: toml_punctuation("]"), "toml", validate),
         ("toml-blank-lines", toml_blank_lines, "toml", validate),
         ("toml-comment-lines", toml_comment_lines, "toml", validate),
         ("toml-blank-lines-under-limit", toml_blank_lines_under_limit, "toml", validate),
@@ -416,7 +430,7 @@ def main() -> int:
         code = os.waitstatus_to_exitcode(status)
         said = " ".join(open(f"{path}.out", errors="replace").read().split())
         peak = usage.ru_maxrss * 1024
-        limit = ABSOLUTE.get(name, LIMIT_FACTOR * size + LIMIT_EXTRA)
+        limit = LIMIT_FACTOR * size + LIMIT_EXTRA
         if name in VALID:
             codes = (0,)
         elif name.startswith(REPORTS):
@@ -424,11 +438,7 @@ def main() -> int:
         else:
             codes = (1, 2)
         ok = code in codes and peak <= limit
-        if name in KNOWN_OPEN:
-            ok = code in (0, 1, 2)  # measured, not yet bounded (see above)
-            mark = "open" if peak > limit else "ok"
-        else:
-            mark = "ok" if ok else "FAIL"
+        mark = "ok" if ok else "FAIL"
         print(f"{mark} {name}: {size / 1e6:.1f} MB, peak {peak / 1e6:.0f} MB ({peak / size:.1f}x), "
               f"{seconds:.1f} s, exit {code}: {said[:150]}", flush=True)
         if not os.environ.get("KEEP"):

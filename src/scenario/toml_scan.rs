@@ -1,11 +1,27 @@
-//! A scan of a TOML scenario's tokens that bounds what the `toml` crate's
-//! document tree will cost, before that tree is built (issue 12).
+//! A scan of a TOML scenario's tokens that bounds what the `toml` crate
+//! will cost, before the crate is given any of it (issue 12).
 //!
-//! The `toml` crate reads a document into a spanned tree first (some 150
-//! bytes a number, 200 an inline table, a few KB a `[[table]]`), so a 16 MiB
-//! file of `x = [0,0,0,…]` cost 1.3 GB. This scan walks the lexer's tokens
+//! The `toml` crate keeps every token of the text it is given, and an event
+//! for it, in vectors (some 50 bytes a token), then builds a spanned tree
+//! (some 150 bytes a number, 200 an inline table, a few KB a `[[table]]`):
+//! a 16 MiB file of `x = [0,0,0,…]` cost 1.3 GB, one of commas 824 MB. So
+//! the crate is given one piece of the file at a time
+//! (`super::toml_read`), and this scan, which walks the lexer's tokens
 //! (`toml_parser`, the crate's own lexer) in memory that does not grow with
-//! the file, and refuses, with the line and column:
+//! the file, records the pieces ([`Layout`]) and refuses, with the line and
+//! column:
+//! - a piece heavier than [`MAX_TOML_PIECE_WEIGHT`] or of more tokens than
+//!   [`MAX_TOML_PIECE_TOKENS`] (blank space, line breaks and comments
+//!   included). A piece is one `[[agents]]` or `[[obstacles]]` table with
+//!   the tables under it, or the rest of the document (its top-level part),
+//!   or, for a layout not read in pieces ([`Layout::irregular`], such as an
+//!   inline `agents = [...]`), the whole document. Values are weighted by
+//!   their cost in the tree: a scalar or array 1, an inline table 2, a table
+//!   header 16;
+//! - a document heavier than [`MAX_TOML_WEIGHT`] (`gen` output at the agent
+//!   and obstacle limits, 10,000 each in 3-D, weighs half of that), with the
+//!   advice to write it as JSON, whose reader builds no tree at all
+//!   (`crate::json::read_strict`);
 //! - an array of more than [`MAX_TOML_ITEMS`] items (the longest list of
 //!   the format: agents and obstacles; no valid scenario has a longer one);
 //! - arrays, inline tables and dotted keys nested deeper than
@@ -13,38 +29,15 @@
 //! - a top-level key that is not a scenario field (serde's own message, the
 //!   one the typed reading would give after the tree);
 //! - more `[[agents]]` or `[[obstacles]]` tables than the format's limits
-//!   (the validator's message, with the full count);
-//! - more than [`MAX_TOML_FILLER`] tokens of blank space, line breaks and
-//!   comments (the crate keeps every token before its tree);
-//! - a document whose tree would be too large: values weighted by their
-//!   cost in the tree (a scalar or array 1, an inline table 2, a table
-//!   header 16) above [`MAX_TOML_WEIGHT`]. `gen` output at the agent and
-//!   obstacle limits (10,000 each, 3-D) weighs half of that; a larger
-//!   scenario is refused with the advice to write it as JSON, whose reader
-//!   builds no tree at all (`crate::json::read_strict`).
+//!   (the validator's message, with the full count).
 //!
 //! Syntax is the `toml` parser's business: the scan only counts, so a
-//! malformed file it passes is reported by the parser as before. On a valid
-//! document the counts are exact (a scalar is a run of atom, dot and string
-//! tokens; keys are told from values by the `=` and `,` of their table).
-//!
-//! Why a scan and not a reader without a tree: the weight is what the tree
-//! costs, and a legitimate scenario's tree already costs some 50 bytes per
-//! byte of TOML (`gen` at the limits: 3.2 MB of TOML, 170 MB peak), so no cap
-//! proportional to the file can both admit every valid scenario and hold the
-//! tree to a small multiple of the file. The scan bounds the tree absolutely
-//! instead (see `.ci/reader_memory.py` for the measured peaks: the three
-//! hostile shapes that cost 1.1–3.9 GB now end in the scan in under a second
-//! at about 1.3x the file; a file just under the weight limit peaks near
-//! 300 MB). The scan also records the table headers ([`Layout`]): a file is
-//! then read one `[[agents]]`/`[[obstacles]]` table at a time
-//! (`super::parse_toml_pieces`; `gen` at the limits peaks at 30 MB), so the
-//! weight bound is met only by files read whole (a syntax error, for its
-//! line and column; unusual layouts). One such table is refused above
-//! [`MAX_TOML_TABLE_WEIGHT`], far above any valid agent or obstacle. A TOML reader that builds no tree (events
-//! straight into the typed structs, with TOML's table semantics and the
-//! same errors) would remove it; until then, very large scenarios belong in
-//! JSON.
+//! malformed file it passes is reported by the parser as before (region by
+//! region, `super::toml_read`). On a valid document the counts are exact (a
+//! scalar is a run of atom, dot and string tokens; keys are told from
+//! values by the `=` and `,` of their table). The measured peaks are in
+//! `.ci/reader_memory.py`: every hostile shape ends in the scan at about
+//! 1.3× the file, and `gen` at the limits, read in pieces, peaks at 30 MB.
 
 use super::{line_column, parse_issue, ScenarioError};
 use toml_parser::lexer::TokenKind;
@@ -63,21 +56,143 @@ pub const MAX_TOML_DEPTH: usize = 128;
 /// output at the agent and obstacle limits (10,000 each, 3-D: 740,000).
 pub const MAX_TOML_WEIGHT: usize = 1_500_000;
 
-/// Most whitespace, newline and comment tokens in a TOML scenario. They
-/// weigh nothing in the tree, but the `toml` crate keeps every token, and
-/// an event for it, in vectors before its tree (about 50 bytes a token: a
-/// 16 MiB file of blank lines peaked at 827 MB). `gen` output at the agent
-/// and obstacle limits (10,000 each, 3-D) has about 600,000; this limit is
-/// twice that, some 60 MB of tokens at most.
-pub const MAX_TOML_FILLER: usize = 1_200_000;
+/// Largest weight of one piece of a TOML scenario, the text the `toml`
+/// crate is given at a time (`super::toml_read`; some 15 MB of
+/// tree): one `[[agents]]` or `[[obstacles]]` table with the tables under
+/// it, or the rest of the document (its top-level part), or the whole
+/// document if its layout is not read in pieces ([`Layout::irregular`]). No
+/// valid agent or obstacle comes near: 1,000 windows written as
+/// `[[agents.windows]]` and `[agents.windows.box]` tables in 3-D weigh
+/// 42,000, a 1,000-point hull in 3-D 4,000; a heavier table holds more than
+/// a limit allows or fields that do not exist. The top-level part of a valid
+/// scenario (format, name, arena, defaults) weighs some 100.
+pub const MAX_TOML_PIECE_WEIGHT: usize = 100_000;
 
-/// Largest weight of one `[[agents]]` or `[[obstacles]]` table with the
-/// tables under it, the piece read at a time (`super::parse_toml_pieces`;
-/// some 15 MB of tree). No valid agent or obstacle comes near: 1,000
-/// windows written as `[[agents.windows]]` and `[agents.windows.box]` tables
-/// in 3-D weigh 42,000, a 1,000-point hull in 3-D 4,000; a heavier table
-/// holds more than a limit allows or fields that do not exist.
-pub const MAX_TOML_TABLE_WEIGHT: usize = 100_000;
+/// Most tokens of one piece (see [`MAX_TOML_PIECE_WEIGHT`]), blank space,
+/// line breaks and comments included: the `toml` crate keeps every token
+/// of the text it is given, and an event for it, in vectors before its tree
+/// (about 50 bytes a token, so at most some 25 MB). The 1,000 windows above
+/// are some 70,000 tokens.
+pub const MAX_TOML_PIECE_TOKENS: usize = 500_000;
+
+/// The pieces of the document as it is scanned: the table being read and
+/// the top-level part, and the whole document's weight and tokens.
+#[derive(Default)]
+struct Pieces {
+    /// The `[[agents]]` or `[[obstacles]]` table being read: its weight,
+    /// tokens, where its header starts and what it is (`None`: the
+    /// top-level part).
+    table: Option<(usize, usize, usize, &'static str)>,
+    /// The top-level part's weight and tokens.
+    top: (usize, usize),
+    /// The whole document's weight and tokens.
+    whole: (usize, usize),
+}
+
+impl Pieces {
+    /// Starts the piece a header opens (`header` is `None` for a header
+    /// the layout does not read in pieces), marking the layout irregular for
+    /// a table under an agent or obstacle that is not the last table's.
+    fn open(&mut self, header: Option<Header>, start: usize, irregular: &mut bool) {
+        let current = self.table.map(|(_, _, _, what)| what);
+        self.table = match header {
+            Some(Header::Agent) => Some((0, 0, start, "agent")),
+            Some(Header::Obstacle) => Some((0, 0, start, "obstacle")),
+            Some(Header::AgentChild) if current == Some("agent") => self.table,
+            Some(Header::ObstacleChild) if current == Some("obstacle") => self.table,
+            Some(Header::AgentChild | Header::ObstacleChild) => {
+                *irregular = true;
+                None
+            }
+            Some(Header::Root) | None => None,
+        };
+    }
+
+    /// Adds `weight` and `tokens` to the piece being read and to the whole
+    /// document, and refuses a piece over its limits (`at` names the
+    /// position `pos`); if the layout is `irregular`, the whole document is
+    /// one piece.
+    fn add(
+        &mut self,
+        weight: usize,
+        tokens: usize,
+        at: &dyn Fn(usize) -> String,
+        pos: usize,
+        irregular: bool,
+    ) -> Result<(), ScenarioError> {
+        self.whole.0 += weight;
+        self.whole.1 += tokens;
+        if self.whole.0 > MAX_TOML_WEIGHT {
+            return Err(parse_issue(
+                String::new(),
+                format!(
+                    "TOML scenario too large to read (more values than the limit of \
+                     {MAX_TOML_WEIGHT}, at {}): write a scenario this large as JSON, whose \
+                     reader needs no document tree",
+                    at(pos)
+                ),
+            ));
+        }
+        let over = |(w, t): (usize, usize)| {
+            if w > MAX_TOML_PIECE_WEIGHT {
+                Some(format!(
+                    "more values than the limit of {MAX_TOML_PIECE_WEIGHT}"
+                ))
+            } else if t > MAX_TOML_PIECE_TOKENS {
+                Some(format!(
+                    "more tokens than the limit of {MAX_TOML_PIECE_TOKENS} (blank space \
+                     and comments count)"
+                ))
+            } else {
+                None
+            }
+        };
+        if irregular {
+            if let Some(over) = over(self.whole) {
+                return Err(parse_issue(
+                    String::new(),
+                    format!(
+                        "TOML scenario too large to read as one document: {over}, at {}; \
+                         a scenario this large must write its agents and obstacles as \
+                         [[agents]] and [[obstacles]] tables, not inline lists, or be \
+                         written as JSON",
+                        at(pos)
+                    ),
+                ));
+            }
+        }
+        if let Some((w, t, start, what)) = &mut self.table {
+            *w += weight;
+            *t += tokens;
+            if let Some(over) = over((*w, *t)) {
+                return Err(parse_issue(
+                    String::new(),
+                    format!(
+                        "TOML table too large to read: the {what} whose table starts at {} \
+                         has {over} (at {}); no valid {what} comes near",
+                        at(*start),
+                        at(pos)
+                    ),
+                ));
+            }
+        } else {
+            self.top.0 += weight;
+            self.top.1 += tokens;
+            if let Some(over) = over(self.top) {
+                return Err(parse_issue(
+                    String::new(),
+                    format!(
+                        "TOML scenario too large to read: its top-level part (all but the \
+                         [[agents]] and [[obstacles]] tables) has {over} (at {}); no valid \
+                         scenario comes near",
+                        at(pos)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
 
 /// The top-level fields of a scenario ([`super::raw::RawScenario`]; a test
 /// pins the message against the typed reading's).
@@ -95,7 +210,7 @@ pub(super) const TOP_FIELDS: &[&str] = &[
 ];
 
 /// Where a table header of the document starts, and what it opens (the
-/// scan's record of the layout, for `super::parse_toml_pieces`).
+/// scan's record of the layout, for `super::toml_read`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Header {
     /// `[[agents]]`.
@@ -111,16 +226,20 @@ pub(super) enum Header {
 }
 
 /// The document's table headers in order, and whether its layout is one
-/// `super::parse_toml_pieces` reads piece by piece: no top-level key
-/// `agents` or `obstacles` outside their `[[…]]` headers, no `[agents]`
-/// table, no escaped key or quoted key with a dot in a header, and no
-/// top-level key it cannot read.
+/// `super::toml_read` reads piece by piece: no top-level key `agents` or
+/// `obstacles` outside their `[[…]]` headers, no `[agents]` table, no table
+/// under an agent or obstacle that is not the last table's, no escaped key
+/// or quoted key with a dot in a header, and no top-level key it cannot
+/// read.
 #[derive(Debug, Default)]
 pub(super) struct Layout {
     /// `(byte offset of the header's first `[`, what it opens)`.
     pub(super) headers: Vec<(usize, Header)>,
     /// Something the pieces could read differently from the whole.
     pub(super) irregular: bool,
+    /// The whole document is within the limits of one piece (always so if
+    /// its layout is irregular: the scan refuses it otherwise).
+    pub(super) one_piece: bool,
 }
 
 enum Frame {
@@ -138,11 +257,8 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
         format!("line {line}, column {column}")
     };
     let mut stack: Vec<Frame> = Vec::new();
-    let mut weight = 0usize;
-    let mut filler = 0usize;
-    // The weight of the `[[agents]]`/`[[obstacles]]` table being read, and
-    // where its header starts.
-    let mut table: Option<(usize, usize, &str)> = None;
+    let mut pieces = Pieces::default();
+    let mut header_tokens = 0usize;
     let mut in_scalar = false;
     // Statement state, outside any array or inline table.
     let mut line_start = true;
@@ -158,22 +274,12 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
         let kind = token.kind();
         let span = token.span();
         let raw = &text[span.start()..span.end()];
-        if matches!(
-            kind,
-            TokenKind::Whitespace | TokenKind::Newline | TokenKind::Comment
-        ) {
-            filler += 1;
-            if filler > MAX_TOML_FILLER {
-                return Err(parse_issue(
-                    String::new(),
-                    format!(
-                        "TOML scenario too large to read (more blank space, line breaks and \
-                         comments than the limit of {MAX_TOML_FILLER} tokens, at {}): write a \
-                         scenario this large as JSON, whose reader needs no document tree",
-                        at(span.start())
-                    ),
-                ));
-            }
+        // Every token counts to the piece it is read in; a header's tokens
+        // to the piece it opens, once it is known.
+        if in_header > 0 {
+            header_tokens += 1;
+        } else {
+            pieces.add(0, 1, &at, span.start(), layout.irregular)?;
         }
         let scalar_part = matches!(
             kind,
@@ -216,21 +322,14 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
                         Some(h) => layout.headers.push((header_start, h)),
                         None => layout.irregular = true,
                     }
-                    table = match header {
-                        Some(Header::Agent) => Some((0, header_start, "agent")),
-                        Some(Header::Obstacle) => Some((0, header_start, "obstacle")),
-                        Some(Header::AgentChild | Header::ObstacleChild) => table,
-                        _ => None,
-                    };
-                    if let Some((w, _, _)) = &mut table {
-                        *w += 16;
-                    }
+                    pieces.open(header, header_start, &mut layout.irregular);
+                    let tokens = std::mem::take(&mut header_tokens);
+                    pieces.add(16, tokens, &at, header_start, layout.irregular)?;
                     if let Some(first) = first_key.take() {
                         unknown_top(&first)?;
                     }
                     in_header = 0;
                     at_root = false;
-                    weight += 16;
                 }
                 TokenKind::Whitespace | TokenKind::Dot => {
                     if kind == TokenKind::Dot {
@@ -328,41 +427,12 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
         };
         in_scalar = scalar_part;
         if starts_value {
-            weight += if kind == TokenKind::LeftCurlyBracket {
+            let weight = if kind == TokenKind::LeftCurlyBracket {
                 2
             } else {
                 1
             };
-            if let Some((w, start, what)) = &mut table {
-                *w += if kind == TokenKind::LeftCurlyBracket {
-                    2
-                } else {
-                    1
-                };
-                if *w > MAX_TOML_TABLE_WEIGHT {
-                    return Err(parse_issue(
-                        String::new(),
-                        format!(
-                            "TOML table too large to read: the {what} whose table starts at {} \
-                             has more values than the limit of {MAX_TOML_TABLE_WEIGHT} (at {}); \
-                             no valid {what} comes near",
-                            at(*start),
-                            at(span.start())
-                        ),
-                    ));
-                }
-            }
-            if weight > MAX_TOML_WEIGHT {
-                return Err(parse_issue(
-                    String::new(),
-                    format!(
-                        "TOML scenario too large to read (more values than the limit of \
-                         {MAX_TOML_WEIGHT}, at {}): write a scenario this large as JSON, whose \
-                         reader needs no document tree",
-                        at(span.start())
-                    ),
-                ));
-            }
+            pieces.add(weight, 0, &at, span.start(), layout.irregular)?;
             if let Some(Frame::Array { items }) = stack.last_mut() {
                 *items += 1;
                 if *items > MAX_TOML_ITEMS {
@@ -401,6 +471,8 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
         let rule = format!("{obstacles} obstacles exceed the limit {MAX_OBSTACLES}");
         return Err(parse_issue("obstacles".into(), rule));
     }
+    layout.one_piece =
+        pieces.whole.0 <= MAX_TOML_PIECE_WEIGHT && pieces.whole.1 <= MAX_TOML_PIECE_TOKENS;
     Ok(layout)
 }
 
@@ -509,7 +581,7 @@ mod tests {
             format!("'junk' = 1\n{HEAD}"),
         ] {
             let scanned = scan(&text).err().map(|e| e.to_string());
-            let typed = super::super::parse_toml_tree(&text)
+            let typed = super::super::toml_read::parse_toml_tree(&text)
                 .err()
                 .map(|e| e.to_string());
             if text == HEAD {
@@ -521,38 +593,66 @@ mod tests {
     }
 
     #[test]
-    fn blank_space_line_breaks_and_comments_have_a_limit() {
-        // Exactly the limit passes (the head's own filler counted first).
-        let own = toml_parser::Source::new(HEAD)
-            .lex()
-            .filter(|t| {
-                matches!(
-                    t.kind(),
-                    TokenKind::Whitespace | TokenKind::Newline | TokenKind::Comment
-                )
-            })
-            .count();
-        let at_limit = format!("{HEAD}{}", "\n".repeat(MAX_TOML_FILLER - own));
-        assert!(scan(&at_limit).is_ok());
-        let blank = format!("{at_limit}\n");
-        let line = HEAD.matches('\n').count() + MAX_TOML_FILLER - own + 1;
-        assert_eq!(
-            rule(&blank),
-            format!(
-                "TOML scenario too large to read (more blank space, line breaks and comments \
-                 than the limit of 1200000 tokens, at line {line}, column 1): write a scenario \
-                 this large as JSON, whose reader needs no document tree"
-            )
-        );
-        // Comments and runs of blank space count one token each.
-        let comments = format!("{HEAD}{}", "#\n".repeat(MAX_TOML_FILLER / 2 + 1));
-        assert!(rule(&comments).contains("than the limit of 1200000 tokens"));
-        let spaced = format!("{HEAD}{}", "  \t # note\n".repeat(MAX_TOML_FILLER / 3 + 1));
+    fn every_piece_has_a_limit_of_tokens_blank_space_and_comments_included() {
+        let under = MAX_TOML_PIECE_TOKENS - 1_000;
+        // Under the last agent of HEAD, whose table starts at line 6.
+        assert!(scan(&format!("{HEAD}{}", "\n".repeat(under))).is_ok());
+        let blank = format!("{HEAD}{}", "\n".repeat(MAX_TOML_PIECE_TOKENS));
+        let rule_blank = rule(&blank);
         assert!(
-            rule(&spaced).contains("than the limit of 1200000 tokens"),
-            "{}",
-            rule(&spaced)
+            rule_blank.starts_with(
+                "TOML table too large to read: the agent whose table starts at line 6, column 1 \
+                 has more tokens than the limit of 500000 (blank space and comments count) (at \
+                 line "
+            ),
+            "{rule_blank}"
         );
+        // Comments and runs of blank space count a token each.
+        let comments = format!(
+            "{HEAD}{}",
+            "  # note\n".repeat(MAX_TOML_PIECE_TOKENS / 3 + 1)
+        );
+        assert!(rule(&comments).contains("more tokens than the limit of 500000"));
+        // Before the first table: the top-level part's limit.
+        let top = format!("{}{HEAD}", "#\n".repeat(MAX_TOML_PIECE_TOKENS / 2 + 1));
+        assert!(
+            rule(&top).starts_with(
+                "TOML scenario too large to read: its top-level part (all but the [[agents]] and \
+                 [[obstacles]] tables) has more tokens than the limit of 500000"
+            ),
+            "{}",
+            rule(&top)
+        );
+        // Punctuation that no value holds counts too (a syntax error the
+        // scan does not see).
+        let commas = format!("horizon = [{}]\n{HEAD}", ",".repeat(MAX_TOML_PIECE_TOKENS));
+        assert!(rule(&commas).contains("its top-level part"));
+        // Counted per piece: twelve agents of 100,000 blank lines each pass.
+        let agents = format!("{HEAD_AGENT}{}", "\n".repeat(100_000)).repeat(12);
+        assert!(scan(&format!("{HEAD}{agents}")).is_ok());
+        // A document read whole (an inline list of agents) is one piece.
+        let inline = format!(
+            "agents = [{{ name = 'a' }}]\n{}",
+            "\n".repeat(MAX_TOML_PIECE_TOKENS)
+        );
+        assert!(
+            rule(&inline).starts_with(
+                "TOML scenario too large to read as one document: more tokens than the limit \
+                 of 500000"
+            ),
+            "{}",
+            rule(&inline)
+        );
+        let heavy_inline = format!(
+            "agents = [{}]\n",
+            vec!["{ name = 'a', start = { lo = [1, 1], hi = [2, 2] } }"; 10_000].join(", ")
+        );
+        assert!(
+            rule(&heavy_inline).contains("more values than the limit of 100000"),
+            "{}",
+            rule(&heavy_inline)
+        );
+        assert!(rule(&heavy_inline).contains("[[agents]] and [[obstacles]] tables"));
     }
 
     #[test]
