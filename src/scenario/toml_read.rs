@@ -36,13 +36,13 @@ pub(super) fn parse_toml(
 ) -> Result<raw::RawScenario, ScenarioError> {
     match parse_toml_pieces(text, layout) {
         Some(read) => read,
-        // Not laid out in pieces: the scan held the whole document to the
-        // limits of one piece if its layout is irregular.
+        // Not read in pieces: whole, if within the limits of one piece (the
+        // scan holds an irregular layout to them).
         None if layout.one_piece => parse_toml_tree(text),
         None => Err(parse_issue(
             String::new(),
-            "TOML scenario too large to read as one document, and not laid out in \
-             [[agents]] and [[obstacles]] tables: write it as JSON"
+            "TOML scenario too large to read as one document, and its tables could not be \
+             read one at a time: write it as JSON"
                 .into(),
         )),
     }
@@ -311,8 +311,9 @@ fn crate_message(e: &toml_parser::ParseError) -> String {
     message
 }
 
-/// A parse error of the document at byte `at`, in the words of
-/// [`parse_toml_tree`]'s.
+/// A parse error of the document at byte `at`: its line and column and the
+/// crate's message on one line (not the crate's Display, which quotes the
+/// offending source line, which a hostile file can make megabytes long).
 fn syntax_issue(text: &str, at: Option<usize>, message: &str) -> ScenarioError {
     let at = at
         .map(|a| line_column(text, a))
@@ -328,8 +329,6 @@ fn syntax_issue(text: &str, at: Option<usize>, message: &str) -> ScenarioError {
 /// The `toml` crate's reading of a whole document: its tree, then the
 /// typed structs (for a document within the limits of one piece).
 pub(super) fn parse_toml_tree(text: &str) -> Result<raw::RawScenario, ScenarioError> {
-    // The crate's Display quotes the offending source line, which a hostile
-    // file can make megabytes long: the position and the message only.
     let de = toml::Deserializer::parse(text)
         .map_err(|e| syntax_issue(text, e.span().map(|s| s.start), e.message()))?;
     serde_path_to_error::deserialize(de)
