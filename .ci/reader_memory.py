@@ -232,6 +232,28 @@ def plan_junk() -> str:
     return json.dumps(base)[:-1] + ', "junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
 
 
+IMPORT = f"{ROOT}/scenarios/import/monomial-2d-clear.json"
+IMPORT_SEGMENT = ('{"t0":0,"t1":5,"lower":[[0.7,0.8],[4.7,0.4,-0.04]],'
+                  '"upper":[[1.3,0.8],[5.3,0.4,-0.04]]}')
+IMPORT_TUBE = '{"agent":"a","segments":[' + IMPORT_SEGMENT + "]}"
+
+
+def with_junk(path: str) -> str:
+    """The file at `path` with a junk member of tiny objects."""
+    return json.dumps(json.load(open(path)))[:-1] + ', "junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
+
+
+def import_with(at: list, unit: str) -> str:
+    """The bundled import file with the list at `at` made of `unit`s (each
+    list of an import has a plan's limit, kept while read)."""
+    base = json.load(open(IMPORT))
+    node = base
+    for k in at[:-1]:
+        node = node[k]
+    node[at[-1]] = "__junk__"
+    return json.dumps(base).replace('"__junk__"', "[" + repeat(unit, JSON_BYTES) + "]", 1)
+
+
 def plan_coefficients() -> str:
     """One segment whose `lower` is millions of empty polynomials."""
     base = json.load(open(PLAN))
@@ -351,6 +373,8 @@ def cases(tubecert: str):
     check = lambda p: [tubecert, "check", SCENARIO, p]
     merge = lambda p: [tubecert, "falsify", SCENARIO, PLAN, "--merge", p, "--quiet"]
     report = lambda p: [tubecert, "report", p, "-o", p + ".html"]
+    imports = lambda p: [tubecert, "import", p, "-o", p + ".plan.json"]
+    replay = lambda p: [tubecert, "falsify", SCENARIO, PLAN, "--replay", p]
     return [
         ("toml-weight-limit", toml_weight_limit, "toml", validate),
         ("toml-inline-agents", toml_inline_agents, "toml", validate),
@@ -385,6 +409,16 @@ def cases(tubecert: str):
         ("json-hulls-long-numbers", lambda: json_hulls(2, "9e15"), "json", validate),
         ("plan-junk", plan_junk, "json", check),
         ("plan-coefficients", plan_coefficients, "json", check),
+        ("import-junk", lambda: with_junk(IMPORT), "json", imports),
+        ("import-coefficients", lambda: import_with(["tubes", 0, "segments", 0, "lower", 0], "0"),
+         "json", imports),
+        ("import-dimensions", lambda: import_with(["tubes", 0, "segments", 0, "lower"], "[0]"),
+         "json", imports),
+        ("import-segments", lambda: import_with(["tubes", 0, "segments"], IMPORT_SEGMENT),
+         "json", imports),
+        ("import-tubes", lambda: import_with(["tubes"], IMPORT_TUBE), "json", imports),
+        ("replay-junk", lambda: '{"junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}", "json",
+         replay),
         ("plan-segments", plan_segments, "json", check),
         ("shard-junk", shard_junk, "json", merge),
         ("shard-numbers", shard_shards, "json", merge),

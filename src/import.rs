@@ -27,6 +27,10 @@
 //!   scenario name written into the plan.
 //! - Segments of a tube are contiguous (`t1` of one = `t0` of the next, bit for
 //!   bit); unknown fields and duplicate keys are rejected.
+//! - The lists have a plan's limits, kept while read (a hostile file costs
+//!   the limits' memory, not its size's): at most 10,000 tubes,
+//!   [`MAX_SEGMENTS`] segments a tube, 3 dimensions and `MAX_DEGREE + 1`
+//!   coefficients a bound.
 //!
 //! # Soundness of the conversion
 //!
@@ -96,6 +100,7 @@ pub struct RawImport {
     /// Time base of the polynomials.
     pub time: TimeBase,
     /// One per agent.
+    #[serde(deserialize_with = "crate::plan::tubes")]
     pub tubes: Vec<RawImportTube>,
 }
 
@@ -106,6 +111,7 @@ pub struct RawImportTube {
     /// The agent.
     pub agent: String,
     /// Contiguous segments in time order.
+    #[serde(deserialize_with = "crate::plan::segments")]
     pub segments: Vec<RawImportSegment>,
 }
 
@@ -118,8 +124,10 @@ pub struct RawImportSegment {
     /// End time.
     pub t1: f64,
     /// Lower bounds: `lower[k][j]` multiplies `x^j` in dimension `k`.
+    #[serde(deserialize_with = "crate::plan::bounds")]
     pub lower: Vec<Vec<f64>>,
     /// Upper bounds, the same layout.
+    #[serde(deserialize_with = "crate::plan::bounds")]
     pub upper: Vec<Vec<f64>>,
 }
 

@@ -549,6 +549,52 @@ fn bad_import_files_are_rejected_with_the_field() {
     assert!(e.to_string().contains("does not match the scenario"), "{e}");
 }
 
+#[test]
+fn an_import_files_lists_stop_at_a_plans_limits_while_read() {
+    let good =
+        std::fs::read_to_string(root().join("scenarios/import/monomial-2d-clear.json")).unwrap();
+    let segment = "{\"t0\": 0, \"t1\": 5, \"lower\": [[0.7], [4.7]], \"upper\": [[1.3], [5.3]]}";
+    let list = |unit: &str, n: usize| format!("[{}]", vec![unit; n].join(","));
+    let with = |key: &str, value: &str| {
+        // The first list of that key replaced by `value`.
+        let start = good.find(&format!("\"{key}\": [")).unwrap() + key.len() + 4;
+        let mut depth = 0;
+        let end = start
+            + good[start..]
+                .char_indices()
+                .find(|&(_, c)| {
+                    depth += i32::from(c == '[') - i32::from(c == ']');
+                    depth == 0
+                })
+                .unwrap()
+                .0;
+        format!("{}{value}{}", &good[..start], &good[end + 1..])
+    };
+    let tube = format!("{{\"agent\": \"a\", \"segments\": [{segment}]}}");
+    let cases = [
+        (
+            with("lower", &list("[1.0]", 4)),
+            "tubes[0].segments[0].lower: 4 dimensions exceed the limit 3",
+        ),
+        (
+            with("lower", &format!("[{}, [1.0]]", list("0", 1_000_000))),
+            "tubes[0].segments[0].lower[0]: degree 999999 exceeds the limit 32",
+        ),
+        (
+            with("segments", &list(segment, 100_001)),
+            "tubes[0].segments: too many segments",
+        ),
+        (
+            with("tubes", &list(&tube, 10_001)),
+            "tubes: more tubes than the agent limit",
+        ),
+    ];
+    for (text, message) in cases {
+        let e = import::parse(&text).unwrap_err().to_string();
+        assert!(e.starts_with(message), "{message}: {e}");
+    }
+}
+
 fn tubecert(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_tubecert"))
         .args(args)

@@ -262,20 +262,30 @@ struct RawSegment {
 // The lists of a plan keep at most their limit while read and count the
 // rest (`crate::input::bounded_vec`): a hostile plan costs the limits'
 // memory, not its size's. The messages are those of the checks after
-// reading.
+// reading. `crate::import` reads its tubes with the same limits.
 
-fn tubes<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<RawTube>, D::Error> {
+/// A plan's tubes: at most one per agent of the largest scenario.
+pub(crate) fn tubes<'de, D, T>(d: D) -> Result<Vec<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
     let max = crate::scenario::validate::MAX_AGENTS;
     crate::input::bounded_vec(d, max, |_| "more tubes than the agent limit".into())
 }
 
-fn segments<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<RawSegment>, D::Error> {
+/// A tube's segments: at most [`crate::tube::MAX_SEGMENTS`].
+pub(crate) fn segments<'de, D, T>(d: D) -> Result<Vec<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
     crate::input::bounded_vec(d, crate::tube::MAX_SEGMENTS, |_| "too many segments".into())
 }
 
 /// `lower` / `upper`: one coefficient list per dimension (a scenario has 2
 /// or 3), each of at most `MAX_DEGREE + 1` coefficients.
-fn bounds<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
+pub(crate) fn bounds<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
     crate::input::bounded_vec::<_, Coefficients>(d, MAX_PLAN_DIMENSION, |n| {
         format!("{n} dimensions exceed the limit {MAX_PLAN_DIMENSION} (a scenario has 2 or 3)")
     })
