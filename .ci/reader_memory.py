@@ -9,10 +9,12 @@ per case and exits 1 if one is above 4x the file size plus 64 MiB (a small
 multiple of the input),
 or if the exit code is not 1 or 2 (a refusal; never a panic or a kill), or
 not 0 for the valid files of VALID (read, validated and hashed).
-`report` presents what it can read, so its cases must exit 0, 1 or 2
-(REPORTS; a hostile certificate is still a report), held to the same bound."""
+`report` presents what it can read, and `extract` writes what it can, so
+their cases must exit 0, 1 or 2 (REPORTS; a hostile certificate is still a
+report), held to the same bound."""
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -27,7 +29,7 @@ LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
 # Valid files (exit 0): what a file costs once read, validated and hashed.
 VALID = {"toml-gen-limits", "toml-hulls", "json-agents-windows", "json-hulls-2d", "json-hulls-3d", "json-hulls-long-numbers"}
 # `report` writes a report of what it can read: exit 0 is fine too.
-REPORTS = "report-"
+REPORTS = ("report-", "extract-")
 SCENARIO_BYTES = 16 * 1024 * 1024 - 4096  # just under the scenario limit
 JSON_BYTES = 60 << 20  # under the 64 MiB JSON limit
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -375,6 +377,8 @@ def cases(tubecert: str):
     report = lambda p: [tubecert, "report", p, "-o", p + ".html"]
     imports = lambda p: [tubecert, "import", p, "-o", p + ".plan.json"]
     replay = lambda p: [tubecert, "falsify", SCENARIO, PLAN, "--replay", p]
+    extract = lambda p: [tubecert, "extract", p, "--scenario", p + ".s.json", "--plan",
+                         p + ".p.json", "--counterexamples", p + ".cx"]
     return [
         ("toml-weight-limit", toml_weight_limit, "toml", validate),
         ("toml-inline-agents", toml_inline_agents, "toml", validate),
@@ -434,6 +438,11 @@ def cases(tubecert: str):
         ("report-counterexamples", cert_counterexamples, "json", report),
         ("report-agent-names", cert_names, "json", report),
         ("report-value-parts", cert_value_parts, "json", report),
+        ("extract-obligations", cert_obligations, "json", extract),
+        ("extract-plan-segments", cert_plan_segments, "json", extract),
+        ("extract-rounds", cert_rounds, "json", extract),
+        ("extract-value-parts", cert_value_parts, "json", extract),
+        ("extract-counterexamples", cert_counterexamples, "json", extract),
     ]
 
 
@@ -477,8 +486,11 @@ def main() -> int:
               f"{seconds:.1f} s, exit {code}: {said[:150]}", flush=True)
         if not os.environ.get("KEEP"):
             os.remove(path)
-            if os.path.exists(path + ".html"):
-                os.remove(path + ".html")  # a report's output
+            for output in (".html", ".s.json", ".p.json", ".plan.json"):
+                if os.path.exists(path + output):
+                    os.remove(path + output)  # a report's, extract's or import's
+            if os.path.isdir(path + ".cx"):
+                shutil.rmtree(path + ".cx")
         if not ok:
             failed += 1
     return 1 if failed else 0

@@ -285,6 +285,76 @@ fn extract_writes_hashed_bytes_and_embedded_counterexamples_replay() {
 }
 
 #[test]
+fn extract_reads_attestations_unverified_files_and_odd_shapes() {
+    let dir = tmp("extract-shapes");
+    let golden = "certificates/head-on-swap.json";
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(Path::new(ROOT).join(golden)).unwrap())
+            .unwrap();
+    let sha = |p: &Path| tubecert::cert::sha256_hex(&std::fs::read(p).unwrap());
+    let (fs, fp) = (dir.join("s.json"), dir.join("p.json"));
+    // Without --pubkey the recorded hashes are still checked, and the bytes
+    // are the canonical text that was hashed.
+    let o = run(&["extract", golden, "--scenario", s(&fs), "--plan", s(&fp)]);
+    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    assert_eq!(sha(&fs), c["scenario"]["sha256"].as_str().unwrap());
+    assert_eq!(sha(&fp), c["plan"]["sha256"].as_str().unwrap());
+    let o = run(&["check", s(&fs), s(&fp)]);
+    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    // A DSSE attestation in place of the certificate, with --pubkey.
+    let env = dir.join("c.intoto.json");
+    let k = key(&dir);
+    let o = run(&["attest", golden, "--key", s(&k), "-o", s(&env)]);
+    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    let fs2 = dir.join("s2.json");
+    let o = run(&["extract", s(&env), "--pubkey", PUB, "--scenario", s(&fs2)]);
+    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    assert_eq!(std::fs::read(&fs2).unwrap(), std::fs::read(&fs).unwrap());
+    // Odd shapes: said, never a panic.
+    let write = |name: &str, v: &serde_json::Value| {
+        let p = dir.join(name);
+        std::fs::write(&p, v.to_string()).unwrap();
+        p
+    };
+    let mut odd = c.clone();
+    odd["scenario"] = serde_json::json!(7);
+    let p = write("odd.json", &odd);
+    let o = run(&["extract", s(&p), "--scenario", s(&dir.join("x.json"))]);
+    assert_eq!(code(&o), 2, "{}", out(&o));
+    assert!(
+        err(&o).contains("no scenario.content and scenario.sha256"),
+        "{}",
+        err(&o)
+    );
+    let mut edited = c.clone();
+    edited["plan"]["content"]["horizon"] = serde_json::json!(1e3);
+    let p = write("edited.json", &edited);
+    let o = run(&["extract", s(&p), "--plan", s(&dir.join("x.json"))]);
+    assert_eq!(code(&o), 1, "{}", out(&o));
+    assert!(out(&o).contains("plan.sha256 is"), "{}", out(&o));
+    let mut bad_cx = c.clone();
+    bad_cx["falsification"]["counterexamples"] = serde_json::json!([{ "agent": 1 }, {}, {}]);
+    let p = write("bad-cx.json", &bad_cx);
+    let o = run(&["extract", s(&p), "--counterexamples", s(&dir.join("cx"))]);
+    assert_eq!(code(&o), 2, "{}", out(&o));
+    assert!(
+        err(&o).contains("falsification.counterexamples[0]"),
+        "{}",
+        err(&o)
+    );
+    let o = run(&["extract", golden, "--counterexamples", s(&dir.join("cx"))]);
+    assert_eq!(code(&o), 0, "{}", err(&o));
+    assert!(
+        out(&o).contains("counterexamples: none in this certificate"),
+        "{}",
+        out(&o)
+    );
+    std::fs::write(dir.join("dup.json"), r#"{"a": 1, "a": 2}"#).unwrap();
+    let o = run(&["extract", s(&dir.join("dup.json"))]);
+    assert_eq!(code(&o), 2, "{}", out(&o));
+}
+
+#[test]
 fn certify_writes_junit_and_takes_the_checker_limits() {
     let dir = tmp("certify");
     let k = key(&dir);

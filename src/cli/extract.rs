@@ -16,16 +16,22 @@
 //! A DSSE attestation (`tubecert attest`) is accepted in place of the
 //! certificate when `--pubkey` is given (its envelope is checked first).
 //!
+//! The certificate is read without a tree (issue 12): strictly checked,
+//! then its members as text (`&RawValue`), the contents made canonical from
+//! their text and the counterexamples read one at a time, so a hostile file
+//! costs about twice its size.
+//!
 //! Exit: `0` written; `1` the certificate does not verify or a hash does not
 //! match; `2` bad input or I/O.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
-use serde_json::Value;
+use serde::Deserialize;
+use serde_json::value::RawValue;
 
 use super::Exit;
-use crate::cert::{attest, canonical, keys, sha256_hex, verify};
+use crate::cert::{keys, sha256_hex, verify};
 use crate::falsify::counterexample::Counterexample;
 
 /// Arguments of `extract`.
@@ -47,6 +53,38 @@ pub struct Args {
     pub pubkeys: Vec<PathBuf>,
 }
 
+/// The members `extract` reads, as text; any other member is skipped
+/// unread, and a member of another shape is absent.
+#[derive(Default, Deserialize)]
+struct Members<'a> {
+    #[serde(borrow, default)]
+    scenario: Option<&'a RawValue>,
+    #[serde(borrow, default)]
+    plan: Option<&'a RawValue>,
+    #[serde(borrow, default)]
+    falsification: Option<&'a RawValue>,
+}
+
+/// `scenario` or `plan`: the content and its recorded hash.
+#[derive(Deserialize)]
+struct Embedded<'a> {
+    #[serde(borrow)]
+    content: &'a RawValue,
+    sha256: String,
+}
+
+/// `falsification`: its counterexamples.
+#[derive(Deserialize)]
+struct Falsified<'a> {
+    #[serde(borrow, default)]
+    counterexamples: Option<&'a RawValue>,
+}
+
+/// `T` read from `raw`, or `None` if it has another shape.
+fn lenient<'a, T: Deserialize<'a>>(raw: Option<&'a RawValue>) -> Option<T> {
+    raw.and_then(|r| serde_json::from_str(r.get()).ok())
+}
+
 /// Runs `extract`.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
     let name = args.certificate.display().to_string();
@@ -57,29 +95,29 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             return Ok(Exit::BadInput);
         }
     };
-    let mut value = match crate::json::parse_strict(&text) {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("tubecert extract: {name}: {e}");
-            return Ok(Exit::BadInput);
-        }
-    };
+    if let Err(e) = crate::json::check_strict(&text) {
+        eprintln!("tubecert extract: {name}: {e}");
+        return Ok(Exit::BadInput);
+    }
     if !args.pubkeys.is_empty() {
         let mut trusted = Vec::new();
         for p in &args.pubkeys {
             trusted.push(keys::read_public_key(p).context("reading a --pubkey")?);
         }
-        if attest::is_envelope(&value) {
-            match attest::open(&value, &trusted) {
-                Ok(o) => {
-                    trusted = vec![o.key];
-                    text = o.certificate;
-                    value = crate::json::parse_strict(&text).context("the predicate")?;
+        match super::verify::open_envelope(text, &trusted) {
+            Ok(Ok((certificate, key))) => {
+                text = certificate;
+                if let Some(key) = key {
+                    trusted = vec![key];
                 }
-                Err(e) => {
-                    println!("{name}: REJECTED [{}]: {e}", e.code());
-                    return Ok(Exit::Failed);
-                }
+            }
+            Ok(Err(e)) => {
+                println!("{name}: REJECTED [{}]: {e}", e.code());
+                return Ok(Exit::Failed);
+            }
+            Err(e) => {
+                eprintln!("tubecert extract: {name}: {e}");
+                return Ok(Exit::BadInput);
             }
         }
         if let Err(r) = verify::verify_text(&text, &trusted, &verify::NoWitnessChecker) {
@@ -87,26 +125,26 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             return Ok(Exit::Failed);
         }
     }
-    for (what, out) in [("scenario", &args.scenario), ("plan", &args.plan)] {
+    let members: Members = serde_json::from_str(&text).unwrap_or_default();
+    for (what, part, out) in [
+        ("scenario", members.scenario, &args.scenario),
+        ("plan", members.plan, &args.plan),
+    ] {
         let Some(out) = out else { continue };
-        let (Some(content), Some(recorded)) = (
-            value.pointer(&format!("/{what}/content")),
-            value
-                .pointer(&format!("/{what}/sha256"))
-                .and_then(Value::as_str),
-        ) else {
+        let Some(part) = lenient::<Embedded>(part) else {
             eprintln!("tubecert extract: {name}: no {what}.content and {what}.sha256");
             return Ok(Exit::BadInput);
         };
-        let bytes = match canonical::to_canonical_bytes(content) {
-            Ok(b) => b,
+        let bytes = match crate::canonical::canonical_text(part.content.get()) {
+            Ok(b) => b.into_bytes(),
             Err(e) => {
                 println!("{name}: {what}.content has no canonical form: {e}");
                 return Ok(Exit::Failed);
             }
         };
         let digest = sha256_hex(&bytes);
-        if digest != recorded {
+        if digest != part.sha256 {
+            let recorded = crate::term::truncate(&crate::term::sanitize(&part.sha256), 80);
             println!("{name}: {what}.sha256 is {recorded} but the content hashes to {digest}");
             return Ok(Exit::Failed);
         }
@@ -114,28 +152,74 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         println!("{what}: {} (sha256 {digest})", out.display());
     }
     if let Some(dir) = &args.counterexamples {
-        let list = value
-            .pointer("/falsification/counterexamples")
-            .and_then(Value::as_array)
-            .cloned()
-            .unwrap_or_default();
+        let list = lenient::<Falsified>(members.falsification).and_then(|f| f.counterexamples);
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        for (i, v) in list.iter().enumerate() {
-            let cx = match Counterexample::from_json_str(&v.to_string()) {
-                Ok(c) => c,
-                Err(e) => {
+        let written = match list {
+            Some(list) => match write_counterexamples(list, dir) {
+                Ok(n) => n,
+                Err(Unwritten::Bad(i, e)) => {
                     eprintln!("tubecert extract: {name}: falsification.counterexamples[{i}]: {e}");
                     return Ok(Exit::BadInput);
                 }
-            };
-            let path = cx
-                .save(dir)
-                .with_context(|| format!("writing into {}", dir.display()))?;
-            println!("counterexample: {} (agent {})", path.display(), cx.agent);
-        }
-        if list.is_empty() {
+                Err(Unwritten::Io(e)) => {
+                    return Err(e).with_context(|| format!("writing into {}", dir.display()))
+                }
+            },
+            None => 0,
+        };
+        if written == 0 {
             println!("counterexamples: none in this certificate");
         }
     }
     Ok(Exit::Ok)
+}
+
+/// Why a counterexample was not written.
+enum Unwritten {
+    /// The one at this index does not read as a counterexample.
+    Bad(usize, String),
+    /// Writing it failed.
+    Io(std::io::Error),
+}
+
+/// Writes each counterexample of the JSON list `list` into `dir` as it is
+/// read (one at a time), printing its file; the number written. Not a list:
+/// none.
+fn write_counterexamples(list: &RawValue, dir: &Path) -> Result<usize, Unwritten> {
+    struct Each<'d>(&'d Path);
+    impl<'de> serde::de::Visitor<'de> for Each<'_> {
+        type Value = Result<usize, Unwritten>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a list of counterexamples")
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(
+            self,
+            mut seq: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut i = 0;
+            while let Some(item) = seq.next_element::<&'de RawValue>()? {
+                let stop = match Counterexample::from_json_str(item.get()) {
+                    Ok(cx) => match cx.save(self.0) {
+                        Ok(path) => {
+                            let agent = crate::term::sanitize(&cx.agent);
+                            println!("counterexample: {} (agent {agent})", path.display());
+                            None
+                        }
+                        Err(e) => Some(Unwritten::Io(e)),
+                    },
+                    Err(e) => Some(Unwritten::Bad(i, e.to_string())),
+                };
+                if let Some(stop) = stop {
+                    // The reader wants the list to its end.
+                    while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {}
+                    return Ok(Err(stop));
+                }
+                i += 1;
+            }
+            Ok(Ok(i))
+        }
+    }
+    use serde::Deserializer as _;
+    let mut de = serde_json::Deserializer::from_str(list.get());
+    de.deserialize_seq(Each(dir)).unwrap_or(Ok(0))
 }

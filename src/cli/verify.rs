@@ -381,7 +381,7 @@ fn json_report(file: &str, outcome: &Outcome) -> Value {
 /// only, its statement against its certificate) and its certificate returned
 /// with the signer; any other text is returned as it is.
 #[allow(clippy::type_complexity)]
-fn open_envelope(
+pub(crate) fn open_envelope(
     text: String,
     keys: &[ed25519_dalek::VerifyingKey],
 ) -> Result<
