@@ -278,6 +278,19 @@ def shard_shards() -> str:
     return '{"shards": [' + repeat("0", JSON_BYTES) + "]}"
 
 
+PUBKEY = f"{ROOT}/certificates/TEST-ONLY-signing-key.pub.pem"
+
+
+def envelope_with(member: str) -> str:
+    """A DSSE envelope whose member `member` is a list of tiny objects (a
+    forged one is read without a tree, its signatures bounded)."""
+    head = '{"payloadType":"application/vnd.in-toto+json","payload":"e30=","signatures":[]'
+    if member == "signatures":
+        head = head[: -len("[]")]
+        return head + "[" + repeat('{"a":0}', JSON_BYTES) + "]}"
+    return head + f', "{member}": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
+
+
 def cert_junk() -> str:
     base = json.load(open(CERT))
     return json.dumps(base)[:-1] + ', "junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
@@ -377,6 +390,7 @@ def cases(tubecert: str):
     report = lambda p: [tubecert, "report", p, "-o", p + ".html"]
     imports = lambda p: [tubecert, "import", p, "-o", p + ".plan.json"]
     replay = lambda p: [tubecert, "falsify", SCENARIO, PLAN, "--replay", p]
+    verify = lambda p: [tubecert, "verify", "--pubkey", PUBKEY, p]
     extract = lambda p: [tubecert, "extract", p, "--scenario", p + ".s.json", "--plan",
                          p + ".p.json", "--counterexamples", p + ".cx"]
     return [
@@ -438,6 +452,8 @@ def cases(tubecert: str):
         ("report-counterexamples", cert_counterexamples, "json", report),
         ("report-agent-names", cert_names, "json", report),
         ("report-value-parts", cert_value_parts, "json", report),
+        ("envelope-signatures", lambda: envelope_with("signatures"), "json", verify),
+        ("envelope-junk", lambda: envelope_with("junk"), "json", verify),
         ("extract-obligations", cert_obligations, "json", extract),
         ("extract-plan-segments", cert_plan_segments, "json", extract),
         ("extract-rounds", cert_rounds, "json", extract),

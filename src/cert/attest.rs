@@ -132,14 +132,8 @@ pub fn envelope(certificate: &Value, key: &SigningKey) -> Result<String, AttestE
     Ok(s)
 }
 
-/// Whether a parsed JSON document looks like a DSSE envelope (so `verify`
-/// treats it as one).
-pub fn is_envelope(v: &Value) -> bool {
-    v.get("payloadType").is_some() && v.get("signatures").is_some()
-}
-
-/// Whether JSON text is an object with the envelope's members (as
-/// [`is_envelope`]), found by skipping over the text without building
+/// Whether JSON text is an object with the envelope's members
+/// (`payloadType` and `signatures`), found by skipping over the text without building
 /// anything: a certificate is not read twice as a tree.
 pub fn looks_like_envelope(text: &str) -> bool {
     #[derive(serde::Deserialize)]
@@ -161,43 +155,81 @@ pub struct Opened {
     pub certificate: String,
 }
 
-/// Checks an envelope against the given keys only, and its statement
-/// against its certificate (see the module documentation).
-pub fn open(envelope: &Value, keys: &[VerifyingKey]) -> Result<Opened, AttestError> {
-    let bad = |m: &str| AttestError::Malformed(m.to_string());
-    let obj = envelope
-        .as_object()
-        .ok_or_else(|| bad("not a JSON object"))?;
-    for k in obj.keys() {
-        if !matches!(k.as_str(), "payloadType" | "payload" | "signatures") {
-            return Err(bad(&format!("unknown member {k:?}")));
-        }
+/// Most signatures an envelope may carry (`attest` writes one): each is
+/// tried against every given key, so their number bounds the work done
+/// before a signature holds.
+pub const MAX_SIGNATURES: usize = 64;
+
+/// Checks the envelope text against the given keys only, and its statement
+/// against its certificate (see the module documentation). The envelope is
+/// read without a tree (its members as text, at most [`MAX_SIGNATURES`]
+/// signatures), so a forged one costs its size, not a tree of it; only the
+/// authentic statement is read as values.
+pub fn open(envelope: &str, keys: &[VerifyingKey]) -> Result<Opened, AttestError> {
+    use serde_json::value::RawValue;
+    // Names and messages from the file, made safe for a terminal.
+    let bad = |m: &str| AttestError::Malformed(crate::term::sanitize(m));
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Raw<'a> {
+        #[serde(rename = "payloadType", borrow, default)]
+        payload_type: Option<&'a RawValue>,
+        #[serde(borrow, default)]
+        payload: Option<&'a RawValue>,
+        #[serde(borrow, default)]
+        signatures: Option<&'a RawValue>,
     }
-    let ptype = obj
-        .get("payloadType")
-        .and_then(Value::as_str)
-        .ok_or_else(|| bad("payloadType must be a string"))?;
+    #[derive(serde::Deserialize)]
+    struct Signatures<'a>(#[serde(borrow, deserialize_with = "signature_list")] Vec<&'a RawValue>);
+    fn signature_list<'de, D: serde::Deserializer<'de>>(
+        d: D,
+    ) -> Result<Vec<&'de RawValue>, D::Error> {
+        crate::input::bounded_vec(d, MAX_SIGNATURES, |n| {
+            format!("{n} signatures exceed the limit {MAX_SIGNATURES}")
+        })
+    }
+    #[derive(serde::Deserialize)]
+    struct Entry {
+        sig: Option<serde_json::Value>,
+    }
+    let string = |raw: Option<&RawValue>| -> Option<String> {
+        raw.and_then(|r| serde_json::from_str::<String>(r.get()).ok())
+    };
+    // (serde reads a struct from an array too)
+    if !envelope.trim_start().starts_with('{') {
+        return Err(bad("not a JSON object"));
+    }
+    let raw: Raw = serde_json::from_str(envelope)
+        .map_err(|e| bad(&crate::json::message_without_position(&e)))?;
+    let ptype = string(raw.payload_type).ok_or_else(|| bad("payloadType must be a string"))?;
     if ptype != PAYLOAD_TYPE {
-        return Err(AttestError::PayloadType(ptype.into()));
+        return Err(AttestError::PayloadType(crate::term::sanitize(&ptype)));
     }
     let b64 = base64::engine::general_purpose::STANDARD;
-    let payload = obj
-        .get("payload")
-        .and_then(Value::as_str)
+    let payload = string(raw.payload)
         .ok_or_else(|| bad("payload must be a string"))
         .and_then(|p| {
             b64.decode(p)
                 .map_err(|e| bad(&format!("payload is not base64: {e}")))
         })?;
-    let sigs = obj
-        .get("signatures")
-        .and_then(Value::as_array)
-        .filter(|a| !a.is_empty())
-        .ok_or_else(|| bad("signatures must be a non-empty array"))?;
-    let signed = pae(ptype, &payload);
+    let list = raw.signatures.filter(|r| r.get().starts_with('['));
+    let sigs = match list.map(|r| serde_json::from_str::<Signatures>(r.get())) {
+        Some(Ok(Signatures(list))) if !list.is_empty() => list,
+        // An array of any items fails only for its length.
+        Some(Err(e)) => {
+            let e = crate::json::message_without_position(&e);
+            return Err(bad(&format!("signatures: {e}")));
+        }
+        _ => return Err(bad("signatures must be a non-empty array")),
+    };
+    let signed = pae(&ptype, &payload);
     let mut signer = None;
     'outer: for s in sigs {
-        let Some(sig) = s.get("sig").and_then(Value::as_str) else {
+        let sig = serde_json::from_str::<Entry>(s.get())
+            .ok()
+            .and_then(|e| e.sig)
+            .and_then(|v| v.as_str().map(str::to_string));
+        let Some(sig) = sig else {
             return Err(bad("a signature has no `sig` string"));
         };
         let Ok(bytes) = b64.decode(sig) else {
@@ -269,7 +301,7 @@ mod tests {
         let key = SigningKey::from_bytes(&[7; 32]);
         let text = envelope(&cert(), &key).unwrap();
         let env: Value = serde_json::from_str(&text).unwrap();
-        let o = open(&env, &[key.verifying_key()]).unwrap();
+        let o = open(&text, &[key.verifying_key()]).unwrap();
         assert_eq!(
             serde_json::from_str::<Value>(&o.certificate).unwrap(),
             cert()
@@ -277,7 +309,7 @@ mod tests {
         // Another key.
         let other = SigningKey::from_bytes(&[8; 32]).verifying_key();
         assert!(matches!(
-            open(&env, &[other]),
+            open(&text, &[other]),
             Err(AttestError::BadSignature)
         ));
         // A changed payload.
@@ -288,15 +320,67 @@ mod tests {
         p[i] = b'c';
         t["payload"] = Value::String(b64.encode(&p));
         assert!(matches!(
-            open(&t, &[key.verifying_key()]),
+            open(&t.to_string(), &[key.verifying_key()]),
             Err(AttestError::BadSignature)
         ));
         // Another payload type.
         let mut t = env.clone();
         t["payloadType"] = json!("application/json");
         assert!(matches!(
-            open(&t, &[key.verifying_key()]),
+            open(&t.to_string(), &[key.verifying_key()]),
             Err(AttestError::PayloadType(_))
         ));
+    }
+
+    #[test]
+    fn forged_envelopes_are_refused_with_what_is_wrong() {
+        let key = SigningKey::from_bytes(&[7; 32]);
+        let keys = [key.verifying_key()];
+        let env: Value = serde_json::from_str(&envelope(&cert(), &key).unwrap()).unwrap();
+        let with = |k: &str, v: Value| {
+            let mut e = env.clone();
+            e[k] = v;
+            e.to_string()
+        };
+        let sig = env["signatures"][0].clone();
+        let malformed = |text: &str| match open(text, &keys) {
+            Err(AttestError::Malformed(m)) => m,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(malformed("[1]"), "not a JSON object");
+        assert_eq!(
+            malformed(&with("payloadType", json!(3))),
+            "payloadType must be a string"
+        );
+        assert_eq!(
+            malformed(&with("payload", json!("not base64!"))),
+            "payload is not base64: Invalid symbol 32, offset 3."
+        );
+        for v in [json!([]), json!({}), json!("x")] {
+            assert_eq!(
+                malformed(&with("signatures", v)),
+                "signatures must be a non-empty array"
+            );
+        }
+        assert_eq!(
+            malformed(&with("signatures", json!([{ "keyid": "k" }]))),
+            "a signature has no `sig` string"
+        );
+        // More signatures than the limit: refused before any is tried.
+        let many = with(
+            "signatures",
+            Value::Array(vec![sig.clone(); MAX_SIGNATURES + 1]),
+        );
+        assert_eq!(
+            malformed(&many),
+            "signatures: 65 signatures exceed the limit 64"
+        );
+        // The limit itself is read, and the good signature found last.
+        let mut list = vec![json!({ "sig": "AAAA" }); MAX_SIGNATURES - 1];
+        list.push(sig);
+        assert!(open(&with("signatures", Value::Array(list)), &keys).is_ok());
+        // An unknown member, named safely for a terminal.
+        let m = malformed(&with("\u{1b}[2Kverified", json!(1)));
+        assert!(m.starts_with("unknown field `\\u{1b}[2Kverified`"), "{m}");
     }
 }

@@ -392,12 +392,11 @@ pub(crate) fn open_envelope(
     if !attest::looks_like_envelope(&text) {
         return Ok(Ok((text, None)));
     }
-    match crate::json::parse_strict(&text) {
-        Ok(v) if attest::is_envelope(&v) => {
-            Ok(attest::open(&v, keys).map(|o| (o.certificate, Some(o.key))))
-        }
-        _ => Ok(Ok((text, None))),
+    // Not strict JSON: left to the certificate's reader, which says why.
+    if crate::json::check_strict(&text).is_err() {
+        return Ok(Ok((text, None)));
     }
+    Ok(attest::open(&text, keys).map(|o| (o.certificate, Some(o.key))))
 }
 
 /// One JUnit suite `verify/FILE` per certificate: `certificate/verify`
