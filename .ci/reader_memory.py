@@ -288,6 +288,9 @@ def envelope_with(member: str) -> str:
     if member == "signatures":
         head = head[: -len("[]")]
         return head + "[" + repeat('{"a":0}', JSON_BYTES) + "]}"
+    if member == "sig":  # one signature whose `sig` is the list
+        head = head[: -len("[]")]
+        return head + '[{"sig": [' + repeat('{"a":0}', JSON_BYTES) + "]}]}"
     return head + f', "{member}": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
 
 
@@ -454,6 +457,7 @@ def cases(tubecert: str):
         ("report-value-parts", cert_value_parts, "json", report),
         ("envelope-signatures", lambda: envelope_with("signatures"), "json", verify),
         ("envelope-junk", lambda: envelope_with("junk"), "json", verify),
+        ("envelope-sig", lambda: envelope_with("sig"), "json", verify),
         ("extract-obligations", cert_obligations, "json", extract),
         ("extract-plan-segments", cert_plan_segments, "json", extract),
         ("extract-rounds", cert_rounds, "json", extract),

@@ -189,8 +189,9 @@ pub fn open(envelope: &str, keys: &[VerifyingKey]) -> Result<Opened, AttestError
         })
     }
     #[derive(serde::Deserialize)]
-    struct Entry {
-        sig: Option<serde_json::Value>,
+    struct Entry<'a> {
+        #[serde(borrow)]
+        sig: Option<&'a RawValue>,
     }
     let string = |raw: Option<&RawValue>| -> Option<String> {
         raw.and_then(|r| serde_json::from_str::<String>(r.get()).ok())
@@ -225,10 +226,11 @@ pub fn open(envelope: &str, keys: &[VerifyingKey]) -> Result<Opened, AttestError
     let signed = pae(&ptype, &payload);
     let mut signer = None;
     'outer: for s in sigs {
-        let sig = serde_json::from_str::<Entry>(s.get())
-            .ok()
-            .and_then(|e| e.sig)
-            .and_then(|v| v.as_str().map(str::to_string));
+        let sig = string(
+            serde_json::from_str::<Entry>(s.get())
+                .ok()
+                .and_then(|e| e.sig),
+        );
         let Some(sig) = sig else {
             return Err(bad("a signature has no `sig` string"));
         };
