@@ -440,6 +440,8 @@ def cases(tubecert: str):
         ("import-tubes", lambda: import_with(["tubes"], IMPORT_TUBE), "json", imports),
         ("replay-junk", lambda: '{"junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}", "json",
          replay),
+        ("replay-state", lambda: '{"format": "tubecert-counterexample/v1", "initial_state": ['
+         + repeat("0", JSON_BYTES) + "]}", "json", replay),
         ("plan-segments", plan_segments, "json", check),
         ("shard-junk", shard_junk, "json", merge),
         ("shard-numbers", shard_shards, "json", merge),

@@ -55,16 +55,27 @@ impl AdversaryKind {
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Mode {
     /// `w = w̄·f` with `f ∈ [−1, 1]` per component.
-    Constant(Vec<f64>),
+    Constant(#[serde(deserialize_with = "components")] Vec<f64>),
     /// `w_k = w̄·sign(e_k)` (`+w̄` at `e_k = 0`).
     PushOut,
     /// `w = w̄·signs·(−1)^j` on the `j`-th period of the piece.
     Chatter {
         /// `±1` per component.
+        #[serde(deserialize_with = "components")]
         signs: Vec<f64>,
         /// Flip period (s), `> 0`.
         period: f64,
     },
+}
+
+/// A per-component list of a case or a counterexample (one entry per
+/// controlled component), read with at most [`MAX_STATE_DIM`] entries: a
+/// hostile file's list costs the limit, not its length, and is refused with
+/// its count.
+pub(crate) fn components<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    crate::input::bounded_vec(d, MAX_STATE_DIM, |n| {
+        format!("{n} entries exceed the limit {MAX_STATE_DIM} (one per controlled component)")
+    })
 }
 
 /// A piece of a disturbance program.
@@ -82,8 +93,10 @@ pub struct Piece {
 #[serde(deny_unknown_fields)]
 pub struct CaseInput {
     /// Initial normalised errors, one per controlled component, in `(−1, 1)`.
+    #[serde(deserialize_with = "components")]
     pub e0: Vec<f64>,
     /// Single-integrator gains (empty for the other models).
+    #[serde(deserialize_with = "components")]
     pub gains: Vec<f64>,
     /// The disturbance program.
     pub program: Vec<Piece>,
@@ -326,6 +339,7 @@ pub struct TracePoint {
     /// From this time (s).
     pub t: f64,
     /// The value, one entry per controlled component.
+    #[serde(deserialize_with = "components")]
     pub w: Vec<f64>,
 }
 

@@ -88,8 +88,10 @@ pub struct Counterexample {
     /// Simulation settings.
     pub settings: SimSettings,
     /// Initial state (one entry per controlled component).
+    #[serde(deserialize_with = "crate::falsify::adversary::components")]
     pub initial_state: Vec<f64>,
     /// Single-integrator gains (empty for the other models).
+    #[serde(deserialize_with = "crate::falsify::adversary::components")]
     pub gains: Vec<f64>,
     /// The realised disturbance, piecewise constant.
     pub disturbance: Vec<TracePoint>,
@@ -105,6 +107,7 @@ pub struct Counterexample {
     /// Adversary of the campaign.
     pub adversary: AdversaryKind,
     /// The shrunk case's initial normalised errors.
+    #[serde(deserialize_with = "crate::falsify::adversary::components")]
     pub initial_errors: Vec<f64>,
     /// The shrunk case's adversary program.
     pub program: Vec<Piece>,
@@ -346,4 +349,52 @@ fn seed_number_or_string<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, 
         }
     }
     d.deserialize_any(Seed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn per_component_lists_stop_at_the_state_dimension_while_read() {
+        let head = r#"{"format": "tubecert-counterexample/v1", "#;
+        for (field, path) in [
+            (
+                r#""initial_state": [0, 0, 0, 0]"#,
+                "initial_state: 4 entries",
+            ),
+            (r#""gains": [1, 1, 1, 1, 1]"#, "gains: 5 entries"),
+            (
+                r#""initial_errors": [0, 0, 0, 0]"#,
+                "initial_errors: 4 entries",
+            ),
+            (
+                r#""disturbance": [{"t": 0, "w": [0, 0, 0, 0]}]"#,
+                "disturbance[0].w: 4 entries",
+            ),
+            (
+                r#""program": [{"duration": 1, "mode": {"constant": [0, 0, 0, 0]}}]"#,
+                "program[0].mode.constant: 4 entries",
+            ),
+            (
+                r#""program": [{"duration": 1, "mode": {"chatter": {"signs": [1, 1, 1, 1], "period": 1}}}]"#,
+                "program[0].mode.chatter.signs: 4 entries",
+            ),
+        ] {
+            let e = Counterexample::from_json_str(&format!("{head}{field}}}"))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains(&format!(
+                    "{path} exceed the limit 3 (one per controlled component)"
+                )),
+                "{path}: {e}"
+            );
+        }
+        // Three entries are read (the file is then refused for what is missing).
+        let e = Counterexample::from_json_str(&format!("{head}\"initial_state\": [0, 0, 0]}}"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("missing field"), "{e}");
+    }
 }
