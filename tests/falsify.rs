@@ -232,6 +232,22 @@ fn shards_merge_into_the_unsharded_campaign_in_any_order() {
     assert_eq!(unsharded(merge(&reversed).unwrap()), whole);
     // Overlapping or foreign shards are refused.
     assert!(merge(&[shards[0].clone(), shards[0].clone()]).is_err());
+    // Counts that the shards cannot hold are refused: more cases than the
+    // shard has (two of them would wrap a sum), more failures than cases,
+    // a worst case of another shard.
+    let edited = |edit: &dyn Fn(&mut tubecert::falsify::report::AgentSummary)| {
+        let mut s = shards.clone();
+        edit(&mut s[1].agents[0]);
+        merge(&s).unwrap_err().to_string()
+    };
+    assert!(
+        edited(&|a| a.cases = u64::MAX).contains("cases, but shards [2] of 3 hold 3 of the 9"),
+        "{}",
+        edited(&|a| a.cases = u64::MAX)
+    );
+    assert!(edited(&|a| a.failures = 4).contains("4 failures and 0 stalled cases of 3 cases"));
+    assert!(edited(&|a| a.worst_case = Some(0)).contains("case 0 is not a case of shards [2] of 3"));
+    assert!(edited(&|a| a.worst_settled_case = Some(9)).contains("case 9 is not a case"));
     let other_seed = run_campaign(
         &sc,
         &p,

@@ -278,17 +278,25 @@ pub fn merge(reports: &[CampaignReport]) -> Result<CampaignReport, MergeError> {
             }
             out.shards.push(s);
         }
+        check_counts(r)?;
         for (m, a) in out.agents.iter_mut().zip(&r.agents) {
             if a.agent != m.agent || a.tube_sha256 != m.tube_sha256 || a.settings != m.settings {
                 return Err(MergeError(format!(
                     "agent {} differs between reports",
-                    a.agent
+                    crate::term::sanitize(&a.agent)
                 )));
             }
+            // Within the campaign's cases (checked above), so no sum overflows
+            // but the substeps, which are counted.
             m.cases += a.cases;
             m.failures += a.failures;
             m.stalled += a.stalled;
-            m.substeps += a.substeps;
+            m.substeps = m.substeps.checked_add(a.substeps).ok_or_else(|| {
+                MergeError(format!(
+                    "agent {}: the substep counts overflow",
+                    crate::term::sanitize(&a.agent)
+                ))
+            })?;
             if let (Some(wm), Some(wc)) = (a.worst_margin, a.worst_case) {
                 // Smallest margin; ties go to the lower case index, as in a
                 // single run (which scans cases in order).
@@ -326,6 +334,57 @@ pub fn merge(reports: &[CampaignReport]) -> Result<CampaignReport, MergeError> {
     out.stopped = reports.iter().find_map(|r| r.stopped.clone());
     out.totals = Totals::of(&out);
     Ok(out)
+}
+
+/// Checks a report's counts against its campaign (a shard report is a file,
+/// not a proof; its shards are in `1..=N`, checked by the caller): each
+/// agent ran the cases of its shards (fewer if the campaign stopped at a
+/// limit), at most that many failed or stalled, and every case it names is
+/// one of them.
+fn check_counts(r: &CampaignReport) -> Result<(), MergeError> {
+    let (n, cases) = (u64::from(r.shard_count), u64::from(r.cases_per_agent));
+    let ours = |case: u64| case < cases && n > 0 && r.shards.contains(&((case % n) as u32 + 1));
+    // The cases `i < cases` with `i mod n = s − 1`, over the shards.
+    let expected: u64 = r
+        .shards
+        .iter()
+        .map(|&s| u64::from(s - 1))
+        .filter(|&k| k < cases)
+        .map(|k| (cases - k).div_ceil(n))
+        .sum();
+    for a in &r.agents {
+        let agent = crate::term::sanitize(&a.agent);
+        let bad = |what: String| Err(MergeError(format!("agent {agent}: {what}")));
+        let ran = if r.stopped.is_some() {
+            a.cases <= expected
+        } else {
+            a.cases == expected
+        };
+        if !ran {
+            return bad(format!(
+                "{} cases, but shards {:?} of {n} hold {expected} of the {cases} cases per agent",
+                a.cases, r.shards
+            ));
+        }
+        if a.failures > a.cases || a.stalled > a.cases {
+            return bad(format!(
+                "{} failures and {} stalled cases of {} cases",
+                a.failures, a.stalled, a.cases
+            ));
+        }
+        let named = [
+            a.worst_case,
+            a.worst_settled_case,
+            a.first_failure.as_ref().map(|f| f.case),
+        ];
+        if let Some(c) = named.into_iter().flatten().find(|&c| !ours(c)) {
+            return bad(format!(
+                "case {c} is not a case of shards {:?} of {n}",
+                r.shards
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn settings_text(s: &SimSettings) -> String {
