@@ -155,10 +155,12 @@ pub struct Opened {
     pub certificate: String,
 }
 
-/// Most signatures an envelope may carry (`attest` writes one): each is
-/// tried against every given key, so their number bounds the work done
-/// before a signature holds.
-pub const MAX_SIGNATURES: usize = 64;
+/// Most signatures an envelope may carry (one a signer; `attest` writes
+/// one). Each is tried against every given key, and an Ed25519 check hashes
+/// the whole payload, so their number bounds the work done before a
+/// signature holds: a forged 63 MB envelope of 64 well-formed signatures
+/// took 6.4 s of CPU a key, of 8 about 1.2–1.5 s (some 0.1 s a signature).
+pub const MAX_SIGNATURES: usize = 8;
 
 /// Checks the envelope text against the given keys only, and its statement
 /// against its certificate (see the module documentation). The envelope is
@@ -375,7 +377,7 @@ mod tests {
         );
         assert_eq!(
             malformed(&many),
-            "signatures: 65 signatures exceed the limit 64"
+            "signatures: 9 signatures exceed the limit 8"
         );
         // The limit itself is read, and the good signature found last.
         let mut list = vec![json!({ "sig": "AAAA" }); MAX_SIGNATURES - 1];
