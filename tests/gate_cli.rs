@@ -349,6 +349,11 @@ fn extract_reads_attestations_unverified_files_and_odd_shapes() {
         "{}",
         out(&o)
     );
+    // An array is not a certificate (serde reads a struct from one too).
+    let array = serde_json::json!([c["scenario"], c["plan"], c["falsification"]]);
+    let p = write("array.json", &array);
+    let o = run(&["extract", s(&p), "--scenario", s(&dir.join("x.json"))]);
+    assert_eq!(code(&o), 2, "{}", out(&o));
     std::fs::write(dir.join("dup.json"), r#"{"a": 1, "a": 2}"#).unwrap();
     let o = run(&["extract", s(&dir.join("dup.json"))]);
     assert_eq!(code(&o), 2, "{}", out(&o));

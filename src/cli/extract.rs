@@ -125,7 +125,12 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             return Ok(Exit::Failed);
         }
     }
-    let members: Members = serde_json::from_str(&text).unwrap_or_default();
+    // (serde would read a struct from an array too)
+    let members: Members = if text.trim_start().starts_with('{') {
+        serde_json::from_str(&text).unwrap_or_default()
+    } else {
+        Members::default()
+    };
     for (what, part, out) in [
         ("scenario", members.scenario, &args.scenario),
         ("plan", members.plan, &args.plan),
