@@ -185,3 +185,46 @@ fn gen_output_validates_plans_and_is_deterministic() {
     let run = tubecert().args(["gen", "--dim", "4"]).output().unwrap();
     assert_eq!(run.status.code(), Some(2));
 }
+
+#[test]
+fn gen_writes_json_for_a_json_file_name_the_same_scenario() {
+    let sha = |p: &Path| {
+        let run = tubecert()
+            .args(["validate", p.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let out = String::from_utf8_lossy(&run.stdout).into_owned();
+        assert_eq!(run.status.code(), Some(0), "{out}");
+        out.split("sha256 ")
+            .nth(1)
+            .unwrap()
+            .trim_end_matches([')', '\n'])
+            .to_string()
+    };
+    let (toml, json) = (tmp("gen-same.toml"), tmp("gen-same.JSON"));
+    for p in [&toml, &json] {
+        let run = tubecert()
+            .args([
+                "gen",
+                "--agents",
+                "4",
+                "--dim",
+                "3",
+                "--obstacles",
+                "3",
+                "--seed",
+                "9",
+                "-o",
+            ])
+            .arg(p)
+            .output()
+            .unwrap();
+        assert_eq!(run.status.code(), Some(0));
+    }
+    let text = std::fs::read_to_string(&json).unwrap();
+    assert!(
+        serde_json::from_str::<serde_json::Value>(&text).is_ok(),
+        "{text}"
+    );
+    assert_eq!(sha(&toml), sha(&json));
+}

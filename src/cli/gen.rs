@@ -1,6 +1,7 @@
 //! `tubecert gen --agents N --dim D --obstacles M --seed S -o SCENARIO.toml`:
 //! write a random valid scenario (see [`crate::synth::gen`]); the same
-//! arguments always give the same file. `--layout circle` writes the
+//! arguments always give the same file (`-o SCENARIO.json`: its normalised
+//! form as JSON). `--layout circle` writes the
 //! antipodal circle instead.
 
 use std::path::PathBuf;
@@ -45,7 +46,8 @@ pub struct Args {
     /// Input bound of every agent (0 = unbounded).
     #[arg(long, default_value_t = 1.0)]
     pub input_bound: f64,
-    /// Where to write the scenario (TOML); standard output if absent.
+    /// Where to write the scenario: TOML, or its normalised form as JSON if
+    /// the name ends in `.json`; standard output (TOML) if absent.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
 }
@@ -75,7 +77,20 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         Layout::Random => gen::generate(&params),
         Layout::Circle => gen::circle(&params),
     };
+    let json = args.output.as_ref().is_some_and(|p| {
+        p.extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    });
     let text = match made {
+        // The normalised scenario reads back as the same scenario (the same
+        // hash), as every reader of JSON scenarios takes it.
+        Ok((_, scenario)) if json => {
+            let mut text = serde_json::to_string_pretty(&scenario)
+                .expect("a validated scenario has only finite numbers");
+            text.push('\n');
+            text
+        }
         Ok((text, _)) => text,
         Err(e) => {
             eprintln!("tubecert: {e}");
