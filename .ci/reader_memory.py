@@ -408,6 +408,8 @@ def cases(tubecert: str):
         ("toml-dots", lambda: "description = 1" + toml_punctuation(".1")[len("description = "):],
          "toml", validate),
         ("toml-brackets", lambda: toml_punctuation("]"), "toml", validate),
+        ("toml-open-header", lambda: TOML_HEAD + "[agents.windows" + " x" * (SCENARIO_BYTES // 2 - 512),
+         "toml", validate),
         ("toml-blank-lines", toml_blank_lines, "toml", validate),
         ("toml-comment-lines", toml_comment_lines, "toml", validate),
         ("toml-blank-lines-under-limit", toml_blank_lines_under_limit, "toml", validate),

@@ -274,12 +274,12 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
         let kind = token.kind();
         let span = token.span();
         let raw = &text[span.start()..span.end()];
-        // Every token counts to the piece it is read in; a header's tokens
-        // to the piece it opens, once it is known.
+        // Every token counts to the piece it is read in, as it is read (a
+        // header never closed is still counted); a header's tokens count
+        // again to the piece it opens, once it is known.
+        pieces.add(0, 1, &at, span.start(), layout.irregular)?;
         if in_header > 0 {
             header_tokens += 1;
-        } else {
-            pieces.add(0, 1, &at, span.start(), layout.irregular)?;
         }
         let scalar_part = matches!(
             kind,
@@ -627,6 +627,25 @@ mod tests {
         // scan does not see).
         let commas = format!("horizon = [{}]\n{HEAD}", ",".repeat(MAX_TOML_PIECE_TOKENS));
         assert!(rule(&commas).contains("its top-level part"));
+        // A header that is never closed counts too (it runs to the end).
+        let open_header = format!(
+            "{HEAD}[agents.windows{}",
+            " x".repeat(MAX_TOML_PIECE_TOKENS)
+        );
+        assert!(
+            rule(&open_header).starts_with("TOML table too large to read: the agent"),
+            "{}",
+            rule(&open_header)
+        );
+        let open_top = format!(
+            "format = 'x'\n[agents{}",
+            " x".repeat(MAX_TOML_PIECE_TOKENS)
+        );
+        assert!(
+            rule(&open_top).contains("its top-level part"),
+            "{}",
+            rule(&open_top)
+        );
         // Counted per piece: twelve agents of 100,000 blank lines each pass.
         let agents = format!("{HEAD_AGENT}{}", "\n".repeat(100_000)).repeat(12);
         assert!(scan(&format!("{HEAD}{agents}")).is_ok());
