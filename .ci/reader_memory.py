@@ -126,6 +126,13 @@ def toml_syntax_error_after_blank_pieces() -> str:
     return TOML_HEAD + agent * ((SCENARIO_BYTES - len(TOML_HEAD)) // len(agent)) + "x = = 1\n"
 
 
+def toml_dotted_keys() -> str:
+    """Distinct keys of 77 parts in one agent, just under its token limit:
+    each dot may open a table (~1.2 KB of tree), so dots are weighed."""
+    deep = ".".join(["b"] * 76)
+    return TOML_HEAD + "".join(f"k{i}.{deep} = 1\n" for i in range(3100))
+
+
 def toml_punctuation(unit: str) -> str:
     """A top-level value of one punctuation token repeated (a syntax error
     the scan does not see: no value holds them)."""
@@ -410,6 +417,7 @@ def cases(tubecert: str):
         ("toml-brackets", lambda: toml_punctuation("]"), "toml", validate),
         ("toml-open-header", lambda: TOML_HEAD + "[agents.windows" + " x" * (SCENARIO_BYTES // 2 - 512),
          "toml", validate),
+        ("toml-dotted-keys", toml_dotted_keys, "toml", validate),
         ("toml-blank-lines", toml_blank_lines, "toml", validate),
         ("toml-comment-lines", toml_comment_lines, "toml", validate),
         ("toml-blank-lines-under-limit", toml_blank_lines_under_limit, "toml", validate),

@@ -17,7 +17,7 @@
 //!   or, for a layout not read in pieces ([`Layout::irregular`], such as an
 //!   inline `agents = [...]`), the whole document. Values are weighted by
 //!   their cost in the tree: a scalar or array 1, an inline table 2, a table
-//!   header 16;
+//!   header 16, a dot of a dotted key 8;
 //! - a document heavier than [`MAX_TOML_WEIGHT`] (`gen` output at the agent
 //!   and obstacle limits, 10,000 each in 3-D, weighs half of that), with the
 //!   advice to write it as JSON, whose reader builds no tree at all
@@ -63,10 +63,15 @@ pub const MAX_TOML_WEIGHT: usize = 1_500_000;
 /// document if its layout is not read in pieces ([`Layout::irregular`]). No
 /// valid agent or obstacle comes near: 1,000 windows written as
 /// `[[agents.windows]]` and `[agents.windows.box]` tables in 3-D weigh
-/// 42,000, a 1,000-point hull in 3-D 4,000; a heavier table holds more than
+/// 66,000, a 1,000-point hull in 3-D 4,000; a heavier table holds more than
 /// a limit allows or fields that do not exist. The top-level part of a valid
 /// scenario (format, name, arena, defaults) weighs some 100.
 pub const MAX_TOML_PIECE_WEIGHT: usize = 100_000;
+
+/// The weight of a dot in a key (`a.b = 1`, `{ a.b = 1 }`, `[a.b]`): the
+/// table it may open, some 1.2 KB of the `toml` crate's tree (a 500 KB file
+/// of distinct 77-part keys peaked at 279 MB before dots were weighed).
+const DOTTED_WEIGHT: usize = 8;
 
 /// Most tokens of one piece (see [`MAX_TOML_PIECE_WEIGHT`]), blank space,
 /// line breaks and comments included: the `toml` crate keeps every token
@@ -338,6 +343,7 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
                         if key_depth > MAX_TOML_DEPTH {
                             return Err(too_deep(&at(span.start())));
                         }
+                        pieces.add(DOTTED_WEIGHT, 0, &at, span.start(), layout.irregular)?;
                     }
                 }
                 _ => {
@@ -391,6 +397,7 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
                 if key_depth > MAX_TOML_DEPTH {
                     return Err(too_deep(&at(span.start())));
                 }
+                pieces.add(DOTTED_WEIGHT, 0, &at, span.start(), layout.irregular)?;
             }
             if kind == TokenKind::Equals {
                 key_open = false;
@@ -409,6 +416,9 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
         let in_key = matches!(stack.last(), Some(Frame::Inline { key_next: true }));
         if in_key {
             match kind {
+                TokenKind::Dot => {
+                    pieces.add(DOTTED_WEIGHT, 0, &at, span.start(), layout.irregular)?;
+                }
                 TokenKind::Equals => {
                     if let Some(Frame::Inline { key_next }) = stack.last_mut() {
                         *key_next = false;
@@ -627,6 +637,24 @@ mod tests {
         // scan does not see).
         let commas = format!("horizon = [{}]\n{HEAD}", ",".repeat(MAX_TOML_PIECE_TOKENS));
         assert!(rule(&commas).contains("its top-level part"));
+        // Each dot of a key may open a table (some 1.2 KB of tree): weighed,
+        // in statements, inline tables and headers.
+        let deep = vec!["b"; 76].join(".");
+        for unit in [
+            format!("k{{}}.{deep} = 1\n"),
+            format!("k{{}} = {{ {deep} = 1 }}\n"),
+            format!("[agents.k{{}}.{deep}]\n"),
+        ] {
+            let lines: String = (0..200)
+                .map(|i| unit.replace("{}", &i.to_string()))
+                .collect();
+            let dotted = format!("{HEAD}{lines}");
+            assert!(
+                rule(&dotted).contains("has more values than the limit of 100000"),
+                "{unit}: {}",
+                rule(&dotted)
+            );
+        }
         // A header that is never closed counts too (it runs to the end).
         let open_header = format!(
             "{HEAD}[agents.windows{}",
