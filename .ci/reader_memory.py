@@ -255,12 +255,7 @@ def with_junk(path: str) -> str:
 def import_with(at: list, unit: str) -> str:
     """The bundled import file with the list at `at` made of `unit`s (each
     list of an import has a plan's limit, kept while read)."""
-    base = json.load(open(IMPORT))
-    node = base
-    for k in at[:-1]:
-        node = node[k]
-    node[at[-1]] = "__junk__"
-    return json.dumps(base).replace('"__junk__"', "[" + repeat(unit, JSON_BYTES) + "]", 1)
+    return with_list(IMPORT, at, unit)
 
 
 def plan_coefficients() -> str:
@@ -312,14 +307,20 @@ def cert_detail() -> str:
     return json.dumps(base).replace('"__junk__"', "[" + repeat("[0]", JSON_BYTES) + "]", 1)
 
 
-def cert_with(path: list, unit: str, budget: int = JSON_BYTES) -> str:
-    """The golden certificate with the list at `path` made of `unit`s."""
-    base = json.load(open(CERT))
+def with_list(file: str, path: list, unit: str, budget: int = JSON_BYTES) -> str:
+    """The JSON document `file` with the list at `path` made of `unit`s,
+    about `budget` bytes of them."""
+    base = json.load(open(file))
     node = base
     for k in path[:-1]:
         node = node[k]
     node[path[-1]] = "__junk__"
     return json.dumps(base).replace('"__junk__"', "[" + repeat(unit, budget) + "]", 1)
+
+
+def cert_with(path: list, unit: str, budget: int = JSON_BYTES) -> str:
+    """The golden certificate with the list at `path` made of `unit`s."""
+    return with_list(CERT, path, unit, budget)
 
 
 def cert_obligations() -> str:

@@ -580,6 +580,17 @@ mod tests {
         "name = \"a\" \"b\"",
     ];
 
+    /// The reading (in pieces) and the whole document's reading of a text the
+    /// scan passes, each as its structs or its error.
+    fn both_readings(text: &str) -> Option<(String, String)> {
+        let show = |r: Result<raw::RawScenario, ScenarioError>| match r {
+            Ok(raw) => format!("{raw:?}"),
+            Err(e) => format!("error: {e}"),
+        };
+        toml_scan::scan(text).ok()?;
+        Some((show(parse(text, Syntax::Toml)), show(parse_toml_tree(text))))
+    }
+
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
 
@@ -611,17 +622,8 @@ mod tests {
                 }
             }
             let text = lines.join("\n") + "\n";
-            let show = |r: Result<raw::RawScenario, ScenarioError>| match r {
-                Ok(raw) => format!("{raw:?}"),
-                Err(e) => format!("error: {e}"),
-            };
-            if toml_scan::scan(&text).is_ok() {
-                proptest::prop_assert_eq!(
-                    show(parse(&text, Syntax::Toml)),
-                    show(parse_toml_tree(&text)),
-                    "{}",
-                    text
-                );
+            if let Some((pieces, whole)) = both_readings(&text) {
+                proptest::prop_assert_eq!(pieces, whole, "{}", text);
             }
         }
 
@@ -643,17 +645,8 @@ mod tests {
                 }
             }
             let text: String = text.into_iter().collect();
-            let show = |r: Result<raw::RawScenario, ScenarioError>| match r {
-                Ok(raw) => format!("{raw:?}"),
-                Err(e) => format!("error: {e}"),
-            };
-            if toml_scan::scan(&text).is_ok() {
-                proptest::prop_assert_eq!(
-                    show(parse(&text, Syntax::Toml)),
-                    show(parse_toml_tree(&text)),
-                    "{}",
-                    text
-                );
+            if let Some((pieces, whole)) = both_readings(&text) {
+                proptest::prop_assert_eq!(pieces, whole, "{}", text);
             }
         }
     }
