@@ -452,7 +452,6 @@ mod tests {
                 "]".repeat(81)
             ),
             format!("{HEAD}{}# bad \u{7} comment\n", agent("a")),
-            format!("{HEAD}{}x = 1\ry = 2\n", agent("a")),
             // A tree error in an early piece, a syntax error in a later one.
             format!("{HEAD}[arena]\nlo = 0x\n{}x = = 1\n", agent("a")),
             format!("{HEAD}{}name = 1.2.3\n[arena]\nlo = = 1\n", agent("a")),
@@ -479,6 +478,30 @@ mod tests {
             let whole = parse_toml_tree(&text).err().map(|e| e.to_string());
             assert!(whole.is_some(), "{text}");
             assert_eq!(pieces, Some(whole), "{text}");
+        }
+        // A carriage return without a line feed: its error's place depends on
+        // what follows (a header, say), so such a file is not cut in pieces.
+        for text in [
+            format!("{HEAD}{}x = 1\ry = 2\n", agent("a")),
+            format!(
+                "{HEAD}[arena]\nlo = [0, 0]\n\r{}[defaults]\nradius = 1\n",
+                agent("a")
+            ),
+            format!("{HEAD}{}\r[[obstacles]]\nname = 'o'\n", agent("a")),
+        ] {
+            let layout = toml_scan::scan(&text).expect("scan passes");
+            assert!(parse_toml_pieces(&text, &layout).is_none(), "{text}");
+            let whole = parse_toml_tree(&text).err().map(|e| e.to_string());
+            assert!(
+                whole
+                    .as_deref()
+                    .is_some_and(|e| e.contains("carriage return")),
+                "{whole:?}"
+            );
+            assert_eq!(
+                parse(&text, Syntax::Toml).err().map(|e| e.to_string()),
+                whole
+            );
         }
         // Typed errors: read in pieces, the whole document's first error
         // (agents, then the other top-level fields, then obstacles, then the

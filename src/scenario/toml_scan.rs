@@ -234,8 +234,8 @@ pub(super) enum Header {
 /// `super::toml_read` reads piece by piece: no top-level key `agents` or
 /// `obstacles` outside their `[[…]]` headers, no `[agents]` table, no table
 /// under an agent or obstacle that is not the last table's, no escaped key
-/// or quoted key with a dot in a header, and no top-level key it cannot
-/// read.
+/// or quoted key with a dot in a header, no top-level key it cannot read,
+/// and no carriage return without a line feed.
 #[derive(Debug, Default)]
 pub(super) struct Layout {
     /// `(byte offset of the header's first `[`, what it opens)`.
@@ -285,6 +285,11 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
         pieces.add(0, 1, &at, span.start(), layout.irregular)?;
         if in_header > 0 {
             header_tokens += 1;
+        }
+        // A carriage return not followed by a line feed is an error whose
+        // place depends on the next character: not a place to cut the file.
+        if kind == TokenKind::Newline && raw != "\n" && raw != "\r\n" {
+            layout.irregular = true;
         }
         let scalar_part = matches!(
             kind,
