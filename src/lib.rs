@@ -66,6 +66,7 @@ pub mod pipeline;
 pub mod plan;
 pub mod poly;
 pub mod proofs;
+pub mod quality;
 pub mod report;
 pub mod scenario;
 pub mod synth;

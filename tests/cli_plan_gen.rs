@@ -228,3 +228,90 @@ fn gen_writes_json_for_a_json_file_name_the_same_scenario() {
     );
     assert_eq!(sha(&toml), sha(&json));
 }
+
+/// A straight, hand-written plan of known arrival: `check --format json`
+/// and the human output report the arrival (an upper bound within the
+/// resolution), the lower bound and their ratio.
+#[test]
+fn check_reports_the_arrival_and_lower_bound_of_a_straight_tube() {
+    let scen = tmp("straight.toml");
+    std::fs::write(
+        &scen,
+        r#"format = "tubecert-scenario/v1"
+name = "straight"
+dimension = 2
+[arena]
+lo = [0.0, 0.0]
+hi = [12.0, 2.0]
+[defaults]
+deadline = 20.0
+disturbance = 0.1
+min_width = 0.1
+max_width = 0.2
+dynamics = { model = "single_integrator", gain_min = 0.8, gain_max = 1.0 }
+input_bound = 1.5
+[[agents]]
+name = "a"
+start = { lo = [0.0, 0.4], hi = [0.2, 0.6] }
+target = { lo = [9.0, 0.4], hi = [9.2, 0.6] }
+"#,
+    )
+    .unwrap();
+    // Width 0.2 at 1 m/s along x: the back wall enters the target (x ≥ 9) at
+    // t = 9 s, where the tube stops and stays. Wall speed 1, below the
+    // limit 0.8 * 1.5 - 0.1 = 1.1; the centres are 9 m apart: LB = 9 / 1.1 s.
+    let plan = tmp("straight.json");
+    std::fs::write(
+        &plan,
+        r#"{"format": "tubecert-plan/v1", "scenario": "straight", "horizon": 20.0,
+  "tubes": [{"agent": "a", "segments": [
+    {"t0": 0.0, "t1": 9.0, "lower": [[0.0, 9.0], [0.4, 0.4]], "upper": [[0.2, 9.2], [0.6, 0.6]]},
+    {"t0": 9.0, "t1": 20.0, "lower": [[9.0], [0.4]], "upper": [[9.2], [0.6]]}]}]}"#,
+    )
+    .unwrap();
+    let run = tubecert()
+        .args(["check", scen.to_str().unwrap(), plan.to_str().unwrap()])
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stdout)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let q = &doc["quality"];
+    let arrival = q["agents"][0]["arrival"].as_f64().unwrap();
+    assert!((9.0..=9.002).contains(&arrival), "{q}");
+    let lb = 9.0 / 1.1;
+    assert!((q["agents"][0]["lower_bound"].as_f64().unwrap() - lb).abs() < 1e-12);
+    assert_eq!(q["sum_of_arrivals"].as_f64(), Some(arrival));
+    assert_eq!(q["makespan"].as_f64(), Some(arrival));
+    let ratio = q["soa_over_lb"].as_f64().unwrap();
+    assert!((1.1 - 1e-12..=1.1003).contains(&ratio), "{q}");
+    let run = tubecert()
+        .args(["check", scen.to_str().unwrap(), plan.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(run.stdout).unwrap();
+    assert!(
+        text.contains(
+            "quality: sum of arrivals 9.00 s, makespan 9.00 s, lower bound 8.18 s (SoA/LB 1.100"
+        ),
+        "{text}"
+    );
+    // plan --format json carries the same figures for the plan it wrote.
+    let out = tmp("straight-planned.json");
+    let run = tubecert()
+        .args(["plan", scen.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(0));
+    let doc: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let q = &doc["quality"];
+    let arrival = q["agents"][0]["arrival"].as_f64().unwrap();
+    assert!(arrival >= lb - 0.2 / 1.1 && arrival <= 20.0, "{q}");
+    assert!((q["lower_bound_sum"].as_f64().unwrap() - lb).abs() < 1e-12);
+}

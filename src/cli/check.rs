@@ -59,6 +59,10 @@
 //! `input` and `sampling` appear only when the agent has an input bound or a
 //! sample period. Witness, counterexample and window formats are those of
 //! [`crate::check`]; times are seconds, numbers shortest round-trip.
+//! `quality` holds the plan-quality figures of [`crate::quality`] (per agent
+//! the arrival and its lower bound; SoA, makespan and their ratios to the
+//! lower bounds; docs/formats.md §6); the human output prints them on one
+//! line before the summary (not with `--quiet`).
 
 use std::path::PathBuf;
 
@@ -167,10 +171,17 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             return Ok(Exit::BadInput);
         }
     };
+    let quality = crate::quality::Quality::of(&scenario, &plan);
     match args.format {
-        Format::Human => print_human(&report, args.quiet),
+        Format::Human => {
+            if !args.quiet {
+                println!("{}", quality.summary_line());
+            }
+            print_human(&report, args.quiet)
+        }
         Format::Json => {
-            let doc = to_json(&report, &scenario.name, &scenario.canonical_sha256());
+            let mut doc = to_json(&report, &scenario.name, &scenario.canonical_sha256());
+            doc["quality"] = serde_json::to_value(&quality).context("writing JSON")?;
             println!(
                 "{}",
                 serde_json::to_string_pretty(&doc).context("writing JSON")?

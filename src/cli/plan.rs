@@ -179,8 +179,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             );
         }
     }
-    let written = if failed {
-        None
+    let (written, quality) = if failed {
+        (None, None)
     } else {
         let plan = Plan::new(
             scenario.name.clone(),
@@ -191,12 +191,16 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         .context("assembling the plan")?;
         plan.save(&args.output)
             .with_context(|| format!("writing {}", args.output.display()))?;
-        Some(args.output.display().to_string())
+        let quality = crate::quality::Quality::of(&scenario, &plan);
+        (Some(args.output.display().to_string()), Some(quality))
     };
     match args.format {
         Format::Human => {
             if let Some(out) = &written {
                 if !args.quiet {
+                    if let Some(q) = &quality {
+                        println!("{}", q.summary_line());
+                    }
                     let how = match &negotiation {
                         None => "planned independently (negotiation not run)".to_string(),
                         Some(n) => format!(
@@ -225,7 +229,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             let doc = serde_json::json!({
                 "format": "tubecert-plan-summary/v1",
                 "scenario": scenario.name, "feasible": !failed, "plan": written,
-                "negotiation": negotiation, "agents": rows,
+                "negotiation": negotiation, "agents": rows, "quality": quality,
                 "millis": total.as_secs_f64() * 1e3,
             });
             println!("{}", serde_json::to_string_pretty(&doc)?);

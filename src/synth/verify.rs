@@ -200,21 +200,5 @@ fn check_segments(
 /// §3.3; `f̄` bounds the drift `|A x|_∞` of a linear model over the arena),
 /// or `None` without an input bound.
 pub fn speed_limit(scenario: &Scenario, agent: &Agent) -> Option<f64> {
-    let u = agent.input_bound?;
-    let (gmin, _) = agent.dynamics.gain_bounds();
-    let drift = match &agent.dynamics {
-        crate::scenario::Dynamics::Linear { a, .. } => a
-            .iter()
-            .map(|row| {
-                row.iter()
-                    .enumerate()
-                    .map(|(j, x)| {
-                        x.abs() * scenario.arena.lo[j].abs().max(scenario.arena.hi[j].abs())
-                    })
-                    .sum::<f64>()
-            })
-            .fold(0.0, f64::max),
-        _ => 0.0,
-    };
-    Some(gmin * u - agent.disturbance - drift)
+    crate::quality::wall_speed_limit(scenario, agent)
 }
