@@ -153,8 +153,14 @@ impl Suite {
     }
 }
 
-/// Escapes text for XML attributes and content ([`crate::text::xml_escape`]).
-pub use crate::text::xml_escape as escape;
+/// Escapes text for XML attributes and content: control and bidirectional
+/// characters by the terminal sanitizer ([`crate::term::sanitize_lines`];
+/// line feeds and tabs kept), then XML's escapes
+/// ([`crate::text::xml_escape`]). A CI page that shows a name or message
+/// shows it as it is, not reordered.
+pub fn escape(s: &str) -> String {
+    crate::text::xml_escape(&crate::term::sanitize_lines(s))
+}
 
 /// A token for schema attributes of type `xs:token` with `minLength 1`:
 /// whitespace runs collapsed, `-` if empty.
@@ -316,10 +322,10 @@ pub fn render(suites: &[Suite], flavor: Flavor) -> String {
     x
 }
 
-/// Renders and writes the document to `path`.
+/// Renders and writes the document to `path` ([`crate::output::write`]).
 pub fn write(path: &Path, suites: &[Suite], flavor: Flavor) -> anyhow::Result<()> {
     use anyhow::Context as _;
-    std::fs::write(path, render(suites, flavor))
+    crate::output::write(path, render(suites, flavor))
         .with_context(|| format!("writing the JUnit file {}", path.display()))
 }
 
@@ -337,6 +343,18 @@ pub struct JunitArgs {
 }
 
 impl JunitArgs {
+    /// Claims the `--junit` file, if given, among the command's outputs
+    /// ([`crate::output::Outputs::claim`]): before any work.
+    pub fn claim(
+        &self,
+        outputs: &mut crate::output::Outputs,
+    ) -> Result<(), crate::output::OutputError> {
+        match &self.junit {
+            Some(p) => outputs.claim("the JUnit file (--junit)", p),
+            None => Ok(()),
+        }
+    }
+
     /// Writes the suites if `--junit` was given.
     pub fn write(&self, suites: &[Suite]) -> anyhow::Result<()> {
         match &self.junit {
@@ -405,7 +423,27 @@ mod tests {
     }
 
     #[test]
-    fn control_characters_are_replaced() {
-        assert_eq!(escape("a\u{1}b\u{fffe}"), "a\u{fffd}b\u{fffd}");
+    fn control_and_bidirectional_characters_are_escaped() {
+        // The terminal sanitizer's visible escapes, then XML's; what XML
+        // cannot carry at all becomes U+FFFD.
+        assert_eq!(
+            escape("a\u{1}b\u{fffe}\u{202e}c\r"),
+            "a\\u{1}b\u{fffd}\\u{202e}c\\u{d}"
+        );
+        let mut s = Suite::new("gate", "evil\u{202e}name");
+        s.cases.push(Case::new(
+            "gate",
+            "plan",
+            "plan/negotiation",
+            Outcome::Failure {
+                kind: "stalemate".into(),
+                message: "x\u{2066}y".into(),
+                detail: "line 1\nline\u{9b}2".into(),
+            },
+        ));
+        let j = render(&[s], Flavor::Jenkins);
+        assert!(!j.chars().any(crate::term::is_unsafe_in_lines), "{j}");
+        assert!(j.contains("evil\\u{202e}name"), "{j}");
+        assert!(j.contains("line 1&#10;line\\u{9b}2"), "{j}");
     }
 }

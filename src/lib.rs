@@ -62,6 +62,7 @@ pub mod json;
 pub mod junit;
 pub mod negotiate;
 pub mod nonfinite;
+pub mod output;
 pub mod pipeline;
 pub mod plan;
 pub mod poly;

@@ -6,14 +6,29 @@
 //! [`sanitize`] replaces every control character — C0 (including `\r`,
 //! `\n`, `\t` and ESC), DEL, C1, and the Unicode bidirectional overrides and
 //! isolates (U+202A–U+202E, U+2066–U+2069), which reorder what is displayed —
-//! by its `\u{…}` escape. Everything else is kept. [`truncate`] caps a
-//! string at a number of characters, marking the cut.
+//! by its `\u{…}` escape. Everything else is kept. [`sanitize_lines`] does
+//! the same but keeps line feeds and tabs, for multi-line text (human
+//! summaries, JUnit details). [`truncate`] caps a string at a number of
+//! characters, marking the cut.
+//!
+//! Every line for people that the CLI prints goes through [`outln!`],
+//! [`out!`] or [`errln!`] (`println!`, `print!` and `eprintln!` with
+//! [`sanitize_lines`] applied to the whole text), and the JUnit writer and
+//! GitHub annotations use the same functions: no name, path or message from
+//! a file reaches a terminal, a CI log or a CI report raw. Machine outputs
+//! (`--format json`, a scenario printed by `gen`) are printed as they are.
 
 use std::borrow::Cow;
 
 /// Whether `c` must not reach a terminal raw.
 pub fn is_unsafe(c: char) -> bool {
     c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// Whether `c` must not reach a terminal raw within multi-line text: an
+/// unsafe character ([`is_unsafe`]) other than a line feed or a tab.
+pub fn is_unsafe_in_lines(c: char) -> bool {
+    is_unsafe(c) && !matches!(c, '\n' | '\t')
 }
 
 /// `s` with every unsafe character ([`is_unsafe`]) written as `\u{XX}`.
@@ -23,12 +38,22 @@ pub fn sanitize(s: &str) -> String {
 
 /// As [`sanitize`], borrowing when nothing needs to change.
 pub fn sanitize_cow(s: &str) -> Cow<'_, str> {
-    if !s.chars().any(is_unsafe) {
+    escape_where(s, is_unsafe)
+}
+
+/// As [`sanitize`], but line feeds and tabs are kept: for text of several
+/// lines.
+pub fn sanitize_lines(s: &str) -> Cow<'_, str> {
+    escape_where(s, is_unsafe_in_lines)
+}
+
+fn escape_where(s: &str, unsafe_: impl Fn(char) -> bool) -> Cow<'_, str> {
+    if !s.chars().any(&unsafe_) {
         return Cow::Borrowed(s);
     }
     let mut out = String::with_capacity(s.len() + 8);
     for c in s.chars() {
-        if is_unsafe(c) {
+        if unsafe_(c) {
             out.push_str(&format!("\\u{{{:x}}}", c as u32));
         } else {
             out.push(c);
@@ -49,6 +74,30 @@ pub fn truncate(s: &str, max: usize) -> String {
     }
 }
 
+/// `println!` for people: the text through [`sanitize_lines`].
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        ::std::println!("{}", $crate::term::sanitize_lines(&::std::format!($($arg)*)))
+    };
+}
+pub(crate) use outln;
+
+/// `print!` for people: the text through [`sanitize_lines`].
+macro_rules! out {
+    ($($arg:tt)*) => {
+        ::std::print!("{}", $crate::term::sanitize_lines(&::std::format!($($arg)*)))
+    };
+}
+pub(crate) use out;
+
+/// `eprintln!` for people: the text through [`sanitize_lines`].
+macro_rules! errln {
+    ($($arg:tt)*) => {
+        ::std::eprintln!("{}", $crate::term::sanitize_lines(&::std::format!($($arg)*)))
+    };
+}
+pub(crate) use errln;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -62,6 +111,14 @@ mod tests {
         );
         assert_eq!(sanitize("robot-1 ünïcode"), "robot-1 ünïcode");
         assert_eq!(sanitize("\u{9b}31m\u{7f}"), "\\u{9b}31m\\u{7f}");
+    }
+
+    #[test]
+    fn lines_keep_line_feeds_and_tabs_only() {
+        assert_eq!(
+            sanitize_lines("a\n\tb\r\u{2066}c\u{202e}\n"),
+            "a\n\tb\\u{d}\\u{2066}c\\u{202e}\n"
+        );
     }
 
     #[test]

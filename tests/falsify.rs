@@ -144,7 +144,9 @@ fn assert_found_shrunk_and_replayed(sc: &Scenario, what: &str) {
         assert!(norm(&cx.initial_errors) <= norm(&original.e0));
         assert!(cx.program.len() <= original.program.len());
         // Saved as values, read back bit for bit, replayed to the same violation.
-        let path = cx.save(&dir).unwrap();
+        let path = cx
+            .save(&dir, &mut tubecert::output::Outputs::new())
+            .unwrap();
         let back = Counterexample::load(&path).unwrap();
         assert_eq!(&back, cx);
         let out = replay(sc, &p, &back).unwrap();

@@ -14,6 +14,7 @@ use anyhow::Context as _;
 
 use super::{keysource, Exit};
 use crate::cert::{attest, keys, verify};
+use crate::term::{errln, outln};
 
 /// Arguments of `attest`.
 #[derive(Debug, clap::Args)]
@@ -33,22 +34,32 @@ pub struct Args {
 
 /// Runs `attest`.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let out = args
+        .output
+        .clone()
+        .unwrap_or_else(|| super::certify::attestation_file(&args.certificate));
+    let mut outputs = crate::output::Outputs::new();
+    outputs.input("the certificate", &args.certificate);
+    if let Some(k) = &args.key {
+        outputs.input("the secret key (--key)", k);
+    }
+    outputs.claim("the attestation (-o)", &out)?;
     let key = match keysource::load(args.key.as_deref(), args.strict) {
         Ok(k) => k,
         Err(e) => {
-            eprintln!("tubecert attest: {e}");
+            errln!("tubecert attest: {e}");
             return Ok(Exit::BadInput);
         }
     };
     let text = match super::verify::read_certificate(&args.certificate) {
         Ok(t) => t,
         Err(e) => {
-            eprintln!("tubecert attest: {}: {e}", args.certificate.display());
+            errln!("tubecert attest: {}: {e}", args.certificate.display());
             return Ok(Exit::BadInput);
         }
     };
     if let Err(r) = verify::verify_text(&text, &[key.verifying_key()], &verify::NoWitnessChecker) {
-        eprintln!(
+        errln!(
             "tubecert attest: {}: does not verify under this key [{}]: {r}",
             args.certificate.display(),
             r.code()
@@ -57,18 +68,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     }
     let cert = crate::json::parse_strict(&text).context("re-reading the certificate")?;
     let env = attest::envelope(&cert, &key)?;
-    let out = args.output.clone().unwrap_or_else(|| {
-        let name = args
-            .certificate
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let stem = name.strip_suffix(".json").unwrap_or(&name);
-        args.certificate
-            .with_file_name(format!("{stem}.intoto.json"))
-    });
-    std::fs::write(&out, env).with_context(|| format!("writing {}", out.display()))?;
-    println!(
+    crate::output::write(&out, env)?;
+    outln!(
         "{}: attestation written to {} (key {}, {})",
         args.certificate.display(),
         out.display(),

@@ -19,9 +19,11 @@ use super::{Exit, Format};
 use crate::cert::model::CertificateVerdict;
 use crate::cert::{keys, sign};
 use crate::falsify::adversary::AdversaryKind;
+use crate::output::Outputs;
 use crate::pipeline::certify::{self, Issued, Options};
 use crate::plan::Plan;
 use crate::scenario::{self, Scenario};
+use crate::term::{errln, outln};
 
 /// Arguments of `certify`.
 #[derive(Debug, clap::Args)]
@@ -77,7 +79,7 @@ pub(crate) fn load_scenario(path: &std::path::Path) -> Option<Scenario> {
         Ok(s) => Some(s),
         Err(e) => {
             for i in e.issues() {
-                eprintln!("{}: {i}", path.display());
+                errln!("{}: {i}", path.display());
             }
             None
         }
@@ -148,26 +150,54 @@ pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
     out
 }
 
+/// Where `--attest` writes the attestation: the certificate's name with
+/// `.intoto.json` in place of `.json`.
+pub(crate) fn attestation_file(certificate: &std::path::Path) -> PathBuf {
+    let name = certificate
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stem = name.strip_suffix(".json").unwrap_or(&name);
+    certificate.with_file_name(format!("{stem}.intoto.json"))
+}
+
+/// Names the inputs (scenario, plan, key file) and claims every output
+/// (certificate, attestation, JUnit file) before any work ([`crate::output`]).
+fn claim_outputs(args: &Args, attestation: Option<&std::path::Path>) -> anyhow::Result<()> {
+    let mut outputs = Outputs::new();
+    outputs.input("the scenario", &args.scenario);
+    if let Some(p) = &args.plan {
+        outputs.input("the plan (--plan)", p);
+    }
+    if let Some(k) = &args.key {
+        outputs.input("the secret key (--key)", k);
+    }
+    outputs.claim("the certificate (-o)", &args.output)?;
+    if let Some(a) = attestation {
+        outputs.claim("the attestation (--attest)", a)?;
+    }
+    args.junit.claim(&mut outputs)?;
+    Ok(())
+}
+
 /// Runs `certify`.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
     let Some(scenario) = load_scenario(&args.scenario) else {
         return Ok(Exit::BadInput);
     };
-    if let Err(e) = super::check_writable(&args.output) {
-        eprintln!("tubecert: {e}");
-        return Ok(Exit::BadInput);
-    }
+    let attestation_path = args.attest.then(|| attestation_file(&args.output));
+    claim_outputs(&args, attestation_path.as_deref())?;
     let key = match super::keysource::load(args.key.as_deref(), args.strict) {
         Ok(k) => k,
         Err(e) => {
-            eprintln!("tubecert: {e}");
+            errln!("tubecert: {e}");
             return Ok(Exit::BadInput);
         }
     };
     let check = match args.limits.settings() {
         Ok(s) => s,
         Err(e) => {
-            eprintln!("tubecert: {e}");
+            errln!("tubecert: {e}");
             return Ok(Exit::BadInput);
         }
     };
@@ -176,12 +206,12 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             let plan = match Plan::load(p) {
                 Ok(plan) => plan,
                 Err(e) => {
-                    eprintln!("{}: {e}", p.display());
+                    errln!("{}: {e}", p.display());
                     return Ok(Exit::BadInput);
                 }
             };
             if let Err(e) = plan.validate_against(&scenario) {
-                eprintln!("{}: {e}", p.display());
+                errln!("{}: {e}", p.display());
                 return Ok(Exit::BadInput);
             }
             plan
@@ -193,7 +223,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         ) {
             Ok(p) => p,
             Err(cause) => {
-                eprintln!("tubecert: planning {} failed: {cause}", scenario.name);
+                errln!("tubecert: planning {} failed: {cause}", scenario.name);
                 return Ok(Exit::Failed);
             }
         },
@@ -216,7 +246,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 })
         });
     if let Some(why) = &stalemate {
-        eprintln!("tubecert: {}: negotiation stalemate: {why}", scenario.name);
+        errln!("tubecert: {}: negotiation stalemate: {why}", scenario.name);
     }
     let opts = Options {
         cases: args.cases,
@@ -252,41 +282,34 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     if stalemate.is_some() && !args.sign_stalemate {
         if !args.quiet {
             for l in summary_lines(&issued) {
-                println!("{l}");
+                outln!("{l}");
             }
         }
-        eprintln!(
+        errln!(
             "tubecert: {}: STALEMATE: no certificate written (the plan is refuted; --sign-stalemate signs it anyway)",
             scenario.name
         );
         return Ok(Exit::Failed);
     }
-    std::fs::write(&args.output, sign::to_file_text(&issued.certificate))
-        .with_context(|| format!("writing {}", args.output.display()))?;
-    let attestation = if args.attest {
-        let name = args
-            .output
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let stem = name.strip_suffix(".json").unwrap_or(&name).to_string();
-        let path = args.output.with_file_name(format!("{stem}.intoto.json"));
-        let env = crate::cert::attest::envelope(&issued.certificate, &key)?;
-        std::fs::write(&path, env).with_context(|| format!("writing {}", path.display()))?;
-        Some(path)
-    } else {
-        None
+    crate::output::write(&args.output, sign::to_file_text(&issued.certificate))?;
+    let attestation = match attestation_path {
+        Some(path) => {
+            let env = crate::cert::attest::envelope(&issued.certificate, &key)?;
+            crate::output::write(&path, env)?;
+            Some(path)
+        }
+        None => None,
     };
     match args.format {
         Format::Human => {
             if !args.quiet {
                 for l in summary_lines(&issued) {
-                    println!("{l}");
+                    outln!("{l}");
                 }
                 if stalemate.is_some() {
-                    println!("negotiation: STALEMATE (signed with --sign-stalemate)");
+                    outln!("negotiation: STALEMATE (signed with --sign-stalemate)");
                 }
-                println!(
+                outln!(
                     "{}: certificate written to {} in {:.2} s (key {}, {})",
                     scenario.name,
                     args.output.display(),
@@ -295,7 +318,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     keys::spki_key_id(&key.verifying_key())
                 );
                 if let Some(p) = &attestation {
-                    println!("attestation (in-toto / DSSE) written to {}", p.display());
+                    outln!("attestation (in-toto / DSSE) written to {}", p.display());
                 }
             }
         }

@@ -69,6 +69,7 @@ use crate::check::{self, side::Status, CheckReport, ObligationResult, Overall, S
 use crate::junit::{self, JunitArgs};
 use crate::plan::Plan;
 use crate::scenario;
+use crate::term::{errln, outln};
 
 /// Arguments of `check`.
 #[derive(Debug, clap::Args)]
@@ -136,11 +137,16 @@ impl Limits {
 
 /// Runs the checker and reports.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let mut outputs = crate::output::Outputs::new();
+    outputs
+        .input("the scenario", &args.scenario)
+        .input("the plan", &args.plan);
+    args.junit.claim(&mut outputs)?;
     let scenario = match scenario::load(&args.scenario) {
         Ok(s) => s,
         Err(e) => {
             for i in e.issues() {
-                eprintln!("tubecert: {}: {i}", args.scenario.display());
+                errln!("tubecert: {}: {i}", args.scenario.display());
             }
             return Ok(Exit::BadInput);
         }
@@ -148,14 +154,14 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let plan = match Plan::load(&args.plan) {
         Ok(p) => p,
         Err(e) => {
-            eprintln!("tubecert: {}: {e}", args.plan.display());
+            errln!("tubecert: {}: {e}", args.plan.display());
             return Ok(Exit::BadInput);
         }
     };
     let settings = match args.limits.settings() {
         Ok(s) => s,
         Err(e) => {
-            eprintln!("tubecert: {e}");
+            errln!("tubecert: {e}");
             return Ok(Exit::BadInput);
         }
     };
@@ -163,7 +169,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let report = match check::check(&scenario, &plan, &settings) {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("tubecert: {}: {e}", args.plan.display());
+            errln!("tubecert: {}: {e}", args.plan.display());
             return Ok(Exit::BadInput);
         }
     };
@@ -289,13 +295,13 @@ fn print_human(report: &CheckReport, quiet: bool) {
     if !quiet {
         for r in &report.results {
             if let Some(line) = describe(r) {
-                println!("{line}");
+                outln!("{line}");
             }
         }
         for s in &report.side_conditions {
             if let Some(i) = &s.input {
                 if i.status != Status::Holds {
-                    println!(
+                    outln!(
                         "side condition {}: input bound: g_min*u = {} vs drift + disturbance + wall speed = {} ({})",
                         s.agent, i.available, i.needed, i.status.name()
                     );
@@ -303,7 +309,7 @@ fn print_human(report: &CheckReport, quiet: bool) {
             }
             if let Some(h) = &s.sampling {
                 if h.status != Status::Holds {
-                    println!(
+                    outln!(
                         "side condition {}: sample period {} s is not below w_min^2/(8 g_max kappa) = {} s ({})",
                         s.agent, h.sample_period, h.limit, h.status.name()
                     );
@@ -312,7 +318,7 @@ fn print_human(report: &CheckReport, quiet: bool) {
         }
     }
     let (c, f, i) = counts(report);
-    println!(
+    outln!(
         "{}: {c} certified, {f} refuted, {i} inconclusive; {}: {} in bulk (pairs/broad), {} checked one by one; {} slabs; verdict {}",
         crate::words::count(report.results.len() as u64, "obligation"),
         crate::words::count(report.stats.pairs, "pair"),

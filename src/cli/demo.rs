@@ -16,6 +16,7 @@ use super::certify::summary_lines;
 use super::Exit;
 use crate::cert::model::CertificateVerdict;
 use crate::pipeline::demo::{self, DemoError};
+use crate::term::{errln, out, outln};
 
 /// Arguments of `demo`.
 #[derive(Debug, clap::Args)]
@@ -33,13 +34,13 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let d = match demo::run(&args.out, args.cases) {
         Ok(d) => d,
         Err(DemoError::Planning(cause)) => {
-            eprintln!("tubecert: planning failed: {cause}");
+            errln!("tubecert: planning failed: {cause}");
             return Ok(Exit::Failed);
         }
         Err(DemoError::Other(e)) => return Err(e),
     };
     let (scenario, issued, files) = (&d.scenario, &d.issued, &d.files);
-    println!(
+    outln!(
         "scenario  {}: {}, {}, t_p = {} s (the paper's case study 1)",
         scenario.name,
         crate::words::count(scenario.agents.len() as u64, "agent"),
@@ -47,10 +48,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         scenario.horizon
     );
     if let Some(n) = &d.plan.negotiation {
-        print!("{}", super::plan::negotiation_table(n));
+        out!("{}", super::plan::negotiation_table(n));
     }
     let stats = &issued.check.stats;
-    println!(
+    outln!(
         "check     {} obligations, {} pairs ({} after the broad phase), {} slabs",
         issued.check.results.len(),
         stats.pairs,
@@ -58,11 +59,11 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         stats.slabs
     );
     for l in summary_lines(issued) {
-        println!("          {l}");
+        outln!("          {l}");
     }
     let verified_ok = match &d.verified {
         Ok(v) => {
-            println!(
+            outln!(
                 "verify    signature by {}: valid; hashes match; {} obligations re-checked from their witnesses: verdict {}",
                 d.key_id,
                 v.body.obligations.len(),
@@ -71,13 +72,13 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             true
         }
         Err(r) => {
-            println!("verify    REJECTED [{}]: {r}", r.code());
+            outln!("verify    REJECTED [{}]: {r}", r.code());
             false
         }
     };
 
     let show = |p: &Path| p.display().to_string();
-    println!("files     (in {:.2} s)", d.elapsed.as_secs_f64());
+    outln!("files     (in {:.2} s)", d.elapsed.as_secs_f64());
     for (what, p) in [
         ("scenario", &files.scenario),
         ("plan", &files.plan),
@@ -89,21 +90,21 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         ("report", &files.report),
         ("PR summary", &files.summary),
     ] {
-        println!("          {what:<26} {}", show(p));
+        outln!("          {what:<26} {}", show(p));
     }
-    println!(
+    outln!(
         "re-check  tubecert verify {} --pubkey {}",
         show(&files.certificate),
         show(&files.public_key)
     );
-    println!(
+    outln!(
         "          openssl pkeyutl -verify -pubin -inkey {} -rawin -in {} -sigfile {}",
         show(&files.public_key),
         show(&files.body),
         show(&files.signature)
     );
     let certified = issued.body.verdict == CertificateVerdict::Certified;
-    println!(
+    outln!(
         "verdict   {}",
         if certified && verified_ok {
             "CERTIFIED and verified"

@@ -33,6 +33,7 @@ use serde_json::value::RawValue;
 use super::Exit;
 use crate::cert::{keys, sha256_hex, verify};
 use crate::falsify::counterexample::Counterexample;
+use crate::term::{errln, outln};
 
 /// Arguments of `extract`.
 #[derive(Debug, clap::Args)]
@@ -88,15 +89,26 @@ fn lenient<'a, T: Deserialize<'a>>(raw: Option<&'a RawValue>) -> Option<T> {
 /// Runs `extract`.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
     let name = args.certificate.display().to_string();
+    let mut outputs = crate::output::Outputs::new();
+    outputs.input("the certificate", &args.certificate);
+    for p in &args.pubkeys {
+        outputs.input("a public key (--pubkey)", p);
+    }
+    if let Some(p) = &args.scenario {
+        outputs.claim("the scenario (--scenario)", p)?;
+    }
+    if let Some(p) = &args.plan {
+        outputs.claim("the plan (--plan)", p)?;
+    }
     let mut text = match super::verify::read_certificate(&args.certificate) {
         Ok(t) => t,
         Err(e) => {
-            eprintln!("tubecert extract: {name}: {e}");
+            errln!("tubecert extract: {name}: {e}");
             return Ok(Exit::BadInput);
         }
     };
     if let Err(e) = crate::json::check_strict(&text) {
-        eprintln!("tubecert extract: {name}: {e}");
+        errln!("tubecert extract: {name}: {e}");
         return Ok(Exit::BadInput);
     }
     if !args.pubkeys.is_empty() {
@@ -112,16 +124,16 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 }
             }
             Ok(Err(e)) => {
-                println!("{name}: REJECTED [{}]: {e}", e.code());
+                outln!("{name}: REJECTED [{}]: {e}", e.code());
                 return Ok(Exit::Failed);
             }
             Err(e) => {
-                eprintln!("tubecert extract: {name}: {e}");
+                errln!("tubecert extract: {name}: {e}");
                 return Ok(Exit::BadInput);
             }
         }
         if let Err(r) = verify::verify_text(&text, &trusted, &verify::NoWitnessChecker) {
-            println!("{name}: REJECTED [{}]: {r}", r.code());
+            outln!("{name}: REJECTED [{}]: {r}", r.code());
             return Ok(Exit::Failed);
         }
     }
@@ -137,33 +149,33 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     ] {
         let Some(out) = out else { continue };
         let Some(part) = lenient::<Embedded>(part) else {
-            eprintln!("tubecert extract: {name}: no {what}.content and {what}.sha256");
+            errln!("tubecert extract: {name}: no {what}.content and {what}.sha256");
             return Ok(Exit::BadInput);
         };
         let bytes = match crate::canonical::canonical_text(part.content.get()) {
             Ok(b) => b.into_bytes(),
             Err(e) => {
-                println!("{name}: {what}.content has no canonical form: {e}");
+                outln!("{name}: {what}.content has no canonical form: {e}");
                 return Ok(Exit::Failed);
             }
         };
         let digest = sha256_hex(&bytes);
         if digest != part.sha256 {
             let recorded = crate::term::truncate(&crate::term::sanitize(&part.sha256), 80);
-            println!("{name}: {what}.sha256 is {recorded} but the content hashes to {digest}");
+            outln!("{name}: {what}.sha256 is {recorded} but the content hashes to {digest}");
             return Ok(Exit::Failed);
         }
-        std::fs::write(out, &bytes).with_context(|| format!("writing {}", out.display()))?;
-        println!("{what}: {} (sha256 {digest})", out.display());
+        crate::output::write(out, &bytes)?;
+        outln!("{what}: {} (sha256 {digest})", out.display());
     }
     if let Some(dir) = &args.counterexamples {
         let list = lenient::<Falsified>(members.falsification).and_then(|f| f.counterexamples);
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        crate::output::create_dir(dir)?;
         let written = match list {
-            Some(list) => match write_counterexamples(list, dir) {
+            Some(list) => match write_counterexamples(list, dir, &mut outputs) {
                 Ok(n) => n,
                 Err(Unwritten::Bad(i, e)) => {
-                    eprintln!("tubecert extract: {name}: falsification.counterexamples[{i}]: {e}");
+                    errln!("tubecert extract: {name}: falsification.counterexamples[{i}]: {e}");
                     return Ok(Exit::BadInput);
                 }
                 Err(Unwritten::Io(e)) => {
@@ -173,7 +185,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             None => 0,
         };
         if written == 0 {
-            println!("counterexamples: none in this certificate");
+            outln!("counterexamples: none in this certificate");
         }
     }
     Ok(Exit::Ok)
@@ -183,15 +195,19 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
 enum Unwritten {
     /// The one at this index does not read as a counterexample.
     Bad(usize, String),
-    /// Writing it failed.
-    Io(std::io::Error),
+    /// Writing it failed (or its file is an input).
+    Io(crate::output::OutputError),
 }
 
 /// Writes each counterexample of the JSON list `list` into `dir` as it is
 /// read (one at a time), printing its file; the number written. Not a list:
-/// none.
-fn write_counterexamples(list: &RawValue, dir: &Path) -> Result<usize, Unwritten> {
-    struct Each<'d>(&'d Path);
+/// none. Each file is claimed among the command's `outputs` first.
+fn write_counterexamples(
+    list: &RawValue,
+    dir: &Path,
+    outputs: &mut crate::output::Outputs,
+) -> Result<usize, Unwritten> {
+    struct Each<'d>(&'d Path, &'d mut crate::output::Outputs);
     impl<'de> serde::de::Visitor<'de> for Each<'_> {
         type Value = Result<usize, Unwritten>;
         fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
@@ -204,10 +220,10 @@ fn write_counterexamples(list: &RawValue, dir: &Path) -> Result<usize, Unwritten
             let mut i = 0;
             while let Some(item) = seq.next_element::<&'de RawValue>()? {
                 let stop = match Counterexample::from_json_str(item.get()) {
-                    Ok(cx) => match cx.save(self.0) {
+                    Ok(cx) => match cx.save(self.0, self.1) {
                         Ok(path) => {
                             let agent = crate::term::sanitize(&cx.agent);
-                            println!("counterexample: {} (agent {agent})", path.display());
+                            outln!("counterexample: {} (agent {agent})", path.display());
                             None
                         }
                         Err(e) => Some(Unwritten::Io(e)),
@@ -226,5 +242,5 @@ fn write_counterexamples(list: &RawValue, dir: &Path) -> Result<usize, Unwritten
     }
     use serde::Deserializer as _;
     let mut de = serde_json::Deserializer::from_str(list.get());
-    de.deserialize_seq(Each(dir)).unwrap_or(Ok(0))
+    de.deserialize_seq(Each(dir, outputs)).unwrap_or(Ok(0))
 }

@@ -26,8 +26,10 @@ use crate::falsify::counterexample::{self, Counterexample};
 use crate::falsify::report::{junit_suite, render_human, CampaignReport};
 use crate::falsify::{self as fz, CampaignConfig, Shard};
 use crate::junit::{self, JunitArgs};
+use crate::output::Outputs;
 use crate::plan::Plan;
 use crate::scenario;
+use crate::term::{errln, out, outln};
 
 /// Arguments of `falsify`.
 #[derive(Debug, clap::Args)]
@@ -82,12 +84,30 @@ pub struct Args {
 }
 
 fn bad(e: impl std::fmt::Display) -> anyhow::Result<Exit> {
-    eprintln!("tubecert falsify: {e}");
+    errln!("tubecert falsify: {e}");
     Ok(Exit::BadInput)
+}
+
+/// The command's inputs, and its `--junit` file claimed among its outputs
+/// ([`crate::output`]); counterexample files are claimed as they are saved.
+fn outputs_of(args: &Args) -> Result<Outputs, crate::output::OutputError> {
+    let mut outputs = Outputs::new();
+    outputs
+        .input("the scenario", &args.scenario)
+        .input("the plan", &args.plan);
+    if let Some(r) = &args.replay {
+        outputs.input("the counterexample (--replay)", r);
+    }
+    for m in &args.merge {
+        outputs.input("a shard report (--merge)", m);
+    }
+    args.junit.claim(&mut outputs)?;
+    Ok(outputs)
 }
 
 /// Runs `falsify`.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let mut outputs = outputs_of(&args)?;
     let sc = match scenario::load(&args.scenario) {
         Ok(s) => s,
         Err(e) => return bad(format!("{}: {e}", args.scenario.display())),
@@ -137,7 +157,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     for a in &mut report.agents {
         if let Some(cx) = &a.counterexample {
             let path = cx
-                .save(&dir)
+                .save(&dir, &mut outputs)
                 .with_context(|| format!("saving a counterexample under {}", dir.display()))?;
             a.counterexample_file = Some(path.display().to_string());
         }
@@ -243,7 +263,7 @@ fn output(
     match args.format {
         Format::Human => {
             if !args.quiet || report.failures() > 0 {
-                print!("{}", render_human(report));
+                out!("{}", render_human(report));
             }
         }
         Format::Json => println!("{}", serde_json::to_string_pretty(report)?),
@@ -298,7 +318,7 @@ fn merge_reports(args: &Args, sc: &scenario::Scenario, plan: &Plan) -> anyhow::R
         Ok(m) => {
             if !m.complete() {
                 // Always said, even with --quiet: the exit code is not 0.
-                eprintln!(
+                errln!(
                     "tubecert falsify: merged shards {:?} of {}: the campaign is incomplete (exit 3 unless a case failed)",
                     m.shards, m.shard_count
                 );
@@ -327,7 +347,7 @@ fn replay(
     match args.format {
         Format::Human => {
             match v {
-                Some(v) => println!(
+                Some(v) => outln!(
                     "replay {}: agent {} left its tube at t = {} s, component {}, e = {} ({})",
                     path.display(),
                     cx.agent,
@@ -340,7 +360,7 @@ fn replay(
                         "differs from the recorded violation"
                     }
                 ),
-                None => println!(
+                None => outln!(
                     "replay {}: agent {} stayed in its tube (worst margin {}): the recorded violation at t = {} s was NOT reproduced",
                     path.display(),
                     cx.agent,

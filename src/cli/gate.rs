@@ -40,9 +40,11 @@ use crate::cert::obligations::TrustedWitnessChecker;
 use crate::cert::{keys, sign, verify};
 use crate::falsify::adversary::AdversaryKind;
 use crate::junit::{Case, JunitArgs, Outcome, Suite};
+use crate::output::Outputs;
 use crate::pipeline::certify;
 use crate::plan::{NegotiationStatus, Plan};
 use crate::scenario::Scenario;
+use crate::term::{errln, outln};
 
 /// Arguments of `gate`.
 #[derive(Debug, clap::Args)]
@@ -277,11 +279,14 @@ pub fn annotation(level: &str, file: &str, line: usize, title: &str, message: &s
             .replace('\n', "%0A")
     };
     let prop = |s: &str| data(s).replace(':', "%3A").replace(',', "%2C");
+    // Control and bidirectional characters escaped by the one sanitizer
+    // (line feeds kept: GitHub's `%0A` shows them).
+    let clean = |s: &str| crate::term::sanitize_lines(s).into_owned();
     format!(
         "::{level} file={},line={line},title={}::{}",
-        prop(file),
-        prop(title),
-        data(message)
+        prop(&clean(file)),
+        prop(&clean(title)),
+        data(&clean(message))
     )
 }
 
@@ -445,19 +450,13 @@ fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow
     let verified = verify::verify_text(&text, &[key.verifying_key()], &TrustedWitnessChecker);
     let mut written = String::new();
     if !args.unsigned && stalemate.is_none() {
-        std::fs::create_dir_all(&args.out_dir)
-            .with_context(|| format!("creating {}", args.out_dir.display()))?;
-        let stem = path
-            .file_stem()
-            .map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
-        let out = args.out_dir.join(format!("{stem}.cert.json"));
-        std::fs::write(&out, &text).with_context(|| format!("writing {}", out.display()))?;
+        let (out, a) = written_files(args, path);
+        crate::output::write(&out, &text)?;
         written = format!(", certificate {}", out.display());
         if args.attest {
             let env = crate::cert::attest::envelope(&issued.certificate, key)
                 .map_err(|e| anyhow::anyhow!("{display}: attesting: {e}"))?;
-            let a = args.out_dir.join(format!("{stem}.intoto.json"));
-            std::fs::write(&a, env).with_context(|| format!("writing {}", a.display()))?;
+            crate::output::write(&a, env)?;
             written.push_str(&format!(", attestation {}", a.display()));
         }
     }
@@ -517,15 +516,58 @@ fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow
     })
 }
 
+/// The certificate and attestation a signed run writes for `scenario`:
+/// `OUT/<stem>.cert.json` and `OUT/<stem>.intoto.json`.
+fn written_files(args: &Args, scenario: &Path) -> (PathBuf, PathBuf) {
+    let stem = scenario
+        .file_stem()
+        .map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
+    (
+        args.out_dir.join(format!("{stem}.cert.json")),
+        args.out_dir.join(format!("{stem}.intoto.json")),
+    )
+}
+
+/// Names every input (scenarios, their committed plans, the key file) and
+/// claims every output before any work ([`crate::output`]): two scenarios
+/// whose certificates would have one name are refused, as is an output that
+/// is an input.
+fn claim_outputs(args: &Args) -> anyhow::Result<()> {
+    let mut outputs = Outputs::new();
+    for s in &args.scenarios {
+        outputs.input("a scenario", s);
+        if let Some(p) = args.plan_dir.as_deref().and_then(|d| plan_path(d, s)) {
+            outputs.input("a plan (--plan-dir)", &p);
+        }
+    }
+    if let Some(k) = &args.key {
+        outputs.input("the secret key (--key)", k);
+    }
+    args.junit.claim(&mut outputs)?;
+    if !args.unsigned {
+        crate::output::create_dir(&args.out_dir)?;
+        for s in &args.scenarios {
+            let (cert, attestation) = written_files(args, s);
+            let name = s.display();
+            outputs.claim(&format!("the certificate of {name}"), &cert)?;
+            if args.attest {
+                outputs.claim(&format!("the attestation of {name}"), &attestation)?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Runs the gate.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    claim_outputs(&args)?;
     let key = if args.unsigned {
         keys::generate()
     } else {
         match keysource::load(args.key.as_deref(), args.strict) {
             Ok(k) => k,
             Err(e) => {
-                eprintln!("tubecert gate: {e} (or --unsigned for pull requests without a key)");
+                errln!("tubecert gate: {e} (or --unsigned for pull requests without a key)");
                 return Ok(Exit::BadInput);
             }
         }
@@ -534,13 +576,13 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let mut suites = Vec::new();
     for path in &args.scenarios {
         let g = gate_one(&args, path, &key)?;
-        println!("{}", g.summary);
+        outln!("{}", g.summary);
         if !args.quiet {
             for c in &g.suite.cases {
                 if let Outcome::Failure { message, .. } | Outcome::Error { message, .. } =
                     &c.outcome
                 {
-                    println!("  FAILED {} {}: {message}", c.classname, c.name);
+                    outln!("  FAILED {} {}: {message}", c.classname, c.name);
                 }
             }
         }
@@ -555,7 +597,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     Outcome::Skipped { message } => ("warning", message),
                     Outcome::Passed => continue,
                 };
-                println!(
+                outln!(
                     "{}",
                     annotation(
                         level,
@@ -571,7 +613,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         suites.push(g.suite);
     }
     args.junit.write(&suites)?;
-    println!(
+    outln!(
         "gate: {} {}, exit {}",
         suites.len(),
         if suites.len() == 1 {

@@ -6,10 +6,10 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
-
 use super::Exit;
+use crate::output::Outputs;
 use crate::synth::gen::{self, GenParams};
+use crate::term::errln;
 
 /// Layout of the generated scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -55,18 +55,21 @@ pub struct Args {
 /// Runs `gen`.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
     if !(args.radius.is_finite() && args.radius >= 0.0 && args.radius <= 1.0) {
-        eprintln!(
+        errln!(
             "tubecert: --radius must be in [0, 1], found {}",
             args.radius
         );
         return Ok(Exit::BadInput);
     }
     if !(args.input_bound.is_finite() && args.input_bound >= 0.0) {
-        eprintln!(
+        errln!(
             "tubecert: --input-bound must be a non-negative number, found {}",
             args.input_bound
         );
         return Ok(Exit::BadInput);
+    }
+    if let Some(path) = &args.output {
+        Outputs::new().claim("the scenario (-o)", path)?;
     }
     let params = GenParams {
         radius: args.radius,
@@ -93,14 +96,12 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         }
         Ok((text, _)) => text,
         Err(e) => {
-            eprintln!("tubecert: {e}");
+            errln!("tubecert: {e}");
             return Ok(Exit::BadInput);
         }
     };
     match &args.output {
-        Some(path) => {
-            std::fs::write(path, &text).with_context(|| format!("writing {}", path.display()))?
-        }
+        Some(path) => crate::output::write(path, &text)?,
         None => print!("{text}"),
     }
     Ok(Exit::Ok)

@@ -9,11 +9,11 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
-
 use super::Exit;
 use crate::import;
+use crate::output::Outputs;
 use crate::scenario;
+use crate::term::{errln, outln};
 
 /// Arguments of `import`.
 #[derive(Debug, clap::Args)]
@@ -39,32 +39,35 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             Ok(s) => Some(s),
             Err(e) => {
                 for i in e.issues() {
-                    eprintln!("{}: {i}", p.display());
+                    errln!("{}: {i}", p.display());
                 }
                 return Ok(Exit::BadInput);
             }
         },
         None => None,
     };
+    let mut outputs = Outputs::new();
+    outputs.input("the tubes", &args.input);
+    if let Some(p) = &args.scenario {
+        outputs.input("the scenario (--scenario)", p);
+    }
+    outputs.claim("the plan (-o)", &args.output)?;
     let imported = match import::load(&args.input, sc.as_ref()) {
         Ok(i) => i,
         Err(e) => {
-            eprintln!("{}: {e}", args.input.display());
+            errln!("{}: {e}", args.input.display());
             return Ok(Exit::BadInput);
         }
     };
-    imported
-        .plan
-        .save(&args.output)
-        .with_context(|| format!("writing {}", args.output.display()))?;
+    crate::output::write(&args.output, imported.plan.to_json_string())?;
     for d in &imported.discontinuities {
-        eprintln!(
+        errln!(
             "DISCONTINUOUS {}: at t = {} s, {} bound of dimension {} jumps from [{}, {}] to [{}, {}] in the source (left as a jump: wellformed/{} will be refuted)",
             d.agent, d.time, d.side, d.dim, d.before[0], d.before[1], d.after[0], d.after[1], d.agent
         );
     }
     if !args.quiet {
-        println!(
+        outln!(
             "{}: {} tubes, {} segments imported into {} (largest coefficient widening {:e}; {} discontinuous joins)",
             args.input.display(),
             imported.plan.tubes.len(),

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use super::{Exit, Format};
 use crate::cert::keys;
+use crate::term::outln;
 
 /// Arguments of `keygen`.
 #[derive(Debug, clap::Args)]
@@ -28,12 +29,12 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let files = keys::write_key_pair(&args.out, &key, args.force)?;
     match args.format {
         Format::Human => {
-            println!(
+            outln!(
                 "secret key: {} (mode 0600; keep it secret)",
                 files.secret.display()
             );
-            println!("public key: {}", files.public.display());
-            println!("key id:     {}", files.key_id);
+            outln!("public key: {}", files.public.display());
+            outln!("key id:     {}", files.key_id);
         }
         Format::Json => println!(
             "{}",

@@ -12,6 +12,7 @@ use std::path::Path;
 use ed25519_dalek::SigningKey;
 
 use crate::cert::keys;
+use crate::term::errln;
 
 /// The environment variable holding the secret key's PEM text.
 pub const KEY_ENV: &str = "TUBECERT_KEY";
@@ -59,7 +60,7 @@ pub fn load(key: Option<&Path>, strict: bool) -> Result<SigningKey, String> {
                 if strict {
                     return Err(format!("{what} (refused with --strict)"));
                 }
-                eprintln!("tubecert: warning: {what}");
+                errln!("tubecert: warning: {what}");
             }
             keys::read_secret_key(p).map_err(|e| e.to_string())
         }

@@ -134,6 +134,8 @@ pub enum Command {
 /// cause whose text the previous message already ends with (errors that
 /// print their source, such as `path: No such file or directory (os error
 /// 2)`, would otherwise show it twice).
+/// Control and bidirectional characters are escaped
+/// ([`crate::term::sanitize_lines`]).
 pub fn error_text(e: &anyhow::Error) -> String {
     let mut out = e.to_string();
     for cause in e.chain().skip(1) {
@@ -143,34 +145,7 @@ pub fn error_text(e: &anyhow::Error) -> String {
             out.push_str(&c);
         }
     }
-    out
-}
-
-/// Whether `path` can be written, checked without changing anything: an
-/// existing file is opened for writing (not truncated); otherwise the file
-/// is created and removed again.
-pub fn check_writable(path: &std::path::Path) -> Result<(), String> {
-    let fail = |e: std::io::Error| format!("cannot write {}: {e}", path.display());
-    if path.is_dir() {
-        return Err(format!(
-            "cannot write {}: it is a directory",
-            path.display()
-        ));
-    }
-    if path.exists() {
-        std::fs::OpenOptions::new()
-            .append(true)
-            .open(path)
-            .map(drop)
-            .map_err(fail)
-    } else {
-        std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(path)
-            .map_err(fail)?;
-        std::fs::remove_file(path).map_err(fail)
-    }
+    crate::term::sanitize_lines(&out).into_owned()
 }
 
 /// Runs a parsed command line.

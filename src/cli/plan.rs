@@ -21,9 +21,11 @@ use anyhow::Context;
 
 use super::{Exit, Format};
 use crate::negotiate::{self, Order};
+use crate::output::Outputs;
 use crate::plan::{Negotiation, NegotiationStatus, Plan};
 use crate::scenario;
 use crate::synth::Settings;
+use crate::term::{errln, out, outln};
 
 /// Token order on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -86,16 +88,16 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         Ok(s) => s,
         Err(e) => {
             for i in e.issues() {
-                eprintln!("{}: {i}", args.scenario.display());
+                errln!("{}: {i}", args.scenario.display());
             }
             return Ok(Exit::BadInput);
         }
     };
-    // Fail before the work, not after it, on an output that cannot be written.
-    if let Err(e) = super::check_writable(&args.output) {
-        eprintln!("tubecert: {e}");
-        return Ok(Exit::BadInput);
-    }
+    // Fail before the work, not after it, on an output that cannot be
+    // written or would replace an input.
+    let mut outputs = Outputs::new();
+    outputs.input("the scenario", &args.scenario);
+    outputs.claim("the plan (-o)", &args.output)?;
     let settings = Settings {
         degree: args.degree as usize,
         ..Settings::default()
@@ -123,7 +125,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                         let limit = rep
                             .speed_limit
                             .map_or("unbounded".to_string(), |v| format!("{v:.3}"));
-                        println!(
+                        outln!(
                             "  {}: {} segment{}, wall speed {:.4} m/s (limit {limit}), min width {:.4} m, path width {:.3} m, path {:.2} m, {:.1} ms",
                             agent.name,
                             rep.segments,
@@ -147,7 +149,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 }
                 Err(f) => {
                     if args.format == Format::Human {
-                        eprintln!("tubecert: {f}");
+                        errln!("tubecert: {f}");
                     }
                     rows.push(serde_json::json!({ "agent": agent.name, "ok": false, "cause": f.cause.to_string() }));
                 }
@@ -165,12 +167,12 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         .is_some_and(|n| n.status == NegotiationStatus::Failed);
     if args.format == Format::Human && !args.quiet {
         if let Some(n) = &negotiation {
-            print!("{}", negotiation_table(n));
+            out!("{}", negotiation_table(n));
         }
     }
     if let Some(f) = negotiation.as_ref().and_then(|n| n.failure.as_ref()) {
         if args.format == Format::Human {
-            eprintln!(
+            errln!(
                 "tubecert: negotiation failed: {} (agents {}, window [{}, {}] s)",
                 f.cause,
                 f.agents.join(", "),
@@ -189,8 +191,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             negotiation.clone(),
         )
         .context("assembling the plan")?;
-        plan.save(&args.output)
-            .with_context(|| format!("writing {}", args.output.display()))?;
+        crate::output::write(&args.output, plan.to_json_string())?;
         Some(args.output.display().to_string())
     };
     match args.format {
@@ -209,7 +210,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                             n.rounds.len()
                         ),
                     };
-                    println!(
+                    outln!(
                         "{}: {} agents {how} in {:.1} ms (synthesis {:.1} ms) -> {out}",
                         scenario.name,
                         scenario.agents.len(),
@@ -218,7 +219,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     );
                 }
             } else {
-                eprintln!("{}: infeasible, no plan written", scenario.name);
+                errln!("{}: infeasible, no plan written", scenario.name);
             }
         }
         Format::Json => {

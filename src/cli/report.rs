@@ -15,6 +15,7 @@ use anyhow::Context as _;
 
 use super::Exit;
 use crate::report;
+use crate::term::{errln, outln};
 
 /// The report's format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -56,10 +57,13 @@ fn read_certificate(path: &Path) -> anyhow::Result<Vec<u8>> {
 
 /// Writes the report.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let mut outputs = crate::output::Outputs::new();
+    outputs.input("the certificate", &args.certificate);
+    outputs.claim("the report (-o)", &args.output)?;
     let bytes = match read_certificate(&args.certificate) {
         Ok(b) => b,
         Err(e) => {
-            eprintln!("tubecert: {e:#}");
+            errln!("tubecert: {e:#}");
             return Ok(Exit::BadInput);
         }
     };
@@ -70,7 +74,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     {
         Ok(text) => text,
         Err(e) => {
-            eprintln!("tubecert: {e:#}");
+            errln!("tubecert: {e:#}");
             return Ok(Exit::BadInput);
         }
     };
@@ -83,7 +87,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         (None, Some("md" | "markdown")) => ReportFormat::Md,
         (None, Some("html" | "htm")) => ReportFormat::Html,
         (None, other) => {
-            eprintln!(
+            errln!(
                 "tubecert report: cannot tell the format from {} ({}): name it .html or .md, or give --format html|md",
                 args.output.display(),
                 other.map_or("no extension".to_string(), |e| format!("extension .{e}"))
@@ -109,7 +113,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let (text, figures) = match result {
         Ok(x) => x,
         Err(e) => {
-            eprintln!("tubecert: {}: {e}", args.certificate.display());
+            errln!("tubecert: {}: {e}", args.certificate.display());
             return Ok(Exit::BadInput);
         }
     };
@@ -118,24 +122,25 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_default();
-    let write = |path: &Path, text: &str| {
-        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
-    };
+    // Every figure is claimed before anything is written.
+    for f in &figures {
+        outputs.claim("a figure of the report", &dir.join(&f.file_name))?;
+    }
     let mut written = vec![args.output.display().to_string()];
-    let outcome = write(&args.output, &text).and_then(|()| {
+    let outcome = crate::output::write(&args.output, &text).and_then(|()| {
         for f in &figures {
             let p = dir.join(&f.file_name);
-            write(&p, &f.svg)?;
+            crate::output::write(&p, &f.svg)?;
             written.push(p.display().to_string());
         }
         Ok(())
     });
     if let Err(e) = outcome {
-        eprintln!("tubecert: {e:#}");
+        errln!("tubecert: {e:#}");
         return Ok(Exit::BadInput);
     }
     if !args.quiet {
-        println!("wrote {}", written.join(", "));
+        outln!("wrote {}", written.join(", "));
     }
     Ok(Exit::Ok)
 }

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use super::{Exit, Format};
 use crate::scenario;
+use crate::term::{errln, outln};
 
 /// Arguments of `validate`.
 #[derive(Debug, clap::Args)]
@@ -27,7 +28,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         match scenario::load(path) {
             Ok(s) => {
                 if args.format == Format::Human && !args.quiet {
-                    println!(
+                    outln!(
                         "{}: valid ({}, {}, dimension {}, horizon {} s, sha256 {})",
                         path.display(),
                         crate::words::count(s.agents.len() as u64, "agent"),
@@ -49,7 +50,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 let issues = e.issues();
                 if args.format == Format::Human {
                     for i in &issues {
-                        eprintln!("{}: {i}", path.display());
+                        errln!("{}: {i}", path.display());
                     }
                 }
                 reports.push(serde_json::json!({

@@ -37,6 +37,7 @@ use crate::cert::obligations::{FullRecheck, TrustedWitnessChecker};
 use crate::cert::policy::{Facts, Policy};
 use crate::cert::verify::{self, Rejection, Verified, WitnessChecker, WitnessOutcome};
 use crate::junit::{Case, Outcome as Case_, Suite};
+use crate::term::{errln, outln};
 
 /// Arguments of `verify`.
 #[derive(Debug, clap::Args)]
@@ -204,6 +205,26 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     if dumping && args.certificates.len() != 1 {
         anyhow::bail!("--dump-canonical and --dump-signature take exactly one certificate");
     }
+    let mut outputs = crate::output::Outputs::new();
+    for p in &args.certificates {
+        outputs.input("a certificate", p);
+    }
+    for p in &args.pubkeys {
+        outputs.input("a public key (--pubkey)", p);
+    }
+    if let Some(p) = &args.policy {
+        outputs.input("the policy (--policy)", p);
+    }
+    if let Some(p) = &args.scenario {
+        outputs.input("the scenario (--scenario)", p);
+    }
+    if let Some(p) = &args.dump_canonical {
+        outputs.claim("the signed bytes (--dump-canonical)", p)?;
+    }
+    if let Some(p) = &args.dump_signature {
+        outputs.claim("the signature (--dump-signature)", p)?;
+    }
+    args.junit.claim(&mut outputs)?;
     let policy = policy_of(&args)?;
     let mut keys = Vec::with_capacity(args.pubkeys.len());
     for p in &args.pubkeys {
@@ -221,15 +242,13 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     let bytes = verify::signed_bytes(&text).map_err(|r| {
                         anyhow::anyhow!("{}: cannot dump the signed bytes: {r}", path.display())
                     })?;
-                    std::fs::write(out, bytes)
-                        .with_context(|| format!("writing {}", out.display()))?;
+                    crate::output::write(out, bytes)?;
                 }
                 if let Some(out) = &args.dump_signature {
                     let bytes = verify::signature_bytes(&text).map_err(|r| {
                         anyhow::anyhow!("{}: cannot dump the signature: {r}", path.display())
                     })?;
-                    std::fs::write(out, bytes)
-                        .with_context(|| format!("writing {}", out.display()))?;
+                    crate::output::write(out, bytes)?;
                 }
                 // An envelope's certificate must be signed by the envelope's key.
                 let trusted = signer.map_or(keys.clone(), |k| vec![k]);
@@ -301,13 +320,13 @@ fn witness_note(w: &WitnessOutcome) -> (&'static str, String) {
 fn print_human(file: &str, outcome: &Outcome, quiet: bool, no_policy: bool) {
     use crate::term::sanitize;
     match outcome {
-        Outcome::Unreadable(e) => eprintln!("{file}: cannot read: {}", sanitize(e)),
-        Outcome::Rejected(r) => println!(
+        Outcome::Unreadable(e) => errln!("{file}: cannot read: {}", sanitize(e)),
+        Outcome::Rejected(r) => outln!(
             "{file}: REJECTED [{}]: {}",
             r.code(),
             sanitize(&r.to_string())
         ),
-        Outcome::Envelope(r) => println!(
+        Outcome::Envelope(r) => outln!(
             "{file}: REJECTED [{}]: {}",
             r.code(),
             sanitize(&r.to_string())
@@ -317,7 +336,7 @@ fn print_human(file: &str, outcome: &Outcome, quiet: bool, no_policy: bool) {
                 return;
             }
             let (_, note) = witness_note(&v.witnesses);
-            println!(
+            outln!(
                 "{file}: verified: verdict {}, scenario {:?} (sha256 {}), plan sha256 {}, {} obligations, signed by {}, issued {}; witnesses: {}",
                 v.body.verdict,
                 sanitize(&v.scenario.name),
@@ -340,7 +359,7 @@ fn print_human(file: &str, outcome: &Outcome, quiet: bool, no_policy: bool) {
                     facts.seed,
                     facts.negotiation.as_deref().map(|n| format!(", negotiation log (evidence) {n}")).unwrap_or_default()
                 );
-                println!("  bind it with --scenario FILE or --scenario-sha256 {}, --min-cases-per-agent N, --require-adversary A, --require-default-settings, or --policy FILE", facts.scenario_sha256);
+                outln!("  bind it with --scenario FILE or --scenario-sha256 {}, --min-cases-per-agent N, --require-adversary A, --require-default-settings, or --policy FILE", facts.scenario_sha256);
             }
         }
     }

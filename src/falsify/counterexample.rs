@@ -190,11 +190,18 @@ impl Counterexample {
         s
     }
 
-    /// Writes it into `dir` (created if needed) and returns the path.
-    pub fn save(&self, dir: &Path) -> std::io::Result<PathBuf> {
-        std::fs::create_dir_all(dir)?;
+    /// Writes it into `dir` (created if needed) and returns the path: the
+    /// file is claimed among the command's `outputs` first (never one of
+    /// its inputs) and written whole ([`crate::output`]).
+    pub fn save(
+        &self,
+        dir: &Path,
+        outputs: &mut crate::output::Outputs,
+    ) -> Result<PathBuf, crate::output::OutputError> {
+        crate::output::create_dir(dir)?;
         let path = dir.join(self.file_name());
-        std::fs::write(&path, self.to_json_string())?;
+        outputs.claim("a counterexample", &path)?;
+        crate::output::write(&path, self.to_json_string())?;
         Ok(path)
     }
 

@@ -91,14 +91,29 @@ pub enum DemoError {
     Other(#[from] anyhow::Error),
 }
 
+/// Writes one of the demo's files whole ([`crate::output`]).
 fn write(path: &Path, bytes: impl AsRef<[u8]>) -> anyhow::Result<()> {
-    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
+    Ok(crate::output::write(path, bytes)?)
 }
 
 /// Runs the demo into `dir` with `cases` falsification cases per agent.
 pub fn run(dir: &Path, cases: u32) -> Result<Demo, DemoError> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let files = Files::in_dir(dir);
+    // The demo's own files (the key pair is reused, not claimed): never a
+    // secret key or a directory in their place.
+    let mut outputs = crate::output::Outputs::new();
+    for (what, p) in [
+        ("the scenario", &files.scenario),
+        ("the plan", &files.plan),
+        ("the certificate", &files.certificate),
+        ("the signed bytes", &files.body),
+        ("the signature", &files.signature),
+        ("the report", &files.report),
+        ("the summary", &files.summary),
+    ] {
+        outputs.claim(what, p).map_err(anyhow::Error::from)?;
+    }
     let clock = std::time::Instant::now();
 
     let scenario =
@@ -112,8 +127,7 @@ pub fn run(dir: &Path, cases: u32) -> Result<Demo, DemoError> {
         &crate::negotiate::Settings::default(),
     )
     .map_err(DemoError::Planning)?;
-    plan.save(&files.plan)
-        .with_context(|| format!("writing {}", files.plan.display()))?;
+    write(&files.plan, plan.to_json_string())?;
 
     // 2. Keys (reused if present).
     let key = if files.secret_key.exists() && files.public_key.exists() {
