@@ -173,14 +173,27 @@ pub enum ImportError {
         /// The OS error.
         source: std::io::Error,
     },
-    /// Malformed input, with the field path.
-    #[error("{path}: {message}")]
+    /// Malformed input, with the field path (`FIELD: message`, or the
+    /// message alone for the file as a whole).
+    #[error("{}", field_message(.path, .message))]
     Invalid {
-        /// Field path, e.g. `tubes[0].segments[2].lower[1]`.
+        /// Field path, e.g. `tubes[0].segments[2].lower[1]`; empty for the
+        /// file as a whole.
         path: String,
         /// What is wrong.
         message: String,
     },
+}
+
+/// `FIELD: message`, or `message` when the field is the whole file: the
+/// caller puts the file's name in front, so an empty field would print as
+/// `file: : message`.
+fn field_message(path: &str, message: &str) -> String {
+    if path.is_empty() {
+        message.to_string()
+    } else {
+        format!("{path}: {message}")
+    }
 }
 
 fn invalid(path: impl Into<String>, message: impl Into<String>) -> ImportError {

@@ -60,6 +60,17 @@ pub enum AttestError {
     /// The statement is not a tubecert certificate statement.
     #[error("statement: {0}")]
     Statement(String),
+    /// The envelope verifies under one key, and the certificate inside it
+    /// names another signer.
+    #[error("the envelope is signed by {envelope}, but the certificate inside it names the signer {certificate}{given}: an attestation's certificate must be signed by the envelope's key")]
+    SignerMismatch {
+        /// The key id of the key the envelope verified under.
+        envelope: String,
+        /// The certificate's recorded `signature.key_id`.
+        certificate: String,
+        /// ` (a key also given to verify)` when it is one, else empty.
+        given: String,
+    },
 }
 
 impl AttestError {
@@ -70,6 +81,7 @@ impl AttestError {
             AttestError::PayloadType(_) => "envelope-payload-type",
             AttestError::BadSignature => "envelope-bad-signature",
             AttestError::Statement(_) => "envelope-statement",
+            AttestError::SignerMismatch { .. } => "envelope-signer-mismatch",
         }
     }
 }
@@ -276,6 +288,21 @@ pub fn open(envelope: &str, keys: &[VerifyingKey]) -> Result<Opened, AttestError
             "the subjects do not name the certificate's scenario and plan digests".into(),
         ));
     }
+    // Said here, by name: the certificate's own check would only find that
+    // the envelope's key did not sign it.
+    let recorded = cert.pointer("/signature/key_id").and_then(Value::as_str);
+    if let Some(recorded) = recorded.filter(|r| *r != super::keys::key_id(&key)) {
+        let given = keys.iter().any(|k| super::keys::key_id(k) == recorded);
+        return Err(AttestError::SignerMismatch {
+            envelope: super::keys::key_id(&key),
+            certificate: crate::term::sanitize(&crate::term::truncate(recorded, 100)),
+            given: if given {
+                " (a key also given to verify)".into()
+            } else {
+                String::new()
+            },
+        });
+    }
     Ok(Opened {
         key,
         certificate: serde_json::to_string(cert).expect("JSON serialises"),
@@ -327,6 +354,24 @@ mod tests {
             open(&t.to_string(), &[key.verifying_key()]),
             Err(AttestError::BadSignature)
         ));
+        // A certificate that names another signer than the envelope's key.
+        let mut c = cert();
+        let k2 = SigningKey::from_bytes(&[9; 32]);
+        c["signature"] = json!({ "key_id": super::super::keys::key_id(&key.verifying_key()) });
+        let text2 = envelope(&c, &k2).unwrap();
+        let e = open(&text2, &[key.verifying_key(), k2.verifying_key()]).unwrap_err();
+        assert_eq!(e.code(), "envelope-signer-mismatch");
+        let m = e.to_string();
+        assert!(
+            m.contains(&format!(
+                "signed by {}",
+                super::super::keys::key_id(&k2.verifying_key())
+            )) && m.contains(&format!(
+                "names the signer {} (a key also given to verify)",
+                super::super::keys::key_id(&key.verifying_key())
+            )),
+            "{m}"
+        );
         // Another payload type.
         let mut t = env.clone();
         t["payloadType"] = json!("application/json");

@@ -8,7 +8,7 @@
 //! | member | demand |
 //! |---|---|
 //! | `scenario_sha256` | the embedded scenario hashes to this ([`crate::scenario::Scenario::canonical_sha256`]); `verify --scenario FILE` sets it from a scenario file, `--scenario-sha256 HEX` directly |
-//! | `signer_key_id` | the signature is by this key (`sha256:…`), even if other keys are trusted |
+//! | `signer_key_id` | the signature is by this key, even if other keys are trusted: its tubecert id (`sha256:…`, [`super::keys::key_id`]) or its SPKI fingerprint (`SHA256:…`, [`super::keys::spki_key_id`], as `openssl` and cosign print it; matched through the given keys by [`Policy::resolve_signer`]) |
 //! | `min_cases_per_agent` | every agent of the scenario was simulated at least this often |
 //! | `adversaries` | the campaign covered each of these adversaries (`all` covers every one) |
 //! | `settings_at_least_default` | the checker settings are no weaker than [`crate::check::Settings::default`] (depth, slab count and work budget at least, minimum slab and conflict resolution at most the defaults) |
@@ -74,6 +74,21 @@ impl Policy {
         Ok(p)
     }
 
+    /// Accepts both key-id forms: a `signer_key_id` in the SPKI form
+    /// (`SHA256:<hex>`) that is the fingerprint of one of the given `keys`
+    /// is held as that key's tubecert id (`sha256:<hex>`), the form
+    /// [`Verified::key_id`] has. An SPKI id of no given key stays as it is:
+    /// no given key can have signed, and the violation says so.
+    pub fn resolve_signer(&mut self, keys: &[ed25519_dalek::VerifyingKey]) {
+        let Some(wanted) = &self.signer_key_id else {
+            return;
+        };
+        let spki = |k| super::keys::spki_key_id(k).to_ascii_lowercase();
+        if let Some(k) = keys.iter().find(|k| spki(k) == wanted.to_ascii_lowercase()) {
+            self.signer_key_id = Some(super::keys::key_id(k));
+        }
+    }
+
     /// Every unmet demand (empty: the policy holds).
     pub fn violations(&self, v: &Verified) -> Vec<String> {
         let facts = Facts::of(v);
@@ -88,7 +103,7 @@ impl Policy {
             }
         }
         if let Some(k) = &self.signer_key_id {
-            if *k != facts.key_id {
+            if !k.eq_ignore_ascii_case(&facts.key_id) {
                 out.push(format!(
                     "signed by {}, the policy requires {}",
                     facts.key_id,

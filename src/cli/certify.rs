@@ -56,8 +56,8 @@ pub struct Args {
     /// Where to write the certificate.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Falsification cases per agent (recorded in the certificate).
-    #[arg(long, default_value_t = crate::falsify::DEFAULT_CASES)]
+    /// Falsification cases per agent (recorded in the certificate; at most 1000000000).
+    #[arg(long, default_value_t = crate::falsify::DEFAULT_CASES, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
     pub cases: u32,
     /// Falsification seed (default: derived from the scenario and plan hashes).
     #[arg(long)]
@@ -132,7 +132,8 @@ pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
         b.falsification.seed,
         b.falsification.failed,
         worst.map_or(String::new(), |(m, a)| format!(
-            ", worst settled margin {m:.4} ({a})"
+            ", worst settled margin {} ({a})",
+            crate::words::decimals(m, 4)
         ))
     ));
     for line in crate::check::side::failing_lines(&issued.check.side_conditions) {
@@ -240,8 +241,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                         "{} (agents {}, window [{}, {}] s)",
                         f.cause,
                         f.agents.join(", "),
-                        f.window[0],
-                        f.window[1]
+                        crate::words::number(f.window[0]),
+                        crate::words::number(f.window[1])
                     )
                 })
         });

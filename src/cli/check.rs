@@ -70,6 +70,7 @@ use crate::junit::{self, JunitArgs};
 use crate::plan::Plan;
 use crate::scenario;
 use crate::term::{errln, outln};
+use crate::words::number;
 
 /// Arguments of `check`.
 #[derive(Debug, clap::Args)]
@@ -197,7 +198,7 @@ fn fmt_box(lo: &[f64], hi: &[f64]) -> String {
     let dims: Vec<String> = lo
         .iter()
         .zip(hi)
-        .map(|(a, b)| format!("[{a}, {b}]"))
+        .map(|(a, b)| format!("[{}, {}]", number(*a), number(*b)))
         .collect();
     dims.join(" x ")
 }
@@ -211,14 +212,19 @@ fn describe(r: &ObligationResult) -> Option<String> {
             Some(format!(
                 "REFUTED {}: at t = {} s: {}; {}",
                 r.obligation.id,
-                ce.time,
+                number(ce.time),
                 ce.reason,
                 boxes.join("; ")
             ))
         }
         Verdict::Inconclusive(w) => Some(format!(
             "INCONCLUSIVE {}: window [{}, {}] s not decided ({} slab(s) unresolved within the limits; {} slab(s), {} work units spent)",
-            r.obligation.id, w.t0, w.t1, w.count, r.slabs, r.work
+            r.obligation.id,
+            number(w.t0),
+            number(w.t1),
+            w.count,
+            r.slabs,
+            r.work
         )),
     }
 }
@@ -303,7 +309,10 @@ fn print_human(report: &CheckReport, quiet: bool) {
                 if i.status != Status::Holds {
                     outln!(
                         "side condition {}: input bound: g_min*u = {} vs drift + disturbance + wall speed = {} ({})",
-                        s.agent, i.available, i.needed, i.status.name()
+                        s.agent,
+                        number(i.available),
+                        number(i.needed),
+                        i.status.name()
                     );
                 }
             }
@@ -311,7 +320,10 @@ fn print_human(report: &CheckReport, quiet: bool) {
                 if h.status != Status::Holds {
                     outln!(
                         "side condition {}: sample period {} s is not below w_min^2/(8 g_max kappa) = {} s ({})",
-                        s.agent, h.sample_period, h.limit, h.status.name()
+                        s.agent,
+                        number(h.sample_period),
+                        number(h.limit),
+                        h.status.name()
                     );
                 }
             }

@@ -24,8 +24,8 @@ pub struct Args {
     /// Directory for every file the demo writes.
     #[arg(long, default_value = "tubecert-demo")]
     pub out: PathBuf,
-    /// Falsification cases per agent.
-    #[arg(long, default_value_t = crate::falsify::DEFAULT_CASES)]
+    /// Falsification cases per agent (at most 1000000000).
+    #[arg(long, default_value_t = crate::falsify::DEFAULT_CASES, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
     pub cases: u32,
 }
 

@@ -30,6 +30,7 @@ use crate::output::Outputs;
 use crate::plan::Plan;
 use crate::scenario;
 use crate::term::{errln, out, outln};
+use crate::words::number;
 
 /// Arguments of `falsify`.
 #[derive(Debug, clap::Args)]
@@ -38,8 +39,8 @@ pub struct Args {
     pub scenario: PathBuf,
     /// Plan file (JSON).
     pub plan: PathBuf,
-    /// Cases per agent (over all shards).
-    #[arg(long, default_value_t = fz::DEFAULT_CASES)]
+    /// Cases per agent (over all shards; at most 1000000000: memory does not grow with it).
+    #[arg(long, default_value_t = fz::DEFAULT_CASES, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
     pub cases: u32,
     /// Seed of the campaign.
     #[arg(long, default_value_t = 0)]
@@ -75,7 +76,9 @@ pub struct Args {
     /// No progress and no human summary.
     #[arg(long)]
     pub quiet: bool,
-    /// Start no new case after this many seconds (the report says it stopped; exit 3 unless a case failed).
+    /// Stop after this many seconds: no new case starts and a running one
+    /// ends unfinished (not counted); the report says how many cases each
+    /// agent got; exit 3 (incomplete) unless a case failed (exit 1).
     #[arg(long, value_name = "SECONDS")]
     pub time_limit: Option<f64>,
     /// Start no new case once this many cases have failed.
@@ -161,6 +164,17 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 .with_context(|| format!("saving a counterexample under {}", dir.display()))?;
             a.counterexample_file = Some(path.display().to_string());
         }
+    }
+    if let Some(why) = &report.stopped {
+        // Always said, even with --quiet: the exit code is not 0.
+        errln!(
+            "tubecert falsify: stopped early: {why}; the campaign is incomplete: exit {}",
+            if report.failures() > 0 {
+                "1 (a case failed)"
+            } else {
+                "3 (inconclusive: not every case ran)"
+            }
+        );
     }
     output(&args, &report, clock.elapsed().as_secs_f64(), false)
 }
@@ -351,9 +365,9 @@ fn replay(
                     "replay {}: agent {} left its tube at t = {} s, component {}, e = {} ({})",
                     path.display(),
                     cx.agent,
-                    v.t,
+                    number(v.t),
                     v.dim,
-                    v.e,
+                    number(v.e),
                     if out.reproduced {
                         "reproduced: same time and component as recorded"
                     } else {
@@ -364,8 +378,8 @@ fn replay(
                     "replay {}: agent {} stayed in its tube (worst margin {}): the recorded violation at t = {} s was NOT reproduced",
                     path.display(),
                     cx.agent,
-                    out.result.margin(),
-                    cx.violation.t
+                    number(out.result.margin()),
+                    number(cx.violation.t)
                 ),
             }
         }
@@ -385,7 +399,11 @@ fn replay(
     let outcome = match v {
         Some(v) => junit::Outcome::Failure {
             kind: "falsified".into(),
-            message: format!("left its tube at t = {} s, component {}", v.t, v.dim),
+            message: format!(
+                "left its tube at t = {} s, component {}",
+                number(v.t),
+                v.dim
+            ),
             detail: String::new(),
         },
         None => junit::Outcome::Skipped {

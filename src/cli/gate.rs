@@ -76,8 +76,8 @@ pub struct Args {
     /// Print GitHub workflow-command annotations (`::error file=…,line=…::`).
     #[arg(long)]
     pub github: bool,
-    /// Falsification cases per agent.
-    #[arg(long, default_value_t = crate::falsify::DEFAULT_CASES)]
+    /// Falsification cases per agent (at most 1000000000).
+    #[arg(long, default_value_t = crate::falsify::DEFAULT_CASES, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
     pub cases: u32,
     /// Falsification seed (default: derived from the scenario and plan hashes).
     #[arg(long)]

@@ -14,6 +14,7 @@ use crate::import;
 use crate::output::Outputs;
 use crate::scenario;
 use crate::term::{errln, outln};
+use crate::words::number;
 
 /// Arguments of `import`.
 #[derive(Debug, clap::Args)]
@@ -63,12 +64,20 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     for d in &imported.discontinuities {
         errln!(
             "DISCONTINUOUS {}: at t = {} s, {} bound of dimension {} jumps from [{}, {}] to [{}, {}] in the source (left as a jump: wellformed/{} will be refuted)",
-            d.agent, d.time, d.side, d.dim, d.before[0], d.before[1], d.after[0], d.after[1], d.agent
+            d.agent,
+            number(d.time),
+            d.side,
+            d.dim,
+            number(d.before[0]),
+            number(d.before[1]),
+            number(d.after[0]),
+            number(d.after[1]),
+            d.agent
         );
     }
     if !args.quiet {
         outln!(
-            "{}: {} tubes, {} segments imported into {} (largest coefficient widening {:e}; {} discontinuous joins)",
+            "{}: {} tubes, {} segments imported into {} (largest coefficient widening {}; {} discontinuous joins)",
             args.input.display(),
             imported.plan.tubes.len(),
             imported
@@ -78,7 +87,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 .map(|t| t.segments().len())
                 .sum::<usize>(),
             args.output.display(),
-            imported.widening,
+            number(imported.widening),
             imported.discontinuities.len()
         );
     }

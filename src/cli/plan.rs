@@ -26,6 +26,7 @@ use crate::plan::{Negotiation, NegotiationStatus, Plan};
 use crate::scenario;
 use crate::synth::Settings;
 use crate::term::{errln, out, outln};
+use crate::words::{decimals, number};
 
 /// Token order on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -124,16 +125,16 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     if args.format == Format::Human && !args.quiet {
                         let limit = rep
                             .speed_limit
-                            .map_or("unbounded".to_string(), |v| format!("{v:.3}"));
+                            .map_or("unbounded".to_string(), |v| decimals(v, 3));
                         outln!(
-                            "  {}: {} segment{}, wall speed {:.4} m/s (limit {limit}), min width {:.4} m, path width {:.3} m, path {:.2} m, {:.1} ms",
+                            "  {}: {} segment{}, wall speed {} m/s (limit {limit}), min width {} m, path width {} m, path {} m, {:.1} ms",
                             agent.name,
                             rep.segments,
                             if rep.segments == 1 { "" } else { "s" },
-                            rep.wall_speed,
-                            rep.min_width,
-                            rep.path_width,
-                            rep.path_length,
+                            decimals(rep.wall_speed, 4),
+                            decimals(rep.min_width, 4),
+                            decimals(rep.path_width, 3),
+                            decimals(rep.path_length, 2),
                             rep.elapsed.as_secs_f64() * 1e3
                         );
                     }
@@ -176,8 +177,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 "tubecert: negotiation failed: {} (agents {}, window [{}, {}] s)",
                 f.cause,
                 f.agents.join(", "),
-                f.window[0],
-                f.window[1]
+                number(f.window[0]),
+                number(f.window[1])
             );
         }
     }
@@ -276,12 +277,12 @@ pub(crate) fn negotiation_table(n: &Negotiation) -> String {
         let (case, window) = match &r.collision {
             Some(c) => (
                 format!("R_{} meets {}", r.hub, c.with.join(",")),
-                format!("[{:.3}, {:.3}]", c.t_lo, c.t_hi),
+                format!("[{}, {}]", decimals(c.t_lo, 3), decimals(c.t_hi, 3)),
             ),
             None => ("-".to_string(), "-".to_string()),
         };
         let t_f = match (r.action.as_deref(), r.t_freeze) {
-            (Some("freeze"), Some(t)) => format!("freeze at t_f = {t:.3}"),
+            (Some("freeze"), Some(t)) => format!("freeze at t_f = {}", decimals(t, 3)),
             (Some(a), _) => a.to_string(),
             (None, _) => "-".to_string(),
         };

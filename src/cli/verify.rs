@@ -80,7 +80,7 @@ pub struct Args {
     /// Require the embedded scenario to hash to this (64 hex digits).
     #[arg(long)]
     pub scenario_sha256: Option<String>,
-    /// Require the signer to be this key id (`sha256:…`).
+    /// Require the signer to be this key: its id (`sha256:…`) or its SPKI fingerprint (`SHA256:…`).
     #[arg(long)]
     pub signer_key_id: Option<String>,
     /// Require at least this many falsification cases for every agent.
@@ -225,11 +225,12 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         outputs.claim("the signature (--dump-signature)", p)?;
     }
     args.junit.claim(&mut outputs)?;
-    let policy = policy_of(&args)?;
+    let mut policy = policy_of(&args)?;
     let mut keys = Vec::with_capacity(args.pubkeys.len());
     for p in &args.pubkeys {
         keys.push(keys::read_public_key(p).context("reading a --pubkey")?);
     }
+    policy.resolve_signer(&keys);
     let mut exit = Exit::Ok;
     let mut reports = Vec::new();
     let mut outcomes = Vec::new();

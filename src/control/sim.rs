@@ -63,7 +63,15 @@ pub trait Disturbance {
     fn at(&mut self, t: f64, e: &[f64; MAX_STATE_DIM]) -> State;
     /// The first time strictly after `t` at which `w` may jump (`+∞` if never).
     fn next_switch(&self, t: f64) -> f64;
+    /// Whether the run should end now, unfinished (a campaign's time limit;
+    /// asked every [`INTERRUPT_EVERY`] substeps). Never, by default.
+    fn interrupted(&self) -> bool {
+        false
+    }
 }
+
+/// How often (in substeps) a run asks [`Disturbance::interrupted`].
+pub const INTERRUPT_EVERY: u64 = 4096;
 
 /// No disturbance.
 #[derive(Debug, Clone, Copy, Default)]
@@ -235,6 +243,9 @@ pub struct SimResult {
     pub violation: Option<Violation>,
     /// The substep budget ran out before the horizon (inconclusive).
     pub stalled: bool,
+    /// The run was ended unfinished ([`Disturbance::interrupted`]): it
+    /// decides nothing and is not a case that ran.
+    pub interrupted: bool,
     /// Time reached.
     pub t_end: f64,
     /// State reached.
@@ -366,6 +377,7 @@ fn run<const FAST: bool, D: Disturbance>(
         t_max_abs_e_settled: s.settle_time.min(horizon),
         violation: None,
         stalled: false,
+        interrupted: false,
         t_end: 0.0,
         state: x0,
     };
@@ -401,6 +413,10 @@ fn run<const FAST: bool, D: Disturbance>(
     while t < horizon {
         if res.rk4_steps >= s.max_substeps {
             res.stalled = true;
+            break;
+        }
+        if res.rk4_steps % INTERRUPT_EVERY == INTERRUPT_EVERY - 1 && dist.interrupted() {
+            res.interrupted = true;
             break;
         }
         // Zero-order hold: sample at k·h.

@@ -253,6 +253,8 @@ pub struct ProgramDisturbance {
     modes: Vec<Mode>,
     wbar: f64,
     n: usize,
+    /// A run past this instant is ended unfinished (`falsify --time-limit`).
+    deadline: Option<std::time::Instant>,
 }
 
 impl ProgramDisturbance {
@@ -269,7 +271,15 @@ impl ProgramDisturbance {
             modes: program.iter().map(|p| p.mode.clone()).collect(),
             wbar,
             n,
+            deadline: None,
         }
+    }
+
+    /// The same disturbance, whose runs end unfinished past `deadline`
+    /// ([`Disturbance::interrupted`]).
+    pub fn until(mut self, deadline: Option<std::time::Instant>) -> ProgramDisturbance {
+        self.deadline = deadline;
+        self
     }
 
     fn piece(&self, t: f64) -> Option<usize> {
@@ -315,6 +325,11 @@ impl Disturbance for ProgramDisturbance {
             }
         }
         w
+    }
+
+    fn interrupted(&self) -> bool {
+        self.deadline
+            .is_some_and(|d| std::time::Instant::now() >= d)
     }
 
     fn next_switch(&self, t: f64) -> f64 {

@@ -320,9 +320,20 @@ impl AgentSetup {
 
     /// Simulates one case.
     pub fn run(&self, input: &CaseInput) -> Result<SimResult, String> {
+        self.run_until(input, None)
+    }
+
+    /// Simulates one case, ended unfinished past `deadline`
+    /// ([`SimResult::interrupted`]).
+    pub fn run_until(
+        &self,
+        input: &CaseInput,
+        deadline: Option<std::time::Instant>,
+    ) -> Result<SimResult, String> {
         let plant = self.plant(&input.gains).map_err(|e| e.to_string())?;
         let mut d =
-            ProgramDisturbance::new(&input.program, self.agent.disturbance, self.state_dim());
+            ProgramDisturbance::new(&input.program, self.agent.disturbance, self.state_dim())
+                .until(deadline);
         Ok(simulate(
             &self.controller(),
             &plant,
@@ -436,13 +447,20 @@ struct CaseOutcome {
     substeps: u64,
 }
 
-/// Shrinks a failing case with proptest and returns the smallest failing input.
-fn shrink(setup: &AgentSetup, cfg: &CampaignConfig, case: u64) -> Result<CaseInput, String> {
+/// Shrinks a failing case with proptest and returns the smallest failing
+/// input. A run ended by `deadline` counts as not failing, so shrinking
+/// past a time limit keeps the smallest input it has seen fail.
+fn shrink(
+    setup: &AgentSetup,
+    cfg: &CampaignConfig,
+    case: u64,
+    deadline: Option<std::time::Instant>,
+) -> Result<CaseInput, String> {
     let strategy = case_strategy(&setup.space(cfg.adversary));
     let mut runner = case_runner(cfg.seed, &setup.agent.name, case, cfg.max_shrink_iters);
     let tree = strategy.new_tree(&mut runner).map_err(|e| e.to_string())?;
     let original = tree.current();
-    let result = runner.run_one(tree, |input| match setup.run(&input) {
+    let result = runner.run_one(tree, |input| match setup.run_until(&input, deadline) {
         Ok(r) if r.violation.is_some() => Err(TestCaseError::fail("left the tube")),
         Ok(_) => Ok(()),
         Err(e) => Err(TestCaseError::fail(e)),
@@ -530,100 +548,101 @@ pub fn run_setups_limited(
             cfg.shard
         )));
     }
-    let cases: Vec<u64> = (0..u64::from(cfg.cases))
-        .filter(|&i| cfg.shard.contains(i))
-        .collect();
-    let jobs: Vec<(usize, u64)> = (0..setups.len())
-        .flat_map(|a| cases.iter().map(move |&i| (a, i)))
-        .collect();
-    let total = jobs.len() as u64;
+    if cfg.cases > MAX_CASES {
+        return Err(FalsifyError::Settings(format!(
+            "--cases {} exceeds the maximum {MAX_CASES} cases per agent",
+            cfg.cases
+        )));
+    }
+    // The shard's cases, i = first, first + step, … < cases: never listed.
+    let first = u64::from(cfg.shard.index - 1);
+    let step = u64::from(cfg.shard.count);
+    let end = u64::from(cfg.cases);
+    let shard_cases = if first < end {
+        (end - first).div_ceil(step)
+    } else {
+        0
+    };
+    let total = shard_cases * setups.len() as u64;
     let done = AtomicU64::new(0);
     // 0 = not stopped, 1 = time limit, 2 = failure limit.
     let stop = std::sync::atomic::AtomicU8::new(0);
-    // One task per case: cases of one agent can cost 15× those of another
-    // (a narrower tube means a shorter step), and with the default splitting
-    // a thread could be left with a run of expensive ones at the end.
-    let outcomes: Vec<Result<Option<CaseOutcome>, String>> = jobs
-        .par_iter()
-        .with_max_len(1)
-        .map(|&(a, i)| {
-            if limits
-                .deadline
-                .is_some_and(|d| std::time::Instant::now() >= d)
-            {
-                let _ = stop.compare_exchange(0, 1, Ordering::Relaxed, Ordering::Relaxed);
-            }
-            if limits
-                .max_failures
-                .is_some_and(|m| limits.failures.load(Ordering::Relaxed) >= m)
-            {
-                let _ = stop.compare_exchange(0, 2, Ordering::Relaxed, Ordering::Relaxed);
-            }
-            if stop.load(Ordering::Relaxed) != 0 {
-                return Ok(None);
-            }
-            let s = &setups[a];
-            let input = generate_case(s, cfg, i)?;
-            let r = s.run(&input)?;
-            if r.violation.is_some() {
-                limits.failures.fetch_add(1, Ordering::Relaxed);
-            }
-            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-            if let Some(p) = progress {
-                p(n, total);
-            }
-            Ok(Some(CaseOutcome {
-                margin: r.margin(),
-                time: r.margin_time(),
-                settled: r.settled_margin(),
-                settled_time: r.settled_margin_time(),
-                violation: r.violation,
-                stalled: r.stalled,
-                substeps: r.substeps,
-            }))
-        })
-        .collect();
-
-    let scenario_sha256 = scenario.canonical_sha256();
-    let plan_sha = plan_sha256(plan);
-    let mut summaries = Vec::with_capacity(setups.len());
-    for (a, s) in setups.iter().enumerate() {
-        let mut sum = AgentSummary::empty(s);
-        for (k, &i) in cases.iter().enumerate() {
-            let o = outcomes[a * cases.len() + k]
-                .as_ref()
-                .map_err(|e| FalsifyError::Agent {
-                    agent: s.agent.name.clone(),
-                    message: format!("case {i}: {e}"),
-                })?;
-            let Some(o) = o else { continue };
-            sum.cases += 1;
-            sum.substeps += o.substeps;
-            sum.stalled += u64::from(o.stalled);
-            if sum.worst_margin.is_none_or(|m| o.margin < m) {
-                sum.worst_margin = Some(o.margin);
-                sum.worst_margin_time = Some(o.time);
-                sum.worst_case = Some(i);
-            }
-            if sum.worst_settled_margin.is_none_or(|m| o.settled < m) {
-                sum.worst_settled_margin = Some(o.settled);
-                sum.worst_settled_margin_time = Some(o.settled_time);
-                sum.worst_settled_case = Some(i);
-            }
-            if let Some(v) = o.violation {
-                sum.failures += 1;
-                if sum.first_failure.is_none() {
-                    sum.first_failure = Some(FailureSummary {
-                        case: i,
-                        t: v.t,
-                        dim: v.dim,
-                        e: finite(v.e),
-                    });
+    let mut summaries: Vec<AgentSummary> = setups.iter().map(AgentSummary::empty).collect();
+    // Cases are issued in blocks, case-major (every agent's case i before
+    // any agent's case i + 1), so memory is one block whatever `--cases`
+    // says and a time limit leaves every agent about as many cases as the
+    // others. Each block's outcomes are folded into the summaries in case
+    // order, so an unstopped campaign's report is the same as one that ran
+    // the agents one after another.
+    let per_block = (BLOCK_JOBS / setups.len().max(1)).max(1) as u64;
+    let mut k0 = 0u64;
+    while k0 < shard_cases && stop.load(Ordering::Relaxed) == 0 {
+        let k1 = (k0 + per_block).min(shard_cases);
+        let jobs: Vec<(u64, usize)> = (k0..k1)
+            .flat_map(|k| (0..setups.len()).map(move |a| (first + k * step, a)))
+            .collect();
+        // One task per case: cases of one agent can cost 15× those of
+        // another (a narrower tube means a shorter step), and with the
+        // default splitting a thread could be left with a run of expensive
+        // ones at the end.
+        let outcomes: Vec<Result<Option<CaseOutcome>, String>> = jobs
+            .par_iter()
+            .with_max_len(1)
+            .map(|&(i, a)| {
+                if limits
+                    .deadline
+                    .is_some_and(|d| std::time::Instant::now() >= d)
+                {
+                    let _ = stop.compare_exchange(0, 1, Ordering::Relaxed, Ordering::Relaxed);
                 }
+                if limits
+                    .max_failures
+                    .is_some_and(|m| limits.failures.load(Ordering::Relaxed) >= m)
+                {
+                    let _ = stop.compare_exchange(0, 2, Ordering::Relaxed, Ordering::Relaxed);
+                }
+                if stop.load(Ordering::Relaxed) != 0 {
+                    return Ok(None);
+                }
+                let s = &setups[a];
+                let input = generate_case(s, cfg, i)?;
+                let r = s.run_until(&input, limits.deadline)?;
+                if r.interrupted {
+                    // Ended by the time limit: not a case that ran.
+                    let _ = stop.compare_exchange(0, 1, Ordering::Relaxed, Ordering::Relaxed);
+                    return Ok(None);
+                }
+                if r.violation.is_some() {
+                    limits.failures.fetch_add(1, Ordering::Relaxed);
+                }
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if let Some(p) = progress {
+                    p(n, total);
+                }
+                Ok(Some(CaseOutcome {
+                    margin: r.margin(),
+                    time: r.margin_time(),
+                    settled: r.settled_margin(),
+                    settled_time: r.settled_margin_time(),
+                    violation: r.violation,
+                    stalled: r.stalled,
+                    substeps: r.substeps,
+                }))
+            })
+            .collect();
+        for (&(i, a), o) in jobs.iter().zip(&outcomes) {
+            let o = o.as_ref().map_err(|e| FalsifyError::Agent {
+                agent: setups[a].agent.name.clone(),
+                message: format!("case {i}: {e}"),
+            })?;
+            if let Some(o) = o {
+                summaries[a].add(i, o);
             }
         }
-        summaries.push(sum);
+        k0 = k1;
     }
+    let scenario_sha256 = scenario.canonical_sha256();
+    let plan_sha = plan_sha256(plan);
     // Shrink each agent's first failure (in parallel over agents).
     let cxs: Vec<Result<Option<Counterexample>, FalsifyError>> = setups
         .par_iter()
@@ -635,7 +654,7 @@ pub fn run_setups_limited(
                     agent: s.agent.name.clone(),
                     message,
                 };
-                let shrunk = shrink(s, cfg, f.case).map_err(err)?;
+                let shrunk = shrink(s, cfg, f.case, limits.deadline).map_err(err)?;
                 let (r, trace) = s.run_recorded(&shrunk).map_err(err)?;
                 Ok(Some(Counterexample::new(
                     scenario,
@@ -654,15 +673,19 @@ pub fn run_setups_limited(
     for (sum, cx) in summaries.iter_mut().zip(cxs) {
         sum.counterexample = cx?;
     }
+    let ran = || {
+        format!(
+            "{} of {total} cases ({})",
+            done.load(Ordering::Relaxed),
+            cases_per_agent_text(&summaries)
+        )
+    };
     let stopped = match stop.load(Ordering::Relaxed) {
-        1 => Some(format!(
-            "time limit reached after {} of {total} cases",
-            done.load(Ordering::Relaxed)
-        )),
+        1 => Some(format!("time limit reached after {}", ran())),
         2 => Some(format!(
-            "failure limit {} reached after {} of {total} cases",
+            "failure limit {} reached after {}",
             limits.max_failures.unwrap_or(0),
-            done.load(Ordering::Relaxed)
+            ran()
         )),
         _ => None,
     };
@@ -683,6 +706,65 @@ pub fn run_setups_limited(
     };
     out.totals = report::Totals::of(&out);
     Ok(out)
+}
+
+/// Most cases per agent a campaign accepts (`--cases`): the per-agent and
+/// total counts stay exact in JSON numbers, and a campaign's memory does
+/// not depend on its cases (they are issued in blocks, never listed).
+pub const MAX_CASES: u32 = 1_000_000_000;
+
+/// Jobs (agent × case) issued at once: the memory of a campaign's
+/// bookkeeping, and the granularity at which a time limit stops it.
+const BLOCK_JOBS: usize = 4096;
+
+/// How many cases each agent ran, for the message of a stopped campaign:
+/// every agent by name (up to 8 agents), else the fewest and the most.
+fn cases_per_agent_text(summaries: &[AgentSummary]) -> String {
+    let count = |n: u64| crate::words::count(n, "case");
+    if summaries.len() <= 8 {
+        return summaries
+            .iter()
+            .map(|a| format!("{}: {}", a.agent, count(a.cases)))
+            .collect::<Vec<_>>()
+            .join(", ");
+    }
+    let least = summaries.iter().map(|a| a.cases).min().unwrap_or(0);
+    let most = summaries.iter().map(|a| a.cases).max().unwrap_or(0);
+    format!(
+        "{} agents, {least} to {} each",
+        summaries.len(),
+        count(most)
+    )
+}
+
+impl AgentSummary {
+    /// Adds the outcome of case `i` (cases of one agent come in order).
+    fn add(&mut self, i: u64, o: &CaseOutcome) {
+        self.cases += 1;
+        self.substeps += o.substeps;
+        self.stalled += u64::from(o.stalled);
+        if self.worst_margin.is_none_or(|m| o.margin < m) {
+            self.worst_margin = Some(o.margin);
+            self.worst_margin_time = Some(o.time);
+            self.worst_case = Some(i);
+        }
+        if self.worst_settled_margin.is_none_or(|m| o.settled < m) {
+            self.worst_settled_margin = Some(o.settled);
+            self.worst_settled_margin_time = Some(o.settled_time);
+            self.worst_settled_case = Some(i);
+        }
+        if let Some(v) = o.violation {
+            self.failures += 1;
+            if self.first_failure.is_none() {
+                self.first_failure = Some(FailureSummary {
+                    case: i,
+                    t: v.t,
+                    dim: v.dim,
+                    e: finite(v.e),
+                });
+            }
+        }
+    }
 }
 
 /// `Some(x)` when finite (JSON has no NaN or ∞).

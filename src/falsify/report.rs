@@ -6,7 +6,8 @@
 //! ```json
 //! { "format": "tubecert-falsify/v1",
 //!   "totals": { "agents": 3, "cases": 300, "failures": 0, "stalled": 0 },
-//!   "stopped": "time limit reached after 120 of 300 cases",   (only when stopped early)
+//!   "stopped": "time limit reached after 120 of 300 cases (a: 40 cases, b: 40 cases, c: 40 cases)",
+//!                (only when stopped early; more than 8 agents: "N agents, LO to HI cases each")
 //!   "scenario": "paper-robots-2d", "scenario_sha256": "…", "plan_sha256": "…",
 //!   "seed": 0, "cases_per_agent": 100, "adversary": "all",
 //!   "shard_count": 1, "shards": [1], "max_shrink_iters": 128,
@@ -46,6 +47,7 @@ use super::counterexample::Counterexample;
 use super::{model_name, AgentSetup};
 use crate::control::SimSettings;
 pub use crate::text::xml_escape;
+use crate::words::{decimals, number};
 
 /// The format tag of campaign reports.
 pub const REPORT_FORMAT: &str = "tubecert-falsify/v1";
@@ -389,11 +391,11 @@ fn check_counts(r: &CampaignReport) -> Result<(), MergeError> {
 
 fn settings_text(s: &SimSettings) -> String {
     let eval = match s.sample_period {
-        Some(h) => format!("zero-order hold {h} s"),
+        Some(h) => format!("zero-order hold {} s", number(h)),
         None => "continuous evaluation".into(),
     };
     let sat = match s.input_bound {
-        Some(b) => format!("|u| ≤ {b}"),
+        Some(b) => format!("|u| ≤ {}", number(b)),
         None => "unbounded input".into(),
     };
     format!("step {:.3e} s, {eval}, {sat}", s.step)
@@ -418,7 +420,11 @@ pub fn render_human(r: &CampaignReport) -> String {
     for a in &r.agents {
         let worst = match (a.worst_margin, a.worst_margin_time, a.worst_case) {
             (Some(m), Some(t), Some(c)) => {
-                format!("worst margin {m:.6} at t = {t:.4} s (case {c})")
+                format!(
+                    "worst margin {} at t = {} s (case {c})",
+                    decimals(m, 6),
+                    decimals(t, 4)
+                )
             }
             _ => "no cases".into(),
         };
@@ -428,8 +434,10 @@ pub fn render_human(r: &CampaignReport) -> String {
             a.worst_settled_case,
         ) {
             (Some(m), Some(t), Some(c)) => format!(
-                ", after the start transient ({:.3} s) {m:.6} at t = {t:.4} s (case {c})",
-                a.settings.settle_time
+                ", after the start transient ({} s) {} at t = {} s (case {c})",
+                decimals(a.settings.settle_time, 3),
+                decimals(m, 6),
+                decimals(t, 4)
             ),
             _ => String::new(),
         };
@@ -445,14 +453,16 @@ pub fn render_human(r: &CampaignReport) -> String {
             },
             a.model,
             settings_text(&a.settings),
-            a.kappa,
-            a.disturbance
+            number(a.kappa),
+            number(a.disturbance)
         ));
         if let Some(f) = &a.first_failure {
-            let e = f.e.map_or("not finite".to_string(), |e| format!("{e:.6}"));
+            let e = f.e.map_or("not finite".to_string(), |e| decimals(e, 6));
             out.push_str(&format!(
-                "    first failure: case {}, component {} left its tube at t = {:.6} s (e = {e})\n",
-                f.case, f.dim, f.t
+                "    first failure: case {}, component {} left its tube at t = {} s (e = {e})\n",
+                f.case,
+                f.dim,
+                decimals(f.t, 6)
             ));
         }
         if let Some(p) = &a.counterexample_file {
@@ -463,9 +473,14 @@ pub fn render_human(r: &CampaignReport) -> String {
         "FALSIFIED"
     } else if r.stalled() > 0 {
         "INCONCLUSIVE"
+    } else if r.stopped.is_some() {
+        "INCOMPLETE"
     } else {
         "no violation found"
     };
+    if let Some(why) = &r.stopped {
+        out.push_str(&format!("stopped early: {why}\n"));
+    }
     out.push_str(&format!(
         "{verdict}: {} failing, {} stalled\n",
         crate::words::count(r.failures(), "case"),
@@ -503,7 +518,7 @@ pub fn junit_suite(
                     a.cases,
                     plural(a.cases, "case"),
                     f.case,
-                    f.t,
+                    number(f.t),
                     f.dim,
                     a.counterexample_file
                         .as_ref()
