@@ -36,7 +36,7 @@
 //! region, `super::toml_read`). On a valid document the counts are exact (a
 //! scalar is a run of atom, dot and string tokens; keys are told from
 //! values by the `=` and `,` of their table). The measured peaks are in
-//! `.ci/reader_memory.py`: every hostile shape ends in the scan at about
+//! `.ci/resources.py`: every hostile shape ends in the scan at about
 //! 1.3× the file, and `gen` at the limits, read in pieces, peaks at 30 MB.
 
 use super::{line_column, parse_issue, ScenarioError};

@@ -1,22 +1,43 @@
 #!/usr/bin/env python3
-"""Peak memory of every file reader on hostile input (issue 12, point 4):
-TOML and JSON scenarios (`validate`), a plan (`check S P`), a campaign
-shard (`falsify S P --merge`) and a certificate (`report`), each made of
-the shapes that cost the most per input byte (tiny objects, tiny numbers,
-tables, arrays of arrays), near the reader's size limit. Usage:
-`reader_memory.py TUBECERT WORKDIR [CASE...]`. Prints the peak resident size
-per case and exits 1 if one is above 4x the file size plus 64 MiB (a small
-multiple of the input),
-or if the exit code is not 1 or 2 (a refusal; never a panic or a kill), or
-not 0 for the valid files of VALID (read, validated and hashed).
-`report` presents what it can read, and `extract` writes what it can, so
-their cases must exit 0, 1 or 2 (REPORTS; a hostile certificate is still a
-report), held to the same bound."""
+"""The standing resource harness (issue 24 item 4; issue 12 point 4): every
+command on hostile inputs generated here, each run under an address-space
+limit and a CPU limit. Usage: `resources.py TUBECERT WORKDIR [CASE...]`.
+
+Two kinds of case:
+
+- READERS: every file reader (TOML and JSON scenarios for `validate`, a plan
+  for `check S P`, a campaign shard for `falsify --merge`, an import, a
+  counterexample for `--replay`, certificates for `report`, `extract` and
+  `verify`, DSSE envelopes), each made of the shapes that cost the most per
+  input byte (tiny objects, tiny numbers, tables, arrays of arrays), near
+  the reader's size limit;
+- WORK: commands whose work a small input can multiply: long horizons, many
+  windows, obstacles, segments and hull points, high degree, huge `--cases`
+  (falsify, certify, gate), and every other command once (plan, gen,
+  import, keygen, attest, extract, report, demo, schema).
+
+Each run has `RLIMIT_AS` = 4x the size of its input files + 64 MiB (a case
+may document another bound: `Case.address_space`) and `RLIMIT_CPU` =
+`Case.cpu` seconds (default 30), with `MALLOC_ARENA_MAX=1` (glibc's
+per-thread arenas reserve 64 MiB of address space each, which is not
+memory used). A case passes when the command exits cleanly with one of its
+codes (0-3; never a signal: an allocation refused by the limit aborts, the
+CPU limit sends SIGXCPU), says why when it does not exit 0 (a named message
+on stdout or stderr, never `panicked`), and for WORK cases within `Case.seconds` of wall
+time. The peak resident size is printed too.
+
+PENDING (below) lists the WORK cases that wait on the whole-check budget and
+the bounded bulk sweep (issue 24 items 1-2): they run and are reported with
+their figures, marked PENDING, and do not fail the harness. Delete a name
+from PENDING to make it fatal. Exit 1 if any other case fails."""
 import json
 import os
+import resource
+import signal
 import shutil
 import subprocess
 import sys
+import threading
 import time
 
 LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
@@ -479,53 +500,311 @@ def cases(tubecert: str):
     ]
 
 
-def main() -> int:
-    if sys.argv[1] == "--make":  # a child writes one file
-        name, path = sys.argv[2:4]
-        make = next(m for n, m, _, _ in cases("") if n == name)
-        with open(path, "w") as f:
-            f.write(make())
-        return 0
-    tubecert, work = sys.argv[1:3]
-    os.environ["TUBECERT"] = tubecert  # for the child that runs `gen`
-    only = set(sys.argv[3:])
-    failed = 0
-    for name, _, ext, command in cases(tubecert):
-        if only and name not in only:
-            continue
-        path = f"{work}/hostile-{name}.{ext}"
-        # Made by a child: a child's peak (ru_maxrss) starts from its
-        # parent's resident size at fork, so this process stays small.
-        subprocess.run([sys.executable, __file__, "--make", name, path], check=True)
-        size = os.path.getsize(path)
-        start = time.monotonic()
-        with open(f"{path}.out", "w") as out:
-            child = subprocess.Popen(command(path), stdout=out, stderr=subprocess.STDOUT)
-            _, status, usage = os.wait4(child.pid, 0)  # this child's own peak
-        seconds = time.monotonic() - start
-        code = os.waitstatus_to_exitcode(status)
-        said = " ".join(open(f"{path}.out", errors="replace").read().split())
-        peak = usage.ru_maxrss * 1024
-        limit = LIMIT_FACTOR * size + LIMIT_EXTRA
+# ---------------------------------------------------------------- WORK cases
+
+# Waiting on issue 24 items 1-2 (K1: the whole-check budget, the bounded bulk
+# sweep): run, reported with their figures, not fatal. Delete a name here to
+# make it fatal once the budget lands.
+PENDING = {
+    "check-windows-touching-100": "issue 24 item 1 (whole-check budget)",
+    "certify-windows-touching-100": "issue 24 item 1 (whole-check budget)",
+    "check-segments-2x10000-h1e9": "issue 24 item 2 (bounded bulk sweep)",
+    "check-segments-2x40000-h1e9": "issue 24 item 2 (bounded bulk sweep)",
+    "check-agents-1000x30-h1e6": "issue 24 item 2 (bounded bulk sweep)",
+}
+
+HEAD2 = {"format": "tubecert-scenario/v1", "dimension": 2}
+AGENT_DEFAULTS = {"radius": 0.0, "disturbance": 0.0, "min_width": 0.01,
+                  "dynamics": {"model": "single_integrator"}, "controller": {"gain": 1.0}}
+
+
+def scenario_json(name, horizon, agents, arena=1000.0, obstacles=()):
+    return json.dumps(dict(HEAD2, name=name, horizon=horizon, clearance=0.0,
+                           arena={"lo": [-arena, -arena], "hi": [arena, arena]},
+                           defaults=dict(AGENT_DEFAULTS, deadline=horizon),
+                           agents=agents, obstacles=list(obstacles)))
+
+
+def plan_json(scenario, horizon, tubes):
+    return json.dumps({"format": "tubecert-plan/v1", "scenario": scenario, "horizon": horizon,
+                       "tubes": tubes}, separators=(",", ":"))
+
+
+def still_segments(lo, hi, horizon, count):
+    """`count` segments of a still box over [0, horizon]."""
+    cut = [horizon * k / count for k in range(count)] + [horizon]
+    return [{"t0": cut[k], "t1": cut[k + 1], "lower": [[x] for x in lo], "upper": [[x] for x in hi]}
+            for k in range(count)]
+
+
+def agent(name, lo, hi):
+    return {"name": name, "start": {"lo": lo, "hi": hi}, "target": {"lo": lo, "hi": hi}}
+
+
+def windows_touching(n):
+    """One agent with `n` windows of one box and a one-segment tube whose
+    upper x bound, of degree 32, lies within an ulp of the windows' closed
+    upper edge all along (coefficients one ulp above and below it in turn):
+    the review's shape, where every window spent the whole per-obligation
+    budget (1,850 slabs, 3 s)."""
+    import math
+    horizon = float(n + 2)
+    edge = 10.0
+    ulp = math.ulp(edge)
+    top = [edge + (ulp if j % 2 else -ulp) for j in range(33)]
+    windows = [{"box": {"lo": [-5.0, -5.0], "hi": [edge, 5.0]}, "from": float(k), "to": k + 0.5}
+               for k in range(1, n + 1)]
+    a = agent("a", [-1.0, -1.0], [-0.5, -0.5])
+    a["windows"] = windows
+    sc = scenario_json("windows", horizon, [a], arena=100.0)
+    tube = {"agent": "a", "segments": [{"t0": 0.0, "t1": horizon, "lower": [[-1.0], [-1.0]],
+                                        "upper": [top, [1.0]]}]}
+    return sc, plan_json("windows", horizon, [tube])
+
+
+def segment_flood(agents, segments, horizon):
+    """`agents` still boxes 2 m apart on a line, each a tube of `segments`
+    segments over a long horizon: the review's bulk-sweep shapes."""
+    boxes = [([3.0 * i, 0.0], [3.0 * i + 1.0, 1.0]) for i in range(agents)]
+    arena = 3.0 * agents + 10
+    sc = scenario_json("flood", horizon, [agent(f"a{i}", lo, hi) for i, (lo, hi) in enumerate(boxes)],
+                       arena=arena)
+    tubes = [{"agent": f"a{i}", "segments": still_segments(lo, hi, horizon, segments)}
+             for i, (lo, hi) in enumerate(boxes)]
+    return sc, plan_json("flood", horizon, tubes)
+
+
+def hull_scenario(points):
+    """One agent beside a convex obstacle of `points` points on a circle."""
+    import math
+    pts = [[50 + 10 * math.cos(2 * math.pi * k / points), 50 + 10 * math.sin(2 * math.pi * k / points)]
+           for k in range(points)]
+    sc = scenario_json("hull", 10.0, [agent("a", [1.0, 1.0], [2.0, 2.0])], arena=100.0,
+                       obstacles=[{"name": "h", "convex": {"points": pts}}])
+    tube = {"agent": "a", "segments": still_segments([1.0, 1.0], [2.0, 2.0], 10.0, 1)}
+    return sc, plan_json("hull", 10.0, [tube])
+
+
+def high_degree():
+    """Two agents whose degree-32 bounds wiggle side by side."""
+    import math
+    wig = [1.0 + 0.01 * math.sin(i) for i in range(33)]
+    sc = scenario_json("degree", 10.0, [agent("a", [0.0, 0.0], [0.5, 0.5]),
+                                        agent("b", [1.5, 0.0], [2.0, 0.5])], arena=100.0)
+    tubes = [{"agent": "a", "segments": [{"t0": 0.0, "t1": 10.0, "lower": [[0.0], [0.0]],
+                                          "upper": [wig, [1.0]]}]},
+             {"agent": "b", "segments": [{"t0": 0.0, "t1": 10.0, "lower": [[x + 5e-16 for x in wig], [0.0]],
+                                          "upper": [[2.5], [1.0]]}]}]
+    return sc, plan_json("degree", 10.0, tubes)
+
+
+def long_horizon_scenario(horizon):
+    """Two agents swapping over a long horizon (planned by `plan`)."""
+    return scenario_json("long", horizon, [
+        {"name": "a", "start": {"lo": [0.0, 0.0], "hi": [1.0, 1.0]},
+         "target": {"lo": [8.0, 8.0], "hi": [9.0, 9.0]}},
+        {"name": "b", "start": {"lo": [8.0, 0.0], "hi": [9.0, 1.0]},
+         "target": {"lo": [0.0, 8.0], "hi": [1.0, 9.0]}}], arena=20.0)
+
+
+def many_obstacles(n):
+    """Two agents and `n` small box obstacles off their way."""
+    obstacles = [{"name": f"o{k}", "box": {"lo": [20.0 + 2 * (k % 100), 20.0 + 2 * (k // 100)],
+                                            "hi": [20.5 + 2 * (k % 100), 20.5 + 2 * (k // 100)]}}
+                 for k in range(n)]
+    return scenario_json("obstacles", 20.0, [
+        {"name": "a", "start": {"lo": [0.0, 0.0], "hi": [1.0, 1.0]},
+         "target": {"lo": [8.0, 8.0], "hi": [9.0, 9.0]}}], arena=300.0, obstacles=obstacles)
+
+
+def cert_and_key(work):
+    """The golden certificate's test key (for attest) is committed."""
+    return f"{ROOT}/certificates/TEST-ONLY-signing-key.pem"
+
+
+class Case:
+    """One run: `files` maps a file key to a maker of its text (made by a
+    child process); `argv(paths, work)` gives the command."""
+
+    def __init__(self, name, files, argv, codes, cpu=30, seconds=None, address_space=None,
+                 words=None):
+        self.name, self.files, self.argv, self.codes = name, files, argv, codes
+        self.cpu, self.seconds, self.address_space, self.words = cpu, seconds, address_space, words
+
+
+def reader_cases(tubecert):
+    out = []
+    for name, make, ext, command in cases(tubecert):
         if name in VALID:
             codes = (0,)
         elif name.startswith(REPORTS):
             codes = (0, 1, 2)
         else:
             codes = (1, 2)
-        ok = code in codes and peak <= limit
-        mark = "ok" if ok else "FAIL"
-        print(f"{mark} {name}: {size / 1e6:.1f} MB, peak {peak / 1e6:.0f} MB ({peak / size:.1f}x), "
-              f"{seconds:.1f} s, exit {code}: {said[:150]}", flush=True)
+        out.append(Case(name, {ext: make}, lambda p, w, c=command, e=ext: c(p[e]), codes))
+    # Certificates with ~60 MB of tiny objects where a forger can put them
+    # (an unknown member, a free-form detail): rejected, never built as a tree.
+    out.append(Case("verify-unknown-member", {"json": cert_junk},
+                    lambda p, w: [tubecert, "verify", p["json"], "--pubkey", PUBKEY], (1,),
+                    words="REJECTED"))
+    out.append(Case("verify-detail-member", {"json": cert_detail},
+                    lambda p, w: [tubecert, "verify", p["json"], "--pubkey", PUBKEY], (1,),
+                    words="REJECTED"))
+    return out
+
+
+def work_cases(tubecert):
+    t = tubecert
+    key = f"{ROOT}/certificates/TEST-ONLY-signing-key.pem"
+    sc, pl = "scenario.json", "plan.json"
+
+    def pair(make):
+        return {sc: lambda: make()[0], pl: lambda: make()[1]}
+
+    return [
+        # Huge --cases: memory independent of the count, the limit bounds the run.
+        Case("falsify-cases-1e8-time-limit-2", {"scenario.toml": lambda: open(SCENARIO).read()},
+             lambda p, w: [t, "falsify", p["scenario.toml"], PLAN, "--cases", "100000000", "--time-limit", "2"],
+             (3,), seconds=15, words="time limit reached"),
+        Case("falsify-cases-above-maximum", {"scenario.toml": lambda: open(SCENARIO).read()},
+             lambda p, w: [t, "falsify", p["scenario.toml"], PLAN, "--cases", "4000000000"], (2,),
+             seconds=5, words="--cases"),
+        Case("certify-cases-above-maximum", {"scenario.toml": lambda: open(SCENARIO).read()},
+             lambda p, w: [t, "certify", p["scenario.toml"], "--plan", PLAN, "--key", key, "-o",
+                           f"{w}/c.json", "--cases", "4000000000"], (2,), seconds=5, words="--cases"),
+        Case("gate-cases-above-maximum", {"scenario.toml": lambda: open(SCENARIO).read()},
+             lambda p, w: [t, "gate", p["scenario.toml"], "--unsigned", "--cases", "4000000000"], (2,),
+             seconds=5, words="--cases"),
+        # Many windows touching their edges (the review: 100 windows, 325 s).
+        Case("check-windows-touching-100", pair(lambda: windows_touching(100)),
+             lambda p, w: [t, "check", p[sc], p[pl]], (0, 1, 3), cpu=5, seconds=20),
+        Case("certify-windows-touching-100", pair(lambda: windows_touching(100)),
+             lambda p, w: [t, "certify", p[sc], "--plan", p[pl], "--key", key, "-o",
+                           f"{w}/windows.cert.json", "--cases", "1"], (0, 1, 3), cpu=5, seconds=20),
+        # Segment floods over long horizons (the review: 27 s and 2.9 GB; SIGABRT; 140 s, 4.35 GB).
+        Case("check-segments-2x10000-h1e9", pair(lambda: segment_flood(2, 10_000, 1e9)),
+             lambda p, w: [t, "check", p[sc], p[pl]], (0, 1, 3), cpu=20, seconds=20),
+        Case("check-segments-2x40000-h1e9", pair(lambda: segment_flood(2, 40_000, 1e9)),
+             lambda p, w: [t, "check", p[sc], p[pl]], (0, 1, 3), cpu=20, seconds=20),
+        Case("check-agents-1000x30-h1e6", pair(lambda: segment_flood(1000, 30, 1e6)),
+             lambda p, w: [t, "check", p[sc], p[pl]], (0, 1, 3), cpu=20, seconds=20),
+        # Hull points, high degree (the per-obligation budget).
+        Case("check-hull-1000-points", pair(lambda: hull_scenario(1000)),
+             lambda p, w: [t, "check", p[sc], p[pl]], (0, 1, 3), seconds=30),
+        Case("check-degree-32", pair(high_degree),
+             lambda p, w: [t, "check", p[sc], p[pl]], (0, 1, 3), seconds=30),
+        # Long horizons and many obstacles through the producers.
+        Case("plan-horizon-1e9", {sc: lambda: long_horizon_scenario(1e9)},
+             lambda p, w: [t, "plan", p[sc], "-o", f"{w}/long.plan.json"], (0, 1, 2), seconds=30),
+        Case("plan-obstacles-10000", {sc: lambda: many_obstacles(10_000)},
+             lambda p, w: [t, "plan", p[sc], "-o", f"{w}/obstacles.plan.json"], (0, 1, 2), seconds=30),
+        Case("falsify-horizon-1e9", pair(lambda: segment_flood(2, 10, 1e9)),
+             lambda p, w: [t, "falsify", p[sc], p[pl], "--cases", "2", "--time-limit", "2"],
+             (0, 1, 3), seconds=30),
+        # Every other command once, on small inputs.
+        Case("gen-limits", {}, lambda p, w: [t, "gen", "--agents", "10000", "--obstacles", "10000",
+                                             "--dim", "3", "-o", f"{w}/gen.toml"], (0,), seconds=30,
+             address_space=256 << 20),
+        Case("import-bundled", {"json": lambda: open(IMPORT).read()},
+             lambda p, w: [t, "import", p["json"], "-o", f"{w}/imported.json"], (0, 1), seconds=10),
+        Case("keygen", {}, lambda p, w: [t, "keygen", "--out", f"{w}/keys", "--force"], (0,), seconds=5),
+        Case("attest-golden", {"json": lambda: open(CERT).read()},
+             lambda p, w: [t, "attest", p["json"], "--key", key, "-o", f"{w}/a.intoto.json"], (0,),
+             seconds=10),
+        Case("extract-golden", {"json": lambda: open(CERT).read()},
+             lambda p, w: [t, "extract", p["json"], "--scenario", f"{w}/x.s.json", "--plan",
+                           f"{w}/x.p.json"], (0,), seconds=10),
+        Case("report-golden-md", {"json": lambda: open(CERT).read()},
+             lambda p, w: [t, "report", p["json"], "-o", f"{w}/golden.md"], (0,), seconds=10),
+        Case("schema-certificate", {}, lambda p, w: [t, "schema", "certificate"], (0,), seconds=5),
+        Case("demo", {}, lambda p, w: [t, "demo", "--out", f"{w}/demo", "--cases", "10"], (0,),
+             cpu=60, seconds=60),
+    ]
+
+
+def all_cases(tubecert):
+    return reader_cases(tubecert) + work_cases(tubecert)
+
+
+def limits(case, size):
+    address_space = case.address_space or LIMIT_FACTOR * size + LIMIT_EXTRA
+
+    def apply():
+        resource.setrlimit(resource.RLIMIT_AS, (address_space, address_space))
+        resource.setrlimit(resource.RLIMIT_CPU, (case.cpu, case.cpu + 5))
+    return address_space, apply
+
+
+def main() -> int:
+    if sys.argv[1] == "--make":  # a child writes one file
+        name, key, path = sys.argv[2:5]
+        make = next(c for c in all_cases("") if c.name == name).files[key]
+        with open(path, "w") as f:
+            f.write(make())
+        return 0
+    tubecert, work = sys.argv[1:3]
+    os.environ["TUBECERT"] = tubecert  # for the child that runs `gen`
+    only = set(sys.argv[3:])
+    failed, pending = [], []
+    clock = time.monotonic()
+    for case in all_cases(tubecert):
+        if only and case.name not in only:
+            continue
+        wdir = f"{work}/{case.name}"
+        os.makedirs(wdir, exist_ok=True)
+        paths = {}
+        for key in case.files:
+            ext = key.rsplit(".", 1)[-1]
+            paths[key] = f"{wdir}/hostile-{case.name}.{key if '.' in key else ext}"
+            # Made by a child: a child's peak (ru_maxrss) starts from its
+            # parent's resident size at fork, so this process stays small.
+            subprocess.run([sys.executable, __file__, "--make", case.name, key, paths[key]], check=True)
+        size = sum(os.path.getsize(p) for p in paths.values())
+        address_space, apply = limits(case, size)
+        env = dict(os.environ, MALLOC_ARENA_MAX="1")
+        start = time.monotonic()
+        with open(f"{wdir}/out", "w") as out:
+            child = subprocess.Popen(case.argv(paths, wdir), stdout=out, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, preexec_fn=apply, env=env)
+            # A child stuck without using CPU (the CPU limit cannot end it).
+            watchdog = threading.Timer(3 * (case.seconds or case.cpu) + 30, child.kill)
+            watchdog.start()
+            _, status, usage = os.wait4(child.pid, 0)  # this child's own peak
+            watchdog.cancel()
+        seconds = time.monotonic() - start
+        cpu = usage.ru_utime + usage.ru_stime
+        said = " ".join(open(f"{wdir}/out", errors="replace").read().split())
+        peak = usage.ru_maxrss * 1024
+        why = []
+        if os.WIFSIGNALED(status):
+            why.append(f"killed by signal {signal.Signals(os.WTERMSIG(status)).name}")
+            code = None
+        else:
+            code = os.waitstatus_to_exitcode(status)
+            if code not in case.codes:
+                why.append(f"exit {code}, expected {'/'.join(map(str, case.codes))}")
+        if "panicked" in said or "memory allocation of" in said:
+            why.append("a panic or an aborted allocation")
+        elif not said and code != 0:
+            why.append("no named message")
+        if case.words and case.words not in said:
+            why.append(f"the message does not say {case.words!r}")
+        if peak > address_space:
+            why.append("peak above the bound")
+        if case.seconds is not None and seconds > case.seconds:
+            why.append(f"{seconds:.1f} s of wall time, bound {case.seconds} s")
+        mark = "ok" if not why else ("PENDING" if case.name in PENDING else "FAIL")
+        note = f" [{PENDING[case.name]}]" if case.name in PENDING else ""
+        print(f"{mark} {case.name}{note}: input {size / 1e6:.2f} MB, address space {address_space >> 20} MiB, "
+              f"peak {peak / 1e6:.0f} MB, {seconds:.1f} s wall, {cpu:.1f} s CPU, exit "
+              f"{code if code is not None else '-'}{': ' + '; '.join(why) if why else ''}: {said[:160]}",
+              flush=True)
         if not os.environ.get("KEEP"):
-            os.remove(path)
-            for output in (".html", ".s.json", ".p.json", ".plan.json"):
-                if os.path.exists(path + output):
-                    os.remove(path + output)  # a report's, extract's or import's
-            if os.path.isdir(path + ".cx"):
-                shutil.rmtree(path + ".cx")
-        if not ok:
-            failed += 1
+            shutil.rmtree(wdir, ignore_errors=True)
+        if why:
+            (pending if case.name in PENDING else failed).append(case.name)
+    print(f"resources: {len(failed)} failed, {len(pending)} pending on issue 24 items 1-2 "
+          f"({', '.join(pending) or 'none'}), {time.monotonic() - clock:.0f} s")
     return 1 if failed else 0
 
 
