@@ -4,35 +4,14 @@
 //! written short at every magnitude.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{s, text, tubecert};
 use tubecert::cert::keys;
 
-fn tubecert(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tubecert"))
-        .args(args)
-        .env_remove("TUBECERT_KEY")
-        .output()
-        .expect("the binary runs")
-}
-
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tubecert-messages-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
+    cli::tmpdir("messages", name)
 }
 
 const SCENARIO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/head-on-swap.toml");

@@ -5,26 +5,14 @@
 //! bidirectional characters never reach a terminal, a CI log or a JUnit
 //! file raw.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
 
-fn tubecert(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tubecert"))
-        .args(args)
-        .env_remove("TUBECERT_KEY")
-        .output()
-        .expect("the binary runs")
-}
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{s, tubecert};
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tubecert-outputs-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    cli::tmpdir("outputs", name)
 }
 
 const SCENARIO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/head-on-swap.toml");
