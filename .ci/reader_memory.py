@@ -398,7 +398,10 @@ def cases(tubecert: str):
     validate = lambda p: [tubecert, "validate", p]
     check = lambda p: [tubecert, "check", SCENARIO, p]
     merge = lambda p: [tubecert, "falsify", SCENARIO, PLAN, "--merge", p, "--quiet"]
-    report = lambda p: [tubecert, "report", p, "-o", p + ".html"]
+    # `report` verifies first (a hostile file is rejected, linearly), then
+    # renders what it can read under the NOT VERIFIED banner.
+    report = lambda p: [tubecert, "report", p, "--pubkey", PUBKEY, "--render-unverified",
+                        "-o", p + ".html"]
     imports = lambda p: [tubecert, "import", p, "-o", p + ".plan.json"]
     replay = lambda p: [tubecert, "falsify", SCENARIO, PLAN, "--replay", p]
     verify = lambda p: [tubecert, "verify", "--pubkey", PUBKEY, p]

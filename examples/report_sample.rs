@@ -15,7 +15,7 @@ use std::time::Instant;
 #[path = "../tests/support/sample.rs"]
 mod sample;
 use sample::{certificate, Sample};
-use tubecert::report::{render_html, render_markdown, MarkdownOptions};
+use tubecert::report::{render_html, render_markdown, MarkdownOptions, Verification};
 
 fn main() -> anyhow::Result<()> {
     let dir = PathBuf::from(
@@ -37,15 +37,19 @@ fn main() -> anyhow::Result<()> {
             serde_json::to_string_pretty(&cert)?,
         )?;
         let t = Instant::now();
-        let html = render_html(&cert.to_string())?;
+        // The samples are unsigned: shown as not verified.
+        let unsigned = Verification::not_verified("a sample certificate, not signed");
+        let html = render_html(&cert.to_string(), &unsigned)?;
         let html_time = t.elapsed();
         std::fs::write(dir.join(format!("{name}.html")), &html)?;
         let t = Instant::now();
         let md = render_markdown(
             &cert.to_string(),
+            &unsigned,
             &MarkdownOptions {
                 figure_stem: name.to_string(),
                 html_link: None,
+                figure_base_url: None,
             },
         )?;
         let md_time = t.elapsed();

@@ -9,7 +9,7 @@ use serde_json::Value;
 #[path = "support/sample.rs"]
 mod sample;
 use sample::{certificate, Sample};
-use tubecert::report::{render_html, render_markdown, MarkdownOptions};
+use tubecert::report::{render_html, render_markdown, MarkdownOptions, Verification};
 
 const PIECES: [&str; 12] = [
     "`code`",
@@ -58,11 +58,17 @@ fn live_md(md: &str) -> String {
     out
 }
 
+/// The samples are unsigned: rendered as not verified.
+fn unsigned() -> Verification {
+    Verification::not_verified("a sample certificate, not signed by a given key")
+}
+
 fn check(payload: &str) -> Result<(), TestCaseError> {
     for sample in [Sample::Refuted2d, Sample::Certified3d] {
         let mut cert = certificate(sample);
         poison(&mut cert, payload, "");
-        let md = render_markdown(&cert.to_string(), &MarkdownOptions::default()).expect("renders");
+        let md = render_markdown(&cert.to_string(), &unsigned(), &MarkdownOptions::default())
+            .expect("renders");
         let live = live_md(&md.text);
         for bad in [
             "<img", "<script", "](http", "`code`", "\r", "\u{1b}", "www.evil", "&lt;",
@@ -79,7 +85,7 @@ fn check(payload: &str) -> Result<(), TestCaseError> {
             let n = line.matches('|').count();
             prop_assert!(n == 4 || n == 5, "row with {} pipes: {:?}", n, line);
         }
-        let html = render_html(&cert.to_string()).expect("renders");
+        let html = render_html(&cert.to_string(), &unsigned()).expect("renders");
         for bad in ["<img", "<script", "\u{1b}", "\r"] {
             prop_assert!(
                 !html.contains(bad),

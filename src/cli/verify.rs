@@ -63,6 +63,15 @@ pub struct Args {
     /// Print nothing for certificates that verify as certified.
     #[arg(long)]
     pub quiet: bool,
+    /// What is checked beyond the signature and the witnesses.
+    #[command(flatten)]
+    pub checks: Checks,
+}
+
+/// The re-derivation and policy flags of `verify`, also taken by `report`
+/// (which verifies before it renders).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct Checks {
     /// Also re-derive every obligation from scratch (full search with
     /// exactly the recorded checker settings, read strictly); it must agree
     /// with the certificate.
@@ -94,7 +103,7 @@ pub struct Args {
 }
 
 /// The policy of the flags and the policy file.
-fn policy_of(args: &Args) -> anyhow::Result<Policy> {
+pub(crate) fn policy_of(args: &Checks) -> anyhow::Result<Policy> {
     let mut p = match &args.policy {
         None => Policy::default(),
         Some(path) => {
@@ -142,7 +151,7 @@ fn policy_of(args: &Args) -> anyhow::Result<Policy> {
 }
 
 /// The outcome for one file.
-enum Outcome {
+pub(crate) enum Outcome {
     Unreadable(String),
     Envelope(crate::cert::attest::AttestError),
     Rejected(Rejection),
@@ -204,7 +213,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     if dumping && args.certificates.len() != 1 {
         anyhow::bail!("--dump-canonical and --dump-signature take exactly one certificate");
     }
-    let policy = policy_of(&args)?;
+    let policy = policy_of(&args.checks)?;
     let mut keys = Vec::with_capacity(args.pubkeys.len());
     for p in &args.pubkeys {
         keys.push(keys::read_public_key(p).context("reading a --pubkey")?);
@@ -233,7 +242,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 }
                 // An envelope's certificate must be signed by the envelope's key.
                 let trusted = signer.map_or(keys.clone(), |k| vec![k]);
-                verify_one(&text, &trusted, args.full, &policy)
+                verify_one(&text, &trusted, args.checks.full, &policy)
             }
         };
         exit = exit.worst(outcome.exit());
@@ -258,7 +267,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
 }
 
 /// Verifies one certificate's text, then applies the policy.
-fn verify_one(
+pub(crate) fn verify_one(
     text: &str,
     keys: &[ed25519_dalek::VerifyingKey],
     full: bool,

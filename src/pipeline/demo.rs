@@ -147,14 +147,21 @@ pub fn run(dir: &Path, cases: u32) -> Result<Demo, DemoError> {
     write(&files.body, body)?;
     write(&files.signature, sig)?;
 
-    // 7. Report.
-    let html = report::render_html(&text).context("rendering the report")?;
+    // 7. Report, under the banner of what verification said (with the
+    // demo's public key).
+    let standing = match &verified {
+        Ok(v) => report::Verification::verified(v, "no policy given"),
+        Err(r) => report::Verification::rejected(r),
+    };
+    let html = report::render_html(&text, &standing).context("rendering the report")?;
     write(&files.report, html)?;
     let md = report::render_markdown(
         &text,
+        &standing,
         &MarkdownOptions {
             figure_stem: "report".into(),
             html_link: None,
+            figure_base_url: None,
         },
     )
     .context("rendering the Markdown summary")?;

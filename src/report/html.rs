@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 use serde_json::Value;
 
 use super::plot::{colour_hex, short};
+use super::verification::{Standing, Verification};
 use super::view::{
     CertView, ObView, UploadedView, MAX_KINDS, MAX_QUIET_ROUNDS, MAX_UPLOADED_LISTED,
 };
@@ -21,6 +22,14 @@ code,pre{font-family:ui-monospace,Menlo,Consolas,monospace;font-size:.88em}pre{b
 td.v-certified,td.v-refuted,td.v-falsified,td.v-inconclusive,td.v-unknown{color:#fff;font-weight:bold}
 .banner{background:#fdecea;border:3px solid #c62828;border-radius:6px;padding:10px 16px;margin:14px 0}
 .banner h2{color:#c62828;border:none;margin:4px 0}
+.standing{border-radius:6px;padding:10px 16px;margin:14px 0;border:3px solid}.standing h2{border:none;margin:2px 0;font-size:1.35em}
+.standing p{margin:4px 0}.standing table{font-size:.92em}
+.s-certified{background:#e8f5ec;border-color:#1a7f37}.s-certified h2{color:#1a7f37}
+.s-refuted,.s-falsified{background:#fdecea;border-color:#c62828}.s-refuted h2,.s-falsified h2{color:#c62828}
+.s-inconclusive{background:#fff4e5;border-color:#b26a00}.s-inconclusive h2{color:#8a5200}
+.s-conditions-fail{background:#f3e8fd;border-color:#7b1fa2}.s-conditions-fail h2{color:#7b1fa2}
+.s-not-verified{background:repeating-linear-gradient(135deg,#fdecea 0 18px,#f9d6d2 18px 36px);border-color:#b00020;border-width:4px}.s-not-verified h2{color:#b00020}
+.nv-strip{background:#b00020;color:#fff;font-weight:bold;padding:3px 10px;border-radius:3px;margin:4px 0 8px}
 .note{color:#555;font-style:italic}.warn{background:#fff4e5;border-left:4px solid #b26a00;padding:6px 10px}
 figure{margin:12px 0}figcaption{font-size:.9em;color:#444}figure svg{max-width:100%;height:auto;border:1px solid #eee}
 .swatch{display:inline-block;width:12px;height:12px;border-radius:2px;margin-right:4px;vertical-align:middle}
@@ -410,7 +419,7 @@ fn banner(o: &mut String, view: &CertView) {
 }
 
 /// The whole page.
-pub(crate) fn render(view: &CertView, figs: &Figures) -> String {
+pub(crate) fn render(view: &CertView, figs: &Figures, verification: &Verification) -> String {
     let mut o = String::with_capacity(1 << 16);
     let name = view
         .scenario
@@ -422,13 +431,20 @@ pub(crate) fn render(view: &CertView, figs: &Figures) -> String {
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>tubecert report: {}</title>\n<style>{CSS}</style>\n</head>\n<body>\n",
         esc(&name)
     );
+    let shown_verdict = if verification.is_verified() {
+        badge(&view.verdict)
+    } else {
+        format!(
+            "<span class=\"verdict v-unknown\">NOT VERIFIED (claims {})</span>",
+            esc(&view.verdict)
+        )
+    };
     let _ = write!(
         o,
-        "<h1>tubecert certificate report: {} {}</h1>",
+        "<h1>tubecert certificate report: {} {shown_verdict}</h1>",
         esc(&name),
-        badge(&view.verdict)
     );
-    o.push_str("<p class=\"warn\">This report only presents the certificate; it verifies nothing. Verify the signature, the hashes and the witnesses with <code>tubecert verify</code> or <code>openssl</code> (commands in <a href=\"#signature\">Signature and re-verification</a>).</p>\n");
+    standing(&mut o, view, verification);
     o.push_str("<nav><a href=\"#summary\">Summary</a><a href=\"#arena\">Arena</a><a href=\"#tubes\">Tubes</a><a href=\"#negotiation\">Negotiation</a><a href=\"#obligations\">Obligations</a><a href=\"#side-conditions\">Side conditions</a><a href=\"#falsification\">Falsification</a><a href=\"#checker\">Checker</a><a href=\"#signature\">Signature</a></nav>\n");
     banner(&mut o, view);
     summary(&mut o, view);
@@ -445,9 +461,48 @@ pub(crate) fn render(view: &CertView, figs: &Figures) -> String {
         None => o.push_str("<p class=\"note\">Not recorded.</p>"),
     }
     o.push_str("\n</section>\n");
-    signature(&mut o, view);
+    signature(&mut o, view, verification);
+    if !verification.is_verified() {
+        // The reason under every heading, so no part of the page (nor a
+        // screenshot of it) reads as a verified report.
+        let strip = format!(
+            "<p class=\"nv-strip\">{}</p>\n",
+            esc(&verification.headline())
+        );
+        o = o.replace("</h2>\n", &format!("</h2>\n{strip}"));
+    }
     o.push_str("</body>\n</html>\n");
     o
+}
+
+/// The verification banner: the verifier's standing, never the file's
+/// claim ([`Verification`]).
+fn standing(o: &mut String, view: &CertView, v: &Verification) {
+    let name = v.standing.name();
+    let _ = write!(
+        o,
+        "<div class=\"standing s-{name}\" id=\"verification\" data-standing=\"{name}\">\n<h2>{}</h2>\n<p>{}</p>\n",
+        esc(&v.headline()),
+        esc(v.standing.meaning())
+    );
+    if v.standing == Standing::NotVerified {
+        let _ = writeln!(
+            o,
+            "<p>The file claims the verdict <b>{}</b>. Verify it with <code>tubecert verify CERT.json --pubkey PUB.pem</code> before relying on anything below.</p>",
+            esc(&view.verdict)
+        );
+    } else {
+        o.push_str("<table>");
+        let row = |o: &mut String, k: &str, x: Option<&str>| {
+            let _ = write!(o, "<tr><th>{k}</th><td>{}</td></tr>", esc(x.unwrap_or("—")));
+        };
+        row(o, "signed by (a given key)", v.key_id.as_deref());
+        row(o, "witnesses", v.witnesses.as_deref());
+        row(o, "policy", v.policy.as_deref());
+        row(o, "scenario sha256", view.scenario_sha256.as_deref());
+        o.push_str("</table>\n");
+    }
+    o.push_str("</div>\n");
 }
 
 /// "What this certificate proves" and "What was tested"
@@ -844,7 +899,7 @@ fn falsification(o: &mut String, view: &CertView, figs: &Figures) {
     o.push_str("</section>\n");
 }
 
-fn signature(o: &mut String, view: &CertView) {
+fn signature(o: &mut String, view: &CertView, v: &Verification) {
     o.push_str("<section id=\"signature\">\n<h2>Signature and re-verification</h2>\n<table>");
     let s = view.signature.as_ref();
     let row = |o: &mut String, k: &str, v: Option<&str>| {
@@ -863,7 +918,11 @@ fn signature(o: &mut String, view: &CertView) {
     if s.is_none() {
         o.push_str("<p class=\"warn\">This certificate is <b>not signed</b>.</p>\n");
     }
-    o.push_str("<p>Nothing above has been checked by this report. The key id is only a hint: trust the public key you were given, not the one the certificate names.</p>\n");
+    if v.is_verified() {
+        o.push_str("<p>This report was rendered after <code>tubecert verify</code>'s checks passed with the public key given to <code>tubecert report</code> (see the banner at the top). To re-check it yourself:</p>\n");
+    } else {
+        o.push_str("<p class=\"warn\">This certificate was <b>not verified</b>. The key id above is only what the file claims: trust the public key you were given, not the one the certificate names.</p>\n");
+    }
     o.push_str("<p>With tubecert (signature, hashes and every witness):</p>\n");
     o.push_str("<pre>tubecert verify CERT.json --pubkey PUB.pem</pre>\n");
     o.push_str("<p>With openssl (signature only): write the RFC 8785 canonical body, decode the signature, verify it.</p>\n");

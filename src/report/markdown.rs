@@ -4,6 +4,7 @@
 use std::fmt::Write as _;
 
 use super::plot::short;
+use super::verification::{Standing, Verification};
 use super::view::CertView;
 use super::{Figures, ReportError};
 
@@ -16,13 +17,19 @@ const MAX_MD_MARGINS: usize = 5;
 /// Where the Markdown summary's figure links point.
 #[derive(Debug, Clone, Default)]
 pub struct MarkdownOptions {
-    /// File-name stem of the figure files written next to the Markdown file:
-    /// figures are linked as `<stem>-<figure id>.svg` (e.g.
-    /// `REPORT-arena-xy.svg`). Empty means `report`.
+    /// File-name stem of the figure files (with `figure_base_url`):
+    /// `<stem>-<figure id>.svg` (e.g. `REPORT-arena-xy.svg`). Empty means
+    /// `report`.
     pub figure_stem: String,
     /// If set, figures are linked as anchors of the HTML report at this
-    /// address (`<html_link>#fig-arena-xy`) and no figure files are returned.
+    /// absolute address (`<html_link>#fig-arena-xy`) and no figure files are
+    /// returned.
     pub html_link: Option<String>,
+    /// If set, figures are shown as images from this absolute base address
+    /// (`<base>/<stem>-arena-xy.svg`), and the figure files are returned to
+    /// be published there. Without it (or `html_link`) the Markdown links no
+    /// figure: it points to the HTML report instead.
+    pub figure_base_url: Option<String>,
 }
 
 /// A figure file that the Markdown links to.
@@ -63,11 +70,45 @@ fn line_md(line: &super::claims_text::Line) -> String {
         .collect()
 }
 
-fn icon(v: &str) -> &'static str {
-    match v {
-        "certified" => "✅",
-        "refuted" | "falsified" => "❌",
-        _ => "⚠️",
+fn icon(s: Standing) -> &'static str {
+    match s {
+        Standing::Certified => "✅",
+        Standing::Refuted | Standing::Falsified => "❌",
+        Standing::Inconclusive | Standing::ConditionsFail => "⚠️",
+        Standing::NotVerified => "⛔",
+    }
+}
+
+/// The verification banner: a heading with the verifier's standing and a
+/// quote saying what it means.
+fn standing_md(o: &mut String, view: &CertView, v: &Verification, name: &str) {
+    let _ = writeln!(
+        o,
+        "## {} {} · tubecert: {}\n",
+        icon(v.standing),
+        md_escape(&v.headline()),
+        md_escape(name)
+    );
+    let _ = write!(
+        o,
+        "> **{}** {}",
+        v.standing.headline(),
+        v.standing.meaning()
+    );
+    if v.is_verified() {
+        let _ = writeln!(
+            o,
+            " Signed by {} (a key given to the verifier); witnesses: {}; policy: {}.\n",
+            md_code(v.key_id.as_deref().unwrap_or("—")),
+            md_escape(v.witnesses.as_deref().unwrap_or("—")),
+            md_escape(v.policy.as_deref().unwrap_or("—"))
+        );
+    } else {
+        let _ = writeln!(
+            o,
+            " The file claims the verdict **{}**; verify it with `tubecert verify CERT.json --pubkey PUB.pem` before relying on anything below.\n",
+            md_escape(&view.verdict)
+        );
     }
 }
 
@@ -78,15 +119,17 @@ fn num(x: Option<f64>) -> String {
 /// Renders the Markdown summary of a certificate.
 pub fn render_markdown(
     cert: &str,
+    verification: &Verification,
     options: &MarkdownOptions,
 ) -> Result<MarkdownReport, ReportError> {
     crate::json::check_strict(cert)?;
-    render_markdown_checked(cert, options)
+    render_markdown_checked(cert, verification, options)
 }
 
 /// [`render_markdown`] of text already checked by `json::check_strict`.
 pub(crate) fn render_markdown_checked(
     cert: &str,
+    verification: &Verification,
     options: &MarkdownOptions,
 ) -> Result<MarkdownReport, ReportError> {
     let view = CertView::read(cert).map_err(ReportError::NotACertificate)?;
@@ -97,13 +140,7 @@ pub(crate) fn render_markdown_checked(
         .as_ref()
         .map(|s| s.name.clone())
         .unwrap_or_else(|_| "certificate".into());
-    let _ = writeln!(
-        o,
-        "## {} tubecert: {} is **{}**\n",
-        icon(&view.verdict),
-        md_escape(&name),
-        md_escape(&view.verdict)
-    );
+    standing_md(&mut o, &view, verification, &name);
     if let Ok(s) = &view.scenario {
         let _ = writeln!(
             o,
@@ -271,7 +308,13 @@ pub(crate) fn render_markdown_checked(
             let _ = writeln!(o, "- **not signed**");
         }
     }
-    // Figures: the arena and the counterexamples (per-agent figures are in the HTML report).
+    let _ = writeln!(
+        o,
+        "- re-check: `tubecert verify CERT.json --pubkey PUB.pem` (or `openssl pkeyutl -verify` on the body from `--dump-canonical`)"
+    );
+    // Figures: the arena and the counterexamples (per-agent figures are in
+    // the HTML report). Only absolute addresses are linked: a relative link
+    // is broken in a pull-request comment or a job summary.
     let stem = if options.figure_stem.is_empty() {
         "report"
     } else {
@@ -283,27 +326,36 @@ pub(crate) fn render_markdown_checked(
         .iter()
         .chain(figs.counterexamples.iter())
         .collect();
-    if !linked.is_empty() {
-        let _ = writeln!(o, "\n### Figures\n");
-        for f in linked {
-            let target = match &options.html_link {
-                Some(url) => format!("{url}#fig-{}", f.id),
-                None => {
-                    let file_name = format!("{stem}-{}.svg", f.id);
-                    files.push(super::markdown::FigureFile {
-                        file_name: file_name.clone(),
-                        svg: f.svg.clone(),
-                    });
-                    file_name
-                }
-            };
-            let _ = writeln!(o, "- [{}]({target})", md_escape(&f.title));
+    let _ = writeln!(o, "\n### Figures\n");
+    match (&options.figure_base_url, &options.html_link) {
+        (Some(base), _) if !linked.is_empty() => {
+            let base = base.trim_end_matches('/');
+            for f in linked {
+                let file_name = format!("{stem}-{}.svg", f.id);
+                let _ = writeln!(o, "![{}]({base}/{file_name})", md_escape(&f.title));
+                files.push(FigureFile {
+                    file_name,
+                    svg: f.svg.clone(),
+                });
+            }
+        }
+        (_, Some(url)) if !linked.is_empty() => {
+            for f in linked {
+                let _ = writeln!(o, "- [{}]({url}#fig-{})", md_escape(&f.title), f.id);
+            }
+        }
+        _ => {
+            let _ = writeln!(
+                o,
+                "The figures (arena, tubes over time, closest approach, counterexamples) are in the HTML report: `tubecert report CERT.json --pubkey PUB.pem -o report.html`, e.g. published as a CI artifact."
+            );
         }
     }
-    let _ = writeln!(
-        o,
-        "\nThis summary verifies nothing. Verify with `tubecert verify CERT.json --pubkey PUB.pem` (or `openssl pkeyutl -verify` on the body from `--dump-canonical`)."
-    );
+    if !verification.is_verified() {
+        // Every section says it too, so no excerpt reads as verified.
+        o = o.replace("\n### ", "\n### ⛔ NOT VERIFIED · ");
+        let _ = writeln!(o, "\n> ⛔ **{}**", md_escape(&verification.headline()));
+    }
     Ok(MarkdownReport {
         text: o,
         figures: files,

@@ -17,8 +17,14 @@
 //! picked out under plausible keys. A missing field is shown as absent,
 //! never an error.
 //!
-//! **The report verifies nothing.** It says so, and prints the commands that
-//! do: `tubecert verify CERT.json --pubkey PUB.pem`, or the `openssl` route on
+//! **Verify, then render.** The report itself verifies nothing: its caller
+//! (`tubecert report`, `tubecert demo`) runs the trusted verification first
+//! and passes what it said as a [`Verification`]; the page opens with that
+//! standing (certified, refuted, falsified, inconclusive, conditions-fail,
+//! each its own banner), and a certificate that did not verify is shown, if
+//! at all, under a red "NOT VERIFIED: reason" banner repeated under every
+//! heading. The page also prints the commands that re-check it:
+//! `tubecert verify CERT.json --pubkey PUB.pem`, or the `openssl` route on
 //! the canonical body.
 //!
 //! ## HTML
@@ -41,18 +47,22 @@
 //! arena figure samples fewer boxes per agent as the team grows.
 //!
 //! ## Markdown
-//! [`render_markdown`] returns the text and the figures it links. By default
-//! the figures are SVG files to be written next to the Markdown file
-//! (`<stem>-arena-xy.svg`, ...), linked by relative name; with
-//! [`MarkdownOptions::html_link`] set, the links point to anchors of the HTML
-//! report at that address instead (`URL#fig-arena-xy`), and no figure files
-//! are returned.
+//! [`render_markdown`] returns the text (for a pull-request comment or
+//! `$GITHUB_STEP_SUMMARY`: tables and sentences carry the content) and the
+//! figure files it shows. Figures are never linked by a relative name, which
+//! is broken where the Markdown is read: with
+//! [`MarkdownOptions::figure_base_url`] they are images at that absolute
+//! address (the SVG files are returned, to be published there), with
+//! [`MarkdownOptions::html_link`] links to the anchors of the HTML report at
+//! that address (`URL#fig-arena-xy`), and otherwise a sentence points to the
+//! HTML report.
 
 mod claims_text;
 mod html;
 mod markdown;
 pub mod md_text;
 mod plot;
+pub mod verification;
 mod view;
 
 pub use crate::text::xml_escape;
@@ -61,6 +71,7 @@ use std::collections::HashMap;
 
 pub(crate) use markdown::render_markdown_checked;
 pub use markdown::{render_markdown, MarkdownOptions, MarkdownReport};
+pub use verification::{Standing, Verification};
 
 use plot::{AgentMarks, Overlay};
 use view::{CertView, NamedBox};
@@ -91,17 +102,21 @@ pub enum ReportError {
     Plot(String),
 }
 
-/// Renders the certificate (its JSON text) as one self-contained HTML page.
-pub fn render_html(cert: &str) -> Result<String, ReportError> {
+/// Renders the certificate (its JSON text) as one self-contained HTML page,
+/// under the banner of what `verification` said about it.
+pub fn render_html(cert: &str, verification: &Verification) -> Result<String, ReportError> {
     crate::json::check_strict(cert)?;
-    render_html_checked(cert)
+    render_html_checked(cert, verification)
 }
 
 /// [`render_html`] of text already checked by `json::check_strict`.
-pub(crate) fn render_html_checked(cert: &str) -> Result<String, ReportError> {
+pub(crate) fn render_html_checked(
+    cert: &str,
+    verification: &Verification,
+) -> Result<String, ReportError> {
     let view = CertView::read(cert).map_err(ReportError::NotACertificate)?;
     let figures = Figures::build(&view)?;
-    Ok(html::render(&view, &figures))
+    Ok(html::render(&view, &figures, verification))
 }
 
 /// One drawn figure.

@@ -3,15 +3,42 @@ use serde_json::{json, Value};
 use super::sample::{certificate, Sample};
 use super::*;
 
+/// The standing of a verified certificate with the verdict `cert` claims:
+/// the samples are unsigned, and these tests are about presentation (the
+/// standing itself is tested on signed certificates in tests/report_cli.rs).
+pub(super) fn as_claimed(cert: &str) -> Verification {
+    let verdict = serde_json::from_str::<Value>(cert)
+        .ok()
+        .and_then(|v| v.get("verdict").and_then(Value::as_str).map(str::to_string));
+    let standing = match verdict.as_deref() {
+        Some("certified") => Standing::Certified,
+        Some("refuted") => Standing::Refuted,
+        Some("falsified") => Standing::Falsified,
+        Some("conditions-fail") => Standing::ConditionsFail,
+        Some("inconclusive") => Standing::Inconclusive,
+        _ => return Verification::not_verified("a sample without a verdict"),
+    };
+    Verification {
+        standing,
+        reason: None,
+        code: None,
+        key_id: Some("sha256:sample".into()),
+        witnesses: Some("every obligation re-checked from its witness".into()),
+        policy: Some("no policy given".into()),
+    }
+}
+
 /// [`super::render_html`] of a certificate built as a value, given as its
 /// text (the report reads text).
 fn render_html(cert: &Value) -> Result<String, ReportError> {
-    super::render_html(&cert.to_string())
+    let text = cert.to_string();
+    super::render_html(&text, &as_claimed(&text))
 }
 
 /// [`super::render_markdown`] of a certificate built as a value.
 fn render_markdown(cert: &Value, options: &MarkdownOptions) -> Result<MarkdownReport, ReportError> {
-    super::render_markdown(&cert.to_string(), options)
+    let text = cert.to_string();
+    super::render_markdown(&text, &as_claimed(&text), options)
 }
 
 const SECTIONS: [&str; 9] = [
@@ -97,7 +124,7 @@ fn certified_2d_report_has_every_section_and_one_figure_per_plot() {
         "a certified report has no counterexample banner"
     );
     assert!(html.contains("verdict v-certified"));
-    assert!(html.contains("it verifies nothing"));
+    assert!(html.contains("data-standing=\"certified\""));
     assert_self_contained(&html);
     assert_balanced(&html);
 }
@@ -189,15 +216,16 @@ fn large_team_report_summarises_and_stays_small() {
 }
 
 #[test]
-fn markdown_summary_links_figure_files() {
+fn markdown_summary_shows_figures_from_a_base_url() {
     let opts = MarkdownOptions {
         figure_stem: "REPORT".into(),
         html_link: None,
+        figure_base_url: Some("https://example.org/artifacts/".into()),
     };
     let md = render_markdown(&certificate(Sample::Refuted2d), &opts).expect("renders");
     let t = &md.text;
     assert!(
-        t.starts_with("## ❌ tubecert: sample-robots-2d is **refuted**"),
+        t.starts_with("## ❌ VERIFIED: REFUTED · tubecert: sample-robots-2d"),
         "{t}"
     );
     assert!(t.contains("| 24 | 22 | 1 | 1 |"), "{t}");
@@ -231,24 +259,45 @@ fn markdown_summary_links_figure_files() {
         ]
     );
     for n in names {
-        assert!(t.contains(&format!("]({n})")), "{n} is linked");
+        assert!(
+            t.contains(&format!("](https://example.org/artifacts/{n})")),
+            "{n} is shown from the base address"
+        );
     }
     assert!(md.figures[0].svg.starts_with("<svg"));
-    assert!(t.lines().count() < 60, "short enough for a comment");
+    assert!(
+        t.lines().count() < 60,
+        "short enough for a comment: {} lines\n{t}",
+        t.lines().count()
+    );
 }
 
 #[test]
 fn markdown_summary_can_link_the_html_report() {
     let opts = MarkdownOptions {
         figure_stem: String::new(),
-        html_link: Some("report.html".into()),
+        html_link: Some("https://ci.example/report.html".into()),
+        figure_base_url: None,
     };
     let md = render_markdown(&certificate(Sample::Certified3d), &opts).expect("renders");
     assert!(md.figures.is_empty());
-    assert!(md.text.contains("](report.html#fig-arena-xy)"));
-    assert!(md.text.contains("](report.html#fig-arena-xz)"));
-    assert!(md.text.contains("is **certified**"));
+    assert!(md
+        .text
+        .contains("](https://ci.example/report.html#fig-arena-xy)"));
+    assert!(md
+        .text
+        .contains("](https://ci.example/report.html#fig-arena-xz)"));
+    assert!(md.text.contains("VERIFIED: CERTIFIED"));
     assert!(!md.text.contains("### Failing obligations"));
+}
+
+#[test]
+fn markdown_without_an_address_links_no_figure() {
+    let md = render_markdown(&certificate(Sample::Refuted2d), &MarkdownOptions::default())
+        .expect("renders");
+    assert!(md.figures.is_empty());
+    assert!(!md.text.contains("]("), "no link: {}", md.text);
+    assert!(md.text.contains("are in the HTML report"), "{}", md.text);
 }
 
 #[test]
@@ -552,23 +601,26 @@ fn odd_shaped_members_are_lenient() {
 fn text_that_is_not_strict_json_is_an_error() {
     for bad in ["", "not json", "{\"a\": 1", "{\"a\":1,\"a\":2}", "[1] [2]"] {
         assert!(
-            matches!(super::render_html(bad), Err(ReportError::Json(_))),
+            matches!(
+                super::render_html(bad, &as_claimed(bad)),
+                Err(ReportError::Json(_))
+            ),
             "{bad:?}"
         );
         assert!(
             matches!(
-                super::render_markdown(bad, &MarkdownOptions::default()),
+                super::render_markdown(bad, &as_claimed(bad), &MarkdownOptions::default()),
                 Err(ReportError::Json(_))
             ),
             "{bad:?}"
         );
     }
     assert!(matches!(
-        super::render_html(" [1, 2] "),
+        super::render_html(" [1, 2] ", &as_claimed(" [1, 2] ")),
         Err(ReportError::NotACertificate(_))
     ));
     assert!(matches!(
-        super::render_html("\"tubecert-certificate/v2\""),
+        super::render_html("\"tubecert-certificate/v2\"", &as_claimed("")),
         Err(ReportError::NotACertificate(_))
     ));
 }
@@ -609,7 +661,7 @@ fn many_obligations_are_counted_and_listed_up_to_the_limit() {
     distinct.sort_by(f64::total_cmp);
     distinct.dedup();
     assert_eq!(distinct.len(), events.len());
-    let html = super::render_html(&text).expect("renders");
+    let html = super::render_html(&text, &as_claimed(&text)).expect("renders");
     assert!(html.contains(&format!(
         "<tr><td>extra</td><td>{}</td><td>{}</td><td>{}</td></tr>",
         n / 3,
