@@ -100,22 +100,100 @@ pub(crate) fn proves(view: &CertView) -> Vec<Line> {
         out.push(plain(format!(
             "Assumptions: the proof is about the tubes. That a robot stays in its tube is the controller's guarantee, which assumes the dynamics model ({}), disturbances bounded by {} (largest over agents), and the side conditions below.",
             models.join(", "),
-            super::md_text::sci(wmax)
+            super::format::sig(wmax)
         )));
     }
-    let statuses = &view.side_conditions.statuses;
-    out.push(plain(if statuses.is_empty() {
-        "Side conditions: none apply (no input bound or sampling period given); wall speeds are reported as bounds.".to_string()
-    } else {
-        format!("Side conditions: {statuses}.")
-    }));
+    out.push(plain(side_sentence(&view.side_conditions)));
     if let Some(s) = &view.checker_settings {
         out.push(plain(format!(
             "Checker limits: {} (an obligation not decided within them is inconclusive, never certified).",
-            s
+            limits_sentence(s)
         )));
     }
     out
+}
+
+/// The side conditions summarised: counts per condition and status, the
+/// first conditions that do not hold named.
+fn side_sentence(side: &super::view::SideView) -> String {
+    if side.status_counts.is_empty() {
+        return "Side conditions: none apply (no input bound or sampling period given); wall speeds are reported as bounds.".to_string();
+    }
+    let mut by_condition: Vec<(String, Vec<String>)> = Vec::new();
+    for (cond, status, n) in &side.status_counts {
+        let words = format!("{status} for {}", crate::words::count(*n as u64, "agent"));
+        match by_condition.iter_mut().find(|(c, _)| c == cond) {
+            Some(e) => e.1.push(words),
+            None => by_condition.push((cond.clone(), vec![words])),
+        }
+    }
+    let parts: Vec<String> = by_condition
+        .iter()
+        .map(|(c, w)| format!("{} {}", condition_name(c), w.join(", ")))
+        .collect();
+    let mut s = format!("Side conditions: {}.", parts.join("; "));
+    if !side.not_holding.is_empty() {
+        s.push_str(&format!(" Not holding: {}", side.not_holding.join(", ")));
+        let named = side.not_holding.len();
+        let all: usize = side
+            .status_counts
+            .iter()
+            .filter(|(_, st, _)| st != "holds")
+            .map(|(_, _, n)| n)
+            .sum();
+        if all > named {
+            s.push_str(&format!(", … ({all} in all)"));
+        }
+        s.push('.');
+    }
+    s
+}
+
+/// The words for a side condition's key.
+fn condition_name(key: &str) -> &str {
+    match key {
+        "input" => "input bound",
+        "sampling" => "sampling period",
+        other => other,
+    }
+}
+
+/// What each checker limit means, with its unit.
+pub(crate) const LIMITS: [(&str, &str, &str); 5] = [
+    ("max_depth", "deepest bisection of a time window", ""),
+    ("min_slab", "shortest time slab", "s"),
+    ("max_slabs", "most slabs per obligation", ""),
+    ("max_work", "work budget per obligation", "work units"),
+    (
+        "conflict_resolution",
+        "negotiation's conflict resolution",
+        "s",
+    ),
+];
+
+/// The checker limits in words (`deepest bisection 40, ...`); unknown
+/// members by their key.
+fn limits_sentence(settings: &Value) -> String {
+    let Some(m) = settings.as_object() else {
+        return match settings {
+            Value::String(s) => s.clone(),
+            other => other.to_string(),
+        };
+    };
+    m.iter()
+        .map(|(k, v)| {
+            let (words, unit) = LIMITS
+                .iter()
+                .find(|(key, _, _)| key == k)
+                .map_or((k.as_str(), ""), |(_, w, u)| (*w, *u));
+            let value = match v.as_f64() {
+                Some(x) => super::format::quantity(x, unit),
+                None => v.to_string(),
+            };
+            format!("{words} {value}")
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Lines of "What was tested".

@@ -4,7 +4,8 @@ use std::fmt::Write as _;
 
 use serde_json::Value;
 
-use super::plot::{colour_hex, short};
+use super::format::sig as short;
+use super::plot::colour_hex;
 use super::verification::{Standing, Verification};
 use super::view::{
     CertView, ObView, UploadedView, MAX_KINDS, MAX_QUIET_ROUNDS, MAX_UPLOADED_LISTED,
@@ -91,7 +92,7 @@ pub(crate) fn value_html(v: &Value, depth: usize) -> String {
         Value::Null => "—".into(),
         Value::Bool(b) => b.to_string(),
         Value::Number(n) => match n.as_f64() {
-            Some(x) if n.is_f64() => esc(&short_full(x)),
+            Some(x) if n.is_f64() => esc(&short(x)),
             _ => n.to_string(),
         },
         Value::String(s) => esc(s),
@@ -168,11 +169,6 @@ pub(crate) fn value_html(v: &Value, depth: usize) -> String {
     }
 }
 
-/// Full precision for numbers in data tables (shortest round trip).
-fn short_full(x: f64) -> String {
-    format!("{x}")
-}
-
 /// A table of objects: one column per key (in order of first appearance).
 fn object_table(rows: &[&Value]) -> String {
     object_table_with(rows, &[], 16)
@@ -242,35 +238,6 @@ fn object_table_with(rows: &[&Value], preferred: &[&str], max_cols: usize) -> St
         let _ = write!(o, "<p class=\"note\">{left_out} more fields not shown.</p>");
     }
     o
-}
-
-/// Whether a side condition (or any part of it) reports a status other than ok.
-pub(crate) fn bad_status(v: &Value) -> bool {
-    match v {
-        Value::Object(m) => m.iter().any(|(k, x)| {
-            (k == "status" || k == "holds" || k == "ok")
-                && match x {
-                    Value::String(s) => {
-                        let s = s.to_ascii_lowercase();
-                        !matches!(
-                            s.as_str(),
-                            "ok" | "holds"
-                                | "satisfied"
-                                | "pass"
-                                | "passed"
-                                | "met"
-                                | "not-applicable"
-                                | "n/a"
-                        )
-                    }
-                    Value::Bool(b) => !b,
-                    _ => false,
-                }
-                || bad_status(x)
-        }),
-        Value::Array(a) => a.iter().any(bad_status),
-        _ => false,
-    }
 }
 
 fn figure(o: &mut String, f: &Figure) {
@@ -396,7 +363,7 @@ fn banner(o: &mut String, view: &CertView) {
                 esc(c.agent.as_deref().unwrap_or("?")),
                 num(c.time),
                 c.margin
-                    .map(super::md_text::sci)
+                    .map(super::format::sig)
                     .unwrap_or_else(|| "—".into())
             );
             if let Some(x) = &c.state {
@@ -445,19 +412,42 @@ pub(crate) fn render(view: &CertView, figs: &Figures, verification: &Verificatio
         esc(&name),
     );
     standing(&mut o, view, verification);
-    o.push_str("<nav><a href=\"#summary\">Summary</a><a href=\"#arena\">Arena</a><a href=\"#tubes\">Tubes</a><a href=\"#negotiation\">Negotiation</a><a href=\"#obligations\">Obligations</a><a href=\"#side-conditions\">Side conditions</a><a href=\"#falsification\">Falsification</a><a href=\"#checker\">Checker</a><a href=\"#signature\">Signature</a></nav>\n");
+    o.push_str("<nav><a href=\"#summary\">Summary</a><a href=\"#arena\">Arena</a><a href=\"#closest\">Closest approach</a><a href=\"#arrival\">Arrival times</a><a href=\"#tubes\">Tubes</a><a href=\"#negotiation\">Negotiation</a><a href=\"#obligations\">Obligations</a><a href=\"#side-conditions\">Side conditions</a><a href=\"#falsification\">Falsification</a><a href=\"#checker\">Checker</a><a href=\"#signature\">Signature</a></nav>\n");
     banner(&mut o, view);
     summary(&mut o, view);
     claims(&mut o, view);
     arena(&mut o, view, figs);
+    closest(&mut o, figs);
+    arrivals(&mut o, figs);
     tubes(&mut o, figs);
     negotiation(&mut o, view);
     obligations(&mut o, view);
     side_conditions(&mut o, view);
     falsification(&mut o, view, figs);
     o.push_str("<section id=\"checker\">\n<h2>Checker settings</h2>\n");
-    match &view.checker_settings {
-        Some(s) => o.push_str(&value_html(s, 0)),
+    match view.checker_settings.as_ref() {
+        Some(Value::Object(m)) => {
+            o.push_str("<table><tr><th>limit</th><th>setting</th><th>value</th></tr>");
+            for (k, v) in m {
+                let (words, unit) = super::claims_text::LIMITS
+                    .iter()
+                    .find(|(key, _, _)| key == k)
+                    .map_or(("", ""), |(_, w, u)| (*w, *u));
+                let value = match v.as_f64() {
+                    Some(x) => super::format::quantity(x, unit),
+                    None => value_html(v, 1),
+                };
+                let _ = write!(
+                    o,
+                    "<tr><td>{}</td><td><code>{}</code></td><td>{}</td></tr>",
+                    esc(words),
+                    esc(k),
+                    esc(&value)
+                );
+            }
+            o.push_str("</table>");
+        }
+        Some(other) => o.push_str(&value_html(other, 0)),
         None => o.push_str("<p class=\"note\">Not recorded.</p>"),
     }
     o.push_str("\n</section>\n");
@@ -616,7 +606,7 @@ fn summary(o: &mut String, view: &CertView) {
 
 fn arena(o: &mut String, view: &CertView, figs: &Figures) {
     o.push_str("<section id=\"arena\">\n<h2>Arena</h2>\n");
-    o.push_str("<p>Obstacles in grey, start sets filled, target sets outlined, each tube as boxes swept at sampled times in its agent's colour; frozen boxes <i>R(t_f)</i> of negotiation outlined in black; boxes of refuted obligations in red.</p>\n");
+    o.push_str("<p>Obstacles in grey, start sets filled, target sets outlined, each tube as boxes swept at sampled times in its agent's colour with the trail of its centre (large teams: the trail only); frozen boxes <i>R(t_f)</i> of negotiation outlined in black; boxes of refuted obligations in red.</p>\n");
     for f in &figs.arena {
         figure(o, f);
     }
@@ -636,6 +626,120 @@ fn arena(o: &mut String, view: &CertView, figs: &Figures) {
     }
     for n in &figs.notes {
         let _ = writeln!(o, "<p class=\"note\">{}</p>", esc(n));
+    }
+    o.push_str("</section>\n");
+}
+
+/// The closest approach: the chart and the tightest pairs, with links to
+/// their tube figures.
+fn closest(o: &mut String, figs: &Figures) {
+    o.push_str("<section id=\"closest\">\n<h2>Closest approach</h2>\n");
+    let Some((fig, a)) = &figs.approach else {
+        o.push_str("<p class=\"note\">Not computed (fewer than two tubes).</p>\n</section>\n");
+        return;
+    };
+    o.push_str("<p>Computed by this report from the embedded plan with the interval kernel (the witnesses record separating axes, not distances): over each of 160 time slabs, each tube is enclosed in a box (Bernstein bounds restricted to the slab), and the margin of two agents is the distance between their boxes less both radii and the clearance, rounded down. It is a <b>lower bound</b> on the room the bodies keep beyond the required clearance for every instant of the slab; the pair obligations prove it is at least 0. The tightest pairs are refined by bisection; a value below 0 would mean \"not shown positive at this resolution\", never a collision.</p>\n");
+    figure(o, fig);
+    if !a.tightest.is_empty() {
+        o.push_str("<h3>Tightest pairs</h3>\n<table><tr><th>#</th><th>pair</th><th>margin (lower bound)</th><th>when</th><th>close-ups</th></tr>");
+        for (i, p) in a.tightest.iter().enumerate() {
+            let link = |x: &str| {
+                format!(
+                    "<a href=\"#fig-tube-{}\">{}</a>",
+                    esc(&super::slug(x)),
+                    esc(x)
+                )
+            };
+            let _ = write!(
+                o,
+                "<tr><td>{}</td><td>{} – {}</td><td>{}</td><td>t ∈ [{}, {}] s</td><td>{}, {}</td></tr>",
+                i + 1,
+                esc(&p.a),
+                esc(&p.b),
+                esc(&super::format::quantity(p.margin, "m")),
+                short(p.when.0),
+                short(p.when.1),
+                link(&p.a),
+                link(&p.b)
+            );
+        }
+        o.push_str("</table>\n");
+    }
+    o.push_str("</section>\n");
+}
+
+/// Arrival times against their lower bounds ([`crate::quality`]).
+fn arrivals(o: &mut String, figs: &Figures) {
+    use super::format::{opt, sig};
+    o.push_str("<section id=\"arrival\">\n<h2>Arrival times</h2>\n");
+    let Some((fig, q)) = &figs.quality else {
+        o.push_str("<p class=\"note\">Not computed (no readable plan).</p>\n</section>\n");
+        return;
+    };
+    o.push_str("<p>Plan quality, not safety (computed by this report, <code>tubecert::quality</code>): an agent's <b>arrival</b> is an upper bound, proved with the interval kernel, of the first time after which its tube stays in its target; its <b>lower bound</b> is the max-norm distance between the centres of its start and target sets over the fastest wall speed its input bound allows (none without an input bound).</p>\n<table>");
+    let ratio = |r: Option<f64>| r.map_or("—".to_string(), sig);
+    let _ = write!(
+        o,
+        "<tr><th>sum of arrivals (SoA)</th><td>{}</td><th>sum of lower bounds</th><td>{}</td><th>SoA / lower bound</th><td>{}</td></tr>",
+        opt(q.sum_of_arrivals, "s"),
+        opt(q.lower_bound_sum, "s"),
+        ratio(q.soa_over_lb)
+    );
+    let _ = write!(
+        o,
+        "<tr><th>makespan</th><td>{}</td><th>largest lower bound</th><td>{}</td><th>makespan / lower bound</th><td>{}</td></tr>",
+        opt(q.makespan, "s"),
+        opt(q.lower_bound_max, "s"),
+        ratio(q.makespan_over_lb)
+    );
+    o.push_str("</table>\n");
+    if let Some(f) = fig {
+        figure(o, f);
+    }
+    // The agents furthest above their bound first.
+    let mut rows: Vec<&crate::quality::AgentQuality> = q.agents.iter().collect();
+    let excess = |a: &crate::quality::AgentQuality| match (a.arrival, a.lower_bound) {
+        (Some(t), Some(l)) => t - l,
+        (None, _) => f64::INFINITY,
+        _ => f64::NEG_INFINITY,
+    };
+    rows.sort_by(|x, y| excess(y).total_cmp(&excess(x)));
+    let table = |o: &mut String, rows: &[&crate::quality::AgentQuality]| {
+        o.push_str("<table><tr><th>agent</th><th>arrival</th><th>lower bound</th><th>arrival − bound</th><th>deadline</th></tr>");
+        for a in rows {
+            let e = excess(a);
+            let _ = write!(
+                o,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                esc(&a.agent),
+                a.arrival
+                    .map_or("not in its target at the horizon".into(), |t| {
+                        super::format::quantity(t, "s")
+                    }),
+                opt(a.lower_bound, "s"),
+                if e.is_finite() {
+                    super::format::quantity(e, "s")
+                } else {
+                    "—".into()
+                },
+                super::format::quantity(a.deadline, "s")
+            );
+        }
+        o.push_str("</table>\n");
+    };
+    let first = rows.len().min(10);
+    table(o, &rows[..first]);
+    if rows.len() > first {
+        let _ = write!(o, "<details><summary>all {} agents</summary>", rows.len());
+        table(o, &rows[..rows.len().min(MAX_TABLE_ROWS)]);
+        if rows.len() > MAX_TABLE_ROWS {
+            let _ = write!(
+                o,
+                "<p class=\"note\">… and {} more agents.</p>",
+                rows.len() - MAX_TABLE_ROWS
+            );
+        }
+        o.push_str("</details>\n");
     }
     o.push_str("</section>\n");
 }
@@ -882,7 +986,7 @@ fn falsification(o: &mut String, view: &CertView, figs: &Figures) {
                 esc(c.agent.as_deref().unwrap_or("?")),
                 num(c.time),
                 c.margin
-                    .map(super::md_text::sci)
+                    .map(super::format::sig)
                     .unwrap_or_else(|| "—".into())
             );
             if let Some(fig) = figs

@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use super::plot::short;
+use super::format::sig as short;
 use super::verification::{Standing, Verification};
 use super::view::CertView;
 use super::{Figures, ReportError};
@@ -257,7 +257,7 @@ pub(crate) fn render_markdown_checked(
                 md_escape(c.agent.as_deref().unwrap_or("?")),
                 num(c.time),
                 c.margin
-                    .map(super::md_text::sci)
+                    .map(super::format::sig)
                     .unwrap_or_else(|| "—".into())
             );
         }
@@ -277,7 +277,7 @@ pub(crate) fn render_markdown_checked(
                     o,
                     "| {} | {} | {} |",
                     md_escape(a),
-                    super::md_text::sci(*m),
+                    super::format::sig(*m),
                     fl
                 );
             }

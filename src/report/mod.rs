@@ -57,7 +57,10 @@
 //! that address (`URL#fig-arena-xy`), and otherwise a sentence points to the
 //! HTML report.
 
+mod charts;
 mod claims_text;
+mod closest;
+mod format;
 mod html;
 mod markdown;
 pub mod md_text;
@@ -133,6 +136,10 @@ pub(crate) struct Figure {
 /// Every figure of a report, and the notes on what was left out.
 pub(crate) struct Figures {
     pub arena: Vec<Figure>,
+    /// The closest-approach chart and its figures.
+    pub approach: Option<(Figure, closest::Approach)>,
+    /// The arrival chart and the plan-quality figures.
+    pub quality: Option<(Option<Figure>, crate::quality::Quality)>,
     pub tubes: Vec<Figure>,
     pub counterexamples: Vec<Figure>,
     pub notes: Vec<String>,
@@ -243,6 +250,8 @@ impl Figures {
     fn build(view: &CertView) -> Result<Figures, ReportError> {
         let mut figs = Figures {
             arena: Vec::new(),
+            approach: None,
+            quality: None,
             tubes: Vec::new(),
             counterexamples: Vec::new(),
             notes: Vec::new(),
@@ -306,7 +315,7 @@ impl Figures {
                 .map_err(ReportError::Plot)?;
             figs.arena.push(Figure {
                 id: format!("refuted-{}", i + 1),
-                title: format!("Refuted {} at t = {}: close-up", o.id, plot::short(zoom.t)),
+                title: format!("Refuted {} at t = {}: close-up", o.id, format::sig(zoom.t)),
                 svg,
             });
         }
@@ -316,12 +325,46 @@ impl Figures {
                 "Close-ups are drawn for {MAX_REFUTED_FIGURES} of {refuted_total} refuted obligations."
             ));
         }
-        if samples < 40 {
+        if plan.tubes.len() > 24 {
+            figs.notes.push(format!(
+                "{} agents: the arena figure draws each tube as a faint trail of its centre (no swept boxes) and names each agent at its start where the name fits; the closest approach and the tubes over time below follow individual agents.",
+                plan.tubes.len()
+            ));
+        } else if samples < 40 {
             figs.notes.push(format!(
                 "The arena figure shows each tube at {samples} sampled times (fewer for larger teams)."
             ));
         }
-        // Per-agent figures: agents in trouble first, then in plan order.
+        // The fleet: closest approach and arrival times.
+        if let Some(a) = closest::Approach::of(scenario, plan) {
+            let svg = charts::approach_svg(&a).map_err(ReportError::Plot)?;
+            figs.approach = Some((
+                Figure {
+                    id: "closest".into(),
+                    title: "Closest approach over time".into(),
+                    svg,
+                },
+                a,
+            ));
+        }
+        let q = crate::quality::Quality::of(scenario, plan);
+        let with_both = q
+            .agents
+            .iter()
+            .filter(|a| a.arrival.is_some() && a.lower_bound.is_some())
+            .count();
+        let chart = if with_both > 0 {
+            Some(Figure {
+                id: "arrival".into(),
+                title: "Arrival against its lower bound".into(),
+                svg: charts::arrival_svg(&q).map_err(ReportError::Plot)?,
+            })
+        } else {
+            None
+        };
+        figs.quality = Some((chart, q));
+        // Per-agent figures: agents in trouble first, then those of the
+        // tightest pairs, then in plan order.
         let mut order: Vec<String> = Vec::new();
         let mut push = |a: &str| {
             if plan.tube(a).is_some() && !order.iter().any(|o| o == a) {
@@ -334,6 +377,12 @@ impl Figures {
         if let Some(f) = &view.falsification {
             for a in &f.cex_agents {
                 push(a);
+            }
+        }
+        if let Some((_, a)) = &figs.approach {
+            for p in a.tightest.iter().take(3) {
+                push(&p.a);
+                push(&p.b);
             }
         }
         for t in &plan.tubes {

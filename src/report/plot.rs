@@ -9,6 +9,7 @@ use std::collections::HashMap;
 
 use plotters::prelude::*;
 
+use super::format::sig as short;
 use super::view::NamedBox;
 use crate::plan::Plan;
 use crate::scenario::{Agent, Scenario, Shape};
@@ -146,6 +147,77 @@ fn axis_name(k: usize) -> String {
         .unwrap_or_else(|| format!("x{k}"))
 }
 
+/// Centre points of each tube's trail in the arena figure.
+const TRAIL_POINTS: usize = 64;
+
+/// A text label of the arena figure, placed only where it fits.
+struct Label {
+    text: String,
+    /// The point it names (data coordinates).
+    at: (f64, f64),
+    colour: RGBColor,
+    /// Font size (px).
+    size: u32,
+    /// Placement order: 0 first (refuted boxes), then close-up names,
+    /// start and target sets and freezes, obstacles.
+    priority: u8,
+}
+
+impl Label {
+    fn new(text: String, at: (f64, f64), colour: RGBColor, size: u32, priority: u8) -> Label {
+        Label {
+            text,
+            at,
+            colour,
+            size,
+            priority,
+        }
+    }
+
+    /// Width and height in pixels, generously estimated for a sans-serif
+    /// font (0.62 em a character, 1.25 em a line).
+    fn extent(&self) -> (i32, i32) {
+        let chars = self.text.chars().count() as f64;
+        let em = self.size as f64;
+        (
+            (0.62 * em * chars).ceil() as i32 + 2,
+            (1.25 * em).ceil() as i32,
+        )
+    }
+}
+
+/// The first free rectangle `(x0, y0, x1, y1)` for a label of size `(w, h)`
+/// next to `anchor` (right, left, above, below, then diagonals), inside
+/// `area` and clear of every placed rectangle by `gap` px; `None` if none
+/// fits.
+fn place(
+    anchor: (i32, i32),
+    (w, h): (i32, i32),
+    area: (i32, i32, i32, i32),
+    placed: &[(i32, i32, i32, i32)],
+    gap: i32,
+) -> Option<(i32, i32, i32, i32)> {
+    let (x, y) = anchor;
+    let candidates = [
+        (x + 3, y - h / 2),
+        (x - w - 3, y - h / 2),
+        (x - w / 2, y - h - 3),
+        (x - w / 2, y + 3),
+        (x + 3, y + 3),
+        (x + 3, y - h - 3),
+        (x - w - 3, y + 3),
+        (x - w - 3, y - h - 3),
+    ];
+    candidates.into_iter().find_map(|(x0, y0)| {
+        let r = (x0, y0, x0 + w, y0 + h);
+        let inside = r.0 >= area.0 && r.1 >= area.1 && r.2 <= area.2 && r.3 <= area.3;
+        let clear = placed
+            .iter()
+            .all(|p| r.2 + gap <= p.0 || p.2 + gap <= r.0 || r.3 + gap <= p.1 || p.3 + gap <= r.1);
+        (inside && clear).then_some(r)
+    })
+}
+
 /// The arena projected on dimensions `(a, b)`: obstacles, start and target
 /// sets, every tube swept as boxes at `samples` times up to its deadline,
 /// the frozen boxes of negotiation, and the boxes of refuted obligations.
@@ -172,9 +244,13 @@ pub(crate) fn arena_svg(
         x: (x0, x1),
         y: (y0, y1),
     });
-    let plot_w = 620.0;
+    let plot_w = if plan.tubes.len() > 24 && zoom.is_none() {
+        900.0
+    } else {
+        620.0
+    };
     let plot_h = (plot_w * (y1 - y0) / (x1 - x0)).clamp(220.0, 760.0);
-    let size = (plot_w as u32 + 80, plot_h as u32 + 70);
+    let size = (plot_w as u32 + 100, plot_h as u32 + 90);
     let mut buf = String::new();
     {
         let root = SVGBackend::with_string(&mut buf, size).into_drawing_area();
@@ -190,18 +266,26 @@ pub(crate) fn arena_svg(
         };
         let mut chart = ChartBuilder::on(&root)
             .caption(caption, ("sans-serif", 16))
-            .margin(10)
-            .x_label_area_size(32)
-            .y_label_area_size(44)
+            .margin_left(10)
+            .margin_top(10)
+            .margin_bottom(10)
+            .margin_right(30)
+            .x_label_area_size(42)
+            .y_label_area_size(60)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(pe)?;
         chart
             .configure_mesh()
             .light_line_style(WHITE)
-            .x_desc(axis_name(a))
-            .y_desc(axis_name(b))
+            .x_desc(format!("{} [m]", axis_name(a)))
+            .y_desc(format!("{} [m]", axis_name(b)))
+            .x_labels(8)
+            .y_labels(8)
+            .x_label_formatter(&|v| short(*v))
+            .y_label_formatter(&|v| short(*v))
             .draw()
             .map_err(pe)?;
+        let mut labels: Vec<Label> = Vec::new();
         // Rectangles are clipped to the view (plotters does not clip).
         let clip = |lo: &[f64], hi: &[f64]| view.clip((lo[a], lo[b]), (hi[a], hi[b]));
         let rect = |lo: &[f64], hi: &[f64]| [(lo[a], lo[b]), (hi[a], hi[b])];
@@ -250,17 +334,13 @@ pub(crate) fn arena_svg(
                 }
             }
             let c = o.shape.bounding_box().center();
-            if scenario.obstacles.len() <= 40 && view.shows((c[a], c[b])) {
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        o.name.clone(),
-                        (c[a], c[b]),
-                        ("sans-serif", 11).into_font().color(&BLACK),
-                    )))
-                    .map_err(pe)?;
+            if view.shows((c[a], c[b])) {
+                labels.push(Label::new(o.name.clone(), (c[a], c[b]), BLACK, 11, 3));
             }
         }
-        let labels = plan.tubes.len() <= 24;
+        // Small teams: every tube as swept boxes; large ones: a faint trail
+        // of the centre, so that each agent can still be followed.
+        let boxes_drawn = plan.tubes.len() <= 24;
         for (i, tube) in plan.tubes.iter().enumerate() {
             let col = colour(i);
             let agent = scenario.agent(tube.agent());
@@ -278,25 +358,35 @@ pub(crate) fn arena_svg(
                             Rectangle::new(r, col.stroke_width(2)),
                         ])
                         .map_err(pe)?;
-                    if labels {
-                        chart
-                            .draw_series(std::iter::once(Text::new(
-                                tube.agent().to_string(),
-                                r[0],
-                                ("sans-serif", 11).into_font().color(&col),
-                            )))
-                            .map_err(pe)?;
-                    }
+                    labels.push(Label::new(tube.agent().to_string(), r[0], col, 11, 1));
                 }
                 continue;
             }
             let n = samples.max(2);
-            let boxes = (0..n).map(|j| {
-                let t = until * j as f64 / (n - 1) as f64;
-                let (lo, hi) = tube.eval(t);
-                Rectangle::new([(lo[a], lo[b]), (hi[a], hi[b])], col.mix(0.13).filled())
-            });
-            chart.draw_series(boxes).map_err(pe)?;
+            if boxes_drawn {
+                let boxes = (0..n).map(|j| {
+                    let t = until * j as f64 / (n - 1) as f64;
+                    let (lo, hi) = tube.eval(t);
+                    Rectangle::new([(lo[a], lo[b]), (hi[a], hi[b])], col.mix(0.13).filled())
+                });
+                chart.draw_series(boxes).map_err(pe)?;
+            }
+            let trail: Vec<(f64, f64)> = (0..TRAIL_POINTS)
+                .map(|j| {
+                    let t = until * j as f64 / (TRAIL_POINTS - 1) as f64;
+                    let (lo, hi) = tube.eval(t);
+                    (0.5 * (lo[a] + hi[a]), 0.5 * (lo[b] + hi[b]))
+                })
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
+            let trail_style = if boxes_drawn {
+                col.mix(0.7).stroke_width(1)
+            } else {
+                col.mix(0.45).stroke_width(1)
+            };
+            chart
+                .draw_series(std::iter::once(PathElement::new(trail, trail_style)))
+                .map_err(pe)?;
             if let Some(g) = agent {
                 chart
                     .draw_series([
@@ -305,23 +395,26 @@ pub(crate) fn arena_svg(
                         Rectangle::new(rect(&g.target.lo, &g.target.hi), col.stroke_width(2)),
                     ])
                     .map_err(pe)?;
-                if labels {
-                    let c = g.start.center();
-                    let t = g.target.center();
-                    chart
-                        .draw_series([
-                            Text::new(
-                                format!("S {}", g.name),
-                                (c[a], c[b]),
-                                ("sans-serif", 10).into_font().color(&col),
-                            ),
-                            Text::new(
-                                format!("T {}", g.name),
-                                (t[a], t[b]),
-                                ("sans-serif", 10).into_font().color(&col),
-                            ),
-                        ])
-                        .map_err(pe)?;
+                let c = g.start.center();
+                let t = g.target.center();
+                if boxes_drawn {
+                    labels.push(Label::new(
+                        format!("S {}", g.name),
+                        (c[a], c[b]),
+                        col,
+                        10,
+                        2,
+                    ));
+                    labels.push(Label::new(
+                        format!("T {}", g.name),
+                        (t[a], t[b]),
+                        col,
+                        10,
+                        2,
+                    ));
+                } else {
+                    // A large team: each agent named once, at its start.
+                    labels.push(Label::new(g.name.clone(), (c[a], c[b]), col, 10, 2));
                 }
             }
             // Frozen boxes R(t_f) of the agent's turns as hub.
@@ -334,15 +427,13 @@ pub(crate) fn arena_svg(
                             BLACK.stroke_width(2),
                         )))
                         .map_err(pe)?;
-                    if labels {
-                        chart
-                            .draw_series(std::iter::once(Text::new(
-                                format!("freeze t_f={}", short(tf)),
-                                (hi[a], hi[b]),
-                                ("sans-serif", 10).into_font().color(&BLACK),
-                            )))
-                            .map_err(pe)?;
-                    }
+                    labels.push(Label::new(
+                        format!("freeze t_f = {}", short(tf)),
+                        (hi[a], hi[b]),
+                        BLACK,
+                        10,
+                        2,
+                    ));
                 }
             }
         }
@@ -360,28 +451,47 @@ pub(crate) fn arena_svg(
                     Rectangle::new(r, RED.stroke_width(2)),
                 ])
                 .map_err(pe)?;
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    format!("{} @ t={}", bx.of, short(*t)),
-                    r[1],
-                    ("sans-serif", 11).into_font().color(&RED),
-                )))
+            labels.push(Label::new(
+                format!("{} @ t = {}", bx.of, short(*t)),
+                r[1],
+                RED,
+                11,
+                0,
+            ));
+        }
+        // Labels where they fit: most important first, each at the first
+        // free spot around its anchor inside the plotting area.
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
+        let area = (xr.start, yr.start, xr.end, yr.end);
+        let mut placed: Vec<(i32, i32, i32, i32)> = Vec::new();
+        labels.sort_by_key(|l| l.priority);
+        let total = labels.len();
+        let mut shown = 0;
+        for l in &labels {
+            let anchor = chart.backend_coord(&l.at);
+            let gap = if boxes_drawn { 2 } else { 5 };
+            if let Some(r) = place(anchor, l.extent(), area, &placed, gap) {
+                root.draw(&Text::new(
+                    l.text.clone(),
+                    (r.0, r.1),
+                    ("sans-serif", l.size).into_font().color(&l.colour),
+                ))
                 .map_err(pe)?;
+                placed.push(r);
+                shown += 1;
+            }
+        }
+        if shown < total {
+            root.draw(&Text::new(
+                format!("labels shown where they fit: {shown} of {total}"),
+                (area.0, area.3 + 24),
+                ("sans-serif", 10).into_font().color(&RGBColor(90, 90, 90)),
+            ))
+            .map_err(pe)?;
         }
         root.present().map_err(pe)?;
     }
     Ok(buf)
-}
-
-/// `x` with at most 4 significant decimals, for labels.
-pub(crate) fn short(x: f64) -> String {
-    let s = format!("{x:.4}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.to_string()
-    }
 }
 
 /// γ_L and γ_U of one tube over `[0, H]`, one panel per dimension, with the
@@ -407,7 +517,7 @@ pub(crate) fn tube_svg(
     let zoomed = (w0, w1) != (0.0, h);
     let inside = |t: f64| t.is_finite() && (w0..=w1).contains(&t);
     let panel_h = 170u32;
-    let size = (760u32, panel_h * d as u32 + 30);
+    let size = (760u32, panel_h * d as u32 + 50);
     // Sample times: uniform plus every breakpoint, so kinks are drawn.
     let mut times: Vec<f64> = (0..CURVE_POINTS)
         .map(|j| w0 + (w1 - w0) * j as f64 / (CURVE_POINTS - 1) as f64)
@@ -467,19 +577,27 @@ pub(crate) fn tube_svg(
                 }
             }
             let (y0, y1) = padded(lo, hi);
+            let last = k + 1 == d;
             let mut chart = ChartBuilder::on(area)
-                .margin(6)
-                .x_label_area_size(if k + 1 == d { 28 } else { 18 })
-                .y_label_area_size(52)
+                .margin_left(6)
+                .margin_top(6)
+                .margin_bottom(4)
+                .margin_right(26)
+                .x_label_area_size(if last { 40 } else { 22 })
+                .y_label_area_size(60)
                 .build_cartesian_2d(w0..w1, y0..y1)
                 .map_err(pe)?;
-            chart
-                .configure_mesh()
-                .light_line_style(WHITE)
-                .x_desc(if k + 1 == d { "t [s]" } else { "" })
-                .y_desc(axis_name(k))
-                .draw()
-                .map_err(pe)?;
+            let mut mesh = chart.configure_mesh();
+            mesh.light_line_style(WHITE)
+                .y_desc(format!("{} [m]", axis_name(k)))
+                .x_labels(8)
+                .y_labels(5)
+                .x_label_formatter(&|v| short(*v))
+                .y_label_formatter(&|v| short(*v));
+            if last {
+                mesh.x_desc("t [s]");
+            }
+            mesh.draw().map_err(pe)?;
             let band = |(t0, t1): (f64, f64), c: RGBColor| {
                 Rectangle::new([(t0.max(w0), y0), (t1.min(w1), y1)], c.mix(0.16).filled())
             };
@@ -591,12 +709,5 @@ mod tests {
         assert_ne!(colour_hex(0), colour_hex(1));
         assert_ne!(colour_hex(1), colour_hex(2));
         assert_eq!(colour_hex(3).len(), 7);
-    }
-
-    #[test]
-    fn short_numbers() {
-        assert_eq!(short(12.5), "12.5");
-        assert_eq!(short(3.0), "3");
-        assert_eq!(short(-0.00001), "0");
     }
 }

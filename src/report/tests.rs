@@ -109,8 +109,10 @@ fn certified_2d_report_has_every_section_and_one_figure_per_plot() {
     for s in SECTIONS {
         assert!(html.contains(&format!("{s}</h2>")), "missing section {s}");
     }
-    // One arena projection and one tube figure per agent.
-    assert_eq!(svg_count(&html), 1 + 3);
+    // One arena projection, the closest approach (no arrival chart: the
+    // sample has no input bound, so no lower bound) and one tube figure per
+    // agent.
+    assert_eq!(svg_count(&html), 1 + 1 + 3);
     assert!(html.contains("id=\"fig-arena-xy\""));
     assert!(!html.contains("id=\"fig-arena-xz\""));
     for a in ["robot-1", "robot-2", "robot-3"] {
@@ -135,7 +137,7 @@ fn negotiation_table_shows_the_freeze() {
     // robot-2 froze at t_f = 30 against robot-1 over [38, 44] and became v1.
     assert!(html.contains("<td>robot-2</td><td>robot-1 v0, robot-3 v0</td><td>with robot-1</td><td>robot-2 v1</td><td>[38, 44]</td><td>30</td>"), "{}", &html[html.find("id=\"negotiation\"").unwrap()..][..1500]);
     // The freeze window is labelled in the arena.
-    assert!(html.contains("freeze t_f=30"));
+    assert!(html.contains("freeze t_f = 30"));
 }
 
 #[test]
@@ -143,12 +145,12 @@ fn three_d_report_has_xy_and_xz_projections() {
     let html = render_html(&certificate(Sample::Certified3d)).expect("renders");
     assert!(html.contains("id=\"fig-arena-xy\""));
     assert!(html.contains("id=\"fig-arena-xz\""));
-    assert_eq!(svg_count(&html), 2 + 3);
+    assert_eq!(svg_count(&html), 2 + 1 + 3, "projections, closest approach, tubes");
     // Three panels (x, y, z) per tube figure: the z axis label appears.
     let tube = &html[html.find("id=\"fig-tube-drone-1\"").expect("tube figure")..];
     let tube = &tube[..tube.find("</figure>").expect("closed")];
     assert_eq!(tube.matches(">\nγ_L\n</text>").count(), 1, "one legend");
-    assert!(tube.contains(">\nz\n</text>"), "a z panel");
+    assert!(tube.contains(">\nz [m]\n</text>"), "a z panel");
     assert_balanced(&html);
     assert_self_contained(&html);
 }
@@ -176,13 +178,13 @@ fn refuted_certificate_opens_with_the_counterexample() {
         "{b}"
     );
     assert!(
-        b.contains("Falsified: agent robot-2</b> left its tube at t = <b>62</b> s (margin -2e-2)"),
+        b.contains("Falsified: agent robot-2</b> left its tube at t = <b>62</b> s (margin -0.02)"),
         "{b}"
     );
     assert!(html.contains("verdict v-refuted"));
-    // Arena + the refuted pair's close-up + 3 tubes + the falsification
-    // counterexample against its tube.
-    assert_eq!(svg_count(&html), 1 + 1 + 3 + 1);
+    // Arena + the refuted pair's close-up + the closest approach + 3 tubes +
+    // the falsification counterexample against its tube.
+    assert_eq!(svg_count(&html), 1 + 1 + 1 + 3 + 1);
     assert!(html.contains("id=\"fig-cex-1\""));
     assert!(html.contains("id=\"fig-refuted-1\""));
     assert!(html.contains("Negotiation failed:"));
@@ -199,7 +201,7 @@ fn large_team_report_summarises_and_stays_small() {
     assert_eq!(n_obligations, 300 * 4 + 300 * 299 / 2);
     let html = render_html(&cert).expect("renders");
     assert!(html.len() < 3_000_000, "report is {} bytes", html.len());
-    assert_eq!(svg_count(&html), 1 + MAX_TUBE_FIGURES);
+    assert_eq!(svg_count(&html), 1 + 1 + MAX_TUBE_FIGURES, "arena, closest approach, tubes");
     assert!(html.contains(&format!(
         "Tubes over time are drawn for {MAX_TUBE_FIGURES} of 300 agents"
     )));
@@ -230,9 +232,9 @@ fn markdown_summary_shows_figures_from_a_base_url() {
     );
     assert!(t.contains("| 24 | 22 | 1 | 1 |"), "{t}");
     assert!(t.contains("| pair/robot-1/robot-2 | refuted | 40 |"), "{t}");
-    // Margins in scientific notation (never rounded to 0).
+    // Margins with four significant digits (never rounded to 0).
     assert!(
-        t.contains("agent robot-2 left its tube at t = 62 s (margin -2e-2)"),
+        t.contains("agent robot-2 left its tube at t = 62 s (margin -0.02)"),
         "{t}"
     );
     assert!(t.contains("### What this certificate proves"), "{t}");
@@ -243,7 +245,7 @@ fn markdown_summary_shows_figures_from_a_base_url() {
     );
     assert!(t.contains("evidence only"), "{t}");
     assert!(
-        t.contains("| robot-2 | -2e-2 | 1 |"),
+        t.contains("| robot-2 | -0.02 | 1 |"),
         "worst margin first: {t}"
     );
     let cert = certificate(Sample::Refuted2d);
@@ -325,7 +327,7 @@ fn plan_with_an_unknown_negotiation_field_still_draws_the_tubes() {
     let mut cert = certificate(Sample::Certified2d);
     cert["plan"]["content"]["negotiation"]["rounds"][0]["future_field"] = json!(1);
     let html = render_html(&cert).expect("renders");
-    assert_eq!(svg_count(&html), 1 + 3);
+    assert_eq!(svg_count(&html), 1 + 1 + 3);
     assert!(
         html.contains("[38, 44]"),
         "the lenient log reader still lists the collision"
@@ -379,7 +381,7 @@ fn falsification_counterexample_without_trace_shows_its_values() {
 
 #[test]
 fn side_condition_with_a_bad_status_is_detected() {
-    use super::html::bad_status;
+    use super::view::bad_status;
     assert!(bad_status(&json!({"input": {"status": "violated"}})));
     assert!(!bad_status(
         &json!({"input": {"status": "ok"}, "sampling": null})
@@ -399,7 +401,7 @@ fn falsified_certificate_shows_the_agent_and_margin_in_the_banner() {
     let banner = html.find("class=\"banner\"").expect("a banner");
     assert!(banner < html.find("id=\"summary\"").expect("summary"));
     assert!(html.contains(
-        "Falsified: agent robot-3</b> left its tube at t = <b>12.5</b> s (margin -3e-2)"
+        "Falsified: agent robot-3</b> left its tube at t = <b>12.5</b> s (margin -0.03)"
     ));
     // No state recorded: the figure shows the tube with the instant marked,
     // and the values are listed.

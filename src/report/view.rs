@@ -59,8 +59,12 @@ pub(crate) const MAX_EVENTS: usize = 100;
 /// the rest is counted.
 pub(crate) const MAX_NAMES: usize = 64;
 
-/// Side condition statuses listed (two per agent of the largest team).
-const MAX_STATUSES: usize = 2 * crate::scenario::validate::MAX_AGENTS;
+/// Side conditions named one by one whose status is not `holds` (the rest
+/// is counted).
+pub(crate) const MAX_NAMED_STATUSES: usize = 12;
+
+/// Distinct `(condition, status)` pairs counted.
+const MAX_STATUS_KINDS: usize = 32;
 
 /// Per-agent worst margins kept for the Markdown summary.
 pub(crate) const MAX_MARGINS: usize = 16;
@@ -154,8 +158,12 @@ pub(crate) struct SideView {
     pub bad_total: usize,
     /// The first [`MAX_TABLE_ROWS`] of them.
     pub bad: Vec<Value>,
-    /// `agent input: status` of every entry, joined by `, `.
-    pub statuses: String,
+    /// How many entries report each `(condition, status)` (`input`,
+    /// `holds`), in order of first appearance.
+    pub status_counts: Vec<(String, String, usize)>,
+    /// `agent condition: status` of the first [`MAX_NAMED_STATUSES`]
+    /// conditions whose status is not `holds`.
+    pub not_holding: Vec<String>,
 }
 
 /// The negotiation log, read leniently.
@@ -702,7 +710,6 @@ fn mark(events: &mut HashMap<String, Vec<f64>>, a: &str, t: f64) {
 
 fn read_side_conditions(raw: Option<&RawValue>, budget: &mut Budget) -> SideView {
     let mut side = SideView::default();
-    let mut statuses = 0usize;
     let mut add = |x: &RawValue| {
         let v = value_of(x);
         side.total += 1;
@@ -713,16 +720,20 @@ fn read_side_conditions(raw: Option<&RawValue>, budget: &mut Budget) -> SideView
                 .and_then(|s| s.get("status"))
                 .and_then(Value::as_str)
             {
-                statuses += 1;
-                if statuses <= MAX_STATUSES {
-                    if !side.statuses.is_empty() {
-                        side.statuses.push_str(", ");
+                let counts = &mut side.status_counts;
+                match counts.iter().position(|(c, s, _)| c == k && s == st) {
+                    Some(i) => counts[i].2 += 1,
+                    None if counts.len() < MAX_STATUS_KINDS => {
+                        counts.push((k.to_string(), st.to_string(), 1))
                     }
-                    side.statuses.push_str(&format!("{agent} {k}: {st}"));
+                    None => {}
+                }
+                if st != "holds" && side.not_holding.len() < MAX_NAMED_STATUSES {
+                    side.not_holding.push(format!("{agent} {k}: {st}"));
                 }
             }
         }
-        let bad = super::html::bad_status(&v);
+        let bad = bad_status(&v);
         let n = x.get().len();
         if bad {
             side.bad_total += 1;
@@ -740,11 +751,36 @@ fn read_side_conditions(raw: Option<&RawValue>, budget: &mut Budget) -> SideView
             add(r);
         }
     }
-    if statuses > MAX_STATUSES {
-        let more = statuses - MAX_STATUSES;
-        side.statuses.push_str(&format!(", … ({more} more)"));
-    }
     side
+}
+
+/// Whether a side condition (or any part of it) reports a status other than ok.
+pub(crate) fn bad_status(v: &Value) -> bool {
+    match v {
+        Value::Object(m) => m.iter().any(|(k, x)| {
+            (k == "status" || k == "holds" || k == "ok")
+                && match x {
+                    Value::String(s) => {
+                        let s = s.to_ascii_lowercase();
+                        !matches!(
+                            s.as_str(),
+                            "ok" | "holds"
+                                | "satisfied"
+                                | "pass"
+                                | "passed"
+                                | "met"
+                                | "not-applicable"
+                                | "n/a"
+                        )
+                    }
+                    Value::Bool(b) => !b,
+                    _ => false,
+                }
+                || bad_status(x)
+        }),
+        Value::Array(a) => a.iter().any(bad_status),
+        _ => false,
+    }
 }
 
 fn read_negotiation(raw: &RawValue, plan_agents: &HashSet<&str>, budget: &mut Budget) -> NegView {
