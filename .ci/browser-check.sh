@@ -1,69 +1,58 @@
 #!/usr/bin/env bash
-# Renders an HTML report in headless Chromium (Debian's `chromium` package),
-# fails on console errors or an empty page, and saves a screenshot.
+# Checks auditor reports as a reader sees them (issue 28):
+#   .ci/browser-check.sh --expect STANDING REPORT.html SCREENSHOT.png [HEIGHT]
+#       headless Chromium (Debian's `chromium`, driven by playwright-core):
+#       no console message, every section, exactly one verification banner
+#       whose standing is STANDING, no overlapping text (bounding boxes),
+#       nothing outside its figure, nothing wider than the page; saves a
+#       screenshot of the top HEIGHT pixels (default 2400).
+#   .ci/browser-check.sh --markdown STANDING SUMMARY.md [--base URL DIR] [--html URL REPORT.html]
+#       the Markdown summary through a GFM renderer (markdown-it): the
+#       banner, tables, and no broken image or link.
 #
-#   .ci/browser-check.sh REPORT.html SCREENSHOT.png
-#
-# Installs chromium with apt-get if it is missing (CI runs as root).
-# WINDOW_SIZE=W,H sets the screenshot size (default 1400,5000).
+# Installs what it needs on a clean machine (CI runs as root): chromium
+# with apt-get, node and npm with apt-get, and the pinned npm packages of
+# .ci/browser/package-lock.json with `npm ci`.
 set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
 
-if [ $# -ne 2 ]; then
-    echo "usage: $0 REPORT.html SCREENSHOT.png" >&2
+if [ $# -lt 3 ]; then
+    echo "usage: $0 --expect STANDING REPORT.html SCREENSHOT.png [HEIGHT] | --markdown STANDING SUMMARY.md [...]" >&2
     exit 2
 fi
-report=$(realpath "$1")
-shot=$(realpath -m "$2")
-[ -f "$report" ] || { echo "browser-check: no such file: $report" >&2; exit 2; }
 
-browser=""
-for b in chromium chromium-browser; do
-    if command -v "$b" >/dev/null 2>&1; then browser=$b; break; fi
-done
-if [ -z "$browser" ]; then
-    echo "browser-check: installing chromium" >&2
+apt_install() {
     export DEBIAN_FRONTEND=noninteractive
-    apt-get update -qq >/dev/null
-    apt-get install -y -qq chromium >/dev/null
-    browser=chromium
+    [ -n "${APT_UPDATED:-}" ] || { apt-get update -qq >/dev/null; APT_UPDATED=1; }
+    apt-get install -y -qq "$@" >/dev/null
+}
+command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 || { echo "browser-check: installing node and npm" >&2; apt_install nodejs npm; }
+if [ ! -d "$here/browser/node_modules/playwright-core" ] || [ ! -d "$here/browser/node_modules/markdown-it" ]; then
+    (cd "$here/browser" && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
 fi
 
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-flags=(--headless --no-sandbox --disable-gpu --disable-quic --no-first-run
-       --disable-background-networking --disable-component-update --disable-sync
-       --hide-scrollbars --enable-logging=stderr --v=0)
-
-# 1. The DOM after load, with the console on stderr.
-"$browser" "${flags[@]}" --user-data-dir="$work/profile-dom" --dump-dom "file://$report" \
-    >"$work/dom.html" 2>"$work/dom.log" || { cat "$work/dom.log" >&2; echo "browser-check: chromium failed" >&2; exit 1; }
-# 2. The screenshot.
-"$browser" "${flags[@]}" --user-data-dir="$work/profile-shot" --window-size=${WINDOW_SIZE:-1400,5000} \
-    --screenshot="$shot" "file://$report" >"$work/shot.log" 2>&1 || { cat "$work/shot.log" >&2; echo "browser-check: chromium failed" >&2; exit 1; }
-
-fail=0
-# Chromium logs every console message as `INFO:CONSOLE:<line>] "text", source: ...`
-# without its level. The report has no scripts, so any console message at all
-# (a script error, a blocked resource) is an error and fails the check.
-if grep -hE ':CONSOLE[:(]' "$work/dom.log" "$work/shot.log" >&2; then
-    echo "browser-check: console errors" >&2
-    fail=1
-fi
-# The page must have rendered: every section heading and at least one SVG figure.
-for h in "Summary" "Arena" "Tubes over time" "Negotiation" "Obligations" "Side conditions" \
-         "Falsification" "Checker settings" "Signature and re-verification"; do
-    if ! grep -q "$h</h2>" "$work/dom.html"; then
-        echo "browser-check: section '$h' missing in the rendered DOM" >&2
-        fail=1
-    fi
-done
-if ! grep -q "<svg" "$work/dom.html"; then
-    echo "browser-check: no SVG figure in the rendered DOM" >&2
-    fail=1
-fi
-if [ ! -s "$shot" ]; then
-    echo "browser-check: no screenshot written" >&2
-    fail=1
-fi
-[ "$fail" = 0 ] && echo "browser-check: $1 rendered without console errors; screenshot $2"
-exit "$fail"
+case "$1" in
+    --expect)
+        [ $# -ge 4 ] || { echo "usage: $0 --expect STANDING REPORT.html SCREENSHOT.png [HEIGHT]" >&2; exit 2; }
+        if [ -z "${CHROMIUM:-}" ]; then
+            for b in chromium chromium-browser; do
+                if command -v "$b" >/dev/null 2>&1; then CHROMIUM=$(command -v "$b"); break; fi
+            done
+        fi
+        if [ -z "${CHROMIUM:-}" ]; then
+            echo "browser-check: installing chromium" >&2
+            apt_install chromium
+            CHROMIUM=/usr/bin/chromium
+        fi
+        export CHROMIUM
+        exec node "$here/browser/check.mjs" "$@"
+        ;;
+    --markdown)
+        shift
+        exec node "$here/browser/md-check.mjs" --expect "$@"
+        ;;
+    *)
+        echo "usage: $0 --expect STANDING REPORT.html SCREENSHOT.png | --markdown STANDING SUMMARY.md" >&2
+        exit 2
+        ;;
+esac

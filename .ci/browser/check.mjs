@@ -111,7 +111,10 @@ try {
       .filter((t) => visible(t.r));
     const pageOverlaps = overlaps(blocks, 1.0);
     const wide = document.documentElement.scrollWidth > window.innerWidth + 1;
-    return { banners, svgOverlaps, outside, pageOverlaps, svgTexts, blocks: blocks.length, wide,
+    const ids = ["summary", "proves", "tested", "arena", "closest", "arrival", "tubes", "negotiation",
+                 "obligations", "side-conditions", "falsification", "checker", "signature"];
+    const missing = ids.filter((id) => !document.querySelector(`section#${id} > h2`));
+    return { missing, banners, svgOverlaps, outside, pageOverlaps, svgTexts, blocks: blocks.length, wide,
              sections: document.querySelectorAll("section").length, figures: document.querySelectorAll("figure svg").length };
   });
 
@@ -122,6 +125,7 @@ try {
     if (!result.banners[0].heading.startsWith(want)) fail(`banner heading does not say ${want}`, result.banners);
   }
   if (result.figures === 0) fail("no figure rendered", []);
+  if (result.missing.length) fail("sections missing", result.missing);
   if (result.svgOverlaps.length) fail("overlapping text in figures", result.svgOverlaps);
   if (result.outside.length) fail("figure elements outside their figure", result.outside);
   if (result.pageOverlaps.length) fail("overlapping text blocks", result.pageOverlaps);

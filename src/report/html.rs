@@ -30,6 +30,7 @@ td.v-certified,td.v-refuted,td.v-falsified,td.v-inconclusive,td.v-unknown{color:
 .s-inconclusive{background:#fff4e5;border-color:#b26a00}.s-inconclusive h2{color:#8a5200}
 .s-conditions-fail{background:#f3e8fd;border-color:#7b1fa2}.s-conditions-fail h2{color:#7b1fa2}
 .s-not-verified{background:repeating-linear-gradient(135deg,#fdecea 0 18px,#f9d6d2 18px 36px);border-color:#b00020;border-width:4px}.s-not-verified h2{color:#b00020}
+.standing,.nv-strip,.banner,.warn{overflow-wrap:anywhere}
 .nv-strip{background:#b00020;color:#fff;font-weight:bold;padding:3px 10px;border-radius:3px;margin:4px 0 8px}
 .note{color:#555;font-style:italic}.warn{background:#fff4e5;border-left:4px solid #b26a00;padding:6px 10px}
 figure{margin:12px 0}figcaption{font-size:.9em;color:#444}figure svg{max-width:100%;height:auto;border:1px solid #eee}
@@ -455,9 +456,10 @@ pub(crate) fn render(view: &CertView, figs: &Figures, verification: &Verificatio
     if !verification.is_verified() {
         // The reason under every heading, so no part of the page (nor a
         // screenshot of it) reads as a verified report.
+        // (the reason cut to 200 characters: the banner has all of it)
         let strip = format!(
             "<p class=\"nv-strip\">{}</p>\n",
-            esc(&verification.headline())
+            esc(&crate::term::truncate(&verification.headline(), 200))
         );
         o = o.replace("</h2>\n", &format!("</h2>\n{strip}"));
     }

@@ -116,6 +116,45 @@ fn num(x: Option<f64>) -> String {
     x.map(short).unwrap_or_else(|| "—".into())
 }
 
+/// The closest approach's tightest pairs and the plan-quality figures, as
+/// tables.
+fn fleet_md(o: &mut String, figs: &Figures) {
+    use super::format::{opt, quantity, sig};
+    if let Some((_, a)) = &figs.approach {
+        if !a.tightest.is_empty() {
+            let _ = writeln!(
+                o,
+                "### Closest approach\n\nMargin over the required clearance, a lower bound computed by the report from the plan with the interval kernel.\n\n| pair | margin | when |\n|---|---|---|"
+            );
+            for p in a.tightest.iter().take(MAX_MD_MARGINS) {
+                let _ = writeln!(
+                    o,
+                    "| {} – {} | {} | {}–{} s |",
+                    md_escape(&p.a),
+                    md_escape(&p.b),
+                    quantity(p.margin, "m"),
+                    sig(p.when.0),
+                    sig(p.when.1)
+                );
+            }
+            o.push('\n');
+        }
+    }
+    if let Some((_, q)) = &figs.quality {
+        let ratio = |r: Option<f64>| r.map_or("—".to_string(), sig);
+        let _ = writeln!(
+            o,
+            "### Arrival times\n\n| sum of arrivals | lower bound | ratio | makespan | lower bound | ratio |\n|---|---|---|---|---|---|\n| {} | {} | {} | {} | {} | {} |\n",
+            opt(q.sum_of_arrivals, "s"),
+            opt(q.lower_bound_sum, "s"),
+            ratio(q.soa_over_lb),
+            opt(q.makespan, "s"),
+            opt(q.lower_bound_max, "s"),
+            ratio(q.makespan_over_lb)
+        );
+    }
+}
+
 /// Renders the Markdown summary of a certificate.
 pub fn render_markdown(
     cert: &str,
@@ -284,6 +323,7 @@ pub(crate) fn render_markdown_checked(
         }
         o.push('\n');
     }
+    fleet_md(&mut o, &figs);
     let _ = writeln!(o, "### Hashes\n");
     let _ = writeln!(
         o,
@@ -324,6 +364,8 @@ pub(crate) fn render_markdown_checked(
     let linked: Vec<_> = figs
         .arena
         .iter()
+        .chain(figs.approach.iter().map(|(f, _)| f))
+        .chain(figs.quality.iter().filter_map(|(f, _)| f.as_ref()))
         .chain(figs.counterexamples.iter())
         .collect();
     let _ = writeln!(o, "\n### Figures\n");

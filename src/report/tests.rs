@@ -257,6 +257,7 @@ fn markdown_summary_shows_figures_from_a_base_url() {
         [
             "REPORT-arena-xy.svg",
             "REPORT-refuted-1.svg",
+            "REPORT-closest.svg",
             "REPORT-cex-1.svg"
         ]
     );
@@ -268,7 +269,9 @@ fn markdown_summary_shows_figures_from_a_base_url() {
     }
     assert!(md.figures[0].svg.starts_with("<svg"));
     assert!(
-        t.lines().count() < 60,
+        // The closest approach and the plan-quality tables (issue 28: the
+        // tables carry the content) made it longer than the 60 lines of old.
+        t.lines().count() < 80,
         "short enough for a comment: {} lines\n{t}",
         t.lines().count()
     );
