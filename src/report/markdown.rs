@@ -3,10 +3,10 @@
 
 use std::fmt::Write as _;
 
+use super::figures::{Figures, ReportError};
 use super::format::sig as short;
 use super::verification::{Standing, Verification};
 use super::view::CertView;
-use super::{Figures, ReportError};
 
 /// Failing obligations listed in the summary (the rest is counted).
 const MAX_MD_FAILING: usize = 15;

@@ -1,5 +1,12 @@
+//! Unit tests of the report, by section of the page (about 800 lines: they
+//! share the sample certificates and the balance and self-containment
+//! checks; the CLI and the signed certificates are tested in
+//! tests/report_cli.rs).
+
 use serde_json::{json, Value};
 
+use super::figures::{agent_marks, close_up, violation_window};
+use super::limits::MAX_REFUTED_FIGURES;
 use super::sample::{certificate, Sample};
 use super::*;
 
@@ -145,7 +152,11 @@ fn three_d_report_has_xy_and_xz_projections() {
     let html = render_html(&certificate(Sample::Certified3d)).expect("renders");
     assert!(html.contains("id=\"fig-arena-xy\""));
     assert!(html.contains("id=\"fig-arena-xz\""));
-    assert_eq!(svg_count(&html), 2 + 1 + 3, "projections, closest approach, tubes");
+    assert_eq!(
+        svg_count(&html),
+        2 + 1 + 3,
+        "projections, closest approach, tubes"
+    );
     // Three panels (x, y, z) per tube figure: the z axis label appears.
     let tube = &html[html.find("id=\"fig-tube-drone-1\"").expect("tube figure")..];
     let tube = &tube[..tube.find("</figure>").expect("closed")];
@@ -201,7 +212,11 @@ fn large_team_report_summarises_and_stays_small() {
     assert_eq!(n_obligations, 300 * 4 + 300 * 299 / 2);
     let html = render_html(&cert).expect("renders");
     assert!(html.len() < 3_000_000, "report is {} bytes", html.len());
-    assert_eq!(svg_count(&html), 1 + 1 + MAX_TUBE_FIGURES, "arena, closest approach, tubes");
+    assert_eq!(
+        svg_count(&html),
+        1 + 1 + MAX_TUBE_FIGURES,
+        "arena, closest approach, tubes"
+    );
     assert!(html.contains(&format!(
         "Tubes over time are drawn for {MAX_TUBE_FIGURES} of 300 agents"
     )));
