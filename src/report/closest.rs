@@ -2,8 +2,8 @@
 //! embedded plan (the certificate's witnesses record separating axes, not
 //! distances).
 //!
-//! Each tube is enclosed over each of [`SLABS`] equal time slabs of the
-//! horizon with the interval kernel: on every segment the slab meets, each
+//! Each tube is enclosed over each of up to 160 equal time slabs of the
+//! horizon (fewer past 400 agents, at least 48) with the interval kernel: on every segment the slab meets, each
 //! bound `γ_L^k`, `γ_U^k` is restricted to the slab's `τ` range (de
 //! Casteljau in interval arithmetic, [`crate::poly::Bernstein::restrict`])
 //! and its range taken (the hull property), so the box holds `R(t)` for
@@ -26,8 +26,15 @@ use crate::plan::Plan;
 use crate::scenario::Scenario;
 use crate::tube::Tube;
 
-/// Equal time slabs of the horizon.
-pub(crate) const SLABS: usize = 160;
+/// Most equal time slabs of the horizon (teams of up to 400 agents).
+const MAX_SLABS: usize = 160;
+
+/// Tube-slab enclosures computed in all: larger teams get fewer slabs (at
+/// least [`MIN_SLABS`]), so the chart costs about the same at 1,000 agents.
+const ENCLOSURE_BUDGET: usize = 64_000;
+
+/// Fewest slabs.
+const MIN_SLABS: usize = 48;
 
 /// Tightest pairs kept (the table's rows).
 pub(crate) const TIGHTEST: usize = 10;
@@ -157,14 +164,15 @@ impl Approach {
         let radii = radii(scenario, plan);
         let rmax = radii.iter().copied().fold(0.0, f64::max);
         let c = scenario.clearance;
-        let times: Vec<f64> = (0..=SLABS).map(|i| h * i as f64 / SLABS as f64).collect();
-        let mut fleet = Vec::with_capacity(SLABS);
+        let slabs = (ENCLOSURE_BUDGET / n).clamp(MIN_SLABS, MAX_SLABS);
+        let times: Vec<f64> = (0..=slabs).map(|i| h * i as f64 / slabs as f64).collect();
+        let mut fleet = Vec::with_capacity(slabs);
         // Per pair (i < j) its smallest slab margin so far, for the pairs
         // that came within the running threshold.
         let mut best: std::collections::HashMap<(usize, usize), (f64, usize)> =
             std::collections::HashMap::new();
         let mut kth = f64::INFINITY;
-        for s in 0..SLABS {
+        for s in 0..slabs {
             let (t0, t1) = (times[s], times[s + 1]);
             let boxes: Vec<Bx> = plan.tubes.iter().map(|t| enclose(t, t0, t1)).collect();
             let mut order: Vec<usize> = (0..n).collect();
@@ -234,7 +242,7 @@ impl Approach {
             .filter_map(|p| Some((index(&p.a)?, index(&p.b)?)))
             .map(|(i, j)| {
                 let r = reach(radii[i], radii[j], c);
-                (0..SLABS)
+                (0..slabs)
                     .map(|s| {
                         let (t0, t1) = (times[s], times[s + 1]);
                         margin(

@@ -44,7 +44,11 @@ pub(crate) fn closest(o: &mut String, figs: &Figures) {
         o.push_str("<p class=\"note\">Not computed (fewer than two tubes).</p>\n</section>\n");
         return;
     };
-    o.push_str("<p>Computed by this report from the embedded plan with the interval kernel (the witnesses record separating axes, not distances): over each of 160 time slabs, each tube is enclosed in a box (Bernstein bounds restricted to the slab), and the margin of two agents is the distance between their boxes less both radii and the clearance, rounded down. It is a <b>lower bound</b> on the room the bodies keep beyond the required clearance for every instant of the slab; the pair obligations prove it is at least 0. The tightest pairs are refined by bisection; a value below 0 would mean \"not shown positive at this resolution\", never a collision.</p>\n");
+    let _ = writeln!(
+        o,
+        "<p>Computed by this report from the embedded plan with the interval kernel (the witnesses record separating axes, not distances): over each of {} equal time slabs, each tube is enclosed in a box (Bernstein bounds restricted to the slab), and the margin of two agents is the distance between their boxes less both radii and the clearance, rounded down. It is a <b>lower bound</b> on the room the bodies keep beyond the required clearance for every instant of the slab; the pair obligations prove it is at least 0. The tightest pairs are refined by bisection; a value below 0 would mean \"not shown positive at this resolution\", never a collision.</p>",
+        a.times.len() - 1
+    );
     figure(o, fig);
     if !a.tightest.is_empty() {
         o.push_str("<h3>Tightest pairs</h3>\n<table><tr><th>#</th><th>pair</th><th>margin (lower bound)</th><th>when</th><th>close-ups</th></tr>");

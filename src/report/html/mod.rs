@@ -124,6 +124,11 @@ pub(crate) fn render(view: &CertView, figs: &Figures, verification: &Verificatio
             esc(&crate::term::truncate(&verification.headline(), 200))
         );
         o = o.replace("</h2>\n", &format!("</h2>\n{strip}"));
+        o = o.replacen(
+            "<tr><th>verdict</th>",
+            "<tr><th>claimed verdict (not verified)</th>",
+            1,
+        );
     }
     o.push_str("</body>\n</html>\n");
     o
