@@ -16,6 +16,61 @@ fn pe<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
+/// A chart of `x` by `y` on `root` with its caption and axis names, the
+/// mesh drawn (tick labels by the report's number formatter).
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    SVGBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+fn frame<'a, 'b>(
+    root: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    caption: &str,
+    (x, y): (std::ops::Range<f64>, std::ops::Range<f64>),
+    (x_desc, y_desc): (&str, &str),
+    labels: usize,
+) -> Result<Chart<'a, 'b>, String> {
+    root.fill(&WHITE).map_err(pe)?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, ("sans-serif", 15))
+        .margin_left(12)
+        .margin_right(28)
+        .margin_top(8)
+        .margin_bottom(8)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x, y)
+        .map_err(pe)?;
+    chart
+        .configure_mesh()
+        .light_line_style(WHITE)
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_labels(labels)
+        .y_labels(6)
+        .x_label_formatter(&|v| sig(*v))
+        .y_label_formatter(&|v| sig(*v))
+        .draw()
+        .map_err(pe)?;
+    Ok(chart)
+}
+
+/// The legend, in the given corner.
+fn legend<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 11))
+        .position(position)
+        .draw()
+        .map_err(pe)
+}
+
 /// `[lo, hi]` padded by 6 % (widened if empty).
 fn pad(lo: f64, hi: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) || lo > hi {
@@ -38,31 +93,13 @@ pub(crate) fn approach_svg(a: &Approach) -> Result<String, String> {
     let mut buf = String::new();
     {
         let root = SVGBackend::with_string(&mut buf, (760, 360)).into_drawing_area();
-        root.fill(&WHITE).map_err(pe)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                "closest approach: margin over the required clearance (lower bound)",
-                ("sans-serif", 15),
-            )
-            .margin_left(12)
-            .margin_right(28)
-            .margin_top(8)
-            .margin_bottom(8)
-            .x_label_area_size(40)
-            .y_label_area_size(64)
-            .build_cartesian_2d(0.0..h, y0..y1)
-            .map_err(pe)?;
-        chart
-            .configure_mesh()
-            .light_line_style(WHITE)
-            .x_desc("t [s]")
-            .y_desc("margin [m]")
-            .x_labels(8)
-            .y_labels(6)
-            .x_label_formatter(&|v| sig(*v))
-            .y_label_formatter(&|v| sig(*v))
-            .draw()
-            .map_err(pe)?;
+        let mut chart = frame(
+            &root,
+            "closest approach: margin over the required clearance (lower bound)",
+            (0.0..h, y0..y1),
+            ("t [s]", "margin [m]"),
+            8,
+        )?;
         let steps = |v: &[f64]| -> Vec<(f64, f64)> {
             v.iter()
                 .enumerate()
@@ -90,14 +127,7 @@ pub(crate) fn approach_svg(a: &Approach) -> Result<String, String> {
             .map_err(pe)?
             .label("fleet minimum")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 11))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(pe)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         root.present().map_err(pe)?;
     }
     Ok(buf)
@@ -122,31 +152,13 @@ pub(crate) fn arrival_svg(q: &Quality) -> Result<String, String> {
     let mut buf = String::new();
     {
         let root = SVGBackend::with_string(&mut buf, (520, 440)).into_drawing_area();
-        root.fill(&WHITE).map_err(pe)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                "arrival against its lower bound, per agent",
-                ("sans-serif", 15),
-            )
-            .margin_left(12)
-            .margin_right(28)
-            .margin_top(8)
-            .margin_bottom(8)
-            .x_label_area_size(40)
-            .y_label_area_size(64)
-            .build_cartesian_2d(0.0..m, 0.0..m)
-            .map_err(pe)?;
-        chart
-            .configure_mesh()
-            .light_line_style(WHITE)
-            .x_desc("lower bound [s]")
-            .y_desc("arrival [s]")
-            .x_labels(6)
-            .y_labels(6)
-            .x_label_formatter(&|v| sig(*v))
-            .y_label_formatter(&|v| sig(*v))
-            .draw()
-            .map_err(pe)?;
+        let mut chart = frame(
+            &root,
+            "arrival against its lower bound, per agent",
+            (0.0..m, 0.0..m),
+            ("lower bound [s]", "arrival [s]"),
+            6,
+        )?;
         let grey = RGBColor(120, 120, 120);
         chart
             .draw_series(LineSeries::new([(0.0, 0.0), (m, m)], grey.stroke_width(1)))
@@ -165,14 +177,7 @@ pub(crate) fn arrival_svg(q: &Quality) -> Result<String, String> {
             .map_err(pe)?
             .label("agent")
             .legend(move |(x, y)| Circle::new((x + 8, y), 3, blue.filled()));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 11))
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(pe)?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         root.present().map_err(pe)?;
     }
     Ok(buf)

@@ -29,11 +29,16 @@
 //!
 //! ## HTML
 //! One file, no external assets, no JavaScript (collapsible parts use
-//! `<details>`; styling is inline CSS). Sections, each an `<h2>` with an id:
-//! `summary`, `arena` (obstacles, start and target sets, each tube as boxes
-//! swept at sampled times in its own colour, frozen boxes of negotiation,
-//! boxes of refuted obligations in red; for 3-D the x-y and x-z
-//! projections), `tubes` (per agent and dimension γ_L, γ_U over time with
+//! `<details>`; styling is inline CSS). The verification banner
+//! (`#verification`, `data-standing` = [`Standing::name`]) comes first; then
+//! sections, each an `<h2>` with an id:
+//! `summary`, `proves`, `tested`, `arena` (obstacles, start and target sets,
+//! each tube as boxes swept at sampled times in its own colour with the
+//! trail of its centre — past 24 agents the trail only — frozen boxes of
+//! negotiation, boxes of refuted obligations in red, labels only where they
+//! fit; for 3-D the x-y and x-z projections), `closest` (the closest
+//! approach over time and the tightest pairs, module `closest`), `arrival`
+//! (arrival times against their lower bounds, [`crate::quality`]), `tubes` (per agent and dimension γ_L, γ_U over time with
 //! collision intervals in red and freeze windows `[t_f, t_hi]` in blue),
 //! `negotiation`, `obligations`, `side-conditions`, `falsification`,
 //! `checker`, `signature`. A refuted or falsified certificate opens with a
