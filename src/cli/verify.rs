@@ -64,6 +64,15 @@ pub struct Args {
     /// Print nothing for certificates that verify as certified.
     #[arg(long)]
     pub quiet: bool,
+    /// What is checked beyond the signature and the witnesses.
+    #[command(flatten)]
+    pub checks: Checks,
+}
+
+/// The re-derivation and policy flags of `verify`, also taken by `report`
+/// (which verifies before it renders).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct Checks {
     /// Also re-derive every obligation from scratch (full search with
     /// exactly the recorded checker settings, read strictly); it must agree
     /// with the certificate.
@@ -95,7 +104,7 @@ pub struct Args {
 }
 
 /// The policy of the flags and the policy file.
-fn policy_of(args: &Args) -> anyhow::Result<Policy> {
+pub(crate) fn policy_of(args: &Checks) -> anyhow::Result<Policy> {
     let mut p = match &args.policy {
         None => Policy::default(),
         Some(path) => {
@@ -143,7 +152,7 @@ fn policy_of(args: &Args) -> anyhow::Result<Policy> {
 }
 
 /// The outcome for one file.
-enum Outcome {
+pub(crate) enum Outcome {
     Unreadable(String),
     Envelope(crate::cert::attest::AttestError),
     Rejected(Rejection),
@@ -212,10 +221,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     for p in &args.pubkeys {
         outputs.input("a public key (--pubkey)", p);
     }
-    if let Some(p) = &args.policy {
+    if let Some(p) = &args.checks.policy {
         outputs.input("the policy (--policy)", p);
     }
-    if let Some(p) = &args.scenario {
+    if let Some(p) = &args.checks.scenario {
         outputs.input("the scenario (--scenario)", p);
     }
     if let Some(p) = &args.dump_canonical {
@@ -225,7 +234,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         outputs.claim("the signature (--dump-signature)", p)?;
     }
     args.junit.claim(&mut outputs)?;
-    let mut policy = policy_of(&args)?;
+    let mut policy = policy_of(&args.checks)?;
     let mut keys = Vec::with_capacity(args.pubkeys.len());
     for p in &args.pubkeys {
         keys.push(keys::read_public_key(p).context("reading a --pubkey")?);
@@ -253,7 +262,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 }
                 // An envelope's certificate must be signed by the envelope's key.
                 let trusted = signer.map_or(keys.clone(), |k| vec![k]);
-                verify_one(&text, &trusted, args.full, &policy)
+                verify_one(&text, &trusted, args.checks.full, &policy)
             }
         };
         exit = exit.worst(outcome.exit());
@@ -278,7 +287,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
 }
 
 /// Verifies one certificate's text, then applies the policy.
-fn verify_one(
+pub(crate) fn verify_one(
     text: &str,
     keys: &[ed25519_dalek::VerifyingKey],
     full: bool,
