@@ -284,7 +284,7 @@ fn attest_extract_and_report_never_write_over_the_certificate() {
     );
     refused(
         &f,
-        &["report", c, "-o", c, "--format", "html"],
+        &["report", c, "--pubkey", s(&f.pubkey), "-o", c, "--format", "html"],
         "the certificate",
     );
     // A Markdown report's figures are outputs too: one named like the
@@ -293,9 +293,20 @@ fn attest_extract_and_report_never_write_over_the_certificate() {
     std::fs::copy(&f.cert, &md_cert).unwrap();
     let before = std::fs::read(&md_cert).unwrap();
     let md = f.dir.join("r.md");
-    let o = tubecert(&["report", s(&md_cert), "-o", s(&md)]);
+    let o = tubecert(&[
+        "report",
+        s(&md_cert),
+        "--pubkey",
+        s(&f.pubkey),
+        "--figure-base-url",
+        "https://example.com/figures/",
+        "-o",
+        s(&md),
+    ]);
     assert_eq!(o.status.code(), Some(2), "{o:?}");
-    assert!(String::from_utf8_lossy(&o.stderr).contains("the certificate"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("refusing to write"), "{err}");
+    assert!(err.contains("the certificate"), "{err}");
     assert_eq!(std::fs::read(&md_cert).unwrap(), before);
     assert!(
         !md.exists(),
@@ -416,7 +427,15 @@ fn an_output_symlink_is_replaced_and_its_target_never_written() {
     std::fs::write(&victim, "precious").unwrap();
     let link = f.dir.join("link.html");
     std::os::unix::fs::symlink(&victim, &link).unwrap();
-    let o = tubecert(&["report", s(&f.cert), "-o", s(&link), "--quiet"]);
+    let o = tubecert(&[
+        "report",
+        s(&f.cert),
+        "--pubkey",
+        s(&f.pubkey),
+        "-o",
+        s(&link),
+        "--quiet",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{o:?}");
     assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
     let m = std::fs::symlink_metadata(&link).unwrap();
