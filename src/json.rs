@@ -37,7 +37,8 @@ pub enum StrictJsonError {
     /// The input is longer than `limit` bytes.
     #[error("JSON input is larger than {limit} bytes")]
     TooLarge {
-        /// The byte limit, [`MAX_JSON_BYTES`].
+        /// The byte limit ([`MAX_JSON_BYTES`] unless the reader's format
+        /// allows more).
         limit: usize,
     },
     /// Arrays and objects are nested deeper than `limit`.
@@ -141,7 +142,14 @@ pub enum BuildError<E> {
 
 /// Reads one document strictly (the rules of [`parse_strict`]) into `B`.
 pub fn build_strict<B: Build>(text: &str) -> Result<B, BuildError<B::Error>> {
-    check_size(text.len()).map_err(BuildError::Json)?;
+    build_strict_within(text, MAX_JSON_BYTES)
+}
+
+/// [`build_strict`] with another size limit than [`MAX_JSON_BYTES`] (at
+/// most 4 GiB: key offsets are `u32`), for a reader whose format allows
+/// larger documents (a plan for many agents).
+pub fn build_strict_within<B: Build>(text: &str, limit: usize) -> Result<B, BuildError<B::Error>> {
+    check_size_within(text.len(), limit.min(u32::MAX as usize)).map_err(BuildError::Json)?;
     if text.starts_with('\u{feff}') {
         return Err(BuildError::Json(StrictJsonError::Bom));
     }
@@ -210,7 +218,12 @@ impl Build for Value {
 /// its duplicate. The duplicate reported is the same: the key whose second
 /// occurrence comes first.
 pub fn check_strict(text: &str) -> Result<(), StrictJsonError> {
-    build_strict::<Checked>(text)
+    check_strict_within(text, MAX_JSON_BYTES)
+}
+
+/// [`check_strict`] with another size limit ([`build_strict_within`]).
+pub fn check_strict_within(text: &str, limit: usize) -> Result<(), StrictJsonError> {
+    build_strict_within::<Checked>(text, limit)
         .map(|_| ())
         .map_err(|e| match e {
             BuildError::Json(e) => e,
@@ -253,7 +266,15 @@ pub enum ReadError {
 /// correctly rounded `f64`). What the typed pass allocates is the type's
 /// own: readers bound their lists where the format has a limit.
 pub fn read_strict<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ReadError> {
-    check_strict(text).map_err(ReadError::Strict)?;
+    read_strict_within(text, MAX_JSON_BYTES)
+}
+
+/// [`read_strict`] with another size limit ([`build_strict_within`]).
+pub fn read_strict_within<T: serde::de::DeserializeOwned>(
+    text: &str,
+    limit: usize,
+) -> Result<T, ReadError> {
+    check_strict_within(text, limit).map_err(ReadError::Strict)?;
     let mut de = serde_json::Deserializer::from_str(text);
     let value: T = serde_path_to_error::deserialize(&mut de).map_err(ReadError::Typed)?;
     // `check_strict` has seen the document end; this only confirms it.
@@ -314,7 +335,8 @@ impl Build for Checked {
     }
     fn insert(object: &mut KeySet, key: String, _: Self) {
         object.text.push_str(&key);
-        // The text is at most MAX_JSON_BYTES long, and unescaping shortens.
+        // The text is at most u32::MAX bytes long (build_strict_within), and
+        // unescaping shortens.
         object
             .ends
             .push(u32::try_from(object.text.len()).unwrap_or(u32::MAX));
@@ -359,10 +381,12 @@ pub fn parse_strict_bytes(bytes: &[u8]) -> Result<Value, StrictJsonError> {
 }
 
 fn check_size(len: usize) -> Result<(), StrictJsonError> {
-    if len > MAX_JSON_BYTES {
-        return Err(StrictJsonError::TooLarge {
-            limit: MAX_JSON_BYTES,
-        });
+    check_size_within(len, MAX_JSON_BYTES)
+}
+
+fn check_size_within(len: usize, limit: usize) -> Result<(), StrictJsonError> {
+    if len > limit {
+        return Err(StrictJsonError::TooLarge { limit });
     }
     Ok(())
 }

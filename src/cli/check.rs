@@ -145,7 +145,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             return Ok(Exit::BadInput);
         }
     };
-    let plan = match Plan::load(&args.plan) {
+    // A plan may be larger for a scenario of many agents (plan::max_plan_bytes).
+    let plan = match Plan::load_for(&args.plan, scenario.agents.len()) {
         Ok(p) => p,
         Err(e) => {
             eprintln!("tubecert: {}: {e}", args.plan.display());

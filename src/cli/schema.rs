@@ -31,6 +31,12 @@ pub enum Which {
     Certify,
     /// DSSE attestation envelopes (`attest`, `certify --attest`).
     Attestation,
+    /// `import` input: monomial tubes (`tubecert-import/v1`).
+    Import,
+    /// `import` input: timestamped trajectories (`tubecert-trajectories/v1`).
+    Trajectories,
+    /// `import` input: grid MAPF paths (`tubecert-grid-paths/v1`).
+    GridPaths,
 }
 
 /// Arguments of `schema`.
@@ -56,6 +62,9 @@ pub fn text(which: Which) -> &'static str {
         Which::PlanSummary => include_str!("../../schemas/plan-summary.schema.json"),
         Which::Certify => include_str!("../../schemas/certify.schema.json"),
         Which::Attestation => include_str!("../../schemas/attestation.schema.json"),
+        Which::Import => crate::import::MONOMIAL_SCHEMA,
+        Which::Trajectories => crate::import::trajectory::SCHEMA,
+        Which::GridPaths => crate::import::grid::SCHEMA,
     }
 }
 

@@ -34,8 +34,28 @@ pub const PLAN_FORMAT: &str = "tubecert-plan/v1";
 /// JSON Schema of the plan format (`tubecert schema plan`).
 pub const SCHEMA: &str = include_str!("plan.schema.json");
 
-/// Largest plan file accepted, in bytes.
+/// Largest plan file accepted without a scenario, and for a scenario of at
+/// most 64 agents, in bytes (64 MiB).
 pub const MAX_PLAN_BYTES: usize = crate::json::MAX_JSON_BYTES;
+
+/// What a plan may add per agent of its scenario above [`MAX_PLAN_BYTES`]:
+/// 1 MiB, some 2,500 segments of a 2-D linear tube as `plan` writes them.
+pub const PLAN_BYTES_PER_AGENT: usize = 1 << 20;
+
+/// Largest plan file accepted at all, in bytes (1 GiB): reading is linear
+/// in the file (no tree; lists bounded while read), so a hostile plan costs
+/// a few times this at most.
+pub const MAX_PLAN_BYTES_CAP: usize = 1 << 30;
+
+/// Largest plan file accepted for a scenario of `agents` agents:
+/// `agents ×` [`PLAN_BYTES_PER_AGENT`], at least [`MAX_PLAN_BYTES`] and at
+/// most [`MAX_PLAN_BYTES_CAP`] (a plan of 1,000 agents may have 1,000 MiB:
+/// 10⁶ imported trajectory segments fit).
+pub fn max_plan_bytes(agents: usize) -> usize {
+    agents
+        .saturating_mul(PLAN_BYTES_PER_AGENT)
+        .clamp(MAX_PLAN_BYTES, MAX_PLAN_BYTES_CAP)
+}
 
 /// A plan: the tubes and how they were negotiated.
 ///
@@ -214,7 +234,15 @@ struct RawPlan {
 /// Strict JSON, read straight from the text (no tree), with the path of a
 /// typed error.
 fn read_raw<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, PlanError> {
-    crate::json::read_strict(text).map_err(|e| match e {
+    read_raw_within(text, MAX_PLAN_BYTES)
+}
+
+/// [`read_raw`] of text of at most `limit` bytes.
+fn read_raw_within<T: serde::de::DeserializeOwned>(
+    text: &str,
+    limit: usize,
+) -> Result<T, PlanError> {
+    crate::json::read_strict_within(text, limit).map_err(|e| match e {
         crate::json::ReadError::Strict(e) => {
             invalid("", crate::scenario::friendly(&format!("JSON error: {e}")))
         }
@@ -391,13 +419,24 @@ impl Plan {
         self.tubes.iter().find(|t| t.agent() == agent)
     }
 
-    /// Reads and parses a plan file (no scenario check; see [`Plan::validate_against`]).
+    /// Reads and parses a plan file of at most [`MAX_PLAN_BYTES`] (no
+    /// scenario check; see [`Plan::validate_against`]).
     pub fn load(path: &Path) -> Result<Plan, PlanError> {
+        Plan::load_within(path, MAX_PLAN_BYTES)
+    }
+
+    /// [`Plan::load`] for a scenario of `agents` agents: the file may have
+    /// up to [`max_plan_bytes`]`(agents)` (no scenario check either).
+    pub fn load_for(path: &Path, agents: usize) -> Result<Plan, PlanError> {
+        Plan::load_within(path, max_plan_bytes(agents))
+    }
+
+    fn load_within(path: &Path, limit: usize) -> Result<Plan, PlanError> {
         let io = |source| PlanError::Io {
             path: path.display().to_string(),
             source,
         };
-        let bytes = match crate::input::read_bytes(path, MAX_PLAN_BYTES as u64) {
+        let bytes = match crate::input::read_bytes(path, limit as u64) {
             Ok(b) => b,
             Err(crate::input::ReadError::Io { source, .. }) => return Err(io(source)),
             // The caller names the file: the reason alone.
@@ -412,7 +451,7 @@ impl Plan {
                 ),
             )
         })?;
-        Plan::from_json_str(text)
+        Plan::from_raw(read_raw_within(text, limit)?)
     }
 
     /// Parses plan JSON, checking every structural rule.
@@ -586,5 +625,101 @@ impl Plan {
     /// Writes the plan to `path`.
     pub fn save(&self, path: &Path) -> std::io::Result<()> {
         std::fs::write(path, self.to_json_string())
+    }
+
+    /// Writes the plan as [`Plan::to_json_string`] does, byte for byte, but
+    /// streamed from the tubes (no JSON tree: a plan of 10⁶ segments costs
+    /// its own memory only); returns the bytes written.
+    pub fn write_json(&self, out: impl std::io::Write) -> std::io::Result<u64> {
+        use serde::ser::SerializeSeq;
+        // The members in the order the tree writes them (sorted keys).
+        #[derive(Serialize)]
+        struct View<'a> {
+            format: &'a str,
+            horizon: f64,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            negotiation: Option<serde_json::Value>,
+            scenario: &'a str,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            scenario_sha256: Option<&'a str>,
+            tubes: Tubes<'a>,
+        }
+        struct Tubes<'a>(&'a [Tube]);
+        impl Serialize for Tubes<'_> {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                #[derive(Serialize)]
+                struct TubeView<'a> {
+                    agent: &'a str,
+                    segments: Segments<'a>,
+                }
+                let mut seq = s.serialize_seq(Some(self.0.len()))?;
+                for t in self.0 {
+                    seq.serialize_element(&TubeView {
+                        agent: t.agent(),
+                        segments: Segments(t.segments()),
+                    })?;
+                }
+                seq.end()
+            }
+        }
+        struct Segments<'a>(&'a [Segment]);
+        impl Serialize for Segments<'_> {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                #[derive(Serialize)]
+                struct SegmentView<'a> {
+                    lower: &'a [Vec<f64>],
+                    t0: f64,
+                    t1: f64,
+                    upper: &'a [Vec<f64>],
+                }
+                let mut seq = s.serialize_seq(Some(self.0.len()))?;
+                for g in self.0 {
+                    seq.serialize_element(&SegmentView {
+                        lower: g.lower_all(),
+                        t0: g.t0(),
+                        t1: g.t1(),
+                        upper: g.upper_all(),
+                    })?;
+                }
+                seq.end()
+            }
+        }
+        let view = View {
+            format: PLAN_FORMAT,
+            horizon: self.horizon,
+            negotiation: self.negotiation.as_ref().map(|n| {
+                serde_json::to_value(n).expect("a negotiation log is finite (plan invariant)")
+            }),
+            scenario: &self.scenario,
+            scenario_sha256: self.scenario_sha256.as_deref(),
+            tubes: Tubes(&self.tubes),
+        };
+        let mut counted = Counted {
+            inner: out,
+            bytes: 0,
+        };
+        let mut ser = serde_json::Serializer::pretty(&mut counted);
+        view.serialize(&mut ser).map_err(std::io::Error::other)?;
+        std::io::Write::write_all(&mut counted, b"\n")?;
+        std::io::Write::flush(&mut counted)?;
+        Ok(counted.bytes)
+    }
+}
+
+/// A writer that counts the bytes through it.
+struct Counted<W> {
+    inner: W,
+    bytes: u64,
+}
+
+impl<W: std::io::Write> std::io::Write for Counted<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.bytes += n as u64;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
     }
 }

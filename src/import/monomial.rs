@@ -1,6 +1,5 @@
-//! `tubecert import`: tubes made by other tools, given as polynomials in the
-//! **monomial** basis, converted soundly into a tubecert plan (Bernstein
-//! form).
+//! Tubes made by other tools, given as polynomials in the **monomial**
+//! basis, converted soundly into a tubecert plan (Bernstein form).
 //!
 //! # Input layout (`tubecert-import/v1`, JSON)
 //!
@@ -66,6 +65,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use super::error::{invalid, Discontinuity, ImportError, Imported};
 use crate::interval::Interval;
 use crate::plan::Plan;
 use crate::poly::{monomial_affine, Bernstein, MAX_DEGREE};
@@ -131,65 +131,6 @@ pub struct RawImportSegment {
     pub upper: Vec<Vec<f64>>,
 }
 
-/// A join where the source is certainly discontinuous.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Discontinuity {
-    /// The agent.
-    pub agent: String,
-    /// The breakpoint (seconds).
-    pub time: f64,
-    /// The dimension.
-    pub dim: usize,
-    /// `"lower"` or `"upper"`.
-    pub side: &'static str,
-    /// Enclosure of the source's value at the end of the earlier segment.
-    pub before: [f64; 2],
-    /// Enclosure of the source's value at the start of the later segment.
-    pub after: [f64; 2],
-}
-
-/// The result of an import.
-#[derive(Debug, Clone)]
-pub struct Imported {
-    /// The plan (tubes contain the source tubes at every instant).
-    pub plan: Plan,
-    /// Joins where the source is certainly discontinuous (left as jumps).
-    pub discontinuities: Vec<Discontinuity>,
-    /// The largest width of a coefficient enclosure, over all coefficients:
-    /// the imported bounds are at most this far outside the source's (before
-    /// join merging, which adds at most the same again).
-    pub widening: f64,
-}
-
-/// Why an import failed.
-#[derive(Debug, thiserror::Error)]
-pub enum ImportError {
-    /// The file could not be read.
-    // Callers name the file: the message does not repeat it.
-    #[error("cannot read: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The OS error.
-        source: std::io::Error,
-    },
-    /// Malformed input, with the field path.
-    #[error("{path}: {message}")]
-    Invalid {
-        /// Field path, e.g. `tubes[0].segments[2].lower[1]`.
-        path: String,
-        /// What is wrong.
-        message: String,
-    },
-}
-
-fn invalid(path: impl Into<String>, message: impl Into<String>) -> ImportError {
-    ImportError::Invalid {
-        path: path.into(),
-        message: message.into(),
-    }
-}
-
 /// Parses import text strictly (duplicate keys and unknown fields rejected).
 pub fn parse(text: &str) -> Result<RawImport, ImportError> {
     if text.len() > MAX_IMPORT_BYTES {
@@ -198,15 +139,7 @@ pub fn parse(text: &str) -> Result<RawImport, ImportError> {
             format!("larger than the limit of {MAX_IMPORT_BYTES} bytes"),
         ));
     }
-    let raw: RawImport = crate::json::read_strict(text).map_err(|e| match e {
-        crate::json::ReadError::Strict(e) => {
-            invalid("", format!("JSON error: {e}").escape_default().to_string())
-        }
-        crate::json::ReadError::Typed(e) => invalid(
-            crate::scenario::field_path(e.path()),
-            crate::scenario::friendly(&e.inner().to_string()),
-        ),
-    })?;
+    let raw: RawImport = super::error::read_json(text)?;
     if raw.format != IMPORT_FORMAT {
         return Err(invalid(
             "format",
@@ -221,17 +154,7 @@ pub fn parse(text: &str) -> Result<RawImport, ImportError> {
 
 /// Reads an import file ([`parse`] + [`convert`]).
 pub fn load(path: &Path, scenario: Option<&Scenario>) -> Result<Imported, ImportError> {
-    use std::io::Read;
-    let io = |source| ImportError::Io {
-        path: path.display().to_string(),
-        source,
-    };
-    let mut text = String::new();
-    std::fs::File::open(path)
-        .map_err(io)?
-        .take(MAX_IMPORT_BYTES as u64 + 1)
-        .read_to_string(&mut text)
-        .map_err(io)?;
+    let text = super::error::read_text(path, MAX_IMPORT_BYTES as u64)?;
     convert(&parse(&text)?, scenario)
 }
 
@@ -388,5 +311,6 @@ pub fn convert(raw: &RawImport, scenario: Option<&Scenario>) -> Result<Imported,
         plan,
         discontinuities,
         widening,
+        samples: 0,
     })
 }
