@@ -85,11 +85,17 @@ impl Model {
         Model { cell, speed }.tau().map(|_| Model { cell, speed })
     }
 
-    /// An enclosure of the step duration `τ = C / V`.
+    /// An enclosure of the step duration `τ = C / V` (a point when the
+    /// division is exact).
     fn tau(&self) -> Result<Interval, String> {
-        Interval::point(self.cell)
-            .checked_div(Interval::point(self.speed))
-            .filter(|t| t.is_finite() && t.lo() > 0.0)
+        let q = self.cell / self.speed;
+        let exact = q.is_finite() && q > 1e-290 && q.mul_add(self.speed, -self.cell) == 0.0;
+        let tau = if exact {
+            Some(Interval::point(q))
+        } else {
+            Interval::point(self.cell).checked_div(Interval::point(self.speed))
+        };
+        tau.filter(|t| t.is_finite() && t.lo() > 0.0)
             .ok_or_else(|| {
                 format!(
                     "the step C/V = {}/{} s is not a positive finite duration",
@@ -97,6 +103,20 @@ impl Model {
                 )
             })
     }
+}
+
+/// An enclosure of `a·b`: the point `a·b` when the product is exact (its
+/// fused residual `a·b − fl(a·b)` is 0 and nothing underflows), else the
+/// interval product.
+fn product(a: f64, b: Interval) -> Interval {
+    if b.lo() == b.hi() {
+        let p = a * b.lo();
+        let normal = p == 0.0 || p.abs() > 1e-290;
+        if p.is_finite() && normal && a.mul_add(b.lo(), -p) == 0.0 {
+            return Interval::point(p);
+        }
+    }
+    Interval::point(a) * b
 }
 
 /// Builds the samples of a grid execution, step by step.
@@ -147,7 +167,7 @@ impl<'s> Steps<'s> {
         self.last[agent] = Some(cell);
         let c = Interval::point(self.model.cell);
         // (x + ½)·C: x + ½ is exact for any cell index below 2^52
-        let centre = [cell.0, cell.1].map(|x| Interval::point(x as f64 + 0.5) * c);
+        let centre = [cell.0, cell.1].map(|x| product(x as f64 + 0.5, c));
         let lo: Vec<f64> = centre.iter().map(|i| i.lo()).collect();
         let hi: Vec<f64> = centre.iter().map(|i| i.hi()).collect();
         if s.dimension != 2 {
@@ -170,7 +190,7 @@ impl<'s> Steps<'s> {
                 ),
             ));
         }
-        let t = (Interval::point(k as f64) * self.tau).mid();
+        let t = product(k as f64, self.tau).mid();
         if t > s.horizon {
             return Err(invalid(
                 place.to_string(),
@@ -188,7 +208,7 @@ impl<'s> Steps<'s> {
     /// The plan, with every tolerance widened by the clock's rounding.
     fn finish(self, tolerances: &[f64]) -> Result<Imported, ImportError> {
         // |t_k − k·C/V| ≤ e for every step: the enclosure of the last step's time
-        let e = (Interval::point(self.max_step as f64) * self.tau).width_up();
+        let e = product(self.max_step as f64, self.tau).width_up();
         // the execution is V-Lipschitz per axis, and the plan's clock is a
         // time warp of it by at most e: positions differ by at most V·e
         let slack = Interval::point(self.model.speed) * Interval::point(e);
@@ -377,7 +397,25 @@ pub struct RawPath {
     pub agent: String,
     /// `cells[k] = [x, y]` at step `k`.
     #[serde(deserialize_with = "crate::plan::segments")]
-    pub cells: Vec<[u64; 2]>,
+    pub cells: Vec<Cell>,
+}
+
+/// `[x, y]`: column and row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Cell(pub u64, pub u64);
+
+impl<'de> Deserialize<'de> for Cell {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v: Vec<u64> =
+            crate::input::bounded_vec(d, 2, |n| format!("{n} numbers: a cell is [x, y]"))?;
+        match v[..] {
+            [x, y] => Ok(Cell(x, y)),
+            _ => Err(serde::de::Error::custom(format!(
+                "{} numbers: a cell is [x, y]",
+                v.len()
+            ))),
+        }
+    }
 }
 
 /// Largest JSON grid-path file, in bytes (the strict JSON reader's limit).
@@ -446,7 +484,7 @@ pub fn convert_json(
         if p.cells.is_empty() {
             return Err(invalid(format!("paths[{i}].cells"), "no cells"));
         }
-        for (k, &[x, y]) in p.cells.iter().enumerate() {
+        for (k, &Cell(x, y)) in p.cells.iter().enumerate() {
             let place = Place::Item {
                 list: "paths",
                 item: i,

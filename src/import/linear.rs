@@ -372,17 +372,12 @@ impl<'s> Collector<'s> {
     }
 }
 
+/// A sample's position: the point, or the middle of its enclosure.
 fn point_text(lo: &[f64], hi: &[f64]) -> String {
     let parts: Vec<String> = lo
         .iter()
         .zip(hi)
-        .map(|(a, b)| {
-            if a == b {
-                format!("{a}")
-            } else {
-                format!("[{a}, {b}]")
-            }
-        })
+        .map(|(&a, &b)| format!("{}", Interval::new(a, b).map_or(a, |i| i.mid())))
         .collect();
     format!("({})", parts.join(", "))
 }

@@ -147,13 +147,15 @@ pub fn parse_map(text: &str) -> Result<Map, ImportError> {
             blocked.push(match c {
                 '.' | 'G' | 'S' => false,
                 '@' | 'O' | 'T' | 'W' => true,
-                other => return Err(invalid(
-                    format!("line {n}"),
-                    format!(
+                other => {
+                    return Err(invalid(
+                        format!("line {n}"),
+                        format!(
                         "cell ({x}, {rows}) is {:?}: a cell is . G S (free) or @ O T W (blocked)",
                         other.escape_default().to_string()
                     ),
-                )),
+                    ))
+                }
             });
         }
         rows += 1;
