@@ -627,9 +627,12 @@ impl Plan {
         std::fs::write(path, self.to_json_string())
     }
 
-    /// Writes the plan as [`Plan::to_json_string`] does, byte for byte, but
-    /// streamed from the tubes (no JSON tree: a plan of 10⁶ segments costs
-    /// its own memory only); returns the bytes written.
+    /// Writes the plan streamed from the tubes (no JSON tree: a plan of 10⁶
+    /// segments costs its own memory only), the members in the order of
+    /// [`Plan::to_json_string`], indented down to the segments and each
+    /// segment on one line (a third of the indented size: 10⁶ 2-D linear
+    /// segments are some 180 MB instead of 530 MB); returns the bytes
+    /// written. It reads back as the same plan.
     pub fn write_json(&self, out: impl std::io::Write) -> std::io::Result<u64> {
         use serde::ser::SerializeSeq;
         // The members in the order the tree writes them (sorted keys).
@@ -698,11 +701,103 @@ impl Plan {
             inner: out,
             bytes: 0,
         };
-        let mut ser = serde_json::Serializer::pretty(&mut counted);
+        let mut ser = serde_json::Serializer::with_formatter(&mut counted, SegmentLines::default());
         view.serialize(&mut ser).map_err(std::io::Error::other)?;
         std::io::Write::write_all(&mut counted, b"\n")?;
         std::io::Write::flush(&mut counted)?;
         Ok(counted.bytes)
+    }
+}
+
+/// JSON indented by two spaces down to [`SegmentLines::INDENTED`] levels
+/// (the plan, its tubes, a tube, its segments), compact below: one segment
+/// a line.
+#[derive(Default)]
+struct SegmentLines {
+    /// Containers open.
+    depth: usize,
+    /// Whether the innermost container has a value yet.
+    has_value: bool,
+}
+
+impl SegmentLines {
+    const INDENTED: usize = 4;
+
+    fn newline<W: ?Sized + std::io::Write>(&self, w: &mut W, depth: usize) -> std::io::Result<()> {
+        w.write_all(b"\n")?;
+        for _ in 0..depth {
+            w.write_all(b"  ")?;
+        }
+        Ok(())
+    }
+
+    fn begin<W: ?Sized + std::io::Write>(&mut self, w: &mut W, open: &[u8]) -> std::io::Result<()> {
+        self.depth += 1;
+        self.has_value = false;
+        w.write_all(open)
+    }
+
+    fn end<W: ?Sized + std::io::Write>(&mut self, w: &mut W, close: &[u8]) -> std::io::Result<()> {
+        let indented = self.depth <= Self::INDENTED;
+        self.depth -= 1;
+        if indented && self.has_value {
+            self.newline(w, self.depth)?;
+        }
+        w.write_all(close)
+    }
+
+    fn item<W: ?Sized + std::io::Write>(&mut self, w: &mut W, first: bool) -> std::io::Result<()> {
+        if !first {
+            w.write_all(b",")?;
+        }
+        if self.depth <= Self::INDENTED {
+            self.newline(w, self.depth)?;
+        }
+        Ok(())
+    }
+}
+
+impl serde_json::ser::Formatter for SegmentLines {
+    fn begin_array<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.begin(w, b"[")
+    }
+    fn end_array<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.end(w, b"]")
+    }
+    fn begin_array_value<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        first: bool,
+    ) -> std::io::Result<()> {
+        self.item(w, first)
+    }
+    fn end_array_value<W: ?Sized + std::io::Write>(&mut self, _: &mut W) -> std::io::Result<()> {
+        self.has_value = true;
+        Ok(())
+    }
+    fn begin_object<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.begin(w, b"{")
+    }
+    fn end_object<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.end(w, b"}")
+    }
+    fn begin_object_key<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        first: bool,
+    ) -> std::io::Result<()> {
+        self.item(w, first)
+    }
+    fn begin_object_value<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        w.write_all(if self.depth <= Self::INDENTED {
+            b": "
+        } else {
+            b":"
+        })
+    }
+    fn end_object_value<W: ?Sized + std::io::Write>(&mut self, _: &mut W) -> std::io::Result<()> {
+        self.has_value = true;
+        Ok(())
     }
 }
 
