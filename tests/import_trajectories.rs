@@ -516,3 +516,53 @@ fn the_cli_imports_a_csv_and_check_refutes_it_with_the_contact_time() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn an_imported_plan_is_written_one_segment_a_line_and_reads_back_the_same() {
+    let s = lanes(0.1, 2);
+    let plan = import_csv(&lanes_csv(0.35, 0.5), &s, &opts(0.05))
+        .unwrap()
+        .plan;
+    let mut bytes = Vec::new();
+    let n = plan.write_json(&mut bytes).unwrap();
+    assert_eq!(n, bytes.len() as u64);
+    let text = String::from_utf8(bytes).unwrap();
+    assert_eq!(tubecert::Plan::from_json_str(&text).unwrap(), plan);
+    // one line per segment, plus the lines around them
+    let segments: usize = plan.tubes.iter().map(|t| t.segments().len()).sum();
+    assert!(
+        text.lines()
+            .filter(|l| l.trim_start().starts_with("{\"lower\":"))
+            .count()
+            == segments
+    );
+    assert!(
+        text.lines().count() < segments + 30,
+        "{}",
+        text.lines().count()
+    );
+}
+
+#[test]
+fn check_reads_larger_plans_for_scenarios_of_many_agents() {
+    use tubecert::plan::{max_plan_bytes, MAX_PLAN_BYTES, MAX_PLAN_BYTES_CAP};
+    assert_eq!(max_plan_bytes(3), MAX_PLAN_BYTES);
+    assert_eq!(max_plan_bytes(1000), 1000 << 20);
+    assert_eq!(max_plan_bytes(10_000), MAX_PLAN_BYTES_CAP);
+    let s = lanes(0.1, 2);
+    let plan = import_csv(&lanes_csv(0.35, 0.5), &s, &opts(0.05))
+        .unwrap()
+        .plan;
+    // a valid plan padded past 64 MiB with trailing blank space
+    let dir = std::env::temp_dir().join(format!("tubecert-big-plan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("p.json");
+    let mut text = plan.to_json_string();
+    text.push_str(&" ".repeat(MAX_PLAN_BYTES));
+    std::fs::write(&path, &text).unwrap();
+    let e = tubecert::Plan::load(&path).unwrap_err().to_string();
+    assert!(e.contains("larger than the limit of 67108864 bytes"), "{e}");
+    assert!(tubecert::Plan::load_for(&path, 2).is_err());
+    assert_eq!(tubecert::Plan::load_for(&path, 100).unwrap(), plan);
+    std::fs::remove_dir_all(&dir).ok();
+}
