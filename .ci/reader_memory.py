@@ -394,12 +394,37 @@ def cert_value_parts() -> str:
             .replace('"__side__"', "[" + repeat(tiny, half) + "]", 1))
 
 
+LANES = f"{ROOT}/scenarios/import/lanes-2d.toml"
+CORNER = f"{ROOT}/scenarios/import/corner.toml"
+
+
+def csv_rows() -> str:
+    """One agent's rows, each later than the last, far past a tube's
+    100,000-segment limit (refused there, while read as a stream)."""
+    rows, size, k = ["agent,t,x,y\nwest,0,1,4.75"], 0, 1
+    while size < JSON_BYTES:
+        row = f"west,{k * 1e-5:.5f},1,{4.75 + k % 2 * 0.01:.2f}"
+        rows.append(row)
+        size += len(row) + 1
+        k += 1
+    return "\n".join(rows) + "\n"
+
+
+def grid_lines() -> str:
+    """A solution of one timestep line of ~60 MB of cells."""
+    return "solution=\n0:" + repeat("(1,1)", JSON_BYTES) + "\n"
+
+
 def cases(tubecert: str):
     validate = lambda p: [tubecert, "validate", p]
     check = lambda p: [tubecert, "check", SCENARIO, p]
     merge = lambda p: [tubecert, "falsify", SCENARIO, PLAN, "--merge", p, "--quiet"]
     report = lambda p: [tubecert, "report", p, "-o", p + ".html"]
     imports = lambda p: [tubecert, "import", p, "-o", p + ".plan.json"]
+    trajectories = lambda p: [tubecert, "import", p, "--scenario", LANES, "--tolerance", "0.05",
+                              "-o", p + ".plan.json"]
+    solutions = lambda p: [tubecert, "import", p, "--scenario", CORNER, "--cell", "1", "--speed",
+                           "1", "--tolerance", "0.05", "-o", p + ".plan.json"]
     replay = lambda p: [tubecert, "falsify", SCENARIO, PLAN, "--replay", p]
     verify = lambda p: [tubecert, "verify", "--pubkey", PUBKEY, p]
     extract = lambda p: [tubecert, "extract", p, "--scenario", p + ".s.json", "--plan",
@@ -449,6 +474,16 @@ def cases(tubecert: str):
         ("import-segments", lambda: import_with(["tubes", 0, "segments"], IMPORT_SEGMENT),
          "json", imports),
         ("import-tubes", lambda: import_with(["tubes"], IMPORT_TUBE), "json", imports),
+        ("import-csv-long-field", lambda: "agent,t,x,y\n" + "w" * JSON_BYTES + ",0,1,1\n", "csv",
+         trajectories),
+        ("import-csv-rows", csv_rows, "csv", trajectories),
+        ("import-trajectories-samples", lambda: '{"format": "tubecert-trajectories/v1", '
+         '"trajectories": [{"agent": "west", "samples": [' + repeat("[0,1,1]", JSON_BYTES)
+         + "]}]}", "json", trajectories),
+        ("import-grid-long-line", grid_lines, "txt", solutions),
+        ("import-grid-paths-cells", lambda: '{"format": "tubecert-grid-paths/v1", "paths": '
+         '[{"agent": "agent-0", "cells": [' + repeat("[1,1]", JSON_BYTES) + "]}]}", "json",
+         solutions),
         ("replay-junk", lambda: '{"junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}", "json",
          replay),
         ("replay-state", lambda: '{"format": "tubecert-counterexample/v1", "initial_state": ['

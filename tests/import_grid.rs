@@ -11,22 +11,15 @@
 //! `y`, closest at `s = ½`: at distance `(C − 4·TOL)/√2`. The bodies meet
 //! iff `2R ≥ (C − 4·TOL)/√2`.
 
-use std::process::Command;
+mod import_common;
 
+use import_common::{dir, root, temp_dir, tubecert};
 use proptest::prelude::*;
 use tubecert::check::{self, Overall, Settings, Verdict};
 use tubecert::import::grid::{self, Model};
 use tubecert::import::linear::Tolerances;
 use tubecert::import::movingai::{self, Params};
 use tubecert::scenario::Scenario;
-
-fn root() -> std::path::PathBuf {
-    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn dir() -> std::path::PathBuf {
-    root().join("scenarios/import")
-}
 
 fn params(k: usize, cell: f64, radius: f64, speed: f64) -> Params {
     Params {
@@ -484,42 +477,21 @@ fn rectangles_merge_rooms_into_few_boxes() {
     assert_eq!(movingai::rectangles(&map).len(), 4);
 }
 
-fn tubecert(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tubecert"))
-        .args(args)
-        .current_dir(dir())
-        .output()
-        .expect("run tubecert");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+/// `import --movingai` of the corner example with radius `r`, into `out`.
+fn movingai(r: &str, out: &str) -> (i32, String, String) {
+    let args = "import --movingai corner.map corner.scen --agents 2 --cell 1 --speed 1 --radius";
+    let mut v: Vec<&str> = args.split(' ').collect();
+    v.extend([r, "-o", out]);
+    tubecert(&v)
 }
 
 #[test]
 fn the_cli_goes_map_scen_solution_import_check() {
-    let tmp = std::env::temp_dir().join(format!("tubecert-grid-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).unwrap();
+    let tmp = temp_dir("grid");
     let s = tmp.join("corner.toml");
     let p = tmp.join("plan.json");
     let (s, p) = (s.to_str().unwrap(), p.to_str().unwrap());
-    let (code, out, err) = tubecert(&[
-        "import",
-        "--movingai",
-        "corner.map",
-        "corner.scen",
-        "--agents",
-        "2",
-        "--cell",
-        "1",
-        "--radius",
-        "0.4",
-        "--speed",
-        "1",
-        "-o",
-        s,
-    ]);
+    let (code, out, err) = movingai("0.4", s);
     assert_eq!(code, 0, "{out}{err}");
     assert_eq!(
         std::fs::read_to_string(s).unwrap(),
@@ -547,22 +519,7 @@ fn the_cli_goes_map_scen_solution_import_check() {
         "{out}"
     );
     // R >= C/2 is warned about
-    let (code, _, err) = tubecert(&[
-        "import",
-        "--movingai",
-        "corner.map",
-        "corner.scen",
-        "--agents",
-        "2",
-        "--cell",
-        "1",
-        "--radius",
-        "0.5",
-        "--speed",
-        "1",
-        "-o",
-        s,
-    ]);
+    let (code, _, err) = movingai("0.5", s);
     assert_eq!(code, 0);
     assert!(
         err.contains("warning: radius 0.5 m is at least half the cell"),

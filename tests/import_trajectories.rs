@@ -10,18 +10,15 @@
 //! in `x` by `|8 − 2t| − 2·TOL`, so the pair is refuted iff
 //! `g − 2·TOL ≤ 2r`, at a time where `(|8 − 2t| − 2TOL)₊² + (g − 2TOL)₊² ≤ (2r)²`.
 
-use std::process::Command;
+mod import_common;
 
+use import_common::{root, temp_dir, tubecert};
 use num_rational::BigRational;
 use proptest::prelude::*;
 use tubecert::check::{self, Overall, Settings, Verdict};
 use tubecert::import::linear::{self, Tolerances, Track};
 use tubecert::import::trajectory::{self, Options};
 use tubecert::scenario::{self, Scenario, Syntax};
-
-fn root() -> std::path::PathBuf {
-    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// The lanes scenario with radius `r` (and the 3-D variant for `dim = 3`).
 fn lanes(r: f64, dim: usize) -> Scenario {
@@ -411,23 +408,9 @@ fn bad_json_trajectories_are_refused_naming_the_field() {
     assert!(trajectory::convert_json(&raw, &s, &Options::default()).is_ok());
 }
 
-fn tubecert(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tubecert"))
-        .args(args)
-        .current_dir(root().join("scenarios/import"))
-        .output()
-        .expect("run tubecert");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 #[test]
 fn the_cli_imports_a_csv_and_check_refutes_it_with_the_contact_time() {
-    let dir = std::env::temp_dir().join(format!("tubecert-traj-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("traj");
     let out = dir.join("plan.json");
     let o = out.to_str().unwrap();
     let (code, stdout, stderr) = tubecert(&[
@@ -554,8 +537,7 @@ fn check_reads_larger_plans_for_scenarios_of_many_agents() {
         .unwrap()
         .plan;
     // a valid plan padded past 64 MiB with trailing blank space
-    let dir = std::env::temp_dir().join(format!("tubecert-big-plan-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("big-plan");
     let path = dir.join("p.json");
     let mut text = plan.to_json_string();
     text.push_str(&" ".repeat(MAX_PLAN_BYTES));

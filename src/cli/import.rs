@@ -100,7 +100,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let format = match args.input_format {
         Some(f) => f,
         None => {
-            let head = read_head(&input).unwrap_or_default();
+            let head = match read_head(&input) {
+                Ok(h) => h,
+                Err(e) => return bad(format!("{}: cannot read: {e}", input.display())),
+            };
             match InputFormat::detect(&input, &head) {
                 Ok(f) => f,
                 Err(e) => return bad(format!("{}: {e}", input.display())),

@@ -137,3 +137,28 @@ impl<R: std::io::Read> std::io::Read for Capped<R> {
         Ok(n)
     }
 }
+
+/// Input text for a message: control characters escaped
+/// ([`crate::term::sanitize`]) and at most 64 characters (a name or field
+/// that long is shown cut, with `…`).
+pub(crate) fn shown(text: &str) -> String {
+    const MAX: usize = 64;
+    match text.char_indices().nth(MAX) {
+        Some((end, _)) => format!("{}…", crate::term::sanitize(&text[..end])),
+        None => crate::term::sanitize(text),
+    }
+}
+
+/// A file's `format` tag, which must be `expected`.
+pub(crate) fn check_format(found: &str, expected: &str) -> Result<(), ImportError> {
+    if found == expected {
+        return Ok(());
+    }
+    Err(invalid(
+        "format",
+        format!(
+            "unsupported format {:?}: expected {expected:?}",
+            shown(found)
+        ),
+    ))
+}

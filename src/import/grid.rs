@@ -280,7 +280,7 @@ pub fn read_text(
             let k: u64 = k.trim().parse().map_err(|_| {
                 invalid(
                     at.to_string(),
-                    format!("timestep {:?} is not a number", crate::term::sanitize(k)),
+                    format!("timestep {:?} is not a number", super::error::shown(k)),
                 )
             })?;
             if k != next_step {
@@ -291,11 +291,18 @@ pub fn read_text(
             }
             next_step += 1;
             cells.clear();
-            parse_cells(rest, &mut cells).map_err(|m| invalid(at.to_string(), m))?;
+            parse_cells(rest, &mut cells, n + 1).map_err(|m| invalid(at.to_string(), m))?;
             if cells.len() != n {
                 return Err(invalid(
                     at.to_string(),
-                    format!("{} cells, the scenario has {n} agents (one cell per agent, in scenario order)", cells.len()),
+                    format!(
+                        "{} cells, the scenario has {n} agents (one cell per agent, in scenario order)",
+                        if cells.len() > n {
+                            format!("more than {n}")
+                        } else {
+                            cells.len().to_string()
+                        }
+                    ),
                 ));
             }
             for (agent, &cell) in cells.iter().enumerate() {
@@ -316,7 +323,7 @@ pub fn read_text(
                         at.to_string(),
                         format!(
                             "agents={}, the scenario has {n} agents",
-                            crate::term::sanitize(value)
+                            super::error::shown(value)
                         ),
                     ))
                 }
@@ -332,7 +339,7 @@ pub fn read_text(
                     } else {
                         "a key=value line or a timestep line k:(x,y),..."
                     },
-                    crate::term::sanitize(&text.chars().take(80).collect::<String>())
+                    super::error::shown(text)
                 ),
             ));
         }
@@ -346,10 +353,11 @@ pub fn read_text(
     steps.finish(&tols)
 }
 
-/// `(x,y),(x,y),…` with an optional trailing comma, into `out`.
-fn parse_cells(text: &str, out: &mut Vec<(u64, u64)>) -> Result<(), String> {
+/// `(x,y),(x,y),…` with an optional trailing comma, into `out`; at most
+/// `max` cells are kept (more are not read: the count is wrong anyway).
+fn parse_cells(text: &str, out: &mut Vec<(u64, u64)>, max: usize) -> Result<(), String> {
     let mut rest = text.trim();
-    while !rest.is_empty() {
+    while !rest.is_empty() && out.len() < max {
         let body = rest
             .strip_prefix('(')
             .and_then(|r| r.split_once(')'))
@@ -363,7 +371,7 @@ fn parse_cells(text: &str, out: &mut Vec<(u64, u64)>) -> Result<(), String> {
                 format!(
                     "cell {} ({}): coordinates are non-negative integers",
                     out.len() + 1,
-                    crate::term::sanitize(inner)
+                    super::error::shown(inner)
                 )
             })
         };
@@ -396,7 +404,7 @@ pub struct RawPath {
     /// The agent.
     pub agent: String,
     /// `cells[k] = [x, y]` at step `k`.
-    #[serde(deserialize_with = "crate::plan::segments")]
+    #[serde(deserialize_with = "super::linear::samples")]
     pub cells: Vec<Cell>,
 }
 
@@ -435,15 +443,7 @@ pub fn load_json(
 /// Parses the JSON layout strictly.
 pub fn parse_json(text: &str) -> Result<RawGridPaths, ImportError> {
     let raw: RawGridPaths = super::error::read_json(text)?;
-    if raw.format != GRID_PATHS_FORMAT {
-        return Err(invalid(
-            "format",
-            format!(
-                "unsupported format {:?}: expected {GRID_PATHS_FORMAT:?}",
-                raw.format.escape_default().to_string()
-            ),
-        ));
-    }
+    super::error::check_format(&raw.format, GRID_PATHS_FORMAT)?;
     Ok(raw)
 }
 

@@ -34,6 +34,18 @@ use crate::tube::{Segment, Tube, MAX_SEGMENTS};
 /// limit, [`crate::plan::MAX_PLAN_BYTES_CAP`]).
 pub const MAX_SAMPLES: usize = 4_000_000;
 
+/// A JSON list of one agent's samples: at most [`MAX_SEGMENTS`] kept while
+/// read (a tube's segment limit), the rest only counted.
+pub(crate) fn samples<'de, D, T>(d: D) -> Result<Vec<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: serde::Deserialize<'de>,
+{
+    crate::input::bounded_vec(d, MAX_SEGMENTS, |n| {
+        format!("{n} samples, more than {MAX_SEGMENTS} (a tube's segment limit)")
+    })
+}
+
 /// Where a sample is in the input, for messages.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Place {
@@ -214,7 +226,7 @@ impl<'s> Collector<'s> {
                 place.to_string(),
                 format!(
                     "unknown agent {:?}: the scenario {:?} has no agent of that name",
-                    crate::term::sanitize(name),
+                    super::error::shown(name),
                     self.scenario.name
                 ),
             )

@@ -140,15 +140,7 @@ pub fn parse(text: &str) -> Result<RawImport, ImportError> {
         ));
     }
     let raw: RawImport = super::error::read_json(text)?;
-    if raw.format != IMPORT_FORMAT {
-        return Err(invalid(
-            "format",
-            format!(
-                "unsupported format {:?}: expected {IMPORT_FORMAT:?}",
-                raw.format.escape_default().to_string()
-            ),
-        ));
-    }
+    super::error::check_format(&raw.format, IMPORT_FORMAT)?;
     Ok(raw)
 }
 

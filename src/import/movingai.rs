@@ -106,7 +106,7 @@ pub fn parse_map(text: &str) -> Result<Map, ImportError> {
                     at,
                     format!(
                         "expected type, height, width or map, found {:?}",
-                        crate::term::sanitize(&line.chars().take(40).collect::<String>())
+                        super::error::shown(line)
                     ),
                 ))
             }
@@ -227,7 +227,7 @@ pub fn parse_scen(text: &str, map: &Map, k: usize) -> Result<Vec<Entry>, ImportE
                     format!("line {n}"),
                     format!(
                         "{what} {:?} is not a non-negative integer",
-                        crate::term::sanitize(fields[j])
+                        super::error::shown(fields[j])
                     ),
                 )
             })
@@ -389,7 +389,7 @@ pub struct Converted {
 /// Reads a `.map` and a `.scen` file into a scenario (errors name the file).
 pub fn load(map_path: &Path, scen_path: &Path, p: &Params) -> Result<Converted, ImportError> {
     let in_file = |file: &Path| {
-        let shown = crate::term::sanitize(&file.display().to_string());
+        let shown = crate::term::sanitize(&file.display().to_string()); // a path, shown whole
         move |e: ImportError| match e {
             ImportError::Invalid { path, message } if path.is_empty() => {
                 invalid(shown.clone(), message)
@@ -401,25 +401,9 @@ pub fn load(map_path: &Path, scen_path: &Path, p: &Params) -> Result<Converted, 
             ),
         }
     };
-    let map_text = super::error::read_text(map_path, MAX_FILE_BYTES)
-        .map_err(|e| match e {
-            ImportError::Io { source, .. } => ImportError::Io {
-                path: map_path.display().to_string(),
-                source,
-            },
-            other => other,
-        })
-        .map_err(in_file(map_path))?;
-    let map = parse_map(&map_text).map_err(in_file(map_path))?;
-    let scen_text = super::error::read_text(scen_path, MAX_FILE_BYTES)
-        .map_err(|e| match e {
-            ImportError::Io { source, .. } => ImportError::Io {
-                path: scen_path.display().to_string(),
-                source,
-            },
-            other => other,
-        })
-        .map_err(in_file(scen_path))?;
+    let read = |file: &Path| super::error::read_text(file, MAX_FILE_BYTES).map_err(in_file(file));
+    let map = parse_map(&read(map_path)?).map_err(in_file(map_path))?;
+    let scen_text = read(scen_path)?;
     check_params(p)?;
     let entries = parse_scen(&scen_text, &map, p.agents).map_err(in_file(scen_path))?;
     let name = scenario_name(scen_path, p.agents);

@@ -143,7 +143,7 @@ pub fn read_csv(
                     place.to_string(),
                     format!(
                         "{what} is not a number: {:?}",
-                        crate::term::sanitize(&String::from_utf8_lossy(field(i)))
+                        super::error::shown(&String::from_utf8_lossy(field(i)))
                     ),
                 )
             })
@@ -198,7 +198,11 @@ impl Columns {
             } else {
                 name
             };
-            names.push(crate::term::sanitize(name));
+            if names.len() < 10 {
+                names.push(super::error::shown(name));
+            } else if names.len() == 10 {
+                names.push("…".to_string());
+            }
             let known = matches!(name, "agent" | "t" | "x" | "y" | "z");
             if known {
                 if found.insert(name, i).is_some() {
@@ -210,7 +214,7 @@ impl Columns {
                     format!(
                         "column {} {:?} is not one of agent, t, x, y, z: pass --ignore-extra-columns to ignore it",
                         i + 1,
-                        crate::term::sanitize(name)
+                        super::error::shown(name)
                     ),
                 ));
             }
@@ -272,7 +276,7 @@ pub struct RawTrajectory {
     #[serde(default)]
     pub tolerance: Option<f64>,
     /// `[t, x, y]` or `[t, x, y, z]`.
-    #[serde(deserialize_with = "crate::plan::segments")]
+    #[serde(deserialize_with = "super::linear::samples")]
     pub samples: Vec<Sample>,
 }
 
@@ -305,15 +309,7 @@ pub fn load_json(
 /// Parses the JSON layout strictly.
 pub fn parse_json(text: &str) -> Result<RawTrajectories, ImportError> {
     let raw: RawTrajectories = super::error::read_json(text)?;
-    if raw.format != TRAJECTORIES_FORMAT {
-        return Err(invalid(
-            "format",
-            format!(
-                "unsupported format {:?}: expected {TRAJECTORIES_FORMAT:?}",
-                raw.format.escape_default().to_string()
-            ),
-        ));
-    }
+    super::error::check_format(&raw.format, TRAJECTORIES_FORMAT)?;
     Ok(raw)
 }
 
@@ -350,7 +346,7 @@ pub fn convert_json(
                     format!("{path}.agent"),
                     format!(
                         "unknown agent {:?}: the scenario {:?} has no agent of that name",
-                        crate::term::sanitize(&tr.agent),
+                        super::error::shown(&tr.agent),
                         scenario.name
                     ),
                 )
