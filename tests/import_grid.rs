@@ -13,7 +13,7 @@
 
 mod import_common;
 
-use import_common::{dir, root, temp_dir, tubecert};
+use import_common::{dir, temp_dir, tubecert};
 use proptest::prelude::*;
 use tubecert::check::{self, Overall, Settings, Verdict};
 use tubecert::import::grid::{self, Model};
