@@ -97,8 +97,8 @@ pub enum Command {
     /// Write a random valid scenario, deterministic for a seed.
     #[command(after_help = EXIT_CODES)]
     Gen(gen::Args),
-    /// Convert polynomial tubes in the monomial basis (other tools' output)
-    /// soundly into a plan.
+    /// Other planners' output into a plan (timestamped trajectories, grid MAPF
+    /// solutions, monomial tubes), or a MovingAI benchmark into a scenario.
     #[command(after_help = EXIT_CODES)]
     Import(import::Args),
     /// Generate an Ed25519 key pair for signing certificates (tubecert.key 0600 + tubecert.pub).
