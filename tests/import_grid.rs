@@ -35,7 +35,7 @@ fn corner(radius: f64) -> Scenario {
     movingai::load(
         &dir().join("corner.map"),
         &dir().join("corner.scen"),
-        &params(2, 1.0, radius, 1.0),
+        &params(3, 1.0, radius, 1.0),
     )
     .unwrap()
     .scenario
@@ -99,7 +99,7 @@ fn the_shipped_corner_example_goes_through_and_the_scenario_is_reproduced() {
     let made = movingai::load(
         &dir().join("corner.map"),
         &dir().join("corner.scen"),
-        &params(2, 1.0, 0.4, 1.0),
+        &params(3, 1.0, 0.4, 1.0),
     )
     .unwrap();
     let shipped = std::fs::read_to_string(dir().join("corner.toml")).unwrap();
@@ -110,7 +110,7 @@ fn the_shipped_corner_example_goes_through_and_the_scenario_is_reproduced() {
     let s = made.scenario;
     assert_eq!(
         (s.agents.len(), s.obstacles.len(), s.horizon),
-        (2, 5, 4.0 * (3.0 + 2.0))
+        (3, 6, 4.0 * (3.0 + 3.0))
     );
     let text = solution(&s, &corner_text(), 0.05).unwrap().plan;
     let json = grid::load_json(
@@ -138,7 +138,7 @@ fn the_execution_model_goes_straight_between_centres_one_step_per_tau() {
     let s = movingai::load(
         &dir().join("corner.map"),
         &dir().join("corner.scen"),
-        &params(2, 0.5, 0.1, 2.0),
+        &params(3, 0.5, 0.1, 2.0),
     )
     .unwrap()
     .scenario;
@@ -209,7 +209,7 @@ fn both_solution_text_layouts_read_the_same_plan() {
     let s = corner(0.2);
     let lacam = solution(&s, &corner_text(), 0.05).unwrap().plan;
     // pypibt: timestep lines only; no trailing commas; CRLF; spaces
-    let pibt = "0:(1,1),(2,1)\r\n1: (2,1), (3,1)\r\n\r\n2:(3,1),(3,2),\r\n";
+    let pibt = "0:(1,1),(2,1),(1,4)\r\n1: (2,1), (3,1), (2,4)\r\n\r\n2:(3,1),(3,2),(3,4),\r\n";
     assert_eq!(solution(&s, pibt, 0.05).unwrap().plan, lacam);
 }
 
@@ -217,20 +217,20 @@ fn both_solution_text_layouts_read_the_same_plan() {
 fn bad_solutions_are_refused_naming_the_line() {
     let s = corner(0.2);
     let cases = [
-        ("0:(1,1),(2,1),\n1:(3,1),(3,1),\n", "line 2: agent \"agent-0\" moves from (1, 1) to (3, 1) in one step"),
-        ("0:(1,1),(2,1),\n1:(2,1),\n", "line 2: 1 cells, the scenario has 2 agents"),
-        ("0:(1,1),(2,1),\n2:(2,1),(3,1),\n", "line 2: timestep 2, expected 1"),
-        ("1:(1,1),(2,1),\n", "line 1: timestep 1, expected 0"),
-        ("0:(2,1),(1,1),\n", "line 1: agent \"agent-0\" starts at (2.5, 1.5), outside its start set [1.25, 1.75] x [1.25, 1.75]"),
-        ("0:(1,1),(2,1),\n1:(1,1),(9,9),\n", "line 2: agent \"agent-1\" moves from (2, 1) to (9, 9)"),
-        ("0:(1,1),(2,1),\n1:(1,1),(2,x),\n", "line 2: cell 2 (2,x): coordinates are non-negative integers"),
-        ("0:(1,1),(2,1),\n1:(1,1)(2,1)\n", "line 2: a comma after cell 1"),
-        ("0:(1,1),(2,1),\n1:(1,1),(2,-1),\n", "line 2: cell 2 (2,-1): coordinates are non-negative integers"),
-        ("agents=3\nsolution=\n0:(1,1),(2,1),\n", "line 1: agents=3, the scenario has 2 agents"),
+        ("0:(1,1),(2,1),(1,4),\n1:(3,1),(3,1),(1,4),\n", "line 2: agent \"agent-0\" moves from (1, 1) to (3, 1) in one step"),
+        ("0:(1,1),(2,1),(1,4),\n1:(2,1),\n", "line 2: 1 cells, the scenario has 3 agents"),
+        ("0:(1,1),(2,1),(1,4),\n2:(2,1),(3,1),(1,4),\n", "line 2: timestep 2, expected 1"),
+        ("1:(1,1),(2,1),(1,4),\n", "line 1: timestep 1, expected 0"),
+        ("0:(2,1),(1,1),(1,4),\n", "line 1: agent \"agent-0\" starts at (2.5, 1.5), outside its start set [1.25, 1.75] x [1.25, 1.75]"),
+        ("0:(1,1),(2,1),(1,4),\n1:(1,1),(9,9),(1,4),\n", "line 2: agent \"agent-1\" moves from (2, 1) to (9, 9)"),
+        ("0:(1,1),(2,1),(1,4),\n1:(1,1),(2,x),(1,4),\n", "line 2: cell 2 (2,x): coordinates are non-negative integers"),
+        ("0:(1,1),(2,1),(1,4),\n1:(1,1)(2,1)\n", "line 2: a comma after cell 1"),
+        ("0:(1,1),(2,1),(1,4),\n1:(1,1),(2,-1),(1,4),\n", "line 2: cell 2 (2,-1): coordinates are non-negative integers"),
+        ("agents=2\nsolution=\n0:(1,1),(2,1),(1,4),\n", "line 1: agents=2, the scenario has 3 agents"),
         ("solved=0\nsolution=\n", "line 1: the solver reports no solution (solved=0)"),
-        ("solution=\n0:(1,1),(2,1),\nsoc=4\n", "line 3: expected a timestep line"),
+        ("solution=\n0:(1,1),(2,1),(1,4),\nsoc=4\n", "line 3: expected a timestep line"),
         ("hello\n", "line 1: expected a key=value line or a timestep line"),
-        ("agents=2\nsolution=\n", "no timestep lines"),
+        ("agents=3\nsolution=\n", "no timestep lines"),
         ("", "no timestep lines"),
         ("0 (1,1),(2,1)\n", "line 1: a timestep line is k:(x,y),(x,y),..."),
     ];
@@ -238,34 +238,34 @@ fn bad_solutions_are_refused_naming_the_line() {
         let e = solution(&s, text, 0.05).unwrap_err();
         assert!(e.starts_with(want), "want {want:?}\n got {e:?}");
     }
-    // past the horizon: 20 steps of 1 s fit, 21 do not
-    let mut long = String::from("0:(1,1),(2,1),\n");
-    for k in 1..=21 {
+    // past the horizon: 24 steps of 1 s fit, 25 do not
+    let mut long = String::from("0:(1,1),(2,1),(1,4),\n");
+    for k in 1..=25 {
         let cells = if k % 2 == 1 {
-            "(2,1),(3,1)"
+            "(2,1),(3,1),(1,4)"
         } else {
-            "(1,1),(2,1)"
+            "(1,1),(2,1),(1,4)"
         };
         long += &format!("{k}:{cells}\n");
     }
     let e = solution(&s, &long, 0.05).unwrap_err();
     assert!(
         e.starts_with(
-            "line 22: step 21 is reached at t = 21·C/V = 21 s, past the scenario's horizon 20 s"
+            "line 26: step 25 is reached at t = 25·C/V = 25 s, past the scenario's horizon 24 s"
         ),
         "{e}"
     );
-    // a cell whose centre is outside the arena (the map is 5 x 4)
-    let e = solution(&s, "0:(1,1),(2,1),\n1:(1,1),(2,1),\n", 0.05);
+    // a cell whose centre is outside the arena (the map is 5 x 6)
+    let e = solution(&s, "0:(1,1),(2,1),(1,4),\n1:(1,1),(2,1),(1,4),\n", 0.05);
     assert!(e.is_ok());
-    let wide = "0:(1,1),(2,1),\n1:(0,1),(2,1),\n2:(0,0),(2,1)\n";
+    let wide = "0:(1,1),(2,1),(1,4),\n1:(0,1),(2,1),(1,4),\n2:(0,0),(2,1),(1,4)\n";
     assert!(
         solution(&s, wide, 0.05).is_ok(),
         "blocked cells are for check to refute"
     );
     let e = solution(
         &s,
-        "0:(1,1),(2,1),\n1:(1,1),(3,1),\n2:(1,1),(4,1),\n3:(1,1),(5,1),\n",
+        "0:(1,1),(2,1),(1,4),\n1:(1,1),(3,1),(1,4),\n2:(1,1),(4,1),(1,4),\n3:(1,1),(5,1),(1,4),\n",
         0.05,
     )
     .unwrap_err();
@@ -279,6 +279,7 @@ fn bad_grid_paths_are_refused_naming_the_field() {
     let doc = |p: &str| format!("{{\"format\": \"tubecert-grid-paths/v1\", \"paths\": [{p}]}}");
     let a0 = "{\"agent\": \"agent-0\", \"cells\": [[1, 1], [2, 1]]}";
     let a1 = "{\"agent\": \"agent-1\", \"cells\": [[2, 1], [3, 1]]}";
+    let a2 = "{\"agent\": \"agent-2\", \"cells\": [[1, 4]]}";
     let cases = [
         (
             doc(&format!("{a0}, {a1}, {a1}")),
@@ -321,6 +322,8 @@ fn bad_grid_paths_are_refused_naming_the_field() {
             .to_string();
         assert!(e.starts_with(want), "want {want:?}\n got {e:?}");
     }
+    let raw = grid::parse_json(&doc(&format!("{a0}, {a1}, {a2}"))).unwrap();
+    assert!(grid::convert_json(&raw, &s, m, &tol(0.05)).is_ok());
 }
 
 #[test]
@@ -417,19 +420,19 @@ fn bad_maps_and_scen_files_are_refused_naming_the_line() {
     let e = movingai::load(
         &dir().join("corner.map"),
         &dir().join("corner.scen"),
-        &params(3, 1.0, 0.2, 1.0),
+        &params(4, 1.0, 0.2, 1.0),
     )
     .unwrap_err()
     .to_string();
     assert!(
-        e.contains("corner.scen: 2 entries, --agents asks for 3"),
+        e.contains("corner.scen: 3 entries, --agents asks for 4"),
         "{e}"
     );
     for p in [
         params(0, 1.0, 0.2, 1.0),
-        params(2, 0.0, 0.2, 1.0),
-        params(2, 1.0, -1.0, 1.0),
-        params(2, 1.0, 0.2, f64::NAN),
+        params(3, 0.0, 0.2, 1.0),
+        params(3, 1.0, -1.0, 1.0),
+        params(3, 1.0, 0.2, f64::NAN),
     ] {
         assert!(
             movingai::load(&dir().join("corner.map"), &dir().join("corner.scen"), &p).is_err(),
@@ -479,7 +482,7 @@ fn rectangles_merge_rooms_into_few_boxes() {
 
 /// `import --movingai` of the corner example with radius `r`, into `out`.
 fn movingai(r: &str, out: &str) -> (i32, String, String) {
-    let args = "import --movingai corner.map corner.scen --agents 2 --cell 1 --speed 1 --radius";
+    let args = "import --movingai corner.map corner.scen --agents 3 --cell 1 --speed 1 --radius";
     let mut v: Vec<&str> = args.split(' ').collect();
     v.extend([r, "-o", out]);
     tubecert(&v)
