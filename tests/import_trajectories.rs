@@ -548,3 +548,30 @@ fn check_reads_larger_plans_for_scenarios_of_many_agents() {
     assert_eq!(tubecert::Plan::load_for(&path, 100).unwrap(), plan);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_input_format_is_found_from_the_name_and_the_content() {
+    use std::path::Path;
+    use tubecert::import::InputFormat as F;
+    let detect = |name: &str, head: &str| F::detect(Path::new(name), head.as_bytes()).unwrap();
+    assert_eq!(detect("log.csv", "robot,time\n"), F::Csv);
+    assert_eq!(detect("log.txt", "\u{feff}t,\"agent\",x,y\n"), F::Csv);
+    assert_eq!(detect("result.txt", "agents=2\nmap_file=m.map\n"), F::Grid);
+    assert_eq!(detect("out", "0:(1,1),(2,1),\n"), F::Grid);
+    assert_eq!(
+        detect("p.json", "{\"format\": \"tubecert-grid-paths/v1\"}"),
+        F::GridPaths
+    );
+    assert_eq!(
+        detect("t", " {\"format\": \"tubecert-trajectories/v1\"}"),
+        F::Trajectories
+    );
+    assert_eq!(
+        detect("m.json", "{\"format\": \"tubecert-import/v1\"}"),
+        F::Monomial
+    );
+    let e = F::detect(Path::new("x.json"), b"{\"tubes\": []}")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("format: no known format tag"), "{e}");
+}

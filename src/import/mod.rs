@@ -54,9 +54,10 @@ pub enum InputFormat {
 }
 
 impl InputFormat {
-    /// The format of `path`: `.csv` is CSV; JSON (`.json`, or text that
-    /// starts with `{`) by its `format` tag; anything else a grid solution
-    /// text. `head` is the file's first bytes.
+    /// The format of `path`: `.csv`, or text whose first line has a column
+    /// `agent`, is CSV; JSON (`.json`, or text that starts with `{`) by its
+    /// `format` tag; anything else a grid solution text. `head` is the
+    /// file's first bytes.
     pub fn detect(path: &Path, head: &[u8]) -> Result<InputFormat, ImportError> {
         let ext = path
             .extension()
@@ -68,7 +69,16 @@ impl InputFormat {
                 .trim_start_matches('\u{feff}')
                 .trim_start()
                 .starts_with('{');
-        if ext.as_deref() == Some("csv") {
+        // a CSV header names the agent column first or later: `agent,t,x,y`
+        let first = text
+            .trim_start_matches('\u{feff}')
+            .lines()
+            .next()
+            .unwrap_or("");
+        let header = first
+            .split(',')
+            .any(|c| c.trim().trim_matches('"') == "agent");
+        if ext.as_deref() == Some("csv") || (!json && header) {
             return Ok(InputFormat::Csv);
         }
         if !json {
