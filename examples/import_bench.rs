@@ -14,7 +14,7 @@
 //! time and the peak resident memory of the stage (VmHWM, reset before each
 //! stage through /proc/self/clear_refs), the file sizes, the verdict, and
 //! the load average. Stages run in this process through the library calls
-//! the CLI makes (`import::trajectory::load_csv`, `Plan::write_json`,
+//! the CLI makes (`import::trajectory::load_csv`, `import::write_json`,
 //! `Plan::load_for`, `check::check`); the command lines to repeat it with
 //! the binary under `/usr/bin/time -v` are printed at the end, and the
 //! files are kept when `IMPORT_BENCH_KEEP=DIR` is set.
@@ -165,9 +165,7 @@ fn main() {
     let imported = trajectory::load_csv(&csv_path, &scenario, &opts).expect("import");
     let converted = clock.elapsed().as_secs_f64();
     let file = std::fs::File::create(&plan_path).expect("plan");
-    let plan_bytes = imported
-        .plan
-        .write_json(std::io::BufWriter::new(file))
+    let plan_bytes = tubecert::import::write_json(&imported.plan, std::io::BufWriter::new(file))
         .expect("write plan");
     let segments: usize = imported.plan.tubes.iter().map(|t| t.segments().len()).sum();
     let import_total = clock.elapsed().as_secs_f64();

@@ -507,7 +507,7 @@ fn an_imported_plan_is_written_one_segment_a_line_and_reads_back_the_same() {
         .unwrap()
         .plan;
     let mut bytes = Vec::new();
-    let n = plan.write_json(&mut bytes).unwrap();
+    let n = tubecert::import::write_json(&plan, &mut bytes).unwrap();
     assert_eq!(n, bytes.len() as u64);
     let text = String::from_utf8(bytes).unwrap();
     assert_eq!(tubecert::Plan::from_json_str(&text).unwrap(), plan);

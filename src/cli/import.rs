@@ -235,7 +235,7 @@ fn read_head(path: &Path) -> std::io::Result<Vec<u8>> {
 fn write_plan(plan: &crate::plan::Plan, path: &Path) -> anyhow::Result<u64> {
     let file =
         std::fs::File::create(path).with_context(|| format!("writing {}", path.display()))?;
-    plan.write_json(std::io::BufWriter::new(file))
+    crate::import::write_json(plan, std::io::BufWriter::new(file))
         .with_context(|| format!("writing {}", path.display()))
 }
 

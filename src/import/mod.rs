@@ -13,8 +13,9 @@
 //! | [`movingai`] | a MovingAI `.map` + `.scen` pair | scenario |
 //!
 //! [`linear`] holds the one conversion of piecewise-linear trajectories
-//! into tubes that trajectories and grid solutions share; [`error`] the
-//! result and error types.
+//! into tubes that trajectories and grid solutions share; `error` the
+//! result and error types; [`write_json`] writes an imported plan as a
+//! stream, one segment a line.
 //!
 //! Every imported tube is an ordinary plan tube: the plan says nothing
 //! about where it came from, so every command that reads plans (`check`,
@@ -25,6 +26,7 @@ pub mod grid;
 pub mod linear;
 mod monomial;
 pub mod movingai;
+mod output;
 pub mod trajectory;
 
 use std::path::Path;
@@ -34,6 +36,7 @@ pub use monomial::{
     convert, load, parse, RawImport, RawImportSegment, RawImportTube, TimeBase, IMPORT_FORMAT,
     MAX_IMPORT_BYTES,
 };
+pub use output::write_json;
 
 /// JSON Schema of `tubecert-import/v1` (`tubecert schema import`).
 pub const MONOMIAL_SCHEMA: &str = include_str!("import.schema.json");
