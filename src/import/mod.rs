@@ -24,7 +24,7 @@
 mod error;
 pub mod grid;
 pub mod linear;
-mod monomial;
+pub mod monomial;
 pub mod movingai;
 mod output;
 pub mod trajectory;
