@@ -296,11 +296,20 @@ fn holds_secret_key(path: &Path) -> bool {
             .any(|w| w == b"PRIVATE KEY-----")
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same
-/// directory, synced, renamed over `path` (a symlink there is replaced, its
-/// target untouched). The file takes the mode of the regular file it
-/// replaces, or `0666` less the umask.
+/// Writes `bytes` to `path` atomically (see [`write_with`]).
 pub fn write(path: &Path, bytes: impl AsRef<[u8]>) -> Result<(), OutputError> {
+    write_with(path, |w| w.write_all(bytes.as_ref()))
+}
+
+/// Writes what `fill` writes to `path` atomically: into a temporary file in
+/// the same directory (buffered), synced, renamed over `path` (a symlink
+/// there is replaced, its target untouched). The file takes the mode of the
+/// regular file it replaces, or `0666` less the umask. If `fill` fails, the
+/// temporary file is removed and `path` is left as it was.
+pub fn write_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> Result<(), OutputError> {
     use std::io::Write as _;
     let io = |source| OutputError::Io {
         path: path.display().to_string(),
@@ -320,7 +329,11 @@ pub fn write(path: &Path, bytes: impl AsRef<[u8]>) -> Result<(), OutputError> {
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
     let mut tmp = builder.tempfile_in(&dir).map_err(io)?;
-    tmp.write_all(bytes.as_ref()).map_err(io)?;
+    {
+        let mut buffered = std::io::BufWriter::new(tmp.as_file_mut());
+        fill(&mut buffered).map_err(io)?;
+        buffered.flush().map_err(io)?;
+    }
     if let Ok(old) = std::fs::symlink_metadata(path) {
         if old.is_file() {
             tmp.as_file()

@@ -34,8 +34,28 @@ pub const PLAN_FORMAT: &str = "tubecert-plan/v1";
 /// JSON Schema of the plan format (`tubecert schema plan`).
 pub const SCHEMA: &str = include_str!("plan.schema.json");
 
-/// Largest plan file accepted, in bytes.
+/// Largest plan file accepted without a scenario, and for a scenario of at
+/// most 64 agents, in bytes (64 MiB).
 pub const MAX_PLAN_BYTES: usize = crate::json::MAX_JSON_BYTES;
+
+/// What a plan may add per agent of its scenario above [`MAX_PLAN_BYTES`]:
+/// 1 MiB, some 2,500 segments of a 2-D linear tube as `plan` writes them.
+pub const PLAN_BYTES_PER_AGENT: usize = 1 << 20;
+
+/// Largest plan file accepted at all, in bytes (1 GiB): reading is linear
+/// in the file (no tree; lists bounded while read), so a hostile plan costs
+/// a few times this at most.
+pub const MAX_PLAN_BYTES_CAP: usize = 1 << 30;
+
+/// Largest plan file accepted for a scenario of `agents` agents:
+/// `agents ×` [`PLAN_BYTES_PER_AGENT`], at least [`MAX_PLAN_BYTES`] and at
+/// most [`MAX_PLAN_BYTES_CAP`] (a plan of 1,000 agents may have 1,000 MiB:
+/// 10⁶ imported trajectory segments fit).
+pub fn max_plan_bytes(agents: usize) -> usize {
+    agents
+        .saturating_mul(PLAN_BYTES_PER_AGENT)
+        .clamp(MAX_PLAN_BYTES, MAX_PLAN_BYTES_CAP)
+}
 
 /// A plan: the tubes and how they were negotiated.
 ///
@@ -214,7 +234,15 @@ struct RawPlan {
 /// Strict JSON, read straight from the text (no tree), with the path of a
 /// typed error.
 fn read_raw<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, PlanError> {
-    crate::json::read_strict(text).map_err(|e| match e {
+    read_raw_within(text, MAX_PLAN_BYTES)
+}
+
+/// [`read_raw`] of text of at most `limit` bytes.
+fn read_raw_within<T: serde::de::DeserializeOwned>(
+    text: &str,
+    limit: usize,
+) -> Result<T, PlanError> {
+    crate::json::read_strict_within(text, limit).map_err(|e| match e {
         crate::json::ReadError::Strict(e) => {
             invalid("", crate::scenario::friendly(&format!("JSON error: {e}")))
         }
@@ -391,13 +419,24 @@ impl Plan {
         self.tubes.iter().find(|t| t.agent() == agent)
     }
 
-    /// Reads and parses a plan file (no scenario check; see [`Plan::validate_against`]).
+    /// Reads and parses a plan file of at most [`MAX_PLAN_BYTES`] (no
+    /// scenario check; see [`Plan::validate_against`]).
     pub fn load(path: &Path) -> Result<Plan, PlanError> {
+        Plan::load_within(path, MAX_PLAN_BYTES)
+    }
+
+    /// [`Plan::load`] for a scenario of `agents` agents: the file may have
+    /// up to [`max_plan_bytes`]`(agents)` (no scenario check either).
+    pub fn load_for(path: &Path, agents: usize) -> Result<Plan, PlanError> {
+        Plan::load_within(path, max_plan_bytes(agents))
+    }
+
+    fn load_within(path: &Path, limit: usize) -> Result<Plan, PlanError> {
         let io = |source| PlanError::Io {
             path: path.display().to_string(),
             source,
         };
-        let bytes = match crate::input::read_bytes(path, MAX_PLAN_BYTES as u64) {
+        let bytes = match crate::input::read_bytes(path, limit as u64) {
             Ok(b) => b,
             Err(crate::input::ReadError::Io { source, .. }) => return Err(io(source)),
             // The caller names the file: the reason alone.
@@ -412,7 +451,7 @@ impl Plan {
                 ),
             )
         })?;
-        Plan::from_json_str(text)
+        Plan::from_raw(read_raw_within(text, limit)?)
     }
 
     /// Parses plan JSON, checking every structural rule.
