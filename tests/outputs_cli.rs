@@ -284,7 +284,16 @@ fn attest_extract_and_report_never_write_over_the_certificate() {
     );
     refused(
         &f,
-        &["report", c, "--pubkey", s(&f.pubkey), "-o", c, "--format", "html"],
+        &[
+            "report",
+            c,
+            "--pubkey",
+            s(&f.pubkey),
+            "-o",
+            c,
+            "--format",
+            "html",
+        ],
         "the certificate",
     );
     // A Markdown report's figures are outputs too: one named like the

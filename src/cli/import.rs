@@ -17,7 +17,6 @@
 
 use std::path::{Path, PathBuf};
 
-
 use super::Exit;
 use crate::import::{self, grid, linear::Tolerances, movingai, trajectory, InputFormat};
 use crate::output::Outputs;
