@@ -294,11 +294,11 @@ def plan_segments() -> str:
 
 
 def shard_junk() -> str:
-    return '{"format": "tubecert-falsify/v1", "junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
+    return '{"format": "tubecert-falsify/v2", "junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
 
 
 def shard_shards() -> str:
-    return '{"shards": [' + repeat("0", JSON_BYTES) + "]}"
+    return '{"format": "tubecert-falsify/v2", "shards": [' + repeat("0", JSON_BYTES) + "]}"
 
 
 PUBKEY = f"{ROOT}/certificates/TEST-ONLY-signing-key.pub.pem"

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Runs the shell steps of the example CI files locally, as the CI system
-would: usage `run_workflow.py github|gitlab FILE WORKDIR`.
+would: usage `run_workflow.py github|gitlab FILE WORKDIR [--expect-falsified]`.
 
 GitHub Actions: jobs in `needs` order, a `strategy.matrix` expanded (one run
 per combination), every `run:` step in `bash -e` with the workflow, job and
@@ -11,24 +11,47 @@ CI_NODE_TOTAL, the `script:` lines in one `bash -e`. Artifacts need no
 transfer: every job runs in WORKDIR. `uses:` steps (checkout, artifacts) and
 `cargo build` lines are skipped (.ci/run has built the binary; point
 $TUBECERT at it). Variables already in the environment win over the file's.
-Exits with the first failing step's status.
+
+Then the campaign's end-to-end checks (issue 27):
+- a run that passes must have bound the merged shards into the campaign
+  scenario's certificate: its `falsification.cases` (or, in an unsigned run,
+  the gate JUnit property `falsification_cases` of the suite that used the
+  campaign) equals the sum of the shards' `totals.cases`; exit 0 when it
+  does, else 1;
+- with `--expect-falsified` (a planted failing campaign: CAMPAIGN and
+  SCENARIOS set in the environment to a scenario that fails), the gate step
+  must fail with exit 1, its output must carry the replay command of a
+  failure (for GitHub in an `::error` annotation), that command, run in
+  WORKDIR, must reproduce the failure (exit 1, "reproduced"), and the
+  counterexample it replays must be in `regressions/`; exit 0 when all
+  hold, else 1.
+Otherwise exits with the first failing step's status.
 """
+import glob
 import itertools
+import json
 import os
 import re
+import shlex
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
 
 import yaml
 
 
 def run(script, env, cwd, label):
+    """Runs one step; returns (status, its standard output)."""
     lines = [l for l in script.splitlines() if not l.strip().startswith("cargo build")]
     script = "\n".join(lines)
     if not script.strip():
-        return 0
+        return 0, ""
     print(f"--- {label}", flush=True)
-    return subprocess.run(["bash", "-e", "-c", script], env=env, cwd=cwd).returncode
+    p = subprocess.run(["bash", "-e", "-c", script], env=env, cwd=cwd,
+                       stdout=subprocess.PIPE, text=True)
+    sys.stdout.write(p.stdout)
+    sys.stdout.flush()
+    return p.returncode, p.stdout
 
 
 def merged(base, extra):
@@ -40,6 +63,7 @@ def merged(base, extra):
 
 
 def github(doc, cwd):
+    """Returns (status, label and output of the failing step, env)."""
     jobs = doc["jobs"]
     done, order = set(), []
     while len(order) < len(jobs):
@@ -66,11 +90,11 @@ def github(doc, cwd):
                     m = re.fullmatch(r"\$\{\{\s*secrets\.(\w+)\s*\}\}", str(v))
                     senv[k] = os.environ.get(m.group(1), "") if m else str(v)
                 label = f"{name} {values or ''} step {i}: {step.get('name', '')}"
-                rc = run(script, senv, cwd, label)
+                rc, out = run(script, senv, cwd, label)
                 if rc != 0:
                     print(f"{label}: exit {rc}")
-                    return rc
-    return 0
+                    return rc, (name, out), base
+    return 0, None, base
 
 
 def gitlab(doc, cwd):
@@ -84,17 +108,79 @@ def gitlab(doc, cwd):
                 env = merged(base, job.get("variables"))
                 if n > 1:
                     env["CI_NODE_INDEX"], env["CI_NODE_TOTAL"] = str(i), str(n)
-                rc = run("\n".join(job["script"]), env, cwd, f"{name} {i}/{n}")
+                rc, out = run("\n".join(job["script"]), env, cwd, f"{name} {i}/{n}")
                 if rc != 0:
                     print(f"{name} {i}/{n}: exit {rc}")
-                    return rc
-    return 0
+                    return rc, (name, out), base
+    return 0, None, base
+
+
+def check(ok, what):
+    print(("ok: " if ok else "FAILED: ") + what, flush=True)
+    return ok
+
+
+def shard_total(cwd):
+    files = sorted(glob.glob(os.path.join(cwd, "shard-*.json")))
+    return len(files), sum(json.load(open(f))["totals"]["cases"] for f in files)
+
+
+def campaign_cases(cwd, env):
+    """The case count the gate bound for the campaign scenario: its
+    certificate's, else (unsigned) the gate JUnit property of the suite that
+    took the campaign."""
+    stem = os.path.splitext(os.path.basename(env["CAMPAIGN"]))[0]
+    cert = os.path.join(cwd, "certs", f"{stem}.cert.json")
+    if os.path.exists(cert):
+        return json.load(open(cert))["falsification"]["cases"], cert
+    junit = os.path.join(cwd, "gate-junit.xml")
+    for suite in ET.parse(junit).getroot().iter("testsuite"):
+        props = {p.get("name"): p.get("value") for p in suite.iter("property")}
+        if "campaign" in props:
+            return int(props["falsification_cases"]), f"{junit} ({suite.get('name')})"
+    return None, junit
+
+
+def check_bound_campaign(cwd, env):
+    n, total = shard_total(cwd)
+    cases, where = campaign_cases(cwd, env)
+    return check(n > 0 and cases == total,
+                 f"the certificate counts the merged shards' cases: {where} has {cases}, {n} shards {total}")
+
+
+def check_planted(kind, failed, cwd, env):
+    """A red gate, a replay command that reproduces, the counterexample in
+    regressions/."""
+    ok = check(failed is not None and failed[0] == "gate", f"the gate job fails (failed step: {failed and failed[0]})")
+    out = failed[1] if failed else ""
+    replays = [l for l in out.splitlines() if "replay: tubecert falsify " in l]
+    if kind == "github":
+        replays = [l for l in replays if l.startswith("::error ")]
+    ok &= check(bool(replays), f"a failure {'annotation ' if kind == 'github' else ''}carries its replay command")
+    if not replays:
+        return False
+    cmd = replays[0].split("replay: ", 1)[1]
+    words = shlex.split(cmd)
+    words[0] = env["TUBECERT"]
+    p = subprocess.run(words, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    print(p.stdout, end="")
+    ok &= check(p.returncode == 1 and "reproduced" in p.stdout, f"`{cmd}` reproduces the failure (exit {p.returncode})")
+    cx = words[words.index("--replay") + 1]
+    ok &= check(os.path.normpath(cx).startswith("regressions" + os.sep) and os.path.isfile(os.path.join(cwd, cx)),
+                f"the counterexample {cx} is in regressions/")
+    return ok
 
 
 def main():
     kind, path, cwd = sys.argv[1:4]
+    planted = "--expect-falsified" in sys.argv[4:]
     doc = yaml.safe_load(open(path))
-    sys.exit(github(doc, cwd) if kind == "github" else gitlab(doc, cwd))
+    rc, failed, env = github(doc, cwd) if kind == "github" else gitlab(doc, cwd)
+    if planted:
+        sys.exit(0 if rc == 1 and check_planted(kind, failed, cwd, env) else 1)
+    if rc != 0:
+        sys.exit(rc)
+    sys.exit(0 if check_bound_campaign(cwd, env) else 1)
 
 
 if __name__ == "__main__":

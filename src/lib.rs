@@ -66,6 +66,7 @@ pub mod output;
 pub mod pipeline;
 pub mod plan;
 pub mod poly;
+pub mod progress;
 pub mod proofs;
 pub mod quality;
 pub mod report;

@@ -17,7 +17,9 @@
 //! - is an existing secret key (a PEM `PRIVATE KEY` file): only `tubecert
 //!   keygen --force` replaces key files;
 //! - is a directory, a read-only file, or lies in a directory that does not
-//!   exist or cannot be written (tried with a temporary file).
+//!   exist or cannot be written (tried with a temporary file);
+//! - is `-`: outputs are files, never standard output (`plan -o -` would
+//!   otherwise write a file named `-`).
 //!
 //! [`write`] then writes the bytes to a new temporary file in the output's
 //! directory, syncs it and renames it over the output, so a failed or
@@ -215,6 +217,14 @@ impl Outputs {
             path: shown.clone(),
             reason,
         };
+        if path.as_os_str() == "-" {
+            // `-o -` would write a file named `-`: no command writes its
+            // files to standard output (machine output is `--format json`).
+            return Err(unwritable(
+                "`-` is not a file name here: outputs are files (standard output carries the summary, or `--format json`)"
+                    .into(),
+            ));
+        }
         let here = place(path);
         if let Place::Exists(id) = &here {
             if let Some(i) = self.inputs.iter().find(|i| i.ids.contains(id)) {

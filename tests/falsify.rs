@@ -9,7 +9,7 @@ use std::process::Command;
 
 use tubecert::falsify::adversary::AdversaryKind;
 use tubecert::falsify::counterexample::{replay, Counterexample};
-use tubecert::falsify::report::merge;
+use tubecert::falsify::merge::{merge, Expected};
 #[path = "support/straight_line.rs"]
 mod straight_line;
 use straight_line::straight_line_plan;
@@ -71,7 +71,7 @@ fn paper_scenarios_with_their_disturbance_survive_a_thousand_cases_per_agent() {
             r.failures(),
             0,
             "{name}: {}",
-            tubecert::falsify::report::render_human(&r)
+            tubecert::falsify::report::render_human(&r, None)
         );
         assert_eq!(r.stalled(), 0);
         for a in &r.agents {
@@ -217,7 +217,9 @@ fn shards_merge_into_the_unsharded_campaign_in_any_order() {
         shards.iter().map(|s| s.agents[0].cases).collect::<Vec<_>>(),
         vec![3, 3, 3]
     );
-    let merged = merge(&shards).unwrap();
+    // What the merge is told: the scenario and plan, nothing else.
+    let want = Expected::of(&sc, &p, None, None, None, None, None).unwrap();
+    let merged = merge(&shards, &want).unwrap();
     assert!(merged.complete());
     assert_eq!(
         (merged.shard_count, merged.shards.clone()),
@@ -231,16 +233,16 @@ fn shards_merge_into_the_unsharded_campaign_in_any_order() {
     };
     assert_eq!(unsharded(merged), whole);
     let reversed: Vec<_> = shards.iter().rev().cloned().collect();
-    assert_eq!(unsharded(merge(&reversed).unwrap()), whole);
+    assert_eq!(unsharded(merge(&reversed, &want).unwrap()), whole);
     // Overlapping or foreign shards are refused.
-    assert!(merge(&[shards[0].clone(), shards[0].clone()]).is_err());
+    assert!(merge(&[shards[0].clone(), shards[0].clone()], &want).is_err());
     // Counts that the shards cannot hold are refused: more cases than the
     // shard has (two of them would wrap a sum), more failures than cases,
     // a worst case of another shard.
     let edited = |edit: &dyn Fn(&mut tubecert::falsify::report::AgentSummary)| {
         let mut s = shards.clone();
         edit(&mut s[1].agents[0]);
-        merge(&s).unwrap_err().to_string()
+        merge(&s, &want).unwrap_err().to_string()
     };
     assert!(
         edited(&|a| a.cases = u64::MAX).contains("cases, but shards [2] of 3 hold 3 of the 9"),
@@ -261,8 +263,8 @@ fn shards_merge_into_the_unsharded_campaign_in_any_order() {
         None,
     )
     .unwrap();
-    assert!(merge(&[shards[0].clone(), other_seed]).is_err());
-    assert!(!merge(&shards[..2]).unwrap().complete());
+    assert!(merge(&[shards[0].clone(), other_seed], &want).is_err());
+    assert!(!merge(&shards[..2], &want).unwrap().complete());
 }
 
 #[test]
@@ -329,7 +331,7 @@ fn cli_reports_a_planted_failure_saves_it_in_the_working_directory_and_replays_i
     );
     assert_eq!(code, 1, "{out}{err}");
     let report: serde_json::Value = serde_json::from_str(&out).expect("one JSON document");
-    assert_eq!(report["format"], "tubecert-falsify/v1");
+    assert_eq!(report["format"], "tubecert-falsify/v2");
     let a0 = &report["agents"][0];
     assert_eq!(a0["cases"], 3);
     assert!(a0["failures"].as_u64().unwrap() > 0);
@@ -337,7 +339,15 @@ fn cli_reports_a_planted_failure_saves_it_in_the_working_directory_and_replays_i
         .as_str()
         .expect("saved")
         .to_string();
-    assert!(file.starts_with("tubecert-counterexamples"), "{file}");
+    // Kept in the regressions directory, ready to commit.
+    assert!(
+        file.starts_with("regressions/paper-robots-2d/robot-1-"),
+        "{file}"
+    );
+    assert_eq!(
+        a0["counterexample"]["agent"], "robot-1",
+        "the shrunk counterexample is embedded in the report"
+    );
     assert!(dir.join(&file).is_file());
     let xml = std::fs::read_to_string(&junit).unwrap();
     assert!(xml.contains("<failure") && xml.contains("robot-1"));
@@ -435,7 +445,7 @@ target = { lo = [8.0, 8.0], hi = [8.5, 8.5] }
         (r.failures(), r.stalled()),
         (0, 0),
         "{}",
-        tubecert::falsify::report::render_human(&r)
+        tubecert::falsify::report::render_human(&r, None)
     );
     assert!(r
         .agents

@@ -99,6 +99,7 @@ fn gate_fails_a_refuted_plan_with_junit_and_an_annotation_at_the_agent() {
     let junit = dir.join("junit.xml");
     let o = run(&[
         "gate",
+        "--no-regressions",
         SWAP,
         "--plan-dir",
         s(&plans),
@@ -150,6 +151,7 @@ fn gate_signs_verifies_and_attests_with_the_key_from_the_environment() {
     let o = bin()
         .args([
             "gate",
+            "--no-regressions",
             SWAP,
             "--cases",
             "8",
@@ -193,6 +195,7 @@ fn merging_an_incomplete_campaign_never_exits_0() {
     let plan = swap_plan(&dir);
     let o = run(&[
         "falsify",
+        "--no-regressions",
         SWAP,
         s(&plan),
         "--cases",
@@ -213,6 +216,7 @@ fn merging_an_incomplete_campaign_never_exits_0() {
     let junit = dir.join("junit.xml");
     let o = run(&[
         "falsify",
+        "--no-regressions",
         SWAP,
         s(&plan),
         "--cases",
@@ -238,6 +242,7 @@ fn extract_writes_hashed_bytes_and_embedded_counterexamples_replay() {
     let cert = dir.join("held.cert.json");
     let o = run(&[
         "certify",
+        "--no-regressions",
         s(&sc),
         "--key",
         s(&k),
@@ -368,6 +373,7 @@ fn certify_writes_junit_and_takes_the_checker_limits() {
     let cert = dir.join("c.json");
     let o = run(&[
         "certify",
+        "--no-regressions",
         SWAP,
         "--plan",
         s(&plan),
@@ -418,6 +424,7 @@ fn certify_does_not_sign_a_stalemate_silently() {
     std::fs::write(&blocked, blocked_text).unwrap();
     let o = run(&[
         "certify",
+        "--no-regressions",
         s(&blocked),
         "--key",
         s(&k),
@@ -435,6 +442,7 @@ fn certify_does_not_sign_a_stalemate_silently() {
     assert!(!cert.exists(), "no certificate without --sign-stalemate");
     let o = run(&[
         "certify",
+        "--no-regressions",
         s(&blocked),
         "--key",
         s(&k),
@@ -572,6 +580,7 @@ fn keys_from_stdin_and_loose_modes() {
     let mut child = bin()
         .args([
             "certify",
+            "--no-regressions",
             SWAP,
             "--plan",
             s(&plan),
@@ -600,6 +609,7 @@ fn keys_from_stdin_and_loose_modes() {
         set_mode(&k, 0o644);
         let o = run(&[
             "certify",
+            "--no-regressions",
             SWAP,
             "--plan",
             s(&plan),
@@ -619,6 +629,7 @@ fn keys_from_stdin_and_loose_modes() {
         );
         let o = run(&[
             "certify",
+            "--no-regressions",
             SWAP,
             "--plan",
             s(&plan),
@@ -635,6 +646,7 @@ fn keys_from_stdin_and_loose_modes() {
     }
     let o = run(&[
         "certify",
+        "--no-regressions",
         SWAP,
         "--plan",
         s(&plan),
@@ -702,6 +714,7 @@ fn campaigns_stop_at_their_limits_and_put_totals_first() {
     );
     let o = run(&[
         "falsify",
+        "--no-regressions",
         s(&sc),
         s(&plan),
         "--cases",

@@ -56,15 +56,28 @@ pub struct Args {
     /// Where to write the certificate.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Falsification cases per agent (recorded in the certificate; at most 1000000000).
-    #[arg(long, default_value_t = crate::falsify::DEFAULT_CASES, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
-    pub cases: u32,
-    /// Falsification seed (default: derived from the scenario and plan hashes).
+    /// The falsification campaign already run for this scenario and plan (a
+    /// `falsify -o` report, usually the `--merge` of its shards): bound into
+    /// the certificate instead of running one here. `--cases`, `--seed` and
+    /// `--adversary`, when given, must be its own.
+    #[arg(long, value_name = "MERGED.json")]
+    pub campaign: Option<PathBuf>,
+    /// Falsification cases per agent [default: 100; at most 1000000000].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
+    pub cases: Option<u32>,
+    /// Falsification seed [default: derived from the scenario and plan hashes].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Falsification adversary.
-    #[arg(long, value_enum, default_value_t = AdversaryKind::All)]
-    pub adversary: AdversaryKind,
+    /// Falsification adversary [default: all].
+    #[arg(long, value_enum)]
+    pub adversary: Option<AdversaryKind>,
+    /// The regressions directory: the campaign re-runs its `<scenario>/`
+    /// files first, and counterexamples are written there [default: regressions].
+    #[arg(long, value_name = "DIR")]
+    pub regressions: Option<PathBuf>,
+    /// Neither re-run regressions nor write counterexample files.
+    #[arg(long, conflicts_with = "regressions")]
+    pub no_regressions: bool,
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
@@ -126,26 +139,49 @@ pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
         .iter()
         .filter_map(|a| a.worst_settled_margin.map(|m| (m, a.agent.as_str())))
         .min_by(|x, y| x.0.total_cmp(&y.0));
+    let c = &issued.campaign;
+    let shards = if c.shard_count > 1 {
+        format!(", {} merged", crate::words::count(c.shard_count, "shard"))
+    } else {
+        String::new()
+    };
     out.push(format!(
-        "falsification: {} cases (seed {}), {} failed{}",
-        b.falsification.cases,
+        "falsification: {} ({} per agent, seed {}{shards}), {} failed{}{}",
+        crate::words::count(b.falsification.cases, "case"),
+        c.cases_per_agent,
         b.falsification.seed,
         b.falsification.failed,
         worst.map_or(String::new(), |(m, a)| format!(
             ", worst settled margin {} ({a})",
             crate::words::decimals(m, 4)
-        ))
+        )),
+        if c.regressions.is_empty() {
+            String::new()
+        } else {
+            format!(
+                ", {} of {} failing",
+                c.regression_failures(),
+                crate::words::count(c.regressions.len() as u64, "regression")
+            )
+        }
     ));
+    if b.falsification.cases == 0 {
+        out.push(
+            "  NOTHING TESTED: no falsification case ran (--cases 0): the controller was not tested"
+                .into(),
+        );
+    }
     for line in crate::check::side::failing_lines(&issued.check.side_conditions) {
         out.push(format!("  {line}"));
     }
     out.push(format!(
         "verdict: {}{}",
         b.verdict.as_str(),
-        if b.verdict == CertificateVerdict::ConditionsFail {
-            " (tubes certified, controller conditions fail)"
-        } else {
-            ""
+        match b.verdict {
+            CertificateVerdict::ConditionsFail => " (tubes certified, controller conditions fail)",
+            CertificateVerdict::Certified if b.falsification.cases == 0 =>
+                " (the tubes; the controller was not tested: no falsification case ran)",
+            _ => "",
         }
     ));
     out
@@ -164,7 +200,7 @@ pub(crate) fn attestation_file(certificate: &std::path::Path) -> PathBuf {
 
 /// Names the inputs (scenario, plan, key file) and claims every output
 /// (certificate, attestation, JUnit file) before any work ([`crate::output`]).
-fn claim_outputs(args: &Args, attestation: Option<&std::path::Path>) -> anyhow::Result<()> {
+fn claim_outputs(args: &Args, attestation: Option<&std::path::Path>) -> anyhow::Result<Outputs> {
     let mut outputs = Outputs::new();
     outputs.input("the scenario", &args.scenario);
     if let Some(p) = &args.plan {
@@ -173,12 +209,100 @@ fn claim_outputs(args: &Args, attestation: Option<&std::path::Path>) -> anyhow::
     if let Some(k) = &args.key {
         outputs.input("the secret key (--key)", k);
     }
+    if let Some(c) = &args.campaign {
+        outputs.input("the campaign (--campaign)", c);
+    }
     outputs.claim("the certificate (-o)", &args.output)?;
     if let Some(a) = attestation {
         outputs.claim("the attestation (--attest)", a)?;
     }
     args.junit.claim(&mut outputs)?;
-    Ok(())
+    Ok(outputs)
+}
+
+/// The negotiation stalemate of a plan, in words (the cause without its
+/// own `stalemate:` prefix, the agents and the window), if it ended so.
+pub(crate) fn stalemate_text(plan: &Plan) -> Option<String> {
+    let n = plan
+        .negotiation
+        .as_ref()
+        .filter(|n| n.status == crate::plan::NegotiationStatus::Failed)?;
+    Some(
+        n.failure
+            .as_ref()
+            .map_or("negotiation failed".to_string(), |f| {
+                let cause = f.cause.strip_prefix("stalemate: ").unwrap_or(&f.cause);
+                format!(
+                    "{cause} (agents {}, window [{}, {}] s)",
+                    f.agents.join(", "),
+                    crate::words::number(f.window[0]),
+                    crate::words::number(f.window[1])
+                )
+            }),
+    )
+}
+
+/// The regressions directory of `--regressions DIR` / `--no-regressions`.
+pub(crate) fn regressions_dir(none: bool, dir: Option<&std::path::Path>) -> Option<PathBuf> {
+    (!none).then(|| {
+        dir.map_or_else(
+            || PathBuf::from(crate::falsify::regressions::DEFAULT_DIR),
+            std::path::Path::to_path_buf,
+        )
+    })
+}
+
+/// The replay command of every agent's (and failed regression's) saved
+/// counterexample, by agent. Without a plan file, the plan is first
+/// extracted from the certificate `certificate` next to it.
+pub(crate) fn replay_commands(
+    campaign: &crate::falsify::report::CampaignReport,
+    scenario: &str,
+    plan: Option<String>,
+    certificate: &std::path::Path,
+) -> std::collections::BTreeMap<String, String> {
+    use crate::falsify::counterexample::{replay_command, shell_word};
+    let extracted = || {
+        let name = certificate
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let stem = name.strip_suffix(".json").unwrap_or(&name).to_string();
+        certificate
+            .with_file_name(format!("{stem}.plan.json"))
+            .display()
+            .to_string()
+    };
+    let (plan, prefix) = match plan {
+        Some(p) => (p, String::new()),
+        None => {
+            let p = extracted();
+            let prefix = format!(
+                "tubecert extract {} --plan {} && ",
+                shell_word(&certificate.display().to_string()),
+                shell_word(&p)
+            );
+            (p, prefix)
+        }
+    };
+    let mut out = std::collections::BTreeMap::new();
+    let files = campaign
+        .regressions
+        .iter()
+        .filter_map(|g| Some((&g.agent, g.counterexample_file.as_ref()?)))
+        .chain(
+            campaign
+                .agents
+                .iter()
+                .filter_map(|a| Some((&a.agent, a.counterexample_file.as_ref()?))),
+        );
+    for (agent, file) in files {
+        out.insert(
+            agent.clone(),
+            format!("{prefix}{}", replay_command(scenario, &plan, file)),
+        );
+    }
+    out
 }
 
 /// Runs `certify`.
@@ -187,7 +311,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         return Ok(Exit::BadInput);
     };
     let attestation_path = args.attest.then(|| attestation_file(&args.output));
-    claim_outputs(&args, attestation_path.as_deref())?;
+    let mut outputs = claim_outputs(&args, attestation_path.as_deref())?;
     let key = match super::keysource::load(args.key.as_deref(), args.strict) {
         Ok(k) => k,
         Err(e) => {
@@ -229,39 +353,65 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             }
         },
     };
-    let stalemate = plan
-        .negotiation
-        .as_ref()
-        .filter(|n| n.status == crate::plan::NegotiationStatus::Failed)
-        .map(|n| {
-            n.failure
-                .as_ref()
-                .map_or("negotiation failed".to_string(), |f| {
-                    format!(
-                        "{} (agents {}, window [{}, {}] s)",
-                        f.cause,
-                        f.agents.join(", "),
-                        crate::words::number(f.window[0]),
-                        crate::words::number(f.window[1])
-                    )
-                })
-        });
+    let stalemate = stalemate_text(&plan);
     if let Some(why) = &stalemate {
         errln!("tubecert: {}: negotiation stalemate: {why}", scenario.name);
     }
+    let campaign = match &args.campaign {
+        Some(path) => match super::falsify::load_campaign(
+            path,
+            &scenario,
+            &plan,
+            args.seed,
+            args.cases,
+            args.adversary,
+        ) {
+            Ok(c) => Some(c),
+            Err(e) => {
+                errln!("tubecert certify: {e}");
+                return Ok(Exit::BadInput);
+            }
+        },
+        None => None,
+    };
+    let dir = regressions_dir(args.no_regressions, args.regressions.as_deref());
+    let kept = match (&dir, &campaign) {
+        (Some(d), None) => match crate::falsify::regressions::load(d, &scenario) {
+            Ok(r) => r,
+            Err(e) => {
+                errln!("tubecert certify: {e}");
+                return Ok(Exit::BadInput);
+            }
+        },
+        _ => Vec::new(),
+    };
     let opts = Options {
-        cases: args.cases,
+        cases: args.cases.unwrap_or(crate::falsify::DEFAULT_CASES),
         seed: args.seed,
-        adversary: args.adversary,
+        adversary: args.adversary.unwrap_or(AdversaryKind::All),
         check,
+        campaign,
+        regressions: kept,
     };
     let clock = std::time::Instant::now();
-    let issued =
-        certify::issue(&scenario, &plan, &opts, &key).context("issuing the certificate")?;
+    let mut issued = {
+        let progress = crate::progress::Progress::start("certify", !args.quiet);
+        certify::issue_with(&scenario, &plan, &opts, &key, Some(&progress))
+            .context("issuing the certificate")?
+    };
+    if let Some(d) = &dir {
+        super::falsify::save_counterexamples(&mut issued.campaign, d, &mut outputs)?;
+    }
+    let replays = replay_commands(
+        &issued.campaign,
+        &args.scenario.display().to_string(),
+        args.plan.as_ref().map(|p| p.display().to_string()),
+        &args.output,
+    );
     let mut suite = crate::junit::Suite::new("certify", &scenario.name);
     suite.file = Some(args.scenario.display().to_string());
     suite.time = clock.elapsed().as_secs_f64();
-    for (c, _) in super::gate::certificate_cases("certify", &issued.body) {
+    for (c, _) in super::gate::certificate_cases("certify", &issued.body, &replays) {
         suite.cases.push(c);
     }
     if let Some(why) = &stalemate {

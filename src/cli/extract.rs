@@ -1,6 +1,8 @@
 //! `tubecert extract CERT.json [--scenario F] [--plan F] [--counterexamples DIR]
 //! [--pubkey PUB.pem]`: the embedded documents of a certificate as files.
 //!
+//! Missing folders of the outputs are created.
+//!
 //! - `--scenario F` / `--plan F`: the RFC 8785 canonical JSON of
 //!   `scenario.content` / `plan.content`, byte for byte the text whose
 //!   SHA-256 the certificate records (`sha256sum F` prints
@@ -94,11 +96,17 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     for p in &args.pubkeys {
         outputs.input("a public key (--pubkey)", p);
     }
-    if let Some(p) = &args.scenario {
-        outputs.claim("the scenario (--scenario)", p)?;
-    }
-    if let Some(p) = &args.plan {
-        outputs.claim("the plan (--plan)", p)?;
+    for (what, out) in [
+        ("the scenario (--scenario)", &args.scenario),
+        ("the plan (--plan)", &args.plan),
+    ] {
+        if let Some(p) = out {
+            // The folders of an output are made, as `--counterexamples DIR` is.
+            if let Some(parent) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+                crate::output::create_dir(parent)?;
+            }
+            outputs.claim(what, p)?;
+        }
     }
     let mut text = match super::verify::read_certificate(&args.certificate) {
         Ok(t) => t,

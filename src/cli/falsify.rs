@@ -1,33 +1,48 @@
 //! `tubecert falsify SCENARIO PLAN.json [--cases N] [--seed S] [--adversary …]
-//! [--shard I/N] [--save DIR] [--replay FILE] [--format human|json] [--junit FILE]`
+//! [--shard I/N] [--regressions DIR] [--replay FILE] [--merge REPORT...]
+//! [--format human|json] [-o REPORT.json] [--junit FILE]`
 //!
 //! Runs a falsification campaign ([`crate::falsify`]) against the tube
 //! controller on every agent of the plan, replays a saved counterexample
 //! (`--replay FILE`), or merges the JSON reports of shards (`--merge
 //! REPORT...`, deterministic: the same as one unsharded run).
-//! The JSON output is the campaign report, whose format is documented in
-//! [`crate::falsify::report`]; `--replay` with `--format json` prints
-//! `{"replay": {...}}` with the re-simulated violation.
 //!
-//! Exit codes: 0 no case failed · 1 some case left its tube (or a replay
-//! reproduced its violation) · 2 bad input · 3 inconclusive (a case ran out of
-//! its substep budget, a replay did not reproduce, or `--merge` was given
-//! the reports of only some of the shards: a partial campaign never passes).
+//! - The JSON output (`--format json` on standard output, `-o FILE` to a
+//!   file) is the campaign report, whose format is documented in
+//!   [`crate::falsify::report`]; `--replay` with `--format json` prints
+//!   `{"replay": {...}}` with the re-simulated violation.
+//! - Every campaign first re-runs the scenario's regressions
+//!   (`--regressions DIR`, default `regressions/`,
+//!   [`crate::falsify::regressions`]), and every counterexample it finds —
+//!   or a merge's shards embed — is written there, ready to commit (a
+//!   `--shard I/N` run's travel in its report: its merge writes them);
+//!   `--no-regressions` does neither. Every failure's message carries the
+//!   `tubecert falsify … --replay FILE` command that reproduces it.
+//! - `--merge` checks what it is told: each of `--cases`, `--seed`,
+//!   `--adversary`, `--max-shrink-iters` and `--step` it is given must be
+//!   the shards' (what it is not given, the shards must agree on), and the
+//!   shards' agents must be the scenario's with the plan's tubes
+//!   ([`crate::falsify::merge`], a named error and exit 2 otherwise).
+//!
+//! Exit codes: 0 no case failed · 1 some case (or regression) left its tube
+//! (or a replay reproduced its violation) · 2 bad input · 3 inconclusive (a
+//! case ran out of its substep budget, a replay did not reproduce, the
+//! campaign was stopped early, or `--merge` was given the reports of only
+//! some of the shards: a partial campaign never passes).
 
-use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
-use std::sync::atomic::Ordering;
-
-use anyhow::Context;
+use std::path::{Path, PathBuf};
 
 use super::{Exit, Format};
 use crate::falsify::adversary::AdversaryKind;
 use crate::falsify::counterexample::{self, Counterexample};
-use crate::falsify::report::{junit_suite, render_human, CampaignReport};
+use crate::falsify::merge::{self, Expected};
+use crate::falsify::regressions;
+use crate::falsify::report::{junit_suite, read_report, render_human, CampaignReport, Replay};
 use crate::falsify::{self as fz, CampaignConfig, Shard};
 use crate::junit::{self, JunitArgs};
 use crate::output::Outputs;
 use crate::plan::Plan;
+use crate::progress::Progress;
 use crate::scenario;
 use crate::term::{errln, out, outln};
 use crate::words::number;
@@ -39,34 +54,41 @@ pub struct Args {
     pub scenario: PathBuf,
     /// Plan file (JSON).
     pub plan: PathBuf,
-    /// Cases per agent (over all shards; at most 1000000000: memory does not grow with it).
-    #[arg(long, default_value_t = fz::DEFAULT_CASES, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
-    pub cases: u32,
-    /// Seed of the campaign.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Which adversary generates the disturbances.
-    #[arg(long, value_enum, default_value_t = AdversaryKind::All)]
-    pub adversary: AdversaryKind,
+    /// Cases per agent, over all shards [default: 100; at most 1000000000: memory does not grow with it].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
+    pub cases: Option<u32>,
+    /// Seed of the campaign [default: 0].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Which adversary generates the disturbances [default: all].
+    #[arg(long, value_enum)]
+    pub adversary: Option<AdversaryKind>,
     /// Run only shard I of N (1-based): the cases i with i mod N = I − 1.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
-    /// Directory for counterexample files [default: tubecert-counterexamples].
-    #[arg(long, value_name = "DIR")]
-    pub save: Option<PathBuf>,
+    /// The regressions directory: its `<scenario>/` files are re-run first,
+    /// and counterexamples found are written there [default: regressions].
+    #[arg(long, value_name = "DIR", alias = "save")]
+    pub regressions: Option<PathBuf>,
+    /// Neither re-run regressions nor write counterexample files.
+    #[arg(long, conflicts_with = "regressions")]
+    pub no_regressions: bool,
     /// Replay a counterexample file instead of running a campaign.
     #[arg(long, value_name = "FILE")]
     pub replay: Option<PathBuf>,
-    /// Merge shard reports (`--format json` outputs of `--shard I/N` runs for
-    /// this scenario and plan) instead of running a campaign.
+    /// Merge shard reports (`--format json` / `-o` outputs of `--shard I/N`
+    /// runs of this scenario, plan and campaign) instead of running a campaign.
     #[arg(long, value_name = "REPORT", num_args = 1.., conflicts_with = "replay")]
     pub merge: Vec<PathBuf>,
+    /// Also write the JSON report (of the campaign or the merge) to this file.
+    #[arg(short, long, value_name = "FILE", conflicts_with = "replay")]
+    pub output: Option<PathBuf>,
     /// Override the simulation step (seconds).
     #[arg(long)]
     pub step: Option<f64>,
-    /// Bound on proptest's shrinking steps for a failure.
-    #[arg(long, default_value_t = fz::DEFAULT_MAX_SHRINK_ITERS)]
-    pub max_shrink_iters: u32,
+    /// Bound on proptest's shrinking steps for a failure [default: 128].
+    #[arg(long)]
+    pub max_shrink_iters: Option<u32>,
     /// Output format.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
@@ -91,8 +113,9 @@ fn bad(e: impl std::fmt::Display) -> anyhow::Result<Exit> {
     Ok(Exit::BadInput)
 }
 
-/// The command's inputs, and its `--junit` file claimed among its outputs
-/// ([`crate::output`]); counterexample files are claimed as they are saved.
+/// The command's inputs, and its `--junit` and `-o` files claimed among
+/// its outputs ([`crate::output`]); counterexample files are claimed as
+/// they are saved.
 fn outputs_of(args: &Args) -> Result<Outputs, crate::output::OutputError> {
     let mut outputs = Outputs::new();
     outputs
@@ -105,7 +128,28 @@ fn outputs_of(args: &Args) -> Result<Outputs, crate::output::OutputError> {
         outputs.input("a shard report (--merge)", m);
     }
     args.junit.claim(&mut outputs)?;
+    if let Some(o) = &args.output {
+        outputs.claim("the report (-o)", o)?;
+    }
     Ok(outputs)
+}
+
+impl Args {
+    /// The regressions directory, unless `--no-regressions`.
+    fn regressions_dir(&self) -> Option<PathBuf> {
+        (!self.no_regressions).then(|| {
+            self.regressions
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(regressions::DEFAULT_DIR))
+        })
+    }
+
+    fn replay_paths(&self) -> (String, String) {
+        (
+            self.scenario.display().to_string(),
+            self.plan.display().to_string(),
+        )
+    }
 }
 
 /// Runs `falsify`.
@@ -123,15 +167,26 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         return replay(&args, &sc, &plan, path);
     }
     if !args.merge.is_empty() {
-        return merge_reports(&args, &sc, &plan);
+        return merge_reports(&args, &sc, &plan, &mut outputs);
     }
+    let dir = args.regressions_dir();
+    let kept = match &dir {
+        Some(d) => match regressions::load(d, &sc) {
+            Ok(r) => r,
+            Err(e) => return bad(e),
+        },
+        None => Vec::new(),
+    };
     let cfg = CampaignConfig {
-        cases: args.cases,
-        seed: args.seed,
-        adversary: args.adversary,
+        cases: args.cases.unwrap_or(fz::DEFAULT_CASES),
+        seed: args.seed.unwrap_or(0),
+        adversary: args.adversary.unwrap_or(AdversaryKind::All),
         shard: args.shard.unwrap_or(Shard::ALL),
-        max_shrink_iters: args.max_shrink_iters,
+        max_shrink_iters: args
+            .max_shrink_iters
+            .unwrap_or(fz::DEFAULT_MAX_SHRINK_ITERS),
         step: args.step,
+        regressions: kept,
     };
     let limits = fz::Limits {
         deadline: match args.time_limit {
@@ -144,26 +199,29 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         max_failures: args.max_failures,
         ..fz::Limits::default()
     };
-    let progress = Progress::new(std::io::stderr().is_terminal(), &limits);
-    let progress_fn = |done: u64, total: u64| progress.update(done, total);
-    let progress_ref: Option<&(dyn Fn(u64, u64) + Sync)> =
-        if args.quiet { None } else { Some(&progress_fn) };
     let clock = std::time::Instant::now();
-    let mut report = match fz::run_campaign_limited(&sc, &plan, &cfg, progress_ref, &limits) {
+    let report = {
+        let progress = Progress::start("falsify", !args.quiet);
+        progress.phase(
+            &format!("campaign {}", sc.name),
+            Some(cfg.shard_cases() * sc.agents.len() as u64),
+            "case",
+        );
+        let progress_fn = |done: u64, _total: u64| {
+            progress.set_done(done);
+            progress.set_failures(limits.failures.load(std::sync::atomic::Ordering::Relaxed));
+        };
+        fz::run_campaign_limited(&sc, &plan, &cfg, Some(&progress_fn), &limits)
+    };
+    let mut report = match report {
         Ok(r) => r,
         Err(e) => return bad(e),
     };
-    let dir = args
-        .save
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(counterexample::DEFAULT_DIR));
-    for a in &mut report.agents {
-        if let Some(cx) = &a.counterexample {
-            let path = cx
-                .save(&dir, &mut outputs)
-                .with_context(|| format!("saving a counterexample under {}", dir.display()))?;
-            a.counterexample_file = Some(path.display().to_string());
-        }
+    // A shard's counterexamples travel in its report, and its merge writes
+    // them: shards run one after another in one checkout would otherwise
+    // re-run each other's finds as regressions, and disagree.
+    if let (Some(dir), 1) = (&dir, cfg.shard.count) {
+        save_counterexamples(&mut report, dir, &mut outputs)?;
     }
     if let Some(why) = &report.stopped {
         // Always said, even with --quiet: the exit code is not 0.
@@ -179,84 +237,42 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     output(&args, &report, clock.elapsed().as_secs_f64(), false)
 }
 
-/// Progress lines on standard error: on a terminal one line rewritten at
-/// most 10 times a second; elsewhere (CI logs) a new line at most every
-/// [`Progress::LOG_INTERVAL`] and at the end. Each says the cases done, the
-/// failures so far, the elapsed time and an estimate of the time left.
-struct Progress<'a> {
-    terminal: bool,
-    start: std::time::Instant,
-    last: std::sync::Mutex<Option<std::time::Instant>>,
-    limits: &'a fz::Limits,
+/// Writes every counterexample of `report` (failed regressions first, then
+/// the agents') into the regressions directory `dir`, and records where.
+/// A case saved twice in one run (an agent's failure that is a regression
+/// failing again) keeps its first file.
+pub(crate) fn save_counterexamples(
+    report: &mut CampaignReport,
+    dir: &Path,
+    outputs: &mut Outputs,
+) -> anyhow::Result<()> {
+    use anyhow::Context as _;
+    let mut saved = std::collections::BTreeSet::new();
+    let mut save = |cx: &Counterexample| -> anyhow::Result<String> {
+        let path = regressions::file_of(dir, cx);
+        if !saved.contains(&path) {
+            regressions::save(dir, cx, outputs)
+                .with_context(|| format!("saving a counterexample under {}", dir.display()))?;
+            saved.insert(path.clone());
+        }
+        Ok(path.display().to_string())
+    };
+    for g in &mut report.regressions {
+        if let Some(cx) = &g.counterexample {
+            g.counterexample_file = Some(save(cx)?);
+        }
+    }
+    for a in &mut report.agents {
+        if let Some(cx) = &a.counterexample {
+            a.counterexample_file = Some(save(cx)?);
+        }
+    }
+    Ok(())
 }
 
-impl<'a> Progress<'a> {
-    /// Between two lines in a log.
-    const LOG_INTERVAL: std::time::Duration = std::time::Duration::from_secs(5);
-
-    fn new(terminal: bool, limits: &'a fz::Limits) -> Progress<'a> {
-        Progress {
-            terminal,
-            start: std::time::Instant::now(),
-            last: std::sync::Mutex::new(None),
-            limits,
-        }
-    }
-
-    fn update(&self, done: u64, total: u64) {
-        let interval = if self.terminal {
-            std::time::Duration::from_millis(100)
-        } else {
-            Self::LOG_INTERVAL
-        };
-        let now = std::time::Instant::now();
-        let end = done == total;
-        {
-            let Ok(mut last) = self.last.try_lock() else {
-                if !end {
-                    return;
-                }
-                return self.print(done, total, now, end);
-            };
-            if !end && last.is_some_and(|l| now - l < interval) {
-                return;
-            }
-            if !end && last.is_none() && now - self.start < interval && !self.terminal {
-                return;
-            }
-            *last = Some(now);
-        }
-        self.print(done, total, now, end);
-    }
-
-    fn print(&self, done: u64, total: u64, now: std::time::Instant, end: bool) {
-        let elapsed = (now - self.start).as_secs_f64();
-        let left = if done > 0 {
-            elapsed * (total - done) as f64 / done as f64
-        } else {
-            0.0
-        };
-        let failures = self.limits.failures.load(Ordering::Relaxed);
-        let line = format!(
-            "falsify: {done}/{total} cases ({}%), {}, {elapsed:.1} s elapsed, about {left:.1} s left",
-            done * 100 / total.max(1),
-            crate::words::count(failures, "failure")
-        );
-        let mut err = std::io::stderr().lock();
-        let _ = if self.terminal {
-            write!(err, "\r{line}")
-        } else {
-            writeln!(err, "{line}")
-        };
-        if self.terminal && end {
-            let _ = writeln!(err);
-        }
-    }
-}
-
-/// The exit code of a campaign report: `1` if a case failed, else `3` if a
-/// case stalled, the campaign stopped early, or, for a merge (`merged`),
-/// shards are missing, else `0`.
+/// The exit code of a campaign report: `1` if a case or a regression
+/// failed, else `3` if a case stalled, the campaign stopped early, or, for
+/// a merge (`merged`), shards are missing, else `0`.
 /// (A single `--shard I/N` run is complete for what it was asked.)
 pub fn exit_of(report: &CampaignReport, merged: bool) -> Exit {
     if report.failures() > 0 {
@@ -274,13 +290,33 @@ fn output(
     seconds: f64,
     merged: bool,
 ) -> anyhow::Result<Exit> {
+    let (s, p) = args.replay_paths();
+    let replay = Replay {
+        scenario: &s,
+        plan: &p,
+    };
+    let json = || -> anyhow::Result<String> { Ok(serde_json::to_string_pretty(report)? + "\n") };
+    if let Some(o) = &args.output {
+        crate::output::write(o, json()?)?;
+    }
     match args.format {
         Format::Human => {
             if !args.quiet || report.failures() > 0 {
-                out!("{}", render_human(report));
+                out!("{}", render_human(report, Some(&replay)));
+            }
+            if report.totals.cases == 0 && report.stopped.is_none() && !args.quiet {
+                outln!(
+                    "note: no case ran (--cases {}{}): the controller was not tested",
+                    report.cases_per_agent,
+                    if report.complete() || merged {
+                        String::new()
+                    } else {
+                        format!(", shard {:?} of {}", report.shards, report.shard_count)
+                    }
+                );
             }
         }
-        Format::Json => println!("{}", serde_json::to_string_pretty(report)?),
+        Format::Json => out!("{}", json()?),
     }
     args.junit.write(&[junit_suite(
         "falsify",
@@ -288,59 +324,96 @@ fn output(
         Some(&args.scenario),
         seconds,
         merged,
+        Some(&replay),
     )])?;
     Ok(exit_of(report, merged))
 }
 
-/// `--merge`: reads shard reports, checks they belong to this scenario and
-/// plan, merges them ([`crate::falsify::report::merge`]) and reports like a
-/// campaign (exit 1 if any merged case failed).
-fn merge_reports(args: &Args, sc: &scenario::Scenario, plan: &Plan) -> anyhow::Result<Exit> {
+/// Reads a campaign report file (`--merge`, `certify --campaign`, `gate
+/// --campaign`); the error names the file.
+pub(crate) fn read_report_file(path: &Path) -> Result<CampaignReport, String> {
+    let text = crate::input::read_text(path, crate::json::MAX_JSON_BYTES as u64)
+        .map_err(|e| e.to_string())?;
+    read_report(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Reads the campaign report `path` (`certify --campaign`) and checks that
+/// it is the whole campaign of `scenario` and `plan`, with the `--seed`,
+/// `--cases` and `--adversary` given ([`merge::check_whole`]); the error
+/// names the file and the reason's code.
+pub(crate) fn load_campaign(
+    path: &Path,
+    scenario: &scenario::Scenario,
+    plan: &Plan,
+    seed: Option<u64>,
+    cases: Option<u32>,
+    adversary: Option<AdversaryKind>,
+) -> Result<CampaignReport, String> {
+    let r = read_report_file(path)?;
+    let want = Expected::of(scenario, plan, None, seed, cases, adversary, None)
+        .map_err(|e| e.to_string())?;
+    merge::check_whole(&r, &want).map_err(|e| format!("{}: [{}] {e}", path.display(), e.code()))?;
+    Ok(r)
+}
+
+/// `--merge`: reads shard reports, checks each against the campaign the
+/// command describes and the others ([`merge::merge`]), merges them and
+/// reports like a campaign (exit 1 if any merged case failed); the
+/// embedded counterexamples are written into the regressions directory.
+fn merge_reports(
+    args: &Args,
+    sc: &scenario::Scenario,
+    plan: &Plan,
+    outputs: &mut Outputs,
+) -> anyhow::Result<Exit> {
     let clock = std::time::Instant::now();
+    if args.shard.is_some() || args.time_limit.is_some() || args.max_failures.is_some() {
+        return bad("--merge takes no --shard, --time-limit or --max-failures: it runs no case");
+    }
+    let want = match Expected::of(
+        sc,
+        plan,
+        args.step,
+        args.seed,
+        args.cases,
+        args.adversary,
+        args.max_shrink_iters,
+    ) {
+        Ok(w) => w,
+        Err(e) => return bad(e),
+    };
     let mut reports = Vec::with_capacity(args.merge.len());
-    let (sh, ph) = (sc.canonical_sha256(), fz::plan_sha256(plan));
     for path in &args.merge {
-        let text = match crate::input::read_text(path, crate::json::MAX_JSON_BYTES as u64) {
-            Ok(t) => t,
-            Err(e) => return bad(e.to_string()),
-        };
-        let r: CampaignReport = match crate::json::read_strict(&text) {
-            Ok(r) => r,
-            Err(crate::json::ReadError::Strict(e)) => {
-                return bad(format!("{}: JSON error: {e}", path.display()))
-            }
-            Err(crate::json::ReadError::Typed(e)) => {
-                return bad(format!("{}: {}: {}", path.display(), e.path(), e.inner()))
-            }
-        };
-        if r.format != crate::falsify::report::REPORT_FORMAT {
+        match read_report_file(path) {
+            Ok(r) => reports.push(r),
+            Err(e) => return bad(e),
+        }
+    }
+    let mut m = match merge::merge(&reports, &want) {
+        Ok(m) => m,
+        Err(e) => {
+            let file = e
+                .report
+                .and_then(|i| args.merge.get(i))
+                .map_or(String::new(), |p| format!("{}: ", p.display()));
             return bad(format!(
-                "{}: not a campaign report (format {:?})",
-                path.display(),
-                r.format
+                "cannot merge campaign reports [{}]: {file}{e}",
+                e.code()
             ));
         }
-        if r.scenario_sha256 != sh || r.plan_sha256 != ph {
-            return bad(format!(
-                "{}: a report for another scenario or plan",
-                path.display()
-            ));
-        }
-        reports.push(r);
+    };
+    if let Some(dir) = args.regressions_dir() {
+        save_counterexamples(&mut m, &dir, outputs)?;
     }
-    match crate::falsify::report::merge(&reports) {
-        Ok(m) => {
-            if !m.complete() {
-                // Always said, even with --quiet: the exit code is not 0.
-                errln!(
-                    "tubecert falsify: merged shards {:?} of {}: the campaign is incomplete (exit 3 unless a case failed)",
-                    m.shards, m.shard_count
-                );
-            }
-            output(args, &m, clock.elapsed().as_secs_f64(), true)
-        }
-        Err(e) => bad(e),
+    if !m.complete() {
+        // Always said, even with --quiet: the exit code is not 0.
+        errln!(
+            "tubecert falsify: merged shards {:?} of {}: the campaign is incomplete (exit 3 unless a case failed)",
+            m.shards,
+            m.shard_count
+        );
     }
+    output(args, &m, clock.elapsed().as_secs_f64(), true)
 }
 
 fn replay(

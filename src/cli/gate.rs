@@ -2,11 +2,20 @@
 //! --junit FILE [--github] [--out-dir DIR]`: the CI gate.
 //!
 //! For every scenario: take its plan from `--plan-dir` (`DIR/<stem>.plan.json`,
-//! else `DIR/<stem>.json`; without `--plan-dir` it is planned), check every
-//! obligation, run the falsification campaign, sign the certificate
+//! else `DIR/<stem>.json`; without `--plan-dir` it is planned and the plan
+//! written to `OUT/<stem>.plan.json` in a signed run, or when a replay
+//! command needs it), check every obligation, take its
+//! falsification campaign from `--campaign` (the merged report whose
+//! scenario is this one; checked as `certify --campaign` checks it) or run
+//! one (re-running the scenario's regressions first), sign the certificate
 //! (`OUT/<stem>.cert.json`; with `--attest` also the DSSE attestation
 //! `OUT/<stem>.intoto.json`), then verify what was written with the trusted
-//! verifier against the signer's public key.
+//! verifier against the signer's public key. Counterexamples are written
+//! into the regressions directory, and every falsified agent's message
+//! carries the `tubecert falsify … --replay FILE` command.
+//!
+//! Scenarios whose outputs (`<stem>.cert.json`, …) or `--plan-dir`
+//! lookups would be the same file are refused before any work (exit 2).
 //!
 //! `--unsigned` (pull requests from forks, which get no secrets) runs the
 //! same pipeline with a throw-away key and writes no certificate: the JUnit
@@ -20,9 +29,11 @@
 //!   (`tubecert.gate.agent`), plus `plan` (negotiation: a stalemate fails it)
 //!   and `certificate` (the written certificate verifies);
 //! - `--github`: a GitHub workflow command per failed case on stdout,
-//!   `::error file=SCENARIO,line=N,title=…::message` with `N` the line of
-//!   the agent (or obstacle) the case is about; `::warning` for skipped
-//!   (undecided) cases. GitLab and Jenkins read the JUnit file.
+//!   `::error file=SCENARIO,line=N,col=C,title=…::message` at the place in
+//!   the scenario file the case is about ([`super::annotate`]): the field
+//!   of a validation error, the agent (or obstacle) of an obligation, a side
+//!   condition or a falsified agent; `::warning` for skipped (undecided)
+//!   cases. GitLab and Jenkins read the JUnit file.
 //!
 //! Exit status, worst over the scenarios (README table): `0` every scenario
 //! certified; `1` refuted, falsified, negotiation stalemate, or a written
@@ -33,16 +44,18 @@ use std::path::{Path, PathBuf};
 use anyhow::Context as _;
 use serde_json::Value;
 
+use super::annotate::{annotation, locate, Anchor};
 use super::check::Limits;
 use super::{keysource, Exit};
 use crate::cert::model::{CertificateBody, CertificateVerdict, ObligationVerdict};
 use crate::cert::obligations::TrustedWitnessChecker;
 use crate::cert::{keys, sign, verify};
 use crate::falsify::adversary::AdversaryKind;
+use crate::falsify::report::CampaignReport;
 use crate::junit::{Case, JunitArgs, Outcome, Suite};
 use crate::output::Outputs;
 use crate::pipeline::certify;
-use crate::plan::{NegotiationStatus, Plan};
+use crate::plan::Plan;
 use crate::scenario::Scenario;
 use crate::term::{errln, outln};
 
@@ -76,15 +89,28 @@ pub struct Args {
     /// Print GitHub workflow-command annotations (`::error file=…,line=…::`).
     #[arg(long)]
     pub github: bool,
-    /// Falsification cases per agent (at most 1000000000).
-    #[arg(long, default_value_t = crate::falsify::DEFAULT_CASES, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
-    pub cases: u32,
-    /// Falsification seed (default: derived from the scenario and plan hashes).
+    /// Falsification campaigns already run (`falsify -o` reports, usually
+    /// merged shards), each bound into the certificate of the scenario it
+    /// ran on (by its scenario hash); scenarios without one run their own.
+    #[arg(long, value_name = "MERGED.json", num_args = 1..)]
+    pub campaign: Vec<PathBuf>,
+    /// Falsification cases per agent [default: 100; at most 1000000000]; with
+    /// a --campaign, must be its own.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
+    pub cases: Option<u32>,
+    /// Falsification seed [default: derived from the scenario and plan hashes].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Falsification adversary.
-    #[arg(long, value_enum, default_value_t = AdversaryKind::All)]
-    pub adversary: AdversaryKind,
+    /// Falsification adversary [default: all].
+    #[arg(long, value_enum)]
+    pub adversary: Option<AdversaryKind>,
+    /// The regressions directory: campaigns re-run its `<scenario>/` files
+    /// first, and counterexamples are written there [default: regressions].
+    #[arg(long, value_name = "DIR")]
+    pub regressions: Option<PathBuf>,
+    /// Neither re-run regressions nor write counterexample files.
+    #[arg(long, conflicts_with = "regressions")]
+    pub no_regressions: bool,
     /// The checker's limits.
     #[command(flatten)]
     pub limits: Limits,
@@ -93,20 +119,15 @@ pub struct Args {
     pub quiet: bool,
 }
 
-/// What a test case is about, for the annotation's line.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Anchor {
-    /// The file as a whole.
-    File,
-    /// An agent, by name.
-    Agent(String),
-    /// An obstacle, by name.
-    Obstacle(String),
-}
-
 /// The test cases of a certificate body: one per obligation, per side
-/// condition and per agent of the campaign, each with its anchor.
-pub fn certificate_cases(command: &str, body: &CertificateBody) -> Vec<(Case, Anchor)> {
+/// condition and per agent of the campaign, each with its anchor; a
+/// falsified agent's message ends with its replay command from `replays`
+/// (by agent), and a campaign of no case is a skipped case `campaign/cases`.
+pub fn certificate_cases(
+    command: &str,
+    body: &CertificateBody,
+    replays: &std::collections::BTreeMap<String, String>,
+) -> Vec<(Case, Anchor)> {
     let mut out = Vec::new();
     for o in &body.obligations {
         let outcome = match o.verdict {
@@ -169,13 +190,29 @@ pub fn certificate_cases(command: &str, body: &CertificateBody) -> Vec<(Case, An
         let plural = crate::falsify::report::plural;
         let outcome = if failures > 0 {
             let first = a.get("first_failure").cloned().unwrap_or(Value::Null);
+            let shrunk = body
+                .falsification
+                .counterexamples
+                .iter()
+                .find(|c| c.get("agent").and_then(Value::as_str) == Some(agent))
+                .and_then(|c| c.get("violation"))
+                .map_or(String::new(), |v| {
+                    format!(
+                        "; shrunk: component {} leaves at t = {} s",
+                        v.get("dim").map_or("?".into(), Value::to_string),
+                        v.get("t").map_or("?".into(), Value::to_string)
+                    )
+                });
             Outcome::Failure {
                 kind: "falsified".into(),
                 message: format!(
-                    "{agent}: {failures} of {cases} {} left the tube; first: case {} at t = {} s",
+                    "{agent}: {failures} of {cases} {} left the tube; first: case {} at t = {} s{shrunk}{}",
                     plural(cases, "case"),
                     first.get("case").map_or("?".into(), Value::to_string),
                     first.get("t").map_or("?".into(), Value::to_string),
+                    replays
+                        .get(agent)
+                        .map_or(String::new(), |r| format!("; replay: {r}"))
                 ),
                 detail: String::new(),
             }
@@ -200,6 +237,42 @@ pub fn certificate_cases(command: &str, body: &CertificateBody) -> Vec<(Case, An
                 })
         );
         out.push((case, Anchor::Agent(agent.to_string())));
+    }
+    let falsified: std::collections::BTreeSet<&str> = body
+        .falsification
+        .agents
+        .iter()
+        .filter(|a| a.get("failures").and_then(Value::as_u64).unwrap_or(0) > 0)
+        .filter_map(|a| a.get("agent").and_then(Value::as_str))
+        .collect();
+    for (agent, replay) in replays
+        .iter()
+        .filter(|(a, _)| !falsified.contains(a.as_str()))
+    {
+        // A regression that failed again, for an agent whose own cases passed.
+        let case = Case::new(
+            command,
+            "agent",
+            &format!("{agent}/regression"),
+            Outcome::Failure {
+                kind: "falsified".into(),
+                message: format!("{agent}: a regression left its tube again; replay: {replay}"),
+                detail: String::new(),
+            },
+        );
+        out.push((case, Anchor::Agent(agent.clone())));
+    }
+    if body.falsification.cases == 0 {
+        let case = Case::new(
+            command,
+            "campaign",
+            "campaign/cases",
+            Outcome::Skipped {
+                message: "no falsification case ran (--cases 0): the controller was not tested"
+                    .into(),
+            },
+        );
+        out.push((case, Anchor::File));
     }
     out
 }
@@ -228,68 +301,6 @@ fn obligation_message(id: &str, verdict: &str, detail: &Value) -> String {
     m
 }
 
-/// The 1-based line of the agent or obstacle named `name` in a scenario
-/// text (TOML `name = "…"` or JSON `"name": "…"`), preferring one inside
-/// the matching `agents` / `obstacles` section; `1` if not found.
-pub fn line_of(text: &str, anchor: &Anchor) -> usize {
-    let (section, name) = match anchor {
-        Anchor::File => return 1,
-        Anchor::Agent(n) => ("agents", n),
-        Anchor::Obstacle(n) => ("obstacles", n),
-    };
-    let quoted = match serde_json::to_string(name) {
-        Ok(q) => q,
-        Err(_) => return 1,
-    };
-    let names_it = |line: &str| {
-        let l = line.trim_start().trim_start_matches('{').trim_start();
-        let rest = l
-            .strip_prefix("name")
-            .or_else(|| l.strip_prefix("\"name\""))
-            .map(str::trim_start);
-        match rest.and_then(|r| r.strip_prefix('=').or_else(|| r.strip_prefix(':'))) {
-            Some(r) => r.trim_start().starts_with(&quoted),
-            None => false,
-        }
-    };
-    let mut current = "";
-    let mut fallback = None;
-    for (i, line) in text.lines().enumerate() {
-        for s in ["agents", "obstacles"] {
-            if line.contains(&format!("[[{s}]]")) || line.contains(&format!("\"{s}\"")) {
-                current = s;
-            }
-        }
-        if names_it(line) {
-            if current == section {
-                return i + 1;
-            }
-            fallback.get_or_insert(i + 1);
-        }
-    }
-    fallback.unwrap_or(1)
-}
-
-/// A GitHub workflow command (`::error file=…,line=…,title=…::message`),
-/// with the escapes GitHub defines for data and properties.
-pub fn annotation(level: &str, file: &str, line: usize, title: &str, message: &str) -> String {
-    let data = |s: &str| {
-        s.replace('%', "%25")
-            .replace('\r', "%0D")
-            .replace('\n', "%0A")
-    };
-    let prop = |s: &str| data(s).replace(':', "%3A").replace(',', "%2C");
-    // Control and bidirectional characters escaped by the one sanitizer
-    // (line feeds kept: GitHub's `%0A` shows them).
-    let clean = |s: &str| crate::term::sanitize_lines(s).into_owned();
-    format!(
-        "::{level} file={},line={line},title={}::{}",
-        prop(&clean(file)),
-        prop(&clean(title)),
-        data(&clean(message))
-    )
-}
-
 fn plan_path(dir: &Path, scenario: &Path) -> Option<PathBuf> {
     let stem = scenario.file_stem()?.to_string_lossy().into_owned();
     [format!("{stem}.plan.json"), format!("{stem}.json")]
@@ -304,39 +315,101 @@ struct Gated {
     anchors: Vec<Anchor>,
     exit: Exit,
     summary: String,
+    /// The scenario, when it loaded (agents' and obstacles' indices).
+    scenario: Option<Scenario>,
 }
 
 fn error_suite(path: &Path, subject: &str, kind: &str, message: String) -> Gated {
+    let mut g = error_cases(path, subject, kind, vec![(message.clone(), Anchor::File)]);
+    g.summary = format!("{}: ERROR: {message}", path.display());
+    g
+}
+
+/// A suite of errors (`bad-input`), one case per message at its anchor.
+fn error_cases(path: &Path, subject: &str, kind: &str, errors: Vec<(String, Anchor)>) -> Gated {
     let mut suite = Suite::new("gate", subject);
     suite.file = Some(path.display().to_string());
-    suite.cases.push(Case::new(
-        "gate",
-        kind,
-        kind,
-        Outcome::Error {
-            kind: "bad-input".into(),
-            message: message.clone(),
-        },
-    ));
+    let mut anchors = Vec::new();
+    let mut all = Vec::new();
+    for (i, (message, anchor)) in errors.into_iter().enumerate() {
+        let name = if i == 0 {
+            kind.to_string()
+        } else {
+            format!("{kind}/{}", i + 1)
+        };
+        suite.cases.push(Case::new(
+            "gate",
+            kind,
+            &name,
+            Outcome::Error {
+                kind: "bad-input".into(),
+                message: message.clone(),
+            },
+        ));
+        anchors.push(anchor);
+        all.push(message);
+    }
     Gated {
         suite,
-        anchors: vec![Anchor::File],
+        anchors,
         exit: Exit::BadInput,
-        summary: format!("{}: ERROR: {message}", path.display()),
+        summary: format!("{}: ERROR: {}", path.display(), all.join("; ")),
+        scenario: None,
     }
 }
 
-fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow::Result<Gated> {
+/// The campaigns given with `--campaign`, read before any work.
+struct Campaigns {
+    reports: Vec<(PathBuf, CampaignReport)>,
+    used: std::cell::RefCell<Vec<bool>>,
+}
+
+impl Campaigns {
+    /// The campaign of the scenario hashing to `sha256`: none, or the one
+    /// (two for one scenario is an error).
+    fn of(&self, sha256: &str) -> Result<Option<&(PathBuf, CampaignReport)>, String> {
+        let found: Vec<usize> = (0..self.reports.len())
+            .filter(|&i| self.reports[i].1.scenario_sha256 == sha256)
+            .collect();
+        for &i in &found {
+            self.used.borrow_mut()[i] = true;
+        }
+        match found.as_slice() {
+            [] => Ok(None),
+            [i] => Ok(Some(&self.reports[*i])),
+            more => Err(format!(
+                "{} campaigns for this scenario: {}",
+                more.len(),
+                more.iter()
+                    .map(|&i| self.reports[i].0.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+        }
+    }
+}
+
+fn gate_one(
+    args: &Args,
+    path: &Path,
+    key: &ed25519_dalek::SigningKey,
+    campaigns: &Campaigns,
+    outputs: &mut Outputs,
+) -> anyhow::Result<Gated> {
     let clock = std::time::Instant::now();
     let display = path.display().to_string();
     let scenario: Scenario = match crate::scenario::load(path) {
         Ok(s) => s,
         Err(e) => {
-            let issues: Vec<String> = e.issues().iter().map(|i| i.to_string()).collect();
-            return Ok(error_suite(path, &display, "scenario", issues.join("; ")));
+            let issues = e
+                .issues()
+                .iter()
+                .map(|i| (i.to_string(), Anchor::of_issue(i)))
+                .collect();
+            return Ok(error_cases(path, &display, "scenario", issues));
         }
     };
-    let plan: Plan = match &args.plan_dir {
+    let (plan, plan_file): (Plan, Option<String>) = match &args.plan_dir {
         Some(dir) => {
             let Some(p) = plan_path(dir, path) else {
                 return Ok(error_suite(
@@ -354,7 +427,7 @@ fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow
                     .map(|()| plan)
                     .map_err(|e| e.to_string())
             }) {
-                Ok(plan) => plan,
+                Ok(plan) => (plan, Some(p.display().to_string())),
                 Err(e) => {
                     return Ok(error_suite(
                         path,
@@ -370,7 +443,7 @@ fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow
             &crate::synth::Settings::default(),
             &crate::negotiate::Settings::default(),
         ) {
-            Ok(p) => p,
+            Ok(p) => (p, None),
             Err(cause) => {
                 let mut g = error_suite(path, &scenario.name, "plan", String::new());
                 g.suite.cases[0].outcome = Outcome::Failure {
@@ -384,17 +457,104 @@ fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow
             }
         },
     };
-    let opts = certify::Options {
-        cases: args.cases,
-        seed: args.seed,
-        adversary: args.adversary,
-        check: match args.limits.settings() {
-            Ok(s) => s,
-            Err(e) => return Ok(error_suite(path, &scenario.name, "settings", e)),
-        },
+    let check = match args.limits.settings() {
+        Ok(s) => s,
+        Err(e) => return Ok(error_suite(path, &scenario.name, "settings", e)),
     };
-    let issued = certify::issue(&scenario, &plan, &opts, key)
-        .with_context(|| format!("{display}: issuing the certificate"))?;
+    let campaign = match campaigns.of(&scenario.canonical_sha256()) {
+        Err(e) => return Ok(error_suite(path, &scenario.name, "campaign", e)),
+        Ok(None) => None,
+        Ok(Some((file, report))) => {
+            let want = crate::falsify::merge::Expected::of(
+                &scenario,
+                &plan,
+                None,
+                args.seed,
+                args.cases,
+                args.adversary,
+                None,
+            );
+            let checked = want.map_err(|e| e.to_string()).and_then(|w| {
+                crate::falsify::merge::check_whole(report, &w)
+                    .map_err(|e| format!("[{}] {e}", e.code()))
+            });
+            match checked {
+                Ok(()) => Some((file.clone(), report.clone())),
+                Err(e) => {
+                    return Ok(error_suite(
+                        path,
+                        &scenario.name,
+                        "campaign",
+                        format!("{}: {e}", file.display()),
+                    ))
+                }
+            }
+        }
+    };
+    let dir = super::certify::regressions_dir(args.no_regressions, args.regressions.as_deref());
+    let kept = match (&dir, &campaign) {
+        (Some(d), None) => match crate::falsify::regressions::load(d, &scenario) {
+            Ok(r) => r,
+            Err(e) => {
+                return Ok(error_suite(
+                    path,
+                    &scenario.name,
+                    "regressions",
+                    e.to_string(),
+                ))
+            }
+        },
+        _ => Vec::new(),
+    };
+    let campaign_file = campaign.as_ref().map(|(f, _)| f.display().to_string());
+    let opts = certify::Options {
+        cases: args.cases.unwrap_or(crate::falsify::DEFAULT_CASES),
+        seed: args.seed,
+        adversary: args.adversary.unwrap_or(AdversaryKind::All),
+        check,
+        campaign: campaign.map(|(_, r)| r),
+        regressions: kept,
+    };
+    let mut issued = {
+        let progress = crate::progress::Progress::start("gate", !args.quiet);
+        certify::issue_with(&scenario, &plan, &opts, key, Some(&progress))
+            .with_context(|| format!("{display}: issuing the certificate"))?
+    };
+    if let Some(d) = &dir {
+        super::falsify::save_counterexamples(&mut issued.campaign, d, outputs)?;
+    }
+    let plan_file = match plan_file {
+        Some(f) => f,
+        None => {
+            // The plan planned here, next to its certificate (signed runs),
+            // or wherever a replay needs it.
+            let out = written_files(args, path).plan;
+            let saved = issued
+                .campaign
+                .agents
+                .iter()
+                .any(|a| a.counterexample_file.is_some())
+                || issued
+                    .campaign
+                    .regressions
+                    .iter()
+                    .any(|g| g.counterexample_file.is_some());
+            if !args.unsigned || saved {
+                if args.unsigned {
+                    crate::output::create_dir(&args.out_dir)?;
+                    outputs.claim(&format!("the plan of {display}"), &out)?;
+                }
+                crate::output::write(&out, plan.to_json_string())?;
+            }
+            out.display().to_string()
+        }
+    };
+    let replays = super::certify::replay_commands(
+        &issued.campaign,
+        &display,
+        Some(plan_file),
+        &written_files(args, path).certificate,
+    );
     let mut suite = Suite::new("gate", &scenario.name);
     suite.file = Some(display.clone());
     suite.properties.push((
@@ -407,26 +567,26 @@ fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow
     suite
         .properties
         .push(("verdict".into(), issued.body.verdict.as_str().into()));
+    suite.properties.push((
+        "falsification_cases".into(),
+        issued.body.falsification.cases.to_string(),
+    ));
+    if let Some(f) = &campaign_file {
+        suite.properties.push(("campaign".into(), f.clone()));
+    }
     let mut anchors = Vec::new();
     let mut exit = super::certify::exit_of(issued.body.verdict);
     // Negotiation.
-    let stalemate = plan
-        .negotiation
-        .as_ref()
-        .filter(|n| n.status == NegotiationStatus::Failed);
-    let plan_case = match stalemate {
-        Some(n) => {
+    let stalemate = super::certify::stalemate_text(&plan);
+    let plan_case = match &stalemate {
+        Some(why) => {
             exit = exit.worst(Exit::Failed);
-            let (why, agents) = n
-                .failure
+            let first = plan
+                .negotiation
                 .as_ref()
-                .map(|f| (f.cause.clone(), f.agents.clone()))
-                .unwrap_or_else(|| ("negotiation failed".into(), Vec::new()));
-            anchors.push(
-                agents
-                    .first()
-                    .map_or(Anchor::File, |a| Anchor::Agent(a.clone())),
-            );
+                .and_then(|n| n.failure.as_ref())
+                .and_then(|f| f.agents.first().cloned());
+            anchors.push(first.map_or(Anchor::File, Anchor::Agent));
             Outcome::Failure {
                 kind: "stalemate".into(),
                 message: format!("negotiation stalemate: {why}"),
@@ -441,7 +601,7 @@ fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow
     suite
         .cases
         .push(Case::new("gate", "plan", "plan/negotiation", plan_case));
-    for (case, anchor) in certificate_cases("gate", &issued.body) {
+    for (case, anchor) in certificate_cases("gate", &issued.body, &replays) {
         suite.cases.push(case);
         anchors.push(anchor);
     }
@@ -450,14 +610,14 @@ fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow
     let verified = verify::verify_text(&text, &[key.verifying_key()], &TrustedWitnessChecker);
     let mut written = String::new();
     if !args.unsigned && stalemate.is_none() {
-        let (out, a) = written_files(args, path);
-        crate::output::write(&out, &text)?;
-        written = format!(", certificate {}", out.display());
+        let files = written_files(args, path);
+        crate::output::write(&files.certificate, &text)?;
+        written = format!(", certificate {}", files.certificate.display());
         if args.attest {
             let env = crate::cert::attest::envelope(&issued.certificate, key)
                 .map_err(|e| anyhow::anyhow!("{display}: attesting: {e}"))?;
-            crate::output::write(&a, env)?;
-            written.push_str(&format!(", attestation {}", a.display()));
+            crate::output::write(&files.attestation, env)?;
+            written.push_str(&format!(", attestation {}", files.attestation.display()));
         }
     }
     let cert_case = match &verified {
@@ -492,19 +652,22 @@ fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow
         "STALEMATE (negotiation failed; no certificate written)".to_string()
     } else {
         match issued.body.verdict {
+            CertificateVerdict::Certified if issued.body.falsification.cases == 0 => {
+                "certified (the controller was NOT tested: no falsification case ran)".into()
+            }
             CertificateVerdict::Certified => "certified".into(),
             v => v.as_str().to_uppercase(),
         }
     };
+    let campaign_text = format!(
+        ", {}{}",
+        crate::words::count(issued.body.falsification.cases, "falsification case"),
+        campaign_file.map_or(String::new(), |f| format!(" (campaign {f})"))
+    );
     let summary = format!(
-        "{}: {verdict}: {} {}, {failed} failed{}{written} in {:.2} s",
+        "{}: {verdict}: {}, {failed} failed{campaign_text}{}{written} in {:.2} s",
         scenario.name,
-        suite.cases.len(),
-        if suite.cases.len() == 1 {
-            "check"
-        } else {
-            "checks"
-        },
+        crate::words::count(suite.cases.len() as u64, "check"),
         if args.unsigned { " (unsigned run)" } else { "" },
         suite.time
     );
@@ -513,54 +676,132 @@ fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow
         anchors,
         exit,
         summary,
+        scenario: Some(scenario),
     })
 }
 
-/// The certificate and attestation a signed run writes for `scenario`:
-/// `OUT/<stem>.cert.json` and `OUT/<stem>.intoto.json`.
-fn written_files(args: &Args, scenario: &Path) -> (PathBuf, PathBuf) {
+/// The files a run writes for `scenario` in `--out-dir`.
+struct Written {
+    /// `OUT/<stem>.cert.json` (signed runs).
+    certificate: PathBuf,
+    /// `OUT/<stem>.intoto.json` (`--attest`).
+    attestation: PathBuf,
+    /// `OUT/<stem>.plan.json` (a scenario planned here, without `--plan-dir`).
+    plan: PathBuf,
+}
+
+/// The files a run writes for `scenario`: `OUT/<stem>.cert.json`,
+/// `OUT/<stem>.intoto.json` and `OUT/<stem>.plan.json`.
+fn written_files(args: &Args, scenario: &Path) -> Written {
     let stem = scenario
         .file_stem()
         .map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
-    (
-        args.out_dir.join(format!("{stem}.cert.json")),
-        args.out_dir.join(format!("{stem}.intoto.json")),
-    )
+    Written {
+        certificate: args.out_dir.join(format!("{stem}.cert.json")),
+        attestation: args.out_dir.join(format!("{stem}.intoto.json")),
+        plan: args.out_dir.join(format!("{stem}.plan.json")),
+    }
 }
 
-/// Names every input (scenarios, their committed plans, the key file) and
-/// claims every output before any work ([`crate::output`]): two scenarios
-/// whose certificates would have one name are refused, as is an output that
-/// is an input.
-fn claim_outputs(args: &Args) -> anyhow::Result<()> {
+/// Names every input (scenarios, their committed plans, the campaigns, the
+/// key file) and claims every output before any work ([`crate::output`]):
+/// two scenarios whose certificates (or plans) would have one name, or
+/// that would take their plan from one `--plan-dir` file, are refused, as
+/// is an output that is an input.
+fn claim_outputs(args: &Args) -> anyhow::Result<Outputs> {
     let mut outputs = Outputs::new();
+    let mut lookups: Vec<(PathBuf, &PathBuf)> = Vec::new();
     for s in &args.scenarios {
         outputs.input("a scenario", s);
-        if let Some(p) = args.plan_dir.as_deref().and_then(|d| plan_path(d, s)) {
-            outputs.input("a plan (--plan-dir)", &p);
+        if let Some(dir) = &args.plan_dir {
+            // By stem: scenarios of one stem in two folders share a lookup.
+            for p in plan_candidates(dir, s) {
+                if let Some((_, other)) = lookups.iter().find(|(q, o)| *q == p && *o != s) {
+                    anyhow::bail!(
+                        "refusing to gate {} and {} together: both would take their plan from {} (--plan-dir looks plans up by file stem); rename one or gate them in separate runs",
+                        other.display(),
+                        s.display(),
+                        p.display()
+                    );
+                }
+                lookups.push((p, s));
+            }
+            if let Some(p) = plan_path(dir, s) {
+                outputs.input("a plan (--plan-dir)", &p);
+            }
         }
+    }
+    for c in &args.campaign {
+        outputs.input("a campaign (--campaign)", c);
     }
     if let Some(k) = &args.key {
         outputs.input("the secret key (--key)", k);
     }
     args.junit.claim(&mut outputs)?;
+    if args.unsigned && args.plan_dir.is_none() {
+        // The plans an unsigned run may write (it claims them when it does;
+        // a signed run claims them below).
+        let mut seen: Vec<(PathBuf, &PathBuf)> = Vec::new();
+        for s in &args.scenarios {
+            let plan = written_files(args, s).plan;
+            if let Some((_, other)) = seen.iter().find(|(p, o)| *p == plan && *o != s) {
+                anyhow::bail!(
+                    "refusing to gate {} and {} together: both would write {} (outputs are named by file stem); rename one or gate them in separate runs",
+                    other.display(),
+                    s.display(),
+                    plan.display()
+                );
+            }
+            seen.push((plan, s));
+        }
+    }
     if !args.unsigned {
         crate::output::create_dir(&args.out_dir)?;
-        for s in &args.scenarios {
-            let (cert, attestation) = written_files(args, s);
-            let name = s.display();
-            outputs.claim(&format!("the certificate of {name}"), &cert)?;
+    }
+    for s in &args.scenarios {
+        let files = written_files(args, s);
+        let name = s.display();
+        if !args.unsigned {
+            outputs.claim(&format!("the certificate of {name}"), &files.certificate)?;
             if args.attest {
-                outputs.claim(&format!("the attestation of {name}"), &attestation)?;
+                outputs.claim(&format!("the attestation of {name}"), &files.attestation)?;
+            }
+            if args.plan_dir.is_none() {
+                outputs.claim(&format!("the plan of {name}"), &files.plan)?;
             }
         }
     }
-    Ok(())
+    Ok(outputs)
+}
+
+/// The files `--plan-dir` looks at for `scenario` (whether they exist or not).
+fn plan_candidates(dir: &Path, scenario: &Path) -> Vec<PathBuf> {
+    let stem = scenario
+        .file_stem()
+        .map_or(String::new(), |s| s.to_string_lossy().into_owned());
+    vec![
+        dir.join(format!("{stem}.plan.json")),
+        dir.join(format!("{stem}.json")),
+    ]
 }
 
 /// Runs the gate.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
-    claim_outputs(&args)?;
+    let mut outputs = claim_outputs(&args)?;
+    let mut reports = Vec::new();
+    for c in &args.campaign {
+        match super::falsify::read_report_file(c) {
+            Ok(r) => reports.push((c.clone(), r)),
+            Err(e) => {
+                errln!("tubecert gate: {e}");
+                return Ok(Exit::BadInput);
+            }
+        }
+    }
+    let campaigns = Campaigns {
+        used: std::cell::RefCell::new(vec![false; reports.len()]),
+        reports,
+    };
     let key = if args.unsigned {
         keys::generate()
     } else {
@@ -575,7 +816,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let mut exit = Exit::Ok;
     let mut suites = Vec::new();
     for path in &args.scenarios {
-        let g = gate_one(&args, path, &key)?;
+        let g = gate_one(&args, path, &key, &campaigns, &mut outputs)?;
         outln!("{}", g.summary);
         if !args.quiet {
             for c in &g.suite.cases {
@@ -587,7 +828,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             }
         }
         if args.github {
-            let text = std::fs::read_to_string(path).unwrap_or_default();
+            let text = crate::input::read_text(path, crate::scenario::MAX_SCENARIO_BYTES as u64)
+                .unwrap_or_default();
+            let syntax = crate::scenario::Syntax::guess(path, &text);
             let file = path.display().to_string();
             for (c, a) in g.suite.cases.iter().zip(&g.anchors) {
                 let (level, msg) = match &c.outcome {
@@ -602,7 +845,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     annotation(
                         level,
                         &file,
-                        line_of(&text, a),
+                        locate(&text, syntax, g.scenario.as_ref(), a),
                         &format!("tubecert {}", c.name),
                         msg
                     )
@@ -613,38 +856,22 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         suites.push(g.suite);
     }
     args.junit.write(&suites)?;
+    for (i, used) in campaigns.used.borrow().iter().enumerate() {
+        if !used {
+            let (file, r) = &campaigns.reports[i];
+            errln!(
+                "tubecert gate: {}: a campaign of scenario {:?} (scenario_sha256 {}), which is not gated here",
+                file.display(),
+                r.scenario,
+                r.scenario_sha256
+            );
+            exit = exit.worst(Exit::BadInput);
+        }
+    }
     outln!(
-        "gate: {} {}, exit {}",
-        suites.len(),
-        if suites.len() == 1 {
-            "scenario"
-        } else {
-            "scenarios"
-        },
+        "gate: {}, exit {}",
+        crate::words::count(suites.len() as u64, "scenario"),
         exit as u8
     );
     Ok(exit)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lines_of_agents_and_obstacles() {
-        let toml = "name = \"s\"\n[[obstacles]]\nname = \"west\"\n[[agents]]\nname = \"west\"\n";
-        assert_eq!(line_of(toml, &Anchor::Agent("west".into())), 5);
-        assert_eq!(line_of(toml, &Anchor::Obstacle("west".into())), 3);
-        assert_eq!(line_of(toml, &Anchor::Agent("nobody".into())), 1);
-        let json = "{\n \"agents\": [\n  {\"name\": \"a\"},\n  { \"name\" : \"b\" }\n ]\n}";
-        assert_eq!(line_of(json, &Anchor::Agent("b".into())), 4);
-    }
-
-    #[test]
-    fn annotations_escape_properties_and_data() {
-        assert_eq!(
-            annotation("error", "a,b:c.toml", 3, "t", "50%\nnext"),
-            "::error file=a%2Cb%3Ac.toml,line=3,title=t::50%25%0Anext"
-        );
-    }
 }

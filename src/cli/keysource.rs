@@ -51,6 +51,9 @@ pub fn load(key: Option<&Path>, strict: bool) -> Result<SigningKey, String> {
             keys::parse_secret_key_pem(&text, "standard input").map_err(|e| e.to_string())
         }
         Some(p) => {
+            // Read first: the mode advice is for a secret key only (a
+            // public key given here is refused as such, not told to chmod).
+            let key = keys::read_secret_key(p).map_err(|e| e.to_string())?;
             if let Some(mode) = loose_mode(p) {
                 let what = format!(
                     "{}: the secret key is readable by group or others (mode {mode:04o}); `chmod 600 {}`",
@@ -62,7 +65,7 @@ pub fn load(key: Option<&Path>, strict: bool) -> Result<SigningKey, String> {
                 }
                 errln!("tubecert: warning: {what}");
             }
-            keys::read_secret_key(p).map_err(|e| e.to_string())
+            Ok(key)
         }
         None => match std::env::var(KEY_ENV) {
             Ok(text) if text.len() as u64 <= MAX_KEY_TEXT => {

@@ -7,6 +7,7 @@
 //! negotiation failed, falsified · `2` usage, input or I/O error ·
 //! `3` inconclusive.
 
+mod annotate;
 mod attest;
 mod certify;
 pub mod check;

@@ -15,7 +15,7 @@ pub enum Which {
     Certificate,
     /// `check --format json` (`tubecert-check/v1`).
     Check,
-    /// `falsify --format json` (`tubecert-falsify/v1`).
+    /// `falsify --format json` / `-o` (`tubecert-falsify/v2`).
     Falsify,
     /// Counterexample files (`tubecert-counterexample/v1`).
     Counterexample,

@@ -182,9 +182,24 @@ fn looks_like_json(path: &Path) -> bool {
 
 /// Reads a certificate file as UTF-8 text, at most the JSON size limit
 /// (bytes read, not the size metadata reports).
+/// A TOML scenario given where a certificate is expected is named as such
+/// (bad input, exit 2), not rejected as a certificate of bad syntax.
 pub(crate) fn read_certificate(path: &Path) -> Result<String, String> {
     // The caller names the file: the reason alone.
-    crate::input::read_text(path, crate::json::MAX_JSON_BYTES as u64).map_err(|e| e.reason())
+    let text = crate::input::read_text(path, crate::json::MAX_JSON_BYTES as u64)
+        .map_err(|e| e.reason())?;
+    let json = matches!(text.trim_start().as_bytes().first(), Some(b'{' | b'['));
+    let toml = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+        || text.contains("tubecert-scenario/v1");
+    if !json && toml {
+        return Err(
+            "this is a scenario (TOML), not a certificate: give a certificate (`tubecert certify SCENARIO --key KEY -o CERT.json`) or its attestation; a scenario is compared with one by --scenario FILE"
+                .into(),
+        );
+    }
+    Ok(text)
 }
 
 /// Verifies every certificate and reports each.
@@ -338,23 +353,23 @@ fn print_human(file: &str, outcome: &Outcome, quiet: bool, no_policy: bool) {
             }
             let (_, note) = witness_note(&v.witnesses);
             outln!(
-                "{file}: verified: verdict {}, scenario {:?} (sha256 {}), plan sha256 {}, {} obligations, signed by {}, issued {}; witnesses: {}",
+                "{file}: verified: verdict {}, scenario {:?} (sha256 {}), plan sha256 {}, {}, signed by {}, issued {}; witnesses: {}",
                 v.body.verdict,
                 sanitize(&v.scenario.name),
                 facts.scenario_sha256,
                 facts.plan_sha256,
-                v.body.obligations.len(),
+                crate::words::count(v.body.obligations.len() as u64, "obligation"),
                 v.key_id,
                 sanitize(&v.body.issued_at),
                 sanitize(&note)
             );
             if no_policy {
                 println!(
-                    "  no policy given; the signer chose: format {}, checker settings {} ({}), falsification (evidence, not proof) {} cases, at least {} per agent, adversary {}, seed {}{}",
+                    "  no policy given; the signer chose: format {}, checker settings {} ({}), falsification (evidence, not proof) {}, at least {} per agent, adversary {}, seed {}{}",
                     sanitize(&facts.format),
                     serde_json::to_string(&facts.settings).unwrap_or_default(),
                     if facts.settings_at_least_default { "no weaker than the defaults" } else { "WEAKER than the defaults" },
-                    facts.cases,
+                    crate::words::count(facts.cases, "case"),
                     facts.min_cases_per_agent,
                     facts.adversary.as_deref().unwrap_or("not recorded (v1)"),
                     facts.seed,
@@ -469,7 +484,7 @@ fn junit_suites(outcomes: &[(String, Outcome)]) -> Vec<Suite> {
                 .properties
                 .push(("scenario".into(), v.scenario.name.clone()));
             suite.properties.push(("key_id".into(), v.key_id.clone()));
-            for (c, _) in super::gate::certificate_cases("verify", &v.body) {
+            for (c, _) in super::gate::certificate_cases("verify", &v.body, &Default::default()) {
                 suite.cases.push(c);
             }
         }

@@ -63,6 +63,28 @@ pub struct ViolationRecord {
     pub e: Option<f64>,
 }
 
+/// Which campaign case a counterexample came from (kept for the record).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Origin {
+    /// The campaign's seed.
+    pub seed: u64,
+    /// The case index.
+    pub case: u64,
+    /// The campaign's adversary.
+    pub adversary: AdversaryKind,
+}
+
+impl Origin {
+    /// Case `case` of the campaign `cfg`.
+    pub fn of(cfg: &CampaignConfig, case: u64) -> Origin {
+        Origin {
+            seed: cfg.seed,
+            case,
+            adversary: cfg.adversary,
+        }
+    }
+}
+
 /// A saved counterexample.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -97,10 +119,11 @@ pub struct Counterexample {
     pub disturbance: Vec<TracePoint>,
     /// The violation.
     pub violation: ViolationRecord,
-    /// Campaign seed: a JSON number in counterexample files; read also as
-    /// the decimal string certificates write (canonical JSON numbers are
-    /// exact only up to 2^53), so an embedded counterexample replays as is.
-    #[serde(deserialize_with = "seed_number_or_string")]
+    /// Campaign seed, written as a decimal string (canonical JSON numbers
+    /// are exact only up to 2^53, and reports and certificates that embed
+    /// a counterexample are hashed as canonical JSON); a JSON number (older
+    /// files) is read too.
+    #[serde(with = "seed_text")]
     pub seed: u64,
     /// Case index.
     pub case: u64,
@@ -114,15 +137,15 @@ pub struct Counterexample {
 }
 
 impl Counterexample {
-    /// A counterexample from a shrunk case and its recorded run.
+    /// A counterexample from a shrunk case and its recorded run; `origin`
+    /// says which campaign case it came from.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         scenario: &Scenario,
         scenario_sha256: &str,
         plan_sha256: &str,
         s: &AgentSetup,
-        cfg: &CampaignConfig,
-        case: u64,
+        origin: Origin,
         input: &CaseInput,
         run: &SimResult,
         trace: Vec<TracePoint>,
@@ -152,9 +175,9 @@ impl Counterexample {
                 dim: v.dim,
                 e: finite(v.e),
             },
-            seed: cfg.seed,
-            case,
-            adversary: cfg.adversary,
+            seed: origin.seed,
+            case: origin.case,
+            adversary: origin.adversary,
             initial_errors: input.e0.clone(),
             program: input.program.clone(),
         }
@@ -328,34 +351,80 @@ pub fn replay(
     Ok(ReplayOutcome { result, reproduced })
 }
 
-/// A `u64` seed written as a JSON number or as a decimal string (digits
-/// only, no leading zeros).
-fn seed_number_or_string<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
-    // A visitor, not an untagged enum: serde buffers an untagged value whole,
-    // and a hostile `seed` can be 64 MB of array.
-    struct Seed;
-    impl serde::de::Visitor<'_> for Seed {
-        type Value = u64;
-        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-            f.write_str("a u64 seed, as a number or a decimal string")
-        }
-        fn visit_u64<E: serde::de::Error>(self, n: u64) -> Result<u64, E> {
-            Ok(n)
-        }
-        fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<u64, E> {
-            let ok = !s.is_empty()
-                && s.bytes().all(|b| b.is_ascii_digit())
-                && (s == "0" || !s.starts_with('0'));
-            if !ok {
-                return Err(E::custom(format!(
-                    "seed {s:?} is not a decimal u64 without leading zeros"
-                )));
-            }
-            s.parse()
-                .map_err(|_| E::custom(format!("seed {s:?} is larger than a u64")))
+/// The case it holds, as a campaign draws it: what a regression re-runs
+/// on any tube of its agent ([`super::regressions`]).
+impl Counterexample {
+    /// The shrunk case's input: initial errors, gains and program.
+    pub fn input(&self) -> CaseInput {
+        CaseInput {
+            e0: self.initial_errors.clone(),
+            gains: self.gains.clone(),
+            program: self.program.clone(),
         }
     }
-    d.deserialize_any(Seed)
+}
+
+/// The command that replays a saved counterexample:
+/// `tubecert falsify SCENARIO PLAN --replay FILE`, each path quoted for a
+/// POSIX shell where it needs to be (and the whole sanitized for logs).
+pub fn replay_command(scenario: &str, plan: &str, file: &str) -> String {
+    format!(
+        "tubecert falsify {} {} --replay {}",
+        shell_word(scenario),
+        shell_word(plan),
+        shell_word(file)
+    )
+}
+
+/// `s` as one POSIX shell word: as it is when it holds only characters no
+/// shell treats specially, else in single quotes (`'` as `'\''`).
+pub fn shell_word(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-./:=@%+,".contains(c));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+/// A `u64` seed written as a decimal string, read as a JSON number or as a
+/// decimal string (digits only, no leading zeros).
+pub(crate) mod seed_text {
+    use serde::{Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &u64, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&v.to_string())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+        // A visitor, not an untagged enum: serde buffers an untagged value
+        // whole, and a hostile `seed` can be 64 MB of array.
+        struct Seed;
+        impl serde::de::Visitor<'_> for Seed {
+            type Value = u64;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a u64 seed, as a number or a decimal string")
+            }
+            fn visit_u64<E: serde::de::Error>(self, n: u64) -> Result<u64, E> {
+                Ok(n)
+            }
+            fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<u64, E> {
+                let ok = !s.is_empty()
+                    && s.bytes().all(|b| b.is_ascii_digit())
+                    && (s == "0" || !s.starts_with('0'));
+                if !ok {
+                    return Err(E::custom(format!(
+                        "seed {s:?} is not a decimal u64 without leading zeros"
+                    )));
+                }
+                s.parse()
+                    .map_err(|_| E::custom(format!("seed {s:?} is larger than a u64")))
+            }
+        }
+        d.deserialize_any(Seed)
+    }
 }
 
 #[cfg(test)]

@@ -19,14 +19,16 @@ use crate::cert::sign::{sign, SignError};
 use crate::cert::time::{issued_at_now, TimeError};
 use crate::check::{self, CheckReport};
 use crate::falsify::adversary::AdversaryKind;
+use crate::falsify::regressions::Regression;
 use crate::falsify::{self, report::CampaignReport, CampaignConfig, FalsifyError};
 use crate::plan::Plan;
+use crate::progress::Progress;
 use crate::scenario::Scenario;
 
 /// What `certify` runs.
 #[derive(Debug, Clone)]
 pub struct Options {
-    /// Falsification cases per agent.
+    /// Falsification cases per agent (of the campaign run here).
     pub cases: u32,
     /// Falsification seed; `None` = [`default_seed`] of the hashes.
     pub seed: Option<u64>,
@@ -34,6 +36,12 @@ pub struct Options {
     pub adversary: AdversaryKind,
     /// Checker limits (recorded in the certificate).
     pub check: check::Settings,
+    /// A campaign already run (`--campaign`: a merged report, checked by
+    /// the caller against the command's flags with
+    /// [`crate::falsify::merge::check_whole`]); `None` runs one here.
+    pub campaign: Option<CampaignReport>,
+    /// Regressions the campaign run here re-runs first.
+    pub regressions: Vec<Regression>,
 }
 
 impl Default for Options {
@@ -43,6 +51,8 @@ impl Default for Options {
             seed: None,
             adversary: AdversaryKind::All,
             check: check::Settings::default(),
+            campaign: None,
+            regressions: Vec::new(),
         }
     }
 }
@@ -79,6 +89,9 @@ pub enum CertifyError {
     /// Signing failed.
     #[error("signing: {0}")]
     Sign(#[from] SignError),
+    /// The campaign given is not of this scenario and plan.
+    #[error("the campaign: {0}")]
+    Campaign(String),
 }
 
 /// Checks, falsifies, builds and signs.
@@ -88,6 +101,28 @@ pub fn issue(
     opts: &Options,
     key: &SigningKey,
 ) -> Result<Issued, CertifyError> {
+    issue_with(scenario, plan, opts, key, None)
+}
+
+/// [`issue`], saying its phases (checking, the campaign) on `progress`.
+pub fn issue_with(
+    scenario: &Scenario,
+    plan: &Plan,
+    opts: &Options,
+    key: &SigningKey,
+    progress: Option<&Progress>,
+) -> Result<Issued, CertifyError> {
+    if let Some(p) = progress {
+        p.phase(
+            &format!(
+                "checking {} ({})",
+                scenario.name,
+                crate::words::count(scenario.agents.len() as u64, "agent")
+            ),
+            None,
+            "",
+        );
+    }
     let report = check::check(scenario, plan, &opts.check)?;
     let scenario_sha = scenario.canonical_sha256();
     let plan_sha =
@@ -100,13 +135,38 @@ pub fn issue(
     let seed = opts
         .seed
         .unwrap_or_else(|| default_seed(&scenario_sha, &plan_sha));
-    let cfg = CampaignConfig {
-        cases: opts.cases,
-        seed,
-        adversary: opts.adversary,
-        ..CampaignConfig::default()
+    let campaign = match &opts.campaign {
+        Some(c) => {
+            if c.scenario_sha256 != scenario_sha || c.plan_sha256 != plan_sha {
+                return Err(CertifyError::Campaign(
+                    "it ran against another scenario or plan".into(),
+                ));
+            }
+            c.clone()
+        }
+        None => {
+            let cfg = CampaignConfig {
+                cases: opts.cases,
+                seed,
+                adversary: opts.adversary,
+                regressions: opts.regressions.clone(),
+                ..CampaignConfig::default()
+            };
+            let on_case = |done: u64, _total: u64| {
+                if let Some(p) = progress {
+                    p.set_done(done);
+                }
+            };
+            if let Some(p) = progress {
+                p.phase(
+                    &format!("campaign {}", scenario.name),
+                    Some(cfg.shard_cases() * scenario.agents.len() as u64),
+                    "case",
+                );
+            }
+            falsify::run_campaign(scenario, plan, &cfg, Some(&on_case))?
+        }
     };
-    let campaign = falsify::run_campaign(scenario, plan, &cfg, None)?;
     let falsification = falsification_record(&campaign);
     let side_conditions = report
         .side_conditions
@@ -137,30 +197,35 @@ pub fn issue(
 /// `u64` seed is written as a decimal string, since canonical JSON numbers are
 /// exact only up to 2^53.
 pub fn falsification_record(c: &CampaignReport) -> FalsificationRecord {
-    let agents = c
+    // A regression that failed again counts as a failing case of its agent.
+    let failed_again = |agent: &str| {
+        c.regressions
+            .iter()
+            .filter(|g| g.agent == agent && g.status == falsify::report::RegressionStatus::Failed)
+            .count() as u64
+    };
+    let agents: Vec<Value> = c
         .agents
         .iter()
         .map(|a| {
             let mut a = a.clone();
             a.counterexample_file = None;
+            a.counterexample = None;
+            let again = failed_again(&a.agent);
+            a.cases += again;
+            a.failures += again;
             serde_json::to_value(&a).expect("summaries serialise")
         })
         .collect();
+    // Counterexample seeds are decimal strings (canonical JSON numbers are
+    // exact only up to 2^53).
     let counterexamples = c
-        .agents
-        .iter()
-        .filter_map(|a| a.counterexample.as_ref())
-        .map(|cx| {
-            let mut v = serde_json::to_value(cx).expect("counterexamples serialise");
-            if let Some(s) = v.get_mut("seed") {
-                *s = Value::String(cx.seed.to_string());
-            }
-            v
-        })
+        .counterexamples()
+        .map(|cx| serde_json::to_value(cx).expect("counterexamples serialise"))
         .collect();
     FalsificationRecord {
         seed: c.seed,
-        cases: c.agents.iter().map(|a| a.cases).sum(),
+        cases: c.agents.iter().map(|a| a.cases).sum::<u64>() + c.regression_failures(),
         failed: c.failures(),
         agents,
         counterexamples,
