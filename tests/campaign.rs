@@ -130,43 +130,20 @@ fn a_merge_refuses_what_it_is_not_told_each_by_its_code() {
     );
     // The existing refusals: seeds, cases, settings, shard counts differ
     // between shards; a shard twice, overlapping merges; counts.
-    let reseeded = shards(
-        &sc,
-        &p,
-        &CampaignConfig {
-            seed: 1,
-            ..cfg.clone()
-        },
-        3,
-    );
+    // Shard 2 of another campaign beside shard 1 of this one.
+    let beside = |other: CampaignConfig| {
+        let second = shards(&sc, &p, &other, 3).swap_remove(1);
+        code_of(merge(&[s[0].clone(), second], &want))
+    };
+    let cfg_with = |f: &dyn Fn(&mut CampaignConfig)| {
+        let mut c = cfg.clone();
+        f(&mut c);
+        c
+    };
+    assert_eq!(beside(cfg_with(&|c| c.seed = 1)), "seed-mismatch");
+    assert_eq!(beside(cfg_with(&|c| c.cases = 9)), "cases-mismatch");
     assert_eq!(
-        code_of(merge(&[s[0].clone(), reseeded[1].clone()], &want)),
-        "seed-mismatch"
-    );
-    let more = shards(
-        &sc,
-        &p,
-        &CampaignConfig {
-            cases: 9,
-            ..cfg.clone()
-        },
-        3,
-    );
-    assert_eq!(
-        code_of(merge(&[s[0].clone(), more[1].clone()], &want)),
-        "cases-mismatch"
-    );
-    let stepped_shards = shards(
-        &sc,
-        &p,
-        &CampaignConfig {
-            step: Some(0.005),
-            ..cfg.clone()
-        },
-        3,
-    );
-    assert_eq!(
-        code_of(merge(&[s[0].clone(), stepped_shards[1].clone()], &want)),
+        beside(cfg_with(&|c| c.step = Some(0.005))),
         "settings-mismatch"
     );
     let halves = shards(&sc, &p, &cfg, 2);

@@ -20,7 +20,7 @@ use std::collections::HashMap;
 
 use serde_json::value::RawValue;
 
-use crate::scenario::{Issue, Scenario, Syntax};
+use crate::scenario::{line_column, Issue, Scenario, Syntax};
 
 /// Largest TOML text read as a spanned tree for annotations (the tree of a
 /// file costs some 50 times its size; scenarios are a few KB).
@@ -95,18 +95,6 @@ fn steps(path: &str) -> Vec<Step> {
         }
     }
     out
-}
-
-/// 1-based line and column (in characters) of byte `at` of `text`.
-fn line_column(text: &str, at: usize) -> (usize, usize) {
-    let mut at = at.min(text.len());
-    while !text.is_char_boundary(at) {
-        at -= 1;
-    }
-    let before = &text[..at];
-    let line = before.matches('\n').count() + 1;
-    let start = before.rfind('\n').map_or(0, |i| i + 1);
-    (line, before[start..].chars().count() + 1)
 }
 
 /// The byte offset of the value at `path` in a JSON text, and how many

@@ -18,7 +18,6 @@ use anyhow::Context as _;
 use super::{Exit, Format};
 use crate::cert::model::CertificateVerdict;
 use crate::cert::{keys, sign};
-use crate::falsify::adversary::AdversaryKind;
 use crate::output::Outputs;
 use crate::pipeline::certify::{self, Issued, Options};
 use crate::plan::Plan;
@@ -62,22 +61,12 @@ pub struct Args {
     /// `--adversary`, when given, must be its own.
     #[arg(long, value_name = "MERGED.json")]
     pub campaign: Option<PathBuf>,
-    /// Falsification cases per agent [default: 100; at most 1000000000].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
-    pub cases: Option<u32>,
+    /// Cases, adversary and regressions of the campaign.
+    #[command(flatten)]
+    pub falsify: super::falsify::CampaignArgs,
     /// Falsification seed [default: derived from the scenario and plan hashes].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Falsification adversary [default: all].
-    #[arg(long, value_enum)]
-    pub adversary: Option<AdversaryKind>,
-    /// The regressions directory: the campaign re-runs its `<scenario>/`
-    /// files first, and counterexamples are written there [default: regressions].
-    #[arg(long, value_name = "DIR")]
-    pub regressions: Option<PathBuf>,
-    /// Neither re-run regressions nor write counterexample files.
-    #[arg(long, conflicts_with = "regressions")]
-    pub no_regressions: bool,
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
@@ -242,16 +231,6 @@ pub(crate) fn stalemate_text(plan: &Plan) -> Option<String> {
     )
 }
 
-/// The regressions directory of `--regressions DIR` / `--no-regressions`.
-pub(crate) fn regressions_dir(none: bool, dir: Option<&std::path::Path>) -> Option<PathBuf> {
-    (!none).then(|| {
-        dir.map_or_else(
-            || PathBuf::from(crate::falsify::regressions::DEFAULT_DIR),
-            std::path::Path::to_path_buf,
-        )
-    })
-}
-
 /// The replay command of every agent's (and failed regression's) saved
 /// counterexample, by agent. Without a plan file, the plan is first
 /// extracted from the certificate `certificate` next to it.
@@ -363,8 +342,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             &scenario,
             &plan,
             args.seed,
-            args.cases,
-            args.adversary,
+            args.falsify.cases,
+            args.falsify.adversary,
         ) {
             Ok(c) => Some(c),
             Err(e) => {
@@ -374,21 +353,18 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         },
         None => None,
     };
-    let dir = regressions_dir(args.no_regressions, args.regressions.as_deref());
-    let kept = match (&dir, &campaign) {
-        (Some(d), None) => match crate::falsify::regressions::load(d, &scenario) {
-            Ok(r) => r,
-            Err(e) => {
-                errln!("tubecert certify: {e}");
-                return Ok(Exit::BadInput);
-            }
-        },
-        _ => Vec::new(),
+    let dir = args.falsify.regressions_dir();
+    let kept = match args.falsify.load_regressions(&scenario, campaign.is_some()) {
+        Ok(r) => r,
+        Err(e) => {
+            errln!("tubecert certify: {e}");
+            return Ok(Exit::BadInput);
+        }
     };
     let opts = Options {
-        cases: args.cases.unwrap_or(crate::falsify::DEFAULT_CASES),
+        cases: args.falsify.cases_or_default(),
         seed: args.seed,
-        adversary: args.adversary.unwrap_or(AdversaryKind::All),
+        adversary: args.falsify.adversary_or_default(),
         check,
         campaign,
         regressions: kept,

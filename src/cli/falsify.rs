@@ -38,7 +38,7 @@ use crate::falsify::counterexample::{self, Counterexample};
 use crate::falsify::merge::{self, Expected};
 use crate::falsify::regressions;
 use crate::falsify::report::{junit_suite, read_report, render_human, CampaignReport, Replay};
-use crate::falsify::{self as fz, CampaignConfig, Shard};
+use crate::falsify::{self as fz, CampaignConfig, FalsifyError, Shard};
 use crate::junit::{self, JunitArgs};
 use crate::output::Outputs;
 use crate::plan::Plan;
@@ -54,25 +54,15 @@ pub struct Args {
     pub scenario: PathBuf,
     /// Plan file (JSON).
     pub plan: PathBuf,
-    /// Cases per agent, over all shards [default: 100; at most 1000000000: memory does not grow with it].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
-    pub cases: Option<u32>,
+    /// Cases, adversary and regressions.
+    #[command(flatten)]
+    pub campaign: CampaignArgs,
     /// Seed of the campaign [default: 0].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Which adversary generates the disturbances [default: all].
-    #[arg(long, value_enum)]
-    pub adversary: Option<AdversaryKind>,
     /// Run only shard I of N (1-based): the cases i with i mod N = I − 1.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
-    /// The regressions directory: its `<scenario>/` files are re-run first,
-    /// and counterexamples found are written there [default: regressions].
-    #[arg(long, value_name = "DIR", alias = "save")]
-    pub regressions: Option<PathBuf>,
-    /// Neither re-run regressions nor write counterexample files.
-    #[arg(long, conflicts_with = "regressions")]
-    pub no_regressions: bool,
     /// Replay a counterexample file instead of running a campaign.
     #[arg(long, value_name = "FILE")]
     pub replay: Option<PathBuf>,
@@ -108,6 +98,60 @@ pub struct Args {
     pub max_failures: Option<u64>,
 }
 
+/// The campaign flags `falsify`, `certify` and `gate` share (`--seed` is
+/// each command's: its default differs).
+#[derive(Debug, Clone, clap::Args)]
+pub struct CampaignArgs {
+    /// Falsification cases per agent, over all shards [default: 100; at most
+    /// 1000000000: memory does not grow with it]; with a campaign given
+    /// (--merge, --campaign), must be its own.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
+    pub cases: Option<u32>,
+    /// Which adversary generates the disturbances [default: all].
+    #[arg(long, value_enum)]
+    pub adversary: Option<AdversaryKind>,
+    /// The regressions directory: a campaign re-runs its `<scenario>/` files
+    /// first, and counterexamples are written there [default: regressions].
+    #[arg(long, value_name = "DIR", alias = "save")]
+    pub regressions: Option<PathBuf>,
+    /// Neither re-run regressions nor write counterexample files.
+    #[arg(long, conflicts_with = "regressions")]
+    pub no_regressions: bool,
+}
+
+impl CampaignArgs {
+    /// `--cases`, or the default.
+    pub fn cases_or_default(&self) -> u32 {
+        self.cases.unwrap_or(fz::DEFAULT_CASES)
+    }
+
+    /// `--adversary`, or the default.
+    pub fn adversary_or_default(&self) -> AdversaryKind {
+        self.adversary.unwrap_or(AdversaryKind::All)
+    }
+
+    /// The regressions directory, unless `--no-regressions`.
+    pub fn regressions_dir(&self) -> Option<PathBuf> {
+        (!self.no_regressions).then(|| {
+            self.regressions
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(regressions::DEFAULT_DIR))
+        })
+    }
+
+    /// The regressions of `scenario` to re-run, unless a campaign is given.
+    pub fn load_regressions(
+        &self,
+        scenario: &scenario::Scenario,
+        given: bool,
+    ) -> Result<Vec<regressions::Regression>, FalsifyError> {
+        match (self.regressions_dir(), given) {
+            (Some(d), false) => regressions::load(&d, scenario),
+            _ => Ok(Vec::new()),
+        }
+    }
+}
+
 fn bad(e: impl std::fmt::Display) -> anyhow::Result<Exit> {
     errln!("tubecert falsify: {e}");
     Ok(Exit::BadInput)
@@ -135,15 +179,6 @@ fn outputs_of(args: &Args) -> Result<Outputs, crate::output::OutputError> {
 }
 
 impl Args {
-    /// The regressions directory, unless `--no-regressions`.
-    fn regressions_dir(&self) -> Option<PathBuf> {
-        (!self.no_regressions).then(|| {
-            self.regressions
-                .clone()
-                .unwrap_or_else(|| PathBuf::from(regressions::DEFAULT_DIR))
-        })
-    }
-
     fn replay_paths(&self) -> (String, String) {
         (
             self.scenario.display().to_string(),
@@ -169,18 +204,15 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     if !args.merge.is_empty() {
         return merge_reports(&args, &sc, &plan, &mut outputs);
     }
-    let dir = args.regressions_dir();
-    let kept = match &dir {
-        Some(d) => match regressions::load(d, &sc) {
-            Ok(r) => r,
-            Err(e) => return bad(e),
-        },
-        None => Vec::new(),
+    let dir = args.campaign.regressions_dir();
+    let kept = match args.campaign.load_regressions(&sc, false) {
+        Ok(r) => r,
+        Err(e) => return bad(e),
     };
     let cfg = CampaignConfig {
-        cases: args.cases.unwrap_or(fz::DEFAULT_CASES),
+        cases: args.campaign.cases_or_default(),
         seed: args.seed.unwrap_or(0),
-        adversary: args.adversary.unwrap_or(AdversaryKind::All),
+        adversary: args.campaign.adversary_or_default(),
         shard: args.shard.unwrap_or(Shard::ALL),
         max_shrink_iters: args
             .max_shrink_iters
@@ -375,8 +407,8 @@ fn merge_reports(
         plan,
         args.step,
         args.seed,
-        args.cases,
-        args.adversary,
+        args.campaign.cases,
+        args.campaign.adversary,
         args.max_shrink_iters,
     ) {
         Ok(w) => w,
@@ -402,7 +434,7 @@ fn merge_reports(
             ));
         }
     };
-    if let Some(dir) = args.regressions_dir() {
+    if let Some(dir) = args.campaign.regressions_dir() {
         save_counterexamples(&mut m, &dir, outputs)?;
     }
     if !m.complete() {

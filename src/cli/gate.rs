@@ -50,7 +50,6 @@ use super::{keysource, Exit};
 use crate::cert::model::{CertificateBody, CertificateVerdict, ObligationVerdict};
 use crate::cert::obligations::TrustedWitnessChecker;
 use crate::cert::{keys, sign, verify};
-use crate::falsify::adversary::AdversaryKind;
 use crate::falsify::report::CampaignReport;
 use crate::junit::{Case, JunitArgs, Outcome, Suite};
 use crate::output::Outputs;
@@ -94,23 +93,12 @@ pub struct Args {
     /// ran on (by its scenario hash); scenarios without one run their own.
     #[arg(long, value_name = "MERGED.json", num_args = 1..)]
     pub campaign: Vec<PathBuf>,
-    /// Falsification cases per agent [default: 100; at most 1000000000]; with
-    /// a --campaign, must be its own.
-    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=i64::from(crate::falsify::MAX_CASES)))]
-    pub cases: Option<u32>,
+    /// Cases, adversary and regressions of the campaigns.
+    #[command(flatten)]
+    pub falsify: super::falsify::CampaignArgs,
     /// Falsification seed [default: derived from the scenario and plan hashes].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Falsification adversary [default: all].
-    #[arg(long, value_enum)]
-    pub adversary: Option<AdversaryKind>,
-    /// The regressions directory: campaigns re-run its `<scenario>/` files
-    /// first, and counterexamples are written there [default: regressions].
-    #[arg(long, value_name = "DIR")]
-    pub regressions: Option<PathBuf>,
-    /// Neither re-run regressions nor write counterexample files.
-    #[arg(long, conflicts_with = "regressions")]
-    pub no_regressions: bool,
     /// The checker's limits.
     #[command(flatten)]
     pub limits: Limits,
@@ -470,8 +458,8 @@ fn gate_one(
                 &plan,
                 None,
                 args.seed,
-                args.cases,
-                args.adversary,
+                args.falsify.cases,
+                args.falsify.adversary,
                 None,
             );
             let checked = want.map_err(|e| e.to_string()).and_then(|w| {
@@ -491,26 +479,23 @@ fn gate_one(
             }
         }
     };
-    let dir = super::certify::regressions_dir(args.no_regressions, args.regressions.as_deref());
-    let kept = match (&dir, &campaign) {
-        (Some(d), None) => match crate::falsify::regressions::load(d, &scenario) {
-            Ok(r) => r,
-            Err(e) => {
-                return Ok(error_suite(
-                    path,
-                    &scenario.name,
-                    "regressions",
-                    e.to_string(),
-                ))
-            }
-        },
-        _ => Vec::new(),
+    let dir = args.falsify.regressions_dir();
+    let kept = match args.falsify.load_regressions(&scenario, campaign.is_some()) {
+        Ok(r) => r,
+        Err(e) => {
+            return Ok(error_suite(
+                path,
+                &scenario.name,
+                "regressions",
+                e.to_string(),
+            ))
+        }
     };
     let campaign_file = campaign.as_ref().map(|(f, _)| f.display().to_string());
     let opts = certify::Options {
-        cases: args.cases.unwrap_or(crate::falsify::DEFAULT_CASES),
+        cases: args.falsify.cases_or_default(),
         seed: args.seed,
-        adversary: args.adversary.unwrap_or(AdversaryKind::All),
+        adversary: args.falsify.adversary_or_default(),
         check,
         campaign: campaign.map(|(_, r)| r),
         regressions: kept,

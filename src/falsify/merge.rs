@@ -32,8 +32,7 @@ use super::adversary::AdversaryKind;
 use super::report::{
     AgentSummary, CampaignReport, Tool, Totals, MAX_EMBEDDED_COUNTEREXAMPLES, REPORT_FORMAT,
 };
-use super::{AgentSetup, FalsifyError};
-use crate::control::SimSettings;
+use super::FalsifyError;
 use crate::plan::Plan;
 use crate::scenario::Scenario;
 
@@ -65,23 +64,6 @@ impl MergeError {
     }
 }
 
-/// One agent as the campaign must have simulated it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ExpectedAgent {
-    /// Its name.
-    pub agent: String,
-    /// Its model's name.
-    pub model: String,
-    /// The plan's tube hash.
-    pub tube_sha256: String,
-    /// κ.
-    pub kappa: f64,
-    /// `w̄`.
-    pub disturbance: f64,
-    /// The simulation settings.
-    pub settings: SimSettings,
-}
-
 /// What a merge (or a campaign for a certificate) is told the campaign is:
 /// the scenario and plan always; a campaign parameter only when the
 /// command line gives it (`None`: taken from the reports, which must then
@@ -104,8 +86,9 @@ pub struct Expected {
     /// without it, those of the default rule but for the step (and the
     /// substep budget that follows from it).
     pub step: Option<f64>,
-    /// Every agent of the scenario, in order, simulated as `step` says.
-    pub agents: Vec<ExpectedAgent>,
+    /// Every agent of the scenario, in order, simulated as `step` says
+    /// (summaries of no case).
+    pub agents: Vec<AgentSummary>,
 }
 
 impl Expected {
@@ -129,7 +112,7 @@ impl Expected {
             adversary,
             max_shrink_iters,
             step,
-            agents: setups.iter().map(ExpectedAgent::of).collect(),
+            agents: setups.iter().map(AgentSummary::empty).collect(),
         })
     }
 
@@ -149,20 +132,6 @@ impl Expected {
             e.step = r.agents.first().map(|a| a.settings.step);
         }
         e
-    }
-}
-
-impl ExpectedAgent {
-    fn of(s: &AgentSetup) -> ExpectedAgent {
-        let a = AgentSummary::empty(s);
-        ExpectedAgent {
-            agent: a.agent,
-            model: a.model,
-            tube_sha256: a.tube_sha256,
-            kappa: a.kappa,
-            disturbance: a.disturbance,
-            settings: a.settings,
-        }
     }
 }
 

@@ -81,25 +81,9 @@ pub const MAX_EMBEDDED_COUNTEREXAMPLES: usize = 16;
 /// Largest counterexample document a report embeds, in bytes of its JSON.
 pub const MAX_EMBEDDED_BYTES: usize = 4 * 1024 * 1024;
 
-/// The program that wrote a report.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Tool {
-    /// `tubecert`.
-    pub name: String,
-    /// Its version.
-    pub version: String,
-}
-
-impl Tool {
-    /// This program.
-    pub fn this() -> Tool {
-        Tool {
-            name: env!("CARGO_PKG_NAME").to_string(),
-            version: env!("CARGO_PKG_VERSION").to_string(),
-        }
-    }
-}
+/// The program that wrote a report (`tool {name, version}`, as certificates
+/// record their issuer).
+pub use crate::cert::model::Tool;
 
 /// The first failing case of an agent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

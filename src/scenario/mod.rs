@@ -251,8 +251,9 @@ pub(crate) fn friendly(message: &str) -> String {
         .replace("expected u32", "expected a non-negative integer")
 }
 
-/// 1-based line and column (in characters) of the byte offset `at` of `text`.
-fn line_column(text: &str, at: usize) -> (usize, usize) {
+/// 1-based line and column (in characters) of the byte offset `at` of `text`
+/// (also where `gate --github` annotates a field).
+pub(crate) fn line_column(text: &str, at: usize) -> (usize, usize) {
     let mut at = at.min(text.len());
     while !text.is_char_boundary(at) {
         at -= 1;
