@@ -419,6 +419,9 @@ def cases(tubecert: str):
     validate = lambda p: [tubecert, "validate", p]
     check = lambda p: [tubecert, "check", SCENARIO, p]
     merge = lambda p: [tubecert, "falsify", SCENARIO, PLAN, "--merge", p, "--quiet"]
+    # gate reads every --campaign before any work
+    campaign = lambda p: [tubecert, "gate", SCENARIO, "--campaign", p, "--unsigned",
+                          "--no-regressions", "--quiet"]
     report = lambda p: [tubecert, "report", p, "-o", p + ".html"]
     imports = lambda p: [tubecert, "import", p, "-o", p + ".plan.json"]
     replay = lambda p: [tubecert, "falsify", SCENARIO, PLAN, "--replay", p]
@@ -477,6 +480,8 @@ def cases(tubecert: str):
         ("plan-segments", plan_segments, "json", check),
         ("shard-junk", shard_junk, "json", merge),
         ("shard-numbers", shard_shards, "json", merge),
+        ("campaign-junk", shard_junk, "json", campaign),
+        ("campaign-numbers", shard_shards, "json", campaign),
         ("report-junk", cert_junk, "json", report),
         ("report-detail", cert_detail, "json", report),
         ("report-obligations", cert_obligations, "json", report),
