@@ -294,11 +294,11 @@ def plan_segments() -> str:
 
 
 def shard_junk() -> str:
-    return '{"format": "tubecert-falsify/v1", "junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
+    return '{"format": "tubecert-falsify/v2", "junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
 
 
 def shard_shards() -> str:
-    return '{"shards": [' + repeat("0", JSON_BYTES) + "]}"
+    return '{"format": "tubecert-falsify/v2", "shards": [' + repeat("0", JSON_BYTES) + "]}"
 
 
 PUBKEY = f"{ROOT}/certificates/TEST-ONLY-signing-key.pub.pem"
@@ -444,6 +444,9 @@ def cases(tubecert: str):
     # renders what it can read under the NOT VERIFIED banner.
     report = lambda p: [tubecert, "report", p, "--pubkey", PUBKEY, "--render-unverified",
                         "-o", p + ".html"]
+    # gate reads every --campaign before any work
+    campaign = lambda p: [tubecert, "gate", SCENARIO, "--campaign", p, "--unsigned",
+                          "--no-regressions", "--quiet"]
     imports = lambda p: [tubecert, "import", p, "-o", p + ".plan.json"]
     trajectories = lambda p: [tubecert, "import", p, "--scenario", LANES, "--tolerance", "0.05",
                               "-o", p + ".plan.json"]
@@ -515,6 +518,8 @@ def cases(tubecert: str):
         ("plan-segments", plan_segments, "json", check),
         ("shard-junk", shard_junk, "json", merge),
         ("shard-numbers", shard_shards, "json", merge),
+        ("campaign-junk", shard_junk, "json", campaign),
+        ("campaign-numbers", shard_shards, "json", campaign),
         ("report-junk", cert_junk, "json", report),
         ("report-detail", cert_detail, "json", report),
         ("report-obligations", cert_obligations, "json", report),
