@@ -131,7 +131,14 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         None => None,
     };
     let mut outputs = Outputs::new();
-    outputs.input("the input", &input);
+    outputs.input(
+        match format {
+            InputFormat::Monomial => "the tubes",
+            InputFormat::Csv | InputFormat::Trajectories => "the trajectories",
+            InputFormat::Grid | InputFormat::GridPaths => "the grid solution",
+        },
+        &input,
+    );
     if let Some(p) = &args.scenario {
         outputs.input("the scenario (--scenario)", p);
     }
