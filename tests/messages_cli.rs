@@ -154,7 +154,10 @@ fn import_errors_name_the_file_and_no_empty_field() {
     let t = text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(
-        t.starts_with(&format!("tubecert: {}: the plan does not match", bad.display())),
+        t.starts_with(&format!(
+            "tubecert: {}: the plan does not match",
+            bad.display()
+        )),
         "{t}"
     );
     assert!(t.contains("tubes[1].agent"), "{t}");
