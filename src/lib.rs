@@ -6,25 +6,37 @@
 //! tube-following controller, and signed JSON certificates.
 //!
 //! ## Trust model
-//! The trusted path is small and never believes the producers:
+//! The trusted path is small and never believes the producers. Its core is
+//! what an auditor must read to believe a certificate: every file that
+//! [`cert::verify`], the witness checker it runs with
+//! ([`cert::obligations`]) and [`check`] reach through their paths, counted
+//! in code lines (no blank lines, comments or unit tests).
+//! `tests/architecture.rs` computes it — how a path names a file is
+//! documented there — prints the file list, fails above its budget of 6,000
+//! code lines, and fails when this table is not its figures
+//! (`cargo test --release --test architecture -- --nocapture`):
 //!
-//! | module | role |
-//! |---|---|
-//! | [`interval`] | outward-rounded interval arithmetic (TRUSTED) |
-//! | [`poly`] | Bernstein polynomials with interval coefficients (TRUSTED) |
-//! | [`tube`] | tubes as contiguous Bernstein segments (TRUSTED) |
-//! | [`check`] | obligations by branch-and-bound (TRUSTED) |
-//! | [`cert`] | certificate format, signing, keys; verification: signature, hashes, witness re-check (TRUSTED) |
-//! | [`canonical`] | RFC 8785 canonical JSON and SHA-256 (TRUSTED) |
-//! | [`json`] | the strict JSON reader (TRUSTED) |
-//! | [`plan`] | the plan format and its strict reader (TRUSTED) |
+//! <!-- trusted-core:begin -->
+//! | module | files | code lines |
+//! |---|---|---|
+//! | `canonical` | 1 | 855 |
+//! | `cert` | 5 | 1,874 |
+//! | `check` | 11 | 2,394 |
+//! | `geometry` | 4 | 466 |
+//! | `input` | 1 | 144 |
+//! | `interval` | 2 | 326 |
+//! | `json` | 1 | 392 |
+//! | `plan` | 1 | 444 |
+//! | `poly` | 1 | 227 |
+//! | `scenario` | 6 | 2,300 |
+//! | `term` | 1 | 30 |
+//! | `tube` | 1 | 224 |
+//! | **total** | **35** | **9,676** |
+//! <!-- trusted-core:end -->
 //!
-//! About 7,300 lines with their unit tests (interval 550, poly 344, tube
-//! 397, check 2,526, cert 2,032, canonical 508, json 488, plan 484;
-//! `cargo test --release --test architecture -- --nocapture` prints the
-//! current count). [`geometry`] (shape types) and [`scenario`] are the
-//! validated input the trusted path reads; their floating-point helpers are
-//! advice that the checker re-proves.
+//! [`geometry`] (shape types) and [`scenario`] are the validated input the
+//! trusted path reads; their floating-point helpers are advice that the
+//! checker re-proves.
 //!
 //! Producers — synthesis, negotiation, the controller, falsification — may use
 //! floating point, heuristics and solvers; every safety claim is

@@ -10,10 +10,24 @@
 //! (c) a module importing one its layer may not (only strictly lower layers),
 //! with the layer table read from `docs/architecture.md` itself, so the page
 //! and the test cannot disagree. Comments (doc links included) and string
-//! literals are not imports. It also prints the line count of the trusted set.
+//! literals are not imports.
+//!
+//! File by file ([`files`], whose documentation says exactly how a path names
+//! a file and what counts as reaching one), it also counts the **trusted
+//! core** — the code lines of every file that `cert/verify.rs`, the witness
+//! checker it is run with (`cert/obligations.rs`) and `check/mod.rs` reach —
+//! prints it, fails above [`TRUSTED_BUDGET`] or when the table in `src/lib.rs`
+//! disagrees, checks that no `impl` outside the core can change what the core
+//! does, and fails on circles between the files of a module (except those in
+//! [`ALLOWED_CIRCLES`], each with its owner).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+
+#[path = "architecture/files.rs"]
+mod files;
+#[path = "architecture/source.rs"]
+mod source;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -72,132 +86,7 @@ fn parse_table(doc: &str) -> Table {
     t
 }
 
-/// The source with comments, string and char literals blanked out.
-fn code_only(src: &str) -> String {
-    let c: Vec<char> = src.chars().collect();
-    let mut out = String::with_capacity(src.len());
-    let mut i = 0;
-    while i < c.len() {
-        if c[i] == '/' && c.get(i + 1) == Some(&'/') {
-            while i < c.len() && c[i] != '\n' {
-                i += 1;
-            }
-        } else if c[i] == '/' && c.get(i + 1) == Some(&'*') {
-            let mut depth = 0;
-            while i < c.len() {
-                if c[i] == '/' && c.get(i + 1) == Some(&'*') {
-                    depth += 1;
-                    i += 2;
-                } else if c[i] == '*' && c.get(i + 1) == Some(&'/') {
-                    depth -= 1;
-                    i += 2;
-                    if depth == 0 {
-                        break;
-                    }
-                } else {
-                    i += 1;
-                }
-            }
-            out.push(' ');
-        } else if c[i] == 'r'
-            && (c.get(i + 1) == Some(&'"') || c.get(i + 1) == Some(&'#'))
-            && (i == 0 || !(c[i - 1].is_alphanumeric() || c[i - 1] == '_'))
-        {
-            let mut j = i + 1;
-            let mut hashes = 0;
-            while c.get(j) == Some(&'#') {
-                hashes += 1;
-                j += 1;
-            }
-            if c.get(j) != Some(&'"') {
-                out.push(c[i]);
-                i += 1;
-                continue;
-            }
-            j += 1;
-            loop {
-                if j >= c.len() {
-                    break;
-                }
-                if c[j] == '"' && (0..hashes).all(|h| c.get(j + 1 + h) == Some(&'#')) {
-                    j += 1 + hashes;
-                    break;
-                }
-                j += 1;
-            }
-            i = j;
-            out.push_str("\"\"");
-        } else if c[i] == '"' {
-            i += 1;
-            while i < c.len() && c[i] != '"' {
-                i += if c[i] == '\\' { 2 } else { 1 };
-            }
-            i += 1;
-            out.push_str("\"\"");
-        } else if c[i] == '\'' {
-            // A char literal ('x', '\n', '\u{..}') or a lifetime ('a).
-            if c.get(i + 1) == Some(&'\\') {
-                let mut j = i + 2;
-                while j < c.len() && c[j] != '\'' {
-                    j += 1;
-                }
-                i = j + 1;
-                out.push_str("' '");
-            } else if c.get(i + 2) == Some(&'\'') {
-                i += 3;
-                out.push_str("' '");
-            } else {
-                out.push('\'');
-                i += 1;
-            }
-        } else {
-            out.push(c[i]);
-            i += 1;
-        }
-    }
-    out
-}
-
-#[derive(Debug, Clone, PartialEq)]
-enum Tok {
-    Ident(String),
-    Colons,
-    Open,
-    Close,
-    Comma,
-    Other,
-}
-
-fn tokens(code: &str) -> Vec<Tok> {
-    let c: Vec<char> = code.chars().collect();
-    let mut t = Vec::new();
-    let mut i = 0;
-    while i < c.len() {
-        let ch = c[i];
-        if ch.is_alphabetic() || ch == '_' {
-            let s = i;
-            while i < c.len() && (c[i].is_alphanumeric() || c[i] == '_') {
-                i += 1;
-            }
-            t.push(Tok::Ident(c[s..i].iter().collect()));
-            continue;
-        }
-        if ch == ':' && c.get(i + 1) == Some(&':') {
-            t.push(Tok::Colons);
-            i += 2;
-            continue;
-        }
-        match ch {
-            '{' => t.push(Tok::Open),
-            '}' => t.push(Tok::Close),
-            ',' => t.push(Tok::Comma),
-            c if c.is_whitespace() => {}
-            _ => t.push(Tok::Other),
-        }
-        i += 1;
-    }
-    t
-}
+use source::{code_only, tokens, Tok};
 
 /// The first segments of the paths of a group `{a, b::c, self, d::{e}}`
 /// starting just after its `{`; returns them and the index after `}`.
@@ -629,4 +518,304 @@ fn a_clean_stack_passes() {
     ]);
     assert_eq!(g["d"].len(), 3);
     assert!(violations(&g, &synthetic_table()).is_empty());
+}
+
+// ---------------------------------------------------------------------------
+// The trusted core, file by file.
+
+/// Where the trusted core starts: the certificate verifier, the witness
+/// checker `tubecert verify` runs it with (a trait object the CLI passes in,
+/// so no path of `verify.rs` names it), and the checker.
+const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check/mod.rs"];
+
+/// The most code lines the trusted core may have (issue 23).
+const TRUSTED_BUDGET: usize = 9_676;
+
+/// Circles between the files of a module that their owners have yet to
+/// break. Each entry is the circle's files, sorted; the test fails on any
+/// other circle, and on an entry that is no longer a circle (remove it).
+const ALLOWED_CIRCLES: &[&[&str]] = &[
+    // report (engineer R): claims_text ↔ html ↔ plot ↔ view.
+    &[
+        "report/claims_text.rs",
+        "report/html.rs",
+        "report/plot.rs",
+        "report/view.rs",
+    ],
+    // scenario (engineer T): model ↔ raw ↔ validate.
+    &[
+        "scenario/model.rs",
+        "scenario/raw.rs",
+        "scenario/validate.rs",
+    ],
+    // synth (engineer P): mission ↔ spacetime.
+    &["synth/mission.rs", "synth/spacetime.rs"],
+];
+
+fn real_crate() -> files::Crate {
+    files::Crate::read(&Path::new(ROOT).join("src"))
+}
+
+/// The reach with, for each file, the file and path that first reached it.
+fn reach_with_reasons(krate: &files::Crate, roots: &[&str]) -> BTreeMap<String, String> {
+    let mut why: BTreeMap<String, String> = BTreeMap::new();
+    let mut todo: std::collections::VecDeque<String> =
+        roots.iter().map(|r| r.to_string()).collect();
+    for r in roots {
+        why.insert(r.to_string(), "root".into());
+    }
+    while let Some(rel) = todo.pop_front() {
+        for (target, path) in krate.references(&rel) {
+            if !why.contains_key(&target) {
+                why.insert(target.clone(), format!("{rel}: {path}"));
+                todo.push_back(target);
+            }
+        }
+    }
+    why
+}
+
+/// The table of `src/lib.rs` for these figures.
+fn trusted_table(krate: &files::Crate, reach: &BTreeSet<String>) -> String {
+    let mut t = String::from("| module | files | code lines |\n|---|---|---|\n");
+    let (mut files, mut lines) = (0, 0);
+    for (m, (f, l)) in files::per_module(krate, reach) {
+        t.push_str(&format!("| `{m}` | {f} | {} |\n", thousands(l)));
+        files += f;
+        lines += l;
+    }
+    t.push_str(&format!(
+        "| **total** | **{files}** | **{}** |\n",
+        thousands(lines)
+    ));
+    t
+}
+
+fn thousands(n: usize) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// The table between the `trusted-core` markers of `src/lib.rs`, without
+/// the `//! ` of its lines.
+fn lib_table(lib: &str) -> Option<String> {
+    let begin = lib.find("<!-- trusted-core:begin -->")?;
+    let end = lib.find("<!-- trusted-core:end -->")?;
+    let block = &lib[begin..end];
+    let rows: Vec<&str> = block
+        .lines()
+        .skip(1)
+        .map(|l| l.trim_start_matches("//!").trim())
+        .filter(|l| l.starts_with('|'))
+        .collect();
+    Some(rows.join("\n") + "\n")
+}
+
+#[test]
+fn the_trusted_core_is_counted_and_within_its_budget() {
+    let krate = real_crate();
+    let why = reach_with_reasons(&krate, TRUSTED_ROOTS);
+    let reach: BTreeSet<String> = why.keys().cloned().collect();
+    let mut total = 0;
+    println!("trusted core (code lines, and what reaches the file):");
+    for rel in &reach {
+        let lines = krate.files[rel].lines;
+        total += lines;
+        println!("{lines:6}  {rel}  <- {}", why[rel]);
+    }
+    println!("trusted core: {total} code lines in {} files", reach.len());
+    let table = trusted_table(&krate, &reach);
+    let lib = std::fs::read_to_string(Path::new(ROOT).join("src/lib.rs")).expect("lib.rs");
+    let recorded = lib_table(&lib).expect("src/lib.rs has the trusted-core markers");
+    assert_eq!(
+        recorded, table,
+        "src/lib.rs does not show the trusted core as it is; the rows between its \
+         trusted-core markers should read (each line prefixed by `//! `):\n{table}"
+    );
+    assert!(
+        total <= TRUSTED_BUDGET,
+        "the trusted core has {total} code lines, above its budget of {TRUSTED_BUDGET}"
+    );
+}
+
+#[test]
+fn impls_of_trusted_types_live_in_the_trusted_core() {
+    let krate = real_crate();
+    let reach = krate.reach(TRUSTED_ROOTS);
+    let v = files::impl_violations(&krate, &reach);
+    assert!(
+        v.is_empty(),
+        "impls outside the trusted core:\n{}",
+        v.join("\n")
+    );
+    for (rel, f) in &krate.files {
+        assert_eq!(
+            f.facts.path_attributes, 0,
+            "{rel}: a #[path] attribute moves a module where this test does not look"
+        );
+    }
+}
+
+#[test]
+fn no_circles_between_the_files_of_a_module() {
+    let circles = real_crate().circles();
+    for c in &circles {
+        println!("circle: {}", c.join(" <-> "));
+    }
+    let allowed: Vec<Vec<String>> = ALLOWED_CIRCLES
+        .iter()
+        .map(|c| c.iter().map(|s| s.to_string()).collect())
+        .collect();
+    let new: Vec<&Vec<String>> = circles.iter().filter(|c| !allowed.contains(c)).collect();
+    assert!(
+        new.is_empty(),
+        "circles between the files of a module: {new:?}"
+    );
+    let stale: Vec<&Vec<String>> = allowed.iter().filter(|c| !circles.contains(c)).collect();
+    assert!(
+        stale.is_empty(),
+        "ALLOWED_CIRCLES lists circles that are gone (remove them): {stale:?}"
+    );
+}
+
+fn synthetic_crate(files: &[(&str, &str)]) -> files::Crate {
+    let sources: Vec<(String, String)> = files
+        .iter()
+        .map(|(p, s)| (p.to_string(), s.to_string()))
+        .collect();
+    files::Crate::new(&sources)
+}
+
+fn names(set: &BTreeSet<String>) -> Vec<&str> {
+    set.iter().map(String::as_str).collect()
+}
+
+#[test]
+fn a_path_names_the_file_that_defines_the_item() {
+    let k = synthetic_crate(&[
+        ("lib.rs", "pub mod a;\npub mod b;\npub use a::Top;\n"),
+        (
+            "a/mod.rs",
+            "mod inner;\nmod types;\npub use inner::Deep;\npub use types::*;\npub struct Top;\npub fn here() {}\n",
+        ),
+        ("a/inner.rs", "pub struct Deep;\n"),
+        ("a/types.rs", "pub struct Globbed;\n"),
+        ("b.rs", "pub mod nested { pub fn f() {} }\n"),
+    ]);
+    let r = |p: &str| k.resolve(&p.split("::").map(str::to_string).collect::<Vec<_>>());
+    assert_eq!(names(&r("a::Deep")), ["a/inner.rs"], "through a re-export");
+    assert_eq!(names(&r("a::Globbed")), ["a/types.rs"], "through a glob");
+    assert_eq!(names(&r("a::here")), ["a/mod.rs"], "defined there");
+    assert_eq!(names(&r("a::inner::Deep")), ["a/inner.rs"]);
+    assert_eq!(names(&r("Top")), ["a/mod.rs"], "a crate-root re-export");
+    assert_eq!(names(&r("b::nested::f")), ["b.rs"], "an inline module");
+    assert_eq!(
+        names(&r("a::Unknown")),
+        ["a/mod.rs"],
+        "otherwise the module"
+    );
+}
+
+#[test]
+fn what_a_file_reaches() {
+    let k = synthetic_crate(&[
+        ("lib.rs", "pub mod a;\npub mod b;\npub mod c;\npub mod d;\n"),
+        (
+            // `mod` declarations and an unused re-export reach nothing;
+            // a re-export used in the file does.
+            "a/mod.rs",
+            "pub mod x;\npub mod y;\npub use y::Y;\npub use x::X;\nfn f(_: X) {}\n",
+        ),
+        ("a/x.rs", "pub struct X;\n"),
+        ("a/y.rs", "pub struct Y;\n"),
+        (
+            // `use … {self}` makes the module's name a path head; strings,
+            // comments and tests are not uses.
+            "b.rs",
+            "use crate::c::{self};\nfn f() { c::go(); let _ = \"crate::d::S\"; }\n\
+             // crate::d::S\n#[cfg(test)]\nmod tests { use crate::d::S; }\n",
+        ),
+        ("c.rs", "pub fn go() { super::a::Y; }\n"),
+        ("d.rs", "pub struct S;\n"),
+    ]);
+    assert_eq!(
+        k.references("a/mod.rs").into_keys().collect::<Vec<_>>(),
+        ["a/x.rs"]
+    );
+    assert_eq!(
+        k.references("b.rs").into_keys().collect::<Vec<_>>(),
+        ["c.rs"]
+    );
+    assert_eq!(
+        k.references("c.rs").into_keys().collect::<Vec<_>>(),
+        ["a/y.rs"],
+        "super:: through a re-export names the defining file"
+    );
+    assert_eq!(names(&k.reach(&["b.rs"])), ["a/y.rs", "b.rs", "c.rs"]);
+}
+
+#[test]
+fn code_lines_leave_out_blank_lines_comments_and_tests() {
+    let src = "//! doc\n\n/// item doc\nfn f() {\n    /* a\n       block */\n    let s = \"two\n    lines\";\n}\n\
+               #[cfg(test)]\nmod tests {\n    #[test]\n    fn t() {}\n}\n";
+    // `fn f() {`, `let s = "two`, `lines";`, `}`
+    assert_eq!(source::code_lines(src), 4);
+}
+
+#[test]
+fn circles_between_sibling_files_are_found() {
+    let k = synthetic_crate(&[
+        ("lib.rs", "pub mod m;\n"),
+        (
+            "m/mod.rs",
+            "mod p;\nmod q;\nmod r;\nuse p::P;\nuse q::Q;\npub struct T;\n",
+        ),
+        ("m/p.rs", "use super::q::Q;\nuse super::T;\npub struct P;\n"),
+        ("m/q.rs", "use super::r::R;\npub struct Q;\n"),
+        ("m/r.rs", "pub struct R;\nfn f() { super::p::P; }\n"),
+    ]);
+    assert_eq!(
+        k.circles(),
+        [["m/p.rs", "m/q.rs", "m/r.rs"]],
+        "mod.rs (the module's interface) is no part of a circle"
+    );
+}
+
+#[test]
+fn impls_outside_the_reach_that_could_change_it_are_found() {
+    let k = synthetic_crate(&[
+        ("lib.rs", "pub mod core;\npub mod explain;\n"),
+        (
+            "core.rs",
+            "pub struct Verdict;\npub trait Hook {}\npub fn decide(v: &Verdict) -> bool { v.holds() }\n",
+        ),
+        (
+            "explain.rs",
+            "use crate::core::{Hook, Verdict};\n\
+             impl std::fmt::Display for Verdict { fn fmt(&self) {} }\n\
+             impl Verdict { pub fn words(&self) {} pub fn holds(&self) -> bool { true } }\n\
+             impl PartialEq for Verdict { fn eq(&self) {} }\n\
+             pub trait Words {}\nimpl Words for Verdict {}\n\
+             impl<T> Hook for T {}\n",
+        ),
+    ]);
+    let reach = k.reach(&["core.rs"]);
+    let v = files::impl_violations(&k, &reach);
+    assert_eq!(v.len(), 3, "{v:?}");
+    assert!(
+        v[0].contains("defines `holds`, which the trusted reach may call"),
+        "{v:?}"
+    );
+    assert!(v[1].contains("impl PartialEq for Verdict"), "{v:?}");
+    assert!(
+        v[2].contains("blanket impl of the trusted trait Hook"),
+        "{v:?}"
+    );
 }

@@ -174,8 +174,8 @@ impl WitnessChecker for TrustedWitnessChecker {
                 }
                 let witness = serde_json::from_value::<Witness>(rec.witness.clone())
                     .map_err(|e| reject(&rec.id, format!("unreadable witness: {e}")))?;
-                let sweep = check::bulk::verify_sweep(&problem, &witness)
-                    .map_err(|m| reject(&rec.id, m))?;
+                let sweep =
+                    check::verify_sweep(&problem, &witness).map_err(|m| reject(&rec.id, m))?;
                 problem.obligations_for(&sweep)
             }
         };

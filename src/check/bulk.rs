@@ -52,61 +52,6 @@ pub struct Sweep {
     pub candidates: Vec<(u32, u32)>,
 }
 
-impl Sweep {
-    /// The `pairs/broad` witness for a plan of `agents` agents.
-    pub fn witness(&self, agents: usize) -> super::Witness {
-        let n = agents as u64;
-        let all = n * n.saturating_sub(1) / 2;
-        super::Witness::Sweep {
-            max_piece: self.max_piece,
-            pieces: self.pieces,
-            candidates: self.candidates.len() as u64,
-            pairs: all - self.candidates.len() as u64,
-        }
-    }
-}
-
-/// Re-runs the sweep of a `pairs/broad` witness and checks its counts: the
-/// piece length must be a positive finite number, the number of pieces,
-/// candidates and bulk pairs those the sweep gives. Returns the sweep, whose
-/// candidates must each have their own record (the caller checks that).
-pub fn verify_sweep(
-    problem: &super::Problem<'_>,
-    witness: &super::Witness,
-) -> Result<Sweep, String> {
-    let super::Witness::Sweep {
-        max_piece,
-        pieces,
-        candidates,
-        pairs,
-    } = witness
-    else {
-        return Err("pairs/broad needs a sweep witness".to_string());
-    };
-    if !(max_piece.is_finite() && *max_piece > 0.0) {
-        return Err(format!(
-            "max_piece must be a positive finite number, found {max_piece}"
-        ));
-    }
-    let sweep = problem.sweep(*max_piece);
-    let again = sweep.witness(problem.scenario().agents.len());
-    if again != *witness {
-        let super::Witness::Sweep {
-            pieces: p,
-            candidates: c,
-            pairs: b,
-            ..
-        } = again
-        else {
-            unreachable!("Sweep::witness gives a sweep witness")
-        };
-        return Err(format!(
-            "the sweep gives {p} pieces, {c} candidate pairs and {b} pairs in bulk; the witness records {pieces}, {candidates} and {pairs}"
-        ));
-    }
-    Ok(sweep)
-}
-
 /// Space dimensions stored per piece (the scenario has 2 or 3; unused
 /// dimensions are `[0, 0]` for every piece, so they always overlap).
 const D: usize = 3;

@@ -8,9 +8,9 @@
 //! [`details`](super::details) routine that [`Claim::verify`] — and therefore
 //! the witness checker — uses.
 
+use super::budget::{Budget, LP_UNITS_PER_ENTRY};
 use super::details::{self, PointView, SlabView, SIDES};
-use super::search::{Budget, LP_UNITS_PER_ENTRY};
-use super::{Counterexample, Enclosure, Sep};
+use super::model::{Counterexample, Enclosure, Sep};
 use crate::interval::{IBox, Interval};
 use crate::tube::{Segment, Tube};
 
@@ -489,4 +489,41 @@ fn bounding(points: &crate::geometry::Points) -> (Vec<f64>, Vec<f64>) {
         }
     }
     (lo, hi)
+}
+
+/// The exact-C⁰-join part of `wellformed`: at every breakpoint the last
+/// coefficient of each bound equals the next segment's first, bit for bit.
+pub(crate) fn check_joins(tube: &Tube) -> Result<(), Counterexample> {
+    for w in tube.segments().windows(2) {
+        let (p, n) = (&w[0], &w[1]);
+        for k in 0..p.dim() {
+            let joins = [
+                (p.lower_coeffs(k), n.lower_coeffs(k), "lower"),
+                (p.upper_coeffs(k), n.upper_coeffs(k), "upper"),
+            ];
+            for (a, b, side) in joins {
+                let (x, y) = (a[a.len() - 1], b[0]);
+                if x != y {
+                    let end = |s: &Segment| Enclosure {
+                        of: tube.agent().to_string(),
+                        lo: (0..s.dim()).map(|k| s.lower_coeffs(k)[0]).collect(),
+                        hi: (0..s.dim()).map(|k| s.upper_coeffs(k)[0]).collect(),
+                    };
+                    let mut before = end(p);
+                    before.lo = (0..p.dim())
+                        .map(|k| *p.lower_coeffs(k).last().expect("non-empty"))
+                        .collect();
+                    before.hi = (0..p.dim())
+                        .map(|k| *p.upper_coeffs(k).last().expect("non-empty"))
+                        .collect();
+                    return Err(Counterexample {
+                        time: p.t1(),
+                        boxes: vec![before, end(n)],
+                        reason: format!("{side} bound of dimension {k} jumps from {x} to {y} (not an exact C0 join)"),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
 }

@@ -31,94 +31,11 @@
 //!   the counts. That every candidate has its own record is checked by the
 //!   certificate's witness checker, which sees all records.
 
-use serde::{Deserialize, Serialize};
-
-use super::claims::Claim;
-use super::{Kind, Obligation, Problem, Sep, Verdict};
-
-/// One proved slab: `t = [s0, s1]` and the separation used (if the claim
-/// needs one).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SlabProof {
-    /// The slab `[s0, s1]`, `s0 ≤ s1`.
-    pub t: [f64; 2],
-    /// How it is separated; absent for claims that need no choice.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sep: Option<Sep>,
-}
-
-/// Why an obligation is certified.
-///
-/// Read strictly: unknown members are rejected in every variant (serde
-/// ignores them on a unit variant of an internally tagged enum, so reading
-/// goes through [`WitnessRepr`], where `broad-phase` is an empty struct).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(
-    tag = "by",
-    rename_all = "kebab-case",
-    deny_unknown_fields,
-    from = "WitnessRepr"
-)]
-pub enum Witness {
-    /// Slabs tiling the window, each with its separation.
-    Slabs {
-        /// In time order.
-        slabs: Vec<SlabProof>,
-    },
-    /// (Pairs only.) The inflated space-time boxes of the two tubes' segments
-    /// never overlap.
-    BroadPhase,
-    /// (`pairs/broad` only.) The piece sweep of [`super::bulk`]: pieces of at
-    /// most `max_piece` seconds; every pair that is not one of the
-    /// `candidates` is disjoint. Re-checked by re-running the sweep.
-    Sweep {
-        /// Largest piece duration (seconds).
-        max_piece: f64,
-        /// Pieces over all agents.
-        pieces: u64,
-        /// Candidate pairs (each has its own `pair/<a>/<b>` record).
-        candidates: u64,
-        /// Pairs certified in bulk: all pairs minus the candidates.
-        pairs: u64,
-    },
-}
-
-/// The strict reading form of [`Witness`].
-#[derive(Deserialize)]
-#[serde(tag = "by", rename_all = "kebab-case", deny_unknown_fields)]
-enum WitnessRepr {
-    Slabs {
-        slabs: Vec<SlabProof>,
-    },
-    BroadPhase {},
-    Sweep {
-        max_piece: f64,
-        pieces: u64,
-        candidates: u64,
-        pairs: u64,
-    },
-}
-
-impl From<WitnessRepr> for Witness {
-    fn from(r: WitnessRepr) -> Witness {
-        match r {
-            WitnessRepr::Slabs { slabs } => Witness::Slabs { slabs },
-            WitnessRepr::BroadPhase {} => Witness::BroadPhase,
-            WitnessRepr::Sweep {
-                max_piece,
-                pieces,
-                candidates,
-                pairs,
-            } => Witness::Sweep {
-                max_piece,
-                pieces,
-                candidates,
-                pairs,
-            },
-        }
-    }
-}
+use super::budget::Budget;
+use super::bulk::Sweep;
+use super::claims::{check_joins, Claim};
+use super::model::{Kind, Obligation, SlabProof, Verdict, Witness};
+use super::problem::Problem;
 
 /// Where and why a witness was rejected.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -144,7 +61,7 @@ pub fn verify_witness(
         message,
     };
     if ob.kind == Kind::PairsBroad {
-        return super::bulk::verify_sweep(problem, witness)
+        return verify_sweep(problem, witness)
             .map(|_| ())
             .map_err(|m| fail(None, m));
     }
@@ -152,7 +69,7 @@ pub fn verify_witness(
         return Err(fail(None, "no claim for this obligation".to_string()));
     };
     if let Kind::Wellformed { agent } = ob.kind {
-        if let Err(e) = super::check_joins(problem.tube(agent)) {
+        if let Err(e) = check_joins(problem.tube(agent)) {
             return Err(fail(None, e.reason));
         }
     }
@@ -182,6 +99,58 @@ pub fn verify_witness(
     }
 }
 
+impl Sweep {
+    /// The `pairs/broad` witness for a plan of `agents` agents.
+    pub fn witness(&self, agents: usize) -> Witness {
+        let n = agents as u64;
+        let all = n * n.saturating_sub(1) / 2;
+        Witness::Sweep {
+            max_piece: self.max_piece,
+            pieces: self.pieces,
+            candidates: self.candidates.len() as u64,
+            pairs: all - self.candidates.len() as u64,
+        }
+    }
+}
+
+/// Re-runs the sweep of a `pairs/broad` witness and checks its counts: the
+/// piece length must be a positive finite number, the number of pieces,
+/// candidates and bulk pairs those the sweep gives. Returns the sweep, whose
+/// candidates must each have their own record (the caller checks that).
+pub fn verify_sweep(problem: &Problem<'_>, witness: &Witness) -> Result<Sweep, String> {
+    let Witness::Sweep {
+        max_piece,
+        pieces,
+        candidates,
+        pairs,
+    } = witness
+    else {
+        return Err("pairs/broad needs a sweep witness".to_string());
+    };
+    if !(max_piece.is_finite() && *max_piece > 0.0) {
+        return Err(format!(
+            "max_piece must be a positive finite number, found {max_piece}"
+        ));
+    }
+    let sweep = problem.sweep(*max_piece);
+    let again = sweep.witness(problem.scenario().agents.len());
+    if again != *witness {
+        let Witness::Sweep {
+            pieces: p,
+            candidates: c,
+            pairs: b,
+            ..
+        } = again
+        else {
+            unreachable!("Sweep::witness gives a sweep witness")
+        };
+        return Err(format!(
+            "the sweep gives {p} pieces, {c} candidate pairs and {b} pairs in bulk; the witness records {pieces}, {candidates} and {pairs}"
+        ));
+    }
+    Ok(sweep)
+}
+
 /// Re-checks a recorded verdict without search (what `tubecert verify` runs
 /// for every obligation of a certificate):
 ///
@@ -206,7 +175,7 @@ pub fn verify_verdict(
                 message,
             };
             if let Kind::Wellformed { agent } = ob.kind {
-                if super::check_joins(problem.tube(agent)).is_err() {
+                if check_joins(problem.tube(agent)).is_err() {
                     return Ok(());
                 }
             }
@@ -222,10 +191,7 @@ pub fn verify_verdict(
                     "pairs/broad holds by construction of the sweep; it cannot be refuted".into(),
                 ));
             };
-            if claim
-                .refute(t, t, t, &super::search::Budget::unlimited())
-                .is_some()
-            {
+            if claim.refute(t, t, t, &Budget::unlimited()).is_some() {
                 Ok(())
             } else {
                 Err(fail(format!(
@@ -289,44 +255,4 @@ fn check_tiling(slabs: &[SlabProof], w0: f64, w1: f64) -> Result<(), (Option<[f6
         }
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn witnesses_reject_unknown_fields_in_every_variant() {
-        let ok: Witness = serde_json::from_str(r#"{"by": "broad-phase"}"#).unwrap();
-        assert_eq!(ok, Witness::BroadPhase);
-        let e: Witness = serde_json::from_str(
-            r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "sep": {"euclidean": {}}}]}"#,
-        )
-        .unwrap();
-        assert_eq!(
-            e,
-            Witness::Slabs {
-                slabs: vec![SlabProof {
-                    t: [0.0, 1.0],
-                    sep: Some(Sep::Euclidean {})
-                }]
-            }
-        );
-        assert_eq!(
-            serde_json::to_string(&Sep::Euclidean {}).unwrap(),
-            r#"{"euclidean":{}}"#
-        );
-        for bad in [
-            r#"{"by": "broad-phase", "note": 1}"#,
-            r#"{"by": "slabs", "slabs": [], "note": 1}"#,
-            r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "note": 1}]}"#,
-            r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "sep": {"axis": {"dim": 0, "side": "below", "x": 1}}}]}"#,
-            r#"{"by": "guess"}"#,
-            r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "sep": {"euclidean": {"dim": 0}}}]}"#,
-            r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "sep": {"euclidean": null}}]}"#,
-            r#"{"by": "slabs", "slabs": [{"t": [0.0, 1.0], "sep": {"euclidean": {}, "axis": {"dim": 0, "side": "below"}}}]}"#,
-        ] {
-            assert!(serde_json::from_str::<Witness>(bad).is_err(), "{bad}");
-        }
-    }
 }

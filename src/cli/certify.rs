@@ -15,6 +15,7 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 
+use super::cases::exit_of;
 use super::{Exit, Format};
 use crate::cert::model::CertificateVerdict;
 use crate::cert::{keys, sign};
@@ -81,17 +82,6 @@ pub(crate) fn load_scenario(path: &std::path::Path) -> Option<Scenario> {
             }
             None
         }
-    }
-}
-
-/// The exit code of a certificate verdict.
-pub(crate) fn exit_of(v: CertificateVerdict) -> Exit {
-    match v {
-        CertificateVerdict::Certified => Exit::Ok,
-        CertificateVerdict::Refuted
-        | CertificateVerdict::Falsified
-        | CertificateVerdict::ConditionsFail => Exit::Failed,
-        CertificateVerdict::Inconclusive => Exit::Inconclusive,
     }
 }
 
@@ -230,7 +220,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let mut suite = crate::junit::Suite::new("certify", &scenario.name);
     suite.file = Some(args.scenario.display().to_string());
     suite.time = clock.elapsed().as_secs_f64();
-    for (c, _) in super::gate::certificate_cases("certify", &issued.body) {
+    for (c, _) in super::cases::certificate_cases("certify", &issued.body) {
         suite.cases.push(c);
     }
     if let Some(why) = &stalemate {

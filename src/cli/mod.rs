@@ -8,6 +8,7 @@
 //! `3` inconclusive.
 
 mod attest;
+mod cases;
 mod certify;
 pub mod check;
 mod demo;

@@ -449,7 +449,7 @@ fn junit_suites(outcomes: &[(String, Outcome)]) -> Vec<Suite> {
                 .properties
                 .push(("scenario".into(), v.scenario.name.clone()));
             suite.properties.push(("key_id".into(), v.key_id.clone()));
-            for (c, _) in super::gate::certificate_cases("verify", &v.body) {
+            for (c, _) in super::cases::certificate_cases("verify", &v.body) {
                 suite.cases.push(c);
             }
         }
