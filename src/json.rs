@@ -12,12 +12,16 @@
 //! - any syntax error or trailing non-whitespace, with line and column;
 //! - for bytes: invalid UTF-8 and a leading byte order mark.
 //!
-//! Parsing is serde_json's own tokenizer driven by a private visitor, so the
-//! resulting [`Value`] is exactly the one `serde_json::from_str` gives for any
-//! input that is accepted (same number handling: integers that fit `i64`/`u64`
-//! stay integers, other numbers are correctly rounded `f64`s). The depth
-//! limit is checked before each nested container is entered, so hostile input
-//! such as a million `[` ends in an error, never a stack overflow.
+//! Reading is serde_json's own tokenizer driven by a private visitor that
+//! hands each value, as it is read, to a [`Sink`] ([`transcode_strict`]):
+//! a [`Value`] for [`parse_strict`] — exactly the one `serde_json::from_str`
+//! gives for any input that is accepted (same number handling: integers that
+//! fit `i64`/`u64` stay integers, other numbers are correctly rounded
+//! `f64`s) —, nothing but the keys of the open objects for [`check_strict`],
+//! or the canonical form for [`crate::canonical`], which never needs a tree.
+//! The depth limit is checked before each nested container is entered, so
+//! hostile input such as a million `[` ends in an error, never a stack
+//! overflow.
 
 use serde::de::{self, DeserializeSeed, MapAccess, SeqAccess, Visitor};
 use serde_json::{Map, Value};
@@ -81,119 +85,152 @@ pub enum StrictJsonError {
 
 /// Parses one JSON document strictly (see the module documentation).
 pub fn parse_strict(text: &str) -> Result<Value, StrictJsonError> {
-    build_strict::<Value>(text).map_err(|e| match e {
-        BuildError::Json(e) => e,
-        BuildError::Build(never) => match never {},
-    })
+    let mut sink = ValueSink::default();
+    transcode_strict(text, &mut sink).map_err(only_json)?;
+    Ok(sink.done.unwrap_or(Value::Null))
 }
 
-/// What a strict reading builds from the document, bottom up, instead of a
-/// [`Value`]: the canonical text (`canonical`), or a summary that needs no
-/// tree at all. The strict rules (size, BOM, depth, duplicate keys, syntax)
-/// are the reader's and the same for every builder.
-pub trait Build: Sized {
-    /// Why the builder refuses a value (e.g. a number without canonical form).
+/// What a strict reading feeds, value by value as the document is read: a
+/// tree ([`parse_strict`]), nothing but the keys ([`check_strict`]), the
+/// canonical form ([`crate::canonical`]) or a summary. The strict rules
+/// (size, BOM, depth, duplicate keys, syntax) are the reader's and the same
+/// for every sink; the sink only keeps what it needs, and tells whether a key
+/// is new in the object being read (the reader's duplicate check).
+pub trait Sink {
+    /// Why the sink refuses a value (e.g. a number without canonical form).
     type Error;
-    /// The members of an object being read.
-    type Members: Default;
     /// `null`.
-    fn null() -> Self;
+    fn null(&mut self) -> Result<(), Self::Error>;
     /// `true` or `false`.
-    fn bool(v: bool) -> Self;
-    /// A number, as serde_json reads it (integers that fit stay integers).
-    fn number(n: serde_json::Number) -> Result<Self, Self::Error>;
-    /// A finite number that is not an integer serde_json keeps exactly.
-    fn float(v: f64) -> Result<Self, Self::Error>;
+    fn bool(&mut self, v: bool) -> Result<(), Self::Error>;
+    /// An integer that fits an `i64` (and not a `u64`).
+    fn i64(&mut self, v: i64) -> Result<(), Self::Error>;
+    /// An integer that fits a `u64`.
+    fn u64(&mut self, v: u64) -> Result<(), Self::Error>;
+    /// Any other number: the correctly rounded finite double.
+    fn f64(&mut self, v: f64) -> Result<(), Self::Error>;
     /// A string, unescaped.
-    fn string(s: String) -> Self;
-    /// The items of an array being read.
-    type Items: Default;
-    /// Adds an item to the array being read.
-    fn push(items: &mut Self::Items, item: Self);
-    /// The array.
-    fn array(items: Self::Items) -> Result<Self, Self::Error>;
-    /// Whether the object being read already has the key.
-    fn has(object: &Self::Members, key: &str) -> bool;
-    /// Adds a member (its key is new).
-    fn insert(object: &mut Self::Members, key: String, value: Self);
-    /// The object, `depth` containers deep (0: the document itself).
-    fn object(object: Self::Members, depth: usize) -> Result<Self, Self::Error>;
-    /// A string, borrowed (builders that keep no strings need not copy it).
-    fn str(s: &str) -> Self {
-        Self::string(s.to_owned())
-    }
-    /// A duplicated key of a complete object that [`Build::has`] let pass
-    /// (a builder may check large objects once, at their end): the key whose
-    /// second occurrence comes first. `None` by default.
-    fn duplicate(_object: &Self::Members) -> Option<String> {
-        None
-    }
+    fn str(&mut self, v: &str) -> Result<(), Self::Error>;
+    /// An array opens; its items follow, then [`Sink::end_array`].
+    fn begin_array(&mut self) -> Result<(), Self::Error>;
+    /// The open array ends.
+    fn end_array(&mut self) -> Result<(), Self::Error>;
+    /// An object opens; each member is a [`Sink::key`] and its value, then
+    /// [`Sink::end_object`].
+    fn begin_object(&mut self) -> Result<(), Self::Error>;
+    /// A member's key; `Ok(false)` if the open object already has it.
+    fn key(&mut self, key: &str) -> Result<bool, Self::Error>;
+    /// The open object ends. `Ok(Some(key))`: a duplicated key the sink let
+    /// pass in [`Sink::key`] (it may check a large object once, at its end):
+    /// the key whose second occurrence comes first.
+    fn end_object(&mut self) -> Result<Option<String>, Self::Error>;
 }
 
-/// Why a strict reading with a [`Build`]er failed.
+/// Why a strict reading into a [`Sink`] failed.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum BuildError<E> {
+pub enum TranscodeError<E> {
     /// The reader's rules.
     Json(StrictJsonError),
-    /// The builder's.
-    Build(E),
+    /// The sink's.
+    Sink(E),
 }
 
-/// Reads one document strictly (the rules of [`parse_strict`]) into `B`.
-pub fn build_strict<B: Build>(text: &str) -> Result<B, BuildError<B::Error>> {
-    check_size(text.len()).map_err(BuildError::Json)?;
+fn only_json(e: TranscodeError<std::convert::Infallible>) -> StrictJsonError {
+    match e {
+        TranscodeError::Json(e) => e,
+        TranscodeError::Sink(never) => match never {},
+    }
+}
+
+/// Reads one document strictly (the rules of [`parse_strict`]) into `sink`,
+/// value by value.
+pub fn transcode_strict<S: Sink>(text: &str, sink: &mut S) -> Result<(), TranscodeError<S::Error>> {
+    check_size(text.len()).map_err(TranscodeError::Json)?;
     if text.starts_with('\u{feff}') {
-        return Err(BuildError::Json(StrictJsonError::Bom));
+        return Err(TranscodeError::Json(StrictJsonError::Bom));
     }
     let stash = Cell::new(None);
     let mut de = serde_json::Deserializer::from_str(text);
-    let seed = Seed::<B> {
+    let seed = Seed {
         depth: 0,
         path: &PathNode::Root,
         stash: &stash,
-        built: std::marker::PhantomData,
+        sink,
     };
-    let result = seed.deserialize(&mut de).and_then(|v| de.end().map(|()| v));
+    let result = seed.deserialize(&mut de).and_then(|()| de.end());
     result.map_err(|err| {
         stash
             .take()
-            .unwrap_or_else(|| BuildError::Json(syntax_error(&err)))
+            .unwrap_or_else(|| TranscodeError::Json(syntax_error(&err)))
     })
 }
 
-impl Build for Value {
+/// The [`Sink`] of [`parse_strict`]: the tree, built as it is read.
+#[derive(Default)]
+struct ValueSink {
+    /// The open arrays and objects (an object with its pending key).
+    open: Vec<(Value, Option<String>)>,
+    /// The document, once read.
+    done: Option<Value>,
+}
+
+impl ValueSink {
+    fn put(&mut self, v: Value) -> Result<(), std::convert::Infallible> {
+        match self.open.last_mut() {
+            None => self.done = Some(v),
+            Some((Value::Array(items), _)) => items.push(v),
+            Some((Value::Object(m), key)) => {
+                m.insert(key.take().unwrap_or_default(), v);
+            }
+            Some(_) => {}
+        }
+        Ok(())
+    }
+}
+
+impl Sink for ValueSink {
     type Error = std::convert::Infallible;
-    type Members = Map<String, Value>;
-    fn null() -> Value {
-        Value::Null
+    fn null(&mut self) -> Result<(), Self::Error> {
+        self.put(Value::Null)
     }
-    fn bool(v: bool) -> Value {
-        Value::Bool(v)
+    fn bool(&mut self, v: bool) -> Result<(), Self::Error> {
+        self.put(Value::Bool(v))
     }
-    fn number(n: serde_json::Number) -> Result<Value, Self::Error> {
-        Ok(Value::Number(n))
+    fn i64(&mut self, v: i64) -> Result<(), Self::Error> {
+        self.put(Value::from(v))
     }
-    fn float(v: f64) -> Result<Value, Self::Error> {
-        Ok(Value::from(v)) // serde_json's own rule: non-finite would be null
+    fn u64(&mut self, v: u64) -> Result<(), Self::Error> {
+        self.put(Value::from(v))
     }
-    fn string(s: String) -> Value {
-        Value::String(s)
+    fn f64(&mut self, v: f64) -> Result<(), Self::Error> {
+        self.put(Value::from(v)) // serde_json's own rule: non-finite would be null
     }
-    type Items = Vec<Value>;
-    fn push(items: &mut Vec<Value>, item: Value) {
-        items.push(item);
+    fn str(&mut self, v: &str) -> Result<(), Self::Error> {
+        self.put(Value::String(v.to_owned()))
     }
-    fn array(items: Vec<Value>) -> Result<Value, Self::Error> {
-        Ok(Value::Array(items))
+    fn begin_array(&mut self) -> Result<(), Self::Error> {
+        self.open.push((Value::Array(Vec::new()), None));
+        Ok(())
     }
-    fn has(object: &Self::Members, key: &str) -> bool {
-        object.contains_key(key)
+    fn end_array(&mut self) -> Result<(), Self::Error> {
+        let (v, _) = self.open.pop().unwrap_or((Value::Null, None));
+        self.put(v)
     }
-    fn insert(object: &mut Self::Members, key: String, value: Value) {
-        object.insert(key, value);
+    fn begin_object(&mut self) -> Result<(), Self::Error> {
+        self.open.push((Value::Object(Map::new()), None));
+        Ok(())
     }
-    fn object(object: Self::Members, _depth: usize) -> Result<Value, Self::Error> {
-        Ok(Value::Object(object))
+    fn key(&mut self, key: &str) -> Result<bool, Self::Error> {
+        Ok(match self.open.last_mut() {
+            Some((Value::Object(m), pending)) if !m.contains_key(key) => {
+                *pending = Some(key.to_owned());
+                true
+            }
+            _ => false,
+        })
+    }
+    fn end_object(&mut self) -> Result<Option<String>, Self::Error> {
+        self.end_array().map(|()| None)
     }
 }
 
@@ -210,12 +247,7 @@ impl Build for Value {
 /// its duplicate. The duplicate reported is the same: the key whose second
 /// occurrence comes first.
 pub fn check_strict(text: &str) -> Result<(), StrictJsonError> {
-    build_strict::<Checked>(text)
-        .map(|_| ())
-        .map_err(|e| match e {
-            BuildError::Json(e) => e,
-            BuildError::Build(never) => match never {},
-        })
+    transcode_strict(text, &mut KeysSink::default()).map_err(only_json)
 }
 
 /// [`check_strict`] for raw bytes, with the rules of [`parse_strict_bytes`].
@@ -265,9 +297,12 @@ pub fn read_strict<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, Read
 /// are read ([`check_strict`]).
 pub const SMALL_OBJECT: usize = 32;
 
-/// The [`Build`]er of [`check_strict`]: keeps nothing but the keys of the
-/// objects being read.
-struct Checked;
+/// The [`Sink`] of [`check_strict`]: keeps nothing but the keys of the
+/// objects being read (`None` for an open array).
+#[derive(Default)]
+struct KeysSink {
+    open: Vec<Option<KeySet>>,
+}
 
 /// The keys of one open object, unescaped, end to end in one string.
 #[derive(Default)]
@@ -283,46 +318,22 @@ impl KeySet {
     }
 }
 
-impl Build for Checked {
-    type Error = std::convert::Infallible;
-    type Members = KeySet;
-    type Items = ();
-    fn null() -> Self {
-        Checked
+impl KeySet {
+    fn has(&self, key: &str) -> bool {
+        self.ends.len() < SMALL_OBJECT && (0..self.ends.len()).any(|i| self.key(i) == key)
     }
-    fn bool(_: bool) -> Self {
-        Checked
-    }
-    fn number(_: serde_json::Number) -> Result<Self, Self::Error> {
-        Ok(Checked)
-    }
-    fn float(_: f64) -> Result<Self, Self::Error> {
-        Ok(Checked)
-    }
-    fn string(_: String) -> Self {
-        Checked
-    }
-    fn str(_: &str) -> Self {
-        Checked
-    }
-    fn push(_: &mut (), _: Self) {}
-    fn array(_: ()) -> Result<Self, Self::Error> {
-        Ok(Checked)
-    }
-    fn has(object: &KeySet, key: &str) -> bool {
-        object.ends.len() < SMALL_OBJECT && (0..object.ends.len()).any(|i| object.key(i) == key)
-    }
-    fn insert(object: &mut KeySet, key: String, _: Self) {
-        object.text.push_str(&key);
+
+    fn insert(&mut self, key: &str) {
+        self.text.push_str(key);
         // The text is at most MAX_JSON_BYTES long, and unescaping shortens.
-        object
-            .ends
-            .push(u32::try_from(object.text.len()).unwrap_or(u32::MAX));
+        self.ends
+            .push(u32::try_from(self.text.len()).unwrap_or(u32::MAX));
     }
-    fn object(_: KeySet, _: usize) -> Result<Self, Self::Error> {
-        Ok(Checked)
-    }
-    fn duplicate(object: &KeySet) -> Option<String> {
+
+    /// A duplicated key of a large object: the one whose second occurrence
+    /// comes first (small objects were checked key by key).
+    fn duplicate(&self) -> Option<String> {
+        let object = self;
         let n = object.ends.len();
         if n <= SMALL_OBJECT {
             return None; // every key was compared as it came
@@ -349,6 +360,53 @@ impl Build for Checked {
             k = end;
         }
         first_repeat.map(|i| object.key(i as usize).to_owned())
+    }
+}
+
+impl Sink for KeysSink {
+    type Error = std::convert::Infallible;
+    fn null(&mut self) -> Result<(), Self::Error> {
+        Ok(())
+    }
+    fn bool(&mut self, _: bool) -> Result<(), Self::Error> {
+        Ok(())
+    }
+    fn i64(&mut self, _: i64) -> Result<(), Self::Error> {
+        Ok(())
+    }
+    fn u64(&mut self, _: u64) -> Result<(), Self::Error> {
+        Ok(())
+    }
+    fn f64(&mut self, _: f64) -> Result<(), Self::Error> {
+        Ok(())
+    }
+    fn str(&mut self, _: &str) -> Result<(), Self::Error> {
+        Ok(())
+    }
+    fn begin_array(&mut self) -> Result<(), Self::Error> {
+        self.open.push(None);
+        Ok(())
+    }
+    fn end_array(&mut self) -> Result<(), Self::Error> {
+        self.open.pop();
+        Ok(())
+    }
+    fn begin_object(&mut self) -> Result<(), Self::Error> {
+        self.open.push(Some(KeySet::default()));
+        Ok(())
+    }
+    fn key(&mut self, key: &str) -> Result<bool, Self::Error> {
+        Ok(match self.open.last_mut() {
+            Some(Some(keys)) if keys.has(key) => false,
+            Some(Some(keys)) => {
+                keys.insert(key);
+                true
+            }
+            _ => true,
+        })
+    }
+    fn end_object(&mut self) -> Result<Option<String>, Self::Error> {
+        Ok(self.open.pop().flatten().and_then(|keys| keys.duplicate()))
     }
 }
 
@@ -422,27 +480,28 @@ impl PathNode<'_> {
     }
 }
 
-/// Deserializes one value at `path`, `depth` containers deep. The real
-/// reason for a rejection is put in `stash`; serde only carries a placeholder.
-struct Seed<'p, 's, B: Build> {
+/// Reads one value at `path`, `depth` containers deep, into the sink. The
+/// real reason for a rejection is put in `stash`; serde only carries a
+/// placeholder.
+struct Seed<'a, S: Sink> {
     depth: usize,
-    path: &'p PathNode<'p>,
-    stash: &'s Cell<Option<BuildError<B::Error>>>,
-    built: std::marker::PhantomData<B>,
+    path: &'a PathNode<'a>,
+    stash: &'a Cell<Option<TranscodeError<S::Error>>>,
+    sink: &'a mut S,
 }
 
-impl<'s, B: Build> Seed<'_, 's, B> {
+impl<S: Sink> Seed<'_, S> {
     fn reject<E: de::Error>(&self, err: StrictJsonError) -> E {
         let placeholder = E::custom(&err);
-        self.stash.set(Some(BuildError::Json(err)));
+        self.stash.set(Some(TranscodeError::Json(err)));
         placeholder
     }
 
-    /// The builder's refusal, stashed like the reader's.
-    fn refuse<E: de::Error, T>(&self, r: Result<T, B::Error>) -> Result<T, E> {
+    /// The sink's refusal, stashed like the reader's.
+    fn refuse<E: de::Error, T>(&self, r: Result<T, S::Error>) -> Result<T, E> {
         r.map_err(|e| {
-            self.stash.set(Some(BuildError::Build(e)));
-            E::custom("refused by the builder")
+            self.stash.set(Some(TranscodeError::Sink(e)));
+            E::custom("refused by the sink")
         })
     }
 
@@ -456,93 +515,100 @@ impl<'s, B: Build> Seed<'_, 's, B> {
         }
         Ok(())
     }
-
-    /// The seed for a value directly inside this array or object.
-    fn child<'q>(&self, path: &'q PathNode<'q>) -> Seed<'q, 's, B> {
-        let (depth, stash) = (self.depth + 1, self.stash);
-        Seed {
-            depth,
-            path,
-            stash,
-            built: std::marker::PhantomData,
-        }
-    }
 }
 
-impl<'de, B: Build> DeserializeSeed<'de> for Seed<'_, '_, B> {
-    type Value = B;
+impl<'de, S: Sink> DeserializeSeed<'de> for Seed<'_, S> {
+    type Value = ();
 
-    fn deserialize<D: de::Deserializer<'de>>(self, deserializer: D) -> Result<B, D::Error> {
+    fn deserialize<D: de::Deserializer<'de>>(self, deserializer: D) -> Result<(), D::Error> {
         deserializer.deserialize_any(self)
     }
 }
 
-impl<'de, B: Build> Visitor<'de> for Seed<'_, '_, B> {
-    type Value = B;
+impl<'de, S: Sink> Visitor<'de> for Seed<'_, S> {
+    type Value = ();
 
     fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str("a JSON value")
     }
 
-    fn visit_bool<E>(self, v: bool) -> Result<B, E> {
-        Ok(B::bool(v))
+    fn visit_bool<E: de::Error>(self, v: bool) -> Result<(), E> {
+        let r = self.sink.bool(v);
+        self.refuse(r)
     }
 
-    fn visit_i64<E: de::Error>(self, v: i64) -> Result<B, E> {
-        self.refuse(B::number(v.into()))
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<(), E> {
+        let r = self.sink.i64(v);
+        self.refuse(r)
     }
 
-    fn visit_u64<E: de::Error>(self, v: u64) -> Result<B, E> {
-        self.refuse(B::number(v.into()))
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<(), E> {
+        let r = self.sink.u64(v);
+        self.refuse(r)
     }
 
-    fn visit_f64<E: de::Error>(self, v: f64) -> Result<B, E> {
-        self.refuse(B::float(v))
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<(), E> {
+        let r = self.sink.f64(v);
+        self.refuse(r)
     }
 
-    fn visit_str<E>(self, v: &str) -> Result<B, E> {
-        Ok(B::str(v))
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<(), E> {
+        let r = self.sink.str(v);
+        self.refuse(r)
     }
 
-    fn visit_string<E>(self, v: String) -> Result<B, E> {
-        Ok(B::string(v))
+    fn visit_unit<E: de::Error>(self) -> Result<(), E> {
+        let r = self.sink.null();
+        self.refuse(r)
     }
 
-    fn visit_unit<E>(self) -> Result<B, E> {
-        Ok(B::null())
-    }
-
-    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<B, A::Error> {
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
         self.enter()?;
-        let mut items = B::Items::default();
+        let r = self.sink.begin_array();
+        self.refuse(r)?;
         for index in 0.. {
             let path = PathNode::Index(index, self.path);
-            match seq.next_element_seed(self.child(&path))? {
-                Some(item) => B::push(&mut items, item),
-                None => break,
+            let child = Seed {
+                depth: self.depth + 1,
+                path: &path,
+                stash: self.stash,
+                sink: &mut *self.sink,
+            };
+            if seq.next_element_seed(child)?.is_none() {
+                break;
             }
         }
-        self.refuse(B::array(items))
+        let r = self.sink.end_array();
+        self.refuse(r)
     }
 
-    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<B, A::Error> {
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
         self.enter()?;
-        let mut members = B::Members::default();
+        let r = self.sink.begin_object();
+        self.refuse(r)?;
         while let Some(key) = map.next_key::<String>()? {
-            if B::has(&members, &key) {
+            let r = self.sink.key(&key);
+            if !self.refuse(r)? {
                 let mut path = String::new();
                 self.path.render_into(&mut path);
                 return Err(self.reject(StrictJsonError::DuplicateKey { key, path }));
             }
-            let item = map.next_value_seed(self.child(&PathNode::Key(&key, self.path)))?;
-            B::insert(&mut members, key, item);
+            let path = PathNode::Key(&key, self.path);
+            let child = Seed {
+                depth: self.depth + 1,
+                path: &path,
+                stash: self.stash,
+                sink: &mut *self.sink,
+            };
+            map.next_value_seed(child)?;
         }
-        if let Some(key) = B::duplicate(&members) {
+        let r = self.sink.end_object();
+        if let Some(key) = self.refuse(r)? {
             let mut path = String::new();
             self.path.render_into(&mut path);
             return Err(self.reject(StrictJsonError::DuplicateKey { key, path }));
         }
-        self.refuse(B::object(members, self.depth))
+        Ok(())
     }
 }
 

@@ -19,19 +19,19 @@
 //! <!-- trusted-core:begin -->
 //! | module | files | code lines |
 //! |---|---|---|
-//! | `canonical` | 1 | 855 |
-//! | `cert` | 5 | 1,874 |
+//! | `canonical` | 3 | 655 |
+//! | `cert` | 5 | 1,889 |
 //! | `check` | 11 | 2,394 |
 //! | `geometry` | 4 | 466 |
 //! | `input` | 1 | 144 |
 //! | `interval` | 2 | 326 |
-//! | `json` | 1 | 392 |
+//! | `json` | 1 | 444 |
 //! | `plan` | 1 | 444 |
 //! | `poly` | 1 | 227 |
 //! | `scenario` | 6 | 2,300 |
 //! | `term` | 1 | 30 |
 //! | `tube` | 1 | 224 |
-//! | **total** | **35** | **9,676** |
+//! | **total** | **37** | **9,543** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the

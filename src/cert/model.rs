@@ -390,96 +390,117 @@ impl FreeForm for &serde_json::value::RawValue {
     /// reader refuses (never the case inside a certificate that was read)
     /// counts as `undecided`, so it can never make a verdict `certified`.
     fn worst_status(&self) -> crate::check::side::Status {
-        crate::json::build_strict::<StatusScan>(self.get())
-            .map_or(crate::check::side::Status::Undecided, |s| s.worst())
-    }
-}
-
-/// [`FreeForm::worst_status`] of text, built bottom up by the strict reader.
-enum StatusScan {
-    /// A string, and the status it names (`fails` or `undecided`), if any.
-    Str(Option<crate::check::side::Status>),
-    /// Anything else: the worst status inside it.
-    Worst(crate::check::side::Status),
-}
-
-impl StatusScan {
-    fn worst(&self) -> crate::check::side::Status {
-        match self {
-            StatusScan::Str(_) => crate::check::side::Status::Holds,
-            StatusScan::Worst(s) => *s,
+        let mut scan = StatusScan::default();
+        match crate::json::transcode_strict(self.get(), &mut scan) {
+            Ok(()) => scan.done.unwrap_or(Status::Holds),
+            Err(_) => Status::Undecided,
         }
     }
 }
 
-/// The members of an object [`StatusScan`] reads: their keys (the strict
-/// reader's duplicate check) and the worst status so far.
+use crate::check::side::Status;
+
+/// [`FreeForm::worst_status`] of text, read value by value by the strict
+/// reader: per open array or object, the worst status of what it holds so
+/// far (an object: its keys too, for the reader's duplicate check, and
+/// whether the member being read is `status`).
 #[derive(Default)]
-struct ScannedMembers {
-    keys: std::collections::BTreeSet<String>,
-    worst: Option<crate::check::side::Status>,
+struct StatusScan {
+    open: Vec<(Status, Option<ObjectKeys>)>,
+    done: Option<Status>,
+}
+
+/// The keys of an open object, and whether the member being read is `status`.
+type ObjectKeys = (std::collections::BTreeSet<String>, bool);
+
+impl StatusScan {
+    /// A value read: `named` is the status a string names (`fails` or
+    /// `undecided`), which counts only as a `status` member; `worst` the
+    /// worst status inside a container.
+    fn value(
+        &mut self,
+        named: Option<Status>,
+        worst: Status,
+    ) -> Result<(), std::convert::Infallible> {
+        match self.open.last_mut() {
+            None => self.done = Some(worst),
+            Some((w, member)) => {
+                let v = match (named, member) {
+                    (Some(s), Some((_, true))) => s,
+                    _ => worst,
+                };
+                *w = worse(*w, v);
+            }
+        }
+        Ok(())
+    }
+
+    fn scalar(&mut self) -> Result<(), std::convert::Infallible> {
+        self.value(None, Status::Holds)
+    }
+
+    fn close(&mut self) -> Result<(), std::convert::Infallible> {
+        let (w, _) = self.open.pop().unwrap_or((Status::Holds, None));
+        self.value(None, w)
+    }
+}
+
+impl crate::json::Sink for StatusScan {
+    type Error = std::convert::Infallible;
+    fn null(&mut self) -> Result<(), Self::Error> {
+        self.scalar()
+    }
+    fn bool(&mut self, _: bool) -> Result<(), Self::Error> {
+        self.scalar()
+    }
+    fn i64(&mut self, _: i64) -> Result<(), Self::Error> {
+        self.scalar()
+    }
+    fn u64(&mut self, _: u64) -> Result<(), Self::Error> {
+        self.scalar()
+    }
+    fn f64(&mut self, _: f64) -> Result<(), Self::Error> {
+        self.scalar()
+    }
+    fn str(&mut self, v: &str) -> Result<(), Self::Error> {
+        let named = match v {
+            "fails" => Some(Status::Fails),
+            "undecided" => Some(Status::Undecided),
+            _ => None,
+        };
+        self.value(named, Status::Holds)
+    }
+    fn begin_array(&mut self) -> Result<(), Self::Error> {
+        self.open.push((Status::Holds, None));
+        Ok(())
+    }
+    fn end_array(&mut self) -> Result<(), Self::Error> {
+        self.close()
+    }
+    fn begin_object(&mut self) -> Result<(), Self::Error> {
+        self.open.push((Status::Holds, Some(Default::default())));
+        Ok(())
+    }
+    fn key(&mut self, key: &str) -> Result<bool, Self::Error> {
+        Ok(match self.open.last_mut() {
+            Some((_, Some((keys, is_status)))) => {
+                *is_status = key == "status";
+                keys.insert(key.to_string())
+            }
+            _ => true,
+        })
+    }
+    fn end_object(&mut self) -> Result<Option<String>, Self::Error> {
+        self.close().map(|()| None)
+    }
 }
 
 /// The worse of two statuses: fails, then undecided, then holds.
-fn worse(
-    a: crate::check::side::Status,
-    b: crate::check::side::Status,
-) -> crate::check::side::Status {
-    use crate::check::side::Status;
+fn worse(a: Status, b: Status) -> Status {
     match (a, b) {
         (Status::Fails, _) | (_, Status::Fails) => Status::Fails,
         (Status::Undecided, _) | (_, Status::Undecided) => Status::Undecided,
         _ => Status::Holds,
-    }
-}
-
-impl crate::json::Build for StatusScan {
-    type Error = std::convert::Infallible;
-    type Members = ScannedMembers;
-    fn null() -> StatusScan {
-        StatusScan::Worst(crate::check::side::Status::Holds)
-    }
-    fn bool(_: bool) -> StatusScan {
-        StatusScan::null()
-    }
-    fn number(_: serde_json::Number) -> Result<StatusScan, Self::Error> {
-        Ok(StatusScan::null())
-    }
-    fn float(_: f64) -> Result<StatusScan, Self::Error> {
-        Ok(StatusScan::null())
-    }
-    fn string(s: String) -> StatusScan {
-        use crate::check::side::Status;
-        StatusScan::Str(match s.as_str() {
-            "fails" => Some(Status::Fails),
-            "undecided" => Some(Status::Undecided),
-            _ => None,
-        })
-    }
-    type Items = Option<crate::check::side::Status>;
-    fn push(items: &mut Self::Items, item: StatusScan) {
-        *items = Some(worse(items.unwrap_or(item.worst()), item.worst()));
-    }
-    fn array(items: Self::Items) -> Result<StatusScan, Self::Error> {
-        Ok(StatusScan::Worst(
-            items.unwrap_or(crate::check::side::Status::Holds),
-        ))
-    }
-    fn has(members: &Self::Members, key: &str) -> bool {
-        members.keys.contains(key)
-    }
-    fn insert(members: &mut Self::Members, key: String, value: StatusScan) {
-        let named = match (&value, key.as_str()) {
-            (StatusScan::Str(Some(s)), "status") => *s,
-            _ => value.worst(),
-        };
-        members.worst = Some(worse(members.worst.unwrap_or(named), named));
-        members.keys.insert(key);
-    }
-    fn object(members: Self::Members, _depth: usize) -> Result<StatusScan, Self::Error> {
-        Ok(StatusScan::Worst(
-            members.worst.unwrap_or(crate::check::side::Status::Holds),
-        ))
     }
 }
 
