@@ -529,7 +529,7 @@ fn a_clean_stack_passes() {
 const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check/mod.rs"];
 
 /// The most code lines the trusted core may have (issue 23).
-const TRUSTED_BUDGET: usize = 9_543;
+const TRUSTED_BUDGET: usize = 8_995;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any
@@ -638,6 +638,16 @@ fn the_trusted_core_is_counted_and_within_its_budget() {
         recorded, table,
         "src/lib.rs does not show the trusted core as it is; the rows between its \
          trusted-core markers should read (each line prefixed by `//! `):\n{table}"
+    );
+    // the prose, wrapped as it may be
+    let prose: Vec<&str> = lib
+        .lines()
+        .map(|l| l.trim_start_matches("//!").trim())
+        .collect();
+    let budget = format!("budget of {} code lines", thousands(TRUSTED_BUDGET));
+    assert!(
+        prose.join(" ").contains(&budget),
+        "src/lib.rs should state the budget as {budget:?}"
     );
     assert!(
         total <= TRUSTED_BUDGET,

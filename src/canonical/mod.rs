@@ -20,7 +20,7 @@
 //!   converted to `f64`; one whose canonical text would then differ from its
 //!   own (e.g. 2^53 + 1) is an error, never a silent rounding.
 //!
-//! **One route to the bytes**: the [`writer`], which takes a value event by
+//! **One route to the bytes**: the writer (`canonical/writer.rs`), which takes a value event by
 //! event and holds nothing but the members of the objects still open (to
 //! sort them). Two readers feed it:
 //! - any serialisable value — a [`serde_json::Value`], a certificate body, a

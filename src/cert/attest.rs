@@ -23,7 +23,7 @@
 //!   `PAE(payloadType, payload) = "DSSEv1" SP len(type) SP type SP
 //!   len(payload) SP payload` (lengths in ASCII decimal), as the DSSE
 //!   protocol defines; `keyid` is the SPKI fingerprint
-//!   ([`super::keys::spki_key_id`]), a hint only.
+//!   ([`super::key_id::spki_key_id`]), a hint only.
 //! - The payload is the canonical JSON of the statement.
 //!
 //! [`open`] (used by `tubecert verify`) checks the envelope against the
@@ -36,7 +36,7 @@ use base64::Engine as _;
 use ed25519_dalek::{Signature, Signer as _, SigningKey, VerifyingKey};
 use serde_json::{json, Value};
 
-use super::keys::spki_key_id;
+use super::key_id::spki_key_id;
 
 /// DSSE `payloadType` of in-toto statements.
 pub const PAYLOAD_TYPE: &str = "application/vnd.in-toto+json";

@@ -33,6 +33,8 @@ pub const SECRET_KEY_FILE: &str = "tubecert.key";
 /// File name of the public key written by [`write_key_pair`].
 pub const PUBLIC_KEY_FILE: &str = "tubecert.pub";
 
+pub use super::key_id::{key_id, spki_der, spki_key_id};
+
 /// The Ed25519 algorithm identifier, `id-Ed25519` = 1.3.101.112 (RFC 8410).
 const ED25519_OID: &str = "1.3.101.112";
 
@@ -100,29 +102,6 @@ pub enum KeyError {
         /// The existing file.
         path: String,
     },
-}
-
-/// `sha256:` + lower-case hex SHA-256 of the raw 32-byte public key.
-pub fn key_id(key: &VerifyingKey) -> String {
-    format!("sha256:{}", crate::canonical::sha256_hex(key.as_bytes()))
-}
-
-/// The SPKI fingerprint as cosign and OpenSSL users know it: `SHA256:` +
-/// lower-case hex SHA-256 of the DER `SubjectPublicKeyInfo` (RFC 8410, the
-/// body of the `BEGIN PUBLIC KEY` PEM). The same digest as
-/// `openssl pkey -pubin -in tubecert.pub -outform DER | sha256sum`.
-pub fn spki_key_id(key: &VerifyingKey) -> String {
-    format!("SHA256:{}", super::sha256_hex(&spki_der(key)))
-}
-
-/// The DER `SubjectPublicKeyInfo` of an Ed25519 key: the fixed 12-byte
-/// header `30 2a 30 05 06 03 2b 65 70 03 21 00` and the 32-byte key.
-pub fn spki_der(key: &VerifyingKey) -> Vec<u8> {
-    let mut der = vec![
-        0x30, 0x2a, 0x30, 0x05, 0x06, 0x03, 0x2b, 0x65, 0x70, 0x03, 0x21, 0x00,
-    ];
-    der.extend_from_slice(key.as_bytes());
-    der
 }
 
 /// A new secret key from the operating system's random number generator.

@@ -3,8 +3,10 @@
 //! | module | role |
 //! |---|---|
 //! | [`attest`] | a certificate as an in-toto Statement v1 in a signed DSSE envelope |
-//! | [`keys`] | Ed25519 keys as PKCS#8 / SPKI PEM files, key ids |
-//! | [`model`] | the certificate format, field by field, and the body builder |
+//! | [`keys`] | Ed25519 keys as PKCS#8 / SPKI PEM files |
+//! | [`mod@key_id`] | key ids: of the raw key and of its SPKI (TRUSTED) |
+//! | [`model`] | the certificate format, field by field (TRUSTED) |
+//! | [`body`] | building a body: embedded documents, hashes, verdict, default seed |
 //! | [`mod@sign`] | signing a body |
 //! | [`verify`] | verification (TRUSTED): signature by a given key, hashes, consistency, witness re-check hook |
 //! | [`obligations`] | checker results as records, and the trusted witness checker `verify` plugs in (TRUSTED) |
@@ -30,6 +32,8 @@
 //! (`jq -r .signature.value CERT.json | base64 -d > sig.bin` does the same).
 
 pub mod attest;
+pub mod body;
+pub mod key_id;
 pub mod keys;
 pub mod model;
 pub mod obligations;

@@ -36,9 +36,9 @@
 //! | `format` | [`CERTIFICATE_FORMAT`] (v2) or [`CERTIFICATE_FORMAT_V1`]; anything else is rejected before any other check |
 //! | `tool.name`, `tool.version` | the program that issued it (`tubecert`, its crate version) |
 //! | `issued_at` | RFC 3339 UTC with whole seconds, `YYYY-MM-DDTHH:MM:SSZ`; from `SOURCE_DATE_EPOCH` when set ([`crate::cert::time`]) |
-//! | `scenario.content` | the normalised scenario, [`Scenario::to_json_value`]: every default explicit |
-//! | `scenario.sha256` | lower-case hex SHA-256 of the canonical JSON of `scenario.content` (= [`Scenario::canonical_sha256`]) |
-//! | `plan.content` | the plan checked, [`Plan::to_json_value`] (`tubecert-plan/v1`) |
+//! | `scenario.content` | the normalised scenario, [`crate::scenario::Scenario::to_json_value`]: every default explicit |
+//! | `scenario.sha256` | lower-case hex SHA-256 of the canonical JSON of `scenario.content` (= [`crate::scenario::Scenario::canonical_sha256`]) |
+//! | `plan.content` | the plan checked, [`crate::plan::Plan::to_json_value`] (`tubecert-plan/v1`) |
 //! | `plan.sha256` | lower-case hex SHA-256 of the canonical JSON of `plan.content` |
 //! | `checker.settings` | the checker's settings `{max_depth, min_slab, max_slabs, max_work, conflict_resolution}` (`check::Settings`; `max_work` is the work budget per obligation, v2 only), as the checker writes them; read strictly by `verify` |
 //! | `obligations[]` | one [`ObligationRecord`] per obligation: `id` (e.g. `obstacle/robot-1/pillar`), `kind` (`wellformed`, `max-width`, `start`, `window`, `reach-stay`, `arena`, `obstacle`, `pair`), `agents` involved, `verdict` (`certified` / `refuted` / `inconclusive`), `detail` (counterexample or window, checker-defined), `witness` (what lets `verify` re-check the claim without search, checker-defined) |
@@ -64,8 +64,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::plan::Plan;
-use crate::scenario::Scenario;
+pub use super::body::{default_seed, BodyError};
 
 /// The format tag of the certificates `certify` writes.
 pub const CERTIFICATE_FORMAT: &str = CERTIFICATE_FORMAT_V2;
@@ -195,16 +194,6 @@ pub struct Tool {
     pub version: String,
 }
 
-impl Tool {
-    /// This program.
-    pub fn this() -> Tool {
-        Tool {
-            name: env!("CARGO_PKG_NAME").to_string(),
-            version: env!("CARGO_PKG_VERSION").to_string(),
-        }
-    }
-}
-
 /// An embedded document with the SHA-256 of its canonical JSON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -273,40 +262,6 @@ pub struct FalsificationRecord<V = Value> {
     /// or `all`); absent in v1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adversary: Option<String>,
-}
-
-impl FalsificationRecord {
-    /// A campaign that ran no case (e.g. `--cases 0`).
-    pub fn none(seed: u64) -> FalsificationRecord {
-        FalsificationRecord {
-            seed,
-            cases: 0,
-            failed: 0,
-            agents: Vec::new(),
-            counterexamples: Vec::new(),
-            adversary: None,
-        }
-    }
-}
-
-/// The falsification seed `certify` uses when none is given: the first 8
-/// bytes (big-endian) of SHA-256 of `tubecert-falsification-seed/v1`, the
-/// scenario hash and the plan hash, each followed by a newline. A
-/// certificate is thus reproducible without extra flags, and another plan
-/// gets another campaign.
-pub fn default_seed(scenario_sha256: &str, plan_sha256: &str) -> u64 {
-    use sha2::{Digest, Sha256};
-    let mut h = Sha256::new();
-    for part in [
-        "tubecert-falsification-seed/v1",
-        scenario_sha256,
-        plan_sha256,
-    ] {
-        h.update(part.as_bytes());
-        h.update(b"\n");
-    }
-    let d = h.finalize();
-    u64::from_be_bytes(d[..8].try_into().expect("a SHA-256 digest has 32 bytes"))
 }
 
 /// The overall verdict of a certificate.
@@ -552,85 +507,12 @@ pub fn derive_verdict_v2<V: FreeForm>(
     }
 }
 
-/// Why a body could not be built.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum BodyError {
-    /// A value has no canonical JSON form (a non-finite number or an integer
-    /// beyond 2^53).
-    #[error("{what} has no canonical JSON form: {source}")]
-    NotCanonical {
-        /// Which part.
-        what: &'static str,
-        /// The encoder's reason.
-        source: crate::canonical::CanonicalError,
-    },
-    /// The plan is not a plan for the scenario.
-    #[error("the plan does not fit the scenario: {0}")]
-    PlanMismatch(String),
-}
-
 /// SHA-256 (lower-case hex) of the canonical JSON of `value`.
 pub fn canonical_sha256(value: &Value) -> Result<String, crate::canonical::CanonicalError> {
     crate::canonical::to_canonical_bytes(value).map(|b| crate::canonical::sha256_hex(&b))
 }
 
 impl CertificateBody {
-    /// The body for `plan` checked against `scenario`: embeds both with
-    /// their hashes and computes the verdict with [`derive_verdict`]. The
-    /// remaining parts are as the checker and falsifier produced them;
-    /// `issued_at` comes from [`crate::cert::time::issued_at_now`] in
-    /// `certify`.
-    pub fn new(
-        scenario: &Scenario,
-        plan: &Plan,
-        checker_settings: Value,
-        obligations: Vec<ObligationRecord>,
-        side_conditions: Vec<Value>,
-        falsification: FalsificationRecord,
-        issued_at: String,
-    ) -> Result<CertificateBody, BodyError> {
-        plan.validate_against(scenario)
-            .map_err(|e| BodyError::PlanMismatch(e.to_string()))?;
-        let scenario_content = scenario.to_json_value();
-        let plan_content = plan.to_json_value();
-        let not_canonical = |what| move |source| BodyError::NotCanonical { what, source };
-        let scenario_sha256 =
-            canonical_sha256(&scenario_content).map_err(not_canonical("the scenario"))?;
-        let plan_sha256 = canonical_sha256(&plan_content).map_err(not_canonical("the plan"))?;
-        let verdict = derive_verdict_v2(&obligations, &side_conditions, &falsification);
-        let body = CertificateBody {
-            // the pair layout decides the version: bulk pairs exist in v2 only
-            format: if obligations.iter().any(|o| o.id == crate::check::bulk::ID) {
-                CERTIFICATE_FORMAT_V2
-            } else {
-                CERTIFICATE_FORMAT_V1
-            }
-            .to_string(),
-            tool: Tool::this(),
-            issued_at,
-            scenario: Embedded {
-                sha256: scenario_sha256,
-                content: scenario_content,
-            },
-            plan: Embedded {
-                sha256: plan_sha256,
-                content: plan_content,
-            },
-            checker: Checker {
-                settings: checker_settings,
-            },
-            obligations,
-            side_conditions,
-            falsification,
-            evidence: Some(Evidence::current()),
-            verdict,
-        };
-        // A value without canonical form elsewhere (say an integer beyond
-        // 2^53 in a witness) is reported by signing, which canonicalises
-        // the whole body anyway.
-        Ok(body)
-    }
-
     /// The body as a JSON object (what is signed, after canonicalisation).
     pub fn to_json_value(&self) -> Value {
         serde_json::to_value(self).expect("a certificate body serialises to JSON")
@@ -783,23 +665,6 @@ mod tests {
         assert_eq!(
             derive_verdict(&[ob(O::Inconclusive), ob(O::Refuted)], &none),
             C::Refuted
-        );
-    }
-
-    #[test]
-    fn default_seed_depends_on_both_hashes() {
-        let (a, b) = ("a".repeat(64), "b".repeat(64));
-        assert_eq!(default_seed(&a, &b), default_seed(&a, &b));
-        assert_ne!(default_seed(&a, &b), default_seed(&b, &a));
-        assert_ne!(default_seed(&a, &b), default_seed(&a, &a));
-        // Pinned: changing the derivation changes every certificate.
-        let d = {
-            use sha2::{Digest, Sha256};
-            Sha256::digest(format!("tubecert-falsification-seed/v1\n{a}\n{b}\n").as_bytes())
-        };
-        assert_eq!(
-            default_seed(&a, &b),
-            u64::from_be_bytes(d[..8].try_into().unwrap())
         );
     }
 

@@ -10,7 +10,7 @@ use base64::Engine as _;
 use ed25519_dalek::{Signer as _, SigningKey};
 use serde_json::{Map, Value};
 
-use super::keys::key_id;
+use super::key_id::key_id;
 use super::model::{CertificateBody, SignatureRecord, SIGNATURE_ALG};
 use crate::canonical::{self, CanonicalError};
 
@@ -48,7 +48,7 @@ pub fn sign_value(body: &Value, key: &SigningKey) -> Result<Value, SignError> {
         alg: SIGNATURE_ALG.to_string(),
         key_id: key_id(&key.verifying_key()),
         value: base64::engine::general_purpose::STANDARD.encode(signature.to_bytes()),
-        spki_sha256: Some(super::keys::spki_key_id(&key.verifying_key())),
+        spki_sha256: Some(super::key_id::spki_key_id(&key.verifying_key())),
     };
     let mut out: Map<String, Value> = members.clone();
     out.insert(

@@ -7,7 +7,7 @@
 //!    member ([`crate::canonical::canonical_members`]) without building a
 //!    tree;
 //! 2. it is an object whose `format` is [`CERTIFICATE_FORMAT`] (v2) or
-//!    [`CERTIFICATE_FORMAT_V1`] (the version decides the verdict rule,
+//!    [`super::model::CERTIFICATE_FORMAT_V1`] (the version decides the verdict rule,
 //!    whether `evidence` is required, and the pair layout: v2 certifies
 //!    pairs in bulk with one `pairs/broad` record);
 //! 3. the signature record is read, the canonical bytes of the body are
@@ -49,17 +49,15 @@
 //! terminal ([`crate::term`]). A policy ([`super::policy`]) is applied by
 //! the caller on the [`Verified`] result.
 
-use std::fmt;
-
 use base64::Engine as _;
 use ed25519_dalek::{Signature, VerifyingKey};
 use serde::de::DeserializeOwned;
 use serde_json::Value;
 
-use super::keys::key_id;
+use super::key_id::key_id;
 use super::model::{
     canonical_sha256, CertificateBody, Evidence, FormatVersion, ObligationRecord, SignatureRecord,
-    CERTIFICATE_FORMAT, CERTIFICATE_FORMAT_V1, SIGNATURE_ALG,
+    CERTIFICATE_FORMAT, SIGNATURE_ALG,
 };
 use crate::canonical::{canonical_members, canonical_text, TextError};
 use crate::json::StrictJsonError;
@@ -67,8 +65,9 @@ use crate::plan::Plan;
 use crate::scenario::{self, Scenario, Syntax};
 use serde_json::value::RawValue;
 
-/// Why a certificate was rejected. Each variant is one reason; its
-/// [`Rejection::code`] is a stable machine-readable name.
+/// Why a certificate was rejected. Each variant is one reason; its stable
+/// machine-readable name and its message for people are in
+/// [`crate::explain`], outside the trusted core.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Rejection {
     /// Not one well-formed JSON document (syntax, size, nesting, encoding).
@@ -195,127 +194,6 @@ pub enum Rejection {
         detail: String,
     },
 }
-
-impl Rejection {
-    /// Stable kebab-case name of the reason (JSON output, JUnit, the
-    /// tampered-certificates manifest).
-    pub fn code(&self) -> &'static str {
-        match self {
-            Rejection::Syntax { .. } => "syntax",
-            Rejection::DuplicateKey { .. } => "duplicate-key",
-            Rejection::BadFormat { .. } => "bad-format",
-            Rejection::MissingSignature => "missing-signature",
-            Rejection::UnknownField { .. } => "unknown-field",
-            Rejection::BadField { .. } => "bad-field",
-            Rejection::UnsupportedAlgorithm { .. } => "unsupported-algorithm",
-            Rejection::MalformedSignature { .. } => "malformed-signature",
-            Rejection::NotCanonical { .. } => "not-canonical",
-            Rejection::ScenarioHashMismatch { .. } => "scenario-hash-mismatch",
-            Rejection::PlanHashMismatch { .. } => "plan-hash-mismatch",
-            Rejection::BadScenario { .. } => "bad-scenario",
-            Rejection::BadPlan { .. } => "bad-plan",
-            Rejection::PlanScenarioMismatch { .. } => "plan-scenario-mismatch",
-            Rejection::Inconsistent { .. } => "inconsistent",
-            Rejection::UnknownKey { .. } => "unknown-key",
-            Rejection::KeyIdMismatch { .. } => "key-id-mismatch",
-            Rejection::BadSignature { .. } => "bad-signature",
-            Rejection::SideConditionMismatch { .. } => "side-condition-mismatch",
-            Rejection::BadEvidence { .. } => "bad-evidence",
-            Rejection::PolicyViolation { .. } => "policy-violation",
-            Rejection::WitnessRejected { .. } => "witness-rejected",
-        }
-    }
-}
-
-impl fmt::Display for Rejection {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Rejection::Syntax { detail } => write!(f, "not strict JSON: {detail}"),
-            Rejection::DuplicateKey { key, path } => {
-                let at = if path.is_empty() {
-                    "the top level"
-                } else {
-                    path
-                };
-                write!(
-                    f,
-                    "duplicate key {key:?} at {at}: the file can be read two ways"
-                )
-            }
-            Rejection::BadFormat { found } => {
-                write!(
-                    f,
-                    "not a {CERTIFICATE_FORMAT} or {CERTIFICATE_FORMAT_V1} certificate: {found}"
-                )
-            }
-            Rejection::MissingSignature => write!(f, "no `signature` member"),
-            Rejection::UnknownField { path } => write!(f, "unknown field {path}"),
-            Rejection::BadField { path, detail } => write!(f, "{path}: {detail}"),
-            Rejection::UnsupportedAlgorithm { alg } => {
-                write!(
-                    f,
-                    "signature.alg {alg:?} is not supported (only {SIGNATURE_ALG:?})"
-                )
-            }
-            Rejection::MalformedSignature { detail } => {
-                write!(f, "malformed signature.value: {detail}")
-            }
-            Rejection::NotCanonical { detail } => {
-                write!(f, "the body has no canonical JSON form: {detail}")
-            }
-            Rejection::ScenarioHashMismatch { recorded, computed } => write!(
-                f,
-                "scenario.sha256 is {recorded} but the embedded scenario hashes to {computed}"
-            ),
-            Rejection::PlanHashMismatch { recorded, computed } => {
-                write!(
-                    f,
-                    "plan.sha256 is {recorded} but the embedded plan hashes to {computed}"
-                )
-            }
-            Rejection::BadScenario { detail } => {
-                write!(f, "the embedded scenario is invalid: {detail}")
-            }
-            Rejection::BadPlan { detail } => write!(f, "the embedded plan is invalid: {detail}"),
-            Rejection::PlanScenarioMismatch { detail } => {
-                write!(
-                    f,
-                    "the embedded plan does not fit the embedded scenario: {detail}"
-                )
-            }
-            Rejection::Inconsistent { what } => write!(f, "inconsistent certificate: {what}"),
-            Rejection::UnknownKey { key_id } => {
-                write!(f, "signed by a key not given to verify (key_id {key_id})")
-            }
-            Rejection::KeyIdMismatch { recorded, actual } => write!(
-                f,
-                "signature.key_id is {recorded} but the signature is by the given key {actual}"
-            ),
-            Rejection::BadSignature { key_id } => {
-                write!(
-                    f,
-                    "bad signature: the body does not verify under key {key_id}"
-                )
-            }
-            Rejection::SideConditionMismatch { detail } => write!(
-                f,
-                "side_conditions differ from those recomputed from the scenario and plan: {detail}"
-            ),
-            Rejection::BadEvidence { detail } => write!(f, "evidence labels: {detail}"),
-            Rejection::PolicyViolation { detail } => {
-                write!(f, "authentic, but the policy is not met: {detail}")
-            }
-            Rejection::WitnessRejected { obligation, detail } => {
-                write!(
-                    f,
-                    "obligation {obligation}: witness re-check failed: {detail}"
-                )
-            }
-        }
-    }
-}
-
-impl std::error::Error for Rejection {}
 
 /// What the witness re-check said about an authentic, consistent certificate.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -641,7 +519,7 @@ pub fn verify_text(
         });
     }
     if let Some(spki) = &signature.spki_sha256 {
-        let actual = super::keys::spki_key_id(verifier);
+        let actual = super::key_id::spki_key_id(verifier);
         if *spki != actual {
             return Err(Rejection::KeyIdMismatch {
                 recorded: crate::term::sanitize(spki),

@@ -251,31 +251,6 @@ pub struct ObligationResult {
     pub work: u64,
 }
 
-impl ObligationResult {
-    /// The result as JSON: `id`, `kind`, `agents`, `window`, `verdict`,
-    /// `slabs`, `work`, and `witness` (certified), `counterexample` (refuted) or
-    /// `unresolved` (inconclusive). The element of `obligations` in
-    /// `tubecert check --format json` (documented in `cli::check`).
-    pub fn to_json(&self) -> serde_json::Value {
-        let mut v = serde_json::json!({
-            "id": self.obligation.id,
-            "kind": self.obligation.kind.name(),
-            "agents": self.obligation.agents,
-            "window": self.obligation.window,
-            "verdict": self.verdict.name(),
-            "slabs": self.slabs,
-            "work": self.work,
-        });
-        let (key, detail) = match &self.verdict {
-            Verdict::Certified(w) => ("witness", serde_json::to_value(w)),
-            Verdict::Refuted(c) => ("counterexample", serde_json::to_value(c)),
-            Verdict::Inconclusive(w) => ("unresolved", serde_json::to_value(w)),
-        };
-        v[key] = detail.expect("verdict data are finite numbers and strings");
-        v
-    }
-}
-
 /// Overall outcome: refuted if any obligation is, else inconclusive if any
 /// is, else certified.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

@@ -92,55 +92,22 @@ pub struct SideConditions {
     pub sampling: Option<SamplingCondition>,
 }
 
-/// Each side condition of `all` as a test case: `(name, status, message)`
-/// with names `side/<agent>/input` and `side/<agent>/sampling` (only the
-/// conditions that apply; the wall speed is a bound, not a condition).
-pub fn cases(all: &[SideConditions]) -> Vec<(String, Status, String)> {
-    let mut out = Vec::new();
-    for s in all {
-        if let Some(i) = &s.input {
-            out.push((
-                format!("side/{}/input", s.agent),
-                i.status,
-                format!(
-                    "input bound g_min*u = {:e} (lower bound) against drift + disturbance + wall speed = {:e} (upper bound)",
-                    i.available, i.needed
-                ),
-            ));
-        }
-        if let Some(h) = &s.sampling {
-            out.push((
-                format!("side/{}/sampling", s.agent),
-                h.status,
-                format!(
-                    "sample period h = {:e} s against the limit w_min^2/(8 g_max kappa) = {:e} s",
-                    h.sample_period, h.limit
-                ),
-            ));
-        }
-    }
-    out
-}
-
-/// The worst status of all side conditions.
+/// The worst status of all side conditions: fails, then undecided, then
+/// holds.
 pub fn worst(all: &[SideConditions]) -> Status {
-    cases(all)
-        .iter()
-        .map(|c| c.1)
+    all.iter()
+        .flat_map(|s| {
+            [
+                s.input.as_ref().map(|i| i.status),
+                s.sampling.as_ref().map(|h| h.status),
+            ]
+        })
+        .flatten()
         .fold(Status::Holds, |w, s| match (w, s) {
             (Status::Fails, _) | (_, Status::Fails) => Status::Fails,
             (Status::Undecided, _) | (_, Status::Undecided) => Status::Undecided,
             _ => Status::Holds,
         })
-}
-
-/// One line per side condition that does not hold, for people.
-pub fn failing_lines(all: &[SideConditions]) -> Vec<String> {
-    cases(all)
-        .into_iter()
-        .filter(|c| c.1 != Status::Holds)
-        .map(|(n, st, m)| format!("{} {}: {m}", crate::term::sanitize(&n), st.name()))
-        .collect()
 }
 
 /// Rigorous upper bound of `sup_t |dγ/dt|` over every bound of the tube.

@@ -123,7 +123,7 @@ pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
             ", worst settled margin {m:.4} ({a})"
         ))
     ));
-    for line in crate::check::side::failing_lines(&issued.check.side_conditions) {
+    for line in crate::explain::failing_lines(&issued.check.side_conditions) {
         out.push(format!("  {line}"));
     }
     out.push(format!(

@@ -388,7 +388,7 @@ pub fn junit_suite(
             outcome,
         ));
     }
-    for (name, status, msg) in crate::check::side::cases(&report.side_conditions) {
+    for (name, status, msg) in crate::explain::side_cases(&report.side_conditions) {
         let outcome = if status == Status::Holds {
             junit::Outcome::Passed
         } else {

@@ -21,7 +21,9 @@
 //! `lower[k]` / `upper[k]` are the Bernstein coefficients of dimension `k` on
 //! `[t0, t1]`, of any degree `0 ..= MAX_DEGREE` (lower and upper may differ).
 
-use std::path::Path;
+mod file;
+
+pub use file::MAX_PLAN_BYTES;
 
 use serde::{Deserialize, Serialize};
 
@@ -33,9 +35,6 @@ pub const PLAN_FORMAT: &str = "tubecert-plan/v1";
 
 /// JSON Schema of the plan format (`tubecert schema plan`).
 pub const SCHEMA: &str = include_str!("plan.schema.json");
-
-/// Largest plan file accepted, in bytes.
-pub const MAX_PLAN_BYTES: usize = crate::json::MAX_JSON_BYTES;
 
 /// A plan: the tubes and how they were negotiated.
 ///
@@ -225,21 +224,6 @@ fn read_raw<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, PlanError> 
     })
 }
 
-/// [`RawPlan`] with the negotiation log skipped (any JSON value).
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawPlanSkippingLog {
-    format: String,
-    scenario: String,
-    #[serde(default)]
-    scenario_sha256: Option<String>,
-    horizon: f64,
-    #[serde(deserialize_with = "tubes")]
-    tubes: Vec<RawTube>,
-    #[serde(default, rename = "negotiation")]
-    _negotiation: Option<serde::de::IgnoredAny>,
-}
-
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTube {
@@ -391,49 +375,9 @@ impl Plan {
         self.tubes.iter().find(|t| t.agent() == agent)
     }
 
-    /// Reads and parses a plan file (no scenario check; see [`Plan::validate_against`]).
-    pub fn load(path: &Path) -> Result<Plan, PlanError> {
-        let io = |source| PlanError::Io {
-            path: path.display().to_string(),
-            source,
-        };
-        let bytes = match crate::input::read_bytes(path, MAX_PLAN_BYTES as u64) {
-            Ok(b) => b,
-            Err(crate::input::ReadError::Io { source, .. }) => return Err(io(source)),
-            // The caller names the file: the reason alone.
-            Err(e) => return Err(invalid("", e.reason())),
-        };
-        let text = std::str::from_utf8(&bytes).map_err(|e| {
-            invalid(
-                "",
-                format!(
-                    "not UTF-8 text (invalid byte at offset {})",
-                    e.valid_up_to()
-                ),
-            )
-        })?;
-        Plan::from_json_str(text)
-    }
-
     /// Parses plan JSON, checking every structural rule.
     pub fn from_json_str(text: &str) -> Result<Plan, PlanError> {
         Plan::from_raw(read_raw(text)?)
-    }
-
-    /// [`Plan::from_json_str`] with the negotiation log skipped unread (the
-    /// plan has none; every other rule is checked): for a reader that reads
-    /// the log its own way, such as the report, so that a long log costs no
-    /// typed copy.
-    pub fn from_json_str_without_log(text: &str) -> Result<Plan, PlanError> {
-        let raw: RawPlanSkippingLog = read_raw(text)?;
-        Plan::from_raw(RawPlan {
-            format: raw.format,
-            scenario: raw.scenario,
-            scenario_sha256: raw.scenario_sha256,
-            horizon: raw.horizon,
-            tubes: raw.tubes,
-            negotiation: None,
-        })
     }
 
     /// Builds a plan from an already parsed JSON value (e.g. one embedded in a
@@ -573,18 +517,5 @@ impl Plan {
             negotiation: self.negotiation.clone(),
         };
         serde_json::to_value(raw).expect("plan numbers are finite")
-    }
-
-    /// Pretty JSON text (shortest round-trip numbers).
-    pub fn to_json_string(&self) -> String {
-        let mut s =
-            serde_json::to_string_pretty(&self.to_json_value()).expect("a JSON value serialises");
-        s.push('\n');
-        s
-    }
-
-    /// Writes the plan to `path`.
-    pub fn save(&self, path: &Path) -> std::io::Result<()> {
-        std::fs::write(path, self.to_json_string())
     }
 }

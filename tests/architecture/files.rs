@@ -377,8 +377,8 @@ pub const TEXT_TRAITS: &[&str] = &["Display", "Error"];
 /// impl's file, names a file of the reach):
 /// - an inherent impl of a type of the reach, with a function the reach
 ///   may call: a method call `.name(` anywhere in the reach (it does not
-///   name the file that holds the method), or a path ending in
-///   `Type::name` or `Self::name`;
+///   name the file that holds the method), a path ending in `Type::name`,
+///   or `Self::name` inside a reached impl of the type;
 /// - a trait impl for a type of the reach, unless the trait is one of
 ///   [`TEXT_TRAITS`] or is defined outside the reach (trusted code cannot
 ///   name it, so cannot call it);
@@ -392,11 +392,21 @@ pub fn impl_violations(krate: &Crate, reach: &BTreeSet<String>) -> Vec<String> {
         .iter()
         .flat_map(|r| krate.files[r].facts.paths.iter().map(|(_, p)| p))
         .collect();
+    // `Self::name` inside a reached impl of the type
+    let self_paths: BTreeSet<(String, &String)> = reach
+        .iter()
+        .flat_map(|r| &krate.files[r].facts.impls)
+        .flat_map(|i| {
+            let ty = i.self_type.last().cloned().unwrap_or_default();
+            i.self_paths.iter().map(move |n| (ty.clone(), n))
+        })
+        .collect();
     let called = |ty: &str, name: &String| {
         calls.contains(name)
+            || self_paths.contains(&(ty.to_string(), name))
             || paths.iter().any(|p| {
                 let n = p.len();
-                n >= 2 && p[n - 1] == *name && (p[n - 2] == ty || p[n - 2] == "Self")
+                n >= 2 && p[n - 1] == *name && p[n - 2] == ty
             })
     };
     let mut v = Vec::new();

@@ -254,6 +254,8 @@ pub struct Impl {
     pub blanket: bool,
     /// The functions the block defines.
     pub fns: Vec<String>,
+    /// The names its body reaches as `Self::name`.
+    pub self_paths: BTreeSet<String>,
 }
 
 /// What one file declares, imports and names.
@@ -723,7 +725,15 @@ fn impl_block(head: &[Tok], body: &[Tok]) -> Impl {
             _ => {}
         }
     }
+    let self_paths = body
+        .windows(3)
+        .filter_map(|w| match (&w[0], &w[1], &w[2]) {
+            (Tok::Ident(s), Tok::Colons, Tok::Ident(n)) if s == "Self" => Some(n.clone()),
+            _ => None,
+        })
+        .collect();
     Impl {
+        self_paths,
         trait_path: trait_part.map(path_outside),
         blanket: self_type.len() == 1 && generics.contains(&self_type[0]),
         self_type,

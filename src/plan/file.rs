@@ -1,0 +1,82 @@
+//! Plan files: reading one from disk (capped, UTF-8) and writing one, and
+//! the reading for the report, which skips the negotiation log. The strict
+//! reading of a plan's text is [`super::Plan::from_json_str`].
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use super::{invalid, read_raw, Plan, PlanError, RawPlan, RawTube};
+
+/// Largest plan file accepted, in bytes.
+pub const MAX_PLAN_BYTES: usize = crate::json::MAX_JSON_BYTES;
+
+/// [`RawPlan`] with the negotiation log skipped (any JSON value).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPlanSkippingLog {
+    format: String,
+    scenario: String,
+    #[serde(default)]
+    scenario_sha256: Option<String>,
+    horizon: f64,
+    #[serde(deserialize_with = "super::tubes")]
+    tubes: Vec<RawTube>,
+    #[serde(default, rename = "negotiation")]
+    _negotiation: Option<serde::de::IgnoredAny>,
+}
+
+impl Plan {
+    /// Reads and parses a plan file (no scenario check; see [`Plan::validate_against`]).
+    pub fn load(path: &Path) -> Result<Plan, PlanError> {
+        let io = |source| PlanError::Io {
+            path: path.display().to_string(),
+            source,
+        };
+        let bytes = match crate::input::read_bytes(path, MAX_PLAN_BYTES as u64) {
+            Ok(b) => b,
+            Err(crate::input::ReadError::Io { source, .. }) => return Err(io(source)),
+            // The caller names the file: the reason alone.
+            Err(e) => return Err(invalid("", e.reason())),
+        };
+        let text = std::str::from_utf8(&bytes).map_err(|e| {
+            invalid(
+                "",
+                format!(
+                    "not UTF-8 text (invalid byte at offset {})",
+                    e.valid_up_to()
+                ),
+            )
+        })?;
+        Plan::from_json_str(text)
+    }
+
+    /// [`Plan::from_json_str`] with the negotiation log skipped unread (the
+    /// plan has none; every other rule is checked): for a reader that reads
+    /// the log its own way, such as the report, so that a long log costs no
+    /// typed copy.
+    pub fn from_json_str_without_log(text: &str) -> Result<Plan, PlanError> {
+        let raw: RawPlanSkippingLog = read_raw(text)?;
+        Plan::from_raw(RawPlan {
+            format: raw.format,
+            scenario: raw.scenario,
+            scenario_sha256: raw.scenario_sha256,
+            horizon: raw.horizon,
+            tubes: raw.tubes,
+            negotiation: None,
+        })
+    }
+
+    /// Pretty JSON text (shortest round-trip numbers).
+    pub fn to_json_string(&self) -> String {
+        let mut s =
+            serde_json::to_string_pretty(&self.to_json_value()).expect("a JSON value serialises");
+        s.push('\n');
+        s
+    }
+
+    /// Writes the plan to `path`.
+    pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        std::fs::write(path, self.to_json_string())
+    }
+}
