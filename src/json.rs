@@ -41,7 +41,8 @@ pub enum StrictJsonError {
     /// The input is longer than `limit` bytes.
     #[error("JSON input is larger than {limit} bytes")]
     TooLarge {
-        /// The byte limit, [`MAX_JSON_BYTES`].
+        /// The byte limit ([`MAX_JSON_BYTES`] unless the reader's format
+        /// allows more).
         limit: usize,
     },
     /// Arrays and objects are nested deeper than `limit`.
@@ -145,7 +146,18 @@ fn only_json(e: TranscodeError<std::convert::Infallible>) -> StrictJsonError {
 /// Reads one document strictly (the rules of [`parse_strict`]) into `sink`,
 /// value by value.
 pub fn transcode_strict<S: Sink>(text: &str, sink: &mut S) -> Result<(), TranscodeError<S::Error>> {
-    check_size(text.len()).map_err(TranscodeError::Json)?;
+    transcode_strict_within(text, sink, MAX_JSON_BYTES)
+}
+
+/// [`transcode_strict`] with another size limit than [`MAX_JSON_BYTES`] (at
+/// most 4 GiB: key offsets are `u32`), for a reader whose format allows
+/// larger documents (a plan for many agents).
+pub fn transcode_strict_within<S: Sink>(
+    text: &str,
+    sink: &mut S,
+    limit: usize,
+) -> Result<(), TranscodeError<S::Error>> {
+    check_size_within(text.len(), limit.min(u32::MAX as usize)).map_err(TranscodeError::Json)?;
     if text.starts_with('\u{feff}') {
         return Err(TranscodeError::Json(StrictJsonError::Bom));
     }
@@ -247,7 +259,12 @@ impl Sink for ValueSink {
 /// its duplicate. The duplicate reported is the same: the key whose second
 /// occurrence comes first.
 pub fn check_strict(text: &str) -> Result<(), StrictJsonError> {
-    transcode_strict(text, &mut KeysSink::default()).map_err(only_json)
+    check_strict_within(text, MAX_JSON_BYTES)
+}
+
+/// [`check_strict`] with another size limit ([`transcode_strict_within`]).
+pub fn check_strict_within(text: &str, limit: usize) -> Result<(), StrictJsonError> {
+    transcode_strict_within(text, &mut KeysSink::default(), limit).map_err(only_json)
 }
 
 /// [`check_strict`] for raw bytes, with the rules of [`parse_strict_bytes`].
@@ -285,7 +302,15 @@ pub enum ReadError {
 /// correctly rounded `f64`). What the typed pass allocates is the type's
 /// own: readers bound their lists where the format has a limit.
 pub fn read_strict<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ReadError> {
-    check_strict(text).map_err(ReadError::Strict)?;
+    read_strict_within(text, MAX_JSON_BYTES)
+}
+
+/// [`read_strict`] with another size limit ([`transcode_strict_within`]).
+pub fn read_strict_within<T: serde::de::DeserializeOwned>(
+    text: &str,
+    limit: usize,
+) -> Result<T, ReadError> {
+    check_strict_within(text, limit).map_err(ReadError::Strict)?;
     let mut de = serde_json::Deserializer::from_str(text);
     let value: T = serde_path_to_error::deserialize(&mut de).map_err(ReadError::Typed)?;
     // `check_strict` has seen the document end; this only confirms it.
@@ -325,7 +350,8 @@ impl KeySet {
 
     fn insert(&mut self, key: &str) {
         self.text.push_str(key);
-        // The text is at most MAX_JSON_BYTES long, and unescaping shortens.
+        // The text is at most u32::MAX bytes long (transcode_strict_within),
+        // and unescaping shortens.
         self.ends
             .push(u32::try_from(self.text.len()).unwrap_or(u32::MAX));
     }
@@ -417,10 +443,12 @@ pub fn parse_strict_bytes(bytes: &[u8]) -> Result<Value, StrictJsonError> {
 }
 
 fn check_size(len: usize) -> Result<(), StrictJsonError> {
-    if len > MAX_JSON_BYTES {
-        return Err(StrictJsonError::TooLarge {
-            limit: MAX_JSON_BYTES,
-        });
+    check_size_within(len, MAX_JSON_BYTES)
+}
+
+fn check_size_within(len: usize, limit: usize) -> Result<(), StrictJsonError> {
+    if len > limit {
+        return Err(StrictJsonError::TooLarge { limit });
     }
     Ok(())
 }

@@ -12,7 +12,7 @@
 //! ([`cert::obligations`]) and [`check`] reach through their paths, counted
 //! in code lines (no blank lines, comments or unit tests).
 //! `tests/architecture.rs` computes it — how a path names a file is
-//! documented there — prints the file list, fails above its budget of 8,995
+//! documented there — prints the file list, fails above its budget of 9,046
 //! code lines (lowered as the core shrinks; the target is 6,000), and fails
 //! when this table or that budget is not its figures
 //! (`cargo test --release --test architecture -- --nocapture`):
@@ -26,13 +26,13 @@
 //! | `geometry` | 4 | 466 |
 //! | `input` | 2 | 146 |
 //! | `interval` | 2 | 326 |
-//! | `json` | 1 | 444 |
-//! | `plan` | 1 | 390 |
+//! | `json` | 1 | 461 |
+//! | `plan` | 1 | 397 |
 //! | `poly` | 1 | 227 |
 //! | `scenario` | 6 | 2,300 |
-//! | `term` | 1 | 30 |
+//! | `term` | 1 | 57 |
 //! | `tube` | 1 | 224 |
-//! | **total** | **38** | **8,995** |
+//! | **total** | **38** | **9,046** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the
@@ -76,10 +76,13 @@ pub mod json;
 pub mod junit;
 pub mod negotiate;
 pub mod nonfinite;
+pub mod output;
 pub mod pipeline;
 pub mod plan;
 pub mod poly;
+pub mod progress;
 pub mod proofs;
+pub mod quality;
 pub mod report;
 pub mod scenario;
 pub mod synth;

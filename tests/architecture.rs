@@ -529,19 +529,12 @@ fn a_clean_stack_passes() {
 const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check/mod.rs"];
 
 /// The most code lines the trusted core may have (issue 23).
-const TRUSTED_BUDGET: usize = 8_995;
+const TRUSTED_BUDGET: usize = 9_046;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any
 /// other circle, and on an entry that is no longer a circle (remove it).
 const ALLOWED_CIRCLES: &[&[&str]] = &[
-    // report (engineer R): claims_text ↔ html ↔ plot ↔ view.
-    &[
-        "report/claims_text.rs",
-        "report/html.rs",
-        "report/plot.rs",
-        "report/view.rs",
-    ],
     // scenario (engineer T): model ↔ raw ↔ validate.
     &[
         "scenario/model.rs",

@@ -5,6 +5,7 @@
 
 use serde_json::Value;
 
+use super::annotate::Anchor;
 use super::Exit;
 use crate::cert::model::{CertificateBody, CertificateVerdict, ObligationVerdict};
 use crate::junit::{Case, Outcome};
@@ -20,20 +21,15 @@ pub(crate) fn exit_of(v: CertificateVerdict) -> Exit {
     }
 }
 
-/// What a test case is about, for the annotation's line.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Anchor {
-    /// The file as a whole.
-    File,
-    /// An agent, by name.
-    Agent(String),
-    /// An obstacle, by name.
-    Obstacle(String),
-}
-
 /// The test cases of a certificate body: one per obligation, per side
-/// condition and per agent of the campaign, each with its anchor.
-pub fn certificate_cases(command: &str, body: &CertificateBody) -> Vec<(Case, Anchor)> {
+/// condition and per agent of the campaign, each with its anchor; a
+/// falsified agent's message ends with its replay command from `replays`
+/// (by agent), and a campaign of no case is a skipped case `campaign/cases`.
+pub fn certificate_cases(
+    command: &str,
+    body: &CertificateBody,
+    replays: &std::collections::BTreeMap<String, String>,
+) -> Vec<(Case, Anchor)> {
     let mut out = Vec::new();
     for o in &body.obligations {
         let outcome = match o.verdict {
@@ -96,13 +92,29 @@ pub fn certificate_cases(command: &str, body: &CertificateBody) -> Vec<(Case, An
         let plural = crate::falsify::report::plural;
         let outcome = if failures > 0 {
             let first = a.get("first_failure").cloned().unwrap_or(Value::Null);
+            let shrunk = body
+                .falsification
+                .counterexamples
+                .iter()
+                .find(|c| c.get("agent").and_then(Value::as_str) == Some(agent))
+                .and_then(|c| c.get("violation"))
+                .map_or(String::new(), |v| {
+                    format!(
+                        "; shrunk: component {} leaves at t = {} s",
+                        v.get("dim").map_or("?".into(), Value::to_string),
+                        v.get("t").map_or("?".into(), Value::to_string)
+                    )
+                });
             Outcome::Failure {
                 kind: "falsified".into(),
                 message: format!(
-                    "{agent}: {failures} of {cases} {} left the tube; first: case {} at t = {} s",
+                    "{agent}: {failures} of {cases} {} left the tube; first: case {} at t = {} s{shrunk}{}",
                     plural(cases, "case"),
                     first.get("case").map_or("?".into(), Value::to_string),
                     first.get("t").map_or("?".into(), Value::to_string),
+                    replays
+                        .get(agent)
+                        .map_or(String::new(), |r| format!("; replay: {r}"))
                 ),
                 detail: String::new(),
             }
@@ -127,6 +139,42 @@ pub fn certificate_cases(command: &str, body: &CertificateBody) -> Vec<(Case, An
                 })
         );
         out.push((case, Anchor::Agent(agent.to_string())));
+    }
+    let falsified: std::collections::BTreeSet<&str> = body
+        .falsification
+        .agents
+        .iter()
+        .filter(|a| a.get("failures").and_then(Value::as_u64).unwrap_or(0) > 0)
+        .filter_map(|a| a.get("agent").and_then(Value::as_str))
+        .collect();
+    for (agent, replay) in replays
+        .iter()
+        .filter(|(a, _)| !falsified.contains(a.as_str()))
+    {
+        // A regression that failed again, for an agent whose own cases passed.
+        let case = Case::new(
+            command,
+            "agent",
+            &format!("{agent}/regression"),
+            Outcome::Failure {
+                kind: "falsified".into(),
+                message: format!("{agent}: a regression left its tube again; replay: {replay}"),
+                detail: String::new(),
+            },
+        );
+        out.push((case, Anchor::Agent(agent.clone())));
+    }
+    if body.falsification.cases == 0 {
+        let case = Case::new(
+            command,
+            "campaign",
+            "campaign/cases",
+            Outcome::Skipped {
+                message: "no falsification case ran (--cases 0): the controller was not tested"
+                    .into(),
+            },
+        );
+        out.push((case, Anchor::File));
     }
     out
 }

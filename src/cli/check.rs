@@ -59,6 +59,10 @@
 //! `input` and `sampling` appear only when the agent has an input bound or a
 //! sample period. Witness, counterexample and window formats are those of
 //! [`crate::check`]; times are seconds, numbers shortest round-trip.
+//! `quality` holds the plan-quality figures of [`crate::quality`] (per agent
+//! the arrival and its lower bound; SoA, makespan and their ratios to the
+//! lower bounds; docs/formats.md §6); the human output prints them on one
+//! line before the summary (not with `--quiet`).
 
 use std::path::PathBuf;
 
@@ -69,6 +73,8 @@ use crate::check::{self, side::Status, CheckReport, ObligationResult, Overall, S
 use crate::junit::{self, JunitArgs};
 use crate::plan::Plan;
 use crate::scenario;
+use crate::term::{errln, outln};
+use crate::words::number;
 
 /// Arguments of `check`.
 #[derive(Debug, clap::Args)]
@@ -136,26 +142,32 @@ impl Limits {
 
 /// Runs the checker and reports.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let mut outputs = crate::output::Outputs::new();
+    outputs
+        .input("the scenario", &args.scenario)
+        .input("the plan", &args.plan);
+    args.junit.claim(&mut outputs)?;
     let scenario = match scenario::load(&args.scenario) {
         Ok(s) => s,
         Err(e) => {
             for i in e.issues() {
-                eprintln!("tubecert: {}: {i}", args.scenario.display());
+                errln!("tubecert: {}: {i}", args.scenario.display());
             }
             return Ok(Exit::BadInput);
         }
     };
-    let plan = match Plan::load(&args.plan) {
+    // A plan may be larger for a scenario of many agents (plan::max_plan_bytes).
+    let plan = match Plan::load_for(&args.plan, scenario.agents.len()) {
         Ok(p) => p,
         Err(e) => {
-            eprintln!("tubecert: {}: {e}", args.plan.display());
+            errln!("tubecert: {}: {e}", args.plan.display());
             return Ok(Exit::BadInput);
         }
     };
     let settings = match args.limits.settings() {
         Ok(s) => s,
         Err(e) => {
-            eprintln!("tubecert: {e}");
+            errln!("tubecert: {e}");
             return Ok(Exit::BadInput);
         }
     };
@@ -163,14 +175,21 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let report = match check::check(&scenario, &plan, &settings) {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("tubecert: {}: {e}", args.plan.display());
+            errln!("tubecert: {}: {e}", args.plan.display());
             return Ok(Exit::BadInput);
         }
     };
+    let quality = crate::quality::Quality::of(&scenario, &plan);
     match args.format {
-        Format::Human => print_human(&report, args.quiet),
+        Format::Human => {
+            if !args.quiet {
+                outln!("{}", quality.summary_line());
+            }
+            print_human(&report, args.quiet)
+        }
         Format::Json => {
-            let doc = to_json(&report, &scenario.name, &scenario.canonical_sha256());
+            let mut doc = to_json(&report, &scenario.name, &scenario.canonical_sha256());
+            doc["quality"] = serde_json::to_value(&quality).context("writing JSON")?;
             println!(
                 "{}",
                 serde_json::to_string_pretty(&doc).context("writing JSON")?
@@ -191,7 +210,7 @@ fn fmt_box(lo: &[f64], hi: &[f64]) -> String {
     let dims: Vec<String> = lo
         .iter()
         .zip(hi)
-        .map(|(a, b)| format!("[{a}, {b}]"))
+        .map(|(a, b)| format!("[{}, {}]", number(*a), number(*b)))
         .collect();
     dims.join(" x ")
 }
@@ -205,14 +224,19 @@ fn describe(r: &ObligationResult) -> Option<String> {
             Some(format!(
                 "REFUTED {}: at t = {} s: {}; {}",
                 r.obligation.id,
-                ce.time,
+                number(ce.time),
                 ce.reason,
                 boxes.join("; ")
             ))
         }
         Verdict::Inconclusive(w) => Some(format!(
             "INCONCLUSIVE {}: window [{}, {}] s not decided ({} slab(s) unresolved within the limits; {} slab(s), {} work units spent)",
-            r.obligation.id, w.t0, w.t1, w.count, r.slabs, r.work
+            r.obligation.id,
+            number(w.t0),
+            number(w.t1),
+            w.count,
+            r.slabs,
+            r.work
         )),
     }
 }
@@ -289,30 +313,36 @@ fn print_human(report: &CheckReport, quiet: bool) {
     if !quiet {
         for r in &report.results {
             if let Some(line) = describe(r) {
-                println!("{line}");
+                outln!("{line}");
             }
         }
         for s in &report.side_conditions {
             if let Some(i) = &s.input {
                 if i.status != Status::Holds {
-                    println!(
+                    outln!(
                         "side condition {}: input bound: g_min*u = {} vs drift + disturbance + wall speed = {} ({})",
-                        s.agent, i.available, i.needed, i.status.name()
+                        s.agent,
+                        number(i.available),
+                        number(i.needed),
+                        i.status.name()
                     );
                 }
             }
             if let Some(h) = &s.sampling {
                 if h.status != Status::Holds {
-                    println!(
+                    outln!(
                         "side condition {}: sample period {} s is not below w_min^2/(8 g_max kappa) = {} s ({})",
-                        s.agent, h.sample_period, h.limit, h.status.name()
+                        s.agent,
+                        number(h.sample_period),
+                        number(h.limit),
+                        h.status.name()
                     );
                 }
             }
         }
     }
     let (c, f, i) = counts(report);
-    println!(
+    outln!(
         "{}: {c} certified, {f} refuted, {i} inconclusive; {}: {} in bulk (pairs/broad), {} checked one by one; {} slabs; verdict {}",
         crate::words::count(report.results.len() as u64, "obligation"),
         crate::words::count(report.stats.pairs, "pair"),

@@ -37,6 +37,7 @@ use crate::cert::obligations::{FullRecheck, TrustedWitnessChecker};
 use crate::cert::policy::{Facts, Policy};
 use crate::cert::verify::{self, Rejection, Verified, WitnessChecker, WitnessOutcome};
 use crate::junit::{Case, Outcome as Case_, Suite};
+use crate::term::{errln, outln};
 
 /// Arguments of `verify`.
 #[derive(Debug, clap::Args)]
@@ -63,6 +64,15 @@ pub struct Args {
     /// Print nothing for certificates that verify as certified.
     #[arg(long)]
     pub quiet: bool,
+    /// What is checked beyond the signature and the witnesses.
+    #[command(flatten)]
+    pub checks: Checks,
+}
+
+/// The re-derivation and policy flags of `verify`, also taken by `report`
+/// (which verifies before it renders).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct Checks {
     /// Also re-derive every obligation from scratch (full search with
     /// exactly the recorded checker settings, read strictly); it must agree
     /// with the certificate.
@@ -79,7 +89,7 @@ pub struct Args {
     /// Require the embedded scenario to hash to this (64 hex digits).
     #[arg(long)]
     pub scenario_sha256: Option<String>,
-    /// Require the signer to be this key id (`sha256:…`).
+    /// Require the signer to be this key: its id (`sha256:…`) or its SPKI fingerprint (`SHA256:…`).
     #[arg(long)]
     pub signer_key_id: Option<String>,
     /// Require at least this many falsification cases for every agent.
@@ -94,7 +104,7 @@ pub struct Args {
 }
 
 /// The policy of the flags and the policy file.
-fn policy_of(args: &Args) -> anyhow::Result<Policy> {
+pub(crate) fn policy_of(args: &Checks) -> anyhow::Result<Policy> {
     let mut p = match &args.policy {
         None => Policy::default(),
         Some(path) => {
@@ -142,7 +152,7 @@ fn policy_of(args: &Args) -> anyhow::Result<Policy> {
 }
 
 /// The outcome for one file.
-enum Outcome {
+pub(crate) enum Outcome {
     Unreadable(String),
     Envelope(crate::cert::attest::AttestError),
     Rejected(Rejection),
@@ -181,9 +191,24 @@ fn looks_like_json(path: &Path) -> bool {
 
 /// Reads a certificate file as UTF-8 text, at most the JSON size limit
 /// (bytes read, not the size metadata reports).
+/// A TOML scenario given where a certificate is expected is named as such
+/// (bad input, exit 2), not rejected as a certificate of bad syntax.
 pub(crate) fn read_certificate(path: &Path) -> Result<String, String> {
     // The caller names the file: the reason alone.
-    crate::input::read_text(path, crate::json::MAX_JSON_BYTES as u64).map_err(|e| e.reason())
+    let text = crate::input::read_text(path, crate::json::MAX_JSON_BYTES as u64)
+        .map_err(|e| e.reason())?;
+    let json = matches!(text.trim_start().as_bytes().first(), Some(b'{' | b'['));
+    let toml = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+        || text.contains("tubecert-scenario/v1");
+    if !json && toml {
+        return Err(
+            "this is a scenario (TOML), not a certificate: give a certificate (`tubecert certify SCENARIO --key KEY -o CERT.json`) or its attestation; a scenario is compared with one by --scenario FILE"
+                .into(),
+        );
+    }
+    Ok(text)
 }
 
 /// Verifies every certificate and reports each.
@@ -204,11 +229,32 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     if dumping && args.certificates.len() != 1 {
         anyhow::bail!("--dump-canonical and --dump-signature take exactly one certificate");
     }
-    let policy = policy_of(&args)?;
+    let mut outputs = crate::output::Outputs::new();
+    for p in &args.certificates {
+        outputs.input("a certificate", p);
+    }
+    for p in &args.pubkeys {
+        outputs.input("a public key (--pubkey)", p);
+    }
+    if let Some(p) = &args.checks.policy {
+        outputs.input("the policy (--policy)", p);
+    }
+    if let Some(p) = &args.checks.scenario {
+        outputs.input("the scenario (--scenario)", p);
+    }
+    if let Some(p) = &args.dump_canonical {
+        outputs.claim("the signed bytes (--dump-canonical)", p)?;
+    }
+    if let Some(p) = &args.dump_signature {
+        outputs.claim("the signature (--dump-signature)", p)?;
+    }
+    args.junit.claim(&mut outputs)?;
+    let mut policy = policy_of(&args.checks)?;
     let mut keys = Vec::with_capacity(args.pubkeys.len());
     for p in &args.pubkeys {
         keys.push(keys::read_public_key(p).context("reading a --pubkey")?);
     }
+    policy.resolve_signer(&keys);
     let mut exit = Exit::Ok;
     let mut reports = Vec::new();
     let mut outcomes = Vec::new();
@@ -221,19 +267,17 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     let bytes = verify::signed_bytes(&text).map_err(|r| {
                         anyhow::anyhow!("{}: cannot dump the signed bytes: {r}", path.display())
                     })?;
-                    std::fs::write(out, bytes)
-                        .with_context(|| format!("writing {}", out.display()))?;
+                    crate::output::write(out, bytes)?;
                 }
                 if let Some(out) = &args.dump_signature {
                     let bytes = verify::signature_bytes(&text).map_err(|r| {
                         anyhow::anyhow!("{}: cannot dump the signature: {r}", path.display())
                     })?;
-                    std::fs::write(out, bytes)
-                        .with_context(|| format!("writing {}", out.display()))?;
+                    crate::output::write(out, bytes)?;
                 }
                 // An envelope's certificate must be signed by the envelope's key.
                 let trusted = signer.map_or(keys.clone(), |k| vec![k]);
-                verify_one(&text, &trusted, args.full, &policy)
+                verify_one(&text, &trusted, args.checks.full, &policy)
             }
         };
         exit = exit.worst(outcome.exit());
@@ -258,7 +302,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
 }
 
 /// Verifies one certificate's text, then applies the policy.
-fn verify_one(
+pub(crate) fn verify_one(
     text: &str,
     keys: &[ed25519_dalek::VerifyingKey],
     full: bool,
@@ -301,13 +345,13 @@ fn witness_note(w: &WitnessOutcome) -> (&'static str, String) {
 fn print_human(file: &str, outcome: &Outcome, quiet: bool, no_policy: bool) {
     use crate::term::sanitize;
     match outcome {
-        Outcome::Unreadable(e) => eprintln!("{file}: cannot read: {}", sanitize(e)),
-        Outcome::Rejected(r) => println!(
+        Outcome::Unreadable(e) => errln!("{file}: cannot read: {}", sanitize(e)),
+        Outcome::Rejected(r) => outln!(
             "{file}: REJECTED [{}]: {}",
             r.code(),
             sanitize(&r.to_string())
         ),
-        Outcome::Envelope(r) => println!(
+        Outcome::Envelope(r) => outln!(
             "{file}: REJECTED [{}]: {}",
             r.code(),
             sanitize(&r.to_string())
@@ -317,30 +361,30 @@ fn print_human(file: &str, outcome: &Outcome, quiet: bool, no_policy: bool) {
                 return;
             }
             let (_, note) = witness_note(&v.witnesses);
-            println!(
-                "{file}: verified: verdict {}, scenario {:?} (sha256 {}), plan sha256 {}, {} obligations, signed by {}, issued {}; witnesses: {}",
+            outln!(
+                "{file}: verified: verdict {}, scenario {:?} (sha256 {}), plan sha256 {}, {}, signed by {}, issued {}; witnesses: {}",
                 v.body.verdict,
                 sanitize(&v.scenario.name),
                 facts.scenario_sha256,
                 facts.plan_sha256,
-                v.body.obligations.len(),
+                crate::words::count(v.body.obligations.len() as u64, "obligation"),
                 v.key_id,
                 sanitize(&v.body.issued_at),
                 sanitize(&note)
             );
             if no_policy {
                 println!(
-                    "  no policy given; the signer chose: format {}, checker settings {} ({}), falsification (evidence, not proof) {} cases, at least {} per agent, adversary {}, seed {}{}",
+                    "  no policy given; the signer chose: format {}, checker settings {} ({}), falsification (evidence, not proof) {}, at least {} per agent, adversary {}, seed {}{}",
                     sanitize(&facts.format),
                     serde_json::to_string(&facts.settings).unwrap_or_default(),
                     if facts.settings_at_least_default { "no weaker than the defaults" } else { "WEAKER than the defaults" },
-                    facts.cases,
+                    crate::words::count(facts.cases, "case"),
                     facts.min_cases_per_agent,
                     facts.adversary.as_deref().unwrap_or("not recorded (v1)"),
                     facts.seed,
                     facts.negotiation.as_deref().map(|n| format!(", negotiation log (evidence) {n}")).unwrap_or_default()
                 );
-                println!("  bind it with --scenario FILE or --scenario-sha256 {}, --min-cases-per-agent N, --require-adversary A, --require-default-settings, or --policy FILE", facts.scenario_sha256);
+                outln!("  bind it with --scenario FILE or --scenario-sha256 {}, --min-cases-per-agent N, --require-adversary A, --require-default-settings, or --policy FILE", facts.scenario_sha256);
             }
         }
     }
@@ -449,7 +493,7 @@ fn junit_suites(outcomes: &[(String, Outcome)]) -> Vec<Suite> {
                 .properties
                 .push(("scenario".into(), v.scenario.name.clone()));
             suite.properties.push(("key_id".into(), v.key_id.clone()));
-            for (c, _) in super::cases::certificate_cases("verify", &v.body) {
+            for (c, _) in super::cases::certificate_cases("verify", &v.body, &Default::default()) {
                 suite.cases.push(c);
             }
         }

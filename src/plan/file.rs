@@ -1,4 +1,5 @@
-//! Plan files: reading one from disk (capped, UTF-8) and writing one, and
+//! Plan files: their size limits, reading one from disk (capped, UTF-8)
+//! and writing one, and
 //! the reading for the report, which skips the negotiation log. The strict
 //! reading of a plan's text is [`super::Plan::from_json_str`].
 
@@ -6,10 +7,28 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use super::{invalid, read_raw, Plan, PlanError, RawPlan, RawTube};
+use super::{
+    invalid, read_raw, read_raw_within, Plan, PlanError, RawPlan, RawTube, MAX_PLAN_BYTES,
+};
 
-/// Largest plan file accepted, in bytes.
-pub const MAX_PLAN_BYTES: usize = crate::json::MAX_JSON_BYTES;
+/// What a plan may add per agent of its scenario above [`MAX_PLAN_BYTES`]:
+/// 1 MiB, some 2,500 segments of a 2-D linear tube as `plan` writes them.
+pub const PLAN_BYTES_PER_AGENT: usize = 1 << 20;
+
+/// Largest plan file accepted at all, in bytes (1 GiB): reading is linear
+/// in the file (no tree; lists bounded while read), so a hostile plan costs
+/// a few times this at most.
+pub const MAX_PLAN_BYTES_CAP: usize = 1 << 30;
+
+/// Largest plan file accepted for a scenario of `agents` agents:
+/// `agents ×` [`PLAN_BYTES_PER_AGENT`], at least [`MAX_PLAN_BYTES`] and at
+/// most [`MAX_PLAN_BYTES_CAP`] (a plan of 1,000 agents may have 1,000 MiB:
+/// 10⁶ imported trajectory segments fit).
+pub fn max_plan_bytes(agents: usize) -> usize {
+    agents
+        .saturating_mul(PLAN_BYTES_PER_AGENT)
+        .clamp(MAX_PLAN_BYTES, MAX_PLAN_BYTES_CAP)
+}
 
 /// [`RawPlan`] with the negotiation log skipped (any JSON value).
 #[derive(Deserialize)]
@@ -27,13 +46,24 @@ struct RawPlanSkippingLog {
 }
 
 impl Plan {
-    /// Reads and parses a plan file (no scenario check; see [`Plan::validate_against`]).
+    /// Reads and parses a plan file of at most [`MAX_PLAN_BYTES`] (no
+    /// scenario check; see [`Plan::validate_against`]).
     pub fn load(path: &Path) -> Result<Plan, PlanError> {
+        Plan::load_within(path, MAX_PLAN_BYTES)
+    }
+
+    /// [`Plan::load`] for a scenario of `agents` agents: the file may have
+    /// up to [`max_plan_bytes`]`(agents)` (no scenario check either).
+    pub fn load_for(path: &Path, agents: usize) -> Result<Plan, PlanError> {
+        Plan::load_within(path, max_plan_bytes(agents))
+    }
+
+    fn load_within(path: &Path, limit: usize) -> Result<Plan, PlanError> {
         let io = |source| PlanError::Io {
             path: path.display().to_string(),
             source,
         };
-        let bytes = match crate::input::read_bytes(path, MAX_PLAN_BYTES as u64) {
+        let bytes = match crate::input::read_bytes(path, limit as u64) {
             Ok(b) => b,
             Err(crate::input::ReadError::Io { source, .. }) => return Err(io(source)),
             // The caller names the file: the reason alone.
@@ -48,7 +78,7 @@ impl Plan {
                 ),
             )
         })?;
-        Plan::from_json_str(text)
+        Plan::from_raw(read_raw_within(text, limit)?)
     }
 
     /// [`Plan::from_json_str`] with the negotiation log skipped unread (the

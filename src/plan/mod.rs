@@ -23,7 +23,7 @@
 
 mod file;
 
-pub use file::MAX_PLAN_BYTES;
+pub use file::{max_plan_bytes, MAX_PLAN_BYTES_CAP, PLAN_BYTES_PER_AGENT};
 
 use serde::{Deserialize, Serialize};
 
@@ -35,6 +35,10 @@ pub const PLAN_FORMAT: &str = "tubecert-plan/v1";
 
 /// JSON Schema of the plan format (`tubecert schema plan`).
 pub const SCHEMA: &str = include_str!("plan.schema.json");
+
+/// Largest plan file accepted without a scenario, and for a scenario of at
+/// most 64 agents, in bytes (64 MiB); larger plans: [`max_plan_bytes`].
+pub const MAX_PLAN_BYTES: usize = crate::json::MAX_JSON_BYTES;
 
 /// A plan: the tubes and how they were negotiated.
 ///
@@ -213,7 +217,15 @@ struct RawPlan {
 /// Strict JSON, read straight from the text (no tree), with the path of a
 /// typed error.
 fn read_raw<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, PlanError> {
-    crate::json::read_strict(text).map_err(|e| match e {
+    read_raw_within(text, MAX_PLAN_BYTES)
+}
+
+/// [`read_raw`] of text of at most `limit` bytes.
+fn read_raw_within<T: serde::de::DeserializeOwned>(
+    text: &str,
+    limit: usize,
+) -> Result<T, PlanError> {
+    crate::json::read_strict_within(text, limit).map_err(|e| match e {
         crate::json::ReadError::Strict(e) => {
             invalid("", crate::scenario::friendly(&format!("JSON error: {e}")))
         }
