@@ -6,25 +6,38 @@
 //! tube-following controller, and signed JSON certificates.
 //!
 //! ## Trust model
-//! The trusted path is small and never believes the producers:
+//! The trusted path is small and never believes the producers. Its core is
+//! what an auditor must read to believe a certificate: every file that
+//! [`cert::verify`], the witness checker it runs with
+//! ([`cert::obligations`]) and [`check`] reach through their paths, counted
+//! in code lines (no blank lines, comments or unit tests).
+//! `tests/architecture.rs` computes it — how a path names a file is
+//! documented there — prints the file list, fails above its budget of 9,046
+//! code lines (lowered as the core shrinks; the target is 6,000), and fails
+//! when this table or that budget is not its figures
+//! (`cargo test --release --test architecture -- --nocapture`):
 //!
-//! | module | role |
-//! |---|---|
-//! | [`interval`] | outward-rounded interval arithmetic (TRUSTED) |
-//! | [`poly`] | Bernstein polynomials with interval coefficients (TRUSTED) |
-//! | [`tube`] | tubes as contiguous Bernstein segments (TRUSTED) |
-//! | [`check`] | obligations by branch-and-bound (TRUSTED) |
-//! | [`cert`] | certificate format, signing, keys; verification: signature, hashes, witness re-check (TRUSTED) |
-//! | [`canonical`] | RFC 8785 canonical JSON and SHA-256 (TRUSTED) |
-//! | [`json`] | the strict JSON reader (TRUSTED) |
-//! | [`plan`] | the plan format and its strict reader (TRUSTED) |
+//! <!-- trusted-core:begin -->
+//! | module | files | code lines |
+//! |---|---|---|
+//! | `canonical` | 3 | 655 |
+//! | `cert` | 5 | 1,441 |
+//! | `check` | 11 | 2,346 |
+//! | `geometry` | 4 | 466 |
+//! | `input` | 2 | 146 |
+//! | `interval` | 2 | 326 |
+//! | `json` | 1 | 461 |
+//! | `plan` | 1 | 397 |
+//! | `poly` | 1 | 227 |
+//! | `scenario` | 6 | 2,300 |
+//! | `term` | 1 | 57 |
+//! | `tube` | 1 | 224 |
+//! | **total** | **38** | **9,046** |
+//! <!-- trusted-core:end -->
 //!
-//! About 7,300 lines with their unit tests (interval 550, poly 344, tube
-//! 397, check 2,526, cert 2,032, canonical 508, json 488, plan 484;
-//! `cargo test --release --test architecture -- --nocapture` prints the
-//! current count). [`geometry`] (shape types) and [`scenario`] are the
-//! validated input the trusted path reads; their floating-point helpers are
-//! advice that the checker re-proves.
+//! [`geometry`] (shape types) and [`scenario`] are the validated input the
+//! trusted path reads; their floating-point helpers are advice that the
+//! checker re-proves.
 //!
 //! Producers — synthesis, negotiation, the controller, falsification — may use
 //! floating point, heuristics and solvers; every safety claim is
@@ -53,6 +66,7 @@ pub mod cert;
 pub mod check;
 pub mod cli;
 pub mod control;
+pub mod explain;
 pub mod falsify;
 pub mod geometry;
 pub mod import;

@@ -36,9 +36,9 @@
 //! | `format` | [`CERTIFICATE_FORMAT`] (v2) or [`CERTIFICATE_FORMAT_V1`]; anything else is rejected before any other check |
 //! | `tool.name`, `tool.version` | the program that issued it (`tubecert`, its crate version) |
 //! | `issued_at` | RFC 3339 UTC with whole seconds, `YYYY-MM-DDTHH:MM:SSZ`; from `SOURCE_DATE_EPOCH` when set ([`crate::cert::time`]) |
-//! | `scenario.content` | the normalised scenario, [`Scenario::to_json_value`]: every default explicit |
-//! | `scenario.sha256` | lower-case hex SHA-256 of the canonical JSON of `scenario.content` (= [`Scenario::canonical_sha256`]) |
-//! | `plan.content` | the plan checked, [`Plan::to_json_value`] (`tubecert-plan/v1`) |
+//! | `scenario.content` | the normalised scenario, [`crate::scenario::Scenario::to_json_value`]: every default explicit |
+//! | `scenario.sha256` | lower-case hex SHA-256 of the canonical JSON of `scenario.content` (= [`crate::scenario::Scenario::canonical_sha256`]) |
+//! | `plan.content` | the plan checked, [`crate::plan::Plan::to_json_value`] (`tubecert-plan/v1`) |
 //! | `plan.sha256` | lower-case hex SHA-256 of the canonical JSON of `plan.content` |
 //! | `checker.settings` | the checker's settings `{max_depth, min_slab, max_slabs, max_work, conflict_resolution}` (`check::Settings`; `max_work` is the work budget per obligation, v2 only), as the checker writes them; read strictly by `verify` |
 //! | `obligations[]` | one [`ObligationRecord`] per obligation: `id` (e.g. `obstacle/robot-1/pillar`), `kind` (`wellformed`, `max-width`, `start`, `window`, `reach-stay`, `arena`, `obstacle`, `pair`), `agents` involved, `verdict` (`certified` / `refuted` / `inconclusive`), `detail` (counterexample or window, checker-defined), `witness` (what lets `verify` re-check the claim without search, checker-defined) |
@@ -64,8 +64,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::plan::Plan;
-use crate::scenario::Scenario;
+pub use super::body::{default_seed, BodyError};
 
 /// The format tag of the certificates `certify` writes.
 pub const CERTIFICATE_FORMAT: &str = CERTIFICATE_FORMAT_V2;
@@ -195,16 +194,6 @@ pub struct Tool {
     pub version: String,
 }
 
-impl Tool {
-    /// This program.
-    pub fn this() -> Tool {
-        Tool {
-            name: env!("CARGO_PKG_NAME").to_string(),
-            version: env!("CARGO_PKG_VERSION").to_string(),
-        }
-    }
-}
-
 /// An embedded document with the SHA-256 of its canonical JSON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -273,40 +262,6 @@ pub struct FalsificationRecord<V = Value> {
     /// or `all`); absent in v1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adversary: Option<String>,
-}
-
-impl FalsificationRecord {
-    /// A campaign that ran no case (e.g. `--cases 0`).
-    pub fn none(seed: u64) -> FalsificationRecord {
-        FalsificationRecord {
-            seed,
-            cases: 0,
-            failed: 0,
-            agents: Vec::new(),
-            counterexamples: Vec::new(),
-            adversary: None,
-        }
-    }
-}
-
-/// The falsification seed `certify` uses when none is given: the first 8
-/// bytes (big-endian) of SHA-256 of `tubecert-falsification-seed/v1`, the
-/// scenario hash and the plan hash, each followed by a newline. A
-/// certificate is thus reproducible without extra flags, and another plan
-/// gets another campaign.
-pub fn default_seed(scenario_sha256: &str, plan_sha256: &str) -> u64 {
-    use sha2::{Digest, Sha256};
-    let mut h = Sha256::new();
-    for part in [
-        "tubecert-falsification-seed/v1",
-        scenario_sha256,
-        plan_sha256,
-    ] {
-        h.update(part.as_bytes());
-        h.update(b"\n");
-    }
-    let d = h.finalize();
-    u64::from_be_bytes(d[..8].try_into().expect("a SHA-256 digest has 32 bytes"))
 }
 
 /// The overall verdict of a certificate.
@@ -390,96 +345,117 @@ impl FreeForm for &serde_json::value::RawValue {
     /// reader refuses (never the case inside a certificate that was read)
     /// counts as `undecided`, so it can never make a verdict `certified`.
     fn worst_status(&self) -> crate::check::side::Status {
-        crate::json::build_strict::<StatusScan>(self.get())
-            .map_or(crate::check::side::Status::Undecided, |s| s.worst())
-    }
-}
-
-/// [`FreeForm::worst_status`] of text, built bottom up by the strict reader.
-enum StatusScan {
-    /// A string, and the status it names (`fails` or `undecided`), if any.
-    Str(Option<crate::check::side::Status>),
-    /// Anything else: the worst status inside it.
-    Worst(crate::check::side::Status),
-}
-
-impl StatusScan {
-    fn worst(&self) -> crate::check::side::Status {
-        match self {
-            StatusScan::Str(_) => crate::check::side::Status::Holds,
-            StatusScan::Worst(s) => *s,
+        let mut scan = StatusScan::default();
+        match crate::json::transcode_strict(self.get(), &mut scan) {
+            Ok(()) => scan.done.unwrap_or(Status::Holds),
+            Err(_) => Status::Undecided,
         }
     }
 }
 
-/// The members of an object [`StatusScan`] reads: their keys (the strict
-/// reader's duplicate check) and the worst status so far.
+use crate::check::side::Status;
+
+/// [`FreeForm::worst_status`] of text, read value by value by the strict
+/// reader: per open array or object, the worst status of what it holds so
+/// far (an object: its keys too, for the reader's duplicate check, and
+/// whether the member being read is `status`).
 #[derive(Default)]
-struct ScannedMembers {
-    keys: std::collections::BTreeSet<String>,
-    worst: Option<crate::check::side::Status>,
+struct StatusScan {
+    open: Vec<(Status, Option<ObjectKeys>)>,
+    done: Option<Status>,
+}
+
+/// The keys of an open object, and whether the member being read is `status`.
+type ObjectKeys = (std::collections::BTreeSet<String>, bool);
+
+impl StatusScan {
+    /// A value read: `named` is the status a string names (`fails` or
+    /// `undecided`), which counts only as a `status` member; `worst` the
+    /// worst status inside a container.
+    fn value(
+        &mut self,
+        named: Option<Status>,
+        worst: Status,
+    ) -> Result<(), std::convert::Infallible> {
+        match self.open.last_mut() {
+            None => self.done = Some(worst),
+            Some((w, member)) => {
+                let v = match (named, member) {
+                    (Some(s), Some((_, true))) => s,
+                    _ => worst,
+                };
+                *w = worse(*w, v);
+            }
+        }
+        Ok(())
+    }
+
+    fn scalar(&mut self) -> Result<(), std::convert::Infallible> {
+        self.value(None, Status::Holds)
+    }
+
+    fn close(&mut self) -> Result<(), std::convert::Infallible> {
+        let (w, _) = self.open.pop().unwrap_or((Status::Holds, None));
+        self.value(None, w)
+    }
+}
+
+impl crate::json::Sink for StatusScan {
+    type Error = std::convert::Infallible;
+    fn null(&mut self) -> Result<(), Self::Error> {
+        self.scalar()
+    }
+    fn bool(&mut self, _: bool) -> Result<(), Self::Error> {
+        self.scalar()
+    }
+    fn i64(&mut self, _: i64) -> Result<(), Self::Error> {
+        self.scalar()
+    }
+    fn u64(&mut self, _: u64) -> Result<(), Self::Error> {
+        self.scalar()
+    }
+    fn f64(&mut self, _: f64) -> Result<(), Self::Error> {
+        self.scalar()
+    }
+    fn str(&mut self, v: &str) -> Result<(), Self::Error> {
+        let named = match v {
+            "fails" => Some(Status::Fails),
+            "undecided" => Some(Status::Undecided),
+            _ => None,
+        };
+        self.value(named, Status::Holds)
+    }
+    fn begin_array(&mut self) -> Result<(), Self::Error> {
+        self.open.push((Status::Holds, None));
+        Ok(())
+    }
+    fn end_array(&mut self) -> Result<(), Self::Error> {
+        self.close()
+    }
+    fn begin_object(&mut self) -> Result<(), Self::Error> {
+        self.open.push((Status::Holds, Some(Default::default())));
+        Ok(())
+    }
+    fn key(&mut self, key: &str) -> Result<bool, Self::Error> {
+        Ok(match self.open.last_mut() {
+            Some((_, Some((keys, is_status)))) => {
+                *is_status = key == "status";
+                keys.insert(key.to_string())
+            }
+            _ => true,
+        })
+    }
+    fn end_object(&mut self) -> Result<Option<String>, Self::Error> {
+        self.close().map(|()| None)
+    }
 }
 
 /// The worse of two statuses: fails, then undecided, then holds.
-fn worse(
-    a: crate::check::side::Status,
-    b: crate::check::side::Status,
-) -> crate::check::side::Status {
-    use crate::check::side::Status;
+fn worse(a: Status, b: Status) -> Status {
     match (a, b) {
         (Status::Fails, _) | (_, Status::Fails) => Status::Fails,
         (Status::Undecided, _) | (_, Status::Undecided) => Status::Undecided,
         _ => Status::Holds,
-    }
-}
-
-impl crate::json::Build for StatusScan {
-    type Error = std::convert::Infallible;
-    type Members = ScannedMembers;
-    fn null() -> StatusScan {
-        StatusScan::Worst(crate::check::side::Status::Holds)
-    }
-    fn bool(_: bool) -> StatusScan {
-        StatusScan::null()
-    }
-    fn number(_: serde_json::Number) -> Result<StatusScan, Self::Error> {
-        Ok(StatusScan::null())
-    }
-    fn float(_: f64) -> Result<StatusScan, Self::Error> {
-        Ok(StatusScan::null())
-    }
-    fn string(s: String) -> StatusScan {
-        use crate::check::side::Status;
-        StatusScan::Str(match s.as_str() {
-            "fails" => Some(Status::Fails),
-            "undecided" => Some(Status::Undecided),
-            _ => None,
-        })
-    }
-    type Items = Option<crate::check::side::Status>;
-    fn push(items: &mut Self::Items, item: StatusScan) {
-        *items = Some(worse(items.unwrap_or(item.worst()), item.worst()));
-    }
-    fn array(items: Self::Items) -> Result<StatusScan, Self::Error> {
-        Ok(StatusScan::Worst(
-            items.unwrap_or(crate::check::side::Status::Holds),
-        ))
-    }
-    fn has(members: &Self::Members, key: &str) -> bool {
-        members.keys.contains(key)
-    }
-    fn insert(members: &mut Self::Members, key: String, value: StatusScan) {
-        let named = match (&value, key.as_str()) {
-            (StatusScan::Str(Some(s)), "status") => *s,
-            _ => value.worst(),
-        };
-        members.worst = Some(worse(members.worst.unwrap_or(named), named));
-        members.keys.insert(key);
-    }
-    fn object(members: Self::Members, _depth: usize) -> Result<StatusScan, Self::Error> {
-        Ok(StatusScan::Worst(
-            members.worst.unwrap_or(crate::check::side::Status::Holds),
-        ))
     }
 }
 
@@ -531,85 +507,12 @@ pub fn derive_verdict_v2<V: FreeForm>(
     }
 }
 
-/// Why a body could not be built.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum BodyError {
-    /// A value has no canonical JSON form (a non-finite number or an integer
-    /// beyond 2^53).
-    #[error("{what} has no canonical JSON form: {source}")]
-    NotCanonical {
-        /// Which part.
-        what: &'static str,
-        /// The encoder's reason.
-        source: crate::canonical::CanonicalError,
-    },
-    /// The plan is not a plan for the scenario.
-    #[error("the plan does not fit the scenario: {0}")]
-    PlanMismatch(String),
-}
-
 /// SHA-256 (lower-case hex) of the canonical JSON of `value`.
 pub fn canonical_sha256(value: &Value) -> Result<String, crate::canonical::CanonicalError> {
     crate::canonical::to_canonical_bytes(value).map(|b| crate::canonical::sha256_hex(&b))
 }
 
 impl CertificateBody {
-    /// The body for `plan` checked against `scenario`: embeds both with
-    /// their hashes and computes the verdict with [`derive_verdict`]. The
-    /// remaining parts are as the checker and falsifier produced them;
-    /// `issued_at` comes from [`crate::cert::time::issued_at_now`] in
-    /// `certify`.
-    pub fn new(
-        scenario: &Scenario,
-        plan: &Plan,
-        checker_settings: Value,
-        obligations: Vec<ObligationRecord>,
-        side_conditions: Vec<Value>,
-        falsification: FalsificationRecord,
-        issued_at: String,
-    ) -> Result<CertificateBody, BodyError> {
-        plan.validate_against(scenario)
-            .map_err(|e| BodyError::PlanMismatch(e.to_string()))?;
-        let scenario_content = scenario.to_json_value();
-        let plan_content = plan.to_json_value();
-        let not_canonical = |what| move |source| BodyError::NotCanonical { what, source };
-        let scenario_sha256 =
-            canonical_sha256(&scenario_content).map_err(not_canonical("the scenario"))?;
-        let plan_sha256 = canonical_sha256(&plan_content).map_err(not_canonical("the plan"))?;
-        let verdict = derive_verdict_v2(&obligations, &side_conditions, &falsification);
-        let body = CertificateBody {
-            // the pair layout decides the version: bulk pairs exist in v2 only
-            format: if obligations.iter().any(|o| o.id == crate::check::bulk::ID) {
-                CERTIFICATE_FORMAT_V2
-            } else {
-                CERTIFICATE_FORMAT_V1
-            }
-            .to_string(),
-            tool: Tool::this(),
-            issued_at,
-            scenario: Embedded {
-                sha256: scenario_sha256,
-                content: scenario_content,
-            },
-            plan: Embedded {
-                sha256: plan_sha256,
-                content: plan_content,
-            },
-            checker: Checker {
-                settings: checker_settings,
-            },
-            obligations,
-            side_conditions,
-            falsification,
-            evidence: Some(Evidence::current()),
-            verdict,
-        };
-        // A value without canonical form elsewhere (say an integer beyond
-        // 2^53 in a witness) is reported by signing, which canonicalises
-        // the whole body anyway.
-        Ok(body)
-    }
-
     /// The body as a JSON object (what is signed, after canonicalisation).
     pub fn to_json_value(&self) -> Value {
         serde_json::to_value(self).expect("a certificate body serialises to JSON")
@@ -762,23 +665,6 @@ mod tests {
         assert_eq!(
             derive_verdict(&[ob(O::Inconclusive), ob(O::Refuted)], &none),
             C::Refuted
-        );
-    }
-
-    #[test]
-    fn default_seed_depends_on_both_hashes() {
-        let (a, b) = ("a".repeat(64), "b".repeat(64));
-        assert_eq!(default_seed(&a, &b), default_seed(&a, &b));
-        assert_ne!(default_seed(&a, &b), default_seed(&b, &a));
-        assert_ne!(default_seed(&a, &b), default_seed(&a, &a));
-        // Pinned: changing the derivation changes every certificate.
-        let d = {
-            use sha2::{Digest, Sha256};
-            Sha256::digest(format!("tubecert-falsification-seed/v1\n{a}\n{b}\n").as_bytes())
-        };
-        assert_eq!(
-            default_seed(&a, &b),
-            u64::from_be_bytes(d[..8].try_into().unwrap())
         );
     }
 

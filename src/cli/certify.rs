@@ -15,6 +15,7 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 
+use super::cases::exit_of;
 use super::{Exit, Format};
 use crate::cert::model::CertificateVerdict;
 use crate::cert::{keys, sign};
@@ -88,17 +89,6 @@ pub(crate) fn load_scenario(path: &std::path::Path) -> Option<Scenario> {
     }
 }
 
-/// The exit code of a certificate verdict.
-pub(crate) fn exit_of(v: CertificateVerdict) -> Exit {
-    match v {
-        CertificateVerdict::Certified => Exit::Ok,
-        CertificateVerdict::Refuted
-        | CertificateVerdict::Falsified
-        | CertificateVerdict::ConditionsFail => Exit::Failed,
-        CertificateVerdict::Inconclusive => Exit::Inconclusive,
-    }
-}
-
 /// One line per counted outcome, for people.
 pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
     let b = &issued.body;
@@ -160,7 +150,7 @@ pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
                 .into(),
         );
     }
-    for line in crate::check::side::failing_lines(&issued.check.side_conditions) {
+    for line in crate::explain::failing_lines(&issued.check.side_conditions) {
         out.push(format!("  {line}"));
     }
     out.push(format!(
@@ -387,7 +377,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let mut suite = crate::junit::Suite::new("certify", &scenario.name);
     suite.file = Some(args.scenario.display().to_string());
     suite.time = clock.elapsed().as_secs_f64();
-    for (c, _) in super::gate::certificate_cases("certify", &issued.body, &replays) {
+    for (c, _) in super::cases::certificate_cases("certify", &issued.body, &replays) {
         suite.cases.push(c);
     }
     if let Some(why) = &stalemate {

@@ -9,6 +9,7 @@
 
 mod annotate;
 mod attest;
+mod cases;
 mod certify;
 pub mod check;
 mod demo;
