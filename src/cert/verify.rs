@@ -64,7 +64,7 @@ use super::model::{
 use crate::canonical::{canonical_members, canonical_text, TextError};
 use crate::json::StrictJsonError;
 use crate::plan::Plan;
-use crate::scenario::{self, Scenario, Syntax};
+use crate::scenario::{self, Scenario};
 use serde_json::value::RawValue;
 
 /// Why a certificate was rejected. Each variant is one reason; its
@@ -662,10 +662,9 @@ pub fn verify_text(
     // catch a signer's mistakes or lies, not a forger's).
     let scenario_text =
         serde_json::to_string(&body.scenario.content).expect("a JSON value serialises");
-    let scenario =
-        scenario::from_str(&scenario_text, Syntax::Json).map_err(|e| Rejection::BadScenario {
-            detail: e.to_string().replace('\n', "; "),
-        })?;
+    let scenario = scenario::from_json(&scenario_text).map_err(|e| Rejection::BadScenario {
+        detail: e.to_string().replace('\n', "; "),
+    })?;
     drop(scenario_text);
     if scenario.canonical_sha256() != scenario_hash {
         return Err(inconsistent(

@@ -107,7 +107,7 @@ impl Dynamics {
                         sym[i][j] = 0.5 * b[i][j] + 0.5 * b[j][i];
                     }
                 }
-                let lmin = super::validate::min_eigenvalue_sym(&sym);
+                let lmin = min_eigenvalue_sym(&sym);
                 // Frobenius norm, scaled so that squaring cannot overflow.
                 let scale = b.iter().flatten().fold(0.0_f64, |m, x| m.max(x.abs()));
                 let norm = if scale > 0.0 {
@@ -242,5 +242,26 @@ impl Scenario {
     /// The agent called `name`.
     pub fn agent(&self, name: &str) -> Option<&Agent> {
         self.agents.iter().find(|a| a.name == name)
+    }
+}
+
+/// Smallest eigenvalue of a small symmetric matrix (untrusted, `f64`); NaN if
+/// an entry is not finite or the iteration does not converge.
+pub(super) fn min_eigenvalue_sym(m: &[Vec<f64>]) -> f64 {
+    let n = m.len();
+    if m.iter().flatten().any(|x| !x.is_finite()) {
+        return f64::NAN;
+    }
+    let mat = nalgebra::DMatrix::from_fn(n, n, |i, j| m[i][j]);
+    match nalgebra::SymmetricEigen::try_new(mat, f64::EPSILON, 10_000) {
+        // `fold` with `f64::min` would skip a NaN eigenvalue.
+        Some(eig) => eig.eigenvalues.iter().copied().fold(f64::INFINITY, |m, x| {
+            if x.is_nan() || m.is_nan() {
+                f64::NAN
+            } else {
+                m.min(x)
+            }
+        }),
+        None => f64::NAN,
     }
 }

@@ -11,6 +11,8 @@ use std::fmt;
 use serde::de::{self, Deserializer, Unexpected, Visitor};
 use serde::Deserialize;
 
+use super::limits::{MAX_AGENTS, MAX_HULL_POINTS, MAX_OBSTACLES, MAX_WINDOWS};
+
 /// Top level of a `tubecert-scenario/v1` file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -61,7 +63,7 @@ pub struct RawConvex {
 /// a point (which cost 56 bytes a planar point, 19x a file of hulls): the
 /// first [`RawPoints::KEPT`] coordinates of each point in one flat list,
 /// and each point's number of entries only when the points differ in it.
-/// At most [`super::validate::MAX_HULL_POINTS`] points are kept (the rest
+/// At most [`MAX_HULL_POINTS`] points are kept (the rest
 /// counted, as the other bounded lists); every entry is still read as a
 /// number, so a bad entry has its path.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -151,7 +153,6 @@ impl<'de> Visitor<'de> for PointsVisitor {
     }
 
     fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<RawPoints, A::Error> {
-        use super::validate::MAX_HULL_POINTS;
         let mut points = RawPoints::default();
         while points.len < MAX_HULL_POINTS {
             match seq.next_element_seed(PointSeed(&mut points.coords))? {
@@ -402,21 +403,18 @@ impl RawAgent {
 // the validator's for the same limits.
 
 fn agents<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<RawAgent>, D::Error> {
-    use super::validate::MAX_AGENTS;
     crate::input::bounded_vec(d, MAX_AGENTS, |n| {
         format!("{n} agents exceed the limit {MAX_AGENTS}")
     })
 }
 
 fn obstacles<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<RawObstacle>, D::Error> {
-    use super::validate::MAX_OBSTACLES;
     crate::input::bounded_vec(d, MAX_OBSTACLES, |n| {
         format!("{n} obstacles exceed the limit {MAX_OBSTACLES}")
     })
 }
 
 fn windows<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<RawWindow>>, D::Error> {
-    use super::validate::MAX_WINDOWS;
     crate::input::bounded_option(d, MAX_WINDOWS, |n| {
         format!("{n} windows exceed the limit {MAX_WINDOWS}")
     })

@@ -26,8 +26,10 @@
 //!   document's;
 //! - the typed reading: see [`parse_toml_pieces`].
 
-use super::ScenarioError;
-use super::{field_path, friendly, line_column, one_line, parse_issue, raw, toml_scan, Issue};
+use super::error::{
+    field_path, friendly, line_column, one_line, parse_issue, Issue, ScenarioError,
+};
+use super::{raw, toml_scan};
 
 /// Reads a TOML scenario that [`toml_scan::scan`] passed, with its layout.
 pub(super) fn parse_toml(

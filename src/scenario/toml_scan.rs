@@ -39,7 +39,7 @@
 //! `.ci/reader_memory.py`: every hostile shape ends in the scan at about
 //! 1.3× the file, and `gen` at the limits, read in pieces, peaks at 30 MB.
 
-use super::{line_column, parse_issue, ScenarioError};
+use super::error::{friendly, line_column, parse_issue, printable, ScenarioError};
 use toml_parser::lexer::TokenKind;
 
 /// Most items of one TOML array (inline or of tables), the format's longest
@@ -477,7 +477,7 @@ pub(super) fn scan(text: &str) -> Result<Layout, ScenarioError> {
             _ => {}
         }
     }
-    use super::validate::{MAX_AGENTS, MAX_OBSTACLES};
+    use super::limits::{MAX_AGENTS, MAX_OBSTACLES};
     if agents > MAX_AGENTS {
         let rule = format!("{agents} agents exceed the limit {MAX_AGENTS}");
         return Err(parse_issue("agents".into(), rule));
@@ -536,10 +536,7 @@ fn unknown_top(key: &str) -> Result<(), ScenarioError> {
         return Ok(());
     }
     let e = <serde::de::value::Error as serde::de::Error>::unknown_field(key, TOP_FIELDS);
-    Err(parse_issue(
-        super::printable(key),
-        super::friendly(&e.to_string()),
-    ))
+    Err(parse_issue(printable(key), friendly(&e.to_string())))
 }
 
 #[cfg(test)]

@@ -1,0 +1,160 @@
+//! The validator's record of a file's issues ([`Ctx`]), and its checks of
+//! single values: finite, positive and non-negative numbers, vectors of the
+//! scenario's dimension, boxes, names. Every check names the field path.
+
+use std::collections::HashSet;
+
+use super::error::Issue;
+use super::limits::{MAX_ISSUES, MAX_NAME_LEN};
+use super::model::Aabb;
+use super::raw::RawBox;
+
+/// The issues of one file, each listed once, at most [`MAX_ISSUES`] of them.
+pub(super) struct Ctx {
+    pub(super) issues: Vec<Issue>,
+    seen: HashSet<(String, String)>,
+    /// Issues not listed because [`MAX_ISSUES`] were listed already.
+    pub(super) suppressed: usize,
+}
+
+impl Ctx {
+    pub(super) fn new() -> Ctx {
+        Ctx {
+            issues: Vec::new(),
+            seen: HashSet::new(),
+            suppressed: 0,
+        }
+    }
+
+    pub(super) fn fail(&mut self, path: impl Into<String>, rule: impl Into<String>) {
+        let issue = Issue {
+            path: path.into(),
+            rule: rule.into(),
+        };
+        // One bad value in [defaults] is reported once, not once per agent.
+        if self
+            .seen
+            .contains(&(issue.path.clone(), issue.rule.clone()))
+        {
+            return;
+        }
+        if self.issues.len() >= MAX_ISSUES {
+            self.suppressed += 1;
+            return;
+        }
+        self.seen.insert((issue.path.clone(), issue.rule.clone()));
+        self.issues.push(issue);
+    }
+
+    /// The issues, with a last one counting those not listed.
+    pub(super) fn finish(mut self) -> Vec<Issue> {
+        if self.suppressed > 0 {
+            self.issues.push(Issue {
+                path: String::new(),
+                rule: format!(
+                    "... and {} more issues (only the first {MAX_ISSUES} are listed)",
+                    self.suppressed
+                ),
+            });
+        }
+        self.issues
+    }
+
+    pub(super) fn finite(&mut self, path: &str, x: f64) -> bool {
+        if x.is_finite() {
+            true
+        } else {
+            self.fail(path, format!("must be a finite number, found {x}"));
+            false
+        }
+    }
+
+    pub(super) fn positive(&mut self, path: &str, x: f64) -> bool {
+        if !self.finite(path, x) {
+            return false;
+        }
+        if x > 0.0 {
+            true
+        } else {
+            self.fail(path, format!("must be positive, found {x}"));
+            false
+        }
+    }
+
+    pub(super) fn non_negative(&mut self, path: &str, x: f64) -> bool {
+        if !self.finite(path, x) {
+            return false;
+        }
+        if x >= 0.0 {
+            true
+        } else {
+            self.fail(path, format!("must not be negative, found {x}"));
+            false
+        }
+    }
+
+    pub(super) fn vector(&mut self, path: &str, v: &[f64], dim: usize) -> bool {
+        if v.len() != dim {
+            return self.wrong_dimension(path, v.len(), dim);
+        }
+        let mut ok = true;
+        for (k, &x) in v.iter().enumerate() {
+            ok &= self.finite(&format!("{path}[{k}]"), x);
+        }
+        ok
+    }
+
+    /// A vector of `n` entries where `dim` are needed (always `false`).
+    pub(super) fn wrong_dimension(&mut self, path: &str, n: usize, dim: usize) -> bool {
+        self.fail(
+            path,
+            format!("wrong dimension: has {n} entries, the scenario has dimension {dim}"),
+        );
+        false
+    }
+
+    pub(super) fn aabb(&mut self, path: &str, b: &RawBox, dim: usize) -> Option<Aabb> {
+        let ok_lo = self.vector(&format!("{path}.lo"), &b.lo, dim);
+        let ok_hi = self.vector(&format!("{path}.hi"), &b.hi, dim);
+        if !(ok_lo && ok_hi) {
+            return None;
+        }
+        let mut ok = true;
+        for k in 0..dim {
+            if b.lo[k] > b.hi[k] {
+                self.fail(
+                    format!("{path}.hi[{k}]"),
+                    format!(
+                        "lo > hi: lo[{k}] = {} is greater than hi[{k}] = {}",
+                        b.lo[k], b.hi[k]
+                    ),
+                );
+                ok = false;
+            }
+        }
+        ok.then(|| Aabb {
+            lo: b.lo.clone(),
+            hi: b.hi.clone(),
+        })
+    }
+
+    pub(super) fn name(&mut self, path: &str, name: &str) {
+        let valid = !name.is_empty()
+            && name.len() <= MAX_NAME_LEN
+            && name
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphanumeric())
+            && name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+        if !valid {
+            self.fail(
+                path,
+                format!(
+                    "invalid name {name:?}: use 1 to {MAX_NAME_LEN} characters from A-Z a-z 0-9 _ - ., starting with a letter or digit"
+                ),
+            );
+        }
+    }
+}

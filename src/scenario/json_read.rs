@@ -1,0 +1,43 @@
+//! Reading a JSON scenario: checked strictly without a tree, then read
+//! straight into the [`raw`](super::raw) structs ([`crate::json::read_strict`]),
+//! and validated. This is all `cert::verify` needs of the scenario reader:
+//! it reads the embedded scenario as JSON.
+
+use super::error::{field_path, friendly, parse_issue, printable, ScenarioError};
+use super::limits::MAX_SCENARIO_BYTES;
+use super::model::Scenario;
+use super::raw::RawScenario;
+use super::validate::validate;
+
+/// Parses and validates a JSON scenario.
+pub fn from_json(text: &str) -> Result<Scenario, ScenarioError> {
+    validate(parse_json(text)?).map_err(ScenarioError::Invalid)
+}
+
+/// Parses a JSON scenario into the raw (unvalidated) structs.
+pub(super) fn parse_json(text: &str) -> Result<RawScenario, ScenarioError> {
+    if text.len() > MAX_SCENARIO_BYTES {
+        return Err(ScenarioError::TooLarge {
+            size: text.len() as u64,
+        });
+    }
+    if text.trim().is_empty() {
+        return Err(empty_file());
+    }
+    crate::json::read_strict(text).map_err(|e| match e {
+        crate::json::ReadError::Strict(e) => {
+            parse_issue(String::new(), printable(&format!("JSON error: {e}")))
+        }
+        // Without serde_json's position: the same words as TOML's (the
+        // field path says where).
+        crate::json::ReadError::Typed(e) => parse_issue(
+            field_path(e.path()),
+            friendly(&crate::json::message_without_position(e.inner())),
+        ),
+    })
+}
+
+/// A file of blank space only (either syntax).
+pub(super) fn empty_file() -> ScenarioError {
+    parse_issue(String::new(), "empty file: expected a scenario".into())
+}
