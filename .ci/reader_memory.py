@@ -1,17 +1,19 @@
 #!/usr/bin/env python3
-"""Peak memory of every file reader on hostile input (issue 12, point 4):
-TOML and JSON scenarios (`validate`), a plan (`check S P`), a campaign
-shard (`falsify S P --merge`) and a certificate (`report`), each made of
-the shapes that cost the most per input byte (tiny objects, tiny numbers,
-tables, arrays of arrays), near the reader's size limit. Usage:
-`reader_memory.py TUBECERT WORKDIR [CASE...]`. Prints the peak resident size
-per case and exits 1 if one is above 4x the file size plus 64 MiB (a small
-multiple of the input),
-or if the exit code is not 1 or 2 (a refusal; never a panic or a kill), or
-not 0 for the valid files of VALID (read, validated and hashed).
-`report` presents what it can read, and `extract` writes what it can, so
-their cases must exit 0, 1 or 2 (REPORTS; a hostile certificate is still a
-report), held to the same bound."""
+"""Peak memory of every file reader on hostile input (issue 12, point 4;
+issue 23 for TOML): TOML and JSON scenarios (`validate`), a plan
+(`check S P`), a campaign shard (`falsify S P --merge`) and a certificate
+(`report`), each made of the shapes that cost the most per input byte (tiny
+objects, tiny numbers, tables, arrays of arrays), near the reader's size
+limit. Usage: `reader_memory.py TUBECERT WORKDIR [CASE...]`. Prints the peak
+resident size per case and exits 1 if one is above 4x the file size plus 64
+MiB (a small multiple of the input), or, for a TOML case, if its peak less the
+baseline (the peak of validating a small scenario, measured first in the same
+run) is above 10x the file (a TOML file over its 4 MiB cap must be refused at
+the cap, fast), or if the exit code is not 1 or 2 (a refusal; never a panic
+or a kill), or not 0 for the valid files of VALID (read, validated and
+hashed). `report` presents what it can read, and `extract` writes what it
+can, so their cases must exit 0, 1 or 2 (REPORTS; a hostile certificate is
+still a report), held to the same bound."""
 import json
 import os
 import shutil
@@ -20,17 +22,19 @@ import sys
 import time
 
 LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
-# TOML is read one piece at a time: an [[agents]]/[[obstacles]] table with
-# its sub-tables, or the rest of the document, or the whole of a small file
-# whose layout is not read in pieces; the scan holds each piece to a weight
-# and a number of tokens (scenario::toml_scan), and a syntax error is found
-# region by region (scenario::toml_read), so every TOML case is held to the
-# same bound as the rest.
+# TOML (scenario::toml_read) is read from the lexer's tokens straight into
+# the structs, without a tree, and capped at 4 MiB: each TOML case is also
+# held to 10x its size over the baseline.
+TOML_FACTOR = 10
 # Valid files (exit 0): what a file costs once read, validated and hashed.
-VALID = {"toml-gen-limits", "toml-hulls", "json-agents-windows", "json-hulls-2d", "json-hulls-3d", "json-hulls-long-numbers"}
+VALID = {"toml-gen-limits", "toml-hulls", "toml-agents", "json-agents-windows", "json-hulls-2d",
+         "json-hulls-3d", "json-hulls-long-numbers"}
+# TOML files over the cap: refused at it (exit 2, the message says so).
+OVER_CAP = ("toml-over-cap-",)
 # `report` writes a report of what it can read: exit 0 is fine too.
 REPORTS = ("report-", "extract-")
 SCENARIO_BYTES = 16 * 1024 * 1024 - 4096  # just under the scenario limit
+TOML_BYTES = 4 * 1024 * 1024 - 4096  # just under the TOML cap
 JSON_BYTES = 60 << 20  # under the 64 MiB JSON limit
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENARIO = f"{ROOT}/scenarios/head-on-swap.toml"
@@ -56,87 +60,99 @@ def repeat(unit: str, budget: int, sep: str = ",") -> str:
 
 
 def toml_obstacles() -> str:
-    """~225,000 `[[obstacles]]` tables (more than the obstacle limit)."""
+    """~60,000 `[[obstacles]]` tables (more than the obstacle limit)."""
     unit = '[[obstacles]]\nname = "o"\nbox = { lo = [3.0, 3.0], hi = [4.0, 4.0] }\n'
-    return TOML_HEAD + repeat(unit, SCENARIO_BYTES - len(TOML_HEAD), "")
+    return TOML_HEAD + repeat(unit, TOML_BYTES - len(TOML_HEAD), "")
 
 
 def toml_numbers() -> str:
-    return "junk = [" + repeat("0", SCENARIO_BYTES - 16) + "]\n" + TOML_HEAD
+    return "junk = [" + repeat("0", TOML_BYTES - 16) + "]\n" + TOML_HEAD
 
 
 def toml_inline_tables() -> str:
-    return "junk = [" + repeat("{}", SCENARIO_BYTES - 16) + "]\n" + TOML_HEAD
+    return "junk = [" + repeat("{}", TOML_BYTES - 16) + "]\n" + TOML_HEAD
 
 
 def toml_points() -> str:
     """Convex obstacles at the point limit: arrays of short arrays."""
     points = "[" + repeat("[0,0]", 1000 * 6) + "]"
     unit = f'[[obstacles]]\nname = "o"\nconvex = {{ points = {points} }}\n'
-    return TOML_HEAD + repeat(unit, SCENARIO_BYTES - len(TOML_HEAD), "")
+    return TOML_HEAD + repeat(unit, TOML_BYTES - len(TOML_HEAD), "")
 
 
 def toml_weight_limit() -> str:
-    """Just under the scan's weight limit (1.5M): junk arrays in agents, so
-    the tree is built before the typed reading refuses the unknown field.
-    The one case with an absolute bound (see scenario::toml_scan)."""
+    """Junk arrays in 160 agents (1.4M numbers; the syntax pass reads them
+    all before the typed reading refuses the unknown field)."""
     agent = '[[agents]]\nname = "a"\njunk = [' + ",".join(["0"] * 9000) + "]\n"
     return TOML_HEAD + agent * 160
 
 
 def toml_inline_agents() -> str:
-    """The weight-limit junk in agents written inline (`agents = [...]`):
-    a layout read whole."""
+    """The same junk in agents written inline (`agents = [...]`)."""
     agent = '{ name = "a", junk = [' + ",".join(["0"] * 9000) + "] }"
     head = TOML_HEAD.split("[[agents]]")[0]
     return head + "agents = [\n" + ",\n".join([agent] * 160) + "\n]\n"
 
 
 def toml_one_agent() -> str:
-    """The weight-limit junk in one `[[agents]]` table (one piece)."""
+    """The same junk in one `[[agents]]` table."""
     junk = "".join(f"junk{i} = [" + ",".join(["0"] * 9000) + "]\n" for i in range(160))
     return TOML_HEAD + junk
 
 
 def toml_blank_lines() -> str:
-    return TOML_HEAD + "\n" * (SCENARIO_BYTES - len(TOML_HEAD))
+    return TOML_HEAD + "\n" * (TOML_BYTES - len(TOML_HEAD))
 
 
 def toml_blank_lines_under_limit() -> str:
-    """Blank lines just under the scan's limit of tokens in one piece
-    (MAX_TOML_PIECE_TOKENS): parsed by the toml crate, whose token and event
-    vectors (~50 bytes a token) are this case's cost."""
+    """Half a million blank lines in one agent (the old reader's limit of
+    tokens in one piece; the `toml` crate kept ~50 bytes a token)."""
     return TOML_HEAD + "\n" * (500_000 - 1000)
 
 
 def toml_comment_lines() -> str:
-    return TOML_HEAD + "#\n" * ((SCENARIO_BYTES - len(TOML_HEAD)) // 2)
+    return TOML_HEAD + "#\n" * ((TOML_BYTES - len(TOML_HEAD)) // 2)
 
 
 def toml_syntax_error_at_end() -> str:
-    """The weight-limit junk, then a syntax error: the crate's first pass
-    (syntax) is run region by region, for the error's line."""
+    """The junk in agents, then a syntax error: found by the syntax pass
+    before any field is read."""
     return toml_weight_limit() + "x = = 1\n"
 
 
 def toml_syntax_error_after_blank_pieces() -> str:
-    """Agents of blank lines just under the token limit of a piece, then a
-    syntax error at the end: every region is lexed before the error is found."""
-    agent = '[[agents]]\nname = "a"\n' + "\n" * (500_000 - 1000)
-    return TOML_HEAD + agent * ((SCENARIO_BYTES - len(TOML_HEAD)) // len(agent)) + "x = = 1\n"
+    """Agents of 100,000 blank lines each, then a syntax error at the end."""
+    agent = '[[agents]]\nname = "a"\n' + "\n" * 100_000
+    return TOML_HEAD + agent * ((TOML_BYTES - len(TOML_HEAD)) // len(agent)) + "x = = 1\n"
 
 
 def toml_dotted_keys() -> str:
-    """Distinct keys of 77 parts in one agent, just under its token limit:
-    each dot may open a table (~1.2 KB of tree), so dots are weighed."""
-    deep = ".".join(["b"] * 76)
-    return TOML_HEAD + "".join(f"k{i}.{deep} = 1\n" for i in range(3100))
+    """Distinct keys of 64 parts (the most a key may have), to the cap (in
+    the `toml` crate's tree each dot opened a table, ~1.2 KB)."""
+    deep = ".".join(["b"] * 63)
+    unit = f"k.{deep} = 1\n"
+    return TOML_HEAD + "".join(unit.replace("k.", f"k{i}.") for i in range(TOML_BYTES // (len(unit) + 6)))
 
 
 def toml_punctuation(unit: str) -> str:
     """A top-level value of one punctuation token repeated (a syntax error
     the scan does not see: no value holds them)."""
-    return "description = " + unit * ((SCENARIO_BYTES - 32) // len(unit)) + "\n" + TOML_HEAD
+    return "description = " + unit * ((TOML_BYTES - 32) // len(unit)) + "\n" + TOML_HEAD
+
+
+def toml_agents() -> str:
+    """A valid scenario of 10,000 small agents (the agent limit; ~90 bytes
+    an agent): what the validated model costs."""
+    head = ('format = "tubecert-scenario/v1"\nname = "agents"\ndimension = 2\n'
+            'arena = { lo = [0, 0], hi = [40004, 10] }\n[defaults]\ndeadline = 10\n'
+            'min_width = 0.1\nmax_width = 0.2\ndynamics = { model = "single_integrator" }\n')
+    agent = '[[agents]]\nname="a%d"\nstart={lo=[%d,1],hi=[%d,2]}\ntarget={lo=[%d,8],hi=[%d,9]}\n'
+    return head + "".join(agent % (i, 4 * i, 4 * i + 1, 4 * i, 4 * i + 1) for i in range(10_000))
+
+
+def toml_over_cap(unit: str) -> str:
+    """A TOML scenario of 16 MiB: refused at the 4 MiB cap."""
+    return TOML_HEAD + unit * ((SCENARIO_BYTES - len(TOML_HEAD)) // len(unit))
 
 
 def json_scenario() -> str:
@@ -416,7 +432,7 @@ def cases(tubecert: str):
         ("toml-dots", lambda: "description = 1" + toml_punctuation(".1")[len("description = "):],
          "toml", validate),
         ("toml-brackets", lambda: toml_punctuation("]"), "toml", validate),
-        ("toml-open-header", lambda: TOML_HEAD + "[agents.windows" + " x" * (SCENARIO_BYTES // 2 - 512),
+        ("toml-open-header", lambda: TOML_HEAD + "[agents.windows" + " x" * (TOML_BYTES // 2 - 512),
          "toml", validate),
         ("toml-dotted-keys", toml_dotted_keys, "toml", validate),
         ("toml-blank-lines", toml_blank_lines, "toml", validate),
@@ -428,6 +444,10 @@ def cases(tubecert: str):
         ("toml-points", toml_points, "toml", validate),
         ("toml-gen-limits", toml_gen_limits, "toml", validate),
         ("toml-hulls", toml_hulls, "toml", validate),
+        ("toml-agents", toml_agents, "toml", validate),
+        ("toml-over-cap-blank-lines", lambda: toml_over_cap("\n"), "toml", validate),
+        ("toml-over-cap-numbers", lambda: toml_over_cap("x = [" + "0," * 1000 + "]\n"), "toml",
+         validate),
         ("json-scenario", json_scenario, "json", validate),
         ("json-scenario-points", json_scenario_points, "json", validate),
         ("json-scenario-junk", json_scenario_junk, "json", validate),
@@ -479,6 +499,28 @@ def cases(tubecert: str):
     ]
 
 
+# GNU time measures a command from a small process. A child of this script
+# starts from the script's own size at fork (ru_maxrss counts it), which
+# hides what a small file costs: without GNU time, peaks are upper bounds.
+GNU_TIME = "/usr/bin/time" if os.path.exists("/usr/bin/time") else None
+
+
+def peak_of(command: list, output: str = os.devnull) -> tuple:
+    """The peak resident size of `command` and its exit code."""
+    report = output + ".peak" if output != os.devnull else None
+    if GNU_TIME and report:
+        command = [GNU_TIME, "-f", "%M", "-o", report] + command
+    with open(output, "w") as out:
+        child = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
+        _, status, usage = os.wait4(child.pid, 0)
+    peak = usage.ru_maxrss * 1024
+    if GNU_TIME and report:
+        with open(report) as f:
+            peak = int(f.read().split()[-1]) * 1024
+        os.remove(report)
+    return peak, os.waitstatus_to_exitcode(status)
+
+
 def main() -> int:
     if sys.argv[1] == "--make":  # a child writes one file
         name, path = sys.argv[2:4]
@@ -490,6 +532,13 @@ def main() -> int:
     os.environ["TUBECERT"] = tubecert  # for the child that runs `gen`
     only = set(sys.argv[3:])
     failed = 0
+    # The baseline: a small scenario read, validated and hashed (a child's
+    # peak starts from its parent's size at fork, so this is measured here).
+    out = f"{work}/baseline.out"
+    baseline = min(peak_of([tubecert, "validate", SCENARIO], out)[0] for _ in range(3))
+    how = "GNU time" if GNU_TIME else "wait4, an upper bound: no /usr/bin/time"
+    print(f"baseline (validate {os.path.basename(SCENARIO)}): {baseline / 1e6:.1f} MB ({how})",
+          flush=True)
     for name, _, ext, command in cases(tubecert):
         if only and name not in only:
             continue
@@ -499,13 +548,9 @@ def main() -> int:
         subprocess.run([sys.executable, __file__, "--make", name, path], check=True)
         size = os.path.getsize(path)
         start = time.monotonic()
-        with open(f"{path}.out", "w") as out:
-            child = subprocess.Popen(command(path), stdout=out, stderr=subprocess.STDOUT)
-            _, status, usage = os.wait4(child.pid, 0)  # this child's own peak
+        peak, code = peak_of(command(path), f"{path}.out")
         seconds = time.monotonic() - start
-        code = os.waitstatus_to_exitcode(status)
         said = " ".join(open(f"{path}.out", errors="replace").read().split())
-        peak = usage.ru_maxrss * 1024
         limit = LIMIT_FACTOR * size + LIMIT_EXTRA
         if name in VALID:
             codes = (0,)
@@ -514,9 +559,15 @@ def main() -> int:
         else:
             codes = (1, 2)
         ok = code in codes and peak <= limit
+        over = max(peak - baseline, 0) / size
+        if ext == "toml":
+            ok = ok and over <= TOML_FACTOR
+        if name.startswith(OVER_CAP):
+            ok = ok and "limited to" in said and seconds < 5
         mark = "ok" if ok else "FAIL"
-        print(f"{mark} {name}: {size / 1e6:.1f} MB, peak {peak / 1e6:.0f} MB ({peak / size:.1f}x), "
-              f"{seconds:.1f} s, exit {code}: {said[:150]}", flush=True)
+        print(f"{mark} {name}: {size / 1e6:.1f} MB, peak {peak / 1e6:.0f} MB ({peak / size:.1f}x; "
+              f"{over:.1f}x over the baseline), {seconds:.1f} s, exit {code}: {said[:150]}",
+              flush=True)
         if not os.environ.get("KEEP"):
             os.remove(path)
             for output in (".html", ".s.json", ".p.json", ".plan.json"):

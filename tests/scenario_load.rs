@@ -12,6 +12,7 @@ use tubecert::scenario::validate::{
 };
 use tubecert::scenario::{
     self, Controller, Dynamics, Issue, ScenarioError, Shape, Syntax, MAX_SCENARIO_BYTES,
+    MAX_TOML_BYTES,
 };
 use tubecert::{Plan, Scenario};
 
@@ -636,27 +637,41 @@ fn name_length_limit() {
 
 #[test]
 fn byte_size_limit() {
-    // Exactly at the limit (a valid scenario padded with a comment) is read...
-    let base = KITCHEN_SINK.to_string() + "# ";
-    let pad = MAX_SCENARIO_BYTES - base.len() - 1;
-    let at_limit = base + &"x".repeat(pad) + "\n";
-    assert_eq!(at_limit.len(), MAX_SCENARIO_BYTES);
-    toml_ok(&at_limit);
+    // Exactly at the limit of each syntax (TOML is for files written by hand)
+    // a valid scenario, padded, is read...
+    let toml_base = KITCHEN_SINK.to_string() + "# ";
+    let toml_at = toml_base.clone() + &"x".repeat(MAX_TOML_BYTES - toml_base.len() - 1) + "\n";
+    assert_eq!(toml_at.len(), MAX_TOML_BYTES);
+    toml_ok(&toml_at);
+    let json_base = serde_json::to_string(&toml_to_json(KITCHEN_SINK)).unwrap();
+    let json_at = json_base.clone() + &" ".repeat(MAX_SCENARIO_BYTES - json_base.len());
+    scenario::from_str(&json_at, Syntax::Json).expect("valid JSON at the limit");
     // ...one byte more is refused before parsing, from text and from a file.
-    let over = at_limit + " ";
+    let toml_over = toml_at + " ";
     assert!(matches!(
-        scenario::from_str(&over, Syntax::Toml),
+        scenario::from_str(&toml_over, Syntax::Toml),
+        Err(ScenarioError::TomlTooLarge { size }) if size == MAX_TOML_BYTES as u64 + 1
+    ));
+    let json_over = json_at + " ";
+    assert!(matches!(
+        scenario::from_str(&json_over, Syntax::Json),
         Err(ScenarioError::TooLarge { size }) if size == MAX_SCENARIO_BYTES as u64 + 1
     ));
-    let path = std::env::temp_dir().join(format!("tubecert-too-large-{}.toml", std::process::id()));
-    std::fs::write(&path, &over).unwrap();
-    let result = scenario::load(&path);
-    std::fs::remove_file(&path).unwrap();
-    match result {
-        Err(e @ ScenarioError::TooLarge { .. }) => {
-            assert!(e.to_string().contains("larger than the limit"))
+    for (ext, text, says) in [
+        ("toml", &toml_over, "write a scenario this large as JSON"),
+        ("json", &json_over, "larger than the limit"),
+    ] {
+        let path =
+            std::env::temp_dir().join(format!("tubecert-too-large-{}.{ext}", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        let result = scenario::load(&path);
+        std::fs::remove_file(&path).unwrap();
+        match result {
+            Err(e @ (ScenarioError::TooLarge { .. } | ScenarioError::TomlTooLarge { .. })) => {
+                assert!(e.to_string().contains(says), "{e}")
+            }
+            other => panic!("{other:?}"),
         }
-        other => panic!("{other:?}"),
     }
 }
 

@@ -5,7 +5,7 @@
 
 use std::fmt;
 
-use super::limits::MAX_SCENARIO_BYTES;
+use super::limits::{MAX_SCENARIO_BYTES, MAX_TOML_BYTES};
 
 /// One broken rule: where and what.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -42,6 +42,16 @@ pub enum ScenarioError {
     /// file is read only up to the limit (`/dev/zero` has no size).
     #[error("larger than the limit of {MAX_SCENARIO_BYTES} bytes")]
     TooLarge {
+        /// Its size (for a file read from disk, the limit + 1: at least).
+        size: u64,
+    },
+    /// A TOML scenario larger than [`MAX_TOML_BYTES`] (TOML is for files
+    /// written by hand).
+    #[error(
+        "a TOML scenario is limited to {MAX_TOML_BYTES} bytes (4 MiB, for files written by \
+         hand): write a scenario this large as JSON (up to {MAX_SCENARIO_BYTES} bytes)"
+    )]
+    TomlTooLarge {
         /// Its size (for a file read from disk, the limit + 1: at least).
         size: u64,
     },

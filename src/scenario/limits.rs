@@ -4,6 +4,13 @@
 
 /// Largest scenario file accepted, in bytes (a hostile file stops here).
 pub const MAX_SCENARIO_BYTES: usize = 16 * 1024 * 1024;
+/// Largest TOML scenario, in bytes: TOML is for files written by hand (a
+/// hand-written scenario is a few KB; `gen` at the agent and obstacle limits
+/// writes 3.2 MB). A larger scenario is written as JSON.
+pub const MAX_TOML_BYTES: usize = 4 * 1024 * 1024;
+/// Deepest nesting of TOML arrays and inline tables, and most parts of a
+/// TOML key (a scenario needs 6 and 4).
+pub const MAX_TOML_DEPTH: usize = 64;
 /// Most agents in one scenario.
 pub const MAX_AGENTS: usize = 10_000;
 /// Most obstacles in one scenario.

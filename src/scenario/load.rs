@@ -7,16 +7,16 @@ use std::path::Path;
 
 use super::error::{parse_issue, ScenarioError};
 use super::json_read::{empty_file, parse_json};
-use super::limits::MAX_SCENARIO_BYTES;
+use super::limits::{MAX_SCENARIO_BYTES, MAX_TOML_BYTES};
 use super::model::Scenario;
 use super::raw::RawScenario;
+use super::toml_read;
 use super::validate::validate;
-use super::{toml_read, toml_scan};
 
 /// The syntax of a scenario file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Syntax {
-    /// TOML.
+    /// TOML (at most [`MAX_TOML_BYTES`]).
     Toml,
     /// JSON.
     Json,
@@ -26,18 +26,52 @@ impl Syntax {
     /// By file extension (`.json` → JSON, anything else TOML unless the text
     /// starts with `{`).
     pub fn guess(path: &Path, text: &str) -> Syntax {
-        match path.extension().and_then(|e| e.to_str()) {
-            Some(e) if e.eq_ignore_ascii_case("json") => Syntax::Json,
-            Some(e) if e.eq_ignore_ascii_case("toml") => Syntax::Toml,
-            _ if text.trim_start().starts_with('{') => Syntax::Json,
-            _ => Syntax::Toml,
+        match extension(path) {
+            Some(e) => e,
+            None if text.trim_start().starts_with('{') => Syntax::Json,
+            None => Syntax::Toml,
         }
     }
 }
 
-/// Reads, parses and validates a scenario file.
+/// The syntax a file's extension names, if it names one.
+fn extension(path: &Path) -> Option<Syntax> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("json") => Some(Syntax::Json),
+        Some(e) if e.eq_ignore_ascii_case("toml") => Some(Syntax::Toml),
+        _ => None,
+    }
+}
+
+/// Reads, parses and validates a scenario file. A `.toml` file is read only
+/// up to the TOML limit.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-    let bytes = read_limited(path)?;
+    let toml = extension(path) == Some(Syntax::Toml);
+    let limit = if toml {
+        MAX_TOML_BYTES
+    } else {
+        MAX_SCENARIO_BYTES
+    };
+    let bytes = match crate::input::read_bytes(path, limit as u64) {
+        Ok(b) => b,
+        Err(crate::input::ReadError::Io { source, .. }) => {
+            return Err(ScenarioError::Io {
+                path: path.display().to_string(),
+                source,
+            })
+        }
+        // Only the bytes read are known: the cap was passed.
+        Err(_) if toml => {
+            return Err(ScenarioError::TomlTooLarge {
+                size: limit as u64 + 1,
+            })
+        }
+        Err(_) => {
+            return Err(ScenarioError::TooLarge {
+                size: limit as u64 + 1,
+            })
+        }
+    };
     let text = std::str::from_utf8(&bytes).map_err(|e| {
         parse_issue(
             String::new(),
@@ -50,21 +84,6 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
     from_str(text, Syntax::guess(path, text))
 }
 
-/// Reads a file of at most [`MAX_SCENARIO_BYTES`].
-fn read_limited(path: &Path) -> Result<Vec<u8>, ScenarioError> {
-    match crate::input::read_bytes(path, MAX_SCENARIO_BYTES as u64) {
-        Ok(b) => Ok(b),
-        Err(crate::input::ReadError::Io { source, .. }) => Err(ScenarioError::Io {
-            path: path.display().to_string(),
-            source,
-        }),
-        // Only the bytes read are known: the cap was passed.
-        Err(_) => Err(ScenarioError::TooLarge {
-            size: MAX_SCENARIO_BYTES as u64 + 1,
-        }),
-    }
-}
-
 /// Parses and validates scenario text.
 pub fn from_str(text: &str, syntax: Syntax) -> Result<Scenario, ScenarioError> {
     let raw = parse(text, syntax)?;
@@ -75,18 +94,10 @@ pub fn from_str(text: &str, syntax: Syntax) -> Result<Scenario, ScenarioError> {
 pub fn parse(text: &str, syntax: Syntax) -> Result<RawScenario, ScenarioError> {
     match syntax {
         Syntax::Json => parse_json(text),
-        Syntax::Toml => {
-            if text.len() > MAX_SCENARIO_BYTES {
-                return Err(ScenarioError::TooLarge {
-                    size: text.len() as u64,
-                });
-            }
-            if text.trim().is_empty() {
-                return Err(empty_file());
-            }
-            // Bounds the document tree before the `toml` crate builds it.
-            let layout = toml_scan::scan(text)?;
-            toml_read::parse_toml(text, &layout)
-        }
+        Syntax::Toml if text.len() > MAX_TOML_BYTES => Err(ScenarioError::TomlTooLarge {
+            size: text.len() as u64,
+        }),
+        Syntax::Toml if text.trim().is_empty() => Err(empty_file()),
+        Syntax::Toml => toml_read::read(text),
     }
 }

@@ -11,15 +11,20 @@
 //! Users: every subcommand that takes a scenario; certificates embed the
 //! normalised form.
 //!
-//! Reading is bounded (issue 12): JSON is checked strictly without a tree
-//! and read straight into [`raw`] ([`crate::json::read_strict`]); TOML is
-//! first scanned token by token ([`toml_scan`], which documents why a scan
-//! and its limits) and only then read by the `toml` crate, one bounded piece
-//! at a time (`toml_read`: an `[[agents]]` or `[[obstacles]]` table, or the
-//! rest), with the whole document's structs or first error. Lists with a
-//! limit stop at it while read, in both syntaxes; a hull's points are
-//! fixed-size rows ([`raw::RawPoints`]), and the normalised form is hashed
-//! as serialised ([`crate::canonical::write_canonical`]).
+//! Reading is bounded (issues 12, 23): JSON is checked strictly without a
+//! tree and read straight into [`raw`] ([`crate::json::read_strict`]); TOML,
+//! for files written by hand, is capped at [`MAX_TOML_BYTES`] and read from
+//! `toml_parser`'s tokens straight into the same structs (`toml_read`), also
+//! without a tree. Lists with a limit stop at it while read, in both
+//! syntaxes; points, matrix rows and a hull's points are fixed-size rows
+//! ([`raw::RawVector`], [`raw::RawPoints`]), and the normalised form is
+//! hashed as serialised ([`crate::canonical::write_canonical`]).
+//!
+//! The files: `model` (the validated scenario), `raw` (the file as written),
+//! `error` and `limits`; `json_read` ([`from_json`], all that `cert::verify`
+//! needs with the validation), `load` (files, TOML: [`load`], [`from_str`],
+//! for the commands) and `toml_read`; `validate` (the whole file) with
+//! `checks`, `validate_agent`, `validate_obstacle` and `validate_placement`.
 //!
 //! # Temporal fields (optional; absent from the normalised form when not given)
 //!
@@ -47,7 +52,6 @@ mod load;
 mod model;
 pub mod raw;
 mod toml_read;
-pub mod toml_scan;
 pub mod validate;
 mod validate_agent;
 mod validate_obstacle;
@@ -56,7 +60,7 @@ mod validate_placement;
 pub(crate) use error::{field_path, friendly};
 pub use error::{Issue, ScenarioError};
 pub use json_read::from_json;
-pub use limits::MAX_SCENARIO_BYTES;
+pub use limits::{MAX_SCENARIO_BYTES, MAX_TOML_BYTES};
 // Files and TOML: for the commands and the pipeline only (`load.rs`).
 pub use load::{from_str, load, parse, Syntax};
 pub use model::*;

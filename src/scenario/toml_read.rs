@@ -1,678 +1,658 @@
-//! Reading a scanned TOML scenario with the `toml` crate, one piece at a
-//! time (issue 12).
+//! The TOML scenario reader: for files written by hand, of at most
+//! [`MAX_TOML_BYTES`](super::limits::MAX_TOML_BYTES) (a larger scenario is
+//! written as JSON), read without a document tree.
 //!
-//! The `toml` crate reads a document in two passes: the parser's pass over
-//! its tokens (syntax: every error of it is found first), then the tree
-//! (values decoded, keys and tables joined: duplicate keys, bad numbers);
-//! its first error is reported. Both passes cost some 50 bytes a token and
-//! 150 a value, so the crate is never given more than one piece of the file
-//! ([`toml_scan`] bounds each piece, [`toml_scan::MAX_TOML_PIECE_WEIGHT`] and
-//! [`toml_scan::MAX_TOML_PIECE_TOKENS`]): an `[[agents]]` or `[[obstacles]]`
-//! table with the tables under it, or the rest of the document (its
-//! top-level part), or the whole of a small document whose layout is not
-//! read in pieces ([`toml_scan::Layout::irregular`]).
+//! The text is read from the tokens of `toml_parser`'s lexer (the `toml`
+//! crate's own), which come one at a time, with keys and scalars decoded by
+//! `toml_parser`. It is read as a stream of items, each with its path of keys
+//! from the top: a key's value (its table header's path, then its key), or a
+//! header. serde's derives of the [`raw`](super::raw) structs read that
+//! stream (the `Deserialize` impls the JSON reader uses: the same messages,
+//! field paths and lists that stop at their limit): a table is the items
+//! under its path, an array of tables its `[[…]]` elements, a value is read
+//! straight from the tokens. Nothing is kept but the structs.
 //!
-//! What is read is what the whole document's reading gives, structs or
-//! first error (a property test compares them on random edits):
-//! - syntax: the parser's pass is run region by region, a region being the
-//!   text from one table header to the next ([`first_syntax_error`]). A
-//!   header at the start of a line outside any value (as the scan records
-//!   it) is where the parser starts a statement afresh, and the lexer is the
-//!   same at a token boundary, so up to the first error the parser does in a
-//!   region what it does there in the whole document;
-//! - the tree: a piece's first error is where the whole document's tree
-//!   meets it, and the crate reports it at the key or value it is building
-//!   then, so of the pieces' errors the first in the file is the whole
-//!   document's;
-//! - the typed reading: see [`parse_toml_pieces`].
+//! The text is read twice: for its syntax first (every value ignored), so
+//! that a syntax error anywhere is reported, with its line and column,
+//! before any error of a field; then into the structs.
+//!
+//! Stricter than TOML, for a reader without a tree: each table is written in
+//! one place (its keys together, its sub-tables right after it, the
+//! `[[…]]` elements of an array one after another), and the keys of an
+//! inline table are plain (`box = { lo = […] }`, not `{ box.lo = […] }`).
+//! Anything else is refused with the line and column.
 
-use super::error::{
-    field_path, friendly, line_column, one_line, parse_issue, Issue, ScenarioError,
-};
-use super::{raw, toml_scan};
+use std::borrow::Cow;
+use std::collections::VecDeque;
 
-/// Reads a TOML scenario that [`toml_scan::scan`] passed, with its layout.
-pub(super) fn parse_toml(
-    text: &str,
-    layout: &toml_scan::Layout,
-) -> Result<raw::RawScenario, ScenarioError> {
-    match parse_toml_pieces(text, layout) {
-        Some(read) => read,
-        // Not read in pieces: whole, if within the limits of one piece (the
-        // scan holds an irregular layout to them).
-        None if layout.one_piece => parse_toml_tree(text),
-        None => Err(parse_issue(
-            String::new(),
-            "TOML scenario too large to read as one document, and its tables could not be \
-             read one at a time: write it as JSON"
-                .into(),
-        )),
-    }
+use serde::de::{self, DeserializeSeed, IgnoredAny, Unexpected, Visitor};
+use serde::Deserialize;
+use toml_parser::decoder::ScalarKind;
+use toml_parser::lexer::{Lexer, Token, TokenKind as K};
+use toml_parser::{ParseError, Raw, Source, Span};
+
+use super::error::ScenarioError;
+use super::error::{field_path, friendly, line_column, one_line, parse_issue, printable};
+use super::limits::MAX_TOML_DEPTH;
+use super::raw::RawScenario;
+
+/// Reads a TOML scenario into the raw (unvalidated) structs.
+pub(super) fn read(text: &str) -> Result<RawScenario, ScenarioError> {
+    let located = |e: Error| {
+        let (line, column) = line_column(text, e.at.unwrap_or(0));
+        let rule = one_line(&e.rule);
+        let rule = format!("TOML syntax error at line {line}, column {column}: {rule}");
+        parse_issue(String::new(), rule)
+    };
+    IgnoredAny::deserialize(Node::top(&mut Doc::new(text, false))).map_err(located)?;
+    serde_path_to_error::deserialize(Node::top(&mut Doc::new(text, true))).map_err(|e| {
+        match e.inner().at {
+            Some(_) => located(e.into_inner()),
+            None => parse_issue(field_path(e.path()), friendly(&e.inner().rule)),
+        }
+    })
 }
 
-/// A TOML scenario read one piece at a time (issue 12): each `[[agents]]`
-/// or `[[obstacles]]` table with the tables under it is a document of its
-/// own, read into its typed struct before the next is parsed, and the rest
-/// (the top level, `[arena]`, `[defaults]`, …) is one small document; so the
-/// `toml` crate's tree, some 150 bytes a number, exists for one piece at a
-/// time rather than for the file. The pieces partition the text at table
-/// headers, and a layout whose pieces could mean something else than the
-/// whole is not split ([`toml_scan::Layout`]), so a valid file reads as the
-/// same structs.
-///
-/// A typed error is the whole document's: the `toml` crate reads a table's
-/// keys in sorted order, so the whole reading meets, first, the agents (in
-/// order), then the other top-level fields but `obstacles`, then the
-/// obstacles, then the top level's missing fields; the first error in that
-/// order is reported, with the agent's or obstacle's index in its path. A
-/// piece that does not parse makes it the whole document's first parse
-/// error instead ([`first_parse_error`]). `None` for a layout not split.
-fn parse_toml_pieces(
-    text: &str,
-    layout: &toml_scan::Layout,
-) -> Option<Result<raw::RawScenario, ScenarioError>> {
-    use toml_scan::Header;
-    #[derive(serde::Deserialize)]
-    #[serde(deny_unknown_fields)]
-    struct Agents {
-        agents: Vec<raw::RawAgent>,
-    }
-    #[derive(serde::Deserialize)]
-    #[serde(deny_unknown_fields)]
-    struct Obstacles {
-        obstacles: Vec<raw::RawObstacle>,
-    }
-    /// A piece read: its value or its typed error, or the crate's parse
-    /// error.
-    fn read<T: serde::de::DeserializeOwned>(
-        body: &str,
-    ) -> Result<Result<T, Issue>, toml::de::Error> {
-        let de = toml::Deserializer::parse(body)?;
-        Ok(serde_path_to_error::deserialize(de).map_err(|e| Issue {
-            path: field_path(e.path()),
-            rule: friendly(e.inner().message()),
-        }))
-    }
-    /// The one item of a piece's list, or its error at index `k` of the
-    /// file's list (`None`: not one item, or an error elsewhere).
-    fn one<T>(read: Result<Vec<T>, Issue>, list: &str, k: usize) -> Option<Result<T, Issue>> {
-        match read {
-            Ok(mut items) if items.len() == 1 => items.pop().map(Ok),
-            Ok(_) => None,
-            Err(mut issue) => {
-                let rest = issue.path.strip_prefix(&format!("{list}[0]"))?;
-                issue.path = format!("{list}[{k}]{rest}");
-                Some(Err(issue))
-            }
-        }
-    }
-    if layout.irregular {
-        return None;
-    }
-    let has = |h| layout.headers.iter().any(|&(_, k)| k == h);
-    // Empty lists where the pieces go (the top level has no such key).
-    let mut top = String::new();
-    if has(Header::Agent) {
-        top.push_str("agents = []\n");
-    }
-    if has(Header::Obstacle) {
-        top.push_str("obstacles = []\n");
-    }
-    // Where each part of `top` comes from: (offset in `top`, offset in `text`).
-    let mut origins: Vec<(usize, usize)> = Vec::new();
-    let (mut agents, mut obstacles) = (Vec::new(), Vec::new());
-    let (mut agent_error, mut obstacle_error) = (None, None);
-    // The first parse error of an agent or obstacle piece.
-    let mut parse_error: Option<Located> = None;
-    let mut piece = (Header::Root, 0usize);
-    let ends = layout
-        .headers
-        .iter()
-        .copied()
-        .chain(std::iter::once((text.len(), Header::Root)));
-    for (at, header) in ends {
-        let next = match (piece.0, header) {
-            (Header::Agent, Header::AgentChild) | (Header::Obstacle, Header::ObstacleChild) => {
-                continue
-            }
-            // A table under an agent or obstacle that is not the last one
-            // (the scan marks such a layout irregular).
-            (_, Header::AgentChild | Header::ObstacleChild) => return None,
-            (Header::Root, Header::Root) if at < text.len() => continue,
-            _ => (header, at),
-        };
-        let body = &text[piece.1..at];
-        match piece.0 {
-            Header::Agent | Header::Obstacle if parse_error.is_some() => {}
-            Header::Agent => match read::<Agents>(body) {
-                Err(e) => parse_error = Some(Located::in_piece(piece.1, &e)),
-                Ok(read) => {
-                    // Every piece before the first error was read: its index.
-                    let k = agents.len();
-                    match one(read.map(|a| a.agents), "agents", k)? {
-                        Ok(a) => agents.push(a),
-                        Err(e) => {
-                            agent_error.get_or_insert(e);
-                        }
-                    }
-                }
-            },
-            Header::Obstacle => match read::<Obstacles>(body) {
-                Err(e) => parse_error = Some(Located::in_piece(piece.1, &e)),
-                Ok(read) => {
-                    let k = obstacles.len();
-                    match one(read.map(|o| o.obstacles), "obstacles", k)? {
-                        Ok(o) => obstacles.push(o),
-                        Err(e) => {
-                            obstacle_error.get_or_insert(e);
-                        }
-                    }
-                }
-            },
-            _ => {
-                // Each top-level piece starts at a header or at the start
-                // of the file; the newline keeps the previous piece's last
-                // line apart if the file's line ends are unusual.
-                if !top.is_empty() && !top.ends_with('\n') {
-                    top.push('\n');
-                }
-                origins.push((top.len(), piece.1));
-                top.push_str(body);
-            }
-        }
-        piece = next;
-    }
-    let top_read = read::<raw::RawScenario>(&top);
-    let top_error = top_read.as_ref().err().map(|e| {
-        // The offset in the file of an offset in `top`.
-        let at = e.span().map(|s| {
-            let k = origins.partition_point(|&(t, _)| t <= s.start).max(1) - 1;
-            origins
-                .get(k)
-                .map_or(0, |&(t, f)| f + s.start.saturating_sub(t))
-        });
-        Located {
-            order: at.unwrap_or(0),
-            at,
-            message: e.message().to_string(),
-        }
-    });
-    let first = [parse_error, top_error].into_iter().flatten();
-    if let Some(first) = first.min_by_key(|e| e.order) {
-        return Some(Err(first_parse_error(text, layout, first)));
-    }
-    let top = top_read.ok()?;
-    let error = |issue: Issue| Some(Err(ScenarioError::Parse(issue)));
-    if let Some(e) = agent_error {
-        return error(e);
-    }
-    if let Err(e) = &top {
-        if !e.path.is_empty() {
-            return error(e.clone());
-        }
-    }
-    if let Some(e) = obstacle_error {
-        return error(e);
-    }
-    match top {
-        Err(e) => error(e),
-        Ok(mut raw) if raw.agents.is_empty() && raw.obstacles.is_empty() => {
-            raw.agents = agents;
-            raw.obstacles = obstacles;
-            Some(Ok(raw))
-        }
-        Ok(_) => None,
-    }
-}
-
-/// A piece's parse error, placed in the file.
-struct Located {
-    /// Where the crate met it: the offset of the key or value it reports,
-    /// or of the piece if it reports none.
-    order: usize,
-    /// The offset it reports.
+/// An error at a byte offset of the text (syntax, and TOML's rules of
+/// definition), or in a field (from serde).
+#[derive(Debug, thiserror::Error)]
+#[error("{rule}")]
+pub(super) struct Error {
+    rule: String,
     at: Option<usize>,
-    message: String,
 }
 
-impl Located {
-    /// The error of the piece that starts at `offset` in the file.
-    fn in_piece(offset: usize, e: &toml::de::Error) -> Located {
-        let at = e.span().map(|s| offset + s.start);
-        Located {
-            order: at.unwrap_or(offset),
-            at,
-            message: e.message().to_string(),
-        }
+impl de::Error for Error {
+    fn custom<T: std::fmt::Display>(message: T) -> Self {
+        let rule = message.to_string();
+        Error { rule, at: None }
     }
 }
 
-/// The whole document's first parse error, given the pieces' first one in
-/// the file: a syntax error of any region comes before it (the crate's
-/// first pass).
-fn first_parse_error(text: &str, layout: &toml_scan::Layout, first: Located) -> ScenarioError {
-    let starts = std::iter::once(0).chain(layout.headers.iter().map(|&(at, _)| at));
-    let ends = layout
-        .headers
-        .iter()
-        .map(|&(at, _)| at)
-        .chain(std::iter::once(text.len()));
-    for (start, end) in starts.zip(ends) {
-        if let Some((at, message)) = first_syntax_error(&text[start..end]) {
-            return syntax_issue(text, at.map(|a| start + a), &message);
+fn at(at: usize, rule: impl Into<String>) -> Error {
+    let rule = rule.into();
+    Error { rule, at: Some(at) }
+}
+
+/// The tokens, with lookahead.
+struct Lex<'t> {
+    text: &'t str,
+    tokens: Lexer<'t>,
+    ahead: VecDeque<Token>,
+    /// The end of the file, once lexed.
+    end: Option<Token>,
+    /// Arrays and inline tables open.
+    depth: usize,
+    /// Values are read (else ignored: the syntax pass).
+    typed: bool,
+}
+
+impl<'t> Lex<'t> {
+    fn peek_at(&mut self, i: usize) -> Token {
+        while self.ahead.len() <= i {
+            let t = self
+                .tokens
+                .next()
+                .or(self.end)
+                .expect("the lexer ends with its end");
+            self.end = self.end.or((t.kind() == K::Eof).then_some(t));
+            self.ahead.push_back(t);
         }
-    }
-    syntax_issue(text, first.at, &first.message)
-}
-
-/// The first error of the `toml` crate's first pass over `region` (its
-/// parser's, before values are decoded and tables built), with its offset
-/// in the region and the crate's message; `None` if the pass finds none.
-/// Costs the region's tokens, some 24 bytes each, and no events.
-fn first_syntax_error(region: &str) -> Option<(Option<usize>, String)> {
-    use toml_parser::parser::{RecursionGuard, ValidateWhitespace};
-    /// The `toml` crate's depth limit of its parser (`de::parser::LIMIT`).
-    const TOML_CRATE_DEPTH: u32 = 80;
-    let source = toml_parser::Source::new(region);
-    let tokens = source.lex().into_vec();
-    let mut first: Option<toml_parser::ParseError> = None;
-    let mut events = ();
-    let mut receiver = ValidateWhitespace::new(&mut events, source);
-    let mut receiver = RecursionGuard::new(&mut receiver, TOML_CRATE_DEPTH);
-    toml_parser::parser::parse_document(&tokens, &mut receiver, &mut first);
-    first.map(|e| (e.unexpected().map(|s| s.start()), crate_message(&e)))
-}
-
-/// The `toml` crate's message for a parser error (`de::Error::new`): the
-/// description, then what was expected.
-fn crate_message(e: &toml_parser::ParseError) -> String {
-    let mut message = e.description().to_string();
-    if let Some(expected) = e.expected() {
-        message.push_str(", expected ");
-        if expected.is_empty() {
-            message.push_str("nothing");
-        }
-        for (i, expected) in expected.iter().enumerate() {
-            if i != 0 {
-                message.push_str(", ");
-            }
-            match expected {
-                toml_parser::Expected::Literal(literal) => message.push_str(&match *literal {
-                    "\n" => "newline".to_string(),
-                    "`" => "'`'".to_string(),
-                    s if s.chars().all(|c| c.is_ascii_control()) => {
-                        format!("`{}`", s.escape_debug())
-                    }
-                    s => format!("`{s}`"),
-                }),
-                toml_parser::Expected::Description(d) => message.push_str(d),
-                _ => message.push_str("etc"),
-            }
-        }
-    }
-    message
-}
-
-/// A parse error of the document at byte `at`: its line and column and the
-/// crate's message on one line (not the crate's Display, which quotes the
-/// offending source line, which a hostile file can make megabytes long).
-fn syntax_issue(text: &str, at: Option<usize>, message: &str) -> ScenarioError {
-    let at = at
-        .map(|a| line_column(text, a))
-        .map_or_else(String::new, |(line, column)| {
-            format!(" at line {line}, column {column}")
-        });
-    parse_issue(
-        String::new(),
-        format!("TOML syntax error{at}: {}", one_line(message)),
-    )
-}
-
-/// The `toml` crate's reading of a whole document: its tree, then the
-/// typed structs (for a document within the limits of one piece).
-pub(super) fn parse_toml_tree(text: &str) -> Result<raw::RawScenario, ScenarioError> {
-    let de = toml::Deserializer::parse(text)
-        .map_err(|e| syntax_issue(text, e.span().map(|s| s.start), e.message()))?;
-    serde_path_to_error::deserialize(de)
-        .map_err(|e| parse_issue(field_path(e.path()), friendly(e.inner().message())))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::super::{parse, Syntax};
-    use super::*;
-
-    /// The raw structs of the piecewise and the whole reading of `text`,
-    /// compared field by field (their `Debug` form), and whether pieces
-    /// were used.
-    fn pieces_match_whole(text: &str) -> bool {
-        let layout = toml_scan::scan(text).expect("scan passes");
-        let whole = parse_toml_tree(text);
-        match parse_toml_pieces(text, &layout) {
-            Some(Err(e)) => panic!("pieces refuse a valid file: {e}\n{text}"),
-            Some(Ok(raw)) => {
-                let whole = whole
-                    .unwrap_or_else(|e| panic!("pieces read what the whole refuses: {e}\n{text}"));
-                assert_eq!(format!("{raw:?}"), format!("{whole:?}"), "{text}");
-                true
-            }
-            None => false,
-        }
+        self.ahead[i]
     }
 
-    const HEAD: &str = "format = \"tubecert-scenario/v1\"\nname = \"s\" # c\ndimension = 2\n";
-
-    #[test]
-    fn every_bundled_toml_scenario_reads_the_same_in_pieces() {
-        let mut dirs = vec![std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")];
-        let mut split = 0;
-        while let Some(dir) = dirs.pop() {
-            for entry in std::fs::read_dir(&dir).unwrap() {
-                let path = entry.unwrap().path();
-                if path.is_dir() {
-                    dirs.push(path);
-                } else if path.extension().is_some_and(|e| e == "toml") {
-                    let text = std::fs::read_to_string(&path).unwrap();
-                    if toml_scan::scan(&text).is_ok() && parse_toml_tree(&text).is_ok() {
-                        split += usize::from(pieces_match_whole(&text));
-                    }
-                }
-            }
-        }
-        assert!(split >= 8, "{split} bundled scenarios read in pieces");
+    fn kind(&mut self) -> K {
+        self.peek_at(0).kind()
     }
 
-    #[test]
-    fn layouts_read_in_pieces_or_whole_give_the_same_structs_and_errors() {
-        let agent = |n: &str| {
-            format!(
-                "[[agents]]\nname = \"{n}\"\nstart = {{ lo = [1, 1], hi = [2, 2] }}\n\
-                 target.lo = [8, 8]\ntarget.hi = [9, 9]\n"
-            )
+    fn next(&mut self) -> Token {
+        let t = self.peek_at(0);
+        self.ahead.pop_front();
+        t
+    }
+
+    fn raw(&self, t: Token) -> Raw<'t> {
+        Source::new(self.text)
+            .get(&t)
+            .expect("a token lies in its text")
+    }
+
+    /// `toml_parser`'s error in decoding `t`, if any, with its offset.
+    fn check(&self, error: Option<ParseError>, t: Token) -> Result<(), Error> {
+        let Some(e) = error else { return Ok(()) };
+        let words: Vec<String> = (e.expected().unwrap_or(&[]).iter())
+            .map(|x| match x {
+                toml_parser::Expected::Literal(s) => format!("`{}`", s.escape_debug()),
+                toml_parser::Expected::Description(d) => d.to_string(),
+                _ => "etc".into(),
+            })
+            .collect();
+        let mut rule = e.description().to_string();
+        if !words.is_empty() {
+            rule = format!("{rule}, expected {}", words.join(", "));
+        }
+        Err(at(
+            e.unexpected().map_or(t.span().start(), |s| s.start()),
+            rule,
+        ))
+    }
+
+    /// `what` was expected where the next token is.
+    fn expected(&mut self, what: &str) -> Error {
+        let t = self.peek_at(0);
+        let found = match t.kind() {
+            K::Eof => "the end of the file".into(),
+            K::Newline => "a line break".into(),
+            _ => format!(
+                "`{}`",
+                printable(&self.text[t.span().start()..t.span().end()])
+            ),
         };
-        let sub = "[agents.dynamics]\nmodel = \"linear\"\na = [[0, 1], [1, 0]]\n\
-                   [[agents.windows]]\nbox = { lo = [1, 1], hi = [2, 2] }\nfrom = 1\nto = 2\n\
-                   [[ agents . windows ]]\nbox = { lo = [1, 1], hi = [2, 2] }\nfrom = 3\nto = 4\n";
-        let obstacle = "[[obstacles]]\nname = \"o\"\nconvex = { points = [[1, 2], [3, 4]] }\n\
-                        [obstacles.ball]\ncenter = [1, 1]\nradius = 1\n";
-        let regular = [
-            // Tables in any order, sub-tables, dotted keys, comments, CRLF.
-            format!("{HEAD}[arena]\nlo = [0, 0]\nhi = [9, 9]\n{}{sub}{obstacle}[defaults]\nradius = 0.1\n{}", agent("a"), agent("b")),
-            format!("{HEAD}arena = {{ lo = [0, 0], hi = [9, 9] }}\n{obstacle}{}[defaults.dynamics]\nmodel = 'omni'\n[\"defaults\"]\nradius = 1_000\n{}{sub}", agent("a"), agent("b")),
-            format!("{HEAD}{}[arena]\nlo = [0, 0]\nhi = [9, 9]\n", agent("x").replace("[[agents]]", "[[\"agents\"]]")).replace('\n', "\r\n"),
-            format!("{HEAD}arena = {{ lo = [0, 0], hi = [1, 1] }}\n{}", agent("solo")),
-        ];
-        for text in &regular {
-            assert!(pieces_match_whole(text), "not read in pieces:\n{text}");
-        }
-        // Layouts the pieces could read otherwise: read whole, as before.
-        for text in [
-            format!("{HEAD}agents = [{{ name = 'a' }}]\n{obstacle}"),
-            format!(
-                "{HEAD}{}[defaults]\n[agents.dynamics]\nmodel = 'omni'\n",
-                agent("a")
-            ),
-            format!("{HEAD}agents.x = 1\n{}", agent("a")),
-            format!("{HEAD}[agents]\nx = 1\n"),
-            format!("{HEAD}[\"agents.x\"]\ny = 1\n{}", agent("a")),
-            format!("{HEAD}[agents.\"a\\u0062\"]\ny = 1\n{}", agent("a")),
-        ] {
-            let layout = toml_scan::scan(&text);
-            if let Ok(layout) = layout {
-                assert!(parse_toml_pieces(&text, &layout).is_none(), "{text}");
-            }
-        }
-        // Parse errors: read in pieces, the whole document's first error:
-        // a syntax error anywhere before a tree error (a duplicate key, a bad
-        // number or string), and of those the first in the file, wherever its
-        // piece (the top-level part is read last).
-        for text in [
-            format!("{HEAD}{}name = \"again\"\n", agent("a")),
-            format!("{HEAD}{}name = \"again\"\nx = = 1\n", agent("a")),
-            format!("{HEAD}{}x = 1.2.3\n[arena]\nlo = 0x\n", agent("a")),
-            format!("{HEAD}[arena]\nlo = 0x\n{}x = 1.2.3\n", agent("a")),
-            format!("{HEAD}[arena]\nlo = 'a\n{}x = \"\\q\"\n", agent("a")),
-            format!(
-                "{HEAD}{}{}[arena]\nlo = 1\nlo = 2\n{}name = 1979-13-01\n",
-                agent("a"),
-                obstacle,
-                agent("b")
-            ),
-            format!("{HEAD}[arena]\nlo = 1\n{obstacle}[arena]\n{}", agent("a")),
-            format!("{HEAD}arena = {{ lo = [1, 2], lo = 3 }}\n{}", agent("a")),
-            format!(
-                "{HEAD}{}start = {{ lo = [1, 1], hi = [2, 2,, ] }}\n",
-                agent("a")
-            ),
-            format!("{HEAD}description = [1,\n{}", agent("a")),
-            format!("{HEAD}description = \"\"\"\n{}", agent("a")),
-            format!("{HEAD}{}{obstacle}name = [\n", agent("a")),
-            format!(
-                "{HEAD}{}x = {}1{}\n",
-                agent("a"),
-                "[".repeat(81),
-                "]".repeat(81)
-            ),
-            format!("{HEAD}{}# bad \u{7} comment\n", agent("a")),
-            // A tree error in an early piece, a syntax error in a later one.
-            format!("{HEAD}[arena]\nlo = 0x\n{}x = = 1\n", agent("a")),
-            format!("{HEAD}{}name = 1.2.3\n[arena]\nlo = = 1\n", agent("a")),
-            format!(
-                "{HEAD}{}name = 1.2.3\n{obstacle}{}start = [1,,]\n",
-                agent("a"),
-                agent("b")
-            ),
-            format!(
-                "{HEAD}[arena]\nlo = [0, 0]\n{}[arena]\nhi = [1, 1]\n",
-                agent("a")
-            ),
-            format!("{HEAD}[[agents]\nname = \"a\"\n"),
-            format!("{HEAD}{}start = {{ lo = [1, 1] \n", agent("a")),
-            format!(
-                "{HEAD}{}{sub}[agents.dynamics]\nmodel = 'omni'\n",
-                agent("a")
-            ),
-            // A syntax error after a typed one: the syntax error is first.
-            format!("{HEAD}{}junk = 1\n{}x = = 1\n", agent("a"), agent("b")),
-        ] {
-            let layout = toml_scan::scan(&text).expect("scan passes");
-            let pieces = parse_toml_pieces(&text, &layout).map(|r| r.err().map(|e| e.to_string()));
-            let whole = parse_toml_tree(&text).err().map(|e| e.to_string());
-            assert!(whole.is_some(), "{text}");
-            assert_eq!(pieces, Some(whole), "{text}");
-        }
-        // A carriage return without a line feed: its error's place depends on
-        // what follows (a header, say), so such a file is not cut in pieces.
-        for text in [
-            format!("{HEAD}{}x = 1\ry = 2\n", agent("a")),
-            format!(
-                "{HEAD}[arena]\nlo = [0, 0]\n\r{}[defaults]\nradius = 1\n",
-                agent("a")
-            ),
-            format!("{HEAD}{}\r[[obstacles]]\nname = 'o'\n", agent("a")),
-        ] {
-            let layout = toml_scan::scan(&text).expect("scan passes");
-            assert!(parse_toml_pieces(&text, &layout).is_none(), "{text}");
-            let whole = parse_toml_tree(&text).err().map(|e| e.to_string());
-            assert!(
-                whole
-                    .as_deref()
-                    .is_some_and(|e| e.contains("carriage return")),
-                "{whole:?}"
-            );
-            assert_eq!(
-                parse(&text, Syntax::Toml).err().map(|e| e.to_string()),
-                whole
-            );
-        }
-        // Typed errors: read in pieces, the whole document's first error
-        // (agents, then the other top-level fields, then obstacles, then the
-        // top level's missing fields), with the item's index.
-        let arena = "arena = { lo = [0, 0], hi = [9, 9] }\n";
-        let bad_obstacle = "[[obstacles]]\nname = 3\n";
-        for text in [
-            format!(
-                "{HEAD}{arena}{}{}zzz = [0, 0]\ndeadline = 3\nradius = 'x'\n{}",
-                agent("a"),
-                agent("b"),
-                agent("c")
-            ),
-            format!(
-                "{HEAD}{arena}{}{}{sub}[agents.dynamics.x]\n",
-                agent("a"),
-                agent("b")
-            ),
-            format!(
-                "{HEAD}{bad_obstacle}{arena}{}[[agents]]\nname = 'z'\n",
-                agent("a")
-            ),
-            format!("{HEAD}{bad_obstacle}[arena]\nlo = 'x'\n{}", agent("a")),
-            format!("{HEAD}{bad_obstacle}{}", agent("a")),
-            format!("{HEAD}{arena}{obstacle}{}", agent("a")).replace("dimension = 2\n", ""),
-            format!("format = 1\n{arena}{obstacle}{bad_obstacle}{}", agent("a")),
-            format!("{HEAD}{arena}{obstacle}{bad_obstacle}"),
-            format!(
-                "{HEAD}{arena}{}[defaults]\nradius = 'r'\n{bad_obstacle}",
-                agent("a")
-            ),
-        ] {
-            let layout = toml_scan::scan(&text).expect("scan passes");
-            let pieces = parse_toml_pieces(&text, &layout).map(|r| r.err().map(|e| e.to_string()));
-            let whole = parse_toml_tree(&text).err().map(|e| e.to_string());
-            assert!(whole.is_some(), "{text}");
-            assert_eq!(pieces, Some(whole), "{text}");
+        at(t.span().start(), format!("expected {what}, found {found}"))
+    }
+
+    fn skip_space(&mut self) {
+        while self.kind() == K::Whitespace {
+            self.next();
         }
     }
 
-    /// A scenario of every table kind, one line a statement.
-    const LINES: &str = "format = \"tubecert-scenario/v1\"\nname = \"p\"\ndimension = 2\n\
-        [arena]\nlo = [0, 0]\nhi = [10, 10]\n[[obstacles]]\nname = \"o1\"\n\
-        box = { lo = [4, 4], hi = [5, 5] }\n[[obstacles]]\nname = \"o2\"\n\
-        [obstacles.convex]\npoints = [[6, 6], [7, 6], [6, 7]]\n[defaults]\ndeadline = 10\n\
-        [defaults.dynamics]\nmodel = \"single_integrator\"\n[[agents]]\nname = \"a\"\n\
-        start = { lo = [1, 1], hi = [2, 2] }\ntarget.lo = [8, 8]\ntarget.hi = [9, 9]\n\
-        [agents.controller]\ngain = 1\n[[agents.windows]]\nbox = { lo = [1, 1], hi = [3, 3] }\n\
-        from = 1\nto = 2\n[[agents]]\nname = \"b\"\nstart = { lo = [3, 1], hi = [3.5, 2] }\n\
-        target = { lo = [8, 1], hi = [9, 2] }\nradius = 0.1\n";
+    /// Blank space, comments and (unless `one_line`) line breaks, each
+    /// checked (a control character in a comment, a lone carriage return).
+    fn skip_blank(&mut self, one_line: bool) -> Result<(), Error> {
+        loop {
+            let t = self.peek_at(0);
+            let mut error = None;
+            match t.kind() {
+                K::Whitespace => {}
+                K::Comment => self.raw(t).decode_comment(&mut error),
+                K::Newline if !one_line => self.raw(t).decode_newline(&mut error),
+                _ => return Ok(()),
+            }
+            self.check(error, t)?;
+            self.next();
+        }
+    }
 
-    /// Lines a mutation may insert: valid and invalid statements, headers
-    /// of every kind, syntax errors.
-    const EXTRA: &[&str] = &[
-        "junk = 1",
-        "name = 5",
-        "start = 3",
-        "deadline = 'x'",
-        "radius = 2",
-        "[defaults]",
-        "[arena]",
-        "[agents.dynamics]",
-        "model = 'omni'",
-        "[[agents]]",
-        "[[obstacles]]",
-        "[obstacles.ball]",
-        "center = [1, 1]",
-        "x = = 1",
-        "[[agents.windows]]",
-        "from = 3",
-        "agents = []",
-        "[agents]",
-        "dimension = 3.0",
-        "lo = 'x'",
-        "# comment",
-        "",
-        "hi = [1, 2, 3]",
-        "format = 2",
-        "[[\"agents\"]]",
-        "[ obstacles . convex ]",
-        // Syntax errors, and values the tree refuses, that run on.
-        "description = [1,",
-        "description = \"\"\"",
-        "\"\"\"",
-        "description = '''",
-        "lo = 1.2.3",
-        "name = 0x",
-        "= 1",
-        "]",
-        "[",
-        "[[agents]",
-        "start = {",
-        "}",
-        "radius = 1979-13-01",
-        "lo = 'a",
-        "name = \"\\q\"",
-        "[arena] lo = 1",
-        "hi = [[[[",
-        "name = \"a\" \"b\"",
-    ];
+    /// The end of a line: after a statement or a header.
+    fn end_of_line(&mut self) -> Result<(), Error> {
+        self.skip_blank(true)?;
+        match self.kind() {
+            K::Newline | K::Eof => Ok(()),
+            _ => Err(self.expected("a line break")),
+        }
+    }
 
-    /// The reading (in pieces) and the whole document's reading of a text the
-    /// scan passes, each as its structs or its error.
-    fn both_readings(text: &str) -> Option<(String, String)> {
-        let show = |r: Result<raw::RawScenario, ScenarioError>| match r {
-            Ok(raw) => format!("{raw:?}"),
-            Err(e) => format!("error: {e}"),
+    /// A key, dotted or not: its parts decoded, with the offset of the last.
+    fn key(&mut self) -> Result<(Vec<Cow<'t, str>>, usize), Error> {
+        let mut parts = Vec::new();
+        loop {
+            let t = self.peek_at(0);
+            if t.kind() != K::Atom && t.kind().encoding().is_none() {
+                return Err(self.expected("a key"));
+            }
+            self.next();
+            let (mut key, mut error) = (Cow::Borrowed(""), None);
+            self.raw(t).decode_key(&mut key, &mut error);
+            self.check(error, t)?;
+            parts.push(key);
+            if parts.len() > MAX_TOML_DEPTH {
+                return Err(too_deep(t));
+            }
+            self.skip_space();
+            if self.kind() != K::Dot {
+                return Ok((parts, t.span().start()));
+            }
+            self.next();
+            self.skip_space();
+        }
+    }
+
+    /// A scalar from its first token: a string, or a run of atoms and dots
+    /// (a number, a boolean, a date), given to serde as the `toml` crate
+    /// gives it.
+    fn scalar<'de, V: Visitor<'de>>(&mut self, first: Token, v: V) -> Result<V::Value, Error> {
+        let (start, mut end) = (first.span().start(), first.span().end());
+        let encoding = first.kind().encoding();
+        while encoding.is_none() && matches!(self.kind(), K::Atom | K::Dot) {
+            end = self.next().span().end();
+        }
+        let raw = Raw::new_unchecked(
+            &self.text[start..end],
+            encoding,
+            Span::new_unchecked(start, end),
+        );
+        let (mut decoded, mut error) = (Cow::Borrowed(""), None);
+        let kind = raw.decode_scalar(&mut decoded, &mut error);
+        self.check(error, first)?;
+        let overflow = |what| de::Error::custom(format!("{what} number overflowed"));
+        match kind {
+            _ if !self.typed => v.visit_unit(),
+            ScalarKind::String => v.visit_str(&decoded),
+            ScalarKind::Boolean(b) => v.visit_bool(b),
+            ScalarKind::Integer(radix) => match i128::from_str_radix(&decoded, radix.value()) {
+                Ok(n) if i64::try_from(n).is_ok() => v.visit_i64(n as i64),
+                Ok(n) if u64::try_from(n).is_ok() => v.visit_u64(n as u64),
+                Ok(n) => v.visit_i128(n),
+                Err(_) => match u128::from_str_radix(&decoded, radix.value()) {
+                    Ok(n) => v.visit_u128(n),
+                    Err(_) => Err(overflow("integer")),
+                },
+            },
+            ScalarKind::Float => match decoded.parse::<f64>() {
+                Ok(x) if x.is_finite() || x.is_nan() || decoded.contains("inf") => v.visit_f64(x),
+                _ => Err(overflow("floating-point")),
+            },
+            ScalarKind::DateTime => Err(de::Error::invalid_type(
+                Unexpected::Other("a date-time"),
+                &v,
+            )),
+        }
+    }
+}
+
+fn too_deep(t: Token) -> Error {
+    let rule = format!("nested deeper than {MAX_TOML_DEPTH} levels (recursion limit)");
+    at(t.span().start(), rule)
+}
+
+/// A value, read from the tokens.
+impl<'de> de::Deserializer<'de> for &mut Lex<'_> {
+    type Error = Error;
+
+    fn deserialize_any<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Error> {
+        let t = self.next();
+        let close = match t.kind() {
+            K::LeftSquareBracket => K::RightSquareBracket,
+            K::LeftCurlyBracket => K::RightCurlyBracket,
+            K::Atom | K::Dot => return self.scalar(t, v),
+            k if k.encoding().is_some() => return self.scalar(t, v),
+            _ => {
+                self.ahead.push_front(t);
+                return Err(self.expected("a value"));
+            }
         };
-        toml_scan::scan(text).ok()?;
-        Some((show(parse(text, Syntax::Toml)), show(parse_toml_tree(text))))
+        self.depth += 1;
+        if self.depth > MAX_TOML_DEPTH {
+            return Err(too_deep(t));
+        }
+        let mut items = Items {
+            lex: self,
+            close,
+            first: true,
+            done: false,
+            count: 0,
+        };
+        let value = match close {
+            K::RightSquareBracket => v.visit_seq(&mut items)?,
+            _ => v.visit_map(&mut items)?,
+        };
+        // The rest of a list its visitor left is too long (serde's words).
+        let read = items.count;
+        while items.more()? {
+            IgnoredAny::deserialize(&mut *items.lex)?;
+        }
+        if items.count > read {
+            let expected = format!("{read} elements");
+            return Err(de::Error::invalid_length(items.count, &expected.as_str()));
+        }
+        Ok(value)
     }
 
-    proptest::proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+    fn deserialize_option<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Error> {
+        v.visit_some(self)
+    }
 
-        /// Whatever the layout and whatever is wrong, the reading in pieces
-        /// gives what the whole document's reading gives: the same structs or
-        /// the same error.
-        #[test]
-        fn pieces_read_what_the_whole_reads(
-            edits in proptest::collection::vec((0usize..64, 0usize..64, 0u8..4), 0..6)
-        ) {
-            let mut lines: Vec<String> = LINES.lines().map(str::to_string).collect();
-            for (at, what, how) in edits {
-                let at = at % (lines.len() + 1);
-                match how {
-                    0 => lines.insert(at, EXTRA[what % EXTRA.len()].to_string()),
-                    1 if at < lines.len() => {
-                        lines.remove(at);
-                    }
-                    2 if at < lines.len() => {
-                        let line = lines[at].clone();
-                        lines.insert(what % (lines.len() + 1), line);
-                    }
-                    _ => {
-                        let j = what % lines.len();
-                        if at < lines.len() {
-                            lines.swap(at, j);
-                        }
-                    }
+    serde::forward_to_deserialize_any! {
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes
+        byte_buf unit unit_struct newtype_struct seq tuple tuple_struct map struct
+        enum identifier ignored_any
+    }
+}
+
+/// The items of an array, or the entries of an inline table (TOML 1.1:
+/// across lines, a comma after the last).
+struct Items<'a, 't> {
+    lex: &'a mut Lex<'t>,
+    close: K,
+    first: bool,
+    done: bool,
+    count: usize,
+}
+
+impl Items<'_, '_> {
+    /// Before an item: its separator, and whether the list goes on.
+    fn more(&mut self) -> Result<bool, Error> {
+        if self.done {
+            return Ok(false);
+        }
+        self.lex.skip_blank(false)?;
+        if !std::mem::take(&mut self.first) && self.lex.kind() != self.close {
+            if self.lex.kind() != K::Comma {
+                let close = if self.close == K::RightCurlyBracket {
+                    "}"
+                } else {
+                    "]"
+                };
+                return Err(self.lex.expected(&format!("`,` or `{close}`")));
+            }
+            self.lex.next();
+            self.lex.skip_blank(false)?;
+        }
+        self.done = self.lex.kind() == self.close;
+        if self.done {
+            self.lex.next();
+            self.lex.depth -= 1;
+        }
+        self.count += usize::from(!self.done);
+        Ok(!self.done)
+    }
+}
+
+impl<'de> de::SeqAccess<'de> for Items<'_, '_> {
+    type Error = Error;
+
+    fn next_element_seed<T: DeserializeSeed<'de>>(
+        &mut self,
+        seed: T,
+    ) -> Result<Option<T::Value>, Error> {
+        if !self.more()? {
+            return Ok(None);
+        }
+        seed.deserialize(&mut *self.lex).map(Some)
+    }
+}
+
+impl<'de> de::MapAccess<'de> for Items<'_, '_> {
+    type Error = Error;
+
+    fn next_key_seed<S: DeserializeSeed<'de>>(
+        &mut self,
+        seed: S,
+    ) -> Result<Option<S::Value>, Error> {
+        if !self.more()? {
+            return Ok(None);
+        }
+        let (mut key, at_) = self.lex.key()?;
+        if key.len() > 1 {
+            let rule = "a dotted key in an inline table: write the table inline, e.g. \
+                        `box = { lo = [...], hi = [...] }`";
+            return Err(at(at_, rule));
+        }
+        self.lex.skip_blank(false)?;
+        if self.lex.kind() != K::Equals {
+            return Err(self.lex.expected("`=`"));
+        }
+        self.lex.next();
+        self.lex.skip_blank(false)?;
+        let key = key.pop().expect("a key has a part");
+        seed.deserialize(de::value::CowStrDeserializer::new(key))
+            .map(Some)
+    }
+
+    fn next_value_seed<S: DeserializeSeed<'de>>(&mut self, seed: S) -> Result<S::Value, Error> {
+        seed.deserialize(&mut *self.lex)
+    }
+}
+
+/// The document as a stream of items.
+struct Doc<'t> {
+    lex: Lex<'t>,
+    /// The last header's path.
+    header: Vec<Cow<'t, str>>,
+    /// The next item, read but not taken.
+    next: Option<Item<'t>>,
+    /// A value was taken: its line ends before the next item.
+    in_value: bool,
+}
+
+/// A key's value, or a header, with its path of keys from the top and the
+/// offset of its last key.
+struct Item<'t> {
+    path: Vec<Cow<'t, str>>,
+    kind: Kind,
+    at: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    /// `key = value` (the lexer is at the value).
+    Value,
+    /// `[table]`.
+    Table,
+    /// `[[table]]`.
+    Element,
+    /// The end of the file.
+    End,
+}
+
+impl<'t> Doc<'t> {
+    fn new(text: &'t str, typed: bool) -> Doc<'t> {
+        let tokens = Source::new(text).lex();
+        let lex = Lex {
+            text,
+            tokens,
+            ahead: VecDeque::new(),
+            end: None,
+            depth: 0,
+            typed,
+        };
+        Doc {
+            lex,
+            header: Vec::new(),
+            next: None,
+            in_value: false,
+        }
+    }
+
+    fn peek(&mut self) -> Result<&Item<'t>, Error> {
+        if self.next.is_none() {
+            self.next = Some(self.read()?);
+        }
+        Ok(self.next.as_ref().expect("just read"))
+    }
+
+    fn take(&mut self) {
+        let item = self.next.take().expect("an item peeked");
+        self.in_value = item.kind == Kind::Value;
+    }
+
+    fn read(&mut self) -> Result<Item<'t>, Error> {
+        let lex = &mut self.lex;
+        if std::mem::take(&mut self.in_value) {
+            lex.end_of_line()?;
+        }
+        lex.skip_blank(false)?;
+        let kind = match lex.kind() {
+            K::Eof => {
+                let at = lex.peek_at(0).span().start();
+                return Ok(Item {
+                    path: Vec::new(),
+                    kind: Kind::End,
+                    at,
+                });
+            }
+            K::LeftSquareBracket => {
+                lex.next();
+                let array = lex.kind() == K::LeftSquareBracket;
+                if array {
+                    lex.next();
+                }
+                lex.skip_space();
+                self.header.clear();
+                if array {
+                    Kind::Element
+                } else {
+                    Kind::Table
                 }
             }
-            let text = lines.join("\n") + "\n";
-            if let Some((pieces, whole)) = both_readings(&text) {
-                proptest::prop_assert_eq!(pieces, whole, "{}", text);
+            _ => Kind::Value,
+        };
+        let (key, at) = lex.key()?;
+        let mut path = self.header.clone();
+        path.extend(key);
+        if kind == Kind::Value {
+            if lex.kind() != K::Equals {
+                return Err(lex.expected("`=`"));
             }
-        }
-
-        /// The same, with characters of TOML's syntax put in or taken out
-        /// anywhere (inside strings, keys, numbers and headers).
-        #[test]
-        fn pieces_read_what_the_whole_reads_after_character_edits(
-            edits in proptest::collection::vec((0usize..4096, 0usize..16, proptest::bool::ANY), 1..4)
-        ) {
-            const CHARS: &[char] =
-                &['[', ']', '{', '}', '=', ',', '.', '"', '\'', '#', '\n', ' ', '\\', 'x', '1', '\r'];
-            let mut text: Vec<char> = LINES.chars().collect();
-            for (at, what, insert) in edits {
-                let at = at % (text.len() + 1);
-                if insert {
-                    text.insert(at, CHARS[what]);
-                } else if at < text.len() {
-                    text.remove(at);
+            lex.next();
+            lex.skip_space();
+        } else {
+            for _ in 0..1 + usize::from(kind == Kind::Element) {
+                if lex.kind() != K::RightSquareBracket {
+                    return Err(lex.expected(if kind == Kind::Element { "`]]`" } else { "`]`" }));
                 }
+                lex.next();
             }
-            let text: String = text.into_iter().collect();
-            if let Some((pieces, whole)) = both_readings(&text) {
-                proptest::prop_assert_eq!(pieces, whole, "{}", text);
+            lex.end_of_line()?;
+            self.header.clone_from(&path);
+        }
+        Ok(Item { path, kind, at })
+    }
+}
+
+/// What serde reads at `prefix`: the table there, or the array of tables.
+struct Node<'a, 't> {
+    doc: &'a mut Doc<'t>,
+    prefix: Vec<Cow<'t, str>>,
+    array: bool,
+    /// An element of an array of tables: it ends at the next `[[prefix]]`.
+    element: bool,
+    /// Opened by the header of a table under it: `[prefix]` may come once.
+    implicit: bool,
+}
+
+impl<'a, 't> Node<'a, 't> {
+    fn top(doc: &'a mut Doc<'t>) -> Self {
+        Node {
+            doc,
+            prefix: Vec::new(),
+            array: false,
+            element: false,
+            implicit: false,
+        }
+    }
+}
+
+impl<'de> de::Deserializer<'de> for Node<'_, '_> {
+    type Error = Error;
+
+    fn deserialize_any<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Error> {
+        match self.array {
+            true => v.visit_seq(self),
+            false => v.visit_map(Table {
+                node: self,
+                keys: Vec::new(),
+            }),
+        }
+    }
+
+    fn deserialize_option<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Error> {
+        v.visit_some(self)
+    }
+
+    serde::forward_to_deserialize_any! {
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes
+        byte_buf unit unit_struct newtype_struct seq tuple tuple_struct map struct
+        enum identifier ignored_any
+    }
+}
+
+/// The elements of an array of tables, one after another.
+impl<'de> de::SeqAccess<'de> for Node<'_, '_> {
+    type Error = Error;
+
+    fn next_element_seed<T: DeserializeSeed<'de>>(
+        &mut self,
+        seed: T,
+    ) -> Result<Option<T::Value>, Error> {
+        let item = self.doc.peek()?;
+        if item.kind != Kind::Element || item.path != self.prefix {
+            return Ok(None);
+        }
+        self.doc.take();
+        let prefix = self.prefix.clone();
+        let node = Node {
+            doc: &mut *self.doc,
+            prefix,
+            array: false,
+            element: true,
+            implicit: false,
+        };
+        seed.deserialize(node).map(Some)
+    }
+}
+
+/// A table: of each item under its path, the next key; each key once.
+struct Table<'a, 't> {
+    node: Node<'a, 't>,
+    keys: Vec<Cow<'t, str>>,
+}
+
+impl<'de> de::MapAccess<'de> for Table<'_, '_> {
+    type Error = Error;
+
+    fn next_key_seed<S: DeserializeSeed<'de>>(
+        &mut self,
+        seed: S,
+    ) -> Result<Option<S::Value>, Error> {
+        let n = &mut self.node;
+        let item = n.doc.peek()?;
+        if item.kind == Kind::End || !item.path.starts_with(&n.prefix) {
+            return Ok(None);
+        }
+        let (at, key) = (item.at, item.path.get(n.prefix.len()).cloned());
+        match (key, item.kind) {
+            (None, Kind::Element) if n.element => Ok(None),
+            (None, Kind::Table) if std::mem::take(&mut n.implicit) => {
+                n.doc.take();
+                self.next_key_seed(seed)
+            }
+            (Some(key), _) if !self.keys.contains(&key) => {
+                self.keys.push(key.clone());
+                seed.deserialize(de::value::CowStrDeserializer::new(key))
+                    .map(Some)
+            }
+            (key, _) => {
+                let path: Vec<&str> = n
+                    .prefix
+                    .iter()
+                    .map(|k| &**k)
+                    .chain(key.as_deref())
+                    .collect();
+                Err(self::at(
+                    at,
+                    format!(
+                        "duplicate {} `{}` (a scenario writes each table in one place: its keys \
+                     together, its sub-tables right after it, the `[[...]]` elements of an array \
+                     one after another)",
+                        if key.is_some() { "key" } else { "table" },
+                        printable(&path.join("."))
+                    ),
+                ))
             }
         }
+    }
+
+    fn next_value_seed<S: DeserializeSeed<'de>>(&mut self, seed: S) -> Result<S::Value, Error> {
+        let n = &mut self.node;
+        let mut prefix = n.prefix.clone();
+        prefix.push(self.keys.last().expect("a key given").clone());
+        let item = n.doc.peek()?;
+        let (here, kind) = (item.path.len() == prefix.len(), item.kind);
+        if here && kind != Kind::Element {
+            n.doc.take();
+        }
+        if here && kind == Kind::Value {
+            return seed.deserialize(&mut n.doc.lex);
+        }
+        let (array, implicit) = (here && kind == Kind::Element, !here && kind != Kind::Value);
+        seed.deserialize(Node {
+            doc: &mut *n.doc,
+            prefix,
+            array,
+            element: false,
+            implicit,
+        })
     }
 }
