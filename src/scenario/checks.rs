@@ -7,7 +7,7 @@ use std::collections::HashSet;
 use super::error::Issue;
 use super::limits::{MAX_ISSUES, MAX_NAME_LEN};
 use super::model::Aabb;
-use super::raw::RawBox;
+use super::raw::{RawBox, RawVector};
 
 /// The issues of one file, each listed once, at most [`MAX_ISSUES`] of them.
 pub(super) struct Ctx {
@@ -113,28 +113,37 @@ impl Ctx {
         false
     }
 
+    /// A point as written, of `dim` finite entries.
+    pub(super) fn point(&mut self, path: &str, v: &RawVector, dim: usize) -> bool {
+        if v.len() != dim {
+            return self.wrong_dimension(path, v.len(), dim);
+        }
+        self.vector(path, v.kept(), dim)
+    }
+
     pub(super) fn aabb(&mut self, path: &str, b: &RawBox, dim: usize) -> Option<Aabb> {
-        let ok_lo = self.vector(&format!("{path}.lo"), &b.lo, dim);
-        let ok_hi = self.vector(&format!("{path}.hi"), &b.hi, dim);
+        let ok_lo = self.point(&format!("{path}.lo"), &b.lo, dim);
+        let ok_hi = self.point(&format!("{path}.hi"), &b.hi, dim);
+        let (lo, hi) = (b.lo.kept(), b.hi.kept());
         if !(ok_lo && ok_hi) {
             return None;
         }
         let mut ok = true;
         for k in 0..dim {
-            if b.lo[k] > b.hi[k] {
+            if lo[k] > hi[k] {
                 self.fail(
                     format!("{path}.hi[{k}]"),
                     format!(
                         "lo > hi: lo[{k}] = {} is greater than hi[{k}] = {}",
-                        b.lo[k], b.hi[k]
+                        lo[k], hi[k]
                     ),
                 );
                 ok = false;
             }
         }
         ok.then(|| Aabb {
-            lo: b.lo.clone(),
-            hi: b.hi.clone(),
+            lo: lo.to_vec(),
+            hi: hi.to_vec(),
         })
     }
 
@@ -157,4 +166,13 @@ impl Ctx {
             );
         }
     }
+}
+
+/// The indices of the names that an earlier one repeats.
+pub(super) fn repeated<'a>(names: impl Iterator<Item = &'a str>) -> HashSet<usize> {
+    let mut seen = HashSet::new();
+    (names.enumerate())
+        .filter(|&(_, name)| !seen.insert(name))
+        .map(|(i, _)| i)
+        .collect()
 }

@@ -29,27 +29,84 @@ pub struct RawScenario {
     pub clearance: Option<f64>,
     pub arena: RawBox,
     #[serde(default, deserialize_with = "obstacles")]
-    pub obstacles: Vec<RawObstacle>,
+    pub obstacles: Vec<Box<RawObstacle>>,
     #[serde(default)]
     pub defaults: Option<RawAgentFields>,
     #[serde(deserialize_with = "agents")]
-    pub agents: Vec<RawAgent>,
+    pub agents: Vec<Box<RawAgent>>,
 }
 
 /// `{ lo = [...], hi = [...] }`.
 #[derive(Debug, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct RawBox {
-    pub lo: Vec<f64>,
-    pub hi: Vec<f64>,
+    pub lo: RawVector,
+    pub hi: RawVector,
 }
 
 /// `{ center = [...], radius = r }`.
 #[derive(Debug, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct RawBall {
-    pub center: Vec<f64>,
+    pub center: RawVector,
     pub radius: f64,
+}
+
+/// A point as written (a box corner, a ball's centre): its first
+/// [`RawVector::KEPT`] entries, and its number of entries, in place of a
+/// heap list (a point has as many entries as the dimension, at most 3, so
+/// more are refused by their number alone: a corner of millions of zeros
+/// cost 8 bytes an entry, and a small agent's four corners 224 bytes). Every
+/// entry is still read as a number, so a bad entry has its path.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RawVector {
+    kept: [f64; RawVector::KEPT],
+    len: usize,
+}
+
+impl RawVector {
+    /// Entries kept: the largest dimension.
+    pub const KEPT: usize = 3;
+
+    /// Entries written.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// No entries.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The entries kept (all of them, up to [`RawVector::KEPT`]).
+    pub fn kept(&self) -> &[f64] {
+        &self.kept[..self.len.min(Self::KEPT)]
+    }
+}
+
+impl<'de> Deserialize<'de> for RawVector {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<RawVector, D::Error> {
+        struct Entries;
+        impl<'de> Visitor<'de> for Entries {
+            type Value = RawVector;
+
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a sequence") // serde's own word for a Vec
+            }
+
+            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<RawVector, A::Error> {
+                let mut v = RawVector::default();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    if let Some(slot) = v.kept.get_mut(v.len) {
+                        *slot = x;
+                    }
+                    v.len += 1;
+                }
+                Ok(v)
+            }
+        }
+        d.deserialize_seq(Entries)
+    }
 }
 
 /// `{ points = [[...], ...] }`.
@@ -222,7 +279,7 @@ pub struct RawObstacle {
     #[serde(default)]
     pub convex: Option<RawConvex>,
     #[serde(default)]
-    pub active: Option<Vec<f64>>,
+    pub active: Option<RawVector>,
 }
 
 /// One entry of an agent's `windows`: `{ box = {...}, from = t0, to = t1 }`.
@@ -246,22 +303,23 @@ pub struct RawDynamics {
     #[serde(default)]
     pub gain_max: Option<f64>,
     #[serde(default)]
-    pub heading_band: Option<Vec<f64>>,
+    pub heading_band: Option<RawVector>,
     #[serde(default)]
-    pub a: Option<RawMatrix>,
+    pub a: Option<Box<RawMatrix>>,
     #[serde(default)]
-    pub b: Option<RawMatrix>,
+    pub b: Option<Box<RawMatrix>>,
 }
 
-/// A matrix as written: its first [`RawMatrix::KEPT`] rows, and the number
-/// of rows. A matrix has as many rows as the dimension (at most 3), so more
-/// are refused by their number alone, and only counted: a list of a million
-/// one-entry rows cost 56 bytes a row (33x the file). Every row is still
-/// read as a list of numbers, so a bad entry has its path.
-#[derive(Debug, Clone, PartialEq)]
+/// A matrix as written: its first [`RawMatrix::KEPT`] rows, each a
+/// [`RawVector`], and its number of rows. A matrix has as many rows as the
+/// dimension (at most 3), so more are refused by their number alone, and
+/// only counted: a list of a million one-entry rows cost 56 bytes a row (33x
+/// the file). Every row is still read as a list of numbers, so a bad entry
+/// has its path.
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct RawMatrix {
     /// The kept rows.
-    pub rows: Vec<Vec<f64>>,
+    pub rows: [RawVector; RawMatrix::KEPT],
     /// Rows written.
     pub len: usize,
 }
@@ -282,23 +340,12 @@ impl<'de> Deserialize<'de> for RawMatrix {
             }
 
             fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<RawMatrix, A::Error> {
-                let mut m = RawMatrix {
-                    rows: Vec::new(),
-                    len: 0,
-                };
-                while m.rows.len() < RawMatrix::KEPT {
-                    match seq.next_element::<Vec<f64>>()? {
-                        Some(row) => m.rows.push(row),
-                        None => break,
+                let mut m = RawMatrix::default();
+                while let Some(row) = seq.next_element::<RawVector>()? {
+                    if let Some(slot) = m.rows.get_mut(m.len) {
+                        *slot = row;
                     }
-                }
-                m.len = m.rows.len();
-                if m.len == RawMatrix::KEPT {
-                    let mut skipped = Vec::new();
-                    while seq.next_element_seed(PointSeed(&mut skipped))?.is_some() {
-                        skipped.clear();
-                        m.len += 1;
-                    }
+                    m.len += 1;
                 }
                 Ok(m)
             }
@@ -329,7 +376,7 @@ pub struct RawAgentFields {
     #[serde(default)]
     pub max_width: Option<f64>,
     #[serde(default)]
-    pub dynamics: Option<RawDynamics>,
+    pub dynamics: Option<Box<RawDynamics>>,
     #[serde(default)]
     pub controller: Option<RawController>,
     #[serde(default)]
@@ -365,7 +412,7 @@ pub struct RawAgent {
     #[serde(default)]
     pub max_width: Option<f64>,
     #[serde(default)]
-    pub dynamics: Option<RawDynamics>,
+    pub dynamics: Option<Box<RawDynamics>>,
     #[serde(default)]
     pub controller: Option<RawController>,
     #[serde(default)]
@@ -402,13 +449,13 @@ impl RawAgent {
 // hostile list costs the limit's memory, not the file's. The messages are
 // the validator's for the same limits.
 
-fn agents<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<RawAgent>, D::Error> {
+fn agents<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Box<RawAgent>>, D::Error> {
     crate::input::bounded_vec(d, MAX_AGENTS, |n| {
         format!("{n} agents exceed the limit {MAX_AGENTS}")
     })
 }
 
-fn obstacles<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<RawObstacle>, D::Error> {
+fn obstacles<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Box<RawObstacle>>, D::Error> {
     crate::input::bounded_vec(d, MAX_OBSTACLES, |n| {
         format!("{n} obstacles exceed the limit {MAX_OBSTACLES}")
     })

@@ -122,7 +122,8 @@ impl<'t> Lex<'t> {
         let Some(e) = error else { return Ok(()) };
         let words: Vec<String> = (e.expected().unwrap_or(&[]).iter())
             .map(|x| match x {
-                toml_parser::Expected::Literal(s) => format!("`{}`", s.escape_debug()),
+                toml_parser::Expected::Literal("\n") => "newline".into(),
+                toml_parser::Expected::Literal(s) => format!("`{}`", printable(s)),
                 toml_parser::Expected::Description(d) => d.to_string(),
                 _ => "etc".into(),
             })

@@ -6,12 +6,10 @@
 //! `validate_agent`, of one obstacle in `validate_obstacle`, and where the
 //! agents' sets lie in `validate_placement`.
 
-use std::collections::HashSet;
-
-use super::checks::Ctx;
+use super::checks::{repeated, Ctx};
 use super::error::Issue;
 use super::model::{Scenario, SCENARIO_FORMAT};
-use super::raw::{RawAgentFields, RawScenario};
+use super::raw::RawScenario;
 use super::{validate_agent, validate_obstacle, validate_placement};
 
 // The limits, where callers have always named them (`validate::MAX_AGENTS`).
@@ -92,11 +90,9 @@ pub fn validate(mut raw: RawScenario) -> Result<Scenario, Vec<Issue>> {
     cx.non_negative("clearance", clearance);
 
     // The horizon defaults to the largest deadline.
-    let defaults = raw.defaults.clone().unwrap_or_default();
-    let merged: Vec<RawAgentFields> = raw.agents.iter().map(|a| a.merged(&defaults)).collect();
-    let largest_deadline = merged
-        .iter()
-        .filter_map(|m| m.deadline)
+    let defaults = raw.defaults.take().unwrap_or_default();
+    let largest_deadline = (raw.agents.iter())
+        .filter_map(|a| a.deadline.or(defaults.deadline))
         .filter(|d| d.is_finite())
         .fold(f64::NEG_INFINITY, f64::max);
     let horizon = match raw.horizon {
@@ -106,20 +102,26 @@ pub fn validate(mut raw: RawScenario) -> Result<Scenario, Vec<Issue>> {
         }
         None => largest_deadline,
     };
-    let obstacles = validate_obstacle::obstacles(&mut cx, &mut raw.obstacles, dim, horizon);
+    let obstacles =
+        validate_obstacle::obstacles(&mut cx, std::mem::take(&mut raw.obstacles), dim, horizon);
 
-    let mut agents = Vec::with_capacity(raw.agents.len());
-    let mut names = HashSet::new();
-    for (i, (ra, m)) in raw.agents.iter().zip(&merged).enumerate() {
+    // Each raw agent is read into the model and dropped, its settings merged
+    // with the defaults one at a time: the raw agents (boxed, some 350 bytes
+    // each) give their memory back while the model is built.
+    let repeated = repeated(raw.agents.iter().map(|a| a.name.as_str()));
+    let count = raw.agents.len();
+    let mut agents = Vec::with_capacity(count);
+    for (i, ra) in std::mem::take(&mut raw.agents).into_iter().enumerate() {
         let p = format!("agents[{i}]");
         cx.name(&format!("{p}.name"), &ra.name);
-        if !names.insert(ra.name.as_str()) {
+        if repeated.contains(&i) {
             cx.fail(
                 format!("{p}.name"),
                 format!("duplicate agent name {:?}", ra.name),
             );
         }
-        if let Some(agent) = validate_agent::agent(&mut cx, i, ra, m, dim, horizon) {
+        let m = &ra.merged(&defaults);
+        if let Some(agent) = validate_agent::agent(&mut cx, i, &ra, m, dim, horizon) {
             agents.push((i, agent));
         }
     }
@@ -132,7 +134,7 @@ pub fn validate(mut raw: RawScenario) -> Result<Scenario, Vec<Issue>> {
     }
     validate_placement::disjoint(&mut cx, &agents);
 
-    if !cx.issues.is_empty() || arena.is_none() || agents.len() != raw.agents.len() {
+    if !cx.issues.is_empty() || arena.is_none() || agents.len() != count {
         if cx.issues.is_empty() {
             cx.fail("agents", "invalid agent");
         }

@@ -341,13 +341,13 @@ fn dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Option<Dynami
                 );
                 ok = false;
             }
-            let band = d.heading_band.clone().unwrap_or(vec![-0.5, 0.5]);
+            let (n, band) = match &d.heading_band {
+                Some(v) => (v.len(), v.kept()),
+                None => (2, &[-0.5, 0.5][..]),
+            };
             let path = format!("{p}.heading_band");
-            if band.len() != 2 {
-                cx.fail(
-                    &path,
-                    format!("needs two entries [lo, hi], found {}", band.len()),
-                );
+            if n != 2 {
+                cx.fail(&path, format!("needs two entries [lo, hi], found {n}"));
                 return None;
             }
             let fin = cx.finite(&format!("{path}[0]"), band[0])
@@ -362,13 +362,13 @@ fn dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Option<Dynami
             }
         }
         _ => {
-            let mut mat = |name: &str, v: &Option<RawMatrix>| -> Option<Vec<Vec<f64>>> {
+            let mut mat = |name: &str, v: &Option<Box<RawMatrix>>| -> Option<Vec<Vec<f64>>> {
                 let path = format!("{p}.{name}");
                 let Some(m) = v else {
                     cx.fail(&path, format!("missing: the linear model needs `{name}`"));
                     return None;
                 };
-                if m.len != dim || m.rows.len() != dim {
+                if m.len != dim {
                     cx.fail(
                         &path,
                         format!("wrong dimension: needs {dim} rows, found {}", m.len),
@@ -376,10 +376,10 @@ fn dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Option<Dynami
                     return None;
                 }
                 let mut good = true;
-                for (r, row) in m.rows.iter().enumerate() {
-                    good &= cx.vector(&format!("{path}[{r}]"), row, dim);
+                for (r, row) in m.rows[..dim].iter().enumerate() {
+                    good &= cx.point(&format!("{path}[{r}]"), row, dim);
                 }
-                good.then(|| m.rows.clone())
+                good.then(|| m.rows[..dim].iter().map(|r| r.kept().to_vec()).collect())
             };
             let a = mat("a", &d.a);
             let b = mat("b", &d.b);

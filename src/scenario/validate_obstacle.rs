@@ -2,26 +2,25 @@
 //! a ball, or the convex hull of 1 to `MAX_HULL_POINTS` points of the
 //! scenario's dimension), and an `active` interval inside the horizon.
 
-use std::collections::HashSet;
-
-use super::checks::Ctx;
+use super::checks::{repeated, Ctx};
 use super::limits::MAX_HULL_POINTS;
 use super::model::{Obstacle, Shape};
 use super::raw::RawObstacle;
 
 /// The obstacles that are valid, in order; the issues of the others in `cx`.
+/// Each raw obstacle (boxed) is dropped once read into the model.
 pub(super) fn obstacles(
     cx: &mut Ctx,
-    raw: &mut [RawObstacle],
+    raw: Vec<Box<RawObstacle>>,
     dim: usize,
     horizon: f64,
 ) -> Vec<Obstacle> {
     let mut out = Vec::new();
-    let mut names = HashSet::new();
-    for (i, o) in raw.iter_mut().enumerate() {
+    let repeated = repeated(raw.iter().map(|o| o.name.as_str()));
+    for (i, mut o) in raw.into_iter().enumerate() {
         let p = format!("obstacles[{i}]");
         cx.name(&format!("{p}.name"), &o.name);
-        if !names.insert(o.name.as_str()) {
+        if repeated.contains(&i) {
             cx.fail(
                 format!("{p}.name"),
                 format!("duplicate obstacle name {:?}", o.name),
@@ -41,10 +40,10 @@ pub(super) fn obstacles(
         let shape = if let Some(b) = &o.box_ {
             cx.aabb(&format!("{p}.box"), b, dim).map(Shape::Box)
         } else if let Some(b) = &o.ball {
-            let ok = cx.vector(&format!("{p}.ball.center"), &b.center, dim);
+            let ok = cx.point(&format!("{p}.ball.center"), &b.center, dim);
             let ok_r = cx.non_negative(&format!("{p}.ball.radius"), b.radius);
             (ok && ok_r).then(|| Shape::Ball {
-                center: b.center.clone(),
+                center: b.center.kept().to_vec(),
                 radius: b.radius,
             })
         } else {
@@ -77,11 +76,12 @@ pub(super) fn obstacles(
         let active = match &o.active {
             None => Some(None),
             Some(v) => {
+                let (n, v) = (v.len(), v.kept());
                 let path = format!("{p}.active");
-                if v.len() != 2 {
+                if n != 2 {
                     cx.fail(
                         &path,
-                        format!("needs two entries [t0, t1] (seconds), found {}", v.len()),
+                        format!("needs two entries [t0, t1] (seconds), found {n}"),
                     );
                     None
                 } else if cx.finite(&format!("{path}[0]"), v[0])

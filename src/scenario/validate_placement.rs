@@ -4,6 +4,8 @@
 //! reachable in time under the input bound, and the starts (and the
 //! targets) pairwise disjoint, the paper's Assumption 2.
 
+use std::collections::HashMap;
+
 use super::checks::Ctx;
 use super::error::Issue;
 use super::limits::{HULL_TEST_OVERHEAD, MAX_HULL_WORK, MAX_ISSUES};
@@ -21,7 +23,14 @@ pub(super) fn in_arena(
     horizon: f64,
 ) {
     let mut hulls = HullBudget::new(obstacles);
-    let bounds: Vec<Aabb> = obstacles.iter().map(|o| o.shape.bounding_box()).collect();
+    // Each obstacle's bounding box, without a heap list a corner.
+    let corner = |v: &[f64]| std::array::from_fn::<f64, 3, _>(|k| v.get(k).copied().unwrap_or(0.0));
+    let bounds: Vec<[[f64; 3]; 2]> = (obstacles.iter().map(|o| o.shape.bounding_box()))
+        .map(|b| [corner(&b.lo), corner(&b.hi)])
+        .collect();
+    let meets = |b: &Aabb, [lo, hi]: &[[f64; 3]; 2]| {
+        (0..b.lo.len()).all(|k| b.lo[k] <= hi[k] && lo[k] <= b.hi[k])
+    };
     for (i, a) in agents {
         // Each set with the closed time interval on which the tube must be
         // inside it: an obstacle matters only if it is active then.
@@ -52,7 +61,7 @@ pub(super) fn in_arena(
                 cx.fail(&path, format!("{what} is not inside the arena"));
             }
             for (n, (o, bound)) in obstacles.iter().zip(&bounds).enumerate() {
-                if o.active_during(t0, t1, horizon) && b.intersects(bound) && hulls.meets(b, n) {
+                if o.active_during(t0, t1, horizon) && meets(b, bound) && hulls.meets(b, n) {
                     let when = match o.active {
                         Some([a0, a1]) => format!(" (active on [{a0}, {a1}])"),
                         None => String::new(),
@@ -107,10 +116,10 @@ pub(super) fn disjoint(cx: &mut Ctx, agents: &[(usize, Agent)]) {
 
 /// Box-versus-shape tests (for a box that meets the shape's bounding box),
 /// counting the work spent on hulls. Obstacles are prepared (hulls built by
-/// parry) on first use.
+/// parry) on first use, and only those kept.
 struct HullBudget<'a> {
     shapes: &'a [Obstacle],
-    prepared: Vec<Option<geometry::Collider>>,
+    prepared: HashMap<usize, geometry::Collider>,
     work: usize,
     /// A test was skipped for lack of budget (the scenario is then rejected).
     exhausted: bool,
@@ -120,7 +129,7 @@ impl<'a> HullBudget<'a> {
     fn new(shapes: &'a [Obstacle]) -> Self {
         HullBudget {
             shapes,
-            prepared: vec![None; shapes.len()],
+            prepared: HashMap::new(),
             work: 0,
             exhausted: false,
         }
@@ -135,7 +144,7 @@ impl<'a> HullBudget<'a> {
                 return true;
             }
         }
-        let collider = self.prepared[i].get_or_insert_with(|| geometry::Collider::new(shape));
+        let collider = (self.prepared.entry(i)).or_insert_with(|| geometry::Collider::new(shape));
         if let geometry::Collider::Hull(h) = collider {
             let cost = h.vertex_count() + HULL_TEST_OVERHEAD;
             if self.work + cost > MAX_HULL_WORK {
