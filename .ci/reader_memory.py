@@ -24,7 +24,7 @@ import time
 LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
 # TOML (scenario::toml_read) is read from the lexer's tokens straight into
 # the structs, without a tree, and capped at 4 MiB: each TOML case is also
-# held to 10x its size over the baseline.
+# held to 10x its size over the baseline, and to 30 s.
 TOML_FACTOR = 10
 # Valid files (exit 0): what a file costs once read, validated and hashed.
 VALID = {"toml-gen-limits", "toml-hulls", "toml-agents", "json-agents-windows", "json-hulls-2d",
@@ -148,6 +148,13 @@ def toml_agents() -> str:
             'min_width = 0.1\nmax_width = 0.2\ndynamics = { model = "single_integrator" }\n')
     agent = '[[agents]]\nname="a%d"\nstart={lo=[%d,1],hi=[%d,2]}\ntarget={lo=[%d,8],hi=[%d,9]}\n'
     return head + "".join(agent % (i, 4 * i, 4 * i + 1, 4 * i, 4 * i + 1) for i in range(10_000))
+
+
+def toml_many_keys() -> str:
+    """Distinct keys to the cap, at the top and in one agent (a record of
+    the keys seen, in the syntax pass, was quadratic)."""
+    keys = "".join(f"k{i} = 1\n" for i in range(TOML_BYTES // 26))
+    return keys + TOML_HEAD + keys.replace("= 1", "= [1]")
 
 
 def toml_over_cap(unit: str) -> str:
@@ -445,6 +452,7 @@ def cases(tubecert: str):
         ("toml-gen-limits", toml_gen_limits, "toml", validate),
         ("toml-hulls", toml_hulls, "toml", validate),
         ("toml-agents", toml_agents, "toml", validate),
+        ("toml-many-keys", toml_many_keys, "toml", validate),
         ("toml-over-cap-blank-lines", lambda: toml_over_cap("\n"), "toml", validate),
         ("toml-over-cap-numbers", lambda: toml_over_cap("x = [" + "0," * 1000 + "]\n"), "toml",
          validate),
@@ -560,8 +568,8 @@ def main() -> int:
             codes = (1, 2)
         ok = code in codes and peak <= limit
         over = max(peak - baseline, 0) / size
-        if ext == "toml":
-            ok = ok and over <= TOML_FACTOR
+        if ext == "toml":  # and fast: linear in the file
+            ok = ok and over <= TOML_FACTOR and seconds < 30
         if name.startswith(OVER_CAP):
             ok = ok and "limited to" in said and seconds < 5
         mark = "ok" if ok else "FAIL"

@@ -449,12 +449,15 @@ impl RawAgent {
 // hostile list costs the limit's memory, not the file's. The messages are
 // the validator's for the same limits.
 
+// Boxed: the validator drops each as it reads it into the model.
+#[allow(clippy::vec_box)]
 fn agents<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Box<RawAgent>>, D::Error> {
     crate::input::bounded_vec(d, MAX_AGENTS, |n| {
         format!("{n} agents exceed the limit {MAX_AGENTS}")
     })
 }
 
+#[allow(clippy::vec_box)] // as `agents`
 fn obstacles<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Box<RawObstacle>>, D::Error> {
     crate::input::bounded_vec(d, MAX_OBSTACLES, |n| {
         format!("{n} obstacles exceed the limit {MAX_OBSTACLES}")

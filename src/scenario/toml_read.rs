@@ -23,7 +23,7 @@
 //! Anything else is refused with the line and column.
 
 use std::borrow::Cow;
-use std::collections::VecDeque;
+use std::collections::HashSet;
 
 use serde::de::{self, DeserializeSeed, IgnoredAny, Unexpected, Visitor};
 use serde::Deserialize;
@@ -45,11 +45,10 @@ pub(super) fn read(text: &str) -> Result<RawScenario, ScenarioError> {
         parse_issue(String::new(), rule)
     };
     IgnoredAny::deserialize(Node::top(&mut Doc::new(text, false))).map_err(located)?;
-    serde_path_to_error::deserialize(Node::top(&mut Doc::new(text, true))).map_err(|e| {
-        match e.inner().at {
-            Some(_) => located(e.into_inner()),
-            None => parse_issue(field_path(e.path()), friendly(&e.inner().rule)),
-        }
+    let read = serde_path_to_error::deserialize(Node::top(&mut Doc::new(text, true)));
+    read.map_err(|e| match e.inner().at {
+        Some(_) => located(e.into_inner()),
+        None => parse_issue(field_path(e.path()), friendly(&e.inner().rule)),
     })
 }
 
@@ -74,12 +73,12 @@ fn at(at: usize, rule: impl Into<String>) -> Error {
     Error { rule, at: Some(at) }
 }
 
-/// The tokens, with lookahead.
+/// The tokens, one of them looked at ahead.
 struct Lex<'t> {
     text: &'t str,
     tokens: Lexer<'t>,
-    ahead: VecDeque<Token>,
-    /// The end of the file, once lexed.
+    ahead: Option<Token>,
+    /// The end of the file, once lexed (it is the last token).
     end: Option<Token>,
     /// Arrays and inline tables open.
     depth: usize,
@@ -88,39 +87,53 @@ struct Lex<'t> {
 }
 
 impl<'t> Lex<'t> {
-    fn peek_at(&mut self, i: usize) -> Token {
-        while self.ahead.len() <= i {
-            let t = self
-                .tokens
-                .next()
-                .or(self.end)
-                .expect("the lexer ends with its end");
+    fn peek(&mut self) -> Token {
+        if self.ahead.is_none() {
+            let t = self.tokens.next().or(self.end).expect("a last token");
             self.end = self.end.or((t.kind() == K::Eof).then_some(t));
-            self.ahead.push_back(t);
+            self.ahead = Some(t);
         }
-        self.ahead[i]
+        self.ahead.expect("just lexed")
     }
 
     fn kind(&mut self) -> K {
-        self.peek_at(0).kind()
+        self.peek().kind()
     }
 
     fn next(&mut self) -> Token {
-        let t = self.peek_at(0);
-        self.ahead.pop_front();
+        let t = self.peek();
+        self.ahead = None;
         t
     }
 
+    /// The next token, which must be of `kind` (else `what` was expected).
+    fn expect(&mut self, kind: K, what: &str) -> Result<Token, Error> {
+        if self.kind() != kind {
+            return Err(self.expected(what));
+        }
+        Ok(self.next())
+    }
+
+    /// `what` was expected where the next token is.
+    fn expected(&mut self, what: &str) -> Error {
+        let t = self.peek();
+        let found = match t.kind() {
+            K::Eof => "the end of the file".into(),
+            K::Newline => "a line break".into(),
+            _ => format!("`{}`", printable(self.raw(t).as_str())),
+        };
+        at(t.span().start(), format!("expected {what}, found {found}"))
+    }
+
     fn raw(&self, t: Token) -> Raw<'t> {
-        Source::new(self.text)
-            .get(&t)
-            .expect("a token lies in its text")
+        let raw = Source::new(self.text).get(t);
+        raw.expect("a token lies in its text")
     }
 
     /// `toml_parser`'s error in decoding `t`, if any, with its offset.
     fn check(&self, error: Option<ParseError>, t: Token) -> Result<(), Error> {
         let Some(e) = error else { return Ok(()) };
-        let words: Vec<String> = (e.expected().unwrap_or(&[]).iter())
+        let expected: Vec<String> = (e.expected().unwrap_or(&[]).iter())
             .map(|x| match x {
                 toml_parser::Expected::Literal("\n") => "newline".into(),
                 toml_parser::Expected::Literal(s) => format!("`{}`", printable(s)),
@@ -129,27 +142,11 @@ impl<'t> Lex<'t> {
             })
             .collect();
         let mut rule = e.description().to_string();
-        if !words.is_empty() {
-            rule = format!("{rule}, expected {}", words.join(", "));
+        if !expected.is_empty() {
+            rule = format!("{rule}, expected {}", expected.join(", "));
         }
-        Err(at(
-            e.unexpected().map_or(t.span().start(), |s| s.start()),
-            rule,
-        ))
-    }
-
-    /// `what` was expected where the next token is.
-    fn expected(&mut self, what: &str) -> Error {
-        let t = self.peek_at(0);
-        let found = match t.kind() {
-            K::Eof => "the end of the file".into(),
-            K::Newline => "a line break".into(),
-            _ => format!(
-                "`{}`",
-                printable(&self.text[t.span().start()..t.span().end()])
-            ),
-        };
-        at(t.span().start(), format!("expected {what}, found {found}"))
+        let place = e.unexpected().map_or(t.span().start(), |s| s.start());
+        Err(at(place, rule))
     }
 
     fn skip_space(&mut self) {
@@ -162,7 +159,7 @@ impl<'t> Lex<'t> {
     /// checked (a control character in a comment, a lone carriage return).
     fn skip_blank(&mut self, one_line: bool) -> Result<(), Error> {
         loop {
-            let t = self.peek_at(0);
+            let t = self.peek();
             let mut error = None;
             match t.kind() {
                 K::Whitespace => {}
@@ -188,7 +185,7 @@ impl<'t> Lex<'t> {
     fn key(&mut self) -> Result<(Vec<Cow<'t, str>>, usize), Error> {
         let mut parts = Vec::new();
         loop {
-            let t = self.peek_at(0);
+            let t = self.peek();
             if t.kind() != K::Atom && t.kind().encoding().is_none() {
                 return Err(self.expected("a key"));
             }
@@ -218,11 +215,8 @@ impl<'t> Lex<'t> {
         while encoding.is_none() && matches!(self.kind(), K::Atom | K::Dot) {
             end = self.next().span().end();
         }
-        let raw = Raw::new_unchecked(
-            &self.text[start..end],
-            encoding,
-            Span::new_unchecked(start, end),
-        );
+        let span = Span::new_unchecked(start, end);
+        let raw = Raw::new_unchecked(&self.text[start..end], encoding, span);
         let (mut decoded, mut error) = (Cow::Borrowed(""), None);
         let kind = raw.decode_scalar(&mut decoded, &mut error);
         self.check(error, first)?;
@@ -257,6 +251,22 @@ fn too_deep(t: Token) -> Error {
     at(t.span().start(), rule)
 }
 
+/// The rest of a serde `Deserializer`: every type read as what the text
+/// holds, and a value is never absent (TOML has no null).
+macro_rules! read_any {
+    () => {
+        fn deserialize_option<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Error> {
+            v.visit_some(self)
+        }
+
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes
+            byte_buf unit unit_struct newtype_struct seq tuple tuple_struct map struct
+            enum identifier ignored_any
+        }
+    };
+}
+
 /// A value, read from the tokens.
 impl<'de> de::Deserializer<'de> for &mut Lex<'_> {
     type Error = Error;
@@ -269,7 +279,7 @@ impl<'de> de::Deserializer<'de> for &mut Lex<'_> {
             K::Atom | K::Dot => return self.scalar(t, v),
             k if k.encoding().is_some() => return self.scalar(t, v),
             _ => {
-                self.ahead.push_front(t);
+                self.ahead = Some(t);
                 return Err(self.expected("a value"));
             }
         };
@@ -300,15 +310,7 @@ impl<'de> de::Deserializer<'de> for &mut Lex<'_> {
         Ok(value)
     }
 
-    fn deserialize_option<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Error> {
-        v.visit_some(self)
-    }
-
-    serde::forward_to_deserialize_any! {
-        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes
-        byte_buf unit unit_struct newtype_struct seq tuple tuple_struct map struct
-        enum identifier ignored_any
-    }
+    read_any!();
 }
 
 /// The items of an array, or the entries of an inline table (TOML 1.1:
@@ -329,15 +331,12 @@ impl Items<'_, '_> {
         }
         self.lex.skip_blank(false)?;
         if !std::mem::take(&mut self.first) && self.lex.kind() != self.close {
-            if self.lex.kind() != K::Comma {
-                let close = if self.close == K::RightCurlyBracket {
-                    "}"
-                } else {
-                    "]"
-                };
-                return Err(self.lex.expected(&format!("`,` or `{close}`")));
-            }
-            self.lex.next();
+            let close = if self.close == K::RightCurlyBracket {
+                "}"
+            } else {
+                "]"
+            };
+            self.lex.expect(K::Comma, &format!("`,` or `{close}`"))?;
             self.lex.skip_blank(false)?;
         }
         self.done = self.lex.kind() == self.close;
@@ -357,10 +356,10 @@ impl<'de> de::SeqAccess<'de> for Items<'_, '_> {
         &mut self,
         seed: T,
     ) -> Result<Option<T::Value>, Error> {
-        if !self.more()? {
-            return Ok(None);
+        match self.more()? {
+            true => seed.deserialize(&mut *self.lex).map(Some),
+            false => Ok(None),
         }
-        seed.deserialize(&mut *self.lex).map(Some)
     }
 }
 
@@ -374,17 +373,14 @@ impl<'de> de::MapAccess<'de> for Items<'_, '_> {
         if !self.more()? {
             return Ok(None);
         }
-        let (mut key, at_) = self.lex.key()?;
+        let (mut key, offset) = self.lex.key()?;
         if key.len() > 1 {
             let rule = "a dotted key in an inline table: write the table inline, e.g. \
                         `box = { lo = [...], hi = [...] }`";
-            return Err(at(at_, rule));
+            return Err(at(offset, rule));
         }
         self.lex.skip_blank(false)?;
-        if self.lex.kind() != K::Equals {
-            return Err(self.lex.expected("`=`"));
-        }
-        self.lex.next();
+        self.lex.expect(K::Equals, "`=`")?;
         self.lex.skip_blank(false)?;
         let key = key.pop().expect("a key has a part");
         seed.deserialize(de::value::CowStrDeserializer::new(key))
@@ -433,7 +429,7 @@ impl<'t> Doc<'t> {
         let lex = Lex {
             text,
             tokens,
-            ahead: VecDeque::new(),
+            ahead: None,
             end: None,
             depth: 0,
             typed,
@@ -466,9 +462,9 @@ impl<'t> Doc<'t> {
         lex.skip_blank(false)?;
         let kind = match lex.kind() {
             K::Eof => {
-                let at = lex.peek_at(0).span().start();
+                let (path, at) = (Vec::new(), lex.peek().span().start());
                 return Ok(Item {
-                    path: Vec::new(),
+                    path,
                     kind: Kind::End,
                     at,
                 });
@@ -493,17 +489,12 @@ impl<'t> Doc<'t> {
         let mut path = self.header.clone();
         path.extend(key);
         if kind == Kind::Value {
-            if lex.kind() != K::Equals {
-                return Err(lex.expected("`=`"));
-            }
-            lex.next();
+            lex.expect(K::Equals, "`=`")?;
             lex.skip_space();
         } else {
+            let close = if kind == Kind::Table { "`]`" } else { "`]]`" };
             for _ in 0..1 + usize::from(kind == Kind::Element) {
-                if lex.kind() != K::RightSquareBracket {
-                    return Err(lex.expected(if kind == Kind::Element { "`]]`" } else { "`]`" }));
-                }
-                lex.next();
+                lex.expect(K::RightSquareBracket, close)?;
             }
             lex.end_of_line()?;
             self.header.clone_from(&path);
@@ -512,15 +503,24 @@ impl<'t> Doc<'t> {
     }
 }
 
-/// What serde reads at `prefix`: the table there, or the array of tables.
+/// What serde reads at `prefix`, and how it ends.
 struct Node<'a, 't> {
     doc: &'a mut Doc<'t>,
     prefix: Vec<Cow<'t, str>>,
-    array: bool,
+    mode: Mode,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    /// A table: the items under `prefix`.
+    Table,
+    /// A table opened by the header of a table under it: `[prefix]` may
+    /// still come, once.
+    Implicit,
     /// An element of an array of tables: it ends at the next `[[prefix]]`.
-    element: bool,
-    /// Opened by the header of a table under it: `[prefix]` may come once.
-    implicit: bool,
+    Element,
+    /// An array of tables: its `[[prefix]]` elements, one after another.
+    Array,
 }
 
 impl<'a, 't> Node<'a, 't> {
@@ -528,9 +528,7 @@ impl<'a, 't> Node<'a, 't> {
         Node {
             doc,
             prefix: Vec::new(),
-            array: false,
-            element: false,
-            implicit: false,
+            mode: Mode::Table,
         }
     }
 }
@@ -539,27 +537,20 @@ impl<'de> de::Deserializer<'de> for Node<'_, '_> {
     type Error = Error;
 
     fn deserialize_any<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Error> {
-        match self.array {
-            true => v.visit_seq(self),
-            false => v.visit_map(Table {
+        match self.mode {
+            Mode::Array => v.visit_seq(self),
+            _ => v.visit_map(Table {
                 node: self,
-                keys: Vec::new(),
+                keys: HashSet::new(),
+                last: None,
             }),
         }
     }
 
-    fn deserialize_option<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Error> {
-        v.visit_some(self)
-    }
-
-    serde::forward_to_deserialize_any! {
-        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes
-        byte_buf unit unit_struct newtype_struct seq tuple tuple_struct map struct
-        enum identifier ignored_any
-    }
+    read_any!();
 }
 
-/// The elements of an array of tables, one after another.
+/// The elements of an array of tables.
 impl<'de> de::SeqAccess<'de> for Node<'_, '_> {
     type Error = Error;
 
@@ -572,22 +563,21 @@ impl<'de> de::SeqAccess<'de> for Node<'_, '_> {
             return Ok(None);
         }
         self.doc.take();
-        let prefix = self.prefix.clone();
-        let node = Node {
-            doc: &mut *self.doc,
+        let (doc, prefix) = (&mut *self.doc, self.prefix.clone());
+        seed.deserialize(Node {
+            doc,
             prefix,
-            array: false,
-            element: true,
-            implicit: false,
-        };
-        seed.deserialize(node).map(Some)
+            mode: Mode::Element,
+        })
+        .map(Some)
     }
 }
 
 /// A table: of each item under its path, the next key; each key once.
 struct Table<'a, 't> {
     node: Node<'a, 't>,
-    keys: Vec<Cow<'t, str>>,
+    keys: HashSet<Cow<'t, str>>,
+    last: Option<Cow<'t, str>>,
 }
 
 impl<'de> de::MapAccess<'de> for Table<'_, '_> {
@@ -603,34 +593,33 @@ impl<'de> de::MapAccess<'de> for Table<'_, '_> {
             return Ok(None);
         }
         let (at, key) = (item.at, item.path.get(n.prefix.len()).cloned());
-        match (key, item.kind) {
-            (None, Kind::Element) if n.element => Ok(None),
-            (None, Kind::Table) if std::mem::take(&mut n.implicit) => {
+        match (key, item.kind, n.mode) {
+            (None, Kind::Element, Mode::Element) => Ok(None),
+            (None, Kind::Table, Mode::Implicit) => {
+                n.mode = Mode::Table;
                 n.doc.take();
                 self.next_key_seed(seed)
             }
-            (Some(key), _) if !self.keys.contains(&key) => {
-                self.keys.push(key.clone());
+            (Some(key), ..) if new_key(&mut self.keys, key.clone(), n.doc.lex.typed) => {
+                self.last = Some(key.clone());
                 seed.deserialize(de::value::CowStrDeserializer::new(key))
                     .map(Some)
             }
-            (key, _) => {
+            (key, ..) => {
+                let what = if key.is_some() { "key" } else { "table" };
                 let path: Vec<&str> = n
                     .prefix
                     .iter()
                     .map(|k| &**k)
                     .chain(key.as_deref())
                     .collect();
-                Err(self::at(
-                    at,
-                    format!(
-                        "duplicate {} `{}` (a scenario writes each table in one place: its keys \
+                let rule = format!(
+                    "duplicate {what} `{}` (a scenario writes each table in one place: its keys \
                      together, its sub-tables right after it, the `[[...]]` elements of an array \
                      one after another)",
-                        if key.is_some() { "key" } else { "table" },
-                        printable(&path.join("."))
-                    ),
-                ))
+                    printable(&path.join("."))
+                );
+                Err(self::at(at, rule))
             }
         }
     }
@@ -638,22 +627,32 @@ impl<'de> de::MapAccess<'de> for Table<'_, '_> {
     fn next_value_seed<S: DeserializeSeed<'de>>(&mut self, seed: S) -> Result<S::Value, Error> {
         let n = &mut self.node;
         let mut prefix = n.prefix.clone();
-        prefix.push(self.keys.last().expect("a key given").clone());
+        prefix.push(self.last.clone().expect("a key given"));
         let item = n.doc.peek()?;
-        let (here, kind) = (item.path.len() == prefix.len(), item.kind);
-        if here && kind != Kind::Element {
-            n.doc.take();
-        }
-        if here && kind == Kind::Value {
-            return seed.deserialize(&mut n.doc.lex);
-        }
-        let (array, implicit) = (here && kind == Kind::Element, !here && kind != Kind::Value);
+        let mode = match (item.path.len() == prefix.len(), item.kind) {
+            (true, Kind::Value) => {
+                n.doc.take();
+                return seed.deserialize(&mut n.doc.lex);
+            }
+            (true, Kind::Element) => Mode::Array,
+            (true, _) => {
+                n.doc.take();
+                Mode::Table
+            }
+            (false, Kind::Value) => Mode::Table,
+            (false, _) => Mode::Implicit,
+        };
         seed.deserialize(Node {
             doc: &mut *n.doc,
             prefix,
-            array,
-            element: false,
-            implicit,
+            mode,
         })
     }
+}
+
+/// `key` is not in the table's `keys` yet. (The syntax pass keeps a table's
+/// first 64 keys: a scenario's tables have at most 15, and a larger one is
+/// refused for its unknown keys when typed.)
+fn new_key<'t>(keys: &mut HashSet<Cow<'t, str>>, key: Cow<'t, str>, typed: bool) -> bool {
+    (!typed && keys.len() >= 64) || keys.insert(key)
 }

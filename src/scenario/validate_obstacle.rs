@@ -9,6 +9,7 @@ use super::raw::RawObstacle;
 
 /// The obstacles that are valid, in order; the issues of the others in `cx`.
 /// Each raw obstacle (boxed) is dropped once read into the model.
+#[allow(clippy::vec_box)]
 pub(super) fn obstacles(
     cx: &mut Ctx,
     raw: Vec<Box<RawObstacle>>,
