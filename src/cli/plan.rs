@@ -21,9 +21,12 @@ use anyhow::Context;
 
 use super::{Exit, Format};
 use crate::negotiate::{self, Order};
+use crate::output::Outputs;
 use crate::plan::{Negotiation, NegotiationStatus, Plan};
 use crate::scenario;
 use crate::synth::Settings;
+use crate::term::{errln, out, outln};
+use crate::words::{decimals, number};
 
 /// Token order on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -86,16 +89,16 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         Ok(s) => s,
         Err(e) => {
             for i in e.issues() {
-                eprintln!("{}: {i}", args.scenario.display());
+                errln!("{}: {i}", args.scenario.display());
             }
             return Ok(Exit::BadInput);
         }
     };
-    // Fail before the work, not after it, on an output that cannot be written.
-    if let Err(e) = super::check_writable(&args.output) {
-        eprintln!("tubecert: {e}");
-        return Ok(Exit::BadInput);
-    }
+    // Fail before the work, not after it, on an output that cannot be
+    // written or would replace an input.
+    let mut outputs = Outputs::new();
+    outputs.input("the scenario", &args.scenario);
+    outputs.claim("the plan (-o)", &args.output)?;
     let settings = Settings {
         degree: args.degree as usize,
         ..Settings::default()
@@ -122,16 +125,16 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     if args.format == Format::Human && !args.quiet {
                         let limit = rep
                             .speed_limit
-                            .map_or("unbounded".to_string(), |v| format!("{v:.3}"));
-                        println!(
-                            "  {}: {} segment{}, wall speed {:.4} m/s (limit {limit}), min width {:.4} m, path width {:.3} m, path {:.2} m, {:.1} ms",
+                            .map_or("unbounded".to_string(), |v| decimals(v, 3));
+                        outln!(
+                            "  {}: {} segment{}, wall speed {} m/s (limit {limit}), min width {} m, path width {} m, path {} m, {:.1} ms",
                             agent.name,
                             rep.segments,
                             if rep.segments == 1 { "" } else { "s" },
-                            rep.wall_speed,
-                            rep.min_width,
-                            rep.path_width,
-                            rep.path_length,
+                            decimals(rep.wall_speed, 4),
+                            decimals(rep.min_width, 4),
+                            decimals(rep.path_width, 3),
+                            decimals(rep.path_length, 2),
                             rep.elapsed.as_secs_f64() * 1e3
                         );
                     }
@@ -147,7 +150,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 }
                 Err(f) => {
                     if args.format == Format::Human {
-                        eprintln!("tubecert: {f}");
+                        errln!("tubecert: {f}");
                     }
                     rows.push(serde_json::json!({ "agent": agent.name, "ok": false, "cause": f.cause.to_string() }));
                 }
@@ -165,22 +168,22 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         .is_some_and(|n| n.status == NegotiationStatus::Failed);
     if args.format == Format::Human && !args.quiet {
         if let Some(n) = &negotiation {
-            print!("{}", negotiation_table(n));
+            out!("{}", negotiation_table(n));
         }
     }
     if let Some(f) = negotiation.as_ref().and_then(|n| n.failure.as_ref()) {
         if args.format == Format::Human {
-            eprintln!(
+            errln!(
                 "tubecert: negotiation failed: {} (agents {}, window [{}, {}] s)",
                 f.cause,
                 f.agents.join(", "),
-                f.window[0],
-                f.window[1]
+                number(f.window[0]),
+                number(f.window[1])
             );
         }
     }
-    let written = if failed {
-        None
+    let (written, quality) = if failed {
+        (None, None)
     } else {
         let plan = Plan::new(
             scenario.name.clone(),
@@ -189,14 +192,17 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             negotiation.clone(),
         )
         .context("assembling the plan")?;
-        plan.save(&args.output)
-            .with_context(|| format!("writing {}", args.output.display()))?;
-        Some(args.output.display().to_string())
+        crate::output::write(&args.output, plan.to_json_string())?;
+        let quality = crate::quality::Quality::of(&scenario, &plan);
+        (Some(args.output.display().to_string()), Some(quality))
     };
     match args.format {
         Format::Human => {
             if let Some(out) = &written {
                 if !args.quiet {
+                    if let Some(q) = &quality {
+                        outln!("{}", q.summary_line());
+                    }
                     let how = match &negotiation {
                         None => "planned independently (negotiation not run)".to_string(),
                         Some(n) => format!(
@@ -209,7 +215,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                             n.rounds.len()
                         ),
                     };
-                    println!(
+                    outln!(
                         "{}: {} agents {how} in {:.1} ms (synthesis {:.1} ms) -> {out}",
                         scenario.name,
                         scenario.agents.len(),
@@ -218,14 +224,14 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     );
                 }
             } else {
-                eprintln!("{}: infeasible, no plan written", scenario.name);
+                errln!("{}: infeasible, no plan written", scenario.name);
             }
         }
         Format::Json => {
             let doc = serde_json::json!({
                 "format": "tubecert-plan-summary/v1",
                 "scenario": scenario.name, "feasible": !failed, "plan": written,
-                "negotiation": negotiation, "agents": rows,
+                "negotiation": negotiation, "agents": rows, "quality": quality,
                 "millis": total.as_secs_f64() * 1e3,
             });
             println!("{}", serde_json::to_string_pretty(&doc)?);
@@ -275,12 +281,12 @@ pub(crate) fn negotiation_table(n: &Negotiation) -> String {
         let (case, window) = match &r.collision {
             Some(c) => (
                 format!("R_{} meets {}", r.hub, c.with.join(",")),
-                format!("[{:.3}, {:.3}]", c.t_lo, c.t_hi),
+                format!("[{}, {}]", decimals(c.t_lo, 3), decimals(c.t_hi, 3)),
             ),
             None => ("-".to_string(), "-".to_string()),
         };
         let t_f = match (r.action.as_deref(), r.t_freeze) {
-            (Some("freeze"), Some(t)) => format!("freeze at t_f = {t:.3}"),
+            (Some("freeze"), Some(t)) => format!("freeze at t_f = {}", decimals(t, 3)),
             (Some(a), _) => a.to_string(),
             (None, _) => "-".to_string(),
         };

@@ -57,7 +57,7 @@ mod validate_agent;
 mod validate_obstacle;
 mod validate_placement;
 
-pub(crate) use error::{field_path, friendly};
+pub(crate) use error::{field_path, friendly, line_column};
 pub use error::{Issue, ScenarioError};
 pub use json_read::from_json;
 pub use limits::{MAX_SCENARIO_BYTES, MAX_TOML_BYTES};
