@@ -147,7 +147,10 @@ impl Ctx {
         })
     }
 
-    pub(super) fn name(&mut self, path: &str, name: &str) {
+    /// The name of the `what` (agent, obstacle) at `p`: valid, and not that
+    /// of an earlier one of its list (`repeated`).
+    pub(super) fn name(&mut self, p: &str, what: &str, name: &str, repeated: bool) {
+        let path = format!("{p}.name");
         let valid = !name.is_empty()
             && name.len() <= MAX_NAME_LEN
             && name
@@ -159,11 +162,14 @@ impl Ctx {
                 .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
         if !valid {
             self.fail(
-                path,
+                &path,
                 format!(
                     "invalid name {name:?}: use 1 to {MAX_NAME_LEN} characters from A-Z a-z 0-9 _ - ., starting with a letter or digit"
                 ),
             );
+        }
+        if repeated {
+            self.fail(path, format!("duplicate {what} name {name:?}"));
         }
     }
 }

@@ -113,13 +113,7 @@ pub fn validate(mut raw: RawScenario) -> Result<Scenario, Vec<Issue>> {
     let mut agents = Vec::with_capacity(count);
     for (i, ra) in std::mem::take(&mut raw.agents).into_iter().enumerate() {
         let p = format!("agents[{i}]");
-        cx.name(&format!("{p}.name"), &ra.name);
-        if repeated.contains(&i) {
-            cx.fail(
-                format!("{p}.name"),
-                format!("duplicate agent name {:?}", ra.name),
-            );
-        }
+        cx.name(&p, "agent", &ra.name, repeated.contains(&i));
         let m = &ra.merged(&defaults);
         if let Some(agent) = validate_agent::agent(&mut cx, i, &ra, m, dim, horizon) {
             agents.push((i, agent));

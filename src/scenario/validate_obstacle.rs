@@ -20,13 +20,7 @@ pub(super) fn obstacles(
     let repeated = repeated(raw.iter().map(|o| o.name.as_str()));
     for (i, mut o) in raw.into_iter().enumerate() {
         let p = format!("obstacles[{i}]");
-        cx.name(&format!("{p}.name"), &o.name);
-        if repeated.contains(&i) {
-            cx.fail(
-                format!("{p}.name"),
-                format!("duplicate obstacle name {:?}", o.name),
-            );
-        }
+        cx.name(&p, "obstacle", &o.name, repeated.contains(&i));
         let given = [o.box_.is_some(), o.ball.is_some(), o.convex.is_some()]
             .iter()
             .filter(|&&b| b)
