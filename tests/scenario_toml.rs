@@ -204,6 +204,28 @@ fn a_key_or_table_is_defined_once_and_each_table_in_one_place() {
 }
 
 #[test]
+fn a_table_of_many_keys_keeps_the_rules() {
+    // The syntax pass records a table's first 64 keys (a scenario's tables
+    // have at most 15): a key defined again among them is refused there,
+    // with its line, and a syntax error after any number of keys comes first.
+    let keys: String = (0..100).map(|i| format!("k{i} = 1\n")).collect();
+    let found = issue(&format!("{HEAD}{keys}name = 'again'\n")).rule;
+    assert!(
+        found.starts_with("TOML syntax error at line 104, column 1: duplicate key `name`"),
+        "{found}"
+    );
+    let found = issue(&format!("{HEAD}{keys}x = = 1\n")).rule;
+    assert!(
+        found.starts_with("TOML syntax error at line 104, column 5:"),
+        "{found}"
+    );
+    // Beyond them, the typed reading refuses the keys it does not know.
+    let found = issue(&format!("{HEAD}{keys}k70 = 1\n"));
+    assert_eq!(found.path, "k0", "{found}");
+    assert!(found.rule.starts_with("unknown field `k0`"), "{found}");
+}
+
+#[test]
 fn lists_stop_at_their_limits_with_the_full_count() {
     let agents = "[[agents]]\nname = 'a'\nstart = { lo = [1], hi = [2] }\ntarget.lo = [1]\n\
                   target.hi = [2]\n"

@@ -650,9 +650,15 @@ impl<'de> de::MapAccess<'de> for Table<'_, '_> {
     }
 }
 
-/// `key` is not in the table's `keys` yet. (The syntax pass keeps a table's
-/// first 64 keys: a scenario's tables have at most 15, and a larger one is
-/// refused for its unknown keys when typed.)
+/// `key` is not in the table's `keys` yet; it is recorded. (The syntax
+/// pass records a table's first 64 keys: a scenario's tables have at most
+/// 15, and a larger one is refused for its unknown keys when typed.)
 fn new_key<'t>(keys: &mut HashSet<Cow<'t, str>>, key: Cow<'t, str>, typed: bool) -> bool {
-    (!typed && keys.len() >= 64) || keys.insert(key)
+    if keys.contains(&key) {
+        return false;
+    }
+    if typed || keys.len() < 64 {
+        keys.insert(key);
+    }
+    true
 }
