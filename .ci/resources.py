@@ -24,7 +24,11 @@ memory used). A case passes when the command exits cleanly with one of its
 codes (0-3; never a signal: an allocation refused by the limit aborts, the
 CPU limit sends SIGXCPU), says why when it does not exit 0 (a named message
 on stdout or stderr, never `panicked`), and for WORK cases within `Case.seconds` of wall
-time. The peak resident size is printed too.
+time. The peak resident size is printed too. A TOML scenario (issue 23:
+capped at 4 MiB, read without a tree) is also held to 10x its size over the
+baseline, the peak of validating a small scenario measured first in the same
+run (peaks by GNU time, so that this process's size is not counted), and to
+30 s; a TOML file over the cap is refused at it in 5 s, saying so.
 
 PENDING (below) lists the WORK cases that wait on the whole-check budget and
 the bounded bulk sweep (issue 24 items 1-2): they run and are reported with
@@ -41,17 +45,19 @@ import threading
 import time
 
 LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
-# TOML is read one piece at a time: an [[agents]]/[[obstacles]] table with
-# its sub-tables, or the rest of the document, or the whole of a small file
-# whose layout is not read in pieces; the scan holds each piece to a weight
-# and a number of tokens (scenario::toml_scan), and a syntax error is found
-# region by region (scenario::toml_read), so every TOML case is held to the
-# same bound as the rest.
+# TOML (scenario::toml_read) is read from the lexer's tokens straight into
+# the structs, without a tree, and capped at 4 MiB: each TOML case is also
+# held to 10x its size over the baseline, and to 30 s.
+TOML_FACTOR = 10
 # Valid files (exit 0): what a file costs once read, validated and hashed.
-VALID = {"toml-gen-limits", "toml-hulls", "json-agents-windows", "json-hulls-2d", "json-hulls-3d", "json-hulls-long-numbers"}
+VALID = {"toml-gen-limits", "toml-hulls", "toml-agents", "json-agents-windows", "json-hulls-2d",
+         "json-hulls-3d", "json-hulls-long-numbers"}
+# TOML files over the cap: refused at it (exit 2, the message says so).
+OVER_CAP = ("toml-over-cap-",)
 # `report` writes a report of what it can read: exit 0 is fine too.
 REPORTS = ("report-", "extract-")
 SCENARIO_BYTES = 16 * 1024 * 1024 - 4096  # just under the scenario limit
+TOML_BYTES = 4 * 1024 * 1024 - 4096  # just under the TOML cap
 JSON_BYTES = 60 << 20  # under the 64 MiB JSON limit
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENARIO = f"{ROOT}/scenarios/head-on-swap.toml"
@@ -77,87 +83,106 @@ def repeat(unit: str, budget: int, sep: str = ",") -> str:
 
 
 def toml_obstacles() -> str:
-    """~225,000 `[[obstacles]]` tables (more than the obstacle limit)."""
+    """~60,000 `[[obstacles]]` tables (more than the obstacle limit)."""
     unit = '[[obstacles]]\nname = "o"\nbox = { lo = [3.0, 3.0], hi = [4.0, 4.0] }\n'
-    return TOML_HEAD + repeat(unit, SCENARIO_BYTES - len(TOML_HEAD), "")
+    return TOML_HEAD + repeat(unit, TOML_BYTES - len(TOML_HEAD), "")
 
 
 def toml_numbers() -> str:
-    return "junk = [" + repeat("0", SCENARIO_BYTES - 16) + "]\n" + TOML_HEAD
+    return "junk = [" + repeat("0", TOML_BYTES - 16) + "]\n" + TOML_HEAD
 
 
 def toml_inline_tables() -> str:
-    return "junk = [" + repeat("{}", SCENARIO_BYTES - 16) + "]\n" + TOML_HEAD
+    return "junk = [" + repeat("{}", TOML_BYTES - 16) + "]\n" + TOML_HEAD
 
 
 def toml_points() -> str:
     """Convex obstacles at the point limit: arrays of short arrays."""
     points = "[" + repeat("[0,0]", 1000 * 6) + "]"
     unit = f'[[obstacles]]\nname = "o"\nconvex = {{ points = {points} }}\n'
-    return TOML_HEAD + repeat(unit, SCENARIO_BYTES - len(TOML_HEAD), "")
+    return TOML_HEAD + repeat(unit, TOML_BYTES - len(TOML_HEAD), "")
 
 
 def toml_weight_limit() -> str:
-    """Just under the scan's weight limit (1.5M): junk arrays in agents, so
-    the tree is built before the typed reading refuses the unknown field.
-    The one case with an absolute bound (see scenario::toml_scan)."""
+    """Junk arrays in 160 agents (1.4M numbers; the syntax pass reads them
+    all before the typed reading refuses the unknown field)."""
     agent = '[[agents]]\nname = "a"\njunk = [' + ",".join(["0"] * 9000) + "]\n"
     return TOML_HEAD + agent * 160
 
 
 def toml_inline_agents() -> str:
-    """The weight-limit junk in agents written inline (`agents = [...]`):
-    a layout read whole."""
+    """The same junk in agents written inline (`agents = [...]`)."""
     agent = '{ name = "a", junk = [' + ",".join(["0"] * 9000) + "] }"
     head = TOML_HEAD.split("[[agents]]")[0]
     return head + "agents = [\n" + ",\n".join([agent] * 160) + "\n]\n"
 
 
 def toml_one_agent() -> str:
-    """The weight-limit junk in one `[[agents]]` table (one piece)."""
+    """The same junk in one `[[agents]]` table."""
     junk = "".join(f"junk{i} = [" + ",".join(["0"] * 9000) + "]\n" for i in range(160))
     return TOML_HEAD + junk
 
 
 def toml_blank_lines() -> str:
-    return TOML_HEAD + "\n" * (SCENARIO_BYTES - len(TOML_HEAD))
+    return TOML_HEAD + "\n" * (TOML_BYTES - len(TOML_HEAD))
 
 
 def toml_blank_lines_under_limit() -> str:
-    """Blank lines just under the scan's limit of tokens in one piece
-    (MAX_TOML_PIECE_TOKENS): parsed by the toml crate, whose token and event
-    vectors (~50 bytes a token) are this case's cost."""
+    """Half a million blank lines in one agent (the old reader's limit of
+    tokens in one piece; the `toml` crate kept ~50 bytes a token)."""
     return TOML_HEAD + "\n" * (500_000 - 1000)
 
 
 def toml_comment_lines() -> str:
-    return TOML_HEAD + "#\n" * ((SCENARIO_BYTES - len(TOML_HEAD)) // 2)
+    return TOML_HEAD + "#\n" * ((TOML_BYTES - len(TOML_HEAD)) // 2)
 
 
 def toml_syntax_error_at_end() -> str:
-    """The weight-limit junk, then a syntax error: the crate's first pass
-    (syntax) is run region by region, for the error's line."""
+    """The junk in agents, then a syntax error: found by the syntax pass
+    before any field is read."""
     return toml_weight_limit() + "x = = 1\n"
 
 
 def toml_syntax_error_after_blank_pieces() -> str:
-    """Agents of blank lines just under the token limit of a piece, then a
-    syntax error at the end: every region is lexed before the error is found."""
-    agent = '[[agents]]\nname = "a"\n' + "\n" * (500_000 - 1000)
-    return TOML_HEAD + agent * ((SCENARIO_BYTES - len(TOML_HEAD)) // len(agent)) + "x = = 1\n"
+    """Agents of 100,000 blank lines each, then a syntax error at the end."""
+    agent = '[[agents]]\nname = "a"\n' + "\n" * 100_000
+    return TOML_HEAD + agent * ((TOML_BYTES - len(TOML_HEAD)) // len(agent)) + "x = = 1\n"
 
 
 def toml_dotted_keys() -> str:
-    """Distinct keys of 77 parts in one agent, just under its token limit:
-    each dot may open a table (~1.2 KB of tree), so dots are weighed."""
-    deep = ".".join(["b"] * 76)
-    return TOML_HEAD + "".join(f"k{i}.{deep} = 1\n" for i in range(3100))
+    """Distinct keys of 64 parts (the most a key may have), to the cap (in
+    the `toml` crate's tree each dot opened a table, ~1.2 KB)."""
+    deep = ".".join(["b"] * 63)
+    unit = f"k.{deep} = 1\n"
+    return TOML_HEAD + "".join(unit.replace("k.", f"k{i}.") for i in range(TOML_BYTES // (len(unit) + 6)))
 
 
 def toml_punctuation(unit: str) -> str:
     """A top-level value of one punctuation token repeated (a syntax error
     the scan does not see: no value holds them)."""
-    return "description = " + unit * ((SCENARIO_BYTES - 32) // len(unit)) + "\n" + TOML_HEAD
+    return "description = " + unit * ((TOML_BYTES - 32) // len(unit)) + "\n" + TOML_HEAD
+
+
+def toml_agents() -> str:
+    """A valid scenario of 10,000 small agents (the agent limit; ~90 bytes
+    an agent): what the validated model costs."""
+    head = ('format = "tubecert-scenario/v1"\nname = "agents"\ndimension = 2\n'
+            'arena = { lo = [0, 0], hi = [40004, 10] }\n[defaults]\ndeadline = 10\n'
+            'min_width = 0.1\nmax_width = 0.2\ndynamics = { model = "single_integrator" }\n')
+    agent = '[[agents]]\nname="a%d"\nstart={lo=[%d,1],hi=[%d,2]}\ntarget={lo=[%d,8],hi=[%d,9]}\n'
+    return head + "".join(agent % (i, 4 * i, 4 * i + 1, 4 * i, 4 * i + 1) for i in range(10_000))
+
+
+def toml_many_keys() -> str:
+    """Distinct keys to the cap, at the top and in one agent (a record of
+    the keys seen, in the syntax pass, was quadratic)."""
+    keys = "".join(f"k{i} = 1\n" for i in range(TOML_BYTES // 26))
+    return keys + TOML_HEAD + keys.replace("= 1", "= [1]")
+
+
+def toml_over_cap(unit: str) -> str:
+    """A TOML scenario of 16 MiB: refused at the 4 MiB cap."""
+    return TOML_HEAD + unit * ((SCENARIO_BYTES - len(TOML_HEAD)) // len(unit))
 
 
 def json_scenario() -> str:
@@ -468,7 +493,7 @@ def cases(tubecert: str):
         ("toml-dots", lambda: "description = 1" + toml_punctuation(".1")[len("description = "):],
          "toml", validate),
         ("toml-brackets", lambda: toml_punctuation("]"), "toml", validate),
-        ("toml-open-header", lambda: TOML_HEAD + "[agents.windows" + " x" * (SCENARIO_BYTES // 2 - 512),
+        ("toml-open-header", lambda: TOML_HEAD + "[agents.windows" + " x" * (TOML_BYTES // 2 - 512),
          "toml", validate),
         ("toml-dotted-keys", toml_dotted_keys, "toml", validate),
         ("toml-blank-lines", toml_blank_lines, "toml", validate),
@@ -480,6 +505,11 @@ def cases(tubecert: str):
         ("toml-points", toml_points, "toml", validate),
         ("toml-gen-limits", toml_gen_limits, "toml", validate),
         ("toml-hulls", toml_hulls, "toml", validate),
+        ("toml-agents", toml_agents, "toml", validate),
+        ("toml-many-keys", toml_many_keys, "toml", validate),
+        ("toml-over-cap-blank-lines", lambda: toml_over_cap("\n"), "toml", validate),
+        ("toml-over-cap-numbers", lambda: toml_over_cap("x = [" + "0," * 1000 + "]\n"), "toml",
+         validate),
         ("json-scenario", json_scenario, "json", validate),
         ("json-scenario-points", json_scenario_points, "json", validate),
         ("json-scenario-junk", json_scenario_junk, "json", validate),
@@ -670,9 +700,11 @@ class Case:
     child process); `argv(paths, work)` gives the command."""
 
     def __init__(self, name, files, argv, codes, cpu=30, seconds=None, address_space=None,
-                 words=None):
+                 words=None, over_baseline=None):
         self.name, self.files, self.argv, self.codes = name, files, argv, codes
         self.cpu, self.seconds, self.address_space, self.words = cpu, seconds, address_space, words
+        # The most the peak less the baseline may be, as a multiple of the input.
+        self.over_baseline = over_baseline
 
 
 def reader_cases(tubecert):
@@ -684,7 +716,12 @@ def reader_cases(tubecert):
             codes = (0, 1, 2)
         else:
             codes = (1, 2)
-        out.append(Case(name, {ext: make}, lambda p, w, c=command, e=ext: c(p[e]), codes))
+        toml = {}
+        if ext == "toml":  # and fast: linear in the file
+            toml = dict(seconds=30, over_baseline=TOML_FACTOR)
+        if name.startswith(OVER_CAP):
+            toml.update(seconds=5, words="limited to")
+        out.append(Case(name, {ext: make}, lambda p, w, c=command, e=ext: c(p[e]), codes, **toml))
     # Certificates with ~60 MB of tiny objects where a forger can put them
     # (an unknown member, a free-form detail): rejected, never built as a tree.
     out.append(Case("verify-unknown-member", {"json": cert_junk},
@@ -778,6 +815,43 @@ def limits(case, size):
     return address_space, apply
 
 
+# GNU time measures a command from a small process. A child of this script
+# starts from the script's own size at fork (ru_maxrss counts it), which
+# hides what a small file costs: without GNU time, peaks are upper bounds.
+GNU_TIME = "/usr/bin/time" if os.path.exists("/usr/bin/time") else None
+
+
+def timed(argv: list, report: str) -> list:
+    """`argv` run under GNU time, which writes its peak to `report`."""
+    return [GNU_TIME, "-f", "%M", "-o", report] + argv if GNU_TIME else argv
+
+
+def timed_peak(report: str, usage) -> int:
+    """The peak GNU time wrote to `report`, else this child's own."""
+    if GNU_TIME and os.path.exists(report):
+        with open(report) as f:
+            words = f.read().split()
+        os.remove(report)
+        if words and words[-1].isdigit():
+            return int(words[-1]) * 1024
+    return usage.ru_maxrss * 1024
+
+
+def baseline(tubecert: str, work: str, env: dict) -> int:
+    """The peak of validating a small scenario, the best of three."""
+    peaks = []
+    for _ in range(3):
+        report = f"{work}/baseline.peak"
+        child = subprocess.Popen(timed([tubecert, "validate", SCENARIO], report),
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+        _, _, usage = os.wait4(child.pid, 0)
+        peaks.append(timed_peak(report, usage))
+    how = "GNU time" if GNU_TIME else "wait4, an upper bound: no /usr/bin/time"
+    print(f"baseline (validate {os.path.basename(SCENARIO)}): {min(peaks) / 1e6:.1f} MB ({how})",
+          flush=True)
+    return min(peaks)
+
+
 def main() -> int:
     if sys.argv[1] == "--make":  # a child writes one file
         name, key, path = sys.argv[2:5]
@@ -790,9 +864,10 @@ def main() -> int:
     only = set(sys.argv[3:])
     failed, pending = [], []
     clock = time.monotonic()
-    for case in all_cases(tubecert):
-        if only and case.name not in only:
-            continue
+    chosen = [c for c in all_cases(tubecert) if not only or c.name in only]
+    base_env = dict(os.environ, MALLOC_ARENA_MAX="1")
+    base = baseline(tubecert, work, base_env) if any(c.over_baseline for c in chosen) else 0
+    for case in chosen:
         wdir = f"{work}/{case.name}"
         os.makedirs(wdir, exist_ok=True)
         paths = {}
@@ -805,9 +880,12 @@ def main() -> int:
         size = sum(os.path.getsize(p) for p in paths.values())
         address_space, apply = limits(case, size)
         env = dict(os.environ, MALLOC_ARENA_MAX="1")
+        argv, report = case.argv(paths, wdir), f"{wdir}/peak"
+        if case.over_baseline:
+            argv = timed(argv, report)
         start = time.monotonic()
         with open(f"{wdir}/out", "w") as out:
-            child = subprocess.Popen(case.argv(paths, wdir), stdout=out, stderr=subprocess.STDOUT,
+            child = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, preexec_fn=apply, env=env)
             # A child stuck without using CPU (the CPU limit cannot end it).
             watchdog = threading.Timer(3 * (case.seconds or case.cpu) + 30, child.kill)
@@ -817,7 +895,8 @@ def main() -> int:
         seconds = time.monotonic() - start
         cpu = usage.ru_utime + usage.ru_stime
         said = " ".join(open(f"{wdir}/out", errors="replace").read().split())
-        peak = usage.ru_maxrss * 1024
+        peak = timed_peak(report, usage) if case.over_baseline else usage.ru_maxrss * 1024
+        over = max(peak - base, 0) / max(size, 1)
         why = []
         if os.WIFSIGNALED(status):
             why.append(f"killed by signal {signal.Signals(os.WTERMSIG(status)).name}")
@@ -834,12 +913,14 @@ def main() -> int:
             why.append(f"the message does not say {case.words!r}")
         if peak > address_space:
             why.append("peak above the bound")
+        if case.over_baseline and over > case.over_baseline:
+            why.append(f"{over:.1f}x the input over the baseline, bound {case.over_baseline}x")
         if case.seconds is not None and seconds > case.seconds:
             why.append(f"{seconds:.1f} s of wall time, bound {case.seconds} s")
         mark = "ok" if not why else ("PENDING" if case.name in PENDING else "FAIL")
         note = f" [{PENDING[case.name]}]" if case.name in PENDING else ""
         print(f"{mark} {case.name}{note}: input {size / 1e6:.2f} MB, address space {address_space >> 20} MiB, "
-              f"peak {peak / 1e6:.0f} MB, {seconds:.1f} s wall, {cpu:.1f} s CPU, exit "
+              f"peak {peak / 1e6:.0f} MB{f' ({over:.1f}x over the baseline)' if case.over_baseline else ''}, {seconds:.1f} s wall, {cpu:.1f} s CPU, exit "
               f"{code if code is not None else '-'}{': ' + '; '.join(why) if why else ''}: {said[:160]}",
               flush=True)
         if not os.environ.get("KEEP"):
