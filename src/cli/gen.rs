@@ -2,14 +2,18 @@
 //! write a random valid scenario (see [`crate::synth::gen`]); the same
 //! arguments always give the same file (`-o SCENARIO.json`: its normalised
 //! form as JSON). `--layout circle` writes the
-//! antipodal circle instead.
+//! antipodal circle instead, `--layout doorway` a swap through a gap in a
+//! wall (`--gap`), `--layout room` a room with boxes (`--size`,
+//! `--obstacles`); `--deadline-factor F` sets every deadline to `F` times the
+//! straight-line time, `--deadline S` to `S` seconds, and `--mixed` draws
+//! each agent's radius and input bound ([`crate::synth::gen::shapes`]).
 
 use std::path::PathBuf;
 
 use anyhow::Context;
 
 use super::Exit;
-use crate::synth::gen::{self, GenParams};
+use crate::synth::gen::{self, Deadlines, GenParams};
 
 /// Layout of the generated scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -20,6 +24,12 @@ pub enum Layout {
     /// The antipodal circle: robots on a circle, each to the opposite point
     /// (2-D, no obstacles; `--obstacles` and `--seed` are ignored).
     Circle,
+    /// Two halves of the team swap sides through a gap in a wall (2-D;
+    /// `--gap` metres; `--obstacles` and `--seed` are ignored).
+    Doorway,
+    /// A square room (`--size` metres) with `--obstacles` boxes, starts and
+    /// targets at random (2-D).
+    Room,
 }
 
 /// Arguments of `gen`.
@@ -46,6 +56,24 @@ pub struct Args {
     /// Input bound of every agent (0 = unbounded).
     #[arg(long, default_value_t = 1.0)]
     pub input_bound: f64,
+    /// Width of the doorway's gap (metres; `--layout doorway`).
+    #[arg(long, default_value_t = 1.0)]
+    pub gap: f64,
+    /// Side of the room (metres; `--layout room`).
+    #[arg(long, default_value_t = 10.0)]
+    pub size: f64,
+    /// Every deadline `F` times the agent's straight-line time (Euclidean
+    /// distance of the set centres at the wall-speed limit g_min*u -
+    /// disturbance), rounded up to 0.1 s, instead of the generous default.
+    #[arg(long, value_name = "F", conflicts_with = "deadline")]
+    pub deadline_factor: Option<f64>,
+    /// The same deadline (seconds) for every agent.
+    #[arg(long, value_name = "S")]
+    pub deadline: Option<f64>,
+    /// Mixed radii and speeds: each agent's radius in [r, 3r] and input bound
+    /// in [0.5u, 1.5u], drawn from the seed.
+    #[arg(long)]
+    pub mixed: bool,
     /// Where to write the scenario: TOML, or its normalised form as JSON if
     /// the name ends in `.json`; standard output (TOML) if absent.
     #[arg(short, long)]
@@ -68,14 +96,31 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         );
         return Ok(Exit::BadInput);
     }
+    let deadlines = match (args.deadline_factor, args.deadline) {
+        (Some(f), _) if !(f.is_finite() && (0.1..=1000.0).contains(&f)) => {
+            eprintln!("tubecert: --deadline-factor must be in [0.1, 1000], found {f}");
+            return Ok(Exit::BadInput);
+        }
+        (_, Some(d)) if !(d.is_finite() && d > 0.0 && d <= 1e9) => {
+            eprintln!("tubecert: --deadline must be a positive number of seconds, found {d}");
+            return Ok(Exit::BadInput);
+        }
+        (Some(f), _) => Deadlines::Factor(f),
+        (None, Some(d)) => Deadlines::Fixed(d),
+        (None, None) => Deadlines::Generous,
+    };
     let params = GenParams {
         radius: args.radius,
         input_bound: (args.input_bound > 0.0).then_some(args.input_bound),
+        deadlines,
+        mixed: args.mixed,
         ..GenParams::new(args.agents, args.dim, args.obstacles, args.seed)
     };
     let made = match args.layout {
         Layout::Random => gen::generate(&params),
         Layout::Circle => gen::circle(&params),
+        Layout::Doorway => gen::shapes::doorway(&params, args.gap),
+        Layout::Room => gen::shapes::room(&params, args.size),
     };
     let json = args.output.as_ref().is_some_and(|p| {
         p.extension()
