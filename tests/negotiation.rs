@@ -207,7 +207,7 @@ proptest! {
                     prop_assert!(!matches!(res.verdict, Verdict::Refuted(_)), "{}: {:?}", res.obligation.id, res.verdict);
                 }
             }
-            NegotiationStatus::Failed => {
+            NegotiationStatus::Failed | NegotiationStatus::Unresolved => {
                 let f = log.failure.unwrap();
                 prop_assert!(!f.agents.is_empty() && !f.cause.is_empty());
             }

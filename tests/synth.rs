@@ -965,7 +965,7 @@ fn the_space_time_move_waits_for_or_passes_another_agent_and_the_certifier_agree
     )
     .unwrap();
     assert!(!before.is_disjoint());
-    let moving = synth::spacetime::Moving::new(2, &[(&b, 0.05)], 0.2);
+    let moving = synth::moving::Moving::new(2, &[(&b, 0.05)], 0.2);
     let req = Request {
         agent: &s.agents[0],
         t_start: 0.0,
@@ -1000,7 +1000,7 @@ fn the_space_time_search_fails_when_the_target_is_held_by_another() {
         lo: vec![8.5, 4.5],
         hi: vec![9.5, 5.5],
     };
-    let moving = synth::spacetime::Moving::with_boxes(2, &[], 0.2, &[(held, [0.0, 60.0])]);
+    let moving = synth::moving::Moving::with_boxes(2, &[], 0.2, &[(held, [0.0, 60.0])]);
     let req = Request {
         agent: &s.agents[0],
         t_start: 0.0,

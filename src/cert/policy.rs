@@ -208,6 +208,7 @@ impl Facts {
                 match n.status {
                     crate::plan::NegotiationStatus::Resolved => "resolved",
                     crate::plan::NegotiationStatus::Failed => "failed",
+                    crate::plan::NegotiationStatus::Unresolved => "unresolved",
                 }
                 .to_string()
             }),

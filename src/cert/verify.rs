@@ -1065,13 +1065,13 @@ fn check_negotiation(
         }
     }
     match (n.status, &n.failure) {
-        (NegotiationStatus::Failed, None) => Err(inconsistent(
+        (NegotiationStatus::Failed | NegotiationStatus::Unresolved, None) => Err(inconsistent(
             "plan.content.negotiation: status failed without a failure record",
         )),
         (NegotiationStatus::Resolved, Some(_)) => Err(inconsistent(
             "plan.content.negotiation: status resolved with a failure record",
         )),
-        (NegotiationStatus::Failed, Some(_))
+        (NegotiationStatus::Failed | NegotiationStatus::Unresolved, Some(_))
             if verdict == super::model::CertificateVerdict::Certified =>
         {
             Err(inconsistent(

@@ -201,7 +201,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let stalemate = plan
         .negotiation
         .as_ref()
-        .filter(|n| n.status == crate::plan::NegotiationStatus::Failed)
+        .filter(|n| n.status != crate::plan::NegotiationStatus::Resolved)
         .map(|n| {
             n.failure
                 .as_ref()

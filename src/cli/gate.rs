@@ -408,7 +408,7 @@ fn gate_one(args: &Args, path: &Path, key: &ed25519_dalek::SigningKey) -> anyhow
     let stalemate = plan
         .negotiation
         .as_ref()
-        .filter(|n| n.status == NegotiationStatus::Failed);
+        .filter(|n| n.status != NegotiationStatus::Resolved);
     let plan_case = match stalemate {
         Some(n) => {
             exit = exit.worst(Exit::Failed);

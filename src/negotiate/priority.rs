@@ -31,34 +31,13 @@
 
 use rayon::prelude::*;
 
-use super::{
-    first_conflict, freeze_move, negotiate_fresh, negotiate_from, token_order, Outcome, Pairs,
-    Services, Settings,
-};
+use super::algorithm1::{first_conflict, negotiate_fresh, negotiate_from};
+use super::moves::freeze_move;
+use super::pairs::Pairs;
+use super::{token_order, Outcome, Services, Settings};
 use crate::plan::{Collision, Round, TubeVersion};
 use crate::scenario::Scenario;
 use crate::tube::Tube;
-
-/// The space-time move of a hub turn: a new tube from the start set around
-/// every other agent's current tube.
-pub(super) fn spacetime_move(
-    scenario: &Scenario,
-    tubes: &[Tube],
-    i: usize,
-    services: &Services,
-) -> Result<Tube, String> {
-    let Some(st) = services.spacetime else {
-        return Err("no space-time move".into());
-    };
-    let avoid: Vec<usize> = (0..tubes.len()).filter(|&j| j != i).collect();
-    let segments = st(i, &avoid, &[], tubes).map_err(|c| {
-        format!(
-            "no space-time route for {} around the other tubes: {c}",
-            scenario.agents[i].name
-        )
-    })?;
-    Tube::new(tubes[i].agent(), segments).map_err(|e| format!("space-time tube is malformed: {e}"))
-}
 
 /// Prioritized planning in space-time, then Algorithm 1 as repair.
 pub fn prioritized(

@@ -64,6 +64,10 @@ pub enum NegotiationStatus {
     Resolved,
     /// Stalemate, deadline or round limit: see `failure`.
     Failed,
+    /// Stopped at the planner's time limit (`plan --time-limit`) with
+    /// conflicts left: the best plan found, `failure` names the agents still
+    /// in conflict.
+    Unresolved,
 }
 
 /// The negotiation log (docs/design.md §5), one entry per hub turn, like the paper's
@@ -154,8 +158,11 @@ pub struct Round {
     pub t_freeze: Option<f64>,
     /// What the hub did about the collision: `freeze` (freeze and redefine),
     /// `reroute` (a new route around the other tubes' sweep), `spacetime`
-    /// (a new tube planned in space-time around the other tubes), or `wait`
-    /// (no move was possible; left to the other agents' turns).
+    /// (a new tube planned in space-time around the other tubes), `promote`
+    /// (no route around the agents before it: it moves before the first of
+    /// them that blocks it, `collision.with`, and the agents from there on
+    /// are planned again), or `wait` (no move was possible; left to the
+    /// other agents' turns).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub action: Option<String>,
 }

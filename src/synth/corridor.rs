@@ -86,6 +86,8 @@ pub struct Corridor {
     pub boxes: Vec<Cell>,
     /// Path length inside each box (for the time allocation).
     pub lengths: Vec<f64>,
+    /// The same in the max norm (the one the wall-speed limit bounds).
+    pub max_lengths: Vec<f64>,
 }
 
 /// Builds the corridor along `path` with halo `halo` (half the tube width
@@ -112,6 +114,7 @@ pub fn build(
     };
     let mut boxes = Vec::new();
     let mut lengths = Vec::new();
+    let mut max_lengths = Vec::new();
     let mut i = 0;
     loop {
         let with_seed = |c: Cell| match (i, seed) {
@@ -134,6 +137,12 @@ pub fn build(
             j += 1;
         }
         lengths.push(super::path::length(&path[i..=j]));
+        max_lengths.push(
+            path[i..=j]
+                .windows(2)
+                .map(|w| super::path::dist_max(&w[0], &w[1]))
+                .sum(),
+        );
         boxes.push(grown);
         if j == last {
             break;
@@ -143,7 +152,11 @@ pub fn build(
             return None; // cannot happen: every box but a seeded first one advances
         }
     }
-    Some(Corridor { boxes, lengths })
+    Some(Corridor {
+        boxes,
+        lengths,
+        max_lengths,
+    })
 }
 
 /// Pushes each face of a free box outwards while it stays free: doubling

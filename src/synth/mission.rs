@@ -26,7 +26,7 @@
 //!   that overlap its active interval — a conservative simplification within
 //!   one leg, never a permanent obstacle;
 //! - **space-time legs** ([`synthesize_mission_spacetime`]): each leg is a
-//!   safe-interval search ([`super::spacetime::search`]) whose goal is `p_k`
+//!   safe-interval search ([`super::sipp::search`]) whose goal is `p_k`
 //!   safe until `to_k`; timed obstacles are held boxes of the moving world
 //!   over their active intervals, beside the other agents' tubes. The static
 //!   legs fall back to this when a timed obstacle is in the way, and
@@ -41,8 +41,9 @@
 use std::time::Instant;
 
 use super::corridor::{self, Cell};
+use super::moving::Moving;
 use super::path;
-use super::spacetime::{self, Moving, Query};
+use super::sipp::{self, Pace, Query};
 use super::{
     allocate, choose_point, width_levels, Cause, Report, Request, Scenario, Settings, StartSpec,
     TimedCorridor, World,
@@ -423,6 +424,8 @@ fn spacetime_leg(
         ));
     }
     let q = Query {
+        pace: Pace::Nominal,
+        stop_at: None,
         world: permanent,
         moving,
         from: from.to_vec(),
@@ -435,8 +438,8 @@ fn spacetime_leg(
         speed,
         max_expansions: 400_000,
     };
-    let steps = spacetime::search(&q).map_err(|e| e.to_string())?;
-    let merged = spacetime::merge(permanent, moving, &steps, body);
+    let steps = sipp::search(&q).map_err(|e| e.to_string())?;
+    let merged = sipp::merge(permanent, moving, &steps, body);
     let mut length = 0.0;
     for w in merged.windows(2) {
         length += path::dist(&aabb(&w[0].0).center(), &aabb(&w[1].0).center());

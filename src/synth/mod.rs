@@ -37,8 +37,11 @@
 pub mod corridor;
 pub mod gen;
 pub mod mission;
+pub mod moving;
 pub mod path;
 pub mod qp;
+pub mod route;
+pub mod sipp;
 pub mod space;
 pub mod spacetime;
 pub mod timed;
@@ -51,6 +54,7 @@ use rayon::prelude::*;
 use crate::scenario::{Aabb, Agent, Scenario};
 use crate::tube::{Segment, Tube};
 use corridor::Cell;
+pub use route::{route_tube, RouteSpec};
 pub use space::World;
 
 /// Synthesis settings.
@@ -63,6 +67,34 @@ pub struct Settings {
     pub margin: f64,
     /// Number of tube widths tried, from `max_width` down to `min_width`.
     pub levels: usize,
+    /// When a tube arrives at its target.
+    pub arrival: Arrival,
+}
+
+/// When a synthesized tube arrives (docs/design.md §4 step 4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Arrival {
+    /// As early as the wall-speed limit of the input bound allows: time is
+    /// allocated along the corridor at 0.9 times the limit (plus time to
+    /// turn in each box and to start and stop), stretched only when the QP
+    /// cannot fit it, and never past the deadline; the deadline is the
+    /// latest arrival. An agent without an input bound has no speed to be
+    /// early at and arrives at the deadline.
+    #[default]
+    Earliest,
+    /// At the deadline (the paper's prescribed time `t_p`): the time up to
+    /// the deadline is spread over the corridor.
+    Prescribed,
+}
+
+impl Arrival {
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Arrival::Earliest => "earliest",
+            Arrival::Prescribed => "prescribed",
+        }
+    }
 }
 
 impl Default for Settings {
@@ -71,6 +103,7 @@ impl Default for Settings {
             degree: 5,
             margin: 1e-6,
             levels: 4,
+            arrival: Arrival::default(),
         }
     }
 }
@@ -363,6 +396,23 @@ pub fn synthesize_from(
         return mission::synthesize_mission(world, scenario, req, settings);
     }
     synthesize_impl(world, scenario, req, settings, false)
+}
+
+/// The space-time move with the tube QP ([`spacetime::synthesize_spacetime`])
+/// for `req.agent` around the tubes and held boxes of `moving`; an agent with
+/// a mission goes through every window ([`mission::synthesize_mission_spacetime`],
+/// `moving` then holds the timed obstacles too).
+pub fn synthesize_around(
+    world: &World,
+    scenario: &Scenario,
+    req: &Request,
+    moving: &moving::Moving,
+    settings: &Settings,
+) -> Result<(Vec<Segment>, Report), Cause> {
+    if mission::is_mission(scenario, req.agent) {
+        return mission::synthesize_mission_spacetime(world, scenario, req, moving, settings);
+    }
+    spacetime::synthesize_spacetime(world, scenario, req, moving, settings)
 }
 
 /// A time-indexed corridor: the tube lies in box `k` over its time interval
@@ -757,17 +807,48 @@ fn synthesize_impl(
                 continue;
             }
         }
-        let base_times = allocate(&cor.lengths, req.t_start, deadline, agent.max_width);
         let search_done = clock.elapsed();
-        let (segments, iterations) = match ctx.solve(&cor.boxes, &base_times, w, path_length) {
-            Ok(x) => x,
-            Err(Cause::NoTime { t_start, deadline }) => {
-                return Err(Cause::NoTime { t_start, deadline })
+        // Earliest arrival: the corridor at 0.9 times the wall-speed limit,
+        // stretched while the QP cannot fit it; then (and for prescribed
+        // arrival) the time up to the deadline spread over it.
+        let mut schedules: Vec<Vec<f64>> = Vec::new();
+        if let (Arrival::Earliest, Some(v)) = (settings.arrival, limit) {
+            let fast = allocate_at(&cor.max_lengths, req.t_start, 0.9 * v, agent.max_width / v);
+            for stretch in [1.0, 1.25, 1.6, 2.0] {
+                let t: Vec<f64> = fast
+                    .iter()
+                    .map(|&x| req.t_start + stretch * (x - req.t_start))
+                    .collect();
+                if *t.last().expect("two breakpoints") >= deadline {
+                    break;
+                }
+                schedules.push(t);
             }
-            Err(c) => {
-                cause = c;
-                continue;
+        }
+        schedules.push(allocate(
+            &cor.lengths,
+            req.t_start,
+            deadline,
+            agent.max_width,
+        ));
+        let mut solved = None;
+        for (n, base_times) in schedules.iter().enumerate() {
+            match ctx.solve(&cor.boxes, base_times, w, path_length) {
+                Ok(x) => {
+                    solved = Some(x);
+                    break;
+                }
+                Err(Cause::NoTime { t_start, deadline }) => {
+                    return Err(Cause::NoTime { t_start, deadline })
+                }
+                // A faster schedule that fails says nothing the deadline's
+                // would not: keep the last cause.
+                Err(c) if n + 1 == schedules.len() => cause = c,
+                Err(_) => {}
             }
+        }
+        let Some((segments, iterations)) = solved else {
+            continue;
         };
         let elapsed = clock.elapsed();
         let report = Report {
@@ -848,6 +929,21 @@ fn width_levels(min: f64, max: f64, levels: usize) -> Vec<f64> {
     let mut out: Vec<f64> = (0..levels - 1).map(|i| max * r.powi(i as i32)).collect();
     out.push(min);
     out
+}
+
+/// Segment times from `t0` at speed `v`: box `k` gets its max-norm path
+/// length over `v` plus `turn` (time to turn in), and the first and last
+/// boxes two more `turn`s (to start and stop).
+fn allocate_at(max_lengths: &[f64], t0: f64, v: f64, turn: f64) -> Vec<f64> {
+    let n = max_lengths.len();
+    let mut times = vec![t0];
+    let mut acc = t0;
+    for (k, l) in max_lengths.iter().enumerate() {
+        let ends = usize::from(k == 0) + usize::from(k + 1 == n);
+        acc += l / v + turn * (1.0 + 2.0 * ends as f64);
+        times.push(acc);
+    }
+    times
 }
 
 /// Segment times from `t0` to exactly `t1`, in proportion to the path length

@@ -304,6 +304,14 @@ pub(super) fn dist(a: &[f64], b: &[f64]) -> f64 {
         .sqrt()
 }
 
+/// The max-norm distance of two points.
+pub fn dist_max(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
 /// Bounding box of two points.
 pub(super) fn bbox2(a: &[f64], b: &[f64]) -> (Vec<f64>, Vec<f64>) {
     (

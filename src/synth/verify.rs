@@ -140,20 +140,29 @@ fn check_segments(
                 "arena/{a}: segment {i} hull {lo:?}..{hi:?} grown by {inflate} leaves the arena"
             ));
         }
-        let hull = crate::scenario::Aabb {
-            lo: lo.clone(),
-            hi: hi.clone(),
-        };
         for (n, o) in scenario.obstacles.iter().enumerate() {
             // A timed obstacle matters only on segments that overlap its
             // active interval (closed: a shared instant counts).
             if !o.active_during(s.t0(), s.t1(), scenario.horizon) {
                 continue;
             }
-            if world.is_some_and(|w| w.misses_scenario_obstacle_fast(n, &lo, &hi, grow)) {
+            let clear = |lo: &[f64], hi: &[f64]| {
+                world.is_some_and(|w| w.misses_scenario_obstacle_fast(n, lo, hi, grow))
+                    || !geometry::box_meets_shape(
+                        &crate::scenario::Aabb {
+                            lo: lo.to_vec(),
+                            hi: hi.to_vec(),
+                        },
+                        grow,
+                        &o.shape,
+                    )
+            };
+            if clear(&lo, &hi) {
                 continue;
             }
-            if geometry::box_meets_shape(&hull, grow, &o.shape) {
+            // A long segment (a straight move across the arena) has a large
+            // hull: its pieces' hulls may be clear.
+            if !pieces_clear(s, 0.0, 1.0, 0, &clear) {
                 return Err(format!(
                     "obstacle/{a}/{}: segment {i} hull {lo:?}..{hi:?} meets the obstacle",
                     o.name
@@ -194,6 +203,34 @@ fn check_segments(
         }
     }
     Ok(())
+}
+
+/// Every piece of `[a, b]` of the segment (parameter, bisected at most 12
+/// times) has a coefficient hull that `clear` accepts (de Casteljau
+/// restriction in `f64`: the pieces' hulls contain the curve up to rounding,
+/// which the margin absorbs).
+fn pieces_clear(
+    s: &Segment,
+    a: f64,
+    b: f64,
+    depth: u32,
+    clear: &dyn Fn(&[f64], &[f64]) -> bool,
+) -> bool {
+    let d = s.dim();
+    let mut lo = vec![0.0; d];
+    let mut hi = vec![0.0; d];
+    for k in 0..d {
+        lo[k] = super::moving::restricted_hull(s.lower_coeffs(k), a, b).0;
+        hi[k] = super::moving::restricted_hull(s.upper_coeffs(k), a, b).1;
+    }
+    if clear(&lo, &hi) {
+        return true;
+    }
+    if depth >= 12 {
+        return false;
+    }
+    let m = 0.5 * (a + b);
+    pieces_clear(s, a, m, depth + 1, clear) && pieces_clear(s, m, b, depth + 1, clear)
 }
 
 /// The wall-speed limit `g_min·ū − w̄ − f̄` the input bound allows (docs/design.md

@@ -9,13 +9,13 @@
 //!   the two halves swap through the gap.
 //! - **Room** ([`room`]): a square room (`size`, default 10 m) with box
 //!   obstacles (`obstacles`, 0.5–1.5 m a side, a metre apart), starts and
-//!   targets on random places of a lattice (as grid benchmarks of
-//!   multi-robot planning do): starts pairwise apart, targets pairwise apart
-//!   (a target may lie on another agent's start, and lies a third of the
-//!   room from its own start where a place is left), every set clear of the
-//!   boxes by the radius plus 0.2 m. Neighbouring places are apart by at
-//!   least 0.3 m and by enough that two agents of the largest radius at
-//!   their centres, with tubes of the minimum width, do not meet.
+//!   targets placed at random one after the other (random sequential
+//!   placement): starts pairwise apart, targets pairwise apart and apart
+//!   from their own start (a target may lie on another agent's start), every
+//!   set clear of the boxes by the radius plus 0.2 m. Sets are apart by at
+//!   least 0.2 m and by enough that two agents of the largest radius at the
+//!   centres of neighbouring sets, with tubes of the minimum width, do not
+//!   meet.
 //!
 //! Deadlines and mixed radii and speeds follow [`super::GenParams`] as for
 //! the other layouts.
@@ -174,7 +174,7 @@ pub fn room(p: &GenParams, size: f64) -> Result<(String, scenario::Scenario), Ge
     }
     let mut rng = SplitMix64::new(p.seed);
     let r = p.largest_radius();
-    let sep = (2.0 * r + MIN_WIDTH + 0.1 - SET).max(0.3);
+    let sep = (2.0 * r + MIN_WIDTH + 0.1 - SET).max(0.2);
     let keep = r + KEEP;
     let mut boxes: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
     let budget = 1000 * (p.obstacles + 1);
@@ -198,64 +198,45 @@ pub fn room(p: &GenParams, size: f64) -> Result<(String, scenario::Scenario), Ge
         }
         boxes.push((lo, hi));
     }
-    // Candidate sets on a lattice of pitch SET + sep, clear of the boxes.
-    let pitch = SET + sep;
-    let span = size - 2.0 * (r + 0.05) - SET;
-    let count = (span / pitch).floor() as usize + 1;
-    let offset = r + 0.05 + 0.5 * (span - (count - 1) as f64 * pitch);
-    let mut cells: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
-    for i in 0..count {
-        for j in 0..count {
-            let lo = vec![
-                round2(offset + i as f64 * pitch),
-                round2(offset + j as f64 * pitch),
-            ];
-            let hi: Vec<f64> = lo.iter().map(|x| round2(x + SET)).collect();
-            if boxes.iter().all(|(a, b)| gap(a, b, &lo, &hi) >= keep) {
-                cells.push((lo, hi));
+    // Random sequential placement, starts and targets each pairwise apart.
+    let budget = 20_000 * (p.agents + 10);
+    let mut attempts = 0;
+    let mut place = |rng: &mut SplitMix64,
+                     list: &[(Vec<f64>, Vec<f64>)],
+                     own: Option<&(Vec<f64>, Vec<f64>)>|
+     -> Result<(Vec<f64>, Vec<f64>), GenError> {
+        loop {
+            attempts += 1;
+            if attempts > budget {
+                return Err(GenError::Crowded {
+                    what: format!("{} start and target sets", p.agents),
+                    attempts: budget,
+                });
             }
-        }
-    }
-    if cells.len() < p.agents + 1 {
-        return Err(GenError::Crowded {
-            what: format!(
-                "{} start and target sets ({} places of {pitch:.2} m in the room)",
-                p.agents,
-                cells.len()
-            ),
-            attempts: 1,
-        });
-    }
-    let shuffle = |rng: &mut SplitMix64, v: &mut Vec<usize>| {
-        for i in (1..v.len()).rev() {
-            let j = (rng.next_u64() % (i as u64 + 1)) as usize;
-            v.swap(i, j);
+            let lo: Vec<f64> = (0..2)
+                .map(|_| round2(rng.range(r + 0.05, size - SET - r - 0.05)))
+                .collect();
+            let hi: Vec<f64> = lo.iter().map(|x| round2(x + SET)).collect();
+            let apart = |(a, b): &(Vec<f64>, Vec<f64>)| gap(a, b, &lo, &hi) >= sep;
+            if !list.iter().all(apart)
+                || !own.is_none_or(apart)
+                || boxes.iter().any(|(a, b)| gap(a, b, &lo, &hi) < keep)
+            {
+                continue;
+            }
+            return Ok((lo, hi));
         }
     };
-    let mut order: Vec<usize> = (0..cells.len()).collect();
-    shuffle(&mut rng, &mut order);
-    let starts: Vec<usize> = order[..p.agents].to_vec();
-    shuffle(&mut rng, &mut order);
-    let mut free = order;
-    let centre = |c: usize| [cells[c].0[0] + 0.5 * SET, cells[c].0[1] + 0.5 * SET];
-    let mut targets = Vec::with_capacity(p.agents);
-    for &s0 in &starts {
-        let far = |c: usize| {
-            let (a, b) = (centre(c), centre(s0));
-            (a[0] - b[0]).abs().max((a[1] - b[1]).abs()) >= size / 3.0
-        };
-        let k = free
-            .iter()
-            .position(|&c| c != s0 && far(c))
-            .or_else(|| free.iter().position(|&c| c != s0))
-            .ok_or_else(|| GenError::Crowded {
-                what: "target sets".into(),
-                attempts: 1,
-            })?;
-        targets.push(free.remove(k));
+    let mut starts: Vec<(Vec<f64>, Vec<f64>)> = Vec::with_capacity(p.agents);
+    for _ in 0..p.agents {
+        let s = place(&mut rng, &starts, None)?;
+        starts.push(s);
     }
-    let starts: Vec<(Vec<f64>, Vec<f64>)> = starts.iter().map(|&c| cells[c].clone()).collect();
-    let targets: Vec<(Vec<f64>, Vec<f64>)> = targets.iter().map(|&c| cells[c].clone()).collect();
+    let mut targets: Vec<(Vec<f64>, Vec<f64>)> = Vec::with_capacity(p.agents);
+    for i in 0..p.agents {
+        let t = place(&mut rng, &targets, Some(&starts[i]))?;
+        targets.push(t);
+    }
     let members: Vec<Member> = (0..p.agents)
         .map(|i| Member {
             name: format!("agent-{}", i + 1),
@@ -333,7 +314,7 @@ mod tests {
         assert!(s.arena.hi == vec![10.0, 10.0]);
         for x in &s.agents {
             let g = gap(&x.start.lo, &x.start.hi, &x.target.lo, &x.target.hi);
-            assert!(g >= 0.3 - 1e-9, "{}", x.name);
+            assert!(g >= 0.2 - 1e-9, "{}", x.name);
         }
     }
 

@@ -1,0 +1,354 @@
+//! UNTRUSTED. Prioritized planning for earliest arrival, with priorities
+//! found by conflict, a portfolio of token orders, and Algorithm 1 as
+//! repair (the default method when every agent has an input bound and no
+//! mission; `proofs/negotiation.md`).
+//!
+//! **A pass.** The agents take turns in a token order; each flies its
+//! earliest-arrival route ([`Services::route`]: the safe-interval search at
+//! the wall-speed limit around the tubes of the agents placed before it,
+//! keeping clear of the later agents' start sets while they may still be
+//! leaving them, [`crate::synth::route_tube`]). A route found is the agent's
+//! tube (action `spacetime`).
+//!
+//! **Priorities by conflict.** Prioritized planning is incomplete in known
+//! ways: an agent placed early may park on a later agent's only way, pass
+//! its start before it can leave, or hold its target; the later agent then
+//! has no route. Then the agents whose tubes meet the route that agent would
+//! fly alone are its *blockers*; the agent moves to just before the first of
+//! them in the order (action `promote`, logged with the blockers) and every
+//! agent from there on is planned again — the blocker now plans around it.
+//! An agent is promoted at most [`MAX_PROMOTIONS`] times and a pass restarts
+//! at most `4 N + 16` times, so a pass ends; an agent that still has no
+//! route keeps its tube (action `wait`) for the repair.
+//!
+//! **Portfolio.** Token orders ([`variant_order`]): the token order, the
+//! longest straight-line time first, the shortest first, then shuffles
+//! (higher `priority` stays first in every one). They run in batches of as
+//! many as there are threads; the first order (lowest index) whose pass
+//! places every agent is taken, so the plan does not depend on the thread
+//! count. When none does, the pass with the fewest agents unplaced (then
+//! the lowest index) goes to the repair.
+//!
+//! **Repair.** Every pair is then checked with the certifier's pairwise
+//! query, and what is left (an agent unplaced, or a pair the search's boxes
+//! let through and the certifier does not certify) goes to Algorithm 1
+//! ([`super::algorithm1`]) from the next iteration on, its hub turns trying
+//! the earliest-arrival route around every other tube first. Its stalemate
+//! and cycle detection and its round limit are unchanged, so a genuinely
+//! impossible case still ends with a report naming the agents, the window
+//! and the cause.
+//!
+//! **Budget.** At [`Settings::stop_at`] every stage stops: the plan is the
+//! tubes so far (placed agents' routes, the others' earlier tubes), marked
+//! unresolved with the agents still in conflict.
+
+use rayon::prelude::*;
+
+use super::algorithm1::{negotiate_from, open_conflicts};
+use super::pairs::Pairs;
+use super::{token_order, Order, Outcome, Progress, Services, Settings};
+use crate::plan::{Collision, Negotiation, NegotiationStatus, Round, TubeVersion};
+use crate::scenario::Scenario;
+use crate::synth::gen::SplitMix64;
+use crate::tube::Tube;
+
+/// Most times one agent is moved before its blockers in one pass.
+pub const MAX_PROMOTIONS: u32 = 3;
+
+/// What one pass gave.
+struct Pass {
+    tubes: Vec<Tube>,
+    versions: Vec<u32>,
+    rounds: Vec<Round>,
+    order: Vec<usize>,
+    /// Agents without a route of this pass (in the order they failed).
+    unplaced: Vec<usize>,
+    /// The time limit stopped it.
+    stopped: bool,
+    /// Iterations logged (restarts + 1).
+    passes: u32,
+}
+
+/// The token order of portfolio variant `v` (see the module doc); every
+/// variant keeps the agents of higher `priority` first when the token order
+/// is by priority.
+pub fn variant_order(scenario: &Scenario, base: &[usize], order: Order, v: usize) -> Vec<usize> {
+    let mut out = base.to_vec();
+    let lb = |i: usize| {
+        crate::quality::lower_bound(scenario, &scenario.agents[i])
+            .unwrap_or(scenario.agents[i].deadline)
+    };
+    match v {
+        0 => {}
+        1 => out.sort_by(|&a, &b| lb(b).total_cmp(&lb(a))),
+        2 => out.sort_by(|&a, &b| lb(a).total_cmp(&lb(b))),
+        _ => {
+            let mut rng = SplitMix64::new(0x5eed_0000 + v as u64);
+            for i in (1..out.len()).rev() {
+                let j = (rng.next_u64() % (i as u64 + 1)) as usize;
+                out.swap(i, j);
+            }
+        }
+    }
+    if order == Order::Priority {
+        // Stable: within a priority the variant's order stays.
+        out.sort_by_key(|&i| std::cmp::Reverse(scenario.agents[i].priority));
+    }
+    out
+}
+
+/// Prioritized planning for earliest arrival, then Algorithm 1 as repair
+/// (see the module doc). Needs [`Services::route`].
+pub fn plan(
+    scenario: &Scenario,
+    initial: Vec<Tube>,
+    services: &Services,
+    settings: &Settings,
+) -> Outcome {
+    let base = token_order(scenario, settings.order);
+    let variants = settings.variants.max(1);
+    let batch = rayon::current_num_threads().max(1);
+    let mut chosen: Option<Pass> = None;
+    let mut best: Option<Pass> = None;
+    let mut k = 0;
+    while k < variants && chosen.is_none() {
+        let ids: Vec<usize> = (k..(k + batch).min(variants)).collect();
+        let passes: Vec<Pass> = ids
+            .par_iter()
+            .map(|&v| {
+                let order = variant_order(scenario, &base, settings.order, v);
+                pass(scenario, &initial, order, services, settings)
+            })
+            .collect();
+        for p in passes {
+            if p.unplaced.is_empty() && !p.stopped {
+                chosen = Some(p);
+                break;
+            }
+            let better = best
+                .as_ref()
+                .is_none_or(|b| p.unplaced.len() < b.unplaced.len());
+            if better {
+                best = Some(p);
+            }
+        }
+        if settings.out_of_time() {
+            break;
+        }
+        k += batch;
+    }
+    let p = chosen.or(best).expect("at least one variant ran");
+    let mut pairs = Pairs::new(scenario, services, false);
+    let order_name = super::Method::Prioritized.name().to_string();
+    if p.stopped || settings.out_of_time() {
+        let left = open_conflicts(scenario, &p.tubes, &p.versions, &mut pairs, settings);
+        let status = if left.is_some() {
+            NegotiationStatus::Unresolved
+        } else {
+            NegotiationStatus::Resolved
+        };
+        return Outcome {
+            tubes: p.tubes,
+            log: Negotiation {
+                status,
+                order: order_name,
+                rounds: p.rounds,
+                failure: left,
+            },
+        };
+    }
+    negotiate_from(
+        scenario,
+        p.tubes,
+        p.versions,
+        p.rounds,
+        &p.order,
+        p.passes + 1,
+        services,
+        settings,
+        &mut pairs,
+    )
+}
+
+/// One pass in `order` with priorities by conflict (see the module doc).
+fn pass(
+    scenario: &Scenario,
+    initial: &[Tube],
+    mut order: Vec<usize>,
+    services: &Services,
+    settings: &Settings,
+) -> Pass {
+    let route = services
+        .route
+        .expect("the earliest-arrival planner needs the route service");
+    let n = initial.len();
+    let name = |i: usize| scenario.agents[i].name.clone();
+    let mut tubes = initial.to_vec();
+    let mut versions = vec![0u32; n];
+    let mut routed = vec![false; n];
+    let mut promotions = vec![0u32; n];
+    let mut rounds: Vec<Round> = Vec::new();
+    let mut passes = 1u32;
+    let mut restarts = 0usize;
+    let max_restarts = 4 * n + 16;
+    let mut unplaced: Vec<usize> = Vec::new();
+    let mut stopped = false;
+    let mut pairs = Pairs::new(scenario, services, false);
+    let mut pos = 0;
+    while pos < n {
+        if settings.out_of_time() {
+            stopped = true;
+            unplaced.extend(order[pos..].iter().copied().filter(|&j| !routed[j]));
+            break;
+        }
+        let i = order[pos];
+        let before: Vec<usize> = order[..pos]
+            .iter()
+            .copied()
+            .filter(|&j| routed[j])
+            .collect();
+        let later: Vec<usize> = order[pos + 1..].to_vec();
+        let mut round = Round {
+            iteration: passes,
+            hub: name(i),
+            uploaded: before
+                .iter()
+                .map(|&j| TubeVersion {
+                    agent: name(j),
+                    version: versions[j],
+                })
+                .collect(),
+            collision: None,
+            updated: TubeVersion {
+                agent: name(i),
+                version: versions[i],
+            },
+            t_freeze: None,
+            action: None,
+        };
+        // The log's collision case: what the agent's own tube met among
+        // the tubes placed before it (as in the prioritized pass of
+        // `priority`).
+        let own = std::mem::replace(&mut tubes[i], initial[i].clone());
+        let own_version = std::mem::replace(&mut versions[i], 0);
+        let met = pairs.windows(&tubes, &versions, i, &before);
+        tubes[i] = own;
+        versions[i] = own_version;
+        if !met.is_empty() {
+            let all = met.iter().flat_map(|(_, w)| w.iter().copied());
+            let (t_lo, t_hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), w| {
+                (a.min(w.0), b.max(w.1))
+            });
+            round.collision = Some(Collision {
+                with: met.iter().map(|(j, _)| name(*j)).collect(),
+                t_lo: t_lo.max(0.0),
+                t_hi,
+            });
+        }
+        let found = route(i, &before, &later, &tubes).and_then(|segs| {
+            Tube::new(tubes[i].agent(), segs).map_err(|e| super::RouteFailure {
+                cause: format!("route tube is malformed: {e}"),
+                blockers: Vec::new(),
+            })
+        });
+        match found {
+            Ok(t) => {
+                tubes[i] = t;
+                versions[i] += 1;
+                routed[i] = true;
+                round.updated.version = versions[i];
+                round.action = Some("spacetime".into());
+            }
+            Err(f) => {
+                if std::env::var_os("TUBECERT_DEBUG_PLAN").is_some() {
+                    eprintln!(
+                        "pass: {} at {pos} failed: {} (blockers {:?}, promotions {})",
+                        name(i),
+                        f.cause,
+                        f.blockers,
+                        promotions[i]
+                    );
+                }
+                let first_blocker = f
+                    .blockers
+                    .iter()
+                    .filter_map(|b| order[..pos].iter().position(|x| x == b))
+                    .min();
+                round.collision = Some(Collision {
+                    with: f.blockers.iter().map(|&j| name(j)).collect(),
+                    t_lo: 0.0,
+                    t_hi: scenario.agents[i].deadline,
+                });
+                match first_blocker {
+                    Some(bp) if promotions[i] < MAX_PROMOTIONS && restarts < max_restarts => {
+                        round.action = Some("promote".into());
+                        rounds.push(round);
+                        order.remove(pos);
+                        order.insert(bp, i);
+                        promotions[i] += 1;
+                        restarts += 1;
+                        passes += 1;
+                        for &j in &order[bp..] {
+                            routed[j] = false;
+                        }
+                        unplaced.retain(|&j| order[..bp].contains(&j));
+                        pos = bp;
+                        continue;
+                    }
+                    _ => {
+                        round.action = Some("wait".into());
+                        unplaced.push(i);
+                    }
+                }
+            }
+        }
+        rounds.push(round);
+        pos += 1;
+        let placed = routed.iter().filter(|&&r| r).count();
+        services.tell(Progress {
+            placed,
+            agents: n,
+            conflicts: n - placed,
+            stage: "prioritized",
+        });
+    }
+    Pass {
+        tubes,
+        versions,
+        rounds,
+        order,
+        unplaced,
+        stopped,
+        passes,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::gen::{self, GenParams};
+
+    #[test]
+    fn variant_orders_are_permutations_and_keep_priorities_first() {
+        let (_, mut s) = gen::generate(&GenParams::new(12, 2, 0, 5)).unwrap();
+        s.agents[7].priority = 3;
+        s.agents[2].priority = 3;
+        let base = token_order(&s, Order::Priority);
+        for v in 0..6 {
+            let o = variant_order(&s, &base, Order::Priority, v);
+            let mut sorted = o.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, (0..12).collect::<Vec<_>>());
+            let mut top = o[..2].to_vec();
+            top.sort_unstable();
+            assert_eq!(top, vec![2, 7], "variant {v}: {o:?}");
+        }
+        let o1 = variant_order(&s, &base, Order::Sequential, 1);
+        let lb = |i: usize| crate::quality::lower_bound(&s, &s.agents[i]).unwrap();
+        assert!(o1.windows(2).all(|w| lb(w[0]) >= lb(w[1])));
+        assert_ne!(
+            variant_order(&s, &base, Order::Sequential, 3),
+            variant_order(&s, &base, Order::Sequential, 4)
+        );
+    }
+}
