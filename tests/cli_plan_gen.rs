@@ -315,3 +315,121 @@ target = { lo = [9.0, 0.4], hi = [9.2, 0.6] }
     assert!(arrival >= lb - 0.2 / 1.1 && arrival <= 20.0, "{q}");
     assert!((q["lower_bound_sum"].as_f64().unwrap() - lb).abs() < 1e-12);
 }
+
+/// `tubecert gen` with `args`, written to `name`.
+fn gen(name: &str, args: &[&str]) -> PathBuf {
+    let path = tmp(name);
+    let run = tubecert()
+        .arg("gen")
+        .args(args)
+        .args(["-o", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    path
+}
+
+#[test]
+fn plan_time_limit_writes_the_best_plan_unresolved_names_the_agents_and_exits_3() {
+    // 65 robots of r = 0.25 m in a 10 m room do not resolve in half a second.
+    let scen = gen(
+        "room65.toml",
+        &[
+            "--layout",
+            "room",
+            "--agents",
+            "65",
+            "--radius",
+            "0.25",
+            "--obstacles",
+            "5",
+            "--seed",
+            "1",
+        ],
+    );
+    let out = tmp("room65.json");
+    let run = tubecert()
+        .args(["plan", scen.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .args(["--time-limit", "0.5", "--quiet"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("negotiation unresolved"), "{stderr}");
+    assert!(stderr.contains("time limit"), "{stderr}");
+    let plan: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let n = &plan["negotiation"];
+    assert_eq!(n["status"], "unresolved", "{n}");
+    let named = n["failure"]["agents"].as_array().unwrap();
+    assert!(!named.is_empty());
+    // Every agent named is in the message, and is one of the team.
+    for a in named {
+        let a = a.as_str().unwrap();
+        assert!(a.starts_with("agent-"), "{a}");
+        assert!(stderr.contains(a), "{a} not named in {stderr}");
+    }
+    // The plan still has a tube for every agent and matches its scenario.
+    let s = tubecert::scenario::load(&scen).unwrap();
+    tubecert::Plan::load(&out)
+        .unwrap()
+        .validate_against(&s)
+        .unwrap();
+}
+
+#[test]
+fn plan_gives_the_same_plan_bytes_for_every_thread_count() {
+    // 20 robots swapping sides through a 1 m doorway: the portfolio and
+    // the repair both run.
+    let scen = gen("door20.toml", &["--layout", "doorway", "--agents", "20"]);
+    let mut plans = Vec::new();
+    for threads in ["1", "2"] {
+        let out = tmp(&format!("door20-{threads}.json"));
+        let run = tubecert()
+            .args(["plan", scen.to_str().unwrap(), "-o", out.to_str().unwrap()])
+            .args(["--threads", threads, "--quiet"])
+            .output()
+            .unwrap();
+        assert_eq!(
+            run.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        plans.push(std::fs::read(&out).unwrap());
+    }
+    assert!(
+        plans[0] == plans[1],
+        "--threads 1 and 2 wrote different plans"
+    );
+}
+
+#[test]
+fn plan_refuses_bad_time_limits_and_thread_counts_naming_the_flag() {
+    let scen = scenario("paper-robots-2d.toml");
+    let out = tmp("bad-limit.json");
+    for (flag, value) in [
+        ("--time-limit", "0"),
+        ("--time-limit", "-1"),
+        ("--time-limit", "nan"),
+        ("--time-limit", "inf"),
+        ("--time-limit", "abc"),
+        ("--time-limit", "1e10"),
+        ("--threads", "0"),
+        ("--threads", "two"),
+    ] {
+        let run = tubecert()
+            .args(["plan", scen.to_str().unwrap(), "-o", out.to_str().unwrap()])
+            .arg(format!("{flag}={value}"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{flag} {value}: {stderr}");
+        assert!(stderr.contains(flag), "{flag} {value}: {stderr}");
+    }
+    assert!(!out.exists(), "a refused run wrote a plan");
+}

@@ -9,13 +9,29 @@
 //! into the plan and printed as a table like the paper's "Tube
 //! Parameterization" table. `--no-negotiate` skips it.
 //!
+//! Tubes arrive as early as the input bound allows (`--arrival earliest`,
+//! the default; the deadline is the latest arrival) or at the deadline
+//! (`--arrival prescribed`, the paper's prescribed time); agents without an
+//! input bound arrive at the deadline either way.
+//!
+//! `--time-limit S` stops negotiation within `S` seconds: the best plan found
+//! is written with status `unresolved`, the agents still in conflict are
+//! named, and the exit code is 3. Progress goes to standard error: a bar on
+//! a terminal (indicatif), otherwise a line at most every 5 s (agents placed,
+//! conflicts left, elapsed); `--quiet` prints none. `--threads N` runs on `N`
+//! threads (default: all cores); the plan does not depend on it (without a
+//! time limit that stops it).
+//!
 //! Exit 0 when every agent has a tube and negotiation resolved (or was
 //! skipped), 1 when some agent has none (each failure names the agent and the
 //! cause) or negotiation failed (the report names the agents, the window and
-//! the cause; the unresolved plan is still written, with status `failed`), 2
+//! the cause; the unresolved plan is still written, with status `failed`), 3
+//! when the time limit stopped it with conflicts left (status `unresolved`), 2
 //! for bad input or I/O errors.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 use anyhow::Context;
 
@@ -23,7 +39,7 @@ use super::{Exit, Format};
 use crate::negotiate::{self, Order};
 use crate::plan::{Negotiation, NegotiationStatus, Plan};
 use crate::scenario;
-use crate::synth::Settings;
+use crate::synth::{Arrival, Settings};
 
 /// Token order on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -33,6 +49,16 @@ pub enum OrderArg {
     Sequential,
     /// Higher `priority` first.
     Priority,
+}
+
+/// When tubes arrive, on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum ArrivalArg {
+    /// As early as the input bound allows; the deadline is the latest time.
+    #[default]
+    Earliest,
+    /// At the deadline (the paper's prescribed time).
+    Prescribed,
 }
 
 /// Negotiation method on the command line.
@@ -78,10 +104,104 @@ pub struct Args {
     /// Most passes of the negotiation token around all agents.
     #[arg(long, default_value_t = 20)]
     pub max_iterations: u32,
+    /// When tubes arrive: `earliest` (default; the deadline is the latest
+    /// arrival) or `prescribed` (at the deadline, as the paper).
+    #[arg(long, value_enum, default_value_t)]
+    pub arrival: ArrivalArg,
+    /// Stop negotiating after this many seconds: the best plan found is
+    /// written, marked unresolved (exit 3) if conflicts are left.
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
+    /// Threads (default: all cores); the plan is the same for every count.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub threads: Option<u64>,
 }
 
-/// Runs `plan`.
+/// Runs `plan` (on `--threads` threads).
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let clock = Instant::now();
+    if let Some(t) = args.time_limit {
+        if !(t.is_finite() && t > 0.0 && t <= 1e9) {
+            eprintln!("tubecert: --time-limit must be a positive number of seconds, found {t}");
+            return Ok(Exit::BadInput);
+        }
+    }
+    match args.threads {
+        None => run_planned(args, clock),
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n as usize)
+                .build()
+                .context("starting the threads")?;
+            pool.install(|| run_planned(args, clock))
+        }
+    }
+}
+
+/// Progress of negotiation on standard error: an indicatif bar on a
+/// terminal, else a line at most every [`Reporter::LOG_INTERVAL`].
+struct Reporter {
+    start: Instant,
+    bar: Option<indicatif::ProgressBar>,
+    last: std::sync::Mutex<Option<Instant>>,
+}
+
+impl Reporter {
+    /// Between two lines in a log.
+    const LOG_INTERVAL: Duration = Duration::from_secs(5);
+
+    fn new(start: Instant, agents: usize) -> Reporter {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = indicatif::ProgressBar::new(agents as u64);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "plan {bar:30} {pos}/{len} agents placed, {msg} [{elapsed}]",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b
+        });
+        Reporter {
+            start,
+            bar,
+            last: std::sync::Mutex::new(None),
+        }
+    }
+
+    fn tell(&self, p: &negotiate::Progress) {
+        if let Some(b) = &self.bar {
+            b.set_length(p.agents as u64);
+            b.set_position(p.placed as u64);
+            b.set_message(format!("{} conflicts left ({})", p.conflicts, p.stage));
+            return;
+        }
+        let now = Instant::now();
+        let Ok(mut last) = self.last.try_lock() else {
+            return;
+        };
+        let since = last.map_or(now - self.start, |l| now - l);
+        if since < Self::LOG_INTERVAL {
+            return;
+        }
+        *last = Some(now);
+        eprintln!(
+            "plan: {}/{} agents placed, {} conflicts left ({}), {:.1} s elapsed",
+            p.placed,
+            p.agents,
+            p.conflicts,
+            p.stage,
+            (now - self.start).as_secs_f64()
+        );
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
     let scenario = match scenario::load(&args.scenario) {
         Ok(s) => s,
         Err(e) => {
@@ -98,8 +218,19 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     }
     let settings = Settings {
         degree: args.degree as usize,
+        arrival: match args.arrival {
+            ArrivalArg::Earliest => Arrival::Earliest,
+            ArrivalArg::Prescribed => Arrival::Prescribed,
+        },
         ..Settings::default()
     };
+    // The search stops at 85 % of the limit, the check of what is left at
+    // 95 %, which leaves a margin for writing the plan.
+    let at = |f: f64| {
+        args.time_limit
+            .map(|t| clock + Duration::from_secs_f64(f * t))
+    };
+    let (stop_at, finish_by) = (at(0.85), at(0.95));
     let nsettings = (!args.no_negotiate).then(|| negotiate::Settings {
         method: match args.method {
             MethodArg::Prioritized => negotiate::Method::Prioritized,
@@ -111,6 +242,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             OrderArg::Priority => Order::Priority,
         },
         max_iterations: args.max_iterations,
+        stop_at,
+        finish_by,
         ..negotiate::Settings::default()
     });
     let mut rows = Vec::new();
@@ -154,8 +287,22 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             }
         }
     };
-    let planned =
-        crate::pipeline::plan_steps(&scenario, &settings, nsettings.as_ref(), &mut report);
+    let reporter = (!args.quiet).then(|| Reporter::new(clock, scenario.agents.len()));
+    let sink = |p: &negotiate::Progress| {
+        if let Some(r) = &reporter {
+            r.tell(p);
+        }
+    };
+    let planned = crate::pipeline::plan_steps_with_progress(
+        &scenario,
+        &settings,
+        nsettings.as_ref(),
+        &mut report,
+        Some(&sink),
+    );
+    if let Some(r) = &reporter {
+        r.finish();
+    }
     let (synth_time, total) = (planned.synth_time, planned.total);
     let failed = planned.synthesis_failed();
     let negotiation: Option<Negotiation> = planned.negotiation;
@@ -163,6 +310,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let negotiation_failed = negotiation
         .as_ref()
         .is_some_and(|n| n.status == NegotiationStatus::Failed);
+    let unresolved = negotiation
+        .as_ref()
+        .is_some_and(|n| n.status == NegotiationStatus::Unresolved);
     if args.format == Format::Human && !args.quiet {
         if let Some(n) = &negotiation {
             print!("{}", negotiation_table(n));
@@ -171,7 +321,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     if let Some(f) = negotiation.as_ref().and_then(|n| n.failure.as_ref()) {
         if args.format == Format::Human {
             eprintln!(
-                "tubecert: negotiation failed: {} (agents {}, window [{}, {}] s)",
+                "tubecert: negotiation {}: {} (agents {}, window [{}, {}] s)",
+                if unresolved { "unresolved" } else { "failed" },
                 f.cause,
                 f.agents.join(", "),
                 f.window[0],
@@ -205,10 +356,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                         None => "planned independently (negotiation not run)".to_string(),
                         Some(n) => format!(
                             "planned, negotiation {} after {} turns",
-                            if n.status == NegotiationStatus::Resolved {
-                                "resolved"
-                            } else {
-                                "FAILED"
+                            match n.status {
+                                NegotiationStatus::Resolved => "resolved",
+                                NegotiationStatus::Failed => "FAILED",
+                                NegotiationStatus::Unresolved => "UNRESOLVED (time limit)",
                             },
                             n.rounds.len()
                         ),
@@ -237,6 +388,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     }
     Ok(if failed || negotiation_failed {
         Exit::Failed
+    } else if unresolved {
+        Exit::Inconclusive
     } else {
         Exit::Ok
     })
@@ -249,10 +402,10 @@ pub(crate) fn negotiation_table(n: &Negotiation) -> String {
     out.push_str(&format!(
         "negotiation ({} order): {}\n",
         n.order,
-        if n.status == NegotiationStatus::Resolved {
-            "resolved"
-        } else {
-            "failed"
+        match n.status {
+            NegotiationStatus::Resolved => "resolved",
+            NegotiationStatus::Failed => "failed",
+            NegotiationStatus::Unresolved => "unresolved",
         }
     ));
     out.push_str(&format!(

@@ -4,6 +4,7 @@
 //! repeated states detected (docs/design.md §5, `proofs/negotiation.md`).
 
 use std::collections::HashSet;
+use std::time::Instant;
 
 use super::moves::{freeze_move, reroute_move, spacetime_move};
 use super::pairs::Pairs;
@@ -272,8 +273,16 @@ pub(crate) fn open_conflicts(
     let n = tubes.len();
     let mut agents: Vec<usize> = Vec::new();
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut unchecked = false;
     for i in 0..n {
         let later: Vec<usize> = (i + 1..n).collect();
+        if !later.is_empty() && settings.finish_by.is_some_and(|t| Instant::now() >= t) {
+            // Out of time: the pairs among agents i.. are not checked.
+            agents.extend(i..n);
+            (lo, hi) = (0.0, scenario.horizon);
+            unchecked = true;
+            break;
+        }
         for (j, w) in pairs.windows(tubes, versions, i, &later) {
             agents.extend([i, j]);
             for (a, b) in w {
@@ -298,8 +307,13 @@ pub(crate) fn open_conflicts(
             .collect(),
         window: [lo.max(0.0), hi.min(scenario.horizon)],
         cause: format!(
-            "{limit} with {} agents still in conflict: the best plan found is written, unresolved",
-            agents.len()
+            "{limit} with {} agents still in conflict{}: the best plan found is written, unresolved",
+            agents.len(),
+            if unchecked {
+                " or not checked"
+            } else {
+                ""
+            }
         ),
     })
 }

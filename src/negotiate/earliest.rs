@@ -170,25 +170,176 @@ pub fn plan(
     )
 }
 
+/// The state of a pass: tubes, versions, which agents have their route of
+/// this pass, the placement order, and the log.
+#[derive(Clone)]
+struct Placing {
+    tubes: Vec<Tube>,
+    versions: Vec<u32>,
+    routed: Vec<bool>,
+    order: Vec<usize>,
+    rounds: Vec<Round>,
+    passes: u32,
+}
+
+/// Most levels of nested repairs ([`Placing::repair`]).
+const MAX_REPAIR_DEPTH: u32 = 2;
+
+impl Placing {
+    fn name(scenario: &Scenario, i: usize) -> String {
+        scenario.agents[i].name.clone()
+    }
+
+    /// The agents of `order[..pos]` with a route.
+    fn placed_before(&self, pos: usize) -> Vec<usize> {
+        self.order[..pos]
+            .iter()
+            .copied()
+            .filter(|&j| self.routed[j])
+            .collect()
+    }
+
+    /// A round of the log for hub `i` planned around `before`.
+    fn round(&self, scenario: &Scenario, i: usize, before: &[usize]) -> Round {
+        Round {
+            iteration: self.passes,
+            hub: Self::name(scenario, i),
+            uploaded: before
+                .iter()
+                .map(|&j| TubeVersion {
+                    agent: Self::name(scenario, j),
+                    version: self.versions[j],
+                })
+                .collect(),
+            collision: None,
+            updated: TubeVersion {
+                agent: Self::name(scenario, i),
+                version: self.versions[i],
+            },
+            t_freeze: None,
+            action: None,
+        }
+    }
+
+    /// Agent `i` (at `order[pos]`) flies its route around the placed agents
+    /// before it, keeping clear of the starts of the agents after it.
+    fn fly(
+        &mut self,
+        services: &Services,
+        i: usize,
+        pos: usize,
+    ) -> Result<Tube, super::RouteFailure> {
+        let route = services
+            .route
+            .expect("the earliest-arrival planner needs the route service");
+        let before = self.placed_before(pos);
+        let later: Vec<usize> = self.order[pos + 1..].to_vec();
+        route(i, &before, &later, &self.tubes).and_then(|segs| {
+            Tube::new(self.tubes[i].agent(), segs).map_err(|e| super::RouteFailure {
+                cause: format!("route tube is malformed: {e}"),
+                blockers: Vec::new(),
+            })
+        })
+    }
+
+    /// Keeps `t` as agent `i`'s route and logs it in `round`.
+    fn accept(&mut self, i: usize, t: Tube, mut round: Round) {
+        self.tubes[i] = t;
+        self.versions[i] += 1;
+        self.routed[i] = true;
+        round.updated.version = self.versions[i];
+        round.action = Some("spacetime".into());
+        self.rounds.push(round);
+    }
+
+    /// Local repair of a failed route: agent `i` (at `order[pos]`, no
+    /// route) goes before its `blockers` among the agents placed before it,
+    /// which are then planned again after it, around every placed agent
+    /// (nested up to [`MAX_REPAIR_DEPTH`] levels when one of them fails in
+    /// turn). On success the prefix `order[..=pos]` holds the same agents,
+    /// all routed; on failure nothing changes.
+    fn repair(
+        &mut self,
+        scenario: &Scenario,
+        services: &Services,
+        i: usize,
+        pos: usize,
+        blockers: &[usize],
+        depth: u32,
+    ) -> bool {
+        let mut bs: Vec<usize> = self.order[..pos]
+            .iter()
+            .copied()
+            .filter(|j| self.routed[*j] && blockers.contains(j))
+            .collect();
+        if bs.is_empty() || depth > MAX_REPAIR_DEPTH {
+            return false;
+        }
+        let saved = self.clone();
+        // i first, then the blockers, in the prefix.
+        let mut prefix: Vec<usize> = self.order[..pos]
+            .iter()
+            .copied()
+            .filter(|j| !bs.contains(j))
+            .collect();
+        let first = prefix.len();
+        prefix.push(i);
+        prefix.append(&mut bs.clone());
+        self.order.splice(..=pos, prefix);
+        for &b in &bs {
+            self.routed[b] = false;
+        }
+        let before = self.placed_before(first);
+        let mut round = self.round(scenario, i, &before);
+        round.collision = Some(Collision {
+            with: bs.iter().map(|&j| Self::name(scenario, j)).collect(),
+            t_lo: 0.0,
+            t_hi: scenario.agents[i].deadline,
+        });
+        match self.fly(services, i, first) {
+            Ok(t) => self.accept(i, t, round),
+            Err(_) => {
+                *self = saved;
+                return false;
+            }
+        }
+        for (k, b) in bs.drain(..).enumerate() {
+            let at = first + 1 + k;
+            let before = self.placed_before(at);
+            let round = self.round(scenario, b, &before);
+            match self.fly(services, b, at) {
+                Ok(t) => self.accept(b, t, round),
+                Err(f) => {
+                    if !self.repair(scenario, services, b, at, &f.blockers, depth + 1) {
+                        *self = saved;
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+}
+
 /// One pass in `order` with priorities by conflict (see the module doc).
 fn pass(
     scenario: &Scenario,
     initial: &[Tube],
-    mut order: Vec<usize>,
+    order: Vec<usize>,
     services: &Services,
     settings: &Settings,
 ) -> Pass {
-    let route = services
-        .route
-        .expect("the earliest-arrival planner needs the route service");
     let n = initial.len();
     let name = |i: usize| scenario.agents[i].name.clone();
-    let mut tubes = initial.to_vec();
-    let mut versions = vec![0u32; n];
-    let mut routed = vec![false; n];
+    let mut st = Placing {
+        tubes: initial.to_vec(),
+        versions: vec![0u32; n],
+        routed: vec![false; n],
+        order,
+        rounds: Vec::new(),
+        passes: 1,
+    };
     let mut promotions = vec![0u32; n];
-    let mut rounds: Vec<Round> = Vec::new();
-    let mut passes = 1u32;
     let mut restarts = 0usize;
     let max_restarts = 4 * n + 16;
     let mut unplaced: Vec<usize> = Vec::new();
@@ -198,42 +349,20 @@ fn pass(
     while pos < n {
         if settings.out_of_time() {
             stopped = true;
-            unplaced.extend(order[pos..].iter().copied().filter(|&j| !routed[j]));
+            unplaced.extend(st.order[pos..].iter().copied().filter(|&j| !st.routed[j]));
             break;
         }
-        let i = order[pos];
-        let before: Vec<usize> = order[..pos]
-            .iter()
-            .copied()
-            .filter(|&j| routed[j])
-            .collect();
-        let later: Vec<usize> = order[pos + 1..].to_vec();
-        let mut round = Round {
-            iteration: passes,
-            hub: name(i),
-            uploaded: before
-                .iter()
-                .map(|&j| TubeVersion {
-                    agent: name(j),
-                    version: versions[j],
-                })
-                .collect(),
-            collision: None,
-            updated: TubeVersion {
-                agent: name(i),
-                version: versions[i],
-            },
-            t_freeze: None,
-            action: None,
-        };
+        let i = st.order[pos];
+        let before = st.placed_before(pos);
+        let mut round = st.round(scenario, i, &before);
         // The log's collision case: what the agent's own tube met among
         // the tubes placed before it (as in the prioritized pass of
         // `priority`).
-        let own = std::mem::replace(&mut tubes[i], initial[i].clone());
-        let own_version = std::mem::replace(&mut versions[i], 0);
-        let met = pairs.windows(&tubes, &versions, i, &before);
-        tubes[i] = own;
-        versions[i] = own_version;
+        let own = std::mem::replace(&mut st.tubes[i], initial[i].clone());
+        let own_version = std::mem::replace(&mut st.versions[i], 0);
+        let met = pairs.windows(&st.tubes, &st.versions, i, &before);
+        st.tubes[i] = own;
+        st.versions[i] = own_version;
         if !met.is_empty() {
             let all = met.iter().flat_map(|(_, w)| w.iter().copied());
             let (t_lo, t_hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), w| {
@@ -245,34 +374,20 @@ fn pass(
                 t_hi,
             });
         }
-        let found = route(i, &before, &later, &tubes).and_then(|segs| {
-            Tube::new(tubes[i].agent(), segs).map_err(|e| super::RouteFailure {
-                cause: format!("route tube is malformed: {e}"),
-                blockers: Vec::new(),
-            })
-        });
-        match found {
-            Ok(t) => {
-                tubes[i] = t;
-                versions[i] += 1;
-                routed[i] = true;
-                round.updated.version = versions[i];
-                round.action = Some("spacetime".into());
-            }
+        match st.fly(services, i, pos) {
+            Ok(t) => st.accept(i, t, round),
             Err(f) => {
-                if std::env::var_os("TUBECERT_DEBUG_PLAN").is_some() {
-                    eprintln!(
-                        "pass: {} at {pos} failed: {} (blockers {:?}, promotions {})",
-                        name(i),
-                        f.cause,
-                        f.blockers,
-                        promotions[i]
-                    );
+                // First the local repair: i before its blockers, which plan
+                // again after it.
+                if st.repair(scenario, services, i, pos, &f.blockers, 0) {
+                    pos += 1;
+                    continue;
                 }
+                // Then the restart from the first blocker.
                 let first_blocker = f
                     .blockers
                     .iter()
-                    .filter_map(|b| order[..pos].iter().position(|x| x == b))
+                    .filter_map(|b| st.order[..pos].iter().position(|x| x == b))
                     .min();
                 round.collision = Some(Collision {
                     with: f.blockers.iter().map(|&j| name(j)).collect(),
@@ -282,29 +397,29 @@ fn pass(
                 match first_blocker {
                     Some(bp) if promotions[i] < MAX_PROMOTIONS && restarts < max_restarts => {
                         round.action = Some("promote".into());
-                        rounds.push(round);
-                        order.remove(pos);
-                        order.insert(bp, i);
+                        st.rounds.push(round);
+                        st.order.remove(pos);
+                        st.order.insert(bp, i);
                         promotions[i] += 1;
                         restarts += 1;
-                        passes += 1;
-                        for &j in &order[bp..] {
-                            routed[j] = false;
+                        st.passes += 1;
+                        for &j in &st.order[bp..] {
+                            st.routed[j] = false;
                         }
-                        unplaced.retain(|&j| order[..bp].contains(&j));
+                        unplaced.retain(|&j| st.order[..bp].contains(&j));
                         pos = bp;
                         continue;
                     }
                     _ => {
                         round.action = Some("wait".into());
                         unplaced.push(i);
+                        st.rounds.push(round);
                     }
                 }
             }
         }
-        rounds.push(round);
         pos += 1;
-        let placed = routed.iter().filter(|&&r| r).count();
+        let placed = st.routed.iter().filter(|&&r| r).count();
         services.tell(Progress {
             placed,
             agents: n,
@@ -313,13 +428,13 @@ fn pass(
         });
     }
     Pass {
-        tubes,
-        versions,
-        rounds,
-        order,
+        tubes: st.tubes,
+        versions: st.versions,
+        rounds: st.rounds,
+        order: st.order,
         unplaced,
         stopped,
-        passes,
+        passes: st.passes,
     }
 }
 

@@ -31,7 +31,9 @@
 //! - **Budget** ([`Settings::stop_at`]): every method stops at the time
 //!   limit with the best plan found, marked
 //!   [`NegotiationStatus::Unresolved`], naming the agents still in
-//!   conflict; [`Services::progress`] hears how far it got.
+//!   conflict (the check of what is left ends at [`Settings::finish_by`];
+//!   pairs it has not reached count as in conflict); [`Services::progress`]
+//!   hears how far it got.
 //!
 //! Nothing here is a proof: a resolved negotiation only *proposes* a plan; the
 //! plan is certified (or not) by `check` like any other (`proofs/negotiation.md`).
@@ -126,6 +128,10 @@ pub struct Settings {
     /// [`NegotiationStatus::Unresolved`] if conflicts are left); `None`: no
     /// limit.
     pub stop_at: Option<Instant>,
+    /// The conflict check of a plan stopped by [`Settings::stop_at`] ends
+    /// here: the pairs it has not checked by then count as in conflict (not
+    /// certified). `None`: it checks every pair.
+    pub finish_by: Option<Instant>,
     /// Token orders the earliest-arrival planner may try ([`earliest`]):
     /// the token order, then deterministic shuffles of it.
     pub variants: usize,
@@ -140,6 +146,7 @@ impl Default for Settings {
             delta0_fraction: 1.0 / 2000.0,
             delta_growth: 2.0,
             stop_at: None,
+            finish_by: None,
             variants: 8,
         }
     }

@@ -17,4 +17,4 @@ pub mod certify;
 pub mod demo;
 pub mod plan;
 
-pub use plan::{plan_scenario, plan_steps, Planned, Synthesized};
+pub use plan::{plan_scenario, plan_steps, plan_steps_with_progress, Planned, Synthesized};

@@ -45,6 +45,17 @@ pub fn plan_steps(
     settings: Option<&negotiate::Settings>,
     synthesized: &mut dyn FnMut(&Synthesized),
 ) -> Planned {
+    plan_steps_with_progress(scenario, synth_settings, settings, synthesized, None)
+}
+
+/// [`plan_steps`], telling `progress` how far negotiation got.
+pub fn plan_steps_with_progress(
+    scenario: &Scenario,
+    synth_settings: &synth::Settings,
+    settings: Option<&negotiate::Settings>,
+    synthesized: &mut dyn FnMut(&Synthesized),
+    progress: Option<negotiate::ProgressSink>,
+) -> Planned {
     let clock = Instant::now();
     let results = synth::plan_independently(scenario, synth_settings);
     let synth_time = clock.elapsed();
@@ -66,12 +77,13 @@ pub fn plan_steps(
         planned.tubes = match settings {
             None => tubes,
             Some(settings) => {
-                let outcome = negotiate::negotiate_with_tubecert(
+                let outcome = negotiate::negotiate_with_progress(
                     scenario,
                     tubes,
                     synth_settings,
                     &crate::check::Settings::default(),
                     settings,
+                    progress,
                 );
                 planned.negotiation = Some(outcome.log);
                 outcome.tubes

@@ -525,13 +525,10 @@ pub fn synthesize_mission(
     };
     let r = run(world, scenario, req, settings, &legs, &widths);
     if r.is_err() && !timed.is_empty() {
-        match synthesize_mission_spacetime(world, scenario, req, &moving, settings) {
-            Ok(x) => return Ok(x),
-            Err(e) => {
-                if std::env::var("TUBECERT_DEBUG_SPACETIME").is_ok() {
-                    eprintln!("mission {}: space-time legs failed too: {e}", agent.name);
-                }
-            }
+        // When the space-time legs fail too, the static search's error
+        // names the cause.
+        if let Ok(x) = synthesize_mission_spacetime(world, scenario, req, &moving, settings) {
+            return Ok(x);
         }
     }
     r

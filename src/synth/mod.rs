@@ -296,7 +296,25 @@ pub fn synthesize(
     let (segments, report) = if mission::is_mission(scenario, agent) {
         mission::synthesize_mission(world, scenario, &req, settings)
     } else {
-        synthesize_impl(world, scenario, &req, settings, true)
+        synthesize_impl(world, scenario, &req, settings, true).or_else(|cause| {
+            // For earliest arrival, a time the QP cannot fit may still be
+            // flown: the route at the wall-speed limit (piecewise linear).
+            let limited = verify::speed_limit(scenario, agent).is_some_and(|v| v > 0.0);
+            if settings.arrival == Arrival::Earliest && limited {
+                let none = moving::Moving::new(scenario.dimension, &[], 1.0);
+                route::route_tube(
+                    world,
+                    scenario,
+                    agent,
+                    &none,
+                    settings,
+                    &RouteSpec::default(),
+                )
+                .map_err(|_| cause)
+            } else {
+                Err(cause)
+            }
+        })
     }
     .map_err(fail)?;
     let tube = Tube::new(agent.name.clone(), segments)

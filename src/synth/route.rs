@@ -66,10 +66,7 @@ pub struct RouteSpec {
 impl Default for RouteSpec {
     fn default() -> RouteSpec {
         RouteSpec {
-            weight: std::env::var("TUBECERT_ROUTE_WEIGHT")
-                .ok()
-                .and_then(|w| w.parse().ok())
-                .unwrap_or(ROUTE_WEIGHT),
+            weight: ROUTE_WEIGHT,
             max_expansions: MAX_EXPANSIONS,
             stop_at: None,
         }

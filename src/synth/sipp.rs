@@ -200,14 +200,7 @@ struct State {
 pub fn route(q: &Query) -> Result<Vec<Visit>, NoRoute> {
     let world = q.world;
     let rho = q.halo + q.body;
-    let coarse = match q.pace {
-        Pace::Nominal => 1.0,
-        Pace::Wall { .. } => std::env::var("TUBECERT_ROUTE_SPACING")
-            .ok()
-            .and_then(|x| x.parse().ok())
-            .unwrap_or(1.0),
-    };
-    let grid = Grid::new(world, path::spacing(world, coarse * q.halo), rho, &q.from);
+    let grid = Grid::new(world, path::spacing(world, q.halo), rho, &q.from);
     let total = grid.free.len();
     let (start_id, goal_id) = (total, total + 1);
     let dim = world.dim;
@@ -433,14 +426,6 @@ pub fn route(q: &Query) -> Result<Vec<Visit>, NoRoute> {
                 }
             }
         }
-    }
-    if std::env::var_os("TUBECERT_DEBUG_SIPP").is_some() {
-        eprintln!(
-            "sipp: {expansions} expansions, {} states, found {}, {} swept boxes",
-            states.len(),
-            found.is_some(),
-            q.moving.len()
-        );
     }
     let Some(goal) = found else {
         safe(&mut intervals, goal_id);

@@ -12,10 +12,11 @@
 //!   targets placed at random one after the other (random sequential
 //!   placement): starts pairwise apart, targets pairwise apart and apart
 //!   from their own start (a target may lie on another agent's start), every
-//!   set clear of the boxes by the radius plus 0.2 m. Sets are apart by at
-//!   least 0.2 m and by enough that two agents of the largest radius at the
-//!   centres of neighbouring sets, with tubes of the minimum width, do not
-//!   meet.
+//!   set clear of the boxes by the radius plus 0.2 m. Sets are as far apart
+//!   as the count allows: by the gap that leaves a third agent a passage
+//!   between two agents of the largest radius at the centres of neighbouring
+//!   sets (tubes of the minimum width), or by less, a tenth of a metre at a
+//!   time, down to at least 0.2 m and enough that the two do not meet.
 //!
 //! Deadlines and mixed radii and speeds follow [`super::GenParams`] as for
 //! the other layouts.
@@ -157,11 +158,60 @@ pub fn doorway(p: &GenParams, gap_width: f64) -> Result<(String, scenario::Scena
     finish(t)
 }
 
+/// A start or target set: its lower and upper corners.
+type Set = (Vec<f64>, Vec<f64>);
+
+/// Starts, then targets (each apart from its own start), placed one after
+/// the other at random with gaps of at least `sep` within each family and
+/// `keep` from the boxes; `None` when the attempts run out.
+fn place_sets(
+    rng: &mut SplitMix64,
+    n: usize,
+    size: f64,
+    r: f64,
+    sep: f64,
+    keep: f64,
+    boxes: &[(Vec<f64>, Vec<f64>)],
+) -> Option<(Vec<Set>, Vec<Set>)> {
+    let mut attempts = 0;
+    let budget = 2000 * (n + 10);
+    let mut place = |rng: &mut SplitMix64, list: &[Set], own: Option<&Set>| -> Option<Set> {
+        loop {
+            attempts += 1;
+            if attempts > budget {
+                return None;
+            }
+            let lo: Vec<f64> = (0..2)
+                .map(|_| round2(rng.range(r + 0.05, size - SET - r - 0.05)))
+                .collect();
+            let hi: Vec<f64> = lo.iter().map(|x| round2(x + SET)).collect();
+            let apart = |(a, b): &Set| gap(a, b, &lo, &hi) >= sep;
+            if list.iter().all(apart)
+                && own.is_none_or(apart)
+                && boxes.iter().all(|(a, b)| gap(a, b, &lo, &hi) >= keep)
+            {
+                return Some((lo, hi));
+            }
+        }
+    };
+    let mut starts: Vec<Set> = Vec::with_capacity(n);
+    for _ in 0..n {
+        let s = place(rng, &starts, None)?;
+        starts.push(s);
+    }
+    let mut targets: Vec<Set> = Vec::with_capacity(n);
+    for i in 0..n {
+        let t = place(rng, &targets, Some(&starts[i]))?;
+        targets.push(t);
+    }
+    Some((starts, targets))
+}
+
 /// The room (see the module doc): `p.agents` agents and `p.obstacles`
 /// boxes in a square room of side `size` metres, from `p.seed`.
 pub fn room(p: &GenParams, size: f64) -> Result<(String, scenario::Scenario), GenError> {
     check_count(p, 1, "room")?;
-    if !(size.is_finite() && size >= 2.0 && size <= 10_000.0) {
+    if !(2.0..=10_000.0).contains(&size) {
         return Err(GenError::Params(format!(
             "--size must be a side in [2, 10000] metres, found {size}"
         )));
@@ -174,7 +224,10 @@ pub fn room(p: &GenParams, size: f64) -> Result<(String, scenario::Scenario), Ge
     }
     let mut rng = SplitMix64::new(p.seed);
     let r = p.largest_radius();
-    let sep = (2.0 * r + MIN_WIDTH + 0.1 - SET).max(0.2);
+    // The least gap at which neighbours at their sets' centres do not meet,
+    // and the gap at which one more agent passes between them.
+    let sep_min = (2.0 * r + MIN_WIDTH + 0.1 - SET).max(0.2);
+    let sep_pass = (4.0 * r + 2.0 * MIN_WIDTH + 0.1 - SET).max(sep_min);
     let keep = r + KEEP;
     let mut boxes: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
     let budget = 1000 * (p.obstacles + 1);
@@ -198,45 +251,23 @@ pub fn room(p: &GenParams, size: f64) -> Result<(String, scenario::Scenario), Ge
         }
         boxes.push((lo, hi));
     }
-    // Random sequential placement, starts and targets each pairwise apart.
-    let budget = 20_000 * (p.agents + 10);
-    let mut attempts = 0;
-    let mut place = |rng: &mut SplitMix64,
-                     list: &[(Vec<f64>, Vec<f64>)],
-                     own: Option<&(Vec<f64>, Vec<f64>)>|
-     -> Result<(Vec<f64>, Vec<f64>), GenError> {
-        loop {
-            attempts += 1;
-            if attempts > budget {
+    // Random sequential placement, starts and targets each pairwise apart,
+    // as far apart as the count allows: from the gap that leaves a passage
+    // down to the least one, a tenth of a metre at a time.
+    let mut sep = sep_pass;
+    let (starts, targets) = loop {
+        let mut draw = SplitMix64::new(rng.next_u64());
+        match place_sets(&mut draw, p.agents, size, r, sep, keep, &boxes) {
+            Some(x) => break x,
+            None if sep > sep_min + 1e-9 => sep = (sep - 0.1).max(sep_min),
+            None => {
                 return Err(GenError::Crowded {
                     what: format!("{} start and target sets", p.agents),
-                    attempts: budget,
-                });
+                    attempts: 2000 * (p.agents + 10),
+                })
             }
-            let lo: Vec<f64> = (0..2)
-                .map(|_| round2(rng.range(r + 0.05, size - SET - r - 0.05)))
-                .collect();
-            let hi: Vec<f64> = lo.iter().map(|x| round2(x + SET)).collect();
-            let apart = |(a, b): &(Vec<f64>, Vec<f64>)| gap(a, b, &lo, &hi) >= sep;
-            if !list.iter().all(apart)
-                || !own.is_none_or(apart)
-                || boxes.iter().any(|(a, b)| gap(a, b, &lo, &hi) < keep)
-            {
-                continue;
-            }
-            return Ok((lo, hi));
         }
     };
-    let mut starts: Vec<(Vec<f64>, Vec<f64>)> = Vec::with_capacity(p.agents);
-    for _ in 0..p.agents {
-        let s = place(&mut rng, &starts, None)?;
-        starts.push(s);
-    }
-    let mut targets: Vec<(Vec<f64>, Vec<f64>)> = Vec::with_capacity(p.agents);
-    for i in 0..p.agents {
-        let t = place(&mut rng, &targets, Some(&starts[i]))?;
-        targets.push(t);
-    }
     let members: Vec<Member> = (0..p.agents)
         .map(|i| Member {
             name: format!("agent-{}", i + 1),
