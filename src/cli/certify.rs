@@ -18,10 +18,11 @@ use anyhow::Context as _;
 use super::{Exit, Format};
 use crate::cert::model::CertificateVerdict;
 use crate::cert::{keys, sign};
-use crate::falsify::adversary::AdversaryKind;
+use crate::output::Outputs;
 use crate::pipeline::certify::{self, Issued, Options};
 use crate::plan::Plan;
 use crate::scenario::{self, Scenario};
+use crate::term::{errln, outln};
 
 /// Arguments of `certify`.
 #[derive(Debug, clap::Args)]
@@ -54,15 +55,18 @@ pub struct Args {
     /// Where to write the certificate.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Falsification cases per agent (recorded in the certificate).
-    #[arg(long, default_value_t = crate::falsify::DEFAULT_CASES)]
-    pub cases: u32,
-    /// Falsification seed (default: derived from the scenario and plan hashes).
+    /// The falsification campaign already run for this scenario and plan (a
+    /// `falsify -o` report, usually the `--merge` of its shards): bound into
+    /// the certificate instead of running one here. `--cases`, `--seed` and
+    /// `--adversary`, when given, must be its own.
+    #[arg(long, value_name = "MERGED.json")]
+    pub campaign: Option<PathBuf>,
+    /// Cases, adversary and regressions of the campaign.
+    #[command(flatten)]
+    pub falsify: super::falsify::CampaignArgs,
+    /// Falsification seed [default: derived from the scenario and plan hashes].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Falsification adversary.
-    #[arg(long, value_enum, default_value_t = AdversaryKind::All)]
-    pub adversary: AdversaryKind,
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
@@ -77,7 +81,7 @@ pub(crate) fn load_scenario(path: &std::path::Path) -> Option<Scenario> {
         Ok(s) => Some(s),
         Err(e) => {
             for i in e.issues() {
-                eprintln!("{}: {i}", path.display());
+                errln!("{}: {i}", path.display());
             }
             None
         }
@@ -124,27 +128,159 @@ pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
         .iter()
         .filter_map(|a| a.worst_settled_margin.map(|m| (m, a.agent.as_str())))
         .min_by(|x, y| x.0.total_cmp(&y.0));
+    let c = &issued.campaign;
+    let shards = if c.shard_count > 1 {
+        format!(", {} merged", crate::words::count(c.shard_count, "shard"))
+    } else {
+        String::new()
+    };
     out.push(format!(
-        "falsification: {} cases (seed {}), {} failed{}",
-        b.falsification.cases,
+        "falsification: {} ({} per agent, seed {}{shards}), {} failed{}{}",
+        crate::words::count(b.falsification.cases, "case"),
+        c.cases_per_agent,
         b.falsification.seed,
         b.falsification.failed,
         worst.map_or(String::new(), |(m, a)| format!(
-            ", worst settled margin {m:.4} ({a})"
-        ))
+            ", worst settled margin {} ({a})",
+            crate::words::decimals(m, 4)
+        )),
+        if c.regressions.is_empty() {
+            String::new()
+        } else {
+            format!(
+                ", {} of {} failing",
+                c.regression_failures(),
+                crate::words::count(c.regressions.len() as u64, "regression")
+            )
+        }
     ));
+    if b.falsification.cases == 0 {
+        out.push(
+            "  NOTHING TESTED: no falsification case ran (--cases 0): the controller was not tested"
+                .into(),
+        );
+    }
     for line in crate::check::side::failing_lines(&issued.check.side_conditions) {
         out.push(format!("  {line}"));
     }
     out.push(format!(
         "verdict: {}{}",
         b.verdict.as_str(),
-        if b.verdict == CertificateVerdict::ConditionsFail {
-            " (tubes certified, controller conditions fail)"
-        } else {
-            ""
+        match b.verdict {
+            CertificateVerdict::ConditionsFail => " (tubes certified, controller conditions fail)",
+            CertificateVerdict::Certified if b.falsification.cases == 0 =>
+                " (the tubes; the controller was not tested: no falsification case ran)",
+            _ => "",
         }
     ));
+    out
+}
+
+/// Where `--attest` writes the attestation: the certificate's name with
+/// `.intoto.json` in place of `.json`.
+pub(crate) fn attestation_file(certificate: &std::path::Path) -> PathBuf {
+    let name = certificate
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stem = name.strip_suffix(".json").unwrap_or(&name);
+    certificate.with_file_name(format!("{stem}.intoto.json"))
+}
+
+/// Names the inputs (scenario, plan, key file) and claims every output
+/// (certificate, attestation, JUnit file) before any work ([`crate::output`]).
+fn claim_outputs(args: &Args, attestation: Option<&std::path::Path>) -> anyhow::Result<Outputs> {
+    let mut outputs = Outputs::new();
+    outputs.input("the scenario", &args.scenario);
+    if let Some(p) = &args.plan {
+        outputs.input("the plan (--plan)", p);
+    }
+    if let Some(k) = &args.key {
+        outputs.input("the secret key (--key)", k);
+    }
+    if let Some(c) = &args.campaign {
+        outputs.input("the campaign (--campaign)", c);
+    }
+    outputs.claim("the certificate (-o)", &args.output)?;
+    if let Some(a) = attestation {
+        outputs.claim("the attestation (--attest)", a)?;
+    }
+    args.junit.claim(&mut outputs)?;
+    Ok(outputs)
+}
+
+/// The negotiation stalemate of a plan, in words (the cause without its
+/// own `stalemate:` prefix, the agents and the window), if it ended so.
+pub(crate) fn stalemate_text(plan: &Plan) -> Option<String> {
+    let n = plan
+        .negotiation
+        .as_ref()
+        .filter(|n| n.status != crate::plan::NegotiationStatus::Resolved)?;
+    Some(
+        n.failure
+            .as_ref()
+            .map_or("negotiation failed".to_string(), |f| {
+                let cause = f.cause.strip_prefix("stalemate: ").unwrap_or(&f.cause);
+                format!(
+                    "{cause} (agents {}, window [{}, {}] s)",
+                    f.agents.join(", "),
+                    crate::words::number(f.window[0]),
+                    crate::words::number(f.window[1])
+                )
+            }),
+    )
+}
+
+/// The replay command of every agent's (and failed regression's) saved
+/// counterexample, by agent. Without a plan file, the plan is first
+/// extracted from the certificate `certificate` next to it.
+pub(crate) fn replay_commands(
+    campaign: &crate::falsify::report::CampaignReport,
+    scenario: &str,
+    plan: Option<String>,
+    certificate: &std::path::Path,
+) -> std::collections::BTreeMap<String, String> {
+    use crate::falsify::counterexample::{replay_command, shell_word};
+    let extracted = || {
+        let name = certificate
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let stem = name.strip_suffix(".json").unwrap_or(&name).to_string();
+        certificate
+            .with_file_name(format!("{stem}.plan.json"))
+            .display()
+            .to_string()
+    };
+    let (plan, prefix) = match plan {
+        Some(p) => (p, String::new()),
+        None => {
+            let p = extracted();
+            let prefix = format!(
+                "tubecert extract {} --plan {} && ",
+                shell_word(&certificate.display().to_string()),
+                shell_word(&p)
+            );
+            (p, prefix)
+        }
+    };
+    let mut out = std::collections::BTreeMap::new();
+    let files = campaign
+        .regressions
+        .iter()
+        .filter_map(|g| Some((&g.agent, g.counterexample_file.as_ref()?)))
+        .chain(
+            campaign
+                .agents
+                .iter()
+                .filter_map(|a| Some((&a.agent, a.counterexample_file.as_ref()?))),
+        );
+    for (agent, file) in files {
+        out.insert(
+            agent.clone(),
+            format!("{prefix}{}", replay_command(scenario, &plan, file)),
+        );
+    }
     out
 }
 
@@ -153,21 +289,19 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let Some(scenario) = load_scenario(&args.scenario) else {
         return Ok(Exit::BadInput);
     };
-    if let Err(e) = super::check_writable(&args.output) {
-        eprintln!("tubecert: {e}");
-        return Ok(Exit::BadInput);
-    }
+    let attestation_path = args.attest.then(|| attestation_file(&args.output));
+    let mut outputs = claim_outputs(&args, attestation_path.as_deref())?;
     let key = match super::keysource::load(args.key.as_deref(), args.strict) {
         Ok(k) => k,
         Err(e) => {
-            eprintln!("tubecert: {e}");
+            errln!("tubecert: {e}");
             return Ok(Exit::BadInput);
         }
     };
     let check = match args.limits.settings() {
         Ok(s) => s,
         Err(e) => {
-            eprintln!("tubecert: {e}");
+            errln!("tubecert: {e}");
             return Ok(Exit::BadInput);
         }
     };
@@ -176,12 +310,12 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             let plan = match Plan::load(p) {
                 Ok(plan) => plan,
                 Err(e) => {
-                    eprintln!("{}: {e}", p.display());
+                    errln!("{}: {e}", p.display());
                     return Ok(Exit::BadInput);
                 }
             };
             if let Err(e) = plan.validate_against(&scenario) {
-                eprintln!("{}: {e}", p.display());
+                errln!("{}: {e}", p.display());
                 return Ok(Exit::BadInput);
             }
             plan
@@ -193,44 +327,67 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         ) {
             Ok(p) => p,
             Err(cause) => {
-                eprintln!("tubecert: planning {} failed: {cause}", scenario.name);
+                errln!("tubecert: planning {} failed: {cause}", scenario.name);
                 return Ok(Exit::Failed);
             }
         },
     };
-    let stalemate = plan
-        .negotiation
-        .as_ref()
-        .filter(|n| n.status != crate::plan::NegotiationStatus::Resolved)
-        .map(|n| {
-            n.failure
-                .as_ref()
-                .map_or("negotiation failed".to_string(), |f| {
-                    format!(
-                        "{} (agents {}, window [{}, {}] s)",
-                        f.cause,
-                        f.agents.join(", "),
-                        f.window[0],
-                        f.window[1]
-                    )
-                })
-        });
+    let stalemate = stalemate_text(&plan);
     if let Some(why) = &stalemate {
-        eprintln!("tubecert: {}: negotiation stalemate: {why}", scenario.name);
+        errln!("tubecert: {}: negotiation stalemate: {why}", scenario.name);
     }
+    let campaign = match &args.campaign {
+        Some(path) => match super::falsify::load_campaign(
+            path,
+            &scenario,
+            &plan,
+            args.seed,
+            args.falsify.cases,
+            args.falsify.adversary,
+        ) {
+            Ok(c) => Some(c),
+            Err(e) => {
+                errln!("tubecert certify: {e}");
+                return Ok(Exit::BadInput);
+            }
+        },
+        None => None,
+    };
+    let dir = args.falsify.regressions_dir();
+    let kept = match args.falsify.load_regressions(&scenario, campaign.is_some()) {
+        Ok(r) => r,
+        Err(e) => {
+            errln!("tubecert certify: {e}");
+            return Ok(Exit::BadInput);
+        }
+    };
     let opts = Options {
-        cases: args.cases,
+        cases: args.falsify.cases_or_default(),
         seed: args.seed,
-        adversary: args.adversary,
+        adversary: args.falsify.adversary_or_default(),
         check,
+        campaign,
+        regressions: kept,
     };
     let clock = std::time::Instant::now();
-    let issued =
-        certify::issue(&scenario, &plan, &opts, &key).context("issuing the certificate")?;
+    let mut issued = {
+        let progress = crate::progress::Progress::start("certify", !args.quiet);
+        certify::issue_with(&scenario, &plan, &opts, &key, Some(&progress))
+            .context("issuing the certificate")?
+    };
+    if let Some(d) = &dir {
+        super::falsify::save_counterexamples(&mut issued.campaign, d, &mut outputs)?;
+    }
+    let replays = replay_commands(
+        &issued.campaign,
+        &args.scenario.display().to_string(),
+        args.plan.as_ref().map(|p| p.display().to_string()),
+        &args.output,
+    );
     let mut suite = crate::junit::Suite::new("certify", &scenario.name);
     suite.file = Some(args.scenario.display().to_string());
     suite.time = clock.elapsed().as_secs_f64();
-    for (c, _) in super::gate::certificate_cases("certify", &issued.body) {
+    for (c, _) in super::gate::certificate_cases("certify", &issued.body, &replays) {
         suite.cases.push(c);
     }
     if let Some(why) = &stalemate {
@@ -252,41 +409,34 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     if stalemate.is_some() && !args.sign_stalemate {
         if !args.quiet {
             for l in summary_lines(&issued) {
-                println!("{l}");
+                outln!("{l}");
             }
         }
-        eprintln!(
+        errln!(
             "tubecert: {}: STALEMATE: no certificate written (the plan is refuted; --sign-stalemate signs it anyway)",
             scenario.name
         );
         return Ok(Exit::Failed);
     }
-    std::fs::write(&args.output, sign::to_file_text(&issued.certificate))
-        .with_context(|| format!("writing {}", args.output.display()))?;
-    let attestation = if args.attest {
-        let name = args
-            .output
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let stem = name.strip_suffix(".json").unwrap_or(&name).to_string();
-        let path = args.output.with_file_name(format!("{stem}.intoto.json"));
-        let env = crate::cert::attest::envelope(&issued.certificate, &key)?;
-        std::fs::write(&path, env).with_context(|| format!("writing {}", path.display()))?;
-        Some(path)
-    } else {
-        None
+    crate::output::write(&args.output, sign::to_file_text(&issued.certificate))?;
+    let attestation = match attestation_path {
+        Some(path) => {
+            let env = crate::cert::attest::envelope(&issued.certificate, &key)?;
+            crate::output::write(&path, env)?;
+            Some(path)
+        }
+        None => None,
     };
     match args.format {
         Format::Human => {
             if !args.quiet {
                 for l in summary_lines(&issued) {
-                    println!("{l}");
+                    outln!("{l}");
                 }
                 if stalemate.is_some() {
-                    println!("negotiation: STALEMATE (signed with --sign-stalemate)");
+                    outln!("negotiation: STALEMATE (signed with --sign-stalemate)");
                 }
-                println!(
+                outln!(
                     "{}: certificate written to {} in {:.2} s (key {}, {})",
                     scenario.name,
                     args.output.display(),
@@ -295,7 +445,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                     keys::spki_key_id(&key.verifying_key())
                 );
                 if let Some(p) = &attestation {
-                    println!("attestation (in-toto / DSSE) written to {}", p.display());
+                    outln!("attestation (in-toto / DSSE) written to {}", p.display());
                 }
             }
         }

@@ -10,10 +10,10 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
-
 use super::Exit;
+use crate::output::Outputs;
 use crate::synth::gen::{self, Deadlines, GenParams};
+use crate::term::errln;
 
 /// Layout of the generated scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -83,14 +83,14 @@ pub struct Args {
 /// Runs `gen`.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
     if !(args.radius.is_finite() && args.radius >= 0.0 && args.radius <= 1.0) {
-        eprintln!(
+        errln!(
             "tubecert: --radius must be in [0, 1], found {}",
             args.radius
         );
         return Ok(Exit::BadInput);
     }
     if !(args.input_bound.is_finite() && args.input_bound >= 0.0) {
-        eprintln!(
+        errln!(
             "tubecert: --input-bound must be a non-negative number, found {}",
             args.input_bound
         );
@@ -98,17 +98,20 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     }
     let deadlines = match (args.deadline_factor, args.deadline) {
         (Some(f), _) if !(f.is_finite() && (0.1..=1000.0).contains(&f)) => {
-            eprintln!("tubecert: --deadline-factor must be in [0.1, 1000], found {f}");
+            errln!("tubecert: --deadline-factor must be in [0.1, 1000], found {f}");
             return Ok(Exit::BadInput);
         }
         (_, Some(d)) if !(d.is_finite() && d > 0.0 && d <= 1e9) => {
-            eprintln!("tubecert: --deadline must be a positive number of seconds, found {d}");
+            errln!("tubecert: --deadline must be a positive number of seconds, found {d}");
             return Ok(Exit::BadInput);
         }
         (Some(f), _) => Deadlines::Factor(f),
         (None, Some(d)) => Deadlines::Fixed(d),
         (None, None) => Deadlines::Generous,
     };
+    if let Some(path) = &args.output {
+        Outputs::new().claim("the scenario (-o)", path)?;
+    }
     let params = GenParams {
         radius: args.radius,
         input_bound: (args.input_bound > 0.0).then_some(args.input_bound),
@@ -138,14 +141,12 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         }
         Ok((text, _)) => text,
         Err(e) => {
-            eprintln!("tubecert: {e}");
+            errln!("tubecert: {e}");
             return Ok(Exit::BadInput);
         }
     };
     match &args.output {
-        Some(path) => {
-            std::fs::write(path, &text).with_context(|| format!("writing {}", path.display()))?
-        }
+        Some(path) => crate::output::write(path, &text)?,
         None => print!("{text}"),
     }
     Ok(Exit::Ok)

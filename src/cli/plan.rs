@@ -29,7 +29,6 @@
 //! when the time limit stopped it with conflicts left (status `unresolved`), 2
 //! for bad input or I/O errors.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -37,9 +36,12 @@ use anyhow::Context;
 
 use super::{Exit, Format};
 use crate::negotiate::{self, Order};
+use crate::output::Outputs;
 use crate::plan::{Negotiation, NegotiationStatus, Plan};
 use crate::scenario;
 use crate::synth::{Arrival, Settings};
+use crate::term::{errln, out, outln};
+use crate::words::{decimals, number};
 
 /// Token order on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -122,7 +124,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let clock = Instant::now();
     if let Some(t) = args.time_limit {
         if !(t.is_finite() && t > 0.0 && t <= 1e9) {
-            eprintln!("tubecert: --time-limit must be a positive number of seconds, found {t}");
+            errln!("tubecert: --time-limit must be a positive number of seconds, found {t}");
             return Ok(Exit::BadInput);
         }
     }
@@ -138,84 +140,21 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     }
 }
 
-/// Progress of negotiation on standard error: an indicatif bar on a
-/// terminal, else a line at most every [`Reporter::LOG_INTERVAL`].
-struct Reporter {
-    start: Instant,
-    bar: Option<indicatif::ProgressBar>,
-    last: std::sync::Mutex<Option<Instant>>,
-}
-
-impl Reporter {
-    /// Between two lines in a log.
-    const LOG_INTERVAL: Duration = Duration::from_secs(5);
-
-    fn new(start: Instant, agents: usize) -> Reporter {
-        let bar = std::io::stderr().is_terminal().then(|| {
-            let b = indicatif::ProgressBar::new(agents as u64);
-            b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "plan {bar:30} {pos}/{len} agents placed, {msg} [{elapsed}]",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            b
-        });
-        Reporter {
-            start,
-            bar,
-            last: std::sync::Mutex::new(None),
-        }
-    }
-
-    fn tell(&self, p: &negotiate::Progress) {
-        if let Some(b) = &self.bar {
-            b.set_length(p.agents as u64);
-            b.set_position(p.placed as u64);
-            b.set_message(format!("{} conflicts left ({})", p.conflicts, p.stage));
-            return;
-        }
-        let now = Instant::now();
-        let Ok(mut last) = self.last.try_lock() else {
-            return;
-        };
-        let since = last.map_or(now - self.start, |l| now - l);
-        if since < Self::LOG_INTERVAL {
-            return;
-        }
-        *last = Some(now);
-        eprintln!(
-            "plan: {}/{} agents placed, {} conflicts left ({}), {:.1} s elapsed",
-            p.placed,
-            p.agents,
-            p.conflicts,
-            p.stage,
-            (now - self.start).as_secs_f64()
-        );
-    }
-
-    fn finish(&self) {
-        if let Some(b) = &self.bar {
-            b.finish_and_clear();
-        }
-    }
-}
-
 fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
     let scenario = match scenario::load(&args.scenario) {
         Ok(s) => s,
         Err(e) => {
             for i in e.issues() {
-                eprintln!("{}: {i}", args.scenario.display());
+                errln!("{}: {i}", args.scenario.display());
             }
             return Ok(Exit::BadInput);
         }
     };
-    // Fail before the work, not after it, on an output that cannot be written.
-    if let Err(e) = super::check_writable(&args.output) {
-        eprintln!("tubecert: {e}");
-        return Ok(Exit::BadInput);
-    }
+    // Fail before the work, not after it, on an output that cannot be
+    // written or would replace an input.
+    let mut outputs = Outputs::new();
+    outputs.input("the scenario", &args.scenario);
+    outputs.claim("the plan (-o)", &args.output)?;
     let settings = Settings {
         degree: args.degree as usize,
         arrival: match args.arrival {
@@ -255,16 +194,16 @@ fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
                     if args.format == Format::Human && !args.quiet {
                         let limit = rep
                             .speed_limit
-                            .map_or("unbounded".to_string(), |v| format!("{v:.3}"));
-                        println!(
-                            "  {}: {} segment{}, wall speed {:.4} m/s (limit {limit}), min width {:.4} m, path width {:.3} m, path {:.2} m, {:.1} ms",
+                            .map_or("unbounded".to_string(), |v| decimals(v, 3));
+                        outln!(
+                            "  {}: {} segment{}, wall speed {} m/s (limit {limit}), min width {} m, path width {} m, path {} m, {:.1} ms",
                             agent.name,
                             rep.segments,
                             if rep.segments == 1 { "" } else { "s" },
-                            rep.wall_speed,
-                            rep.min_width,
-                            rep.path_width,
-                            rep.path_length,
+                            decimals(rep.wall_speed, 4),
+                            decimals(rep.min_width, 4),
+                            decimals(rep.path_width, 3),
+                            decimals(rep.path_length, 2),
                             rep.elapsed.as_secs_f64() * 1e3
                         );
                     }
@@ -280,29 +219,32 @@ fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
                 }
                 Err(f) => {
                     if args.format == Format::Human {
-                        eprintln!("tubecert: {f}");
+                        errln!("tubecert: {f}");
                     }
                     rows.push(serde_json::json!({ "agent": agent.name, "ok": false, "cause": f.cause.to_string() }));
                 }
             }
         }
     };
-    let reporter = (!args.quiet).then(|| Reporter::new(clock, scenario.agents.len()));
-    let sink = |p: &negotiate::Progress| {
-        if let Some(r) = &reporter {
-            r.tell(p);
-        }
+    let planned = {
+        let progress = crate::progress::Progress::start("plan", !args.quiet);
+        progress.phase("planning", Some(scenario.agents.len() as u64), "agent");
+        let sink = |p: &negotiate::Progress| {
+            let note = format!(
+                "{} left ({})",
+                crate::words::count(p.conflicts as u64, "conflict"),
+                p.stage
+            );
+            progress.stand(p.placed as u64, p.agents as u64, &note);
+        };
+        crate::pipeline::plan_steps_with_progress(
+            &scenario,
+            &settings,
+            nsettings.as_ref(),
+            &mut report,
+            Some(&sink),
+        )
     };
-    let planned = crate::pipeline::plan_steps_with_progress(
-        &scenario,
-        &settings,
-        nsettings.as_ref(),
-        &mut report,
-        Some(&sink),
-    );
-    if let Some(r) = &reporter {
-        r.finish();
-    }
     let (synth_time, total) = (planned.synth_time, planned.total);
     let failed = planned.synthesis_failed();
     let negotiation: Option<Negotiation> = planned.negotiation;
@@ -315,18 +257,18 @@ fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
         .is_some_and(|n| n.status == NegotiationStatus::Unresolved);
     if args.format == Format::Human && !args.quiet {
         if let Some(n) = &negotiation {
-            print!("{}", negotiation_table(n));
+            out!("{}", negotiation_table(n));
         }
     }
     if let Some(f) = negotiation.as_ref().and_then(|n| n.failure.as_ref()) {
         if args.format == Format::Human {
-            eprintln!(
+            errln!(
                 "tubecert: negotiation {}: {} (agents {}, window [{}, {}] s)",
                 if unresolved { "unresolved" } else { "failed" },
                 f.cause,
                 f.agents.join(", "),
-                f.window[0],
-                f.window[1]
+                number(f.window[0]),
+                number(f.window[1])
             );
         }
     }
@@ -340,8 +282,7 @@ fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
             negotiation.clone(),
         )
         .context("assembling the plan")?;
-        plan.save(&args.output)
-            .with_context(|| format!("writing {}", args.output.display()))?;
+        crate::output::write(&args.output, plan.to_json_string())?;
         let quality = crate::quality::Quality::of(&scenario, &plan);
         (Some(args.output.display().to_string()), Some(quality))
     };
@@ -350,7 +291,7 @@ fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
             if let Some(out) = &written {
                 if !args.quiet {
                     if let Some(q) = &quality {
-                        println!("{}", q.summary_line());
+                        outln!("{}", q.summary_line());
                     }
                     let how = match &negotiation {
                         None => "planned independently (negotiation not run)".to_string(),
@@ -364,7 +305,7 @@ fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
                             n.rounds.len()
                         ),
                     };
-                    println!(
+                    outln!(
                         "{}: {} agents {how} in {:.1} ms (synthesis {:.1} ms) -> {out}",
                         scenario.name,
                         scenario.agents.len(),
@@ -373,7 +314,7 @@ fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
                     );
                 }
             } else {
-                eprintln!("{}: infeasible, no plan written", scenario.name);
+                errln!("{}: infeasible, no plan written", scenario.name);
             }
         }
         Format::Json => {
@@ -432,12 +373,12 @@ pub(crate) fn negotiation_table(n: &Negotiation) -> String {
         let (case, window) = match &r.collision {
             Some(c) => (
                 format!("R_{} meets {}", r.hub, c.with.join(",")),
-                format!("[{:.3}, {:.3}]", c.t_lo, c.t_hi),
+                format!("[{}, {}]", decimals(c.t_lo, 3), decimals(c.t_hi, 3)),
             ),
             None => ("-".to_string(), "-".to_string()),
         };
         let t_f = match (r.action.as_deref(), r.t_freeze) {
-            (Some("freeze"), Some(t)) => format!("freeze at t_f = {t:.3}"),
+            (Some("freeze"), Some(t)) => format!("freeze at t_f = {}", decimals(t, 3)),
             (Some(a), _) => a.to_string(),
             (None, _) => "-".to_string(),
         };
