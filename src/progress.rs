@@ -1,5 +1,5 @@
 //! Progress of long work on standard error: the one progress helper of the
-//! crate (`falsify`, `certify`, `gate`).
+//! crate (`falsify`, `certify`, `gate`, `plan`).
 //!
 //! A [`Progress`] follows one command through its phases (planning,
 //! checking, the falsification campaign, …), each with an optional count of
@@ -42,6 +42,9 @@ struct Inner {
     /// Failures so far (campaigns), shown in the note.
     failures: AtomicU64,
     counting_failures: AtomicBool,
+    /// Where a search stands ([`Progress::stand`]), shown instead of an
+    /// estimate of the time left.
+    note: Mutex<Option<String>>,
 }
 
 struct Phase {
@@ -82,6 +85,7 @@ impl Progress {
             done: AtomicU64::new(0),
             failures: AtomicU64::new(0),
             counting_failures: AtomicBool::new(false),
+            note: Mutex::new(None),
         });
         let ticker = (!terminal).then(|| {
             let (tx, rx) = mpsc::channel::<()>();
@@ -110,6 +114,9 @@ impl Progress {
         inner.done.store(0, Ordering::Relaxed);
         inner.counting_failures.store(false, Ordering::Relaxed);
         inner.failures.store(0, Ordering::Relaxed);
+        if let Ok(mut n) = inner.note.lock() {
+            *n = None;
+        }
         if let Some(bar) = &inner.bar {
             match total {
                 Some(n) => {
@@ -162,6 +169,32 @@ impl Progress {
         }
     }
 
+    /// Where a search stands: `done` of `total` items, a count that may go
+    /// back (agents placed, when a pass restarts), and `note` (e.g. the
+    /// conflicts left), shown instead of an estimate of the time left.
+    pub fn stand(&self, done: u64, total: u64, note: &str) {
+        let Some(inner) = &self.inner else { return };
+        inner.done.store(done, Ordering::Relaxed);
+        if let Ok(mut p) = inner.phase.lock() {
+            p.total = Some(total);
+        }
+        let Ok(mut n) = inner.note.lock() else { return };
+        let first = n.is_none();
+        let note = crate::term::sanitize(note);
+        if let Some(bar) = &inner.bar {
+            if first {
+                bar.set_style(
+                    ProgressStyle::with_template("{prefix} {bar:30} {pos}/{len} {msg} ({elapsed})")
+                        .expect("a valid template"),
+                );
+            }
+            bar.set_length(total);
+            bar.set_position(done);
+            bar.set_message(note.clone());
+        }
+        *n = Some(note);
+    }
+
     /// Runs `f` with the bar hidden (for a line printed mid-run).
     pub fn suspend<R>(&self, f: impl FnOnce() -> R) -> R {
         match self.inner.as_ref().and_then(|i| i.bar.as_ref()) {
@@ -199,6 +232,10 @@ impl Inner {
                 crate::words::noun(total, &p.unit),
                 done * 100 / total.max(1)
             ));
+            if let Some(note) = self.note.lock().ok().and_then(|n| n.clone()) {
+                line.push_str(&format!(", {note}, {elapsed:.1} s elapsed"));
+                return Some(line);
+            }
             if self.counting_failures.load(Ordering::Relaxed) {
                 line.push_str(&format!(
                     ", {}",
@@ -243,6 +280,27 @@ mod tests {
         p.set_done(1);
         p.set_done(0);
         assert!(inner.line().unwrap().contains(": 1/1 case (100%)"));
+    }
+
+    #[test]
+    fn a_search_stands_with_a_count_that_goes_back_and_a_note() {
+        let p = Progress::with_target("plan", true, false);
+        let inner = p.inner.as_ref().unwrap().clone();
+        p.phase("planning", Some(10), "agent");
+        p.stand(7, 10, "2 conflicts left (portfolio)");
+        p.stand(3, 10, "4 conflicts left (portfolio)");
+        let line = inner.line().unwrap();
+        assert!(
+            line.starts_with("plan: planning: 3/10 agents (30%), 4 conflicts left (portfolio), "),
+            "{line}"
+        );
+        assert!(
+            line.ends_with(" s elapsed") && !line.contains("left,"),
+            "{line}"
+        );
+        // A new phase drops the note.
+        p.phase("writing", Some(1), "plan");
+        assert!(!inner.line().unwrap().contains("conflicts"));
     }
 
     #[test]

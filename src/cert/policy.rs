@@ -223,6 +223,7 @@ impl Facts {
                 match n.status {
                     crate::plan::NegotiationStatus::Resolved => "resolved",
                     crate::plan::NegotiationStatus::Failed => "failed",
+                    crate::plan::NegotiationStatus::Unresolved => "unresolved",
                 }
                 .to_string()
             }),

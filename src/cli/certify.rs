@@ -205,7 +205,7 @@ pub(crate) fn stalemate_text(plan: &Plan) -> Option<String> {
     let n = plan
         .negotiation
         .as_ref()
-        .filter(|n| n.status == crate::plan::NegotiationStatus::Failed)?;
+        .filter(|n| n.status != crate::plan::NegotiationStatus::Resolved)?;
     Some(
         n.failure
             .as_ref()

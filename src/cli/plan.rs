@@ -9,13 +9,28 @@
 //! into the plan and printed as a table like the paper's "Tube
 //! Parameterization" table. `--no-negotiate` skips it.
 //!
+//! Tubes arrive as early as the input bound allows (`--arrival earliest`,
+//! the default; the deadline is the latest arrival) or at the deadline
+//! (`--arrival prescribed`, the paper's prescribed time); agents without an
+//! input bound arrive at the deadline either way.
+//!
+//! `--time-limit S` stops negotiation within `S` seconds: the best plan found
+//! is written with status `unresolved`, the agents still in conflict are
+//! named, and the exit code is 3. Progress goes to standard error: a bar on
+//! a terminal (indicatif), otherwise a line at most every 5 s (agents placed,
+//! conflicts left, elapsed); `--quiet` prints none. `--threads N` runs on `N`
+//! threads (default: all cores); the plan does not depend on it (without a
+//! time limit that stops it).
+//!
 //! Exit 0 when every agent has a tube and negotiation resolved (or was
 //! skipped), 1 when some agent has none (each failure names the agent and the
 //! cause) or negotiation failed (the report names the agents, the window and
-//! the cause; the unresolved plan is still written, with status `failed`), 2
+//! the cause; the unresolved plan is still written, with status `failed`), 3
+//! when the time limit stopped it with conflicts left (status `unresolved`), 2
 //! for bad input or I/O errors.
 
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 use anyhow::Context;
 
@@ -24,7 +39,7 @@ use crate::negotiate::{self, Order};
 use crate::output::Outputs;
 use crate::plan::{Negotiation, NegotiationStatus, Plan};
 use crate::scenario;
-use crate::synth::Settings;
+use crate::synth::{Arrival, Settings};
 use crate::term::{errln, out, outln};
 use crate::words::{decimals, number};
 
@@ -36,6 +51,16 @@ pub enum OrderArg {
     Sequential,
     /// Higher `priority` first.
     Priority,
+}
+
+/// When tubes arrive, on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum ArrivalArg {
+    /// As early as the input bound allows; the deadline is the latest time.
+    #[default]
+    Earliest,
+    /// At the deadline (the paper's prescribed time).
+    Prescribed,
 }
 
 /// Negotiation method on the command line.
@@ -81,10 +106,41 @@ pub struct Args {
     /// Most passes of the negotiation token around all agents.
     #[arg(long, default_value_t = 20)]
     pub max_iterations: u32,
+    /// When tubes arrive: `earliest` (default; the deadline is the latest
+    /// arrival) or `prescribed` (at the deadline, as the paper).
+    #[arg(long, value_enum, default_value_t)]
+    pub arrival: ArrivalArg,
+    /// Stop negotiating after this many seconds: the best plan found is
+    /// written, marked unresolved (exit 3) if conflicts are left.
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
+    /// Threads (default: all cores); the plan is the same for every count.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub threads: Option<u64>,
 }
 
-/// Runs `plan`.
+/// Runs `plan` (on `--threads` threads).
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    let clock = Instant::now();
+    if let Some(t) = args.time_limit {
+        if !(t.is_finite() && t > 0.0 && t <= 1e9) {
+            errln!("tubecert: --time-limit must be a positive number of seconds, found {t}");
+            return Ok(Exit::BadInput);
+        }
+    }
+    match args.threads {
+        None => run_planned(args, clock),
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n as usize)
+                .build()
+                .context("starting the threads")?;
+            pool.install(|| run_planned(args, clock))
+        }
+    }
+}
+
+fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
     let scenario = match scenario::load(&args.scenario) {
         Ok(s) => s,
         Err(e) => {
@@ -101,8 +157,19 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     outputs.claim("the plan (-o)", &args.output)?;
     let settings = Settings {
         degree: args.degree as usize,
+        arrival: match args.arrival {
+            ArrivalArg::Earliest => Arrival::Earliest,
+            ArrivalArg::Prescribed => Arrival::Prescribed,
+        },
         ..Settings::default()
     };
+    // The search stops at 85 % of the limit, the check of what is left at
+    // 95 %, which leaves a margin for writing the plan.
+    let at = |f: f64| {
+        args.time_limit
+            .map(|t| clock + Duration::from_secs_f64(f * t))
+    };
+    let (stop_at, finish_by) = (at(0.85), at(0.95));
     let nsettings = (!args.no_negotiate).then(|| negotiate::Settings {
         method: match args.method {
             MethodArg::Prioritized => negotiate::Method::Prioritized,
@@ -114,6 +181,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             OrderArg::Priority => Order::Priority,
         },
         max_iterations: args.max_iterations,
+        stop_at,
+        finish_by,
         ..negotiate::Settings::default()
     });
     let mut rows = Vec::new();
@@ -157,8 +226,25 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             }
         }
     };
-    let planned =
-        crate::pipeline::plan_steps(&scenario, &settings, nsettings.as_ref(), &mut report);
+    let planned = {
+        let progress = crate::progress::Progress::start("plan", !args.quiet);
+        progress.phase("planning", Some(scenario.agents.len() as u64), "agent");
+        let sink = |p: &negotiate::Progress| {
+            let note = format!(
+                "{} left ({})",
+                crate::words::count(p.conflicts as u64, "conflict"),
+                p.stage
+            );
+            progress.stand(p.placed as u64, p.agents as u64, &note);
+        };
+        crate::pipeline::plan_steps_with_progress(
+            &scenario,
+            &settings,
+            nsettings.as_ref(),
+            &mut report,
+            Some(&sink),
+        )
+    };
     let (synth_time, total) = (planned.synth_time, planned.total);
     let failed = planned.synthesis_failed();
     let negotiation: Option<Negotiation> = planned.negotiation;
@@ -166,6 +252,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let negotiation_failed = negotiation
         .as_ref()
         .is_some_and(|n| n.status == NegotiationStatus::Failed);
+    let unresolved = negotiation
+        .as_ref()
+        .is_some_and(|n| n.status == NegotiationStatus::Unresolved);
     if args.format == Format::Human && !args.quiet {
         if let Some(n) = &negotiation {
             out!("{}", negotiation_table(n));
@@ -174,7 +263,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     if let Some(f) = negotiation.as_ref().and_then(|n| n.failure.as_ref()) {
         if args.format == Format::Human {
             errln!(
-                "tubecert: negotiation failed: {} (agents {}, window [{}, {}] s)",
+                "tubecert: negotiation {}: {} (agents {}, window [{}, {}] s)",
+                if unresolved { "unresolved" } else { "failed" },
                 f.cause,
                 f.agents.join(", "),
                 number(f.window[0]),
@@ -207,10 +297,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                         None => "planned independently (negotiation not run)".to_string(),
                         Some(n) => format!(
                             "planned, negotiation {} after {} turns",
-                            if n.status == NegotiationStatus::Resolved {
-                                "resolved"
-                            } else {
-                                "FAILED"
+                            match n.status {
+                                NegotiationStatus::Resolved => "resolved",
+                                NegotiationStatus::Failed => "FAILED",
+                                NegotiationStatus::Unresolved => "UNRESOLVED (time limit)",
                             },
                             n.rounds.len()
                         ),
@@ -239,6 +329,8 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     }
     Ok(if failed || negotiation_failed {
         Exit::Failed
+    } else if unresolved {
+        Exit::Inconclusive
     } else {
         Exit::Ok
     })
@@ -251,10 +343,10 @@ pub(crate) fn negotiation_table(n: &Negotiation) -> String {
     out.push_str(&format!(
         "negotiation ({} order): {}\n",
         n.order,
-        if n.status == NegotiationStatus::Resolved {
-            "resolved"
-        } else {
-            "failed"
+        match n.status {
+            NegotiationStatus::Resolved => "resolved",
+            NegotiationStatus::Failed => "failed",
+            NegotiationStatus::Unresolved => "unresolved",
         }
     ));
     out.push_str(&format!(

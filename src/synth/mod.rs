@@ -9,7 +9,8 @@
 //!    levels): inflate the obstacles by half the width + radius + clearance +
 //!    margin and find a path by A* ([`path`]); grow a corridor of overlapping
 //!    free boxes along it ([`corridor`]); allocate the time up to the
-//!    deadline in proportion to path length; solve the QP ([`qp`]);
+//!    deadline in proportion to path length, or at the wall-speed limit for
+//!    earliest arrival; solve the QP ([`qp`]; the fit is in `fit.rs`);
 //! 3. post-process the floating-point solution so that the tube is safe by a
 //!    margin: the QP already works in boxes shrunk by the margin; the
 //!    coefficients are clamped into boxes shrunk by half of it, shared end
@@ -35,10 +36,14 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod corridor;
+mod fit;
 pub mod gen;
 pub mod mission;
+pub mod moving;
 pub mod path;
 pub mod qp;
+pub mod route;
+pub mod sipp;
 pub mod space;
 pub mod spacetime;
 pub mod timed;
@@ -51,6 +56,8 @@ use rayon::prelude::*;
 use crate::scenario::{Aabb, Agent, Scenario};
 use crate::tube::{Segment, Tube};
 use corridor::Cell;
+use fit::{allocate, allocate_at, measure, width_levels, Ctx};
+pub use route::{route_tube, RouteSpec};
 pub use space::World;
 
 /// Synthesis settings.
@@ -63,6 +70,34 @@ pub struct Settings {
     pub margin: f64,
     /// Number of tube widths tried, from `max_width` down to `min_width`.
     pub levels: usize,
+    /// When a tube arrives at its target.
+    pub arrival: Arrival,
+}
+
+/// When a synthesized tube arrives (docs/design.md §4 step 4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Arrival {
+    /// As early as the wall-speed limit of the input bound allows: time is
+    /// allocated along the corridor at 0.9 times the limit (plus time to
+    /// turn in each box and to start and stop), stretched only when the QP
+    /// cannot fit it, and never past the deadline; the deadline is the
+    /// latest arrival. An agent without an input bound has no speed to be
+    /// early at and arrives at the deadline.
+    #[default]
+    Earliest,
+    /// At the deadline (the paper's prescribed time `t_p`): the time up to
+    /// the deadline is spread over the corridor.
+    Prescribed,
+}
+
+impl Arrival {
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Arrival::Earliest => "earliest",
+            Arrival::Prescribed => "prescribed",
+        }
+    }
 }
 
 impl Default for Settings {
@@ -71,6 +106,7 @@ impl Default for Settings {
             degree: 5,
             margin: 1e-6,
             levels: 4,
+            arrival: Arrival::default(),
         }
     }
 }
@@ -263,7 +299,25 @@ pub fn synthesize(
     let (segments, report) = if mission::is_mission(scenario, agent) {
         mission::synthesize_mission(world, scenario, &req, settings)
     } else {
-        synthesize_impl(world, scenario, &req, settings, true)
+        synthesize_impl(world, scenario, &req, settings, true).or_else(|cause| {
+            // For earliest arrival, a time the QP cannot fit may still be
+            // flown: the route at the wall-speed limit (piecewise linear).
+            let limited = verify::speed_limit(scenario, agent).is_some_and(|v| v > 0.0);
+            if settings.arrival == Arrival::Earliest && limited {
+                let none = moving::Moving::new(scenario.dimension, &[], 1.0);
+                route::route_tube(
+                    world,
+                    scenario,
+                    agent,
+                    &none,
+                    settings,
+                    &RouteSpec::default(),
+                )
+                .map_err(|_| cause)
+            } else {
+                Err(cause)
+            }
+        })
     }
     .map_err(fail)?;
     let tube = Tube::new(agent.name.clone(), segments)
@@ -365,6 +419,23 @@ pub fn synthesize_from(
     synthesize_impl(world, scenario, req, settings, false)
 }
 
+/// The space-time move with the tube QP ([`spacetime::synthesize_spacetime`])
+/// for `req.agent` around the tubes and held boxes of `moving`; an agent with
+/// a mission goes through every window ([`mission::synthesize_mission_spacetime`],
+/// `moving` then holds the timed obstacles too).
+pub fn synthesize_around(
+    world: &World,
+    scenario: &Scenario,
+    req: &Request,
+    moving: &moving::Moving,
+    settings: &Settings,
+) -> Result<(Vec<Segment>, Report), Cause> {
+    if mission::is_mission(scenario, req.agent) {
+        return mission::synthesize_mission_spacetime(world, scenario, req, moving, settings);
+    }
+    spacetime::synthesize_spacetime(world, scenario, req, moving, settings)
+}
+
 /// A time-indexed corridor: the tube lies in box `k` over its time interval
 /// (consecutive intervals abut, consecutive boxes overlap). The space-time
 /// search of [`spacetime`] produces one; [`synthesize_through`] turns it into
@@ -441,281 +512,6 @@ pub fn synthesize_through(
     Ok((segments, report))
 }
 
-/// What every corridor-to-tube step needs: the request and the margins,
-/// the start and target conditions.
-struct Ctx<'a> {
-    world: &'a World,
-    scenario: &'a Scenario,
-    req: &'a Request<'a>,
-    settings: &'a Settings,
-    prefer_rest: bool,
-    delta: f64,
-    body: f64,
-    limit: Option<f64>,
-    qp_speed: Option<f64>,
-    start_con: qp::StartCon,
-    /// The grown start box under an exact start (the first corridor box
-    /// contains it).
-    seed: Option<Cell>,
-    /// A start point with room for the minimum width.
-    p_s: Vec<f64>,
-    /// A target point with room for the minimum width.
-    p_t: Vec<f64>,
-}
-
-impl<'a> Ctx<'a> {
-    fn new(
-        world: &'a World,
-        scenario: &'a Scenario,
-        req: &'a Request<'a>,
-        settings: &'a Settings,
-        prefer_rest: bool,
-    ) -> Result<Ctx<'a>, Cause> {
-        let agent = req.agent;
-        let d = world.dim;
-        let deadline = agent.deadline;
-        let t_move = deadline - req.t_start;
-        if t_move.is_nan() || t_move <= 0.0 {
-            return Err(Cause::NoTime {
-                t_start: req.t_start,
-                deadline,
-            });
-        }
-        let delta = settings.margin * world.scale();
-        let body = agent.radius + world.clearance + delta;
-        let limit = verify::speed_limit(scenario, agent);
-        if let Some(v) = limit {
-            if v <= 0.0 {
-                return Err(Cause::InputTooWeak { available: v });
-            }
-        }
-        let qp_speed = limit.map(|v| v * (1.0 - 1e-3));
-
-        let grow_limit = (2.0 * agent.max_width).max(0.1 * world.scale());
-        // Start and target centres with room for the minimum width.
-        let half0 = 0.5 * agent.min_width + 2.0 * delta;
-        let (p_s, seed, start_con) = match &req.start {
-            StartSpec::Within(s) => {
-                let p = choose_point(world, s, half0, body).ok_or(Cause::StartTooSmall {
-                    min_width: agent.min_width,
-                    radius: agent.radius + world.clearance,
-                })?;
-                let con = Cell {
-                    lo: s.lo.clone(),
-                    hi: s.hi.clone(),
-                }
-                .shrink(delta);
-                (p, None, qp::StartCon::Within(con))
-            }
-            StartSpec::Exactly(b) => {
-                let seed = Cell {
-                    lo: b.lo.clone(),
-                    hi: b.hi.clone(),
-                };
-                let half: Vec<f64> = b.size().iter().map(|x| 0.5 * x).collect();
-                // The path starts where the minimum width has room inside B grown
-                // into the free space around it (the corridor's first box
-                // contains that growth, so the next box overlaps it there).
-                let grown = if world.box_free(&seed.lo, &seed.hi, body) {
-                    corridor::grow(world, seed.clone(), half0, grow_limit, body)
-                } else {
-                    seed.clone()
-                };
-                let room = Aabb {
-                    lo: grown.lo.clone(),
-                    hi: grown.hi.clone(),
-                };
-                let p = choose_point(world, &room, half0, body).unwrap_or_else(|| b.center());
-                let seed = grown;
-                (
-                    p,
-                    Some(seed),
-                    qp::StartCon::Exactly {
-                        centre: b.center(),
-                        half,
-                    },
-                )
-            }
-        };
-        let target = &agent.target;
-        let p_t = choose_point(world, target, half0, body).ok_or(Cause::TargetTooSmall {
-            min_width: agent.min_width,
-            radius: agent.radius + world.clearance,
-        })?;
-        if let Some(v) = limit {
-            // Necessary: the walls must cross the gap between the sets in time.
-            let start_box = match &req.start {
-                StartSpec::Within(s) | StartSpec::Exactly(s) => s,
-            };
-            let gap = (0..d)
-                .map(|k| {
-                    (target.lo[k] - start_box.hi[k])
-                        .max(start_box.lo[k] - target.hi[k])
-                        .max(0.0)
-                })
-                .fold(0.0, f64::max);
-            if gap > v * t_move {
-                return Err(Cause::DeadlineTooShort {
-                    distance: gap,
-                    time: t_move,
-                    available: v,
-                });
-            }
-        }
-        Ok(Ctx {
-            world,
-            scenario,
-            req,
-            settings,
-            prefer_rest,
-            delta,
-            body,
-            limit,
-            qp_speed,
-            start_con,
-            seed,
-            p_s,
-            p_t,
-        })
-    }
-
-    /// The QP stage: boxes (not yet shrunk) and segment times from
-    /// `t_start` to the deadline, then the post-processing and the
-    /// self-check. `Err` carries the cause to report if no width works.
-    fn solve(
-        &self,
-        boxes: &[Cell],
-        base_times: &[f64],
-        width: f64,
-        path_length: f64,
-    ) -> Result<(Vec<Segment>, u32), Cause> {
-        let req = self.req;
-        let agent = req.agent;
-        let (d, delta) = (self.world.dim, self.delta);
-        let deadline = agent.deadline;
-        let t_move = deadline - req.t_start;
-        // With a speed limit, a QP that fails is retried with every segment
-        // split in two and then four (derivative control points then bound
-        // the true speed more tightly), and finally, if the start at rest was
-        // only preferred, with a moving start. Only after the last attempt
-        // does one more solve without the speed limit tell a deadline that
-        // is too short from a solver failure.
-        let mut attempts = vec![(req.rest_at_start || self.prefer_rest, 1)];
-        if self.qp_speed.is_some() {
-            attempts.extend([(attempts[0].0, 2), (attempts[0].0, 4)]);
-            if self.prefer_rest && !req.rest_at_start {
-                attempts.push((false, 4));
-            }
-        }
-        let target_cell = Cell {
-            lo: agent.target.lo.clone(),
-            hi: agent.target.hi.clone(),
-        };
-        let mut solved = None;
-        let mut last = None;
-        for &(rest, split) in &attempts {
-            let times = subdivide(base_times, split);
-            let split_boxes: Vec<Cell> = boxes
-                .iter()
-                .flat_map(|b| std::iter::repeat_n(b.clone(), split))
-                .collect();
-            let timed = timed::apply(
-                split_boxes,
-                times,
-                &target_cell,
-                &req.timed,
-                settings_degree(self.settings),
-            );
-            let durations: Vec<f64> = timed.times.windows(2).map(|w| w[1] - w[0]).collect();
-            if durations.iter().any(|&x| x.is_nan() || x <= 0.0) {
-                return Err(Cause::NoTime {
-                    t_start: req.t_start,
-                    deadline,
-                });
-            }
-            let problem = qp::Problem {
-                dim: d,
-                degree: settings_degree(self.settings),
-                boxes: timed.boxes.iter().map(|b| b.shrink(delta)).collect(),
-                durations,
-                start: self.start_con.clone(),
-                rest_at_start: rest,
-                target: timed.target.shrink(delta),
-                half_min: 0.5 * agent.min_width + 0.5 * delta,
-                // With min_width = max_width the margin goes above the maximum
-                // (a synthesis bound), unless the maximum is an obligation
-                // (`check_max_width`): then the widths stay below it by a
-                // quarter margin wherever the minimum leaves room.
-                half_max: if agent.check_max_width {
-                    (0.5 * agent.max_width - 0.25 * delta).max(0.5 * agent.min_width + 0.5 * delta)
-                } else {
-                    (0.5 * agent.max_width).max(0.5 * agent.min_width + delta)
-                },
-                speed: self.qp_speed,
-                pinned: timed
-                    .pinned
-                    .iter()
-                    .map(|(s, j, c)| (*s, *j, c.shrink(delta)))
-                    .collect(),
-            };
-            match qp::solve(&problem) {
-                Ok(c) => {
-                    solved = Some((problem, c, timed.times, timed.target));
-                    break;
-                }
-                Err(status) => last = Some((problem, status)),
-            }
-        }
-        let Some((problem, coeffs, times, target)) = solved else {
-            let Some((problem, status)) = last else {
-                return Err(Cause::NoPath {
-                    widest: agent.max_width,
-                    narrowest: agent.min_width,
-                });
-            };
-            let speed_only = self.qp_speed.is_some()
-                && qp::solve(&qp::Problem {
-                    speed: None,
-                    ..problem
-                })
-                .is_ok();
-            return Err(if speed_only {
-                Cause::DeadlineTooShort {
-                    distance: path_length,
-                    time: t_move,
-                    available: self.limit.unwrap_or(0.0),
-                }
-            } else {
-                Cause::Solver {
-                    status: format!("{status:?}"),
-                    width,
-                }
-            });
-        };
-        let segments = assemble(
-            &problem,
-            &coeffs,
-            &times,
-            &req.start,
-            &Aabb {
-                lo: target.lo,
-                hi: target.hi,
-            },
-            self.scenario.horizon,
-            delta,
-        )
-        .map_err(Cause::SelfCheck)?;
-        verify::segments_in(self.world, self.scenario, agent, &segments, delta / 8.0)
-            .map_err(Cause::SelfCheck)?;
-        timed::verify(&segments, &req.timed).map_err(Cause::SelfCheck)?;
-        Ok((segments, coeffs.iterations))
-    }
-}
-
-fn settings_degree(s: &Settings) -> usize {
-    s.degree.max(3)
-}
-
 /// [`synthesize_from`]; with `prefer_rest`, a start at rest is tried first
 /// even when the request does not require one.
 fn synthesize_impl(
@@ -757,17 +553,48 @@ fn synthesize_impl(
                 continue;
             }
         }
-        let base_times = allocate(&cor.lengths, req.t_start, deadline, agent.max_width);
         let search_done = clock.elapsed();
-        let (segments, iterations) = match ctx.solve(&cor.boxes, &base_times, w, path_length) {
-            Ok(x) => x,
-            Err(Cause::NoTime { t_start, deadline }) => {
-                return Err(Cause::NoTime { t_start, deadline })
+        // Earliest arrival: the corridor at 0.9 times the wall-speed limit,
+        // stretched while the QP cannot fit it; then (and for prescribed
+        // arrival) the time up to the deadline spread over it.
+        let mut schedules: Vec<Vec<f64>> = Vec::new();
+        if let (Arrival::Earliest, Some(v)) = (settings.arrival, limit) {
+            let fast = allocate_at(&cor.max_lengths, req.t_start, 0.9 * v, agent.max_width / v);
+            for stretch in [1.0, 1.25, 1.6, 2.0] {
+                let t: Vec<f64> = fast
+                    .iter()
+                    .map(|&x| req.t_start + stretch * (x - req.t_start))
+                    .collect();
+                if *t.last().expect("two breakpoints") >= deadline {
+                    break;
+                }
+                schedules.push(t);
             }
-            Err(c) => {
-                cause = c;
-                continue;
+        }
+        schedules.push(allocate(
+            &cor.lengths,
+            req.t_start,
+            deadline,
+            agent.max_width,
+        ));
+        let mut solved = None;
+        for (n, base_times) in schedules.iter().enumerate() {
+            match ctx.solve(&cor.boxes, base_times, w, path_length) {
+                Ok(x) => {
+                    solved = Some(x);
+                    break;
+                }
+                Err(Cause::NoTime { t_start, deadline }) => {
+                    return Err(Cause::NoTime { t_start, deadline })
+                }
+                // A faster schedule that fails says nothing the deadline's
+                // would not: keep the last cause.
+                Err(c) if n + 1 == schedules.len() => cause = c,
+                Err(_) => {}
             }
+        }
+        let Some((segments, iterations)) = solved else {
+            continue;
         };
         let elapsed = clock.elapsed();
         let report = Report {
@@ -837,201 +664,6 @@ pub fn freeze(tube: &Tube, t_f: f64) -> Option<(Vec<Segment>, Aabb)> {
             .collect(),
     };
     Some((head, b))
-}
-
-/// Widths `max, …, min`, geometrically spaced.
-fn width_levels(min: f64, max: f64, levels: usize) -> Vec<f64> {
-    if levels <= 1 || max <= min * (1.0 + 1e-9) {
-        return vec![min];
-    }
-    let r = (min / max).powf(1.0 / (levels - 1) as f64);
-    let mut out: Vec<f64> = (0..levels - 1).map(|i| max * r.powi(i as i32)).collect();
-    out.push(min);
-    out
-}
-
-/// Segment times from `t0` to exactly `t1`, in proportion to the path length
-/// per box plus a pad (so a box that carries little path still gets time to
-/// turn in).
-fn allocate(lengths: &[f64], t0: f64, t1: f64, pad_len: f64) -> Vec<f64> {
-    let total: f64 = lengths.iter().sum();
-    let pad = pad_len.max(0.05 * total).max(1e-9);
-    let weights: Vec<f64> = lengths.iter().map(|l| l + pad).collect();
-    let wsum: f64 = weights.iter().sum();
-    let mut times = vec![t0];
-    let mut acc = 0.0;
-    for w in &weights[..weights.len() - 1] {
-        acc += w;
-        times.push(t0 + (t1 - t0) * acc / wsum);
-    }
-    times.push(t1);
-    times
-}
-
-/// Turns the QP solution into segments that are safe by a margin: clamp
-/// into the boxes shrunk by `δ/2`, copy shared end points, pin an exact
-/// start box, append the stay segment.
-fn assemble(
-    p: &qp::Problem,
-    sol: &qp::Coefficients,
-    times: &[f64],
-    start: &StartSpec,
-    target: &Aabb,
-    horizon: f64,
-    delta: f64,
-) -> Result<Vec<Segment>, String> {
-    let segs = p.boxes.len();
-    let n = p.degree;
-    let d = p.dim;
-    // p.boxes are shrunk by δ; the clamp boxes by δ/2.
-    let relax = |c: &Cell| c.shrink(-0.5 * delta);
-    let tgt = Cell {
-        lo: target.lo.clone(),
-        hi: target.hi.clone(),
-    }
-    .shrink(0.5 * delta);
-    let mut lower = vec![vec![vec![0.0; n + 1]; d]; segs];
-    let mut upper = lower.clone();
-    let exact = match start {
-        StartSpec::Exactly(b) => Some(Cell {
-            lo: b.lo.clone(),
-            hi: b.hi.clone(),
-        }),
-        StartSpec::Within(_) => None,
-    };
-    for s in 0..segs {
-        let b = match (&exact, s) {
-            (Some(e), 0) => relax(&p.boxes[0]).hull(e),
-            _ => relax(&p.boxes[s]),
-        };
-        for k in 0..d {
-            for j in 0..=n {
-                let (c, h) = (sol.c[s][k][j], sol.h[s][k][j]);
-                let mut lo = (c - h).max(b.lo[k]);
-                let mut hi = (c + h).min(b.hi[k]);
-                if s == 0 && j == 0 {
-                    if let StartSpec::Within(st) = start {
-                        lo = lo.max(st.lo[k] + 0.5 * delta);
-                        hi = hi.min(st.hi[k] - 0.5 * delta);
-                    }
-                }
-                if s == segs - 1 && j == n {
-                    lo = lo.max(tgt.lo[k]);
-                    hi = hi.min(tgt.hi[k]);
-                }
-                for (ps, pj, cell) in &p.pinned {
-                    if (*ps, *pj) == (s, j) {
-                        lo = lo.max(cell.lo[k] - 0.5 * delta);
-                        hi = hi.min(cell.hi[k] + 0.5 * delta);
-                    }
-                }
-                lower[s][k][j] = lo;
-                upper[s][k][j] = hi;
-            }
-        }
-    }
-    for s in 1..segs {
-        for k in 0..d {
-            lower[s][k][0] = lower[s - 1][k][n];
-            upper[s][k][0] = upper[s - 1][k][n];
-        }
-    }
-    if let StartSpec::Exactly(b) = start {
-        // The start, and the points the rest condition ties to it, are B
-        // exactly (so the join with the frozen segment is exact and C¹).
-        let tied = match (p.rest_at_start, n >= 5) {
-            (false, _) => 0,
-            (true, true) => 2,
-            (true, false) => 1,
-        };
-        for k in 0..d {
-            for j in 0..=tied {
-                lower[0][k][j] = b.lo[k];
-                upper[0][k][j] = b.hi[k];
-            }
-        }
-    }
-    let mut out = Vec::with_capacity(segs + 1);
-    for s in 0..segs {
-        out.push(
-            Segment::new(times[s], times[s + 1], lower[s].clone(), upper[s].clone())
-                .map_err(|e| e.to_string())?,
-        );
-    }
-    let t_p = times[segs];
-    if horizon > t_p {
-        let lo: Vec<Vec<f64>> = (0..d).map(|k| vec![lower[segs - 1][k][n]]).collect();
-        let hi: Vec<Vec<f64>> = (0..d).map(|k| vec![upper[segs - 1][k][n]]).collect();
-        out.push(Segment::new(t_p, horizon, lo, hi).map_err(|e| e.to_string())?);
-    }
-    Ok(out)
-}
-
-/// The figures of a finished tube (timings and search figures left zero).
-fn measure(segments: &[Segment], speed_limit: Option<f64>) -> Report {
-    let mut wall_speed: f64 = 0.0;
-    let mut min_width = f64::INFINITY;
-    for s in segments {
-        let len = s.t1() - s.t0();
-        for k in 0..s.dim() {
-            let (l, u) = (s.lower_coeffs(k), s.upper_coeffs(k));
-            for c in [l, u] {
-                for dc in crate::poly::derivative_f64(c) {
-                    wall_speed = wall_speed.max(dc.abs() / len);
-                }
-            }
-            for (a, b) in l.iter().zip(u) {
-                min_width = min_width.min(b - a);
-            }
-        }
-    }
-    let slope = |c: &[f64], len: f64, end: bool| -> f64 {
-        let n = c.len() - 1;
-        match (n, end) {
-            (0, _) => 0.0,
-            (_, true) => n as f64 * (c[n] - c[n - 1]) / len,
-            (_, false) => n as f64 * (c[1] - c[0]) / len,
-        }
-    };
-    let mut c1_gap: f64 = 0.0;
-    for w in segments.windows(2) {
-        let (la, lb) = (w[0].t1() - w[0].t0(), w[1].t1() - w[1].t0());
-        for k in 0..w[0].dim() {
-            for (a, b) in [
-                (w[0].lower_coeffs(k), w[1].lower_coeffs(k)),
-                (w[0].upper_coeffs(k), w[1].upper_coeffs(k)),
-            ] {
-                c1_gap = c1_gap.max((slope(a, la, true) - slope(b, lb, false)).abs());
-            }
-        }
-    }
-    Report {
-        segments: segments.len(),
-        boxes: 0,
-        c1_gap,
-        wall_speed,
-        speed_limit,
-        min_width,
-        path_width: 0.0,
-        path_length: 0.0,
-        qp_iterations: 0,
-        search_time: Duration::ZERO,
-        qp_time: Duration::ZERO,
-        elapsed: Duration::ZERO,
-    }
-}
-
-/// Splits every interval of `times` into `parts` equal pieces, keeping the
-/// original break points exactly.
-fn subdivide(times: &[f64], parts: usize) -> Vec<f64> {
-    let mut out = vec![times[0]];
-    for w in times.windows(2) {
-        for i in 1..parts {
-            out.push(w[0] + (w[1] - w[0]) * i as f64 / parts as f64);
-        }
-        out.push(w[1]);
-    }
-    out
 }
 
 #[cfg(test)]
