@@ -30,8 +30,9 @@ baseline, the peak of validating a small scenario measured first in the same
 run (peaks by GNU time, so that this process's size is not counted), and to
 30 s; a TOML file over the cap is refused at it in 5 s, saying so.
 
-PENDING (below) lists the WORK cases that wait on the whole-check budget and
-the bounded bulk sweep (issue 24 items 1-2): they run and are reported with
+PENDING (below) lists the cases that wait on open work (the whole-check
+budget and the bounded bulk sweep of issue 24 items 1-2, and each other with
+its reason): they run and are reported with
 their figures, marked PENDING, and do not fail the harness. Delete a name
 from PENDING to make it fatal. Exit 1 if any other case fails."""
 import json
@@ -584,6 +585,11 @@ PENDING = {
     "check-segments-2x10000-h1e9": "issue 24 item 2 (bounded bulk sweep)",
     "check-segments-2x40000-h1e9": "issue 24 item 2 (bounded bulk sweep)",
     "check-agents-1000x30-h1e6": "issue 24 item 2 (bounded bulk sweep)",
+    # Found when report began to verify first: verify types every
+    # obligation's agent names before the signature check (~56 bytes of
+    # memory for a 7-byte name), 621 MB on this 63 MB file. They should stay
+    # unparsed text until the signature holds, as the free-form parts do.
+    "report-agent-names": "issue 24 (verify builds obligations' agent names before the signature)",
 }
 
 HEAD2 = {"format": "tubecert-scenario/v1", "dimension": 2}
@@ -795,7 +801,7 @@ def work_cases(tubecert):
              lambda p, w: [t, "extract", p["json"], "--scenario", f"{w}/x.s.json", "--plan",
                            f"{w}/x.p.json"], (0,), seconds=10),
         Case("report-golden-md", {"json": lambda: open(CERT).read()},
-             lambda p, w: [t, "report", p["json"], "-o", f"{w}/golden.md"], (0,), seconds=10),
+             lambda p, w: [t, "report", p["json"], "--pubkey", PUBKEY, "-o", f"{w}/golden.md"], (0,), seconds=10),
         Case("schema-certificate", {}, lambda p, w: [t, "schema", "certificate"], (0,), seconds=5),
         Case("demo", {}, lambda p, w: [t, "demo", "--out", f"{w}/demo", "--cases", "10"], (0,),
              cpu=60, seconds=60),

@@ -229,7 +229,15 @@ fn signed_certificates(
     )
     .expect("write");
     let falsified = d.join("falsified.json");
-    certify(&held, &["--cases", "32"], &falsified);
+    // Its counterexamples go to the test's folder, not the checkout's
+    // regressions/.
+    let saved = d.join("regressions");
+    let saved = saved.to_str().expect("utf-8 path");
+    certify(
+        &held,
+        &["--cases", "32", "--regressions", saved],
+        &falsified,
+    );
     // A sampling period 300x the bound, no campaign: only the side
     // conditions speak (tests/hardening_cli.rs).
     let swap_text = std::fs::read_to_string(&swap).expect("scenario");

@@ -125,6 +125,22 @@ pub fn canonical_text(text: &str) -> Result<String, TextError> {
     Ok(w.finish())
 }
 
+/// The SHA-256 (hex) of [`canonical_text`]`(text)`, hashed as it is
+/// written: the document's canonical text is never held whole.
+pub fn canonical_text_sha256_hex(text: &str) -> Result<String, TextError> {
+    /// Canonical text into the hash.
+    struct Hashing(Sha256);
+    impl std::fmt::Write for Hashing {
+        fn write_str(&mut self, s: &str) -> std::fmt::Result {
+            self.0.update(s.as_bytes());
+            Ok(())
+        }
+    }
+    let mut w = Writer::new(Hashing(Sha256::new()));
+    crate::json::transcode_strict(text, &mut w)?;
+    Ok(hex(&w.finish().0.finalize()))
+}
+
 /// A document object's members in canonical order, each with the canonical
 /// text of its value ([`canonical_members`]).
 pub struct CanonicalMembers(Members);
@@ -144,7 +160,7 @@ impl CanonicalMembers {
 
     /// The canonical form of the object without member `omit`.
     pub fn canonical_without(&self, omit: &str) -> String {
-        let mut out = String::with_capacity(self.0.text_len() + 2);
+        let mut out = String::new();
         self.0.join_into(&mut out, Some(omit));
         out
     }

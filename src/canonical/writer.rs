@@ -130,6 +130,7 @@ impl Members {
             return false;
         }
         let start = self.buf.len();
+        reserve_for(&mut self.buf, key.len());
         self.buf.push_str(key);
         self.pending = Some((start, self.buf.len()));
         self.first
@@ -152,6 +153,10 @@ impl Members {
 
     /// Appends `{"k":v,…}` of the (sorted) members, without `omit`.
     pub(crate) fn join_into(&self, out: &mut String, omit: Option<&str>) {
+        // Room for all of it at once: a key escapes to at most 6 bytes a
+        // byte (`\u001f`), 5 more than it holds in `buf`.
+        let keys: usize = self.spans.iter().map(|s| s.1 - s.0).sum();
+        reserve_for(out, self.text_len() + 5 * keys + 2);
         out.push('{');
         let mut first = true;
         for i in (0..self.spans.len()).filter(|&i| Some(self.key(i)) != omit) {
@@ -163,6 +168,17 @@ impl Members {
             out.push_str(self.value(i));
         }
         out.push('}');
+    }
+}
+
+/// Makes room in `buf` for `additional` more bytes, growing it by a quarter
+/// at least, not by std's doubling: while objects close, a document's big
+/// member is held in the buffers of its object and of each enclosing one in
+/// turn, and one doubled buffer of it would cost the address space the
+/// readers' bounds leave (4x the file + 64 MiB). Still amortised linear.
+fn reserve_for(buf: &mut String, additional: usize) {
+    if buf.capacity() - buf.len() < additional {
+        buf.reserve_exact(additional.max(buf.len() / 4).max(64));
     }
 }
 
@@ -219,7 +235,10 @@ impl<W: Write> Writer<W> {
     /// Appends text where the value being written goes.
     fn emit(&mut self, text: &str) -> Result<(), CanonicalError> {
         match self.objects.last_mut() {
-            Some(m) => m.buf.push_str(text),
+            Some(m) => {
+                reserve_for(&mut m.buf, text.len());
+                m.buf.push_str(text)
+            }
             None => self.failed |= self.out.write_str(text).is_err(),
         }
         if self.failed {

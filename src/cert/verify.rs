@@ -59,7 +59,7 @@ use super::model::{
     canonical_sha256, CertificateBody, Evidence, FormatVersion, ObligationRecord, SignatureRecord,
     CERTIFICATE_FORMAT, SIGNATURE_ALG,
 };
-use crate::canonical::{canonical_members, canonical_text, TextError};
+use crate::canonical::{canonical_members, canonical_text_sha256_hex, TextError};
 use crate::json::StrictJsonError;
 use crate::plan::Plan;
 use crate::scenario::{self, Scenario};
@@ -460,11 +460,8 @@ pub fn verify_text(
     let sig = decode_signature(&signature.value)?;
     // 5. Hashes of the embedded documents (canonical text, hashed). Linear
     // work, like the signature itself.
-    let hash = |raw: &RawValue| -> Result<String, Rejection> {
-        Ok(crate::canonical::sha256_hex(
-            canonical_text(raw.get())?.as_bytes(),
-        ))
-    };
+    let hash =
+        |raw: &RawValue| -> Result<String, Rejection> { Ok(canonical_text_sha256_hex(raw.get())?) };
     let scenario_hash = hash(shape.scenario.content)?;
     if scenario_hash != shape.scenario.sha256 {
         return Err(Rejection::ScenarioHashMismatch {
