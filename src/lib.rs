@@ -12,7 +12,7 @@
 //! ([`cert::obligations`]) and [`check`] reach through their paths, counted
 //! in code lines (no blank lines, comments or unit tests).
 //! `tests/architecture.rs` computes it — how a path names a file is
-//! documented there — prints the file list, fails above its budget of 9,046
+//! documented there — prints the file list, fails above its budget of 9,107
 //! code lines (lowered as the core shrinks; the target is 6,000), and fails
 //! when this table or that budget is not its figures
 //! (`cargo test --release --test architecture -- --nocapture`):
@@ -22,7 +22,7 @@
 //! |---|---|---|
 //! | `canonical` | 3 | 655 |
 //! | `cert` | 5 | 1,441 |
-//! | `check` | 11 | 2,346 |
+//! | `check` | 11 | 2,407 |
 //! | `geometry` | 4 | 466 |
 //! | `input` | 2 | 146 |
 //! | `interval` | 2 | 326 |
@@ -32,7 +32,7 @@
 //! | `scenario` | 6 | 2,300 |
 //! | `term` | 1 | 57 |
 //! | `tube` | 1 | 224 |
-//! | **total** | **38** | **9,046** |
+//! | **total** | **38** | **9,107** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the

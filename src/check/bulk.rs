@@ -38,6 +38,51 @@ pub const MAX_PIECE_DEPTH: u32 = 10;
 /// (`examples/check_bench.rs`).
 pub const DEFAULT_MAX_PIECE: f64 = 2.0;
 
+/// Pieces per segment the sweep may cut a plan into, on average: with
+/// [`MIN_PIECE_LIMIT`] this keeps the sweep's memory linear in the plan's
+/// size ([`piece_limit`]). 16 is what the 10,000-agent benchmark uses
+/// (`examples/check_bench.rs`: 25 s segments in pieces of at most 2 s).
+pub const PIECES_PER_SEGMENT: u64 = 16;
+
+/// The piece limit of every plan, however few its segments: 2^16 pieces.
+pub const MIN_PIECE_LIMIT: u64 = 1 << 16;
+
+/// The most pieces a sweep may cut a plan of `segments` segments into:
+/// `segments ×` [`PIECES_PER_SEGMENT`], at least [`MIN_PIECE_LIMIT`]. A
+/// sweep over the limit is refused before any piece is built
+/// ([`piece_count`]); the checker lengthens its pieces to stay within it
+/// ([`fitting_max_piece`]).
+pub fn piece_limit(segments: u64) -> u64 {
+    segments
+        .saturating_mul(PIECES_PER_SEGMENT)
+        .max(MIN_PIECE_LIMIT)
+}
+
+/// The pieces of at most `max_piece` seconds the tubes are cut into
+/// (`2^depth` per segment, [`piece_depth`]), counted without building one.
+pub fn piece_count(tubes: &[&Tube], max_piece: f64) -> u64 {
+    tubes
+        .iter()
+        .flat_map(|t| t.segments())
+        .map(|s| 1u64 << piece_depth(s.t1() - s.t0(), max_piece))
+        .fold(0, u64::saturating_add)
+}
+
+/// The piece length the checker sweeps with: `max_piece`, doubled until the
+/// pieces fit the plan's [`piece_limit`] (a function of the plan alone, so
+/// deterministic). A plan of long segments gets longer pieces, hence more
+/// candidate pairs, each decided by its own obligation's search.
+pub fn fitting_max_piece(tubes: &[&Tube], max_piece: f64) -> f64 {
+    let segments = tubes.iter().map(|t| t.segments().len() as u64).sum();
+    let limit = piece_limit(segments);
+    let mut m = max_piece;
+    // at a piece length beyond every segment's, the count is `segments`
+    while piece_count(tubes, m) > limit && (m * 2.0).is_finite() {
+        m *= 2.0;
+    }
+    m
+}
+
 /// The id of the bulk obligation.
 pub const ID: &str = "pairs/broad";
 
@@ -127,23 +172,16 @@ fn leaves(c: &[Interval], depth: u32, j: usize, emit: &mut impl FnMut(usize, f64
     leaves(&right[..n], depth - 1, 2 * j + 1, emit);
 }
 
-/// Appends the inflated boxes of the `2^depth` pieces of `seg`, in time
-/// order. Per dimension the box is the hull of the coefficients of both
+/// Writes the inflated boxes of the `2^depth` pieces of `seg` into `out`
+/// (exactly that long), in time order. Per dimension the box is the hull of the coefficients of both
 /// `γ_L` and `γ_U` on the piece, minus/plus `ρ` (outward rounded).
-fn segment_pieces(
-    agent: u32,
-    seg: &Segment,
-    rho: Interval,
-    max_piece: f64,
-    out: &mut Vec<PieceBox>,
-) {
+fn segment_pieces(agent: u32, seg: &Segment, rho: Interval, max_piece: f64, out: &mut [PieceBox]) {
     let len = seg.t1() - seg.t0();
     let depth = piece_depth(len, max_piece);
     let count = 1usize << depth;
-    let first = out.len();
     let t0 = Interval::point(seg.t0());
     let span = Interval::point(seg.t1()) - t0;
-    for j in 0..count {
+    for (j, p) in out.iter_mut().enumerate() {
         // piece j is τ ∈ [j/2^k, (j+1)/2^k] exactly (the ratio is a double)
         let at = |i: usize| -> Interval {
             if i == 0 {
@@ -154,12 +192,12 @@ fn segment_pieces(
                 t0 + span * Interval::point(i as f64 / count as f64)
             }
         };
-        out.push(PieceBox {
+        *p = PieceBox {
             agent,
             t: [at(j).lo(), at(j + 1).hi()],
             lo: [0.0; D],
             hi: [0.0; D],
-        });
+        };
     }
     let mut coeffs = [Interval::ZERO; N];
     for k in 0..seg.dim().min(D) {
@@ -170,9 +208,8 @@ fn segment_pieces(
             for (x, &v) in coeffs.iter_mut().zip(c) {
                 *x = Interval::point(v);
             }
-            let pieces = &mut out[first..];
             leaves(&coeffs[..c.len()], depth, 0, &mut |j, l, h| {
-                let p = &mut pieces[j];
+                let p = &mut out[j];
                 if side == 0 {
                     p.lo[k] = l;
                     p.hi[k] = h;
@@ -182,7 +219,7 @@ fn segment_pieces(
                 }
             });
         }
-        for p in &mut out[first..] {
+        for p in out.iter_mut() {
             // an overflowed hull end is already infinite: nothing to inflate
             if let Some(l) = Interval::try_point(p.lo[k]) {
                 p.lo[k] = (l - rho).lo();
@@ -195,20 +232,47 @@ fn segment_pieces(
 }
 
 /// Every piece box of every tube (agent order, then time order); `rho[i]` is
-/// agent `i`'s inflation `r + c/2`.
-pub fn piece_boxes(tubes: &[&Tube], rho: &[Interval], max_piece: f64) -> Vec<PieceBox> {
-    let per: Vec<Vec<PieceBox>> = tubes
-        .par_iter()
-        .enumerate()
-        .map(|(i, t)| {
-            let mut out = Vec::new();
-            for s in t.segments() {
-                segment_pieces(i as u32, s, rho[i], max_piece, &mut out);
-            }
-            out
-        })
-        .collect();
-    per.concat()
+/// agent `i`'s inflation `r + c/2`. Refused, before any piece is built, when
+/// the pieces would be more than the plan's [`piece_limit`], or when their
+/// memory cannot be had (a named error, never an abort).
+pub fn piece_boxes(
+    tubes: &[&Tube],
+    rho: &[Interval],
+    max_piece: f64,
+) -> Result<Vec<PieceBox>, String> {
+    let segments = tubes.iter().map(|t| t.segments().len() as u64).sum();
+    let (count, limit) = (piece_count(tubes, max_piece), piece_limit(segments));
+    if count > limit {
+        return Err(format!(
+            "pieces of at most {max_piece} s cut the plan's {segments} segments into {count} pieces, \
+             above the sweep's limit of {limit} ({PIECES_PER_SEGMENT} per segment, at least {MIN_PIECE_LIMIT})"
+        ));
+    }
+    let empty = PieceBox {
+        agent: 0,
+        t: [0.0; 2],
+        lo: [0.0; D],
+        hi: [0.0; D],
+    };
+    let mut all = Vec::new();
+    all.try_reserve_exact(count as usize)
+        .map_err(|_| format!("no memory for the sweep's {count} pieces"))?;
+    all.resize(count as usize, empty);
+    // each segment's pieces in their own part of `all`, in parallel
+    let mut parts: Vec<(u32, &Segment, &mut [PieceBox])> = Vec::new();
+    let mut rest = &mut all[..];
+    for (i, t) in tubes.iter().enumerate() {
+        for s in t.segments() {
+            let n = 1usize << piece_depth(s.t1() - s.t0(), max_piece);
+            let (part, tail) = std::mem::take(&mut rest).split_at_mut(n);
+            parts.push((i as u32, s, part));
+            rest = tail;
+        }
+    }
+    parts
+        .into_par_iter()
+        .for_each(|(i, s, part)| segment_pieces(i, s, rho[i as usize], max_piece, part));
+    Ok(all)
 }
 
 /// Closed boxes meet in time and in every space dimension.
@@ -334,7 +398,7 @@ mod tests {
         let tube = Tube::new("a", vec![seg(0.0, 8.0, lo, hi)]).expect("tube");
         let rho = Interval::point(0.5);
         for max_piece in [8.0, 2.0, 0.5] {
-            let ps = piece_boxes(&[&tube], &[rho], max_piece);
+            let ps = piece_boxes(&[&tube], &[rho], max_piece).expect("within the limit");
             assert_eq!(ps.len(), 1 << piece_depth(8.0, max_piece));
             for i in 0..=800 {
                 let t = i as f64 * 0.01;
@@ -353,9 +417,59 @@ mod tests {
                 assert!(w[1].t[0] <= w[0].t[1]);
             }
         }
-        let coarse = piece_boxes(&[&tube], &[rho], 8.0)[0];
-        let fine = piece_boxes(&[&tube], &[rho], 0.5)[0];
+        let coarse = piece_boxes(&[&tube], &[rho], 8.0).expect("within the limit")[0];
+        let fine = piece_boxes(&[&tube], &[rho], 0.5).expect("within the limit")[0];
         assert!(fine.hi[0] < coarse.hi[0]);
+    }
+
+    #[test]
+    fn the_sweep_keeps_within_its_piece_limit() {
+        // 5,000 still segments of 1,000 s: 2^9 pieces each at the default
+        // piece length, 2,560,000 in all, above the limit of 80,000
+        let segs: Vec<Segment> = (0..5_000)
+            .map(|k| {
+                let t0 = 1000.0 * k as f64;
+                seg(
+                    t0,
+                    t0 + 1000.0,
+                    vec![vec![0.0], vec![0.0]],
+                    vec![vec![1.0], vec![1.0]],
+                )
+            })
+            .collect();
+        let tube = Tube::new("a", segs).expect("tube");
+        let rho = Interval::point(0.5);
+        assert_eq!(piece_limit(5_000), 80_000);
+        assert_eq!(piece_limit(3), MIN_PIECE_LIMIT);
+        assert_eq!(piece_count(&[&tube], DEFAULT_MAX_PIECE), 5_000 << 9);
+        let refused = piece_boxes(&[&tube], &[rho], DEFAULT_MAX_PIECE).unwrap_err();
+        assert!(
+            refused.contains("2560000 pieces, above the sweep's limit of 80000"),
+            "{refused}"
+        );
+        // the checker's piece length doubles until 2^4 pieces per segment
+        let m = fitting_max_piece(&[&tube], DEFAULT_MAX_PIECE);
+        assert_eq!(m, DEFAULT_MAX_PIECE * 32.0);
+        assert_eq!(piece_count(&[&tube], m), 80_000);
+        assert_eq!(
+            piece_boxes(&[&tube], &[rho], m).expect("fits").len(),
+            80_000
+        );
+        // a plan within the limit keeps the default
+        let short = Tube::new(
+            "b",
+            vec![seg(
+                0.0,
+                25.0,
+                vec![vec![0.0], vec![0.0]],
+                vec![vec![1.0], vec![1.0]],
+            )],
+        )
+        .expect("tube");
+        assert_eq!(
+            fitting_max_piece(&[&short], DEFAULT_MAX_PIECE),
+            DEFAULT_MAX_PIECE
+        );
     }
 
     /// The quadratic reference: every pair of pieces compared.

@@ -158,13 +158,16 @@ pub fn check_obligation(
         }
     }
     let Some(claim) = problem.claim(&ob.kind) else {
-        // pairs/broad: the sweep with the default piece length
-        let sweep = problem.sweep(bulk::DEFAULT_MAX_PIECE);
-        return done(
-            Verdict::Certified(sweep.witness(problem.scenario().agents.len())),
-            0,
-            0,
-        );
+        // pairs/broad: the sweep with the checker's piece length, which
+        // fits the plan's piece limit
+        return match problem.sweep(problem.max_piece()) {
+            Ok(sweep) => done(
+                Verdict::Certified(sweep.witness(problem.scenario().agents.len())),
+                0,
+                0,
+            ),
+            Err(_) => done(Verdict::Inconclusive(whole(problem)), 0, 0),
+        };
     };
     let out = run_claim(
         &claim,
@@ -186,7 +189,8 @@ pub fn check(
     plan: &Plan,
     settings: &Settings,
 ) -> Result<CheckReport, CheckError> {
-    check_with_pieces(scenario, plan, settings, bulk::DEFAULT_MAX_PIECE)
+    let problem = Problem::new(scenario, plan)?;
+    check_problem(&problem, settings, problem.max_piece())
 }
 
 /// [`check`] with the sweep's pieces at most `max_piece` seconds long (what
@@ -197,8 +201,27 @@ pub fn check_with_pieces(
     settings: &Settings,
     max_piece: f64,
 ) -> Result<CheckReport, CheckError> {
-    let problem = Problem::new(scenario, plan)?;
-    let sweep = problem.sweep(max_piece);
+    check_problem(&Problem::new(scenario, plan)?, settings, max_piece)
+}
+
+/// `pairs/broad` undecided over the whole horizon (its sweep is refused).
+fn whole(problem: &Problem<'_>) -> Window {
+    let h = problem.scenario().horizon;
+    Window {
+        t0: 0.0,
+        t1: h,
+        pieces: vec![[0.0, h]],
+        count: 1,
+    }
+}
+
+fn check_problem(
+    problem: &Problem<'_>,
+    settings: &Settings,
+    max_piece: f64,
+) -> Result<CheckReport, CheckError> {
+    let scenario = problem.scenario();
+    let sweep = problem.sweep(max_piece).map_err(CheckError::Input)?;
     let obligations = problem.obligations_for(&sweep);
     let n = scenario.agents.len();
     let results: Vec<ObligationResult> = obligations
@@ -222,7 +245,7 @@ pub fn check_with_pieces(
                     };
                 }
             }
-            check_obligation(&problem, ob, settings)
+            check_obligation(problem, ob, settings)
         })
         .collect();
     let side_conditions = scenario

@@ -72,16 +72,25 @@ impl<'a> Problem<'a> {
 
     /// The piece sweep of `pairs/broad` with pieces of at most `max_piece`
     /// seconds ([`bulk`]): the number of pieces and the candidate pairs.
-    pub fn sweep(&self, max_piece: f64) -> bulk::Sweep {
-        let pieces = bulk::piece_boxes(&self.tubes, &self.half_margins(), max_piece);
+    /// Refused when the pieces would be more than the plan's
+    /// [`bulk::piece_limit`].
+    pub fn sweep(&self, max_piece: f64) -> Result<bulk::Sweep, String> {
+        let pieces = bulk::piece_boxes(&self.tubes, &self.half_margins(), max_piece)?;
         let n = self.tubes.len();
         let buckets = bulk::bucket_count(pieces.len(), n, self.scenario.horizon, max_piece);
         let candidates = bulk::candidates(&pieces, self.scenario.horizon, buckets);
-        bulk::Sweep {
+        Ok(bulk::Sweep {
             max_piece,
             pieces: pieces.len() as u64,
             candidates,
-        }
+        })
+    }
+
+    /// The piece length the checker sweeps with: the default
+    /// ([`bulk::DEFAULT_MAX_PIECE`]), lengthened until the pieces fit the
+    /// plan's limit ([`bulk::fitting_max_piece`]).
+    pub fn max_piece(&self) -> f64 {
+        bulk::fitting_max_piece(&self.tubes, bulk::DEFAULT_MAX_PIECE)
     }
 
     /// Broad phase: the pair's inflated segment boxes never overlap.
@@ -91,10 +100,15 @@ impl<'a> Problem<'a> {
 
     /// The obligations of [`check`], in a fixed order: the per-agent ones
     /// ([`Problem::agent_obligations`]), `pairs/broad`, then the candidate
-    /// pairs of the sweep with the default piece length
-    /// ([`bulk::DEFAULT_MAX_PIECE`]), lexicographically.
+    /// pairs of the sweep with the checker's piece length
+    /// ([`Problem::max_piece`]), lexicographically. (A plan whose sweep is
+    /// refused even so — a horizon beyond 2^1023 s — gets every pair's
+    /// obligation instead, [`Problem::obligations_v1`].)
     pub fn obligations(&self) -> Vec<Obligation> {
-        self.obligations_for(&self.sweep(bulk::DEFAULT_MAX_PIECE))
+        match self.sweep(self.max_piece()) {
+            Ok(sweep) => self.obligations_for(&sweep),
+            Err(_) => self.obligations_v1(),
+        }
     }
 
     /// The obligations when `sweep` certifies the pairs in bulk: per-agent
@@ -109,15 +123,19 @@ impl<'a> Problem<'a> {
             s.agents.iter().map(|a| a.name.clone()).collect(),
         ));
         for &(i, j) in &sweep.candidates {
-            let (i, j) = (i as usize, j as usize);
-            let (a, b) = (&s.agents[i].name, &s.agents[j].name);
-            out.push(self.obligation(
-                Kind::Pair { a: i, b: j },
-                format!("pair/{a}/{b}"),
-                vec![a.clone(), b.clone()],
-            ));
+            out.push(self.pair_obligation(i as usize, j as usize));
         }
         out
+    }
+
+    /// `pair/<a>/<b>` for agents `i < j`.
+    fn pair_obligation(&self, i: usize, j: usize) -> Obligation {
+        let (a, b) = (&self.scenario.agents[i].name, &self.scenario.agents[j].name);
+        self.obligation(
+            Kind::Pair { a: i, b: j },
+            format!("pair/{a}/{b}"),
+            vec![a.clone(), b.clone()],
+        )
     }
 
     /// The obligations of a `tubecert-certificate/v1` certificate: the
@@ -128,12 +146,7 @@ impl<'a> Problem<'a> {
         let mut out = self.agent_obligations();
         for i in 0..s.agents.len() {
             for j in i + 1..s.agents.len() {
-                let (a, b) = (&s.agents[i].name, &s.agents[j].name);
-                out.push(self.obligation(
-                    Kind::Pair { a: i, b: j },
-                    format!("pair/{a}/{b}"),
-                    vec![a.clone(), b.clone()],
-                ));
+                out.push(self.pair_obligation(i, j));
             }
         }
         out

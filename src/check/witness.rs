@@ -132,7 +132,7 @@ pub fn verify_sweep(problem: &Problem<'_>, witness: &Witness) -> Result<Sweep, S
             "max_piece must be a positive finite number, found {max_piece}"
         ));
     }
-    let sweep = problem.sweep(*max_piece);
+    let sweep = problem.sweep(*max_piece)?;
     let again = sweep.witness(problem.scenario().agents.len());
     if again != *witness {
         let Witness::Sweep {
