@@ -216,3 +216,54 @@ proptest! {
         }
     }
 }
+
+/// A plan of long still segments over a long horizon: `check` lengthens its
+/// sweep's pieces to fit the piece limit and certifies; a witness that
+/// claims the default 2 s pieces (2^9 per 1,000 s segment, above the limit)
+/// is refused by `verify_sweep` with the counts named, before any piece is
+/// built.
+#[test]
+fn a_sweep_witness_beyond_the_piece_limit_is_refused() {
+    let h = 2_000_000.0;
+    let s = scenario(2, 2, h, 0.05, 0.02, "");
+    let segments = |x: f64| {
+        (0..2_000)
+            .map(|k| {
+                let t0 = 1000.0 * k as f64;
+                still(t0, t0 + 1000.0, &[x, 0.0], &[x + 0.5, 0.5])
+            })
+            .collect::<Vec<_>>()
+    };
+    let p = plan(
+        &s,
+        vec![tube("a0", segments(0.0)), tube("a1", segments(5.0))],
+    );
+    let report = check::check(&s, &p, &Settings::default()).unwrap();
+    let broad = report
+        .results
+        .iter()
+        .find(|r| r.obligation.id == check::bulk::ID)
+        .expect("pairs/broad");
+    let Verdict::Certified(
+        w @ Witness::Sweep {
+            max_piece, pieces, ..
+        },
+    ) = &broad.verdict
+    else {
+        panic!("pairs/broad not certified by a sweep: {:?}", broad.verdict)
+    };
+    assert_eq!((*max_piece, *pieces), (32.0, 4_000 * 32));
+    let pr = Problem::new(&s, &p).unwrap();
+    assert!(check::verify_sweep(&pr, w).is_ok());
+    let fine = Witness::Sweep {
+        max_piece: check::bulk::DEFAULT_MAX_PIECE,
+        pieces: 4_000 << 9,
+        candidates: 0,
+        pairs: 1,
+    };
+    let err = check::verify_sweep(&pr, &fine).unwrap_err();
+    assert!(
+        err.contains("2048000 pieces, above the sweep's limit of 128000"),
+        "{err}"
+    );
+}

@@ -40,9 +40,10 @@ pub const DEFAULT_MAX_PIECE: f64 = 2.0;
 
 /// Pieces per segment the sweep may cut a plan into, on average: with
 /// [`MIN_PIECE_LIMIT`] this keeps the sweep's memory linear in the plan's
-/// size ([`piece_limit`]). 16 is what the 10,000-agent benchmark uses
-/// (`examples/check_bench.rs`: 25 s segments in pieces of at most 2 s).
-pub const PIECES_PER_SEGMENT: u64 = 16;
+/// size ([`piece_limit`]). The 10,000-agent benchmark uses 16
+/// (`examples/check_bench.rs`: 25 s segments in pieces of at most 2 s, and
+/// its planted collisions' short segments); 32 leaves it room.
+pub const PIECES_PER_SEGMENT: u64 = 32;
 
 /// The piece limit of every plan, however few its segments: 2^16 pieces.
 pub const MIN_PIECE_LIMIT: u64 = 1 << 16;
@@ -425,7 +426,7 @@ mod tests {
     #[test]
     fn the_sweep_keeps_within_its_piece_limit() {
         // 5,000 still segments of 1,000 s: 2^9 pieces each at the default
-        // piece length, 2,560,000 in all, above the limit of 80,000
+        // piece length, 2,560,000 in all, above the limit of 160,000
         let segs: Vec<Segment> = (0..5_000)
             .map(|k| {
                 let t0 = 1000.0 * k as f64;
@@ -439,21 +440,21 @@ mod tests {
             .collect();
         let tube = Tube::new("a", segs).expect("tube");
         let rho = Interval::point(0.5);
-        assert_eq!(piece_limit(5_000), 80_000);
+        assert_eq!(piece_limit(5_000), 160_000);
         assert_eq!(piece_limit(3), MIN_PIECE_LIMIT);
         assert_eq!(piece_count(&[&tube], DEFAULT_MAX_PIECE), 5_000 << 9);
         let refused = piece_boxes(&[&tube], &[rho], DEFAULT_MAX_PIECE).unwrap_err();
         assert!(
-            refused.contains("2560000 pieces, above the sweep's limit of 80000"),
+            refused.contains("2560000 pieces, above the sweep's limit of 160000"),
             "{refused}"
         );
-        // the checker's piece length doubles until 2^4 pieces per segment
+        // the checker's piece length doubles until 2^5 pieces per segment
         let m = fitting_max_piece(&[&tube], DEFAULT_MAX_PIECE);
-        assert_eq!(m, DEFAULT_MAX_PIECE * 32.0);
-        assert_eq!(piece_count(&[&tube], m), 80_000);
+        assert_eq!(m, DEFAULT_MAX_PIECE * 16.0);
+        assert_eq!(piece_count(&[&tube], m), 160_000);
         assert_eq!(
             piece_boxes(&[&tube], &[rho], m).expect("fits").len(),
-            80_000
+            160_000
         );
         // a plan within the limit keeps the default
         let short = Tube::new(
