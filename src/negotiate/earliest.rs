@@ -180,6 +180,9 @@ struct Placing {
     order: Vec<usize>,
     rounds: Vec<Round>,
     passes: u32,
+    /// `order[..fixed]` are pinned (repair, [`place_around`]): routed from
+    /// the start, never planned again, never a blocker to move before.
+    fixed: usize,
 }
 
 /// Most levels of nested repairs ([`Placing::repair`]).
@@ -267,7 +270,7 @@ impl Placing {
         blockers: &[usize],
         depth: u32,
     ) -> bool {
-        let mut bs: Vec<usize> = self.order[..pos]
+        let mut bs: Vec<usize> = self.order[self.fixed..pos]
             .iter()
             .copied()
             .filter(|j| self.routed[*j] && blockers.contains(j))
@@ -329,15 +332,34 @@ fn pass(
     services: &Services,
     settings: &Settings,
 ) -> Pass {
+    pass_pinned(scenario, initial, order, 0, services, settings)
+}
+
+/// [`pass`] with the first `fixed` agents of `order` pinned: their tubes
+/// of `initial` stay as they are, every other agent plans around them, and
+/// no agent is moved before them.
+fn pass_pinned(
+    scenario: &Scenario,
+    initial: &[Tube],
+    order: Vec<usize>,
+    fixed: usize,
+    services: &Services,
+    settings: &Settings,
+) -> Pass {
     let n = initial.len();
     let name = |i: usize| scenario.agents[i].name.clone();
+    let mut routed = vec![false; n];
+    for &j in &order[..fixed] {
+        routed[j] = true;
+    }
     let mut st = Placing {
         tubes: initial.to_vec(),
         versions: vec![0u32; n],
-        routed: vec![false; n],
+        routed,
         order,
         rounds: Vec::new(),
         passes: 1,
+        fixed,
     };
     let mut promotions = vec![0u32; n];
     let mut restarts = 0usize;
@@ -345,7 +367,7 @@ fn pass(
     let mut unplaced: Vec<usize> = Vec::new();
     let mut stopped = false;
     let mut pairs = Pairs::new(scenario, services, false);
-    let mut pos = 0;
+    let mut pos = fixed;
     while pos < n {
         if settings.out_of_time() {
             stopped = true;
@@ -388,6 +410,7 @@ fn pass(
                     .blockers
                     .iter()
                     .filter_map(|b| st.order[..pos].iter().position(|x| x == b))
+                    .filter(|&p| p >= st.fixed)
                     .min();
                 round.collision = Some(Collision {
                     with: f.blockers.iter().map(|&j| name(j)).collect(),
@@ -435,6 +458,66 @@ fn pass(
         unplaced,
         stopped,
         passes: st.passes,
+    }
+}
+
+/// What [`place_around`] gave.
+pub struct Placed {
+    /// One tube per agent: the kept agents' as given, the others' routes
+    /// (an agent without one keeps its given tube).
+    pub tubes: Vec<Tube>,
+    /// The log of the pass.
+    pub rounds: Vec<Round>,
+    /// Agents without a route (in the order they failed).
+    pub unplaced: Vec<usize>,
+}
+
+/// Repair's pass (`plan --from`, [`super::repair`]): the `kept` agents'
+/// tubes of `given` are pinned first in the order, never moved and never
+/// moved before; the `rest` fly their routes around them and each other in
+/// the portfolio's orders of `rest` (the first that places everyone, else
+/// the one with the fewest unplaced). Needs [`Services::route`].
+pub fn place_around(
+    scenario: &Scenario,
+    given: &[Tube],
+    kept: &[usize],
+    rest: &[usize],
+    services: &Services,
+    settings: &Settings,
+) -> Placed {
+    let variants = settings.variants.max(1);
+    let batch = rayon::current_num_threads().max(1);
+    let mut best: Option<Pass> = None;
+    let mut k = 0;
+    while k < variants {
+        let ids: Vec<usize> = (k..(k + batch).min(variants)).collect();
+        let passes: Vec<Pass> = ids
+            .par_iter()
+            .map(|&v| {
+                let mut order = kept.to_vec();
+                order.extend(variant_order(scenario, rest, settings.order, v));
+                pass_pinned(scenario, given, order, kept.len(), services, settings)
+            })
+            .collect();
+        for p in passes {
+            if best
+                .as_ref()
+                .is_none_or(|b| p.unplaced.len() < b.unplaced.len())
+            {
+                best = Some(p);
+            }
+        }
+        let done = best.as_ref().is_some_and(|b| b.unplaced.is_empty());
+        if done || settings.out_of_time() {
+            break;
+        }
+        k += batch;
+    }
+    let p = best.expect("at least one variant ran");
+    Placed {
+        tubes: p.tubes,
+        rounds: p.rounds,
+        unplaced: p.unplaced,
     }
 }
 

@@ -49,6 +49,7 @@ pub mod earliest;
 pub mod moves;
 pub mod pairs;
 pub mod priority;
+pub mod repair;
 pub mod services;
 
 /// What a resolved negotiation guarantees, why it terminates, and the two

@@ -57,6 +57,44 @@ pub fn negotiate_with_progress(
     settings: &Settings,
     progress: Option<ProgressSink>,
 ) -> Outcome {
+    with_tubecert_services(
+        scenario,
+        synth_settings,
+        check_settings,
+        settings,
+        progress,
+        |services, early| run_method(scenario, initial, services, early, settings),
+    )
+}
+
+/// The negotiation of `settings.method` with `services` (`early`: the team
+/// is [`earliest_capable`]).
+pub(crate) fn run_method(
+    scenario: &Scenario,
+    initial: Vec<Tube>,
+    services: &Services,
+    early: bool,
+    settings: &Settings,
+) -> Outcome {
+    match settings.method {
+        Method::Paper => algorithm1::negotiate(scenario, initial, services, settings),
+        Method::Prioritized if early => earliest::plan(scenario, initial, services, settings),
+        Method::Prioritized => priority::prioritized(scenario, initial, services, settings),
+        Method::Degree => priority::by_degree(scenario, initial, services, settings),
+    }
+}
+
+/// The real services of [`negotiate_with_progress`], handed to `f` with
+/// whether the team is [`earliest_capable`] (also for repair,
+/// [`super::repair`]).
+pub fn with_tubecert_services<R>(
+    scenario: &Scenario,
+    synth_settings: &crate::synth::Settings,
+    check_settings: &crate::check::Settings,
+    settings: &Settings,
+    progress: Option<ProgressSink>,
+    f: impl FnOnce(&Services, bool) -> R,
+) -> R {
     use crate::synth::{self, Request, StartSpec, World};
     let world = World::new(scenario);
     let clearance = scenario.clearance;
@@ -255,10 +293,5 @@ pub fn negotiate_with_progress(
         broad_phase: Some(clearance),
         progress,
     };
-    match settings.method {
-        Method::Paper => algorithm1::negotiate(scenario, initial, &services, settings),
-        Method::Prioritized if early => earliest::plan(scenario, initial, &services, settings),
-        Method::Prioritized => priority::prioritized(scenario, initial, &services, settings),
-        Method::Degree => priority::by_degree(scenario, initial, &services, settings),
-    }
+    f(&services, early)
 }
