@@ -1,17 +1,51 @@
+//! Unit tests of the report, by section of the page (about 800 lines: they
+//! share the sample certificates and the balance and self-containment
+//! checks; the CLI and the signed certificates are tested in
+//! tests/report_cli.rs).
+
 use serde_json::{json, Value};
 
+use super::figures::{agent_marks, close_up, violation_window};
+use super::limits::MAX_REFUTED_FIGURES;
 use super::sample::{certificate, Sample};
 use super::*;
+
+/// The standing of a verified certificate with the verdict `cert` claims:
+/// the samples are unsigned, and these tests are about presentation (the
+/// standing itself is tested on signed certificates in tests/report_cli.rs).
+pub(super) fn as_claimed(cert: &str) -> Verification {
+    let verdict = serde_json::from_str::<Value>(cert)
+        .ok()
+        .and_then(|v| v.get("verdict").and_then(Value::as_str).map(str::to_string));
+    let standing = match verdict.as_deref() {
+        Some("certified") => Standing::Certified,
+        Some("refuted") => Standing::Refuted,
+        Some("falsified") => Standing::Falsified,
+        Some("conditions-fail") => Standing::ConditionsFail,
+        Some("inconclusive") => Standing::Inconclusive,
+        _ => return Verification::not_verified("a sample without a verdict"),
+    };
+    Verification {
+        standing,
+        reason: None,
+        code: None,
+        key_id: Some("sha256:sample".into()),
+        witnesses: Some("every obligation re-checked from its witness".into()),
+        policy: Some("no policy given".into()),
+    }
+}
 
 /// [`super::render_html`] of a certificate built as a value, given as its
 /// text (the report reads text).
 fn render_html(cert: &Value) -> Result<String, ReportError> {
-    super::render_html(&cert.to_string())
+    let text = cert.to_string();
+    super::render_html(&text, &as_claimed(&text))
 }
 
 /// [`super::render_markdown`] of a certificate built as a value.
 fn render_markdown(cert: &Value, options: &MarkdownOptions) -> Result<MarkdownReport, ReportError> {
-    super::render_markdown(&cert.to_string(), options)
+    let text = cert.to_string();
+    super::render_markdown(&text, &as_claimed(&text), options)
 }
 
 const SECTIONS: [&str; 9] = [
@@ -82,8 +116,10 @@ fn certified_2d_report_has_every_section_and_one_figure_per_plot() {
     for s in SECTIONS {
         assert!(html.contains(&format!("{s}</h2>")), "missing section {s}");
     }
-    // One arena projection and one tube figure per agent.
-    assert_eq!(svg_count(&html), 1 + 3);
+    // One arena projection, the closest approach (no arrival chart: the
+    // sample has no input bound, so no lower bound) and one tube figure per
+    // agent.
+    assert_eq!(svg_count(&html), 1 + 1 + 3);
     assert!(html.contains("id=\"fig-arena-xy\""));
     assert!(!html.contains("id=\"fig-arena-xz\""));
     for a in ["robot-1", "robot-2", "robot-3"] {
@@ -97,7 +133,7 @@ fn certified_2d_report_has_every_section_and_one_figure_per_plot() {
         "a certified report has no counterexample banner"
     );
     assert!(html.contains("verdict v-certified"));
-    assert!(html.contains("it verifies nothing"));
+    assert!(html.contains("data-standing=\"certified\""));
     assert_self_contained(&html);
     assert_balanced(&html);
 }
@@ -108,7 +144,7 @@ fn negotiation_table_shows_the_freeze() {
     // robot-2 froze at t_f = 30 against robot-1 over [38, 44] and became v1.
     assert!(html.contains("<td>robot-2</td><td>robot-1 v0, robot-3 v0</td><td>with robot-1</td><td>robot-2 v1</td><td>[38, 44]</td><td>30</td>"), "{}", &html[html.find("id=\"negotiation\"").unwrap()..][..1500]);
     // The freeze window is labelled in the arena.
-    assert!(html.contains("freeze t_f=30"));
+    assert!(html.contains("freeze t_f = 30"));
 }
 
 #[test]
@@ -116,12 +152,16 @@ fn three_d_report_has_xy_and_xz_projections() {
     let html = render_html(&certificate(Sample::Certified3d)).expect("renders");
     assert!(html.contains("id=\"fig-arena-xy\""));
     assert!(html.contains("id=\"fig-arena-xz\""));
-    assert_eq!(svg_count(&html), 2 + 3);
+    assert_eq!(
+        svg_count(&html),
+        2 + 1 + 3,
+        "projections, closest approach, tubes"
+    );
     // Three panels (x, y, z) per tube figure: the z axis label appears.
     let tube = &html[html.find("id=\"fig-tube-drone-1\"").expect("tube figure")..];
     let tube = &tube[..tube.find("</figure>").expect("closed")];
     assert_eq!(tube.matches(">\nγ_L\n</text>").count(), 1, "one legend");
-    assert!(tube.contains(">\nz\n</text>"), "a z panel");
+    assert!(tube.contains(">\nz [m]\n</text>"), "a z panel");
     assert_balanced(&html);
     assert_self_contained(&html);
 }
@@ -149,13 +189,13 @@ fn refuted_certificate_opens_with_the_counterexample() {
         "{b}"
     );
     assert!(
-        b.contains("Falsified: agent robot-2</b> left its tube at t = <b>62</b> s (margin -2e-2)"),
+        b.contains("Falsified: agent robot-2</b> left its tube at t = <b>62</b> s (margin -0.02)"),
         "{b}"
     );
     assert!(html.contains("verdict v-refuted"));
-    // Arena + the refuted pair's close-up + 3 tubes + the falsification
-    // counterexample against its tube.
-    assert_eq!(svg_count(&html), 1 + 1 + 3 + 1);
+    // Arena + the refuted pair's close-up + the closest approach + 3 tubes +
+    // the falsification counterexample against its tube.
+    assert_eq!(svg_count(&html), 1 + 1 + 1 + 3 + 1);
     assert!(html.contains("id=\"fig-cex-1\""));
     assert!(html.contains("id=\"fig-refuted-1\""));
     assert!(html.contains("Negotiation failed:"));
@@ -172,7 +212,11 @@ fn large_team_report_summarises_and_stays_small() {
     assert_eq!(n_obligations, 300 * 4 + 300 * 299 / 2);
     let html = render_html(&cert).expect("renders");
     assert!(html.len() < 3_000_000, "report is {} bytes", html.len());
-    assert_eq!(svg_count(&html), 1 + MAX_TUBE_FIGURES);
+    assert_eq!(
+        svg_count(&html),
+        1 + 1 + MAX_TUBE_FIGURES,
+        "arena, closest approach, tubes"
+    );
     assert!(html.contains(&format!(
         "Tubes over time are drawn for {MAX_TUBE_FIGURES} of 300 agents"
     )));
@@ -189,22 +233,23 @@ fn large_team_report_summarises_and_stays_small() {
 }
 
 #[test]
-fn markdown_summary_links_figure_files() {
+fn markdown_summary_shows_figures_from_a_base_url() {
     let opts = MarkdownOptions {
         figure_stem: "REPORT".into(),
         html_link: None,
+        figure_base_url: Some("https://example.org/artifacts/".into()),
     };
     let md = render_markdown(&certificate(Sample::Refuted2d), &opts).expect("renders");
     let t = &md.text;
     assert!(
-        t.starts_with("## ❌ tubecert: sample-robots-2d is **refuted**"),
+        t.starts_with("## ❌ VERIFIED: REFUTED · tubecert: sample-robots-2d"),
         "{t}"
     );
     assert!(t.contains("| 24 | 22 | 1 | 1 |"), "{t}");
     assert!(t.contains("| pair/robot-1/robot-2 | refuted | 40 |"), "{t}");
-    // Margins in scientific notation (never rounded to 0).
+    // Margins with four significant digits (never rounded to 0).
     assert!(
-        t.contains("agent robot-2 left its tube at t = 62 s (margin -2e-2)"),
+        t.contains("agent robot-2 left its tube at t = 62 s (margin -0.02)"),
         "{t}"
     );
     assert!(t.contains("### What this certificate proves"), "{t}");
@@ -215,7 +260,7 @@ fn markdown_summary_links_figure_files() {
     );
     assert!(t.contains("evidence only"), "{t}");
     assert!(
-        t.contains("| robot-2 | -2e-2 | 1 |"),
+        t.contains("| robot-2 | -0.02 | 1 |"),
         "worst margin first: {t}"
     );
     let cert = certificate(Sample::Refuted2d);
@@ -227,28 +272,52 @@ fn markdown_summary_links_figure_files() {
         [
             "REPORT-arena-xy.svg",
             "REPORT-refuted-1.svg",
+            "REPORT-closest.svg",
             "REPORT-cex-1.svg"
         ]
     );
     for n in names {
-        assert!(t.contains(&format!("]({n})")), "{n} is linked");
+        assert!(
+            t.contains(&format!("](https://example.org/artifacts/{n})")),
+            "{n} is shown from the base address"
+        );
     }
     assert!(md.figures[0].svg.starts_with("<svg"));
-    assert!(t.lines().count() < 60, "short enough for a comment");
+    assert!(
+        // The closest approach and the plan-quality tables (issue 28: the
+        // tables carry the content) made it longer than the 60 lines of old.
+        t.lines().count() < 80,
+        "short enough for a comment: {} lines\n{t}",
+        t.lines().count()
+    );
 }
 
 #[test]
 fn markdown_summary_can_link_the_html_report() {
     let opts = MarkdownOptions {
         figure_stem: String::new(),
-        html_link: Some("report.html".into()),
+        html_link: Some("https://ci.example/report.html".into()),
+        figure_base_url: None,
     };
     let md = render_markdown(&certificate(Sample::Certified3d), &opts).expect("renders");
     assert!(md.figures.is_empty());
-    assert!(md.text.contains("](report.html#fig-arena-xy)"));
-    assert!(md.text.contains("](report.html#fig-arena-xz)"));
-    assert!(md.text.contains("is **certified**"));
+    assert!(md
+        .text
+        .contains("](https://ci.example/report.html#fig-arena-xy)"));
+    assert!(md
+        .text
+        .contains("](https://ci.example/report.html#fig-arena-xz)"));
+    assert!(md.text.contains("VERIFIED: CERTIFIED"));
     assert!(!md.text.contains("### Failing obligations"));
+}
+
+#[test]
+fn markdown_without_an_address_links_no_figure() {
+    let md = render_markdown(&certificate(Sample::Refuted2d), &MarkdownOptions::default())
+        .expect("renders");
+    assert!(md.figures.is_empty());
+    assert!(!md.text.contains("]("), "no link: {}", md.text);
+    assert!(md.text.contains("are in the HTML report"), "{}", md.text);
 }
 
 #[test]
@@ -276,7 +345,7 @@ fn plan_with_an_unknown_negotiation_field_still_draws_the_tubes() {
     let mut cert = certificate(Sample::Certified2d);
     cert["plan"]["content"]["negotiation"]["rounds"][0]["future_field"] = json!(1);
     let html = render_html(&cert).expect("renders");
-    assert_eq!(svg_count(&html), 1 + 3);
+    assert_eq!(svg_count(&html), 1 + 1 + 3);
     assert!(
         html.contains("[38, 44]"),
         "the lenient log reader still lists the collision"
@@ -330,7 +399,7 @@ fn falsification_counterexample_without_trace_shows_its_values() {
 
 #[test]
 fn side_condition_with_a_bad_status_is_detected() {
-    use super::html::bad_status;
+    use super::view::bad_status;
     assert!(bad_status(&json!({"input": {"status": "violated"}})));
     assert!(!bad_status(
         &json!({"input": {"status": "ok"}, "sampling": null})
@@ -350,7 +419,7 @@ fn falsified_certificate_shows_the_agent_and_margin_in_the_banner() {
     let banner = html.find("class=\"banner\"").expect("a banner");
     assert!(banner < html.find("id=\"summary\"").expect("summary"));
     assert!(html.contains(
-        "Falsified: agent robot-3</b> left its tube at t = <b>12.5</b> s (margin -3e-2)"
+        "Falsified: agent robot-3</b> left its tube at t = <b>12.5</b> s (margin -0.03)"
     ));
     // No state recorded: the figure shows the tube with the instant marked,
     // and the values are listed.
@@ -552,23 +621,26 @@ fn odd_shaped_members_are_lenient() {
 fn text_that_is_not_strict_json_is_an_error() {
     for bad in ["", "not json", "{\"a\": 1", "{\"a\":1,\"a\":2}", "[1] [2]"] {
         assert!(
-            matches!(super::render_html(bad), Err(ReportError::Json(_))),
+            matches!(
+                super::render_html(bad, &as_claimed(bad)),
+                Err(ReportError::Json(_))
+            ),
             "{bad:?}"
         );
         assert!(
             matches!(
-                super::render_markdown(bad, &MarkdownOptions::default()),
+                super::render_markdown(bad, &as_claimed(bad), &MarkdownOptions::default()),
                 Err(ReportError::Json(_))
             ),
             "{bad:?}"
         );
     }
     assert!(matches!(
-        super::render_html(" [1, 2] "),
+        super::render_html(" [1, 2] ", &as_claimed(" [1, 2] ")),
         Err(ReportError::NotACertificate(_))
     ));
     assert!(matches!(
-        super::render_html("\"tubecert-certificate/v2\""),
+        super::render_html("\"tubecert-certificate/v2\"", &as_claimed("")),
         Err(ReportError::NotACertificate(_))
     ));
 }
@@ -609,7 +681,7 @@ fn many_obligations_are_counted_and_listed_up_to_the_limit() {
     distinct.sort_by(f64::total_cmp);
     distinct.dedup();
     assert_eq!(distinct.len(), events.len());
-    let html = super::render_html(&text).expect("renders");
+    let html = super::render_html(&text, &as_claimed(&text)).expect("renders");
     assert!(html.contains(&format!(
         "<tr><td>extra</td><td>{}</td><td>{}</td><td>{}</td></tr>",
         n / 3,
