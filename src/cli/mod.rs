@@ -20,6 +20,7 @@ mod import;
 mod keygen;
 mod keysource;
 mod plan;
+mod repair;
 mod report;
 mod schema;
 mod validate;

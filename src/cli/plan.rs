@@ -114,6 +114,12 @@ pub struct Args {
     /// written, marked unresolved (exit 3) if conflicts are left.
     #[arg(long, value_name = "SECONDS")]
     pub time_limit: Option<f64>,
+    /// Repair this plan (an imported or earlier one) instead of planning
+    /// from scratch: tubes in no refuted or inconclusive obligation are kept
+    /// byte for byte, the other agents are planned again around them
+    /// (`tubecert plan S --from PLAN.json -o REPAIRED.json`).
+    #[arg(long, value_name = "PLAN.json", conflicts_with = "no_negotiate")]
+    pub from: Option<PathBuf>,
     /// Threads (default: all cores); the plan is the same for every count.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1024))]
     pub threads: Option<u64>,
@@ -154,6 +160,9 @@ fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
     // written or would replace an input.
     let mut outputs = Outputs::new();
     outputs.input("the scenario", &args.scenario);
+    if let Some(from) = &args.from {
+        outputs.input("the plan (--from)", from);
+    }
     outputs.claim("the plan (-o)", &args.output)?;
     let settings = Settings {
         degree: args.degree as usize,
@@ -185,6 +194,9 @@ fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
         finish_by,
         ..negotiate::Settings::default()
     });
+    if let (Some(from), Some(nsettings)) = (&args.from, &nsettings) {
+        return super::repair::run(&args, &scenario, from, &settings, nsettings, clock);
+    }
     let mut rows = Vec::new();
     let mut report = |results: &crate::pipeline::Synthesized| {
         for (agent, r) in scenario.agents.iter().zip(results) {

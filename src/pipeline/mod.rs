@@ -16,5 +16,6 @@
 pub mod certify;
 pub mod demo;
 pub mod plan;
+pub mod repair;
 
 pub use plan::{plan_scenario, plan_steps, plan_steps_with_progress, Planned, Synthesized};

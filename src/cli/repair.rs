@@ -1,0 +1,167 @@
+//! `tubecert plan S --from PLAN.json -o REPAIRED.json`: repair a given plan
+//! (an imported one, or an earlier plan) instead of planning from scratch
+//! ([`crate::pipeline::repair`]). The tubes in no refuted or inconclusive
+//! obligation are kept byte for byte; the other agents are planned again
+//! around them; the result is checked. Prints (or, with `--format json`,
+//! reports in the summary's `repair` member) which agents were kept, which
+//! were re-planned and which of those joined because they were in the way.
+//!
+//! Exit 0 when the repaired plan is certified, 1 when it is refuted or the
+//! negotiation failed (the agents named), 3 when it is inconclusive or the
+//! time limit stopped it, 2 for bad input (the `--from` file named, with the
+//! field).
+
+use std::path::Path;
+use std::time::Instant;
+
+use super::plan::{negotiation_table, Args};
+use super::{Exit, Format};
+use crate::check::{Overall, Verdict};
+use crate::negotiate;
+use crate::plan::{NegotiationStatus, Plan};
+use crate::scenario::Scenario;
+use crate::synth::Settings;
+use crate::term::{errln, out, outln};
+
+/// Runs the repair of `from` (see the module doc); the outputs are claimed.
+pub(super) fn run(
+    args: &Args,
+    scenario: &Scenario,
+    from: &Path,
+    settings: &Settings,
+    nsettings: &negotiate::Settings,
+    clock: Instant,
+) -> anyhow::Result<Exit> {
+    let given = match Plan::load_for(from, scenario.agents.len()) {
+        Ok(p) => p,
+        Err(e) => {
+            errln!("tubecert: {}: {e}", from.display());
+            return Ok(Exit::BadInput);
+        }
+    };
+    let result = {
+        let progress = crate::progress::Progress::start("plan", !args.quiet);
+        progress.phase("repairing", Some(scenario.agents.len() as u64), "agent");
+        let sink = |p: &negotiate::Progress| {
+            let note = format!(
+                "{} left ({})",
+                crate::words::count(p.conflicts as u64, "conflict"),
+                p.stage
+            );
+            progress.stand(p.placed as u64, p.agents as u64, &note);
+        };
+        crate::pipeline::repair::repair_plan(scenario, &given, settings, nsettings, Some(&sink))
+    };
+    let repair = match result {
+        Ok(r) => r,
+        Err(e) => {
+            errln!("tubecert: {}: {e}", from.display());
+            return Ok(Exit::BadInput);
+        }
+    };
+    crate::output::write(&args.output, repair.plan.to_json_string())?;
+    let quality = crate::quality::Quality::of(scenario, &repair.plan);
+    let (kept, replanned, widened) = (
+        repair.kept(scenario),
+        repair.replanned(scenario),
+        repair.widened(scenario),
+    );
+    let overall = repair.after.overall();
+    let status = repair.repaired.as_ref().map(|r| r.log.status);
+    let left: Vec<String> = {
+        let mut v: Vec<String> = repair
+            .after
+            .results
+            .iter()
+            .filter(|r| !matches!(r.verdict, Verdict::Certified(_)))
+            .flat_map(|r| r.obligation.agents.iter().cloned())
+            .collect();
+        v.sort();
+        v.dedup();
+        v
+    };
+    let overall_name = match overall {
+        Overall::Certified => "certified",
+        Overall::Refuted => "refuted",
+        Overall::Inconclusive => "inconclusive",
+    };
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    match args.format {
+        Format::Human => {
+            if !args.quiet {
+                outln!(
+                    "repair of {}: {} not certified{}",
+                    from.display(),
+                    crate::words::count(repair.doubted.len() as u64, "obligation"),
+                    if repair.doubted.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({})", repair.doubted.join(", "))
+                    }
+                );
+                if !repair.missing.is_empty() {
+                    outln!("  without a tube: {}", repair.missing.join(", "));
+                }
+                outln!("  kept ({}): {}", kept.len(), list(&kept));
+                outln!("  re-planned ({}): {}", replanned.len(), list(&replanned));
+                if !widened.is_empty() {
+                    outln!(
+                        "  of them in the way of the doubted agents, not asked for ({}): {}",
+                        widened.len(),
+                        list(&widened)
+                    );
+                }
+                if let Some(r) = &repair.repaired {
+                    out!("{}", negotiation_table(&r.log));
+                }
+                outln!("{}", quality.summary_line());
+                outln!(
+                    "{}: {} agents {} in {:.1} ms, check {overall_name} -> {}",
+                    scenario.name,
+                    scenario.agents.len(),
+                    if repair.repaired.is_some() {
+                        "repaired"
+                    } else {
+                        "already certified, plan unchanged"
+                    },
+                    clock.elapsed().as_secs_f64() * 1e3,
+                    args.output.display()
+                );
+            }
+            if overall != Overall::Certified {
+                errln!(
+                    "tubecert: the repaired plan is {overall_name}: agents {}",
+                    list(&left)
+                );
+            }
+        }
+        Format::Json => {
+            let doc = serde_json::json!({
+                "format": "tubecert-plan-summary/v1",
+                "scenario": scenario.name, "feasible": true,
+                "plan": args.output.display().to_string(),
+                "negotiation": repair.plan.negotiation, "agents": [],
+                "quality": quality,
+                "millis": clock.elapsed().as_secs_f64() * 1e3,
+                "repair": {
+                    "from": from.display().to_string(),
+                    "doubted": repair.doubted, "missing": repair.missing,
+                    "kept": kept, "replanned": replanned, "widened": widened,
+                    "check": overall_name, "left": left,
+                },
+            });
+            println!("{}", serde_json::to_string_pretty(&doc)?);
+        }
+    }
+    Ok(match (overall, status) {
+        (Overall::Certified, _) => Exit::Ok,
+        (_, Some(NegotiationStatus::Failed)) | (Overall::Refuted, _) => Exit::Failed,
+        _ => Exit::Inconclusive,
+    })
+}
