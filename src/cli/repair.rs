@@ -59,7 +59,7 @@ pub(super) fn run(
             return Ok(Exit::BadInput);
         }
     };
-    crate::output::write(&args.output, repair.plan.to_json_string())?;
+    write_repaired(&repair, &given, from, scenario, &args.output)?;
     let quality = crate::quality::Quality::of(scenario, &repair.plan);
     let (kept, replanned, widened) = (
         repair.kept(scenario),
@@ -164,4 +164,44 @@ pub(super) fn run(
         (_, Some(NegotiationStatus::Failed)) | (Overall::Refuted, _) => Exit::Failed,
         _ => Exit::Inconclusive,
     })
+}
+
+/// Writes the repaired plan: a plan that came back unchanged as the very
+/// bytes read (when they still read as it); otherwise in the layout of the
+/// given file (one segment a line, as `import` writes, or indented, as
+/// `plan` writes), so that the kept tubes' text is the given text.
+fn write_repaired(
+    repair: &crate::pipeline::repair::Repair,
+    given: &Plan,
+    from: &Path,
+    scenario: &Scenario,
+    output: &Path,
+) -> anyhow::Result<()> {
+    let limit = crate::plan::max_plan_bytes(scenario.agents.len()) as u64;
+    let bytes = crate::input::read_bytes(from, limit).ok();
+    if repair.repaired.is_none() {
+        // Only bytes that read as the plan that was checked.
+        let same = bytes.as_deref().filter(|b| {
+            std::str::from_utf8(b)
+                .ok()
+                .and_then(|t| Plan::from_json_str(t).ok())
+                .is_some_and(|p| p == *given)
+        });
+        if let Some(b) = same {
+            crate::output::write(output, b)?;
+            return Ok(());
+        }
+    }
+    let mark: &[u8] = b"{\"lower\":";
+    let one_a_line = bytes
+        .as_deref()
+        .is_some_and(|b| b.windows(mark.len()).any(|w| w == mark));
+    if one_a_line {
+        crate::output::write_with(output, |w| {
+            crate::import::write_json(&repair.plan, w).map(|_| ())
+        })?;
+    } else {
+        crate::output::write(output, repair.plan.to_json_string())?;
+    }
+    Ok(())
 }

@@ -1,0 +1,368 @@
+//! `tubecert plan S --from PLAN.json -o REPAIRED.json` (issue 29, repair),
+//! with planted answers.
+//!
+//! The planted team: `N − 1` robots in lanes 2 m apart (`lane-k` on
+//! `y = 1.5 + 2k`, from `x = 1` to `9` over `[0, 8]` s) and one intruder
+//! running the other way 0.15 m above lane 2 (`y = 5.65`, from `9` to `1`).
+//! With radius 0.1 and tolerance 0.05 the intruder's tube and lane 2's are
+//! 0.05 m apart in `y` at `t = 4` (closer than the 0.2 m of the two radii):
+//! exactly the pair `lane-2`/`intruder` is refuted; every other lane is 2 m
+//! from its neighbours and ≥ 1.85 m from the intruder, certified.
+
+mod import_common;
+
+use import_common::{dir, temp_dir, tubecert};
+use std::path::{Path, PathBuf};
+
+const LANES: usize = 5;
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn lane_y(k: usize) -> f64 {
+    1.5 + 2.0 * k as f64
+}
+
+/// The planted scenario (see the module doc), written to `dir`.
+fn scenario(dir: &Path) -> PathBuf {
+    let mut t = String::from(
+        r#"format = "tubecert-scenario/v1"
+name = "repair-lanes"
+dimension = 2
+horizon = 12.0
+
+[arena]
+lo = [0.0, 0.0]
+hi = [10.0, 11.0]
+
+[defaults]
+deadline = 12.0
+radius = 0.1
+disturbance = 0.0
+min_width = 0.01
+max_width = 0.5
+dynamics = { model = "single_integrator", gain_min = 1.0, gain_max = 1.0 }
+controller = { gain = 1.0 }
+input_bound = 2.0
+"#,
+    );
+    let mut agent = |name: &str, from: [f64; 2], to: [f64; 2]| {
+        let b = |c: [f64; 2]| {
+            format!(
+                "{{ lo = [{:?}, {:?}], hi = [{:?}, {:?}] }}",
+                c[0] - 0.25,
+                c[1] - 0.25,
+                c[0] + 0.25,
+                c[1] + 0.25
+            )
+        };
+        t.push_str(&format!(
+            "\n[[agents]]\nname = \"{name}\"\nstart = {}\ntarget = {}\n",
+            b(from),
+            b(to)
+        ));
+    };
+    for k in 0..LANES {
+        agent(&format!("lane-{k}"), [1.0, lane_y(k)], [9.0, lane_y(k)]);
+    }
+    agent("intruder", [9.0, lane_y(2) + 0.15], [1.0, lane_y(2) + 0.15]);
+    let p = dir.join("repair-lanes.toml");
+    std::fs::write(&p, t).unwrap();
+    p
+}
+
+/// The trajectories: every robot straight at 1 m/s, samples every 0.5 s.
+fn trajectories(dir: &Path) -> PathBuf {
+    let mut csv = String::from("agent,t,x,y\n");
+    for i in 0..=16 {
+        let t = 0.5 * i as f64;
+        for k in 0..LANES {
+            csv.push_str(&format!("lane-{k},{t:?},{:?},{:?}\n", 1.0 + t, lane_y(k)));
+        }
+        csv.push_str(&format!(
+            "intruder,{t:?},{:?},{:?}\n",
+            9.0 - t,
+            lane_y(2) + 0.15
+        ));
+    }
+    let p = dir.join("repair-lanes.csv");
+    std::fs::write(&p, csv).unwrap();
+    p
+}
+
+/// The imported plan of the planted team.
+fn imported(dir: &Path) -> (PathBuf, PathBuf) {
+    let sc = scenario(dir);
+    let csv = trajectories(dir);
+    let plan = dir.join("imported.json");
+    let (rc, _, err) = tubecert(&[
+        "import",
+        s(&csv),
+        "--scenario",
+        s(&sc),
+        "--tolerance",
+        "0.05",
+        "-o",
+        s(&plan),
+        "--quiet",
+    ]);
+    assert_eq!(rc, 0, "{err}");
+    (sc, plan)
+}
+
+/// Each tube of a plan file, by agent, as its JSON text (numbers in
+/// shortest round-trip form: equal text is equal bits).
+fn tubes(plan: &Path) -> std::collections::BTreeMap<String, String> {
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(plan).unwrap()).unwrap();
+    v["tubes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| {
+            (
+                t["agent"].as_str().unwrap().to_string(),
+                serde_json::to_string(t).unwrap(),
+            )
+        })
+        .collect()
+}
+
+fn check(sc: &Path, plan: &Path) -> (i32, String) {
+    let (rc, out, err) = tubecert(&["check", s(sc), s(plan)]);
+    (rc, out + &err)
+}
+
+#[test]
+fn one_refuted_pair_among_n_keeps_the_others_byte_identical_and_certifies() {
+    let d = temp_dir("repair-pair");
+    let (sc, plan) = imported(&d);
+    let (rc, out) = check(&sc, &plan);
+    assert_eq!(rc, 1, "{out}");
+    let refuted: Vec<&str> = out.lines().filter(|l| l.starts_with("REFUTED")).collect();
+    assert_eq!(refuted.len(), 1, "{out}");
+    assert!(
+        refuted[0].starts_with("REFUTED pair/lane-2/intruder"),
+        "{out}"
+    );
+
+    let repaired = d.join("repaired.json");
+    let (rc, out, err) = tubecert(&[
+        "plan",
+        s(&sc),
+        "--from",
+        s(&plan),
+        "-o",
+        s(&repaired),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(rc, 0, "{out}{err}");
+    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let r = &summary["repair"];
+    let names = |k: &str| -> Vec<String> {
+        r[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(names("replanned"), ["lane-2", "intruder"]);
+    assert_eq!(names("kept"), ["lane-0", "lane-1", "lane-3", "lane-4"]);
+    assert!(names("widened").is_empty());
+    assert_eq!(r["check"], "certified");
+
+    let (before, after) = (tubes(&plan), tubes(&repaired));
+    for k in [0, 1, 3, 4] {
+        let a = format!("lane-{k}");
+        assert_eq!(before[&a], after[&a], "{a} was not kept byte for byte");
+    }
+    for a in ["lane-2", "intruder"] {
+        assert_ne!(before[a], after[a], "{a} was not planned again");
+    }
+    // The kept tubes' text is the imported text (same layout as the input).
+    let text = std::fs::read_to_string(&repaired).unwrap();
+    let input = std::fs::read_to_string(&plan).unwrap();
+    for line in input.lines().filter(|l| l.contains("\"lower\"")) {
+        let in_kept = ["lane-0", "lane-1", "lane-3", "lane-4"]
+            .iter()
+            .any(|a| before[*a].contains(line.trim().trim_end_matches(',')));
+        if in_kept {
+            assert!(text.contains(line.trim()), "segment text changed: {line}");
+        }
+    }
+    let (rc, out) = check(&sc, &repaired);
+    assert_eq!(rc, 0, "{out}");
+
+    // The human summary names both sets.
+    let (rc, out, err) = tubecert(&["plan", s(&sc), "--from", s(&plan), "-o", s(&repaired)]);
+    assert_eq!(rc, 0, "{err}");
+    assert!(
+        out.contains("kept (4): lane-0, lane-1, lane-3, lane-4"),
+        "{out}"
+    );
+    assert!(out.contains("re-planned (2): lane-2, intruder"), "{out}");
+}
+
+#[test]
+fn a_certified_plan_comes_back_unchanged() {
+    let d = temp_dir("repair-certified");
+    // The clear lanes (no contact), as import writes them, and a plan by
+    // `plan` (indented layout): both come back byte for byte.
+    let lanes = dir().join("lanes-2d.toml");
+    let clear = d.join("clear.json");
+    let (rc, _, err) = tubecert(&[
+        "import",
+        "lanes-2d-clear.csv",
+        "--scenario",
+        "lanes-2d.toml",
+        "--tolerance",
+        "0.05",
+        "-o",
+        s(&clear),
+        "--quiet",
+    ]);
+    assert_eq!(rc, 0, "{err}");
+    let planned = d.join("planned.json");
+    let (rc, _, err) = tubecert(&["plan", "lanes-2d.toml", "-o", s(&planned), "--quiet"]);
+    assert_eq!(rc, 0, "{err}");
+    for given in [&clear, &planned] {
+        assert_eq!(check(&lanes, given).0, 0);
+        let out = d.join("again.json");
+        let (rc, text, err) = tubecert(&[
+            "plan",
+            s(&lanes),
+            "--from",
+            s(given),
+            "-o",
+            s(&out),
+            "--format",
+            "json",
+        ]);
+        assert_eq!(rc, 0, "{err}");
+        let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(summary["repair"]["replanned"], serde_json::json!([]));
+        assert_eq!(
+            summary["repair"]["kept"],
+            serde_json::json!(["west", "east"])
+        );
+        assert_eq!(
+            std::fs::read(given).unwrap(),
+            std::fs::read(&out).unwrap(),
+            "{} did not come back unchanged",
+            given.display()
+        );
+    }
+}
+
+#[test]
+fn an_agent_without_a_tube_is_planned_again_and_the_rest_kept() {
+    let d = temp_dir("repair-missing");
+    let (sc, plan) = imported(&d);
+    // Drop lane-4's tube and the intruder's contact: lane-4 is planned
+    // again, lane-2/intruder as before, lanes 0, 1, 3 kept.
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    v["tubes"]
+        .as_array_mut()
+        .unwrap()
+        .retain(|t| t["agent"] != "lane-4");
+    let partial = d.join("partial.json");
+    std::fs::write(&partial, serde_json::to_string(&v).unwrap()).unwrap();
+    let out = d.join("repaired.json");
+    let (rc, text, err) = tubecert(&[
+        "plan",
+        s(&sc),
+        "--from",
+        s(&partial),
+        "-o",
+        s(&out),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(rc, 0, "{err}");
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(summary["repair"]["missing"], serde_json::json!(["lane-4"]));
+    assert_eq!(
+        summary["repair"]["kept"],
+        serde_json::json!(["lane-0", "lane-1", "lane-3"])
+    );
+    let (before, after) = (tubes(&plan), tubes(&out));
+    for a in ["lane-0", "lane-1", "lane-3"] {
+        assert_eq!(before[a], after[a]);
+    }
+    assert!(after.contains_key("lane-4"));
+    assert_eq!(check(&sc, &out).0, 0);
+}
+
+#[test]
+fn bad_from_input_exits_2_naming_the_file_and_the_field() {
+    let d = temp_dir("repair-bad");
+    let (sc, plan) = imported(&d);
+    let out = d.join("out.json");
+    let run = |from: &Path| {
+        let (rc, _, err) = tubecert(&["plan", s(&sc), "--from", s(from), "-o", s(&out)]);
+        (rc, err)
+    };
+    // Missing file.
+    let missing = d.join("no-such-plan.json");
+    let (rc, err) = run(&missing);
+    assert_eq!(rc, 2, "{err}");
+    assert!(err.contains("no-such-plan.json"), "{err}");
+    // A plan of another scenario (the lanes of scenarios/import/).
+    let other = d.join("other.json");
+    let (rc, _, e) = tubecert(&[
+        "import",
+        "lanes-2d-clear.csv",
+        "--scenario",
+        "lanes-2d.toml",
+        "--tolerance",
+        "0.05",
+        "-o",
+        s(&other),
+        "--quiet",
+    ]);
+    assert_eq!(rc, 0, "{e}");
+    let (rc, err) = run(&other);
+    assert_eq!(rc, 2, "{err}");
+    assert!(
+        err.contains("other.json") && err.contains("scenario"),
+        "{err}"
+    );
+    // The same scenario name, another hash.
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    v["scenario_sha256"] = serde_json::json!("0".repeat(64));
+    let hashed = d.join("hashed.json");
+    std::fs::write(&hashed, serde_json::to_string(&v).unwrap()).unwrap();
+    let (rc, err) = run(&hashed);
+    assert_eq!(rc, 2, "{err}");
+    assert!(err.contains("hashed.json: scenario_sha256"), "{err}");
+    // A tube of an agent the scenario does not have.
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("scenario_sha256");
+    v["tubes"][1]["agent"] = serde_json::json!("ghost");
+    let ghost = d.join("ghost.json");
+    std::fs::write(&ghost, serde_json::to_string(&v).unwrap()).unwrap();
+    let (rc, err) = run(&ghost);
+    assert_eq!(rc, 2, "{err}");
+    assert!(err.contains("ghost.json: tubes[1].agent"), "{err}");
+    // Malformed: truncated JSON, a segment field of the wrong type.
+    let text = std::fs::read_to_string(&plan).unwrap();
+    let cut = d.join("cut.json");
+    std::fs::write(&cut, &text[..text.len() / 2]).unwrap();
+    let (rc, err) = run(&cut);
+    assert_eq!(rc, 2, "{err}");
+    assert!(err.contains("cut.json"), "{err}");
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["tubes"][0]["segments"][0]["t0"] = serde_json::json!("zero");
+    let typed = d.join("typed.json");
+    std::fs::write(&typed, serde_json::to_string(&v).unwrap()).unwrap();
+    let (rc, err) = run(&typed);
+    assert_eq!(rc, 2, "{err}");
+    assert!(err.contains("typed.json: tubes[0].segments[0].t0"), "{err}");
+    // Nothing was written by any of them.
+    assert!(!out.exists());
+}
