@@ -195,6 +195,12 @@ fn plan_import_and_gen_never_write_over_their_inputs() {
         &["plan", s(&f.scenario), "-o", s(&f.scenario)],
         "the scenario",
     );
+    // Repair: the plan it starts from is an input too.
+    refused(
+        &f,
+        &["plan", s(&f.scenario), "--from", s(&f.plan), "-o", s(&f.plan)],
+        "the plan (--from)",
+    );
     refused(&f, &["gen", "-o", s(&f.key)], "holds a secret key");
     let tubes = f.dir.join("tubes.json");
     let root = env!("CARGO_MANIFEST_DIR");
