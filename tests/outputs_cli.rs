@@ -198,7 +198,14 @@ fn plan_import_and_gen_never_write_over_their_inputs() {
     // Repair: the plan it starts from is an input too.
     refused(
         &f,
-        &["plan", s(&f.scenario), "--from", s(&f.plan), "-o", s(&f.plan)],
+        &[
+            "plan",
+            s(&f.scenario),
+            "--from",
+            s(&f.plan),
+            "-o",
+            s(&f.plan),
+        ],
         "the plan (--from)",
     );
     refused(&f, &["gen", "-o", s(&f.key)], "holds a secret key");

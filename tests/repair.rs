@@ -366,3 +366,134 @@ fn bad_from_input_exits_2_naming_the_file_and_the_field() {
     // Nothing was written by any of them.
     assert!(!out.exists());
 }
+
+/// The corridor: walls `[3, 7] × [0, 1.15]` and `[3, 7] × [1.85, 3]` leave
+/// a 0.7 m corridor; `parker` (kept: its tube is clear of everyone) waits
+/// in its middle until `t = 10`, its body and tolerance filling
+/// `[1.35, 1.65]`, and `runner` (deadline 9.5) took a shortcut through the
+/// upper wall (refuted `obstacle/runner/high`). Beside the parked tube 0.2 m
+/// are left on either side, less than a body (0.2 m) and a tube of the
+/// minimum width (0.01 m): no route before the deadline, so the pass names
+/// `parker` as the blocker; it joins the re-planned set, and `loner` (far
+/// off, clear) stays kept.
+#[test]
+fn a_kept_agent_in_the_only_way_is_re_planned_too() {
+    let d = temp_dir("repair-widen");
+    let sc = d.join("corridor.toml");
+    let b = |x: f64, y: f64| {
+        format!(
+            "{{ lo = [{:?}, {:?}], hi = [{:?}, {:?}] }}",
+            x - 0.25,
+            y - 0.25,
+            x + 0.25,
+            y + 0.25
+        )
+    };
+    let toml = format!(
+        r#"format = "tubecert-scenario/v1"
+name = "repair-corridor"
+dimension = 2
+horizon = 15.0
+
+[arena]
+lo = [0.0, 0.0]
+hi = [10.0, 3.0]
+
+[[obstacles]]
+name = "low"
+box = {{ lo = [3.0, 0.0], hi = [7.0, 1.15] }}
+
+[[obstacles]]
+name = "high"
+box = {{ lo = [3.0, 1.85], hi = [7.0, 3.0] }}
+
+[defaults]
+deadline = 14.0
+radius = 0.1
+disturbance = 0.0
+min_width = 0.01
+max_width = 0.5
+dynamics = {{ model = "single_integrator", gain_min = 1.0, gain_max = 1.0 }}
+controller = {{ gain = 1.0 }}
+input_bound = 2.0
+
+[[agents]]
+name = "runner"
+deadline = 9.5
+start = {}
+target = {}
+
+[[agents]]
+name = "parker"
+start = {}
+target = {}
+
+[[agents]]
+name = "loner"
+start = {}
+target = {}
+"#,
+        b(1.0, 1.5),
+        b(9.0, 0.5),
+        b(5.0, 1.5),
+        b(9.0, 2.5),
+        b(0.4, 0.4),
+        b(2.6, 0.4)
+    );
+    std::fs::write(&sc, toml).unwrap();
+    let csv = d.join("corridor.csv");
+    std::fs::write(
+        &csv,
+        "agent,t,x,y\n\
+         runner,0,1,1.5\nrunner,1,2,2.5\nrunner,7,8,2.5\nrunner,9,9,0.5\n\
+         parker,0,5,1.5\nparker,10,5,1.5\nparker,11,8,1.5\nparker,12,9,2.5\n\
+         loner,0,0.4,0.4\nloner,4,2.6,0.4\n",
+    )
+    .unwrap();
+    let plan = d.join("imported.json");
+    let (rc, _, err) = tubecert(&[
+        "import",
+        s(&csv),
+        "--scenario",
+        s(&sc),
+        "--tolerance",
+        "0.05",
+        "-o",
+        s(&plan),
+        "--quiet",
+    ]);
+    assert_eq!(rc, 0, "{err}");
+    let (rc, out) = check(&sc, &plan);
+    assert_eq!(rc, 1, "{out}");
+    let refuted: Vec<&str> = out.lines().filter(|l| l.starts_with("REFUTED")).collect();
+    assert!(!refuted.is_empty(), "{out}");
+    assert!(
+        refuted
+            .iter()
+            .all(|l| l.starts_with("REFUTED obstacle/runner/high")),
+        "{out}"
+    );
+    let repaired = d.join("repaired.json");
+    let (rc, text, err) = tubecert(&[
+        "plan",
+        s(&sc),
+        "--from",
+        s(&plan),
+        "-o",
+        s(&repaired),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(rc, 0, "{text}{err}");
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let r = &summary["repair"];
+    assert_eq!(r["kept"], serde_json::json!(["loner"]), "{r}");
+    assert_eq!(
+        r["replanned"],
+        serde_json::json!(["runner", "parker"]),
+        "{r}"
+    );
+    assert_eq!(r["widened"], serde_json::json!(["parker"]), "{r}");
+    assert_eq!(tubes(&plan)["loner"], tubes(&repaired)["loner"]);
+    assert_eq!(check(&sc, &repaired).0, 0);
+}

@@ -12,7 +12,8 @@
 //!   around the kept tubes and those placed before.
 //! - **Widening, the honest fallback.** When a re-planned agent finds no
 //!   tube clear of the others (no route, or a pair the certifier's query
-//!   does not certify disjoint), the kept agents its tube still meets join
+//!   does not certify disjoint), the kept agents that block its route (as
+//!   the pass names them) or that its tube still meets join
 //!   the re-planned set and the pass runs again, at most [`MAX_WIDENINGS`]
 //!   times. When that does not help (the conflicts are among re-planned
 //!   agents only, or the widenings are used up), every agent is planned
@@ -111,6 +112,23 @@ pub fn repair(
         let mut pairs = Pairs::new(scenario, services, false);
         let everyone: Vec<usize> = (0..n).collect();
         let mut in_way: Vec<usize> = Vec::new();
+        // The kept agents an agent without a route names as its blockers
+        // (the pass logs them in its `wait` round).
+        let stuck: Vec<&str> = unplaced
+            .iter()
+            .map(|&i| scenario.agents[i].name.as_str())
+            .collect();
+        for r in rounds
+            .iter()
+            .filter(|r| r.action.as_deref() == Some("wait") && stuck.contains(&r.hub.as_str()))
+        {
+            let with = r.collision.as_ref().map_or(&[][..], |c| &c.with[..]);
+            in_way.extend(
+                with.iter()
+                    .filter_map(|b| scenario.agents.iter().position(|a| a.name == *b))
+                    .filter(|&j| !set[j]),
+            );
+        }
         let mut conflicted: Vec<usize> = unplaced.clone();
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for &i in &rest {
