@@ -96,18 +96,7 @@ fn imported(dir: &Path) -> (PathBuf, PathBuf) {
     let sc = scenario(dir);
     let csv = trajectories(dir);
     let plan = dir.join("imported.json");
-    let (rc, _, err) = tubecert(&[
-        "import",
-        s(&csv),
-        "--scenario",
-        s(&sc),
-        "--tolerance",
-        "0.05",
-        "-o",
-        s(&plan),
-        "--quiet",
-    ]);
-    assert_eq!(rc, 0, "{err}");
+    import(s(&csv), s(&sc), &plan);
     (sc, plan)
 }
 
@@ -129,6 +118,40 @@ fn tubes(plan: &Path) -> std::collections::BTreeMap<String, String> {
         .collect()
 }
 
+/// `plan SC --from FROM -o OUT --format json`, which must exit 0: the
+/// summary's `repair` member.
+fn repair(sc: &Path, from: &Path, out: &Path) -> serde_json::Value {
+    let (rc, text, err) = tubecert(&[
+        "plan",
+        s(sc),
+        "--from",
+        s(from),
+        "-o",
+        s(out),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(rc, 0, "{text}{err}");
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    summary["repair"].clone()
+}
+
+/// `import CSV --scenario SC --tolerance 0.05 -o OUT`, which must exit 0.
+fn import(csv: &str, sc: &str, out: &Path) {
+    let (rc, _, err) = tubecert(&[
+        "import",
+        csv,
+        "--scenario",
+        sc,
+        "--tolerance",
+        "0.05",
+        "-o",
+        s(out),
+        "--quiet",
+    ]);
+    assert_eq!(rc, 0, "{err}");
+}
+
 fn check(sc: &Path, plan: &Path) -> (i32, String) {
     let (rc, out, err) = tubecert(&["check", s(sc), s(plan)]);
     (rc, out + &err)
@@ -148,19 +171,7 @@ fn one_refuted_pair_among_n_keeps_the_others_byte_identical_and_certifies() {
     );
 
     let repaired = d.join("repaired.json");
-    let (rc, out, err) = tubecert(&[
-        "plan",
-        s(&sc),
-        "--from",
-        s(&plan),
-        "-o",
-        s(&repaired),
-        "--format",
-        "json",
-    ]);
-    assert_eq!(rc, 0, "{out}{err}");
-    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
-    let r = &summary["repair"];
+    let r = &repair(&sc, &plan, &repaired);
     let names = |k: &str| -> Vec<String> {
         r[k].as_array()
             .unwrap()
@@ -212,41 +223,16 @@ fn a_certified_plan_comes_back_unchanged() {
     // `plan` (indented layout): both come back byte for byte.
     let lanes = dir().join("lanes-2d.toml");
     let clear = d.join("clear.json");
-    let (rc, _, err) = tubecert(&[
-        "import",
-        "lanes-2d-clear.csv",
-        "--scenario",
-        "lanes-2d.toml",
-        "--tolerance",
-        "0.05",
-        "-o",
-        s(&clear),
-        "--quiet",
-    ]);
-    assert_eq!(rc, 0, "{err}");
+    import("lanes-2d-clear.csv", "lanes-2d.toml", &clear);
     let planned = d.join("planned.json");
     let (rc, _, err) = tubecert(&["plan", "lanes-2d.toml", "-o", s(&planned), "--quiet"]);
     assert_eq!(rc, 0, "{err}");
     for given in [&clear, &planned] {
         assert_eq!(check(&lanes, given).0, 0);
         let out = d.join("again.json");
-        let (rc, text, err) = tubecert(&[
-            "plan",
-            s(&lanes),
-            "--from",
-            s(given),
-            "-o",
-            s(&out),
-            "--format",
-            "json",
-        ]);
-        assert_eq!(rc, 0, "{err}");
-        let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
-        assert_eq!(summary["repair"]["replanned"], serde_json::json!([]));
-        assert_eq!(
-            summary["repair"]["kept"],
-            serde_json::json!(["west", "east"])
-        );
+        let r = repair(&lanes, given, &out);
+        assert_eq!(r["replanned"], serde_json::json!([]));
+        assert_eq!(r["kept"], serde_json::json!(["west", "east"]));
         assert_eq!(
             std::fs::read(given).unwrap(),
             std::fs::read(&out).unwrap(),
@@ -271,23 +257,9 @@ fn an_agent_without_a_tube_is_planned_again_and_the_rest_kept() {
     let partial = d.join("partial.json");
     std::fs::write(&partial, serde_json::to_string(&v).unwrap()).unwrap();
     let out = d.join("repaired.json");
-    let (rc, text, err) = tubecert(&[
-        "plan",
-        s(&sc),
-        "--from",
-        s(&partial),
-        "-o",
-        s(&out),
-        "--format",
-        "json",
-    ]);
-    assert_eq!(rc, 0, "{err}");
-    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
-    assert_eq!(summary["repair"]["missing"], serde_json::json!(["lane-4"]));
-    assert_eq!(
-        summary["repair"]["kept"],
-        serde_json::json!(["lane-0", "lane-1", "lane-3"])
-    );
+    let r = repair(&sc, &partial, &out);
+    assert_eq!(r["missing"], serde_json::json!(["lane-4"]));
+    assert_eq!(r["kept"], serde_json::json!(["lane-0", "lane-1", "lane-3"]));
     let (before, after) = (tubes(&plan), tubes(&out));
     for a in ["lane-0", "lane-1", "lane-3"] {
         assert_eq!(before[a], after[a]);
@@ -312,18 +284,7 @@ fn bad_from_input_exits_2_naming_the_file_and_the_field() {
     assert!(err.contains("no-such-plan.json"), "{err}");
     // A plan of another scenario (the lanes of scenarios/import/).
     let other = d.join("other.json");
-    let (rc, _, e) = tubecert(&[
-        "import",
-        "lanes-2d-clear.csv",
-        "--scenario",
-        "lanes-2d.toml",
-        "--tolerance",
-        "0.05",
-        "-o",
-        s(&other),
-        "--quiet",
-    ]);
-    assert_eq!(rc, 0, "{e}");
+    import("lanes-2d-clear.csv", "lanes-2d.toml", &other);
     let (rc, err) = run(&other);
     assert_eq!(rc, 2, "{err}");
     assert!(
@@ -451,18 +412,7 @@ target = {}
     )
     .unwrap();
     let plan = d.join("imported.json");
-    let (rc, _, err) = tubecert(&[
-        "import",
-        s(&csv),
-        "--scenario",
-        s(&sc),
-        "--tolerance",
-        "0.05",
-        "-o",
-        s(&plan),
-        "--quiet",
-    ]);
-    assert_eq!(rc, 0, "{err}");
+    import(s(&csv), s(&sc), &plan);
     let (rc, out) = check(&sc, &plan);
     assert_eq!(rc, 1, "{out}");
     let refuted: Vec<&str> = out.lines().filter(|l| l.starts_with("REFUTED")).collect();
@@ -474,19 +424,7 @@ target = {}
         "{out}"
     );
     let repaired = d.join("repaired.json");
-    let (rc, text, err) = tubecert(&[
-        "plan",
-        s(&sc),
-        "--from",
-        s(&plan),
-        "-o",
-        s(&repaired),
-        "--format",
-        "json",
-    ]);
-    assert_eq!(rc, 0, "{text}{err}");
-    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let r = &summary["repair"];
+    let r = &repair(&sc, &plan, &repaired);
     assert_eq!(r["kept"], serde_json::json!(["loner"]), "{r}");
     assert_eq!(
         r["replanned"],

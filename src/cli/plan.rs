@@ -241,14 +241,7 @@ fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
     let planned = {
         let progress = crate::progress::Progress::start("plan", !args.quiet);
         progress.phase("planning", Some(scenario.agents.len() as u64), "agent");
-        let sink = |p: &negotiate::Progress| {
-            let note = format!(
-                "{} left ({})",
-                crate::words::count(p.conflicts as u64, "conflict"),
-                p.stage
-            );
-            progress.stand(p.placed as u64, p.agents as u64, &note);
-        };
+        let sink = |p: &negotiate::Progress| stand(&progress, p);
         crate::pipeline::plan_steps_with_progress(
             &scenario,
             &settings,
@@ -346,6 +339,16 @@ fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
     } else {
         Exit::Ok
     })
+}
+
+/// Shows how far negotiation got (agents placed, conflicts left).
+pub(super) fn stand(progress: &crate::progress::Progress, p: &negotiate::Progress) {
+    let note = format!(
+        "{} left ({})",
+        crate::words::count(p.conflicts as u64, "conflict"),
+        p.stage
+    );
+    progress.stand(p.placed as u64, p.agents as u64, &note);
 }
 
 /// The negotiation log as a table like the paper's "Tube Parameterization"

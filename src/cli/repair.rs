@@ -42,14 +42,7 @@ pub(super) fn run(
     let result = {
         let progress = crate::progress::Progress::start("plan", !args.quiet);
         progress.phase("repairing", Some(scenario.agents.len() as u64), "agent");
-        let sink = |p: &negotiate::Progress| {
-            let note = format!(
-                "{} left ({})",
-                crate::words::count(p.conflicts as u64, "conflict"),
-                p.stage
-            );
-            progress.stand(p.placed as u64, p.agents as u64, &note);
-        };
+        let sink = |p: &negotiate::Progress| super::plan::stand(&progress, p);
         crate::pipeline::repair::repair_plan(scenario, &given, settings, nsettings, Some(&sink))
     };
     let repair = match result {
