@@ -435,3 +435,33 @@ target = {}
     assert_eq!(tubes(&plan)["loner"], tubes(&repaired)["loner"]);
     assert_eq!(check(&sc, &repaired).0, 0);
 }
+
+/// A genuinely impossible case (CI's blocked corridor: `parker` starts in
+/// the corridor `through` must cross and parks at its only way out): `plan`
+/// fails and writes its plan; repairing that plan re-plans everyone, fails
+/// too, and exits 1 naming both agents.
+#[test]
+fn an_impossible_repair_exits_1_naming_the_agents() {
+    let d = temp_dir("repair-impossible");
+    let text =
+        std::fs::read_to_string(import_common::root().join("scenarios/stalemate-corridor.toml"))
+            .unwrap();
+    let blocked = text.replace(
+        "start  = { lo = [9.0, 0.25], hi = [9.5, 0.75] }",
+        "start  = { lo = [3.25, 1.25], hi = [3.75, 1.75] }",
+    );
+    assert_ne!(text, blocked, "the edit did not apply");
+    let sc = d.join("blocked.toml");
+    std::fs::write(&sc, blocked).unwrap();
+    let plan = d.join("failed.json");
+    let (rc, _, err) = tubecert(&["plan", s(&sc), "-o", s(&plan), "--quiet"]);
+    assert_eq!(rc, 1, "{err}");
+    let out = d.join("repaired.json");
+    let (rc, text, err) = tubecert(&["plan", s(&sc), "--from", s(&plan), "-o", s(&out)]);
+    assert_eq!(rc, 1, "{text}{err}");
+    assert!(text.contains("re-planned (2): through, parker"), "{text}");
+    assert!(
+        err.contains("parker") && err.contains("through"),
+        "no report naming both agents: {err}"
+    );
+}

@@ -127,6 +127,23 @@ pub(super) fn run(
                     args.output.display()
                 );
             }
+            if let Some(f) = repair
+                .repaired
+                .as_ref()
+                .and_then(|r| r.log.failure.as_ref())
+            {
+                errln!(
+                    "tubecert: repair negotiation {}: {} (agents {}, window [{}, {}] s)",
+                    match status {
+                        Some(NegotiationStatus::Unresolved) => "unresolved",
+                        _ => "failed",
+                    },
+                    f.cause,
+                    f.agents.join(", "),
+                    crate::words::number(f.window[0]),
+                    crate::words::number(f.window[1])
+                );
+            }
             if overall != Overall::Certified {
                 errln!(
                     "tubecert: the repaired plan is {overall_name}: agents {}",
