@@ -529,20 +529,14 @@ fn a_clean_stack_passes() {
 const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check/mod.rs"];
 
 /// The most code lines the trusted core may have (issue 23).
-const TRUSTED_BUDGET: usize = 9_107;
+const TRUSTED_BUDGET: usize = 8_458;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any
 /// other circle, and on an entry that is no longer a circle (remove it).
 const ALLOWED_CIRCLES: &[&[&str]] = &[
-    // scenario (engineer T): model ↔ raw ↔ validate.
-    &[
-        "scenario/model.rs",
-        "scenario/raw.rs",
-        "scenario/validate.rs",
-    ],
-    // synth (engineer P): mission ↔ spacetime.
-    &["synth/mission.rs", "synth/spacetime.rs"],
+    // None left: scenario (model, raw, validate) and synth (mission,
+    // spacetime) were split without them.
 ];
 
 fn real_crate() -> files::Crate {

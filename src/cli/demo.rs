@@ -48,7 +48,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         scenario.horizon
     );
     if let Some(n) = &d.plan.negotiation {
-        out!("{}", super::plan::negotiation_table(n));
+        out!("{}", super::negotiation_text::negotiation_table(n));
     }
     let stats = &issued.check.stats;
     outln!(

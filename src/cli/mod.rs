@@ -20,6 +20,7 @@ mod gen;
 mod import;
 mod keygen;
 mod keysource;
+mod negotiation_text;
 mod plan;
 mod repair;
 mod report;

@@ -14,7 +14,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use super::plan::{negotiation_table, Args};
+use super::negotiation_text::{negotiation_table, stand};
 use super::{Exit, Format};
 use crate::check::{Overall, Verdict};
 use crate::negotiate;
@@ -23,9 +23,19 @@ use crate::scenario::Scenario;
 use crate::synth::Settings;
 use crate::term::{errln, out, outln};
 
+/// Where and how `plan --from` writes and prints.
+pub(super) struct Shown<'a> {
+    /// The repaired plan (`-o`).
+    pub output: &'a Path,
+    /// Text or JSON.
+    pub format: Format,
+    /// Print nothing but problems.
+    pub quiet: bool,
+}
+
 /// Runs the repair of `from` (see the module doc); the outputs are claimed.
 pub(super) fn run(
-    args: &Args,
+    args: &Shown,
     scenario: &Scenario,
     from: &Path,
     settings: &Settings,
@@ -42,7 +52,7 @@ pub(super) fn run(
     let result = {
         let progress = crate::progress::Progress::start("plan", !args.quiet);
         progress.phase("repairing", Some(scenario.agents.len() as u64), "agent");
-        let sink = |p: &negotiate::Progress| super::plan::stand(&progress, p);
+        let sink = |p: &negotiate::Progress| stand(&progress, p);
         crate::pipeline::repair::repair_plan(scenario, &given, settings, nsettings, Some(&sink))
     };
     let repair = match result {
