@@ -62,7 +62,7 @@ pub(super) fn run(
             return Ok(Exit::BadInput);
         }
     };
-    write_repaired(&repair, &given, from, scenario, &args.output)?;
+    write_repaired(&repair, &given, from, scenario, args.output)?;
     let quality = crate::quality::Quality::of(scenario, &repair.plan);
     let (kept, replanned, widened) = (
         repair.kept(scenario),
