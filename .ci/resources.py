@@ -590,6 +590,11 @@ PENDING = {
     # memory for a 7-byte name), 621 MB on this 63 MB file. They should stay
     # unparsed text until the signature holds, as the free-form parts do.
     "report-agent-names": "issue 24 (verify builds obligations' agent names before the signature)",
+    # 10,000 agents of 92 bytes each (every field from [defaults]): the
+    # validated model of an agent is about 1 KB, 11-12x the text over a
+    # baseline of about 4 MB (was 7-8x over the 7 MB baseline of the tree-free
+    # reader's own branch, whose absolute peak was 1 MB lower).
+    "toml-agents": "issue 23 item 3 (a scenario's model costs 11-12x a file of tiny agents, bound 10x)",
 }
 
 HEAD2 = {"format": "tubecert-scenario/v1", "dimension": 2}
