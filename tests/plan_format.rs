@@ -71,6 +71,7 @@ fn negotiation() -> Negotiation {
             window: [5e-324, 199.99999999999997],
             cause: "stalemate".to_string(),
         }),
+        repair: None,
     }
 }
 

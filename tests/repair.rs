@@ -205,6 +205,24 @@ fn one_refuted_pair_among_n_keeps_the_others_byte_identical_and_certifies() {
     }
     let (rc, out) = check(&sc, &repaired);
     assert_eq!(rc, 0, "{out}");
+    // The plan file records the repair in its negotiation log.
+    let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let record = &doc["negotiation"]["repair"];
+    assert_eq!(
+        record["kept"],
+        serde_json::json!(["lane-0", "lane-1", "lane-3", "lane-4"])
+    );
+    assert_eq!(
+        record["replanned"],
+        serde_json::json!(["lane-2", "intruder"])
+    );
+    assert_eq!(record["widened"], serde_json::json!([]));
+    let given: serde_json::Value = serde_json::from_str(&input).unwrap();
+    assert_eq!(
+        record["from_sha256"],
+        tubecert::canonical::sha256_of_serialized(&given).unwrap(),
+        "the record names the given plan by its canonical hash"
+    );
 
     // The human summary names both sets.
     let (rc, out, err) = tubecert(&["plan", s(&sc), "--from", s(&plan), "-o", s(&repaired)]);

@@ -86,6 +86,7 @@ pub(crate) fn negotiate_from(
         order: order_name.to_string(),
         rounds,
         failure,
+        repair: None,
     };
 
     for iteration in first..first + settings.max_iterations {

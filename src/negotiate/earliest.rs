@@ -154,6 +154,7 @@ pub fn plan(
                 order: order_name,
                 rounds: p.rounds,
                 failure: left,
+                repair: None,
             },
         };
     }

@@ -91,6 +91,7 @@ pub fn repair(
             order: super::Method::Prioritized.name().to_string(),
             rounds: Vec::new(),
             failure: None,
+            repair: None,
         };
         return finish(given, log, &set);
     }
@@ -149,6 +150,7 @@ pub fn repair(
                 order: super::Method::Prioritized.name().to_string(),
                 rounds,
                 failure: None,
+                repair: None,
             };
             return finish(tubes, log, &set);
         }
@@ -171,6 +173,7 @@ pub fn repair(
                     },
                     cause: "time limit reached while repairing".into(),
                 }),
+                repair: None,
             };
             return finish(tubes, log, &set);
         }

@@ -3,7 +3,9 @@
 //! inconclusive: pairs, windows, clearances, start, reach-stay, …) and the
 //! agents without a tube are planned again around the tubes of all the
 //! others, which are kept byte for byte ([`crate::negotiate::repair`]); the
-//! result is checked again.
+//! result is checked again. The repaired plan's negotiation log records
+//! who was kept and who was planned again ([`RepairRecord`]), so the
+//! certificate and its report carry it.
 //!
 //! A plan already certified comes back unchanged. A plan of another
 //! scenario (another hash, horizon, dimension, scenario name or agents) is
@@ -11,7 +13,7 @@
 
 use crate::check::{self, CheckReport, Overall, Verdict};
 use crate::negotiate::{self, repair::Repaired};
-use crate::plan::{Plan, PlanError};
+use crate::plan::{Negotiation, Plan, PlanError, RepairRecord};
 use crate::scenario::Scenario;
 use crate::synth;
 use crate::tube::{Segment, Tube};
@@ -183,11 +185,22 @@ pub fn repair_plan(
         settings,
         progress,
     );
+    let from_sha256 = crate::canonical::sha256_of_serialized(&given.to_json_value())
+        .map_err(|e| invalid("", format!("hashing the given plan: {e}")))?;
+    let log = Negotiation {
+        repair: Some(RepairRecord {
+            from_sha256,
+            kept: Repair::names(scenario, &repaired.kept),
+            replanned: Repair::names(scenario, &repaired.replanned),
+            widened: Repair::names(scenario, &repaired.widened),
+        }),
+        ..repaired.log.clone()
+    };
     let plan = Plan::new(
         scenario.name.clone(),
         Some(scenario.canonical_sha256()),
         repaired.tubes.clone(),
-        Some(repaired.log.clone()),
+        Some(log),
     )
     .map_err(|e| invalid("", format!("assembling the repaired plan: {e}")))?;
     let after = check::check(scenario, &plan, &check_settings)

@@ -88,6 +88,26 @@ pub struct Negotiation {
     /// Why it failed, when it did.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<Failure>,
+    /// What a repair kept and planned again (`plan --from`); absent for a
+    /// plan made from scratch.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub repair: Option<RepairRecord>,
+}
+
+/// The record of a repair (`tubecert plan S --from PLAN.json`): which given
+/// tubes were kept byte for byte and which agents were planned again.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RepairRecord {
+    /// SHA-256 of the given plan's canonical JSON.
+    pub from_sha256: String,
+    /// Agents whose given tubes are kept, in scenario order.
+    pub kept: Vec<String>,
+    /// Agents planned again, in scenario order.
+    pub replanned: Vec<String>,
+    /// Those of `replanned` that were not asked for: kept agents in the way
+    /// of the doubted ones, or everyone when the ordinary negotiation ran.
+    pub widened: Vec<String>,
 }
 
 impl Negotiation {

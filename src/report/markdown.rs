@@ -279,6 +279,22 @@ pub(crate) fn render_markdown_checked(
         }
         o.push('\n');
     }
+    if let Some(r) = view.negotiation.as_ref().and_then(|n| n.repair.as_ref()) {
+        let names = |(first, total): &(Vec<String>, usize)| {
+            if *total == 0 {
+                "none".to_string()
+            } else {
+                format!("{total} ({})", md_escape(&first.join(", ")))
+            }
+        };
+        let _ = writeln!(
+            o,
+            "### Repair\n\nThe plan repairs a given one (`plan --from`).\n\n- kept byte for byte: {}\n- planned again: {}\n- of them in the way, not asked for: {}\n",
+            names(&r.kept),
+            names(&r.replanned),
+            names(&r.widened)
+        );
+    }
     if let Some(f) = &view.falsification {
         let _ = writeln!(
             o,

@@ -353,6 +353,27 @@ fn plan_with_an_unknown_negotiation_field_still_draws_the_tubes() {
 }
 
 #[test]
+fn a_repaired_plan_shows_who_was_kept_and_who_was_planned_again() {
+    let mut cert = certificate(Sample::Certified2d);
+    let html = render_html(&cert).expect("renders");
+    assert!(!html.contains("id=\"repair\""), "no repair, no repair line");
+    cert["plan"]["content"]["negotiation"]["repair"] = json!({
+        "from_sha256": "ab".repeat(32),
+        "kept": ["robot-1", "robot-3"], "replanned": ["robot-2"], "widened": [],
+    });
+    let html = render_html(&cert).expect("renders");
+    assert!(
+        html.contains(
+            "kept byte for byte (2: robot-1, robot-3); agents planned again (1: robot-2)."
+        ),
+        "{}",
+        &html[html.find("id=\"negotiation\"").unwrap()..][..600]
+    );
+    let md = render_markdown(&cert, &MarkdownOptions::default()).expect("renders");
+    assert!(md.text.contains("- kept byte for byte: 2 (robot-1, robot-3)\n- planned again: 1 (robot-2)\n- of them in the way, not asked for: none"), "{}", md.text);
+}
+
+#[test]
 fn non_certificates_are_rejected() {
     assert!(matches!(
         render_html(&json!([1, 2])),

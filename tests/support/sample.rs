@@ -263,6 +263,7 @@ fn negotiation(scn: &Scenario, collisions: &[(usize, usize, f64, f64, f64)]) -> 
         order: "sequential".into(),
         rounds,
         failure: None,
+        repair: None,
     }
 }
 

@@ -191,6 +191,26 @@ pub(crate) fn negotiation(o: &mut String, view: &CertView) {
             value_html(f, 0)
         );
     }
+    if let Some(r) = &n.repair {
+        let names = |(first, total): &(Vec<String>, usize)| {
+            if *total == 0 {
+                "none".to_string()
+            } else {
+                format!("{total}: {}", esc(&first.join(", ")))
+            }
+        };
+        let _ = writeln!(
+            o,
+            "<p id=\"repair\">A repair of a given plan (<code>plan --from</code>): tubes kept byte for byte ({}); agents planned again ({}){}.</p>",
+            names(&r.kept),
+            names(&r.replanned),
+            if r.widened.1 == 0 {
+                String::new()
+            } else {
+                format!(", of them in the way and not asked for ({})", names(&r.widened))
+            }
+        );
+    }
     let quiet = n.rounds_total - n.collision_total;
     let (shown, shown_total) = if n.rounds_total > MAX_QUIET_ROUNDS {
         (&n.collision_rounds, n.collision_total)

@@ -32,6 +32,26 @@ pub(crate) struct NegView {
     /// Per agent of the plan: the freeze windows `[t_f, t_hi]` of the turns
     /// that made its final tube version.
     pub final_freezes: HashMap<String, Vec<(f64, f64)>>,
+    /// What a repair (`plan --from`) kept and planned again.
+    pub repair: Option<RepairView>,
+}
+
+/// A repair's record: each list's first names (as [`raw_strings`] keeps
+/// them) and its length.
+pub(crate) struct RepairView {
+    pub kept: (Vec<String>, usize),
+    pub replanned: (Vec<String>, usize),
+    pub widened: (Vec<String>, usize),
+}
+
+fn read_repair(raw: &RawValue) -> Option<RepairView> {
+    let r: Rep = members(raw)?;
+    let list = |x: Option<&RawValue>| (raw_strings(x), raw_string_count(x));
+    Some(RepairView {
+        kept: list(r.kept),
+        replanned: list(r.replanned),
+        widened: list(r.widened),
+    })
 }
 
 /// One hub turn.
@@ -82,6 +102,7 @@ pub(crate) fn read_negotiation(
             .filter(|f| f.get() != "null")
             .map(|f| budget.keep_raw(f)),
         final_freezes: HashMap::new(),
+        repair: n.repair.and_then(read_repair),
     };
     // Per agent of the plan: its highest tube version so far and the
     // freezes of the hub turns that made it (the final plan's, at the end).

@@ -166,6 +166,13 @@ members!(Neg {
     order,
     rounds,
     failure,
+    repair,
+});
+
+members!(Rep {
+    kept,
+    replanned,
+    widened,
 });
 
 members!(Round {
@@ -277,6 +284,15 @@ pub(crate) fn raw_strings(raw: Option<&RawValue>) -> Vec<String> {
         out.push(format!("… ({n} in all)"));
     }
     out
+}
+
+/// The number of strings in an array (other elements not counted).
+pub(crate) fn raw_string_count(raw: Option<&RawValue>) -> usize {
+    let mut n = 0usize;
+    if let Some(raw) = raw {
+        each(raw, |x| n += usize::from(x.get().starts_with('"')));
+    }
+    n
 }
 
 /// `{agent, version}` as `(agent, version or 0)`.
