@@ -27,6 +27,10 @@
 //! sweep's piece length, `CHECK_BENCH_NO_CERT=1` skips the certificate,
 //! `CHECK_BENCH_CERT_OUT=FILE.json` also writes it (and `FILE.pub.pem`), to
 //! measure `tubecert verify` under `/usr/bin/time -v`.
+//! `CHECK_BENCH_WRITE=DIR` writes the scenario and plan of every N as
+//! `DIR/fleet-N.toml` and `DIR/fleet-N.plan.json` (the files
+//! docs/performance.md times `tubecert check` and `certify` on);
+//! `CHECK_BENCH_WRITE_ONLY=1` then skips the benchmark itself.
 
 use std::time::Instant;
 
@@ -87,6 +91,8 @@ struct Bench {
     plan: Plan,
     /// Planted pairs and whether the collision is shorter than 1 ms.
     planted: Vec<(String, String, bool)>,
+    /// The scenario's TOML text (what `CHECK_BENCH_WRITE` writes).
+    toml: String,
 }
 
 fn agent_toml(name: &str, s: [f64; 3], g: [f64; 3]) -> String {
@@ -197,6 +203,7 @@ fn build(n: usize, seed: u64) -> Bench {
         scenario,
         plan,
         planted,
+        toml,
     }
 }
 
@@ -363,6 +370,19 @@ fn main() {
     let settings = Settings::default();
     for n in ns {
         let b = build(n, 42 + n as u64);
+        if let Some(dir) = std::env::var_os("CHECK_BENCH_WRITE") {
+            // the scenario and plan as files, for timing `tubecert check`
+            // and `certify` themselves
+            let dir = std::path::PathBuf::from(dir);
+            let sc = dir.join(format!("fleet-{n}.toml"));
+            let pl = dir.join(format!("fleet-{n}.plan.json"));
+            std::fs::write(&sc, &b.toml).expect("write scenario");
+            b.plan.save(&pl).expect("write plan");
+            println!("wrote {} and {}", sc.display(), pl.display());
+            if std::env::var_os("CHECK_BENCH_WRITE_ONLY").is_some() {
+                continue;
+            }
+        }
         let t = Instant::now();
         let cpu0 = process_cpu_seconds();
         let report = check::check_with_pieces(&b.scenario, &b.plan, &settings, max_piece)

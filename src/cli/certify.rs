@@ -4,7 +4,8 @@
 //!
 //! The campaign's cases and seed are recorded; the default seed is derived
 //! from the scenario and plan hashes, and `issued_at` from `SOURCE_DATE_EPOCH`
-//! when set, so the same inputs and key give a byte-identical certificate.
+//! when set, so the same inputs and key give a byte-identical certificate,
+//! for every `--threads N` (default: all cores).
 //! A refuted or falsified result is still written, with that verdict.
 //!
 //! Exit: `0` certified, `1` refuted, falsified, conditions-fail (tubes
@@ -68,6 +69,9 @@ pub struct Args {
     /// Falsification seed [default: derived from the scenario and plan hashes].
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Threads (default: all cores); the certificate is the same for every count.
+    #[command(flatten)]
+    pub threads: super::threads::Threads,
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
@@ -274,8 +278,12 @@ pub(crate) fn replay_commands(
     out
 }
 
-/// Runs `certify`.
+/// Runs `certify` (on `--threads` threads).
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    args.threads.run(|| run_on_threads(args))
+}
+
+fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
     let Some(scenario) = load_scenario(&args.scenario) else {
         return Ok(Exit::BadInput);
     };

@@ -19,6 +19,9 @@
 //! `side/<agent>/input` or `side/<agent>/sampling`), failing with
 //! `side-condition-fails` or `side-condition-undecided` unless it holds.
 //!
+//! `--threads N` (default: all cores) changes only the speed: the output is
+//! the same for every count.
+//!
 //! `--format json` writes one JSON document, format `tubecert-check/v1`:
 //!
 //! ```json
@@ -95,6 +98,9 @@ pub struct Args {
     /// The checker's limits.
     #[command(flatten)]
     pub limits: Limits,
+    /// Threads (default: all cores); the report is the same for every count.
+    #[command(flatten)]
+    pub threads: super::threads::Threads,
 }
 
 /// The checker's limits (`check`, `certify`, `gate`).
@@ -140,8 +146,12 @@ impl Limits {
     }
 }
 
-/// Runs the checker and reports.
+/// Runs the checker and reports (on `--threads` threads).
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    args.threads.run(|| run_on_threads(args))
+}
+
+fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
     let mut outputs = crate::output::Outputs::new();
     outputs
         .input("the scenario", &args.scenario)

@@ -25,6 +25,7 @@ mod plan;
 mod repair;
 mod report;
 mod schema;
+mod threads;
 mod validate;
 mod verify;
 

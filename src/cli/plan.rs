@@ -122,8 +122,8 @@ pub struct Args {
     #[arg(long, value_name = "PLAN.json", conflicts_with = "no_negotiate")]
     pub from: Option<PathBuf>,
     /// Threads (default: all cores); the plan is the same for every count.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1024))]
-    pub threads: Option<u64>,
+    #[command(flatten)]
+    pub threads: super::threads::Threads,
 }
 
 /// Runs `plan` (on `--threads` threads).
@@ -135,16 +135,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             return Ok(Exit::BadInput);
         }
     }
-    match args.threads {
-        None => run_planned(args, clock),
-        Some(n) => {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(n as usize)
-                .build()
-                .context("starting the threads")?;
-            pool.install(|| run_planned(args, clock))
-        }
-    }
+    args.threads.run(|| run_planned(args, clock))
 }
 
 fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {

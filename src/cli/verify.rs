@@ -1,6 +1,7 @@
 //! `tubecert verify CERT.json... --pubkey PUB.pem...`: checks certificates
 //! with [`crate::cert::verify::verify_text`] against the given public keys
-//! only, and reports every certificate.
+//! only, and reports every certificate. `--threads N` (default: all cores)
+//! changes only the speed.
 //!
 //! Outputs:
 //! - human: one line per certificate, `FILE: verified (…)` or
@@ -67,6 +68,9 @@ pub struct Args {
     /// What is checked beyond the signature and the witnesses.
     #[command(flatten)]
     pub checks: Checks,
+    /// Threads (default: all cores); the outcome is the same for every count.
+    #[command(flatten)]
+    pub threads: super::threads::Threads,
 }
 
 /// The re-derivation and policy flags of `verify`, also taken by `report`
@@ -211,8 +215,12 @@ pub(crate) fn read_certificate(path: &Path) -> Result<String, String> {
     Ok(text)
 }
 
-/// Verifies every certificate and reports each.
+/// Verifies every certificate and reports each (on `--threads` threads).
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    args.threads.run(|| run_on_threads(args))
+}
+
+fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
     let mut args = args;
     // cosign's order: `--pubkey PUB.pem CERT.json` gives the certificate to --pubkey.
     let (certs, pubkeys): (Vec<PathBuf>, Vec<PathBuf>) =

@@ -1,0 +1,172 @@
+//! `--threads N` changes nothing but the speed (issue 26 item 2): the
+//! `check --format json` report, the certificate `certify` writes (fixed key
+//! and `SOURCE_DATE_EPOCH`) and `verify`'s JSON outcome are byte-identical for
+//! 1, 2 and 4 threads, on a generated team whose straight-line plan has
+//! certified, refuted and bulk pairs, and on a golden scenario planned from
+//! scratch.
+
+#[path = "support/cli.rs"]
+mod cli;
+
+#[path = "support/straight_line.rs"]
+mod straight_line;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use cli::{s, text, tmpdir, tubecert};
+
+const KEY: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/certificates/TEST-ONLY-signing-key.pem"
+);
+const PUB: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/certificates/TEST-ONLY-signing-key.pub.pem"
+);
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tubecert"))
+        .args(args)
+        .env_remove("TUBECERT_KEY")
+        .env("SOURCE_DATE_EPOCH", "1765584000")
+        .output()
+        .expect("the binary runs")
+}
+
+/// The output of `args` (with `--threads N` after the command) for 1, 2 and
+/// 4 threads: all equal, and returned with the exit code.
+fn same_for_every_count(args: &[&str], read: impl Fn(&Output, &str) -> Vec<u8>) -> (i32, Vec<u8>) {
+    let mut first: Option<(i32, Vec<u8>)> = None;
+    for n in ["1", "2", "4"] {
+        let mut a = vec![args[0], "--threads", n];
+        a.extend(&args[1..]);
+        let out = run(&a);
+        let got = (out.status.code().unwrap_or(-1), read(&out, n));
+        match &first {
+            None => first = Some(got),
+            Some(f) => {
+                assert_eq!(f.0, got.0, "exit code with {n} threads: {}", text(&out));
+                assert!(
+                    f.1 == got.1,
+                    "{args:?}: output with {n} threads differs from 1 thread"
+                );
+            }
+        }
+    }
+    first.expect("three runs")
+}
+
+fn fleet(dir: &Path) -> (String, String) {
+    let sc = dir.join("fleet.toml");
+    let out = tubecert(&[
+        "gen",
+        "--agents",
+        "60",
+        "--dim",
+        "2",
+        "--obstacles",
+        "0",
+        "--seed",
+        "26",
+        "-o",
+        s(&sc),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let scenario = tubecert::scenario::load(&sc).expect("generated scenario");
+    let plan = straight_line::straight_line_plan(&scenario, 3, 2).expect("plan");
+    let pl = dir.join("fleet.plan.json");
+    plan.save(&pl).expect("write plan");
+    (s(&sc).to_string(), s(&pl).to_string())
+}
+
+#[test]
+fn check_json_report_is_the_same_for_1_2_and_4_threads() {
+    let dir = tmpdir("threads", "check");
+    let (sc, pl) = fleet(&dir);
+    let (code, bytes) = same_for_every_count(&["check", &sc, &pl, "--format", "json"], |o, _| {
+        o.stdout.clone()
+    });
+    let doc: serde_json::Value = serde_json::from_slice(&bytes).expect("JSON report");
+    // the plan ignores the other agents: some pairs collide, the rest are
+    // certified, most of them in bulk
+    assert_eq!(code, 1, "refuted");
+    assert!(
+        doc["summary"]["refuted"].as_u64().unwrap() > 0,
+        "{}",
+        doc["summary"]
+    );
+    assert!(
+        doc["summary"]["certified"].as_u64().unwrap() > 60,
+        "{}",
+        doc["summary"]
+    );
+    assert!(
+        doc["summary"]["bulk_pairs"].as_u64().unwrap() > 0,
+        "{}",
+        doc["summary"]
+    );
+}
+
+#[test]
+fn certificate_and_verify_outcome_are_the_same_for_1_2_and_4_threads() {
+    let dir = tmpdir("threads", "certify");
+    let (sc, pl) = fleet(&dir);
+    let out = dir.join("fleet.cert.json");
+    let kept = dir.join("fleet.1.cert.json");
+    let (code, bytes) = same_for_every_count(
+        &[
+            "certify",
+            &sc,
+            "--plan",
+            &pl,
+            "--key",
+            KEY,
+            "--cases",
+            "20",
+            "--quiet",
+            "-o",
+            s(&out),
+        ],
+        |_, _| {
+            let bytes = std::fs::read(&out).expect("certificate written");
+            std::fs::rename(&out, &kept).expect("move");
+            bytes
+        },
+    );
+    assert_eq!(code, 1, "the plan is refuted");
+    let doc: serde_json::Value = serde_json::from_slice(&bytes).expect("certificate");
+    assert_eq!(doc["verdict"], "refuted");
+    let (vcode, _) = same_for_every_count(
+        &[
+            "verify",
+            s(&kept),
+            "--pubkey",
+            PUB,
+            "--full",
+            "--format",
+            "json",
+        ],
+        |o, _| o.stdout.clone(),
+    );
+    assert_eq!(vcode, 1, "verified, and its verdict is refuted");
+}
+
+#[test]
+fn certify_from_scratch_is_the_same_for_1_2_and_4_threads_and_reproduces_the_golden() {
+    let dir = tmpdir("threads", "golden");
+    let root = env!("CARGO_MANIFEST_DIR");
+    let sc = format!("{root}/scenarios/head-on-swap.toml");
+    let out = dir.join("c.json");
+    let (code, bytes) = same_for_every_count(
+        &["certify", &sc, "--key", KEY, "--quiet", "-o", s(&out)],
+        |_, _| {
+            let bytes = std::fs::read(&out).expect("certificate written");
+            std::fs::remove_file(&out).expect("remove");
+            bytes
+        },
+    );
+    assert_eq!(code, 0);
+    let golden = std::fs::read(format!("{root}/certificates/head-on-swap.json")).expect("golden");
+    assert!(bytes == golden, "the golden certificate is not reproduced");
+}
