@@ -36,6 +36,7 @@
 //! `check` proves its obligations (its `reach-stay` obligation is the
 //! deadline, a latest time, not the arrival).
 
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::interval::Interval;
@@ -91,18 +92,25 @@ impl Quality {
     /// The figures of `plan` for `scenario` (tubes matched to agents by
     /// name; a tube of an agent the scenario does not have is skipped).
     pub fn of(scenario: &Scenario, plan: &Plan) -> Quality {
+        // by name through a map: a scan per tube is quadratic in the team
+        let by_name: std::collections::HashMap<&str, &Agent> = scenario
+            .agents
+            .iter()
+            .map(|a| (a.name.as_str(), a))
+            .collect();
         let pairs: Vec<(&Agent, &Tube)> = plan
             .tubes
             .iter()
-            .filter_map(|t| scenario.agent(t.agent()).map(|a| (a, t)))
+            .filter_map(|t| by_name.get(t.agent()).map(|a| (*a, t)))
             .collect();
         Quality::of_tubes(scenario, &pairs)
     }
 
     /// The figures of the given agents' tubes.
     pub fn of_tubes(scenario: &Scenario, tubes: &[(&Agent, &Tube)]) -> Quality {
+        // agents in parallel, collected in their order
         let agents: Vec<AgentQuality> = tubes
-            .iter()
+            .par_iter()
             .map(|(a, t)| AgentQuality {
                 agent: a.name.clone(),
                 arrival: arrival(t, &a.target),

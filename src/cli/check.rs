@@ -67,6 +67,7 @@
 //! lower bounds; docs/formats.md §6); the human output prints them on one
 //! line before the summary (not with `--quiet`).
 
+use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::Context;
@@ -198,12 +199,15 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
             print_human(&report, args.quiet)
         }
         Format::Json => {
-            let mut doc = to_json(&report, &scenario.name, &scenario.canonical_sha256());
-            doc["quality"] = serde_json::to_value(&quality).context("writing JSON")?;
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&doc).context("writing JSON")?
+            let mut head = head_json(&report, &scenario.name, &scenario.canonical_sha256());
+            head.insert(
+                "quality".into(),
+                serde_json::to_value(&quality).context("writing JSON")?,
             );
+            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+            write_json(&mut out, head, &report.results).context("writing JSON")?;
+            writeln!(out).context("writing JSON")?;
+            out.flush().context("writing JSON")?;
         }
     }
     args.junit.write(&[junit_suite(
@@ -365,8 +369,71 @@ fn print_human(report: &CheckReport, quiet: bool) {
 
 /// The whole report as the `tubecert-check/v1` JSON document.
 pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json::Value {
+    let mut doc = head_json(report, scenario, sha256);
+    doc.insert(
+        "obligations".into(),
+        report
+            .results
+            .iter()
+            .map(ObligationResult::to_json)
+            .collect(),
+    );
+    serde_json::Value::Object(doc)
+}
+
+/// Writes the document of [`to_json`] (with `head`'s members, which may add
+/// some) as `serde_json::to_string_pretty` would, without building the tree
+/// of every obligation: each record is built, written and dropped in turn,
+/// so memory does not grow with the report.
+pub fn write_json(
+    out: &mut impl Write,
+    head: serde_json::Map<String, serde_json::Value>,
+    results: &[ObligationResult],
+) -> serde_json::Result<()> {
+    serde_json::to_writer_pretty(out, &Streamed { head, results })
+}
+
+/// The document's members in key order (serde_json's maps are sorted), the
+/// obligations serialized one by one in place of theirs.
+struct Streamed<'a> {
+    head: serde_json::Map<String, serde_json::Value>,
+    results: &'a [ObligationResult],
+}
+
+impl serde::Serialize for Streamed<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        struct Records<'a>(&'a [ObligationResult]);
+        impl serde::Serialize for Records<'_> {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.collect_seq(self.0.iter().map(ObligationResult::to_json))
+            }
+        }
+        const KEY: &str = "obligations";
+        let mut map = s.serialize_map(Some(self.head.len() + 1))?;
+        let mut pending = true;
+        for (k, v) in &self.head {
+            if pending && k.as_str() > KEY {
+                map.serialize_entry(KEY, &Records(self.results))?;
+                pending = false;
+            }
+            map.serialize_entry(k, v)?;
+        }
+        if pending {
+            map.serialize_entry(KEY, &Records(self.results))?;
+        }
+        map.end()
+    }
+}
+
+/// Every member of [`to_json`] but `obligations`.
+pub fn head_json(
+    report: &CheckReport,
+    scenario: &str,
+    sha256: &str,
+) -> serde_json::Map<String, serde_json::Value> {
     let (c, f, i) = counts(report);
-    serde_json::json!({
+    let serde_json::Value::Object(head) = serde_json::json!({
         "format": "tubecert-check/v1",
         "scenario": scenario,
         "scenario_sha256": sha256,
@@ -383,9 +450,11 @@ pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json
             "slabs": report.stats.slabs,
             "work": report.stats.work,
         },
-        "obligations": report.results.iter().map(ObligationResult::to_json).collect::<Vec<_>>(),
         "side_conditions": report.side_conditions,
-    })
+    }) else {
+        unreachable!("a JSON object literal")
+    };
+    head
 }
 
 /// The `check` results as a JUnit suite `COMMAND/SCENARIO`: one test case
@@ -443,4 +512,46 @@ pub fn junit_suite(
         suite.cases.push(case);
     }
     suite
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The streamed report is the tree's pretty text byte for byte, on every
+    /// hand-written plan (certified, refuted, inconclusive, windows,
+    /// obstacles) and with `quality` added as the CLI adds it.
+    #[test]
+    fn streamed_report_is_the_pretty_tree_byte_for_byte() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/plans");
+        let expected: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join("expected.json")).expect("expected.json"),
+        )
+        .expect("JSON");
+        let cases = expected["cases"].as_array().expect("cases");
+        assert!(cases.len() >= 5);
+        for case in cases {
+            let sc = scenario::load(&dir.join(case["scenario"].as_str().unwrap())).unwrap();
+            let plan = Plan::load(&dir.join(case["plan"].as_str().unwrap())).unwrap();
+            let report = check::check(&sc, &plan, &Settings::default()).unwrap();
+            let quality = serde_json::to_value(crate::quality::Quality::of(&sc, &plan)).unwrap();
+            let mut tree = to_json(&report, &sc.name, "ab");
+            tree["quality"] = quality.clone();
+            let mut head = head_json(&report, &sc.name, "ab");
+            head.insert("quality".into(), quality);
+            let mut streamed = Vec::new();
+            write_json(&mut streamed, head, &report.results).unwrap();
+            assert_eq!(
+                String::from_utf8(streamed).unwrap(),
+                serde_json::to_string_pretty(&tree).unwrap(),
+                "{}",
+                case["plan"]
+            );
+            // and without members after `obligations` to place it before
+            let mut streamed = Vec::new();
+            write_json(&mut streamed, serde_json::Map::new(), &report.results).unwrap();
+            let only = serde_json::json!({"obligations": tree["obligations"]});
+            assert_eq!(streamed, serde_json::to_vec_pretty(&only).unwrap());
+        }
+    }
 }
