@@ -35,15 +35,17 @@
 use std::time::Instant;
 
 use rayon::prelude::*;
-use tubecert::cert::model::{CertificateBody, FalsificationRecord};
-use tubecert::cert::obligations::{records, TrustedWitnessChecker};
+use tubecert::cert::obligations::TrustedWitnessChecker;
 use tubecert::cert::verify::verify_text;
 use tubecert::check::{self, bulk, Settings, Verdict};
 use tubecert::tube::Tube;
 
 #[path = "support/fleet.rs"]
 mod fleet;
-use fleet::{build, process_cpu_seconds, H, SEGS};
+#[path = "support/measure.rs"]
+mod measure;
+use fleet::{build, certificate_body, H, SEGS};
+use measure::process_cpu_seconds;
 
 /// Monomial (power-basis) coefficients of Bernstein coefficients `b` in the
 /// segment parameter, for Horner evaluation (sampler only, f64).
@@ -287,20 +289,7 @@ fn main() {
         if std::env::var_os("CHECK_BENCH_NO_CERT").is_none() {
             let key = ed25519_dalek::SigningKey::from_bytes(&[42; 32]);
             let t = Instant::now();
-            let body = CertificateBody::new(
-                &b.scenario,
-                &b.plan,
-                serde_json::to_value(&settings).expect("settings"),
-                records(&report),
-                report
-                    .side_conditions
-                    .iter()
-                    .map(|c| serde_json::to_value(c).expect("side condition"))
-                    .collect(),
-                FalsificationRecord::none(1),
-                "2026-12-18T00:00:00Z".into(),
-            )
-            .expect("body builds");
+            let body = certificate_body(&b.scenario, &b.plan, &settings, &report);
             let build_s = t.elapsed().as_secs_f64();
             let t = Instant::now();
             let signed = tubecert::cert::sign(&body, &key).expect("signs");

@@ -79,20 +79,9 @@ fn scenario_toml(n: usize, side: usize) -> String {
     t
 }
 
-/// Peak resident memory (VmHWM) in MB, and a reset of it.
-fn peak_mb() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
-fn reset_peak() {
-    // "5" resets VmHWM to the current RSS (Linux ≥ 4.0)
-    let _ = std::fs::write("/proc/self/clear_refs", "5");
-}
+#[path = "support/measure.rs"]
+mod measure;
+use measure::{peak_mb, reset_peak};
 
 fn main() {
     let args: Vec<usize> = std::env::args()

@@ -20,23 +20,26 @@
 //!   (`cli::check::write_json`: every record with its witness built, written
 //!   and dropped in turn; the two are interleaved, so timed together).
 //!
+//! `SCALE_BENCH_TREE=1` also times the report written the way it was before
+//! the streamed writer (one tree, then its text), in the same run.
+//!
 //! Then verify: the certificate body built and signed as `certify` does
 //! (campaign aside; `SCALE_BENCH_NO_VERIFY=1` skips this), its size, and
 //! `verify_text` with the trusted witness checker, timed with its peak.
 //!
-//! The last lines fit the growth exponent `k` of time and memory in
+//! The last lines fit the growth exponent `k` of CPU time and memory in
 //! `cost ∝ N^k` (least squares on log–log, over the N measured) for the
 //! whole check and for verify.
 //!
 //! Run: `nice cargo run --release --example scale_bench [N...]` (default
-//! 1000 2000 5000 10000; the scenario format allows at most 10,000 agents,
-//! so larger N are reported as refused by it). `RAYON_NUM_THREADS` sets the
+//! 1000 2000 5000 10000). The scenario format reads at most 10,000 agents:
+//! a larger fleet is built in memory ([`fleet::build`]) and checked there,
+//! without the read phase and without verify. `RAYON_NUM_THREADS` sets the
 //! threads.
 
 use std::time::Instant;
 
-use tubecert::cert::model::{CertificateBody, FalsificationRecord};
-use tubecert::cert::obligations::{records, TrustedWitnessChecker};
+use tubecert::cert::obligations::TrustedWitnessChecker;
 use tubecert::cert::verify::verify_text;
 use tubecert::check::{self, bulk, Problem, Settings};
 use tubecert::tube::Tube;
@@ -44,22 +47,13 @@ use tubecert::Plan;
 
 #[path = "support/fleet.rs"]
 mod fleet;
-use fleet::{build, process_cpu_seconds};
+#[path = "support/measure.rs"]
+mod measure;
+use fleet::{build, certificate_body};
+use measure::{peak_mb, process_cpu_seconds, reset_peak};
 
-/// Peak resident memory (VmHWM) in MB since the last [`reset_peak`].
-fn peak_mb() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
-fn reset_peak() {
-    // "5" resets VmHWM to the current RSS (Linux ≥ 4.0)
-    let _ = std::fs::write("/proc/self/clear_refs", "5");
-}
+/// Per N measured: N, CPU seconds, peak MB.
+type Growth = Vec<(f64, f64, f64)>;
 
 /// One timed phase: wall seconds, CPU seconds, peak MB.
 struct Phase {
@@ -100,10 +94,21 @@ fn exponent(points: &[(f64, f64)]) -> f64 {
 }
 
 fn main() {
-    let ns: Vec<usize> = std::env::args()
-        .skip(1)
-        .filter_map(|a| a.parse().ok())
-        .collect();
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let dir = std::env::temp_dir().join(format!("scale_bench_{}", std::process::id()));
+    match args.first().map(String::as_str) {
+        // children: one N's check, or one certificate's verify, each in its
+        // own process so that its peak memory is its own
+        Some("--check") => {
+            let dir = std::path::PathBuf::from(&args[2]);
+            return check_one(args[1].parse().expect("N"), &dir);
+        }
+        Some("--verify") => {
+            return verify_one(std::path::Path::new(&args[1]), args[2].parse().expect("N"))
+        }
+        _ => {}
+    }
+    let ns: Vec<usize> = args.iter().filter_map(|a| a.parse().ok()).collect();
     let ns = if ns.is_empty() {
         vec![1000, 2000, 5000, 10_000]
     } else {
@@ -111,141 +116,42 @@ fn main() {
     };
     let verify = std::env::var_os("SCALE_BENCH_NO_VERIFY").is_none();
     println!(
-        "scale benchmark: formation fleets (examples/support/fleet.rs), rayon threads {}",
+        "scale benchmark: formation fleets (examples/support/fleet.rs), rayon threads {}; each check and each verify in its own process",
         rayon::current_num_threads()
     );
-    let dir = std::env::temp_dir().join(format!("scale_bench_{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temporary folder");
-    let settings = Settings::default();
-    let (mut check_growth, mut verify_growth) = (Vec::new(), Vec::new());
+    let exe = std::env::current_exe().expect("this program");
+    let (mut check_growth, mut verify_growth) = (Growth::new(), Growth::new());
+    let child = |args: &[&str], growth: &mut Growth| {
+        let out = std::process::Command::new(&exe)
+            .args(args)
+            .output()
+            .expect("child runs");
+        for line in String::from_utf8_lossy(&out.stdout).lines() {
+            match line.strip_prefix("GROWTH ") {
+                Some(g) => {
+                    let v: Vec<f64> = g.split(' ').filter_map(|x| x.parse().ok()).collect();
+                    growth.push((v[0], v[1], v[2]));
+                }
+                None => println!("{line}"),
+            }
+        }
+        if !out.status.success() {
+            println!("    FAILED: {}", String::from_utf8_lossy(&out.stderr));
+        }
+    };
     for n in ns {
-        if n > tubecert::scenario::validate::MAX_AGENTS {
-            println!(
-                "N = {n}: not run: the scenario format allows at most {} agents",
-                tubecert::scenario::validate::MAX_AGENTS
-            );
-            continue;
-        }
-        let (sc, pl) = (dir.join("fleet.toml"), dir.join("fleet.plan.json"));
-        {
-            let b = build(n, 42 + n as u64);
-            std::fs::write(&sc, &b.toml).expect("write scenario");
-            b.plan.save(&pl).expect("write plan");
-        }
-        let plan_mb = std::fs::metadata(&pl).map_or(0.0, |m| m.len() as f64 / 1e6);
-        let mut ph = Vec::new();
-        let (scenario, plan) = timed(&mut ph, "read", || {
-            let s = tubecert::scenario::load(&sc).expect("scenario");
-            let p = Plan::load_for(&pl, s.agents.len()).expect("plan");
-            (s, p)
-        });
-        let problem = timed(&mut ph, "broad phase", || {
-            Problem::new(&scenario, &plan).expect("plan matches")
-        });
-        // the sweep of `Problem::sweep`, in its two parts
-        let max_piece = problem.max_piece();
-        let tubes: Vec<&Tube> = scenario
-            .agents
-            .iter()
-            .map(|a| plan.tube(&a.name).expect("tube"))
-            .collect();
-        let pieces = timed(&mut ph, "sweep: pieces", || {
-            bulk::piece_boxes(&tubes, &problem.half_margins(), max_piece).expect("pieces")
-        });
-        let candidates = timed(&mut ph, "sweep: candidates", || {
-            let buckets = bulk::bucket_count(pieces.len(), n, scenario.horizon, max_piece);
-            bulk::candidates(&pieces, scenario.horizon, buckets)
-        });
-        let piece_count = pieces.len();
-        drop((pieces, problem, tubes));
-        let report = timed(&mut ph, "exact obligations", || {
-            check::check(&scenario, &plan, &settings).expect("check")
-        });
-        // check::check redid the broad phase and the sweep: take them off
-        let (b_wall, b_cpu) = (
-            ph[1..4].iter().map(|p| p.wall).sum::<f64>(),
-            ph[1..4].iter().map(|p| p.cpu).sum::<f64>(),
+        let cert = dir.join("fleet.cert.json");
+        let _ = std::fs::remove_file(&cert);
+        child(
+            &["--check", &n.to_string(), dir.to_str().expect("path")],
+            &mut check_growth,
         );
-        ph[4].wall = (ph[4].wall - b_wall).max(0.0);
-        ph[4].cpu = (ph[4].cpu - b_cpu).max(0.0);
-        let quality = timed(&mut ph, "quality", || {
-            tubecert::quality::Quality::of(&scenario, &plan)
-        });
-        // as the CLI does: the report's head, then every record built and
-        // written in turn (`cli::check::write_json`)
-        let out = dir.join("report.json");
-        let report_mb = timed(&mut ph, "witness+writing", || {
-            let mut head = tubecert::cli::check::head_json(
-                &report,
-                &scenario.name,
-                &scenario.canonical_sha256(),
+        if verify && cert.exists() {
+            child(
+                &["--verify", cert.to_str().expect("path"), &n.to_string()],
+                &mut verify_growth,
             );
-            head.insert(
-                "quality".into(),
-                serde_json::to_value(&quality).expect("quality"),
-            );
-            let file = std::fs::File::create(&out).expect("report file");
-            let mut w = std::io::BufWriter::new(file);
-            tubecert::cli::check::write_json(&mut w, head, &report.results).expect("write report");
-            std::io::Write::flush(&mut w).expect("write report");
-            std::fs::metadata(&out).map_or(0.0, |m| m.len() as f64 / 1e6)
-        });
-        let wall: f64 = ph.iter().map(|p| p.wall).sum();
-        let cpu: f64 = ph.iter().map(|p| p.cpu).sum();
-        let peak = ph.iter().map(|p| p.peak).fold(0.0, f64::max);
-        println!(
-            "N = {n}: check --format json {wall:.3} s wall, {cpu:.2} CPU-s, peak {peak:.0} MB; plan {plan_mb:.1} MB, report {report_mb:.1} MB; {} obligations, {} candidate pairs, {} sweep pieces",
-            report.results.len(),
-            candidates.len(),
-            piece_count
-        );
-        for p in &ph {
-            println!(
-                "    {:<18} {:>8.3} s ({:>5.1} %) {:>7.2} CPU-s  peak {:>6.0} MB",
-                p.name,
-                p.wall,
-                100.0 * p.wall / wall,
-                p.cpu,
-                p.peak
-            );
-        }
-        check_growth.push((n as f64, wall, peak));
-        if verify {
-            let key = ed25519_dalek::SigningKey::from_bytes(&[42; 32]);
-            let body = CertificateBody::new(
-                &scenario,
-                &plan,
-                serde_json::to_value(&settings).expect("settings"),
-                records(&report),
-                report
-                    .side_conditions
-                    .iter()
-                    .map(|c| serde_json::to_value(c).expect("side condition"))
-                    .collect(),
-                FalsificationRecord::none(1),
-                "2026-12-18T00:00:00Z".into(),
-            )
-            .expect("body builds");
-            let signed = tubecert::cert::sign(&body, &key).expect("signs");
-            drop(body);
-            let text = tubecert::cert::sign::to_file_text(&signed);
-            drop(signed);
-            drop((report, plan, scenario));
-            let mut vp = Vec::new();
-            let ok = timed(&mut vp, "verify", || {
-                verify_text(&text, &[key.verifying_key()], &TrustedWitnessChecker).is_ok()
-            });
-            let v = &vp[0];
-            println!(
-                "    verify (trusted witness re-check) of its {:.1} MB certificate: {:.3} s wall, {:.2} CPU-s, peak {:.0} MB ({:.1}x the file): {}",
-                text.len() as f64 / 1e6,
-                v.wall,
-                v.cpu,
-                v.peak,
-                v.peak / (text.len() as f64 / 1048576.0),
-                if ok { "accepted" } else { "REJECTED" }
-            );
-            verify_growth.push((n as f64, v.wall, v.peak));
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -254,7 +160,7 @@ fn main() {
             let t: Vec<(f64, f64)> = g.iter().map(|p| (p.0, p.1)).collect();
             let m: Vec<(f64, f64)> = g.iter().map(|p| (p.0, p.2)).collect();
             println!(
-                "growth of {what}: time ~ N^{:.2}, peak memory ~ N^{:.2} (over N = {:?}; N log N over this range fits N^{:.2})",
+                "growth of {what}: CPU time ~ N^{:.2}, peak memory ~ N^{:.2} (over N = {:?}; N log N over this range fits N^{:.2})",
                 exponent(&t),
                 exponent(&m),
                 g.iter().map(|p| p.0 as usize).collect::<Vec<_>>(),
@@ -262,4 +168,172 @@ fn main() {
             );
         }
     }
+}
+
+/// One N: the check's phases (and, unless `SCALE_BENCH_NO_VERIFY`, the
+/// certificate written to `dir/fleet.cert.json` for [`verify_one`]).
+fn check_one(n: usize, dir: &std::path::Path) {
+    let verify = std::env::var_os("SCALE_BENCH_NO_VERIFY").is_none();
+    let settings = Settings::default();
+    let (sc, pl) = (dir.join("fleet.toml"), dir.join("fleet.plan.json"));
+    // beyond the format's agent limit the fleet cannot be read from files:
+    // it is checked in memory (no read phase, no verify)
+    let in_memory = n > tubecert::scenario::validate::MAX_AGENTS;
+    let mut held = None;
+    {
+        let b = build(n, 42 + n as u64);
+        if in_memory {
+            held = Some((b.scenario, b.plan));
+        } else {
+            std::fs::write(&sc, &b.toml).expect("write scenario");
+            b.plan.save(&pl).expect("write plan");
+        }
+    }
+    let plan_mb = if in_memory {
+        f64::NAN
+    } else {
+        std::fs::metadata(&pl).map_or(0.0, |m| m.len() as f64 / 1e6)
+    };
+    let mut ph = Vec::new();
+    let (scenario, plan) = match held {
+        Some(sp) => {
+            println!(
+                "N = {n}: in memory (the scenario format reads at most {} agents)",
+                tubecert::scenario::validate::MAX_AGENTS
+            );
+            sp
+        }
+        None => timed(&mut ph, "read", || {
+            let s = tubecert::scenario::load(&sc).expect("scenario");
+            let p = Plan::load_for(&pl, s.agents.len()).expect("plan");
+            (s, p)
+        }),
+    };
+    let verify = verify && !in_memory;
+    let first = ph.len();
+    let problem = timed(&mut ph, "broad phase", || {
+        Problem::new(&scenario, &plan).expect("plan matches")
+    });
+    // the sweep of `Problem::sweep`, in its two parts
+    let max_piece = problem.max_piece();
+    let tubes: Vec<&Tube> = scenario
+        .agents
+        .iter()
+        .map(|a| plan.tube(&a.name).expect("tube"))
+        .collect();
+    let pieces = timed(&mut ph, "sweep: pieces", || {
+        bulk::piece_boxes(&tubes, &problem.half_margins(), max_piece).expect("pieces")
+    });
+    let candidates = timed(&mut ph, "sweep: candidates", || {
+        let buckets = bulk::bucket_count(pieces.len(), n, scenario.horizon, max_piece);
+        bulk::candidates(&pieces, scenario.horizon, buckets)
+    });
+    let piece_count = pieces.len();
+    drop((pieces, problem, tubes));
+    let report = timed(&mut ph, "exact obligations", || {
+        check::check(&scenario, &plan, &settings).expect("check")
+    });
+    // check::check redid the broad phase and the sweep: take them off
+    let (b_wall, b_cpu) = (
+        ph[first..first + 3].iter().map(|p| p.wall).sum::<f64>(),
+        ph[first..first + 3].iter().map(|p| p.cpu).sum::<f64>(),
+    );
+    ph[first + 3].wall = (ph[first + 3].wall - b_wall).max(0.0);
+    ph[first + 3].cpu = (ph[first + 3].cpu - b_cpu).max(0.0);
+    let quality = timed(&mut ph, "quality", || {
+        tubecert::quality::Quality::of(&scenario, &plan)
+    });
+    // as the CLI does: the report's head, then every record built and
+    // written in turn (`cli::check::write_json`)
+    let out = dir.join("report.json");
+    let report_mb = timed(&mut ph, "witness+writing", || {
+        let mut head =
+            tubecert::cli::check::head_json(&report, &scenario.name, &scenario.canonical_sha256());
+        head.insert(
+            "quality".into(),
+            serde_json::to_value(&quality).expect("quality"),
+        );
+        let file = std::fs::File::create(&out).expect("report file");
+        let mut w = std::io::BufWriter::new(file);
+        tubecert::cli::check::write_json(&mut w, head, &report.results).expect("write report");
+        std::io::Write::flush(&mut w).expect("write report");
+        std::fs::metadata(&out).map_or(0.0, |m| m.len() as f64 / 1e6)
+    });
+    let mut before = String::new();
+    if std::env::var_os("SCALE_BENCH_TREE").is_some() {
+        // the way before the streamed writer, for comparison in the same
+        // run (not counted in the totals): the whole tree, then its text
+        let mut old = Vec::new();
+        let mb = timed(&mut old, "tree+text (before)", || {
+            let mut doc = tubecert::cli::check::to_json(
+                &report,
+                &scenario.name,
+                &scenario.canonical_sha256(),
+            );
+            doc["quality"] = serde_json::to_value(&quality).expect("quality");
+            let text = serde_json::to_string_pretty(&doc).expect("JSON");
+            std::fs::write(dir.join("tree.json"), &text).expect("write");
+            text.len() as f64 / 1e6
+        });
+        let same = std::fs::read(dir.join("tree.json")).ok() == std::fs::read(&out).ok();
+        before = format!(
+            "    (before: the report as one tree, then its text: {:.3} s, {:.2} CPU-s, peak {:.0} MB, {mb:.1} MB; the same bytes as streamed: {same})",
+            old[0].wall, old[0].cpu, old[0].peak
+        );
+    }
+    let wall: f64 = ph.iter().map(|p| p.wall).sum();
+    let cpu: f64 = ph.iter().map(|p| p.cpu).sum();
+    let peak = ph.iter().map(|p| p.peak).fold(0.0, f64::max);
+    println!(
+        "N = {n}: check --format json {wall:.3} s wall, {cpu:.2} CPU-s, peak {peak:.0} MB; plan {plan_mb:.1} MB, report {report_mb:.1} MB; {} obligations, {} candidate pairs, {} sweep pieces",
+        report.results.len(),
+        candidates.len(),
+        piece_count
+    );
+    for p in &ph {
+        println!(
+            "    {:<18} {:>8.3} s ({:>5.1} %) {:>7.2} CPU-s  peak {:>6.0} MB",
+            p.name,
+            p.wall,
+            100.0 * p.wall / wall,
+            p.cpu,
+            p.peak
+        );
+    }
+    if !before.is_empty() {
+        println!("{before}");
+    }
+    // growth is fitted on CPU time: on a loaded machine wall time is noise
+    println!("GROWTH {n} {cpu} {peak}");
+    if verify {
+        let key = ed25519_dalek::SigningKey::from_bytes(&[42; 32]);
+        let body = certificate_body(&scenario, &plan, &settings, &report);
+        let signed = tubecert::cert::sign(&body, &key).expect("signs");
+        drop(body);
+        let text = tubecert::cert::sign::to_file_text(&signed);
+        drop(signed);
+        drop((report, plan, scenario));
+        std::fs::write(dir.join("fleet.cert.json"), &text).expect("write certificate");
+    }
+}
+
+/// Verifies one certificate (the benchmark's fixed key) from its file, in a
+/// process of its own: time, and the whole process's peak.
+fn verify_one(path: &std::path::Path, agents: usize) {
+    let key = ed25519_dalek::SigningKey::from_bytes(&[42; 32]);
+    let (t, c) = (Instant::now(), process_cpu_seconds());
+    let text = std::fs::read_to_string(path).expect("certificate");
+    let ok = verify_text(&text, &[key.verifying_key()], &TrustedWitnessChecker).is_ok();
+    let (wall, cpu, peak) = (
+        t.elapsed().as_secs_f64(),
+        process_cpu_seconds() - c,
+        peak_mb(),
+    );
+    println!(
+        "    verify (read + trusted witness re-check) of its {:.1} MB certificate: {wall:.3} s wall, {cpu:.2} CPU-s, peak {peak:.0} MB ({:.1}x the file): {}",
+        text.len() as f64 / 1e6,
+        peak / (text.len() as f64 / 1048576.0),
+        if ok { "accepted" } else { "REJECTED" }
+    );
+    println!("GROWTH {agents} {cpu} {peak}");
 }

@@ -79,10 +79,16 @@ fn agent_toml(name: &str, s: [f64; 3], g: [f64; 3]) -> String {
     )
 }
 
-/// `n` agents in all: `n − 10` in formation and the 10 planted ones (the
-/// scenario format allows at most 10,000 agents).
+/// `n` agents in all: `n − 10` in formation and the 10 planted ones. The
+/// scenario format reads at most 10,000 agents: beyond that the scenario
+/// is read with the first 9,990 formation agents and the planted ones, and
+/// the others are added in memory as copies of the first with their own
+/// name, start and target (`toml` then holds only the agents read; the
+/// checker never revalidates a scenario, so it checks them all).
 pub fn build(n: usize, seed: u64) -> Bench {
     let n = n.saturating_sub(10);
+    let in_file = n.min(tubecert::scenario::validate::MAX_AGENTS - 10);
+    let mut extra = Vec::new();
     let mut rng = Rng(seed);
     let side = (n as f64).cbrt().ceil() as usize;
     let l = side as f64 * CELL;
@@ -117,7 +123,11 @@ pub fn build(n: usize, seed: u64) -> Bench {
             })
             .collect();
         let goal = way[SEGS];
-        toml.push_str(&agent_toml(&format!("r{i}"), way[0], goal));
+        if i < in_file {
+            toml.push_str(&agent_toml(&format!("r{i}"), way[0], goal));
+        } else {
+            extra.push((format!("r{i}"), way[0], goal));
+        }
         let mut segs = Vec::new();
         for k in 0..SEGS {
             let (mut lower, mut upper) = (Vec::new(), Vec::new());
@@ -168,8 +178,19 @@ pub fn build(n: usize, seed: u64) -> Bench {
         tubes.push(Tube::new(q.clone(), vec![up, down]).expect("tube"));
         planted.push((p, q, j < 3));
     }
-    let scenario =
+    let mut scenario =
         scenario::from_str(&toml, Syntax::Toml).unwrap_or_else(|e| panic!("{:?}", e.issues()));
+    let boxed = |c: [f64; 3]| tubecert::scenario::Aabb {
+        lo: c.iter().map(|x| x - 2.0 * HW).collect(),
+        hi: c.iter().map(|x| x + 2.0 * HW).collect(),
+    };
+    for (name, s, g) in extra {
+        let mut a = scenario.agents[0].clone();
+        a.name = name;
+        a.start = boxed(s);
+        a.target = boxed(g);
+        scenario.agents.push(a);
+    }
     let plan = Plan::new(scenario.name.clone(), None, tubes, None).expect("plan");
     Bench {
         scenario,
@@ -179,17 +200,26 @@ pub fn build(n: usize, seed: u64) -> Bench {
     }
 }
 
-/// CPU time of the whole process (all threads) in seconds, from
-/// `/proc/self/stat` (user + system, clock ticks of 10 ms); 0 elsewhere.
-/// The machine is shared: CPU time tells what the run costs when wall time
-/// is inflated by other load.
-pub fn process_cpu_seconds() -> f64 {
-    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
-        return 0.0;
-    };
-    let after = s.rsplit(')').next().unwrap_or("");
-    let f: Vec<&str> = after.split_whitespace().collect();
-    let ticks = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
-    // fields 14 and 15 of stat (utime, stime) are 11 and 12 after the name
-    (ticks(11) + ticks(12)) / 100.0
+/// The certificate body of a check of the fleet (no campaign: one case
+/// recorded, the benchmarks' fixed issue time), as `certify` builds it.
+pub fn certificate_body(
+    scenario: &tubecert::Scenario,
+    plan: &Plan,
+    settings: &tubecert::check::Settings,
+    report: &tubecert::check::CheckReport,
+) -> tubecert::cert::model::CertificateBody {
+    tubecert::cert::model::CertificateBody::new(
+        scenario,
+        plan,
+        serde_json::to_value(settings).expect("settings"),
+        tubecert::cert::obligations::records(report),
+        report
+            .side_conditions
+            .iter()
+            .map(|c| serde_json::to_value(c).expect("side condition"))
+            .collect(),
+        tubecert::cert::model::FalsificationRecord::none(1),
+        "2026-12-18T00:00:00Z".into(),
+    )
+    .expect("body builds")
 }
