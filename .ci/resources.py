@@ -580,8 +580,6 @@ def cases(tubecert: str):
 # sweep): run, reported with their figures, not fatal. Delete a name here to
 # make it fatal once the budget lands.
 PENDING = {
-    "check-windows-touching-100": "issue 24 item 1 (whole-check budget)",
-    "certify-windows-touching-100": "issue 24 item 1 (whole-check budget)",
     "check-segments-2x10000-h1e9": "issue 24 item 2 (bounded bulk sweep)",
     "check-segments-2x40000-h1e9": "issue 24 item 2 (bounded bulk sweep)",
     "check-agents-1000x30-h1e6": "issue 24 item 2 (bounded bulk sweep)",
@@ -630,7 +628,8 @@ def windows_touching(n):
     upper x bound, of degree 32, lies within an ulp of the windows' closed
     upper edge all along (coefficients one ulp above and below it in turn):
     the review's shape, where every window spent the whole per-obligation
-    budget (1,850 slabs, 3 s)."""
+    budget (1,850 slabs, 3 s). Ends inconclusive within the whole check's
+    budget, the windows' reason named."""
     import math
     horizon = float(n + 2)
     edge = 10.0
@@ -638,7 +637,7 @@ def windows_touching(n):
     top = [edge + (ulp if j % 2 else -ulp) for j in range(33)]
     windows = [{"box": {"lo": [-5.0, -5.0], "hi": [edge, 5.0]}, "from": float(k), "to": k + 0.5}
                for k in range(1, n + 1)]
-    a = agent("a", [-1.0, -1.0], [-0.5, -0.5])
+    a = agent("a", [-2.0, -2.0], [11.0, 2.0])  # start and target hold the tube
     a["windows"] = windows
     sc = scenario_json("windows", horizon, [a], arena=100.0)
     tube = {"agent": "a", "segments": [{"t0": 0.0, "t1": horizon, "lower": [[-1.0], [-1.0]],
@@ -768,7 +767,8 @@ def work_cases(tubecert):
              seconds=5, words="--cases"),
         # Many windows touching their edges (the review: 100 windows, 325 s).
         Case("check-windows-touching-100", pair(lambda: windows_touching(100)),
-             lambda p, w: [t, "check", p[sc], p[pl]], (0, 1, 3), cpu=5, seconds=20),
+             lambda p, w: [t, "check", p[sc], p[pl]], (3,), cpu=5, seconds=20,
+             words="the check's work budget"),
         Case("certify-windows-touching-100", pair(lambda: windows_touching(100)),
              lambda p, w: [t, "certify", p[sc], "--plan", p[pl], "--key", key, "-o",
                            f"{w}/windows.cert.json", "--cases", "1"], (0, 1, 3), cpu=5, seconds=20),

@@ -141,7 +141,8 @@ impl std::error::Error for Rejection {}
 impl ObligationResult {
     /// The result as JSON: `id`, `kind`, `agents`, `window`, `verdict`,
     /// `slabs`, `work`, and `witness` (certified), `counterexample` (refuted) or
-    /// `unresolved` (inconclusive). The element of `obligations` in
+    /// `unresolved` (inconclusive, with `budget` when a work budget ended the
+    /// search). The element of `obligations` in
     /// `tubecert check --format json` (documented in `cli::check`).
     pub fn to_json(&self) -> serde_json::Value {
         let mut v = serde_json::json!({
@@ -159,6 +160,9 @@ impl ObligationResult {
             Verdict::Inconclusive(w) => ("unresolved", serde_json::to_value(w)),
         };
         v[key] = detail.expect("verdict data are finite numbers and strings");
+        if let Some(why) = &self.budget {
+            v["budget"] = why.as_str().into();
+        }
         v
     }
 }

@@ -832,9 +832,14 @@ fn checker_settings_are_read_strictly() {
         );
     }
     let text = common::certificate_text(&common::body(), &common::key(1));
+    // v2 does not record the whole check's budget: re-derived without one,
+    // as the certificate was made (every other member as recorded)
     assert_eq!(
         tubecert::cert::verify::recorded_settings(&text).unwrap(),
-        tubecert::check::Settings::default()
+        tubecert::check::Settings {
+            total_work_per_unit: None,
+            ..tubecert::check::Settings::default()
+        }
     );
 }
 

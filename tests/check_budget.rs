@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use common::*;
-use hostile::{degree_32_one_ulp_apart, hull_one_ulp_away, open_scenario};
+use hostile::{degree_32_one_ulp_apart, hull_one_ulp_away, open_scenario, windows_touching};
 use tubecert::check::{self, Settings, Verdict};
 use tubecert::scenario::Scenario;
 use tubecert::Plan;
@@ -252,4 +252,54 @@ fn certify_records_the_budget_and_verify_full_re_derives_with_it() {
     assert_eq!(code, 1, "{out}");
     assert!(out.contains("weaker than the defaults"), "{out}");
     std::fs::remove_dir_all(dir).ok();
+}
+
+/// Issue 24 item 1: windows touching their edges each spend the whole
+/// per-obligation budget; the whole check's budget
+/// (`total_work_per_unit × size`) bounds the sum. The cheap obligations are
+/// decided first and still certified; every window is inconclusive with the
+/// budget named; the total spent is at most the shared budget; and the
+/// verdicts are the same with one thread or several.
+#[test]
+fn many_windows_touching_their_edges_share_one_budget() {
+    let (s, p) = windows_touching(40);
+    let settings = Settings::default();
+    let report = check::check(&s, &p, &settings).expect("plan matches");
+    let problem = check::Problem::new(&s, &p).unwrap();
+    let total = check::shared_budget(&problem, &settings, report.results.len()).unwrap();
+    let spent: u64 = report.results.iter().map(|r| r.work).sum();
+    assert!(spent <= total, "{spent} > {total}");
+    assert!(spent > total / 2, "the budget was used: {spent} of {total}");
+    for r in &report.results {
+        if r.obligation.id.starts_with("window/") {
+            assert!(
+                matches!(r.verdict, Verdict::Inconclusive(_)),
+                "{}: {:?}",
+                r.obligation.id,
+                r.verdict
+            );
+            let why = r.budget.as_deref().expect("the reason is named");
+            assert!(why.contains("the check's work budget"), "{why}");
+        } else {
+            assert!(
+                r.verdict.is_certified(),
+                "{}: {:?}",
+                r.obligation.id,
+                r.verdict
+            );
+        }
+    }
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| check::check(&s, &p, &settings).unwrap());
+    assert_eq!(one.results, report.results);
+    // without the shared budget each window gets max_work: more work
+    let first = report
+        .results
+        .iter()
+        .find(|r| r.obligation.id == "window/a/0")
+        .unwrap();
+    assert!(first.work < settings.max_work, "{}", first.work);
 }

@@ -643,6 +643,7 @@ impl From<SettingsV1> for crate::check::Settings {
             max_slabs: s.max_slabs,
             max_work: s.max_work.unwrap_or(u64::MAX),
             conflict_resolution: s.conflict_resolution,
+            total_work_per_unit: None,
         }
     }
 }

@@ -1,8 +1,14 @@
-//! TRUSTED. The work budget searches are charged against, in deterministic
+//! TRUSTED. The work budgets searches are charged against, in deterministic
 //! kernel operations (the unit is documented at
-//! [`super::Settings::max_work`]).
+//! [`super::Settings::max_work`]): one obligation's ([`Budget`]), and the
+//! whole check's, shared by all obligations ([`decide_shared`]).
+//!
+//! A budget only ever stops work: what it leaves undecided is inconclusive,
+//! never certified (`proofs/soundness.md`, "Termination and budgets").
 
 use std::cell::Cell;
+
+use rayon::prelude::*;
 
 /// Work units charged per coefficient entry (hull point × dimension) for one
 /// untrusted proposal search over a convex obstacle's points
@@ -75,9 +81,150 @@ impl Budget {
     }
 }
 
+/// Most obligations decided at once under the whole-check budget (a
+/// constant, never the thread count: the chunks, hence every cap and
+/// verdict, are the same on any machine).
+pub(crate) const CHUNK: u64 = 256;
+
+/// How one item fared under the shared budget ([`decide_shared`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Share {
+    /// Decided with this cap on its own work: the per-item maximum, or
+    /// less when the shared budget had less left (then the cap is what
+    /// was left).
+    Cap(u64),
+    /// Not examined: the shared budget was spent before its turn.
+    Spent,
+}
+
+/// Decides every item under a budget of `total` units shared by all of
+/// them (`None`: no shared budget, every item gets `per_item`), each item
+/// capped at `per_item`. `decide(item, share)` returns the result and the
+/// units it spent, at most its cap ([`Share::Cap`]; it is also called with
+/// [`Share::Spent`] for the items past the budget, to build their
+/// inconclusive result without work). Results come back in `items` order.
+///
+/// Deterministic for any thread count: items are taken in canonical order,
+/// by `estimate` and then by position, cheap ones first (so that a hostile
+/// item cannot starve the rest), in chunks of `k = min(CHUNK, left /
+/// per_item)` items (at least 1); every item of a chunk gets the cap
+/// `min(per_item, left)` (with `k > 1`, `k · per_item ≤ left`), the chunk is
+/// decided in parallel, and its spends are charged in canonical order. So
+/// the caps depend only on the spends of earlier chunks, never on timing,
+/// and the total spent is at most `total`.
+pub(crate) fn decide_shared<T: Sync, R: Send>(
+    items: &[T],
+    estimate: impl Fn(&T) -> u64 + Sync,
+    per_item: u64,
+    total: Option<u64>,
+    decide: impl Fn(&T, Share) -> (R, u64) + Sync,
+) -> Vec<R> {
+    let Some(total) = total else {
+        return items
+            .par_iter()
+            .map(|it| decide(it, Share::Cap(per_item)).0)
+            .collect();
+    };
+    let mut order: Vec<(u64, usize)> = items
+        .par_iter()
+        .enumerate()
+        .map(|(i, it)| (estimate(it), i))
+        .collect();
+    order.par_sort_unstable();
+    let mut out: Vec<Option<R>> = (0..items.len()).map(|_| None).collect();
+    let mut left = total;
+    let mut next = 0;
+    while next < order.len() {
+        if left == 0 {
+            for &(_, i) in &order[next..] {
+                out[i] = Some(decide(&items[i], Share::Spent).0);
+            }
+            break;
+        }
+        let k = (left / per_item.max(1)).clamp(1, CHUNK) as usize;
+        let chunk = &order[next..(next + k).min(order.len())];
+        let cap = per_item.min(left);
+        let decided: Vec<(R, u64)> = chunk
+            .par_iter()
+            .map(|&(_, i)| decide(&items[i], Share::Cap(cap)))
+            .collect();
+        for (&(_, i), (r, spent)) in chunk.iter().zip(decided) {
+            // at most the cap, and the caps of a chunk fit in what is left
+            left = left.saturating_sub(spent.min(cap));
+            out[i] = Some(r);
+        }
+        next += chunk.len();
+    }
+    out.into_iter()
+        .map(|r| r.expect("every item is decided or marked spent"))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Items whose work is their value, capped: `(result, spent)`.
+    fn spend(item: &u64, share: Share) -> ((u64, Share), u64) {
+        match share {
+            Share::Cap(cap) => ((*item, share), (*item).min(cap)),
+            Share::Spent => ((*item, share), 0),
+        }
+    }
+
+    #[test]
+    fn the_shared_budget_is_charged_cheap_first_and_never_overspent() {
+        // two hostile items (1000 each) among cheap ones; per item 1000
+        let items: Vec<u64> = vec![1000, 1, 2, 1000, 3, 4];
+        let out = decide_shared(&items, |&w| w, 1000, Some(1500), spend);
+        // results in item order
+        assert_eq!(
+            out.iter().map(|r| r.0).collect::<Vec<_>>(),
+            items,
+            "item order"
+        );
+        // the cheap ones were decided with the full cap
+        for r in [&out[1], &out[2], &out[4], &out[5]] {
+            assert_eq!(r.1, Share::Cap(1000), "{r:?}");
+        }
+        // 1500 - 10 left: the first hostile item (position 0) gets 1000,
+        // the second what is left (490), and nothing is left for more
+        assert_eq!(out[0].1, Share::Cap(1000));
+        assert_eq!(out[3].1, Share::Cap(490));
+        let items: Vec<u64> = vec![1000, 1000, 1000, 5];
+        let out = decide_shared(&items, |&w| w, 1000, Some(1500), spend);
+        assert_eq!(out[3].1, Share::Cap(1000));
+        assert_eq!(out[0].1, Share::Cap(1000));
+        assert_eq!(out[1].1, Share::Cap(495));
+        assert_eq!(out[2].1, Share::Spent);
+        // no shared budget: every item gets the per-item cap
+        let out = decide_shared(&items, |&w| w, 1000, None, spend);
+        assert!(out.iter().all(|r| r.1 == Share::Cap(1000)));
+    }
+
+    #[test]
+    fn the_shared_budget_gives_the_same_caps_with_any_thread_count() {
+        let items: Vec<u64> = (0..2000u64).map(|i| (i * 7919) % 1013).collect();
+        let run = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            pool.install(|| decide_shared(&items, |&w| w / 3, 1000, Some(400_000), spend))
+        };
+        let one = run(1);
+        assert_eq!(one, run(3));
+        assert_eq!(one, run(8));
+        let spent: u64 = one
+            .iter()
+            .map(|r| match r.1 {
+                Share::Cap(c) => r.0.min(c),
+                Share::Spent => 0,
+            })
+            .sum();
+        assert!(spent <= 400_000, "{spent}");
+        assert!(one.iter().any(|r| r.1 == Share::Spent));
+    }
 
     #[test]
     fn a_budget_refuses_the_charge_that_does_not_fit_and_stays_spent() {

@@ -69,8 +69,6 @@ mod search;
 pub mod side;
 mod witness;
 
-use rayon::prelude::*;
-
 use crate::plan::Plan;
 use crate::scenario::Scenario;
 
@@ -87,7 +85,7 @@ pub use query::{pair_conflicts, pair_conflicts_within, pair_disjoint_within, Pai
 pub use side::{side_conditions, wall_speed, SideConditions};
 pub use witness::{verify_sweep, verify_verdict, verify_witness, WitnessError};
 
-use budget::Budget;
+use budget::{Budget, Share};
 use claims::check_joins;
 use claims::Claim;
 use search::{branch_and_bound, Mode, Outcome};
@@ -146,11 +144,49 @@ pub fn check_obligation(
     ob: &Obligation,
     settings: &Settings,
 ) -> ObligationResult {
+    check_obligation_within(problem, ob, settings, Share::Cap(settings.max_work), None)
+}
+
+/// [`check_obligation`] with its share of the whole check's budget
+/// ([`budget::decide_shared`]): its work capped at `Share::Cap` (at most
+/// `settings.max_work`), or not examined (`Share::Spent`: inconclusive
+/// over its whole window, the reason named). `total` is the whole check's
+/// budget, for the reason.
+fn check_obligation_within(
+    problem: &Problem<'_>,
+    ob: &Obligation,
+    settings: &Settings,
+    share: Share,
+    total: Option<u64>,
+) -> ObligationResult {
+    let total = total.unwrap_or(u64::MAX);
+    let cap = match share {
+        Share::Cap(cap) => cap.min(settings.max_work),
+        Share::Spent => {
+            let [t0, t1] = problem.window(&ob.kind);
+            return ObligationResult {
+                obligation: ob.clone(),
+                verdict: Verdict::Inconclusive(Window {
+                    t0,
+                    t1,
+                    pieces: vec![[t0, t1]],
+                    count: 1,
+                }),
+                slabs: 0,
+                work: 0,
+                budget: Some(format!(
+                    "not examined: the check's work budget ({total} units) was spent by the \
+                     obligations decided before it"
+                )),
+            };
+        }
+    };
     let done = |verdict, slabs, work| ObligationResult {
         obligation: ob.clone(),
         verdict,
         slabs,
         work,
+        budget: None,
     };
     if let Kind::Wellformed { agent } = ob.kind {
         if let Err(ce) = check_joins(problem.tube(agent)) {
@@ -169,14 +205,42 @@ pub fn check_obligation(
             Err(_) => done(Verdict::Inconclusive(whole(problem)), 0, 0),
         };
     };
+    let capped = Settings {
+        max_work: cap,
+        ..settings.clone()
+    };
     let out = run_claim(
         &claim,
         problem.window(&ob.kind),
-        settings,
+        &capped,
         Mode::FirstRefutation,
     );
-    let (slabs, work) = (out.examined, out.work);
-    done(verdict_of(out), slabs, work)
+    let (slabs, work, exhausted) = (out.examined, out.work, out.exhausted);
+    let mut result = done(verdict_of(out), slabs, work);
+    if exhausted && matches!(result.verdict, Verdict::Inconclusive(_)) {
+        result.budget = Some(if cap < settings.max_work {
+            format!(
+                "the check's work budget ({total} units) ran out: {cap} units were left for \
+                 this obligation"
+            )
+        } else {
+            format!("its work budget of {cap} units (max_work) was spent")
+        });
+    }
+    result
+}
+
+/// The whole check's budget for `obligations` obligations:
+/// `total_work_per_unit ×` [`Problem::size_units`] (saturating), `None`
+/// without one.
+pub fn shared_budget(
+    problem: &Problem<'_>,
+    settings: &Settings,
+    obligations: usize,
+) -> Option<u64> {
+    settings
+        .total_work_per_unit
+        .map(|per| per.saturating_mul(problem.size_units(obligations)))
 }
 
 /// Checks every obligation of a plan against its scenario. Obligations are
@@ -215,6 +279,36 @@ fn whole(problem: &Problem<'_>) -> Window {
     }
 }
 
+/// One obligation of [`check`]: `pairs/broad` by the sweep, a pair by its
+/// segment boxes if they are apart, else by its search within `share`.
+fn decide_one(
+    problem: &Problem<'_>,
+    sweep: &bulk::Sweep,
+    ob: &Obligation,
+    settings: &Settings,
+    share: Share,
+    total: Option<u64>,
+) -> ObligationResult {
+    let done = |verdict| ObligationResult {
+        obligation: ob.clone(),
+        verdict,
+        slabs: 0,
+        work: 0,
+        budget: None,
+    };
+    if ob.kind == Kind::PairsBroad {
+        return done(Verdict::Certified(
+            sweep.witness(problem.scenario().agents.len()),
+        ));
+    }
+    if let Kind::Pair { a, b } = ob.kind {
+        if problem.broad_disjoint(a, b) {
+            return done(Verdict::Certified(Witness::BroadPhase));
+        }
+    }
+    check_obligation_within(problem, ob, settings, share, total)
+}
+
 fn check_problem(
     problem: &Problem<'_>,
     settings: &Settings,
@@ -224,30 +318,19 @@ fn check_problem(
     let sweep = problem.sweep(max_piece).map_err(CheckError::Input)?;
     let obligations = problem.obligations_for(&sweep);
     let n = scenario.agents.len();
-    let results: Vec<ObligationResult> = obligations
-        .par_iter()
-        .map(|ob| {
-            if ob.kind == Kind::PairsBroad {
-                return ObligationResult {
-                    obligation: ob.clone(),
-                    verdict: Verdict::Certified(sweep.witness(n)),
-                    slabs: 0,
-                    work: 0,
-                };
-            }
-            if let Kind::Pair { a, b } = ob.kind {
-                if problem.broad_disjoint(a, b) {
-                    return ObligationResult {
-                        obligation: ob.clone(),
-                        verdict: Verdict::Certified(Witness::BroadPhase),
-                        slabs: 0,
-                        work: 0,
-                    };
-                }
-            }
-            check_obligation(problem, ob, settings)
-        })
-        .collect();
+    // every obligation under the whole check's budget, cheap ones first
+    let total = shared_budget(problem, settings, obligations.len());
+    let results: Vec<ObligationResult> = budget::decide_shared(
+        &obligations,
+        |ob| problem.cost_estimate(&ob.kind),
+        settings.max_work,
+        total,
+        |ob, share| {
+            let r = decide_one(problem, &sweep, ob, settings, share, total);
+            let work = r.work;
+            (r, work)
+        },
+    );
     let side_conditions = scenario
         .agents
         .iter()

@@ -36,7 +36,27 @@ pub struct Settings {
     /// Pairwise query only: refuted slabs are bisected down to this width
     /// (seconds) to delimit the collision windows.
     pub conflict_resolution: f64,
+    /// The budget of the whole check, per unit of the input's size: the
+    /// obligations of one check together spend at most
+    /// `total_work_per_unit ×` [`super::Problem::size_units`] work units
+    /// (the unit of [`Settings::max_work`]), and an obligation that finds
+    /// the shared budget spent is inconclusive with the reason named
+    /// (`check::budget`; docs/formats.md, "Checker settings"). `None`: no
+    /// whole-check budget, how `tubecert-certificate/v1` and `/v2`
+    /// certificates are re-derived. Not written (v1 and v2 certificates and
+    /// `tubecert-check/v1` reports do not record it; the next certificate
+    /// format will, as `"total_work_per_unit": <integer>`); read if present,
+    /// and absent it reads as `None`.
+    #[serde(default, skip_serializing)]
+    pub total_work_per_unit: Option<u64>,
 }
+
+/// The default [`Settings::total_work_per_unit`]: `10⁶` work units per
+/// unit of the input's size (a plan coefficient, a hull coordinate, an
+/// obligation), about 12 ms of one core. The shipped scenarios spend at
+/// most about 14,000 units on any obligation; the 10,000-agent benchmark
+/// (`examples/check_bench.rs`) spends about 0.1 % of its budget.
+pub const DEFAULT_TOTAL_WORK_PER_UNIT: u64 = 1_000_000;
 
 /// The default [`Settings::max_work`]: `2.5·10⁸` work units per obligation.
 /// On the hostile plans of `tests/check_budget.rs` (degree-32 bounds one ulp
@@ -54,6 +74,7 @@ impl Default for Settings {
             max_slabs: 100_000,
             max_work: DEFAULT_MAX_WORK,
             conflict_resolution: 1e-2,
+            total_work_per_unit: Some(DEFAULT_TOTAL_WORK_PER_UNIT),
         }
     }
 }
@@ -249,6 +270,13 @@ pub struct ObligationResult {
     /// Work units spent by the search ([`Settings::max_work`]; 0 for
     /// broad-phase pairs and `pairs/broad`).
     pub work: u64,
+    /// The budget that ended an inconclusive search, in words, when one
+    /// did: the whole check's shared budget
+    /// ([`Settings::total_work_per_unit`]) or the obligation's own
+    /// ([`Settings::max_work`]). `None` otherwise (the depth, slab width or
+    /// slab count limits, or a verdict). Shown by `check`, never recorded in
+    /// a certificate.
+    pub budget: Option<String>,
 }
 
 /// Overall outcome: refuted if any obligation is, else inconclusive if any

@@ -45,6 +45,8 @@ pub(crate) struct Outcome {
     pub examined: u64,
     /// Work units spent (at most `settings.max_work`).
     pub work: u64,
+    /// The work budget ended the search (a charge was refused).
+    pub exhausted: bool,
 }
 
 /// The cuts of window `[w0, w1]`: `w0`, the breakpoints strictly inside, `w1`
@@ -141,6 +143,7 @@ pub(crate) fn branch_and_bound(
         }
     }
     out.work = budget.spent();
+    out.exhausted = budget.exhausted();
     out
 }
 

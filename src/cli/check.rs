@@ -230,13 +230,14 @@ fn describe(r: &ObligationResult) -> Option<String> {
             ))
         }
         Verdict::Inconclusive(w) => Some(format!(
-            "INCONCLUSIVE {}: window [{}, {}] s not decided ({} slab(s) unresolved within the limits; {} slab(s), {} work units spent)",
+            "INCONCLUSIVE {}: window [{}, {}] s not decided ({} slab(s) unresolved within the limits; {} slab(s), {} work units spent){}",
             r.obligation.id,
             number(w.t0),
             number(w.t1),
             w.count,
             r.slabs,
-            r.work
+            r.work,
+            r.budget.as_deref().map(|why| format!(": {why}")).unwrap_or_default()
         )),
     }
 }

@@ -166,3 +166,44 @@ pub fn hull_one_ulp_away() -> (Scenario, Plan) {
     let p = plan(&s, vec![a]);
     (s, p)
 }
+
+/// One agent with `n` waypoint windows of the same box, and a one-segment
+/// tube whose degree-32 upper x bound lies within an ulp of the windows'
+/// closed upper edge all along (coefficients one ulp above and below it in
+/// turn): the review's shape (issue 24), where every window spends the whole
+/// per-obligation budget, so that only the whole check's budget bounds the
+/// sum. The start and target hold the tube.
+pub fn windows_touching(n: usize) -> (Scenario, Plan) {
+    let edge = 10.0f64;
+    let ulp = edge - f64::from_bits(edge.to_bits() - 1);
+    let horizon = (n + 2) as f64;
+    let top: Vec<f64> = (0..33)
+        .map(|j| if j % 2 == 1 { edge + ulp } else { edge - ulp })
+        .collect();
+    let windows: String = (1..=n)
+        .map(|k| {
+            format!(
+                "[[agents.windows]]\nfrom = {k}.0\nto = {k}.5\nbox = {{ lo = [-5.0, -5.0], hi = [10.0, 5.0] }}\n"
+            )
+        })
+        .collect();
+    let t = format!(
+        "format = \"tubecert-scenario/v1\"\nname = \"windows\"\ndimension = 2\nhorizon = {horizon:?}\nclearance = 0.0\n\
+         [arena]\nlo = [-100.0, -100.0]\nhi = [100.0, 100.0]\n[defaults]\ndeadline = {horizon:?}\nradius = 0.0\n\
+         disturbance = 0.0\nmin_width = 0.01\ndynamics = {{ model = \"single_integrator\" }}\ncontroller = {{ gain = 1.0 }}\n\
+         [[agents]]\nname = \"a\"\nstart = {{ lo = [-2.0, -2.0], hi = [11.0, 2.0] }}\ntarget = {{ lo = [-2.0, -2.0], hi = [11.0, 2.0] }}\n{windows}"
+    );
+    let s = scenario::from_str(&t, Syntax::Toml)
+        .unwrap_or_else(|e| panic!("test scenario invalid: {:?}\n{t}", e.issues()));
+    let a = tube(
+        "a",
+        vec![seg(
+            0.0,
+            horizon,
+            vec![vec![-1.0], vec![-1.0]],
+            vec![top, vec![1.0]],
+        )],
+    );
+    let p = plan(&s, vec![a]);
+    (s, p)
+}
