@@ -11,7 +11,7 @@ use super::limits::{MAX_SCENARIO_BYTES, MAX_TOML_BYTES};
 use super::model::Scenario;
 use super::raw::RawScenario;
 use super::toml_read;
-use super::validate::validate;
+use super::validate_placement::validate_all;
 
 /// The syntax of a scenario file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -87,7 +87,7 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
 /// Parses and validates scenario text.
 pub fn from_str(text: &str, syntax: Syntax) -> Result<Scenario, ScenarioError> {
     let raw = parse(text, syntax)?;
-    validate(raw).map_err(ScenarioError::Invalid)
+    validate_all(raw).map_err(ScenarioError::Invalid)
 }
 
 /// Parses scenario text into the raw (unvalidated) structs.

@@ -23,8 +23,10 @@
 //! The files: `model` (the validated scenario), `raw` (the file as written),
 //! `error` and `limits`; `json_read` ([`from_json`], all that `cert::verify`
 //! needs with the validation), `load` (files, TOML: [`load`], [`from_str`],
-//! for the commands) and `toml_read`; `validate` (the whole file) with
-//! `checks`, `validate_agent`, `validate_obstacle` and `validate_placement`.
+//! for the commands) and `toml_read`; `validate` (the rules the trusted path
+//! needs) with `checks`, `validate_agent` and `validate_obstacle`; and
+//! `validate_placement` (where the agents' sets lie: user help, run by the
+//! loaders, [`validate_all`], not by `verify`; `proofs/soundness.md` §6).
 //!
 //! # Temporal fields (optional; absent from the normalised form when not given)
 //!
@@ -64,6 +66,8 @@ pub use limits::{MAX_SCENARIO_BYTES, MAX_TOML_BYTES};
 // Files and TOML: for the commands and the pipeline only (`load.rs`).
 pub use load::{from_str, load, parse, Syntax};
 pub use model::*;
+// User help that `verify` does not run (see `validate`).
+pub use validate_placement::{placement_issues, validate_all};
 
 /// JSON Schema of the scenario format (`tubecert schema scenario`).
 pub const SCHEMA: &str = include_str!("scenario.schema.json");

@@ -3,14 +3,21 @@
 //! the rule; all violations of a file are collected, not just the first.
 //!
 //! The rules of the whole file are here; those of one agent are in
-//! `validate_agent`, of one obstacle in `validate_obstacle`, and where the
-//! agents' sets lie in `validate_placement`.
+//! `validate_agent` and of one obstacle in `validate_obstacle`. Where the
+//! agents' sets lie (`validate_placement`: in the arena, clear of obstacles,
+//! reachable in time, disjoint) is help for users, not a decision: every
+//! such rule is an obligation that `check` refutes anyway
+//! (`proofs/soundness.md` §6). So [`validate`], which `cert::verify` runs
+//! through [`from_json`](super::from_json), leaves it out, and the loaders
+//! of the commands run [`validate_placement::validate_all`](super::validate_placement)
+//! (this file's rules, then those, in one list of issues).
 
 use super::checks::{repeated, Ctx};
 use super::error::Issue;
 use super::model::{Scenario, SCENARIO_FORMAT};
 use super::raw::RawScenario;
-use super::{validate_agent, validate_obstacle, validate_placement};
+use super::{validate_agent, validate_obstacle};
+use crate::geometry::Aabb;
 
 // The limits, where callers have always named them (`validate::MAX_AGENTS`).
 pub use super::limits::{
@@ -18,8 +25,31 @@ pub use super::limits::{
     MAX_OBSTACLES, MAX_PRIORITY, MAX_TEXT_LEN, MAX_WINDOWS,
 };
 
-/// Validates a parsed file and builds the normalised [`Scenario`].
-pub fn validate(mut raw: RawScenario) -> Result<Scenario, Vec<Issue>> {
+/// Validates a parsed file and builds the normalised [`Scenario`], with
+/// every rule the trusted path needs (the placement rules left out, see
+/// above).
+pub fn validate(raw: RawScenario) -> Result<Scenario, Vec<Issue>> {
+    finish(begin(raw)?)
+}
+
+/// A file checked up to the placement rules: the issues so far and what
+/// parsed (agents with their index in the file).
+pub(super) struct Parts {
+    pub(super) cx: Ctx,
+    pub(super) arena: Option<Aabb>,
+    pub(super) obstacles: Vec<super::model::Obstacle>,
+    pub(super) agents: Vec<(usize, super::model::Agent)>,
+    pub(super) horizon: f64,
+    count: usize,
+    name: String,
+    description: String,
+    dimension: usize,
+    clearance: f64,
+}
+
+/// Every rule of this file and of one agent or obstacle; `Err` only where
+/// the file cannot be checked further (format, dimension, size limits).
+pub(super) fn begin(mut raw: RawScenario) -> Result<Parts, Vec<Issue>> {
     let mut cx = Ctx::new();
     if raw.format != SCENARIO_FORMAT {
         cx.fail(
@@ -120,14 +150,34 @@ pub fn validate(mut raw: RawScenario) -> Result<Scenario, Vec<Issue>> {
         }
     }
 
-    // Where the agents' sets lie: in the arena, clear of the obstacles active
-    // then, reachable in time, and disjoint from each other's (only for
-    // boxes that parsed).
-    if let Some(arena) = &arena {
-        validate_placement::in_arena(&mut cx, arena, &obstacles, &agents, horizon);
-    }
-    validate_placement::disjoint(&mut cx, &agents);
+    Ok(Parts {
+        cx,
+        arena,
+        obstacles,
+        agents,
+        horizon,
+        count,
+        name: raw.name,
+        description,
+        dimension: dim,
+        clearance,
+    })
+}
 
+/// The scenario of `parts`, or every issue found.
+pub(super) fn finish(parts: Parts) -> Result<Scenario, Vec<Issue>> {
+    let Parts {
+        mut cx,
+        arena,
+        obstacles,
+        agents,
+        horizon,
+        count,
+        name,
+        description,
+        dimension,
+        clearance,
+    } = parts;
     if !cx.issues.is_empty() || arena.is_none() || agents.len() != count {
         if cx.issues.is_empty() {
             cx.fail("agents", "invalid agent");
@@ -136,9 +186,9 @@ pub fn validate(mut raw: RawScenario) -> Result<Scenario, Vec<Issue>> {
     }
     Ok(Scenario {
         format: SCENARIO_FORMAT.to_string(),
-        name: raw.name.clone(),
+        name,
         description,
-        dimension: dim,
+        dimension,
         horizon,
         clearance,
         arena: arena.expect("checked above"),

@@ -3,19 +3,50 @@
 //! (convex obstacles tested within a work budget), consecutive tasks
 //! reachable in time under the input bound, and the starts (and the
 //! targets) pairwise disjoint, the paper's Assumption 2.
+//!
+//! UNTRUSTED (user help): each rule here is an obligation `check` refutes
+//! anyway (`proofs/soundness.md` §6), so `cert::verify` does not run them and
+//! no trusted file reaches this one; the commands' loaders do
+//! ([`validate_all`]), so users keep every message. It uses parry's
+//! intersection tests ([`geometry::Collider`]).
 
 use std::collections::HashMap;
 
 use super::checks::Ctx;
 use super::error::Issue;
 use super::limits::{HULL_TEST_OVERHEAD, MAX_HULL_WORK, MAX_ISSUES};
-use super::model::{Aabb, Agent, Dynamics, Obstacle, Shape};
+use super::model::{Aabb, Agent, Dynamics, Obstacle, Scenario, Shape};
+use super::raw::RawScenario;
+use super::validate::{begin, finish};
 use crate::geometry;
+
+/// Every validation rule of docs/formats.md §1: those of
+/// [`validate`](super::validate::validate), then where the agents' sets lie
+/// (for the sets that parsed), in one list of issues.
+pub fn validate_all(raw: RawScenario) -> Result<Scenario, Vec<Issue>> {
+    let mut p = begin(raw)?;
+    if let Some(arena) = &p.arena {
+        in_arena(&mut p.cx, arena, &p.obstacles, &p.agents, p.horizon);
+    }
+    disjoint(&mut p.cx, &p.agents);
+    finish(p)
+}
+
+/// The placement rules alone, on a scenario already validated (for a
+/// command that read it through [`from_json`](super::from_json), such as
+/// `verify`, and wants to tell its user): every issue, none if it keeps them.
+pub fn placement_issues(s: &Scenario) -> Vec<Issue> {
+    let mut cx = Ctx::new();
+    let agents: Vec<(usize, Agent)> = s.agents.iter().cloned().enumerate().collect();
+    in_arena(&mut cx, &s.arena, &s.obstacles, &agents, s.horizon);
+    disjoint(&mut cx, &agents);
+    cx.finish()
+}
 
 /// Every set of every agent (`agents`: with its index in the file) inside
 /// `arena` and clear of the obstacles active on the set's time interval;
 /// an agent's windows reachable in time.
-pub(super) fn in_arena(
+fn in_arena(
     cx: &mut Ctx,
     arena: &Aabb,
     obstacles: &[Obstacle],
@@ -92,7 +123,7 @@ pub(super) fn in_arena(
 
 /// The paper's Assumption 2: starts pairwise disjoint, targets pairwise
 /// disjoint (closed sets: touching is overlapping).
-pub(super) fn disjoint(cx: &mut Ctx, agents: &[(usize, Agent)]) {
+fn disjoint(cx: &mut Ctx, agents: &[(usize, Agent)]) {
     for set in ["start", "target"] {
         let boxes: Vec<&Aabb> = agents
             .iter()
