@@ -1,13 +1,14 @@
-//! TRUSTED (except the marked search of separating hyperplanes). The claim
-//! of one obligation, as the branch-and-bound sees it: how to prove a slab,
+//! TRUSTED. The claim of one obligation, as the branch-and-bound sees it: how to prove a slab,
 //! how to re-verify a slab from its recorded separation, and how to find a
 //! certain violation at an instant.
 //!
 //! `prove` may search (which dimension and side, which hyperplane): the search
 //! is only a proposal, every accepted slab goes through the same
 //! [`details`](super::details) routine that [`Claim::verify`] — and therefore
-//! the witness checker — uses.
+//! the witness checker — uses. Hyperplanes and hull weights come from the
+//! caller's [`Advice`], whose answers are re-proved here.
 
+use super::advice::Advice;
 use super::budget::{Budget, LP_UNITS_PER_ENTRY};
 use super::details::{self, PointView, SlabView, SIDES};
 use super::model::{Counterexample, Enclosure, Sep};
@@ -244,14 +245,16 @@ impl<'a> Claim<'a> {
     }
 
     /// Tries to prove a slab; returns the separation to record. `hint` carries
-    /// the last hyperplane normal found between slabs (convex obstacles).
-    /// The work is paid from `budget`; `None` if it refuses.
+    /// the last hyperplane normal found between slabs (convex obstacles);
+    /// `advice` proposes new ones. The work is paid from `budget`; `None` if
+    /// it refuses.
     pub(crate) fn prove(
         &self,
         s0: f64,
         s1: f64,
         hint: &mut Option<Vec<f64>>,
         budget: &Budget,
+        advice: &dyn Advice,
     ) -> Option<Option<Sep>> {
         if let Claim::Width { .. }
         | Claim::MaxWidth { .. }
@@ -305,14 +308,13 @@ impl<'a> Claim<'a> {
                 if !budget.charge(pass.saturating_mul(LP_UNITS_PER_ENTRY).saturating_add(pass)) {
                     return None;
                 }
-                // UNTRUSTED proposal (axis directions, then parry's GJK closest
-                // points) against the slab's outer box inflated by ρ; only the
-                // kernel check below decides.
+                // the advice's proposal against the slab's outer box inflated
+                // by ρ; only the kernel check below decides.
                 let (lo, hi) = va.outer_box();
                 let r = rho.hi();
                 let lo: Vec<f64> = lo.iter().map(|x| x - r).collect();
                 let hi: Vec<f64> = hi.iter().map(|x| x + r).collect();
-                let n = crate::geometry::separating_normal(points, &lo, &hi)?;
+                let n = advice.separating_normal(points, &lo, &hi)?;
                 if details::clearance_tube_hull(&va, points, *rho, &n) {
                     *hint = Some(n.clone());
                     return Some(Some(Sep::Plane { normal: n }));
@@ -347,13 +349,15 @@ impl<'a> Claim<'a> {
     /// at `s1`, the refutation is still judged by the rule, so a
     /// counterexample `check` records is one `verify` re-establishes.
     ///
-    /// The work is paid from `budget`; `None` if it refuses.
+    /// Hull weights come from `advice`. The work is paid from `budget`;
+    /// `None` if it refuses.
     pub(crate) fn refute(
         &self,
         s0: f64,
         s1: f64,
         t: f64,
         budget: &Budget,
+        advice: &dyn Advice,
     ) -> Option<Counterexample> {
         debug_assert!(s0 <= t && t <= s1);
         let (a, b) = self.tubes();
@@ -446,12 +450,12 @@ impl<'a> Claim<'a> {
                 rho,
                 name,
             } => {
-                // UNTRUSTED proposal of barycentric weights; the kernel check decides.
+                // the advice's barycentric weights; the kernel check decides.
                 let (lo, hi) = pa.outer_box();
                 let r = rho.hi();
                 let lo: Vec<f64> = lo.iter().map(|x| x - r).collect();
                 let hi: Vec<f64> = hi.iter().map(|x| x + r).collect();
-                let lambda = crate::geometry::hull_weights_in_box(points, &lo, &hi);
+                let lambda = advice.hull_weights(points, &lo, &hi);
                 details::collision_tube_hull_at(&pa, points, *rho, lambda.as_deref()).then(|| {
                     let (lo, hi) = bounding(points);
                     ce(

@@ -4,10 +4,14 @@
 //! Users: `tubecert check` (the CLI), certificate issuing and `verify` (which
 //! re-checks witnesses with [`verify_witness`]), and negotiation, through the
 //! pairwise query [`pair_conflicts`]. This module never imports the producers
-//! (synthesis, negotiation, falsification, reports); the only untrusted code
-//! it calls are the floating-point searches of [`crate::geometry`] that
-//! *propose* separating hyperplanes and barycentric weights, which the
-//! interval kernel then verifies.
+//! (synthesis, negotiation, falsification, reports). The floating-point
+//! searches that *propose* separating hyperplanes and barycentric weights
+//! for convex obstacles reach the kernel only through the [`Advice`] trait,
+//! passed in by the caller (`*_advised`); the kernel re-proves every answer.
+//! [`check`], [`check_with_pieces`], [`check_obligation`] and
+//! [`verify_verdict`] pass [`GeometryAdvice`] (parry's GJK, a Clarabel LP,
+//! from [`crate::geometry`]); they live in the untrusted `advised` file, which
+//! no trusted file names.
 //!
 //! Every obligation gets a [`Verdict`] — an answer, not an error:
 //! `Certified(witness)`, `Refuted(counterexample)` or `Inconclusive(window)`.
@@ -50,6 +54,8 @@
 //! | `budget` | the work budget searches are charged against |
 //! | `broad`, [`bulk`] | broad phase: segment boxes, and the piece sweep of `pairs/broad` |
 //! | `witness` | re-checking witnesses and recorded verdicts without search |
+//! | [`advice`] | the interface through which the kernel takes proposals for convex obstacles |
+//! | `advised` | the floating-point advice of [`crate::geometry`] and the entry points that pass it (not part of the trusted core) |
 //! | [`side`] | the controller's side conditions |
 //! | `query` | the pairwise query of negotiation and lookups by id (not part of the trusted core) |
 //!
@@ -57,6 +63,8 @@
 //!
 #![doc = include_str!("../../proofs/soundness.md")]
 
+pub mod advice;
+mod advised;
 mod broad;
 mod budget;
 pub mod bulk;
@@ -71,9 +79,8 @@ mod witness;
 
 use rayon::prelude::*;
 
-use crate::plan::Plan;
-use crate::scenario::Scenario;
-
+pub use advice::{Advice, NoAdvice};
+pub use advised::{check, check_obligation, check_with_pieces, verify_verdict, GeometryAdvice};
 pub use broad::{
     candidate_pairs, segment_box, segment_boxes, verify_broad, verify_broad_boxes, SegmentBox,
 };
@@ -85,7 +92,7 @@ pub use model::{
 pub use problem::Problem;
 pub use query::{pair_conflicts, pair_conflicts_within, pair_disjoint_within, PairReport};
 pub use side::{side_conditions, wall_speed, SideConditions};
-pub use witness::{verify_sweep, verify_verdict, verify_witness, WitnessError};
+pub use witness::{verify_sweep, verify_verdict_advised, verify_witness, WitnessError};
 
 use budget::Budget;
 use claims::check_joins;
@@ -107,8 +114,9 @@ fn verdict_of(out: Outcome) -> Verdict {
     Verdict::Certified(Witness::Slabs { slabs: out.proofs })
 }
 
+/// [`run_claim_with`] without advice (the pairwise query: pairs take none).
 fn run_claim(claim: &Claim<'_>, window: [f64; 2], settings: &Settings, mode: Mode) -> Outcome {
-    run_claim_with(claim, window, settings, mode, true)
+    run_claim_with(claim, window, settings, mode, true, &NoAdvice)
 }
 
 /// [`run_claim`]; `stop_inside` lets the exhaustive mode stop at slabs
@@ -120,6 +128,7 @@ fn run_claim_with(
     settings: &Settings,
     mode: Mode,
     stop_inside: bool,
+    advice: &dyn Advice,
 ) -> Outcome {
     let (a, b) = claim.tubes();
     let bps = a
@@ -134,17 +143,19 @@ fn run_claim_with(
         settings,
         mode,
         &budget,
-        |s0, s1| claim.prove(s0, s1, &mut hint, &budget),
-        |s0, s1, t| claim.refute(s0, s1, t, &budget),
+        |s0, s1| claim.prove(s0, s1, &mut hint, &budget, advice),
+        |s0, s1, t| claim.refute(s0, s1, t, &budget, advice),
         |s0, s1| stop_inside && claim.violated_throughout(s0, s1, &budget),
     )
 }
 
-/// Decides one obligation by branch-and-bound (no broad phase).
-pub fn check_obligation(
+/// Decides one obligation by branch-and-bound (no broad phase), with
+/// `advice` for convex obstacles.
+pub fn check_obligation_advised(
     problem: &Problem<'_>,
     ob: &Obligation,
     settings: &Settings,
+    advice: &dyn Advice,
 ) -> ObligationResult {
     let done = |verdict, slabs, work| ObligationResult {
         obligation: ob.clone(),
@@ -169,39 +180,16 @@ pub fn check_obligation(
             Err(_) => done(Verdict::Inconclusive(whole(problem)), 0, 0),
         };
     };
-    let out = run_claim(
+    let out = run_claim_with(
         &claim,
         problem.window(&ob.kind),
         settings,
         Mode::FirstRefutation,
+        true,
+        advice,
     );
     let (slabs, work) = (out.examined, out.work);
     done(verdict_of(out), slabs, work)
-}
-
-/// Checks every obligation of a plan against its scenario. Obligations are
-/// decided in parallel; the result order is [`Problem::obligations`] order
-/// regardless of the thread count. Pairs are certified in bulk by the piece
-/// sweep (`pairs/broad`); only its candidate pairs get their own obligation,
-/// so time and memory grow with the agents plus the candidates.
-pub fn check(
-    scenario: &Scenario,
-    plan: &Plan,
-    settings: &Settings,
-) -> Result<CheckReport, CheckError> {
-    let problem = Problem::new(scenario, plan)?;
-    check_problem(&problem, settings, problem.max_piece())
-}
-
-/// [`check`] with the sweep's pieces at most `max_piece` seconds long (what
-/// `verify --full` re-derives with, and what the benchmark varies).
-pub fn check_with_pieces(
-    scenario: &Scenario,
-    plan: &Plan,
-    settings: &Settings,
-    max_piece: f64,
-) -> Result<CheckReport, CheckError> {
-    check_problem(&Problem::new(scenario, plan)?, settings, max_piece)
 }
 
 /// `pairs/broad` undecided over the whole horizon (its sweep is refused).
@@ -215,10 +203,17 @@ fn whole(problem: &Problem<'_>) -> Window {
     }
 }
 
-fn check_problem(
+/// Checks every obligation of `problem`, with the sweep's pieces at most
+/// `max_piece` seconds long and `advice` for convex obstacles. Obligations
+/// are decided in parallel; the result order is [`Problem::obligations`]
+/// order regardless of the thread count. Pairs are certified in bulk by the
+/// piece sweep (`pairs/broad`); only its candidate pairs get their own
+/// obligation, so time and memory grow with the agents plus the candidates.
+pub fn check_advised(
     problem: &Problem<'_>,
     settings: &Settings,
     max_piece: f64,
+    advice: &dyn Advice,
 ) -> Result<CheckReport, CheckError> {
     let scenario = problem.scenario();
     let sweep = problem.sweep(max_piece).map_err(CheckError::Input)?;
@@ -245,7 +240,7 @@ fn check_problem(
                     };
                 }
             }
-            check_obligation(problem, ob, settings)
+            check_obligation_advised(problem, ob, settings, advice)
         })
         .collect();
     let side_conditions = scenario

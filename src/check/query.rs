@@ -263,6 +263,7 @@ fn conflict_windows(out: &Outcome) -> Vec<[f64; 2]> {
 mod tests {
     use super::*;
     use crate::check::run_claim_with;
+    use crate::check::NoAdvice;
     use crate::tube::Segment;
 
     /// A small deterministic generator (xorshift).
@@ -332,8 +333,8 @@ mod tests {
             let b = random_tube(&mut rng, "b", dim, 1 + (case / 3) % 3);
             let m = margin(&[rng.range(0.0, 0.3), rng.range(0.0, 0.3), 0.05]);
             let claim = Claim::Pair { a: &a, b: &b, m };
-            let fast = run_claim_with(&claim, [0.0, 10.0], &settings, mode, true);
-            let full = run_claim_with(&claim, [0.0, 10.0], &settings, mode, false);
+            let fast = run_claim_with(&claim, [0.0, 10.0], &settings, mode, true, &NoAdvice);
+            let full = run_claim_with(&claim, [0.0, 10.0], &settings, mode, false, &NoAdvice);
             assert_eq!(
                 conflict_windows(&fast),
                 conflict_windows(&full),

@@ -31,6 +31,7 @@
 //!   the counts. That every candidate has its own record is checked by the
 //!   certificate's witness checker, which sees all records.
 
+use super::advice::Advice;
 use super::budget::Budget;
 use super::bulk::Sweep;
 use super::claims::{check_joins, Claim};
@@ -160,10 +161,14 @@ pub fn verify_sweep(problem: &Problem<'_>, witness: &Witness) -> Result<Sweep, S
 ///   must certainly fail there (for `wellformed`, an inexact C⁰ join also
 ///   counts). The recorded boxes are not trusted, only the time;
 /// - **inconclusive**: claims nothing, so there is nothing to re-check.
-pub fn verify_verdict(
+///
+/// `advice` proposes the hull weights of a convex obstacle's refutation
+/// (re-proved here, [`Advice`]).
+pub fn verify_verdict_advised(
     problem: &Problem<'_>,
     ob: &Obligation,
     verdict: &Verdict,
+    advice: &dyn Advice,
 ) -> Result<(), WitnessError> {
     match verdict {
         Verdict::Certified(w) => verify_witness(problem, ob, w),
@@ -191,7 +196,10 @@ pub fn verify_verdict(
                     "pairs/broad holds by construction of the sweep; it cannot be refuted".into(),
                 ));
             };
-            if claim.refute(t, t, t, &Budget::unlimited()).is_some() {
+            if claim
+                .refute(t, t, t, &Budget::unlimited(), advice)
+                .is_some()
+            {
                 Ok(())
             } else {
                 Err(fail(format!(
