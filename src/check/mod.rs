@@ -4,10 +4,14 @@
 //! Users: `tubecert check` (the CLI), certificate issuing and `verify` (which
 //! re-checks witnesses with [`verify_witness`]), and negotiation, through the
 //! pairwise query [`pair_conflicts`]. This module never imports the producers
-//! (synthesis, negotiation, falsification, reports); the only untrusted code
-//! it calls are the floating-point searches of [`crate::geometry`] that
-//! *propose* separating hyperplanes and barycentric weights, which the
-//! interval kernel then verifies.
+//! (synthesis, negotiation, falsification, reports). The floating-point
+//! searches that *propose* separating hyperplanes and barycentric weights
+//! for convex obstacles reach the kernel only through the [`Advice`] trait,
+//! passed in by the caller (`*_advised`); the kernel re-proves every answer.
+//! [`check`], [`check_with_pieces`], [`check_obligation`] and
+//! [`verify_verdict`] pass [`GeometryAdvice`] (parry's GJK, a Clarabel LP,
+//! from [`crate::geometry`]); they live in the untrusted `advised` file, which
+//! no trusted file names.
 //!
 //! Every obligation gets a [`Verdict`] — an answer, not an error:
 //! `Certified(witness)`, `Refuted(counterexample)` or `Inconclusive(window)`.
@@ -50,6 +54,8 @@
 //! | `budget` | the work budget searches are charged against |
 //! | `broad`, [`bulk`] | broad phase: segment boxes, and the piece sweep of `pairs/broad` |
 //! | `witness` | re-checking witnesses and recorded verdicts without search |
+//! | [`advice`] | the interface through which the kernel takes proposals for convex obstacles |
+//! | `advised` | the floating-point advice of [`crate::geometry`] and the entry points that pass it (not part of the trusted core) |
 //! | [`side`] | the controller's side conditions |
 //! | `query` | the pairwise query of negotiation and lookups by id (not part of the trusted core) |
 //!
@@ -57,6 +63,8 @@
 //!
 #![doc = include_str!("../../proofs/soundness.md")]
 
+pub mod advice;
+mod advised;
 mod broad;
 mod budget;
 pub mod bulk;
@@ -69,9 +77,8 @@ mod search;
 pub mod side;
 mod witness;
 
-use crate::plan::Plan;
-use crate::scenario::Scenario;
-
+pub use advice::{Advice, NoAdvice};
+pub use advised::{check, check_obligation, check_with_pieces, verify_verdict, GeometryAdvice};
 pub use broad::{
     candidate_pairs, segment_box, segment_boxes, verify_broad, verify_broad_boxes, SegmentBox,
 };
@@ -83,7 +90,7 @@ pub use model::{
 pub use problem::Problem;
 pub use query::{pair_conflicts, pair_conflicts_within, pair_disjoint_within, PairReport};
 pub use side::{side_conditions, wall_speed, SideConditions};
-pub use witness::{verify_sweep, verify_verdict, verify_witness, WitnessError};
+pub use witness::{verify_sweep, verify_verdict_advised, verify_witness, WitnessError};
 
 use budget::{Budget, Share};
 use claims::check_joins;
@@ -105,8 +112,9 @@ fn verdict_of(out: Outcome) -> Verdict {
     Verdict::Certified(Witness::Slabs { slabs: out.proofs })
 }
 
+/// [`run_claim_with`] without advice (the pairwise query: pairs take none).
 fn run_claim(claim: &Claim<'_>, window: [f64; 2], settings: &Settings, mode: Mode) -> Outcome {
-    run_claim_with(claim, window, settings, mode, true)
+    run_claim_with(claim, window, settings, mode, true, &NoAdvice)
 }
 
 /// [`run_claim`]; `stop_inside` lets the exhaustive mode stop at slabs
@@ -118,6 +126,7 @@ fn run_claim_with(
     settings: &Settings,
     mode: Mode,
     stop_inside: bool,
+    advice: &dyn Advice,
 ) -> Outcome {
     let (a, b) = claim.tubes();
     let bps = a
@@ -132,19 +141,28 @@ fn run_claim_with(
         settings,
         mode,
         &budget,
-        |s0, s1| claim.prove(s0, s1, &mut hint, &budget),
-        |s0, s1, t| claim.refute(s0, s1, t, &budget),
+        |s0, s1| claim.prove(s0, s1, &mut hint, &budget, advice),
+        |s0, s1, t| claim.refute(s0, s1, t, &budget, advice),
         |s0, s1| stop_inside && claim.violated_throughout(s0, s1, &budget),
     )
 }
 
-/// Decides one obligation by branch-and-bound (no broad phase).
-pub fn check_obligation(
+/// Decides one obligation by branch-and-bound (no broad phase), with
+/// `advice` for convex obstacles.
+pub fn check_obligation_advised(
     problem: &Problem<'_>,
     ob: &Obligation,
     settings: &Settings,
+    advice: &dyn Advice,
 ) -> ObligationResult {
-    check_obligation_within(problem, ob, settings, Share::Cap(settings.max_work), None)
+    check_obligation_within(
+        problem,
+        ob,
+        settings,
+        Share::Cap(settings.max_work),
+        None,
+        advice,
+    )
 }
 
 /// [`check_obligation`] with its share of the whole check's budget
@@ -158,6 +176,7 @@ fn check_obligation_within(
     settings: &Settings,
     share: Share,
     total: Option<u64>,
+    advice: &dyn Advice,
 ) -> ObligationResult {
     let total = total.unwrap_or(u64::MAX);
     let cap = match share {
@@ -209,11 +228,13 @@ fn check_obligation_within(
         max_work: cap,
         ..settings.clone()
     };
-    let out = run_claim(
+    let out = run_claim_with(
         &claim,
         problem.window(&ob.kind),
         &capped,
         Mode::FirstRefutation,
+        true,
+        advice,
     );
     let (slabs, work, exhausted) = (out.examined, out.work, out.exhausted);
     let mut result = done(verdict_of(out), slabs, work);
@@ -243,31 +264,6 @@ pub fn shared_budget(
         .map(|per| per.saturating_mul(problem.size_units(obligations)))
 }
 
-/// Checks every obligation of a plan against its scenario. Obligations are
-/// decided in parallel; the result order is [`Problem::obligations`] order
-/// regardless of the thread count. Pairs are certified in bulk by the piece
-/// sweep (`pairs/broad`); only its candidate pairs get their own obligation,
-/// so time and memory grow with the agents plus the candidates.
-pub fn check(
-    scenario: &Scenario,
-    plan: &Plan,
-    settings: &Settings,
-) -> Result<CheckReport, CheckError> {
-    let problem = Problem::new(scenario, plan)?;
-    check_problem(&problem, settings, problem.max_piece())
-}
-
-/// [`check`] with the sweep's pieces at most `max_piece` seconds long (what
-/// `verify --full` re-derives with, and what the benchmark varies).
-pub fn check_with_pieces(
-    scenario: &Scenario,
-    plan: &Plan,
-    settings: &Settings,
-    max_piece: f64,
-) -> Result<CheckReport, CheckError> {
-    check_problem(&Problem::new(scenario, plan)?, settings, max_piece)
-}
-
 /// `pairs/broad` undecided over the whole horizon (its sweep is refused).
 fn whole(problem: &Problem<'_>) -> Window {
     let h = problem.scenario().horizon;
@@ -279,7 +275,7 @@ fn whole(problem: &Problem<'_>) -> Window {
     }
 }
 
-/// One obligation of [`check`]: `pairs/broad` by the sweep, a pair by its
+/// One obligation of [`check_advised`]: `pairs/broad` by the sweep, a pair by its
 /// segment boxes if they are apart, else by its search within `share`.
 fn decide_one(
     problem: &Problem<'_>,
@@ -288,6 +284,7 @@ fn decide_one(
     settings: &Settings,
     share: Share,
     total: Option<u64>,
+    advice: &dyn Advice,
 ) -> ObligationResult {
     let done = |verdict| ObligationResult {
         obligation: ob.clone(),
@@ -306,13 +303,22 @@ fn decide_one(
             return done(Verdict::Certified(Witness::BroadPhase));
         }
     }
-    check_obligation_within(problem, ob, settings, share, total)
+    check_obligation_within(problem, ob, settings, share, total, advice)
 }
 
-fn check_problem(
+/// Checks every obligation of `problem`, with the sweep's pieces at most
+/// `max_piece` seconds long and `advice` for convex obstacles. Every
+/// obligation is decided under the whole check's budget, cheap ones first
+/// ([`budget::decide_shared`]); the result order is [`Problem::obligations`]
+/// order, and the results are the same for every thread count. Pairs are
+/// certified in bulk by the piece sweep (`pairs/broad`); only its candidate
+/// pairs get their own obligation, so time and memory grow with the agents
+/// plus the candidates.
+pub fn check_advised(
     problem: &Problem<'_>,
     settings: &Settings,
     max_piece: f64,
+    advice: &dyn Advice,
 ) -> Result<CheckReport, CheckError> {
     let scenario = problem.scenario();
     let sweep = problem.sweep(max_piece).map_err(CheckError::Input)?;
@@ -326,7 +332,7 @@ fn check_problem(
         settings.max_work,
         total,
         |ob, share| {
-            let r = decide_one(problem, &sweep, ob, settings, share, total);
+            let r = decide_one(problem, &sweep, ob, settings, share, total, advice);
             let work = r.work;
             (r, work)
         },
