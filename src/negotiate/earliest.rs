@@ -21,9 +21,12 @@
 //! at most `4 N + 16` times, so a pass ends; an agent that still has no
 //! route keeps its tube (action `wait`) for the repair.
 //!
-//! **Portfolio.** Token orders ([`variant_order`]): the token order, the
+//! **Portfolio.** Token orders ([`portfolio`]): the token order, the
 //! longest straight-line time first, the shortest first, then shuffles
-//! (higher `priority` stays first in every one). They run in batches of as
+//! ([`variant_order`]; higher `priority` stays first in every one), each
+//! followed by its *parked order* when that differs: the order rearranged
+//! so that no agent is walled off from its target by the agents before it
+//! once they have parked ([`crate::synth::parking::peel`]; dense teams). They run in batches of as
 //! many as there are threads; the first order (lowest index) whose pass
 //! places every agent is taken, so the plan does not depend on the thread
 //! count. When none does, the pass with the fewest agents unplaced (then
@@ -97,6 +100,36 @@ pub fn variant_order(scenario: &Scenario, base: &[usize], order: Order, v: usize
     out
 }
 
+/// The portfolio's `count` token orders: each [`variant_order`], followed
+/// by its parked order ([`crate::synth::parking::peel`]: no agent walled
+/// off by the agents before it, once they have parked) when that differs.
+/// A team in which nobody is walled off gets the variant orders alone.
+pub fn portfolio(
+    scenario: &Scenario,
+    base: &[usize],
+    order: Order,
+    count: usize,
+) -> Vec<Vec<usize>> {
+    let world = crate::synth::World::new(scenario);
+    let margin = crate::synth::Settings::default().margin;
+    let mut out: Vec<Vec<usize>> = Vec::with_capacity(count);
+    let mut v = 0;
+    while out.len() < count {
+        let o = variant_order(scenario, base, order, v);
+        let mut peeled = crate::synth::parking::peel(&world, scenario, &o, margin);
+        if order == Order::Priority {
+            peeled.sort_by_key(|&i| std::cmp::Reverse(scenario.agents[i].priority));
+        }
+        let differs = peeled != o;
+        out.push(o);
+        if differs && out.len() < count {
+            out.push(peeled);
+        }
+        v += 1;
+    }
+    out
+}
+
 /// Prioritized planning for earliest arrival, then Algorithm 1 as repair
 /// (see the module doc). Needs [`Services::route`].
 pub fn plan(
@@ -107,6 +140,7 @@ pub fn plan(
 ) -> Outcome {
     let base = token_order(scenario, settings.order);
     let variants = settings.variants.max(1);
+    let orders = portfolio(scenario, &base, settings.order, variants);
     let batch = rayon::current_num_threads().max(1);
     let mut chosen: Option<Pass> = None;
     let mut best: Option<Pass> = None;
@@ -115,10 +149,7 @@ pub fn plan(
         let ids: Vec<usize> = (k..(k + batch).min(variants)).collect();
         let passes: Vec<Pass> = ids
             .par_iter()
-            .map(|&v| {
-                let order = variant_order(scenario, &base, settings.order, v);
-                pass(scenario, &initial, order, services, settings)
-            })
+            .map(|&v| pass(scenario, &initial, orders[v].clone(), services, settings))
             .collect();
         for p in passes {
             if p.unplaced.is_empty() && !p.stopped {

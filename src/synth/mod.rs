@@ -40,6 +40,7 @@ mod fit;
 pub mod gen;
 pub mod mission;
 pub mod moving;
+pub mod parking;
 pub mod path;
 pub mod qp;
 pub mod route;

@@ -1,0 +1,379 @@
+//! UNTRUSTED. An order of planning in which no agent is walled off from its
+//! target by the agents planned before it, once they have parked.
+//!
+//! In prioritized planning an agent plans around the tubes of the agents
+//! before it, and each of them ends parked at its target for the rest of the
+//! horizon. In a dense team the parked agents form walls: an agent whose
+//! target lies behind them has no route at all, however long it waits, and
+//! the search proves it by exhausting the space-time lattice (the most
+//! expensive answer it gives). Which agents park first is the order.
+//!
+//! [`peel`] builds the order from its end: the last agent is one whose
+//! target is reachable from its start (on a coarse lattice of the static
+//! free space) with every *other* agent parked at its target; it is removed,
+//! and the one before it is chosen the same way among the rest, and so on.
+//! Among the candidates the latest in the given order is taken, so an order
+//! in which nobody is walled off is returned unchanged. When every remaining
+//! agent is walled off (its route must then get in before the wall closes,
+//! which the search may still find), the latest one is taken. The lattice,
+//! the parked footprints (max-norm, as the route search's swept boxes) and
+//! the bounded number of reachability tests make it a heuristic: nothing
+//! depends on it but the order, and every plan is checked as always.
+
+use std::collections::VecDeque;
+
+use super::space::World;
+use super::{choose_point, route};
+use crate::scenario::Scenario;
+
+/// Most lattice nodes per dimension.
+const MAX_CELLS_2D: usize = 200;
+/// Most lattice nodes per dimension in 3-D.
+const MAX_CELLS_3D: usize = 40;
+
+/// The coarse lattice of the static free space and the parked footprints.
+struct Lattice {
+    dim: usize,
+    n: [usize; 3],
+    cell: [f64; 3],
+    lo: [f64; 3],
+    free: Vec<bool>,
+    /// Per node: how many parked agents' footprints cover it.
+    parked: Vec<u32>,
+}
+
+impl Lattice {
+    fn new(world: &World, body: f64) -> Lattice {
+        let dim = world.dim;
+        let size = world.arena.size();
+        let cap = if dim == 2 { MAX_CELLS_2D } else { MAX_CELLS_3D };
+        let mut n = [1usize; 3];
+        let mut cell = [1.0f64; 3];
+        let mut lo = [0.0f64; 3];
+        for k in 0..dim {
+            cell[k] = (size[k] / cap as f64).max(0.2 * body).max(1e-9);
+            n[k] = ((size[k] / cell[k]).floor() as usize).clamp(1, cap);
+            cell[k] = size[k] / n[k] as f64;
+            lo[k] = world.arena.lo[k] + 0.5 * cell[k];
+        }
+        let total: usize = n[..dim].iter().product();
+        let mut l = Lattice {
+            dim,
+            n,
+            cell,
+            lo,
+            free: vec![false; total],
+            parked: vec![0; total],
+        };
+        let mut p = [0.0; 3];
+        for id in 0..total {
+            l.centre(id, &mut p);
+            l.free[id] = world.box_free_fast(&p[..dim], &p[..dim], body);
+        }
+        l
+    }
+
+    fn coords(&self, mut id: usize) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for k in 0..self.dim {
+            c[k] = id % self.n[k];
+            id /= self.n[k];
+        }
+        c
+    }
+
+    fn id(&self, c: &[usize; 3]) -> usize {
+        let mut id = 0;
+        for k in (0..self.dim).rev() {
+            id = id * self.n[k] + c[k];
+        }
+        id
+    }
+
+    fn centre(&self, id: usize, out: &mut [f64; 3]) {
+        let c = self.coords(id);
+        for k in 0..self.dim {
+            out[k] = self.lo[k] + c[k] as f64 * self.cell[k];
+        }
+    }
+
+    fn nearest(&self, p: &[f64]) -> usize {
+        let mut c = [0usize; 3];
+        for k in 0..self.dim {
+            let x = ((p[k] - self.lo[k]) / self.cell[k]).round();
+            c[k] = (x.max(0.0) as usize).min(self.n[k] - 1);
+        }
+        self.id(&c)
+    }
+
+    /// The nodes within max-norm distance `reach` of `p`.
+    fn around(&self, p: &[f64], reach: f64, out: &mut Vec<usize>) {
+        out.clear();
+        let mut lo = [0usize; 3];
+        let mut hi = [0usize; 3];
+        for k in 0..self.dim {
+            let a = ((p[k] - reach - self.lo[k]) / self.cell[k]).ceil().max(0.0) as usize;
+            let b = ((p[k] + reach - self.lo[k]) / self.cell[k]).floor();
+            if b < 0.0 || a >= self.n[k] {
+                return;
+            }
+            lo[k] = a;
+            hi[k] = (b as usize).min(self.n[k] - 1);
+            if lo[k] > hi[k] {
+                return;
+            }
+        }
+        let mut c = lo;
+        loop {
+            out.push(self.id(&c));
+            let mut k = 0;
+            while k < self.dim {
+                c[k] += 1;
+                if c[k] <= hi[k] {
+                    break;
+                }
+                c[k] = lo[k];
+                k += 1;
+            }
+            if k == self.dim {
+                return;
+            }
+        }
+    }
+
+    /// Whether `to` is reachable from `from` through free nodes no parked
+    /// footprint covers (the two ends always count as free); `seen` and
+    /// `queue` are scratch.
+    fn reachable(&self, from: usize, to: usize, seen: &mut [u32], mark: u32) -> bool {
+        let mut queue = VecDeque::new();
+        seen[from] = mark;
+        queue.push_back(from);
+        while let Some(u) = queue.pop_front() {
+            if u == to {
+                return true;
+            }
+            let c = self.coords(u);
+            let mut d = [0i64; 3];
+            let span = 3usize.pow(self.dim as u32);
+            for m in 0..span {
+                let mut x = m;
+                for dk in d.iter_mut().take(self.dim) {
+                    *dk = (x % 3) as i64 - 1;
+                    x /= 3;
+                }
+                let mut v = [0usize; 3];
+                let mut inside = true;
+                for k in 0..self.dim {
+                    let y = c[k] as i64 + d[k];
+                    if y < 0 || y >= self.n[k] as i64 {
+                        inside = false;
+                        break;
+                    }
+                    v[k] = y as usize;
+                }
+                if !inside {
+                    continue;
+                }
+                let w = self.id(&v);
+                if seen[w] == mark {
+                    continue;
+                }
+                if w == to || (self.free[w] && self.parked[w] == 0) {
+                    seen[w] = mark;
+                    queue.push_back(w);
+                }
+            }
+        }
+        false
+    }
+}
+
+/// `order` rearranged so that, as far as a coarse lattice tells, no agent's
+/// target is walled off by the agents before it parked at theirs (see the
+/// module doc). Returns `order` itself when nobody is walled off.
+pub fn peel(world: &World, scenario: &Scenario, order: &[usize], margin: f64) -> Vec<usize> {
+    let n = order.len();
+    if n < 2 {
+        return order.to_vec();
+    }
+    let agents = &scenario.agents;
+    let delta = margin * world.scale();
+    let half = |i: usize| 0.5 * route::widths(&agents[i])[0] + 0.25 * delta;
+    // The smallest mover: body (radius and clearance) and half-width.
+    let smallest_body = order
+        .iter()
+        .map(|&i| agents[i].radius + world.clearance + delta)
+        .fold(f64::INFINITY, f64::min);
+    let smallest_half = order.iter().map(|&i| half(i)).fold(f64::INFINITY, f64::min);
+    let lattice = Lattice::new(world, smallest_body + smallest_half);
+    // Each agent's start and target points (as the route chooses them), and
+    // the lattice nodes its parked body covers for the smallest mover.
+    let point = |i: usize, set: &crate::scenario::Aabb| {
+        let body = agents[i].radius + world.clearance + delta;
+        choose_point(world, set, half(i) + delta, body).unwrap_or_else(|| set.center())
+    };
+    let starts: Vec<Vec<f64>> = (0..agents.len())
+        .map(|i| point(i, &agents[i].start))
+        .collect();
+    let targets: Vec<Vec<f64>> = (0..agents.len())
+        .map(|i| point(i, &agents[i].target))
+        .collect();
+    let mut lattice = lattice;
+    let mut foot: Vec<Vec<usize>> = vec![Vec::new(); agents.len()];
+    let mut scratch = Vec::new();
+    for &i in order {
+        // For a mover of the smallest body and half-width.
+        let reach = half(i) + agents[i].radius + smallest_body + smallest_half;
+        lattice.around(&targets[i], reach, &mut scratch);
+        foot[i] = scratch.clone();
+        for &c in &foot[i] {
+            lattice.parked[c] += 1;
+        }
+    }
+    let unpark = |l: &mut Lattice, i: usize| foot[i].iter().for_each(|&c| l.parked[c] -= 1);
+    let repark = |l: &mut Lattice, i: usize| foot[i].iter().for_each(|&c| l.parked[c] += 1);
+    let mut seen = vec![0u32; lattice.free.len()];
+    let mut mark = 0u32;
+    let mut left: Vec<usize> = order.to_vec();
+    let mut tail: Vec<usize> = Vec::with_capacity(n);
+    // Bounded work: after this many tests the rest keep their order.
+    let mut tests_left = 16 * n + 64;
+    let mut changed = false;
+    while !left.is_empty() {
+        let mut pick = left.len() - 1;
+        for k in (0..left.len()).rev() {
+            if tests_left == 0 {
+                break;
+            }
+            tests_left -= 1;
+            let a = left[k];
+            let (s, t) = (lattice.nearest(&starts[a]), lattice.nearest(&targets[a]));
+            // Its own footprint does not wall it off; another's on its
+            // start does (the other must park after it has left).
+            unpark(&mut lattice, a);
+            mark += 1;
+            let ok = lattice.parked[s] == 0 && lattice.reachable(s, t, &mut seen, mark);
+            repark(&mut lattice, a);
+            if ok {
+                pick = k;
+                break;
+            }
+        }
+        if pick != left.len() - 1 {
+            changed = true;
+        }
+        let a = left.remove(pick);
+        unpark(&mut lattice, a);
+        tail.push(a);
+    }
+    if !changed {
+        return order.to_vec();
+    }
+    tail.reverse();
+    tail
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{from_str, Syntax};
+
+    /// A corridor 1.2 m wide (a parked agent of r = 0.25 closes it) with
+    /// agent `deep` going to its far end and agent `mouth` to its middle;
+    /// `extra` adds an agent in a room of its own, walled off by nobody.
+    fn corridor(extra: bool) -> Scenario {
+        let mut text = String::from(
+            r#"format = "tubecert-scenario/v1"
+name = "corridor"
+dimension = 2
+[arena]
+lo = [0.0, 0.0]
+hi = [12.0, 4.0]
+[[obstacles]]
+name = "wall"
+box = { lo = [2.0, 1.2], hi = [12.0, 4.0] }
+[defaults]
+radius = 0.25
+deadline = 60.0
+min_width = 0.1
+max_width = 0.4
+input_bound = 1.0
+dynamics = { model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }
+[[agents]]
+name = "mouth"
+start = { lo = [0.3, 2.0], hi = [0.8, 2.5] }
+target = { lo = [5.75, 0.35], hi = [6.25, 0.85] }
+[[agents]]
+name = "deep"
+start = { lo = [0.3, 3.0], hi = [0.8, 3.5] }
+target = { lo = [11.0, 0.35], hi = [11.5, 0.85] }
+"#,
+        );
+        if extra {
+            text.push_str(
+                r#"[[agents]]
+name = "aside"
+start = { lo = [1.2, 3.0], hi = [1.7, 3.5] }
+target = { lo = [1.2, 2.0], hi = [1.7, 2.5] }
+"#,
+            );
+        }
+        from_str(&text, Syntax::Toml).expect("valid scenario")
+    }
+
+    #[test]
+    fn an_agent_walled_off_by_one_parked_before_it_goes_first() {
+        let s = corridor(false);
+        let w = World::new(&s);
+        // "mouth" parked in the corridor walls "deep" off: deep goes first.
+        assert_eq!(peel(&w, &s, &[0, 1], 1e-6), vec![1, 0]);
+        // Already in a good order: unchanged.
+        assert_eq!(peel(&w, &s, &[1, 0], 1e-6), vec![1, 0]);
+    }
+
+    #[test]
+    fn an_order_in_which_nobody_is_walled_off_is_kept() {
+        let s = corridor(true);
+        let w = World::new(&s);
+        assert_eq!(peel(&w, &s, &[1, 0, 2], 1e-6), vec![1, 0, 2]);
+        assert_eq!(peel(&w, &s, &[2, 1, 0], 1e-6), vec![2, 1, 0]);
+        // Only the walled-off pair is reordered; "aside" keeps its place
+        // as far as it can (it is the latest that nobody walls off).
+        let o = peel(&w, &s, &[0, 1, 2], 1e-6);
+        let deep = o.iter().position(|&i| i == 1).unwrap();
+        let mouth = o.iter().position(|&i| i == 0).unwrap();
+        assert!(deep < mouth, "{o:?}");
+        assert_eq!(o[2], 2, "{o:?}");
+    }
+
+    #[test]
+    fn a_target_on_another_agents_start_parks_after_that_agent_left() {
+        // "b" parks on "a"'s start: a must go first.
+        let text = r#"format = "tubecert-scenario/v1"
+name = "on-start"
+dimension = 2
+[arena]
+lo = [0.0, 0.0]
+hi = [10.0, 10.0]
+[defaults]
+radius = 0.25
+deadline = 60.0
+min_width = 0.1
+max_width = 0.4
+input_bound = 1.0
+dynamics = { model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }
+[[agents]]
+name = "a"
+start = { lo = [4.0, 4.0], hi = [4.5, 4.5] }
+target = { lo = [8.0, 8.0], hi = [8.5, 8.5] }
+[[agents]]
+name = "b"
+start = { lo = [1.0, 1.0], hi = [1.5, 1.5] }
+target = { lo = [4.1, 4.1], hi = [4.6, 4.6] }
+"#;
+        let s = from_str(text, Syntax::Toml).expect("valid scenario");
+        let w = World::new(&s);
+        assert_eq!(peel(&w, &s, &[1, 0], 1e-6), vec![0, 1]);
+        assert_eq!(peel(&w, &s, &[0, 1], 1e-6), vec![0, 1]);
+    }
+}
