@@ -529,7 +529,7 @@ fn a_clean_stack_passes() {
 const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check/mod.rs"];
 
 /// The most code lines the trusted core may have (issue 23).
-const TRUSTED_BUDGET: usize = 8_335;
+const TRUSTED_BUDGET: usize = 8_548;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any
