@@ -18,15 +18,7 @@ fn passing(offset: f64) -> (tubecert::Scenario, tubecert::Plan) {
         a = 1.0 + offset,
     );
     let s = scenario(1, 2, 100.0, 0.0, 0.0, &obstacle);
-    let a = tube(
-        "a0",
-        vec![seg(
-            0.0,
-            100.0,
-            vec![vec![0.0, 10.0], vec![0.0]],
-            vec![vec![1.0, 11.0], vec![1.0]],
-        )],
-    );
+    let a = sweeping_x("a0", 1.0);
     let p = plan(&s, vec![a]);
     (s, p)
 }

@@ -11,15 +11,7 @@ use tubecert::check::Verdict;
 /// obstacle TOML is given.
 fn passing(obstacle: &str, radius: f64, clearance: f64) -> (tubecert::Scenario, tubecert::Plan) {
     let s = scenario(1, 2, 100.0, radius, clearance, obstacle);
-    let a = tube(
-        "a0",
-        vec![seg(
-            0.0,
-            100.0,
-            vec![vec![0.0, 10.0], vec![0.0]],
-            vec![vec![1.0, 11.0], vec![1.0]],
-        )],
-    );
+    let a = sweeping_x("a0", 1.0);
     let p = plan(&s, vec![a]);
     (s, p)
 }

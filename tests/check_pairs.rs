@@ -10,15 +10,7 @@ use tubecert::check::{self, Settings, Verdict, Witness};
 /// a1 sits at x ∈ [4.95, 5.05] with its lower y-bound at `b_lo`.
 fn two_robots_crossing(b_lo: f64) -> (tubecert::Scenario, tubecert::Plan) {
     let s = scenario(2, 2, 100.0, 0.0, 0.0, "");
-    let a = tube(
-        "a0",
-        vec![seg(
-            0.0,
-            100.0,
-            vec![vec![0.0, 10.0], vec![0.0]],
-            vec![vec![0.1, 10.1], vec![1.0]],
-        )],
-    );
+    let a = sweeping_x("a0", 0.1);
     let b = tube(
         "a1",
         vec![still(0.0, 100.0, &[4.95, b_lo], &[5.05, b_lo + 1.0])],

@@ -67,6 +67,20 @@ pub fn still(t0: f64, t1: f64, lo: &[f64], hi: &[f64]) -> Segment {
 }
 
 /// A tube.
+/// A tube for `agent` that sweeps x from 0 to 10 over [0, 100] s (x-width
+/// `width`) in the band y ∈ [0, 1].
+pub fn sweeping_x(agent: &str, width: f64) -> Tube {
+    tube(
+        agent,
+        vec![seg(
+            0.0,
+            100.0,
+            vec![vec![0.0, 10.0], vec![0.0]],
+            vec![vec![width, 10.0 + width], vec![1.0]],
+        )],
+    )
+}
+
 pub fn tube(agent: &str, segments: Vec<Segment>) -> Tube {
     Tube::new(agent, segments).expect("test tube valid")
 }
