@@ -43,6 +43,25 @@ pub fn check(
     check_advised(&problem, settings, problem.max_piece(), &GeometryAdvice)
 }
 
+/// [`check`], stopping at `stop_at`: the obligations not decided by then
+/// are inconclusive, the time limit named ([`super::check_advised_until`];
+/// what `plan --from --time-limit` runs as its final check).
+pub fn check_until(
+    scenario: &Scenario,
+    plan: &Plan,
+    settings: &Settings,
+    stop_at: std::time::Instant,
+) -> Result<CheckReport, CheckError> {
+    let problem = Problem::new(scenario, plan)?;
+    super::check_advised_until(
+        &problem,
+        settings,
+        problem.max_piece(),
+        &GeometryAdvice,
+        &|| std::time::Instant::now() >= stop_at,
+    )
+}
+
 /// [`check`] with the sweep's pieces at most `max_piece` seconds long (what
 /// `verify --full` re-derives with, and what the benchmark varies).
 pub fn check_with_pieces(

@@ -78,7 +78,9 @@ pub mod side;
 mod witness;
 
 pub use advice::{Advice, NoAdvice};
-pub use advised::{check, check_obligation, check_with_pieces, verify_verdict, GeometryAdvice};
+pub use advised::{
+    check, check_obligation, check_until, check_with_pieces, verify_verdict, GeometryAdvice,
+};
 pub use broad::{
     candidate_pairs, segment_box, segment_boxes, verify_broad, verify_broad_boxes, SegmentBox,
 };
@@ -182,22 +184,14 @@ fn check_obligation_within(
     let cap = match share {
         Share::Cap(cap) => cap.min(settings.max_work),
         Share::Spent => {
-            let [t0, t1] = problem.window(&ob.kind);
-            return ObligationResult {
-                obligation: ob.clone(),
-                verdict: Verdict::Inconclusive(Window {
-                    t0,
-                    t1,
-                    pieces: vec![[t0, t1]],
-                    count: 1,
-                }),
-                slabs: 0,
-                work: 0,
-                budget: Some(format!(
+            return not_examined(
+                problem,
+                ob,
+                format!(
                     "not examined: the check's work budget ({total} units) was spent by the \
                      obligations decided before it"
-                )),
-            };
+                ),
+            );
         }
     };
     let done = |verdict, slabs, work| ObligationResult {
@@ -249,6 +243,26 @@ fn check_obligation_within(
         });
     }
     result
+}
+
+/// Why an obligation [`check_advised_until`] stopped before is inconclusive.
+pub const TIME_LIMIT_REASON: &str = "not examined: the time limit was reached";
+
+/// `ob` not examined: inconclusive over its whole window, `reason` named.
+fn not_examined(problem: &Problem<'_>, ob: &Obligation, reason: String) -> ObligationResult {
+    let [t0, t1] = problem.window(&ob.kind);
+    ObligationResult {
+        obligation: ob.clone(),
+        verdict: Verdict::Inconclusive(Window {
+            t0,
+            t1,
+            pieces: vec![[t0, t1]],
+            count: 1,
+        }),
+        slabs: 0,
+        work: 0,
+        budget: Some(reason),
+    }
 }
 
 /// The whole check's budget for `obligations` obligations:
@@ -320,6 +334,21 @@ pub fn check_advised(
     max_piece: f64,
     advice: &dyn Advice,
 ) -> Result<CheckReport, CheckError> {
+    check_advised_until(problem, settings, max_piece, advice, &|| false)
+}
+
+/// [`check_advised`], except that the obligations whose turn comes once
+/// `stop()` holds are not examined: inconclusive over their window, the
+/// reason named. So `stop` can only turn verdicts inconclusive, never
+/// certified; `plan --from --time-limit` stops its final check with it
+/// (`certify` and `verify` never do).
+pub fn check_advised_until(
+    problem: &Problem<'_>,
+    settings: &Settings,
+    max_piece: f64,
+    advice: &dyn Advice,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<CheckReport, CheckError> {
     let scenario = problem.scenario();
     let sweep = problem.sweep(max_piece).map_err(CheckError::Input)?;
     let obligations = problem.obligations_for(&sweep);
@@ -332,7 +361,11 @@ pub fn check_advised(
         settings.max_work,
         total,
         |ob, share| {
-            let r = decide_one(problem, &sweep, ob, settings, share, total, advice);
+            let r = if stop() {
+                not_examined(problem, ob, TIME_LIMIT_REASON.into())
+            } else {
+                decide_one(problem, &sweep, ob, settings, share, total, advice)
+            };
             let work = r.work;
             (r, work)
         },

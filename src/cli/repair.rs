@@ -16,7 +16,7 @@ use std::time::Instant;
 
 use super::negotiation_text::{negotiation_table, stand};
 use super::{Exit, Format};
-use crate::check::{Overall, Verdict};
+use crate::check::{self, Overall, Verdict};
 use crate::negotiate;
 use crate::plan::{NegotiationStatus, Plan};
 use crate::scenario::Scenario;
@@ -158,6 +158,19 @@ pub(super) fn run(
                 errln!(
                     "tubecert: the repaired plan is {overall_name}: agents {}",
                     list(&left)
+                );
+            }
+            let unexamined = repair
+                .after
+                .results
+                .iter()
+                .filter(|r| r.budget.as_deref() == Some(check::TIME_LIMIT_REASON))
+                .count();
+            if unexamined > 0 {
+                errln!(
+                    "tubecert: the time limit stopped the final check: {} not examined \
+                     (run `tubecert check` on the plan for the full verdict)",
+                    crate::words::count(unexamined as u64, "obligation")
                 );
             }
         }

@@ -203,8 +203,12 @@ pub fn repair_plan(
         Some(log),
     )
     .map_err(|e| invalid("", format!("assembling the repaired plan: {e}")))?;
-    let after = check::check(scenario, &plan, &check_settings)
-        .map_err(|e| invalid("", format!("the repaired plan cannot be checked: {e}")))?;
+    // The final check within the time limit, if there is one.
+    let after = match settings.finish_by {
+        Some(t) => check::check_until(scenario, &plan, &check_settings, t),
+        None => check::check(scenario, &plan, &check_settings),
+    }
+    .map_err(|e| invalid("", format!("the repaired plan cannot be checked: {e}")))?;
     Ok(Repair {
         plan,
         doubted,
