@@ -278,27 +278,37 @@ mod tests {
     use super::*;
     use crate::scenario::{from_str, Syntax};
 
-    /// A corridor 1.2 m wide (a parked agent of r = 0.25 closes it) with
-    /// agent `deep` going to its far end and agent `mouth` to its middle;
-    /// `extra` adds an agent in a room of its own, walled off by nobody.
-    fn corridor(extra: bool) -> Scenario {
-        let mut text = String::from(
+    /// A scenario of agents of r = 0.25 m in the arena `[0, hi]`, with
+    /// `body` (obstacles and agents) appended.
+    fn scenario(name: &str, hi: [f64; 2], body: &str) -> Scenario {
+        let text = format!(
             r#"format = "tubecert-scenario/v1"
-name = "corridor"
+name = "{name}"
 dimension = 2
 [arena]
 lo = [0.0, 0.0]
-hi = [12.0, 4.0]
-[[obstacles]]
-name = "wall"
-box = { lo = [2.0, 1.2], hi = [12.0, 4.0] }
+hi = [{:?}, {:?}]
 [defaults]
 radius = 0.25
 deadline = 60.0
 min_width = 0.1
 max_width = 0.4
 input_bound = 1.0
-dynamics = { model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }
+dynamics = {{ model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }}
+{body}"#,
+            hi[0], hi[1]
+        );
+        from_str(&text, Syntax::Toml).expect("valid scenario")
+    }
+
+    /// A corridor 1.2 m wide (a parked agent of r = 0.25 closes it) with
+    /// agent `deep` going to its far end and agent `mouth` to its middle;
+    /// `extra` adds an agent in a room of its own, walled off by nobody.
+    fn corridor(extra: bool) -> Scenario {
+        let mut body = String::from(
+            r#"[[obstacles]]
+name = "wall"
+box = { lo = [2.0, 1.2], hi = [12.0, 4.0] }
 [[agents]]
 name = "mouth"
 start = { lo = [0.3, 2.0], hi = [0.8, 2.5] }
@@ -310,7 +320,7 @@ target = { lo = [11.0, 0.35], hi = [11.5, 0.85] }
 "#,
         );
         if extra {
-            text.push_str(
+            body.push_str(
                 r#"[[agents]]
 name = "aside"
 start = { lo = [1.2, 3.0], hi = [1.7, 3.5] }
@@ -318,7 +328,7 @@ target = { lo = [1.2, 2.0], hi = [1.7, 2.5] }
 "#,
             );
         }
-        from_str(&text, Syntax::Toml).expect("valid scenario")
+        scenario("corridor", [12.0, 4.0], &body)
     }
 
     #[test]
@@ -349,20 +359,10 @@ target = { lo = [1.2, 2.0], hi = [1.7, 2.5] }
     #[test]
     fn a_target_on_another_agents_start_parks_after_that_agent_left() {
         // "b" parks on "a"'s start: a must go first.
-        let text = r#"format = "tubecert-scenario/v1"
-name = "on-start"
-dimension = 2
-[arena]
-lo = [0.0, 0.0]
-hi = [10.0, 10.0]
-[defaults]
-radius = 0.25
-deadline = 60.0
-min_width = 0.1
-max_width = 0.4
-input_bound = 1.0
-dynamics = { model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }
-[[agents]]
+        let s = scenario(
+            "on-start",
+            [10.0, 10.0],
+            r#"[[agents]]
 name = "a"
 start = { lo = [4.0, 4.0], hi = [4.5, 4.5] }
 target = { lo = [8.0, 8.0], hi = [8.5, 8.5] }
@@ -370,8 +370,8 @@ target = { lo = [8.0, 8.0], hi = [8.5, 8.5] }
 name = "b"
 start = { lo = [1.0, 1.0], hi = [1.5, 1.5] }
 target = { lo = [4.1, 4.1], hi = [4.6, 4.6] }
-"#;
-        let s = from_str(text, Syntax::Toml).expect("valid scenario");
+"#,
+        );
         let w = World::new(&s);
         assert_eq!(peel(&w, &s, &[1, 0], 1e-6), vec![0, 1]);
         assert_eq!(peel(&w, &s, &[0, 1], 1e-6), vec![0, 1]);
