@@ -27,6 +27,9 @@
 //! sweep's piece length, `CHECK_BENCH_NO_CERT=1` skips the certificate,
 //! `CHECK_BENCH_CERT_OUT=FILE.json` also writes it (and `FILE.pub.pem`), to
 //! measure `tubecert verify` under `/usr/bin/time -v`.
+//! `CHECK_BENCH_FILES_OUT=DIR` only writes each N's scenario and plan to
+//! `DIR/fleet-N.scenario.json` and `DIR/fleet-N.plan.json` (for `tubecert
+//! certify`; CI's 10,000-agent certificate).
 
 use std::time::Instant;
 
@@ -363,6 +366,22 @@ fn main() {
     let settings = Settings::default();
     for n in ns {
         let b = build(n, 42 + n as u64);
+        if let Some(dir) = std::env::var_os("CHECK_BENCH_FILES_OUT") {
+            // the scenario (normal form, JSON) and the plan as files, for
+            // `tubecert certify` and `verify` (CI's 10,000-agent certificate)
+            let dir = std::path::PathBuf::from(dir);
+            let write = |name: String, v: serde_json::Value| {
+                let path = dir.join(name);
+                std::fs::write(&path, serde_json::to_string(&v).expect("json")).expect("write");
+                println!("wrote {}", path.display());
+            };
+            write(
+                format!("fleet-{n}.scenario.json"),
+                b.scenario.to_json_value(),
+            );
+            write(format!("fleet-{n}.plan.json"), b.plan.to_json_value());
+            continue;
+        }
         let t = Instant::now();
         let cpu0 = process_cpu_seconds();
         let report = check::check_with_pieces(&b.scenario, &b.plan, &settings, max_piece)

@@ -42,6 +42,7 @@ impl Rejection {
             Rejection::BadSignature { .. } => "bad-signature",
             Rejection::SideConditionMismatch { .. } => "side-condition-mismatch",
             Rejection::BadEvidence { .. } => "bad-evidence",
+            Rejection::CampaignMismatch { .. } => "campaign-mismatch",
             Rejection::PolicyViolation { .. } => "policy-violation",
             Rejection::WitnessRejected { .. } => "witness-rejected",
         }
@@ -123,6 +124,7 @@ impl fmt::Display for Rejection {
                 "side_conditions differ from those recomputed from the scenario and plan: {detail}"
             ),
             Rejection::BadEvidence { detail } => write!(f, "evidence labels: {detail}"),
+            Rejection::CampaignMismatch { detail } => write!(f, "the bound campaign: {detail}"),
             Rejection::PolicyViolation { detail } => {
                 write!(f, "authentic, but the policy is not met: {detail}")
             }

@@ -21,7 +21,7 @@
 //! | module | files | code lines |
 //! |---|---|---|
 //! | `canonical` | 3 | 678 |
-//! | `cert` | 5 | 1,437 |
+//! | `cert` | 5 | 1,430 |
 //! | `check` | 11 | 2,407 |
 //! | `geometry` | 4 | 466 |
 //! | `input` | 1 | 74 |
@@ -32,7 +32,7 @@
 //! | `scenario` | 11 | 1,703 |
 //! | `term` | 1 | 57 |
 //! | `tube` | 1 | 224 |
-//! | **total** | **42** | **8,458** |
+//! | **total** | **42** | **8,451** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the

@@ -421,7 +421,10 @@ fn a_generated_team_with_an_input_bound_is_certified_and_verified() {
     let text = std::fs::read_to_string(&cert).unwrap();
     // An integral number in the side conditions (written `0.0`, signed as
     // `0` in the canonical body that verify reads).
-    assert!(text.contains("\"drift\": 0.0,"), "{text}");
+    assert!(
+        text.contains("\"drift\":0.0,") || text.contains("\"drift\": 0.0,"),
+        "{text}"
+    );
     for full in [false, true] {
         let mut args = vec!["verify", s(&cert), "--pubkey"];
         let key = keys.join("tubecert.pub");

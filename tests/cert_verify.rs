@@ -6,9 +6,10 @@
 mod common;
 
 use serde_json::Value;
+use tubecert::cert::export::signed_bytes;
 use tubecert::cert::model::{CertificateVerdict, ObligationVerdict};
 use tubecert::cert::verify::{
-    signed_bytes, verify_text, NoWitnessChecker, Rejection, WitnessChecker, WitnessOutcome,
+    verify_text, NoWitnessChecker, Rejection, WitnessChecker, WitnessOutcome,
 };
 use tubecert::cert::{canonical, ObligationRecord};
 
@@ -825,7 +826,7 @@ fn checker_settings_are_read_strictly() {
         assert_eq!(verify(&text).unwrap_err().code(), code, "{settings}");
         // `--full` reads the same settings the same way: no silent default.
         assert_eq!(
-            tubecert::cert::verify::recorded_settings(&text)
+            tubecert::cert::export::recorded_settings(&text)
                 .unwrap_err()
                 .code(),
             code
@@ -833,7 +834,7 @@ fn checker_settings_are_read_strictly() {
     }
     let text = common::certificate_text(&common::body(), &common::key(1));
     assert_eq!(
-        tubecert::cert::verify::recorded_settings(&text).unwrap(),
+        tubecert::cert::export::recorded_settings(&text).unwrap(),
         tubecert::check::Settings::default()
     );
 }
@@ -842,7 +843,7 @@ fn checker_settings_are_read_strictly() {
 fn v1_settings_have_no_work_budget_and_re_derive_without_one() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("certificates/v1");
     let text = std::fs::read_to_string(dir.join("head-on-swap.json")).unwrap();
-    let s = tubecert::cert::verify::recorded_settings(&text).unwrap();
+    let s = tubecert::cert::export::recorded_settings(&text).unwrap();
     assert_eq!(s.max_work, u64::MAX, "v1 checkers had no work limit");
     assert_eq!(s.max_slabs, tubecert::check::Settings::default().max_slabs);
     // one that records a budget (a v1-layout body written by today's
@@ -850,14 +851,14 @@ fn v1_settings_have_no_work_budget_and_re_derive_without_one() {
     // strict
     let mut v: Value = serde_json::from_str(&text).unwrap();
     v["checker"]["settings"]["max_work"] = serde_json::json!(1);
-    let s = tubecert::cert::verify::recorded_settings(&v.to_string()).unwrap();
+    let s = tubecert::cert::export::recorded_settings(&v.to_string()).unwrap();
     assert_eq!(s.max_work, 1);
     v["checker"]["settings"]["max_work"] = serde_json::json!(-1);
-    let e = tubecert::cert::verify::recorded_settings(&v.to_string()).unwrap_err();
+    let e = tubecert::cert::export::recorded_settings(&v.to_string()).unwrap_err();
     assert_eq!(e.code(), "bad-field", "{e}");
     v["checker"]["settings"]["shortcut"] = serde_json::json!(true);
     v["checker"]["settings"]["max_work"] = serde_json::json!(1);
-    let e = tubecert::cert::verify::recorded_settings(&v.to_string()).unwrap_err();
+    let e = tubecert::cert::export::recorded_settings(&v.to_string()).unwrap_err();
     assert_eq!(e.code(), "unknown-field", "{e}");
 }
 
@@ -885,7 +886,7 @@ fn verify_full_re_derives_with_exactly_the_recorded_work_budget() {
     let text = common::certificate_text(&body, &common::key(1));
     let keys = [common::key(1).verifying_key()];
     let full = |text: &str| {
-        let settings = tubecert::cert::verify::recorded_settings(text).unwrap();
+        let settings = tubecert::cert::export::recorded_settings(text).unwrap();
         verify_text(text, &keys, &FullRecheck { settings })
     };
     let v = full(&text).unwrap_or_else(|e| panic!("{e}"));
@@ -983,7 +984,7 @@ fn bulk_certificate() -> (Value, Scenario) {
         "2026-12-18T00:00:00Z".into(),
     )
     .expect("body");
-    assert_eq!(body.format, "tubecert-certificate/v2");
+    assert_eq!(body.format, "tubecert-certificate/v3");
     (
         tubecert::cert::sign(&body, &common::key(1)).expect("signs"),
         scenario,

@@ -91,17 +91,17 @@ fn v1_certificates_still_verify() {
         );
         assert!(v.body.evidence.is_none());
         let full = FullRecheck {
-            settings: tubecert::cert::verify::recorded_settings(&text).unwrap(),
+            settings: tubecert::cert::export::recorded_settings(&text).unwrap(),
         };
         verify_text(&text, &[key], &full).unwrap_or_else(|r| panic!("v1 {name}: --full: {r}"));
         n += 1;
     }
     assert_eq!(n, SOLVABLE.len());
-    // The goldens themselves are v2.
+    // The goldens themselves are v3.
     let text =
         std::fs::read_to_string(Path::new(ROOT).join("certificates/head-on-swap.json")).unwrap();
     let v = verify_text(&text, &[key], &TrustedWitnessChecker).unwrap();
-    assert_eq!(v.version, tubecert::cert::model::FormatVersion::V2);
+    assert_eq!(v.version, tubecert::cert::model::FormatVersion::V3);
     assert_eq!(
         v.body.evidence,
         Some(tubecert::cert::model::Evidence::current())
@@ -109,12 +109,49 @@ fn v1_certificates_still_verify() {
 }
 
 #[test]
-fn golden_certificates_are_version_2_with_pairs_in_bulk() {
+fn v2_certificates_still_verify() {
+    // Copies of the golden certificates as they were before the v3 format
+    // (`certificates/v2/`): pairs in bulk, every per-agent obligation with
+    // its own record, no bound campaign.
+    let key = test_key();
+    for name in SOLVABLE {
+        let path = Path::new(ROOT).join(format!("certificates/v2/{name}.json"));
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let v = verify_text(&text, &[key], &TrustedWitnessChecker)
+            .unwrap_or_else(|r| panic!("v2 {name}: rejected: {r}"));
+        assert_eq!(v.version, tubecert::cert::model::FormatVersion::V2);
+        assert_eq!(v.body.verdict, CertificateVerdict::Certified, "{name}");
+        assert!(
+            v.body.obligations.iter().all(|o| o.kind != "bulk"),
+            "{name}"
+        );
+        assert!(v.body.falsification.campaign.is_none(), "{name}");
+        let full = FullRecheck {
+            settings: tubecert::cert::export::recorded_settings(&text).unwrap(),
+        };
+        verify_text(&text, &[key], &full).unwrap_or_else(|r| panic!("v2 {name}: --full: {r}"));
+    }
+}
+
+#[test]
+fn golden_certificates_are_version_3_with_pairs_and_per_agent_obligations_in_bulk() {
     for name in SOLVABLE {
         let path = Path::new(ROOT).join(format!("certificates/{name}.json"));
         let text = std::fs::read_to_string(&path).expect("reads");
         let v = verify_text(&text, &[test_key()], &TrustedWitnessChecker).expect("verifies");
-        assert_eq!(v.body.format, "tubecert-certificate/v2", "{name}");
+        assert_eq!(v.body.format, "tubecert-certificate/v3", "{name}");
+        assert!(
+            v.body.obligations.iter().any(|o| o.kind == "bulk"),
+            "{name}"
+        );
+        let c = v
+            .body
+            .falsification
+            .campaign
+            .as_ref()
+            .expect("a bound campaign");
+        assert_eq!(c.plan_sha256, v.body.plan.sha256, "{name}");
         assert_eq!(
             v.body
                 .obligations

@@ -702,13 +702,14 @@ fn certify_and_verify_with_and_without_full() {
         ]);
         assert_eq!(code, want, "{out}");
         let text = std::fs::read_to_string(&cert).unwrap();
-        for id in [
-            "\"window/rover/0\"",
-            "\"window/rover/1\"",
-            "\"max-width/rover\"",
-        ] {
+        for id in ["\"window/rover/0\"", "\"window/rover/1\""] {
             assert!(text.contains(id), "{id}");
         }
+        // v3: held in bulk when its segments certify it, else its own record
+        assert!(
+            text.contains("\"max-width/rover\"") || text.contains("\"bulk/max-width\""),
+            "max-width/rover"
+        );
         for full in [false, true] {
             let mut args = vec!["verify", cert.as_str(), "--pubkey", public.as_str()];
             if full {

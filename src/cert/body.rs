@@ -8,8 +8,10 @@ use serde_json::Value;
 
 use super::model::{
     canonical_sha256, derive_verdict_v2, CertificateBody, Checker, Embedded, Evidence,
-    FalsificationRecord, ObligationRecord, Tool, CERTIFICATE_FORMAT_V1, CERTIFICATE_FORMAT_V2,
+    FalsificationRecord, ObligationRecord, ObligationVerdict, Tool, CERTIFICATE_FORMAT,
 };
+use super::obligations::{record, segment_witness, BULK_KIND};
+use crate::check::{CheckReport, Problem, Verdict};
 use crate::plan::Plan;
 use crate::scenario::Scenario;
 
@@ -33,6 +35,7 @@ impl FalsificationRecord {
             agents: Vec::new(),
             counterexamples: Vec::new(),
             adversary: None,
+            campaign: None,
         }
     }
 }
@@ -99,13 +102,7 @@ impl CertificateBody {
         let plan_sha256 = canonical_sha256(&plan_content).map_err(not_canonical("the plan"))?;
         let verdict = derive_verdict_v2(&obligations, &side_conditions, &falsification);
         let body = CertificateBody {
-            // the pair layout decides the version: bulk pairs exist in v2 only
-            format: if obligations.iter().any(|o| o.id == crate::check::bulk::ID) {
-                CERTIFICATE_FORMAT_V2
-            } else {
-                CERTIFICATE_FORMAT_V1
-            }
-            .to_string(),
+            format: CERTIFICATE_FORMAT.to_string(),
             tool: Tool::this(),
             issued_at,
             scenario: Embedded {
@@ -130,6 +127,46 @@ impl CertificateBody {
         // the whole body anyway.
         Ok(body)
     }
+}
+
+/// A check's results as v3 records: every certified per-agent obligation
+/// whose witness is its [`segment_witness`] held by the `bulk/<kind>` record
+/// of its kind (first, in [`super::obligations::BULK_KINDS`] order), every
+/// other one with its own record, in the checker's order.
+pub fn compact_records(
+    scenario: &Scenario,
+    plan: &Plan,
+    report: &CheckReport,
+) -> Vec<ObligationRecord> {
+    let Ok(problem) = Problem::new(scenario, plan) else {
+        return super::obligations::records(report);
+    };
+    let kinds = super::obligations::BULK_KINDS;
+    let mut held: Vec<Vec<String>> = vec![Vec::new(); kinds.len()];
+    let mut own = Vec::new();
+    for r in &report.results {
+        let implied = segment_witness(&problem, &r.obligation);
+        let slot = kinds.iter().position(|k| *k == r.obligation.kind.name());
+        match (&r.verdict, implied, slot) {
+            (Verdict::Certified(w), Some(implied), Some(k)) if *w == implied => {
+                held[k].extend(r.obligation.agents.iter().cloned())
+            }
+            _ => own.push(record(r)),
+        }
+    }
+    let bulk = kinds.iter().zip(held).filter(|(_, a)| !a.is_empty());
+    let mut out: Vec<ObligationRecord> = bulk
+        .map(|(kind, agents)| ObligationRecord {
+            id: format!("bulk/{kind}"),
+            kind: BULK_KIND.to_string(),
+            agents,
+            verdict: ObligationVerdict::Certified,
+            detail: serde_json::json!({}),
+            witness: serde_json::json!({"by": "segments"}),
+        })
+        .collect();
+    out.extend(own);
+    out
 }
 
 #[cfg(test)]

@@ -6,7 +6,8 @@
 //! | [`keys`] | Ed25519 keys as PKCS#8 / SPKI PEM files |
 //! | [`mod@key_id`] | key ids: of the raw key and of its SPKI (TRUSTED) |
 //! | [`model`] | the certificate format, field by field (TRUSTED) |
-//! | [`body`] | building a body: embedded documents, hashes, verdict, default seed |
+//! | [`body`] | building a body: embedded documents, hashes, verdict, default seed, bulk records |
+//! | [`export`] | the signed bytes and the signature for other tools; the recorded settings |
 //! | [`mod@sign`] | signing a body |
 //! | [`verify`] | verification (TRUSTED): signature by a given key, hashes, consistency, witness re-check hook |
 //! | [`obligations`] | checker results as records, and the trusted witness checker `verify` plugs in (TRUSTED) |
@@ -33,6 +34,7 @@
 
 pub mod attest;
 pub mod body;
+pub mod export;
 pub mod key_id;
 pub mod keys;
 pub mod model;

@@ -67,7 +67,12 @@ use serde_json::Value;
 pub use super::body::{default_seed, BodyError};
 
 /// The format tag of the certificates `certify` writes.
-pub const CERTIFICATE_FORMAT: &str = CERTIFICATE_FORMAT_V2;
+pub const CERTIFICATE_FORMAT: &str = CERTIFICATE_FORMAT_V3;
+
+/// Version 3: v2 plus per-agent obligations certified in bulk (one
+/// `bulk/<kind>` record per kind, [`crate::cert::obligations::BULK_KINDS`])
+/// and the campaign bound (`falsification.campaign`, [`CampaignBinding`]).
+pub const CERTIFICATE_FORMAT_V3: &str = "tubecert-certificate/v3";
 
 /// Version 2: evidence labels, side conditions in the verdict, pairs
 /// certified in bulk by one `pairs/broad` record (sweep witness) with
@@ -79,12 +84,14 @@ pub const CERTIFICATE_FORMAT_V2: &str = "tubecert-certificate/v2";
 pub const CERTIFICATE_FORMAT_V1: &str = "tubecert-certificate/v1";
 
 /// The certificate format versions `verify` reads.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum FormatVersion {
     /// `tubecert-certificate/v1`.
     V1,
     /// `tubecert-certificate/v2`.
     V2,
+    /// `tubecert-certificate/v3`.
+    V3,
 }
 
 impl FormatVersion {
@@ -92,7 +99,8 @@ impl FormatVersion {
     pub fn of(tag: &str) -> Option<FormatVersion> {
         match tag {
             CERTIFICATE_FORMAT_V1 => Some(FormatVersion::V1),
-            CERTIFICATE_FORMAT => Some(FormatVersion::V2),
+            CERTIFICATE_FORMAT_V2 => Some(FormatVersion::V2),
+            CERTIFICATE_FORMAT_V3 => Some(FormatVersion::V3),
             _ => None,
         }
     }
@@ -100,6 +108,9 @@ impl FormatVersion {
 
 /// JSON Schema of the certificate format (`tubecert schema certificate`).
 pub const SCHEMA: &str = include_str!("certificate.schema.json");
+
+/// The kind of a bulk record (v3, [`crate::cert::obligations`]).
+pub const BULK_KIND: &str = "bulk";
 
 /// The only signature algorithm.
 pub const SIGNATURE_ALG: &str = "ed25519";
@@ -113,7 +124,7 @@ pub const SIGNATURE_ALG: &str = "ed25519";
 /// nothing proportional to a forger's content is built ([`super::verify`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CertificateBody<V = Value> {
+pub struct CertificateBody<V = Value, A = Vec<String>> {
     /// [`CERTIFICATE_FORMAT_V2`] when the pairs are certified in bulk (a
     /// `pairs/broad` record), else [`CERTIFICATE_FORMAT_V1`].
     pub format: String,
@@ -128,7 +139,7 @@ pub struct CertificateBody<V = Value> {
     /// The checker's settings.
     pub checker: Checker<V>,
     /// Every obligation with its verdict and witness.
-    pub obligations: Vec<ObligationRecord<V>>,
+    pub obligations: Vec<ObligationRecord<V, A>>,
     /// Side conditions, as the checker writes them.
     pub side_conditions: Vec<V>,
     /// The falsification campaign.
@@ -227,14 +238,16 @@ pub enum ObligationVerdict {
 /// One obligation of docs/design.md §3.3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ObligationRecord<V = Value> {
+pub struct ObligationRecord<V = Value, A = Vec<String>> {
     /// Unique id, e.g. `pair/robot-1/robot-2`.
     pub id: String,
     /// `wellformed`, `max-width`, `start`, `window`, `reach-stay`, `arena`,
     /// `obstacle` or `pair`.
     pub kind: String,
-    /// The agents involved (one, or two for `pair`).
-    pub agents: Vec<String>,
+    /// The agents involved (one, or two for `pair`; those it stands for in a
+    /// bulk record); text (`&RawValue`) in the shape read before the
+    /// signature.
+    pub agents: A,
     /// Its verdict.
     pub verdict: ObligationVerdict,
     /// Counterexample, window or other explanation (checker-defined).
@@ -262,6 +275,37 @@ pub struct FalsificationRecord<V = Value> {
     /// or `all`); absent in v1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adversary: Option<String>,
+    /// v3: the campaign bound to the certificate; absent before v3.
+    #[serde(default = "Option::default", skip_serializing_if = "Option::is_none")]
+    pub campaign: Option<CampaignBinding<V>>,
+}
+
+/// `falsification.campaign` (v3): the campaign report the record was made
+/// of, bound by the signature. `verify` requires its hashes to be the
+/// certificate's, its seed and adversary the record's, and the counts to add
+/// up (`cases_per_agent` × agents + `regression_failures` = `cases`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignBinding<V = Value> {
+    /// SHA-256 (hex) of the RFC 8785 canonical JSON of the campaign report
+    /// (`tubecert-falsify/v2`; the merged file given to `--campaign`).
+    pub report_sha256: String,
+    /// The scenario hash the campaign ran against.
+    pub scenario_sha256: String,
+    /// The plan hash the campaign ran against.
+    pub plan_sha256: String,
+    /// Its seed (a decimal string).
+    #[serde(with = "decimal_u64")]
+    pub seed: u64,
+    /// Cases per agent over all shards.
+    pub cases_per_agent: u64,
+    /// Regressions re-run that failed again (each counted as a case).
+    pub regression_failures: u64,
+    /// Its adversary.
+    pub adversary: String,
+    /// Its other settings, as the report has them (`shard_count`, `shards`,
+    /// `max_shrink_iters`, `tool`): evidence.
+    pub settings: V,
 }
 
 /// The overall verdict of a certificate.
@@ -304,8 +348,8 @@ impl std::fmt::Display for CertificateVerdict {
 /// The overall verdict the obligations and the campaign imply: refuted
 /// beats falsified beats inconclusive; `certified` needs at least one
 /// obligation, all certified, and no failed case.
-pub fn derive_verdict<V>(
-    obligations: &[ObligationRecord<V>],
+pub fn derive_verdict<V, A>(
+    obligations: &[ObligationRecord<V, A>],
     falsification: &FalsificationRecord<V>,
 ) -> CertificateVerdict {
     if obligations
@@ -323,139 +367,6 @@ pub fn derive_verdict<V>(
         CertificateVerdict::Inconclusive
     } else {
         CertificateVerdict::Certified
-    }
-}
-
-/// A free-form part of a certificate as [`Value`] or as its text: what the
-/// verdict rule reads from side-condition records.
-pub trait FreeForm {
-    /// The worst `status` member at any depth: `fails`, else `undecided`,
-    /// else holds ([`side_condition_status`]).
-    fn worst_status(&self) -> crate::check::side::Status;
-}
-
-impl FreeForm for Value {
-    fn worst_status(&self) -> crate::check::side::Status {
-        side_condition_status(std::slice::from_ref(self))
-    }
-}
-
-impl FreeForm for &serde_json::value::RawValue {
-    /// Read from the text with the strict reader, without a tree. Text the
-    /// reader refuses (never the case inside a certificate that was read)
-    /// counts as `undecided`, so it can never make a verdict `certified`.
-    fn worst_status(&self) -> crate::check::side::Status {
-        let mut scan = StatusScan::default();
-        match crate::json::transcode_strict(self.get(), &mut scan) {
-            Ok(()) => scan.done.unwrap_or(Status::Holds),
-            Err(_) => Status::Undecided,
-        }
-    }
-}
-
-use crate::check::side::Status;
-
-/// [`FreeForm::worst_status`] of text, read value by value by the strict
-/// reader: per open array or object, the worst status of what it holds so
-/// far (an object: its keys too, for the reader's duplicate check, and
-/// whether the member being read is `status`).
-#[derive(Default)]
-struct StatusScan {
-    open: Vec<(Status, Option<ObjectKeys>)>,
-    done: Option<Status>,
-}
-
-/// The keys of an open object, and whether the member being read is `status`.
-type ObjectKeys = (std::collections::BTreeSet<String>, bool);
-
-impl StatusScan {
-    /// A value read: `named` is the status a string names (`fails` or
-    /// `undecided`), which counts only as a `status` member; `worst` the
-    /// worst status inside a container.
-    fn value(
-        &mut self,
-        named: Option<Status>,
-        worst: Status,
-    ) -> Result<(), std::convert::Infallible> {
-        match self.open.last_mut() {
-            None => self.done = Some(worst),
-            Some((w, member)) => {
-                let v = match (named, member) {
-                    (Some(s), Some((_, true))) => s,
-                    _ => worst,
-                };
-                *w = worse(*w, v);
-            }
-        }
-        Ok(())
-    }
-
-    fn scalar(&mut self) -> Result<(), std::convert::Infallible> {
-        self.value(None, Status::Holds)
-    }
-
-    fn close(&mut self) -> Result<(), std::convert::Infallible> {
-        let (w, _) = self.open.pop().unwrap_or((Status::Holds, None));
-        self.value(None, w)
-    }
-}
-
-impl crate::json::Sink for StatusScan {
-    type Error = std::convert::Infallible;
-    fn null(&mut self) -> Result<(), Self::Error> {
-        self.scalar()
-    }
-    fn bool(&mut self, _: bool) -> Result<(), Self::Error> {
-        self.scalar()
-    }
-    fn i64(&mut self, _: i64) -> Result<(), Self::Error> {
-        self.scalar()
-    }
-    fn u64(&mut self, _: u64) -> Result<(), Self::Error> {
-        self.scalar()
-    }
-    fn f64(&mut self, _: f64) -> Result<(), Self::Error> {
-        self.scalar()
-    }
-    fn str(&mut self, v: &str) -> Result<(), Self::Error> {
-        let named = match v {
-            "fails" => Some(Status::Fails),
-            "undecided" => Some(Status::Undecided),
-            _ => None,
-        };
-        self.value(named, Status::Holds)
-    }
-    fn begin_array(&mut self) -> Result<(), Self::Error> {
-        self.open.push((Status::Holds, None));
-        Ok(())
-    }
-    fn end_array(&mut self) -> Result<(), Self::Error> {
-        self.close()
-    }
-    fn begin_object(&mut self) -> Result<(), Self::Error> {
-        self.open.push((Status::Holds, Some(Default::default())));
-        Ok(())
-    }
-    fn key(&mut self, key: &str) -> Result<bool, Self::Error> {
-        Ok(match self.open.last_mut() {
-            Some((_, Some((keys, is_status)))) => {
-                *is_status = key == "status";
-                keys.insert(key.to_string())
-            }
-            _ => true,
-        })
-    }
-    fn end_object(&mut self) -> Result<Option<String>, Self::Error> {
-        self.close().map(|()| None)
-    }
-}
-
-/// The worse of two statuses: fails, then undecided, then holds.
-fn worse(a: Status, b: Status) -> Status {
-    match (a, b) {
-        (Status::Fails, _) | (_, Status::Fails) => Status::Fails,
-        (Status::Undecided, _) | (_, Status::Undecided) => Status::Undecided,
-        _ => Status::Holds,
     }
 }
 
@@ -490,17 +401,14 @@ pub fn side_condition_status(side_conditions: &[Value]) -> crate::check::side::S
 /// a side condition that fails makes it `conditions-fail` (the tubes are
 /// certified, the controller conditions fail) and one that is undecided
 /// makes it `inconclusive`.
-pub fn derive_verdict_v2<V: FreeForm>(
-    obligations: &[ObligationRecord<V>],
-    side_conditions: &[V],
-    falsification: &FalsificationRecord<V>,
+pub fn derive_verdict_v2(
+    obligations: &[ObligationRecord],
+    side_conditions: &[Value],
+    falsification: &FalsificationRecord,
 ) -> CertificateVerdict {
     use crate::check::side::Status;
     let v1 = derive_verdict(obligations, falsification);
-    let status = side_conditions
-        .iter()
-        .fold(Status::Holds, |w, c| worse(w, c.worst_status()));
-    match (v1, status) {
+    match (v1, side_condition_status(side_conditions)) {
         (CertificateVerdict::Certified, Status::Fails) => CertificateVerdict::ConditionsFail,
         (CertificateVerdict::Certified, Status::Undecided) => CertificateVerdict::Inconclusive,
         _ => v1,
@@ -519,7 +427,7 @@ impl CertificateBody {
     }
 }
 
-impl<V: FreeForm> CertificateBody<V> {
+impl CertificateBody {
     /// The format version of this body, if it names a known one.
     pub fn version(&self) -> Option<FormatVersion> {
         FormatVersion::of(&self.format)
@@ -595,53 +503,6 @@ mod tests {
         }
     }
 
-    /// The text reading of side-condition statuses (what `verify` uses
-    /// before the signature) agrees with the value reading.
-    #[test]
-    fn side_condition_status_from_text_matches_the_values() {
-        use crate::check::side::Status;
-        use serde_json::value::RawValue;
-        for (text, want) in [
-            (r#"{"agent":"a","wall_speed":1.5}"#, Status::Holds),
-            (r#"{"agent":"a","input":{"status":"holds"}}"#, Status::Holds),
-            (
-                r#"{"agent":"a","input":{"status":"undecided"}}"#,
-                Status::Undecided,
-            ),
-            (
-                r#"{"agent":"a","input":{"status":"fails"},"sampling":{"status":"undecided"}}"#,
-                Status::Fails,
-            ),
-            (
-                r#"{"agent":"fails","x":"undecided","status":["fails"]}"#,
-                Status::Holds,
-            ),
-            (
-                r#"{"a":[{"b":{"status":"fails"}}],"status":"holds"}"#,
-                Status::Fails,
-            ),
-            (
-                r#"[{"status":"undecided"},[{"status":"holds"}]]"#,
-                Status::Undecided,
-            ),
-            (r#"{"status":{"status":"fails"}}"#, Status::Fails),
-            ("null", Status::Holds),
-        ] {
-            let value: Value = serde_json::from_str(text).expect("json");
-            assert_eq!(
-                side_condition_status(std::slice::from_ref(&value)),
-                want,
-                "{text}"
-            );
-            assert_eq!(value.worst_status(), want, "{text}");
-            let raw: &RawValue = serde_json::from_str(text).expect("raw");
-            assert_eq!(raw.worst_status(), want, "{text}");
-        }
-        // Text the strict reader refuses can never count as holding.
-        let dup: &RawValue = serde_json::from_str(r#"{"k":1,"k":2}"#).expect("raw");
-        assert_eq!(dup.worst_status(), Status::Undecided);
-    }
-
     #[test]
     fn verdict_rules() {
         use CertificateVerdict as C;
@@ -651,7 +512,10 @@ mod tests {
         failed.cases = 10;
         failed.failed = 1;
         assert_eq!(derive_verdict(&[ob(O::Certified)], &none), C::Certified);
-        assert_eq!(derive_verdict(&[], &none), C::Inconclusive);
+        assert_eq!(
+            derive_verdict::<Value, Vec<String>>(&[], &none),
+            C::Inconclusive
+        );
         assert_eq!(
             derive_verdict(&[ob(O::Certified), ob(O::Inconclusive)], &none),
             C::Inconclusive

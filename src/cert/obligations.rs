@@ -11,6 +11,14 @@
 //! | `detail.unresolved` | — | — | `{t0, t1, pieces, count}` ([`check::Window`]) |
 //! | `witness` | [`check::Witness`]: `{"by": "slabs", "slabs": [...]}`, `{"by": "broad-phase"}` or (`pairs/broad`) `{"by": "sweep", "max_piece", "pieces", "candidates", "pairs"}` | `null` | `null` |
 //!
+//! Bulk records (v3): `bulk/<kind>` (kind `bulk`, one of [`BULK_KINDS`])
+//! stands for the obligation `<kind>/<agent>` of every agent it names, each
+//! certified by its [`segment_witness`] (its tube's segments clipped to the
+//! window, no separation); `detail` is `{}` and `witness` `{"by":
+//! "segments"}`. `verify` re-checks each obligation it stands for with that
+//! witness, exactly as if it had its own record, and requires every required
+//! obligation to be held once: by its own record or by one bulk record.
+//!
 //! Layouts: a `tubecert-certificate/v2` certificate has one `pairs/broad`
 //! record (kind `pairs`, agents: every agent) for all pairs certified in
 //! bulk, and a `pair/<a>/<b>` record for exactly the sweep's candidate pairs;
@@ -32,6 +40,7 @@ use std::collections::HashMap;
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
+pub use super::model::BULK_KIND;
 use super::model::{ObligationRecord, ObligationVerdict};
 use super::verify::{Rejection, WitnessChecker, WitnessOutcome};
 use crate::check::{
@@ -39,6 +48,34 @@ use crate::check::{
 };
 use crate::plan::Plan;
 use crate::scenario::Scenario;
+
+/// The per-agent kinds a v3 certificate may hold in bulk.
+pub const BULK_KINDS: [&str; 5] = ["wellformed", "start", "reach-stay", "arena", "max-width"];
+
+/// The witness a bulk record implies for `ob`: the slabs of its agent's tube
+/// segments clipped to the window (one slab for an instant window), none
+/// with a separation; `None` for a kind that is not held in bulk.
+pub fn segment_witness(problem: &Problem, ob: &check::Obligation) -> Option<Witness> {
+    use check::Kind as K;
+    let (K::Wellformed { agent }
+    | K::Start { agent }
+    | K::ReachStay { agent }
+    | K::Arena { agent }
+    | K::MaxWidth { agent }) = ob.kind
+    else {
+        return None;
+    };
+    let [w0, w1] = ob.window;
+    let slab = |t| check::SlabProof { t, sep: None };
+    let slabs = if w0 == w1 {
+        vec![slab([w0, w0])]
+    } else {
+        let clip = |s: &crate::tube::Segment| [s.t0().max(w0), s.t1().min(w1)];
+        let segments = problem.tube(agent).segments().iter().map(clip);
+        segments.filter(|t| t[0] < t[1]).map(slab).collect()
+    };
+    Some(Witness::Slabs { slabs })
+}
 
 /// One checker result as a certificate record.
 pub fn record(r: &ObligationResult) -> ObligationRecord {
@@ -181,10 +218,13 @@ impl WitnessChecker for TrustedWitnessChecker {
         };
         let by_id: HashMap<&str, &check::Obligation> =
             required.iter().map(|o| (o.id.as_str(), o)).collect();
-        if obligations.len() != required.len() {
+        let (bulks, obligations): (Vec<&ObligationRecord>, Vec<&ObligationRecord>) =
+            obligations.iter().partition(|r| r.kind == BULK_KIND);
+        let held = held_in_bulk(&bulks, &obligations, &by_id).map_err(|(id, m)| reject(&id, m))?;
+        if obligations.len() + held.len() != required.len() {
             let missing = required
                 .iter()
-                .find(|o| !obligations.iter().any(|r| r.id == o.id))
+                .find(|o| !obligations.iter().any(|r| r.id == o.id) && !held.contains(&o.id))
                 .map(|o| format!("; no record for {}", o.id))
                 .unwrap_or_default();
             return Err(reject(
@@ -192,12 +232,20 @@ impl WitnessChecker for TrustedWitnessChecker {
                 format!(
                     "the scenario and plan require {} obligations, the certificate records {}{missing}",
                     required.len(),
-                    obligations.len()
+                    obligations.len() + held.len()
                 ),
             ));
         }
-        // Ids are unique (checked before this hook), so equal counts and every
-        // record known means the records are exactly the required list.
+        // Ids are unique (checked before this hook) and none held in bulk, so
+        // equal counts and every record known means the records are exactly
+        // the required list.
+        let in_bulk = held.par_iter().map(|id| {
+            let ob = by_id[id.as_str()];
+            let witness = segment_witness(&problem, ob).expect("a bulk kind");
+            check::verify_verdict(&problem, ob, &Verdict::Certified(witness))
+                .map_err(|e| reject(id, e.to_string()))
+        });
+        in_bulk.collect::<Result<Vec<()>, Rejection>>()?;
         let outcomes: Vec<Result<(), Rejection>> = obligations
             .par_iter()
             .map(|rec| {
@@ -228,6 +276,58 @@ impl WitnessChecker for TrustedWitnessChecker {
             .collect::<Result<Vec<()>, Rejection>>()?;
         Ok(WitnessOutcome::Rechecked)
     }
+}
+
+/// The ids of the obligations the bulk records hold, each checked to be a
+/// required obligation of the record's kind held nowhere else; an `Err`
+/// names the record.
+fn held_in_bulk(
+    bulks: &[&ObligationRecord],
+    records: &[&ObligationRecord],
+    required: &HashMap<&str, &check::Obligation>,
+) -> Result<std::collections::HashSet<String>, (String, String)> {
+    let ids: std::collections::HashSet<&str> = records.iter().map(|r| r.id.as_str()).collect();
+    let mut held = std::collections::HashSet::new();
+    for rec in bulks {
+        let fail = |m: String| (rec.id.clone(), m);
+        let kind = rec
+            .id
+            .strip_prefix("bulk/")
+            .filter(|k| BULK_KINDS.contains(k));
+        let Some(kind) = kind else {
+            return Err(fail(format!(
+                "a bulk record's id is bulk/<kind> for a kind of {BULK_KINDS:?}"
+            )));
+        };
+        if rec.verdict != ObligationVerdict::Certified
+            || rec.detail != json!({})
+            || rec.witness != json!({"by": "segments"})
+        {
+            return Err(fail(
+                "a bulk record is certified, with detail {} and witness {\"by\": \"segments\"}"
+                    .into(),
+            ));
+        }
+        for a in &rec.agents {
+            let id = format!("{kind}/{a}");
+            let of_kind = required
+                .get(id.as_str())
+                .is_some_and(|o| o.kind.name() == kind);
+            if !of_kind || ids.contains(id.as_str()) {
+                return Err(fail(format!(
+                    "{} is not a required obligation, or is held twice",
+                    crate::term::sanitize(&crate::term::truncate(&id, 200))
+                )));
+            }
+            if !held.insert(id) {
+                return Err(fail(format!(
+                    "agent {:?} named twice",
+                    crate::term::sanitize(a)
+                )));
+            }
+        }
+    }
+    Ok(held)
 }
 
 /// `verify --full`: the witness re-check, then the whole check re-derived
@@ -271,6 +371,23 @@ impl WitnessChecker for FullRecheck {
             .collect();
         let v1 = !obligations.iter().any(|r| r.id == check::bulk::ID);
         for rec in obligations {
+            if rec.kind == BULK_KIND {
+                // every obligation it holds certified afresh too
+                let kind = rec.id.trim_start_matches("bulk/");
+                let doubted = rec.agents.iter().find(|a| {
+                    let r = by_id.get(format!("{kind}/{a}").as_str());
+                    !r.is_some_and(|r| r.verdict.is_certified())
+                });
+                if let Some(a) = doubted {
+                    return Err(Rejection::WitnessRejected {
+                        obligation: format!("{kind}/{a}"),
+                        detail:
+                            "held certified in bulk, but not certified when re-derived from scratch"
+                                .into(),
+                    });
+                }
+                continue;
+            }
             let mut now = by_id.get(rec.id.as_str()).map(|r| record(r).verdict);
             if now.is_none() && v1 && rec.kind == "pair" {
                 // a v1 record of a pair the fresh check certified in bulk

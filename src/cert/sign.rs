@@ -2,9 +2,9 @@
 //! tampering tooling (which re-signs with another key).
 //!
 //! The signature is Ed25519 over the RFC 8785 canonical JSON of the body;
-//! it is added as the `signature` member. The file is written pretty-printed
-//! ([`to_file_text`]): the verifier re-canonicalises, so the layout does not
-//! matter.
+//! it is added as the `signature` member. The file is written a line per
+//! record ([`to_file_text`]): the verifier re-canonicalises, so the layout
+//! does not matter.
 
 use base64::Engine as _;
 use ed25519_dalek::{Signer as _, SigningKey};
@@ -58,61 +58,54 @@ pub fn sign_value(body: &Value, key: &SigningKey) -> Result<Value, SignError> {
     Ok(Value::Object(out))
 }
 
-/// The text of a certificate file: pretty-printed JSON (two-space indent,
-/// arrays of numbers, strings and literals kept on one line, so that a
-/// plan's coefficients do not take a line each) and a final newline.
+/// The text of a certificate file: JSON with a line per member of the top
+/// level and of its members, and per element or member of any larger
+/// object or array down to the fourth level (an obligation record, a tube, a
+/// scenario agent); everything deeper, or shorter than 200 characters, is
+/// compact on one line. Then a final newline. The verifier
+/// re-canonicalises, so the layout does not matter; this one keeps a file
+/// near its compact size (a plan's coefficients are never indented) and a
+/// diff readable.
 pub fn to_file_text(certificate: &Value) -> String {
     let mut s = String::new();
-    write_pretty(&mut s, certificate, 0);
+    write_lines(&mut s, certificate, 0);
     s.push('\n');
     s
 }
 
-fn scalar(v: &Value) -> bool {
-    !matches!(v, Value::Array(_) | Value::Object(_))
-}
+/// Containers deeper than this are written compact.
+const LINE_DEPTH: usize = 3;
 
-fn write_pretty(out: &mut String, v: &Value, depth: usize) {
+fn write_lines(out: &mut String, v: &Value, depth: usize) {
+    let compact = serde_json::to_string(v).expect("a JSON value serialises");
+    let long = compact.len() > 200 || depth <= 1;
     let indent = |out: &mut String, d: usize| {
         out.push('\n');
         out.extend(std::iter::repeat_n(' ', 2 * d));
     };
     match v {
-        Value::Array(items) if !items.is_empty() => {
+        Value::Array(items) if long && depth <= LINE_DEPTH && !items.is_empty() => {
             out.push('[');
-            if items.iter().all(scalar) {
-                for (i, x) in items.iter().enumerate() {
-                    if i > 0 {
-                        out.push_str(", ");
-                    }
-                    out.push_str(&x.to_string());
-                }
-            } else {
-                for (i, x) in items.iter().enumerate() {
-                    if i > 0 {
-                        out.push(',');
-                    }
-                    indent(out, depth + 1);
-                    write_pretty(out, x, depth + 1);
-                }
-                indent(out, depth);
+            for (i, x) in items.iter().enumerate() {
+                out.push_str(if i > 0 { "," } else { "" });
+                indent(out, depth + 1);
+                write_lines(out, x, depth + 1);
             }
+            indent(out, depth);
             out.push(']');
         }
-        Value::Object(members) if !members.is_empty() => {
+        Value::Object(members) if long && depth <= LINE_DEPTH && !members.is_empty() => {
             out.push('{');
             for (i, (k, x)) in members.iter().enumerate() {
-                if i > 0 {
-                    out.push(',');
-                }
+                out.push_str(if i > 0 { "," } else { "" });
                 indent(out, depth + 1);
                 out.push_str(&Value::String(k.clone()).to_string());
                 out.push_str(": ");
-                write_pretty(out, x, depth + 1);
+                write_lines(out, x, depth + 1);
             }
             indent(out, depth);
             out.push('}');
         }
-        other => out.push_str(&other.to_string()),
+        _ => out.push_str(&compact),
     }
 }

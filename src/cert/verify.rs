@@ -16,8 +16,7 @@
 //!    ([`CertificateBody`]`<&RawValue>`); the signature is `ed25519` of 64
 //!    bytes;
 //! 4. `scenario.sha256` and `plan.sha256` are the SHA-256 of the canonical
-//!    JSON of the embedded contents, and the top-level `verdict` is the one
-//!    the records give;
+//!    JSON of the embedded contents;
 //! 5. the signature verifies (strictly) under one of the keys given — and
 //!    only those: the embedded `key_id` only chooses among them. Steps 1–5
 //!    are linear in the file and build nothing in proportion to it beyond
@@ -28,10 +27,13 @@
 //! 6. the embedded scenario re-validates and the embedded plan re-loads,
 //!    both in normal form (re-serialising them gives the hashed bytes), the
 //!    plan fits the scenario, and `plan.content.scenario` names it;
-//! 7. `checker.settings` read strictly ([`read_settings`]); v2: `evidence`
-//!    is exactly [`Evidence::current`];
+//! 7. the top-level `verdict` is the one the records give;
+//!    `checker.settings` read strictly ([`read_settings`]); v2 and v3:
+//!    `evidence` is exactly [`Evidence::current`];
 //! 8. the records are consistent (name lookups through hash maps): unique
-//!    obligation ids naming scenario agents, `issued_at` well formed, a
+//!    obligation ids naming scenario agents, bulk records in v3 only, and
+//!    (v3) the bound campaign ran against this scenario and plan with the
+//!    record's seed, adversary and counts ([`Rejection::CampaignMismatch`]), `issued_at` well formed, a
 //!    coherent falsification campaign (agents exist once each, counts add
 //!    up, the tested tubes are the plan's, a known adversary) and a coherent
 //!    negotiation log (agents exist, versions follow, a failed log is not
@@ -175,6 +177,12 @@ pub enum Rejection {
         /// Which agent or entry, and how.
         detail: String,
     },
+    /// (v3) the bound campaign ran against another scenario or plan, with
+    /// another seed or adversary, or its counts do not add up.
+    CampaignMismatch {
+        /// What differs.
+        detail: String,
+    },
     /// (v2) the `evidence` labels are not those of this format.
     BadEvidence {
         /// What differs.
@@ -279,42 +287,6 @@ pub struct Verified {
     pub witnesses: WitnessOutcome,
 }
 
-/// The exact bytes a certificate's signature is over: the RFC 8785 canonical
-/// JSON of the parsed object without its `signature` member (for
-/// `--dump-canonical`; it checks nothing else).
-pub fn signed_bytes(text: &str) -> Result<Vec<u8>, Rejection> {
-    let members = canonical_members(text)?.ok_or_else(|| Rejection::BadFormat {
-        found: "not a JSON object".into(),
-    })?;
-    Ok(members.canonical_without("signature").into_bytes())
-}
-
-/// The signature bytes of a certificate (for exporting to other tools).
-pub fn signature_bytes(text: &str) -> Result<Vec<u8>, Rejection> {
-    let value = some_members(text, &["signature"])?;
-    let sig = value
-        .get("signature")
-        .cloned()
-        .ok_or(Rejection::MissingSignature)?;
-    let record: SignatureRecord = typed(&sig, "signature")?;
-    decode_signature(&record.value).map(|s| s.to_bytes().to_vec())
-}
-
-/// The object of the named top-level members of JSON text, read strictly;
-/// the other members are read (and checked) as text only, never as values.
-fn some_members(text: &str, names: &[&str]) -> Result<Value, Rejection> {
-    let members = canonical_members(text)?.ok_or_else(|| Rejection::BadFormat {
-        found: "not a JSON object".into(),
-    })?;
-    let mut out = serde_json::Map::new();
-    for name in names {
-        if let Some(t) = members.get(name) {
-            out.insert(name.to_string(), parse(t)?);
-        }
-    }
-    Ok(Value::Object(out))
-}
-
 impl From<TextError> for Rejection {
     fn from(e: TextError) -> Rejection {
         match e {
@@ -331,7 +303,7 @@ impl From<TextError> for Rejection {
     }
 }
 
-fn parse(text: &str) -> Result<Value, Rejection> {
+pub(crate) fn parse(text: &str) -> Result<Value, Rejection> {
     crate::json::parse_strict(text).map_err(|e| match e {
         StrictJsonError::DuplicateKey { key, path } => Rejection::DuplicateKey { key, path },
         other => Rejection::Syntax {
@@ -342,7 +314,7 @@ fn parse(text: &str) -> Result<Value, Rejection> {
 
 /// Typed reading with the path of the first problem; `prefix` is the path
 /// of `value` in the certificate.
-fn typed<T: DeserializeOwned>(value: &Value, prefix: &str) -> Result<T, Rejection> {
+pub(crate) fn typed<T: DeserializeOwned>(value: &Value, prefix: &str) -> Result<T, Rejection> {
     serde_path_to_error::deserialize(value).map_err(|e| typed_error(e, prefix))
 }
 
@@ -392,7 +364,7 @@ fn typed_error(e: serde_path_to_error::Error<serde_json::Error>, prefix: &str) -
     }
 }
 
-fn decode_signature(value: &str) -> Result<Signature, Rejection> {
+pub(crate) fn decode_signature(value: &str) -> Result<Signature, Rejection> {
     let bytes = base64::engine::general_purpose::STANDARD
         .decode(value)
         .map_err(|e| Rejection::MalformedSignature {
@@ -452,7 +424,7 @@ pub fn verify_text(
     let signature: SignatureRecord = typed_text(signature_text, "signature")?;
     let signed = members.canonical_without("signature");
     drop(members);
-    let shape: CertificateBody<&RawValue> = typed_text(&signed, "")?;
+    let shape: CertificateBody<&RawValue, &RawValue> = typed_text(&signed, "")?;
     // 4.
     if signature.alg != SIGNATURE_ALG {
         return Err(Rejection::UnsupportedAlgorithm { alg: signature.alg });
@@ -475,14 +447,6 @@ pub fn verify_text(
             recorded: shape.plan.sha256.clone(),
             computed: plan_hash,
         });
-    }
-    // 6. The verdict follows from the records (linear, no lookups).
-    let derived = shape.derived_verdict();
-    if derived != shape.verdict {
-        return Err(inconsistent(format!(
-            "verdict is {} but the obligations, side conditions and falsification campaign give {derived}",
-            shape.verdict
-        )));
     }
     drop(shape);
     // 7. The signature, under the given keys only; the recorded key id
@@ -573,9 +537,17 @@ pub fn verify_text(
             ),
         });
     }
-    // 9. Settings, evidence labels, consistency, side conditions.
+    // 9. The verdict follows from the records; settings, evidence labels,
+    // consistency, side conditions.
+    let derived = body.derived_verdict();
+    if derived != body.verdict {
+        return Err(inconsistent(format!(
+            "verdict is {} but the obligations, side conditions and falsification campaign give {derived}",
+            body.verdict
+        )));
+    }
     let settings = read_settings(&body.checker.settings, version)?;
-    if version == FormatVersion::V2 {
+    if version >= FormatVersion::V2 {
         check_evidence(&body)?;
     }
     check_consistency(&body, &scenario, &plan, version)?;
@@ -606,8 +578,15 @@ pub fn read_settings(
     version: FormatVersion,
 ) -> Result<crate::check::Settings, Rejection> {
     let s: crate::check::Settings = match version {
-        FormatVersion::V2 => typed(settings, "checker.settings")?,
-        FormatVersion::V1 => typed::<SettingsV1>(settings, "checker.settings")?.into(),
+        FormatVersion::V2 | FormatVersion::V3 => typed(settings, "checker.settings")?,
+        FormatVersion::V1 => {
+            // no work budget in v1: re-derived without a work limit
+            let mut v1 = settings.clone();
+            if let Some(m) = v1.as_object_mut() {
+                m.entry("max_work").or_insert(Value::from(u64::MAX));
+            }
+            typed(&v1, "checker.settings")?
+        }
     };
     let bad = |path: &str, detail: &str| Rejection::BadField {
         path: format!("checker.settings.{path}"),
@@ -620,51 +599,6 @@ pub fn read_settings(
         return Err(bad("conflict_resolution", "must be a finite number ≥ 0"));
     }
     Ok(s)
-}
-
-/// `checker.settings` of a `tubecert-certificate/v1` certificate: the v2
-/// settings with the work budget optional.
-#[derive(serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SettingsV1 {
-    max_depth: u32,
-    min_slab: f64,
-    max_slabs: u64,
-    #[serde(default)]
-    max_work: Option<u64>,
-    conflict_resolution: f64,
-}
-
-impl From<SettingsV1> for crate::check::Settings {
-    fn from(s: SettingsV1) -> crate::check::Settings {
-        crate::check::Settings {
-            max_depth: s.max_depth,
-            min_slab: s.min_slab,
-            max_slabs: s.max_slabs,
-            max_work: s.max_work.unwrap_or(u64::MAX),
-            conflict_resolution: s.conflict_resolution,
-        }
-    }
-}
-
-/// The recorded checker settings of certificate text, read strictly (for
-/// `verify --full`, before the certificate is verified).
-pub fn recorded_settings(text: &str) -> Result<crate::check::Settings, Rejection> {
-    let value = some_members(text, &["format", "checker"])?;
-    let version = value
-        .get("format")
-        .and_then(Value::as_str)
-        .and_then(FormatVersion::of)
-        .ok_or_else(|| Rejection::BadFormat {
-            found: "no known `format` member".into(),
-        })?;
-    let settings = value
-        .pointer("/checker/settings")
-        .ok_or_else(|| Rejection::BadField {
-            path: "checker.settings".into(),
-            detail: "missing".into(),
-        })?;
-    read_settings(settings, version)
 }
 
 /// v2: the labels must be exactly those of the format.
@@ -746,11 +680,21 @@ fn check_consistency(
         .obligations
         .iter()
         .any(|o| o.id == crate::check::bulk::ID);
-    if bulk != (version == FormatVersion::V2) {
+    if version < FormatVersion::V3 && bulk != (version == FormatVersion::V2) {
         return Err(inconsistent(format!(
             "a {} certificate {} a pairs/broad record",
             name(&body.format),
             if bulk { "cannot have" } else { "must have" }
+        )));
+    }
+    let in_bulk = body
+        .obligations
+        .iter()
+        .any(|o| o.kind == super::model::BULK_KIND);
+    if in_bulk && version < FormatVersion::V3 {
+        return Err(inconsistent(format!(
+            "a {} certificate cannot have bulk records",
+            name(&body.format)
         )));
     }
     let agents: HashSet<&str> = scenario.agents.iter().map(|a| a.name.as_str()).collect();
@@ -793,7 +737,7 @@ fn check_consistency(
             f.counterexamples.len()
         )));
     }
-    if version == FormatVersion::V2 {
+    if version >= FormatVersion::V2 {
         match f.adversary.as_deref() {
             Some("random" | "push-out" | "chatter" | "all") => {}
             Some(other) => {
@@ -874,10 +818,47 @@ fn check_consistency(
             f.cases, f.failed
         )));
     }
+    let all = seen.len() == agents.len() || f.agents.is_empty();
+    check_campaign(body, version, agents.len(), all)?;
     if let Some(n) = &plan.negotiation {
         check_negotiation(n, &agents, body.verdict)?;
     }
     Ok(())
+}
+
+/// v3: the bound campaign ran against this scenario and plan, with the
+/// record's seed and adversary, and its counts add up (every agent
+/// summarised, or none when no case ran); only v3 binds one, and only a
+/// record of no case (no agent, no counterexample) may go without.
+fn check_campaign(
+    body: &CertificateBody,
+    version: FormatVersion,
+    n: usize,
+    all: bool,
+) -> Result<(), Rejection> {
+    let f = &body.falsification;
+    let mismatch = |why: &str| Err(Rejection::CampaignMismatch { detail: why.into() });
+    let Some(c) = &f.campaign else {
+        let ran = version == FormatVersion::V3 && !(f.cases == 0 && f.agents.is_empty());
+        return if ran {
+            mismatch("a v3 campaign that ran cases is bound (falsification.campaign)")
+        } else {
+            Ok(())
+        };
+    };
+    let want = c
+        .cases_per_agent
+        .checked_mul(n as u64)
+        .and_then(|x| x.checked_add(c.regression_failures));
+    let wrong = [
+        (c.scenario_sha256 != body.scenario.sha256 || c.plan_sha256 != body.plan.sha256, "it ran against another scenario or plan than the certificate's"),
+        (c.seed != f.seed || Some(&c.adversary) != f.adversary.as_ref(), "its seed or adversary is not the record's"),
+        (want != Some(f.cases) || !all, "the counts do not add up (cases per agent x agents + failed regressions = cases, every agent summarised)"),
+    ];
+    match wrong.iter().find(|(w, _)| *w) {
+        Some((_, why)) => mismatch(why),
+        None => Ok(()),
+    }
 }
 
 /// The negotiation log (evidence) names only scenario agents, its tube

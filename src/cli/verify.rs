@@ -31,11 +31,11 @@ use anyhow::Context as _;
 use serde_json::{json, Value};
 
 use super::{Exit, Format};
-use crate::cert::keys;
 use crate::cert::model::CertificateVerdict;
 use crate::cert::obligations::{FullRecheck, TrustedWitnessChecker};
 use crate::cert::policy::{Facts, Policy};
 use crate::cert::verify::{self, Rejection, Verified, WitnessChecker, WitnessOutcome};
+use crate::cert::{export, keys};
 use crate::junit::{Case, Outcome as Case_, Suite};
 use crate::term::{errln, outln};
 
@@ -264,13 +264,13 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             Ok(Err(r)) => Outcome::Envelope(r),
             Ok(Ok((text, signer))) => {
                 if let Some(out) = &args.dump_canonical {
-                    let bytes = verify::signed_bytes(&text).map_err(|r| {
+                    let bytes = export::signed_bytes(&text).map_err(|r| {
                         anyhow::anyhow!("{}: cannot dump the signed bytes: {r}", path.display())
                     })?;
                     crate::output::write(out, bytes)?;
                 }
                 if let Some(out) = &args.dump_signature {
-                    let bytes = verify::signature_bytes(&text).map_err(|r| {
+                    let bytes = export::signature_bytes(&text).map_err(|r| {
                         anyhow::anyhow!("{}: cannot dump the signature: {r}", path.display())
                     })?;
                     crate::output::write(out, bytes)?;
@@ -309,7 +309,7 @@ pub(crate) fn verify_one(
     policy: &Policy,
 ) -> Outcome {
     let checker: Box<dyn WitnessChecker> = if full {
-        match verify::recorded_settings(text) {
+        match export::recorded_settings(text) {
             Ok(settings) => Box::new(FullRecheck { settings }),
             Err(r) => return Outcome::Rejected(r),
         }

@@ -13,8 +13,9 @@
 use ed25519_dalek::SigningKey;
 use serde_json::Value;
 
-use crate::cert::model::{default_seed, BodyError, CertificateBody, FalsificationRecord};
-use crate::cert::obligations;
+use crate::cert::model::{
+    default_seed, BodyError, CampaignBinding, CertificateBody, FalsificationRecord,
+};
 use crate::cert::sign::{sign, SignError};
 use crate::cert::time::{issued_at_now, TimeError};
 use crate::check::{self, CheckReport};
@@ -167,7 +168,7 @@ pub fn issue_with(
             falsify::run_campaign(scenario, plan, &cfg, Some(&on_case))?
         }
     };
-    let falsification = falsification_record(&campaign);
+    let falsification = falsification_record(&campaign)?;
     let side_conditions = report
         .side_conditions
         .iter()
@@ -178,7 +179,7 @@ pub fn issue_with(
         scenario,
         plan,
         settings,
-        obligations::records(&report),
+        crate::cert::body::compact_records(scenario, plan, &report),
         side_conditions,
         falsification,
         issued_at_now()?,
@@ -193,10 +194,35 @@ pub fn issue_with(
 }
 
 /// The campaign as the certificate records it: per-agent summaries (without
-/// machine-local file paths) and the shrunk counterexamples as values. A
-/// `u64` seed is written as a decimal string, since canonical JSON numbers are
+/// machine-local file paths), the shrunk counterexamples as values, and the
+/// campaign bound ([`CampaignBinding`]: the SHA-256 of the report's canonical
+/// JSON, the hashes it ran against, its seed, cases and settings). A `u64`
+/// seed is written as a decimal string, since canonical JSON numbers are
 /// exact only up to 2^53.
-pub fn falsification_record(c: &CampaignReport) -> FalsificationRecord {
+pub fn falsification_record(c: &CampaignReport) -> Result<FalsificationRecord, BodyError> {
+    let report = serde_json::to_value(c).expect("a campaign report serialises");
+    let report_sha256 = crate::cert::model::canonical_sha256(&report).map_err(|source| {
+        BodyError::NotCanonical {
+            what: "the campaign report",
+            source,
+        }
+    })?;
+    let settings = serde_json::json!({
+        "tool": report["tool"],
+        "shard_count": c.shard_count,
+        "shards": c.shards,
+        "max_shrink_iters": c.max_shrink_iters,
+    });
+    let campaign = CampaignBinding {
+        report_sha256,
+        scenario_sha256: c.scenario_sha256.clone(),
+        plan_sha256: c.plan_sha256.clone(),
+        seed: c.seed,
+        cases_per_agent: u64::from(c.cases_per_agent),
+        regression_failures: c.regression_failures(),
+        adversary: c.adversary.name().to_string(),
+        settings,
+    };
     // A regression that failed again counts as a failing case of its agent.
     let failed_again = |agent: &str| {
         c.regressions
@@ -223,12 +249,13 @@ pub fn falsification_record(c: &CampaignReport) -> FalsificationRecord {
         .counterexamples()
         .map(|cx| serde_json::to_value(cx).expect("counterexamples serialise"))
         .collect();
-    FalsificationRecord {
+    Ok(FalsificationRecord {
         seed: c.seed,
         cases: c.agents.iter().map(|a| a.cases).sum::<u64>() + c.regression_failures(),
         failed: c.failures(),
         agents,
         counterexamples,
         adversary: Some(c.adversary.name().to_string()),
-    }
+        campaign: Some(campaign),
+    })
 }

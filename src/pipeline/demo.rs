@@ -12,7 +12,7 @@ use anyhow::Context as _;
 
 use super::certify::{self, Issued, Options};
 use crate::cert::obligations::TrustedWitnessChecker;
-use crate::cert::{keys, sign, verify, Rejection, Verified};
+use crate::cert::{export, keys, sign, verify, Rejection, Verified};
 use crate::plan::Plan;
 use crate::report::{self, MarkdownOptions};
 use crate::scenario::{self, Scenario, Syntax};
@@ -156,8 +156,8 @@ pub fn run(dir: &Path, cases: u32) -> Result<Demo, DemoError> {
     // 6. Verify the written file with the trusted checker, as an auditor would.
     let pubkey = keys::read_public_key(&files.public_key).context("reading the demo public key")?;
     let verified = verify::verify_text(&text, &[pubkey], &TrustedWitnessChecker);
-    let body = verify::signed_bytes(&text).map_err(|r| anyhow::anyhow!("{r}"))?;
-    let sig = verify::signature_bytes(&text).map_err(|r| anyhow::anyhow!("{r}"))?;
+    let body = export::signed_bytes(&text).map_err(|r| anyhow::anyhow!("{r}"))?;
+    let sig = export::signature_bytes(&text).map_err(|r| anyhow::anyhow!("{r}"))?;
     write(&files.body, body)?;
     write(&files.signature, sig)?;
 

@@ -122,6 +122,7 @@ pub fn falsification() -> FalsificationRecord {
         ],
         counterexamples: vec![],
         adversary: Some("all".into()),
+        campaign: None,
     }
 }
 
@@ -168,7 +169,7 @@ pub fn body_with(last: ObligationVerdict, f: FalsificationRecord) -> Certificate
     }
     let report = tubecert::check::check(&s, &p, &settings).expect("the test plan checks");
     let records = tubecert::cert::obligations::records(&report);
-    CertificateBody::new(
+    let mut body = CertificateBody::new(
         &s,
         &p,
         serde_json::to_value(&report.settings).expect("settings serialise"),
@@ -181,7 +182,29 @@ pub fn body_with(last: ObligationVerdict, f: FalsificationRecord) -> Certificate
         f,
         tubecert::cert::time::issued_at_from_source_date_epoch("1700000000").expect("valid epoch"),
     )
-    .expect("the test body builds")
+    .expect("the test body builds");
+    bind_campaign(&mut body);
+    body
+}
+
+/// Binds (v3) a campaign of the body's record: its hashes, seed, adversary
+/// and cases per agent, as `certify` writes it (no campaign when no agent
+/// was tested).
+pub fn bind_campaign(body: &mut CertificateBody) {
+    let f = &body.falsification;
+    if f.agents.is_empty() {
+        return;
+    }
+    body.falsification.campaign = Some(tubecert::cert::model::CampaignBinding {
+        report_sha256: "0".repeat(64),
+        scenario_sha256: body.scenario.sha256.clone(),
+        plan_sha256: body.plan.sha256.clone(),
+        seed: f.seed,
+        cases_per_agent: f.cases / f.agents.len() as u64,
+        regression_failures: 0,
+        adversary: f.adversary.clone().unwrap_or_default(),
+        settings: json!({}),
+    });
 }
 
 pub fn body() -> CertificateBody {

@@ -31,10 +31,20 @@ pub struct Forged {
 
 fn rehash(c: &mut Value, part: &str) {
     let h = canonical_sha256(&c[part]["content"]).expect("canonical");
+    // v3: the bound campaign names the hashes it ran against
+    if let Some(bound) = c.pointer_mut(&format!("/falsification/campaign/{part}_sha256")) {
+        *bound = Value::String(h.clone());
+    }
     c[part]["sha256"] = Value::String(h);
 }
 
-/// Every forged variant of the (v2, certified) certificate `text`.
+/// The first obligation record of its own (not a v3 bulk record).
+fn own(b: &Value) -> usize {
+    let obs = b["obligations"].as_array().expect("obligations");
+    obs.iter().position(|o| o["kind"] != "bulk").unwrap_or(0)
+}
+
+/// Every forged variant of the (v3, certified) certificate `text`.
 pub fn variants(text: &str, key: &SigningKey) -> Vec<Forged> {
     let cert: Value = serde_json::from_str(text).expect("a certificate is JSON");
     let mut body = cert.clone();
@@ -113,6 +123,7 @@ pub fn variants(text: &str, key: &SigningKey) -> Vec<Forged> {
             for a in b["falsification"]["agents"].as_array_mut().unwrap() {
                 a["cases"] = json!(0);
             }
+            b["falsification"]["campaign"]["cases_per_agent"] = json!(0);
         },
     );
     push(
@@ -141,7 +152,10 @@ pub fn variants(text: &str, key: &SigningKey) -> Vec<Forged> {
         "falsification.adversary set to random: verifies, but a policy demanding push-out rejects it",
         "policy-violation",
         Some(json!({"adversaries": ["push-out"]})),
-        &|b| b["falsification"]["adversary"] = json!("random"),
+        &|b| {
+            b["falsification"]["adversary"] = json!("random");
+            b["falsification"]["campaign"]["adversary"] = json!("random");
+        },
     );
     push(
         "settings-unknown-field",
@@ -229,24 +243,33 @@ pub fn variants(text: &str, key: &SigningKey) -> Vec<Forged> {
     );
     push(
         "detail-window-forged",
-        "obligations[0].detail.window replaced by [0, 1]",
+        "the first own record's detail.window replaced by [0, 1]",
         "witness-rejected",
         no.clone(),
-        &|b| b["obligations"][0]["detail"]["window"] = json!([0.0, 1.0]),
+        &|b| {
+            let i = own(b);
+            b["obligations"][i]["detail"]["window"] = json!([0.0, 1.0]);
+        },
     );
     push(
         "detail-extra-member",
-        "obligations[0].detail gains a member (free text)",
+        "the first own record's detail gains a member (free text)",
         "witness-rejected",
         no.clone(),
-        &|b| b["obligations"][0]["detail"]["note"] = json!("proved by hand"),
+        &|b| {
+            let i = own(b);
+            b["obligations"][i]["detail"]["note"] = json!("proved by hand");
+        },
     );
     push(
         "detail-slabs-forged",
-        "obligations[0].detail.slabs changed: evidence only (labelled so), it still verifies",
+        "the first own record's detail.slabs changed: evidence only (labelled so), it still verifies",
         "verifies",
         no.clone(),
-        &|b| b["obligations"][0]["detail"]["slabs"] = json!(1),
+        &|b| {
+            let i = own(b);
+            b["obligations"][i]["detail"]["slabs"] = json!(1);
+        },
     );
     push(
         "witness-unknown-field",
@@ -301,6 +324,142 @@ pub fn variants(text: &str, key: &SigningKey) -> Vec<Forged> {
                 .unwrap()
                 .remove("scenario_sha256");
             rehash(b, "plan");
+        },
+    );
+    push(
+        "verdict-flipped-resigned",
+        "verdict flipped to refuted, re-signed: the records give another verdict",
+        "inconsistent",
+        no.clone(),
+        &|b| b["verdict"] = json!("refuted"),
+    );
+    // v3: the campaign binding.
+    push(
+        "campaign-other-plan",
+        "falsification.campaign.plan_sha256 replaced: the campaign ran against another plan",
+        "campaign-mismatch",
+        no.clone(),
+        &|b| b["falsification"]["campaign"]["plan_sha256"] = json!("0".repeat(64)),
+    );
+    push(
+        "campaign-other-scenario",
+        "falsification.campaign.scenario_sha256 replaced: the campaign ran against another scenario",
+        "campaign-mismatch",
+        no.clone(),
+        &|b| b["falsification"]["campaign"]["scenario_sha256"] = json!("1".repeat(64)),
+    );
+    push(
+        "campaign-other-seed",
+        "falsification.campaign.seed changed: not the record's seed",
+        "campaign-mismatch",
+        no.clone(),
+        &|b| b["falsification"]["campaign"]["seed"] = json!("7"),
+    );
+    push(
+        "campaign-cases-do-not-add-up",
+        "falsification.campaign.cases_per_agent raised by one: the counts do not add up",
+        "campaign-mismatch",
+        no.clone(),
+        &|b| {
+            let n = &mut b["falsification"]["campaign"]["cases_per_agent"];
+            *n = json!(n.as_u64().unwrap() + 1);
+        },
+    );
+    push(
+        "campaign-removed",
+        "falsification.campaign deleted from a campaign that ran cases",
+        "campaign-mismatch",
+        no.clone(),
+        &|b| {
+            b["falsification"]
+                .as_object_mut()
+                .unwrap()
+                .remove("campaign");
+        },
+    );
+    push(
+        "campaign-unknown-field",
+        "falsification.campaign gains a member the format does not have",
+        "unknown-field",
+        no.clone(),
+        &|b| b["falsification"]["campaign"]["note"] = json!("trust me"),
+    );
+    // v3: bulk records.
+    let bulk = |b: &mut Value, kind: &str| -> usize {
+        let obs = b["obligations"].as_array().unwrap();
+        obs.iter()
+            .position(|o| o["id"] == format!("bulk/{kind}"))
+            .unwrap()
+    };
+    push(
+        "bulk-agent-dropped",
+        "an agent dropped from bulk/arena: its arena obligation is held by nothing",
+        "witness-rejected",
+        no.clone(),
+        &|b| {
+            let i = bulk(b, "arena");
+            b["obligations"][i]["agents"].as_array_mut().unwrap().pop();
+        },
+    );
+    push(
+        "bulk-agent-twice",
+        "an agent named twice in bulk/start",
+        "witness-rejected",
+        no.clone(),
+        &|b| {
+            let i = bulk(b, "start");
+            let first = b["obligations"][i]["agents"][0].clone();
+            b["obligations"][i]["agents"]
+                .as_array_mut()
+                .unwrap()
+                .push(first);
+        },
+    );
+    push(
+        "bulk-and-own-record",
+        "an obligation held in bulk/start also given its own record",
+        "witness-rejected",
+        no.clone(),
+        &|b| {
+            let i = bulk(b, "start");
+            let a = b["obligations"][i]["agents"][0]
+                .as_str()
+                .unwrap()
+                .to_string();
+            let own = json!({"id": format!("start/{a}"), "kind": "start", "agents": [a],
+                "verdict": "certified", "detail": {"window": [0.0, 0.0], "slabs": 1},
+                "witness": {"by": "slabs", "slabs": [{"t": [0.0, 0.0]}]}});
+            b["obligations"].as_array_mut().unwrap().push(own);
+        },
+    );
+    push(
+        "bulk-obstacle-kind",
+        "bulk/arena renamed bulk/obstacle: obstacles are not held in bulk",
+        "witness-rejected",
+        no.clone(),
+        &|b| {
+            let i = bulk(b, "arena");
+            b["obligations"][i]["id"] = json!("bulk/obstacle");
+        },
+    );
+    push(
+        "bulk-witness-slabs",
+        "bulk/wellformed's witness replaced by an empty slab list",
+        "witness-rejected",
+        no.clone(),
+        &|b| {
+            let i = bulk(b, "wellformed");
+            b["obligations"][i]["witness"] = json!({"by": "slabs", "slabs": []});
+        },
+    );
+    push(
+        "bulk-in-v2",
+        "the certificate relabelled tubecert-certificate/v2 (campaign dropped): v2 has no bulk records",
+        "inconsistent",
+        no.clone(),
+        &|b| {
+            b["format"] = json!("tubecert-certificate/v2");
+            b["falsification"].as_object_mut().unwrap().remove("campaign");
         },
     );
     push(

@@ -25,9 +25,7 @@ use ed25519_dalek::SigningKey;
 use serde_json::Value;
 
 use tubecert::cert::keys::key_id;
-use tubecert::cert::model::{
-    canonical_sha256, derive_verdict, CertificateVerdict, FalsificationRecord, ObligationRecord,
-};
+use tubecert::cert::model::canonical_sha256;
 use tubecert::cert::sign::{sign_value, to_file_text};
 
 /// What `verify` must do with a variant.
@@ -186,30 +184,39 @@ pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
         return Err(TamperError::Missing("obligation"));
     }
     obligations.remove(0);
-    let remaining: Result<Vec<ObligationRecord>, _> =
-        serde_json::from_value(Value::Array(obligations.clone()));
-    let falsification: Result<FalsificationRecord, _> =
-        serde_json::from_value(cert.get("falsification").cloned().unwrap_or(Value::Null));
-    let recorded: Result<CertificateVerdict, _> =
-        serde_json::from_value(cert.get("verdict").cloned().unwrap_or(Value::Null));
-    let still_consistent = match (remaining, falsification, recorded) {
-        (Ok(r), Ok(f), Ok(v)) => derive_verdict(&r, &f) == v,
-        _ => {
-            return Err(TamperError::Missing(
-                "well-formed obligations, falsification and verdict",
-            ))
-        }
-    };
     push(
         "obligation-removed",
         "obligations[0] deleted",
         &c,
-        Expect::Rejected(if still_consistent {
-            "bad-signature"
-        } else {
-            "inconsistent"
-        }),
+        Expect::Rejected("bad-signature"),
     );
+
+    // v3: an agent dropped from a bulk record, the signature kept.
+    let mut c = cert.clone();
+    let bulk = c["obligations"]
+        .as_array_mut()
+        .and_then(|obs| obs.iter_mut().find(|o| o["kind"] == "bulk"));
+    if let Some(agents) = bulk.and_then(|o| o["agents"].as_array_mut()) {
+        agents.pop();
+        push(
+            "bulk-agent-removed",
+            "the last agent dropped from the first bulk record (its obligation held by nothing)",
+            &c,
+            Expect::Rejected("bad-signature"),
+        );
+    }
+
+    // v3: the bound campaign's plan hash replaced, the signature kept.
+    let mut c = cert.clone();
+    if let Some(h) = c.pointer_mut("/falsification/campaign/plan_sha256") {
+        *h = Value::String("0".repeat(64));
+        push(
+            "campaign-plan-hash-edited",
+            "falsification.campaign.plan_sha256 replaced (a campaign of another plan)",
+            &c,
+            Expect::Rejected("bad-signature"),
+        );
+    }
 
     // The verdict flipped.
     let mut c = cert.clone();
@@ -224,9 +231,9 @@ pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
     );
     push(
         "verdict-flipped",
-        "verdict flipped (certified <-> refuted)",
+        "verdict flipped (certified <-> refuted), the signature kept",
         &c,
-        Expect::Rejected("inconsistent"),
+        Expect::Rejected("bad-signature"),
     );
 
     // Re-signed by a key that is not given to verify.
