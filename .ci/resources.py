@@ -585,11 +585,6 @@ PENDING = {
     "check-segments-2x10000-h1e9": "issue 24 item 2 (bounded bulk sweep)",
     "check-segments-2x40000-h1e9": "issue 24 item 2 (bounded bulk sweep)",
     "check-agents-1000x30-h1e6": "issue 24 item 2 (bounded bulk sweep)",
-    # Found when report began to verify first: verify types every
-    # obligation's agent names before the signature check (~56 bytes of
-    # memory for a 7-byte name), 621 MB on this 63 MB file. They should stay
-    # unparsed text until the signature holds, as the free-form parts do.
-    "report-agent-names": "issue 24 (verify builds obligations' agent names before the signature)",
     # 10,000 agents of 92 bytes each (every field from [defaults]): the
     # validated model of an agent is about 1 KB, 11-12x the text over a
     # baseline of about 4 MB (was 7-8x over the 7 MB baseline of the tree-free

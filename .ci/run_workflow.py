@@ -16,8 +16,10 @@ Then the campaign's end-to-end checks (issue 27):
 - a run that passes must have bound the merged shards into the campaign
   scenario's certificate: its `falsification.cases` (or, in an unsigned run,
   the gate JUnit property `falsification_cases` of the suite that used the
-  campaign) equals the sum of the shards' `totals.cases`; exit 0 when it
-  does, else 1;
+  campaign) equals the sum of the shards' `totals.cases`, and (signed) its
+  `falsification.campaign.report_sha256` is the SHA-256 of the RFC 8785
+  canonical JSON of the merged `campaign.json` and its `plan_sha256` the
+  certificate's plan; exit 0 when it does, else 1;
 - with `--expect-falsified` (a planted failing campaign: CAMPAIGN and
   SCENARIOS set in the environment to a scenario that fails), the gate step
   must fail with exit 1, its output must carry the replay command of a
@@ -144,8 +146,26 @@ def campaign_cases(cwd, env):
 def check_bound_campaign(cwd, env):
     n, total = shard_total(cwd)
     cases, where = campaign_cases(cwd, env)
-    return check(n > 0 and cases == total,
-                 f"the certificate counts the merged shards' cases: {where} has {cases}, {n} shards {total}")
+    ok = check(n > 0 and cases == total,
+               f"the certificate counts the merged shards' cases: {where} has {cases}, {n} shards {total}")
+    if where.endswith(".cert.json"):
+        ok &= check_bound_hash(cwd, where)
+    return ok
+
+
+def check_bound_hash(cwd, cert):
+    """A signed run: the certificate (tubecert-certificate/v3) binds the
+    merged campaign file, by the SHA-256 of its RFC 8785 canonical JSON, and
+    the plan it ran against is the certificate's."""
+    import hashlib
+    import rfc8785
+    merged = os.path.join(cwd, "campaign.json")
+    want = hashlib.sha256(rfc8785.dumps(json.load(open(merged)))).hexdigest()
+    c = json.load(open(cert))
+    bound = c["falsification"].get("campaign") or {}
+    return check(bound.get("report_sha256") == want and bound.get("plan_sha256") == c["plan"]["sha256"],
+                 f"the certificate binds the merged campaign: {cert} has report_sha256 "
+                 f"{bound.get('report_sha256')}, {merged} hashes to {want}; plan {bound.get('plan_sha256')}")
 
 
 def check_planted(kind, failed, cwd, env):

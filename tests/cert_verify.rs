@@ -1218,3 +1218,43 @@ fn layout_is_tied_to_the_format() {
     };
     assert_eq!(code(trusted(&c)), "inconsistent");
 }
+
+/// v3 bulk records: verify re-checks every obligation a bulk record holds
+/// with its segment witness, so records made for one plan are refused on a
+/// plan where a held obligation fails (here the south tube's bounds are
+/// swapped: its width is negative, `wellformed/south` fails).
+#[test]
+fn every_obligation_a_bulk_record_holds_is_rechecked() {
+    use tubecert::cert::obligations::TrustedWitnessChecker;
+    let s = common::scenario();
+    let p = common::plan(&s);
+    let report = tubecert::check::check(&s, &p, &tubecert::check::Settings::default()).unwrap();
+    let records = tubecert::cert::body::compact_records(&s, &p, &report);
+    let bulk: Vec<&str> = records
+        .iter()
+        .filter(|r| r.kind == "bulk")
+        .map(|r| r.id.as_str())
+        .collect();
+    assert!(bulk.contains(&"bulk/wellformed"), "{bulk:?}");
+    assert_eq!(
+        TrustedWitnessChecker.recheck(&s, &p, &records),
+        Ok(WitnessOutcome::Rechecked)
+    );
+    let swapped: Vec<tubecert::Segment> = p.tubes[0]
+        .segments()
+        .iter()
+        .map(|g| {
+            let (lo, hi) = (g.lower_all().to_vec(), g.upper_all().to_vec());
+            tubecert::Segment::new(g.t0(), g.t1(), hi, lo).unwrap()
+        })
+        .collect();
+    let mut tubes = p.tubes.clone();
+    tubes[0] = tubecert::Tube::new(p.tubes[0].agent(), swapped).unwrap();
+    let bad = Plan::new(p.scenario.clone(), None, tubes, None).unwrap();
+    match TrustedWitnessChecker.recheck(&s, &bad, &records) {
+        Err(Rejection::WitnessRejected { obligation, .. }) => {
+            assert!(obligation.starts_with("wellformed/"), "{obligation}")
+        }
+        other => panic!("a failing held obligation was not rejected: {other:?}"),
+    }
+}
