@@ -1,5 +1,6 @@
-//! The certificate format `tubecert-certificate/v2` (docs/formats.md §3), field by
-//! field; `verify` still reads `tubecert-certificate/v1` (the same without
+//! The certificate format `tubecert-certificate/v3` (docs/formats.md §3), field by
+//! field; `verify` still reads `tubecert-certificate/v2` (no bulk records, no
+//! `falsification.campaign`) and `tubecert-certificate/v1` (also without
 //! `evidence` and `falsification.adversary`, with the v1 verdict rule). This module defines the body that `certify` fills in and
 //! [`super::sign()`] signs, and that [`super::verify`] reads back with every
 //! unknown field rejected.
@@ -12,7 +13,7 @@
 //!
 //! ```text
 //! {
-//!   "format": "tubecert-certificate/v2",
+//!   "format": "tubecert-certificate/v3",
 //!   "tool": { "name": "tubecert", "version": "0.1.0" },
 //!   "issued_at": "2023-11-14T22:13:20Z",
 //!   "scenario": { "sha256": "…", "content": { …normalised scenario… } },
@@ -33,7 +34,7 @@
 //!
 //! | member | meaning |
 //! |---|---|
-//! | `format` | [`CERTIFICATE_FORMAT`] (v2) or [`CERTIFICATE_FORMAT_V1`]; anything else is rejected before any other check |
+//! | `format` | [`CERTIFICATE_FORMAT`] (v3), [`CERTIFICATE_FORMAT_V2`] or [`CERTIFICATE_FORMAT_V1`]; anything else is rejected before any other check |
 //! | `tool.name`, `tool.version` | the program that issued it (`tubecert`, its crate version) |
 //! | `issued_at` | RFC 3339 UTC with whole seconds, `YYYY-MM-DDTHH:MM:SSZ`; from `SOURCE_DATE_EPOCH` when set ([`crate::cert::time`]) |
 //! | `scenario.content` | the normalised scenario, [`crate::scenario::Scenario::to_json_value`]: every default explicit |
@@ -42,6 +43,7 @@
 //! | `plan.sha256` | lower-case hex SHA-256 of the canonical JSON of `plan.content` |
 //! | `checker.settings` | the checker's settings `{max_depth, min_slab, max_slabs, max_work, conflict_resolution}` (`check::Settings`; `max_work` is the work budget per obligation, v2 only), as the checker writes them; read strictly by `verify` |
 //! | `obligations[]` | one [`ObligationRecord`] per obligation: `id` (e.g. `obstacle/robot-1/pillar`), `kind` (`wellformed`, `max-width`, `start`, `window`, `reach-stay`, `arena`, `obstacle`, `pair`), `agents` involved, `verdict` (`certified` / `refuted` / `inconclusive`), `detail` (counterexample or window, checker-defined), `witness` (what lets `verify` re-check the claim without search, checker-defined) |
+//! | `obligations[]` (v3 bulk) | `{"id": "bulk/<kind>", "kind": "bulk", "agents": [...], "verdict": "certified", "detail": {}, "witness": {"by": "segments"}}`: the obligation `<kind>/<a>` of every agent named, each certified on its tube's segments ([`crate::cert::obligations`]) |
 //! | `side_conditions[]` | the side conditions of docs/design.md §3.3 (wall speed, input bound, sampled-data hint), one object per agent, as [`crate::check::side`] writes them; `verify` recomputes them from the scenario and plan and requires equality (`side-condition-mismatch`) |
 //! | `falsification.seed` | the campaign's seed, a `u64` written as a decimal **string** (canonical JSON numbers are doubles, exact only up to 2^53) |
 //! | `falsification.cases` | number of simulated cases run |
@@ -49,6 +51,7 @@
 //! | `falsification.agents[]` | per-agent summary (cases, worst normalised error, …), as the falsifier writes it |
 //! | `falsification.counterexamples[]` | failing cases, shrunk, replayable, as the falsifier writes them |
 //! | `falsification.adversary` | (v2) the campaign's adversary: `random`, `push-out`, `chatter` or `all` |
+//! | `falsification.campaign` | (v3) [`CampaignBinding`]: the campaign report's hash, the hashes it ran against, seed, cases per agent, failed regressions, adversary, settings |
 //! | `evidence` | (v2) always [`Evidence::current`]: which fields are proved (`obligations[].verdict`), re-derived by `verify` (hashes, side conditions, windows, counterexample times, verdict), or **evidence only** (the falsification campaign, the negotiation log, slab counts, counterexample boxes and reasons, unresolved windows) — signed, checked for internal consistency, never proof |
 //! | `verdict` | v2: [`derive_verdict_v2`]; v1: [`derive_verdict`]. `certified` only if there is at least one obligation, every obligation is `certified`, no case failed (and, v2, no side condition fails or is undecided); else `refuted` if an obligation is refuted, else `falsified` if a case failed, else `inconclusive`; (v2) what would be `certified` is `conditions-fail` if a side condition fails and `inconclusive` if one is undecided |
 //! | `signature.alg` | always `ed25519` |
