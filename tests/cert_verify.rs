@@ -6,9 +6,10 @@
 mod common;
 
 use serde_json::Value;
+use tubecert::cert::export::signed_bytes;
 use tubecert::cert::model::{CertificateVerdict, ObligationVerdict};
 use tubecert::cert::verify::{
-    signed_bytes, verify_text, NoWitnessChecker, Rejection, WitnessChecker, WitnessOutcome,
+    verify_text, NoWitnessChecker, Rejection, WitnessChecker, WitnessOutcome,
 };
 use tubecert::cert::{canonical, ObligationRecord};
 
@@ -825,21 +826,17 @@ fn checker_settings_are_read_strictly() {
         assert_eq!(verify(&text).unwrap_err().code(), code, "{settings}");
         // `--full` reads the same settings the same way: no silent default.
         assert_eq!(
-            tubecert::cert::verify::recorded_settings(&text)
+            tubecert::cert::export::recorded_settings(&text)
                 .unwrap_err()
                 .code(),
             code
         );
     }
     let text = common::certificate_text(&common::body(), &common::key(1));
-    // v2 does not record the whole check's budget: re-derived without one,
-    // as the certificate was made (every other member as recorded)
+    // v3 records every setting, the whole check's budget included
     assert_eq!(
-        tubecert::cert::verify::recorded_settings(&text).unwrap(),
-        tubecert::check::Settings {
-            total_work_per_unit: None,
-            ..tubecert::check::Settings::default()
-        }
+        tubecert::cert::export::recorded_settings(&text).unwrap(),
+        tubecert::check::Settings::default()
     );
 }
 
@@ -847,7 +844,7 @@ fn checker_settings_are_read_strictly() {
 fn v1_settings_have_no_work_budget_and_re_derive_without_one() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("certificates/v1");
     let text = std::fs::read_to_string(dir.join("head-on-swap.json")).unwrap();
-    let s = tubecert::cert::verify::recorded_settings(&text).unwrap();
+    let s = tubecert::cert::export::recorded_settings(&text).unwrap();
     assert_eq!(s.max_work, u64::MAX, "v1 checkers had no work limit");
     assert_eq!(s.max_slabs, tubecert::check::Settings::default().max_slabs);
     // one that records a budget (a v1-layout body written by today's
@@ -855,14 +852,14 @@ fn v1_settings_have_no_work_budget_and_re_derive_without_one() {
     // strict
     let mut v: Value = serde_json::from_str(&text).unwrap();
     v["checker"]["settings"]["max_work"] = serde_json::json!(1);
-    let s = tubecert::cert::verify::recorded_settings(&v.to_string()).unwrap();
+    let s = tubecert::cert::export::recorded_settings(&v.to_string()).unwrap();
     assert_eq!(s.max_work, 1);
     v["checker"]["settings"]["max_work"] = serde_json::json!(-1);
-    let e = tubecert::cert::verify::recorded_settings(&v.to_string()).unwrap_err();
+    let e = tubecert::cert::export::recorded_settings(&v.to_string()).unwrap_err();
     assert_eq!(e.code(), "bad-field", "{e}");
     v["checker"]["settings"]["shortcut"] = serde_json::json!(true);
     v["checker"]["settings"]["max_work"] = serde_json::json!(1);
-    let e = tubecert::cert::verify::recorded_settings(&v.to_string()).unwrap_err();
+    let e = tubecert::cert::export::recorded_settings(&v.to_string()).unwrap_err();
     assert_eq!(e.code(), "unknown-field", "{e}");
 }
 
@@ -890,7 +887,7 @@ fn verify_full_re_derives_with_exactly_the_recorded_work_budget() {
     let text = common::certificate_text(&body, &common::key(1));
     let keys = [common::key(1).verifying_key()];
     let full = |text: &str| {
-        let settings = tubecert::cert::verify::recorded_settings(text).unwrap();
+        let settings = tubecert::cert::export::recorded_settings(text).unwrap();
         verify_text(text, &keys, &FullRecheck { settings })
     };
     let v = full(&text).unwrap_or_else(|e| panic!("{e}"));
@@ -988,7 +985,7 @@ fn bulk_certificate() -> (Value, Scenario) {
         "2026-12-18T00:00:00Z".into(),
     )
     .expect("body");
-    assert_eq!(body.format, "tubecert-certificate/v2");
+    assert_eq!(body.format, "tubecert-certificate/v3");
     (
         tubecert::cert::sign(&body, &common::key(1)).expect("signs"),
         scenario,
@@ -1221,4 +1218,44 @@ fn layout_is_tied_to_the_format() {
         tubecert::cert::sign(&body, &common::key(1)).unwrap()
     };
     assert_eq!(code(trusted(&c)), "inconsistent");
+}
+
+/// v3 bulk records: verify re-checks every obligation a bulk record holds
+/// with its segment witness, so records made for one plan are refused on a
+/// plan where a held obligation fails (here the south tube's bounds are
+/// swapped: its width is negative, `wellformed/south` fails).
+#[test]
+fn every_obligation_a_bulk_record_holds_is_rechecked() {
+    use tubecert::cert::obligations::TrustedWitnessChecker;
+    let s = common::scenario();
+    let p = common::plan(&s);
+    let report = tubecert::check::check(&s, &p, &tubecert::check::Settings::default()).unwrap();
+    let records = tubecert::cert::body::compact_records(&s, &p, &report);
+    let bulk: Vec<&str> = records
+        .iter()
+        .filter(|r| r.kind == "bulk")
+        .map(|r| r.id.as_str())
+        .collect();
+    assert!(bulk.contains(&"bulk/wellformed"), "{bulk:?}");
+    assert_eq!(
+        TrustedWitnessChecker.recheck(&s, &p, &records),
+        Ok(WitnessOutcome::Rechecked)
+    );
+    let swapped: Vec<tubecert::Segment> = p.tubes[0]
+        .segments()
+        .iter()
+        .map(|g| {
+            let (lo, hi) = (g.lower_all().to_vec(), g.upper_all().to_vec());
+            tubecert::Segment::new(g.t0(), g.t1(), hi, lo).unwrap()
+        })
+        .collect();
+    let mut tubes = p.tubes.clone();
+    tubes[0] = tubecert::Tube::new(p.tubes[0].agent(), swapped).unwrap();
+    let bad = Plan::new(p.scenario.clone(), None, tubes, None).unwrap();
+    match TrustedWitnessChecker.recheck(&s, &bad, &records) {
+        Err(Rejection::WitnessRejected { obligation, .. }) => {
+            assert!(obligation.starts_with("wellformed/"), "{obligation}")
+        }
+        other => panic!("a failing held obligation was not rejected: {other:?}"),
+    }
 }

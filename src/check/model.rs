@@ -43,11 +43,10 @@ pub struct Settings {
     /// the shared budget spent is inconclusive with the reason named
     /// (`check::budget`; docs/formats.md, "Checker settings"). `None`: no
     /// whole-check budget, how `tubecert-certificate/v1` and `/v2`
-    /// certificates are re-derived. Not written (v1 and v2 certificates and
-    /// `tubecert-check/v1` reports do not record it; the next certificate
-    /// format will, as `"total_work_per_unit": <integer>`); read if present,
-    /// and absent it reads as `None`.
-    #[serde(default, skip_serializing)]
+    /// certificates (which do not record it) are re-derived. Written when
+    /// set, as `"total_work_per_unit": <integer>` (`tubecert-certificate/v3`
+    /// and `tubecert-check/v1` reports record it); absent it reads as `None`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub total_work_per_unit: Option<u64>,
 }
 
