@@ -580,9 +580,6 @@ def cases(tubecert: str):
 # sweep): run, reported with their figures, not fatal. Delete a name here to
 # make it fatal once the budget lands.
 PENDING = {
-    "check-segments-2x10000-h1e9": "issue 24 item 2 (bounded bulk sweep)",
-    "check-segments-2x40000-h1e9": "issue 24 item 2 (bounded bulk sweep)",
-    "check-agents-1000x30-h1e6": "issue 24 item 2 (bounded bulk sweep)",
     # Found when report began to verify first: verify types every
     # obligation's agent names before the signature check (~56 bytes of
     # memory for a 7-byte name), 621 MB on this 63 MB file. They should stay

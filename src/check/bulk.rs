@@ -180,22 +180,10 @@ fn segment_pieces(agent: u32, seg: &Segment, rho: Interval, max_piece: f64, out:
     let len = seg.t1() - seg.t0();
     let depth = piece_depth(len, max_piece);
     let count = 1usize << depth;
-    let t0 = Interval::point(seg.t0());
-    let span = Interval::point(seg.t1()) - t0;
     for (j, p) in out.iter_mut().enumerate() {
-        // piece j is τ ∈ [j/2^k, (j+1)/2^k] exactly (the ratio is a double)
-        let at = |i: usize| -> Interval {
-            if i == 0 {
-                Interval::point(seg.t0())
-            } else if i == count {
-                Interval::point(seg.t1())
-            } else {
-                t0 + span * Interval::point(i as f64 / count as f64)
-            }
-        };
         *p = PieceBox {
             agent,
-            t: [at(j).lo(), at(j + 1).hi()],
+            t: piece_time(seg, count, j),
             lo: [0.0; D],
             hi: [0.0; D],
         };
@@ -286,24 +274,60 @@ fn meet(a: &PieceBox, b: &PieceBox) -> bool {
 /// meet ([`meet`]): sorted, without duplicates. The bucketing and the sweep
 /// axis only decide the work done, never the answer (`proofs/broad.md`).
 pub fn candidates(pieces: &[PieceBox], horizon: f64, buckets: usize) -> Vec<(u32, u32)> {
-    let nb = buckets.max(1);
-    let width = if horizon > 0.0 {
-        horizon / nb as f64
-    } else {
-        1.0
-    };
-    // monotone in t: floor of a correctly rounded division, clamped
-    let bucket = |t: f64| -> usize { ((t / width).floor().max(0.0) as usize).min(nb - 1) };
-    let mut members: Vec<Vec<u32>> = vec![Vec::new(); nb];
+    let buckets = Buckets::new(horizon, buckets);
+    let mut members: Vec<Vec<u32>> = vec![Vec::new(); buckets.count];
     for (idx, p) in pieces.iter().enumerate() {
-        for m in &mut members[bucket(p.t[0])..=bucket(p.t[1])] {
+        for m in &mut members[buckets.of(p.t[0])..=buckets.of(p.t[1])] {
             m.push(idx as u32);
         }
     }
-    let mut pairs: Vec<(u32, u32)> = members
+    let mut pairs = bucket_pairs(pieces, &mut members, 0, &buckets);
+    pairs.par_sort_unstable();
+    pairs.dedup();
+    pairs
+}
+
+/// The time buckets of a sweep: `count` buckets of equal width over
+/// `[0, horizon]`.
+struct Buckets {
+    count: usize,
+    width: f64,
+}
+
+impl Buckets {
+    fn new(horizon: f64, buckets: usize) -> Buckets {
+        let count = buckets.max(1);
+        let width = if horizon > 0.0 {
+            horizon / count as f64
+        } else {
+            1.0
+        };
+        Buckets { count, width }
+    }
+
+    /// The bucket of instant `t`: monotone in `t` (floor of a correctly
+    /// rounded division, clamped).
+    fn of(&self, t: f64) -> usize {
+        ((t / self.width).floor().max(0.0) as usize).min(self.count - 1)
+    }
+}
+
+/// The meeting pairs found in buckets `first..first + members.len()`
+/// (`members[i]` lists the pieces in bucket `first + i`): a meeting pair
+/// of pieces is reported in exactly one bucket, that of the later start (an
+/// instant both pieces contain), so any split of the buckets into runs
+/// finds every pair once. Unsorted across buckets.
+fn bucket_pairs(
+    pieces: &[PieceBox],
+    members: &mut [Vec<u32>],
+    first: usize,
+    buckets: &Buckets,
+) -> Vec<(u32, u32)> {
+    members
         .par_iter_mut()
         .enumerate()
-        .map(|(b, list)| {
+        .map(|(i, list)| {
+            let b = first + i;
             let mut found = Vec::new();
             if list.len() < 2 {
                 return found;
@@ -319,9 +343,7 @@ pub fn candidates(pieces: &[PieceBox], horizon: f64, buckets: usize) -> Vec<(u32
                     if q.lo[axis] > p.hi[axis] {
                         break;
                     }
-                    // a meeting pair is reported once: in the bucket of the
-                    // later start, an instant both pieces contain
-                    if p.agent != q.agent && meet(p, q) && bucket(p.t[0].max(q.t[0])) == b {
+                    if p.agent != q.agent && meet(p, q) && buckets.of(p.t[0].max(q.t[0])) == b {
                         found.push((p.agent.min(q.agent), p.agent.max(q.agent)));
                     }
                 }
@@ -331,10 +353,155 @@ pub fn candidates(pieces: &[PieceBox], horizon: f64, buckets: usize) -> Vec<(u32
             found
         })
         .flatten()
+        .collect()
+}
+
+/// Most bucket entries (a piece counted once per bucket it touches) whose
+/// pieces [`sweep`] holds at once: `max(segments, 2^16)`, so that its
+/// memory is linear in the plan's size, whatever the piece count (a single
+/// bucket with more entries is swept alone).
+pub fn entries_per_run(segments: u64) -> u64 {
+    segments.max(MIN_PIECE_LIMIT)
+}
+
+/// The candidate pairs of the pieces of at most `max_piece` seconds of
+/// `tubes` (inflated by `rho`), the same set as [`candidates`] over
+/// [`piece_boxes`] with [`bucket_count`] buckets, and the piece count, with
+/// the pieces generated lazily: the buckets are swept in runs of about
+/// [`entries_per_run`] entries, each run from the pieces that touch it
+/// (regenerated from their segments, which is deterministic), so memory
+/// is linear in the plan's size. Refused like [`piece_boxes`] above the
+/// plan's [`piece_limit`].
+pub fn sweep(
+    tubes: &[&Tube],
+    rho: &[Interval],
+    horizon: f64,
+    max_piece: f64,
+) -> Result<Sweep, String> {
+    let segments = tubes.iter().map(|t| t.segments().len() as u64).sum();
+    sweep_in_runs(tubes, rho, horizon, max_piece, entries_per_run(segments))
+}
+
+/// [`sweep`] with runs of about `cap` entries.
+fn sweep_in_runs(
+    tubes: &[&Tube],
+    rho: &[Interval],
+    horizon: f64,
+    max_piece: f64,
+    cap: u64,
+) -> Result<Sweep, String> {
+    let segments: Vec<(u32, &Segment)> = tubes
+        .iter()
+        .enumerate()
+        .flat_map(|(i, t)| t.segments().iter().map(move |s| (i as u32, s)))
         .collect();
-    pairs.par_sort_unstable();
-    pairs.dedup();
-    pairs
+    let (count, limit) = (
+        piece_count(tubes, max_piece),
+        piece_limit(segments.len() as u64),
+    );
+    if count > limit {
+        return Err(format!(
+            "pieces of at most {max_piece} s cut the plan's {} segments into {count} pieces, \
+             above the sweep's limit of {limit} ({PIECES_PER_SEGMENT} per segment, at least {MIN_PIECE_LIMIT})",
+            segments.len()
+        ));
+    }
+    let buckets = Buckets::new(
+        horizon,
+        bucket_count(count as usize, tubes.len(), horizon, max_piece),
+    );
+    // entries per bucket, from the pieces' time enclosures alone
+    let mut entries = vec![0u64; buckets.count + 1];
+    for (_, s) in &segments {
+        piece_times(s, max_piece, |_, t| {
+            entries[buckets.of(t[0])] += 1;
+            entries[buckets.of(t[1]) + 1] = entries[buckets.of(t[1]) + 1].wrapping_sub(1);
+        });
+    }
+    let mut runs = Vec::new();
+    let (mut start, mut held, mut open) = (0, 0u64, 0u64);
+    for (b, e) in entries[..buckets.count].iter().enumerate() {
+        open = open.wrapping_add(*e);
+        if held > 0 && held.saturating_add(open) > cap {
+            runs.push((start, b, held));
+            (start, held) = (b, 0);
+        }
+        held = held.saturating_add(open);
+    }
+    runs.push((start, buckets.count, held));
+    let mut pairs = Vec::new();
+    let mut scratch: Vec<PieceBox> = Vec::new();
+    for (b0, b1, held) in runs {
+        // the pieces touching buckets b0..b1 (at most their entries), in
+        // segment order
+        let mut pieces: Vec<PieceBox> = Vec::new();
+        pieces
+            .try_reserve_exact(held as usize)
+            .map_err(|_| format!("no memory for the sweep's {held} pieces of one run"))?;
+        for &(agent, s) in &segments {
+            let (first, last) = (buckets.of(s.t0()), buckets.of(s.t1()));
+            if last < b0 || first >= b1 {
+                continue;
+            }
+            let n = 1usize << piece_depth(s.t1() - s.t0(), max_piece);
+            scratch.resize(n, EMPTY);
+            segment_pieces(agent, s, rho[agent as usize], max_piece, &mut scratch);
+            pieces.extend(
+                scratch
+                    .iter()
+                    .filter(|p| buckets.of(p.t[1]) >= b0 && buckets.of(p.t[0]) < b1),
+            );
+        }
+        let mut members: Vec<Vec<u32>> = vec![Vec::new(); b1 - b0];
+        for (idx, p) in pieces.iter().enumerate() {
+            let (lo, hi) = (buckets.of(p.t[0]).max(b0), buckets.of(p.t[1]).min(b1 - 1));
+            for m in &mut members[lo - b0..=hi - b0] {
+                m.push(idx as u32);
+            }
+        }
+        pairs.extend(bucket_pairs(&pieces, &mut members, b0, &buckets));
+        pairs.sort_unstable();
+        pairs.dedup();
+    }
+    Ok(Sweep {
+        max_piece,
+        pieces: count,
+        candidates: pairs,
+    })
+}
+
+/// A piece box before it is computed.
+const EMPTY: PieceBox = PieceBox {
+    agent: 0,
+    t: [0.0; 2],
+    lo: [0.0; D],
+    hi: [0.0; D],
+};
+
+/// Calls `each(j, t)` with the time enclosure `t` of each piece `j` of
+/// `seg` ([`segment_pieces`]'s, computed the same way), in time order.
+fn piece_times(seg: &Segment, max_piece: f64, mut each: impl FnMut(usize, [f64; 2])) {
+    let count = 1usize << piece_depth(seg.t1() - seg.t0(), max_piece);
+    for j in 0..count {
+        each(j, piece_time(seg, count, j));
+    }
+}
+
+/// The time enclosure of piece `j` of `count` of `seg`: `τ ∈ [j/count,
+/// (j+1)/count]` exactly (the ratio is a double), mapped outward.
+fn piece_time(seg: &Segment, count: usize, j: usize) -> [f64; 2] {
+    let t0 = Interval::point(seg.t0());
+    let span = Interval::point(seg.t1()) - t0;
+    let at = |i: usize| -> Interval {
+        if i == 0 {
+            Interval::point(seg.t0())
+        } else if i == count {
+            Interval::point(seg.t1())
+        } else {
+            t0 + span * Interval::point(i as f64 / count as f64)
+        }
+    };
+    [at(j).lo(), at(j + 1).hi()]
 }
 
 /// The axis with the fewest expected overlaps: smallest total extent
@@ -471,6 +638,55 @@ mod tests {
             fitting_max_piece(&[&short], DEFAULT_MAX_PIECE),
             DEFAULT_MAX_PIECE
         );
+    }
+
+    #[test]
+    fn the_lazy_sweep_finds_the_candidates_of_all_pieces_in_any_runs() {
+        let mut x = 987654321u64;
+        let mut rnd = move || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for round in 0..6 {
+            let horizon = [10.0, 100.0, 1e4][round % 3];
+            let tubes: Vec<Tube> = (0..20)
+                .map(|a| {
+                    let mut t = 0.0;
+                    let mut segs = Vec::new();
+                    while t < horizon {
+                        let t1 = if rnd() < 0.2 {
+                            horizon
+                        } else {
+                            (t + horizon * 0.3 * rnd()).min(horizon)
+                        };
+                        let c = [20.0 * rnd(), 20.0 * rnd()];
+                        let d = [3.0 * rnd() - 1.5, 3.0 * rnd() - 1.5];
+                        let lo = vec![vec![c[0], c[0] + d[0]], vec![c[1], c[1] + d[1]]];
+                        let hi = vec![
+                            vec![c[0] + 0.5, c[0] + d[0] + 0.5],
+                            vec![c[1] + 0.5, c[1] + d[1] + 0.5],
+                        ];
+                        segs.push(seg(t, t1, lo, hi));
+                        t = t1;
+                    }
+                    Tube::new(format!("a{a}"), segs).expect("tube")
+                })
+                .collect();
+            let refs: Vec<&Tube> = tubes.iter().collect();
+            let rho = vec![Interval::point(0.25); refs.len()];
+            let m = fitting_max_piece(&refs, DEFAULT_MAX_PIECE * (1 + round) as f64);
+            let all = piece_boxes(&refs, &rho, m).expect("within the limit");
+            let nb = bucket_count(all.len(), refs.len(), horizon, m);
+            let want = candidates(&all, horizon, nb);
+            assert!(!want.is_empty(), "round {round}: some pairs meet");
+            for cap in [300, 5_000, u64::MAX] {
+                let got = sweep_in_runs(&refs, &rho, horizon, m, cap).expect("within the limit");
+                assert_eq!(got.candidates, want, "round {round}, runs of {cap}");
+                assert_eq!(got.pieces, all.len() as u64);
+            }
+        }
     }
 
     /// The quadratic reference: every pair of pieces compared.

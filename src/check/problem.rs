@@ -162,15 +162,12 @@ impl<'a> Problem<'a> {
     /// Refused when the pieces would be more than the plan's
     /// [`bulk::piece_limit`].
     pub fn sweep(&self, max_piece: f64) -> Result<bulk::Sweep, String> {
-        let pieces = bulk::piece_boxes(&self.tubes, &self.half_margins(), max_piece)?;
-        let n = self.tubes.len();
-        let buckets = bulk::bucket_count(pieces.len(), n, self.scenario.horizon, max_piece);
-        let candidates = bulk::candidates(&pieces, self.scenario.horizon, buckets);
-        Ok(bulk::Sweep {
+        bulk::sweep(
+            &self.tubes,
+            &self.half_margins(),
+            self.scenario.horizon,
             max_piece,
-            pieces: pieces.len() as u64,
-            candidates,
-        })
+        )
     }
 
     /// The piece length the checker sweeps with: the default
