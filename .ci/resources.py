@@ -30,10 +30,9 @@ baseline, the peak of validating a small scenario measured first in the same
 run (peaks by GNU time, so that this process's size is not counted), and to
 30 s; a TOML file over the cap is refused at it in 5 s, saying so.
 
-PENDING (below) lists the cases that wait on open work (the whole-check
-budget and the bounded bulk sweep of issue 24 items 1-2, and each other with
-its reason): they run and are reported with
-their figures, marked PENDING, and do not fail the harness. Delete a name
+PENDING (below) lists the cases that wait on open work, each with its
+reason: they run and are reported with their figures, marked PENDING, and
+do not fail the harness. Delete a name
 from PENDING to make it fatal. Exit 1 if any other case fails."""
 import json
 import os
@@ -576,20 +575,16 @@ def cases(tubecert: str):
 
 # ---------------------------------------------------------------- WORK cases
 
-# Waiting on issue 24 items 1-2 (K1: the whole-check budget, the bounded bulk
-# sweep): run, reported with their figures, not fatal. Delete a name here to
-# make it fatal once the budget lands.
+# Waiting on open work, each with its reason: run, reported with their
+# figures, not fatal. Delete a name here to make it fatal once fixed. (The
+# whole-check budget and the lazy bulk sweep of issue 24 items 1-2 landed:
+# their five cases, and issue 23's toml-agents, are fatal again.)
 PENDING = {
     # Found when report began to verify first: verify types every
     # obligation's agent names before the signature check (~56 bytes of
     # memory for a 7-byte name), 621 MB on this 63 MB file. They should stay
     # unparsed text until the signature holds, as the free-form parts do.
     "report-agent-names": "issue 24 (verify builds obligations' agent names before the signature)",
-    # 10,000 agents of 92 bytes each (every field from [defaults]): the
-    # validated model of an agent is about 1 KB, 11-12x the text over a
-    # baseline of about 4 MB (was 7-8x over the 7 MB baseline of the tree-free
-    # reader's own branch, whose absolute peak was 1 MB lower).
-    "toml-agents": "issue 23 item 3 (a scenario's model costs 11-12x a file of tiny agents, bound 10x)",
 }
 
 HEAD2 = {"format": "tubecert-scenario/v1", "dimension": 2}
@@ -935,7 +930,7 @@ def main() -> int:
             shutil.rmtree(wdir, ignore_errors=True)
         if why:
             (pending if case.name in PENDING else failed).append(case.name)
-    print(f"resources: {len(failed)} failed, {len(pending)} pending on issue 24 items 1-2 "
+    print(f"resources: {len(failed)} failed, {len(pending)} pending "
           f"({', '.join(pending) or 'none'}), {time.monotonic() - clock:.0f} s")
     return 1 if failed else 0
 

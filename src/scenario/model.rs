@@ -234,9 +234,69 @@ impl Scenario {
     /// written (no text held): the same scenario written as TOML or JSON,
     /// with or without `[defaults]`, has the same hash.
     pub fn canonical_sha256(&self) -> String {
-        crate::canonical::sha256_of_serialized(self).unwrap_or_else(|_| {
+        self.streamed_sha256().unwrap_or_else(|_| {
             crate::canonical::sha256_hex(self.canonical_json_from_tree().as_bytes())
         })
+    }
+
+    /// [`Scenario::canonical_sha256`] with the root object's members hashed
+    /// one by one in their canonical (sorted) order, and the `agents` and
+    /// `obstacles` arrays element by element, each through
+    /// [`crate::canonical::write_canonical`]: the canonical writer sorts an
+    /// object's members by holding them until it closes, which for the root
+    /// held the whole canonical `agents` array (about 300 bytes an agent,
+    /// issue 23). The bytes hashed are those of [`Scenario::canonical_json`]
+    /// (a test compares them on every bundled and generated scenario).
+    fn streamed_sha256(&self) -> Result<String, crate::canonical::CanonicalError> {
+        use sha2::{Digest, Sha256};
+        use std::fmt::Write;
+        struct Hasher(Sha256);
+        impl Write for Hasher {
+            fn write_str(&mut self, s: &str) -> std::fmt::Result {
+                self.0.update(s.as_bytes());
+                Ok(())
+            }
+        }
+        fn array<T: Serialize>(
+            h: &mut Hasher,
+            items: &[T],
+        ) -> Result<(), crate::canonical::CanonicalError> {
+            h.0.update(b"[");
+            for (i, x) in items.iter().enumerate() {
+                if i > 0 {
+                    h.0.update(b",");
+                }
+                crate::canonical::write_canonical(x, h)?;
+            }
+            h.0.update(b"]");
+            Ok(())
+        }
+        let mut h = Hasher(Sha256::new());
+        // the members of the root in sorted order (every member is always
+        // written: none is skipped when empty)
+        h.0.update(b"{\"agents\":");
+        array(&mut h, &self.agents)?;
+        h.0.update(b",\"arena\":");
+        crate::canonical::write_canonical(&self.arena, &mut h)?;
+        h.0.update(b",\"clearance\":");
+        crate::canonical::write_canonical(&self.clearance, &mut h)?;
+        h.0.update(b",\"description\":");
+        crate::canonical::write_canonical(&self.description, &mut h)?;
+        h.0.update(b",\"dimension\":");
+        crate::canonical::write_canonical(&self.dimension, &mut h)?;
+        h.0.update(b",\"format\":");
+        crate::canonical::write_canonical(&self.format, &mut h)?;
+        h.0.update(b",\"horizon\":");
+        crate::canonical::write_canonical(&self.horizon, &mut h)?;
+        h.0.update(b",\"name\":");
+        crate::canonical::write_canonical(&self.name, &mut h)?;
+        h.0.update(b",\"obstacles\":");
+        array(&mut h, &self.obstacles)?;
+        h.0.update(b"}");
+        Ok(h.0.finalize().iter().fold(String::new(), |mut s, b| {
+            let _ = write!(s, "{b:02x}");
+            s
+        }))
     }
 
     /// The agent called `name`.
