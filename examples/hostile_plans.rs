@@ -7,6 +7,14 @@
 //! bounded them: about 57× (degree 32) and 1,000× (hull) the slabs the
 //! default budget allows, each slab costing the same.
 //!
+//!
+//! Then the review's windows shape (issue 24 item 1): one agent with N
+//! waypoint windows and a tube touching each window's closed edge, every
+//! window able to spend the whole per-obligation budget (N = 100 took 325 s
+//! before the whole check's budget): per N, the work spent against the
+//! shared budget (`Settings::total_work_per_unit × size`), the windows
+//! left inconclusive, and the time.
+//!
 //! Run: `cargo run --release --example hostile_plans [DIR]` (default: a
 //! temporary directory). Then `tubecert check DIR/NAME.scenario.json
 //! DIR/NAME.plan.json` exits 3.
@@ -75,6 +83,32 @@ fn main() {
             std::fs::metadata(&sp).map(|m| m.len()).unwrap_or(0),
             pp.display(),
             std::fs::metadata(&pp).map(|m| m.len()).unwrap_or(0),
+        );
+    }
+    for n in [100, 1000] {
+        let (s, p) = hostile::windows_touching(n);
+        let mut best = f64::INFINITY;
+        let mut last = None;
+        for _ in 0..runs.max(1) {
+            let t = Instant::now();
+            let r = check::check(&s, &p, &settings).expect("the plan fits its scenario");
+            best = best.min(t.elapsed().as_secs_f64());
+            last = Some(r);
+        }
+        let r = last.expect("at least one run");
+        let problem = check::Problem::new(&s, &p).expect("the plan fits");
+        let total = check::shared_budget(&problem, &settings, r.results.len()).unwrap_or(0);
+        let inconclusive = r
+            .results
+            .iter()
+            .filter(|x| matches!(x.verdict, Verdict::Inconclusive(_)))
+            .count();
+        println!(
+            "windows-touching-{n}: overall {:?}; {} obligations, {inconclusive} inconclusive; work {} units of the shared budget {total} ({:.0}%); check {best:.2} s (best of {runs})",
+            r.overall(),
+            r.results.len(),
+            r.stats.work,
+            100.0 * r.stats.work as f64 / total.max(1) as f64,
         );
     }
 }

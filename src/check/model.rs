@@ -55,7 +55,7 @@ pub struct Settings {
 /// unit of the input's size (a plan coefficient, a hull coordinate, an
 /// obligation), about 12 ms of one core. The shipped scenarios spend at
 /// most about 14,000 units on any obligation; the 10,000-agent benchmark
-/// (`examples/check_bench.rs`) spends about 0.1 % of its budget.
+/// (`examples/check_bench.rs`) spends about 0.01 % of its budget.
 pub const DEFAULT_TOTAL_WORK_PER_UNIT: u64 = 1_000_000;
 
 /// The default [`Settings::max_work`]: `2.5·10⁸` work units per obligation.
