@@ -11,7 +11,7 @@
 //!
 //! The **candidate pairs** are the agent pairs with two pieces whose boxes
 //! meet (closed intervals in time and in every space dimension).
-//! [`candidates`] enumerates exactly that set, without ever looking at the
+//! [`sweep`] enumerates exactly that set, without ever looking at the
 //! other pairs: time buckets, then per bucket a sort-and-sweep on one space
 //! axis. Every pair *not* a candidate is disjoint over `[0, H]`: at each
 //! instant both agents are in pieces whose boxes contain them, those pieces
@@ -19,7 +19,7 @@
 //!
 //! The witness `{"by": "sweep", "max_piece", "pieces", "candidates",
 //! "pairs"}` fixes the piece length; `verify` recomputes the pieces from the
-//! embedded plan, re-runs [`candidates`] (it is deterministic: it returns a
+//! embedded plan, re-runs [`sweep`] (it is deterministic: it returns a
 //! set, sorted), checks the counts, and requires one `pair/<a>/<b>` record
 //! per candidate, each re-checked on its own. Cost `O(P log P + X)` for `P`
 //! pieces and `X` piece pairs overlapping on the sweep axis within a bucket.
@@ -220,6 +220,7 @@ fn segment_pieces(agent: u32, seg: &Segment, rho: Interval, max_piece: f64, out:
     }
 }
 
+#[cfg(test)]
 /// Every piece box of every tube (agent order, then time order); `rho[i]` is
 /// agent `i`'s inflation `r + c/2`. Refused, before any piece is built, when
 /// the pieces would be more than the plan's [`piece_limit`], or when their
@@ -270,6 +271,7 @@ fn meet(a: &PieceBox, b: &PieceBox) -> bool {
     a.t[0] <= b.t[1] && b.t[0] <= a.t[1] && (0..D).all(|k| a.lo[k] <= b.hi[k] && b.lo[k] <= a.hi[k])
 }
 
+#[cfg(test)]
 /// Exactly the agent pairs `(a, b)`, `a < b`, with two pieces whose boxes
 /// meet ([`meet`]): sorted, without duplicates. The bucketing and the sweep
 /// axis only decide the work done, never the answer (`proofs/broad.md`).
@@ -365,12 +367,13 @@ pub fn entries_per_run(segments: u64) -> u64 {
 }
 
 /// The candidate pairs of the pieces of at most `max_piece` seconds of
-/// `tubes` (inflated by `rho`), the same set as [`candidates`] over
-/// [`piece_boxes`] with [`bucket_count`] buckets, and the piece count, with
+/// `tubes` (inflated by `rho`), the same set as `candidates` over
+/// `piece_boxes` (the materialised reference, kept for the tests) with
+/// [`bucket_count`] buckets, and the piece count, with
 /// the pieces generated lazily: the buckets are swept in runs of about
 /// [`entries_per_run`] entries, each run from the pieces that touch it
 /// (regenerated from their segments, which is deterministic), so memory
-/// is linear in the plan's size. Refused like [`piece_boxes`] above the
+/// is linear in the plan's size. Refused above the
 /// plan's [`piece_limit`].
 pub fn sweep(
     tubes: &[&Tube],
