@@ -528,11 +528,12 @@ fn a_clean_stack_passes() {
 /// so no path of `verify.rs` names it), and the checker.
 const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check/mod.rs"];
 
-/// The most code lines the trusted core may have (issue 23). Raised from
-/// 8,458 by the 320 trusted lines of issue 24 items 1-2 (the whole check's
-/// budget, `check::budget::decide_shared` with the size and cost estimate
-/// it needs, and the lazy bulk sweep); issue 23's target of 6,000 is open.
-const TRUSTED_BUDGET: usize = 8_778;
+/// The most code lines the trusted core may have (issue 23; lowered as the
+/// core shrinks, the target is 6,000). It holds the 320 trusted lines of
+/// issue 24 items 1-2 (the whole check's budget and the lazy bulk sweep),
+/// paid for by the convex-obstacle advice and the placement rules leaving
+/// the core.
+const TRUSTED_BUDGET: usize = 8_308;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any

@@ -32,6 +32,7 @@
 //! `signature` member; `sig.bin` is `signature.value` base64-decoded
 //! (`jq -r .signature.value CERT.json | base64 -d > sig.bin` does the same).
 
+mod advised;
 pub mod attest;
 pub mod body;
 pub mod export;

@@ -29,7 +29,7 @@
 //! embedded scenario and plan (for v2 by re-running the sweep of the
 //! `pairs/broad` witness), requires the records to be exactly that list
 //! (same ids, kinds and agents), and re-checks every recorded verdict with
-//! [`check::verify_verdict`]: witnesses without search, counterexamples by a
+//! [`check::verify_verdict_advised`]: witnesses without search, counterexamples by a
 //! rigorous evaluation at their instant. Only the time of a counterexample is
 //! used; its recorded boxes are not believed. `detail` has exactly the
 //! members above; `detail.window` is re-derived and must match; the rest of
@@ -139,7 +139,7 @@ fn verdict_of(rec: &ObligationRecord) -> Result<Verdict, String> {
 /// The `detail` of a record: an object with exactly the members of the
 /// table above for its verdict; `window` must be the obligation's window
 /// (re-derived from the scenario and plan), `slabs` a count. The
-/// counterexample's `time` is re-checked by [`check::verify_verdict`]; its
+/// counterexample's `time` is re-checked by [`check::verify_verdict_advised`]; its
 /// `boxes` and `reason`, the slab count and the unresolved window are
 /// evidence only (certificate `evidence` labels), never shown as proof.
 fn check_detail(rec: &ObligationRecord, ob: &check::Obligation) -> Result<(), String> {
@@ -179,11 +179,20 @@ fn check_detail(rec: &ObligationRecord, ob: &check::Obligation) -> Result<(), St
     Ok(())
 }
 
-/// The witness checker of `tubecert verify`: the trusted checker, no search.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct TrustedWitnessChecker;
+// The checkers the commands use, with the geometry's advice (untrusted:
+// they only pass `GeometryAdvice` to the ones below).
+pub use super::advised::{FullRecheck, TrustedWitnessChecker};
 
-impl WitnessChecker for TrustedWitnessChecker {
+/// The witness checker of `tubecert verify`: the trusted checker, no search;
+/// `advice` proposes the hull weights of convex obstacles' refutations
+/// (re-proved, [`check::Advice`]).
+#[derive(Clone, Copy)]
+pub struct AdvisedWitnessChecker<'a> {
+    /// The proposals for convex obstacles.
+    pub advice: &'a dyn check::Advice,
+}
+
+impl WitnessChecker for AdvisedWitnessChecker<'_> {
     fn recheck(
         &self,
         scenario: &Scenario,
@@ -242,7 +251,7 @@ impl WitnessChecker for TrustedWitnessChecker {
         let in_bulk = held.par_iter().map(|id| {
             let ob = by_id[id.as_str()];
             let witness = segment_witness(&problem, ob).expect("a bulk kind");
-            check::verify_verdict(&problem, ob, &Verdict::Certified(witness))
+            check::verify_verdict_advised(&problem, ob, &Verdict::Certified(witness), self.advice)
                 .map_err(|e| reject(id, e.to_string()))
         });
         in_bulk.collect::<Result<Vec<()>, Rejection>>()?;
@@ -267,7 +276,7 @@ impl WitnessChecker for TrustedWitnessChecker {
                 }
                 check_detail(rec, ob).map_err(|m| reject(&rec.id, m))?;
                 let verdict = verdict_of(rec).map_err(|m| reject(&rec.id, m))?;
-                check::verify_verdict(&problem, ob, &verdict)
+                check::verify_verdict_advised(&problem, ob, &verdict, self.advice)
                     .map_err(|e| reject(&rec.id, e.to_string()))
             })
             .collect();
@@ -333,20 +342,25 @@ fn held_in_bulk(
 /// `verify --full`: the witness re-check, then the whole check re-derived
 /// from scratch (with the certificate's recorded checker settings), which
 /// must reach the same verdict for every obligation.
-#[derive(Debug, Clone)]
-pub struct FullRecheck {
+#[derive(Clone)]
+pub struct FullRecheckAdvised<'a> {
     /// The checker settings to re-derive with.
     pub settings: check::Settings,
+    /// The proposals for convex obstacles.
+    pub advice: &'a dyn check::Advice,
 }
 
-impl WitnessChecker for FullRecheck {
+impl WitnessChecker for FullRecheckAdvised<'_> {
     fn recheck(
         &self,
         scenario: &Scenario,
         plan: &Plan,
         obligations: &[ObligationRecord],
     ) -> Result<WitnessOutcome, Rejection> {
-        TrustedWitnessChecker.recheck(scenario, plan, obligations)?;
+        AdvisedWitnessChecker {
+            advice: self.advice,
+        }
+        .recheck(scenario, plan, obligations)?;
         // the piece length the certificate's sweep used (v2), else the default
         let max_piece = obligations
             .iter()
@@ -357,12 +371,11 @@ impl WitnessChecker for FullRecheck {
                 _ => None,
             })
             .unwrap_or(check::bulk::DEFAULT_MAX_PIECE);
-        let fresh =
-            check::check_with_pieces(scenario, plan, &self.settings, max_piece).map_err(|e| {
-                Rejection::WitnessRejected {
-                    obligation: String::new(),
-                    detail: format!("re-deriving failed: {e}"),
-                }
+        let fresh = Problem::new(scenario, plan)
+            .and_then(|p| check::check_advised(&p, &self.settings, max_piece, self.advice))
+            .map_err(|e| Rejection::WitnessRejected {
+                obligation: String::new(),
+                detail: format!("re-deriving failed: {e}"),
             })?;
         let by_id: HashMap<&str, &ObligationResult> = fresh
             .results
