@@ -10,8 +10,9 @@
 //! - read: `scenario::load` and `Plan::load_for`, as the CLI reads them;
 //! - broad phase: `Problem::new` (the plan matched to the scenario and every
 //!   segment's inflated box);
-//! - bulk sweep, in two parts: the piece boxes of `pairs/broad`, and their
-//!   candidate pairs;
+//! - sweep: the bulk sweep of `pairs/broad` (`Problem::sweep`: its pieces
+//!   generated lazily, run by run of time buckets, and their candidate
+//!   pairs; one phase since the sweep became lazy);
 //! - exact obligations: `check::check` less the two phases above (it redoes
 //!   them: the difference is the per-agent and candidate-pair
 //!   branch-and-bound and the side conditions);
@@ -41,8 +42,7 @@ use std::time::Instant;
 
 use tubecert::cert::obligations::TrustedWitnessChecker;
 use tubecert::cert::verify::verify_text;
-use tubecert::check::{self, bulk, Problem, Settings};
-use tubecert::tube::Tube;
+use tubecert::check::{self, Problem, Settings};
 use tubecert::Plan;
 
 #[path = "support/fleet.rs"]
@@ -214,32 +214,24 @@ fn check_one(n: usize, dir: &std::path::Path) {
     let problem = timed(&mut ph, "broad phase", || {
         Problem::new(&scenario, &plan).expect("plan matches")
     });
-    // the sweep of `Problem::sweep`, in its two parts
+    // the sweep of `Problem::sweep` (pieces generated lazily, bucket run by
+    // bucket run, and swept: one phase since the sweep became lazy)
     let max_piece = problem.max_piece();
-    let tubes: Vec<&Tube> = scenario
-        .agents
-        .iter()
-        .map(|a| plan.tube(&a.name).expect("tube"))
-        .collect();
-    let pieces = timed(&mut ph, "sweep: pieces", || {
-        bulk::piece_boxes(&tubes, &problem.half_margins(), max_piece).expect("pieces")
+    let sweep = timed(&mut ph, "sweep", || {
+        problem.sweep(max_piece).expect("sweep")
     });
-    let candidates = timed(&mut ph, "sweep: candidates", || {
-        let buckets = bulk::bucket_count(pieces.len(), n, scenario.horizon, max_piece);
-        bulk::candidates(&pieces, scenario.horizon, buckets)
-    });
-    let piece_count = pieces.len();
-    drop((pieces, problem, tubes));
+    let (piece_count, candidate_count) = (sweep.pieces, sweep.candidates.len());
+    drop((sweep, problem));
     let report = timed(&mut ph, "exact obligations", || {
         check::check(&scenario, &plan, &settings).expect("check")
     });
     // check::check redid the broad phase and the sweep: take them off
     let (b_wall, b_cpu) = (
-        ph[first..first + 3].iter().map(|p| p.wall).sum::<f64>(),
-        ph[first..first + 3].iter().map(|p| p.cpu).sum::<f64>(),
+        ph[first..first + 2].iter().map(|p| p.wall).sum::<f64>(),
+        ph[first..first + 2].iter().map(|p| p.cpu).sum::<f64>(),
     );
-    ph[first + 3].wall = (ph[first + 3].wall - b_wall).max(0.0);
-    ph[first + 3].cpu = (ph[first + 3].cpu - b_cpu).max(0.0);
+    ph[first + 2].wall = (ph[first + 2].wall - b_wall).max(0.0);
+    ph[first + 2].cpu = (ph[first + 2].cpu - b_cpu).max(0.0);
     let quality = timed(&mut ph, "quality", || {
         tubecert::quality::Quality::of(&scenario, &plan)
     });
@@ -287,7 +279,7 @@ fn check_one(n: usize, dir: &std::path::Path) {
     println!(
         "N = {n}: check --format json {wall:.3} s wall, {cpu:.2} CPU-s, peak {peak:.0} MB; plan {plan_mb:.1} MB, report {report_mb:.1} MB; {} obligations, {} candidate pairs, {} sweep pieces",
         report.results.len(),
-        candidates.len(),
+        candidate_count,
         piece_count
     );
     for p in &ph {
