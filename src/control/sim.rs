@@ -395,22 +395,31 @@ fn run<const FAST: bool, D: Disturbance>(
     let mut seg = ctrl.segment_at(0.0, 0);
     // The controller at the current state: with continuous evaluation it is
     // also the first RK4 stage of the next substep.
-    let mut now = match law::<FAST>(ctrl, &ctrl.bands_at(seg, 0.0), &x) {
+    let first = match law::<FAST>(ctrl, &ctrl.bands_at(seg, 0.0), &x) {
         Ok(ev) => ev,
         Err(exit) => {
             fail(&mut res, 0.0, exit, x);
             return res;
         }
     };
-    res.max_abs_e = now.max_abs_e;
+    res.max_abs_e = first.max_abs_e;
     if s.settle_time <= 0.0 {
-        res.max_abs_e_settled = now.max_abs_e;
+        res.max_abs_e_settled = first.max_abs_e;
     }
+    // The evaluation at the current state and the one at the end of the
+    // attempt, in two slots that swap roles when a substep is accepted: the
+    // end check writes its evaluation in place, and accepting it copies
+    // nothing (moving it through a `Result` cost a stalled 150-byte copy
+    // per substep).
+    let mut evs = [first, ControlEval::default()];
+    let mut cur = 0usize;
     let mut held = State::zeros();
     let mut sample_k: u64 = 0;
     let mut next_sample = 0.0f64;
 
     while t < horizon {
+        let [ev0, ev1] = &mut evs;
+        let (now, next) = if cur == 0 { (&*ev0, ev1) } else { (&*ev1, ev0) };
         if res.rk4_steps >= s.max_substeps {
             res.stalled = true;
             break;
@@ -444,7 +453,7 @@ fn run<const FAST: bool, D: Disturbance>(
         let (k1, mut h) = if sampled {
             (plant.rhs(&x, &held, &w), local)
         } else {
-            let lam = local_stiffness(&now, n, g, plant, s.input_bound);
+            let lam = local_stiffness(now, n, g, plant, s.input_bound);
             let u = saturate(now.u, n, s.input_bound);
             // As `local.min(stiffness / lam)`, but the common case is a
             // predicted branch: the next stage times (and their bands) then
@@ -479,13 +488,15 @@ fn run<const FAST: bool, D: Disturbance>(
                 let mid = ctrl.bands_at(ctrl.segment_at(t_mid, seg), t_mid);
                 rk4::<FAST>(ctrl, plant, t, &x, &k1, h_eff, &w, s, n, &mid, &end, t_new)
             }
-            .and_then(|xn| {
-                law::<FAST>(ctrl, &end, &xn)
-                    .map(|ev| (xn, ev))
-                    .map_err(|ex| (t_new, ex))
+            .and_then(|xn| match law::<FAST>(ctrl, &end, &xn) {
+                Ok(ev) => {
+                    *next = ev;
+                    Ok(xn)
+                }
+                Err(ex) => Err((t_new, ex)),
             });
             match step {
-                Ok((xn, _)) if last_fail.is_some_and(|(_, ex)| xn[ex.dim] == x[ex.dim]) => {
+                Ok(xn) if last_fail.is_some_and(|(_, ex)| xn[ex.dim] == x[ex.dim]) => {
                     // The state sits within rounding of the wall it was
                     // crossing: a step short enough to stay inside no longer
                     // moves it, while the longer one left. That is the exit.
@@ -493,17 +504,17 @@ fn run<const FAST: bool, D: Disturbance>(
                     fail(&mut res, tv, exit, x);
                     return res;
                 }
-                Ok((xn, ev)) => {
+                Ok(xn) => {
                     t = t_new;
                     x = xn;
-                    now = ev;
+                    cur = 1 - cur;
                     res.substeps += 1;
-                    if now.max_abs_e > res.max_abs_e {
-                        res.max_abs_e = now.max_abs_e;
+                    if next.max_abs_e > res.max_abs_e {
+                        res.max_abs_e = next.max_abs_e;
                         res.t_max_abs_e = t;
                     }
-                    if t >= s.settle_time && now.max_abs_e > res.max_abs_e_settled {
-                        res.max_abs_e_settled = now.max_abs_e;
+                    if t >= s.settle_time && next.max_abs_e > res.max_abs_e_settled {
+                        res.max_abs_e_settled = next.max_abs_e;
                         res.t_max_abs_e_settled = t;
                     }
                     break;

@@ -18,6 +18,8 @@
 //! between modes. Every `|w|_∞ ≤ w̄` by construction. proptest shrinks e0
 //! toward the centre, drops pieces and simplifies modes.
 
+use std::cell::Cell;
+
 use proptest::collection::vec;
 use proptest::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -255,6 +257,15 @@ pub struct ProgramDisturbance {
     n: usize,
     /// A run past this instant is ended unfinished (`falsify --time-limit`).
     deadline: Option<std::time::Instant>,
+    /// `starts` is sorted (then [`ProgramDisturbance::started`] may start
+    /// from `cursor`; a hostile replay file's may not be).
+    sorted: bool,
+    /// The last [`ProgramDisturbance::started`] count: runs ask for
+    /// non-decreasing times, so it usually still holds.
+    cursor: Cell<usize>,
+    /// The last chatter period found: piece, index `j` and its span
+    /// `[start + j·p, start + (j+1)·p)` as [`chatter_index`] computes it.
+    flip: Cell<(usize, u64, f64, f64)>,
 }
 
 impl ProgramDisturbance {
@@ -266,12 +277,16 @@ impl ProgramDisturbance {
             starts.push(t);
             t += p.duration;
         }
+        let starts_sorted = starts.windows(2).all(|w| w[0] <= w[1]);
         ProgramDisturbance {
             starts,
             modes: program.iter().map(|p| p.mode.clone()).collect(),
             wbar,
             n,
             deadline: None,
+            sorted: starts_sorted,
+            cursor: Cell::new(0),
+            flip: Cell::new((usize::MAX, 0, f64::NAN, f64::NAN)),
         }
     }
 
@@ -282,9 +297,50 @@ impl ProgramDisturbance {
         self
     }
 
+    #[inline]
     fn piece(&self, t: f64) -> Option<usize> {
-        let i = self.starts.partition_point(|&s| s <= t);
-        i.checked_sub(1)
+        self.started(t).checked_sub(1)
+    }
+
+    /// How many pieces have started by `t`:
+    /// `starts.partition_point(|&s| s <= t)`, trying the last count and the
+    /// next one first when `starts` is sorted (the count is then the one
+    /// index at which `s <= t` turns false, whichever way it is found).
+    #[inline]
+    fn started(&self, t: f64) -> usize {
+        let starts = &self.starts;
+        let holds =
+            |i: usize| (i == 0 || starts[i - 1] <= t) && (i == starts.len() || t < starts[i]);
+        let c = self.cursor.get();
+        if self.sorted && c <= starts.len() {
+            if holds(c) {
+                return c;
+            }
+            if c < starts.len() && holds(c + 1) {
+                self.cursor.set(c + 1);
+                return c + 1;
+            }
+        }
+        let i = starts.partition_point(|&s| s <= t);
+        self.cursor.set(i);
+        i
+    }
+
+    /// [`chatter_index`] of piece `piece` (period `period`) at `t`, from the
+    /// last one found while `t` stays in its span: the index is the one `j`
+    /// with `start + j·p ≤ t < start + (j+1)·p` (both sides computed as
+    /// there, and increasing in `j`), so the answer is the same.
+    #[inline]
+    fn chatter(&self, piece: usize, period: f64, t: f64) -> u64 {
+        let (p, j, lo, hi) = self.flip.get();
+        if p == piece && lo <= t && t < hi {
+            return j;
+        }
+        let s = self.starts[piece];
+        let j = chatter_index(s, period, t);
+        self.flip
+            .set((piece, j, s + j as f64 * period, s + (j + 1) as f64 * period));
+        j
     }
 }
 
@@ -302,6 +358,7 @@ fn chatter_index(start: f64, period: f64, t: f64) -> u64 {
 }
 
 impl Disturbance for ProgramDisturbance {
+    #[inline]
     fn at(&mut self, t: f64, e: &[f64; MAX_STATE_DIM]) -> State {
         let mut w = State::zeros();
         let Some(i) = self.piece(t) else { return w };
@@ -317,7 +374,7 @@ impl Disturbance for ProgramDisturbance {
                 }
             }
             Mode::Chatter { signs, period } => {
-                let j = chatter_index(self.starts[i], *period, t);
+                let j = self.chatter(i, *period, t);
                 let s = if j.is_multiple_of(2) { 1.0 } else { -1.0 };
                 for k in 0..self.n.min(signs.len()) {
                     w[k] = self.wbar * s * signs[k].clamp(-1.0, 1.0);
@@ -332,13 +389,14 @@ impl Disturbance for ProgramDisturbance {
             .is_some_and(|d| std::time::Instant::now() >= d)
     }
 
+    #[inline]
     fn next_switch(&self, t: f64) -> f64 {
-        let i = self.starts.partition_point(|&s| s <= t);
+        let i = self.started(t);
         let next_piece = self.starts.get(i).copied().unwrap_or(f64::INFINITY);
         let flip = match i.checked_sub(1).map(|j| (j, &self.modes[j])) {
             Some((j, Mode::Chatter { period, .. })) => {
                 let s = self.starts[j];
-                s + (chatter_index(s, *period, t) + 1) as f64 * period
+                s + (self.chatter(j, *period, t) + 1) as f64 * period
             }
             _ => f64::INFINITY,
         };
