@@ -348,23 +348,6 @@ pub fn law_at_errors(
     law_at_errors_with(kappa, n, b, e, &LN_TABLE)
 }
 
-/// [`law`] written into `out` (every field; left as it was on `Err`), so
-/// that a caller keeping the evaluation does not copy it out of a `Result`.
-#[inline(always)]
-pub fn law_into(
-    kappa: f64,
-    n: usize,
-    b: &Bands,
-    x: &State,
-    out: &mut ControlEval,
-) -> Result<(), TubeExit> {
-    let mut e = [0.0f64; MAX_STATE_DIM];
-    for k in 0..MAX_STATE_DIM {
-        e[k] = (x[k] - b.c[k]) * b.inv_r[k];
-    }
-    law_at_errors_into(kappa, n, b, &e, &LN_TABLE, out)
-}
-
 #[inline(always)]
 fn law_at_errors_with(
     kappa: f64,
@@ -373,19 +356,6 @@ fn law_at_errors_with(
     e: &[f64; MAX_STATE_DIM],
     tab: &LnTable,
 ) -> Result<ControlEval, TubeExit> {
-    let mut out = ControlEval::default();
-    law_at_errors_into(kappa, n, b, e, tab, &mut out).map(|()| out)
-}
-
-#[inline(always)]
-fn law_at_errors_into(
-    kappa: f64,
-    n: usize,
-    b: &Bands,
-    e: &[f64; MAX_STATE_DIM],
-    tab: &LnTable,
-    out: &mut ControlEval,
-) -> Result<(), TubeExit> {
     const D: usize = MAX_STATE_DIM;
     for (k, (&ek, &rk)) in e.iter().zip(&b.r).enumerate().take(n) {
         // Written so that NaN fails: `|e| < 1` and `r > 0` are false for it.
@@ -403,6 +373,7 @@ fn law_at_errors_into(
         y[D + k] = 1.0 - e[k];
     }
     let l = ln_n(&y, tab);
+    let mut out = ControlEval::default();
     for k in 0..D {
         let eps = l[k] - l[D + k];
         // 1 − e² factored so it keeps its relative accuracy near ±1.
@@ -425,7 +396,7 @@ fn law_at_errors_into(
         }
     }
     out.max_abs_e = m;
-    Ok(())
+    Ok(out)
 }
 
 #[cfg(test)]

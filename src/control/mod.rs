@@ -271,17 +271,6 @@ impl<'a> TubeController<'a> {
         fast::law(self.kappa, self.state_dim(), bands, x)
     }
 
-    /// [`TubeController::law`] written into `out` ([`fast::law_into`]).
-    #[inline(always)]
-    pub fn law_into(
-        &self,
-        bands: &Bands,
-        x: &State,
-        out: &mut ControlEval,
-    ) -> Result<(), TubeExit> {
-        fast::law_into(self.kappa, self.state_dim(), bands, x, out)
-    }
-
     /// [`TubeController::law`] given the normalised errors `e` of the state
     /// (unused components 0), e.g. formed as `(x − c)/r + k·(h/r)` at an RK4
     /// stage.

@@ -356,22 +356,6 @@ fn law<const FAST: bool>(
     }
 }
 
-/// [`law`] written into `out`.
-#[inline(always)]
-fn law_into<const FAST: bool>(
-    ctrl: &TubeController,
-    b: &Bands,
-    x: &State,
-    out: &mut ControlEval,
-) -> Result<(), TubeExit> {
-    if FAST {
-        ctrl.law_into(b, x, out)
-    } else {
-        *out = ctrl.law_reference(b, x)?;
-        Ok(())
-    }
-}
-
 fn run<const FAST: bool, D: Disturbance>(
     ctrl: &TubeController,
     plant: &Plant,
@@ -504,8 +488,11 @@ fn run<const FAST: bool, D: Disturbance>(
                 let mid = ctrl.bands_at(ctrl.segment_at(t_mid, seg), t_mid);
                 rk4::<FAST>(ctrl, plant, t, &x, &k1, h_eff, &w, s, n, &mid, &end, t_new)
             }
-            .and_then(|xn| match law_into::<FAST>(ctrl, &end, &xn, next) {
-                Ok(()) => Ok(xn),
+            .and_then(|xn| match law::<FAST>(ctrl, &end, &xn) {
+                Ok(ev) => {
+                    *next = ev;
+                    Ok(xn)
+                }
                 Err(ex) => Err((t_new, ex)),
             });
             match step {
