@@ -441,3 +441,45 @@ fn a_generated_team_with_an_input_bound_is_certified_and_verified() {
         );
     }
 }
+
+/// A signed certificate whose scenario breaks only a placement rule (two
+/// targets overlap) verifies as far as the trusted decision goes
+/// (proofs/soundness.md §6), but `verify` refuses it as the loaders refuse
+/// such a scenario: bad-scenario, naming the rule.
+#[test]
+fn verify_refuses_a_signed_scenario_that_breaks_a_placement_rule() {
+    let mut v = common::scenario().to_json_value();
+    v["agents"][1]["target"]["lo"] = serde_json::json!([9.0, 0.25]);
+    let sc = tubecert::scenario::from_json(&v.to_string()).expect("valid but for placement");
+    assert!(
+        !tubecert::scenario::placement_issues(&sc).is_empty(),
+        "the edit breaks a placement rule"
+    );
+    let p = common::plan(&sc);
+    let report = tubecert::check::check(&sc, &p, &tubecert::check::Settings::default()).unwrap();
+    assert_eq!(report.overall(), tubecert::check::Overall::Certified);
+    let body = tubecert::cert::model::CertificateBody::new(
+        &sc,
+        &p,
+        serde_json::to_value(&report.settings).unwrap(),
+        tubecert::cert::obligations::records(&report),
+        report
+            .side_conditions
+            .iter()
+            .map(|c| serde_json::to_value(c).unwrap())
+            .collect(),
+        tubecert::cert::model::FalsificationRecord::none(1),
+        tubecert::cert::time::issued_at_from_source_date_epoch("1700000000").unwrap(),
+    )
+    .unwrap();
+    let d = tmpdir("placement");
+    let cert = d.join("c.json");
+    std::fs::write(&cert, common::certificate_text(&body, &common::key(1))).unwrap();
+    let o = tubecert(&["verify", s(&cert), "--pubkey", s(&write_pub(&d, 1))]);
+    assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
+    assert!(
+        stdout(&o).contains("REJECTED [bad-scenario]") && stdout(&o).contains("overlap"),
+        "{}",
+        stdout(&o)
+    );
+}

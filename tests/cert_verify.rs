@@ -198,7 +198,7 @@ fn signed_bytes_are_the_canonical_body() {
     let s = String::from_utf8(want).unwrap();
     assert!(
         s.starts_with(
-            "{\"checker\":{\"settings\":{\"conflict_resolution\":0.01,\"max_depth\":40,\"max_slabs\":100000,\"max_work\":250000000,\"min_slab\":1e-9}},"
+            "{\"checker\":{\"settings\":{\"conflict_resolution\":0.01,\"max_depth\":40,\"max_slabs\":100000,\"max_work\":250000000,\"min_slab\":1e-9,\"total_work_per_unit\":1000000}},"
         ),
         "{s}"
     );

@@ -327,6 +327,16 @@ pub(crate) fn verify_one(
     match verify::verify_text(text, keys, checker.as_ref()) {
         Err(r) => Outcome::Rejected(r),
         Ok(v) => {
+            // The placement rules are user help, not part of the trusted
+            // decision (proofs/soundness.md §6), but a signed scenario that
+            // breaks them is refused as the loaders refuse it.
+            let placement = crate::scenario::placement_issues(&v.scenario);
+            if !placement.is_empty() {
+                let detail: Vec<String> = placement.iter().map(|i| i.to_string()).collect();
+                return Outcome::Rejected(Rejection::BadScenario {
+                    detail: detail.join("; "),
+                });
+            }
             let violations = policy.violations(&v);
             if violations.is_empty() {
                 let facts = Facts::of(&v);
