@@ -847,6 +847,11 @@ fn v1_settings_have_no_work_budget_and_re_derive_without_one() {
     let s = tubecert::cert::export::recorded_settings(&text).unwrap();
     assert_eq!(s.max_work, u64::MAX, "v1 checkers had no work limit");
     assert_eq!(s.max_slabs, tubecert::check::Settings::default().max_slabs);
+    assert_eq!(
+        s.total_work_per_unit,
+        Some(tubecert::check::DEFAULT_TOTAL_WORK_PER_UNIT),
+        "no whole-check budget recorded: re-derived under the default one, so verify --full is bounded"
+    );
     // one that records a budget (a v1-layout body written by today's
     // checker) is re-derived with exactly that budget; other members stay
     // strict

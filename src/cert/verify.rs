@@ -588,6 +588,14 @@ pub fn read_settings(
             typed(&v1, "checker.settings")?
         }
     };
+    // A certificate that records no whole-check budget (v1, v2) is
+    // re-derived under the default one, so that the work of `verify --full`
+    // is bounded for every certificate (a re-derivation the budget stops is
+    // inconclusive, and then differs from the record).
+    let mut s = s;
+    s.total_work_per_unit = s
+        .total_work_per_unit
+        .or(Some(crate::check::DEFAULT_TOTAL_WORK_PER_UNIT));
     let bad = |path: &str, detail: &str| Rejection::BadField {
         path: format!("checker.settings.{path}"),
         detail: detail.to_string(),

@@ -88,6 +88,7 @@ pub use details::Side;
 pub use model::{
     CheckError, CheckReport, Counterexample, Enclosure, Kind, Obligation, ObligationResult,
     Overall, Sep, Settings, SlabProof, Stats, Verdict, Window, Witness, DEFAULT_MAX_WORK,
+    DEFAULT_TOTAL_WORK_PER_UNIT,
 };
 pub use problem::Problem;
 pub use query::{pair_conflicts, pair_conflicts_within, pair_disjoint_within, PairReport};
