@@ -151,11 +151,22 @@ fn bisect(c: &[Interval], left: &mut [Interval; N], right: &mut [Interval; N]) {
     }
 }
 
-/// Calls `emit(j, lo, hi)` for the `2^depth` dyadic pieces `j` of the
-/// polynomial with coefficients `c`, in time order, with the hull of the
-/// piece's coefficients (allocation-free: the recursion keeps its halves on
-/// the stack).
-fn leaves(c: &[Interval], depth: u32, j: usize, emit: &mut impl FnMut(usize, f64, f64)) {
+/// Calls `emit(j, lo, hi)` for the dyadic pieces `j` in `want` of the
+/// `2^depth` pieces of the polynomial with coefficients `c`, in time order,
+/// with the hull of the piece's coefficients (allocation-free: the
+/// recursion keeps its halves on the stack). A subtree with no wanted piece
+/// is not descended; a wanted piece gets the same bisections, so the same
+/// bits, whatever `want` is.
+fn leaves(
+    c: &[Interval],
+    depth: u32,
+    j: usize,
+    want: &std::ops::Range<usize>,
+    emit: &mut impl FnMut(usize, f64, f64),
+) {
+    if (j + 1) << depth <= want.start || j << depth >= want.end {
+        return;
+    }
     if depth == 0 {
         let (l, h) = c
             .iter()
@@ -169,18 +180,32 @@ fn leaves(c: &[Interval], depth: u32, j: usize, emit: &mut impl FnMut(usize, f64
     let mut right = [Interval::ZERO; N];
     bisect(c, &mut left, &mut right);
     let n = c.len();
-    leaves(&left[..n], depth - 1, 2 * j, emit);
-    leaves(&right[..n], depth - 1, 2 * j + 1, emit);
+    leaves(&left[..n], depth - 1, 2 * j, want, emit);
+    leaves(&right[..n], depth - 1, 2 * j + 1, want, emit);
 }
 
 /// Writes the inflated boxes of the `2^depth` pieces of `seg` into `out`
 /// (exactly that long), in time order. Per dimension the box is the hull of the coefficients of both
 /// `γ_L` and `γ_U` on the piece, minus/plus `ρ` (outward rounded).
+#[cfg(test)]
 fn segment_pieces(agent: u32, seg: &Segment, rho: Interval, max_piece: f64, out: &mut [PieceBox]) {
+    segment_pieces_in(agent, seg, rho, max_piece, 0..out.len(), out);
+}
+
+/// [`segment_pieces`] for the pieces `want` only (`out` is exactly that
+/// long): the same boxes, computed without the others.
+fn segment_pieces_in(
+    agent: u32,
+    seg: &Segment,
+    rho: Interval,
+    max_piece: f64,
+    want: std::ops::Range<usize>,
+    out: &mut [PieceBox],
+) {
     let len = seg.t1() - seg.t0();
     let depth = piece_depth(len, max_piece);
     let count = 1usize << depth;
-    for (j, p) in out.iter_mut().enumerate() {
+    for (j, p) in want.clone().zip(out.iter_mut()) {
         *p = PieceBox {
             agent,
             t: piece_time(seg, count, j),
@@ -197,8 +222,8 @@ fn segment_pieces(agent: u32, seg: &Segment, rho: Interval, max_piece: f64, out:
             for (x, &v) in coeffs.iter_mut().zip(c) {
                 *x = Interval::point(v);
             }
-            leaves(&coeffs[..c.len()], depth, 0, &mut |j, l, h| {
-                let p = &mut out[j];
+            leaves(&coeffs[..c.len()], depth, 0, &want, &mut |j, l, h| {
+                let p = &mut out[j - want.start];
                 if side == 0 {
                     p.lo[k] = l;
                     p.hi[k] = h;
@@ -433,27 +458,49 @@ fn sweep_in_runs(
     }
     runs.push((start, buckets.count, held));
     let mut pairs = Vec::new();
-    let mut scratch: Vec<PieceBox> = Vec::new();
     for (b0, b1, held) in runs {
         // the pieces touching buckets b0..b1 (at most their entries), in
-        // segment order
+        // segment order: the segments' pieces are computed in parallel, in
+        // blocks, and appended in segment order
         let mut pieces: Vec<PieceBox> = Vec::new();
         pieces
             .try_reserve_exact(held as usize)
             .map_err(|_| format!("no memory for the sweep's {held} pieces of one run"))?;
-        for &(agent, s) in &segments {
-            let (first, last) = (buckets.of(s.t0()), buckets.of(s.t1()));
-            if last < b0 || first >= b1 {
-                continue;
-            }
-            let n = 1usize << piece_depth(s.t1() - s.t0(), max_piece);
-            scratch.resize(n, EMPTY);
-            segment_pieces(agent, s, rho[agent as usize], max_piece, &mut scratch);
-            pieces.extend(
-                scratch
-                    .iter()
-                    .filter(|p| buckets.of(p.t[1]) >= b0 && buckets.of(p.t[0]) < b1),
-            );
+        let touching: Vec<(u32, &Segment)> = segments
+            .iter()
+            .copied()
+            .filter(|(_, s)| buckets.of(s.t1()) >= b0 && buckets.of(s.t0()) < b1)
+            .collect();
+        let blocks: Vec<Vec<PieceBox>> = touching
+            .par_chunks(256)
+            .map(|block| {
+                let (mut kept, mut scratch) = (Vec::new(), Vec::new());
+                for &(agent, s) in block {
+                    // the pieces of the run: contiguous, as piece times
+                    // grow with the index
+                    let n = 1usize << piece_depth(s.t1() - s.t0(), max_piece);
+                    let inside = |j: &usize| {
+                        let t = piece_time(s, n, *j);
+                        buckets.of(t[1]) >= b0 && buckets.of(t[0]) < b1
+                    };
+                    let Some(first) = (0..n).find(inside) else {
+                        continue;
+                    };
+                    let end = (first..n).find(|j| !inside(j)).unwrap_or(n);
+                    scratch.resize(end - first, EMPTY);
+                    let rho = rho[agent as usize];
+                    segment_pieces_in(agent, s, rho, max_piece, first..end, &mut scratch);
+                    kept.extend(
+                        scratch
+                            .iter()
+                            .filter(|p| buckets.of(p.t[1]) >= b0 && buckets.of(p.t[0]) < b1),
+                    );
+                }
+                kept
+            })
+            .collect();
+        for block in blocks {
+            pieces.extend(block);
         }
         let mut members: Vec<Vec<u32>> = vec![Vec::new(); b1 - b0];
         for (idx, p) in pieces.iter().enumerate() {
