@@ -492,32 +492,26 @@ fn the_time_limit_stops_the_final_check_inconclusive() {
     let d = temp_dir("repair-time-limit");
     let (sc, plan) = imported(&d);
     let out = d.join("repaired.json");
-    let (rc, text, err) = tubecert(&[
-        "plan",
-        s(&sc),
-        "--from",
-        s(&plan),
-        "-o",
-        s(&out),
-        "--time-limit",
-        "0.0001",
-    ]);
+    let within = |limit: &str| {
+        tubecert(&[
+            "plan",
+            s(&sc),
+            "--from",
+            s(&plan),
+            "-o",
+            s(&out),
+            "--time-limit",
+            limit,
+        ])
+    };
+    let (rc, text, err) = within("0.0001");
     assert_eq!(rc, 3, "{text}{err}");
     assert!(
         err.contains("the time limit stopped the final check") && err.contains("not examined"),
         "{err}"
     );
     assert!(text.contains("check inconclusive"), "{text}");
-    let (rc, text, err) = tubecert(&[
-        "plan",
-        s(&sc),
-        "--from",
-        s(&plan),
-        "-o",
-        s(&out),
-        "--time-limit",
-        "60",
-    ]);
+    let (rc, text, err) = within("60");
     assert_eq!(rc, 0, "{text}{err}");
     assert!(!err.contains("time limit"), "{err}");
 }
