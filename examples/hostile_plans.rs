@@ -26,6 +26,25 @@ use std::time::Instant;
 
 use tubecert::check::{self, Settings, Verdict};
 
+/// Checks `plan` `runs` times (at least once): the last report and the best
+/// wall time in seconds.
+fn best_check(
+    scenario: &tubecert::Scenario,
+    plan: &tubecert::Plan,
+    settings: &Settings,
+    runs: usize,
+) -> (check::CheckReport, f64) {
+    let mut best = f64::INFINITY;
+    let mut last = None;
+    for _ in 0..runs.max(1) {
+        let t = Instant::now();
+        let r = check::check(scenario, plan, settings).expect("the plan fits its scenario");
+        best = best.min(t.elapsed().as_secs_f64());
+        last = Some(r);
+    }
+    (last.expect("at least one run"), best)
+}
+
 fn main() {
     let dir = std::env::args()
         .nth(1)
@@ -53,15 +72,7 @@ fn main() {
         let pp = dir.join(format!("{name}.plan.json"));
         std::fs::write(&sp, s.to_json_value().to_string()).expect("write the scenario");
         p.save(&pp).expect("write the plan");
-        let mut best = f64::INFINITY;
-        let mut last = None;
-        for _ in 0..runs.max(1) {
-            let t = Instant::now();
-            let r = check::check(&s, &p, &settings).expect("the plan fits its scenario");
-            best = best.min(t.elapsed().as_secs_f64());
-            last = Some(r);
-        }
-        let r = last.expect("at least one run");
+        let (r, best) = best_check(&s, &p, &settings, runs);
         let ob = r
             .results
             .iter()
@@ -87,15 +98,7 @@ fn main() {
     }
     for n in [100, 1000] {
         let (s, p) = hostile::windows_touching(n);
-        let mut best = f64::INFINITY;
-        let mut last = None;
-        for _ in 0..runs.max(1) {
-            let t = Instant::now();
-            let r = check::check(&s, &p, &settings).expect("the plan fits its scenario");
-            best = best.min(t.elapsed().as_secs_f64());
-            last = Some(r);
-        }
-        let r = last.expect("at least one run");
+        let (r, best) = best_check(&s, &p, &settings, runs);
         let problem = check::Problem::new(&s, &p).expect("the plan fits");
         let total = check::shared_budget(&problem, &settings, r.results.len()).unwrap_or(0);
         let inconclusive = r

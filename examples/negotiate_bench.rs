@@ -28,6 +28,11 @@
 //! otherwise: 20, 20, 10, 3, 3, 10, 10); `--repeat R` plans the shipped
 //! scenarios R times and keeps the best time.
 
+#[path = "support/args.rs"]
+mod args;
+#[path = "support/measure.rs"]
+mod measure;
+
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -252,24 +257,17 @@ fn main() {
     let mut baseline_cap = 60.0;
     let mut repeat = 1;
     let mut verbose = false;
-    let mut i = 1;
-    while i < args.len() {
-        let val = || args.get(i + 1).cloned().unwrap_or_default();
-        match args[i].as_str() {
-            "--settings" => settings = val().split(',').map(String::from).collect(),
-            "--methods" => methods = val().split(',').map(String::from).collect(),
-            "--seeds" => max_seeds = val().parse().expect("--seeds N"),
-            "--cap" => cap = val().parse().expect("--cap SECONDS"),
-            "--baseline-cap" => baseline_cap = val().parse().expect("--baseline-cap SECONDS"),
-            "--repeat" => repeat = val().parse().expect("--repeat R"),
-            "--verbose" => {
-                verbose = true;
-                i += 1;
-                continue;
-            }
+    for (flag, val) in args::flags(&args[1..], &["--verbose"]) {
+        match flag.as_str() {
+            "--settings" => settings = args::list(&val),
+            "--methods" => methods = args::list(&val),
+            "--seeds" => max_seeds = val.parse().expect("--seeds N"),
+            "--cap" => cap = val.parse().expect("--cap SECONDS"),
+            "--baseline-cap" => baseline_cap = val.parse().expect("--baseline-cap SECONDS"),
+            "--repeat" => repeat = val.parse().expect("--repeat R"),
+            "--verbose" => verbose = true,
             other => panic!("unknown argument {other}"),
         }
-        i += 2;
     }
     for m in &methods {
         assert!(method(m).is_some(), "unknown method {m}");
@@ -305,15 +303,8 @@ fn main() {
                 1
             };
             for seed in 1..=seeds {
-                let mut best: Option<Outcome> = None;
-                for _ in 0..reps {
-                    let c = if m == "paper" { baseline_cap } else { cap };
-                    let o = run_child(setting, seed, m, c);
-                    if best.as_ref().is_none_or(|b| o.secs < b.secs) {
-                        best = Some(o);
-                    }
-                }
-                let o = best.expect("one run");
+                let c = if m == "paper" { baseline_cap } else { cap };
+                let o = measure::best_of(reps, || run_child(setting, seed, m, c), |o| o.secs);
                 if verbose {
                     println!(
                         "    {setting} seed {seed} {m}: {} {:.2} s wall {}",

@@ -49,8 +49,11 @@ use tubecert::synth::gen::{self, shapes, Deadlines, GenParams};
 struct Setting {
     name: &'static str,
     seeds: u64,
-    make: fn(u64) -> Result<String, String>,
+    make: Make,
 }
+
+/// How a setting's instance is made from its seed.
+type Make = fn(u64) -> Result<String, String>;
 
 fn text(r: Result<(String, tubecert::Scenario), gen::GenError>) -> Result<String, String> {
     r.map(|x| x.0).map_err(|e| e.to_string())
@@ -58,6 +61,15 @@ fn text(r: Result<(String, tubecert::Scenario), gen::GenError>) -> Result<String
 
 fn random(n: usize, dim: usize, seed: u64) -> Result<String, String> {
     text(gen::generate(&GenParams::new(n, dim, 5, seed)))
+}
+
+/// `gen` 2-D with 20 agents and 5 obstacles, with these deadlines and radii.
+fn tuned(seed: u64, deadlines: Deadlines, mixed: bool) -> Result<String, String> {
+    text(gen::generate(&GenParams {
+        deadlines,
+        mixed,
+        ..GenParams::new(20, 2, 5, seed)
+    }))
 }
 
 fn circle(n: usize, deadlines: Deadlines, mixed: bool) -> Result<String, String> {
@@ -84,151 +96,56 @@ fn shipped(name: &str) -> Result<String, String> {
 }
 
 fn settings() -> Vec<Setting> {
-    vec![
-        Setting {
-            name: "g2-10",
-            seeds: 20,
-            make: |s| random(10, 2, s),
-        },
-        Setting {
-            name: "g2-20",
-            seeds: 20,
-            make: |s| random(20, 2, s),
-        },
-        Setting {
-            name: "g2-50",
-            seeds: 10,
-            make: |s| random(50, 2, s),
-        },
-        Setting {
-            name: "g2-100",
-            seeds: 3,
-            make: |s| random(100, 2, s),
-        },
-        Setting {
-            name: "g2-200",
-            seeds: 3,
-            make: |s| random(200, 2, s),
-        },
-        Setting {
-            name: "g3-50",
-            seeds: 10,
-            make: |s| random(50, 3, s),
-        },
-        Setting {
-            name: "circle-16",
-            seeds: 1,
-            make: |_| circle(16, Deadlines::Generous, false),
-        },
-        Setting {
-            name: "circle-32",
-            seeds: 1,
-            make: |_| circle(32, Deadlines::Generous, false),
-        },
-        Setting {
-            name: "circle-64",
-            seeds: 1,
-            make: |_| circle(64, Deadlines::Generous, false),
-        },
-        Setting {
-            name: "door-10",
-            seeds: 1,
-            make: |_| text(shapes::doorway(&GenParams::new(10, 2, 0, 0), 1.0)),
-        },
-        Setting {
-            name: "door-20",
-            seeds: 1,
-            make: |_| {
-                text(shapes::doorway(
-                    &GenParams {
-                        deadlines: Deadlines::Fixed(32.0),
-                        ..GenParams::new(20, 2, 0, 0)
-                    },
-                    1.0,
-                ))
-            },
-        },
-        Setting {
-            name: "room-20",
-            seeds: 3,
-            make: |s| room(20, s),
-        },
-        Setting {
-            name: "room-50",
-            seeds: 3,
-            make: |s| room(50, s),
-        },
-        Setting {
-            name: "room-65",
-            seeds: 3,
-            make: |s| room(65, s),
-        },
-        Setting {
-            name: "tight-circle-16-1.3",
-            seeds: 1,
-            make: |_| circle(16, Deadlines::Factor(1.3), false),
-        },
-        Setting {
-            name: "tight-circle-16-1.15",
-            seeds: 1,
-            make: |_| circle(16, Deadlines::Factor(1.15), false),
-        },
-        Setting {
-            name: "tight-g2-20-1.3",
-            seeds: 5,
-            make: |s| {
-                text(gen::generate(&GenParams {
-                    deadlines: Deadlines::Factor(1.3),
-                    ..GenParams::new(20, 2, 5, s)
-                }))
-            },
-        },
-        Setting {
-            name: "tight-g2-20-1.15",
-            seeds: 5,
-            make: |s| {
-                text(gen::generate(&GenParams {
-                    deadlines: Deadlines::Factor(1.15),
-                    ..GenParams::new(20, 2, 5, s)
-                }))
-            },
-        },
-        Setting {
-            name: "mixed-g2-20",
-            seeds: 5,
-            make: |s| {
-                text(gen::generate(&GenParams {
-                    mixed: true,
-                    ..GenParams::new(20, 2, 5, s)
-                }))
-            },
-        },
-        Setting {
-            name: "mixed-circle-16",
-            seeds: 1,
-            make: |_| circle(16, Deadlines::Generous, true),
-        },
-        Setting {
-            name: "paper-robots-2d",
-            seeds: 1,
-            make: |_| shipped("paper-robots-2d"),
-        },
-        Setting {
-            name: "paper-drones-3d",
-            seeds: 1,
-            make: |_| shipped("paper-drones-3d"),
-        },
-        Setting {
-            name: "paper-example1",
-            seeds: 1,
-            make: |_| shipped("example1-four-agents"),
-        },
-        Setting {
-            name: "paper-head-on-swap",
-            seeds: 1,
-            make: |_| shipped("head-on-swap"),
-        },
-    ]
+    let table: [(&'static str, u64, Make); 24] = [
+        ("g2-10", 20, |s| random(10, 2, s)),
+        ("g2-20", 20, |s| random(20, 2, s)),
+        ("g2-50", 10, |s| random(50, 2, s)),
+        ("g2-100", 3, |s| random(100, 2, s)),
+        ("g2-200", 3, |s| random(200, 2, s)),
+        ("g3-50", 10, |s| random(50, 3, s)),
+        ("circle-16", 1, |_| circle(16, Deadlines::Generous, false)),
+        ("circle-32", 1, |_| circle(32, Deadlines::Generous, false)),
+        ("circle-64", 1, |_| circle(64, Deadlines::Generous, false)),
+        ("door-10", 1, |_| {
+            text(shapes::doorway(&GenParams::new(10, 2, 0, 0), 1.0))
+        }),
+        ("door-20", 1, |_| {
+            text(shapes::doorway(
+                &GenParams {
+                    deadlines: Deadlines::Fixed(32.0),
+                    ..GenParams::new(20, 2, 0, 0)
+                },
+                1.0,
+            ))
+        }),
+        ("room-20", 3, |s| room(20, s)),
+        ("room-50", 3, |s| room(50, s)),
+        ("room-65", 3, |s| room(65, s)),
+        ("tight-circle-16-1.3", 1, |_| {
+            circle(16, Deadlines::Factor(1.3), false)
+        }),
+        ("tight-circle-16-1.15", 1, |_| {
+            circle(16, Deadlines::Factor(1.15), false)
+        }),
+        ("tight-g2-20-1.3", 5, |s| {
+            tuned(s, Deadlines::Factor(1.3), false)
+        }),
+        ("tight-g2-20-1.15", 5, |s| {
+            tuned(s, Deadlines::Factor(1.15), false)
+        }),
+        ("mixed-g2-20", 5, |s| tuned(s, Deadlines::Generous, true)),
+        ("mixed-circle-16", 1, |_| {
+            circle(16, Deadlines::Generous, true)
+        }),
+        ("paper-robots-2d", 1, |_| shipped("paper-robots-2d")),
+        ("paper-drones-3d", 1, |_| shipped("paper-drones-3d")),
+        ("paper-example1", 1, |_| shipped("example1-four-agents")),
+        ("paper-head-on-swap", 1, |_| shipped("head-on-swap")),
+    ];
+    table
+        .into_iter()
+        .map(|(name, seeds, make)| Setting { name, seeds, make })
+        .collect()
 }
 
 /// What one plan-and-check gave.

@@ -33,3 +33,15 @@ pub fn peak_mb() -> f64 {
 pub fn reset_peak() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
+
+/// The fastest of `reps` runs (at least one), by `secs`.
+pub fn best_of<T>(reps: usize, mut run: impl FnMut() -> T, secs: impl Fn(&T) -> f64) -> T {
+    let mut best = run();
+    for _ in 1..reps {
+        let r = run();
+        if secs(&r) < secs(&best) {
+            best = r;
+        }
+    }
+    best
+}
