@@ -1,17 +1,23 @@
 //! `tubecert plan` and `tubecert gen` as a user runs them: exit codes, the
 //! summary, and the files they write.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+#[path = "support/cli.rs"]
+mod cli;
 
-fn tubecert() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tubecert"))
-}
+use cli::{expect, s, tubecert};
+use std::path::{Path, PathBuf};
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("tubecert-cli-plan-gen-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)
+}
+
+/// A scenario of this file's tests in tests/fixtures.
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(name)
 }
 
 fn scenario(name: &str) -> PathBuf {
@@ -23,21 +29,8 @@ fn scenario(name: &str) -> PathBuf {
 #[test]
 fn plan_writes_a_plan_for_its_scenario_and_prints_a_summary_per_agent() {
     let out = tmp("robots.json");
-    let run = tubecert()
-        .args([
-            "plan",
-            scenario("paper-robots-2d.toml").to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(
-        run.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let robots = scenario("paper-robots-2d.toml");
+    let run = expect(0, &["plan", s(&robots), "-o", s(&out)]);
     let text = String::from_utf8(run.stdout).unwrap();
     for a in ["robot-1", "robot-2", "robot-3"] {
         let line = text
@@ -51,48 +44,21 @@ fn plan_writes_a_plan_for_its_scenario_and_prints_a_summary_per_agent() {
                 && line.contains(" ms")
         );
     }
-    let s = tubecert::scenario::load(&scenario("paper-robots-2d.toml")).unwrap();
+    let sc = tubecert::scenario::load(&robots).unwrap();
     let plan = tubecert::Plan::load(&out).unwrap();
-    plan.validate_against(&s).unwrap();
+    plan.validate_against(&sc).unwrap();
     assert_eq!(
         plan.scenario_sha256.as_deref(),
-        Some(s.canonical_sha256().as_str())
+        Some(sc.canonical_sha256().as_str())
     );
     assert_eq!(plan.tubes.len(), 3);
 }
 
 #[test]
 fn plan_exits_1_for_an_infeasible_scenario_and_names_the_agent() {
-    let path = tmp("walled.toml");
-    std::fs::write(
-        &path,
-        r#"format = "tubecert-scenario/v1"
-name = "walled"
-dimension = 2
-[arena]
-lo = [0.0, 0.0]
-hi = [10.0, 10.0]
-[[obstacles]]
-name = "wall"
-box = { lo = [4.0, 0.0], hi = [5.0, 10.0] }
-[defaults]
-deadline = 50.0
-min_width = 0.1
-max_width = 0.4
-dynamics = { model = "single_integrator" }
-[[agents]]
-name = "stuck"
-start = { lo = [0.5, 0.5], hi = [1.0, 1.0] }
-target = { lo = [8.5, 0.5], hi = [9.0, 1.0] }
-"#,
-    )
-    .unwrap();
+    let path = fixture("walled.toml");
     let out = tmp("walled.json");
-    let run = tubecert()
-        .args(["plan", path.to_str().unwrap(), "-o", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(run.status.code(), Some(1));
+    let run = expect(1, &["plan", s(&path), "-o", s(&out)]);
     let err = String::from_utf8(run.stderr).unwrap();
     assert!(err.contains("agent stuck: no path"), "{err}");
     assert!(!out.exists());
@@ -102,26 +68,11 @@ target = { lo = [8.5, 0.5], hi = [9.0, 1.0] }
 fn plan_exits_2_for_bad_input() {
     let path = tmp("bad.toml");
     std::fs::write(&path, "format = \"tubecert-scenario/v1\"\nname = 3\n").unwrap();
-    let run = tubecert()
-        .args([
-            "plan",
-            path.to_str().unwrap(),
-            "-o",
-            tmp("bad.json").to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(run.status.code(), Some(2));
-    let run = tubecert()
-        .args([
-            "plan",
-            "/nonexistent/x.toml",
-            "-o",
-            tmp("none.json").to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(run.status.code(), Some(2));
+    expect(2, &["plan", s(&path), "-o", s(&tmp("bad.json"))]);
+    expect(
+        2,
+        &["plan", "/nonexistent/x.toml", "-o", s(&tmp("none.json"))],
+    );
 }
 
 #[test]
@@ -130,51 +81,12 @@ fn gen_output_validates_plans_and_is_deterministic() {
         let a = tmp(&format!("gen-{dim}-a.toml"));
         let b = tmp(&format!("gen-{dim}-b.toml"));
         for p in [&a, &b] {
-            let run = tubecert()
-                .args([
-                    "gen",
-                    "--agents",
-                    "5",
-                    "--dim",
-                    dim,
-                    "--obstacles",
-                    "8",
-                    "--seed",
-                    "11",
-                    "-o",
-                    p.to_str().unwrap(),
-                ])
-                .output()
-                .unwrap();
-            assert_eq!(
-                run.status.code(),
-                Some(0),
-                "{}",
-                String::from_utf8_lossy(&run.stderr)
-            );
+            let gen = ["gen", "--agents", "5", "--dim", dim, "--obstacles", "8"];
+            expect(0, &[&gen[..], &["--seed", "11", "-o", s(p)]].concat());
         }
         assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
-        let run = tubecert()
-            .args(["validate", a.to_str().unwrap()])
-            .output()
-            .unwrap();
-        assert_eq!(
-            run.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
-        );
-        let run = tubecert()
-            .args([
-                "plan",
-                a.to_str().unwrap(),
-                "-o",
-                tmp("gen.json").to_str().unwrap(),
-                "--format",
-                "json",
-            ])
-            .output()
-            .unwrap();
+        expect(0, &["validate", s(&a)]);
+        let run = tubecert(&["plan", s(&a), "-o", s(&tmp("gen.json")), "--format", "json"]);
         let doc: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
         assert_eq!(doc["agents"].as_array().unwrap().len(), 5);
         assert_eq!(
@@ -182,19 +94,14 @@ fn gen_output_validates_plans_and_is_deterministic() {
             Some(if doc["feasible"] == true { 0 } else { 1 })
         );
     }
-    let run = tubecert().args(["gen", "--dim", "4"]).output().unwrap();
-    assert_eq!(run.status.code(), Some(2));
+    expect(2, &["gen", "--dim", "4"]);
 }
 
 #[test]
 fn gen_writes_json_for_a_json_file_name_the_same_scenario() {
     let sha = |p: &Path| {
-        let run = tubecert()
-            .args(["validate", p.to_str().unwrap()])
-            .output()
-            .unwrap();
+        let run = expect(0, &["validate", s(p)]);
         let out = String::from_utf8_lossy(&run.stdout).into_owned();
-        assert_eq!(run.status.code(), Some(0), "{out}");
         out.split("sha256 ")
             .nth(1)
             .unwrap()
@@ -203,23 +110,8 @@ fn gen_writes_json_for_a_json_file_name_the_same_scenario() {
     };
     let (toml, json) = (tmp("gen-same.toml"), tmp("gen-same.JSON"));
     for p in [&toml, &json] {
-        let run = tubecert()
-            .args([
-                "gen",
-                "--agents",
-                "4",
-                "--dim",
-                "3",
-                "--obstacles",
-                "3",
-                "--seed",
-                "9",
-                "-o",
-            ])
-            .arg(p)
-            .output()
-            .unwrap();
-        assert_eq!(run.status.code(), Some(0));
+        let gen = ["gen", "--agents", "4", "--dim", "3", "--obstacles", "3"];
+        expect(0, &[&gen[..], &["--seed", "9", "-o", s(p)]].concat());
     }
     let text = std::fs::read_to_string(&json).unwrap();
     assert!(
@@ -234,29 +126,7 @@ fn gen_writes_json_for_a_json_file_name_the_same_scenario() {
 /// resolution), the lower bound and their ratio.
 #[test]
 fn check_reports_the_arrival_and_lower_bound_of_a_straight_tube() {
-    let scen = tmp("straight.toml");
-    std::fs::write(
-        &scen,
-        r#"format = "tubecert-scenario/v1"
-name = "straight"
-dimension = 2
-[arena]
-lo = [0.0, 0.0]
-hi = [12.0, 2.0]
-[defaults]
-deadline = 20.0
-disturbance = 0.1
-min_width = 0.1
-max_width = 0.2
-dynamics = { model = "single_integrator", gain_min = 0.8, gain_max = 1.0 }
-input_bound = 1.5
-[[agents]]
-name = "a"
-start = { lo = [0.0, 0.4], hi = [0.2, 0.6] }
-target = { lo = [9.0, 0.4], hi = [9.2, 0.6] }
-"#,
-    )
-    .unwrap();
+    let scen = fixture("straight.toml");
     // Width 0.2 at 1 m/s along x: the back wall enters the target (x ≥ 9) at
     // t = 9 s, where the tube stops and stays. Wall speed 1, below the
     // limit 0.8 * 1.5 - 0.1 = 1.1; the centres are 9 m apart: LB = 9 / 1.1 s.
@@ -269,17 +139,7 @@ target = { lo = [9.0, 0.4], hi = [9.2, 0.6] }
     {"t0": 9.0, "t1": 20.0, "lower": [[9.0], [0.4]], "upper": [[9.2], [0.6]]}]}]}"#,
     )
     .unwrap();
-    let run = tubecert()
-        .args(["check", scen.to_str().unwrap(), plan.to_str().unwrap()])
-        .args(["--format", "json"])
-        .output()
-        .unwrap();
-    assert_eq!(
-        run.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&run.stdout)
-    );
+    let run = expect(0, &["check", s(&scen), s(&plan), "--format", "json"]);
     let doc: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     let q = &doc["quality"];
     let arrival = q["agents"][0]["arrival"].as_f64().unwrap();
@@ -290,10 +150,7 @@ target = { lo = [9.0, 0.4], hi = [9.2, 0.6] }
     assert_eq!(q["makespan"].as_f64(), Some(arrival));
     let ratio = q["soa_over_lb"].as_f64().unwrap();
     assert!((1.1 - 1e-12..=1.1003).contains(&ratio), "{q}");
-    let run = tubecert()
-        .args(["check", scen.to_str().unwrap(), plan.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let run = tubecert(&["check", s(&scen), s(&plan)]);
     let text = String::from_utf8(run.stdout).unwrap();
     assert!(
         text.contains(
@@ -303,12 +160,7 @@ target = { lo = [9.0, 0.4], hi = [9.2, 0.6] }
     );
     // plan --format json carries the same figures for the plan it wrote.
     let out = tmp("straight-planned.json");
-    let run = tubecert()
-        .args(["plan", scen.to_str().unwrap(), "-o", out.to_str().unwrap()])
-        .args(["--format", "json"])
-        .output()
-        .unwrap();
-    assert_eq!(run.status.code(), Some(0));
+    let run = expect(0, &["plan", s(&scen), "-o", s(&out), "--format", "json"]);
     let doc: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     let q = &doc["quality"];
     let arrival = q["agents"][0]["arrival"].as_f64().unwrap();
@@ -319,18 +171,7 @@ target = { lo = [9.0, 0.4], hi = [9.2, 0.6] }
 /// `tubecert gen` with `args`, written to `name`.
 fn gen(name: &str, args: &[&str]) -> PathBuf {
     let path = tmp(name);
-    let run = tubecert()
-        .arg("gen")
-        .args(args)
-        .args(["-o", path.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(
-        run.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    expect(0, &[&["gen"], args, &["-o", s(&path)]].concat());
     path
 }
 
@@ -353,13 +194,19 @@ fn plan_time_limit_writes_the_best_plan_unresolved_names_the_agents_and_exits_3(
         ],
     );
     let out = tmp("room65.json");
-    let run = tubecert()
-        .args(["plan", scen.to_str().unwrap(), "-o", out.to_str().unwrap()])
-        .args(["--time-limit", "0.5", "--quiet"])
-        .output()
-        .unwrap();
+    let run = expect(
+        3,
+        &[
+            "plan",
+            s(&scen),
+            "-o",
+            s(&out),
+            "--time-limit",
+            "0.5",
+            "--quiet",
+        ],
+    );
     let stderr = String::from_utf8_lossy(&run.stderr);
-    assert_eq!(run.status.code(), Some(3), "{stderr}");
     assert!(stderr.contains("negotiation unresolved"), "{stderr}");
     assert!(stderr.contains("time limit"), "{stderr}");
     let plan: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
@@ -374,10 +221,10 @@ fn plan_time_limit_writes_the_best_plan_unresolved_names_the_agents_and_exits_3(
         assert!(stderr.contains(a), "{a} not named in {stderr}");
     }
     // The plan still has a tube for every agent and matches its scenario.
-    let s = tubecert::scenario::load(&scen).unwrap();
+    let sc = tubecert::scenario::load(&scen).unwrap();
     tubecert::Plan::load(&out)
         .unwrap()
-        .validate_against(&s)
+        .validate_against(&sc)
         .unwrap();
 }
 
@@ -389,16 +236,17 @@ fn plan_gives_the_same_plan_bytes_for_every_thread_count() {
     let mut plans = Vec::new();
     for threads in ["1", "2"] {
         let out = tmp(&format!("door20-{threads}.json"));
-        let run = tubecert()
-            .args(["plan", scen.to_str().unwrap(), "-o", out.to_str().unwrap()])
-            .args(["--threads", threads, "--quiet"])
-            .output()
-            .unwrap();
-        assert_eq!(
-            run.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
+        expect(
+            0,
+            &[
+                "plan",
+                s(&scen),
+                "-o",
+                s(&out),
+                "--threads",
+                threads,
+                "--quiet",
+            ],
         );
         plans.push(std::fs::read(&out).unwrap());
     }
@@ -422,11 +270,7 @@ fn plan_refuses_bad_time_limits_and_thread_counts_naming_the_flag() {
         ("--threads", "0"),
         ("--threads", "two"),
     ] {
-        let run = tubecert()
-            .args(["plan", scen.to_str().unwrap(), "-o", out.to_str().unwrap()])
-            .arg(format!("{flag}={value}"))
-            .output()
-            .unwrap();
+        let run = tubecert(&["plan", s(&scen), "-o", s(&out), &format!("{flag}={value}")]);
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert_eq!(run.status.code(), Some(2), "{flag} {value}: {stderr}");
         assert!(stderr.contains(flag), "{flag} {value}: {stderr}");

@@ -38,3 +38,17 @@ pub fn text(o: &Output) -> String {
         String::from_utf8_lossy(&o.stderr)
     )
 }
+
+/// Runs `tubecert ARGS` and asserts that it exits with `code` (the message
+/// names the arguments and gives the output).
+pub fn expect(code: i32, args: &[&str]) -> Output {
+    let o = tubecert(args);
+    assert_eq!(
+        o.status.code(),
+        Some(code),
+        "tubecert {}: {}",
+        args.join(" "),
+        text(&o)
+    );
+    o
+}
