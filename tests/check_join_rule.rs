@@ -9,28 +9,7 @@ use tubecert::check::{self, Settings};
 use tubecert::scenario::{self, Syntax};
 use tubecert::{Plan, Segment, Tube};
 
-const SCENARIO: &str = r#"
-format = "tubecert-scenario/v1"
-name = "join-rule"
-dimension = 2
-[arena]
-lo = [0.0, 0.0]
-hi = [20.0, 4.0]
-[[obstacles]]
-name = "wall"
-box = { lo = [9.0, 0.0], hi = [11.0, 4.0] }
-[[agents]]
-name = "a"
-start = { lo = [0.0, 0.0], hi = [2.0, 4.0] }
-target = { lo = [0.0, 0.0], hi = [2.0, 4.0] }
-deadline = 20.0
-radius = 0.0
-disturbance = 0.0
-min_width = 0.1
-max_width = 5.0
-dynamics = { model = "single_integrator" }
-controller = { gain = 1.0 }
-"#;
+const SCENARIO: &str = include_str!("fixtures/check_join_rule-join-rule.toml");
 
 fn constant(t0: f64, t1: f64, lo: f64, hi: f64) -> Segment {
     Segment::new(t0, t1, vec![vec![lo], vec![1.0]], vec![vec![hi], vec![2.0]]).unwrap()

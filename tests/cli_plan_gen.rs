@@ -56,7 +56,7 @@ fn plan_writes_a_plan_for_its_scenario_and_prints_a_summary_per_agent() {
 
 #[test]
 fn plan_exits_1_for_an_infeasible_scenario_and_names_the_agent() {
-    let path = fixture("walled.toml");
+    let path = fixture("cli_plan_gen-walled.toml");
     let out = tmp("walled.json");
     let run = expect(1, &["plan", s(&path), "-o", s(&out)]);
     let err = String::from_utf8(run.stderr).unwrap();
@@ -126,7 +126,7 @@ fn gen_writes_json_for_a_json_file_name_the_same_scenario() {
 /// resolution), the lower bound and their ratio.
 #[test]
 fn check_reports_the_arrival_and_lower_bound_of_a_straight_tube() {
-    let scen = fixture("straight.toml");
+    let scen = fixture("cli_plan_gen-straight.toml");
     // Width 0.2 at 1 m/s along x: the back wall enters the target (x ≥ 9) at
     // t = 9 s, where the tube stops and stays. Wall speed 1, below the
     // limit 0.8 * 1.5 - 0.1 = 1.1; the centres are 9 m apart: LB = 9 / 1.1 s.

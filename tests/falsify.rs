@@ -411,29 +411,7 @@ fn cli_passes_a_clean_campaign_and_rejects_bad_input() {
 
 #[test]
 fn a_linear_model_with_a_sign_definite_input_matrix_stays_in_its_tube() {
-    let text = r#"
-format = "tubecert-scenario/v1"
-name = "linear-pair"
-dimension = 2
-[arena]
-lo = [0.0, 0.0]
-hi = [10.0, 10.0]
-[defaults]
-deadline = 20.0
-disturbance = 0.05
-min_width = 0.1
-max_width = 0.4
-dynamics = { model = "linear", a = [[0.0, 0.1], [-0.1, 0.0]], b = [[1.0, 0.3], [-0.3, 0.8]] }
-controller = { gain = 1.0 }
-[[agents]]
-name = "a"
-start = { lo = [1.0, 1.0], hi = [1.5, 1.5] }
-target = { lo = [8.0, 1.0], hi = [8.5, 1.5] }
-[[agents]]
-name = "b"
-start = { lo = [1.0, 8.0], hi = [1.5, 8.5] }
-target = { lo = [8.0, 8.0], hi = [8.5, 8.5] }
-"#;
+    let text = include_str!("fixtures/falsify-linear-pair.toml");
     let sc = tubecert::scenario::from_str(text, tubecert::scenario::Syntax::Toml)
         .expect("valid scenario");
     let cfg = CampaignConfig {

@@ -650,26 +650,7 @@ fn programmatic_plans_are_checked_too() {
 
 // --- against the scenario -------------------------------------------------------------
 
-const SCENARIO: &str = r#"
-format = "tubecert-scenario/v1"
-name = "two"
-dimension = 2
-horizon = 200
-arena = { lo = [0, 0], hi = [10, 10] }
-[defaults]
-deadline = 150
-min_width = 0.1
-max_width = 0.5
-dynamics = { model = "single_integrator" }
-[[agents]]
-name = "a"
-start = { lo = [1, 1], hi = [2, 2] }
-target = { lo = [8, 8], hi = [9, 9] }
-[[agents]]
-name = "b"
-start = { lo = [8, 1], hi = [9, 2] }
-target = { lo = [1, 8], hi = [2, 9] }
-"#;
+const SCENARIO: &str = include_str!("fixtures/plan_format-two.toml");
 
 fn scenario() -> Scenario {
     scenario::from_str(SCENARIO, Syntax::Toml).expect("valid scenario")

@@ -26,27 +26,7 @@ fn lane_y(k: usize) -> f64 {
 
 /// The planted scenario (see the module doc), written to `dir`.
 fn scenario(dir: &Path) -> PathBuf {
-    let mut t = String::from(
-        r#"format = "tubecert-scenario/v1"
-name = "repair-lanes"
-dimension = 2
-horizon = 12.0
-
-[arena]
-lo = [0.0, 0.0]
-hi = [10.0, 11.0]
-
-[defaults]
-deadline = 12.0
-radius = 0.1
-disturbance = 0.0
-min_width = 0.01
-max_width = 0.5
-dynamics = { model = "single_integrator", gain_min = 1.0, gain_max = 1.0 }
-controller = { gain = 1.0 }
-input_bound = 2.0
-"#,
-    );
+    let mut t = String::from(include_str!("fixtures/repair-lanes.toml"));
     let mut agent = |name: &str, from: [f64; 2], to: [f64; 2]| {
         let b = |c: [f64; 2]| {
             format!(
@@ -368,57 +348,13 @@ fn a_kept_agent_in_the_only_way_is_re_planned_too() {
             y + 0.25
         )
     };
-    let toml = format!(
-        r#"format = "tubecert-scenario/v1"
-name = "repair-corridor"
-dimension = 2
-horizon = 15.0
-
-[arena]
-lo = [0.0, 0.0]
-hi = [10.0, 3.0]
-
-[[obstacles]]
-name = "low"
-box = {{ lo = [3.0, 0.0], hi = [7.0, 1.15] }}
-
-[[obstacles]]
-name = "high"
-box = {{ lo = [3.0, 1.85], hi = [7.0, 3.0] }}
-
-[defaults]
-deadline = 14.0
-radius = 0.1
-disturbance = 0.0
-min_width = 0.01
-max_width = 0.5
-dynamics = {{ model = "single_integrator", gain_min = 1.0, gain_max = 1.0 }}
-controller = {{ gain = 1.0 }}
-input_bound = 2.0
-
-[[agents]]
-name = "runner"
-deadline = 9.5
-start = {}
-target = {}
-
-[[agents]]
-name = "parker"
-start = {}
-target = {}
-
-[[agents]]
-name = "loner"
-start = {}
-target = {}
-"#,
-        b(1.0, 1.5),
-        b(9.0, 0.5),
-        b(5.0, 1.5),
-        b(9.0, 2.5),
-        b(0.4, 0.4),
-        b(2.6, 0.4)
-    );
+    let toml = include_str!("fixtures/repair-corridor.toml")
+        .replace("{runner.start}", &b(1.0, 1.5))
+        .replace("{runner.target}", &b(9.0, 0.5))
+        .replace("{parker.start}", &b(5.0, 1.5))
+        .replace("{parker.target}", &b(9.0, 2.5))
+        .replace("{loner.start}", &b(0.4, 0.4))
+        .replace("{loner.target}", &b(2.6, 0.4));
     std::fs::write(&sc, toml).unwrap();
     let csv = d.join("corridor.csv");
     std::fs::write(

@@ -18,63 +18,7 @@ use tubecert::{Plan, Scenario};
 
 /// Every feature of the format: all three obstacle shapes, all three models,
 /// optional settings, per-agent overrides.
-const KITCHEN_SINK: &str = r#"
-format = "tubecert-scenario/v1"
-name = "kitchen-sink"
-description = "every feature of the format"
-dimension = 2
-horizon = 80.0
-clearance = 0.05
-
-[arena]
-lo = [0.0, 0.0]
-hi = [20.0, 10.0]
-
-[[obstacles]]
-name = "box"
-box = { lo = [9.0, 4.0], hi = [11.0, 6.0] }
-
-[[obstacles]]
-name = "ball"
-ball = { center = [5.0, 8.0], radius = 1.0 }
-
-[[obstacles]]
-name = "hull"
-convex = { points = [[14.0, 1.0], [16.0, 1.0], [15.0, 3.0]] }
-
-[defaults]
-deadline = 60
-radius = 0.1
-disturbance = 0.02
-min_width = 0.1
-max_width = 0.5
-dynamics = { model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }
-controller = { gain = 2.0 }
-sample_period = 0.01
-
-[[agents]]
-name = "a"
-start = { lo = [1.0, 1.0], hi = [2.0, 2.0] }
-target = { lo = [18.0, 8.0], hi = [19.0, 9.0] }
-priority = 3
-
-[[agents]]
-name = "b"
-start = { lo = [18.0, 1.0], hi = [19.0, 2.0] }
-target = { lo = [1.0, 8.0], hi = [2.0, 9.0] }
-deadline = 80.0
-radius = 0.2
-dynamics = { model = "omni", heading_band = [-0.3, 0.4] }
-input_bound = 1.5
-
-[[agents]]
-name = "c.3_x-y"
-start = { lo = [1.0, 4.0], hi = [2.0, 5.0] }
-target = { lo = [18.0, 4.0], hi = [19.0, 5.0] }
-dynamics = { model = "linear", a = [[-0.1, 0.0], [0.0, -0.1]], b = [[1.0, 0.5], [-0.5, 1.0]] }
-controller = { gain = 0.5 }
-priority = -9007199254740992
-"#;
+const KITCHEN_SINK: &str = include_str!("fixtures/scenario_load-kitchen-sink.toml");
 
 fn toml_ok(text: &str) -> Scenario {
     scenario::from_str(text, Syntax::Toml)
@@ -265,20 +209,7 @@ fn defaults_are_merged_and_agent_values_override() {
 
 #[test]
 fn settings_absent_everywhere_take_their_documented_defaults() {
-    let text = r#"
-format = "tubecert-scenario/v1"
-name = "bare"
-dimension = 3
-arena = { lo = [0, 0, 0], hi = [1, 1, 1] }
-[[agents]]
-name = "only"
-start = { lo = [0.1, 0.1, 0.1], hi = [0.2, 0.2, 0.2] }
-target = { lo = [0.8, 0.8, 0.8], hi = [0.9, 0.9, 0.9] }
-deadline = 5
-min_width = 0.01
-max_width = 0.05
-dynamics = { model = "single_integrator" }
-"#;
+    let text = include_str!("fixtures/scenario_load-bare.toml");
     let s = toml_ok(text);
     let a = &s.agents[0];
     assert_eq!(s.horizon, 5.0);

@@ -535,35 +535,7 @@ fn deadline_too_short_for_the_input_bound_is_reported() {
 
 #[test]
 fn convex_and_ball_obstacles_are_avoided_in_three_dimensions() {
-    let text = r#"
-format = "tubecert-scenario/v1"
-name = "3d"
-dimension = 3
-horizon = 80.0
-[arena]
-lo = [0.0, 0.0, 0.0]
-hi = [6.0, 6.0, 6.0]
-[[obstacles]]
-name = "ball"
-ball = { center = [3.0, 3.0, 3.0], radius = 1.2 }
-[[obstacles]]
-name = "tet"
-convex = { points = [[1.5, 1.0, 0.0], [4.5, 1.0, 0.0], [3.0, 5.0, 0.0], [3.0, 3.0, 2.5]] }
-[defaults]
-deadline = 60.0
-radius = 0.05
-min_width = 0.1
-max_width = 0.3
-dynamics = { model = "single_integrator" }
-[[agents]]
-name = "a"
-start = { lo = [0.5, 2.75, 2.75], hi = [1.0, 3.25, 3.25] }
-target = { lo = [5.0, 2.75, 2.75], hi = [5.5, 3.25, 3.25] }
-[[agents]]
-name = "b"
-start = { lo = [3.0, 0.2, 0.5], hi = [3.5, 0.7, 1.0] }
-target = { lo = [3.0, 5.3, 0.5], hi = [3.5, 5.8, 1.0] }
-"#;
+    let text = include_str!("fixtures/synth-3d.toml");
     let s = scenario::from_str(text, Syntax::Toml).unwrap();
     let tubes = check_all(&s);
     // A stay segment holds each tube from its deadline to the horizon.
@@ -873,27 +845,7 @@ proptest! {
 /// Two agents on crossing straight lines in an open 10 m arena (a: west to
 /// east at y = 5, b: south to north at x = 5), both with deadline 60 s.
 fn crossing_pair() -> Scenario {
-    let text = r#"
-format = "tubecert-scenario/v1"
-name = "cross"
-dimension = 2
-arena = { lo = [0.0, 0.0], hi = [10.0, 10.0] }
-[defaults]
-deadline = 60.0
-radius = 0.05
-min_width = 0.1
-max_width = 0.4
-dynamics = { model = "single_integrator" }
-input_bound = 1.0
-[[agents]]
-name = "a"
-start = { lo = [0.75, 4.75], hi = [1.25, 5.25] }
-target = { lo = [8.75, 4.75], hi = [9.25, 5.25] }
-[[agents]]
-name = "b"
-start = { lo = [4.75, 0.75], hi = [5.25, 1.25] }
-target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
-"#;
+    let text = include_str!("fixtures/synth-cross.toml");
     scenario::from_str(text, Syntax::Toml).unwrap()
 }
 

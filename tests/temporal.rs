@@ -94,21 +94,7 @@ fn old_scenarios_get_exactly_the_old_obligation_kinds() {
 
 // --- the format -------------------------------------------------------------------
 
-const BASE: &str = r#"
-format = "tubecert-scenario/v1"
-name = "t"
-dimension = 2
-horizon = 10.0
-[arena]
-lo = [0.0, 0.0]
-hi = [10.0, 10.0]
-[[agents]]
-name = "a"
-start  = { lo = [1.0, 1.0], hi = [2.0, 3.0] }
-target = { lo = [8.0, 8.0], hi = [9.0, 9.0] }
-deadline = 10.0
-dynamics = { model = "single_integrator" }
-"#;
+const BASE: &str = include_str!("fixtures/temporal-t.toml");
 
 fn parse(text: &str) -> Result<tubecert::Scenario, String> {
     scenario::from_str(text, Syntax::Toml).map_err(|e| e.to_string())

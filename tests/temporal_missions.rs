@@ -207,31 +207,8 @@ fn a_hold_breaks_a_window_it_meets_unless_the_box_is_inside() {
 /// A wall across the whole corridor that exists only part of the time: a
 /// planner that treated it as permanent would find no path at all.
 fn wall(active: &str) -> Scenario {
-    let text = format!(
-        r#"
-format = "tubecert-scenario/v1"
-name = "timed-wall"
-dimension = 2
-horizon = 12.0
-[arena]
-lo = [0.0, 0.0]
-hi = [20.0, 4.0]
-[[obstacles]]
-name = "wall"
-box = {{ lo = [9.0, 0.0], hi = [11.0, 4.0] }}
-active = {active}
-[[agents]]
-name = "rover"
-start = {{ lo = [1.0, 1.5], hi = [2.0, 2.5] }}
-target = {{ lo = [18.0, 1.5], hi = [19.0, 2.5] }}
-deadline = 10.0
-radius = 0.1
-min_width = 0.3
-max_width = 0.5
-dynamics = {{ model = "single_integrator" }}
-input_bound = 6.0
-"#
-    );
+    let text =
+        include_str!("fixtures/temporal_missions-timed-wall.toml").replace("{active}", active);
     scenario::from_str(&text, Syntax::Toml).unwrap()
 }
 

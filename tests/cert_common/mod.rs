@@ -12,39 +12,7 @@ use tubecert::cert::model::{
 use tubecert::scenario::{self, Scenario, Syntax};
 use tubecert::{Plan, Segment, Tube};
 
-pub const SCENARIO: &str = r#"
-format = "tubecert-scenario/v1"
-name = "cert-test-pair"
-description = "two agents on parallel lanes"
-dimension = 2
-
-[arena]
-lo = [0.0, 0.0]
-hi = [10.0, 4.0]
-
-[[obstacles]]
-name = "pillar"
-box = { lo = [4.5, 1.5], hi = [5.5, 2.5] }
-
-[defaults]
-deadline = 20.0
-radius = 0.1
-disturbance = 0.02
-min_width = 0.1
-max_width = 0.4
-dynamics = { model = "single_integrator" }
-controller = { gain = 1.0 }
-
-[[agents]]
-name = "south"
-start  = { lo = [0.5, 0.25], hi = [1.0, 0.75] }
-target = { lo = [9.0, 0.25], hi = [9.5, 0.75] }
-
-[[agents]]
-name = "north"
-start  = { lo = [0.5, 3.25], hi = [1.0, 3.75] }
-target = { lo = [9.0, 3.25], hi = [9.5, 3.75] }
-"#;
+pub const SCENARIO: &str = include_str!("../fixtures/cert_common-cert-test-pair.toml");
 
 pub fn scenario() -> Scenario {
     scenario::from_str(SCENARIO, Syntax::Toml).expect("the test scenario is valid")

@@ -106,73 +106,12 @@ controller = { gain = 1.0 }
 "#;
 
 fn scenario_2d() -> Scenario {
-    let text = format!(
-        r#"format = "tubecert-scenario/v1"
-name = "sample-robots-2d"
-description = "three robots, a box, a ball and a convex obstacle (report sample)"
-dimension = 2
-horizon = 100.0
-[arena]
-lo = [0.0, 0.0]
-hi = [10.0, 10.0]
-[[obstacles]]
-name = "O1"
-box = {{ lo = [6.0, 8.0], hi = [7.0, 9.0] }}
-[[obstacles]]
-name = "B1"
-ball = {{ center = [7.5, 3.0], radius = 0.7 }}
-[[obstacles]]
-name = "C1"
-convex = {{ points = [[1.5, 6.0], [2.5, 6.2], [2.0, 7.2]] }}
-{DEFAULTS}
-[[agents]]
-name = "robot-1"
-start = {{ lo = [0.5, 4.5], hi = [1.5, 5.5] }}
-target = {{ lo = [8.5, 4.5], hi = [9.5, 5.5] }}
-[[agents]]
-name = "robot-2"
-start = {{ lo = [4.5, 0.5], hi = [5.5, 1.5] }}
-target = {{ lo = [4.5, 8.5], hi = [5.5, 9.5] }}
-[[agents]]
-name = "robot-3"
-start = {{ lo = [8.5, 8.5], hi = [9.5, 9.5] }}
-target = {{ lo = [8.5, 0.5], hi = [9.5, 1.5] }}
-"#
-    );
+    let text = include_str!("../fixtures/sample-robots-2d.toml").replace("{DEFAULTS}", DEFAULTS);
     scenario::from_str(&text, Syntax::Toml).expect("the 2-D sample scenario is valid")
 }
 
 fn scenario_3d() -> Scenario {
-    let text = format!(
-        r#"format = "tubecert-scenario/v1"
-name = "sample-drones-3d"
-description = "three drones in a 5 m cube (report sample)"
-dimension = 3
-horizon = 100.0
-[arena]
-lo = [0.0, 0.0, 0.0]
-hi = [5.0, 5.0, 5.0]
-[[obstacles]]
-name = "pillar"
-box = {{ lo = [1.0, 2.0, 0.0], hi = [1.6, 2.6, 3.0] }}
-[[obstacles]]
-name = "balloon"
-ball = {{ center = [1.0, 4.0, 4.0], radius = 0.4 }}
-{DEFAULTS}
-[[agents]]
-name = "drone-1"
-start = {{ lo = [0.3, 0.3, 0.3], hi = [0.8, 0.8, 0.8] }}
-target = {{ lo = [4.2, 4.2, 4.2], hi = [4.7, 4.7, 4.7] }}
-[[agents]]
-name = "drone-2"
-start = {{ lo = [4.2, 0.3, 0.3], hi = [4.7, 0.8, 0.8] }}
-target = {{ lo = [0.3, 4.2, 1.0], hi = [0.8, 4.7, 1.5] }}
-[[agents]]
-name = "drone-3"
-start = {{ lo = [0.3, 4.2, 2.5], hi = [0.8, 4.7, 3.0] }}
-target = {{ lo = [4.2, 0.3, 2.5], hi = [4.7, 0.8, 3.0] }}
-"#
-    );
+    let text = include_str!("../fixtures/sample-drones-3d.toml").replace("{DEFAULTS}", DEFAULTS);
     scenario::from_str(&text, Syntax::Toml).expect("the 3-D sample scenario is valid")
 }
 
