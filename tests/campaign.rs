@@ -7,8 +7,9 @@
 //! the small things of the issue, each with its test.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
+#[path = "support/cli.rs"]
+mod cli;
 #[path = "support/straight_line.rs"]
 mod straight_line;
 use straight_line::straight_line_plan;
@@ -250,32 +251,10 @@ fn embedded_counterexamples_are_bounded_in_count_and_size() {
 
 // ---- the command line ----
 
-fn run_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tubecert"))
-        .args(args)
-        .current_dir(dir)
-        .env_remove("TUBECERT_KEY")
-        .output()
-        .expect("the binary runs")
-}
-
-fn code(o: &Output) -> i32 {
-    o.status.code().unwrap_or(-1)
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use cli::{code, expect_in, never_says, says, text, tubecert_in as run_in};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tubecert-campaign-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    cli::tmpdir("campaign", name)
 }
 
 /// `dir/NAME.json` (the normalised scenario, which hashes as the TOML
@@ -297,8 +276,9 @@ fn planned(dir: &Path, name: &str) -> (String, String) {
     let s = dir.join(format!("{name}.toml"));
     std::fs::copy(format!("{ROOT}/scenarios/{name}.toml"), &s).unwrap();
     let pl = dir.join(format!("{name}.plan.json"));
-    let o = run_in(
+    expect_in(
         dir,
+        0,
         &[
             "plan",
             s.to_str().unwrap(),
@@ -307,18 +287,13 @@ fn planned(dir: &Path, name: &str) -> (String, String) {
             "--quiet",
         ],
     );
-    assert_eq!(code(&o), 0, "{}", text(&o));
     (s.display().to_string(), pl.display().to_string())
 }
 
 fn key(dir: &Path) -> String {
     let k = dir.join("test.key");
     std::fs::copy(format!("{ROOT}/certificates/TEST-ONLY-signing-key.pem"), &k).unwrap();
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt as _;
-        std::fs::set_permissions(&k, std::fs::Permissions::from_mode(0o600)).unwrap();
-    }
+    cli::set_mode(&k, 0o600);
     k.display().to_string()
 }
 
@@ -392,25 +367,23 @@ fn a_merge_told_other_cases_or_another_seed_fails_with_a_named_error() {
     empty["totals"]["agents"] = 0.into();
     empty["totals"]["cases"] = 0.into();
     std::fs::write(dir.join("empty.json"), empty.to_string()).unwrap();
-    let o = run_in(&dir, &["falsify", &s, &p, "--merge", "empty.json"]);
-    assert_eq!(code(&o), 2, "{}", text(&o));
-    assert!(text(&o).contains("[agents-mismatch]"), "{}", text(&o));
+    let o = expect_in(&dir, 2, &["falsify", &s, &p, "--merge", "empty.json"]);
+    says(&o, &["[agents-mismatch]"]);
     empty["format"] = "tubecert-falsify/v1".into();
     std::fs::write(dir.join("v1.json"), empty.to_string()).unwrap();
-    let o = run_in(&dir, &["falsify", &s, &p, "--merge", "v1.json"]);
-    assert_eq!(code(&o), 2, "{}", text(&o));
-    assert!(text(&o).contains("an older tubecert"), "{}", text(&o));
+    let o = expect_in(&dir, 2, &["falsify", &s, &p, "--merge", "v1.json"]);
+    says(&o, &["an older tubecert"]);
 }
 
 #[test]
 fn counterexamples_go_to_regressions_and_are_rerun_first() {
     let dir = tmp("regressions");
     let (s, p) = inputs(&dir, "held", &held());
-    let o = run_in(
+    expect_in(
         &dir,
+        1,
         &["falsify", &s, &p, "--cases", "3", "--junit", "j.xml"],
     );
-    assert_eq!(code(&o), 1, "{}", text(&o));
     let kept = dir.join("regressions/paper-robots-2d");
     let mut files: Vec<String> = std::fs::read_dir(&kept)
         .unwrap()
@@ -431,7 +404,7 @@ fn counterexamples_go_to_regressions_and_are_rerun_first() {
     assert_eq!(&words[..2], ["tubecert", "falsify"], "{cmd}");
     let o = run_in(&dir, &words[1..]);
     assert_eq!(code(&o), 1, "{cmd}: {}", text(&o));
-    assert!(text(&o).contains("reproduced"), "{}", text(&o));
+    says(&o, &["reproduced"]);
     // The next campaign re-runs them first, on the current tubes: they fail again.
     let o = run_in(
         &dir,
@@ -464,9 +437,8 @@ fn counterexamples_go_to_regressions_and_are_rerun_first() {
     assert_eq!(status, ["passed", "passed", "passed", "skipped"], "{r}");
     assert_eq!(code(&o), 0, "{}", text(&o));
     std::fs::write(kept.join("broken.json"), "{").unwrap();
-    let o = run_in(&dir, &["falsify", &s2, &p2, "--cases", "1"]);
-    assert_eq!(code(&o), 2, "{}", text(&o));
-    assert!(text(&o).contains("broken.json"), "{}", text(&o));
+    let o = expect_in(&dir, 2, &["falsify", &s2, &p2, "--cases", "1"]);
+    says(&o, &["broken.json"]);
     // --no-regressions neither reads nor writes.
     let o = run_in(
         &dir,
@@ -492,8 +464,9 @@ fn certify_binds_the_merged_campaign_and_refuses_another() {
     let dir = tmp("certify");
     let (s, p) = planned(&dir, "head-on-swap");
     cli_shards(&dir, &s, &p, &["--cases", "6", "--seed", "1"], 3);
-    let o = run_in(
+    expect_in(
         &dir,
+        0,
         &[
             "falsify",
             &s,
@@ -511,11 +484,11 @@ fn certify_binds_the_merged_campaign_and_refuses_another() {
             "--quiet",
         ],
     );
-    assert_eq!(code(&o), 0, "{}", text(&o));
     let k = key(&dir);
     // The exact form.
-    let o = run_in(
+    let o = expect_in(
         &dir,
+        0,
         &[
             "certify",
             &s,
@@ -529,11 +502,9 @@ fn certify_binds_the_merged_campaign_and_refuses_another() {
             "C.json",
         ],
     );
-    assert_eq!(code(&o), 0, "{}", text(&o));
-    assert!(
-        text(&o).contains("falsification: 12 cases (6 per agent, seed 1, 3 shards merged)"),
-        "{}",
-        text(&o)
+    says(
+        &o,
+        &["falsification: 12 cases (6 per agent, seed 1, 3 shards merged)"],
     );
     let c: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("C.json")).unwrap()).unwrap();
@@ -548,8 +519,7 @@ fn certify_binds_the_merged_campaign_and_refuses_another() {
         .sum();
     assert_eq!(c["falsification"]["cases"], total);
     assert_eq!(c["falsification"]["seed"], "1");
-    let o = run_in(&dir, &["verify", "C.json", "--pubkey", PUB]);
-    assert_eq!(code(&o), 0, "{}", text(&o));
+    expect_in(&dir, 0, &["verify", "C.json", "--pubkey", PUB]);
     // Refused: another plan, a shard alone, flags that are not the campaign's.
     let other = dir.join("other.plan.json");
     straight_line_plan(&scenario("head-on-swap"), 1, 1)
@@ -603,11 +573,11 @@ fn a_falsified_campaign_gates_red_with_a_replay_annotation_and_its_regression() 
             ),
     )
     .unwrap();
-    let o = run_in(
+    expect_in(
         &dir,
+        0,
         &["plan", "held.toml", "-o", "held.plan.json", "--quiet"],
     );
-    assert_eq!(code(&o), 0, "{}", text(&o));
     cli_shards(
         &dir,
         "held.toml",
@@ -615,8 +585,9 @@ fn a_falsified_campaign_gates_red_with_a_replay_annotation_and_its_regression() 
         &["--cases", "4", "--seed", "1"],
         2,
     );
-    let o = run_in(
+    expect_in(
         &dir,
+        1,
         &[
             "falsify",
             "held.toml",
@@ -634,7 +605,6 @@ fn a_falsified_campaign_gates_red_with_a_replay_annotation_and_its_regression() 
             "--no-regressions",
         ],
     );
-    assert_eq!(code(&o), 1, "{}", text(&o));
     let o = run_in(
         &dir,
         &[
@@ -671,7 +641,7 @@ fn a_falsified_campaign_gates_red_with_a_replay_annotation_and_its_regression() 
     assert_eq!(&words[..2], ["tubecert", "falsify"], "{cmd}");
     let o = run_in(&dir, &words[1..]);
     assert_eq!(code(&o), 1, "{cmd}: {}", text(&o));
-    assert!(text(&o).contains("reproduced"), "{}", text(&o));
+    says(&o, &["reproduced"]);
     assert!(
         words[5].starts_with("regressions/paper-robots-2d/robot-1-"),
         "{cmd}"
@@ -696,8 +666,9 @@ fn gate_refuses_a_campaign_for_no_scenario_and_shared_plan_lookups() {
     let (s, p) = inputs(&dir, "swap", &scenario("head-on-swap"));
     cli_shards(&dir, &s, &p, &["--cases", "2"], 1);
     let robots = format!("{ROOT}/scenarios/paper-robots-2d.toml");
-    let o = run_in(
+    let o = expect_in(
         &dir,
+        2,
         &[
             "gate",
             &robots,
@@ -709,8 +680,7 @@ fn gate_refuses_a_campaign_for_no_scenario_and_shared_plan_lookups() {
             "--quiet",
         ],
     );
-    assert_eq!(code(&o), 2, "{}", text(&o));
-    assert!(text(&o).contains("which is not gated here"), "{}", text(&o));
+    says(&o, &["which is not gated here"]);
     // Two scenarios of one stem take one --plan-dir plan: refused before any work.
     for d in ["a", "b"] {
         std::fs::create_dir_all(dir.join(d)).unwrap();
@@ -722,8 +692,9 @@ fn gate_refuses_a_campaign_for_no_scenario_and_shared_plan_lookups() {
     }
     std::fs::create_dir_all(dir.join("plans")).unwrap();
     std::fs::copy(&p, dir.join("plans/s.plan.json")).unwrap();
-    let o = run_in(
+    let o = expect_in(
         &dir,
+        2,
         &[
             "gate",
             "a/s.toml",
@@ -735,17 +706,11 @@ fn gate_refuses_a_campaign_for_no_scenario_and_shared_plan_lookups() {
             "g.xml",
         ],
     );
-    assert_eq!(code(&o), 2, "{}", text(&o));
-    assert!(
-        text(&o).contains("both would take their plan from plans/s.plan.json"),
-        "{}",
-        text(&o)
-    );
+    says(&o, &["both would take their plan from plans/s.plan.json"]);
     assert!(!dir.join("g.xml").exists(), "nothing written");
     // And unsigned without --plan-dir: their plans would have one name.
-    let o = run_in(&dir, &["gate", "a/s.toml", "b/s.toml", "--unsigned"]);
-    assert_eq!(code(&o), 2, "{}", text(&o));
-    assert!(text(&o).contains("both would write"), "{}", text(&o));
+    let o = expect_in(&dir, 2, &["gate", "a/s.toml", "b/s.toml", "--unsigned"]);
+    says(&o, &["both would write"]);
 }
 
 #[test]
@@ -760,8 +725,9 @@ fn a_validation_error_on_line_40_is_annotated_at_line_40() {
     t.push_str("[[agents]]\nname = \"a\"\nstart = { lo = [1.0, 1.0], hi = [1.5, 1.5] }\ntarget = { lo = [8.0, 8.0], hi = [8.5, 18.5] }\n");
     assert!(t.lines().nth(39).unwrap().starts_with("target"));
     std::fs::write(dir.join("forty.toml"), &t).unwrap();
-    let o = run_in(
+    let o = expect_in(
         &dir,
+        2,
         &[
             "gate",
             "forty.toml",
@@ -771,7 +737,6 @@ fn a_validation_error_on_line_40_is_annotated_at_line_40() {
             "g.xml",
         ],
     );
-    assert_eq!(code(&o), 2, "{}", text(&o));
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(
         out.contains(
@@ -782,8 +747,7 @@ fn a_validation_error_on_line_40_is_annotated_at_line_40() {
     // The same in JSON: the value's line and column.
     let json = "{\"format\": \"tubecert-scenario/v1\", \"name\": \"j\", \"dimension\": 2,\n\"arena\": {\"lo\": [0, 0], \"hi\": [10, 10]},\n\"defaults\": {\"deadline\": 10, \"radius\": 0, \"disturbance\": 0, \"min_width\": 0.1, \"max_width\": 0.5, \"dynamics\": {\"model\": \"single_integrator\"}, \"controller\": {\"gain\": 1}},\n\"agents\": [\n  {\"name\": \"a\", \"start\": {\"lo\": [1, 1], \"hi\": [1.5, 1.5]},\n   \"target\": {\"lo\": [8, 8], \"hi\": [8.5, 18.5]}}]}\n";
     std::fs::write(dir.join("j.json"), json).unwrap();
-    let o = run_in(&dir, &["gate", "j.json", "--unsigned", "--github"]);
-    assert_eq!(code(&o), 2, "{}", text(&o));
+    let o = expect_in(&dir, 2, &["gate", "j.json", "--unsigned", "--github"]);
     assert!(
         String::from_utf8_lossy(&o.stdout).contains("::error file=j.json,line=6,col=14,"),
         "{}",
@@ -796,8 +760,9 @@ fn a_validation_error_on_line_40_is_annotated_at_line_40() {
 #[test]
 fn plan_to_standard_output_is_refused_and_writes_no_file_named_dash() {
     let dir = tmp("plan-dash");
-    let o = run_in(
+    let o = expect_in(
         &dir,
+        2,
         &[
             "plan",
             &format!("{ROOT}/scenarios/head-on-swap.toml"),
@@ -805,12 +770,7 @@ fn plan_to_standard_output_is_refused_and_writes_no_file_named_dash() {
             "-",
         ],
     );
-    assert_eq!(code(&o), 2, "{}", text(&o));
-    assert!(
-        text(&o).contains("`-` is not a file name here"),
-        "{}",
-        text(&o)
-    );
+    says(&o, &["`-` is not a file name here"]);
     assert!(!dir.join("-").exists());
 }
 
@@ -818,8 +778,9 @@ fn plan_to_standard_output_is_refused_and_writes_no_file_named_dash() {
 fn extract_creates_the_folders_of_its_outputs_and_the_digests_are_sha256sum() {
     let dir = tmp("extract");
     let cert = format!("{ROOT}/certificates/head-on-swap.json");
-    let o = run_in(
+    expect_in(
         &dir,
+        0,
         &[
             "extract",
             &cert,
@@ -829,11 +790,9 @@ fn extract_creates_the_folders_of_its_outputs_and_the_digests_are_sha256sum() {
             "c/p.json",
         ],
     );
-    assert_eq!(code(&o), 0, "{}", text(&o));
     // The attestation's subjects are these files' SHA-256 (what `sha256sum` prints).
     let k = key(&dir);
-    let o = run_in(&dir, &["attest", &cert, "--key", &k, "-o", "env.json"]);
-    assert_eq!(code(&o), 0, "{}", text(&o));
+    expect_in(&dir, 0, &["attest", &cert, "--key", &k, "-o", "env.json"]);
     let env: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("env.json")).unwrap()).unwrap();
     use base64::Engine as _;
@@ -860,11 +819,7 @@ fn verify_of_a_toml_scenario_says_it_is_a_scenario() {
         &["verify", "scenarios/head-on-swap.toml", "--pubkey", PUB],
     );
     assert_eq!(code(&o), 2, "{}", text(&o));
-    assert!(
-        text(&o).contains("this is a scenario (TOML), not a certificate"),
-        "{}",
-        text(&o)
-    );
+    says(&o, &["this is a scenario (TOML), not a certificate"]);
 }
 
 #[test]
@@ -872,38 +827,27 @@ fn a_zero_case_campaign_is_not_reported_as_certified_silently() {
     let dir = tmp("zero");
     let (s, p) = planned(&dir, "head-on-swap");
     let k = key(&dir);
-    let o = run_in(
+    let o = expect_in(
         &dir,
+        0,
         &[
             "certify", &s, "--plan", &p, "--cases", "0", "--key", &k, "-o", "c.json", "--junit",
             "j.xml",
         ],
     );
-    assert_eq!(code(&o), 0, "{}", text(&o));
-    assert!(
-        text(&o).contains("NOTHING TESTED: no falsification case ran"),
-        "{}",
-        text(&o)
-    );
-    assert!(
-        text(&o).contains("the controller was not tested"),
-        "{}",
-        text(&o)
+    says(
+        &o,
+        &[
+            "NOTHING TESTED: no falsification case ran",
+            "the controller was not tested",
+        ],
     );
     let junit = std::fs::read_to_string(dir.join("j.xml")).unwrap();
     assert!(junit.contains("name=\"campaign/cases\""), "{junit}");
     let o = run_in(&dir, &["falsify", &s, &p, "--cases", "0"]);
-    assert!(
-        text(&o).contains("NOTHING TESTED (no case ran)"),
-        "{}",
-        text(&o)
-    );
+    says(&o, &["NOTHING TESTED (no case ran)"]);
     let o = run_in(&dir, &["gate", &s, "--cases", "0", "--unsigned"]);
-    assert!(
-        text(&o).contains("the controller was NOT tested"),
-        "{}",
-        text(&o)
-    );
+    says(&o, &["the controller was NOT tested"]);
 }
 
 #[test]
@@ -918,19 +862,15 @@ fn counts_margins_and_stalemates_read_right() {
     assert!(!t.contains("0.000000 at"), "{t}");
     assert!(t.contains("at the start (t = 0 s)"), "{t}");
     let k = key(&dir);
-    let o = run_in(
+    expect_in(
         &dir,
+        0,
         &[
             "certify", &s, "--plan", &p, "--cases", "1", "--key", &k, "-o", "c.json",
         ],
     );
-    assert_eq!(code(&o), 0, "{}", text(&o));
     let o = run_in(&dir, &["verify", "c.json", "--pubkey", PUB]);
-    assert!(
-        text(&o).contains("falsification (evidence, not proof) 2 cases"),
-        "{}",
-        text(&o)
-    );
+    says(&o, &["falsification (evidence, not proof) 2 cases"]);
     // A stalemate says so once.
     let blocked = std::fs::read_to_string(format!("{ROOT}/scenarios/stalemate-corridor.toml"))
         .unwrap()
@@ -939,8 +879,9 @@ fn counts_margins_and_stalemates_read_right() {
             "start  = { lo = [3.25, 1.25], hi = [3.75, 1.75] }",
         );
     std::fs::write(dir.join("blocked.toml"), blocked).unwrap();
-    let o = run_in(
+    let o = expect_in(
         &dir,
+        1,
         &[
             "certify",
             "blocked.toml",
@@ -952,9 +893,8 @@ fn counts_margins_and_stalemates_read_right() {
             "b.json",
         ],
     );
-    assert_eq!(code(&o), 1, "{}", text(&o));
-    assert!(text(&o).contains("negotiation stalemate: "), "{}", text(&o));
-    assert!(!text(&o).contains("stalemate: stalemate:"), "{}", text(&o));
+    says(&o, &["negotiation stalemate: "]);
+    never_says(&o, &["stalemate: stalemate:"]);
 }
 
 #[test]
@@ -962,13 +902,10 @@ fn a_public_key_given_as_the_signing_key_gets_no_chmod_advice() {
     let dir = tmp("pubkey");
     let pubkey = dir.join("tubecert.pub");
     std::fs::copy(PUB, &pubkey).unwrap();
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt as _;
-        std::fs::set_permissions(&pubkey, std::fs::Permissions::from_mode(0o644)).unwrap();
-    }
-    let o = run_in(
+    cli::set_mode(&pubkey, 0o644);
+    let o = expect_in(
         &dir,
+        2,
         &[
             "certify",
             &format!("{ROOT}/scenarios/head-on-swap.toml"),
@@ -978,9 +915,8 @@ fn a_public_key_given_as_the_signing_key_gets_no_chmod_advice() {
             "c.json",
         ],
     );
-    assert_eq!(code(&o), 2, "{}", text(&o));
-    assert!(text(&o).contains("this is a public key"), "{}", text(&o));
-    assert!(!text(&o).contains("chmod"), "{}", text(&o));
+    says(&o, &["this is a public key"]);
+    never_says(&o, &["chmod"]);
 }
 
 #[test]

@@ -6,6 +6,10 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{code, s, set_mode};
+
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 fn bin() -> Command {
@@ -15,11 +19,7 @@ fn bin() -> Command {
 }
 
 fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("the binary runs")
-}
-
-fn code(o: &Output) -> i32 {
-    o.status.code().unwrap_or(-1)
+    cli::tubecert_in(Path::new(ROOT), args)
 }
 
 fn out(o: &Output) -> String {
@@ -31,18 +31,23 @@ fn err(o: &Output) -> String {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tubecert-gate-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    cli::tmpdir("gate", name)
 }
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+/// Asserts that standard error contains `what` (the message gives it).
+fn in_err(o: &Output, what: &str) {
+    assert!(err(o).contains(what), "{}", err(o));
+}
+
+/// Asserts that standard output contains `what` (the message gives it).
+fn in_out(o: &Output, what: &str) {
+    assert!(out(o).contains(what), "{}", out(o));
 }
 
 const SWAP: &str = "scenarios/head-on-swap.toml";
 const PUB: &str = "certificates/TEST-ONLY-signing-key.pub.pem";
+/// The golden certificate of the swap.
+const GOLDEN: &str = "certificates/head-on-swap.json";
 
 /// The test-only key as a user keeps it (mode 0600).
 fn key(dir: &Path) -> PathBuf {
@@ -54,15 +59,6 @@ fn key(dir: &Path) -> PathBuf {
     .unwrap();
     set_mode(&k, 0o600);
     k
-}
-
-fn set_mode(p: &Path, mode: u32) {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt as _;
-        std::fs::set_permissions(p, std::fs::Permissions::from_mode(mode)).unwrap();
-    }
-    let _ = (p, mode);
 }
 
 fn swap_plan(dir: &Path) -> PathBuf {
@@ -129,12 +125,9 @@ fn gate_fails_a_refuted_plan_with_junit_and_an_annotation_at_the_agent() {
         .position(|l| l.contains("name = \"west\""))
         .unwrap()
         + 1;
-    assert!(
-        out(&o).contains(&format!(
-            "::error file=scenarios/head-on-swap.toml,line={line},"
-        )),
-        "{}",
-        out(&o)
+    in_out(
+        &o,
+        &format!("::error file=scenarios/head-on-swap.toml,line={line},"),
     );
     assert!(
         !dir.join("certs").exists(),
@@ -186,26 +179,25 @@ fn gate_signs_verifies_and_attests_with_the_key_from_the_environment() {
     std::fs::write(&t, e.to_string()).unwrap();
     let v = run(&["verify", s(&t), "--pubkey", PUB]);
     assert_eq!(code(&v), 1, "{}", out(&v));
-    assert!(out(&v).contains("envelope-bad-signature"), "{}", out(&v));
+    in_out(&v, "envelope-bad-signature");
 }
 
 #[test]
 fn merging_an_incomplete_campaign_never_exits_0() {
     let dir = tmp("merge");
     let plan = swap_plan(&dir);
-    let o = run(&[
-        "falsify",
-        "--no-regressions",
-        SWAP,
-        s(&plan),
-        "--cases",
-        "8",
-        "--shard",
-        "1/2",
-        "--format",
-        "json",
-        "--quiet",
-    ]);
+    let falsify = |flags: &[&str]| {
+        let base = [
+            "falsify",
+            "--no-regressions",
+            SWAP,
+            s(&plan),
+            "--cases",
+            "8",
+        ];
+        run(&[&base[..], flags].concat())
+    };
+    let o = falsify(&["--shard", "1/2", "--format", "json", "--quiet"]);
     assert_eq!(
         code(&o),
         0,
@@ -214,19 +206,7 @@ fn merging_an_incomplete_campaign_never_exits_0() {
     let shard = dir.join("shard1.json");
     std::fs::write(&shard, o.stdout).unwrap();
     let junit = dir.join("junit.xml");
-    let o = run(&[
-        "falsify",
-        "--no-regressions",
-        SWAP,
-        s(&plan),
-        "--cases",
-        "8",
-        "--merge",
-        s(&shard),
-        "--quiet",
-        "--junit",
-        s(&junit),
-    ]);
+    let o = falsify(&["--merge", s(&shard), "--quiet", "--junit", s(&junit)]);
     assert_eq!(code(&o), 3, "{}", err(&o));
     assert!(err(&o).contains("incomplete"));
     assert!(std::fs::read_to_string(&junit)
@@ -285,22 +265,21 @@ fn extract_writes_hashed_bytes_and_embedded_counterexamples_replay() {
     for f in files {
         let o = run(&["falsify", s(&fs), s(&fp), "--replay", s(&f)]);
         assert_eq!(code(&o), 1, "{}: {}{}", f.display(), out(&o), err(&o));
-        assert!(out(&o).contains("reproduced"), "{}", out(&o));
+        in_out(&o, "reproduced");
     }
 }
 
 #[test]
 fn extract_reads_attestations_unverified_files_and_odd_shapes() {
     let dir = tmp("extract-shapes");
-    let golden = "certificates/head-on-swap.json";
     let c: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(Path::new(ROOT).join(golden)).unwrap())
+        serde_json::from_str(&std::fs::read_to_string(Path::new(ROOT).join(GOLDEN)).unwrap())
             .unwrap();
     let sha = |p: &Path| tubecert::cert::sha256_hex(&std::fs::read(p).unwrap());
     let (fs, fp) = (dir.join("s.json"), dir.join("p.json"));
     // Without --pubkey the recorded hashes are still checked, and the bytes
     // are the canonical text that was hashed.
-    let o = run(&["extract", golden, "--scenario", s(&fs), "--plan", s(&fp)]);
+    let o = run(&["extract", GOLDEN, "--scenario", s(&fs), "--plan", s(&fp)]);
     assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
     assert_eq!(sha(&fs), c["scenario"]["sha256"].as_str().unwrap());
     assert_eq!(sha(&fp), c["plan"]["sha256"].as_str().unwrap());
@@ -309,7 +288,7 @@ fn extract_reads_attestations_unverified_files_and_odd_shapes() {
     // A DSSE attestation in place of the certificate, with --pubkey.
     let env = dir.join("c.intoto.json");
     let k = key(&dir);
-    let o = run(&["attest", golden, "--key", s(&k), "-o", s(&env)]);
+    let o = run(&["attest", GOLDEN, "--key", s(&k), "-o", s(&env)]);
     assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
     let fs2 = dir.join("s2.json");
     let o = run(&["extract", s(&env), "--pubkey", PUB, "--scenario", s(&fs2)]);
@@ -326,34 +305,22 @@ fn extract_reads_attestations_unverified_files_and_odd_shapes() {
     let p = write("odd.json", &odd);
     let o = run(&["extract", s(&p), "--scenario", s(&dir.join("x.json"))]);
     assert_eq!(code(&o), 2, "{}", out(&o));
-    assert!(
-        err(&o).contains("no scenario.content and scenario.sha256"),
-        "{}",
-        err(&o)
-    );
+    in_err(&o, "no scenario.content and scenario.sha256");
     let mut edited = c.clone();
     edited["plan"]["content"]["horizon"] = serde_json::json!(1e3);
     let p = write("edited.json", &edited);
     let o = run(&["extract", s(&p), "--plan", s(&dir.join("x.json"))]);
     assert_eq!(code(&o), 1, "{}", out(&o));
-    assert!(out(&o).contains("plan.sha256 is"), "{}", out(&o));
+    in_out(&o, "plan.sha256 is");
     let mut bad_cx = c.clone();
     bad_cx["falsification"]["counterexamples"] = serde_json::json!([{ "agent": 1 }, {}, {}]);
     let p = write("bad-cx.json", &bad_cx);
     let o = run(&["extract", s(&p), "--counterexamples", s(&dir.join("cx"))]);
     assert_eq!(code(&o), 2, "{}", out(&o));
-    assert!(
-        err(&o).contains("falsification.counterexamples[0]"),
-        "{}",
-        err(&o)
-    );
-    let o = run(&["extract", golden, "--counterexamples", s(&dir.join("cx"))]);
+    in_err(&o, "falsification.counterexamples[0]");
+    let o = run(&["extract", GOLDEN, "--counterexamples", s(&dir.join("cx"))]);
     assert_eq!(code(&o), 0, "{}", err(&o));
-    assert!(
-        out(&o).contains("counterexamples: none in this certificate"),
-        "{}",
-        out(&o)
-    );
+    in_out(&o, "counterexamples: none in this certificate");
     // An array is not a certificate (serde reads a struct from one too).
     let array = serde_json::json!([c["scenario"], c["plan"], c["falsification"]]);
     let p = write("array.json", &array);
@@ -422,17 +389,11 @@ fn certify_does_not_sign_a_stalemate_silently() {
     assert_ne!(blocked_text, shipped, "the corridor edit applies");
     let blocked = dir.join("blocked.toml");
     std::fs::write(&blocked, blocked_text).unwrap();
-    let o = run(&[
-        "certify",
-        "--no-regressions",
-        s(&blocked),
-        "--key",
-        s(&k),
-        "--cases",
-        "4",
-        "-o",
-        s(&cert),
-    ]);
+    let certify = |flags: &[&str]| {
+        let base = ["certify", "--no-regressions", s(&blocked), "--key", s(&k)];
+        run(&[&base[..], &["--cases", "4", "-o", s(&cert)], flags].concat())
+    };
+    let o = certify(&[]);
     assert_eq!(code(&o), 1);
     assert!(
         err(&o).contains("stalemate") && err(&o).contains("STALEMATE"),
@@ -440,20 +401,9 @@ fn certify_does_not_sign_a_stalemate_silently() {
         err(&o)
     );
     assert!(!cert.exists(), "no certificate without --sign-stalemate");
-    let o = run(&[
-        "certify",
-        "--no-regressions",
-        s(&blocked),
-        "--key",
-        s(&k),
-        "--cases",
-        "4",
-        "-o",
-        s(&cert),
-        "--sign-stalemate",
-    ]);
+    let o = certify(&["--sign-stalemate"]);
     assert_eq!(code(&o), 1);
-    assert!(out(&o).contains("STALEMATE"), "{}", out(&o));
+    in_out(&o, "STALEMATE");
     assert!(cert.exists());
 }
 
@@ -461,14 +411,7 @@ fn certify_does_not_sign_a_stalemate_silently() {
 fn verify_accepts_cosigns_argument_order_and_details_its_junit() {
     let dir = tmp("verify");
     let junit = dir.join("junit.xml");
-    let o = run(&[
-        "verify",
-        "--pubkey",
-        PUB,
-        "certificates/head-on-swap.json",
-        "--junit",
-        s(&junit),
-    ]);
+    let o = run(&["verify", "--pubkey", PUB, GOLDEN, "--junit", s(&junit)]);
     assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
     let x = std::fs::read_to_string(&junit).unwrap();
     assert!(x.contains("name=\"certificate/verify\""), "{x}");
@@ -505,7 +448,7 @@ fn no_rust_debug_text_and_counted_nouns() {
     let plan = dir.join("p.json");
     assert_eq!(code(&run(&["plan", s(&sc), "-o", s(&plan), "--quiet"])), 0);
     let o = run(&["check", s(&sc), s(&plan)]);
-    assert!(out(&o).contains("(fails)"), "{}", out(&o));
+    in_out(&o, "(fails)");
     assert!(!out(&o).contains("(Fails)"));
     let junit = dir.join("f.xml");
     run(&[
@@ -528,12 +471,7 @@ fn no_rust_debug_text_and_counted_nouns() {
 
 #[test]
 fn io_errors_are_said_once() {
-    let o = run(&[
-        "verify",
-        "certificates/head-on-swap.json",
-        "--pubkey",
-        "/nonexistent/key.pub",
-    ]);
+    let o = run(&["verify", GOLDEN, "--pubkey", "/nonexistent/key.pub"]);
     assert_eq!(code(&o), 2);
     assert_eq!(
         err(&o).matches("No such file or directory").count(),
@@ -546,14 +484,9 @@ fn io_errors_are_said_once() {
 #[test]
 fn report_refuses_an_extension_it_cannot_render() {
     let dir = tmp("report");
-    let o = run(&[
-        "report",
-        "certificates/head-on-swap.json",
-        "-o",
-        s(&dir.join("x.txt")),
-    ]);
+    let o = run(&["report", GOLDEN, "-o", s(&dir.join("x.txt"))]);
     assert_eq!(code(&o), 2);
-    assert!(err(&o).contains("--format"), "{}", err(&o));
+    in_err(&o, "--format");
     assert!(!dir.join("x.txt").exists());
 }
 
@@ -566,9 +499,15 @@ fn plan_checks_its_output_before_working() {
         "/nonexistent-dir/p.json",
     ]);
     assert_eq!(code(&o), 2);
-    assert!(err(&o).contains("cannot write"), "{}", err(&o));
+    in_err(&o, "cannot write");
     // Refused before synthesis: no per-agent synthesis line was printed.
     assert!(out(&o).is_empty(), "{}", out(&o));
+}
+
+/// `certify` of the swap with `plan`, 2 cases, to `cert`, then `flags`.
+fn certify_swap<'a>(plan: &'a str, cert: &'a str, flags: &[&'a str]) -> Vec<&'a str> {
+    let base = ["certify", "--no-regressions", SWAP, "--plan", plan];
+    [&base[..], &["--cases", "2", "-o", cert], flags].concat()
 }
 
 #[test]
@@ -577,21 +516,10 @@ fn keys_from_stdin_and_loose_modes() {
     let k = key(&dir);
     let plan = swap_plan(&dir);
     let cert = dir.join("c.json");
+    let (plan, cert) = (s(&plan), s(&cert));
+    let certify = |flags: &[&str]| run(&certify_swap(plan, cert, flags));
     let mut child = bin()
-        .args([
-            "certify",
-            "--no-regressions",
-            SWAP,
-            "--plan",
-            s(&plan),
-            "--key",
-            "-",
-            "--cases",
-            "2",
-            "-o",
-            s(&cert),
-            "--quiet",
-        ])
+        .args(certify_swap(plan, cert, &["--key", "-", "--quiet"]))
         .stdin(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -607,56 +535,19 @@ fn keys_from_stdin_and_loose_modes() {
     #[cfg(unix)]
     {
         set_mode(&k, 0o644);
-        let o = run(&[
-            "certify",
-            "--no-regressions",
-            SWAP,
-            "--plan",
-            s(&plan),
-            "--key",
-            s(&k),
-            "--cases",
-            "2",
-            "-o",
-            s(&cert),
-            "--quiet",
-        ]);
+        let o = certify(&["--key", s(&k), "--quiet"]);
         assert_eq!(code(&o), 0);
         assert!(
             err(&o).contains("warning") && err(&o).contains("0644"),
             "{}",
             err(&o)
         );
-        let o = run(&[
-            "certify",
-            "--no-regressions",
-            SWAP,
-            "--plan",
-            s(&plan),
-            "--key",
-            s(&k),
-            "--cases",
-            "2",
-            "-o",
-            s(&cert),
-            "--quiet",
-            "--strict",
-        ]);
+        let o = certify(&["--key", s(&k), "--quiet", "--strict"]);
         assert_eq!(code(&o), 2, "{}", err(&o));
     }
-    let o = run(&[
-        "certify",
-        "--no-regressions",
-        SWAP,
-        "--plan",
-        s(&plan),
-        "--cases",
-        "2",
-        "-o",
-        s(&cert),
-    ]);
+    let o = certify(&[]);
     assert_eq!(code(&o), 2);
-    assert!(err(&o).contains("TUBECERT_KEY"), "{}", err(&o));
+    in_err(&o, "TUBECERT_KEY");
 }
 
 #[test]
@@ -674,8 +565,7 @@ fn the_spki_key_id_is_the_fingerprint_of_the_der_public_key() {
         tubecert::cert::keys::spki_key_id(&k),
         format!("SHA256:{}", tubecert::cert::sha256_hex(&der))
     );
-    let c =
-        std::fs::read_to_string(Path::new(ROOT).join("certificates/head-on-swap.json")).unwrap();
+    let c = std::fs::read_to_string(Path::new(ROOT).join(GOLDEN)).unwrap();
     assert!(c.contains(&tubecert::cert::keys::spki_key_id(&k)));
 }
 
