@@ -117,44 +117,61 @@ fn rehash(cert: &mut Value, part: &str) -> Result<(), TamperError> {
     Ok(())
 }
 
+/// A copy of `cert` whose value at `pointer` (`what`, for the error) is
+/// replaced by `f` of it.
+fn edited(
+    cert: &Value,
+    pointer: &str,
+    what: &'static str,
+    f: impl FnOnce(&Value) -> Result<Value, TamperError>,
+) -> Result<Value, TamperError> {
+    let mut c = cert.clone();
+    let x = get_mut(&mut c, pointer, what)?;
+    *x = f(x)?;
+    Ok(c)
+}
+
+/// The number of `x` (`what`, for the error).
+fn number(x: &Value, what: &'static str) -> Result<f64, TamperError> {
+    x.as_f64().ok_or(TamperError::Missing(what))
+}
+
+/// A variant whose text is `value` as a certificate file.
+fn variant(name: &'static str, description: &str, value: &Value, expect: Expect) -> Variant {
+    Variant {
+        name,
+        description: description.to_string(),
+        text: to_file_text(value),
+        expect,
+    }
+}
+
 /// The tampered variants of `text` (a certificate that verifies), in a fixed
 /// order. See the module documentation.
 pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
     let cert =
         tubecert::json::parse_strict(text).map_err(|e| TamperError::NotJson(e.to_string()))?;
     let mut out = Vec::new();
-    let mut push = |name, description: &str, value: &Value, expect| {
-        out.push(Variant {
-            name,
-            description: description.to_string(),
-            text: to_file_text(value),
-            expect,
-        })
-    };
     const COEFF: &str = "/plan/content/tubes/0/segments/0/lower/0/0";
 
     // A tube coefficient moved outwards by 0.25, the plan hash left alone.
-    let mut c = cert.clone();
-    let x = get_mut(&mut c, COEFF, "tube coefficient")?;
-    *x = Value::from(
-        x.as_f64()
-            .ok_or(TamperError::Missing("numeric tube coefficient"))?
-            - 0.25,
-    );
-    push(
+    let mut c = edited(&cert, COEFF, "tube coefficient", |x| {
+        Ok(Value::from(number(x, "numeric tube coefficient")? - 0.25))
+    })?;
+    out.push(variant(
         "tube-coefficient-edited",
         "plan: tubes[0].segments[0].lower[0][0] decreased by 0.25, plan.sha256 kept",
         &c,
         Expect::Rejected("plan-hash-mismatch"),
-    );
+    ));
     // The same with the plan hash recomputed: only the signature catches it.
     rehash(&mut c, "plan")?;
-    push(
+    out.push(variant(
         "tube-coefficient-edited-rehashed",
         "plan: tubes[0].segments[0].lower[0][0] decreased by 0.25, plan.sha256 recomputed",
         &c,
         Expect::Rejected("bad-signature"),
-    );
+    ));
 
     // Another scenario (renamed, redescribed) with its own correct hash.
     let mut c = cert.clone();
@@ -166,14 +183,14 @@ pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
         "scenario description",
     )? = Value::String("a different scenario swapped in".into());
     rehash(&mut c, "scenario")?;
-    push(
+    out.push(variant(
         "scenario-swapped",
         "scenario.content replaced by another scenario, scenario.sha256 recomputed",
         &c,
         // The plan is matched to the scenario only after the signature
         // holds (issue 12: no content-proportional work before it).
         Expect::Rejected("bad-signature"),
-    );
+    ));
 
     // One obligation removed.
     let mut c = cert.clone();
@@ -184,12 +201,12 @@ pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
         return Err(TamperError::Missing("obligation"));
     }
     obligations.remove(0);
-    push(
+    out.push(variant(
         "obligation-removed",
         "obligations[0] deleted",
         &c,
         Expect::Rejected("bad-signature"),
-    );
+    ));
 
     // v3: an agent dropped from a bulk record, the signature kept.
     let mut c = cert.clone();
@@ -198,101 +215,102 @@ pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
         .and_then(|obs| obs.iter_mut().find(|o| o["kind"] == "bulk"));
     if let Some(agents) = bulk.and_then(|o| o["agents"].as_array_mut()) {
         agents.pop();
-        push(
+        out.push(variant(
             "bulk-agent-removed",
             "the last agent dropped from the first bulk record (its obligation held by nothing)",
             &c,
             Expect::Rejected("bad-signature"),
-        );
+        ));
     }
 
     // v3: the bound campaign's plan hash replaced, the signature kept.
     let mut c = cert.clone();
     if let Some(h) = c.pointer_mut("/falsification/campaign/plan_sha256") {
         *h = Value::String("0".repeat(64));
-        push(
+        out.push(variant(
             "campaign-plan-hash-edited",
             "falsification.campaign.plan_sha256 replaced (a campaign of another plan)",
             &c,
             Expect::Rejected("bad-signature"),
-        );
+        ));
     }
 
     // The verdict flipped.
-    let mut c = cert.clone();
-    let v = get_mut(&mut c, "/verdict", "verdict")?;
-    *v = Value::String(
-        if v == "certified" {
+    let c = edited(&cert, "/verdict", "verdict", |v| {
+        let flipped = if v == "certified" {
             "refuted"
         } else {
             "certified"
-        }
-        .into(),
-    );
-    push(
+        };
+        Ok(Value::String(flipped.into()))
+    })?;
+    out.push(variant(
         "verdict-flipped",
         "verdict flipped (certified <-> refuted), the signature kept",
         &c,
         Expect::Rejected("bad-signature"),
-    );
+    ));
 
     // Re-signed by a key that is not given to verify.
     let other = other_key();
     let c = sign_value(&body_of(&cert), &other)?;
-    push(
+    out.push(variant(
         "other-key",
         "body re-signed by a throw-away key that is not given to verify",
         &c,
         Expect::Rejected("unknown-key"),
-    );
+    ));
 
     // The genuine signature, but key_id naming another key.
-    let mut c = cert.clone();
-    *get_mut(&mut c, "/signature/key_id", "signature.key_id")? =
-        Value::String(key_id(&other.verifying_key()));
-    push(
+    let c = edited(&cert, "/signature/key_id", "signature.key_id", |_| {
+        Ok(Value::String(key_id(&other.verifying_key())))
+    })?;
+    out.push(variant(
         "key-id-edited",
         "signature.key_id replaced by the id of another key, signature kept",
         &c,
         Expect::Rejected("key-id-mismatch"),
-    );
+    ));
 
     // The signature truncated by its last 4 base64 characters (64 -> 63 bytes).
-    let mut c = cert.clone();
-    let s = get_mut(&mut c, "/signature/value", "signature.value")?;
-    let t = s
-        .as_str()
-        .ok_or(TamperError::Missing("signature.value string"))?;
-    *s = Value::String(t[..t.len().saturating_sub(4)].to_string());
-    push(
+    let c = edited(&cert, "/signature/value", "signature.value", |s| {
+        let t = s
+            .as_str()
+            .ok_or(TamperError::Missing("signature.value string"))?;
+        Ok(Value::String(t[..t.len().saturating_sub(4)].to_string()))
+    })?;
+    out.push(variant(
         "signature-truncated",
         "signature.value cut short by 4 base64 characters",
         &c,
         Expect::Rejected("malformed-signature"),
-    );
+    ));
 
     // Another algorithm named.
-    let mut c = cert.clone();
-    *get_mut(&mut c, "/signature/alg", "signature.alg")? = Value::String("rsa-pss".into());
-    push(
+    let c = edited(&cert, "/signature/alg", "signature.alg", |_| {
+        Ok(Value::String("rsa-pss".into()))
+    })?;
+    out.push(variant(
         "signature-alg-changed",
         "signature.alg changed to rsa-pss",
         &c,
         Expect::Rejected("unsupported-algorithm"),
-    );
+    ));
 
     // An unknown field.
-    let mut c = cert.clone();
-    get_mut(&mut c, "/tool", "tool")?
-        .as_object_mut()
-        .ok_or(TamperError::Missing("tool object"))?
-        .insert("comment".into(), Value::String("an extra field".into()));
-    push(
+    let c = edited(&cert, "/tool", "tool", |t| {
+        let mut t = t.clone();
+        t.as_object_mut()
+            .ok_or(TamperError::Missing("tool object"))?
+            .insert("comment".into(), Value::String("an extra field".into()));
+        Ok(t)
+    })?;
+    out.push(variant(
         "unknown-field",
         "tool.comment added",
         &c,
         Expect::Rejected("unknown-field"),
-    );
+    ));
 
     // A duplicated key: a second top-level "verdict" before the genuine one.
     let recorded = cert
@@ -317,38 +335,31 @@ pub fn variants(text: &str) -> Result<Vec<Variant>, TamperError> {
         text: dup,
         expect: Expect::Rejected("duplicate-key"),
     });
-    let mut push = |name, description: &str, value: &Value, expect| {
-        out.push(Variant {
-            name,
-            description: description.to_string(),
-            text: to_file_text(value),
-            expect,
-        })
-    };
 
     // A number rewritten to the nearest other double (one ulp up).
-    let mut c = cert.clone();
-    let x = get_mut(&mut c, "/scenario/content/arena/hi/0", "scenario arena")?;
-    let f = x
-        .as_f64()
-        .ok_or(TamperError::Missing("numeric arena bound"))?;
-    *x = Value::from(f.next_up());
-    push(
+    let c = edited(
+        &cert,
+        "/scenario/content/arena/hi/0",
+        "scenario arena",
+        |x| Ok(Value::from(number(x, "numeric arena bound")?.next_up())),
+    )?;
+    out.push(variant(
         "number-nearest-float",
         "scenario.content.arena.hi[0] rewritten to the next double up",
         &c,
         Expect::Rejected("scenario-hash-mismatch"),
-    );
+    ));
 
     // The format version changed.
-    let mut c = cert.clone();
-    *get_mut(&mut c, "/format", "format")? = Value::String("tubecert-certificate/v99".into());
-    push(
+    let c = edited(&cert, "/format", "format", |_| {
+        Ok(Value::String("tubecert-certificate/v99".into()))
+    })?;
+    out.push(variant(
         "format-changed",
         "format changed to tubecert-certificate/v99",
         &c,
         Expect::Rejected("bad-format"),
-    );
+    ));
 
     // Same content, other layouts: these must verify.
     let mut indented = Vec::new();
@@ -407,6 +418,12 @@ fn write_reversed(out: &mut String, v: &Value) {
     }
 }
 
+/// The error of reading or writing `path`.
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> TamperError {
+    let path = path.display().to_string();
+    move |source| TamperError::Io { path, source }
+}
+
 /// Name of the expectations file [`write_variants`] writes next to the
 /// variants (not `.json`, so that `verify DIR/*.json` does not pick it up).
 pub const EXPECTED_FILE: &str = "expected.tsv";
@@ -415,18 +432,14 @@ pub const EXPECTED_FILE: &str = "expected.tsv";
 /// `dir/expected.tsv`: one line per variant, `FILE<TAB>EXPECT<TAB>DESCRIPTION`,
 /// `EXPECT` being `verifies` or a rejection code.
 pub fn write_variants(dir: &Path, variants: &[Variant]) -> Result<(), TamperError> {
-    let io = |path: &Path| {
-        let path = path.display().to_string();
-        move |source| TamperError::Io { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     let mut expected = String::from(
         "# file\texpect (verifies or the tubecert verify rejection code)\tdescription\n",
     );
     for v in variants {
         let file = format!("{}.json", v.name);
         let path = dir.join(&file);
-        std::fs::write(&path, &v.text).map_err(io(&path))?;
+        std::fs::write(&path, &v.text).map_err(io_error(&path))?;
         expected.push_str(&format!(
             "{file}\t{}\t{}\n",
             v.expect.as_str(),
@@ -434,7 +447,7 @@ pub fn write_variants(dir: &Path, variants: &[Variant]) -> Result<(), TamperErro
         ));
     }
     let path = dir.join(EXPECTED_FILE);
-    std::fs::write(&path, expected).map_err(io(&path))?;
+    std::fs::write(&path, expected).map_err(io_error(&path))?;
     Ok(())
 }
 
@@ -464,12 +477,8 @@ pub fn check_dir(
     keys: &[ed25519_dalek::VerifyingKey],
     checker: &dyn tubecert::cert::verify::WitnessChecker,
 ) -> Result<Vec<Checked>, TamperError> {
-    let io = |path: &Path| {
-        let path = path.display().to_string();
-        move |source| TamperError::Io { path, source }
-    };
     let list = dir.join(EXPECTED_FILE);
-    let text = std::fs::read_to_string(&list).map_err(io(&list))?;
+    let text = std::fs::read_to_string(&list).map_err(io_error(&list))?;
     let mut out = Vec::new();
     for line in text
         .lines()
@@ -482,7 +491,7 @@ pub fn check_dir(
             ));
         };
         let path = dir.join(file);
-        let cert = std::fs::read_to_string(&path).map_err(io(&path))?;
+        let cert = std::fs::read_to_string(&path).map_err(io_error(&path))?;
         let got = match tubecert::cert::verify::verify_text(&cert, keys, checker) {
             Ok(_) => "verifies".to_string(),
             Err(r) => r.code().to_string(),
