@@ -2,8 +2,11 @@
 //! exit codes, reports, and an independent check of the signature with
 //! `openssl pkeyutl` on the dumped canonical body.
 
+#[path = "support/cli.rs"]
+mod cli;
 #[path = "cert_common/mod.rs"]
 mod common;
+use cli::{s, tubecert};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -11,22 +14,8 @@ use std::process::{Command, Output};
 use serde_json::Value;
 use tubecert::cert::model::ObligationVerdict;
 
-fn tubecert(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tubecert"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tubecert-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    cli::tmpdir("cli", name)
 }
 
 fn stdout(o: &Output) -> String {
@@ -45,6 +34,17 @@ fn write_pub(dir: &Path, n: u8) -> PathBuf {
     )
     .unwrap();
     p
+}
+
+/// Asserts that `key` is readable by its owner only (0600; nothing off Unix).
+fn assert_secret_mode(key: &Path) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(key).unwrap().permissions().mode();
+        assert_eq!(mode & 0o777, 0o600, "mode {mode:o}");
+    }
+    let _ = key;
 }
 
 #[test]
@@ -69,15 +69,7 @@ fn keygen_writes_a_0600_secret_key_and_never_prints_it() {
         "{}",
         stdout(&o)
     );
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let mode = std::fs::metadata(out.join("tubecert.key"))
-            .unwrap()
-            .permissions()
-            .mode();
-        assert_eq!(mode & 0o777, 0o600, "mode {mode:o}");
-    }
+    assert_secret_mode(&out.join("tubecert.key"));
     // A second run refuses to overwrite, and leaves the key alone.
     let o = tubecert(&["keygen", "--out", s(&out)]);
     assert_eq!(o.status.code(), Some(2));
@@ -93,15 +85,7 @@ fn keygen_writes_a_0600_secret_key_and_never_prints_it() {
         std::fs::read_to_string(out.join("tubecert.key")).unwrap(),
         secret
     );
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let mode = std::fs::metadata(out.join("tubecert.key"))
-            .unwrap()
-            .permissions()
-            .mode();
-        assert_eq!(mode & 0o777, 0o600, "mode {mode:o}");
-    }
+    assert_secret_mode(&out.join("tubecert.key"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -8,6 +8,10 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{certify_args, s, text as out};
+
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 fn tubecert(args: &[&str]) -> Output {
@@ -19,22 +23,7 @@ fn tubecert(args: &[&str]) -> Output {
 }
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tubecert-harden-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn out(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
+    cli::tmpdir("harden", name)
 }
 
 fn root(p: &str) -> String {
@@ -88,18 +77,8 @@ fn check_and_certify_do_not_say_certified_when_side_conditions_fail() {
     let key = dir.join("test.key");
     std::fs::copy(root("certificates/TEST-ONLY-signing-key.pem"), &key).unwrap();
     let cert = dir.join("cert.json");
-    let o = tubecert(&[
-        "certify",
-        s(&scenario),
-        "--plan",
-        s(&plan),
-        "--key",
-        s(&key),
-        "-o",
-        s(&cert),
-        "--cases",
-        "0",
-    ]);
+    let (sc, p, k, c) = (s(&scenario), s(&plan), s(&key), s(&cert));
+    let o = tubecert(&certify_args(sc, p, k, c, &["--cases", "0"]));
     let text = out(&o);
     assert_eq!(o.status.code(), Some(1), "{text}");
     assert!(text.contains("conditions-fail"), "{text}");
@@ -120,7 +99,9 @@ fn check_and_certify_do_not_say_certified_when_side_conditions_fail() {
 fn verify_binds_the_scenario_and_prints_the_hashes() {
     let cert = root("certificates/head-on-swap.json");
     let pubkey = root("certificates/TEST-ONLY-signing-key.pub.pem");
-    let o = tubecert(&["verify", &cert, "--pubkey", &pubkey]);
+    let verify =
+        |flags: &[&str]| tubecert(&[&["verify", &cert, "--pubkey", &pubkey][..], flags].concat());
+    let o = verify(&[]);
     let text = out(&o);
     assert_eq!(o.status.code(), Some(0), "{text}");
     // No policy: the facts, hashes included.
@@ -129,43 +110,18 @@ fn verify_binds_the_scenario_and_prints_the_hashes() {
     assert!(text.contains("no policy given"), "{text}");
     assert!(text.contains("evidence, not proof"), "{text}");
     // The intended scenario binds.
-    let o = tubecert(&[
-        "verify",
-        &cert,
-        "--pubkey",
-        &pubkey,
-        "--scenario",
-        &root("scenarios/head-on-swap.toml"),
-    ]);
+    let o = verify(&["--scenario", &root("scenarios/head-on-swap.toml")]);
     assert_eq!(o.status.code(), Some(0), "{}", out(&o));
     assert!(!out(&o).contains("no policy given"));
     // Another scenario does not.
-    let o = tubecert(&[
-        "verify",
-        &cert,
-        "--pubkey",
-        &pubkey,
-        "--scenario",
-        &root("scenarios/paper-robots-2d.toml"),
-    ]);
+    let o = verify(&["--scenario", &root("scenarios/paper-robots-2d.toml")]);
     let text = out(&o);
     assert_eq!(o.status.code(), Some(1), "{text}");
     assert!(text.contains("REJECTED [policy-violation]"), "{text}");
-    let o = tubecert(&[
-        "verify",
-        &cert,
-        "--pubkey",
-        &pubkey,
-        "--scenario-sha256",
-        &"a".repeat(64),
-    ]);
+    let o = verify(&["--scenario-sha256", &"a".repeat(64)]);
     assert_eq!(o.status.code(), Some(1));
     // Campaign size, adversary, settings, signer, and a policy file.
-    let o = tubecert(&[
-        "verify",
-        &cert,
-        "--pubkey",
-        &pubkey,
+    let o = verify(&[
         "--min-cases-per-agent",
         "100",
         "--require-adversary",
@@ -173,24 +129,17 @@ fn verify_binds_the_scenario_and_prints_the_hashes() {
         "--require-default-settings",
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", out(&o));
-    let o = tubecert(&[
-        "verify",
-        &cert,
-        "--pubkey",
-        &pubkey,
-        "--min-cases-per-agent",
-        "101",
-    ]);
+    let o = verify(&["--min-cases-per-agent", "101"]);
     assert_eq!(o.status.code(), Some(1), "{}", out(&o));
     let dir = tmpdir("policy");
     let policy = dir.join("policy.toml");
     std::fs::write(&policy, "min_cases_per_agent = 100\nadversaries = [\"all\"]\nsettings_at_least_default = true\nsigner_key_id = \"sha256:0000000000000000000000000000000000000000000000000000000000000000\"\n").unwrap();
-    let o = tubecert(&["verify", &cert, "--pubkey", &pubkey, "--policy", s(&policy)]);
+    let o = verify(&["--policy", s(&policy)]);
     let text = out(&o);
     assert_eq!(o.status.code(), Some(1), "{text}");
     assert!(text.contains("signed by sha256:"), "{text}");
     std::fs::write(&policy, "min_cases = 1\n").unwrap();
-    let o = tubecert(&["verify", &cert, "--pubkey", &pubkey, "--policy", s(&policy)]);
+    let o = verify(&["--policy", s(&policy)]);
     assert_eq!(
         o.status.code(),
         Some(2),

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 #[path = "support/cli.rs"]
 mod cli;
-use cli::{s, tubecert};
+use cli::{certify_args, s, tubecert};
 
 fn tmpdir(name: &str) -> PathBuf {
     cli::tmpdir("outputs", name)
@@ -44,32 +44,14 @@ fn fixture(name: &str) -> Fixture {
     let key = keys.join("tubecert.key");
     let pubkey = keys.join("tubecert.pub");
     let cert = dir.join("c.json");
-    let o = tubecert(&[
-        "certify",
-        s(&scenario),
-        "--plan",
-        s(&plan),
-        "--key",
-        s(&key),
-        "-o",
-        s(&cert),
-        "--cases",
-        "2",
-        "--attest",
-    ]);
+    let (sc, p, k, c) = (s(&scenario), s(&plan), s(&key), s(&cert));
+    let o = tubecert(&certify_args(sc, p, k, c, &["--cases", "2", "--attest"]));
     assert_eq!(o.status.code(), Some(0), "{o:?}");
     let envelope = dir.join("c.intoto.json");
     assert!(envelope.is_file());
     let report = dir.join("shard.json");
     let o = tubecert(&[
-        "falsify",
-        s(&scenario),
-        s(&plan),
-        "--cases",
-        "2",
-        "--format",
-        "json",
-        "--quiet",
+        "falsify", sc, p, "--cases", "2", "--format", "json", "--quiet",
     ]);
     assert_eq!(o.status.code(), Some(0), "{o:?}");
     std::fs::write(&report, &o.stdout).unwrap();
@@ -105,9 +87,10 @@ impl Fixture {
 
 /// Runs `args` and asserts a refusal: exit 2, a message naming `words`,
 /// every input unchanged.
-fn refused(f: &Fixture, args: &[&str], words: &str) {
+fn refused<S: AsRef<str>>(f: &Fixture, args: &[S], words: &str) {
+    let args: Vec<&str> = args.iter().map(AsRef::as_ref).collect();
     let before = f.snapshot();
-    let o = tubecert(args);
+    let o = tubecert(&args);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
     assert!(err.contains("refusing to write"), "{args:?}: {err}");
@@ -126,41 +109,27 @@ fn refused(f: &Fixture, args: &[&str], words: &str) {
 fn certify_never_writes_over_its_key_scenario_or_plan() {
     let f = fixture("certify");
     let (sc, p, k) = (s(&f.scenario), s(&f.plan), s(&f.key));
-    let certify = |out: &str, extra: &[&str]| {
-        let mut a = vec!["certify", sc, "--plan", p, "--key", k, "--cases", "2"];
-        a.extend_from_slice(&["-o", out]);
-        a.extend_from_slice(extra);
-        a.into_iter().map(String::from).collect::<Vec<_>>()
+    let certify = |out: &str, extra: &[&str]| -> Vec<String> {
+        let cases = [&["--cases", "2"][..], extra].concat();
+        let args = certify_args(sc, p, k, out, &cases);
+        args.into_iter().map(String::from).collect()
     };
     for (out, words) in [
         (k, "the secret key (--key)"),
         (sc, "the scenario"),
         (p, "the plan (--plan)"),
     ] {
-        let a = certify(out, &[]);
-        let a: Vec<&str> = a.iter().map(String::as_str).collect();
-        refused(&f, &a, words);
+        refused(&f, &certify(out, &[]), words);
     }
     // The same key by another spelling, and the JUnit file aimed at the key.
     let other = format!("{}/k/../k/tubecert.key", f.dir.display());
-    let a = certify(&other, &[]);
-    refused(
-        &f,
-        &a.iter().map(String::as_str).collect::<Vec<_>>(),
-        "secret key",
-    );
+    refused(&f, &certify(&other, &[]), "secret key");
     let fresh = f.dir.join("fresh.json");
-    let a = certify(s(&fresh), &["--junit", k]);
-    refused(
-        &f,
-        &a.iter().map(String::as_str).collect::<Vec<_>>(),
-        "secret key",
-    );
+    refused(&f, &certify(s(&fresh), &["--junit", k]), "secret key");
     // Two outputs of one file, neither existing yet.
-    let a = certify(s(&fresh), &["--junit", s(&fresh)]);
     refused(
         &f,
-        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+        &certify(s(&fresh), &["--junit", s(&fresh)]),
         "same file",
     );
     assert!(!fresh.exists());
@@ -175,12 +144,7 @@ fn certify_never_writes_over_its_key_scenario_or_plan() {
     // Another secret key that is not an input is never replaced either.
     let spare = f.dir.join("spare.key");
     std::fs::copy(&f.key, &spare).unwrap();
-    let a = certify(s(&spare), &[]);
-    refused(
-        &f,
-        &a.iter().map(String::as_str).collect::<Vec<_>>(),
-        "holds a secret key",
-    );
+    refused(&f, &certify(s(&spare), &[]), "holds a secret key");
     assert_eq!(
         std::fs::read(&spare).unwrap(),
         std::fs::read(&f.key).unwrap()
@@ -190,24 +154,10 @@ fn certify_never_writes_over_its_key_scenario_or_plan() {
 #[test]
 fn plan_import_and_gen_never_write_over_their_inputs() {
     let f = fixture("plan");
-    refused(
-        &f,
-        &["plan", s(&f.scenario), "-o", s(&f.scenario)],
-        "the scenario",
-    );
+    let (sc, p) = (s(&f.scenario), s(&f.plan));
+    refused(&f, &["plan", sc, "-o", sc], "the scenario");
     // Repair: the plan it starts from is an input too.
-    refused(
-        &f,
-        &[
-            "plan",
-            s(&f.scenario),
-            "--from",
-            s(&f.plan),
-            "-o",
-            s(&f.plan),
-        ],
-        "the plan (--from)",
-    );
+    refused(&f, &["plan", sc, "--from", p, "-o", p], "the plan (--from)");
     refused(&f, &["gen", "-o", s(&f.key)], "holds a secret key");
     let tubes = f.dir.join("tubes.json");
     let root = env!("CARGO_MANIFEST_DIR");
@@ -341,36 +291,20 @@ fn gate_refuses_outputs_on_inputs_and_colliding_certificates() {
     let f = fixture("gate");
     let (sc, k) = (s(&f.scenario), s(&f.key));
     let out = f.dir.join("certs");
+    // gate SCENARIOS --key KEY --cases 2, then `flags`.
+    let gate = |scenarios: &[&str], flags: &[&str]| -> Vec<String> {
+        let args = [&["gate"], scenarios, &["--key", k, "--cases", "2"], flags].concat();
+        args.into_iter().map(String::from).collect()
+    };
+    let to = ["--out-dir", s(&out)];
     refused(
         &f,
-        &[
-            "gate",
-            sc,
-            "--key",
-            k,
-            "--cases",
-            "2",
-            "--junit",
-            sc,
-            "--out-dir",
-            s(&out),
-        ],
+        &gate(&[sc], &[&["--junit", sc][..], &to].concat()),
         "a scenario",
     );
     refused(
         &f,
-        &[
-            "gate",
-            sc,
-            "--key",
-            k,
-            "--cases",
-            "2",
-            "--junit",
-            k,
-            "--out-dir",
-            s(&out),
-        ],
+        &gate(&[sc], &[&["--junit", k][..], &to].concat()),
         "the secret key",
     );
     // Two scenarios of one stem would write one certificate name.
@@ -378,61 +312,21 @@ fn gate_refuses_outputs_on_inputs_and_colliding_certificates() {
     std::fs::create_dir_all(&other).unwrap();
     let twin = other.join("s.toml");
     std::fs::copy(&f.scenario, &twin).unwrap();
-    refused(
-        &f,
-        &[
-            "gate",
-            sc,
-            s(&twin),
-            "--key",
-            k,
-            "--cases",
-            "2",
-            "--out-dir",
-            s(&out),
-        ],
-        "same file",
-    );
+    refused(&f, &gate(&[sc, s(&twin)], &to), "same file");
     // A committed plan found in --plan-dir is an input too.
     let pd = f.dir.join("plans");
     std::fs::create_dir_all(&pd).unwrap();
     let committed = pd.join("s.plan.json");
     std::fs::copy(&f.plan, &committed).unwrap();
     let before = std::fs::read(&committed).unwrap();
-    refused(
-        &f,
-        &[
-            "gate",
-            sc,
-            "--plan-dir",
-            s(&pd),
-            "--key",
-            k,
-            "--cases",
-            "2",
-            "--junit",
-            s(&committed),
-            "--out-dir",
-            s(&out),
-        ],
-        "a plan (--plan-dir)",
-    );
+    let flags = [&["--plan-dir", s(&pd), "--junit", s(&committed)][..], &to].concat();
+    refused(&f, &gate(&[sc], &flags), "a plan (--plan-dir)");
     assert_eq!(std::fs::read(&committed).unwrap(), before);
     // The certificate's name aimed at the committed plan by --out-dir.
     let named = pd.join("s.cert.json");
     std::fs::copy(&f.plan, &named).unwrap();
-    let o = tubecert(&[
-        "gate",
-        sc,
-        "--plan-dir",
-        s(&pd),
-        "--key",
-        k,
-        "--cases",
-        "2",
-        "--out-dir",
-        s(&pd),
-    ]);
+    let a = gate(&[sc], &["--plan-dir", s(&pd), "--out-dir", s(&pd)]);
+    let o = tubecert(&a.iter().map(String::as_str).collect::<Vec<_>>());
     assert_eq!(o.status.code(), Some(0), "{o:?}");
     assert_eq!(
         std::fs::read(&committed).unwrap(),
@@ -468,20 +362,8 @@ fn an_output_symlink_is_replaced_and_its_target_never_written() {
     // A link to the secret key, given as the key itself, is the key.
     let klink = f.dir.join("key-link.pem");
     std::os::unix::fs::symlink(&f.key, &klink).unwrap();
-    refused(
-        &f,
-        &[
-            "certify",
-            s(&f.scenario),
-            "--plan",
-            s(&f.plan),
-            "--key",
-            s(&klink),
-            "-o",
-            s(&klink),
-        ],
-        "the secret key",
-    );
+    let (sc, p, k) = (s(&f.scenario), s(&f.plan), s(&klink));
+    refused(&f, &certify_args(sc, p, k, k, &[]), "the secret key");
     assert!(std::fs::symlink_metadata(&klink)
         .unwrap()
         .file_type()

@@ -1,6 +1,8 @@
 //! Running the `tubecert` binary from a test: the command (without
-//! `TUBECERT_KEY` from the environment), a fresh scratch directory, paths as
-//! arguments, and the output as text.
+//! `TUBECERT_KEY` from the environment, in this or a given directory), a
+//! fresh scratch directory, paths as arguments, the output as text, the
+//! exit code and contents asserted with the output in the message, key file
+//! modes, and `certify`'s usual arguments.
 
 #![allow(dead_code)]
 
@@ -9,8 +11,12 @@ use std::process::{Command, Output};
 
 /// Runs `tubecert ARGS` (the test's own build of the binary).
 pub fn tubecert(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tubecert"))
-        .args(args)
+    run(Command::new(env!("CARGO_BIN_EXE_tubecert")).args(args))
+}
+
+/// Runs `command` without `TUBECERT_KEY` from the environment.
+fn run(command: &mut Command) -> Output {
+    command
         .env_remove("TUBECERT_KEY")
         .output()
         .expect("the binary runs")
@@ -42,7 +48,11 @@ pub fn text(o: &Output) -> String {
 /// Runs `tubecert ARGS` and asserts that it exits with `code` (the message
 /// names the arguments and gives the output).
 pub fn expect(code: i32, args: &[&str]) -> Output {
-    let o = tubecert(args);
+    exited(tubecert(args), code, args)
+}
+
+/// Asserts that the run of `tubecert ARGS` exited with `code`.
+fn exited(o: Output, code: i32, args: &[&str]) -> Output {
     assert_eq!(
         o.status.code(),
         Some(code),
@@ -56,12 +66,9 @@ pub fn expect(code: i32, args: &[&str]) -> Output {
 /// Runs `tubecert ARGS` in the directory `dir` (relative paths in `args`
 /// are read from there).
 pub fn tubecert_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tubecert"))
+    run(Command::new(env!("CARGO_BIN_EXE_tubecert"))
         .args(args)
-        .current_dir(dir)
-        .env_remove("TUBECERT_KEY")
-        .output()
-        .expect("the binary runs")
+        .current_dir(dir))
 }
 
 /// The exit code (-1 when a signal ended the run).
@@ -71,15 +78,7 @@ pub fn code(o: &Output) -> i32 {
 
 /// [`tubecert_in`], asserting the exit code as [`expect`] does.
 pub fn expect_in(dir: &Path, code: i32, args: &[&str]) -> Output {
-    let o = tubecert_in(dir, args);
-    assert_eq!(
-        o.status.code(),
-        Some(code),
-        "tubecert {}: {}",
-        args.join(" "),
-        text(&o)
-    );
-    o
+    exited(tubecert_in(dir, args), code, args)
 }
 
 /// Asserts that the output (standard output, then standard error) contains
@@ -108,4 +107,19 @@ pub fn set_mode(p: &Path, mode: u32) {
         std::fs::set_permissions(p, std::fs::Permissions::from_mode(mode)).unwrap();
     }
     let _ = (p, mode);
+}
+
+/// The arguments `certify SCENARIO --plan PLAN --key KEY -o CERT`, then
+/// `flags`.
+pub fn certify_args<'a>(
+    scenario: &'a str,
+    plan: &'a str,
+    key: &'a str,
+    cert: &'a str,
+    flags: &[&'a str],
+) -> Vec<&'a str> {
+    let base = [
+        "certify", scenario, "--plan", plan, "--key", key, "-o", cert,
+    ];
+    [&base[..], flags].concat()
 }
