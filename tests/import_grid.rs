@@ -13,7 +13,7 @@
 
 mod import_common;
 
-use import_common::{dir, temp_dir, tubecert};
+use import_common::{dir, refused, temp_dir, tubecert};
 use proptest::prelude::*;
 use tubecert::check::{self, Overall, Settings, Verdict};
 use tubecert::import::grid::{self, Model};
@@ -31,14 +31,13 @@ fn params(k: usize, cell: f64, radius: f64, speed: f64) -> Params {
     }
 }
 
+/// `scenarios/import/corner.map` and `corner.scen` read with `p`.
+fn load_corner(p: &Params) -> Result<movingai::Converted, tubecert::import::ImportError> {
+    movingai::load(&dir().join("corner.map"), &dir().join("corner.scen"), p)
+}
+
 fn corner(radius: f64) -> Scenario {
-    movingai::load(
-        &dir().join("corner.map"),
-        &dir().join("corner.scen"),
-        &params(3, 1.0, radius, 1.0),
-    )
-    .unwrap()
-    .scenario
+    load_corner(&params(3, 1.0, radius, 1.0)).unwrap().scenario
 }
 
 fn tol(t: f64) -> Tolerances {
@@ -96,12 +95,7 @@ fn the_corner_pass_is_refuted_exactly_when_the_bodies_meet_between_cells() {
 
 #[test]
 fn the_shipped_corner_example_goes_through_and_the_scenario_is_reproduced() {
-    let made = movingai::load(
-        &dir().join("corner.map"),
-        &dir().join("corner.scen"),
-        &params(3, 1.0, 0.4, 1.0),
-    )
-    .unwrap();
+    let made = load_corner(&params(3, 1.0, 0.4, 1.0)).unwrap();
     let shipped = std::fs::read_to_string(dir().join("corner.toml")).unwrap();
     assert_eq!(
         made.toml, shipped,
@@ -135,13 +129,7 @@ fn the_shipped_corner_example_goes_through_and_the_scenario_is_reproduced() {
 #[test]
 fn the_execution_model_goes_straight_between_centres_one_step_per_tau() {
     // C = 0.5, V = 2: a step takes 0.25 s
-    let s = movingai::load(
-        &dir().join("corner.map"),
-        &dir().join("corner.scen"),
-        &params(3, 0.5, 0.1, 2.0),
-    )
-    .unwrap()
-    .scenario;
+    let s = load_corner(&params(3, 0.5, 0.1, 2.0)).unwrap().scenario;
     let p = grid::read_text(
         corner_text().as_bytes(),
         &s,
@@ -417,13 +405,9 @@ fn bad_maps_and_scen_files_are_refused_naming_the_line() {
         assert!(e.starts_with(want), "want {want:?}\n got {e:?}");
     }
     // errors through load name the file
-    let e = movingai::load(
-        &dir().join("corner.map"),
-        &dir().join("corner.scen"),
-        &params(4, 1.0, 0.2, 1.0),
-    )
-    .unwrap_err()
-    .to_string();
+    let e = load_corner(&params(4, 1.0, 0.2, 1.0))
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("corner.scen: 3 entries, --agents asks for 4"),
         "{e}"
@@ -434,10 +418,7 @@ fn bad_maps_and_scen_files_are_refused_naming_the_line() {
         params(3, 1.0, -1.0, 1.0),
         params(3, 1.0, 0.2, f64::NAN),
     ] {
-        assert!(
-            movingai::load(&dir().join("corner.map"), &dir().join("corner.scen"), &p).is_err(),
-            "{p:?}"
-        );
+        assert!(load_corner(&p).is_err(), "{p:?}");
     }
 }
 
@@ -500,20 +481,20 @@ fn the_cli_goes_map_scen_solution_import_check() {
         std::fs::read_to_string(s).unwrap(),
         std::fs::read_to_string(dir().join("corner.toml")).unwrap()
     );
-    let (code, out, err) = tubecert(&[
-        "import",
-        "corner-solution.txt",
-        "--scenario",
-        s,
-        "--cell",
-        "1",
-        "--speed",
-        "1",
-        "--tolerance",
-        "0.05",
-        "-o",
-        p,
-    ]);
+    // import corner-solution.txt --scenario S --cell CELL, then `flags`, -o PLAN.
+    let solution = |cell: &str, flags: &[&str]| -> Vec<String> {
+        let base = [
+            "import",
+            "corner-solution.txt",
+            "--scenario",
+            s,
+            "--cell",
+            cell,
+        ];
+        let args = [&base[..], flags, &["-o", p]].concat();
+        args.into_iter().map(String::from).collect()
+    };
+    let (code, out, err) = tubecert(&solution("1", &["--speed", "1", "--tolerance", "0.05"]));
     assert_eq!(code, 0, "{out}{err}");
     let (code, out, _) = tubecert(&["check", s, p]);
     assert_eq!(code, 1, "{out}");
@@ -528,67 +509,21 @@ fn the_cli_goes_map_scen_solution_import_check() {
         err.contains("warning: radius 0.5 m is at least half the cell"),
         "{err}"
     );
-    for args in [
-        vec![
-            "import",
-            "--movingai",
-            "corner.map",
-            "corner.scen",
-            "--agents",
-            "2",
-            "--cell",
-            "1",
-            "--speed",
-            "1",
-            "-o",
-            s,
-        ],
-        vec![
-            "import",
-            "corner-solution.txt",
-            "--scenario",
-            s,
-            "--cell",
-            "1",
-            "--tolerance",
-            "0.05",
-            "-o",
-            p,
-        ],
-        vec![
-            "import",
-            "corner-solution.txt",
-            "--scenario",
-            s,
-            "--cell",
-            "-1",
-            "--speed",
-            "1",
-            "--tolerance",
-            "0.05",
-            "-o",
-            p,
-        ],
-        vec![
-            "import",
-            "--movingai",
-            "corner.map",
-            "missing.scen",
-            "--agents",
-            "2",
-            "--cell",
-            "1",
-            "--radius",
-            "0.4",
-            "--speed",
-            "1",
-            "-o",
-            s,
-        ],
-    ] {
-        let (code, _, err) = tubecert(&args);
-        assert_eq!(code, 2, "{args:?}: {err}");
-        assert!(!err.contains("panicked"), "{err}");
-    }
+    // import --movingai corner.map SCEN for 2 agents on 1 m cells, `flags`.
+    let map = |scen: &str, flags: &[&str]| -> Vec<String> {
+        let base = ["import", "--movingai", "corner.map", scen, "--agents", "2"];
+        let args = [
+            &base[..],
+            &["--cell", "1"],
+            flags,
+            &["--speed", "1", "-o", s],
+        ]
+        .concat();
+        args.into_iter().map(String::from).collect()
+    };
+    refused(&map("corner.scen", &[]));
+    refused(&solution("1", &["--tolerance", "0.05"]));
+    refused(&solution("-1", &["--speed", "1", "--tolerance", "0.05"]));
+    refused(&map("missing.scen", &["--radius", "0.4"]));
     std::fs::remove_dir_all(&tmp).ok();
 }

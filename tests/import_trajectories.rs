@@ -12,7 +12,7 @@
 
 mod import_common;
 
-use import_common::{root, temp_dir, tubecert};
+use import_common::{refused, root, temp_dir, tubecert};
 use num_rational::BigRational;
 use proptest::prelude::*;
 use tubecert::check::{self, Overall, Settings, Verdict};
@@ -64,6 +64,13 @@ fn opts(tol: f64) -> Options {
 
 fn import_csv(text: &str, s: &Scenario, o: &Options) -> Result<tubecert::import::Imported, String> {
     trajectory::read_csv(text.as_bytes(), s, o).map_err(|e| e.to_string())
+}
+
+/// The lanes at 0.35 m, sampled every 0.5 s, imported with tolerance 0.05.
+fn lanes_plan(s: &Scenario) -> tubecert::Plan {
+    import_csv(&lanes_csv(0.35, 0.5), s, &opts(0.05))
+        .unwrap()
+        .plan
 }
 
 fn pair_verdict(s: &Scenario, csv: &str, tol: f64) -> Verdict {
@@ -204,9 +211,7 @@ proptest! {
 #[test]
 fn csv_layout_variants_read_the_same_plan() {
     let s = lanes(0.1, 2);
-    let base = import_csv(&lanes_csv(0.35, 0.5), &s, &opts(0.05))
-        .unwrap()
-        .plan;
+    let base = lanes_plan(&s);
     let text = lanes_csv(0.35, 0.5);
     // rows grouped by agent instead of interleaved, CRLF, a BOM, quotes,
     // spaces, columns in another order, blank lines
@@ -413,16 +418,14 @@ fn the_cli_imports_a_csv_and_check_refutes_it_with_the_contact_time() {
     let dir = temp_dir("traj");
     let out = dir.join("plan.json");
     let o = out.to_str().unwrap();
-    let (code, stdout, stderr) = tubecert(&[
-        "import",
-        "lanes-2d-contact.csv",
-        "--scenario",
-        "lanes-2d.toml",
-        "--tolerance",
-        "0.05",
-        "-o",
-        o,
-    ]);
+    // import FILE --scenario lanes-2d.toml, then `flags`, then -o PLAN.
+    let import = |file: &str, flags: &[&str]| -> Vec<String> {
+        let base = ["import", file, "--scenario", "lanes-2d.toml"];
+        let args = [&base[..], flags, &["-o", o]].concat();
+        args.into_iter().map(String::from).collect()
+    };
+    let (code, stdout, stderr) =
+        tubecert(&import("lanes-2d-contact.csv", &["--tolerance", "0.05"]));
     assert_eq!(code, 0, "{stdout}{stderr}");
     assert!(stdout.contains("2 tubes, 34 samples"), "{stdout}");
     let (code, stdout, _) = tubecert(&["check", "lanes-2d.toml", o]);
@@ -432,14 +435,7 @@ fn the_cli_imports_a_csv_and_check_refutes_it_with_the_contact_time() {
         "{stdout}"
     );
     // bad input: exit 2, the file and the line named
-    let (code, _, stderr) = tubecert(&[
-        "import",
-        "lanes-2d-contact.csv",
-        "--scenario",
-        "lanes-2d.toml",
-        "-o",
-        o,
-    ]);
+    let (code, _, stderr) = tubecert(&import("lanes-2d-contact.csv", &[]));
     assert_eq!(code, 2);
     assert!(
         stderr.contains("lanes-2d-contact.csv: no tracking tolerance"),
@@ -447,65 +443,35 @@ fn the_cli_imports_a_csv_and_check_refutes_it_with_the_contact_time() {
     );
     let bad = dir.join("bad.csv");
     std::fs::write(&bad, "agent,t,x,y\nwest,0,1,4.75\nwest,0,1,4.75\n").unwrap();
-    let (code, _, stderr) = tubecert(&[
-        "import",
-        bad.to_str().unwrap(),
-        "--scenario",
-        "lanes-2d.toml",
-        "--tolerance",
-        "0.05",
-        "-o",
-        o,
-    ]);
+    let (code, _, stderr) = tubecert(&import(bad.to_str().unwrap(), &["--tolerance", "0.05"]));
     assert_eq!(code, 2);
     assert!(
         stderr.contains("bad.csv: line 3: time t = 0 s of agent \"west\" duplicates"),
         "{stderr}"
     );
-    for args in [
-        vec![
-            "import",
-            "lanes-2d-contact.csv",
-            "--tolerance",
-            "0.05",
-            "-o",
-            o,
-        ],
-        vec![
-            "import",
-            "lanes-2d-contact.csv",
-            "--scenario",
-            "lanes-2d.toml",
-            "--tolerance",
-            "0.05",
-            "--cell",
-            "1",
-            "-o",
-            o,
-        ],
-        vec![
-            "import",
-            "lanes-2d-contact.json",
-            "--scenario",
-            "lanes-2d.toml",
-            "--ignore-extra-columns",
-            "-o",
-            o,
-        ],
-    ] {
-        let (code, _, stderr) = tubecert(&args);
-        assert_eq!(code, 2, "{args:?}: {stderr}");
-        assert!(!stderr.contains("panicked"), "{stderr}");
-    }
+    refused(&[
+        "import",
+        "lanes-2d-contact.csv",
+        "--tolerance",
+        "0.05",
+        "-o",
+        o,
+    ]);
+    refused(&import(
+        "lanes-2d-contact.csv",
+        &["--tolerance", "0.05", "--cell", "1"],
+    ));
+    refused(&import(
+        "lanes-2d-contact.json",
+        &["--ignore-extra-columns"],
+    ));
     std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
 fn an_imported_plan_is_written_one_segment_a_line_and_reads_back_the_same() {
     let s = lanes(0.1, 2);
-    let plan = import_csv(&lanes_csv(0.35, 0.5), &s, &opts(0.05))
-        .unwrap()
-        .plan;
+    let plan = lanes_plan(&s);
     let mut bytes = Vec::new();
     let n = tubecert::import::write_json(&plan, &mut bytes).unwrap();
     assert_eq!(n, bytes.len() as u64);
@@ -533,9 +499,7 @@ fn check_reads_larger_plans_for_scenarios_of_many_agents() {
     assert_eq!(max_plan_bytes(1000), 1000 << 20);
     assert_eq!(max_plan_bytes(10_000), MAX_PLAN_BYTES_CAP);
     let s = lanes(0.1, 2);
-    let plan = import_csv(&lanes_csv(0.35, 0.5), &s, &opts(0.05))
-        .unwrap()
-        .plan;
+    let plan = lanes_plan(&s);
     // a valid plan padded past 64 MiB with trailing blank space
     let dir = temp_dir("big-plan");
     let path = dir.join("p.json");

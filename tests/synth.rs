@@ -18,6 +18,54 @@ use tubecert::Interval;
 /// segment `R(t)` lies in `[min lower_j, max upper_j]`; grown by the radius
 /// and clearance plus `margin` that box must be in the arena and clear of
 /// every obstacle. Also exact joins, coefficient widths, start, reach-stay.
+/// The box `[lo, hi]`.
+fn aabb(lo: &[f64], hi: &[f64]) -> Aabb {
+    Aabb {
+        lo: lo.to_vec(),
+        hi: hi.to_vec(),
+    }
+}
+
+/// A shipped scenario, `scenarios/NAME`.
+fn shipped(name: &str) -> Scenario {
+    scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(name),
+    )
+    .unwrap()
+}
+
+/// A new piece for `agent` from exactly `b` at `t_start`, at rest there.
+fn at_rest<'a>(agent: &'a Agent, t_start: f64, b: &Aabb) -> Request<'a> {
+    Request {
+        agent,
+        t_start,
+        start: StartSpec::Exactly(b.clone()),
+        rest_at_start: true,
+        timed: Vec::new(),
+    }
+}
+
+/// The whole tube of `agent` from its start box at t = 0.
+fn from_start(agent: &Agent) -> Request<'_> {
+    Request {
+        agent,
+        t_start: 0.0,
+        start: StartSpec::Within(agent.start.clone()),
+        rest_at_start: false,
+        timed: Vec::new(),
+    }
+}
+
+/// Asserts that `b` grown by `r` meets no obstacle of `s` (the message:
+/// `what` meets NAME).
+fn clear_of_obstacles(s: &Scenario, b: &Aabb, r: f64, what: &str) {
+    for o in &s.obstacles {
+        assert!(!box_meets_shape(b, r, &o.shape), "{what} meets {}", o.name);
+    }
+}
+
 fn hull_check(s: &Scenario, a: &Agent, tube: &Tube, margin: f64) {
     let d = s.dimension;
     let segs = tube.segments();
@@ -36,22 +84,10 @@ fn hull_check(s: &Scenario, a: &Agent, tube: &Tube, margin: f64) {
     }
     let r = a.radius + s.clearance + margin;
     for (i, seg) in segs.iter().enumerate() {
-        let lo: Vec<f64> = (0..d)
-            .map(|k| {
-                seg.lower_coeffs(k)
-                    .iter()
-                    .copied()
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .collect();
-        let hi: Vec<f64> = (0..d)
-            .map(|k| {
-                seg.upper_coeffs(k)
-                    .iter()
-                    .copied()
-                    .fold(f64::NEG_INFINITY, f64::max)
-            })
-            .collect();
+        let lowest = |c: &[f64]| c.iter().copied().fold(f64::INFINITY, f64::min);
+        let highest = |c: &[f64]| c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let lo: Vec<f64> = (0..d).map(|k| lowest(seg.lower_coeffs(k))).collect();
+        let hi: Vec<f64> = (0..d).map(|k| highest(seg.upper_coeffs(k))).collect();
         for k in 0..d {
             assert!(
                 lo[k] - r > s.arena.lo[k] && hi[k] + r < s.arena.hi[k],
@@ -62,18 +98,8 @@ fn hull_check(s: &Scenario, a: &Agent, tube: &Tube, margin: f64) {
                 assert!(u - l > a.min_width, "{} segment {i} too narrow", a.name);
             }
         }
-        let hull = Aabb {
-            lo: lo.clone(),
-            hi: hi.clone(),
-        };
-        for o in &s.obstacles {
-            assert!(
-                !box_meets_shape(&hull, r, &o.shape),
-                "{} segment {i} meets {}",
-                a.name,
-                o.name
-            );
-        }
+        let hull = aabb(&lo, &hi);
+        clear_of_obstacles(s, &hull, r, &format!("{} segment {i}", a.name));
         if seg.t0() >= a.deadline {
             assert!(
                 a.target.contains_box(&hull),
@@ -188,10 +214,7 @@ fn dense_check(s: &Scenario, a: &Agent, tube: &Tube) {
     for i in 0..=n {
         let t = s.horizon * i as f64 / n as f64;
         let (lo, hi) = tube.eval(t);
-        let b = Aabb {
-            lo: lo.clone(),
-            hi: hi.clone(),
-        };
+        let b = aabb(&lo, &hi);
         for k in 0..s.dimension {
             assert!(hi[k] - lo[k] >= a.min_width, "{} t={t}: width", a.name);
             assert!(
@@ -200,14 +223,7 @@ fn dense_check(s: &Scenario, a: &Agent, tube: &Tube) {
                 a.name
             );
         }
-        for o in &s.obstacles {
-            assert!(
-                !box_meets_shape(&b, r, &o.shape),
-                "{} t={t}: meets {}",
-                a.name,
-                o.name
-            );
-        }
+        clear_of_obstacles(s, &b, r, &format!("{} t={t}:", a.name));
         if t >= a.deadline {
             assert!(a.target.contains_box(&b), "{} t={t}: not in target", a.name);
         }
@@ -302,12 +318,7 @@ fn joins_are_c1_and_the_tube_arrives_at_rest() {
         "head-on-swap.toml",
         "paper-drones-3d.toml",
     ] {
-        let s = scenario::load(
-            &Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("scenarios")
-                .join(name),
-        )
-        .unwrap();
+        let s = shipped(name);
         for r in synth::plan_independently(&s, &Settings::default()) {
             let tube = r.unwrap().tube;
             for w in tube.segments().windows(2) {
@@ -346,10 +357,7 @@ fn joins_are_c1_and_the_tube_arrives_at_rest() {
 
 #[test]
 fn planning_is_deterministic() {
-    let s = scenario::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-robots-2d.toml"),
-    )
-    .unwrap();
+    let s = shipped("paper-robots-2d.toml");
     let a: Vec<Tube> = synth::plan_independently(&s, &Settings::default())
         .into_iter()
         .map(|r| r.unwrap().tube)
@@ -547,21 +555,13 @@ fn convex_and_ball_obstacles_are_avoided_in_three_dimensions() {
 
 #[test]
 fn replanning_from_a_frozen_box_starts_exactly_there() {
-    let s =
-        scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/head-on-swap.toml"))
-            .unwrap();
+    let s = shipped("head-on-swap.toml");
     let world = World::new(&s);
     let first = synth::synthesize(&world, &s, 0, &Settings::default()).unwrap();
     let t_f = 20.0;
     let (lo, hi) = first.tube.eval(t_f);
     let frozen = Aabb { lo, hi };
-    let req = Request {
-        agent: &s.agents[0],
-        t_start: 30.0,
-        start: StartSpec::Exactly(frozen.clone()),
-        rest_at_start: true,
-        timed: Vec::new(),
-    };
+    let req = at_rest(&s.agents[0], 30.0, &frozen);
     let (segs, _) = synth::synthesize_from(&world, &s, &req, &Settings::default()).unwrap();
     assert_eq!(segs[0].t0(), 30.0);
     assert_eq!(segs.last().unwrap().t1(), s.horizon);
@@ -610,23 +610,12 @@ fn replanning_from_a_narrow_frozen_box_next_to_an_obstacle() {
     // B is barely wider than w_min = 0.1 and next to the pillar once grown by
     // the radius 0.1: not even the narrowest search cube fits around its
     // centre, so the corridor starts with B itself as a box.
-    let s =
-        scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/head-on-swap.toml"))
-            .unwrap();
+    let s = shipped("head-on-swap.toml");
     let world = World::new(&s);
     // x: width 0.10002 (w_min + 2δ, δ = 1e-5 of the 10 m arena), right side
     // 1.5δ from the pillar once grown by the radius.
-    let b = Aabb {
-        lo: vec![4.299965, 2.0],
-        hi: vec![4.399985, 2.15],
-    };
-    let req = Request {
-        agent: &s.agents[0],
-        t_start: 10.0,
-        start: StartSpec::Exactly(b.clone()),
-        rest_at_start: true,
-        timed: Vec::new(),
-    };
+    let b = aabb(&[4.299965, 2.0], &[4.399985, 2.15]);
+    let req = at_rest(&s.agents[0], 10.0, &b);
     let (segs, _) = synth::synthesize_from(&world, &s, &req, &Settings::default()).unwrap();
     for k in 0..2 {
         assert_eq!(&segs[0].lower_coeffs(k)[..3], &[b.lo[k]; 3]);
@@ -853,20 +842,11 @@ fn crossing_pair() -> Scenario {
 fn time_indexed_constraints_hold_the_tube_in_their_boxes_over_their_windows() {
     let s = crossing_pair();
     let world = World::new(&s);
-    let w1 = Aabb {
-        lo: vec![2.0, 4.6],
-        hi: vec![3.0, 5.4],
-    };
-    let w2 = Aabb {
-        lo: vec![7.0, 4.6],
-        hi: vec![8.0, 5.4],
-    };
+    let w1 = aabb(&[2.0, 4.6], &[3.0, 5.4]);
+    let w2 = aabb(&[7.0, 4.6], &[8.0, 5.4]);
     let req = Request {
-        agent: &s.agents[0],
-        t_start: 0.0,
-        start: StartSpec::Within(s.agents[0].start.clone()),
-        rest_at_start: false,
         timed: vec![(w1.clone(), [10.0, 20.0]), (w2.clone(), [40.0, 40.0])],
+        ..from_start(&s.agents[0])
     };
     let (segs, _) = synth::synthesize_from(&world, &s, &req, &Settings::default()).unwrap();
     assert!(segs.iter().any(|x| x.t0() == 10.0) && segs.iter().any(|x| x.t0() == 20.0));
@@ -907,38 +887,20 @@ fn the_space_time_move_waits_for_or_passes_another_agent_and_the_certifier_agree
         .unwrap()
         .tube;
     // The independent tubes meet at the crossing.
-    let before = tubecert::check::pair_conflicts(
-        &a,
-        0.05,
-        &b,
-        0.05,
-        0.0,
-        &tubecert::check::Settings::default(),
-    )
-    .unwrap();
+    let with_b = |x: &Tube| {
+        let settings = tubecert::check::Settings::default();
+        tubecert::check::pair_conflicts(x, 0.05, &b, 0.05, 0.0, &settings).unwrap()
+    };
+    let before = with_b(&a);
     assert!(!before.is_disjoint());
     let moving = synth::moving::Moving::new(2, &[(&b, 0.05)], 0.2);
-    let req = Request {
-        agent: &s.agents[0],
-        t_start: 0.0,
-        start: StartSpec::Within(s.agents[0].start.clone()),
-        rest_at_start: false,
-        timed: Vec::new(),
-    };
+    let req = from_start(&s.agents[0]);
     let (segs, _) =
         synth::spacetime::synthesize_spacetime(&world, &s, &req, &moving, &Settings::default())
             .unwrap();
     let a2 = Tube::new("a", segs).unwrap();
     synth::verify::single_agent(&s, &s.agents[0], &a2, 0.0).unwrap();
-    let after = tubecert::check::pair_conflicts(
-        &a2,
-        0.05,
-        &b,
-        0.05,
-        0.0,
-        &tubecert::check::Settings::default(),
-    )
-    .unwrap();
+    let after = with_b(&a2);
     assert!(after.is_disjoint(), "{:?}", after.conflicts);
 }
 
@@ -948,18 +910,9 @@ fn the_space_time_search_fails_when_the_target_is_held_by_another() {
     // to the horizon, so there is no space-time route (an answer, not a hang).
     let s = crossing_pair();
     let world = World::new(&s);
-    let held = Aabb {
-        lo: vec![8.5, 4.5],
-        hi: vec![9.5, 5.5],
-    };
+    let held = aabb(&[8.5, 4.5], &[9.5, 5.5]);
     let moving = synth::moving::Moving::with_boxes(2, &[], 0.2, &[(held, [0.0, 60.0])]);
-    let req = Request {
-        agent: &s.agents[0],
-        t_start: 0.0,
-        start: StartSpec::Within(s.agents[0].start.clone()),
-        rest_at_start: false,
-        timed: Vec::new(),
-    };
+    let req = from_start(&s.agents[0]);
     assert!(synth::spacetime::synthesize_spacetime(
         &world,
         &s,

@@ -14,9 +14,9 @@ pub fn dir() -> std::path::PathBuf {
 }
 
 /// Runs `tubecert ARGS` in `scenarios/import/`: exit code, stdout, stderr.
-pub fn tubecert(args: &[&str]) -> (i32, String, String) {
+pub fn tubecert<S: AsRef<str>>(args: &[S]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_tubecert"))
-        .args(args)
+        .args(args.iter().map(AsRef::as_ref))
         .current_dir(dir())
         .output()
         .expect("run tubecert");
@@ -25,6 +25,15 @@ pub fn tubecert(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
+}
+
+/// Runs `tubecert ARGS` in `scenarios/import/` and asserts a refusal: exit
+/// 2 and no panic. Standard error.
+pub fn refused<S: AsRef<str> + std::fmt::Debug>(args: &[S]) -> String {
+    let (code, _, err) = tubecert(args);
+    assert_eq!(code, 2, "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
 }
 
 /// A fresh temporary directory named for `what` and this process.
