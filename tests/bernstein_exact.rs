@@ -15,18 +15,13 @@
 //! (`10^±300`), and narrow or wide intervals.
 
 use num_bigint::BigInt;
-use num_rational::BigRational;
+#[path = "support/exact.rs"]
+mod exact;
+use exact::{holds, q, Q};
 use num_traits::{One, Zero};
 use proptest::prelude::*;
 use tubecert::interval::Interval;
 use tubecert::poly::Bernstein;
-
-type Q = BigRational;
-
-/// The exact rational value of a finite double.
-fn q(x: f64) -> Q {
-    Q::from_float(x).expect("only finite doubles are converted")
-}
 
 fn int(n: usize) -> Q {
     Q::from_integer(BigInt::from(n))
@@ -35,13 +30,6 @@ fn int(n: usize) -> Q {
 /// The rational `k / (2³² − 1)` in `[0, 1]`.
 fn frac(k: u32) -> Q {
     Q::new(BigInt::from(k), BigInt::from(u32::MAX))
-}
-
-/// The real `v` lies in `r` (an infinite bound admits every real on its side).
-fn holds(r: Interval, v: &Q) -> bool {
-    let lo_ok = r.lo() == f64::NEG_INFINITY || (r.lo().is_finite() && q(r.lo()) <= *v);
-    let hi_ok = r.hi() == f64::INFINITY || (r.hi().is_finite() && *v <= q(r.hi()));
-    lo_ok && hi_ok
 }
 
 #[track_caller]

@@ -4,6 +4,8 @@
 
 #[path = "cert_common/mod.rs"]
 mod common;
+#[path = "../examples/support/fleet.rs"]
+mod fleet;
 
 use serde_json::Value;
 use tubecert::cert::export::signed_bytes;
@@ -976,20 +978,7 @@ fn bulk_certificate() -> (Value, Scenario) {
     let plan = Plan::from_json_value(cert["plan"]["content"].clone()).expect("plan");
     let settings = tubecert::check::Settings::default();
     let report = tubecert::check::check(&scenario, &plan, &settings).expect("checks");
-    let body = tubecert::cert::model::CertificateBody::new(
-        &scenario,
-        &plan,
-        serde_json::to_value(&settings).expect("settings"),
-        tubecert::cert::obligations::records(&report),
-        report
-            .side_conditions
-            .iter()
-            .map(|c| serde_json::to_value(c).expect("side condition"))
-            .collect(),
-        tubecert::cert::model::FalsificationRecord::none(1),
-        "2026-12-18T00:00:00Z".into(),
-    )
-    .expect("body");
+    let body = fleet::certificate_body(&scenario, &plan, &settings, &report);
     assert_eq!(body.format, "tubecert-certificate/v3");
     (
         tubecert::cert::sign(&body, &common::key(1)).expect("signs"),

@@ -23,19 +23,14 @@
 //! from the lower to the upper bound).
 
 use num_bigint::BigInt;
-use num_rational::BigRational;
+#[path = "support/exact.rs"]
+mod exact;
+use exact::{holds, q, Q};
 use num_traits::{One, Signed, Zero};
 use proptest::prelude::*;
 use tubecert::interval::{IBox, Interval};
 
-type Q = BigRational;
-
 const CASES: u32 = 10_000;
-
-/// The exact rational value of a finite double.
-fn q(x: f64) -> Q {
-    Q::from_float(x).expect("only finite doubles are converted")
-}
 
 /// A real far beyond the `f64` range: `2^2200`.
 fn huge() -> Q {
@@ -48,13 +43,6 @@ fn assert_valid(r: Interval) {
     assert!(r.lo() <= r.hi(), "inverted {r:?}");
     assert!(r.lo() != f64::INFINITY, "lower bound +inf in {r:?}");
     assert!(r.hi() != f64::NEG_INFINITY, "upper bound -inf in {r:?}");
-}
-
-/// The real `v` lies in `r` (an infinite bound admits every real on its side).
-fn holds(r: Interval, v: &Q) -> bool {
-    let lo_ok = r.lo() == f64::NEG_INFINITY || (r.lo().is_finite() && q(r.lo()) <= *v);
-    let hi_ok = r.hi() == f64::INFINITY || (r.hi().is_finite() && *v <= q(r.hi()));
-    lo_ok && hi_ok
 }
 
 #[track_caller]

@@ -754,38 +754,15 @@ fn any_json() -> impl Strategy<Value = Value> {
         .prop_map(|s| json!(s)),
         any::<String>().prop_map(Value::String),
     ];
-    let key = prop::sample::select(vec![
-        "format",
-        "scenario",
-        "scenario_sha256",
-        "horizon",
-        "tubes",
-        "agent",
-        "segments",
-        "t0",
-        "t1",
-        "lower",
-        "upper",
-        "negotiation",
-        "status",
-        "order",
-        "rounds",
-        "iteration",
-        "hub",
-        "uploaded",
-        "collision",
-        "updated",
-        "t_freeze",
-        "failure",
-        "with",
-        "t_lo",
-        "t_hi",
-        "version",
-        "agents",
-        "window",
-        "cause",
-        "x",
-    ]);
+    let key = prop::sample::select(
+        concat!(
+            "format scenario scenario_sha256 horizon tubes agent segments t0 t1 lower upper ",
+            "negotiation status order rounds iteration hub uploaded collision updated ",
+            "t_freeze failure with t_lo t_hi version agents window cause x ",
+        )
+        .split_whitespace()
+        .collect::<Vec<_>>(),
+    );
     leaf.prop_recursive(6, 64, 6, move |inner| {
         prop_oneof![
             prop::collection::vec(inner.clone(), 0..6).prop_map(Value::Array),

@@ -702,54 +702,17 @@ fn any_json() -> impl Strategy<Value = Value> {
 /// loaders) and some others.
 fn field_name() -> impl Strategy<Value = String> {
     prop_oneof![
-        prop::sample::select(vec![
-            "format",
-            "name",
-            "description",
-            "dimension",
-            "horizon",
-            "clearance",
-            "arena",
-            "obstacles",
-            "defaults",
-            "agents",
-            "lo",
-            "hi",
-            "box",
-            "ball",
-            "convex",
-            "center",
-            "radius",
-            "points",
-            "start",
-            "target",
-            "deadline",
-            "disturbance",
-            "min_width",
-            "max_width",
-            "dynamics",
-            "model",
-            "gain_min",
-            "gain_max",
-            "heading_band",
-            "a",
-            "b",
-            "controller",
-            "gain",
-            "sample_period",
-            "input_bound",
-            "priority",
-            "scenario",
-            "scenario_sha256",
-            "tubes",
-            "agent",
-            "segments",
-            "t0",
-            "t1",
-            "lower",
-            "upper",
-            "negotiation",
-        ])
+        prop::sample::select(
+            concat!(
+                "format name description dimension horizon clearance arena obstacles defaults ",
+                "agents lo hi box ball convex center radius points start target deadline ",
+                "disturbance min_width max_width dynamics model gain_min gain_max heading_band a ",
+                "b controller gain sample_period input_bound priority scenario scenario_sha256 ",
+                "tubes agent segments t0 t1 lower upper negotiation ",
+            )
+            .split_whitespace()
+            .collect::<Vec<_>>()
+        )
         .prop_map(str::to_string),
         "[a-z]{1,6}",
     ]

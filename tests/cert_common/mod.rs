@@ -45,36 +45,60 @@ pub fn plan(s: &Scenario) -> Plan {
     Plan::new(s.name.clone(), Some(s.canonical_sha256()), tubes, None).expect("valid plan")
 }
 
+/// An obligation record of `agents` (no detail unless given).
+fn record(
+    id: String,
+    kind: &str,
+    agents: &[&str],
+    verdict: ObligationVerdict,
+    detail: Value,
+    witness: Value,
+) -> ObligationRecord {
+    ObligationRecord {
+        id,
+        kind: kind.into(),
+        agents: agents.iter().map(|a| a.to_string()).collect(),
+        verdict,
+        detail,
+        witness,
+    }
+}
+
 pub fn obligations(s: &Scenario, verdict_of_last: ObligationVerdict) -> Vec<ObligationRecord> {
     let mut out = Vec::new();
+    let certified = ObligationVerdict::Certified;
     for a in &s.agents {
+        let name = [a.name.as_str()];
         for kind in ["wellformed", "start", "reach-stay", "arena"] {
-            out.push(ObligationRecord {
-                id: format!("{kind}/{}", a.name),
-                kind: kind.into(),
-                agents: vec![a.name.clone()],
-                verdict: ObligationVerdict::Certified,
-                detail: Value::Null,
-                witness: json!({ "slabs": [{ "t": [0.0, 10.0], "dim": 0, "side": "lower", "margin": 0.125 }] }),
-            });
+            let slab = json!({ "t": [0.0, 10.0], "dim": 0, "side": "lower", "margin": 0.125 });
+            let witness = json!({ "slabs": [slab] });
+            let id = format!("{kind}/{}", a.name);
+            out.push(record(id, kind, &name, certified, Value::Null, witness));
         }
-        out.push(ObligationRecord {
-            id: format!("obstacle/{}/pillar", a.name),
-            kind: "obstacle".into(),
-            agents: vec![a.name.clone()],
-            verdict: ObligationVerdict::Certified,
-            detail: json!({ "note": "separated in y" }),
-            witness: json!({ "slabs": [{ "t": [0.0, 20.0], "dim": 1, "side": "upper", "certain": true }] }),
-        });
+        let slab = json!({ "t": [0.0, 20.0], "dim": 1, "side": "upper", "certain": true });
+        let id = format!("obstacle/{}/pillar", a.name);
+        let detail = json!({ "note": "separated in y" });
+        out.push(record(
+            id,
+            "obstacle",
+            &name,
+            certified,
+            detail,
+            json!({ "slabs": [slab] }),
+        ));
     }
-    out.push(ObligationRecord {
-        id: "pair/south/north".into(),
-        kind: "pair".into(),
-        agents: vec!["south".into(), "north".into()],
-        verdict: verdict_of_last,
-        detail: Value::Null,
-        witness: json!({ "broad_phase": false, "slabs": [{ "t": [0.0, 20.0], "dim": 1, "gap": 2.4 }] }),
-    });
+    let slab = json!({ "t": [0.0, 20.0], "dim": 1, "gap": 2.4 });
+    let witness = json!({ "broad_phase": false, "slabs": [slab] });
+    let pair = ["south", "north"];
+    let id = "pair/south/north".to_string();
+    out.push(record(
+        id,
+        "pair",
+        &pair,
+        verdict_of_last,
+        Value::Null,
+        witness,
+    ));
     out
 }
 
