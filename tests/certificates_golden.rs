@@ -25,15 +25,22 @@ fn test_key() -> ed25519_dalek::VerifyingKey {
         .expect("the committed test public key reads")
 }
 
+/// The text of the certificate at `rel` and what verifying it with `key` and
+/// the trusted witness checker gives (a panic naming the file if it does not
+/// read or verify).
+fn golden(rel: &str, key: ed25519_dalek::VerifyingKey) -> (String, tubecert::cert::Verified) {
+    let path = Path::new(ROOT).join(rel);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let v = verify_text(&text, &[key], &TrustedWitnessChecker)
+        .unwrap_or_else(|r| panic!("{rel}: rejected: {r}"));
+    (text, v)
+}
+
 #[test]
 fn every_solvable_scenario_has_a_verifying_certified_certificate() {
     let key = test_key();
     for name in SOLVABLE {
-        let path = Path::new(ROOT).join(format!("certificates/{name}.json"));
-        let text =
-            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let v = verify_text(&text, &[key], &TrustedWitnessChecker)
-            .unwrap_or_else(|r| panic!("{name}: rejected: {r}"));
+        let (text, v) = golden(&format!("certificates/{name}.json"), key);
         assert_eq!(v.body.verdict, CertificateVerdict::Certified, "{name}");
         // The embedded scenario is the one in scenarios/.
         let s = tubecert::scenario::load(&Path::new(ROOT).join(format!("scenarios/{name}.toml")))
@@ -70,11 +77,7 @@ fn v1_certificates_still_verify() {
     let key = test_key();
     let mut n = 0;
     for name in SOLVABLE {
-        let path = Path::new(ROOT).join(format!("certificates/v1/{name}.json"));
-        let text =
-            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let v = verify_text(&text, &[key], &TrustedWitnessChecker)
-            .unwrap_or_else(|r| panic!("v1 {name}: rejected: {r}"));
+        let (text, v) = golden(&format!("certificates/v1/{name}.json"), key);
         assert_eq!(v.version, tubecert::cert::model::FormatVersion::V1);
         assert_eq!(v.body.verdict, CertificateVerdict::Certified, "{name}");
         let agents = v.scenario.agents.len();
@@ -115,11 +118,7 @@ fn v2_certificates_still_verify() {
     // its own record, no bound campaign.
     let key = test_key();
     for name in SOLVABLE {
-        let path = Path::new(ROOT).join(format!("certificates/v2/{name}.json"));
-        let text =
-            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let v = verify_text(&text, &[key], &TrustedWitnessChecker)
-            .unwrap_or_else(|r| panic!("v2 {name}: rejected: {r}"));
+        let (text, v) = golden(&format!("certificates/v2/{name}.json"), key);
         assert_eq!(v.version, tubecert::cert::model::FormatVersion::V2);
         assert_eq!(v.body.verdict, CertificateVerdict::Certified, "{name}");
         assert!(

@@ -57,25 +57,29 @@ fn assert_budget_spent(r: &check::ObligationResult, settings: &Settings) {
     );
 }
 
+/// Both hostile plans (one case each, named in the messages): the obligation
+/// under attack spends the default budget, and as every other obligation
+/// holds, the plan as a whole is inconclusive.
 #[test]
-fn degree_32_bounds_one_ulp_apart_end_inconclusive_within_the_default_budget() {
-    let (s, p) = degree_32_one_ulp_apart();
-    let settings = Settings::default();
-    let r = result_of(&s, &p, "pair/a0/a1", &settings);
-    assert_budget_spent(&r, &settings);
-    // every other obligation holds, so the plan as a whole is inconclusive
-    let report = check::check(&s, &p, &settings).unwrap();
-    assert_eq!(report.overall(), check::Overall::Inconclusive);
-}
-
-#[test]
-fn convex_obstacle_one_ulp_away_ends_inconclusive_within_the_default_budget() {
-    let (s, p) = hull_one_ulp_away();
-    let settings = Settings::default();
-    let r = result_of(&s, &p, "obstacle/a0/wall", &settings);
-    assert_budget_spent(&r, &settings);
-    let report = check::check(&s, &p, &settings).unwrap();
-    assert_eq!(report.overall(), check::Overall::Inconclusive);
+fn both_hostile_plans_end_inconclusive_within_the_default_budget() {
+    for (name, (s, p), id) in [
+        (
+            "degree-32 bounds one ulp apart",
+            degree_32_one_ulp_apart(),
+            "pair/a0/a1",
+        ),
+        (
+            "convex obstacle one ulp away",
+            hull_one_ulp_away(),
+            "obstacle/a0/wall",
+        ),
+    ] {
+        let settings = Settings::default();
+        let r = result_of(&s, &p, id, &settings);
+        assert_budget_spent(&r, &settings);
+        let report = check::check(&s, &p, &settings).unwrap();
+        assert_eq!(report.overall(), check::Overall::Inconclusive, "{name}");
+    }
 }
 
 #[test]

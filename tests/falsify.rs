@@ -174,10 +174,7 @@ fn an_input_bound_below_the_wall_speed_condition_is_falsified_shrunk_and_replaye
 fn a_replay_against_another_plan_is_rejected() {
     let sc = robots_with_long_hold();
     let p = plan(&sc);
-    let cfg = CampaignConfig {
-        cases: 4,
-        ..CampaignConfig::default()
-    };
+    let cfg = cases(4);
     let r = run_campaign(&sc, &p, &cfg, None).unwrap();
     let cx = r.agents[0].counterexample.clone().expect("falsified");
     let other = straight_line_plan(&sc, 1, 1).unwrap();
@@ -271,10 +268,7 @@ fn shards_merge_into_the_unsharded_campaign_in_any_order() {
 fn results_do_not_depend_on_the_number_of_threads() {
     let sc = drones_with_weak_input();
     let p = plan(&sc);
-    let cfg = CampaignConfig {
-        cases: 6,
-        ..CampaignConfig::default()
-    };
+    let cfg = cases(6);
     let run = |threads| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -283,6 +277,19 @@ fn results_do_not_depend_on_the_number_of_threads() {
             .install(|| run_campaign(&sc, &p, &cfg, None).unwrap())
     };
     assert_eq!(run(1), run(3));
+}
+
+/// The default campaign with `n` cases per agent.
+fn cases(n: u32) -> CampaignConfig {
+    CampaignConfig {
+        cases: n,
+        ..CampaignConfig::default()
+    }
+}
+
+/// A path as an argument.
+fn arg(p: &Path) -> &str {
+    p.to_str().unwrap()
 }
 
 fn tubecert(args: &[&str], cwd: &Path) -> (i32, String, String) {
@@ -299,36 +306,29 @@ fn tubecert(args: &[&str], cwd: &Path) -> (i32, String, String) {
 }
 
 fn write_inputs(dir: &Path, sc: &Scenario) -> (String, String) {
+    write_files(dir, sc, &plan(sc))
+}
+
+/// `dir/scenario.json` (pretty) and `dir/plan.json`: their paths.
+fn write_files(dir: &Path, sc: &Scenario, p: &tubecert::Plan) -> (String, String) {
     let s = dir.join("scenario.json");
     std::fs::write(
         &s,
         serde_json::to_string_pretty(&sc.to_json_value()).unwrap(),
     )
     .unwrap();
-    let p = dir.join("plan.json");
-    plan(sc).save(&p).unwrap();
-    (s.display().to_string(), p.display().to_string())
+    let pp = dir.join("plan.json");
+    p.save(&pp).unwrap();
+    (s.display().to_string(), pp.display().to_string())
 }
 
 #[test]
 fn cli_reports_a_planted_failure_saves_it_in_the_working_directory_and_replays_it() {
     let dir = temp_dir("cli-fail");
     let (s, p) = write_inputs(&dir, &robots_with_long_hold());
+    let falsify = |flags: &[&str]| tubecert(&[&["falsify", &s, &p][..], flags].concat(), &dir);
     let junit = dir.join("junit.xml");
-    let (code, out, err) = tubecert(
-        &[
-            "falsify",
-            &s,
-            &p,
-            "--cases",
-            "3",
-            "--format",
-            "json",
-            "--junit",
-            junit.to_str().unwrap(),
-        ],
-        &dir,
-    );
+    let (code, out, err) = falsify(&["--cases", "3", "--format", "json", "--junit", arg(&junit)]);
     assert_eq!(code, 1, "{out}{err}");
     let report: serde_json::Value = serde_json::from_str(&out).expect("one JSON document");
     assert_eq!(report["format"], "tubecert-falsify/v2");
@@ -351,13 +351,10 @@ fn cli_reports_a_planted_failure_saves_it_in_the_working_directory_and_replays_i
     assert!(dir.join(&file).is_file());
     let xml = std::fs::read_to_string(&junit).unwrap();
     assert!(xml.contains("<failure") && xml.contains("robot-1"));
-    let (code, out, _) = tubecert(&["falsify", &s, &p, "--replay", &file], &dir);
+    let (code, out, _) = falsify(&["--replay", &file]);
     assert_eq!(code, 1, "{out}");
     assert!(out.contains("reproduced"), "{out}");
-    let (code, out, _) = tubecert(
-        &["falsify", &s, &p, "--replay", &file, "--format", "json"],
-        &dir,
-    );
+    let (code, out, _) = falsify(&["--replay", &file, "--format", "json"]);
     assert_eq!(code, 1);
     let j: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(j["replay"]["reproduced"], true);
@@ -368,23 +365,18 @@ fn cli_reports_a_planted_failure_saves_it_in_the_working_directory_and_replays_i
 fn cli_passes_a_clean_campaign_and_rejects_bad_input() {
     let dir = temp_dir("cli-ok");
     let (s, p) = write_inputs(&dir, &scenario("paper-drones-3d"));
+    let falsify = |flags: &[&str]| tubecert(&[&["falsify", &s, &p][..], flags].concat(), &dir);
     let save = dir.join("cx");
-    let (code, out, err) = tubecert(
-        &[
-            "falsify",
-            &s,
-            &p,
-            "--cases",
-            "2",
-            "--seed",
-            "5",
-            "--shard",
-            "1/2",
-            "--save",
-            save.to_str().unwrap(),
-        ],
-        &dir,
-    );
+    let (code, out, err) = falsify(&[
+        "--cases",
+        "2",
+        "--seed",
+        "5",
+        "--shard",
+        "1/2",
+        "--save",
+        arg(&save),
+    ]);
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("drone-6: 1 case, 0 failures"), "{out}");
     // Off a terminal progress comes as lines at a bounded rate (issue 13):
@@ -414,10 +406,7 @@ fn a_linear_model_with_a_sign_definite_input_matrix_stays_in_its_tube() {
     let text = include_str!("fixtures/falsify-linear-pair.toml");
     let sc = tubecert::scenario::from_str(text, tubecert::scenario::Syntax::Toml)
         .expect("valid scenario");
-    let cfg = CampaignConfig {
-        cases: if cfg!(debug_assertions) { 4 } else { 50 },
-        ..CampaignConfig::default()
-    };
+    let cfg = cases(if cfg!(debug_assertions) { 4 } else { 50 });
     let r = run_campaign(&sc, &plan(&sc), &cfg, None).unwrap();
     assert_eq!(
         (r.failures(), r.stalled()),
@@ -434,16 +423,7 @@ fn a_linear_model_with_a_sign_definite_input_matrix_stays_in_its_tube() {
     for a in &mut weak.agents {
         a.input_bound = Some(0.03);
     }
-    let r = run_campaign(
-        &weak,
-        &plan(&weak),
-        &CampaignConfig {
-            cases: 4,
-            ..CampaignConfig::default()
-        },
-        None,
-    )
-    .unwrap();
+    let r = run_campaign(&weak, &plan(&weak), &cases(4), None).unwrap();
     assert!(r.agents.iter().all(|a| a.failures > 0));
 }
 
@@ -452,17 +432,8 @@ fn cli_merges_shard_reports_into_the_unsharded_report() {
     let dir = temp_dir("cli-merge");
     let (s, p) = write_inputs(&dir, &robots_with_long_hold());
     let run = |extra: &[&str]| {
-        let mut args = vec![
-            "falsify",
-            s.as_str(),
-            p.as_str(),
-            "--cases",
-            "4",
-            "--format",
-            "json",
-        ];
-        args.extend_from_slice(extra);
-        let (code, out, err) = tubecert(&args, &dir);
+        let args = ["falsify", &s, &p, "--cases", "4", "--format", "json"];
+        let (code, out, err) = tubecert(&[&args[..], extra].concat(), &dir);
         assert_eq!(code, 1, "{out}{err}");
         out
     };
@@ -492,16 +463,8 @@ fn cli_merges_shard_reports_into_the_unsharded_report() {
         .unwrap()
         .save(&other)
         .unwrap();
-    let (code, _, err) = tubecert(
-        &[
-            "falsify",
-            &s,
-            other.to_str().unwrap(),
-            "--merge",
-            "shard1.json",
-        ],
-        &dir,
-    );
+    let other = other.to_str().unwrap();
+    let (code, _, err) = tubecert(&["falsify", &s, other, "--merge", "shard1.json"], &dir);
     assert_eq!(code, 2, "{err}");
 }
 
@@ -534,41 +497,13 @@ fn cli_campaign_on_a_plan_with_a_picosecond_segment_finishes_without_stalling() 
     let dir = temp_dir("cli-picosecond");
     let sc = scenario("head-on-swap");
     let mut p = plan(&sc);
-    let plain = run_campaign(
-        &sc,
-        &p,
-        &CampaignConfig {
-            cases: 1,
-            ..CampaignConfig::default()
-        },
-        None,
-    )
-    .unwrap();
+    let plain = run_campaign(&sc, &p, &cases(1), None).unwrap();
     for t in &mut p.tubes {
         *t = with_picosecond_segment(t);
     }
-    let s = dir.join("scenario.json");
-    std::fs::write(
-        &s,
-        serde_json::to_string_pretty(&sc.to_json_value()).unwrap(),
-    )
-    .unwrap();
-    let pp = dir.join("plan.json");
-    p.save(&pp).unwrap();
-    let (code, out, err) = tubecert(
-        &[
-            "falsify",
-            s.to_str().unwrap(),
-            pp.to_str().unwrap(),
-            "--cases",
-            "1",
-            "--format",
-            "json",
-            "--time-limit",
-            "300",
-        ],
-        &dir,
-    );
+    let (s, pp) = write_files(&dir, &sc, &p);
+    let args = ["falsify", &s, &pp, "--cases", "1", "--format", "json"];
+    let (code, out, err) = tubecert(&[&args[..], &["--time-limit", "300"]].concat(), &dir);
     assert_eq!(code, 0, "{out}{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("JSON report");
     assert_eq!(v["totals"]["cases"], 2, "{out}");

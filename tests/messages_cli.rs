@@ -81,21 +81,24 @@ fn a_policy_takes_the_signer_in_both_key_id_forms() {
     let (cert, pub1, _, pub2) = signed(&dir);
     let k1 = keys::read_public_key(&pub1).unwrap();
     let k2 = keys::read_public_key(&pub2).unwrap();
-    for id in [
-        keys::key_id(&k1),
-        keys::spki_key_id(&k1),
-        // Hex in upper case, as some tools print it.
-        keys::spki_key_id(&k1).to_uppercase(),
-    ] {
-        let o = tubecert(&[
+    let verify_signer = |id: &str| {
+        tubecert(&[
             "verify",
             s(&cert),
             "--pubkey",
             s(&pub1),
             s(&pub2),
             "--signer-key-id",
-            &id,
-        ]);
+            id,
+        ])
+    };
+    for id in [
+        keys::key_id(&k1),
+        keys::spki_key_id(&k1),
+        // Hex in upper case, as some tools print it.
+        keys::spki_key_id(&k1).to_uppercase(),
+    ] {
+        let o = verify_signer(&id);
         assert_eq!(o.status.code(), Some(0), "{id}: {}", text(&o));
         // The same in a policy file.
         let policy = dir.join("policy.toml");
@@ -111,15 +114,7 @@ fn a_policy_takes_the_signer_in_both_key_id_forms() {
         assert_eq!(o.status.code(), Some(0), "{id}: {}", text(&o));
     }
     for id in [keys::key_id(&k2), keys::spki_key_id(&k2)] {
-        let o = tubecert(&[
-            "verify",
-            s(&cert),
-            "--pubkey",
-            s(&pub1),
-            s(&pub2),
-            "--signer-key-id",
-            &id,
-        ]);
+        let o = verify_signer(&id);
         let t = text(&o);
         assert_eq!(o.status.code(), Some(1), "{id}: {t}");
         assert!(
