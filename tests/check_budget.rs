@@ -18,6 +18,14 @@ use tubecert::check::{self, Settings, Verdict};
 use tubecert::scenario::Scenario;
 use tubecert::Plan;
 
+/// The default settings with a work budget of `max_work` units.
+fn budget(max_work: u64) -> Settings {
+    Settings {
+        max_work,
+        ..Settings::default()
+    }
+}
+
 /// Checks with `settings`; returns the result of obligation `id`.
 fn result_of(s: &Scenario, p: &Plan, id: &str, settings: &Settings) -> check::ObligationResult {
     let r = check::check(s, p, settings).expect("plan matches");
@@ -85,10 +93,7 @@ fn both_hostile_plans_end_inconclusive_within_the_default_budget() {
 #[test]
 fn the_work_count_is_deterministic_and_a_smaller_budget_spends_less() {
     let (s, p) = degree_32_one_ulp_apart();
-    let small = Settings {
-        max_work: 5_000_000,
-        ..Settings::default()
-    };
+    let small = budget(5_000_000);
     let r1 = result_of(&s, &p, "pair/a0/a1", &small);
     let r2 = result_of(&s, &p, "pair/a0/a1", &small);
     assert_budget_spent(&r1, &small);
@@ -106,10 +111,7 @@ fn the_work_count_is_deterministic_and_a_smaller_budget_spends_less() {
 #[test]
 fn a_budget_of_zero_certifies_nothing_that_needs_a_slab() {
     let (s, p) = two_still_boxes();
-    let zero = Settings {
-        max_work: 0,
-        ..Settings::default()
-    };
+    let zero = budget(0);
     let r = result_of(&s, &p, "arena/a0", &zero);
     assert!(
         matches!(r.verdict, Verdict::Inconclusive(_)),

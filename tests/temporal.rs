@@ -96,6 +96,25 @@ fn old_scenarios_get_exactly_the_old_obligation_kinds() {
 
 const BASE: &str = include_str!("fixtures/temporal-t.toml");
 
+/// The result of obligation `id` in `report`.
+fn result<'a>(report: &'a check::CheckReport, id: &str) -> &'a check::ObligationResult {
+    report
+        .results
+        .iter()
+        .find(|r| r.obligation.id == id)
+        .unwrap_or_else(|| panic!("no obligation {id}"))
+}
+
+/// The ids of the refuted obligations in `report`, in order.
+fn refuted_ids(report: &check::CheckReport) -> Vec<&str> {
+    report
+        .results
+        .iter()
+        .filter(|r| matches!(r.verdict, Verdict::Refuted(_)))
+        .map(|r| r.obligation.id.as_str())
+        .collect()
+}
+
 fn parse(text: &str) -> Result<tubecert::Scenario, String> {
     scenario::from_str(text, Syntax::Toml).map_err(|e| e.to_string())
 }
@@ -251,11 +270,7 @@ fn window_and_width_cap_obligations_in_order_with_their_windows() {
     }
     // the instant window's witness is the single slab [8, 8]
     let report = check::check(&s, &p, &Settings::default()).unwrap();
-    let w1 = report
-        .results
-        .iter()
-        .find(|r| r.obligation.id == "window/rover/1")
-        .unwrap();
+    let w1 = result(&report, "window/rover/1");
     match &w1.verdict {
         Verdict::Certified(check::Witness::Slabs { slabs }) => {
             assert_eq!(slabs.len(), 1);
@@ -284,11 +299,7 @@ fn a_window_violation_under_a_millisecond_is_refuted_and_a_1ms_grid_misses_it() 
     let s = load("scenarios/plans/windows-2d.toml");
     let p = plan("scenarios/plans/windows-2d-blip.json");
     let report = check::check(&s, &p, &Settings::default()).unwrap();
-    let r = report
-        .results
-        .iter()
-        .find(|r| r.obligation.id == "window/rover/0")
-        .unwrap();
+    let r = result(&report, "window/rover/0");
     let Verdict::Refuted(ce) = &r.verdict else {
         panic!("{:?}", r.verdict)
     };
@@ -313,11 +324,7 @@ fn timed_obstacle_is_checked_on_its_active_interval_only() {
     let p = plan("scenarios/plans/timed-door-2d-inside-pass.json");
     let s = load("scenarios/plans/timed-door-2d-inside.toml");
     let report = check::check(&s, &p, &Settings::default()).unwrap();
-    let r = &report
-        .results
-        .iter()
-        .find(|r| r.obligation.id == "obstacle/rover/door")
-        .unwrap();
+    let r = result(&report, "obstacle/rover/door");
     assert_eq!(r.obligation.window, [6.12, 10.0]);
     let Verdict::Refuted(ce) = &r.verdict else {
         panic!("{:?}", r.verdict)
@@ -329,11 +336,7 @@ fn timed_obstacle_is_checked_on_its_active_interval_only() {
         .replace("active = [6.12, 10.0]\n", "");
     let stat = scenario::from_str(&text, Syntax::Toml).unwrap();
     let report = check::check(&stat, &p, &Settings::default()).unwrap();
-    let r = report
-        .results
-        .iter()
-        .find(|r| r.obligation.id == "obstacle/rover/door")
-        .unwrap();
+    let r = result(&report, "obstacle/rover/door");
     assert_eq!(r.obligation.window, [0.0, 10.0]);
     assert!(matches!(r.verdict, Verdict::Refuted(_)));
     // certified just outside: the witness tiles exactly the active interval
@@ -344,11 +347,7 @@ fn timed_obstacle_is_checked_on_its_active_interval_only() {
         ("obstacle/rover/door-before", [0.0, 3.874]),
         ("obstacle/rover/door-after", [6.126, 10.0]),
     ] {
-        let r = report
-            .results
-            .iter()
-            .find(|r| r.obligation.id == id)
-            .unwrap();
+        let r = result(&report, id);
         assert_eq!(r.obligation.window, w);
         let Verdict::Certified(check::Witness::Slabs { slabs }) = &r.verdict else {
             panic!("{id}: {:?}", r.verdict)
@@ -438,12 +437,7 @@ fn imported_tubes_get_the_verdicts_of_the_exact_polynomials() {
     let hit = imported("hit");
     assert!(hit.discontinuities.is_empty());
     let r = check::check(&s, &hit.plan, &Settings::default()).unwrap();
-    let refuted: Vec<&str> = r
-        .results
-        .iter()
-        .filter(|r| matches!(r.verdict, Verdict::Refuted(_)))
-        .map(|r| r.obligation.id.as_str())
-        .collect();
+    let refuted = refuted_ids(&r);
     assert_eq!(refuted, ["obstacle/rover/rock"]);
     // the imported tube contains the source at every sampled instant
     // (global time, evaluated in f64 with a margin far below the 0.05 used)
@@ -479,11 +473,7 @@ fn a_discontinuous_source_join_is_reported_and_refuted_by_wellformed() {
         assert!(d.before[1] < d.after[0]);
     }
     let r = check::check(&s, &jump.plan, &Settings::default()).unwrap();
-    let wf = r
-        .results
-        .iter()
-        .find(|r| r.obligation.id == "wellformed/rover")
-        .unwrap();
+    let wf = result(&r, "wellformed/rover");
     assert!(matches!(wf.verdict, Verdict::Refuted(_)));
 }
 
@@ -581,10 +571,11 @@ fn an_import_files_lists_stop_at_a_plans_limits_while_read() {
     }
 }
 
-fn tubecert(args: &[&str]) -> (i32, String, String) {
+/// Runs `tubecert ARGS` in `scenarios/DIR`: exit code, stdout, stderr.
+fn tubecert_in(dir: &str, args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_tubecert"))
         .args(args)
-        .current_dir(root().join("scenarios/import"))
+        .current_dir(root().join("scenarios").join(dir))
         .output()
         .expect("run tubecert");
     (
@@ -592,6 +583,10 @@ fn tubecert(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
+}
+
+fn tubecert(args: &[&str]) -> (i32, String, String) {
+    tubecert_in("import", args)
 }
 
 #[test]
@@ -655,16 +650,8 @@ fn certify_and_verify_with_and_without_full() {
     std::fs::create_dir_all(&dir).unwrap();
     let d = dir.to_str().unwrap();
     let run = |args: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_tubecert"))
-            .args(args)
-            .current_dir(root().join("scenarios/plans"))
-            .output()
-            .expect("run tubecert");
-        (
-            out.status.code().unwrap_or(-1),
-            String::from_utf8_lossy(&out.stdout).into_owned()
-                + &String::from_utf8_lossy(&out.stderr),
-        )
+        let (code, out, err) = tubecert_in("plans", args);
+        (code, out + &err)
     };
     assert_eq!(run(&["keygen", "--out", d]).0, 0);
     let key = format!("{d}/tubecert.key");
