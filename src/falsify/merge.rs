@@ -180,25 +180,26 @@ pub fn check_report(
             ),
         );
     }
-    if r.scenario_sha256 != want.scenario_sha256 {
-        return err(
+    // A campaign of another scenario or plan: the report's hash (untrusted
+    // text, so sanitised and cut) against the one of the input given.
+    for (code, input, got, given) in [
+        (
             "scenario-mismatch",
-            format!(
-                "a campaign of another scenario (scenario_sha256 {}, the scenario given hashes to {})",
-                crate::term::truncate(&crate::term::sanitize(&r.scenario_sha256), 80),
-                want.scenario_sha256
-            ),
-        );
-    }
-    if r.plan_sha256 != want.plan_sha256 {
-        return err(
-            "plan-mismatch",
-            format!(
-                "a campaign of another plan (plan_sha256 {}, the plan given hashes to {})",
-                crate::term::truncate(&crate::term::sanitize(&r.plan_sha256), 80),
-                want.plan_sha256
-            ),
-        );
+            "scenario",
+            &r.scenario_sha256,
+            &want.scenario_sha256,
+        ),
+        ("plan-mismatch", "plan", &r.plan_sha256, &want.plan_sha256),
+    ] {
+        if got != given {
+            return err(
+                code,
+                format!(
+                    "a campaign of another {input} ({input}_sha256 {}, the {input} given hashes to {given})",
+                    crate::term::truncate(&crate::term::sanitize(got), 80),
+                ),
+            );
+        }
     }
     differs("seed-mismatch", at, "seed", r.seed, "--seed", want.seed)?;
     differs(

@@ -618,27 +618,21 @@ pub(crate) fn tube_svg(
                     )))
                     .map_err(pe)?;
             }
-            chart
-                .draw_series(LineSeries::new(
-                    samples.iter().map(|s| (s.0, s.1[k])),
-                    col.stroke_width(2),
-                ))
-                .map_err(pe)?
-                .label("γ_L")
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 16, y)], col.stroke_width(2))
-                });
+            // The lower bound in the agent's colour, the upper one darker.
             let dark = RGBColor(col.0 / 2, col.1 / 2, col.2 / 2);
-            chart
-                .draw_series(LineSeries::new(
-                    samples.iter().map(|s| (s.0, s.2[k])),
-                    dark.stroke_width(2),
-                ))
-                .map_err(pe)?
-                .label("γ_U")
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 16, y)], dark.stroke_width(2))
-                });
+            for (label, colour, upper) in [("γ_L", col, false), ("γ_U", dark, true)] {
+                let bound = |s: &(f64, Vec<f64>, Vec<f64>)| if upper { s.2[k] } else { s.1[k] };
+                chart
+                    .draw_series(LineSeries::new(
+                        samples.iter().map(|s| (s.0, bound(s))),
+                        colour.stroke_width(2),
+                    ))
+                    .map_err(pe)?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
+                    });
+            }
             for &t in marks.events.iter().filter(|&&t| inside(t)) {
                 chart
                     .draw_series(std::iter::once(PathElement::new(

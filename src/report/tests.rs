@@ -99,6 +99,12 @@ fn assert_self_contained(html: &str) {
     }
 }
 
+/// The report is self-contained and its tags balance.
+fn assert_well_formed(html: &str) {
+    assert_self_contained(html);
+    assert_balanced(html);
+}
+
 fn svg_count(html: &str) -> usize {
     html.matches("<svg").count()
 }
@@ -134,8 +140,7 @@ fn certified_2d_report_has_every_section_and_one_figure_per_plot() {
     );
     assert!(html.contains("verdict v-certified"));
     assert!(html.contains("data-standing=\"certified\""));
-    assert_self_contained(&html);
-    assert_balanced(&html);
+    assert_well_formed(&html);
 }
 
 #[test]
@@ -162,8 +167,7 @@ fn three_d_report_has_xy_and_xz_projections() {
     let tube = &tube[..tube.find("</figure>").expect("closed")];
     assert_eq!(tube.matches(">\nγ_L\n</text>").count(), 1, "one legend");
     assert!(tube.contains(">\nz [m]\n</text>"), "a z panel");
-    assert_balanced(&html);
-    assert_self_contained(&html);
+    assert_well_formed(&html);
 }
 
 #[test]
@@ -201,8 +205,7 @@ fn refuted_certificate_opens_with_the_counterexample() {
     assert!(html.contains("Negotiation failed:"));
     // The inconclusive obstacle shows its window.
     assert!(html.contains("obstacle/robot-3/B1"));
-    assert_balanced(&html);
-    assert_self_contained(&html);
+    assert_well_formed(&html);
 }
 
 #[test]
@@ -228,8 +231,7 @@ fn large_team_report_summarises_and_stays_small() {
     // Quiet negotiation turns are counted, not listed; the uploaded lists are summarised.
     assert!(html.contains("turns without a collision are not listed"));
     assert!(html.contains("299 tubes"));
-    assert_balanced(&html);
-    assert_self_contained(&html);
+    assert_well_formed(&html);
 }
 
 #[test]
@@ -394,8 +396,7 @@ fn text_from_the_certificate_is_escaped() {
     let html = render_html(&cert).expect("renders");
     assert!(html.contains("&lt;script&gt;alert(1)&lt;/script&gt;"));
     assert!(html.contains("&lt;b&gt;x&lt;/b&gt;"));
-    assert_self_contained(&html);
-    assert_balanced(&html);
+    assert_well_formed(&html);
 }
 
 #[test]
