@@ -5,12 +5,13 @@
 //! inconclusive with the *default* settings, having spent at most the
 //! budget. Asserted on the deterministic work counts, never on wall time.
 
+#[path = "support/cli.rs"]
+mod cli;
 mod common;
 #[path = "support/hostile.rs"]
 mod hostile;
 
 use std::path::PathBuf;
-use std::process::Command;
 
 use common::*;
 use hostile::{degree_32_one_ulp_apart, hull_one_ulp_away, open_scenario, windows_touching};
@@ -146,14 +147,8 @@ fn write_files(s: &Scenario, p: &Plan, tag: &str) -> (PathBuf, PathBuf) {
 }
 
 fn tubecert(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tubecert"))
-        .args(args)
-        .output()
-        .expect("run tubecert");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-    )
+    let (code, out, _) = cli::outcome(cli::tubecert(args));
+    (code, out)
 }
 
 #[test]

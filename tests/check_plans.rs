@@ -3,7 +3,8 @@
 //! `tubecert check` binary (exit codes, JSON, JUnit).
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+#[path = "support/cli.rs"]
+mod cli;
 
 use tubecert::check::{self, Settings, Verdict};
 use tubecert::{scenario, Plan};
@@ -69,15 +70,8 @@ fn hand_written_plans_get_their_expected_verdicts() {
 }
 
 fn tubecert(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tubecert"))
-        .args(args)
-        .current_dir(dir())
-        .output()
-        .expect("run tubecert");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-    )
+    let (code, out, _) = cli::outcome(cli::tubecert_in(&dir(), args));
+    (code, out)
 }
 
 #[test]

@@ -5,11 +5,12 @@
 //! line's exit codes and outputs.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use tubecert::falsify::adversary::AdversaryKind;
 use tubecert::falsify::counterexample::{replay, Counterexample};
 use tubecert::falsify::merge::{merge, Expected};
+#[path = "support/cli.rs"]
+mod cli;
 #[path = "support/straight_line.rs"]
 mod straight_line;
 use straight_line::straight_line_plan;
@@ -293,16 +294,7 @@ fn arg(p: &Path) -> &str {
 }
 
 fn tubecert(args: &[&str], cwd: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tubecert"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("run tubecert");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    cli::outcome(cli::tubecert_in(cwd, args))
 }
 
 fn write_inputs(dir: &Path, sc: &Scenario) -> (String, String) {

@@ -4,6 +4,8 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+#[path = "support/cli.rs"]
+mod cli;
 #[path = "support/sample.rs"]
 mod sample;
 use sample::{certificate, Sample};
@@ -20,11 +22,7 @@ fn tubecert(args: &[&std::ffi::OsStr]) -> (i32, String, String) {
         .args(args)
         .output()
         .expect("runs tubecert");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    cli::outcome(out)
 }
 
 fn root(p: &str) -> PathBuf {

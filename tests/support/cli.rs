@@ -123,3 +123,12 @@ pub fn certify_args<'a>(
     ];
     [&base[..], flags].concat()
 }
+
+/// The exit code, standard output and standard error of a run, as text.
+pub fn outcome(o: Output) -> (i32, String, String) {
+    (
+        code(&o),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
