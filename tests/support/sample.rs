@@ -280,7 +280,7 @@ fn falsification_agents(scn: &Scenario) -> Vec<Value> {
 
 /// The certificate JSON of a sample.
 pub fn certificate(sample: Sample) -> Value {
-    let (scn, plan) = match sample {
+    let (scn, tubes, neg) = match sample {
         Sample::Refuted2d => {
             let scn = scenario_2d();
             let tubes = tubes_for(&scn, &[]);
@@ -297,25 +297,19 @@ pub fn certificate(sample: Sample) -> Value {
                 window: [38.0, 44.0],
                 cause: "no frozen box is free over the collision window".into(),
             });
-            let plan = Plan::new(&scn.name, Some(scn.canonical_sha256()), tubes, Some(neg))
-                .expect("sample plan");
-            (scn, plan)
+            (scn, tubes, neg)
         }
         Sample::Certified2d => {
             let scn = scenario_2d();
             let tubes = tubes_for(&scn, &[(1, 30.0, 45.0)]);
             let neg = negotiation(&scn, &[(1, 0, 38.0, 44.0, 30.0)]);
-            let plan = Plan::new(&scn.name, Some(scn.canonical_sha256()), tubes, Some(neg))
-                .expect("sample plan");
-            (scn, plan)
+            (scn, tubes, neg)
         }
         Sample::Certified3d => {
             let scn = scenario_3d();
             let tubes = tubes_for(&scn, &[(2, 25.0, 35.0)]);
             let neg = negotiation(&scn, &[(2, 0, 30.0, 34.0, 25.0)]);
-            let plan = Plan::new(&scn.name, Some(scn.canonical_sha256()), tubes, Some(neg))
-                .expect("sample plan");
-            (scn, plan)
+            (scn, tubes, neg)
         }
         Sample::Large(n) => {
             let scn = scenario_grid(n);
@@ -327,11 +321,11 @@ pub fn certificate(sample: Sample) -> Value {
                 .collect();
             let tubes = tubes_for(&scn, &freezes);
             let neg = negotiation(&scn, &coll);
-            let plan = Plan::new(&scn.name, Some(scn.canonical_sha256()), tubes, Some(neg))
-                .expect("sample plan");
-            (scn, plan)
+            (scn, tubes, neg)
         }
     };
+    let plan =
+        Plan::new(&scn.name, Some(scn.canonical_sha256()), tubes, Some(neg)).expect("sample plan");
     let mut obs = obligations(&scn);
     let mut falsification = json!({"seed": "1234", "cases": 64 * scn.agents.len(), "failed": 0,
         "agents": falsification_agents(&scn), "counterexamples": []});
