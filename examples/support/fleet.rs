@@ -12,6 +12,7 @@
 #![allow(dead_code)]
 
 use tubecert::scenario::{self, Syntax};
+use tubecert::synth::gen::SplitMix64;
 use tubecert::tube::{Segment, Tube};
 use tubecert::Plan;
 
@@ -21,16 +22,12 @@ pub const HW: f64 = 0.15;
 const CELL: f64 = 4.0;
 const SWEEP: [f64; 3] = [40.0, 15.0, 5.0];
 
-struct Rng(u64);
+/// Uniform draws from the generators' SplitMix64 (the same sequence the
+/// fleet has always used).
+struct Rng(SplitMix64);
 impl Rng {
     fn next(&mut self) -> f64 {
-        // splitmix64
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
+        self.0.unit()
     }
     fn sym(&mut self, a: f64) -> f64 {
         a * (2.0 * self.next() - 1.0)
@@ -89,7 +86,7 @@ pub fn build(n: usize, seed: u64) -> Bench {
     let n = n.saturating_sub(10);
     let in_file = n.min(tubecert::scenario::validate::MAX_AGENTS - 10);
     let mut extra = Vec::new();
-    let mut rng = Rng(seed);
+    let mut rng = Rng(SplitMix64::new(seed));
     let side = (n as f64).cbrt().ceil() as usize;
     let l = side as f64 * CELL;
     let top = l + SWEEP[2] + 10.0;
