@@ -10,8 +10,8 @@ use super::model::{
     canonical_sha256, derive_verdict_v2, CertificateBody, Checker, Embedded, Evidence,
     FalsificationRecord, ObligationRecord, ObligationVerdict, Tool, CERTIFICATE_FORMAT,
 };
-use super::obligations::{record, segment_witness, BULK_KIND};
-use crate::check::{CheckReport, Problem, Verdict};
+use super::obligations::{segment_witness, BULK_KIND};
+use crate::check::{CheckReport, ObligationResult, Problem, Verdict};
 use crate::plan::Plan;
 use crate::scenario::Scenario;
 
@@ -129,6 +129,38 @@ impl CertificateBody {
     }
 }
 
+/// One checker result as a certificate record.
+pub fn record(r: &ObligationResult) -> ObligationRecord {
+    let mut detail = serde_json::json!({ "window": r.obligation.window, "slabs": r.slabs });
+    let (verdict, witness) = match &r.verdict {
+        Verdict::Certified(w) => (
+            ObligationVerdict::Certified,
+            serde_json::to_value(w).expect("witness data are finite"),
+        ),
+        Verdict::Refuted(c) => {
+            detail["counterexample"] = serde_json::to_value(c).expect("finite");
+            (ObligationVerdict::Refuted, Value::Null)
+        }
+        Verdict::Inconclusive(w) => {
+            detail["unresolved"] = serde_json::to_value(w).expect("finite");
+            (ObligationVerdict::Inconclusive, Value::Null)
+        }
+    };
+    ObligationRecord {
+        id: r.obligation.id.clone(),
+        kind: r.obligation.kind.name().to_string(),
+        agents: r.obligation.agents.clone(),
+        verdict,
+        detail,
+        witness,
+    }
+}
+
+/// Every result of a check as records, in the checker's order.
+pub fn records(report: &CheckReport) -> Vec<ObligationRecord> {
+    report.results.iter().map(record).collect()
+}
+
 /// A check's results as v3 records: every certified per-agent obligation
 /// whose witness is its [`segment_witness`] held by the `bulk/<kind>` record
 /// of its kind (first, in [`super::obligations::BULK_KINDS`] order), every
@@ -139,7 +171,7 @@ pub fn compact_records(
     report: &CheckReport,
 ) -> Vec<ObligationRecord> {
     let Ok(problem) = Problem::new(scenario, plan) else {
-        return super::obligations::records(report);
+        return records(report);
     };
     let kinds = super::obligations::BULK_KINDS;
     let mut held: Vec<Vec<String>> = vec![Vec::new(); kinds.len()];

@@ -7,8 +7,9 @@
 use serde_json::Value;
 
 use super::model::{FormatVersion, SignatureRecord};
-use super::verify::{decode_signature, parse, read_settings, typed, Rejection};
+use super::verify::{decode_signature, read_settings, typed, Rejection};
 use crate::canonical::canonical_members;
+use crate::json::StrictJsonError;
 
 /// The exact bytes a certificate's signature is over: the RFC 8785 canonical
 /// JSON of the parsed object without its `signature` member (for
@@ -64,4 +65,15 @@ pub fn recorded_settings(text: &str) -> Result<crate::check::Settings, Rejection
             detail: "missing".into(),
         })?;
     read_settings(settings, version)
+}
+
+/// Strict JSON (duplicate keys refused) as a tree, the reader's errors as
+/// rejections.
+fn parse(text: &str) -> Result<Value, Rejection> {
+    crate::json::parse_strict(text).map_err(|e| match e {
+        StrictJsonError::DuplicateKey { key, path } => Rejection::DuplicateKey { key, path },
+        other => Rejection::Syntax {
+            detail: other.to_string(),
+        },
+    })
 }

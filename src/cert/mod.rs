@@ -10,9 +10,10 @@
 //! | [`export`] | the signed bytes and the signature for other tools; the recorded settings |
 //! | [`mod@sign`] | signing a body |
 //! | [`verify`] | verification (TRUSTED): signature by a given key, hashes, consistency, witness re-check hook |
-//! | [`obligations`] | checker results as records, and the trusted witness checker `verify` plugs in (TRUSTED) |
+//! | [`obligations`] | the trusted witness checker `verify` plugs in (TRUSTED); records and `verify --full`'s re-derivation are re-exported from `body` and `advised` |
 //! | [`policy`] | what a verifier demands beyond the signature (scenario hash, signer, campaign size, adversaries, settings) and the facts `verify` prints (TRUSTED) |
 //! | [`time`] | `issued_at` from the clock or `SOURCE_DATE_EPOCH` |
+//! | [`timestamp`] | the form of `issued_at` that `verify` accepts (TRUSTED) |
 //!
 //! RFC 8785 canonical JSON and SHA-256 live in [`crate::canonical`] (re-exported
 //! here as [`canonical`] and [`sha256_hex`]); issuing (check, falsify, sign)
@@ -43,6 +44,7 @@ pub mod obligations;
 pub mod policy;
 pub mod sign;
 pub mod time;
+pub mod timestamp;
 pub mod verify;
 
 pub use crate::canonical::{self, sha256_hex};

@@ -43,9 +43,7 @@ use serde_json::{json, Value};
 pub use super::model::BULK_KIND;
 use super::model::{ObligationRecord, ObligationVerdict};
 use super::verify::{Rejection, WitnessChecker, WitnessOutcome};
-use crate::check::{
-    self, CheckReport, Counterexample, ObligationResult, Problem, Verdict, Witness,
-};
+use crate::check::{self, Counterexample, Problem, Verdict, Witness};
 use crate::plan::Plan;
 use crate::scenario::Scenario;
 
@@ -75,38 +73,6 @@ pub fn segment_witness(problem: &Problem, ob: &check::Obligation) -> Option<Witn
         segments.filter(|t| t[0] < t[1]).map(slab).collect()
     };
     Some(Witness::Slabs { slabs })
-}
-
-/// One checker result as a certificate record.
-pub fn record(r: &ObligationResult) -> ObligationRecord {
-    let mut detail = json!({ "window": r.obligation.window, "slabs": r.slabs });
-    let (verdict, witness) = match &r.verdict {
-        Verdict::Certified(w) => (
-            ObligationVerdict::Certified,
-            serde_json::to_value(w).expect("witness data are finite"),
-        ),
-        Verdict::Refuted(c) => {
-            detail["counterexample"] = serde_json::to_value(c).expect("finite");
-            (ObligationVerdict::Refuted, Value::Null)
-        }
-        Verdict::Inconclusive(w) => {
-            detail["unresolved"] = serde_json::to_value(w).expect("finite");
-            (ObligationVerdict::Inconclusive, Value::Null)
-        }
-    };
-    ObligationRecord {
-        id: r.obligation.id.clone(),
-        kind: r.obligation.kind.name().to_string(),
-        agents: r.obligation.agents.clone(),
-        verdict,
-        detail,
-        witness,
-    }
-}
-
-/// Every result of a check as records, in the checker's order.
-pub fn records(report: &CheckReport) -> Vec<ObligationRecord> {
-    report.results.iter().map(record).collect()
 }
 
 /// The recorded verdict, typed (the counterexample or witness parsed).
@@ -179,9 +145,12 @@ fn check_detail(rec: &ObligationRecord, ob: &check::Obligation) -> Result<(), St
     Ok(())
 }
 
-// The checkers the commands use, with the geometry's advice (untrusted:
-// they only pass `GeometryAdvice` to the ones below).
-pub use super::advised::{FullRecheck, TrustedWitnessChecker};
+// The checkers the commands use, with the geometry's advice, and `verify
+// --full`'s re-derivation (untrusted: they pass `GeometryAdvice` to the
+// checker below, or only compare after it).
+pub use super::advised::{FullRecheck, FullRecheckAdvised, TrustedWitnessChecker};
+// Building records from a check's results (the producer's side).
+pub use super::body::{record, records};
 
 /// The witness checker of `tubecert verify`: the trusted checker, no search;
 /// `advice` proposes the hull weights of convex obstacles' refutations
@@ -292,10 +261,10 @@ impl WitnessChecker for AdvisedWitnessChecker<'_> {
 /// names the record.
 fn held_in_bulk(
     bulks: &[&ObligationRecord],
-    records: &[&ObligationRecord],
+    own: &[&ObligationRecord],
     required: &HashMap<&str, &check::Obligation>,
 ) -> Result<std::collections::HashSet<String>, (String, String)> {
-    let ids: std::collections::HashSet<&str> = records.iter().map(|r| r.id.as_str()).collect();
+    let ids: std::collections::HashSet<&str> = own.iter().map(|r| r.id.as_str()).collect();
     let mut held = std::collections::HashSet::new();
     for rec in bulks {
         let fail = |m: String| (rec.id.clone(), m);
@@ -337,90 +306,4 @@ fn held_in_bulk(
         }
     }
     Ok(held)
-}
-
-/// `verify --full`: the witness re-check, then the whole check re-derived
-/// from scratch (with the certificate's recorded checker settings), which
-/// must reach the same verdict for every obligation.
-#[derive(Clone)]
-pub struct FullRecheckAdvised<'a> {
-    /// The checker settings to re-derive with.
-    pub settings: check::Settings,
-    /// The proposals for convex obstacles.
-    pub advice: &'a dyn check::Advice,
-}
-
-impl WitnessChecker for FullRecheckAdvised<'_> {
-    fn recheck(
-        &self,
-        scenario: &Scenario,
-        plan: &Plan,
-        obligations: &[ObligationRecord],
-    ) -> Result<WitnessOutcome, Rejection> {
-        AdvisedWitnessChecker {
-            advice: self.advice,
-        }
-        .recheck(scenario, plan, obligations)?;
-        // the piece length the certificate's sweep used (v2), else the default
-        let max_piece = obligations
-            .iter()
-            .find(|r| r.id == check::bulk::ID)
-            .and_then(|r| serde_json::from_value::<Witness>(r.witness.clone()).ok())
-            .and_then(|w| match w {
-                Witness::Sweep { max_piece, .. } => Some(max_piece),
-                _ => None,
-            })
-            .unwrap_or(check::bulk::DEFAULT_MAX_PIECE);
-        let fresh = Problem::new(scenario, plan)
-            .and_then(|p| check::check_advised(&p, &self.settings, max_piece, self.advice))
-            .map_err(|e| Rejection::WitnessRejected {
-                obligation: String::new(),
-                detail: format!("re-deriving failed: {e}"),
-            })?;
-        let by_id: HashMap<&str, &ObligationResult> = fresh
-            .results
-            .iter()
-            .map(|r| (r.obligation.id.as_str(), r))
-            .collect();
-        let v1 = !obligations.iter().any(|r| r.id == check::bulk::ID);
-        for rec in obligations {
-            if rec.kind == BULK_KIND {
-                // every obligation it holds certified afresh too
-                let kind = rec.id.trim_start_matches("bulk/");
-                let doubted = rec.agents.iter().find(|a| {
-                    let r = by_id.get(format!("{kind}/{a}").as_str());
-                    !r.is_some_and(|r| r.verdict.is_certified())
-                });
-                if let Some(a) = doubted {
-                    return Err(Rejection::WitnessRejected {
-                        obligation: format!("{kind}/{a}"),
-                        detail:
-                            "held certified in bulk, but not certified when re-derived from scratch"
-                                .into(),
-                    });
-                }
-                continue;
-            }
-            let mut now = by_id.get(rec.id.as_str()).map(|r| record(r).verdict);
-            if now.is_none() && v1 && rec.kind == "pair" {
-                // a v1 record of a pair the fresh check certified in bulk
-                now = fresh
-                    .results
-                    .iter()
-                    .any(|r| r.obligation.kind == check::Kind::PairsBroad)
-                    .then_some(ObligationVerdict::Certified);
-            }
-            if now != Some(rec.verdict) {
-                return Err(Rejection::WitnessRejected {
-                    obligation: rec.id.clone(),
-                    detail: format!(
-                        "re-derived from scratch the verdict is {}, the certificate records {:?}",
-                        now.map_or("missing".to_string(), |v| format!("{v:?}")),
-                        rec.verdict
-                    ),
-                });
-            }
-        }
-        Ok(WitnessOutcome::Rechecked)
-    }
 }

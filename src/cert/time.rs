@@ -65,51 +65,12 @@ pub fn rfc3339_utc(secs: u64) -> String {
 }
 
 /// Seconds since the epoch of a `YYYY-MM-DDTHH:MM:SSZ` timestamp, or `None`
-/// if it is not exactly of that form with valid fields (the verifier uses
-/// it to check `issued_at`).
+/// if it is not exactly of that form with valid fields (the form is
+/// [`super::timestamp::fields`], which the verifier checks `issued_at` with).
 pub fn parse_rfc3339_utc(s: &str) -> Option<u64> {
-    let b = s.as_bytes();
-    if b.len() != 20
-        || b[4] != b'-'
-        || b[7] != b'-'
-        || b[10] != b'T'
-        || b[13] != b':'
-        || b[16] != b':'
-        || b[19] != b'Z'
-    {
-        return None;
-    }
-    let num = |r: std::ops::Range<usize>| -> Option<u64> {
-        let part = &b[r];
-        if part.iter().all(u8::is_ascii_digit) {
-            std::str::from_utf8(part).ok()?.parse().ok()
-        } else {
-            None
-        }
-    };
-    let (y, mo, d) = (num(0..4)?, num(5..7)?, num(8..10)?);
-    let (h, mi, se) = (num(11..13)?, num(14..16)?, num(17..19)?);
-    if y < 1970
-        || !(1..=12).contains(&mo)
-        || d < 1
-        || d > days_in_month(y, mo)
-        || h > 23
-        || mi > 59
-        || se > 59
-    {
-        return None;
-    }
+    let [y, mo, d, h, mi, se] = super::timestamp::fields(s)?;
     let days = days_from_civil(y as i64, mo as u32, d as u32);
     Some(days as u64 * 86_400 + h * 3600 + mi * 60 + se)
-}
-
-fn days_in_month(y: u64, m: u64) -> u64 {
-    match m {
-        2 if (y.is_multiple_of(4) && !y.is_multiple_of(100)) || y.is_multiple_of(400) => 29,
-        2 => 28,
-        4 | 6 | 9 | 11 => 30,
-        _ => 31,
-    }
 }
 
 /// (year, month, day) of the day `z` days after 1970-01-01 (proleptic

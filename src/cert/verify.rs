@@ -303,15 +303,6 @@ impl From<TextError> for Rejection {
     }
 }
 
-pub(crate) fn parse(text: &str) -> Result<Value, Rejection> {
-    crate::json::parse_strict(text).map_err(|e| match e {
-        StrictJsonError::DuplicateKey { key, path } => Rejection::DuplicateKey { key, path },
-        other => Rejection::Syntax {
-            detail: other.to_string(),
-        },
-    })
-}
-
 /// Typed reading with the path of the first problem; `prefix` is the path
 /// of `value` in the certificate.
 pub(crate) fn typed<T: DeserializeOwned>(value: &Value, prefix: &str) -> Result<T, Rejection> {
@@ -677,7 +668,7 @@ fn check_consistency(
 ) -> Result<(), Rejection> {
     use std::collections::{HashMap, HashSet};
     let name = |s: &str| crate::term::sanitize(&crate::term::truncate(s, 200));
-    if super::time::parse_rfc3339_utc(&body.issued_at).is_none() {
+    if super::timestamp::fields(&body.issued_at).is_none() {
         return Err(inconsistent(format!(
             "issued_at {:?} is not of the form YYYY-MM-DDTHH:MM:SSZ",
             name(&body.issued_at)
