@@ -1,14 +1,21 @@
-//! TRUSTED. The work budgets searches are charged against, in deterministic
-//! kernel operations (the unit is documented at
+//! UNTRUSTED (the prover's). The work budgets searches are charged against,
+//! in deterministic kernel operations (the unit is documented at
 //! [`super::Settings::max_work`]): one obligation's ([`Budget`]), and the
-//! whole check's, shared by all obligations ([`decide_shared`]).
+//! whole check's, shared by all obligations ([`decide_shared`]) in the order
+//! of a deterministic cost estimate ([`Costs`]).
 //!
 //! A budget only ever stops work: what it leaves undecided is inconclusive,
-//! never certified (`proofs/soundness.md`, "Termination and budgets").
+//! never certified (`proofs/soundness.md`, "Termination and budgets"); and
+//! the kernel re-verifies whatever the search proposes within it.
 
 use std::cell::Cell;
 
 use rayon::prelude::*;
+
+use super::model::Kind;
+use super::problem::Problem;
+use crate::scenario::Shape;
+use crate::tube::Tube;
 
 /// Work units charged per coefficient entry (hull point × dimension) for one
 /// untrusted proposal search over a convex obstacle's points
@@ -44,6 +51,7 @@ impl Budget {
     }
 
     /// No limit (re-checking a witness, whose size the file bounds).
+    #[cfg(test)]
     pub(crate) fn unlimited() -> Budget {
         Budget::new(u64::MAX)
     }
@@ -158,6 +166,108 @@ pub(crate) fn decide_shared<T: Sync, R: Send>(
     out.into_iter()
         .map(|r| r.expect("every item is decided or marked spent"))
         .collect()
+}
+
+/// `Σ (d + 1)³` over the bound polynomials of a tube's segments (degree
+/// `d`): what restricting each of them to a slab costs once.
+fn tube_cost(tube: &Tube) -> u64 {
+    tube.segments()
+        .iter()
+        .flat_map(|s| s.lower_all().iter().chain(s.upper_all()))
+        .map(|c| (c.len() as u64).pow(3))
+        .fold(0, u64::saturating_add)
+}
+
+/// The figures the whole check's budget is scheduled by: per agent, the
+/// cost of restricting every bound of every segment once ([`tube_cost`]:
+/// an estimate that orders obligations, cheap first; never a limit), and
+/// the plan's coefficients with the scenario's hull coordinates.
+#[derive(Clone, Debug)]
+pub(crate) struct Costs {
+    tube_costs: Vec<u64>,
+    numbers: u64,
+}
+
+impl Costs {
+    /// The figures of `problem`.
+    pub(crate) fn of(problem: &Problem<'_>) -> Costs {
+        let scenario = problem.scenario();
+        let tubes: Vec<&Tube> = (0..scenario.agents.len())
+            .map(|i| problem.tube(i))
+            .collect();
+        let coefficients = tubes
+            .iter()
+            .flat_map(|t| t.segments())
+            .flat_map(|s| s.lower_all().iter().chain(s.upper_all()))
+            .fold(0u64, |acc, c| acc.saturating_add(c.len() as u64));
+        let numbers = scenario
+            .obstacles
+            .iter()
+            .map(|o| match &o.shape {
+                Shape::Convex { points } => points
+                    .iter()
+                    .fold(0u64, |acc, p| acc.saturating_add(p.len() as u64)),
+                _ => 0,
+            })
+            .fold(coefficients, u64::saturating_add);
+        Costs {
+            tube_costs: tubes.iter().map(|t| tube_cost(t)).collect(),
+            numbers,
+        }
+    }
+
+    /// The input's size in the unit of the whole check's budget
+    /// ([`crate::check::Settings::total_work_per_unit`]): the plan's
+    /// coefficients, the scenario's hull coordinates, and the
+    /// `obligations` of the check.
+    pub(crate) fn size_units(&self, obligations: usize) -> u64 {
+        self.numbers.saturating_add(obligations as u64)
+    }
+
+    /// A deterministic estimate of an obligation's work, which orders the
+    /// obligations under the whole check's budget, cheap ones first. First
+    /// come the few obligations every agent has (`wellformed`, `start`,
+    /// `reach-stay`, `arena`, `max-width`), then those whose number grows
+    /// with the input (windows, obstacles, pairs), so that many hostile
+    /// windows cannot starve an agent's own; within each class, by the cost
+    /// of the tubes involved ([`tube_cost`]), a convex obstacle's times its
+    /// entries (`points × dimension`, each priced as an untrusted search,
+    /// [`LP_UNITS_PER_ENTRY`]), an instant's halved. Only the order depends
+    /// on it, never a verdict's soundness.
+    pub(crate) fn estimate(&self, problem: &Problem<'_>, kind: &Kind) -> u64 {
+        let cost = |i: usize| self.tube_costs[i];
+        let instant = |c: u64| {
+            let [w0, w1] = problem.window(kind);
+            if w0 == w1 {
+                c / 2
+            } else {
+                c
+            }
+        };
+        const GROWS: u64 = 1 << 62;
+        let estimate = match *kind {
+            Kind::PairsBroad => return 0,
+            Kind::Start { agent } => return (cost(agent) / 2).min(GROWS - 1),
+            Kind::Pair { a, b } => cost(a).saturating_add(cost(b)),
+            Kind::Obstacle { agent, obstacle } => {
+                match &problem.scenario().obstacles[obstacle].shape {
+                    Shape::Convex { points } => {
+                        let entries = points
+                            .iter()
+                            .fold(0u64, |acc, p| acc.saturating_add(p.len() as u64));
+                        cost(agent).saturating_mul(entries.saturating_mul(LP_UNITS_PER_ENTRY))
+                    }
+                    _ => cost(agent),
+                }
+            }
+            Kind::Window { agent, .. } => instant(cost(agent)),
+            Kind::Wellformed { agent }
+            | Kind::ReachStay { agent }
+            | Kind::Arena { agent }
+            | Kind::MaxWidth { agent } => return instant(cost(agent)).min(GROWS - 1),
+        };
+        GROWS | estimate.min(GROWS - 1)
+    }
 }
 
 #[cfg(test)]

@@ -13,6 +13,16 @@
 //! from [`crate::geometry`]); they live in the untrusted `advised` file, which
 //! no trusted file names.
 //!
+//! The search itself is a proposal too. [`check_proposed`] takes the
+//! verdicts a [`Prover`] proposes — [`Search`], the branch-and-bound of the
+//! untrusted `prover`, `prove`, `search` and `budget` files, is the one
+//! [`check_advised`] passes — and re-verifies each without search before it
+//! becomes a verdict: a witness slab by slab ([`verify_witness`]), a
+//! counterexample at its instant ([`verify_verdict_advised`]), the
+//! `pairs/broad` witness against the kernel's own sweep. A proposal that
+//! does not re-verify is inconclusive, its reason named
+//! (`proofs/soundness.md` §7).
+//!
 //! Every obligation gets a [`Verdict`] — an answer, not an error:
 //! `Certified(witness)`, `Refuted(counterexample)` or `Inconclusive(window)`.
 //! `Err` is only for bad input ([`CheckError`]).
@@ -50,11 +60,14 @@
 //! | [`problem`] | a scenario with its plan: the obligations, windows and claims |
 //! | `claims` | what each obligation claims, proved on a slab or refuted at an instant |
 //! | [`details`] | the per-shape interval routines the claims are made of |
-//! | `search` | branch-and-bound over time slabs |
-//! | `budget` | the work budget searches are charged against |
+//! | `prover` | the branch-and-bound prover, whose proposals the kernel re-verifies ([`check_proposed`]), and the entry points that pass it (not part of the trusted core) |
+//! | `prove` | the prover's side of a claim: choosing separations, looking for violations and describing them (not part of the trusted core) |
+//! | `search` | branch-and-bound over time slabs (the prover's; not part of the trusted core) |
+//! | `budget` | the work budget searches are charged against, and the schedule of the whole check's (the prover's; not part of the trusted core) |
 //! | `broad`, [`bulk`] | broad phase: segment boxes, and the piece sweep of `pairs/broad` |
 //! | `witness` | re-checking witnesses and recorded verdicts without search |
 //! | [`advice`] | the interface through which the kernel takes proposals for convex obstacles |
+//! | [`proposal`] | the interface through which the kernel takes proposed verdicts ([`Prover`]) |
 //! | `advised` | the floating-point advice of [`crate::geometry`] and the entry points that pass it (not part of the trusted core) |
 //! | [`side`] | the controller's side conditions |
 //! | `query` | the pairwise query of negotiation and lookups by id (not part of the trusted core) |
@@ -72,10 +85,15 @@ mod claims;
 pub mod details;
 pub mod model;
 pub mod problem;
+pub mod proposal;
+mod prove;
+mod prover;
 mod query;
 mod search;
 pub mod side;
 mod witness;
+
+use rayon::prelude::*;
 
 pub use advice::{Advice, NoAdvice};
 pub use advised::{
@@ -91,167 +109,18 @@ pub use model::{
     DEFAULT_TOTAL_WORK_PER_UNIT,
 };
 pub use problem::Problem;
+pub use proposal::Prover;
+pub use prover::{
+    check_advised, check_advised_until, check_obligation_advised, shared_budget, Search,
+    TIME_LIMIT_REASON,
+};
 pub use query::{pair_conflicts, pair_conflicts_within, pair_disjoint_within, PairReport};
 pub use side::{side_conditions, wall_speed, SideConditions};
 pub use witness::{verify_sweep, verify_verdict_advised, verify_witness, WitnessError};
 
-use budget::{Budget, Share};
-use claims::check_joins;
-use claims::Claim;
-use search::{branch_and_bound, Mode, Outcome};
-
-fn verdict_of(out: Outcome) -> Verdict {
-    if let Some((_, ce)) = out.refuted.into_iter().next() {
-        return Verdict::Refuted(ce);
-    }
-    if let (Some(first), Some(last)) = (out.unresolved.first(), out.unresolved.last()) {
-        return Verdict::Inconclusive(Window {
-            t0: first[0],
-            t1: last[1],
-            pieces: out.unresolved.iter().take(16).copied().collect(),
-            count: out.unresolved.len(),
-        });
-    }
-    Verdict::Certified(Witness::Slabs { slabs: out.proofs })
-}
-
-/// [`run_claim_with`] without advice (the pairwise query: pairs take none).
-fn run_claim(claim: &Claim<'_>, window: [f64; 2], settings: &Settings, mode: Mode) -> Outcome {
-    run_claim_with(claim, window, settings, mode, true, &NoAdvice)
-}
-
-/// [`run_claim`]; `stop_inside` lets the exhaustive mode stop at slabs
-/// violated throughout (off only in the test that shows it changes no
-/// window).
-fn run_claim_with(
-    claim: &Claim<'_>,
-    window: [f64; 2],
-    settings: &Settings,
-    mode: Mode,
-    stop_inside: bool,
-    advice: &dyn Advice,
-) -> Outcome {
-    let (a, b) = claim.tubes();
-    let bps = a
-        .breakpoints()
-        .into_iter()
-        .chain(b.map(|t| t.breakpoints()).unwrap_or_default());
-    let cuts = search::cuts(window[0], window[1], bps);
-    let mut hint = None;
-    let budget = Budget::new(settings.max_work);
-    branch_and_bound(
-        &cuts,
-        settings,
-        mode,
-        &budget,
-        |s0, s1| claim.prove(s0, s1, &mut hint, &budget, advice),
-        |s0, s1, t| claim.refute(s0, s1, t, &budget, advice),
-        |s0, s1| stop_inside && claim.violated_throughout(s0, s1, &budget),
-    )
-}
-
-/// Decides one obligation by branch-and-bound (no broad phase), with
-/// `advice` for convex obstacles.
-pub fn check_obligation_advised(
-    problem: &Problem<'_>,
-    ob: &Obligation,
-    settings: &Settings,
-    advice: &dyn Advice,
-) -> ObligationResult {
-    check_obligation_within(
-        problem,
-        ob,
-        settings,
-        Share::Cap(settings.max_work),
-        None,
-        advice,
-    )
-}
-
-/// [`check_obligation`] with its share of the whole check's budget
-/// ([`budget::decide_shared`]): its work capped at `Share::Cap` (at most
-/// `settings.max_work`), or not examined (`Share::Spent`: inconclusive
-/// over its whole window, the reason named). `total` is the whole check's
-/// budget, for the reason.
-fn check_obligation_within(
-    problem: &Problem<'_>,
-    ob: &Obligation,
-    settings: &Settings,
-    share: Share,
-    total: Option<u64>,
-    advice: &dyn Advice,
-) -> ObligationResult {
-    let total = total.unwrap_or(u64::MAX);
-    let cap = match share {
-        Share::Cap(cap) => cap.min(settings.max_work),
-        Share::Spent => {
-            return not_examined(
-                problem,
-                ob,
-                format!(
-                    "not examined: the check's work budget ({total} units) was spent by the \
-                     obligations decided before it"
-                ),
-            );
-        }
-    };
-    let done = |verdict, slabs, work| ObligationResult {
-        obligation: ob.clone(),
-        verdict,
-        slabs,
-        work,
-        budget: None,
-    };
-    if let Kind::Wellformed { agent } = ob.kind {
-        if let Err(ce) = check_joins(problem.tube(agent)) {
-            return done(Verdict::Refuted(ce), 0, 0);
-        }
-    }
-    let Some(claim) = problem.claim(&ob.kind) else {
-        // pairs/broad: the sweep with the checker's piece length, which
-        // fits the plan's piece limit
-        return match problem.sweep(problem.max_piece()) {
-            Ok(sweep) => done(
-                Verdict::Certified(sweep.witness(problem.scenario().agents.len())),
-                0,
-                0,
-            ),
-            Err(_) => done(Verdict::Inconclusive(whole(problem)), 0, 0),
-        };
-    };
-    let capped = Settings {
-        max_work: cap,
-        ..settings.clone()
-    };
-    let out = run_claim_with(
-        &claim,
-        problem.window(&ob.kind),
-        &capped,
-        Mode::FirstRefutation,
-        true,
-        advice,
-    );
-    let (slabs, work, exhausted) = (out.examined, out.work, out.exhausted);
-    let mut result = done(verdict_of(out), slabs, work);
-    if exhausted && matches!(result.verdict, Verdict::Inconclusive(_)) {
-        result.budget = Some(if cap < settings.max_work {
-            format!(
-                "the check's work budget ({total} units) ran out: {cap} units were left for \
-                 this obligation"
-            )
-        } else {
-            format!("its work budget of {cap} units (max_work) was spent")
-        });
-    }
-    result
-}
-
-/// Why an obligation [`check_advised_until`] stopped before is inconclusive.
-pub const TIME_LIMIT_REASON: &str = "not examined: the time limit was reached";
-
 /// `ob` not examined: inconclusive over its whole window, `reason` named.
-fn not_examined(problem: &Problem<'_>, ob: &Obligation, reason: String) -> ObligationResult {
-    let [t0, t1] = problem.window(&ob.kind);
+pub(crate) fn not_examined(ob: &Obligation, reason: String) -> ObligationResult {
+    let [t0, t1] = ob.window;
     ObligationResult {
         obligation: ob.clone(),
         verdict: Verdict::Inconclusive(Window {
@@ -266,111 +135,89 @@ fn not_examined(problem: &Problem<'_>, ob: &Obligation, reason: String) -> Oblig
     }
 }
 
-/// The whole check's budget for `obligations` obligations:
-/// `total_work_per_unit ×` [`Problem::size_units`] (saturating), `None`
-/// without one.
-pub fn shared_budget(
+/// The kernel's result for `ob` from a prover's proposal: the proposal
+/// itself when it is for `ob` and its verdict re-verifies without search
+/// ([`verify_verdict_advised`]; with the check's `sweep`, a `pairs/broad`
+/// witness must be that sweep's), else inconclusive over the window, the
+/// reason named.
+fn seal(
     problem: &Problem<'_>,
-    settings: &Settings,
-    obligations: usize,
-) -> Option<u64> {
-    settings
-        .total_work_per_unit
-        .map(|per| per.saturating_mul(problem.size_units(obligations)))
-}
-
-/// `pairs/broad` undecided over the whole horizon (its sweep is refused).
-fn whole(problem: &Problem<'_>) -> Window {
-    let h = problem.scenario().horizon;
-    Window {
-        t0: 0.0,
-        t1: h,
-        pieces: vec![[0.0, h]],
-        count: 1,
-    }
-}
-
-/// One obligation of [`check_advised`]: `pairs/broad` by the sweep, a pair by its
-/// segment boxes if they are apart, else by its search within `share`.
-fn decide_one(
-    problem: &Problem<'_>,
-    sweep: &bulk::Sweep,
     ob: &Obligation,
-    settings: &Settings,
-    share: Share,
-    total: Option<u64>,
+    proposed: Option<ObligationResult>,
+    sweep: Option<&bulk::Sweep>,
     advice: &dyn Advice,
 ) -> ObligationResult {
-    let done = |verdict| ObligationResult {
-        obligation: ob.clone(),
-        verdict,
-        slabs: 0,
-        work: 0,
-        budget: None,
+    let Some(r) = proposed.filter(|r| r.obligation == *ob) else {
+        return not_examined(ob, "not examined: no proposal for this obligation".into());
     };
-    if ob.kind == Kind::PairsBroad {
-        return done(Verdict::Certified(
-            sweep.witness(problem.scenario().agents.len()),
-        ));
-    }
-    if let Kind::Pair { a, b } = ob.kind {
-        if problem.broad_disjoint(a, b) {
-            return done(Verdict::Certified(Witness::BroadPhase));
+    let checked = match (&r.verdict, sweep) {
+        (Verdict::Certified(w), Some(sweep)) if ob.kind == Kind::PairsBroad => {
+            let n = problem.scenario().agents.len();
+            (*w == sweep.witness(n))
+                .then_some(())
+                .ok_or_else(|| "the witness is not the check's sweep".to_string())
         }
+        (verdict, _) => {
+            verify_verdict_advised(problem, ob, verdict, advice).map_err(|e| e.to_string())
+        }
+    };
+    match checked {
+        Ok(()) => r,
+        Err(e) => ObligationResult {
+            slabs: r.slabs,
+            work: r.work,
+            ..not_examined(
+                ob,
+                format!(
+                    "undecided: the proposed {} verdict does not re-verify ({e})",
+                    r.verdict.name()
+                ),
+            )
+        },
     }
-    check_obligation_within(problem, ob, settings, share, total, advice)
+}
+
+/// Decides one obligation (no broad phase): `prover`'s proposal,
+/// re-verified ([`seal`]).
+pub fn check_obligation_proposed(
+    problem: &Problem<'_>,
+    ob: &Obligation,
+    settings: &Settings,
+    advice: &dyn Advice,
+    prover: &dyn Prover,
+) -> ObligationResult {
+    let proposed = prover.propose_one(problem, ob, settings, advice);
+    seal(problem, ob, Some(proposed), None, advice)
 }
 
 /// Checks every obligation of `problem`, with the sweep's pieces at most
-/// `max_piece` seconds long and `advice` for convex obstacles. Every
-/// obligation is decided under the whole check's budget, cheap ones first
-/// ([`budget::decide_shared`]); the result order is [`Problem::obligations`]
-/// order, and the results are the same for every thread count. Pairs are
-/// certified in bulk by the piece sweep (`pairs/broad`); only its candidate
-/// pairs get their own obligation, so time and memory grow with the agents
-/// plus the candidates.
-pub fn check_advised(
+/// `max_piece` seconds long: the obligations are the kernel's
+/// ([`Problem::obligations_for`] of its sweep), each verdict is `prover`'s
+/// proposal re-verified ([`seal`]; `advice` for convex obstacles, in both),
+/// and the side conditions are the kernel's. Pairs are certified in bulk by
+/// the piece sweep (`pairs/broad`); only its candidate pairs get their own
+/// obligation.
+pub fn check_proposed(
     problem: &Problem<'_>,
     settings: &Settings,
     max_piece: f64,
     advice: &dyn Advice,
-) -> Result<CheckReport, CheckError> {
-    check_advised_until(problem, settings, max_piece, advice, &|| false)
-}
-
-/// [`check_advised`], except that the obligations whose turn comes once
-/// `stop()` holds are not examined: inconclusive over their window, the
-/// reason named. So `stop` can only turn verdicts inconclusive, never
-/// certified; `plan --from --time-limit` stops its final check with it
-/// (`certify` and `verify` never do).
-pub fn check_advised_until(
-    problem: &Problem<'_>,
-    settings: &Settings,
-    max_piece: f64,
-    advice: &dyn Advice,
-    stop: &(dyn Fn() -> bool + Sync),
+    prover: &dyn Prover,
 ) -> Result<CheckReport, CheckError> {
     let scenario = problem.scenario();
     let sweep = problem.sweep(max_piece).map_err(CheckError::Input)?;
     let obligations = problem.obligations_for(&sweep);
     let n = scenario.agents.len();
-    // every obligation under the whole check's budget, cheap ones first
-    let total = shared_budget(problem, settings, obligations.len());
-    let results: Vec<ObligationResult> = budget::decide_shared(
-        &obligations,
-        |ob| problem.cost_estimate(&ob.kind),
-        settings.max_work,
-        total,
-        |ob, share| {
-            let r = if stop() {
-                not_examined(problem, ob, TIME_LIMIT_REASON.into())
-            } else {
-                decide_one(problem, &sweep, ob, settings, share, total, advice)
-            };
-            let work = r.work;
-            (r, work)
-        },
-    );
+    let mut proposed = prover
+        .propose(problem, &sweep, &obligations, settings, advice)
+        .into_iter();
+    let proposed: Vec<Option<ObligationResult>> =
+        obligations.iter().map(|_| proposed.next()).collect();
+    let results: Vec<ObligationResult> = obligations
+        .par_iter()
+        .zip(proposed)
+        .map(|(ob, r)| seal(problem, ob, r, Some(&sweep), advice))
+        .collect();
     let side_conditions = scenario
         .agents
         .iter()

@@ -38,7 +38,8 @@ pub struct Settings {
     pub conflict_resolution: f64,
     /// The budget of the whole check, per unit of the input's size: the
     /// obligations of one check together spend at most
-    /// `total_work_per_unit ×` [`super::Problem::size_units`] work units
+    /// `total_work_per_unit ×` the input's size ([`super::shared_budget`])
+    /// work units
     /// (the unit of [`Settings::max_work`]), and an obligation that finds
     /// the shared budget spent is inconclusive with the reason named
     /// (`check::budget`; docs/formats.md, "Checker settings"). `None`: no

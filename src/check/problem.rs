@@ -13,16 +13,6 @@ use crate::plan::Plan;
 use crate::scenario::{Scenario, Shape};
 use crate::tube::Tube;
 
-/// `Σ (d + 1)³` over the bound polynomials of a tube's segments (degree
-/// `d`): what restricting each of them to a slab costs once.
-fn tube_cost(tube: &Tube) -> u64 {
-    tube.segments()
-        .iter()
-        .flat_map(|s| s.lower_all().iter().chain(s.upper_all()))
-        .map(|c| (c.len() as u64).pow(3))
-        .fold(0, u64::saturating_add)
-}
-
 /// A scenario with a plan that matches it: the checker's view of the input.
 #[derive(Clone, Debug)]
 pub struct Problem<'a> {
@@ -30,13 +20,6 @@ pub struct Problem<'a> {
     tubes: Vec<&'a Tube>,
     /// Per agent, the broad-phase boxes inflated by `r + c/2`.
     boxes: Vec<Vec<SegmentBox>>,
-    /// Per agent, the cost of restricting every bound of every segment
-    /// once: `Σ (d + 1)³` over the segments' bound polynomials (an estimate
-    /// that orders obligations, cheap first; never a limit).
-    tube_costs: Vec<u64>,
-    /// The plan's coefficients and the scenario's hull coordinates
-    /// ([`Problem::size_units`]).
-    numbers: u64,
 }
 
 impl<'a> Problem<'a> {
@@ -61,81 +44,11 @@ impl<'a> Problem<'a> {
             .zip(&tubes)
             .map(|(a, t)| segment_boxes(t, broad::half_margin(a.radius, scenario.clearance)))
             .collect();
-        let tube_costs = tubes.iter().map(|t| tube_cost(t)).collect();
-        let coefficients = tubes
-            .iter()
-            .flat_map(|t| t.segments())
-            .flat_map(|s| s.lower_all().iter().chain(s.upper_all()))
-            .fold(0u64, |acc, c| acc.saturating_add(c.len() as u64));
-        let numbers = scenario
-            .obstacles
-            .iter()
-            .map(|o| match &o.shape {
-                Shape::Convex { points } => points
-                    .iter()
-                    .fold(0u64, |acc, p| acc.saturating_add(p.len() as u64)),
-                _ => 0,
-            })
-            .fold(coefficients, u64::saturating_add);
         Ok(Problem {
             scenario,
             tubes,
             boxes,
-            tube_costs,
-            numbers,
         })
-    }
-
-    /// The input's size in the unit of the whole check's budget
-    /// ([`crate::check::Settings::total_work_per_unit`]): the plan's
-    /// coefficients, the scenario's hull coordinates, and the
-    /// `obligations` of the check.
-    pub fn size_units(&self, obligations: usize) -> u64 {
-        self.numbers.saturating_add(obligations as u64)
-    }
-
-    /// A deterministic estimate of an obligation's work, which orders the
-    /// obligations under the whole check's budget, cheap ones first. First
-    /// come the few obligations every agent has (`wellformed`, `start`,
-    /// `reach-stay`, `arena`, `max-width`), then those whose number grows
-    /// with the input (windows, obstacles, pairs), so that many hostile
-    /// windows cannot starve an agent's own; within each class, by the cost
-    /// of the tubes involved ([`tube_cost`]), a convex obstacle's times its
-    /// entries (`points × dimension`, each priced as an untrusted search,
-    /// [`super::budget::LP_UNITS_PER_ENTRY`]), an instant's halved. Only
-    /// the order depends on it, never a verdict's soundness.
-    pub(crate) fn cost_estimate(&self, kind: &Kind) -> u64 {
-        let cost = |i: usize| self.tube_costs[i];
-        let instant = |c: u64| {
-            let [w0, w1] = self.window(kind);
-            if w0 == w1 {
-                c / 2
-            } else {
-                c
-            }
-        };
-        const GROWS: u64 = 1 << 62;
-        let estimate = match *kind {
-            Kind::PairsBroad => return 0,
-            Kind::Start { agent } => return (cost(agent) / 2).min(GROWS - 1),
-            Kind::Pair { a, b } => cost(a).saturating_add(cost(b)),
-            Kind::Obstacle { agent, obstacle } => match &self.scenario.obstacles[obstacle].shape {
-                Shape::Convex { points } => {
-                    let entries = points
-                        .iter()
-                        .fold(0u64, |acc, p| acc.saturating_add(p.len() as u64));
-                    cost(agent)
-                        .saturating_mul(entries.saturating_mul(super::budget::LP_UNITS_PER_ENTRY))
-                }
-                _ => cost(agent),
-            },
-            Kind::Window { agent, .. } => instant(cost(agent)),
-            Kind::Wellformed { agent }
-            | Kind::ReachStay { agent }
-            | Kind::Arena { agent }
-            | Kind::MaxWidth { agent } => return instant(cost(agent)).min(GROWS - 1),
-        };
-        GROWS | estimate.min(GROWS - 1)
     }
 
     /// The scenario.

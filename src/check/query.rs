@@ -14,7 +14,7 @@ use super::claims::Claim;
 use super::details::margin;
 use super::model::{CheckError, Counterexample, Kind, Obligation, Settings};
 use super::problem::Problem;
-use super::run_claim;
+use super::prover::run_claim;
 use super::search::{Mode, Outcome};
 use crate::tube::Tube;
 
@@ -262,7 +262,7 @@ fn conflict_windows(out: &Outcome) -> Vec<[f64; 2]> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::check::run_claim_with;
+    use crate::check::prover::run_claim_with;
     use crate::check::NoAdvice;
     use crate::tube::Segment;
 

@@ -1,4 +1,5 @@
-//! TRUSTED. Branch-and-bound over time (docs/design.md §3.3).
+//! UNTRUSTED (the prover's). Branch-and-bound over time (docs/design.md §3.3):
+//! it proposes; the kernel re-verifies what it reports ([`super::check_proposed`]).
 //!
 //! The window is cut at the merged segment breakpoints of the tubes involved;
 //! each piece is a slab that lies inside one segment of every tube. A slab is

@@ -32,7 +32,6 @@
 //!   certificate's witness checker, which sees all records.
 
 use super::advice::Advice;
-use super::budget::Budget;
 use super::bulk::Sweep;
 use super::claims::{check_joins, Claim};
 use super::model::{Kind, Obligation, SlabProof, Verdict, Witness};
@@ -196,10 +195,7 @@ pub fn verify_verdict_advised(
                     "pairs/broad holds by construction of the sweep; it cannot be refuted".into(),
                 ));
             };
-            if claim
-                .refute(t, t, t, &Budget::unlimited(), advice)
-                .is_some()
-            {
+            if claim.violated_at(t, advice).is_some() {
                 Ok(())
             } else {
                 Err(fail(format!(
