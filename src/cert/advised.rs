@@ -142,3 +142,21 @@ impl WitnessChecker for FullRecheckAdvised<'_> {
         Ok(WitnessOutcome::Rechecked)
     }
 }
+
+/// The checker used until the trusted checker is plugged in: checks
+/// nothing and says so.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoWitnessChecker;
+
+impl WitnessChecker for NoWitnessChecker {
+    fn recheck(
+        &self,
+        _: &Scenario,
+        _: &Plan,
+        _: &[ObligationRecord],
+    ) -> Result<WitnessOutcome, Rejection> {
+        Ok(WitnessOutcome::NotRechecked {
+            why: "not yet re-checked: no witness checker is available in this build".into(),
+        })
+    }
+}

@@ -67,6 +67,10 @@ use crate::plan::Plan;
 use crate::scenario::{self, Scenario};
 use serde_json::value::RawValue;
 
+// The checker that checks nothing (and says so), for callers that only
+// need the signature and consistency checks.
+pub use super::advised::NoWitnessChecker;
+
 /// Why a certificate was rejected. Each variant is one reason; its stable
 /// machine-readable name and its message for people are in
 /// [`crate::explain`], outside the trusted core.
@@ -247,24 +251,6 @@ where
         obligations: &[ObligationRecord],
     ) -> Result<WitnessOutcome, Rejection> {
         self(scenario, plan, obligations)
-    }
-}
-
-/// The checker used until the trusted checker is plugged in: checks
-/// nothing and says so.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NoWitnessChecker;
-
-impl WitnessChecker for NoWitnessChecker {
-    fn recheck(
-        &self,
-        _: &Scenario,
-        _: &Plan,
-        _: &[ObligationRecord],
-    ) -> Result<WitnessOutcome, Rejection> {
-        Ok(WitnessOutcome::NotRechecked {
-            why: "not yet re-checked: no witness checker is available in this build".into(),
-        })
     }
 }
 

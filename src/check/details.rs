@@ -200,7 +200,7 @@ fn euclidean_clear(g_lo: &[f64], m: Interval) -> bool {
 
 /// Contact by the Euclidean bound: `Σ g_k² ≤ m²` for upper bounds `g_k` of
 /// the per-dimension gaps.
-fn euclidean_meet(g_hi: &[f64], m: Interval) -> bool {
+pub(crate) fn euclidean_meet(g_hi: &[f64], m: Interval) -> bool {
     sum_of_squares(g_hi).hi() <= square_of(m).lo()
 }
 
@@ -258,15 +258,6 @@ impl SlabView {
     /// Number of dimensions.
     pub fn dim(&self) -> usize {
         self.lower.len()
-    }
-
-    /// Outer `f64` bounds `(lo, hi)` of the tube over the slab (for untrusted
-    /// searches and reports).
-    pub fn outer_box(&self) -> (Vec<f64>, Vec<f64>) {
-        (
-            self.lower.iter().map(min_lo).collect(),
-            self.upper.iter().map(max_hi).collect(),
-        )
     }
 }
 
@@ -327,9 +318,6 @@ pub enum Side {
     Above,
 }
 
-/// Both sides, in search order.
-pub const SIDES: [Side; 2] = [Side::Below, Side::Above];
-
 /// Pair claim on a slab: `R_a ⊕ m` and `R_b` are strictly separated along
 /// dimension `k`, with `a` on `side` of `b`. `m = r_a + r_b + c`.
 pub fn separation_tube_tube(a: &SlabView, b: &SlabView, m: Interval, k: usize, side: Side) -> bool {
@@ -369,34 +357,6 @@ pub fn collision_tube_tube_at(a: &PointView, b: &PointView, m: Interval) -> bool
             Some(x) => g.push(x),
             None => return false,
         }
-    }
-    euclidean_meet(&g, m)
-}
-
-/// Pair on a slab: the round bodies certainly meet at *every* instant of the
-/// slab: both boxes are non-empty throughout (`γ_U^k − γ_L^k ≥ 0`, smallest
-/// coefficient) and, with `g_k` an upper bound over the slab of the gap
-/// `max(0, γ_L^{b,k} − γ_U^{a,k}, γ_L^{a,k} − γ_U^{b,k})` (largest
-/// coefficients, hull property), `Σ g_k² ≤ m²`. Then the instant test
-/// [`collision_tube_tube_at`]'s conclusion holds at every `t` of the slab, so
-/// no part of the slab can be certified; the pairwise query uses it to stop
-/// bisecting the inside of a conflict window (it proves no safety claim).
-pub fn collision_tube_tube_throughout(a: &SlabView, b: &SlabView, m: Interval) -> bool {
-    let nonempty = |v: &SlabView| {
-        (0..v.dim()).all(|k| min_lo(&gap(&v.upper[k], &v.lower[k], Interval::ZERO)) >= 0.0)
-    };
-    if !(nonempty(a) && nonempty(b)) {
-        return false;
-    }
-    let mut g = Vec::with_capacity(a.dim());
-    for k in 0..a.dim() {
-        let x = max_hi(&gap(&b.lower[k], &a.upper[k], Interval::ZERO))
-            .max(max_hi(&gap(&a.lower[k], &b.upper[k], Interval::ZERO)))
-            .max(0.0);
-        if !x.is_finite() {
-            return false;
-        }
-        g.push(x);
     }
     euclidean_meet(&g, m)
 }

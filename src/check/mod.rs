@@ -70,6 +70,7 @@
 //! | [`proposal`] | the interface through which the kernel takes proposed verdicts ([`Prover`]) |
 //! | `advised` | the floating-point advice of [`crate::geometry`] and the entry points that pass it (not part of the trusted core) |
 //! | [`side`] | the controller's side conditions |
+//! | `summary` | the overall outcome of a report and the worst side condition, for the commands (not part of the trusted core) |
 //! | `query` | the pairwise query of negotiation and lookups by id (not part of the trusted core) |
 //!
 //! The soundness argument follows.
@@ -91,6 +92,7 @@ mod prover;
 mod query;
 mod search;
 pub mod side;
+mod summary;
 mod witness;
 
 use rayon::prelude::*;
@@ -104,8 +106,8 @@ pub use broad::{
 };
 pub use details::Side;
 pub use model::{
-    CheckError, CheckReport, Counterexample, Enclosure, Kind, Obligation, ObligationResult,
-    Overall, Sep, Settings, SlabProof, Stats, Verdict, Window, Witness, DEFAULT_MAX_WORK,
+    CheckError, CheckReport, Counterexample, Enclosure, Kind, Obligation, ObligationResult, Sep,
+    Settings, SlabProof, Stats, Verdict, Window, Witness, DEFAULT_MAX_WORK,
     DEFAULT_TOTAL_WORK_PER_UNIT,
 };
 pub use problem::Problem;
@@ -116,6 +118,7 @@ pub use prover::{
 };
 pub use query::{pair_conflicts, pair_conflicts_within, pair_disjoint_within, PairReport};
 pub use side::{side_conditions, wall_speed, SideConditions};
+pub use summary::Overall;
 pub use witness::{verify_sweep, verify_verdict_advised, verify_witness, WitnessError};
 
 /// `ob` not examined: inconclusive over its whole window, `reason` named.

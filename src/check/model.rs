@@ -279,19 +279,6 @@ pub struct ObligationResult {
     pub budget: Option<String>,
 }
 
-/// Overall outcome: refuted if any obligation is, else inconclusive if any
-/// is, else certified.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Overall {
-    /// Every obligation certified.
-    Certified,
-    /// At least one refuted.
-    Refuted,
-    /// None refuted, at least one inconclusive.
-    Inconclusive,
-}
-
 /// Counts of the work done.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Stats {
@@ -317,27 +304,6 @@ pub struct CheckReport {
     pub side_conditions: Vec<SideConditions>,
     /// Work done.
     pub stats: Stats,
-}
-
-impl CheckReport {
-    /// The overall outcome.
-    pub fn overall(&self) -> Overall {
-        if self
-            .results
-            .iter()
-            .any(|r| matches!(r.verdict, Verdict::Refuted(_)))
-        {
-            Overall::Refuted
-        } else if self
-            .results
-            .iter()
-            .any(|r| matches!(r.verdict, Verdict::Inconclusive(_)))
-        {
-            Overall::Inconclusive
-        } else {
-            Overall::Certified
-        }
-    }
 }
 
 /// Bad input: the plan does not belong to the scenario, or a query's

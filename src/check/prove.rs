@@ -12,9 +12,9 @@
 use super::advice::Advice;
 use super::budget::{Budget, LP_UNITS_PER_ENTRY};
 use super::claims::Claim;
-use super::details::{self, PointView, SlabView, SIDES};
+use super::details::{self, euclidean_meet, gap, max_hi, min_lo, PointView, Side, SlabView};
 use super::model::{Counterexample, Enclosure, Sep};
-use crate::interval::IBox;
+use crate::interval::{IBox, Interval};
 use crate::tube::Segment;
 
 /// Work units of restricting every bound of `seg` to a slab: `(d + 1)³` per
@@ -151,7 +151,7 @@ pub(crate) fn prove(
             }
             // the advice's proposal against the slab's outer box inflated
             // by ρ; only the kernel check below decides.
-            let (lo, hi) = va.outer_box();
+            let (lo, hi) = outer_box(&va);
             let r = rho.hi();
             let lo: Vec<f64> = lo.iter().map(|x| x - r).collect();
             let hi: Vec<f64> = hi.iter().map(|x| x + r).collect();
@@ -166,7 +166,7 @@ pub(crate) fn prove(
 }
 
 /// The claim is certainly violated at every instant of `[s0, s1]`, so no
-/// sub-slab can be proved (pairs only: [`details::collision_tube_tube_throughout`];
+/// sub-slab can be proved (pairs only: [`collision_tube_tube_throughout`];
 /// `false` for the other claims). The exhaustive pairwise query uses it
 /// to stop bisecting inside a conflict window; it decides nothing else.
 /// The work is paid from `budget`; `false` if it refuses.
@@ -175,7 +175,7 @@ pub(crate) fn violated_throughout(claim: &Claim<'_>, s0: f64, s1: f64, budget: &
         return false;
     };
     match views(claim, s0, s1, budget) {
-        Some((va, Some(vb))) => details::collision_tube_tube_throughout(&va, &vb, *m),
+        Some((va, Some(vb))) => collision_tube_tube_throughout(&va, &vb, *m),
         _ => false,
     }
 }
@@ -295,4 +295,44 @@ fn bounding(points: &crate::geometry::Points) -> (Vec<f64>, Vec<f64>) {
         }
     }
     (lo, hi)
+}
+
+/// Both sides, in search order.
+const SIDES: [Side; 2] = [Side::Below, Side::Above];
+
+/// Outer `f64` bounds `(lo, hi)` of the tube over the slab (what the advice
+/// is asked about).
+fn outer_box(v: &SlabView) -> (Vec<f64>, Vec<f64>) {
+    (
+        v.lower.iter().map(min_lo).collect(),
+        v.upper.iter().map(max_hi).collect(),
+    )
+}
+
+/// Pair on a slab: the round bodies certainly meet at *every* instant of the
+/// slab: both boxes are non-empty throughout (`γ_U^k − γ_L^k ≥ 0`, smallest
+/// coefficient) and, with `g_k` an upper bound over the slab of the gap
+/// `max(0, γ_L^{b,k} − γ_U^{a,k}, γ_L^{a,k} − γ_U^{b,k})` (largest
+/// coefficients, hull property), `Σ g_k² ≤ m²`. Then the instant test
+/// [`details::collision_tube_tube_at`]'s conclusion holds at every `t` of the slab, so
+/// no part of the slab can be certified; the pairwise query uses it to stop
+/// bisecting the inside of a conflict window (it proves no safety claim).
+fn collision_tube_tube_throughout(a: &SlabView, b: &SlabView, m: Interval) -> bool {
+    let nonempty = |v: &SlabView| {
+        (0..v.dim()).all(|k| min_lo(&gap(&v.upper[k], &v.lower[k], Interval::ZERO)) >= 0.0)
+    };
+    if !(nonempty(a) && nonempty(b)) {
+        return false;
+    }
+    let mut g = Vec::with_capacity(a.dim());
+    for k in 0..a.dim() {
+        let x = max_hi(&gap(&b.lower[k], &a.upper[k], Interval::ZERO))
+            .max(max_hi(&gap(&a.lower[k], &b.upper[k], Interval::ZERO)))
+            .max(0.0);
+        if !x.is_finite() {
+            return false;
+        }
+        g.push(x);
+    }
+    euclidean_meet(&g, m)
 }

@@ -12,6 +12,7 @@
 //! - `sampling`: the hint `h < w_min² / (8·g_max·κ)` when a sample period h is
 //!   given, with `w_min` the scenario's minimum width.
 
+pub use super::summary::worst;
 use serde::Serialize;
 
 use crate::interval::Interval;
@@ -90,24 +91,6 @@ pub struct SideConditions {
     /// With a sample period.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sampling: Option<SamplingCondition>,
-}
-
-/// The worst status of all side conditions: fails, then undecided, then
-/// holds.
-pub fn worst(all: &[SideConditions]) -> Status {
-    all.iter()
-        .flat_map(|s| {
-            [
-                s.input.as_ref().map(|i| i.status),
-                s.sampling.as_ref().map(|h| h.status),
-            ]
-        })
-        .flatten()
-        .fold(Status::Holds, |w, s| match (w, s) {
-            (Status::Fails, _) | (_, Status::Fails) => Status::Fails,
-            (Status::Undecided, _) | (_, Status::Undecided) => Status::Undecided,
-            _ => Status::Holds,
-        })
 }
 
 /// Rigorous upper bound of `sup_t |dγ/dt|` over every bound of the tube.
