@@ -713,7 +713,7 @@ mod tests {
         let (pa, pb) = (PointView::new(&a, 0.5), PointView::new(&b, 0.5));
         let m = Interval::point(0.6);
         for k in 0..2 {
-            for side in SIDES {
+            for side in [Side::Below, Side::Above] {
                 assert!(!separation_tube_tube(&va, &vb, m, k, side));
             }
         }
