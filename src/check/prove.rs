@@ -255,30 +255,21 @@ fn counterexample(
             let hi = center.iter().map(|c| (*c + *radius).hi()).collect();
             ce(
                 format!("the body meets ball {name}: the Euclidean distance from the box to its centre is at most radius + r + c"),
-                vec![
-                    enclosure(tube.agent(), pa),
-                    Enclosure {
-                        of: name.to_string(),
-                        lo,
-                        hi,
-                    },
-                ],
+                vec![enclosure(tube.agent(), pa), Enclosure { of: name.to_string(), lo, hi }],
             )
         }
         Claim::Hull {
             tube, points, name, ..
         } => {
             let (lo, hi) = bounding(points);
+            let hull = Enclosure {
+                of: name.to_string(),
+                lo,
+                hi,
+            };
             ce(
                 format!("the inflated box meets convex obstacle {name}"),
-                vec![
-                    enclosure(tube.agent(), pa),
-                    Enclosure {
-                        of: name.to_string(),
-                        lo,
-                        hi,
-                    },
-                ],
+                vec![enclosure(tube.agent(), pa), hull],
             )
         }
     }
