@@ -532,7 +532,9 @@ const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check
 /// core shrinks, the target is 6,000). It holds the 320 trusted lines of
 /// issue 24 items 1-2 (the whole check's budget and the lazy bulk sweep),
 /// paid for by the convex-obstacle advice and the placement rules leaving
-/// the core.
+/// the core; then the search became a proposal the kernel re-verifies (the
+/// prover files of `check`) and the producer's side of `cert` left it
+/// (8,348 -> 7,463).
 const TRUSTED_BUDGET: usize = 7_463;
 
 /// Circles between the files of a module that their owners have yet to
