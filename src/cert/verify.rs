@@ -67,6 +67,10 @@ use crate::plan::Plan;
 use crate::scenario::{self, Scenario};
 use serde_json::value::RawValue;
 
+// The checker that checks nothing (and says so), for callers that only
+// need the signature and consistency checks.
+pub use super::advised::NoWitnessChecker;
+
 /// Why a certificate was rejected. Each variant is one reason; its stable
 /// machine-readable name and its message for people are in
 /// [`crate::explain`], outside the trusted core.
@@ -250,24 +254,6 @@ where
     }
 }
 
-/// The checker used until the trusted checker is plugged in: checks
-/// nothing and says so.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NoWitnessChecker;
-
-impl WitnessChecker for NoWitnessChecker {
-    fn recheck(
-        &self,
-        _: &Scenario,
-        _: &Plan,
-        _: &[ObligationRecord],
-    ) -> Result<WitnessOutcome, Rejection> {
-        Ok(WitnessOutcome::NotRechecked {
-            why: "not yet re-checked: no witness checker is available in this build".into(),
-        })
-    }
-}
-
 /// An accepted certificate.
 #[derive(Debug, Clone)]
 pub struct Verified {
@@ -301,15 +287,6 @@ impl From<TextError> for Rejection {
             },
         }
     }
-}
-
-pub(crate) fn parse(text: &str) -> Result<Value, Rejection> {
-    crate::json::parse_strict(text).map_err(|e| match e {
-        StrictJsonError::DuplicateKey { key, path } => Rejection::DuplicateKey { key, path },
-        other => Rejection::Syntax {
-            detail: other.to_string(),
-        },
-    })
 }
 
 /// Typed reading with the path of the first problem; `prefix` is the path
@@ -677,7 +654,7 @@ fn check_consistency(
 ) -> Result<(), Rejection> {
     use std::collections::{HashMap, HashSet};
     let name = |s: &str| crate::term::sanitize(&crate::term::truncate(s, 200));
-    if super::time::parse_rfc3339_utc(&body.issued_at).is_none() {
+    if super::timestamp::fields(&body.issued_at).is_none() {
         return Err(inconsistent(format!(
             "issued_at {:?} is not of the form YYYY-MM-DDTHH:MM:SSZ",
             name(&body.issued_at)

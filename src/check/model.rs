@@ -38,7 +38,8 @@ pub struct Settings {
     pub conflict_resolution: f64,
     /// The budget of the whole check, per unit of the input's size: the
     /// obligations of one check together spend at most
-    /// `total_work_per_unit ×` [`super::Problem::size_units`] work units
+    /// `total_work_per_unit ×` the input's size ([`super::shared_budget`])
+    /// work units
     /// (the unit of [`Settings::max_work`]), and an obligation that finds
     /// the shared budget spent is inconclusive with the reason named
     /// (`check::budget`; docs/formats.md, "Checker settings"). `None`: no
@@ -278,19 +279,6 @@ pub struct ObligationResult {
     pub budget: Option<String>,
 }
 
-/// Overall outcome: refuted if any obligation is, else inconclusive if any
-/// is, else certified.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Overall {
-    /// Every obligation certified.
-    Certified,
-    /// At least one refuted.
-    Refuted,
-    /// None refuted, at least one inconclusive.
-    Inconclusive,
-}
-
 /// Counts of the work done.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Stats {
@@ -316,27 +304,6 @@ pub struct CheckReport {
     pub side_conditions: Vec<SideConditions>,
     /// Work done.
     pub stats: Stats,
-}
-
-impl CheckReport {
-    /// The overall outcome.
-    pub fn overall(&self) -> Overall {
-        if self
-            .results
-            .iter()
-            .any(|r| matches!(r.verdict, Verdict::Refuted(_)))
-        {
-            Overall::Refuted
-        } else if self
-            .results
-            .iter()
-            .any(|r| matches!(r.verdict, Verdict::Inconclusive(_)))
-        {
-            Overall::Inconclusive
-        } else {
-            Overall::Certified
-        }
-    }
 }
 
 /// Bad input: the plan does not belong to the scenario, or a query's
