@@ -12,7 +12,7 @@
 //! ([`cert::obligations`]) and [`check`] reach through their paths, counted
 //! in code lines (no blank lines, comments or unit tests).
 //! `tests/architecture.rs` computes it — how a path names a file is
-//! documented there — prints the file list, fails above its budget of 8,348
+//! documented there — prints the file list, fails above its budget of 7,400
 //! code lines (lowered as the core shrinks; the target is 6,000), and fails
 //! when this table or that budget is not its figures
 //! (`cargo test --release --test architecture -- --nocapture`):
@@ -21,18 +21,18 @@
 //! | module | files | code lines |
 //! |---|---|---|
 //! | `canonical` | 3 | 678 |
-//! | `cert` | 5 | 1,440 |
+//! | `cert` | 5 | 1,445 |
 //! | `check` | 12 | 2,759 |
-//! | `geometry` | 1 | 126 |
+//! | `geometry` | 1 | 133 |
 //! | `input` | 1 | 74 |
 //! | `interval` | 2 | 326 |
 //! | `json` | 1 | 461 |
 //! | `plan` | 1 | 408 |
 //! | `poly` | 1 | 227 |
-//! | `scenario` | 10 | 1,568 |
+//! | `scenario` | 5 | 608 |
 //! | `term` | 1 | 57 |
 //! | `tube` | 1 | 224 |
-//! | **total** | **39** | **8,348** |
+//! | **total** | **34** | **7,400** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the

@@ -501,8 +501,14 @@ pub fn verify_text(
     // catch a signer's mistakes or lies, not a forger's).
     let scenario_text =
         serde_json::to_string(&body.scenario.content).expect("a JSON value serialises");
-    let scenario = scenario::from_json(&scenario_text).map_err(|e| Rejection::BadScenario {
-        detail: e.to_string().replace('\n', "; "),
+    let scenario = scenario::read_normal(&scenario_text).map_err(|e| match e {
+        // not the normal form's shape (a field left out, a `defaults` table)
+        scenario::ScenarioError::Parse(i) => {
+            inconsistent(format!("scenario.content is not in normal form ({i})"))
+        }
+        e => Rejection::BadScenario {
+            detail: e.to_string().replace('\n', "; "),
+        },
     })?;
     drop(scenario_text);
     if scenario.canonical_sha256() != scenario_hash {

@@ -325,17 +325,21 @@ pub(crate) fn verify_one(
         Box::new(TrustedWitnessChecker)
     };
     match verify::verify_text(text, keys, checker.as_ref()) {
+        // Once the signature holds, a scenario the loaders refuse is refused
+        // as they refuse it, with every issue in their words (the trusted
+        // reader names only the first rule it needs, and only those).
+        Err(r) if authentic(&r) => match embedded_scenario(text).and_then(|s| issues(&s, false)) {
+            Some(detail) => Outcome::Rejected(Rejection::BadScenario { detail }),
+            None => Outcome::Rejected(r),
+        },
         Err(r) => Outcome::Rejected(r),
         Ok(v) => {
-            // The placement rules are user help, not part of the trusted
-            // decision (proofs/soundness.md §6), but a signed scenario that
-            // breaks them is refused as the loaders refuse it.
-            let placement = crate::scenario::placement_issues(&v.scenario);
-            if !placement.is_empty() {
-                let detail: Vec<String> = placement.iter().map(|i| i.to_string()).collect();
-                return Outcome::Rejected(Rejection::BadScenario {
-                    detail: detail.join("; "),
-                });
+            // The rules only the controller, the falsifier and the planner
+            // need, and the placement rules, are user help, not part of the
+            // trusted decision (proofs/soundness.md §6), but a signed
+            // scenario that breaks one is refused as the loaders refuse it.
+            if let Some(detail) = issues(&v.scenario.canonical_json(), true) {
+                return Outcome::Rejected(Rejection::BadScenario { detail });
             }
             let violations = policy.violations(&v);
             if violations.is_empty() {
@@ -348,6 +352,45 @@ pub(crate) fn verify_one(
             }
         }
     }
+}
+
+/// A rejection made once the signature held: the scenario is then read
+/// first (`cert::verify` step 8), so the loaders' rules come before it.
+fn authentic(r: &Rejection) -> bool {
+    matches!(
+        r,
+        Rejection::BadScenario { .. }
+            | Rejection::Inconsistent { .. }
+            | Rejection::BadPlan { .. }
+            | Rejection::PlanScenarioMismatch { .. }
+            | Rejection::SideConditionMismatch { .. }
+            | Rejection::BadEvidence { .. }
+            | Rejection::CampaignMismatch { .. }
+            | Rejection::WitnessRejected { .. }
+    )
+}
+
+/// The issues of a scenario's JSON text that the loaders find, joined
+/// (`None` if it keeps them, or is beyond their size limit: nothing to
+/// tell): with the placement rules (`all`, every rule of docs/formats.md
+/// §1 in one list, as `validate` lists them), or the form rules alone.
+fn issues(json: &str, all: bool) -> Option<String> {
+    let e = if all {
+        crate::scenario::from_str(json, crate::scenario::Syntax::Json).err()?
+    } else {
+        crate::scenario::from_json(json).err()?
+    };
+    match e {
+        crate::scenario::ScenarioError::TooLarge { .. } => None,
+        e => Some(e.to_string().replace('\n', "; ")),
+    }
+}
+
+/// A certificate's embedded scenario, as JSON text.
+fn embedded_scenario(text: &str) -> Option<String> {
+    let members = crate::canonical::canonical_members(text).ok()??;
+    let embedded: serde_json::Value = serde_json::from_str(members.get("scenario")?).ok()?;
+    Some(embedded.get("content")?.to_string())
 }
 
 fn witness_note(w: &WitnessOutcome) -> (&'static str, String) {

@@ -4,14 +4,14 @@
 //! These are data, not proofs: [`Aabb::to_ibox`] hands a box to the trusted
 //! interval kernel exactly; every other helper is for producers.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::interval::IBox;
 
 /// A closed axis-aligned box `[lo, hi]`.
 ///
 /// Invariant (after validation): finite, same length, `lo ≤ hi` per dimension.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Aabb {
     /// Lower corner.
     pub lo: Vec<f64>,
@@ -190,5 +190,15 @@ impl std::ops::Index<usize> for Points {
 impl Serialize for Points {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         s.collect_seq(self.iter())
+    }
+}
+
+/// Read as written: a list of points of one length (the normal form of a
+/// scenario, `scenario::read_normal`).
+impl<'de> Deserialize<'de> for Points {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Points, D::Error> {
+        let rows = Vec::<Vec<f64>>::deserialize(d)?;
+        Points::from_rows(&rows)
+            .ok_or_else(|| serde::de::Error::custom("points of different lengths"))
     }
 }

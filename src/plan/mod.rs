@@ -293,7 +293,7 @@ where
     D: serde::Deserializer<'de>,
     T: Deserialize<'de>,
 {
-    let max = crate::scenario::validate::MAX_AGENTS;
+    let max = crate::scenario::limits::MAX_AGENTS;
     crate::input::bounded_vec(d, max, |_| "more tubes than the agent limit".into())
 }
 
@@ -448,7 +448,7 @@ impl Plan {
                 format!("must be a positive finite number, found {}", raw.horizon),
             ));
         }
-        if raw.tubes.len() > crate::scenario::validate::MAX_AGENTS {
+        if raw.tubes.len() > crate::scenario::limits::MAX_AGENTS {
             return Err(invalid("tubes", "more tubes than the agent limit"));
         }
         let mut tubes = Vec::with_capacity(raw.tubes.len());

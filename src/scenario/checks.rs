@@ -151,16 +151,7 @@ impl Ctx {
     /// of an earlier one of its list (`repeated`).
     pub(super) fn name(&mut self, p: &str, what: &str, name: &str, repeated: bool) {
         let path = format!("{p}.name");
-        let valid = !name.is_empty()
-            && name.len() <= MAX_NAME_LEN
-            && name
-                .chars()
-                .next()
-                .is_some_and(|c| c.is_ascii_alphanumeric())
-            && name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
-        if !valid {
+        if !super::normal::valid_name(name) {
             self.fail(
                 &path,
                 format!(

@@ -83,6 +83,21 @@ pub(super) fn parse_issue(path: String, rule: String) -> ScenarioError {
     ScenarioError::Parse(Issue { path, rule })
 }
 
+/// A JSON scenario that does not read: strict JSON broken (no path), or a
+/// value of the wrong type, without serde_json's position (the same words
+/// as TOML's; the field path says where).
+pub(super) fn json_error(e: crate::json::ReadError) -> ScenarioError {
+    match e {
+        crate::json::ReadError::Strict(e) => {
+            parse_issue(String::new(), printable(&format!("JSON error: {e}")))
+        }
+        crate::json::ReadError::Typed(e) => parse_issue(
+            field_path(e.path()),
+            friendly(&crate::json::message_without_position(e.inner())),
+        ),
+    }
+}
+
 /// The path serde reports, with its `.` for the top level made empty and
 /// control characters of keys escaped (a key such as `"a\nfile: valid"` must
 /// not forge a line of the report, nor a key with ESC drive the terminal).

@@ -3,7 +3,7 @@
 //! and validated. This is all `cert::verify` needs of the scenario reader:
 //! it reads the embedded scenario as JSON.
 
-use super::error::{field_path, friendly, parse_issue, printable, ScenarioError};
+use super::error::{json_error, parse_issue, ScenarioError};
 use super::limits::MAX_SCENARIO_BYTES;
 use super::model::Scenario;
 use super::raw::RawScenario;
@@ -24,17 +24,7 @@ pub(super) fn parse_json(text: &str) -> Result<RawScenario, ScenarioError> {
     if text.trim().is_empty() {
         return Err(empty_file());
     }
-    crate::json::read_strict(text).map_err(|e| match e {
-        crate::json::ReadError::Strict(e) => {
-            parse_issue(String::new(), printable(&format!("JSON error: {e}")))
-        }
-        // Without serde_json's position: the same words as TOML's (the
-        // field path says where).
-        crate::json::ReadError::Typed(e) => parse_issue(
-            field_path(e.path()),
-            friendly(&crate::json::message_without_position(e.inner())),
-        ),
-    })
+    crate::json::read_strict(text).map_err(json_error)
 }
 
 /// A file of blank space only (either syntax).

@@ -52,6 +52,7 @@ mod json_read;
 pub mod limits;
 mod load;
 mod model;
+mod normal;
 pub mod raw;
 mod toml_read;
 pub mod validate;
@@ -63,6 +64,7 @@ pub(crate) use error::{field_path, friendly, line_column};
 pub use error::{Issue, ScenarioError};
 pub use json_read::from_json;
 pub use limits::{MAX_SCENARIO_BYTES, MAX_TOML_BYTES};
+pub use normal::read_normal;
 // Files and TOML: for the commands and the pipeline only (`load.rs`).
 pub use load::{from_str, load, parse, Syntax};
 pub use model::*;

@@ -2,8 +2,12 @@
 //! checked. Serialising it gives the *normalised* scenario, whose RFC 8785
 //! canonical JSON is hashed ([`Scenario::canonical_sha256`]) and embedded in
 //! certificates; the normalised form is itself a valid scenario file.
+//!
+//! The model reads back the normal form as it is written (`Deserialize`),
+//! unvalidated: [`read_normal`](super::read_normal) reads it and applies the
+//! rules the trusted path needs.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 pub use crate::geometry::{Aabb, Points, Shape};
 
@@ -45,7 +49,7 @@ impl Obstacle {
 
 /// A timed window of an agent: `R(t) ⊆ box` for every `t ∈ [from, to]`
 /// (closed; `from = to` is an instant).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TimedWindow {
     /// The window set `W`.
     #[serde(rename = "box")]
@@ -57,7 +61,7 @@ pub struct TimedWindow {
 }
 
 /// Simulation model of an agent (docs/design.md §3.4). Unknown to the controller.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "model")]
 pub enum Dynamics {
     /// `ẋ = G u + w`, `G` diagonal with unknown gains in `[gain_min, gain_max]`.
@@ -127,14 +131,14 @@ impl Dynamics {
 }
 
 /// `controller = { gain = κ }`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Controller {
     /// κ `> 0`.
     pub gain: f64,
 }
 
 /// One agent, every setting explicit.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Agent {
     /// Unique name (`[A-Za-z0-9][A-Za-z0-9_.-]*`, at most 64 characters).
     pub name: String,
@@ -159,12 +163,12 @@ pub struct Agent {
     /// Check `γ_U − γ_L ≤ max_width` in every dimension on `[0, H]` as the
     /// obligation `max-width/<a>` (default `false`, then absent from the
     /// normalised form).
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub check_max_width: bool,
     /// Timed windows, ordered by time, each ending by the deadline (default
     /// none, then absent from the normalised form). Obligations
     /// `window/<a>/<k>`, `k` the 0-based index.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub windows: Vec<TimedWindow>,
     /// Simulation model.
     pub dynamics: Dynamics,
@@ -181,7 +185,7 @@ pub struct Agent {
 }
 
 /// A validated scenario.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Scenario {
     /// Always [`SCENARIO_FORMAT`].
     pub format: String,
