@@ -442,19 +442,17 @@ fn a_generated_team_with_an_input_bound_is_certified_and_verified() {
     }
 }
 
-/// A signed certificate whose scenario breaks only a placement rule (two
-/// targets overlap) verifies as far as the trusted decision goes
-/// (proofs/soundness.md §6), but `verify` refuses it as the loaders refuse
-/// such a scenario: bad-scenario, naming the rule.
-#[test]
-fn verify_refuses_a_signed_scenario_that_breaks_a_placement_rule() {
+/// `verify` on a certificate of the shipped test scenario edited by `edit`
+/// and read by `read` (the edit keeps the scenario valid for it), checked,
+/// signed: its output, after asserting that the plan is certified.
+fn verify_signed_edit(
+    name: &str,
+    edit: impl Fn(&mut Value),
+    read: fn(&str) -> Result<tubecert::scenario::Scenario, tubecert::scenario::ScenarioError>,
+) -> Output {
     let mut v = common::scenario().to_json_value();
-    v["agents"][1]["target"]["lo"] = serde_json::json!([9.0, 0.25]);
-    let sc = tubecert::scenario::from_json(&v.to_string()).expect("valid but for placement");
-    assert!(
-        !tubecert::scenario::placement_issues(&sc).is_empty(),
-        "the edit breaks a placement rule"
-    );
+    edit(&mut v);
+    let sc = read(&v.to_string()).expect("valid for the reader");
     let p = common::plan(&sc);
     let report = tubecert::check::check(&sc, &p, &tubecert::check::Settings::default()).unwrap();
     assert_eq!(report.overall(), tubecert::check::Overall::Certified);
@@ -472,13 +470,51 @@ fn verify_refuses_a_signed_scenario_that_breaks_a_placement_rule() {
         tubecert::cert::time::issued_at_from_source_date_epoch("1700000000").unwrap(),
     )
     .unwrap();
-    let d = tmpdir("placement");
+    let d = tmpdir(name);
     let cert = d.join("c.json");
     std::fs::write(&cert, common::certificate_text(&body, &common::key(1))).unwrap();
-    let o = tubecert(&["verify", s(&cert), "--pubkey", s(&write_pub(&d, 1))]);
+    tubecert(&["verify", s(&cert), "--pubkey", s(&write_pub(&d, 1))])
+}
+
+/// A signed certificate whose scenario breaks only a placement rule (two
+/// targets overlap) verifies as far as the trusted decision goes
+/// (proofs/soundness.md §6), but `verify` refuses it as the loaders refuse
+/// such a scenario: bad-scenario, naming the rule.
+#[test]
+fn verify_refuses_a_signed_scenario_that_breaks_a_placement_rule() {
+    let overlap = |v: &mut Value| v["agents"][1]["target"]["lo"] = serde_json::json!([9.0, 0.25]);
+    let mut v = common::scenario().to_json_value();
+    overlap(&mut v);
+    let sc = tubecert::scenario::from_json(&v.to_string()).expect("valid but for placement");
+    assert!(
+        !tubecert::scenario::placement_issues(&sc).is_empty(),
+        "the edit breaks a placement rule"
+    );
+    let o = verify_signed_edit("placement", overlap, tubecert::scenario::from_json);
     assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
     assert!(
         stdout(&o).contains("REJECTED [bad-scenario]") && stdout(&o).contains("overlap"),
+        "{}",
+        stdout(&o)
+    );
+}
+
+/// The same for a rule only the controller needs (a positive sample
+/// period): the trusted normal-form reader accepts the scenario
+/// (proofs/soundness.md §6), the loaders do not, and neither does `verify`,
+/// with the loaders' message.
+#[test]
+fn verify_refuses_a_signed_scenario_that_breaks_a_controller_rule() {
+    let negative = |v: &mut Value| v["agents"][0]["sample_period"] = serde_json::json!(-0.5);
+    let mut v = common::scenario().to_json_value();
+    negative(&mut v);
+    let e = tubecert::scenario::from_json(&v.to_string()).unwrap_err();
+    let rule = "agents[0].sample_period: must be positive, found -0.5";
+    assert!(e.to_string().contains(rule), "{e}");
+    let o = verify_signed_edit("controller", negative, tubecert::scenario::read_normal);
+    assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
+    assert!(
+        stdout(&o).contains("REJECTED [bad-scenario]") && stdout(&o).contains(rule),
         "{}",
         stdout(&o)
     );

@@ -24,8 +24,9 @@
 //!    lookups, witnesses) runs before the signature holds, so a forged file
 //!    costs about as much as reading it, in time and in memory; only then is
 //!    the body read as values;
-//! 6. the embedded scenario re-validates and the embedded plan re-loads,
-//!    both in normal form (re-serialising them gives the hashed bytes), the
+//! 6. the embedded scenario reads with the rules the obligations need
+//!    ([`crate::scenario::read_normal`], `proofs/soundness.md` §6) and the embedded
+//!    plan re-loads, both in normal form (re-serialising them gives the hashed bytes), the
 //!    plan fits the scenario, and `plan.content.scenario` names it;
 //! 7. the top-level `verdict` is the one the records give;
 //!    `checker.settings` read strictly ([`read_settings`]); v2 and v3:

@@ -354,8 +354,8 @@ pub(crate) fn verify_one(
     }
 }
 
-/// A rejection made once the signature held: the scenario is then read
-/// first (`cert::verify` step 8), so the loaders' rules come before it.
+/// A rejection made once the signature held: the scenario is read first
+/// then (`cert::verify` step 6), so the loaders' rules come before it.
 fn authentic(r: &Rejection) -> bool {
     matches!(
         r,

@@ -1,7 +1,8 @@
 //! Reading a JSON scenario: checked strictly without a tree, then read
 //! straight into the [`raw`](super::raw) structs ([`crate::json::read_strict`]),
-//! and validated. This is all `cert::verify` needs of the scenario reader:
-//! it reads the embedded scenario as JSON.
+//! and validated (the form rules, without the placement rules). The `verify`
+//! command runs it on a certificate's embedded scenario to tell its user;
+//! `cert::verify` reads that scenario with [`read_normal`](super::read_normal).
 
 use super::error::{json_error, parse_issue, ScenarioError};
 use super::limits::MAX_SCENARIO_BYTES;

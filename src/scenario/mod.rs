@@ -20,13 +20,16 @@
 //! ([`raw::RawVector`], [`raw::RawPoints`]), and the normalised form is
 //! hashed as serialised ([`crate::canonical::write_canonical`]).
 //!
-//! The files: `model` (the validated scenario), `raw` (the file as written),
-//! `error` and `limits`; `json_read` ([`from_json`], all that `cert::verify`
-//! needs with the validation), `load` (files, TOML: [`load`], [`from_str`],
-//! for the commands) and `toml_read`; `validate` (the rules the trusted path
-//! needs) with `checks`, `validate_agent` and `validate_obstacle`; and
-//! `validate_placement` (where the agents' sets lie: user help, run by the
-//! loaders, [`validate_all`], not by `verify`; `proofs/soundness.md` §6).
+//! The files: `model` (the validated scenario), `error` and `limits`, and
+//! `normal` ([`read_normal`]: the normal form read back with the rules the
+//! obligations need, all that `cert::verify` reads; `proofs/soundness.md`
+//! §6) are trusted. The loaders' files are not: `raw` (the file as
+//! written), `json_read` ([`from_json`]), `load` (files, TOML: [`load`],
+//! [`from_str`], for the commands) and `toml_read`; `validate` (every form
+//! rule, defaults merged, widths derived) with `checks`, `validate_agent`
+//! and `validate_obstacle`; and `validate_placement` (where the agents' sets
+//! lie, [`validate_all`]). The `verify` command runs them on a
+//! certificate's scenario to tell its user.
 //!
 //! # Temporal fields (optional; absent from the normalised form when not given)
 //!

@@ -62,59 +62,45 @@ pub(super) fn valid_name(name: &str) -> bool {
 
 type Rule = Result<(), Issue>;
 
-/// `Ok` if `holds`, else the issue at `path`.
-fn ensure(holds: bool, path: &str, rule: impl FnOnce() -> String) -> Rule {
-    if holds {
-        Ok(())
-    } else {
-        Err(Issue {
-            path: path.to_string(),
-            rule: rule(),
-        })
-    }
+/// The issue at `path` (formatted as `format!`) unless `holds`.
+macro_rules! ensure {
+    ($holds:expr, $path:expr, $($rule:tt)+) => {
+        let holds: bool = $holds;
+        if !holds {
+            let (path, rule) = ($path.to_string(), format!($($rule)+));
+            return Err(Issue { path, rule });
+        }
+    };
 }
 
-fn finite(path: &str, x: f64) -> Rule {
-    ensure(x.is_finite(), path, || {
-        format!("must be a finite number, found {x}")
-    })
-}
+// Every number read is finite: JSON has no other (the strict reader
+// refuses `1e400`, a test below), so no rule asks.
 
-fn positive(path: &str, x: f64) -> Rule {
-    finite(path, x)?;
-    ensure(x > 0.0, path, || format!("must be positive, found {x}"))
-}
-
-fn non_negative(path: &str, x: f64) -> Rule {
-    finite(path, x)?;
-    ensure(x >= 0.0, path, || {
-        format!("must not be negative, found {x}")
-    })
-}
-
-/// `dim` finite entries.
+/// `dim` entries.
 fn vector(path: &str, v: &[f64], dim: usize) -> Rule {
-    ensure(v.len() == dim, path, || {
-        format!(
-            "wrong dimension: has {} entries, the scenario has dimension {dim}",
-            v.len()
-        )
-    })?;
-    (v.iter().enumerate()).try_for_each(|(k, &x)| finite(&format!("{path}[{k}]"), x))
+    let n = v.len();
+    ensure!(
+        n == dim,
+        path,
+        "wrong dimension: has {n} entries, the scenario has dimension {dim}"
+    );
+    Ok(())
 }
 
-/// Corners of `dim` finite entries, `lo ≤ hi`.
+/// Corners of `dim` entries, `lo ≤ hi`.
 fn aabb(path: &str, b: &Aabb, dim: usize) -> Rule {
     vector(&format!("{path}.lo"), &b.lo, dim)?;
     vector(&format!("{path}.hi"), &b.hi, dim)?;
-    (0..dim).try_for_each(|k| {
-        ensure(b.lo[k] <= b.hi[k], &format!("{path}.hi[{k}]"), || {
-            format!(
-                "lo > hi: lo[{k}] = {} is greater than hi[{k}] = {}",
-                b.lo[k], b.hi[k]
-            )
-        })
-    })
+    for k in 0..dim {
+        let (lo, hi) = (b.lo[k], b.hi[k]);
+        let at = format!("{path}.hi[{k}]");
+        ensure!(
+            lo <= hi,
+            at,
+            "lo > hi: lo[{k}] = {lo} is greater than hi[{k}] = {hi}"
+        );
+    }
+    Ok(())
 }
 
 /// Every name of a list valid and none repeated.
@@ -122,80 +108,92 @@ fn names<'a>(list: &str, names: impl Iterator<Item = &'a str>) -> Rule {
     let mut seen = HashSet::new();
     for (i, name) in names.enumerate() {
         let path = format!("{list}[{i}].name");
-        ensure(valid_name(name), &path, || format!("invalid name {name:?}"))?;
-        ensure(seen.insert(name), &path, || {
-            format!("duplicate name {name:?}")
-        })?;
+        ensure!(valid_name(name), path, "invalid name {name:?}");
+        ensure!(seen.insert(name), path, "duplicate name {name:?}");
     }
     Ok(())
 }
 
 /// The rules the obligations need (see the module text).
 fn rules(s: &Scenario) -> Rule {
-    let dim = s.dimension;
-    ensure(s.format == SCENARIO_FORMAT, "format", || {
-        format!("unsupported format: expected {SCENARIO_FORMAT:?}")
-    })?;
+    let (dim, h) = (s.dimension, s.horizon);
+    ensure!(
+        s.format == SCENARIO_FORMAT,
+        "format",
+        "expected {SCENARIO_FORMAT:?}"
+    );
     let text = |t: &str| t.len() <= MAX_TEXT_LEN && !t.chars().any(char::is_control);
-    ensure(!s.name.is_empty() && text(&s.name), "name", || {
-        format!("must be 1 to {MAX_TEXT_LEN} characters without control characters")
-    })?;
-    ensure(s.description.len() <= MAX_TEXT_LEN, "description", || {
-        format!("longer than {MAX_TEXT_LEN} bytes")
-    })?;
-    ensure(dim == 2 || dim == 3, "dimension", || {
-        format!("must be 2 or 3, found {dim}")
-    })?;
-    ensure((1..=MAX_AGENTS).contains(&s.agents.len()), "agents", || {
-        format!("needs 1 to {MAX_AGENTS} agents")
-    })?;
-    ensure(s.obstacles.len() <= MAX_OBSTACLES, "obstacles", || {
-        format!("more than {MAX_OBSTACLES} obstacles")
-    })?;
+    ensure!(
+        !s.name.is_empty() && text(&s.name),
+        "name",
+        "1 to {MAX_TEXT_LEN} characters"
+    );
+    ensure!(
+        s.description.len() <= MAX_TEXT_LEN,
+        "description",
+        "over {MAX_TEXT_LEN} bytes"
+    );
+    ensure!(
+        dim == 2 || dim == 3,
+        "dimension",
+        "must be 2 or 3, found {dim}"
+    );
+    let agents = s.agents.len();
+    ensure!(
+        (1..=MAX_AGENTS).contains(&agents),
+        "agents",
+        "needs 1 to {MAX_AGENTS} agents"
+    );
+    ensure!(
+        s.obstacles.len() <= MAX_OBSTACLES,
+        "obstacles",
+        "over {MAX_OBSTACLES} obstacles"
+    );
     aabb("arena", &s.arena, dim)?;
-    ensure(
-        (0..dim).all(|k| s.arena.lo[k] < s.arena.hi[k]),
+    let extent = (0..dim).all(|k| s.arena.lo[k] < s.arena.hi[k]);
+    ensure!(
+        extent,
         "arena",
-        || "the arena must have positive extent in every dimension".into(),
-    )?;
-    non_negative("clearance", s.clearance)?;
-    positive("horizon", s.horizon)?;
+        "the arena must have positive extent in every dimension"
+    );
+    ensure!(s.clearance >= 0.0, "clearance", "must not be negative");
+    ensure!(h > 0.0, "horizon", "must be positive");
     names("obstacles", s.obstacles.iter().map(|o| o.name.as_str()))?;
     for (i, o) in s.obstacles.iter().enumerate() {
-        obstacle(&format!("obstacles[{i}]"), o, dim, s.horizon)?;
+        let p = format!("obstacles[{i}]");
+        match &o.shape {
+            Shape::Box(b) => aabb(&format!("{p}.box"), b, dim)?,
+            Shape::Ball { center, radius } => {
+                vector(&format!("{p}.ball.center"), center, dim)?;
+                ensure!(
+                    *radius >= 0.0,
+                    format!("{p}.ball.radius"),
+                    "must not be negative"
+                );
+            }
+            Shape::Convex { points } => {
+                let n = points.len();
+                let ok = (1..=MAX_HULL_POINTS).contains(&n) && points.dim() == dim;
+                let at = format!("{p}.convex.points");
+                ensure!(
+                    ok,
+                    at,
+                    "needs 1 to {MAX_HULL_POINTS} points of dimension {dim}"
+                );
+            }
+        }
+        if let Some([t0, t1]) = o.active {
+            let ok = 0.0 <= t0 && t0 <= t1 && t1 <= h;
+            ensure!(
+                ok,
+                format!("{p}.active"),
+                "must satisfy 0 <= t0 <= t1 <= H = {h}"
+            );
+        }
     }
     names("agents", s.agents.iter().map(|a| a.name.as_str()))?;
     for (i, a) in s.agents.iter().enumerate() {
-        agent(&format!("agents[{i}]"), a, dim, s.horizon)?;
-    }
-    Ok(())
-}
-
-fn obstacle(p: &str, o: &Obstacle, dim: usize, horizon: f64) -> Rule {
-    match &o.shape {
-        Shape::Box(b) => aabb(&format!("{p}.box"), b, dim)?,
-        Shape::Ball { center, radius } => {
-            vector(&format!("{p}.ball.center"), center, dim)?;
-            non_negative(&format!("{p}.ball.radius"), *radius)?;
-        }
-        Shape::Convex { points } => {
-            let path = format!("{p}.convex.points");
-            ensure(
-                (1..=MAX_HULL_POINTS).contains(&points.len()) && points.dim() == dim,
-                &path,
-                || format!("needs 1 to {MAX_HULL_POINTS} points of dimension {dim}"),
-            )?;
-            (points.iter().enumerate())
-                .try_for_each(|(j, x)| vector(&format!("{path}[{j}]"), x, dim))?;
-        }
-    }
-    if let Some([t0, t1]) = o.active {
-        let path = format!("{p}.active");
-        finite(&path, t0)?;
-        finite(&path, t1)?;
-        ensure(0.0 <= t0 && t0 <= t1 && t1 <= horizon, &path, || {
-            format!("must satisfy 0 <= t0 <= t1 <= the horizon {horizon}")
-        })?;
+        agent(&format!("agents[{i}]"), a, dim, h)?;
     }
     Ok(())
 }
@@ -204,62 +202,58 @@ fn agent(p: &str, a: &Agent, dim: usize, horizon: f64) -> Rule {
     let f = |field: &str| format!("{p}.{field}");
     aabb(&f("start"), &a.start, dim)?;
     aabb(&f("target"), &a.target, dim)?;
-    positive(&f("deadline"), a.deadline)?;
-    ensure(a.deadline <= horizon, &f("deadline"), || {
-        format!("deadline {} exceeds the horizon {horizon}", a.deadline)
-    })?;
-    non_negative(&f("radius"), a.radius)?;
-    non_negative(&f("disturbance"), a.disturbance)?;
-    positive(&f("min_width"), a.min_width)?;
-    positive(&f("max_width"), a.max_width)?;
-    ensure(a.max_width >= a.min_width, &f("max_width"), || {
-        "max_width is smaller than min_width".into()
-    })?;
-    ensure(a.windows.len() <= MAX_WINDOWS, &f("windows"), || {
-        format!("more than {MAX_WINDOWS} windows")
-    })?;
+    let d = a.deadline;
+    ensure!(
+        d > 0.0 && d <= horizon,
+        f("deadline"),
+        "must be in (0, H = {horizon}]"
+    );
+    ensure!(a.radius >= 0.0, f("radius"), "must not be negative");
+    ensure!(
+        a.disturbance >= 0.0,
+        f("disturbance"),
+        "must not be negative"
+    );
+    ensure!(a.min_width > 0.0, f("min_width"), "must be positive");
+    ensure!(
+        a.max_width >= a.min_width,
+        f("max_width"),
+        "smaller than min_width"
+    );
+    ensure!(
+        a.windows.len() <= MAX_WINDOWS,
+        f("windows"),
+        "over {MAX_WINDOWS} windows"
+    );
     let mut end = 0.0;
     for (k, w) in a.windows.iter().enumerate() {
         let wp = f(&format!("windows[{k}]"));
         aabb(&format!("{wp}.box"), &w.set, dim)?;
-        non_negative(&format!("{wp}.from"), w.from)?;
-        finite(&format!("{wp}.to"), w.to)?;
-        ensure(
-            end <= w.from && w.from <= w.to && w.to <= a.deadline,
-            &wp,
-            || "windows must be ordered by time without overlap, ending by the deadline".into(),
-        )?;
+        let ok = end <= w.from && w.from <= w.to && w.to <= d;
+        ensure!(
+            ok,
+            wp,
+            "windows must be ordered without overlap, ending by the deadline"
+        );
         end = w.to;
     }
-    // Only the numbers' form (the kernel's side conditions read them); their
-    // ranges are the controller's (`validate_agent`).
-    let numbers: Vec<f64> = match &a.dynamics {
-        Dynamics::SingleIntegrator { gain_min, gain_max } => vec![*gain_min, *gain_max],
-        Dynamics::Omni { heading_band } => heading_band.to_vec(),
-        Dynamics::Linear { a: ma, b: mb } => {
-            for (name, m) in [("a", ma), ("b", mb)] {
-                let path = f(&format!("dynamics.{name}"));
-                ensure(m.len() == dim, &path, || {
-                    format!("wrong dimension: needs {dim} rows, found {}", m.len())
-                })?;
-                (m.iter().enumerate())
-                    .try_for_each(|(r, row)| vector(&format!("{path}[{r}]"), row, dim))?;
-            }
-            Vec::new()
+    // The dynamics' form only (the side conditions read it); the values are
+    // the controller's (`validate_agent`).
+    if let Dynamics::Linear { a: ma, b: mb } = &a.dynamics {
+        for (name, m) in [("a", ma), ("b", mb)] {
+            let path = f(&format!("dynamics.{name}"));
+            ensure!(m.len() == dim, path, "wrong dimension: needs {dim} rows");
+            (m.iter().enumerate())
+                .try_for_each(|(r, row)| vector(&format!("{path}[{r}]"), row, dim))?;
         }
-    };
-    let settings = [Some(a.controller.gain), a.sample_period, a.input_bound];
-    (numbers.into_iter().chain(settings.into_iter().flatten())).try_for_each(|x| finite(p, x))?;
-    ensure(
-        a.priority.unsigned_abs() <= MAX_PRIORITY.unsigned_abs(),
-        &f("priority"),
-        || {
-            format!(
-                "magnitude must be at most 2^53 (exact as a JSON number), found {}",
-                a.priority
-            )
-        },
-    )
+    }
+    let exact = a.priority.unsigned_abs() <= MAX_PRIORITY.unsigned_abs();
+    ensure!(
+        exact,
+        f("priority"),
+        "magnitude must be at most 2^53 (exact as a JSON number)"
+    );
+    Ok(())
 }
 
 /// An obstacle as the normal form writes it: its name, exactly one of
@@ -366,5 +360,16 @@ mod tests {
         broken(&|v| v["arena"]["hi"] = serde_json::json!([1.0]), "arena.hi");
         broken(&|v| v["dimension"] = 4.into(), "dimension");
         broken(&|v| v["format"] = "x".into(), "format");
+        broken(
+            &|v| v["agents"][0]["radius"] = (-1.0).into(),
+            "agents[0].radius",
+        );
+        let huge = v
+            .to_string()
+            .replacen("\"radius\":", "\"radius\":1e400,\"r\":", 1);
+        assert!(
+            read_normal(&huge).is_err(),
+            "1e400 is not a number JSON reads"
+        );
     }
 }

@@ -7,10 +7,16 @@
 //! agents' sets lie (`validate_placement`: in the arena, clear of obstacles,
 //! reachable in time, disjoint) is help for users, not a decision: every
 //! such rule is an obligation that `check` refutes anyway
-//! (`proofs/soundness.md` §6). So [`validate`], which `cert::verify` runs
-//! through [`from_json`](super::from_json), leaves it out, and the loaders
+//! (`proofs/soundness.md` §6). So [`validate`] (run by
+//! [`from_json`](super::from_json)) leaves it out, and the loaders
 //! of the commands run [`validate_placement::validate_all`](super::validate_placement)
 //! (this file's rules, then those, in one list of issues).
+//!
+//! UNTRUSTED (explanation): `cert::verify` reads a certificate's scenario
+//! in normal form with only the rules its obligations need
+//! ([`read_normal`](super::read_normal)); these files hold every rule of
+//! the file format, defaults and derived widths included, in the users'
+//! words, and the `verify` command runs them too.
 
 use super::checks::{repeated, Ctx};
 use super::error::Issue;
@@ -26,8 +32,7 @@ pub use super::limits::{
 };
 
 /// Validates a parsed file and builds the normalised [`Scenario`], with
-/// every rule the trusted path needs (the placement rules left out, see
-/// above).
+/// every rule but the placement rules (see above).
 pub fn validate(raw: RawScenario) -> Result<Scenario, Vec<Issue>> {
     finish(begin(raw)?)
 }
