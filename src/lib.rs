@@ -12,7 +12,7 @@
 //! ([`cert::obligations`]) and [`check`] reach through their paths, counted
 //! in code lines (no blank lines, comments or unit tests).
 //! `tests/architecture.rs` computes it — how a path names a file is
-//! documented there — prints the file list, fails above its budget of 7,395
+//! documented there — prints the file list, fails above its budget of 7,308
 //! code lines (lowered as the core shrinks; the target is 6,000), and fails
 //! when this table or that budget is not its figures
 //! (`cargo test --release --test architecture -- --nocapture`):
@@ -27,12 +27,12 @@
 //! | `input` | 1 | 74 |
 //! | `interval` | 2 | 326 |
 //! | `json` | 1 | 461 |
-//! | `plan` | 1 | 408 |
+//! | `plan` | 1 | 371 |
 //! | `poly` | 1 | 227 |
-//! | `scenario` | 5 | 603 |
+//! | `scenario` | 5 | 553 |
 //! | `term` | 1 | 57 |
 //! | `tube` | 1 | 224 |
-//! | **total** | **34** | **7,395** |
+//! | **total** | **34** | **7,308** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the

@@ -533,7 +533,7 @@ const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check
 /// issue 24 items 1-2 (the whole check's budget and the lazy bulk sweep),
 /// paid for by the convex-obstacle advice and the placement rules leaving
 /// the core.
-const TRUSTED_BUDGET: usize = 7_395;
+const TRUSTED_BUDGET: usize = 7_308;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any

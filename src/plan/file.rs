@@ -1,15 +1,16 @@
 //! Plan files: their size limits, reading one from disk (capped, UTF-8)
-//! and writing one, and
+//! or from text and writing one, a plan built from tubes ([`Plan::new`]:
+//! the producers'), and
 //! the reading for the report, which skips the negotiation log. The strict
-//! reading of a plan's text is [`super::Plan::from_json_str`].
+//! reading of a plan's text is [`Plan::from_json_str`], whose rules are
+//! `from_raw`'s (`plan/mod.rs`, which `verify` reads plans with).
 
 use std::path::Path;
 
 use serde::Deserialize;
 
-use super::{
-    invalid, read_raw, read_raw_within, Plan, PlanError, RawPlan, RawTube, MAX_PLAN_BYTES,
-};
+use super::{invalid, Negotiation, Plan, PlanError, RawPlan, RawTube, MAX_PLAN_BYTES};
+use crate::tube::Tube;
 
 /// What a plan may add per agent of its scenario above [`MAX_PLAN_BYTES`]:
 /// 1 MiB, some 2,500 segments of a 2-D linear tube as `plan` writes them.
@@ -46,6 +47,30 @@ struct RawPlanSkippingLog {
 }
 
 impl Plan {
+    /// A plan from tubes, checking the invariant.
+    pub fn new(
+        scenario: impl Into<String>,
+        scenario_sha256: Option<String>,
+        tubes: Vec<Tube>,
+        negotiation: Option<Negotiation>,
+    ) -> Result<Plan, PlanError> {
+        let horizon = tubes.first().map(|t| t.horizon()).unwrap_or(f64::NAN);
+        let plan = Plan {
+            scenario: scenario.into(),
+            scenario_sha256,
+            horizon,
+            tubes,
+            negotiation,
+        };
+        plan.check_invariant()?;
+        Ok(plan)
+    }
+
+    /// Parses plan JSON, checking every structural rule.
+    pub fn from_json_str(text: &str) -> Result<Plan, PlanError> {
+        Plan::from_raw(read_raw(text)?)
+    }
+
     /// Reads and parses a plan file of at most [`MAX_PLAN_BYTES`] (no
     /// scenario check; see [`Plan::validate_against`]).
     pub fn load(path: &Path) -> Result<Plan, PlanError> {
@@ -109,4 +134,26 @@ impl Plan {
     pub fn save(&self, path: &Path) -> std::io::Result<()> {
         std::fs::write(path, self.to_json_string())
     }
+}
+
+/// Strict JSON, read straight from the text (no tree), with the path of a
+/// typed error.
+fn read_raw<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, PlanError> {
+    read_raw_within(text, MAX_PLAN_BYTES)
+}
+
+/// [`read_raw`] of text of at most `limit` bytes.
+fn read_raw_within<T: serde::de::DeserializeOwned>(
+    text: &str,
+    limit: usize,
+) -> Result<T, PlanError> {
+    crate::json::read_strict_within(text, limit).map_err(|e| match e {
+        crate::json::ReadError::Strict(e) => {
+            invalid("", crate::scenario::friendly(&format!("JSON error: {e}")))
+        }
+        crate::json::ReadError::Typed(e) => invalid(
+            crate::scenario::field_path(e.path()),
+            crate::scenario::friendly(&e.inner().to_string()),
+        ),
+    })
 }

@@ -241,28 +241,6 @@ struct RawPlan {
     negotiation: Option<Negotiation>,
 }
 
-/// Strict JSON, read straight from the text (no tree), with the path of a
-/// typed error.
-fn read_raw<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, PlanError> {
-    read_raw_within(text, MAX_PLAN_BYTES)
-}
-
-/// [`read_raw`] of text of at most `limit` bytes.
-fn read_raw_within<T: serde::de::DeserializeOwned>(
-    text: &str,
-    limit: usize,
-) -> Result<T, PlanError> {
-    crate::json::read_strict_within(text, limit).map_err(|e| match e {
-        crate::json::ReadError::Strict(e) => {
-            invalid("", crate::scenario::friendly(&format!("JSON error: {e}")))
-        }
-        crate::json::ReadError::Typed(e) => invalid(
-            crate::scenario::field_path(e.path()),
-            crate::scenario::friendly(&e.inner().to_string()),
-        ),
-    })
-}
-
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTube {
@@ -335,25 +313,6 @@ impl<'de> Deserialize<'de> for Coefficients {
 }
 
 impl Plan {
-    /// A plan from tubes, checking the invariant.
-    pub fn new(
-        scenario: impl Into<String>,
-        scenario_sha256: Option<String>,
-        tubes: Vec<Tube>,
-        negotiation: Option<Negotiation>,
-    ) -> Result<Plan, PlanError> {
-        let horizon = tubes.first().map(|t| t.horizon()).unwrap_or(f64::NAN);
-        let plan = Plan {
-            scenario: scenario.into(),
-            scenario_sha256,
-            horizon,
-            tubes,
-            negotiation,
-        };
-        plan.check_invariant()?;
-        Ok(plan)
-    }
-
     fn check_invariant(&self) -> Result<(), PlanError> {
         if self.tubes.is_empty() {
             return Err(invalid("tubes", "a plan needs at least one tube"));
@@ -412,11 +371,6 @@ impl Plan {
     /// The tube of `agent`.
     pub fn tube(&self, agent: &str) -> Option<&Tube> {
         self.tubes.iter().find(|t| t.agent() == agent)
-    }
-
-    /// Parses plan JSON, checking every structural rule.
-    pub fn from_json_str(text: &str) -> Result<Plan, PlanError> {
-        Plan::from_raw(read_raw(text)?)
     }
 
     /// Builds a plan from an already parsed JSON value (e.g. one embedded in a

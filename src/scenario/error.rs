@@ -1,9 +1,8 @@
 //! What goes wrong with a scenario file: an [`Issue`] (a field path and a
 //! rule) and a [`ScenarioError`], and the wording every reader of the
 //! formats shares: serde's messages in the formats' words, with control
-//! characters escaped (a key cannot forge a line of a report).
-
-use std::fmt;
+//! characters escaped (a key cannot forge a line of a report). How an issue
+//! is shown to people is `error_text`.
 
 use super::limits::{MAX_SCENARIO_BYTES, MAX_TOML_BYTES};
 
@@ -14,16 +13,6 @@ pub struct Issue {
     pub path: String,
     /// The rule, in words.
     pub rule: String,
-}
-
-impl fmt::Display for Issue {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.path.is_empty() {
-            write!(f, "{}", self.rule)
-        } else {
-            write!(f, "{}: {}", self.path, self.rule)
-        }
-    }
 }
 
 /// Why a scenario could not be loaded.
@@ -62,20 +51,6 @@ pub enum ScenarioError {
     /// Parsed, but breaks validation rules (every violation listed).
     #[error("{}", .0.iter().map(|i| i.to_string()).collect::<Vec<_>>().join("\n"))]
     Invalid(Vec<Issue>),
-}
-
-impl ScenarioError {
-    /// Every issue (one for I/O and parse errors).
-    pub fn issues(&self) -> Vec<Issue> {
-        match self {
-            ScenarioError::Invalid(v) => v.clone(),
-            ScenarioError::Parse(i) => vec![i.clone()],
-            other => vec![Issue {
-                path: String::new(),
-                rule: other.to_string(),
-            }],
-        }
-    }
 }
 
 /// A parse error at `path` (empty: the whole file).
@@ -132,29 +107,4 @@ pub(crate) fn friendly(message: &str) -> String {
         .replace("expected a string", "expected a string (in quotes)")
         .replace("expected a sequence", "expected an array")
         .replace("expected u32", "expected a non-negative integer")
-}
-
-/// 1-based line and column (in characters) of the byte offset `at` of `text`
-/// (also where `gate --github` annotates a field).
-pub(crate) fn line_column(text: &str, at: usize) -> (usize, usize) {
-    let mut at = at.min(text.len());
-    while !text.is_char_boundary(at) {
-        at -= 1;
-    }
-    let before = &text[..at];
-    let line = before.matches('\n').count() + 1;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-    (line, before[line_start..].chars().count() + 1)
-}
-
-/// Collapses a multi-line parser message into one line, with the control
-/// characters that remain (from quoted keys and values) escaped.
-pub(super) fn one_line(s: &str) -> String {
-    let joined = s
-        .split('\n')
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect::<Vec<_>>()
-        .join(" ");
-    printable(&joined)
 }

@@ -51,11 +51,13 @@
 
 mod checks;
 mod error;
+mod error_text;
 mod json_read;
 pub mod limits;
 mod load;
 mod model;
 mod normal;
+mod normal_text;
 pub mod raw;
 mod toml_read;
 pub mod validate;
@@ -63,8 +65,9 @@ mod validate_agent;
 mod validate_obstacle;
 mod validate_placement;
 
-pub(crate) use error::{field_path, friendly, line_column};
+pub(crate) use error::{field_path, friendly};
 pub use error::{Issue, ScenarioError};
+pub(crate) use error_text::line_column;
 pub use json_read::from_json;
 pub use limits::{MAX_SCENARIO_BYTES, MAX_TOML_BYTES};
 pub use normal::read_normal;

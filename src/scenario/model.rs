@@ -214,33 +214,12 @@ impl Scenario {
         serde_json::to_value(self).expect("a validated scenario has only finite numbers")
     }
 
-    /// RFC 8785 canonical JSON of the normalised scenario.
-    ///
-    /// Written as serialised ([`crate::canonical::write_canonical`]), without
-    /// the [`serde_json::Value`] tree of [`Scenario::to_json_value`], which
-    /// cost some 100 bytes a hull point (issue 12); the bytes are the same
-    /// (a test compares them on every bundled and generated scenario).
-    pub fn canonical_json(&self) -> String {
-        let mut out = String::new();
-        match crate::canonical::write_canonical(self, &mut out) {
-            Ok(()) => out,
-            Err(_) => self.canonical_json_from_tree(),
-        }
-    }
-
-    /// [`Scenario::canonical_json`] through the [`serde_json::Value`] tree.
-    pub fn canonical_json_from_tree(&self) -> String {
-        crate::canonical::to_canonical_string(&self.to_json_value())
-            .expect("a validated scenario has only finite, f64-exact numbers")
-    }
-
     /// Lower-case hex SHA-256 of [`Scenario::canonical_json`], hashed as
     /// written (no text held): the same scenario written as TOML or JSON,
     /// with or without `[defaults]`, has the same hash.
     pub fn canonical_sha256(&self) -> String {
-        self.streamed_sha256().unwrap_or_else(|_| {
-            crate::canonical::sha256_hex(self.canonical_json_from_tree().as_bytes())
-        })
+        self.streamed_sha256()
+            .expect("a validated scenario has only finite, f64-exact numbers")
     }
 
     /// [`Scenario::canonical_sha256`] with the root object's members hashed

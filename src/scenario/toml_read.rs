@@ -32,7 +32,8 @@ use toml_parser::lexer::{Lexer, Token, TokenKind as K};
 use toml_parser::{ParseError, Raw, Source, Span};
 
 use super::error::ScenarioError;
-use super::error::{field_path, friendly, line_column, one_line, parse_issue, printable};
+use super::error::{field_path, friendly, parse_issue, printable};
+use super::error_text::{line_column, one_line};
 use super::limits::MAX_TOML_DEPTH;
 use super::raw::RawScenario;
 
