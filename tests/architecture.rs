@@ -533,9 +533,10 @@ const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check
 /// issue 24 items 1-2 (the whole check's budget and the lazy bulk sweep),
 /// paid for by the convex-obstacle advice and the placement rules leaving
 /// the core; then the search became a proposal the kernel re-verifies (the
-/// prover files of `check`) and the producer's side of `cert` left it
-/// (8,348 -> 7,463).
-const TRUSTED_BUDGET: usize = 7_463;
+/// prover files of `check`), the producer's side of `cert` left it, and
+/// `verify` reads the embedded scenario in normal form (the raw mirror, the
+/// defaults merge and the controller-only rules left it).
+const TRUSTED_BUDGET: usize = 6_489;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any

@@ -24,8 +24,9 @@
 //!    lookups, witnesses) runs before the signature holds, so a forged file
 //!    costs about as much as reading it, in time and in memory; only then is
 //!    the body read as values;
-//! 6. the embedded scenario re-validates and the embedded plan re-loads,
-//!    both in normal form (re-serialising them gives the hashed bytes), the
+//! 6. the embedded scenario reads with the rules the obligations need
+//!    ([`crate::scenario::read_normal`], `proofs/soundness.md` §6) and the embedded
+//!    plan re-loads, both in normal form (re-serialising them gives the hashed bytes), the
 //!    plan fits the scenario, and `plan.content.scenario` names it;
 //! 7. the top-level `verdict` is the one the records give;
 //!    `checker.settings` read strictly ([`read_settings`]); v2 and v3:
@@ -478,8 +479,14 @@ pub fn verify_text(
     // catch a signer's mistakes or lies, not a forger's).
     let scenario_text =
         serde_json::to_string(&body.scenario.content).expect("a JSON value serialises");
-    let scenario = scenario::from_json(&scenario_text).map_err(|e| Rejection::BadScenario {
-        detail: e.to_string().replace('\n', "; "),
+    let scenario = scenario::read_normal(&scenario_text).map_err(|e| match e {
+        // not the normal form's shape (a field left out, a `defaults` table)
+        scenario::ScenarioError::Parse(i) => {
+            inconsistent(format!("scenario.content is not in normal form ({i})"))
+        }
+        e => Rejection::BadScenario {
+            detail: e.to_string().replace('\n', "; "),
+        },
     })?;
     drop(scenario_text);
     if scenario.canonical_sha256() != scenario_hash {
