@@ -21,18 +21,18 @@
 //! | module | files | code lines |
 //! |---|---|---|
 //! | `canonical` | 3 | 678 |
-//! | `cert` | 5 | 1,440 |
-//! | `check` | 12 | 2,759 |
+//! | `cert` | 5 | 1,448 |
+//! | `check` | 12 | 2,719 |
 //! | `geometry` | 1 | 126 |
 //! | `input` | 1 | 74 |
 //! | `interval` | 2 | 326 |
 //! | `json` | 1 | 461 |
-//! | `plan` | 1 | 408 |
+//! | `plan` | 1 | 420 |
 //! | `poly` | 1 | 227 |
 //! | `scenario` | 10 | 1,568 |
 //! | `term` | 1 | 57 |
 //! | `tube` | 1 | 224 |
-//! | **total** | **39** | **8,348** |
+//! | **total** | **39** | **8,328** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the

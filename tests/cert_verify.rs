@@ -35,13 +35,24 @@ fn signed_form(body: &tubecert::cert::model::CertificateBody) -> String {
     tubecert::canonical::to_canonical_string(&body.to_json_value()).expect("canonical")
 }
 
+/// What `verify` proved was signed: the body it returns, with the embedded
+/// documents (which it leaves `null`) put back from the re-loaded scenario
+/// and plan, whose normal form it proved to be the signed content.
+fn verified_form(v: &tubecert::cert::Verified) -> String {
+    let mut body = v.body.clone();
+    assert!(body.scenario.content.is_null() && body.plan.content.is_null());
+    body.scenario.content = v.scenario.to_json_value();
+    body.plan.content = v.plan.to_json_value();
+    signed_form(&body)
+}
+
 #[test]
 fn sign_then_verify_round_trip() {
     let body = common::body();
     assert_eq!(body.verdict, CertificateVerdict::Certified);
     let text = common::certificate_text(&body, &common::key(1));
     let v = verify(&text).expect("a fresh certificate verifies");
-    assert_eq!(signed_form(&v.body), signed_form(&body));
+    assert_eq!(verified_form(&v), signed_form(&body));
     assert_eq!(v.scenario, common::scenario());
     assert_eq!(v.plan, common::plan(&v.scenario));
     assert_eq!(
@@ -565,7 +576,7 @@ mod random_bodies {
             body.obligations[5].detail = detail;
             let text = common::certificate_text(&body, &common::key(1));
             let v = verify(&text).map_err(|e| TestCaseError::fail(e.to_string()))?;
-            prop_assert_eq!(signed_form(&v.body), signed_form(&body));
+            prop_assert_eq!(verified_form(&v), signed_form(&body));
             for variant in tamper::variants(&text).unwrap() {
                 if variant.expect == tamper::Expect::Verifies {
                     prop_assert!(verify(&variant.text).is_ok(), "{}", variant.name);

@@ -205,6 +205,31 @@ fn optional_parts_may_be_absent() {
     assert_eq!(back.horizon, 3.0);
 }
 
+/// `Plan::canonical_sha256s` (streamed, a tube at a time) against the
+/// canonical JSON of the plan's `Value` tree and of each tube's.
+fn assert_streamed_hashes(plan: &Plan) {
+    let tree = plan.to_json_value();
+    let sha = |v: &Value| {
+        tubecert::canonical::sha256_hex(&tubecert::canonical::to_canonical_bytes(v).unwrap())
+    };
+    let tubes: Vec<String> = tree["tubes"].as_array().unwrap().iter().map(sha).collect();
+    assert_eq!(plan.canonical_sha256s().unwrap(), (sha(&tree), tubes));
+}
+
+#[test]
+fn streamed_hashes_are_those_of_the_tree() {
+    // with and without the optional members, and with no tube
+    assert_streamed_hashes(&awkward_plan());
+    let mut p = awkward_plan();
+    p.negotiation = None;
+    p.scenario_sha256 = None;
+    assert_streamed_hashes(&p);
+    p.tubes.truncate(1);
+    assert_streamed_hashes(&p);
+    p.tubes.clear();
+    assert_streamed_hashes(&p);
+}
+
 fn finite() -> impl Strategy<Value = f64> {
     prop_oneof![
         4 => any::<f64>().prop_filter("finite", |x| x.is_finite()),
@@ -245,6 +270,7 @@ proptest! {
         let back = Plan::from_json_str(&text).unwrap();
         prop_assert_eq!(bits(&back), bits(&plan));
         prop_assert_eq!(back.to_json_string(), text);
+        assert_streamed_hashes(&plan);
     }
 }
 

@@ -58,10 +58,10 @@ use serde_json::Value;
 
 use super::key_id::key_id;
 use super::model::{
-    canonical_sha256, CertificateBody, Evidence, FormatVersion, ObligationRecord, SignatureRecord,
+    CertificateBody, Evidence, FormatVersion, ObligationRecord, SignatureRecord,
     CERTIFICATE_FORMAT, SIGNATURE_ALG,
 };
-use crate::canonical::{canonical_members, canonical_text_sha256_hex, TextError};
+use crate::canonical::{canonical_members, TextError};
 use crate::json::StrictJsonError;
 use crate::plan::Plan;
 use crate::scenario::{self, Scenario};
@@ -275,7 +275,10 @@ pub struct Verified {
     pub version: FormatVersion,
     /// The checker settings it records, read strictly.
     pub settings: crate::check::Settings,
-    /// The body, typed.
+    /// The body, typed, with `scenario.content` and `plan.content` left
+    /// `null`: the embedded documents are `scenario` and `plan` below,
+    /// re-loaded from the signed text and proved to be in normal form (their
+    /// `to_json_value` is the signed content).
     pub body: CertificateBody,
     /// The re-loaded scenario.
     pub scenario: Scenario,
@@ -430,25 +433,24 @@ pub fn verify_text(
         return Err(Rejection::UnsupportedAlgorithm { alg: signature.alg });
     }
     let sig = decode_signature(&signature.value)?;
-    // 5. Hashes of the embedded documents (canonical text, hashed). Linear
-    // work, like the signature itself.
-    let hash =
-        |raw: &RawValue| -> Result<String, Rejection> { Ok(canonical_text_sha256_hex(raw.get())?) };
-    let scenario_hash = hash(shape.scenario.content)?;
+    // 5. Hashes of the embedded documents. Linear work, like the signature
+    // itself. `signed` is canonical, so each member's text in it is that
+    // member's canonical text: it is hashed as it is, not written again.
+    let hash = |raw: &RawValue| crate::canonical::sha256_hex(raw.get().as_bytes());
+    let scenario_hash = hash(shape.scenario.content);
     if scenario_hash != shape.scenario.sha256 {
         return Err(Rejection::ScenarioHashMismatch {
             recorded: shape.scenario.sha256.clone(),
             computed: scenario_hash,
         });
     }
-    let plan_hash = hash(shape.plan.content)?;
+    let plan_hash = hash(shape.plan.content);
     if plan_hash != shape.plan.sha256 {
         return Err(Rejection::PlanHashMismatch {
             recorded: shape.plan.sha256.clone(),
             computed: plan_hash,
         });
     }
-    drop(shape);
     // 7. The signature, under the given keys only; the recorded key id
     // chooses the first to try. Nothing that costs more than linear time in
     // the file, or builds anything in proportion to it, runs before this.
@@ -488,38 +490,39 @@ pub fn verify_text(
             });
         }
     }
-    // The body, typed, from the signed bytes (authentic: what the signer
-    // wrote, free of duplicate keys).
-    let mut body: CertificateBody = typed_text(&signed, "")?;
-    drop(signed);
-    let hash = |v: &Value| {
-        canonical_sha256(v).map_err(|e| Rejection::NotCanonical {
-            detail: e.to_string(),
-        })
-    };
     // 8. Re-load what was hashed (authentic from here on: the checks below
-    // catch a signer's mistakes or lies, not a forger's).
-    let scenario_text =
-        serde_json::to_string(&body.scenario.content).expect("a JSON value serialises");
-    let scenario = scenario::from_json(&scenario_text).map_err(|e| Rejection::BadScenario {
-        detail: e.to_string().replace('\n', "; "),
-    })?;
-    drop(scenario_text);
+    // catch a signer's mistakes or lies, not a forger's). The embedded
+    // documents are read once, straight from their signed text, into the
+    // scenario and the plan (a `Value` tree of a plan costs some 8 times its
+    // text); then the signed bytes are dropped, and the rest of the body is
+    // typed from them as they were with the two documents left `null`. So
+    // the file, the signed bytes and the typed body are never held at once.
+    let rest = without_contents(&signed, &shape);
+    let scenario =
+        scenario::from_json(shape.scenario.content.get()).map_err(|e| Rejection::BadScenario {
+            detail: e.to_string().replace('\n', "; "),
+        })?;
     if scenario.canonical_sha256() != scenario_hash {
         return Err(inconsistent(
             "scenario.content is not in normal form (it re-validates to a different scenario)",
         ));
     }
-    // The plan is read from the content itself (no copy of the tree), which
-    // is then replaced by the plan's normal form: the same canonical bytes,
-    // or the certificate is rejected.
-    let plan = Plan::from_json_value(std::mem::take(&mut body.plan.content)).map_err(|e| {
-        Rejection::BadPlan {
-            detail: e.to_string(),
-        }
+    // The plan's normal form is hashed as it is written (no tree): the same
+    // canonical bytes, or the certificate is rejected. Each tube's hash is
+    // kept for the campaign's records.
+    let plan = Plan::from_json_str(shape.plan.content.get()).map_err(|e| Rejection::BadPlan {
+        detail: e.to_string(),
     })?;
-    body.plan.content = plan.to_json_value();
-    if hash(&body.plan.content)? != plan_hash {
+    drop(shape);
+    drop(signed);
+    let body: CertificateBody = typed_text(&rest, "")?;
+    drop(rest);
+    let (normal_hash, tube_hashes) =
+        plan.canonical_sha256s()
+            .map_err(|e| Rejection::NotCanonical {
+                detail: e.to_string(),
+            })?;
+    if normal_hash != plan_hash {
         return Err(inconsistent(
             "plan.content is not in normal form (it re-loads to a different plan)",
         ));
@@ -550,7 +553,7 @@ pub fn verify_text(
     if version >= FormatVersion::V2 {
         check_evidence(&body)?;
     }
-    check_consistency(&body, &scenario, &plan, version)?;
+    check_consistency(&body, &scenario, &plan, &tube_hashes, version)?;
     check_side_conditions(&body.side_conditions, &scenario, &plan)?;
     // 10.
     let witnesses = checker.recheck(&scenario, &plan, &body.obligations)?;
@@ -563,6 +566,24 @@ pub fn verify_text(
         key_id: actual,
         witnesses,
     })
+}
+
+/// `signed` with the text of `scenario.content` and `plan.content` (slices
+/// of it, as `shape` borrows them) replaced by `null`.
+fn without_contents(signed: &str, shape: &CertificateBody<&RawValue, &RawValue>) -> String {
+    let at = |text: &str| text.as_ptr() as usize - signed.as_ptr() as usize;
+    let mut cut = [shape.scenario.content.get(), shape.plan.content.get()];
+    cut.sort_by_key(|c| at(c));
+    let (a, b) = (at(cut[0]), at(cut[1]));
+    let (a_end, b_end) = (a + cut[0].len(), b + cut[1].len());
+    [
+        &signed[..a],
+        "null",
+        &signed[a_end..b],
+        "null",
+        &signed[b_end..],
+    ]
+    .concat()
 }
 
 /// The checker settings a certificate records, read strictly (unknown or
@@ -673,6 +694,7 @@ fn check_consistency(
     body: &CertificateBody,
     scenario: &Scenario,
     plan: &Plan,
+    tube_hashes: &[String],
     version: FormatVersion,
 ) -> Result<(), Rejection> {
     use std::collections::{HashMap, HashSet};
@@ -763,16 +785,12 @@ fn check_consistency(
         }
     }
     // SHA-256 of each tube's canonical JSON, as the falsifier records it.
-    let plan_json = plan.to_json_value();
-    let mut tube_hashes: HashMap<&str, String> = HashMap::new();
-    if let Some(tubes) = plan_json.get("tubes").and_then(Value::as_array) {
-        for (t, tv) in plan.tubes.iter().zip(tubes) {
-            let h = canonical_sha256(tv).map_err(|e| Rejection::NotCanonical {
-                detail: e.to_string(),
-            })?;
-            tube_hashes.insert(t.agent(), h);
-        }
-    }
+    let tube_hashes: HashMap<&str, &String> = plan
+        .tubes
+        .iter()
+        .map(|t| t.agent())
+        .zip(tube_hashes)
+        .collect();
     let mut seen = HashSet::new();
     let (mut cases, mut failures) = (0u64, 0u64);
     for (i, a) in f.agents.iter().enumerate() {
@@ -810,7 +828,7 @@ fn check_consistency(
         cases = cases.saturating_add(c);
         failures = failures.saturating_add(k);
         match a.get("tube_sha256").and_then(Value::as_str) {
-            Some(h) if tube_hashes.get(agent).map(String::as_str) == Some(h) => {}
+            Some(h) if tube_hashes.get(agent).is_some_and(|t| t.as_str() == h) => {}
             _ => {
                 return Err(inconsistent(format!(
                     "{}: tube_sha256 is not the hash of agent {:?}'s tube in the plan",

@@ -81,9 +81,7 @@ pub use advice::{Advice, NoAdvice};
 pub use advised::{
     check, check_obligation, check_until, check_with_pieces, verify_verdict, GeometryAdvice,
 };
-pub use broad::{
-    candidate_pairs, segment_box, segment_boxes, verify_broad, verify_broad_boxes, SegmentBox,
-};
+pub use broad::{segment_box, segment_boxes, verify_broad, verify_broad_boxes, SegmentBox};
 pub use details::Side;
 pub use model::{
     CheckError, CheckReport, Counterexample, Enclosure, Kind, Obligation, ObligationResult,

@@ -81,6 +81,19 @@ impl Plan {
         Plan::from_raw(read_raw_within(text, limit)?)
     }
 
+    /// Builds a plan from an already parsed JSON value, checking every
+    /// structural rule (`verify` reads an embedded plan from its text,
+    /// [`Plan::from_json_str`], without a tree).
+    pub fn from_json_value(value: serde_json::Value) -> Result<Plan, PlanError> {
+        let raw: RawPlan = serde_path_to_error::deserialize(value).map_err(|e| {
+            invalid(
+                crate::scenario::field_path(e.path()),
+                crate::scenario::friendly(&e.inner().to_string()),
+            )
+        })?;
+        Plan::from_raw(raw)
+    }
+
     /// [`Plan::from_json_str`] with the negotiation log skipped unread (the
     /// plan has none; every other rule is checked): for a reader that reads
     /// the log its own way, such as the report, so that a long log costs no

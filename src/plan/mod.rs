@@ -419,18 +419,6 @@ impl Plan {
         Plan::from_raw(read_raw(text)?)
     }
 
-    /// Builds a plan from an already parsed JSON value (e.g. one embedded in a
-    /// certificate), checking every structural rule.
-    pub fn from_json_value(value: serde_json::Value) -> Result<Plan, PlanError> {
-        let raw: RawPlan = serde_path_to_error::deserialize(value).map_err(|e| {
-            invalid(
-                crate::scenario::field_path(e.path()),
-                crate::scenario::friendly(&e.inner().to_string()),
-            )
-        })?;
-        Plan::from_raw(raw)
-    }
-
     /// Checks every structural rule of the plan as read.
     fn from_raw(raw: RawPlan) -> Result<Plan, PlanError> {
         if raw.format != PLAN_FORMAT {
@@ -531,30 +519,64 @@ impl Plan {
 
     /// The plan as a JSON value (the form embedded in certificates).
     pub fn to_json_value(&self) -> serde_json::Value {
-        let raw = RawPlan {
+        serde_json::to_value(self.raw()).expect("plan numbers are finite")
+    }
+
+    /// The SHA-256 (hex) of the canonical JSON of [`Plan::to_json_value`],
+    /// and of each tube's in order, written as serialised and one tube at a
+    /// time: no `Value` tree, and no text of more than one tube (the same
+    /// bytes, tested in tests/plan_format.rs).
+    pub fn canonical_sha256s(
+        &self,
+    ) -> Result<(String, Vec<String>), crate::canonical::CanonicalError> {
+        use crate::canonical::{sha256_hex, to_canonical_string};
+        use sha2::{Digest, Sha256};
+        let head = to_canonical_string(&self.raw_with(|_| None))?;
+        // `tubes` sorts last among the root's members, so the canonical plan
+        // is `head` up to its closing `]}`, the tubes' texts and `]}`.
+        let mut plan = Sha256::new();
+        plan.update(head.strip_suffix("]}").expect("tubes sorts last"));
+        let mut tubes = Vec::with_capacity(self.tubes.len());
+        for (i, t) in self.tubes.iter().enumerate() {
+            let text = to_canonical_string(&raw_tube(t))?;
+            plan.update([if i == 0 { "" } else { "," }, &text].concat());
+            tubes.push(sha256_hex(text.as_bytes()));
+        }
+        plan.update("]}");
+        Ok((crate::canonical::hex(&plan.finalize()), tubes))
+    }
+
+    /// The plan in its file shape, with the tubes `tube` gives.
+    fn raw_with(&self, tube: impl Fn(&Tube) -> Option<RawTube>) -> RawPlan {
+        RawPlan {
             format: PLAN_FORMAT.to_string(),
             scenario: self.scenario.clone(),
             scenario_sha256: self.scenario_sha256.clone(),
             horizon: self.horizon,
-            tubes: self
-                .tubes
-                .iter()
-                .map(|t| RawTube {
-                    agent: t.agent().to_string(),
-                    segments: t
-                        .segments()
-                        .iter()
-                        .map(|s| RawSegment {
-                            t0: s.t0(),
-                            t1: s.t1(),
-                            lower: s.lower_all().to_vec(),
-                            upper: s.upper_all().to_vec(),
-                        })
-                        .collect(),
-                })
-                .collect(),
+            tubes: self.tubes.iter().filter_map(tube).collect(),
             negotiation: self.negotiation.clone(),
-        };
-        serde_json::to_value(raw).expect("plan numbers are finite")
+        }
+    }
+
+    /// The plan in its file shape.
+    fn raw(&self) -> RawPlan {
+        self.raw_with(|t| Some(raw_tube(t)))
+    }
+}
+
+/// A tube in its file shape.
+fn raw_tube(t: &Tube) -> RawTube {
+    RawTube {
+        agent: t.agent().to_string(),
+        segments: t
+            .segments()
+            .iter()
+            .map(|s| RawSegment {
+                t0: s.t0(),
+                t1: s.t1(),
+                lower: s.lower_all().to_vec(),
+                upper: s.upper_all().to_vec(),
+            })
+            .collect(),
     }
 }
