@@ -22,7 +22,7 @@
 //! |---|---|---|
 //! | `canonical` | 3 | 678 |
 //! | `cert` | 5 | 1,448 |
-//! | `check` | 12 | 2,719 |
+//! | `check` | 12 | 2,732 |
 //! | `geometry` | 1 | 126 |
 //! | `input` | 1 | 74 |
 //! | `interval` | 2 | 326 |
@@ -32,7 +32,7 @@
 //! | `scenario` | 10 | 1,568 |
 //! | `term` | 1 | 57 |
 //! | `tube` | 1 | 224 |
-//! | **total** | **39** | **8,328** |
+//! | **total** | **39** | **8,341** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the

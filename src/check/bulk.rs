@@ -301,7 +301,7 @@ fn meet(a: &PieceBox, b: &PieceBox) -> bool {
 /// meet ([`meet`]): sorted, without duplicates. The bucketing and the sweep
 /// axis only decide the work done, never the answer (`proofs/broad.md`).
 pub fn candidates(pieces: &[PieceBox], horizon: f64, buckets: usize) -> Vec<(u32, u32)> {
-    let buckets = Buckets::new(horizon, buckets);
+    let buckets = Buckets::over(0.0, horizon, buckets);
     let mut members: Vec<Vec<u32>> = vec![Vec::new(); buckets.count];
     for (idx, p) in pieces.iter().enumerate() {
         for m in &mut members[buckets.of(p.t[0])..=buckets.of(p.t[1])] {
@@ -314,28 +314,27 @@ pub fn candidates(pieces: &[PieceBox], horizon: f64, buckets: usize) -> Vec<(u32
     pairs
 }
 
-/// The time buckets of a sweep: `count` buckets of equal width over
-/// `[0, horizon]`.
+/// `count` buckets of equal width over `[base, top]`: the time buckets of a
+/// sweep (over `[0, horizon]`), and the strips of a bucket along a second
+/// axis.
 struct Buckets {
     count: usize,
+    base: f64,
     width: f64,
 }
 
 impl Buckets {
-    fn new(horizon: f64, buckets: usize) -> Buckets {
+    fn over(base: f64, top: f64, buckets: usize) -> Buckets {
         let count = buckets.max(1);
-        let width = if horizon > 0.0 {
-            horizon / count as f64
-        } else {
-            1.0
-        };
-        Buckets { count, width }
+        let span = top - base;
+        let width = if span > 0.0 { span / count as f64 } else { 1.0 };
+        Buckets { count, base, width }
     }
 
-    /// The bucket of instant `t`: monotone in `t` (floor of a correctly
-    /// rounded division, clamped).
+    /// The bucket of `t`: monotone in `t` (floor of correctly rounded
+    /// operations, clamped; `t - 0.0` is `t`).
     fn of(&self, t: f64) -> usize {
-        ((t / self.width).floor().max(0.0) as usize).min(self.count - 1)
+        (((t - self.base) / self.width).floor().max(0.0) as usize).min(self.count - 1)
     }
 }
 
@@ -359,19 +358,34 @@ fn bucket_pairs(
             if list.len() < 2 {
                 return found;
             }
-            let axis = sweep_axis(pieces, list);
+            let (axis, across, strips) = sweep_axes(pieces, list);
             list.sort_unstable_by(|&x, &y| {
                 pieces[x as usize].lo[axis].total_cmp(&pieces[y as usize].lo[axis])
             });
-            for (i, &x) in list.iter().enumerate() {
-                let p = &pieces[x as usize];
-                for &y in &list[i + 1..] {
-                    let q = &pieces[y as usize];
-                    if q.lo[axis] > p.hi[axis] {
-                        break;
-                    }
-                    if p.agent != q.agent && meet(p, q) && buckets.of(p.t[0].max(q.t[0])) == b {
-                        found.push((p.agent.min(q.agent), p.agent.max(q.agent)));
+            // each piece in every strip it overlaps, in sweep order
+            let mut in_strip: Vec<Vec<u32>> = vec![Vec::new(); strips.count];
+            for &x in list.iter() {
+                let (lo, hi) = (pieces[x as usize].lo[across], pieces[x as usize].hi[across]);
+                let first = strips.of(lo);
+                for strip in &mut in_strip[first..=strips.of(hi).max(first)] {
+                    strip.push(x);
+                }
+            }
+            for (s, list) in in_strip.iter().enumerate() {
+                for (i, &x) in list.iter().enumerate() {
+                    let p = &pieces[x as usize];
+                    for &y in &list[i + 1..] {
+                        let q = &pieces[y as usize];
+                        if q.lo[axis] > p.hi[axis] {
+                            break;
+                        }
+                        if p.agent != q.agent
+                            && meet(p, q)
+                            && buckets.of(p.t[0].max(q.t[0])) == b
+                            && strips.of(p.lo[across].max(q.lo[across])) == s
+                        {
+                            found.push((p.agent.min(q.agent), p.agent.max(q.agent)));
+                        }
                     }
                 }
             }
@@ -434,7 +448,8 @@ fn sweep_in_runs(
             segments.len()
         ));
     }
-    let buckets = Buckets::new(
+    let buckets = Buckets::over(
+        0.0,
         horizon,
         bucket_count(count as usize, tubes.len(), horizon, max_piece),
     );
@@ -554,29 +569,32 @@ fn piece_time(seg: &Segment, count: usize, j: usize) -> [f64; 2] {
     [at(j).lo(), at(j + 1).hi()]
 }
 
-/// The axis with the fewest expected overlaps: smallest total extent
-/// relative to the spread of the boxes (work only, never the answer).
-fn sweep_axis(pieces: &[PieceBox], list: &[u32]) -> usize {
-    let mut best = (0, f64::INFINITY);
-    for k in 0..D {
-        let (mut lo, mut hi, mut ext) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
-        for &x in list {
-            let p = &pieces[x as usize];
-            lo = lo.min(p.lo[k]);
-            hi = hi.max(p.hi[k]);
-            ext += p.hi[k] - p.lo[k];
-        }
-        let spread = hi - lo;
-        let score = if spread > 0.0 {
-            ext / spread
-        } else {
-            f64::INFINITY
-        };
-        if score < best.1 {
-            best = (k, score);
-        }
-    }
-    best.0
+/// The sweep axis and the strip axis: the two with the fewest expected
+/// overlaps (smallest total extent relative to the spread of the boxes),
+/// and the strips cutting the second, about two mean extents wide and at
+/// most `√n` for `n` pieces (work only, never the answer: a 3-D formation's
+/// layer overlaps on the sweep axis, and the strips cut it).
+fn sweep_axes(pieces: &[PieceBox], list: &[u32]) -> (usize, usize, Buckets) {
+    let stats = |k: usize| {
+        list.iter().map(|&x| &pieces[x as usize]).fold(
+            (f64::INFINITY, f64::NEG_INFINITY, 0.0),
+            |(lo, hi, ext): (f64, f64, f64), p| {
+                (lo.min(p.lo[k]), hi.max(p.hi[k]), ext + (p.hi[k] - p.lo[k]))
+            },
+        )
+    };
+    let score = |(lo, hi, ext): (f64, f64, f64)| ext / (hi - lo).max(0.0);
+    let stats: [(f64, f64, f64); D] = std::array::from_fn(stats);
+    let mut axes: [usize; D] = std::array::from_fn(|k| k);
+    axes.sort_by(|&a, &b| score(stats[a]).total_cmp(&score(stats[b])));
+    let (lo, hi, ext) = stats[axes[1]];
+    let n = list.len() as f64;
+    let count = if (hi - lo).is_finite() {
+        n.sqrt().min((hi - lo) * n / (2.0 * ext))
+    } else {
+        1.0
+    };
+    (axes[0], axes[1], Buckets::over(lo, hi, count as usize))
 }
 
 /// Time buckets for `pieces` pieces of `agents` agents: about one bucket per
