@@ -66,11 +66,6 @@ impl Plan {
         Ok(plan)
     }
 
-    /// Parses plan JSON, checking every structural rule.
-    pub fn from_json_str(text: &str) -> Result<Plan, PlanError> {
-        Plan::from_raw(read_raw(text)?)
-    }
-
     /// Reads and parses a plan file of at most [`MAX_PLAN_BYTES`] (no
     /// scenario check; see [`Plan::validate_against`]).
     pub fn load(path: &Path) -> Result<Plan, PlanError> {
@@ -106,6 +101,19 @@ impl Plan {
         Plan::from_raw(read_raw_within(text, limit)?)
     }
 
+    /// Builds a plan from an already parsed JSON value, checking every
+    /// structural rule (`verify` reads an embedded plan from its text,
+    /// [`Plan::from_json_str`], without a tree).
+    pub fn from_json_value(value: serde_json::Value) -> Result<Plan, PlanError> {
+        let raw: RawPlan = serde_path_to_error::deserialize(value).map_err(|e| {
+            invalid(
+                crate::scenario::field_path(e.path()),
+                crate::scenario::friendly(&e.inner().to_string()),
+            )
+        })?;
+        Plan::from_raw(raw)
+    }
+
     /// [`Plan::from_json_str`] with the negotiation log skipped unread (the
     /// plan has none; every other rule is checked): for a reader that reads
     /// the log its own way, such as the report, so that a long log costs no
@@ -134,26 +142,4 @@ impl Plan {
     pub fn save(&self, path: &Path) -> std::io::Result<()> {
         std::fs::write(path, self.to_json_string())
     }
-}
-
-/// Strict JSON, read straight from the text (no tree), with the path of a
-/// typed error.
-fn read_raw<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, PlanError> {
-    read_raw_within(text, MAX_PLAN_BYTES)
-}
-
-/// [`read_raw`] of text of at most `limit` bytes.
-fn read_raw_within<T: serde::de::DeserializeOwned>(
-    text: &str,
-    limit: usize,
-) -> Result<T, PlanError> {
-    crate::json::read_strict_within(text, limit).map_err(|e| match e {
-        crate::json::ReadError::Strict(e) => {
-            invalid("", crate::scenario::friendly(&format!("JSON error: {e}")))
-        }
-        crate::json::ReadError::Typed(e) => invalid(
-            crate::scenario::field_path(e.path()),
-            crate::scenario::friendly(&e.inner().to_string()),
-        ),
-    })
 }
