@@ -536,7 +536,7 @@ const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check
 /// prover files of `check`), the producer's side of `cert` left it, and
 /// `verify` reads the embedded scenario in normal form (the raw mirror, the
 /// defaults merge and the controller-only rules left it).
-const TRUSTED_BUDGET: usize = 6_489;
+const TRUSTED_BUDGET: usize = 6_435;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any

@@ -9,7 +9,10 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use super::{invalid, Negotiation, Plan, PlanError, RawPlan, RawTube, MAX_PLAN_BYTES};
+use super::{
+    invalid, read_raw, read_raw_within, Negotiation, Plan, PlanError, RawPlan, RawTube,
+    MAX_PLAN_BYTES,
+};
 use crate::tube::Tube;
 
 /// What a plan may add per agent of its scenario above [`MAX_PLAN_BYTES`]:
