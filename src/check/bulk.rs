@@ -708,15 +708,20 @@ mod tests {
         );
     }
 
-    #[test]
-    fn the_lazy_sweep_finds_the_candidates_of_all_pieces_in_any_runs() {
-        let mut x = 987654321u64;
-        let mut rnd = move || {
-            x = x
+    /// Uniform draws in `[0, 1)` from a 64-bit linear congruential
+    /// generator seeded with `seed`.
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    #[test]
+    fn the_lazy_sweep_finds_the_candidates_of_all_pieces_in_any_runs() {
+        let mut rnd = uniform(987654321);
         for round in 0..6 {
             let horizon = [10.0, 100.0, 1e4][round % 3];
             let tubes: Vec<Tube> = (0..20)
@@ -774,13 +779,7 @@ mod tests {
 
     #[test]
     fn candidates_are_exactly_the_meeting_pairs_for_any_bucketing() {
-        let mut s = 12345u64;
-        let mut rnd = move || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(12345);
         for round in 0..40 {
             let n = 30 + round;
             let mut pieces = Vec::new();
