@@ -8,8 +8,8 @@ use std::time::Instant;
 
 use super::moves::{freeze_move, reroute_move, spacetime_move};
 use super::pairs::Pairs;
-use super::{token_order, Method, Outcome, Progress, Services, Settings};
-use crate::plan::{Collision, Failure, Negotiation, NegotiationStatus, Round, TubeVersion};
+use super::{round_of, token_order, Method, Outcome, Progress, Services, Settings};
+use crate::plan::{Collision, Failure, Negotiation, NegotiationStatus, Round};
 use crate::scenario::Scenario;
 use crate::tube::Tube;
 
@@ -113,13 +113,6 @@ pub(crate) fn negotiate_from(
                 conflicts: hubs_in_conflict,
                 stage: "repair",
             });
-            let uploaded: Vec<TubeVersion> = (0..n)
-                .filter(|&j| j != i)
-                .map(|j| TubeVersion {
-                    agent: name(j),
-                    version: versions[j],
-                })
-                .collect();
             // Collision interval: the first connected part of the union of
             // every window not certified disjoint (see `first_conflict`).
             let per_agent = pairs.windows(&tubes, &versions, i, &all);
@@ -127,18 +120,8 @@ pub(crate) fn negotiate_from(
                 Some((w, with)) => (Some(w), with),
                 None => (None, Vec::new()),
             };
-            let mut round = Round {
-                iteration,
-                hub: name(i),
-                uploaded,
-                collision: None,
-                updated: TubeVersion {
-                    agent: name(i),
-                    version: versions[i],
-                },
-                t_freeze: None,
-                action: None,
-            };
+            let others = (0..n).filter(|&j| j != i);
+            let mut round = round_of(scenario, iteration, i, others, &versions);
             let Some((t_lo, t_hi)) = window else {
                 rounds.push(round);
                 continue;
@@ -369,6 +352,7 @@ fn fingerprint(tubes: &[Tube]) -> Vec<u64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::negotiate::Replanner;
     use crate::scenario::{self, Aabb, Syntax};
     use crate::tube::Segment;
 
@@ -474,6 +458,28 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
         out
     }
 
+    /// Algorithm 1 with the default settings, the sampling oracle, the
+    /// test's replanner and no other moves.
+    fn negotiate_sampled(s: &Scenario, tubes: Vec<Tube>, replan: Replanner) -> Outcome {
+        let reroute = |_: usize, _: &[Aabb]| -> Result<Vec<Segment>, String> {
+            Err("no reroute in this test".into())
+        };
+        let sampled_disjoint = |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| {
+            sampled_conflicts(a, ra, b, rb, w).is_empty()
+        };
+        let services = Services {
+            conflicts: &sampled_conflicts,
+            disjoint: &sampled_disjoint,
+            replan,
+            reroute: &reroute,
+            spacetime: None,
+            route: None,
+            broad_phase: None,
+            progress: None,
+        };
+        negotiate(s, tubes, &services, &Settings::default())
+    }
+
     fn initial(s: &Scenario) -> Vec<Tube> {
         s.agents
             .iter()
@@ -497,23 +503,7 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
             }
             Ok(line(from, &a.target, t, a.deadline, s.horizon))
         };
-        let reroute = |_: usize, _: &[Aabb]| -> Result<Vec<Segment>, String> {
-            Err("no reroute in this test".into())
-        };
-        let sampled_disjoint = |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| {
-            sampled_conflicts(a, ra, b, rb, w).is_empty()
-        };
-        let services = Services {
-            conflicts: &sampled_conflicts,
-            disjoint: &sampled_disjoint,
-            replan: &replan,
-            reroute: &reroute,
-            spacetime: None,
-            route: None,
-            broad_phase: None,
-            progress: None,
-        };
-        let out = negotiate(&s, initial(&s), &services, &Settings::default());
+        let out = negotiate_sampled(&s, initial(&s), &replan);
         assert!(out.resolved(), "{:?}", out.log.failure);
         // The first hub met the other around t = 50 s and froze before it.
         let r = &out.log.rounds[0];
@@ -557,23 +547,7 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
                 s.horizon,
             ))
         };
-        let reroute = |_: usize, _: &[Aabb]| -> Result<Vec<Segment>, String> {
-            Err("no reroute in this test".into())
-        };
-        let sampled_disjoint = |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| {
-            sampled_conflicts(a, ra, b, rb, w).is_empty()
-        };
-        let services = Services {
-            conflicts: &sampled_conflicts,
-            disjoint: &sampled_disjoint,
-            replan: &replan,
-            reroute: &reroute,
-            spacetime: None,
-            route: None,
-            broad_phase: None,
-            progress: None,
-        };
-        let out = negotiate(&s, tubes, &services, &Settings::default());
+        let out = negotiate_sampled(&s, tubes, &replan);
         assert!(!out.resolved());
         let f = out.log.failure.expect("a failure report");
         assert!(f.cause.contains("stalemate"), "{}", f.cause);

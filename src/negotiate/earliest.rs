@@ -50,7 +50,7 @@ use rayon::prelude::*;
 use super::algorithm1::{negotiate_from, open_conflicts};
 use super::pairs::Pairs;
 use super::{token_order, Order, Outcome, Progress, Services, Settings};
-use crate::plan::{Collision, Negotiation, NegotiationStatus, Round, TubeVersion};
+use crate::plan::{Collision, Negotiation, NegotiationStatus, Round};
 use crate::scenario::Scenario;
 use crate::synth::gen::SplitMix64;
 use crate::tube::Tube;
@@ -236,24 +236,13 @@ impl Placing {
 
     /// A round of the log for hub `i` planned around `before`.
     fn round(&self, scenario: &Scenario, i: usize, before: &[usize]) -> Round {
-        Round {
-            iteration: self.passes,
-            hub: Self::name(scenario, i),
-            uploaded: before
-                .iter()
-                .map(|&j| TubeVersion {
-                    agent: Self::name(scenario, j),
-                    version: self.versions[j],
-                })
-                .collect(),
-            collision: None,
-            updated: TubeVersion {
-                agent: Self::name(scenario, i),
-                version: self.versions[i],
-            },
-            t_freeze: None,
-            action: None,
-        }
+        super::round_of(
+            scenario,
+            self.passes,
+            i,
+            before.iter().copied(),
+            &self.versions,
+        )
     }
 
     /// Agent `i` (at `order[pos]`) flies its route around the placed agents

@@ -57,7 +57,7 @@ pub mod services;
 #[doc = include_str!("../../proofs/negotiation.md")]
 pub mod proof {}
 
-use crate::plan::{Negotiation, NegotiationStatus};
+use crate::plan::{Negotiation, NegotiationStatus, Round, TubeVersion};
 use crate::scenario::{Aabb, Scenario};
 use crate::tube::{Segment, Tube};
 
@@ -275,6 +275,31 @@ impl Outcome {
     /// Negotiation resolved every conflict.
     pub fn resolved(&self) -> bool {
         self.log.status == NegotiationStatus::Resolved
+    }
+}
+
+/// A round of the negotiation log: `hub` at pass `iteration`, planned
+/// around the tubes of `uploaded`, each at its version; no collision, freeze
+/// or action recorded yet.
+pub(crate) fn round_of(
+    scenario: &Scenario,
+    iteration: u32,
+    hub: usize,
+    uploaded: impl IntoIterator<Item = usize>,
+    versions: &[u32],
+) -> Round {
+    let version = |j: usize| TubeVersion {
+        agent: scenario.agents[j].name.clone(),
+        version: versions[j],
+    };
+    Round {
+        iteration,
+        hub: scenario.agents[hub].name.clone(),
+        uploaded: uploaded.into_iter().map(version).collect(),
+        collision: None,
+        updated: version(hub),
+        t_freeze: None,
+        action: None,
     }
 }
 

@@ -34,8 +34,8 @@ use rayon::prelude::*;
 use super::algorithm1::{first_conflict, negotiate_fresh, negotiate_from};
 use super::moves::freeze_move;
 use super::pairs::Pairs;
-use super::{token_order, Outcome, Services, Settings};
-use crate::plan::{Collision, Round, TubeVersion};
+use super::{round_of, token_order, Outcome, Services, Settings};
+use crate::plan::Collision;
 use crate::scenario::Scenario;
 use crate::tube::Tube;
 
@@ -56,24 +56,7 @@ pub fn prioritized(
     let name = |i: usize| scenario.agents[i].name.clone();
     for &i in &order {
         let before: Vec<usize> = (0..n).filter(|&j| planned[j]).collect();
-        let mut round = Round {
-            iteration: 1,
-            hub: name(i),
-            uploaded: before
-                .iter()
-                .map(|&j| TubeVersion {
-                    agent: name(j),
-                    version: versions[j],
-                })
-                .collect(),
-            collision: None,
-            updated: TubeVersion {
-                agent: name(i),
-                version: versions[i],
-            },
-            t_freeze: None,
-            action: None,
-        };
+        let mut round = round_of(scenario, 1, i, before.iter().copied(), &versions);
         let per_agent = pairs.windows(&tubes, &versions, i, &before);
         if !per_agent.is_empty() {
             let all: Vec<(f64, f64)> = per_agent

@@ -28,8 +28,8 @@
 use super::earliest::place_around;
 use super::pairs::Pairs;
 use super::services::run_method;
-use super::{token_order, Services, Settings};
-use crate::plan::{Failure, Negotiation, NegotiationStatus, Round, TubeVersion};
+use super::{round_of, token_order, Services, Settings};
+use crate::plan::{Failure, Negotiation, NegotiationStatus, Round};
 use crate::scenario::Scenario;
 use crate::tube::Tube;
 
@@ -212,13 +212,7 @@ fn one_by_one(
     let mut unplaced = Vec::new();
     for (k, &i) in rest.iter().enumerate() {
         let later = &rest[k + 1..];
-        let uploaded = placed
-            .iter()
-            .map(|&j| TubeVersion {
-                agent: name(j),
-                version: versions[j],
-            })
-            .collect();
+        let placed_before = placed.len();
         let made = spacetime(i, &placed, later, &tubes)
             .and_then(|segs| Tube::new(name(i), segs).map_err(|e| e.to_string()));
         let action = match made {
@@ -233,17 +227,10 @@ fn one_by_one(
                 "wait"
             }
         };
+        let uploaded = placed[..placed_before].iter().copied();
         rounds.push(Round {
-            iteration: 1,
-            hub: name(i),
-            uploaded,
-            collision: None,
-            updated: TubeVersion {
-                agent: name(i),
-                version: versions[i],
-            },
-            t_freeze: None,
             action: Some(action.into()),
+            ..round_of(scenario, 1, i, uploaded, &versions)
         });
     }
     (tubes, rounds, unplaced)
