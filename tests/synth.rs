@@ -49,13 +49,7 @@ fn at_rest<'a>(agent: &'a Agent, t_start: f64, b: &Aabb) -> Request<'a> {
 
 /// The whole tube of `agent` from its start box at t = 0.
 fn from_start(agent: &Agent) -> Request<'_> {
-    Request {
-        agent,
-        t_start: 0.0,
-        start: StartSpec::Within(agent.start.clone()),
-        rest_at_start: false,
-        timed: Vec::new(),
-    }
+    Request::from_start(agent)
 }
 
 /// Asserts that `b` grown by `r` meets no obstacle of `s` (the message:

@@ -169,13 +169,7 @@ pub fn with_tubecert_services<R>(
             &held,
             Some(&swept),
         );
-        let req = Request {
-            agent,
-            t_start: 0.0,
-            start: StartSpec::Within(agent.start.clone()),
-            rest_at_start: false,
-            timed: Vec::new(),
-        };
+        let req = Request::from_start(agent);
         synth::synthesize_around(&world, scenario, &req, &moving, synth_settings)
             .map(|(segments, _)| segments)
             .map_err(|cause| cause.to_string())

@@ -11,6 +11,7 @@
 //! is inside the arena and misses every obstacle.
 
 use super::space::World;
+use crate::scenario::Aabb;
 
 /// A closed box `[lo, hi]`.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,22 +27,26 @@ impl Cell {
         (0..self.lo.len()).all(|k| self.lo[k] <= other.lo[k] && other.hi[k] <= self.hi[k])
     }
 
+    /// Per coordinate, `lo_of` of the two lower corners and `hi_of` of the
+    /// two upper corners.
+    fn combine(
+        &self,
+        other: &Cell,
+        lo_of: fn(f64, f64) -> f64,
+        hi_of: fn(f64, f64) -> f64,
+    ) -> Cell {
+        let zip = |a: &[f64], b: &[f64], f: fn(f64, f64) -> f64| {
+            a.iter().zip(b).map(|(x, y)| f(*x, *y)).collect()
+        };
+        Cell {
+            lo: zip(&self.lo, &other.lo, lo_of),
+            hi: zip(&self.hi, &other.hi, hi_of),
+        }
+    }
+
     /// The smallest box containing both.
     pub fn hull(&self, other: &Cell) -> Cell {
-        Cell {
-            lo: self
-                .lo
-                .iter()
-                .zip(&other.lo)
-                .map(|(a, b)| a.min(*b))
-                .collect(),
-            hi: self
-                .hi
-                .iter()
-                .zip(&other.hi)
-                .map(|(a, b)| a.max(*b))
-                .collect(),
-        }
+        self.combine(other, f64::min, f64::max)
     }
 
     /// The cube of half-width `h` around `p`.
@@ -62,19 +67,14 @@ impl Cell {
 
     /// Intersection (may be empty: `lo > hi`).
     pub fn intersect(&self, other: &Cell) -> Cell {
-        Cell {
-            lo: self
-                .lo
-                .iter()
-                .zip(&other.lo)
-                .map(|(a, b)| a.max(*b))
-                .collect(),
-            hi: self
-                .hi
-                .iter()
-                .zip(&other.hi)
-                .map(|(a, b)| a.min(*b))
-                .collect(),
+        self.combine(other, f64::max, f64::min)
+    }
+
+    /// The same box as a scenario [`Aabb`].
+    pub fn aabb(&self) -> Aabb {
+        Aabb {
+            lo: self.lo.clone(),
+            hi: self.hi.clone(),
         }
     }
 }
@@ -296,13 +296,8 @@ target = {{ lo = {t0}, hi = {t1} }}
             );
             let s = from_str(&text, Syntax::Toml).expect("valid scenario");
             let world = World::new(&s);
-            let mut seed = 0x2545_f491_4f6c_dd1du64;
-            let mut next = || {
-                seed ^= seed << 13;
-                seed ^= seed >> 7;
-                seed ^= seed << 17;
-                (seed >> 11) as f64 / (1u64 << 53) as f64
-            };
+            let mut rng = crate::synth::gen::SplitMix64::new(0x2545_f491_4f6c_dd1d);
+            let mut next = || rng.unit();
             let mut grown = 0;
             for _ in 0..300 {
                 let p: Vec<f64> = (0..dim).map(|_| 0.5 + 9.0 * next()).collect();

@@ -97,10 +97,7 @@ impl<'a> Ctx<'a> {
                 } else {
                     seed.clone()
                 };
-                let room = Aabb {
-                    lo: grown.lo.clone(),
-                    hi: grown.hi.clone(),
-                };
+                let room = grown.aabb();
                 let p = choose_point(world, &room, half0, body).unwrap_or_else(|| b.center());
                 let seed = grown;
                 (

@@ -94,13 +94,6 @@ fn cell(b: &Aabb) -> Cell {
     }
 }
 
-fn aabb(c: &Cell) -> Aabb {
-    Aabb {
-        lo: c.lo.clone(),
-        hi: c.hi.clone(),
-    }
-}
-
 fn nonempty(c: &Cell) -> bool {
     c.lo.iter().zip(&c.hi).all(|(a, b)| a <= b)
 }
@@ -193,7 +186,7 @@ fn begin(
             if !nonempty(&room) {
                 return Err(format!("{} does not meet the start set", first.label));
             }
-            let p = choose_point(&at_start, &aabb(&room), halo, body)
+            let p = choose_point(&at_start, &room.aabb(), halo, body)
                 .ok_or_else(|| "no room for the tube width in the start set".to_string())?;
             Ok(Begin {
                 p,
@@ -216,8 +209,8 @@ fn begin(
             } else {
                 seed.clone()
             };
-            let p = choose_point(&at_start, &aabb(&grown), halo, body)
-                .or_else(|| choose_point(&at_start, &aabb(&grown), half0, body))
+            let p = choose_point(&at_start, &grown.aabb(), halo, body)
+                .or_else(|| choose_point(&at_start, &grown.aabb(), half0, body))
                 .unwrap_or_else(|| b.center());
             Ok(Begin {
                 p,
@@ -260,13 +253,27 @@ fn corridor_through(
                 task.label
             ));
         }
-        let q = choose_point(&task.world, &aabb(&room), halo, body).ok_or_else(|| {
+        let q = choose_point(&task.world, &room.aabb(), halo, body).ok_or_else(|| {
             format!(
                 "no room for the tube width in {} clear of the obstacles active then",
                 task.label
             )
         })?;
         if task.from > t {
+            let around = |moving: &Moving, permanent: &World| {
+                spacetime_leg(
+                    permanent,
+                    moving,
+                    &p,
+                    &q,
+                    halo,
+                    body,
+                    t,
+                    task,
+                    speed_limit,
+                    scenario.horizon,
+                )
+            };
             let leg = match legs {
                 Legs::Static { timed } => {
                     let lw = world.during(t, task.from);
@@ -283,34 +290,12 @@ fn corridor_through(
                         agent.max_width,
                     );
                     match (r, timed, &seed) {
-                        (Err(why), Some((moving, permanent)), None) => spacetime_leg(
-                            permanent,
-                            moving,
-                            &p,
-                            &q,
-                            halo,
-                            body,
-                            t,
-                            task,
-                            speed_limit,
-                            scenario.horizon,
-                        )
-                        .map_err(|st| format!("{why}; around the timed obstacles: {st}")),
+                        (Err(why), Some((moving, permanent)), None) => around(moving, permanent)
+                            .map_err(|st| format!("{why}; around the timed obstacles: {st}")),
                         (r, _, _) => r,
                     }
                 }
-                Legs::SpaceTime { moving, permanent } => spacetime_leg(
-                    permanent,
-                    moving,
-                    &p,
-                    &q,
-                    halo,
-                    body,
-                    t,
-                    task,
-                    speed_limit,
-                    scenario.horizon,
-                ),
+                Legs::SpaceTime { moving, permanent } => around(moving, permanent),
             }
             .map_err(|why| format!("no way to {}: {why}", task.label))?;
             if let Some(v) = speed_limit {
@@ -348,7 +333,7 @@ fn corridor_through(
                     cube
                 }
             };
-            out.push((aabb(&dwell), [task.from, task.to]));
+            out.push((dwell.aabb(), [task.from, task.to]));
             prev = dwell;
         } else if let Some(last) = out.last() {
             prev = cell(&last.0);
@@ -384,7 +369,7 @@ fn static_leg(
         .boxes
         .iter()
         .zip(times.windows(2))
-        .map(|(b, w)| (aabb(b), [w[0], w[1]]))
+        .map(|(b, w)| (b.aabb(), [w[0], w[1]]))
         .collect();
     Ok((out, path::length(&path)))
 }
@@ -442,9 +427,9 @@ fn spacetime_leg(
     let merged = sipp::merge(permanent, moving, &steps, body);
     let mut length = 0.0;
     for w in merged.windows(2) {
-        length += path::dist(&aabb(&w[0].0).center(), &aabb(&w[1].0).center());
+        length += path::dist(&w[0].0.aabb().center(), &w[1].0.aabb().center());
     }
-    Ok((merged.iter().map(|(c, t)| (aabb(c), *t)).collect(), length))
+    Ok((merged.iter().map(|(c, t)| (c.aabb(), *t)).collect(), length))
 }
 
 /// The mission tube with the given legs, trying the widths in order.
@@ -493,12 +478,8 @@ fn run(
             timed: timed_w,
             ..req.clone()
         };
-        match super::synthesize_through(&permanent, scenario, &req2, &cor, settings) {
-            Ok((segments, mut report)) => {
-                report.path_width = w;
-                report.elapsed = clock.elapsed();
-                return Ok((segments, report));
-            }
+        match super::through_at_width(&permanent, scenario, &req2, &cor, settings, w, clock) {
+            Ok(done) => return Ok(done),
             Err(c) => cause = c,
         }
     }

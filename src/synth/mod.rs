@@ -275,6 +275,20 @@ pub struct Request<'a> {
     pub timed: Vec<(Aabb, [f64; 2])>,
 }
 
+impl<'a> Request<'a> {
+    /// The plain request: the agent's whole tube, from anywhere in its start
+    /// set at time 0, with no time-indexed constraints.
+    pub fn from_start(agent: &'a Agent) -> Request<'a> {
+        Request {
+            agent,
+            t_start: 0.0,
+            start: StartSpec::Within(agent.start.clone()),
+            rest_at_start: false,
+            timed: Vec::new(),
+        }
+    }
+}
+
 /// Synthesizes the tube of `scenario.agents[index]` over `[0, H]`.
 pub fn synthesize(
     world: &World,
@@ -283,13 +297,7 @@ pub fn synthesize(
     settings: &Settings,
 ) -> Result<Synthesis, SynthFailure> {
     let agent = &scenario.agents[index];
-    let req = Request {
-        agent,
-        t_start: 0.0,
-        start: StartSpec::Within(agent.start.clone()),
-        rest_at_start: false,
-        timed: Vec::new(),
-    };
+    let req = Request::from_start(agent);
     let fail = |cause| SynthFailure {
         agent: agent.name.clone(),
         cause,
@@ -513,6 +521,23 @@ pub fn synthesize_through(
     Ok((segments, report))
 }
 
+/// [`synthesize_through`], its report naming the path width `w` it was
+/// planned at and the time since `clock` (the callers' width loops).
+fn through_at_width(
+    world: &World,
+    scenario: &Scenario,
+    req: &Request,
+    corridor: &[(Aabb, [f64; 2])],
+    settings: &Settings,
+    w: f64,
+    clock: Instant,
+) -> Result<(Vec<Segment>, Report), Cause> {
+    let (segments, mut report) = synthesize_through(world, scenario, req, corridor, settings)?;
+    report.path_width = w;
+    report.elapsed = clock.elapsed();
+    Ok((segments, report))
+}
+
 /// [`synthesize_from`]; with `prefer_rest`, a start at rest is tried first
 /// even when the request does not require one.
 fn synthesize_impl(
@@ -638,19 +663,8 @@ pub fn freeze(tube: &Tube, t_f: f64) -> Option<(Vec<Segment>, Aabb)> {
             continue;
         }
         let tau = (t_f - s.t0()) / (s.t1() - s.t0());
-        let left = |c: &[f64]| -> Vec<f64> {
-            let mut w = c.to_vec();
-            let mut out = vec![w[0]];
-            for r in 1..w.len() {
-                for j in 0..w.len() - r {
-                    w[j] = (1.0 - tau) * w[j] + tau * w[j + 1];
-                }
-                out.push(w[0]);
-            }
-            out
-        };
-        let lower = s.lower_all().iter().map(|c| left(c)).collect();
-        let upper = s.upper_all().iter().map(|c| left(c)).collect();
+        let lower = s.lower_all().iter().map(|c| moving::left(c, tau)).collect();
+        let upper = s.upper_all().iter().map(|c| moving::left(c, tau)).collect();
         head.push(Segment::new(s.t0(), t_f, lower, upper).ok()?);
         break;
     }

@@ -51,20 +51,23 @@ impl std::fmt::Debug for Moving {
     }
 }
 
+/// De Casteljau in `f64`: the Bernstein coefficients of `c` restricted to
+/// `[0, tau]`.
+pub(super) fn left(c: &[f64], tau: f64) -> Vec<f64> {
+    let mut w = c.to_vec();
+    let mut out = vec![w[0]];
+    for r in 1..w.len() {
+        for j in 0..w.len() - r {
+            w[j] = (1.0 - tau) * w[j] + tau * w[j + 1];
+        }
+        out.push(w[0]);
+    }
+    out
+}
+
 /// De Casteljau: the Bernstein coefficients of `c` restricted to `[a, b] ⊆
 /// [0, 1]` (in `f64`; the hull is widened by a relative `1e-12` afterwards).
 fn restrict(c: &[f64], a: f64, b: f64) -> Vec<f64> {
-    let left = |c: &[f64], tau: f64| -> Vec<f64> {
-        let mut w = c.to_vec();
-        let mut out = vec![w[0]];
-        for r in 1..w.len() {
-            for j in 0..w.len() - r {
-                w[j] = (1.0 - tau) * w[j] + tau * w[j + 1];
-            }
-            out.push(w[0]);
-        }
-        out
-    };
     let right = |c: &[f64], tau: f64| -> Vec<f64> {
         let mut w: Vec<f64> = c.iter().rev().copied().collect();
         w = left(&w, 1.0 - tau);
@@ -137,11 +140,18 @@ pub(super) fn restricted_hull(c: &[f64], a: f64, b: f64) -> (f64, f64) {
     hull_of(&out[..n])
 }
 
+/// The smallest of the coefficients `c` (`+∞` for none).
+pub(super) fn lowest(c: &[f64]) -> f64 {
+    c.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+/// The largest of the coefficients `c` (`−∞` for none).
+pub(super) fn highest(c: &[f64]) -> f64 {
+    c.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+}
+
 fn hull_of(c: &[f64]) -> (f64, f64) {
-    (
-        c.iter().copied().fold(f64::INFINITY, f64::min),
-        c.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    )
+    (lowest(c), highest(c))
 }
 
 /// The swept boxes of tubes already cut, by tube content, radius and piece
@@ -390,8 +400,7 @@ fn add_segment(out: &mut Vec<Swept>, s: &Segment, r: f64, step: f64, owner: u32)
     let mut extent: f64 = 0.0;
     for k in 0..d {
         for c in [s.lower_coeffs(k), s.upper_coeffs(k)] {
-            let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let (lo, hi) = hull_of(c);
             extent = extent.max(hi - lo);
         }
     }
@@ -439,13 +448,8 @@ mod tests {
 
     #[test]
     fn restricted_hull_is_the_hull_of_the_restriction_bit_for_bit() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::synth::gen::SplitMix64::new(0x9e37_79b9_7f4a_7c15);
+        let mut next = || rng.unit();
         for n in 1..=30 {
             for _ in 0..20 {
                 let c: Vec<f64> = (0..n).map(|_| 20.0 * next() - 10.0).collect();

@@ -107,39 +107,18 @@ pub fn synthesize_spacetime(
         // A route was found: a QP failure is not about lateness.
         late = false;
         let merged = merge(world, moving, &steps, ctx.body);
-        let corridor: Vec<(Aabb, [f64; 2])> = merged
-            .iter()
-            .map(|(c, t)| {
-                (
-                    Aabb {
-                        lo: c.lo.clone(),
-                        hi: c.hi.clone(),
-                    },
-                    *t,
-                )
-            })
-            .collect();
+        let corridor: Vec<(Aabb, [f64; 2])> = merged.iter().map(|(c, t)| (c.aabb(), *t)).collect();
         // The arrival cube is clear of the others until the horizon: keep
         // the stay segment inside it.
         let goal = Cell::cube(&ctx.p_t, halo);
         let mut timed = req.timed.clone();
-        timed.push((
-            Aabb {
-                lo: goal.lo,
-                hi: goal.hi,
-            },
-            [agent.deadline, scenario.horizon],
-        ));
+        timed.push((goal.aabb(), [agent.deadline, scenario.horizon]));
         let req2 = Request {
             timed,
             ..req.clone()
         };
-        match super::synthesize_through(world, scenario, &req2, &corridor, settings) {
-            Ok((segments, mut report)) => {
-                report.path_width = w;
-                report.elapsed = clock.elapsed();
-                return Ok((segments, report));
-            }
+        match super::through_at_width(world, scenario, &req2, &corridor, settings, w, clock) {
+            Ok(done) => return Ok(done),
             Err(c) => cause = c,
         }
     }

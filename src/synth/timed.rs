@@ -15,6 +15,7 @@
 //! negotiation both use this; [`verify`] re-checks the finished segments.
 
 use super::corridor::Cell;
+use super::moving::{highest, lowest};
 use crate::scenario::Aabb;
 use crate::tube::Segment;
 
@@ -154,19 +155,8 @@ pub fn verify(segments: &[Segment], constraints: &[(Aabb, [f64; 2])]) -> Result<
             if !overlap {
                 continue;
             }
-            let ok = (0..d).all(|k| {
-                let lo = s
-                    .lower_coeffs(k)
-                    .iter()
-                    .copied()
-                    .fold(f64::INFINITY, f64::min);
-                let hi = s
-                    .upper_coeffs(k)
-                    .iter()
-                    .copied()
-                    .fold(f64::NEG_INFINITY, f64::max);
-                inside(lo, hi, k)
-            });
+            let ok =
+                (0..d).all(|k| inside(lowest(s.lower_coeffs(k)), highest(s.upper_coeffs(k)), k));
             if !ok {
                 return Err(format!(
                     "time-indexed constraint {n}: segment [{}, {}] leaves its box over [{a}, {e}]",
@@ -192,10 +182,7 @@ mod tests {
 
     #[test]
     fn breakpoints_are_inserted_and_boxes_cut() {
-        let w = Aabb {
-            lo: vec![2.0],
-            hi: vec![3.0],
-        };
+        let w = c(2.0, 3.0).aabb();
         let a = apply(
             vec![c(0.0, 10.0), c(0.0, 10.0)],
             vec![0.0, 5.0, 10.0],
@@ -225,10 +212,7 @@ mod tests {
 
     #[test]
     fn a_constraint_past_the_deadline_holds_the_arrival_box() {
-        let w = Aabb {
-            lo: vec![8.0],
-            hi: vec![9.5],
-        };
+        let w = c(8.0, 9.5).aabb();
         let a = apply(
             vec![c(0.0, 10.0)],
             vec![0.0, 10.0],

@@ -15,6 +15,7 @@ use crate::geometry;
 use crate::scenario::{Agent, Scenario};
 use crate::tube::{Segment, Tube};
 
+use super::moving::{highest, lowest};
 use super::World;
 
 /// The first obligation the tube fails, in words (`"obstacle/robot-1/O3:
@@ -124,8 +125,8 @@ fn check_segments(
                     agent.min_width
                 ));
             }
-            lo[k] = l.iter().copied().fold(f64::INFINITY, f64::min);
-            hi[k] = u.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            lo[k] = lowest(l);
+            hi[k] = highest(u);
             let len = s.t1() - s.t0();
             for c in [l, u] {
                 for dc in crate::poly::derivative_f64(c) {
