@@ -60,37 +60,24 @@ impl Ctx {
         self.issues
     }
 
-    pub(super) fn finite(&mut self, path: &str, x: f64) -> bool {
-        if x.is_finite() {
-            true
-        } else {
-            self.fail(path, format!("must be a finite number, found {x}"));
-            false
+    /// `ok`; when it is false, the issue at `path` that `x` must `what`.
+    fn require(&mut self, path: &str, ok: bool, what: &str, x: f64) -> bool {
+        if !ok {
+            self.fail(path, format!("must {what}, found {x}"));
         }
+        ok
+    }
+
+    pub(super) fn finite(&mut self, path: &str, x: f64) -> bool {
+        self.require(path, x.is_finite(), "be a finite number", x)
     }
 
     pub(super) fn positive(&mut self, path: &str, x: f64) -> bool {
-        if !self.finite(path, x) {
-            return false;
-        }
-        if x > 0.0 {
-            true
-        } else {
-            self.fail(path, format!("must be positive, found {x}"));
-            false
-        }
+        self.finite(path, x) && self.require(path, x > 0.0, "be positive", x)
     }
 
     pub(super) fn non_negative(&mut self, path: &str, x: f64) -> bool {
-        if !self.finite(path, x) {
-            return false;
-        }
-        if x >= 0.0 {
-            true
-        } else {
-            self.fail(path, format!("must not be negative, found {x}"));
-            false
-        }
+        self.finite(path, x) && self.require(path, x >= 0.0, "not be negative", x)
     }
 
     pub(super) fn vector(&mut self, path: &str, v: &[f64], dim: usize) -> bool {
