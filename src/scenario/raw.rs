@@ -361,68 +361,60 @@ pub struct RawController {
     pub gain: f64,
 }
 
-/// The agent fields that `[defaults]` may provide.
-#[derive(Debug, Deserialize, Clone, Default)]
-#[serde(deny_unknown_fields)]
-pub struct RawAgentFields {
-    #[serde(default)]
-    pub deadline: Option<f64>,
-    #[serde(default)]
-    pub radius: Option<f64>,
-    #[serde(default)]
-    pub disturbance: Option<f64>,
-    #[serde(default)]
-    pub min_width: Option<f64>,
-    #[serde(default)]
-    pub max_width: Option<f64>,
-    #[serde(default)]
-    pub dynamics: Option<Box<RawDynamics>>,
-    #[serde(default)]
-    pub controller: Option<RawController>,
-    #[serde(default)]
-    pub sample_period: Option<f64>,
-    #[serde(default)]
-    pub input_bound: Option<f64>,
-    #[serde(default, deserialize_with = "optional_integer")]
-    pub priority: Option<i64>,
-    #[serde(default)]
-    pub check_max_width: Option<bool>,
+/// A struct of its own fields followed by the agent fields that
+/// `[defaults]` may provide. `RawAgent` needs them as its own fields, not a
+/// flattened `RawAgentFields`, because serde cannot combine `flatten` with
+/// `deny_unknown_fields`; the macro writes the list once for both.
+macro_rules! with_agent_fields {
+    ($(#[$attr:meta])* pub struct $name:ident { $($own:tt)* }) => {
+        $(#[$attr])*
+        pub struct $name {
+            $($own)*
+            #[serde(default)]
+            pub deadline: Option<f64>,
+            #[serde(default)]
+            pub radius: Option<f64>,
+            #[serde(default)]
+            pub disturbance: Option<f64>,
+            #[serde(default)]
+            pub min_width: Option<f64>,
+            #[serde(default)]
+            pub max_width: Option<f64>,
+            #[serde(default)]
+            pub dynamics: Option<Box<RawDynamics>>,
+            #[serde(default)]
+            pub controller: Option<RawController>,
+            #[serde(default)]
+            pub sample_period: Option<f64>,
+            #[serde(default)]
+            pub input_bound: Option<f64>,
+            #[serde(default, deserialize_with = "optional_integer")]
+            pub priority: Option<i64>,
+            #[serde(default)]
+            pub check_max_width: Option<bool>,
+        }
+    };
 }
 
-/// One `[[agents]]` entry.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawAgent {
-    pub name: String,
-    pub start: RawBox,
-    pub target: RawBox,
-    /// Per agent only (not a `[defaults]` field).
-    #[serde(default, deserialize_with = "windows")]
-    pub windows: Option<Vec<RawWindow>>,
-    // The fields of `RawAgentFields`, repeated because serde cannot combine
-    // `flatten` with `deny_unknown_fields`.
-    #[serde(default)]
-    pub deadline: Option<f64>,
-    #[serde(default)]
-    pub radius: Option<f64>,
-    #[serde(default)]
-    pub disturbance: Option<f64>,
-    #[serde(default)]
-    pub min_width: Option<f64>,
-    #[serde(default)]
-    pub max_width: Option<f64>,
-    #[serde(default)]
-    pub dynamics: Option<Box<RawDynamics>>,
-    #[serde(default)]
-    pub controller: Option<RawController>,
-    #[serde(default)]
-    pub sample_period: Option<f64>,
-    #[serde(default)]
-    pub input_bound: Option<f64>,
-    #[serde(default, deserialize_with = "optional_integer")]
-    pub priority: Option<i64>,
-    #[serde(default)]
-    pub check_max_width: Option<bool>,
+with_agent_fields! {
+    /// The agent fields that `[defaults]` may provide.
+    #[derive(Debug, Deserialize, Clone, Default)]
+    #[serde(deny_unknown_fields)]
+    pub struct RawAgentFields {}
+}
+
+with_agent_fields! {
+    /// One `[[agents]]` entry.
+    #[derive(Debug, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct RawAgent {
+        pub name: String,
+        pub start: RawBox,
+        pub target: RawBox,
+        /// Per agent only (not a `[defaults]` field).
+        #[serde(default, deserialize_with = "windows")]
+        pub windows: Option<Vec<RawWindow>>,
+    }
 }
 
 impl RawAgent {
