@@ -322,6 +322,13 @@ impl<'a> TubeController<'a> {
     }
 }
 
+/// The unit tests' tube of one segment on `[0, t1]`.
+#[cfg(test)]
+pub(crate) fn one_segment(name: &str, t1: f64, lower: Vec<Vec<f64>>, upper: Vec<Vec<f64>>) -> Tube {
+    let seg = crate::tube::Segment::new(0.0, t1, lower, upper).unwrap();
+    Tube::new(name, vec![seg]).unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -329,11 +336,7 @@ mod tests {
     use crate::tube::Segment;
 
     fn band_tube(lo: f64, hi: f64) -> Tube {
-        Tube::new(
-            "a",
-            vec![Segment::new(0.0, 1.0, vec![vec![lo]], vec![vec![hi]]).unwrap()],
-        )
-        .unwrap()
+        one_segment("a", 1.0, vec![vec![lo]], vec![vec![hi]])
     }
 
     #[test]
@@ -443,14 +446,12 @@ mod tests {
 
     #[test]
     fn heading_band_is_a_controlled_component() {
-        let seg = Segment::new(
-            0.0,
+        let tube = one_segment(
+            "r",
             1.0,
             vec![vec![0.0], vec![0.0]],
             vec![vec![1.0], vec![1.0]],
-        )
-        .unwrap();
-        let tube = Tube::new("r", vec![seg]).unwrap();
+        );
         let c = TubeController::new(&tube, 1.0, Some(Band { lo: -0.5, hi: 0.5 }));
         assert_eq!(c.state_dim(), 3);
         let ev = c.evaluate(0.0, &State::new(0.5, 0.5, 0.25)).unwrap();

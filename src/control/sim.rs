@@ -689,22 +689,17 @@ fn ulp(t: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::Band;
+    use crate::control::{one_segment, Band};
     use crate::tube::{Segment, Tube};
 
     /// A 1-D tube moving from [0, 0.4] to [2, 2.4] over [0, 10] (cubic).
     fn moving_tube() -> Tube {
-        Tube::new(
+        one_segment(
             "a",
-            vec![Segment::new(
-                0.0,
-                10.0,
-                vec![vec![0.0, 0.0, 2.0, 2.0]],
-                vec![vec![0.4, 0.4, 2.4, 2.4]],
-            )
-            .unwrap()],
+            10.0,
+            vec![vec![0.0, 0.0, 2.0, 2.0]],
+            vec![vec![0.4, 0.4, 2.4, 2.4]],
         )
-        .unwrap()
     }
 
     fn si(g: f64) -> Plant {
@@ -770,14 +765,12 @@ mod tests {
 
     #[test]
     fn starting_just_inside_a_corner_is_not_a_false_violation() {
-        let seg = Segment::new(
-            0.0,
+        let tube = one_segment(
+            "b",
             5.0,
             vec![vec![0.0, 1.0], vec![0.0, 0.0]],
             vec![vec![0.4, 1.4], vec![0.3, 0.3]],
-        )
-        .unwrap();
-        let tube = Tube::new("b", vec![seg]).unwrap();
+        );
         let c = TubeController::new(&tube, 1.0, None);
         let p = Plant::SingleIntegrator {
             gains: State::new(1.2, 0.8, 0.0),
@@ -935,14 +928,12 @@ mod tests {
 
     #[test]
     fn omni_heading_stays_in_its_band() {
-        let seg = Segment::new(
-            0.0,
+        let tube = one_segment(
+            "r",
             20.0,
             vec![vec![0.0, 1.0], vec![0.0, 1.0]],
             vec![vec![0.4, 1.4], vec![0.4, 1.4]],
-        )
-        .unwrap();
-        let tube = Tube::new("r", vec![seg]).unwrap();
+        );
         let c = TubeController::new(&tube, 1.0, Some(Band { lo: -0.5, hi: 0.5 }));
         let p = Plant::Omni;
         let s = SimSettings::choose(&c, &p, None, None);
