@@ -320,29 +320,17 @@ mod tests {
         assert!(a <= 9.0 + 2.0 * RESOLUTION, "within the resolution: {a}");
     }
 
+    /// A tube at rest in the box `[lo, hi]` on `[0, 5]`.
+    fn resting(lo: [f64; 2], hi: [f64; 2]) -> Tube {
+        let (lo, hi) = (lo.map(|x| vec![x]).to_vec(), hi.map(|x| vec![x]).to_vec());
+        Tube::new("a", vec![seg(0.0, 5.0, lo, hi)]).unwrap()
+    }
+
     #[test]
     fn a_tube_inside_from_the_start_arrives_at_zero_and_one_outside_never() {
-        let inside = Tube::new(
-            "a",
-            vec![seg(
-                0.0,
-                5.0,
-                vec![vec![9.2], vec![0.2]],
-                vec![vec![9.8], vec![0.8]],
-            )],
-        )
-        .unwrap();
+        let inside = resting([9.2, 0.2], [9.8, 0.8]);
         assert_eq!(arrival(&inside, &target()), Some(0.0));
-        let outside = Tube::new(
-            "a",
-            vec![seg(
-                0.0,
-                5.0,
-                vec![vec![1.0], vec![0.2]],
-                vec![vec![1.5], vec![0.8]],
-            )],
-        )
-        .unwrap();
+        let outside = resting([1.0, 0.2], [1.5, 0.8]);
         assert_eq!(arrival(&outside, &target()), None);
     }
 
