@@ -22,7 +22,7 @@
 //! [`ALLOWED_CIRCLES`], each with its owner).
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 #[path = "architecture/files.rs"]
 mod files;
@@ -86,7 +86,7 @@ fn parse_table(doc: &str) -> Table {
     t
 }
 
-use source::{code_only, tokens, Tok};
+use source::{code_only, tokens, Nesting, Step, Tok};
 
 /// The first segments of the paths of a group `{a, b::c, self, d::{e}}`
 /// starting just after its `{`; returns them and the index after `}`.
@@ -111,21 +111,6 @@ fn group_heads(t: &[Tok], mut i: usize) -> (Vec<String>, usize) {
     (heads, i)
 }
 
-/// The module path of a file below `src/`: `check/claims.rs` → `[check,
-/// claims]`, `check/mod.rs` → `[check]`.
-fn module_path(rel: &Path) -> Vec<String> {
-    let mut parts: Vec<String> = rel
-        .iter()
-        .map(|p| p.to_string_lossy().into_owned())
-        .collect();
-    let last = parts.pop().expect("a file name");
-    let stem = last.trim_end_matches(".rs");
-    if stem != "mod" && stem != "lib" {
-        parts.push(stem.to_string());
-    }
-    parts
-}
-
 /// Top-level module names that `source` (at module path `path`) reaches.
 /// `roots` maps names re-exported at the crate root (`pub use a::B;` in
 /// `lib.rs`) to their module.
@@ -137,9 +122,8 @@ fn references(
 ) -> Vec<(String, String)> {
     let t = tokens(&code_only(source));
     let mut found = Vec::new();
-    // Inline `mod name { … }` blocks, with the brace depth they opened at.
-    let mut inline: Vec<(String, usize)> = Vec::new();
-    let mut depth = 0usize;
+    // Inline `mod name { … }` blocks.
+    let mut nest = Nesting::default();
     let resolve = |head: &str, found: &mut Vec<(String, String)>, how: String| {
         if modules.contains(head) {
             found.push((head.to_string(), how));
@@ -149,22 +133,18 @@ fn references(
     };
     let mut i = 0;
     while i < t.len() {
+        match nest.step(&t, i) {
+            Step::Brace => {
+                i += 1;
+                continue;
+            }
+            Step::Module => {
+                i += 3;
+                continue;
+            }
+            Step::Other => {}
+        }
         match &t[i] {
-            Tok::Open => depth += 1,
-            Tok::Close => {
-                depth = depth.saturating_sub(1);
-                if inline.last().is_some_and(|(_, d)| *d == depth) {
-                    inline.pop();
-                }
-            }
-            Tok::Ident(k) if k == "mod" => {
-                if let (Some(Tok::Ident(name)), Some(Tok::Open)) = (t.get(i + 1), t.get(i + 2)) {
-                    inline.push((name.clone(), depth));
-                    depth += 1;
-                    i += 3;
-                    continue;
-                }
-            }
             Tok::Ident(k) if k == "crate" && t.get(i + 1) == Some(&Tok::Colons) => {
                 let preceded_by_colons = i > 0 && t[i - 1] == Tok::Colons;
                 if !preceded_by_colons {
@@ -182,7 +162,7 @@ fn references(
             }
             Tok::Ident(k) if k == "super" && !(i > 0 && t[i - 1] == Tok::Colons) => {
                 let mut here: Vec<String> = path.to_vec();
-                here.extend(inline.iter().map(|(n, _)| n.clone()));
+                here.extend(nest.inline());
                 let mut j = i;
                 let mut ups = 0;
                 while matches!(&t.get(j), Some(Tok::Ident(s)) if s == "super")
@@ -218,20 +198,20 @@ fn references(
 
 /// Builds the graph of top-level modules from `(path below src, source)`.
 fn graph(
-    files: &[(PathBuf, String)],
+    files: &[(String, String)],
     modules: &BTreeSet<String>,
     roots: &BTreeMap<String, String>,
 ) -> Graph {
     let mut g = Graph::new();
     for (rel, src) in files {
-        let path = module_path(rel);
+        let path = files::module_of(rel);
         let Some(top) = path.first() else { continue };
         for (to, how) in references(&path, src, modules, roots) {
             if &to != top {
                 g.entry(top.clone())
                     .or_default()
                     .entry(to)
-                    .or_insert_with(|| format!("{} ({how})", rel.display()));
+                    .or_insert_with(|| format!("{rel} ({how})"));
             }
         }
     }
@@ -309,23 +289,6 @@ fn violations(g: &Graph, table: &Table) -> Vec<String> {
     v
 }
 
-fn rust_files(dir: &Path, base: &Path, out: &mut Vec<(PathBuf, String)>) {
-    let mut entries: Vec<_> = std::fs::read_dir(dir)
-        .expect("src reads")
-        .flatten()
-        .collect();
-    entries.sort_by_key(|e| e.path());
-    for e in entries {
-        let p = e.path();
-        if p.is_dir() {
-            rust_files(&p, base, out);
-        } else if p.extension().is_some_and(|x| x == "rs") {
-            let rel = p.strip_prefix(base).expect("below src").to_path_buf();
-            out.push((rel, std::fs::read_to_string(&p).expect("source reads")));
-        }
-    }
-}
-
 /// Modules declared in `lib.rs` and the names it re-exports at the root.
 fn crate_root(lib: &str) -> (BTreeSet<String>, BTreeMap<String, String>) {
     let t = tokens(&code_only(lib));
@@ -357,11 +320,9 @@ fn crate_root(lib: &str) -> (BTreeSet<String>, BTreeMap<String, String>) {
     (modules, roots)
 }
 
-fn real_graph() -> (Graph, Vec<(PathBuf, String)>) {
+fn real_graph() -> (Graph, Vec<(String, String)>) {
     let src = Path::new(ROOT).join("src");
-    let mut files = Vec::new();
-    rust_files(&src, &src, &mut files);
-    files.retain(|(p, _)| p != Path::new("main.rs"));
+    let files = files::sources(&src);
     let lib = std::fs::read_to_string(src.join("lib.rs")).expect("lib.rs");
     let (modules, roots) = crate_root(&lib);
     (graph(&files, &modules, &roots), files)
@@ -405,11 +366,7 @@ fn the_module_graph_keeps_the_documented_layers() {
         let selfref = t
             .windows(2)
             .any(|w| w[0] == Tok::Ident("tubecert".into()) && w[1] == Tok::Colons);
-        assert!(
-            !selfref,
-            "{} uses a tubecert:: path inside the library",
-            rel.display()
-        );
+        assert!(!selfref, "{rel} uses a tubecert:: path inside the library");
     }
     let v = violations(&g, &table);
     assert!(v.is_empty(), "architecture violations:\n{}", v.join("\n"));
@@ -422,7 +379,7 @@ fn the_module_graph_keeps_the_documented_layers() {
         }
         let lines: usize = files
             .iter()
-            .filter(|(p, _)| module_path(p).first() == Some(m))
+            .filter(|(p, _)| files::module_of(p).first() == Some(m))
             .map(|(_, s)| s.lines().count())
             .sum();
         println!("trusted {m}: {lines} lines");
@@ -433,9 +390,9 @@ fn the_module_graph_keeps_the_documented_layers() {
 }
 
 fn synthetic(files: &[(&str, &str)]) -> Graph {
-    let files: Vec<(PathBuf, String)> = files
+    let files: Vec<(String, String)> = files
         .iter()
-        .map(|(p, s)| (PathBuf::from(p), s.to_string()))
+        .map(|(p, s)| (p.to_string(), s.to_string()))
         .collect();
     let modules: BTreeSet<String> = ["a", "b", "c", "d"].iter().map(|s| s.to_string()).collect();
     let roots = BTreeMap::from([("Thing".to_string(), "d".to_string())]);

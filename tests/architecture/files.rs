@@ -107,10 +107,7 @@ impl Crate {
     /// The crate in `src` (the binary's `main.rs` left out: it only calls
     /// `cli`).
     pub fn read(src: &Path) -> Crate {
-        let mut sources = Vec::new();
-        collect(src, src, &mut sources);
-        sources.retain(|(rel, _)| rel != "main.rs");
-        Crate::new(&sources)
+        Crate::new(&sources(src))
     }
 
     /// The path `path`, written in module `scope` of `file`, from the crate
@@ -285,6 +282,15 @@ impl Crate {
             .filter(|c| c.len() > 1)
             .collect()
     }
+}
+
+/// `(path below src/, source)` of every `.rs` file in `src`, sorted by
+/// path, the binary's `main.rs` left out (it only calls `cli`).
+pub fn sources(src: &Path) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    collect(src, src, &mut out);
+    out.retain(|(rel, _)| rel != "main.rs");
+    out
 }
 
 fn collect(dir: &Path, base: &Path, out: &mut Vec<(String, String)>) {

@@ -314,48 +314,44 @@ pub fn facts(module: &[String], src: &str) -> Facts {
 /// Uses, paths, inline modules, child modules and names, in one pass with
 /// the stack of inline modules.
 fn scan_paths(module: &[String], t: &[Tok], f: &mut Facts) {
-    let mut inline: Vec<(String, usize)> = Vec::new();
-    let mut depth = 0usize;
-    let scope = |inline: &[(String, usize)]| {
+    let mut nest = Nesting::default();
+    let scope = |nest: &Nesting| {
         let mut s = module.to_vec();
-        s.extend(inline.iter().map(|(n, _)| n.clone()));
+        s.extend(nest.inline());
         s
     };
     let mut i = 0;
     while i < t.len() {
-        match &t[i] {
-            Tok::Open => depth += 1,
-            Tok::Close => {
-                depth = depth.saturating_sub(1);
-                if inline.last().is_some_and(|(_, d)| *d == depth) {
-                    inline.pop();
-                }
+        match nest.step(t, i) {
+            Step::Brace => {
+                i += 1;
+                continue;
             }
-            Tok::Ident(k) if k == "mod" => match (t.get(i + 1), t.get(i + 2)) {
-                (Some(Tok::Ident(name)), Some(Tok::Open)) => {
-                    let mut path: Vec<String> = inline.iter().map(|(n, _)| n.clone()).collect();
-                    path.push(name.clone());
-                    f.inline.insert(path);
-                    inline.push((name.clone(), depth));
-                    depth += 1;
-                    i += 3;
-                    continue;
-                }
-                (Some(Tok::Ident(name)), Some(Tok::Other(';'))) => {
-                    if inline.is_empty() {
+            Step::Module => {
+                f.inline.insert(nest.inline().collect());
+                i += 3;
+                continue;
+            }
+            Step::Other => {}
+        }
+        match &t[i] {
+            Tok::Ident(k) if k == "mod" => {
+                if let (Some(Tok::Ident(name)), Some(Tok::Other(';'))) =
+                    (t.get(i + 1), t.get(i + 2))
+                {
+                    if nest.is_top() {
                         f.children.insert(name.clone());
                     }
                     i += 3;
                     continue;
                 }
-                _ => {}
-            },
+            }
             Tok::Ident(k) if k == "use" && !(i > 0 && t[i - 1] == Tok::Colons) => {
                 let public = visibility_before(t, i);
                 let end = (i..t.len())
                     .find(|&j| t[j] == Tok::Other(';'))
                     .unwrap_or(t.len());
-                let here = scope(&inline);
+                let here = scope(&nest);
                 use_tree(&t[i + 1..end], &mut Vec::new(), &mut |path, name| {
                     f.uses.push(Use {
                         scope: here.clone(),
@@ -382,7 +378,7 @@ fn scan_paths(module: &[String], t: &[Tok], f: &mut Facts) {
                     }
                 }
                 f.idents.extend(segs.iter().cloned());
-                f.paths.push((scope(&inline), segs));
+                f.paths.push((scope(&nest), segs));
                 i = j;
                 continue;
             }
@@ -392,6 +388,61 @@ fn scan_paths(module: &[String], t: &[Tok], f: &mut Facts) {
             _ => {}
         }
         i += 1;
+    }
+}
+
+/// The brace depth at a token, and the inline `mod name { … }` blocks open
+/// there, followed one token at a time by [`Nesting::step`].
+#[derive(Default)]
+pub struct Nesting {
+    /// The inline modules open, each with the depth it opened at.
+    open: Vec<(String, usize)>,
+    depth: usize,
+}
+
+/// What [`Nesting::step`] found at a token.
+#[derive(Debug, PartialEq)]
+pub enum Step {
+    /// `{` or `}`.
+    Brace,
+    /// `mod name {` (three tokens): the module is open now.
+    Module,
+    /// Anything else: nothing changed.
+    Other,
+}
+
+impl Nesting {
+    /// Follows the token `t[i]`.
+    pub fn step(&mut self, t: &[Tok], i: usize) -> Step {
+        match &t[i] {
+            Tok::Open => self.depth += 1,
+            Tok::Close => {
+                self.depth = self.depth.saturating_sub(1);
+                if self.open.last().is_some_and(|(_, d)| *d == self.depth) {
+                    self.open.pop();
+                }
+            }
+            Tok::Ident(k) if k == "mod" => match (t.get(i + 1), t.get(i + 2)) {
+                (Some(Tok::Ident(name)), Some(Tok::Open)) => {
+                    self.open.push((name.clone(), self.depth));
+                    self.depth += 1;
+                    return Step::Module;
+                }
+                _ => return Step::Other,
+            },
+            _ => return Step::Other,
+        }
+        Step::Brace
+    }
+
+    /// The names of the inline modules open, outermost first.
+    pub fn inline(&self) -> impl Iterator<Item = String> + '_ {
+        self.open.iter().map(|(n, _)| n.clone())
+    }
+
+    /// Is no inline module open?
+    pub fn is_top(&self) -> bool {
+        self.open.is_empty()
     }
 }
 
