@@ -3,6 +3,9 @@
 //! path; `validate_against` ties a plan to its scenario; no JSON input makes
 //! the loader panic.
 
+#[path = "support/json_gen.rs"]
+mod json_gen;
+
 use proptest::prelude::*;
 use serde_json::{json, Value};
 use tubecert::plan::{
@@ -756,30 +759,23 @@ fn mismatches_with_the_scenario_are_rejected() {
 // --- never panic ----------------------------------------------------------------------
 
 fn any_json() -> impl Strategy<Value = Value> {
-    let leaf = prop_oneof![
-        Just(Value::Null),
-        any::<bool>().prop_map(Value::Bool),
-        any::<f64>().prop_map(Value::from),
-        any::<i64>().prop_map(Value::from),
-        prop::sample::select(vec![
-            json!(0.0),
-            json!(-0.0),
-            json!(40.0),
-            json!(200.0),
-            json!(1e308),
-            json!(u64::MAX)
-        ]),
-        prop::sample::select(vec![
-            "a",
-            "b",
-            PLAN_FORMAT,
-            "resolved",
-            "failed",
-            "sequential"
-        ])
-        .prop_map(|s| json!(s)),
-        any::<String>().prop_map(Value::String),
-    ];
+    let numbers = prop::sample::select(vec![
+        json!(0.0),
+        json!(-0.0),
+        json!(40.0),
+        json!(200.0),
+        json!(1e308),
+        json!(u64::MAX),
+    ]);
+    let strings = prop::sample::select(vec![
+        "a",
+        "b",
+        PLAN_FORMAT,
+        "resolved",
+        "failed",
+        "sequential",
+    ])
+    .prop_map(|s| json!(s));
     let key = prop::sample::select(
         concat!(
             "format scenario scenario_sha256 horizon tubes agent segments t0 t1 lower upper ",
@@ -788,15 +784,17 @@ fn any_json() -> impl Strategy<Value = Value> {
         )
         .split_whitespace()
         .collect::<Vec<_>>(),
-    );
-    leaf.prop_recursive(6, 64, 6, move |inner| {
-        prop_oneof![
-            prop::collection::vec(inner.clone(), 0..6).prop_map(Value::Array),
-            prop::collection::vec((key.clone(), inner), 0..8).prop_map(|m| Value::Object(
-                m.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
-            )),
-        ]
-    })
+    )
+    .prop_map(str::to_string);
+    json_gen::any_json(
+        vec![numbers.boxed(), strings.boxed()],
+        key.boxed(),
+        json_gen::Growth {
+            depth: 6,
+            size: 64,
+            members: 8,
+        },
+    )
 }
 
 /// Replaces the `at`-th node (pre-order, modulo the count) by `new`, or

@@ -4,6 +4,9 @@
 //! property tests that no input — arbitrary bytes, arbitrary JSON documents,
 //! random mutations of a valid scenario — makes the loaders panic.
 
+#[path = "support/json_gen.rs"]
+mod json_gen;
+
 use proptest::prelude::*;
 use serde_json::{json, Value};
 use tubecert::scenario::validate::{
@@ -679,23 +682,19 @@ fn empty_and_non_utf8_input() {
 // --- never panic ----------------------------------------------------------------------
 
 fn any_json() -> impl Strategy<Value = Value> {
-    let leaf = prop_oneof![
-        Just(Value::Null),
-        any::<bool>().prop_map(Value::Bool),
-        any::<f64>().prop_map(Value::from),
-        any::<i64>().prop_map(Value::from),
-        any::<u64>().prop_map(Value::from),
-        interesting_number(),
-        "[a-z_]{0,8}".prop_map(Value::String),
-        any::<String>().prop_map(Value::String),
-    ];
-    leaf.prop_recursive(5, 48, 6, |inner| {
-        prop_oneof![
-            prop::collection::vec(inner.clone(), 0..6).prop_map(Value::Array),
-            prop::collection::vec((field_name(), inner), 0..6)
-                .prop_map(|m| Value::Object(m.into_iter().collect())),
-        ]
-    })
+    json_gen::any_json(
+        vec![
+            any::<u64>().prop_map(Value::from).boxed(),
+            interesting_number().boxed(),
+            "[a-z_]{0,8}".prop_map(Value::String).boxed(),
+        ],
+        field_name().boxed(),
+        json_gen::Growth {
+            depth: 5,
+            size: 48,
+            members: 6,
+        },
+    )
 }
 
 /// Field names of the formats (so generated objects reach deep into the
