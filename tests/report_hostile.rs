@@ -9,7 +9,9 @@ use serde_json::Value;
 #[path = "support/sample.rs"]
 mod sample;
 use sample::{certificate, Sample};
+use tubecert::report::md_text::{code, is_live, text};
 use tubecert::report::{render_html, render_markdown, MarkdownOptions, Verification};
+use tubecert::term::is_unsafe;
 
 const PIECES: [&str; 12] = [
     "`code`",
@@ -112,5 +114,47 @@ proptest! {
     fn mixed_hostile_strings_are_inert(parts in prop::collection::vec(0..PIECES.len(), 1..4)) {
         let payload: String = parts.iter().map(|&i| PIECES[i]).collect();
         check(&payload)?;
+    }
+}
+
+/// `md_text::text` on its own: no payload keeps a live character, and no
+/// autolink survives; `code` puts only plain text in a code span.
+#[test]
+fn hostile_payloads_are_inert() {
+    for p in [
+        "`rm -rf`",
+        "<img src=x onerror=alert(1)>",
+        "[click](https://evil.example)",
+        "![x](http://e/x.png)",
+        "a|b|c",
+        "line\rverified\nnext",
+        "**bold** _em_ ~~del~~",
+        "&amp; &#60;",
+        "# heading",
+        "www.evil.example",
+        "mail me@evil.example",
+    ] {
+        let t = text(p);
+        let l = live_md(&t);
+        for bad in [
+            '`', '<', '>', '[', ']', '(', ')', '|', '*', '_', '~', '&', '#', '!', '\r', '\n',
+        ] {
+            assert!(!l.contains(bad), "{p:?} -> {t:?} leaves {bad:?}");
+        }
+        assert!(
+            !t.contains("www.e") && !t.contains("://") && !t.contains("@e"),
+            "{t}"
+        );
+    }
+    assert_eq!(code("sha256:ab12"), "`sha256:ab12`");
+    assert_eq!(code("a`b"), "a\\`b");
+}
+
+proptest! {
+    #[test]
+    fn no_markdown_syntax_survives(s in any::<String>()) {
+        let t = text(&s);
+        let l = live_md(&t);
+        prop_assert!(!l.chars().any(|c| is_live(c) || is_unsafe(c)), "{:?}", t);
     }
 }

@@ -92,22 +92,6 @@ pub fn sci(x: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use proptest::prelude::*;
-
-    /// The payload with every backslash-escaped character removed: what
-    /// Markdown could still interpret.
-    fn live(md: &str) -> String {
-        let mut out = String::new();
-        let mut it = md.chars();
-        while let Some(c) = it.next() {
-            if c == '\\' {
-                it.next();
-            } else {
-                out.push(c);
-            }
-        }
-        out
-    }
 
     #[test]
     fn margins_are_never_rounded_to_zero() {
@@ -116,45 +100,5 @@ mod tests {
         assert_eq!(sci(0.9879637633699879), "9.88e-1");
         assert_eq!(sci(0.0), "0");
         assert_ne!(sci(-1e-300), "0");
-    }
-
-    #[test]
-    fn hostile_payloads_are_inert() {
-        for p in [
-            "`rm -rf`",
-            "<img src=x onerror=alert(1)>",
-            "[click](https://evil.example)",
-            "![x](http://e/x.png)",
-            "a|b|c",
-            "line\rverified\nnext",
-            "**bold** _em_ ~~del~~",
-            "&amp; &#60;",
-            "# heading",
-            "www.evil.example",
-            "mail me@evil.example",
-        ] {
-            let t = text(p);
-            let l = live(&t);
-            for bad in [
-                '`', '<', '>', '[', ']', '(', ')', '|', '*', '_', '~', '&', '#', '!', '\r', '\n',
-            ] {
-                assert!(!l.contains(bad), "{p:?} -> {t:?} leaves {bad:?}");
-            }
-            assert!(
-                !t.contains("www.e") && !t.contains("://") && !t.contains("@e"),
-                "{t}"
-            );
-        }
-        assert_eq!(code("sha256:ab12"), "`sha256:ab12`");
-        assert_eq!(code("a`b"), "a\\`b");
-    }
-
-    proptest! {
-        #[test]
-        fn no_markdown_syntax_survives(s in any::<String>()) {
-            let t = text(&s);
-            let l = live(&t);
-            prop_assert!(!l.chars().any(|c| is_live(c) || crate::term::is_unsafe(c)), "{:?}", t);
-        }
     }
 }
