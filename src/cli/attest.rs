@@ -46,16 +46,15 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     outputs.claim("the attestation (-o)", &out)?;
     let key = match keysource::load(args.key.as_deref(), args.strict) {
         Ok(k) => k,
-        Err(e) => {
-            errln!("tubecert attest: {e}");
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert attest: {e}")),
     };
     let text = match super::verify::read_certificate(&args.certificate) {
         Ok(t) => t,
         Err(e) => {
-            errln!("tubecert attest: {}: {e}", args.certificate.display());
-            return Ok(Exit::BadInput);
+            return super::refuse(format_args!(
+                "tubecert attest: {}: {e}",
+                args.certificate.display()
+            ))
         }
     };
     if let Err(r) = verify::verify_text(&text, &[key.verifying_key()], &verify::NoWitnessChecker) {

@@ -23,7 +23,6 @@ use crate::cert::{keys, sign};
 use crate::output::Outputs;
 use crate::pipeline::certify::{self, Issued, Options};
 use crate::plan::Plan;
-use crate::scenario::{self, Scenario};
 use crate::term::{errln, outln};
 
 /// Arguments of `certify`.
@@ -78,19 +77,6 @@ pub struct Args {
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
-}
-
-/// Loads the scenario, printing every issue; `None` means bad input.
-pub(crate) fn load_scenario(path: &std::path::Path) -> Option<Scenario> {
-    match scenario::load(path) {
-        Ok(s) => Some(s),
-        Err(e) => {
-            for i in e.issues() {
-                errln!("{}: {i}", path.display());
-            }
-            None
-        }
-    }
 }
 
 /// One line per counted outcome, for people.
@@ -284,37 +270,27 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
 }
 
 fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
-    let Some(scenario) = load_scenario(&args.scenario) else {
+    let Some(scenario) = super::load_scenario(&args.scenario, "") else {
         return Ok(Exit::BadInput);
     };
     let attestation_path = args.attest.then(|| attestation_file(&args.output));
     let mut outputs = claim_outputs(&args, attestation_path.as_deref())?;
     let key = match super::keysource::load(args.key.as_deref(), args.strict) {
         Ok(k) => k,
-        Err(e) => {
-            errln!("tubecert: {e}");
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert: {e}")),
     };
     let check = match args.limits.settings() {
         Ok(s) => s,
-        Err(e) => {
-            errln!("tubecert: {e}");
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert: {e}")),
     };
     let plan = match &args.plan {
         Some(p) => {
             let plan = match Plan::load(p) {
                 Ok(plan) => plan,
-                Err(e) => {
-                    errln!("{}: {e}", p.display());
-                    return Ok(Exit::BadInput);
-                }
+                Err(e) => return super::refuse(format_args!("{}: {e}", p.display())),
             };
             if let Err(e) = plan.validate_against(&scenario) {
-                errln!("{}: {e}", p.display());
-                return Ok(Exit::BadInput);
+                return super::refuse(format_args!("{}: {e}", p.display()));
             }
             plan
         }
@@ -344,20 +320,14 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
             args.falsify.adversary,
         ) {
             Ok(c) => Some(c),
-            Err(e) => {
-                errln!("tubecert certify: {e}");
-                return Ok(Exit::BadInput);
-            }
+            Err(e) => return super::refuse(format_args!("tubecert certify: {e}")),
         },
         None => None,
     };
     let dir = args.falsify.regressions_dir();
     let kept = match args.falsify.load_regressions(&scenario, campaign.is_some()) {
         Ok(r) => r,
-        Err(e) => {
-            errln!("tubecert certify: {e}");
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert certify: {e}")),
     };
     let opts = Options {
         cases: args.falsify.cases_or_default(),

@@ -76,8 +76,7 @@ use super::{Exit, Format};
 use crate::check::{self, side::Status, CheckReport, ObligationResult, Overall, Settings, Verdict};
 use crate::junit::{self, JunitArgs};
 use crate::plan::Plan;
-use crate::scenario;
-use crate::term::{errln, outln};
+use crate::term::outln;
 use crate::words::number;
 
 /// Arguments of `check`.
@@ -158,37 +157,22 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
         .input("the scenario", &args.scenario)
         .input("the plan", &args.plan);
     args.junit.claim(&mut outputs)?;
-    let scenario = match scenario::load(&args.scenario) {
-        Ok(s) => s,
-        Err(e) => {
-            for i in e.issues() {
-                errln!("tubecert: {}: {i}", args.scenario.display());
-            }
-            return Ok(Exit::BadInput);
-        }
+    let Some(scenario) = super::load_scenario(&args.scenario, "tubecert: ") else {
+        return Ok(Exit::BadInput);
     };
     // A plan may be larger for a scenario of many agents (plan::max_plan_bytes).
     let plan = match Plan::load_for(&args.plan, scenario.agents.len()) {
         Ok(p) => p,
-        Err(e) => {
-            errln!("tubecert: {}: {e}", args.plan.display());
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert: {}: {e}", args.plan.display())),
     };
     let settings = match args.limits.settings() {
         Ok(s) => s,
-        Err(e) => {
-            errln!("tubecert: {e}");
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert: {e}")),
     };
     let clock = std::time::Instant::now();
     let report = match check::check(&scenario, &plan, &settings) {
         Ok(r) => r,
-        Err(e) => {
-            errln!("tubecert: {}: {e}", args.plan.display());
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert: {}: {e}", args.plan.display())),
     };
     let quality = crate::quality::Quality::of(&scenario, &plan);
     match args.format {
@@ -532,7 +516,7 @@ mod tests {
         let cases = expected["cases"].as_array().expect("cases");
         assert!(cases.len() >= 5);
         for case in cases {
-            let sc = scenario::load(&dir.join(case["scenario"].as_str().unwrap())).unwrap();
+            let sc = crate::scenario::load(&dir.join(case["scenario"].as_str().unwrap())).unwrap();
             let plan = Plan::load(&dir.join(case["plan"].as_str().unwrap())).unwrap();
             let report = check::check(&sc, &plan, &Settings::default()).unwrap();
             let quality = serde_json::to_value(crate::quality::Quality::of(&sc, &plan)).unwrap();

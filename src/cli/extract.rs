@@ -35,7 +35,7 @@ use serde_json::value::RawValue;
 use super::Exit;
 use crate::cert::{keys, sha256_hex, verify};
 use crate::falsify::counterexample::Counterexample;
-use crate::term::{errln, outln};
+use crate::term::outln;
 
 /// Arguments of `extract`.
 #[derive(Debug, clap::Args)]
@@ -110,14 +110,10 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     }
     let mut text = match super::verify::read_certificate(&args.certificate) {
         Ok(t) => t,
-        Err(e) => {
-            errln!("tubecert extract: {name}: {e}");
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert extract: {name}: {e}")),
     };
     if let Err(e) = crate::json::check_strict(&text) {
-        errln!("tubecert extract: {name}: {e}");
-        return Ok(Exit::BadInput);
+        return super::refuse(format_args!("tubecert extract: {name}: {e}"));
     }
     if !args.pubkeys.is_empty() {
         let mut trusted = Vec::new();
@@ -135,10 +131,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
                 outln!("{name}: REJECTED [{}]: {e}", e.code());
                 return Ok(Exit::Failed);
             }
-            Err(e) => {
-                errln!("tubecert extract: {name}: {e}");
-                return Ok(Exit::BadInput);
-            }
+            Err(e) => return super::refuse(format_args!("tubecert extract: {name}: {e}")),
         }
         if let Err(r) = verify::verify_text(&text, &trusted, &verify::NoWitnessChecker) {
             outln!("{name}: REJECTED [{}]: {r}", r.code());
@@ -157,8 +150,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     ] {
         let Some(out) = out else { continue };
         let Some(part) = lenient::<Embedded>(part) else {
-            errln!("tubecert extract: {name}: no {what}.content and {what}.sha256");
-            return Ok(Exit::BadInput);
+            return super::refuse(format_args!(
+                "tubecert extract: {name}: no {what}.content and {what}.sha256"
+            ));
         };
         let bytes = match crate::canonical::canonical_text(part.content.get()) {
             Ok(b) => b.into_bytes(),
@@ -183,8 +177,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             Some(list) => match write_counterexamples(list, dir, &mut outputs) {
                 Ok(n) => n,
                 Err(Unwritten::Bad(i, e)) => {
-                    errln!("tubecert extract: {name}: falsification.counterexamples[{i}]: {e}");
-                    return Ok(Exit::BadInput);
+                    return super::refuse(format_args!(
+                        "tubecert extract: {name}: falsification.counterexamples[{i}]: {e}"
+                    ));
                 }
                 Err(Unwritten::Io(e)) => {
                     return Err(e).with_context(|| format!("writing into {}", dir.display()))

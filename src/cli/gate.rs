@@ -595,10 +595,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     for c in &args.campaign {
         match super::falsify::read_report_file(c) {
             Ok(r) => reports.push((c.clone(), r)),
-            Err(e) => {
-                errln!("tubecert gate: {e}");
-                return Ok(Exit::BadInput);
-            }
+            Err(e) => return super::refuse(format_args!("tubecert gate: {e}")),
         }
     }
     let campaigns = Campaigns {
@@ -611,8 +608,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         match keysource::load(args.key.as_deref(), args.strict) {
             Ok(k) => k,
             Err(e) => {
-                errln!("tubecert gate: {e} (or --unsigned for pull requests without a key)");
-                return Ok(Exit::BadInput);
+                return super::refuse(format_args!(
+                    "tubecert gate: {e} (or --unsigned for pull requests without a key)"
+                ))
             }
         }
     };

@@ -13,7 +13,6 @@ use std::path::PathBuf;
 use super::Exit;
 use crate::output::Outputs;
 use crate::synth::gen::{self, Deadlines, GenParams};
-use crate::term::errln;
 
 /// Layout of the generated scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -83,27 +82,27 @@ pub struct Args {
 /// Runs `gen`.
 pub fn run(args: Args) -> anyhow::Result<Exit> {
     if !(args.radius.is_finite() && args.radius >= 0.0 && args.radius <= 1.0) {
-        errln!(
+        return super::refuse(format_args!(
             "tubecert: --radius must be in [0, 1], found {}",
             args.radius
-        );
-        return Ok(Exit::BadInput);
+        ));
     }
     if !(args.input_bound.is_finite() && args.input_bound >= 0.0) {
-        errln!(
+        return super::refuse(format_args!(
             "tubecert: --input-bound must be a non-negative number, found {}",
             args.input_bound
-        );
-        return Ok(Exit::BadInput);
+        ));
     }
     let deadlines = match (args.deadline_factor, args.deadline) {
         (Some(f), _) if !(f.is_finite() && (0.1..=1000.0).contains(&f)) => {
-            errln!("tubecert: --deadline-factor must be in [0.1, 1000], found {f}");
-            return Ok(Exit::BadInput);
+            return super::refuse(format_args!(
+                "tubecert: --deadline-factor must be in [0.1, 1000], found {f}"
+            ));
         }
         (_, Some(d)) if !(d.is_finite() && d > 0.0 && d <= 1e9) => {
-            errln!("tubecert: --deadline must be a positive number of seconds, found {d}");
-            return Ok(Exit::BadInput);
+            return super::refuse(format_args!(
+                "tubecert: --deadline must be a positive number of seconds, found {d}"
+            ));
         }
         (Some(f), _) => Deadlines::Factor(f),
         (None, Some(d)) => Deadlines::Fixed(d),
@@ -140,10 +139,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
             text
         }
         Ok((text, _)) => text,
-        Err(e) => {
-            errln!("tubecert: {e}");
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert: {e}")),
     };
     match &args.output {
         Some(path) => crate::output::write(path, &text)?,

@@ -20,7 +20,6 @@ use std::path::{Path, PathBuf};
 use super::Exit;
 use crate::import::{self, grid, linear::Tolerances, movingai, trajectory, InputFormat};
 use crate::output::Outputs;
-use crate::scenario;
 use crate::term::{errln, outln};
 use crate::words::number;
 
@@ -119,14 +118,9 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         return bad("--ignore-extra-columns applies only to CSV trajectories");
     }
     let sc = match &args.scenario {
-        Some(p) => match scenario::load(p) {
-            Ok(s) => Some(s),
-            Err(e) => {
-                for i in e.issues() {
-                    errln!("tubecert: {}: {i}", p.display());
-                }
-                return Ok(Exit::BadInput);
-            }
+        Some(p) => match super::load_scenario(p, "tubecert: ") {
+            Some(s) => Some(s),
+            None => return Ok(Exit::BadInput),
         },
         None => None,
     };

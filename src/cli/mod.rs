@@ -153,6 +153,27 @@ pub fn error_text(e: &anyhow::Error) -> String {
     crate::term::sanitize_lines(&out).into_owned()
 }
 
+/// Says `message` on standard error and gives [`Exit::BadInput`]: how a
+/// command refuses an input it cannot use.
+pub(crate) fn refuse(message: impl std::fmt::Display) -> anyhow::Result<Exit> {
+    crate::term::errln!("{message}");
+    Ok(Exit::BadInput)
+}
+
+/// Loads a scenario, printing every issue as `PREFIXPATH: ISSUE`; `None`
+/// means bad input.
+pub(crate) fn load_scenario(path: &std::path::Path, prefix: &str) -> Option<crate::Scenario> {
+    match crate::scenario::load(path) {
+        Ok(s) => Some(s),
+        Err(e) => {
+            for i in e.issues() {
+                crate::term::errln!("{prefix}{}: {i}", path.display());
+            }
+            None
+        }
+    }
+}
+
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<Exit> {
     match cli.command {

@@ -39,7 +39,6 @@ use super::{Exit, Format};
 use crate::negotiate::{self, Order};
 use crate::output::Outputs;
 use crate::plan::{Negotiation, NegotiationStatus, Plan};
-use crate::scenario;
 use crate::synth::{Arrival, Settings};
 use crate::term::{errln, out, outln};
 use crate::words::{decimals, number};
@@ -131,22 +130,17 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     let clock = Instant::now();
     if let Some(t) = args.time_limit {
         if !(t.is_finite() && t > 0.0 && t <= 1e9) {
-            errln!("tubecert: --time-limit must be a positive number of seconds, found {t}");
-            return Ok(Exit::BadInput);
+            return super::refuse(format_args!(
+                "tubecert: --time-limit must be a positive number of seconds, found {t}"
+            ));
         }
     }
     args.threads.run(|| run_planned(args, clock))
 }
 
 fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
-    let scenario = match scenario::load(&args.scenario) {
-        Ok(s) => s,
-        Err(e) => {
-            for i in e.issues() {
-                errln!("{}: {i}", args.scenario.display());
-            }
-            return Ok(Exit::BadInput);
-        }
+    let Some(scenario) = super::load_scenario(&args.scenario, "") else {
+        return Ok(Exit::BadInput);
     };
     // Fail before the work, not after it, on an output that cannot be
     // written or would replace an input.

@@ -44,10 +44,7 @@ pub(super) fn run(
 ) -> anyhow::Result<Exit> {
     let given = match Plan::load_for(from, scenario.agents.len()) {
         Ok(p) => p,
-        Err(e) => {
-            errln!("tubecert: {}: {e}", from.display());
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert: {}: {e}", from.display())),
     };
     let result = {
         let progress = crate::progress::Progress::start("plan", !args.quiet);
@@ -57,10 +54,7 @@ pub(super) fn run(
     };
     let repair = match result {
         Ok(r) => r,
-        Err(e) => {
-            errln!("tubecert: {}: {e}", from.display());
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert: {}: {e}", from.display())),
     };
     write_repaired(&repair, &given, from, scenario, args.output)?;
     let quality = crate::quality::Quality::of(scenario, &repair.plan);

@@ -156,10 +156,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     outputs.claim("the report (-o)", &args.output)?;
     let bytes = match read_certificate(&args.certificate) {
         Ok(b) => b,
-        Err(e) => {
-            errln!("tubecert: {e:#}");
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert: {e:#}")),
     };
     // Strict JSON (size, depth, duplicate keys), checked without a tree; the
     // report then reads the text itself ([`report`]'s view).
@@ -167,10 +164,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         .with_context(|| format!("reading {}", args.certificate.display()))
     {
         Ok(text) => text,
-        Err(e) => {
-            errln!("tubecert: {e:#}");
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert: {e:#}")),
     };
     let ext = args
         .output
@@ -181,12 +175,11 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         (None, Some("md" | "markdown")) => ReportFormat::Md,
         (None, Some("html" | "htm")) => ReportFormat::Html,
         (None, other) => {
-            errln!(
+            return super::refuse(format_args!(
                 "tubecert report: cannot tell the format from {} ({}): name it .html or .md, or give --format html|md",
                 args.output.display(),
                 other.map_or("no extension".to_string(), |e| format!("extension .{e}"))
-            );
-            return Ok(Exit::BadInput);
+            ));
         }
     };
     for (flag, url) in [
@@ -251,10 +244,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     };
     let (text, figures) = match result {
         Ok(x) => x,
-        Err(e) => {
-            errln!("tubecert: {file}: {e}");
-            return Ok(Exit::BadInput);
-        }
+        Err(e) => return super::refuse(format_args!("tubecert: {file}: {e}")),
     };
     let dir = args
         .output
@@ -275,8 +265,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
         Ok(())
     });
     if let Err(e) = outcome {
-        errln!("tubecert: {e:#}");
-        return Ok(Exit::BadInput);
+        return super::refuse(format_args!("tubecert: {e:#}"));
     }
     if !verification.is_verified() {
         errln!(
