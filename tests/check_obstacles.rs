@@ -137,17 +137,12 @@ fn arena_containment_and_escape() {
 fn start_and_reach_stay() {
     let s = scenario(1, 2, 100.0, 0.0, 0.0, "");
     // from the start box [-900,-899]x[-990,-989] to the target [-900,-899]x[989,990] by t = 50
-    let a = tube(
+    let a = arrive_and_stay(
         "a0",
-        vec![
-            seg(
-                0.0,
-                50.0,
-                vec![vec![-899.9], vec![-989.9, 989.1]],
-                vec![vec![-899.1], vec![-989.1, 989.9]],
-            ),
-            still(50.0, 100.0, &[-899.9, 989.1], &[-899.1, 989.9]),
-        ],
+        50.0,
+        100.0,
+        vec![vec![-899.9], vec![-989.9, 989.1]],
+        vec![vec![-899.1], vec![-989.1, 989.9]],
     );
     let mut s2 = s.clone();
     s2.agents[0].deadline = 50.0;

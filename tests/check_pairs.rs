@@ -54,24 +54,28 @@ fn two_robots_crossing_gap_of_1e_9() {
     assert!(verdict(&s, &p, "pair/a0/a1").is_certified());
 }
 
+/// The y-gap of 0.5 against the radii and the clearance (the former
+/// `…_radius_closes_the_gap` and `…_clearance_counts` tests, a row each).
 #[test]
-fn two_robots_crossing_radius_closes_the_gap() {
-    // gap 0.5 in y; radii 0.25 each make the inflated boxes touch
-    let s = scenario(2, 2, 100.0, 0.25, 0.0, "");
+fn two_robots_crossing_radius_and_clearance_count() {
     let (_, p) = two_robots_crossing(1.5);
-    assert!(matches!(verdict(&s, &p, "pair/a0/a1"), Verdict::Refuted(_)));
-    let s = scenario(2, 2, 100.0, 0.2, 0.0, "");
-    assert!(verdict(&s, &p, "pair/a0/a1").is_certified());
-}
-
-#[test]
-fn two_robots_crossing_clearance_counts() {
-    let s = scenario(2, 2, 100.0, 0.2, 0.2, "");
-    let (_, p) = two_robots_crossing(1.5);
-    // 0.2 + 0.2 + 0.2 > 0.5
-    assert!(matches!(verdict(&s, &p, "pair/a0/a1"), Verdict::Refuted(_)));
-    let s = scenario(2, 2, 100.0, 0.2, 0.05, "");
-    assert!(verdict(&s, &p, "pair/a0/a1").is_certified());
+    // (row, radius, clearance, refuted)
+    for (row, radius, clearance, refuted) in [
+        // radii 0.25 each make the inflated boxes touch
+        ("radius 0.25 closes the gap", 0.25, 0.0, true),
+        ("radius 0.2 leaves a gap", 0.2, 0.0, false),
+        // 0.2 + 0.2 + 0.2 > 0.5
+        ("clearance 0.2 counts", 0.2, 0.2, true),
+        ("clearance 0.05 leaves a gap", 0.2, 0.05, false),
+    ] {
+        let s = scenario(2, 2, 100.0, radius, clearance, "");
+        let v = verdict(&s, &p, "pair/a0/a1");
+        if refuted {
+            assert!(matches!(v, Verdict::Refuted(_)), "{row}: {v:?}");
+        } else {
+            assert!(v.is_certified(), "{row}: {v:?}");
+        }
+    }
 }
 
 /// a1 sits still; a0's upper y-bound rises by a parabola-shaped bump whose
@@ -144,17 +148,12 @@ fn collision_after_one_agents_deadline_is_refuted() {
     // a0 arrives at its target region x ∈ [9, 10] by t = 50 and stays; a1 passes through it at t ≈ 100
     let mut s = scenario(2, 2, 200.0, 0.0, 0.0, "");
     s.agents[0].deadline = 50.0;
-    let a = tube(
+    let a = arrive_and_stay(
         "a0",
-        vec![
-            seg(
-                0.0,
-                50.0,
-                vec![vec![0.0, 9.0], vec![0.0]],
-                vec![vec![1.0, 10.0], vec![1.0]],
-            ),
-            still(50.0, 200.0, &[9.0, 0.0], &[10.0, 1.0]),
-        ],
+        50.0,
+        200.0,
+        vec![vec![0.0, 9.0], vec![0.0]],
+        vec![vec![1.0, 10.0], vec![1.0]],
     );
     let b = tube(
         "a1",

@@ -66,7 +66,6 @@ pub fn still(t0: f64, t1: f64, lo: &[f64], hi: &[f64]) -> Segment {
     )
 }
 
-/// A tube.
 /// A tube for `agent` that sweeps x from 0 to 10 over [0, 100] s (x-width
 /// `width`) in the band y ∈ [0, 1].
 pub fn sweeping_x(agent: &str, width: f64) -> Tube {
@@ -81,8 +80,30 @@ pub fn sweeping_x(agent: &str, width: f64) -> Tube {
     )
 }
 
+/// A tube.
 pub fn tube(agent: &str, segments: Vec<Segment>) -> Tube {
     Tube::new(agent, segments).expect("test tube valid")
+}
+
+/// A tube for `agent` that moves over `[0, t_arrive]` (one segment of
+/// Bernstein coefficients) and then rests until `t_end` in the box it
+/// arrived in (the last coefficients).
+pub fn arrive_and_stay(
+    agent: &str,
+    t_arrive: f64,
+    t_end: f64,
+    lower: Vec<Vec<f64>>,
+    upper: Vec<Vec<f64>>,
+) -> Tube {
+    let end = |c: &[Vec<f64>]| -> Vec<f64> { c.iter().map(|d| d[d.len() - 1]).collect() };
+    let (lo, hi) = (end(&lower), end(&upper));
+    tube(
+        agent,
+        vec![
+            seg(0.0, t_arrive, lower, upper),
+            still(t_arrive, t_end, &lo, &hi),
+        ],
+    )
 }
 
 /// Bernstein coefficients (degree 2) of `base + a (t − t*)²` on `[t0, t1]`.
