@@ -55,6 +55,16 @@ pub(crate) fn opt(x: Option<f64>, unit: &str) -> String {
     x.map_or_else(|| "—".into(), |x| quantity(x, unit))
 }
 
+/// An optional value as text (`—` when absent).
+pub(crate) fn or_dash(x: Option<impl std::fmt::Display>) -> String {
+    x.map_or_else(|| "—".into(), |x| x.to_string())
+}
+
+/// [`sig`] of an optional number (`—` when absent).
+pub(crate) fn num(x: Option<f64>) -> String {
+    or_dash(x.map(sig))
+}
+
 /// Trailing zeros (and a trailing point) of a decimal number removed.
 fn trim(s: &str) -> String {
     if !s.contains('.') {

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use super::figures::{Figures, ReportError};
-use super::format::sig as short;
+use super::format::{num, or_dash, sig as short};
 use super::verification::{Standing, Verification};
 use super::view::CertView;
 
@@ -110,10 +110,6 @@ fn standing_md(o: &mut String, view: &CertView, v: &Verification, name: &str) {
             md_escape(&view.verdict)
         );
     }
-}
-
-fn num(x: Option<f64>) -> String {
-    x.map(short).unwrap_or_else(|| "—".into())
 }
 
 /// The closest approach's tightest pairs and the plan-quality figures, as
@@ -299,10 +295,8 @@ pub(crate) fn render_markdown_checked(
         let _ = writeln!(
             o,
             "### Falsification\n\n{} cases, {} failed (seed {}).\n",
-            f.cases.map(|c| c.to_string()).unwrap_or_else(|| "—".into()),
-            f.failed
-                .map(|c| c.to_string())
-                .unwrap_or_else(|| "—".into()),
+            or_dash(f.cases),
+            or_dash(f.failed),
             md_code(f.seed.as_deref().unwrap_or("—"))
         );
         for c in f.counterexamples.iter().take(3) {
@@ -311,9 +305,7 @@ pub(crate) fn render_markdown_checked(
                 "- ❌ agent {} left its tube at t = {} s (margin {})",
                 md_escape(c.agent.as_deref().unwrap_or("?")),
                 num(c.time),
-                c.margin
-                    .map(super::format::sig)
-                    .unwrap_or_else(|| "—".into())
+                num(c.margin)
             );
         }
         if f.counterexamples_total > 3 {

@@ -27,10 +27,6 @@ pub(crate) fn esc(s: &str) -> String {
     o
 }
 
-pub(crate) fn num(x: Option<f64>) -> String {
-    x.map(short).unwrap_or_else(|| "—".into())
-}
-
 pub(crate) fn verdict_class(v: &str) -> &'static str {
     match v {
         "certified" => "v-certified",

@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 use serde_json::Value;
 
 use crate::report::figures::Figures;
-use crate::report::format::sig as short;
+use crate::report::format::{or_dash, sig as short};
 use crate::report::verification::{Standing, Verification};
 use crate::report::view::CertView;
 use fleet::{arena, arrivals, closest, tubes};
@@ -240,10 +240,8 @@ fn summary(o: &mut String, view: &CertView) {
             "falsification",
             format!(
                 "{} cases, {} failed, seed {}",
-                f.cases.map(|c| c.to_string()).unwrap_or_else(|| "—".into()),
-                f.failed
-                    .map(|c| c.to_string())
-                    .unwrap_or_else(|| "—".into()),
+                or_dash(f.cases),
+                or_dash(f.failed),
                 esc(f.seed.as_deref().unwrap_or("—"))
             ),
         );

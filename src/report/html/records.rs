@@ -5,9 +5,10 @@ use std::fmt::Write as _;
 
 use serde_json::Value;
 
-use super::markup::{esc, figure, fmt_vec, num, verdict_class};
+use super::markup::{esc, figure, fmt_vec, verdict_class};
 use super::tables::{object_table, object_table_with, value_html, SUMMARY_COLUMNS};
 use crate::report::figures::Figures;
+use crate::report::format::{num, or_dash};
 use crate::report::limits::MAX_TABLE_ROWS;
 use crate::report::view::{
     CertView, ObView, UploadedView, MAX_KINDS, MAX_QUIET_ROUNDS, MAX_UPLOADED_LISTED,
@@ -120,9 +121,7 @@ pub(crate) fn banner(o: &mut String, view: &CertView) {
                 "<p><b>Falsified: agent {}</b> left its tube at t = <b>{}</b> s (margin {}).",
                 esc(c.agent.as_deref().unwrap_or("?")),
                 num(c.time),
-                c.margin
-                    .map(crate::report::format::sig)
-                    .unwrap_or_else(|| "—".into())
+                num(c.margin)
             );
             if let Some(x) = &c.state {
                 let _ = write!(o, " State there: {}.", fmt_vec(x));
@@ -230,7 +229,7 @@ pub(crate) fn negotiation(o: &mut String, view: &CertView) {
             let _ = write!(
                 o,
                 "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                r.iteration.map(|i| i.to_string()).unwrap_or_else(|| "—".into()),
+                or_dash(r.iteration),
                 esc(&r.hub),
                 versions(&r.uploaded),
                 case,
@@ -349,10 +348,8 @@ pub(crate) fn falsification(o: &mut String, view: &CertView, figs: &Figures) {
         o,
         "<p>Seed <code>{}</code>, {} cases, {} failed.</p>",
         esc(f.seed.as_deref().unwrap_or("—")),
-        f.cases.map(|c| c.to_string()).unwrap_or_else(|| "—".into()),
-        f.failed
-            .map(|c| c.to_string())
-            .unwrap_or_else(|| "—".into())
+        or_dash(f.cases),
+        or_dash(f.failed)
     );
     if f.agents_total > 0 {
         // Sorted as read: agents with failures first, then by worst margin.
@@ -392,9 +389,7 @@ pub(crate) fn falsification(o: &mut String, view: &CertView, figs: &Figures) {
                 i + 1,
                 esc(c.agent.as_deref().unwrap_or("?")),
                 num(c.time),
-                c.margin
-                    .map(crate::report::format::sig)
-                    .unwrap_or_else(|| "—".into())
+                num(c.margin)
             );
             if let Some(fig) = figs
                 .counterexamples
