@@ -129,10 +129,19 @@ struct Steps<'s> {
     last: Vec<Option<(u64, u64)>>,
     /// The largest step number seen.
     max_step: u64,
+    /// Per agent, its tolerance as given.
+    tolerances: Vec<f64>,
 }
 
 impl<'s> Steps<'s> {
-    fn new(scenario: &'s Scenario, model: Model) -> Result<Steps<'s>, ImportError> {
+    /// No steps yet, for `scenario` under `model`, each agent's tolerance
+    /// resolved from `tolerances`.
+    fn new(
+        scenario: &'s Scenario,
+        model: Model,
+        tolerances: &Tolerances,
+    ) -> Result<Steps<'s>, ImportError> {
+        let tolerances = tolerances.resolve(scenario, &HashMap::new(), None)?;
         Ok(Steps {
             collector: Collector::new(scenario),
             scenario,
@@ -140,6 +149,7 @@ impl<'s> Steps<'s> {
             tau: model.tau().map_err(|e| invalid("", e))?,
             last: vec![None; scenario.agents.len()],
             max_step: 0,
+            tolerances,
         })
     }
 
@@ -206,13 +216,14 @@ impl<'s> Steps<'s> {
     }
 
     /// The plan, with every tolerance widened by the clock's rounding.
-    fn finish(self, tolerances: &[f64]) -> Result<Imported, ImportError> {
+    fn finish(self) -> Result<Imported, ImportError> {
         // |t_k − k·C/V| ≤ e for every step: the enclosure of the last step's time
         let e = product(self.max_step as f64, self.tau).width_up();
         // the execution is V-Lipschitz per axis, and the plan's clock is a
         // time warp of it by at most e: positions differ by at most V·e
         let slack = Interval::point(self.model.speed) * Interval::point(e);
-        let widened: Vec<f64> = tolerances
+        let widened: Vec<f64> = self
+            .tolerances
             .iter()
             .map(|&tol| (Interval::point(tol) + slack).hi())
             .collect();
@@ -243,8 +254,7 @@ pub fn read_text(
     model: Model,
     tolerances: &Tolerances,
 ) -> Result<Imported, ImportError> {
-    let tols = tolerances.resolve(scenario, &HashMap::new(), None)?;
-    let mut steps = Steps::new(scenario, model)?;
+    let mut steps = Steps::new(scenario, model, tolerances)?;
     let n = scenario.agents.len();
     let mut line = String::new();
     let mut number = 0u64;
@@ -350,7 +360,7 @@ pub fn read_text(
             "no timestep lines: expected a solution= line then k:(x,y),(x,y),... lines",
         ));
     }
-    steps.finish(&tols)
+    steps.finish()
 }
 
 /// `(x,y),(x,y),…` with an optional trailing comma, into `out`; at most
@@ -454,8 +464,7 @@ pub fn convert_json(
     model: Model,
     tolerances: &Tolerances,
 ) -> Result<Imported, ImportError> {
-    let tols = tolerances.resolve(scenario, &HashMap::new(), None)?;
-    let mut steps = Steps::new(scenario, model)?;
+    let mut steps = Steps::new(scenario, model, tolerances)?;
     let mut seen: HashMap<usize, usize> = HashMap::new();
     for (i, p) in raw.paths.iter().enumerate() {
         let agent = steps
@@ -494,5 +503,5 @@ pub fn convert_json(
             steps.push(agent, k as u64, (x, y), place)?;
         }
     }
-    steps.finish(&tols)
+    steps.finish()
 }
