@@ -13,6 +13,7 @@ mod hostile;
 
 use std::path::PathBuf;
 
+use cli::certify_args;
 use common::*;
 use hostile::{degree_32_one_ulp_apart, hull_one_ulp_away, open_scenario, windows_touching};
 use tubecert::check::{self, Settings, Verdict};
@@ -158,13 +159,7 @@ fn check_cli_exits_3_on_both_hostile_plans_and_reports_the_work() {
         ("hull", hull_one_ulp_away(), "obstacle/a0/wall"),
     ] {
         let (sp, pp) = write_files(&s, &p, tag);
-        let (code, out) = tubecert(&[
-            "check",
-            sp.to_str().unwrap(),
-            pp.to_str().unwrap(),
-            "--format",
-            "json",
-        ]);
+        let (code, out) = tubecert(&["check", cli::s(&sp), cli::s(&pp), "--format", "json"]);
         assert_eq!(code, 3, "{tag}: {out}");
         let doc: serde_json::Value = serde_json::from_str(&out).expect("JSON");
         assert_eq!(doc["verdict"], "inconclusive", "{tag}");
@@ -187,7 +182,7 @@ fn check_cli_exits_3_on_both_hostile_plans_and_reports_the_work() {
 fn check_cli_takes_max_work_and_rejects_counts_above_2_pow_53() {
     let (s, p) = degree_32_one_ulp_apart();
     let (sp, pp) = write_files(&s, &p, "flag");
-    let (sp, pp) = (sp.to_str().unwrap(), pp.to_str().unwrap());
+    let (sp, pp) = (cli::s(&sp), cli::s(&pp));
     let (code, out) = tubecert(&["check", sp, pp, "--max-work", "1000000", "--format", "json"]);
     assert_eq!(code, 3, "{out}");
     let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -209,25 +204,18 @@ fn certify_records_the_budget_and_verify_full_re_derives_with_it() {
     let (s, p) = degree_32_one_ulp_apart();
     let (sp, pp) = write_files(&s, &p, "certify");
     let dir = sp.parent().unwrap().to_path_buf();
-    let (code, _) = tubecert(&["keygen", "--out", dir.to_str().unwrap()]);
+    let (code, _) = tubecert(&["keygen", "--out", cli::s(&dir)]);
     assert_eq!(code, 0);
     let key = dir.join("tubecert.key");
     let cert = dir.join("c.json");
-    let (code, out) = tubecert(&[
-        "certify",
-        sp.to_str().unwrap(),
-        "--plan",
-        pp.to_str().unwrap(),
-        "--key",
-        key.to_str().unwrap(),
-        "--cases",
-        "4",
-        "--max-work",
-        "3000000",
-        "-o",
-        cert.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let flags = ["--cases", "4", "--max-work", "3000000", "--quiet"];
+    let (code, out) = tubecert(&certify_args(
+        cli::s(&sp),
+        cli::s(&pp),
+        cli::s(&key),
+        cli::s(&cert),
+        &flags,
+    ));
     assert_eq!(code, 3, "{out}");
     let c: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&cert).unwrap()).unwrap();
@@ -237,17 +225,17 @@ fn certify_records_the_budget_and_verify_full_re_derives_with_it() {
     let (code, out) = tubecert(&[
         "verify",
         "--full",
-        cert.to_str().unwrap(),
+        cli::s(&cert),
         "--pubkey",
-        pubkey.to_str().unwrap(),
+        cli::s(&pubkey),
     ]);
     assert_eq!(code, 3, "{out}");
     // a policy demanding default settings rejects the weaker budget
     let (code, out) = tubecert(&[
         "verify",
-        cert.to_str().unwrap(),
+        cli::s(&cert),
         "--pubkey",
-        pubkey.to_str().unwrap(),
+        cli::s(&pubkey),
         "--require-default-settings",
     ]);
     assert_eq!(code, 1, "{out}");
