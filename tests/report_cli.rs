@@ -33,18 +33,37 @@ fn pubkey() -> PathBuf {
     root("certificates/TEST-ONLY-signing-key.pub.pem")
 }
 
-/// `tubecert report CERT --pubkey PUB -o OUT EXTRA...`.
-fn report(cert: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> (i32, String, String) {
+/// `tubecert report CERT -o OUT EXTRA...` (no public key unless `extra`
+/// gives one).
+fn report_without_key(
+    cert: &std::path::Path,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> (i32, String, String) {
     let mut args: Vec<&std::ffi::OsStr> = vec![
         "report".as_ref(),
         cert.as_os_str(),
-        "--pubkey".as_ref(),
-        pubkey().into_os_string().leak(),
         "-o".as_ref(),
         out.as_os_str(),
     ];
-    args.extend(extra.iter().map(|a| std::ffi::OsStr::new(*a)));
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
     tubecert(&args)
+}
+
+/// `tubecert report CERT -o OUT --pubkey PUB EXTRA...`.
+fn report(cert: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> (i32, String, String) {
+    let key = pubkey();
+    let with_key = [&["--pubkey", cli::s(&key)][..], extra].concat();
+    report_without_key(cert, out, &with_key)
+}
+
+/// [`report`] refused: exit `code`, `says` on standard error, no `out`
+/// written.
+fn refused(cert: &std::path::Path, out: &std::path::Path, extra: &[&str], code: i32, says: &str) {
+    let (got, _, err) = report(cert, out, extra);
+    assert_eq!(got, code, "{extra:?}: {err}");
+    assert!(err.contains(says), "{extra:?}: {err}");
+    assert!(!out.exists(), "{extra:?}: {} written", out.display());
 }
 
 /// The banner's standing (`data-standing`) of a written HTML report; every
@@ -69,10 +88,7 @@ fn report_writes_html_and_markdown_of_an_unverified_sample_only_on_request() {
     .expect("write");
     let html = d.join("REPORT.html");
     // The sample is unsigned: refused, nothing written.
-    let (code, _, err) = report(&cert, &html, &[]);
-    assert_eq!(code, 1, "{err}");
-    assert!(err.contains("NOT VERIFIED"), "{err}");
-    assert!(!html.exists());
+    refused(&cert, &html, &[], 1, "NOT VERIFIED");
     // On request: rendered under the NOT VERIFIED banner, still exit 1.
     let (code, _, err) = report(&cert, &html, &["--render-unverified"]);
     assert_eq!(code, 1, "{err}");
@@ -138,14 +154,8 @@ fn report_writes_html_and_markdown_of_an_unverified_sample_only_on_request() {
     assert!(!d.join("linked-arena-xy.svg").exists());
     // A relative address would be a broken link in a PR comment: refused.
     for flag in ["--html-link", "--figure-base-url"] {
-        let (code, _, err) = report(
-            &cert,
-            &d.join("rel.md"),
-            &["--render-unverified", flag, "REPORT.html"],
-        );
-        assert_eq!(code, 2, "{flag}: {err}");
-        assert!(err.contains("absolute"), "{err}");
-        assert!(!d.join("rel.md").exists());
+        let extra = ["--render-unverified", flag, "REPORT.html"];
+        refused(&cert, &d.join("rel.md"), &extra, 2, "absolute");
     }
 }
 
@@ -156,22 +166,11 @@ fn report_without_a_public_key_is_refused_or_marked_not_verified() {
     let d = scratch("nokey");
     let cert = root("certificates/head-on-swap.json");
     let out = d.join("R.html");
-    let (code, _, err) = tubecert(&[
-        "report".as_ref(),
-        cert.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-    ]);
+    let (code, _, err) = report_without_key(&cert, &out, &[]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--pubkey"), "{err}");
     assert!(!out.exists());
-    let (code, _, err) = tubecert(&[
-        "report".as_ref(),
-        cert.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-        "--render-unverified".as_ref(),
-    ]);
+    let (code, _, err) = report_without_key(&cert, &out, &["--render-unverified"]);
     assert_eq!(code, 1, "{err}");
     let html = std::fs::read_to_string(&out).expect("written");
     assert_eq!(standings(&html), ["not-verified"]);
@@ -333,14 +332,14 @@ fn each_verified_verdict_has_its_own_banner() {
         assert!(first.contains(headline), "{name}: {first}");
     }
     // A policy the certificate does not meet: refused like verify refuses it.
-    let (code, _, err) = report(
+    let policy = ["--min-cases-per-agent", "1000000"];
+    refused(
         &all[0].1,
         &d.join("policy.html"),
-        &["--min-cases-per-agent", "1000000"],
+        &policy,
+        1,
+        "policy-violation",
     );
-    assert_eq!(code, 1, "{err}");
-    assert!(err.contains("policy-violation"), "{err}");
-    assert!(!d.join("policy.html").exists());
 }
 
 /// Every committed forgery (certificates/tampered/, and the re-signed ones
@@ -422,12 +421,7 @@ fn report_rejects_duplicate_keys_and_other_formats_with_exit_2() {
     let dup = d.join("dup.json");
     std::fs::write(&dup, r#"{"verdict": "refuted", "verdict": "certified"}"#).expect("write");
     let out = d.join("R.html");
-    let (code, _, err) = tubecert(&[
-        "report".as_ref(),
-        dup.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-    ]);
+    let (code, _, err) = report_without_key(&dup, &out, &[]);
     assert_eq!(code, 2);
     assert!(err.contains("duplicate key"), "{err}");
     assert!(!out.exists());
@@ -435,19 +429,11 @@ fn report_rejects_duplicate_keys_and_other_formats_with_exit_2() {
     let plan = d.join("plan.json");
     std::fs::write(&plan, r#"{"format": "tubecert-plan/v1"}"#).expect("write");
     for extra in [&[][..], &["--render-unverified"][..]] {
-        let (code, _, err) = report(&plan, &out, extra);
-        assert_eq!(code, 2, "{err}");
-        assert!(err.contains("not a tubecert certificate"), "{err}");
-        assert!(!out.exists());
+        refused(&plan, &out, extra, 2, "not a tubecert certificate");
     }
 
     let missing = d.join("missing.json");
-    let (code, _, _) = tubecert(&[
-        "report".as_ref(),
-        missing.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-    ]);
+    let (code, _, _) = report_without_key(&missing, &out, &[]);
     assert_eq!(code, 2);
 }
 
@@ -467,12 +453,7 @@ fn report_of_a_file_that_is_not_json_is_exit_2() {
     ] {
         let p = d.join(name);
         std::fs::write(&p, text).expect("write");
-        let (code, _, err) = tubecert(&[
-            "report".as_ref(),
-            p.as_os_str(),
-            "-o".as_ref(),
-            out.as_os_str(),
-        ]);
+        let (code, _, err) = report_without_key(&p, &out, &[]);
         assert_eq!(code, 2, "{name}: {err}");
         assert!(
             err.contains("reading") && err.contains(name),
