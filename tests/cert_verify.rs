@@ -595,43 +595,43 @@ mod random_bodies {
     }
 }
 
+/// The strings of a JSON array, sorted.
+fn sorted_strings(list: &Value) -> Vec<&str> {
+    let mut v: Vec<&str> = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    v.sort();
+    v
+}
+
+/// The member names of a JSON object, sorted (as `Value` keeps them).
+fn member_names(object: &Value) -> Vec<&str> {
+    let mut v: Vec<&str> = object
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    v.sort();
+    v
+}
+
 #[test]
 fn schema_lists_exactly_the_certificate_members() {
     let schema: Value =
         serde_json::from_str(tubecert::cert::model::SCHEMA).expect("the schema is JSON");
     let cert: Value =
         serde_json::from_str(&common::certificate_text(&common::body(), &common::key(1))).unwrap();
-    let mut required: Vec<&str> = schema["required"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap())
-        .collect();
-    required.sort();
-    let members: Vec<&str> = cert
-        .as_object()
-        .unwrap()
-        .keys()
-        .map(String::as_str)
-        .collect();
-    assert_eq!(required, members);
+    assert_eq!(sorted_strings(&schema["required"]), member_names(&cert));
     for part in ["falsification", "signature", "tool", "checker"] {
-        let mut req: Vec<&str> = schema["properties"][part]["required"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_str().unwrap())
-            .collect();
-        req.sort();
+        let req = sorted_strings(&schema["properties"][part]["required"]);
         // Optional members the schema lists (signature.spki_sha256, absent
         // in older certificates) are present but not required.
-        let got: Vec<&str> = cert[part]
-            .as_object()
-            .unwrap()
-            .keys()
-            .map(String::as_str)
-            .filter(|k| !(part == "signature" && *k == "spki_sha256"))
-            .collect();
+        let mut got = member_names(&cert[part]);
+        got.retain(|k| !(part == "signature" && *k == "spki_sha256"));
         assert_eq!(req, got, "{part}");
         for k in cert[part].as_object().unwrap().keys() {
             assert!(
@@ -681,23 +681,12 @@ fn certificate_schema_shares_the_output_definitions() {
         props["falsification"]["properties"]["agents"]["items"]["$ref"],
         "#/$defs/falsify_agent"
     );
-    let settings: Vec<&str> = defs["settings"]["required"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap())
-        .collect();
     let recorded = serde_json::to_value(tubecert::check::Settings::default()).unwrap();
-    let mut members: Vec<&str> = recorded
-        .as_object()
-        .unwrap()
-        .keys()
-        .map(String::as_str)
-        .collect();
-    members.sort();
-    let mut settings = settings;
-    settings.sort();
-    assert_eq!(settings, members, "checker settings members");
+    assert_eq!(
+        sorted_strings(&defs["settings"]["required"]),
+        member_names(&recorded),
+        "checker settings members"
+    );
 }
 
 #[test]
