@@ -175,25 +175,28 @@ impl ObligationResult {
 pub fn side_cases(all: &[SideConditions]) -> Vec<(String, Status, String)> {
     let mut out = Vec::new();
     for s in all {
-        if let Some(i) = &s.input {
-            out.push((
-                format!("side/{}/input", s.agent),
+        let input = s.input.as_ref().map(|i| {
+            (
+                "input",
                 i.status,
                 format!(
                     "input bound g_min*u = {:e} (lower bound) against drift + disturbance + wall speed = {:e} (upper bound)",
                     i.available, i.needed
                 ),
-            ));
-        }
-        if let Some(h) = &s.sampling {
-            out.push((
-                format!("side/{}/sampling", s.agent),
+            )
+        });
+        let sampling = s.sampling.as_ref().map(|h| {
+            (
+                "sampling",
                 h.status,
                 format!(
                     "sample period h = {:e} s against the limit w_min^2/(8 g_max kappa) = {:e} s",
                     h.sample_period, h.limit
                 ),
-            ));
+            )
+        });
+        for (kind, status, message) in [input, sampling].into_iter().flatten() {
+            out.push((format!("side/{}/{kind}", s.agent), status, message));
         }
     }
     out

@@ -316,26 +316,29 @@ fn print_human(report: &CheckReport, quiet: bool) {
             }
         }
         for s in &report.side_conditions {
-            if let Some(i) = &s.input {
-                if i.status != Status::Holds {
-                    outln!(
-                        "side condition {}: input bound: g_min*u = {} vs drift + disturbance + wall speed = {} ({})",
-                        s.agent,
+            let input = s.input.as_ref().map(|i| {
+                (
+                    i.status,
+                    format!(
+                        "input bound: g_min*u = {} vs drift + disturbance + wall speed = {}",
                         number(i.available),
-                        number(i.needed),
-                        i.status.name()
-                    );
-                }
-            }
-            if let Some(h) = &s.sampling {
-                if h.status != Status::Holds {
-                    outln!(
-                        "side condition {}: sample period {} s is not below w_min^2/(8 g_max kappa) = {} s ({})",
-                        s.agent,
+                        number(i.needed)
+                    ),
+                )
+            });
+            let sampling = s.sampling.as_ref().map(|h| {
+                (
+                    h.status,
+                    format!(
+                        "sample period {} s is not below w_min^2/(8 g_max kappa) = {} s",
                         number(h.sample_period),
-                        number(h.limit),
-                        h.status.name()
-                    );
+                        number(h.limit)
+                    ),
+                )
+            });
+            for (status, what) in [input, sampling].into_iter().flatten() {
+                if status != Status::Holds {
+                    outln!("side condition {}: {what} ({})", s.agent, status.name());
                 }
             }
         }
