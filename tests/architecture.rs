@@ -535,8 +535,10 @@ const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check
 /// the core; then the search became a proposal the kernel re-verifies (the
 /// prover files of `check`), the producer's side of `cert` left it, and
 /// `verify` reads the embedded scenario in normal form (the raw mirror, the
-/// defaults merge and the controller-only rules left it).
-const TRUSTED_BUDGET: usize = 6_435;
+/// defaults merge and the controller-only rules left it); then the checks of
+/// what a certificate records beside its proof (campaign, negotiation log,
+/// side conditions) became the checker's evidence hook (`cert/evidence.rs`).
+const TRUSTED_BUDGET: usize = 6_215;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any

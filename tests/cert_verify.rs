@@ -310,6 +310,31 @@ fn signed_but_inconsistent_records_are_rejected() {
 }
 
 #[test]
+fn evidence_checks_are_the_checkers_hook_and_can_only_refuse() {
+    // A campaign whose counts do not add up: evidence, not proof. Every
+    // checker the commands pass refuses it; a checker with the trait's
+    // default hook (here a closure) leaves it to the caller.
+    let mut body = common::body();
+    body.falsification.cases += 1;
+    let text = common::certificate_text(&body, &common::key(1));
+    let err = verify(&text).unwrap_err();
+    assert_eq!(err.code(), "inconsistent", "{err}");
+    assert!(err.to_string().contains("add up"), "{err}");
+    let keys = [common::key(1).verifying_key()];
+    let bare = |_: &Scenario, _: &Plan, _: &[ObligationRecord]| Ok(WitnessOutcome::Rechecked);
+    let v = verify_text(&text, &keys, &bare).expect("the proof's checks pass");
+    assert_eq!(v.body.falsification.cases, body.falsification.cases);
+    // the hook cannot accept what the trusted checks refuse
+    let mut body = common::body();
+    body.obligations[1].id = body.obligations[0].id.clone();
+    let text = common::certificate_text(&body, &common::key(1));
+    assert_eq!(
+        verify_text(&text, &keys, &bare).unwrap_err().code(),
+        "inconsistent"
+    );
+}
+
+#[test]
 fn certificate_for_another_scenario_is_rejected_by_hash() {
     // A signed certificate whose plan is for another scenario cannot be built…
     let s = common::scenario();

@@ -9,19 +9,37 @@
 use std::collections::HashMap;
 
 use super::body::record;
-use super::model::ObligationRecord;
-use super::model::ObligationVerdict;
+use super::model::{CertificateBody, FormatVersion, ObligationRecord, ObligationVerdict};
 use super::obligations::{AdvisedWitnessChecker, BULK_KIND};
 use super::verify::{Rejection, WitnessChecker, WitnessOutcome};
 use crate::check::{self, GeometryAdvice, ObligationResult, Problem, Settings, Witness};
 use crate::plan::Plan;
 use crate::scenario::Scenario;
 
+/// The evidence checks of [`super::evidence::check`], the rule of every
+/// checker the commands pass.
+macro_rules! evidence_checks {
+    () => {
+        fn evidence(
+            &self,
+            body: &CertificateBody,
+            scenario: &Scenario,
+            plan: &Plan,
+            tube_hashes: &[String],
+            version: FormatVersion,
+        ) -> Result<(), Rejection> {
+            super::evidence::check(body, scenario, plan, tube_hashes, version)
+        }
+    };
+}
+
 /// The witness checker of `tubecert verify`: the trusted checker, no search.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct TrustedWitnessChecker;
 
 impl WitnessChecker for TrustedWitnessChecker {
+    evidence_checks!();
+
     fn recheck(
         &self,
         scenario: &Scenario,
@@ -43,6 +61,8 @@ pub struct FullRecheck {
 }
 
 impl WitnessChecker for FullRecheck {
+    evidence_checks!();
+
     fn recheck(
         &self,
         scenario: &Scenario,
@@ -69,6 +89,8 @@ pub struct FullRecheckAdvised<'a> {
 }
 
 impl WitnessChecker for FullRecheckAdvised<'_> {
+    evidence_checks!();
+
     fn recheck(
         &self,
         scenario: &Scenario,
@@ -149,6 +171,8 @@ impl WitnessChecker for FullRecheckAdvised<'_> {
 pub struct NoWitnessChecker;
 
 impl WitnessChecker for NoWitnessChecker {
+    evidence_checks!();
+
     fn recheck(
         &self,
         _: &Scenario,

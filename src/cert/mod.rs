@@ -9,7 +9,8 @@
 //! | [`body`] | building a body: embedded documents, hashes, verdict, default seed, bulk records |
 //! | [`export`] | the signed bytes and the signature for other tools; the recorded settings |
 //! | [`mod@sign`] | signing a body |
-//! | [`verify`] | verification (TRUSTED): signature by a given key, hashes, consistency, witness re-check hook |
+//! | [`verify`] | verification (TRUSTED): signature by a given key, hashes, the proof's records consistent, the evidence and witness re-check hooks |
+//! | [`evidence`] | the checks of what a certificate records beside its proof: falsification campaign, negotiation log, side conditions (the commands' evidence hook) |
 //! | [`obligations`] | the trusted witness checker `verify` plugs in (TRUSTED); records and `verify --full`'s re-derivation are re-exported from `body` and `advised` |
 //! | [`policy`] | what a verifier demands beyond the signature (scenario hash, signer, campaign size, adversaries, settings) and the facts `verify` prints (TRUSTED) |
 //! | [`time`] | `issued_at` from the clock or `SOURCE_DATE_EPOCH` |
@@ -36,6 +37,7 @@
 mod advised;
 pub mod attest;
 pub mod body;
+pub mod evidence;
 pub mod export;
 pub mod key_id;
 pub mod keys;
