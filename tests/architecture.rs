@@ -538,7 +538,7 @@ const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check
 /// defaults merge and the controller-only rules left it); then the checks of
 /// what a certificate records beside its proof (campaign, negotiation log,
 /// side conditions) became the checker's evidence hook (`cert/evidence.rs`).
-const TRUSTED_BUDGET: usize = 6_215;
+const TRUSTED_BUDGET: usize = 6_034;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any

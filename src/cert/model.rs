@@ -376,8 +376,8 @@ pub fn derive_verdict<V, A>(
 /// The worst status over side-condition records (as the checker writes
 /// them): any member `status` (at any depth) equal to `fails`, else
 /// `undecided`, else holds.
-pub fn side_condition_status(side_conditions: &[Value]) -> crate::check::side::Status {
-    use crate::check::side::Status;
+pub fn side_condition_status(side_conditions: &[Value]) -> crate::check::model::Status {
+    use crate::check::model::Status;
     fn walk(v: &Value, worst: &mut Status) {
         match v {
             Value::Object(m) => {
@@ -409,7 +409,7 @@ pub fn derive_verdict_v2(
     side_conditions: &[Value],
     falsification: &FalsificationRecord,
 ) -> CertificateVerdict {
-    use crate::check::side::Status;
+    use crate::check::model::Status;
     let v1 = derive_verdict(obligations, falsification);
     match (v1, side_condition_status(side_conditions)) {
         (CertificateVerdict::Certified, Status::Fails) => CertificateVerdict::ConditionsFail,

@@ -10,8 +10,9 @@
 //! core without it).
 
 use super::advice::Advice;
-use super::model::{CheckError, CheckReport, Obligation, ObligationResult, Settings, Verdict};
+use super::model::{CheckError, Obligation, ObligationResult, Settings, Verdict};
 use super::problem::Problem;
+use super::report::CheckReport;
 use super::witness::{verify_verdict_advised, WitnessError};
 use super::{check_advised, check_obligation_advised};
 use crate::geometry::Points;

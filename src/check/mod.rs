@@ -69,7 +69,8 @@
 //! | [`advice`] | the interface through which the kernel takes proposals for convex obstacles |
 //! | [`proposal`] | the interface through which the kernel takes proposed verdicts ([`Prover`]) |
 //! | `advised` | the floating-point advice of [`crate::geometry`] and the entry points that pass it (not part of the trusted core) |
-//! | [`side`] | the controller's side conditions |
+//! | [`side`] | the controller's side conditions (not part of the trusted core) |
+//! | `report` | `check`'s report: the kernel's verdicts with the side conditions beside them (not part of the trusted core) |
 //! | `summary` | the overall outcome of a report and the worst side condition, for the commands (not part of the trusted core) |
 //! | `query` | the pairwise query of negotiation and lookups by id (not part of the trusted core) |
 //!
@@ -90,6 +91,7 @@ pub mod proposal;
 mod prove;
 mod prover;
 mod query;
+mod report;
 mod search;
 pub mod side;
 mod summary;
@@ -104,8 +106,8 @@ pub use advised::{
 pub use broad::{segment_box, segment_boxes, verify_broad, verify_broad_boxes, SegmentBox};
 pub use details::Side;
 pub use model::{
-    CheckError, CheckReport, Counterexample, Enclosure, Kind, Obligation, ObligationResult, Sep,
-    Settings, SlabProof, Stats, Verdict, Window, Witness, DEFAULT_MAX_WORK,
+    CheckError, CheckResults, Counterexample, Enclosure, Kind, Obligation, ObligationResult, Sep,
+    Settings, SlabProof, Stats, Status, Verdict, Window, Witness, DEFAULT_MAX_WORK,
     DEFAULT_TOTAL_WORK_PER_UNIT,
 };
 pub use problem::Problem;
@@ -115,6 +117,7 @@ pub use prover::{
     TIME_LIMIT_REASON,
 };
 pub use query::{pair_conflicts, pair_conflicts_within, pair_disjoint_within, PairReport};
+pub use report::CheckReport;
 pub use side::{side_conditions, wall_speed, SideConditions};
 pub use summary::Overall;
 pub use witness::{verify_sweep, verify_verdict_advised, verify_witness, WitnessError};
@@ -194,8 +197,9 @@ pub fn check_obligation_proposed(
 /// Checks every obligation of `problem`, with the sweep's pieces at most
 /// `max_piece` seconds long: the obligations are the kernel's
 /// ([`Problem::obligations_for`] of its sweep), each verdict is `prover`'s
-/// proposal re-verified ([`seal`]; `advice` for convex obstacles, in both),
-/// and the side conditions are the kernel's. Pairs are certified in bulk by
+/// proposal re-verified ([`seal`]; `advice` for convex obstacles, in both).
+/// The side conditions, the controller's, are not decided here: `check`'s
+/// report adds them ([`CheckReport::new`]). Pairs are certified in bulk by
 /// the piece sweep (`pairs/broad`); only its candidate pairs get their own
 /// obligation.
 pub fn check_proposed(
@@ -204,7 +208,7 @@ pub fn check_proposed(
     max_piece: f64,
     advice: &dyn Advice,
     prover: &dyn Prover,
-) -> Result<CheckReport, CheckError> {
+) -> Result<CheckResults, CheckError> {
     let scenario = problem.scenario();
     let sweep = problem.sweep(max_piece).map_err(CheckError::Input)?;
     let obligations = problem.obligations_for(&sweep);
@@ -219,12 +223,6 @@ pub fn check_proposed(
         .zip(proposed)
         .map(|(ob, r)| seal(problem, ob, r, Some(&sweep), advice))
         .collect();
-    let side_conditions = scenario
-        .agents
-        .iter()
-        .enumerate()
-        .map(|(i, a)| side_conditions(a, problem.tube(i), scenario))
-        .collect();
     let stats = Stats {
         pairs: (n * n.saturating_sub(1) / 2) as u64,
         narrow_pairs: sweep.candidates.len() as u64,
@@ -233,10 +231,5 @@ pub fn check_proposed(
             .iter()
             .fold(0u64, |acc, r| acc.saturating_add(r.work)),
     };
-    Ok(CheckReport {
-        settings: settings.clone(),
-        results,
-        side_conditions,
-        stats,
-    })
+    Ok(CheckResults { results, stats })
 }

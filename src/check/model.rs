@@ -9,7 +9,6 @@
 use serde::{Deserialize, Serialize};
 
 use super::details::Side;
-use super::side::SideConditions;
 use crate::plan::PlanError;
 
 /// The checker's limits. Recorded in reports and certificates: a verdict is
@@ -293,17 +292,39 @@ pub struct Stats {
     pub work: u64,
 }
 
-/// Everything `check` found.
+/// The kernel's verdicts of a whole check ([`super::check_proposed`]);
+/// `check`'s report adds the controller's side conditions
+/// (`CheckReport`, untrusted).
 #[derive(Clone, Debug)]
-pub struct CheckReport {
-    /// The limits used.
-    pub settings: Settings,
+pub struct CheckResults {
     /// One result per obligation, in [`Problem::obligations`] order.
     pub results: Vec<ObligationResult>,
-    /// Per agent, in scenario order.
-    pub side_conditions: Vec<SideConditions>,
     /// Work done.
     pub stats: Stats,
+}
+
+/// Outcome of a side condition, as the side conditions
+/// ([`super::side`]) and a certificate's verdict rule read it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Status {
+    /// Holds (the lower bound of the left side ≥ the upper bound of the right).
+    Holds,
+    /// Fails for certain.
+    Fails,
+    /// The enclosures overlap.
+    Undecided,
+}
+
+impl Status {
+    /// `holds`, `fails` or `undecided` (as in the JSON).
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Holds => "holds",
+            Status::Fails => "fails",
+            Status::Undecided => "undecided",
+        }
+    }
 }
 
 /// Bad input: the plan does not belong to the scenario, or a query's

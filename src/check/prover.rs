@@ -10,10 +10,11 @@ use super::budget::{self, Budget, Costs, Share};
 use super::bulk;
 use super::claims::{check_joins, Claim};
 use super::model::{
-    CheckError, CheckReport, Kind, Obligation, ObligationResult, Settings, Verdict, Window, Witness,
+    CheckError, Kind, Obligation, ObligationResult, Settings, Verdict, Window, Witness,
 };
 use super::problem::Problem;
 use super::proposal::Prover;
+use super::report::CheckReport;
 use super::search::{self, branch_and_bound, Mode, Outcome};
 use super::{check_obligation_proposed, check_proposed, not_examined};
 
@@ -307,6 +308,7 @@ pub fn check_advised(
     advice: &dyn Advice,
 ) -> Result<CheckReport, CheckError> {
     check_proposed(problem, settings, max_piece, advice, &Search::default())
+        .map(|d| CheckReport::new(problem, settings, d))
 }
 
 /// [`check_advised`], except that the obligations whose turn comes once
@@ -322,4 +324,5 @@ pub fn check_advised_until(
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<CheckReport, CheckError> {
     check_proposed(problem, settings, max_piece, advice, &Search { stop })
+        .map(|d| CheckReport::new(problem, settings, d))
 }

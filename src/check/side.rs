@@ -1,5 +1,11 @@
-//! Side conditions (docs/design.md §3.3), reported next to the obligations; they do
-//! not change the verdict.
+//! UNTRUSTED. Side conditions (docs/design.md §3.3), reported next to the
+//! obligations; they do not change the verdict of any obligation. They are
+//! the controller's necessary conditions, not safety claims
+//! (proofs/soundness.md §6, §8), so they are outside the trusted core:
+//! `check`'s report ([`super::CheckReport`]) adds them beside the kernel's
+//! verdicts, and `verify` recomputes a certificate's with them in its
+//! evidence checks (`cert::evidence`). They are still computed in interval
+//! arithmetic where the formula allows.
 //!
 //! - `wall_speed`: a rigorous upper bound of `sup |dγ/dt|` over all bounds of
 //!   the tube, from the Bernstein coefficients of the τ-derivative divided by
@@ -12,35 +18,13 @@
 //! - `sampling`: the hint `h < w_min² / (8·g_max·κ)` when a sample period h is
 //!   given, with `w_min` the scenario's minimum width.
 
+pub use super::model::Status;
 pub use super::summary::worst;
 use serde::Serialize;
 
 use crate::interval::Interval;
 use crate::scenario::{Agent, Dynamics, Scenario};
 use crate::tube::Tube;
-
-/// Outcome of a side condition.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Status {
-    /// Holds (the lower bound of the left side ≥ the upper bound of the right).
-    Holds,
-    /// Fails for certain.
-    Fails,
-    /// The enclosures overlap.
-    Undecided,
-}
-
-impl Status {
-    /// `holds`, `fails` or `undecided` (as in the JSON).
-    pub fn name(self) -> &'static str {
-        match self {
-            Status::Holds => "holds",
-            Status::Fails => "fails",
-            Status::Undecided => "undecided",
-        }
-    }
-}
 
 /// The input-bound necessary condition `g_min·ū ≥ f̄ + w̄ + v_wall`.
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -5,7 +5,8 @@
 
 use serde::Serialize;
 
-use super::model::{CheckReport, Verdict};
+use super::model::Verdict;
+use super::report::CheckReport;
 use super::side::{SideConditions, Status};
 
 /// Overall outcome: refuted if any obligation is, else inconclusive if any

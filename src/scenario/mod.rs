@@ -29,7 +29,9 @@
 //! rule, defaults merged, widths derived) with `checks`, `validate_agent`
 //! and `validate_obstacle`; and `validate_placement` (where the agents' sets
 //! lie, [`validate_all`]). The `verify` command runs them on a
-//! certificate's scenario to tell its user.
+//! certificate's scenario to tell its user. `gains` (the input-gain bounds
+//! of a dynamics model, for the side conditions and the loaders' rule on
+//! `B + Bᵀ`) is not trusted either.
 //!
 //! # Temporal fields (optional; absent from the normalised form when not given)
 //!
@@ -52,6 +54,7 @@
 mod checks;
 mod error;
 mod error_text;
+mod gains;
 mod json_read;
 pub mod limits;
 mod load;

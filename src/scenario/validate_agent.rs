@@ -6,8 +6,9 @@
 use std::f64::consts::FRAC_PI_2;
 
 use super::checks::Ctx;
+use super::gains::min_eigenvalue_sym;
 use super::limits::{MAX_PRIORITY, MAX_WINDOWS};
-use super::model::{min_eigenvalue_sym, Aabb, Agent, Controller, Dynamics, TimedWindow};
+use super::model::{Aabb, Agent, Controller, Dynamics, TimedWindow};
 use super::raw::{RawAgent, RawAgentFields, RawDynamics, RawMatrix};
 
 /// Where a merged agent field came from, for error paths.
