@@ -65,6 +65,21 @@ pub(crate) fn num(x: Option<f64>) -> String {
     or_dash(x.map(sig))
 }
 
+/// `s` cut short, with `…`, when it is longer than `max` bytes: it keeps
+/// the characters that start before the last one starting below `max`.
+pub(crate) fn shorten(s: &mut String, max: usize) {
+    if s.len() > max {
+        s.truncate(
+            s.char_indices()
+                .take_while(|(i, _)| *i < max)
+                .last()
+                .map(|(i, _)| i)
+                .unwrap_or(0),
+        );
+        s.push('…');
+    }
+}
+
 /// Trailing zeros (and a trailing point) of a decimal number removed.
 fn trim(s: &str) -> String {
     if !s.contains('.') {

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use super::figures::{Figures, ReportError};
-use super::format::{num, or_dash, sig as short};
+use super::format::{num, or_dash, shorten, sig as short};
 use super::verification::{Standing, Verification};
 use super::view::CertView;
 
@@ -248,16 +248,7 @@ pub(crate) fn render_markdown_checked(
                 }
                 None => {
                     let mut d = ob.detail().to_string();
-                    if d.len() > 120 {
-                        d.truncate(
-                            d.char_indices()
-                                .take_while(|(i, _)| *i < 120)
-                                .last()
-                                .map(|(i, _)| i)
-                                .unwrap_or(0),
-                        );
-                        d.push('…');
-                    }
+                    shorten(&mut d, 120);
                     ("—".into(), d)
                 }
             };

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use serde_json::Value;
 
 use super::markup::esc;
-use crate::report::format::sig as short;
+use crate::report::format::{shorten, sig as short};
 
 /// A JSON value for a table cell: scalars as text, small arrays inline,
 /// objects as nested key/value tables (bounded in depth and length).
@@ -58,16 +58,7 @@ pub(crate) fn value_html(v: &Value, depth: usize) -> String {
             }
             if depth >= 3 {
                 let mut s = v.to_string();
-                if s.len() > 200 {
-                    s.truncate(
-                        s.char_indices()
-                            .take_while(|(i, _)| *i < 200)
-                            .last()
-                            .map(|(i, _)| i)
-                            .unwrap_or(0),
-                    );
-                    s.push('…');
-                }
+                shorten(&mut s, 200);
                 return format!("<code>{}</code>", esc(&s));
             }
             let mut o = String::from("<table class=\"kv\">");
