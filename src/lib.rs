@@ -12,8 +12,8 @@
 //! ([`cert::obligations`]) and [`check`] reach through their paths, counted
 //! in code lines (no blank lines, comments or unit tests).
 //! `tests/architecture.rs` computes it — how a path names a file is
-//! documented there — prints the file list, fails above its budget of 6,034
-//! code lines (lowered as the core shrinks; the target is 6,000), and fails
+//! documented there — prints the file list, fails above its budget of 5,881
+//! code lines (lowered as the core shrinks; issue 23's target is 6,000), and fails
 //! when this table or that budget is not its figures
 //! (`cargo test --release --test architecture -- --nocapture`):
 //!
@@ -21,18 +21,18 @@
 //! | module | files | code lines |
 //! |---|---|---|
 //! | `canonical` | 3 | 678 |
-//! | `cert` | 5 | 1,028 |
+//! | `cert` | 5 | 1,030 |
 //! | `check` | 10 | 1,919 |
 //! | `geometry` | 1 | 133 |
 //! | `input` | 1 | 74 |
 //! | `interval` | 2 | 326 |
-//! | `json` | 1 | 461 |
-//! | `plan` | 1 | 403 |
-//! | `poly` | 1 | 227 |
-//! | `scenario` | 5 | 504 |
+//! | `json` | 1 | 391 |
+//! | `plan` | 1 | 397 |
+//! | `poly` | 1 | 173 |
+//! | `scenario` | 5 | 501 |
 //! | `term` | 1 | 57 |
-//! | `tube` | 1 | 224 |
-//! | **total** | **32** | **6,034** |
+//! | `tube` | 1 | 202 |
+//! | **total** | **32** | **5,881** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the

@@ -537,8 +537,11 @@ const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check
 /// `verify` reads the embedded scenario in normal form (the raw mirror, the
 /// defaults merge and the controller-only rules left it); then the checks of
 /// what a certificate records beside its proof (campaign, negotiation log,
-/// side conditions) became the checker's evidence hook (`cert/evidence.rs`).
-const TRUSTED_BUDGET: usize = 6_034;
+/// side conditions) became the checker's evidence hook (`cert/evidence.rs`),
+/// the side conditions and `check`'s report left with them, and the
+/// producers' code left the trusted files (the JSON tree sink, the monomial
+/// conversion of `import`, the plain-`f64` tube readings, `to_json_value`).
+const TRUSTED_BUDGET: usize = 5_881;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any

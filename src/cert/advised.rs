@@ -9,9 +9,9 @@
 use std::collections::HashMap;
 
 use super::body::record;
-use super::model::{CertificateBody, FormatVersion, ObligationRecord, ObligationVerdict};
+use super::model::{ObligationRecord, ObligationVerdict};
 use super::obligations::{AdvisedWitnessChecker, BULK_KIND};
-use super::verify::{Rejection, WitnessChecker, WitnessOutcome};
+use super::verify::{Authentic, Rejection, WitnessChecker, WitnessOutcome};
 use crate::check::{self, GeometryAdvice, ObligationResult, Problem, Settings, Witness};
 use crate::plan::Plan;
 use crate::scenario::Scenario;
@@ -20,15 +20,8 @@ use crate::scenario::Scenario;
 /// checker the commands pass.
 macro_rules! evidence_checks {
     () => {
-        fn evidence(
-            &self,
-            body: &CertificateBody,
-            scenario: &Scenario,
-            plan: &Plan,
-            tube_hashes: &[String],
-            version: FormatVersion,
-        ) -> Result<(), Rejection> {
-            super::evidence::check(body, scenario, plan, tube_hashes, version)
+        fn evidence(&self, certificate: &Authentic<'_>) -> Result<(), Rejection> {
+            super::evidence::check(certificate)
         }
     };
 }

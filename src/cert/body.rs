@@ -25,6 +25,13 @@ impl Tool {
     }
 }
 
+impl CertificateBody {
+    /// The body as a JSON object (what is signed, after canonicalisation).
+    pub fn to_json_value(&self) -> Value {
+        serde_json::to_value(self).expect("a certificate body serialises to JSON")
+    }
+}
+
 impl FalsificationRecord {
     /// A campaign that ran no case (e.g. `--cases 0`).
     pub fn none(seed: u64) -> FalsificationRecord {

@@ -14,7 +14,7 @@ use std::collections::{HashMap, HashSet};
 use serde_json::Value;
 
 use super::model::{CertificateBody, CertificateVerdict, FormatVersion};
-use super::verify::Rejection;
+use super::verify::{Authentic, Rejection};
 use crate::plan::{Negotiation, NegotiationStatus, Plan};
 use crate::scenario::Scenario;
 
@@ -29,15 +29,15 @@ fn name(s: &str) -> String {
 /// Every check of this file, in order: the campaign (counts add up, agents
 /// exist once each, the tested tubes are the plan's, a known adversary, and
 /// in v3 the binding), the negotiation log, then the side conditions.
-/// `tube_hashes` are the SHA-256 of each tube's canonical JSON, in plan
-/// order, as the kernel computed them with the plan's hash.
-pub fn check(
-    body: &CertificateBody,
-    scenario: &Scenario,
-    plan: &Plan,
-    tube_hashes: &[String],
-    version: FormatVersion,
-) -> Result<(), Rejection> {
+/// The tubes' hashes are those the kernel computed with the plan's.
+pub fn check(certificate: &Authentic<'_>) -> Result<(), Rejection> {
+    let Authentic {
+        body,
+        scenario,
+        plan,
+        tube_hashes,
+        version,
+    } = *certificate;
     let agents: HashSet<&str> = scenario.agents.iter().map(|a| a.name.as_str()).collect();
     // The falsification campaign: counts add up, agents exist, once each,
     // and tested the plan's tubes.

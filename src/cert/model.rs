@@ -424,13 +424,6 @@ pub fn canonical_sha256(value: &Value) -> Result<String, crate::canonical::Canon
 }
 
 impl CertificateBody {
-    /// The body as a JSON object (what is signed, after canonicalisation).
-    pub fn to_json_value(&self) -> Value {
-        serde_json::to_value(self).expect("a certificate body serialises to JSON")
-    }
-}
-
-impl CertificateBody {
     /// The format version of this body, if it names a known one.
     pub fn version(&self) -> Option<FormatVersion> {
         FormatVersion::of(&self.format)

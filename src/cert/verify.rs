@@ -243,16 +243,26 @@ pub trait WitnessChecker {
     /// can only refuse an authentic certificate, before [`Self::recheck`].
     /// The commands' checkers run `cert::evidence::check`
     /// (`proofs/soundness.md` §8); by default nothing is checked.
-    fn evidence(
-        &self,
-        _body: &CertificateBody,
-        _scenario: &Scenario,
-        _plan: &Plan,
-        _tube_hashes: &[String],
-        _version: FormatVersion,
-    ) -> Result<(), Rejection> {
+    fn evidence(&self, _certificate: &Authentic<'_>) -> Result<(), Rejection> {
         Ok(())
     }
+}
+
+/// An authentic certificate as the trusted checks have read it (signature,
+/// hashes, normal forms and the proof's records checked), for the evidence
+/// checks of step 9.
+#[derive(Debug, Clone, Copy)]
+pub struct Authentic<'a> {
+    /// The body, typed, its embedded documents `null`.
+    pub body: &'a CertificateBody,
+    /// The re-loaded scenario.
+    pub scenario: &'a Scenario,
+    /// The re-loaded plan.
+    pub plan: &'a Plan,
+    /// The SHA-256 of each tube's canonical JSON, in plan order.
+    pub tube_hashes: &'a [String],
+    /// The format version.
+    pub version: FormatVersion,
 }
 
 /// Any function of the right shape is a witness checker, so a caller can
@@ -555,7 +565,13 @@ pub fn verify_text(
     check_consistency(&body, &scenario, version)?;
     // 9. What the certificate records beside the proof, by the checker's
     // own rules (untrusted: it can only refuse).
-    checker.evidence(&body, &scenario, &plan, &tube_hashes, version)?;
+    checker.evidence(&Authentic {
+        body: &body,
+        scenario: &scenario,
+        plan: &plan,
+        tube_hashes: &tube_hashes,
+        version,
+    })?;
     // 10.
     let witnesses = checker.recheck(&scenario, &plan, &body.obligations)?;
     Ok(Verified {

@@ -1,6 +1,6 @@
 //! Plan files: their size limits, reading one from disk (capped, UTF-8)
 //! or from text and writing one, a plan built from tubes ([`Plan::new`]:
-//! the producers'), and
+//! the producers') and as a JSON value ([`Plan::to_json_value`]), and
 //! the reading for the report, which skips the negotiation log. The strict
 //! reading of a plan's text is [`Plan::from_json_str`], whose rules are
 //! `from_raw`'s (`plan/mod.rs`, which `verify` reads plans with).
@@ -10,7 +10,7 @@ use std::path::Path;
 use serde::Deserialize;
 
 use super::{
-    invalid, read_raw, read_raw_within, Negotiation, Plan, PlanError, RawPlan, RawTube,
+    invalid, raw_tube, read_raw, read_raw_within, Negotiation, Plan, PlanError, RawPlan, RawTube,
     MAX_PLAN_BYTES,
 };
 use crate::tube::Tube;
@@ -67,6 +67,16 @@ impl Plan {
         };
         plan.check_invariant()?;
         Ok(plan)
+    }
+
+    /// The plan as a JSON value (the form embedded in certificates).
+    pub fn to_json_value(&self) -> serde_json::Value {
+        serde_json::to_value(self.raw()).expect("plan numbers are finite")
+    }
+
+    /// The plan in its file shape.
+    fn raw(&self) -> RawPlan {
+        self.raw_with(|t| Some(raw_tube(t)))
     }
 
     /// Reads and parses a plan file of at most [`MAX_PLAN_BYTES`] (no

@@ -476,11 +476,6 @@ impl Plan {
         Ok(())
     }
 
-    /// The plan as a JSON value (the form embedded in certificates).
-    pub fn to_json_value(&self) -> serde_json::Value {
-        serde_json::to_value(self.raw()).expect("plan numbers are finite")
-    }
-
     /// The SHA-256 (hex) of the canonical JSON of [`Plan::to_json_value`],
     /// and of each tube's in order, written as serialised and one tube at a
     /// time: no `Value` tree, and no text of more than one tube (the same
@@ -515,11 +510,6 @@ impl Plan {
             tubes: self.tubes.iter().filter_map(tube).collect(),
             negotiation: self.negotiation.clone(),
         }
-    }
-
-    /// The plan in its file shape.
-    fn raw(&self) -> RawPlan {
-        self.raw_with(|t| Some(raw_tube(t)))
     }
 }
 

@@ -169,11 +169,6 @@ pub struct Scenario {
 }
 
 impl Scenario {
-    /// The normalised scenario as a JSON value (the hashed form).
-    pub fn to_json_value(&self) -> serde_json::Value {
-        serde_json::to_value(self).expect("a validated scenario has only finite numbers")
-    }
-
     /// Lower-case hex SHA-256 of [`Scenario::canonical_json`], hashed as
     /// written (no text held): the same scenario written as TOML or JSON,
     /// with or without `[defaults]`, has the same hash.

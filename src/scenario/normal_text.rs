@@ -6,6 +6,11 @@
 use super::model::Scenario;
 
 impl Scenario {
+    /// The normalised scenario as a JSON value (the hashed form).
+    pub fn to_json_value(&self) -> serde_json::Value {
+        serde_json::to_value(self).expect("a validated scenario has only finite numbers")
+    }
+
     /// RFC 8785 canonical JSON of the normalised scenario.
     ///
     /// Written as serialised ([`crate::canonical::write_canonical`]), without

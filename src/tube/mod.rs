@@ -19,6 +19,8 @@
 use crate::interval::Interval;
 use crate::poly::{self, Bernstein, MAX_DEGREE};
 
+mod float;
+
 /// The most segments one tube may have (bounds the work of a hostile plan).
 pub const MAX_SEGMENTS: usize = 100_000;
 
@@ -177,16 +179,6 @@ impl Segment {
     pub fn tau_f64(&self, t: f64) -> f64 {
         ((t - self.t0) / (self.t1 - self.t0)).clamp(0.0, 1.0)
     }
-
-    /// Largest degree of any bound.
-    pub fn max_degree(&self) -> usize {
-        self.lower
-            .iter()
-            .chain(&self.upper)
-            .map(|c| c.len() - 1)
-            .max()
-            .unwrap_or(0)
-    }
 }
 
 /// An agent's tube over `[0, H]`.
@@ -293,26 +285,6 @@ impl Tube {
             lo[k] = poly::eval_f64(&s.lower[k], tau);
             hi[k] = poly::eval_f64(&s.upper[k], tau);
         }
-    }
-
-    /// Time derivatives `(dγ_L/dt, dγ_U/dt)` per dimension in plain `f64`
-    /// (untrusted; for producers and simulators).
-    pub fn eval_derivative(&self, t: f64) -> (Vec<f64>, Vec<f64>) {
-        let s = &self.segments[self.segment_index(t)];
-        let tau = s.tau_f64(t);
-        let len = s.t1 - s.t0;
-        let d = |c: &Vec<f64>| poly::eval_f64(&poly::derivative_f64(c), tau) / len;
-        (
-            s.lower.iter().map(d).collect(),
-            s.upper.iter().map(d).collect(),
-        )
-    }
-
-    /// Breakpoints `t_0 = 0, t_1, …, H`.
-    pub fn breakpoints(&self) -> Vec<f64> {
-        let mut b: Vec<f64> = self.segments.iter().map(|s| s.t0).collect();
-        b.push(self.horizon());
-        b
     }
 }
 

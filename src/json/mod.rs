@@ -22,11 +22,18 @@
 //! The depth limit is checked before each nested container is entered, so
 //! hostile input such as a million `[` ends in an error, never a stack
 //! overflow.
+//!
+//! The tree ([`parse_strict`], the untrusted `tree` file) is for the
+//! commands and producers: `cert::verify` reads a certificate without one
+//! (the canonical sink), and the plan and scenario readers through
+//! [`read_strict`], so the trusted core holds the reader and its rules, not
+//! the tree sink.
 
 use serde::de::{self, DeserializeSeed, MapAccess, SeqAccess, Visitor};
-use serde_json::{Map, Value};
+mod tree;
 use std::cell::Cell;
 use std::fmt;
+pub use tree::{parse_strict, parse_strict_bytes};
 
 /// The largest accepted input, in bytes (64 MiB).
 pub const MAX_JSON_BYTES: usize = 64 * 1024 * 1024;
@@ -82,13 +89,6 @@ pub enum StrictJsonError {
     /// not have (RFC 8259 §8.1).
     #[error("JSON input starts with a UTF-8 byte order mark (BOM); remove it")]
     Bom,
-}
-
-/// Parses one JSON document strictly (see the module documentation).
-pub fn parse_strict(text: &str) -> Result<Value, StrictJsonError> {
-    let mut sink = ValueSink::default();
-    transcode_strict(text, &mut sink).map_err(only_json)?;
-    Ok(sink.done.unwrap_or(Value::Null))
 }
 
 /// What a strict reading feeds, value by value as the document is read: a
@@ -175,75 +175,6 @@ pub fn transcode_strict_within<S: Sink>(
             .take()
             .unwrap_or_else(|| TranscodeError::Json(syntax_error(&err)))
     })
-}
-
-/// The [`Sink`] of [`parse_strict`]: the tree, built as it is read.
-#[derive(Default)]
-struct ValueSink {
-    /// The open arrays and objects (an object with its pending key).
-    open: Vec<(Value, Option<String>)>,
-    /// The document, once read.
-    done: Option<Value>,
-}
-
-impl ValueSink {
-    fn put(&mut self, v: Value) -> Result<(), std::convert::Infallible> {
-        match self.open.last_mut() {
-            None => self.done = Some(v),
-            Some((Value::Array(items), _)) => items.push(v),
-            Some((Value::Object(m), key)) => {
-                m.insert(key.take().unwrap_or_default(), v);
-            }
-            Some(_) => {}
-        }
-        Ok(())
-    }
-}
-
-impl Sink for ValueSink {
-    type Error = std::convert::Infallible;
-    fn null(&mut self) -> Result<(), Self::Error> {
-        self.put(Value::Null)
-    }
-    fn bool(&mut self, v: bool) -> Result<(), Self::Error> {
-        self.put(Value::Bool(v))
-    }
-    fn i64(&mut self, v: i64) -> Result<(), Self::Error> {
-        self.put(Value::from(v))
-    }
-    fn u64(&mut self, v: u64) -> Result<(), Self::Error> {
-        self.put(Value::from(v))
-    }
-    fn f64(&mut self, v: f64) -> Result<(), Self::Error> {
-        self.put(Value::from(v)) // serde_json's own rule: non-finite would be null
-    }
-    fn str(&mut self, v: &str) -> Result<(), Self::Error> {
-        self.put(Value::String(v.to_owned()))
-    }
-    fn begin_array(&mut self) -> Result<(), Self::Error> {
-        self.open.push((Value::Array(Vec::new()), None));
-        Ok(())
-    }
-    fn end_array(&mut self) -> Result<(), Self::Error> {
-        let (v, _) = self.open.pop().unwrap_or((Value::Null, None));
-        self.put(v)
-    }
-    fn begin_object(&mut self) -> Result<(), Self::Error> {
-        self.open.push((Value::Object(Map::new()), None));
-        Ok(())
-    }
-    fn key(&mut self, key: &str) -> Result<bool, Self::Error> {
-        Ok(match self.open.last_mut() {
-            Some((Value::Object(m), pending)) if !m.contains_key(key) => {
-                *pending = Some(key.to_owned());
-                true
-            }
-            _ => false,
-        })
-    }
-    fn end_object(&mut self) -> Result<Option<String>, Self::Error> {
-        self.end_array().map(|()| None)
-    }
 }
 
 /// Checks that `text` is one strict JSON document (the rules of
@@ -434,12 +365,6 @@ impl Sink for KeysSink {
     fn end_object(&mut self) -> Result<Option<String>, Self::Error> {
         Ok(self.open.pop().flatten().and_then(|keys| keys.duplicate()))
     }
-}
-
-/// Like [`parse_strict`], for raw bytes: also rejects invalid UTF-8
-/// ([`StrictJsonError::NotUtf8`]) and a leading BOM ([`StrictJsonError::Bom`]).
-pub fn parse_strict_bytes(bytes: &[u8]) -> Result<Value, StrictJsonError> {
-    parse_strict(strict_text(bytes)?)
 }
 
 fn check_size(len: usize) -> Result<(), StrictJsonError> {
@@ -645,6 +570,7 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
     use serde_json::json;
+    use serde_json::Value;
 
     fn dup(key: &str, path: &str) -> StrictJsonError {
         let (key, path) = (key.to_string(), path.to_string());
