@@ -52,21 +52,31 @@ pub struct RawBall {
     pub radius: f64,
 }
 
-/// A point as written (a box corner, a ball's centre): its first
-/// [`RawVector::KEPT`] entries, and its number of entries, in place of a
-/// heap list (a point has as many entries as the dimension, at most 3, so
-/// more are refused by their number alone: a corner of millions of zeros
-/// cost 8 bytes an entry, and a small agent's four corners 224 bytes). Every
-/// entry is still read as a number, so a bad entry has its path.
+/// Entries a [`Kept`] list keeps: the largest dimension.
+const KEPT: usize = 3;
+
+/// A short list as written: its first [`Kept::KEPT`] entries, and its number
+/// of entries, in place of a heap list. A point has as many entries as the
+/// dimension and a matrix as many rows, at most 3, so more are refused by
+/// their number alone, and only counted (as heap lists, a corner of millions
+/// of zeros cost 8 bytes an entry, a small agent's four corners 224 bytes,
+/// and a matrix of a million one-entry rows 56 bytes a row, 33x the file).
+/// Every entry is still read, so a bad entry has its path.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct RawVector {
-    kept: [f64; RawVector::KEPT],
+pub struct Kept<T> {
+    kept: [T; KEPT],
     len: usize,
 }
 
-impl RawVector {
+/// A point as written (a box corner, a ball's centre).
+pub type RawVector = Kept<f64>;
+
+/// A matrix as written, a [`RawVector`] a row.
+pub type RawMatrix = Kept<RawVector>;
+
+impl<T> Kept<T> {
     /// Entries kept: the largest dimension.
-    pub const KEPT: usize = 3;
+    pub const KEPT: usize = KEPT;
 
     /// Entries written.
     pub fn len(&self) -> usize {
@@ -78,25 +88,25 @@ impl RawVector {
         self.len == 0
     }
 
-    /// The entries kept (all of them, up to [`RawVector::KEPT`]).
-    pub fn kept(&self) -> &[f64] {
-        &self.kept[..self.len.min(Self::KEPT)]
+    /// The entries kept (all of them, up to [`Kept::KEPT`]).
+    pub fn kept(&self) -> &[T] {
+        &self.kept[..self.len.min(KEPT)]
     }
 }
 
-impl<'de> Deserialize<'de> for RawVector {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<RawVector, D::Error> {
-        struct Entries;
-        impl<'de> Visitor<'de> for Entries {
-            type Value = RawVector;
+impl<'de, T: Deserialize<'de> + Default> Deserialize<'de> for Kept<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Kept<T>, D::Error> {
+        struct Entries<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de> + Default> Visitor<'de> for Entries<T> {
+            type Value = Kept<T>;
 
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
                 f.write_str("a sequence") // serde's own word for a Vec
             }
 
-            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<RawVector, A::Error> {
-                let mut v = RawVector::default();
-                while let Some(x) = seq.next_element::<f64>()? {
+            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<Kept<T>, A::Error> {
+                let mut v = Kept::default();
+                while let Some(x) = seq.next_element::<T>()? {
                     if let Some(slot) = v.kept.get_mut(v.len) {
                         *slot = x;
                     }
@@ -105,7 +115,7 @@ impl<'de> Deserialize<'de> for RawVector {
                 Ok(v)
             }
         }
-        d.deserialize_seq(Entries)
+        d.deserialize_seq(Entries(std::marker::PhantomData))
     }
 }
 
@@ -308,50 +318,6 @@ pub struct RawDynamics {
     pub a: Option<Box<RawMatrix>>,
     #[serde(default)]
     pub b: Option<Box<RawMatrix>>,
-}
-
-/// A matrix as written: its first [`RawMatrix::KEPT`] rows, each a
-/// [`RawVector`], and its number of rows. A matrix has as many rows as the
-/// dimension (at most 3), so more are refused by their number alone, and
-/// only counted: a list of a million one-entry rows cost 56 bytes a row (33x
-/// the file). Every row is still read as a list of numbers, so a bad entry
-/// has its path.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct RawMatrix {
-    /// The kept rows.
-    pub rows: [RawVector; RawMatrix::KEPT],
-    /// Rows written.
-    pub len: usize,
-}
-
-impl RawMatrix {
-    /// Rows kept: the largest dimension.
-    pub const KEPT: usize = 3;
-}
-
-impl<'de> Deserialize<'de> for RawMatrix {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<RawMatrix, D::Error> {
-        struct Rows;
-        impl<'de> Visitor<'de> for Rows {
-            type Value = RawMatrix;
-
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a sequence")
-            }
-
-            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<RawMatrix, A::Error> {
-                let mut m = RawMatrix::default();
-                while let Some(row) = seq.next_element::<RawVector>()? {
-                    if let Some(slot) = m.rows.get_mut(m.len) {
-                        *slot = row;
-                    }
-                    m.len += 1;
-                }
-                Ok(m)
-            }
-        }
-        d.deserialize_seq(Rows)
-    }
 }
 
 /// `controller = { gain = κ }`.

@@ -368,18 +368,18 @@ fn dynamics(cx: &mut Ctx, p: &str, d: &RawDynamics, dim: usize) -> Option<Dynami
                     cx.fail(&path, format!("missing: the linear model needs `{name}`"));
                     return None;
                 };
-                if m.len != dim {
+                if m.len() != dim {
                     cx.fail(
                         &path,
-                        format!("wrong dimension: needs {dim} rows, found {}", m.len),
+                        format!("wrong dimension: needs {dim} rows, found {}", m.len()),
                     );
                     return None;
                 }
                 let mut good = true;
-                for (r, row) in m.rows[..dim].iter().enumerate() {
+                for (r, row) in m.kept().iter().enumerate() {
                     good &= cx.point(&format!("{path}[{r}]"), row, dim);
                 }
-                good.then(|| m.rows[..dim].iter().map(|r| r.kept().to_vec()).collect())
+                good.then(|| m.kept().iter().map(|r| r.kept().to_vec()).collect())
             };
             let a = mat("a", &d.a);
             let b = mat("b", &d.b);
