@@ -112,11 +112,12 @@ pub fn portfolio(
 ) -> Vec<Vec<usize>> {
     let world = crate::synth::World::new(scenario);
     let margin = crate::synth::Settings::default().margin;
+    let crowded = crate::synth::parking::walled_off(&world, scenario, margin) > 0;
     let mut out: Vec<Vec<usize>> = Vec::with_capacity(count);
     let mut v = 0;
     while out.len() < count {
         let o = variant_order(scenario, base, order, v);
-        let mut peeled = crate::synth::parking::peel(&world, scenario, &o, margin);
+        let mut peeled = crate::synth::parking::peel(&world, scenario, &o, margin, crowded);
         if order == Order::Priority {
             peeled.sort_by_key(|&i| std::cmp::Reverse(scenario.agents[i].priority));
         }

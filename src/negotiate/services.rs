@@ -181,8 +181,10 @@ pub fn with_tubecert_services<R>(
             .map_err(|cause| cause.to_string())
     };
     // Earliest arrival: every agent's route flown at the wall-speed limit.
+    let early = earliest_capable(scenario, synth_settings);
     let spec = synth::RouteSpec {
         stop_at: settings.stop_at,
+        crowded: early && synth::parking::walled_off(&world, scenario, synth_settings.margin) > 0,
         ..synth::RouteSpec::default()
     };
     let solo: std::sync::Mutex<std::collections::HashMap<usize, Option<Tube>>> = Default::default();
@@ -229,6 +231,25 @@ pub fn with_tubecert_services<R>(
                 Some((grown, [0.0, leave.min(a.deadline)]))
             })
             .collect();
+        // In a crowded team also the later agents' target sets, from half
+        // way between their lower bound and their deadline on: an agent
+        // planned early must not cross a later one's target so late that
+        // the later one can no longer arrive by its deadline (the same
+        // courtesy, dropped with the start sets).
+        let mut held = held;
+        if spec.crowded {
+            held.extend(reserve.iter().filter(|&&j| j != i).map(|&j| {
+                let a = &scenario.agents[j];
+                let r = a.radius + clearance;
+                let lb = crate::quality::lower_bound(scenario, a).unwrap_or(0.0);
+                let grown = Aabb {
+                    lo: a.target.lo.iter().map(|x| x - r).collect(),
+                    hi: a.target.hi.iter().map(|x| x + r).collect(),
+                };
+                let from = (0.5 * (lb + a.deadline)).min(a.deadline);
+                (grown, [from, scenario.horizon])
+            }));
+        }
         let step = 0.5 * agent.min_width;
         let fly = |held: &[(Aabb, [f64; 2])]| {
             let moving = synth::moving::Moving::with_boxes_cached(
@@ -237,7 +258,8 @@ pub fn with_tubecert_services<R>(
                 step,
                 held,
                 Some(&swept),
-            );
+            )
+            .euclidean(spec.crowded);
             let r = synth::route_tube(&world, scenario, agent, &moving, synth_settings, &spec);
             (moving, r)
         };
@@ -257,7 +279,7 @@ pub fn with_tubecert_services<R>(
         };
         // Who is in the way: the avoided agents whose tubes meet the route
         // the agent flies alone.
-        let blockers = solo_tube(i)
+        let blockers: Vec<usize> = solo_tube(i)
             .map(|t| {
                 moving
                     .owners_meeting_pieces(&t, agent.radius + clearance, step)
@@ -278,7 +300,6 @@ pub fn with_tubecert_services<R>(
      -> Result<Vec<Segment>, String> {
         route(i, avoid, reserve, tubes).map_err(|f| f.cause)
     };
-    let early = earliest_capable(scenario, synth_settings);
     let services = Services {
         conflicts: &conflicts,
         disjoint: &disjoint,

@@ -33,6 +33,8 @@ struct Swept {
     t: [f64; 2],
     /// Index of the tube it comes from (`u32::MAX` for held boxes).
     owner: u32,
+    /// The radius it is grown by (0 for held boxes).
+    r: f64,
 }
 
 /// Other agents' tubes as time-varying obstacles (swept boxes in a BVH).
@@ -40,6 +42,8 @@ pub struct Moving {
     dim: usize,
     boxes: Vec<Swept>,
     bvh: Bvh,
+    /// Clearance from tube pieces in the Euclidean norm ([`Moving::euclidean`]).
+    euclid: bool,
 }
 
 impl std::fmt::Debug for Moving {
@@ -246,12 +250,33 @@ impl Moving {
                     hi,
                     t: *t,
                     owner: u32::MAX,
+                    r: 0.0,
                 });
             }
         }
         let leaves: Vec<PAabb> = boxes.iter().map(|b| to_p(&b.lo, &b.hi, b.t)).collect();
         let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &leaves);
-        Moving { dim, boxes, bvh }
+        Moving {
+            dim,
+            boxes,
+            bvh,
+            euclid: false,
+        }
+    }
+
+    /// With `on`, [`Moving::safe_intervals`] and [`Moving::blocked_until`]
+    /// test a query box `[lo, hi]` grown by `ρ` against a tube's piece in
+    /// the Euclidean norm, as the checker's pair rule does: they meet when
+    /// the Euclidean distance between `[lo, hi]` and the piece's coefficient
+    /// hull (the swept box less the owner's radius `r`) is at most `ρ + r`.
+    /// The hull holds the tube over the piece's time, so a box clear of it
+    /// in this sense keeps every point of the query box more than `ρ + r`
+    /// from the tube. Off (the default), the grown boxes are tested in the
+    /// max norm, up to `(√2 − 1)(ρ + r)` stricter across a corner. Held
+    /// boxes are always tested in the max norm.
+    pub fn euclidean(mut self, on: bool) -> Moving {
+        self.euclid = on;
+        self
     }
 
     /// Number of swept boxes.
@@ -272,6 +297,7 @@ impl Moving {
         hi: &[f64],
         rho: f64,
         window: [f64; 2],
+        exact: bool,
         mut f: impl FnMut(&Swept),
     ) {
         let d = self.dim;
@@ -286,7 +312,7 @@ impl Moving {
             let meets = b.t[0] <= window[1]
                 && b.t[1] >= window[0]
                 && (0..d).all(|k| b.lo[k] <= ghi[k] && glo[k] <= b.hi[k]);
-            if meets {
+            if meets && (!exact || b.owner == u32::MAX || euclid_meets(b, lo, hi, rho, d)) {
                 f(b);
             }
         }
@@ -314,7 +340,7 @@ impl Moving {
         }
         let mut out: Vec<usize> = Vec::new();
         for b in &mine {
-            self.for_each_meeting(&b.lo, &b.hi, 0.0, b.t, |s| {
+            self.for_each_meeting(&b.lo, &b.hi, 0.0, b.t, false, |s| {
                 if s.owner != u32::MAX {
                     out.push(s.owner as usize);
                 }
@@ -329,7 +355,7 @@ impl Moving {
     /// `window`; otherwise the latest end time of a box it meets.
     pub fn blocked_until(&self, lo: &[f64], hi: &[f64], rho: f64, window: [f64; 2]) -> Option<f64> {
         let mut until: Option<f64> = None;
-        self.for_each_meeting(lo, hi, rho, window, |b| {
+        self.for_each_meeting(lo, hi, rho, window, self.euclid, |b| {
             until = Some(until.map_or(b.t[1], |u| u.max(b.t[1])));
         });
         until
@@ -346,7 +372,7 @@ impl Moving {
         window: [f64; 2],
     ) -> Vec<usize> {
         let mut out: Vec<usize> = Vec::new();
-        self.for_each_meeting(lo, hi, rho, window, |s| {
+        self.for_each_meeting(lo, hi, rho, window, false, |s| {
             if s.owner != u32::MAX {
                 out.push(s.owner as usize);
             }
@@ -367,7 +393,9 @@ impl Moving {
         window: [f64; 2],
     ) -> Vec<(f64, f64)> {
         let mut busy: Vec<(f64, f64)> = Vec::new();
-        self.for_each_meeting(lo, hi, rho, window, |b| busy.push((b.t[0], b.t[1])));
+        self.for_each_meeting(lo, hi, rho, window, self.euclid, |b| {
+            busy.push((b.t[0], b.t[1]))
+        });
         busy.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut out = Vec::new();
         let mut t = window[0];
@@ -382,6 +410,22 @@ impl Moving {
         }
         out
     }
+}
+
+/// Whether `[lo, hi]` grown by `rho` meets the tube piece of `b` in the
+/// Euclidean norm (see [`Moving::euclidean`]): the squared gaps between
+/// `[lo, hi]` and the piece's hull `[b.lo + r, b.hi − r]` sum to at most
+/// `(rho + r)²`.
+fn euclid_meets(b: &Swept, lo: &[f64], hi: &[f64], rho: f64, d: usize) -> bool {
+    let mut sum = 0.0;
+    for k in 0..d {
+        let gap = (lo[k] - (b.hi[k] - b.r)).max((b.lo[k] + b.r) - hi[k]);
+        if gap > 0.0 {
+            sum += gap * gap;
+        }
+    }
+    let m = rho + b.r;
+    sum <= m * m
 }
 
 fn add_segment(out: &mut Vec<Swept>, s: &Segment, r: f64, step: f64, owner: u32) {
@@ -421,6 +465,7 @@ fn add_segment(out: &mut Vec<Swept>, s: &Segment, r: f64, step: f64, owner: u32)
             hi,
             t: [ta, tb],
             owner,
+            r,
         });
     }
 }

@@ -188,51 +188,143 @@ impl Lattice {
     }
 }
 
+/// The lattice with every agent of `order` parked at its target, each
+/// agent's start and target node, and the nodes each parked body covers
+/// (for a mover of the smallest body and half-width).
+struct Parked {
+    lattice: Lattice,
+    starts: Vec<usize>,
+    targets: Vec<usize>,
+    foot: Vec<Vec<usize>>,
+}
+
+impl Parked {
+    fn new(
+        world: &World,
+        scenario: &Scenario,
+        order: &[usize],
+        margin: f64,
+        crowded: bool,
+    ) -> Parked {
+        let agents = &scenario.agents;
+        let delta = margin * world.scale();
+        let half = |i: usize| {
+            let w = if crowded {
+                agents[i].min_width
+            } else {
+                route::widths(&agents[i])[0]
+            };
+            0.5 * w + 0.25 * delta
+        };
+        // The smallest mover: body (radius and clearance) and half-width.
+        let smallest_body = order
+            .iter()
+            .map(|&i| agents[i].radius + world.clearance + delta)
+            .fold(f64::INFINITY, f64::min);
+        let smallest_half = order.iter().map(|&i| half(i)).fold(f64::INFINITY, f64::min);
+        let mut lattice = Lattice::new(world, smallest_body + smallest_half);
+        // Each agent's start and target points (as the route chooses them).
+        let point = |i: usize, set: &crate::scenario::Aabb| {
+            let body = agents[i].radius + world.clearance + delta;
+            choose_point(world, set, half(i) + delta, body).unwrap_or_else(|| set.center())
+        };
+        let starts: Vec<Vec<f64>> = (0..agents.len())
+            .map(|i| point(i, &agents[i].start))
+            .collect();
+        let targets: Vec<Vec<f64>> = (0..agents.len())
+            .map(|i| point(i, &agents[i].target))
+            .collect();
+        let mut foot: Vec<Vec<usize>> = vec![Vec::new(); agents.len()];
+        let mut scratch = Vec::new();
+        for &i in order {
+            let reach = half(i) + agents[i].radius + smallest_body + smallest_half;
+            lattice.around(&targets[i], reach, &mut scratch);
+            if crowded {
+                // The route search of a crowded team keeps clear in the
+                // Euclidean norm: drop the nodes only the max norm covers.
+                let apart = half(i) + smallest_half;
+                let m = agents[i].radius + smallest_body;
+                let mut c = [0.0; 3];
+                scratch.retain(|&id| {
+                    lattice.centre(id, &mut c);
+                    let sum: f64 = (0..world.dim)
+                        .map(|k| ((c[k] - targets[i][k]).abs() - apart).max(0.0).powi(2))
+                        .sum();
+                    sum < m * m
+                });
+            }
+            foot[i] = scratch.clone();
+            for &c in &foot[i] {
+                lattice.parked[c] += 1;
+            }
+        }
+        Parked {
+            starts: starts.iter().map(|p| lattice.nearest(p)).collect(),
+            targets: targets.iter().map(|p| lattice.nearest(p)).collect(),
+            lattice,
+            foot,
+        }
+    }
+
+    fn unpark(&mut self, i: usize) {
+        self.foot[i]
+            .iter()
+            .for_each(|&c| self.lattice.parked[c] -= 1);
+    }
+
+    fn repark(&mut self, i: usize) {
+        self.foot[i]
+            .iter()
+            .for_each(|&c| self.lattice.parked[c] += 1);
+    }
+
+    /// Whether agent `a` reaches its target with the parked agents in the
+    /// way: its own footprint does not wall it off; another's on its start
+    /// does (the other must park after it has left).
+    fn reaches(&mut self, a: usize, seen: &mut [u32], mark: u32) -> bool {
+        let (s, t) = (self.starts[a], self.targets[a]);
+        self.unpark(a);
+        let ok = self.lattice.parked[s] == 0 && self.lattice.reachable(s, t, seen, mark);
+        self.repark(a);
+        ok
+    }
+}
+
+/// How many agents are walled off from their targets, as far as the coarse
+/// lattice of [`peel`] tells, with every other agent parked at its target:
+/// a *crowded* team when any is (its route search then tries the narrowest
+/// tube first and tests clearance in the Euclidean norm,
+/// [`crate::synth::RouteSpec`]).
+pub fn walled_off(world: &World, scenario: &Scenario, margin: f64) -> usize {
+    let all: Vec<usize> = (0..scenario.agents.len()).collect();
+    if all.len() < 2 {
+        return 0;
+    }
+    let mut p = Parked::new(world, scenario, &all, margin, false);
+    let mut seen = vec![0u32; p.lattice.free.len()];
+    (0..all.len())
+        .filter(|&a| !p.reaches(a, &mut seen, a as u32 + 1))
+        .count()
+}
+
 /// `order` rearranged so that, as far as a coarse lattice tells, no agent's
 /// target is walled off by the agents before it parked at theirs (see the
-/// module doc). Returns `order` itself when nobody is walled off.
-pub fn peel(world: &World, scenario: &Scenario, order: &[usize], margin: f64) -> Vec<usize> {
+/// module doc). Returns `order` itself when nobody is walled off. With
+/// `crowded` ([`walled_off`]) the footprints are those the crowded route
+/// search keeps clear of: tubes of the minimum width, in the Euclidean norm.
+pub fn peel(
+    world: &World,
+    scenario: &Scenario,
+    order: &[usize],
+    margin: f64,
+    crowded: bool,
+) -> Vec<usize> {
     let n = order.len();
     if n < 2 {
         return order.to_vec();
     }
-    let agents = &scenario.agents;
-    let delta = margin * world.scale();
-    let half = |i: usize| 0.5 * route::widths(&agents[i])[0] + 0.25 * delta;
-    // The smallest mover: body (radius and clearance) and half-width.
-    let smallest_body = order
-        .iter()
-        .map(|&i| agents[i].radius + world.clearance + delta)
-        .fold(f64::INFINITY, f64::min);
-    let smallest_half = order.iter().map(|&i| half(i)).fold(f64::INFINITY, f64::min);
-    let lattice = Lattice::new(world, smallest_body + smallest_half);
-    // Each agent's start and target points (as the route chooses them), and
-    // the lattice nodes its parked body covers for the smallest mover.
-    let point = |i: usize, set: &crate::scenario::Aabb| {
-        let body = agents[i].radius + world.clearance + delta;
-        choose_point(world, set, half(i) + delta, body).unwrap_or_else(|| set.center())
-    };
-    let starts: Vec<Vec<f64>> = (0..agents.len())
-        .map(|i| point(i, &agents[i].start))
-        .collect();
-    let targets: Vec<Vec<f64>> = (0..agents.len())
-        .map(|i| point(i, &agents[i].target))
-        .collect();
-    let mut lattice = lattice;
-    let mut foot: Vec<Vec<usize>> = vec![Vec::new(); agents.len()];
-    let mut scratch = Vec::new();
-    for &i in order {
-        // For a mover of the smallest body and half-width.
-        let reach = half(i) + agents[i].radius + smallest_body + smallest_half;
-        lattice.around(&targets[i], reach, &mut scratch);
-        foot[i] = scratch.clone();
-        for &c in &foot[i] {
-            lattice.parked[c] += 1;
-        }
-    }
-    let unpark = |l: &mut Lattice, i: usize| foot[i].iter().for_each(|&c| l.parked[c] -= 1);
-    let repark = |l: &mut Lattice, i: usize| foot[i].iter().for_each(|&c| l.parked[c] += 1);
-    let mut seen = vec![0u32; lattice.free.len()];
+    let mut p = Parked::new(world, scenario, order, margin, crowded);
+    let mut seen = vec![0u32; p.lattice.free.len()];
     let mut mark = 0u32;
     let mut left: Vec<usize> = order.to_vec();
     let mut tail: Vec<usize> = Vec::with_capacity(n);
@@ -246,15 +338,8 @@ pub fn peel(world: &World, scenario: &Scenario, order: &[usize], margin: f64) ->
                 break;
             }
             tests_left -= 1;
-            let a = left[k];
-            let (s, t) = (lattice.nearest(&starts[a]), lattice.nearest(&targets[a]));
-            // Its own footprint does not wall it off; another's on its
-            // start does (the other must park after it has left).
-            unpark(&mut lattice, a);
             mark += 1;
-            let ok = lattice.parked[s] == 0 && lattice.reachable(s, t, &mut seen, mark);
-            repark(&mut lattice, a);
-            if ok {
+            if p.reaches(left[k], &mut seen, mark) {
                 pick = k;
                 break;
             }
@@ -263,7 +348,7 @@ pub fn peel(world: &World, scenario: &Scenario, order: &[usize], margin: f64) ->
             changed = true;
         }
         let a = left.remove(pick);
-        unpark(&mut lattice, a);
+        p.unpark(a);
         tail.push(a);
     }
     if !changed {
@@ -336,20 +421,20 @@ target = { lo = [1.2, 2.0], hi = [1.7, 2.5] }
         let s = corridor(false);
         let w = World::new(&s);
         // "mouth" parked in the corridor walls "deep" off: deep goes first.
-        assert_eq!(peel(&w, &s, &[0, 1], 1e-6), vec![1, 0]);
+        assert_eq!(peel(&w, &s, &[0, 1], 1e-6, false), vec![1, 0]);
         // Already in a good order: unchanged.
-        assert_eq!(peel(&w, &s, &[1, 0], 1e-6), vec![1, 0]);
+        assert_eq!(peel(&w, &s, &[1, 0], 1e-6, false), vec![1, 0]);
     }
 
     #[test]
     fn an_order_in_which_nobody_is_walled_off_is_kept() {
         let s = corridor(true);
         let w = World::new(&s);
-        assert_eq!(peel(&w, &s, &[1, 0, 2], 1e-6), vec![1, 0, 2]);
-        assert_eq!(peel(&w, &s, &[2, 1, 0], 1e-6), vec![2, 1, 0]);
+        assert_eq!(peel(&w, &s, &[1, 0, 2], 1e-6, false), vec![1, 0, 2]);
+        assert_eq!(peel(&w, &s, &[2, 1, 0], 1e-6, false), vec![2, 1, 0]);
         // Only the walled-off pair is reordered; "aside" keeps its place
         // as far as it can (it is the latest that nobody walls off).
-        let o = peel(&w, &s, &[0, 1, 2], 1e-6);
+        let o = peel(&w, &s, &[0, 1, 2], 1e-6, false);
         let deep = o.iter().position(|&i| i == 1).unwrap();
         let mouth = o.iter().position(|&i| i == 0).unwrap();
         assert!(deep < mouth, "{o:?}");
@@ -373,7 +458,7 @@ target = { lo = [4.1, 4.1], hi = [4.6, 4.6] }
 "#,
         );
         let w = World::new(&s);
-        assert_eq!(peel(&w, &s, &[1, 0], 1e-6), vec![0, 1]);
-        assert_eq!(peel(&w, &s, &[0, 1], 1e-6), vec![0, 1]);
+        assert_eq!(peel(&w, &s, &[1, 0], 1e-6, false), vec![0, 1]);
+        assert_eq!(peel(&w, &s, &[0, 1], 1e-6, false), vec![0, 1]);
     }
 }

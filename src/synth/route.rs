@@ -61,6 +61,11 @@ pub struct RouteSpec {
     pub max_expansions: usize,
     /// Give up at this instant (a time budget).
     pub stop_at: Option<Instant>,
+    /// A crowded team ([`super::parking::walled_off`]): the tube of the
+    /// minimum width only (a parked or waiting tube of 1.5 times it closes
+    /// gaps for everyone else), and the other agents' pieces kept clear in
+    /// the Euclidean norm ([`Moving::euclidean`]).
+    pub crowded: bool,
 }
 
 impl Default for RouteSpec {
@@ -69,6 +74,7 @@ impl Default for RouteSpec {
             weight: ROUTE_WEIGHT,
             max_expansions: MAX_EXPANSIONS,
             stop_at: None,
+            crowded: false,
         }
     }
 }
@@ -106,7 +112,12 @@ pub fn route_tube(
         widest: agent.max_width,
         narrowest: agent.min_width,
     };
-    for w in widths(agent) {
+    let tried = if spec.crowded {
+        vec![agent.min_width]
+    } else {
+        widths(agent)
+    };
+    for w in tried {
         // A little over half the width, so that the walls' difference stays
         // at least the width after rounding (and the self-check's margin).
         let h = 0.5 * w + 0.25 * delta;
