@@ -543,6 +543,39 @@ mod tests {
     }
 
     #[test]
+    fn the_euclidean_test_opens_the_corner_only() {
+        // A parked box [0, 0.2]² of radius 0.2 over [0, 10] s; query cubes
+        // of a body 0.3 (meet at a Euclidean distance of 0.5 or less).
+        let seg = Segment::new(
+            0.0,
+            10.0,
+            vec![vec![0.0], vec![0.0]],
+            vec![vec![0.2], vec![0.2]],
+        )
+        .unwrap();
+        let t = Tube::new("parked", vec![seg]).unwrap();
+        let max = Moving::new(2, &[(&t, 0.2)], 0.05);
+        let euc = Moving::new(2, &[(&t, 0.2)], 0.05).euclidean(true);
+        let w = [0.0, 10.0];
+        // Across the corner: 0.4 m off in both coordinates (0.57 m away).
+        let (lo, hi) = ([0.6, 0.6], [0.7, 0.7]);
+        assert!(max.blocked_until(&lo, &hi, 0.3, w).is_some());
+        assert!(euc.blocked_until(&lo, &hi, 0.3, w).is_none());
+        assert_eq!(euc.safe_intervals(&lo, &hi, 0.3, w), vec![(0.0, 10.0)]);
+        // Along an axis (0.4 m) and nearer the corner (0.42 m): both meet.
+        for (lo, hi) in [([0.6, 0.0], [0.7, 0.1]), ([0.5, 0.5], [0.6, 0.6])] {
+            assert!(max.blocked_until(&lo, &hi, 0.3, w).is_some());
+            assert!(euc.blocked_until(&lo, &hi, 0.3, w).is_some());
+            assert!(euc.safe_intervals(&lo, &hi, 0.3, w).is_empty());
+        }
+        // The candidate pairs stay those of the max norm.
+        assert_eq!(
+            euc.owners_meeting_box(&[0.6, 0.6], &[0.7, 0.7], 0.3, w),
+            vec![0]
+        );
+    }
+
+    #[test]
     fn swept_boxes_find_the_time_a_passer_by_is_near() {
         let t = line_tube(5.0, 0.0, 10.0);
         let m = Moving::new(2, &[(&t, 0.0)], 0.5);

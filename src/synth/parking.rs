@@ -427,6 +427,31 @@ target = { lo = [1.2, 2.0], hi = [1.7, 2.5] }
     }
 
     #[test]
+    fn walled_off_counts_the_agents_the_others_parked_wall_off() {
+        // "mouth" parked in the corridor walls "deep" off, nobody else is.
+        let s = corridor(true);
+        assert_eq!(walled_off(&World::new(&s), &s, 1e-6), 1);
+        // Without "mouth" nobody is walled off.
+        let open = scenario(
+            "open",
+            [12.0, 4.0],
+            r#"[[obstacles]]
+name = "wall"
+box = { lo = [2.0, 1.2], hi = [12.0, 4.0] }
+[[agents]]
+name = "deep"
+start = { lo = [0.3, 3.0], hi = [0.8, 3.5] }
+target = { lo = [11.0, 0.35], hi = [11.5, 0.85] }
+[[agents]]
+name = "aside"
+start = { lo = [1.2, 3.0], hi = [1.7, 3.5] }
+target = { lo = [1.2, 2.0], hi = [1.7, 2.5] }
+"#,
+        );
+        assert_eq!(walled_off(&World::new(&open), &open, 1e-6), 0);
+    }
+
+    #[test]
     fn an_order_in_which_nobody_is_walled_off_is_kept() {
         let s = corridor(true);
         let w = World::new(&s);
