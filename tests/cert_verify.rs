@@ -310,6 +310,31 @@ fn signed_but_inconsistent_records_are_rejected() {
 }
 
 #[test]
+fn evidence_checks_are_the_checkers_hook_and_can_only_refuse() {
+    // A campaign whose counts do not add up: evidence, not proof. Every
+    // checker the commands pass refuses it; a checker with the trait's
+    // default hook (here a closure) leaves it to the caller.
+    let mut body = common::body();
+    body.falsification.cases += 1;
+    let text = common::certificate_text(&body, &common::key(1));
+    let err = verify(&text).unwrap_err();
+    assert_eq!(err.code(), "inconsistent", "{err}");
+    assert!(err.to_string().contains("add up"), "{err}");
+    let keys = [common::key(1).verifying_key()];
+    let bare = |_: &Scenario, _: &Plan, _: &[ObligationRecord]| Ok(WitnessOutcome::Rechecked);
+    let v = verify_text(&text, &keys, &bare).expect("the proof's checks pass");
+    assert_eq!(v.body.falsification.cases, body.falsification.cases);
+    // the hook cannot accept what the trusted checks refuse
+    let mut body = common::body();
+    body.obligations[1].id = body.obligations[0].id.clone();
+    let text = common::certificate_text(&body, &common::key(1));
+    assert_eq!(
+        verify_text(&text, &keys, &bare).unwrap_err().code(),
+        "inconsistent"
+    );
+}
+
+#[test]
 fn certificate_for_another_scenario_is_rejected_by_hash() {
     // A signed certificate whose plan is for another scenario cannot be built…
     let s = common::scenario();
@@ -595,43 +620,43 @@ mod random_bodies {
     }
 }
 
+/// The strings of a JSON array, sorted.
+fn sorted_strings(list: &Value) -> Vec<&str> {
+    let mut v: Vec<&str> = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    v.sort();
+    v
+}
+
+/// The member names of a JSON object, sorted (as `Value` keeps them).
+fn member_names(object: &Value) -> Vec<&str> {
+    let mut v: Vec<&str> = object
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    v.sort();
+    v
+}
+
 #[test]
 fn schema_lists_exactly_the_certificate_members() {
     let schema: Value =
         serde_json::from_str(tubecert::cert::model::SCHEMA).expect("the schema is JSON");
     let cert: Value =
         serde_json::from_str(&common::certificate_text(&common::body(), &common::key(1))).unwrap();
-    let mut required: Vec<&str> = schema["required"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap())
-        .collect();
-    required.sort();
-    let members: Vec<&str> = cert
-        .as_object()
-        .unwrap()
-        .keys()
-        .map(String::as_str)
-        .collect();
-    assert_eq!(required, members);
+    assert_eq!(sorted_strings(&schema["required"]), member_names(&cert));
     for part in ["falsification", "signature", "tool", "checker"] {
-        let mut req: Vec<&str> = schema["properties"][part]["required"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_str().unwrap())
-            .collect();
-        req.sort();
+        let req = sorted_strings(&schema["properties"][part]["required"]);
         // Optional members the schema lists (signature.spki_sha256, absent
         // in older certificates) are present but not required.
-        let got: Vec<&str> = cert[part]
-            .as_object()
-            .unwrap()
-            .keys()
-            .map(String::as_str)
-            .filter(|k| !(part == "signature" && *k == "spki_sha256"))
-            .collect();
+        let mut got = member_names(&cert[part]);
+        got.retain(|k| !(part == "signature" && *k == "spki_sha256"));
         assert_eq!(req, got, "{part}");
         for k in cert[part].as_object().unwrap().keys() {
             assert!(
@@ -681,23 +706,12 @@ fn certificate_schema_shares_the_output_definitions() {
         props["falsification"]["properties"]["agents"]["items"]["$ref"],
         "#/$defs/falsify_agent"
     );
-    let settings: Vec<&str> = defs["settings"]["required"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap())
-        .collect();
     let recorded = serde_json::to_value(tubecert::check::Settings::default()).unwrap();
-    let mut members: Vec<&str> = recorded
-        .as_object()
-        .unwrap()
-        .keys()
-        .map(String::as_str)
-        .collect();
-    members.sort();
-    let mut settings = settings;
-    settings.sort();
-    assert_eq!(settings, members, "checker settings members");
+    assert_eq!(
+        sorted_strings(&defs["settings"]["required"]),
+        member_names(&recorded),
+        "checker settings members"
+    );
 }
 
 #[test]
