@@ -50,7 +50,7 @@ LIMIT_FACTOR, LIMIT_EXTRA = 4, 64 << 20
 # held to 10x its size over the baseline, and to 30 s.
 TOML_FACTOR = 10
 # Valid files (exit 0): what a file costs once read, validated and hashed.
-VALID = {"toml-gen-limits", "toml-hulls", "toml-agents", "json-agents-windows", "json-hulls-2d",
+VALID = {"toml-gen-limits", "toml-hulls", "toml-agents", "json-agents-limit", "json-agents-windows", "json-hulls-2d",
          "json-hulls-3d", "json-hulls-long-numbers"}
 # TOML files over the cap: refused at it (exit 2, the message says so).
 OVER_CAP = ("toml-over-cap-",)
@@ -59,6 +59,9 @@ REPORTS = ("report-", "extract-")
 SCENARIO_BYTES = 16 * 1024 * 1024 - 4096  # just under the scenario limit
 TOML_BYTES = 4 * 1024 * 1024 - 4096  # just under the TOML cap
 JSON_BYTES = 60 << 20  # under the 64 MiB JSON limit
+# under the 1 GiB certificate limit of `verify` (json::MAX_CERTIFICATE_BYTES;
+# the other readers of certificates keep the JSON limit)
+CERT_BYTES = (1 << 30) - (4 << 20)
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENARIO = f"{ROOT}/scenarios/head-on-swap.toml"
 PLAN = f"{ROOT}/scenarios/plans/head-on-swap-safe.json"
@@ -164,13 +167,26 @@ def toml_punctuation(unit: str) -> str:
 
 
 def toml_agents() -> str:
-    """A valid scenario of 10,000 small agents (the agent limit; ~90 bytes
-    an agent): what the validated model costs."""
+    """A valid scenario of 10,000 small agents (~90 bytes an agent; the agent
+    limit of 100,000 does not fit the TOML cap: `json_agents_limit`): what
+    the validated model costs."""
     head = ('format = "tubecert-scenario/v1"\nname = "agents"\ndimension = 2\n'
             'arena = { lo = [0, 0], hi = [40004, 10] }\n[defaults]\ndeadline = 10\n'
             'min_width = 0.1\nmax_width = 0.2\ndynamics = { model = "single_integrator" }\n')
     agent = '[[agents]]\nname="a%d"\nstart={lo=[%d,1],hi=[%d,2]}\ntarget={lo=[%d,8],hi=[%d,9]}\n'
     return head + "".join(agent % (i, 4 * i, 4 * i + 1, 4 * i, 4 * i + 1) for i in range(10_000))
+
+
+def json_agents_limit() -> str:
+    """A valid JSON scenario of 100,000 small agents (the agent limit; ~90
+    bytes an agent): what the validated model and the placement rules cost
+    (start and target sets of every agent found disjoint by the sweep)."""
+    agents = ",".join('{"name":"a%d","start":{"lo":[%d,1],"hi":[%d,2]},'
+                      '"target":{"lo":[%d,8],"hi":[%d,9]}}' % (i, 4 * i, 4 * i + 1, 4 * i, 4 * i + 1)
+                      for i in range(100_000))
+    return ('{"format":"tubecert-scenario/v1","name":"agents","dimension":2,'
+            '"arena":{"lo":[0,0],"hi":[400004,10]},"defaults":{"deadline":10,"min_width":0.1,'
+            '"max_width":0.2,"dynamics":{"model":"single_integrator"}},"agents":[' + agents + "]}")
 
 
 def toml_many_keys() -> str:
@@ -329,28 +345,29 @@ def shard_shards() -> str:
 PUBKEY = f"{ROOT}/certificates/TEST-ONLY-signing-key.pub.pem"
 
 
-def envelope_with(member: str) -> str:
+def envelope_with(member: str, budget: int = CERT_BYTES) -> str:
     """A DSSE envelope whose member `member` is a list of tiny objects (a
-    forged one is read without a tree, its signatures bounded)."""
+    forged one is read without a tree, its signatures bounded), near the
+    limit of `verify`, which reads envelopes and certificates."""
     head = '{"payloadType":"application/vnd.in-toto+json","payload":"e30=","signatures":[]'
     if member == "signatures":
         head = head[: -len("[]")]
-        return head + "[" + repeat('{"a":0}', JSON_BYTES) + "]}"
+        return head + "[" + repeat('{"a":0}', budget) + "]}"
     if member == "sig":  # one signature whose `sig` is the list
         head = head[: -len("[]")]
-        return head + '[{"sig": [' + repeat('{"a":0}', JSON_BYTES) + "]}]}"
-    return head + f', "{member}": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
+        return head + '[{"sig": [' + repeat('{"a":0}', budget) + "]}]}"
+    return head + f', "{member}": [' + repeat('{"a":0}', budget) + "]}"
 
 
-def cert_junk() -> str:
+def cert_junk(budget: int = JSON_BYTES) -> str:
     base = json.load(open(CERT))
-    return json.dumps(base)[:-1] + ', "junk": [' + repeat('{"a":0}', JSON_BYTES) + "]}"
+    return json.dumps(base)[:-1] + ', "junk": [' + repeat('{"a":0}', budget) + "]}"
 
 
-def cert_detail() -> str:
+def cert_detail(budget: int = JSON_BYTES) -> str:
     base = json.load(open(CERT))
     base["obligations"][0]["detail"]["junk"] = "__junk__"
-    return json.dumps(base).replace('"__junk__"', "[" + repeat("[0]", JSON_BYTES) + "]", 1)
+    return json.dumps(base).replace('"__junk__"', "[" + repeat("[0]", budget) + "]", 1)
 
 
 def with_list(file: str, path: list, unit: str, budget: int = JSON_BYTES) -> str:
@@ -506,6 +523,7 @@ def cases(tubecert: str):
         ("toml-gen-limits", toml_gen_limits, "toml", validate),
         ("toml-hulls", toml_hulls, "toml", validate),
         ("toml-agents", toml_agents, "toml", validate),
+        ("json-agents-limit", json_agents_limit, "json", validate),
         ("toml-many-keys", toml_many_keys, "toml", validate),
         ("toml-over-cap-blank-lines", lambda: toml_over_cap("\n"), "toml", validate),
         ("toml-over-cap-numbers", lambda: toml_over_cap("x = [" + "0," * 1000 + "]\n"), "toml",
@@ -721,12 +739,13 @@ def reader_cases(tubecert):
         if name.startswith(OVER_CAP):
             toml.update(seconds=5, words="limited to")
         out.append(Case(name, {ext: make}, lambda p, w, c=command, e=ext: c(p[e]), codes, **toml))
-    # Certificates with ~60 MB of tiny objects where a forger can put them
-    # (an unknown member, a free-form detail): rejected, never built as a tree.
-    out.append(Case("verify-unknown-member", {"json": cert_junk},
+    # Certificates with ~1 GB of tiny objects (near the certificate limit of
+    # `verify`) where a forger can put them (an unknown member, a free-form
+    # detail): rejected, never built as a tree.
+    out.append(Case("verify-unknown-member", {"json": lambda: cert_junk(CERT_BYTES)},
                     lambda p, w: [tubecert, "verify", p["json"], "--pubkey", PUBKEY], (1,),
                     words="REJECTED"))
-    out.append(Case("verify-detail-member", {"json": cert_detail},
+    out.append(Case("verify-detail-member", {"json": lambda: cert_detail(CERT_BYTES)},
                     lambda p, w: [tubecert, "verify", p["json"], "--pubkey", PUBKEY], (1,),
                     words="REJECTED"))
     return out

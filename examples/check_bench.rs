@@ -28,7 +28,8 @@
 //! `CHECK_BENCH_CERT_OUT=FILE.json` also writes it (and `FILE.pub.pem`), to
 //! measure `tubecert verify` under `/usr/bin/time -v`.
 //! `CHECK_BENCH_WRITE=DIR` writes the scenario and plan of every N as
-//! `DIR/fleet-N.toml` and `DIR/fleet-N.plan.json` (the files
+//! `DIR/fleet-N.toml` (`DIR/fleet-N.json` above 10,000 agents) and
+//! `DIR/fleet-N.plan.json` (the files
 //! docs/performance.md times `tubecert check` and `certify` on);
 //! `CHECK_BENCH_WRITE_ONLY=1` then skips the benchmark itself.
 
@@ -199,9 +200,9 @@ fn main() {
             // the scenario and plan as files, for timing `tubecert check`
             // and `certify` themselves
             let dir = std::path::PathBuf::from(dir);
-            let sc = dir.join(format!("fleet-{n}.toml"));
+            let sc = dir.join(format!("fleet-{n}.{}", b.ext));
             let pl = dir.join(format!("fleet-{n}.plan.json"));
-            std::fs::write(&sc, &b.toml).expect("write scenario");
+            std::fs::write(&sc, &b.text).expect("write scenario");
             b.plan.save(&pl).expect("write plan");
             println!("wrote {} and {}", sc.display(), pl.display());
             if std::env::var_os("CHECK_BENCH_WRITE_ONLY").is_some() {

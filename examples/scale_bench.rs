@@ -3,7 +3,7 @@
 //! examples/support/fleet.rs (the generator of `check_bench`, at the same
 //! density for every N).
 //!
-//! Per N the scenario (TOML) and plan (`tubecert-plan/v1` JSON) are written
+//! Per N the scenario (TOML, JSON above 10,000 agents) and plan (`tubecert-plan/v1` JSON) are written
 //! to a temporary folder, then `tubecert check --format json`'s own work is
 //! done in this process, phase by phase, each timed (wall and process CPU)
 //! with its peak resident memory (VmHWM, reset before the phase):
@@ -33,10 +33,8 @@
 //! whole check and for verify.
 //!
 //! Run: `nice cargo run --release --example scale_bench [N...]` (default
-//! 1000 2000 5000 10000). The scenario format reads at most 10,000 agents:
-//! a larger fleet is built in memory ([`fleet::build`]) and checked there,
-//! without the read phase and without verify. `RAYON_NUM_THREADS` sets the
-//! threads.
+//! 1000 2000 5000 10000); every N up to the format's 100,000 agents is read
+//! from its files. `RAYON_NUM_THREADS` sets the threads.
 
 use std::time::Instant;
 
@@ -175,41 +173,21 @@ fn main() {
 fn check_one(n: usize, dir: &std::path::Path) {
     let verify = std::env::var_os("SCALE_BENCH_NO_VERIFY").is_none();
     let settings = Settings::default();
-    let (sc, pl) = (dir.join("fleet.toml"), dir.join("fleet.plan.json"));
-    // beyond the format's agent limit the fleet cannot be read from files:
-    // it is checked in memory (no read phase, no verify)
-    let in_memory = n > tubecert::scenario::validate::MAX_AGENTS;
-    let mut held = None;
-    {
+    let pl = dir.join("fleet.plan.json");
+    let sc = {
         let b = build(n, 42 + n as u64);
-        if in_memory {
-            held = Some((b.scenario, b.plan));
-        } else {
-            std::fs::write(&sc, &b.toml).expect("write scenario");
-            b.plan.save(&pl).expect("write plan");
-        }
-    }
-    let plan_mb = if in_memory {
-        f64::NAN
-    } else {
-        std::fs::metadata(&pl).map_or(0.0, |m| m.len() as f64 / 1e6)
+        let sc = dir.join(format!("fleet.{}", b.ext));
+        std::fs::write(&sc, &b.text).expect("write scenario");
+        b.plan.save(&pl).expect("write plan");
+        sc
     };
+    let plan_mb = std::fs::metadata(&pl).map_or(0.0, |m| m.len() as f64 / 1e6);
     let mut ph = Vec::new();
-    let (scenario, plan) = match held {
-        Some(sp) => {
-            println!(
-                "N = {n}: in memory (the scenario format reads at most {} agents)",
-                tubecert::scenario::validate::MAX_AGENTS
-            );
-            sp
-        }
-        None => timed(&mut ph, "read", || {
-            let s = tubecert::scenario::load(&sc).expect("scenario");
-            let p = Plan::load_for(&pl, s.agents.len()).expect("plan");
-            (s, p)
-        }),
-    };
-    let verify = verify && !in_memory;
+    let (scenario, plan) = timed(&mut ph, "read", || {
+        let s = tubecert::scenario::load(&sc).expect("scenario");
+        let p = Plan::load_for(&pl, s.agents.len()).expect("plan");
+        (s, p)
+    });
     let first = ph.len();
     let problem = timed(&mut ph, "broad phase", || {
         Problem::new(&scenario, &plan).expect("plan matches")

@@ -31,6 +31,14 @@ use std::fmt;
 /// The largest accepted input, in bytes (64 MiB).
 pub const MAX_JSON_BYTES: usize = 64 * 1024 * 1024;
 
+/// The largest certificate `verify` reads, in bytes (1 GiB, the largest plan
+/// `check` reads: `plan::MAX_PLAN_BYTES_CAP`), and so the largest `certify`
+/// writes (it refuses a larger one): a certificate of 100,000 agents is
+/// about 400 MB. What `verify` does before the signature holds is linear in
+/// the file and builds nothing per record beyond its text (a few times the
+/// file at most); after it, the work is the signer's.
+pub const MAX_CERTIFICATE_BYTES: usize = 1 << 30;
+
 /// The deepest accepted nesting of arrays and objects (a bare scalar is depth
 /// 0, `[]` depth 1, `[[]]` depth 2).
 pub const MAX_JSON_DEPTH: usize = 64;

@@ -446,8 +446,11 @@ fn many_agents(n: usize) -> String {
 
 #[test]
 fn agent_limit() {
-    assert_eq!(toml_ok(&many_agents(MAX_AGENTS)).agents.len(), MAX_AGENTS);
-    let found = issues(&many_agents(MAX_AGENTS + 1), Syntax::Toml);
+    // as compact JSON: a TOML file of this many agents is over the TOML cap
+    let json = |n: usize| serde_json::to_string(&toml_to_json(&many_agents(n))).expect("JSON");
+    let at_limit = scenario::from_str(&json(MAX_AGENTS), Syntax::Json).expect("valid");
+    assert_eq!(at_limit.agents.len(), MAX_AGENTS);
+    let found = issues(&json(MAX_AGENTS + 1), Syntax::Json);
     assert_eq!(found.len(), 1);
     assert_eq!(found[0].path, "agents");
     assert!(found[0].rule.contains(&format!(

@@ -227,14 +227,21 @@ fn a_table_of_many_keys_keeps_the_rules() {
 
 #[test]
 fn lists_stop_at_their_limits_with_the_full_count() {
-    let agents = "[[agents]]\nname = 'a'\nstart = { lo = [1], hi = [2] }\ntarget.lo = [1]\n\
-                  target.hi = [2]\n"
-        .repeat(10_003);
-    let found = issue(&format!("{HEAD}{agents}"));
-    assert_eq!(
-        found.to_string(),
-        "agents: 10003 agents exceed the limit 10000"
+    // (the agent limit, 100,000 agents, is out of a TOML file's reach at the
+    // TOML cap: read as JSON, by the same list reader)
+    let agent =
+        r#"{"name": "a", "start": {"lo": [1], "hi": [2]}, "target": {"lo": [1], "hi": [2]}}"#;
+    let agents = vec![agent; 100_003].join(",");
+    let text = format!(
+        r#"{{"format": "tubecert-scenario/v1", "name": "s", "dimension": 2, "agents": [{agents}]}}"#
     );
+    match scenario::parse(&text, Syntax::Json) {
+        Err(ScenarioError::Parse(found)) => assert_eq!(
+            found.to_string(),
+            "agents: 100003 agents exceed the limit 100000"
+        ),
+        other => panic!("{other:?}"),
+    }
     let windows =
         "[[agents.windows]]\nfrom = 1\nto = 2\nbox = { lo = [1], hi = [1] }\n".repeat(1_002);
     let agent =

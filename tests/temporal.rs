@@ -561,7 +561,10 @@ fn an_import_files_lists_stop_at_a_plans_limits_while_read() {
             "tubes[0].segments: too many segments",
         ),
         (
-            with("tubes", &list(&tube, 10_001)),
+            with(
+                "tubes",
+                &list(&tube, tubecert::scenario::validate::MAX_AGENTS + 1),
+            ),
             "tubes: more tubes than the agent limit",
         ),
     ];

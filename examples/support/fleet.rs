@@ -60,8 +60,30 @@ pub struct Bench {
     pub plan: Plan,
     /// Planted pairs and whether the collision is shorter than 1 ms.
     pub planted: Vec<(String, String, bool)>,
-    /// The scenario's TOML text (what `CHECK_BENCH_WRITE` writes).
-    pub toml: String,
+    /// The scenario's text (what `CHECK_BENCH_WRITE` writes): TOML up to
+    /// [`TOML_AGENTS`] agents, JSON above (TOML is for files written by
+    /// hand, and at most 4 MiB).
+    pub text: String,
+    /// `"toml"` or `"json"`: the extension of a file holding [`Bench::text`].
+    pub ext: &'static str,
+}
+
+/// Most agents of a fleet written as TOML (the fleets of 10,000 agents and
+/// fewer keep their files byte for byte); a larger fleet is written as JSON.
+pub const TOML_AGENTS: usize = 10_000;
+
+/// An agent of the fleet as a JSON object (the JSON counterpart of
+/// [`agent_toml`]).
+fn agent_json(name: &str, s: [f64; 3], g: [f64; 3]) -> String {
+    let lo = |c: [f64; 3]| c.map(|x| x - 2.0 * HW);
+    let hi = |c: [f64; 3]| c.map(|x| x + 2.0 * HW);
+    format!(
+        "{{\"name\":\"{name}\",\"start\":{{\"lo\":{},\"hi\":{}}},\"target\":{{\"lo\":{},\"hi\":{}}}}}",
+        pt(&lo(s)).replace(' ', ""),
+        pt(&hi(s)).replace(' ', ""),
+        pt(&lo(g)).replace(' ', ""),
+        pt(&hi(g)).replace(' ', "")
+    )
 }
 
 fn agent_toml(name: &str, s: [f64; 3], g: [f64; 3]) -> String {
@@ -76,16 +98,12 @@ fn agent_toml(name: &str, s: [f64; 3], g: [f64; 3]) -> String {
     )
 }
 
-/// `n` agents in all: `n − 10` in formation and the 10 planted ones. The
-/// scenario format reads at most 10,000 agents: beyond that the scenario
-/// is read with the first 9,990 formation agents and the planted ones, and
-/// the others are added in memory as copies of the first with their own
-/// name, start and target (`toml` then holds only the agents read; the
-/// checker never revalidates a scenario, so it checks them all).
+/// `n` agents in all: `n − 10` in formation and the 10 planted ones, the
+/// scenario read from its text (TOML up to [`TOML_AGENTS`], else JSON).
 pub fn build(n: usize, seed: u64) -> Bench {
+    let toml_syntax = n <= TOML_AGENTS;
     let n = n.saturating_sub(10);
-    let in_file = n.min(tubecert::scenario::validate::MAX_AGENTS - 10);
-    let mut extra = Vec::new();
+    let mut agents = Vec::new();
     let mut rng = Rng(SplitMix64::new(seed));
     let side = (n as f64).cbrt().ceil() as usize;
     let l = side as f64 * CELL;
@@ -119,12 +137,7 @@ pub fn build(n: usize, seed: u64) -> Bench {
                 w
             })
             .collect();
-        let goal = way[SEGS];
-        if i < in_file {
-            toml.push_str(&agent_toml(&format!("r{i}"), way[0], goal));
-        } else {
-            extra.push((format!("r{i}"), way[0], goal));
-        }
+        agents.push((format!("r{i}"), way[0], way[SEGS]));
         let mut segs = Vec::new();
         for k in 0..SEGS {
             let (mut lower, mut upper) = (Vec::new(), Vec::new());
@@ -155,8 +168,8 @@ pub fn build(n: usize, seed: u64) -> Bench {
         let pbox = ([x - HW, 5.0 - HW, z - HW], [x + HW, 5.0 + HW, z + HW]);
         let peak = 5.0 - HW + depth;
         let qlo_y = 2.0 - HW;
-        toml.push_str(&agent_toml(&p, [x, 5.0, z], [x, 5.0, z]));
-        toml.push_str(&agent_toml(&q, [x, 2.0, z], [x, 2.0, z]));
+        agents.push((p.clone(), [x, 5.0, z], [x, 5.0, z]));
+        agents.push((q.clone(), [x, 2.0, z], [x, 2.0, z]));
         let still = Segment::new(
             0.0,
             H,
@@ -175,26 +188,45 @@ pub fn build(n: usize, seed: u64) -> Bench {
         tubes.push(Tube::new(q.clone(), vec![up, down]).expect("tube"));
         planted.push((p, q, j < 3));
     }
-    let mut scenario =
-        scenario::from_str(&toml, Syntax::Toml).unwrap_or_else(|e| panic!("{:?}", e.issues()));
-    let boxed = |c: [f64; 3]| tubecert::scenario::Aabb {
-        lo: c.iter().map(|x| x - 2.0 * HW).collect(),
-        hi: c.iter().map(|x| x + 2.0 * HW).collect(),
+    let (text, syntax, ext) = if toml_syntax {
+        for (name, s, g) in &agents {
+            toml.push_str(&agent_toml(name, *s, *g));
+        }
+        (toml, Syntax::Toml, "toml")
+    } else {
+        (json_text(n, l, top, &agents), Syntax::Json, "json")
     };
-    for (name, s, g) in extra {
-        let mut a = scenario.agents[0].clone();
-        a.name = name;
-        a.start = boxed(s);
-        a.target = boxed(g);
-        scenario.agents.push(a);
-    }
+    let scenario = scenario::from_str(&text, syntax).unwrap_or_else(|e| panic!("{:?}", e.issues()));
     let plan = Plan::new(scenario.name.clone(), None, tubes, None).expect("plan");
     Bench {
         scenario,
         plan,
         planted,
-        toml,
+        text,
+        ext,
     }
+}
+
+/// The fleet's scenario as compact JSON, with the same fields as its TOML.
+fn json_text(n: usize, l: f64, top: f64, agents: &[(String, [f64; 3], [f64; 3])]) -> String {
+    let mut out = format!(
+        "{{\"format\":\"tubecert-scenario/v1\",\"name\":\"fleet-{n}\",\"dimension\":3,\"horizon\":{H:?},\
+         \"arena\":{{\"lo\":[-10.0,-10.0,-10.0],\"hi\":[{:?},{:?},{:?}]}},\
+         \"defaults\":{{\"deadline\":{H:?},\"radius\":0.0,\"disturbance\":0.01,\"min_width\":0.1,\
+         \"max_width\":1.0,\"dynamics\":{{\"model\":\"single_integrator\"}},\"controller\":{{\"gain\":1.0}}}},\
+         \"agents\":[\n",
+        (l + SWEEP[0] + 10.0).max(60.0),
+        l + SWEEP[1] + 10.0,
+        top + 10.0
+    );
+    for (k, (name, s, g)) in agents.iter().enumerate() {
+        if k > 0 {
+            out.push_str(",\n");
+        }
+        out.push_str(&agent_json(name, *s, *g));
+    }
+    out.push_str("\n]}\n");
+    out
 }
 
 /// The certificate body of a check of the fleet (no campaign: one case

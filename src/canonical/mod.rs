@@ -167,10 +167,11 @@ impl CanonicalMembers {
 }
 
 /// The members of the JSON object `text` (read as [`canonical_text`]
-/// reads), or `None` if the document is not an object.
+/// reads, up to a certificate's size, [`crate::json::MAX_CERTIFICATE_BYTES`]),
+/// or `None` if the document is not an object.
 pub fn canonical_members(text: &str) -> Result<Option<CanonicalMembers>, TextError> {
     let mut w = Writer::keeping_root(String::new());
-    crate::json::transcode_strict(text, &mut w)?;
+    crate::json::transcode_strict_within(text, &mut w, crate::json::MAX_CERTIFICATE_BYTES)?;
     Ok(w.root().map(CanonicalMembers))
 }
 

@@ -493,9 +493,13 @@ pub fn verify_text(
     // The plan's normal form is hashed as it is written (no tree): the same
     // canonical bytes, or the certificate is rejected. Each tube's hash is
     // kept for the campaign's records.
-    let plan = Plan::from_json_str(shape.plan.content.get()).map_err(|e| Rejection::BadPlan {
-        detail: e.to_string(),
-    })?;
+    let plan_text = shape.plan.content.get();
+    let plan =
+        Plan::from_json_str_within(plan_text, crate::json::MAX_CERTIFICATE_BYTES).map_err(|e| {
+            Rejection::BadPlan {
+                detail: e.to_string(),
+            }
+        })?;
     drop(shape);
     drop(signed);
     let body: CertificateBody = typed_text(&rest, "")?;

@@ -305,7 +305,8 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
     };
     let plan = match &args.plan {
         Some(p) => {
-            let plan = match Plan::load(p) {
+            // as `check` reads it: larger for a scenario of many agents
+            let plan = match Plan::load_for(p, scenario.agents.len()) {
                 Ok(plan) => plan,
                 Err(e) => {
                     errln!("{}: {e}", p.display());
@@ -416,7 +417,18 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
         );
         return Ok(Exit::Failed);
     }
-    crate::output::write(&args.output, sign::to_file_text(&issued.certificate))?;
+    let text = sign::to_file_text(&issued.certificate);
+    if text.len() > crate::json::MAX_CERTIFICATE_BYTES {
+        // every certificate written can be verified: `verify` reads this much
+        errln!(
+            "tubecert: {}: the certificate would be {} bytes, more than the {} bytes `verify` reads (json::MAX_CERTIFICATE_BYTES): not written",
+            scenario.name,
+            text.len(),
+            crate::json::MAX_CERTIFICATE_BYTES
+        );
+        return Ok(Exit::BadInput);
+    }
+    crate::output::write(&args.output, text)?;
     let attestation = match attestation_path {
         Some(path) => {
             let env = crate::cert::attest::envelope(&issued.certificate, &key)?;

@@ -86,7 +86,12 @@ pub struct Args {
     /// Scenario file (TOML or JSON).
     pub scenario: PathBuf,
     /// Plan file (`tubecert-plan/v1` JSON).
-    pub plan: PathBuf,
+    #[arg(value_name = "PLAN", required_unless_present = "plan_flag")]
+    pub plan: Option<PathBuf>,
+    /// The plan file as a flag, as `certify --plan` takes it (instead of the
+    /// second argument).
+    #[arg(long = "plan", value_name = "PLAN", conflicts_with = "plan")]
+    pub plan_flag: Option<PathBuf>,
     /// Output format.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
@@ -153,10 +158,15 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
 }
 
 fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
+    // clap requires one of the two and refuses both
+    let Some(plan_path) = args.plan.as_deref().or(args.plan_flag.as_deref()) else {
+        errln!("tubecert: check: give the plan (PLAN or --plan PLAN)");
+        return Ok(Exit::BadInput);
+    };
     let mut outputs = crate::output::Outputs::new();
     outputs
         .input("the scenario", &args.scenario)
-        .input("the plan", &args.plan);
+        .input("the plan", plan_path);
     args.junit.claim(&mut outputs)?;
     let scenario = match scenario::load(&args.scenario) {
         Ok(s) => s,
@@ -168,10 +178,10 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
         }
     };
     // A plan may be larger for a scenario of many agents (plan::max_plan_bytes).
-    let plan = match Plan::load_for(&args.plan, scenario.agents.len()) {
+    let plan = match Plan::load_for(plan_path, scenario.agents.len()) {
         Ok(p) => p,
         Err(e) => {
-            errln!("tubecert: {}: {e}", args.plan.display());
+            errln!("tubecert: {}: {e}", plan_path.display());
             return Ok(Exit::BadInput);
         }
     };
@@ -186,7 +196,7 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
     let report = match check::check(&scenario, &plan, &settings) {
         Ok(r) => r,
         Err(e) => {
-            errln!("tubecert: {}: {e}", args.plan.display());
+            errln!("tubecert: {}: {e}", plan_path.display());
             return Ok(Exit::BadInput);
         }
     };

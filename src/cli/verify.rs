@@ -198,9 +198,14 @@ fn looks_like_json(path: &Path) -> bool {
 /// A TOML scenario given where a certificate is expected is named as such
 /// (bad input, exit 2), not rejected as a certificate of bad syntax.
 pub(crate) fn read_certificate(path: &Path) -> Result<String, String> {
+    read_certificate_within(path, crate::json::MAX_JSON_BYTES)
+}
+
+/// [`read_certificate`] of at most `limit` bytes (`verify` reads up to
+/// [`crate::json::MAX_CERTIFICATE_BYTES`], the largest `certify` writes).
+fn read_certificate_within(path: &Path, limit: usize) -> Result<String, String> {
     // The caller names the file: the reason alone.
-    let text = crate::input::read_text(path, crate::json::MAX_JSON_BYTES as u64)
-        .map_err(|e| e.reason())?;
+    let text = crate::input::read_text(path, limit as u64).map_err(|e| e.reason())?;
     let json = matches!(text.trim_start().as_bytes().first(), Some(b'{' | b'['));
     let toml = path
         .extension()
@@ -267,7 +272,8 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
     let mut reports = Vec::new();
     let mut outcomes = Vec::new();
     for path in &args.certificates {
-        let outcome = match read_certificate(path).and_then(|t| open_envelope(t, &keys)) {
+        let read = read_certificate_within(path, crate::json::MAX_CERTIFICATE_BYTES);
+        let outcome = match read.and_then(|t| open_envelope(t, &keys)) {
             Err(e) => Outcome::Unreadable(e),
             Ok(Err(r)) => Outcome::Envelope(r),
             Ok(Ok((text, signer))) => {

@@ -378,6 +378,12 @@ impl Plan {
         Plan::from_raw(read_raw(text)?)
     }
 
+    /// [`Plan::from_json_str`] of text of at most `limit` bytes (a plan
+    /// embedded in a certificate: the certificate's limit).
+    pub fn from_json_str_within(text: &str, limit: usize) -> Result<Plan, PlanError> {
+        Plan::from_raw(read_raw_within(text, limit)?)
+    }
+
     /// Checks every structural rule of the plan as read.
     fn from_raw(raw: RawPlan) -> Result<Plan, PlanError> {
         if raw.format != PLAN_FORMAT {

@@ -15,6 +15,9 @@ pub(super) struct Ctx {
     seen: HashSet<(String, String)>,
     /// Issues not listed because [`MAX_ISSUES`] were listed already.
     pub(super) suppressed: usize,
+    /// More issues exist than were counted (a search that stops early:
+    /// the overlapping start or target sets of a hostile file).
+    pub(super) uncounted: bool,
 }
 
 impl Ctx {
@@ -23,6 +26,7 @@ impl Ctx {
             issues: Vec::new(),
             seen: HashSet::new(),
             suppressed: 0,
+            uncounted: false,
         }
     }
 
@@ -48,12 +52,13 @@ impl Ctx {
 
     /// The issues, with a last one counting those not listed.
     pub(super) fn finish(mut self) -> Vec<Issue> {
-        if self.suppressed > 0 {
+        if self.suppressed > 0 || self.uncounted {
+            let at_least = if self.uncounted { "at least " } else { "" };
             self.issues.push(Issue {
                 path: String::new(),
                 rule: format!(
-                    "... and {} more issues (only the first {MAX_ISSUES} are listed)",
-                    self.suppressed
+                    "... and {at_least}{} more issues (only the first {MAX_ISSUES} are listed)",
+                    self.suppressed + usize::from(self.uncounted)
                 ),
             });
         }

@@ -11,8 +11,15 @@ pub const MAX_TOML_BYTES: usize = 4 * 1024 * 1024;
 /// Deepest nesting of TOML arrays and inline tables, and most parts of a
 /// TOML key (a scenario needs 6 and 4).
 pub const MAX_TOML_DEPTH: usize = 64;
-/// Most agents in one scenario.
-pub const MAX_AGENTS: usize = 10_000;
+/// Most agents in one scenario (100,000: a fleet of that size is 12 MB of
+/// JSON with `defaults`; every rule's work is linear or `N log N` in the
+/// agents, the placement rules' within [`MAX_AGENT_OBSTACLE_PAIRS`]).
+pub const MAX_AGENTS: usize = 100_000;
+/// Most agents times obstacles in one scenario: each of an agent's sets is
+/// tested against each obstacle (10⁸, the product of the former limits of
+/// 10,000 agents and 10,000 obstacles, so a fleet of 100,000 agents may have
+/// 1,000 obstacles).
+pub const MAX_AGENT_OBSTACLE_PAIRS: usize = 100_000_000;
 /// Most obstacles in one scenario.
 pub const MAX_OBSTACLES: usize = 10_000;
 /// Most points of one convex obstacle.

@@ -27,8 +27,8 @@ use serde::{Deserialize, Deserializer};
 
 use super::error::{json_error, Issue, ScenarioError};
 use super::limits::{
-    MAX_AGENTS, MAX_HULL_POINTS, MAX_NAME_LEN, MAX_OBSTACLES, MAX_PRIORITY, MAX_SCENARIO_BYTES,
-    MAX_TEXT_LEN, MAX_WINDOWS,
+    MAX_AGENTS, MAX_HULL_POINTS, MAX_NAME_LEN, MAX_OBSTACLES, MAX_PRIORITY, MAX_TEXT_LEN,
+    MAX_WINDOWS,
 };
 use super::model::{Aabb, Agent, Dynamics, Obstacle, Scenario, Shape, SCENARIO_FORMAT};
 use crate::geometry::Points;
@@ -36,13 +36,20 @@ use crate::geometry::Points;
 /// Reads a scenario in normal form and applies the trusted rules; the first
 /// broken rule is the error. Whether `text` *is* the normal form is the
 /// caller's check (the canonical bytes of the result).
+///
+/// The text is a certificate's embedded scenario, so its limit is the
+/// certificate's ([`crate::json::MAX_CERTIFICATE_BYTES`]): the normal form
+/// writes every agent's fields in full, so the normal form of a scenario
+/// file of [`super::limits::MAX_SCENARIO_BYTES`] may be larger than that (100,000 agents
+/// written with `defaults` are 13 MB, about 60 MB in normal form).
 pub fn read_normal(text: &str) -> Result<Scenario, ScenarioError> {
-    if text.len() > MAX_SCENARIO_BYTES {
+    let limit = crate::json::MAX_CERTIFICATE_BYTES;
+    if text.len() > limit {
         return Err(ScenarioError::TooLarge {
             size: text.len() as u64,
         });
     }
-    let s: Scenario = crate::json::read_strict(text).map_err(json_error)?;
+    let s: Scenario = crate::json::read_strict_within(text, limit).map_err(json_error)?;
     rules(&s).map_err(|i| ScenarioError::Invalid(vec![i]))?;
     Ok(s)
 }
