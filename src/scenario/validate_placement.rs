@@ -281,11 +281,11 @@ impl PairSearch<'_> {
             pts.sort_by(|&p, &q| lo(p).total_cmp(&lo(q)));
             for &i in &ints {
                 let first = pts.partition_point(|&p| lo(p) < lo(i));
-                for k in first..pts.len() {
-                    if lo(pts[k]) > hi(i) {
+                for &p in &pts[first..] {
+                    if lo(p) > hi(i) {
                         break;
                     }
-                    self.report(i, pts[k]);
+                    self.report(i, p);
                     if self.full() {
                         return;
                     }
