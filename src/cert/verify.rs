@@ -650,9 +650,10 @@ fn check_side_conditions(
             scenario.agents.len()
         )));
     }
+    let tubes = plan.tubes_by_agent();
     for (i, (agent, rec)) in scenario.agents.iter().zip(recorded).enumerate() {
-        let tube = plan
-            .tube(&agent.name)
+        let tube = *tubes
+            .get(agent.name.as_str())
             .ok_or_else(|| mismatch(format!("no tube for agent {:?}", agent.name)))?;
         let fresh =
             serde_json::to_value(crate::check::side::side_conditions(agent, tube, scenario))

@@ -547,9 +547,10 @@ pub fn setups(
     let hashes: std::collections::HashMap<String, String> =
         tube_sha256s(plan).into_iter().collect();
     let mut setups = Vec::with_capacity(scenario.agents.len());
+    let tubes = plan.tubes_by_agent();
     for a in &scenario.agents {
-        let tube = plan
-            .tube(&a.name)
+        let tube = *tubes
+            .get(a.name.as_str())
             .expect("validate_against: one tube per agent");
         let h = hashes.get(&a.name).cloned().unwrap_or_default();
         setups.push(AgentSetup::new(a, tube, h, None, step)?);

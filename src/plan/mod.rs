@@ -373,6 +373,17 @@ impl Plan {
         self.tubes.iter().find(|t| t.agent() == agent)
     }
 
+    /// Every tube by its agent's name (the first of a name), for callers
+    /// that look up every agent: [`Plan::tube`] is a linear search, so a
+    /// loop over 100,000 agents would compare 5·10⁹ names.
+    pub fn tubes_by_agent(&self) -> std::collections::HashMap<&str, &Tube> {
+        let mut by = std::collections::HashMap::with_capacity(self.tubes.len());
+        for t in &self.tubes {
+            by.entry(t.agent()).or_insert(t);
+        }
+        by
+    }
+
     /// Parses plan JSON, checking every structural rule.
     pub fn from_json_str(text: &str) -> Result<Plan, PlanError> {
         Plan::from_raw(read_raw(text)?)
