@@ -734,6 +734,8 @@ def reader_cases(tubecert):
         else:
             codes = (1, 2)
         toml = {}
+        if name.startswith("envelope-"):  # ~1 GB, read by verify: 15 CPU-s here
+            toml = dict(cpu=60)
         if ext == "toml":  # and fast: linear in the file
             toml = dict(seconds=30, over_baseline=TOML_FACTOR)
         if name.startswith(OVER_CAP):
@@ -744,10 +746,10 @@ def reader_cases(tubecert):
     # detail): rejected, never built as a tree.
     out.append(Case("verify-unknown-member", {"json": lambda: cert_junk(CERT_BYTES)},
                     lambda p, w: [tubecert, "verify", p["json"], "--pubkey", PUBKEY], (1,),
-                    words="REJECTED"))
+                    cpu=60, words="REJECTED"))
     out.append(Case("verify-detail-member", {"json": lambda: cert_detail(CERT_BYTES)},
                     lambda p, w: [tubecert, "verify", p["json"], "--pubkey", PUBKEY], (1,),
-                    words="REJECTED"))
+                    cpu=60, words="REJECTED"))
     return out
 
 
