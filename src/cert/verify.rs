@@ -493,13 +493,9 @@ pub fn verify_text(
     // The plan's normal form is hashed as it is written (no tree): the same
     // canonical bytes, or the certificate is rejected. Each tube's hash is
     // kept for the campaign's records.
-    let plan_text = shape.plan.content.get();
-    let plan =
-        Plan::from_json_str_within(plan_text, crate::json::MAX_CERTIFICATE_BYTES).map_err(|e| {
-            Rejection::BadPlan {
-                detail: e.to_string(),
-            }
-        })?;
+    let plan = Plan::from_json_str(shape.plan.content.get()).map_err(|e| Rejection::BadPlan {
+        detail: e.to_string(),
+    })?;
     drop(shape);
     drop(signed);
     let body: CertificateBody = typed_text(&rest, "")?;
@@ -650,7 +646,8 @@ fn check_side_conditions(
             scenario.agents.len()
         )));
     }
-    let tubes = plan.tubes_by_agent();
+    let tubes: std::collections::HashMap<_, _> =
+        plan.tubes.iter().map(|t| (t.agent(), t)).collect();
     for (i, (agent, rec)) in scenario.agents.iter().zip(recorded).enumerate() {
         let tube = *tubes
             .get(agent.name.as_str())

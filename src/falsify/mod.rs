@@ -547,7 +547,9 @@ pub fn setups(
     let hashes: std::collections::HashMap<String, String> =
         tube_sha256s(plan).into_iter().collect();
     let mut setups = Vec::with_capacity(scenario.agents.len());
-    let tubes = plan.tubes_by_agent();
+    // hashed: a search per agent would compare 5·10⁹ names at 100,000
+    let tubes: std::collections::HashMap<_, _> =
+        plan.tubes.iter().map(|t| (t.agent(), t)).collect();
     for a in &scenario.agents {
         let tube = *tubes
             .get(a.name.as_str())

@@ -373,26 +373,10 @@ impl Plan {
         self.tubes.iter().find(|t| t.agent() == agent)
     }
 
-    /// Every tube by its agent's name (the first of a name), for callers
-    /// that look up every agent: [`Plan::tube`] is a linear search, so a
-    /// loop over 100,000 agents would compare 5·10⁹ names.
-    pub fn tubes_by_agent(&self) -> std::collections::HashMap<&str, &Tube> {
-        let mut by = std::collections::HashMap::with_capacity(self.tubes.len());
-        for t in &self.tubes {
-            by.entry(t.agent()).or_insert(t);
-        }
-        by
-    }
-
-    /// Parses plan JSON, checking every structural rule.
+    /// Parses plan JSON, checking every structural rule (text of up to a
+    /// certificate's size, which embeds a plan; file readers cap the file).
     pub fn from_json_str(text: &str) -> Result<Plan, PlanError> {
-        Plan::from_raw(read_raw(text)?)
-    }
-
-    /// [`Plan::from_json_str`] of text of at most `limit` bytes (a plan
-    /// embedded in a certificate: the certificate's limit).
-    pub fn from_json_str_within(text: &str, limit: usize) -> Result<Plan, PlanError> {
-        Plan::from_raw(read_raw_within(text, limit)?)
+        Plan::from_raw(read_raw_within(text, crate::json::MAX_CERTIFICATE_BYTES)?)
     }
 
     /// Checks every structural rule of the plan as read.

@@ -44,11 +44,6 @@ use crate::geometry::Points;
 /// written with `defaults` are 13 MB, about 60 MB in normal form).
 pub fn read_normal(text: &str) -> Result<Scenario, ScenarioError> {
     let limit = crate::json::MAX_CERTIFICATE_BYTES;
-    if text.len() > limit {
-        return Err(ScenarioError::TooLarge {
-            size: text.len() as u64,
-        });
-    }
     let s: Scenario = crate::json::read_strict_within(text, limit).map_err(json_error)?;
     rules(&s).map_err(|i| ScenarioError::Invalid(vec![i]))?;
     Ok(s)
