@@ -156,9 +156,11 @@ fn check_side_conditions(
             scenario.agents.len()
         )));
     }
+    let tubes: std::collections::HashMap<_, _> =
+        plan.tubes.iter().map(|t| (t.agent(), t)).collect();
     for (i, (agent, rec)) in scenario.agents.iter().zip(recorded).enumerate() {
-        let tube = plan
-            .tube(&agent.name)
+        let tube = *tubes
+            .get(agent.name.as_str())
             .ok_or_else(|| mismatch(format!("no tube for agent {:?}", agent.name)))?;
         let fresh =
             serde_json::to_value(crate::check::side::side_conditions(agent, tube, scenario))

@@ -547,9 +547,12 @@ pub fn setups(
     let hashes: std::collections::HashMap<String, String> =
         tube_sha256s(plan).into_iter().collect();
     let mut setups = Vec::with_capacity(scenario.agents.len());
+    // hashed: a search per agent would compare 5·10⁹ names at 100,000
+    let tubes: std::collections::HashMap<_, _> =
+        plan.tubes.iter().map(|t| (t.agent(), t)).collect();
     for a in &scenario.agents {
-        let tube = plan
-            .tube(&a.name)
+        let tube = *tubes
+            .get(a.name.as_str())
             .expect("validate_against: one tube per agent");
         let h = hashes.get(&a.name).cloned().unwrap_or_default();
         setups.push(AgentSetup::new(a, tube, h, None, step)?);

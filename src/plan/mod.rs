@@ -373,9 +373,10 @@ impl Plan {
         self.tubes.iter().find(|t| t.agent() == agent)
     }
 
-    /// Parses plan JSON, checking every structural rule.
+    /// Parses plan JSON, checking every structural rule (text of up to a
+    /// certificate's size, which embeds a plan; file readers cap the file).
     pub fn from_json_str(text: &str) -> Result<Plan, PlanError> {
-        Plan::from_raw(read_raw(text)?)
+        Plan::from_raw(read_raw_within(text, crate::json::MAX_CERTIFICATE_BYTES)?)
     }
 
     /// Checks every structural rule of the plan as read.
