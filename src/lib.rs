@@ -12,7 +12,7 @@
 //! ([`cert::obligations`]) and [`check`] reach through their paths, counted
 //! in code lines (no blank lines, comments or unit tests).
 //! `tests/architecture.rs` computes it — how a path names a file is
-//! documented there — prints the file list, fails above its budget of 5,881
+//! documented there — prints the file list, fails above its budget of 5,879
 //! code lines (lowered as the core shrinks; issue 23's target is 6,000), and fails
 //! when this table or that budget is not its figures
 //! (`cargo test --release --test architecture -- --nocapture`):
@@ -26,13 +26,13 @@
 //! | `geometry` | 1 | 133 |
 //! | `input` | 1 | 74 |
 //! | `interval` | 2 | 326 |
-//! | `json` | 1 | 391 |
+//! | `json` | 1 | 392 |
 //! | `plan` | 1 | 397 |
 //! | `poly` | 1 | 173 |
-//! | `scenario` | 5 | 501 |
+//! | `scenario` | 5 | 498 |
 //! | `term` | 1 | 57 |
 //! | `tube` | 1 | 202 |
-//! | **total** | **32** | **5,881** |
+//! | **total** | **32** | **5,879** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the

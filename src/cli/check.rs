@@ -159,8 +159,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
 fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
     // clap requires one of the two and refuses both
     let Some(plan_path) = args.plan.as_deref().or(args.plan_flag.as_deref()) else {
-        errln!("tubecert: check: give the plan (PLAN or --plan PLAN)");
-        return Ok(Exit::BadInput);
+        return super::refuse("tubecert: check: give the plan (PLAN or --plan PLAN)");
     };
     let mut outputs = crate::output::Outputs::new();
     outputs
