@@ -475,6 +475,7 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
             spacetime: None,
             route: None,
             broad_phase: None,
+            crowded: false,
             progress: None,
         };
         negotiate(s, tubes, &services, &Settings::default())

@@ -103,21 +103,28 @@ pub fn variant_order(scenario: &Scenario, base: &[usize], order: Order, v: usize
 /// The portfolio's `count` token orders: each [`variant_order`], followed
 /// by its parked order ([`crate::synth::parking::peel`]: no agent walled
 /// off by the agents before it, once they have parked) when that differs.
-/// A team in which nobody is walled off gets the variant orders alone.
+/// A team that is not `crowded` ([`crate::synth::parking::crowded`]: nobody
+/// is walled off) gets the variant orders alone, and `peel` is not run: it
+/// would return every order unchanged.
 pub fn portfolio(
     scenario: &Scenario,
     base: &[usize],
     order: Order,
     count: usize,
+    crowded: bool,
 ) -> Vec<Vec<usize>> {
+    if !crowded {
+        return (0..count)
+            .map(|v| variant_order(scenario, base, order, v))
+            .collect();
+    }
     let world = crate::synth::World::new(scenario);
     let margin = crate::synth::Settings::default().margin;
-    let crowded = crate::synth::parking::walled_off(&world, scenario, margin) > 0;
     let mut out: Vec<Vec<usize>> = Vec::with_capacity(count);
     let mut v = 0;
     while out.len() < count {
         let o = variant_order(scenario, base, order, v);
-        let mut peeled = crate::synth::parking::peel(&world, scenario, &o, margin, crowded);
+        let mut peeled = crate::synth::parking::peel(&world, scenario, &o, margin, true);
         if order == Order::Priority {
             peeled.sort_by_key(|&i| std::cmp::Reverse(scenario.agents[i].priority));
         }
@@ -141,7 +148,7 @@ pub fn plan(
 ) -> Outcome {
     let base = token_order(scenario, settings.order);
     let variants = settings.variants.max(1);
-    let orders = portfolio(scenario, &base, settings.order, variants);
+    let orders = portfolio(scenario, &base, settings.order, variants, services.crowded);
     let batch = rayon::current_num_threads().max(1);
     let mut chosen: Option<Pass> = None;
     let mut best: Option<Pass> = None;

@@ -249,6 +249,10 @@ pub struct Services<'a> {
     /// certifier's own broad phase would find. `None`: every pair is asked
     /// (for queries that are not geometric, as in tests).
     pub broad_phase: Option<f64>,
+    /// The team is crowded ([`crate::synth::parking::crowded`]; only for
+    /// earliest arrival): its route search flies the narrowest tubes, and
+    /// the portfolio adds parked orders ([`earliest::portfolio`]).
+    pub crowded: bool,
     /// Hears progress.
     pub progress: Option<ProgressSink<'a>>,
 }

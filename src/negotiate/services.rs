@@ -176,9 +176,11 @@ pub fn with_tubecert_services<R>(
     };
     // Earliest arrival: every agent's route flown at the wall-speed limit.
     let early = earliest_capable(scenario, synth_settings);
+    // Computed once per plan: the route search and the portfolio share it.
+    let crowded = early && synth::parking::crowded(&world, scenario, synth_settings.margin);
     let spec = synth::RouteSpec {
         stop_at: settings.stop_at,
-        crowded: early && synth::parking::walled_off(&world, scenario, synth_settings.margin) > 0,
+        crowded,
         ..synth::RouteSpec::default()
     };
     let solo: std::sync::Mutex<std::collections::HashMap<usize, Option<Tube>>> = Default::default();
@@ -306,6 +308,7 @@ pub fn with_tubecert_services<R>(
         },
         route: early.then_some(&route as RouteMove),
         broad_phase: Some(clearance),
+        crowded,
         progress,
     };
     f(&services, early)

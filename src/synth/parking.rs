@@ -141,9 +141,43 @@ impl Lattice {
         }
     }
 
+    /// Calls `f` on every lattice neighbour of `u` (the 3^dim - 1 nodes
+    /// around it, and `u` itself).
+    fn neighbours(&self, u: usize, mut f: impl FnMut(usize)) {
+        let c = self.coords(u);
+        let mut d = [0i64; 3];
+        let span = 3usize.pow(self.dim as u32);
+        for m in 0..span {
+            let mut x = m;
+            for dk in d.iter_mut().take(self.dim) {
+                *dk = (x % 3) as i64 - 1;
+                x /= 3;
+            }
+            let mut v = [0usize; 3];
+            let mut inside = true;
+            for k in 0..self.dim {
+                let y = c[k] as i64 + d[k];
+                if y < 0 || y >= self.n[k] as i64 {
+                    inside = false;
+                    break;
+                }
+                v[k] = y as usize;
+            }
+            if inside {
+                f(self.id(&v));
+            }
+        }
+    }
+
+    /// Whether node `w` is open to a mover: free and under no parked
+    /// footprint.
+    fn open(&self, w: usize) -> bool {
+        self.free[w] && self.parked[w] == 0
+    }
+
     /// Whether `to` is reachable from `from` through free nodes no parked
-    /// footprint covers (the two ends always count as free); `seen` and
-    /// `queue` are scratch.
+    /// footprint covers (the two ends always count as free); `seen` is
+    /// scratch, `mark` a value it does not hold yet.
     fn reachable(&self, from: usize, to: usize, seen: &mut [u32], mark: u32) -> bool {
         let mut queue = VecDeque::new();
         seen[from] = mark;
@@ -152,41 +186,44 @@ impl Lattice {
             if u == to {
                 return true;
             }
-            let c = self.coords(u);
-            let mut d = [0i64; 3];
-            let span = 3usize.pow(self.dim as u32);
-            for m in 0..span {
-                let mut x = m;
-                for dk in d.iter_mut().take(self.dim) {
-                    *dk = (x % 3) as i64 - 1;
-                    x /= 3;
-                }
-                let mut v = [0usize; 3];
-                let mut inside = true;
-                for k in 0..self.dim {
-                    let y = c[k] as i64 + d[k];
-                    if y < 0 || y >= self.n[k] as i64 {
-                        inside = false;
-                        break;
-                    }
-                    v[k] = y as usize;
-                }
-                if !inside {
-                    continue;
-                }
-                let w = self.id(&v);
-                if seen[w] == mark {
-                    continue;
-                }
-                if w == to || (self.free[w] && self.parked[w] == 0) {
+            self.neighbours(u, |w| {
+                if seen[w] != mark && (w == to || self.open(w)) {
                     seen[w] = mark;
                     queue.push_back(w);
                 }
-            }
+            });
         }
         false
     }
+
+    /// The connected components of the open nodes: a label per node,
+    /// [`CLOSED`] for the others.
+    fn components(&self) -> Vec<u32> {
+        let mut label = vec![CLOSED; self.free.len()];
+        let mut next = 0u32;
+        let mut queue = VecDeque::new();
+        for root in 0..self.free.len() {
+            if label[root] != CLOSED || !self.open(root) {
+                continue;
+            }
+            label[root] = next;
+            queue.push_back(root);
+            while let Some(u) = queue.pop_front() {
+                self.neighbours(u, |w| {
+                    if label[w] == CLOSED && self.open(w) {
+                        label[w] = next;
+                        queue.push_back(w);
+                    }
+                });
+            }
+            next += 1;
+        }
+        label
+    }
 }
+
+/// The label of a node that is not open ([`Lattice::components`]).
+const CLOSED: u32 = u32::MAX;
 
 /// The lattice with every agent of `order` parked at its target, each
 /// agent's start and target node, and the nodes each parked body covers
@@ -290,21 +327,139 @@ impl Parked {
     }
 }
 
+/// Reachability with every agent parked, answered for one agent at a time
+/// without a flood each: the open nodes' components are labelled once, and
+/// agent `a`'s question (its own footprint lifted, [`Parked::reaches`]) is a
+/// search over the components and the few nodes only `a`'s footprint
+/// closes. It gives the flood's answer exactly: a path through open nodes
+/// and lifted nodes visits whole components, and leaves a component only
+/// to a lifted node or the target.
+struct Walls {
+    parked: Parked,
+    label: Vec<u32>,
+    /// Per node: the last agent (+1) whose footprint lifted it.
+    lifted: Vec<u32>,
+    /// Per node and per component: the last query (+1) that reached it.
+    seen: Vec<u32>,
+    seen_label: Vec<u32>,
+}
+
+impl Walls {
+    fn new(world: &World, scenario: &Scenario, margin: f64) -> Walls {
+        let all: Vec<usize> = (0..scenario.agents.len()).collect();
+        let parked = Parked::new(world, scenario, &all, margin, false);
+        let label = parked.lattice.components();
+        let nodes = label.len();
+        let count = label
+            .iter()
+            .filter(|&&l| l != CLOSED)
+            .max()
+            .map_or(0, |&l| l as usize + 1);
+        Walls {
+            parked,
+            label,
+            lifted: vec![0; nodes],
+            seen: vec![0; nodes],
+            seen_label: vec![0; count],
+        }
+    }
+
+    /// [`Parked::reaches`] for agent `a`, every other agent parked.
+    fn reaches(&mut self, a: usize) -> bool {
+        let mark = a as u32 + 1;
+        let p = &self.parked;
+        let l = &p.lattice;
+        let (s, t) = (p.starts[a], p.targets[a]);
+        let own = |c: usize| p.foot[a].contains(&c);
+        if l.parked[s] - u32::from(own(s)) != 0 {
+            return false;
+        }
+        if s == t {
+            return true;
+        }
+        // The nodes only a's footprint closes, and which of them touch
+        // each component.
+        let mut by_label: std::collections::HashMap<u32, Vec<usize>> = Default::default();
+        for &c in &p.foot[a] {
+            if l.free[c] && l.parked[c] == 1 {
+                self.lifted[c] = mark;
+            }
+        }
+        for &c in &p.foot[a] {
+            if self.lifted[c] == mark {
+                l.neighbours(c, |w| {
+                    if self.label[w] != CLOSED {
+                        by_label.entry(self.label[w]).or_default().push(c);
+                    }
+                });
+            }
+        }
+        // The components next to the target.
+        let mut at_target = Vec::new();
+        l.neighbours(t, |w| {
+            if self.label[w] != CLOSED {
+                at_target.push(self.label[w]);
+            }
+        });
+        let mut queue = VecDeque::new();
+        self.seen[s] = mark;
+        queue.push_back(s);
+        while let Some(u) = queue.pop_front() {
+            let mut found = false;
+            let mut reached = Vec::new();
+            l.neighbours(u, |w| {
+                if w == t {
+                    found = true;
+                } else if self.label[w] != CLOSED {
+                    if self.seen_label[self.label[w] as usize] != mark {
+                        self.seen_label[self.label[w] as usize] = mark;
+                        reached.push(self.label[w]);
+                    }
+                } else if self.lifted[w] == mark && self.seen[w] != mark {
+                    self.seen[w] = mark;
+                    queue.push_back(w);
+                }
+            });
+            if found || reached.iter().any(|c| at_target.contains(c)) {
+                return true;
+            }
+            for c in reached {
+                for &w in by_label.get(&c).into_iter().flatten() {
+                    if self.seen[w] != mark {
+                        self.seen[w] = mark;
+                        queue.push_back(w);
+                    }
+                }
+            }
+        }
+        false
+    }
+}
+
 /// How many agents are walled off from their targets, as far as the coarse
-/// lattice of [`peel`] tells, with every other agent parked at its target:
-/// a *crowded* team when any is (its route search then tries the narrowest
-/// tube first and tests clearance in the Euclidean norm,
-/// [`crate::synth::RouteSpec`]).
+/// lattice of [`peel`] tells, with every other agent parked at its target.
 pub fn walled_off(world: &World, scenario: &Scenario, margin: f64) -> usize {
-    let all: Vec<usize> = (0..scenario.agents.len()).collect();
-    if all.len() < 2 {
+    if scenario.agents.len() < 2 {
         return 0;
     }
-    let mut p = Parked::new(world, scenario, &all, margin, false);
-    let mut seen = vec![0u32; p.lattice.free.len()];
-    (0..all.len())
-        .filter(|&a| !p.reaches(a, &mut seen, a as u32 + 1))
+    let mut w = Walls::new(world, scenario, margin);
+    (0..scenario.agents.len())
+        .filter(|&a| !w.reaches(a))
         .count()
+}
+
+/// Whether the team is *crowded*: some agent is [`walled_off`] (its route
+/// search then tries the narrowest tube first and tests clearance in the
+/// Euclidean norm, [`crate::synth::RouteSpec`]). Stops at the first
+/// walled-off agent. [`peel`] changes no order of a team that is not
+/// crowded: with every other agent parked each one reaches its target, and
+/// fewer parked agents only open the lattice.
+pub fn crowded(world: &World, scenario: &Scenario, margin: f64) -> bool {
+    if scenario.agents.len() < 2 {
+        return false;
+    }
+    let mut w = Walls::new(world, scenario, margin);
+    (0..scenario.agents.len()).any(|a| !w.reaches(a))
 }
 
 /// `order` rearranged so that, as far as a coarse lattice tells, no agent's
@@ -414,6 +569,42 @@ target = { lo = [1.2, 2.0], hi = [1.7, 2.5] }
             );
         }
         scenario("corridor", [12.0, 4.0], &body)
+    }
+
+    /// The component search of [`Walls`] gives the flood's answer for every
+    /// agent, on teams that are crowded and teams that are not, in 2-D and
+    /// 3-D.
+    #[test]
+    fn the_component_search_answers_as_the_flood() {
+        use crate::synth::gen::{self, shapes, GenParams};
+        let room = |n: usize, seed: u64| GenParams {
+            radius: 0.25,
+            ..GenParams::new(n, 2, 5, seed)
+        };
+        let teams = [
+            shapes::room(&room(50, 0), 10.0).unwrap().1,
+            shapes::room(&room(20, 7), 10.0).unwrap().1,
+            gen::generate(&GenParams::new(30, 2, 6, 3)).unwrap().1,
+            gen::generate(&GenParams::new(20, 3, 4, 5)).unwrap().1,
+            corridor(true),
+        ];
+        let mut walled = 0;
+        for s in &teams {
+            let world = World::new(s);
+            let mut w = Walls::new(&world, s, 1e-6);
+            let all: Vec<usize> = (0..s.agents.len()).collect();
+            let mut p = Parked::new(&world, s, &all, 1e-6, false);
+            let mut seen = vec![0u32; p.lattice.free.len()];
+            for a in 0..s.agents.len() {
+                let flood = p.reaches(a, &mut seen, a as u32 + 1);
+                assert_eq!(w.reaches(a), flood, "{} agent {a}", s.name);
+                walled += usize::from(!flood);
+            }
+            let count = walled_off(&world, s, 1e-6);
+            assert_eq!(crowded(&world, s, 1e-6), count > 0, "{}", s.name);
+        }
+        // Both answers occur.
+        assert!(walled > 0);
     }
 
     #[test]
