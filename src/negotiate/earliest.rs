@@ -29,7 +29,8 @@
 //! once they have parked ([`crate::synth::parking::peel`]; dense teams). They run in batches of as
 //! many as there are threads; the first order (lowest index) whose pass
 //! places every agent is taken, so the plan does not depend on the thread
-//! count. When none does, the pass with the fewest agents unplaced (then
+//! count (a pass that places everyone stops the passes of higher index in
+//! its batch, which could not be taken). When none does, the pass with the fewest agents unplaced (then
 //! the lowest index) goes to the repair.
 //!
 //! **Repair.** Every pair is then checked with the certifier's pairwise
@@ -46,6 +47,7 @@
 //! unresolved with the agents still in conflict.
 
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use super::algorithm1::{negotiate_from, open_conflicts};
 use super::pairs::Pairs;
@@ -155,9 +157,26 @@ pub fn plan(
     let mut k = 0;
     while k < variants && chosen.is_none() {
         let ids: Vec<usize> = (k..(k + batch).min(variants)).collect();
+        // The lowest variant of the batch that placed everyone: the passes
+        // of higher variants stop (none of them can be taken).
+        let won = AtomicUsize::new(usize::MAX);
         let passes: Vec<Pass> = ids
             .par_iter()
-            .map(|&v| pass(scenario, &initial, orders[v].clone(), services, settings))
+            .map(|&v| {
+                let beaten = || won.load(Ordering::Relaxed) < v;
+                let p = pass(
+                    scenario,
+                    &initial,
+                    orders[v].clone(),
+                    services,
+                    settings,
+                    &beaten,
+                );
+                if p.unplaced.is_empty() && !p.stopped {
+                    won.fetch_min(v, Ordering::Relaxed);
+                }
+                p
+            })
             .collect();
         for p in passes {
             if p.unplaced.is_empty() && !p.stopped {
@@ -354,14 +373,17 @@ impl Placing {
 }
 
 /// One pass in `order` with priorities by conflict (see the module doc).
+/// `beaten`: a pass of a lower variant has placed everyone, so this one
+/// cannot be taken and stops (as at the time limit).
 fn pass(
     scenario: &Scenario,
     initial: &[Tube],
     order: Vec<usize>,
     services: &Services,
     settings: &Settings,
+    beaten: &(dyn Fn() -> bool + Sync),
 ) -> Pass {
-    pass_pinned(scenario, initial, order, 0, services, settings)
+    pass_pinned(scenario, initial, order, 0, services, settings, beaten)
 }
 
 /// [`pass`] with the first `fixed` agents of `order` pinned: their tubes
@@ -374,6 +396,7 @@ fn pass_pinned(
     fixed: usize,
     services: &Services,
     settings: &Settings,
+    beaten: &(dyn Fn() -> bool + Sync),
 ) -> Pass {
     let n = initial.len();
     let name = |i: usize| scenario.agents[i].name.clone();
@@ -398,7 +421,7 @@ fn pass_pinned(
     let mut pairs = Pairs::new(scenario, services, false);
     let mut pos = fixed;
     while pos < n {
-        if settings.out_of_time() {
+        if settings.out_of_time() || beaten() {
             stopped = true;
             unplaced.extend(st.order[pos..].iter().copied().filter(|&j| !st.routed[j]));
             break;
@@ -525,7 +548,15 @@ pub fn place_around(
             .map(|&v| {
                 let mut order = kept.to_vec();
                 order.extend(variant_order(scenario, rest, settings.order, v));
-                pass_pinned(scenario, given, order, kept.len(), services, settings)
+                pass_pinned(
+                    scenario,
+                    given,
+                    order,
+                    kept.len(),
+                    services,
+                    settings,
+                    &|| false,
+                )
             })
             .collect();
         for p in passes {

@@ -227,25 +227,6 @@ pub fn with_tubecert_services<R>(
                 Some((grown, [0.0, leave.min(a.deadline)]))
             })
             .collect();
-        // In a crowded team also the later agents' target sets, from half
-        // way between their lower bound and their deadline on: an agent
-        // planned early must not cross a later one's target so late that
-        // the later one can no longer arrive by its deadline (the same
-        // courtesy, dropped with the start sets).
-        let mut held = held;
-        if spec.crowded {
-            held.extend(reserve.iter().filter(|&&j| j != i).map(|&j| {
-                let a = &scenario.agents[j];
-                let r = a.radius + clearance;
-                let lb = crate::quality::lower_bound(scenario, a).unwrap_or(0.0);
-                let grown = Aabb {
-                    lo: a.target.lo.iter().map(|x| x - r).collect(),
-                    hi: a.target.hi.iter().map(|x| x + r).collect(),
-                };
-                let from = (0.5 * (lb + a.deadline)).min(a.deadline);
-                (grown, [from, scenario.horizon])
-            }));
-        }
         let step = 0.5 * agent.min_width;
         let fly = |held: &[(Aabb, [f64; 2])]| {
             let moving = synth::moving::Moving::with_boxes_cached(
