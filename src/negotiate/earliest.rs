@@ -102,24 +102,42 @@ pub fn variant_order(scenario: &Scenario, base: &[usize], order: Order, v: usize
     out
 }
 
-/// The portfolio's `count` token orders: each [`variant_order`], followed
-/// by its parked order ([`crate::synth::parking::peel`]: no agent walled
-/// off by the agents before it, once they have parked) when that differs.
-/// A team that is not `crowded` ([`crate::synth::parking::crowded`]: nobody
-/// is walled off) gets the variant orders alone, and `peel` is not run: it
-/// would return every order unchanged.
+/// The portfolio's `count` passes, each a token order and whether its
+/// routes keep the target holds of a crowded team: each [`variant_order`],
+/// followed by its parked order ([`crate::synth::parking::peel`]: no agent
+/// walled off by the agents before it, once they have parked) when that
+/// differs. A team that is not `crowded` ([`crate::synth::parking::crowded`]:
+/// nobody is walled off) gets the variant orders alone, and `peel` is not
+/// run: it would return every order unchanged. A crowded team runs each
+/// order twice, with the target holds and then without them (neither is a
+/// gain everywhere, proofs/negotiation.md).
 pub fn portfolio(
     scenario: &Scenario,
     base: &[usize],
     order: Order,
     count: usize,
     crowded: bool,
-) -> Vec<Vec<usize>> {
+) -> Vec<(Vec<usize>, bool)> {
     if !crowded {
         return (0..count)
-            .map(|v| variant_order(scenario, base, order, v))
+            .map(|v| (variant_order(scenario, base, order, v), false))
             .collect();
     }
+    parked_orders(scenario, base, order, count)
+        .into_iter()
+        .flat_map(|o| [(o.clone(), true), (o, false)])
+        .take(count)
+        .collect()
+}
+
+/// The first `count` of the crowded portfolio's orders: each variant order
+/// followed by its parked order when that differs.
+fn parked_orders(
+    scenario: &Scenario,
+    base: &[usize],
+    order: Order,
+    count: usize,
+) -> Vec<Vec<usize>> {
     let world = crate::synth::World::new(scenario);
     let margin = crate::synth::Settings::default().margin;
     let mut out: Vec<Vec<usize>> = Vec::with_capacity(count);
@@ -164,14 +182,8 @@ pub fn plan(
             .par_iter()
             .map(|&v| {
                 let beaten = || won.load(Ordering::Relaxed) < v;
-                let p = pass(
-                    scenario,
-                    &initial,
-                    orders[v].clone(),
-                    services,
-                    settings,
-                    &beaten,
-                );
+                let (o, holds) = orders[v].clone();
+                let p = pass(scenario, &initial, o, holds, services, settings, &beaten);
                 if p.unplaced.is_empty() && !p.stopped {
                     won.fetch_min(v, Ordering::Relaxed);
                 }
@@ -242,6 +254,8 @@ struct Placing {
     /// `order[..fixed]` are pinned (repair, [`place_around`]): routed from
     /// the start, never planned again, never a blocker to move before.
     fixed: usize,
+    /// A crowded team's routes keep the target holds.
+    target_holds: bool,
 }
 
 /// Most levels of nested repairs ([`Placing::repair`]).
@@ -285,7 +299,7 @@ impl Placing {
             .expect("the earliest-arrival planner needs the route service");
         let before = self.placed_before(pos);
         let later: Vec<usize> = self.order[pos + 1..].to_vec();
-        route(i, &before, &later, &self.tubes).and_then(|segs| {
+        route(i, &before, &later, &self.tubes, self.target_holds).and_then(|segs| {
             Tube::new(self.tubes[i].agent(), segs).map_err(|e| super::RouteFailure {
                 cause: format!("route tube is malformed: {e}"),
                 blockers: Vec::new(),
@@ -379,11 +393,23 @@ fn pass(
     scenario: &Scenario,
     initial: &[Tube],
     order: Vec<usize>,
+    target_holds: bool,
     services: &Services,
     settings: &Settings,
     beaten: &(dyn Fn() -> bool + Sync),
 ) -> Pass {
-    pass_pinned(scenario, initial, order, 0, services, settings, beaten)
+    let pinned = Pinned {
+        fixed: 0,
+        target_holds,
+    };
+    pass_pinned(scenario, initial, order, pinned, services, settings, beaten)
+}
+
+/// How a pass runs: its first `fixed` agents pinned, and whether a crowded
+/// team's routes keep the target holds ([`super::RouteMove`]).
+struct Pinned {
+    fixed: usize,
+    target_holds: bool,
 }
 
 /// [`pass`] with the first `fixed` agents of `order` pinned: their tubes
@@ -393,11 +419,12 @@ fn pass_pinned(
     scenario: &Scenario,
     initial: &[Tube],
     order: Vec<usize>,
-    fixed: usize,
+    pinned: Pinned,
     services: &Services,
     settings: &Settings,
     beaten: &(dyn Fn() -> bool + Sync),
 ) -> Pass {
+    let fixed = pinned.fixed;
     let n = initial.len();
     let name = |i: usize| scenario.agents[i].name.clone();
     let mut routed = vec![false; n];
@@ -412,6 +439,7 @@ fn pass_pinned(
         rounds: Vec::new(),
         passes: 1,
         fixed,
+        target_holds: pinned.target_holds,
     };
     let mut promotions = vec![0u32; n];
     let mut restarts = 0usize;
@@ -548,15 +576,13 @@ pub fn place_around(
             .map(|&v| {
                 let mut order = kept.to_vec();
                 order.extend(variant_order(scenario, rest, settings.order, v));
-                pass_pinned(
-                    scenario,
-                    given,
-                    order,
-                    kept.len(),
-                    services,
-                    settings,
-                    &|| false,
-                )
+                let pinned = Pinned {
+                    fixed: kept.len(),
+                    target_holds: true,
+                };
+                pass_pinned(scenario, given, order, pinned, services, settings, &|| {
+                    false
+                })
             })
             .collect();
         for p in passes {

@@ -198,10 +198,12 @@ pub struct RouteFailure {
 /// The synthesizer's earliest-arrival route: agent index, the agents whose
 /// tubes it must avoid, the agents not planned yet (whose start sets early
 /// on it keeps clear of, as a courtesy it drops when no route keeps it), and
-/// every current tube; a whole new tube from the agent's start set flown at
-/// the wall-speed limit.
-pub type RouteMove<'a> =
-    &'a (dyn Fn(usize, &[usize], &[usize], &[Tube]) -> Result<Vec<Segment>, RouteFailure> + Sync);
+/// every current tube, and whether a crowded team's route also keeps clear
+/// of the not-planned agents' target sets late on (*target holds*, the same
+/// courtesy); a whole new tube from the agent's start set flown at the
+/// wall-speed limit.
+pub type RouteMove<'a> = &'a (dyn Fn(usize, &[usize], &[usize], &[Tube], bool) -> Result<Vec<Segment>, RouteFailure>
+         + Sync);
 
 /// How far a negotiation got (for progress lines and bars).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -201,7 +201,8 @@ pub fn with_tubecert_services<R>(
     let route = |i: usize,
                  avoid: &[usize],
                  reserve: &[usize],
-                 tubes: &[Tube]|
+                 tubes: &[Tube],
+                 target_holds: bool|
      -> Result<Vec<Segment>, RouteFailure> {
         let agent = &scenario.agents[i];
         let avoid: Vec<usize> = avoid.iter().copied().filter(|&j| j != i).collect();
@@ -227,6 +228,25 @@ pub fn with_tubecert_services<R>(
                 Some((grown, [0.0, leave.min(a.deadline)]))
             })
             .collect();
+        // In a crowded team, when asked, also the later agents' target
+        // sets, from half way between their lower bound and their deadline
+        // on: an agent planned early must not cross a later one's target so
+        // late that the later one can no longer arrive by its deadline (the
+        // same courtesy, dropped with the start sets).
+        let mut held = held;
+        if spec.crowded && target_holds {
+            held.extend(reserve.iter().filter(|&&j| j != i).map(|&j| {
+                let a = &scenario.agents[j];
+                let r = a.radius + clearance;
+                let lb = crate::quality::lower_bound(scenario, a).unwrap_or(0.0);
+                let grown = Aabb {
+                    lo: a.target.lo.iter().map(|x| x - r).collect(),
+                    hi: a.target.hi.iter().map(|x| x + r).collect(),
+                };
+                let from = (0.5 * (lb + a.deadline)).min(a.deadline);
+                (grown, [from, scenario.horizon])
+            }));
+        }
         let step = 0.5 * agent.min_width;
         let fly = |held: &[(Aabb, [f64; 2])]| {
             let moving = synth::moving::Moving::with_boxes_cached(
@@ -275,7 +295,7 @@ pub fn with_tubecert_services<R>(
                       reserve: &[usize],
                       tubes: &[Tube]|
      -> Result<Vec<Segment>, String> {
-        route(i, avoid, reserve, tubes).map_err(|f| f.cause)
+        route(i, avoid, reserve, tubes, true).map_err(|f| f.cause)
     };
     let services = Services {
         conflicts: &conflicts,
