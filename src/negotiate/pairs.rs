@@ -5,11 +5,12 @@
 //! A hub asks the certifier's pairwise query only for the agents a broad
 //! phase cannot rule out: a parry BVH over every tube's segment boxes (time
 //! interval × coefficient hull, grown by `r + c/2` and padded outward by a
-//! relative `1e-12`), rebuilt when a tube changes. A pair left out has every
-//! pair of time-overlapping segment boxes apart, so the certifier's own broad
-//! phase (`check::broad`, the same boxes without the pad) certifies it
-//! disjoint too: the query would have answered "no window", and leaving it
-//! out changes no decision, only the work.
+//! relative `1e-12`), kept in a persistent index whose boxes are replaced
+//! when a tube changes. A pair left out has every pair of time-overlapping
+//! segment boxes apart, so the certifier's own broad phase (`check::broad`,
+//! the same boxes without the pad) certifies it disjoint too: the query
+//! would have answered "no window", and leaving it out changes no decision,
+//! only the work.
 
 use super::Services;
 use crate::scenario::Scenario;
@@ -31,7 +32,7 @@ pub(crate) struct Pairs<'s> {
     /// The broad phase's BVH and the versions it was built for.
     broad: Option<(crate::synth::moving::Moving, Vec<u32>)>,
     /// Every tube's segment boxes, kept while the tube is unchanged.
-    swept: crate::synth::moving::SweptCache,
+    swept: crate::synth::moving::SweptIndex,
 }
 
 impl<'s> Pairs<'s> {
@@ -61,18 +62,15 @@ impl<'s> Pairs<'s> {
         };
         let half = |j: usize| self.scenario.agents[j].radius + 0.5 * clearance;
         if self.broad.as_ref().is_none_or(|(_, v)| v != versions) {
-            let list: Vec<(&Tube, f64)> = tubes
+            // The old view goes back to the index first, which then
+            // replaces only the changed tubes' boxes.
+            self.broad = None;
+            let list: Vec<(usize, &Tube, f64)> = tubes
                 .iter()
                 .enumerate()
-                .map(|(j, t)| (t, half(j)))
+                .map(|(j, t)| (j, t, half(j)))
                 .collect();
-            let moving = crate::synth::moving::Moving::with_boxes_cached(
-                self.scenario.dimension,
-                &list,
-                0.0,
-                &[],
-                Some(&self.swept),
-            );
+            let moving = self.swept.moving(self.scenario.dimension, &list, 0.0, &[]);
             self.broad = Some((moving, versions.to_vec()));
         }
         let (moving, _) = self.broad.as_ref().expect("built above");

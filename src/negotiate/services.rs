@@ -137,6 +137,8 @@ pub fn with_tubecert_services<R>(
     };
     // The others' pieces, cut once per tube version for every space-time move.
     let swept = synth::moving::SweptCache::default();
+    // The placed tubes' pieces for the routes, in persistent indices.
+    let placed = synth::moving::SweptIndex::default();
     let spacetime = |i: usize,
                      avoid: &[usize],
                      reserve: &[usize],
@@ -203,9 +205,9 @@ pub fn with_tubecert_services<R>(
      -> Result<Vec<Segment>, RouteFailure> {
         let agent = &scenario.agents[i];
         let avoid: Vec<usize> = avoid.iter().copied().filter(|&j| j != i).collect();
-        let others: Vec<(&Tube, f64)> = avoid
+        let others: Vec<(usize, &Tube, f64)> = avoid
             .iter()
-            .map(|&j| (&tubes[j], scenario.agents[j].radius))
+            .map(|&j| (j, &tubes[j], scenario.agents[j].radius))
             .collect();
         // The later agents' start sets, while they can still be leaving
         // them: a courtesy, dropped when no route keeps it.
@@ -246,27 +248,21 @@ pub fn with_tubecert_services<R>(
         }
         let step = 0.5 * agent.min_width;
         let fly = |held: &[(Aabb, [f64; 2])]| {
-            let moving = synth::moving::Moving::with_boxes_cached(
-                scenario.dimension,
-                &others,
-                step,
-                held,
-                Some(&swept),
-            )
-            .euclidean(spec.crowded);
+            let moving = placed
+                .moving(scenario.dimension, &others, step, held)
+                .euclidean(spec.crowded);
             let r = synth::route_tube(&world, scenario, agent, &moving, synth_settings, &spec);
             (moving, r)
         };
         let (moving, result) = match fly(&held) {
             (_, Ok(x)) => return Ok(x.0),
             (m, Err(_)) if !held.is_empty() => {
+                // Given back to the index before the second search takes it.
+                drop(m);
                 let (m2, r2) = fly(&[]);
                 match r2 {
                     Ok(x) => return Ok(x.0),
-                    Err(c) => {
-                        drop(m);
-                        (m2, c)
-                    }
+                    Err(c) => (m2, c),
                 }
             }
             (m, Err(c)) => (m, c),

@@ -38,6 +38,7 @@
 pub mod corridor;
 mod fit;
 pub mod gen;
+mod index;
 pub mod mission;
 pub mod moving;
 pub mod parking;

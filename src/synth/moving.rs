@@ -21,6 +21,7 @@ use parry3d_f64::bounding_volume::Aabb as PAabb;
 use parry3d_f64::math::Vector;
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
 
+use super::index::TubeIndex;
 use crate::scenario::Aabb;
 use crate::tube::{Segment, Tube};
 
@@ -44,13 +45,16 @@ pub struct Moving {
     bvh: Bvh,
     /// Clearance from tube pieces in the Euclidean norm ([`Moving::euclidean`]).
     euclid: bool,
+    /// The tubes' boxes in a persistent index ([`SweptIndex::moving`]);
+    /// `boxes` then holds the held boxes only.
+    shared: Option<Shared>,
 }
 
 impl std::fmt::Debug for Moving {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Moving")
             .field("dim", &self.dim)
-            .field("swept_boxes", &self.boxes.len())
+            .field("swept_boxes", &self.len())
             .finish()
     }
 }
@@ -201,6 +205,132 @@ impl SweptCache {
     }
 }
 
+/// One persistent index of swept boxes: tubes cut with one piece length,
+/// by agent ([`SweptIndex`]).
+struct Instance {
+    dim: usize,
+    step: u64,
+    index: TubeIndex<Swept>,
+}
+
+/// Instances not in use, shared with the [`Moving`]s that hold one.
+type Pool = std::sync::Arc<std::sync::Mutex<Vec<Instance>>>;
+
+/// Persistent indices of the swept boxes of agents' tubes, for a
+/// negotiation that asks many route searches about a slowly changing set of
+/// placed tubes ([`SweptIndex::moving`]): each search takes the instance
+/// that already holds most of its tubes, replaces the boxes of the tubes
+/// that changed (compared bit for bit), and gives it back when its
+/// [`Moving`] is dropped. Several searches at once (a portfolio's passes on
+/// several threads) each take their own instance, so an instance tends to
+/// follow one pass. The answers are those of [`Moving::with_boxes_cached`]
+/// on the same tubes: the same boxes, found through another tree.
+#[derive(Default)]
+pub struct SweptIndex {
+    pool: Pool,
+    cache: SweptCache,
+}
+
+impl std::fmt::Debug for SweptIndex {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SweptIndex").finish_non_exhaustive()
+    }
+}
+
+/// Most idle instances kept (searches with other piece lengths, or more
+/// threads than this at once, build theirs afresh).
+const MAX_IDLE: usize = 8;
+
+impl SweptIndex {
+    /// [`Moving::with_boxes_cached`] for `tubes` given with their agents'
+    /// indices (`(agent, tube, radius)`, agents distinct): the owners it
+    /// reports are positions in `tubes`, as there.
+    pub fn moving(
+        &self,
+        dim: usize,
+        tubes: &[(usize, &Tube, f64)],
+        step: f64,
+        held: &[(Aabb, [f64; 2])],
+    ) -> Moving {
+        let top = tubes.iter().map(|x| x.0 + 1).max().unwrap_or(0);
+        let mut slot = vec![u32::MAX; top];
+        for (k, (agent, _, _)) in tubes.iter().enumerate() {
+            if slot[*agent] != u32::MAX {
+                // An agent twice: the plain path keeps both.
+                let list: Vec<(&Tube, f64)> = tubes.iter().map(|x| (x.1, x.2)).collect();
+                return Moving::with_boxes_cached(dim, &list, step, held, Some(&self.cache));
+            }
+            slot[*agent] = k as u32;
+        }
+        let step_bits = step.to_bits();
+        let mut inst = {
+            let mut pool = self.pool.lock().unwrap_or_else(|e| e.into_inner());
+            let best = pool
+                .iter()
+                .enumerate()
+                .filter(|(_, x)| x.dim == dim && x.step == step_bits)
+                .max_by_key(|(k, x)| {
+                    let held = tubes
+                        .iter()
+                        .filter(|(a, t, r)| x.index.holds(*a, t, r.to_bits()))
+                        .count();
+                    (held, std::cmp::Reverse(*k))
+                })
+                .map(|(k, _)| k);
+            match best {
+                Some(k) => pool.swap_remove(k),
+                None => Instance {
+                    dim,
+                    step: step_bits,
+                    index: TubeIndex::new(),
+                },
+            }
+        };
+        for (agent, tube, r) in tubes {
+            if !inst.index.holds(*agent, tube, r.to_bits()) {
+                let boxes = self.cache.boxes(tube, *r, step);
+                let items = boxes.iter().map(|b| {
+                    let mut b = *b;
+                    b.owner = *agent as u32;
+                    (b, to_p(&b.lo, &b.hi, b.t))
+                });
+                inst.index.put(*agent, tube, r.to_bits(), items);
+            }
+        }
+        let count = tubes.iter().map(|x| inst.index.count(x.0)).sum();
+        let mut m = Moving::with_boxes(dim, &[], step, held);
+        m.shared = Some(Shared {
+            inst: Some(inst),
+            pool: self.pool.clone(),
+            slot,
+            count,
+        });
+        m
+    }
+}
+
+/// A [`Moving`]'s use of a [`SweptIndex`] instance (given back on drop).
+struct Shared {
+    inst: Option<Instance>,
+    pool: Pool,
+    /// Position in the [`SweptIndex::moving`] list by agent (`u32::MAX`:
+    /// not in it).
+    slot: Vec<u32>,
+    /// The listed agents' boxes.
+    count: usize,
+}
+
+impl Drop for Shared {
+    fn drop(&mut self) {
+        if let Some(inst) = self.inst.take() {
+            let mut pool = self.pool.lock().unwrap_or_else(|e| e.into_inner());
+            if pool.len() < MAX_IDLE {
+                pool.push(inst);
+            }
+        }
+    }
+}
+
 fn to_p(lo: &[f64], hi: &[f64], t: [f64; 2]) -> PAabb {
     PAabb::new(
         Vector::new(lo[0], lo[1], t[0]),
@@ -271,6 +401,7 @@ impl Moving {
             boxes,
             bvh,
             euclid: false,
+            shared: None,
         }
     }
 
@@ -291,12 +422,12 @@ impl Moving {
 
     /// Number of swept boxes.
     pub fn len(&self) -> usize {
-        self.boxes.len()
+        self.boxes.len() + self.shared.as_ref().map_or(0, |s| s.count)
     }
 
     /// No swept boxes at all.
     pub fn is_empty(&self) -> bool {
-        self.boxes.is_empty()
+        self.len() == 0
     }
 
     /// Calls `f` on every swept box that meets `[lo − ρ, hi + ρ]` during
@@ -317,14 +448,27 @@ impl Moving {
             ghi[k] = hi[k] + rho;
         }
         let q = to_p(&glo, &ghi, window);
-        for i in self.bvh.intersect_aabb(&q) {
-            let b = &self.boxes[i as usize];
+        let mut visit = |b: &Swept| {
             let meets = b.t[0] <= window[1]
                 && b.t[1] >= window[0]
                 && (0..d).all(|k| b.lo[k] <= ghi[k] && glo[k] <= b.hi[k]);
             if meets && (!exact || b.owner == u32::MAX || euclid_meets(b, lo, hi, rho, d)) {
                 f(b);
             }
+        };
+        for i in self.bvh.intersect_aabb(&q) {
+            visit(&self.boxes[i as usize]);
+        }
+        if let Some(sh) = &self.shared {
+            let inst = sh.inst.as_ref().expect("held until drop");
+            inst.index.for_each(&q, |b| {
+                // Only the listed agents' boxes, owned by their position.
+                if let Some(&k) = sh.slot.get(b.owner as usize) {
+                    if k != u32::MAX {
+                        visit(&Swept { owner: k, ..*b });
+                    }
+                }
+            });
         }
     }
 
@@ -532,6 +676,95 @@ mod tests {
             3,
             "one entry per tube, radius and step"
         );
+    }
+
+    /// A random straight tube (2-D) and its radius.
+    fn random_tube(rng: &mut crate::synth::gen::SplitMix64) -> (Tube, f64) {
+        let mut u = || rng.unit();
+        let (x0, y0, x1, y1) = (10.0 * u(), 10.0 * u(), 10.0 * u(), 10.0 * u());
+        let (t0, len) = (0.1 + 5.0 * u(), 1.0 + 5.0 * u());
+        let w = 0.1 + 0.2 * u();
+        // Parked at (x0, y0) until t0, then straight to (x1, y1).
+        let wait = Segment::new(
+            0.0,
+            t0,
+            vec![vec![x0 - w], vec![y0 - w]],
+            vec![vec![x0 + w], vec![y0 + w]],
+        )
+        .unwrap();
+        let go = Segment::new(
+            t0,
+            t0 + len,
+            vec![vec![x0 - w, x1 - w], vec![y0 - w, y1 - w]],
+            vec![vec![x0 + w, x1 + w], vec![y0 + w, y1 + w]],
+        )
+        .unwrap();
+        (Tube::new("r", vec![wait, go]).unwrap(), 0.1 + 0.2 * u())
+    }
+
+    /// Placements, replacements and two searches at once: every answer of
+    /// a view of the persistent index is the answer of the boxes built
+    /// afresh for the same list (owners as positions in the list).
+    #[test]
+    fn index_views_answer_as_boxes_built_afresh() {
+        let mut rng = crate::synth::gen::SplitMix64::new(7);
+        let n = 30;
+        let mut tubes: Vec<(Tube, f64)> = (0..n).map(|_| random_tube(&mut rng)).collect();
+        let index = SweptIndex::default();
+        let held = vec![(
+            Aabb {
+                lo: vec![4.0, 4.0],
+                hi: vec![5.0, 5.0],
+            },
+            [0.0, 2.0],
+        )];
+        for round in 0..60 {
+            // Replace one tube; list a random subset in a random order.
+            let j = (rng.unit() * n as f64) as usize % n;
+            tubes[j] = random_tube(&mut rng);
+            let mut list: Vec<usize> = (0..n).filter(|_| rng.unit() < 0.6).collect();
+            for k in (1..list.len()).rev() {
+                list.swap(k, (rng.unit() * (k + 1) as f64) as usize % (k + 1));
+            }
+            let plain: Vec<(&Tube, f64)> =
+                list.iter().map(|&a| (&tubes[a].0, tubes[a].1)).collect();
+            let ids: Vec<(usize, &Tube, f64)> =
+                list.iter().map(|&a| (a, &tubes[a].0, tubes[a].1)).collect();
+            let step = if round % 3 == 0 { 0.0 } else { 0.5 };
+            let euclid = round % 2 == 0;
+            let fresh = Moving::with_boxes(2, &plain, step, &held).euclidean(euclid);
+            let view = index.moving(2, &ids, step, &held).euclidean(euclid);
+            // A second view at the same time takes an instance of its own.
+            let other = index.moving(2, &ids[..ids.len() / 2], step, &[]);
+            assert_eq!(fresh.len(), view.len());
+            for _ in 0..20 {
+                let (x, y, t) = (10.0 * rng.unit(), 10.0 * rng.unit(), 10.0 * rng.unit());
+                let (lo, hi) = ([x, y], [x + rng.unit(), y + rng.unit()]);
+                let w = [t, t + 3.0 * rng.unit()];
+                let rho = 0.3 * rng.unit();
+                assert_eq!(
+                    fresh.safe_intervals(&lo, &hi, rho, w),
+                    view.safe_intervals(&lo, &hi, rho, w),
+                    "round {round}"
+                );
+                assert_eq!(
+                    fresh.blocked_until(&lo, &hi, rho, w),
+                    view.blocked_until(&lo, &hi, rho, w)
+                );
+                assert_eq!(
+                    fresh.owners_meeting_box(&lo, &hi, rho, w),
+                    view.owners_meeting_box(&lo, &hi, rho, w)
+                );
+            }
+            let (probe, r) = random_tube(&mut rng);
+            assert_eq!(
+                fresh.owners_meeting_pieces(&probe, r, 0.5),
+                view.owners_meeting_pieces(&probe, r, 0.5)
+            );
+            drop(other);
+        }
+        // Views given back: at most the two instances in use at once.
+        assert!(index.pool.lock().unwrap().len() <= 2 * 2);
     }
 
     fn line_tube(y: f64, t0: f64, t1: f64) -> Tube {
