@@ -31,6 +31,7 @@
 //! |---|---|
 //! | `g2-10`, `g2-20` | `gen` 2-D, 5 obstacles, 20 seeds |
 //! | `g2-50` | 10 seeds; `g2-100`, `g2-200`: 3 seeds |
+//! | `fleet-g2-500`, `fleet-g2-1000` | `gen` 2-D, 5 obstacles, 1 seed (issue 26; run only when named) |
 //! | `g3-50` | `gen` 3-D, 5 obstacles, 10 seeds |
 //! | `circle-16`, `circle-32`, `circle-64` | antipodal circles |
 //! | `door-10`, `door-20` | doorway swaps through a 1 m gap (20 agents: deadline 32 s) |
@@ -96,12 +97,14 @@ fn shipped(name: &str) -> Result<String, String> {
 }
 
 fn settings() -> Vec<Setting> {
-    let table: [(&'static str, u64, Make); 24] = [
+    let table: [(&'static str, u64, Make); 26] = [
         ("g2-10", 20, |s| random(10, 2, s)),
         ("g2-20", 20, |s| random(20, 2, s)),
         ("g2-50", 10, |s| random(50, 2, s)),
         ("g2-100", 3, |s| random(100, 2, s)),
         ("g2-200", 3, |s| random(200, 2, s)),
+        ("fleet-g2-500", 1, |s| random(500, 2, s)),
+        ("fleet-g2-1000", 1, |s| random(1000, 2, s)),
         ("g3-50", 10, |s| random(50, 3, s)),
         ("circle-16", 1, |_| circle(16, Deadlines::Generous, false)),
         ("circle-32", 1, |_| circle(32, Deadlines::Generous, false)),
@@ -310,7 +313,8 @@ fn main() {
         "setting", "method", "resolved", "med s", "worst s", "SoA s", "mkspan", "SoA/LB", "worst"
     );
     for s in settings() {
-        if !only.is_empty() && !only.iter().any(|o| s.name.starts_with(o.as_str())) {
+        let fleet = only.is_empty() && s.name.starts_with("fleet-");
+        if fleet || !only.is_empty() && !only.iter().any(|o| s.name.starts_with(o.as_str())) {
             continue;
         }
         let seeds = s.seeds.min(max_seeds);

@@ -26,10 +26,10 @@
 //! ([`variant_order`]; higher `priority` stays first in every one), each
 //! followed by its *parked order* when that differs: the order rearranged
 //! so that no agent is walled off from its target by the agents before it
-//! once they have parked ([`crate::synth::parking::peel`]; dense teams). They run in batches of as
-//! many as there are threads; the first order (lowest index) whose pass
-//! places every agent is taken, so the plan does not depend on the thread
-//! count. When none does, the pass with the fewest agents unplaced (then
+//! once they have parked ([`crate::synth::parking::peel`]; dense teams).
+//! The first runs alone, then the others in batches of as many as there
+//! are threads; the first order (lowest index) whose pass places every
+//! agent is taken, so the plan does not depend on the thread count. When none does, the pass with the fewest agents unplaced (then
 //! the lowest index) goes to the repair.
 //!
 //! **Repair.** Every pair is then checked with the certifier's pairwise
@@ -147,7 +147,11 @@ pub fn plan(
     let mut best: Option<Pass> = None;
     let mut k = 0;
     while k < variants && chosen.is_none() {
-        let ids: Vec<usize> = (k..(k + batch).min(variants)).collect();
+        // The first order alone: it usually places everyone, and a pass
+        // beside it would halve its share of a loaded machine's CPU (the
+        // batch waits for both). The others then run `batch` at a time.
+        let width = if k == 0 { 1 } else { batch };
+        let ids: Vec<usize> = (k..(k + width).min(variants)).collect();
         let passes: Vec<Pass> = ids
             .par_iter()
             .map(|&v| pass(scenario, &initial, orders[v].clone(), services, settings))
@@ -167,7 +171,7 @@ pub fn plan(
         if settings.out_of_time() {
             break;
         }
-        k += batch;
+        k += width;
     }
     let p = chosen.or(best).expect("at least one variant ran");
     let mut pairs = Pairs::new(scenario, services, false);

@@ -241,6 +241,9 @@ impl std::fmt::Debug for SweptIndex {
 /// threads than this at once, build theirs afresh).
 const MAX_IDLE: usize = 8;
 
+/// How many of a list's tubes choose the instance.
+const SAMPLE: usize = 16;
+
 impl SweptIndex {
     /// [`Moving::with_boxes_cached`] for `tubes` given with their agents'
     /// indices (`(agent, tube, radius)`, agents distinct): the owners it
@@ -270,8 +273,12 @@ impl SweptIndex {
                 .enumerate()
                 .filter(|(_, x)| x.dim == dim && x.step == step_bits)
                 .max_by_key(|(k, x)| {
+                    // A sample of the list picks the instance (the choice
+                    // changes only the work; every tube is compared below).
+                    let every = (tubes.len() / SAMPLE).max(1);
                     let held = tubes
                         .iter()
+                        .step_by(every)
                         .filter(|(a, t, r)| x.index.holds(*a, t, r.to_bits()))
                         .count();
                     (held, std::cmp::Reverse(*k))
