@@ -12,7 +12,7 @@
 //! ([`cert::obligations`]) and [`check`] reach through their paths, counted
 //! in code lines (no blank lines, comments or unit tests).
 //! `tests/architecture.rs` computes it — how a path names a file is
-//! documented there — prints the file list, fails above its budget of 5,879
+//! documented there — prints the file list, fails above its budget of 5,860
 //! code lines (lowered as the core shrinks; issue 23's target is 6,000), and fails
 //! when this table or that budget is not its figures
 //! (`cargo test --release --test architecture -- --nocapture`):
@@ -20,19 +20,19 @@
 //! <!-- trusted-core:begin -->
 //! | module | files | code lines |
 //! |---|---|---|
-//! | `canonical` | 3 | 678 |
+//! | `canonical` | 3 | 681 |
 //! | `cert` | 5 | 1,030 |
 //! | `check` | 10 | 1,919 |
 //! | `geometry` | 1 | 133 |
 //! | `input` | 1 | 74 |
-//! | `interval` | 2 | 326 |
+//! | `interval` | 2 | 324 |
 //! | `json` | 1 | 392 |
 //! | `plan` | 1 | 397 |
 //! | `poly` | 1 | 173 |
-//! | `scenario` | 5 | 498 |
+//! | `scenario` | 5 | 478 |
 //! | `term` | 1 | 57 |
 //! | `tube` | 1 | 202 |
-//! | **total** | **32** | **5,879** |
+//! | **total** | **32** | **5,860** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the

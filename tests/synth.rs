@@ -666,15 +666,8 @@ fn planted(
     radius: f64,
 ) -> Scenario {
     let side = 10.0;
-    let v = |x: &[f64]| {
-        format!(
-            "[{}]",
-            x.iter()
-                .map(|y| format!("{y:?}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
-    };
+    // `[x, y]`: a slice's `Debug` form is a TOML array of exact floats.
+    let v = |x: &[f64]| format!("{x:?}");
     let mut obs = String::new();
     let mut push = |name: &str, lo: Vec<f64>, hi: Vec<f64>| {
         obs += &format!(

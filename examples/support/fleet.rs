@@ -34,14 +34,10 @@ impl Rng {
     }
 }
 
+/// `[x, y]` with each coordinate as Rust's shortest round-trip text (a
+/// slice's `Debug` form), which TOML reads back exactly.
 fn pt(p: &[f64]) -> String {
-    format!(
-        "[{}]",
-        p.iter()
-            .map(|x| format!("{x:?}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    )
+    format!("{p:?}")
 }
 
 /// Degree-5 coefficients of the linear function from `a` to `b`.

@@ -57,6 +57,32 @@ pub(crate) fn hex(digest: &[u8]) -> String {
     s
 }
 
+/// Canonical text hashed as it is written, so that it is never held whole.
+pub(crate) struct Hashing(Sha256);
+
+impl Hashing {
+    pub(crate) fn new() -> Hashing {
+        Hashing(Sha256::new())
+    }
+
+    /// Hashes `s` as the next text.
+    pub(crate) fn push(&mut self, s: &str) {
+        self.0.update(s.as_bytes());
+    }
+
+    /// Lower-case hex of the SHA-256 of all that was written.
+    pub(crate) fn hex(self) -> String {
+        hex(&self.0.finalize())
+    }
+}
+
+impl std::fmt::Write for Hashing {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        self.push(s);
+        Ok(())
+    }
+}
+
 /// Why a value has no canonical form.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum CanonicalError {
@@ -128,17 +154,9 @@ pub fn canonical_text(text: &str) -> Result<String, TextError> {
 /// The SHA-256 (hex) of [`canonical_text`]`(text)`, hashed as it is
 /// written: the document's canonical text is never held whole.
 pub fn canonical_text_sha256_hex(text: &str) -> Result<String, TextError> {
-    /// Canonical text into the hash.
-    struct Hashing(Sha256);
-    impl std::fmt::Write for Hashing {
-        fn write_str(&mut self, s: &str) -> std::fmt::Result {
-            self.0.update(s.as_bytes());
-            Ok(())
-        }
-    }
-    let mut w = Writer::new(Hashing(Sha256::new()));
+    let mut w = Writer::new(Hashing::new());
     crate::json::transcode_strict(text, &mut w)?;
-    Ok(hex(&w.finish().0.finalize()))
+    Ok(w.finish().hex())
 }
 
 /// A document object's members in canonical order, each with the canonical

@@ -11,7 +11,6 @@
 use std::fmt::Write;
 
 use serde::ser::{self, Serialize};
-use sha2::{Digest, Sha256};
 
 use super::writer::Writer;
 use super::CanonicalError;
@@ -53,16 +52,9 @@ pub fn write_canonical<T: serde::Serialize + ?Sized>(
 pub fn sha256_of_serialized<T: serde::Serialize + ?Sized>(
     value: &T,
 ) -> Result<String, CanonicalError> {
-    struct Hasher(Sha256);
-    impl std::fmt::Write for Hasher {
-        fn write_str(&mut self, s: &str) -> std::fmt::Result {
-            self.0.update(s.as_bytes());
-            Ok(())
-        }
-    }
-    let mut w = Writer::new(Hasher(Sha256::new()));
+    let mut w = Writer::new(super::Hashing::new());
     value.serialize(&mut w)?;
-    Ok(super::hex(&w.finish().0.finalize()))
+    Ok(w.finish().hex())
 }
 
 impl ser::Error for CanonicalError {

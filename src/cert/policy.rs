@@ -27,13 +27,10 @@ use crate::check::Settings;
 #[serde(deny_unknown_fields)]
 pub struct Policy {
     /// Required hash of the embedded scenario.
-    #[serde(default)]
     pub scenario_sha256: Option<String>,
     /// Required signer.
-    #[serde(default)]
     pub signer_key_id: Option<String>,
     /// Required falsification cases per agent.
-    #[serde(default)]
     pub min_cases_per_agent: Option<u64>,
     /// Adversaries the campaign must have covered.
     #[serde(default)]

@@ -95,7 +95,6 @@ pub struct RawImport {
     /// Always [`IMPORT_FORMAT`].
     pub format: String,
     /// Scenario name for the plan.
-    #[serde(default)]
     pub scenario: Option<String>,
     /// Time base of the polynomials.
     pub time: TimeBase,

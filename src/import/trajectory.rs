@@ -259,7 +259,6 @@ pub struct RawTrajectories {
     /// Always [`TRAJECTORIES_FORMAT`].
     pub format: String,
     /// Tolerance for every trajectory without its own.
-    #[serde(default)]
     pub tolerance: Option<f64>,
     /// One per agent.
     #[serde(deserialize_with = "crate::plan::tubes")]
@@ -273,7 +272,6 @@ pub struct RawTrajectory {
     /// The agent.
     pub agent: String,
     /// Its tolerance.
-    #[serde(default)]
     pub tolerance: Option<f64>,
     /// `[t, x, y]` or `[t, x, y, z]`.
     #[serde(deserialize_with = "super::linear::samples")]

@@ -68,22 +68,22 @@ impl IBox {
 
     /// `other ⊆ self` (closed boxes).
     pub fn encloses(&self, other: &IBox) -> bool {
-        self.dim() == other.dim()
-            && self
-                .dims
-                .iter()
-                .zip(&other.dims)
-                .all(|(a, b)| a.encloses(*b))
+        self.every_dim(other, |a, b| a.encloses(b))
     }
 
     /// The two closed boxes share a point (touching counts).
     pub fn intersects(&self, other: &IBox) -> bool {
+        self.every_dim(other, |a, b| a.intersect(b).is_some())
+    }
+
+    /// The dimensions agree and `holds` is true of each pair of intervals.
+    fn every_dim(&self, other: &IBox, holds: impl Fn(Interval, Interval) -> bool) -> bool {
         self.dim() == other.dim()
             && self
                 .dims
                 .iter()
                 .zip(&other.dims)
-                .all(|(a, b)| a.intersect(*b).is_some())
+                .all(|(a, b)| holds(*a, *b))
     }
 
     /// The smallest box containing both.

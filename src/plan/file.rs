@@ -40,7 +40,6 @@ pub fn max_plan_bytes(agents: usize) -> usize {
 struct RawPlanSkippingLog {
     format: String,
     scenario: String,
-    #[serde(default)]
     scenario_sha256: Option<String>,
     horizon: f64,
     #[serde(deserialize_with = "super::tubes")]

@@ -186,55 +186,39 @@ impl Scenario {
     /// issue 23). The bytes hashed are those of [`Scenario::canonical_json`]
     /// (a test compares them on every bundled and generated scenario).
     fn streamed_sha256(&self) -> Result<String, crate::canonical::CanonicalError> {
-        use sha2::{Digest, Sha256};
-        use std::fmt::Write;
-        struct Hasher(Sha256);
-        impl Write for Hasher {
-            fn write_str(&mut self, s: &str) -> std::fmt::Result {
-                self.0.update(s.as_bytes());
-                Ok(())
-            }
-        }
-        fn array<T: Serialize>(
-            h: &mut Hasher,
-            items: &[T],
-        ) -> Result<(), crate::canonical::CanonicalError> {
-            h.0.update(b"[");
+        use crate::canonical::{write_canonical, CanonicalError, Hashing};
+        fn array<T: Serialize>(h: &mut Hashing, items: &[T]) -> Result<(), CanonicalError> {
+            h.push("[");
             for (i, x) in items.iter().enumerate() {
                 if i > 0 {
-                    h.0.update(b",");
+                    h.push(",");
                 }
-                crate::canonical::write_canonical(x, h)?;
+                write_canonical(x, h)?;
             }
-            h.0.update(b"]");
+            h.push("]");
             Ok(())
         }
-        let mut h = Hasher(Sha256::new());
+        /// `,"key":` and the value (the keys need no escaping).
+        fn member<T: Serialize>(h: &mut Hashing, key: &str, v: &T) -> Result<(), CanonicalError> {
+            h.push(&format!(",\"{key}\":"));
+            write_canonical(v, h)
+        }
+        let mut h = Hashing::new();
         // the members of the root in sorted order (every member is always
         // written: none is skipped when empty)
-        h.0.update(b"{\"agents\":");
+        h.push("{\"agents\":");
         array(&mut h, &self.agents)?;
-        h.0.update(b",\"arena\":");
-        crate::canonical::write_canonical(&self.arena, &mut h)?;
-        h.0.update(b",\"clearance\":");
-        crate::canonical::write_canonical(&self.clearance, &mut h)?;
-        h.0.update(b",\"description\":");
-        crate::canonical::write_canonical(&self.description, &mut h)?;
-        h.0.update(b",\"dimension\":");
-        crate::canonical::write_canonical(&self.dimension, &mut h)?;
-        h.0.update(b",\"format\":");
-        crate::canonical::write_canonical(&self.format, &mut h)?;
-        h.0.update(b",\"horizon\":");
-        crate::canonical::write_canonical(&self.horizon, &mut h)?;
-        h.0.update(b",\"name\":");
-        crate::canonical::write_canonical(&self.name, &mut h)?;
-        h.0.update(b",\"obstacles\":");
+        member(&mut h, "arena", &self.arena)?;
+        member(&mut h, "clearance", &self.clearance)?;
+        member(&mut h, "description", &self.description)?;
+        member(&mut h, "dimension", &self.dimension)?;
+        member(&mut h, "format", &self.format)?;
+        member(&mut h, "horizon", &self.horizon)?;
+        member(&mut h, "name", &self.name)?;
+        h.push(",\"obstacles\":");
         array(&mut h, &self.obstacles)?;
-        h.0.update(b"}");
-        Ok(h.0.finalize().iter().fold(String::new(), |mut s, b| {
-            let _ = write!(s, "{b:02x}");
-            s
-        }))
+        h.push("}");
+        Ok(h.hex())
     }
 
     /// The agent called `name`.

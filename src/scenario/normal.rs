@@ -265,13 +265,10 @@ impl<'de> Deserialize<'de> for Obstacle {
         #[derive(Deserialize)]
         struct Written {
             name: String,
-            #[serde(default, rename = "box")]
+            #[serde(rename = "box")]
             box_: Option<Aabb>,
-            #[serde(default)]
             ball: Option<Ball>,
-            #[serde(default)]
             convex: Option<Convex>,
-            #[serde(default)]
             active: Option<[f64; 2]>,
         }
         #[derive(Deserialize)]

@@ -4,6 +4,9 @@
 //!
 //! Field meanings are documented on the validated model ([`super::Scenario`])
 //! and in the JSON Schema; the raw mirror is not documented twice.
+//!
+//! An `Option` field may be left out (serde reads a missing one as `None`);
+//! `#[serde(default)]` marks the other fields that may.
 #![allow(missing_docs)]
 
 use std::fmt;
@@ -19,18 +22,14 @@ use super::limits::{MAX_AGENTS, MAX_HULL_POINTS, MAX_OBSTACLES, MAX_WINDOWS};
 pub struct RawScenario {
     pub format: String,
     pub name: String,
-    #[serde(default)]
     pub description: Option<String>,
     #[serde(deserialize_with = "dimension")]
     pub dimension: i64,
-    #[serde(default)]
     pub horizon: Option<f64>,
-    #[serde(default)]
     pub clearance: Option<f64>,
     pub arena: RawBox,
     #[serde(default, deserialize_with = "obstacles")]
     pub obstacles: Vec<Box<RawObstacle>>,
-    #[serde(default)]
     pub defaults: Option<RawAgentFields>,
     #[serde(deserialize_with = "agents")]
     pub agents: Vec<Box<RawAgent>>,
@@ -282,13 +281,10 @@ impl<'de> Visitor<'de> for PointSeed<'_> {
 #[serde(deny_unknown_fields)]
 pub struct RawObstacle {
     pub name: String,
-    #[serde(default, rename = "box")]
+    #[serde(rename = "box")]
     pub box_: Option<RawBox>,
-    #[serde(default)]
     pub ball: Option<RawBall>,
-    #[serde(default)]
     pub convex: Option<RawConvex>,
-    #[serde(default)]
     pub active: Option<RawVector>,
 }
 
@@ -308,15 +304,10 @@ pub struct RawWindow {
 #[serde(deny_unknown_fields)]
 pub struct RawDynamics {
     pub model: String,
-    #[serde(default)]
     pub gain_min: Option<f64>,
-    #[serde(default)]
     pub gain_max: Option<f64>,
-    #[serde(default)]
     pub heading_band: Option<RawVector>,
-    #[serde(default)]
     pub a: Option<Box<RawMatrix>>,
-    #[serde(default)]
     pub b: Option<Box<RawMatrix>>,
 }
 
@@ -336,27 +327,17 @@ macro_rules! with_agent_fields {
         $(#[$attr])*
         pub struct $name {
             $($own)*
-            #[serde(default)]
             pub deadline: Option<f64>,
-            #[serde(default)]
             pub radius: Option<f64>,
-            #[serde(default)]
             pub disturbance: Option<f64>,
-            #[serde(default)]
             pub min_width: Option<f64>,
-            #[serde(default)]
             pub max_width: Option<f64>,
-            #[serde(default)]
             pub dynamics: Option<Box<RawDynamics>>,
-            #[serde(default)]
             pub controller: Option<RawController>,
-            #[serde(default)]
             pub sample_period: Option<f64>,
-            #[serde(default)]
             pub input_bound: Option<f64>,
             #[serde(default, deserialize_with = "optional_integer")]
             pub priority: Option<i64>,
-            #[serde(default)]
             pub check_max_width: Option<bool>,
         }
     };
