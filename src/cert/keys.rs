@@ -141,26 +141,17 @@ pub fn parse_secret_key_pem(text: &str, name: &str) -> Result<SigningKey, KeyErr
         "PRIVATE KEY" => {}
         "PUBLIC KEY" => return Err(KeyError::PublicWhereSecretExpected { path: name.into() }),
         _ => {
-            return Err(KeyError::WrongLabel {
-                path: name.into(),
+            return Err(wrong_label(
+                name,
                 label,
-                expected: "an unencrypted PKCS#8 `PRIVATE KEY`",
-            })
+                "an unencrypted PKCS#8 `PRIVATE KEY`",
+            ))
         }
     }
     let info = PrivateKeyInfo::try_from(doc.as_slice())
         .map_err(|e| garbled(name, format!("PKCS#8: {e}")))?;
-    let oid = info.algorithm.oid.to_string();
-    if oid != ED25519_OID {
-        return Err(KeyError::WrongAlgorithm {
-            path: name.into(),
-            oid,
-        });
-    }
-    SigningKey::from_pkcs8_der(&doc).map_err(|e| KeyError::Invalid {
-        path: name.into(),
-        detail: e.to_string(),
-    })
+    ed25519_only(name, info.algorithm.oid.to_string())?;
+    SigningKey::from_pkcs8_der(&doc).map_err(|e| invalid(name, e.to_string()))
 }
 
 /// Parses SPKI PEM text; `name` is used in errors. Weak (small-order) keys
@@ -176,34 +167,43 @@ pub fn parse_public_key_pem(text: &str, name: &str) -> Result<VerifyingKey, KeyE
         | "OPENSSH PRIVATE KEY" => {
             return Err(KeyError::SecretWherePublicExpected { path: name.into() })
         }
-        _ => {
-            return Err(KeyError::WrongLabel {
-                path: name.into(),
-                label,
-                expected: "an SPKI `PUBLIC KEY`",
-            })
-        }
+        _ => return Err(wrong_label(name, label, "an SPKI `PUBLIC KEY`")),
     }
     let info = SubjectPublicKeyInfoRef::try_from(doc.as_slice())
         .map_err(|e| garbled(name, format!("SPKI: {e}")))?;
-    let oid = info.algorithm.oid.to_string();
-    if oid != ED25519_OID {
-        return Err(KeyError::WrongAlgorithm {
-            path: name.into(),
-            oid,
-        });
-    }
-    let key = VerifyingKey::from_public_key_der(&doc).map_err(|e| KeyError::Invalid {
-        path: name.into(),
-        detail: e.to_string(),
-    })?;
+    ed25519_only(name, info.algorithm.oid.to_string())?;
+    let key = VerifyingKey::from_public_key_der(&doc).map_err(|e| invalid(name, e.to_string()))?;
     if key.is_weak() {
-        return Err(KeyError::Invalid {
-            path: name.into(),
-            detail: "the public key has small order".into(),
-        });
+        return Err(invalid(name, "the public key has small order".into()));
     }
     Ok(key)
+}
+
+/// A PEM block of another kind than the one `expected`.
+fn wrong_label(name: &str, label: String, expected: &'static str) -> KeyError {
+    KeyError::WrongLabel {
+        path: name.into(),
+        label,
+        expected,
+    }
+}
+
+/// Refuses a key of any algorithm but Ed25519.
+fn ed25519_only(name: &str, oid: String) -> Result<(), KeyError> {
+    if oid == ED25519_OID {
+        return Ok(());
+    }
+    Err(KeyError::WrongAlgorithm {
+        path: name.into(),
+        oid,
+    })
+}
+
+fn invalid(name: &str, detail: String) -> KeyError {
+    KeyError::Invalid {
+        path: name.into(),
+        detail,
+    }
 }
 
 fn garbled(name: &str, detail: String) -> KeyError {

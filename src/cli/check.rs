@@ -74,7 +74,7 @@ use anyhow::Context;
 
 use super::{Exit, Format};
 use crate::check::{self, side::Status, CheckReport, ObligationResult, Overall, Settings, Verdict};
-use crate::junit::{self, JunitArgs};
+use crate::junit;
 use crate::plan::Plan;
 use crate::term::outln;
 use crate::words::number;
@@ -91,12 +91,9 @@ pub struct Args {
     /// second argument).
     #[arg(long = "plan", value_name = "PLAN", conflicts_with = "plan")]
     pub plan_flag: Option<PathBuf>,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t)]
-    pub format: Format,
-    /// JUnit output.
+    /// `--format` and `--junit`.
     #[command(flatten)]
-    pub junit: JunitArgs,
+    pub results: super::ResultArgs,
     /// Human output: only the summary line.
     #[arg(long)]
     pub quiet: bool,
@@ -165,7 +162,7 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
     outputs
         .input("the scenario", &args.scenario)
         .input("the plan", plan_path);
-    args.junit.claim(&mut outputs)?;
+    args.results.junit.claim(&mut outputs)?;
     let Some(scenario) = super::load_scenario(&args.scenario, "tubecert: ") else {
         return Ok(Exit::BadInput);
     };
@@ -184,7 +181,7 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
         Err(e) => return super::refuse(format_args!("tubecert: {}: {e}", plan_path.display())),
     };
     let quality = crate::quality::Quality::of(&scenario, &plan);
-    match args.format {
+    match args.results.format {
         Format::Human => {
             if !args.quiet {
                 outln!("{}", quality.summary_line());
@@ -203,7 +200,7 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
             out.flush().context("writing JSON")?;
         }
     }
-    args.junit.write(&[junit_suite(
+    args.results.junit.write(&[junit_suite(
         "check",
         &report,
         &scenario.name,

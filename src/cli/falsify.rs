@@ -39,7 +39,7 @@ use crate::falsify::merge::{self, Expected};
 use crate::falsify::regressions;
 use crate::falsify::report::{junit_suite, read_report, render_human, CampaignReport, Replay};
 use crate::falsify::{self as fz, CampaignConfig, FalsifyError, Shard};
-use crate::junit::{self, JunitArgs};
+use crate::junit;
 use crate::output::Outputs;
 use crate::plan::Plan;
 use crate::progress::Progress;
@@ -79,12 +79,9 @@ pub struct Args {
     /// Bound on proptest's shrinking steps for a failure [default: 128].
     #[arg(long)]
     pub max_shrink_iters: Option<u32>,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t)]
-    pub format: Format,
-    /// JUnit output.
+    /// `--format` and `--junit`.
     #[command(flatten)]
-    pub junit: JunitArgs,
+    pub results: super::ResultArgs,
     /// No progress and no human summary.
     #[arg(long)]
     pub quiet: bool,
@@ -171,7 +168,7 @@ fn outputs_of(args: &Args) -> Result<Outputs, crate::output::OutputError> {
     for m in &args.merge {
         outputs.input("a shard report (--merge)", m);
     }
-    args.junit.claim(&mut outputs)?;
+    args.results.junit.claim(&mut outputs)?;
     if let Some(o) = &args.output {
         outputs.claim("the report (-o)", o)?;
     }
@@ -331,7 +328,7 @@ fn output(
     if let Some(o) = &args.output {
         crate::output::write(o, json()?)?;
     }
-    match args.format {
+    match args.results.format {
         Format::Human => {
             if !args.quiet || report.failures() > 0 {
                 out!("{}", render_human(report, Some(&replay)));
@@ -350,7 +347,7 @@ fn output(
         }
         Format::Json => out!("{}", json()?),
     }
-    args.junit.write(&[junit_suite(
+    args.results.junit.write(&[junit_suite(
         "falsify",
         report,
         Some(&args.scenario),
@@ -463,7 +460,7 @@ fn replay(
         Err(e) => return bad(format!("{}: {e}", path.display())),
     };
     let v = out.result.violation;
-    match args.format {
+    match args.results.format {
         Format::Human => {
             match v {
                 Some(v) => outln!(
@@ -520,7 +517,7 @@ fn replay(
     suite
         .cases
         .push(junit::Case::new("falsify", "replay", &cx.agent, outcome));
-    args.junit.write(&[suite])?;
+    args.results.junit.write(&[suite])?;
     Ok(match (v.is_some(), out.reproduced) {
         (true, _) => Exit::Failed,
         (false, _) => Exit::Inconclusive,

@@ -215,18 +215,16 @@ fn gate_one(
             return Ok(error_cases(path, &display, "scenario", issues));
         }
     };
+    // The scenario's suite, failed at stage `stage` for `why`.
+    let failed = |stage: &str, why: String| error_suite(path, &scenario.name, stage, why);
     let (plan, plan_file): (Plan, Option<String>) = match &args.plan_dir {
         Some(dir) => {
             let Some(p) = plan_path(dir, path) else {
-                return Ok(error_suite(
-                    path,
-                    &scenario.name,
-                    "plan",
-                    format!(
-                        "no plan for this scenario in {} (looked for <stem>.plan.json and <stem>.json)",
-                        dir.display()
-                    ),
-                ));
+                let why = format!(
+                    "no plan for this scenario in {} (looked for <stem>.plan.json and <stem>.json)",
+                    dir.display()
+                );
+                return Ok(failed("plan", why));
             };
             match Plan::load(&p).map_err(|e| e.to_string()).and_then(|plan| {
                 plan.validate_against(&scenario)
@@ -234,14 +232,7 @@ fn gate_one(
                     .map_err(|e| e.to_string())
             }) {
                 Ok(plan) => (plan, Some(p.display().to_string())),
-                Err(e) => {
-                    return Ok(error_suite(
-                        path,
-                        &scenario.name,
-                        "plan",
-                        format!("{}: {e}", p.display()),
-                    ))
-                }
+                Err(e) => return Ok(failed("plan", format!("{}: {e}", p.display()))),
             }
         }
         None => match crate::pipeline::plan_scenario(
@@ -251,7 +242,7 @@ fn gate_one(
         ) {
             Ok(p) => (p, None),
             Err(cause) => {
-                let mut g = error_suite(path, &scenario.name, "plan", String::new());
+                let mut g = failed("plan", String::new());
                 g.suite.cases[0].outcome = Outcome::Failure {
                     kind: "synthesis-failed".into(),
                     message: format!("planning failed: {cause}"),
@@ -265,10 +256,10 @@ fn gate_one(
     };
     let check = match args.limits.settings() {
         Ok(s) => s,
-        Err(e) => return Ok(error_suite(path, &scenario.name, "settings", e)),
+        Err(e) => return Ok(failed("settings", e)),
     };
     let campaign = match campaigns.of(&scenario.canonical_sha256()) {
-        Err(e) => return Ok(error_suite(path, &scenario.name, "campaign", e)),
+        Err(e) => return Ok(failed("campaign", e)),
         Ok(None) => None,
         Ok(Some((file, report))) => {
             let want = crate::falsify::merge::Expected::of(
@@ -286,28 +277,14 @@ fn gate_one(
             });
             match checked {
                 Ok(()) => Some((file.clone(), report.clone())),
-                Err(e) => {
-                    return Ok(error_suite(
-                        path,
-                        &scenario.name,
-                        "campaign",
-                        format!("{}: {e}", file.display()),
-                    ))
-                }
+                Err(e) => return Ok(failed("campaign", format!("{}: {e}", file.display()))),
             }
         }
     };
     let dir = args.falsify.regressions_dir();
     let kept = match args.falsify.load_regressions(&scenario, campaign.is_some()) {
         Ok(r) => r,
-        Err(e) => {
-            return Ok(error_suite(
-                path,
-                &scenario.name,
-                "regressions",
-                e.to_string(),
-            ))
-        }
+        Err(e) => return Ok(failed("regressions", e.to_string())),
     };
     let campaign_file = campaign.as_ref().map(|(f, _)| f.display().to_string());
     let opts = certify::Options {

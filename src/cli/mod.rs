@@ -72,6 +72,18 @@ pub enum Format {
     Json,
 }
 
+/// How a command's results are written: `--format` on standard output and
+/// the `--junit` file (`check`, `falsify`, `verify`).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ResultArgs {
+    /// Output format.
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
+    /// JUnit output.
+    #[command(flatten)]
+    pub junit: crate::junit::JunitArgs,
+}
+
 const EXIT_CODES: &str = "Exit codes: 0 certified / verified / valid, 1 refuted / rejected / negotiation failed / falsified, 2 usage, input or I/O error, 3 inconclusive.";
 
 /// tubecert: spatiotemporal tubes for multi-agent plans — synthesis,

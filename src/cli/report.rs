@@ -147,12 +147,7 @@ pub fn run(args: Args) -> anyhow::Result<Exit> {
     for p in &args.pubkeys {
         outputs.input("a public key (--pubkey)", p);
     }
-    if let Some(p) = &args.checks.policy {
-        outputs.input("the policy (--policy)", p);
-    }
-    if let Some(p) = &args.checks.scenario {
-        outputs.input("the scenario (--scenario)", p);
-    }
+    args.checks.inputs(&mut outputs);
     outputs.claim("the report (-o)", &args.output)?;
     let bytes = match read_certificate(&args.certificate) {
         Ok(b) => b,

@@ -50,12 +50,9 @@ pub struct Args {
     /// `verify --pubkey PUB.pem CERT.json`) are taken as certificates.
     #[arg(long = "pubkey", required = true, num_args = 1..)]
     pub pubkeys: Vec<PathBuf>,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t)]
-    pub format: Format,
-    /// JUnit output.
+    /// `--format` and `--junit`.
     #[command(flatten)]
-    pub junit: crate::junit::JunitArgs,
+    pub results: super::ResultArgs,
     /// Write the exact signed bytes (RFC 8785 canonical body) here; one certificate only.
     #[arg(long)]
     pub dump_canonical: Option<PathBuf>,
@@ -105,6 +102,19 @@ pub struct Checks {
     /// Require checker settings no weaker than the defaults.
     #[arg(long)]
     pub require_default_settings: bool,
+}
+
+impl Checks {
+    /// Names the files these flags read among a command's inputs (so that
+    /// no output may overwrite them).
+    pub(crate) fn inputs(&self, outputs: &mut crate::output::Outputs) {
+        if let Some(p) = &self.policy {
+            outputs.input("the policy (--policy)", p);
+        }
+        if let Some(p) = &self.scenario {
+            outputs.input("the scenario (--scenario)", p);
+        }
+    }
 }
 
 /// The policy of the flags and the policy file.
@@ -249,19 +259,14 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
     for p in &args.pubkeys {
         outputs.input("a public key (--pubkey)", p);
     }
-    if let Some(p) = &args.checks.policy {
-        outputs.input("the policy (--policy)", p);
-    }
-    if let Some(p) = &args.checks.scenario {
-        outputs.input("the scenario (--scenario)", p);
-    }
+    args.checks.inputs(&mut outputs);
     if let Some(p) = &args.dump_canonical {
         outputs.claim("the signed bytes (--dump-canonical)", p)?;
     }
     if let Some(p) = &args.dump_signature {
         outputs.claim("the signature (--dump-signature)", p)?;
     }
-    args.junit.claim(&mut outputs)?;
+    args.results.junit.claim(&mut outputs)?;
     let mut policy = policy_of(&args.checks)?;
     let mut keys = Vec::with_capacity(args.pubkeys.len());
     for p in &args.pubkeys {
@@ -297,13 +302,13 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
         exit = exit.worst(outcome.exit());
         let file = path.display().to_string();
         let file = crate::term::sanitize(&file);
-        if args.format == Format::Human {
+        if args.results.format == Format::Human {
             print_human(&file, &outcome, args.quiet, policy.is_empty());
         }
         reports.push(json_report(&file, &outcome));
         outcomes.push((file, outcome));
     }
-    if args.format == Format::Json {
+    if args.results.format == Format::Json {
         println!(
             "{}",
             serde_json::to_string_pretty(
@@ -311,7 +316,7 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
             )?
         );
     }
-    args.junit.write(&junit_suites(&outcomes))?;
+    args.results.junit.write(&junit_suites(&outcomes))?;
     Ok(exit)
 }
 

@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use super::markup::{esc, figure};
+use super::markup::{esc, figure, nothing_shown, open_section};
 use crate::report::figures::Figures;
 use crate::report::format::sig as short;
 use crate::report::limits::MAX_TABLE_ROWS;
@@ -39,10 +39,9 @@ pub(crate) fn arena(o: &mut String, view: &CertView, figs: &Figures) {
 /// The closest approach: the chart and the tightest pairs, with links to
 /// their tube figures.
 pub(crate) fn closest(o: &mut String, figs: &Figures) {
-    o.push_str("<section id=\"closest\">\n<h2>Closest approach</h2>\n");
+    open_section(o, "closest", "Closest approach");
     let Some((fig, a)) = &figs.approach else {
-        o.push_str("<p class=\"note\">Not computed (fewer than two tubes).</p>\n</section>\n");
-        return;
+        return nothing_shown(o, "Not computed (fewer than two tubes).");
     };
     let _ = writeln!(
         o,
@@ -81,10 +80,9 @@ pub(crate) fn closest(o: &mut String, figs: &Figures) {
 /// Arrival times against their lower bounds ([`crate::quality`]).
 pub(crate) fn arrivals(o: &mut String, figs: &Figures) {
     use crate::report::format::{opt, sig};
-    o.push_str("<section id=\"arrival\">\n<h2>Arrival times</h2>\n");
+    open_section(o, "arrival", "Arrival times");
     let Some((fig, q)) = &figs.quality else {
-        o.push_str("<p class=\"note\">Not computed (no readable plan).</p>\n</section>\n");
-        return;
+        return nothing_shown(o, "Not computed (no readable plan).");
     };
     o.push_str("<p>Plan quality, not safety (computed by this report, <code>tubecert::quality</code>): an agent's <b>arrival</b> is an upper bound, proved with the interval kernel, of the first time after which its tube stays in its target; its <b>lower bound</b> is the max-norm distance between the centres of its start and target sets over the fastest wall speed its input bound allows (none without an input bound).</p>\n<table>");
     let ratio = |r: Option<f64>| r.map_or("—".to_string(), sig);

@@ -27,6 +27,16 @@ pub(crate) fn esc(s: &str) -> String {
     o
 }
 
+/// Opens `<section id="ID">` under its heading `title`.
+pub(crate) fn open_section(o: &mut String, id: &str, title: &str) {
+    let _ = writeln!(o, "<section id=\"{id}\">\n<h2>{title}</h2>");
+}
+
+/// Writes why a section has nothing to show, and closes it.
+pub(crate) fn nothing_shown(o: &mut String, why: &str) {
+    let _ = writeln!(o, "<p class=\"note\">{why}</p>\n</section>");
+}
+
 pub(crate) fn verdict_class(v: &str) -> &'static str {
     match v {
         "certified" => "v-certified",

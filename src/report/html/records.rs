@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use serde_json::Value;
 
-use super::markup::{esc, figure, fmt_vec, verdict_class};
+use super::markup::{esc, figure, fmt_vec, nothing_shown, open_section, verdict_class};
 use super::tables::{object_table, object_table_with, value_html, SUMMARY_COLUMNS};
 use crate::report::figures::Figures;
 use crate::report::format::{num, or_dash};
@@ -171,10 +171,9 @@ pub(crate) fn versions(list: &UploadedView) -> String {
 }
 
 pub(crate) fn negotiation(o: &mut String, view: &CertView) {
-    o.push_str("<section id=\"negotiation\">\n<h2>Negotiation</h2>\n");
+    open_section(o, "negotiation", "Negotiation");
     let Some(n) = &view.negotiation else {
-        o.push_str("<p class=\"note\">The plan has no negotiation log.</p>\n</section>\n");
-        return;
+        return nothing_shown(o, "The plan has no negotiation log.");
     };
     let _ = writeln!(
         o,
@@ -339,10 +338,9 @@ pub(crate) fn side_conditions(o: &mut String, view: &CertView) {
 }
 
 pub(crate) fn falsification(o: &mut String, view: &CertView, figs: &Figures) {
-    o.push_str("<section id=\"falsification\">\n<h2>Falsification</h2>\n");
+    open_section(o, "falsification", "Falsification");
     let Some(f) = &view.falsification else {
-        o.push_str("<p class=\"note\">No falsification campaign recorded.</p>\n</section>\n");
-        return;
+        return nothing_shown(o, "No falsification campaign recorded.");
     };
     let _ = writeln!(
         o,
