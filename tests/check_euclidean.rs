@@ -42,13 +42,21 @@ fn slab_seps(v: &Verdict) -> Vec<Option<Sep>> {
     }
 }
 
+/// The diagonal gap `g` with `g√2 = m + 0.1`: the bodies keep 0.1 apart,
+/// but `g < m`, so the max-norm grown boxes overlap in both dimensions.
+const EUCLIDEAN_GAP: f64 = (M + 0.1) / std::f64::consts::SQRT_2;
+
+/// The certified diagonal pair (gap [`EUCLIDEAN_GAP`]).
+fn certified_diagonal() -> (tubecert::Scenario, tubecert::Plan) {
+    diagonal_followers(EUCLIDEAN_GAP, R, C)
+}
+
 #[test]
 fn diagonal_followers_with_euclidean_gap_m_plus_0_1_are_certified() {
     // g√2 = m + 0.1, but g < m: the max-norm grown boxes overlap in both
     // dimensions (the old rule refuted this pair)
-    let g = (M + 0.1) / std::f64::consts::SQRT_2;
-    assert!(g < M);
-    let (s, p) = diagonal_followers(g, R, C);
+    const { assert!(EUCLIDEAN_GAP < M) };
+    let (s, p) = certified_diagonal();
     let v = verdict(&s, &p, "pair/a0/a1");
     assert!(v.is_certified(), "{v:?}");
     // by the Euclidean separation kind: no single axis separates
@@ -126,8 +134,7 @@ fn corners_touching_exactly_are_a_collision() {
 fn a_max_norm_refutation_time_is_rejected_by_verify() {
     // the certified diagonal pair: a counterexample at any time (where the
     // old rule's grown boxes overlap) is no certain violation
-    let g = (M + 0.1) / std::f64::consts::SQRT_2;
-    let (s, p) = diagonal_followers(g, R, C);
+    let (s, p) = certified_diagonal();
     let pr = Problem::new(&s, &p).unwrap();
     let ob = pr.obligation_by_id("pair/a0/a1").unwrap();
     let forged = Verdict::Refuted(check::Counterexample {
@@ -142,8 +149,7 @@ fn a_max_norm_refutation_time_is_rejected_by_verify() {
 #[test]
 fn a_euclidean_witness_is_re_checked_and_a_forged_one_rejected() {
     // certified by the Euclidean kind: the witness re-checks
-    let g = (M + 0.1) / std::f64::consts::SQRT_2;
-    let (s, p) = diagonal_followers(g, R, C);
+    let (s, p) = certified_diagonal();
     let pr = Problem::new(&s, &p).unwrap();
     let ob = pr.obligation_by_id("pair/a0/a1").unwrap();
     let good = Witness::Slabs {

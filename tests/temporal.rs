@@ -97,6 +97,18 @@ fn old_scenarios_get_exactly_the_old_obligation_kinds() {
 const BASE: &str = include_str!("fixtures/temporal-t.toml");
 
 /// The result of obligation `id` in `report`.
+/// The scenario and plan of these files in `scenarios/plans/`, and
+/// `check`'s report on them (default settings).
+fn checked(scenario: &str, plan_file: &str) -> (tubecert::Scenario, Plan, check::CheckReport) {
+    let dir = "scenarios/plans";
+    let (s, p) = (
+        load(&format!("{dir}/{scenario}")),
+        plan(&format!("{dir}/{plan_file}")),
+    );
+    let report = check::check(&s, &p, &Settings::default()).unwrap();
+    (s, p, report)
+}
+
 fn result<'a>(report: &'a check::CheckReport, id: &str) -> &'a check::ObligationResult {
     report
         .results
@@ -296,9 +308,7 @@ fn window_and_width_cap_obligations_in_order_with_their_windows() {
 
 #[test]
 fn a_window_violation_under_a_millisecond_is_refuted_and_a_1ms_grid_misses_it() {
-    let s = load("scenarios/plans/windows-2d.toml");
-    let p = plan("scenarios/plans/windows-2d-blip.json");
-    let report = check::check(&s, &p, &Settings::default()).unwrap();
+    let (s, p, report) = checked("windows-2d.toml", "windows-2d-blip.json");
     let r = result(&report, "window/rover/0");
     let Verdict::Refuted(ce) = &r.verdict else {
         panic!("{:?}", r.verdict)
@@ -321,9 +331,10 @@ fn a_window_violation_under_a_millisecond_is_refuted_and_a_1ms_grid_misses_it() 
 
 #[test]
 fn timed_obstacle_is_checked_on_its_active_interval_only() {
-    let p = plan("scenarios/plans/timed-door-2d-inside-pass.json");
-    let s = load("scenarios/plans/timed-door-2d-inside.toml");
-    let report = check::check(&s, &p, &Settings::default()).unwrap();
+    let (_, p, report) = checked(
+        "timed-door-2d-inside.toml",
+        "timed-door-2d-inside-pass.json",
+    );
     let r = result(&report, "obstacle/rover/door");
     assert_eq!(r.obligation.window, [6.12, 10.0]);
     let Verdict::Refuted(ce) = &r.verdict else {
@@ -340,9 +351,7 @@ fn timed_obstacle_is_checked_on_its_active_interval_only() {
     assert_eq!(r.obligation.window, [0.0, 10.0]);
     assert!(matches!(r.verdict, Verdict::Refuted(_)));
     // certified just outside: the witness tiles exactly the active interval
-    let s = load("scenarios/plans/timed-door-2d.toml");
-    let p = plan("scenarios/plans/timed-door-2d-pass.json");
-    let report = check::check(&s, &p, &Settings::default()).unwrap();
+    let (_, _, report) = checked("timed-door-2d.toml", "timed-door-2d-pass.json");
     for (id, w) in [
         ("obstacle/rover/door-before", [0.0, 3.874]),
         ("obstacle/rover/door-after", [6.126, 10.0]),
@@ -359,9 +368,7 @@ fn timed_obstacle_is_checked_on_its_active_interval_only() {
 
 #[test]
 fn verify_requires_exactly_the_temporal_obligations() {
-    let s = load("scenarios/plans/windows-2d.toml");
-    let p = plan("scenarios/plans/windows-2d-touch-end.json");
-    let report = check::check(&s, &p, &Settings::default()).unwrap();
+    let (s, p, report) = checked("windows-2d.toml", "windows-2d-touch-end.json");
     let recs = records(&report);
     TrustedWitnessChecker.recheck(&s, &p, &recs).unwrap();
     // dropping a window, the width cap, or replacing one by a duplicate fails
