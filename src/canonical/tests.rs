@@ -328,21 +328,13 @@ fn any_finite_f64() -> impl Strategy<Value = f64> {
     .prop_filter("finite", |x| x.is_finite())
 }
 
+/// Any JSON, with the numbers of [`any_finite_f64`] and the exact integers.
 fn any_json() -> impl Strategy<Value = Value> {
-    let leaf = prop_oneof![
-        Just(Value::Null),
-        any::<bool>().prop_map(Value::Bool),
+    let numbers = prop_oneof![
         any_finite_f64().prop_map(Value::from),
         (-(1i64 << 53)..=(1i64 << 53)).prop_map(Value::from),
-        any::<String>().prop_map(Value::String),
     ];
-    leaf.prop_recursive(4, 48, 6, |inner| {
-        prop_oneof![
-            prop::collection::vec(inner.clone(), 0..6).prop_map(Value::Array),
-            prop::collection::vec((any::<String>(), inner), 0..6)
-                .prop_map(|m| Value::Object(m.into_iter().collect())),
-        ]
-    })
+    crate::json::tree::any_json_of(numbers.boxed(), 4, 48, 6)
 }
 
 proptest! {

@@ -30,7 +30,7 @@
 //! the tree sink.
 
 use serde::de::{self, DeserializeSeed, MapAccess, SeqAccess, Visitor};
-mod tree;
+pub(crate) mod tree;
 use std::cell::Cell;
 use std::fmt;
 pub use tree::{parse_strict, parse_strict_bytes};
@@ -837,22 +837,14 @@ mod tests {
         }
     }
 
+    /// Any JSON, with any `f64`, `i64` and `u64` as numbers.
     fn any_json() -> impl Strategy<Value = Value> {
-        let leaf = prop_oneof![
-            Just(Value::Null),
-            any::<bool>().prop_map(Value::Bool),
+        let numbers = prop_oneof![
             any::<f64>().prop_map(Value::from),
             any::<i64>().prop_map(Value::from),
             any::<u64>().prop_map(Value::from),
-            any::<String>().prop_map(Value::String),
         ];
-        leaf.prop_recursive(6, 64, 8, |inner| {
-            prop_oneof![
-                prop::collection::vec(inner.clone(), 0..8).prop_map(Value::Array),
-                prop::collection::vec((any::<String>(), inner), 0..8)
-                    .prop_map(|m| Value::Object(m.into_iter().collect())),
-            ]
-        })
+        super::tree::any_json_of(numbers.boxed(), 6, 64, 8)
     }
 
     proptest! {

@@ -89,3 +89,29 @@ impl Sink for ValueSink {
         self.end_array().map(|()| None)
     }
 }
+
+/// Arbitrary JSON documents for property tests: null, booleans, any string
+/// and the given `numbers` as leaves, in arrays and objects of up to
+/// `width - 1` members, `depth` levels deep and about `size` nodes in all.
+#[cfg(test)]
+pub(crate) fn any_json_of(
+    numbers: proptest::strategy::BoxedStrategy<Value>,
+    depth: u32,
+    size: u32,
+    width: usize,
+) -> impl proptest::strategy::Strategy<Value = Value> {
+    use proptest::prelude::*;
+    let leaf = prop_oneof![
+        Just(Value::Null),
+        any::<bool>().prop_map(Value::Bool),
+        numbers,
+        any::<String>().prop_map(Value::String),
+    ];
+    leaf.prop_recursive(depth, size, width as u32, move |inner| {
+        prop_oneof![
+            prop::collection::vec(inner.clone(), 0..width).prop_map(Value::Array),
+            prop::collection::vec((any::<String>(), inner), 0..width)
+                .prop_map(|m| Value::Object(m.into_iter().collect())),
+        ]
+    })
+}
