@@ -562,17 +562,7 @@ fn certify_binds_the_merged_campaign_and_refuses_another() {
 #[test]
 fn a_falsified_campaign_gates_red_with_a_replay_annotation_and_its_regression() {
     let dir = tmp("gate-red");
-    let scn = dir.join("held.toml");
-    std::fs::write(
-        &scn,
-        std::fs::read_to_string(format!("{ROOT}/scenarios/paper-robots-2d.toml"))
-            .unwrap()
-            .replace(
-                "controller = { gain = 1.0 }",
-                "controller = { gain = 1.0 }\nsample_period = 0.5",
-            ),
-    )
-    .unwrap();
+    let scn = cli::held_scenario(&dir);
     expect_in(
         &dir,
         0,

@@ -8,7 +8,7 @@ use std::process::{Command, Output, Stdio};
 
 #[path = "support/cli.rs"]
 mod cli;
-use cli::{code, s, set_mode};
+use cli::{code, held_scenario, s, set_mode};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -65,20 +65,6 @@ fn swap_plan(dir: &Path) -> PathBuf {
     let p = dir.join("head-on-swap.plan.json");
     let o = run(&["plan", SWAP, "-o", s(&p), "--quiet"]);
     assert_eq!(code(&o), 0, "{}", err(&o));
-    p
-}
-
-/// The paper robots with a sample period far above the sampled-data hint:
-/// falsified, with a failing side condition.
-fn held_scenario(dir: &Path) -> PathBuf {
-    let text = std::fs::read_to_string(Path::new(ROOT).join("scenarios/paper-robots-2d.toml"))
-        .unwrap()
-        .replace(
-            "controller = { gain = 1.0 }",
-            "controller = { gain = 1.0 }\nsample_period = 0.5",
-        );
-    let p = dir.join("held.toml");
-    std::fs::write(&p, text).unwrap();
     p
 }
 

@@ -214,17 +214,7 @@ fn signed_certificates(
         &inconclusive,
     );
     // A hold of 0.5 s (the sampled-data controller): the campaign fails.
-    let held = d.join("held.toml");
-    let paper = std::fs::read_to_string(root("scenarios/paper-robots-2d.toml")).expect("scenario");
-    let line = paper
-        .lines()
-        .find(|l| l.starts_with("controller = { gain = 1.0 }"))
-        .expect("the paper scenario's controller line");
-    std::fs::write(
-        &held,
-        paper.replacen(line, &format!("{line}\nsample_period = 0.5"), 1),
-    )
-    .expect("write");
+    let held = cli::held_scenario(d);
     let falsified = d.join("falsified.json");
     // Its counterexamples go to the test's folder, not the checkout's
     // regressions/.

@@ -124,6 +124,20 @@ pub fn certify_args<'a>(
     [&base[..], flags].concat()
 }
 
+/// Writes `dir/held.toml`: the paper robots
+/// (`scenarios/paper-robots-2d.toml`) with a sample period of 0.5 s, far
+/// above the sampled-data hint: falsified, with a failing side condition.
+pub fn held_scenario(dir: &Path) -> PathBuf {
+    let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-robots-2d.toml");
+    let text = std::fs::read_to_string(paper).unwrap().replace(
+        "controller = { gain = 1.0 }",
+        "controller = { gain = 1.0 }\nsample_period = 0.5",
+    );
+    let p = dir.join("held.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
 /// The exit code, standard output and standard error of a run, as text.
 pub fn outcome(o: Output) -> (i32, String, String) {
     (
