@@ -373,32 +373,11 @@ mod tests {
         );
     }
 
+    /// One agent crossing the arena, with `input_bound` (a line of its
+    /// `[defaults]`, or nothing).
     fn scenario(input_bound: &str) -> Scenario {
-        from_str(
-            &format!(
-                r#"
-format = "tubecert-scenario/v1"
-name = "q"
-dimension = 2
-[arena]
-lo = [0.0, 0.0]
-hi = [12.0, 12.0]
-[defaults]
-deadline = 20.0
-disturbance = 0.2
-min_width = 0.1
-max_width = 0.2
-dynamics = {{ model = "single_integrator", gain_min = 0.8, gain_max = 1.0 }}
-{input_bound}
-[[agents]]
-name = "a"
-start = {{ lo = [0.0, 0.0], hi = [0.2, 1.0] }}
-target = {{ lo = [9.0, 0.0], hi = [10.0, 1.0] }}
-"#
-            ),
-            Syntax::Toml,
-        )
-        .unwrap()
+        let text = include_str!("../tests/fixtures/quality-one-agent.toml");
+        from_str(&text.replace("{input_bound}", input_bound), Syntax::Toml).unwrap()
     }
 
     #[test]
