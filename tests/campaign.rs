@@ -291,10 +291,7 @@ fn planned(dir: &Path, name: &str) -> (String, String) {
 }
 
 fn key(dir: &Path) -> String {
-    let k = dir.join("test.key");
-    std::fs::copy(format!("{ROOT}/certificates/TEST-ONLY-signing-key.pem"), &k).unwrap();
-    cli::set_mode(&k, 0o600);
-    k.display().to_string()
+    cli::test_key(dir).display().to_string()
 }
 
 const PUB: &str = concat!(

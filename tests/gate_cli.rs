@@ -8,7 +8,7 @@ use std::process::{Command, Output, Stdio};
 
 #[path = "support/cli.rs"]
 mod cli;
-use cli::{code, held_scenario, s, set_mode};
+use cli::{code, held_scenario, s, set_mode, test_key};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -48,18 +48,6 @@ const SWAP: &str = "scenarios/head-on-swap.toml";
 const PUB: &str = "certificates/TEST-ONLY-signing-key.pub.pem";
 /// The golden certificate of the swap.
 const GOLDEN: &str = "certificates/head-on-swap.json";
-
-/// The test-only key as a user keeps it (mode 0600).
-fn key(dir: &Path) -> PathBuf {
-    let k = dir.join("test.key");
-    std::fs::copy(
-        Path::new(ROOT).join("certificates/TEST-ONLY-signing-key.pem"),
-        &k,
-    )
-    .unwrap();
-    set_mode(&k, 0o600);
-    k
-}
 
 fn swap_plan(dir: &Path) -> PathBuf {
     let p = dir.join("head-on-swap.plan.json");
@@ -124,7 +112,7 @@ fn gate_fails_a_refuted_plan_with_junit_and_an_annotation_at_the_agent() {
 #[test]
 fn gate_signs_verifies_and_attests_with_the_key_from_the_environment() {
     let dir = tmp("signed");
-    let k = std::fs::read_to_string(key(&dir)).unwrap();
+    let k = std::fs::read_to_string(test_key(&dir)).unwrap();
     let junit = dir.join("junit.xml");
     let certs = dir.join("certs");
     let o = bin()
@@ -203,7 +191,7 @@ fn merging_an_incomplete_campaign_never_exits_0() {
 #[test]
 fn extract_writes_hashed_bytes_and_embedded_counterexamples_replay() {
     let dir = tmp("extract");
-    let k = key(&dir);
+    let k = test_key(&dir);
     let sc = held_scenario(&dir);
     let cert = dir.join("held.cert.json");
     let o = run(&[
@@ -273,7 +261,7 @@ fn extract_reads_attestations_unverified_files_and_odd_shapes() {
     assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
     // A DSSE attestation in place of the certificate, with --pubkey.
     let env = dir.join("c.intoto.json");
-    let k = key(&dir);
+    let k = test_key(&dir);
     let o = run(&["attest", GOLDEN, "--key", s(&k), "-o", s(&env)]);
     assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
     let fs2 = dir.join("s2.json");
@@ -320,7 +308,7 @@ fn extract_reads_attestations_unverified_files_and_odd_shapes() {
 #[test]
 fn certify_writes_junit_and_takes_the_checker_limits() {
     let dir = tmp("certify");
-    let k = key(&dir);
+    let k = test_key(&dir);
     let plan = swap_plan(&dir);
     let junit = dir.join("junit.xml");
     let cert = dir.join("c.json");
@@ -362,7 +350,7 @@ fn certify_writes_junit_and_takes_the_checker_limits() {
 #[test]
 fn certify_does_not_sign_a_stalemate_silently() {
     let dir = tmp("stalemate");
-    let k = key(&dir);
+    let k = test_key(&dir);
     let cert = dir.join("c.json");
     // The shipped stalemate-corridor is solved by the default space-time
     // negotiation (through passes before parker arrives); with parker starting
@@ -499,7 +487,7 @@ fn certify_swap<'a>(plan: &'a str, cert: &'a str, flags: &[&'a str]) -> Vec<&'a 
 #[test]
 fn keys_from_stdin_and_loose_modes() {
     let dir = tmp("keys");
-    let k = key(&dir);
+    let k = test_key(&dir);
     let plan = swap_plan(&dir);
     let cert = dir.join("c.json");
     let (plan, cert) = (s(&plan), s(&cert));

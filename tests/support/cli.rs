@@ -124,6 +124,16 @@ pub fn certify_args<'a>(
     [&base[..], flags].concat()
 }
 
+/// `dir/test.key`: the test-only signing key
+/// (`certificates/TEST-ONLY-signing-key.pem`) as a user keeps it (mode 0600).
+pub fn test_key(dir: &Path) -> PathBuf {
+    let k = dir.join("test.key");
+    let key = "certificates/TEST-ONLY-signing-key.pem";
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join(key), &k).unwrap();
+    set_mode(&k, 0o600);
+    k
+}
+
 /// Writes `dir/held.toml`: the paper robots
 /// (`scenarios/paper-robots-2d.toml`) with a sample period of 0.5 s, far
 /// above the sampled-data hint: falsified, with a failing side condition.
