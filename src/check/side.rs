@@ -198,34 +198,34 @@ mod tests {
         assert!((6.0..6.0 + 1e-12).contains(&v), "{v}");
     }
 
-    fn scenario(extra: &str, dynamics: &str) -> Scenario {
-        let t = format!(
-            "format = \"tubecert-scenario/v1\"\nname = \"s\"\ndimension = 2\n[arena]\nlo = [-2.0, -2.0]\nhi = [20.0, 20.0]\n\
-             [[agents]]\nname = \"a\"\nstart = {{ lo = [-1.0, -1.0], hi = [2.0, 2.0] }}\ntarget = {{ lo = [10.0, 10.0], hi = [12.0, 12.0] }}\n\
-             deadline = 20.0\nradius = 0.0\ndisturbance = 0.1\nmin_width = 0.2\nmax_width = 1.0\n\
-             dynamics = {dynamics}\ncontroller = {{ gain = 2.0 }}\n{extra}"
-        );
-        crate::scenario::from_str(&t, crate::scenario::Syntax::Toml).unwrap()
+    /// The side conditions of one agent (`dynamics`, and `extra` lines)
+    /// whose tube's walls move at 0.5 m/s.
+    fn conditions(extra: &str, dynamics: &str) -> SideConditions {
+        let text = include_str!("../../tests/fixtures/side-one-agent.toml")
+            .replace("{dynamics}", dynamics)
+            .replace("{extra}", extra);
+        let s = crate::scenario::from_str(&text, crate::scenario::Syntax::Toml).unwrap();
+        side_conditions(
+            &s.agents[0],
+            &tube(vec![0.0, 10.0], vec![1.0, 11.0], 20.0),
+            &s,
+        )
     }
 
     #[test]
     fn input_bound_condition_holds_and_fails() {
-        let tb = tube(vec![0.0, 10.0], vec![1.0, 11.0], 20.0);
         let si = "{ model = \"single_integrator\", gain_min = 0.8, gain_max = 1.2 }";
         // 0.8 · 1.0 ≥ 0 + 0.1 + 0.5
-        let s = scenario("input_bound = 1.0", si);
-        let c = side_conditions(&s.agents[0], &tb, &s);
+        let c = conditions("input_bound = 1.0", si);
         assert_eq!(c.input.as_ref().unwrap().status, Status::Holds);
         // 0.8 · 0.5 < 0.6
-        let s = scenario("input_bound = 0.5", si);
-        let c = side_conditions(&s.agents[0], &tb, &s);
+        let c = conditions("input_bound = 0.5", si);
         assert_eq!(c.input.as_ref().unwrap().status, Status::Fails);
         assert!(c.sampling.is_none());
         // linear drift: A = diag(1, 0) over the arena x ∈ [-2, 20] gives f̄ = 20
         let lin =
             "{ model = \"linear\", a = [[1.0, 0.0], [0.0, 0.0]], b = [[1.0, 0.0], [0.0, 1.0]] }";
-        let s = scenario("input_bound = 10.0", lin);
-        let c = side_conditions(&s.agents[0], &tb, &s);
+        let c = conditions("input_bound = 10.0", lin);
         let i = c.input.unwrap();
         assert!(i.drift >= 20.0 && i.drift < 20.0 + 1e-12);
         assert_eq!(i.status, Status::Fails);
@@ -234,10 +234,8 @@ mod tests {
     #[test]
     fn a_huge_drift_bound_is_unbounded_not_a_panic() {
         // A = 1e308 (all entries) over an arena of size 20 overflows the drift bound.
-        let tb = tube(vec![0.0, 10.0], vec![1.0, 11.0], 20.0);
         let lin = "{ model = \"linear\", a = [[1e308, 1e308], [1e308, 1e308]], b = [[1.0, 0.0], [0.0, 1.0]] }";
-        let s = scenario("input_bound = 10.0", lin);
-        let c = side_conditions(&s.agents[0], &tb, &s);
+        let c = conditions("input_bound = 10.0", lin);
         let i = c.input.clone().unwrap();
         assert_eq!(i.drift, f64::INFINITY);
         assert_eq!(i.needed, f64::INFINITY);
@@ -250,20 +248,12 @@ mod tests {
 
     #[test]
     fn sampling_hint_compares_with_w_min_squared_over_8_g_max_kappa() {
-        let tb = tube(vec![0.0, 10.0], vec![1.0, 11.0], 20.0);
         let si = "{ model = \"single_integrator\", gain_min = 0.8, gain_max = 1.25 }";
         // limit = 0.04 / (8 · 1.25 · 2) = 0.002
-        let s = scenario("sample_period = 0.001", si);
-        let c = side_conditions(&s.agents[0], &tb, &s).sampling.unwrap();
+        let c = conditions("sample_period = 0.001", si).sampling.unwrap();
         assert_eq!(c.status, Status::Holds);
         assert!((c.limit - 0.002).abs() < 1e-12);
-        let s = scenario("sample_period = 0.01", si);
-        assert_eq!(
-            side_conditions(&s.agents[0], &tb, &s)
-                .sampling
-                .unwrap()
-                .status,
-            Status::Fails
-        );
+        let c = conditions("sample_period = 0.01", si).sampling.unwrap();
+        assert_eq!(c.status, Status::Fails);
     }
 }
