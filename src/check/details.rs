@@ -624,6 +624,11 @@ mod tests {
         Segment::new(0.0, 1.0, vec![lo.to_vec()], vec![hi.to_vec()]).unwrap()
     }
 
+    /// The still square `[lo, hi]²` over `[0, 1]` s (2-D).
+    fn square_box(lo: f64, hi: f64) -> Segment {
+        Segment::new(0.0, 1.0, vec![vec![lo], vec![lo]], vec![vec![hi], vec![hi]]).unwrap()
+    }
+
     #[test]
     fn gap_of_exactly_touching_constants_is_not_positive() {
         let a = SlabView::new(&seg(&[0.0], &[1.0]), 0.0, 1.0);
@@ -664,13 +669,7 @@ mod tests {
     #[test]
     fn ball_distance_without_square_roots() {
         // box [0,1]^2, ball at (2, 2), radius sqrt(2) - 0.01 misses; sqrt(2) + 0.01 hits
-        let s = Segment::new(
-            0.0,
-            1.0,
-            vec![vec![0.0], vec![0.0]],
-            vec![vec![1.0], vec![1.0]],
-        )
-        .unwrap();
+        let s = square_box(0.0, 1.0);
         let v = SlabView::new(&s, 0.0, 1.0);
         let p = [Interval::point(2.0), Interval::point(2.0)];
         let r2 = std::f64::consts::SQRT_2;
@@ -704,9 +703,6 @@ mod tests {
     #[test]
     fn diagonal_boxes_are_separated_by_the_euclidean_bound_only() {
         // [0,1]² and [1.5,2]²: gap 0.5 per axis, Euclidean 0.5·√2 ≈ 0.707
-        let square_box = |lo: f64, hi: f64| {
-            Segment::new(0.0, 1.0, vec![vec![lo], vec![lo]], vec![vec![hi], vec![hi]]).unwrap()
-        };
         let a = square_box(0.0, 1.0);
         let b = square_box(1.5, 2.0);
         let (va, vb) = (SlabView::new(&a, 0.0, 1.0), SlabView::new(&b, 0.0, 1.0));
@@ -757,13 +753,7 @@ mod tests {
 
     #[test]
     fn hull_separated_by_diagonal_plane_only() {
-        let s = Segment::new(
-            0.0,
-            1.0,
-            vec![vec![1.2], vec![1.2]],
-            vec![vec![1.5], vec![1.5]],
-        )
-        .unwrap();
+        let s = square_box(1.2, 1.5);
         let v = SlabView::new(&s, 0.0, 1.0);
         let tri = vec![vec![0.0, 0.0], vec![2.0, 0.0], vec![0.0, 2.0]];
         assert!(clearance_tube_hull(
