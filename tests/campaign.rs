@@ -291,10 +291,7 @@ fn planned(dir: &Path, name: &str) -> (String, String) {
 }
 
 fn key(dir: &Path) -> String {
-    let k = dir.join("test.key");
-    std::fs::copy(format!("{ROOT}/certificates/TEST-ONLY-signing-key.pem"), &k).unwrap();
-    cli::set_mode(&k, 0o600);
-    k.display().to_string()
+    cli::test_key(dir).display().to_string()
 }
 
 const PUB: &str = concat!(
@@ -562,17 +559,7 @@ fn certify_binds_the_merged_campaign_and_refuses_another() {
 #[test]
 fn a_falsified_campaign_gates_red_with_a_replay_annotation_and_its_regression() {
     let dir = tmp("gate-red");
-    let scn = dir.join("held.toml");
-    std::fs::write(
-        &scn,
-        std::fs::read_to_string(format!("{ROOT}/scenarios/paper-robots-2d.toml"))
-            .unwrap()
-            .replace(
-                "controller = { gain = 1.0 }",
-                "controller = { gain = 1.0 }\nsample_period = 0.5",
-            ),
-    )
-    .unwrap();
+    let scn = cli::held_scenario(&dir);
     expect_in(
         &dir,
         0,
