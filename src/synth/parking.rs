@@ -542,18 +542,27 @@ dynamics = {{ model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }}
     }
 
     /// A corridor 1.2 m wide (a parked agent of r = 0.25 closes it) with
-    /// agent `deep` going to its far end and agent `mouth` to its middle;
-    /// `extra` adds an agent in a room of its own, walled off by nobody.
-    fn corridor(extra: bool) -> Scenario {
+    /// agent `deep` going to its far end and, with `mouth`, agent `mouth` to
+    /// its middle; `extra` adds an agent in a room of its own, walled off by
+    /// nobody.
+    fn corridor_of(mouth: bool, extra: bool) -> Scenario {
         let mut body = String::from(
             r#"[[obstacles]]
 name = "wall"
 box = { lo = [2.0, 1.2], hi = [12.0, 4.0] }
-[[agents]]
+"#,
+        );
+        if mouth {
+            body.push_str(
+                r#"[[agents]]
 name = "mouth"
 start = { lo = [0.3, 2.0], hi = [0.8, 2.5] }
 target = { lo = [5.75, 0.35], hi = [6.25, 0.85] }
-[[agents]]
+"#,
+            );
+        }
+        body.push_str(
+            r#"[[agents]]
 name = "deep"
 start = { lo = [0.3, 3.0], hi = [0.8, 3.5] }
 target = { lo = [11.0, 0.35], hi = [11.5, 0.85] }
@@ -569,6 +578,11 @@ target = { lo = [1.2, 2.0], hi = [1.7, 2.5] }
             );
         }
         scenario("corridor", [12.0, 4.0], &body)
+    }
+
+    /// The corridor with agent `mouth` ([`corridor_of`]).
+    fn corridor(extra: bool) -> Scenario {
+        corridor_of(true, extra)
     }
 
     /// The component search of [`Walls`] gives the flood's answer for every
@@ -623,22 +637,7 @@ target = { lo = [1.2, 2.0], hi = [1.7, 2.5] }
         let s = corridor(true);
         assert_eq!(walled_off(&World::new(&s), &s, 1e-6), 1);
         // Without "mouth" nobody is walled off.
-        let open = scenario(
-            "open",
-            [12.0, 4.0],
-            r#"[[obstacles]]
-name = "wall"
-box = { lo = [2.0, 1.2], hi = [12.0, 4.0] }
-[[agents]]
-name = "deep"
-start = { lo = [0.3, 3.0], hi = [0.8, 3.5] }
-target = { lo = [11.0, 0.35], hi = [11.5, 0.85] }
-[[agents]]
-name = "aside"
-start = { lo = [1.2, 3.0], hi = [1.7, 3.5] }
-target = { lo = [1.2, 2.0], hi = [1.7, 2.5] }
-"#,
-        );
+        let open = corridor_of(false, true);
         assert_eq!(walled_off(&World::new(&open), &open, 1e-6), 0);
     }
 
