@@ -409,51 +409,40 @@ mod tests {
     }
 
     #[test]
-    fn public_key_given_as_secret_is_named() {
-        let pem = public_key_pem(&fixed_key(3).verifying_key());
-        let err = parse_secret_key_pem(&pem, "x.pub").unwrap_err();
+    fn a_key_given_as_the_other_kind_is_named() {
+        let public = public_key_pem(&fixed_key(3).verifying_key());
+        let err = parse_secret_key_pem(&public, "x.pub").unwrap_err();
         assert!(
             matches!(err, KeyError::PublicWhereSecretExpected { .. }),
             "{err}"
         );
-    }
-
-    #[test]
-    fn secret_key_given_as_public_is_named() {
-        let pem = secret_key_pem(&fixed_key(3));
-        let err = parse_public_key_pem(&pem, "x.key").unwrap_err();
+        let secret = secret_key_pem(&fixed_key(3));
+        let err = parse_public_key_pem(&secret, "x.key").unwrap_err();
         assert!(
             matches!(err, KeyError::SecretWherePublicExpected { .. }),
             "{err}"
         );
     }
 
+    /// A PEM document: `base64` between the lines of `label`.
+    fn armored(label: &str, base64: &str) -> String {
+        format!("-----BEGIN {label}-----\n{base64}\n-----END {label}-----\n")
+    }
+
     #[test]
     fn garbled_pem_is_named() {
-        for text in [
-            "",
-            "hello",
-            "-----BEGIN PUBLIC KEY-----\n!!!!\n-----END PUBLIC KEY-----\n",
-        ] {
+        for text in ["", "hello", &armored("PUBLIC KEY", "!!!!")] {
             let err = parse_public_key_pem(text, "g").unwrap_err();
             assert!(matches!(err, KeyError::Garbled { .. }), "{text:?}: {err}");
         }
         // Valid base64 whose DER is not SPKI.
-        let err = parse_public_key_pem(
-            "-----BEGIN PUBLIC KEY-----\nAAAA\n-----END PUBLIC KEY-----\n",
-            "g",
-        )
-        .unwrap_err();
+        let err = parse_public_key_pem(&armored("PUBLIC KEY", "AAAA"), "g").unwrap_err();
         assert!(matches!(err, KeyError::Garbled { .. }), "{err}");
     }
 
     #[test]
     fn certificate_pem_is_wrong_label() {
-        let err = parse_public_key_pem(
-            "-----BEGIN CERTIFICATE-----\nAAAA\n-----END CERTIFICATE-----\n",
-            "c",
-        )
-        .unwrap_err();
+        let err = parse_public_key_pem(&armored("CERTIFICATE", "AAAA"), "c").unwrap_err();
         assert!(matches!(err, KeyError::WrongLabel { .. }), "{err}");
     }
 

@@ -105,11 +105,15 @@ mod tests {
 
     #[test]
     fn known_dates() {
-        assert_eq!(rfc3339_utc(0), "1970-01-01T00:00:00Z");
-        assert_eq!(rfc3339_utc(951_782_400), "2000-02-29T00:00:00Z");
-        assert_eq!(rfc3339_utc(1_700_000_000), "2023-11-14T22:13:20Z");
-        assert_eq!(rfc3339_utc(4_107_542_399), "2100-02-28T23:59:59Z");
-        assert_eq!(rfc3339_utc(MAX_SECONDS), "9999-12-31T23:59:59Z");
+        for (seconds, date) in [
+            (0, "1970-01-01T00:00:00Z"),
+            (951_782_400, "2000-02-29T00:00:00Z"),
+            (1_700_000_000, "2023-11-14T22:13:20Z"),
+            (4_107_542_399, "2100-02-28T23:59:59Z"),
+            (MAX_SECONDS, "9999-12-31T23:59:59Z"),
+        ] {
+            assert_eq!(rfc3339_utc(seconds), date, "{seconds} s");
+        }
     }
 
     #[test]

@@ -733,22 +733,12 @@ mod tests {
         // 0.1² is not a double: an outward enclosure
         let s = square(0.1);
         assert!(s.lo() < s.hi() && s.lo() <= 0.01 && 0.01 <= s.hi());
-        // gaps of boxes [0,1] and [1.5,2] (points): exactly 0.5
-        let g = interval_gap_hi(
-            Interval::point(0.0),
-            Interval::point(1.0),
-            Interval::point(1.5),
-            Interval::point(2.0),
-        );
-        assert_eq!(g, Some(0.5));
-        // overlapping intervals: exactly 0
-        let g = interval_gap_hi(
-            Interval::point(0.0),
-            Interval::point(1.0),
-            Interval::point(1.0),
-            Interval::point(2.0),
-        );
-        assert_eq!(g, Some(0.0));
+        // the gap of [0,1] and [lo,2] (point bounds): exactly lo - 1
+        let point = Interval::point;
+        for (lo, gap) in [(1.5, 0.5), (1.0, 0.0)] {
+            let g = interval_gap_hi(point(0.0), point(1.0), point(lo), point(2.0));
+            assert_eq!(g, Some(gap), "[0, 1] and [{lo}, 2]");
+        }
     }
 
     #[test]

@@ -374,25 +374,7 @@ mod tests {
 
     /// Two agents on crossing straight lines through (5, 5) at t = 50 s.
     fn crossing() -> Scenario {
-        let text = r#"
-format = "tubecert-scenario/v1"
-name = "cross"
-dimension = 2
-arena = { lo = [0.0, 0.0], hi = [10.0, 10.0] }
-[defaults]
-deadline = 100.0
-min_width = 0.1
-max_width = 0.5
-dynamics = { model = "single_integrator" }
-[[agents]]
-name = "a"
-start = { lo = [0.75, 4.75], hi = [1.25, 5.25] }
-target = { lo = [8.75, 4.75], hi = [9.25, 5.25] }
-[[agents]]
-name = "b"
-start = { lo = [4.75, 0.75], hi = [5.25, 1.25] }
-target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
-"#;
+        let text = include_str!("../../tests/fixtures/negotiate_algorithm1-cross.toml");
         scenario::from_str(text, Syntax::Toml).unwrap()
     }
 

@@ -426,42 +426,15 @@ pub fn length(path: &[Vec<f64>]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::{from_str, Syntax};
 
-    /// A wall across the arena at x ∈ [4, 5] with a gap at y ∈ [gap, gap + 1].
-    fn walled(gap: f64) -> World {
-        let text = format!(
-            r#"
-format = "tubecert-scenario/v1"
-name = "w"
-dimension = 2
-[arena]
-lo = [0.0, 0.0]
-hi = [10.0, 10.0]
-[[obstacles]]
-name = "low"
-box = {{ lo = [4.0, 0.0], hi = [5.0, {gap}] }}
-[[obstacles]]
-name = "high"
-box = {{ lo = [4.0, {top}], hi = [5.0, 10.0] }}
-[defaults]
-deadline = 10.0
-min_width = 0.1
-max_width = 0.4
-dynamics = {{ model = "single_integrator" }}
-[[agents]]
-name = "a"
-start = {{ lo = [0.5, 0.5], hi = [1.0, 1.0] }}
-target = {{ lo = [9.0, 0.5], hi = [9.5, 1.0] }}
-"#,
-            top = gap + 1.0
-        );
-        World::new(&from_str(&text, Syntax::Toml).unwrap())
+    /// A wall across the arena at x ∈ [4, 5] with a gap at y ∈ [7, 8].
+    fn walled() -> World {
+        World::of_toml(include_str!("../../tests/fixtures/synth_path-walled.toml"))
     }
 
     #[test]
     fn path_goes_through_the_gap_and_every_link_is_free() {
-        let w = walled(7.0);
+        let w = walled();
         let rho = 0.25;
         let p = find(&w, &[1.0, 1.0], &[9.0, 1.0], 0.2, rho).expect("a path through the gap");
         assert!(p
@@ -477,13 +450,13 @@ target = {{ lo = [9.0, 0.5], hi = [9.5, 1.0] }}
 
     #[test]
     fn too_wide_for_the_gap_has_no_path() {
-        let w = walled(7.0);
+        let w = walled();
         assert!(find(&w, &[1.0, 1.0], &[9.0, 1.0], 0.55, 0.6).is_none());
     }
 
     #[test]
     fn open_arena_is_a_straight_line() {
-        let w = walled(7.0);
+        let w = walled();
         let p = find(&w, &[1.0, 1.0], &[3.0, 3.0], 0.2, 0.25).unwrap();
         assert_eq!(p.len(), 2);
     }

@@ -232,37 +232,20 @@ fn misses(o: &Prepared, lo: &[f64], hi: &[f64], rho: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::{from_str, Syntax};
 
+    impl World {
+        /// The world of a scenario in TOML (a fixture of the unit tests).
+        pub(crate) fn of_toml(text: &str) -> World {
+            let scenario = crate::scenario::from_str(text, crate::scenario::Syntax::Toml);
+            World::new(&scenario.expect("a valid scenario"))
+        }
+    }
+
+    /// A triangle with its hypotenuse on x + y = 10 and a ball at (8, 8).
     fn world() -> World {
-        let s = from_str(
-            r#"
-format = "tubecert-scenario/v1"
-name = "w"
-dimension = 2
-[arena]
-lo = [0.0, 0.0]
-hi = [10.0, 10.0]
-[[obstacles]]
-name = "tri"
-convex = { points = [[4.0, 4.0], [6.0, 4.0], [4.0, 6.0]] }
-[[obstacles]]
-name = "ball"
-ball = { center = [8.0, 8.0], radius = 1.0 }
-[defaults]
-deadline = 10.0
-min_width = 0.1
-max_width = 0.4
-dynamics = { model = "single_integrator" }
-[[agents]]
-name = "a"
-start = { lo = [0.5, 0.5], hi = [1.0, 1.0] }
-target = { lo = [9.0, 0.5], hi = [9.5, 1.0] }
-"#,
-            Syntax::Toml,
-        )
-        .unwrap();
-        World::new(&s)
+        World::of_toml(include_str!(
+            "../../tests/fixtures/synth_space-triangle-ball.toml"
+        ))
     }
 
     #[test]
