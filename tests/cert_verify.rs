@@ -11,7 +11,7 @@ use serde_json::Value;
 use tubecert::cert::export::signed_bytes;
 use tubecert::cert::model::{CertificateVerdict, ObligationVerdict};
 use tubecert::cert::verify::{
-    verify_text, NoWitnessChecker, Rejection, WitnessChecker, WitnessOutcome,
+    verify_text, NoWitnessChecker, Proof, Rejection, WitnessChecker, WitnessOutcome,
 };
 use tubecert::cert::{canonical, ObligationRecord};
 
@@ -321,7 +321,7 @@ fn evidence_checks_are_the_checkers_hook_and_can_only_refuse() {
     assert_eq!(err.code(), "inconsistent", "{err}");
     assert!(err.to_string().contains("add up"), "{err}");
     let keys = [common::key(1).verifying_key()];
-    let bare = |_: &Scenario, _: &Plan, _: &[ObligationRecord]| Ok(WitnessOutcome::Rechecked);
+    let bare = |_: Proof<'_>| Ok(WitnessOutcome::Rechecked);
     let v = verify_text(&text, &keys, &bare).expect("the proof's checks pass");
     assert_eq!(v.body.falsification.cases, body.falsification.cases);
     // the hook cannot accept what the trusted checks refuse
@@ -391,28 +391,18 @@ fn non_normal_scenario_content_is_rejected() {
 fn the_witness_checker_is_consulted_last_and_its_rejection_stands() {
     struct Refuse;
     impl WitnessChecker for Refuse {
-        fn recheck(
-            &self,
-            s: &Scenario,
-            p: &Plan,
-            o: &[ObligationRecord],
-        ) -> Result<WitnessOutcome, Rejection> {
-            assert_eq!(s.name, "cert-test-pair");
-            assert_eq!(p.tubes.len(), 2);
+        fn recheck(&self, proof: Proof<'_>) -> Result<WitnessOutcome, Rejection> {
+            assert_eq!(proof.scenario.name, "cert-test-pair");
+            assert_eq!(proof.plan.tubes.len(), 2);
             Err(Rejection::WitnessRejected {
-                obligation: o[0].id.clone(),
+                obligation: proof.obligations[0].id.clone(),
                 detail: "slab [0, 10]: no separating dimension".into(),
             })
         }
     }
     struct Accept;
     impl WitnessChecker for Accept {
-        fn recheck(
-            &self,
-            _: &Scenario,
-            _: &Plan,
-            _: &[ObligationRecord],
-        ) -> Result<WitnessOutcome, Rejection> {
+        fn recheck(&self, _: Proof<'_>) -> Result<WitnessOutcome, Rejection> {
             Ok(WitnessOutcome::Rechecked)
         }
     }
@@ -427,8 +417,8 @@ fn the_witness_checker_is_consulted_last_and_its_rejection_stands() {
     );
     // A closure plugs in as well.
     let seen = std::cell::Cell::new(0);
-    let closure = |_: &Scenario, _: &Plan, o: &[ObligationRecord]| {
-        seen.set(o.len());
+    let closure = |proof: Proof<'_>| {
+        seen.set(proof.obligations.len());
         Ok(WitnessOutcome::Rechecked)
     };
     assert!(verify_text(&text, &keys, &closure).is_ok());
@@ -1257,7 +1247,11 @@ fn every_obligation_a_bulk_record_holds_is_rechecked() {
         .collect();
     assert!(bulk.contains(&"bulk/wellformed"), "{bulk:?}");
     assert_eq!(
-        TrustedWitnessChecker.recheck(&s, &p, &records),
+        TrustedWitnessChecker.recheck(Proof {
+            scenario: &s,
+            plan: &p,
+            obligations: &records
+        }),
         Ok(WitnessOutcome::Rechecked)
     );
     let swapped: Vec<tubecert::Segment> = p.tubes[0]
@@ -1271,7 +1265,12 @@ fn every_obligation_a_bulk_record_holds_is_rechecked() {
     let mut tubes = p.tubes.clone();
     tubes[0] = tubecert::Tube::new(p.tubes[0].agent(), swapped).unwrap();
     let bad = Plan::new(p.scenario.clone(), None, tubes, None).unwrap();
-    match TrustedWitnessChecker.recheck(&s, &bad, &records) {
+    let proof = Proof {
+        scenario: &s,
+        plan: &bad,
+        obligations: &records,
+    };
+    match TrustedWitnessChecker.recheck(proof) {
         Err(Rejection::WitnessRejected { obligation, .. }) => {
             assert!(obligation.starts_with("wellformed/"), "{obligation}")
         }

@@ -4,7 +4,7 @@
 //! refutation that `verify` re-establishes with the same rule.
 
 use tubecert::cert::obligations::{records, TrustedWitnessChecker};
-use tubecert::cert::verify::WitnessChecker;
+use tubecert::cert::verify::{Proof, WitnessChecker};
 use tubecert::check::{self, Settings};
 use tubecert::scenario::{self, Syntax};
 use tubecert::{Plan, Segment, Tube};
@@ -40,8 +40,13 @@ fn check_and_verify_agree_on_every_join_instant() {
         let report = check::check(&s, &plan, &Settings::default()).unwrap();
         let recs = records(&report);
         // Whatever the checker concluded, verify re-establishes it.
+        let proof = Proof {
+            scenario: &s,
+            plan: &plan,
+            obligations: &recs,
+        };
         TrustedWitnessChecker
-            .recheck(&s, &plan, &recs)
+            .recheck(proof)
             .unwrap_or_else(|e| panic!("steps {steps}: {e}"));
         let wall = recs.iter().find(|r| r.id == "obstacle/a/wall").unwrap();
         assert_eq!(

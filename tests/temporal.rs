@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use tubecert::cert::obligations::{records, TrustedWitnessChecker};
-use tubecert::cert::{ObligationVerdict, WitnessChecker};
+use tubecert::cert::{
+    ObligationRecord, ObligationVerdict, Proof, Rejection, WitnessChecker, WitnessOutcome,
+};
 use tubecert::check::{self, Settings, Verdict};
 use tubecert::import;
 use tubecert::scenario::{self, Syntax};
@@ -366,31 +368,42 @@ fn timed_obstacle_is_checked_on_its_active_interval_only() {
     }
 }
 
+/// `verify`'s witness re-check of `obligations` on `s` and `p`.
+fn recheck(
+    s: &scenario::Scenario,
+    p: &Plan,
+    obligations: &[ObligationRecord],
+) -> Result<WitnessOutcome, Rejection> {
+    let proof = Proof {
+        scenario: s,
+        plan: p,
+        obligations,
+    };
+    TrustedWitnessChecker.recheck(proof)
+}
+
 #[test]
 fn verify_requires_exactly_the_temporal_obligations() {
     let (s, p, report) = checked("windows-2d.toml", "windows-2d-touch-end.json");
     let recs = records(&report);
-    TrustedWitnessChecker.recheck(&s, &p, &recs).unwrap();
+    recheck(&s, &p, &recs).unwrap();
     // dropping a window, the width cap, or replacing one by a duplicate fails
     for id in ["window/rover/1", "max-width/rover"] {
         let fewer: Vec<_> = recs.iter().filter(|r| r.id != id).cloned().collect();
-        assert!(
-            TrustedWitnessChecker.recheck(&s, &p, &fewer).is_err(),
-            "{id}"
-        );
+        assert!(recheck(&s, &p, &fewer).is_err(), "{id}");
     }
     // a window's witness that does not tile its window
     let mut bad = recs.clone();
     let w0 = bad.iter_mut().find(|r| r.id == "window/rover/0").unwrap();
     w0.witness["slabs"][0]["t"][0] = serde_json::json!(4.5);
-    assert!(TrustedWitnessChecker.recheck(&s, &p, &bad).is_err());
+    assert!(recheck(&s, &p, &bad).is_err());
     // the width-cap record given the kind of another obligation
     let mut bad = recs.clone();
     bad.iter_mut()
         .find(|r| r.id == "max-width/rover")
         .unwrap()
         .kind = "wellformed".into();
-    assert!(TrustedWitnessChecker.recheck(&s, &p, &bad).is_err());
+    assert!(recheck(&s, &p, &bad).is_err());
     // a refuted plan's records cannot be re-labelled certified
     let blip = plan("scenarios/plans/windows-2d-blip.json");
     let mut forged = records(&check::check(&s, &blip, &Settings::default()).unwrap());
@@ -402,18 +415,18 @@ fn verify_requires_exactly_the_temporal_obligations() {
     assert_eq!(r.verdict, ObligationVerdict::Refuted);
     r.verdict = ObligationVerdict::Certified;
     r.witness = good_w0.witness.clone();
-    assert!(TrustedWitnessChecker.recheck(&s, &blip, &forged).is_err());
+    assert!(recheck(&s, &blip, &forged).is_err());
     // a counterexample moved outside a timed obstacle's active interval
     let s = load("scenarios/plans/timed-door-2d-inside.toml");
     let p = plan("scenarios/plans/timed-door-2d-inside-pass.json");
     let mut recs = records(&check::check(&s, &p, &Settings::default()).unwrap());
-    TrustedWitnessChecker.recheck(&s, &p, &recs).unwrap();
+    recheck(&s, &p, &recs).unwrap();
     let r = recs
         .iter_mut()
         .find(|r| r.id == "obstacle/rover/door")
         .unwrap();
     r.detail["counterexample"]["time"] = serde_json::json!(5.0);
-    let e = TrustedWitnessChecker.recheck(&s, &p, &recs).unwrap_err();
+    let e = recheck(&s, &p, &recs).unwrap_err();
     assert!(
         e.to_string().contains("outside the window [6.12, 10]"),
         "{e}"

@@ -9,12 +9,10 @@
 use std::collections::HashMap;
 
 use super::body::record;
-use super::model::{ObligationRecord, ObligationVerdict};
+use super::model::ObligationVerdict;
 use super::obligations::{AdvisedWitnessChecker, BULK_KIND};
-use super::verify::{Authentic, Rejection, WitnessChecker, WitnessOutcome};
+use super::verify::{Authentic, Proof, Rejection, WitnessChecker, WitnessOutcome};
 use crate::check::{self, GeometryAdvice, ObligationResult, Problem, Settings, Witness};
-use crate::plan::Plan;
-use crate::scenario::Scenario;
 
 /// The evidence checks of [`super::evidence::check`], the rule of every
 /// checker the commands pass.
@@ -33,14 +31,9 @@ pub struct TrustedWitnessChecker;
 impl WitnessChecker for TrustedWitnessChecker {
     evidence_checks!();
 
-    fn recheck(
-        &self,
-        scenario: &Scenario,
-        plan: &Plan,
-        obligations: &[ObligationRecord],
-    ) -> Result<WitnessOutcome, Rejection> {
+    fn recheck(&self, proof: Proof<'_>) -> Result<WitnessOutcome, Rejection> {
         let advice = &GeometryAdvice;
-        AdvisedWitnessChecker { advice }.recheck(scenario, plan, obligations)
+        AdvisedWitnessChecker { advice }.recheck(proof)
     }
 }
 
@@ -56,17 +49,12 @@ pub struct FullRecheck {
 impl WitnessChecker for FullRecheck {
     evidence_checks!();
 
-    fn recheck(
-        &self,
-        scenario: &Scenario,
-        plan: &Plan,
-        obligations: &[ObligationRecord],
-    ) -> Result<WitnessOutcome, Rejection> {
+    fn recheck(&self, proof: Proof<'_>) -> Result<WitnessOutcome, Rejection> {
         let full = FullRecheckAdvised {
             settings: self.settings.clone(),
             advice: &GeometryAdvice,
         };
-        full.recheck(scenario, plan, obligations)
+        full.recheck(proof)
     }
 }
 
@@ -84,16 +72,14 @@ pub struct FullRecheckAdvised<'a> {
 impl WitnessChecker for FullRecheckAdvised<'_> {
     evidence_checks!();
 
-    fn recheck(
-        &self,
-        scenario: &Scenario,
-        plan: &Plan,
-        obligations: &[ObligationRecord],
-    ) -> Result<WitnessOutcome, Rejection> {
-        AdvisedWitnessChecker {
-            advice: self.advice,
-        }
-        .recheck(scenario, plan, obligations)?;
+    fn recheck(&self, proof: Proof<'_>) -> Result<WitnessOutcome, Rejection> {
+        let advice = self.advice;
+        AdvisedWitnessChecker { advice }.recheck(proof)?;
+        let Proof {
+            scenario,
+            plan,
+            obligations,
+        } = proof;
         // the piece length the certificate's sweep used (v2), else the default
         let max_piece = obligations
             .iter()
@@ -166,12 +152,7 @@ pub struct NoWitnessChecker;
 impl WitnessChecker for NoWitnessChecker {
     evidence_checks!();
 
-    fn recheck(
-        &self,
-        _: &Scenario,
-        _: &Plan,
-        _: &[ObligationRecord],
-    ) -> Result<WitnessOutcome, Rejection> {
+    fn recheck(&self, _: Proof<'_>) -> Result<WitnessOutcome, Rejection> {
         Ok(WitnessOutcome::NotRechecked {
             why: "not yet re-checked: no witness checker is available in this build".into(),
         })

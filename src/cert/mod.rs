@@ -55,5 +55,5 @@ pub use model::{
 };
 pub use sign::sign;
 pub use verify::{
-    verify_text, NoWitnessChecker, Rejection, Verified, WitnessChecker, WitnessOutcome,
+    verify_text, NoWitnessChecker, Proof, Rejection, Verified, WitnessChecker, WitnessOutcome,
 };

@@ -42,10 +42,8 @@ use serde_json::{json, Value};
 
 pub use super::model::BULK_KIND;
 use super::model::{ObligationRecord, ObligationVerdict};
-use super::verify::{Rejection, WitnessChecker, WitnessOutcome};
+use super::verify::{Proof, Rejection, WitnessChecker, WitnessOutcome};
 use crate::check::{self, Counterexample, Problem, Verdict, Witness};
-use crate::plan::Plan;
-use crate::scenario::Scenario;
 
 /// The per-agent kinds a v3 certificate may hold in bulk.
 pub const BULK_KINDS: [&str; 5] = ["wellformed", "start", "reach-stay", "arena", "max-width"];
@@ -162,12 +160,12 @@ pub struct AdvisedWitnessChecker<'a> {
 }
 
 impl WitnessChecker for AdvisedWitnessChecker<'_> {
-    fn recheck(
-        &self,
-        scenario: &Scenario,
-        plan: &Plan,
-        obligations: &[ObligationRecord],
-    ) -> Result<WitnessOutcome, Rejection> {
+    fn recheck(&self, proof: Proof<'_>) -> Result<WitnessOutcome, Rejection> {
+        let Proof {
+            scenario,
+            plan,
+            obligations,
+        } = proof;
         let reject = |obligation: &str, detail: String| Rejection::WitnessRejected {
             obligation: obligation.to_string(),
             detail,

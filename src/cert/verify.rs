@@ -230,12 +230,7 @@ pub enum WitnessOutcome {
 /// naming the obligation.
 pub trait WitnessChecker {
     /// Re-checks the obligation records.
-    fn recheck(
-        &self,
-        scenario: &Scenario,
-        plan: &Plan,
-        obligations: &[ObligationRecord],
-    ) -> Result<WitnessOutcome, Rejection>;
+    fn recheck(&self, proof: Proof<'_>) -> Result<WitnessOutcome, Rejection>;
 
     /// Checks what the certificate records beside its proof (step 9): the
     /// falsification campaign, the negotiation log and the side conditions.
@@ -265,19 +260,26 @@ pub struct Authentic<'a> {
     pub version: FormatVersion,
 }
 
+/// What [`WitnessChecker::recheck`] re-checks: the obligation records, on
+/// the scenario and plan they are about.
+#[derive(Debug, Clone, Copy)]
+pub struct Proof<'a> {
+    /// The re-loaded scenario.
+    pub scenario: &'a Scenario,
+    /// The re-loaded plan.
+    pub plan: &'a Plan,
+    /// The obligation records, as the certificate lists them.
+    pub obligations: &'a [ObligationRecord],
+}
+
 /// Any function of the right shape is a witness checker, so a caller can
-/// plug in `|scenario, plan, obligations| …` directly.
+/// plug in `|proof: Proof<'_>| …` directly.
 impl<F> WitnessChecker for F
 where
-    F: Fn(&Scenario, &Plan, &[ObligationRecord]) -> Result<WitnessOutcome, Rejection>,
+    F: Fn(Proof<'_>) -> Result<WitnessOutcome, Rejection>,
 {
-    fn recheck(
-        &self,
-        scenario: &Scenario,
-        plan: &Plan,
-        obligations: &[ObligationRecord],
-    ) -> Result<WitnessOutcome, Rejection> {
-        self(scenario, plan, obligations)
+    fn recheck(&self, proof: Proof<'_>) -> Result<WitnessOutcome, Rejection> {
+        self(proof)
     }
 }
 
@@ -573,7 +575,11 @@ pub fn verify_text(
         version,
     })?;
     // 10.
-    let witnesses = checker.recheck(&scenario, &plan, &body.obligations)?;
+    let witnesses = checker.recheck(Proof {
+        scenario: &scenario,
+        plan: &plan,
+        obligations: &body.obligations,
+    })?;
     Ok(Verified {
         version,
         settings,
