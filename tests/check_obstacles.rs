@@ -119,14 +119,11 @@ fn arena_containment_and_escape() {
     let (s, p) = passing("", 0.0, 0.0);
     assert!(verdict(&s, &p, "arena/a0").is_certified());
     let s = scenario(1, 2, 100.0, 0.0, 0.0, "");
-    let a = tube(
+    let a = one_segment(
         "a0",
-        vec![seg(
-            0.0,
-            100.0,
-            vec![vec![0.0, 1000.0], vec![0.0]],
-            vec![vec![1.0, 1000.5], vec![1.0]],
-        )],
+        [0.0, 100.0],
+        vec![vec![0.0, 1000.0], vec![0.0]],
+        vec![vec![1.0, 1000.5], vec![1.0]],
     );
     let p = plan(&s, vec![a]);
     let t = refuted_at(&verdict(&s, &p, "arena/a0"));
@@ -171,14 +168,11 @@ fn wellformed_rejects_jumps_and_narrow_tubes() {
     assert_eq!(refuted_at(&verdict(&s, &p, "wellformed/a0")), 50.0);
     // width dips to 0.005 < min_width 0.01 at t = 70
     let up = parabola(0.0, 100.0, 0.005, 1e-4, 70.0);
-    let a = tube(
+    let a = one_segment(
         "a0",
-        vec![seg(
-            0.0,
-            100.0,
-            vec![vec![0.0], vec![0.0]],
-            vec![vec![1.0], up],
-        )],
+        [0.0, 100.0],
+        vec![vec![0.0], vec![0.0]],
+        vec![vec![1.0], up],
     );
     let p = plan(&s, vec![a]);
     let t = refuted_at(&verdict(&s, &p, "wellformed/a0"));
@@ -190,14 +184,11 @@ fn hostile_huge_coefficients_do_not_panic() {
     let obstacles = format!("{}{}{}", obstacle_box(1.5), ball(2.0, 0.9), hull(0.2));
     let s = scenario(2, 2, 100.0, 0.1, 0.1, &obstacles);
     let big = f64::MAX;
-    let a = tube(
+    let a = one_segment(
         "a0",
-        vec![seg(
-            0.0,
-            100.0,
-            vec![vec![-big, big, -big], vec![big]],
-            vec![vec![big, big, big], vec![big]],
-        )],
+        [0.0, 100.0],
+        vec![vec![-big, big, -big], vec![big]],
+        vec![vec![big, big, big], vec![big]],
     );
     let b = tube(
         "a1",

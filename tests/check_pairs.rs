@@ -155,14 +155,11 @@ fn collision_after_one_agents_deadline_is_refuted() {
         vec![vec![0.0, 9.0], vec![0.0]],
         vec![vec![1.0, 10.0], vec![1.0]],
     );
-    let b = tube(
+    let b = one_segment(
         "a1",
-        vec![seg(
-            0.0,
-            200.0,
-            vec![vec![9.0], vec![-150.0, 150.0]],
-            vec![vec![10.0], vec![-149.0, 151.0]],
-        )],
+        [0.0, 200.0],
+        vec![vec![9.0], vec![-150.0, 150.0]],
+        vec![vec![10.0], vec![-149.0, 151.0]],
     );
     let p = plan(&s, vec![a, b]);
     let t = refuted_at(&verdict(&s, &p, "pair/a0/a1"));
@@ -232,23 +229,17 @@ fn exhausted_budget_is_inconclusive_never_certified() {
     // linear motions touching along a whole segment: widening makes neither
     // side decidable; the budget runs out
     let s = scenario(2, 2, 100.0, 0.0, 0.0, "");
-    let a = tube(
+    let a = one_segment(
         "a0",
-        vec![seg(
-            0.0,
-            100.0,
-            vec![vec![0.0], vec![0.0, 1.0]],
-            vec![vec![1.0], vec![1.0, 2.0]],
-        )],
+        [0.0, 100.0],
+        vec![vec![0.0], vec![0.0, 1.0]],
+        vec![vec![1.0], vec![1.0, 2.0]],
     );
-    let b = tube(
+    let b = one_segment(
         "a1",
-        vec![seg(
-            0.0,
-            100.0,
-            vec![vec![0.0], vec![1.0, 2.0]],
-            vec![vec![1.0], vec![2.0, 3.0]],
-        )],
+        [0.0, 100.0],
+        vec![vec![0.0], vec![1.0, 2.0]],
+        vec![vec![1.0], vec![2.0, 3.0]],
     );
     let p = plan(&s, vec![a, b]);
     let settings = Settings {

@@ -257,24 +257,25 @@ impl<W: Write> ser::SerializeMap for &mut Writer<W> {
     }
 }
 
+/// A struct is the map of its fields.
 impl<W: Write> ser::SerializeStruct for &mut Writer<W> {
     type Ok = ();
     type Error = CanonicalError;
     fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, v: &T) -> R {
         member(self, key)?;
-        v.serialize(&mut **self)
+        ser::SerializeMap::serialize_value(self, v)
     }
     fn end(self) -> R {
-        self.end_object().map(drop)
+        ser::SerializeMap::end(self)
     }
 }
 
+/// A struct variant is `{"variant": the struct}`.
 impl<W: Write> ser::SerializeStructVariant for &mut Writer<W> {
     type Ok = ();
     type Error = CanonicalError;
     fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, v: &T) -> R {
-        member(self, key)?;
-        v.serialize(&mut **self)
+        ser::SerializeStruct::serialize_field(self, key, v)
     }
     fn end(self) -> R {
         self.end_object()?;

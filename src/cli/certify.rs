@@ -124,15 +124,7 @@ pub(crate) fn summary_lines(issued: &Issued) -> Vec<String> {
             ", worst settled margin {} ({a})",
             crate::words::decimals(m, 4)
         )),
-        if c.regressions.is_empty() {
-            String::new()
-        } else {
-            format!(
-                ", {} of {} failing",
-                c.regression_failures(),
-                crate::words::count(c.regressions.len() as u64, "regression")
-            )
-        }
+        c.regressions_failing()
     ));
     if b.falsification.cases == 0 {
         out.push(

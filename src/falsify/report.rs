@@ -304,6 +304,19 @@ impl CampaignReport {
             .count() as u64
     }
 
+    /// `, F of N regressions failing` when regressions were re-run, else
+    /// nothing: the tail of the summary lines.
+    pub fn regressions_failing(&self) -> String {
+        if self.regressions.is_empty() {
+            return String::new();
+        }
+        format!(
+            ", {} of {} failing",
+            self.regression_failures(),
+            crate::words::count(self.regressions.len() as u64, "regression")
+        )
+    }
+
     /// Total stalled cases.
     pub fn stalled(&self) -> u64 {
         self.agents.iter().map(|a| a.stalled).sum()
@@ -591,15 +604,7 @@ pub fn render_human(r: &CampaignReport, replay: Option<&Replay>) -> String {
         "{verdict}: {} failing, {} stalled{}\n",
         count(r.totals.failures, "case"),
         r.stalled(),
-        if r.regressions.is_empty() {
-            String::new()
-        } else {
-            format!(
-                ", {} of {} failing",
-                r.regression_failures(),
-                count(r.regressions.len() as u64, "regression")
-            )
-        }
+        r.regressions_failing()
     ));
     out
 }

@@ -85,6 +85,16 @@ pub fn tube(agent: &str, segments: Vec<Segment>) -> Tube {
     Tube::new(agent, segments).expect("test tube valid")
 }
 
+/// A tube for `agent` of one segment over `window`.
+pub fn one_segment(
+    agent: &str,
+    window: [f64; 2],
+    lower: Vec<Vec<f64>>,
+    upper: Vec<Vec<f64>>,
+) -> Tube {
+    tube(agent, vec![seg(window[0], window[1], lower, upper)])
+}
+
 /// A tube for `agent` that moves over `[0, t_arrive]` (one segment of
 /// Bernstein coefficients) and then rests until `t_end` in the box it
 /// arrived in (the last coefficients).
