@@ -8,7 +8,7 @@ use std::process::{Command, Output, Stdio};
 
 #[path = "support/cli.rs"]
 mod cli;
-use cli::{code, held_scenario, s, set_mode, test_key};
+use cli::{blocked_corridor, code, contains_all, held_scenario, s, set_mode, test_key};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -84,14 +84,17 @@ fn gate_fails_a_refuted_plan_with_junit_and_an_annotation_at_the_agent() {
     ]);
     assert_eq!(code(&o), 1, "{}{}", out(&o), err(&o));
     let x = std::fs::read_to_string(&junit).unwrap();
-    assert!(x.contains("<testsuite name=\"gate/head-on-swap\""), "{x}");
-    assert!(x.contains("file=\"scenarios/head-on-swap.toml\""), "{x}");
-    assert!(x.contains("<failure type=\"refuted\""), "{x}");
-    assert!(
-        x.contains("classname=\"tubecert.gate.agent\""),
-        "one case per falsified agent"
+    contains_all(
+        &x,
+        &[
+            "<testsuite name=\"gate/head-on-swap\"",
+            "file=\"scenarios/head-on-swap.toml\"",
+            "<failure type=\"refuted\"",
+            // one case per falsified agent
+            "classname=\"tubecert.gate.agent\"",
+            "name=\"certificate/verify\"",
+        ],
     );
-    assert!(x.contains("name=\"certificate/verify\""), "{x}");
     // The line of `name = "west"` (the pair's first agent).
     let text = std::fs::read_to_string(Path::new(ROOT).join(SWAP)).unwrap();
     let line = text
@@ -340,11 +343,8 @@ fn certify_writes_junit_and_takes_the_checker_limits() {
         serde_json::from_str(&std::fs::read_to_string(&cert).unwrap()).unwrap();
     assert_eq!(c["checker"]["settings"]["max_slabs"], 1);
     let x = std::fs::read_to_string(&junit).unwrap();
-    assert!(
-        x.contains("<testsuite name=\"certify/head-on-swap\""),
-        "{x}"
-    );
-    assert!(x.contains("<failure type=\"inconclusive\""), "{x}");
+    let suite = "<testsuite name=\"certify/head-on-swap\"";
+    contains_all(&x, &[suite, "<failure type=\"inconclusive\""]);
 }
 
 #[test]
@@ -355,14 +355,7 @@ fn certify_does_not_sign_a_stalemate_silently() {
     // The shipped stalemate-corridor is solved by the default space-time
     // negotiation (through passes before parker arrives); with parker starting
     // inside the corridor no method can help, so planning must stall.
-    let shipped = std::fs::read_to_string("scenarios/stalemate-corridor.toml").unwrap();
-    let blocked_text = shipped.replace(
-        "start  = { lo = [9.0, 0.25], hi = [9.5, 0.75] }",
-        "start  = { lo = [3.25, 1.25], hi = [3.75, 1.75] }",
-    );
-    assert_ne!(blocked_text, shipped, "the corridor edit applies");
-    let blocked = dir.join("blocked.toml");
-    std::fs::write(&blocked, blocked_text).unwrap();
+    let blocked = blocked_corridor(&dir);
     let certify = |flags: &[&str]| {
         let base = ["certify", "--no-regressions", s(&blocked), "--key", s(&k)];
         run(&[&base[..], &["--cases", "4", "-o", s(&cert)], flags].concat())
@@ -388,10 +381,14 @@ fn verify_accepts_cosigns_argument_order_and_details_its_junit() {
     let o = run(&["verify", "--pubkey", PUB, GOLDEN, "--junit", s(&junit)]);
     assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
     let x = std::fs::read_to_string(&junit).unwrap();
-    assert!(x.contains("name=\"certificate/verify\""), "{x}");
-    assert!(
-        x.contains("classname=\"tubecert.verify.pairs\"") && x.contains("name=\"pairs/broad\""),
-        "one case per obligation: {x}"
+    contains_all(
+        &x,
+        &[
+            "name=\"certificate/verify\"",
+            // one case per obligation
+            "classname=\"tubecert.verify.pairs\"",
+            "name=\"pairs/broad\"",
+        ],
     );
 }
 

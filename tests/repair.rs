@@ -9,6 +9,8 @@
 //! exactly the pair `lane-2`/`intruder` is refuted; every other lane is 2 m
 //! from its neighbours and ≥ 1.85 m from the intruder, certified.
 
+#[path = "support/cli.rs"]
+mod cli;
 mod import_common;
 
 use import_common::{dir, temp_dir, tubecert};
@@ -397,16 +399,7 @@ fn a_kept_agent_in_the_only_way_is_re_planned_too() {
 #[test]
 fn an_impossible_repair_exits_1_naming_the_agents() {
     let d = temp_dir("repair-impossible");
-    let text =
-        std::fs::read_to_string(import_common::root().join("scenarios/stalemate-corridor.toml"))
-            .unwrap();
-    let blocked = text.replace(
-        "start  = { lo = [9.0, 0.25], hi = [9.5, 0.75] }",
-        "start  = { lo = [3.25, 1.25], hi = [3.75, 1.75] }",
-    );
-    assert_ne!(text, blocked, "the edit did not apply");
-    let sc = d.join("blocked.toml");
-    std::fs::write(&sc, blocked).unwrap();
+    let sc = cli::blocked_corridor(&d);
     let plan = d.join("failed.json");
     let (rc, _, err) = tubecert(&["plan", s(&sc), "-o", s(&plan), "--quiet"]);
     assert_eq!(rc, 1, "{err}");

@@ -84,9 +84,14 @@ pub fn expect_in(dir: &Path, code: i32, args: &[&str]) -> Output {
 /// Asserts that the output (standard output, then standard error) contains
 /// every one of `parts` (the message gives the whole output).
 pub fn says(o: &Output, parts: &[&str]) {
-    let t = text(o);
+    contains_all(&text(o), parts);
+}
+
+/// Asserts that `text` (say, a file a command wrote) contains every one of
+/// `parts` (the message gives the whole text).
+pub fn contains_all(text: &str, parts: &[&str]) {
     for p in parts {
-        assert!(t.contains(p), "{p:?} is not in: {t}");
+        assert!(text.contains(p), "{p:?} is not in: {text}");
     }
 }
 
@@ -132,6 +137,22 @@ pub fn test_key(dir: &Path) -> PathBuf {
     std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join(key), &k).unwrap();
     set_mode(&k, 0o600);
     k
+}
+
+/// Writes `dir/blocked.toml`: CI's blocked corridor, the shipped
+/// `scenarios/stalemate-corridor.toml` with `parker` starting inside the
+/// corridor `through` must cross, so that no method can plan it.
+pub fn blocked_corridor(dir: &Path) -> PathBuf {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/stalemate-corridor.toml");
+    let shipped = std::fs::read_to_string(shipped).unwrap();
+    let blocked = shipped.replace(
+        "start  = { lo = [9.0, 0.25], hi = [9.5, 0.75] }",
+        "start  = { lo = [3.25, 1.25], hi = [3.75, 1.75] }",
+    );
+    assert_ne!(blocked, shipped, "the corridor edit applies");
+    let p = dir.join("blocked.toml");
+    std::fs::write(&p, blocked).unwrap();
+    p
 }
 
 /// Writes `dir/held.toml`: the paper robots
