@@ -127,6 +127,36 @@ pub enum GenError {
     Invalid(String),
 }
 
+/// A budget of attempts at placing `what`: each [`Attempts::spend`] takes
+/// one, and the first past the budget is [`GenError::Crowded`].
+pub(crate) struct Attempts {
+    what: String,
+    made: usize,
+    budget: usize,
+}
+
+impl Attempts {
+    pub(crate) fn new(what: String, budget: usize) -> Attempts {
+        Attempts {
+            what,
+            made: 0,
+            budget,
+        }
+    }
+
+    /// One more attempt, or [`GenError::Crowded`] once the budget is spent.
+    pub(crate) fn spend(&mut self) -> Result<(), GenError> {
+        self.made += 1;
+        if self.made > self.budget {
+            return Err(GenError::Crowded {
+                what: self.what.clone(),
+                attempts: self.budget,
+            });
+        }
+        Ok(())
+    }
+}
+
 const SET: f64 = 0.5;
 const MIN_WIDTH: f64 = 0.1;
 const MAX_WIDTH: f64 = 0.4;
@@ -180,20 +210,13 @@ pub fn generate(p: &GenParams) -> Result<(String, Scenario), GenError> {
     // Starts and targets: 2N boxes, pairwise separated.
     let mut sets: Vec<(Vec<f64>, Vec<f64>)> = Vec::with_capacity(2 * p.agents);
     let sep = 0.3;
-    let budget = 2000 * (p.agents + 10);
-    let mut attempts = 0;
+    let mut attempts = Attempts::new("start and target sets".into(), 2000 * (p.agents + 10));
     let mut place = |rng: &mut SplitMix64,
                      sets: &mut Vec<(Vec<f64>, Vec<f64>)>,
                      near: Option<&[f64]>|
      -> Result<(), GenError> {
         loop {
-            attempts += 1;
-            if attempts > budget {
-                return Err(GenError::Crowded {
-                    what: "start and target sets".into(),
-                    attempts: budget,
-                });
-            }
+            attempts.spend()?;
             let lo: Vec<f64> = (0..d).map(|_| round2(rng.range(0.0, side - SET))).collect();
             let hi: Vec<f64> = lo.iter().map(|x| round2(x + SET)).collect();
             if sets.iter().any(|(a, b)| gap(a, b, &lo, &hi) < sep) {
@@ -219,16 +242,10 @@ pub fn generate(p: &GenParams) -> Result<(String, Scenario), GenError> {
     // Obstacles away from every set.
     let keep = p.largest_radius() + MAX_WIDTH + KEEP;
     let mut obstacles: Vec<String> = Vec::new();
-    let mut tries = 0;
-    let obudget = 1000 * (p.obstacles + 1);
+    let what = format!("{} obstacles", p.obstacles);
+    let mut tries = Attempts::new(what, 1000 * (p.obstacles + 1));
     while obstacles.len() < p.obstacles {
-        tries += 1;
-        if tries > obudget {
-            return Err(GenError::Crowded {
-                what: format!("{} obstacles", p.obstacles),
-                attempts: obudget,
-            });
-        }
+        tries.spend()?;
         let kind = rng.unit();
         let big = side / 6.0;
         let (shape, lo, hi) = if kind < 0.5 {

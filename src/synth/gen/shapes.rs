@@ -24,8 +24,8 @@
 use std::fmt::Write;
 
 use super::{
-    finish, gap, header, round2, vec_str, write_agents, write_defaults, GenError, GenParams,
-    Member, SplitMix64, KEEP, MIN_WIDTH, SET,
+    finish, gap, header, round2, vec_str, write_agents, write_defaults, Attempts, GenError,
+    GenParams, Member, SplitMix64, KEEP, MIN_WIDTH, SET,
 };
 use crate::scenario;
 
@@ -216,16 +216,10 @@ pub fn room(p: &GenParams, size: f64) -> Result<(String, scenario::Scenario), Ge
     let sep_pass = (4.0 * r + 2.0 * MIN_WIDTH + 0.1 - SET).max(sep_min);
     let keep = r + KEEP;
     let mut boxes: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
-    let budget = 1000 * (p.obstacles + 1);
-    let mut tries = 0;
+    let what = format!("{} boxes", p.obstacles);
+    let mut tries = Attempts::new(what, 1000 * (p.obstacles + 1));
     while boxes.len() < p.obstacles {
-        tries += 1;
-        if tries > budget {
-            return Err(GenError::Crowded {
-                what: format!("{} boxes", p.obstacles),
-                attempts: budget,
-            });
-        }
+        tries.spend()?;
         let w = [rng.range(0.5, 1.5), rng.range(0.5, 1.5)];
         let lo: Vec<f64> = (0..2)
             .map(|k| round2(rng.range(0.0, size - w[k])))
