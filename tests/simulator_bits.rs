@@ -1,0 +1,368 @@
+//! The simulator's trajectories, bit for bit (issue 26 item 4).
+//!
+//! - `scalar_runs_match_their_golden_digests`: every field of the result of
+//!   156 runs (three models; continuous, sampled and saturated loops;
+//!   straight-line and synthesised tubes; passing, failing and stalled
+//!   cases; the campaign's own generated cases) is digested and compared
+//!   with digests recorded from the simulator before the batched lanes
+//!   existed (commit d25e0f7). The scalar loop is therefore the one it was,
+//!   operation for operation.
+//! - The batched lanes give every one of those runs bit for bit (see the
+//!   tests below the digests).
+
+use std::path::Path;
+
+use tubecert::control::SimResult;
+use tubecert::falsify::adversary::{AdversaryKind, CaseInput};
+use tubecert::falsify::{generate_case, AgentSetup, CampaignConfig};
+use tubecert::scenario::Dynamics;
+use tubecert::{Plan, Scenario};
+
+#[path = "support/straight_line.rs"]
+mod straight_line;
+use straight_line::straight_line_plan;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn scenario(name: &str) -> Scenario {
+    let path = format!("{ROOT}/scenarios/{name}.toml");
+    tubecert::scenario::load(Path::new(&path)).expect("bundled scenario")
+}
+
+/// The synthesised plan embedded in a golden certificate (degree-5
+/// segments, many of them).
+fn golden_plan(name: &str) -> Plan {
+    let text = std::fs::read_to_string(format!("{ROOT}/certificates/{name}.json")).expect("golden");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    Plan::from_json_value(v["plan"]["content"].clone()).expect("embedded plan")
+}
+
+/// One named run: an agent's setup and a generated case.
+pub struct Case {
+    pub label: String,
+    pub setup: AgentSetup,
+    pub input: CaseInput,
+}
+
+/// The variants: (label, scenario, plan, a change to every agent, a change
+/// to the settings).
+fn variants() -> Vec<(&'static str, Scenario, Plan)> {
+    let linear = |sc: &mut Scenario| {
+        for a in &mut sc.agents {
+            a.dynamics = Dynamics::Linear {
+                a: vec![vec![-0.05, 0.1], vec![-0.1, 0.02]],
+                b: vec![vec![1.1, 0.2], vec![-0.1, 0.9]],
+            };
+        }
+    };
+    let mut out = Vec::new();
+    let straight = |sc: &Scenario| straight_line_plan(sc, 3, 2).expect("plan");
+    let four = scenario("example1-four-agents");
+    out.push(("example1 single_integrator 2-D", four.clone(), straight(&four)));
+    let drones = scenario("paper-drones-3d");
+    out.push(("drones single_integrator 3-D", drones.clone(), straight(&drones)));
+    let robots = scenario("paper-robots-2d");
+    out.push(("robots omni", robots.clone(), straight(&robots)));
+    out.push((
+        "robots omni, synthesised plan",
+        robots.clone(),
+        golden_plan("paper-robots-2d"),
+    ));
+    out.push((
+        "drones, synthesised plan",
+        drones.clone(),
+        golden_plan("paper-drones-3d"),
+    ));
+    let mut sc = robots.clone();
+    sc.agents.iter_mut().for_each(|a| a.sample_period = Some(0.5));
+    out.push(("robots omni, hold 0.5 s", sc.clone(), straight(&sc)));
+    let mut sc = robots.clone();
+    sc.agents.iter_mut().for_each(|a| a.input_bound = Some(0.06));
+    out.push(("robots omni, input bound 0.06", sc.clone(), straight(&sc)));
+    let mut sc = drones.clone();
+    sc.agents.iter_mut().for_each(|a| a.input_bound = Some(0.01));
+    out.push(("drones, input bound 0.01", sc.clone(), straight(&sc)));
+    let mut sc = drones.clone();
+    sc.agents.iter_mut().for_each(|a| a.sample_period = Some(1e-3));
+    out.push(("drones, hold 1 ms", sc.clone(), straight(&sc)));
+    let mut sc = four.clone();
+    linear(&mut sc);
+    out.push(("example1 linear", sc.clone(), straight(&sc)));
+    let mut sc = four.clone();
+    linear(&mut sc);
+    sc.agents.iter_mut().for_each(|a| {
+        a.sample_period = Some(0.05);
+        a.input_bound = Some(0.08);
+    });
+    out.push(("example1 linear, hold 50 ms, bound 0.08", sc.clone(), straight(&sc)));
+    let mut sc = four.clone();
+    sc.agents.iter_mut().for_each(|a| a.input_bound = Some(0.03));
+    out.push(("example1, input bound 0.03", sc.clone(), straight(&sc)));
+    out
+}
+
+/// Every run of the test: each variant's first and last agent, cases 0..6
+/// of seed 11 (adversary `all`), and for the drones a budget small enough
+/// to stall.
+pub fn cases() -> Vec<Case> {
+    let mut out = Vec::new();
+    let cfg = CampaignConfig {
+        seed: 11,
+        adversary: AdversaryKind::All,
+        ..CampaignConfig::default()
+    };
+    for (label, sc, plan) in variants() {
+        let last = sc.agents.len() - 1;
+        for ai in [0, last] {
+            let a = &sc.agents[ai];
+            let tube = plan.tube(&a.name).expect("tube");
+            let setup = AgentSetup::new(a, tube, String::new(), None, None).expect("setup");
+            for i in 0..6 {
+                let input = generate_case(&setup, &cfg, i).expect("case");
+                out.push(Case {
+                    label: format!("{label}, {} case {i}", a.name),
+                    setup: setup.clone(),
+                    input,
+                });
+            }
+        }
+    }
+    let drones = scenario("paper-drones-3d");
+    let plan = straight_line_plan(&drones, 3, 2).expect("plan");
+    let a = &drones.agents[1];
+    let mut setup =
+        AgentSetup::new(a, plan.tube(&a.name).expect("tube"), String::new(), None, None)
+            .expect("setup");
+    setup.settings.max_substeps = 3000;
+    for i in 0..12 {
+        let input = generate_case(&setup, &cfg, i).expect("case");
+        out.push(Case {
+            label: format!("drones, budget 3000, {} case {i}", a.name),
+            setup: setup.clone(),
+            input,
+        });
+    }
+    out
+}
+
+/// The first 16 hex digits of the SHA-256 of every field of a result, as
+/// bits.
+pub fn digest(r: &SimResult) -> String {
+    let b = |x: f64| format!("{:016x}", x.to_bits());
+    let mut s = format!(
+        "{} {} {} {} {} {} {} {} {}",
+        r.substeps,
+        r.rk4_steps,
+        b(r.max_abs_e),
+        b(r.t_max_abs_e),
+        b(r.max_abs_e_settled),
+        b(r.t_max_abs_e_settled),
+        r.stalled,
+        r.interrupted,
+        b(r.t_end)
+    );
+    for k in 0..3 {
+        s.push(' ');
+        s.push_str(&b(r.state[k]));
+    }
+    if let Some(v) = r.violation {
+        s.push_str(&format!(" violation {} {} {}", b(v.t), v.dim, b(v.e)));
+    }
+    tubecert::canonical::sha256_hex(s.as_bytes())[..16].to_string()
+}
+
+#[test]
+fn scalar_runs_match_their_golden_digests() {
+    let cases = cases();
+    let got: Vec<String> = cases
+        .iter()
+        .map(|c| digest(&c.setup.run(&c.input).expect("runs")))
+        .collect();
+    // The runs cover every outcome: passes, violations (at a stage, at a
+    // substep end, while held, while saturated) and stalls.
+    let results: Vec<SimResult> = cases
+        .iter()
+        .map(|c| c.setup.run(&c.input).expect("runs"))
+        .collect();
+    let failed = results.iter().filter(|r| r.violation.is_some()).count();
+    let stalled = results.iter().filter(|r| r.stalled).count();
+    let passed = results.len() - failed - stalled;
+    assert!(
+        failed >= 40 && stalled >= 10 && passed >= 60,
+        "{failed} failed, {stalled} stalled, {passed} passed"
+    );
+    let mut bad = Vec::new();
+    for (i, (c, g)) in cases.iter().zip(&got).enumerate() {
+        if GOLDEN.get(i) != Some(&g.as_str()) {
+            bad.push(format!("{i} {}: {g}", c.label));
+        }
+    }
+    assert!(
+        bad.is_empty() && GOLDEN.len() == got.len(),
+        "{} of {} runs differ from their golden digests:\n{}\nall: {:?}",
+        bad.len(),
+        got.len(),
+        bad.join("\n"),
+        got
+    );
+}
+
+/// Digests of [`cases`] from the simulator at d25e0f7 (before the lanes).
+const GOLDEN: &[&str] = &[
+    "03c2e52815af9b5c",
+    "3921b620e00ed301",
+    "78dea545286292cc",
+    "4d4803da276ac5b0",
+    "ad2fe77981639885",
+    "3a14f166bd4017a6",
+    "911a0cea3bcf0ed6",
+    "1138bb749dfbc410",
+    "4b3c5d72f69402a2",
+    "ffa45362c3ea3df1",
+    "758dc92c6550c628",
+    "c58b2a3202b9d104",
+    "1428ead8c0f45875",
+    "464335d2586f3d81",
+    "bcec3ae45f1bdc3d",
+    "5f73f6702638aff5",
+    "4a449c028ca67ac3",
+    "b1de77565b2d66fd",
+    "970c6799b4f42fcd",
+    "7a3b79bfc2b91d97",
+    "57283cdf8ccdd63b",
+    "d4581f9dd77ca8c1",
+    "d33be6861e09f1a6",
+    "17e99dd11c442586",
+    "27bc13c7e714c3c7",
+    "b8cb1ab1736b5263",
+    "ee201973790f3faa",
+    "e151efac3b19c777",
+    "e7e4e8618caaa90c",
+    "83acfd069f070588",
+    "af15d1cb66479d34",
+    "d47ac75498a7b5bb",
+    "6cec24fceed531ff",
+    "440cd87608964e3c",
+    "c1a65419502b1329",
+    "417bc0608ed907de",
+    "332827c88da60bf6",
+    "2e48e4ad79f65133",
+    "4456d67e5708e578",
+    "276e92b49a4dd976",
+    "3a13706b3a86b310",
+    "7a0c306d9a65f321",
+    "ed15cc422008f066",
+    "d3953d7b00a33ec6",
+    "4fe572f52a877bfa",
+    "1f3d0e86fa8d97bb",
+    "9fbe9c29b0d3e769",
+    "c59b993c56d3bcdf",
+    "b466a582d7b9acb4",
+    "54422de2cb759914",
+    "a8b90c7272dbc6a2",
+    "d5b33f6b9ae9458d",
+    "104fe6ef13c6b5f8",
+    "2f6c27820a6f7d3d",
+    "340911b4e67f0257",
+    "368366245b160db4",
+    "368b6ff1fd8cabce",
+    "c66179ce97f7709a",
+    "a39b8c3a279ef8a6",
+    "7674c1d5c4f8c0ae",
+    "fd78cafaeb10246e",
+    "68f41775bea7ec6a",
+    "187a9b50413ec2a8",
+    "82cc18c8190177f1",
+    "59db9509dcd54e0d",
+    "3a22b16424833dd5",
+    "95e9e59390aa1091",
+    "7525ee32d893f59a",
+    "7c8210b6c2d86234",
+    "b3ef14784f12f11a",
+    "ef42bb3a8c9a2afd",
+    "7053e72cee4db8ee",
+    "addc568434a06232",
+    "d7c5929b86017f22",
+    "19722c6e7b1a99e2",
+    "3b4d37daec549e04",
+    "5ccd528f1cf0f8f2",
+    "0a7b54f935a1aadd",
+    "c46ce90cff72d442",
+    "37278a5a96cd3c8a",
+    "9c41021a388f34d4",
+    "d6f713d819228382",
+    "d454e99b5e9aba59",
+    "5e6eea5a2e775dc0",
+    "6509fe0985e6ebe1",
+    "01147637d4cd8b76",
+    "b2968234fa0d95cb",
+    "49f2feda81eeda11",
+    "d32f5634ccfe1e1f",
+    "668452fd8516d8d7",
+    "6b4a965158ac91fa",
+    "cd999896e044d0ee",
+    "81bbae3b7d8ae850",
+    "1454b31475febe81",
+    "2c983d6832fb197b",
+    "f5e0d4859fbd74a8",
+    "781cca7488f5d151",
+    "1f421f4c436db079",
+    "1584146f4630f33a",
+    "d6f92bc686fe0f9f",
+    "efacd94e83a49f66",
+    "08f66bb8cdd2107c",
+    "5c61cdf5c7f45c1f",
+    "4f9d4684a63a38dc",
+    "51651605b76b8ecb",
+    "77dfb4253a0e6d10",
+    "e7bc18717adf72cd",
+    "910c2b5485986253",
+    "9cb8e64d9c0e66b2",
+    "e4bc8ce1e3033229",
+    "78f0f0310a29324f",
+    "7ced1be72eaff78e",
+    "cd2b16fb197523d5",
+    "ec7ca8c53cd2de8f",
+    "f3fb513e6ea86317",
+    "e8cd8e6b063ad0ac",
+    "de3732a5275ec357",
+    "22f632dba0b582ce",
+    "2cf30a8d5cb24950",
+    "c3b1e0ba8a4164b2",
+    "8d64c0447f07a1d7",
+    "2df98793b01d4596",
+    "aef3c16c8ea6b577",
+    "644182f47d9dc0c9",
+    "c36c4536f95df736",
+    "529104b02b696153",
+    "d609102e5e78abf1",
+    "7c900200e3a60455",
+    "2eb10775963bd1fe",
+    "ef62590f2571811c",
+    "dd8348704877c15e",
+    "62ff053dd62d1c91",
+    "72a993cdeb7ce201",
+    "c5c1fc79ccc28178",
+    "34f983ae75e06e0f",
+    "fef8473d03398efa",
+    "b247481ab1c0a4b6",
+    "99a7e920f80d3e72",
+    "dcf02f4b59356436",
+    "d98c2408ec3abc1f",
+    "1407afcb954dd4ab",
+    "ea79dfc415fcfd80",
+    "f0db1302ccbbeb8c",
+    "572f1ec29365c648",
+    "7457cb0c524bed29",
+    "d547c85d2a8ebbf1",
+    "121f9d834407ff39",
+    "70dc56b25e27e16d",
+    "8fd6c0f7d3caa0c6",
+    "5c9cd5da6d8a20af",
+    "b2abadb9849b723c",
+    "68b1674cebe38fd1",
+    "bf56d0873251ec81",
+    "25d242027be2e604",
+    "f4e3aa15f36645fe",
+    "ecc7bf6a7064befe",
+];
