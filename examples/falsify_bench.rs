@@ -2,29 +2,35 @@
 //!
 //! `cargo run --release --example falsify_bench [-- CASES]`
 //!
-//! - RK4 substeps per CPU-second on one thread, best of 5 rounds, before
-//!   (`simulate_reference`: the scalar reference law at every stage, the
-//!   scheme before issue 15) and after (`simulate`), for `single_integrator`
-//!   (an example1-four-agents tube, 2-D; a paper-drones-3d tube, 3-D, also
-//!   with a 1 ms zero-order hold) and `omni` (a paper-robots-2d tube, 2-D
-//!   plus heading), continuous evaluation unless noted, constant disturbance
-//!   (with continuous evaluation every substep evaluates the law 4 times);
-//! - campaign cases per second on the paper scenarios with straight-line
-//!   tubes (`tests/support/straight_line.rs`), default settings, on a 1-thread
-//!   pool and on the default rayon pool.
+//! - **Substeps per CPU-second** (RK4 attempts, rejected halvings
+//!   included, per CPU-second of this thread; best of 3 rounds of at least
+//!   0.3 s each) of a campaign's own runs — 32 generated cases of one agent
+//!   (adversary `all`: push-out, chatter, random and mixed disturbances;
+//!   starts also next to a wall) — for `single_integrator` (2-D and 3-D),
+//!   `omni` and `linear`, each with continuous evaluation, with a sample
+//!   period and with an input bound, three ways: `reference`
+//!   (`simulate_reference`: the scalar reference law, the scheme before
+//!   issue 15), `scalar` (`simulate`, one run at a time) and `batched`
+//!   (`simulate_lanes`: the runs in 8 lanes, issue 26). Every batched run
+//!   is checked to give the scalar run's bits before it is timed.
+//! - **Campaigns** on the paper scenarios with straight-line tubes
+//!   (`tests/support/straight_line.rs`), default settings, on a 1-thread
+//!   pool and on the default rayon pool: cases and substeps per CPU-second.
 
 use std::time::Instant;
 
 use tubecert::control::sim::simulate_reference;
-use tubecert::control::sim::ConstantDisturbance;
-use tubecert::control::{simulate, Band, Plant, SimSettings, State, TubeController};
-use tubecert::falsify::{run_campaign, CampaignConfig};
+use tubecert::control::{simulate_lanes, LaneJob, SimResult, TubeController, LANES};
+use tubecert::falsify::adversary::{CaseInput, ProgramDisturbance};
+use tubecert::falsify::{generate_case, run_campaign, AgentSetup, CampaignConfig};
+use tubecert::scenario::Dynamics;
+use tubecert::Scenario;
 
 #[path = "../tests/support/straight_line.rs"]
 mod straight_line;
 use straight_line::straight_line_plan;
 
-fn scenario(name: &str) -> tubecert::Scenario {
+fn scenario(name: &str) -> Scenario {
     let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     tubecert::scenario::load(std::path::Path::new(&path)).expect("bundled scenario")
 }
@@ -37,20 +43,19 @@ fn thread_cpu_seconds() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
-/// Best of `RUNS` timed rounds (each ≥ 0.4 s of CPU) of one loop, in RK4
-/// substeps per CPU-second of this thread.
-const RUNS: usize = 5;
+/// Timed rounds per figure (the best is printed).
+const RUNS: usize = 3;
 
-fn rate(sim: &dyn Fn() -> u64) -> (f64, u64) {
+/// Best of [`RUNS`] rounds (each ≥ 0.3 s of CPU) of `work`, which returns
+/// the RK4 attempts it made, in attempts per CPU-second of this thread.
+fn rate(work: &dyn Fn() -> u64) -> f64 {
     let mut best = 0.0f64;
-    let mut per_run = 0;
     for _ in 0..RUNS {
         let start = Instant::now();
         let cpu0 = thread_cpu_seconds();
         let mut steps = 0u64;
-        while start.elapsed().as_secs_f64() < 0.4 {
-            per_run = sim();
-            steps += per_run;
+        while start.elapsed().as_secs_f64() < 0.3 || steps == 0 {
+            steps += work();
         }
         let wall = start.elapsed().as_secs_f64();
         let cpu = cpu0
@@ -58,7 +63,7 @@ fn rate(sim: &dyn Fn() -> u64) -> (f64, u64) {
             .unwrap_or(wall);
         best = best.max(steps as f64 / cpu);
     }
-    (best, per_run)
+    best
 }
 
 /// CPU time of the whole process in seconds (Linux `/proc/self/stat`,
@@ -73,26 +78,86 @@ fn process_cpu_seconds() -> Option<f64> {
     Some(ticks / 100.0)
 }
 
-fn substeps_per_second(
-    label: &str,
-    ctrl: &TubeController,
-    plant: &Plant,
-    x0: State,
-    w: State,
-    hold: Option<f64>,
-) {
-    let s = SimSettings::choose(ctrl, plant, hold, None);
-    let fast = simulate(ctrl, plant, x0, &mut ConstantDisturbance(w), &s);
-    let reference = simulate_reference(ctrl, plant, x0, &mut ConstantDisturbance(w), &s);
-    assert!(fast.violation.is_none() && reference.violation.is_none());
-    let (before, n) =
-        rate(&|| simulate_reference(ctrl, plant, x0, &mut ConstantDisturbance(w), &s).rk4_steps);
-    let (after, _) = rate(&|| simulate(ctrl, plant, x0, &mut ConstantDisturbance(w), &s).rk4_steps);
+/// Cases per row.
+const CASES: u64 = 32;
+
+/// Every field of a result as bits, to compare batched with scalar runs.
+fn bits(r: &SimResult) -> Vec<u64> {
+    let mut v = vec![
+        r.substeps,
+        r.rk4_steps,
+        r.max_abs_e.to_bits(),
+        r.t_max_abs_e.to_bits(),
+        r.max_abs_e_settled.to_bits(),
+        r.t_max_abs_e_settled.to_bits(),
+        u64::from(r.stalled),
+        r.t_end.to_bits(),
+    ];
+    v.extend(r.state.iter().map(|x| x.to_bits()));
+    if let Some(x) = r.violation {
+        v.extend([x.t.to_bits(), x.dim as u64, x.e.to_bits()]);
+    }
+    v
+}
+
+/// The batched runs of `inputs` (results by index).
+fn batched(setup: &AgentSetup, ctrl: &TubeController, inputs: &[CaseInput]) -> Vec<SimResult> {
+    let mut out: Vec<Option<SimResult>> = vec![None; inputs.len()];
+    let mut queue = inputs.iter().enumerate();
+    simulate_lanes(
+        || {
+            let (i, c) = queue.next()?;
+            let job = LaneJob {
+                ctrl,
+                plant: setup.plant(&c.gains).expect("plant"),
+                x0: setup.initial_state(c),
+                dist: ProgramDisturbance::new(&c.program, setup.agent.disturbance, setup.state_dim()),
+                settings: &setup.settings,
+            };
+            Some((i, job))
+        },
+        |i, r| out[i] = Some(r),
+    );
+    out.into_iter().map(|r| r.expect("every run reported")).collect()
+}
+
+fn substeps_per_second(label: &str, sc: &Scenario) {
+    let plan = straight_line_plan(sc, 3, 2).expect("plan");
+    let a = &sc.agents[0];
+    let setup =
+        AgentSetup::new(a, plan.tube(&a.name).expect("tube"), String::new(), None, None)
+            .expect("setup");
+    let cfg = CampaignConfig {
+        seed: 1,
+        ..CampaignConfig::default()
+    };
+    let inputs: Vec<CaseInput> = (0..CASES)
+        .map(|i| generate_case(&setup, &cfg, i).expect("case"))
+        .collect();
+    let ctrl = setup.controller();
+    let scalar: Vec<SimResult> = inputs.iter().map(|c| setup.run(c).expect("run")).collect();
+    let lanes = batched(&setup, &ctrl, &inputs);
+    let same = scalar.iter().zip(&lanes).all(|(s, b)| bits(s) == bits(b));
+    assert!(same, "{label}: batched runs differ from the scalar runs");
+    let failed = scalar.iter().filter(|r| r.violation.is_some()).count();
+    let per_round: u64 = scalar.iter().map(|r| r.rk4_steps).sum();
+    let reference = rate(&|| {
+        inputs
+            .iter()
+            .map(|c| {
+                let plant = setup.plant(&c.gains).expect("plant");
+                let mut d =
+                    ProgramDisturbance::new(&c.program, setup.agent.disturbance, setup.state_dim());
+                simulate_reference(&ctrl, &plant, setup.initial_state(c), &mut d, &setup.settings)
+                    .rk4_steps
+            })
+            .sum()
+    });
+    let one = rate(&|| inputs.iter().map(|c| setup.run(c).expect("run").rk4_steps).sum());
+    let many = rate(&|| batched(&setup, &ctrl, &inputs).iter().map(|r| r.rk4_steps).sum());
     println!(
-        "{label:<34} before {before:>8.2e}  after {after:>8.2e} RK4 substeps per CPU-second  ({:.2}x; {n} substeps a run, step {:.3e} s; end states differ by {:.1e})",
-        after / before,
-        s.step,
-        (fast.state - reference.state).amax()
+        "{label:<30} reference {reference:>8.2e}  scalar {one:>8.2e}  batched {many:>8.2e}  ({:.2}x scalar; {per_round} substeps in {CASES} cases, {failed} failing; bit-identical)",
+        many / one
     );
 }
 
@@ -103,67 +168,49 @@ fn main() {
         .unwrap_or(tubecert::falsify::DEFAULT_CASES);
     let drones = scenario("paper-drones-3d");
     let robots = scenario("paper-robots-2d");
+    let four = scenario("example1-four-agents");
     let dplan = straight_line_plan(&drones, 3, 2).expect("plan");
     let rplan = straight_line_plan(&robots, 3, 2).expect("plan");
 
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
-        "load average (1, 5, 15 min): {}",
+        "load average (1, 5, 15 min): {} on {} CPUs",
         load.split_whitespace()
             .take(3)
             .collect::<Vec<_>>()
-            .join(" ")
+            .join(" "),
+        std::thread::available_parallelism().map_or(0, |n| n.get())
     );
-    println!("substeps: best of {RUNS} rounds; before = simulate_reference (scalar law, libm ln, divisions), after = simulate (fast bands and law)");
-    let one = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("pool");
-    let four = scenario("example1-four-agents");
-    let fplan = straight_line_plan(&four, 3, 2).expect("plan");
-    one.install(|| {
-        let tube = &fplan.tubes[0];
-        let c = TubeController::new(tube, 1.0, None);
-        let p = Plant::SingleIntegrator {
-            gains: State::new(1.0, 1.0, 0.0),
-        };
-        let x0 = c.state_from_errors(0.0, &[0.5, -0.5]);
-        substeps_per_second(
-            "single_integrator 2-D",
-            &c,
-            &p,
-            x0,
-            State::new(0.02, -0.02, 0.0),
-            None,
-        );
-        let tube = &dplan.tubes[0];
-        let c = TubeController::new(tube, 1.0, None);
-        let p = Plant::SingleIntegrator {
-            gains: State::new(0.8, 1.0, 1.2),
-        };
-        let x0 = c.state_from_errors(0.0, &[0.5, -0.5, 0.2]);
-        let w = State::new(0.02, -0.02, 0.02);
-        substeps_per_second("single_integrator 3-D", &c, &p, x0, w, None);
-        substeps_per_second(
-            "single_integrator 3-D, hold 1 ms",
-            &c,
-            &p,
-            x0,
-            w,
-            Some(1e-3),
-        );
-        let tube = &rplan.tubes[0];
-        let c = TubeController::new(tube, 1.0, Some(Band { lo: -0.5, hi: 0.5 }));
-        let x0 = c.state_from_errors(0.0, &[0.5, -0.5, 0.2]);
-        substeps_per_second(
-            "omni",
-            &c,
-            &Plant::Omni,
-            x0,
-            State::new(0.05, -0.05, 0.05),
-            None,
-        );
+    println!(
+        "RK4 substeps per CPU-second, best of {RUNS}; {LANES} lanes; target {}",
+        "2e7 (issue 26)"
+    );
+    let with = |sc: &Scenario, f: &dyn Fn(&mut tubecert::scenario::Agent)| {
+        let mut sc = sc.clone();
+        sc.agents.iter_mut().for_each(f);
+        sc
+    };
+    let linear = with(&four, &|a| {
+        a.dynamics = Dynamics::Linear {
+            a: vec![vec![-0.05, 0.1], vec![-0.1, 0.02]],
+            b: vec![vec![1.1, 0.2], vec![-0.1, 0.9]],
+        }
     });
+    let rows: Vec<(&str, Scenario)> = vec![
+        ("single_integrator 2-D", four.clone()),
+        ("single_integrator 3-D", drones.clone()),
+        ("single_integrator 3-D, hold 1ms", with(&drones, &|a| a.sample_period = Some(1e-3))),
+        ("single_integrator 3-D, bound", with(&drones, &|a| a.input_bound = Some(0.1))),
+        ("omni", robots.clone()),
+        ("omni, hold 10 ms", with(&robots, &|a| a.sample_period = Some(1e-2))),
+        ("omni, bound", with(&robots, &|a| a.input_bound = Some(0.3))),
+        ("linear 2-D", linear.clone()),
+        ("linear 2-D, hold 10 ms", with(&linear, &|a| a.sample_period = Some(1e-2))),
+        ("linear 2-D, bound", with(&linear, &|a| a.input_bound = Some(0.3))),
+    ];
+    for (label, sc) in &rows {
+        substeps_per_second(label, sc);
+    }
 
     for (sc, plan) in [(&robots, &rplan), (&drones, &dplan)] {
         let cfg = CampaignConfig {
@@ -184,16 +231,17 @@ fn main() {
             let cpu = cpu0.and_then(|c0| process_cpu_seconds().map(|c1| c1 - c0));
             let n: u64 = r.agents.iter().map(|a| a.cases).sum();
             let sub: u64 = r.agents.iter().map(|a| a.substeps).sum();
-            // Cases per CPU-second stays constant when the campaign scales
-            // (no serial phase, no contention); cases per wall-second then
-            // grows with the cores the machine actually gives us.
+            // Per CPU-second figures stay constant when the campaign scales
+            // (no serial phase, no contention); per wall-second ones grow
+            // with the cores the machine actually gives us.
+            let per_cpu = |x: f64| cpu.map_or("?".to_string(), |c| format!("{:.3e}", x / c));
             println!(
-                "campaign {:<16} {label:<12} ({} threads): {n} cases in {secs:.2} s = {:.1} cases/s, {} cases per CPU-second, {:.2e} substeps/s, {} failures",
+                "campaign {:<16} {label:<12} ({} threads): {n} cases in {secs:.2} s = {:.1} cases/s, {} cases and {} accepted substeps per CPU-second, {} failures",
                 sc.name,
                 pool.current_num_threads(),
                 n as f64 / secs,
-                cpu.map_or("?".to_string(), |c| format!("{:.1}", n as f64 / c)),
-                sub as f64 / secs,
+                per_cpu(n as f64),
+                per_cpu(sub as f64),
                 r.failures()
             );
         }

@@ -7,13 +7,16 @@
 //!   with digests recorded from the simulator before the batched lanes
 //!   existed (commit d25e0f7). The scalar loop is therefore the one it was,
 //!   operation for operation.
-//! - The batched lanes give every one of those runs bit for bit (see the
-//!   tests below the digests).
+//! - `lanes_give_every_run_bit_for_bit`: the batched lanes
+//!   (`control::simulate_lanes`) give every one of those runs the same
+//!   digest, whichever runs share the lanes and in whichever order they
+//!   come; `a_few_runs_in_lanes_give_the_scalar_bits` does the same with
+//!   fewer runs than lanes.
 
 use std::path::Path;
 
-use tubecert::control::SimResult;
-use tubecert::falsify::adversary::{AdversaryKind, CaseInput};
+use tubecert::control::{simulate_lanes, LaneJob, SimResult, LANES};
+use tubecert::falsify::adversary::{AdversaryKind, CaseInput, ProgramDisturbance};
 use tubecert::falsify::{generate_case, AgentSetup, CampaignConfig};
 use tubecert::scenario::Dynamics;
 use tubecert::{Plan, Scenario};
@@ -205,6 +208,87 @@ fn scalar_runs_match_their_golden_digests() {
         bad.join("\n"),
         got
     );
+}
+
+/// Runs `order` of `cases` through [`simulate_lanes`], grouped by model
+/// and loop as a campaign groups them, and returns each run's digest by
+/// case index.
+fn lane_digests(cases: &[Case], order: &[usize]) -> Vec<Option<String>> {
+    let ctrls: Vec<_> = cases.iter().map(|c| c.setup.controller()).collect();
+    let mut out = vec![None; cases.len()];
+    let key = |c: &Case| {
+        (
+            format!("{:?}", std::mem::discriminant(&c.setup.agent.dynamics)),
+            c.setup.settings.sample_period.is_some(),
+        )
+    };
+    let mut keys: Vec<_> = order.iter().map(|&i| key(&cases[i])).collect();
+    keys.sort();
+    keys.dedup();
+    for k in keys {
+        let mut queue = order.iter().copied().filter(|&i| key(&cases[i]) == k);
+        simulate_lanes(
+            || {
+                let i = queue.next()?;
+                let c = &cases[i];
+                let job = LaneJob {
+                    ctrl: &ctrls[i],
+                    plant: c.setup.plant(&c.input.gains).expect("plant"),
+                    x0: c.setup.initial_state(&c.input),
+                    dist: ProgramDisturbance::new(
+                        &c.input.program,
+                        c.setup.agent.disturbance,
+                        c.setup.state_dim(),
+                    ),
+                    settings: &c.setup.settings,
+                };
+                Some((i, job))
+            },
+            |i, r| {
+                assert!(out[i].is_none(), "case {i} reported twice");
+                out[i] = Some(digest(&r));
+            },
+        );
+    }
+    out
+}
+
+#[test]
+fn lanes_give_every_run_bit_for_bit() {
+    let cases = cases();
+    // In order (lanes of one agent's cases, then the next agent's), in
+    // reverse, and interleaved (agents, tubes and run lengths mixed in the
+    // lanes; short failing runs leave lanes to refill).
+    let n = cases.len();
+    let forward: Vec<usize> = (0..n).collect();
+    let reverse: Vec<usize> = (0..n).rev().collect();
+    let mixed: Vec<usize> = (0..n).map(|i| (i * 37) % n).collect();
+    assert_ne!(n % 37, 0, "the mixed order must be a permutation");
+    for (name, order) in [("forward", forward), ("reverse", reverse), ("mixed", mixed)] {
+        let got = lane_digests(&cases, &order);
+        for (i, c) in cases.iter().enumerate() {
+            assert_eq!(
+                got[i].as_deref(),
+                Some(GOLDEN[i]),
+                "{name}: run {i} ({}) differs from the scalar run",
+                c.label
+            );
+        }
+    }
+}
+
+/// Lanes that hold fewer runs than [`LANES`] (the kernel narrows to 4, 2
+/// and 1 lanes) give the same bits.
+#[test]
+fn a_few_runs_in_lanes_give_the_scalar_bits() {
+    let cases = cases();
+    for take in [1, 2, 3, 5, LANES + 1] {
+        let order: Vec<usize> = (0..take).map(|i| 13 + 6 * i).collect();
+        let got = lane_digests(&cases, &order);
+        for &i in &order {
+            assert_eq!(got[i].as_deref(), Some(GOLDEN[i]), "{take} runs: run {i}");
+        }
+    }
 }
 
 /// Digests of [`cases`] from the simulator at d25e0f7 (before the lanes).

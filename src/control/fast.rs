@@ -237,7 +237,8 @@ const TABLE_BITS: u32 = 7;
 const TABLE: usize = 1 << TABLE_BITS;
 
 /// `1/c_i` and `−ln(1/c_i)` for the 128 subintervals of `[0.6875, 1.375)`.
-struct LnTable {
+#[derive(Debug)]
+pub struct LnTable {
     invc: [f64; TABLE],
     logc: [f64; TABLE],
 }
@@ -318,26 +319,15 @@ pub fn ln(y: f64) -> f64 {
 /// is not strictly inside its band (or whose band has no positive width).
 #[inline(always)]
 pub fn law(kappa: f64, n: usize, b: &Bands, x: &State) -> Result<ControlEval, TubeExit> {
-    law_with(kappa, n, b, x, &LN_TABLE)
-}
-
-#[inline(always)]
-fn law_with(
-    kappa: f64,
-    n: usize,
-    b: &Bands,
-    x: &State,
-    tab: &LnTable,
-) -> Result<ControlEval, TubeExit> {
     let mut e = [0.0f64; MAX_STATE_DIM];
     for k in 0..MAX_STATE_DIM {
         e[k] = (x[k] - b.c[k]) * b.inv_r[k];
     }
-    law_at_errors_with(kappa, n, b, &e, tab)
+    law_at_errors(kappa, n, b, &e)
 }
 
 /// [`law`] given the normalised errors `e` of the state (unused components
-/// must be 0).
+/// must be 0): the one-lane case of [`law_lanes`].
 #[inline(always)]
 pub fn law_at_errors(
     kappa: f64,
@@ -345,58 +335,192 @@ pub fn law_at_errors(
     b: &Bands,
     e: &[f64; MAX_STATE_DIM],
 ) -> Result<ControlEval, TubeExit> {
-    law_at_errors_with(kappa, n, b, e, &LN_TABLE)
+    if let Some(exit) = first_exit(n, &b.r, e) {
+        return Err(exit);
+    }
+    let lanes = BandLanes::<1>::from(b);
+    let el = e.map(|v| [v]);
+    Ok(law_lanes(&[kappa], &lanes, &el, &LN_TABLE).eval(0))
 }
 
+/// The first of the `n` controlled components that is not strictly inside
+/// its band (`|e| < 1`) or whose band has no positive width (`r > 0`).
+/// Written so that NaN fails: both comparisons are false for it.
 #[inline(always)]
-fn law_at_errors_with(
-    kappa: f64,
+pub fn first_exit(
     n: usize,
-    b: &Bands,
+    r: &[f64; MAX_STATE_DIM],
     e: &[f64; MAX_STATE_DIM],
-    tab: &LnTable,
-) -> Result<ControlEval, TubeExit> {
-    const D: usize = MAX_STATE_DIM;
-    for (k, (&ek, &rk)) in e.iter().zip(&b.r).enumerate().take(n) {
-        // Written so that NaN fails: `|e| < 1` and `r > 0` are false for it.
-        let inside = ek.abs() < 1.0 && rk > 0.0;
-        if !inside {
-            return Err(TubeExit { dim: k, e: ek });
+) -> Option<TubeExit> {
+    for (k, (&ek, &rk)) in e.iter().zip(r).enumerate().take(n) {
+        if !(ek.abs() < 1.0 && rk > 0.0) {
+            return Some(TubeExit { dim: k, e: ek });
         }
     }
+    None
+}
+
+/// Structure of arrays: `v[k][j]` is component `k` of lane `j`.
+pub type Lanes3<const L: usize> = [[f64; L]; MAX_STATE_DIM];
+
+/// [`Bands`] of `L` lanes (structure of arrays).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BandLanes<const L: usize> {
+    /// Centres.
+    pub c: Lanes3<L>,
+    /// Half widths.
+    pub r: Lanes3<L>,
+    /// `1/r` (0 for unused components).
+    pub inv_r: Lanes3<L>,
+}
+
+impl<const L: usize> Default for BandLanes<L> {
+    /// Bands in which the zero state is the centre (for idle lanes).
+    fn default() -> BandLanes<L> {
+        BandLanes {
+            c: [[0.0; L]; MAX_STATE_DIM],
+            r: [[1.0; L]; MAX_STATE_DIM],
+            inv_r: [[0.0; L]; MAX_STATE_DIM],
+        }
+    }
+}
+
+impl<const L: usize> BandLanes<L> {
+    /// Puts `b` into lane `j`.
+    #[inline(always)]
+    pub fn set(&mut self, j: usize, b: &Bands) {
+        for k in 0..MAX_STATE_DIM {
+            self.c[k][j] = b.c[k];
+            self.r[k][j] = b.r[k];
+            self.inv_r[k][j] = b.inv_r[k];
+        }
+    }
+
+    /// Lane `j`.
+    #[inline(always)]
+    pub fn get(&self, j: usize) -> Bands {
+        Bands {
+            c: self.c.map(|v| v[j]),
+            r: self.r.map(|v| v[j]),
+            inv_r: self.inv_r.map(|v| v[j]),
+        }
+    }
+}
+
+impl From<&Bands> for BandLanes<1> {
+    #[inline(always)]
+    fn from(b: &Bands) -> BandLanes<1> {
+        BandLanes {
+            c: b.c.map(|v| [v]),
+            r: b.r.map(|v| [v]),
+            inv_r: b.inv_r.map(|v| [v]),
+        }
+    }
+}
+
+/// What the law computes in `L` lanes: the fields of [`ControlEval`] as
+/// structure of arrays.
+#[derive(Debug, Clone, Copy)]
+pub struct LawLanes<const L: usize> {
+    /// Normalised errors.
+    pub e: Lanes3<L>,
+    /// Band widths.
+    pub width: Lanes3<L>,
+    /// `ε`.
+    pub eps: Lanes3<L>,
+    /// `|du/dx|`.
+    pub stiffness: Lanes3<L>,
+    /// The input.
+    pub u: Lanes3<L>,
+    /// `max_k |e_k|`.
+    pub max_abs_e: [f64; L],
+}
+
+impl<const L: usize> LawLanes<L> {
+    /// Lane `j` as a [`ControlEval`].
+    #[inline(always)]
+    pub fn eval(&self, j: usize) -> ControlEval {
+        ControlEval {
+            e: self.e.map(|v| v[j]),
+            width: self.width.map(|v| v[j]),
+            eps: self.eps.map(|v| v[j]),
+            stiffness: self.stiffness.map(|v| v[j]),
+            max_abs_e: self.max_abs_e[j],
+            u: State::new(self.u[0][j], self.u[1][j], self.u[2][j]),
+        }
+    }
+}
+
+/// The law in `L` lanes at once, lane `j` with gain `kappa[j]` at the
+/// normalised errors `e[·][j]` in the bands `b[·][j]` (see the module docs).
+/// Each lane gets exactly the operations of the one-lane law, in the same
+/// order, so its results are the same bits; the loops run across lanes, so
+/// they vectorise and the lanes' dependency chains overlap. Lanes whose
+/// state is not inside ([`first_exit`], checked by the caller) get
+/// unspecified values, never a panic.
+#[inline(always)]
+pub fn law_lanes<const L: usize>(
+    kappa: &[f64; L],
+    b: &BandLanes<L>,
+    e: &Lanes3<L>,
+    tab: &LnTable,
+) -> LawLanes<L> {
+    const D: usize = MAX_STATE_DIM;
     // ε = ln(1+e) − ln(1−e): for |e| ≥ ½ both arguments are exact or
     // rounded once; near 0 the two terms have opposite signs, so the
     // difference does not cancel (absolute error ~1e-16).
-    let mut y = [0.0f64; 2 * D];
+    let mut y = [[0.0f64; L]; 2 * D];
     for k in 0..D {
-        y[k] = 1.0 + e[k];
-        y[D + k] = 1.0 - e[k];
-    }
-    let l = ln_n(&y, tab);
-    let mut out = ControlEval::default();
-    for k in 0..D {
-        let eps = l[k] - l[D + k];
-        // 1 − e² factored so it keeps its relative accuracy near ±1.
-        let inv_d = 1.0 / (y[k] * y[D + k]);
-        let s = inv_d * b.inv_r[k];
-        out.e[k] = e[k];
-        out.width[k] = 2.0 * b.r[k];
-        out.eps[k] = eps;
-        // u = −κ ξ ε, ξ = 4/((1 − e²) w) = 2 · inv_d · inv_r.
-        out.u[k] = -2.0 * kappa * s * eps;
-        // |du/dx| = 16 κ (1 + e ε) / (w² (1 − e²)²) = 4 κ (1 + e ε) inv_d² inv_r².
-        out.stiffness[k] = 4.0 * kappa * (1.0 + e[k] * eps) * s * s;
-    }
-    // No NaN here (checked above; unused components are 0), so a plain
-    // comparison does (`f64::max` would add NaN handling).
-    let mut m = 0.0f64;
-    for v in e {
-        if v.abs() > m {
-            m = v.abs();
+        for j in 0..L {
+            y[k][j] = 1.0 + e[k][j];
+            y[D + k][j] = 1.0 - e[k][j];
         }
     }
-    out.max_abs_e = m;
-    Ok(out)
+    let mut l = [[0.0f64; L]; 2 * D];
+    for (li, yi) in l.iter_mut().zip(&y) {
+        *li = ln_n(yi, tab);
+    }
+    let mut out = LawLanes {
+        e: *e,
+        width: [[0.0; L]; D],
+        eps: [[0.0; L]; D],
+        stiffness: [[0.0; L]; D],
+        u: [[0.0; L]; D],
+        max_abs_e: [0.0; L],
+    };
+    for k in 0..D {
+        for j in 0..L {
+            let eps = l[k][j] - l[D + k][j];
+            // 1 − e² factored so it keeps its relative accuracy near ±1.
+            let inv_d = 1.0 / (y[k][j] * y[D + k][j]);
+            let s = inv_d * b.inv_r[k][j];
+            out.width[k][j] = 2.0 * b.r[k][j];
+            out.eps[k][j] = eps;
+            // u = −κ ξ ε, ξ = 4/((1 − e²) w) = 2 · inv_d · inv_r.
+            out.u[k][j] = -2.0 * kappa[j] * s * eps;
+            // |du/dx| = 16 κ (1 + e ε) / (w² (1 − e²)²) = 4 κ (1 + e ε) inv_d² inv_r².
+            out.stiffness[k][j] = 4.0 * kappa[j] * (1.0 + e[k][j] * eps) * s * s;
+        }
+    }
+    // No NaN in a lane that is inside (unused components are 0), so a
+    // plain comparison does (`f64::max` would add NaN handling).
+    for j in 0..L {
+        let mut m = 0.0f64;
+        for ek in e {
+            if ek[j].abs() > m {
+                m = ek[j].abs();
+            }
+        }
+        out.max_abs_e[j] = m;
+    }
+    out
+}
+
+/// The table of [`ln_n`], for callers that evaluate many lanes (a
+/// [`LazyLock`] is checked at every dereference).
+#[inline(always)]
+pub fn ln_table() -> &'static LnTable {
+    &LN_TABLE
 }
 
 #[cfg(test)]

@@ -53,6 +53,7 @@
 //! `examples/falsify_bench.rs` and the oracle of the tests.
 
 use super::dynamics::Plant;
+use super::lanes::StepLanes;
 use super::{Bands, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM};
 use crate::tube::Tube;
 
@@ -67,6 +68,18 @@ pub trait Disturbance {
     /// asked every [`INTERRUPT_EVERY`] substeps). Never, by default.
     fn interrupted(&self) -> bool {
         false
+    }
+}
+
+impl<D: Disturbance + ?Sized> Disturbance for &mut D {
+    fn at(&mut self, t: f64, e: &[f64; MAX_STATE_DIM]) -> State {
+        (**self).at(t, e)
+    }
+    fn next_switch(&self, t: f64) -> f64 {
+        (**self).next_switch(t)
+    }
+    fn interrupted(&self) -> bool {
+        (**self).interrupted()
     }
 }
 
@@ -317,6 +330,9 @@ fn local_stiffness(ev: &ControlEval, n: usize, g: f64, plant: &Plant, bound: Opt
 }
 
 /// Simulates the closed loop from `x0` at `t = 0` to the tube's horizon.
+/// The one-lane case of [`super::lanes::simulate_lanes`]: the same stepping
+/// ([`Run`]) and the same kernel, so a run gives the same bits alone or in
+/// a lane next to others.
 pub fn simulate<D: Disturbance>(
     ctrl: &TubeController,
     plant: &Plant,
@@ -324,7 +340,7 @@ pub fn simulate<D: Disturbance>(
     dist: &mut D,
     s: &SimSettings,
 ) -> SimResult {
-    run::<true, D>(ctrl, plant, x0, dist, s)
+    super::lanes::simulate_one(ctrl, plant.clone(), x0, dist, s)
 }
 
 /// [`simulate`] with the law evaluated by the scalar reference formulas
@@ -340,112 +356,200 @@ pub fn simulate_reference<D: Disturbance>(
     dist: &mut D,
     s: &SimSettings,
 ) -> SimResult {
-    run::<false, D>(ctrl, plant, x0, dist, s)
-}
-
-#[inline(always)]
-fn law<const FAST: bool>(
-    ctrl: &TubeController,
-    b: &Bands,
-    x: &State,
-) -> Result<ControlEval, TubeExit> {
-    if FAST {
-        ctrl.law(b, x)
-    } else {
-        ctrl.law_reference(b, x)
+    let mut run = Run::new(ctrl, plant.clone(), x0, dist, s, false);
+    let mut a = StepLanes::<1>::default();
+    while run.next_attempt(&mut a, 0) {
+        let r = reference_step(&run, &a);
+        run.conclude(r);
     }
+    run.finish()
 }
 
-fn run<const FAST: bool, D: Disturbance>(
-    ctrl: &TubeController,
-    plant: &Plant,
-    x0: State,
-    dist: &mut D,
-    s: &SimSettings,
-) -> SimResult {
-    let n = ctrl.state_dim();
-    let tube = ctrl.tube();
-    let horizon = tube.horizon();
-    let sampled = s.sample_period.is_some();
-    let g = plant.input_gain_bound();
-    let mut res = SimResult {
-        substeps: 0,
-        rk4_steps: 0,
-        max_abs_e: 0.0,
-        t_max_abs_e: 0.0,
-        max_abs_e_settled: 0.0,
-        t_max_abs_e_settled: s.settle_time.min(horizon),
-        violation: None,
-        stalled: false,
-        interrupted: false,
-        t_end: 0.0,
-        state: x0,
-    };
-    let fail = |res: &mut SimResult, t: f64, exit: TubeExit, x: State| {
-        res.violation = Some(Violation {
+/// What a run's attempt hands the kernel and gets back: the end state and
+/// the law there, or where and how the state left its tube.
+pub(crate) type StepResult = Result<(State, ControlEval), (f64, TubeExit)>;
+
+/// One simulation as a state machine, advanced one RK4 attempt at a time,
+/// so that the arithmetic of an attempt (the stages, the law) can be done
+/// for several runs at once ([`super::lanes`]) while each run keeps its own
+/// time, step, segment, disturbance and halving (the rules of the module
+/// docs). [`Run::next_attempt`] writes the next attempt into a lane of a
+/// [`StepLanes`]; [`Run::conclude`] takes its outcome.
+pub(crate) struct Run<'c, D> {
+    ctrl: &'c TubeController<'c>,
+    plant: Plant,
+    dist: D,
+    s: &'c SimSettings,
+    n: usize,
+    horizon: f64,
+    sampled: bool,
+    g: f64,
+    res: SimResult,
+    /// Ended: failed, reached the horizon, stalled or interrupted.
+    over: bool,
+    t: f64,
+    x: State,
+    seg: usize,
+    /// The controller at the current state: with continuous evaluation it
+    /// is also the first RK4 stage of the next substep.
+    now: ControlEval,
+    held: State,
+    sample_k: u64,
+    next_sample: f64,
+    /// A substep has begun and not yet been accepted or failed.
+    in_substep: bool,
+    /// The disturbance, held over the substep.
+    w: State,
+    k1: State,
+    h: f64,
+    floor: f64,
+    t_event: f64,
+    last_fail: Option<(f64, TubeExit)>,
+    /// The attempt in progress: its end and length.
+    t_new: f64,
+    h_eff: f64,
+}
+
+impl<'c, D: Disturbance> Run<'c, D> {
+    /// A run from `x0` at `t = 0`; the law there by the fast scheme, or by
+    /// the reference one when `fast` is false.
+    pub(crate) fn new(
+        ctrl: &'c TubeController<'c>,
+        plant: Plant,
+        x0: State,
+        dist: D,
+        s: &'c SimSettings,
+        fast: bool,
+    ) -> Run<'c, D> {
+        let horizon = ctrl.tube().horizon();
+        let g = plant.input_gain_bound();
+        let seg = ctrl.segment_at(0.0, 0);
+        let b = ctrl.bands_at(seg, 0.0);
+        let start = if fast {
+            ctrl.law(&b, &x0)
+        } else {
+            ctrl.law_reference(&b, &x0)
+        };
+        let mut run = Run {
+            ctrl,
+            plant,
+            dist,
+            s,
+            n: ctrl.state_dim(),
+            horizon,
+            sampled: s.sample_period.is_some(),
+            g,
+            res: SimResult {
+                substeps: 0,
+                rk4_steps: 0,
+                max_abs_e: 0.0,
+                t_max_abs_e: 0.0,
+                max_abs_e_settled: 0.0,
+                t_max_abs_e_settled: s.settle_time.min(horizon),
+                violation: None,
+                stalled: false,
+                interrupted: false,
+                t_end: 0.0,
+                state: x0,
+            },
+            over: false,
+            t: 0.0,
+            x: x0,
+            seg,
+            now: ControlEval::default(),
+            held: State::zeros(),
+            sample_k: 0,
+            next_sample: 0.0,
+            in_substep: false,
+            w: State::zeros(),
+            k1: State::zeros(),
+            h: 0.0,
+            floor: 0.0,
+            t_event: 0.0,
+            last_fail: None,
+            t_new: 0.0,
+            h_eff: 0.0,
+        };
+        match start {
+            Ok(ev) => {
+                run.now = ev;
+                run.res.max_abs_e = ev.max_abs_e;
+                if s.settle_time <= 0.0 {
+                    run.res.max_abs_e_settled = ev.max_abs_e;
+                }
+            }
+            Err(exit) => run.fail(0.0, exit),
+        }
+        run
+    }
+
+    /// The run is sampled (zero-order hold): the kernel holds the input.
+    pub(crate) fn sampled(&self) -> bool {
+        self.sampled
+    }
+
+    /// The plant of this run.
+    pub(crate) fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    fn fail(&mut self, t: f64, exit: TubeExit) {
+        self.res.violation = Some(Violation {
             t,
             dim: exit.dim,
             e: exit.e,
         });
-        res.t_end = t;
-        res.state = x;
-    };
-    let mut t = 0.0f64;
-    let mut x = x0;
-    let mut seg = ctrl.segment_at(0.0, 0);
-    // The controller at the current state: with continuous evaluation it is
-    // also the first RK4 stage of the next substep.
-    let mut now = match law::<FAST>(ctrl, &ctrl.bands_at(seg, 0.0), &x) {
-        Ok(ev) => ev,
-        Err(exit) => {
-            fail(&mut res, 0.0, exit, x);
-            return res;
-        }
-    };
-    res.max_abs_e = now.max_abs_e;
-    if s.settle_time <= 0.0 {
-        res.max_abs_e_settled = now.max_abs_e;
+        self.res.t_end = t;
+        self.res.state = self.x;
+        self.over = true;
+        self.in_substep = false;
     }
-    let mut held = State::zeros();
-    let mut sample_k: u64 = 0;
-    let mut next_sample = 0.0f64;
 
-    while t < horizon {
-        if res.rk4_steps >= s.max_substeps {
-            res.stalled = true;
-            break;
+    /// Begins the next substep; false when the run is over.
+    fn begin(&mut self) -> bool {
+        let s = self.s;
+        if self.over || !(self.t < self.horizon) {
+            self.over = true;
+            return false;
         }
-        if res.rk4_steps % INTERRUPT_EVERY == INTERRUPT_EVERY - 1 && dist.interrupted() {
-            res.interrupted = true;
-            break;
+        if self.res.rk4_steps >= s.max_substeps {
+            self.res.stalled = true;
+            self.over = true;
+            return false;
         }
+        if self.res.rk4_steps % INTERRUPT_EVERY == INTERRUPT_EVERY - 1 && self.dist.interrupted() {
+            self.res.interrupted = true;
+            self.over = true;
+            return false;
+        }
+        let (t, n) = (self.t, self.n);
         // Zero-order hold: sample at k·h.
         if let Some(hs) = s.sample_period {
-            if t >= next_sample {
-                held = saturate(now.u, n, s.input_bound);
-                while next_sample <= t {
-                    sample_k += 1;
-                    next_sample = sample_k as f64 * hs;
+            if t >= self.next_sample {
+                self.held = saturate(self.now.u, n, s.input_bound);
+                while self.next_sample <= t {
+                    self.sample_k += 1;
+                    self.next_sample = self.sample_k as f64 * hs;
                 }
             }
         }
-        let w = dist.at(t, &now.e);
-        seg = ctrl.segment_at(t, seg);
-        let (seg_start, seg_end) = ctrl.segment_span(seg);
-        let mut t_event = horizon.min(dist.next_switch(t));
+        let w = self.dist.at(t, &self.now.e);
+        self.seg = self.ctrl.segment_at(t, self.seg);
+        let (seg_start, seg_end) = self.ctrl.segment_span(self.seg);
+        let mut t_event = self.horizon.min(self.dist.next_switch(t));
         if seg_end > t {
             t_event = t_event.min(seg_end);
         }
-        if sampled {
-            t_event = t_event.min(next_sample);
+        if self.sampled {
+            t_event = t_event.min(self.next_sample);
         }
         // The local rule: at most a sixteenth of the segment we are in.
         let local = s.step.min((seg_end - seg_start) / SEGMENT_SUBSTEPS);
-        let (k1, mut h) = if sampled {
-            (plant.rhs(&x, &held, &w), local)
+        let (k1, mut h) = if self.sampled {
+            (self.plant.rhs(&self.x, &self.held, &w), local)
         } else {
-            let lam = local_stiffness(&now, n, g, plant, s.input_bound);
-            let u = saturate(now.u, n, s.input_bound);
+            let lam = local_stiffness(&self.now, n, self.g, &self.plant, s.input_bound);
+            let u = saturate(self.now.u, n, s.input_bound);
             // As `local.min(stiffness / lam)`, but the common case is a
             // predicted branch: the next stage times (and their bands) then
             // do not wait for this evaluation's stiffness.
@@ -454,7 +558,7 @@ fn run<const FAST: bool, D: Disturbance>(
             } else {
                 local.min(s.stiffness / lam)
             };
-            (plant.rhs(&x, &u, &w), hs)
+            (self.plant.rhs(&self.x, &u, &w), hs)
         };
         // Retries halve down to 2⁻⁴⁰ of this substep's first attempt (and
         // never below `min_step` or the time resolution at `t`): a state
@@ -462,67 +566,141 @@ fn run<const FAST: bool, D: Disturbance>(
         // cross is then reported, instead of creeping on in steps too small
         // to move it.
         h = h.max(s.min_step.max(4.0 * ulp(t)));
-        let floor = s.min_step.max(4.0 * ulp(t)).max(h * HALVING_DEPTH);
-        let mut last_fail: Option<(f64, TubeExit)> = None;
-        loop {
-            let t_new = if t + h >= t_event { t_event } else { t + h };
-            let h_eff = t_new - t;
-            res.rk4_steps += 1;
-            // The bands of the stage times: t + h/2 (two stages) and t_new
-            // (the last stage and the end of the substep).
-            let seg_new = ctrl.segment_at(t_new, seg);
-            let end = ctrl.bands_at(seg_new, t_new);
-            let step = if sampled {
-                rk4_held(plant, &x, &k1, h_eff, &w, &held, t_new)
-            } else {
-                let t_mid = t + 0.5 * h_eff;
-                let mid = ctrl.bands_at(ctrl.segment_at(t_mid, seg), t_mid);
-                rk4::<FAST>(ctrl, plant, t, &x, &k1, h_eff, &w, s, n, &mid, &end, t_new)
+        self.floor = s.min_step.max(4.0 * ulp(t)).max(h * HALVING_DEPTH);
+        self.h = h;
+        self.k1 = k1;
+        self.t_event = t_event;
+        self.last_fail = None;
+        self.in_substep = true;
+        self.w = w;
+        true
+    }
+
+    /// Writes the run's next RK4 attempt into lane `j` of `into` (beginning
+    /// a substep if none is in progress); false when the run is over.
+    #[inline]
+    pub(crate) fn next_attempt<const M: usize>(
+        &mut self,
+        into: &mut StepLanes<M>,
+        j: usize,
+    ) -> bool {
+        if !self.in_substep && !self.begin() {
+            return false;
+        }
+        let t = self.t;
+        let t_new = if t + self.h >= self.t_event {
+            self.t_event
+        } else {
+            t + self.h
+        };
+        let h_eff = t_new - t;
+        self.t_new = t_new;
+        self.h_eff = h_eff;
+        self.res.rk4_steps += 1;
+        // The bands of the stage times: t + h/2 (two stages) and t_new
+        // (the last stage and the end of the substep).
+        let seg_new = self.ctrl.segment_at(t_new, self.seg);
+        into.end.set(j, &self.ctrl.bands_at(seg_new, t_new));
+        if !self.sampled {
+            let t_mid = t + 0.5 * h_eff;
+            let mid = self.ctrl.bands_at(self.ctrl.segment_at(t_mid, self.seg), t_mid);
+            into.mid.set(j, &mid);
+            into.t_mid[j] = t_mid;
+        }
+        for k in 0..MAX_STATE_DIM {
+            into.x[k][j] = self.x[k];
+            into.k1[k][j] = self.k1[k];
+            into.w[k][j] = self.w[k];
+            into.held[k][j] = self.held[k];
+        }
+        into.h[j] = h_eff;
+        into.t_new[j] = t_new;
+        into.kappa[j] = self.ctrl.kappa();
+        into.n[j] = self.n;
+        into.bound[j] = self.s.input_bound.unwrap_or(f64::INFINITY);
+        true
+    }
+
+    /// Takes the outcome of the attempt written by [`Run::next_attempt`].
+    #[inline]
+    pub(crate) fn conclude(&mut self, step: StepResult) {
+        match step {
+            Ok((xn, _))
+                if self
+                    .last_fail
+                    .is_some_and(|(_, ex)| xn[ex.dim] == self.x[ex.dim]) =>
+            {
+                // The state sits within rounding of the wall it was
+                // crossing: a step short enough to stay inside no longer
+                // moves it, while the longer one left. That is the exit.
+                let (tv, exit) = self.last_fail.expect("checked by the guard");
+                self.fail(tv, exit);
             }
-            .and_then(|xn| {
-                law::<FAST>(ctrl, &end, &xn)
-                    .map(|ev| (xn, ev))
-                    .map_err(|ex| (t_new, ex))
-            });
-            match step {
-                Ok((xn, _)) if last_fail.is_some_and(|(_, ex)| xn[ex.dim] == x[ex.dim]) => {
-                    // The state sits within rounding of the wall it was
-                    // crossing: a step short enough to stay inside no longer
-                    // moves it, while the longer one left. That is the exit.
-                    let (tv, exit) = last_fail.expect("checked by the guard");
-                    fail(&mut res, tv, exit, x);
-                    return res;
+            Ok((xn, ev)) => {
+                let t = self.t_new;
+                self.t = t;
+                self.x = xn;
+                self.now = ev;
+                self.in_substep = false;
+                let res = &mut self.res;
+                res.substeps += 1;
+                if ev.max_abs_e > res.max_abs_e {
+                    res.max_abs_e = ev.max_abs_e;
+                    res.t_max_abs_e = t;
                 }
-                Ok((xn, ev)) => {
-                    t = t_new;
-                    x = xn;
-                    now = ev;
-                    res.substeps += 1;
-                    if now.max_abs_e > res.max_abs_e {
-                        res.max_abs_e = now.max_abs_e;
-                        res.t_max_abs_e = t;
-                    }
-                    if t >= s.settle_time && now.max_abs_e > res.max_abs_e_settled {
-                        res.max_abs_e_settled = now.max_abs_e;
-                        res.t_max_abs_e_settled = t;
-                    }
-                    break;
+                if t >= self.s.settle_time && ev.max_abs_e > res.max_abs_e_settled {
+                    res.max_abs_e_settled = ev.max_abs_e;
+                    res.t_max_abs_e_settled = t;
                 }
-                Err((tv, exit)) => {
-                    if h_eff > floor {
-                        last_fail = Some((tv, exit));
-                        h = 0.5 * h_eff;
-                    } else {
-                        fail(&mut res, tv, exit, x);
-                        return res;
-                    }
+            }
+            Err((tv, exit)) => {
+                if self.h_eff > self.floor {
+                    self.last_fail = Some((tv, exit));
+                    self.h = 0.5 * self.h_eff;
+                } else {
+                    self.fail(tv, exit);
                 }
             }
         }
     }
-    res.t_end = t;
-    res.state = x;
-    res
+
+    /// The result (the run must be over: [`Run::next_attempt`] said so).
+    pub(crate) fn finish(mut self) -> SimResult {
+        if self.res.violation.is_none() {
+            self.res.t_end = self.t;
+            self.res.state = self.x;
+        }
+        self.res
+    }
+}
+
+/// The reference kernel ([`simulate_reference`]): one lane, the law by
+/// [`TubeController::law_reference`] at every stage and at the end.
+fn reference_step<D>(run: &Run<'_, D>, a: &StepLanes<1>) -> StepResult {
+    let col = |v: &[[f64; 1]; MAX_STATE_DIM]| State::new(v[0][0], v[1][0], v[2][0]);
+    let (x, k1, w, held) = (col(&a.x), col(&a.k1), col(&a.w), col(&a.held));
+    let (h, t_new) = (a.h[0], a.t_new[0]);
+    let (ctrl, plant) = (run.ctrl, &run.plant);
+    let end = a.end.get(0);
+    let xn = if run.sampled {
+        rk4_held(plant, &x, &k1, h, &w, &held, t_new)
+    } else {
+        let mid = a.mid.get(0);
+        let (n, bound) = (run.n, run.s.input_bound);
+        let stage = |b: &Bands, tt: f64, xx: &State| -> Result<State, (f64, TubeExit)> {
+            let ev = ctrl.law_reference(b, xx).map_err(|e| (tt, e))?;
+            Ok(plant.rhs(xx, &saturate(ev.u, n, bound), &w))
+        };
+        let half = 0.5 * h;
+        let t_mid = a.t_mid[0];
+        stage(&mid, t_mid, &(x + k1 * half)).and_then(|k2| {
+            let k3 = stage(&mid, t_mid, &(x + k2 * half))?;
+            let k4 = stage(&end, t_new, &(x + k3 * h))?;
+            finite(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), t_new)
+        })
+    }?;
+    let ev = ctrl.law_reference(&end, &xn).map_err(|ex| (t_new, ex))?;
+    Ok((xn, ev))
 }
 
 /// `Err` at `t_new` naming the first non-finite component of `xn`.
@@ -557,116 +735,6 @@ fn rk4_held(
     let k2 = plant.rhs(&(x + k1 * half), held, w);
     let k3 = plant.rhs(&(x + k2 * half), held, w);
     let k4 = plant.rhs(&(x + k3 * h), held, w);
-    finite(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), t_new)
-}
-
-/// `ẋ` at an RK4 stage `(tt, xx)` with the law evaluated in the bands `b`;
-/// `e` are the normalised errors of `xx` (fast scheme only).
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn stage<const FAST: bool>(
-    ctrl: &TubeController,
-    plant: &Plant,
-    b: &Bands,
-    tt: f64,
-    xx: &State,
-    e: &[f64; MAX_STATE_DIM],
-    w: &State,
-    n: usize,
-    bound: Option<f64>,
-) -> Result<State, (f64, TubeExit)> {
-    let ev = if FAST {
-        ctrl.law_at_errors(b, e)
-    } else {
-        ctrl.law_reference(b, xx)
-    }
-    .map_err(|e| (tt, e))?;
-    Ok(plant.rhs(xx, &saturate(ev.u, n, bound), w))
-}
-
-/// The normalised errors of `x + k·hh` in `b`, as
-/// `(x − c)/r + k·(hh/r)`: the first term and the factor do not depend on
-/// the previous stage, so a stage's chain is one multiply-add long.
-#[inline(always)]
-fn stage_errors(
-    base: &[f64; MAX_STATE_DIM],
-    coef: &[f64; MAX_STATE_DIM],
-    k: &State,
-) -> [f64; MAX_STATE_DIM] {
-    let mut e = [0.0; MAX_STATE_DIM];
-    for j in 0..MAX_STATE_DIM {
-        e[j] = base[j] + k[j] * coef[j];
-    }
-    e
-}
-
-#[inline(always)]
-fn base_coef(x: &State, b: &Bands, hh: f64) -> ([f64; MAX_STATE_DIM], [f64; MAX_STATE_DIM]) {
-    let mut base = [0.0; MAX_STATE_DIM];
-    let mut coef = [0.0; MAX_STATE_DIM];
-    for j in 0..MAX_STATE_DIM {
-        base[j] = (x[j] - b.c[j]) * b.inv_r[j];
-        coef[j] = hh * b.inv_r[j];
-    }
-    (base, coef)
-}
-
-/// One RK4 step of length `h` from `(t, x)` with first stage `k1`, the law
-/// evaluated at the stages in the bands `mid` (at `t + h/2`) and `end` (at
-/// `t_new = t + h`).
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn rk4<const FAST: bool>(
-    ctrl: &TubeController,
-    plant: &Plant,
-    t: f64,
-    x: &State,
-    k1: &State,
-    h: f64,
-    w: &State,
-    s: &SimSettings,
-    n: usize,
-    mid: &Bands,
-    end: &Bands,
-    t_new: f64,
-) -> Result<State, (f64, TubeExit)> {
-    let half = 0.5 * h;
-    let bound = s.input_bound;
-    let (bm, cm) = base_coef(x, mid, half);
-    let (be, ce) = base_coef(x, end, h);
-    let k2 = stage::<FAST>(
-        ctrl,
-        plant,
-        mid,
-        t + half,
-        &(x + k1 * half),
-        &stage_errors(&bm, &cm, k1),
-        w,
-        n,
-        bound,
-    )?;
-    let k3 = stage::<FAST>(
-        ctrl,
-        plant,
-        mid,
-        t + half,
-        &(x + k2 * half),
-        &stage_errors(&bm, &cm, &k2),
-        w,
-        n,
-        bound,
-    )?;
-    let k4 = stage::<FAST>(
-        ctrl,
-        plant,
-        end,
-        t_new,
-        &(x + k3 * h),
-        &stage_errors(&be, &ce, &k3),
-        w,
-        n,
-        bound,
-    )?;
     finite(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), t_new)
 }
 

@@ -28,6 +28,7 @@
 //! reproduces the same violation at the same time.
 
 pub mod adversary;
+mod batch;
 pub mod counterexample;
 pub mod report;
 
@@ -574,6 +575,17 @@ pub fn run_setups_limited(
     // others. Each block's outcomes are folded into the summaries in case
     // order, so an unstopped campaign's report is the same as one that ran
     // the agents one after another.
+    let ctrls: Vec<TubeController> = setups.iter().map(AgentSetup::controller).collect();
+    let campaign = batch::Campaign {
+        setups,
+        ctrls: &ctrls,
+        cfg,
+        limits,
+        stop: &stop,
+        done: &done,
+        progress,
+        total,
+    };
     let per_block = (BLOCK_JOBS / setups.len().max(1)).max(1) as u64;
     let mut k0 = 0u64;
     while k0 < shard_cases && stop.load(Ordering::Relaxed) == 0 {
@@ -581,55 +593,7 @@ pub fn run_setups_limited(
         let jobs: Vec<(u64, usize)> = (k0..k1)
             .flat_map(|k| (0..setups.len()).map(move |a| (first + k * step, a)))
             .collect();
-        // One task per case: cases of one agent can cost 15× those of
-        // another (a narrower tube means a shorter step), and with the
-        // default splitting a thread could be left with a run of expensive
-        // ones at the end.
-        let outcomes: Vec<Result<Option<CaseOutcome>, String>> = jobs
-            .par_iter()
-            .with_max_len(1)
-            .map(|&(i, a)| {
-                if limits
-                    .deadline
-                    .is_some_and(|d| std::time::Instant::now() >= d)
-                {
-                    let _ = stop.compare_exchange(0, 1, Ordering::Relaxed, Ordering::Relaxed);
-                }
-                if limits
-                    .max_failures
-                    .is_some_and(|m| limits.failures.load(Ordering::Relaxed) >= m)
-                {
-                    let _ = stop.compare_exchange(0, 2, Ordering::Relaxed, Ordering::Relaxed);
-                }
-                if stop.load(Ordering::Relaxed) != 0 {
-                    return Ok(None);
-                }
-                let s = &setups[a];
-                let input = generate_case(s, cfg, i)?;
-                let r = s.run_until(&input, limits.deadline)?;
-                if r.interrupted {
-                    // Ended by the time limit: not a case that ran.
-                    let _ = stop.compare_exchange(0, 1, Ordering::Relaxed, Ordering::Relaxed);
-                    return Ok(None);
-                }
-                if r.violation.is_some() {
-                    limits.failures.fetch_add(1, Ordering::Relaxed);
-                }
-                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if let Some(p) = progress {
-                    p(n, total);
-                }
-                Ok(Some(CaseOutcome {
-                    margin: r.margin(),
-                    time: r.margin_time(),
-                    settled: r.settled_margin(),
-                    settled_time: r.settled_margin_time(),
-                    violation: r.violation,
-                    stalled: r.stalled,
-                    substeps: r.substeps,
-                }))
-            })
-            .collect();
+        let outcomes = campaign.run_block(&jobs);
         for (&(i, a), o) in jobs.iter().zip(&outcomes) {
             let o = o.as_ref().map_err(|e| FalsifyError::Agent {
                 agent: setups[a].agent.name.clone(),

@@ -1,0 +1,553 @@
+//! UNTRUSTED. Many simulations at once, one per SIMD lane (issue 26).
+//!
+//! One run of the closed loop is a dependency chain: each RK4 stage needs
+//! the previous one, and each substep the one before it. A campaign,
+//! though, has many independent runs. [`simulate_lanes`] advances up to
+//! [`LANES`] of them together: each keeps its own stepping state
+//! ([`super::sim::Run`]: time, step, segment, disturbance, sample times,
+//! halving), and the arithmetic of one RK4 attempt — the three stage
+//! evaluations of the law, the plant's right-hand side, the end state and
+//! the law there — is done for all of them in structure-of-arrays form
+//! ([`StepLanes`], `v[k][j]` = component `k` of lane `j`). The loops run
+//! across lanes, so the compiler vectorises them (two lanes per SSE2
+//! register on the baseline x86-64 target, which is what CI builds) and the
+//! lanes' dependency chains overlap.
+//!
+//! **Every lane gets the same bits as the run alone.** The lane kernel does,
+//! per lane, exactly the IEEE operations of the scalar step in the same
+//! order (Rust never contracts `a * b + c` into a fused multiply-add; the
+//! table logarithm of [`super::fast`] is elementwise; `sin_cos` of the omni
+//! robot is std's, called per lane), and [`super::simulate`] *is* the
+//! one-lane case of the same kernel and the same [`super::sim::Run`]. So a
+//! campaign's reports and certificates do not depend on which runs shared a
+//! batch, on the number of lanes or on the thread count
+//! (`tests/simulator_bits.rs` compares batched with scalar runs bit for
+//! bit, and the scalar runs with digests recorded before the lanes
+//! existed).
+//!
+//! A lane's run fails at the first of its stages (or its end) that leaves
+//! the tube, as alone; the kernel still computes that lane's later stages
+//! (with meaningless values that are then ignored), since the other lanes
+//! need them. A lane whose run ends takes the next run from the caller's
+//! queue; when fewer runs are left than lanes, the kernel narrows to 4, 2
+//! or 1 lanes.
+
+use super::dynamics::Plant;
+use super::fast::{first_exit, law_lanes, ln_table, BandLanes, Lanes3, LawLanes, LnTable};
+use super::sim::{Disturbance, Run, SimResult, SimSettings, StepResult};
+use super::{State, TubeController, TubeExit, MAX_STATE_DIM};
+
+/// Runs advanced together by [`simulate_lanes`]: four SSE2 registers per
+/// row, enough independent work to hide the latency of the law's chain.
+pub const LANES: usize = 8;
+
+const D: usize = MAX_STATE_DIM;
+
+/// The inputs of one RK4 attempt in `M` lanes (structure of arrays);
+/// written by [`super::sim::Run::next_attempt`].
+#[derive(Debug, Clone, Copy)]
+pub struct StepLanes<const M: usize> {
+    /// State at the start of the substep.
+    pub x: Lanes3<M>,
+    /// First stage `ẋ(t, x)`.
+    pub k1: Lanes3<M>,
+    /// Disturbance over the substep.
+    pub w: Lanes3<M>,
+    /// Held input (sampled runs).
+    pub held: Lanes3<M>,
+    /// Bands at `t + h/2` (continuous runs).
+    pub mid: BandLanes<M>,
+    /// Bands at `t + h`.
+    pub end: BandLanes<M>,
+    /// Step `h`.
+    pub h: [f64; M],
+    /// `t + h/2`.
+    pub t_mid: [f64; M],
+    /// `t + h`.
+    pub t_new: [f64; M],
+    /// Controller gain κ.
+    pub kappa: [f64; M],
+    /// Input bound (`+∞` when unbounded).
+    pub bound: [f64; M],
+    /// Controlled components.
+    pub n: [usize; M],
+}
+
+impl<const M: usize> Default for StepLanes<M> {
+    /// The zero state at the centre of unit bands (for idle lanes).
+    fn default() -> StepLanes<M> {
+        let z = [[0.0; M]; D];
+        StepLanes {
+            x: z,
+            k1: z,
+            w: z,
+            held: z,
+            mid: BandLanes::default(),
+            end: BandLanes::default(),
+            h: [0.0; M],
+            t_mid: [0.0; M],
+            t_new: [0.0; M],
+            kappa: [1.0; M],
+            bound: [f64::INFINITY; M],
+            n: [0; M],
+        }
+    }
+}
+
+impl<const M: usize> StepLanes<M> {
+    /// The first `M` lanes of a wider set.
+    fn narrow<const W: usize>(wide: &StepLanes<W>) -> StepLanes<M> {
+        let cut3 = |v: &Lanes3<W>| -> Lanes3<M> { v.map(|row| cut(&row)) };
+        let cutb = |b: &BandLanes<W>| BandLanes {
+            c: cut3(&b.c),
+            r: cut3(&b.r),
+            inv_r: cut3(&b.inv_r),
+        };
+        StepLanes {
+            x: cut3(&wide.x),
+            k1: cut3(&wide.k1),
+            w: cut3(&wide.w),
+            held: cut3(&wide.held),
+            mid: cutb(&wide.mid),
+            end: cutb(&wide.end),
+            h: cut(&wide.h),
+            t_mid: cut(&wide.t_mid),
+            t_new: cut(&wide.t_new),
+            kappa: cut(&wide.kappa),
+            bound: cut(&wide.bound),
+            n: cut(&wide.n),
+        }
+    }
+}
+
+/// The first `M ≤ W` entries of `v`.
+fn cut<T: Copy, const W: usize, const M: usize>(v: &[T; W]) -> [T; M] {
+    std::array::from_fn(|j| v[j])
+}
+
+/// The plant's parameters in `M` lanes (all lanes of one model).
+#[derive(Debug, Clone, Copy)]
+pub enum PlantLanes<const M: usize> {
+    /// Single-integrator gains.
+    SingleIntegrator {
+        /// `g[k][j]`.
+        g: Lanes3<M>,
+    },
+    /// The omni robot (no parameters).
+    Omni,
+    /// `A` and `B`: `a[i][c][j]` is `A(i, c)` of lane `j`.
+    Linear {
+        /// `A`.
+        a: [Lanes3<M>; D],
+        /// `B`.
+        b: [Lanes3<M>; D],
+    },
+}
+
+impl<const M: usize> PlantLanes<M> {
+    /// Lanes for plants of `p`'s model (parameters zero until set).
+    pub fn of_model(p: &Plant) -> PlantLanes<M> {
+        let z = [[0.0; M]; D];
+        match p {
+            Plant::SingleIntegrator { .. } => PlantLanes::SingleIntegrator { g: z },
+            Plant::Omni => PlantLanes::Omni,
+            Plant::Linear { .. } => PlantLanes::Linear { a: [z; D], b: [z; D] },
+        }
+    }
+
+    /// Puts `p`'s parameters into lane `j` (a plant of another model is
+    /// ignored: the caller keeps lanes of one model).
+    #[inline(always)]
+    pub fn set(&mut self, j: usize, p: &Plant) {
+        match (self, p) {
+            (PlantLanes::SingleIntegrator { g }, Plant::SingleIntegrator { gains }) => {
+                for k in 0..D {
+                    g[k][j] = gains[k];
+                }
+            }
+            (PlantLanes::Linear { a, b }, Plant::Linear { a: am, b: bm }) => {
+                for i in 0..D {
+                    for c in 0..D {
+                        a[i][c][j] = am[(i, c)];
+                        b[i][c][j] = bm[(i, c)];
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// The first `M` lanes of a wider set.
+    fn narrow<const W: usize>(wide: &PlantLanes<W>) -> PlantLanes<M> {
+        let cut3 = |v: &Lanes3<W>| -> Lanes3<M> { v.map(|row| cut(&row)) };
+        match wide {
+            PlantLanes::SingleIntegrator { g } => PlantLanes::SingleIntegrator { g: cut3(g) },
+            PlantLanes::Omni => PlantLanes::Omni,
+            PlantLanes::Linear { a, b } => PlantLanes::Linear {
+                a: a.map(|m| cut3(&m)),
+                b: b.map(|m| cut3(&m)),
+            },
+        }
+    }
+
+    /// `ẋ = f(x, u, w)` per lane, with the operations of
+    /// [`Plant::rhs`] in its order (nalgebra's matrix-vector product sums
+    /// the columns left to right).
+    #[inline(always)]
+    pub fn rhs(&self, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+        let mut out = [[0.0; M]; D];
+        match self {
+            PlantLanes::SingleIntegrator { g } => {
+                for k in 0..D {
+                    for j in 0..M {
+                        out[k][j] = g[k][j] * u[k][j] + w[k][j];
+                    }
+                }
+            }
+            PlantLanes::Omni => {
+                let mut s = [0.0; M];
+                let mut c = [0.0; M];
+                for j in 0..M {
+                    (s[j], c[j]) = x[2][j].sin_cos();
+                }
+                for j in 0..M {
+                    out[0][j] = c[j] * u[0][j] - s[j] * u[1][j] + w[0][j];
+                    out[1][j] = s[j] * u[0][j] + c[j] * u[1][j] + w[1][j];
+                    out[2][j] = u[2][j] + w[2][j];
+                }
+            }
+            PlantLanes::Linear { a, b } => {
+                for i in 0..D {
+                    for j in 0..M {
+                        let ax = a[i][0][j] * x[0][j] + a[i][1][j] * x[1][j] + a[i][2][j] * x[2][j];
+                        let bu = b[i][0][j] * u[0][j] + b[i][1][j] * u[1][j] + b[i][2][j] * u[2][j];
+                        out[i][j] = ax + bu + w[i][j];
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The outcome of one attempt in `M` lanes.
+#[derive(Debug, Clone, Copy)]
+pub struct StepOut<const M: usize> {
+    /// End state.
+    pub xn: Lanes3<M>,
+    /// The law at the end state.
+    pub law: LawLanes<M>,
+    /// Where and how a lane left its tube (its first failing stage).
+    pub fail: [Option<(f64, TubeExit)>; M],
+}
+
+impl<const M: usize> StepOut<M> {
+    /// Lane `j`'s outcome, as [`super::sim::Run::conclude`] takes it.
+    #[inline(always)]
+    pub fn get(&self, j: usize) -> StepResult {
+        match self.fail[j] {
+            Some(f) => Err(f),
+            None => Ok((
+                State::new(self.xn[0][j], self.xn[1][j], self.xn[2][j]),
+                self.law.eval(j),
+            )),
+        }
+    }
+}
+
+/// `|u_k| ≤ ū` per lane: `f64::clamp(−ū, ū)`'s two comparisons (`ū = +∞`
+/// leaves every value, NaN included, as it is). Unused components are not
+/// skipped as the scalar `saturate` does: their input is ±0 or NaN, which
+/// the clamp leaves alone.
+#[inline(always)]
+fn saturate<const M: usize>(u: &Lanes3<M>, bound: &[f64; M]) -> Lanes3<M> {
+    let mut out = *u;
+    for row in &mut out {
+        for (v, &b) in row.iter_mut().zip(bound) {
+            if *v < -b {
+                *v = -b;
+            }
+            if *v > b {
+                *v = b;
+            }
+        }
+    }
+    out
+}
+
+/// Records each lane's first exit: the first of its controlled components
+/// not strictly inside at a stage at `tt`.
+#[inline(always)]
+fn note_exits<const M: usize>(
+    n: &[usize; M],
+    r: &Lanes3<M>,
+    e: &Lanes3<M>,
+    tt: &[f64; M],
+    fail: &mut [Option<(f64, TubeExit)>; M],
+) {
+    // The common case, every lane inside, as one branch.
+    let mut all_inside = true;
+    for k in 0..D {
+        for j in 0..M {
+            all_inside &= k >= n[j] || (e[k][j].abs() < 1.0 && r[k][j] > 0.0);
+        }
+    }
+    if all_inside {
+        return;
+    }
+    for j in 0..M {
+        if fail[j].is_none() {
+            let ej = [e[0][j], e[1][j], e[2][j]];
+            let rj = [r[0][j], r[1][j], r[2][j]];
+            if let Some(exit) = first_exit(n[j], &rj, &ej) {
+                fail[j] = Some((tt[j], exit));
+            }
+        }
+    }
+}
+
+/// One continuous-evaluation stage: the state `x + k·hh`, its normalised
+/// errors `base + k·coef` (see `sim::rk4` of the scalar loop: the first term
+/// and the factor do not depend on the previous stage), the law in `b`,
+/// saturation, and the plant.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn stage<const M: usize>(
+    a: &StepLanes<M>,
+    plant: &PlantLanes<M>,
+    b: &BandLanes<M>,
+    base: &Lanes3<M>,
+    coef: &Lanes3<M>,
+    k: &Lanes3<M>,
+    hh: &[f64; M],
+    tt: &[f64; M],
+    fail: &mut [Option<(f64, TubeExit)>; M],
+    tab: &LnTable,
+) -> Lanes3<M> {
+    let mut xx = [[0.0; M]; D];
+    let mut e = [[0.0; M]; D];
+    for c in 0..D {
+        for j in 0..M {
+            xx[c][j] = a.x[c][j] + k[c][j] * hh[j];
+            e[c][j] = base[c][j] + k[c][j] * coef[c][j];
+        }
+    }
+    note_exits(&a.n, &b.r, &e, tt, fail);
+    let law = law_lanes(&a.kappa, b, &e, tab);
+    plant.rhs(&xx, &saturate(&law.u, &a.bound), &a.w)
+}
+
+/// `x + (k1 + 2 (k2 + k3) + k4) h/6`, its finiteness, and the law at it in
+/// the end bands.
+#[inline(always)]
+fn end_of_step<const M: usize>(
+    a: &StepLanes<M>,
+    k2: &Lanes3<M>,
+    k3: &Lanes3<M>,
+    k4: &Lanes3<M>,
+    mut fail: [Option<(f64, TubeExit)>; M],
+    tab: &LnTable,
+) -> StepOut<M> {
+    let mut xn = [[0.0; M]; D];
+    for c in 0..D {
+        for j in 0..M {
+            let sixth = a.h[j] / 6.0;
+            xn[c][j] = a.x[c][j] + (a.k1[c][j] + (k2[c][j] + k3[c][j]) * 2.0 + k4[c][j]) * sixth;
+        }
+    }
+    for j in 0..M {
+        if fail[j].is_none() {
+            if let Some(dim) = (0..D).find(|&c| !xn[c][j].is_finite()) {
+                let exit = TubeExit { dim, e: f64::NAN };
+                fail[j] = Some((a.t_new[j], exit));
+            }
+        }
+    }
+    let mut e = [[0.0; M]; D];
+    for c in 0..D {
+        for j in 0..M {
+            e[c][j] = (xn[c][j] - a.end.c[c][j]) * a.end.inv_r[c][j];
+        }
+    }
+    note_exits(&a.n, &a.end.r, &e, &a.t_new, &mut fail);
+    let law = law_lanes(&a.kappa, &a.end, &e, tab);
+    StepOut { xn, law, fail }
+}
+
+/// One RK4 attempt in `M` lanes with the law at every stage (continuous
+/// evaluation).
+#[inline(always)]
+fn step_continuous<const M: usize>(
+    a: &StepLanes<M>,
+    plant: &PlantLanes<M>,
+    tab: &LnTable,
+) -> StepOut<M> {
+    let mut fail = [None; M];
+    let half = a.h.map(|h| 0.5 * h);
+    let mut bm = [[0.0; M]; D];
+    let mut cm = [[0.0; M]; D];
+    let mut be = [[0.0; M]; D];
+    let mut ce = [[0.0; M]; D];
+    for c in 0..D {
+        for j in 0..M {
+            bm[c][j] = (a.x[c][j] - a.mid.c[c][j]) * a.mid.inv_r[c][j];
+            cm[c][j] = half[j] * a.mid.inv_r[c][j];
+            be[c][j] = (a.x[c][j] - a.end.c[c][j]) * a.end.inv_r[c][j];
+            ce[c][j] = a.h[j] * a.end.inv_r[c][j];
+        }
+    }
+    let (mid, end) = (&a.mid, &a.end);
+    let k2 = stage(a, plant, mid, &bm, &cm, &a.k1, &half, &a.t_mid, &mut fail, tab);
+    let k3 = stage(a, plant, mid, &bm, &cm, &k2, &half, &a.t_mid, &mut fail, tab);
+    let k4 = stage(a, plant, end, &be, &ce, &k3, &a.h, &a.t_new, &mut fail, tab);
+    end_of_step(a, &k2, &k3, &k4, fail, tab)
+}
+
+/// One RK4 attempt in `M` lanes with the input held (sampled loop).
+#[inline(always)]
+fn step_held<const M: usize>(a: &StepLanes<M>, plant: &PlantLanes<M>, tab: &LnTable) -> StepOut<M> {
+    let half = a.h.map(|h| 0.5 * h);
+    let shifted = |k: &Lanes3<M>, hh: &[f64; M]| -> Lanes3<M> {
+        let mut xx = [[0.0; M]; D];
+        for c in 0..D {
+            for j in 0..M {
+                xx[c][j] = a.x[c][j] + k[c][j] * hh[j];
+            }
+        }
+        xx
+    };
+    let k2 = plant.rhs(&shifted(&a.k1, &half), &a.held, &a.w);
+    let k3 = plant.rhs(&shifted(&k2, &half), &a.held, &a.w);
+    let k4 = plant.rhs(&shifted(&k3, &a.h), &a.held, &a.w);
+    end_of_step(a, &k2, &k3, &k4, [None; M], tab)
+}
+
+/// One attempt in `M` lanes, all sampled or all continuous.
+#[inline(never)]
+fn step<const M: usize>(
+    a: &StepLanes<M>,
+    plant: &PlantLanes<M>,
+    sampled: bool,
+    tab: &LnTable,
+) -> StepOut<M> {
+    if sampled {
+        step_held(a, plant, tab)
+    } else {
+        step_continuous(a, plant, tab)
+    }
+}
+
+/// [`super::simulate`]: one run in one lane.
+pub(crate) fn simulate_one<D: Disturbance>(
+    ctrl: &TubeController,
+    plant: Plant,
+    x0: State,
+    dist: D,
+    s: &SimSettings,
+) -> SimResult {
+    let mut lanes = PlantLanes::<1>::of_model(&plant);
+    lanes.set(0, &plant);
+    let mut run = Run::new(ctrl, plant, x0, dist, s, true);
+    let sampled = run.sampled();
+    let tab = ln_table();
+    let mut a = StepLanes::<1>::default();
+    while run.next_attempt(&mut a, 0) {
+        run.conclude(step(&a, &lanes, sampled, tab).get(0));
+    }
+    run.finish()
+}
+
+/// A run for [`simulate_lanes`]: what [`super::simulate`] takes.
+#[derive(Debug)]
+pub struct LaneJob<'c, D> {
+    /// The controller.
+    pub ctrl: &'c TubeController<'c>,
+    /// The plant.
+    pub plant: Plant,
+    /// The initial state.
+    pub x0: State,
+    /// The disturbance.
+    pub dist: D,
+    /// The settings.
+    pub settings: &'c SimSettings,
+}
+
+/// Runs every job `next` hands out, [`LANES`] at a time (see the module
+/// docs), and gives each result to `done` with the job's id as the run
+/// ends (not in the order of the jobs). Each result is the bits
+/// [`super::simulate`] gives for the job alone.
+///
+/// The lanes share the model and the kind of loop (sampled or continuous)
+/// of the first job; a later job of another model or kind is run alone, at
+/// once (right, but without the lanes' speed: callers group their jobs).
+/// `next` is asked for a job only when a lane is free, so it may decide at
+/// that moment whether to hand out more (a time limit, a failure limit).
+pub fn simulate_lanes<'c, I, D: Disturbance>(
+    mut next: impl FnMut() -> Option<(I, LaneJob<'c, D>)>,
+    mut done: impl FnMut(I, SimResult),
+) {
+    let Some((id, first)) = next() else { return };
+    let sampled = first.settings.sample_period.is_some();
+    let model = std::mem::discriminant(&first.plant);
+    let mut plants = PlantLanes::<LANES>::of_model(&first.plant);
+    let mut slots: [Option<(I, Run<'c, D>)>; LANES] = std::array::from_fn(|_| None);
+    let start = |job: LaneJob<'c, D>| Run::new(job.ctrl, job.plant, job.x0, job.dist, job.settings, true);
+    slots[0] = Some((id, start(first)));
+    let mut more = true;
+    let tab = ln_table();
+    let mut wide = StepLanes::<LANES>::default();
+    // `act[c]`: the slot whose attempt is in column `c`.
+    let mut act = [0usize; LANES];
+    loop {
+        let mut m = 0;
+        for (i, slot) in slots.iter_mut().enumerate() {
+            loop {
+                if let Some((_, run)) = slot {
+                    if run.next_attempt(&mut wide, m) {
+                        plants.set(m, run.plant());
+                        act[m] = i;
+                        m += 1;
+                        break;
+                    }
+                    let (id, run) = slot.take().expect("occupied");
+                    done(id, run.finish());
+                }
+                // A free lane: the next job of the same model and loop.
+                let Some((id, job)) = more.then(&mut next).flatten() else {
+                    more = false;
+                    break;
+                };
+                let same = std::mem::discriminant(&job.plant) == model
+                    && job.settings.sample_period.is_some() == sampled;
+                if same {
+                    *slot = Some((id, start(job)));
+                } else {
+                    let r = simulate_one(job.ctrl, job.plant, job.x0, job.dist, job.settings);
+                    done(id, r);
+                }
+            }
+        }
+        let conclude = |slots: &mut [Option<(I, Run<'c, D>)>; LANES], c: usize, r: StepResult| {
+            slots[act[c]].as_mut().expect("active").1.conclude(r);
+        };
+        match m {
+            0 => return,
+            1 => {
+                let out = step(&StepLanes::<1>::narrow(&wide), &PlantLanes::narrow(&plants), sampled, tab);
+                conclude(&mut slots, 0, out.get(0));
+            }
+            2 => {
+                let out = step(&StepLanes::<2>::narrow(&wide), &PlantLanes::narrow(&plants), sampled, tab);
+                (0..2).for_each(|c| conclude(&mut slots, c, out.get(c)));
+            }
+            3 | 4 => {
+                let out = step(&StepLanes::<4>::narrow(&wide), &PlantLanes::narrow(&plants), sampled, tab);
+                (0..m).for_each(|c| conclude(&mut slots, c, out.get(c)));
+            }
+            _ => {
+                let out = step(&wide, &plants, sampled, tab);
+                (0..m).for_each(|c| conclude(&mut slots, c, out.get(c)));
+            }
+        }
+    }
+}
