@@ -7,13 +7,16 @@
 //!   with digests recorded from the simulator before the batched lanes
 //!   existed (commit d25e0f7). The scalar loop is therefore the one it was,
 //!   operation for operation.
-//! - The batched lanes give every one of those runs bit for bit (see the
-//!   tests below the digests).
+//! - `lanes_give_every_run_bit_for_bit`: the batched lanes
+//!   (`control::simulate_lanes`) give every one of those runs the same
+//!   digest, whichever runs share the lanes and in whichever order they
+//!   come; `a_few_runs_in_lanes_give_the_scalar_bits` does the same with
+//!   fewer runs than lanes.
 
 use std::path::Path;
 
-use tubecert::control::SimResult;
-use tubecert::falsify::adversary::{AdversaryKind, CaseInput};
+use tubecert::control::{simulate_lanes, LaneJob, SimResult, LANES};
+use tubecert::falsify::adversary::{AdversaryKind, CaseInput, ProgramDisturbance};
 use tubecert::falsify::{generate_case, AgentSetup, CampaignConfig};
 use tubecert::scenario::Dynamics;
 use tubecert::{Plan, Scenario};
@@ -46,23 +49,6 @@ pub struct Case {
 
 /// The variants: (label, scenario, plan, a change to every agent, a change
 /// to the settings).
-/// The straight-line plan of `sc` (3 segments, degree 2).
-fn straight(sc: &Scenario) -> Plan {
-    straight_line_plan(sc, 3, 2).expect("plan")
-}
-
-/// `base` with `edit` applied to every agent, and its straight-line plan.
-fn every_agent(
-    label: &'static str,
-    base: &Scenario,
-    edit: impl FnMut(&mut tubecert::scenario::Agent),
-) -> (&'static str, Scenario, Plan) {
-    let mut sc = base.clone();
-    sc.agents.iter_mut().for_each(edit);
-    let plan = straight(&sc);
-    (label, sc, plan)
-}
-
 fn variants() -> Vec<(&'static str, Scenario, Plan)> {
     let linear = |sc: &mut Scenario| {
         for a in &mut sc.agents {
@@ -73,6 +59,7 @@ fn variants() -> Vec<(&'static str, Scenario, Plan)> {
         }
     };
     let mut out = Vec::new();
+    let straight = |sc: &Scenario| straight_line_plan(sc, 3, 2).expect("plan");
     let four = scenario("example1-four-agents");
     out.push((
         "example1 single_integrator 2-D",
@@ -97,18 +84,26 @@ fn variants() -> Vec<(&'static str, Scenario, Plan)> {
         drones.clone(),
         golden_plan("paper-drones-3d"),
     ));
-    out.push(every_agent("robots omni, hold 0.5 s", &robots, |a| {
-        a.sample_period = Some(0.5)
-    }));
-    out.push(every_agent("robots omni, input bound 0.06", &robots, |a| {
-        a.input_bound = Some(0.06)
-    }));
-    out.push(every_agent("drones, input bound 0.01", &drones, |a| {
-        a.input_bound = Some(0.01)
-    }));
-    out.push(every_agent("drones, hold 1 ms", &drones, |a| {
-        a.sample_period = Some(1e-3)
-    }));
+    let mut sc = robots.clone();
+    sc.agents
+        .iter_mut()
+        .for_each(|a| a.sample_period = Some(0.5));
+    out.push(("robots omni, hold 0.5 s", sc.clone(), straight(&sc)));
+    let mut sc = robots.clone();
+    sc.agents
+        .iter_mut()
+        .for_each(|a| a.input_bound = Some(0.06));
+    out.push(("robots omni, input bound 0.06", sc.clone(), straight(&sc)));
+    let mut sc = drones.clone();
+    sc.agents
+        .iter_mut()
+        .for_each(|a| a.input_bound = Some(0.01));
+    out.push(("drones, input bound 0.01", sc.clone(), straight(&sc)));
+    let mut sc = drones.clone();
+    sc.agents
+        .iter_mut()
+        .for_each(|a| a.sample_period = Some(1e-3));
+    out.push(("drones, hold 1 ms", sc.clone(), straight(&sc)));
     let mut sc = four.clone();
     linear(&mut sc);
     out.push(("example1 linear", sc.clone(), straight(&sc)));
@@ -123,9 +118,11 @@ fn variants() -> Vec<(&'static str, Scenario, Plan)> {
         sc.clone(),
         straight(&sc),
     ));
-    out.push(every_agent("example1, input bound 0.03", &four, |a| {
-        a.input_bound = Some(0.03)
-    }));
+    let mut sc = four.clone();
+    sc.agents
+        .iter_mut()
+        .for_each(|a| a.input_bound = Some(0.03));
+    out.push(("example1, input bound 0.03", sc.clone(), straight(&sc)));
     out
 }
 
@@ -145,7 +142,14 @@ pub fn cases() -> Vec<Case> {
             let a = &sc.agents[ai];
             let tube = plan.tube(&a.name).expect("tube");
             let setup = AgentSetup::new(a, tube, String::new(), None, None).expect("setup");
-            push_cases(&mut out, &format!("{label}, {}", a.name), &setup, &cfg, 6);
+            for i in 0..6 {
+                let input = generate_case(&setup, &cfg, i).expect("case");
+                out.push(Case {
+                    label: format!("{label}, {} case {i}", a.name),
+                    setup: setup.clone(),
+                    input,
+                });
+            }
         }
     }
     let drones = scenario("paper-drones-3d");
@@ -160,21 +164,15 @@ pub fn cases() -> Vec<Case> {
     )
     .expect("setup");
     setup.settings.max_substeps = 3000;
-    let label = format!("drones, budget 3000, {}", a.name);
-    push_cases(&mut out, &label, &setup, &cfg, 12);
-    out
-}
-
-/// Cases `0..n` of `cfg` for `setup`, labelled `LABEL case I`.
-fn push_cases(out: &mut Vec<Case>, label: &str, setup: &AgentSetup, cfg: &CampaignConfig, n: u64) {
-    for i in 0..n {
-        let input = generate_case(setup, cfg, i).expect("case");
+    for i in 0..12 {
+        let input = generate_case(&setup, &cfg, i).expect("case");
         out.push(Case {
-            label: format!("{label} case {i}"),
+            label: format!("drones, budget 3000, {} case {i}", a.name),
             setup: setup.clone(),
             input,
         });
     }
+    out
 }
 
 /// The first 16 hex digits of the SHA-256 of every field of a result, as
@@ -237,6 +235,87 @@ fn scalar_runs_match_their_golden_digests() {
         bad.join("\n"),
         got
     );
+}
+
+/// Runs `order` of `cases` through [`simulate_lanes`], grouped by model
+/// and loop as a campaign groups them, and returns each run's digest by
+/// case index.
+fn lane_digests(cases: &[Case], order: &[usize]) -> Vec<Option<String>> {
+    let ctrls: Vec<_> = cases.iter().map(|c| c.setup.controller()).collect();
+    let mut out = vec![None; cases.len()];
+    let key = |c: &Case| {
+        (
+            format!("{:?}", std::mem::discriminant(&c.setup.agent.dynamics)),
+            c.setup.settings.sample_period.is_some(),
+        )
+    };
+    let mut keys: Vec<_> = order.iter().map(|&i| key(&cases[i])).collect();
+    keys.sort();
+    keys.dedup();
+    for k in keys {
+        let mut queue = order.iter().copied().filter(|&i| key(&cases[i]) == k);
+        simulate_lanes(
+            || {
+                let i = queue.next()?;
+                let c = &cases[i];
+                let job = LaneJob {
+                    ctrl: &ctrls[i],
+                    plant: c.setup.plant(&c.input.gains).expect("plant"),
+                    x0: c.setup.initial_state(&c.input),
+                    dist: ProgramDisturbance::new(
+                        &c.input.program,
+                        c.setup.agent.disturbance,
+                        c.setup.state_dim(),
+                    ),
+                    settings: &c.setup.settings,
+                };
+                Some((i, job))
+            },
+            |i, r| {
+                assert!(out[i].is_none(), "case {i} reported twice");
+                out[i] = Some(digest(&r));
+            },
+        );
+    }
+    out
+}
+
+#[test]
+fn lanes_give_every_run_bit_for_bit() {
+    let cases = cases();
+    // In order (lanes of one agent's cases, then the next agent's), in
+    // reverse, and interleaved (agents, tubes and run lengths mixed in the
+    // lanes; short failing runs leave lanes to refill).
+    let n = cases.len();
+    let forward: Vec<usize> = (0..n).collect();
+    let reverse: Vec<usize> = (0..n).rev().collect();
+    let mixed: Vec<usize> = (0..n).map(|i| (i * 37) % n).collect();
+    assert_ne!(n % 37, 0, "the mixed order must be a permutation");
+    for (name, order) in [("forward", forward), ("reverse", reverse), ("mixed", mixed)] {
+        let got = lane_digests(&cases, &order);
+        for (i, c) in cases.iter().enumerate() {
+            assert_eq!(
+                got[i].as_deref(),
+                Some(GOLDEN[i]),
+                "{name}: run {i} ({}) differs from the scalar run",
+                c.label
+            );
+        }
+    }
+}
+
+/// Lanes that hold fewer runs than [`LANES`] (the kernel narrows to 4, 2
+/// and 1 lanes) give the same bits.
+#[test]
+fn a_few_runs_in_lanes_give_the_scalar_bits() {
+    let cases = cases();
+    for take in [1, 2, 3, 5, LANES + 1] {
+        let order: Vec<usize> = (0..take).map(|i| 13 + 6 * i).collect();
+        let got = lane_digests(&cases, &order);
+        for &i in &order {
+            assert_eq!(got[i].as_deref(), Some(GOLDEN[i]), "{take} runs: run {i}");
+        }
+    }
 }
 
 /// Digests of [`cases`] from the simulator at d25e0f7 (before the lanes).
