@@ -10,9 +10,12 @@
 //!   `omni` and `linear`, each with continuous evaluation, with a sample
 //!   period and with an input bound, three ways: `reference`
 //!   (`simulate_reference`: the scalar reference law, the scheme before
-//!   issue 15), `scalar` (`simulate`, one run at a time) and `batched`
-//!   (`simulate_lanes`: the runs in 8 lanes, issue 26). Every batched run
-//!   is checked to give the scalar run's bits before it is timed.
+//!   issue 15), `scalar` (`simulate`, one run at a time), `batched 2`
+//!   (`simulate_lanes_on(Kernel::Baseline)`: 2 lanes on the baseline
+//!   x86-64 instructions the crate is built for) and `batched N` (the
+//!   widest kernel this CPU runs, `Kernel::detect`: 8 lanes with AVX-512,
+//!   4 with AVX2; issue 26). Every batched run, on every kernel the CPU
+//!   runs, is checked to give the scalar run's bits before it is timed.
 //! - **Campaigns** on the paper scenarios with straight-line tubes
 //!   (`tests/support/straight_line.rs`), default settings, on a 1-thread
 //!   pool and on the default rayon pool: cases and substeps per CPU-second.
@@ -20,7 +23,7 @@
 use std::time::Instant;
 
 use tubecert::control::sim::simulate_reference;
-use tubecert::control::{simulate_lanes, LaneJob, SimResult, TubeController, LANES};
+use tubecert::control::{simulate_lanes_on, Kernel, LaneJob, SimResult, TubeController};
 use tubecert::falsify::adversary::{CaseInput, ProgramDisturbance};
 use tubecert::falsify::{generate_case, run_campaign, AgentSetup, CampaignConfig};
 use tubecert::scenario::Dynamics;
@@ -101,10 +104,16 @@ fn bits(r: &SimResult) -> Vec<u64> {
 }
 
 /// The batched runs of `inputs` (results by index).
-fn batched(setup: &AgentSetup, ctrl: &TubeController, inputs: &[CaseInput]) -> Vec<SimResult> {
+fn batched(
+    setup: &AgentSetup,
+    ctrl: &TubeController,
+    inputs: &[CaseInput],
+    kernel: Kernel,
+) -> Vec<SimResult> {
     let mut out: Vec<Option<SimResult>> = vec![None; inputs.len()];
     let mut queue = inputs.iter().enumerate();
-    simulate_lanes(
+    simulate_lanes_on(
+        kernel,
         || {
             let (i, c) = queue.next()?;
             let job = LaneJob {
@@ -147,9 +156,14 @@ fn substeps_per_second(label: &str, sc: &Scenario) {
         .collect();
     let ctrl = setup.controller();
     let scalar: Vec<SimResult> = inputs.iter().map(|c| setup.run(c).expect("run")).collect();
-    let lanes = batched(&setup, &ctrl, &inputs);
-    let same = scalar.iter().zip(&lanes).all(|(s, b)| bits(s) == bits(b));
-    assert!(same, "{label}: batched runs differ from the scalar runs");
+    for kernel in Kernel::available() {
+        let lanes = batched(&setup, &ctrl, &inputs, kernel);
+        let same = scalar.iter().zip(&lanes).all(|(s, b)| bits(s) == bits(b));
+        assert!(
+            same,
+            "{label}: {kernel:?} batched runs differ from the scalar runs"
+        );
+    }
     let failed = scalar.iter().filter(|r| r.violation.is_some()).count();
     let per_round: u64 = scalar.iter().map(|r| r.rk4_steps).sum();
     let reference = rate(&|| {
@@ -176,15 +190,22 @@ fn substeps_per_second(label: &str, sc: &Scenario) {
             .map(|c| setup.run(c).expect("run").rk4_steps)
             .sum()
     });
-    let many = rate(&|| {
-        batched(&setup, &ctrl, &inputs)
-            .iter()
-            .map(|r| r.rk4_steps)
-            .sum()
-    });
+    let on = |kernel: Kernel| {
+        rate(&|| {
+            batched(&setup, &ctrl, &inputs, kernel)
+                .iter()
+                .map(|r| r.rk4_steps)
+                .sum()
+        })
+    };
+    let two = on(Kernel::Baseline);
+    let kernel = Kernel::detect();
+    let wide = on(kernel);
     println!(
-        "{label:<30} reference {reference:>8.2e}  scalar {one:>8.2e}  batched {many:>8.2e}  ({:.2}x scalar; {per_round} substeps in {CASES} cases, {failed} failing; bit-identical)",
-        many / one
+        "{label:<31} reference {reference:>8.2e}  scalar {one:>8.2e}  batched 2 {two:>8.2e}  batched {} {wide:>8.2e}  ({:.2}x scalar, {:.2}x batched 2; {per_round} substeps in {CASES} cases, {failed} failing; bit-identical)",
+        kernel.lanes(),
+        wide / one,
+        wide / two
     );
 }
 
@@ -208,7 +229,11 @@ fn main() {
             .join(" "),
         std::thread::available_parallelism().map_or(0, |n| n.get())
     );
-    println!("RK4 substeps per CPU-second, best of {RUNS}; {LANES} lanes; target 2e7 (issue 26)");
+    println!(
+        "RK4 substeps per CPU-second, best of {RUNS}; widest kernel {:?} ({} lanes); target 2e7 (issue 26)",
+        Kernel::detect(),
+        Kernel::detect().lanes()
+    );
     let with = |sc: &Scenario, f: &dyn Fn(&mut tubecert::scenario::Agent)| {
         let mut sc = sc.clone();
         sc.agents.iter_mut().for_each(f);

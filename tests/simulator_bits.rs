@@ -15,7 +15,7 @@
 
 use std::path::Path;
 
-use tubecert::control::{simulate_lanes, LaneJob, SimResult, LANES};
+use tubecert::control::{simulate_lanes_on, Kernel, LaneJob, SimResult, LANES};
 use tubecert::falsify::adversary::{AdversaryKind, CaseInput, ProgramDisturbance};
 use tubecert::falsify::{generate_case, AgentSetup, CampaignConfig};
 use tubecert::scenario::Dynamics;
@@ -237,10 +237,10 @@ fn scalar_runs_match_their_golden_digests() {
     );
 }
 
-/// Runs `order` of `cases` through [`simulate_lanes`], grouped by model
+/// Runs `order` of `cases` through the lanes of `kernel`, grouped by model
 /// and loop as a campaign groups them, and returns each run's digest by
 /// case index.
-fn lane_digests(cases: &[Case], order: &[usize]) -> Vec<Option<String>> {
+fn lane_digests(cases: &[Case], order: &[usize], kernel: Kernel) -> Vec<Option<String>> {
     let ctrls: Vec<_> = cases.iter().map(|c| c.setup.controller()).collect();
     let mut out = vec![None; cases.len()];
     let key = |c: &Case| {
@@ -254,7 +254,8 @@ fn lane_digests(cases: &[Case], order: &[usize]) -> Vec<Option<String>> {
     keys.dedup();
     for k in keys {
         let mut queue = order.iter().copied().filter(|&i| key(&cases[i]) == k);
-        simulate_lanes(
+        simulate_lanes_on(
+            kernel,
             || {
                 let i = queue.next()?;
                 let c = &cases[i];
@@ -291,29 +292,43 @@ fn lanes_give_every_run_bit_for_bit() {
     let reverse: Vec<usize> = (0..n).rev().collect();
     let mixed: Vec<usize> = (0..n).map(|i| (i * 37) % n).collect();
     assert_ne!(n % 37, 0, "the mixed order must be a permutation");
-    for (name, order) in [("forward", forward), ("reverse", reverse), ("mixed", mixed)] {
-        let got = lane_digests(&cases, &order);
-        for (i, c) in cases.iter().enumerate() {
-            assert_eq!(
-                got[i].as_deref(),
-                Some(GOLDEN[i]),
-                "{name}: run {i} ({}) differs from the scalar run",
-                c.label
-            );
+    let kernels = Kernel::available();
+    assert_eq!(kernels[0], Kernel::Baseline);
+    for kernel in kernels {
+        for (name, order) in [
+            ("forward", &forward),
+            ("reverse", &reverse),
+            ("mixed", &mixed),
+        ] {
+            let got = lane_digests(&cases, order, kernel);
+            for (i, c) in cases.iter().enumerate() {
+                assert_eq!(
+                    got[i].as_deref(),
+                    Some(GOLDEN[i]),
+                    "{kernel:?} {name}: run {i} ({}) differs from the scalar run",
+                    c.label
+                );
+            }
         }
     }
 }
 
-/// Lanes that hold fewer runs than [`LANES`] (the kernel narrows to 4, 2
-/// and 1 lanes) give the same bits.
+/// Lanes that hold fewer runs than the kernel's width (it narrows to 4, 2
+/// and 1 lanes) give the same bits, on every kernel the CPU runs.
 #[test]
 fn a_few_runs_in_lanes_give_the_scalar_bits() {
     let cases = cases();
-    for take in [1, 2, 3, 5, LANES + 1] {
-        let order: Vec<usize> = (0..take).map(|i| 13 + 6 * i).collect();
-        let got = lane_digests(&cases, &order);
-        for &i in &order {
-            assert_eq!(got[i].as_deref(), Some(GOLDEN[i]), "{take} runs: run {i}");
+    for kernel in Kernel::available() {
+        for take in [1, 2, 3, 5, LANES + 1] {
+            let order: Vec<usize> = (0..take).map(|i| 13 + 6 * i).collect();
+            let got = lane_digests(&cases, &order, kernel);
+            for &i in &order {
+                assert_eq!(
+                    got[i].as_deref(),
+                    Some(GOLDEN[i]),
+                    "{kernel:?}, {take} runs: run {i}"
+                );
+            }
         }
     }
 }

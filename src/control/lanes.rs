@@ -9,11 +9,12 @@
 //! evaluations of the law, the plant's right-hand side, the end state and
 //! the law there — is done for all of them in structure-of-arrays form
 //! ([`StepLanes`], `v[k][j]` = component `k` of lane `j`). The loops run
-//! across lanes, so the compiler vectorises them (two lanes per SSE2
-//! register on the baseline x86-64 target, which is what CI builds) and the
-//! lanes' dependency chains overlap. On that target the gain is small
-//! (see [`LANES`]): the scalar law already fills the two-wide registers
-//! with its components.
+//! across lanes, so the compiler vectorises them and the lanes' dependency
+//! chains overlap: two lanes per SSE2 register on the baseline x86-64
+//! target the crate is built for, four with AVX2 and eight with AVX-512,
+//! the kernel being chosen at run time ([`Kernel`]). The per-run stepping
+//! around the kernel (bands, disturbance, step choice, halving) stays
+//! scalar.
 //!
 //! **Every lane gets the same bits as the run alone.** The lane kernel does,
 //! per lane, exactly the IEEE operations of the scalar step in the same
@@ -39,15 +40,77 @@ use super::fast::{first_exit, lane, law_lanes, ln_table, BandLanes, Lanes3, LawL
 use super::sim::{Disturbance, Run, SimResult, SimSettings, StepResult};
 use super::{State, TubeController, TubeExit, MAX_STATE_DIM};
 
-/// Runs advanced together by [`simulate_lanes`]: one SSE2 register per
-/// row. Measured on the baseline x86-64 target (`examples/falsify_bench.rs`,
-/// issue 26): 2 lanes run about 1.1× the scalar loop's substeps per
-/// CPU-second, 4 and 8 lanes 0.93–0.95× (the scalar law already computes
-/// its components two at a time, and wider rows spill the sixteen SSE2
-/// registers). Built for AVX-512 (`-C target-cpu=native` on the CI
-/// machine) 8 lanes ran 1.35× the scalar loop; the bits are the same
-/// either way.
-pub const LANES: usize = 2;
+/// The most runs advanced together by [`simulate_lanes`]: one AVX-512
+/// register per row. How many a CPU runs is [`Kernel::lanes`].
+pub const LANES: usize = 8;
+
+/// The instruction set the lane kernel is compiled for, chosen at run time
+/// ([`Kernel::detect`], through `pulp`'s safe dispatch: the crate itself
+/// has no `unsafe`). The crate is built for baseline x86-64 (SSE2, two
+/// `f64` per register), where wider rows spill; on a CPU with AVX2 or
+/// AVX-512 the same kernel, inlined into a function compiled for those
+/// instructions, runs 4 or 8 lanes. The bits are the same on every kernel:
+/// no fused multiply-add is formed (Rust never contracts `a * b + c`),
+/// division and square root are IEEE on every width, and `sin_cos` is
+/// std's, called per lane (`tests/simulator_bits.rs` runs every kernel the
+/// CPU has against the golden digests).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// Baseline target, 2 lanes.
+    Baseline,
+    /// AVX2 and FMA (x86-64-v3), 4 lanes.
+    Avx2,
+    /// AVX-512 (x86-64-v4), 8 lanes.
+    Avx512,
+}
+
+static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
+
+impl Kernel {
+    /// The widest kernel this CPU runs.
+    pub fn detect() -> Kernel {
+        match *ARCH {
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            pulp::Arch::V4(_) => Kernel::Avx512,
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            pulp::Arch::V3(_) => Kernel::Avx2,
+            _ => Kernel::Baseline,
+        }
+    }
+
+    /// Every kernel this CPU runs, narrowest first.
+    pub fn available() -> Vec<Kernel> {
+        [Kernel::Baseline, Kernel::Avx2, Kernel::Avx512]
+            .into_iter()
+            .filter(|k| k.arch().is_some())
+            .collect()
+    }
+
+    /// Runs per batch.
+    pub fn lanes(self) -> usize {
+        match self {
+            Kernel::Baseline => 2,
+            Kernel::Avx2 => 4,
+            Kernel::Avx512 => 8,
+        }
+    }
+
+    /// `pulp`'s token for the kernel, if this CPU has its instructions.
+    fn arch(self) -> Option<pulp::Arch> {
+        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+        {
+            match self {
+                Kernel::Baseline => Some(pulp::Arch::Scalar),
+                Kernel::Avx2 => pulp::x86::V3::try_new().map(pulp::Arch::V3),
+                Kernel::Avx512 => pulp::x86::V4::try_new().map(pulp::Arch::V4),
+            }
+        }
+        #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
+        {
+            (self == Kernel::Baseline).then_some(*ARCH)
+        }
+    }
+}
 
 const D: usize = MAX_STATE_DIM;
 
@@ -464,9 +527,45 @@ fn step_held<const M: usize>(a: &StepLanes<M>, plant: &PlantLanes<M>, tab: &LnTa
     end_of_step(a, &k2, &k3, &k4, [None; M], tab)
 }
 
-/// One attempt in `M` lanes, all sampled or all continuous.
+/// One attempt in `M` lanes, all sampled or all continuous, compiled for
+/// the instructions of `arch` (see [`Kernel`]).
 #[inline(never)]
 fn step<const M: usize>(
+    arch: pulp::Arch,
+    a: &StepLanes<M>,
+    plant: &PlantLanes<M>,
+    sampled: bool,
+    tab: &LnTable,
+) -> StepOut<M> {
+    arch.dispatch(StepOp {
+        a,
+        plant,
+        sampled,
+        tab,
+    })
+}
+
+/// [`step`]'s arguments, as `pulp` takes an operation to compile for each
+/// instruction set.
+struct StepOp<'a, const M: usize> {
+    a: &'a StepLanes<M>,
+    plant: &'a PlantLanes<M>,
+    sampled: bool,
+    tab: &'a LnTable,
+}
+
+impl<const M: usize> pulp::WithSimd for StepOp<'_, M> {
+    type Output = StepOut<M>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> StepOut<M> {
+        step_inlined(self.a, self.plant, self.sampled, self.tab)
+    }
+}
+
+/// [`step`]'s body, inlined into each instruction set's instance.
+#[inline(always)]
+fn step_inlined<const M: usize>(
     a: &StepLanes<M>,
     plant: &PlantLanes<M>,
     sampled: bool,
@@ -492,9 +591,10 @@ pub(crate) fn simulate_one<D: Disturbance>(
     let mut run = Run::new(ctrl, plant, x0, dist, s, true);
     let sampled = run.sampled();
     let tab = ln_table();
+    let arch = *ARCH;
     let mut a = StepLanes::<1>::default();
     while run.next_attempt(&mut a, 0) {
-        run.conclude(step(&a, &lanes, sampled, tab).get(0));
+        run.conclude(step(arch, &a, &lanes, sampled, tab).get(0));
     }
     run.finish()
 }
@@ -514,7 +614,7 @@ pub struct LaneJob<'c, D> {
     pub settings: &'c SimSettings,
 }
 
-/// Runs every job `next` hands out, [`LANES`] at a time (see the module
+/// Runs every job `next` hands out, [`Kernel::lanes`] at a time (the widest kernel this CPU runs) (see the module
 /// docs), and gives each result to `done` with the job's id as the run
 /// ends (not in the order of the jobs). Each result is the bits
 /// [`super::simulate`] gives for the job alone.
@@ -525,22 +625,51 @@ pub struct LaneJob<'c, D> {
 /// `next` is asked for a job only when a lane is free, so it may decide at
 /// that moment whether to hand out more (a time limit, a failure limit).
 pub fn simulate_lanes<'c, I, D: Disturbance>(
+    next: impl FnMut() -> Option<(I, LaneJob<'c, D>)>,
+    done: impl FnMut(I, SimResult),
+) {
+    simulate_lanes_on(Kernel::detect(), next, done);
+}
+
+/// [`simulate_lanes`] on `kernel` (the widest one if this CPU lacks its
+/// instructions); the results are the same bits on every kernel.
+pub fn simulate_lanes_on<'c, I, D: Disturbance>(
+    kernel: Kernel,
+    next: impl FnMut() -> Option<(I, LaneJob<'c, D>)>,
+    done: impl FnMut(I, SimResult),
+) {
+    let kernel = if kernel.arch().is_some() {
+        kernel
+    } else {
+        Kernel::detect()
+    };
+    let arch = kernel.arch().unwrap_or(*ARCH);
+    match kernel {
+        Kernel::Baseline => lanes_loop::<2, I, D>(arch, next, done),
+        Kernel::Avx2 => lanes_loop::<4, I, D>(arch, next, done),
+        Kernel::Avx512 => lanes_loop::<LANES, I, D>(arch, next, done),
+    }
+}
+
+/// [`simulate_lanes`] in `W` lanes with the kernel of `arch`.
+fn lanes_loop<'c, const W: usize, I, D: Disturbance>(
+    arch: pulp::Arch,
     mut next: impl FnMut() -> Option<(I, LaneJob<'c, D>)>,
     mut done: impl FnMut(I, SimResult),
 ) {
     let Some((id, first)) = next() else { return };
     let sampled = first.settings.sample_period.is_some();
     let model = std::mem::discriminant(&first.plant);
-    let mut plants = PlantLanes::<LANES>::of_model(&first.plant);
-    let mut slots: [Option<(I, Run<'c, D>)>; LANES] = std::array::from_fn(|_| None);
+    let mut plants = PlantLanes::<W>::of_model(&first.plant);
+    let mut slots: [Option<(I, Run<'c, D>)>; W] = std::array::from_fn(|_| None);
     let start =
         |job: LaneJob<'c, D>| Run::new(job.ctrl, job.plant, job.x0, job.dist, job.settings, true);
     slots[0] = Some((id, start(first)));
     let mut more = true;
     let tab = ln_table();
-    let mut wide = StepLanes::<LANES>::default();
+    let mut wide = StepLanes::<W>::default();
     // `act[c]`: the slot whose attempt is in column `c`.
-    let mut act = [0usize; LANES];
+    let mut act = [0usize; W];
     loop {
         let mut m = 0;
         for (i, slot) in slots.iter_mut().enumerate() {
@@ -570,13 +699,14 @@ pub fn simulate_lanes<'c, I, D: Disturbance>(
                 }
             }
         }
-        let conclude = |slots: &mut [Option<(I, Run<'c, D>)>; LANES], c: usize, r: StepResult| {
+        let conclude = |slots: &mut [Option<(I, Run<'c, D>)>; W], c: usize, r: StepResult| {
             slots[act[c]].as_mut().expect("active").1.conclude(r);
         };
         match m {
             0 => return,
             1 => {
                 let out = step(
+                    arch,
                     &StepLanes::<1>::narrow(&wide),
                     &PlantLanes::narrow(&plants),
                     sampled,
@@ -584,8 +714,9 @@ pub fn simulate_lanes<'c, I, D: Disturbance>(
                 );
                 conclude(&mut slots, 0, out.get(0));
             }
-            2 if LANES > 2 => {
+            2 if W > 2 => {
                 let out = step(
+                    arch,
                     &StepLanes::<2>::narrow(&wide),
                     &PlantLanes::narrow(&plants),
                     sampled,
@@ -593,8 +724,9 @@ pub fn simulate_lanes<'c, I, D: Disturbance>(
                 );
                 (0..2).for_each(|c| conclude(&mut slots, c, out.get(c)));
             }
-            3 | 4 if LANES > 4 => {
+            3 | 4 if W > 4 => {
                 let out = step(
+                    arch,
                     &StepLanes::<4>::narrow(&wide),
                     &PlantLanes::narrow(&plants),
                     sampled,
@@ -603,7 +735,7 @@ pub fn simulate_lanes<'c, I, D: Disturbance>(
                 (0..m).for_each(|c| conclude(&mut slots, c, out.get(c)));
             }
             _ => {
-                let out = step(&wide, &plants, sampled, tab);
+                let out = step(arch, &wide, &plants, sampled, tab);
                 (0..m).for_each(|c| conclude(&mut slots, c, out.get(c)));
             }
         }
