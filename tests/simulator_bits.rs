@@ -49,6 +49,23 @@ pub struct Case {
 
 /// The variants: (label, scenario, plan, a change to every agent, a change
 /// to the settings).
+/// The straight-line plan of `sc` (3 segments, degree 2).
+fn straight(sc: &Scenario) -> Plan {
+    straight_line_plan(sc, 3, 2).expect("plan")
+}
+
+/// `base` with `edit` applied to every agent, and its straight-line plan.
+fn every_agent(
+    label: &'static str,
+    base: &Scenario,
+    edit: impl FnMut(&mut tubecert::scenario::Agent),
+) -> (&'static str, Scenario, Plan) {
+    let mut sc = base.clone();
+    sc.agents.iter_mut().for_each(edit);
+    let plan = straight(&sc);
+    (label, sc, plan)
+}
+
 fn variants() -> Vec<(&'static str, Scenario, Plan)> {
     let linear = |sc: &mut Scenario| {
         for a in &mut sc.agents {
@@ -59,7 +76,6 @@ fn variants() -> Vec<(&'static str, Scenario, Plan)> {
         }
     };
     let mut out = Vec::new();
-    let straight = |sc: &Scenario| straight_line_plan(sc, 3, 2).expect("plan");
     let four = scenario("example1-four-agents");
     out.push((
         "example1 single_integrator 2-D",
@@ -84,26 +100,18 @@ fn variants() -> Vec<(&'static str, Scenario, Plan)> {
         drones.clone(),
         golden_plan("paper-drones-3d"),
     ));
-    let mut sc = robots.clone();
-    sc.agents
-        .iter_mut()
-        .for_each(|a| a.sample_period = Some(0.5));
-    out.push(("robots omni, hold 0.5 s", sc.clone(), straight(&sc)));
-    let mut sc = robots.clone();
-    sc.agents
-        .iter_mut()
-        .for_each(|a| a.input_bound = Some(0.06));
-    out.push(("robots omni, input bound 0.06", sc.clone(), straight(&sc)));
-    let mut sc = drones.clone();
-    sc.agents
-        .iter_mut()
-        .for_each(|a| a.input_bound = Some(0.01));
-    out.push(("drones, input bound 0.01", sc.clone(), straight(&sc)));
-    let mut sc = drones.clone();
-    sc.agents
-        .iter_mut()
-        .for_each(|a| a.sample_period = Some(1e-3));
-    out.push(("drones, hold 1 ms", sc.clone(), straight(&sc)));
+    out.push(every_agent("robots omni, hold 0.5 s", &robots, |a| {
+        a.sample_period = Some(0.5)
+    }));
+    out.push(every_agent("robots omni, input bound 0.06", &robots, |a| {
+        a.input_bound = Some(0.06)
+    }));
+    out.push(every_agent("drones, input bound 0.01", &drones, |a| {
+        a.input_bound = Some(0.01)
+    }));
+    out.push(every_agent("drones, hold 1 ms", &drones, |a| {
+        a.sample_period = Some(1e-3)
+    }));
     let mut sc = four.clone();
     linear(&mut sc);
     out.push(("example1 linear", sc.clone(), straight(&sc)));
@@ -118,11 +126,9 @@ fn variants() -> Vec<(&'static str, Scenario, Plan)> {
         sc.clone(),
         straight(&sc),
     ));
-    let mut sc = four.clone();
-    sc.agents
-        .iter_mut()
-        .for_each(|a| a.input_bound = Some(0.03));
-    out.push(("example1, input bound 0.03", sc.clone(), straight(&sc)));
+    out.push(every_agent("example1, input bound 0.03", &four, |a| {
+        a.input_bound = Some(0.03)
+    }));
     out
 }
 
