@@ -37,7 +37,7 @@
 
 use super::dynamics::Plant;
 use super::fast::{first_exit, lane, law_lanes, ln_table, BandLanes, Lanes3, LawLanes, LnTable};
-use super::sim::{Disturbance, Run, SimResult, SimSettings, StepResult};
+use super::sim::{Disturbance, Run, SimResult, SimSettings, StepLanes, StepResult};
 use super::{State, TubeController, TubeExit, MAX_STATE_DIM};
 
 /// The most runs advanced together by [`simulate_lanes`]: one AVX-512
@@ -113,57 +113,6 @@ impl Kernel {
 }
 
 const D: usize = MAX_STATE_DIM;
-
-/// The inputs of one RK4 attempt in `M` lanes (structure of arrays);
-/// written by [`super::sim::Run::next_attempt`].
-#[derive(Debug, Clone, Copy)]
-pub struct StepLanes<const M: usize> {
-    /// State at the start of the substep.
-    pub x: Lanes3<M>,
-    /// First stage `ẋ(t, x)`.
-    pub k1: Lanes3<M>,
-    /// Disturbance over the substep.
-    pub w: Lanes3<M>,
-    /// Held input (sampled runs).
-    pub held: Lanes3<M>,
-    /// Bands at `t + h/2` (continuous runs).
-    pub mid: BandLanes<M>,
-    /// Bands at `t + h`.
-    pub end: BandLanes<M>,
-    /// Step `h`.
-    pub h: [f64; M],
-    /// `t + h/2`.
-    pub t_mid: [f64; M],
-    /// `t + h`.
-    pub t_new: [f64; M],
-    /// Controller gain κ.
-    pub kappa: [f64; M],
-    /// Input bound (`+∞` when unbounded).
-    pub bound: [f64; M],
-    /// Controlled components.
-    pub n: [usize; M],
-}
-
-impl<const M: usize> Default for StepLanes<M> {
-    /// The zero state at the centre of unit bands (for idle lanes).
-    fn default() -> StepLanes<M> {
-        let z = [[0.0; M]; D];
-        StepLanes {
-            x: z,
-            k1: z,
-            w: z,
-            held: z,
-            mid: BandLanes::default(),
-            end: BandLanes::default(),
-            h: [0.0; M],
-            t_mid: [0.0; M],
-            t_new: [0.0; M],
-            kappa: [1.0; M],
-            bound: [f64::INFINITY; M],
-            n: [0; M],
-        }
-    }
-}
 
 impl<const M: usize> StepLanes<M> {
     /// The first `M` lanes of a wider set.
@@ -576,6 +525,20 @@ fn step_inlined<const M: usize>(
     } else {
         step_continuous(a, plant, tab)
     }
+}
+
+/// Simulates the closed loop from `x0` at `t = 0` to the tube's horizon.
+/// The one-lane case of [`simulate_lanes`]: the same stepping
+/// ([`Run`]) and the same kernel, so a run gives the same bits alone or in
+/// a lane next to others.
+pub fn simulate<D: Disturbance>(
+    ctrl: &TubeController,
+    plant: &Plant,
+    x0: State,
+    dist: &mut D,
+    s: &SimSettings,
+) -> SimResult {
+    simulate_one(ctrl, plant.clone(), x0, dist, s)
 }
 
 /// [`super::simulate`]: one run in one lane.

@@ -43,8 +43,8 @@ use crate::tube::Tube;
 pub use dynamics::Plant;
 pub use fast::Bands;
 use fast::FastSegment;
-pub use lanes::{simulate_lanes, simulate_lanes_on, Kernel, LaneJob, LANES};
-pub use sim::{simulate, Disturbance, SimResult, SimSettings, Violation};
+pub use lanes::{simulate, simulate_lanes, simulate_lanes_on, Kernel, LaneJob, LANES};
+pub use sim::{Disturbance, SimResult, SimSettings, Violation};
 
 /// Largest state dimension handled (positions in 3-D, or 2-D plus heading).
 pub const MAX_STATE_DIM: usize = 3;

@@ -56,12 +56,12 @@
 //! The rules above live in one place, [`Run`]: a run as a state machine
 //! that hands out one RK4 attempt at a time and takes its outcome. The
 //! attempt's arithmetic is [`super::lanes`]' kernel, for one run
-//! ([`simulate`]) or for several runs side by side in SIMD lanes
+//! ([`super::simulate`]) or for several runs side by side in SIMD lanes
 //! ([`super::lanes::simulate_lanes`], what campaigns use); a run gives the
 //! same bits either way.
 
 use super::dynamics::Plant;
-use super::lanes::StepLanes;
+use super::fast::{BandLanes, Lanes3};
 use super::{Bands, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM};
 use crate::tube::Tube;
 
@@ -161,7 +161,7 @@ impl SimSettings {
     /// `step = min(stiffness/λ₀, sample period)` with
     /// `λ₀ = 16 κ g_max / w_min²`, `w_min` the smallest band width (sampled);
     /// each substep is further limited to a sixteenth of the segment it is
-    /// in (the local rule, applied by [`simulate`]), and the substep budget
+    /// in (the local rule, applied by [`super::simulate`]), and the substep budget
     /// is [`substep_budget`].
     pub fn choose(
         ctrl: &TubeController,
@@ -337,26 +337,12 @@ fn local_stiffness(ev: &ControlEval, n: usize, g: f64, plant: &Plant, bound: Opt
     lam + plant.drift_stiffness(umax)
 }
 
-/// Simulates the closed loop from `x0` at `t = 0` to the tube's horizon.
-/// The one-lane case of [`super::lanes::simulate_lanes`]: the same stepping
-/// ([`Run`]) and the same kernel, so a run gives the same bits alone or in
-/// a lane next to others.
-pub fn simulate<D: Disturbance>(
-    ctrl: &TubeController,
-    plant: &Plant,
-    x0: State,
-    dist: &mut D,
-    s: &SimSettings,
-) -> SimResult {
-    super::lanes::simulate_one(ctrl, plant.clone(), x0, dist, s)
-}
-
-/// [`simulate`] with the law evaluated by the scalar reference formulas
+/// [`super::simulate`] with the law evaluated by the scalar reference formulas
 /// ([`TubeController::law_reference`]: divisions and libm's `ln` at every
 /// stage, the scheme before issue 15) instead of the fast ones
 /// ([`super::fast`]). Same stepping. Used as the baseline of
 /// `falsify_bench` and as the oracle of the tests; campaigns use
-/// [`simulate`].
+/// [`super::simulate`].
 pub fn simulate_reference<D: Disturbance>(
     ctrl: &TubeController,
     plant: &Plant,
@@ -371,6 +357,58 @@ pub fn simulate_reference<D: Disturbance>(
         run.conclude(r);
     }
     run.finish()
+}
+
+/// The inputs of one RK4 attempt in `M` lanes (structure of arrays);
+/// written by [`Run::next_attempt`], computed by the kernel of
+/// [`super::lanes`].
+#[derive(Debug, Clone, Copy)]
+pub struct StepLanes<const M: usize> {
+    /// State at the start of the substep.
+    pub x: Lanes3<M>,
+    /// First stage `ẋ(t, x)`.
+    pub k1: Lanes3<M>,
+    /// Disturbance over the substep.
+    pub w: Lanes3<M>,
+    /// Held input (sampled runs).
+    pub held: Lanes3<M>,
+    /// Bands at `t + h/2` (continuous runs).
+    pub mid: BandLanes<M>,
+    /// Bands at `t + h`.
+    pub end: BandLanes<M>,
+    /// Step `h`.
+    pub h: [f64; M],
+    /// `t + h/2`.
+    pub t_mid: [f64; M],
+    /// `t + h`.
+    pub t_new: [f64; M],
+    /// Controller gain κ.
+    pub kappa: [f64; M],
+    /// Input bound (`+∞` when unbounded).
+    pub bound: [f64; M],
+    /// Controlled components.
+    pub n: [usize; M],
+}
+
+impl<const M: usize> Default for StepLanes<M> {
+    /// The zero state at the centre of unit bands (for idle lanes).
+    fn default() -> StepLanes<M> {
+        let z = [[0.0; M]; MAX_STATE_DIM];
+        StepLanes {
+            x: z,
+            k1: z,
+            w: z,
+            held: z,
+            mid: BandLanes::default(),
+            end: BandLanes::default(),
+            h: [0.0; M],
+            t_mid: [0.0; M],
+            t_new: [0.0; M],
+            kappa: [1.0; M],
+            bound: [f64::INFINITY; M],
+            n: [0; M],
+        }
+    }
 }
 
 /// What a run's attempt hands the kernel and gets back: the end state and
@@ -758,7 +796,7 @@ fn ulp(t: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::{one_segment, Band};
+    use crate::control::{one_segment, simulate, Band};
     use crate::tube::{Segment, Tube};
 
     /// A 1-D tube moving from [0, 0.4] to [2, 2.4] over [0, 10] (cubic).
