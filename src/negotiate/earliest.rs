@@ -26,10 +26,12 @@
 //! ([`variant_order`]; higher `priority` stays first in every one), each
 //! followed by its *parked order* when that differs: the order rearranged
 //! so that no agent is walled off from its target by the agents before it
-//! once they have parked ([`crate::synth::parking::peel`]; dense teams). They run in batches of as
-//! many as there are threads; the first order (lowest index) whose pass
-//! places every agent is taken, so the plan does not depend on the thread
-//! count. When none does, the pass with the fewest agents unplaced (then
+//! once they have parked ([`crate::synth::parking::peel`]; dense teams).
+//! The first runs alone, then the others in batches of as many as there
+//! are threads; the first order (lowest index) whose pass places every
+//! agent is taken, so the plan does not depend on the thread count (a pass
+//! that places everyone stops the passes of higher index in its batch,
+//! which could not be taken). When none does, the pass with the fewest agents unplaced (then
 //! the lowest index) goes to the repair.
 //!
 //! **Repair.** Every pair is then checked with the certifier's pairwise
@@ -46,6 +48,7 @@
 //! unresolved with the agents still in conflict.
 
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use super::algorithm1::{negotiate_from, open_conflicts};
 use super::pairs::Pairs;
@@ -100,11 +103,37 @@ pub fn variant_order(scenario: &Scenario, base: &[usize], order: Order, v: usize
     out
 }
 
-/// The portfolio's `count` token orders: each [`variant_order`], followed
-/// by its parked order ([`crate::synth::parking::peel`]: no agent walled
-/// off by the agents before it, once they have parked) when that differs.
-/// A team in which nobody is walled off gets the variant orders alone.
+/// The portfolio's `count` passes, each a token order and whether its
+/// routes keep the target holds of a crowded team: each [`variant_order`],
+/// followed by its parked order ([`crate::synth::parking::peel`]: no agent
+/// walled off by the agents before it, once they have parked) when that
+/// differs. A team that is not `crowded` ([`crate::synth::parking::crowded`]:
+/// nobody is walled off) gets the variant orders alone, and `peel` is not
+/// run: it would return every order unchanged. A crowded team runs each
+/// order twice, with the target holds and then without them (neither is a
+/// gain everywhere, proofs/negotiation.md).
 pub fn portfolio(
+    scenario: &Scenario,
+    base: &[usize],
+    order: Order,
+    count: usize,
+    crowded: bool,
+) -> Vec<(Vec<usize>, bool)> {
+    if !crowded {
+        return (0..count)
+            .map(|v| (variant_order(scenario, base, order, v), false))
+            .collect();
+    }
+    parked_orders(scenario, base, order, count)
+        .into_iter()
+        .flat_map(|o| [(o.clone(), true), (o, false)])
+        .take(count)
+        .collect()
+}
+
+/// The first `count` of the crowded portfolio's orders: each variant order
+/// followed by its parked order when that differs.
+fn parked_orders(
     scenario: &Scenario,
     base: &[usize],
     order: Order,
@@ -112,12 +141,11 @@ pub fn portfolio(
 ) -> Vec<Vec<usize>> {
     let world = crate::synth::World::new(scenario);
     let margin = crate::synth::Settings::default().margin;
-    let crowded = crate::synth::parking::walled_off(&world, scenario, margin) > 0;
     let mut out: Vec<Vec<usize>> = Vec::with_capacity(count);
     let mut v = 0;
     while out.len() < count {
         let o = variant_order(scenario, base, order, v);
-        let mut peeled = crate::synth::parking::peel(&world, scenario, &o, margin, crowded);
+        let mut peeled = crate::synth::parking::peel(&world, scenario, &o, margin, true);
         if order == Order::Priority {
             peeled.sort_by_key(|&i| std::cmp::Reverse(scenario.agents[i].priority));
         }
@@ -141,16 +169,31 @@ pub fn plan(
 ) -> Outcome {
     let base = token_order(scenario, settings.order);
     let variants = settings.variants.max(1);
-    let orders = portfolio(scenario, &base, settings.order, variants);
+    let orders = portfolio(scenario, &base, settings.order, variants, services.crowded);
     let batch = rayon::current_num_threads().max(1);
     let mut chosen: Option<Pass> = None;
     let mut best: Option<Pass> = None;
     let mut k = 0;
     while k < variants && chosen.is_none() {
-        let ids: Vec<usize> = (k..(k + batch).min(variants)).collect();
+        // The first order alone: it usually places everyone, and a pass
+        // beside it would halve its share of a loaded machine's CPU (the
+        // batch waits for both). The others then run `batch` at a time.
+        let width = if k == 0 { 1 } else { batch };
+        let ids: Vec<usize> = (k..(k + width).min(variants)).collect();
+        // The lowest variant of the batch that placed everyone: the passes
+        // of higher variants stop (none of them can be taken).
+        let won = AtomicUsize::new(usize::MAX);
         let passes: Vec<Pass> = ids
             .par_iter()
-            .map(|&v| pass(scenario, &initial, orders[v].clone(), services, settings))
+            .map(|&v| {
+                let beaten = || won.load(Ordering::Relaxed) < v;
+                let (o, holds) = orders[v].clone();
+                let p = pass(scenario, &initial, o, holds, services, settings, &beaten);
+                if p.unplaced.is_empty() && !p.stopped {
+                    won.fetch_min(v, Ordering::Relaxed);
+                }
+                p
+            })
             .collect();
         for p in passes {
             if p.unplaced.is_empty() && !p.stopped {
@@ -167,7 +210,7 @@ pub fn plan(
         if settings.out_of_time() {
             break;
         }
-        k += batch;
+        k += width;
     }
     let p = chosen.or(best).expect("at least one variant ran");
     let mut pairs = Pairs::new(scenario, services, false);
@@ -216,6 +259,8 @@ struct Placing {
     /// `order[..fixed]` are pinned (repair, [`place_around`]): routed from
     /// the start, never planned again, never a blocker to move before.
     fixed: usize,
+    /// A crowded team's routes keep the target holds.
+    target_holds: bool,
 }
 
 /// Most levels of nested repairs ([`Placing::repair`]).
@@ -259,7 +304,7 @@ impl Placing {
             .expect("the earliest-arrival planner needs the route service");
         let before = self.placed_before(pos);
         let later: Vec<usize> = self.order[pos + 1..].to_vec();
-        route(i, &before, &later, &self.tubes).and_then(|segs| {
+        route(i, &before, &later, &self.tubes, self.target_holds).and_then(|segs| {
             Tube::new(self.tubes[i].agent(), segs).map_err(|e| super::RouteFailure {
                 cause: format!("route tube is malformed: {e}"),
                 blockers: Vec::new(),
@@ -347,14 +392,29 @@ impl Placing {
 }
 
 /// One pass in `order` with priorities by conflict (see the module doc).
+/// `beaten`: a pass of a lower variant has placed everyone, so this one
+/// cannot be taken and stops (as at the time limit).
 fn pass(
     scenario: &Scenario,
     initial: &[Tube],
     order: Vec<usize>,
+    target_holds: bool,
     services: &Services,
     settings: &Settings,
+    beaten: &(dyn Fn() -> bool + Sync),
 ) -> Pass {
-    pass_pinned(scenario, initial, order, 0, services, settings)
+    let pinned = Pinned {
+        fixed: 0,
+        target_holds,
+    };
+    pass_pinned(scenario, initial, order, pinned, services, settings, beaten)
+}
+
+/// How a pass runs: its first `fixed` agents pinned, and whether a crowded
+/// team's routes keep the target holds ([`super::RouteMove`]).
+struct Pinned {
+    fixed: usize,
+    target_holds: bool,
 }
 
 /// [`pass`] with the first `fixed` agents of `order` pinned: their tubes
@@ -364,10 +424,12 @@ fn pass_pinned(
     scenario: &Scenario,
     initial: &[Tube],
     order: Vec<usize>,
-    fixed: usize,
+    pinned: Pinned,
     services: &Services,
     settings: &Settings,
+    beaten: &(dyn Fn() -> bool + Sync),
 ) -> Pass {
+    let fixed = pinned.fixed;
     let n = initial.len();
     let name = |i: usize| scenario.agents[i].name.clone();
     let mut routed = vec![false; n];
@@ -382,6 +444,7 @@ fn pass_pinned(
         rounds: Vec::new(),
         passes: 1,
         fixed,
+        target_holds: pinned.target_holds,
     };
     let mut promotions = vec![0u32; n];
     let mut restarts = 0usize;
@@ -391,7 +454,7 @@ fn pass_pinned(
     let mut pairs = Pairs::new(scenario, services, false);
     let mut pos = fixed;
     while pos < n {
-        if settings.out_of_time() {
+        if settings.out_of_time() || beaten() {
             stopped = true;
             unplaced.extend(st.order[pos..].iter().copied().filter(|&j| !st.routed[j]));
             break;
@@ -518,7 +581,13 @@ pub fn place_around(
             .map(|&v| {
                 let mut order = kept.to_vec();
                 order.extend(variant_order(scenario, rest, settings.order, v));
-                pass_pinned(scenario, given, order, kept.len(), services, settings)
+                let pinned = Pinned {
+                    fixed: kept.len(),
+                    target_holds: true,
+                };
+                pass_pinned(scenario, given, order, pinned, services, settings, &|| {
+                    false
+                })
             })
             .collect();
         for p in passes {

@@ -137,6 +137,8 @@ pub fn with_tubecert_services<R>(
     };
     // The others' pieces, cut once per tube version for every space-time move.
     let swept = synth::moving::SweptCache::default();
+    // The placed tubes' pieces for the routes, in persistent indices.
+    let placed = synth::moving::SweptIndex::default();
     let spacetime = |i: usize,
                      avoid: &[usize],
                      reserve: &[usize],
@@ -176,9 +178,11 @@ pub fn with_tubecert_services<R>(
     };
     // Earliest arrival: every agent's route flown at the wall-speed limit.
     let early = earliest_capable(scenario, synth_settings);
+    // Computed once per plan: the route search and the portfolio share it.
+    let crowded = early && synth::parking::crowded(&world, scenario, synth_settings.margin);
     let spec = synth::RouteSpec {
         stop_at: settings.stop_at,
-        crowded: early && synth::parking::walled_off(&world, scenario, synth_settings.margin) > 0,
+        crowded,
         ..synth::RouteSpec::default()
     };
     let solo: std::sync::Mutex<std::collections::HashMap<usize, Option<Tube>>> = Default::default();
@@ -199,13 +203,14 @@ pub fn with_tubecert_services<R>(
     let route = |i: usize,
                  avoid: &[usize],
                  reserve: &[usize],
-                 tubes: &[Tube]|
+                 tubes: &[Tube],
+                 target_holds: bool|
      -> Result<Vec<Segment>, RouteFailure> {
         let agent = &scenario.agents[i];
         let avoid: Vec<usize> = avoid.iter().copied().filter(|&j| j != i).collect();
-        let others: Vec<(&Tube, f64)> = avoid
+        let others: Vec<(usize, &Tube, f64)> = avoid
             .iter()
-            .map(|&j| (&tubes[j], scenario.agents[j].radius))
+            .map(|&j| (j, &tubes[j], scenario.agents[j].radius))
             .collect();
         // The later agents' start sets, while they can still be leaving
         // them: a courtesy, dropped when no route keeps it.
@@ -225,13 +230,13 @@ pub fn with_tubecert_services<R>(
                 Some((grown, [0.0, leave.min(a.deadline)]))
             })
             .collect();
-        // In a crowded team also the later agents' target sets, from half
-        // way between their lower bound and their deadline on: an agent
-        // planned early must not cross a later one's target so late that
-        // the later one can no longer arrive by its deadline (the same
-        // courtesy, dropped with the start sets).
+        // In a crowded team, when asked, also the later agents' target
+        // sets, from half way between their lower bound and their deadline
+        // on: an agent planned early must not cross a later one's target so
+        // late that the later one can no longer arrive by its deadline (the
+        // same courtesy, dropped with the start sets).
         let mut held = held;
-        if spec.crowded {
+        if spec.crowded && target_holds {
             held.extend(reserve.iter().filter(|&&j| j != i).map(|&j| {
                 let a = &scenario.agents[j];
                 let r = a.radius + clearance;
@@ -246,27 +251,21 @@ pub fn with_tubecert_services<R>(
         }
         let step = 0.5 * agent.min_width;
         let fly = |held: &[(Aabb, [f64; 2])]| {
-            let moving = synth::moving::Moving::with_boxes_cached(
-                scenario.dimension,
-                &others,
-                step,
-                held,
-                Some(&swept),
-            )
-            .euclidean(spec.crowded);
+            let moving = placed
+                .moving(scenario.dimension, &others, step, held)
+                .euclidean(spec.crowded);
             let r = synth::route_tube(&world, scenario, agent, &moving, synth_settings, &spec);
             (moving, r)
         };
         let (moving, result) = match fly(&held) {
             (_, Ok(x)) => return Ok(x.0),
             (m, Err(_)) if !held.is_empty() => {
+                // Given back to the index before the second search takes it.
+                drop(m);
                 let (m2, r2) = fly(&[]);
                 match r2 {
                     Ok(x) => return Ok(x.0),
-                    Err(c) => {
-                        drop(m);
-                        (m2, c)
-                    }
+                    Err(c) => (m2, c),
                 }
             }
             (m, Err(c)) => (m, c),
@@ -292,7 +291,7 @@ pub fn with_tubecert_services<R>(
                       reserve: &[usize],
                       tubes: &[Tube]|
      -> Result<Vec<Segment>, String> {
-        route(i, avoid, reserve, tubes).map_err(|f| f.cause)
+        route(i, avoid, reserve, tubes, true).map_err(|f| f.cause)
     };
     let services = Services {
         conflicts: &conflicts,
@@ -306,6 +305,7 @@ pub fn with_tubecert_services<R>(
         },
         route: early.then_some(&route as RouteMove),
         broad_phase: Some(clearance),
+        crowded,
         progress,
     };
     f(&services, early)
