@@ -587,11 +587,24 @@ pub struct LaneJob<'c, D> {
 /// once (right, but without the lanes' speed: callers group their jobs).
 /// `next` is asked for a job only when a lane is free, so it may decide at
 /// that moment whether to hand out more (a time limit, a failure limit).
+///
+/// The environment variable `TUBECERT_LANES` (1, 2, 4 or 8), read here and
+/// nowhere else, forces the number of lanes (on the widest kernel): the
+/// tests use it to show that a campaign's record and its certificate do not
+/// depend on the lanes a CPU has (`tests/campaign_lanes.rs`). It is not a
+/// setting: the results are the same bits for every value.
 pub fn simulate_lanes<'c, I, D: Disturbance>(
     next: impl FnMut() -> Option<(I, LaneJob<'c, D>)>,
     done: impl FnMut(I, SimResult),
 ) {
-    simulate_lanes_on(Kernel::detect(), next, done);
+    let forced = std::env::var("TUBECERT_LANES").ok();
+    match forced.as_deref().map(str::trim) {
+        Some("1") => lanes_loop::<1, I, D>(*ARCH, next, done),
+        Some("2") => lanes_loop::<2, I, D>(*ARCH, next, done),
+        Some("4") => lanes_loop::<4, I, D>(*ARCH, next, done),
+        Some("8") => lanes_loop::<8, I, D>(*ARCH, next, done),
+        _ => simulate_lanes_on(Kernel::detect(), next, done),
+    }
 }
 
 /// [`simulate_lanes`] on `kernel` (the widest one if this CPU lacks its

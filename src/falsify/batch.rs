@@ -11,15 +11,26 @@
 //! time keeps the threads busy to the end of the group.
 //!
 //! A job is generated ([`super::generate_case`]) when a lane takes it, so
-//! the stops of [`super::Limits`] are checked as before: no case starts
-//! after the time limit or once the failure limit is reached, a case ended
-//! by the time limit is not counted. Each run gives the bits it gives alone
+//! no case starts after the time limit, and a case ended by the time limit
+//! is not counted. Each run gives the bits it gives alone
 //! ([`crate::control::lanes`]), and outcomes are returned by job, so the
 //! report does not depend on the lanes, the threads or the order in which
 //! runs end.
+//!
+//! **The failure limit is a cut in case order.** The campaign keeps the
+//! jobs before the first one at which the failures so far (in job order)
+//! reach `--max-failures`, as one thread running one case at a time would
+//! ([`super::run_setups_limited`] makes that cut). Runs in flight on other
+//! lanes or threads may go past it; their outcomes are dropped. To save the
+//! work, a job is not started once the failures *already known* before it
+//! reach the limit ([`Cut::passed`]): then the cut lies at or before it
+//! whatever the jobs still running give. So how many lanes a CPU has, and
+//! how many threads run, change only the speed, never the record
+//! (`tests/campaign_lanes.rs`).
 
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicU64, AtomicU8, AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use rayon::prelude::*;
 
@@ -59,33 +70,30 @@ impl Campaign<'_, '_> {
             .compare_exchange(0, why, Ordering::Relaxed, Ordering::Relaxed);
     }
 
-    /// Whether a new case may start (updating `stop`).
+    /// Whether a new case may start before the time limit (updating
+    /// `stop`).
     fn may_start(&self) -> bool {
-        let limits = self.limits;
-        if limits
+        if self
+            .limits
             .deadline
             .is_some_and(|d| std::time::Instant::now() >= d)
         {
             self.stop_for(1);
         }
-        if limits
-            .max_failures
-            .is_some_and(|m| limits.failures.load(Ordering::Relaxed) >= m)
-        {
-            self.stop_for(2);
-        }
-        self.stop.load(Ordering::Relaxed) == 0
+        self.stop.load(Ordering::Relaxed) != 1
     }
 
-    /// The outcome of a finished run.
-    fn outcome(&self, r: &SimResult) -> Option<CaseOutcome> {
+    /// The outcome of job `idx`'s finished run.
+    fn outcome(&self, idx: usize, r: &SimResult, cut: &Cut) -> Option<CaseOutcome> {
         if r.interrupted {
             // Ended by the time limit: not a case that ran.
             self.stop_for(1);
             return None;
         }
         if r.violation.is_some() {
+            // For the progress line (it may count runs past the cut).
             self.limits.failures.fetch_add(1, Ordering::Relaxed);
+            cut.failed(idx);
         }
         let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
         if let Some(p) = self.progress {
@@ -102,8 +110,15 @@ impl Campaign<'_, '_> {
         })
     }
 
-    /// Runs `jobs` (case, agent) and returns their outcomes in job order.
-    pub(super) fn run_block(&self, jobs: &[(u64, usize)]) -> Vec<JobOutcome> {
+    /// Runs `jobs` (case, agent) and returns their outcomes in job order;
+    /// `allowed` is how many more failures the failure limit allows (none
+    /// when there is no limit). A job past the cut may be left out
+    /// (`Ok(None)`).
+    pub(super) fn run_block(&self, jobs: &[(u64, usize)], allowed: Option<u64>) -> Vec<JobOutcome> {
+        let cut = Cut {
+            allowed,
+            failing: Mutex::new(Vec::new()),
+        };
         let setups = self.setups;
         let key = |a: usize| {
             (
@@ -128,7 +143,7 @@ impl Campaign<'_, '_> {
             let parts: Vec<Vec<(usize, JobOutcome)>> = (0..pools)
                 .into_par_iter()
                 .with_max_len(1)
-                .map(|_| self.pool(jobs, members, &cursor))
+                .map(|_| self.pool(jobs, members, &cursor, &cut))
                 .collect();
             for (idx, o) in parts.into_iter().flatten() {
                 out[idx] = o;
@@ -144,12 +159,17 @@ impl Campaign<'_, '_> {
         jobs: &[(u64, usize)],
         members: &[usize],
         cursor: &AtomicUsize,
+        cut: &Cut,
     ) -> Vec<(usize, JobOutcome)> {
         let results = RefCell::new(Vec::new());
         simulate_lanes(
             || loop {
                 let &idx = members.get(cursor.fetch_add(1, Ordering::Relaxed))?;
                 if !self.may_start() {
+                    return None;
+                }
+                if cut.passed(idx) {
+                    // Jobs are taken in order: every later one is past it too.
                     return None;
                 }
                 let (i, a) = jobs[idx];
@@ -178,8 +198,42 @@ impl Campaign<'_, '_> {
                 };
                 return Some((idx, job));
             },
-            |idx, r| results.borrow_mut().push((idx, Ok(self.outcome(&r)))),
+            |idx, r| {
+                results
+                    .borrow_mut()
+                    .push((idx, Ok(self.outcome(idx, &r, cut))))
+            },
         );
         results.into_inner()
+    }
+}
+
+/// What a block knows of the failure limit's cut while it runs.
+struct Cut {
+    /// Failures still allowed before the cut (`None`: no limit).
+    allowed: Option<u64>,
+    /// The jobs (indices into the block) found failing so far.
+    failing: Mutex<Vec<usize>>,
+}
+
+impl Cut {
+    /// Job `idx` failed.
+    fn failed(&self, idx: usize) {
+        if self.allowed.is_some() {
+            self.failing
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push(idx);
+        }
+    }
+
+    /// Whether job `idx` is past the cut for sure: the failing jobs known
+    /// before it already reach the limit (the jobs still running can only
+    /// add failures, so the cut can only come earlier).
+    fn passed(&self, idx: usize) -> bool {
+        self.allowed.is_some_and(|allowed| {
+            let failing = self.failing.lock().unwrap_or_else(|e| e.into_inner());
+            failing.iter().filter(|&&f| f < idx).count() as u64 >= allowed
+        })
     }
 }

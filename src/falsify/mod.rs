@@ -513,8 +513,10 @@ pub fn run_campaign(
 
 /// Early stops of a campaign (`falsify --time-limit`, `--max-failures`).
 /// A stopped campaign reports the cases it ran and says why it stopped
-/// (`CampaignReport::stopped`); which cases ran then depends on timing, so
-/// only an unstopped campaign is reproducible case for case.
+/// (`CampaignReport::stopped`). The failure limit is a cut in case order
+/// (the cases before the first at which the failures so far reach it), so a
+/// campaign stopped by it is reproducible case for case, on any machine and
+/// thread count; which cases a time limit leaves depends on timing.
 #[derive(Debug, Default)]
 pub struct Limits {
     /// Start no case after this instant.
@@ -608,13 +610,13 @@ pub fn run_setups_limited(
         &cfg.regressions,
         limits.deadline,
     );
-    limits.failures.fetch_add(
-        reruns
-            .iter()
-            .filter(|r| r.status == report::RegressionStatus::Failed)
-            .count() as u64,
-        Ordering::Relaxed,
-    );
+    // Failures so far in case order (the regressions first): the failure
+    // limit cuts the campaign where this count reaches it.
+    let mut failed = reruns
+        .iter()
+        .filter(|r| r.status == report::RegressionStatus::Failed)
+        .count() as u64;
+    limits.failures.fetch_add(failed, Ordering::Relaxed);
     let done = AtomicU64::new(0);
     // 0 = not stopped, 1 = time limit, 2 = failure limit.
     let stop = std::sync::atomic::AtomicU8::new(0);
@@ -624,7 +626,11 @@ pub fn run_setups_limited(
     // says and a time limit leaves every agent about as many cases as the
     // others. Each block's outcomes are folded into the summaries in case
     // order, so an unstopped campaign's report is the same as one that ran
-    // the agents one after another.
+    // the agents one after another. The failure limit is a cut in that
+    // order: the record holds the cases before the first one at which
+    // `failed` reaches the limit, whatever ran past it on other lanes or
+    // threads (batch.rs), so a stopped campaign's record is the same on
+    // every machine too.
     let ctrls: Vec<TubeController> = setups.iter().map(AgentSetup::controller).collect();
     let campaign = batch::Campaign {
         setups,
@@ -643,14 +649,28 @@ pub fn run_setups_limited(
         let jobs: Vec<(u64, usize)> = (k0..k1)
             .flat_map(|k| (0..setups.len()).map(move |a| (first + k * step, a)))
             .collect();
-        let outcomes = campaign.run_block(&jobs);
+        let allowed = limits.max_failures.map(|m| m.saturating_sub(failed));
+        let outcomes = campaign.run_block(&jobs, allowed);
+        // A case left out by the time limit before the cut: the time limit
+        // stopped the campaign first.
+        let mut timed_out = false;
         for (&(i, a), o) in jobs.iter().zip(&outcomes) {
+            if limits.max_failures.is_some_and(|m| failed >= m) {
+                if !timed_out {
+                    stop.store(2, Ordering::Relaxed);
+                }
+                break;
+            }
             let o = o.as_ref().map_err(|e| FalsifyError::Agent {
                 agent: setups[a].agent.name.clone(),
                 message: format!("case {i}: {e}"),
             })?;
-            if let Some(o) = o {
-                summaries[a].add(i, o);
+            match o {
+                Some(o) => {
+                    failed += u64::from(o.violation.is_some());
+                    summaries[a].add(i, o);
+                }
+                None => timed_out = true,
             }
         }
         k0 = k1;
@@ -687,7 +707,7 @@ pub fn run_setups_limited(
     let ran = || {
         format!(
             "{} of {total} cases ({})",
-            done.load(Ordering::Relaxed),
+            summaries.iter().map(|a| a.cases).sum::<u64>(),
             cases_per_agent_text(&summaries)
         )
     };
