@@ -22,7 +22,7 @@
 
 use std::time::Instant;
 
-use tubecert::control::sim::simulate_reference;
+use tubecert::control::simulate_reference;
 use tubecert::control::{simulate_lanes_on, Kernel, LaneJob, SimResult, TubeController};
 use tubecert::falsify::adversary::{CaseInput, ProgramDisturbance};
 use tubecert::falsify::{generate_case, run_campaign, AgentSetup, CampaignConfig};

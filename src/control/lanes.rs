@@ -4,7 +4,7 @@
 //! the previous one, and each substep the one before it. A campaign,
 //! though, has many independent runs. [`simulate_lanes`] advances up to
 //! [`LANES`] of them together: each keeps its own stepping state
-//! ([`super::sim::Run`]: time, step, segment, disturbance, sample times,
+//! ([`super::run::Run`]: time, step, segment, disturbance, sample times,
 //! halving), and the arithmetic of one RK4 attempt — the three stage
 //! evaluations of the law, the plant's right-hand side, the end state and
 //! the law there — is done for all of them in structure-of-arrays form
@@ -21,7 +21,7 @@
 //! order (Rust never contracts `a * b + c` into a fused multiply-add; the
 //! table logarithm of [`super::fast`] is elementwise; `sin_cos` of the omni
 //! robot is std's, called per lane), and [`super::simulate`] *is* the
-//! one-lane case of the same kernel and the same [`super::sim::Run`]. So a
+//! one-lane case of the same kernel and the same [`super::run::Run`]. So a
 //! campaign's reports and certificates do not depend on which runs shared a
 //! batch, on the number of lanes or on the thread count
 //! (`tests/simulator_bits.rs` compares batched with scalar runs bit for
@@ -37,7 +37,8 @@
 
 use super::dynamics::Plant;
 use super::fast::{first_exit, lane, law_lanes, ln_table, BandLanes, Lanes3, LawLanes, LnTable};
-use super::sim::{Disturbance, Run, SimResult, SimSettings, StepLanes, StepResult};
+use super::run::{Run, StepLanes, StepResult};
+use super::sim::{Disturbance, SimResult, SimSettings};
 use super::{State, TubeController, TubeExit, MAX_STATE_DIM};
 
 /// The most runs advanced together by [`simulate_lanes`]: one AVX-512
@@ -270,7 +271,7 @@ pub struct StepOut<const M: usize> {
 }
 
 impl<const M: usize> StepOut<M> {
-    /// Lane `j`'s outcome, as [`super::sim::Run::conclude`] takes it.
+    /// Lane `j`'s outcome, as [`super::run::Run::conclude`] takes it.
     #[inline(always)]
     pub fn get(&self, j: usize) -> StepResult {
         match self.fail[j] {

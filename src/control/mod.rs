@@ -31,6 +31,7 @@
 pub mod dynamics;
 pub mod fast;
 pub mod lanes;
+mod run;
 pub mod sim;
 
 #[doc = include_str!("../../proofs/controller.md")]
@@ -44,6 +45,7 @@ pub use dynamics::Plant;
 pub use fast::Bands;
 use fast::FastSegment;
 pub use lanes::{simulate, simulate_lanes, simulate_lanes_on, Kernel, LaneJob, LANES};
+pub use run::simulate_reference;
 pub use sim::{Disturbance, SimResult, SimSettings, Violation};
 
 /// Largest state dimension handled (positions in 3-D, or 2-D plus heading).

@@ -1,0 +1,505 @@
+//! UNTRUSTED. One simulation's stepping as a state machine ([`Run`]), the
+//! inputs of an RK4 attempt in lanes ([`StepLanes`]) and the reference
+//! kernel ([`simulate_reference`]).
+//!
+//! The rules are those of [`super::sim`]'s module docs: the substep's
+//! length (base step, local rule, local stiffness), the events it ends on
+//! (segment boundaries, disturbance switches, samples, the horizon), the
+//! disturbance held over it, and halving on failure. They live here once:
+//! [`Run::next_attempt`] writes an attempt into a lane, the kernel of
+//! [`super::lanes`] computes it (for one run or for several side by side),
+//! and [`Run::conclude`] takes its outcome, so a run gives the same bits
+//! alone or in a lane.
+
+use super::dynamics::Plant;
+use super::fast::{BandLanes, Lanes3};
+use super::sim::{
+    Disturbance, SimResult, SimSettings, Violation, HALVING_DEPTH, INTERRUPT_EVERY,
+    SEGMENT_SUBSTEPS,
+};
+use super::{Bands, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM};
+
+#[inline]
+fn saturate(mut u: State, n: usize, bound: Option<f64>) -> State {
+    if let Some(b) = bound {
+        for k in 0..n {
+            u[k] = u[k].clamp(-b, b);
+        }
+    }
+    u
+}
+
+/// The local rate of the loop at a controller evaluation (see module docs).
+#[inline]
+fn local_stiffness(ev: &ControlEval, n: usize, g: f64, plant: &Plant, bound: Option<f64>) -> f64 {
+    let mut lam = 0.0f64;
+    let mut umax = 0.0f64;
+    for k in 0..n {
+        let saturated = bound.is_some_and(|b| ev.u[k].abs() >= b);
+        // `lam` and `umax` stay non-NaN: `x > NaN` is false.
+        if !saturated && g * ev.stiffness[k] > lam {
+            lam = g * ev.stiffness[k];
+        }
+        let uk = bound.map_or(ev.u[k].abs(), |b| ev.u[k].abs().min(b));
+        if uk > umax {
+            umax = uk;
+        }
+    }
+    lam + plant.drift_stiffness(umax)
+}
+
+/// [`super::simulate`] with the law evaluated by the scalar reference formulas
+/// ([`TubeController::law_reference`]: divisions and libm's `ln` at every
+/// stage, the scheme before issue 15) instead of the fast ones
+/// ([`super::fast`]). Same stepping. Used as the baseline of
+/// `falsify_bench` and as the oracle of the tests; campaigns use
+/// [`super::simulate`].
+pub fn simulate_reference<D: Disturbance>(
+    ctrl: &TubeController,
+    plant: &Plant,
+    x0: State,
+    dist: &mut D,
+    s: &SimSettings,
+) -> SimResult {
+    let mut run = Run::new(ctrl, plant.clone(), x0, dist, s, false);
+    let mut a = StepLanes::<1>::default();
+    while run.next_attempt(&mut a, 0) {
+        let r = reference_step(&run, &a);
+        run.conclude(r);
+    }
+    run.finish()
+}
+
+/// The inputs of one RK4 attempt in `M` lanes (structure of arrays);
+/// written by [`Run::next_attempt`], computed by the kernel of
+/// [`super::lanes`].
+#[derive(Debug, Clone, Copy)]
+pub struct StepLanes<const M: usize> {
+    /// State at the start of the substep.
+    pub x: Lanes3<M>,
+    /// First stage `ẋ(t, x)`.
+    pub k1: Lanes3<M>,
+    /// Disturbance over the substep.
+    pub w: Lanes3<M>,
+    /// Held input (sampled runs).
+    pub held: Lanes3<M>,
+    /// Bands at `t + h/2` (continuous runs).
+    pub mid: BandLanes<M>,
+    /// Bands at `t + h`.
+    pub end: BandLanes<M>,
+    /// Step `h`.
+    pub h: [f64; M],
+    /// `t + h/2`.
+    pub t_mid: [f64; M],
+    /// `t + h`.
+    pub t_new: [f64; M],
+    /// Controller gain κ.
+    pub kappa: [f64; M],
+    /// Input bound (`+∞` when unbounded).
+    pub bound: [f64; M],
+    /// Controlled components.
+    pub n: [usize; M],
+}
+
+impl<const M: usize> Default for StepLanes<M> {
+    /// The zero state at the centre of unit bands (for idle lanes).
+    fn default() -> StepLanes<M> {
+        let z = [[0.0; M]; MAX_STATE_DIM];
+        StepLanes {
+            x: z,
+            k1: z,
+            w: z,
+            held: z,
+            mid: BandLanes::default(),
+            end: BandLanes::default(),
+            h: [0.0; M],
+            t_mid: [0.0; M],
+            t_new: [0.0; M],
+            kappa: [1.0; M],
+            bound: [f64::INFINITY; M],
+            n: [0; M],
+        }
+    }
+}
+
+/// What a run's attempt hands the kernel and gets back: the end state and
+/// the law there, or where and how the state left its tube.
+pub(crate) type StepResult = Result<(State, ControlEval), (f64, TubeExit)>;
+
+/// One simulation as a state machine, advanced one RK4 attempt at a time,
+/// so that the arithmetic of an attempt (the stages, the law) can be done
+/// for several runs at once ([`super::lanes`]) while each run keeps its own
+/// time, step, segment, disturbance and halving (the rules of the module
+/// docs). [`Run::next_attempt`] writes the next attempt into a lane of a
+/// [`StepLanes`]; [`Run::conclude`] takes its outcome.
+pub(crate) struct Run<'c, D> {
+    ctrl: &'c TubeController<'c>,
+    plant: Plant,
+    dist: D,
+    s: &'c SimSettings,
+    n: usize,
+    horizon: f64,
+    sampled: bool,
+    g: f64,
+    res: SimResult,
+    /// Ended: failed, reached the horizon, stalled or interrupted.
+    over: bool,
+    t: f64,
+    x: State,
+    seg: usize,
+    /// The controller at the current state: with continuous evaluation it
+    /// is also the first RK4 stage of the next substep.
+    now: ControlEval,
+    held: State,
+    sample_k: u64,
+    next_sample: f64,
+    /// A substep has begun and not yet been accepted or failed.
+    in_substep: bool,
+    /// The disturbance, held over the substep.
+    w: State,
+    k1: State,
+    h: f64,
+    floor: f64,
+    t_event: f64,
+    last_fail: Option<(f64, TubeExit)>,
+    /// The attempt in progress: its end and length.
+    t_new: f64,
+    h_eff: f64,
+}
+
+impl<'c, D: Disturbance> Run<'c, D> {
+    /// A run from `x0` at `t = 0`; the law there by the fast scheme, or by
+    /// the reference one when `fast` is false.
+    pub(crate) fn new(
+        ctrl: &'c TubeController<'c>,
+        plant: Plant,
+        x0: State,
+        dist: D,
+        s: &'c SimSettings,
+        fast: bool,
+    ) -> Run<'c, D> {
+        let horizon = ctrl.tube().horizon();
+        let g = plant.input_gain_bound();
+        let seg = ctrl.segment_at(0.0, 0);
+        let b = ctrl.bands_at(seg, 0.0);
+        let start = if fast {
+            ctrl.law(&b, &x0)
+        } else {
+            ctrl.law_reference(&b, &x0)
+        };
+        let mut run = Run {
+            ctrl,
+            plant,
+            dist,
+            s,
+            n: ctrl.state_dim(),
+            horizon,
+            sampled: s.sample_period.is_some(),
+            g,
+            res: SimResult {
+                substeps: 0,
+                rk4_steps: 0,
+                max_abs_e: 0.0,
+                t_max_abs_e: 0.0,
+                max_abs_e_settled: 0.0,
+                t_max_abs_e_settled: s.settle_time.min(horizon),
+                violation: None,
+                stalled: false,
+                interrupted: false,
+                t_end: 0.0,
+                state: x0,
+            },
+            over: false,
+            t: 0.0,
+            x: x0,
+            seg,
+            now: ControlEval::default(),
+            held: State::zeros(),
+            sample_k: 0,
+            next_sample: 0.0,
+            in_substep: false,
+            w: State::zeros(),
+            k1: State::zeros(),
+            h: 0.0,
+            floor: 0.0,
+            t_event: 0.0,
+            last_fail: None,
+            t_new: 0.0,
+            h_eff: 0.0,
+        };
+        match start {
+            Ok(ev) => {
+                run.now = ev;
+                run.res.max_abs_e = ev.max_abs_e;
+                if s.settle_time <= 0.0 {
+                    run.res.max_abs_e_settled = ev.max_abs_e;
+                }
+            }
+            Err(exit) => run.fail(0.0, exit),
+        }
+        run
+    }
+
+    /// The run is sampled (zero-order hold): the kernel holds the input.
+    pub(crate) fn sampled(&self) -> bool {
+        self.sampled
+    }
+
+    /// The plant of this run.
+    pub(crate) fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    fn fail(&mut self, t: f64, exit: TubeExit) {
+        self.res.violation = Some(Violation {
+            t,
+            dim: exit.dim,
+            e: exit.e,
+        });
+        self.res.t_end = t;
+        self.res.state = self.x;
+        self.over = true;
+        self.in_substep = false;
+    }
+
+    /// Begins the next substep; false when the run is over.
+    fn begin(&mut self) -> bool {
+        let s = self.s;
+        // As the loop's `while t < horizon` (false for NaN).
+        let before_horizon = self.t < self.horizon;
+        if self.over || !before_horizon {
+            self.over = true;
+            return false;
+        }
+        if self.res.rk4_steps >= s.max_substeps {
+            self.res.stalled = true;
+            self.over = true;
+            return false;
+        }
+        if self.res.rk4_steps % INTERRUPT_EVERY == INTERRUPT_EVERY - 1 && self.dist.interrupted() {
+            self.res.interrupted = true;
+            self.over = true;
+            return false;
+        }
+        let (t, n) = (self.t, self.n);
+        // Zero-order hold: sample at k·h.
+        if let Some(hs) = s.sample_period {
+            if t >= self.next_sample {
+                self.held = saturate(self.now.u, n, s.input_bound);
+                while self.next_sample <= t {
+                    self.sample_k += 1;
+                    self.next_sample = self.sample_k as f64 * hs;
+                }
+            }
+        }
+        let w = self.dist.at(t, &self.now.e);
+        self.seg = self.ctrl.segment_at(t, self.seg);
+        let (seg_start, seg_end) = self.ctrl.segment_span(self.seg);
+        let mut t_event = self.horizon.min(self.dist.next_switch(t));
+        if seg_end > t {
+            t_event = t_event.min(seg_end);
+        }
+        if self.sampled {
+            t_event = t_event.min(self.next_sample);
+        }
+        // The local rule: at most a sixteenth of the segment we are in.
+        let local = s.step.min((seg_end - seg_start) / SEGMENT_SUBSTEPS);
+        let (k1, mut h) = if self.sampled {
+            (self.plant.rhs(&self.x, &self.held, &w), local)
+        } else {
+            let lam = local_stiffness(&self.now, n, self.g, &self.plant, s.input_bound);
+            let u = saturate(self.now.u, n, s.input_bound);
+            // As `local.min(stiffness / lam)`, but the common case is a
+            // predicted branch: the next stage times (and their bands) then
+            // do not wait for this evaluation's stiffness.
+            let hs = if lam * local <= s.stiffness {
+                local
+            } else {
+                local.min(s.stiffness / lam)
+            };
+            (self.plant.rhs(&self.x, &u, &w), hs)
+        };
+        // Retries halve down to 2⁻⁴⁰ of this substep's first attempt (and
+        // never below `min_step` or the time resolution at `t`): a state
+        // resting within rounding distance of a wall that every step would
+        // cross is then reported, instead of creeping on in steps too small
+        // to move it.
+        h = h.max(s.min_step.max(4.0 * ulp(t)));
+        self.floor = s.min_step.max(4.0 * ulp(t)).max(h * HALVING_DEPTH);
+        self.h = h;
+        self.k1 = k1;
+        self.t_event = t_event;
+        self.last_fail = None;
+        self.in_substep = true;
+        self.w = w;
+        true
+    }
+
+    /// Writes the run's next RK4 attempt into lane `j` of `into` (beginning
+    /// a substep if none is in progress); false when the run is over.
+    #[inline]
+    pub(crate) fn next_attempt<const M: usize>(
+        &mut self,
+        into: &mut StepLanes<M>,
+        j: usize,
+    ) -> bool {
+        if !self.in_substep && !self.begin() {
+            return false;
+        }
+        let t = self.t;
+        let t_new = if t + self.h >= self.t_event {
+            self.t_event
+        } else {
+            t + self.h
+        };
+        let h_eff = t_new - t;
+        self.t_new = t_new;
+        self.h_eff = h_eff;
+        self.res.rk4_steps += 1;
+        // The bands of the stage times: t + h/2 (two stages) and t_new
+        // (the last stage and the end of the substep).
+        let seg_new = self.ctrl.segment_at(t_new, self.seg);
+        into.end.set(j, &self.ctrl.bands_at(seg_new, t_new));
+        if !self.sampled {
+            let t_mid = t + 0.5 * h_eff;
+            let mid = self
+                .ctrl
+                .bands_at(self.ctrl.segment_at(t_mid, self.seg), t_mid);
+            into.mid.set(j, &mid);
+            into.t_mid[j] = t_mid;
+        }
+        for k in 0..MAX_STATE_DIM {
+            into.x[k][j] = self.x[k];
+            into.k1[k][j] = self.k1[k];
+            into.w[k][j] = self.w[k];
+            into.held[k][j] = self.held[k];
+        }
+        into.h[j] = h_eff;
+        into.t_new[j] = t_new;
+        into.kappa[j] = self.ctrl.kappa();
+        into.n[j] = self.n;
+        into.bound[j] = self.s.input_bound.unwrap_or(f64::INFINITY);
+        true
+    }
+
+    /// Takes the outcome of the attempt written by [`Run::next_attempt`].
+    #[inline]
+    pub(crate) fn conclude(&mut self, step: StepResult) {
+        match step {
+            Ok((xn, _))
+                if self
+                    .last_fail
+                    .is_some_and(|(_, ex)| xn[ex.dim] == self.x[ex.dim]) =>
+            {
+                // The state sits within rounding of the wall it was
+                // crossing: a step short enough to stay inside no longer
+                // moves it, while the longer one left. That is the exit.
+                let (tv, exit) = self.last_fail.expect("checked by the guard");
+                self.fail(tv, exit);
+            }
+            Ok((xn, ev)) => {
+                let t = self.t_new;
+                self.t = t;
+                self.x = xn;
+                self.now = ev;
+                self.in_substep = false;
+                let res = &mut self.res;
+                res.substeps += 1;
+                if ev.max_abs_e > res.max_abs_e {
+                    res.max_abs_e = ev.max_abs_e;
+                    res.t_max_abs_e = t;
+                }
+                if t >= self.s.settle_time && ev.max_abs_e > res.max_abs_e_settled {
+                    res.max_abs_e_settled = ev.max_abs_e;
+                    res.t_max_abs_e_settled = t;
+                }
+            }
+            Err((tv, exit)) => {
+                if self.h_eff > self.floor {
+                    self.last_fail = Some((tv, exit));
+                    self.h = 0.5 * self.h_eff;
+                } else {
+                    self.fail(tv, exit);
+                }
+            }
+        }
+    }
+
+    /// The result (the run must be over: [`Run::next_attempt`] said so).
+    pub(crate) fn finish(mut self) -> SimResult {
+        if self.res.violation.is_none() {
+            self.res.t_end = self.t;
+            self.res.state = self.x;
+        }
+        self.res
+    }
+}
+
+/// The reference kernel ([`simulate_reference`]): one lane, the law by
+/// [`TubeController::law_reference`] at every stage and at the end.
+fn reference_step<D>(run: &Run<'_, D>, a: &StepLanes<1>) -> StepResult {
+    let col = |v: &[[f64; 1]; MAX_STATE_DIM]| State::new(v[0][0], v[1][0], v[2][0]);
+    let (x, k1, w, held) = (col(&a.x), col(&a.k1), col(&a.w), col(&a.held));
+    let (h, t_new) = (a.h[0], a.t_new[0]);
+    let (ctrl, plant) = (run.ctrl, &run.plant);
+    let end = a.end.get(0);
+    let xn = if run.sampled {
+        rk4_held(plant, &x, &k1, h, &w, &held, t_new)
+    } else {
+        let mid = a.mid.get(0);
+        let (n, bound) = (run.n, run.s.input_bound);
+        let stage = |b: &Bands, tt: f64, xx: &State| -> Result<State, (f64, TubeExit)> {
+            let ev = ctrl.law_reference(b, xx).map_err(|e| (tt, e))?;
+            Ok(plant.rhs(xx, &saturate(ev.u, n, bound), &w))
+        };
+        let half = 0.5 * h;
+        let t_mid = a.t_mid[0];
+        stage(&mid, t_mid, &(x + k1 * half)).and_then(|k2| {
+            let k3 = stage(&mid, t_mid, &(x + k2 * half))?;
+            let k4 = stage(&end, t_new, &(x + k3 * h))?;
+            finite(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), t_new)
+        })
+    }?;
+    let ev = ctrl.law_reference(&end, &xn).map_err(|ex| (t_new, ex))?;
+    Ok((xn, ev))
+}
+
+/// `Err` at `t_new` naming the first non-finite component of `xn`.
+#[inline(always)]
+fn finite(xn: State, t_new: f64) -> Result<State, (f64, TubeExit)> {
+    for k in 0..MAX_STATE_DIM {
+        if !xn[k].is_finite() {
+            return Err((
+                t_new,
+                TubeExit {
+                    dim: k,
+                    e: f64::NAN,
+                },
+            ));
+        }
+    }
+    Ok(xn)
+}
+
+/// One RK4 step of length `h` with the input held (sampled loop).
+#[inline(always)]
+fn rk4_held(
+    plant: &Plant,
+    x: &State,
+    k1: &State,
+    h: f64,
+    w: &State,
+    held: &State,
+    t_new: f64,
+) -> Result<State, (f64, TubeExit)> {
+    let half = 0.5 * h;
+    let k2 = plant.rhs(&(x + k1 * half), held, w);
+    let k3 = plant.rhs(&(x + k2 * half), held, w);
+    let k4 = plant.rhs(&(x + k3 * h), held, w);
+    finite(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), t_new)
+}
+
+/// Distance from `t` to the next larger `f64` (for `t ≥ 0`).
+fn ulp(t: f64) -> f64 {
+    t.abs().next_up() - t.abs()
+}
