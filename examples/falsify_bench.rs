@@ -1,6 +1,7 @@
 //! Falsification benchmarks; prints its figures.
 //!
-//! `cargo run --release --example falsify_bench [-- CASES]`
+//! `cargo run --release --example falsify_bench [-- CASES [campaigns]]`
+//! (`campaigns`: only the campaigns, e.g. under `perf record`)
 //!
 //! - **Substeps per CPU-second** (RK4 attempts, rejected halvings
 //!   included, per CPU-second of this thread; best of 3 rounds of at least
@@ -272,7 +273,8 @@ fn main() {
             with(&linear, &|a| a.input_bound = Some(0.3)),
         ),
     ];
-    for (label, sc) in &rows {
+    let only_campaigns = std::env::args().nth(2).as_deref() == Some("campaigns");
+    for (label, sc) in rows.iter().filter(|_| !only_campaigns) {
         substeps_per_second(label, sc);
     }
 

@@ -190,7 +190,32 @@ pub fn bands(
     tube: &Tube,
     heading: Option<(f64, f64)>,
 ) -> Bands {
-    let s = &segs[seg];
+    let mut b = centres_and_halves(&segs[seg], t, tube, heading);
+    for k in 0..MAX_STATE_DIM {
+        b.inv_r[k] = inverse(k, n, b.r[k]);
+    }
+    b
+}
+
+/// `1/r` of component `k` when it is one of the `n` controlled ones, else 0.
+#[inline(always)]
+fn inverse(k: usize, n: usize, r: f64) -> f64 {
+    if k < n {
+        1.0 / r
+    } else {
+        0.0
+    }
+}
+
+/// [`bands`] without `inv_r` (left 0): the lanes divide all at once
+/// ([`BandLanes::with_inverse`]).
+#[inline(always)]
+pub fn centres_and_halves(
+    s: &FastSegment,
+    t: f64,
+    tube: &Tube,
+    heading: Option<(f64, f64)>,
+) -> Bands {
     let mut b = Bands::default();
     match s.degree {
         Some(deg) => {
@@ -221,9 +246,6 @@ pub fn bands(
                 b.r[d] = 0.5 * (hi - lo);
             }
         }
-    }
-    for k in 0..MAX_STATE_DIM {
-        b.inv_r[k] = if k < n { 1.0 / b.r[k] } else { 0.0 };
     }
     b
 }
@@ -406,14 +428,28 @@ impl<const L: usize> Default for BandLanes<L> {
 }
 
 impl<const L: usize> BandLanes<L> {
-    /// Puts `b` into lane `j`.
+    /// Puts `b`'s centres and half widths into lane `j` (not `inv_r`: see
+    /// [`BandLanes::with_inverse`]).
     #[inline(always)]
     pub fn set(&mut self, j: usize, b: &Bands) {
         for k in 0..MAX_STATE_DIM {
             self.c[k][j] = b.c[k];
             self.r[k][j] = b.r[k];
-            self.inv_r[k][j] = b.inv_r[k];
         }
+    }
+
+    /// The bands with `inv_r` of every lane computed from `r` as
+    /// [`bands`] does (`1/r` for the lane's `n[j]` controlled components,
+    /// else 0): one division across the lanes instead of one per lane.
+    #[inline(always)]
+    pub fn with_inverse(&self, n: &[usize; L]) -> BandLanes<L> {
+        let mut out = *self;
+        for (k, (inv, r)) in out.inv_r.iter_mut().zip(&self.r).enumerate() {
+            for ((v, &nj), &rj) in inv.iter_mut().zip(n).zip(r) {
+                *v = inverse(k, nj, rj);
+            }
+        }
+        out
     }
 
     /// Lane `j`.

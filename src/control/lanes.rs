@@ -374,10 +374,11 @@ fn stage<const M: usize>(
 }
 
 /// `x + (k1 + 2 (k2 + k3) + k4) h/6`, its finiteness, and the law at it in
-/// the end bands.
+/// the end bands `end` (`a.end` with `inv_r`).
 #[inline(always)]
 fn end_of_step<const M: usize>(
     a: &StepLanes<M>,
+    end: &BandLanes<M>,
     k2: &Lanes3<M>,
     k3: &Lanes3<M>,
     k4: &Lanes3<M>,
@@ -410,19 +411,21 @@ fn end_of_step<const M: usize>(
     let mut e = [[0.0; M]; D];
     for c in 0..D {
         for j in 0..M {
-            e[c][j] = (xn[c][j] - a.end.c[c][j]) * a.end.inv_r[c][j];
+            e[c][j] = (xn[c][j] - end.c[c][j]) * end.inv_r[c][j];
         }
     }
-    note_exits(&a.n, &a.end.r, &e, &a.t_new, &mut fail);
-    let law = law_lanes(&a.kappa, &a.end, &e, tab);
+    note_exits(&a.n, &end.r, &e, &a.t_new, &mut fail);
+    let law = law_lanes(&a.kappa, end, &e, tab);
     StepOut { xn, law, fail }
 }
 
 /// One RK4 attempt in `M` lanes with the law at every stage (continuous
-/// evaluation).
+/// evaluation), in the bands `mid` and `end` (`a.mid`, `a.end` with
+/// `inv_r`).
 #[inline(always)]
 fn step_continuous<const M: usize>(
     a: &StepLanes<M>,
+    (mid, end): (&BandLanes<M>, &BandLanes<M>),
     plant: &PlantLanes<M>,
     tab: &LnTable,
 ) -> StepOut<M> {
@@ -434,13 +437,12 @@ fn step_continuous<const M: usize>(
     let mut ce = [[0.0; M]; D];
     for c in 0..D {
         for j in 0..M {
-            bm[c][j] = (a.x[c][j] - a.mid.c[c][j]) * a.mid.inv_r[c][j];
-            cm[c][j] = half[j] * a.mid.inv_r[c][j];
-            be[c][j] = (a.x[c][j] - a.end.c[c][j]) * a.end.inv_r[c][j];
-            ce[c][j] = a.h[j] * a.end.inv_r[c][j];
+            bm[c][j] = (a.x[c][j] - mid.c[c][j]) * mid.inv_r[c][j];
+            cm[c][j] = half[j] * mid.inv_r[c][j];
+            be[c][j] = (a.x[c][j] - end.c[c][j]) * end.inv_r[c][j];
+            ce[c][j] = a.h[j] * end.inv_r[c][j];
         }
     }
-    let (mid, end) = (&a.mid, &a.end);
     // Saturation only where some lane has a bound (clamping to ±∞ changes
     // nothing, so skipping it gives the same bits).
     let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
@@ -455,12 +457,18 @@ fn step_continuous<const M: usize>(
     let k4 = stage(
         a, plant, end, &be, &ce, &k3, &a.h, tt, &mut fail, bounded, tab,
     );
-    end_of_step(a, &k2, &k3, &k4, fail, tab)
+    end_of_step(a, end, &k2, &k3, &k4, fail, tab)
 }
 
-/// One RK4 attempt in `M` lanes with the input held (sampled loop).
+/// One RK4 attempt in `M` lanes with the input held (sampled loop), ending
+/// in the bands `end` (`a.end` with `inv_r`).
 #[inline(always)]
-fn step_held<const M: usize>(a: &StepLanes<M>, plant: &PlantLanes<M>, tab: &LnTable) -> StepOut<M> {
+fn step_held<const M: usize>(
+    a: &StepLanes<M>,
+    end: &BandLanes<M>,
+    plant: &PlantLanes<M>,
+    tab: &LnTable,
+) -> StepOut<M> {
     let half = a.h.map(|h| 0.5 * h);
     let shifted = |k: &Lanes3<M>, hh: &[f64; M]| -> Lanes3<M> {
         let mut xx = [[0.0; M]; D];
@@ -474,7 +482,7 @@ fn step_held<const M: usize>(a: &StepLanes<M>, plant: &PlantLanes<M>, tab: &LnTa
     let k2 = plant.rhs(&shifted(&a.k1, &half), &a.held, &a.w);
     let k3 = plant.rhs(&shifted(&k2, &half), &a.held, &a.w);
     let k4 = plant.rhs(&shifted(&k3, &a.h), &a.held, &a.w);
-    end_of_step(a, &k2, &k3, &k4, [None; M], tab)
+    end_of_step(a, end, &k2, &k3, &k4, [None; M], tab)
 }
 
 /// One attempt in `M` lanes, all sampled or all continuous, compiled for
@@ -521,10 +529,13 @@ fn step_inlined<const M: usize>(
     sampled: bool,
     tab: &LnTable,
 ) -> StepOut<M> {
+    // The bands' inverses, `1/r`, for all lanes at once ([`Run`] writes
+    // the centres and half widths).
+    let end = a.end.with_inverse(&a.n);
     if sampled {
-        step_held(a, plant, tab)
+        step_held(a, &end, plant, tab)
     } else {
-        step_continuous(a, plant, tab)
+        step_continuous(a, (&a.mid.with_inverse(&a.n), &end), plant, tab)
     }
 }
 

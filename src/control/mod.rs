@@ -190,6 +190,18 @@ impl<'a> TubeController<'a> {
         (s.t0, s.t1)
     }
 
+    /// [`TubeController::bands_at`] without `inv_r` (left 0), for the
+    /// lanes ([`fast::BandLanes::with_inverse`]).
+    #[inline(always)]
+    pub(crate) fn centres_and_halves_at(&self, seg: usize, t: f64) -> Bands {
+        fast::centres_and_halves(
+            &self.fast[seg],
+            t,
+            self.tube,
+            self.heading.map(|b| (b.lo, b.hi)),
+        )
+    }
+
     /// The bands of every controlled component at `t`, evaluated on segment
     /// `seg` (which must be [`TubeController::segment_at`]`(t, _)`) in the
     /// simulator's fast form ([`fast`]).

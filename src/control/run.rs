@@ -359,12 +359,13 @@ impl<'c, D: Disturbance> Run<'c, D> {
         // The bands of the stage times: t + h/2 (two stages) and t_new
         // (the last stage and the end of the substep).
         let seg_new = self.ctrl.segment_at(t_new, self.seg);
-        into.end.set(j, &self.ctrl.bands_at(seg_new, t_new));
+        into.end
+            .set(j, &self.ctrl.centres_and_halves_at(seg_new, t_new));
         if !self.sampled {
             let t_mid = t + 0.5 * h_eff;
             let mid = self
                 .ctrl
-                .bands_at(self.ctrl.segment_at(t_mid, self.seg), t_mid);
+                .centres_and_halves_at(self.ctrl.segment_at(t_mid, self.seg), t_mid);
             into.mid.set(j, &mid);
             into.t_mid[j] = t_mid;
         }
