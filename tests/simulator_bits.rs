@@ -148,14 +148,7 @@ pub fn cases() -> Vec<Case> {
             let a = &sc.agents[ai];
             let tube = plan.tube(&a.name).expect("tube");
             let setup = AgentSetup::new(a, tube, String::new(), None, None).expect("setup");
-            for i in 0..6 {
-                let input = generate_case(&setup, &cfg, i).expect("case");
-                out.push(Case {
-                    label: format!("{label}, {} case {i}", a.name),
-                    setup: setup.clone(),
-                    input,
-                });
-            }
+            push_cases(&mut out, &format!("{label}, {}", a.name), &setup, &cfg, 6);
         }
     }
     let drones = scenario("paper-drones-3d");
@@ -170,15 +163,21 @@ pub fn cases() -> Vec<Case> {
     )
     .expect("setup");
     setup.settings.max_substeps = 3000;
-    for i in 0..12 {
-        let input = generate_case(&setup, &cfg, i).expect("case");
+    let label = format!("drones, budget 3000, {}", a.name);
+    push_cases(&mut out, &label, &setup, &cfg, 12);
+    out
+}
+
+/// Cases `0..n` of `setup`, labelled `"{label} case {i}"`.
+fn push_cases(out: &mut Vec<Case>, label: &str, setup: &AgentSetup, cfg: &CampaignConfig, n: u64) {
+    for i in 0..n {
+        let input = generate_case(setup, cfg, i).expect("case");
         out.push(Case {
-            label: format!("drones, budget 3000, {} case {i}", a.name),
+            label: format!("{label} case {i}"),
             setup: setup.clone(),
             input,
         });
     }
-    out
 }
 
 /// The first 16 hex digits of the SHA-256 of every field of a result, as

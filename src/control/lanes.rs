@@ -13,8 +13,9 @@
 //! chains overlap: two lanes per SSE2 register on the baseline x86-64
 //! target the crate is built for, four with AVX2 and eight with AVX-512,
 //! the kernel being chosen at run time ([`Kernel`]). The per-run stepping
-//! around the kernel (bands, disturbance, step choice, halving) stays
-//! scalar.
+//! around the kernel (band centres and half widths, disturbance, step
+//! choice, halving) stays scalar; the bands' inverses `1/r` are formed in
+//! the lanes.
 //!
 //! **Every lane gets the same bits as the run alone.** The lane kernel does,
 //! per lane, exactly the IEEE operations of the scalar step in the same

@@ -54,11 +54,12 @@ fn local_stiffness(ev: &ControlEval, n: usize, g: f64, plant: &Plant, bound: Opt
 /// ([`super::fast`]). Same stepping. Used as the baseline of
 /// `falsify_bench` and as the oracle of the tests; campaigns use
 /// [`super::simulate`].
+/// (`dist` by value: `&mut` a disturbance is one too.)
 pub fn simulate_reference<D: Disturbance>(
     ctrl: &TubeController,
     plant: &Plant,
     x0: State,
-    dist: &mut D,
+    dist: D,
     s: &SimSettings,
 ) -> SimResult {
     let mut run = Run::new(ctrl, plant.clone(), x0, dist, s, false);
