@@ -1,8 +1,8 @@
 //! UNTRUSTED. Running a block of a campaign's cases, [`LANES`] at a time
 //! per thread (issue 26).
 //!
-//! The campaign ([`super::run_setups_limited`]) issues cases in blocks,
-//! case-major. Here a block's jobs are grouped by what the lanes of
+//! A campaign's cases are issued in blocks, case-major
+//! ([`Campaign::run_cases`]). Here a block's jobs are grouped by what the lanes of
 //! [`simulate_lanes`] share — the model and whether the loop is sampled —
 //! in block order, and each group is worked off by one lane pool per
 //! thread, every pool taking the group's next job from a shared cursor when
@@ -20,7 +20,7 @@
 //! **The failure limit is a cut in case order.** The campaign keeps the
 //! jobs before the first one at which the failures so far (in job order)
 //! reach `--max-failures`, as one thread running one case at a time would
-//! ([`super::run_setups_limited`] makes that cut). Runs in flight on other
+//! ([`Campaign::run_cases`] makes that cut). Runs in flight on other
 //! lanes or threads may go past it; their outcomes are dropped. To save the
 //! work, a job is not started once the failures *already known* before it
 //! reach the limit ([`Cut::passed`]): then the cut lies at or before it
@@ -35,7 +35,9 @@ use std::sync::Mutex;
 use rayon::prelude::*;
 
 use super::adversary::ProgramDisturbance;
-use super::{generate_case, AgentSetup, CampaignConfig, CaseOutcome, Limits};
+use super::{
+    generate_case, AgentSetup, AgentSummary, CampaignConfig, CaseOutcome, FalsifyError, Limits,
+};
 use crate::control::{simulate_lanes, LaneJob, SimResult, TubeController, LANES};
 
 /// What one job (case `i` of agent `a`) gave: `Ok(None)` when it did not
@@ -110,11 +112,57 @@ impl Campaign<'_, '_> {
         })
     }
 
+    /// Runs the shard's cases `first + k·step` for `k < cases`, in blocks
+    /// of [`super::BLOCK_JOBS`] jobs, case-major, and folds the outcomes
+    /// into `summaries` in case order, cut where the failures (`failed` so
+    /// far, the regressions') reach the failure limit (the module docs).
+    pub(super) fn run_cases(
+        &self,
+        (first, step, shard_cases): (u64, u64, u64),
+        mut failed: u64,
+        summaries: &mut [AgentSummary],
+    ) -> Result<(), FalsifyError> {
+        let per_block = (super::BLOCK_JOBS / self.setups.len().max(1)).max(1) as u64;
+        let mut k0 = 0u64;
+        while k0 < shard_cases && self.stop.load(Ordering::Relaxed) == 0 {
+            let k1 = (k0 + per_block).min(shard_cases);
+            let jobs: Vec<(u64, usize)> = (k0..k1)
+                .flat_map(|k| (0..self.setups.len()).map(move |a| (first + k * step, a)))
+                .collect();
+            let allowed = self.limits.max_failures.map(|m| m.saturating_sub(failed));
+            let outcomes = self.run_block(&jobs, allowed);
+            // A case left out by the time limit before the cut: the time limit
+            // stopped the campaign first.
+            let mut timed_out = false;
+            for (&(i, a), o) in jobs.iter().zip(&outcomes) {
+                if self.limits.max_failures.is_some_and(|m| failed >= m) {
+                    if !timed_out {
+                        self.stop.store(2, Ordering::Relaxed);
+                    }
+                    break;
+                }
+                let o = o.as_ref().map_err(|e| FalsifyError::Agent {
+                    agent: self.setups[a].agent.name.clone(),
+                    message: format!("case {i}: {e}"),
+                })?;
+                match o {
+                    Some(o) => {
+                        failed += u64::from(o.violation.is_some());
+                        summaries[a].add(i, o);
+                    }
+                    None => timed_out = true,
+                }
+            }
+            k0 = k1;
+        }
+        Ok(())
+    }
+
     /// Runs `jobs` (case, agent) and returns their outcomes in job order;
     /// `allowed` is how many more failures the failure limit allows (none
     /// when there is no limit). A job past the cut may be left out
     /// (`Ok(None)`).
-    pub(super) fn run_block(&self, jobs: &[(u64, usize)], allowed: Option<u64>) -> Vec<JobOutcome> {
+    fn run_block(&self, jobs: &[(u64, usize)], allowed: Option<u64>) -> Vec<JobOutcome> {
         let cut = Cut {
             allowed,
             failing: Mutex::new(Vec::new()),

@@ -612,7 +612,7 @@ pub fn run_setups_limited(
     );
     // Failures so far in case order (the regressions first): the failure
     // limit cuts the campaign where this count reaches it.
-    let mut failed = reruns
+    let failed = reruns
         .iter()
         .filter(|r| r.status == report::RegressionStatus::Failed)
         .count() as u64;
@@ -642,39 +642,7 @@ pub fn run_setups_limited(
         progress,
         total,
     };
-    let per_block = (BLOCK_JOBS / setups.len().max(1)).max(1) as u64;
-    let mut k0 = 0u64;
-    while k0 < shard_cases && stop.load(Ordering::Relaxed) == 0 {
-        let k1 = (k0 + per_block).min(shard_cases);
-        let jobs: Vec<(u64, usize)> = (k0..k1)
-            .flat_map(|k| (0..setups.len()).map(move |a| (first + k * step, a)))
-            .collect();
-        let allowed = limits.max_failures.map(|m| m.saturating_sub(failed));
-        let outcomes = campaign.run_block(&jobs, allowed);
-        // A case left out by the time limit before the cut: the time limit
-        // stopped the campaign first.
-        let mut timed_out = false;
-        for (&(i, a), o) in jobs.iter().zip(&outcomes) {
-            if limits.max_failures.is_some_and(|m| failed >= m) {
-                if !timed_out {
-                    stop.store(2, Ordering::Relaxed);
-                }
-                break;
-            }
-            let o = o.as_ref().map_err(|e| FalsifyError::Agent {
-                agent: setups[a].agent.name.clone(),
-                message: format!("case {i}: {e}"),
-            })?;
-            match o {
-                Some(o) => {
-                    failed += u64::from(o.violation.is_some());
-                    summaries[a].add(i, o);
-                }
-                None => timed_out = true,
-            }
-        }
-        k0 = k1;
-    }
+    campaign.run_cases((first, step, shard_cases), failed, &mut summaries)?;
     // Shrink each agent's first failure (in parallel over agents).
     let cxs: Vec<Result<Option<Counterexample>, FalsifyError>> = setups
         .par_iter()
