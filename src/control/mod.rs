@@ -30,6 +30,8 @@
 
 pub mod dynamics;
 pub mod fast;
+pub mod lanes;
+mod run;
 pub mod sim;
 
 #[doc = include_str!("../../proofs/controller.md")]
@@ -42,7 +44,9 @@ use crate::tube::Tube;
 pub use dynamics::Plant;
 pub use fast::Bands;
 use fast::FastSegment;
-pub use sim::{simulate, Disturbance, SimResult, SimSettings, Violation};
+pub use lanes::{simulate, simulate_lanes, simulate_lanes_on, Kernel, LaneJob, LANES};
+pub use run::simulate_reference;
+pub use sim::{Disturbance, SimResult, SimSettings, Violation};
 
 /// Largest state dimension handled (positions in 3-D, or 2-D plus heading).
 pub const MAX_STATE_DIM: usize = 3;
@@ -184,6 +188,18 @@ impl<'a> TubeController<'a> {
     pub fn segment_span(&self, seg: usize) -> (f64, f64) {
         let s = &self.fast[seg];
         (s.t0, s.t1)
+    }
+
+    /// [`TubeController::bands_at`] without `inv_r` (left 0), for the
+    /// lanes ([`fast::BandLanes::with_inverse`]).
+    #[inline(always)]
+    pub(crate) fn centres_and_halves_at(&self, seg: usize, t: f64) -> Bands {
+        fast::centres_and_halves(
+            &self.fast[seg],
+            t,
+            self.tube,
+            self.heading.map(|b| (b.lo, b.hi)),
+        )
     }
 
     /// The bands of every controlled component at `t`, evaluated on segment

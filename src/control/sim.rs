@@ -48,12 +48,20 @@
 //! With continuous evaluation a substep evaluates the law four times (the
 //! first stage is the previous substep's end) and the bands twice (`t + h/2`
 //! is shared by two stages, `t + h` by the last stage and the end check);
-//! both use the fast forms of [`super::fast`]. [`simulate_reference`] runs
+//! both use the fast forms of [`super::fast`]. [`super::simulate_reference`] runs
 //! the same stepping with the scalar reference law, as the baseline of
 //! `examples/falsify_bench.rs` and the oracle of the tests.
+//!
+//! ## One stepping, one or many runs
+//! The rules above live in one place, [`super::run::Run`]: a run as a state machine
+//! that hands out one RK4 attempt at a time and takes its outcome. The
+//! attempt's arithmetic is [`super::lanes`]' kernel, for one run
+//! ([`super::simulate`]) or for several runs side by side in SIMD lanes
+//! ([`super::lanes::simulate_lanes`], what campaigns use); a run gives the
+//! same bits either way.
 
 use super::dynamics::Plant;
-use super::{Bands, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM};
+use super::{State, TubeController, MAX_STATE_DIM};
 use crate::tube::Tube;
 
 /// The adversary's side of the loop.
@@ -67,6 +75,18 @@ pub trait Disturbance {
     /// asked every [`INTERRUPT_EVERY`] substeps). Never, by default.
     fn interrupted(&self) -> bool {
         false
+    }
+}
+
+impl<D: Disturbance + ?Sized> Disturbance for &mut D {
+    fn at(&mut self, t: f64, e: &[f64; MAX_STATE_DIM]) -> State {
+        (**self).at(t, e)
+    }
+    fn next_switch(&self, t: f64) -> f64 {
+        (**self).next_switch(t)
+    }
+    fn interrupted(&self) -> bool {
+        (**self).interrupted()
     }
 }
 
@@ -140,7 +160,7 @@ impl SimSettings {
     /// `step = min(stiffness/λ₀, sample period)` with
     /// `λ₀ = 16 κ g_max / w_min²`, `w_min` the smallest band width (sampled);
     /// each substep is further limited to a sixteenth of the segment it is
-    /// in (the local rule, applied by [`simulate`]), and the substep budget
+    /// in (the local rule, applied by [`super::simulate`]), and the substep budget
     /// is [`substep_budget`].
     pub fn choose(
         ctrl: &TubeController,
@@ -287,409 +307,10 @@ impl SimResult {
     }
 }
 
-#[inline]
-fn saturate(mut u: State, n: usize, bound: Option<f64>) -> State {
-    if let Some(b) = bound {
-        for k in 0..n {
-            u[k] = u[k].clamp(-b, b);
-        }
-    }
-    u
-}
-
-/// The local rate of the loop at a controller evaluation (see module docs).
-#[inline]
-fn local_stiffness(ev: &ControlEval, n: usize, g: f64, plant: &Plant, bound: Option<f64>) -> f64 {
-    let mut lam = 0.0f64;
-    let mut umax = 0.0f64;
-    for k in 0..n {
-        let saturated = bound.is_some_and(|b| ev.u[k].abs() >= b);
-        // `lam` and `umax` stay non-NaN: `x > NaN` is false.
-        if !saturated && g * ev.stiffness[k] > lam {
-            lam = g * ev.stiffness[k];
-        }
-        let uk = bound.map_or(ev.u[k].abs(), |b| ev.u[k].abs().min(b));
-        if uk > umax {
-            umax = uk;
-        }
-    }
-    lam + plant.drift_stiffness(umax)
-}
-
-/// Simulates the closed loop from `x0` at `t = 0` to the tube's horizon.
-pub fn simulate<D: Disturbance>(
-    ctrl: &TubeController,
-    plant: &Plant,
-    x0: State,
-    dist: &mut D,
-    s: &SimSettings,
-) -> SimResult {
-    run::<true, D>(ctrl, plant, x0, dist, s)
-}
-
-/// [`simulate`] with the law evaluated by the scalar reference formulas
-/// ([`TubeController::law_reference`]: divisions and libm's `ln` at every
-/// stage, the scheme before issue 15) instead of the fast ones
-/// ([`super::fast`]). Same stepping. Used as the baseline of
-/// `falsify_bench` and as the oracle of the tests; campaigns use
-/// [`simulate`].
-pub fn simulate_reference<D: Disturbance>(
-    ctrl: &TubeController,
-    plant: &Plant,
-    x0: State,
-    dist: &mut D,
-    s: &SimSettings,
-) -> SimResult {
-    run::<false, D>(ctrl, plant, x0, dist, s)
-}
-
-#[inline(always)]
-fn law<const FAST: bool>(
-    ctrl: &TubeController,
-    b: &Bands,
-    x: &State,
-) -> Result<ControlEval, TubeExit> {
-    if FAST {
-        ctrl.law(b, x)
-    } else {
-        ctrl.law_reference(b, x)
-    }
-}
-
-fn run<const FAST: bool, D: Disturbance>(
-    ctrl: &TubeController,
-    plant: &Plant,
-    x0: State,
-    dist: &mut D,
-    s: &SimSettings,
-) -> SimResult {
-    let n = ctrl.state_dim();
-    let tube = ctrl.tube();
-    let horizon = tube.horizon();
-    let sampled = s.sample_period.is_some();
-    let g = plant.input_gain_bound();
-    let mut res = SimResult {
-        substeps: 0,
-        rk4_steps: 0,
-        max_abs_e: 0.0,
-        t_max_abs_e: 0.0,
-        max_abs_e_settled: 0.0,
-        t_max_abs_e_settled: s.settle_time.min(horizon),
-        violation: None,
-        stalled: false,
-        interrupted: false,
-        t_end: 0.0,
-        state: x0,
-    };
-    let fail = |res: &mut SimResult, t: f64, exit: TubeExit, x: State| {
-        res.violation = Some(Violation {
-            t,
-            dim: exit.dim,
-            e: exit.e,
-        });
-        res.t_end = t;
-        res.state = x;
-    };
-    let mut t = 0.0f64;
-    let mut x = x0;
-    let mut seg = ctrl.segment_at(0.0, 0);
-    // The controller at the current state: with continuous evaluation it is
-    // also the first RK4 stage of the next substep.
-    let first = match law::<FAST>(ctrl, &ctrl.bands_at(seg, 0.0), &x) {
-        Ok(ev) => ev,
-        Err(exit) => {
-            fail(&mut res, 0.0, exit, x);
-            return res;
-        }
-    };
-    res.max_abs_e = first.max_abs_e;
-    if s.settle_time <= 0.0 {
-        res.max_abs_e_settled = first.max_abs_e;
-    }
-    // The evaluation at the current state and the one at the end of the
-    // attempt, in two slots that swap roles when a substep is accepted: the
-    // end check writes its evaluation in place, and accepting it copies
-    // nothing (moving it through a `Result` cost a stalled 150-byte copy
-    // per substep).
-    let mut evs = [first, ControlEval::default()];
-    let mut cur = 0usize;
-    let mut held = State::zeros();
-    let mut sample_k: u64 = 0;
-    let mut next_sample = 0.0f64;
-
-    while t < horizon {
-        let [ev0, ev1] = &mut evs;
-        let (now, next) = if cur == 0 { (&*ev0, ev1) } else { (&*ev1, ev0) };
-        if res.rk4_steps >= s.max_substeps {
-            res.stalled = true;
-            break;
-        }
-        if res.rk4_steps % INTERRUPT_EVERY == INTERRUPT_EVERY - 1 && dist.interrupted() {
-            res.interrupted = true;
-            break;
-        }
-        // Zero-order hold: sample at k·h.
-        if let Some(hs) = s.sample_period {
-            if t >= next_sample {
-                held = saturate(now.u, n, s.input_bound);
-                while next_sample <= t {
-                    sample_k += 1;
-                    next_sample = sample_k as f64 * hs;
-                }
-            }
-        }
-        let w = dist.at(t, &now.e);
-        seg = ctrl.segment_at(t, seg);
-        let (seg_start, seg_end) = ctrl.segment_span(seg);
-        let mut t_event = horizon.min(dist.next_switch(t));
-        if seg_end > t {
-            t_event = t_event.min(seg_end);
-        }
-        if sampled {
-            t_event = t_event.min(next_sample);
-        }
-        // The local rule: at most a sixteenth of the segment we are in.
-        let local = s.step.min((seg_end - seg_start) / SEGMENT_SUBSTEPS);
-        let (k1, mut h) = if sampled {
-            (plant.rhs(&x, &held, &w), local)
-        } else {
-            let lam = local_stiffness(now, n, g, plant, s.input_bound);
-            let u = saturate(now.u, n, s.input_bound);
-            // As `local.min(stiffness / lam)`, but the common case is a
-            // predicted branch: the next stage times (and their bands) then
-            // do not wait for this evaluation's stiffness.
-            let hs = if lam * local <= s.stiffness {
-                local
-            } else {
-                local.min(s.stiffness / lam)
-            };
-            (plant.rhs(&x, &u, &w), hs)
-        };
-        // Retries halve down to 2⁻⁴⁰ of this substep's first attempt (and
-        // never below `min_step` or the time resolution at `t`): a state
-        // resting within rounding distance of a wall that every step would
-        // cross is then reported, instead of creeping on in steps too small
-        // to move it.
-        h = h.max(s.min_step.max(4.0 * ulp(t)));
-        let floor = s.min_step.max(4.0 * ulp(t)).max(h * HALVING_DEPTH);
-        let mut last_fail: Option<(f64, TubeExit)> = None;
-        loop {
-            let t_new = if t + h >= t_event { t_event } else { t + h };
-            let h_eff = t_new - t;
-            res.rk4_steps += 1;
-            // The bands of the stage times: t + h/2 (two stages) and t_new
-            // (the last stage and the end of the substep).
-            let seg_new = ctrl.segment_at(t_new, seg);
-            let end = ctrl.bands_at(seg_new, t_new);
-            let step = if sampled {
-                rk4_held(plant, &x, &k1, h_eff, &w, &held, t_new)
-            } else {
-                let t_mid = t + 0.5 * h_eff;
-                let mid = ctrl.bands_at(ctrl.segment_at(t_mid, seg), t_mid);
-                rk4::<FAST>(ctrl, plant, t, &x, &k1, h_eff, &w, s, n, &mid, &end, t_new)
-            }
-            .and_then(|xn| match law::<FAST>(ctrl, &end, &xn) {
-                Ok(ev) => {
-                    *next = ev;
-                    Ok(xn)
-                }
-                Err(ex) => Err((t_new, ex)),
-            });
-            match step {
-                Ok(xn) if last_fail.is_some_and(|(_, ex)| xn[ex.dim] == x[ex.dim]) => {
-                    // The state sits within rounding of the wall it was
-                    // crossing: a step short enough to stay inside no longer
-                    // moves it, while the longer one left. That is the exit.
-                    let (tv, exit) = last_fail.expect("checked by the guard");
-                    fail(&mut res, tv, exit, x);
-                    return res;
-                }
-                Ok(xn) => {
-                    t = t_new;
-                    x = xn;
-                    cur = 1 - cur;
-                    res.substeps += 1;
-                    if next.max_abs_e > res.max_abs_e {
-                        res.max_abs_e = next.max_abs_e;
-                        res.t_max_abs_e = t;
-                    }
-                    if t >= s.settle_time && next.max_abs_e > res.max_abs_e_settled {
-                        res.max_abs_e_settled = next.max_abs_e;
-                        res.t_max_abs_e_settled = t;
-                    }
-                    break;
-                }
-                Err((tv, exit)) => {
-                    if h_eff > floor {
-                        last_fail = Some((tv, exit));
-                        h = 0.5 * h_eff;
-                    } else {
-                        fail(&mut res, tv, exit, x);
-                        return res;
-                    }
-                }
-            }
-        }
-    }
-    res.t_end = t;
-    res.state = x;
-    res
-}
-
-/// `Err` at `t_new` naming the first non-finite component of `xn`.
-#[inline(always)]
-fn finite(xn: State, t_new: f64) -> Result<State, (f64, TubeExit)> {
-    for k in 0..MAX_STATE_DIM {
-        if !xn[k].is_finite() {
-            return Err((
-                t_new,
-                TubeExit {
-                    dim: k,
-                    e: f64::NAN,
-                },
-            ));
-        }
-    }
-    Ok(xn)
-}
-
-/// One RK4 step of length `h` with the input held (sampled loop).
-#[inline(always)]
-fn rk4_held(
-    plant: &Plant,
-    x: &State,
-    k1: &State,
-    h: f64,
-    w: &State,
-    held: &State,
-    t_new: f64,
-) -> Result<State, (f64, TubeExit)> {
-    let half = 0.5 * h;
-    let k2 = plant.rhs(&(x + k1 * half), held, w);
-    let k3 = plant.rhs(&(x + k2 * half), held, w);
-    let k4 = plant.rhs(&(x + k3 * h), held, w);
-    finite(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), t_new)
-}
-
-/// `ẋ` at an RK4 stage `(tt, xx)` with the law evaluated in the bands `b`;
-/// `e` are the normalised errors of `xx` (fast scheme only).
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn stage<const FAST: bool>(
-    ctrl: &TubeController,
-    plant: &Plant,
-    b: &Bands,
-    tt: f64,
-    xx: &State,
-    e: &[f64; MAX_STATE_DIM],
-    w: &State,
-    n: usize,
-    bound: Option<f64>,
-) -> Result<State, (f64, TubeExit)> {
-    let ev = if FAST {
-        ctrl.law_at_errors(b, e)
-    } else {
-        ctrl.law_reference(b, xx)
-    }
-    .map_err(|e| (tt, e))?;
-    Ok(plant.rhs(xx, &saturate(ev.u, n, bound), w))
-}
-
-/// The normalised errors of `x + k·hh` in `b`, as
-/// `(x − c)/r + k·(hh/r)`: the first term and the factor do not depend on
-/// the previous stage, so a stage's chain is one multiply-add long.
-#[inline(always)]
-fn stage_errors(
-    base: &[f64; MAX_STATE_DIM],
-    coef: &[f64; MAX_STATE_DIM],
-    k: &State,
-) -> [f64; MAX_STATE_DIM] {
-    let mut e = [0.0; MAX_STATE_DIM];
-    for j in 0..MAX_STATE_DIM {
-        e[j] = base[j] + k[j] * coef[j];
-    }
-    e
-}
-
-#[inline(always)]
-fn base_coef(x: &State, b: &Bands, hh: f64) -> ([f64; MAX_STATE_DIM], [f64; MAX_STATE_DIM]) {
-    let mut base = [0.0; MAX_STATE_DIM];
-    let mut coef = [0.0; MAX_STATE_DIM];
-    for j in 0..MAX_STATE_DIM {
-        base[j] = (x[j] - b.c[j]) * b.inv_r[j];
-        coef[j] = hh * b.inv_r[j];
-    }
-    (base, coef)
-}
-
-/// One RK4 step of length `h` from `(t, x)` with first stage `k1`, the law
-/// evaluated at the stages in the bands `mid` (at `t + h/2`) and `end` (at
-/// `t_new = t + h`).
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn rk4<const FAST: bool>(
-    ctrl: &TubeController,
-    plant: &Plant,
-    t: f64,
-    x: &State,
-    k1: &State,
-    h: f64,
-    w: &State,
-    s: &SimSettings,
-    n: usize,
-    mid: &Bands,
-    end: &Bands,
-    t_new: f64,
-) -> Result<State, (f64, TubeExit)> {
-    let half = 0.5 * h;
-    let bound = s.input_bound;
-    let (bm, cm) = base_coef(x, mid, half);
-    let (be, ce) = base_coef(x, end, h);
-    let k2 = stage::<FAST>(
-        ctrl,
-        plant,
-        mid,
-        t + half,
-        &(x + k1 * half),
-        &stage_errors(&bm, &cm, k1),
-        w,
-        n,
-        bound,
-    )?;
-    let k3 = stage::<FAST>(
-        ctrl,
-        plant,
-        mid,
-        t + half,
-        &(x + k2 * half),
-        &stage_errors(&bm, &cm, &k2),
-        w,
-        n,
-        bound,
-    )?;
-    let k4 = stage::<FAST>(
-        ctrl,
-        plant,
-        end,
-        t_new,
-        &(x + k3 * h),
-        &stage_errors(&be, &ce, &k3),
-        w,
-        n,
-        bound,
-    )?;
-    finite(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), t_new)
-}
-
-/// Distance from `t` to the next larger `f64` (for `t ≥ 0`).
-fn ulp(t: f64) -> f64 {
-    t.abs().next_up() - t.abs()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::{one_segment, Band};
+    use crate::control::{one_segment, simulate, simulate_reference, Band};
     use crate::tube::{Segment, Tube};
 
     /// A 1-D tube moving from [0, 0.4] to [2, 2.4] over [0, 10] (cubic).

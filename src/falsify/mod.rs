@@ -37,6 +37,7 @@
 //! shard reports into merges and certificates.
 
 pub mod adversary;
+mod batch;
 pub mod counterexample;
 pub mod merge;
 pub mod regressions;
@@ -512,8 +513,10 @@ pub fn run_campaign(
 
 /// Early stops of a campaign (`falsify --time-limit`, `--max-failures`).
 /// A stopped campaign reports the cases it ran and says why it stopped
-/// (`CampaignReport::stopped`); which cases ran then depends on timing, so
-/// only an unstopped campaign is reproducible case for case.
+/// (`CampaignReport::stopped`). The failure limit is a cut in case order
+/// (the cases before the first at which the failures so far reach it), so a
+/// campaign stopped by it is reproducible case for case, on any machine and
+/// thread count; which cases a time limit leaves depends on timing.
 #[derive(Debug, Default)]
 pub struct Limits {
     /// Start no case after this instant.
@@ -607,13 +610,13 @@ pub fn run_setups_limited(
         &cfg.regressions,
         limits.deadline,
     );
-    limits.failures.fetch_add(
-        reruns
-            .iter()
-            .filter(|r| r.status == report::RegressionStatus::Failed)
-            .count() as u64,
-        Ordering::Relaxed,
-    );
+    // Failures so far in case order (the regressions first): the failure
+    // limit cuts the campaign where this count reaches it.
+    let failed = reruns
+        .iter()
+        .filter(|r| r.status == report::RegressionStatus::Failed)
+        .count() as u64;
+    limits.failures.fetch_add(failed, Ordering::Relaxed);
     let done = AtomicU64::new(0);
     // 0 = not stopped, 1 = time limit, 2 = failure limit.
     let stop = std::sync::atomic::AtomicU8::new(0);
@@ -623,74 +626,23 @@ pub fn run_setups_limited(
     // says and a time limit leaves every agent about as many cases as the
     // others. Each block's outcomes are folded into the summaries in case
     // order, so an unstopped campaign's report is the same as one that ran
-    // the agents one after another.
-    let per_block = (BLOCK_JOBS / setups.len().max(1)).max(1) as u64;
-    let mut k0 = 0u64;
-    while k0 < shard_cases && stop.load(Ordering::Relaxed) == 0 {
-        let k1 = (k0 + per_block).min(shard_cases);
-        let jobs: Vec<(u64, usize)> = (k0..k1)
-            .flat_map(|k| (0..setups.len()).map(move |a| (first + k * step, a)))
-            .collect();
-        // One task per case: cases of one agent can cost 15× those of
-        // another (a narrower tube means a shorter step), and with the
-        // default splitting a thread could be left with a run of expensive
-        // ones at the end.
-        let outcomes: Vec<Result<Option<CaseOutcome>, String>> = jobs
-            .par_iter()
-            .with_max_len(1)
-            .map(|&(i, a)| {
-                if limits
-                    .deadline
-                    .is_some_and(|d| std::time::Instant::now() >= d)
-                {
-                    let _ = stop.compare_exchange(0, 1, Ordering::Relaxed, Ordering::Relaxed);
-                }
-                if limits
-                    .max_failures
-                    .is_some_and(|m| limits.failures.load(Ordering::Relaxed) >= m)
-                {
-                    let _ = stop.compare_exchange(0, 2, Ordering::Relaxed, Ordering::Relaxed);
-                }
-                if stop.load(Ordering::Relaxed) != 0 {
-                    return Ok(None);
-                }
-                let s = &setups[a];
-                let input = generate_case(s, cfg, i)?;
-                let r = s.run_until(&input, limits.deadline)?;
-                if r.interrupted {
-                    // Ended by the time limit: not a case that ran.
-                    let _ = stop.compare_exchange(0, 1, Ordering::Relaxed, Ordering::Relaxed);
-                    return Ok(None);
-                }
-                if r.violation.is_some() {
-                    limits.failures.fetch_add(1, Ordering::Relaxed);
-                }
-                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if let Some(p) = progress {
-                    p(n, total);
-                }
-                Ok(Some(CaseOutcome {
-                    margin: r.margin(),
-                    time: r.margin_time(),
-                    settled: r.settled_margin(),
-                    settled_time: r.settled_margin_time(),
-                    violation: r.violation,
-                    stalled: r.stalled,
-                    substeps: r.substeps,
-                }))
-            })
-            .collect();
-        for (&(i, a), o) in jobs.iter().zip(&outcomes) {
-            let o = o.as_ref().map_err(|e| FalsifyError::Agent {
-                agent: setups[a].agent.name.clone(),
-                message: format!("case {i}: {e}"),
-            })?;
-            if let Some(o) = o {
-                summaries[a].add(i, o);
-            }
-        }
-        k0 = k1;
-    }
+    // the agents one after another. The failure limit is a cut in that
+    // order: the record holds the cases before the first one at which
+    // `failed` reaches the limit, whatever ran past it on other lanes or
+    // threads (batch.rs), so a stopped campaign's record is the same on
+    // every machine too.
+    let ctrls: Vec<TubeController> = setups.iter().map(AgentSetup::controller).collect();
+    let campaign = batch::Campaign {
+        setups,
+        ctrls: &ctrls,
+        cfg,
+        limits,
+        stop: &stop,
+        done: &done,
+        progress,
+        total,
+    };
+    campaign.run_cases((first, step, shard_cases), failed, &mut summaries)?;
     // Shrink each agent's first failure (in parallel over agents).
     let cxs: Vec<Result<Option<Counterexample>, FalsifyError>> = setups
         .par_iter()
@@ -723,7 +675,7 @@ pub fn run_setups_limited(
     let ran = || {
         format!(
             "{} of {total} cases ({})",
-            done.load(Ordering::Relaxed),
+            summaries.iter().map(|a| a.cases).sum::<u64>(),
             cases_per_agent_text(&summaries)
         )
     };
