@@ -35,15 +35,13 @@ fn run(args: &[&str], lanes: &str, threads: &str) -> Output {
 /// The paper robots with robot-2 sampled every 3 ms (ten times the hint of
 /// its narrowest band), planned.
 fn mixed_team(dir: &Path) -> (String, String) {
-    let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-robots-2d.toml");
-    let paper = std::fs::read_to_string(paper).unwrap();
-    let held = paper.replace(
+    let sc = cli::edited_shipped(
+        dir,
+        "paper-robots-2d.toml",
         "name = \"robot-2\"\n",
         "name = \"robot-2\"\nsample_period = 0.003\n",
+        "mixed.toml",
     );
-    assert_ne!(held, paper, "robot-2 is in the paper scenario");
-    let sc = dir.join("mixed.toml");
-    std::fs::write(&sc, held).unwrap();
     let plan = dir.join("mixed.plan.json");
     let o = tubecert(&["plan", s(&sc), "-o", s(&plan), "--quiet"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
@@ -58,27 +56,17 @@ fn same_everywhere(
     args: impl Fn(&str) -> Vec<String>,
     read: impl Fn(&Output, &str) -> Vec<u8>,
 ) -> (i32, Vec<u8>) {
-    let mut first: Option<(i32, Vec<u8>)> = None;
-    for threads in THREADS {
-        for lanes in LANES {
-            let tag = format!("{lanes}-lanes-{threads}-threads");
-            let a = args(&tag);
-            let a: Vec<&str> = a.iter().map(String::as_str).collect();
-            let o = run(&a, lanes, threads);
-            let got = (o.status.code().unwrap_or(-1), read(&o, &tag));
-            match &first {
-                None => first = Some(got),
-                Some(f) => {
-                    assert_eq!(f.0, got.0, "{what}: exit code, {tag}: {}", text(&o));
-                    assert!(
-                        f.1 == got.1,
-                        "{what}: {tag} differs from 1 lane on 1 thread"
-                    );
-                }
-            }
-        }
-    }
-    first.expect("runs")
+    let runs = THREADS
+        .iter()
+        .flat_map(|threads| LANES.iter().map(move |lanes| (lanes, threads)));
+    let runs = runs.map(|(lanes, threads)| {
+        let tag = format!("{lanes}-lanes-{threads}-threads");
+        let a = args(&tag);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let o = run(&a, lanes, threads);
+        (tag, o)
+    });
+    cli::same_outcome(what, runs, read)
 }
 
 #[test]

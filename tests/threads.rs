@@ -37,24 +37,12 @@ fn run(args: &[&str]) -> Output {
 /// The output of `args` (with `--threads N` after the command) for 1, 2 and
 /// 4 threads: all equal, and returned with the exit code.
 fn same_for_every_count(args: &[&str], read: impl Fn(&Output, &str) -> Vec<u8>) -> (i32, Vec<u8>) {
-    let mut first: Option<(i32, Vec<u8>)> = None;
-    for n in ["1", "2", "4"] {
+    let runs = ["1", "2", "4"].into_iter().map(|n| {
         let mut a = vec![args[0], "--threads", n];
         a.extend(&args[1..]);
-        let out = run(&a);
-        let got = (out.status.code().unwrap_or(-1), read(&out, n));
-        match &first {
-            None => first = Some(got),
-            Some(f) => {
-                assert_eq!(f.0, got.0, "exit code with {n} threads: {}", text(&out));
-                assert!(
-                    f.1 == got.1,
-                    "{args:?}: output with {n} threads differs from 1 thread"
-                );
-            }
-        }
-    }
-    first.expect("three runs")
+        (n.to_string(), run(&a))
+    });
+    cli::same_outcome(&format!("{args:?} on threads"), runs, read)
 }
 
 fn fleet(dir: &Path) -> (String, String) {

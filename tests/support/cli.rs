@@ -139,34 +139,73 @@ pub fn test_key(dir: &Path) -> PathBuf {
     k
 }
 
+/// Writes `dir/NAME`: the shipped `scenarios/SHIPPED` with `from` replaced
+/// by `to` (asserted to apply).
+pub fn edited_shipped(dir: &Path, shipped: &str, from: &str, to: &str, name: &str) -> PathBuf {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(shipped);
+    let text = std::fs::read_to_string(path).unwrap();
+    let edited = text.replace(from, to);
+    assert_ne!(edited, text, "the edit of {shipped} applies");
+    let p = dir.join(name);
+    std::fs::write(&p, edited).unwrap();
+    p
+}
+
 /// Writes `dir/blocked.toml`: CI's blocked corridor, the shipped
 /// `scenarios/stalemate-corridor.toml` with `parker` starting inside the
 /// corridor `through` must cross, so that no method can plan it.
 pub fn blocked_corridor(dir: &Path) -> PathBuf {
-    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/stalemate-corridor.toml");
-    let shipped = std::fs::read_to_string(shipped).unwrap();
-    let blocked = shipped.replace(
+    edited_shipped(
+        dir,
+        "stalemate-corridor.toml",
         "start  = { lo = [9.0, 0.25], hi = [9.5, 0.75] }",
         "start  = { lo = [3.25, 1.25], hi = [3.75, 1.75] }",
-    );
-    assert_ne!(blocked, shipped, "the corridor edit applies");
-    let p = dir.join("blocked.toml");
-    std::fs::write(&p, blocked).unwrap();
-    p
+        "blocked.toml",
+    )
 }
 
 /// Writes `dir/held.toml`: the paper robots
 /// (`scenarios/paper-robots-2d.toml`) with a sample period of 0.5 s, far
 /// above the sampled-data hint: falsified, with a failing side condition.
 pub fn held_scenario(dir: &Path) -> PathBuf {
-    let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-robots-2d.toml");
-    let text = std::fs::read_to_string(paper).unwrap().replace(
+    edited_shipped(
+        dir,
+        "paper-robots-2d.toml",
         "controller = { gain = 1.0 }",
         "controller = { gain = 1.0 }\nsample_period = 0.5",
-    );
-    let p = dir.join("held.toml");
-    std::fs::write(&p, text).unwrap();
-    p
+        "held.toml",
+    )
+}
+
+/// The exit code and `read`'s bytes of each of `runs` (a tag and the run's
+/// output, made one at a time: `read` sees each run before the next is
+/// made): all equal, and the first returned. `read`
+/// gets the run's tag (to find what it wrote).
+pub fn same_outcome(
+    what: &str,
+    runs: impl IntoIterator<Item = (String, Output)>,
+    read: impl Fn(&Output, &str) -> Vec<u8>,
+) -> (i32, Vec<u8>) {
+    let mut first: Option<(String, i32, Vec<u8>)> = None;
+    for (tag, o) in runs {
+        let (c, bytes) = (code(&o), read(&o, &tag));
+        match &first {
+            None => first = Some((tag, c, bytes)),
+            Some((t0, c0, b0)) => {
+                assert_eq!(
+                    *c0,
+                    c,
+                    "{what}: exit code, {tag} against {t0}: {}",
+                    text(&o)
+                );
+                assert!(*b0 == bytes, "{what}: {tag} differs from {t0}");
+            }
+        }
+    }
+    let (_, c, bytes) = first.expect("at least one run");
+    (c, bytes)
 }
 
 /// The exit code, standard output and standard error of a run, as text.
