@@ -476,6 +476,7 @@ target = { lo = [4.75, 8.75], hi = [5.25, 9.25] }
             route: None,
             broad_phase: None,
             crowded: false,
+            lattice: None,
             progress: None,
         };
         negotiate(s, tubes, &services, &Settings::default())

@@ -212,6 +212,22 @@ pub fn plan(
         }
         k += width;
     }
+    if chosen.is_none() {
+        // No order placed everyone: a crowded team planned whole on its
+        // lattice (PIBT), when that plan meets every deadline and every pair
+        // of it is certified apart.
+        chosen = super::crowd::lattice_plan(scenario, &initial, services, settings).map(
+            |(tubes, versions, rounds)| Pass {
+                tubes,
+                versions,
+                rounds,
+                order: base.clone(),
+                unplaced: Vec::new(),
+                stopped: false,
+                passes: 1,
+            },
+        );
+    }
     let p = chosen.or(best).expect("at least one variant ran");
     let mut pairs = Pairs::new(scenario, services, false);
     let order_name = super::Method::Prioritized.name().to_string();

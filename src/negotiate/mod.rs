@@ -45,6 +45,7 @@
 use std::time::Instant;
 
 pub mod algorithm1;
+mod crowd;
 pub mod earliest;
 pub mod moves;
 pub mod pairs;
@@ -205,6 +206,11 @@ pub struct RouteFailure {
 pub type RouteMove<'a> = &'a (dyn Fn(usize, &[usize], &[usize], &[Tube], bool) -> Result<Vec<Segment>, RouteFailure>
          + Sync);
 
+/// The whole crowded team planned at once on a lattice
+/// ([`crate::synth::crowd::crowd_tubes`]): every agent's route tube in
+/// scenario order, or why there is none.
+pub type LatticePlan<'a> = &'a (dyn Fn() -> Result<Vec<Vec<Segment>>, String> + Sync);
+
 /// How far a negotiation got (for progress lines and bars).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Progress {
@@ -255,6 +261,10 @@ pub struct Services<'a> {
     /// earliest arrival): its route search flies the narrowest tubes, and
     /// the portfolio adds parked orders ([`earliest::portfolio`]).
     pub crowded: bool,
+    /// A crowded team's lattice plan ([`earliest`] tries it when the first
+    /// pass of its portfolio leaves agents without a route); `None` for
+    /// other teams.
+    pub lattice: Option<LatticePlan<'a>>,
     /// Hears progress.
     pub progress: Option<ProgressSink<'a>>,
 }

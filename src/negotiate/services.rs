@@ -4,8 +4,8 @@
 //! agents that block it ([`negotiate_with_progress`]).
 
 use super::{
-    algorithm1, earliest, priority, Method, Outcome, ProgressSink, RouteFailure, RouteMove,
-    Services, Settings, SpaceTimeMove,
+    algorithm1, earliest, priority, LatticePlan, Method, Outcome, ProgressSink, RouteFailure,
+    RouteMove, Services, Settings, SpaceTimeMove,
 };
 use crate::scenario::{Aabb, Scenario};
 use crate::tube::{Segment, Tube};
@@ -293,6 +293,8 @@ pub fn with_tubecert_services<R>(
      -> Result<Vec<Segment>, String> {
         route(i, avoid, reserve, tubes, true).map_err(|f| f.cause)
     };
+    // A crowded team planned whole on a lattice (tried by the portfolio).
+    let lattice = || synth::crowd::crowd_tubes(&world, scenario, synth_settings);
     let services = Services {
         conflicts: &conflicts,
         disjoint: &disjoint,
@@ -306,6 +308,7 @@ pub fn with_tubecert_services<R>(
         route: early.then_some(&route as RouteMove),
         broad_phase: Some(clearance),
         crowded,
+        lattice: crowded.then_some(&lattice as LatticePlan),
         progress,
     };
     f(&services, early)

@@ -36,13 +36,16 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod corridor;
+pub mod crowd;
 mod fit;
 pub mod gen;
 mod index;
+pub mod lattice;
 pub mod mission;
 pub mod moving;
 pub mod parking;
 pub mod path;
+pub mod pibt;
 pub mod qp;
 pub mod route;
 pub mod sipp;
