@@ -5,7 +5,8 @@
 //! Every instance is a scenario file written by this build's generator
 //! (`tubecert::synth::gen`; the layouts the baseline also has write the same
 //! bytes), planned by each binary with a wall-time cap (`plan SCENARIO -o
-//! PLAN --quiet`), then checked by this build's `tubecert check --format
+//! PLAN --quiet --time-limit CAP`, killed only past 1.2 CAP + 5 s), then
+//! checked by this build's `tubecert check --format
 //! json`: **resolved** means `check` exited 0 (certified). The quality
 //! figures are those `check` reports (`quality`, docs/formats.md §6): the
 //! sum of arrival times (SoA), the makespan, and SoA over the sum of the
@@ -205,9 +206,13 @@ fn plan_and_check(
         .arg(scenario)
         .arg("-o")
         .arg(plan)
-        .arg("--quiet");
+        .arg("--quiet")
+        .arg("--time-limit")
+        .arg(format!("{cap}"));
     cmd.args(extra);
-    let (code, secs, _) = capped(cmd, cap);
+    // `plan` stops itself within the limit (+10 %) and writes its best plan;
+    // the kill is only a backstop.
+    let (code, secs, _) = capped(cmd, 1.2 * cap + 5.0);
     let failed = |status: &str| Run {
         status: status.to_string(),
         secs,
