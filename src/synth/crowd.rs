@@ -16,7 +16,7 @@ use super::lattice::{Lattice, Member};
 use super::route::{fly, SPEED_MARGIN};
 use super::sipp::Visit;
 use super::space::World;
-use super::{choose_point, verify, Scenario, Settings};
+use super::{verify, Scenario, Settings};
 use crate::tube::Segment;
 
 /// Every agent's tube (scenario order) of the team's lattice plan, or why
@@ -35,22 +35,7 @@ pub fn crowd_tubes(
             return Err(format!("{} has no wall speed", a.name));
         }
         speed = speed.min(v * (1.0 - SPEED_MARGIN));
-        // As the route search: the narrowest tube, a little over half wide.
-        let half = 0.5 * a.min_width + 0.25 * delta;
-        let body = a.radius + world.clearance + delta;
-        let fit = half + delta;
-        let start = choose_point(world, &a.start, fit, body)
-            .ok_or_else(|| format!("{}: no start point", a.name))?;
-        let target = choose_point(world, &a.target, fit, body)
-            .ok_or_else(|| format!("{}: no target point", a.name))?;
-        members.push(Member {
-            start,
-            target,
-            half,
-            radius: a.radius,
-            halo: half + 2.0 * delta,
-            body,
-        });
+        members.push(Member::of(world, a, delta)?);
     }
     let lattice =
         Lattice::new(world, members, delta).ok_or("no lattice joins every start to its target")?;
@@ -93,8 +78,7 @@ pub fn crowd_tubes(
                 }),
             }
         }
-        let half = 0.5 * agent.min_width + 0.25 * delta;
-        let segs = fly(&visits, half, scenario.horizon)?;
+        let segs = fly(&visits, lattice.member(a).half(), scenario.horizon)?;
         verify::segments_in(world, scenario, agent, &segs, delta / 8.0)
             .map_err(|e| format!("{}: {e}", agent.name))?;
         out.push(segs);

@@ -32,26 +32,51 @@
 use std::collections::{HashMap, VecDeque};
 
 use super::space::World;
+use crate::scenario::Agent;
 
 /// Most lattice nodes built (larger teams' rooms fall back to the route
 /// search).
 pub const MAX_NODES: usize = 200_000;
 
-/// One agent's geometry on the lattice.
+/// One agent's geometry on the lattice ([`Member::new`]).
 #[derive(Debug, Clone)]
 pub struct Member {
-    /// Start point (centre at `t = 0`).
-    pub start: Vec<f64>,
-    /// Target point.
-    pub target: Vec<f64>,
-    /// Tube half-width around the centre.
-    pub half: f64,
-    /// Body radius (without clearance).
-    pub radius: f64,
-    /// Half-width of the cube around the centre kept clear of obstacles.
-    pub halo: f64,
-    /// Body radius with clearance and margin, added to that cube.
-    pub body: f64,
+    start: Vec<f64>,
+    target: Vec<f64>,
+    half: f64,
+    radius: f64,
+    halo: f64,
+    body: f64,
+}
+
+impl Member {
+    /// `agent` as the route search flies it ([`super::route_tube`]): the
+    /// narrowest tube (half-width a little over half the minimum width),
+    /// its start and target points chosen as the route's, the cube of the
+    /// route's halo grown by the radius, clearance and margin `delta` (m)
+    /// kept clear of the obstacles.
+    pub fn of(world: &World, agent: &Agent, delta: f64) -> Result<Member, String> {
+        let half = 0.5 * agent.min_width + 0.25 * delta;
+        let body = agent.radius + world.clearance + delta;
+        let fit = half + delta;
+        let point = |set, what| {
+            super::choose_point(world, set, fit, body)
+                .ok_or_else(|| format!("{}: no {what} point", agent.name))
+        };
+        Ok(Member {
+            start: point(&agent.start, "start")?,
+            target: point(&agent.target, "target")?,
+            half,
+            radius: agent.radius,
+            halo: half + 2.0 * delta,
+            body,
+        })
+    }
+
+    /// The tube half-width around the centre.
+    pub fn half(&self) -> f64 {
+        self.half
+    }
 }
 
 /// The lattice with every agent's private nodes (see the module doc).
@@ -205,6 +230,11 @@ impl Lattice {
     /// Agent `a`'s target node.
     pub fn target(&self, a: usize) -> usize {
         self.shared + 2 * a + 1
+    }
+
+    /// Agent `a`'s geometry.
+    pub fn member(&self, a: usize) -> &Member {
+        &self.members[a]
     }
 
     /// Position of node `u`.
