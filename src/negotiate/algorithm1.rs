@@ -458,6 +458,7 @@ mod tests {
             route: None,
             broad_phase: None,
             crowded: false,
+            lattice: None,
             progress: None,
         };
         negotiate(s, tubes, &services, &Settings::default())
