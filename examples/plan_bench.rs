@@ -266,40 +266,56 @@ fn mean(v: &[f64]) -> f64 {
     }
 }
 
+/// The benchmark's arguments (see the module documentation).
+#[derive(clap::Parser)]
+#[command(
+    about = "Planning benchmark: a baseline tubecert binary against this build's, same instances, same run"
+)]
+struct Args {
+    /// The baseline binary [default: $TUBECERT_BASELINE, else /work/wt/baseline/tubecert-0e62c1e].
+    #[arg(long)]
+    baseline: Option<PathBuf>,
+    /// The new binary [default: this build's target/release/tubecert].
+    #[arg(long)]
+    new: Option<PathBuf>,
+    /// Settings by name or prefix, comma-separated [default: all but fleet-*].
+    #[arg(long, value_delimiter = ',')]
+    settings: Vec<String>,
+    /// At most this many seeds per setting.
+    #[arg(long, default_value_t = u64::MAX, hide_default_value = true)]
+    seeds: u64,
+    /// Wall-time limit per plan, passed as `plan --time-limit` (s).
+    #[arg(long, default_value_t = 120.0)]
+    cap: f64,
+    /// Which binaries run, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "baseline,new")]
+    methods: Vec<String>,
+    /// Extra arguments for the new binary's `plan`, space-separated.
+    #[arg(long, default_value = "")]
+    new_args: String,
+    /// One line per instance.
+    #[arg(long)]
+    verbose: bool,
+}
+
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
+    let args = <Args as clap::Parser>::parse();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut baseline = PathBuf::from(
-        std::env::var("TUBECERT_BASELINE")
-            .unwrap_or_else(|_| "/work/wt/baseline/tubecert-0e62c1e".into()),
-    );
-    let mut new = root.join("target/release/tubecert");
-    let mut only: Vec<String> = Vec::new();
-    let mut max_seeds = u64::MAX;
-    let mut cap = 120.0;
-    let mut methods = vec!["baseline".to_string(), "new".to_string()];
-    let mut new_args: Vec<String> = Vec::new();
-    let mut verbose = false;
-    let mut i = 1;
-    while i < args.len() {
-        let val = || args.get(i + 1).cloned().unwrap_or_default();
-        match args[i].as_str() {
-            "--baseline" => baseline = PathBuf::from(val()),
-            "--new" => new = PathBuf::from(val()),
-            "--settings" => only = val().split(',').map(String::from).collect(),
-            "--seeds" => max_seeds = val().parse().expect("--seeds N"),
-            "--cap" => cap = val().parse().expect("--cap SECONDS"),
-            "--methods" => methods = val().split(',').map(String::from).collect(),
-            "--new-args" => new_args = val().split_whitespace().map(String::from).collect(),
-            "--verbose" => {
-                verbose = true;
-                i += 1;
-                continue;
-            }
-            other => panic!("unknown argument {other}"),
-        }
-        i += 2;
-    }
+    let baseline = args.baseline.unwrap_or_else(|| {
+        PathBuf::from(
+            std::env::var("TUBECERT_BASELINE")
+                .unwrap_or_else(|_| "/work/wt/baseline/tubecert-0e62c1e".into()),
+        )
+    });
+    let new = args
+        .new
+        .unwrap_or_else(|| root.join("target/release/tubecert"));
+    let only = args.settings;
+    let max_seeds = args.seeds;
+    let cap = args.cap;
+    let methods = args.methods;
+    let new_args: Vec<String> = args.new_args.split_whitespace().map(String::from).collect();
+    let verbose = args.verbose;
     let dir = std::env::temp_dir().join(format!("tubecert-plan-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
