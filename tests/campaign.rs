@@ -294,6 +294,11 @@ fn key(dir: &Path) -> String {
     cli::test_key(dir).display().to_string()
 }
 
+/// Runs `falsify SCENARIO PLAN FLAGS` in `dir`.
+fn falsify_in(dir: &Path, scenario: &str, plan: &str, flags: &[&str]) -> std::process::Output {
+    run_in(dir, &[&["falsify", scenario, plan], flags].concat())
+}
+
 const PUB: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/certificates/TEST-ONLY-signing-key.pub.pem"
@@ -403,10 +408,7 @@ fn counterexamples_go_to_regressions_and_are_rerun_first() {
     assert_eq!(code(&o), 1, "{cmd}: {}", text(&o));
     says(&o, &["reproduced"]);
     // The next campaign re-runs them first, on the current tubes: they fail again.
-    let o = run_in(
-        &dir,
-        &["falsify", &s, &p, "--cases", "1", "--format", "json"],
-    );
+    let o = falsify_in(&dir, &s, &p, &["--cases", "1", "--format", "json"]);
     assert_eq!(code(&o), 1);
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(r["totals"]["regressions"], 3);
@@ -420,10 +422,7 @@ fn counterexamples_go_to_regressions_and_are_rerun_first() {
         serde_json::from_str(&std::fs::read_to_string(kept.join(&files[0])).unwrap()).unwrap();
     cx["agent"] = "nobody".into();
     std::fs::write(kept.join("zz-nobody.json"), cx.to_string()).unwrap();
-    let o = run_in(
-        &dir,
-        &["falsify", &s2, &p2, "--cases", "1", "--format", "json"],
-    );
+    let o = falsify_in(&dir, &s2, &p2, &["--cases", "1", "--format", "json"]);
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let status: Vec<&str> = r["regressions"]
         .as_array()
@@ -437,18 +436,11 @@ fn counterexamples_go_to_regressions_and_are_rerun_first() {
     let o = expect_in(&dir, 2, &["falsify", &s2, &p2, "--cases", "1"]);
     says(&o, &["broken.json"]);
     // --no-regressions neither reads nor writes.
-    let o = run_in(
+    let o = falsify_in(
         &dir,
-        &[
-            "falsify",
-            &s,
-            &p,
-            "--cases",
-            "1",
-            "--no-regressions",
-            "--format",
-            "json",
-        ],
+        &s,
+        &p,
+        &["--cases", "1", "--no-regressions", "--format", "json"],
     );
     assert_eq!(code(&o), 1);
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -831,7 +823,7 @@ fn a_zero_case_campaign_is_not_reported_as_certified_silently() {
     );
     let junit = std::fs::read_to_string(dir.join("j.xml")).unwrap();
     assert!(junit.contains("name=\"campaign/cases\""), "{junit}");
-    let o = run_in(&dir, &["falsify", &s, &p, "--cases", "0"]);
+    let o = falsify_in(&dir, &s, &p, &["--cases", "0"]);
     says(&o, &["NOTHING TESTED (no case ran)"]);
     let o = run_in(&dir, &["gate", &s, "--cases", "0", "--unsigned"]);
     says(&o, &["the controller was NOT tested"]);
@@ -841,7 +833,7 @@ fn a_zero_case_campaign_is_not_reported_as_certified_silently() {
 fn counts_margins_and_stalemates_read_right() {
     let dir = tmp("words");
     let (s, p) = planned(&dir, "head-on-swap");
-    let o = run_in(&dir, &["falsify", &s, &p, "--cases", "1"]);
+    let o = falsify_in(&dir, &s, &p, &["--cases", "1"]);
     let t = text(&o);
     assert!(t.contains("1 case per agent"), "{t}");
     assert!(!t.contains("1 cases"), "{t}");
@@ -859,13 +851,7 @@ fn counts_margins_and_stalemates_read_right() {
     let o = run_in(&dir, &["verify", "c.json", "--pubkey", PUB]);
     says(&o, &["falsification (evidence, not proof) 2 cases"]);
     // A stalemate says so once.
-    let blocked = std::fs::read_to_string(format!("{ROOT}/scenarios/stalemate-corridor.toml"))
-        .unwrap()
-        .replace(
-            "start  = { lo = [9.0, 0.25], hi = [9.5, 0.75] }",
-            "start  = { lo = [3.25, 1.25], hi = [3.75, 1.75] }",
-        );
-    std::fs::write(dir.join("blocked.toml"), blocked).unwrap();
+    cli::blocked_corridor(&dir);
     let o = expect_in(
         &dir,
         1,
@@ -911,12 +897,11 @@ fn progress_off_a_terminal_is_a_line_at_most_every_five_seconds() {
     let dir = tmp("progress");
     let (s, p) = inputs(&dir, "drones", &scenario("paper-drones-3d"));
     let clock = std::time::Instant::now();
-    let o = run_in(
+    let o = falsify_in(
         &dir,
+        &s,
+        &p,
         &[
-            "falsify",
-            &s,
-            &p,
             "--cases",
             "1000000",
             "--time-limit",

@@ -6,6 +6,7 @@ mod cli;
 
 use cli::{expect, s, tubecert};
 use std::path::{Path, PathBuf};
+use std::process::Output;
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("tubecert-cli-plan-gen-{}", std::process::id()));
@@ -15,22 +16,34 @@ fn tmp(name: &str) -> PathBuf {
 
 /// A scenario of this file's tests in tests/fixtures.
 fn fixture(name: &str) -> PathBuf {
+    in_repo("tests/fixtures", name)
+}
+
+/// A shipped scenario (scenarios/).
+fn scenario(name: &str) -> PathBuf {
+    in_repo("scenarios", name)
+}
+
+/// `FOLDER/NAME` in the repository.
+fn in_repo(folder: &str, name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures")
+        .join(folder)
         .join(name)
 }
 
-fn scenario(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(name)
+/// Runs `tubecert plan SCENARIO -o OUT FLAGS`, asserting the exit code.
+fn plan_to(code: i32, scenario: &Path, out: &Path, flags: &[&str]) -> Output {
+    expect(
+        code,
+        &[&["plan", s(scenario), "-o", s(out)], flags].concat(),
+    )
 }
 
 #[test]
 fn plan_writes_a_plan_for_its_scenario_and_prints_a_summary_per_agent() {
     let out = tmp("robots.json");
     let robots = scenario("paper-robots-2d.toml");
-    let run = expect(0, &["plan", s(&robots), "-o", s(&out)]);
+    let run = plan_to(0, &robots, &out, &[]);
     let text = String::from_utf8(run.stdout).unwrap();
     for a in ["robot-1", "robot-2", "robot-3"] {
         let line = text
@@ -56,9 +69,8 @@ fn plan_writes_a_plan_for_its_scenario_and_prints_a_summary_per_agent() {
 
 #[test]
 fn plan_exits_1_for_an_infeasible_scenario_and_names_the_agent() {
-    let path = fixture("cli_plan_gen-walled.toml");
     let out = tmp("walled.json");
-    let run = expect(1, &["plan", s(&path), "-o", s(&out)]);
+    let run = plan_to(1, &fixture("cli_plan_gen-walled.toml"), &out, &[]);
     let err = String::from_utf8(run.stderr).unwrap();
     assert!(err.contains("agent stuck: no path"), "{err}");
     assert!(!out.exists());
@@ -68,7 +80,7 @@ fn plan_exits_1_for_an_infeasible_scenario_and_names_the_agent() {
 fn plan_exits_2_for_bad_input() {
     let path = tmp("bad.toml");
     std::fs::write(&path, "format = \"tubecert-scenario/v1\"\nname = 3\n").unwrap();
-    expect(2, &["plan", s(&path), "-o", s(&tmp("bad.json"))]);
+    plan_to(2, &path, &tmp("bad.json"), &[]);
     expect(
         2,
         &["plan", "/nonexistent/x.toml", "-o", s(&tmp("none.json"))],
@@ -160,7 +172,7 @@ fn check_reports_the_arrival_and_lower_bound_of_a_straight_tube() {
     );
     // plan --format json carries the same figures for the plan it wrote.
     let out = tmp("straight-planned.json");
-    let run = expect(0, &["plan", s(&scen), "-o", s(&out), "--format", "json"]);
+    let run = plan_to(0, &scen, &out, &["--format", "json"]);
     let doc: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     let q = &doc["quality"];
     let arrival = q["agents"][0]["arrival"].as_f64().unwrap();
