@@ -7,50 +7,23 @@
 //! the small things of the issue, each with its test.
 
 use std::path::{Path, PathBuf};
+use std::process::Output;
 
+#[path = "support/campaigns.rs"]
+mod campaigns;
 #[path = "support/cli.rs"]
 mod cli;
 #[path = "support/straight_line.rs"]
 mod straight_line;
+use campaigns::{plan, robots_with_long_hold, scenario, shards};
 use straight_line::straight_line_plan;
 use tubecert::falsify::adversary::AdversaryKind;
 use tubecert::falsify::merge::{merge, Expected, MergeError};
 use tubecert::falsify::report::CampaignReport;
-use tubecert::falsify::{run_campaign, CampaignConfig, Shard};
+use tubecert::falsify::{run_campaign, CampaignConfig};
 use tubecert::{Plan, Scenario};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-fn scenario(name: &str) -> Scenario {
-    let path = format!("{ROOT}/scenarios/{name}.toml");
-    tubecert::scenario::load(Path::new(&path)).expect("bundled scenario")
-}
-
-/// The paper robots with a sample period far above the sampled-data hint:
-/// every agent is falsified within a few cases.
-fn held() -> Scenario {
-    let mut sc = scenario("paper-robots-2d");
-    for a in &mut sc.agents {
-        a.sample_period = Some(0.5);
-    }
-    sc
-}
-
-fn plan(sc: &Scenario) -> Plan {
-    straight_line_plan(sc, 3, 2).expect("straight-line plan")
-}
-
-fn shards(sc: &Scenario, p: &Plan, cfg: &CampaignConfig, n: u32) -> Vec<CampaignReport> {
-    (1..=n)
-        .map(|index| {
-            let cfg = CampaignConfig {
-                shard: Shard { index, count: n },
-                ..cfg.clone()
-            };
-            run_campaign(sc, p, &cfg, None).expect("a shard runs")
-        })
-        .collect()
-}
 
 fn told(sc: &Scenario, p: &Plan) -> Expected {
     Expected::of(sc, p, None, None, None, None, None).unwrap()
@@ -174,7 +147,7 @@ fn a_merge_refuses_what_it_is_not_told_each_by_its_code() {
 
 #[test]
 fn shard_reports_embed_their_shrunk_counterexamples_and_the_merge_keeps_them() {
-    let sc = held();
+    let sc = robots_with_long_hold();
     let p = plan(&sc);
     let cfg = CampaignConfig {
         cases: 6,
@@ -213,7 +186,7 @@ fn shard_reports_embed_their_shrunk_counterexamples_and_the_merge_keeps_them() {
 #[test]
 fn embedded_counterexamples_are_bounded_in_count_and_size() {
     use tubecert::falsify::report::{MAX_EMBEDDED_BYTES, MAX_EMBEDDED_COUNTEREXAMPLES};
-    let sc = held();
+    let sc = robots_with_long_hold();
     let p = plan(&sc);
     let mut r = run_campaign(
         &sc,
@@ -294,8 +267,17 @@ fn key(dir: &Path) -> String {
     cli::test_key(dir).display().to_string()
 }
 
+/// Runs `certify SCENARIO --key KEY FLAGS` in `dir`, asserting the exit code.
+fn certify_in(dir: &Path, code: i32, scenario: &str, key: &str, flags: &[&str]) -> Output {
+    expect_in(
+        dir,
+        code,
+        &[&["certify", scenario, "--key", key], flags].concat(),
+    )
+}
+
 /// Runs `falsify SCENARIO PLAN FLAGS` in `dir`.
-fn falsify_in(dir: &Path, scenario: &str, plan: &str, flags: &[&str]) -> std::process::Output {
+fn falsify_in(dir: &Path, scenario: &str, plan: &str, flags: &[&str]) -> Output {
     run_in(dir, &[&["falsify", scenario, plan], flags].concat())
 }
 
@@ -380,7 +362,7 @@ fn a_merge_told_other_cases_or_another_seed_fails_with_a_named_error() {
 #[test]
 fn counterexamples_go_to_regressions_and_are_rerun_first() {
     let dir = tmp("regressions");
-    let (s, p) = inputs(&dir, "held", &held());
+    let (s, p) = inputs(&dir, "held", &robots_with_long_hold());
     expect_in(
         &dir,
         1,
@@ -806,12 +788,13 @@ fn a_zero_case_campaign_is_not_reported_as_certified_silently() {
     let dir = tmp("zero");
     let (s, p) = planned(&dir, "head-on-swap");
     let k = key(&dir);
-    let o = expect_in(
+    let o = certify_in(
         &dir,
         0,
+        &s,
+        &k,
         &[
-            "certify", &s, "--plan", &p, "--cases", "0", "--key", &k, "-o", "c.json", "--junit",
-            "j.xml",
+            "--plan", &p, "--cases", "0", "-o", "c.json", "--junit", "j.xml",
         ],
     );
     says(
@@ -841,30 +824,23 @@ fn counts_margins_and_stalemates_read_right() {
     assert!(!t.contains("0.000000 at"), "{t}");
     assert!(t.contains("at the start (t = 0 s)"), "{t}");
     let k = key(&dir);
-    expect_in(
+    certify_in(
         &dir,
         0,
-        &[
-            "certify", &s, "--plan", &p, "--cases", "1", "--key", &k, "-o", "c.json",
-        ],
+        &s,
+        &k,
+        &["--plan", &p, "--cases", "1", "-o", "c.json"],
     );
     let o = run_in(&dir, &["verify", "c.json", "--pubkey", PUB]);
     says(&o, &["falsification (evidence, not proof) 2 cases"]);
     // A stalemate says so once.
     cli::blocked_corridor(&dir);
-    let o = expect_in(
+    let o = certify_in(
         &dir,
         1,
-        &[
-            "certify",
-            "blocked.toml",
-            "--cases",
-            "1",
-            "--key",
-            &k,
-            "-o",
-            "b.json",
-        ],
+        "blocked.toml",
+        &k,
+        &["--cases", "1", "-o", "b.json"],
     );
     says(&o, &["negotiation stalemate: "]);
     never_says(&o, &["stalemate: stalemate:"]);
@@ -876,18 +852,8 @@ fn a_public_key_given_as_the_signing_key_gets_no_chmod_advice() {
     let pubkey = dir.join("tubecert.pub");
     std::fs::copy(PUB, &pubkey).unwrap();
     cli::set_mode(&pubkey, 0o644);
-    let o = expect_in(
-        &dir,
-        2,
-        &[
-            "certify",
-            &format!("{ROOT}/scenarios/head-on-swap.toml"),
-            "--key",
-            "tubecert.pub",
-            "-o",
-            "c.json",
-        ],
-    );
+    let shipped = format!("{ROOT}/scenarios/head-on-swap.toml");
+    let o = certify_in(&dir, 2, &shipped, "tubecert.pub", &["-o", "c.json"]);
     says(&o, &["this is a public key"]);
     never_says(&o, &["chmod"]);
 }

@@ -9,32 +9,16 @@ use std::path::{Path, PathBuf};
 use tubecert::falsify::adversary::AdversaryKind;
 use tubecert::falsify::counterexample::{replay, Counterexample};
 use tubecert::falsify::merge::{merge, Expected};
+#[path = "support/campaigns.rs"]
+mod campaigns;
 #[path = "support/cli.rs"]
 mod cli;
 #[path = "support/straight_line.rs"]
 mod straight_line;
+use campaigns::{plan, robots_with_long_hold, scenario, shards};
 use straight_line::straight_line_plan;
 use tubecert::falsify::{run_campaign, CampaignConfig, Shard, DEFAULT_CASES};
-use tubecert::{Plan, Scenario};
-
-fn scenario(name: &str) -> Scenario {
-    let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    tubecert::scenario::load(Path::new(&path)).expect("bundled scenario")
-}
-
-fn plan(sc: &Scenario) -> Plan {
-    straight_line_plan(sc, 3, 2).expect("straight-line plan")
-}
-
-/// The paper's robots with every agent's sample period set far above the
-/// §3.3 hint `h < w_min²/(8 g_max κ)` (0.4² / (8·√2) ≈ 0.014 s).
-fn robots_with_long_hold() -> Scenario {
-    let mut sc = scenario("paper-robots-2d");
-    for a in &mut sc.agents {
-        a.sample_period = Some(0.5);
-    }
-    sc
-}
+use tubecert::Scenario;
 
 /// The paper's drones with an input bound below the wall-speed condition
 /// `g_min·ū ≥ w̄ + v_wall` (0.8·0.01 < 0.02).
@@ -197,20 +181,7 @@ fn shards_merge_into_the_unsharded_campaign_in_any_order() {
         ..CampaignConfig::default()
     };
     let whole = run_campaign(&sc, &p, &base, None).unwrap();
-    let shards: Vec<_> = (1..=3)
-        .map(|i| {
-            run_campaign(
-                &sc,
-                &p,
-                &CampaignConfig {
-                    shard: Shard { index: i, count: 3 },
-                    ..base.clone()
-                },
-                None,
-            )
-            .unwrap()
-        })
-        .collect();
+    let shards = shards(&sc, &p, &base, 3);
     assert_eq!(
         shards.iter().map(|s| s.agents[0].cases).collect::<Vec<_>>(),
         vec![3, 3, 3]

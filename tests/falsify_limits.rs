@@ -10,16 +10,13 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+#[path = "support/campaigns.rs"]
+mod campaigns;
 #[path = "support/straight_line.rs"]
 mod straight_line;
+use campaigns::scenario;
 use straight_line::straight_line_plan;
 use tubecert::falsify::{run_campaign_limited, CampaignConfig, Limits, MAX_CASES};
-use tubecert::Scenario;
-
-fn scenario(name: &str) -> Scenario {
-    let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    tubecert::scenario::load(Path::new(&path)).expect("bundled scenario")
-}
 
 #[test]
 fn a_time_limit_gives_every_agent_cases_and_says_how_many() {
