@@ -8,7 +8,7 @@ use std::process::{Command, Output, Stdio};
 
 #[path = "support/cli.rs"]
 mod cli;
-use cli::{blocked_corridor, code, contains_all, held_scenario, s, set_mode, test_key};
+use cli::{blocked_corridor, code, file_contains_all, held_scenario, s, set_mode, test_key};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -35,6 +35,11 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 /// Asserts that standard error contains `what` (the message gives it).
+/// Asserts that the run exited with `want` (both streams in the message).
+fn exits(o: &Output, want: i32) {
+    assert_eq!(code(o), want, "{}{}", out(o), err(o));
+}
+
 fn in_err(o: &Output, what: &str) {
     assert!(err(o).contains(what), "{}", err(o));
 }
@@ -82,10 +87,9 @@ fn gate_fails_a_refuted_plan_with_junit_and_an_annotation_at_the_agent() {
         "--out-dir",
         s(&dir.join("certs")),
     ]);
-    assert_eq!(code(&o), 1, "{}{}", out(&o), err(&o));
-    let x = std::fs::read_to_string(&junit).unwrap();
-    contains_all(
-        &x,
+    exits(&o, 1);
+    file_contains_all(
+        &junit,
         &[
             "<testsuite name=\"gate/head-on-swap\"",
             "file=\"scenarios/head-on-swap.toml\"",
@@ -134,11 +138,11 @@ fn gate_signs_verifies_and_attests_with_the_key_from_the_environment() {
         .env("TUBECERT_KEY", &k)
         .output()
         .unwrap();
-    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    exits(&o, 0);
     let cert = certs.join("head-on-swap.cert.json");
     let env = certs.join("head-on-swap.intoto.json");
     let v = run(&["verify", s(&cert), s(&env), "--pubkey", PUB]);
-    assert_eq!(code(&v), 0, "{}{}", out(&v), err(&v));
+    exits(&v, 0);
     let x = std::fs::read_to_string(&junit).unwrap();
     assert!(x.contains("errors=\"0\"") && x.contains("timestamp=\"") && x.contains(" time=\""));
     assert!(x.contains("classname=\"tubecert.gate.pairs\""), "{x}");
@@ -223,7 +227,7 @@ fn extract_writes_hashed_bytes_and_embedded_counterexamples_replay() {
         "--counterexamples",
         s(&cx),
     ]);
-    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    exits(&o, 0);
     let c: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&cert).unwrap()).unwrap();
     let sha = |p: &Path| tubecert::cert::sha256_hex(&std::fs::read(p).unwrap());
@@ -257,19 +261,19 @@ fn extract_reads_attestations_unverified_files_and_odd_shapes() {
     // Without --pubkey the recorded hashes are still checked, and the bytes
     // are the canonical text that was hashed.
     let o = run(&["extract", GOLDEN, "--scenario", s(&fs), "--plan", s(&fp)]);
-    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    exits(&o, 0);
     assert_eq!(sha(&fs), c["scenario"]["sha256"].as_str().unwrap());
     assert_eq!(sha(&fp), c["plan"]["sha256"].as_str().unwrap());
     let o = run(&["check", s(&fs), s(&fp)]);
-    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    exits(&o, 0);
     // A DSSE attestation in place of the certificate, with --pubkey.
     let env = dir.join("c.intoto.json");
     let k = test_key(&dir);
     let o = run(&["attest", GOLDEN, "--key", s(&k), "-o", s(&env)]);
-    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    exits(&o, 0);
     let fs2 = dir.join("s2.json");
     let o = run(&["extract", s(&env), "--pubkey", PUB, "--scenario", s(&fs2)]);
-    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
+    exits(&o, 0);
     assert_eq!(std::fs::read(&fs2).unwrap(), std::fs::read(&fs).unwrap());
     // Odd shapes: said, never a panic.
     let write = |name: &str, v: &serde_json::Value| {
@@ -342,9 +346,8 @@ fn certify_writes_junit_and_takes_the_checker_limits() {
     let c: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&cert).unwrap()).unwrap();
     assert_eq!(c["checker"]["settings"]["max_slabs"], 1);
-    let x = std::fs::read_to_string(&junit).unwrap();
     let suite = "<testsuite name=\"certify/head-on-swap\"";
-    contains_all(&x, &[suite, "<failure type=\"inconclusive\""]);
+    file_contains_all(&junit, &[suite, "<failure type=\"inconclusive\""]);
 }
 
 #[test]
@@ -379,10 +382,9 @@ fn verify_accepts_cosigns_argument_order_and_details_its_junit() {
     let dir = tmp("verify");
     let junit = dir.join("junit.xml");
     let o = run(&["verify", "--pubkey", PUB, GOLDEN, "--junit", s(&junit)]);
-    assert_eq!(code(&o), 0, "{}{}", out(&o), err(&o));
-    let x = std::fs::read_to_string(&junit).unwrap();
-    contains_all(
-        &x,
+    exits(&o, 0);
+    file_contains_all(
+        &junit,
         &[
             "name=\"certificate/verify\"",
             // one case per obligation

@@ -95,6 +95,12 @@ pub fn contains_all(text: &str, parts: &[&str]) {
     }
 }
 
+/// Asserts that the file at `path` (say, a JUnit file a command wrote)
+/// contains every one of `parts`.
+pub fn file_contains_all(path: &Path, parts: &[&str]) {
+    contains_all(&std::fs::read_to_string(path).unwrap(), parts);
+}
+
 /// Asserts that the output contains none of `parts`.
 pub fn never_says(o: &Output, parts: &[&str]) {
     let t = text(o);
