@@ -327,35 +327,30 @@ fn per_agent_tolerances_win_over_the_global_one() {
     );
 }
 
+/// The cases of `tests/fixtures/import_trajectories-bad-csv.txt`: each
+/// file's text and the start of the error it must be refused with.
+fn bad_csv_cases() -> Vec<(String, &'static str)> {
+    let doc = include_str!("fixtures/import_trajectories-bad-csv.txt");
+    let mut cases: Vec<(String, &str)> = Vec::new();
+    for line in doc.lines().filter(|l| !l.starts_with('#')) {
+        match line.strip_prefix("== ") {
+            Some(want) => cases.push((String::new(), want)),
+            None => {
+                let (text, _) = cases.last_mut().expect("a case opens with `== ERROR`");
+                text.push_str(line);
+                text.push('\n');
+            }
+        }
+    }
+    cases
+}
+
 /// Every bad input of the CSV layout, and the line its error names.
 #[test]
 fn bad_csv_files_are_refused_naming_the_line() {
     let s = lanes(0.1, 2);
-    let head = "agent,t,x,y\n";
-    let ok = "west,0,1,4.75\neast,0,9,5.25\n";
-    let cases: Vec<(String, &str)> = vec![
-        (format!("{head}{ok}west,1,2,4.75\nwest,0.5,3,4.75\n"), "line 5: time t = 0.5 s of agent \"west\" goes back before its previous sample at t = 1 s (line 4)"),
-        (format!("{head}{ok}west,1,2,4.75\nwest,1,3,4.75\n"), "line 5: time t = 1 s of agent \"west\" duplicates its previous sample at t = 1 s (line 4)"),
-        (format!("{head}{ok}west,1,NaN,4.75\n"), "line 4: coordinate x = NaN is not a finite number"),
-        (format!("{head}{ok}west,inf,2,4.75\n"), "line 4: time t = inf is not a finite number"),
-        (format!("{head}{ok}west,1,2,-infinity\n"), "line 4: coordinate y = -inf is not a finite number"),
-        (format!("{head}{ok}ghost,1,2,4.75\n"), "line 4: unknown agent \"ghost\""),
-        (format!("{head}west,0,1,4.75\n"), "no samples for agent \"east\""),
-        (format!("{head}west,0,3,4.75\neast,0,9,5.25\n"), "line 2: agent \"west\" starts at (3, 4.75), outside its start set [0.75, 1.25] x [4.5, 5]"),
-        (format!("{head}west,0.25,1,4.75\neast,0,9,5.25\n"), "line 2: the first sample of agent \"west\" is at t = 0.25 s"),
-        (format!("{head}{ok}west,10.5,2,4.75\n"), "line 4: time t = 10.5 s is past the scenario's horizon 10 s"),
-        (format!("{head}{ok}west,1,2,4.75,1\n"), "line 4: 5 fields, the header has 4 (agent,t,x,y)"),
-        (format!("{head}{ok}west,1,2\n"), "line 4: 3 fields, the header has 4 (agent,t,x,y) (a missing coordinate: mixed dimensions?)"),
-        ("agent,t,x,y,z\nwest,0,1,4.75,0\n".into(), "line 1: column \"z\": the scenario is 2-D (mixed dimensions)"),
-        (format!("{head}{ok}west,1,two,4.75\n"), "line 4: x is not a number: \"two\""),
-        (format!("{head}{ok}west,,2,4.75\n"), "line 4: t is not a number: \"\""),
-        ("agent,t,x,x,y\n".into(), "line 1: column \"x\" appears twice"),
-        ("agent,time,x,y\n".into(), "line 1: column 2 \"time\" is not one of agent, t, x, y, z"),
-        ("agent,x,y\n".into(), "line 1: no column \"t\""),
-        (String::new(), "empty file"),
-        (head.to_string(), "no samples: the file has a header only"),
-        (format!("{head}{ok}\"west,1,2,4.75\n"), "line 4"),
-    ];
+    let cases = bad_csv_cases();
+    assert_eq!(cases.len(), 21, "the fixture's cases");
     for (text, want) in cases {
         let e = import_csv(&text, &s, &opts(0.05)).unwrap_err();
         assert!(
