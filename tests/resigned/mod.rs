@@ -164,20 +164,27 @@ pub fn variants(text: &str, key: &SigningKey) -> Vec<Forged> {
         no.clone(),
         &|b| b["checker"]["settings"]["shortcut"] = json!(true),
     );
-    push(
-        "settings-weaker",
-        "checker.settings.max_slabs set to 1: witnesses still verify, but a policy demanding default settings rejects it",
-        "policy-violation",
-        Some(json!({"settings_at_least_default": true})),
-        &|b| b["checker"]["settings"]["max_slabs"] = json!(1),
-    );
-    push(
-        "settings-work-budget-weaker",
-        "checker.settings.max_work set to 1: witnesses still verify, but a policy demanding default settings rejects it",
-        "policy-violation",
-        Some(json!({"settings_at_least_default": true})),
-        &|b| b["checker"]["settings"]["max_work"] = json!(1),
-    );
+    // A limit set to 1, below its default.
+    for (name, description, limit) in [
+        (
+            "settings-weaker",
+            "checker.settings.max_slabs set to 1: witnesses still verify, but a policy demanding default settings rejects it",
+            "max_slabs",
+        ),
+        (
+            "settings-work-budget-weaker",
+            "checker.settings.max_work set to 1: witnesses still verify, but a policy demanding default settings rejects it",
+            "max_work",
+        ),
+    ] {
+        push(
+            name,
+            description,
+            "policy-violation",
+            Some(json!({"settings_at_least_default": true})),
+            &|b| b["checker"]["settings"][limit] = json!(1),
+        );
+    }
     push(
         "settings-work-budget-removed",
         "checker.settings.max_work deleted: a v2 certificate must record its work budget (verify --full would otherwise guess one)",
