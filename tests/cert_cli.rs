@@ -26,6 +26,13 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// A new scratch directory `name` and, in it, the public key of test key 1.
+fn with_pub1(name: &str) -> (PathBuf, PathBuf) {
+    let dir = tmpdir(name);
+    let pub1 = write_pub(&dir, 1);
+    (dir, pub1)
+}
+
 fn write_pub(dir: &Path, n: u8) -> PathBuf {
     let p = dir.join(format!("key{n}.pub"));
     std::fs::write(
@@ -91,8 +98,7 @@ fn keygen_writes_a_0600_secret_key_and_never_prints_it() {
 
 #[test]
 fn verify_exit_codes_and_reports() {
-    let dir = tmpdir("verify");
-    let pub1 = write_pub(&dir, 1);
+    let (dir, pub1) = with_pub1("verify");
     let good = dir.join("good.json");
     std::fs::write(
         &good,
@@ -237,8 +243,7 @@ fn verify_exit_codes_and_reports() {
 
 #[test]
 fn dump_canonical_is_verified_by_openssl() {
-    let dir = tmpdir("openssl");
-    let pub1 = write_pub(&dir, 1);
+    let (dir, pub1) = with_pub1("openssl");
     let cert = dir.join("cert.json");
     let text = common::certificate_text(&common::body(), &common::key(1));
     std::fs::write(&cert, &text).unwrap();

@@ -3,7 +3,7 @@
 //! policy, the file (not an empty field) in import errors, and numbers
 //! written short at every magnitude.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[path = "support/cli.rs"]
 mod cli;
@@ -16,8 +16,11 @@ fn tmpdir(name: &str) -> PathBuf {
 
 const SCENARIO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/head-on-swap.toml");
 
-/// Two key pairs and a certificate signed by the first.
-fn signed(dir: &Path) -> (PathBuf, PathBuf, PathBuf, PathBuf) {
+/// A new scratch directory `name` with two key pairs and a certificate
+/// signed by the first: the directory, the certificate, the first public
+/// key, the second secret and public keys.
+fn signed(name: &str) -> (PathBuf, PathBuf, PathBuf, PathBuf, PathBuf) {
+    let dir = &tmpdir(name);
     for k in ["k1", "k2"] {
         let o = tubecert(&["keygen", "--out", s(&dir.join(k))]);
         assert_eq!(o.status.code(), Some(0), "{}", text(&o));
@@ -40,6 +43,7 @@ fn signed(dir: &Path) -> (PathBuf, PathBuf, PathBuf, PathBuf) {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     (
+        dir.clone(),
         cert,
         dir.join("k1/tubecert.pub"),
         dir.join("k2/tubecert.key"),
@@ -49,8 +53,7 @@ fn signed(dir: &Path) -> (PathBuf, PathBuf, PathBuf, PathBuf) {
 
 #[test]
 fn an_envelope_of_another_key_names_both_signers() {
-    let dir = tmpdir("envelope");
-    let (cert, pub1, key2, pub2) = signed(&dir);
+    let (dir, cert, pub1, key2, pub2) = signed("envelope");
     let k2 = keys::read_secret_key(&key2).unwrap();
     let k1 = keys::read_public_key(&pub1).unwrap();
     let value: serde_json::Value =
@@ -77,8 +80,7 @@ fn an_envelope_of_another_key_names_both_signers() {
 
 #[test]
 fn a_policy_takes_the_signer_in_both_key_id_forms() {
-    let dir = tmpdir("policy");
-    let (cert, pub1, _, pub2) = signed(&dir);
+    let (dir, cert, pub1, _, pub2) = signed("policy");
     let k1 = keys::read_public_key(&pub1).unwrap();
     let k2 = keys::read_public_key(&pub2).unwrap();
     let verify_signer = |id: &str| {

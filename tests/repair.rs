@@ -73,13 +73,15 @@ fn trajectories(dir: &Path) -> PathBuf {
     p
 }
 
-/// The imported plan of the planted team.
-fn imported(dir: &Path) -> (PathBuf, PathBuf) {
-    let sc = scenario(dir);
-    let csv = trajectories(dir);
+/// A new scratch directory `name` holding the planted scenario and its
+/// imported plan: the directory, the scenario and the plan.
+fn imported(name: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let dir = temp_dir(name);
+    let sc = scenario(&dir);
+    let csv = trajectories(&dir);
     let plan = dir.join("imported.json");
     import(s(&csv), s(&sc), &plan);
-    (sc, plan)
+    (dir, sc, plan)
 }
 
 /// Each tube of a plan file, by agent, as its JSON text (numbers in
@@ -141,8 +143,7 @@ fn check(sc: &Path, plan: &Path) -> (i32, String) {
 
 #[test]
 fn one_refuted_pair_among_n_keeps_the_others_byte_identical_and_certifies() {
-    let d = temp_dir("repair-pair");
-    let (sc, plan) = imported(&d);
+    let (d, sc, plan) = imported("repair-pair");
     let (rc, out) = check(&sc, &plan);
     assert_eq!(rc, 1, "{out}");
     let refuted: Vec<&str> = out.lines().filter(|l| l.starts_with("REFUTED")).collect();
@@ -244,8 +245,7 @@ fn a_certified_plan_comes_back_unchanged() {
 
 #[test]
 fn an_agent_without_a_tube_is_planned_again_and_the_rest_kept() {
-    let d = temp_dir("repair-missing");
-    let (sc, plan) = imported(&d);
+    let (d, sc, plan) = imported("repair-missing");
     // Drop lane-4's tube and the intruder's contact: lane-4 is planned
     // again, lane-2/intruder as before, lanes 0, 1, 3 kept.
     let mut v: serde_json::Value =
@@ -270,8 +270,7 @@ fn an_agent_without_a_tube_is_planned_again_and_the_rest_kept() {
 
 #[test]
 fn bad_from_input_exits_2_naming_the_file_and_the_field() {
-    let d = temp_dir("repair-bad");
-    let (sc, plan) = imported(&d);
+    let (d, sc, plan) = imported("repair-bad");
     let out = d.join("out.json");
     let run = |from: &Path| {
         let (rc, _, err) = tubecert(&["plan", s(&sc), "--from", s(from), "-o", s(&out)]);
@@ -418,8 +417,7 @@ fn an_impossible_repair_exits_1_naming_the_agents() {
 /// certified; with time enough the same repair certifies.
 #[test]
 fn the_time_limit_stops_the_final_check_inconclusive() {
-    let d = temp_dir("repair-time-limit");
-    let (sc, plan) = imported(&d);
+    let (d, sc, plan) = imported("repair-time-limit");
     let out = d.join("repaired.json");
     let within = |limit: &str| {
         tubecert(&[
