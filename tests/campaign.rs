@@ -15,7 +15,7 @@ mod campaigns;
 mod cli;
 #[path = "support/straight_line.rs"]
 mod straight_line;
-use campaigns::{plan, robots_with_long_hold, scenario, shards};
+use campaigns::{cases, plan, robots_with_long_hold, scenario, shards};
 use straight_line::straight_line_plan;
 use tubecert::falsify::adversary::AdversaryKind;
 use tubecert::falsify::merge::{merge, Expected, MergeError};
@@ -149,10 +149,7 @@ fn a_merge_refuses_what_it_is_not_told_each_by_its_code() {
 fn shard_reports_embed_their_shrunk_counterexamples_and_the_merge_keeps_them() {
     let sc = robots_with_long_hold();
     let p = plan(&sc);
-    let cfg = CampaignConfig {
-        cases: 6,
-        ..CampaignConfig::default()
-    };
+    let cfg = cases(6);
     let whole = run_campaign(&sc, &p, &cfg, None).unwrap();
     let s = shards(&sc, &p, &cfg, 2);
     for r in &s {
@@ -188,16 +185,7 @@ fn embedded_counterexamples_are_bounded_in_count_and_size() {
     use tubecert::falsify::report::{MAX_EMBEDDED_BYTES, MAX_EMBEDDED_COUNTEREXAMPLES};
     let sc = robots_with_long_hold();
     let p = plan(&sc);
-    let mut r = run_campaign(
-        &sc,
-        &p,
-        &CampaignConfig {
-            cases: 2,
-            ..CampaignConfig::default()
-        },
-        None,
-    )
-    .unwrap();
+    let mut r = run_campaign(&sc, &p, &cases(2), None).unwrap();
     let one = r.agents[0].clone();
     r.agents = (0..MAX_EMBEDDED_COUNTEREXAMPLES + 4)
         .map(|_| one.clone())

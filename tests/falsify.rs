@@ -15,7 +15,7 @@ mod campaigns;
 mod cli;
 #[path = "support/straight_line.rs"]
 mod straight_line;
-use campaigns::{plan, robots_with_long_hold, scenario, shards};
+use campaigns::{cases, plan, robots_with_long_hold, scenario, shards};
 use straight_line::straight_line_plan;
 use tubecert::falsify::{run_campaign, CampaignConfig, Shard, DEFAULT_CASES};
 use tubecert::Scenario;
@@ -159,8 +159,7 @@ fn an_input_bound_below_the_wall_speed_condition_is_falsified_shrunk_and_replaye
 fn a_replay_against_another_plan_is_rejected() {
     let sc = robots_with_long_hold();
     let p = plan(&sc);
-    let cfg = cases(4);
-    let r = run_campaign(&sc, &p, &cfg, None).unwrap();
+    let r = run_campaign(&sc, &p, &cases(4), None).unwrap();
     let cx = r.agents[0].counterexample.clone().expect("falsified");
     let other = straight_line_plan(&sc, 1, 1).unwrap();
     let e = replay(&sc, &other, &cx).unwrap_err().to_string();
@@ -249,14 +248,6 @@ fn results_do_not_depend_on_the_number_of_threads() {
             .install(|| run_campaign(&sc, &p, &cfg, None).unwrap())
     };
     assert_eq!(run(1), run(3));
-}
-
-/// The default campaign with `n` cases per agent.
-fn cases(n: u32) -> CampaignConfig {
-    CampaignConfig {
-        cases: n,
-        ..CampaignConfig::default()
-    }
 }
 
 /// A path as an argument.

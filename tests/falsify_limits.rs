@@ -14,18 +14,14 @@ use std::time::{Duration, Instant};
 mod campaigns;
 #[path = "support/straight_line.rs"]
 mod straight_line;
-use campaigns::scenario;
-use straight_line::straight_line_plan;
-use tubecert::falsify::{run_campaign_limited, CampaignConfig, Limits, MAX_CASES};
+use campaigns::{cases, plan, scenario};
+use tubecert::falsify::{run_campaign_limited, Limits, MAX_CASES};
 
 #[test]
 fn a_time_limit_gives_every_agent_cases_and_says_how_many() {
     let sc = scenario("example1-four-agents");
-    let plan = straight_line_plan(&sc, 3, 2).expect("straight-line plan");
-    let cfg = CampaignConfig {
-        cases: MAX_CASES,
-        ..CampaignConfig::default()
-    };
+    let plan = plan(&sc);
+    let cfg = cases(MAX_CASES);
     let limits = Limits {
         deadline: Some(Instant::now() + Duration::from_millis(300)),
         ..Limits::default()
@@ -53,11 +49,8 @@ fn a_time_limit_gives_every_agent_cases_and_says_how_many() {
 #[test]
 fn more_cases_than_the_maximum_are_refused() {
     let sc = scenario("head-on-swap");
-    let plan = straight_line_plan(&sc, 3, 2).expect("straight-line plan");
-    let cfg = CampaignConfig {
-        cases: MAX_CASES + 1,
-        ..CampaignConfig::default()
-    };
+    let plan = plan(&sc);
+    let cfg = cases(MAX_CASES + 1);
     let e = run_campaign_limited(&sc, &plan, &cfg, None, &Limits::default()).unwrap_err();
     assert!(e.to_string().contains("maximum"), "{e}");
     let o = Command::new(env!("CARGO_BIN_EXE_tubecert"))

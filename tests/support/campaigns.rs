@@ -1,7 +1,7 @@
 //! The falsification tests' inputs: a bundled scenario by name, the paper
 //! robots held far above the sampled-data hint (falsified within a few
-//! cases), the straight-line plan a campaign runs on, and a campaign cut
-//! into shards.
+//! cases), the straight-line plan a campaign runs on, the default campaign
+//! of a number of cases, and a campaign cut into shards.
 //!
 //! Test tooling (`tests/support/`), not part of the shipped library: included
 //! with `#[path]` next to `support/straight_line.rs` (as `mod
@@ -36,6 +36,14 @@ pub fn robots_with_long_hold() -> Scenario {
 /// The straight-line plan the campaigns run on (3 segments, degree 2).
 pub fn plan(sc: &Scenario) -> Plan {
     straight_line_plan(sc, 3, 2).expect("straight-line plan")
+}
+
+/// The default campaign with `n` cases per agent.
+pub fn cases(n: u32) -> CampaignConfig {
+    CampaignConfig {
+        cases: n,
+        ..CampaignConfig::default()
+    }
 }
 
 /// The `n` shards of the campaign `cfg`, each run on its own.
