@@ -80,12 +80,8 @@ fn standings(html: &str) -> Vec<String> {
 #[test]
 fn report_writes_html_and_markdown_of_an_unverified_sample_only_on_request() {
     let d = scratch("ok");
-    let cert = d.join("CERT.json");
-    std::fs::write(
-        &cert,
-        serde_json::to_string_pretty(&certificate(Sample::Refuted2d)).expect("json"),
-    )
-    .expect("write");
+    let unsigned = serde_json::to_string_pretty(&certificate(Sample::Refuted2d)).expect("json");
+    let cert = cli::write_file(&d, "CERT.json", unsigned);
     let html = d.join("REPORT.html");
     // The sample is unsigned: refused, nothing written.
     refused(&cert, &html, &[], 1, "NOT VERIFIED");
@@ -228,15 +224,14 @@ fn signed_certificates(
     // A sampling period 300x the bound, no campaign: only the side
     // conditions speak (tests/hardening_cli.rs).
     let swap_text = std::fs::read_to_string(&swap).expect("scenario");
-    let sampled = d.join("sampled.toml");
-    std::fs::write(
-        &sampled,
+    let sampled = cli::write_file(
+        &d,
+        "sampled.toml",
         swap_text.replace(
             "[defaults]\n",
             &format!("[defaults]\nsample_period = {}\n", 300.0 * 0.01 / 8.0),
         ),
-    )
-    .expect("write");
+    );
     let golden: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(root("certificates/head-on-swap.json")).expect("golden"),
     )
@@ -245,8 +240,7 @@ fn signed_certificates(
     plan.as_object_mut()
         .expect("plan")
         .remove("scenario_sha256");
-    let plan_path = d.join("plan.json");
-    std::fs::write(&plan_path, plan.to_string()).expect("write");
+    let plan_path = cli::write_file(&d, "plan.json", plan.to_string());
     let conditions = d.join("conditions.json");
     certify(
         &sampled,
@@ -353,8 +347,7 @@ fn tampered_certificates_are_never_rendered_as_a_clean_report() {
             let (file, expect) = (cols[0], cols[1]);
             let mut extra: Vec<String> = Vec::new();
             if let Some(policy) = cols.get(2).filter(|p| with_policy && **p != "-") {
-                let p = d.join(format!("{file}.policy.json"));
-                std::fs::write(&p, policy).expect("policy");
+                let p = cli::write_file(&d, &format!("{file}.policy.json"), policy);
                 extra.extend(["--policy".to_string(), p.display().to_string()]);
             }
             let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
@@ -408,16 +401,18 @@ fn tampered_certificates_are_never_rendered_as_a_clean_report() {
 #[test]
 fn report_rejects_duplicate_keys_and_other_formats_with_exit_2() {
     let d = scratch("bad");
-    let dup = d.join("dup.json");
-    std::fs::write(&dup, r#"{"verdict": "refuted", "verdict": "certified"}"#).expect("write");
+    let dup = cli::write_file(
+        &d,
+        "dup.json",
+        r#"{"verdict": "refuted", "verdict": "certified"}"#,
+    );
     let out = d.join("R.html");
     let (code, _, err) = report_without_key(&dup, &out, &[]);
     assert_eq!(code, 2);
     assert!(err.contains("duplicate key"), "{err}");
     assert!(!out.exists());
 
-    let plan = d.join("plan.json");
-    std::fs::write(&plan, r#"{"format": "tubecert-plan/v1"}"#).expect("write");
+    let plan = cli::write_file(&d, "plan.json", r#"{"format": "tubecert-plan/v1"}"#);
     for extra in [&[][..], &["--render-unverified"][..]] {
         refused(&plan, &out, extra, 2, "not a tubecert certificate");
     }
@@ -441,8 +436,7 @@ fn report_of_a_file_that_is_not_json_is_exit_2() {
         ),
         ("two.json", "{} {}"),
     ] {
-        let p = d.join(name);
-        std::fs::write(&p, text).expect("write");
+        let p = cli::write_file(&d, name, text);
         let (code, _, err) = report_without_key(&p, &out, &[]);
         assert_eq!(code, 2, "{name}: {err}");
         assert!(
@@ -469,8 +463,7 @@ fn report_counts_every_record_of_a_long_obligation_list() {
         1 => serde_json::json!([]),
         _ => serde_json::json!({"verdict": "certified", "kind": "extra", "witness": [i]}),
     }));
-    let p = d.join("long.json");
-    std::fs::write(&p, cert.to_string()).expect("write");
+    let p = cli::write_file(&d, "long.json", cert.to_string());
     let out = d.join("R.html");
     // The extra records break the signature: rendered on request only.
     let (code, _, err) = report(&p, &out, &["--render-unverified"]);

@@ -36,6 +36,13 @@ pub fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// Writes `dir/NAME` with `contents` and returns its path.
+pub fn write_file(dir: &Path, name: &str, contents: impl AsRef<[u8]>) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, contents).unwrap();
+    p
+}
+
 /// Standard output, then standard error.
 pub fn text(o: &Output) -> String {
     format!(
