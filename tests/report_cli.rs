@@ -225,7 +225,7 @@ fn signed_certificates(
     // conditions speak (tests/hardening_cli.rs).
     let swap_text = std::fs::read_to_string(&swap).expect("scenario");
     let sampled = cli::write_file(
-        &d,
+        d,
         "sampled.toml",
         swap_text.replace(
             "[defaults]\n",
@@ -240,7 +240,7 @@ fn signed_certificates(
     plan.as_object_mut()
         .expect("plan")
         .remove("scenario_sha256");
-    let plan_path = cli::write_file(&d, "plan.json", plan.to_string());
+    let plan_path = cli::write_file(d, "plan.json", plan.to_string());
     let conditions = d.join("conditions.json");
     certify(
         &sampled,
