@@ -34,12 +34,12 @@ fn tmp(name: &str) -> PathBuf {
     cli::tmpdir("gate", name)
 }
 
-/// Asserts that standard error contains `what` (the message gives it).
 /// Asserts that the run exited with `want` (both streams in the message).
 fn exits(o: &Output, want: i32) {
     assert_eq!(code(o), want, "{}{}", out(o), err(o));
 }
 
+/// Asserts that standard error contains `what` (the message gives it).
 fn in_err(o: &Output, what: &str) {
     assert!(err(o).contains(what), "{}", err(o));
 }
