@@ -37,12 +37,16 @@ fn bench(name: &str, scenario: &tubecert::Scenario, plan: &tubecert::Plan, runs:
     let max_piece = problem.max_piece();
     let sweep = problem.sweep(max_piece).expect("a sweep");
     let obligations = problem.obligations_for(&sweep);
+    let task = check::Task {
+        problem: &problem,
+        settings: &settings,
+        advice,
+    };
     let (search, proposed) = best(runs, || {
-        Search::default().propose(&problem, &sweep, &obligations, &settings, advice)
+        Search::default().propose(task, &sweep, &obligations)
     });
     let (sealed, report) = best(runs, || {
-        check::check_proposed(&problem, &settings, max_piece, advice, &Search::default())
-            .expect("a report")
+        check::check_proposed(task, max_piece, &Search::default()).expect("a report")
     });
     // the whole check also builds the sweep and the side conditions
     let (sweep_s, _) = best(runs, || problem.sweep(max_piece).expect("a sweep"));

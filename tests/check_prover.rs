@@ -12,8 +12,8 @@ mod common;
 use common::*;
 use tubecert::check::bulk::Sweep;
 use tubecert::check::{
-    self, Advice, Counterexample, GeometryAdvice, Obligation, ObligationResult, Problem, Prover,
-    Search, Sep, Settings, Side, SlabProof, Verdict, Window, Witness,
+    self, Counterexample, GeometryAdvice, Obligation, ObligationResult, Problem, Prover, Search,
+    Sep, Settings, Side, SlabProof, Task, Verdict, Window, Witness,
 };
 
 /// a0 sweeps x from 0 to 10 over [0, 100] s in y ∈ [0, 1]; a1 sits at
@@ -84,7 +84,17 @@ struct HostileProver {
 }
 
 fn honest(problem: &Problem<'_>, sweep: &Sweep, obs: &[Obligation]) -> Vec<ObligationResult> {
-    Search::default().propose(problem, sweep, obs, &Settings::default(), &GeometryAdvice)
+    Search::default().propose(task(problem, &Settings::default()), sweep, obs)
+}
+
+/// What the kernel is asked: `problem` with `settings` and the geometry's
+/// advice.
+fn task<'a>(problem: &'a Problem<'a>, settings: &'a Settings) -> Task<'a> {
+    Task {
+        problem,
+        settings,
+        advice: &GeometryAdvice,
+    }
 }
 
 fn flip(sep: &Option<Sep>) -> Option<Sep> {
@@ -106,14 +116,8 @@ fn flip(sep: &Option<Sep>) -> Option<Sep> {
 }
 
 impl Prover for HostileProver {
-    fn propose(
-        &self,
-        problem: &Problem<'_>,
-        sweep: &Sweep,
-        obs: &[Obligation],
-        _: &Settings,
-        _: &dyn Advice,
-    ) -> Vec<ObligationResult> {
+    fn propose(&self, task: Task<'_>, sweep: &Sweep, obs: &[Obligation]) -> Vec<ObligationResult> {
+        let problem = task.problem;
         let slab = |ob: &Obligation, sep: Option<Sep>| SlabProof { t: ob.window, sep };
         match self.how {
             Hostile::CertifyAll => obs
@@ -211,15 +215,12 @@ impl Prover for HostileProver {
         }
     }
 
-    fn propose_one(
-        &self,
-        problem: &Problem<'_>,
-        ob: &Obligation,
-        settings: &Settings,
-        advice: &dyn Advice,
-    ) -> ObligationResult {
-        let sweep = problem.sweep(problem.max_piece()).expect("a sweep");
-        self.propose(problem, &sweep, std::slice::from_ref(ob), settings, advice)
+    fn propose_one(&self, task: Task<'_>, ob: &Obligation) -> ObligationResult {
+        let sweep = task
+            .problem
+            .sweep(task.problem.max_piece())
+            .expect("a sweep");
+        self.propose(task, &sweep, std::slice::from_ref(ob))
             .pop()
             .unwrap_or_else(|| {
                 result(
@@ -248,12 +249,9 @@ const ALL: [Hostile; 7] = [
 fn verdicts(offset: f64, prover: &dyn Prover) -> Vec<(String, Verdict, Option<String>)> {
     let (s, p) = fixture(offset);
     let problem = Problem::new(&s, &p).expect("a problem");
-    let settings = Settings::default();
     let report = check::check_proposed(
-        &problem,
-        &settings,
+        task(&problem, &Settings::default()),
         problem.max_piece(),
-        &GeometryAdvice,
         prover,
     )
     .expect("a report");
@@ -274,10 +272,8 @@ fn the_honest_prover_decides_the_planted_truth_as_check_advised_does() {
             check::check_advised(&problem, &settings, problem.max_piece(), &GeometryAdvice)
                 .expect("a report");
         let proposed = check::check_proposed(
-            &problem,
-            &settings,
+            task(&problem, &settings),
             problem.max_piece(),
-            &GeometryAdvice,
             &Search::default(),
         )
         .expect("a report");
@@ -357,23 +353,13 @@ fn one_obligation_is_sealed_too() {
         .find(|o| o.id == "obstacle/a0/o")
         .expect("the obstacle obligation");
     let settings = Settings::default();
-    let honest = check::check_obligation_proposed(
-        &problem,
-        &ob,
-        &settings,
-        &GeometryAdvice,
-        &Search::default(),
-    );
+    let honest =
+        check::check_obligation_proposed(task(&problem, &settings), &ob, &Search::default());
     assert!(matches!(honest.verdict, Verdict::Refuted(_)));
     assert_eq!(honest, check::check_obligation(&problem, &ob, &settings));
     for how in ALL {
-        let r = check::check_obligation_proposed(
-            &problem,
-            &ob,
-            &settings,
-            &GeometryAdvice,
-            &HostileProver { how, offset },
-        );
+        let hostile = HostileProver { how, offset };
+        let r = check::check_obligation_proposed(task(&problem, &settings), &ob, &hostile);
         assert!(!r.verdict.is_certified(), "{how:?}: {:?}", r.verdict);
     }
 }

@@ -111,7 +111,7 @@ pub use model::{
     DEFAULT_TOTAL_WORK_PER_UNIT,
 };
 pub use problem::Problem;
-pub use proposal::Prover;
+pub use proposal::{Prover, Task};
 pub use prover::{
     check_advised, check_advised_until, check_obligation_advised, shared_budget, Search,
     TIME_LIMIT_REASON,
@@ -181,17 +181,15 @@ fn seal(
     }
 }
 
-/// Decides one obligation (no broad phase): `prover`'s proposal,
-/// re-verified ([`seal`]).
+/// Decides one obligation of the task (no broad phase): `prover`'s
+/// proposal, re-verified ([`seal`]).
 pub fn check_obligation_proposed(
-    problem: &Problem<'_>,
+    task: Task<'_>,
     ob: &Obligation,
-    settings: &Settings,
-    advice: &dyn Advice,
     prover: &dyn Prover,
 ) -> ObligationResult {
-    let proposed = prover.propose_one(problem, ob, settings, advice);
-    seal(problem, ob, Some(proposed), None, advice)
+    let proposed = prover.propose_one(task, ob);
+    seal(task.problem, ob, Some(proposed), None, task.advice)
 }
 
 /// Checks every obligation of `problem`, with the sweep's pieces at most
@@ -203,19 +201,18 @@ pub fn check_obligation_proposed(
 /// the piece sweep (`pairs/broad`); only its candidate pairs get their own
 /// obligation.
 pub fn check_proposed(
-    problem: &Problem<'_>,
-    settings: &Settings,
+    task: Task<'_>,
     max_piece: f64,
-    advice: &dyn Advice,
     prover: &dyn Prover,
 ) -> Result<CheckResults, CheckError> {
+    let Task {
+        problem, advice, ..
+    } = task;
     let scenario = problem.scenario();
     let sweep = problem.sweep(max_piece).map_err(CheckError::Input)?;
     let obligations = problem.obligations_for(&sweep);
     let n = scenario.agents.len();
-    let mut proposed = prover
-        .propose(problem, &sweep, &obligations, settings, advice)
-        .into_iter();
+    let mut proposed = prover.propose(task, &sweep, &obligations).into_iter();
     let proposed: Vec<Option<ObligationResult>> =
         obligations.iter().map(|_| proposed.next()).collect();
     let results: Vec<ObligationResult> = obligations

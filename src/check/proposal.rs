@@ -12,29 +12,32 @@ use super::bulk::Sweep;
 use super::model::{Obligation, ObligationResult, Settings};
 use super::problem::Problem;
 
+/// What a [`Prover`] works from: the problem, the search settings and the
+/// advice for convex obstacles (the kernel re-verifies with the same).
+#[derive(Clone, Copy)]
+pub struct Task<'a> {
+    /// The scenario and plan.
+    pub problem: &'a Problem<'a>,
+    /// Limits and budgets of the search.
+    pub settings: &'a Settings,
+    /// Advice for convex obstacles.
+    pub advice: &'a dyn Advice,
+}
+
 /// Proposed verdicts for obligations (see the module documentation). A
 /// proposal the kernel cannot re-verify becomes inconclusive, so **any**
 /// implementation is sound; its counts (`slabs`, `work`) and reasons are
 /// reported as it gives them.
 pub trait Prover: Sync {
-    /// A result for each of `obligations` (the kernel's list for `problem`
-    /// and its piece `sweep`), in their order, searched with `settings` and
-    /// `advice`.
+    /// A result for each of `obligations` (the kernel's list for the task's
+    /// problem and its piece `sweep`), in their order.
     fn propose(
         &self,
-        problem: &Problem<'_>,
+        task: Task<'_>,
         sweep: &Sweep,
         obligations: &[Obligation],
-        settings: &Settings,
-        advice: &dyn Advice,
     ) -> Vec<ObligationResult>;
 
     /// A result for the one obligation `ob` (no broad phase).
-    fn propose_one(
-        &self,
-        problem: &Problem<'_>,
-        ob: &Obligation,
-        settings: &Settings,
-        advice: &dyn Advice,
-    ) -> ObligationResult;
+    fn propose_one(&self, task: Task<'_>, ob: &Obligation) -> ObligationResult;
 }

@@ -13,7 +13,7 @@ use super::model::{
     CheckError, Kind, Obligation, ObligationResult, Settings, Verdict, Window, Witness,
 };
 use super::problem::Problem;
-use super::proposal::Prover;
+use super::proposal::{Prover, Task};
 use super::report::CheckReport;
 use super::search::{self, branch_and_bound, Mode, Outcome};
 use super::{check_obligation_proposed, check_proposed, not_examined};
@@ -41,12 +41,13 @@ impl Default for Search<'_> {
 impl Prover for Search<'_> {
     fn propose(
         &self,
-        problem: &Problem<'_>,
+        task: Task<'_>,
         sweep: &bulk::Sweep,
         obligations: &[Obligation],
-        settings: &Settings,
-        advice: &dyn Advice,
     ) -> Vec<ObligationResult> {
+        let Task {
+            problem, settings, ..
+        } = task;
         // every obligation under the whole check's budget, cheap ones first
         let costs = Costs::of(problem);
         let total = shared_budget_of(&costs, settings, obligations.len());
@@ -59,7 +60,7 @@ impl Prover for Search<'_> {
                 let r = if (self.stop)() {
                     not_examined(ob, TIME_LIMIT_REASON.into())
                 } else {
-                    decide_one(problem, sweep, ob, settings, share, total, advice)
+                    decide_one(task, sweep, ob, share, total)
                 };
                 let work = r.work;
                 (r, work)
@@ -67,21 +68,8 @@ impl Prover for Search<'_> {
         )
     }
 
-    fn propose_one(
-        &self,
-        problem: &Problem<'_>,
-        ob: &Obligation,
-        settings: &Settings,
-        advice: &dyn Advice,
-    ) -> ObligationResult {
-        check_obligation_within(
-            problem,
-            ob,
-            settings,
-            Share::Cap(settings.max_work),
-            None,
-            advice,
-        )
+    fn propose_one(&self, task: Task<'_>, ob: &Obligation) -> ObligationResult {
+        check_obligation_within(task, ob, Share::Cap(task.settings.max_work), None)
     }
 }
 
@@ -149,7 +137,12 @@ pub fn check_obligation_advised(
     settings: &Settings,
     advice: &dyn Advice,
 ) -> ObligationResult {
-    check_obligation_proposed(problem, ob, settings, advice, &Search::default())
+    let task = Task {
+        problem,
+        settings,
+        advice,
+    };
+    check_obligation_proposed(task, ob, &Search::default())
 }
 
 /// One obligation's search with its share of the whole check's budget
@@ -158,13 +151,16 @@ pub fn check_obligation_advised(
 /// over its whole window, the reason named). `total` is the whole check's
 /// budget, for the reason.
 fn check_obligation_within(
-    problem: &Problem<'_>,
+    task: Task<'_>,
     ob: &Obligation,
-    settings: &Settings,
     share: Share,
     total: Option<u64>,
-    advice: &dyn Advice,
 ) -> ObligationResult {
+    let Task {
+        problem,
+        settings,
+        advice,
+    } = task;
     let total = total.unwrap_or(u64::MAX);
     let cap = match share {
         Share::Cap(cap) => cap.min(settings.max_work),
@@ -264,14 +260,13 @@ fn whole(problem: &Problem<'_>) -> Window {
 /// One obligation of the check: `pairs/broad` by the sweep, a pair by its
 /// segment boxes if they are apart, else by its search within `share`.
 fn decide_one(
-    problem: &Problem<'_>,
+    task: Task<'_>,
     sweep: &bulk::Sweep,
     ob: &Obligation,
-    settings: &Settings,
     share: Share,
     total: Option<u64>,
-    advice: &dyn Advice,
 ) -> ObligationResult {
+    let problem = task.problem;
     let done = |verdict| ObligationResult {
         obligation: ob.clone(),
         verdict,
@@ -289,7 +284,7 @@ fn decide_one(
             return done(Verdict::Certified(Witness::BroadPhase));
         }
     }
-    check_obligation_within(problem, ob, settings, share, total, advice)
+    check_obligation_within(task, ob, share, total)
 }
 
 /// Checks every obligation of `problem`, with the sweep's pieces at most
@@ -307,7 +302,12 @@ pub fn check_advised(
     max_piece: f64,
     advice: &dyn Advice,
 ) -> Result<CheckReport, CheckError> {
-    check_proposed(problem, settings, max_piece, advice, &Search::default())
+    let task = Task {
+        problem,
+        settings,
+        advice,
+    };
+    check_proposed(task, max_piece, &Search::default())
         .map(|d| CheckReport::new(problem, settings, d))
 }
 
@@ -323,6 +323,11 @@ pub fn check_advised_until(
     advice: &dyn Advice,
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<CheckReport, CheckError> {
-    check_proposed(problem, settings, max_piece, advice, &Search { stop })
+    let task = Task {
+        problem,
+        settings,
+        advice,
+    };
+    check_proposed(task, max_piece, &Search { stop })
         .map(|d| CheckReport::new(problem, settings, d))
 }
