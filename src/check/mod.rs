@@ -116,7 +116,7 @@ pub use prover::{
     check_advised, check_advised_until, check_obligation_advised, shared_budget, Search,
     TIME_LIMIT_REASON,
 };
-pub use query::{pair_conflicts, pair_conflicts_within, pair_disjoint_within, PairReport};
+pub use query::{pair_conflicts, PairReport, TubePair};
 pub use report::CheckReport;
 pub use side::{side_conditions, wall_speed, SideConditions};
 pub use summary::Overall;

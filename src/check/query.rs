@@ -100,21 +100,8 @@ impl PairReport {
 
 /// Pairwise query for negotiation: where are the tubes `a` (body radius `ra`)
 /// and `b` (radius `rb`) **not** certified disjoint with clearance
-/// `clearance`, over `[0, min(H_a, H_b)]`?
-///
-/// The answer comes from the same continuous-time branch-and-bound as the
-/// `pair` obligation (never from sampling): the conflict windows are unions
-/// of slabs that could not be certified — each either holds a certain
-/// collision (listed in `collisions`, with its time and both boxes) or was
-/// left unresolved at the settings' limits. Refuted slabs are bisected down to
-/// `settings.conflict_resolution` seconds, so the windows are tight to about
-/// that width; a refuted slab on which the bodies certainly meet throughout
-/// is not bisected (no part of it could be certified), so only a window's
-/// ends cost bisections. A disjoint answer (`conflicts` empty) is as rigorous as a
-/// certified `pair` obligation.
-///
-/// `Err` for bad input: different dimensions, or radii or clearance that
-/// are negative or not finite.
+/// `clearance`, over `[0, min(H_a, H_b)]`? ([`TubePair::conflicts_within`]
+/// over the whole common horizon.)
 pub fn pair_conflicts(
     a: &Tube,
     ra: f64,
@@ -124,118 +111,142 @@ pub fn pair_conflicts(
     settings: &Settings,
 ) -> Result<PairReport, CheckError> {
     let h = a.horizon().min(b.horizon());
-    pair_conflicts_within(a, ra, b, rb, clearance, [0.0, h], settings)
+    TubePair::new(a, ra, b, rb, clearance).conflicts_within([0.0, h], settings)
 }
 
-/// Are the tubes certified disjoint over the window `[w0, w1]`? Like
-/// [`pair_conflicts_within`], but stops at the first slab that is refuted or
-/// left unresolved (negotiation's check of a candidate frozen box).
-pub fn pair_disjoint_within(
-    a: &Tube,
+/// The question of the pairwise queries: the tubes `a` (body radius `ra`)
+/// and `b` (radius `rb`), to be disjoint with clearance `clearance`.
+#[derive(Clone, Copy, Debug)]
+pub struct TubePair<'a> {
+    a: &'a Tube,
     ra: f64,
-    b: &Tube,
+    b: &'a Tube,
     rb: f64,
     clearance: f64,
-    window: [f64; 2],
-    settings: &Settings,
-) -> Result<bool, CheckError> {
-    let report = pair_conflicts_mode(
-        a,
-        ra,
-        b,
-        rb,
-        clearance,
-        window,
-        settings,
-        Mode::FirstRefutation,
-    )?;
-    Ok(report.conflicts.is_empty())
 }
 
-/// [`pair_conflicts`] restricted to the time window `[w0, w1]` (clamped to
-/// both horizons): everything in the window outside the returned conflicts is
-/// certified disjoint. Negotiation uses it to check a frozen box over
-/// `[t_f, t_hi]` only.
-pub fn pair_conflicts_within(
-    a: &Tube,
-    ra: f64,
-    b: &Tube,
-    rb: f64,
-    clearance: f64,
-    window: [f64; 2],
-    settings: &Settings,
-) -> Result<PairReport, CheckError> {
-    let mode = Mode::Exhaustive {
-        resolution: settings.conflict_resolution,
-    };
-    pair_conflicts_mode(a, ra, b, rb, clearance, window, settings, mode)
-}
-
-#[allow(clippy::too_many_arguments)]
-fn pair_conflicts_mode(
-    a: &Tube,
-    ra: f64,
-    b: &Tube,
-    rb: f64,
-    clearance: f64,
-    window: [f64; 2],
-    settings: &Settings,
-    mode: Mode,
-) -> Result<PairReport, CheckError> {
-    if a.dim() != b.dim() {
-        return Err(CheckError::Input(format!(
-            "tubes of {} and {} have dimensions {} and {}",
-            a.agent(),
-            b.agent(),
-            a.dim(),
-            b.dim()
-        )));
-    }
-    for (what, x) in [
-        ("radius of a", ra),
-        ("radius of b", rb),
-        ("clearance", clearance),
-    ] {
-        if !(x.is_finite() && x >= 0.0) {
-            return Err(CheckError::Input(format!(
-                "{what} must be a non-negative finite number, found {x}"
-            )));
+impl<'a> TubePair<'a> {
+    /// The pair `a` (radius `ra`) and `b` (radius `rb`) with `clearance`.
+    pub fn new(a: &'a Tube, ra: f64, b: &'a Tube, rb: f64, clearance: f64) -> TubePair<'a> {
+        TubePair {
+            a,
+            ra,
+            b,
+            rb,
+            clearance,
         }
     }
-    let empty = PairReport {
-        conflicts: Vec::new(),
-        collisions: Vec::new(),
-        slabs: 0,
-        work: 0,
-    };
-    if verify_broad(
-        a,
-        broad::half_margin(ra, clearance),
-        b,
-        broad::half_margin(rb, clearance),
-    ) {
-        return Ok(empty);
+
+    /// Where the tubes are **not** certified disjoint within the time
+    /// window `[w0, w1]` (clamped to both horizons): everything in the window
+    /// outside the returned conflicts is certified disjoint. Negotiation uses
+    /// it to check a frozen box over `[t_f, t_hi]` only.
+    ///
+    /// The answer comes from the same continuous-time branch-and-bound as the
+    /// `pair` obligation (never from sampling): the conflict windows are unions
+    /// of slabs that could not be certified — each either holds a certain
+    /// collision (listed in `collisions`, with its time and both boxes) or was
+    /// left unresolved at the settings' limits. Refuted slabs are bisected down to
+    /// `settings.conflict_resolution` seconds, so the windows are tight to about
+    /// that width; a refuted slab on which the bodies certainly meet throughout
+    /// is not bisected (no part of it could be certified), so only a window's
+    /// ends cost bisections. A disjoint answer (`conflicts` empty) is as rigorous as a
+    /// certified `pair` obligation.
+    ///
+    /// `Err` for bad input: different dimensions, or radii or clearance that
+    /// are negative or not finite.
+    pub fn conflicts_within(
+        &self,
+        window: [f64; 2],
+        settings: &Settings,
+    ) -> Result<PairReport, CheckError> {
+        let mode = Mode::Exhaustive {
+            resolution: settings.conflict_resolution,
+        };
+        self.conflicts_by(window, settings, mode)
     }
-    let claim = Claim::Pair {
-        a,
-        b,
-        m: margin(&[ra, rb, clearance]),
-    };
-    let h = a.horizon().min(b.horizon());
-    let (w0, w1) = (window[0].max(0.0), window[1].min(h));
-    if w0.is_nan() || w1.is_nan() || w0 > w1 {
-        return Err(CheckError::Input(format!(
-            "window [{}, {}] is empty or outside [0, {h}]",
-            window[0], window[1]
-        )));
+
+    /// Are the tubes certified disjoint over the window `[w0, w1]`? Like
+    /// [`TubePair::conflicts_within`], but stops at the first slab that is
+    /// refuted or left unresolved (negotiation's check of a candidate frozen
+    /// box).
+    pub fn disjoint_within(
+        &self,
+        window: [f64; 2],
+        settings: &Settings,
+    ) -> Result<bool, CheckError> {
+        let report = self.conflicts_by(window, settings, Mode::FirstRefutation)?;
+        Ok(report.conflicts.is_empty())
     }
-    let out = run_claim(&claim, [w0, w1], settings, mode);
-    Ok(PairReport {
-        conflicts: conflict_windows(&out),
-        collisions: out.violations,
-        slabs: out.examined,
-        work: out.work,
-    })
+
+    fn conflicts_by(
+        &self,
+        window: [f64; 2],
+        settings: &Settings,
+        mode: Mode,
+    ) -> Result<PairReport, CheckError> {
+        let TubePair {
+            a,
+            ra,
+            b,
+            rb,
+            clearance,
+        } = *self;
+        if a.dim() != b.dim() {
+            return Err(CheckError::Input(format!(
+                "tubes of {} and {} have dimensions {} and {}",
+                a.agent(),
+                b.agent(),
+                a.dim(),
+                b.dim()
+            )));
+        }
+        for (what, x) in [
+            ("radius of a", ra),
+            ("radius of b", rb),
+            ("clearance", clearance),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(CheckError::Input(format!(
+                    "{what} must be a non-negative finite number, found {x}"
+                )));
+            }
+        }
+        let empty = PairReport {
+            conflicts: Vec::new(),
+            collisions: Vec::new(),
+            slabs: 0,
+            work: 0,
+        };
+        if verify_broad(
+            a,
+            broad::half_margin(ra, clearance),
+            b,
+            broad::half_margin(rb, clearance),
+        ) {
+            return Ok(empty);
+        }
+        let claim = Claim::Pair {
+            a,
+            b,
+            m: margin(&[ra, rb, clearance]),
+        };
+        let h = a.horizon().min(b.horizon());
+        let (w0, w1) = (window[0].max(0.0), window[1].min(h));
+        if w0.is_nan() || w1.is_nan() || w0 > w1 {
+            return Err(CheckError::Input(format!(
+                "window [{}, {}] is empty or outside [0, {h}]",
+                window[0], window[1]
+            )));
+        }
+        let out = run_claim(&claim, [w0, w1], settings, mode);
+        Ok(PairReport {
+            conflicts: conflict_windows(&out),
+            collisions: out.violations,
+            slabs: out.examined,
+            work: out.work,
+        })
+    }
 }
 
 /// The slabs of a search not proved (unresolved or refuted), in time order,

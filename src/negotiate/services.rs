@@ -41,7 +41,7 @@ pub fn earliest_capable(scenario: &Scenario, synth_settings: &crate::synth::Sett
 }
 
 /// Runs the negotiation of `settings.method` with the real services: the
-/// certifier's pairwise query ([`crate::check::pair_conflicts_within`]), the
+/// certifier's pairwise query ([`crate::check::TubePair::conflicts_within`]), the
 /// synthesizer's redefinition from a frozen box
 /// ([`crate::synth::synthesize_from`] with
 /// [`StartSpec::Exactly`](crate::synth::StartSpec::Exactly) and rest at the
@@ -99,15 +99,16 @@ pub fn with_tubecert_services<R>(
     let world = World::new(scenario);
     let clearance = scenario.clearance;
     let conflicts = |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| -> Vec<(f64, f64)> {
-        match crate::check::pair_conflicts_within(a, ra, b, rb, clearance, w, check_settings) {
+        let pair = crate::check::TubePair::new(a, ra, b, rb, clearance);
+        match pair.conflicts_within(w, check_settings) {
             Ok(r) => r.conflicts.iter().map(|w| (w[0], w[1])).collect(),
             // Bad input cannot be certified: treat the whole window as a conflict.
             Err(_) => vec![(w[0], w[1])],
         }
     };
     let disjoint = |a: &Tube, ra: f64, b: &Tube, rb: f64, w: [f64; 2]| -> bool {
-        crate::check::pair_disjoint_within(a, ra, b, rb, clearance, w, check_settings)
-            .unwrap_or(false)
+        let pair = crate::check::TubePair::new(a, ra, b, rb, clearance);
+        pair.disjoint_within(w, check_settings).unwrap_or(false)
     };
     let replan = |i: usize, from: &Aabb, t_start: f64| -> Result<Vec<Segment>, String> {
         let req = Request {
