@@ -87,7 +87,7 @@ pub(crate) fn read_text(path: &std::path::Path, limit: u64) -> Result<String, Im
 
 /// Reads `T` from strict JSON text ([`crate::json::read_strict`]: no tree,
 /// duplicate keys refused), with the field path of an error.
-pub(crate) fn read_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ImportError> {
+fn read_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ImportError> {
     crate::json::read_strict(text).map_err(|e| match e {
         crate::json::ReadError::Strict(e) => {
             invalid("", format!("JSON error: {e}").escape_default().to_string())
@@ -97,6 +97,18 @@ pub(crate) fn read_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T,
             crate::scenario::friendly(&e.inner().to_string()),
         ),
     })
+}
+
+/// Reads a layout `T` from strict JSON text ([`read_json`]) whose `format`
+/// tag, `format_of` it, must be `expected` ([`check_format`]).
+pub(crate) fn read_layout<T: serde::de::DeserializeOwned>(
+    text: &str,
+    expected: &str,
+    format_of: impl Fn(&T) -> &str,
+) -> Result<T, ImportError> {
+    let raw: T = read_json(text)?;
+    check_format(format_of(&raw), expected)?;
+    Ok(raw)
 }
 
 /// `path` opened for reading as a stream that fails (an I/O error saying
@@ -150,7 +162,7 @@ pub(crate) fn shown(text: &str) -> String {
 }
 
 /// A file's `format` tag, which must be `expected`.
-pub(crate) fn check_format(found: &str, expected: &str) -> Result<(), ImportError> {
+fn check_format(found: &str, expected: &str) -> Result<(), ImportError> {
     if found == expected {
         return Ok(());
     }

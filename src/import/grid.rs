@@ -452,9 +452,7 @@ pub fn load_json(
 
 /// Parses the JSON layout strictly.
 pub fn parse_json(text: &str) -> Result<RawGridPaths, ImportError> {
-    let raw: RawGridPaths = super::error::read_json(text)?;
-    super::error::check_format(&raw.format, GRID_PATHS_FORMAT)?;
-    Ok(raw)
+    super::error::read_layout(text, GRID_PATHS_FORMAT, |r: &RawGridPaths| &r.format)
 }
 
 /// Converts parsed grid paths into a plan for `scenario`.

@@ -138,9 +138,7 @@ pub fn parse(text: &str) -> Result<RawImport, ImportError> {
             format!("larger than the limit of {MAX_IMPORT_BYTES} bytes"),
         ));
     }
-    let raw: RawImport = super::error::read_json(text)?;
-    super::error::check_format(&raw.format, IMPORT_FORMAT)?;
-    Ok(raw)
+    super::error::read_layout(text, IMPORT_FORMAT, |r: &RawImport| &r.format)
 }
 
 /// Reads an import file ([`parse`] + [`convert`]).

@@ -306,9 +306,7 @@ pub fn load_json(
 
 /// Parses the JSON layout strictly.
 pub fn parse_json(text: &str) -> Result<RawTrajectories, ImportError> {
-    let raw: RawTrajectories = super::error::read_json(text)?;
-    super::error::check_format(&raw.format, TRAJECTORIES_FORMAT)?;
-    Ok(raw)
+    super::error::read_layout(text, TRAJECTORIES_FORMAT, |r: &RawTrajectories| &r.format)
 }
 
 /// Converts the parsed JSON layout into a plan for `scenario`.
