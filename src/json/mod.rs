@@ -458,6 +458,13 @@ impl<S: Sink> Seed<'_, S> {
         placeholder
     }
 
+    /// One scalar fed to the sink by `feed`, a refusal stashed
+    /// ([`Seed::refuse`]).
+    fn put<E: de::Error>(self, feed: impl FnOnce(&mut S) -> Result<(), S::Error>) -> Result<(), E> {
+        let r = feed(&mut *self.sink);
+        self.refuse(r)
+    }
+
     /// The sink's refusal, stashed like the reader's.
     fn refuse<E: de::Error, T>(&self, r: Result<T, S::Error>) -> Result<T, E> {
         r.map_err(|e| {
@@ -494,33 +501,27 @@ impl<'de, S: Sink> Visitor<'de> for Seed<'_, S> {
     }
 
     fn visit_bool<E: de::Error>(self, v: bool) -> Result<(), E> {
-        let r = self.sink.bool(v);
-        self.refuse(r)
+        self.put(|sink| sink.bool(v))
     }
 
     fn visit_i64<E: de::Error>(self, v: i64) -> Result<(), E> {
-        let r = self.sink.i64(v);
-        self.refuse(r)
+        self.put(|sink| sink.i64(v))
     }
 
     fn visit_u64<E: de::Error>(self, v: u64) -> Result<(), E> {
-        let r = self.sink.u64(v);
-        self.refuse(r)
+        self.put(|sink| sink.u64(v))
     }
 
     fn visit_f64<E: de::Error>(self, v: f64) -> Result<(), E> {
-        let r = self.sink.f64(v);
-        self.refuse(r)
+        self.put(|sink| sink.f64(v))
     }
 
     fn visit_str<E: de::Error>(self, v: &str) -> Result<(), E> {
-        let r = self.sink.str(v);
-        self.refuse(r)
+        self.put(|sink| sink.str(v))
     }
 
     fn visit_unit<E: de::Error>(self) -> Result<(), E> {
-        let r = self.sink.null();
-        self.refuse(r)
+        self.put(|sink| sink.null())
     }
 
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
