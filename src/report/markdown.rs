@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use super::figures::{Figures, ReportError};
 use super::format::{num, or_dash, shorten, sig as short};
 use super::verification::{Standing, Verification};
-use super::view::CertView;
+use super::view::{CertView, RepairView};
 
 /// Failing obligations listed in the summary (the rest is counted).
 const MAX_MD_FAILING: usize = 15;
@@ -267,13 +267,8 @@ pub(crate) fn render_markdown_checked(
         o.push('\n');
     }
     if let Some(r) = view.negotiation.as_ref().and_then(|n| n.repair.as_ref()) {
-        let names = |(first, total): &(Vec<String>, usize)| {
-            if *total == 0 {
-                "none".to_string()
-            } else {
-                format!("{total} ({})", md_escape(&first.join(", ")))
-            }
-        };
+        let names =
+            |list| RepairView::words(list, |n, first| format!("{n} ({})", md_escape(first)));
         let _ = writeln!(
             o,
             "### Repair\n\nThe plan repairs a given one (`plan --from`).\n\n- kept byte for byte: {}\n- planned again: {}\n- of them in the way, not asked for: {}\n",

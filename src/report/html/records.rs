@@ -11,7 +11,7 @@ use crate::report::figures::Figures;
 use crate::report::format::{num, or_dash};
 use crate::report::limits::MAX_TABLE_ROWS;
 use crate::report::view::{
-    CertView, ObView, UploadedView, MAX_KINDS, MAX_QUIET_ROUNDS, MAX_UPLOADED_LISTED,
+    CertView, ObView, RepairView, UploadedView, MAX_KINDS, MAX_QUIET_ROUNDS, MAX_UPLOADED_LISTED,
 };
 
 pub(crate) fn cex_cell(ob: &ObView) -> String {
@@ -190,13 +190,7 @@ pub(crate) fn negotiation(o: &mut String, view: &CertView) {
         );
     }
     if let Some(r) = &n.repair {
-        let names = |(first, total): &(Vec<String>, usize)| {
-            if *total == 0 {
-                "none".to_string()
-            } else {
-                format!("{total}: {}", esc(&first.join(", ")))
-            }
-        };
+        let names = |list| RepairView::words(list, |n, first| format!("{n}: {}", esc(first)));
         let _ = writeln!(
             o,
             "<p id=\"repair\">A repair of a given plan (<code>plan --from</code>): tubes kept byte for byte ({}); agents planned again ({}){}.</p>",

@@ -36,7 +36,9 @@ pub(crate) use falsification::FalsView;
 #[cfg(test)]
 pub(crate) use falsification::MAX_MARGINS;
 use negotiation::read_negotiation;
-pub(crate) use negotiation::{NegView, UploadedView, MAX_QUIET_ROUNDS, MAX_UPLOADED_LISTED};
+pub(crate) use negotiation::{
+    NegView, RepairView, UploadedView, MAX_QUIET_ROUNDS, MAX_UPLOADED_LISTED,
+};
 pub(crate) use obligations::{NamedBox, ObView, Obligations, MAX_KINDS};
 use raw::*;
 #[cfg(test)]

@@ -44,6 +44,20 @@ pub(crate) struct RepairView {
     pub widened: (Vec<String>, usize),
 }
 
+impl RepairView {
+    /// One of the lists in words: `none`, or what `counted` writes of its
+    /// length and its first names joined by `, `.
+    pub(crate) fn words(
+        list: &(Vec<String>, usize),
+        counted: impl Fn(usize, &str) -> String,
+    ) -> String {
+        match list {
+            (_, 0) => "none".to_string(),
+            (first, total) => counted(*total, &first.join(", ")),
+        }
+    }
+}
+
 fn read_repair(raw: &RawValue) -> Option<RepairView> {
     let r: Rep = members(raw)?;
     let list = |x: Option<&RawValue>| (raw_strings(x), raw_string_count(x));
