@@ -36,7 +36,7 @@ use parry3d_f64::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
 use parry3d_f64::query::PointQuery;
 use parry3d_f64::shape::{Cuboid, SupportMap};
 
-use super::{Aabb, Shape};
+use super::{Aabb, Points, Shape};
 
 /// Relative tolerance under which two sets count as touching (the cautious
 /// side: touching counts as meeting) and a dropped hull point as covered.
@@ -121,7 +121,7 @@ impl Hull {
     /// Builds the hull of `points` (all of the same dimension, 2 or 3,
     /// finite; an empty set gives an empty hull that meets nothing).
     /// Never panics.
-    pub fn new(points: &crate::geometry::Points) -> Hull {
+    pub fn new(points: &Points) -> Hull {
         let dim = points.first().map_or(3, <[f64]>::len);
         let mut pts: Vec<Vector> = points
             .iter()
@@ -315,11 +315,7 @@ pub fn box_meets_shape(b: &Aabb, r: f64, shape: &Shape) -> bool {
 /// arithmetic. First the axis directions (exact in the kernel's arithmetic),
 /// then the direction between GJK's closest points, which is the
 /// largest-margin separating direction of the two sets.
-pub fn separating_normal(
-    points: &crate::geometry::Points,
-    lo: &[f64],
-    hi: &[f64],
-) -> Option<Vec<f64>> {
+pub fn separating_normal(points: &Points, lo: &[f64], hi: &[f64]) -> Option<Vec<f64>> {
     let d = lo.len();
     if points.is_empty() || !(2..=3).contains(&d) || hi.len() != d {
         return None;
@@ -362,8 +358,8 @@ pub fn separating_normal(
 mod tests {
     use super::*;
 
-    fn rows(v: &[Vec<f64>]) -> crate::geometry::Points {
-        crate::geometry::Points::from_rows(v).expect("rows of one length")
+    fn rows(v: &[Vec<f64>]) -> Points {
+        Points::from_rows(v).expect("rows of one length")
     }
 
     fn tri() -> Vec<Vec<f64>> {

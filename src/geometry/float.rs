@@ -12,6 +12,8 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
+use super::Points;
+
 /// A small LP in Clarabel's form `A x + s = b`, `s` in the cones: returns the
 /// primal solution when the solver reports `Solved`, else `None`.
 fn solve_lp(
@@ -41,11 +43,7 @@ fn solve_lp(
 ///
 /// UNTRUSTED: the checker encloses the combination in interval arithmetic
 /// and decides itself whether it lies in the box.
-pub fn hull_weights_in_box(
-    points: &crate::geometry::Points,
-    lo: &[f64],
-    hi: &[f64],
-) -> Option<Vec<f64>> {
+pub fn hull_weights_in_box(points: &Points, lo: &[f64], hi: &[f64]) -> Option<Vec<f64>> {
     let d = lo.len();
     let n = points.len();
     if n == 0 || hi.len() != d || points.iter().any(|p| p.len() != d) {
@@ -103,8 +101,8 @@ pub fn hull_weights_in_box(
 mod tests {
     use super::*;
 
-    fn rows(v: &[Vec<f64>]) -> crate::geometry::Points {
-        crate::geometry::Points::from_rows(v).expect("rows of one length")
+    fn rows(v: &[Vec<f64>]) -> Points {
+        Points::from_rows(v).expect("rows of one length")
     }
 
     #[test]
