@@ -105,6 +105,25 @@ fn assert_well_formed(html: &str) {
     assert_balanced(html);
 }
 
+/// Every one of `parts` is in the report.
+fn assert_has(html: &str, parts: &[&str]) {
+    for wanted in parts {
+        assert!(html.contains(wanted), "the report lacks {wanted:?}");
+    }
+}
+
+/// Where `marker` first stands in `html` (the test fails if nowhere).
+fn at(html: &str, marker: &str) -> usize {
+    html.find(marker)
+        .unwrap_or_else(|| panic!("no {marker:?} in the report"))
+}
+
+/// The part of `html` from the first `from` up to the first `to` after it.
+fn part<'a>(html: &'a str, from: &str, to: &str) -> &'a str {
+    let rest = &html[at(html, from)..];
+    &rest[..at(rest, to)]
+}
+
 fn svg_count(html: &str) -> usize {
     html.matches("<svg").count()
 }
@@ -138,8 +157,10 @@ fn certified_2d_report_has_every_section_and_one_figure_per_plot() {
         !html.contains("class=\"banner\""),
         "a certified report has no counterexample banner"
     );
-    assert!(html.contains("verdict v-certified"));
-    assert!(html.contains("data-standing=\"certified\""));
+    assert_has(
+        &html,
+        &["verdict v-certified", "data-standing=\"certified\""],
+    );
     assert_well_formed(&html);
 }
 
@@ -155,16 +176,14 @@ fn negotiation_table_shows_the_freeze() {
 #[test]
 fn three_d_report_has_xy_and_xz_projections() {
     let html = render_html(&certificate(Sample::Certified3d)).expect("renders");
-    assert!(html.contains("id=\"fig-arena-xy\""));
-    assert!(html.contains("id=\"fig-arena-xz\""));
+    assert_has(&html, &["id=\"fig-arena-xy\"", "id=\"fig-arena-xz\""]);
     assert_eq!(
         svg_count(&html),
         2 + 1 + 3,
         "projections, closest approach, tubes"
     );
     // Three panels (x, y, z) per tube figure: the z axis label appears.
-    let tube = &html[html.find("id=\"fig-tube-drone-1\"").expect("tube figure")..];
-    let tube = &tube[..tube.find("</figure>").expect("closed")];
+    let tube = part(&html, "id=\"fig-tube-drone-1\"", "</figure>");
     assert_eq!(tube.matches(">\nγ_L\n</text>").count(), 1, "one legend");
     assert!(tube.contains(">\nz [m]\n</text>"), "a z panel");
     assert_well_formed(&html);
@@ -173,16 +192,9 @@ fn three_d_report_has_xy_and_xz_projections() {
 #[test]
 fn refuted_certificate_opens_with_the_counterexample() {
     let html = render_html(&certificate(Sample::Refuted2d)).expect("renders");
-    let banner = html
-        .find("class=\"banner\"")
-        .expect("a counterexample banner");
-    let summary = html.find("id=\"summary\"").expect("summary");
+    let (banner, summary) = (at(&html, "class=\"banner\""), at(&html, "id=\"summary\""));
     assert!(banner < summary, "the banner comes before the summary");
-    let b = &html[banner
-        ..html[banner..]
-            .find("</div>")
-            .map(|e| banner + e)
-            .expect("banner closes")];
+    let b = part(&html, "class=\"banner\"", "</div>");
     assert!(
         b.contains("<code>pair/robot-1/robot-2</code> is refuted</b> at t = <b>40</b>"),
         "{b}"
@@ -200,9 +212,14 @@ fn refuted_certificate_opens_with_the_counterexample() {
     // Arena + the refuted pair's close-up + the closest approach + 3 tubes +
     // the falsification counterexample against its tube.
     assert_eq!(svg_count(&html), 1 + 1 + 1 + 3 + 1);
-    assert!(html.contains("id=\"fig-cex-1\""));
-    assert!(html.contains("id=\"fig-refuted-1\""));
-    assert!(html.contains("Negotiation failed:"));
+    assert_has(
+        &html,
+        &[
+            "id=\"fig-cex-1\"",
+            "id=\"fig-refuted-1\"",
+            "Negotiation failed:",
+        ],
+    );
     // The inconclusive obstacle shows its window.
     assert!(html.contains("obstacle/robot-3/B1"));
     assert_well_formed(&html);
@@ -229,8 +246,10 @@ fn large_team_report_summarises_and_stays_small() {
         n_obligations - MAX_TABLE_ROWS
     )));
     // Quiet negotiation turns are counted, not listed; the uploaded lists are summarised.
-    assert!(html.contains("turns without a collision are not listed"));
-    assert!(html.contains("299 tubes"));
+    assert_has(
+        &html,
+        &["turns without a collision are not listed", "299 tubes"],
+    );
     assert_well_formed(&html);
 }
 
@@ -330,8 +349,7 @@ fn missing_parts_are_shown_as_absent() {
     for s in SECTIONS {
         assert!(html.contains(&format!("{s}</h2>")), "missing section {s}");
     }
-    assert!(html.contains("could not be read"));
-    assert!(html.contains("not signed"));
+    assert_has(&html, &["could not be read", "not signed"]);
     assert_eq!(svg_count(&html), 0);
     assert_balanced(&html);
     let md = render_markdown(
@@ -394,16 +412,20 @@ fn text_from_the_certificate_is_escaped() {
     cert["obligations"][0]["detail"] = json!({"note": "<script>alert(1)</script>"});
     cert["side_conditions"] = json!([{"agent": "<b>x</b>", "status": "violated"}]);
     let html = render_html(&cert).expect("renders");
-    assert!(html.contains("&lt;script&gt;alert(1)&lt;/script&gt;"));
-    assert!(html.contains("&lt;b&gt;x&lt;/b&gt;"));
+    assert_has(
+        &html,
+        &[
+            "&lt;script&gt;alert(1)&lt;/script&gt;",
+            "&lt;b&gt;x&lt;/b&gt;",
+        ],
+    );
     assert_well_formed(&html);
 }
 
 #[test]
 fn witness_sizes_count_slabs() {
     let html = render_html(&certificate(Sample::Certified2d)).expect("renders");
-    assert!(html.contains("<td>slabs (2)</td>"));
-    assert!(html.contains("<td>broad-phase (1)</td>"));
+    assert_has(&html, &["<td>slabs (2)</td>", "<td>broad-phase (1)</td>"]);
 }
 
 #[test]
@@ -414,8 +436,7 @@ fn falsification_counterexample_without_trace_shows_its_values() {
     cex["violation"] = json!({"t": 61.5, "dim": 1});
     let html = render_html(&cert).expect("renders");
     // Initial and final state drawn as two points against the tube.
-    assert!(html.contains("id=\"fig-cex-1\""));
-    assert!(html.contains("<th>violation</th>"));
+    assert_has(&html, &["id=\"fig-cex-1\"", "<th>violation</th>"]);
     assert_balanced(&html);
 }
 
@@ -438,15 +459,13 @@ fn falsified_certificate_shows_the_agent_and_margin_in_the_banner() {
     cert["falsification"]["counterexamples"] =
         json!([{"agent": "robot-3", "violation": {"t": 12.5, "e": 1.03}}]);
     let html = render_html(&cert).expect("renders");
-    let banner = html.find("class=\"banner\"").expect("a banner");
-    assert!(banner < html.find("id=\"summary\"").expect("summary"));
+    assert!(at(&html, "class=\"banner\"") < at(&html, "id=\"summary\""));
     assert!(html.contains(
         "Falsified: agent robot-3</b> left its tube at t = <b>12.5</b> s (margin -0.03)"
     ));
     // No state recorded: the figure shows the tube with the instant marked,
     // and the values are listed.
-    let fig = &html[html.find("id=\"fig-cex-1\"").expect("figure")..];
-    let fig = &fig[..fig.find("</figure>").expect("closed")];
+    let fig = part(&html, "id=\"fig-cex-1\"", "</figure>");
     assert!(
         !fig.contains(">\nstate\n</text>"),
         "no state legend without a state"
@@ -472,15 +491,14 @@ fn wrapped_counterexample_detail_is_still_found() {
 #[test]
 fn falsification_summary_puts_the_telling_columns_first() {
     let html = render_html(&certificate(Sample::Refuted2d)).expect("renders");
-    let at = html.find("<h3>Worst margins</h3>").expect("worst margins");
-    let table = &html[at..];
+    let table = &html[at(&html, "<h3>Worst margins</h3>")..];
     assert!(
         table.contains("<tr><th>agent</th><th>cases</th><th>failures</th><th>worst_margin</th><th>worst_margin_time</th>"),
         "{}",
         &table[..600]
     );
     // robot-2 failed: it comes first.
-    let first_row = &table[table.find("<tr><td>").expect("rows")..];
+    let first_row = &table[at(table, "<tr><td>")..];
     assert!(
         first_row.starts_with("<tr><td>robot-2</td>"),
         "{}",
@@ -493,13 +511,9 @@ fn falsification_summary_puts_the_telling_columns_first() {
 #[test]
 fn html_claims_set_commands_as_code() {
     let html = render_html(&certificate(Sample::Refuted2d)).expect("renders");
-    let start = html
-        .find("<section id=\"proves\">")
-        .expect("proves section");
-    let tested = html
-        .find("<section id=\"tested\">")
-        .expect("tested section");
-    let end = tested + html[tested..].find("</section>").expect("closed");
+    let start = at(&html, "<section id=\"proves\">");
+    let tested = at(&html, "<section id=\"tested\">");
+    let end = tested + at(&html[tested..], "</section>");
     let claims = &html[start..end];
     assert!(claims.contains("<code>tubecert verify</code>"), "{claims}");
     assert!(!claims.contains('`'), "no literal backticks: {claims}");
