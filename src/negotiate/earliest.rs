@@ -174,6 +174,27 @@ pub fn plan(
     let mut chosen: Option<Pass> = None;
     let mut best: Option<Pass> = None;
     let mut k = 0;
+    // A crowded team: the first order and the lattice plan side by side
+    // (proofs/negotiation.md, item 6); the first order's plan when it
+    // places everyone, else the lattice plan when it is taken, else the
+    // portfolio goes on. Both run to the end, so the choice does not
+    // depend on the thread count.
+    let early_lattice = services.crowded && services.lattice.is_some();
+    if early_lattice {
+        let (o, holds) = orders[0].clone();
+        let never = || false;
+        let (first, lattice) = rayon::join(
+            || pass(scenario, &initial, o, holds, services, settings, &never),
+            || lattice_pass(scenario, &initial, &base, services, settings),
+        );
+        if first.unplaced.is_empty() && !first.stopped {
+            chosen = Some(first);
+        } else {
+            best = Some(first);
+            chosen = lattice;
+        }
+        k = 1;
+    }
     while k < variants && chosen.is_none() {
         // The first order alone: it usually places everyone, and a pass
         // beside it would halve its share of a loaded machine's CPU (the
@@ -212,21 +233,11 @@ pub fn plan(
         }
         k += width;
     }
-    if chosen.is_none() {
+    if chosen.is_none() && !early_lattice {
         // No order placed everyone: a crowded team planned whole on its
         // lattice (PIBT), when that plan meets every deadline and every pair
         // of it is certified apart.
-        chosen = super::crowd::lattice_plan(scenario, &initial, services, settings).map(
-            |(tubes, versions, rounds)| Pass {
-                tubes,
-                versions,
-                rounds,
-                order: base.clone(),
-                unplaced: Vec::new(),
-                stopped: false,
-                passes: 1,
-            },
-        );
+        chosen = lattice_pass(scenario, &initial, &base, services, settings);
     }
     let p = chosen.or(best).expect("at least one variant ran");
     let mut pairs = Pairs::new(scenario, services, false);
@@ -259,6 +270,28 @@ pub fn plan(
         services,
         settings,
         &mut pairs,
+    )
+}
+
+/// A crowded team's lattice plan as a pass that placed everyone
+/// ([`super::crowd::lattice_plan`]).
+fn lattice_pass(
+    scenario: &Scenario,
+    initial: &[Tube],
+    base: &[usize],
+    services: &Services,
+    settings: &Settings,
+) -> Option<Pass> {
+    super::crowd::lattice_plan(scenario, initial, services, settings).map(
+        |(tubes, versions, rounds)| Pass {
+            tubes,
+            versions,
+            rounds,
+            order: base.to_vec(),
+            unplaced: Vec::new(),
+            stopped: false,
+            passes: 1,
+        },
     )
 }
 

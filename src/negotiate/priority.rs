@@ -131,15 +131,20 @@ pub fn by_degree(
     services: &Services,
     settings: &Settings,
 ) -> Outcome {
-    let n = initial.len();
-    let base = token_order(scenario, settings.order);
-    let all: Vec<usize> = (0..n).collect();
     let mut pairs = Pairs::new(scenario, services, false);
+    let order = degree_order(&initial, token_order(scenario, settings.order), &mut pairs);
+    negotiate_fresh(scenario, initial, &order, services, settings, &mut pairs)
+}
+
+/// `base` sorted by the conflict degree of the `initial` tubes, most
+/// conflicting first (stable: ties keep `base`'s order).
+fn degree_order(initial: &[Tube], mut base: Vec<usize>, pairs: &mut Pairs<'_>) -> Vec<usize> {
+    let n = initial.len();
+    let all: Vec<usize> = (0..n).collect();
     let versions = vec![0; n];
     let degree: Vec<usize> = (0..n)
-        .map(|i| pairs.windows(&initial, &versions, i, &all).len())
+        .map(|i| pairs.windows(initial, &versions, i, &all).len())
         .collect();
-    let mut order = base;
-    order.sort_by_key(|&i| std::cmp::Reverse(degree[i]));
-    negotiate_fresh(scenario, initial, &order, services, settings, &mut pairs)
+    base.sort_by_key(|&i| std::cmp::Reverse(degree[i]));
+    base
 }

@@ -294,7 +294,7 @@ pub fn with_tubecert_services<R>(
         route(i, avoid, reserve, tubes, true).map_err(|f| f.cause)
     };
     // A crowded team planned whole on a lattice (tried by the portfolio).
-    let lattice = || synth::crowd::crowd_tubes(&world, scenario, synth_settings);
+    let lattice = || synth::crowd::crowd_tubes(&world, scenario, synth_settings, settings.stop_at);
     let services = Services {
         conflicts: &conflicts,
         disjoint: &disjoint,

@@ -12,12 +12,29 @@
 //! ([`super::verify::segments_in`]); the caller re-checks every pair with
 //! the certifier's query, and `check` decides.
 
+use std::time::Instant;
+
 use super::lattice::{Lattice, Member};
+use super::lns::{arrival, Limits};
 use super::route::{fly, SPEED_MARGIN};
 use super::sipp::Visit;
 use super::space::World;
 use super::{verify, Scenario, Settings};
 use crate::tube::Segment;
+
+/// The lattice is refined to half the resting spacing (proofs/negotiation.md:
+/// the start and target points then block fewer nodes; the geometric test
+/// keeps agents apart at any spacing).
+const REFINE: usize = 2;
+
+/// The repair's bounds (no time stop but the plan's: the plan does not
+/// depend on the machine's speed).
+const LIMITS: Limits = Limits {
+    stop_at: None,
+    iterations: 1500,
+    polish: 100,
+    expansions: 50_000,
+};
 
 /// Every agent's tube (scenario order) of the team's lattice plan, or why
 /// there is none.
@@ -25,6 +42,7 @@ pub fn crowd_tubes(
     world: &World,
     scenario: &Scenario,
     settings: &Settings,
+    stop_at: Option<Instant>,
 ) -> Result<Vec<Vec<Segment>>, String> {
     let delta = settings.margin * world.scale();
     let mut members = Vec::with_capacity(scenario.agents.len());
@@ -37,38 +55,55 @@ pub fn crowd_tubes(
         speed = speed.min(v * (1.0 - SPEED_MARGIN));
         members.push(Member::of(world, a, delta)?);
     }
-    let lattice =
-        Lattice::new(world, members, delta).ok_or("no lattice joins every start to its target")?;
+    let lattice = Lattice::new(world, members, delta, REFINE)
+        .ok_or("no lattice joins every start to its target")?;
     let tau = lattice.spacing() / speed;
-    let latest = scenario
-        .agents
-        .iter()
-        .map(|a| a.deadline)
-        .fold(0.0, f64::max)
-        .min(scenario.horizon);
-    let steps = (latest / tau).floor() as usize;
+    let steps = (scenario.horizon / tau).floor() as usize;
     let n = scenario.agents.len();
     let starts: Vec<usize> = (0..n).map(|a| lattice.start(a)).collect();
     let goals: Vec<usize> = (0..n).map(|a| lattice.target(a)).collect();
-    let paths = super::pibt::plan(&lattice, &starts, &goals, steps)
-        .ok_or_else(|| format!("PIBT left agents off their targets after {steps} steps"))?;
+    // The last step at or before each deadline.
+    let deadlines: Vec<usize> = scenario
+        .agents
+        .iter()
+        .map(|a| {
+            let mut k = (a.deadline / tau).floor().max(0.0) as usize;
+            while k > 0 && k as f64 * tau > a.deadline {
+                k -= 1;
+            }
+            k.min(steps)
+        })
+        .collect();
+    let mut paths = super::pibt::run(&lattice, &starts, &goals, steps);
+    for p in &mut paths {
+        let last = *p.last().expect("a start");
+        p.resize(steps + 1, last);
+    }
+    let limits = Limits { stop_at, ..LIMITS };
+    let cost = super::lns::improve(&lattice, &goals, &deadlines, &mut paths, &limits);
+    if cost.late > 0 {
+        let late = (0..n)
+            .filter(|&a| arrival(&lattice, a, &paths[a], goals[a]) > deadlines[a])
+            .count();
+        return Err(format!(
+            "{late} agents on the lattice arrive after their deadlines ({} steps late in all)",
+            cost.late
+        ));
+    }
     let time = |k: usize| k as f64 * tau;
     let mut out = Vec::with_capacity(n);
     for (a, agent) in scenario.agents.iter().enumerate() {
         let path = &paths[a];
-        let arrival = path
-            .iter()
-            .rposition(|&u| u != goals[a])
-            .map_or(0, |k| k + 1);
-        if time(arrival) > agent.deadline {
+        let end = arrival(&lattice, a, path, goals[a]);
+        if time(end) > agent.deadline {
             return Err(format!(
                 "{} arrives at {:.2} s, after its deadline",
                 agent.name,
-                time(arrival)
+                time(end)
             ));
         }
         let mut visits: Vec<Visit> = Vec::new();
-        for (k, &u) in path[..=arrival].iter().enumerate() {
+        for (k, &u) in path[..=end].iter().enumerate() {
             match visits.last_mut() {
                 Some(v) if v.at.as_slice() == lattice.at(u) => v.departure = time(k),
                 _ => visits.push(Visit {
@@ -99,7 +134,7 @@ mod tests {
         };
         let s = shapes::room(&p, 10.0).unwrap().1;
         let world = World::new(&s);
-        let tubes = crowd_tubes(&world, &s, &Settings::default()).expect("planned");
+        let tubes = crowd_tubes(&world, &s, &Settings::default(), None).expect("planned");
         assert_eq!(tubes.len(), 40);
         for (segs, a) in tubes.iter().zip(&s.agents) {
             assert_eq!(segs.last().unwrap().t1(), s.horizon);

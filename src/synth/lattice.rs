@@ -98,14 +98,17 @@ pub struct Lattice {
     clearance: f64,
     slack: f64,
     spacing: f64,
+    /// See [`super::pibt::Graph::reach`].
+    reach: f64,
 }
 
 impl Lattice {
     /// Builds the lattice of `world` for `members` (`margin`: the
-    /// synthesis margin in metres). `None` when it would have more than
+    /// synthesis margin in metres), of spacing `s / refine` (`refine ≥ 1`;
+    /// see the module doc). `None` when it would have more than
     /// [`MAX_NODES`] nodes, or an agent's target is not reachable from its
     /// start on it.
-    pub fn new(world: &World, members: Vec<Member>, margin: f64) -> Option<Lattice> {
+    pub fn new(world: &World, members: Vec<Member>, margin: f64, refine: usize) -> Option<Lattice> {
         let d = world.dim;
         let n = members.len();
         let fold = |f: fn(&Member) -> f64| members.iter().map(f).fold(0.0, f64::max);
@@ -113,7 +116,7 @@ impl Lattice {
         let (halo, body) = (fold(|m| m.halo), fold(|m| m.body));
         let c = world.clearance;
         let slack = 0.02 * (2.0 * r + c) + 4.0 * margin;
-        let s = 2.0 * r + c + 2.0 * h + 2.0 * slack;
+        let s = (2.0 * r + c + 2.0 * h + 2.0 * slack) / refine.max(1) as f64;
         let rho = halo + body;
         let size = world.arena.size();
         let mut counts = Vec::with_capacity(d);
@@ -205,6 +208,7 @@ impl Lattice {
             clearance: c,
             slack,
             spacing: s,
+            reach: 1.01 * (2.0 * h + 2.0 * r + c + slack + 2.0 * s),
         };
         lat.dist = (0..n).map(|a| lat.distances_to(a)).collect();
         (0..n)
@@ -212,7 +216,7 @@ impl Lattice {
             .then_some(lat)
     }
 
-    /// The spacing `s`.
+    /// The spacing of the lattice (`s / refine`).
     pub fn spacing(&self) -> f64 {
         self.spacing
     }
@@ -343,6 +347,22 @@ impl super::pibt::Graph for Lattice {
     fn meets(&self, a: usize, am: (usize, usize), b: usize, bm: (usize, usize)) -> bool {
         self.too_close(a, am, b, bm)
     }
+
+    fn nodes(&self) -> usize {
+        self.pos.len()
+    }
+
+    fn place(&self, u: usize) -> Option<&[f64]> {
+        Some(&self.pos[u])
+    }
+
+    /// Every edge has max-norm length at most the spacing, so over a step
+    /// the centres' difference changes by at most twice it per coordinate;
+    /// the moves meet only where it comes below `h_a + h_b + r_a + r_b + c
+    /// + slack` ([`Lattice::too_close`]). Padded by 1 % for the rounding.
+    fn reach(&self) -> f64 {
+        self.reach
+    }
 }
 
 /// Grid index of flat index `g` (first coordinate fastest).
@@ -455,7 +475,7 @@ mod tests {
             member([1.0, 1.0], [3.0, 3.0]),
             member([3.0, 1.0], [1.0, 3.0]),
         ];
-        let lat = Lattice::new(&w, m, 1e-5).unwrap();
+        let lat = Lattice::new(&w, m.clone(), 1e-5, 1).unwrap();
         let s = lat.spacing();
         assert!(s > 0.6 && s < 0.65, "spacing {s}");
         // Find a lattice node with its right and upper neighbours.
@@ -486,6 +506,28 @@ mod tests {
         for a in 0..2 {
             assert!(lat.dist[a][lat.start(a)] < u32::MAX);
         }
+        // At half the spacing the same test keeps agents two nodes apart:
+        // neighbours at rest meet, agents two nodes apart do not.
+        let fine = Lattice::new(&w, m, 1e-5, 2).unwrap();
+        assert!((fine.spacing() - 0.5 * s).abs() < 1e-12);
+        let (u, r) = (0..fine.lattice_nodes())
+            .find_map(|u| {
+                let p = fine.at(u);
+                let r = (0..fine.lattice_nodes()).find(|&v| {
+                    let q = fine.at(v);
+                    (q[0] - p[0] - 2.0 * fine.spacing()).abs() < 1e-9 && (q[1] - p[1]).abs() < 1e-9
+                })?;
+                Some((u, r))
+            })
+            .unwrap();
+        let mid = (0..fine.lattice_nodes())
+            .find(|&v| {
+                let (p, q) = (fine.at(u), fine.at(v));
+                (q[0] - p[0] - fine.spacing()).abs() < 1e-9 && (q[1] - p[1]).abs() < 1e-9
+            })
+            .unwrap();
+        assert!(fine.too_close(0, (u, u), 1, (mid, mid)));
+        assert!(!fine.too_close(0, (u, u), 1, (r, r)));
     }
 
     #[test]
@@ -495,6 +537,6 @@ mod tests {
         // a member whose body does not fit the arena leaves no lattice.
         let mut big = member([2.0, 2.0], [2.0, 2.0]);
         big.body = 2.5;
-        assert!(Lattice::new(&w, vec![big], 1e-5).is_none());
+        assert!(Lattice::new(&w, vec![big], 1e-5, 1).is_none());
     }
 }

@@ -45,11 +45,10 @@ use super::moving::Moving;
 use super::path;
 use super::sipp::{self, Pace, Query};
 use super::{
-    allocate, choose_point, width_levels, Cause, Report, Request, Scenario, Settings, StartSpec,
-    TimedCorridor, World,
+    allocate, choose_point, width_levels, Cause, Request, Scenario, Settings, StartSpec,
+    Synthesized, TimedCorridor, World,
 };
 use crate::scenario::{Aabb, Agent};
-use crate::tube::Segment;
 
 /// Does this agent need mission synthesis (it has windows, or the scenario
 /// has an obstacle that exists only part of the time)? Otherwise the plain
@@ -440,7 +439,7 @@ fn run(
     settings: &Settings,
     legs: &Legs,
     widths: &[f64],
-) -> Result<(Vec<Segment>, Report), Cause> {
+) -> Synthesized {
     let clock = Instant::now();
     let agent = req.agent;
     let delta = settings.margin * world.scale();
@@ -495,7 +494,7 @@ pub fn synthesize_mission(
     scenario: &Scenario,
     req: &Request,
     settings: &Settings,
-) -> Result<(Vec<Segment>, Report), Cause> {
+) -> Synthesized {
     let agent = req.agent;
     let widths = width_levels(agent.min_width, agent.max_width, settings.levels);
     let timed = world.timed_obstacles(scenario.horizon);
@@ -525,7 +524,7 @@ pub fn synthesize_mission_spacetime(
     req: &Request,
     moving: &Moving,
     settings: &Settings,
-) -> Result<(Vec<Segment>, Report), Cause> {
+) -> Synthesized {
     let agent = req.agent;
     let permanent = world.permanent(scenario.horizon);
     let legs = Legs::SpaceTime {

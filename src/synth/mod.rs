@@ -41,6 +41,7 @@ mod fit;
 pub mod gen;
 mod index;
 pub mod lattice;
+pub mod lns;
 pub mod mission;
 pub mod moving;
 pub mod parking;
@@ -51,6 +52,7 @@ pub mod route;
 pub mod sipp;
 pub mod space;
 pub mod spacetime;
+pub mod stsearch;
 pub mod timed;
 pub mod verify;
 
@@ -415,6 +417,9 @@ fn choose_point(world: &World, set: &Aabb, half: f64, body: f64) -> Option<Vec<f
     cands.into_iter().find(|p| ok(p))
 }
 
+/// A synthesized tube's segments with its report, or why there is none.
+pub type Synthesized = Result<(Vec<Segment>, Report), Cause>;
+
 /// Synthesizes the segments of a tube from `req.t_start` to the horizon:
 /// moving segments up to the agent's deadline, then (if the horizon is
 /// later) one constant segment inside the target. The negotiation hook: the
@@ -425,7 +430,7 @@ pub fn synthesize_from(
     scenario: &Scenario,
     req: &Request,
     settings: &Settings,
-) -> Result<(Vec<Segment>, Report), Cause> {
+) -> Synthesized {
     if mission::is_mission(scenario, req.agent) {
         return mission::synthesize_mission(world, scenario, req, settings);
     }
@@ -442,7 +447,7 @@ pub fn synthesize_around(
     req: &Request,
     moving: &moving::Moving,
     settings: &Settings,
-) -> Result<(Vec<Segment>, Report), Cause> {
+) -> Synthesized {
     if mission::is_mission(scenario, req.agent) {
         return mission::synthesize_mission_spacetime(world, scenario, req, moving, settings);
     }
@@ -467,7 +472,7 @@ pub fn synthesize_through(
     req: &Request,
     corridor: &[(Aabb, [f64; 2])],
     settings: &Settings,
-) -> Result<(Vec<Segment>, Report), Cause> {
+) -> Synthesized {
     let clock = Instant::now();
     let ctx = Ctx::new(world, scenario, req, settings, false)?;
     let deadline = req.agent.deadline;
@@ -535,7 +540,7 @@ fn through_at_width(
     settings: &Settings,
     w: f64,
     clock: Instant,
-) -> Result<(Vec<Segment>, Report), Cause> {
+) -> Synthesized {
     let (segments, mut report) = synthesize_through(world, scenario, req, corridor, settings)?;
     report.path_width = w;
     report.elapsed = clock.elapsed();
@@ -550,7 +555,7 @@ fn synthesize_impl(
     req: &Request,
     settings: &Settings,
     prefer_rest: bool,
-) -> Result<(Vec<Segment>, Report), Cause> {
+) -> Synthesized {
     let clock = Instant::now();
     let ctx = Ctx::new(world, scenario, req, settings, prefer_rest)?;
     let agent = req.agent;

@@ -39,6 +39,18 @@ pub trait Graph {
     /// Agents `a` and `b` moving `a.0 → a.1` and `b.0 → b.1` over the same
     /// step come too close (a stay is a move `u → u`).
     fn meets(&self, a: usize, am: (usize, usize), b: usize, bm: (usize, usize)) -> bool;
+    /// Number of nodes (the ids are `0..nodes()`).
+    fn nodes(&self) -> usize;
+    /// Node `u`'s point, when the graph has geometry: two agents whose
+    /// moves start at points farther apart than [`Graph::reach`] in some
+    /// coordinate never meet over that step.
+    fn place(&self, _u: usize) -> Option<&[f64]> {
+        None
+    }
+    /// See [`Graph::place`].
+    fn reach(&self) -> f64 {
+        f64::INFINITY
+    }
 }
 
 /// Every agent's node after each step: `paths[a][k]` is agent `a`'s node at
@@ -50,6 +62,20 @@ pub fn plan<G: Graph>(
     goals: &[usize],
     max_steps: usize,
 ) -> Option<Vec<Vec<usize>>> {
+    let paths = run(g, starts, goals, max_steps);
+    let done = (0..goals.len()).all(|a| paths[a].last() == Some(&goals[a]));
+    done.then_some(paths)
+}
+
+/// Every agent's node after each step, as [`plan`], whether or not every
+/// agent is at its goal at the end: the run stops when everyone is, or
+/// after `max_steps` steps. Every step is conflict-free either way.
+pub fn run<G: Graph>(
+    g: &G,
+    starts: &[usize],
+    goals: &[usize],
+    max_steps: usize,
+) -> Vec<Vec<usize>> {
     let n = starts.len();
     let tie: Vec<f64> = (0..n).map(|a| tie_break(a as u64)).collect();
     let mut priority: Vec<f64> = tie.clone();
@@ -57,7 +83,7 @@ pub fn plan<G: Graph>(
     let mut cur = starts.to_vec();
     for step in 0..max_steps {
         if cur == goals {
-            return Some(paths);
+            return paths;
         }
         for a in 0..n {
             priority[a] = if cur[a] == goals[a] {
@@ -91,7 +117,7 @@ pub fn plan<G: Graph>(
             paths[a].push(cur[a]);
         }
     }
-    (cur == goals).then_some(paths)
+    paths
 }
 
 /// A deterministic tie-break in `(0, 1)` for agent `a`.
@@ -233,18 +259,18 @@ impl<G: Graph> Step<'_, G> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// A graph of points on a line or grid where two agents meet when they
     /// share a node or swap along an edge (the classic MAPF conflicts).
-    struct Plain {
-        adj: Vec<Vec<usize>>,
-        dist: Vec<Vec<u32>>,
+    pub(crate) struct Plain {
+        pub(crate) adj: Vec<Vec<usize>>,
+        pub(crate) dist: Vec<Vec<u32>>,
     }
 
     impl Plain {
-        fn new(adj: Vec<Vec<usize>>, goals: &[usize]) -> Plain {
+        pub(crate) fn new(adj: Vec<Vec<usize>>, goals: &[usize]) -> Plain {
             let dist = goals
                 .iter()
                 .map(|&g| {
@@ -275,6 +301,9 @@ mod tests {
         }
         fn meets(&self, _: usize, am: (usize, usize), _: usize, bm: (usize, usize)) -> bool {
             am.1 == bm.1 || (am.0 == bm.1 && am.1 == bm.0)
+        }
+        fn nodes(&self) -> usize {
+            self.adj.len()
         }
     }
 

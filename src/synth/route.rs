@@ -32,7 +32,7 @@ use std::time::Instant;
 use super::moving::Moving;
 use super::sipp::{self, NoRoute, Pace, Query, Visit};
 use super::space::World;
-use super::{choose_point, measure, verify, Cause, Report, Scenario, Settings};
+use super::{choose_point, measure, verify, Cause, Report, Scenario, Settings, Synthesized};
 use crate::scenario::Agent;
 use crate::tube::Segment;
 
@@ -99,7 +99,7 @@ pub fn route_tube(
     moving: &Moving,
     settings: &Settings,
     spec: &RouteSpec,
-) -> Result<(Vec<Segment>, Report), Cause> {
+) -> Synthesized {
     let clock = Instant::now();
     let limit = verify::speed_limit(scenario, agent).unwrap_or(0.0);
     if limit <= 0.0 {

@@ -27,9 +27,8 @@ use super::moving::Moving;
 use super::path;
 use super::sipp::{merge, search, NoRoute, Pace, Query};
 use super::space::World;
-use super::{Cause, Ctx, Report, Request, Scenario, Settings};
+use super::{Cause, Ctx, Request, Scenario, Settings, Synthesized};
 use crate::scenario::Aabb;
-use crate::tube::Segment;
 
 /// Synthesizes the agent's tube from `req.t_start` (a start set, or an exact
 /// box) around the other agents' tubes in `moving`: space-time search, then
@@ -42,7 +41,7 @@ pub fn synthesize_spacetime(
     req: &Request,
     moving: &Moving,
     settings: &Settings,
-) -> Result<(Vec<Segment>, Report), Cause> {
+) -> Synthesized {
     let clock = Instant::now();
     let ctx = Ctx::new(world, scenario, req, settings, false)?;
     let agent = req.agent;

@@ -1,0 +1,420 @@
+//! UNTRUSTED. Large neighbourhood search (after MAPF-LNS, Li et al. 2021)
+//! over a complete set of timed paths on a [`Graph`]: the lateness of a
+//! PIBT plan ([`super::pibt::run`]) repaired a few agents at a time
+//! (proofs/negotiation.md, "Crowded teams on a lattice").
+//!
+//! **Objective** ([`Cost`]): lexicographic, first the summed lateness
+//! `Σ max(0, arrival − deadline)` in steps, then the sum of arrivals. An
+//! agent's arrival is the step from which it rests on its goal to the
+//! horizon; an agent off its goal at the horizon counts the horizon plus its
+//! distance to the goal, plus one.
+//!
+//! **An iteration.** Choose an agent (a late one while there are any, else
+//! one arriving later than its distance allows) and a neighbourhood around
+//! it, in turn: the agents whose moves meet its shortest path (its path
+//! alone, resting on the goal from then on), the agents that meet its rest
+//! on the goal after it could have arrived, and other late agents. Remove
+//! their paths and re-plan them one at a time, each by space-time A*
+//! ([`super::stsearch::earliest`]) around every path still in place (the
+//! agents outside the neighbourhood and those of it already re-planned),
+//! first in order of deadline and then in a random order. Keep the new
+//! paths when the objective is no worse, else restore the old ones.
+//!
+//! **Why every plan it returns is conflict-free.** The paths are
+//! conflict-free to begin with; a re-planned path meets none of the paths in
+//! place when it is found, and the paths re-planned after it are found
+//! around it; a failed re-plan restores the old paths whole. Nothing here is
+//! believed: the tubes flown from the paths are self-checked, every pair is
+//! re-checked with the certifier's query, and `check` decides.
+//!
+//! **Why it stops.** At most `iterations` iterations of at most two
+//! re-plans of a neighbourhood, each search capped at `expansions`
+//! expansions; it also stops at `stop_at`, and once nobody is late and
+//! `polish` further iterations have passed. It is deterministic: a seeded
+//! generator and fixed orders, no threads (the time stop aside).
+
+use std::time::Instant;
+
+use super::gen::SplitMix64;
+use super::pibt::Graph;
+use super::stsearch;
+
+/// The bounds of a search ([`improve`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Limits {
+    /// Stop at this instant.
+    pub stop_at: Option<Instant>,
+    /// Most iterations.
+    pub iterations: usize,
+    /// Iterations after the last late agent arrived in time.
+    pub polish: usize,
+    /// Most expansions of one space-time search.
+    pub expansions: usize,
+}
+
+/// The objective, compared lexicographically (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default)]
+pub struct Cost {
+    /// Summed lateness in steps.
+    pub late: u64,
+    /// Summed arrivals in steps.
+    pub arrivals: u64,
+}
+
+/// The step from which agent `a` rests on `goal` to the end of `path` (see
+/// the module doc for an agent off its goal at the end).
+pub fn arrival<G: Graph>(g: &G, a: usize, path: &[usize], goal: usize) -> usize {
+    match path.iter().rposition(|&u| u != goal) {
+        None => 0,
+        Some(k) if k + 1 < path.len() => k + 1,
+        Some(_) => {
+            let last = *path.last().expect("non-empty");
+            path.len() + g.distance(a, last).min(1 << 20) as usize
+        }
+    }
+}
+
+/// Agent `a`'s share of the objective.
+fn cost_of<G: Graph>(g: &G, a: usize, path: &[usize], goal: usize, deadline: usize) -> Cost {
+    let k = arrival(g, a, path, goal);
+    Cost {
+        late: k.saturating_sub(deadline) as u64,
+        arrivals: k as u64,
+    }
+}
+
+/// The whole plan's objective.
+pub fn cost<G: Graph>(g: &G, paths: &[Vec<usize>], goals: &[usize], deadlines: &[usize]) -> Cost {
+    let mut c = Cost::default();
+    for a in 0..paths.len() {
+        let x = cost_of(g, a, &paths[a], goals[a], deadlines[a]);
+        c.late += x.late;
+        c.arrivals += x.arrivals;
+    }
+    c
+}
+
+/// Improves `paths` (every agent's node at each step, all of one length,
+/// conflict-free) towards no lateness and then earlier arrivals; returns the
+/// final objective (see the module doc).
+pub fn improve<G: Graph>(
+    g: &G,
+    goals: &[usize],
+    deadlines: &[usize],
+    paths: &mut [Vec<usize>],
+    limits: &Limits,
+) -> Cost {
+    let n = paths.len();
+    if n == 0 {
+        return Cost::default();
+    }
+    let horizon = paths[0].len() - 1;
+    let mut search = Search {
+        g,
+        goals,
+        deadlines,
+        horizon,
+        expansions: limits.expansions,
+        rng: SplitMix64::new(0x1a75_0000 + n as u64),
+    };
+    let mut costs: Vec<Cost> = (0..n)
+        .map(|a| cost_of(g, a, &paths[a], goals[a], deadlines[a]))
+        .collect();
+    let mut total = sum(&costs);
+    let mut on_time_since: Option<usize> = (total.late == 0).then_some(0);
+    for it in 0..limits.iterations {
+        if limits.stop_at.is_some_and(|t| Instant::now() >= t) {
+            break;
+        }
+        if on_time_since.is_some_and(|k| it - k >= limits.polish) {
+            break;
+        }
+        let Some(a) = search.pick(paths, &costs) else {
+            break;
+        };
+        let size = [4, 8, 12][it % 3];
+        let hood = search.neighbourhood(a, it % 3, size, paths, &costs);
+        let before: Cost = sum_of(&costs, &hood);
+        let saved: Vec<Vec<usize>> = hood.iter().map(|&b| paths[b].clone()).collect();
+        let mut kept = false;
+        for attempt in 0..2 {
+            let order = search.order(&hood, attempt, &costs);
+            if search.replan(&order, paths) {
+                let after = hood
+                    .iter()
+                    .map(|&b| cost_of(g, b, &paths[b], goals[b], deadlines[b]))
+                    .collect::<Vec<_>>();
+                let new = add(&after);
+                if new <= before {
+                    for (&b, c) in hood.iter().zip(after) {
+                        costs[b] = c;
+                    }
+                    kept = true;
+                    break;
+                }
+            }
+            for (&b, p) in hood.iter().zip(&saved) {
+                paths[b].clone_from(p);
+            }
+        }
+        if kept {
+            total = sum(&costs);
+            if total.late == 0 && on_time_since.is_none() {
+                on_time_since = Some(it);
+            }
+        }
+    }
+    total
+}
+
+fn add(costs: &[Cost]) -> Cost {
+    costs.iter().fold(Cost::default(), |acc, c| Cost {
+        late: acc.late + c.late,
+        arrivals: acc.arrivals + c.arrivals,
+    })
+}
+
+fn sum(costs: &[Cost]) -> Cost {
+    add(costs)
+}
+
+fn sum_of(costs: &[Cost], hood: &[usize]) -> Cost {
+    let picked: Vec<Cost> = hood.iter().map(|&b| costs[b]).collect();
+    add(&picked)
+}
+
+/// The search's fixed parts and its generator.
+struct Search<'a, G: Graph> {
+    g: &'a G,
+    goals: &'a [usize],
+    deadlines: &'a [usize],
+    horizon: usize,
+    expansions: usize,
+    rng: SplitMix64,
+}
+
+impl<G: Graph> Search<'_, G> {
+    fn below(&mut self, n: usize) -> usize {
+        (self.rng.next_u64() % n as u64) as usize
+    }
+
+    /// A late agent while there are any, else one arriving after its
+    /// distance; `None` when every agent arrives as early as it can.
+    fn pick(&mut self, paths: &[Vec<usize>], costs: &[Cost]) -> Option<usize> {
+        let late: Vec<usize> = (0..costs.len()).filter(|&a| costs[a].late > 0).collect();
+        if !late.is_empty() {
+            let k = self.below(late.len());
+            return Some(late[k]);
+        }
+        let slow: Vec<usize> = (0..costs.len())
+            .filter(|&a| costs[a].arrivals > self.g.distance(a, paths[a][0]) as u64)
+            .collect();
+        (!slow.is_empty()).then(|| slow[self.below(slow.len())])
+    }
+
+    /// Agent `a` with up to `size − 1` others (see the module doc; `kind`
+    /// 0: those meeting its shortest path, 1: those meeting its rest on the
+    /// goal after it could have arrived, 2: other late agents and the
+    /// agents meeting its shortest path).
+    fn neighbourhood(
+        &mut self,
+        a: usize,
+        kind: usize,
+        size: usize,
+        paths: &[Vec<usize>],
+        costs: &[Cost],
+    ) -> Vec<usize> {
+        let n = paths.len();
+        let alone = self.shortest(a, paths[a][0]);
+        let goal = self.goals[a];
+        let reach = self.g.distance(a, paths[a][0]) as usize;
+        let mut pool: Vec<usize> = Vec::new();
+        let meets_path = |b: usize| {
+            (0..self.horizon).any(|t| {
+                self.g.meets(
+                    a,
+                    (alone[t], alone[t + 1]),
+                    b,
+                    (paths[b][t], paths[b][t + 1]),
+                )
+            })
+        };
+        let meets_rest = |b: usize| {
+            (reach.min(self.horizon)..self.horizon).any(|t| {
+                self.g
+                    .meets(a, (goal, goal), b, (paths[b][t], paths[b][t + 1]))
+            })
+        };
+        match kind {
+            0 => pool.extend((0..n).filter(|&b| b != a && meets_path(b))),
+            1 => pool.extend((0..n).filter(|&b| b != a && meets_rest(b))),
+            _ => {
+                pool.extend((0..n).filter(|&b| b != a && costs[b].late > 0));
+                pool.extend((0..n).filter(|&b| b != a && costs[b].late == 0 && meets_path(b)));
+            }
+        }
+        // A random choice of the pool, in the pool's order.
+        let mut chosen: Vec<usize> = pool;
+        while chosen.len() + 1 > size {
+            let k = self.below(chosen.len());
+            chosen.remove(k);
+        }
+        let mut hood = vec![a];
+        hood.extend(chosen);
+        hood
+    }
+
+    /// Agent `a`'s shortest path from `start` alone, resting on its goal.
+    fn shortest(&self, a: usize, start: usize) -> Vec<usize> {
+        let mut path = vec![start];
+        let mut u = start;
+        while path.len() <= self.horizon {
+            let d = self.g.distance(a, u);
+            if d > 0 && d != u32::MAX {
+                if let Some(&v) = self
+                    .g
+                    .neighbours(a, u)
+                    .iter()
+                    .filter(|&&v| self.g.distance(a, v) < d)
+                    .min()
+                {
+                    u = v;
+                }
+            }
+            path.push(u);
+        }
+        path
+    }
+
+    /// The re-planning order of attempt `attempt`: by deadline (late first
+    /// among equals), or a random permutation.
+    fn order(&mut self, hood: &[usize], attempt: usize, costs: &[Cost]) -> Vec<usize> {
+        let mut order = hood.to_vec();
+        if attempt == 0 {
+            order.sort_by_key(|&b| (self.deadlines[b], std::cmp::Reverse(costs[b].late), b));
+        } else {
+            for i in (1..order.len()).rev() {
+                let j = self.below(i + 1);
+                order.swap(i, j);
+            }
+        }
+        order
+    }
+
+    /// Re-plans the agents of `order`, one at a time, around every path in
+    /// place; `false` (paths partly replaced) when one has no path.
+    fn replan(&self, order: &[usize], paths: &mut [Vec<usize>]) -> bool {
+        let mut fixed = vec![true; paths.len()];
+        for &b in order {
+            fixed[b] = false;
+        }
+        for &b in order {
+            let start = paths[b][0];
+            let found = stsearch::earliest(
+                self.g,
+                b,
+                start,
+                self.goals[b],
+                paths,
+                &fixed,
+                self.horizon,
+                self.expansions,
+            );
+            match found {
+                Some(p) => {
+                    paths[b] = p;
+                    fixed[b] = true;
+                }
+                None => return false,
+            }
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::pibt::tests::Plain;
+
+    fn conflict_free(g: &Plain, paths: &[Vec<usize>]) -> bool {
+        let horizon = paths[0].len() - 1;
+        (0..horizon).all(|t| {
+            (0..paths.len()).all(|a| {
+                let am = (paths[a][t], paths[a][t + 1]);
+                let edge = am.0 == am.1 || g.adj[am.0].contains(&am.1);
+                edge && (a + 1..paths.len())
+                    .all(|b| !g.meets(a, am, b, (paths[b][t], paths[b][t + 1])))
+            })
+        })
+    }
+
+    #[test]
+    fn a_late_agent_is_made_on_time_by_re_planning_it_with_its_blocker() {
+        // A corridor 0-1-2-3-4-5 with a bay 6 off node 2. Agent 0 goes
+        // 0 → 5 by step 6; agent 1 starts in the bay and goes to 1 by step
+        // 16. In the given plan agent 1 steps out onto 2 at once and sits
+        // there, so agent 0 waits on 1 until agent 1 steps back into the
+        // bay and arrives at step 12, 6 steps late. Re-planning the two
+        // (agent 1 waits in the bay until agent 0 has passed) makes agent 0
+        // arrive at step 5.
+        let adj = vec![
+            vec![1],
+            vec![0, 2],
+            vec![1, 3, 6],
+            vec![2, 4],
+            vec![3, 5],
+            vec![4],
+            vec![2],
+        ];
+        let goals = [5, 1];
+        let g = Plain::new(adj, &goals);
+        let horizon = 16;
+        // The given plan: agent 1 sits on 2 (out of the bay) for a while,
+        // agent 0 waits at 1 until agent 1 goes back into the bay at step 8.
+        let mut p1 = vec![6, 2, 2, 2, 2, 2, 2, 2, 6, 6, 6, 6, 2, 1];
+        p1.resize(horizon + 1, 1);
+        let mut p0 = vec![0, 0, 1, 1, 1, 1, 1, 1, 1, 2, 3, 4, 5];
+        p0.resize(horizon + 1, 5);
+        let mut paths = vec![p0, p1];
+        assert!(conflict_free(&g, &paths), "the given plan is valid");
+        let deadlines = [6, 16];
+        let before = cost(&g, &paths, &goals, &deadlines);
+        assert_eq!(before.late, 12 - 6);
+        let limits = Limits {
+            stop_at: None,
+            iterations: 50,
+            polish: 10,
+            expansions: 10_000,
+        };
+        let after = improve(&g, &goals, &deadlines, &mut paths, &limits);
+        assert_eq!(after, cost(&g, &paths, &goals, &deadlines));
+        assert!(after < before, "{before:?} → {after:?}");
+        assert_eq!(after.late, 0, "{paths:?}");
+        assert!(conflict_free(&g, &paths), "{paths:?}");
+        assert_eq!(arrival(&g, 0, &paths[0], 5), 5, "agent 0 straight through");
+    }
+
+    #[test]
+    fn an_impossible_deadline_stays_late_and_the_plan_stays_valid() {
+        // A line 0-1-2-3: agent 0 goes 0 → 3 with deadline 1 (it needs 3
+        // steps): nothing can make it on time; the search keeps a valid
+        // plan and the objective never rises.
+        let adj = vec![vec![1], vec![0, 2], vec![1, 3], vec![2]];
+        let goals = [3];
+        let g = Plain::new(adj, &goals);
+        let mut paths = vec![vec![0, 0, 0, 1, 2, 3, 3, 3]];
+        let deadlines = [1];
+        let before = cost(&g, &paths, &goals, &deadlines);
+        let limits = Limits {
+            stop_at: None,
+            iterations: 20,
+            polish: 5,
+            expansions: 1_000,
+        };
+        let after = improve(&g, &goals, &deadlines, &mut paths, &limits);
+        assert_eq!(before.late, 4);
+        assert_eq!(after.late, 2, "arrives at step 3 at best: {paths:?}");
+        assert_eq!(paths[0], vec![0, 1, 2, 3, 3, 3, 3, 3]);
+    }
+}
