@@ -22,9 +22,10 @@ pub(crate) fn lattice_plan(
     initial: &[Tube],
     services: &Services,
     settings: &Settings,
+    cancel: &(dyn Fn() -> bool + Sync),
 ) -> Option<(Vec<Tube>, Vec<u32>, Vec<Round>)> {
     let plan = services.lattice?;
-    let segments = plan().ok()?;
+    let segments = plan(cancel).ok()?;
     let tubes: Vec<Tube> = initial
         .iter()
         .zip(segments)

@@ -48,7 +48,7 @@
 //! unresolved with the agents still in conflict.
 
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use super::algorithm1::{negotiate_from, open_conflicts};
 use super::pairs::Pairs;
@@ -179,13 +179,24 @@ pub fn plan(
     // places everyone, else the lattice plan when it is taken, else the
     // portfolio goes on. Both run to the end, so the choice does not
     // depend on the thread count.
-    let early_lattice = services.crowded && services.lattice.is_some();
-    if early_lattice {
+    // The lattice plan gives up once the first order has placed everyone
+    // (it could not be taken then).
+    if services.crowded && services.lattice.is_some() {
         let (o, holds) = orders[0].clone();
         let never = || false;
+        let placed = AtomicBool::new(false);
         let (first, lattice) = rayon::join(
-            || pass(scenario, &initial, o, holds, services, settings, &never),
-            || lattice_pass(scenario, &initial, &base, services, settings),
+            || {
+                let p = pass(scenario, &initial, o, holds, services, settings, &never);
+                if p.unplaced.is_empty() && !p.stopped {
+                    placed.store(true, Ordering::Relaxed);
+                }
+                p
+            },
+            || {
+                let cancel = || placed.load(Ordering::Relaxed);
+                lattice_pass(scenario, &initial, &base, services, settings, &cancel)
+            },
         );
         if first.unplaced.is_empty() && !first.stopped {
             chosen = Some(first);
@@ -233,12 +244,6 @@ pub fn plan(
         }
         k += width;
     }
-    if chosen.is_none() && !early_lattice {
-        // No order placed everyone: a crowded team planned whole on its
-        // lattice (PIBT), when that plan meets every deadline and every pair
-        // of it is certified apart.
-        chosen = lattice_pass(scenario, &initial, &base, services, settings);
-    }
     let p = chosen.or(best).expect("at least one variant ran");
     let mut pairs = Pairs::new(scenario, services, false);
     let order_name = super::Method::Prioritized.name().to_string();
@@ -281,8 +286,9 @@ fn lattice_pass(
     base: &[usize],
     services: &Services,
     settings: &Settings,
+    cancel: &(dyn Fn() -> bool + Sync),
 ) -> Option<Pass> {
-    super::crowd::lattice_plan(scenario, initial, services, settings).map(
+    super::crowd::lattice_plan(scenario, initial, services, settings, cancel).map(
         |(tubes, versions, rounds)| Pass {
             tubes,
             versions,

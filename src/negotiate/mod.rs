@@ -208,8 +208,10 @@ pub type RouteMove<'a> = &'a (dyn Fn(usize, &[usize], &[usize], &[Tube], bool) -
 
 /// The whole crowded team planned at once on a lattice
 /// ([`crate::synth::crowd::crowd_tubes`]): every agent's route tube in
-/// scenario order, or why there is none.
-pub type LatticePlan<'a> = &'a (dyn Fn() -> Result<Vec<Vec<Segment>>, String> + Sync);
+/// scenario order, or why there is none; it gives up when the argument
+/// says so (another plan was found).
+pub type LatticePlan<'a> =
+    &'a (dyn Fn(&(dyn Fn() -> bool + Sync)) -> Result<Vec<Vec<Segment>>, String> + Sync);
 
 /// How far a negotiation got (for progress lines and bars).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -294,7 +294,9 @@ pub fn with_tubecert_services<R>(
         route(i, avoid, reserve, tubes, true).map_err(|f| f.cause)
     };
     // A crowded team planned whole on a lattice (tried by the portfolio).
-    let lattice = || synth::crowd::crowd_tubes(&world, scenario, synth_settings, settings.stop_at);
+    let lattice = |cancel: &(dyn Fn() -> bool + Sync)| {
+        synth::crowd::crowd_tubes(&world, scenario, synth_settings, settings.stop_at, cancel)
+    };
     let services = Services {
         conflicts: &conflicts,
         disjoint: &disjoint,

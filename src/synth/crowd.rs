@@ -43,6 +43,7 @@ pub fn crowd_tubes(
     scenario: &Scenario,
     settings: &Settings,
     stop_at: Option<Instant>,
+    cancel: &(dyn Fn() -> bool + Sync),
 ) -> Result<Vec<Vec<Segment>>, String> {
     let delta = settings.margin * world.scale();
     let mut members = Vec::with_capacity(scenario.agents.len());
@@ -80,7 +81,7 @@ pub fn crowd_tubes(
         p.resize(steps + 1, last);
     }
     let limits = Limits { stop_at, ..LIMITS };
-    let cost = super::lns::improve(&lattice, &goals, &deadlines, &mut paths, &limits);
+    let cost = super::lns::improve(&lattice, &goals, &deadlines, &mut paths, &limits, cancel);
     if cost.late > 0 {
         let late = (0..n)
             .filter(|&a| arrival(&lattice, a, &paths[a], goals[a]) > deadlines[a])
@@ -134,7 +135,8 @@ mod tests {
         };
         let s = shapes::room(&p, 10.0).unwrap().1;
         let world = World::new(&s);
-        let tubes = crowd_tubes(&world, &s, &Settings::default(), None).expect("planned");
+        let tubes =
+            crowd_tubes(&world, &s, &Settings::default(), None, &|| false).expect("planned");
         assert_eq!(tubes.len(), 40);
         for (segs, a) in tubes.iter().zip(&s.agents) {
             assert_eq!(segs.last().unwrap().t1(), s.horizon);

@@ -304,8 +304,15 @@ impl Lattice {
                 .sum()
         };
         let need2 = need * need;
-        if gap2(0.0) < need2 || gap2(1.0) < need2 {
+        let (g0, g1) = (gap2(0.0), gap2(1.0));
+        if g0 < need2 || g1 < need2 {
             return true;
+        }
+        // The gap is 1-Lipschitz in `p`, which moves `‖dp‖` over the step:
+        // it stays above `(gap(0) + gap(1) − ‖dp‖) / 2` throughout.
+        let moved = (0..d).map(|k| dp[k] * dp[k]).sum::<f64>().sqrt();
+        if 0.5 * (g0.sqrt() + g1.sqrt() - moved) > need + 1e-9 {
+            return false;
         }
         // Golden-section search of the convex squared gap on [0, 1].
         let phi = 0.5 * (5f64.sqrt() - 1.0);

@@ -29,8 +29,9 @@
 //!
 //! **Why it stops.** At most `iterations` iterations of at most two
 //! re-plans of a neighbourhood, each search capped at `expansions`
-//! expansions; it also stops at `stop_at`, and once nobody is late and
-//! `polish` further iterations have passed. It is deterministic: a seeded
+//! expansions; it also stops at `stop_at`, when the caller cancels it
+//! (another plan was found), and once nobody is late and `polish` further
+//! iterations have passed. It is deterministic: a seeded
 //! generator and fixed orders, no threads (the time stop aside).
 
 use std::time::Instant;
@@ -103,6 +104,7 @@ pub fn improve<G: Graph>(
     deadlines: &[usize],
     paths: &mut [Vec<usize>],
     limits: &Limits,
+    cancel: &dyn Fn() -> bool,
 ) -> Cost {
     let n = paths.len();
     if n == 0 {
@@ -123,7 +125,7 @@ pub fn improve<G: Graph>(
     let mut total = sum(&costs);
     let mut on_time_since: Option<usize> = (total.late == 0).then_some(0);
     for it in 0..limits.iterations {
-        if limits.stop_at.is_some_and(|t| Instant::now() >= t) {
+        if limits.stop_at.is_some_and(|t| Instant::now() >= t) || cancel() {
             break;
         }
         if on_time_since.is_some_and(|k| it - k >= limits.polish) {
@@ -387,7 +389,7 @@ mod tests {
             polish: 10,
             expansions: 10_000,
         };
-        let after = improve(&g, &goals, &deadlines, &mut paths, &limits);
+        let after = improve(&g, &goals, &deadlines, &mut paths, &limits, &|| false);
         assert_eq!(after, cost(&g, &paths, &goals, &deadlines));
         assert!(after < before, "{before:?} → {after:?}");
         assert_eq!(after.late, 0, "{paths:?}");
@@ -412,7 +414,7 @@ mod tests {
             polish: 5,
             expansions: 1_000,
         };
-        let after = improve(&g, &goals, &deadlines, &mut paths, &limits);
+        let after = improve(&g, &goals, &deadlines, &mut paths, &limits, &|| false);
         assert_eq!(before.late, 4);
         assert_eq!(after.late, 2, "arrives at step 3 at best: {paths:?}");
         assert_eq!(paths[0], vec![0, 1, 2, 3, 3, 3, 3, 3]);
