@@ -48,7 +48,7 @@
 //! unresolved with the agents still in conflict.
 
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use super::algorithm1::{negotiate_from, open_conflicts};
 use super::pairs::Pairs;
@@ -174,6 +174,38 @@ pub fn plan(
     let mut chosen: Option<Pass> = None;
     let mut best: Option<Pass> = None;
     let mut k = 0;
+    // A crowded team: the first order and the lattice plan side by side
+    // (proofs/negotiation.md, item 6); the first order's plan when it
+    // places everyone, else the lattice plan when it is taken, else the
+    // portfolio goes on. Both run to the end, so the choice does not
+    // depend on the thread count.
+    // The lattice plan gives up once the first order has placed everyone
+    // (it could not be taken then).
+    if services.crowded && services.lattice.is_some() {
+        let (o, holds) = orders[0].clone();
+        let never = || false;
+        let placed = AtomicBool::new(false);
+        let (first, lattice) = rayon::join(
+            || {
+                let p = pass(scenario, &initial, o, holds, services, settings, &never);
+                if p.unplaced.is_empty() && !p.stopped {
+                    placed.store(true, Ordering::Relaxed);
+                }
+                p
+            },
+            || {
+                let cancel = || placed.load(Ordering::Relaxed);
+                lattice_pass(scenario, &initial, &base, services, settings, &cancel)
+            },
+        );
+        if first.unplaced.is_empty() && !first.stopped {
+            chosen = Some(first);
+        } else {
+            best = Some(first);
+            chosen = lattice;
+        }
+        k = 1;
+    }
     while k < variants && chosen.is_none() {
         // The first order alone: it usually places everyone, and a pass
         // beside it would halve its share of a loaded machine's CPU (the
@@ -212,22 +244,6 @@ pub fn plan(
         }
         k += width;
     }
-    if chosen.is_none() {
-        // No order placed everyone: a crowded team planned whole on its
-        // lattice (PIBT), when that plan meets every deadline and every pair
-        // of it is certified apart.
-        chosen = super::crowd::lattice_plan(scenario, &initial, services, settings).map(
-            |(tubes, versions, rounds)| Pass {
-                tubes,
-                versions,
-                rounds,
-                order: base.clone(),
-                unplaced: Vec::new(),
-                stopped: false,
-                passes: 1,
-            },
-        );
-    }
     let p = chosen.or(best).expect("at least one variant ran");
     let mut pairs = Pairs::new(scenario, services, false);
     let order_name = super::Method::Prioritized.name().to_string();
@@ -259,6 +275,29 @@ pub fn plan(
         services,
         settings,
         &mut pairs,
+    )
+}
+
+/// A crowded team's lattice plan as a pass that placed everyone
+/// ([`super::crowd::lattice_plan`]).
+fn lattice_pass(
+    scenario: &Scenario,
+    initial: &[Tube],
+    base: &[usize],
+    services: &Services,
+    settings: &Settings,
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Option<Pass> {
+    super::crowd::lattice_plan(scenario, initial, services, settings, cancel).map(
+        |(tubes, versions, rounds)| Pass {
+            tubes,
+            versions,
+            rounds,
+            order: base.to_vec(),
+            unplaced: Vec::new(),
+            stopped: false,
+            passes: 1,
+        },
     )
 }
 
