@@ -58,13 +58,13 @@ pub struct FastSegment {
     pub t0: f64,
     /// End (s).
     pub t1: f64,
-    inv_len: f64,
+    pub(super) inv_len: f64,
     /// `None`: degree above [`FAST_DEGREE`], evaluated through the tube.
-    degree: Option<usize>,
+    pub(super) degree: Option<usize>,
     /// `centre[j][k]`: coefficient of `(τ − ½)^j` of component `k`.
-    centre: [[f64; MAX_STATE_DIM]; FAST_DEGREE + 1],
+    pub(super) centre: [[f64; MAX_STATE_DIM]; FAST_DEGREE + 1],
     /// Same for the half width.
-    half: [[f64; MAX_STATE_DIM]; FAST_DEGREE + 1],
+    pub(super) half: [[f64; MAX_STATE_DIM]; FAST_DEGREE + 1],
 }
 
 /// Taylor coefficients about `τ = ½` of the Bernstein polynomial `b`
@@ -393,6 +393,18 @@ pub fn lane<const L: usize>(v: &Lanes3<L>, j: usize) -> [f64; MAX_STATE_DIM] {
         *o = row[j];
     }
     out
+}
+
+/// The first `M ≤ W` entries of `v`.
+#[inline(always)]
+pub fn cut<T: Copy, const W: usize, const M: usize>(v: &[T; W]) -> [T; M] {
+    std::array::from_fn(|j| v[j])
+}
+
+/// The first `M ≤ W` lanes of `v`.
+#[inline(always)]
+pub fn cut3<const W: usize, const M: usize>(v: &Lanes3<W>) -> Lanes3<M> {
+    std::array::from_fn(|k| cut(&v[k]))
 }
 
 /// `v` as one lane.

@@ -37,7 +37,9 @@
 //! 2 or 1 lanes).
 
 use super::dynamics::Plant;
-use super::fast::{first_exit, lane, law_lanes, ln_table, BandLanes, Lanes3, LawLanes, LnTable};
+use super::fast::{
+    cut, cut3, first_exit, lane, law_lanes, ln_table, BandLanes, Lanes3, LawLanes, LnTable,
+};
 use super::run::{Run, StepLanes, StepResult};
 use super::sim::{Disturbance, SimResult, SimSettings};
 use super::{State, TubeController, TubeExit, MAX_STATE_DIM};
@@ -119,18 +121,13 @@ const D: usize = MAX_STATE_DIM;
 impl<const M: usize> StepLanes<M> {
     /// The first `M` lanes of a wider set.
     fn narrow<const W: usize>(wide: &StepLanes<W>) -> StepLanes<M> {
-        let cutb = |b: &BandLanes<W>| BandLanes {
-            c: cut3(&b.c),
-            r: cut3(&b.r),
-            inv_r: cut3(&b.inv_r),
-        };
         StepLanes {
             x: cut3(&wide.x),
             k1: cut3(&wide.k1),
             w: cut3(&wide.w),
             held: cut3(&wide.held),
-            mid: cutb(&wide.mid),
-            end: cutb(&wide.end),
+            mid: wide.mid.narrow(),
+            end: wide.end.narrow(),
             h: cut(&wide.h),
             t_mid: cut(&wide.t_mid),
             t_new: cut(&wide.t_new),
@@ -139,18 +136,6 @@ impl<const M: usize> StepLanes<M> {
             n: cut(&wide.n),
         }
     }
-}
-
-/// The first `M ≤ W` lanes of `v`.
-#[inline(always)]
-fn cut3<const W: usize, const M: usize>(v: &Lanes3<W>) -> Lanes3<M> {
-    std::array::from_fn(|k| cut(&v[k]))
-}
-
-/// The first `M ≤ W` entries of `v`.
-#[inline(always)]
-fn cut<T: Copy, const W: usize, const M: usize>(v: &[T; W]) -> [T; M] {
-    std::array::from_fn(|j| v[j])
 }
 
 /// The plant's parameters in `M` lanes (all lanes of one model).
@@ -530,13 +515,14 @@ fn step_inlined<const M: usize>(
     sampled: bool,
     tab: &LnTable,
 ) -> StepOut<M> {
-    // The bands' inverses, `1/r`, for all lanes at once ([`Run`] writes
-    // the centres and half widths).
-    let end = a.end.with_inverse(&a.n);
+    // The bands at the stage times from each lane's segment polynomials
+    // ([`Run`] loads them once per segment), and their inverses `1/r`, for
+    // all lanes at once.
+    let end = a.end.eval().with_inverse(&a.n);
     if sampled {
         step_held(a, &end, plant, tab)
     } else {
-        step_continuous(a, (&a.mid.with_inverse(&a.n), &end), plant, tab)
+        step_continuous(a, (&a.mid.eval().with_inverse(&a.n), &end), plant, tab)
     }
 }
 

@@ -31,6 +31,7 @@
 pub mod dynamics;
 pub mod fast;
 pub mod lanes;
+mod poly_lanes;
 mod run;
 pub mod sim;
 
@@ -190,16 +191,23 @@ impl<'a> TubeController<'a> {
         (s.t0, s.t1)
     }
 
-    /// [`TubeController::bands_at`] without `inv_r` (left 0), for the
-    /// lanes ([`fast::BandLanes::with_inverse`]).
+    /// Lane `j` of `into` evaluates the bands of segment `seg` at `t`
+    /// (its coefficients are copied only when the lane's segment changes).
     #[inline(always)]
-    pub(crate) fn centres_and_halves_at(&self, seg: usize, t: f64) -> Bands {
-        fast::centres_and_halves(
+    pub(crate) fn load_bands<const L: usize>(
+        &self,
+        into: &mut poly_lanes::PolyLanes<L>,
+        j: usize,
+        seg: usize,
+        t: f64,
+    ) {
+        into.set(
+            j,
             &self.fast[seg],
             t,
             self.tube,
             self.heading.map(|b| (b.lo, b.hi)),
-        )
+        );
     }
 
     /// The bands of every controlled component at `t`, evaluated on segment

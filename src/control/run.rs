@@ -12,7 +12,8 @@
 //! alone or in a lane.
 
 use super::dynamics::Plant;
-use super::fast::{BandLanes, Lanes3};
+use super::fast::Lanes3;
+use super::poly_lanes::PolyLanes;
 use super::sim::{
     Disturbance, SimResult, SimSettings, Violation, HALVING_DEPTH, INTERRUPT_EVERY,
     SEGMENT_SUBSTEPS,
@@ -85,9 +86,9 @@ pub struct StepLanes<const M: usize> {
     /// Held input (sampled runs).
     pub held: Lanes3<M>,
     /// Bands at `t + h/2` (continuous runs).
-    pub mid: BandLanes<M>,
+    pub mid: PolyLanes<M>,
     /// Bands at `t + h`.
-    pub end: BandLanes<M>,
+    pub end: PolyLanes<M>,
     /// Step `h`.
     pub h: [f64; M],
     /// `t + h/2`.
@@ -111,8 +112,8 @@ impl<const M: usize> Default for StepLanes<M> {
             k1: z,
             w: z,
             held: z,
-            mid: BandLanes::default(),
-            end: BandLanes::default(),
+            mid: PolyLanes::default(),
+            end: PolyLanes::default(),
             h: [0.0; M],
             t_mid: [0.0; M],
             t_new: [0.0; M],
@@ -359,15 +360,11 @@ impl<'c, D: Disturbance> Run<'c, D> {
         self.res.rk4_steps += 1;
         // The bands of the stage times: t + h/2 (two stages) and t_new
         // (the last stage and the end of the substep).
-        let seg_new = self.ctrl.segment_at(t_new, self.seg);
-        into.end
-            .set(j, &self.ctrl.centres_and_halves_at(seg_new, t_new));
+        let ctrl = self.ctrl;
+        ctrl.load_bands(&mut into.end, j, ctrl.segment_at(t_new, self.seg), t_new);
         if !self.sampled {
             let t_mid = t + 0.5 * h_eff;
-            let mid = self
-                .ctrl
-                .centres_and_halves_at(self.ctrl.segment_at(t_mid, self.seg), t_mid);
-            into.mid.set(j, &mid);
+            ctrl.load_bands(&mut into.mid, j, ctrl.segment_at(t_mid, self.seg), t_mid);
             into.t_mid[j] = t_mid;
         }
         for k in 0..MAX_STATE_DIM {
@@ -444,11 +441,11 @@ fn reference_step<D>(run: &Run<'_, D>, a: &StepLanes<1>) -> StepResult {
     let (x, k1, w, held) = (col(&a.x), col(&a.k1), col(&a.w), col(&a.held));
     let (h, t_new) = (a.h[0], a.t_new[0]);
     let (ctrl, plant) = (run.ctrl, &run.plant);
-    let end = a.end.get(0);
+    let end = a.end.eval().get(0);
     let xn = if run.sampled {
         rk4_held(plant, &x, &k1, h, &w, &held, t_new)
     } else {
-        let mid = a.mid.get(0);
+        let mid = a.mid.eval().get(0);
         let (n, bound) = (run.n, run.s.input_bound);
         let stage = |b: &Bands, tt: f64, xx: &State| -> Result<State, (f64, TubeExit)> {
             let ev = ctrl.law_reference(b, xx).map_err(|e| (tt, e))?;
