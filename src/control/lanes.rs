@@ -323,35 +323,41 @@ fn note_exits<const M: usize>(
     }
 }
 
-/// One continuous-evaluation stage: the state `x + k·hh`, its normalised
-/// errors `base + k·coef` (see `sim::rk4` of the scalar loop: the first term
-/// and the factor do not depend on the previous stage), the law in `b`,
-/// saturation, and the plant.
-#[allow(clippy::too_many_arguments)]
+/// `f(c, j)` for component `c` of every lane `j` (the loops the kernel's
+/// arithmetic runs in, across lanes, so that they vectorise).
+#[inline(always)]
+fn per_lane<const M: usize>(f: impl Fn(usize, usize) -> f64) -> Lanes3<M> {
+    std::array::from_fn(|c| std::array::from_fn(|j| f(c, j)))
+}
+
+/// Where a continuous-evaluation stage is taken: the state `x + k·hh` at
+/// time `tt`, in the bands `b`, with normalised errors `base + k·coef` (see
+/// `sim::rk4` of the scalar loop: the first term and the factor do not
+/// depend on the previous stage).
+struct StageAt<'a, const M: usize> {
+    b: &'a BandLanes<M>,
+    base: Lanes3<M>,
+    coef: Lanes3<M>,
+    hh: &'a [f64; M],
+    tt: &'a [f64; M],
+}
+
+/// One continuous-evaluation stage from the previous one, `k`: the law at
+/// `at`, saturation, and the plant.
 #[inline(always)]
 fn stage<const M: usize>(
     a: &StepLanes<M>,
     plant: &PlantLanes<M>,
-    b: &BandLanes<M>,
-    base: &Lanes3<M>,
-    coef: &Lanes3<M>,
+    at: &StageAt<'_, M>,
     k: &Lanes3<M>,
-    hh: &[f64; M],
-    tt: &[f64; M],
     fail: &mut [Option<(f64, TubeExit)>; M],
     bounded: bool,
     tab: &LnTable,
 ) -> Lanes3<M> {
-    let mut xx = [[0.0; M]; D];
-    let mut e = [[0.0; M]; D];
-    for c in 0..D {
-        for j in 0..M {
-            xx[c][j] = a.x[c][j] + k[c][j] * hh[j];
-            e[c][j] = base[c][j] + k[c][j] * coef[c][j];
-        }
-    }
-    note_exits(&a.n, &b.r, &e, tt, fail);
-    let law = law_lanes(&a.kappa, b, &e, tab);
+    let xx = per_lane(|c, j| a.x[c][j] + k[c][j] * at.hh[j]);
+    let e = per_lane(|c, j| at.base[c][j] + k[c][j] * at.coef[c][j]);
+    note_exits(&a.n, &at.b.r, &e, at.tt, fail);
+    let law = law_lanes(&a.kappa, at.b, &e, tab);
     if bounded {
         plant.rhs(&xx, &saturate(&law.u, &a.bound), &a.w)
     } else {
@@ -371,13 +377,9 @@ fn end_of_step<const M: usize>(
     mut fail: [Option<(f64, TubeExit)>; M],
     tab: &LnTable,
 ) -> StepOut<M> {
-    let mut xn = [[0.0; M]; D];
-    for c in 0..D {
-        for j in 0..M {
-            let sixth = a.h[j] / 6.0;
-            xn[c][j] = a.x[c][j] + (a.k1[c][j] + (k2[c][j] + k3[c][j]) * 2.0 + k4[c][j]) * sixth;
-        }
-    }
+    let xn = per_lane(|c, j| {
+        a.x[c][j] + (a.k1[c][j] + (k2[c][j] + k3[c][j]) * 2.0 + k4[c][j]) * (a.h[j] / 6.0)
+    });
     let mut infinite = false;
     for row in &xn {
         for v in row {
@@ -394,12 +396,7 @@ fn end_of_step<const M: usize>(
             }
         }
     }
-    let mut e = [[0.0; M]; D];
-    for c in 0..D {
-        for j in 0..M {
-            e[c][j] = (xn[c][j] - end.c[c][j]) * end.inv_r[c][j];
-        }
-    }
+    let e = per_lane(|c, j| (xn[c][j] - end.c[c][j]) * end.inv_r[c][j]);
     note_exits(&a.n, &end.r, &e, &a.t_new, &mut fail);
     let law = law_lanes(&a.kappa, end, &e, tab);
     StepOut { xn, law, fail }
@@ -417,32 +414,26 @@ fn step_continuous<const M: usize>(
 ) -> StepOut<M> {
     let mut fail = [None; M];
     let half = a.h.map(|h| 0.5 * h);
-    let mut bm = [[0.0; M]; D];
-    let mut cm = [[0.0; M]; D];
-    let mut be = [[0.0; M]; D];
-    let mut ce = [[0.0; M]; D];
-    for c in 0..D {
-        for j in 0..M {
-            bm[c][j] = (a.x[c][j] - mid.c[c][j]) * mid.inv_r[c][j];
-            cm[c][j] = half[j] * mid.inv_r[c][j];
-            be[c][j] = (a.x[c][j] - end.c[c][j]) * end.inv_r[c][j];
-            ce[c][j] = a.h[j] * end.inv_r[c][j];
-        }
-    }
+    let at_mid = StageAt {
+        b: mid,
+        base: per_lane(|c, j| (a.x[c][j] - mid.c[c][j]) * mid.inv_r[c][j]),
+        coef: per_lane(|c, j| half[j] * mid.inv_r[c][j]),
+        hh: &half,
+        tt: &a.t_mid,
+    };
+    let at_end = StageAt {
+        b: end,
+        base: per_lane(|c, j| (a.x[c][j] - end.c[c][j]) * end.inv_r[c][j]),
+        coef: per_lane(|c, j| a.h[j] * end.inv_r[c][j]),
+        hh: &a.h,
+        tt: &a.t_new,
+    };
     // Saturation only where some lane has a bound (clamping to ±∞ changes
     // nothing, so skipping it gives the same bits).
     let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
-    let tt = &a.t_mid;
-    let k2 = stage(
-        a, plant, mid, &bm, &cm, &a.k1, &half, tt, &mut fail, bounded, tab,
-    );
-    let k3 = stage(
-        a, plant, mid, &bm, &cm, &k2, &half, tt, &mut fail, bounded, tab,
-    );
-    let tt = &a.t_new;
-    let k4 = stage(
-        a, plant, end, &be, &ce, &k3, &a.h, tt, &mut fail, bounded, tab,
-    );
+    let k2 = stage(a, plant, &at_mid, &a.k1, &mut fail, bounded, tab);
+    let k3 = stage(a, plant, &at_mid, &k2, &mut fail, bounded, tab);
+    let k4 = stage(a, plant, &at_end, &k3, &mut fail, bounded, tab);
     end_of_step(a, end, &k2, &k3, &k4, fail, tab)
 }
 
@@ -456,15 +447,7 @@ fn step_held<const M: usize>(
     tab: &LnTable,
 ) -> StepOut<M> {
     let half = a.h.map(|h| 0.5 * h);
-    let shifted = |k: &Lanes3<M>, hh: &[f64; M]| -> Lanes3<M> {
-        let mut xx = [[0.0; M]; D];
-        for c in 0..D {
-            for j in 0..M {
-                xx[c][j] = a.x[c][j] + k[c][j] * hh[j];
-            }
-        }
-        xx
-    };
+    let shifted = |k: &Lanes3<M>, hh: &[f64; M]| per_lane(|c, j| a.x[c][j] + k[c][j] * hh[j]);
     let k2 = plant.rhs(&shifted(&a.k1, &half), &a.held, &a.w);
     let k3 = plant.rhs(&shifted(&k2, &half), &a.held, &a.w);
     let k4 = plant.rhs(&shifted(&k3, &a.h), &a.held, &a.w);
