@@ -327,7 +327,14 @@ fn note_exits<const M: usize>(
 /// arithmetic runs in, across lanes, so that they vectorise).
 #[inline(always)]
 fn per_lane<const M: usize>(f: impl Fn(usize, usize) -> f64) -> Lanes3<M> {
-    std::array::from_fn(|c| std::array::from_fn(|j| f(c, j)))
+    // Plain loops rather than `array::from_fn`, which is not always inlined.
+    let mut out = [[0.0; M]; D];
+    for (c, row) in out.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = f(c, j);
+        }
+    }
+    out
 }
 
 /// Where a continuous-evaluation stage is taken: the state `x + k·hh` at
