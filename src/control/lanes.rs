@@ -664,45 +664,45 @@ fn lanes_loop<'c, const W: usize, I, D: Disturbance>(
                 }
             }
         }
-        let conclude = |slots: &mut [Option<(I, Run<'c, D>)>; W], c: usize, r: StepResult| {
+        let mut conclude = |c: usize, r: StepResult| {
             slots[act[c]].as_mut().expect("active").1.conclude(r);
         };
+        let narrow = (arch, &wide, &plants, sampled, tab);
         match m {
             0 => return,
-            1 => {
-                let out = step(
-                    arch,
-                    &StepLanes::<1>::narrow(&wide),
-                    &PlantLanes::narrow(&plants),
-                    sampled,
-                    tab,
-                );
-                conclude(&mut slots, 0, out.get(0));
-            }
-            2 if W > 2 => {
-                let out = step(
-                    arch,
-                    &StepLanes::<2>::narrow(&wide),
-                    &PlantLanes::narrow(&plants),
-                    sampled,
-                    tab,
-                );
-                (0..2).for_each(|c| conclude(&mut slots, c, out.get(c)));
-            }
-            3 | 4 if W > 4 => {
-                let out = step(
-                    arch,
-                    &StepLanes::<4>::narrow(&wide),
-                    &PlantLanes::narrow(&plants),
-                    sampled,
-                    tab,
-                );
-                (0..m).for_each(|c| conclude(&mut slots, c, out.get(c)));
-            }
+            1 => step_first::<1, W>(narrow, m, conclude),
+            2 if W > 2 => step_first::<2, W>(narrow, m, conclude),
+            3 | 4 if W > 4 => step_first::<4, W>(narrow, m, conclude),
             _ => {
                 let out = step(arch, &wide, &plants, sampled, tab);
-                (0..m).for_each(|c| conclude(&mut slots, c, out.get(c)));
+                (0..m).for_each(|c| conclude(c, out.get(c)));
             }
         }
     }
+}
+
+/// What [`step`] takes, for the first `N` of `W` lanes.
+type Narrowed<'a, const W: usize> = (
+    pulp::Arch,
+    &'a StepLanes<W>,
+    &'a PlantLanes<W>,
+    bool,
+    &'a LnTable,
+);
+
+/// One attempt in the first `N` of `W` lanes (the `m ≤ N` active ones), each
+/// result handed to `conclude` with its column.
+fn step_first<const N: usize, const W: usize>(
+    (arch, wide, plants, sampled, tab): Narrowed<'_, W>,
+    m: usize,
+    mut conclude: impl FnMut(usize, StepResult),
+) {
+    let out = step(
+        arch,
+        &StepLanes::<N>::narrow(wide),
+        &PlantLanes::narrow(plants),
+        sampled,
+        tab,
+    );
+    (0..m).for_each(|c| conclude(c, out.get(c)));
 }
