@@ -1,4 +1,6 @@
 //! Strict JSON reading, shared by the scenario, plan and certificate loaders.
+//! (About 880 lines, a third of them the unit tests of the reader, which pin
+//! every rejection beside the visitor that makes it.)
 //!
 //! `serde_json::from_str` silently keeps the last of two equal keys in an
 //! object, so `{"verdict":"unsafe","verdict":"safe"}` would read as "safe".

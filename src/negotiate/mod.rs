@@ -63,7 +63,7 @@ use crate::scenario::{Aabb, Scenario};
 use crate::tube::{Segment, Tube};
 
 pub use algorithm1::negotiate;
-pub use services::{negotiate_with_progress, negotiate_with_tubecert};
+pub use services::negotiate_with_progress;
 
 /// Token order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

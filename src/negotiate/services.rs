@@ -10,25 +10,6 @@ use super::{
 use crate::scenario::{Aabb, Scenario};
 use crate::tube::{Segment, Tube};
 
-/// Negotiates with the real services ([`negotiate_with_progress`] without
-/// a progress sink).
-pub fn negotiate_with_tubecert(
-    scenario: &Scenario,
-    initial: Vec<Tube>,
-    synth_settings: &crate::synth::Settings,
-    check_settings: &crate::check::Settings,
-    settings: &Settings,
-) -> Outcome {
-    negotiate_with_progress(
-        scenario,
-        initial,
-        synth_settings,
-        check_settings,
-        settings,
-        None,
-    )
-}
-
 /// Whether the team is planned for earliest arrival: asked for, and every
 /// agent has an input bound that leaves a wall speed and no mission
 /// (windows, or a scenario with timed obstacles).

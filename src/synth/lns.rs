@@ -339,6 +339,16 @@ mod tests {
     use super::*;
     use crate::synth::pibt::tests::Plain;
 
+    /// Limits with no clock: only the counts stop the search.
+    fn unclocked(iterations: usize, polish: usize, expansions: usize) -> Limits {
+        Limits {
+            stop_at: None,
+            iterations,
+            polish,
+            expansions,
+        }
+    }
+
     fn conflict_free(g: &Plain, paths: &[Vec<usize>]) -> bool {
         let horizon = paths[0].len() - 1;
         (0..horizon).all(|t| {
@@ -360,15 +370,7 @@ mod tests {
         // bay and arrives at step 12, 6 steps late. Re-planning the two
         // (agent 1 waits in the bay until agent 0 has passed) makes agent 0
         // arrive at step 5.
-        let adj = vec![
-            vec![1],
-            vec![0, 2],
-            vec![1, 3, 6],
-            vec![2, 4],
-            vec![3, 5],
-            vec![4],
-            vec![2],
-        ];
+        let adj = Plain::line_with_bay(6, 2);
         let goals = [5, 1];
         let g = Plain::new(adj, &goals);
         let horizon = 16;
@@ -383,12 +385,7 @@ mod tests {
         let deadlines = [6, 16];
         let before = cost(&g, &paths, &goals, &deadlines);
         assert_eq!(before.late, 12 - 6);
-        let limits = Limits {
-            stop_at: None,
-            iterations: 50,
-            polish: 10,
-            expansions: 10_000,
-        };
+        let limits = unclocked(50, 10, 10_000);
         let after = improve(&g, &goals, &deadlines, &mut paths, &limits, &|| false);
         assert_eq!(after, cost(&g, &paths, &goals, &deadlines));
         assert!(after < before, "{before:?} → {after:?}");
@@ -402,18 +399,13 @@ mod tests {
         // A line 0-1-2-3: agent 0 goes 0 → 3 with deadline 1 (it needs 3
         // steps): nothing can make it on time; the search keeps a valid
         // plan and the objective never rises.
-        let adj = vec![vec![1], vec![0, 2], vec![1, 3], vec![2]];
+        let adj = Plain::line(4);
         let goals = [3];
         let g = Plain::new(adj, &goals);
         let mut paths = vec![vec![0, 0, 0, 1, 2, 3, 3, 3]];
         let deadlines = [1];
         let before = cost(&g, &paths, &goals, &deadlines);
-        let limits = Limits {
-            stop_at: None,
-            iterations: 20,
-            polish: 5,
-            expansions: 1_000,
-        };
+        let limits = unclocked(20, 5, 1_000);
         let after = improve(&g, &goals, &deadlines, &mut paths, &limits, &|| false);
         assert_eq!(before.late, 4);
         assert_eq!(after.late, 2, "arrives at step 3 at best: {paths:?}");

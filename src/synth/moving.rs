@@ -1,5 +1,7 @@
 //! UNTRUSTED: other agents' tubes as moving obstacles for the space-time
 //! search ([`super::sipp`]).
+//! (About 840 lines, a quarter of them unit tests: the swept boxes, the
+//! hierarchy over them and the exact Euclidean test are one index.)
 //!
 //! Every segment of every other tube is cut in time into pieces short enough
 //! that the agent moves about a given step per piece; each piece's

@@ -541,6 +541,17 @@ dynamics = {{ model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }}
         from_str(&text, Syntax::Toml).expect("valid scenario")
     }
 
+    /// A TOML `[[agents]]` entry whose start and target are squares of
+    /// 0.5 m with the given lower corners.
+    fn agent_entry(name: &str, start: [f64; 2], target: [f64; 2]) -> String {
+        let square = |lo: [f64; 2]| format!("{{ lo = {lo:?}, hi = {:?} }}", lo.map(|x| x + 0.5));
+        format!(
+            "[[agents]]\nname = \"{name}\"\nstart = {}\ntarget = {}\n",
+            square(start),
+            square(target)
+        )
+    }
+
     /// A corridor 1.2 m wide (a parked agent of r = 0.25 closes it) with
     /// agent `deep` going to its far end and, with `mouth`, agent `mouth` to
     /// its middle; `extra` adds an agent in a room of its own, walled off by
@@ -553,29 +564,11 @@ box = { lo = [2.0, 1.2], hi = [12.0, 4.0] }
 "#,
         );
         if mouth {
-            body.push_str(
-                r#"[[agents]]
-name = "mouth"
-start = { lo = [0.3, 2.0], hi = [0.8, 2.5] }
-target = { lo = [5.75, 0.35], hi = [6.25, 0.85] }
-"#,
-            );
+            body.push_str(&agent_entry("mouth", [0.3, 2.0], [5.75, 0.35]));
         }
-        body.push_str(
-            r#"[[agents]]
-name = "deep"
-start = { lo = [0.3, 3.0], hi = [0.8, 3.5] }
-target = { lo = [11.0, 0.35], hi = [11.5, 0.85] }
-"#,
-        );
+        body.push_str(&agent_entry("deep", [0.3, 3.0], [11.0, 0.35]));
         if extra {
-            body.push_str(
-                r#"[[agents]]
-name = "aside"
-start = { lo = [1.2, 3.0], hi = [1.7, 3.5] }
-target = { lo = [1.2, 2.0], hi = [1.7, 2.5] }
-"#,
-            );
+            body.push_str(&agent_entry("aside", [1.2, 3.0], [1.2, 2.0]));
         }
         scenario("corridor", [12.0, 4.0], &body)
     }

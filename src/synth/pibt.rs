@@ -290,6 +290,26 @@ pub(crate) mod tests {
                 .collect();
             Plain { adj, dist }
         }
+
+        /// The adjacency of a corridor `0 - 1 - … - (n − 1)`.
+        pub(crate) fn line(n: usize) -> Vec<Vec<usize>> {
+            (0..n)
+                .map(|u| {
+                    let before = u.checked_sub(1);
+                    let after = (u + 1 < n).then_some(u + 1);
+                    before.into_iter().chain(after).collect()
+                })
+                .collect()
+        }
+
+        /// [`Plain::line`] of `n` nodes and a bay: node `n`, joined to node
+        /// `at` only.
+        pub(crate) fn line_with_bay(n: usize, at: usize) -> Vec<Vec<usize>> {
+            let mut adj = Plain::line(n);
+            adj[at].push(n);
+            adj.push(vec![at]);
+            adj
+        }
     }
 
     impl Graph for Plain {
@@ -350,7 +370,7 @@ pub(crate) mod tests {
         valid(&g, &paths);
         assert_eq!(paths[0].len(), 2, "all move at once: {paths:?}");
         // A bare corridor 0-1-2: two agents cannot swap ends.
-        let line = vec![vec![1], vec![0, 2], vec![1]];
+        let line = Plain::line(3);
         let goals = [2, 0];
         let g = Plain::new(line, &goals);
         assert!(plan(&g, &[0, 2], &goals, 40).is_none());

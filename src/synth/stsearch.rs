@@ -210,14 +210,7 @@ mod tests {
         // waits two steps on 4, then walks to 0, where agent 0 starts on
         // its way to 4: they cannot pass in the corridor, so agent 0 has to
         // dodge into the bay and let agent 1 by.
-        let adj = vec![
-            vec![1],
-            vec![0, 2],
-            vec![1, 3, 5],
-            vec![2, 4],
-            vec![3],
-            vec![2],
-        ];
+        let adj = Plain::line_with_bay(5, 2);
         let g = Plain::new(adj, &[4, 0]);
         let horizon = 12;
         let mut walk = vec![4, 4, 4, 3, 2, 1, 0];
@@ -234,7 +227,7 @@ mod tests {
         let arrival = p.iter().rposition(|&u| u != 4).map_or(0, |k| k + 1);
         assert_eq!(arrival, 7, "{p:?}");
         // Without the bay there is no way past.
-        let line = vec![vec![1], vec![0, 2], vec![1, 3], vec![2, 4], vec![3]];
+        let line = Plain::line(5);
         let g = Plain::new(line, &[4, 0]);
         assert!(earliest(&g, 0, 0, 4, &paths, &[false, true], horizon, 10_000).is_none());
     }
@@ -244,15 +237,7 @@ mod tests {
         // A line 0-1-2-3-4-5; agent 1 (fixed) sweeps 5 → 1 along the line
         // by step 4 and stays. Agent 0 starts in a bay 6 off node 3 and
         // wants 3: it may reach 3 only after agent 1 has crossed it.
-        let adj = vec![
-            vec![1],
-            vec![0, 2],
-            vec![1, 3],
-            vec![2, 4, 6],
-            vec![3, 5],
-            vec![4],
-            vec![3],
-        ];
+        let adj = Plain::line_with_bay(6, 3);
         let g = Plain::new(adj, &[3, 1]);
         let horizon = 10;
         let mut sweep = vec![5, 4, 3, 2, 1];
