@@ -18,6 +18,7 @@ fn tubecert(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_tubecert"))
         .args(args)
         .env("SOURCE_DATE_EPOCH", "1765584000")
+        .env_remove("TUBECERT_KEY")
         .output()
         .expect("the binary runs")
 }
@@ -74,8 +75,7 @@ fn check_and_certify_do_not_say_certified_when_side_conditions_fail() {
     assert_eq!(doc["verdict"], "conditions-fail");
 
     // certify (no campaign, so only the side conditions speak) and verify.
-    let key = dir.join("test.key");
-    std::fs::copy(root("certificates/TEST-ONLY-signing-key.pem"), &key).unwrap();
+    let key = cli::test_key(&dir);
     let cert = dir.join("cert.json");
     let (sc, p, k, c) = (s(&scenario), s(&plan), s(&key), s(&cert));
     let o = tubecert(&certify_args(sc, p, k, c, &["--cases", "0"]));

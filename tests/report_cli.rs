@@ -20,6 +20,7 @@ fn scratch(name: &str) -> PathBuf {
 fn tubecert(args: &[&std::ffi::OsStr]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_tubecert"))
         .args(args)
+        .env_remove("TUBECERT_KEY")
         .output()
         .expect("runs tubecert");
     cli::outcome(out)
@@ -179,8 +180,7 @@ fn report_without_a_public_key_is_refused_or_marked_not_verified() {
 fn signed_certificates(
     d: &std::path::Path,
 ) -> Vec<(&'static str, PathBuf, &'static str, &'static str)> {
-    let key = d.join("test.key");
-    std::fs::copy(root("certificates/TEST-ONLY-signing-key.pem"), &key).expect("key");
+    let key = cli::test_key(d);
     let certify = |scenario: &std::path::Path, extra: &[&str], out: &std::path::Path| {
         let mut args: Vec<&std::ffi::OsStr> = vec![
             "certify".as_ref(),

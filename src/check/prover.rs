@@ -302,13 +302,7 @@ pub fn check_advised(
     max_piece: f64,
     advice: &dyn Advice,
 ) -> Result<CheckReport, CheckError> {
-    let task = Task {
-        problem,
-        settings,
-        advice,
-    };
-    check_proposed(task, max_piece, &Search::default())
-        .map(|d| CheckReport::new(problem, settings, d))
+    check_advised_until(problem, settings, max_piece, advice, &never)
 }
 
 /// [`check_advised`], except that the obligations whose turn comes once
