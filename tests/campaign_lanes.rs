@@ -162,3 +162,43 @@ fn a_certificate_is_the_same_for_every_lane_and_thread_count() {
         "the certificate holds the campaign's record"
     );
 }
+
+#[test]
+fn falsify_threads_flag_changes_nothing_but_the_speed() {
+    let dir = tmpdir("lanes", "threads-flag");
+    let (sc, plan) = mixed_team(&dir);
+    let falsify = |threads: &str| {
+        let args = [
+            "falsify",
+            "--threads",
+            threads,
+            "--no-regressions",
+            &sc,
+            &plan,
+            "--cases",
+            "12",
+            "--max-failures",
+            "5",
+            "--format",
+            "json",
+            "--quiet",
+        ];
+        Command::new(env!("CARGO_BIN_EXE_tubecert"))
+            .args(args)
+            .env_remove("RAYON_NUM_THREADS")
+            .env_remove("TUBECERT_LANES")
+            .output()
+            .expect("the binary runs")
+    };
+    let runs = THREADS
+        .iter()
+        .map(|n| (format!("--threads {n}"), falsify(n)));
+    let (code, report) = cli::same_outcome("falsify --threads", runs, |o, _| o.stdout.clone());
+    assert_eq!(code, 1, "robot-2's held input fails some case");
+    let v: serde_json::Value = serde_json::from_slice(&report).expect("a JSON report");
+    assert_eq!(v["totals"]["failures"].as_u64(), Some(5), "{}", v["totals"]);
+    // A count of 0 is bad input, named.
+    let zero = falsify("0");
+    assert_eq!(zero.status.code(), Some(2), "{}", text(&zero));
+    assert!(text(&zero).contains("--threads"), "{}", text(&zero));
+}

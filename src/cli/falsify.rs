@@ -1,11 +1,13 @@
 //! `tubecert falsify SCENARIO PLAN.json [--cases N] [--seed S] [--adversary …]
 //! [--shard I/N] [--regressions DIR] [--replay FILE] [--merge REPORT...]
-//! [--format human|json] [-o REPORT.json] [--junit FILE]`
+//! [--format human|json] [-o REPORT.json] [--junit FILE] [--threads N]`
 //!
 //! Runs a falsification campaign ([`crate::falsify`]) against the tube
 //! controller on every agent of the plan, replays a saved counterexample
 //! (`--replay FILE`), or merges the JSON reports of shards (`--merge
-//! REPORT...`, deterministic: the same as one unsharded run).
+//! REPORT...`, deterministic: the same as one unsharded run). `--threads N`
+//! (default: all cores) changes only the speed: the report is the same bytes
+//! for every count (`tests/campaign_lanes.rs`).
 //!
 //! - The JSON output (`--format json` on standard output, `-o FILE` to a
 //!   file) is the campaign report, whose format is documented in
@@ -93,6 +95,9 @@ pub struct Args {
     /// Start no new case once this many cases have failed.
     #[arg(long, value_name = "N")]
     pub max_failures: Option<u64>,
+    /// `--threads N`.
+    #[command(flatten)]
+    pub threads: super::threads::Threads,
 }
 
 /// The campaign flags `falsify`, `certify` and `gate` share (`--seed` is
@@ -184,8 +189,12 @@ impl Args {
     }
 }
 
-/// Runs `falsify`.
+/// Runs `falsify` (on `--threads` threads).
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    args.threads.run(|| run_on_threads(args))
+}
+
+fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
     let mut outputs = outputs_of(&args)?;
     let sc = match scenario::load(&args.scenario) {
         Ok(s) => s,

@@ -37,10 +37,8 @@
 //! 2 or 1 lanes).
 
 use super::dynamics::Plant;
-use super::fast::{
-    cut, cut3, first_exit, lane, law_lanes, ln_table, BandLanes, Lanes3, LawLanes, LnTable,
-};
-use super::run::{Run, StepLanes, StepResult};
+use super::fast::{cut, cut3, first_exit, lane, law_lanes, ln_table, BandLanes, Lanes3, LnTable};
+use super::run::{Now, Run, StepLanes, StepResult};
 use super::sim::{Disturbance, SimResult, SimSettings};
 use super::{State, TubeController, TubeExit, MAX_STATE_DIM};
 
@@ -245,13 +243,21 @@ impl<const M: usize> PlantLanes<M> {
     }
 }
 
-/// The outcome of one attempt in `M` lanes.
+/// The outcome of one attempt in `M` lanes: the end state, and of the law
+/// there what a run keeps ([`Now`]; the kernel is not inlined into the
+/// loop, so what it returns is written out).
 #[derive(Debug, Clone, Copy)]
 pub struct StepOut<const M: usize> {
     /// End state.
     pub xn: Lanes3<M>,
-    /// The law at the end state.
-    pub law: LawLanes<M>,
+    /// Normalised errors at the end state.
+    pub e: Lanes3<M>,
+    /// `|du/dx|` there.
+    pub stiffness: Lanes3<M>,
+    /// The input there.
+    pub u: Lanes3<M>,
+    /// `max_k |e_k|` there.
+    pub max_abs_e: [f64; M],
     /// Where and how a lane left its tube (its first failing stage).
     pub fail: [Option<(f64, TubeExit)>; M],
 }
@@ -259,12 +265,17 @@ pub struct StepOut<const M: usize> {
 impl<const M: usize> StepOut<M> {
     /// Lane `j`'s outcome, as [`super::run::Run::conclude`] takes it.
     #[inline(always)]
-    pub fn get(&self, j: usize) -> StepResult {
+    pub(crate) fn get(&self, j: usize) -> StepResult {
         match self.fail[j] {
             Some(f) => Err(f),
             None => Ok((
                 State::new(self.xn[0][j], self.xn[1][j], self.xn[2][j]),
-                self.law.eval(j),
+                Now {
+                    e: lane(&self.e, j),
+                    stiffness: lane(&self.stiffness, j),
+                    max_abs_e: self.max_abs_e[j],
+                    u: State::new(self.u[0][j], self.u[1][j], self.u[2][j]),
+                },
             )),
         }
     }
@@ -406,7 +417,14 @@ fn end_of_step<const M: usize>(
     let e = per_lane(|c, j| (xn[c][j] - end.c[c][j]) * end.inv_r[c][j]);
     note_exits(&a.n, &end.r, &e, &a.t_new, &mut fail);
     let law = law_lanes(&a.kappa, end, &e, tab);
-    StepOut { xn, law, fail }
+    StepOut {
+        xn,
+        e: law.e,
+        stiffness: law.stiffness,
+        u: law.u,
+        max_abs_e: law.max_abs_e,
+        fail,
+    }
 }
 
 /// One RK4 attempt in `M` lanes with the law at every stage (continuous

@@ -30,9 +30,36 @@ fn saturate(mut u: State, n: usize, bound: Option<f64>) -> State {
     u
 }
 
+/// What a run keeps of the law at its state: the errors (the
+/// disturbance's input), the stiffness and the input (the step rule) and the
+/// largest error (the result), the fields of [`ControlEval`] it reads.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Now {
+    /// Normalised errors.
+    pub(crate) e: [f64; MAX_STATE_DIM],
+    /// `|du/dx|` per component.
+    pub(crate) stiffness: [f64; MAX_STATE_DIM],
+    /// `max_k |e_k|`.
+    pub(crate) max_abs_e: f64,
+    /// The law's input (before any saturation).
+    pub(crate) u: State,
+}
+
+impl From<ControlEval> for Now {
+    #[inline(always)]
+    fn from(ev: ControlEval) -> Now {
+        Now {
+            e: ev.e,
+            stiffness: ev.stiffness,
+            max_abs_e: ev.max_abs_e,
+            u: ev.u,
+        }
+    }
+}
+
 /// The local rate of the loop at a controller evaluation (see module docs).
-#[inline]
-fn local_stiffness(ev: &ControlEval, n: usize, g: f64, plant: &Plant, bound: Option<f64>) -> f64 {
+#[inline(always)]
+fn local_stiffness(ev: &Now, n: usize, g: f64, plant: &Plant, bound: Option<f64>) -> f64 {
     let mut lam = 0.0f64;
     let mut umax = 0.0f64;
     for k in 0..n {
@@ -126,7 +153,7 @@ impl<const M: usize> Default for StepLanes<M> {
 
 /// What a run's attempt hands the kernel and gets back: the end state and
 /// the law there, or where and how the state left its tube.
-pub(crate) type StepResult = Result<(State, ControlEval), (f64, TubeExit)>;
+pub(crate) type StepResult = Result<(State, Now), (f64, TubeExit)>;
 
 /// One simulation as a state machine, advanced one RK4 attempt at a time,
 /// so that the arithmetic of an attempt (the stages, the law) can be done
@@ -151,7 +178,7 @@ pub(crate) struct Run<'c, D> {
     seg: usize,
     /// The controller at the current state: with continuous evaluation it
     /// is also the first RK4 stage of the next substep.
-    now: ControlEval,
+    now: Now,
     held: State,
     sample_k: u64,
     next_sample: f64,
@@ -215,7 +242,7 @@ impl<'c, D: Disturbance> Run<'c, D> {
             t: 0.0,
             x: x0,
             seg,
-            now: ControlEval::default(),
+            now: ControlEval::default().into(),
             held: State::zeros(),
             sample_k: 0,
             next_sample: 0.0,
@@ -231,7 +258,7 @@ impl<'c, D: Disturbance> Run<'c, D> {
         };
         match start {
             Ok(ev) => {
-                run.now = ev;
+                run.now = ev.into();
                 run.res.max_abs_e = ev.max_abs_e;
                 if s.settle_time <= 0.0 {
                     run.res.max_abs_e_settled = ev.max_abs_e;
@@ -460,7 +487,7 @@ fn reference_step<D>(run: &Run<'_, D>, a: &StepLanes<1>) -> StepResult {
         })
     }?;
     let ev = ctrl.law_reference(&end, &xn).map_err(|ex| (t_new, ex))?;
-    Ok((xn, ev))
+    Ok((xn, ev.into()))
 }
 
 /// `Err` at `t_new` naming the first non-finite component of `xn`.

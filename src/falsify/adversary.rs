@@ -266,6 +266,37 @@ pub struct ProgramDisturbance {
     /// The last chatter period found: piece, index `j` and its span
     /// `[start + j·p, start + (j+1)·p)` as [`chatter_index`] computes it.
     flip: Cell<(usize, u64, f64, f64)>,
+    /// The last [`Held`] span found (sorted programs only).
+    held: Cell<Held>,
+}
+
+/// A span `[lo, hi)` of times over which a sorted program is in one piece
+/// and, in a chatter piece, in one period (`lo ≤ t < hi` is the test
+/// [`ProgramDisturbance::started`] and [`ProgramDisturbance::chatter`] make
+/// on both): `at` and `next_switch` answer the same there, so they are
+/// answered from it. `w` is the value, unless `push` (a push-out piece,
+/// whose value depends on the errors); `next` is `next_switch`'s answer.
+#[derive(Debug, Clone, Copy)]
+struct Held {
+    lo: f64,
+    hi: f64,
+    w: State,
+    push: bool,
+    next: f64,
+}
+
+impl Held {
+    /// `w` and `next` at one time only (`lo ≤ t < hi` is false for every
+    /// `t`).
+    fn once(w: State, next: f64) -> Held {
+        Held {
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
+            w,
+            push: false,
+            next,
+        }
+    }
 }
 
 impl ProgramDisturbance {
@@ -287,6 +318,7 @@ impl ProgramDisturbance {
             sorted: starts_sorted,
             cursor: Cell::new(0),
             flip: Cell::new((usize::MAX, 0, f64::NAN, f64::NAN)),
+            held: Cell::new(Held::once(State::zeros(), f64::NAN)),
         }
     }
 
@@ -342,6 +374,106 @@ impl ProgramDisturbance {
             .set((piece, j, s + j as f64 * period, s + (j + 1) as f64 * period));
         j
     }
+
+    /// `w` at `t` in piece `i` (`None`: before the first piece).
+    fn value(&self, i: Option<usize>, t: f64, e: &[f64; MAX_STATE_DIM]) -> State {
+        let mut w = State::zeros();
+        let Some(i) = i else { return w };
+        match &self.modes[i] {
+            Mode::Constant(f) => {
+                for k in 0..self.n.min(f.len()) {
+                    w[k] = self.wbar * f[k].clamp(-1.0, 1.0);
+                }
+            }
+            Mode::PushOut => w = self.push_out(e),
+            Mode::Chatter { signs, period } => {
+                let j = self.chatter(i, *period, t);
+                let s = if j.is_multiple_of(2) { 1.0 } else { -1.0 };
+                for k in 0..self.n.min(signs.len()) {
+                    w[k] = self.wbar * s * signs[k].clamp(-1.0, 1.0);
+                }
+            }
+        }
+        w
+    }
+
+    /// `w_k = w̄·sign(e_k)` (`+w̄` at 0).
+    #[inline]
+    fn push_out(&self, e: &[f64; MAX_STATE_DIM]) -> State {
+        let mut w = State::zeros();
+        for k in 0..self.n {
+            w[k] = if e[k] >= 0.0 { self.wbar } else { -self.wbar };
+        }
+        w
+    }
+
+    /// `next_switch` at `t`, computed.
+    fn switch_after(&self, t: f64) -> f64 {
+        let i = self.started(t);
+        let next_piece = self.starts.get(i).copied().unwrap_or(f64::INFINITY);
+        let flip = match i.checked_sub(1).map(|j| (j, &self.modes[j])) {
+            Some((j, Mode::Chatter { period, .. })) => {
+                let s = self.starts[j];
+                s + (self.chatter(j, *period, t) + 1) as f64 * period
+            }
+            _ => f64::INFINITY,
+        };
+        next_piece.min(flip)
+    }
+
+    /// The [`Held`] span at `t`: the last one if it holds `t`, else
+    /// [`ProgramDisturbance::find_held`]'s.
+    #[inline]
+    fn held_at(&self, t: f64, e: &[f64; MAX_STATE_DIM]) -> Held {
+        let last = self.held.get();
+        if last.lo <= t && t < last.hi {
+            return last;
+        }
+        self.find_held(t, e)
+    }
+
+    /// The [`Held`] span holding `t`, kept when the program is sorted and
+    /// `t` lies in a span of its pieces and periods (else one holding only
+    /// `t`, and nothing is kept).
+    #[inline(never)]
+    fn find_held(&self, t: f64, e: &[f64; MAX_STATE_DIM]) -> Held {
+        let i = self.piece(t);
+        let w = self.value(i, t, e);
+        let next = self.switch_after(t);
+        if !self.sorted {
+            return Held::once(w, next);
+        }
+        // The piece's span: `started(t)` is the count `c` exactly there.
+        let c = i.map_or(0, |i| i + 1);
+        let mut lo = i.map_or(f64::NEG_INFINITY, |i| self.starts[i]);
+        let mut hi = self.starts.get(c).copied().unwrap_or(f64::INFINITY);
+        let mut push = false;
+        match i.map(|i| &self.modes[i]) {
+            Some(Mode::PushOut) => push = true,
+            Some(Mode::Chatter { .. }) => {
+                // `value` and `switch_after` have just found `t`'s period.
+                let (_, _, flo, fhi) = self.flip.get();
+                if !(flo <= t && t < fhi) {
+                    return Held::once(w, next);
+                }
+                lo = lo.max(flo);
+                hi = hi.min(fhi);
+            }
+            _ => {}
+        }
+        if !(lo <= t && t < hi) {
+            return Held::once(w, next);
+        }
+        let held = Held {
+            lo,
+            hi,
+            w,
+            push,
+            next,
+        };
+        self.held.set(held);
+        held
+    }
 }
 
 /// The index `j ≥ 0` of the chatter period containing `t` (so that
@@ -360,28 +492,12 @@ fn chatter_index(start: f64, period: f64, t: f64) -> u64 {
 impl Disturbance for ProgramDisturbance {
     #[inline]
     fn at(&mut self, t: f64, e: &[f64; MAX_STATE_DIM]) -> State {
-        let mut w = State::zeros();
-        let Some(i) = self.piece(t) else { return w };
-        match &self.modes[i] {
-            Mode::Constant(f) => {
-                for k in 0..self.n.min(f.len()) {
-                    w[k] = self.wbar * f[k].clamp(-1.0, 1.0);
-                }
-            }
-            Mode::PushOut => {
-                for k in 0..self.n {
-                    w[k] = if e[k] >= 0.0 { self.wbar } else { -self.wbar };
-                }
-            }
-            Mode::Chatter { signs, period } => {
-                let j = self.chatter(i, *period, t);
-                let s = if j.is_multiple_of(2) { 1.0 } else { -1.0 };
-                for k in 0..self.n.min(signs.len()) {
-                    w[k] = self.wbar * s * signs[k].clamp(-1.0, 1.0);
-                }
-            }
+        let held = self.held_at(t, e);
+        if held.push {
+            self.push_out(e)
+        } else {
+            held.w
         }
-        w
     }
 
     fn interrupted(&self) -> bool {
@@ -391,16 +507,12 @@ impl Disturbance for ProgramDisturbance {
 
     #[inline]
     fn next_switch(&self, t: f64) -> f64 {
-        let i = self.started(t);
-        let next_piece = self.starts.get(i).copied().unwrap_or(f64::INFINITY);
-        let flip = match i.checked_sub(1).map(|j| (j, &self.modes[j])) {
-            Some((j, Mode::Chatter { period, .. })) => {
-                let s = self.starts[j];
-                s + (self.chatter(j, *period, t) + 1) as f64 * period
-            }
-            _ => f64::INFINITY,
-        };
-        next_piece.min(flip)
+        let last = self.held.get();
+        if last.lo <= t && t < last.hi {
+            last.next
+        } else {
+            self.switch_after(t)
+        }
     }
 }
 
@@ -631,5 +743,65 @@ mod tests {
         // 0.2 repeats 0.1's value; the last piece lasts forever, so 0.6 is no switch.
         assert_eq!(ts, vec![0.0, 0.1, 0.3]);
         assert_eq!(play.next_switch(0.1), 0.3);
+    }
+
+    /// The kept spans change no answer: one program asked along a run's
+    /// times (steps of several lengths, landing on switches, going back,
+    /// in and out of zero-length, push-out and chatter pieces) answers as a
+    /// fresh copy asked once, which keeps nothing before it answers.
+    #[test]
+    fn held_spans_answer_as_a_fresh_program() {
+        let piece = |duration: f64, mode: Mode| Piece { duration, mode };
+        let chatter = |period: f64| Mode::Chatter {
+            signs: vec![1.0, -0.5, 0.25],
+            period,
+        };
+        let programs = [
+            vec![
+                piece(0.3, Mode::Constant(vec![0.5, -1.0, 2.0])),
+                piece(0.0, Mode::PushOut),
+                piece(0.25, chatter(0.07)),
+                piece(0.2, Mode::PushOut),
+                piece(0.1, chatter(1e-3)),
+                piece(0.4, Mode::Constant(vec![-0.25])),
+            ],
+            // Unsorted (a replay file's may be): nothing is kept.
+            vec![
+                piece(0.5, chatter(0.1)),
+                piece(-0.4, Mode::PushOut),
+                piece(0.3, Mode::Constant(vec![1.0, 1.0])),
+            ],
+            vec![piece(2.0, chatter(0.0301))],
+        ];
+        let mut times = Vec::new();
+        let mut t = 0.0f64;
+        let mut k = 0u64;
+        while t < 1.5 {
+            times.push(t);
+            k = k
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            t += [1e-3, 7e-3, 0.05, 0.0][(k >> 62) as usize];
+        }
+        times.extend([0.3, 0.55, 0.2, 0.75, 0.85, 1.25, 5.0, f64::NAN, -1.0]);
+        for (p, prog) in programs.iter().enumerate() {
+            let mut kept = ProgramDisturbance::new(prog, 0.2, 3);
+            for (i, &t) in times.iter().enumerate() {
+                let e = [0.5 - (i % 3) as f64 * 0.5, -0.25, (i % 2) as f64 - 0.5];
+                let mut fresh = ProgramDisturbance::new(prog, 0.2, 3);
+                let (w, next) = (kept.at(t, &e), kept.next_switch(t));
+                let (w0, next0) = (fresh.at(t, &e), fresh.next_switch(t));
+                let bits = |w: State| w.map(f64::to_bits);
+                assert_eq!(bits(w), bits(w0), "program {p}, w at {t}");
+                assert_eq!(
+                    next.to_bits(),
+                    next0.to_bits(),
+                    "program {p}, switch after {t}"
+                );
+                // next_switch alone, as a run asks it after at.
+                let fresh = ProgramDisturbance::new(prog, 0.2, 3);
+                assert_eq!(next.to_bits(), fresh.next_switch(t).to_bits(), "{p} {t}");
+            }
+        }
     }
 }
