@@ -19,8 +19,14 @@
 //! ```text
 //! cargo run --release --example plan_bench -- \
 //!     [--baseline PATH] [--new PATH] [--settings a,b,...] [--seeds N] \
-//!     [--cap SECONDS] [--methods new,baseline] [--new-args "ARGS"] [--verbose]
+//!     [--cap SECONDS] [--no-limit] [--seed-list 0,7,13] [--keep DIR] \
+//!     [--methods new,baseline] [--new-args "ARGS"] [--verbose]
 //! ```
+//!
+//! `--no-limit` runs `plan` without `--time-limit` and kills it at the cap
+//! (status `killed`, counted with the cap): the wall time of a user who
+//! gives no limit. `--seed-list` runs the listed seeds instead of 1, 2, …;
+//! `--keep DIR` keeps the plans there (to `cmp` two binaries' plans).
 //!
 //! `--baseline` defaults to `$TUBECERT_BASELINE`, else
 //! `/work/wt/baseline/tubecert-0e62c1e`; `--new` to this build's
@@ -192,13 +198,21 @@ fn capped(mut cmd: Command, cap: f64) -> (Option<i32>, f64, String) {
     }
 }
 
+/// How `plan` is bounded: `plan --time-limit CAP` (killed only past
+/// 1.2 CAP + 5 s), or no limit and killed at CAP (`--no-limit`).
+#[derive(Clone, Copy)]
+enum Bound {
+    Limit(f64),
+    Kill(f64),
+}
+
 fn plan_and_check(
     bin: &Path,
     checker: &Path,
     extra: &[String],
     scenario: &Path,
     plan: &Path,
-    cap: f64,
+    bound: Bound,
 ) -> Run {
     let _ = std::fs::remove_file(plan);
     let mut cmd = Command::new(bin);
@@ -206,13 +220,18 @@ fn plan_and_check(
         .arg(scenario)
         .arg("-o")
         .arg(plan)
-        .arg("--quiet")
-        .arg("--time-limit")
-        .arg(format!("{cap}"));
+        .arg("--quiet");
+    let kill = match bound {
+        Bound::Limit(cap) => {
+            cmd.arg("--time-limit").arg(format!("{cap}"));
+            // `plan` stops itself within the limit (+10 %) and writes its
+            // best plan; the kill is only a backstop.
+            1.2 * cap + 5.0
+        }
+        Bound::Kill(cap) => cap,
+    };
     cmd.args(extra);
-    // `plan` stops itself within the limit (+10 %) and writes its best plan;
-    // the kill is only a backstop.
-    let (code, secs, _) = capped(cmd, 1.2 * cap + 5.0);
+    let (code, secs, _) = capped(cmd, kill);
     let failed = |status: &str| Run {
         status: status.to_string(),
         secs,
@@ -221,6 +240,7 @@ fn plan_and_check(
         ratio: None,
     };
     match code {
+        None if matches!(bound, Bound::Kill(_)) => return failed("killed"),
         None => return failed("capped"),
         Some(0) => {}
         Some(c) if !plan.exists() => return failed(&format!("plan-exit-{c}")),
@@ -287,6 +307,19 @@ struct Args {
     /// Wall-time limit per plan, passed as `plan --time-limit` (s).
     #[arg(long, default_value_t = 120.0)]
     cap: f64,
+    /// Run `plan` without `--time-limit`, killed at the cap (status
+    /// `killed`, counted with the cap): the wall time a user waits without
+    /// a limit.
+    #[arg(long)]
+    no_limit: bool,
+    /// These seeds of every setting instead of 1, 2, ... (comma-separated;
+    /// settings of one instance ignore them).
+    #[arg(long, value_delimiter = ',')]
+    seed_list: Vec<u64>,
+    /// Keep every plan in this directory (`SETTING-SEED-METHOD.plan.json`),
+    /// e.g. to compare two binaries' plans byte for byte.
+    #[arg(long)]
+    keep: Option<PathBuf>,
     /// Which binaries run, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "baseline,new")]
     methods: Vec<String>,
@@ -316,14 +349,26 @@ fn main() {
     let methods = args.methods;
     let new_args: Vec<String> = args.new_args.split_whitespace().map(String::from).collect();
     let verbose = args.verbose;
+    let bound = if args.no_limit {
+        Bound::Kill(cap)
+    } else {
+        Bound::Limit(cap)
+    };
     let dir = std::env::temp_dir().join(format!("tubecert-plan-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
+    let kept = args.keep.clone().unwrap_or_else(|| dir.clone());
+    std::fs::create_dir_all(&kept).expect("the --keep directory");
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
-        "plan benchmark: baseline {} vs new {} {}; cap {cap} s; load {}",
+        "plan benchmark: baseline {} vs new {} {}; {} {cap} s; load {}",
         baseline.display(),
         new.display(),
         new_args.join(" "),
+        if args.no_limit {
+            "no time limit, killed at"
+        } else {
+            "cap (--time-limit)"
+        },
         load.split_whitespace()
             .take(3)
             .collect::<Vec<_>>()
@@ -341,7 +386,12 @@ fn main() {
         let seeds = s.seeds.min(max_seeds);
         let paper = s.name.starts_with("paper-");
         let mut files = Vec::new();
-        for seed in 1..=seeds {
+        let list: Vec<u64> = if args.seed_list.is_empty() || s.seeds == 1 {
+            (1..=seeds).collect()
+        } else {
+            args.seed_list.clone()
+        };
+        for seed in list {
             match (s.make)(seed) {
                 Ok(t) => {
                     let f = dir.join(format!("{}-{seed}.toml", s.name));
@@ -361,11 +411,11 @@ fn main() {
             let mut ok = 0;
             let mut notes = Vec::new();
             for (seed, f) in &files {
-                let plan = dir.join(format!("{}-{seed}-{m}.plan.json", s.name));
+                let plan = kept.join(format!("{}-{seed}-{m}.plan.json", s.name));
                 let reps = if paper { 3 } else { 1 };
                 let mut best: Option<Run> = None;
                 for _ in 0..reps {
-                    let r = plan_and_check(bin, &new, extra, f, &plan, cap);
+                    let r = plan_and_check(bin, &new, extra, f, &plan, bound);
                     if best.as_ref().is_none_or(|b| r.secs < b.secs) {
                         best = Some(r);
                     }

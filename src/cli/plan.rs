@@ -232,7 +232,15 @@ fn run_planned(args: Args, clock: Instant) -> anyhow::Result<Exit> {
     let planned = {
         let progress = crate::progress::Progress::start("plan", !args.quiet);
         progress.phase("planning", Some(scenario.agents.len() as u64), "agent");
-        let sink = |p: &negotiate::Progress| stand(&progress, p);
+        // A crowded team's lattice plan says where it stands (it places
+        // every agent at once: no conflicts to count).
+        let sink = |p: &negotiate::Progress| {
+            if p.stage.starts_with("lattice plan") {
+                progress.stand(p.placed as u64, p.agents as u64, p.stage)
+            } else {
+                stand(&progress, p)
+            }
+        };
         crate::pipeline::plan_steps_with_progress(
             &scenario,
             &settings,

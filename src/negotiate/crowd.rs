@@ -8,7 +8,7 @@
 
 use super::algorithm1::open_conflicts;
 use super::pairs::Pairs;
-use super::{Services, Settings};
+use super::{Progress, Services, Settings};
 use crate::plan::Round;
 use crate::scenario::Scenario;
 use crate::tube::Tube;
@@ -16,7 +16,9 @@ use crate::tube::Tube;
 /// The lattice plan's tubes, versions and log (one `spacetime` round per
 /// agent, in scenario order), when the team has one and every pair of it is
 /// certified apart; `None` otherwise (no lattice service, no plan, a tube
-/// that is malformed, or a pair in conflict).
+/// that is malformed, a pair in conflict, or `cancel`: another plan was
+/// found). Tells the progress sink whether it was taken (stages `lattice
+/// plan …`).
 pub(crate) fn lattice_plan(
     scenario: &Scenario,
     initial: &[Tube],
@@ -25,7 +27,25 @@ pub(crate) fn lattice_plan(
     cancel: &(dyn Fn() -> bool + Sync),
 ) -> Option<(Vec<Tube>, Vec<u32>, Vec<Round>)> {
     let plan = services.lattice?;
-    let segments = plan(cancel).ok()?;
+    let n = initial.len();
+    let tell = |stage| {
+        services.tell(Progress {
+            placed: n,
+            agents: n,
+            conflicts: n,
+            stage,
+        })
+    };
+    let segments = plan(cancel);
+    if cancel() {
+        // Another plan was found: the lattice plan could not be taken.
+        return None;
+    }
+    let Ok(segments) = segments else {
+        tell("lattice plan not taken: no plan with every agent on time");
+        return None;
+    };
+    tell("lattice plan: every agent on time, certifying pairs");
     let tubes: Vec<Tube> = initial
         .iter()
         .zip(segments)
@@ -33,9 +53,12 @@ pub(crate) fn lattice_plan(
         .collect::<Option<_>>()?;
     let versions = vec![1u32; tubes.len()];
     let mut pairs = Pairs::new(scenario, services, false);
-    if open_conflicts(scenario, &tubes, &versions, &mut pairs, settings).is_some() {
+    let open = open_conflicts(scenario, &tubes, &versions, &mut pairs, settings);
+    if open.is_some() {
+        tell("lattice plan not taken: a pair is not certified");
         return None;
     }
+    tell("lattice plan taken: every agent on time, every pair certified");
     let rounds = (0..tubes.len())
         .map(|i| {
             let mut r = super::round_of(scenario, 1, i, [], &versions);

@@ -34,6 +34,15 @@
 //! which could not be taken). When none does, the pass with the fewest agents unplaced (then
 //! the lowest index) goes to the repair.
 //!
+//! **Crowded teams** ([`first_or_lattice`]): the first order runs beside
+//! the team's lattice plan ([`super::crowd`]). If the first order meets an
+//! agent that its route search cannot place (its *event*, before the local
+//! repair) and the lattice plan is taken (every agent on time, every pair
+//! certified), the lattice plan is the plan, and the first order stops once
+//! both are known; if it places everyone without the event, its plan is
+//! taken and the lattice plan is cancelled; otherwise the portfolio goes on
+//! (proofs/negotiation.md, "Which plan is taken").
+//!
 //! **Repair.** Every pair is then checked with the certifier's pairwise
 //! query, and what is left (an agent unplaced, or a pair the search's boxes
 //! let through and the certifier does not certify) goes to Algorithm 1
@@ -49,6 +58,7 @@
 
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::OnceLock;
 
 use super::algorithm1::{negotiate_from, open_conflicts};
 use super::pairs::Pairs;
@@ -73,6 +83,9 @@ struct Pass {
     stopped: bool,
     /// Iterations logged (restarts + 1).
     passes: u32,
+    /// Every pair is already certified apart (the lattice plan, whose pairs
+    /// [`super::crowd::lattice_plan`] checked): taken as it is.
+    certified: bool,
 }
 
 /// The token order of portfolio variant `v` (see the module doc); every
@@ -175,34 +188,18 @@ pub fn plan(
     let mut best: Option<Pass> = None;
     let mut k = 0;
     // A crowded team: the first order and the lattice plan side by side
-    // (proofs/negotiation.md, item 6); the first order's plan when it
-    // places everyone, else the lattice plan when it is taken, else the
-    // portfolio goes on. Both run to the end, so the choice does not
-    // depend on the thread count.
-    // The lattice plan gives up once the first order has placed everyone
-    // (it could not be taken then).
+    // (proofs/negotiation.md, "Which plan is taken").
     if services.crowded && services.lattice.is_some() {
-        let (o, holds) = orders[0].clone();
-        let never = || false;
-        let placed = AtomicBool::new(false);
-        let (first, lattice) = rayon::join(
-            || {
-                let p = pass(scenario, &initial, o, holds, services, settings, &never);
-                if p.unplaced.is_empty() && !p.stopped {
-                    placed.store(true, Ordering::Relaxed);
-                }
-                p
-            },
-            || {
-                let cancel = || placed.load(Ordering::Relaxed);
-                lattice_pass(scenario, &initial, &base, services, settings, &cancel)
-            },
-        );
-        if first.unplaced.is_empty() && !first.stopped {
+        let (first, lattice, met) =
+            first_or_lattice(scenario, &initial, &base, &orders[0], services, settings);
+        let first_ok = first.unplaced.is_empty() && !first.stopped;
+        if lattice.is_some() && (met || !first_ok) {
+            best = Some(first);
+            chosen = lattice;
+        } else if first_ok {
             chosen = Some(first);
         } else {
             best = Some(first);
-            chosen = lattice;
         }
         k = 1;
     }
@@ -245,8 +242,22 @@ pub fn plan(
         k += width;
     }
     let p = chosen.or(best).expect("at least one variant ran");
-    let mut pairs = Pairs::new(scenario, services, false);
     let order_name = super::Method::Prioritized.name().to_string();
+    if p.certified {
+        // Its pairs were checked when it was taken; checking them again
+        // would change nothing.
+        return Outcome {
+            tubes: p.tubes,
+            log: Negotiation {
+                status: NegotiationStatus::Resolved,
+                order: order_name,
+                rounds: p.rounds,
+                failure: None,
+                repair: None,
+            },
+        };
+    }
+    let mut pairs = Pairs::new(scenario, services, false);
     if p.stopped || settings.out_of_time() {
         let left = open_conflicts(scenario, &p.tubes, &p.versions, &mut pairs, settings);
         let status = if left.is_some() {
@@ -278,6 +289,121 @@ pub fn plan(
     )
 }
 
+/// The portfolio's first order of a crowded team and its lattice plan,
+/// side by side (proofs/negotiation.md, "Which plan is taken"): the first
+/// order's pass, the lattice plan when it was taken (every agent on time,
+/// every pair certified), and whether the pass met its *event*: an agent
+/// that its route search could not place ([`Pinned::stuck`]).
+///
+/// The lattice plan is cancelled when the pass places everyone without the
+/// event (it could not be taken then); the pass stops once it has met the
+/// event and the lattice plan is taken (its plan could not be taken then).
+/// At the event, a lattice plan that no thread has started is computed on
+/// the spot (one thread). Which plan is taken depends only on the event and
+/// on the lattice plan, both the same whatever the timing, so the plan does
+/// not depend on the thread count or the machine's speed (only the time
+/// limit can change it).
+fn first_or_lattice(
+    scenario: &Scenario,
+    initial: &[Tube],
+    base: &[usize],
+    first: &(Vec<usize>, bool),
+    services: &Services,
+    settings: &Settings,
+) -> (Pass, Option<Pass>, bool) {
+    let (o, holds) = first.clone();
+    let n = initial.len();
+    let placed = AtomicBool::new(false);
+    let met = AtomicBool::new(false);
+    let cancel = || placed.load(Ordering::SeqCst) && !met.load(Ordering::SeqCst);
+    let once = Once::default();
+    let build = || lattice_pass(scenario, initial, base, services, settings, &cancel);
+    let stuck = |routed: usize| {
+        met.store(true, Ordering::SeqCst);
+        if !once.started() {
+            services.tell(Progress {
+                placed: routed,
+                agents: n,
+                conflicts: n - routed,
+                stage: "an agent found no route: building the lattice plan",
+            });
+        }
+        once.run(&build);
+    };
+    let taken = || met.load(Ordering::SeqCst) && once.taken();
+    // The first order's progress says that the lattice plan is built
+    // beside it.
+    let beside = |p: &Progress| {
+        services.tell(Progress {
+            stage: "prioritized, the lattice plan beside it",
+            ..*p
+        })
+    };
+    let first_services = Services {
+        progress: services.progress.map(|_| &beside as super::ProgressSink),
+        ..*services
+    };
+    let pinned = Pinned {
+        fixed: 0,
+        target_holds: holds,
+        stuck: &stuck,
+    };
+    let (first, ()) = rayon::join(
+        || {
+            let p = pass_pinned(
+                scenario,
+                initial,
+                o,
+                pinned,
+                &first_services,
+                settings,
+                &taken,
+            );
+            if p.unplaced.is_empty() && !p.stopped {
+                placed.store(true, Ordering::SeqCst);
+            }
+            p
+        },
+        || {
+            if !cancel() {
+                once.run(&build);
+            }
+        },
+    );
+    (first, once.take(), met.load(Ordering::SeqCst))
+}
+
+/// A value computed once, by whichever side of a join comes to it first
+/// ([`Once::run`]; the other side does not wait for it).
+#[derive(Default)]
+struct Once {
+    claimed: AtomicBool,
+    value: OnceLock<Option<Pass>>,
+}
+
+impl Once {
+    /// Computes the value with `f` unless a side has started it.
+    fn run(&self, f: &dyn Fn() -> Option<Pass>) {
+        if !self.claimed.swap(true, Ordering::SeqCst) {
+            let _ = self.value.set(f());
+        }
+    }
+
+    /// Has a side started it?
+    fn started(&self) -> bool {
+        self.claimed.load(Ordering::SeqCst)
+    }
+
+    /// Computed, and a plan?
+    fn taken(&self) -> bool {
+        self.value.get().is_some_and(|v| v.is_some())
+    }
+
+    fn take(self) -> Option<Pass> {
+        self.value.into_inner().flatten()
+    }
+}
+
 /// A crowded team's lattice plan as a pass that placed everyone
 /// ([`super::crowd::lattice_plan`]).
 fn lattice_pass(
@@ -297,6 +423,7 @@ fn lattice_pass(
             unplaced: Vec::new(),
             stopped: false,
             passes: 1,
+            certified: true,
         },
     )
 }
@@ -304,7 +431,7 @@ fn lattice_pass(
 /// The state of a pass: tubes, versions, which agents have their route of
 /// this pass, the placement order, and the log.
 #[derive(Clone)]
-struct Placing {
+struct Placing<'a> {
     tubes: Vec<Tube>,
     versions: Vec<u32>,
     routed: Vec<bool>,
@@ -316,12 +443,15 @@ struct Placing {
     fixed: usize,
     /// A crowded team's routes keep the target holds.
     target_holds: bool,
+    /// The pass stops (the time limit, or it cannot be taken): a repair
+    /// under way gives up before its next route.
+    stop: &'a (dyn Fn() -> bool + Sync),
 }
 
 /// Most levels of nested repairs ([`Placing::repair`]).
 const MAX_REPAIR_DEPTH: u32 = 2;
 
-impl Placing {
+impl Placing<'_> {
     fn name(scenario: &Scenario, i: usize) -> String {
         scenario.agents[i].name.clone()
     }
@@ -397,7 +527,7 @@ impl Placing {
             .copied()
             .filter(|j| self.routed[*j] && blockers.contains(j))
             .collect();
-        if bs.is_empty() || depth > MAX_REPAIR_DEPTH {
+        if bs.is_empty() || depth > MAX_REPAIR_DEPTH || (self.stop)() {
             return false;
         }
         let saved = self.clone();
@@ -429,6 +559,10 @@ impl Placing {
             }
         }
         for (k, b) in bs.drain(..).enumerate() {
+            if (self.stop)() {
+                *self = saved;
+                return false;
+            }
             let at = first + 1 + k;
             let before = self.placed_before(at);
             let round = self.round(scenario, b, &before);
@@ -461,15 +595,20 @@ fn pass(
     let pinned = Pinned {
         fixed: 0,
         target_holds,
+        stuck: &|_| {},
     };
     pass_pinned(scenario, initial, order, pinned, services, settings, beaten)
 }
 
-/// How a pass runs: its first `fixed` agents pinned, and whether a crowded
-/// team's routes keep the target holds ([`super::RouteMove`]).
-struct Pinned {
+/// How a pass runs: its first `fixed` agents pinned, whether a crowded
+/// team's routes keep the target holds ([`super::RouteMove`]), and whom it
+/// tells when its first agent finds no route.
+struct Pinned<'a> {
     fixed: usize,
     target_holds: bool,
+    /// Told once, when the first agent of the pass finds no route (before
+    /// its local repair: the pass's *event*).
+    stuck: &'a (dyn Fn(usize) + Sync),
 }
 
 /// [`pass`] with the first `fixed` agents of `order` pinned: their tubes
@@ -485,6 +624,7 @@ fn pass_pinned(
     beaten: &(dyn Fn() -> bool + Sync),
 ) -> Pass {
     let fixed = pinned.fixed;
+    let stop = || settings.out_of_time() || beaten();
     let n = initial.len();
     let name = |i: usize| scenario.agents[i].name.clone();
     let mut routed = vec![false; n];
@@ -500,6 +640,7 @@ fn pass_pinned(
         passes: 1,
         fixed,
         target_holds: pinned.target_holds,
+        stop: &stop,
     };
     let mut promotions = vec![0u32; n];
     let mut restarts = 0usize;
@@ -507,6 +648,7 @@ fn pass_pinned(
     let mut unplaced: Vec<usize> = Vec::new();
     let mut stopped = false;
     let mut pairs = Pairs::new(scenario, services, false);
+    let mut asked = false;
     let mut pos = fixed;
     while pos < n {
         if settings.out_of_time() || beaten() {
@@ -539,6 +681,10 @@ fn pass_pinned(
         match st.fly(services, i, pos) {
             Ok(t) => st.accept(i, t, round),
             Err(f) => {
+                if !asked {
+                    asked = true;
+                    (pinned.stuck)(st.routed.iter().filter(|&&r| r).count());
+                }
                 // First the local repair: i before its blockers, which plan
                 // again after it.
                 if st.repair(scenario, services, i, pos, &f.blockers, 0) {
@@ -598,6 +744,7 @@ fn pass_pinned(
         unplaced,
         stopped,
         passes: st.passes,
+        certified: false,
     }
 }
 
@@ -639,6 +786,7 @@ pub fn place_around(
                 let pinned = Pinned {
                     fixed: kept.len(),
                     target_holds: true,
+                    stuck: &|_| {},
                 };
                 pass_pinned(scenario, given, order, pinned, services, settings, &|| {
                     false
@@ -670,7 +818,9 @@ pub fn place_around(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::Aabb;
     use crate::synth::gen::{self, GenParams};
+    use crate::tube::Segment;
 
     #[test]
     fn variant_orders_are_permutations_and_keep_priorities_first() {
@@ -694,5 +844,166 @@ mod tests {
             variant_order(&s, &base, Order::Sequential, 3),
             variant_order(&s, &base, Order::Sequential, 4)
         );
+    }
+
+    /// A tube holding box `[x, x + 0.1]^2` over the whole horizon.
+    fn hold(h: f64, x: f64) -> Vec<Segment> {
+        let c = |v: f64| vec![vec![v], vec![v]];
+        vec![Segment::new(0.0, h, c(x), c(x + 0.1)).unwrap()]
+    }
+
+    /// How the planted crowded team's route search behaves.
+    #[derive(Clone, Copy)]
+    enum Routes {
+        /// Every agent finds its route.
+        All,
+        /// Agent 1 never finds one (no blockers: the pass leaves it waiting).
+        NeverAgent1,
+        /// Agent 1's first search fails, blocked by agent 0; after that every
+        /// search succeeds (the local repair places everyone after all).
+        Agent1Once,
+    }
+
+    /// Plans a planted crowded team of 4 with test doubles (every pair
+    /// apart, routes at `1 + i`, the lattice plan at `10 + i` when
+    /// `lattice_ok`) on `threads` threads; the outcome, the routes searched,
+    /// and the progress stages told.
+    fn planted(routes: Routes, lattice_ok: bool, threads: usize) -> (Outcome, usize, Vec<String>) {
+        let (_, s) = gen::generate(&GenParams::new(4, 2, 0, 5)).unwrap();
+        let h = s.horizon;
+        let searches = AtomicUsize::new(0);
+        let agent1_failed = AtomicBool::new(false);
+        let route = |i: usize, _: &[usize], _: &[usize], _: &[Tube], _: bool| {
+            searches.fetch_add(1, Ordering::SeqCst);
+            let fail = match routes {
+                Routes::All => false,
+                Routes::NeverAgent1 => i == 1,
+                Routes::Agent1Once => i == 1 && !agent1_failed.swap(true, Ordering::SeqCst),
+            };
+            if fail {
+                let blockers = match routes {
+                    Routes::Agent1Once => vec![0],
+                    _ => Vec::new(),
+                };
+                return Err(crate::negotiate::RouteFailure {
+                    cause: "planted: no route".into(),
+                    blockers,
+                });
+            }
+            Ok(hold(h, 1.0 + i as f64))
+        };
+        let lattice = |_: &(dyn Fn() -> bool + Sync)| -> Result<Vec<Vec<Segment>>, String> {
+            if lattice_ok {
+                Ok((0..4).map(|i| hold(h, 10.0 + i as f64)).collect())
+            } else {
+                Err("planted: agents late on the lattice".to_string())
+            }
+        };
+        let apart = |_: &Tube, _: f64, _: &Tube, _: f64, _: [f64; 2]| Vec::new();
+        let disjoint = |_: &Tube, _: f64, _: &Tube, _: f64, _: [f64; 2]| true;
+        let replan =
+            |_: usize, _: &Aabb, _: f64| -> Result<Vec<Segment>, String> { Err("none".into()) };
+        let reroute = |_: usize, _: &[Aabb]| -> Result<Vec<Segment>, String> { Err("none".into()) };
+        let stages = std::sync::Mutex::new(Vec::new());
+        let sink = |p: &Progress| stages.lock().unwrap().push(p.stage.to_string());
+        let services = Services {
+            conflicts: &apart,
+            disjoint: &disjoint,
+            replan: &replan,
+            reroute: &reroute,
+            spacetime: None,
+            route: Some(&route),
+            broad_phase: None,
+            crowded: true,
+            lattice: Some(&lattice),
+            progress: Some(&sink),
+        };
+        let initial: Vec<Tube> = s
+            .agents
+            .iter()
+            .map(|a| Tube::new(&a.name, hold(h, 0.0)).unwrap())
+            .collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let out = pool.install(|| plan(&s, initial, &services, &Settings::default()));
+        let stages = stages.into_inner().unwrap();
+        (out, searches.into_inner(), stages)
+    }
+
+    fn held_at(out: &Outcome) -> Vec<f64> {
+        out.tubes
+            .iter()
+            .map(|t| t.segments()[0].lower_coeffs(0)[0])
+            .collect()
+    }
+
+    #[test]
+    fn a_crowded_first_order_that_fails_an_agent_takes_the_lattice_plan() {
+        for threads in [1, 2] {
+            let (out, searches, stages) = planted(Routes::NeverAgent1, true, threads);
+            assert!(out.resolved(), "{:?}", out.log.failure);
+            assert_eq!(
+                held_at(&out),
+                vec![10.0, 11.0, 12.0, 13.0],
+                "{threads} threads"
+            );
+            // The lattice plan's pairs are checked once: its log is its own
+            // round per agent, no second pass of checks.
+            assert_eq!(out.log.rounds.len(), 4);
+            assert!(out.log.rounds.iter().all(|r| r.iteration == 1));
+            assert!(searches >= 2, "{searches}");
+            assert!(
+                stages.iter().any(|s| s.starts_with("lattice plan taken")),
+                "{stages:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_lattice_plan_is_taken_when_the_first_order_needed_its_repair() {
+        // The first order places everyone after agent 1's failed search (its
+        // local repair): the event has happened, so the lattice plan is
+        // taken, whatever the timing and the thread count.
+        let runs: Vec<Vec<f64>> = [1, 2]
+            .into_iter()
+            .map(|threads| {
+                let (out, _, _) = planted(Routes::Agent1Once, true, threads);
+                assert!(out.resolved());
+                held_at(&out)
+            })
+            .collect();
+        assert_eq!(runs[0], vec![10.0, 11.0, 12.0, 13.0]);
+        assert_eq!(runs[0], runs[1]);
+    }
+
+    #[test]
+    fn a_crowded_first_order_that_places_everyone_keeps_its_plan() {
+        for threads in [1, 2] {
+            let (out, searches, _) = planted(Routes::All, true, threads);
+            assert!(out.resolved());
+            assert_eq!(held_at(&out), vec![1.0, 2.0, 3.0, 4.0], "{threads} threads");
+            assert_eq!(searches, 4);
+        }
+    }
+
+    #[test]
+    fn a_lattice_plan_not_taken_leaves_the_portfolio_to_go_on() {
+        for threads in [1, 2] {
+            let (out, searches, stages) = planted(Routes::NeverAgent1, false, threads);
+            // Agent 1 has no route in any order: it keeps its initial tube,
+            // and every pair is apart, so the repair resolves.
+            assert!(out.resolved());
+            assert_eq!(held_at(&out), vec![1.0, 0.0, 3.0, 4.0], "{threads} threads");
+            // Every order of the portfolio was tried.
+            assert!(searches > 8, "{searches}");
+            assert!(
+                stages
+                    .iter()
+                    .any(|s| s.starts_with("lattice plan not taken")),
+                "{stages:?}"
+            );
+        }
     }
 }

@@ -263,9 +263,10 @@ pub struct Services<'a> {
     /// earliest arrival): its route search flies the narrowest tubes, and
     /// the portfolio adds parked orders ([`earliest::portfolio`]).
     pub crowded: bool,
-    /// A crowded team's lattice plan ([`earliest`] tries it when the first
-    /// pass of its portfolio leaves agents without a route); `None` for
-    /// other teams.
+    /// A crowded team's lattice plan ([`earliest`] builds it beside the
+    /// first order of its portfolio and takes it when that order meets an
+    /// agent its route search cannot place, or leaves agents unplaced);
+    /// `None` for other teams.
     pub lattice: Option<LatticePlan<'a>>,
     /// Hears progress.
     pub progress: Option<ProgressSink<'a>>,
