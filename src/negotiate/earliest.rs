@@ -932,33 +932,42 @@ mod tests {
         (out, searches.into_inner(), stages)
     }
 
-    fn held_at(out: &Outcome) -> Vec<f64> {
-        out.tubes
-            .iter()
-            .map(|t| t.segments()[0].lower_coeffs(0)[0])
-            .collect()
+    /// Plans the planted team on 1 and 2 threads: each resolves, with the
+    /// agents' tubes held at `held`, and the plan (tubes and log) is the
+    /// same for both; the routes searched and the stages told, per run.
+    fn resolves_to(routes: Routes, lattice_ok: bool, held: [f64; 4]) -> Vec<(usize, Vec<String>)> {
+        let runs: Vec<(Outcome, usize, Vec<String>)> = [1, 2]
+            .into_iter()
+            .map(|threads| planted(routes, lattice_ok, threads))
+            .collect();
+        for (out, _, _) in &runs {
+            assert!(out.resolved(), "{:?}", out.log.failure);
+            let at: Vec<f64> = out
+                .tubes
+                .iter()
+                .map(|t| t.segments()[0].lower_coeffs(0)[0])
+                .collect();
+            assert_eq!(at, held);
+        }
+        assert_eq!(runs[0].0.tubes, runs[1].0.tubes);
+        assert_eq!(runs[0].0.log, runs[1].0.log);
+        runs.into_iter().map(|(_, n, st)| (n, st)).collect()
     }
 
     #[test]
     fn a_crowded_first_order_that_fails_an_agent_takes_the_lattice_plan() {
-        for threads in [1, 2] {
-            let (out, searches, stages) = planted(Routes::NeverAgent1, true, threads);
-            assert!(out.resolved(), "{:?}", out.log.failure);
-            assert_eq!(
-                held_at(&out),
-                vec![10.0, 11.0, 12.0, 13.0],
-                "{threads} threads"
-            );
-            // The lattice plan's pairs are checked once: its log is its own
-            // round per agent, no second pass of checks.
-            assert_eq!(out.log.rounds.len(), 4);
-            assert!(out.log.rounds.iter().all(|r| r.iteration == 1));
+        for (searches, stages) in resolves_to(Routes::NeverAgent1, true, [10.0, 11.0, 12.0, 13.0]) {
             assert!(searches >= 2, "{searches}");
             assert!(
                 stages.iter().any(|s| s.starts_with("lattice plan taken")),
                 "{stages:?}"
             );
         }
+        // The lattice plan's pairs are checked once: its log is its own
+        // round per agent, no second pass of checks.
+        let (out, _, _) = planted(Routes::NeverAgent1, true, 2);
+        assert_eq!(out.log.rounds.len(), 4);
+        assert!(out.log.rounds.iter().all(|r| r.iteration == 1));
     }
 
     #[test]
@@ -966,36 +975,20 @@ mod tests {
         // The first order places everyone after agent 1's failed search (its
         // local repair): the event has happened, so the lattice plan is
         // taken, whatever the timing and the thread count.
-        let runs: Vec<Vec<f64>> = [1, 2]
-            .into_iter()
-            .map(|threads| {
-                let (out, _, _) = planted(Routes::Agent1Once, true, threads);
-                assert!(out.resolved());
-                held_at(&out)
-            })
-            .collect();
-        assert_eq!(runs[0], vec![10.0, 11.0, 12.0, 13.0]);
-        assert_eq!(runs[0], runs[1]);
+        resolves_to(Routes::Agent1Once, true, [10.0, 11.0, 12.0, 13.0]);
     }
 
     #[test]
     fn a_crowded_first_order_that_places_everyone_keeps_its_plan() {
-        for threads in [1, 2] {
-            let (out, searches, _) = planted(Routes::All, true, threads);
-            assert!(out.resolved());
-            assert_eq!(held_at(&out), vec![1.0, 2.0, 3.0, 4.0], "{threads} threads");
-            assert_eq!(searches, 4);
-        }
+        let runs = resolves_to(Routes::All, true, [1.0, 2.0, 3.0, 4.0]);
+        assert!(runs.iter().all(|(searches, _)| *searches == 4));
     }
 
     #[test]
     fn a_lattice_plan_not_taken_leaves_the_portfolio_to_go_on() {
-        for threads in [1, 2] {
-            let (out, searches, stages) = planted(Routes::NeverAgent1, false, threads);
-            // Agent 1 has no route in any order: it keeps its initial tube,
-            // and every pair is apart, so the repair resolves.
-            assert!(out.resolved());
-            assert_eq!(held_at(&out), vec![1.0, 0.0, 3.0, 4.0], "{threads} threads");
+        // Agent 1 has no route in any order: it keeps its initial tube, and
+        // every pair is apart, so the repair resolves.
+        for (searches, stages) in resolves_to(Routes::NeverAgent1, false, [1.0, 0.0, 3.0, 4.0]) {
             // Every order of the portfolio was tried.
             assert!(searches > 8, "{searches}");
             assert!(
