@@ -332,12 +332,17 @@ fn first_or_lattice(
     };
     let taken = || met.load(Ordering::SeqCst) && once.taken();
     // The first order's progress says that the lattice plan is built
-    // beside it.
+    // beside it, and once the order has met its event that the lattice plan
+    // decides; once that plan is taken, the lattice's own line stands.
     let beside = |p: &Progress| {
-        services.tell(Progress {
-            stage: "prioritized, the lattice plan beside it",
-            ..*p
-        })
+        let stage = if !met.load(Ordering::SeqCst) {
+            "prioritized, the lattice plan beside it"
+        } else if once.taken() {
+            return;
+        } else {
+            "prioritized, an agent found no route: the lattice plan beside it decides"
+        };
+        services.tell(Progress { stage, ..*p })
     };
     let first_services = Services {
         progress: services.progress.map(|_| &beside as super::ProgressSink),
