@@ -12,10 +12,10 @@
 //! ([`super::verify::segments_in`]); the caller re-checks every pair with
 //! the certifier's query, and `check` decides.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use super::lattice::{Lattice, Member};
-use super::lns::{arrival, Limits};
+use super::lns::{arrival, Cost, Limits};
 use super::route::{fly, SPEED_MARGIN};
 use super::sipp::Visit;
 use super::space::World;
@@ -29,12 +29,47 @@ const REFINE: usize = 2;
 
 /// The repair's bounds (no time stop but the plan's: the plan does not
 /// depend on the machine's speed).
-const LIMITS: Limits = Limits {
+pub const LIMITS: Limits = Limits {
     stop_at: None,
     iterations: 1500,
-    polish: 100,
+    polish: 600,
     expansions: 50_000,
 };
+
+/// What a lattice plan did ([`crowd_plan`]): its figures after PIBT and
+/// after the repair, for benchmarks and diagnosis (nothing here is
+/// believed).
+#[derive(Debug, Clone, Default)]
+pub struct CrowdReport {
+    /// The step length τ (s).
+    pub tau: f64,
+    /// Steps to the horizon.
+    pub steps: usize,
+    /// Summed lattice distances of the agents' starts to their targets
+    /// (steps): no plan on the lattice arrives earlier in sum.
+    pub distances: u64,
+    /// PIBT's time.
+    pub pibt: Duration,
+    /// Late agents and the objective after PIBT.
+    pub pibt_late: usize,
+    /// The objective after PIBT.
+    pub pibt_cost: Cost,
+    /// The repair's time.
+    pub lns: Duration,
+    /// The repair's counts.
+    pub lns_stats: super::lns::Stats,
+    /// Late agents after the repair.
+    pub late: usize,
+    /// The objective after the repair.
+    pub cost: Cost,
+    /// Each agent late after the repair: its name, arrival, last step by
+    /// its deadline and lattice distance from its start (steps).
+    pub late_agents: Vec<(String, usize, usize, u32)>,
+    /// Per late agent: the agents whose moves meet its rest on its target
+    /// after its distance, with the last such step and whether it is that
+    /// agent's start or target node it stays on then.
+    pub late_blockers: Vec<Vec<(String, usize, &'static str)>>,
+}
 
 /// Every agent's tube (scenario order) of the team's lattice plan, or why
 /// there is none.
@@ -44,6 +79,28 @@ pub fn crowd_tubes(
     settings: &Settings,
     stop_at: Option<Instant>,
     cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<Vec<Vec<Segment>>, String> {
+    crowd_plan(
+        world,
+        scenario,
+        settings,
+        stop_at,
+        cancel,
+        &LIMITS,
+        &mut CrowdReport::default(),
+    )
+}
+
+/// [`crowd_tubes`] with the repair's bounds `limits` (its time stop
+/// replaced by `stop_at`), what the plan did written to `report`.
+pub fn crowd_plan(
+    world: &World,
+    scenario: &Scenario,
+    settings: &Settings,
+    stop_at: Option<Instant>,
+    cancel: &(dyn Fn() -> bool + Sync),
+    limits: &Limits,
+    report: &mut CrowdReport,
 ) -> Result<Vec<Vec<Segment>>, String> {
     let delta = settings.margin * world.scale();
     let mut members = Vec::with_capacity(scenario.agents.len());
@@ -75,17 +132,72 @@ pub fn crowd_tubes(
             k.min(steps)
         })
         .collect();
+    report.tau = tau;
+    report.steps = steps;
+    report.distances = (0..n)
+        .map(|a| u64::from(super::pibt::Graph::distance(&lattice, a, starts[a])))
+        .sum();
+    let late_count = |paths: &[Vec<usize>]| {
+        (0..n)
+            .filter(|&a| arrival(&lattice, a, &paths[a], goals[a]) > deadlines[a])
+            .count()
+    };
+    let clock = Instant::now();
     let mut paths = super::pibt::run(&lattice, &starts, &goals, steps);
     for p in &mut paths {
         let last = *p.last().expect("a start");
         p.resize(steps + 1, last);
     }
-    let limits = Limits { stop_at, ..LIMITS };
-    let cost = super::lns::improve(&lattice, &goals, &deadlines, &mut paths, &limits, cancel);
+    report.pibt = clock.elapsed();
+    report.pibt_late = late_count(&paths);
+    report.pibt_cost = super::lns::cost(&lattice, &paths, &goals, &deadlines);
+    let limits = Limits { stop_at, ..*limits };
+    let clock = Instant::now();
+    let (cost, stats) =
+        super::lns::improve(&lattice, &goals, &deadlines, &mut paths, &limits, cancel);
+    report.lns = clock.elapsed();
+    report.lns_stats = stats;
+    report.cost = cost;
+    report.late = late_count(&paths);
+    report.late_blockers = (0..n)
+        .filter(|&a| arrival(&lattice, a, &paths[a], goals[a]) > deadlines[a])
+        .map(|a| {
+            let g = &lattice;
+            let from = super::pibt::Graph::distance(g, a, starts[a]) as usize;
+            (0..n)
+                .filter(|&b| b != a)
+                .filter_map(|b| {
+                    let last = (from..steps).rev().find(|&t| {
+                        super::pibt::Graph::meets(
+                            g,
+                            a,
+                            (goals[a], goals[a]),
+                            b,
+                            (paths[b][t], paths[b][t + 1]),
+                        )
+                    })?;
+                    let on = paths[b][last];
+                    let what = if on == starts[b] {
+                        "its start"
+                    } else if on == goals[b] {
+                        "its target"
+                    } else {
+                        "passing"
+                    };
+                    Some((scenario.agents[b].name.clone(), last, what))
+                })
+                .collect()
+        })
+        .collect();
+    report.late_agents = (0..n)
+        .filter_map(|a| {
+            let k = arrival(&lattice, a, &paths[a], goals[a]);
+            let d = super::pibt::Graph::distance(&lattice, a, starts[a]);
+            (k > deadlines[a]).then(|| (scenario.agents[a].name.clone(), k, deadlines[a], d))
+        })
+        .collect();
     if cost.late > 0 {
-        let late = (0..n)
-            .filter(|&a| arrival(&lattice, a, &paths[a], goals[a]) > deadlines[a])
-            .count();
+        let late = report.late;
         return Err(format!(
             "{late} agents on the lattice arrive after their deadlines ({} steps late in all)",
             cost.late

@@ -31,6 +31,7 @@
 
 use std::collections::{HashMap, VecDeque};
 
+use super::meets::{MoveTable, Shape};
 use super::space::World;
 use crate::scenario::Agent;
 
@@ -100,6 +101,10 @@ pub struct Lattice {
     spacing: f64,
     /// See [`super::pibt::Graph::reach`].
     reach: f64,
+    /// Grid point of each lattice node.
+    grid: Vec<[i32; 3]>,
+    /// The test tabled between lattice nodes (`None`: too many geometries).
+    table: Option<MoveTable>,
 }
 
 impl Lattice {
@@ -197,6 +202,25 @@ impl Lattice {
                 own[a].get_mut(&ta).expect("target node").push(sa);
             }
         }
+        let reach = 1.01 * (2.0 * h + 2.0 * r + c + slack + 2.0 * s);
+        let shapes: Vec<Shape> = members
+            .iter()
+            .map(|m| Shape {
+                radius: m.radius,
+                half: m.half,
+            })
+            .collect();
+        let table = MoveTable::new(d, s, reach, c + slack, &shapes);
+        let grid = cell
+            .iter()
+            .map(|ix| {
+                let mut g = [0i32; 3];
+                for (k, &i) in ix.iter().enumerate() {
+                    g[k] = i as i32;
+                }
+                g
+            })
+            .collect();
         let mut lat = Lattice {
             dim: d,
             pos,
@@ -208,7 +232,9 @@ impl Lattice {
             clearance: c,
             slack,
             spacing: s,
-            reach: 1.01 * (2.0 * h + 2.0 * r + c + slack + 2.0 * s),
+            reach,
+            grid,
+            table,
         };
         lat.dist = (0..n).map(|a| lat.distances_to(a)).collect();
         (0..n)
@@ -277,68 +303,19 @@ impl Lattice {
     }
 
     /// The least Euclidean distance between the two agents' tube cubes over
-    /// a step of the moves `am` and `bm`, below `need` or not.
+    /// a step of the moves `am` and `bm`, below `need` or not
+    /// ([`super::meets::cubes_meet`]).
     fn too_close(&self, a: usize, am: (usize, usize), b: usize, bm: (usize, usize)) -> bool {
         let (ma, mb) = (&self.members[a], &self.members[b]);
         let need = ma.radius + mb.radius + self.clearance + self.slack;
         let hh = ma.half + mb.half;
-        let d = self.dim;
         let mut p0 = [0.0; 3];
-        let mut dp = [0.0; 3];
-        let mut far = false;
-        for k in 0..d {
+        let mut p1 = [0.0; 3];
+        for k in 0..self.dim {
             p0[k] = self.pos[bm.0][k] - self.pos[am.0][k];
-            let p1 = self.pos[bm.1][k] - self.pos[am.1][k];
-            dp[k] = p1 - p0[k];
-            // Beyond reach in one coordinate over the whole step.
-            if p0[k].abs().min(p1.abs()) > hh + need && p0[k].signum() == p1.signum() {
-                far = true;
-            }
+            p1[k] = self.pos[bm.1][k] - self.pos[am.1][k];
         }
-        if far {
-            return false;
-        }
-        let gap2 = |t: f64| -> f64 {
-            (0..d)
-                .map(|k| ((p0[k] + t * dp[k]).abs() - hh).max(0.0).powi(2))
-                .sum()
-        };
-        let need2 = need * need;
-        let (g0, g1) = (gap2(0.0), gap2(1.0));
-        if g0 < need2 || g1 < need2 {
-            return true;
-        }
-        // The gap is 1-Lipschitz in `p`, which moves `‖dp‖` over the step:
-        // it stays above `(gap(0) + gap(1) − ‖dp‖) / 2` throughout.
-        let moved = (0..d).map(|k| dp[k] * dp[k]).sum::<f64>().sqrt();
-        if 0.5 * (g0.sqrt() + g1.sqrt() - moved) > need + 1e-9 {
-            return false;
-        }
-        // Golden-section search of the convex squared gap on [0, 1].
-        let phi = 0.5 * (5f64.sqrt() - 1.0);
-        let (mut lo, mut hi) = (0.0f64, 1.0f64);
-        let mut x1 = hi - phi * (hi - lo);
-        let mut x2 = lo + phi * (hi - lo);
-        let (mut f1, mut f2) = (gap2(x1), gap2(x2));
-        for _ in 0..48 {
-            if f1.min(f2) < need2 {
-                return true;
-            }
-            if f1 < f2 {
-                hi = x2;
-                x2 = x1;
-                f2 = f1;
-                x1 = hi - phi * (hi - lo);
-                f1 = gap2(x1);
-            } else {
-                lo = x1;
-                x1 = x2;
-                f1 = f2;
-                x2 = lo + phi * (hi - lo);
-                f2 = gap2(x2);
-            }
-        }
-        f1.min(f2) < need2
+        super::meets::cubes_meet(self.dim, &p0, &p1, hh, need)
     }
 }
 
@@ -351,8 +328,17 @@ impl super::pibt::Graph for Lattice {
         self.dist[a][u]
     }
 
+    /// The tabled test between lattice nodes, the direct one where a move
+    /// touches a private node ([`super::meets`]).
     fn meets(&self, a: usize, am: (usize, usize), b: usize, bm: (usize, usize)) -> bool {
-        self.too_close(a, am, b, bm)
+        let n = self.shared;
+        match &self.table {
+            Some(t) if am.0 < n && am.1 < n && bm.0 < n && bm.1 < n => {
+                let g = &self.grid;
+                t.meets(a, &g[am.0], &g[am.1], b, &g[bm.0], &g[bm.1])
+            }
+            _ => self.too_close(a, am, b, bm),
+        }
     }
 
     fn nodes(&self) -> usize {

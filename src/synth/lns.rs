@@ -38,6 +38,7 @@ use std::time::Instant;
 
 use super::gen::SplitMix64;
 use super::pibt::Graph;
+use super::roulette::Roulette;
 use super::stsearch;
 
 /// The bounds of a search ([`improve`]).
@@ -60,6 +61,19 @@ pub struct Cost {
     pub late: u64,
     /// Summed arrivals in steps.
     pub arrivals: u64,
+}
+
+/// What a search did ([`improve`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Stats {
+    /// Iterations run.
+    pub iterations: usize,
+    /// Iterations whose new paths were kept.
+    pub kept: usize,
+    /// Iterations whose new paths lowered the objective.
+    pub improved: usize,
+    /// The iteration after which nobody was late (`None`: never).
+    pub on_time_at: Option<usize>,
 }
 
 /// The step from which agent `a` rests on `goal` to the end of `path` (see
@@ -97,7 +111,7 @@ pub fn cost<G: Graph>(g: &G, paths: &[Vec<usize>], goals: &[usize], deadlines: &
 
 /// Improves `paths` (every agent's node at each step, all of one length,
 /// conflict-free) towards no lateness and then earlier arrivals; returns the
-/// final objective (see the module doc).
+/// final objective and what the search did (see the module doc).
 pub fn improve<G: Graph>(
     g: &G,
     goals: &[usize],
@@ -105,10 +119,11 @@ pub fn improve<G: Graph>(
     paths: &mut [Vec<usize>],
     limits: &Limits,
     cancel: &dyn Fn() -> bool,
-) -> Cost {
+) -> (Cost, Stats) {
     let n = paths.len();
+    let mut stats = Stats::default();
     if n == 0 {
-        return Cost::default();
+        return (Cost::default(), stats);
     }
     let horizon = paths[0].len() - 1;
     let mut search = Search {
@@ -124,22 +139,44 @@ pub fn improve<G: Graph>(
         .collect();
     let mut total = sum(&costs);
     let mut on_time_since: Option<usize> = (total.late == 0).then_some(0);
-    for it in 0..limits.iterations {
+    // The polish's alternatives: a neighbourhood kind by a size.
+    let mut roulette = Roulette::new(POLISH_KINDS.len() * POLISH_SIZES.len(), 0.1, 0.05);
+    let mut stale = 0usize;
+    for it in 0.. {
+        stats.iterations = it;
         if limits.stop_at.is_some_and(|t| Instant::now() >= t) || cancel() {
             break;
         }
-        if on_time_since.is_some_and(|k| it - k >= limits.polish) {
-            break;
+        match on_time_since {
+            Some(k) if it - k >= limits.polish => break,
+            None if it >= limits.iterations => break,
+            _ => {}
         }
         let Some(a) = search.pick(paths, &costs) else {
             break;
         };
-        let size = [4, 8, 12][it % 3];
-        let hood = search.neighbourhood(a, it % 3, size, paths, &costs);
+        // While anyone is late: the three kinds and sizes in turn, grown
+        // when nothing improved for a while; then the adaptive choice.
+        let (arm, kind, size) = if on_time_since.is_none() {
+            let grow = 1 + (stale / STALE).min(3);
+            if stale >= STALE && it % 2 == 0 {
+                // Stuck: the chain of agents in the way.
+                (None, 4, 8 * grow)
+            } else {
+                (None, it % 3, [4, 8, 12][it % 3] * grow)
+            }
+        } else {
+            let arm = roulette.draw(&mut search.rng);
+            let (k, z) = (arm / POLISH_SIZES.len(), arm % POLISH_SIZES.len());
+            (Some(arm), POLISH_KINDS[k], POLISH_SIZES[z])
+        };
+        let hood = search.neighbourhood(a, kind, size, paths, &costs);
         let before: Cost = sum_of(&costs, &hood);
         let saved: Vec<Vec<usize>> = hood.iter().map(|&b| paths[b].clone()).collect();
+        let mut gain = 0u64;
         let mut kept = false;
-        for attempt in 0..2 {
+        let attempts: &[usize] = if kind == 4 { &[2, 0, 1] } else { &[0, 1] };
+        for &attempt in attempts {
             let order = search.order(&hood, attempt, &costs);
             if search.replan(&order, paths) {
                 let after = hood
@@ -148,6 +185,9 @@ pub fn improve<G: Graph>(
                     .collect::<Vec<_>>();
                 let new = add(&after);
                 if new <= before {
+                    stats.improved += usize::from(new < before);
+                    gain = before.arrivals.saturating_sub(new.arrivals);
+                    stale = if new < before { 0 } else { stale + 1 };
                     for (&b, c) in hood.iter().zip(after) {
                         costs[b] = c;
                     }
@@ -159,15 +199,32 @@ pub fn improve<G: Graph>(
                 paths[b].clone_from(p);
             }
         }
+        if !kept {
+            stale += 1;
+        }
+        if let Some(arm) = arm {
+            roulette.reward(arm, gain as f64);
+        }
+        stats.iterations = it + 1;
         if kept {
+            stats.kept += 1;
             total = sum(&costs);
             if total.late == 0 && on_time_since.is_none() {
                 on_time_since = Some(it);
             }
         }
     }
-    total
+    stats.on_time_at = on_time_since;
+    (total, stats)
 }
+
+/// The polish's neighbourhood kinds ([`Search::neighbourhood`]) and sizes.
+const POLISH_KINDS: [usize; 3] = [0, 1, 3];
+const POLISH_SIZES: [usize; 3] = [4, 8, 16];
+
+/// Iterations without an improvement after which a late phase's
+/// neighbourhoods grow (by one more base size per `STALE`, up to four).
+const STALE: usize = 200;
 
 fn add(costs: &[Cost]) -> Cost {
     costs.iter().fold(Cost::default(), |acc, c| Cost {
@@ -184,6 +241,9 @@ fn sum_of(costs: &[Cost], hood: &[usize]) -> Cost {
     let picked: Vec<Cost> = hood.iter().map(|&b| costs[b]).collect();
     add(&picked)
 }
+
+/// Steps either side of a wait that an intersection neighbourhood looks at.
+const WINDOW: usize = 8;
 
 /// The search's fixed parts and its generator.
 struct Search<'a, G: Graph> {
@@ -208,16 +268,32 @@ impl<G: Graph> Search<'_, G> {
             let k = self.below(late.len());
             return Some(late[k]);
         }
-        let slow: Vec<usize> = (0..costs.len())
-            .filter(|&a| costs[a].arrivals > self.g.distance(a, paths[a][0]) as u64)
-            .collect();
-        (!slow.is_empty()).then(|| slow[self.below(slow.len())])
+        // Drawn with probability proportional to its delay.
+        let delay = |a: usize| {
+            costs[a]
+                .arrivals
+                .saturating_sub(u64::from(self.g.distance(a, paths[a][0])))
+        };
+        let total: u64 = (0..costs.len()).map(delay).sum();
+        if total == 0 {
+            return None;
+        }
+        let mut x = self.rng.next_u64() % total;
+        (0..costs.len()).find(|&a| {
+            let d = delay(a);
+            if x < d {
+                return true;
+            }
+            x -= d;
+            false
+        })
     }
 
     /// Agent `a` with up to `size − 1` others (see the module doc; `kind`
     /// 0: those meeting its shortest path, 1: those meeting its rest on the
     /// goal after it could have arrived, 2: other late agents and the
-    /// agents meeting its shortest path).
+    /// agents meeting its shortest path, 3: those passing near a node where
+    /// it waits, around that step).
     fn neighbourhood(
         &mut self,
         a: usize,
@@ -227,29 +303,26 @@ impl<G: Graph> Search<'_, G> {
         costs: &[Cost],
     ) -> Vec<usize> {
         let n = paths.len();
+        if kind == 4 {
+            return self.chain(a, size, paths);
+        }
         let alone = self.shortest(a, paths[a][0]);
-        let goal = self.goals[a];
-        let reach = self.g.distance(a, paths[a][0]) as usize;
         let mut pool: Vec<usize> = Vec::new();
-        let meets_path = |b: usize| {
-            (0..self.horizon).any(|t| {
-                self.g.meets(
-                    a,
-                    (alone[t], alone[t + 1]),
-                    b,
-                    (paths[b][t], paths[b][t + 1]),
-                )
-            })
-        };
-        let meets_rest = |b: usize| {
-            (reach.min(self.horizon)..self.horizon).any(|t| {
-                self.g
-                    .meets(a, (goal, goal), b, (paths[b][t], paths[b][t + 1]))
-            })
-        };
+        let meets_path = |b: usize| self.meets_path(a, &alone, b, paths);
+        let meets_rest = |b: usize| self.meets_rest(a, b, paths);
         match kind {
             0 => pool.extend((0..n).filter(|&b| b != a && meets_path(b))),
             1 => pool.extend((0..n).filter(|&b| b != a && meets_rest(b))),
+            3 => {
+                let (v, t) = self.waiting(a, &paths[a]);
+                let window = t.saturating_sub(WINDOW)..(t + WINDOW).min(self.horizon);
+                pool.extend((0..n).filter(|&b| {
+                    b != a
+                        && window
+                            .clone()
+                            .any(|s| self.g.meets(a, (v, v), b, (paths[b][s], paths[b][s + 1])))
+                }));
+            }
             _ => {
                 pool.extend((0..n).filter(|&b| b != a && costs[b].late > 0));
                 pool.extend((0..n).filter(|&b| b != a && costs[b].late == 0 && meets_path(b)));
@@ -264,6 +337,78 @@ impl<G: Graph> Search<'_, G> {
         let mut hood = vec![a];
         hood.extend(chosen);
         hood
+    }
+
+    /// Whether agent `b`'s moves meet agent `a`'s shortest path `alone`.
+    fn meets_path(&self, a: usize, alone: &[usize], b: usize, paths: &[Vec<usize>]) -> bool {
+        (0..self.horizon).any(|t| {
+            self.g.meets(
+                a,
+                (alone[t], alone[t + 1]),
+                b,
+                (paths[b][t], paths[b][t + 1]),
+            )
+        })
+    }
+
+    /// Whether agent `b`'s moves meet agent `a`'s rest on its goal after
+    /// it could have arrived.
+    fn meets_rest(&self, a: usize, b: usize, paths: &[Vec<usize>]) -> bool {
+        let goal = self.goals[a];
+        let reach = self.g.distance(a, paths[a][0]) as usize;
+        (reach.min(self.horizon)..self.horizon).any(|t| {
+            self.g
+                .meets(a, (goal, goal), b, (paths[b][t], paths[b][t + 1]))
+        })
+    }
+
+    /// Agent `a` and the chain of agents in the way (kind 4): breadth
+    /// first, the agents meeting an agent's rest on its goal or its
+    /// shortest path, those of each agent in a random choice, up to
+    /// `size` in all; listed blockers last, so that the re-planning order
+    /// of the hood reversed plans them first.
+    fn chain(&mut self, a: usize, size: usize, paths: &[Vec<usize>]) -> Vec<usize> {
+        let n = paths.len();
+        let mut hood = vec![a];
+        let mut taken = vec![false; n];
+        taken[a] = true;
+        let mut i = 0;
+        while i < hood.len() && hood.len() < size {
+            let c = hood[i];
+            i += 1;
+            let alone = self.shortest(c, paths[c][0]);
+            let mut next: Vec<usize> = (0..n)
+                .filter(|&b| {
+                    !taken[b]
+                        && (self.meets_rest(c, b, paths) || self.meets_path(c, &alone, b, paths))
+                })
+                .collect();
+            while hood.len() + next.len() > size {
+                let k = self.below(next.len());
+                next.remove(k);
+            }
+            for &b in &next {
+                taken[b] = true;
+            }
+            hood.extend(next);
+        }
+        hood
+    }
+
+    /// A node where agent `a` waits off its goal on `path`, and the step:
+    /// one of its waits drawn at random, or a random step before its
+    /// arrival when it never waits.
+    fn waiting(&mut self, a: usize, path: &[usize]) -> (usize, usize) {
+        let end = arrival(self.g, a, path, self.goals[a]).min(self.horizon);
+        let waits: Vec<usize> = (0..end)
+            .filter(|&t| path[t] == path[t + 1] && path[t] != self.goals[a])
+            .collect();
+        let t = if waits.is_empty() {
+            self.below(end.max(1))
+        } else {
+            waits[self.below(waits.len())]
+        };
+        (path[t], t)
     }
 
     /// Agent `a`'s shortest path from `start` alone, resting on its goal.
@@ -292,7 +437,9 @@ impl<G: Graph> Search<'_, G> {
     /// among equals), or a random permutation.
     fn order(&mut self, hood: &[usize], attempt: usize, costs: &[Cost]) -> Vec<usize> {
         let mut order = hood.to_vec();
-        if attempt == 0 {
+        if attempt == 2 {
+            order.reverse();
+        } else if attempt == 0 {
             order.sort_by_key(|&b| (self.deadlines[b], std::cmp::Reverse(costs[b].late), b));
         } else {
             for i in (1..order.len()).rev() {
@@ -386,7 +533,7 @@ mod tests {
         let before = cost(&g, &paths, &goals, &deadlines);
         assert_eq!(before.late, 12 - 6);
         let limits = unclocked(50, 10, 10_000);
-        let after = improve(&g, &goals, &deadlines, &mut paths, &limits, &|| false);
+        let (after, _) = improve(&g, &goals, &deadlines, &mut paths, &limits, &|| false);
         assert_eq!(after, cost(&g, &paths, &goals, &deadlines));
         assert!(after < before, "{before:?} → {after:?}");
         assert_eq!(after.late, 0, "{paths:?}");
@@ -406,7 +553,7 @@ mod tests {
         let deadlines = [1];
         let before = cost(&g, &paths, &goals, &deadlines);
         let limits = unclocked(20, 5, 1_000);
-        let after = improve(&g, &goals, &deadlines, &mut paths, &limits, &|| false);
+        let (after, _) = improve(&g, &goals, &deadlines, &mut paths, &limits, &|| false);
         assert_eq!(before.late, 4);
         assert_eq!(after.late, 2, "arrives at step 3 at best: {paths:?}");
         assert_eq!(paths[0], vec![0, 1, 2, 3, 3, 3, 3, 3]);
