@@ -250,6 +250,9 @@ mod tests {
         let tubes =
             crowd_tubes(&world, &s, &Settings::default(), None, &|| false).expect("planned");
         assert_eq!(tubes.len(), 40);
+        // Deterministic: the same plan twice.
+        let again = crowd_tubes(&world, &s, &Settings::default(), None, &|| false).unwrap();
+        assert_eq!(tubes, again);
         for (segs, a) in tubes.iter().zip(&s.agents) {
             assert_eq!(segs.last().unwrap().t1(), s.horizon);
             let t = crate::tube::Tube::new(a.name.clone(), segs.clone()).unwrap();

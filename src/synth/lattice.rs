@@ -495,6 +495,20 @@ mod tests {
         assert!(lat.too_close(0, (u, r), 1, (diag, r)));
         // Crossing diagonals of one cell: meet.
         assert!(lat.too_close(0, (u, diag), 1, (r, up)));
+        // The tabled test answers as the direct one between lattice nodes.
+        use super::super::pibt::Graph;
+        let some = [u, r, up, diag, rr];
+        for &a0 in &some {
+            for &b0 in &some {
+                for &a1 in lat.adj[a0].iter().chain([&a0]) {
+                    for &b1 in lat.adj[b0].iter().chain([&b0]) {
+                        let (am, bm) = ((a0, a1), (b0, b1));
+                        assert_eq!(lat.meets(0, am, 1, bm), lat.too_close(0, am, 1, bm));
+                    }
+                }
+            }
+        }
+        assert!(lat.table.is_some());
         // Every agent reaches its target on the lattice.
         for a in 0..2 {
             assert!(lat.dist[a][lat.start(a)] < u32::MAX);

@@ -542,6 +542,65 @@ mod tests {
     }
 
     #[test]
+    fn the_polish_lowers_the_sum_of_arrivals_once_nobody_is_late() {
+        // The corridor with a bay off node 2. Nobody is late, but agent 0
+        // (0 → 5) dawdles five steps at its start and agent 1 (bay 6 → 1)
+        // waits in the bay until agent 0 has passed, then goes: the sum
+        // of arrivals is 10 + 13. Re-planned, agent 1 steps out and home
+        // first (1 ← 2 ← 6 takes 2 steps) while agent 0 ... at best the
+        // two cannot both be at their distances (5 and 2): one has to let
+        // the other by; the polish reaches a sum of arrivals below 23 and
+        // keeps the plan valid and nobody late.
+        let adj = Plain::line_with_bay(6, 2);
+        let goals = [5, 1];
+        let g = Plain::new(adj, &goals);
+        let horizon = 20;
+        let mut p0 = vec![0, 0, 0, 0, 0, 0, 1, 2, 3, 4, 5];
+        p0.resize(horizon + 1, 5);
+        let mut p1 = vec![6; 12];
+        p1.extend([2, 1]);
+        p1.resize(horizon + 1, 1);
+        let mut paths = vec![p0, p1];
+        assert!(conflict_free(&g, &paths), "the given plan is valid");
+        let deadlines = [20, 20];
+        let before = cost(&g, &paths, &goals, &deadlines);
+        assert_eq!(
+            before,
+            Cost {
+                late: 0,
+                arrivals: 10 + 13
+            }
+        );
+        let limits = unclocked(10, 50, 10_000);
+        let (after, stats) = improve(&g, &goals, &deadlines, &mut paths, &limits, &|| false);
+        assert_eq!(after, cost(&g, &paths, &goals, &deadlines));
+        assert_eq!(after.late, 0);
+        assert!(after.arrivals < before.arrivals, "{before:?} → {after:?}");
+        assert!(stats.improved > 0, "{stats:?}");
+        assert!(conflict_free(&g, &paths), "{paths:?}");
+        // The best the two can do: agent 1 home in 2 steps while agent 0
+        // waits one step at its start (it would meet agent 1 at node 1/2
+        // otherwise) or agent 0 through first; no sum below 5 + 2 + 1.
+        assert!(after.arrivals >= 8, "{paths:?}");
+        // Deterministic: the same plan twice.
+        let mut again = vec![
+            {
+                let mut p = vec![0, 0, 0, 0, 0, 0, 1, 2, 3, 4, 5];
+                p.resize(horizon + 1, 5);
+                p
+            },
+            {
+                let mut p = vec![6; 12];
+                p.extend([2, 1]);
+                p.resize(horizon + 1, 1);
+                p
+            },
+        ];
+        improve(&g, &goals, &deadlines, &mut again, &limits, &|| false);
+        assert_eq!(again, paths);
+    }
+
+    #[test]
     fn an_impossible_deadline_stays_late_and_the_plan_stays_valid() {
         // A line 0-1-2-3: agent 0 goes 0 → 3 with deadline 1 (it needs 3
         // steps): nothing can make it on time; the search keeps a valid
