@@ -331,6 +331,11 @@ impl super::pibt::Graph for Lattice {
     /// The tabled test between lattice nodes, the direct one where a move
     /// touches a private node ([`super::meets`]).
     fn meets(&self, a: usize, am: (usize, usize), b: usize, bm: (usize, usize)) -> bool {
+        // Starts farther apart than the reach in one coordinate: never.
+        let (pa, pb) = (&self.pos[am.0], &self.pos[bm.0]);
+        if (0..self.dim).any(|k| (pa[k] - pb[k]).abs() > self.reach) {
+            return false;
+        }
         let n = self.shared;
         match &self.table {
             Some(t) if am.0 < n && am.1 < n && bm.0 < n && bm.1 < n => {

@@ -224,7 +224,7 @@ const POLISH_SIZES: [usize; 3] = [4, 8, 16];
 
 /// Iterations without an improvement after which a late phase's
 /// neighbourhoods grow (by one more base size per `STALE`, up to four).
-const STALE: usize = 200;
+const STALE: usize = 100;
 
 fn add(costs: &[Cost]) -> Cost {
     costs.iter().fold(Cost::default(), |acc, c| Cost {
