@@ -508,6 +508,24 @@ mod tests {
         })
     }
 
+    /// The corridor 0-1-2-3-4-5 with a bay 6 off node 2, agent 0 going to
+    /// 5 and agent 1 to 1, their given paths `p0` and `p1` rested to
+    /// `horizon`.
+    fn corridor(
+        p0: &[usize],
+        p1: &[usize],
+        horizon: usize,
+    ) -> (Plain, [usize; 2], Vec<Vec<usize>>) {
+        let goals = [5, 1];
+        let g = Plain::new(Plain::line_with_bay(6, 2), &goals);
+        let rest = |p: &[usize], u: usize| {
+            let mut v = p.to_vec();
+            v.resize(horizon + 1, u);
+            v
+        };
+        (g, goals, vec![rest(p0, 5), rest(p1, 1)])
+    }
+
     #[test]
     fn a_late_agent_is_made_on_time_by_re_planning_it_with_its_blocker() {
         // A corridor 0-1-2-3-4-5 with a bay 6 off node 2. Agent 0 goes
@@ -517,17 +535,11 @@ mod tests {
         // bay and arrives at step 12, 6 steps late. Re-planning the two
         // (agent 1 waits in the bay until agent 0 has passed) makes agent 0
         // arrive at step 5.
-        let adj = Plain::line_with_bay(6, 2);
-        let goals = [5, 1];
-        let g = Plain::new(adj, &goals);
-        let horizon = 16;
         // The given plan: agent 1 sits on 2 (out of the bay) for a while,
         // agent 0 waits at 1 until agent 1 goes back into the bay at step 8.
-        let mut p1 = vec![6, 2, 2, 2, 2, 2, 2, 2, 6, 6, 6, 6, 2, 1];
-        p1.resize(horizon + 1, 1);
-        let mut p0 = vec![0, 0, 1, 1, 1, 1, 1, 1, 1, 2, 3, 4, 5];
-        p0.resize(horizon + 1, 5);
-        let mut paths = vec![p0, p1];
+        let p0 = [0, 0, 1, 1, 1, 1, 1, 1, 1, 2, 3, 4, 5];
+        let p1 = [6, 2, 2, 2, 2, 2, 2, 2, 6, 6, 6, 6, 2, 1];
+        let (g, goals, mut paths) = corridor(&p0, &p1, 16);
         assert!(conflict_free(&g, &paths), "the given plan is valid");
         let deadlines = [6, 16];
         let before = cost(&g, &paths, &goals, &deadlines);
@@ -543,24 +555,17 @@ mod tests {
 
     #[test]
     fn the_polish_lowers_the_sum_of_arrivals_once_nobody_is_late() {
-        // The corridor with a bay off node 2. Nobody is late, but agent 0
-        // (0 → 5) dawdles five steps at its start and agent 1 (bay 6 → 1)
-        // waits in the bay until agent 0 has passed, then goes: the sum
-        // of arrivals is 10 + 13. Re-planned, agent 1 steps out and home
-        // first (1 ← 2 ← 6 takes 2 steps) while agent 0 ... at best the
-        // two cannot both be at their distances (5 and 2): one has to let
-        // the other by; the polish reaches a sum of arrivals below 23 and
-        // keeps the plan valid and nobody late.
-        let adj = Plain::line_with_bay(6, 2);
-        let goals = [5, 1];
-        let g = Plain::new(adj, &goals);
-        let horizon = 20;
-        let mut p0 = vec![0, 0, 0, 0, 0, 0, 1, 2, 3, 4, 5];
-        p0.resize(horizon + 1, 5);
+        // The corridor 0-1-2-3-4-5 with a bay 6 off node 2. Nobody is
+        // late, but agent 0 (0 → 5) dawdles five steps at its start and
+        // agent 1 (bay 6 → 1) waits in the bay until agent 0 has passed:
+        // the sum of arrivals is 10 + 13. The two cannot both arrive at
+        // their distances (5 and 2) since one has to let the other by, so
+        // no plan sums below 5 + 2 + 1; the polish must come below 23,
+        // keep the plan valid and nobody late.
         let mut p1 = vec![6; 12];
         p1.extend([2, 1]);
-        p1.resize(horizon + 1, 1);
-        let mut paths = vec![p0, p1];
+        let planted = || corridor(&[0, 0, 0, 0, 0, 0, 1, 2, 3, 4, 5], &p1, 20);
+        let (g, goals, mut paths) = planted();
         assert!(conflict_free(&g, &paths), "the given plan is valid");
         let deadlines = [20, 20];
         let before = cost(&g, &paths, &goals, &deadlines);
@@ -578,24 +583,9 @@ mod tests {
         assert!(after.arrivals < before.arrivals, "{before:?} → {after:?}");
         assert!(stats.improved > 0, "{stats:?}");
         assert!(conflict_free(&g, &paths), "{paths:?}");
-        // The best the two can do: agent 1 home in 2 steps while agent 0
-        // waits one step at its start (it would meet agent 1 at node 1/2
-        // otherwise) or agent 0 through first; no sum below 5 + 2 + 1.
-        assert!(after.arrivals >= 8, "{paths:?}");
+        assert!(after.arrivals >= 5 + 2 + 1, "{paths:?}");
         // Deterministic: the same plan twice.
-        let mut again = vec![
-            {
-                let mut p = vec![0, 0, 0, 0, 0, 0, 1, 2, 3, 4, 5];
-                p.resize(horizon + 1, 5);
-                p
-            },
-            {
-                let mut p = vec![6; 12];
-                p.extend([2, 1]);
-                p.resize(horizon + 1, 1);
-                p
-            },
-        ];
+        let mut again = planted().2;
         improve(&g, &goals, &deadlines, &mut again, &limits, &|| false);
         assert_eq!(again, paths);
     }
