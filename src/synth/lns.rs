@@ -583,7 +583,7 @@ mod tests {
         assert!(after.arrivals < before.arrivals, "{before:?} → {after:?}");
         assert!(stats.improved > 0, "{stats:?}");
         assert!(conflict_free(&g, &paths), "{paths:?}");
-        assert!(after.arrivals >= 5 + 2 + 1, "{paths:?}");
+        assert!(after.arrivals >= 8, "{paths:?}");
         // Deterministic: the same plan twice.
         let mut again = planted().2;
         improve(&g, &goals, &deadlines, &mut again, &limits, &|| false);
