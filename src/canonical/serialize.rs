@@ -17,6 +17,8 @@ use super::CanonicalError;
 use crate::json::Sink;
 
 type R<T = ()> = Result<T, CanonicalError>;
+/// A type's or a variant's name, as serde gives it.
+type Name = &'static str;
 
 /// The RFC 8785 canonical form of `value`, as a string.
 pub fn to_canonical_string<T: serde::Serialize + ?Sized>(
@@ -166,15 +168,8 @@ impl<W: Write> ser::Serializer for &mut Writer<W> {
     fn serialize_tuple_struct(self, _: &'static str, _: usize) -> R<Self> {
         self.serialize_seq(None)
     }
-    fn serialize_tuple_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        variant: &'static str,
-        _: usize,
-    ) -> R<Self> {
-        self.begin_object()?;
-        member(self, variant)?;
+    fn serialize_tuple_variant(self, _: Name, _: u32, variant: Name, _: usize) -> R<Self> {
+        open_variant(self, variant)?;
         self.serialize_seq(None)
     }
     fn serialize_map(self, _: Option<usize>) -> R<Self> {
@@ -184,17 +179,16 @@ impl<W: Write> ser::Serializer for &mut Writer<W> {
     fn serialize_struct(self, _: &'static str, _: usize) -> R<Self> {
         self.serialize_map(None)
     }
-    fn serialize_struct_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        variant: &'static str,
-        _: usize,
-    ) -> R<Self> {
-        self.begin_object()?;
-        member(self, variant)?;
+    fn serialize_struct_variant(self, _: Name, _: u32, variant: Name, _: usize) -> R<Self> {
+        open_variant(self, variant)?;
         self.serialize_map(None)
     }
+}
+
+/// An enum variant's value opens an object whose one member is the variant's name.
+fn open_variant<W: Write>(w: &mut Writer<W>, variant: &str) -> R {
+    w.begin_object()?;
+    member(w, variant)
 }
 
 /// A member's key, refused if the open object has it already.
