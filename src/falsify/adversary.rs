@@ -478,12 +478,33 @@ impl ProgramDisturbance {
 
 /// The index `j ≥ 0` of the chatter period containing `t` (so that
 /// `start + j·p ≤ t < start + (j+1)·p` in floating point).
+///
+/// The quotient is within a period or two of the answer, so each fix-up
+/// loop runs once or twice. The work is bounded for any input (a
+/// regression file's period can be tiny, `t` infinite): the index is at
+/// most 2⁵³, where `j` is still exact in `f64` and `j + 1` cannot
+/// overflow, and each loop stops after 64 steps, where the sums
+/// `start + j·p` no longer move at `t`'s resolution.
 fn chatter_index(start: f64, period: f64, t: f64) -> u64 {
-    let mut j = ((t - start) / period).floor().max(0.0) as u64;
-    while j > 0 && start + j as f64 * period > t {
+    /// More fix-up steps than an exact quotient's rounding ever needs.
+    const FIXUPS: usize = 64;
+    const EXACT: f64 = 9_007_199_254_740_992.0; // 2^53
+    let q = ((t - start) / period).floor();
+    let mut j = if q.is_nan() {
+        0
+    } else {
+        q.clamp(0.0, EXACT) as u64
+    };
+    for _ in 0..FIXUPS {
+        if !(j > 0 && start + j as f64 * period > t) {
+            break;
+        }
         j -= 1;
     }
-    while start + (j + 1) as f64 * period <= t {
+    for _ in 0..FIXUPS {
+        if !(j < 1 << 53 && start + (j + 1) as f64 * period <= t) {
+            break;
+        }
         j += 1;
     }
     j
@@ -620,6 +641,27 @@ impl Disturbance for TraceDisturbance {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn chatter_index_is_exact_and_bounded_on_hostile_periods() {
+        // Exact where the periods are representable: start + j·p ≤ t < start + (j+1)·p.
+        for (start, p, t) in [
+            (0.0, 0.25, 1.0),
+            (0.1, 0.1, 0.7),
+            (2.0, 1e-3, 2.9995),
+            (1.0, 0.5, 0.2),
+        ] {
+            let j = chatter_index(start, p, t);
+            assert!(j == 0 || start + j as f64 * p <= t, "{start} {p} {t}: {j}");
+            assert!(start + (j + 1) as f64 * p > t, "{start} {p} {t}: {j}");
+        }
+        // A period far below t's resolution, an infinite or NaN time: an answer, at once.
+        assert_eq!(chatter_index(0.0, 1e-300, 1.0), 1 << 53);
+        assert_eq!(chatter_index(0.0, 1e-3, f64::INFINITY), 1 << 53);
+        assert_eq!(chatter_index(0.0, 1e-3, f64::NAN), 0);
+        let j = chatter_index(1e6, 1e-20, 1e6 + 1e-6);
+        assert!(j <= 1 << 53);
+    }
     use proptest::strategy::ValueTree;
     use proptest::test_runner::TestRunner;
 
