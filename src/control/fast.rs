@@ -486,16 +486,13 @@ impl From<&Bands> for BandLanes<1> {
     }
 }
 
-/// What the law computes in `L` lanes: the fields of [`ControlEval`] as
-/// structure of arrays.
+/// What a run keeps of the law in `L` lanes (structure of arrays): the
+/// fields of [`ControlEval`] that the stepping reads (`super::run::Now` is
+/// one lane of it), and what the lane kernel hands back.
 #[derive(Debug, Clone, Copy)]
-pub struct LawLanes<const L: usize> {
+pub struct KeptLanes<const L: usize> {
     /// Normalised errors.
     pub e: Lanes3<L>,
-    /// Band widths.
-    pub width: Lanes3<L>,
-    /// `ε`.
-    pub eps: Lanes3<L>,
     /// `|du/dx|`.
     pub stiffness: Lanes3<L>,
     /// The input.
@@ -504,17 +501,30 @@ pub struct LawLanes<const L: usize> {
     pub max_abs_e: [f64; L],
 }
 
+/// What the law computes in `L` lanes: the fields of [`ControlEval`] as
+/// structure of arrays.
+#[derive(Debug, Clone, Copy)]
+pub struct LawLanes<const L: usize> {
+    /// What a run keeps.
+    pub kept: KeptLanes<L>,
+    /// Band widths.
+    pub width: Lanes3<L>,
+    /// `ε`.
+    pub eps: Lanes3<L>,
+}
+
 impl<const L: usize> LawLanes<L> {
     /// Lane `j` as a [`ControlEval`].
     #[inline(always)]
     pub fn eval(&self, j: usize) -> ControlEval {
+        let kept = &self.kept;
         ControlEval {
-            e: lane(&self.e, j),
+            e: lane(&kept.e, j),
             width: lane(&self.width, j),
             eps: lane(&self.eps, j),
-            stiffness: lane(&self.stiffness, j),
-            max_abs_e: self.max_abs_e[j],
-            u: State::new(self.u[0][j], self.u[1][j], self.u[2][j]),
+            stiffness: lane(&kept.stiffness, j),
+            max_abs_e: kept.max_abs_e[j],
+            u: State::new(kept.u[0][j], kept.u[1][j], kept.u[2][j]),
         }
     }
 }
@@ -549,12 +559,14 @@ pub fn law_lanes<const L: usize>(
         *li = ln_n(yi, tab);
     }
     let mut out = LawLanes {
-        e: *e,
+        kept: KeptLanes {
+            e: *e,
+            stiffness: [[0.0; L]; D],
+            u: [[0.0; L]; D],
+            max_abs_e: [0.0; L],
+        },
         width: [[0.0; L]; D],
         eps: [[0.0; L]; D],
-        stiffness: [[0.0; L]; D],
-        u: [[0.0; L]; D],
-        max_abs_e: [0.0; L],
     };
     for k in 0..D {
         for j in 0..L {
@@ -565,9 +577,9 @@ pub fn law_lanes<const L: usize>(
             out.width[k][j] = 2.0 * b.r[k][j];
             out.eps[k][j] = eps;
             // u = −κ ξ ε, ξ = 4/((1 − e²) w) = 2 · inv_d · inv_r.
-            out.u[k][j] = -2.0 * kappa[j] * s * eps;
+            out.kept.u[k][j] = -2.0 * kappa[j] * s * eps;
             // |du/dx| = 16 κ (1 + e ε) / (w² (1 − e²)²) = 4 κ (1 + e ε) inv_d² inv_r².
-            out.stiffness[k][j] = 4.0 * kappa[j] * (1.0 + e[k][j] * eps) * s * s;
+            out.kept.stiffness[k][j] = 4.0 * kappa[j] * (1.0 + e[k][j] * eps) * s * s;
         }
     }
     // No NaN in a lane that is inside (unused components are 0), so a
@@ -579,7 +591,7 @@ pub fn law_lanes<const L: usize>(
                 m = ek[j].abs();
             }
         }
-        out.max_abs_e[j] = m;
+        out.kept.max_abs_e[j] = m;
     }
     out
 }

@@ -37,7 +37,9 @@
 //! 2 or 1 lanes).
 
 use super::dynamics::Plant;
-use super::fast::{cut, cut3, first_exit, lane, law_lanes, ln_table, BandLanes, Lanes3, LnTable};
+use super::fast::{
+    cut, cut3, first_exit, lane, law_lanes, ln_table, BandLanes, KeptLanes, Lanes3, LnTable,
+};
 use super::run::{Now, Run, StepLanes, StepResult};
 use super::sim::{Disturbance, SimResult, SimSettings};
 use super::{State, TubeController, TubeExit, MAX_STATE_DIM};
@@ -244,20 +246,14 @@ impl<const M: usize> PlantLanes<M> {
 }
 
 /// The outcome of one attempt in `M` lanes: the end state, and of the law
-/// there what a run keeps ([`Now`]; the kernel is not inlined into the
-/// loop, so what it returns is written out).
+/// there what a run keeps (the kernel is not inlined into the loop, so what
+/// it returns is written out).
 #[derive(Debug, Clone, Copy)]
 pub struct StepOut<const M: usize> {
     /// End state.
     pub xn: Lanes3<M>,
-    /// Normalised errors at the end state.
-    pub e: Lanes3<M>,
-    /// `|du/dx|` there.
-    pub stiffness: Lanes3<M>,
-    /// The input there.
-    pub u: Lanes3<M>,
-    /// `max_k |e_k|` there.
-    pub max_abs_e: [f64; M],
+    /// The law at the end state.
+    pub law: KeptLanes<M>,
     /// Where and how a lane left its tube (its first failing stage).
     pub fail: [Option<(f64, TubeExit)>; M],
 }
@@ -270,12 +266,7 @@ impl<const M: usize> StepOut<M> {
             Some(f) => Err(f),
             None => Ok((
                 State::new(self.xn[0][j], self.xn[1][j], self.xn[2][j]),
-                Now {
-                    e: lane(&self.e, j),
-                    stiffness: lane(&self.stiffness, j),
-                    max_abs_e: self.max_abs_e[j],
-                    u: State::new(self.u[0][j], self.u[1][j], self.u[2][j]),
-                },
+                Now::of_lane(&self.law, j),
             )),
         }
     }
@@ -375,11 +366,11 @@ fn stage<const M: usize>(
     let xx = per_lane(|c, j| a.x[c][j] + k[c][j] * at.hh[j]);
     let e = per_lane(|c, j| at.base[c][j] + k[c][j] * at.coef[c][j]);
     note_exits(&a.n, &at.b.r, &e, at.tt, fail);
-    let law = law_lanes(&a.kappa, at.b, &e, tab);
+    let u = law_lanes(&a.kappa, at.b, &e, tab).kept.u;
     if bounded {
-        plant.rhs(&xx, &saturate(&law.u, &a.bound), &a.w)
+        plant.rhs(&xx, &saturate(&u, &a.bound), &a.w)
     } else {
-        plant.rhs(&xx, &law.u, &a.w)
+        plant.rhs(&xx, &u, &a.w)
     }
 }
 
@@ -419,10 +410,7 @@ fn end_of_step<const M: usize>(
     let law = law_lanes(&a.kappa, end, &e, tab);
     StepOut {
         xn,
-        e: law.e,
-        stiffness: law.stiffness,
-        u: law.u,
-        max_abs_e: law.max_abs_e,
+        law: law.kept,
         fail,
     }
 }

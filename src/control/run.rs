@@ -12,7 +12,7 @@
 //! alone or in a lane.
 
 use super::dynamics::Plant;
-use super::fast::Lanes3;
+use super::fast::{lane, KeptLanes, Lanes3};
 use super::poly_lanes::PolyLanes;
 use super::sim::{
     Disturbance, SimResult, SimSettings, Violation, HALVING_DEPTH, INTERRUPT_EVERY,
@@ -53,6 +53,19 @@ impl From<ControlEval> for Now {
             stiffness: ev.stiffness,
             max_abs_e: ev.max_abs_e,
             u: ev.u,
+        }
+    }
+}
+
+impl Now {
+    /// Lane `j` of the kernel's outcome.
+    #[inline(always)]
+    pub(crate) fn of_lane<const M: usize>(l: &KeptLanes<M>, j: usize) -> Now {
+        Now {
+            e: lane(&l.e, j),
+            stiffness: lane(&l.stiffness, j),
+            max_abs_e: l.max_abs_e[j],
+            u: State::new(l.u[0][j], l.u[1][j], l.u[2][j]),
         }
     }
 }
