@@ -179,6 +179,25 @@ pub fn segment_at(segs: &[FastSegment], t: f64, hint: usize) -> usize {
     }
 }
 
+/// The times `[lo, hi)` at which [`segment_at`] with hint `seg` answers
+/// `seg` at its first test (`lo = −∞` for the first segment, `hi = +∞` for
+/// the last), so that a caller that keeps them may skip the lookup there:
+/// `lo ≤ t < hi` implies that test.
+pub fn segment_window(segs: &[FastSegment], seg: usize) -> (f64, f64) {
+    let last = segs.len() - 1;
+    let lo = if seg == 0 {
+        f64::NEG_INFINITY
+    } else {
+        segs[seg].t0
+    };
+    let hi = if seg >= last {
+        f64::INFINITY
+    } else {
+        segs[seg].t1
+    };
+    (lo, hi)
+}
+
 /// The bands of segment `seg` at `t` (`n` controlled components; `tube`
 /// evaluates segments of degree above [`FAST_DEGREE`]).
 #[inline(always)]
@@ -678,6 +697,35 @@ mod tests {
             t += len;
         }
         Tube::new("r", segs).unwrap()
+    }
+
+    #[test]
+    fn a_segment_window_holds_where_the_lookup_answers_that_segment() {
+        let mut rng = Rng(11);
+        for case in 0..200 {
+            let tube = random_tube(&mut rng, 1 + case % 3);
+            let segs = fast_segments(&tube, None);
+            let h = tube.horizon();
+            let mut times = vec![-1.0, -0.0, 0.0, h, 2.0 * h, f64::INFINITY, f64::NAN];
+            for s in &segs {
+                times.extend([s.t0, s.t1, s.t0.next_up(), s.t1.next_down()]);
+                times.extend((0..20).map(|_| rng.range(s.t0, s.t1)));
+            }
+            for seg in 0..segs.len() {
+                let (lo, hi) = segment_window(&segs, seg);
+                for &t in &times {
+                    let found = segment_at(&segs, t, seg);
+                    if lo <= t && t < hi {
+                        assert_eq!(found, seg, "case {case}, segment {seg}, t {t}");
+                    } else if t.is_finite() {
+                        // Outside the window a finite time is another
+                        // segment's (the window only leaves out `+∞`, for
+                        // the last segment, and NaN).
+                        assert_ne!(found, seg, "case {case}, segment {seg}, t {t}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

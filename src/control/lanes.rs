@@ -551,6 +551,7 @@ pub(crate) fn simulate_one<D: Disturbance>(
     let tab = ln_table();
     let arch = *ARCH;
     let mut a = StepLanes::<1>::default();
+    run.load_run(&mut a, 0);
     while run.next_attempt(&mut a, 0) {
         run.conclude(step(arch, &a, &lanes, sampled, tab).get(0));
     }
@@ -633,6 +634,13 @@ fn lanes_loop<'c, const W: usize, I, D: Disturbance>(
     let model = std::mem::discriminant(&first.plant);
     let mut plants = PlantLanes::<W>::of_model(&first.plant);
     let mut slots: [Option<(I, Run<'c, D>)>; W] = std::array::from_fn(|_| None);
+    // `runs[i]`: the number of the run in slot `i` (the runs started, in
+    // order); `loaded[c]`: the run whose plant and constants column `c`
+    // holds ([`Run::load_run`]), so they are written once per run and
+    // column, not at every attempt.
+    let mut runs = [0usize; W];
+    let mut loaded = [usize::MAX; W];
+    let mut started = 0usize;
     let start =
         |job: LaneJob<'c, D>| Run::new(job.ctrl, job.plant, job.x0, job.dist, job.settings, true);
     slots[0] = Some((id, start(first)));
@@ -646,8 +654,12 @@ fn lanes_loop<'c, const W: usize, I, D: Disturbance>(
         for (i, slot) in slots.iter_mut().enumerate() {
             loop {
                 if let Some((_, run)) = slot {
-                    if run.next_attempt(&mut wide, m) {
+                    if loaded[m] != runs[i] {
+                        loaded[m] = runs[i];
+                        run.load_run(&mut wide, m);
                         plants.set(m, run.plant());
+                    }
+                    if run.next_attempt(&mut wide, m) {
                         act[m] = i;
                         m += 1;
                         break;
@@ -663,6 +675,8 @@ fn lanes_loop<'c, const W: usize, I, D: Disturbance>(
                 let same = std::mem::discriminant(&job.plant) == model
                     && job.settings.sample_period.is_some() == sampled;
                 if same {
+                    started += 1;
+                    runs[i] = started;
                     *slot = Some((id, start(job)));
                 } else {
                     let r = simulate_one(job.ctrl, job.plant, job.x0, job.dist, job.settings);

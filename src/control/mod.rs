@@ -184,6 +184,13 @@ impl<'a> TubeController<'a> {
         fast::segment_at(&self.fast, t, hint)
     }
 
+    /// Where [`TubeController::segment_at`] with hint `seg` answers `seg`
+    /// at once (see [`fast::segment_window`]).
+    #[inline]
+    pub(crate) fn segment_window(&self, seg: usize) -> (f64, f64) {
+        fast::segment_window(&self.fast, seg)
+    }
+
     /// `[t0, t1]` of segment `seg`.
     #[inline]
     pub fn segment_span(&self, seg: usize) -> (f64, f64) {

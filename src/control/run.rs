@@ -105,6 +105,7 @@ pub fn simulate_reference<D: Disturbance>(
 ) -> SimResult {
     let mut run = Run::new(ctrl, plant.clone(), x0, dist, s, false);
     let mut a = StepLanes::<1>::default();
+    run.load_run(&mut a, 0);
     while run.next_attempt(&mut a, 0) {
         let r = reference_step(&run, &a);
         run.conclude(r);
@@ -207,6 +208,16 @@ pub(crate) struct Run<'c, D> {
     /// The attempt in progress: its end and length.
     t_new: f64,
     h_eff: f64,
+    /// The segment whose span and local step rule `local` holds (`usize::MAX`
+    /// before the first substep).
+    local_seg: usize,
+    /// The end `t1` of `local_seg`.
+    local_end: f64,
+    /// Where `segment_at` answers `local_seg` at once
+    /// ([`TubeController::segment_window`]).
+    window: (f64, f64),
+    /// The local rule there: at most a sixteenth of the segment.
+    local: f64,
 }
 
 impl<'c, D: Disturbance> Run<'c, D> {
@@ -268,6 +279,10 @@ impl<'c, D: Disturbance> Run<'c, D> {
             last_fail: None,
             t_new: 0.0,
             h_eff: 0.0,
+            local_seg: usize::MAX,
+            local_end: 0.0,
+            window: (f64::NAN, f64::NAN),
+            local: 0.0,
         };
         match start {
             Ok(ev) => {
@@ -336,7 +351,15 @@ impl<'c, D: Disturbance> Run<'c, D> {
         }
         let w = self.dist.at(t, &self.now.e);
         self.seg = self.ctrl.segment_at(t, self.seg);
-        let (seg_start, seg_end) = self.ctrl.segment_span(self.seg);
+        if self.seg != self.local_seg {
+            // The local rule: at most a sixteenth of the segment we are in.
+            let (seg_start, seg_end) = self.ctrl.segment_span(self.seg);
+            self.local_seg = self.seg;
+            self.local_end = seg_end;
+            self.window = self.ctrl.segment_window(self.seg);
+            self.local = s.step.min((seg_end - seg_start) / SEGMENT_SUBSTEPS);
+        }
+        let (seg_end, local) = (self.local_end, self.local);
         let mut t_event = self.horizon.min(self.dist.next_switch(t));
         if seg_end > t {
             t_event = t_event.min(seg_end);
@@ -344,8 +367,6 @@ impl<'c, D: Disturbance> Run<'c, D> {
         if self.sampled {
             t_event = t_event.min(self.next_sample);
         }
-        // The local rule: at most a sixteenth of the segment we are in.
-        let local = s.step.min((seg_end - seg_start) / SEGMENT_SUBSTEPS);
         let (k1, mut h) = if self.sampled {
             (self.plant.rhs(&self.x, &self.held, &w), local)
         } else {
@@ -366,8 +387,9 @@ impl<'c, D: Disturbance> Run<'c, D> {
         // resting within rounding distance of a wall that every step would
         // cross is then reported, instead of creeping on in steps too small
         // to move it.
-        h = h.max(s.min_step.max(4.0 * ulp(t)));
-        self.floor = s.min_step.max(4.0 * ulp(t)).max(h * HALVING_DEPTH);
+        let least = s.min_step.max(4.0 * ulp(t));
+        h = h.max(least);
+        self.floor = least.max(h * HALVING_DEPTH);
         self.h = h;
         self.k1 = k1;
         self.t_event = t_event;
@@ -377,8 +399,19 @@ impl<'c, D: Disturbance> Run<'c, D> {
         true
     }
 
+    /// Writes what stays the same over the run into lane `j` of `into`:
+    /// the gain, the input bound and the number of controlled components
+    /// (once per run and lane; [`Run::next_attempt`] writes the rest).
+    #[inline]
+    pub(crate) fn load_run<const M: usize>(&self, into: &mut StepLanes<M>, j: usize) {
+        into.kappa[j] = self.ctrl.kappa();
+        into.n[j] = self.n;
+        into.bound[j] = self.s.input_bound.unwrap_or(f64::INFINITY);
+    }
+
     /// Writes the run's next RK4 attempt into lane `j` of `into` (beginning
-    /// a substep if none is in progress); false when the run is over.
+    /// a substep if none is in progress; the lane holds this run's
+    /// [`Run::load_run`]); false when the run is over.
     #[inline]
     pub(crate) fn next_attempt<const M: usize>(
         &mut self,
@@ -400,29 +433,38 @@ impl<'c, D: Disturbance> Run<'c, D> {
         self.res.rk4_steps += 1;
         // The bands of the stage times: t + h/2 (two stages) and t_new
         // (the last stage and the end of the substep).
-        let ctrl = self.ctrl;
-        ctrl.load_bands(&mut into.end, j, ctrl.segment_at(t_new, self.seg), t_new);
+        let (ctrl, seg, (lo, hi)) = (self.ctrl, self.seg, self.window);
+        let seg_of = |tt: f64| {
+            if lo <= tt && tt < hi {
+                seg
+            } else {
+                ctrl.segment_at(tt, seg)
+            }
+        };
+        ctrl.load_bands(&mut into.end, j, seg_of(t_new), t_new);
         if !self.sampled {
             let t_mid = t + 0.5 * h_eff;
-            ctrl.load_bands(&mut into.mid, j, ctrl.segment_at(t_mid, self.seg), t_mid);
+            ctrl.load_bands(&mut into.mid, j, seg_of(t_mid), t_mid);
             into.t_mid[j] = t_mid;
         }
         for k in 0..MAX_STATE_DIM {
             into.x[k][j] = self.x[k];
             into.k1[k][j] = self.k1[k];
             into.w[k][j] = self.w[k];
-            into.held[k][j] = self.held[k];
+        }
+        if self.sampled {
+            // Only the sampled kernel reads the held input.
+            for k in 0..MAX_STATE_DIM {
+                into.held[k][j] = self.held[k];
+            }
         }
         into.h[j] = h_eff;
         into.t_new[j] = t_new;
-        into.kappa[j] = self.ctrl.kappa();
-        into.n[j] = self.n;
-        into.bound[j] = self.s.input_bound.unwrap_or(f64::INFINITY);
         true
     }
 
     /// Takes the outcome of the attempt written by [`Run::next_attempt`].
-    #[inline]
+    #[inline(always)]
     pub(crate) fn conclude(&mut self, step: StepResult) {
         match step {
             Ok((xn, _))
