@@ -29,11 +29,12 @@
 
 use std::time::Instant;
 
+use super::corridor::Cell;
 use super::moving::Moving;
 use super::sipp::{self, NoRoute, Pace, Query, Visit};
 use super::space::World;
 use super::{choose_point, measure, verify, Cause, Report, Scenario, Settings, Synthesized};
-use crate::scenario::Agent;
+use crate::scenario::{Aabb, Agent};
 use crate::tube::Segment;
 
 /// Fraction of the wall-speed limit kept in reserve for rounding (the
@@ -122,14 +123,15 @@ pub fn route_tube(
         // at least the width after rounding (and the self-check's margin).
         let h = 0.5 * w + 0.25 * delta;
         let fit = h + delta;
-        let Some(from) = choose_point(world, &agent.start, fit, body) else {
+        let halo = h + 2.0 * delta;
+        let Some(from) = end_point(world, &agent.start, fit, halo, body) else {
             cause = Cause::StartTooSmall {
                 min_width: w,
                 radius: agent.radius + world.clearance,
             };
             continue;
         };
-        let Some(to) = choose_point(world, &agent.target, fit, body) else {
+        let Some(to) = end_point(world, &agent.target, fit, halo, body) else {
             cause = Cause::TargetTooSmall {
                 min_width: w,
                 radius: agent.radius + world.clearance,
@@ -141,7 +143,7 @@ pub fn route_tube(
             moving,
             from,
             to,
-            halo: h + 2.0 * delta,
+            halo,
             body,
             t_start: 0.0,
             deadline: agent.deadline,
@@ -186,6 +188,28 @@ pub fn route_tube(
         return Ok((segments, report));
     }
     Err(cause)
+}
+
+/// An end point of a route in `set`: the cube of half-width `fit` around
+/// it inside `set` and, grown by `body`, in free space ([`choose_point`]),
+/// and also the cube of the search's `halo` (a little wider) grown by
+/// `body` in free space. The search joins the point to its lattice by links
+/// whose boxes contain that cube ([`sipp::route`]), so a point without the
+/// wider clearance has no route at all: a set against the arena's wall or
+/// an obstacle, whose centre [`choose_point`] clamps onto the boundary of
+/// where the `fit` cube is clear (measured: generated teams of r = 0.25 m,
+/// an agent whose target touches the wall never routed, in any order). The
+/// point of [`choose_point`] when it has the wider clearance (the usual
+/// case: the same point as before), else one chosen with it (twice the
+/// difference, against the rounding of the boundary), else the first (the
+/// search then reports why it found nothing, as before).
+fn end_point(world: &World, set: &Aabb, fit: f64, halo: f64, body: f64) -> Option<Vec<f64>> {
+    let p = choose_point(world, set, fit, body)?;
+    let cube = Cell::cube(&p, halo);
+    if world.box_free(&cube.lo, &cube.hi, body) {
+        return Some(p);
+    }
+    choose_point(world, set, fit, body + 2.0 * (halo - fit)).or(Some(p))
 }
 
 fn no_route(width: f64, why: &NoRoute) -> Cause {
