@@ -249,47 +249,9 @@ fn random_scenarios_do_exercise_negotiation() {
     eprintln!("{negotiated} of 10 random scenarios needed negotiation, {resolved} resolved");
 }
 
-/// Three agents of r = 0.25 m crossing in a 10 m arena, with sets against
-/// the arena's walls: `west`'s target and `east`'s start touch a wall
-/// (within 0.01 m), `north`'s start too. The tube of the minimum width fits
-/// there, but only with its centre on the boundary of where it is clear of
-/// the wall (the set's centre is nearer the wall than the body).
-const AGAINST_THE_WALLS: &str = r#"
-format = "tubecert-scenario/v1"
-name = "against-the-walls"
-dimension = 2
-
-[arena]
-lo = [0.0, 0.0]
-hi = [10.0, 10.0]
-
-[defaults]
-radius = 0.25
-disturbance = 0.02
-min_width = 0.1
-max_width = 0.4
-dynamics = { model = "single_integrator", gain_min = 0.8, gain_max = 1.2 }
-controller = { gain = 1.0 }
-input_bound = 1.0
-
-[[agents]]
-name = "west"
-start = { lo = [7.0, 4.75], hi = [7.5, 5.25] }
-target = { lo = [0.01, 4.6], hi = [0.51, 5.1] }
-deadline = 40.0
-
-[[agents]]
-name = "east"
-start = { lo = [9.49, 5.0], hi = [9.99, 5.5] }
-target = { lo = [2.5, 5.0], hi = [3.0, 5.5] }
-deadline = 40.0
-
-[[agents]]
-name = "north"
-start = { lo = [4.75, 9.49], hi = [5.25, 9.99] }
-target = { lo = [4.75, 1.0], hi = [5.25, 1.5] }
-deadline = 40.0
-"#;
+/// Three agents of r = 0.25 m with sets against the arena's walls (see the
+/// fixture's comment).
+const AGAINST_THE_WALLS: &str = include_str!("fixtures/negotiation-against-the-walls.toml");
 
 #[test]
 fn sets_against_the_arena_walls_get_their_earliest_arrival_routes() {
