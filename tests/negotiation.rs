@@ -248,3 +248,44 @@ fn random_scenarios_do_exercise_negotiation() {
     );
     eprintln!("{negotiated} of 10 random scenarios needed negotiation, {resolved} resolved");
 }
+
+/// Three agents of r = 0.25 m with sets against the arena's walls (see the
+/// fixture's comment).
+const AGAINST_THE_WALLS: &str = include_str!("fixtures/negotiation-against-the-walls.toml");
+
+#[test]
+fn sets_against_the_arena_walls_get_their_earliest_arrival_routes() {
+    let s = scenario::from_str(AGAINST_THE_WALLS, scenario::Syntax::Toml).unwrap();
+    // Alone, every agent has its route (before the fix, `west`, `east` and
+    // `north` had none: the end point chosen on the boundary of the clear
+    // region could not be joined to the search's lattice).
+    let world = synth::World::new(&s);
+    let none = synth::moving::Moving::new(2, &[], 1.0);
+    for a in &s.agents {
+        let r = synth::route_tube(
+            &world,
+            &s,
+            a,
+            &none,
+            &synth::Settings::default(),
+            &synth::RouteSpec::default(),
+        );
+        assert!(r.is_ok(), "{}: {:?}", a.name, r.err());
+    }
+    // Together: every agent flies its route in the first pass, the plan is
+    // certified, and the arrivals are near the lower bounds.
+    let p = plan(&s);
+    let log = p.negotiation.clone().unwrap();
+    assert_eq!(log.status, NegotiationStatus::Resolved, "{:?}", log.failure);
+    for r in log.rounds.iter().filter(|r| r.iteration == 1) {
+        assert_eq!(r.action.as_deref(), Some("spacetime"), "{}", r.hub);
+    }
+    let r = check::check(&s, &p, &check::Settings::default()).unwrap();
+    assert_eq!(r.overall(), check::Overall::Certified);
+    let (mut soa, mut lb) = (0.0, 0.0);
+    for (a, t) in s.agents.iter().zip(&p.tubes) {
+        soa += tubecert::quality::arrival(t, &a.target).expect("arrives");
+        lb += tubecert::quality::lower_bound(&s, a).unwrap();
+    }
+    assert!(soa <= 1.3 * lb, "SoA {soa} against LB {lb}");
+}
