@@ -498,7 +498,7 @@ const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check
 /// the side conditions and `check`'s report left with them, and the
 /// producers' code left the trusted files (the JSON tree sink, the monomial
 /// conversion of `import`, the plain-`f64` tube readings, `to_json_value`).
-const TRUSTED_BUDGET: usize = 5_850;
+const TRUSTED_BUDGET: usize = 5_841;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any
