@@ -6,17 +6,18 @@
 //!
 //! `cargo run --release --example lattice_bench -- [--sizes 50,65]
 //! [--seeds 1,2,3] [--layout room|random] [--limit SECONDS] [--iterations N]
-//! [--polish N]`
+//! [--polish N] [--stall N] [--restarts N]`
 //! (defaults: rooms of 50 and 65 agents of r = 0.25 m in 10 m with 5 boxes,
-//! seeds 1-3, no time limit, the repair's bounds of `plan`: `--iterations`
-//! while anyone is late, `--polish` after). `--layout random` is a generated 2-D team of
+//! seeds 1-3, no time limit, the bounds of `plan`: `--iterations` of the
+//! repair while anyone is late, `--polish` after, a restart once the late
+//! sum has not fallen for `--stall` iterations, at most `--restarts`). `--layout random` is a generated 2-D team of
 //! r = 0.25 m with 10 obstacles. Single-threaded: the figures are one core's.
 
 use std::time::{Duration, Instant};
 
 use tubecert::check::{self, TubePair};
 use tubecert::quality::Quality;
-use tubecert::synth::crowd::{crowd_plan, CrowdReport, LIMITS};
+use tubecert::synth::crowd::{crowd_plan, CrowdReport, BOUNDS};
 use tubecert::synth::gen::{self, shapes, GenParams};
 use tubecert::synth::{Settings, World};
 use tubecert::tube::Tube;
@@ -32,7 +33,7 @@ fn main() {
     let mut seeds = vec![1u64, 2, 3];
     let mut layout = "room".to_string();
     let mut limit: Option<f64> = None;
-    let mut limits = LIMITS;
+    let mut bounds = BOUNDS;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || args.next().unwrap_or_default();
@@ -41,11 +42,22 @@ fn main() {
             "--seeds" => seeds = list(&value()),
             "--layout" => layout = value(),
             "--limit" => limit = value().parse().ok(),
-            "--iterations" => limits.iterations = value().parse().unwrap_or(limits.iterations),
-            "--polish" => limits.polish = value().parse().unwrap_or(limits.polish),
+            "--iterations" => {
+                let l = &mut bounds.limits;
+                l.iterations = value().parse().unwrap_or(l.iterations)
+            }
+            "--polish" => {
+                let l = &mut bounds.limits;
+                l.polish = value().parse().unwrap_or(l.polish)
+            }
+            "--stall" => {
+                let l = &mut bounds.limits;
+                l.stall = value().parse().unwrap_or(l.stall)
+            }
+            "--restarts" => bounds.restarts = value().parse().unwrap_or(bounds.restarts),
             "--help" | "-h" => {
                 println!(
-                    "lattice_bench [--sizes 50,65] [--seeds 1,2,3] [--layout room|random] [--limit S] [--iterations N] [--polish N]"
+                    "lattice_bench [--sizes 50,65] [--seeds 1,2,3] [--layout room|random] [--limit S] [--iterations N] [--polish N] [--stall N] [--restarts N]"
                 );
                 return;
             }
@@ -88,7 +100,7 @@ fn main() {
                 &Settings::default(),
                 stop_at,
                 &|| false,
-                &limits,
+                &bounds,
                 &mut report,
             );
             let total = clock.elapsed().as_secs_f64();
@@ -130,6 +142,16 @@ fn main() {
             {
                 println!(
                     "|   late: {name} arrives at step {k}, deadline step {d}, lattice distance {dist}; its rest on the target is met by {blockers:?} |"
+                );
+            }
+            for (r, (start, end, s)) in report.runs.iter().enumerate() {
+                println!(
+                    "|   run {r}: late {} → {} steps in {} iterations, longest run without the late sum falling {}{} |",
+                    start.late,
+                    end.late,
+                    s.iterations,
+                    s.late_gap,
+                    if s.stalled { ", stalled" } else { "" },
                 );
             }
             if let Some(q) = quality {

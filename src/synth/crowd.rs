@@ -1,6 +1,8 @@
 //! UNTRUSTED. The whole team's routes at once for a crowded team: PIBT
-//! ([`super::pibt`]) on the team's lattice ([`super::lattice`]), each
-//! agent's node sequence flown as a route tube ([`super::route::fly`]).
+//! ([`super::pibt`]) on the team's lattice ([`super::lattice`]) repaired
+//! by [`super::lns`], restarted with other tie-breaks and seeds when the
+//! repair stalls ([`search`]), each agent's node sequence flown as a route
+//! tube ([`super::route::fly`]).
 //!
 //! Every step lasts `τ = s / speed`, `s` the lattice spacing (the longest
 //! edge in the max norm) and `speed` the team's slowest wall-speed limit
@@ -12,10 +14,12 @@
 //! ([`super::verify::segments_in`]); the caller re-checks every pair with
 //! the certifier's query, and `check` decides.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use super::lattice::{Lattice, Member};
 use super::lns::{arrival, Cost, Limits};
+use super::pibt::Graph;
 use super::route::{fly, SPEED_MARGIN};
 use super::sipp::Visit;
 use super::space::World;
@@ -27,13 +31,29 @@ use crate::tube::Segment;
 /// keeps agents apart at any spacing).
 const REFINE: usize = 2;
 
-/// The repair's bounds (no time stop but the plan's: the plan does not
+/// The lattice plan's search bounds: the repair's, and how many times it
+/// restarts when it stalls (no time stop but the plan's: the plan does not
 /// depend on the machine's speed).
-pub const LIMITS: Limits = Limits {
-    stop_at: None,
-    iterations: 1500,
-    polish: 600,
-    expansions: 50_000,
+#[derive(Debug, Clone, Copy)]
+pub struct Bounds {
+    /// The repair's bounds of each run.
+    pub limits: Limits,
+    /// Most restarts after the first run (each from PIBT with other
+    /// tie-breaks and the repair with another seed).
+    pub restarts: usize,
+}
+
+/// The bounds of `plan` (proofs/negotiation.md, "Crowded teams on a
+/// lattice": the stall and the restarts).
+pub const BOUNDS: Bounds = Bounds {
+    limits: Limits {
+        stop_at: None,
+        iterations: 1500,
+        polish: 600,
+        expansions: 50_000,
+        stall: 300,
+    },
+    restarts: 4,
 };
 
 /// What a lattice plan did ([`crowd_plan`]): its figures after PIBT and
@@ -56,8 +76,12 @@ pub struct CrowdReport {
     pub pibt_cost: Cost,
     /// The repair's time.
     pub lns: Duration,
-    /// The repair's counts.
+    /// The repair's counts (of the run whose plan is kept).
     pub lns_stats: super::lns::Stats,
+    /// Every run of PIBT and the repair (the first, then the restarts):
+    /// its objective after PIBT and after the repair, and the repair's
+    /// counts.
+    pub runs: Vec<(Cost, Cost, super::lns::Stats)>,
     /// Late agents after the repair.
     pub late: usize,
     /// The objective after the repair.
@@ -86,12 +110,12 @@ pub fn crowd_tubes(
         settings,
         stop_at,
         cancel,
-        &LIMITS,
+        &BOUNDS,
         &mut CrowdReport::default(),
     )
 }
 
-/// [`crowd_tubes`] with the repair's bounds `limits` (its time stop
+/// [`crowd_tubes`] with the search's bounds `bounds` (the repair's time stop
 /// replaced by `stop_at`), what the plan did written to `report`.
 pub fn crowd_plan(
     world: &World,
@@ -99,7 +123,7 @@ pub fn crowd_plan(
     settings: &Settings,
     stop_at: Option<Instant>,
     cancel: &(dyn Fn() -> bool + Sync),
-    limits: &Limits,
+    bounds: &Bounds,
     report: &mut CrowdReport,
 ) -> Result<Vec<Vec<Segment>>, String> {
     let delta = settings.margin * world.scale();
@@ -142,21 +166,18 @@ pub fn crowd_plan(
             .filter(|&a| arrival(&lattice, a, &paths[a], goals[a]) > deadlines[a])
             .count()
     };
-    let clock = Instant::now();
-    let mut paths = super::pibt::run(&lattice, &starts, &goals, steps);
-    for p in &mut paths {
-        let last = *p.last().expect("a start");
-        p.resize(steps + 1, last);
+    let found = search(
+        &lattice, &starts, &goals, &deadlines, steps, bounds, stop_at, cancel,
+    );
+    report.pibt = found.pibt;
+    report.lns = found.lns;
+    if let Some(&(start, _, _)) = found.runs.first() {
+        report.pibt_cost = start;
     }
-    report.pibt = clock.elapsed();
-    report.pibt_late = late_count(&paths);
-    report.pibt_cost = super::lns::cost(&lattice, &paths, &goals, &deadlines);
-    let limits = Limits { stop_at, ..*limits };
-    let clock = Instant::now();
-    let (cost, stats) =
-        super::lns::improve(&lattice, &goals, &deadlines, &mut paths, &limits, cancel);
-    report.lns = clock.elapsed();
-    report.lns_stats = stats;
+    report.pibt_late = found.pibt_late;
+    report.runs = found.runs;
+    report.lns_stats = found.stats;
+    let (cost, paths) = (found.cost, found.paths);
     report.cost = cost;
     report.late = late_count(&paths);
     report.late_blockers = (0..n)
@@ -234,10 +255,213 @@ pub fn crowd_plan(
     Ok(out)
 }
 
+/// What [`search`] found: the plan kept and what each run did.
+pub struct Found {
+    /// Every agent's node at each step (the kept run's).
+    pub paths: Vec<Vec<usize>>,
+    /// Its objective.
+    pub cost: Cost,
+    /// Its repair's counts.
+    pub stats: super::lns::Stats,
+    /// Every run in index order: the objective after PIBT and after the
+    /// repair, and the repair's counts.
+    pub runs: Vec<(Cost, Cost, super::lns::Stats)>,
+    /// The first PIBT's time.
+    pub pibt: Duration,
+    /// The first PIBT's late agents.
+    pub pibt_late: usize,
+    /// The repairs' summed time (of every core).
+    pub lns: Duration,
+}
+
+/// One run: PIBT with tie-break salt `r`, then the repair seeded with `r`.
+struct Run {
+    paths: Vec<Vec<usize>>,
+    start: Cost,
+    late: usize,
+    cost: Cost,
+    stats: super::lns::Stats,
+    pibt: Duration,
+    lns: Duration,
+}
+
+/// The team's paths on `g` (proofs/negotiation.md, "Crowded teams on a
+/// lattice"): run 0 is PIBT and the repair; while no run is on time and the
+/// last ones stalled or ran out of iterations, restarts 1, 2, … (at most
+/// `bounds.restarts`; none when some agent's distance exceeds its deadline)
+/// run two at a time, each from PIBT with other tie-breaks and the repair
+/// with another seed. The plan kept is the lowest-numbered run on time, else
+/// the lowest objective (the lower number among equals): the same for any
+/// number of threads, since every run is deterministic and a run is only
+/// cancelled once a lower-numbered one is on time.
+#[allow(clippy::too_many_arguments)]
+pub fn search<G: Graph + Sync>(
+    g: &G,
+    starts: &[usize],
+    goals: &[usize],
+    deadlines: &[usize],
+    steps: usize,
+    bounds: &Bounds,
+    stop_at: Option<Instant>,
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Found {
+    let n = starts.len();
+    let limits = Limits {
+        stop_at,
+        ..bounds.limits
+    };
+    let run = |r: usize, cancel: &dyn Fn() -> bool| {
+        let clock = Instant::now();
+        let mut paths = super::pibt::run(g, starts, goals, steps, r as u64);
+        for p in &mut paths {
+            let last = *p.last().expect("a start");
+            p.resize(steps + 1, last);
+        }
+        let start = super::lns::cost(g, &paths, goals, deadlines);
+        let late = (0..n)
+            .filter(|&a| arrival(g, a, &paths[a], goals[a]) > deadlines[a])
+            .count();
+        let pibt = clock.elapsed();
+        let clock = Instant::now();
+        let (cost, stats) =
+            super::lns::improve(g, goals, deadlines, &mut paths, &limits, r as u64, cancel);
+        Run {
+            paths,
+            start,
+            late,
+            cost,
+            stats,
+            pibt,
+            lns: clock.elapsed(),
+        }
+    };
+    // Restarts only help when every agent can be on time at all.
+    let feasible = (0..n).all(|a| g.distance(a, starts[a]) as usize <= deadlines[a]);
+    let count = if feasible { bounds.restarts + 1 } else { 1 };
+    let first = run(0, cancel);
+    let mut found = Found {
+        pibt: first.pibt,
+        pibt_late: first.late,
+        lns: Duration::ZERO,
+        runs: Vec::new(),
+        paths: Vec::new(),
+        cost: first.cost,
+        stats: first.stats,
+    };
+    let mut best: Option<Run> = None;
+    let mut batch = vec![first];
+    let mut r = 1;
+    loop {
+        for x in batch {
+            found.lns += x.lns;
+            found.runs.push((x.start, x.cost, x.stats));
+            if best
+                .as_ref()
+                .is_none_or(|b| b.cost.late > 0 && x.cost < b.cost)
+            {
+                best = Some(x);
+            }
+        }
+        let done = best.as_ref().is_some_and(|b| b.cost.late == 0);
+        let out_of_time = stop_at.is_some_and(|t| Instant::now() >= t) || cancel();
+        if done || out_of_time || r >= count {
+            break;
+        }
+        batch = if r + 1 < count {
+            let on_time = AtomicBool::new(false);
+            let (x, y) = rayon::join(
+                || {
+                    let x = run(r, cancel);
+                    on_time.store(x.cost.late == 0, Ordering::SeqCst);
+                    x
+                },
+                || run(r + 1, &|| cancel() || on_time.load(Ordering::SeqCst)),
+            );
+            vec![x, y]
+        } else {
+            vec![run(r, cancel)]
+        };
+        r += batch.len();
+    }
+    let best = best.expect("one run");
+    found.paths = best.paths;
+    found.cost = best.cost;
+    found.stats = best.stats;
+    found
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::synth::gen::{shapes, GenParams};
+    use crate::synth::pibt::tests::Plain;
+
+    /// Bounds with no clock: a stall of 3 iterations, `restarts` restarts.
+    fn small(restarts: usize) -> Bounds {
+        Bounds {
+            limits: Limits {
+                stop_at: None,
+                iterations: 40,
+                polish: 5,
+                expansions: 1_000,
+                stall: 3,
+            },
+            restarts,
+        }
+    }
+
+    #[test]
+    fn a_stalled_search_restarts_and_keeps_the_best_run_for_any_thread_count() {
+        // A bare corridor 0-1-2-3: agent 0 goes 0 → 3 and agent 1 goes
+        // 3 → 0, each by step 10 (its distance is 3). They cannot pass, so
+        // every run stays late and stalls: all 1 + 3 runs are made, and the
+        // plan kept is the least late (the lowest-numbered among equals),
+        // whether the restarts run one or two at a time.
+        let goals = [3, 0];
+        let g = Plain::new(Plain::line(4), &goals);
+        let pool = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+        };
+        let solve = || {
+            search(&g, &[0, 3], &goals, &[10, 10], 12, &small(3), None, &|| {
+                false
+            })
+        };
+        let one = pool(1).install(solve);
+        assert_eq!(one.runs.len(), 4, "{:?}", one.runs);
+        assert!(one.runs.iter().all(|r| r.1.late > 0 && r.2.stalled));
+        let least = one.runs.iter().map(|r| r.1).min().unwrap();
+        assert_eq!(one.cost, least);
+        let two = pool(2).install(solve);
+        assert_eq!(one.paths, two.paths);
+        assert_eq!(one.cost, two.cost);
+        // An agent whose distance exceeds its deadline: no restart helps.
+        let hopeless = search(&g, &[0, 3], &goals, &[2, 10], 12, &small(3), None, &|| {
+            false
+        });
+        assert_eq!(hopeless.runs.len(), 1);
+    }
+
+    #[test]
+    fn a_run_on_time_ends_the_search() {
+        // The corridor with a bay of the repair's tests: agent 0 goes
+        // 0 → 5 by step 8, agent 1 from the bay (6, off node 2) to 1 by
+        // step 16; the first run is on time, so no restart runs.
+        let goals = [5, 1];
+        let g = Plain::new(Plain::line_with_bay(6, 2), &goals);
+        let found = search(&g, &[0, 6], &goals, &[8, 16], 16, &small(3), None, &|| {
+            false
+        });
+        assert_eq!(found.cost.late, 0, "{:?}", found.runs);
+        assert_eq!(found.runs.len(), 1);
+        for (a, p) in found.paths.iter().enumerate() {
+            assert_eq!(p.len(), 17);
+            assert_eq!(p[16], goals[a]);
+        }
+    }
 
     #[test]
     fn a_crowded_room_is_planned_whole_and_every_tube_arrives_in_time() {

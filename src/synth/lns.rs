@@ -30,8 +30,9 @@
 //! **Why it stops.** At most `iterations` iterations of at most two
 //! re-plans of a neighbourhood, each search capped at `expansions`
 //! expansions; it also stops at `stop_at`, when the caller cancels it
-//! (another plan was found), and once nobody is late and `polish` further
-//! iterations have passed. It is deterministic: a seeded
+//! (another plan was found), once nobody is late and `polish` further
+//! iterations have passed, and when it has stalled ([`Limits::stall`]:
+//! the caller restarts it from another initial plan). It is deterministic: a seeded
 //! generator and fixed orders, no threads (the time stop aside).
 
 use std::time::Instant;
@@ -52,6 +53,10 @@ pub struct Limits {
     pub polish: usize,
     /// Most expansions of one space-time search.
     pub expansions: usize,
+    /// Stop while someone is late once the summed lateness has not fallen
+    /// for this many iterations (the search has *stalled*; 0: never): the
+    /// caller restarts from another initial plan ([`super::crowd`]).
+    pub stall: usize,
 }
 
 /// The objective, compared lexicographically (see the module doc).
@@ -74,6 +79,11 @@ pub struct Stats {
     pub improved: usize,
     /// The iteration after which nobody was late (`None`: never).
     pub on_time_at: Option<usize>,
+    /// The longest run of iterations without the summed lateness falling
+    /// while someone was late.
+    pub late_gap: usize,
+    /// Stopped by [`Limits::stall`].
+    pub stalled: bool,
 }
 
 /// The step from which agent `a` rests on `goal` to the end of `path` (see
@@ -111,13 +121,15 @@ pub fn cost<G: Graph>(g: &G, paths: &[Vec<usize>], goals: &[usize], deadlines: &
 
 /// Improves `paths` (every agent's node at each step, all of one length,
 /// conflict-free) towards no lateness and then earlier arrivals; returns the
-/// final objective and what the search did (see the module doc).
+/// final objective and what the search did (see the module doc). `seed`
+/// seeds the search's generator (0: the first run's).
 pub fn improve<G: Graph>(
     g: &G,
     goals: &[usize],
     deadlines: &[usize],
     paths: &mut [Vec<usize>],
     limits: &Limits,
+    seed: u64,
     cancel: &dyn Fn() -> bool,
 ) -> (Cost, Stats) {
     let n = paths.len();
@@ -132,7 +144,7 @@ pub fn improve<G: Graph>(
         deadlines,
         horizon,
         expansions: limits.expansions,
-        rng: SplitMix64::new(0x1a75_0000 + n as u64),
+        rng: SplitMix64::new((0x1a75_0000 + n as u64) ^ (seed << 32)),
     };
     let mut costs: Vec<Cost> = (0..n)
         .map(|a| cost_of(g, a, &paths[a], goals[a], deadlines[a]))
@@ -142,6 +154,8 @@ pub fn improve<G: Graph>(
     // The polish's alternatives: a neighbourhood kind by a size.
     let mut roulette = Roulette::new(POLISH_KINDS.len() * POLISH_SIZES.len(), 0.1, 0.05);
     let mut stale = 0usize;
+    // The last iteration at which the summed lateness fell.
+    let mut late_fell = 0usize;
     for it in 0.. {
         stats.iterations = it;
         if limits.stop_at.is_some_and(|t| Instant::now() >= t) || cancel() {
@@ -150,6 +164,10 @@ pub fn improve<G: Graph>(
         match on_time_since {
             Some(k) if it - k >= limits.polish => break,
             None if it >= limits.iterations => break,
+            None if limits.stall > 0 && it - late_fell >= limits.stall => {
+                stats.stalled = true;
+                break;
+            }
             _ => {}
         }
         let Some(a) = search.pick(paths, &costs) else {
@@ -208,10 +226,17 @@ pub fn improve<G: Graph>(
         stats.iterations = it + 1;
         if kept {
             stats.kept += 1;
+            let late = total.late;
             total = sum(&costs);
+            if total.late < late {
+                late_fell = it + 1;
+            }
             if total.late == 0 && on_time_since.is_none() {
                 on_time_since = Some(it);
             }
+        }
+        if on_time_since.is_none() {
+            stats.late_gap = stats.late_gap.max(it + 1 - late_fell);
         }
     }
     stats.on_time_at = on_time_since;
@@ -493,6 +518,7 @@ mod tests {
             iterations,
             polish,
             expansions,
+            stall: 0,
         }
     }
 
@@ -545,7 +571,7 @@ mod tests {
         let before = cost(&g, &paths, &goals, &deadlines);
         assert_eq!(before.late, 12 - 6);
         let limits = unclocked(50, 10, 10_000);
-        let (after, _) = improve(&g, &goals, &deadlines, &mut paths, &limits, &|| false);
+        let (after, _) = improve(&g, &goals, &deadlines, &mut paths, &limits, 0, &|| false);
         assert_eq!(after, cost(&g, &paths, &goals, &deadlines));
         assert!(after < before, "{before:?} → {after:?}");
         assert_eq!(after.late, 0, "{paths:?}");
@@ -577,7 +603,7 @@ mod tests {
             }
         );
         let limits = unclocked(10, 50, 10_000);
-        let (after, stats) = improve(&g, &goals, &deadlines, &mut paths, &limits, &|| false);
+        let (after, stats) = improve(&g, &goals, &deadlines, &mut paths, &limits, 0, &|| false);
         assert_eq!(after, cost(&g, &paths, &goals, &deadlines));
         assert_eq!(after.late, 0);
         assert!(after.arrivals < before.arrivals, "{before:?} → {after:?}");
@@ -586,7 +612,7 @@ mod tests {
         assert!(after.arrivals >= 8, "{paths:?}");
         // Deterministic: the same plan twice.
         let mut again = planted().2;
-        improve(&g, &goals, &deadlines, &mut again, &limits, &|| false);
+        improve(&g, &goals, &deadlines, &mut again, &limits, 0, &|| false);
         assert_eq!(again, paths);
     }
 
@@ -602,9 +628,43 @@ mod tests {
         let deadlines = [1];
         let before = cost(&g, &paths, &goals, &deadlines);
         let limits = unclocked(20, 5, 1_000);
-        let (after, _) = improve(&g, &goals, &deadlines, &mut paths, &limits, &|| false);
+        let (after, _) = improve(&g, &goals, &deadlines, &mut paths, &limits, 0, &|| false);
         assert_eq!(before.late, 4);
         assert_eq!(after.late, 2, "arrives at step 3 at best: {paths:?}");
         assert_eq!(paths[0], vec![0, 1, 2, 3, 3, 3, 3, 3]);
+    }
+
+    #[test]
+    fn a_search_whose_late_sum_stops_falling_stalls_after_the_window() {
+        // The line of the test above: the late sum falls from 4 to 2 and
+        // can fall no further. With a stall of 5 the search stops 5
+        // iterations after its last fall, marked stalled, its plan valid;
+        // without one it runs to its iteration bound.
+        let g = Plain::new(Plain::line(4), &[3]);
+        let given = vec![vec![0, 0, 0, 1, 2, 3, 3, 3]];
+        let deadlines = [1];
+        let stalled = Limits {
+            stall: 5,
+            ..unclocked(100, 5, 1_000)
+        };
+        let mut paths = given.clone();
+        let (after, stats) = improve(&g, &[3], &deadlines, &mut paths, &stalled, 0, &|| false);
+        assert_eq!(after.late, 2);
+        assert!(stats.stalled, "{stats:?}");
+        assert_eq!(stats.late_gap, 5, "{stats:?}");
+        assert!(stats.iterations <= 1 + 5, "{stats:?}");
+        assert!(conflict_free(&g, &paths));
+        let mut paths = given;
+        let (_, stats) = improve(
+            &g,
+            &[3],
+            &deadlines,
+            &mut paths,
+            &unclocked(100, 5, 1_000),
+            0,
+            &|| false,
+        );
+        assert!(!stats.stalled);
+        assert_eq!(stats.iterations, 100);
     }
 }

@@ -62,22 +62,27 @@ pub fn plan<G: Graph>(
     goals: &[usize],
     max_steps: usize,
 ) -> Option<Vec<Vec<usize>>> {
-    let paths = run(g, starts, goals, max_steps);
+    let paths = run(g, starts, goals, max_steps, 0);
     let done = (0..goals.len()).all(|a| paths[a].last() == Some(&goals[a]));
     done.then_some(paths)
 }
 
 /// Every agent's node after each step, as [`plan`], whether or not every
 /// agent is at its goal at the end: the run stops when everyone is, or
-/// after `max_steps` steps. Every step is conflict-free either way.
+/// after `max_steps` steps. Every step is conflict-free either way. `salt`
+/// draws the tie-breaks (the agents' base priorities and the order of equal
+/// candidates): 0 is [`plan`]'s; another salt is another run of the same
+/// rules (the restarts of the lattice plan, [`super::crowd`]).
 pub fn run<G: Graph>(
     g: &G,
     starts: &[usize],
     goals: &[usize],
     max_steps: usize,
+    salt: u64,
 ) -> Vec<Vec<usize>> {
     let n = starts.len();
-    let tie: Vec<f64> = (0..n).map(|a| tie_break(a as u64)).collect();
+    let salt = salt << 40;
+    let tie: Vec<f64> = (0..n).map(|a| tie_break(a as u64 ^ salt)).collect();
     let mut priority: Vec<f64> = tie.clone();
     let mut paths: Vec<Vec<usize>> = starts.iter().map(|&s| vec![s]).collect();
     let mut cur = starts.to_vec();
@@ -100,7 +105,7 @@ pub fn run<G: Graph>(
             next: vec![None; n],
             tentative: vec![None; n],
             chain: Vec::new(),
-            salt: step as u64,
+            salt: step as u64 ^ salt,
         };
         for &a in &order {
             if st.next[a].is_none() {
