@@ -53,15 +53,17 @@ pub struct Member {
 impl Member {
     /// `agent` as the route search flies it ([`super::route_tube`]): the
     /// narrowest tube (half-width a little over half the minimum width),
-    /// its start and target points chosen as the route's, the cube of the
-    /// route's halo grown by the radius, clearance and margin `delta` (m)
-    /// kept clear of the obstacles.
+    /// its start and target points chosen as the route's (`route::end_point`:
+    /// with the halo's clearance, so that a set against a wall is joined to
+    /// the lattice too), the cube of the route's halo grown by the radius,
+    /// clearance and margin `delta` (m) kept clear of the obstacles.
     pub fn of(world: &World, agent: &Agent, delta: f64) -> Result<Member, String> {
         let half = 0.5 * agent.min_width + 0.25 * delta;
         let body = agent.radius + world.clearance + delta;
         let fit = half + delta;
+        let halo = half + 2.0 * delta;
         let point = |set, what| {
-            super::choose_point(world, set, fit, body)
+            super::route::end_point(world, set, fit, halo, body)
                 .ok_or_else(|| format!("{}: no {what} point", agent.name))
         };
         Ok(Member {
@@ -69,7 +71,7 @@ impl Member {
             target: point(&agent.target, "target")?,
             half,
             radius: agent.radius,
-            halo: half + 2.0 * delta,
+            halo,
             body,
         })
     }

@@ -203,7 +203,13 @@ pub fn route_tube(
 /// case: the same point as before), else one chosen with it (twice the
 /// difference, against the rounding of the boundary), else the first (the
 /// search then reports why it found nothing, as before).
-fn end_point(world: &World, set: &Aabb, fit: f64, halo: f64, body: f64) -> Option<Vec<f64>> {
+pub(super) fn end_point(
+    world: &World,
+    set: &Aabb,
+    fit: f64,
+    halo: f64,
+    body: f64,
+) -> Option<Vec<f64>> {
     let p = choose_point(world, set, fit, body)?;
     let cube = Cell::cube(&p, halo);
     if world.box_free(&cube.lo, &cube.hi, body) {
