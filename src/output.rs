@@ -27,6 +27,11 @@
 //! one (a killed run may leave a `.NAME.*.tmp` file beside it). The file
 //! takes the mode of the file it replaces, or `0666` less the umask.
 //!
+//! **Devices and pipes.** An output that is a character device or a named
+//! pipe, or a symlink to one (`-o /dev/null`, `-o /dev/stdout`), is
+//! written where it is, never replaced; a block device or a socket is
+//! refused.
+//!
 //! **Symlinks.** An output path that is a symbolic link is replaced by the
 //! new file, as `keygen --force` replaces its key files: the link's target is
 //! never written (README, "Outputs").
@@ -260,6 +265,17 @@ impl Outputs {
                 }
             }
         }
+        if let Some(special) = special_file(path) {
+            // Written where it is ([`write_with`]): the directory is not used.
+            if !written_in_place(special) {
+                return Err(unwritable(format!(
+                    "it is {special}; outputs are files, character devices or named pipes"
+                )));
+            }
+            self.outputs
+                .push((what.to_string(), path.to_path_buf(), here));
+            return Ok(());
+        }
         let dir = directory_of(path);
         match std::fs::metadata(&dir) {
             Ok(m) if m.is_dir() => {}
@@ -325,6 +341,9 @@ pub fn write_with(
         path: path.display().to_string(),
         source,
     };
+    if let Some(special) = special_file(path) {
+        return write_in_place(path, special, fill).map_err(io);
+    }
     let dir = directory_of(path);
     let name = path
         .file_name()
@@ -354,6 +373,63 @@ pub fn write_with(
     tmp.as_file().sync_all().map_err(io)?;
     tmp.persist(path).map_err(|e| io(e.error))?;
     Ok(())
+}
+
+/// What kind of special file `path` is, when it is neither a regular file
+/// nor a directory (`/dev/null`, a named pipe), or a symlink to a character
+/// device or a named pipe (`/dev/stdout`, `/dev/fd/1`). A symlink to
+/// anything else is no special file: it is replaced ([`write_with`]).
+fn special_file(path: &Path) -> Option<&'static str> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt as _;
+        let mut t = std::fs::symlink_metadata(path).ok()?.file_type();
+        if t.is_symlink() {
+            t = std::fs::metadata(path).ok()?.file_type();
+            if !(t.is_char_device() || t.is_fifo()) {
+                return None;
+            }
+        }
+        [
+            (t.is_char_device(), "a character device"),
+            (t.is_fifo(), "a named pipe"),
+            (t.is_block_device(), "a block device"),
+            (t.is_socket(), "a socket"),
+        ]
+        .into_iter()
+        .find_map(|(is, what)| is.then_some(what))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
+}
+
+/// Whether a special file of [`special_file`]'s kind is written where it
+/// is (a character device, a named pipe), rather than refused.
+fn written_in_place(special: &str) -> bool {
+    matches!(special, "a character device" | "a named pipe")
+}
+
+/// Writes to a character device or a named pipe where it is (renaming a
+/// file over `/dev/null` would replace the device); a block device or a
+/// socket is refused.
+fn write_in_place(
+    path: &Path,
+    special: &str,
+    fill: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    use std::io::Write as _;
+    if !written_in_place(special) {
+        return Err(std::io::Error::other(format!(
+            "it is {special}; outputs are files, character devices or named pipes"
+        )));
+    }
+    let file = std::fs::OpenOptions::new().write(true).open(path)?;
+    let mut buffered = std::io::BufWriter::new(file);
+    fill(&mut buffered)?;
+    buffered.flush()
 }
 
 /// Creates `dir` and its parents (for outputs written into a directory).
@@ -436,6 +512,39 @@ mod tests {
             o.claim("x", &d.join("no/such/dir.json")),
             Err(OutputError::Unwritable { .. })
         ));
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_named_pipe_is_written_where_it_is_never_replaced() {
+        use std::os::unix::fs::FileTypeExt as _;
+        let d = scratch("fifo");
+        let fifo = d.join("out.fifo");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if !made.is_ok_and(|s| s.success()) {
+            return; // no mkfifo here: nothing to test
+        }
+        let reader = {
+            let fifo = fifo.clone();
+            std::thread::spawn(move || std::fs::read(fifo).unwrap())
+        };
+        let mut o = Outputs::new();
+        o.claim("the plan (-o)", &fifo).unwrap();
+        write(&fifo, b"through the pipe").unwrap();
+        // Checked before the reader is joined: a replaced pipe would keep
+        // the reader waiting.
+        let t = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+        assert!(t.is_fifo(), "the pipe was replaced by a {t:?}");
+        assert_eq!(reader.join().unwrap(), b"through the pipe");
+        assert_eq!(special_file(&fifo), Some("a named pipe"));
+        std::os::unix::fs::symlink(&fifo, d.join("link")).unwrap();
+        assert_eq!(special_file(&d.join("link")), Some("a named pipe"));
+        std::fs::write(d.join("file"), "x").unwrap();
+        std::os::unix::fs::symlink(d.join("file"), d.join("to-file")).unwrap();
+        assert_eq!(special_file(&d.join("to-file")), None);
+        assert_eq!(special_file(&d), None);
+        assert!(!written_in_place("a block device") && !written_in_place("a socket"));
         let _ = std::fs::remove_dir_all(&d);
     }
 
