@@ -743,13 +743,15 @@ def reader_cases(tubecert):
         out.append(Case(name, {ext: make}, lambda p, w, c=command, e=ext: c(p[e]), codes, **toml))
     # Certificates with ~1 GB of tiny objects (near the certificate limit of
     # `verify`) where a forger can put them (an unknown member, a free-form
-    # detail): rejected, never built as a tree.
+    # detail): rejected, never built as a tree. The CPU limit is 150 s: on
+    # the AVX2 machine of session 14, main 5a32063's own binary took 67 CPU-s
+    # for the unknown member (linear in the file; 60 s was too tight there).
     out.append(Case("verify-unknown-member", {"json": lambda: cert_junk(CERT_BYTES)},
                     lambda p, w: [tubecert, "verify", p["json"], "--pubkey", PUBKEY], (1,),
-                    cpu=60, words="REJECTED"))
+                    cpu=150, words="REJECTED"))
     out.append(Case("verify-detail-member", {"json": lambda: cert_detail(CERT_BYTES)},
                     lambda p, w: [tubecert, "verify", p["json"], "--pubkey", PUBKEY], (1,),
-                    cpu=60, words="REJECTED"))
+                    cpu=150, words="REJECTED"))
     return out
 
 
