@@ -743,15 +743,17 @@ def reader_cases(tubecert):
         out.append(Case(name, {ext: make}, lambda p, w, c=command, e=ext: c(p[e]), codes, **toml))
     # Certificates with ~1 GB of tiny objects (near the certificate limit of
     # `verify`) where a forger can put them (an unknown member, a free-form
-    # detail): rejected, never built as a tree. The CPU limit is 150 s: on
-    # the AVX2 machine of session 14, main 5a32063's own binary took 67 CPU-s
-    # for the unknown member (linear in the file; 60 s was too tight there).
+    # detail): rejected, never built as a tree. The CPU limit is 90 s. On
+    # the AVX2 machine of session 14, main 5a32063's binary took 67 CPU-s for
+    # the unknown member, and 60 s was too tight. Session 15's canonical
+    # writer (no allocation per small object) takes 28 / 36 CPU-s (unknown
+    # member / detail) where main 3cea4bc took 47 / 44, at load 8.
     out.append(Case("verify-unknown-member", {"json": lambda: cert_junk(CERT_BYTES)},
                     lambda p, w: [tubecert, "verify", p["json"], "--pubkey", PUBKEY], (1,),
-                    cpu=150, words="REJECTED"))
+                    cpu=90, words="REJECTED"))
     out.append(Case("verify-detail-member", {"json": lambda: cert_detail(CERT_BYTES)},
                     lambda p, w: [tubecert, "verify", p["json"], "--pubkey", PUBKEY], (1,),
-                    cpu=150, words="REJECTED"))
+                    cpu=90, words="REJECTED"))
     return out
 
 

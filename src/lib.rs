@@ -12,7 +12,7 @@
 //! ([`cert::obligations`]) and [`check`] reach through their paths, counted
 //! in code lines (no blank lines, comments or unit tests).
 //! `tests/architecture.rs` computes it — how a path names a file is
-//! documented there — prints the file list, fails above its budget of 5,841
+//! documented there — prints the file list, fails above its budget of 5,875
 //! code lines (lowered as the core shrinks; issue 23's target is 6,000), and fails
 //! when this table or that budget is not its figures
 //! (`cargo test --release --test architecture -- --nocapture`):
@@ -20,7 +20,7 @@
 //! <!-- trusted-core:begin -->
 //! | module | files | code lines |
 //! |---|---|---|
-//! | `canonical` | 3 | 671 |
+//! | `canonical` | 3 | 705 |
 //! | `cert` | 5 | 1,028 |
 //! | `check` | 10 | 1,914 |
 //! | `geometry` | 1 | 133 |
@@ -32,7 +32,7 @@
 //! | `scenario` | 5 | 478 |
 //! | `term` | 1 | 57 |
 //! | `tube` | 1 | 202 |
-//! | **total** | **32** | **5,841** |
+//! | **total** | **32** | **5,875** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the

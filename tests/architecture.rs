@@ -498,7 +498,11 @@ const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check
 /// the side conditions and `check`'s report left with them, and the
 /// producers' code left the trusted files (the JSON tree sink, the monomial
 /// conversion of `import`, the plain-`f64` tube readings, `to_json_value`).
-const TRUSTED_BUDGET: usize = 5_841;
+/// Session 15 raised it by 34 lines: the canonical writer reuses the buffers
+/// of closed small objects and scans small objects' keys for duplicates
+/// instead of hashing them (`verify` of a 1 GB forged certificate of tiny
+/// objects: 43 → 25 user-s).
+const TRUSTED_BUDGET: usize = 5_875;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any

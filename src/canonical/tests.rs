@@ -386,3 +386,40 @@ proptest! {
         prop_assert_eq!(once, twice);
     }
 }
+
+#[test]
+fn duplicate_keys_are_found_below_and_above_the_scan_threshold() {
+    // Objects of every size around the point where the duplicate check
+    // turns from scanning the keys to hashing them, with the duplicate at
+    // the start, middle and end; and the same objects without one, many in
+    // a row, so that the reused buffers of closed objects are exercised.
+    for size in [1usize, 2, 15, 16, 17, 31, 33, 100] {
+        let keys: Vec<String> = (0..size).map(|i| format!("k{:03}", size - i)).collect();
+        let object = |ks: &[String]| {
+            let members: Vec<String> = ks
+                .iter()
+                .enumerate()
+                .map(|(i, k)| format!("\"{k}\":{i}"))
+                .collect();
+            format!("{{{}}}", members.join(","))
+        };
+        let text = format!("[{}]", vec![object(&keys); 5].join(","));
+        let value: Value = serde_json::from_str(&text).expect("json");
+        assert_eq!(
+            canonical_text(&text).expect("no duplicate"),
+            to_canonical_string(&value).expect("canonical"),
+            "{size} members"
+        );
+        for at in [0, size / 2, size - 1] {
+            let mut dup = keys.clone();
+            dup.push(keys[at].clone());
+            let text = format!("[{},{}]", object(&keys), object(&dup));
+            match canonical_text(&text) {
+                Err(TextError::Json(StrictJsonError::DuplicateKey { key, .. })) => {
+                    assert_eq!(key, keys[at], "{size} members, duplicate of {at}")
+                }
+                other => panic!("{size} members, duplicate of {at}: {other:?}"),
+            }
+        }
+    }
+}

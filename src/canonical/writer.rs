@@ -71,7 +71,7 @@ pub(crate) fn push_string(out: &mut String, s: &str) {
 
 /// The members of an object being written: every raw key and value text end
 /// to end in one buffer (no allocation per member), spans into it, and key
-/// hashes for the duplicate check.
+/// hashes for the duplicate check of a large object.
 #[derive(Default)]
 pub(crate) struct Members {
     buf: String,
@@ -80,9 +80,22 @@ pub(crate) struct Members {
     /// The member whose value is being written: `(key start, key end)`.
     pending: Option<(usize, usize)>,
     /// Key hash → index of the first member with it (a hash shared by
-    /// another key sends the duplicate check to a scan).
+    /// another key sends the duplicate check to a scan), for the first
+    /// `hashed` members; an object of fewer than [`SCAN_MEMBERS`] members
+    /// is scanned instead.
     first: HashMap<u64, usize>,
+    hashed: usize,
 }
+
+/// Up to this many members, the duplicate check compares the keys directly
+/// (cheaper than hashing for the small objects most documents are made of).
+const SCAN_MEMBERS: usize = 16;
+
+/// The largest buffers a closed object's [`Members`] may have to be kept for
+/// the next object: a large one is freed, so that it does not sit beside the
+/// copy of its text in the enclosing object.
+const SPARE_BYTES: usize = 4096;
+const SPARE_SPANS: usize = 64;
 
 impl Members {
     pub(crate) fn len(&self) -> usize {
@@ -108,7 +121,15 @@ impl Members {
         h.finish()
     }
 
-    fn has(&self, key: &str) -> bool {
+    fn has(&mut self, key: &str) -> bool {
+        if self.spans.len() < SCAN_MEMBERS {
+            return (0..self.spans.len()).any(|i| self.key(i) == key);
+        }
+        while self.hashed < self.spans.len() {
+            let h = Members::hash(self.key(self.hashed));
+            self.first.entry(h).or_insert(self.hashed);
+            self.hashed += 1;
+        }
         match self.first.get(&Members::hash(key)) {
             None => false,
             Some(&i) if self.key(i) == key => true,
@@ -133,9 +154,6 @@ impl Members {
         reserve_for(&mut self.buf, key.len());
         self.buf.push_str(key);
         self.pending = Some((start, self.buf.len()));
-        self.first
-            .entry(Members::hash(key))
-            .or_insert(self.spans.len());
         true
     }
 
@@ -149,6 +167,21 @@ impl Members {
         });
         self.spans = spans;
         self.first = HashMap::new();
+        self.hashed = 0;
+    }
+
+    /// Empty, for the next object, if its buffers are small (else `None`:
+    /// they are freed).
+    fn recycled(mut self) -> Option<Members> {
+        if self.buf.capacity() > SPARE_BYTES || self.spans.capacity() > SPARE_SPANS {
+            return None;
+        }
+        self.buf.clear();
+        self.spans.clear();
+        self.pending = None;
+        self.first.clear();
+        self.hashed = 0;
+        Some(self)
     }
 
     /// Appends `{"k":v,…}` of the (sorted) members, without `omit`.
@@ -195,6 +228,11 @@ pub(crate) struct Writer<W: Write> {
     out: W,
     open: Vec<Open>,
     objects: Vec<Members>,
+    /// Closed objects' emptied [`Members`], reused so that a document of
+    /// many small objects does not allocate for each.
+    spare: Vec<Members>,
+    /// The text of a scalar being written (reused).
+    scratch: String,
     /// Keep the document's object as members instead of writing it.
     keep_root: bool,
     root: Option<Members>,
@@ -208,6 +246,8 @@ impl<W: Write> Writer<W> {
             out,
             open: Vec::new(),
             objects: Vec::new(),
+            spare: Vec::new(),
+            scratch: String::new(),
             keep_root: false,
             root: None,
             failed: false,
@@ -263,6 +303,18 @@ impl<W: Write> Writer<W> {
         self.item()?;
         self.emit(text)
     }
+
+    /// A scalar whose text `write` appends (to a reused buffer).
+    fn scalar_with(
+        &mut self,
+        write: impl FnOnce(&mut String) -> Result<(), CanonicalError>,
+    ) -> Result<(), CanonicalError> {
+        let mut text = std::mem::take(&mut self.scratch);
+        text.clear();
+        let done = write(&mut text).and_then(|()| self.scalar(&text));
+        self.scratch = text;
+        done
+    }
 }
 
 impl<W: Write> Sink for Writer<W> {
@@ -277,27 +329,22 @@ impl<W: Write> Sink for Writer<W> {
     }
 
     fn f64(&mut self, v: f64) -> Result<(), CanonicalError> {
-        let mut text = String::new();
-        push_number(&mut text, v)?;
-        self.scalar(&text)
+        self.scalar_with(|text| push_number(text, v))
     }
 
     fn i64(&mut self, v: i64) -> Result<(), CanonicalError> {
-        let mut text = String::new();
-        integer(i128::from(v), v as f64, &mut text)?;
-        self.scalar(&text)
+        self.scalar_with(|text| integer(i128::from(v), v as f64, text))
     }
 
     fn u64(&mut self, v: u64) -> Result<(), CanonicalError> {
-        let mut text = String::new();
-        integer(i128::from(v), v as f64, &mut text)?;
-        self.scalar(&text)
+        self.scalar_with(|text| integer(i128::from(v), v as f64, text))
     }
 
     fn str(&mut self, v: &str) -> Result<(), CanonicalError> {
-        let mut text = String::with_capacity(v.len() + 2);
-        push_string(&mut text, v);
-        self.scalar(&text)
+        self.scalar_with(|text| {
+            push_string(text, v);
+            Ok(())
+        })
     }
 
     fn begin_array(&mut self) -> Result<(), CanonicalError> {
@@ -315,7 +362,8 @@ impl<W: Write> Sink for Writer<W> {
     fn begin_object(&mut self) -> Result<(), CanonicalError> {
         self.item()?;
         self.open.push(Open::Object);
-        self.objects.push(Members::default());
+        let members = self.spare.pop().unwrap_or_default();
+        self.objects.push(members);
         Ok(())
     }
 
@@ -332,7 +380,10 @@ impl<W: Write> Sink for Writer<W> {
             return Ok(None);
         }
         match self.objects.last_mut() {
-            Some(parent) => members.join_into(&mut parent.buf, None),
+            Some(parent) => {
+                members.join_into(&mut parent.buf, None);
+                self.spare.extend(members.recycled());
+            }
             // Straight to the output, member by member: no second copy of
             // the document's text.
             None => {
