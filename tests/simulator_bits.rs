@@ -15,7 +15,7 @@
 
 use std::path::Path;
 
-use tubecert::control::{simulate_lanes_on, Kernel, LaneJob, SimResult, LANES};
+use tubecert::control::{simulate_lanes_on, Disturbance, Kernel, LaneJob, SimResult, State, LANES};
 use tubecert::falsify::adversary::{AdversaryKind, CaseInput, ProgramDisturbance};
 use tubecert::falsify::{generate_case, AgentSetup, CampaignConfig};
 use tubecert::scenario::Dynamics;
@@ -246,6 +246,16 @@ fn scalar_runs_match_their_golden_digests() {
 /// and loop as a campaign groups them, and returns each run's digest by
 /// case index.
 fn lane_digests(cases: &[Case], order: &[usize], kernel: Kernel) -> Vec<Option<String>> {
+    lane_digests_with(cases, order, kernel, |d| d)
+}
+
+/// [`lane_digests`] with each run's disturbance `wrap`ped.
+fn lane_digests_with<D: Disturbance>(
+    cases: &[Case],
+    order: &[usize],
+    kernel: Kernel,
+    wrap: impl Fn(ProgramDisturbance) -> D,
+) -> Vec<Option<String>> {
     let ctrls: Vec<_> = cases.iter().map(|c| c.setup.controller()).collect();
     let mut out = vec![None; cases.len()];
     let key = |c: &Case| {
@@ -268,11 +278,11 @@ fn lane_digests(cases: &[Case], order: &[usize], kernel: Kernel) -> Vec<Option<S
                     ctrl: &ctrls[i],
                     plant: c.setup.plant(&c.input.gains).expect("plant"),
                     x0: c.setup.initial_state(&c.input),
-                    dist: ProgramDisturbance::new(
+                    dist: wrap(ProgramDisturbance::new(
                         &c.input.program,
                         c.setup.agent.disturbance,
                         c.setup.state_dim(),
-                    ),
+                    )),
                     settings: &c.setup.settings,
                 };
                 Some((i, job))
@@ -497,3 +507,39 @@ const GOLDEN: &[&str] = &[
     "f4e3aa15f36645fe",
     "ecc7bf6a7064befe",
 ];
+
+/// A disturbance that keeps no held span ([`Disturbance::held_span`] is
+/// `None`), so the lanes hand every substep of its runs back to the scalar
+/// stepping.
+struct Unheld(ProgramDisturbance);
+
+impl Disturbance for Unheld {
+    fn at(&mut self, t: f64, e: &[f64; 3]) -> State {
+        self.0.at(t, e)
+    }
+    fn next_switch(&self, t: f64) -> f64 {
+        self.0.next_switch(t)
+    }
+    fn interrupted(&self) -> bool {
+        self.0.interrupted()
+    }
+}
+
+#[test]
+fn runs_stepped_by_their_run_alone_give_the_bits_of_the_lanes_stepping() {
+    // Every substep through `Run` (no held span), against the digests the
+    // lanes' own stepping gives (which match the golden ones).
+    let cases = cases();
+    let order: Vec<usize> = (0..cases.len()).collect();
+    let kernel = Kernel::detect();
+    let alone = lane_digests_with(&cases, &order, kernel, Unheld);
+    let held = lane_digests(&cases, &order, kernel);
+    for i in order {
+        assert_eq!(
+            alone[i].as_deref(),
+            Some(GOLDEN[i]),
+            "run {i} stepped alone"
+        );
+        assert_eq!(held[i].as_deref(), Some(GOLDEN[i]), "run {i} in the lanes");
+    }
+}

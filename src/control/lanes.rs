@@ -12,10 +12,16 @@
 //! across lanes, so the compiler vectorises them and the lanes' dependency
 //! chains overlap: two lanes per SSE2 register on the baseline x86-64
 //! target the crate is built for, four with AVX2 and eight with AVX-512,
-//! the kernel being chosen at run time ([`Kernel`]). The per-run stepping
-//! around the kernel (band centres and half widths, disturbance, step
-//! choice, halving) stays scalar; the bands' inverses `1/r` are formed in
-//! the lanes.
+//! the kernel being chosen at run time ([`Kernel`]). The bands (Horner's
+//! scheme and `1/r`) are evaluated in the lanes, and so is a continuous
+//! run's common-case substep ([`LaneRuns`]: the step rule, the event cut,
+//! the stage times, the first stage, the accept and the largest errors), so
+//! the kernel ([`run_lanes`]) steps its lanes attempt after attempt and
+//! returns only when a lane needs its [`Run`] (a new segment or disturbance
+//! span, a failing stage and its halving, a sample, the horizon, a budget or
+//! interrupt check). That lane's run takes its state back, takes that
+//! substep as it would alone, and gives the state back; the other lanes'
+//! attempts wait in the lanes.
 //!
 //! **Every lane gets the same bits as the run alone.** The lane kernel does,
 //! per lane, exactly the IEEE operations of the scalar step in the same
@@ -33,14 +39,12 @@
 //! the tube, as alone; the kernel still computes that lane's later stages
 //! (with meaningless values that are then ignored), since the other lanes
 //! need them. A lane whose run ends takes the next run from the caller's
-//! queue; when fewer runs are left than lanes, the kernel narrows (to 4,
-//! 2 or 1 lanes).
+//! queue; once the queue is empty and half the lanes are idle, the runs
+//! left go on in half as many lanes (8, 4, 2, 1).
 
 use super::dynamics::Plant;
-use super::fast::{
-    cut, cut3, first_exit, lane, law_lanes, ln_table, BandLanes, KeptLanes, Lanes3, LnTable,
-};
-use super::run::{Now, Run, StepLanes, StepResult};
+use super::fast::{first_exit, lane, law_lanes, ln_table, BandLanes, KeptLanes, Lanes3, LnTable};
+use super::run::{LaneRuns, Now, Run, StepLanes, StepResult};
 use super::sim::{Disturbance, SimResult, SimSettings};
 use super::{State, TubeController, TubeExit, MAX_STATE_DIM};
 
@@ -118,26 +122,6 @@ impl Kernel {
 
 const D: usize = MAX_STATE_DIM;
 
-impl<const M: usize> StepLanes<M> {
-    /// The first `M` lanes of a wider set.
-    fn narrow<const W: usize>(wide: &StepLanes<W>) -> StepLanes<M> {
-        StepLanes {
-            x: cut3(&wide.x),
-            k1: cut3(&wide.k1),
-            w: cut3(&wide.w),
-            held: cut3(&wide.held),
-            mid: wide.mid.narrow(),
-            end: wide.end.narrow(),
-            h: cut(&wide.h),
-            t_mid: cut(&wide.t_mid),
-            t_new: cut(&wide.t_new),
-            kappa: cut(&wide.kappa),
-            bound: cut(&wide.bound),
-            n: cut(&wide.n),
-        }
-    }
-}
-
 /// The plant's parameters in `M` lanes (all lanes of one model).
 #[derive(Debug, Clone, Copy)]
 pub enum PlantLanes<const M: usize> {
@@ -190,18 +174,6 @@ impl<const M: usize> PlantLanes<M> {
                 }
             }
             _ => {}
-        }
-    }
-
-    /// The first `M` lanes of a wider set.
-    fn narrow<const W: usize>(wide: &PlantLanes<W>) -> PlantLanes<M> {
-        match wide {
-            PlantLanes::SingleIntegrator { g } => PlantLanes::SingleIntegrator { g: cut3(g) },
-            PlantLanes::Omni => PlantLanes::Omni,
-            PlantLanes::Linear { a, b } => PlantLanes::Linear {
-                a: std::array::from_fn(|i| cut3(&a[i])),
-                b: std::array::from_fn(|i| cut3(&b[i])),
-            },
         }
     }
 
@@ -467,43 +439,114 @@ fn step_held<const M: usize>(
     end_of_step(a, end, &k2, &k3, &k4, [None; M], tab)
 }
 
-/// One attempt in `M` lanes, all sampled or all continuous, compiled for
-/// the instructions of `arch` (see [`Kernel`]).
+/// What the kernel hands back for a lane ([`run_lanes`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Hand {
+    /// Nothing: the lane's next attempt is in the lanes.
+    None,
+    /// Its substep was accepted in the lanes; its run begins the next.
+    Begin,
+    /// Its run concludes the attempt (the outcome is in the [`StepOut`]).
+    Conclude,
+}
+
+/// Steps the lanes' runs, attempt after attempt, until some lane needs its
+/// [`Run`] (see [`LaneRuns`]): each active lane's attempt is in `a` on
+/// entry, and is again on return unless the lane is handed back. A sampled
+/// batch hands every lane back after each attempt. Compiled for the
+/// instructions of `arch` (see [`Kernel`]).
 #[inline(never)]
-fn step<const M: usize>(
+fn run_lanes<const M: usize>(
     arch: pulp::Arch,
-    a: &StepLanes<M>,
+    a: &mut StepLanes<M>,
+    runs: &mut LaneRuns<M>,
     plant: &PlantLanes<M>,
     sampled: bool,
     tab: &LnTable,
-) -> StepOut<M> {
-    arch.dispatch(StepOp {
+) -> (StepOut<M>, [Hand; M]) {
+    arch.dispatch(RunOp {
         a,
+        runs,
         plant,
         sampled,
         tab,
     })
 }
 
-/// [`step`]'s arguments, as `pulp` takes an operation to compile for each
-/// instruction set.
-struct StepOp<'a, const M: usize> {
-    a: &'a StepLanes<M>,
+/// [`run_lanes`]' arguments, as `pulp` takes an operation to compile for
+/// each instruction set.
+struct RunOp<'a, const M: usize> {
+    a: &'a mut StepLanes<M>,
+    runs: &'a mut LaneRuns<M>,
     plant: &'a PlantLanes<M>,
     sampled: bool,
     tab: &'a LnTable,
 }
 
-impl<const M: usize> pulp::WithSimd for StepOp<'_, M> {
-    type Output = StepOut<M>;
+impl<const M: usize> pulp::WithSimd for RunOp<'_, M> {
+    type Output = (StepOut<M>, [Hand; M]);
 
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) -> StepOut<M> {
-        step_inlined(self.a, self.plant, self.sampled, self.tab)
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> (StepOut<M>, [Hand; M]) {
+        run_lanes_inlined(self.a, self.runs, self.plant, self.sampled, self.tab)
     }
 }
 
-/// [`step`]'s body, inlined into each instruction set's instance.
+/// [`run_lanes`]' body, inlined into each instruction set's instance.
+#[inline(always)]
+fn run_lanes_inlined<const M: usize>(
+    a: &mut StepLanes<M>,
+    runs: &mut LaneRuns<M>,
+    plant: &PlantLanes<M>,
+    sampled: bool,
+    tab: &LnTable,
+) -> (StepOut<M>, [Hand; M]) {
+    let mut hand = [Hand::None; M];
+    loop {
+        let out = if sampled {
+            let out = step_inlined(a, plant, true, tab);
+            for (j, h) in hand.iter_mut().enumerate() {
+                if runs.active(j) {
+                    *h = Hand::Conclude;
+                }
+            }
+            return (out, hand);
+        } else {
+            // The first stage at each lane's state, as the scalar loop's
+            // `rhs(x, saturate(u), w)`.
+            let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
+            a.k1 = if bounded {
+                plant.rhs(&a.x, &saturate(&runs.now.u, &a.bound), &a.w)
+            } else {
+                plant.rhs(&a.x, &runs.now.u, &a.w)
+            };
+            step_inlined(a, plant, false, tab)
+        };
+        let mut back = false;
+        for (j, h) in hand.iter_mut().enumerate() {
+            if runs.active(j) && (out.fail[j].is_some() || !runs.accept(j, a, &out.xn, &out.law)) {
+                *h = Hand::Conclude;
+                back = true;
+            }
+        }
+        let mut any = false;
+        for (j, h) in hand.iter_mut().enumerate() {
+            if runs.active(j) && *h == Hand::None {
+                any = true;
+                if !runs.begin(j, a) {
+                    *h = Hand::Begin;
+                    back = true;
+                }
+            }
+        }
+        if back || !any {
+            return (out, hand);
+        }
+    }
+}
+
+/// [`run_lanes`]' body for one attempt, all lanes sampled or all
+/// continuous.
 #[inline(always)]
 fn step_inlined<const M: usize>(
     a: &StepLanes<M>,
@@ -524,8 +567,8 @@ fn step_inlined<const M: usize>(
 
 /// Simulates the closed loop from `x0` at `t = 0` to the tube's horizon.
 /// The one-lane case of [`simulate_lanes`]: the same stepping
-/// ([`Run`]) and the same kernel, so a run gives the same bits alone or in
-/// a lane next to others.
+/// ([`Run`], [`LaneRuns`]) and the same kernel, so a run gives the same
+/// bits alone or in a lane next to others.
 pub fn simulate<D: Disturbance>(
     ctrl: &TubeController,
     plant: &Plant,
@@ -544,18 +587,19 @@ pub(crate) fn simulate_one<D: Disturbance>(
     dist: D,
     s: &SimSettings,
 ) -> SimResult {
-    let mut lanes = PlantLanes::<1>::of_model(&plant);
-    lanes.set(0, &plant);
-    let mut run = Run::new(ctrl, plant, x0, dist, s, true);
-    let sampled = run.sampled();
-    let tab = ln_table();
-    let arch = *ARCH;
-    let mut a = StepLanes::<1>::default();
-    run.load_run(&mut a, 0);
-    while run.next_attempt(&mut a, 0) {
-        run.conclude(step(arch, &a, &lanes, sampled, tab).get(0));
-    }
-    run.finish()
+    let mut job = Some((
+        (),
+        LaneJob {
+            ctrl,
+            plant,
+            x0,
+            dist,
+            settings: s,
+        },
+    ));
+    let mut result = None;
+    lanes_loop::<1, (), D>(*ARCH, &mut || job.take(), &mut |(), r| result = Some(r));
+    result.expect("one job, one result")
 }
 
 /// A run for [`simulate_lanes`]: what [`super::simulate`] takes.
@@ -590,16 +634,17 @@ pub struct LaneJob<'c, D> {
 /// depend on the lanes a CPU has (`tests/campaign_lanes.rs`). It is not a
 /// setting: the results are the same bits for every value.
 pub fn simulate_lanes<'c, I, D: Disturbance>(
-    next: impl FnMut() -> Option<(I, LaneJob<'c, D>)>,
-    done: impl FnMut(I, SimResult),
+    mut next: impl FnMut() -> Option<(I, LaneJob<'c, D>)>,
+    mut done: impl FnMut(I, SimResult),
 ) {
     let forced = std::env::var("TUBECERT_LANES").ok();
+    let (next, done): (Next<'_, 'c, I, D>, Done<'_, I>) = (&mut next, &mut done);
     match forced.as_deref().map(str::trim) {
         Some("1") => lanes_loop::<1, I, D>(*ARCH, next, done),
         Some("2") => lanes_loop::<2, I, D>(*ARCH, next, done),
         Some("4") => lanes_loop::<4, I, D>(*ARCH, next, done),
         Some("8") => lanes_loop::<8, I, D>(*ARCH, next, done),
-        _ => simulate_lanes_on(Kernel::detect(), next, done),
+        _ => on_kernel(Kernel::detect(), next, done),
     }
 }
 
@@ -607,8 +652,23 @@ pub fn simulate_lanes<'c, I, D: Disturbance>(
 /// instructions); the results are the same bits on every kernel.
 pub fn simulate_lanes_on<'c, I, D: Disturbance>(
     kernel: Kernel,
-    next: impl FnMut() -> Option<(I, LaneJob<'c, D>)>,
-    done: impl FnMut(I, SimResult),
+    mut next: impl FnMut() -> Option<(I, LaneJob<'c, D>)>,
+    mut done: impl FnMut(I, SimResult),
+) {
+    on_kernel(kernel, &mut next, &mut done);
+}
+
+/// The job queue of [`simulate_lanes`] (a trait object: the loops of
+/// different widths hand it on).
+type Next<'q, 'c, I, D> = &'q mut dyn FnMut() -> Option<(I, LaneJob<'c, D>)>;
+/// Where [`simulate_lanes`] puts the results.
+type Done<'q, I> = &'q mut dyn FnMut(I, SimResult);
+
+/// [`simulate_lanes_on`].
+fn on_kernel<'c, 'q, I, D: Disturbance>(
+    kernel: Kernel,
+    next: Next<'q, 'c, I, D>,
+    done: Done<'q, I>,
 ) {
     let kernel = if kernel.arch().is_some() {
         kernel
@@ -624,105 +684,164 @@ pub fn simulate_lanes_on<'c, I, D: Disturbance>(
 }
 
 /// [`simulate_lanes`] in `W` lanes with the kernel of `arch`.
-fn lanes_loop<'c, const W: usize, I, D: Disturbance>(
+fn lanes_loop<'c, 'q, const W: usize, I, D: Disturbance>(
     arch: pulp::Arch,
-    mut next: impl FnMut() -> Option<(I, LaneJob<'c, D>)>,
-    mut done: impl FnMut(I, SimResult),
+    next: Next<'q, 'c, I, D>,
+    done: Done<'q, I>,
 ) {
     let Some((id, first)) = next() else { return };
-    let sampled = first.settings.sample_period.is_some();
-    let model = std::mem::discriminant(&first.plant);
-    let mut plants = PlantLanes::<W>::of_model(&first.plant);
-    let mut slots: [Option<(I, Run<'c, D>)>; W] = std::array::from_fn(|_| None);
-    // `runs[i]`: the number of the run in slot `i` (the runs started, in
-    // order); `loaded[c]`: the run whose plant and constants column `c`
-    // holds ([`Run::load_run`]), so they are written once per run and
-    // column, not at every attempt.
-    let mut runs = [0usize; W];
-    let mut loaded = [usize::MAX; W];
-    let mut started = 0usize;
-    let start =
-        |job: LaneJob<'c, D>| Run::new(job.ctrl, job.plant, job.x0, job.dist, job.settings, true);
-    slots[0] = Some((id, start(first)));
-    let mut more = true;
-    let tab = ln_table();
-    let mut wide = StepLanes::<W>::default();
-    // `act[c]`: the slot whose attempt is in column `c`.
-    let mut act = [0usize; W];
-    loop {
-        let mut m = 0;
-        for (i, slot) in slots.iter_mut().enumerate() {
-            loop {
-                if let Some((_, run)) = slot {
-                    if loaded[m] != runs[i] {
-                        loaded[m] = runs[i];
-                        run.load_run(&mut wide, m);
-                        plants.set(m, run.plant());
-                    }
-                    if run.next_attempt(&mut wide, m) {
-                        act[m] = i;
-                        m += 1;
-                        break;
-                    }
-                    let (id, run) = slot.take().expect("occupied");
-                    done(id, run.finish());
+    let kind = (
+        std::mem::discriminant(&first.plant),
+        first.settings.sample_period.is_some(),
+    );
+    let run = start(first);
+    drive::<W, I, D>(arch, kind, vec![(id, run)], Some(next), done);
+}
+
+/// A job's run.
+fn start<'c, D: Disturbance>(job: LaneJob<'c, D>) -> Run<'c, D> {
+    Run::new(job.ctrl, job.plant, job.x0, job.dist, job.settings, true)
+}
+
+/// What the runs of one batch share: the plant's model and whether the loop
+/// is sampled.
+type Kind = (std::mem::Discriminant<Plant>, bool);
+
+/// The runs of [`drive`]'s lanes, column `j` in slot `j`.
+struct Batch<'c, 'q, const W: usize, I, D> {
+    kind: Kind,
+    slots: [Option<(I, Run<'c, D>)>; W],
+    a: StepLanes<W>,
+    runs: LaneRuns<W>,
+    plants: PlantLanes<W>,
+    /// `None` once the queue is empty.
+    next: Option<Next<'q, 'c, I, D>>,
+    done: Done<'q, I>,
+}
+
+impl<'c, const W: usize, I, D: Disturbance> Batch<'c, '_, W, I, D> {
+    /// Puts `run` into the free column `j`.
+    fn place(&mut self, j: usize, id: I, run: Run<'c, D>) {
+        run.load_run(&mut self.a, &mut self.runs, j);
+        self.plants.set(j, run.plant());
+        self.slots[j] = Some((id, run));
+    }
+
+    /// Lane `j`'s run takes the lanes' state back and concludes `outcome`
+    /// (its attempt's, if the kernel handed it back with one), then
+    /// [`Batch::advance`]s.
+    fn hand_back(&mut self, j: usize, outcome: Option<StepResult>) {
+        if let Some((_, run)) = &mut self.slots[j] {
+            if self.runs.fresh(j) {
+                run.fetch(&self.runs, &self.a, j);
+            }
+            if let Some(r) = outcome {
+                if !run.in_substep() {
+                    // The attempt was begun in the lanes: the run begins
+                    // it again, the same, to conclude it.
+                    let began = run.next_attempt(&mut self.a, j);
+                    debug_assert!(began);
                 }
-                // A free lane: the next job of the same model and loop.
-                let Some((id, job)) = more.then(&mut next).flatten() else {
-                    more = false;
-                    break;
-                };
-                let same = std::mem::discriminant(&job.plant) == model
-                    && job.settings.sample_period.is_some() == sampled;
-                if same {
-                    started += 1;
-                    runs[i] = started;
-                    *slot = Some((id, start(job)));
-                } else {
-                    let r = simulate_one(job.ctrl, job.plant, job.x0, job.dist, job.settings);
-                    done(id, r);
-                }
+                run.conclude(r);
             }
         }
-        let mut conclude = |c: usize, r: StepResult| {
-            slots[act[c]].as_mut().expect("active").1.conclude(r);
-        };
-        let narrow = (arch, &wide, &plants, sampled, tab);
-        match m {
-            0 => return,
-            1 => step_first::<1, W>(narrow, m, conclude),
-            2 if W > 2 => step_first::<2, W>(narrow, m, conclude),
-            3 | 4 if W > 4 => step_first::<4, W>(narrow, m, conclude),
-            _ => {
-                let out = step(arch, &wide, &plants, sampled, tab);
-                (0..m).for_each(|c| conclude(c, out.get(c)));
+        self.advance(j);
+    }
+
+    /// Writes lane `j`'s next attempt by its run's stepping; a run that is
+    /// over is done and the lane takes the next job of the batch's kind
+    /// (one of another kind is run alone at once), or is left idle.
+    fn advance(&mut self, j: usize) {
+        loop {
+            if let Some((_, run)) = &mut self.slots[j] {
+                if run.next_attempt(&mut self.a, j) {
+                    run.store(&mut self.runs, j);
+                    return;
+                }
+                let (id, run) = self.slots[j].take().expect("occupied");
+                (self.done)(id, run.finish());
+            }
+            self.runs.set_idle(j);
+            let Some((id, job)) = self.next.as_mut().and_then(|next| next()) else {
+                self.next = None;
+                return;
+            };
+            let kind = (
+                std::mem::discriminant(&job.plant),
+                job.settings.sample_period.is_some(),
+            );
+            if kind == self.kind {
+                self.place(j, id, start(job));
+            } else {
+                let r = simulate_one(job.ctrl, job.plant, job.x0, job.dist, job.settings);
+                (self.done)(id, r);
             }
         }
     }
 }
 
-/// What [`step`] takes, for the first `N` of `W` lanes.
-type Narrowed<'a, const W: usize> = (
-    pulp::Arch,
-    &'a StepLanes<W>,
-    &'a PlantLanes<W>,
-    bool,
-    &'a LnTable,
-);
-
-/// One attempt in the first `N` of `W` lanes (the `m ≤ N` active ones), each
-/// result handed to `conclude` with its column.
-fn step_first<const N: usize, const W: usize>(
-    (arch, wide, plants, sampled, tab): Narrowed<'_, W>,
-    m: usize,
-    mut conclude: impl FnMut(usize, StepResult),
+/// Runs `runs` (and the jobs of `next`) in `W` lanes until all are done;
+/// once the queue is empty and half the lanes or more are idle, the rest go
+/// on in a loop of half the width.
+fn drive<'c, 'q, const W: usize, I, D: Disturbance>(
+    arch: pulp::Arch,
+    kind: Kind,
+    runs: Vec<(I, Run<'c, D>)>,
+    next: Option<Next<'q, 'c, I, D>>,
+    done: Done<'q, I>,
 ) {
-    let out = step(
-        arch,
-        &StepLanes::<N>::narrow(wide),
-        &PlantLanes::narrow(plants),
-        sampled,
-        tab,
-    );
-    (0..m).for_each(|c| conclude(c, out.get(c)));
+    let Some((_, first)) = runs.first() else {
+        return;
+    };
+    let mut b = Batch::<W, I, D> {
+        kind,
+        slots: std::array::from_fn(|_| None),
+        a: StepLanes::default(),
+        runs: LaneRuns::default(),
+        plants: PlantLanes::of_model(first.plant()),
+        next,
+        done,
+    };
+    for (j, (id, run)) in runs.into_iter().enumerate() {
+        b.place(j, id, run);
+    }
+    for j in 0..W {
+        b.advance(j);
+    }
+    let tab = ln_table();
+    loop {
+        let active = b.runs.count();
+        if active == 0 {
+            return;
+        }
+        if W > 1 && b.next.is_none() && active <= W / 2 {
+            // Narrow: every run takes its state back, and a run whose
+            // attempt its own stepping wrote takes that back too.
+            let mut left = Vec::new();
+            for j in 0..W {
+                if let Some((id, mut run)) = b.slots[j].take() {
+                    if b.runs.fresh(j) {
+                        run.fetch(&b.runs, &b.a, j);
+                    } else {
+                        run.take_back_attempt();
+                    }
+                    left.push((id, run));
+                }
+            }
+            match W {
+                8 => drive::<4, I, D>(arch, kind, left, None, b.done),
+                4 => drive::<2, I, D>(arch, kind, left, None, b.done),
+                _ => drive::<1, I, D>(arch, kind, left, None, b.done),
+            }
+            return;
+        }
+        let (out, hand) = run_lanes(arch, &mut b.a, &mut b.runs, &b.plants, kind.1, tab);
+        for (j, h) in hand.into_iter().enumerate() {
+            match h {
+                Hand::None => {}
+                Hand::Begin => b.hand_back(j, None),
+                Hand::Conclude => b.hand_back(j, Some(out.get(j))),
+            }
+        }
+    }
 }

@@ -47,7 +47,7 @@ pub use fast::Bands;
 use fast::FastSegment;
 pub use lanes::{simulate, simulate_lanes, simulate_lanes_on, Kernel, LaneJob, LANES};
 pub use run::simulate_reference;
-pub use sim::{Disturbance, SimResult, SimSettings, Violation};
+pub use sim::{Disturbance, HeldSpan, SimResult, SimSettings, Violation};
 
 /// Largest state dimension handled (positions in 3-D, or 2-D plus heading).
 pub const MAX_STATE_DIM: usize = 3;
@@ -189,6 +189,14 @@ impl<'a> TubeController<'a> {
     #[inline]
     pub(crate) fn segment_window(&self, seg: usize) -> (f64, f64) {
         fast::segment_window(&self.fast, seg)
+    }
+
+    /// The lanes evaluate segment `seg`'s bands from its coefficients
+    /// (its degree is at most [`fast::FAST_DEGREE`]; see
+    /// [`poly_lanes::PolyLanes`]).
+    #[inline]
+    pub(crate) fn segment_in_lanes(&self, seg: usize) -> bool {
+        self.fast[seg].degree.is_some()
     }
 
     /// `[t0, t1]` of segment `seg`.

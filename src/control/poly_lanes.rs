@@ -16,7 +16,7 @@
 //! Segments of degree above [`FAST_DEGREE`] are evaluated by the scalar
 //! path at every attempt and stored as a polynomial of degree 0.
 
-use super::fast::{centres_and_halves, cut, cut3, BandLanes, FastSegment, Lanes3, FAST_DEGREE};
+use super::fast::{centres_and_halves, BandLanes, FastSegment, Lanes3, FAST_DEGREE};
 use super::MAX_STATE_DIM;
 use crate::tube::Tube;
 
@@ -144,7 +144,9 @@ impl<const L: usize> PolyLanes<L> {
     }
 
     /// The first `M ≤ L` lanes.
+    #[cfg(test)]
     pub fn narrow<const M: usize>(&self) -> PolyLanes<M> {
+        use super::fast::{cut, cut3};
         PolyLanes {
             held: cut(&self.held),
             t0: cut(&self.t0),

@@ -10,12 +10,19 @@
 //! [`super::lanes`] computes it (for one run or for several side by side),
 //! and [`Run::conclude`] takes its outcome, so a run gives the same bits
 //! alone or in a lane.
+//!
+//! A continuous run's common-case substep is stepped in the lanes
+//! ([`LaneRuns`]): the kernel's loop begins and accepts it with the same
+//! functions `Run` uses (`continuous_step`, `event_time`, `floored`,
+//! `attempt_end`, `note_peak`, [`HeldSpan::value`]), in the same order,
+//! and hands the lane back ([`Run::fetch`], [`Run::store`]) for anything
+//! else. The first stage of a continuous attempt is always the kernel's.
 
 use super::dynamics::Plant;
 use super::fast::{lane, KeptLanes, Lanes3};
 use super::poly_lanes::PolyLanes;
 use super::sim::{
-    Disturbance, SimResult, SimSettings, Violation, HALVING_DEPTH, INTERRUPT_EVERY,
+    Disturbance, HeldSpan, SimResult, SimSettings, Violation, HALVING_DEPTH, INTERRUPT_EVERY,
     SEGMENT_SUBSTEPS,
 };
 use super::{Bands, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM};
@@ -89,6 +96,295 @@ fn local_stiffness(ev: &Now, n: usize, g: f64, plant: &Plant, bound: Option<f64>
     lam + plant.drift_stiffness(umax)
 }
 
+/// A continuous run's step rule at its state `now`: the local rule `local`,
+/// shortened to `stiffness / λ` where the local rate `λ` asks for it.
+#[inline(always)]
+fn continuous_step(now: &Now, n: usize, g: f64, plant: &Plant, s: &SimSettings, local: f64) -> f64 {
+    let lam = local_stiffness(now, n, g, plant, s.input_bound);
+    // As `local.min(stiffness / lam)`, but the common case is a
+    // predicted branch: the next stage times (and their bands) then
+    // do not wait for this evaluation's stiffness.
+    if lam * local <= s.stiffness {
+        local
+    } else {
+        local.min(s.stiffness / lam)
+    }
+}
+
+/// The first event after `t` a substep ends on, of the horizon, the
+/// disturbance's next switch and the segment's end `seg_end` (samples
+/// aside).
+#[inline(always)]
+fn event_time(horizon: f64, next_switch: f64, seg_end: f64, t: f64) -> f64 {
+    let t_event = horizon.min(next_switch);
+    if seg_end > t {
+        t_event.min(seg_end)
+    } else {
+        t_event
+    }
+}
+
+/// A substep's first step from the rule's `h` at `t`, and the floor its
+/// halving stops at. Retries halve down to 2⁻⁴⁰ of this first attempt (and
+/// never below `min_step` or the time resolution at `t`): a state resting
+/// within rounding distance of a wall that every step would cross is then
+/// reported, instead of creeping on in steps too small to move it.
+#[inline(always)]
+fn floored(h: f64, t: f64, min_step: f64) -> (f64, f64) {
+    let least = min_step.max(4.0 * ulp(t));
+    let h = h.max(least);
+    (h, least.max(h * HALVING_DEPTH))
+}
+
+/// The end of an attempt of step `h` from `t`: `t + h`, cut at the event.
+#[inline(always)]
+fn attempt_end(t: f64, h: f64, t_event: f64) -> f64 {
+    if t + h >= t_event {
+        t_event
+    } else {
+        t + h
+    }
+}
+
+/// `m` (the largest error at `t`) into the result's largest errors, over the
+/// run and after `settle`.
+#[inline(always)]
+fn note_peak(res: &mut Peaks, t: f64, m: f64, settle: f64) {
+    if m > res.max_abs_e {
+        res.max_abs_e = m;
+        res.t_max_abs_e = t;
+    }
+    if t >= settle && m > res.max_abs_e_settled {
+        res.max_abs_e_settled = m;
+        res.t_max_abs_e_settled = t;
+    }
+}
+
+/// The largest errors of a run so far, as [`SimResult`] reports them.
+#[derive(Debug, Clone, Copy, Default)]
+struct Peaks {
+    max_abs_e: f64,
+    t_max_abs_e: f64,
+    max_abs_e_settled: f64,
+    t_max_abs_e_settled: f64,
+}
+
+/// One lane's run in [`LaneRuns`]: what its common-case substep reads and
+/// writes, and the run's constants.
+#[derive(Debug, Clone)]
+struct LaneRun {
+    /// A run is in the lane.
+    active: bool,
+    /// The lane holds a later state than its [`Run`] (substeps accepted in
+    /// the lanes since [`Run::store`]).
+    fresh: bool,
+    /// The attempt in the lanes was begun by [`LaneRuns::begin`] (so its
+    /// [`Run`] has not begun it).
+    in_lanes: bool,
+    /// The attempt in the lanes is a retry (its outcome is the scalar
+    /// [`Run::conclude`]'s to take).
+    retry: bool,
+    /// The band polynomials in the lanes are the segment's, and it is
+    /// evaluated from them.
+    bands_here: bool,
+    t: f64,
+    rk4_steps: u64,
+    substeps: u64,
+    peaks: Peaks,
+    plant: Plant,
+    g: f64,
+    n: usize,
+    horizon: f64,
+    settings: SimSettings,
+    /// The segment's window, end and local rule ([`Run`]'s).
+    window: (f64, f64),
+    seg_end: f64,
+    local: f64,
+    /// The disturbance's held span (empty if it keeps none).
+    span: HeldSpan,
+}
+
+/// A span no time is in.
+fn no_span() -> HeldSpan {
+    HeldSpan {
+        lo: f64::INFINITY,
+        hi: f64::NEG_INFINITY,
+        w: State::zeros(),
+        push_out: None,
+        next: f64::NAN,
+    }
+}
+
+impl Default for LaneRun {
+    fn default() -> LaneRun {
+        LaneRun {
+            active: false,
+            fresh: false,
+            in_lanes: false,
+            retry: false,
+            bands_here: false,
+            t: 0.0,
+            rk4_steps: 0,
+            substeps: 0,
+            peaks: Peaks::default(),
+            plant: Plant::Omni,
+            g: 0.0,
+            n: 0,
+            horizon: 0.0,
+            settings: SimSettings {
+                step: 0.0,
+                stiffness: 0.0,
+                min_step: 0.0,
+                sample_period: None,
+                input_bound: None,
+                max_substeps: 0,
+                settle_time: 0.0,
+            },
+            window: (f64::NAN, f64::NAN),
+            seg_end: f64::NAN,
+            local: 0.0,
+            span: no_span(),
+        }
+    }
+}
+
+/// The runs of [`super::lanes`]' columns, kept in the lanes between the
+/// kernel's attempts (issue 26): a continuous run's common-case substep —
+/// same segment window, disturbance in its held span, no check of the
+/// horizon, the budget or an interrupt due, attempt accepted — is begun
+/// ([`LaneRuns::begin`]) and concluded ([`LaneRuns::accept`]) here, inside
+/// the kernel's loop, by the same functions as [`Run::begin`],
+/// [`Run::next_attempt`] and [`Run::conclude`] in their order, so many
+/// substeps go by per kernel call. Anything else (a new segment or span, a
+/// failing stage, a retry, a sample, the end) hands the lane back to its
+/// [`Run`] ([`Run::fetch`]), which takes that substep as alone and gives
+/// the lane its state back ([`Run::store`]).
+#[derive(Debug, Clone)]
+pub(crate) struct LaneRuns<const M: usize> {
+    lanes: [LaneRun; M],
+    /// The law at each lane's state (its next first stage).
+    pub(crate) now: KeptLanes<M>,
+}
+
+impl<const M: usize> Default for LaneRuns<M> {
+    fn default() -> LaneRuns<M> {
+        let z = [[0.0; M]; MAX_STATE_DIM];
+        LaneRuns {
+            lanes: std::array::from_fn(|_| LaneRun::default()),
+            now: KeptLanes {
+                e: z,
+                stiffness: z,
+                u: z,
+                max_abs_e: [0.0; M],
+            },
+        }
+    }
+}
+
+impl<const M: usize> LaneRuns<M> {
+    /// Lane `j` holds a run.
+    #[inline(always)]
+    pub(crate) fn active(&self, j: usize) -> bool {
+        self.lanes[j].active
+    }
+
+    /// The number of lanes holding a run.
+    pub(crate) fn count(&self) -> usize {
+        self.lanes.iter().filter(|l| l.active).count()
+    }
+
+    /// Lane `j`'s state is later than its run's ([`Run::fetch`] takes it).
+    #[inline(always)]
+    pub(crate) fn fresh(&self, j: usize) -> bool {
+        self.lanes[j].fresh
+    }
+
+    /// Lane `j` holds no run.
+    pub(crate) fn set_idle(&mut self, j: usize) {
+        let l = &mut self.lanes[j];
+        l.active = false;
+        l.fresh = false;
+        l.in_lanes = false;
+        l.retry = false;
+    }
+
+    /// Whether lane `j`'s attempt, which did not fail, is concluded here:
+    /// its outcome is then taken as [`Run::conclude`] takes an accepted
+    /// attempt that is no retry, and the lane's state becomes `xn` and the
+    /// law `law` there.
+    #[inline(always)]
+    pub(crate) fn accept(
+        &mut self,
+        j: usize,
+        a: &mut StepLanes<M>,
+        xn: &Lanes3<M>,
+        law: &KeptLanes<M>,
+    ) -> bool {
+        let l = &mut self.lanes[j];
+        if l.retry {
+            return false;
+        }
+        let t = a.t_new[j];
+        l.t = t;
+        l.substeps += 1;
+        note_peak(&mut l.peaks, t, law.max_abs_e[j], l.settings.settle_time);
+        l.fresh = true;
+        l.in_lanes = false;
+        for k in 0..MAX_STATE_DIM {
+            a.x[k][j] = xn[k][j];
+            self.now.e[k][j] = law.e[k][j];
+            self.now.stiffness[k][j] = law.stiffness[k][j];
+            self.now.u[k][j] = law.u[k][j];
+        }
+        self.now.max_abs_e[j] = law.max_abs_e[j];
+        true
+    }
+
+    /// Begins lane `j`'s next substep and writes its attempt into `a` when
+    /// it is the common case (see the type's docs), by [`Run::begin`]'s and
+    /// [`Run::next_attempt`]'s rules; false (nothing written) otherwise.
+    #[inline(always)]
+    pub(crate) fn begin(&mut self, j: usize, a: &mut StepLanes<M>) -> bool {
+        let l = &mut self.lanes[j];
+        let t = l.t;
+        let (lo, hi) = l.window;
+        let s = &l.settings;
+        let common = l.bands_here
+            && t < l.horizon
+            && l.rk4_steps < s.max_substeps
+            && l.rk4_steps % INTERRUPT_EVERY != INTERRUPT_EVERY - 1
+            && l.span.lo <= t
+            && t < l.span.hi
+            && lo <= t
+            && t < hi;
+        if !common {
+            return false;
+        }
+        let now = Now::of_lane(&self.now, j);
+        let t_event = event_time(l.horizon, l.span.next, l.seg_end, t);
+        let h = continuous_step(&now, l.n, l.g, &l.plant, s, l.local);
+        let (h, _) = floored(h, t, s.min_step);
+        let t_new = attempt_end(t, h, t_event);
+        let h_eff = t_new - t;
+        let t_mid = t + 0.5 * h_eff;
+        if !(lo <= t_new && t_new < hi && lo <= t_mid && t_mid < hi) {
+            return false;
+        }
+        let w = l.span.value(&now.e);
+        for k in 0..MAX_STATE_DIM {
+            a.w[k][j] = w[k];
+        }
+        a.h[j] = h_eff;
+        a.t_mid[j] = t_mid;
+        a.t_new[j] = t_new;
+        a.mid.t[j] = t_mid;
+        a.end.t[j] = t_new;
+        l.rk4_steps += 1;
+        l.in_lanes = true;
+        true
+    }
+}
+
 /// [`super::simulate`] with the law evaluated by the scalar reference formulas
 /// ([`TubeController::law_reference`]: divisions and libm's `ln` at every
 /// stage, the scheme before issue 15) instead of the fast ones
@@ -105,7 +401,7 @@ pub fn simulate_reference<D: Disturbance>(
 ) -> SimResult {
     let mut run = Run::new(ctrl, plant.clone(), x0, dist, s, false);
     let mut a = StepLanes::<1>::default();
-    run.load_run(&mut a, 0);
+    run.load_run(&mut a, &mut LaneRuns::default(), 0);
     while run.next_attempt(&mut a, 0) {
         let r = reference_step(&run, &a);
         run.conclude(r);
@@ -218,6 +514,10 @@ pub(crate) struct Run<'c, D> {
     window: (f64, f64),
     /// The local rule there: at most a sixteenth of the segment.
     local: f64,
+    /// The attempt's bands are `seg`'s, from its coefficients.
+    bands_here: bool,
+    /// The largest errors so far (the result's).
+    peaks: Peaks,
 }
 
 impl<'c, D: Disturbance> Run<'c, D> {
@@ -255,7 +555,7 @@ impl<'c, D: Disturbance> Run<'c, D> {
                 max_abs_e: 0.0,
                 t_max_abs_e: 0.0,
                 max_abs_e_settled: 0.0,
-                t_max_abs_e_settled: s.settle_time.min(horizon),
+                t_max_abs_e_settled: 0.0,
                 violation: None,
                 stalled: false,
                 interrupted: false,
@@ -283,23 +583,23 @@ impl<'c, D: Disturbance> Run<'c, D> {
             local_end: 0.0,
             window: (f64::NAN, f64::NAN),
             local: 0.0,
+            bands_here: false,
+            peaks: Peaks {
+                t_max_abs_e_settled: s.settle_time.min(horizon),
+                ..Peaks::default()
+            },
         };
         match start {
             Ok(ev) => {
                 run.now = ev.into();
-                run.res.max_abs_e = ev.max_abs_e;
+                run.peaks.max_abs_e = ev.max_abs_e;
                 if s.settle_time <= 0.0 {
-                    run.res.max_abs_e_settled = ev.max_abs_e;
+                    run.peaks.max_abs_e_settled = ev.max_abs_e;
                 }
             }
             Err(exit) => run.fail(0.0, exit),
         }
         run
-    }
-
-    /// The run is sampled (zero-order hold): the kernel holds the input.
-    pub(crate) fn sampled(&self) -> bool {
-        self.sampled
     }
 
     /// The plant of this run.
@@ -360,38 +660,16 @@ impl<'c, D: Disturbance> Run<'c, D> {
             self.local = s.step.min((seg_end - seg_start) / SEGMENT_SUBSTEPS);
         }
         let (seg_end, local) = (self.local_end, self.local);
-        let mut t_event = self.horizon.min(self.dist.next_switch(t));
-        if seg_end > t {
-            t_event = t_event.min(seg_end);
-        }
-        if self.sampled {
+        let mut t_event = event_time(self.horizon, self.dist.next_switch(t), seg_end, t);
+        let h = if self.sampled {
             t_event = t_event.min(self.next_sample);
-        }
-        let (k1, mut h) = if self.sampled {
-            (self.plant.rhs(&self.x, &self.held, &w), local)
+            self.k1 = self.plant.rhs(&self.x, &self.held, &w);
+            local
         } else {
-            let lam = local_stiffness(&self.now, n, self.g, &self.plant, s.input_bound);
-            let u = saturate(self.now.u, n, s.input_bound);
-            // As `local.min(stiffness / lam)`, but the common case is a
-            // predicted branch: the next stage times (and their bands) then
-            // do not wait for this evaluation's stiffness.
-            let hs = if lam * local <= s.stiffness {
-                local
-            } else {
-                local.min(s.stiffness / lam)
-            };
-            (self.plant.rhs(&self.x, &u, &w), hs)
+            // (The first stage of a continuous run is the kernel's.)
+            continuous_step(&self.now, n, self.g, &self.plant, s, local)
         };
-        // Retries halve down to 2⁻⁴⁰ of this substep's first attempt (and
-        // never below `min_step` or the time resolution at `t`): a state
-        // resting within rounding distance of a wall that every step would
-        // cross is then reported, instead of creeping on in steps too small
-        // to move it.
-        let least = s.min_step.max(4.0 * ulp(t));
-        h = h.max(least);
-        self.floor = least.max(h * HALVING_DEPTH);
-        self.h = h;
-        self.k1 = k1;
+        (self.h, self.floor) = floored(h, t, s.min_step);
         self.t_event = t_event;
         self.last_fail = None;
         self.in_substep = true;
@@ -403,10 +681,78 @@ impl<'c, D: Disturbance> Run<'c, D> {
     /// the gain, the input bound and the number of controlled components
     /// (once per run and lane; [`Run::next_attempt`] writes the rest).
     #[inline]
-    pub(crate) fn load_run<const M: usize>(&self, into: &mut StepLanes<M>, j: usize) {
+    pub(crate) fn load_run<const M: usize>(
+        &self,
+        into: &mut StepLanes<M>,
+        runs: &mut LaneRuns<M>,
+        j: usize,
+    ) {
         into.kappa[j] = self.ctrl.kappa();
         into.n[j] = self.n;
         into.bound[j] = self.s.input_bound.unwrap_or(f64::INFINITY);
+        let l = &mut runs.lanes[j];
+        l.plant = self.plant.clone();
+        l.g = self.g;
+        l.n = self.n;
+        l.horizon = self.horizon;
+        l.settings = *self.s;
+    }
+
+    /// Gives lane `j` of `runs` this run's state, after
+    /// [`Run::next_attempt`] wrote its attempt into the lanes.
+    #[inline]
+    pub(crate) fn store<const M: usize>(&self, runs: &mut LaneRuns<M>, j: usize) {
+        let l = &mut runs.lanes[j];
+        l.active = true;
+        l.fresh = false;
+        l.in_lanes = false;
+        l.retry = self.last_fail.is_some();
+        l.bands_here = self.bands_here;
+        l.t = self.t;
+        l.rk4_steps = self.res.rk4_steps;
+        l.substeps = self.res.substeps;
+        l.peaks = self.peaks;
+        l.window = self.window;
+        l.seg_end = self.local_end;
+        l.local = self.local;
+        l.span = self.dist.held_span().unwrap_or_else(no_span);
+        let now = &mut runs.now;
+        for k in 0..MAX_STATE_DIM {
+            now.e[k][j] = self.now.e[k];
+            now.stiffness[k][j] = self.now.stiffness[k];
+            now.u[k][j] = self.now.u[k];
+        }
+        now.max_abs_e[j] = self.now.max_abs_e;
+    }
+
+    /// Takes lane `j`'s state back from the lanes (`runs` and the state in
+    /// `a`), the substeps accepted there included; an attempt
+    /// [`LaneRuns::begin`] wrote is dropped, so the run begins that substep
+    /// itself.
+    #[inline]
+    pub(crate) fn fetch<const M: usize>(&mut self, runs: &LaneRuns<M>, a: &StepLanes<M>, j: usize) {
+        let l = &runs.lanes[j];
+        self.t = l.t;
+        self.x = State::new(a.x[0][j], a.x[1][j], a.x[2][j]);
+        self.now = Now::of_lane(&runs.now, j);
+        self.res.rk4_steps = l.rk4_steps - u64::from(l.in_lanes);
+        self.res.substeps = l.substeps;
+        self.peaks = l.peaks;
+        self.in_substep = false;
+        self.last_fail = None;
+    }
+
+    /// A substep is in progress (begun, not yet concluded).
+    #[inline]
+    pub(crate) fn in_substep(&self) -> bool {
+        self.in_substep
+    }
+
+    /// Takes back the attempt [`Run::next_attempt`] wrote (it writes it
+    /// again, the same, at its next call).
+    pub(crate) fn take_back_attempt(&mut self) {
+        debug_assert!(self.in_substep);
+        self.res.rk4_steps -= 1;
     }
 
     /// Writes the run's next RK4 attempt into lane `j` of `into` (beginning
@@ -422,11 +768,7 @@ impl<'c, D: Disturbance> Run<'c, D> {
             return false;
         }
         let t = self.t;
-        let t_new = if t + self.h >= self.t_event {
-            self.t_event
-        } else {
-            t + self.h
-        };
+        let t_new = attempt_end(t, self.h, self.t_event);
         let h_eff = t_new - t;
         self.t_new = t_new;
         self.h_eff = h_eff;
@@ -441,20 +783,24 @@ impl<'c, D: Disturbance> Run<'c, D> {
                 ctrl.segment_at(tt, seg)
             }
         };
-        ctrl.load_bands(&mut into.end, j, seg_of(t_new), t_new);
+        let end_seg = seg_of(t_new);
+        ctrl.load_bands(&mut into.end, j, end_seg, t_new);
         if !self.sampled {
             let t_mid = t + 0.5 * h_eff;
-            ctrl.load_bands(&mut into.mid, j, seg_of(t_mid), t_mid);
+            let mid_seg = seg_of(t_mid);
+            ctrl.load_bands(&mut into.mid, j, mid_seg, t_mid);
             into.t_mid[j] = t_mid;
+            self.bands_here = end_seg == seg && mid_seg == seg && ctrl.segment_in_lanes(seg);
         }
         for k in 0..MAX_STATE_DIM {
             into.x[k][j] = self.x[k];
-            into.k1[k][j] = self.k1[k];
             into.w[k][j] = self.w[k];
         }
         if self.sampled {
-            // Only the sampled kernel reads the held input.
+            // Only the sampled kernel reads the first stage from here (the
+            // continuous one forms it) and the held input.
             for k in 0..MAX_STATE_DIM {
+                into.k1[k][j] = self.k1[k];
                 into.held[k][j] = self.held[k];
             }
         }
@@ -484,16 +830,8 @@ impl<'c, D: Disturbance> Run<'c, D> {
                 self.x = xn;
                 self.now = ev;
                 self.in_substep = false;
-                let res = &mut self.res;
-                res.substeps += 1;
-                if ev.max_abs_e > res.max_abs_e {
-                    res.max_abs_e = ev.max_abs_e;
-                    res.t_max_abs_e = t;
-                }
-                if t >= self.s.settle_time && ev.max_abs_e > res.max_abs_e_settled {
-                    res.max_abs_e_settled = ev.max_abs_e;
-                    res.t_max_abs_e_settled = t;
-                }
+                self.res.substeps += 1;
+                note_peak(&mut self.peaks, t, ev.max_abs_e, self.s.settle_time);
             }
             Err((tv, exit)) => {
                 if self.h_eff > self.floor {
@@ -508,6 +846,11 @@ impl<'c, D: Disturbance> Run<'c, D> {
 
     /// The result (the run must be over: [`Run::next_attempt`] said so).
     pub(crate) fn finish(mut self) -> SimResult {
+        let p = self.peaks;
+        self.res.max_abs_e = p.max_abs_e;
+        self.res.t_max_abs_e = p.t_max_abs_e;
+        self.res.max_abs_e_settled = p.max_abs_e_settled;
+        self.res.t_max_abs_e_settled = p.t_max_abs_e_settled;
         if self.res.violation.is_none() {
             self.res.t_end = self.t;
             self.res.state = self.x;
@@ -520,15 +863,16 @@ impl<'c, D: Disturbance> Run<'c, D> {
 /// [`TubeController::law_reference`] at every stage and at the end.
 fn reference_step<D>(run: &Run<'_, D>, a: &StepLanes<1>) -> StepResult {
     let col = |v: &[[f64; 1]; MAX_STATE_DIM]| State::new(v[0][0], v[1][0], v[2][0]);
-    let (x, k1, w, held) = (col(&a.x), col(&a.k1), col(&a.w), col(&a.held));
+    let (x, w, held) = (col(&a.x), col(&a.w), col(&a.held));
     let (h, t_new) = (a.h[0], a.t_new[0]);
     let (ctrl, plant) = (run.ctrl, &run.plant);
+    let (n, bound) = (run.n, run.s.input_bound);
     let end = a.end.eval().get(0);
     let xn = if run.sampled {
-        rk4_held(plant, &x, &k1, h, &w, &held, t_new)
+        rk4_held(plant, &x, &col(&a.k1), h, &w, &held, t_new)
     } else {
         let mid = a.mid.eval().get(0);
-        let (n, bound) = (run.n, run.s.input_bound);
+        let k1 = plant.rhs(&x, &saturate(run.now.u, n, bound), &w);
         let stage = |b: &Bands, tt: f64, xx: &State| -> Result<State, (f64, TubeExit)> {
             let ev = ctrl.law_reference(b, xx).map_err(|e| (tt, e))?;
             Ok(plant.rhs(xx, &saturate(ev.u, n, bound), &w))

@@ -76,6 +76,14 @@ pub trait Disturbance {
     fn interrupted(&self) -> bool {
         false
     }
+    /// The span the disturbance is held on now, if it keeps one: over it,
+    /// [`Disturbance::at`] answers [`HeldSpan::value`] and changes nothing,
+    /// and [`Disturbance::next_switch`] answers [`HeldSpan::next`]. The
+    /// stepping in lanes ([`super::run::LaneRuns`]) steps a run there
+    /// without asking; `None` (the default) has every substep ask.
+    fn held_span(&self) -> Option<HeldSpan> {
+        None
+    }
 }
 
 impl<D: Disturbance + ?Sized> Disturbance for &mut D {
@@ -88,6 +96,47 @@ impl<D: Disturbance + ?Sized> Disturbance for &mut D {
     fn interrupted(&self) -> bool {
         (**self).interrupted()
     }
+    fn held_span(&self) -> Option<HeldSpan> {
+        (**self).held_span()
+    }
+}
+
+/// Times `lo ≤ t < hi` over which a disturbance is held
+/// ([`Disturbance::held_span`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldSpan {
+    /// Start (inclusive).
+    pub lo: f64,
+    /// End (exclusive).
+    pub hi: f64,
+    /// The value, unless `push_out`.
+    pub w: State,
+    /// `Some((w̄, n))`: the value is [`push_out`]`(w̄, n, e)`.
+    pub push_out: Option<(f64, usize)>,
+    /// `next_switch` there.
+    pub next: f64,
+}
+
+impl HeldSpan {
+    /// `w` given the normalised errors `e`.
+    #[inline(always)]
+    pub fn value(&self, e: &[f64; MAX_STATE_DIM]) -> State {
+        match self.push_out {
+            Some((wbar, n)) => push_out(wbar, n, e),
+            None => self.w,
+        }
+    }
+}
+
+/// `w_k = w̄·sign(e_k)` on the first `n` components (`+w̄` at 0, `−w̄` at
+/// NaN), 0 on the others: the push-out adversary.
+#[inline(always)]
+pub fn push_out(wbar: f64, n: usize, e: &[f64; MAX_STATE_DIM]) -> State {
+    let mut w = State::zeros();
+    for k in 0..n {
+        w[k] = if e[k] >= 0.0 { wbar } else { -wbar };
+    }
+    w
 }
 
 /// How often (in substeps) a run asks [`Disturbance::interrupted`].

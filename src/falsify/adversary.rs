@@ -24,6 +24,7 @@ use proptest::collection::vec;
 use proptest::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::control::sim::{push_out, HeldSpan};
 use crate::control::{Disturbance, State, MAX_STATE_DIM};
 
 /// Which adversary generates the disturbances.
@@ -400,11 +401,7 @@ impl ProgramDisturbance {
     /// `w_k = w̄·sign(e_k)` (`+w̄` at 0).
     #[inline]
     fn push_out(&self, e: &[f64; MAX_STATE_DIM]) -> State {
-        let mut w = State::zeros();
-        for k in 0..self.n {
-            w[k] = if e[k] >= 0.0 { self.wbar } else { -self.wbar };
-        }
-        w
+        push_out(self.wbar, self.n, e)
     }
 
     /// `next_switch` at `t`, computed.
@@ -534,6 +531,18 @@ impl Disturbance for ProgramDisturbance {
         } else {
             self.switch_after(t)
         }
+    }
+
+    /// The last [`Held`] span: `at` and `next_switch` answer from it there.
+    fn held_span(&self) -> Option<HeldSpan> {
+        let h = self.held.get();
+        Some(HeldSpan {
+            lo: h.lo,
+            hi: h.hi,
+            w: h.w,
+            push_out: h.push.then_some((self.wbar, self.n)),
+            next: h.next,
+        })
     }
 }
 
