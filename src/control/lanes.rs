@@ -456,21 +456,8 @@ enum Hand {
 /// batch hands every lane back after each attempt. Compiled for the
 /// instructions of `arch` (see [`Kernel`]).
 #[inline(never)]
-fn run_lanes<const M: usize>(
-    arch: pulp::Arch,
-    a: &mut StepLanes<M>,
-    runs: &mut LaneRuns<M>,
-    plant: &PlantLanes<M>,
-    sampled: bool,
-    tab: &LnTable,
-) -> (StepOut<M>, [Hand; M]) {
-    arch.dispatch(RunOp {
-        a,
-        runs,
-        plant,
-        sampled,
-        tab,
-    })
+fn run_lanes<const M: usize>(arch: pulp::Arch, op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]) {
+    arch.dispatch(op)
 }
 
 /// [`run_lanes`]' arguments, as `pulp` takes an operation to compile for
@@ -488,19 +475,20 @@ impl<const M: usize> pulp::WithSimd for RunOp<'_, M> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> (StepOut<M>, [Hand; M]) {
-        run_lanes_inlined(self.a, self.runs, self.plant, self.sampled, self.tab)
+        run_lanes_inlined(self)
     }
 }
 
 /// [`run_lanes`]' body, inlined into each instruction set's instance.
 #[inline(always)]
-fn run_lanes_inlined<const M: usize>(
-    a: &mut StepLanes<M>,
-    runs: &mut LaneRuns<M>,
-    plant: &PlantLanes<M>,
-    sampled: bool,
-    tab: &LnTable,
-) -> (StepOut<M>, [Hand; M]) {
+fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]) {
+    let RunOp {
+        a,
+        runs,
+        plant,
+        sampled,
+        tab,
+    } = op;
     let mut hand = [Hand::None; M];
     loop {
         let out = if sampled {
@@ -835,7 +823,14 @@ fn drive<'c, 'q, const W: usize, I, D: Disturbance>(
             }
             return;
         }
-        let (out, hand) = run_lanes(arch, &mut b.a, &mut b.runs, &b.plants, kind.1, tab);
+        let op = RunOp {
+            a: &mut b.a,
+            runs: &mut b.runs,
+            plant: &b.plants,
+            sampled: kind.1,
+            tab,
+        };
+        let (out, hand) = run_lanes(arch, op);
         for (j, h) in hand.into_iter().enumerate() {
             match h {
                 Hand::None => {}

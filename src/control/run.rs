@@ -330,8 +330,8 @@ impl<const M: usize> LaneRuns<M> {
         note_peak(&mut l.peaks, t, law.max_abs_e[j], l.settings.settle_time);
         l.fresh = true;
         l.in_lanes = false;
-        for k in 0..MAX_STATE_DIM {
-            a.x[k][j] = xn[k][j];
+        for (k, row) in xn.iter().enumerate() {
+            a.x[k][j] = row[j];
             self.now.e[k][j] = law.e[k][j];
             self.now.stiffness[k][j] = law.stiffness[k][j];
             self.now.u[k][j] = law.u[k][j];
@@ -410,13 +410,15 @@ pub fn simulate_reference<D: Disturbance>(
 }
 
 /// The inputs of one RK4 attempt in `M` lanes (structure of arrays);
-/// written by [`Run::next_attempt`], computed by the kernel of
-/// [`super::lanes`].
+/// written by [`Run::next_attempt`] (or, in the common case, by
+/// [`LaneRuns::begin`]), computed by the kernel of [`super::lanes`]. `x`
+/// is also the lane's state between attempts.
 #[derive(Debug, Clone, Copy)]
 pub struct StepLanes<const M: usize> {
     /// State at the start of the substep.
     pub x: Lanes3<M>,
-    /// First stage `ẋ(t, x)`.
+    /// First stage `ẋ(t, x)` (a sampled run's is written by its [`Run`]; a
+    /// continuous run's is formed by the kernel from the law at the state).
     pub k1: Lanes3<M>,
     /// Disturbance over the substep.
     pub w: Lanes3<M>,
@@ -707,6 +709,24 @@ impl<'c, D: Disturbance> Run<'c, D> {
         l.fresh = false;
         l.in_lanes = false;
         l.retry = self.last_fail.is_some();
+        if self.sampled {
+            // The kernel hands every sampled attempt back and reads nothing
+            // else of the lane.
+            return;
+        }
+        // The law at the state: the first stage's (a retry's too, and the
+        // lane may be new to this run).
+        let now = &mut runs.now;
+        for k in 0..MAX_STATE_DIM {
+            now.e[k][j] = self.now.e[k];
+            now.stiffness[k][j] = self.now.stiffness[k];
+            now.u[k][j] = self.now.u[k];
+        }
+        now.max_abs_e[j] = self.now.max_abs_e;
+        if l.retry {
+            // A retry is handed back whatever its outcome.
+            return;
+        }
         l.bands_here = self.bands_here;
         l.t = self.t;
         l.rk4_steps = self.res.rk4_steps;
@@ -716,13 +736,6 @@ impl<'c, D: Disturbance> Run<'c, D> {
         l.seg_end = self.local_end;
         l.local = self.local;
         l.span = self.dist.held_span().unwrap_or_else(no_span);
-        let now = &mut runs.now;
-        for k in 0..MAX_STATE_DIM {
-            now.e[k][j] = self.now.e[k];
-            now.stiffness[k][j] = self.now.stiffness[k];
-            now.u[k][j] = self.now.u[k];
-        }
-        now.max_abs_e[j] = self.now.max_abs_e;
     }
 
     /// Takes lane `j`'s state back from the lanes (`runs` and the state in
