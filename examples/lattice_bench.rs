@@ -6,12 +6,19 @@
 //!
 //! `cargo run --release --example lattice_bench -- [--sizes 50,65]
 //! [--seeds 1,2,3] [--layout room|random] [--limit SECONDS] [--iterations N]
-//! [--polish N] [--stall N] [--restarts N]`
+//! [--polish N] [--stall N] [--restarts N] [--scenario FILE,...] [--compared] [--compare-polish N] [--compare-cells N]`
 //! (defaults: rooms of 50 and 65 agents of r = 0.25 m in 10 m with 5 boxes,
 //! seeds 1-3, no time limit, the bounds of `plan`: `--iterations` of the
 //! repair while anyone is late, `--polish` after, a restart once the late
 //! sum has not fallen for `--stall` iterations, at most `--restarts`). `--layout random` is a generated 2-D team of
-//! r = 0.25 m with 10 obstacles. Single-threaded: the figures are one core's.
+//! r = 0.25 m with 10 obstacles. `--scenario` runs the listed scenario files
+//! instead (say `tubecert gen` output; a row also says whether `plan` treats
+//! the team as crowded, which is when it computes the lattice plan).
+//! `--compared` plans as `plan` does when the lattice plan is only compared
+//! with the first order's complete plan: a polish of `--compare-polish`
+//! iterations or `--compare-cells` summed search cells (defaults `plan`'s)
+//! and no restart.
+//! Single-threaded: the figures are one core's.
 
 use std::time::{Duration, Instant};
 
@@ -19,7 +26,7 @@ use tubecert::check::{self, TubePair};
 use tubecert::quality::Quality;
 use tubecert::synth::crowd::{crowd_plan, CrowdReport, BOUNDS};
 use tubecert::synth::gen::{self, shapes, GenParams};
-use tubecert::synth::{Settings, World};
+use tubecert::synth::{parking, Settings, World};
 use tubecert::tube::Tube;
 
 fn list<T: std::str::FromStr>(text: &str) -> Vec<T> {
@@ -34,6 +41,8 @@ fn main() {
     let mut layout = "room".to_string();
     let mut limit: Option<f64> = None;
     let mut bounds = BOUNDS;
+    let mut files: Vec<String> = Vec::new();
+    let mut compared = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || args.next().unwrap_or_default();
@@ -55,9 +64,13 @@ fn main() {
                 l.stall = value().parse().unwrap_or(l.stall)
             }
             "--restarts" => bounds.restarts = value().parse().unwrap_or(bounds.restarts),
+            "--scenario" => files = list(&value()),
+            "--compared" => compared = true,
+            "--compare-polish" => bounds.compare.0 = value().parse().unwrap_or(bounds.compare.0),
+            "--compare-cells" => bounds.compare.1 = value().parse().unwrap_or(bounds.compare.1),
             "--help" | "-h" => {
                 println!(
-                    "lattice_bench [--sizes 50,65] [--seeds 1,2,3] [--layout room|random] [--limit S] [--iterations N] [--polish N] [--stall N] [--restarts N]"
+                    "lattice_bench [--sizes 50,65] [--seeds 1,2,3] [--layout room|random] [--limit S] [--iterations N] [--polish N] [--stall N] [--restarts N] [--scenario FILE,...] [--compared] [--compare-polish N] [--compare-cells N]"
                 );
                 return;
             }
@@ -72,7 +85,14 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let mut ratios = Vec::new();
-    for &n in &sizes {
+    let mut teams: Vec<(String, tubecert::Scenario)> = Vec::new();
+    for f in &files {
+        match tubecert::scenario::load(std::path::Path::new(f)) {
+            Ok(s) => teams.push((f.clone(), s)),
+            Err(e) => println!("| {f} | not read: {e} |"),
+        }
+    }
+    for &n in sizes.iter().filter(|_| files.is_empty()) {
         for &seed in &seeds {
             let p = GenParams {
                 radius: 0.25,
@@ -83,23 +103,24 @@ fn main() {
             } else {
                 gen::generate(&p)
             };
-            let scenario = match made {
-                Ok((_, s)) => s,
-                Err(e) => {
-                    println!("| {layout}-{n} seed {seed} | generator: {e} |");
-                    continue;
-                }
-            };
+            match made {
+                Ok((_, s)) => teams.push((format!("{layout}-{n} seed {seed}"), s)),
+                Err(e) => println!("| {layout}-{n} seed {seed} | generator: {e} |"),
+            }
+        }
+    }
+    for (label, scenario) in teams {
+        {
             let clock = Instant::now();
             let world = World::new(&scenario);
+            let crowded = parking::crowded(&world, &scenario, Settings::default().margin);
             let stop_at = limit.map(|s| Instant::now() + Duration::from_secs_f64(s));
             let mut report = CrowdReport::default();
             let planned = crowd_plan(
                 &world,
                 &scenario,
                 &Settings::default(),
-                stop_at,
-                &|| false,
+                (stop_at, &|| false, &|| compared),
                 &bounds,
                 &mut report,
             );
@@ -146,12 +167,13 @@ fn main() {
             }
             for (r, (start, end, s)) in report.runs.iter().enumerate() {
                 println!(
-                    "|   run {r}: late {} → {} steps in {} iterations, longest run without the late sum falling {}{} |",
+                    "|   run {r}: late {} → {} steps in {} iterations, longest run without the late sum falling {}{}, polish cells {} |",
                     start.late,
                     end.late,
                     s.iterations,
                     s.late_gap,
                     if s.stalled { ", stalled" } else { "" },
+                    s.cells,
                 );
             }
             if let Some(q) = quality {
@@ -159,7 +181,8 @@ fn main() {
             }
             let s = &report.lns_stats;
             println!(
-                "| {layout}-{n} seed {seed} | {:.2} | {} ({} steps) | {:.2} | {} ({}, {}, {}) | {} ({} steps) | {pairs} | {:.3} | {} | {total:.2} |",
+                "| {label}{} | {:.2} | {} ({} steps) | {:.2} | {} ({}, {}, {}) | {} ({} steps) | {pairs} | {:.3} | {} | {total:.2} |",
+                if crowded { "" } else { " (not crowded)" },
                 report.pibt.as_secs_f64(),
                 report.pibt_late,
                 report.pibt_cost.late,

@@ -14,57 +14,107 @@ use crate::scenario::Scenario;
 use crate::tube::Tube;
 
 /// The lattice plan's tubes, versions and log (one `spacetime` round per
-/// agent, in scenario order), when the team has one and every pair of it is
-/// certified apart; `None` otherwise (no lattice service, no plan, a tube
-/// that is malformed, a pair in conflict, or `cancel`: another plan was
-/// found). Tells the progress sink whether it was taken (stages `lattice
-/// plan …`).
+/// agent, in scenario order), and whether every pair of it is certified
+/// apart: when the team has one, its pairs certified unless `compare` says
+/// it is only compared with a complete plan (then [`certified`] checks them
+/// if it is the better); `None` otherwise (no lattice service, no plan, a
+/// tube that is malformed, a pair in conflict, or `cancel`: another plan
+/// was found). Tells the progress sink whether it was taken (stages
+/// `lattice plan …`).
 pub(crate) fn lattice_plan(
     scenario: &Scenario,
     initial: &[Tube],
     services: &Services,
     settings: &Settings,
     cancel: &(dyn Fn() -> bool + Sync),
-) -> Option<(Vec<Tube>, Vec<u32>, Vec<Round>)> {
+    compare: &(dyn Fn() -> bool + Sync),
+) -> Option<(Plan, bool)> {
     let plan = services.lattice?;
-    let n = initial.len();
-    let tell = |stage| {
-        services.tell(Progress {
-            placed: n,
-            agents: n,
-            conflicts: n,
-            stage,
-        })
-    };
-    let segments = plan(cancel);
+    let segments = plan(cancel, compare);
     if cancel() {
         // Another plan was found: the lattice plan could not be taken.
         return None;
     }
     let Ok(segments) = segments else {
-        tell("lattice plan not taken: no plan with every agent on time");
+        tell(
+            services,
+            initial.len(),
+            "lattice plan not taken: no plan with every agent on time",
+        );
         return None;
     };
-    tell("lattice plan: every agent on time, certifying pairs");
     let tubes: Vec<Tube> = initial
         .iter()
         .zip(segments)
         .map(|(t, s)| Tube::new(t.agent(), s).ok())
         .collect::<Option<_>>()?;
-    let versions = vec![1u32; tubes.len()];
-    let mut pairs = Pairs::new(scenario, services, false);
-    let open = open_conflicts(scenario, &tubes, &versions, &mut pairs, settings);
-    if open.is_some() {
-        tell("lattice plan not taken: a pair is not certified");
-        return None;
+    if compare() {
+        tell(
+            services,
+            tubes.len(),
+            "lattice plan: every agent on time, compared with the first order's",
+        );
+        let versions = vec![1u32; tubes.len()];
+        let rounds = rounds(scenario, &versions);
+        return Some(((tubes, versions, rounds), false));
     }
-    tell("lattice plan taken: every agent on time, every pair certified");
-    let rounds = (0..tubes.len())
+    certified(scenario, tubes, services, settings).map(|p| (p, true))
+}
+
+/// A lattice plan's tubes, versions and log.
+pub(crate) type Plan = (Vec<Tube>, Vec<u32>, Vec<Round>);
+
+/// Tells the progress sink a lattice plan's `stage`.
+fn tell(services: &Services, n: usize, stage: &'static str) {
+    services.tell(Progress {
+        placed: n,
+        agents: n,
+        conflicts: n,
+        stage,
+    })
+}
+
+/// The log of a lattice plan: one `spacetime` round per agent.
+fn rounds(scenario: &Scenario, versions: &[u32]) -> Vec<Round> {
+    (0..versions.len())
         .map(|i| {
-            let mut r = super::round_of(scenario, 1, i, [], &versions);
+            let mut r = super::round_of(scenario, 1, i, [], versions);
             r.action = Some("spacetime".into());
             r
         })
-        .collect();
+        .collect()
+}
+
+/// The lattice plan `tubes` when every pair of it is certified apart by the
+/// certifier's pairwise query (its versions and log), else `None`.
+pub(crate) fn certified(
+    scenario: &Scenario,
+    tubes: Vec<Tube>,
+    services: &Services,
+    settings: &Settings,
+) -> Option<Plan> {
+    let n = tubes.len();
+    tell(
+        services,
+        n,
+        "lattice plan: every agent on time, certifying pairs",
+    );
+    let versions = vec![1u32; n];
+    let mut pairs = Pairs::new(scenario, services, false);
+    let open = open_conflicts(scenario, &tubes, &versions, &mut pairs, settings);
+    if open.is_some() {
+        tell(
+            services,
+            n,
+            "lattice plan not taken: a pair is not certified",
+        );
+        return None;
+    }
+    tell(
+        services,
+        n,
+        "lattice plan taken: every agent on time, every pair certified",
+    );
+    let rounds = rounds(scenario, &versions);
     Some((tubes, versions, rounds))
 }

@@ -40,7 +40,9 @@
 //! repair) and the lattice plan is taken (every agent on time, every pair
 //! certified), the lattice plan is the plan, and the first order stops once
 //! both are known; if it places everyone without the event, its plan is
-//! taken and the lattice plan is cancelled; otherwise the portfolio goes on
+//! checked and repaired, and when the lattice plan is taken too the better
+//! of the two is the plan ([`better`]: the lower sum of arrival times, then
+//! makespan; the first order's on a tie); otherwise the portfolio goes on
 //! (proofs/negotiation.md, "Which plan is taken").
 //!
 //! **Repair.** Every pair is then checked with the certifier's pairwise
@@ -58,7 +60,7 @@
 
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::OnceLock;
+use std::sync::{Condvar, Mutex, OnceLock};
 
 use super::algorithm1::{negotiate_from, open_conflicts};
 use super::pairs::Pairs;
@@ -190,16 +192,23 @@ pub fn plan(
     // A crowded team: the first order and the lattice plan side by side
     // (proofs/negotiation.md, "Which plan is taken").
     if services.crowded && services.lattice.is_some() {
-        let (first, lattice, met) =
+        let (first, lattice) =
             first_or_lattice(scenario, &initial, &base, &orders[0], services, settings);
-        let first_ok = first.unplaced.is_empty() && !first.stopped;
-        if lattice.is_some() && (met || !first_ok) {
-            best = Some(first);
-            chosen = lattice;
-        } else if first_ok {
-            chosen = Some(first);
-        } else {
-            best = Some(first);
+        match (first, lattice) {
+            // Both plans: the better of the two.
+            (Ok(first), Some(l)) => return better(scenario, first, l, services, settings),
+            (Ok(first), None) => return first,
+            // The pass met its event (or was stopped): the lattice plan
+            // when taken, else the pass (placed everyone after its event),
+            // else the portfolio goes on.
+            (Err(first), Some(l)) => {
+                best = Some(first);
+                chosen = Some(l);
+            }
+            (Err(first), None) if first.unplaced.is_empty() && !first.stopped => {
+                chosen = Some(first)
+            }
+            (Err(first), None) => best = Some(first),
         }
         k = 1;
     }
@@ -242,6 +251,14 @@ pub fn plan(
         k += width;
     }
     let p = chosen.or(best).expect("at least one variant ran");
+    finish(scenario, p, services, settings)
+}
+
+/// The plan of pass `p`: as it is when its pairs are certified already
+/// (the lattice plan), else its pairs checked and what is left repaired by
+/// Algorithm 1 (or, past the time limit, marked unresolved with the agents
+/// still in conflict).
+fn finish(scenario: &Scenario, p: Pass, services: &Services, settings: &Settings) -> Outcome {
     let order_name = super::Method::Prioritized.name().to_string();
     if p.certified {
         // Its pairs were checked when it was taken; checking them again
@@ -289,20 +306,74 @@ pub fn plan(
     )
 }
 
+/// How good a resolved plan is, lower first: its sum of arrival times, then
+/// its makespan ([`crate::quality::Quality`]; a plan without an arrival
+/// for every agent ranks last).
+fn rank(scenario: &Scenario, tubes: &[Tube]) -> (f64, f64) {
+    let pairs: Vec<_> = scenario.agents.iter().zip(tubes).collect();
+    let q = crate::quality::Quality::of_tubes(scenario, &pairs);
+    let or_last = |x: Option<f64>| x.unwrap_or(f64::INFINITY);
+    (or_last(q.sum_of_arrivals), or_last(q.makespan))
+}
+
+/// The better of a crowded team's two plans when both exist
+/// (proofs/negotiation.md, "Which plan is taken"): the first order's plan
+/// (its pairs checked and repaired, [`finish`]) and the lattice plan (every
+/// agent on time; its pairs certified here if it is the better). The
+/// lattice plan is taken when it ranks before the first order's plan (a
+/// lower sum of arrival times, or the same with a lower makespan, or the
+/// first order's plan not resolved) and every pair of it is certified; on
+/// a tie the first order's plan stays (the fixed tie-break). Both plans
+/// are fixed by the scenario, and so is the choice.
+fn better(
+    scenario: &Scenario,
+    first: Outcome,
+    lattice: Pass,
+    services: &Services,
+    settings: &Settings,
+) -> Outcome {
+    let n = first.tubes.len();
+    let lattice_ranks_first = !first.resolved() || {
+        let (a, b) = (rank(scenario, &first.tubes), rank(scenario, &lattice.tubes));
+        b.0.total_cmp(&a.0).then(b.1.total_cmp(&a.1)).is_lt()
+    };
+    if !lattice_ranks_first {
+        services.tell(Progress {
+            placed: n,
+            agents: n,
+            conflicts: 0,
+            stage: "the first order's plan kept: the lattice plan arrives no earlier",
+        });
+        return first;
+    }
+    let taken = if lattice.certified {
+        Some(lattice)
+    } else {
+        super::crowd::certified(scenario, lattice.tubes, services, settings)
+            .map(|p| lattice_of(p, &lattice.order, true))
+    };
+    match taken {
+        Some(l) => finish(scenario, l, services, settings),
+        None => first,
+    }
+}
+
 /// The portfolio's first order of a crowded team and its lattice plan,
 /// side by side (proofs/negotiation.md, "Which plan is taken"): the first
-/// order's pass, the lattice plan when it was taken (every agent on time,
-/// every pair certified), and whether the pass met its *event*: an agent
-/// that its route search could not place ([`Pinned::stuck`]).
+/// order's plan when its pass placed everyone without its *event* (an agent
+/// that its route search could not place, [`Pinned::stuck`]), already
+/// checked and repaired ([`finish`], beside the lattice plan), else its
+/// pass; the lattice plan when it was taken (every agent on time, every
+/// pair certified).
 ///
-/// The lattice plan is cancelled when the pass places everyone without the
-/// event (it could not be taken then); the pass stops once it has met the
+/// The lattice plan is always computed (it is compared with the first
+/// order's plan, or taken in its place); the pass stops once it has met the
 /// event and the lattice plan is taken (its plan could not be taken then).
 /// At the event, a lattice plan that no thread has started is computed on
-/// the spot (one thread). Which plan is taken depends only on the event and
-/// on the lattice plan, both the same whatever the timing, so the plan does
-/// not depend on the thread count or the machine's speed (only the time
-/// limit can change it).
+/// the spot (one thread). What is returned depends only on the pass, its
+/// event and the lattice plan, all the same whatever the timing, so the
+/// plan does not depend on the thread count or the machine's speed (only
+/// the time limit can change it).
 fn first_or_lattice(
     scenario: &Scenario,
     initial: &[Tube],
@@ -310,16 +381,17 @@ fn first_or_lattice(
     first: &(Vec<usize>, bool),
     services: &Services,
     settings: &Settings,
-) -> (Pass, Option<Pass>, bool) {
+) -> (Result<Outcome, Pass>, Option<Pass>) {
     let (o, holds) = first.clone();
     let n = initial.len();
-    let placed = AtomicBool::new(false);
     let met = AtomicBool::new(false);
-    let cancel = || placed.load(Ordering::SeqCst) && !met.load(Ordering::SeqCst);
+    let decision = Decision::default();
+    let compare = || decision.compare();
     let once = Once::default();
-    let build = || lattice_pass(scenario, initial, base, services, settings, &cancel);
+    let build = || lattice_pass(scenario, initial, base, services, settings, &compare);
     let stuck = |routed: usize| {
         met.store(true, Ordering::SeqCst);
+        decision.set(false);
         if !once.started() {
             services.tell(Progress {
                 placed: routed,
@@ -364,18 +436,19 @@ fn first_or_lattice(
                 settings,
                 &taken,
             );
-            if p.unplaced.is_empty() && !p.stopped {
-                placed.store(true, Ordering::SeqCst);
+            let complete = p.unplaced.is_empty() && !p.stopped && !met.load(Ordering::SeqCst);
+            decision.set(complete);
+            if complete {
+                // Taken, or compared with the lattice plan: certified
+                // either way, while the lattice plan is still built.
+                Ok(finish(scenario, p, services, settings))
+            } else {
+                Err(p)
             }
-            p
         },
-        || {
-            if !cancel() {
-                once.run(&build);
-            }
-        },
+        || once.run(&build),
     );
-    (first, once.take(), met.load(Ordering::SeqCst))
+    (first, once.take())
 }
 
 /// A value computed once, by whichever side of a join comes to it first
@@ -410,27 +483,67 @@ impl Once {
 }
 
 /// A crowded team's lattice plan as a pass that placed everyone
-/// ([`super::crowd::lattice_plan`]).
+/// ([`super::crowd::lattice_plan`]; its pairs not yet certified when it is
+/// only compared, `compare`).
 fn lattice_pass(
     scenario: &Scenario,
     initial: &[Tube],
     base: &[usize],
     services: &Services,
     settings: &Settings,
-    cancel: &(dyn Fn() -> bool + Sync),
+    compare: &(dyn Fn() -> bool + Sync),
 ) -> Option<Pass> {
-    super::crowd::lattice_plan(scenario, initial, services, settings, cancel).map(
-        |(tubes, versions, rounds)| Pass {
-            tubes,
-            versions,
-            rounds,
-            order: base.to_vec(),
-            unplaced: Vec::new(),
-            stopped: false,
-            passes: 1,
-            certified: true,
-        },
-    )
+    let plan =
+        super::crowd::lattice_plan(scenario, initial, services, settings, &|| false, compare);
+    plan.map(|(p, certified)| lattice_of(p, base, certified))
+}
+
+/// A lattice plan's tubes, versions and log as a pass.
+fn lattice_of(plan: super::crowd::Plan, base: &[usize], certified: bool) -> Pass {
+    let (tubes, versions, rounds) = plan;
+    Pass {
+        tubes,
+        versions,
+        rounds,
+        order: base.to_vec(),
+        unplaced: Vec::new(),
+        stopped: false,
+        passes: 1,
+        certified,
+    }
+}
+
+/// What a crowded team's first order has decided for the lattice plan
+/// beside it: whether that plan is only compared with the order's complete
+/// plan (the pass placed everyone without its event) or may be taken in
+/// its place (the event met, or the pass stopped). Set once; the lattice
+/// plan's search waits for it where its bounds differ.
+#[derive(Default)]
+struct Decision {
+    compare: Mutex<Option<bool>>,
+    known: Condvar,
+}
+
+impl Decision {
+    /// Decides, unless decided already.
+    fn set(&self, compare: bool) {
+        let mut c = self.compare.lock().unwrap_or_else(|e| e.into_inner());
+        if c.is_none() {
+            *c = Some(compare);
+            self.known.notify_all();
+        }
+    }
+
+    /// Only compared? Waits until decided.
+    fn compare(&self) -> bool {
+        let mut c = self.compare.lock().unwrap_or_else(|e| e.into_inner());
+        loop {
+            if let Some(v) = *c {
+                return v;
+            }
+            c = self.known.wait(c).unwrap_or_else(|e| e.into_inner());
+        }
+    }
 }
 
 /// The state of a pass: tubes, versions, which agents have their route of
@@ -869,13 +982,37 @@ mod tests {
         Agent1Once,
     }
 
+    /// Agent `i`'s tube of a planted plan: box `[x, x + 0.1]^2` until `t`,
+    /// then its whole target set to the horizon (it arrives at `t`).
+    fn arrive(s: &Scenario, i: usize, x: f64, t: f64) -> Vec<Segment> {
+        let target = &s.agents[i].target;
+        let c = |v: &[f64]| v.iter().map(|&v| vec![v]).collect::<Vec<_>>();
+        let mut segs = hold(t, x);
+        segs.push(Segment::new(t, s.horizon, c(&target.lo), c(&target.hi)).unwrap());
+        segs
+    }
+
+    /// The stage added when the planted lattice plan was told that it is
+    /// only compared (its search cut short).
+    const ONLY_COMPARED: &str = "planted: only compared";
+
+    /// When the planted routes arrive (agent by agent): SoA 14 s, makespan
+    /// 5 s.
+    const ROUTES_AT: [f64; 4] = [2.0, 3.0, 4.0, 5.0];
+
     /// Plans a planted crowded team of 4 with test doubles (every pair
-    /// apart, routes at `1 + i`, the lattice plan at `10 + i` when
-    /// `lattice_ok`) on `threads` threads; the outcome, the routes searched,
-    /// and the progress stages told.
-    fn planted(routes: Routes, lattice_ok: bool, threads: usize) -> (Outcome, usize, Vec<String>) {
+    /// apart, routes held at `1 + i` until [`ROUTES_AT`], the lattice plan
+    /// held at `10 + i` until `lattice`, after 5 ms, or late when `None`) on
+    /// `threads` threads; the outcome, the routes searched, and the
+    /// progress stages told.
+    fn planted(
+        routes: Routes,
+        lattice: Option<[f64; 4]>,
+        threads: usize,
+    ) -> (Outcome, usize, Vec<String>) {
         let (_, s) = gen::generate(&GenParams::new(4, 2, 0, 5)).unwrap();
         let h = s.horizon;
+        assert!(h > 10.0, "{h}");
         let searches = AtomicUsize::new(0);
         let agent1_failed = AtomicBool::new(false);
         let route = |i: usize, _: &[usize], _: &[usize], _: &[Tube], _: bool| {
@@ -895,13 +1032,22 @@ mod tests {
                     blockers,
                 });
             }
-            Ok(hold(h, 1.0 + i as f64))
+            Ok(arrive(&s, i, 1.0 + i as f64, ROUTES_AT[i]))
         };
-        let lattice = |_: &(dyn Fn() -> bool + Sync)| -> Result<Vec<Vec<Segment>>, String> {
-            if lattice_ok {
-                Ok((0..4).map(|i| hold(h, 10.0 + i as f64)).collect())
-            } else {
-                Err("planted: agents late on the lattice".to_string())
+        let compared = AtomicBool::new(false);
+        let lattice = |_: &(dyn Fn() -> bool + Sync),
+                       compare: &(dyn Fn() -> bool + Sync)|
+         -> Result<Vec<Vec<Segment>>, String> {
+            // Later than the first order's routes on two threads; asks, as
+            // the search does, whether it is only compared (on two threads
+            // it waits for the first order's pass).
+            std::thread::sleep(std::time::Duration::from_millis(5));
+            compared.store(compare(), Ordering::SeqCst);
+            match lattice {
+                Some(at) => Ok((0..4)
+                    .map(|i| arrive(&s, i, 10.0 + i as f64, at[i]))
+                    .collect()),
+                None => Err("planted: agents late on the lattice".to_string()),
             }
         };
         let apart = |_: &Tube, _: f64, _: &Tube, _: f64, _: [f64; 2]| Vec::new();
@@ -933,17 +1079,24 @@ mod tests {
             .build()
             .unwrap();
         let out = pool.install(|| plan(&s, initial, &services, &Settings::default()));
-        let stages = stages.into_inner().unwrap();
+        let mut stages = stages.into_inner().unwrap();
+        if compared.into_inner() {
+            stages.push(ONLY_COMPARED.to_string());
+        }
         (out, searches.into_inner(), stages)
     }
 
     /// Plans the planted team on 1 and 2 threads: each resolves, with the
     /// agents' tubes held at `held`, and the plan (tubes and log) is the
     /// same for both; the routes searched and the stages told, per run.
-    fn resolves_to(routes: Routes, lattice_ok: bool, held: [f64; 4]) -> Vec<(usize, Vec<String>)> {
+    fn resolves_to(
+        routes: Routes,
+        lattice: Option<[f64; 4]>,
+        held: [f64; 4],
+    ) -> Vec<(usize, Vec<String>)> {
         let runs: Vec<(Outcome, usize, Vec<String>)> = [1, 2]
             .into_iter()
-            .map(|threads| planted(routes, lattice_ok, threads))
+            .map(|threads| planted(routes, lattice, threads))
             .collect();
         for (out, _, _) in &runs {
             assert!(out.resolved(), "{:?}", out.log.failure);
@@ -961,8 +1114,11 @@ mod tests {
 
     #[test]
     fn a_crowded_first_order_that_fails_an_agent_takes_the_lattice_plan() {
-        for (searches, stages) in resolves_to(Routes::NeverAgent1, true, [10.0, 11.0, 12.0, 13.0]) {
+        for (searches, stages) in resolves_to(Routes::NeverAgent1, LATER, [10.0, 11.0, 12.0, 13.0])
+        {
             assert!(searches >= 2, "{searches}");
+            // Taken in the first order's place: its search is not cut.
+            assert!(!stages.iter().any(|s| s == ONLY_COMPARED), "{stages:?}");
             assert!(
                 stages.iter().any(|s| s.starts_with("lattice plan taken")),
                 "{stages:?}"
@@ -970,7 +1126,7 @@ mod tests {
         }
         // The lattice plan's pairs are checked once: its log is its own
         // round per agent, no second pass of checks.
-        let (out, _, _) = planted(Routes::NeverAgent1, true, 2);
+        let (out, _, _) = planted(Routes::NeverAgent1, LATER, 2);
         assert_eq!(out.log.rounds.len(), 4);
         assert!(out.log.rounds.iter().all(|r| r.iteration == 1));
     }
@@ -979,21 +1135,75 @@ mod tests {
     fn the_lattice_plan_is_taken_when_the_first_order_needed_its_repair() {
         // The first order places everyone after agent 1's failed search (its
         // local repair): the event has happened, so the lattice plan is
-        // taken, whatever the timing and the thread count.
-        resolves_to(Routes::Agent1Once, true, [10.0, 11.0, 12.0, 13.0]);
+        // taken, whatever the timing and the thread count, though it
+        // arrives later (the first order stops once it is taken: its plan
+        // is not waited for).
+        resolves_to(Routes::Agent1Once, LATER, [10.0, 11.0, 12.0, 13.0]);
+    }
+
+    /// A lattice plan that arrives later than the planted routes (SoA 18 s).
+    const LATER: Option<[f64; 4]> = Some([3.0, 4.0, 5.0, 6.0]);
+
+    /// The sum of arrivals and the makespan of the planted team's plan.
+    fn soa_and_makespan(out: &Outcome) -> (f64, f64) {
+        let (_, s) = gen::generate(&GenParams::new(4, 2, 0, 5)).unwrap();
+        rank(&s, &out.tubes)
+    }
+
+    /// The planted team's first order places everyone without its event:
+    /// of the two plans, the one taken (held at `held`, with these figures,
+    /// said by a progress line starting with `told`), on 1 and 2 threads.
+    fn both_plans(lattice: [f64; 4], held: [f64; 4], figures: (f64, f64), told: &str) {
+        for (searches, stages) in resolves_to(Routes::All, Some(lattice), held) {
+            assert_eq!(searches, 4);
+            assert!(stages.iter().any(|s| s.starts_with(told)), "{stages:?}");
+            assert!(stages.iter().any(|s| s == ONLY_COMPARED), "{stages:?}");
+        }
+        let (out, _, _) = planted(Routes::All, Some(lattice), 2);
+        assert_eq!(soa_and_makespan(&out), figures);
     }
 
     #[test]
-    fn a_crowded_first_order_that_places_everyone_keeps_its_plan() {
-        let runs = resolves_to(Routes::All, true, [1.0, 2.0, 3.0, 4.0]);
+    fn a_crowded_first_order_that_places_everyone_keeps_its_better_plan() {
+        // The lattice plan arrives later: SoA 18 s against 14 s.
+        let kept = "the first order's plan kept";
+        both_plans(
+            [3.0, 4.0, 5.0, 6.0],
+            [1.0, 2.0, 3.0, 4.0],
+            (14.0, 5.0),
+            kept,
+        );
+        // A tie in both figures: the first order's plan (the tie-break).
+        both_plans(
+            [5.0, 4.0, 3.0, 2.0],
+            [1.0, 2.0, 3.0, 4.0],
+            (14.0, 5.0),
+            kept,
+        );
+        // No lattice plan: the first order's, as it is.
+        let runs = resolves_to(Routes::All, None, [1.0, 2.0, 3.0, 4.0]);
         assert!(runs.iter().all(|(searches, _)| *searches == 4));
+    }
+
+    #[test]
+    fn a_better_lattice_plan_is_taken_although_the_first_order_places_everyone() {
+        // SoA 4 s against the first order's 14 s.
+        let taken = "lattice plan taken";
+        let lattice = [10.0, 11.0, 12.0, 13.0];
+        both_plans([1.0; 4], lattice, (4.0, 1.0), taken);
+        // The same SoA, a lower makespan (3.5 s against 5 s).
+        both_plans([3.5; 4], lattice, (14.0, 3.5), taken);
+        // Its pairs are checked once: its log is its own round per agent.
+        let (out, _, _) = planted(Routes::All, Some([1.0; 4]), 1);
+        assert_eq!(out.log.rounds.len(), 4);
+        assert!(out.log.rounds.iter().all(|r| r.iteration == 1));
     }
 
     #[test]
     fn a_lattice_plan_not_taken_leaves_the_portfolio_to_go_on() {
         // Agent 1 has no route in any order: it keeps its initial tube, and
         // every pair is apart, so the repair resolves.
-        for (searches, stages) in resolves_to(Routes::NeverAgent1, false, [1.0, 0.0, 3.0, 4.0]) {
+        for (searches, stages) in resolves_to(Routes::NeverAgent1, None, [1.0, 0.0, 3.0, 4.0]) {
             // Every order of the portfolio was tried.
             assert!(searches > 8, "{searches}");
             assert!(

@@ -208,10 +208,15 @@ pub type RouteMove<'a> = &'a (dyn Fn(usize, &[usize], &[usize], &[Tube], bool) -
 
 /// The whole crowded team planned at once on a lattice
 /// ([`crate::synth::crowd::crowd_tubes`]): every agent's route tube in
-/// scenario order, or why there is none; it gives up when the argument
-/// says so (another plan was found).
-pub type LatticePlan<'a> =
-    &'a (dyn Fn(&(dyn Fn() -> bool + Sync)) -> Result<Vec<Vec<Segment>>, String> + Sync);
+/// scenario order, or why there is none; it gives up when the first
+/// argument says so (another plan was found), and its search is cut short
+/// when the second says that the plan is only compared with a complete
+/// plan (asked once, it may wait until that is known).
+pub type LatticePlan<'a> = &'a (dyn Fn(
+    &(dyn Fn() -> bool + Sync),
+    &(dyn Fn() -> bool + Sync),
+) -> Result<Vec<Vec<Segment>>, String>
+         + Sync);
 
 /// How far a negotiation got (for progress lines and bars).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -265,8 +270,9 @@ pub struct Services<'a> {
     pub crowded: bool,
     /// A crowded team's lattice plan ([`earliest`] builds it beside the
     /// first order of its portfolio and takes it when that order meets an
-    /// agent its route search cannot place, or leaves agents unplaced);
-    /// `None` for other teams.
+    /// agent its route search cannot place, or leaves agents unplaced, or
+    /// places everyone with a later sum of arrivals); `None` for other
+    /// teams.
     pub lattice: Option<LatticePlan<'a>>,
     /// Hears progress.
     pub progress: Option<ProgressSink<'a>>,

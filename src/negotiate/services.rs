@@ -276,8 +276,9 @@ pub fn with_tubecert_services<R>(
         route(i, avoid, reserve, tubes, true).map_err(|f| f.cause)
     };
     // A crowded team planned whole on a lattice (tried by the portfolio).
-    let lattice = |cancel: &(dyn Fn() -> bool + Sync)| {
-        synth::crowd::crowd_tubes(&world, scenario, synth_settings, settings.stop_at, cancel)
+    let lattice = |cancel: &(dyn Fn() -> bool + Sync), compare: &(dyn Fn() -> bool + Sync)| {
+        let stop_at = settings.stop_at;
+        synth::crowd::crowd_tubes(&world, scenario, synth_settings, stop_at, cancel, compare)
     };
     let services = Services {
         conflicts: &conflicts,

@@ -41,6 +41,11 @@ pub struct Bounds {
     /// Most restarts after the first run (each from PIBT with other
     /// tie-breaks and the repair with another seed).
     pub restarts: usize,
+    /// The polish's iterations and summed search cells
+    /// ([`super::lns::Cut`]), and no restart, when the plan is only
+    /// compared with a complete plan of the first order
+    /// (proofs/negotiation.md, "Which plan is taken").
+    pub compare: (usize, u64),
 }
 
 /// The bounds of `plan` (proofs/negotiation.md, "Crowded teams on a
@@ -54,7 +59,11 @@ pub const BOUNDS: Bounds = Bounds {
         stall: 300,
     },
     restarts: 4,
+    compare: COMPARE,
 };
+
+/// [`Bounds::compare`] of `plan`.
+pub const COMPARE: (usize, u64) = (100, 150_000_000);
 
 /// What a lattice plan did ([`crowd_plan`]): its figures after PIBT and
 /// after the repair, for benchmarks and diagnosis (nothing here is
@@ -96,33 +105,44 @@ pub struct CrowdReport {
 }
 
 /// Every agent's tube (scenario order) of the team's lattice plan, or why
-/// there is none.
+/// there is none. `compare`: whether the plan is only compared with a
+/// complete plan (then [`Bounds::compare`] and no restart); asked
+/// once the search reaches either, it may wait until that is known.
 pub fn crowd_tubes(
     world: &World,
     scenario: &Scenario,
     settings: &Settings,
     stop_at: Option<Instant>,
     cancel: &(dyn Fn() -> bool + Sync),
+    compare: &(dyn Fn() -> bool + Sync),
 ) -> Result<Vec<Vec<Segment>>, String> {
     crowd_plan(
         world,
         scenario,
         settings,
-        stop_at,
-        cancel,
+        (stop_at, cancel, compare),
         &BOUNDS,
         &mut CrowdReport::default(),
     )
 }
 
+/// When a lattice plan stops, or is cut short: the time stop, the caller's
+/// cancel (another plan was found), and whether the plan is only compared
+/// (see [`crowd_tubes`]).
+pub type Stops<'a> = (
+    Option<Instant>,
+    &'a (dyn Fn() -> bool + Sync),
+    &'a (dyn Fn() -> bool + Sync),
+);
+
 /// [`crowd_tubes`] with the search's bounds `bounds` (the repair's time stop
-/// replaced by `stop_at`), what the plan did written to `report`.
+/// replaced by the first of `stops`), what the plan did written to
+/// `report`.
 pub fn crowd_plan(
     world: &World,
     scenario: &Scenario,
     settings: &Settings,
-    stop_at: Option<Instant>,
-    cancel: &(dyn Fn() -> bool + Sync),
+    stops: Stops,
     bounds: &Bounds,
     report: &mut CrowdReport,
 ) -> Result<Vec<Vec<Segment>>, String> {
@@ -166,9 +186,7 @@ pub fn crowd_plan(
             .filter(|&a| arrival(&lattice, a, &paths[a], goals[a]) > deadlines[a])
             .count()
     };
-    let found = search(
-        &lattice, &starts, &goals, &deadlines, steps, bounds, stop_at, cancel,
-    );
+    let found = search(&lattice, &starts, &goals, &deadlines, steps, bounds, stops);
     report.pibt = found.pibt;
     report.lns = found.lns;
     if let Some(&(start, _, _)) = found.runs.first() {
@@ -293,8 +311,11 @@ struct Run {
 /// with another seed. The plan kept is the lowest-numbered run on time, else
 /// the lowest objective (the lower number among equals): the same for any
 /// number of threads, since every run is deterministic and a run is only
-/// cancelled once a lower-numbered one is on time.
-#[allow(clippy::too_many_arguments)]
+/// cancelled once a lower-numbered one is on time. When the plan is only
+/// compared (the third of `stops`, asked once a run's polish reaches
+/// [`Bounds::compare`] or before the first restart), the polish
+/// stops there and no restart runs: the answer is fixed by the caller, so
+/// the plan is still the same whatever the timing.
 pub fn search<G: Graph + Sync>(
     g: &G,
     starts: &[usize],
@@ -302,10 +323,15 @@ pub fn search<G: Graph + Sync>(
     deadlines: &[usize],
     steps: usize,
     bounds: &Bounds,
-    stop_at: Option<Instant>,
-    cancel: &(dyn Fn() -> bool + Sync),
+    stops: Stops,
 ) -> Found {
+    let (stop_at, cancel, compare) = stops;
     let n = starts.len();
+    let cut = super::lns::Cut {
+        polish: bounds.compare.0,
+        cells: bounds.compare.1,
+        applies: compare,
+    };
     let limits = Limits {
         stop_at,
         ..bounds.limits
@@ -323,8 +349,16 @@ pub fn search<G: Graph + Sync>(
             .count();
         let pibt = clock.elapsed();
         let clock = Instant::now();
-        let (cost, stats) =
-            super::lns::improve(g, goals, deadlines, &mut paths, &limits, r as u64, cancel);
+        let (cost, stats) = super::lns::improve_cut(
+            g,
+            goals,
+            deadlines,
+            &mut paths,
+            &limits,
+            r as u64,
+            cancel,
+            Some(cut),
+        );
         Run {
             paths,
             start,
@@ -364,7 +398,7 @@ pub fn search<G: Graph + Sync>(
         }
         let done = best.as_ref().is_some_and(|b| b.cost.late == 0);
         let out_of_time = stop_at.is_some_and(|t| Instant::now() >= t) || cancel();
-        if done || out_of_time || r >= count {
+        if done || out_of_time || r >= count || compare() {
             break;
         }
         batch = if r + 1 < count {
@@ -407,8 +441,12 @@ mod tests {
                 stall: 3,
             },
             restarts,
+            compare: (2, u64::MAX),
         }
     }
+
+    /// No time stop, no cancel, not only compared.
+    const UNCUT: Stops<'static> = (None, &|| false, &|| false);
 
     #[test]
     fn a_stalled_search_restarts_and_keeps_the_best_run_for_any_thread_count() {
@@ -425,11 +463,7 @@ mod tests {
                 .build()
                 .unwrap()
         };
-        let solve = || {
-            search(&g, &[0, 3], &goals, &[10, 10], 12, &small(3), None, &|| {
-                false
-            })
-        };
+        let solve = || search(&g, &[0, 3], &goals, &[10, 10], 12, &small(3), UNCUT);
         let one = pool(1).install(solve);
         assert_eq!(one.runs.len(), 4, "{:?}", one.runs);
         assert!(one.runs.iter().all(|r| r.1.late > 0 && r.2.stalled));
@@ -438,10 +472,19 @@ mod tests {
         let two = pool(2).install(solve);
         assert_eq!(one.paths, two.paths);
         assert_eq!(one.cost, two.cost);
+        // A plan that is only compared runs no restart.
+        let compared = search(
+            &g,
+            &[0, 3],
+            &goals,
+            &[10, 10],
+            12,
+            &small(3),
+            (None, &|| false, &|| true),
+        );
+        assert_eq!(compared.runs.len(), 1, "{:?}", compared.runs);
         // An agent whose distance exceeds its deadline: no restart helps.
-        let hopeless = search(&g, &[0, 3], &goals, &[2, 10], 12, &small(3), None, &|| {
-            false
-        });
+        let hopeless = search(&g, &[0, 3], &goals, &[2, 10], 12, &small(3), UNCUT);
         assert_eq!(hopeless.runs.len(), 1);
     }
 
@@ -452,9 +495,7 @@ mod tests {
         // step 16; the first run is on time, so no restart runs.
         let goals = [5, 1];
         let g = Plain::new(Plain::line_with_bay(6, 2), &goals);
-        let found = search(&g, &[0, 6], &goals, &[8, 16], 16, &small(3), None, &|| {
-            false
-        });
+        let found = search(&g, &[0, 6], &goals, &[8, 16], 16, &small(3), UNCUT);
         assert_eq!(found.cost.late, 0, "{:?}", found.runs);
         assert_eq!(found.runs.len(), 1);
         for (a, p) in found.paths.iter().enumerate() {
@@ -471,11 +512,12 @@ mod tests {
         };
         let s = shapes::room(&p, 10.0).unwrap().1;
         let world = World::new(&s);
-        let tubes =
-            crowd_tubes(&world, &s, &Settings::default(), None, &|| false).expect("planned");
+        let tubes = crowd_tubes(&world, &s, &Settings::default(), None, &|| false, &|| false)
+            .expect("planned");
         assert_eq!(tubes.len(), 40);
         // Deterministic: the same plan twice.
-        let again = crowd_tubes(&world, &s, &Settings::default(), None, &|| false).unwrap();
+        let again =
+            crowd_tubes(&world, &s, &Settings::default(), None, &|| false, &|| false).unwrap();
         assert_eq!(tubes, again);
         for (segs, a) in tubes.iter().zip(&s.agents) {
             assert_eq!(segs.last().unwrap().t1(), s.horizon);

@@ -59,6 +59,23 @@ pub struct Limits {
     pub stall: usize,
 }
 
+/// A shorter polish that may apply ([`improve_cut`]): once nobody is late,
+/// at most `polish` iterations and searches of at most `cells` summed
+/// (node, step) cells ([`Stats::cells`], a count, not a time), when
+/// `applies` says so. `applies` is asked once the polish reaches either
+/// bound, and then answers the same; it may wait until that is known (a
+/// crowded team's lattice plan that is only compared with a complete plan,
+/// [`super::crowd`]).
+#[derive(Clone, Copy)]
+pub struct Cut<'a> {
+    /// The polish's iterations when the cut applies.
+    pub polish: usize,
+    /// The polish's summed search cells when the cut applies.
+    pub cells: u64,
+    /// Whether it applies.
+    pub applies: &'a (dyn Fn() -> bool + Sync),
+}
+
 /// The objective, compared lexicographically (see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default)]
 pub struct Cost {
@@ -84,6 +101,10 @@ pub struct Stats {
     pub late_gap: usize,
     /// Stopped by [`Limits::stall`].
     pub stalled: bool,
+    /// The space-time searches' summed sizes once nobody was late: for
+    /// each search, the graph's nodes times the steps to the horizon plus
+    /// one (the cells its parent table spans; the polish's work).
+    pub cells: u64,
 }
 
 /// The step from which agent `a` rests on `goal` to the end of `path` (see
@@ -132,6 +153,22 @@ pub fn improve<G: Graph>(
     seed: u64,
     cancel: &dyn Fn() -> bool,
 ) -> (Cost, Stats) {
+    improve_cut(g, goals, deadlines, paths, limits, seed, cancel, None)
+}
+
+/// [`improve`], its polish cut short to `cut.polish` iterations when the
+/// [`Cut`] applies.
+#[allow(clippy::too_many_arguments)]
+pub fn improve_cut<G: Graph>(
+    g: &G,
+    goals: &[usize],
+    deadlines: &[usize],
+    paths: &mut [Vec<usize>],
+    limits: &Limits,
+    seed: u64,
+    cancel: &dyn Fn() -> bool,
+    cut: Option<Cut>,
+) -> (Cost, Stats) {
     let n = paths.len();
     let mut stats = Stats::default();
     if n == 0 {
@@ -145,6 +182,7 @@ pub fn improve<G: Graph>(
         horizon,
         expansions: limits.expansions,
         rng: SplitMix64::new((0x1a75_0000 + n as u64) ^ (seed << 32)),
+        searches: std::cell::Cell::new(0),
     };
     let mut costs: Vec<Cost> = (0..n)
         .map(|a| cost_of(g, a, &paths[a], goals[a], deadlines[a]))
@@ -161,8 +199,12 @@ pub fn improve<G: Graph>(
         if limits.stop_at.is_some_and(|t| Instant::now() >= t) || cancel() {
             break;
         }
+        stats.cells = search.searches.get() * (g.nodes() as u64 * (horizon as u64 + 1));
+        let cut_at = |k: usize| {
+            cut.is_some_and(|c| (it - k >= c.polish || stats.cells >= c.cells) && (c.applies)())
+        };
         match on_time_since {
-            Some(k) if it - k >= limits.polish => break,
+            Some(k) if it - k >= limits.polish || cut_at(k) => break,
             None if it >= limits.iterations => break,
             None if limits.stall > 0 && it - late_fell >= limits.stall => {
                 stats.stalled = true;
@@ -233,6 +275,7 @@ pub fn improve<G: Graph>(
             }
             if total.late == 0 && on_time_since.is_none() {
                 on_time_since = Some(it);
+                search.searches.set(0);
             }
         }
         if on_time_since.is_none() {
@@ -278,6 +321,8 @@ struct Search<'a, G: Graph> {
     horizon: usize,
     expansions: usize,
     rng: SplitMix64,
+    /// Space-time searches run once nobody was late.
+    searches: std::cell::Cell<u64>,
 }
 
 impl<G: Graph> Search<'_, G> {
@@ -484,6 +529,7 @@ impl<G: Graph> Search<'_, G> {
         }
         for &b in order {
             let start = paths[b][0];
+            self.searches.set(self.searches.get() + 1);
             let found = stsearch::earliest(
                 self.g,
                 b,
@@ -614,6 +660,34 @@ mod tests {
         let mut again = planted().2;
         improve(&g, &goals, &deadlines, &mut again, &limits, 0, &|| false);
         assert_eq!(again, paths);
+        // A cut that applies stops the polish at its iterations, or once its
+        // searches span its cells; one that does not apply changes nothing.
+        let cut = |polish, cells, applies: &'static (dyn Fn() -> bool + Sync)| {
+            let mut p = planted().2;
+            let c = Cut {
+                polish,
+                cells,
+                applies,
+            };
+            let (_, stats) = improve_cut(
+                &g,
+                &goals,
+                &deadlines,
+                &mut p,
+                &limits,
+                0,
+                &|| false,
+                Some(c),
+            );
+            assert!(conflict_free(&g, &p), "{p:?}");
+            (p, stats)
+        };
+        assert_eq!(cut(2, u64::MAX, &|| true).1.iterations, 2);
+        let (_, one) = cut(50, 1, &|| true);
+        assert_eq!(one.iterations, 1, "{one:?}");
+        assert!(one.cells >= 1, "{one:?}");
+        assert_eq!(cut(2, 1, &|| false).0, paths);
+        assert!(stats.iterations > 2, "{stats:?}");
     }
 
     #[test]
