@@ -18,23 +18,18 @@ use crate::tube::Tube;
 /// apart: when the team has one, its pairs certified unless `compare` says
 /// it is only compared with a complete plan (then [`certified`] checks them
 /// if it is the better); `None` otherwise (no lattice service, no plan, a
-/// tube that is malformed, a pair in conflict, or `cancel`: another plan
-/// was found). Tells the progress sink whether it was taken (stages
-/// `lattice plan …`).
+/// tube that is malformed, or a pair in conflict). Tells the progress sink
+/// whether it was taken (stages `lattice plan …`).
 pub(crate) fn lattice_plan(
     scenario: &Scenario,
     initial: &[Tube],
     services: &Services,
     settings: &Settings,
-    cancel: &(dyn Fn() -> bool + Sync),
     compare: &(dyn Fn() -> bool + Sync),
 ) -> Option<(Plan, bool)> {
     let plan = services.lattice?;
-    let segments = plan(cancel, compare);
-    if cancel() {
-        // Another plan was found: the lattice plan could not be taken.
-        return None;
-    }
+    // Never cancelled: it is taken, or compared (proofs/negotiation.md).
+    let segments = plan(&|| false, compare);
     let Ok(segments) = segments else {
         tell(
             services,

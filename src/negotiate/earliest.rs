@@ -196,19 +196,21 @@ pub fn plan(
             first_or_lattice(scenario, &initial, &base, &orders[0], services, settings);
         match (first, lattice) {
             // Both plans: the better of the two.
-            (Ok(first), Some(l)) => return better(scenario, first, l, services, settings),
-            (Ok(first), None) => return first,
+            (First::Planned(first), Some(l)) => {
+                return better(scenario, first, l, services, settings)
+            }
+            (First::Planned(first), None) => return first,
             // The pass met its event (or was stopped): the lattice plan
             // when taken, else the pass (placed everyone after its event),
             // else the portfolio goes on.
-            (Err(first), Some(l)) => {
+            (First::Pass(first), Some(l)) => {
                 best = Some(first);
                 chosen = Some(l);
             }
-            (Err(first), None) if first.unplaced.is_empty() && !first.stopped => {
+            (First::Pass(first), None) if first.unplaced.is_empty() && !first.stopped => {
                 chosen = Some(first)
             }
-            (Err(first), None) => best = Some(first),
+            (First::Pass(first), None) => best = Some(first),
         }
         k = 1;
     }
@@ -381,7 +383,7 @@ fn first_or_lattice(
     first: &(Vec<usize>, bool),
     services: &Services,
     settings: &Settings,
-) -> (Result<Outcome, Pass>, Option<Pass>) {
+) -> (First, Option<Pass>) {
     let (o, holds) = first.clone();
     let n = initial.len();
     let met = AtomicBool::new(false);
@@ -441,14 +443,23 @@ fn first_or_lattice(
             if complete {
                 // Taken, or compared with the lattice plan: certified
                 // either way, while the lattice plan is still built.
-                Ok(finish(scenario, p, services, settings))
+                First::Planned(finish(scenario, p, services, settings))
             } else {
-                Err(p)
+                First::Pass(p)
             }
         },
         || once.run(&build),
     );
     (first, once.take())
+}
+
+/// What a crowded team's first order gave ([`first_or_lattice`]).
+enum First {
+    /// Its pass placed everyone without its event: its plan, checked and
+    /// repaired ([`finish`]).
+    Planned(Outcome),
+    /// Otherwise its pass.
+    Pass(Pass),
 }
 
 /// A value computed once, by whichever side of a join comes to it first
@@ -493,8 +504,7 @@ fn lattice_pass(
     settings: &Settings,
     compare: &(dyn Fn() -> bool + Sync),
 ) -> Option<Pass> {
-    let plan =
-        super::crowd::lattice_plan(scenario, initial, services, settings, &|| false, compare);
+    let plan = super::crowd::lattice_plan(scenario, initial, services, settings, compare);
     plan.map(|(p, certified)| lattice_of(p, base, certified))
 }
 

@@ -349,7 +349,7 @@ pub fn search<G: Graph + Sync>(
             .count();
         let pibt = clock.elapsed();
         let clock = Instant::now();
-        let (cost, stats) = super::lns::improve_cut(
+        let (cost, stats) = super::lns::improve(
             g,
             goals,
             deadlines,

@@ -59,7 +59,7 @@ pub struct Limits {
     pub stall: usize,
 }
 
-/// A shorter polish that may apply ([`improve_cut`]): once nobody is late,
+/// A shorter polish that may apply ([`improve`]): once nobody is late,
 /// at most `polish` iterations and searches of at most `cells` summed
 /// (node, step) cells ([`Stats::cells`], a count, not a time), when
 /// `applies` says so. `applies` is asked once the polish reaches either
@@ -143,23 +143,10 @@ pub fn cost<G: Graph>(g: &G, paths: &[Vec<usize>], goals: &[usize], deadlines: &
 /// Improves `paths` (every agent's node at each step, all of one length,
 /// conflict-free) towards no lateness and then earlier arrivals; returns the
 /// final objective and what the search did (see the module doc). `seed`
-/// seeds the search's generator (0: the first run's).
-pub fn improve<G: Graph>(
-    g: &G,
-    goals: &[usize],
-    deadlines: &[usize],
-    paths: &mut [Vec<usize>],
-    limits: &Limits,
-    seed: u64,
-    cancel: &dyn Fn() -> bool,
-) -> (Cost, Stats) {
-    improve_cut(g, goals, deadlines, paths, limits, seed, cancel, None)
-}
-
-/// [`improve`], its polish cut short to `cut.polish` iterations when the
-/// [`Cut`] applies.
+/// seeds the search's generator (0: the first run's). With a `cut` that
+/// applies ([`Cut`]), the polish stops at the cut's bounds.
 #[allow(clippy::too_many_arguments)]
-pub fn improve_cut<G: Graph>(
+pub fn improve<G: Graph>(
     g: &G,
     goals: &[usize],
     deadlines: &[usize],
@@ -557,6 +544,17 @@ mod tests {
     use super::*;
     use crate::synth::pibt::tests::Plain;
 
+    /// [`improve`] with seed 0, never cancelled, not cut.
+    fn uncut(
+        g: &Plain,
+        goals: &[usize],
+        deadlines: &[usize],
+        paths: &mut [Vec<usize>],
+        limits: &Limits,
+    ) -> (Cost, Stats) {
+        improve(g, goals, deadlines, paths, limits, 0, &|| false, None)
+    }
+
     /// Limits with no clock: only the counts stop the search.
     fn unclocked(iterations: usize, polish: usize, expansions: usize) -> Limits {
         Limits {
@@ -617,7 +615,7 @@ mod tests {
         let before = cost(&g, &paths, &goals, &deadlines);
         assert_eq!(before.late, 12 - 6);
         let limits = unclocked(50, 10, 10_000);
-        let (after, _) = improve(&g, &goals, &deadlines, &mut paths, &limits, 0, &|| false);
+        let (after, _) = uncut(&g, &goals, &deadlines, &mut paths, &limits);
         assert_eq!(after, cost(&g, &paths, &goals, &deadlines));
         assert!(after < before, "{before:?} → {after:?}");
         assert_eq!(after.late, 0, "{paths:?}");
@@ -649,7 +647,7 @@ mod tests {
             }
         );
         let limits = unclocked(10, 50, 10_000);
-        let (after, stats) = improve(&g, &goals, &deadlines, &mut paths, &limits, 0, &|| false);
+        let (after, stats) = uncut(&g, &goals, &deadlines, &mut paths, &limits);
         assert_eq!(after, cost(&g, &paths, &goals, &deadlines));
         assert_eq!(after.late, 0);
         assert!(after.arrivals < before.arrivals, "{before:?} → {after:?}");
@@ -658,7 +656,7 @@ mod tests {
         assert!(after.arrivals >= 8, "{paths:?}");
         // Deterministic: the same plan twice.
         let mut again = planted().2;
-        improve(&g, &goals, &deadlines, &mut again, &limits, 0, &|| false);
+        uncut(&g, &goals, &deadlines, &mut again, &limits);
         assert_eq!(again, paths);
         // A cut that applies stops the polish at its iterations, or once its
         // searches span its cells; one that does not apply changes nothing.
@@ -669,7 +667,7 @@ mod tests {
                 cells,
                 applies,
             };
-            let (_, stats) = improve_cut(
+            let (_, stats) = improve(
                 &g,
                 &goals,
                 &deadlines,
@@ -702,7 +700,7 @@ mod tests {
         let deadlines = [1];
         let before = cost(&g, &paths, &goals, &deadlines);
         let limits = unclocked(20, 5, 1_000);
-        let (after, _) = improve(&g, &goals, &deadlines, &mut paths, &limits, 0, &|| false);
+        let (after, _) = uncut(&g, &goals, &deadlines, &mut paths, &limits);
         assert_eq!(before.late, 4);
         assert_eq!(after.late, 2, "arrives at step 3 at best: {paths:?}");
         assert_eq!(paths[0], vec![0, 1, 2, 3, 3, 3, 3, 3]);
@@ -722,22 +720,14 @@ mod tests {
             ..unclocked(100, 5, 1_000)
         };
         let mut paths = given.clone();
-        let (after, stats) = improve(&g, &[3], &deadlines, &mut paths, &stalled, 0, &|| false);
+        let (after, stats) = uncut(&g, &[3], &deadlines, &mut paths, &stalled);
         assert_eq!(after.late, 2);
         assert!(stats.stalled, "{stats:?}");
         assert_eq!(stats.late_gap, 5, "{stats:?}");
         assert!(stats.iterations <= 1 + 5, "{stats:?}");
         assert!(conflict_free(&g, &paths));
         let mut paths = given;
-        let (_, stats) = improve(
-            &g,
-            &[3],
-            &deadlines,
-            &mut paths,
-            &unclocked(100, 5, 1_000),
-            0,
-            &|| false,
-        );
+        let (_, stats) = uncut(&g, &[3], &deadlines, &mut paths, &unclocked(100, 5, 1_000));
         assert!(!stats.stalled);
         assert_eq!(stats.iterations, 100);
     }
