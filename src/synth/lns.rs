@@ -59,6 +59,23 @@ pub struct Limits {
     pub stall: usize,
 }
 
+/// A shorter polish that may apply ([`improve`]): once nobody is late,
+/// at most `polish` iterations and searches of at most `cells` summed
+/// (node, step) cells ([`Stats::cells`], a count, not a time), when
+/// `applies` says so. `applies` is asked once the polish reaches either
+/// bound, and then answers the same; it may wait until that is known (a
+/// crowded team's lattice plan that is only compared with a complete plan,
+/// [`super::crowd`]).
+#[derive(Clone, Copy)]
+pub struct Cut<'a> {
+    /// The polish's iterations when the cut applies.
+    pub polish: usize,
+    /// The polish's summed search cells when the cut applies.
+    pub cells: u64,
+    /// Whether it applies.
+    pub applies: &'a (dyn Fn() -> bool + Sync),
+}
+
 /// The objective, compared lexicographically (see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default)]
 pub struct Cost {
@@ -84,6 +101,10 @@ pub struct Stats {
     pub late_gap: usize,
     /// Stopped by [`Limits::stall`].
     pub stalled: bool,
+    /// The space-time searches' summed sizes once nobody was late: for
+    /// each search, the graph's nodes times the steps to the horizon plus
+    /// one (the cells its parent table spans; the polish's work).
+    pub cells: u64,
 }
 
 /// The step from which agent `a` rests on `goal` to the end of `path` (see
@@ -122,7 +143,9 @@ pub fn cost<G: Graph>(g: &G, paths: &[Vec<usize>], goals: &[usize], deadlines: &
 /// Improves `paths` (every agent's node at each step, all of one length,
 /// conflict-free) towards no lateness and then earlier arrivals; returns the
 /// final objective and what the search did (see the module doc). `seed`
-/// seeds the search's generator (0: the first run's).
+/// seeds the search's generator (0: the first run's). With a `cut` that
+/// applies ([`Cut`]), the polish stops at the cut's bounds.
+#[allow(clippy::too_many_arguments)]
 pub fn improve<G: Graph>(
     g: &G,
     goals: &[usize],
@@ -131,6 +154,7 @@ pub fn improve<G: Graph>(
     limits: &Limits,
     seed: u64,
     cancel: &dyn Fn() -> bool,
+    cut: Option<Cut>,
 ) -> (Cost, Stats) {
     let n = paths.len();
     let mut stats = Stats::default();
@@ -145,6 +169,7 @@ pub fn improve<G: Graph>(
         horizon,
         expansions: limits.expansions,
         rng: SplitMix64::new((0x1a75_0000 + n as u64) ^ (seed << 32)),
+        searches: std::cell::Cell::new(0),
     };
     let mut costs: Vec<Cost> = (0..n)
         .map(|a| cost_of(g, a, &paths[a], goals[a], deadlines[a]))
@@ -161,8 +186,12 @@ pub fn improve<G: Graph>(
         if limits.stop_at.is_some_and(|t| Instant::now() >= t) || cancel() {
             break;
         }
+        stats.cells = search.searches.get() * (g.nodes() as u64 * (horizon as u64 + 1));
+        let cut_at = |k: usize| {
+            cut.is_some_and(|c| (it - k >= c.polish || stats.cells >= c.cells) && (c.applies)())
+        };
         match on_time_since {
-            Some(k) if it - k >= limits.polish => break,
+            Some(k) if it - k >= limits.polish || cut_at(k) => break,
             None if it >= limits.iterations => break,
             None if limits.stall > 0 && it - late_fell >= limits.stall => {
                 stats.stalled = true;
@@ -233,6 +262,7 @@ pub fn improve<G: Graph>(
             }
             if total.late == 0 && on_time_since.is_none() {
                 on_time_since = Some(it);
+                search.searches.set(0);
             }
         }
         if on_time_since.is_none() {
@@ -278,6 +308,8 @@ struct Search<'a, G: Graph> {
     horizon: usize,
     expansions: usize,
     rng: SplitMix64,
+    /// Space-time searches run once nobody was late.
+    searches: std::cell::Cell<u64>,
 }
 
 impl<G: Graph> Search<'_, G> {
@@ -484,6 +516,7 @@ impl<G: Graph> Search<'_, G> {
         }
         for &b in order {
             let start = paths[b][0];
+            self.searches.set(self.searches.get() + 1);
             let found = stsearch::earliest(
                 self.g,
                 b,
@@ -510,6 +543,17 @@ impl<G: Graph> Search<'_, G> {
 mod tests {
     use super::*;
     use crate::synth::pibt::tests::Plain;
+
+    /// [`improve`] with seed 0, never cancelled, not cut.
+    fn uncut(
+        g: &Plain,
+        goals: &[usize],
+        deadlines: &[usize],
+        paths: &mut [Vec<usize>],
+        limits: &Limits,
+    ) -> (Cost, Stats) {
+        improve(g, goals, deadlines, paths, limits, 0, &|| false, None)
+    }
 
     /// Limits with no clock: only the counts stop the search.
     fn unclocked(iterations: usize, polish: usize, expansions: usize) -> Limits {
@@ -571,7 +615,7 @@ mod tests {
         let before = cost(&g, &paths, &goals, &deadlines);
         assert_eq!(before.late, 12 - 6);
         let limits = unclocked(50, 10, 10_000);
-        let (after, _) = improve(&g, &goals, &deadlines, &mut paths, &limits, 0, &|| false);
+        let (after, _) = uncut(&g, &goals, &deadlines, &mut paths, &limits);
         assert_eq!(after, cost(&g, &paths, &goals, &deadlines));
         assert!(after < before, "{before:?} → {after:?}");
         assert_eq!(after.late, 0, "{paths:?}");
@@ -603,7 +647,7 @@ mod tests {
             }
         );
         let limits = unclocked(10, 50, 10_000);
-        let (after, stats) = improve(&g, &goals, &deadlines, &mut paths, &limits, 0, &|| false);
+        let (after, stats) = uncut(&g, &goals, &deadlines, &mut paths, &limits);
         assert_eq!(after, cost(&g, &paths, &goals, &deadlines));
         assert_eq!(after.late, 0);
         assert!(after.arrivals < before.arrivals, "{before:?} → {after:?}");
@@ -612,8 +656,36 @@ mod tests {
         assert!(after.arrivals >= 8, "{paths:?}");
         // Deterministic: the same plan twice.
         let mut again = planted().2;
-        improve(&g, &goals, &deadlines, &mut again, &limits, 0, &|| false);
+        uncut(&g, &goals, &deadlines, &mut again, &limits);
         assert_eq!(again, paths);
+        // A cut that applies stops the polish at its iterations, or once its
+        // searches span its cells; one that does not apply changes nothing.
+        let cut = |polish, cells, applies: &'static (dyn Fn() -> bool + Sync)| {
+            let mut p = planted().2;
+            let c = Cut {
+                polish,
+                cells,
+                applies,
+            };
+            let (_, stats) = improve(
+                &g,
+                &goals,
+                &deadlines,
+                &mut p,
+                &limits,
+                0,
+                &|| false,
+                Some(c),
+            );
+            assert!(conflict_free(&g, &p), "{p:?}");
+            (p, stats)
+        };
+        assert_eq!(cut(2, u64::MAX, &|| true).1.iterations, 2);
+        let (_, one) = cut(50, 1, &|| true);
+        assert_eq!(one.iterations, 1, "{one:?}");
+        assert!(one.cells >= 1, "{one:?}");
+        assert_eq!(cut(2, 1, &|| false).0, paths);
+        assert!(stats.iterations > 2, "{stats:?}");
     }
 
     #[test]
@@ -628,7 +700,7 @@ mod tests {
         let deadlines = [1];
         let before = cost(&g, &paths, &goals, &deadlines);
         let limits = unclocked(20, 5, 1_000);
-        let (after, _) = improve(&g, &goals, &deadlines, &mut paths, &limits, 0, &|| false);
+        let (after, _) = uncut(&g, &goals, &deadlines, &mut paths, &limits);
         assert_eq!(before.late, 4);
         assert_eq!(after.late, 2, "arrives at step 3 at best: {paths:?}");
         assert_eq!(paths[0], vec![0, 1, 2, 3, 3, 3, 3, 3]);
@@ -648,22 +720,14 @@ mod tests {
             ..unclocked(100, 5, 1_000)
         };
         let mut paths = given.clone();
-        let (after, stats) = improve(&g, &[3], &deadlines, &mut paths, &stalled, 0, &|| false);
+        let (after, stats) = uncut(&g, &[3], &deadlines, &mut paths, &stalled);
         assert_eq!(after.late, 2);
         assert!(stats.stalled, "{stats:?}");
         assert_eq!(stats.late_gap, 5, "{stats:?}");
         assert!(stats.iterations <= 1 + 5, "{stats:?}");
         assert!(conflict_free(&g, &paths));
         let mut paths = given;
-        let (_, stats) = improve(
-            &g,
-            &[3],
-            &deadlines,
-            &mut paths,
-            &unclocked(100, 5, 1_000),
-            0,
-            &|| false,
-        );
+        let (_, stats) = uncut(&g, &[3], &deadlines, &mut paths, &unclocked(100, 5, 1_000));
         assert!(!stats.stalled);
         assert_eq!(stats.iterations, 100);
     }
