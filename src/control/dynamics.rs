@@ -5,7 +5,9 @@
 //!   `g_k ∈ [g_min, g_max]` (drawn by the falsifier);
 //! - `omni`: the paper's omnidirectional robot, state `(x1, x2, θ)`,
 //!   `ẋ = R(θ) (v1, v2, ω) + w`, `R(θ)` the rotation by `θ` about the vertical
-//!   axis (`[[cos, −sin, 0], [sin, cos, 0], [0, 0, 1]]`);
+//!   axis (`[[cos, −sin, 0], [sin, cos, 0], [0, 0, 1]]`; `sin` and `cos`
+//!   by [`super::trig::sin_cos`], the lanes' function, so a run's bits do
+//!   not depend on the CPU or on the lanes it shares);
 //! - `linear`: `ẋ = A x + B u + w` with `B + Bᵀ ≻ 0` (validated by the
 //!   scenario loader).
 
@@ -104,7 +106,7 @@ impl Plant {
         match self {
             Plant::SingleIntegrator { gains } => gains.component_mul(u) + w,
             Plant::Omni => {
-                let (s, c) = x[2].sin_cos();
+                let (s, c) = super::trig::sin_cos(x[2]);
                 State::new(
                     c * u[0] - s * u[1] + w[0],
                     s * u[0] + c * u[1] + w[1],

@@ -19,11 +19,18 @@
 //!   width is converted from the difference of the bounds, so its error
 //!   scales with the width, not with the position. Segments of degree above
 //!   [`FAST_DEGREE`] are evaluated with [`crate::tube::Tube::eval_into`].
-//! - **the law** ([`law`]): `ε = ln(1+e) − ln(1−e)` with a table-driven
-//!   `ln` ([`ln`]: 128-entry table, degree-6 Taylor remainder, absolute error
-//!   within about 2 ulps of the result) that is inlined and branch-free, so
-//!   the six logarithms of a 3-D stage run in parallel; `1/r` is computed
-//!   once per band and `1/(1 − e²)` once per stage, so a stage has one
+//! - **the law** ([`law`]): `ε = ln((1+e)/(1−e))` with one table-driven
+//!   `ln` per component ([`ln`]: 128-entry table, degree-6 Taylor
+//!   remainder, absolute error within about 2 ulps of the result) that is
+//!   inlined and branch-free, so the three logarithms of a 3-D stage run in
+//!   parallel. Its argument is `(1+e)²·inv_d` with `inv_d = 1/((1+e)(1−e))`,
+//!   which the law needs anyway: relative error below `4·2⁻⁵³`, so `ε` is
+//!   within `4.5·10⁻¹⁶ + 2·10⁻¹⁶ + 1 ulp` of `ln(1+e) − ln(1−e)` (of the
+//!   same rounded `1 ± e`) on all of `(−1, 1)`, absolutely (before issue 26
+//!   item 4 it was that difference of two logarithms: twice the work, about
+//!   the same error; `ε(0)` is now `ln 1` of the table, below `10⁻¹⁶`
+//!   rather than exactly 0). `1/r` is computed once per band and
+//!   `1/(1 − e²)` once per stage, so a stage has one
 //!   division per component.
 //!
 //! The reference for both is the scalar evaluation in [`super`]
@@ -563,19 +570,26 @@ pub fn law_lanes<const L: usize>(
     tab: &LnTable,
 ) -> LawLanes<L> {
     const D: usize = MAX_STATE_DIM;
-    // ε = ln(1+e) − ln(1−e): for |e| ≥ ½ both arguments are exact or
-    // rounded once; near 0 the two terms have opposite signs, so the
-    // difference does not cancel (absolute error ~1e-16).
-    let mut y = [[0.0f64; L]; 2 * D];
+    // ε = ln((1+e)/(1−e)), one logarithm per component, its argument formed
+    // from what the law needs anyway: with a = 1+e, b = 1−e (exact for
+    // |e| ≥ ½, else rounded once) and inv_d = 1/(a·b), (1+e)/(1−e) =
+    // a·a·inv_d. Four roundings (a·b, the division, a·a, the product) put
+    // its relative error below 4·2⁻⁵³, so ε is within 4.5·10⁻¹⁶ + the
+    // logarithm's error (2·10⁻¹⁶ + 1 ulp) of ln a − ln b, absolutely, on
+    // the whole of (−1, 1) (see the module docs).
+    let mut inv_d = [[0.0f64; L]; D];
+    let mut q = [[0.0f64; L]; D];
     for k in 0..D {
         for j in 0..L {
-            y[k][j] = 1.0 + e[k][j];
-            y[D + k][j] = 1.0 - e[k][j];
+            let a = 1.0 + e[k][j];
+            // 1 − e² factored so it keeps its relative accuracy near ±1.
+            inv_d[k][j] = 1.0 / (a * (1.0 - e[k][j]));
+            q[k][j] = a * a * inv_d[k][j];
         }
     }
-    let mut l = [[0.0f64; L]; 2 * D];
-    for (li, yi) in l.iter_mut().zip(&y) {
-        *li = ln_n(yi, tab);
+    let mut l = [[0.0f64; L]; D];
+    for (li, qi) in l.iter_mut().zip(&q) {
+        *li = ln_n(qi, tab);
     }
     let mut out = LawLanes {
         kept: KeptLanes {
@@ -589,10 +603,8 @@ pub fn law_lanes<const L: usize>(
     };
     for k in 0..D {
         for j in 0..L {
-            let eps = l[k][j] - l[D + k][j];
-            // 1 − e² factored so it keeps its relative accuracy near ±1.
-            let inv_d = 1.0 / (y[k][j] * y[D + k][j]);
-            let s = inv_d * b.inv_r[k][j];
+            let eps = l[k][j];
+            let s = inv_d[k][j] * b.inv_r[k][j];
             out.width[k][j] = 2.0 * b.r[k][j];
             out.eps[k][j] = eps;
             // u = −κ ξ ε, ξ = 4/((1 − e²) w) = 2 · inv_d · inv_r.
@@ -602,15 +614,14 @@ pub fn law_lanes<const L: usize>(
         }
     }
     // No NaN in a lane that is inside (unused components are 0), so a
-    // plain comparison does (`f64::max` would add NaN handling).
-    for j in 0..L {
-        let mut m = 0.0f64;
-        for ek in e {
-            if ek[j].abs() > m {
-                m = ek[j].abs();
-            }
+    // plain comparison does (`f64::max` would add NaN handling). Components
+    // outer, lanes inner: each step is one select across the lanes.
+    let m = &mut out.kept.max_abs_e;
+    for ek in e {
+        for j in 0..L {
+            let a = ek[j].abs();
+            m[j] = if a > m[j] { a } else { m[j] };
         }
-        out.kept.max_abs_e[j] = m;
     }
     out
 }

@@ -42,6 +42,7 @@ use super::fast::{
 };
 use super::run::{Now, Run, StepLanes, StepResult};
 use super::sim::{Disturbance, SimResult, SimSettings};
+use super::trig::sin_cos_n;
 use super::{State, TubeController, TubeExit, MAX_STATE_DIM};
 
 /// The most runs advanced together by [`simulate_lanes`]: one AVX-512
@@ -220,11 +221,7 @@ impl<const M: usize> PlantLanes<M> {
                 }
             }
             PlantLanes::Omni => {
-                let mut s = [0.0; M];
-                let mut c = [0.0; M];
-                for j in 0..M {
-                    (s[j], c[j]) = x[2][j].sin_cos();
-                }
+                let (s, c) = sin_cos_n(&x[2]);
                 for j in 0..M {
                     out[0][j] = c[j] * u[0][j] - s[j] * u[1][j] + w[0][j];
                     out[1][j] = s[j] * u[0][j] + c[j] * u[1][j] + w[1][j];

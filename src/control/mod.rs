@@ -34,6 +34,7 @@ pub mod lanes;
 mod poly_lanes;
 mod run;
 pub mod sim;
+pub mod trig;
 
 #[doc = include_str!("../../proofs/controller.md")]
 pub mod invariance {}

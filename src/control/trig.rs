@@ -1,0 +1,313 @@
+//! UNTRUSTED. The omni robot's rotation `R(θ)`: a `sin_cos` of our own,
+//! elementwise IEEE arithmetic only, so that the simulator's lanes compute it
+//! in SIMD registers and a lane gets the bits of the scalar run on every
+//! CPU (docs/design.md §3.4; issue 26 item 4).
+//!
+//! [`sin_cos_n`] takes `N` arguments at once (the lanes of a stage; `N = 1`
+//! is [`sin_cos`], what the scalar first stage calls), with no branch on
+//! the values for `|x| < 2²⁰`:
+//!
+//! 1. **Reduction by π/2 (Cody-Waite, three parts).** `n = rint(x·2/π)` by
+//!    the `1.5·2⁵²` trick (its low bits are `n mod 4`, the quadrant). `π/2`
+//!    is split as fdlibm's `P1 + P2 + P3 + P3t`, the first three of at most
+//!    31 significant bits, so `n·P1`, `n·P2` and `n·P3` are exact for
+//!    `|n| ≤ 2²⁰`. `x − n·P1` is exact (Sterbenz). The next two
+//!    subtractions are error-free sums (Knuth's TwoSum: exact whatever the
+//!    magnitudes, so no cancellation test is needed), and the rounding
+//!    errors are gathered with `−n·P3t` into a tail. `y₀ + y₁` is then
+//!    `x − n·π/2` with π/2 carried to about 151 bits, which fdlibm's
+//!    analysis shows enough for every double below `2²⁰·π/2` (the third
+//!    round of its `__rem_pio2`): even the doubles closest to a multiple
+//!    of π/2 keep far more than the 53 correct bits the kernels need.
+//!    fdlibm takes the second and third rounds only when the first
+//!    cancels; here they are always taken, as error-free sums, so the lanes
+//!    need no test.
+//! 2. **The kernels on `[−π/4, π/4]`**: fdlibm's `__kernel_sin(y₀, y₁)`
+//!    (odd minimax polynomial of degree 13, `|error| < 2⁻⁵⁸·|y|` before the
+//!    last addition) and `__kernel_cos(y₀, y₁)` (even, degree 14, with
+//!    `1 − y²/2` split so the last addition rounds once). Each result is the
+//!    exact value rounded once plus an error below `2⁻⁵⁸` relative: within
+//!    1 ulp of the true sine and cosine (fdlibm's bound; the unit test
+//!    checks 1 ulp against glibc).
+//! 3. **The quadrant, branch-free**: `(s, c)`, `(c, −s)`, `(−s, −c)`,
+//!    `(−c, s)` for `n mod 4 = 0, 1, 2, 3`, by bit masks (a swap when `n`
+//!    is odd, a sign flip by XOR).
+//!
+//! Arguments with `|x| ≥ 2²⁰`, `±∞` and NaN (a run whose heading has
+//! already left every band) take the slow path: the `libm` crate's
+//! `sincos` (fdlibm's Payne-Hanek reduction in integer arithmetic, no fused
+//! multiply-add, so it too is the same bits on every CPU), per lane. `±∞`
+//! and NaN give NaN.
+//!
+//! No fused multiply-add is formed (Rust never contracts `a * b + c`), so
+//! the bits do not depend on the instruction set the lanes are compiled
+//! for.
+
+/// `2/π`.
+const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1;
+/// `1.5·2⁵²`: `x·2/π + TO_INT` rounds `x·2/π` to an integer in its low bits.
+const TO_INT: f64 = 6_755_399_441_055_744.0;
+/// `π/2 = P1 + P2 + P3 + P3T` (fdlibm's `pio2_1`, `pio2_2`, `pio2_3`,
+/// `pio2_3t`; the first three have their low bits zero).
+const PIO2_1: f64 = 1.570_796_326_734_125_614_17;
+const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21;
+const PIO2_3T: f64 = 8.478_427_660_368_899_569_97e-32;
+/// Below this `|x|` the reduction's products are exact (fast path).
+const FAST_LIMIT: f64 = 1_048_576.0;
+
+const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+
+const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+
+/// `a + b = s + err` exactly (Knuth's TwoSum, any magnitudes).
+#[inline(always)]
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
+}
+
+/// `sin(y₀ + y₁)` for `|y₀ + y₁| ≤ π/4` (fdlibm `__kernel_sin`, `iy = 1`).
+#[inline(always)]
+fn kernel_sin(x: f64, y: f64) -> f64 {
+    let z = x * x;
+    let w = z * z;
+    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let v = z * x;
+    x - ((z * (0.5 * y - v * r) - y) - v * S1)
+}
+
+/// `cos(y₀ + y₁)` for `|y₀ + y₁| ≤ π/4` (fdlibm `__kernel_cos`).
+#[inline(always)]
+fn kernel_cos(x: f64, y: f64) -> f64 {
+    let z = x * x;
+    let w = z * z;
+    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    w + (((1.0 - w) - hz) + (z * r - x * y))
+}
+
+/// `(sin x_j, cos x_j)` for every `j` (see the module docs): the same bits
+/// for an argument whichever lane it is in and whatever `N` is.
+#[inline(always)]
+pub fn sin_cos_n<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    let mut sin = [0.0f64; N];
+    let mut cos = [0.0f64; N];
+    let mut big = [0.0f64; N];
+    let mut n = [0.0f64; N];
+    let mut slow = false;
+    for j in 0..N {
+        slow |= !(x[j].abs() < FAST_LIMIT);
+        big[j] = x[j] * INV_PIO2 + TO_INT;
+        n[j] = big[j] - TO_INT;
+    }
+    for j in 0..N {
+        let (xj, n) = (x[j], n[j]);
+        // Three-part reduction: x − n·P1 is exact, the rest error-free.
+        let r1 = xj - n * PIO2_1;
+        let (r2, e2) = two_sum(r1, -(n * PIO2_2));
+        let (r3, e3) = two_sum(r2, -(n * PIO2_3));
+        let tail = (e2 + e3) - n * PIO2_3T;
+        let (y0, y1) = two_sum(r3, tail);
+        let s = kernel_sin(y0, y1);
+        let c = kernel_cos(y0, y1);
+        // Quadrant n mod 4 (the low bits of `big`, also for n < 0).
+        let q = big[j].to_bits();
+        let swap = 0u64.wrapping_sub(q & 1);
+        let (sb, cb) = (s.to_bits(), c.to_bits());
+        let so = (sb & !swap) | (cb & swap);
+        let co = (cb & !swap) | (sb & swap);
+        sin[j] = f64::from_bits(so ^ ((q & 2) << 62));
+        cos[j] = f64::from_bits(co ^ ((q.wrapping_add(1) & 2) << 62));
+    }
+    if slow {
+        for j in 0..N {
+            if !(x[j].abs() < FAST_LIMIT) {
+                (sin[j], cos[j]) = libm::sincos(x[j]);
+            }
+        }
+    }
+    (sin, cos)
+}
+
+/// `(sin x, cos x)`: the one-lane [`sin_cos_n`], the same bits (what the
+/// scalar first stage of a substep calls).
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x * INV_PIO2 + TO_INT - TO_INT == 0.0 {
+        // |x| ≲ π/4 (a heading in its band): for n = 0 the reduction of
+        // `sin_cos_n` gives y₀ = x, y₁ = +0 and quadrant 0 exactly, so
+        // skipping it gives the same bits (a branch that the lanes, which
+        // may mix quadrants, do not take).
+        // (`x + 0` is the reduction's y₀: it turns −0 into +0 as it does.)
+        let y0 = x + 0.0;
+        return (kernel_sin(y0, 0.0), kernel_cos(y0, 0.0));
+    }
+    let (s, c) = sin_cos_n(&[x]);
+    (s[0], c[0])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The distance between `a` and `b` in ulps of the larger magnitude.
+    fn ulps(a: f64, b: f64) -> f64 {
+        let m = a.abs().max(b.abs());
+        let ulp = if m == 0.0 {
+            f64::from_bits(1)
+        } else {
+            m.next_up() - m
+        };
+        (a - b).abs() / ulp
+    }
+
+    fn check(x: f64) {
+        let (s, c) = sin_cos(x);
+        let (ws, wc) = x.sin_cos();
+        assert!(ulps(s, ws) <= 1.0, "sin({x:e}) = {s:e}, libm {ws:e}");
+        assert!(ulps(c, wc) <= 1.0, "cos({x:e}) = {c:e}, libm {wc:e}");
+    }
+
+    /// SplitMix64, so failures reproduce.
+    fn rng(state: &mut u64) -> u64 {
+        *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    #[test]
+    fn within_one_ulp_of_libm_over_a_wide_range() {
+        let mut st = 5u64;
+        for i in 0..400_000 {
+            let u = (rng(&mut st) >> 11) as f64 / (1u64 << 53) as f64;
+            let x = match i % 4 {
+                // The heading's range, where campaigns spend their time.
+                0 => 4.0 * u - 2.0,
+                1 => 200.0 * u - 100.0,
+                // Every magnitude from 2⁻³⁰ to 2⁴⁰, both signs.
+                2 => (if u < 0.5 { -1.0 } else { 1.0 }) * 2f64.powf(70.0 * (2.0 * u % 1.0) - 30.0),
+                // Random bit patterns (finite ones below 2¹⁰⁰).
+                _ => {
+                    let v = f64::from_bits(rng(&mut st));
+                    if v.is_finite() && v.abs() < 1e30 {
+                        v
+                    } else {
+                        u
+                    }
+                }
+            };
+            check(x);
+        }
+    }
+
+    #[test]
+    fn within_one_ulp_at_the_reductions_edges() {
+        // Next to multiples of π/4 (quadrant boundaries and the kernels'
+        // interval ends), up to the fast path's limit and past it.
+        for k in (-2000i64..=2000).chain([1 << 18, 1 << 19, 1_334_000, -1_334_000]) {
+            let m = k as f64 * std::f64::consts::FRAC_PI_4;
+            let mut x = m;
+            for _ in 0..8 {
+                check(x);
+                check(-x);
+                x = x.next_up();
+            }
+            let mut x = m;
+            for _ in 0..8 {
+                check(x);
+                x = x.next_down();
+            }
+        }
+        // Around the fast path's limit, tiny and subnormal.
+        for x in [
+            5.0 * std::f64::consts::FRAC_PI_2,
+            1_048_575.999_999_999_9,
+            1_048_576.0,
+            1_048_576.000_000_000_2,
+            1e-300,
+            f64::from_bits(1),
+            0.0,
+            1e6,
+            1e22,
+            f64::MAX,
+        ] {
+            check(x);
+            check(-x);
+        }
+        // sin(−0) is +0 here (the error-free sums do not keep the sign of
+        // a zero), equal to libm's −0 as a value.
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        assert_eq!(sin_cos(-0.0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn the_quadrant_zero_shortcut_gives_the_general_bits() {
+        // `sin_cos` skips the reduction for n = 0; the lanes never do.
+        let mut st = 3u64;
+        for _ in 0..20_000 {
+            let u = (rng(&mut st) >> 11) as f64 / (1u64 << 53) as f64;
+            let x = 1.6 * u - 0.8;
+            let (s1, c1) = sin_cos(x);
+            let (s, c) = sin_cos_n(&[x, 2.0]);
+            assert_eq!((s[0].to_bits(), c[0].to_bits()), (s1.to_bits(), c1.to_bits()), "{x}");
+            let (s, c) = sin_cos_n(&[x]);
+            assert_eq!((s[0].to_bits(), c[0].to_bits()), (s1.to_bits(), c1.to_bits()), "{x}");
+        }
+        for x in [0.0, -0.0, 1e-300, -1e-300, 0.785, -0.785] {
+            let (s1, c1) = sin_cos(x);
+            let (s, c) = sin_cos_n(&[x, 2.0]);
+            assert_eq!((s[0].to_bits(), c[0].to_bits()), (s1.to_bits(), c1.to_bits()), "{x}");
+        }
+    }
+
+    #[test]
+    fn nan_and_infinities_give_nan() {
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let (s, c) = sin_cos(x);
+            assert!(s.is_nan() && c.is_nan(), "{x}");
+        }
+    }
+
+    #[test]
+    fn every_lane_gets_the_one_lane_bits() {
+        let mut st = 9u64;
+        let xs: Vec<f64> = (0..4096)
+            .map(|i| {
+                let u = (rng(&mut st) >> 11) as f64 / (1u64 << 53) as f64;
+                match i % 5 {
+                    0 => f64::NAN,
+                    1 => 3e6 * (u - 0.5),
+                    _ => 8.0 * (u - 0.5),
+                }
+            })
+            .collect();
+        for chunk in xs.chunks_exact(8) {
+            let x: [f64; 8] = chunk.try_into().unwrap();
+            let (s, c) = sin_cos_n(&x);
+            let (s4, c4) = sin_cos_n(&[x[4], x[5], x[6], x[7]]);
+            for j in 0..8 {
+                let (s1, c1) = sin_cos(x[j]);
+                assert_eq!(s[j].to_bits(), s1.to_bits());
+                assert_eq!(c[j].to_bits(), c1.to_bits());
+                if j >= 4 {
+                    assert_eq!((s4[j - 4].to_bits(), c4[j - 4].to_bits()), (s1.to_bits(), c1.to_bits()));
+                }
+            }
+        }
+    }
+}
