@@ -4,9 +4,12 @@
 //!   156 runs (three models; continuous, sampled and saturated loops;
 //!   straight-line and synthesised tubes; passing, failing and stalled
 //!   cases; the campaign's own generated cases) is digested and compared
-//!   with digests recorded from the simulator before the batched lanes
-//!   existed (commit d25e0f7). The scalar loop is therefore the one it was,
-//!   operation for operation.
+//!   with recorded digests: those of the simulator before the batched lanes
+//!   existed (commit d25e0f7) until session 15, which changed the
+//!   arithmetic once, on purpose (the omni robot's own `sin_cos`,
+//!   `control::trig`; one logarithm per component in the law), and recorded
+//!   them again at commit 7f4e2e8 (39 of the 156 changed). The scalar loop
+//!   is therefore the one it was, operation for operation, since then.
 //! - `lanes_give_every_run_bit_for_bit`: the batched lanes
 //!   (`control::simulate_lanes`) give every one of those runs the same
 //!   digest, whichever runs share the lanes and in whichever order they
@@ -338,7 +341,12 @@ fn a_few_runs_in_lanes_give_the_scalar_bits() {
     }
 }
 
-/// Digests of [`cases`] from the simulator at d25e0f7 (before the lanes).
+/// Digests of [`cases`] recorded at commit 7f4e2e8 (issue 26 item 4,
+/// session 15), when the simulator's arithmetic changed on purpose: the omni
+/// robot's `sin_cos` became `control::trig`'s own (libm's before) and the
+/// law's `ε` one logarithm per component (two before). Until then they were
+/// the digests of d25e0f7, the simulator before the lanes; 117 of these 156
+/// are those digests unchanged.
 const GOLDEN: &[&str] = &[
     "03c2e52815af9b5c",
     "3921b620e00ed301",
@@ -364,31 +372,31 @@ const GOLDEN: &[&str] = &[
     "d4581f9dd77ca8c1",
     "d33be6861e09f1a6",
     "17e99dd11c442586",
-    "27bc13c7e714c3c7",
-    "b8cb1ab1736b5263",
-    "ee201973790f3faa",
-    "e151efac3b19c777",
-    "e7e4e8618caaa90c",
-    "83acfd069f070588",
-    "af15d1cb66479d34",
-    "d47ac75498a7b5bb",
-    "6cec24fceed531ff",
-    "440cd87608964e3c",
-    "c1a65419502b1329",
-    "417bc0608ed907de",
-    "332827c88da60bf6",
-    "2e48e4ad79f65133",
-    "4456d67e5708e578",
-    "276e92b49a4dd976",
-    "3a13706b3a86b310",
-    "7a0c306d9a65f321",
-    "ed15cc422008f066",
-    "d3953d7b00a33ec6",
-    "4fe572f52a877bfa",
-    "1f3d0e86fa8d97bb",
-    "9fbe9c29b0d3e769",
-    "c59b993c56d3bcdf",
-    "b466a582d7b9acb4",
+    "5e2b43bb02871a6a",
+    "1393a39a59abb3e4",
+    "ed7b671de2b54470",
+    "ffd64063d9f5c0b9",
+    "2c0e848a20a30cf7",
+    "7513268caf2f24b9",
+    "d0ca817be789d0cd",
+    "baeb9539f1d2795e",
+    "63dbb93ff863f445",
+    "7e459179d9cc7c47",
+    "22819975d72d180f",
+    "c685a0de43f67b4f",
+    "14245aae8f64502e",
+    "cd7b519ba9d93412",
+    "b1f51d8f87bcfd73",
+    "9c3b21f938339d75",
+    "019aff9c2fe22228",
+    "0f1b4fdf1982eb0a",
+    "091cf82ad0734abe",
+    "47999a799c5bcfdc",
+    "d6eb5b3b6290028c",
+    "b29360573d8c2b24",
+    "60d187925cc736a3",
+    "c9083204400422b2",
+    "2e36546afdd2f84e",
     "54422de2cb759914",
     "a8b90c7272dbc6a2",
     "d5b33f6b9ae9458d",
@@ -406,24 +414,24 @@ const GOLDEN: &[&str] = &[
     "82cc18c8190177f1",
     "59db9509dcd54e0d",
     "3a22b16424833dd5",
-    "95e9e59390aa1091",
-    "7525ee32d893f59a",
-    "7c8210b6c2d86234",
+    "9d4692d18fd1219c",
+    "159cf876044ee175",
+    "8e1d51993abcdfc2",
     "b3ef14784f12f11a",
     "ef42bb3a8c9a2afd",
-    "7053e72cee4db8ee",
-    "addc568434a06232",
+    "43bc44e303eb7510",
+    "67c2bb4134922b25",
     "d7c5929b86017f22",
-    "19722c6e7b1a99e2",
-    "3b4d37daec549e04",
+    "a42f72c31ce53f91",
+    "327ca801c6961c94",
     "5ccd528f1cf0f8f2",
     "0a7b54f935a1aadd",
-    "c46ce90cff72d442",
-    "37278a5a96cd3c8a",
+    "a0179884a2535fc9",
+    "573d4e1f1864ff58",
     "9c41021a388f34d4",
     "d6f713d819228382",
-    "d454e99b5e9aba59",
-    "5e6eea5a2e775dc0",
+    "e5c36d3278a95a3b",
+    "542760a46ea8d202",
     "6509fe0985e6ebe1",
     "01147637d4cd8b76",
     "b2968234fa0d95cb",
@@ -431,7 +439,7 @@ const GOLDEN: &[&str] = &[
     "d32f5634ccfe1e1f",
     "668452fd8516d8d7",
     "6b4a965158ac91fa",
-    "cd999896e044d0ee",
+    "9d0684987e7941b3",
     "81bbae3b7d8ae850",
     "1454b31475febe81",
     "2c983d6832fb197b",
@@ -457,7 +465,7 @@ const GOLDEN: &[&str] = &[
     "f3fb513e6ea86317",
     "e8cd8e6b063ad0ac",
     "de3732a5275ec357",
-    "22f632dba0b582ce",
+    "c69ff5c6e6ebd54b",
     "2cf30a8d5cb24950",
     "c3b1e0ba8a4164b2",
     "8d64c0447f07a1d7",
@@ -467,7 +475,7 @@ const GOLDEN: &[&str] = &[
     "c36c4536f95df736",
     "529104b02b696153",
     "d609102e5e78abf1",
-    "7c900200e3a60455",
+    "0337e6e4be8d7ba5",
     "2eb10775963bd1fe",
     "ef62590f2571811c",
     "dd8348704877c15e",
