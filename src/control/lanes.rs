@@ -20,14 +20,15 @@
 //! **Every lane gets the same bits as the run alone.** The lane kernel does,
 //! per lane, exactly the IEEE operations of the scalar step in the same
 //! order (Rust never contracts `a * b + c` into a fused multiply-add; the
-//! table logarithm of [`super::fast`] is elementwise; `sin_cos` of the omni
-//! robot is std's, called per lane), and [`super::simulate`] *is* the
+//! table logarithm of [`super::fast`] is elementwise, and so is the omni
+//! robot's `sin_cos`, [`super::trig::sin_cos_n`], vectorised across the
+//! lanes), and [`super::simulate`] *is* the
 //! one-lane case of the same kernel and the same [`super::run::Run`]. So a
 //! campaign's reports and certificates do not depend on which runs shared a
 //! batch, on the number of lanes or on the thread count
 //! (`tests/simulator_bits.rs` compares batched with scalar runs bit for
 //! bit, and the scalar runs with digests recorded before the lanes
-//! existed).
+//! existed, recorded again once when session 15 changed the arithmetic).
 //!
 //! A lane's run fails at the first of its stages (or its end) that leaves
 //! the tube, as alone; the kernel still computes that lane's later stages
@@ -57,8 +58,8 @@ pub const LANES: usize = 8;
 /// instructions, runs 4 or 8 lanes. The bits are the same on every kernel:
 /// no fused multiply-add is formed (Rust never contracts `a * b + c`),
 /// division and square root are IEEE on every width, and `sin_cos` is
-/// std's, called per lane (`tests/simulator_bits.rs` runs every kernel the
-/// CPU has against the golden digests).
+/// [`super::trig`]'s, elementwise IEEE arithmetic (`tests/simulator_bits.rs`
+/// runs every kernel the CPU has against the golden digests).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
     /// Baseline target, 2 lanes.

@@ -43,32 +43,41 @@
 //! the bits do not depend on the instruction set the lanes are compiled
 //! for.
 
-/// `2/π`.
-const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1;
+/// `2/π` (the constants are fdlibm's, by their bits).
+const INV_PIO2: f64 = f64::from_bits(0x3fe4_5f30_6dc9_c883);
 /// `1.5·2⁵²`: `x·2/π + TO_INT` rounds `x·2/π` to an integer in its low bits.
 const TO_INT: f64 = 6_755_399_441_055_744.0;
 /// `π/2 = P1 + P2 + P3 + P3T` (fdlibm's `pio2_1`, `pio2_2`, `pio2_3`,
 /// `pio2_3t`; the first three have their low bits zero).
-const PIO2_1: f64 = 1.570_796_326_734_125_614_17;
-const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
-const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21;
-const PIO2_3T: f64 = 8.478_427_660_368_899_569_97e-32;
+const PIO2_1: f64 = f64::from_bits(0x3ff9_21fb_5440_0000);
+const PIO2_2: f64 = f64::from_bits(0x3dd0_b461_1a60_0000);
+const PIO2_3: f64 = f64::from_bits(0x3ba3_198a_2e00_0000);
+const PIO2_3T: f64 = f64::from_bits(0x397b_839a_2520_49c1);
 /// Below this `|x|` the reduction's products are exact (fast path).
 const FAST_LIMIT: f64 = 1_048_576.0;
 
-const S1: f64 = -1.666_666_666_666_663_243_48e-1;
-const S2: f64 = 8.333_333_333_322_489_461_24e-3;
-const S3: f64 = -1.984_126_982_985_794_931_34e-4;
-const S4: f64 = 2.755_731_370_707_006_767_89e-6;
-const S5: f64 = -2.505_076_025_340_686_341_95e-8;
-const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+/// fdlibm's kernel coefficients by their bits: row `i` holds `S(i+1)` of
+/// `__kernel_sin` and `C(i+1)` of `__kernel_cos`.
+const KERNEL: [[u64; 2]; 6] = [
+    [0xbfc5_5555_5555_5549, 0x3fa5_5555_5555_554c],
+    [0x3f81_1111_1110_f8a6, 0xbf56_c16c_16c1_5177],
+    [0xbf2a_01a0_19c1_61d5, 0x3efa_01a0_19cb_1590],
+    [0x3ec7_1de3_57b1_fe7d, 0xbe92_7e4f_809c_52ad],
+    [0xbe5a_e5e6_8a2b_9ceb, 0x3e21_ee9e_bdb4_b1c4],
+    [0x3de5_d93a_5acf_d57c, 0xbda8_fae9_be88_38d4],
+];
 
-const C1: f64 = 4.166_666_666_666_660_190_37e-2;
-const C2: f64 = -1.388_888_888_887_410_957_49e-3;
-const C3: f64 = 2.480_158_728_947_672_941_78e-5;
-const C4: f64 = -2.755_731_435_139_066_330_35e-7;
-const C5: f64 = 2.087_572_321_298_174_827_90e-9;
-const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+/// Column `c` of [`KERNEL`] as numbers.
+#[inline(always)]
+fn coefficients(c: usize) -> [f64; 6] {
+    KERNEL.map(|row| f64::from_bits(row[c]))
+}
+
+/// `|x| < 2²⁰` (false for NaN): the fast path's arguments.
+#[inline(always)]
+fn in_fast_range(x: f64) -> bool {
+    x.abs() < FAST_LIMIT
+}
 
 /// `a + b = s + err` exactly (Knuth's TwoSum, any magnitudes).
 #[inline(always)]
@@ -81,19 +90,21 @@ fn two_sum(a: f64, b: f64) -> (f64, f64) {
 /// `sin(y₀ + y₁)` for `|y₀ + y₁| ≤ π/4` (fdlibm `__kernel_sin`, `iy = 1`).
 #[inline(always)]
 fn kernel_sin(x: f64, y: f64) -> f64 {
+    let [s1, s2, s3, s4, s5, s6] = coefficients(0);
     let z = x * x;
     let w = z * z;
-    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let r = s2 + z * (s3 + z * s4) + z * w * (s5 + z * s6);
     let v = z * x;
-    x - ((z * (0.5 * y - v * r) - y) - v * S1)
+    x - ((z * (0.5 * y - v * r) - y) - v * s1)
 }
 
 /// `cos(y₀ + y₁)` for `|y₀ + y₁| ≤ π/4` (fdlibm `__kernel_cos`).
 #[inline(always)]
 fn kernel_cos(x: f64, y: f64) -> f64 {
+    let [c1, c2, c3, c4, c5, c6] = coefficients(1);
     let z = x * x;
     let w = z * z;
-    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let r = z * (c1 + z * (c2 + z * c3)) + w * w * (c4 + z * (c5 + z * c6));
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     w + (((1.0 - w) - hz) + (z * r - x * y))
@@ -109,7 +120,7 @@ pub fn sin_cos_n<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
     let mut n = [0.0f64; N];
     let mut slow = false;
     for j in 0..N {
-        slow |= !(x[j].abs() < FAST_LIMIT);
+        slow |= !in_fast_range(x[j]);
         big[j] = x[j] * INV_PIO2 + TO_INT;
         n[j] = big[j] - TO_INT;
     }
@@ -134,7 +145,7 @@ pub fn sin_cos_n<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
     }
     if slow {
         for j in 0..N {
-            if !(x[j].abs() < FAST_LIMIT) {
+            if !in_fast_range(x[j]) {
                 (sin[j], cos[j]) = libm::sincos(x[j]);
             }
         }
@@ -257,21 +268,20 @@ mod tests {
 
     #[test]
     fn the_quadrant_zero_shortcut_gives_the_general_bits() {
-        // `sin_cos` skips the reduction for n = 0; the lanes never do.
+        // `sin_cos` skips the reduction for n = 0; the lanes never do (and
+        // a lane with n ≠ 0 next to it changes nothing).
         let mut st = 3u64;
-        for _ in 0..20_000 {
-            let u = (rng(&mut st) >> 11) as f64 / (1u64 << 53) as f64;
-            let x = 1.6 * u - 0.8;
-            let (s1, c1) = sin_cos(x);
-            let (s, c) = sin_cos_n(&[x, 2.0]);
-            assert_eq!((s[0].to_bits(), c[0].to_bits()), (s1.to_bits(), c1.to_bits()), "{x}");
+        let mut xs: Vec<f64> = (0..20_000)
+            .map(|_| 1.6 * ((rng(&mut st) >> 11) as f64 / (1u64 << 53) as f64) - 0.8)
+            .collect();
+        xs.extend([0.0, -0.0, 1e-300, -1e-300, 0.785, -0.785]);
+        let bits = |(s, c): (f64, f64)| (s.to_bits(), c.to_bits());
+        for x in xs {
+            let one = bits(sin_cos(x));
             let (s, c) = sin_cos_n(&[x]);
-            assert_eq!((s[0].to_bits(), c[0].to_bits()), (s1.to_bits(), c1.to_bits()), "{x}");
-        }
-        for x in [0.0, -0.0, 1e-300, -1e-300, 0.785, -0.785] {
-            let (s1, c1) = sin_cos(x);
+            assert_eq!(bits((s[0], c[0])), one, "{x}");
             let (s, c) = sin_cos_n(&[x, 2.0]);
-            assert_eq!((s[0].to_bits(), c[0].to_bits()), (s1.to_bits(), c1.to_bits()), "{x}");
+            assert_eq!(bits((s[0], c[0])), one, "{x}");
         }
     }
 
@@ -305,7 +315,10 @@ mod tests {
                 assert_eq!(s[j].to_bits(), s1.to_bits());
                 assert_eq!(c[j].to_bits(), c1.to_bits());
                 if j >= 4 {
-                    assert_eq!((s4[j - 4].to_bits(), c4[j - 4].to_bits()), (s1.to_bits(), c1.to_bits()));
+                    assert_eq!(
+                        (s4[j - 4].to_bits(), c4[j - 4].to_bits()),
+                        (s1.to_bits(), c1.to_bits())
+                    );
                 }
             }
         }
