@@ -1,6 +1,6 @@
 //! `--threads N` changes nothing but the speed (issue 26 item 2): the
 //! `check --format json` report, the certificate `certify` writes (fixed key
-//! and `SOURCE_DATE_EPOCH`) and `verify`'s JSON outcome are byte-identical for
+//! and `SOURCE_DATE_EPOCH`), `verify`'s JSON outcome and `report`'s HTML are byte-identical for
 //! 1, 2 and 4 threads, on a generated team whose straight-line plan has
 //! certified, refuted and bulk pairs, and on a golden scenario planned from
 //! scratch.
@@ -97,7 +97,7 @@ fn check_json_report_is_the_same_for_1_2_and_4_threads() {
 }
 
 #[test]
-fn certificate_and_verify_outcome_are_the_same_for_1_2_and_4_threads() {
+fn certificate_verify_outcome_and_report_are_the_same_for_1_2_and_4_threads() {
     let dir = tmpdir("threads", "certify");
     let (sc, pl) = fleet(&dir);
     let out = dir.join("fleet.cert.json");
@@ -138,6 +138,27 @@ fn certificate_and_verify_outcome_are_the_same_for_1_2_and_4_threads() {
         |o, _| o.stdout.clone(),
     );
     assert_eq!(vcode, 1, "verified, and its verdict is refuted");
+    // The report's figures (the closest approach is computed slab by slab
+    // in parallel) are the same bytes too.
+    let html = dir.join("fleet.html");
+    let (rcode, page) = same_for_every_count(
+        &[
+            "report",
+            s(&kept),
+            "--pubkey",
+            PUB,
+            "--quiet",
+            "-o",
+            s(&html),
+        ],
+        |_, _| std::fs::read(&html).expect("report written"),
+    );
+    assert_eq!(rcode, 0, "a verified refuted certificate is rendered");
+    let page = String::from_utf8(page).expect("UTF-8");
+    assert!(
+        page.contains("id=\"closest\""),
+        "the closest approach is drawn"
+    );
 }
 
 #[test]

@@ -86,6 +86,9 @@ pub struct Args {
     /// Print nothing on success.
     #[arg(long)]
     pub quiet: bool,
+    /// Threads of the verification and the figures.
+    #[command(flatten)]
+    pub threads: super::threads::Threads,
 }
 
 /// The certificate's bytes, at most `MAX_JSON_BYTES` read (a device or a
@@ -141,7 +144,12 @@ fn verification(args: &Args, text: &str) -> anyhow::Result<Verification> {
 }
 
 /// Verifies, then writes the report.
+/// Writes the report (on `--threads` threads).
 pub fn run(args: Args) -> anyhow::Result<Exit> {
+    args.threads.run(|| run_on_threads(args))
+}
+
+fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
     let mut outputs = crate::output::Outputs::new();
     outputs.input("the certificate", &args.certificate);
     for p in &args.pubkeys {

@@ -1,4 +1,4 @@
-//! `--threads N` of `plan`, `check`, `certify`, `verify` and `falsify`: the threads a
+//! `--threads N` of `plan`, `check`, `certify`, `verify`, `falsify` and `report`: the threads a
 //! command's parallel work runs on (default: all cores, rayon's global pool).
 //! No output depends on the count: parallel results are collected in input
 //! order (tests/threads.rs compares the bytes for 1, 2 and 4 threads).

@@ -18,9 +18,18 @@
 //! positive at this resolution", never a collision.
 //!
 //! The fleet's minimum per slab is found by a sweep along the first axis
-//! (pairs whose first-axis gap already exceeds the slab's bound are
-//! skipped), so a large team costs about `O(N log N)` per slab.
+//! (pairs whose gap along the first axis already exceeds the slab's bound
+//! end the sweep of a box, and pairs whose gap along another axis does are
+//! skipped before their rounded margin is computed), so a large team costs
+//! about `O(N log N)` per slab. Slabs are enclosed and swept in parallel
+//! and merged in slab order, so the figures do not depend on the thread
+//! count; a pair is kept from a slab when its margin is within that slab's
+//! bound (an upper bound of the slab's [`TIGHTEST`]-th smallest margin), so
+//! each of the fleet's tightest pairs is kept at its tightest slab.
 
+use rayon::prelude::*;
+
+use super::names::Agents;
 use crate::interval::Interval;
 use crate::plan::Plan;
 use crate::scenario::Scenario;
@@ -96,6 +105,12 @@ fn enclose(tube: &Tube, t0: f64, t1: f64) -> Bx {
     (lo, hi)
 }
 
+/// The gap between two boxes along axis `k` (0 where they overlap), in
+/// plain floating point: a pre-test of [`margin`]'s rounded one.
+fn axis_gap(a: &Bx, b: &Bx, k: usize) -> f64 {
+    (b.0[k] - a.1[k]).max(a.0[k] - b.1[k]).max(0.0)
+}
+
 /// Lower bound of the Euclidean distance between two boxes, less `reach`.
 fn margin(a: &Bx, b: &Bx, reach: Interval) -> f64 {
     let mut sq = Interval::point(0.0);
@@ -115,9 +130,10 @@ fn margin(a: &Bx, b: &Bx, reach: Interval) -> f64 {
 
 /// The radius of each tube's agent (0 if the scenario does not name it).
 fn radii(scenario: &Scenario, plan: &Plan) -> Vec<f64> {
+    let agents = Agents::of(scenario);
     plan.tubes
         .iter()
-        .map(|t| scenario.agent(t.agent()).map_or(0.0, |a| a.radius))
+        .map(|t| agents.get(t.agent()).map_or(0.0, |a| a.radius))
         .collect()
 }
 
@@ -152,6 +168,64 @@ fn refine(ta: &Tube, tb: &Tube, r: Interval, t0: f64, t1: f64) -> (f64, (f64, f6
     (best.0, (best.1, best.2))
 }
 
+/// What one slab contributes: the fleet's smallest margin there, and the
+/// pairs (`i < j`) whose margin is within the slab's threshold, an upper
+/// bound of its [`TIGHTEST`]-th smallest margin (every pair among a slab's
+/// tightest [`TIGHTEST`] is kept, so the fleet's tightest pairs are found at
+/// their tightest slab).
+struct SlabScan {
+    min: f64,
+    pairs: Vec<((usize, usize), f64)>,
+}
+
+/// Scans one slab's `boxes` (see [`SlabScan`]) by a sweep along the first
+/// axis: pairs whose first-axis gap already exceeds the threshold are
+/// skipped.
+fn scan_slab(boxes: &[Bx], radii: &[f64], rmax: f64, c: f64) -> SlabScan {
+    let mut order: Vec<usize> = (0..boxes.len()).collect();
+    order.sort_by(|&x, &y| boxes[x].0[0].total_cmp(&boxes[y].0[0]));
+    let pair_margin =
+        |i: usize, j: usize| margin(&boxes[i], &boxes[j], reach(radii[i], radii[j], c));
+    // An upper bound of this slab's TIGHTEST-th smallest margin:
+    // neighbours along the first axis.
+    let mut neighbour: Vec<f64> = order.windows(2).map(|w| pair_margin(w[0], w[1])).collect();
+    neighbour.sort_by(f64::total_cmp);
+    let slab_kth = neighbour
+        .get(TIGHTEST.min(neighbour.len()) - 1)
+        .copied()
+        .unwrap_or(f64::INFINITY);
+    let threshold = slab_kth.max(neighbour[0]);
+    // The pair's margin exceeds the threshold when a gap of its boxes along
+    // one axis, less the largest reach, does (with room for rounding: the
+    // margin is rounded down).
+    let beyond = |gap: f64| gap - 2.0 * rmax - c > threshold.max(0.0) + 1e-9 * gap.abs();
+    let mut scan = SlabScan {
+        min: f64::INFINITY,
+        pairs: Vec::new(),
+    };
+    for (p, &i) in order.iter().enumerate() {
+        for &j in &order[p + 1..] {
+            // Every later box starts at least this far along axis 0.
+            let gap0 = boxes[j].0[0] - boxes[i].1[0];
+            if beyond(gap0) {
+                break;
+            }
+            // A gap this wide on another axis puts the pair's margin past the
+            // threshold too: it cannot be among the tightest, nor the
+            // slab's minimum (the tightest neighbours are within it).
+            if (1..boxes[i].0.len()).any(|k| beyond(axis_gap(&boxes[i], &boxes[j], k))) {
+                continue;
+            }
+            let m = pair_margin(i, j);
+            scan.min = scan.min.min(m);
+            if m <= threshold {
+                scan.pairs.push(((i.min(j), i.max(j)), m));
+            }
+        }
+    }
+    scan
+}
+
 impl Approach {
     /// The closest approach of `plan`'s tubes; `None` without two tubes of
     /// the scenario's dimension.
@@ -166,49 +240,33 @@ impl Approach {
         let c = scenario.clearance;
         let slabs = (ENCLOSURE_BUDGET / n).clamp(MIN_SLABS, MAX_SLABS);
         let times: Vec<f64> = (0..=slabs).map(|i| h * i as f64 / slabs as f64).collect();
+        // Each slab is scanned on its own (in parallel; the result does not
+        // depend on the thread count), then the slabs' candidates are merged
+        // in slab order.
+        let scans: Vec<SlabScan> = (0..slabs)
+            .into_par_iter()
+            .map(|s| {
+                let (t0, t1) = (times[s], times[s + 1]);
+                let boxes: Vec<Bx> = plan.tubes.iter().map(|t| enclose(t, t0, t1)).collect();
+                scan_slab(&boxes, &radii, rmax, c)
+            })
+            .collect();
         let mut fleet = Vec::with_capacity(slabs);
         // Per pair (i < j) its smallest slab margin so far, for the pairs
         // that came within the running threshold.
         let mut best: std::collections::HashMap<(usize, usize), (f64, usize)> =
             std::collections::HashMap::new();
         let mut kth = f64::INFINITY;
-        for s in 0..slabs {
-            let (t0, t1) = (times[s], times[s + 1]);
-            let boxes: Vec<Bx> = plan.tubes.iter().map(|t| enclose(t, t0, t1)).collect();
-            let mut order: Vec<usize> = (0..n).collect();
-            order.sort_by(|&x, &y| boxes[x].0[0].total_cmp(&boxes[y].0[0]));
-            let pair_margin =
-                |i: usize, j: usize| margin(&boxes[i], &boxes[j], reach(radii[i], radii[j], c));
-            // An upper bound of this slab's TIGHTEST-th smallest margin:
-            // neighbours along the first axis.
-            let mut neighbour: Vec<f64> =
-                order.windows(2).map(|w| pair_margin(w[0], w[1])).collect();
-            neighbour.sort_by(f64::total_cmp);
-            let slab_kth = neighbour
-                .get(TIGHTEST.min(neighbour.len()) - 1)
-                .copied()
-                .unwrap_or(f64::INFINITY);
-            let threshold = slab_kth.min(kth).max(neighbour[0]);
-            let mut slab_min = f64::INFINITY;
-            for (p, &i) in order.iter().enumerate() {
-                for &j in &order[p + 1..] {
-                    // Every later box starts at least this far along axis 0.
-                    let gap0 = boxes[j].0[0] - boxes[i].1[0];
-                    if gap0 - 2.0 * rmax - c > threshold.max(0.0) + 1e-9 * gap0.abs() {
-                        break;
-                    }
-                    let m = pair_margin(i, j);
-                    slab_min = slab_min.min(m);
-                    if m <= threshold {
-                        let key = (i.min(j), i.max(j));
-                        let e = best.entry(key).or_insert((m, s));
-                        if m < e.0 {
-                            *e = (m, s);
-                        }
+        for (s, scan) in scans.into_iter().enumerate() {
+            fleet.push(scan.min);
+            for (key, m) in scan.pairs {
+                if m <= kth {
+                    let e = best.entry(key).or_insert((m, s));
+                    if m < e.0 {
+                        *e = (m, s);
                     }
                 }
             }
-            fleet.push(slab_min);
             if best.len() >= TIGHTEST {
                 let mut v: Vec<f64> = best.values().map(|x| x.0).collect();
                 v.sort_by(f64::total_cmp);

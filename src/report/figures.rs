@@ -3,7 +3,7 @@
 //! the tubes over time of the agents that matter most, and falsification
 //! counterexamples against their tubes; and the notes on what was left out.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use super::limits::{ARENA_BOX_BUDGET, MAX_CEX_FIGURES, MAX_REFUTED_FIGURES, MAX_TUBE_FIGURES};
 use super::plot::{AgentMarks, Overlay};
@@ -265,8 +265,17 @@ impl Figures {
         // Per-agent figures: agents in trouble first, then those of the
         // tightest pairs, then in plan order.
         let mut order: Vec<String> = Vec::new();
+        let tubes: HashMap<&str, usize> = plan
+            .tubes
+            .iter()
+            .enumerate()
+            .rev()
+            .map(|(i, t)| (t.agent(), i))
+            .collect();
+        let mut listed: HashSet<String> = HashSet::new();
         let mut push = |a: &str| {
-            if plan.tube(a).is_some() && !order.iter().any(|o| o == a) {
+            if tubes.contains_key(a) && !listed.contains(a) {
+                listed.insert(a.to_string());
                 order.push(a.to_string());
             }
         };
@@ -303,7 +312,7 @@ impl Figures {
                 order.len()
             ));
         }
-        let index = |a: &str| plan.tubes.iter().position(|t| t.agent() == a).unwrap_or(0);
+        let index = |a: &str| tubes.get(a).copied().unwrap_or(0);
         for a in &order {
             let tube = plan.tube(a).expect("listed agents have tubes");
             let m = marks.get(a.as_str()).cloned().unwrap_or_default();

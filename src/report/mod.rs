@@ -71,6 +71,7 @@ mod html;
 mod limits;
 mod markdown;
 pub mod md_text;
+mod names;
 mod plot;
 pub mod verification;
 mod view;

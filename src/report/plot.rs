@@ -10,6 +10,7 @@ use std::collections::HashMap;
 use plotters::prelude::*;
 
 use super::format::sig as short;
+use super::names::Agents;
 use super::view::NamedBox;
 use crate::plan::Plan;
 use crate::scenario::{Agent, Scenario, Shape};
@@ -341,9 +342,10 @@ pub(crate) fn arena_svg(
         // Small teams: every tube as swept boxes; large ones: a faint trail
         // of the centre, so that each agent can still be followed.
         let boxes_drawn = plan.tubes.len() <= 24;
+        let agents = Agents::of(scenario);
         for (i, tube) in plan.tubes.iter().enumerate() {
             let col = colour(i);
-            let agent = scenario.agent(tube.agent());
+            let agent = agents.get(tube.agent());
             let until = agent
                 .map(|g| g.deadline)
                 .unwrap_or(plan.horizon)
