@@ -200,6 +200,7 @@ fn main() {
             // the scenario and plan as files, for timing `tubecert check`
             // and `certify` themselves
             let dir = std::path::PathBuf::from(dir);
+            std::fs::create_dir_all(&dir).expect("create CHECK_BENCH_WRITE");
             let sc = dir.join(format!("fleet-{n}.{}", b.ext));
             let pl = dir.join(format!("fleet-{n}.plan.json"));
             std::fs::write(&sc, &b.text).expect("write scenario");
