@@ -31,6 +31,7 @@
 pub mod dynamics;
 pub mod fast;
 pub mod lanes;
+mod mask;
 mod poly_lanes;
 mod run;
 pub mod sim;
