@@ -131,16 +131,10 @@ impl Plant {
     /// A bound on the drift's own stiffness (`‖A‖_∞` for `linear`, 0 otherwise),
     /// plus for the omni robot the factor by which `|u|` couples into `∂ẋ/∂θ`.
     pub fn drift_stiffness(&self, u_max: f64) -> f64 {
-        self.drift_form().at(u_max)
-    }
-
-    /// The form of [`Plant::drift_stiffness`] in `u_max` (the stepping in
-    /// lanes applies it to every lane of a batch, which shares the model).
-    pub(crate) fn drift_form(&self) -> DriftForm {
         match self {
-            Plant::SingleIntegrator { .. } => DriftForm::Constant(0.0),
-            Plant::Omni => DriftForm::Coupled(std::f64::consts::SQRT_2),
-            Plant::Linear { a, .. } => DriftForm::Constant(row_sum_norm(a)),
+            Plant::SingleIntegrator { .. } => 0.0,
+            Plant::Omni => std::f64::consts::SQRT_2 * u_max,
+            Plant::Linear { a, .. } => row_sum_norm(a),
         }
     }
 
@@ -149,26 +143,6 @@ impl Plant {
         match self {
             Plant::SingleIntegrator { gains } => (0..dim).map(|k| gains[k]).collect(),
             _ => Vec::new(),
-        }
-    }
-}
-
-/// [`Plant::drift_stiffness`] as a function of `u_max`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum DriftForm {
-    /// `c · u_max` (the omni robot, `c = √2`).
-    Coupled(f64),
-    /// `c` whatever `u_max` (0 for single integrators, `‖A‖_∞` for linear).
-    Constant(f64),
-}
-
-impl DriftForm {
-    /// The bound at `u_max`.
-    #[inline(always)]
-    pub(crate) fn at(self, u_max: f64) -> f64 {
-        match self {
-            DriftForm::Coupled(c) => c * u_max,
-            DriftForm::Constant(c) => c,
         }
     }
 }

@@ -39,18 +39,12 @@
 //! A lane's run fails at the first of its stages (or its end) that leaves
 //! the tube, as alone; the kernel still computes that lane's later stages
 //! (with meaningless values that are then ignored), since the other lanes
-//! need them. The exit test is one lane mask ([`super::mask`]) across the
-//! attempt's evaluations (`|e| < 1` at each, `r > 0` once per band
-//! evaluation); only when some lane is marked are the lanes looked at one
-//! by one, in the attempt's order, for their first exit. The stepping's
-//! decisions (accept, begin, hand back) are masks too
-//! ([`LaneRuns`]). A lane whose run ends takes the next run from the caller's
+//! need them. A lane whose run ends takes the next run from the caller's
 //! queue; once the queue is empty and half the lanes are idle, the runs
 //! left go on in half as many lanes (8, 4, 2, 1).
 
 use super::dynamics::Plant;
 use super::fast::{first_exit, lane, law_lanes, ln_table, BandLanes, KeptLanes, Lanes3, LnTable};
-use super::mask::{self, Mask};
 use super::run::{LaneRuns, Now, Run, StepLanes, StepResult};
 use super::sim::{Disturbance, SimResult, SimSettings};
 use super::trig::sin_cos_n;
@@ -232,8 +226,6 @@ pub struct StepOut<const M: usize> {
     pub law: KeptLanes<M>,
     /// Where and how a lane left its tube (its first failing stage).
     pub fail: [Option<(f64, TubeExit)>; M],
-    /// The lanes with a `fail`.
-    pub(crate) failed: Mask<M>,
 }
 
 impl<const M: usize> StepOut<M> {
@@ -270,73 +262,36 @@ fn saturate<const M: usize>(u: &Lanes3<M>, bound: &[f64; M]) -> Lanes3<M> {
     out
 }
 
-/// Marks in `bad` the lanes with some component not strictly inside the
-/// errors `e` (`|e| < 1` fails, NaN included).
-///
-/// An attempt's exits are found in two passes: this mask across its
-/// evaluations (and [`mark_flat`] once per band evaluation), and only if
-/// some lane is marked, each lane's first exit in the attempt's order
-/// ([`Exits::first`]). Unused components have `e = ±0` and `r = 1`, so
-/// they pass unless a lane's values are already meaningless; the second
-/// pass looks at the controlled ones, as the scalar law does. A non-finite
-/// end state gives non-finite errors there (`(x − c)·(1/r)`), so it is
-/// marked too.
+/// Records each lane's first exit: the first of its controlled components
+/// not strictly inside at a stage at `tt`.
 #[inline(always)]
-fn mark_outside<const M: usize>(e: &Lanes3<M>, bad: &mut Mask<M>) {
-    for row in e {
-        for (b, v) in bad.iter_mut().zip(row) {
-            *b |= !mask::of(v.abs() < 1.0);
+fn note_exits<const M: usize>(
+    n: &[usize; M],
+    r: &Lanes3<M>,
+    e: &Lanes3<M>,
+    tt: &[f64; M],
+    fail: &mut [Option<(f64, TubeExit)>; M],
+) {
+    // The common case, every component of every lane inside, as one
+    // branch-free test (unused components have e = ±0 and r = 1, so they
+    // pass unless a lane's values are already meaningless); otherwise each
+    // lane is looked at as the scalar law does.
+    let mut outside = false;
+    for k in 0..D {
+        for j in 0..M {
+            let inside = (e[k][j].abs() < 1.0) & (r[k][j] > 0.0);
+            outside |= !inside;
         }
     }
-}
-
-/// Marks in `bad` the lanes with some band half-width `r` not positive.
-#[inline(always)]
-fn mark_flat<const M: usize>(r: &Lanes3<M>, bad: &mut Mask<M>) {
-    for row in r {
-        for (b, v) in bad.iter_mut().zip(row) {
-            *b |= !mask::of(*v > 0.0);
-        }
+    if !outside {
+        return;
     }
-}
-
-/// The evaluations of one attempt whose exits are looked for (the second
-/// pass of [`mark_outside`]), in its order: the stages' errors with their
-/// bands' `r` and times, then the end state's finiteness, then the errors
-/// at the end.
-struct Exits<'a, const M: usize> {
-    n: &'a [usize; M],
-    stages: [Option<(Lanes3<M>, &'a Lanes3<M>, &'a [f64; M])>; 3],
-}
-
-impl<const M: usize> Exits<'_, M> {
-    /// Each lane's first exit: the first evaluation with a controlled
-    /// component not strictly inside (`|e| < 1` and `r > 0`), or the end
-    /// state's first non-finite component.
-    fn first(
-        &self,
-        xn: &Lanes3<M>,
-        (e, r, t_new): (&Lanes3<M>, &Lanes3<M>, &[f64; M]),
-    ) -> [Option<(f64, TubeExit)>; M] {
-        let mut fail = [None; M];
-        for (j, f) in fail.iter_mut().enumerate() {
-            let exit_at = |e: &Lanes3<M>, r: &Lanes3<M>, tt: &[f64; M]| {
-                first_exit(self.n[j], &lane(r, j), &lane(e, j)).map(|x| (tt[j], x))
-            };
-            *f = self
-                .stages
-                .iter()
-                .flatten()
-                .find_map(|(e, r, tt)| exit_at(e, r, tt))
-                .or_else(|| {
-                    (0..D).find(|&c| !xn[c][j].is_finite()).map(|dim| {
-                        let exit = TubeExit { dim, e: f64::NAN };
-                        (t_new[j], exit)
-                    })
-                })
-                .or_else(|| exit_at(e, r, t_new));
+    for j in 0..M {
+        if fail[j].is_none() {
+            if let Some(exit) = first_exit(n[j], &lane(r, j), &lane(e, j)) {
+                fail[j] = Some((tt[j], exit));
+            }
         }
-        fail
     }
 }
 
@@ -366,29 +321,21 @@ struct StageAt<'a, const M: usize> {
     tt: &'a [f64; M],
 }
 
-impl<const M: usize> StageAt<'_, M> {
-    /// The normalised errors of the stage from the previous one, `k`.
-    #[inline(always)]
-    fn errors(&self, k: &Lanes3<M>) -> Lanes3<M> {
-        per_lane(|c, j| self.base[c][j] + k[c][j] * self.coef[c][j])
-    }
-}
-
 /// One continuous-evaluation stage from the previous one, `k`: the law at
-/// `at`, saturation, and the plant; lanes outside marked in `bad`.
+/// `at`, saturation, and the plant.
 #[inline(always)]
 fn stage<const M: usize>(
     a: &StepLanes<M>,
     plant: &PlantLanes<M>,
     at: &StageAt<'_, M>,
     k: &Lanes3<M>,
-    bad: &mut Mask<M>,
+    fail: &mut [Option<(f64, TubeExit)>; M],
     bounded: bool,
     tab: &LnTable,
 ) -> Lanes3<M> {
     let xx = per_lane(|c, j| a.x[c][j] + k[c][j] * at.hh[j]);
-    let e = at.errors(k);
-    mark_outside(&e, bad);
+    let e = per_lane(|c, j| at.base[c][j] + k[c][j] * at.coef[c][j]);
+    note_exits(&a.n, &at.b.r, &e, at.tt, fail);
     let u = law_lanes(&a.kappa, at.b, &e, tab).kept.u;
     if bounded {
         plant.rhs(&xx, &saturate(&u, &a.bound), &a.w)
@@ -398,35 +345,43 @@ fn stage<const M: usize>(
 }
 
 /// `x + (k1 + 2 (k2 + k3) + k4) h/6`, its finiteness, and the law at it in
-/// the end bands `end` (`a.end` with `inv_r`); `bad` marks the lanes
-/// outside at a stage (and every band's `r`), `stages` gives their
-/// exits if some lane is.
+/// the end bands `end` (`a.end` with `inv_r`).
 #[inline(always)]
-fn end_of_step<'s, const M: usize>(
+fn end_of_step<const M: usize>(
     a: &StepLanes<M>,
     end: &BandLanes<M>,
-    (k2, k3, k4): (&Lanes3<M>, &Lanes3<M>, &Lanes3<M>),
-    mut bad: Mask<M>,
-    stages: impl FnOnce() -> Exits<'s, M>,
+    k2: &Lanes3<M>,
+    k3: &Lanes3<M>,
+    k4: &Lanes3<M>,
+    mut fail: [Option<(f64, TubeExit)>; M],
     tab: &LnTable,
 ) -> StepOut<M> {
     let xn = per_lane(|c, j| {
         a.x[c][j] + (a.k1[c][j] + (k2[c][j] + k3[c][j]) * 2.0 + k4[c][j]) * (a.h[j] / 6.0)
     });
+    let mut infinite = false;
+    for row in &xn {
+        for v in row {
+            infinite |= !v.is_finite();
+        }
+    }
+    if infinite {
+        for j in 0..M {
+            if fail[j].is_none() {
+                if let Some(dim) = (0..D).find(|&c| !xn[c][j].is_finite()) {
+                    let exit = TubeExit { dim, e: f64::NAN };
+                    fail[j] = Some((a.t_new[j], exit));
+                }
+            }
+        }
+    }
     let e = per_lane(|c, j| (xn[c][j] - end.c[c][j]) * end.inv_r[c][j]);
-    mark_outside(&e, &mut bad);
-    let (fail, failed) = if mask::any(&bad) {
-        let fail = stages().first(&xn, (&e, &end.r, &a.t_new));
-        (fail, fail.map(|f| mask::of(f.is_some())))
-    } else {
-        ([None; M], [0; M])
-    };
+    note_exits(&a.n, &end.r, &e, &a.t_new, &mut fail);
     let law = law_lanes(&a.kappa, end, &e, tab);
     StepOut {
         xn,
         law: law.kept,
         fail,
-        failed,
     }
 }
 
@@ -440,6 +395,7 @@ fn step_continuous<const M: usize>(
     plant: &PlantLanes<M>,
     tab: &LnTable,
 ) -> StepOut<M> {
+    let mut fail = [None; M];
     let half = a.h.map(|h| 0.5 * h);
     let at_mid = StageAt {
         b: mid,
@@ -458,23 +414,10 @@ fn step_continuous<const M: usize>(
     // Saturation only where some lane has a bound (clamping to ±∞ changes
     // nothing, so skipping it gives the same bits).
     let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
-    // `r > 0` once per band evaluation, `|e| < 1` at each stage.
-    let mut bad = [0; M];
-    mark_flat(&mid.r, &mut bad);
-    mark_flat(&end.r, &mut bad);
-    let k2 = stage(a, plant, &at_mid, &a.k1, &mut bad, bounded, tab);
-    let k3 = stage(a, plant, &at_mid, &k2, &mut bad, bounded, tab);
-    let k4 = stage(a, plant, &at_end, &k3, &mut bad, bounded, tab);
-    // Only if some lane is outside: its stages' errors again, the same.
-    let stages = || Exits {
-        n: &a.n,
-        stages: [
-            Some((at_mid.errors(&a.k1), &at_mid.b.r, at_mid.tt)),
-            Some((at_mid.errors(&k2), &at_mid.b.r, at_mid.tt)),
-            Some((at_end.errors(&k3), &at_end.b.r, at_end.tt)),
-        ],
-    };
-    end_of_step(a, end, (&k2, &k3, &k4), bad, stages, tab)
+    let k2 = stage(a, plant, &at_mid, &a.k1, &mut fail, bounded, tab);
+    let k3 = stage(a, plant, &at_mid, &k2, &mut fail, bounded, tab);
+    let k4 = stage(a, plant, &at_end, &k3, &mut fail, bounded, tab);
+    end_of_step(a, end, &k2, &k3, &k4, fail, tab)
 }
 
 /// One RK4 attempt in `M` lanes with the input held (sampled loop), ending
@@ -491,13 +434,7 @@ fn step_held<const M: usize>(
     let k2 = plant.rhs(&shifted(&a.k1, &half), &a.held, &a.w);
     let k3 = plant.rhs(&shifted(&k2, &half), &a.held, &a.w);
     let k4 = plant.rhs(&shifted(&k3, &a.h), &a.held, &a.w);
-    let mut bad = [0; M];
-    mark_flat(&end.r, &mut bad);
-    let stages = || Exits {
-        n: &a.n,
-        stages: [None, None, None],
-    };
-    end_of_step(a, end, (&k2, &k3, &k4), bad, stages, tab)
+    end_of_step(a, end, &k2, &k3, &k4, [None; M], tab)
 }
 
 /// What the kernel hands back for a lane ([`run_lanes`]).
@@ -516,19 +453,9 @@ enum Hand {
 /// entry, and is again on return unless the lane is handed back. A sampled
 /// batch hands every lane back after each attempt. Compiled for the
 /// instructions of `arch` (see [`Kernel`]).
-///
-/// One lane runs on the baseline instructions whatever `arch` is: it gains
-/// nothing from wider registers (the bits are the same on every kernel),
-/// and its code then has no VEX encoding for valgrind 3.19 to stop on (the
-/// AVX2 build of the one-lane kernel came out with a `vmovq xmm, xmm` of
-/// the `66 0F D6` form, which valgrind cannot decode).
 #[inline(never)]
 fn run_lanes<const M: usize>(arch: pulp::Arch, op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]) {
-    if M == 1 {
-        pulp::Arch::Scalar.dispatch(op)
-    } else {
-        arch.dispatch(op)
-    }
+    arch.dispatch(op)
 }
 
 /// [`run_lanes`]' arguments, as `pulp` takes an operation to compile for
@@ -564,8 +491,8 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
     loop {
         let out = if sampled {
             let out = step_inlined(a, plant, true, tab);
-            for (h, &active) in hand.iter_mut().zip(runs.active()) {
-                if mask::set(active) {
+            for (j, h) in hand.iter_mut().enumerate() {
+                if runs.active(j) {
                     *h = Hand::Conclude;
                 }
             }
@@ -581,23 +508,24 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
             };
             step_inlined(a, plant, false, tab)
         };
-        // Masks across the lanes: accepted here, begun here; the other
-        // active lanes are handed back.
-        let active = *runs.active();
-        let ok: Mask<M> = std::array::from_fn(|j| active[j] & !out.failed[j]);
-        let accepted = runs.accept(&ok, a, &out.xn, &out.law);
-        let begun = runs.begin(&accepted, a);
-        let conclude: Mask<M> = std::array::from_fn(|j| active[j] & !accepted[j]);
-        let again: Mask<M> = std::array::from_fn(|j| accepted[j] & !begun[j]);
-        let back = mask::any(&conclude) | mask::any(&again);
-        if back || !mask::any(&accepted) {
-            for j in 0..M {
-                if mask::set(conclude[j]) {
-                    hand[j] = Hand::Conclude;
-                } else if mask::set(again[j]) {
-                    hand[j] = Hand::Begin;
+        let mut back = false;
+        for (j, h) in hand.iter_mut().enumerate() {
+            if runs.active(j) && (out.fail[j].is_some() || !runs.accept(j, a, &out.xn, &out.law)) {
+                *h = Hand::Conclude;
+                back = true;
+            }
+        }
+        let mut any = false;
+        for (j, h) in hand.iter_mut().enumerate() {
+            if runs.active(j) && *h == Hand::None {
+                any = true;
+                if !runs.begin(j, a) {
+                    *h = Hand::Begin;
+                    back = true;
                 }
             }
+        }
+        if back || !any {
             return (out, hand);
         }
     }

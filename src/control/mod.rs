@@ -31,7 +31,6 @@
 pub mod dynamics;
 pub mod fast;
 pub mod lanes;
-mod mask;
 mod poly_lanes;
 mod run;
 pub mod sim;

@@ -12,26 +12,18 @@
 //! alone or in a lane.
 //!
 //! A continuous run's common-case substep is stepped in the lanes
-//! ([`LaneRuns`]): the kernel's loop begins and accepts it by the rules
-//! `Run` uses, in the same order, and hands the lane back ([`Run::fetch`],
-//! [`Run::store`]) for anything else. The rules are written once for `M`
-//! lanes, `Run` being their one-lane case: the step rule (`StepRule::step`,
-//! with the plant's drift-stiffness form hoisted out of the lanes, since a
-//! batch shares one model) and the largest errors (`Peaks::note`); the
-//! event cut, the floor and the attempt's end (`event_time`, `floored`,
-//! `attempt_end`) are per-lane functions the lane loops call, and the held
-//! span's value uses [`super::sim::push_out`]'s sign rule as a select. What
-//! the common case reads and writes is a structure of arrays with lane
-//! masks ([`super::mask`]), so those loops vectorise. The first stage of a
-//! continuous attempt is always the kernel's.
+//! ([`LaneRuns`]): the kernel's loop begins and accepts it with the same
+//! functions `Run` uses (`continuous_step`, `event_time`, `floored`,
+//! `attempt_end`, `note_peak`, [`HeldSpan::value`]), in the same order,
+//! and hands the lane back ([`Run::fetch`], [`Run::store`]) for anything
+//! else. The first stage of a continuous attempt is always the kernel's.
 
-use super::dynamics::{DriftForm, Plant};
+use super::dynamics::Plant;
 use super::fast::{lane, KeptLanes, Lanes3};
-use super::mask::{self, Mask};
 use super::poly_lanes::PolyLanes;
 use super::sim::{
-    push_out_sign, Disturbance, HeldSpan, SimResult, SimSettings, Violation, HALVING_DEPTH,
-    INTERRUPT_EVERY, SEGMENT_SUBSTEPS,
+    Disturbance, HeldSpan, SimResult, SimSettings, Violation, HALVING_DEPTH, INTERRUPT_EVERY,
+    SEGMENT_SUBSTEPS,
 };
 use super::{Bands, ControlEval, State, TubeController, TubeExit, MAX_STATE_DIM};
 
@@ -85,124 +77,37 @@ impl Now {
     }
 }
 
-/// What a run's step rule reads besides the law at its state, in `M` lanes
-/// (one lane per run; [`Run`] keeps its own as the one-lane case): the
-/// input-gain bound, the controlled components, the input bound, the
-/// settings' stiffness and least step, and the plant's drift stiffness,
-/// whose form the lanes of a batch share (one model per batch).
-#[derive(Debug, Clone, Copy)]
-struct StepRule<const M: usize> {
-    g: [f64; M],
-    /// Component `k` is controlled (`k < n`).
-    controlled: [Mask<M>; MAX_STATE_DIM],
-    /// The input is bounded (by `bound`).
-    bounded: Mask<M>,
-    bound: [f64; M],
-    stiffness: [f64; M],
-    min_step: [f64; M],
-    /// The drift stiffness is `drift · u_max` (the omni robot), else
-    /// `drift` ([`DriftForm`]).
-    coupled: bool,
-    drift: [f64; M],
-}
-
-impl<const M: usize> Default for StepRule<M> {
-    fn default() -> StepRule<M> {
-        StepRule {
-            g: [0.0; M],
-            controlled: [[0; M]; MAX_STATE_DIM],
-            bounded: [0; M],
-            bound: [f64::INFINITY; M],
-            stiffness: [0.0; M],
-            min_step: [0.0; M],
-            coupled: false,
-            drift: [0.0; M],
+/// The local rate of the loop at a controller evaluation (see module docs).
+#[inline(always)]
+fn local_stiffness(ev: &Now, n: usize, g: f64, plant: &Plant, bound: Option<f64>) -> f64 {
+    let mut lam = 0.0f64;
+    let mut umax = 0.0f64;
+    for k in 0..n {
+        let saturated = bound.is_some_and(|b| ev.u[k].abs() >= b);
+        // `lam` and `umax` stay non-NaN: `x > NaN` is false.
+        if !saturated && g * ev.stiffness[k] > lam {
+            lam = g * ev.stiffness[k];
+        }
+        let uk = bound.map_or(ev.u[k].abs(), |b| ev.u[k].abs().min(b));
+        if uk > umax {
+            umax = uk;
         }
     }
+    lam + plant.drift_stiffness(umax)
 }
 
-impl StepRule<1> {
-    /// A run's rule.
-    fn of_run(n: usize, g: f64, plant: &Plant, s: &SimSettings) -> StepRule<1> {
-        let (coupled, drift) = match plant.drift_form() {
-            DriftForm::Coupled(c) => (true, c),
-            DriftForm::Constant(c) => (false, c),
-        };
-        StepRule {
-            g: [g],
-            controlled: std::array::from_fn(|k| [mask::of(k < n)]),
-            bounded: [mask::of(s.input_bound.is_some())],
-            bound: [s.input_bound.unwrap_or(f64::INFINITY)],
-            stiffness: [s.stiffness],
-            min_step: [s.min_step],
-            coupled,
-            drift: [drift],
-        }
-    }
-}
-
-impl<const M: usize> StepRule<M> {
-    /// Lane `j` becomes `r`'s (of the batch's model).
-    #[inline]
-    fn set_lane(&mut self, j: usize, r: &StepRule<1>) {
-        self.g[j] = r.g[0];
-        for k in 0..MAX_STATE_DIM {
-            self.controlled[k][j] = r.controlled[k][0];
-        }
-        self.bounded[j] = r.bounded[0];
-        self.bound[j] = r.bound[0];
-        self.stiffness[j] = r.stiffness[0];
-        self.min_step[j] = r.min_step[0];
-        self.coupled = r.coupled;
-        self.drift[j] = r.drift[0];
-    }
-
-    /// A continuous run's step rule at its state (the law's input `u` and
-    /// stiffness `|du/dx|` there) in every lane: the local rule `local`,
-    /// shortened to `stiffness / λ` where the local rate `λ` (see module
-    /// docs) asks for it. Loops across the lanes, with the scalar rule's
-    /// operations per lane in its order: over the controlled components,
-    /// `λ` is the largest `g·|du_k/dx_k|` of the unsaturated ones and
-    /// `u_max` the largest `|u_k|` (capped at the bound), both by `>` from
-    /// 0 (so never NaN), and `λ` gets the drift stiffness at `u_max` added.
-    #[inline(always)]
-    fn step(&self, u: &Lanes3<M>, stiff: &Lanes3<M>, local: &[f64; M]) -> [f64; M] {
-        let mut lam = [0.0f64; M];
-        let mut umax = [0.0f64; M];
-        for k in 0..MAX_STATE_DIM {
-            let controlled = &self.controlled[k];
-            for j in 0..M {
-                let au = u[k][j].abs();
-                let saturated = self.bounded[j] & mask::of(au >= self.bound[j]);
-                let gs = self.g[j] * stiff[k][j];
-                let larger = controlled[j] & !saturated & mask::of(gs > lam[j]);
-                lam[j] = mask::pick(larger, gs, lam[j]);
-                let uk = mask::pick(self.bounded[j], au.min(self.bound[j]), au);
-                umax[j] = mask::pick(controlled[j] & mask::of(uk > umax[j]), uk, umax[j]);
-            }
-        }
-        let mut fits = [0u64; M];
-        for j in 0..M {
-            let d = if self.coupled {
-                self.drift[j] * umax[j]
-            } else {
-                self.drift[j]
-            };
-            lam[j] += d;
-            fits[j] = mask::of(lam[j] * local[j] <= self.stiffness[j]);
-        }
-        // As `local.min(stiffness / lam)`, with `local` where the rate does
-        // not ask for less: when no lane's does, a predicted branch, so the
-        // next stage times (and their bands) do not wait for the division.
-        if !fits.iter().any(|f| !mask::set(*f)) {
-            return *local;
-        }
-        let mut h = *local;
-        for j in 0..M {
-            let short = local[j].min(self.stiffness[j] / lam[j]);
-            h[j] = mask::pick(fits[j], local[j], short);
-        }
-        h
+/// A continuous run's step rule at its state `now`: the local rule `local`,
+/// shortened to `stiffness / λ` where the local rate `λ` asks for it.
+#[inline(always)]
+fn continuous_step(now: &Now, n: usize, g: f64, plant: &Plant, s: &SimSettings, local: f64) -> f64 {
+    let lam = local_stiffness(now, n, g, plant, s.input_bound);
+    // As `local.min(stiffness / lam)`, but the common case is a
+    // predicted branch: the next stage times (and their bands) then
+    // do not wait for this evaluation's stiffness.
+    if lam * local <= s.stiffness {
+        local
+    } else {
+        local.min(s.stiffness / lam)
     }
 }
 
@@ -241,123 +146,104 @@ fn attempt_end(t: f64, h: f64, t_event: f64) -> f64 {
     }
 }
 
-/// The largest errors of `M` runs so far, as [`SimResult`] reports them.
-#[derive(Debug, Clone, Copy)]
-struct Peaks<const M: usize> {
-    max_abs_e: [f64; M],
-    t_max_abs_e: [f64; M],
-    max_abs_e_settled: [f64; M],
-    t_max_abs_e_settled: [f64; M],
-}
-
-impl<const M: usize> Default for Peaks<M> {
-    fn default() -> Peaks<M> {
-        Peaks {
-            max_abs_e: [0.0; M],
-            t_max_abs_e: [0.0; M],
-            max_abs_e_settled: [0.0; M],
-            t_max_abs_e_settled: [0.0; M],
-        }
+/// `m` (the largest error at `t`) into the result's largest errors, over the
+/// run and after `settle`.
+#[inline(always)]
+fn note_peak(res: &mut Peaks, t: f64, m: f64, settle: f64) {
+    if m > res.max_abs_e {
+        res.max_abs_e = m;
+        res.t_max_abs_e = t;
+    }
+    if t >= settle && m > res.max_abs_e_settled {
+        res.max_abs_e_settled = m;
+        res.t_max_abs_e_settled = t;
     }
 }
 
-impl<const M: usize> Peaks<M> {
-    /// In the lanes `at`: `m` (the largest error at `t`) into the largest
-    /// errors, over the run and after `settle`.
-    #[inline(always)]
-    fn note(&mut self, at: &Mask<M>, t: &[f64; M], m: &[f64; M], settle: &[f64; M]) {
-        for j in 0..M {
-            let (tj, mj) = (t[j], m[j]);
-            let over = at[j] & mask::of(mj > self.max_abs_e[j]);
-            self.max_abs_e[j] = mask::pick(over, mj, self.max_abs_e[j]);
-            self.t_max_abs_e[j] = mask::pick(over, tj, self.t_max_abs_e[j]);
-            let after = mask::of(tj >= settle[j]);
-            let over = at[j] & after & mask::of(mj > self.max_abs_e_settled[j]);
-            self.max_abs_e_settled[j] = mask::pick(over, mj, self.max_abs_e_settled[j]);
-            self.t_max_abs_e_settled[j] = mask::pick(over, tj, self.t_max_abs_e_settled[j]);
-        }
-    }
+/// The largest errors of a run so far, as [`SimResult`] reports them.
+#[derive(Debug, Clone, Copy, Default)]
+struct Peaks {
+    max_abs_e: f64,
+    t_max_abs_e: f64,
+    max_abs_e_settled: f64,
+    t_max_abs_e_settled: f64,
+}
 
-    /// Lane `j`.
-    fn lane(&self, j: usize) -> Peaks<1> {
-        Peaks {
-            max_abs_e: [self.max_abs_e[j]],
-            t_max_abs_e: [self.t_max_abs_e[j]],
-            max_abs_e_settled: [self.max_abs_e_settled[j]],
-            t_max_abs_e_settled: [self.t_max_abs_e_settled[j]],
-        }
-    }
+/// One lane's run in [`LaneRuns`]: what its common-case substep reads and
+/// writes, and the run's constants.
+#[derive(Debug, Clone)]
+struct LaneRun {
+    /// A run is in the lane.
+    active: bool,
+    /// The lane holds a later state than its [`Run`] (substeps accepted in
+    /// the lanes since [`Run::store`]).
+    fresh: bool,
+    /// The attempt in the lanes was begun by [`LaneRuns::begin`] (so its
+    /// [`Run`] has not begun it).
+    in_lanes: bool,
+    /// The attempt in the lanes is a retry (its outcome is the scalar
+    /// [`Run::conclude`]'s to take).
+    retry: bool,
+    /// The band polynomials in the lanes are the segment's, and it is
+    /// evaluated from them.
+    bands_here: bool,
+    t: f64,
+    rk4_steps: u64,
+    substeps: u64,
+    peaks: Peaks,
+    plant: Plant,
+    g: f64,
+    n: usize,
+    horizon: f64,
+    settings: SimSettings,
+    /// The segment's window, end and local rule ([`Run`]'s).
+    window: (f64, f64),
+    seg_end: f64,
+    local: f64,
+    /// The disturbance's held span (empty if it keeps none).
+    span: HeldSpan,
+}
 
-    /// Lane `j` becomes `p`.
-    fn set_lane(&mut self, j: usize, p: &Peaks<1>) {
-        self.max_abs_e[j] = p.max_abs_e[0];
-        self.t_max_abs_e[j] = p.t_max_abs_e[0];
-        self.max_abs_e_settled[j] = p.max_abs_e_settled[0];
-        self.t_max_abs_e_settled[j] = p.t_max_abs_e_settled[0];
+/// A span no time is in.
+fn no_span() -> HeldSpan {
+    HeldSpan {
+        lo: f64::INFINITY,
+        hi: f64::NEG_INFINITY,
+        w: State::zeros(),
+        push_out: None,
+        next: f64::NAN,
     }
 }
 
-/// The disturbances' held spans ([`HeldSpan`]) in `M` lanes: times
-/// `lo ≤ t < hi`, the next switch, and the value: on the components
-/// `push`, [`push_out_sign`]`(wbar, e_k)`, on the others `w` (a span
-/// without push-out pushes none; one with it has `w = 0`).
-#[derive(Debug, Clone, Copy)]
-struct SpanLanes<const M: usize> {
-    lo: [f64; M],
-    hi: [f64; M],
-    next: [f64; M],
-    w: Lanes3<M>,
-    wbar: [f64; M],
-    push: [Mask<M>; MAX_STATE_DIM],
-}
-
-impl<const M: usize> Default for SpanLanes<M> {
-    /// No time is in any lane's span.
-    fn default() -> SpanLanes<M> {
-        SpanLanes {
-            lo: [f64::INFINITY; M],
-            hi: [f64::NEG_INFINITY; M],
-            next: [f64::NAN; M],
-            w: [[0.0; M]; MAX_STATE_DIM],
-            wbar: [0.0; M],
-            push: [[0; M]; MAX_STATE_DIM],
-        }
-    }
-}
-
-impl<const M: usize> SpanLanes<M> {
-    /// Lane `j` holds `span` (none: no time is in it).
-    fn set_lane(&mut self, j: usize, span: Option<HeldSpan>) {
-        let Some(sp) = span else {
-            self.lo[j] = f64::INFINITY;
-            self.hi[j] = f64::NEG_INFINITY;
-            self.next[j] = f64::NAN;
-            return;
-        };
-        self.lo[j] = sp.lo;
-        self.hi[j] = sp.hi;
-        self.next[j] = sp.next;
-        let (wbar, n, w) = match sp.push_out {
-            Some((wbar, n)) => (wbar, n, State::zeros()),
-            None => (0.0, 0, sp.w),
-        };
-        self.wbar[j] = wbar;
-        for k in 0..MAX_STATE_DIM {
-            self.push[k][j] = mask::of(k < n);
-            self.w[k][j] = w[k];
-        }
-    }
-
-    /// [`HeldSpan::value`] at the errors `e`, written into the lanes
-    /// `at` of `into`.
-    #[inline(always)]
-    fn value_into(&self, e: &Lanes3<M>, at: &Mask<M>, into: &mut Lanes3<M>) {
-        for k in 0..MAX_STATE_DIM {
-            for j in 0..M {
-                let push = push_out_sign(self.wbar[j], e[k][j]);
-                let v = mask::pick(self.push[k][j], push, self.w[k][j]);
-                into[k][j] = mask::pick(at[j], v, into[k][j]);
-            }
+impl Default for LaneRun {
+    fn default() -> LaneRun {
+        LaneRun {
+            active: false,
+            fresh: false,
+            in_lanes: false,
+            retry: false,
+            bands_here: false,
+            t: 0.0,
+            rk4_steps: 0,
+            substeps: 0,
+            peaks: Peaks::default(),
+            plant: Plant::Omni,
+            g: 0.0,
+            n: 0,
+            horizon: 0.0,
+            settings: SimSettings {
+                step: 0.0,
+                stiffness: 0.0,
+                min_step: 0.0,
+                sample_period: None,
+                input_bound: None,
+                max_substeps: 0,
+                settle_time: 0.0,
+            },
+            window: (f64::NAN, f64::NAN),
+            seg_end: f64::NAN,
+            local: 0.0,
+            span: no_span(),
         }
     }
 }
@@ -367,51 +253,15 @@ impl<const M: usize> SpanLanes<M> {
 /// same segment window, disturbance in its held span, no check of the
 /// horizon, the budget or an interrupt due, attempt accepted — is begun
 /// ([`LaneRuns::begin`]) and concluded ([`LaneRuns::accept`]) here, inside
-/// the kernel's loop, by the same rules as [`Run::begin`],
+/// the kernel's loop, by the same functions as [`Run::begin`],
 /// [`Run::next_attempt`] and [`Run::conclude`] in their order, so many
 /// substeps go by per kernel call. Anything else (a new segment or span, a
 /// failing stage, a retry, a sample, the end) hands the lane back to its
 /// [`Run`] ([`Run::fetch`]), which takes that substep as alone and gives
 /// the lane its state back ([`Run::store`]).
-///
-/// Everything the common case reads and writes is a structure of arrays
-/// (`[f64; M]`, counters `[u64; M]`, lane masks [`Mask`]), and `begin` and
-/// `accept` are loops across the lanes of compares and selects, which
-/// vectorise: every lane computes every step, and the masks say which
-/// lanes' results are kept.
 #[derive(Debug, Clone)]
 pub(crate) struct LaneRuns<const M: usize> {
-    /// A run is in the lane.
-    active: Mask<M>,
-    /// The lane holds a later state than its [`Run`] (substeps accepted in
-    /// the lanes since [`Run::store`]).
-    fresh: Mask<M>,
-    /// The attempt in the lanes was begun by [`LaneRuns::begin`] (so its
-    /// [`Run`] has not begun it).
-    in_lanes: Mask<M>,
-    /// The attempt in the lanes is a retry (its outcome is the scalar
-    /// [`Run::conclude`]'s to take).
-    retry: Mask<M>,
-    /// The band polynomials in the lanes are the segment's, and it is
-    /// evaluated from them.
-    bands_here: Mask<M>,
-    t: [f64; M],
-    rk4_steps: [u64; M],
-    /// Attempts before [`Run::begin`] checks the budget or an interrupt
-    /// (the lane is handed back there).
-    left: [u64; M],
-    substeps: [u64; M],
-    peaks: Peaks<M>,
-    rule: StepRule<M>,
-    horizon: [f64; M],
-    settle: [f64; M],
-    /// The segment's window, end and local rule ([`Run`]'s).
-    lo: [f64; M],
-    hi: [f64; M],
-    seg_end: [f64; M],
-    local: [f64; M],
-    /// The disturbance's held span (empty if it keeps none).
-    span: SpanLanes<M>,
+    lanes: [LaneRun; M],
     /// The law at each lane's state (its next first stage).
     pub(crate) now: KeptLanes<M>,
 }
@@ -420,24 +270,7 @@ impl<const M: usize> Default for LaneRuns<M> {
     fn default() -> LaneRuns<M> {
         let z = [[0.0; M]; MAX_STATE_DIM];
         LaneRuns {
-            active: [0; M],
-            fresh: [0; M],
-            in_lanes: [0; M],
-            retry: [0; M],
-            bands_here: [0; M],
-            t: [0.0; M],
-            rk4_steps: [0; M],
-            left: [0; M],
-            substeps: [0; M],
-            peaks: Peaks::default(),
-            rule: StepRule::default(),
-            horizon: [0.0; M],
-            settle: [0.0; M],
-            lo: [f64::NAN; M],
-            hi: [f64::NAN; M],
-            seg_end: [f64::NAN; M],
-            local: [0.0; M],
-            span: SpanLanes::default(),
+            lanes: std::array::from_fn(|_| LaneRun::default()),
             now: KeptLanes {
                 e: z,
                 stiffness: z,
@@ -449,112 +282,106 @@ impl<const M: usize> Default for LaneRuns<M> {
 }
 
 impl<const M: usize> LaneRuns<M> {
-    /// The lanes holding a run.
+    /// Lane `j` holds a run.
     #[inline(always)]
-    pub(crate) fn active(&self) -> &Mask<M> {
-        &self.active
+    pub(crate) fn active(&self, j: usize) -> bool {
+        self.lanes[j].active
     }
 
     /// The number of lanes holding a run.
     pub(crate) fn count(&self) -> usize {
-        self.active.iter().filter(|a| mask::set(**a)).count()
+        self.lanes.iter().filter(|l| l.active).count()
     }
 
     /// Lane `j`'s state is later than its run's ([`Run::fetch`] takes it).
     #[inline(always)]
     pub(crate) fn fresh(&self, j: usize) -> bool {
-        mask::set(self.fresh[j])
+        self.lanes[j].fresh
     }
 
     /// Lane `j` holds no run.
     pub(crate) fn set_idle(&mut self, j: usize) {
-        self.active[j] = 0;
-        self.fresh[j] = 0;
-        self.in_lanes[j] = 0;
-        self.retry[j] = 0;
+        let l = &mut self.lanes[j];
+        l.active = false;
+        l.fresh = false;
+        l.in_lanes = false;
+        l.retry = false;
     }
 
-    /// Concludes here the attempts of the lanes `ok` (active, no failing
-    /// stage) that are no retry, as [`Run::conclude`] takes an accepted
-    /// attempt: their state becomes `xn` and the law `law` there. Returns
-    /// those lanes (a retry's outcome is its run's to take).
+    /// Whether lane `j`'s attempt, which did not fail, is concluded here:
+    /// its outcome is then taken as [`Run::conclude`] takes an accepted
+    /// attempt that is no retry, and the lane's state becomes `xn` and the
+    /// law `law` there.
     #[inline(always)]
     pub(crate) fn accept(
         &mut self,
-        ok: &Mask<M>,
+        j: usize,
         a: &mut StepLanes<M>,
         xn: &Lanes3<M>,
         law: &KeptLanes<M>,
-    ) -> Mask<M> {
-        let mut at = [0u64; M];
-        for j in 0..M {
-            at[j] = ok[j] & !self.retry[j];
+    ) -> bool {
+        let l = &mut self.lanes[j];
+        if l.retry {
+            return false;
         }
-        let t = a.t_new;
-        mask::select_into(&at, &t, &mut self.t);
-        for j in 0..M {
-            // `at` is 0 or 2⁶⁴ − 1: subtracting it adds 1 where set.
-            self.substeps[j] = self.substeps[j].wrapping_sub(at[j]);
-            self.fresh[j] |= at[j];
-            self.in_lanes[j] &= !at[j];
+        let t = a.t_new[j];
+        l.t = t;
+        l.substeps += 1;
+        note_peak(&mut l.peaks, t, law.max_abs_e[j], l.settings.settle_time);
+        l.fresh = true;
+        l.in_lanes = false;
+        for (k, row) in xn.iter().enumerate() {
+            a.x[k][j] = row[j];
+            self.now.e[k][j] = law.e[k][j];
+            self.now.stiffness[k][j] = law.stiffness[k][j];
+            self.now.u[k][j] = law.u[k][j];
         }
-        self.peaks.note(&at, &t, &law.max_abs_e, &self.settle);
-        for k in 0..MAX_STATE_DIM {
-            mask::select_into(&at, &xn[k], &mut a.x[k]);
-            mask::select_into(&at, &law.e[k], &mut self.now.e[k]);
-            mask::select_into(&at, &law.stiffness[k], &mut self.now.stiffness[k]);
-            mask::select_into(&at, &law.u[k], &mut self.now.u[k]);
-        }
-        mask::select_into(&at, &law.max_abs_e, &mut self.now.max_abs_e);
-        at
+        self.now.max_abs_e[j] = law.max_abs_e[j];
+        true
     }
 
-    /// Begins the next substep of the lanes `want` and writes its attempt
-    /// into `a` where it is the common case (see the type's docs), by
-    /// [`Run::begin`]'s and [`Run::next_attempt`]'s rules. Returns the
-    /// lanes begun (nothing is written into the others).
+    /// Begins lane `j`'s next substep and writes its attempt into `a` when
+    /// it is the common case (see the type's docs), by [`Run::begin`]'s and
+    /// [`Run::next_attempt`]'s rules; false (nothing written) otherwise.
     #[inline(always)]
-    pub(crate) fn begin(&mut self, want: &Mask<M>, a: &mut StepLanes<M>) -> Mask<M> {
-        let h = self
-            .rule
-            .step(&self.now.u, &self.now.stiffness, &self.local);
-        let mut at = [0u64; M];
-        let (mut h_eff, mut t_mid, mut t_new) = ([0.0; M], [0.0; M], [0.0; M]);
-        for j in 0..M {
-            let t = self.t[j];
-            let (lo, hi) = (self.lo[j], self.hi[j]);
-            let common = want[j]
-                & self.bands_here[j]
-                & mask::of(t < self.horizon[j])
-                & mask::of(self.left[j] != 0)
-                & mask::of(self.span.lo[j] <= t)
-                & mask::of(t < self.span.hi[j])
-                & mask::of(lo <= t)
-                & mask::of(t < hi);
-            let t_event = event_time(self.horizon[j], self.span.next[j], self.seg_end[j], t);
-            let (h, _) = floored(h[j], t, self.rule.min_step[j]);
-            t_new[j] = attempt_end(t, h, t_event);
-            h_eff[j] = t_new[j] - t;
-            t_mid[j] = t + 0.5 * h_eff[j];
-            let inside = mask::of(lo <= t_new[j])
-                & mask::of(t_new[j] < hi)
-                & mask::of(lo <= t_mid[j])
-                & mask::of(t_mid[j] < hi);
-            at[j] = common & inside;
+    pub(crate) fn begin(&mut self, j: usize, a: &mut StepLanes<M>) -> bool {
+        let l = &mut self.lanes[j];
+        let t = l.t;
+        let (lo, hi) = l.window;
+        let s = &l.settings;
+        let common = l.bands_here
+            && t < l.horizon
+            && l.rk4_steps < s.max_substeps
+            && l.rk4_steps % INTERRUPT_EVERY != INTERRUPT_EVERY - 1
+            && l.span.lo <= t
+            && t < l.span.hi
+            && lo <= t
+            && t < hi;
+        if !common {
+            return false;
         }
-        self.span.value_into(&self.now.e, &at, &mut a.w);
-        mask::select_into(&at, &h_eff, &mut a.h);
-        mask::select_into(&at, &t_mid, &mut a.t_mid);
-        mask::select_into(&at, &t_new, &mut a.t_new);
-        mask::select_into(&at, &t_mid, &mut a.mid.t);
-        mask::select_into(&at, &t_new, &mut a.end.t);
-        for j in 0..M {
-            // A set lane is 2⁶⁴ − 1: one attempt more, one fewer left.
-            self.rk4_steps[j] = self.rk4_steps[j].wrapping_sub(at[j]);
-            self.left[j] = self.left[j].wrapping_add(at[j]);
-            self.in_lanes[j] |= at[j];
+        let now = Now::of_lane(&self.now, j);
+        let t_event = event_time(l.horizon, l.span.next, l.seg_end, t);
+        let h = continuous_step(&now, l.n, l.g, &l.plant, s, l.local);
+        let (h, _) = floored(h, t, s.min_step);
+        let t_new = attempt_end(t, h, t_event);
+        let h_eff = t_new - t;
+        let t_mid = t + 0.5 * h_eff;
+        if !(lo <= t_new && t_new < hi && lo <= t_mid && t_mid < hi) {
+            return false;
         }
-        at
+        let w = l.span.value(&now.e);
+        for k in 0..MAX_STATE_DIM {
+            a.w[k][j] = w[k];
+        }
+        a.h[j] = h_eff;
+        a.t_mid[j] = t_mid;
+        a.t_new[j] = t_new;
+        a.mid.t[j] = t_mid;
+        a.end.t[j] = t_new;
+        l.rk4_steps += 1;
+        l.in_lanes = true;
+        true
     }
 }
 
@@ -654,8 +481,7 @@ pub(crate) struct Run<'c, D> {
     n: usize,
     horizon: f64,
     sampled: bool,
-    /// The step rule's constants (the one-lane case of [`LaneRuns`]').
-    rule: StepRule<1>,
+    g: f64,
     res: SimResult,
     /// Ended: failed, reached the horizon, stalled or interrupted.
     over: bool,
@@ -693,7 +519,7 @@ pub(crate) struct Run<'c, D> {
     /// The attempt's bands are `seg`'s, from its coefficients.
     bands_here: bool,
     /// The largest errors so far (the result's).
-    peaks: Peaks<1>,
+    peaks: Peaks,
 }
 
 impl<'c, D: Disturbance> Run<'c, D> {
@@ -708,7 +534,7 @@ impl<'c, D: Disturbance> Run<'c, D> {
         fast: bool,
     ) -> Run<'c, D> {
         let horizon = ctrl.tube().horizon();
-        let rule = StepRule::of_run(ctrl.state_dim(), plant.input_gain_bound(), &plant, s);
+        let g = plant.input_gain_bound();
         let seg = ctrl.segment_at(0.0, 0);
         let b = ctrl.bands_at(seg, 0.0);
         let start = if fast {
@@ -724,7 +550,7 @@ impl<'c, D: Disturbance> Run<'c, D> {
             n: ctrl.state_dim(),
             horizon,
             sampled: s.sample_period.is_some(),
-            rule,
+            g,
             res: SimResult {
                 substeps: 0,
                 rk4_steps: 0,
@@ -761,16 +587,16 @@ impl<'c, D: Disturbance> Run<'c, D> {
             local: 0.0,
             bands_here: false,
             peaks: Peaks {
-                t_max_abs_e_settled: [s.settle_time.min(horizon)],
+                t_max_abs_e_settled: s.settle_time.min(horizon),
                 ..Peaks::default()
             },
         };
         match start {
             Ok(ev) => {
                 run.now = ev.into();
-                run.peaks.max_abs_e = [ev.max_abs_e];
+                run.peaks.max_abs_e = ev.max_abs_e;
                 if s.settle_time <= 0.0 {
-                    run.peaks.max_abs_e_settled = [ev.max_abs_e];
+                    run.peaks.max_abs_e_settled = ev.max_abs_e;
                 }
             }
             Err(exit) => run.fail(0.0, exit),
@@ -843,9 +669,7 @@ impl<'c, D: Disturbance> Run<'c, D> {
             local
         } else {
             // (The first stage of a continuous run is the kernel's.)
-            let column = |v: &[f64; MAX_STATE_DIM]| v.map(|c| [c]);
-            let u = column(&[self.now.u[0], self.now.u[1], self.now.u[2]]);
-            self.rule.step(&u, &column(&self.now.stiffness), &[local])[0]
+            continuous_step(&self.now, n, self.g, &self.plant, s, local)
         };
         (self.h, self.floor) = floored(h, t, s.min_step);
         self.t_event = t_event;
@@ -868,19 +692,23 @@ impl<'c, D: Disturbance> Run<'c, D> {
         into.kappa[j] = self.ctrl.kappa();
         into.n[j] = self.n;
         into.bound[j] = self.s.input_bound.unwrap_or(f64::INFINITY);
-        runs.rule.set_lane(j, &self.rule);
-        runs.horizon[j] = self.horizon;
-        runs.settle[j] = self.s.settle_time;
+        let l = &mut runs.lanes[j];
+        l.plant = self.plant.clone();
+        l.g = self.g;
+        l.n = self.n;
+        l.horizon = self.horizon;
+        l.settings = *self.s;
     }
 
     /// Gives lane `j` of `runs` this run's state, after
     /// [`Run::next_attempt`] wrote its attempt into the lanes.
     #[inline]
     pub(crate) fn store<const M: usize>(&self, runs: &mut LaneRuns<M>, j: usize) {
-        runs.active[j] = mask::of(true);
-        runs.fresh[j] = 0;
-        runs.in_lanes[j] = 0;
-        runs.retry[j] = mask::of(self.last_fail.is_some());
+        let l = &mut runs.lanes[j];
+        l.active = true;
+        l.fresh = false;
+        l.in_lanes = false;
+        l.retry = self.last_fail.is_some();
         if self.sampled {
             // The kernel hands every sampled attempt back and reads nothing
             // else of the lane.
@@ -895,24 +723,19 @@ impl<'c, D: Disturbance> Run<'c, D> {
             now.u[k][j] = self.now.u[k];
         }
         now.max_abs_e[j] = self.now.max_abs_e;
-        if self.last_fail.is_some() {
+        if l.retry {
             // A retry is handed back whatever its outcome.
             return;
         }
-        runs.bands_here[j] = mask::of(self.bands_here);
-        runs.t[j] = self.t;
-        let steps = self.res.rk4_steps;
-        // `begin` checks the budget at `max_substeps` and an interrupt at
-        // the next count `≡ INTERRUPT_EVERY − 1`.
-        let interrupt_at = steps.saturating_add(INTERRUPT_EVERY - 1 - steps % INTERRUPT_EVERY);
-        runs.rk4_steps[j] = steps;
-        runs.left[j] = self.s.max_substeps.min(interrupt_at).saturating_sub(steps);
-        runs.substeps[j] = self.res.substeps;
-        runs.peaks.set_lane(j, &self.peaks);
-        (runs.lo[j], runs.hi[j]) = self.window;
-        runs.seg_end[j] = self.local_end;
-        runs.local[j] = self.local;
-        runs.span.set_lane(j, self.dist.held_span());
+        l.bands_here = self.bands_here;
+        l.t = self.t;
+        l.rk4_steps = self.res.rk4_steps;
+        l.substeps = self.res.substeps;
+        l.peaks = self.peaks;
+        l.window = self.window;
+        l.seg_end = self.local_end;
+        l.local = self.local;
+        l.span = self.dist.held_span().unwrap_or_else(no_span);
     }
 
     /// Takes lane `j`'s state back from the lanes (`runs` and the state in
@@ -921,12 +744,13 @@ impl<'c, D: Disturbance> Run<'c, D> {
     /// itself.
     #[inline]
     pub(crate) fn fetch<const M: usize>(&mut self, runs: &LaneRuns<M>, a: &StepLanes<M>, j: usize) {
-        self.t = runs.t[j];
+        let l = &runs.lanes[j];
+        self.t = l.t;
         self.x = State::new(a.x[0][j], a.x[1][j], a.x[2][j]);
         self.now = Now::of_lane(&runs.now, j);
-        self.res.rk4_steps = runs.rk4_steps[j] - u64::from(mask::set(runs.in_lanes[j]));
-        self.res.substeps = runs.substeps[j];
-        self.peaks = runs.peaks.lane(j);
+        self.res.rk4_steps = l.rk4_steps - u64::from(l.in_lanes);
+        self.res.substeps = l.substeps;
+        self.peaks = l.peaks;
         self.in_substep = false;
         self.last_fail = None;
     }
@@ -1020,9 +844,7 @@ impl<'c, D: Disturbance> Run<'c, D> {
                 self.now = ev;
                 self.in_substep = false;
                 self.res.substeps += 1;
-                let settle = [self.s.settle_time];
-                self.peaks
-                    .note(&[mask::of(true)], &[t], &[ev.max_abs_e], &settle);
+                note_peak(&mut self.peaks, t, ev.max_abs_e, self.s.settle_time);
             }
             Err((tv, exit)) => {
                 if self.h_eff > self.floor {
@@ -1038,10 +860,10 @@ impl<'c, D: Disturbance> Run<'c, D> {
     /// The result (the run must be over: [`Run::next_attempt`] said so).
     pub(crate) fn finish(mut self) -> SimResult {
         let p = self.peaks;
-        self.res.max_abs_e = p.max_abs_e[0];
-        self.res.t_max_abs_e = p.t_max_abs_e[0];
-        self.res.max_abs_e_settled = p.max_abs_e_settled[0];
-        self.res.t_max_abs_e_settled = p.t_max_abs_e_settled[0];
+        self.res.max_abs_e = p.max_abs_e;
+        self.res.t_max_abs_e = p.t_max_abs_e;
+        self.res.max_abs_e_settled = p.max_abs_e_settled;
+        self.res.t_max_abs_e_settled = p.t_max_abs_e_settled;
         if self.res.violation.is_none() {
             self.res.t_end = self.t;
             self.res.state = self.x;
@@ -1115,190 +937,7 @@ fn rk4_held(
     finite(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), t_new)
 }
 
-/// Distance from `|t|` to the next larger `f64`: `|t|.next_up() − |t|`,
-/// written as the bits' successor so that it vectorises: the same value for
-/// every finite `t` (the next bit pattern of a finite `|t|` is its
-/// `next_up`), and a NaN, as there, for ±∞ and NaN (which `floored`'s
-/// `max` drops).
-#[inline(always)]
+/// Distance from `t` to the next larger `f64` (for `t ≥ 0`).
 fn ulp(t: f64) -> f64 {
-    let a = t.abs();
-    f64::from_bits(a.to_bits() + 1) - a
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A small deterministic generator (xorshift64*).
-    struct Gen(u64);
-
-    impl Gen {
-        fn next(&mut self) -> u64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
-        }
-
-        /// A value of the kinds the step rule meets, specials included.
-        fn value(&mut self) -> f64 {
-            match self.next() % 8 {
-                0 => [0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1.0]
-                    [self.next() as usize % 6],
-                1 => f64::from_bits(self.next()),
-                _ => (self.next() >> 11) as f64 / (1u64 << 53) as f64 * 8.0 - 4.0,
-            }
-        }
-    }
-
-    #[test]
-    fn ulp_by_the_bits_is_next_up_minus_the_value() {
-        let mut g = Gen(0x9e37_79b9_7f4a_7c15);
-        let specials = [
-            0.0,
-            -0.0,
-            f64::MIN_POSITIVE,
-            5e-324,
-            f64::MAX,
-            -f64::MAX,
-            1.0,
-            3.5e9,
-        ];
-        let randoms = (0..20_000).map(|_| f64::from_bits(g.next()));
-        for t in specials.into_iter().chain(randoms) {
-            let want = t.abs().next_up() - t.abs();
-            let got = ulp(t);
-            assert!(
-                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
-                "ulp({t:e}) = {got:e}, next_up gives {want:e}"
-            );
-        }
-        assert!(ulp(f64::INFINITY).is_nan() && ulp(f64::NAN).is_nan());
-        assert_eq!(ulp(1.0), f64::EPSILON);
-    }
-
-    #[test]
-    fn the_step_rule_shortens_the_local_rule_to_the_stiffness_over_the_rate() {
-        // g = 2; component 0 free (g·stiffness = 2), component 1 saturated
-        // (|u| ≥ 1), component 2 not controlled: λ = 2 + √2·u_max with
-        // u_max = min(|u_1|, 1) = 1 for the omni robot.
-        let s = SimSettings {
-            step: 0.1,
-            stiffness: 0.5,
-            min_step: 1e-12,
-            sample_period: None,
-            input_bound: Some(1.0),
-            max_substeps: 100,
-            settle_time: 0.0,
-        };
-        let rule = StepRule::of_run(2, 2.0, &Plant::Omni, &s);
-        let (u, stiff) = ([[0.5], [-2.0], [9.0]], [[1.0], [3.0], [5.0]]);
-        let lam = 2.0 + std::f64::consts::SQRT_2;
-        assert_eq!(rule.step(&u, &stiff, &[0.1]), [0.1]);
-        assert_eq!(rule.step(&u, &stiff, &[0.2]), [0.5 / lam]);
-        // Unbounded, the second component counts: λ = 6 + √2·2.
-        let free = StepRule::of_run(
-            2,
-            2.0,
-            &Plant::Omni,
-            &SimSettings {
-                input_bound: None,
-                ..s
-            },
-        );
-        let lam = 6.0 + std::f64::consts::SQRT_2 * 2.0;
-        assert_eq!(free.step(&u, &stiff, &[0.1]), [0.5 / lam]);
-        // A single integrator adds no drift; NaN rates are never taken.
-        let si = Plant::SingleIntegrator {
-            gains: State::new(1.0, 1.0, 1.0),
-        };
-        let rule = StepRule::of_run(3, 2.0, &si, &s);
-        let nan = [[f64::NAN]; MAX_STATE_DIM];
-        assert_eq!(rule.step(&u, &nan, &[0.1]), [0.1]);
-    }
-
-    /// The step rule as the scalar loop wrote it before the lanes (session
-    /// 15's `local_stiffness` and `continuous_step`): the oracle.
-    fn scalar_rule(
-        u: &[f64; 3],
-        stiff: &[f64; 3],
-        n: usize,
-        g: f64,
-        p: &Plant,
-        s: &SimSettings,
-        local: f64,
-    ) -> f64 {
-        let (mut lam, mut umax) = (0.0f64, 0.0f64);
-        for k in 0..n {
-            let saturated = s.input_bound.is_some_and(|b| u[k].abs() >= b);
-            if !saturated && g * stiff[k] > lam {
-                lam = g * stiff[k];
-            }
-            let uk = s.input_bound.map_or(u[k].abs(), |b| u[k].abs().min(b));
-            if uk > umax {
-                umax = uk;
-            }
-        }
-        let lam = lam + p.drift_stiffness(umax);
-        if lam * local <= s.stiffness {
-            local
-        } else {
-            local.min(s.stiffness / lam)
-        }
-    }
-
-    #[test]
-    fn the_step_rule_in_lanes_gives_each_lane_the_scalar_rules_bits() {
-        const M: usize = 4;
-        let mut g = Gen(0x1234_5678_9abc_def1);
-        let linear = Plant::Linear {
-            a: nalgebra::Matrix3::new(0.5, -1.0, 0.0, 0.25, 0.0, 2.0, 0.0, 0.0, -3.0),
-            b: nalgebra::Matrix3::identity(),
-        };
-        let si = Plant::SingleIntegrator {
-            gains: State::new(1.0, 2.0, 0.5),
-        };
-        for plant in [Plant::Omni, si, linear] {
-            for _ in 0..2_000 {
-                let mut lanes = StepRule::<M>::default();
-                let mut rules = Vec::new();
-                let (mut u, mut stiff, mut local) = ([[0.0; M]; 3], [[0.0; M]; 3], [0.0; M]);
-                for j in 0..M {
-                    let s = SimSettings {
-                        step: 0.1,
-                        stiffness: g.value().abs(),
-                        min_step: 1e-12,
-                        sample_period: None,
-                        input_bound: (g.next() % 2 == 0).then(|| g.value().abs()),
-                        max_substeps: 100,
-                        settle_time: 0.0,
-                    };
-                    let n = 1 + g.next() as usize % 3;
-                    let gain = g.value().abs();
-                    let r = StepRule::of_run(n, gain, &plant, &s);
-                    lanes.set_lane(j, &r);
-                    rules.push((r, n, gain, s));
-                    for k in 0..3 {
-                        u[k][j] = g.value();
-                        stiff[k][j] = g.value().abs();
-                    }
-                    local[j] = g.value().abs();
-                }
-                let got = lanes.step(&u, &stiff, &local);
-                for (j, (r, n, gain, s)) in rules.iter().enumerate() {
-                    let col = |v: &Lanes3<M>| [[v[0][j]], [v[1][j]], [v[2][j]]];
-                    let one = r.step(&col(&u), &col(&stiff), &[local[j]])[0];
-                    let row = |v: &Lanes3<M>| [v[0][j], v[1][j], v[2][j]];
-                    let want = scalar_rule(&row(&u), &row(&stiff), *n, *gain, &plant, s, local[j]);
-                    let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
-                    assert!(
-                        same(got[j], want) && same(one, want),
-                        "lane {j}: {} and {one} against {want}",
-                        got[j]
-                    );
-                }
-            }
-        }
-    }
+    t.abs().next_up() - t.abs()
 }

@@ -134,20 +134,9 @@ impl HeldSpan {
 pub fn push_out(wbar: f64, n: usize, e: &[f64; MAX_STATE_DIM]) -> State {
     let mut w = State::zeros();
     for k in 0..n {
-        w[k] = push_out_sign(wbar, e[k]);
+        w[k] = if e[k] >= 0.0 { wbar } else { -wbar };
     }
     w
-}
-
-/// [`push_out`]'s component at the error `e`: `w̄·sign(e)` (`+w̄` at 0,
-/// `−w̄` at NaN).
-#[inline(always)]
-pub(crate) fn push_out_sign(wbar: f64, e: f64) -> f64 {
-    if e >= 0.0 {
-        wbar
-    } else {
-        -wbar
-    }
 }
 
 /// How often (in substeps) a run asks [`Disturbance::interrupted`].
