@@ -13,7 +13,9 @@
 //! sum has not fallen for `--stall` iterations, at most `--restarts`). `--layout random` is a generated 2-D team of
 //! r = 0.25 m with 10 obstacles. `--scenario` runs the listed scenario files
 //! instead (say `tubecert gen` output; a row also says whether `plan` treats
-//! the team as crowded, which is when it computes the lattice plan).
+//! the team as crowded or dense, which is when it computes the lattice plan,
+//! and the share of the free space its parked footprints cover,
+//! `parking::Crowding`).
 //! `--compared` plans as `plan` does when the lattice plan is only compared
 //! with the first order's complete plan: a polish of `--compare-polish`
 //! iterations or `--compare-cells` summed search cells (defaults `plan`'s)
@@ -113,7 +115,7 @@ fn main() {
         {
             let clock = Instant::now();
             let world = World::new(&scenario);
-            let crowded = parking::crowded(&world, &scenario, Settings::default().margin);
+            let crowding = parking::crowding(&world, &scenario, Settings::default().margin);
             let stop_at = limit.map(|s| Instant::now() + Duration::from_secs_f64(s));
             let mut report = CrowdReport::default();
             let planned = crowd_plan(
@@ -181,8 +183,13 @@ fn main() {
             }
             let s = &report.lns_stats;
             println!(
-                "| {label}{} | {:.2} | {} ({} steps) | {:.2} | {} ({}, {}, {}) | {} ({} steps) | {pairs} | {:.3} | {} | {total:.2} |",
-                if crowded { "" } else { " (not crowded)" },
+                "| {label}{}, covered {:.3} | {:.2} | {} ({} steps) | {:.2} | {} ({}, {}, {}) | {} ({} steps) | {pairs} | {:.3} | {} | {total:.2} |",
+                match (crowding.crowded, crowding.dense()) {
+                    (true, _) => " (crowded)",
+                    (false, true) => " (dense)",
+                    (false, false) => " (neither)",
+                },
+                crowding.covered,
                 report.pibt.as_secs_f64(),
                 report.pibt_late,
                 report.pibt_cost.late,

@@ -243,14 +243,26 @@ fn plan_time_limit_writes_the_best_plan_unresolved_names_the_agents_and_exits_3(
 #[test]
 fn plan_gives_the_same_plan_bytes_for_every_thread_count() {
     // 20 robots swapping sides through a 1 m doorway: the portfolio and
-    // the repair both run.
-    let scen = gen("door20.toml", &["--layout", "doorway", "--agents", "20"]);
-    let mut plans = Vec::new();
-    for threads in ["1", "2"] {
-        let out = tmp(&format!("door20-{threads}.json"));
-        expect(
-            0,
-            &[
+    // the repair both run. 30 robots of r = 0.25 m among 10 obstacles: a
+    // dense team nobody is walled off in, its lattice plan compared with
+    // the first order's.
+    let door = ["--layout", "doorway", "--agents", "20"];
+    let dense = [
+        "--agents",
+        "30",
+        "--radius",
+        "0.25",
+        "--obstacles",
+        "10",
+        "--seed",
+        "5",
+    ];
+    for (name, args) in [("door20", &door[..]), ("dense30", &dense[..])] {
+        let scen = gen(&format!("{name}.toml"), args);
+        let mut plans = Vec::new();
+        for threads in ["1", "2"] {
+            let out = tmp(&format!("{name}-{threads}.json"));
+            let run = [
                 "plan",
                 s(&scen),
                 "-o",
@@ -258,14 +270,15 @@ fn plan_gives_the_same_plan_bytes_for_every_thread_count() {
                 "--threads",
                 threads,
                 "--quiet",
-            ],
+            ];
+            expect(0, &run);
+            plans.push(std::fs::read(&out).unwrap());
+        }
+        assert!(
+            plans[0] == plans[1],
+            "{name}: --threads 1 and 2 wrote different plans"
         );
-        plans.push(std::fs::read(&out).unwrap());
     }
-    assert!(
-        plans[0] == plans[1],
-        "--threads 1 and 2 wrote different plans"
-    );
 }
 
 #[test]

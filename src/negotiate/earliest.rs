@@ -189,9 +189,9 @@ pub fn plan(
     let mut chosen: Option<Pass> = None;
     let mut best: Option<Pass> = None;
     let mut k = 0;
-    // A crowded team: the first order and the lattice plan side by side
-    // (proofs/negotiation.md, "Which plan is taken").
-    if services.crowded && services.lattice.is_some() {
+    // A crowded or dense team: the first order and the lattice plan side
+    // by side (proofs/negotiation.md, "Which plan is taken").
+    if services.lattice.is_some() {
         let (first, lattice) =
             first_or_lattice(scenario, &initial, &base, &orders[0], services, settings);
         match (first, lattice) {
@@ -1010,15 +1010,17 @@ mod tests {
     /// 5 s.
     const ROUTES_AT: [f64; 4] = [2.0, 3.0, 4.0, 5.0];
 
-    /// Plans a planted crowded team of 4 with test doubles (every pair
-    /// apart, routes held at `1 + i` until [`ROUTES_AT`], the lattice plan
-    /// held at `10 + i` until `lattice`, after 5 ms, or late when `None`) on
-    /// `threads` threads; the outcome, the routes searched, and the
-    /// progress stages told.
+    /// Plans a planted team of 4 with test doubles (every pair apart,
+    /// routes held at `1 + i` until [`ROUTES_AT`], the lattice plan held at
+    /// `10 + i` until `lattice`, after 5 ms, or late when `None`) on
+    /// `threads` threads, the team `crowded` or only dense (a lattice plan,
+    /// the portfolio of a team nobody is walled off in); the outcome, the
+    /// routes searched, and the progress stages told.
     fn planted(
         routes: Routes,
         lattice: Option<[f64; 4]>,
         threads: usize,
+        crowded: bool,
     ) -> (Outcome, usize, Vec<String>) {
         let (_, s) = gen::generate(&GenParams::new(4, 2, 0, 5)).unwrap();
         let h = s.horizon;
@@ -1075,7 +1077,7 @@ mod tests {
             spacetime: None,
             route: Some(&route),
             broad_phase: None,
-            crowded: true,
+            crowded,
             lattice: Some(&lattice),
             progress: Some(&sink),
         };
@@ -1096,18 +1098,20 @@ mod tests {
         (out, searches.into_inner(), stages)
     }
 
-    /// Plans the planted team on 1 and 2 threads: each resolves, with the
-    /// agents' tubes held at `held`, and the plan (tubes and log) is the
-    /// same for both; the routes searched and the stages told, per run.
+    /// Plans the planted team on 1 and 2 threads, crowded and only dense:
+    /// each resolves, with the agents' tubes held at `held`, and the plan
+    /// (tubes and log) of a team is the same for both thread counts; the
+    /// routes searched and the stages told, per run.
     fn resolves_to(
         routes: Routes,
         lattice: Option<[f64; 4]>,
         held: [f64; 4],
     ) -> Vec<(usize, Vec<String>)> {
-        let runs: Vec<(Outcome, usize, Vec<String>)> = [1, 2]
-            .into_iter()
-            .map(|threads| planted(routes, lattice, threads))
-            .collect();
+        let runs: Vec<(Outcome, usize, Vec<String>)> =
+            [(1, true), (2, true), (1, false), (2, false)]
+                .into_iter()
+                .map(|(threads, crowded)| planted(routes, lattice, threads, crowded))
+                .collect();
         for (out, _, _) in &runs {
             assert!(out.resolved(), "{:?}", out.log.failure);
             let at: Vec<f64> = out
@@ -1117,8 +1121,10 @@ mod tests {
                 .collect();
             assert_eq!(at, held);
         }
-        assert_eq!(runs[0].0.tubes, runs[1].0.tubes);
-        assert_eq!(runs[0].0.log, runs[1].0.log);
+        for team in runs.chunks(2) {
+            assert_eq!(team[0].0.tubes, team[1].0.tubes);
+            assert_eq!(team[0].0.log, team[1].0.log);
+        }
         runs.into_iter().map(|(_, n, st)| (n, st)).collect()
     }
 
@@ -1136,8 +1142,28 @@ mod tests {
         }
         // The lattice plan's pairs are checked once: its log is its own
         // round per agent, no second pass of checks.
-        let (out, _, _) = planted(Routes::NeverAgent1, LATER, 2);
-        assert_eq!(out.log.rounds.len(), 4);
+        for crowded in [true, false] {
+            let (out, _, _) = planted(Routes::NeverAgent1, LATER, 2, crowded);
+            assert_eq!(out.log.rounds.len(), 4);
+            assert!(out.log.rounds.iter().all(|r| r.iteration == 1));
+        }
+    }
+
+    #[test]
+    fn a_dense_team_that_is_not_crowded_gets_its_lattice_plan_beside_the_first_order() {
+        // Not crowded (nobody walled off), but dense: the lattice plan is
+        // built beside the first order and compared with its plan.
+        let lattice = Some([1.0; 4]);
+        let (out, searches, stages) = planted(Routes::All, lattice, 1, false);
+        assert_eq!(searches, 4);
+        assert!(stages.iter().any(|s| s == ONLY_COMPARED), "{stages:?}");
+        assert_eq!(soa_and_makespan(&out), (4.0, 1.0));
+        // The portfolio of a team that is not crowded: the variant orders
+        // alone, no parked order and no target holds.
+        let (_, s) = gen::generate(&GenParams::new(4, 2, 0, 5)).unwrap();
+        let base = token_order(&s, Order::Priority);
+        let orders = portfolio(&s, &base, Order::Priority, 4, false);
+        assert!(orders.iter().all(|(_, holds)| !holds));
         assert!(out.log.rounds.iter().all(|r| r.iteration == 1));
     }
 
@@ -1169,8 +1195,10 @@ mod tests {
             assert!(stages.iter().any(|s| s.starts_with(told)), "{stages:?}");
             assert!(stages.iter().any(|s| s == ONLY_COMPARED), "{stages:?}");
         }
-        let (out, _, _) = planted(Routes::All, Some(lattice), 2);
-        assert_eq!(soa_and_makespan(&out), figures);
+        for crowded in [true, false] {
+            let (out, _, _) = planted(Routes::All, Some(lattice), 2, crowded);
+            assert_eq!(soa_and_makespan(&out), figures);
+        }
     }
 
     #[test]
@@ -1204,9 +1232,11 @@ mod tests {
         // The same SoA, a lower makespan (3.5 s against 5 s).
         both_plans([3.5; 4], lattice, (14.0, 3.5), taken);
         // Its pairs are checked once: its log is its own round per agent.
-        let (out, _, _) = planted(Routes::All, Some([1.0; 4]), 1);
-        assert_eq!(out.log.rounds.len(), 4);
-        assert!(out.log.rounds.iter().all(|r| r.iteration == 1));
+        for crowded in [true, false] {
+            let (out, _, _) = planted(Routes::All, Some([1.0; 4]), 1, crowded);
+            assert_eq!(out.log.rounds.len(), 4);
+            assert!(out.log.rounds.iter().all(|r| r.iteration == 1));
+        }
     }
 
     #[test]

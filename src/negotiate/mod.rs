@@ -268,10 +268,11 @@ pub struct Services<'a> {
     /// earliest arrival): its route search flies the narrowest tubes, and
     /// the portfolio adds parked orders ([`earliest::portfolio`]).
     pub crowded: bool,
-    /// A crowded team's lattice plan ([`earliest`] builds it beside the
-    /// first order of its portfolio and takes it when that order meets an
-    /// agent its route search cannot place, or leaves agents unplaced, or
-    /// places everyone with a later sum of arrivals); `None` for other
+    /// A crowded or dense team's lattice plan
+    /// ([`crate::synth::parking::Crowding`]; [`earliest`] builds it beside
+    /// the first order of its portfolio and takes it when that order meets
+    /// an agent its route search cannot place, or leaves agents unplaced,
+    /// or places everyone with a later sum of arrivals); `None` for other
     /// teams.
     pub lattice: Option<LatticePlan<'a>>,
     /// Hears progress.

@@ -160,8 +160,14 @@ pub fn with_tubecert_services<R>(
     };
     // Earliest arrival: every agent's route flown at the wall-speed limit.
     let early = earliest_capable(scenario, synth_settings);
-    // Computed once per plan: the route search and the portfolio share it.
-    let crowded = early && synth::parking::crowded(&world, scenario, synth_settings.margin);
+    // Computed once per plan: the route search, the portfolio and the
+    // lattice plan share it.
+    let crowding = early.then(|| synth::parking::crowding(&world, scenario, synth_settings.margin));
+    let crowded = crowding.is_some_and(|c| c.crowded);
+    // A dense team that is not crowded is planned as any other, and its
+    // lattice plan is built beside the first order (proofs/negotiation.md,
+    // "Which plan is taken").
+    let on_lattice = crowding.is_some_and(|c| c.crowded || c.dense());
     let spec = synth::RouteSpec {
         stop_at: settings.stop_at,
         crowded,
@@ -275,10 +281,14 @@ pub fn with_tubecert_services<R>(
      -> Result<Vec<Segment>, String> {
         route(i, avoid, reserve, tubes, true).map_err(|f| f.cause)
     };
-    // A crowded team planned whole on a lattice (tried by the portfolio).
+    // A crowded or dense team planned whole on a lattice (tried by the
+    // portfolio).
+    // A dense team's is always bounded as a compared one is (counts, no
+    // restart): it does not wait for the first order to decide.
     let lattice = |cancel: &(dyn Fn() -> bool + Sync), compare: &(dyn Fn() -> bool + Sync)| {
         let stop_at = settings.stop_at;
-        synth::crowd::crowd_tubes(&world, scenario, synth_settings, stop_at, cancel, compare)
+        let bounded = || !crowded || compare();
+        synth::crowd::crowd_tubes(&world, scenario, synth_settings, stop_at, cancel, &bounded)
     };
     let services = Services {
         conflicts: &conflicts,
@@ -293,7 +303,7 @@ pub fn with_tubecert_services<R>(
         route: early.then_some(&route as RouteMove),
         broad_phase: Some(clearance),
         crowded,
-        lattice: crowded.then_some(&lattice as LatticePlan),
+        lattice: on_lattice.then_some(&lattice as LatticePlan),
         progress,
     };
     f(&services, early)

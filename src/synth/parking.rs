@@ -455,11 +455,51 @@ pub fn walled_off(world: &World, scenario: &Scenario, margin: f64) -> usize {
 /// crowded: with every other agent parked each one reaches its target, and
 /// fewer parked agents only open the lattice.
 pub fn crowded(world: &World, scenario: &Scenario, margin: f64) -> bool {
+    crowding(world, scenario, margin).crowded
+}
+
+/// How crowded a team is, on the coarse lattice of [`peel`] with every
+/// agent parked at its target ([`crowding`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crowding {
+    /// Some agent is walled off ([`crowded`]).
+    pub crowded: bool,
+    /// The share of the lattice's free nodes that some parked footprint
+    /// covers: the team's footprint against the free space (0 for fewer
+    /// than two agents).
+    pub covered: f64,
+}
+
+impl Crowding {
+    /// The team is *dense* ([`DENSE`]): its parked footprints cover at
+    /// least that share of the free space.
+    pub fn dense(&self) -> bool {
+        self.covered >= DENSE
+    }
+}
+
+/// The share of the free space ([`Crowding::covered`]) from which a team is
+/// dense: planned prioritized, such a team's later agents weave round many
+/// parked and moving ones (proofs/negotiation.md, "Which plan is taken").
+pub const DENSE: f64 = 0.1;
+
+/// [`crowded`] and [`Crowding::covered`], from one lattice.
+pub fn crowding(world: &World, scenario: &Scenario, margin: f64) -> Crowding {
     if scenario.agents.len() < 2 {
-        return false;
+        return Crowding {
+            crowded: false,
+            covered: 0.0,
+        };
     }
     let mut w = Walls::new(world, scenario, margin);
-    (0..scenario.agents.len()).any(|a| !w.reaches(a))
+    let l = &w.parked.lattice;
+    let free = l.free.iter().filter(|&&f| f).count();
+    let under = (l.free.iter().zip(&l.parked))
+        .filter(|&(&f, &p)| f && p > 0)
+        .count();
+    let covered = under as f64 / free.max(1) as f64;
+    let crowded = (0..scenario.agents.len()).any(|a| !w.reaches(a));
+    Crowding { crowded, covered }
 }
 
 /// `order` rearranged so that, as far as a coarse lattice tells, no agent's
@@ -576,6 +616,33 @@ box = { lo = [2.0, 1.2], hi = [12.0, 4.0] }
     /// The corridor with agent `mouth` ([`corridor_of`]).
     fn corridor(extra: bool) -> Scenario {
         corridor_of(true, extra)
+    }
+
+    /// A team's parked footprints cover more of the free space the larger
+    /// its bodies: generated 2-D teams of r = 0.25 m are dense though
+    /// nobody is walled off in them (the CLI's thread test plans the
+    /// first), the same teams of the default r = 0.05 m are not, nor is a
+    /// team of one.
+    #[test]
+    fn dense_teams_are_told_by_the_share_their_parked_footprints_cover() {
+        use crate::synth::gen::{self, GenParams};
+        let margin = crate::synth::Settings::default().margin;
+        for (n, seed) in [(30, 5), (40, 8), (70, 3)] {
+            let covered = |radius: f64| {
+                let p = GenParams {
+                    radius,
+                    ..GenParams::new(n, 2, 10, seed)
+                };
+                let s = gen::generate(&p).unwrap().1;
+                crowding(&World::new(&s), &s, margin)
+            };
+            let (wide, narrow) = (covered(0.25), covered(0.05));
+            assert!(wide.dense() && !wide.crowded, "{n}/{seed}: {wide:?}");
+            assert!(!narrow.dense() && !narrow.crowded, "{n}/{seed}: {narrow:?}");
+            assert!(wide.covered > 2.0 * narrow.covered, "{wide:?} {narrow:?}");
+        }
+        let one = gen::generate(&gen::GenParams::new(1, 2, 3, 1)).unwrap().1;
+        assert_eq!(crowding(&World::new(&one), &one, margin).covered, 0.0);
     }
 
     /// The component search of [`Walls`] gives the flood's answer for every
