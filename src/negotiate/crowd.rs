@@ -28,8 +28,7 @@ pub(crate) fn lattice_plan(
     compare: &(dyn Fn() -> bool + Sync),
 ) -> Option<(Plan, bool)> {
     let plan = services.lattice?;
-    // Never cancelled: it is taken, or compared (proofs/negotiation.md).
-    let segments = plan(&|| false, compare);
+    let segments = plan(compare);
     let Ok(segments) = segments else {
         tell(
             services,

@@ -1047,9 +1047,7 @@ mod tests {
             Ok(arrive(&s, i, 1.0 + i as f64, ROUTES_AT[i]))
         };
         let compared = AtomicBool::new(false);
-        let lattice = |_: &(dyn Fn() -> bool + Sync),
-                       compare: &(dyn Fn() -> bool + Sync)|
-         -> Result<Vec<Vec<Segment>>, String> {
+        let lattice = |compare: &(dyn Fn() -> bool + Sync)| -> Result<Vec<Vec<Segment>>, String> {
             // Later than the first order's routes on two threads; asks, as
             // the search does, whether it is only compared (on two threads
             // it waits for the first order's pass).

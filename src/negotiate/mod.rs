@@ -206,17 +206,14 @@ pub struct RouteFailure {
 pub type RouteMove<'a> = &'a (dyn Fn(usize, &[usize], &[usize], &[Tube], bool) -> Result<Vec<Segment>, RouteFailure>
          + Sync);
 
-/// The whole crowded team planned at once on a lattice
+/// The whole crowded or dense team planned at once on a lattice
 /// ([`crate::synth::crowd::crowd_tubes`]): every agent's route tube in
-/// scenario order, or why there is none; it gives up when the first
-/// argument says so (another plan was found), and its search is cut short
-/// when the second says that the plan is only compared with a complete
-/// plan (asked once, it may wait until that is known).
-pub type LatticePlan<'a> = &'a (dyn Fn(
-    &(dyn Fn() -> bool + Sync),
-    &(dyn Fn() -> bool + Sync),
-) -> Result<Vec<Vec<Segment>>, String>
-         + Sync);
+/// scenario order, or why there is none; its search is cut short when the
+/// argument says that the plan is only compared with a complete plan
+/// (asked once, it may wait until that is known). It is never cancelled:
+/// it is taken, or compared (proofs/negotiation.md).
+pub type LatticePlan<'a> =
+    &'a (dyn Fn(&(dyn Fn() -> bool + Sync)) -> Result<Vec<Vec<Segment>>, String> + Sync);
 
 /// How far a negotiation got (for progress lines and bars).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

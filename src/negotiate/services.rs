@@ -285,10 +285,10 @@ pub fn with_tubecert_services<R>(
     // portfolio).
     // A dense team's is always bounded as a compared one is (counts, no
     // restart): it does not wait for the first order to decide.
-    let lattice = |cancel: &(dyn Fn() -> bool + Sync), compare: &(dyn Fn() -> bool + Sync)| {
+    let lattice = |compare: &(dyn Fn() -> bool + Sync)| {
         let stop_at = settings.stop_at;
         let bounded = || !crowded || compare();
-        synth::crowd::crowd_tubes(&world, scenario, synth_settings, stop_at, cancel, &bounded)
+        synth::crowd::crowd_tubes(&world, scenario, synth_settings, stop_at, &bounded)
     };
     let services = Services {
         conflicts: &conflicts,

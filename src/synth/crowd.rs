@@ -113,14 +113,13 @@ pub fn crowd_tubes(
     scenario: &Scenario,
     settings: &Settings,
     stop_at: Option<Instant>,
-    cancel: &(dyn Fn() -> bool + Sync),
     compare: &(dyn Fn() -> bool + Sync),
 ) -> Result<Vec<Vec<Segment>>, String> {
     crowd_plan(
         world,
         scenario,
         settings,
-        (stop_at, cancel, compare),
+        (stop_at, &|| false, compare),
         &BOUNDS,
         &mut CrowdReport::default(),
     )
@@ -512,12 +511,11 @@ mod tests {
         };
         let s = shapes::room(&p, 10.0).unwrap().1;
         let world = World::new(&s);
-        let tubes = crowd_tubes(&world, &s, &Settings::default(), None, &|| false, &|| false)
-            .expect("planned");
+        let tubes =
+            crowd_tubes(&world, &s, &Settings::default(), None, &|| false).expect("planned");
         assert_eq!(tubes.len(), 40);
         // Deterministic: the same plan twice.
-        let again =
-            crowd_tubes(&world, &s, &Settings::default(), None, &|| false, &|| false).unwrap();
+        let again = crowd_tubes(&world, &s, &Settings::default(), None, &|| false).unwrap();
         assert_eq!(tubes, again);
         for (segs, a) in tubes.iter().zip(&s.agents) {
             assert_eq!(segs.last().unwrap().t1(), s.horizon);
