@@ -8,8 +8,11 @@
 //!   existed (commit d25e0f7) until session 15, which changed the
 //!   arithmetic once, on purpose (the omni robot's own `sin_cos`,
 //!   `control::trig`; one logarithm per component in the law), and recorded
-//!   them again at commit 7f4e2e8 (39 of the 156 changed). The scalar loop
-//!   is therefore the one it was, operation for operation, since then.
+//!   them again at commit 7f4e2e8 (39 of the 156 changed). Session 16
+//!   changed the law's `ε` once more, on purpose (fdlibm's series in `e`
+//!   below `|e| < 0.1715`, a table-free logarithm above), and recorded them
+//!   again on branch ln16 (39 changed; see [`GOLDEN`]). The scalar loop is
+//!   therefore the one it was, operation for operation, since then.
 //! - `lanes_give_every_run_bit_for_bit`: the batched lanes
 //!   (`control::simulate_lanes`) give every one of those runs the same
 //!   digest, whichever runs share the lanes and in whichever order they
@@ -351,12 +354,15 @@ fn a_few_runs_in_lanes_give_the_scalar_bits() {
     }
 }
 
-/// Digests of [`cases`] recorded at commit 7f4e2e8 (issue 26 item 4,
-/// session 15), when the simulator's arithmetic changed on purpose: the omni
-/// robot's `sin_cos` became `control::trig`'s own (libm's before) and the
-/// law's `ε` one logarithm per component (two before). Until then they were
-/// the digests of d25e0f7, the simulator before the lanes; 117 of these 156
-/// are those digests unchanged.
+/// Digests of [`cases`] recorded on branch ln16 (issue 26 item 4, session
+/// 16), when the law's `ε` changed on purpose: `2e + e·R(e²)` (fdlibm's
+/// series in `e` itself) for `|e| < 0.1715`, and a table-free logarithm of
+/// the quotient above (the 128-entry table logarithm before). 39 of the 156
+/// changed: 34 omni runs (24-47, 65-67, 72, 74, 75, 78, 79, 82, 83), two
+/// drone runs (15, 48) and three linear ones (117, 127, 139), where a last
+/// bit of `ε` moved a state. Before they were recorded at commit 7f4e2e8 (session 15:
+/// the omni robot's own `sin_cos`, one logarithm per component), and before
+/// that they were the digests of d25e0f7, the simulator before the lanes.
 const GOLDEN: &[&str] = &[
     "03c2e52815af9b5c",
     "3921b620e00ed301",
@@ -373,7 +379,7 @@ const GOLDEN: &[&str] = &[
     "1428ead8c0f45875",
     "464335d2586f3d81",
     "bcec3ae45f1bdc3d",
-    "5f73f6702638aff5",
+    "3ede4a07f46555e6",
     "4a449c028ca67ac3",
     "b1de77565b2d66fd",
     "970c6799b4f42fcd",
@@ -382,31 +388,31 @@ const GOLDEN: &[&str] = &[
     "d4581f9dd77ca8c1",
     "d33be6861e09f1a6",
     "17e99dd11c442586",
-    "5e2b43bb02871a6a",
-    "1393a39a59abb3e4",
-    "ed7b671de2b54470",
-    "ffd64063d9f5c0b9",
-    "2c0e848a20a30cf7",
-    "7513268caf2f24b9",
-    "d0ca817be789d0cd",
-    "baeb9539f1d2795e",
-    "63dbb93ff863f445",
-    "7e459179d9cc7c47",
-    "22819975d72d180f",
-    "c685a0de43f67b4f",
-    "14245aae8f64502e",
-    "cd7b519ba9d93412",
-    "b1f51d8f87bcfd73",
-    "9c3b21f938339d75",
-    "019aff9c2fe22228",
-    "0f1b4fdf1982eb0a",
-    "091cf82ad0734abe",
-    "47999a799c5bcfdc",
-    "d6eb5b3b6290028c",
-    "b29360573d8c2b24",
-    "60d187925cc736a3",
-    "c9083204400422b2",
-    "2e36546afdd2f84e",
+    "0b976d8e24b26992",
+    "044a2fcb3812972b",
+    "8791eefa9dde54c9",
+    "0edd66dbafb82913",
+    "0b20784a385bef26",
+    "3c73d8ba6b4a709d",
+    "86d3daca53e03d16",
+    "73ead326367056a9",
+    "48eb97481a2dc75b",
+    "9fc6b626a7277df5",
+    "435bfc80b9bf888d",
+    "e2f5515e28e38fef",
+    "d328f87a973f86f0",
+    "7270fad98a342f79",
+    "865b189785eda837",
+    "bfb0fa1f0a242ace",
+    "de8f228ed616a1da",
+    "704012b1bc52665e",
+    "a8fdd1f47d3470ef",
+    "1b3d55983c7584a4",
+    "634369c9545e527c",
+    "78af78bb04b39bb9",
+    "7b9428bf30f26480",
+    "c0a84b2b03615bee",
+    "b466a582d7b9acb4",
     "54422de2cb759914",
     "a8b90c7272dbc6a2",
     "d5b33f6b9ae9458d",
@@ -423,25 +429,25 @@ const GOLDEN: &[&str] = &[
     "187a9b50413ec2a8",
     "82cc18c8190177f1",
     "59db9509dcd54e0d",
-    "3a22b16424833dd5",
-    "9d4692d18fd1219c",
-    "159cf876044ee175",
+    "acf4cd4d9953bee9",
+    "95e9e59390aa1091",
+    "7525ee32d893f59a",
     "8e1d51993abcdfc2",
     "b3ef14784f12f11a",
     "ef42bb3a8c9a2afd",
     "43bc44e303eb7510",
-    "67c2bb4134922b25",
+    "b98e8f78f346d160",
     "d7c5929b86017f22",
-    "a42f72c31ce53f91",
-    "327ca801c6961c94",
+    "5a3dc1d647a130c9",
+    "4876b0abd2f0bc9d",
     "5ccd528f1cf0f8f2",
     "0a7b54f935a1aadd",
-    "a0179884a2535fc9",
-    "573d4e1f1864ff58",
+    "d0ff48068b616ca0",
+    "eab42d060aed1b2c",
     "9c41021a388f34d4",
     "d6f713d819228382",
-    "e5c36d3278a95a3b",
-    "542760a46ea8d202",
+    "c33b0f3fc16b3391",
+    "ef4915148ce8666f",
     "6509fe0985e6ebe1",
     "01147637d4cd8b76",
     "b2968234fa0d95cb",
@@ -475,7 +481,7 @@ const GOLDEN: &[&str] = &[
     "f3fb513e6ea86317",
     "e8cd8e6b063ad0ac",
     "de3732a5275ec357",
-    "c69ff5c6e6ebd54b",
+    "22f632dba0b582ce",
     "2cf30a8d5cb24950",
     "c3b1e0ba8a4164b2",
     "8d64c0447f07a1d7",
@@ -485,7 +491,7 @@ const GOLDEN: &[&str] = &[
     "c36c4536f95df736",
     "529104b02b696153",
     "d609102e5e78abf1",
-    "0337e6e4be8d7ba5",
+    "7c900200e3a60455",
     "2eb10775963bd1fe",
     "ef62590f2571811c",
     "dd8348704877c15e",
@@ -497,7 +503,7 @@ const GOLDEN: &[&str] = &[
     "b247481ab1c0a4b6",
     "99a7e920f80d3e72",
     "dcf02f4b59356436",
-    "d98c2408ec3abc1f",
+    "b204b5b49beecd97",
     "1407afcb954dd4ab",
     "ea79dfc415fcfd80",
     "f0db1302ccbbeb8c",

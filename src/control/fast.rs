@@ -19,25 +19,24 @@
 //!   width is converted from the difference of the bounds, so its error
 //!   scales with the width, not with the position. Segments of degree above
 //!   [`FAST_DEGREE`] are evaluated with [`crate::tube::Tube::eval_into`].
-//! - **the law** ([`law`]): `ε = ln((1+e)/(1−e))` with one table-driven
-//!   `ln` per component ([`ln`]: 128-entry table, degree-6 Taylor
-//!   remainder, absolute error within about 2 ulps of the result) that is
-//!   inlined and branch-free, so the three logarithms of a 3-D stage run in
-//!   parallel. Its argument is `(1+e)²·inv_d` with `inv_d = 1/((1+e)(1−e))`,
-//!   which the law needs anyway: relative error below `4·2⁻⁵³`, so `ε` is
-//!   within `4.5·10⁻¹⁶ + 2·10⁻¹⁶ + 1 ulp` of `ln(1+e) − ln(1−e)` (of the
-//!   same rounded `1 ± e`) on all of `(−1, 1)`, absolutely (before issue 26
-//!   item 4 it was that difference of two logarithms: twice the work, about
-//!   the same error; `ε(0)` is now `ln 1` of the table, below `10⁻¹⁶`
-//!   rather than exactly 0). `1/r` is computed once per band and
-//!   `1/(1 − e²)` once per stage, so a stage has one
-//!   division per component.
+//! - **the law** ([`law`]): `ε = ln((1+e)/(1−e))` with one logarithm per
+//!   component ([`ln`]: fdlibm's, table-free and branch-free, within 1 ulp;
+//!   see [`ln_n`]) that is inlined, so the three logarithms of a 3-D stage
+//!   run in parallel and, in the lanes, at the kernel's full vector width
+//!   (no table gather). Its argument is `(1+e)²·inv_d` with `inv_d =
+//!   1/((1+e)(1−e))`, which the law needs anyway: relative error below
+//!   `4·2⁻⁵³`, so `ε` is within `4.5·10⁻¹⁶ + 1 ulp` of `ln(1+e) − ln(1−e)`
+//!   (of the same rounded `1 ± e`) on all of `(−1, 1)`, absolutely, and
+//!   `ε(0) = ln 1` is exactly 0. (Before issue 26 item 4 it was that
+//!   difference of two logarithms; sessions 12 to 15 used a 128-entry table
+//!   logarithm, within `2·10⁻¹⁶ + 1 ulp`, whose lookups were scalar loads
+//!   inside the vector kernel; session 16 replaced it.) `1/r` is computed
+//!   once per band and `1/(1 − e²)` once per stage, so a stage has two
+//!   divisions per component (that one and the logarithm's `f/(2+f)`).
 //!
 //! The reference for both is the scalar evaluation in [`super`]
 //! ([`super::TubeController::evaluate`], `libm` logarithm, divisions,
 //! Bernstein bands); the tests here compare them on random tubes and states.
-
-use std::sync::LazyLock;
 
 use super::{ControlEval, State, TubeExit, MAX_STATE_DIM};
 use crate::tube::{Segment, Tube};
@@ -276,85 +275,104 @@ pub fn centres_and_halves(
     b
 }
 
-/// `ln 2` split so that `k · LN2_HI` is exact for `|k| < 2¹¹` (fdlibm).
-const LN2_HI: f64 = 6.931_471_803_691_238e-1;
-const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-/// The bit pattern of 0.6875: arguments are reduced to `z ∈ [0.6875, 1.375)`.
-const OFF: u64 = 0x3fe6_0000_0000_0000;
-const TABLE_BITS: u32 = 7;
-const TABLE: usize = 1 << TABLE_BITS;
+/// `ln 2 = LN2_HI + LN2_LO`, split so that `k · LN2_HI` is exact for
+/// `|k| < 2¹¹` (fdlibm's `ln2_hi`, `ln2_lo`, by their bits).
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+/// The bit pattern whose high word is fdlibm's `0x3fe6a09e` (just below
+/// `√2/2`): arguments are reduced to `z ∈ [0.7071, 1.4142)`.
+const OFF: u64 = 0x3fe6_a09e_0000_0000;
+/// fdlibm's `Lg1` to `Lg7` by their bits: `R(s²) = Lg1·s² + … + Lg7·s¹⁴`
+/// approximates `(ln((1+s)/(1−s)) − 2s)/s` on `|s| ≤ 0.1716` within
+/// `2^−58.45` (Remez).
+const LG: [u64; 7] = [
+    0x3fe5_5555_5555_5593,
+    0x3fd9_9999_9997_fa04,
+    0x3fd2_4924_9422_9359,
+    0x3fcc_71c5_1d8e_78af,
+    0x3fc7_4664_96cb_03de,
+    0x3fc3_9a09_d078_c69f,
+    0x3fc2_f112_df3e_5244,
+];
 
-/// `1/c_i` and `−ln(1/c_i)` for the 128 subintervals of `[0.6875, 1.375)`.
+/// The logarithm needs no table since session 16 (see [`ln_n`]). This
+/// token stays in the lane kernel's signatures (`lanes.rs`, whose stepping
+/// another branch changed at the same time) so that the two merge; it
+/// holds nothing.
 #[derive(Debug)]
-pub struct LnTable {
-    invc: [f64; TABLE],
-    logc: [f64; TABLE],
-}
+pub struct LnTable;
 
-static LN_TABLE: LazyLock<LnTable> = LazyLock::new(|| {
-    let mut t = LnTable {
-        invc: [0.0; TABLE],
-        logc: [0.0; TABLE],
-    };
-    for i in 0..TABLE {
-        // Subinterval i holds the z whose bits are OFF + [i, i+1)·2⁴⁵.
-        let a = f64::from_bits(OFF + ((i as u64) << (52 - TABLE_BITS)));
-        let b = f64::from_bits(OFF + ((i as u64 + 1) << (52 - TABLE_BITS)));
-        let invc = 1.0 / (0.5 * (a + b));
-        t.invc[i] = invc;
-        // ln z = ln(z · invc) − ln(invc); libm's ln is within 1 ulp.
-        t.logc[i] = -invc.ln();
-    }
-    t
-});
+static LN_TABLE: LnTable = LnTable;
 
 /// `ln y_j` for positive normal finite `y_j` (others give unspecified
-/// values, never a panic), `N` at a time so that the steps vectorise and
-/// the table loads overlap. Branch-free: `y = 2^k z`, `z ∈ [0.6875,
-/// 1.375)`, `r = z/c − 1` with `c` the centre of `z`'s table subinterval
-/// (`|r| < 0.004`), and `ln(1+r)` by its Taylor series to degree 6
-/// (remainder `< r⁷/7 < 3·10⁻¹⁸`). The product `z · (1/c)` is rounded once
-/// (absolute error `≤ 2⁻⁵³` in `r`), so each result is within about
-/// `2·10⁻¹⁶ + 1 ulp` of `ln y_j`.
+/// values, never a panic), `N` at a time so that the steps vectorise.
+/// Branch-free and table-free (fdlibm's `__ieee754_log` in the form of
+/// musl's, whose last line has no branch): `y = 2^k z` with `z ∈ [√2/2,
+/// √2)` by integer arithmetic on the bits, `f = z − 1` (exact), `s =
+/// f/(2+f)` (`|s| ≤ 0.1716`), and `ln z = f − hfsq + s·(hfsq + R(s²))` with
+/// `hfsq = f²/2` and fdlibm's minimax `R` (error below `2^−58.45`).
+/// fdlibm's analysis bounds the result's error below 1 ulp. Every lane
+/// does the same IEEE operations, so a value gives the same bits in every
+/// lane and for every `N`; `ln 1` is exactly 0.
 #[inline(always)]
-fn ln_n<const N: usize>(y: &[f64; N], t: &LnTable) -> [f64; N] {
-    let mut tmp = [0u64; N];
-    let mut z = [0.0f64; N];
-    let mut k = [0.0f64; N];
-    for j in 0..N {
-        let bits = y[j].to_bits();
-        tmp[j] = bits.wrapping_sub(OFF);
-        z[j] = f64::from_bits(bits.wrapping_sub(tmp[j] & (0xfff << 52)));
-        // k = tmp >> 52 (arithmetic) as f64, without an integer
-        // conversion: k + 2048 fits 12 bits, and 2⁵² + m is exact.
-        let kb = tmp[j].wrapping_add(2048 << 52) >> 52;
-        k[j] = f64::from_bits(0x4330_0000_0000_0000 | kb) - (4_503_599_627_370_496.0 + 2048.0);
-    }
-    let mut invc = [0.0f64; N];
-    let mut logc = [0.0f64; N];
-    for j in 0..N {
-        let i = ((tmp[j] >> (52 - TABLE_BITS)) as usize) & (TABLE - 1);
-        invc[j] = t.invc[i];
-        logc[j] = t.logc[i];
-    }
+fn ln_n<const N: usize>(y: &[f64; N], _: &LnTable) -> [f64; N] {
     let mut out = [0.0f64; N];
     for j in 0..N {
-        // Off the critical path: k ln 2 + ln c (k·LN2_HI is exact).
-        let w = k[j] * LN2_HI + logc[j];
-        let r = z[j] * invc[j] - 1.0;
-        // ln(1+r) − r = r²·(−1/2 + r/3 + r²·(−1/4 + r/5 − r²/6)), in
-        // Estrin's scheme (short dependency chains; the terms shrink by
-        // |r| < 0.004 each, so the grouping costs no accuracy).
-        let r2 = r * r;
-        let a = -0.5 + r * (1.0 / 3.0);
-        let b = (-0.25 + r * 0.2) + r2 * (-1.0 / 6.0);
-        let p = r2 * (a + r2 * b);
-        // |r + p| < 0.004 is added last to w, so the one rounding that
-        // matters is that of the result (1/2 ulp), plus ln c's (1 ulp of
-        // |ln c| < 0.37).
-        out[j] = w + ((r + p) + k[j] * LN2_LO);
+        let bits = y[j].to_bits();
+        let tmp = bits.wrapping_sub(OFF);
+        let z = f64::from_bits(bits.wrapping_sub(tmp & (0xfff << 52)));
+        // k = tmp >> 52 (arithmetic) as f64, without an integer
+        // conversion: k + 2048 fits 12 bits, and 2⁵² + m is exact.
+        let kb = tmp.wrapping_add(2048 << 52) >> 52;
+        let k = f64::from_bits(0x4330_0000_0000_0000 | kb) - (4_503_599_627_370_496.0 + 2048.0);
+        let f = z - 1.0;
+        let hfsq = 0.5 * f * f;
+        let s = f / (2.0 + f);
+        out[j] = s * (hfsq + log_r(s)) + k * LN2_LO - hfsq + f + k * LN2_HI;
     }
     out
+}
+
+/// fdlibm's `R(s²)` (see [`LG`]), in fdlibm's order of operations.
+#[inline(always)]
+fn log_r(s: f64) -> f64 {
+    let lg = LG.map(f64::from_bits);
+    let s2 = s * s;
+    let s4 = s2 * s2;
+    let t1 = s4 * (lg[1] + s4 * (lg[3] + s4 * lg[5]));
+    let t2 = s2 * (lg[0] + s4 * (lg[2] + s4 * (lg[4] + s4 * lg[6])));
+    t2 + t1
+}
+
+/// Below this `|e|` the law's `ε` is fdlibm's series in `e` itself
+/// ([`eps_n`]): the largest `|s|` of fdlibm's minimax `R` is 0.1716.
+pub const SERIES_LIMIT: f64 = 0.171_5;
+
+/// `ε_j = ln((1+e_j)/(1−e_j))` for the law, `N` lanes at a time, given
+/// `q_j = (1+e_j)²·inv_d_j`, the rounded quotient (see [`law_lanes`]).
+///
+/// `ε = 2·atanh(e)`, and `ln((1+s)/(1−s)) = 2s + s·R(s²)` is exactly what
+/// fdlibm's logarithm evaluates after its reduction (`s = f/(2+f)`). So for
+/// `|e| < SERIES_LIMIT` the series is taken in `e` itself, `ε = 2e +
+/// e·R(e²)`: no reduction, no division, no rounded quotient. `R`'s error
+/// (below `2^−58.45`) and its rounding (eight operations on positive
+/// terms, and the product with `e`) are below `2⁻⁵⁵·|ε|`, so with the last
+/// addition's half ulp this `ε` is within 0.7 ulp of the exact
+/// `ln((1+e)/(1−e))`. Other lanes take [`ln_n`]
+/// of `q`: within `4.5·10⁻¹⁶ + 1 ulp`. The choice is each lane's own (a
+/// select), and a row whose lanes are all below the limit (nearly every row
+/// in a campaign: the law keeps `|e|` small) skips [`ln_n`] altogether, so
+/// a lane's bits do not depend on its neighbours.
+#[inline(always)]
+pub fn eps_n<const N: usize>(e: &[f64; N], q: &[f64; N]) -> [f64; N] {
+    let series: [f64; N] = std::array::from_fn(|j| 2.0 * e[j] + e[j] * log_r(e[j]));
+    // `!(|e| < limit)` is true for NaN: such a lane takes `ln_n`.
+    let small: [bool; N] = std::array::from_fn(|j| e[j].abs() < SERIES_LIMIT);
+    if small.iter().all(|&b| b) {
+        return series;
+    }
+    let general = ln_n(q, &LN_TABLE);
+    std::array::from_fn(|j| if small[j] { series[j] } else { general[j] })
 }
 
 /// `ln y` (see [`ln_n`]); for tests and callers outside the loop.
@@ -567,7 +585,7 @@ pub fn law_lanes<const L: usize>(
     kappa: &[f64; L],
     b: &BandLanes<L>,
     e: &Lanes3<L>,
-    tab: &LnTable,
+    _: &LnTable,
 ) -> LawLanes<L> {
     const D: usize = MAX_STATE_DIM;
     // ε = ln((1+e)/(1−e)), one logarithm per component, its argument formed
@@ -575,7 +593,7 @@ pub fn law_lanes<const L: usize>(
     // |e| ≥ ½, else rounded once) and inv_d = 1/(a·b), (1+e)/(1−e) =
     // a·a·inv_d. Four roundings (a·b, the division, a·a, the product) put
     // its relative error below 4·2⁻⁵³, so ε is within 4.5·10⁻¹⁶ + the
-    // logarithm's error (2·10⁻¹⁶ + 1 ulp) of ln a − ln b, absolutely, on
+    // logarithm's error (1 ulp) of ln a − ln b, absolutely, on
     // the whole of (−1, 1) (see the module docs).
     let mut inv_d = [[0.0f64; L]; D];
     let mut q = [[0.0f64; L]; D];
@@ -588,8 +606,8 @@ pub fn law_lanes<const L: usize>(
         }
     }
     let mut l = [[0.0f64; L]; D];
-    for (li, qi) in l.iter_mut().zip(&q) {
-        *li = ln_n(qi, tab);
+    for ((li, qi), ei) in l.iter_mut().zip(&q).zip(e) {
+        *li = eps_n(ei, qi);
     }
     let mut out = LawLanes {
         kept: KeptLanes {
@@ -626,8 +644,7 @@ pub fn law_lanes<const L: usize>(
     out
 }
 
-/// The table of [`ln_n`], for callers that evaluate many lanes (a
-/// [`LazyLock`] is checked at every dereference).
+/// The token the lane kernel passes to [`law_lanes`] (see [`LnTable`]).
 #[inline(always)]
 pub fn ln_table() -> &'static LnTable {
     &LN_TABLE
@@ -653,6 +670,8 @@ mod tests {
         }
     }
 
+    /// (Named for the table logarithm of sessions 12 to 15; kept with its
+    /// tolerance for the table-free one.)
     #[test]
     fn table_logarithm_is_within_two_ulps_of_libm() {
         let mut rng = Rng(1);
@@ -665,6 +684,106 @@ mod tests {
             let (got, want) = (ln(y), y.ln());
             let tol = 2.0 * (want.abs().next_up() - want.abs()) + 2.5e-16;
             assert!((got - want).abs() <= tol, "ln({y:e}): {got:e} vs {want:e}");
+        }
+    }
+
+    #[test]
+    fn logarithm_is_within_one_ulp_of_libm_and_the_same_bits_in_every_lane() {
+        // fdlibm's bound is 1 ulp of the true value; glibc's is below 1 ulp
+        // too, so this compares at 1 ulp of the result plus the width of
+        // the libm result's own rounding (half an ulp).
+        let mut rng = Rng(5);
+        // Every magnitude of the normal range.
+        let mut ys = Vec::with_capacity(240_000);
+        for _ in 0..200_000 {
+            ys.push(10f64.powf(rng.range(-300.0, 300.0)));
+        }
+        // Next to 1 (where ε is small), at the reduction's boundaries
+        // (√2/2·2^k) and the arguments the law forms near a wall.
+        ys.extend((0..20_000).map(|_| 1.0 + rng.range(-1e-3, 1e-3)));
+        for k in -60..60 {
+            let b = std::f64::consts::FRAC_1_SQRT_2 * 2f64.powi(k);
+            ys.extend([b.next_down(), b, b.next_up()]);
+            let edge = (OFF as i64 + i64::from(k) * (1 << 52)) as u64;
+            ys.extend((0..50).map(|i| f64::from_bits(edge - 25 + i)));
+        }
+        ys.extend((1..200).map(|i| {
+            let e = 1.0 - 10f64.powf(-(i as f64) * 0.07);
+            (1.0 + e) / (1.0 - e)
+        }));
+        let far = ys
+            .iter()
+            .filter(|y| y.is_normal() && **y > 0.0)
+            .find(|&&y| {
+                let want = y.ln();
+                (ln(y) - want).abs() > 1.5 * (want.abs().next_up() - want.abs())
+            });
+        assert_eq!(far, None, "more than 1.5 ulp from libm");
+        assert_eq!(ln(1.0).to_bits(), 0.0f64.to_bits());
+        // Every lane of every width gives the one-lane bits.
+        for w in ys.chunks_exact(8).take(20_000) {
+            let x: [f64; 8] = std::array::from_fn(|j| w[j]);
+            let eight = ln_n(&x, ln_table());
+            let four = ln_n(&[x[3], x[2], x[1], x[0]], ln_table());
+            for j in 0..8 {
+                assert_eq!(eight[j].to_bits(), ln(x[j]).to_bits());
+            }
+            assert_eq!(four[0].to_bits(), eight[3].to_bits());
+        }
+    }
+
+    #[test]
+    fn eps_is_twice_atanh_on_both_sides_of_the_series_limit_in_any_lanes() {
+        let mut rng = Rng(9);
+        let mut es: Vec<f64> = (0..100_000).map(|_| rng.range(-1.0, 1.0)).collect();
+        es.extend((0..20_000).map(|_| 10f64.powf(rng.range(-300.0, 0.0))));
+        for b in [SERIES_LIMIT, -SERIES_LIMIT] {
+            let mut v = b;
+            for _ in 0..200 {
+                es.extend([v, b + (b - v)]);
+                v = v.next_up();
+            }
+        }
+        es.extend((1..200).map(|i| 1.0 - 10f64.powf(-(i as f64) * 0.07)));
+        es.extend([0.0, -0.0]);
+        let eps1 = |e: f64| {
+            let a = 1.0 + e;
+            let q = a * a * (1.0 / (a * (1.0 - e)));
+            eps_n(&[e], &[q])[0]
+        };
+        for &e in &es {
+            let (got, want) = (eps1(e), 2.0 * libm::atanh(e));
+            let ulp = want.abs().next_up() - want.abs();
+            if e.abs() < SERIES_LIMIT {
+                // Within 0.7 ulp of the exact value; musl's atanh (the
+                // `libm` crate; `f64::atanh` loses bits next to ±1) within
+                // about 1 ulp of it.
+                assert!(
+                    (got - want).abs() <= 2.0 * ulp,
+                    "ε({e:e}): {got:e} vs {want:e}"
+                );
+            } else {
+                // The rounded quotient's 4.5e-16 (plus 1 + 1 ulp).
+                assert!(
+                    (got - want).abs() <= 4.5e-16 + 2.0 * ulp,
+                    "ε({e:e}): {got:e} vs {want:e}"
+                );
+            }
+        }
+        assert_eq!(eps1(0.0).to_bits(), 0.0f64.to_bits());
+        // Lanes mixing both paths give each lane its one-lane bits.
+        let mut mixed = es.clone();
+        mixed.sort_by_key(|e| (e.to_bits().wrapping_mul(0x9e37_79b9_7f4a_7c15)) >> 40);
+        for w in mixed.chunks_exact(4) {
+            let e: [f64; 4] = std::array::from_fn(|j| w[j]);
+            let q: [f64; 4] = std::array::from_fn(|j| {
+                let a = 1.0 + e[j];
+                a * a * (1.0 / (a * (1.0 - e[j])))
+            });
+            let four = eps_n(&e, &q);
+            for j in 0..4 {
+                assert_eq!(four[j].to_bits(), eps1(e[j]).to_bits(), "ε({:e})", e[j]);
+            }
         }
     }
 

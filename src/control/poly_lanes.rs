@@ -105,40 +105,12 @@ impl<const L: usize> PolyLanes<L> {
             ((self.t[j] - self.t0[j]) * self.inv_len[j]).clamp(0.0, 1.0) - 0.5
         });
         let top = self.degree.iter().copied().max().unwrap_or(0);
-        let mut c = self.centre[top];
-        let mut r = self.half[top];
-        if self.degree.iter().all(|&d| d == top) {
-            // The common case, every lane of one degree: no select.
-            for i in (0..top).rev() {
-                for k in 0..D {
-                    for j in 0..L {
-                        c[k][j] = c[k][j] * x[j] + self.centre[i][k][j];
-                        r[k][j] = r[k][j] * x[j] + self.half[i][k][j];
-                    }
-                }
-            }
-            return BandLanes {
-                c,
-                r,
-                inv_r: [[0.0; L]; D],
-            };
-        }
-        for i in (0..top).rev() {
-            // All ones where lane `j` has a coefficient above `i` (a bit
-            // select, so that the loop stays branch-free across lanes).
-            let below: [u64; L] =
-                std::array::from_fn(|j| u64::from(i < self.degree[j]).wrapping_neg());
-            for k in 0..D {
-                for j in 0..L {
-                    let (ci, ri) = (self.centre[i][k][j], self.half[i][k][j]);
-                    c[k][j] = select(below[j], c[k][j] * x[j] + ci, ci);
-                    r[k][j] = select(below[j], r[k][j] * x[j] + ri, ri);
-                }
-            }
-        }
+        // One row at a time through one function: evaluated together, the
+        // two rows' loop kept the half widths in permuted halves of the
+        // registers (12 shuffles per step).
         BandLanes {
-            c,
-            r,
+            c: horner(&self.centre, &self.degree, top, &x),
+            r: horner(&self.half, &self.degree, top, &x),
             inv_r: [[0.0; L]; D],
         }
     }
@@ -157,6 +129,40 @@ impl<const L: usize> PolyLanes<L> {
             t: cut(&self.t),
         }
     }
+}
+
+/// Horner's scheme in every lane, from lane `j`'s own degree `degree[j] ≤
+/// top` down: `v ← v·x_j + a_i` (see the module docs).
+#[inline(always)]
+fn horner<const L: usize>(
+    a: &[Lanes3<L>; FAST_DEGREE + 1],
+    degree: &[usize; L],
+    top: usize,
+    x: &[f64; L],
+) -> Lanes3<L> {
+    let mut v = a[top];
+    if degree.iter().all(|&d| d == top) {
+        // The common case, every lane of one degree: no select.
+        for ai in a[..top].iter().rev() {
+            for (vk, ak) in v.iter_mut().zip(ai) {
+                for j in 0..L {
+                    vk[j] = vk[j] * x[j] + ak[j];
+                }
+            }
+        }
+        return v;
+    }
+    for i in (0..top).rev() {
+        // All ones where lane `j` has a coefficient above `i` (a bit
+        // select, so that the loop stays branch-free across lanes).
+        let below: [u64; L] = std::array::from_fn(|j| u64::from(i < degree[j]).wrapping_neg());
+        for (vk, ak) in v.iter_mut().zip(&a[i]) {
+            for j in 0..L {
+                vk[j] = select(below[j], vk[j] * x[j] + ak[j], ak[j]);
+            }
+        }
+    }
+    v
 }
 
 /// `a` where `mask` is all ones, `b` where it is zero (bit for bit).
