@@ -19,20 +19,26 @@
 //!   width is converted from the difference of the bounds, so its error
 //!   scales with the width, not with the position. Segments of degree above
 //!   [`FAST_DEGREE`] are evaluated with [`crate::tube::Tube::eval_into`].
-//! - **the law** ([`law`]): `ε = ln((1+e)/(1−e))` with one logarithm per
-//!   component ([`ln`]: fdlibm's, table-free and branch-free, within 1 ulp;
-//!   see [`ln_n`]) that is inlined, so the three logarithms of a 3-D stage
-//!   run in parallel and, in the lanes, at the kernel's full vector width
-//!   (no table gather). Its argument is `(1+e)²·inv_d` with `inv_d =
-//!   1/((1+e)(1−e))`, which the law needs anyway: relative error below
-//!   `4·2⁻⁵³`, so `ε` is within `4.5·10⁻¹⁶ + 1 ulp` of `ln(1+e) − ln(1−e)`
-//!   (of the same rounded `1 ± e`) on all of `(−1, 1)`, absolutely, and
-//!   `ε(0) = ln 1` is exactly 0. (Before issue 26 item 4 it was that
-//!   difference of two logarithms; sessions 12 to 15 used a 128-entry table
-//!   logarithm, within `2·10⁻¹⁶ + 1 ulp`, whose lookups were scalar loads
-//!   inside the vector kernel; session 16 replaced it.) `1/r` is computed
-//!   once per band and `1/(1 − e²)` once per stage, so a stage has two
-//!   divisions per component (that one and the logarithm's `f/(2+f)`).
+//! - **the law** ([`law`]): `ε = ln((1+e)/(1−e)) = 2·atanh e` per component
+//!   ([`eps_n`]), branch-free within a lane and inlined, so the three
+//!   components of a 3-D stage run in parallel and, in the lanes, at the
+//!   kernel's full vector width. For `|e| <` [`SERIES_LIMIT`] (nearly every
+//!   evaluation: the law keeps `|e|` small) it is fdlibm's series `2e +
+//!   e·R(e²)` taken in `e` itself, with no reduction, quotient or
+//!   division: within 0.7 ulp of the exact `ε`. Above, it is fdlibm's
+//!   table-free logarithm ([`ln`], `ln_n`: within 1 ulp) of `(1+e)²·inv_d`
+//!   with `inv_d = 1/((1+e)(1−e))`, which the law needs anyway: relative
+//!   error below `4·2⁻⁵³`, so `ε` is within `4.5·10⁻¹⁶ + 1 ulp` of `ln(1+e)
+//!   − ln(1−e)` (of the same rounded `1 ± e`), absolutely. So on all of
+//!   `(−1, 1)` `ε` is within `4.5·10⁻¹⁶ + 1 ulp` of the exact value, and
+//!   `ε(0)` is exactly 0. Each lane chooses by its own `e`, so a lane's bits
+//!   do not depend on its neighbours. (Before issue 26 item 4 `ε` was the
+//!   difference of two logarithms; sessions 12 to 15 took one 128-entry
+//!   table logarithm of the quotient, within `2·10⁻¹⁶ + 1 ulp`, whose
+//!   lookups were scalar loads inside the vector kernel; session 16 replaced
+//!   both by the above.) `1/r` is computed once per band and `1/(1 − e²)`
+//!   once per stage, so a stage has one division per component (two for a
+//!   component at or above the series limit).
 //!
 //! The reference for both is the scalar evaluation in [`super`]
 //! ([`super::TubeController::evaluate`], `libm` logarithm, divisions,
@@ -295,7 +301,7 @@ const LG: [u64; 7] = [
     0x3fc2_f112_df3e_5244,
 ];
 
-/// The logarithm needs no table since session 16 (see [`ln_n`]). This
+/// The logarithm needs no table since session 16 (see `ln_n`). This
 /// token stays in the lane kernel's signatures (`lanes.rs`, whose stepping
 /// another branch changed at the same time) so that the two merge; it
 /// holds nothing.
@@ -358,10 +364,10 @@ pub const SERIES_LIMIT: f64 = 0.171_5;
 /// (below `2^−58.45`) and its rounding (eight operations on positive
 /// terms, and the product with `e`) are below `2⁻⁵⁵·|ε|`, so with the last
 /// addition's half ulp this `ε` is within 0.7 ulp of the exact
-/// `ln((1+e)/(1−e))`. Other lanes take [`ln_n`]
+/// `ln((1+e)/(1−e))`. Other lanes take `ln_n`
 /// of `q`: within `4.5·10⁻¹⁶ + 1 ulp`. The choice is each lane's own (a
 /// select), and a row whose lanes are all below the limit (nearly every row
-/// in a campaign: the law keeps `|e|` small) skips [`ln_n`] altogether, so
+/// in a campaign: the law keeps `|e|` small) skips `ln_n` altogether, so
 /// a lane's bits do not depend on its neighbours.
 #[inline(always)]
 pub fn eps_n<const N: usize>(e: &[f64; N], q: &[f64; N]) -> [f64; N] {
@@ -375,7 +381,7 @@ pub fn eps_n<const N: usize>(e: &[f64; N], q: &[f64; N]) -> [f64; N] {
     std::array::from_fn(|j| if small[j] { series[j] } else { general[j] })
 }
 
-/// `ln y` (see [`ln_n`]); for tests and callers outside the loop.
+/// `ln y` (see `ln_n`); for tests and callers outside the loop.
 pub fn ln(y: f64) -> f64 {
     ln_n(&[y], &LN_TABLE)[0]
 }

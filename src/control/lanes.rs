@@ -26,7 +26,8 @@
 //! **Every lane gets the same bits as the run alone.** The lane kernel does,
 //! per lane, exactly the IEEE operations of the scalar step in the same
 //! order (Rust never contracts `a * b + c` into a fused multiply-add; the
-//! table logarithm of [`super::fast`] is elementwise, and so is the omni
+//! law's `ε` of [`super::fast`] is elementwise, each lane choosing its
+//! series or logarithm by its own `e`, and so is the omni
 //! robot's `sin_cos`, [`super::trig::sin_cos_n`], vectorised across the
 //! lanes), and [`super::simulate`] *is* the
 //! one-lane case of the same kernel and the same [`super::run::Run`]. So a
