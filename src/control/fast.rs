@@ -301,15 +301,6 @@ const LG: [u64; 7] = [
     0x3fc2_f112_df3e_5244,
 ];
 
-/// The logarithm needs no table since session 16 (see `ln_n`). This
-/// token stays in the lane kernel's signatures (`lanes.rs`, whose stepping
-/// another branch changed at the same time) so that the two merge; it
-/// holds nothing.
-#[derive(Debug)]
-pub struct LnTable;
-
-static LN_TABLE: LnTable = LnTable;
-
 /// `ln y_j` for positive normal finite `y_j` (others give unspecified
 /// values, never a panic), `N` at a time so that the steps vectorise.
 /// Branch-free and table-free (fdlibm's `__ieee754_log` in the form of
@@ -321,7 +312,7 @@ static LN_TABLE: LnTable = LnTable;
 /// does the same IEEE operations, so a value gives the same bits in every
 /// lane and for every `N`; `ln 1` is exactly 0.
 #[inline(always)]
-fn ln_n<const N: usize>(y: &[f64; N], _: &LnTable) -> [f64; N] {
+fn ln_n<const N: usize>(y: &[f64; N]) -> [f64; N] {
     let mut out = [0.0f64; N];
     for j in 0..N {
         let bits = y[j].to_bits();
@@ -377,13 +368,13 @@ pub fn eps_n<const N: usize>(e: &[f64; N], q: &[f64; N]) -> [f64; N] {
     if small.iter().all(|&b| b) {
         return series;
     }
-    let general = ln_n(q, &LN_TABLE);
+    let general = ln_n(q);
     std::array::from_fn(|j| if small[j] { series[j] } else { general[j] })
 }
 
 /// `ln y` (see `ln_n`); for tests and callers outside the loop.
 pub fn ln(y: f64) -> f64 {
-    ln_n(&[y], &LN_TABLE)[0]
+    ln_n(&[y])[0]
 }
 
 /// The law at state `x` in `bands` with gain `kappa` and `n` controlled
@@ -412,7 +403,7 @@ pub fn law_at_errors(
     }
     let lanes = BandLanes::<1>::from(b);
     let el = one_lane(e);
-    Ok(law_lanes(&[kappa], &lanes, &el, &LN_TABLE).eval(0))
+    Ok(law_lanes(&[kappa], &lanes, &el).eval(0))
 }
 
 /// The first of the `n` controlled components that is not strictly inside
@@ -591,7 +582,6 @@ pub fn law_lanes<const L: usize>(
     kappa: &[f64; L],
     b: &BandLanes<L>,
     e: &Lanes3<L>,
-    _: &LnTable,
 ) -> LawLanes<L> {
     const D: usize = MAX_STATE_DIM;
     // ε = ln((1+e)/(1−e)), one logarithm per component, its argument formed
@@ -648,12 +638,6 @@ pub fn law_lanes<const L: usize>(
         }
     }
     out
-}
-
-/// The token the lane kernel passes to [`law_lanes`] (see [`LnTable`]).
-#[inline(always)]
-pub fn ln_table() -> &'static LnTable {
-    &LN_TABLE
 }
 
 #[cfg(test)]
@@ -729,8 +713,8 @@ mod tests {
         // Every lane of every width gives the one-lane bits.
         for w in ys.chunks_exact(8).take(20_000) {
             let x: [f64; 8] = std::array::from_fn(|j| w[j]);
-            let eight = ln_n(&x, ln_table());
-            let four = ln_n(&[x[3], x[2], x[1], x[0]], ln_table());
+            let eight = ln_n(&x);
+            let four = ln_n(&[x[3], x[2], x[1], x[0]]);
             for j in 0..8 {
                 assert_eq!(eight[j].to_bits(), ln(x[j]).to_bits());
             }

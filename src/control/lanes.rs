@@ -45,7 +45,7 @@
 //! left go on in half as many lanes (8, 4, 2, 1).
 
 use super::dynamics::Plant;
-use super::fast::{first_exit, lane, law_lanes, ln_table, BandLanes, KeptLanes, Lanes3, LnTable};
+use super::fast::{first_exit, lane, law_lanes, BandLanes, KeptLanes, Lanes3};
 use super::run::{LaneRuns, Now, Run, StepLanes, StepResult};
 use super::sim::{Disturbance, SimResult, SimSettings};
 use super::trig::sin_cos_n;
@@ -332,12 +332,11 @@ fn stage<const M: usize>(
     k: &Lanes3<M>,
     fail: &mut [Option<(f64, TubeExit)>; M],
     bounded: bool,
-    tab: &LnTable,
 ) -> Lanes3<M> {
     let xx = per_lane(|c, j| a.x[c][j] + k[c][j] * at.hh[j]);
     let e = per_lane(|c, j| at.base[c][j] + k[c][j] * at.coef[c][j]);
     note_exits(&a.n, &at.b.r, &e, at.tt, fail);
-    let u = law_lanes(&a.kappa, at.b, &e, tab).kept.u;
+    let u = law_lanes(&a.kappa, at.b, &e).kept.u;
     if bounded {
         plant.rhs(&xx, &saturate(&u, &a.bound), &a.w)
     } else {
@@ -355,7 +354,6 @@ fn end_of_step<const M: usize>(
     k3: &Lanes3<M>,
     k4: &Lanes3<M>,
     mut fail: [Option<(f64, TubeExit)>; M],
-    tab: &LnTable,
 ) -> StepOut<M> {
     let xn = per_lane(|c, j| {
         a.x[c][j] + (a.k1[c][j] + (k2[c][j] + k3[c][j]) * 2.0 + k4[c][j]) * (a.h[j] / 6.0)
@@ -378,7 +376,7 @@ fn end_of_step<const M: usize>(
     }
     let e = per_lane(|c, j| (xn[c][j] - end.c[c][j]) * end.inv_r[c][j]);
     note_exits(&a.n, &end.r, &e, &a.t_new, &mut fail);
-    let law = law_lanes(&a.kappa, end, &e, tab);
+    let law = law_lanes(&a.kappa, end, &e);
     StepOut {
         xn,
         law: law.kept,
@@ -394,7 +392,6 @@ fn step_continuous<const M: usize>(
     a: &StepLanes<M>,
     (mid, end): (&BandLanes<M>, &BandLanes<M>),
     plant: &PlantLanes<M>,
-    tab: &LnTable,
 ) -> StepOut<M> {
     let mut fail = [None; M];
     let half = a.h.map(|h| 0.5 * h);
@@ -415,10 +412,10 @@ fn step_continuous<const M: usize>(
     // Saturation only where some lane has a bound (clamping to ±∞ changes
     // nothing, so skipping it gives the same bits).
     let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
-    let k2 = stage(a, plant, &at_mid, &a.k1, &mut fail, bounded, tab);
-    let k3 = stage(a, plant, &at_mid, &k2, &mut fail, bounded, tab);
-    let k4 = stage(a, plant, &at_end, &k3, &mut fail, bounded, tab);
-    end_of_step(a, end, &k2, &k3, &k4, fail, tab)
+    let k2 = stage(a, plant, &at_mid, &a.k1, &mut fail, bounded);
+    let k3 = stage(a, plant, &at_mid, &k2, &mut fail, bounded);
+    let k4 = stage(a, plant, &at_end, &k3, &mut fail, bounded);
+    end_of_step(a, end, &k2, &k3, &k4, fail)
 }
 
 /// One RK4 attempt in `M` lanes with the input held (sampled loop), ending
@@ -428,14 +425,13 @@ fn step_held<const M: usize>(
     a: &StepLanes<M>,
     end: &BandLanes<M>,
     plant: &PlantLanes<M>,
-    tab: &LnTable,
 ) -> StepOut<M> {
     let half = a.h.map(|h| 0.5 * h);
     let shifted = |k: &Lanes3<M>, hh: &[f64; M]| per_lane(|c, j| a.x[c][j] + k[c][j] * hh[j]);
     let k2 = plant.rhs(&shifted(&a.k1, &half), &a.held, &a.w);
     let k3 = plant.rhs(&shifted(&k2, &half), &a.held, &a.w);
     let k4 = plant.rhs(&shifted(&k3, &a.h), &a.held, &a.w);
-    end_of_step(a, end, &k2, &k3, &k4, [None; M], tab)
+    end_of_step(a, end, &k2, &k3, &k4, [None; M])
 }
 
 /// What the kernel hands back for a lane ([`run_lanes`]).
@@ -466,7 +462,6 @@ struct RunOp<'a, const M: usize> {
     runs: &'a mut LaneRuns<M>,
     plant: &'a PlantLanes<M>,
     sampled: bool,
-    tab: &'a LnTable,
 }
 
 impl<const M: usize> pulp::WithSimd for RunOp<'_, M> {
@@ -486,12 +481,11 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
         runs,
         plant,
         sampled,
-        tab,
     } = op;
     let mut hand = [Hand::None; M];
     loop {
         let out = if sampled {
-            let out = step_inlined(a, plant, true, tab);
+            let out = step_inlined(a, plant, true);
             for (j, h) in hand.iter_mut().enumerate() {
                 if runs.active(j) {
                     *h = Hand::Conclude;
@@ -507,7 +501,7 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
             } else {
                 plant.rhs(&a.x, &runs.now.u, &a.w)
             };
-            step_inlined(a, plant, false, tab)
+            step_inlined(a, plant, false)
         };
         let mut back = false;
         for (j, h) in hand.iter_mut().enumerate() {
@@ -539,16 +533,15 @@ fn step_inlined<const M: usize>(
     a: &StepLanes<M>,
     plant: &PlantLanes<M>,
     sampled: bool,
-    tab: &LnTable,
 ) -> StepOut<M> {
     // The bands at the stage times from each lane's segment polynomials
     // ([`Run`] loads them once per segment), and their inverses `1/r`, for
     // all lanes at once.
     let end = a.end.eval().with_inverse(&a.n);
     if sampled {
-        step_held(a, &end, plant, tab)
+        step_held(a, &end, plant)
     } else {
-        step_continuous(a, (&a.mid.eval().with_inverse(&a.n), &end), plant, tab)
+        step_continuous(a, (&a.mid.eval().with_inverse(&a.n), &end), plant)
     }
 }
 
@@ -795,7 +788,6 @@ fn drive<'c, 'q, const W: usize, I, D: Disturbance>(
     for j in 0..W {
         b.advance(j);
     }
-    let tab = ln_table();
     loop {
         let active = b.runs.count();
         if active == 0 {
@@ -827,7 +819,6 @@ fn drive<'c, 'q, const W: usize, I, D: Disturbance>(
             runs: &mut b.runs,
             plant: &b.plants,
             sampled: kind.1,
-            tab,
         };
         let (out, hand) = run_lanes(arch, op);
         for (j, h) in hand.into_iter().enumerate() {
