@@ -578,11 +578,7 @@ impl<const L: usize> LawLanes<L> {
 /// state is not inside ([`first_exit`], checked by the caller) get
 /// unspecified values, never a panic.
 #[inline(always)]
-pub fn law_lanes<const L: usize>(
-    kappa: &[f64; L],
-    b: &BandLanes<L>,
-    e: &Lanes3<L>,
-) -> LawLanes<L> {
+pub fn law_lanes<const L: usize>(kappa: &[f64; L], b: &BandLanes<L>, e: &Lanes3<L>) -> LawLanes<L> {
     const D: usize = MAX_STATE_DIM;
     // ε = ln((1+e)/(1−e)), one logarithm per component, its argument formed
     // from what the law needs anyway: with a = 1+e, b = 1−e (exact for
