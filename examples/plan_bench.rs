@@ -30,8 +30,9 @@
 //!
 //! `--baseline` defaults to `$TUBECERT_BASELINE`, else
 //! `/work/wt/baseline/tubecert-0e62c1e`; `--new` to this build's
-//! `target/release/tubecert`. `--settings` picks settings by name or prefix
-//! (`g2`, `circle`, `door`, `room`, `tight`, `mixed`, `paper`; default all);
+//! `target/release/tubecert`. `--settings` picks settings by name or by a
+//! prefix that ends where a name has a `-` (`g2`, `circle`, `door`, `room`,
+//! `tight`, `mixed`, `paper`; default all: `g2-10` picks only `g2-10`);
 //! `--seeds N` caps the seeds of every setting. The settings:
 //!
 //! | name | instances |
@@ -298,7 +299,7 @@ struct Args {
     /// The new binary [default: this build's target/release/tubecert].
     #[arg(long)]
     new: Option<PathBuf>,
-    /// Settings by name or prefix, comma-separated [default: all but fleet-*].
+    /// Settings by name or by a prefix ending at a `-`, comma-separated [default: all but fleet-*].
     #[arg(long, value_delimiter = ',')]
     settings: Vec<String>,
     /// At most this many seeds per setting.
@@ -329,6 +330,14 @@ struct Args {
     /// One line per instance.
     #[arg(long)]
     verbose: bool,
+}
+
+/// Whether `--settings` entry `o` picks the setting `name`: its whole name,
+/// or a family prefix ending where the name has a `-` (`g2` picks `g2-10`
+/// and `g2-100`, `g2-10` only `g2-10`).
+fn picks(name: &str, o: &str) -> bool {
+    name.strip_prefix(o)
+        .is_some_and(|rest| rest.is_empty() || rest.starts_with('-'))
 }
 
 fn main() {
@@ -380,7 +389,7 @@ fn main() {
     );
     for s in settings() {
         let fleet = only.is_empty() && s.name.starts_with("fleet-");
-        if fleet || !only.is_empty() && !only.iter().any(|o| s.name.starts_with(o.as_str())) {
+        if fleet || !only.is_empty() && !only.iter().any(|o| picks(s.name, o)) {
             continue;
         }
         let seeds = s.seeds.min(max_seeds);
