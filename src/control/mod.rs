@@ -48,7 +48,7 @@ pub use fast::Bands;
 use fast::FastSegment;
 pub use lanes::{simulate, simulate_lanes, simulate_lanes_on, Kernel, LaneJob, LANES};
 pub use run::simulate_reference;
-pub use sim::{Disturbance, HeldSpan, SimResult, SimSettings, Violation};
+pub use sim::{Disturbance, HeldSpan, Periods, SimResult, SimSettings, Violation};
 
 /// Largest state dimension handled (positions in 3-D, or 2-D plus heading).
 pub const MAX_STATE_DIM: usize = 3;

@@ -15,8 +15,9 @@
 //! ([`LaneRuns`]): the kernel's loop begins and accepts it with the same
 //! functions `Run` uses (`continuous_step`, `event_time`, `floored`,
 //! `attempt_end`, `note_peak`, [`HeldSpan::value`]), in the same order,
-//! and hands the lane back ([`Run::fetch`], [`Run::store`]) for anything
-//! else. The first stage of a continuous attempt is always the kernel's.
+//! moves on to the disturbance's next chatter period where the held span
+//! says what follows ([`HeldSpan::following`]), and hands the lane back
+//! ([`Run::fetch`], [`Run::store`]) for anything else. The first stage of a continuous attempt is always the kernel's.
 
 use super::dynamics::Plant;
 use super::fast::{lane, KeptLanes, Lanes3};
@@ -200,7 +201,8 @@ struct LaneRun {
     window: (f64, f64),
     seg_end: f64,
     local: f64,
-    /// The disturbance's held span (empty if it keeps none).
+    /// The disturbance's held span (empty if it keeps none), moved on to
+    /// the next chatter period ([`HeldSpan::following`]) in the lanes.
     span: HeldSpan,
 }
 
@@ -212,6 +214,7 @@ fn no_span() -> HeldSpan {
         w: State::zeros(),
         push_out: None,
         next: f64::NAN,
+        periods: None,
     }
 }
 
@@ -255,8 +258,11 @@ impl Default for LaneRun {
 /// ([`LaneRuns::begin`]) and concluded ([`LaneRuns::accept`]) here, inside
 /// the kernel's loop, by the same functions as [`Run::begin`],
 /// [`Run::next_attempt`] and [`Run::conclude`] in their order, so many
-/// substeps go by per kernel call. Anything else (a new segment or span, a
-/// failing stage, a retry, a sample, the end) hands the lane back to its
+/// substeps go by per kernel call. Past the held span, the lane takes the
+/// span that follows it, if the disturbance said so ([`HeldSpan::following`]:
+/// the next period of a chatter piece, which it answers at those times
+/// as `Run::begin` would be answered). Anything else (a new segment or
+/// piece, a failing stage, a retry, a sample, the end) hands the lane back to its
 /// [`Run`] ([`Run::fetch`]), which takes that substep as alone and gives
 /// the lane its state back ([`Run::store`]).
 #[derive(Debug, Clone)]
@@ -347,6 +353,13 @@ impl<const M: usize> LaneRuns<M> {
     pub(crate) fn begin(&mut self, j: usize, a: &mut StepLanes<M>) -> bool {
         let l = &mut self.lanes[j];
         let t = l.t;
+        if t >= l.span.hi {
+            // Past the held span: the disturbance's next chatter period, if
+            // it answers so (what `Run::begin` would ask it for).
+            if let Some(next) = l.span.following() {
+                l.span = next;
+            }
+        }
         let (lo, hi) = l.window;
         let s = &l.settings;
         let common = l.bands_here

@@ -115,9 +115,56 @@ pub struct HeldSpan {
     pub push_out: Option<(f64, usize)>,
     /// `next_switch` there.
     pub next: f64,
+    /// The spans that follow it, when they are periods of one chatter piece
+    /// ([`HeldSpan::following`]).
+    pub periods: Option<Periods>,
+}
+
+/// The periods of a chatter piece, as a held span's continuation: the
+/// span of period `j` is `[max(piece.0, start + j·period), min(piece.1,
+/// start + (j+1)·period))` (the sums as written, `j` exact in `f64`), its
+/// value `w[j mod 2]`, and its next switch its end. The disturbance
+/// promises that it answers so at every time of each such span up to
+/// period `last` (not every program can: the sums of a tiny period round).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Periods {
+    /// The piece's start (period 0 starts there).
+    pub start: f64,
+    /// The chatter period.
+    pub period: f64,
+    /// The piece's span `[start, end)`.
+    pub piece: (f64, f64),
+    /// The value on even and odd periods.
+    pub w: [State; 2],
+    /// The period of the span this continues.
+    pub j: u64,
+    /// The last period the continuation may reach.
+    pub last: u64,
 }
 
 impl HeldSpan {
+    /// The span of the next period of the same chatter piece, if the
+    /// disturbance answers so there ([`Periods`]); `None` if the span is
+    /// not a chatter period or the piece ends with it.
+    #[inline(always)]
+    pub fn following(&self) -> Option<HeldSpan> {
+        let p = self.periods?;
+        let j = p.j + 1;
+        if j > p.last {
+            return None;
+        }
+        let lo = p.piece.0.max(p.start + j as f64 * p.period);
+        let hi = p.piece.1.min(p.start + (j + 1) as f64 * p.period);
+        Some(HeldSpan {
+            lo,
+            hi,
+            w: p.w[(j % 2) as usize],
+            push_out: None,
+            next: hi,
+            periods: Some(Periods { j, ..p }),
+        })
+    }
+
     /// `w` given the normalised errors `e`.
     #[inline(always)]
     pub fn value(&self, e: &[f64; MAX_STATE_DIM]) -> State {

@@ -24,7 +24,7 @@ use proptest::collection::vec;
 use proptest::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::control::sim::{push_out, HeldSpan};
+use crate::control::sim::{push_out, HeldSpan, Periods};
 use crate::control::{Disturbance, State, MAX_STATE_DIM};
 
 /// Which adversary generates the disturbances.
@@ -276,7 +276,9 @@ pub struct ProgramDisturbance {
 /// [`ProgramDisturbance::started`] and [`ProgramDisturbance::chatter`] make
 /// on both): `at` and `next_switch` answer the same there, so they are
 /// answered from it. `w` is the value, unless `push` (a push-out piece,
-/// whose value depends on the errors); `next` is `next_switch`'s answer.
+/// whose value depends on the errors); `next` is `next_switch`'s answer;
+/// `periods`, in a chatter piece, the spans that follow
+/// ([`HeldSpan::following`]).
 #[derive(Debug, Clone, Copy)]
 struct Held {
     lo: f64,
@@ -284,6 +286,7 @@ struct Held {
     w: State,
     push: bool,
     next: f64,
+    periods: Option<Periods>,
 }
 
 impl Held {
@@ -296,6 +299,7 @@ impl Held {
             w,
             push: false,
             next,
+            periods: None,
         }
     }
 }
@@ -388,14 +392,46 @@ impl ProgramDisturbance {
             }
             Mode::PushOut => w = self.push_out(e),
             Mode::Chatter { signs, period } => {
-                let j = self.chatter(i, *period, t);
-                let s = if j.is_multiple_of(2) { 1.0 } else { -1.0 };
-                for k in 0..self.n.min(signs.len()) {
-                    w[k] = self.wbar * s * signs[k].clamp(-1.0, 1.0);
-                }
+                w = self.chatter_value(signs, self.chatter(i, *period, t));
             }
         }
         w
+    }
+
+    /// `w` in period `j` of a chatter piece of `signs`.
+    fn chatter_value(&self, signs: &[f64], j: u64) -> State {
+        let mut w = State::zeros();
+        let s = if j.is_multiple_of(2) { 1.0 } else { -1.0 };
+        for k in 0..self.n.min(signs.len()) {
+            w[k] = self.wbar * s * signs[k].clamp(-1.0, 1.0);
+        }
+        w
+    }
+
+    /// The periods of chatter piece `piece` after period `j`, as far as
+    /// [`chatter_index`] is sure to answer the period whose span holds a
+    /// time (see [`Periods`]).
+    fn periods(&self, piece: usize, signs: &[f64], period: f64, j: u64) -> Option<Periods> {
+        let start = self.starts[piece];
+        let end = self.starts.get(piece + 1).copied().unwrap_or(f64::INFINITY);
+        // Up to period `last`, `|start|/p + last ≤ 2⁴⁰`: the sums
+        // `start + j·p` and the quotient `(t − start)/p` are then within
+        // 2⁻¹¹ periods of their exact values, so for a `t` of period `j`'s
+        // span [`chatter_index`]'s quotient is `j` or `j ± 1`, its fix-up
+        // loops end by their tests, and it answers `j`.
+        const FAR: f64 = (1u64 << 40) as f64;
+        let room = FAR - start.abs() / period;
+        if !(period > 0.0 && period.is_finite() && start.is_finite() && room >= 1.0) {
+            return None;
+        }
+        Some(Periods {
+            start,
+            period,
+            piece: (start, end),
+            w: [self.chatter_value(signs, 0), self.chatter_value(signs, 1)],
+            j,
+            last: room as u64,
+        })
     }
 
     /// `w_k = w̄·sign(e_k)` (`+w̄` at 0).
@@ -445,16 +481,18 @@ impl ProgramDisturbance {
         let mut lo = i.map_or(f64::NEG_INFINITY, |i| self.starts[i]);
         let mut hi = self.starts.get(c).copied().unwrap_or(f64::INFINITY);
         let mut push = false;
-        match i.map(|i| &self.modes[i]) {
-            Some(Mode::PushOut) => push = true,
-            Some(Mode::Chatter { .. }) => {
+        let mut periods = None;
+        match i.map(|i| (i, &self.modes[i])) {
+            Some((_, Mode::PushOut)) => push = true,
+            Some((i, Mode::Chatter { signs, period })) => {
                 // `value` and `switch_after` have just found `t`'s period.
-                let (_, _, flo, fhi) = self.flip.get();
+                let (_, j, flo, fhi) = self.flip.get();
                 if !(flo <= t && t < fhi) {
                     return Held::once(w, next);
                 }
                 lo = lo.max(flo);
                 hi = hi.min(fhi);
+                periods = self.periods(i, signs, *period, j);
             }
             _ => {}
         }
@@ -467,6 +505,7 @@ impl ProgramDisturbance {
             w,
             push,
             next,
+            periods,
         };
         self.held.set(held);
         held
@@ -542,6 +581,7 @@ impl Disturbance for ProgramDisturbance {
             w: h.w,
             push_out: h.push.then_some((self.wbar, self.n)),
             next: h.next,
+            periods: h.periods,
         })
     }
 }
@@ -853,6 +893,108 @@ mod tests {
                 let fresh = ProgramDisturbance::new(prog, 0.2, 3);
                 assert_eq!(next.to_bits(), fresh.next_switch(t).to_bits(), "{p} {t}");
             }
+        }
+    }
+
+    /// The spans a held chatter period says follow it
+    /// ([`HeldSpan::following`], what the stepping in lanes moves on to
+    /// without asking) are the spans, values and switches a fresh copy of
+    /// the program answers at their times, up to the piece's end; a period
+    /// whose sums round (tiny against its start) promises none.
+    #[test]
+    fn following_periods_answer_as_a_fresh_program() {
+        let piece = |duration: f64, mode: Mode| Piece { duration, mode };
+        let chatter = |period: f64| Mode::Chatter {
+            signs: vec![1.0, -0.5, 2.0],
+            period,
+        };
+        let e = [0.25, -0.5, 0.0];
+        let bits = |w: State| w.map(f64::to_bits);
+        // (program, time in the chatter piece to start at, periods to walk).
+        let cases = [
+            (
+                vec![piece(0.3, Mode::PushOut), piece(0.25, chatter(0.07))],
+                0.31,
+                10,
+            ),
+            (
+                vec![piece(0.1, chatter(1e-3)), piece(0.4, Mode::PushOut)],
+                0.0,
+                200,
+            ),
+            (
+                vec![
+                    piece(0.7, Mode::Constant(vec![1.0])),
+                    piece(1e9, chatter(0.0301)),
+                ],
+                0.7,
+                500,
+            ),
+            (
+                vec![piece(1.0, Mode::PushOut), piece(1.0, chatter(3e-12))],
+                1.0,
+                300,
+            ),
+            (
+                vec![
+                    piece(0.3, chatter(0.1)),
+                    piece(0.0, chatter(0.2)),
+                    piece(0.3, chatter(0.1)),
+                ],
+                0.35,
+                10,
+            ),
+        ];
+        for (c, (prog, t0, walk)) in cases.iter().enumerate() {
+            let mut kept = ProgramDisturbance::new(prog, 0.2, 3);
+            kept.at(*t0, &e);
+            let mut span = kept.held_span().expect("a program keeps spans");
+            assert!(span.periods.is_some(), "case {c}: a chatter period");
+            let mut walked = 0;
+            while let Some(next) = span.following() {
+                assert_eq!(next.lo.to_bits(), span.hi.to_bits(), "case {c}: contiguous");
+                if next.lo >= next.hi {
+                    // Only where the piece ends.
+                    let end = next.periods.expect("periods").piece.1;
+                    assert_eq!(next.hi, end, "case {c}: empty before the piece's end");
+                    break;
+                }
+                for t in [next.lo, 0.5 * (next.lo + next.hi), next.hi.next_down()] {
+                    if !(next.lo <= t && t < next.hi) {
+                        continue;
+                    }
+                    let mut fresh = ProgramDisturbance::new(prog, 0.2, 3);
+                    let w = fresh.at(t, &e);
+                    assert_eq!(bits(w), bits(next.value(&e)), "case {c}: w at {t}");
+                    assert_eq!(
+                        fresh.next_switch(t).to_bits(),
+                        next.next.to_bits(),
+                        "{c} {t}"
+                    );
+                    let f = fresh.held_span().expect("kept");
+                    assert_eq!(
+                        (f.lo, f.hi, f.w, f.next),
+                        (next.lo, next.hi, next.w, next.next)
+                    );
+                    assert_eq!(f.periods.map(|p| p.j), next.periods.map(|p| p.j), "{c} {t}");
+                    // The kept copy, asked along the walk, answers the same.
+                    assert_eq!(bits(kept.at(t, &e)), bits(w), "case {c}: kept at {t}");
+                }
+                span = next;
+                walked += 1;
+                if walked == *walk {
+                    break;
+                }
+            }
+            assert!(walked > 0, "case {c}: walked no period");
+        }
+        // Periods whose sums round at their start: nothing follows.
+        for period in [1e-13, 1e-300] {
+            let prog = [piece(1.0, Mode::PushOut), piece(1.0, chatter(period))];
+            let mut d = ProgramDisturbance::new(&prog, 0.2, 3);
+            d.at(1.0, &e);
+            let span = d.held_span().expect("kept");
+            assert!(span.following().is_none(), "period {period}");
         }
     }
 }
