@@ -836,17 +836,24 @@ mod tests {
         assert_eq!(play.next_switch(0.1), 0.3);
     }
 
+    fn piece(duration: f64, mode: Mode) -> Piece {
+        Piece { duration, mode }
+    }
+
+    fn chatter(signs: &[f64], period: f64) -> Mode {
+        Mode::Chatter {
+            signs: signs.to_vec(),
+            period,
+        }
+    }
+
     /// The kept spans change no answer: one program asked along a run's
     /// times (steps of several lengths, landing on switches, going back,
     /// in and out of zero-length, push-out and chatter pieces) answers as a
     /// fresh copy asked once, which keeps nothing before it answers.
     #[test]
     fn held_spans_answer_as_a_fresh_program() {
-        let piece = |duration: f64, mode: Mode| Piece { duration, mode };
-        let chatter = |period: f64| Mode::Chatter {
-            signs: vec![1.0, -0.5, 0.25],
-            period,
-        };
+        let chatter = |period: f64| chatter(&[1.0, -0.5, 0.25], period);
         let programs = [
             vec![
                 piece(0.3, Mode::Constant(vec![0.5, -1.0, 2.0])),
@@ -903,11 +910,7 @@ mod tests {
     /// whose sums round (tiny against its start) promises none.
     #[test]
     fn following_periods_answer_as_a_fresh_program() {
-        let piece = |duration: f64, mode: Mode| Piece { duration, mode };
-        let chatter = |period: f64| Mode::Chatter {
-            signs: vec![1.0, -0.5, 2.0],
-            period,
-        };
+        let chatter = |period: f64| chatter(&[1.0, -0.5, 2.0], period);
         let e = [0.25, -0.5, 0.0];
         let bits = |w: State| w.map(f64::to_bits);
         // (program, time in the chatter piece to start at, periods to walk).
