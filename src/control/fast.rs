@@ -346,12 +346,13 @@ fn log_r(s: f64) -> f64 {
 pub const SERIES_LIMIT: f64 = 0.171_5;
 
 /// `ε_j = ln((1+e_j)/(1−e_j))` for the law, `N` lanes at a time, given
-/// `q_j = (1+e_j)²·inv_d_j`, the rounded quotient (see [`law_lanes`]).
+/// `inv_d_j = 1/((1+e_j)(1−e_j))` (see [`law_lanes`]).
 ///
 /// `ε = 2·atanh(e)`, and `ln((1+s)/(1−s)) = 2s + s·R(s²)` is exactly what
 /// fdlibm's logarithm evaluates after its reduction (`s = f/(2+f)`). So for
 /// `|e| < SERIES_LIMIT` the series is taken in `e` itself, `ε = 2e +
-/// e·R(e²)`: no reduction, no division, no rounded quotient. `R`'s error
+/// e·R(e²)`: no reduction, no division, no rounded quotient (the quotient
+/// `q = (1+e)²·inv_d` is formed only for a row that needs the logarithm). `R`'s error
 /// (below `2^−58.45`) and its rounding (eight operations on positive
 /// terms, and the product with `e`) are below `2⁻⁵⁵·|ε|`, so with the last
 /// addition's half ulp this `ε` is within 0.7 ulp of the exact
@@ -361,14 +362,18 @@ pub const SERIES_LIMIT: f64 = 0.171_5;
 /// in a campaign: the law keeps `|e|` small) skips `ln_n` altogether, so
 /// a lane's bits do not depend on its neighbours.
 #[inline(always)]
-pub fn eps_n<const N: usize>(e: &[f64; N], q: &[f64; N]) -> [f64; N] {
+pub fn eps_n<const N: usize>(e: &[f64; N], inv_d: &[f64; N]) -> [f64; N] {
     let series: [f64; N] = std::array::from_fn(|j| 2.0 * e[j] + e[j] * log_r(e[j]));
     // `!(|e| < limit)` is true for NaN: such a lane takes `ln_n`.
     let small: [bool; N] = std::array::from_fn(|j| e[j].abs() < SERIES_LIMIT);
     if small.iter().all(|&b| b) {
         return series;
     }
-    let general = ln_n(q);
+    let q: [f64; N] = std::array::from_fn(|j| {
+        let a = 1.0 + e[j];
+        a * a * inv_d[j]
+    });
+    let general = ln_n(&q);
     std::array::from_fn(|j| if small[j] { series[j] } else { general[j] })
 }
 
@@ -403,7 +408,7 @@ pub fn law_at_errors(
     }
     let lanes = BandLanes::<1>::from(b);
     let el = one_lane(e);
-    Ok(law_lanes(&[kappa], &lanes, &el).eval(0))
+    Ok(law_lanes(&GainLanes::new(&[kappa]), &lanes, &el).eval(0))
 }
 
 /// The first of the `n` controlled components that is not strictly inside
@@ -542,6 +547,29 @@ pub struct KeptLanes<const L: usize> {
     pub max_abs_e: [f64; L],
 }
 
+/// The law's factors of each lane's gain κ: `−2κ` (of the input) and `4κ`
+/// (of the stiffness), the first products of [`law_lanes`]' formulas,
+/// formed once per batch of attempts rather than at every evaluation (the
+/// same bits: they are the same roundings of the same operands).
+#[derive(Debug, Clone, Copy)]
+pub struct GainLanes<const L: usize> {
+    /// `−2κ`.
+    pub neg_2k: [f64; L],
+    /// `4κ`.
+    pub four_k: [f64; L],
+}
+
+impl<const L: usize> GainLanes<L> {
+    /// The factors of the gains `kappa`.
+    #[inline(always)]
+    pub fn new(kappa: &[f64; L]) -> GainLanes<L> {
+        GainLanes {
+            neg_2k: kappa.map(|k| -2.0 * k),
+            four_k: kappa.map(|k| 4.0 * k),
+        }
+    }
+}
+
 /// What the law computes in `L` lanes: the fields of [`ControlEval`] as
 /// structure of arrays.
 #[derive(Debug, Clone, Copy)]
@@ -578,7 +606,7 @@ impl<const L: usize> LawLanes<L> {
 /// state is not inside ([`first_exit`], checked by the caller) get
 /// unspecified values, never a panic.
 #[inline(always)]
-pub fn law_lanes<const L: usize>(kappa: &[f64; L], b: &BandLanes<L>, e: &Lanes3<L>) -> LawLanes<L> {
+pub fn law_lanes<const L: usize>(g: &GainLanes<L>, b: &BandLanes<L>, e: &Lanes3<L>) -> LawLanes<L> {
     const D: usize = MAX_STATE_DIM;
     // ε = ln((1+e)/(1−e)), one logarithm per component, its argument formed
     // from what the law needs anyway: with a = 1+e, b = 1−e (exact for
@@ -588,18 +616,15 @@ pub fn law_lanes<const L: usize>(kappa: &[f64; L], b: &BandLanes<L>, e: &Lanes3<
     // logarithm's error (1 ulp) of ln a − ln b, absolutely, on
     // the whole of (−1, 1) (see the module docs).
     let mut inv_d = [[0.0f64; L]; D];
-    let mut q = [[0.0f64; L]; D];
     for k in 0..D {
         for j in 0..L {
-            let a = 1.0 + e[k][j];
             // 1 − e² factored so it keeps its relative accuracy near ±1.
-            inv_d[k][j] = 1.0 / (a * (1.0 - e[k][j]));
-            q[k][j] = a * a * inv_d[k][j];
+            inv_d[k][j] = 1.0 / ((1.0 + e[k][j]) * (1.0 - e[k][j]));
         }
     }
     let mut l = [[0.0f64; L]; D];
-    for ((li, qi), ei) in l.iter_mut().zip(&q).zip(e) {
-        *li = eps_n(ei, qi);
+    for ((li, di), ei) in l.iter_mut().zip(&inv_d).zip(e) {
+        *li = eps_n(ei, di);
     }
     let mut out = LawLanes {
         kept: KeptLanes {
@@ -618,9 +643,9 @@ pub fn law_lanes<const L: usize>(kappa: &[f64; L], b: &BandLanes<L>, e: &Lanes3<
             out.width[k][j] = 2.0 * b.r[k][j];
             out.eps[k][j] = eps;
             // u = −κ ξ ε, ξ = 4/((1 − e²) w) = 2 · inv_d · inv_r.
-            out.kept.u[k][j] = -2.0 * kappa[j] * s * eps;
+            out.kept.u[k][j] = g.neg_2k[j] * s * eps;
             // |du/dx| = 16 κ (1 + e ε) / (w² (1 − e²)²) = 4 κ (1 + e ε) inv_d² inv_r².
-            out.kept.stiffness[k][j] = 4.0 * kappa[j] * (1.0 + e[k][j] * eps) * s * s;
+            out.kept.stiffness[k][j] = g.four_k[j] * (1.0 + e[k][j] * eps) * s * s;
         }
     }
     // No NaN in a lane that is inside (unused components are 0), so a
@@ -732,11 +757,7 @@ mod tests {
         }
         es.extend((1..200).map(|i| 1.0 - 10f64.powf(-(i as f64) * 0.07)));
         es.extend([0.0, -0.0]);
-        let eps1 = |e: f64| {
-            let a = 1.0 + e;
-            let q = a * a * (1.0 / (a * (1.0 - e)));
-            eps_n(&[e], &[q])[0]
-        };
+        let eps1 = |e: f64| eps_n(&[e], &[1.0 / ((1.0 + e) * (1.0 - e))])[0];
         for &e in &es {
             let (got, want) = (eps1(e), 2.0 * libm::atanh(e));
             let ulp = want.abs().next_up() - want.abs();
@@ -762,11 +783,8 @@ mod tests {
         mixed.sort_by_key(|e| (e.to_bits().wrapping_mul(0x9e37_79b9_7f4a_7c15)) >> 40);
         for w in mixed.chunks_exact(4) {
             let e: [f64; 4] = std::array::from_fn(|j| w[j]);
-            let q: [f64; 4] = std::array::from_fn(|j| {
-                let a = 1.0 + e[j];
-                a * a * (1.0 / (a * (1.0 - e[j])))
-            });
-            let four = eps_n(&e, &q);
+            let inv_d: [f64; 4] = std::array::from_fn(|j| 1.0 / ((1.0 + e[j]) * (1.0 - e[j])));
+            let four = eps_n(&e, &inv_d);
             for j in 0..4 {
                 assert_eq!(four[j].to_bits(), eps1(e[j]).to_bits(), "ε({:e})", e[j]);
             }

@@ -45,7 +45,7 @@
 //! left go on in half as many lanes (8, 4, 2, 1).
 
 use super::dynamics::Plant;
-use super::fast::{first_exit, lane, law_lanes, BandLanes, KeptLanes, Lanes3};
+use super::fast::{first_exit, lane, law_lanes, BandLanes, GainLanes, KeptLanes, Lanes3};
 use super::run::{LaneRuns, Now, Run, StepLanes, StepResult};
 use super::sim::{Disturbance, SimResult, SimSettings};
 use super::trig::sin_cos_n;
@@ -263,28 +263,59 @@ fn saturate<const M: usize>(u: &Lanes3<M>, bound: &[f64; M]) -> Lanes3<M> {
     out
 }
 
+/// All ones in lane `j` where `cond(j)`, else zero: a lane mask that
+/// compiles to a vector compare (a `[bool; M]` is widened lane by lane).
+#[inline(always)]
+fn lane_mask<const M: usize>(cond: impl Fn(usize) -> bool) -> [u64; M] {
+    let mut out = [0u64; M];
+    for (j, m) in out.iter_mut().enumerate() {
+        *m = u64::from(cond(j)).wrapping_neg();
+    }
+    out
+}
+
+/// The lanes whose bands `r` have a positive width in every component
+/// (false for NaN): [`note_exits`]' width test, taken once per attempt and
+/// band rather than at every stage.
+#[inline(always)]
+fn widths_positive<const M: usize>(r: &Lanes3<M>) -> [u64; M] {
+    let mut ok = [!0u64; M];
+    for row in r {
+        let pos = lane_mask::<M>(|j| row[j] > 0.0);
+        for (o, p) in ok.iter_mut().zip(pos) {
+            *o &= p;
+        }
+    }
+    ok
+}
+
 /// Records each lane's first exit: the first of its controlled components
-/// not strictly inside at a stage at `tt`.
+/// not strictly inside at a stage at `tt` (the bands' half widths `r`;
+/// `wide` is [`widths_positive`] of them, or of them and the attempt's
+/// other bands).
 #[inline(always)]
 fn note_exits<const M: usize>(
     n: &[usize; M],
-    r: &Lanes3<M>,
+    (r, wide): (&Lanes3<M>, &[u64; M]),
     e: &Lanes3<M>,
     tt: &[f64; M],
     fail: &mut [Option<(f64, TubeExit)>; M],
 ) {
-    // The common case, every component of every lane inside, as one
-    // branch-free test (unused components have e = ±0 and r = 1, so they
-    // pass unless a lane's values are already meaningless); otherwise each
-    // lane is looked at as the scalar law does.
-    let mut outside = false;
-    for k in 0..D {
-        for j in 0..M {
-            let inside = (e[k][j].abs() < 1.0) & (r[k][j] > 0.0);
-            outside |= !inside;
+    // The common case, every component of every lane inside and every
+    // band of positive width, as vector compares and one test (unused
+    // components have e = ±0 and r = 1, so they pass unless a lane's values
+    // are already meaningless); otherwise each lane is looked at as the
+    // scalar law does, so the first failing stage and component are the
+    // same. `wide` may cover more bands than `r`: a lane it fails takes
+    // the exact look.
+    let mut ok = *wide;
+    for row in e {
+        let inside = lane_mask::<M>(|j| row[j].abs() < 1.0);
+        for (o, i) in ok.iter_mut().zip(inside) {
+            *o &= i;
         }
     }
-    if !outside {
+    if ok.iter().all(|&m| m != 0) {
         return;
     }
     for j in 0..M {
@@ -316,6 +347,8 @@ fn per_lane<const M: usize>(f: impl Fn(usize, usize) -> f64) -> Lanes3<M> {
 /// depend on the previous stage).
 struct StageAt<'a, const M: usize> {
     b: &'a BandLanes<M>,
+    /// [`widths_positive`] of the attempt's bands.
+    wide: &'a [u64; M],
     base: Lanes3<M>,
     coef: Lanes3<M>,
     hh: &'a [f64; M],
@@ -327,7 +360,7 @@ struct StageAt<'a, const M: usize> {
 #[inline(always)]
 fn stage<const M: usize>(
     a: &StepLanes<M>,
-    plant: &PlantLanes<M>,
+    (g, plant): (&GainLanes<M>, &PlantLanes<M>),
     at: &StageAt<'_, M>,
     k: &Lanes3<M>,
     fail: &mut [Option<(f64, TubeExit)>; M],
@@ -335,8 +368,8 @@ fn stage<const M: usize>(
 ) -> Lanes3<M> {
     let xx = per_lane(|c, j| a.x[c][j] + k[c][j] * at.hh[j]);
     let e = per_lane(|c, j| at.base[c][j] + k[c][j] * at.coef[c][j]);
-    note_exits(&a.n, &at.b.r, &e, at.tt, fail);
-    let u = law_lanes(&a.kappa, at.b, &e).kept.u;
+    note_exits(&a.n, (&at.b.r, at.wide), &e, at.tt, fail);
+    let u = law_lanes(g, at.b, &e).kept.u;
     if bounded {
         plant.rhs(&xx, &saturate(&u, &a.bound), &a.w)
     } else {
@@ -345,11 +378,12 @@ fn stage<const M: usize>(
 }
 
 /// `x + (k1 + 2 (k2 + k3) + k4) h/6`, its finiteness, and the law at it in
-/// the end bands `end` (`a.end` with `inv_r`).
+/// the end bands `end` (`a.end` with `inv_r`; `wide` is [`widths_positive`]
+/// of the attempt's bands).
 #[inline(always)]
 fn end_of_step<const M: usize>(
     a: &StepLanes<M>,
-    end: &BandLanes<M>,
+    (g, end, wide): (&GainLanes<M>, &BandLanes<M>, &[u64; M]),
     k2: &Lanes3<M>,
     k3: &Lanes3<M>,
     k4: &Lanes3<M>,
@@ -375,8 +409,8 @@ fn end_of_step<const M: usize>(
         }
     }
     let e = per_lane(|c, j| (xn[c][j] - end.c[c][j]) * end.inv_r[c][j]);
-    note_exits(&a.n, &end.r, &e, &a.t_new, &mut fail);
-    let law = law_lanes(&a.kappa, end, &e);
+    note_exits(&a.n, (&end.r, wide), &e, &a.t_new, &mut fail);
+    let law = law_lanes(g, end, &e);
     StepOut {
         xn,
         law: law.kept,
@@ -391,12 +425,17 @@ fn end_of_step<const M: usize>(
 fn step_continuous<const M: usize>(
     a: &StepLanes<M>,
     (mid, end): (&BandLanes<M>, &BandLanes<M>),
-    plant: &PlantLanes<M>,
+    gp: (&GainLanes<M>, &PlantLanes<M>),
 ) -> StepOut<M> {
     let mut fail = [None; M];
     let half = a.h.map(|h| 0.5 * h);
+    let mut wide = widths_positive(&mid.r);
+    for (w, e) in wide.iter_mut().zip(widths_positive(&end.r)) {
+        *w &= e;
+    }
     let at_mid = StageAt {
         b: mid,
+        wide: &wide,
         base: per_lane(|c, j| (a.x[c][j] - mid.c[c][j]) * mid.inv_r[c][j]),
         coef: per_lane(|c, j| half[j] * mid.inv_r[c][j]),
         hh: &half,
@@ -404,6 +443,7 @@ fn step_continuous<const M: usize>(
     };
     let at_end = StageAt {
         b: end,
+        wide: &wide,
         base: per_lane(|c, j| (a.x[c][j] - end.c[c][j]) * end.inv_r[c][j]),
         coef: per_lane(|c, j| a.h[j] * end.inv_r[c][j]),
         hh: &a.h,
@@ -412,10 +452,10 @@ fn step_continuous<const M: usize>(
     // Saturation only where some lane has a bound (clamping to ±∞ changes
     // nothing, so skipping it gives the same bits).
     let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
-    let k2 = stage(a, plant, &at_mid, &a.k1, &mut fail, bounded);
-    let k3 = stage(a, plant, &at_mid, &k2, &mut fail, bounded);
-    let k4 = stage(a, plant, &at_end, &k3, &mut fail, bounded);
-    end_of_step(a, end, &k2, &k3, &k4, fail)
+    let k2 = stage(a, gp, &at_mid, &a.k1, &mut fail, bounded);
+    let k3 = stage(a, gp, &at_mid, &k2, &mut fail, bounded);
+    let k4 = stage(a, gp, &at_end, &k3, &mut fail, bounded);
+    end_of_step(a, (gp.0, end, &wide), &k2, &k3, &k4, fail)
 }
 
 /// One RK4 attempt in `M` lanes with the input held (sampled loop), ending
@@ -424,14 +464,21 @@ fn step_continuous<const M: usize>(
 fn step_held<const M: usize>(
     a: &StepLanes<M>,
     end: &BandLanes<M>,
-    plant: &PlantLanes<M>,
+    (g, plant): (&GainLanes<M>, &PlantLanes<M>),
 ) -> StepOut<M> {
     let half = a.h.map(|h| 0.5 * h);
     let shifted = |k: &Lanes3<M>, hh: &[f64; M]| per_lane(|c, j| a.x[c][j] + k[c][j] * hh[j]);
     let k2 = plant.rhs(&shifted(&a.k1, &half), &a.held, &a.w);
     let k3 = plant.rhs(&shifted(&k2, &half), &a.held, &a.w);
     let k4 = plant.rhs(&shifted(&k3, &a.h), &a.held, &a.w);
-    end_of_step(a, end, &k2, &k3, &k4, [None; M])
+    end_of_step(
+        a,
+        (g, end, &widths_positive(&end.r)),
+        &k2,
+        &k3,
+        &k4,
+        [None; M],
+    )
 }
 
 /// What the kernel hands back for a lane ([`run_lanes`]).
@@ -483,9 +530,11 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
         sampled,
     } = op;
     let mut hand = [Hand::None; M];
+    // The gains' factors, once per call (the lanes' gains are the runs').
+    let g = GainLanes::new(&a.kappa);
     loop {
         let out = if sampled {
-            let out = step_inlined(a, plant, true);
+            let out = step_inlined(a, (&g, plant), true);
             for (j, h) in hand.iter_mut().enumerate() {
                 if runs.active(j) {
                     *h = Hand::Conclude;
@@ -501,18 +550,25 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
             } else {
                 plant.rhs(&a.x, &runs.now.u, &a.w)
             };
-            step_inlined(a, plant, false)
+            step_inlined(a, (&g, plant), false)
         };
         let mut back = false;
+        let mut took = [false; M];
         for (j, h) in hand.iter_mut().enumerate() {
-            if runs.active(j) && (out.fail[j].is_some() || !runs.accept(j, a, &out.xn, &out.law)) {
+            if !runs.active(j) {
+                continue;
+            }
+            if out.fail[j].is_none() && runs.accept(j, a.t_new[j], out.law.max_abs_e[j]) {
+                took[j] = true;
+            } else {
                 *h = Hand::Conclude;
                 back = true;
             }
         }
+        runs.take_rows(&took, &mut a.x, &out.xn, &out.law);
         let mut any = false;
         for (j, h) in hand.iter_mut().enumerate() {
-            if runs.active(j) && *h == Hand::None {
+            if took[j] {
                 any = true;
                 if !runs.begin(j, a) {
                     *h = Hand::Begin;
@@ -531,7 +587,7 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
 #[inline(always)]
 fn step_inlined<const M: usize>(
     a: &StepLanes<M>,
-    plant: &PlantLanes<M>,
+    gp: (&GainLanes<M>, &PlantLanes<M>),
     sampled: bool,
 ) -> StepOut<M> {
     // The bands at the stage times from each lane's segment polynomials
@@ -539,9 +595,9 @@ fn step_inlined<const M: usize>(
     // all lanes at once.
     let end = a.end.eval().with_inverse(&a.n);
     if sampled {
-        step_held(a, &end, plant)
+        step_held(a, &end, gp)
     } else {
-        step_continuous(a, (&a.mid.eval().with_inverse(&a.n), &end), plant)
+        step_continuous(a, (&a.mid.eval().with_inverse(&a.n), &end), gp)
     }
 }
 

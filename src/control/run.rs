@@ -308,36 +308,53 @@ impl<const M: usize> LaneRuns<M> {
         l.retry = false;
     }
 
-    /// Whether lane `j`'s attempt, which did not fail, is concluded here:
-    /// its outcome is then taken as [`Run::conclude`] takes an accepted
-    /// attempt that is no retry, and the lane's state becomes `xn` and the
-    /// law `law` there.
+    /// Whether lane `j`'s attempt, which did not fail, is concluded here
+    /// (false for a retry, whose outcome is its run's): it is then taken as
+    /// [`Run::conclude`] takes an accepted attempt that is no retry, at the
+    /// attempt's end `t_new` with the largest error `max_abs_e` there. The
+    /// lane's state and law become the attempt's in
+    /// [`LaneRuns::take_rows`].
     #[inline(always)]
-    pub(crate) fn accept(
-        &mut self,
-        j: usize,
-        a: &mut StepLanes<M>,
-        xn: &Lanes3<M>,
-        law: &KeptLanes<M>,
-    ) -> bool {
+    pub(crate) fn accept(&mut self, j: usize, t_new: f64, max_abs_e: f64) -> bool {
         let l = &mut self.lanes[j];
         if l.retry {
             return false;
         }
-        let t = a.t_new[j];
-        l.t = t;
+        l.t = t_new;
         l.substeps += 1;
-        note_peak(&mut l.peaks, t, law.max_abs_e[j], l.settings.settle_time);
+        note_peak(&mut l.peaks, t_new, max_abs_e, l.settings.settle_time);
         l.fresh = true;
         l.in_lanes = false;
-        for (k, row) in xn.iter().enumerate() {
-            a.x[k][j] = row[j];
-            self.now.e[k][j] = law.e[k][j];
-            self.now.stiffness[k][j] = law.stiffness[k][j];
-            self.now.u[k][j] = law.u[k][j];
-        }
-        self.now.max_abs_e[j] = law.max_abs_e[j];
         true
+    }
+
+    /// The lanes `took` (those whose attempt [`LaneRuns::accept`] took)
+    /// take its end state `xn` into `x` and the law there `law` as their
+    /// law at the state. When every lane took it (the common case) the rows
+    /// are copied whole, as vectors; otherwise lane by lane, so that a lane
+    /// handed back or idle keeps its own.
+    #[inline(always)]
+    pub(crate) fn take_rows(
+        &mut self,
+        took: &[bool; M],
+        x: &mut Lanes3<M>,
+        xn: &Lanes3<M>,
+        law: &KeptLanes<M>,
+    ) {
+        if took.iter().all(|&t| t) {
+            *x = *xn;
+            self.now = *law;
+            return;
+        }
+        for (j, _) in took.iter().enumerate().filter(|(_, &t)| t) {
+            for (k, row) in xn.iter().enumerate() {
+                x[k][j] = row[j];
+                self.now.e[k][j] = law.e[k][j];
+                self.now.stiffness[k][j] = law.stiffness[k][j];
+                self.now.u[k][j] = law.u[k][j];
+            }
+            self.now.max_abs_e[j] = law.max_abs_e[j];
+        }
     }
 
     /// Begins lane `j`'s next substep and writes its attempt into `a` when
