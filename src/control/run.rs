@@ -342,8 +342,14 @@ impl<const M: usize> LaneRuns<M> {
         law: &KeptLanes<M>,
     ) {
         if took.iter().all(|&t| t) {
+            // Field by field: one copy of the whole struct is a call to
+            // `memcpy` (LLVM inlines copies of a few vectors only).
             *x = *xn;
-            self.now = *law;
+            let now = &mut self.now;
+            now.e = law.e;
+            now.stiffness = law.stiffness;
+            now.u = law.u;
+            now.max_abs_e = law.max_abs_e;
             return;
         }
         for (j, _) in took.iter().enumerate().filter(|(_, &t)| t) {
