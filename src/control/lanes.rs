@@ -426,6 +426,7 @@ fn step_continuous<const M: usize>(
     a: &StepLanes<M>,
     (mid, end): (&BandLanes<M>, &BandLanes<M>),
     gp: (&GainLanes<M>, &PlantLanes<M>),
+    bounded: bool,
 ) -> StepOut<M> {
     let mut fail = [None; M];
     let half = a.h.map(|h| 0.5 * h);
@@ -449,9 +450,7 @@ fn step_continuous<const M: usize>(
         hh: &a.h,
         tt: &a.t_new,
     };
-    // Saturation only where some lane has a bound (clamping to ±∞ changes
-    // nothing, so skipping it gives the same bits).
-    let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
+    // Saturation only where some lane has a bound (`bounded`).
     let k2 = stage(a, gp, &at_mid, &a.k1, &mut fail, bounded);
     let k3 = stage(a, gp, &at_mid, &k2, &mut fail, bounded);
     let k4 = stage(a, gp, &at_end, &k3, &mut fail, bounded);
@@ -530,13 +529,18 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
         sampled,
     } = op;
     let mut hand = [Hand::None; M];
-    // The gains' factors, once per call (the lanes' gains are the runs').
+    // What stays the same over the call (the lanes' runs, gains and input
+    // bounds change only outside the kernel), taken once: the gains'
+    // factors, the active lanes, and whether some lane has a bound
+    // (clamping to ±∞ changes nothing, so skipping it gives the same bits).
     let g = GainLanes::new(&a.kappa);
+    let active: [bool; M] = std::array::from_fn(|j| runs.active(j));
+    let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
     loop {
         let out = if sampled {
-            let out = step_inlined(a, (&g, plant), true);
+            let out = step_inlined(a, (&g, plant), (true, bounded));
             for (j, h) in hand.iter_mut().enumerate() {
-                if runs.active(j) {
+                if active[j] {
                     *h = Hand::Conclude;
                 }
             }
@@ -544,18 +548,17 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
         } else {
             // The first stage at each lane's state, as the scalar loop's
             // `rhs(x, saturate(u), w)`.
-            let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
             a.k1 = if bounded {
                 plant.rhs(&a.x, &saturate(&runs.now.u, &a.bound), &a.w)
             } else {
                 plant.rhs(&a.x, &runs.now.u, &a.w)
             };
-            step_inlined(a, (&g, plant), false)
+            step_inlined(a, (&g, plant), (false, bounded))
         };
         let mut back = false;
         let mut took = [false; M];
         for (j, h) in hand.iter_mut().enumerate() {
-            if !runs.active(j) {
+            if !active[j] {
                 continue;
             }
             if out.fail[j].is_none() && runs.accept(j, a.t_new[j], out.law.max_abs_e[j]) {
@@ -588,7 +591,7 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
 fn step_inlined<const M: usize>(
     a: &StepLanes<M>,
     gp: (&GainLanes<M>, &PlantLanes<M>),
-    sampled: bool,
+    (sampled, bounded): (bool, bool),
 ) -> StepOut<M> {
     // The bands at the stage times from each lane's segment polynomials
     // ([`Run`] loads them once per segment), and their inverses `1/r`, for
@@ -597,7 +600,7 @@ fn step_inlined<const M: usize>(
     if sampled {
         step_held(a, &end, gp)
     } else {
-        step_continuous(a, (&a.mid.eval().with_inverse(&a.n), &end), gp)
+        step_continuous(a, (&a.mid.eval().with_inverse(&a.n), &end), gp, bounded)
     }
 }
 
