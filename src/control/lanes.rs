@@ -29,7 +29,9 @@
 //! law's `ε` of [`super::fast`] is elementwise, each lane choosing its
 //! series or logarithm by its own `e`, and so is the omni
 //! robot's `sin_cos`, [`super::trig::sin_cos_n`], vectorised across the
-//! lanes), and [`super::simulate`] *is* the
+//! lanes, at a substep's first stage, and the other three stages' by angle
+//! addition from it, [`super::trig::Heading::near`], each lane choosing
+//! the full `sin_cos` by its own heading change), and [`super::simulate`] *is* the
 //! one-lane case of the same kernel and the same [`super::run::Run`]. So a
 //! campaign's reports and certificates do not depend on which runs shared a
 //! batch, on the number of lanes or on the thread count
@@ -48,7 +50,7 @@ use super::dynamics::Plant;
 use super::fast::{first_exit, lane, law_lanes, BandLanes, KeptLanes, Lanes3};
 use super::run::{LaneRuns, Now, Run, StepLanes, StepResult};
 use super::sim::{Disturbance, SimResult, SimSettings};
-use super::trig::sin_cos_n;
+use super::trig::Heading;
 use super::{State, TubeController, TubeExit, MAX_STATE_DIM};
 
 /// The most runs advanced together by [`simulate_lanes`]: one AVX-512
@@ -180,11 +182,59 @@ impl<const M: usize> PlantLanes<M> {
         }
     }
 
-    /// `ẋ = f(x, u, w)` per lane, with the operations of
-    /// [`Plant::rhs`] in its order (nalgebra's matrix-vector product sums
+    /// The lanes' headings `x[2]` with their sines and cosines, by
+    /// [`super::trig::sin_cos_n`] (the omni robot's rotation at a substep's
+    /// first stage; the other models have none and get the default, which
+    /// nothing reads).
+    #[inline(always)]
+    pub fn heading(&self, x: &Lanes3<M>) -> Heading<M> {
+        match self {
+            PlantLanes::Omni => Heading::of(&x[2]),
+            _ => Heading::default(),
+        }
+    }
+
+    /// `ẋ = f(x, u, w)` per lane at the substep's first stage, whose
+    /// headings `at` are [`PlantLanes::heading`]`(x)`, with the operations
+    /// of [`Plant::rhs`] in its order (nalgebra's matrix-vector product sums
     /// the columns left to right).
     #[inline(always)]
-    pub fn rhs(&self, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+    pub fn rhs(&self, x: &Lanes3<M>, at: &Heading<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+        self.rhs_rotated(x, (&at.sin, &at.cos), u, w)
+    }
+
+    /// [`PlantLanes::rhs`] at a later stage's state `x` of the substep
+    /// whose first stage had the headings `first`: the omni robot's
+    /// rotation at `x[2]` by angle addition from `first`'s
+    /// ([`Heading::near`]; a lane whose heading moved by `2⁻⁶` or more takes
+    /// the full `sin_cos`).
+    #[inline(always)]
+    pub fn rhs_near(
+        &self,
+        first: &Heading<M>,
+        x: &Lanes3<M>,
+        u: &Lanes3<M>,
+        w: &Lanes3<M>,
+    ) -> Lanes3<M> {
+        match self {
+            PlantLanes::Omni => {
+                let (s, c) = first.near(&x[2]);
+                self.rhs_rotated(x, (&s, &c), u, w)
+            }
+            _ => self.rhs_rotated(x, (&first.sin, &first.cos), u, w),
+        }
+    }
+
+    /// `ẋ = f(x, u, w)` with the omni robot's `(sin x[2], cos x[2])` given
+    /// as `(s, c)` (the other models do not read them).
+    #[inline(always)]
+    fn rhs_rotated(
+        &self,
+        x: &Lanes3<M>,
+        (s, c): (&[f64; M], &[f64; M]),
+        u: &Lanes3<M>,
+        w: &Lanes3<M>,
+    ) -> Lanes3<M> {
         let mut out = [[0.0; M]; D];
         match self {
             PlantLanes::SingleIntegrator { g } => {
@@ -195,7 +245,6 @@ impl<const M: usize> PlantLanes<M> {
                 }
             }
             PlantLanes::Omni => {
-                let (s, c) = sin_cos_n(&x[2]);
                 for j in 0..M {
                     out[0][j] = c[j] * u[0][j] - s[j] * u[1][j] + w[0][j];
                     out[1][j] = s[j] * u[0][j] + c[j] * u[1][j] + w[1][j];
@@ -328,6 +377,7 @@ struct StageAt<'a, const M: usize> {
 fn stage<const M: usize>(
     a: &StepLanes<M>,
     plant: &PlantLanes<M>,
+    first: &Heading<M>,
     at: &StageAt<'_, M>,
     k: &Lanes3<M>,
     fail: &mut [Option<(f64, TubeExit)>; M],
@@ -338,9 +388,9 @@ fn stage<const M: usize>(
     note_exits(&a.n, &at.b.r, &e, at.tt, fail);
     let u = law_lanes(&a.kappa, at.b, &e).kept.u;
     if bounded {
-        plant.rhs(&xx, &saturate(&u, &a.bound), &a.w)
+        plant.rhs_near(first, &xx, &saturate(&u, &a.bound), &a.w)
     } else {
-        plant.rhs(&xx, &u, &a.w)
+        plant.rhs_near(first, &xx, &u, &a.w)
     }
 }
 
@@ -392,6 +442,7 @@ fn step_continuous<const M: usize>(
     a: &StepLanes<M>,
     (mid, end): (&BandLanes<M>, &BandLanes<M>),
     plant: &PlantLanes<M>,
+    first: &Heading<M>,
 ) -> StepOut<M> {
     let mut fail = [None; M];
     let half = a.h.map(|h| 0.5 * h);
@@ -412,9 +463,9 @@ fn step_continuous<const M: usize>(
     // Saturation only where some lane has a bound (clamping to ±∞ changes
     // nothing, so skipping it gives the same bits).
     let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
-    let k2 = stage(a, plant, &at_mid, &a.k1, &mut fail, bounded);
-    let k3 = stage(a, plant, &at_mid, &k2, &mut fail, bounded);
-    let k4 = stage(a, plant, &at_end, &k3, &mut fail, bounded);
+    let k2 = stage(a, plant, first, &at_mid, &a.k1, &mut fail, bounded);
+    let k3 = stage(a, plant, first, &at_mid, &k2, &mut fail, bounded);
+    let k4 = stage(a, plant, first, &at_end, &k3, &mut fail, bounded);
     end_of_step(a, end, &k2, &k3, &k4, fail)
 }
 
@@ -425,12 +476,13 @@ fn step_held<const M: usize>(
     a: &StepLanes<M>,
     end: &BandLanes<M>,
     plant: &PlantLanes<M>,
+    first: &Heading<M>,
 ) -> StepOut<M> {
     let half = a.h.map(|h| 0.5 * h);
     let shifted = |k: &Lanes3<M>, hh: &[f64; M]| per_lane(|c, j| a.x[c][j] + k[c][j] * hh[j]);
-    let k2 = plant.rhs(&shifted(&a.k1, &half), &a.held, &a.w);
-    let k3 = plant.rhs(&shifted(&k2, &half), &a.held, &a.w);
-    let k4 = plant.rhs(&shifted(&k3, &a.h), &a.held, &a.w);
+    let k2 = plant.rhs_near(first, &shifted(&a.k1, &half), &a.held, &a.w);
+    let k3 = plant.rhs_near(first, &shifted(&k2, &half), &a.held, &a.w);
+    let k4 = plant.rhs_near(first, &shifted(&k3, &a.h), &a.held, &a.w);
     end_of_step(a, end, &k2, &k3, &k4, [None; M])
 }
 
@@ -485,7 +537,9 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
     let mut hand = [Hand::None; M];
     loop {
         let out = if sampled {
-            let out = step_inlined(a, plant, true);
+            // (The first stage is the run's; its headings again, for the
+            // other stages.)
+            let out = step_inlined(a, plant, &plant.heading(&a.x), true);
             for (j, h) in hand.iter_mut().enumerate() {
                 if runs.active(j) {
                     *h = Hand::Conclude;
@@ -496,12 +550,13 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
             // The first stage at each lane's state, as the scalar loop's
             // `rhs(x, saturate(u), w)`.
             let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
+            let first = plant.heading(&a.x);
             a.k1 = if bounded {
-                plant.rhs(&a.x, &saturate(&runs.now.u, &a.bound), &a.w)
+                plant.rhs(&a.x, &first, &saturate(&runs.now.u, &a.bound), &a.w)
             } else {
-                plant.rhs(&a.x, &runs.now.u, &a.w)
+                plant.rhs(&a.x, &first, &runs.now.u, &a.w)
             };
-            step_inlined(a, plant, false)
+            step_inlined(a, plant, &first, false)
         };
         let mut back = false;
         for (j, h) in hand.iter_mut().enumerate() {
@@ -532,6 +587,7 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
 fn step_inlined<const M: usize>(
     a: &StepLanes<M>,
     plant: &PlantLanes<M>,
+    first: &Heading<M>,
     sampled: bool,
 ) -> StepOut<M> {
     // The bands at the stage times from each lane's segment polynomials
@@ -539,9 +595,9 @@ fn step_inlined<const M: usize>(
     // all lanes at once.
     let end = a.end.eval().with_inverse(&a.n);
     if sampled {
-        step_held(a, &end, plant)
+        step_held(a, &end, plant, first)
     } else {
-        step_continuous(a, (&a.mid.eval().with_inverse(&a.n), &end), plant)
+        step_continuous(a, (&a.mid.eval().with_inverse(&a.n), &end), plant, first)
     }
 }
 
