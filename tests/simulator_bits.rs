@@ -11,13 +11,8 @@
 //!   them again at commit 7f4e2e8 (39 of the 156 changed). Session 16
 //!   changed the law's `ε` once more, on purpose (fdlibm's series in `e`
 //!   below `|e| < 0.1715`, a table-free logarithm above), and recorded them
-//!   again on branch ln16 (39 changed; see [`GOLDEN`]). Session 17
-//!   (branch trig17) changed the omni robot's rotation at a substep's last
-//!   three stages, on purpose (angle addition from the first stage's sine
-//!   and cosine, `control::trig::Heading::near`): within 1 ulp or so of the
-//!   old values, 4 % of them differ in a last bit in a robot run, but a
-//!   position moves by `h/6` of such a rate difference, far below its own
-//!   ulp, so none of the 156 digests moved (checked, not re-recorded).
+//!   again on branch ln16 (39 changed; see [`GOLDEN`]). The scalar loop is
+//!   therefore the one it was, operation for operation, since then.
 //! - `lanes_give_every_run_bit_for_bit`: the batched lanes
 //!   (`control::simulate_lanes`) give every one of those runs the same
 //!   digest, whichever runs share the lanes and in whichever order they

@@ -29,9 +29,7 @@
 //! law's `ε` of [`super::fast`] is elementwise, each lane choosing its
 //! series or logarithm by its own `e`, and so is the omni
 //! robot's `sin_cos`, [`super::trig::sin_cos_n`], vectorised across the
-//! lanes, at a substep's first stage, and the other three stages' by angle
-//! addition from it, [`super::trig::Heading::near`], each lane choosing
-//! the full `sin_cos` by its own heading change), and [`super::simulate`] *is* the
+//! lanes), and [`super::simulate`] *is* the
 //! one-lane case of the same kernel and the same [`super::run::Run`]. So a
 //! campaign's reports and certificates do not depend on which runs shared a
 //! batch, on the number of lanes or on the thread count
@@ -50,7 +48,7 @@ use super::dynamics::Plant;
 use super::fast::{first_exit, lane, law_lanes, BandLanes, GainLanes, KeptLanes, Lanes3};
 use super::run::{LaneRuns, Now, Run, StepLanes, StepResult};
 use super::sim::{Disturbance, SimResult, SimSettings};
-use super::trig::Heading;
+use super::trig::sin_cos_n;
 use super::{State, TubeController, TubeExit, MAX_STATE_DIM};
 
 /// The most runs advanced together by [`simulate_lanes`]: one AVX-512
@@ -182,59 +180,11 @@ impl<const M: usize> PlantLanes<M> {
         }
     }
 
-    /// The lanes' headings `x[2]` with their sines and cosines, by
-    /// [`super::trig::sin_cos_n`] (the omni robot's rotation at a substep's
-    /// first stage; the other models have none and get the default, which
-    /// nothing reads).
-    #[inline(always)]
-    pub fn heading(&self, x: &Lanes3<M>) -> Heading<M> {
-        match self {
-            PlantLanes::Omni => Heading::of(&x[2]),
-            _ => Heading::default(),
-        }
-    }
-
-    /// `ẋ = f(x, u, w)` per lane at the substep's first stage, whose
-    /// headings `at` are [`PlantLanes::heading`]`(x)`, with the operations
-    /// of [`Plant::rhs`] in its order (nalgebra's matrix-vector product sums
+    /// `ẋ = f(x, u, w)` per lane, with the operations of
+    /// [`Plant::rhs`] in its order (nalgebra's matrix-vector product sums
     /// the columns left to right).
     #[inline(always)]
-    pub fn rhs(&self, x: &Lanes3<M>, at: &Heading<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
-        self.rhs_rotated(x, (&at.sin, &at.cos), u, w)
-    }
-
-    /// [`PlantLanes::rhs`] at a later stage's state `x` of the substep
-    /// whose first stage had the headings `first`: the omni robot's
-    /// rotation at `x[2]` by angle addition from `first`'s
-    /// ([`Heading::near`]; a lane whose heading moved by `2⁻⁶` or more takes
-    /// the full `sin_cos`).
-    #[inline(always)]
-    pub fn rhs_near(
-        &self,
-        first: &Heading<M>,
-        x: &Lanes3<M>,
-        u: &Lanes3<M>,
-        w: &Lanes3<M>,
-    ) -> Lanes3<M> {
-        match self {
-            PlantLanes::Omni => {
-                let (s, c) = first.near(&x[2]);
-                self.rhs_rotated(x, (&s, &c), u, w)
-            }
-            _ => self.rhs_rotated(x, (&first.sin, &first.cos), u, w),
-        }
-    }
-
-    /// `ẋ = f(x, u, w)` with the omni robot's `(sin x[2], cos x[2])` given
-    /// as `(s, c)` (the other models do not read them).
-    #[inline(always)]
-    fn rhs_rotated(
-        &self,
-        x: &Lanes3<M>,
-        (s, c): (&[f64; M], &[f64; M]),
-        u: &Lanes3<M>,
-        w: &Lanes3<M>,
-    ) -> Lanes3<M> {
+    pub fn rhs(&self, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
         let mut out = [[0.0; M]; D];
         match self {
             PlantLanes::SingleIntegrator { g } => {
@@ -245,6 +195,7 @@ impl<const M: usize> PlantLanes<M> {
                 }
             }
             PlantLanes::Omni => {
+                let (s, c) = sin_cos_n(&x[2]);
                 for j in 0..M {
                     out[0][j] = c[j] * u[0][j] - s[j] * u[1][j] + w[0][j];
                     out[1][j] = s[j] * u[0][j] + c[j] * u[1][j] + w[1][j];
@@ -410,7 +361,6 @@ struct StageAt<'a, const M: usize> {
 fn stage<const M: usize>(
     a: &StepLanes<M>,
     (g, plant): (&GainLanes<M>, &PlantLanes<M>),
-    first: &Heading<M>,
     at: &StageAt<'_, M>,
     k: &Lanes3<M>,
     fail: &mut [Option<(f64, TubeExit)>; M],
@@ -421,9 +371,9 @@ fn stage<const M: usize>(
     note_exits(&a.n, (&at.b.r, at.wide), &e, at.tt, fail);
     let u = law_lanes(g, at.b, &e).kept.u;
     if bounded {
-        plant.rhs_near(first, &xx, &saturate(&u, &a.bound), &a.w)
+        plant.rhs(&xx, &saturate(&u, &a.bound), &a.w)
     } else {
-        plant.rhs_near(first, &xx, &u, &a.w)
+        plant.rhs(&xx, &u, &a.w)
     }
 }
 
@@ -476,7 +426,6 @@ fn step_continuous<const M: usize>(
     a: &StepLanes<M>,
     (mid, end): (&BandLanes<M>, &BandLanes<M>),
     gp: (&GainLanes<M>, &PlantLanes<M>),
-    first: &Heading<M>,
     bounded: bool,
 ) -> StepOut<M> {
     let mut fail = [None; M];
@@ -502,9 +451,9 @@ fn step_continuous<const M: usize>(
         tt: &a.t_new,
     };
     // Saturation only where some lane has a bound (`bounded`).
-    let k2 = stage(a, gp, first, &at_mid, &a.k1, &mut fail, bounded);
-    let k3 = stage(a, gp, first, &at_mid, &k2, &mut fail, bounded);
-    let k4 = stage(a, gp, first, &at_end, &k3, &mut fail, bounded);
+    let k2 = stage(a, gp, &at_mid, &a.k1, &mut fail, bounded);
+    let k3 = stage(a, gp, &at_mid, &k2, &mut fail, bounded);
+    let k4 = stage(a, gp, &at_end, &k3, &mut fail, bounded);
     end_of_step(a, (gp.0, end, &wide), &k2, &k3, &k4, fail)
 }
 
@@ -515,13 +464,12 @@ fn step_held<const M: usize>(
     a: &StepLanes<M>,
     end: &BandLanes<M>,
     (g, plant): (&GainLanes<M>, &PlantLanes<M>),
-    first: &Heading<M>,
 ) -> StepOut<M> {
     let half = a.h.map(|h| 0.5 * h);
     let shifted = |k: &Lanes3<M>, hh: &[f64; M]| per_lane(|c, j| a.x[c][j] + k[c][j] * hh[j]);
-    let k2 = plant.rhs_near(first, &shifted(&a.k1, &half), &a.held, &a.w);
-    let k3 = plant.rhs_near(first, &shifted(&k2, &half), &a.held, &a.w);
-    let k4 = plant.rhs_near(first, &shifted(&k3, &a.h), &a.held, &a.w);
+    let k2 = plant.rhs(&shifted(&a.k1, &half), &a.held, &a.w);
+    let k3 = plant.rhs(&shifted(&k2, &half), &a.held, &a.w);
+    let k4 = plant.rhs(&shifted(&k3, &a.h), &a.held, &a.w);
     end_of_step(
         a,
         (g, end, &widths_positive(&end.r)),
@@ -590,9 +538,7 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
     let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
     loop {
         let out = if sampled {
-            // (The first stage is the run's; its headings again, for the
-            // other stages.)
-            let out = step_inlined(a, (&g, plant), &plant.heading(&a.x), (true, bounded));
+            let out = step_inlined(a, (&g, plant), (true, bounded));
             for (j, h) in hand.iter_mut().enumerate() {
                 if active[j] {
                     *h = Hand::Conclude;
@@ -602,13 +548,12 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
         } else {
             // The first stage at each lane's state, as the scalar loop's
             // `rhs(x, saturate(u), w)`.
-            let first = plant.heading(&a.x);
             a.k1 = if bounded {
-                plant.rhs(&a.x, &first, &saturate(&runs.now.u, &a.bound), &a.w)
+                plant.rhs(&a.x, &saturate(&runs.now.u, &a.bound), &a.w)
             } else {
-                plant.rhs(&a.x, &first, &runs.now.u, &a.w)
+                plant.rhs(&a.x, &runs.now.u, &a.w)
             };
-            step_inlined(a, (&g, plant), &first, (false, bounded))
+            step_inlined(a, (&g, plant), (false, bounded))
         };
         let mut back = false;
         let mut took = [false; M];
@@ -646,7 +591,6 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
 fn step_inlined<const M: usize>(
     a: &StepLanes<M>,
     gp: (&GainLanes<M>, &PlantLanes<M>),
-    first: &Heading<M>,
     (sampled, bounded): (bool, bool),
 ) -> StepOut<M> {
     // The bands at the stage times from each lane's segment polynomials
@@ -654,15 +598,9 @@ fn step_inlined<const M: usize>(
     // all lanes at once.
     let end = a.end.eval().with_inverse(&a.n);
     if sampled {
-        step_held(a, &end, gp, first)
+        step_held(a, &end, gp)
     } else {
-        step_continuous(
-            a,
-            (&a.mid.eval().with_inverse(&a.n), &end),
-            gp,
-            first,
-            bounded,
-        )
+        step_continuous(a, (&a.mid.eval().with_inverse(&a.n), &end), gp, bounded)
     }
 }
 
