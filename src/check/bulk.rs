@@ -132,22 +132,28 @@ pub fn piece_depth(len: f64, max_piece: f64) -> u32 {
 
 const N: usize = crate::poly::MAX_DEGREE + 1;
 
+/// Coefficients held on the stack by a bisection that fits in [`SMALL`]
+/// (degree ≤ 7, the planners' and the benchmarks' tubes); larger degrees
+/// take arrays of [`N`]. Only the work differs: the same operations, the
+/// same bits.
+const SMALL: usize = 8;
+
 /// De Casteljau at `τ = 1/2` in interval arithmetic: `left` and `right`
 /// receive the coefficients of the two halves (enclosures of the exact ones:
-/// each entry is an interval sum halved, rounded outward).
-fn bisect(c: &[Interval], left: &mut [Interval; N], right: &mut [Interval; N]) {
-    let half = Interval::point(0.5);
+/// each entry is an interval sum halved, rounded outward: [`Interval::halve`],
+/// the product by `[½, ½]`). `right` is the
+/// work array: after level `l` its entry `n − 1 − l` is final (later levels
+/// only update lower entries).
+fn bisect<const M: usize>(c: &[Interval], left: &mut [Interval; M], right: &mut [Interval; M]) {
     let n = c.len();
-    let mut w = [Interval::ZERO; N];
-    w[..n].copy_from_slice(c);
+    let w = &mut right[..n];
+    w.copy_from_slice(c);
     left[0] = w[0];
-    right[n - 1] = w[n - 1];
     for level in 1..n {
         for i in 0..n - level {
-            w[i] = (w[i] + w[i + 1]) * half;
+            w[i] = (w[i] + w[i + 1]).halve();
         }
         left[level] = w[0];
-        right[n - 1 - level] = w[n - 1 - level];
     }
 }
 
@@ -157,7 +163,7 @@ fn bisect(c: &[Interval], left: &mut [Interval; N], right: &mut [Interval; N]) {
 /// recursion keeps its halves on the stack). A subtree with no wanted piece
 /// is not descended; a wanted piece gets the same bisections, so the same
 /// bits, whatever `want` is.
-fn leaves(
+fn leaves<const M: usize>(
     c: &[Interval],
     depth: u32,
     j: usize,
@@ -176,12 +182,12 @@ fn leaves(
         emit(j, l, h);
         return;
     }
-    let mut left = [Interval::ZERO; N];
-    let mut right = [Interval::ZERO; N];
+    let mut left = [Interval::ZERO; M];
+    let mut right = [Interval::ZERO; M];
     bisect(c, &mut left, &mut right);
     let n = c.len();
-    leaves(&left[..n], depth - 1, 2 * j, want, emit);
-    leaves(&right[..n], depth - 1, 2 * j + 1, want, emit);
+    leaves::<M>(&left[..n], depth - 1, 2 * j, want, emit);
+    leaves::<M>(&right[..n], depth - 1, 2 * j + 1, want, emit);
 }
 
 /// Writes the inflated boxes of the `2^depth` pieces of `seg` into `out`
@@ -222,7 +228,7 @@ fn segment_pieces_in(
             for (x, &v) in coeffs.iter_mut().zip(c) {
                 *x = Interval::point(v);
             }
-            leaves(&coeffs[..c.len()], depth, 0, &want, &mut |j, l, h| {
+            let mut emit = |j: usize, l: f64, h: f64| {
                 let p = &mut out[j - want.start];
                 if side == 0 {
                     p.lo[k] = l;
@@ -231,7 +237,13 @@ fn segment_pieces_in(
                     p.lo[k] = p.lo[k].min(l);
                     p.hi[k] = p.hi[k].max(h);
                 }
-            });
+            };
+            let c = &coeffs[..c.len()];
+            if c.len() <= SMALL {
+                leaves::<SMALL>(c, depth, 0, &want, &mut emit);
+            } else {
+                leaves::<N>(c, depth, 0, &want, &mut emit);
+            }
         }
         for p in out.iter_mut() {
             // an overflowed hull end is already infinite: nothing to inflate
@@ -397,12 +409,23 @@ fn bucket_pairs(
         .collect()
 }
 
+/// Bucket entries per segment a run of [`sweep`] may hold: 4. A run
+/// regenerates the pieces of every segment that touches it from the
+/// segment's root, so fewer, longer runs redo less of each segment's
+/// bisection tree; 4 took the 10,000-agent fleet's sweep from 1.55 to 1.05
+/// CPU-s for 6 MB more (`examples/scale_bench.rs`, docs/performance.md
+/// *Session 18*). Work and memory only, never the answer.
+pub const ENTRIES_PER_SEGMENT: u64 = 4;
+
 /// Most bucket entries (a piece counted once per bucket it touches) whose
-/// pieces [`sweep`] holds at once: `max(segments, 2^16)`, so that its
-/// memory is linear in the plan's size, whatever the piece count (a single
-/// bucket with more entries is swept alone).
+/// pieces [`sweep`] holds at once: `max(`[`ENTRIES_PER_SEGMENT`]` ×
+/// segments, 2^16)`, so that its memory is linear in the plan's size,
+/// whatever the piece count (a single bucket with more entries is swept
+/// alone).
 pub fn entries_per_run(segments: u64) -> u64 {
-    segments.max(MIN_PIECE_LIMIT)
+    segments
+        .saturating_mul(ENTRIES_PER_SEGMENT)
+        .max(MIN_PIECE_LIMIT)
 }
 
 /// The candidate pairs of the pieces of at most `max_piece` seconds of

@@ -176,11 +176,21 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
         Err(e) => return super::refuse(format_args!("tubecert: {e}")),
     };
     let clock = std::time::Instant::now();
-    let report = match check::check(&scenario, &plan, &settings) {
+    // the plan-quality figures and the scenario's hash do not depend on the
+    // check: computed beside it, on the same threads (each is
+    // deterministic, whatever the schedule)
+    let json = matches!(args.results.format, Format::Json);
+    let (report, (quality, sha256)) = rayon::join(
+        || check::check(&scenario, &plan, &settings),
+        || {
+            let quality = crate::quality::Quality::of(&scenario, &plan);
+            (quality, json.then(|| scenario.canonical_sha256()))
+        },
+    );
+    let report = match report {
         Ok(r) => r,
         Err(e) => return super::refuse(format_args!("tubecert: {}: {e}", plan_path.display())),
     };
-    let quality = crate::quality::Quality::of(&scenario, &plan);
     match args.results.format {
         Format::Human => {
             if !args.quiet {
@@ -189,7 +199,8 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
             print_human(&report, args.quiet)
         }
         Format::Json => {
-            let mut head = head_json(&report, &scenario.name, &scenario.canonical_sha256());
+            let sha256 = sha256.unwrap_or_else(|| scenario.canonical_sha256());
+            let mut head = head_json(&report, &scenario.name, &sha256);
             head.insert(
                 "quality".into(),
                 serde_json::to_value(&quality).context("writing JSON")?,

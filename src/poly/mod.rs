@@ -121,11 +121,20 @@ impl Bernstein {
     /// order of the levels does not matter).
     pub fn restrict(&self, a: Interval, b: Interval) -> Bernstein {
         let d = self.degree();
+        let one_minus_b = Interval::ONE - b;
+        // `at_b` after `k` levels at `b`: each level is the one that
+        // `de_casteljau_levels(_, b, k)` would do last, so coefficient `k`
+        // gets exactly the operations above (the same bits), with the
+        // levels at `b` shared between the coefficients.
+        let mut at_b = self.coeffs.clone();
+        let mut w = self.coeffs.clone();
         let mut out = Vec::with_capacity(d + 1);
         for k in 0..=d {
-            let mut w = self.coeffs.clone();
-            de_casteljau_levels(&mut w, b, k);
+            if k > 0 {
+                de_casteljau_level(&mut at_b, b, one_minus_b, k);
+            }
             let rest = d - k;
+            w[..=rest].copy_from_slice(&at_b[..=rest]);
             de_casteljau_levels(&mut w[..=rest], a, rest);
             out.push(w[0]);
         }
@@ -221,11 +230,17 @@ fn de_casteljau_levels(w: &mut [Interval], tau: Interval, levels: usize) {
     // 1 − τ in interval arithmetic encloses 1 − τ' for every τ' ∈ τ; treating
     // (1 − τ) and τ as independent only widens the result.
     let one_minus = Interval::ONE - tau;
-    let n = w.len();
     for r in 1..=levels {
-        for j in 0..n - r {
-            w[j] = one_minus * w[j] + tau * w[j + 1];
-        }
+        de_casteljau_level(w, tau, one_minus, r);
+    }
+}
+
+/// Level `r` of [`de_casteljau_levels`] at `tau` (`one_minus` is `1 − tau`
+/// in interval arithmetic): entries `0 .. len − r` updated.
+#[inline]
+fn de_casteljau_level(w: &mut [Interval], tau: Interval, one_minus: Interval, r: usize) {
+    for j in 0..w.len() - r {
+        w[j] = one_minus * w[j] + tau * w[j + 1];
     }
 }
 
