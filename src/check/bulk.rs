@@ -476,14 +476,31 @@ fn sweep_in_runs(
         horizon,
         bucket_count(count as usize, tubes.len(), horizon, max_piece),
     );
-    // entries per bucket, from the pieces' time enclosures alone
-    let mut entries = vec![0u64; buckets.count + 1];
-    for (_, s) in &segments {
-        piece_times(s, max_piece, |_, t| {
-            entries[buckets.of(t[0])] += 1;
-            entries[buckets.of(t[1]) + 1] = entries[buckets.of(t[1]) + 1].wrapping_sub(1);
-        });
-    }
+    // entries per bucket, from the pieces' time enclosures alone (as
+    // differences: +1 where a piece's buckets start, −1 after they end),
+    // counted in parallel by blocks of segments and summed (wrapping sums
+    // in any order: the same counts)
+    let entries = segments
+        .par_chunks(4096)
+        .map(|block| {
+            let mut entries = vec![0u64; buckets.count + 1];
+            for (_, s) in block {
+                piece_times(s, max_piece, |_, t| {
+                    let start = buckets.of(t[0]);
+                    entries[start] = entries[start].wrapping_add(1);
+                    let end = buckets.of(t[1]) + 1;
+                    entries[end] = entries[end].wrapping_sub(1);
+                });
+            }
+            entries
+        })
+        .reduce_with(|mut a, b| {
+            for (x, y) in a.iter_mut().zip(b) {
+                *x = x.wrapping_add(y);
+            }
+            a
+        })
+        .unwrap_or_else(|| vec![0u64; buckets.count + 1]);
     let mut runs = Vec::new();
     let (mut start, mut held, mut open) = (0, 0u64, 0u64);
     for (b, e) in entries[..buckets.count].iter().enumerate() {
@@ -638,6 +655,27 @@ mod tests {
 
     fn seg(t0: f64, t1: f64, lo: Vec<Vec<f64>>, hi: Vec<Vec<f64>>) -> Segment {
         Segment::new(t0, t1, lo, hi).expect("finite")
+    }
+
+    #[test]
+    fn small_and_full_arrays_bisect_to_the_same_bits() {
+        let c: Vec<Interval> = [1.85, 4.11, -6.28, 8.27, 1e-310, 12.9]
+            .iter()
+            .map(|&x| Interval::point(x))
+            .collect();
+        let run = |small: bool| {
+            let mut got = Vec::new();
+            let mut emit = |j: usize, l: f64, h: f64| got.push((j, l.to_bits(), h.to_bits()));
+            if small {
+                leaves::<SMALL>(&c, 4, 0, &(3..13), &mut emit);
+            } else {
+                leaves::<N>(&c, 4, 0, &(3..13), &mut emit);
+            }
+            got
+        };
+        let small = run(true);
+        assert_eq!(small.len(), 10);
+        assert_eq!(small, run(false));
     }
 
     #[test]

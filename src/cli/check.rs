@@ -163,11 +163,18 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
         .input("the scenario", &args.scenario)
         .input("the plan", plan_path);
     args.results.junit.claim(&mut outputs)?;
-    let Some(scenario) = super::load_scenario(&args.scenario, "tubecert: ") else {
+    // A plan that every scenario accepts is read beside the scenario
+    // (`Plan::load_for_any`); any other, or one that does not read, after
+    // it, for the scenario's size, as before: the same plan or error.
+    let (scenario, early) = rayon::join(
+        || super::load_scenario(&args.scenario, "tubecert: "),
+        || Plan::load_for_any(plan_path),
+    );
+    let Some(scenario) = scenario else {
         return Ok(Exit::BadInput);
     };
     // A plan may be larger for a scenario of many agents (plan::max_plan_bytes).
-    let plan = match Plan::load_for(plan_path, scenario.agents.len()) {
+    let plan = match early.map_or_else(|| Plan::load_for(plan_path, scenario.agents.len()), Ok) {
         Ok(p) => p,
         Err(e) => return super::refuse(format_args!("tubecert: {}: {e}", plan_path.display())),
     };

@@ -90,6 +90,17 @@ impl Plan {
         Plan::load_within(path, max_plan_bytes(agents))
     }
 
+    /// The plan of [`Plan::load_for`]`(path, agents)` for every `agents`,
+    /// read before the scenario is known: `Some` when the file has at most
+    /// [`MAX_PLAN_BYTES`] (the least [`max_plan_bytes`] of any scenario,
+    /// and the limit only bounds the size) and reads ([`Plan::load`]);
+    /// `None` otherwise, leaving the answer, plan or error, to
+    /// [`Plan::load_for`] (a larger file is not read here at all).
+    pub fn load_for_any(path: &Path) -> Option<Plan> {
+        let small = std::fs::metadata(path).is_ok_and(|m| m.len() <= MAX_PLAN_BYTES as u64);
+        small.then(|| Plan::load(path).ok()).flatten()
+    }
+
     fn load_within(path: &Path, limit: usize) -> Result<Plan, PlanError> {
         let io = |source| PlanError::Io {
             path: path.display().to_string(),

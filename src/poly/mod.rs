@@ -297,6 +297,36 @@ mod tests {
     }
 
     #[test]
+    fn restriction_is_its_definition_bit_for_bit() {
+        // coefficient k is k de Casteljau levels at b, then d − k at a, each
+        // from the coefficients themselves: the shared levels change no bit
+        let bits = |x: Interval| (x.lo().to_bits(), x.hi().to_bits());
+        let i = |lo: f64, hi: f64| Interval::new(lo, hi).unwrap();
+        for c in [
+            &[0.3, -1.2, 2.5, 0.8, 1.1, -0.4][..],
+            &[7.0][..],
+            &[1e-310, -3.0, 1e300, 0.1][..],
+        ] {
+            let poly = p(c);
+            let d = poly.degree();
+            for (a, b) in [
+                (i(0.0, 0.0), i(0.5, 0.5)),
+                (i(0.25, 0.25), i(0.75, 0.75)),
+                (i(0.1, 0.2), i(0.9, 1.0)),
+                (i(-0.5, -0.5), i(1.5, 1.5)),
+            ] {
+                let r = poly.restrict(a, b);
+                for k in 0..=d {
+                    let mut w = poly.coeffs().to_vec();
+                    de_casteljau_levels(&mut w, b, k);
+                    de_casteljau_levels(&mut w[..=d - k], a, d - k);
+                    assert_eq!(bits(r.coeffs()[k]), bits(w[0]), "{c:?} k = {k}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn endpoints_are_first_and_last_coefficient() {
         let b = p(&[1.0, 5.0, -2.0, 3.0]);
         assert!(b.eval(Interval::ZERO).contains(1.0));
