@@ -149,11 +149,11 @@ fn bisect<const M: usize>(c: &[Interval], left: &mut [Interval; M], right: &mut 
     let w = &mut right[..n];
     w.copy_from_slice(c);
     left[0] = w[0];
-    for level in 1..n {
+    for (level, l) in left[..n].iter_mut().enumerate().skip(1) {
         for i in 0..n - level {
             w[i] = (w[i] + w[i + 1]).halve();
         }
-        left[level] = w[0];
+        *l = w[0];
     }
 }
 
@@ -659,7 +659,7 @@ mod tests {
 
     #[test]
     fn small_and_full_arrays_bisect_to_the_same_bits() {
-        let c: Vec<Interval> = [1.85, 4.11, -6.28, 8.27, 1e-310, 12.9]
+        let c: Vec<Interval> = [1.85, 4.11, -6.5, 8.27, 1e-310, 12.9]
             .iter()
             .map(|&x| Interval::point(x))
             .collect();

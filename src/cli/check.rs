@@ -395,20 +395,76 @@ pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json
 
 /// Writes the document of [`to_json`] (with `head`'s members, which may add
 /// some) as `serde_json::to_string_pretty` would, without building the tree
-/// of every obligation: each record is built, written and dropped in turn,
-/// so memory does not grow with the report.
+/// of every obligation: the records are built, written and dropped
+/// [`RECORD_BLOCK`] at a time, so memory does not grow with the report.
+///
+/// A block's records are built and printed in parallel, each as
+/// `serde_json` prints it alone, re-indented to its depth, and written in
+/// order between the document's other members: the same bytes for every
+/// thread count.
 pub fn write_json(
     out: &mut impl Write,
     head: serde_json::Map<String, serde_json::Value>,
     results: &[ObligationResult],
 ) -> serde_json::Result<()> {
-    serde_json::to_writer_pretty(out, &Streamed { head, results })
+    write_json_in_blocks(out, head, results, RECORD_BLOCK)
 }
+
+/// [`write_json`] with blocks of `block` records.
+fn write_json_in_blocks(
+    out: &mut impl Write,
+    head: serde_json::Map<String, serde_json::Value>,
+    results: &[ObligationResult],
+    block: usize,
+) -> serde_json::Result<()> {
+    use rayon::prelude::*;
+    // the document without its records: `"obligations": []` is the only
+    // member at that indent (two spaces) with that key
+    let head = &head;
+    let frame = serde_json::to_vec_pretty(&Streamed { head, results: &[] })?;
+    const MEMBER: &[u8] = b"\n  \"obligations\": [";
+    let at: Vec<usize> = frame
+        .windows(MEMBER.len() + 1)
+        .enumerate()
+        .filter(|(_, w)| w[..MEMBER.len()] == *MEMBER && w[MEMBER.len()] == b']')
+        .map(|(i, _)| i + MEMBER.len())
+        .collect();
+    let (&[at], false) = (&at[..], results.is_empty()) else {
+        // no records (the frame is the document) or no single place for them
+        return serde_json::to_writer_pretty(out, &Streamed { head, results });
+    };
+    let io = serde_json::Error::io;
+    out.write_all(&frame[..at]).map_err(io)?;
+    for (b, records) in results.chunks(block.max(1)).enumerate() {
+        let texts: Vec<String> = records
+            .par_iter()
+            .map(|r| {
+                // a record is an element of a member of the document: four
+                // spaces deeper than alone (JSON strings hold no raw newline)
+                serde_json::to_string_pretty(&r.to_json()).map(|t| t.replace('\n', "\n    "))
+            })
+            .collect::<serde_json::Result<_>>()?;
+        for (i, t) in texts.iter().enumerate() {
+            let sep = if b == 0 && i == 0 {
+                "\n    "
+            } else {
+                ",\n    "
+            };
+            out.write_all(sep.as_bytes()).map_err(io)?;
+            out.write_all(t.as_bytes()).map_err(io)?;
+        }
+    }
+    out.write_all(b"\n  ").map_err(io)?;
+    out.write_all(&frame[at..]).map_err(io)
+}
+
+/// Records [`write_json`] builds and prints at once (memory, not bytes).
+pub const RECORD_BLOCK: usize = 2048;
 
 /// The document's members in key order (serde_json's maps are sorted), the
 /// obligations serialized one by one in place of theirs.
 struct Streamed<'a> {
-    head: serde_json::Map<String, serde_json::Value>,
+    head: &'a serde_json::Map<String, serde_json::Value>,
     results: &'a [ObligationResult],
 }
 
@@ -424,7 +480,7 @@ impl serde::Serialize for Streamed<'_> {
         const KEY: &str = "obligations";
         let mut map = s.serialize_map(Some(self.head.len() + 1))?;
         let mut pending = true;
-        for (k, v) in &self.head {
+        for (k, v) in self.head {
             if pending && k.as_str() > KEY {
                 map.serialize_entry(KEY, &Records(self.results))?;
                 pending = false;
@@ -551,14 +607,18 @@ mod tests {
             tree["quality"] = quality.clone();
             let mut head = head_json(&report, &sc.name, "ab");
             head.insert("quality".into(), quality);
-            let mut streamed = Vec::new();
-            write_json(&mut streamed, head, &report.results).unwrap();
-            assert_eq!(
-                String::from_utf8(streamed).unwrap(),
-                serde_json::to_string_pretty(&tree).unwrap(),
-                "{}",
-                case["plan"]
-            );
+            // in blocks of every size up to the records and beyond
+            let pretty = serde_json::to_string_pretty(&tree).unwrap();
+            for block in [1, 2, 3, 7, RECORD_BLOCK] {
+                let mut streamed = Vec::new();
+                write_json_in_blocks(&mut streamed, head.clone(), &report.results, block).unwrap();
+                assert_eq!(
+                    String::from_utf8(streamed).unwrap(),
+                    pretty,
+                    "{} in blocks of {block}",
+                    case["plan"]
+                );
+            }
             // and without members after `obligations` to place it before
             let mut streamed = Vec::new();
             write_json(&mut streamed, serde_json::Map::new(), &report.results).unwrap();
