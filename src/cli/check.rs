@@ -398,10 +398,9 @@ pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json
 /// of every obligation: the records are built, written and dropped
 /// [`RECORD_BLOCK`] at a time, so memory does not grow with the report.
 ///
-/// A block's records are built and printed in parallel, each as
-/// `serde_json` prints it alone, re-indented to its depth, and written in
-/// order between the document's other members: the same bytes for every
-/// thread count.
+/// A block's records are built and printed in parallel, in runs, and
+/// written in order between the document's other members: the same bytes
+/// for every thread count.
 pub fn write_json(
     out: &mut impl Write,
     head: serde_json::Map<String, serde_json::Value>,
@@ -435,23 +434,32 @@ fn write_json_in_blocks(
     };
     let io = serde_json::Error::io;
     out.write_all(&frame[..at]).map_err(io)?;
+    // a run of records is printed as the document of those records alone,
+    // `{"obligations": [...]}`: between its list's brackets are the bytes
+    // the whole document has for them (the same depth), the first record
+    // without the `,` that separates it from the record before it
+    let empty = serde_json::Map::new();
+    const OPEN: &[u8] = b"{\n  \"obligations\": [";
+    const CLOSE: &[u8] = b"\n  ]\n}";
     for (b, records) in results.chunks(block.max(1)).enumerate() {
-        let texts: Vec<String> = records
-            .par_iter()
-            .map(|r| {
-                // a record is an element of a member of the document: four
-                // spaces deeper than alone (JSON strings hold no raw newline)
-                serde_json::to_string_pretty(&r.to_json()).map(|t| t.replace('\n', "\n    "))
+        let runs: Vec<Vec<u8>> = records
+            .par_chunks(RECORD_RUN)
+            .map(|run| {
+                serde_json::to_vec_pretty(&Streamed {
+                    head: &empty,
+                    results: run,
+                })
             })
             .collect::<serde_json::Result<_>>()?;
-        for (i, t) in texts.iter().enumerate() {
-            let sep = if b == 0 && i == 0 {
-                "\n    "
-            } else {
-                ",\n    "
-            };
-            out.write_all(sep.as_bytes()).map_err(io)?;
-            out.write_all(t.as_bytes()).map_err(io)?;
+        for (i, text) in runs.iter().enumerate() {
+            let inner = text
+                .strip_prefix(OPEN)
+                .and_then(|t| t.strip_suffix(CLOSE))
+                .ok_or_else(|| io(std::io::Error::other("a run of records printed otherwise")))?;
+            if b > 0 || i > 0 {
+                out.write_all(b",").map_err(io)?;
+            }
+            out.write_all(inner).map_err(io)?;
         }
     }
     out.write_all(b"\n  ").map_err(io)?;
@@ -460,6 +468,9 @@ fn write_json_in_blocks(
 
 /// Records [`write_json`] builds and prints at once (memory, not bytes).
 pub const RECORD_BLOCK: usize = 2048;
+
+/// Records one task of [`write_json`] prints (work, not bytes).
+const RECORD_RUN: usize = 64;
 
 /// The document's members in key order (serde_json's maps are sorted), the
 /// obligations serialized one by one in place of theirs.
