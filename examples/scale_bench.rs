@@ -18,8 +18,9 @@
 //!   branch-and-bound and the side conditions);
 //! - quality: the plan-quality figures the report carries;
 //! - witness building and writing: the JSON report as the CLI writes it
-//!   (`cli::check::write_json`: every record with its witness built, written
-//!   and dropped in turn; the two are interleaved, so timed together).
+//!   (`cli::check::write_json`: the records with their witnesses built,
+//!   written and dropped a block at a time; the two are interleaved, so
+//!   timed together).
 //!
 //! `SCALE_BENCH_TREE=1` also times the report written the way it was before
 //! the streamed writer (one tree, then its text), in the same run.
