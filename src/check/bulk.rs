@@ -140,18 +140,18 @@ const SMALL: usize = 8;
 
 /// De Casteljau at `τ = 1/2` in interval arithmetic: `left` and `right`
 /// receive the coefficients of the two halves (enclosures of the exact ones:
-/// each entry is an interval sum halved, rounded outward: [`Interval::halve`],
-/// the product by `[½, ½]`). `right` is the
+/// each entry is an interval sum halved, rounded outward). `right` is the
 /// work array: after level `l` its entry `n − 1 − l` is final (later levels
 /// only update lower entries).
 fn bisect<const M: usize>(c: &[Interval], left: &mut [Interval; M], right: &mut [Interval; M]) {
+    let half = Interval::point(0.5);
     let n = c.len();
     let w = &mut right[..n];
     w.copy_from_slice(c);
     left[0] = w[0];
     for (level, l) in left[..n].iter_mut().enumerate().skip(1) {
         for i in 0..n - level {
-            w[i] = (w[i] + w[i + 1]).halve();
+            w[i] = (w[i] + w[i + 1]) * half;
         }
         *l = w[0];
     }
@@ -423,9 +423,7 @@ pub const ENTRIES_PER_SEGMENT: u64 = 4;
 /// whatever the piece count (a single bucket with more entries is swept
 /// alone).
 pub fn entries_per_run(segments: u64) -> u64 {
-    segments
-        .saturating_mul(ENTRIES_PER_SEGMENT)
-        .max(MIN_PIECE_LIMIT)
+    MIN_PIECE_LIMIT.max(segments.saturating_mul(ENTRIES_PER_SEGMENT))
 }
 
 /// The candidate pairs of the pieces of at most `max_piece` seconds of
@@ -476,31 +474,14 @@ fn sweep_in_runs(
         horizon,
         bucket_count(count as usize, tubes.len(), horizon, max_piece),
     );
-    // entries per bucket, from the pieces' time enclosures alone (as
-    // differences: +1 where a piece's buckets start, −1 after they end),
-    // counted in parallel by blocks of segments and summed (wrapping sums
-    // in any order: the same counts)
-    let entries = segments
-        .par_chunks(4096)
-        .map(|block| {
-            let mut entries = vec![0u64; buckets.count + 1];
-            for (_, s) in block {
-                piece_times(s, max_piece, |_, t| {
-                    let start = buckets.of(t[0]);
-                    entries[start] = entries[start].wrapping_add(1);
-                    let end = buckets.of(t[1]) + 1;
-                    entries[end] = entries[end].wrapping_sub(1);
-                });
-            }
-            entries
-        })
-        .reduce_with(|mut a, b| {
-            for (x, y) in a.iter_mut().zip(b) {
-                *x = x.wrapping_add(y);
-            }
-            a
-        })
-        .unwrap_or_else(|| vec![0u64; buckets.count + 1]);
+    // entries per bucket, from the pieces' time enclosures alone
+    let mut entries = vec![0u64; buckets.count + 1];
+    for (_, s) in &segments {
+        piece_times(s, max_piece, |_, t| {
+            entries[buckets.of(t[0])] += 1;
+            entries[buckets.of(t[1]) + 1] = entries[buckets.of(t[1]) + 1].wrapping_sub(1);
+        });
+    }
     let mut runs = Vec::new();
     let (mut start, mut held, mut open) = (0, 0u64, 0u64);
     for (b, e) in entries[..buckets.count].iter().enumerate() {

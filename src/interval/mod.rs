@@ -178,23 +178,6 @@ impl Interval {
         self.hi <= 0.0
     }
 
-    /// `self · [½, ½]`: the same bits as `self * Interval::point(0.5)`,
-    /// without the general product's four corners. Halving is monotone, so
-    /// the corners' hull is the two halved bounds (`0 · ½` kept an exact
-    /// zero, as the product has it), each widened by one ulp; a NaN bound
-    /// (which no interval has) gives up as the product would.
-    #[inline]
-    pub fn halve(self) -> Interval {
-        let (lo, hi) = (mul_bound(self.lo, 0.5), mul_bound(self.hi, 0.5));
-        if lo.is_nan() || hi.is_nan() {
-            return Interval::ENTIRE;
-        }
-        Interval {
-            lo: down(lo),
-            hi: up(hi),
-        }
-    }
-
     /// The smallest interval containing both.
     pub fn hull(self, other: Interval) -> Interval {
         Interval {
@@ -400,40 +383,6 @@ mod tests {
         // doubles is slightly above 0.3 but the enclosure must hold it.
         assert!(a.lo() < 0.30000000000000004 && a.hi() > 0.30000000000000004);
         assert!(a.width_up() < 1e-15);
-    }
-
-    #[test]
-    fn halving_is_the_product_by_one_half_bit_for_bit() {
-        let edges = [
-            0.0,
-            -0.0,
-            f64::from_bits(1),
-            -f64::from_bits(1),
-            f64::from_bits(3),
-            f64::MIN_POSITIVE,
-            -f64::MIN_POSITIVE,
-            1e-310,
-            -1e-310,
-            0.1,
-            -0.3,
-            1.0,
-            3.0,
-            -7.5,
-            1e300,
-            f64::MAX,
-            -f64::MAX,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ];
-        let bits = |x: Interval| (x.lo().to_bits(), x.hi().to_bits());
-        for &lo in &edges {
-            for &hi in &edges {
-                let Ok(x) = Interval::new(lo, hi) else {
-                    continue;
-                };
-                assert_eq!(bits(x.halve()), bits(x * Interval::point(0.5)), "{x:?}");
-            }
-        }
     }
 
     #[test]

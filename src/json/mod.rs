@@ -258,22 +258,18 @@ pub fn read_strict_within<T: serde::de::DeserializeOwned + Send>(
     limit: usize,
 ) -> Result<T, ReadError> {
     check_size_within(text.len(), limit.min(u32::MAX as usize)).map_err(ReadError::Strict)?;
-    let (strict, typed) = rayon::join(
-        || check_strict_within(text, limit),
-        || {
-            let mut de = serde_json::Deserializer::from_str(text);
-            let value: Result<T, ReadError> =
-                serde_path_to_error::deserialize(&mut de).map_err(ReadError::Typed);
-            // a strict document ends where the value does; this only confirms it
-            value.and_then(|v| {
-                de.end()
-                    .map(|()| v)
-                    .map_err(|e| ReadError::Strict(syntax_error(&e)))
-            })
-        },
-    );
+    let (strict, typed) = rayon::join(|| check_strict_within(text, limit), || read_typed(text));
     strict.map_err(ReadError::Strict)?;
     typed
+}
+
+/// The typed pass of [`read_strict_within`]: `T` straight from the text.
+fn read_typed<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ReadError> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(ReadError::Typed)?;
+    // a strict document ends where the value does; this only confirms it
+    de.end().map_err(|e| ReadError::Strict(syntax_error(&e)))?;
+    Ok(value)
 }
 
 /// Objects with at most this many members have their keys compared as they

@@ -121,17 +121,15 @@ impl Bernstein {
     /// order of the levels does not matter).
     pub fn restrict(&self, a: Interval, b: Interval) -> Bernstein {
         let d = self.degree();
-        let one_minus_b = Interval::ONE - b;
-        // `at_b` after `k` levels at `b`: each level is the one that
-        // `de_casteljau_levels(_, b, k)` would do last, so coefficient `k`
-        // gets exactly the operations above (the same bits), with the
-        // levels at `b` shared between the coefficients.
-        let mut at_b = self.coeffs.clone();
-        let mut w = self.coeffs.clone();
+        // `at_b` after `k` levels at `b`: level `k` is one level on its
+        // first `d + 2 − k` entries, the operations `k` levels from the
+        // coefficients do last, so coefficient `k` gets exactly the
+        // operations above (the same bits), the levels at `b` shared
+        let (mut at_b, mut w) = (self.coeffs.clone(), self.coeffs.clone());
         let mut out = Vec::with_capacity(d + 1);
         for k in 0..=d {
             if k > 0 {
-                de_casteljau_level(&mut at_b, b, one_minus_b, k);
+                de_casteljau_levels(&mut at_b[..d + 2 - k], b, 1);
             }
             let rest = d - k;
             w[..=rest].copy_from_slice(&at_b[..=rest]);
@@ -230,17 +228,11 @@ fn de_casteljau_levels(w: &mut [Interval], tau: Interval, levels: usize) {
     // 1 − τ in interval arithmetic encloses 1 − τ' for every τ' ∈ τ; treating
     // (1 − τ) and τ as independent only widens the result.
     let one_minus = Interval::ONE - tau;
+    let n = w.len();
     for r in 1..=levels {
-        de_casteljau_level(w, tau, one_minus, r);
-    }
-}
-
-/// Level `r` of [`de_casteljau_levels`] at `tau` (`one_minus` is `1 − tau`
-/// in interval arithmetic): entries `0 .. len − r` updated.
-#[inline]
-fn de_casteljau_level(w: &mut [Interval], tau: Interval, one_minus: Interval, r: usize) {
-    for j in 0..w.len() - r {
-        w[j] = one_minus * w[j] + tau * w[j + 1];
+        for j in 0..n - r {
+            w[j] = one_minus * w[j] + tau * w[j + 1];
+        }
     }
 }
 
