@@ -163,11 +163,18 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
         .input("the scenario", &args.scenario)
         .input("the plan", plan_path);
     args.results.junit.claim(&mut outputs)?;
-    let Some(scenario) = super::load_scenario(&args.scenario, "tubecert: ") else {
+    // A plan that every scenario accepts is read beside the scenario
+    // (`Plan::load_for_any`); any other, or one that does not read, after
+    // it, for the scenario's size, as before: the same plan or error.
+    let (scenario, early) = rayon::join(
+        || super::load_scenario(&args.scenario, "tubecert: "),
+        || Plan::load_for_any(plan_path),
+    );
+    let Some(scenario) = scenario else {
         return Ok(Exit::BadInput);
     };
     // A plan may be larger for a scenario of many agents (plan::max_plan_bytes).
-    let plan = match Plan::load_for(plan_path, scenario.agents.len()) {
+    let plan = match early.map_or_else(|| Plan::load_for(plan_path, scenario.agents.len()), Ok) {
         Ok(p) => p,
         Err(e) => return super::refuse(format_args!("tubecert: {}: {e}", plan_path.display())),
     };
@@ -176,11 +183,21 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
         Err(e) => return super::refuse(format_args!("tubecert: {e}")),
     };
     let clock = std::time::Instant::now();
-    let report = match check::check(&scenario, &plan, &settings) {
+    // the plan-quality figures and the scenario's hash do not depend on the
+    // check: computed beside it, on the same threads (each is
+    // deterministic, whatever the schedule)
+    let json = matches!(args.results.format, Format::Json);
+    let (report, (quality, sha256)) = rayon::join(
+        || check::check(&scenario, &plan, &settings),
+        || {
+            let quality = crate::quality::Quality::of(&scenario, &plan);
+            (quality, json.then(|| scenario.canonical_sha256()))
+        },
+    );
+    let report = match report {
         Ok(r) => r,
         Err(e) => return super::refuse(format_args!("tubecert: {}: {e}", plan_path.display())),
     };
-    let quality = crate::quality::Quality::of(&scenario, &plan);
     match args.results.format {
         Format::Human => {
             if !args.quiet {
@@ -189,7 +206,8 @@ fn run_on_threads(args: Args) -> anyhow::Result<Exit> {
             print_human(&report, args.quiet)
         }
         Format::Json => {
-            let mut head = head_json(&report, &scenario.name, &scenario.canonical_sha256());
+            let sha256 = sha256.unwrap_or_else(|| scenario.canonical_sha256());
+            let mut head = head_json(&report, &scenario.name, &sha256);
             head.insert(
                 "quality".into(),
                 serde_json::to_value(&quality).context("writing JSON")?,
@@ -377,20 +395,87 @@ pub fn to_json(report: &CheckReport, scenario: &str, sha256: &str) -> serde_json
 
 /// Writes the document of [`to_json`] (with `head`'s members, which may add
 /// some) as `serde_json::to_string_pretty` would, without building the tree
-/// of every obligation: each record is built, written and dropped in turn,
-/// so memory does not grow with the report.
+/// of every obligation: the records are built, written and dropped
+/// [`RECORD_BLOCK`] at a time, so memory does not grow with the report.
+///
+/// A block's records are built and printed in parallel, in runs, and
+/// written in order between the document's other members: the same bytes
+/// for every thread count.
 pub fn write_json(
     out: &mut impl Write,
     head: serde_json::Map<String, serde_json::Value>,
     results: &[ObligationResult],
 ) -> serde_json::Result<()> {
-    serde_json::to_writer_pretty(out, &Streamed { head, results })
+    write_json_in_blocks(out, head, results, RECORD_BLOCK)
 }
+
+/// [`write_json`] with blocks of `block` records.
+fn write_json_in_blocks(
+    out: &mut impl Write,
+    head: serde_json::Map<String, serde_json::Value>,
+    results: &[ObligationResult],
+    block: usize,
+) -> serde_json::Result<()> {
+    use rayon::prelude::*;
+    // the document without its records: `"obligations": []` is the only
+    // member at that indent (two spaces) with that key
+    let head = &head;
+    let frame = serde_json::to_vec_pretty(&Streamed { head, results: &[] })?;
+    const MEMBER: &[u8] = b"\n  \"obligations\": [";
+    let at: Vec<usize> = frame
+        .windows(MEMBER.len() + 1)
+        .enumerate()
+        .filter(|(_, w)| w[..MEMBER.len()] == *MEMBER && w[MEMBER.len()] == b']')
+        .map(|(i, _)| i + MEMBER.len())
+        .collect();
+    let (&[at], false) = (&at[..], results.is_empty()) else {
+        // no records (the frame is the document) or no single place for them
+        return serde_json::to_writer_pretty(out, &Streamed { head, results });
+    };
+    let io = serde_json::Error::io;
+    out.write_all(&frame[..at]).map_err(io)?;
+    // a run of records is printed as the document of those records alone,
+    // `{"obligations": [...]}`: between its list's brackets are the bytes
+    // the whole document has for them (the same depth), the first record
+    // without the `,` that separates it from the record before it
+    let empty = serde_json::Map::new();
+    const OPEN: &[u8] = b"{\n  \"obligations\": [";
+    const CLOSE: &[u8] = b"\n  ]\n}";
+    for (b, records) in results.chunks(block.max(1)).enumerate() {
+        let runs: Vec<Vec<u8>> = records
+            .par_chunks(RECORD_RUN)
+            .map(|run| {
+                serde_json::to_vec_pretty(&Streamed {
+                    head: &empty,
+                    results: run,
+                })
+            })
+            .collect::<serde_json::Result<_>>()?;
+        for (i, text) in runs.iter().enumerate() {
+            let inner = text
+                .strip_prefix(OPEN)
+                .and_then(|t| t.strip_suffix(CLOSE))
+                .ok_or_else(|| io(std::io::Error::other("a run of records printed otherwise")))?;
+            if b > 0 || i > 0 {
+                out.write_all(b",").map_err(io)?;
+            }
+            out.write_all(inner).map_err(io)?;
+        }
+    }
+    out.write_all(b"\n  ").map_err(io)?;
+    out.write_all(&frame[at..]).map_err(io)
+}
+
+/// Records [`write_json`] builds and prints at once (memory, not bytes).
+pub const RECORD_BLOCK: usize = 2048;
+
+/// Records one task of [`write_json`] prints (work, not bytes).
+const RECORD_RUN: usize = 64;
 
 /// The document's members in key order (serde_json's maps are sorted), the
 /// obligations serialized one by one in place of theirs.
 struct Streamed<'a> {
-    head: serde_json::Map<String, serde_json::Value>,
+    head: &'a serde_json::Map<String, serde_json::Value>,
     results: &'a [ObligationResult],
 }
 
@@ -406,7 +491,7 @@ impl serde::Serialize for Streamed<'_> {
         const KEY: &str = "obligations";
         let mut map = s.serialize_map(Some(self.head.len() + 1))?;
         let mut pending = true;
-        for (k, v) in &self.head {
+        for (k, v) in self.head {
             if pending && k.as_str() > KEY {
                 map.serialize_entry(KEY, &Records(self.results))?;
                 pending = false;
@@ -533,14 +618,18 @@ mod tests {
             tree["quality"] = quality.clone();
             let mut head = head_json(&report, &sc.name, "ab");
             head.insert("quality".into(), quality);
-            let mut streamed = Vec::new();
-            write_json(&mut streamed, head, &report.results).unwrap();
-            assert_eq!(
-                String::from_utf8(streamed).unwrap(),
-                serde_json::to_string_pretty(&tree).unwrap(),
-                "{}",
-                case["plan"]
-            );
+            // in blocks of every size up to the records and beyond
+            let pretty = serde_json::to_string_pretty(&tree).unwrap();
+            for block in [1, 2, 3, 7, RECORD_BLOCK] {
+                let mut streamed = Vec::new();
+                write_json_in_blocks(&mut streamed, head.clone(), &report.results, block).unwrap();
+                assert_eq!(
+                    String::from_utf8(streamed).unwrap(),
+                    pretty,
+                    "{} in blocks of {block}",
+                    case["plan"]
+                );
+            }
             // and without members after `obligations` to place it before
             let mut streamed = Vec::new();
             write_json(&mut streamed, serde_json::Map::new(), &report.results).unwrap();

@@ -121,11 +121,18 @@ impl Bernstein {
     /// order of the levels does not matter).
     pub fn restrict(&self, a: Interval, b: Interval) -> Bernstein {
         let d = self.degree();
+        // `at_b` after `k` levels at `b`: level `k` is one level on its
+        // first `d + 2 − k` entries, the operations `k` levels from the
+        // coefficients do last, so coefficient `k` gets exactly the
+        // operations above (the same bits), the levels at `b` shared
+        let (mut at_b, mut w) = (self.coeffs.clone(), self.coeffs.clone());
         let mut out = Vec::with_capacity(d + 1);
         for k in 0..=d {
-            let mut w = self.coeffs.clone();
-            de_casteljau_levels(&mut w, b, k);
+            if k > 0 {
+                de_casteljau_levels(&mut at_b[..d + 2 - k], b, 1);
+            }
             let rest = d - k;
+            w[..=rest].copy_from_slice(&at_b[..=rest]);
             de_casteljau_levels(&mut w[..=rest], a, rest);
             out.push(w[0]);
         }
@@ -279,6 +286,36 @@ mod tests {
 
     fn p(c: &[f64]) -> Bernstein {
         Bernstein::from_f64(c).unwrap()
+    }
+
+    #[test]
+    fn restriction_is_its_definition_bit_for_bit() {
+        // coefficient k is k de Casteljau levels at b, then d − k at a, each
+        // from the coefficients themselves: the shared levels change no bit
+        let bits = |x: Interval| (x.lo().to_bits(), x.hi().to_bits());
+        let i = |lo: f64, hi: f64| Interval::new(lo, hi).unwrap();
+        for c in [
+            &[0.3, -1.2, 2.5, 0.8, 1.1, -0.4][..],
+            &[7.0][..],
+            &[1e-310, -3.0, 1e300, 0.1][..],
+        ] {
+            let poly = p(c);
+            let d = poly.degree();
+            for (a, b) in [
+                (i(0.0, 0.0), i(0.5, 0.5)),
+                (i(0.25, 0.25), i(0.75, 0.75)),
+                (i(0.1, 0.2), i(0.9, 1.0)),
+                (i(-0.5, -0.5), i(1.5, 1.5)),
+            ] {
+                let r = poly.restrict(a, b);
+                for k in 0..=d {
+                    let mut w = poly.coeffs().to_vec();
+                    de_casteljau_levels(&mut w, b, k);
+                    de_casteljau_levels(&mut w[..=d - k], a, d - k);
+                    assert_eq!(bits(r.coeffs()[k]), bits(w[0]), "{c:?} k = {k}");
+                }
+            }
+        }
     }
 
     #[test]
