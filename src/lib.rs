@@ -12,7 +12,7 @@
 //! ([`cert::obligations`]) and [`check`] reach through their paths, counted
 //! in code lines (no blank lines, comments or unit tests).
 //! `tests/architecture.rs` computes it — how a path names a file is
-//! documented there — prints the file list, fails above its budget of 5,889
+//! documented there — prints the file list, fails above its budget of 5,883
 //! code lines (lowered as the core shrinks; issue 23's target is 6,000), and fails
 //! when this table or that budget is not its figures
 //! (`cargo test --release --test architecture -- --nocapture`):
@@ -22,17 +22,17 @@
 //! |---|---|---|
 //! | `canonical` | 3 | 705 |
 //! | `cert` | 5 | 1,028 |
-//! | `check` | 10 | 1,920 |
+//! | `check` | 10 | 1,919 |
 //! | `geometry` | 1 | 133 |
 //! | `input` | 1 | 74 |
 //! | `interval` | 2 | 324 |
-//! | `json` | 1 | 395 |
+//! | `json` | 1 | 390 |
 //! | `plan` | 1 | 397 |
 //! | `poly` | 1 | 176 |
 //! | `scenario` | 5 | 478 |
 //! | `term` | 1 | 57 |
 //! | `tube` | 1 | 202 |
-//! | **total** | **32** | **5,889** |
+//! | **total** | **32** | **5,883** |
 //! <!-- trusted-core:end -->
 //!
 //! [`geometry`] (shape types) and [`scenario`] are the validated input the

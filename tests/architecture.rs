@@ -502,12 +502,11 @@ const TRUSTED_ROOTS: &[&str] = &["cert/verify.rs", "cert/obligations.rs", "check
 /// of closed small objects and scans small objects' keys for duplicates
 /// instead of hashing them (`verify` of a 1 GB forged certificate of tiny
 /// objects: 43 → 25 user-s).
-/// Session 18 raised it by 14 lines for `check`'s speed at 10,000 agents
+/// Session 18 raised it by 8 lines for `check`'s speed at 10,000 agents
 /// (issue 26 item 3): the sweep's bisection in stack arrays sized to the
-/// degree and its longer runs (`check/bulk.rs`, +6), `restrict` sharing its
-/// levels at `b` (`poly`, +3), the strict and typed JSON passes side by side
-/// (`json`, +5); the same bits (docs/performance.md, *Session 18*).
-const TRUSTED_BUDGET: usize = 5_889;
+/// degree (`check/bulk.rs`, +5), `restrict` sharing its levels at `b`
+/// (`poly`, +3); the same bits (docs/performance.md, *Session 18*).
+const TRUSTED_BUDGET: usize = 5_883;
 
 /// Circles between the files of a module that their owners have yet to
 /// break. Each entry is the circle's files, sorted; the test fails on any

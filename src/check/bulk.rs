@@ -409,21 +409,12 @@ fn bucket_pairs(
         .collect()
 }
 
-/// Bucket entries per segment a run of [`sweep`] may hold: 4. A run
-/// regenerates the pieces of every segment that touches it from the
-/// segment's root, so fewer, longer runs redo less of each segment's
-/// bisection tree; 4 took the 10,000-agent fleet's sweep from 1.55 to 1.05
-/// CPU-s for 6 MB more (`examples/scale_bench.rs`, docs/performance.md
-/// *Session 18*). Work and memory only, never the answer.
-pub const ENTRIES_PER_SEGMENT: u64 = 4;
-
 /// Most bucket entries (a piece counted once per bucket it touches) whose
-/// pieces [`sweep`] holds at once: `max(`[`ENTRIES_PER_SEGMENT`]` ×
-/// segments, 2^16)`, so that its memory is linear in the plan's size,
-/// whatever the piece count (a single bucket with more entries is swept
-/// alone).
+/// pieces [`sweep`] holds at once: `max(segments, 2^16)`, so that its
+/// memory is linear in the plan's size, whatever the piece count (a single
+/// bucket with more entries is swept alone).
 pub fn entries_per_run(segments: u64) -> u64 {
-    MIN_PIECE_LIMIT.max(segments.saturating_mul(ENTRIES_PER_SEGMENT))
+    segments.max(MIN_PIECE_LIMIT)
 }
 
 /// The candidate pairs of the pieces of at most `max_piece` seconds of

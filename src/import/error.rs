@@ -87,7 +87,7 @@ pub(crate) fn read_text(path: &std::path::Path, limit: u64) -> Result<String, Im
 
 /// Reads `T` from strict JSON text ([`crate::json::read_strict`]: no tree,
 /// duplicate keys refused), with the field path of an error.
-fn read_json<T: serde::de::DeserializeOwned + Send>(text: &str) -> Result<T, ImportError> {
+fn read_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ImportError> {
     crate::json::read_strict(text).map_err(|e| match e {
         crate::json::ReadError::Strict(e) => {
             invalid("", format!("JSON error: {e}").escape_default().to_string())
@@ -101,7 +101,7 @@ fn read_json<T: serde::de::DeserializeOwned + Send>(text: &str) -> Result<T, Imp
 
 /// Reads a layout `T` from strict JSON text ([`read_json`]) whose `format`
 /// tag, `format_of` it, must be `expected` ([`check_format`]).
-pub(crate) fn read_layout<T: serde::de::DeserializeOwned + Send>(
+pub(crate) fn read_layout<T: serde::de::DeserializeOwned>(
     text: &str,
     expected: &str,
     format_of: impl Fn(&T) -> &str,

@@ -236,38 +236,25 @@ pub enum ReadError {
     Typed(serde_path_to_error::Error<serde_json::Error>),
 }
 
-/// Reads `T` strictly: [`check_strict`] (no tree) and `T` straight from
+/// Reads `T` strictly: [`check_strict`] (no tree), then `T` straight from
 /// the text (no [`Value`] in between), with the field path of an error.
 /// Numbers are read exactly as through a [`Value`]: the same parser makes
 /// the same visitor calls (`u64`/`i64` for integers that fit, else a
 /// correctly rounded `f64`). What the typed pass allocates is the type's
 /// own: readers bound their lists where the format has a limit.
-pub fn read_strict<T: serde::de::DeserializeOwned + Send>(text: &str) -> Result<T, ReadError> {
+pub fn read_strict<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ReadError> {
     read_strict_within(text, MAX_JSON_BYTES)
 }
 
 /// [`read_strict`] with another size limit ([`transcode_strict_within`]).
-///
-/// The size is checked first, so neither pass reads a document over the
-/// limit; then the strict pass and the typed pass, which are independent,
-/// run side by side (`rayon::join`). The strict pass's error comes first,
-/// so the answer is the one of the two passes run in turn, whatever the
-/// threads.
-pub fn read_strict_within<T: serde::de::DeserializeOwned + Send>(
+pub fn read_strict_within<T: serde::de::DeserializeOwned>(
     text: &str,
     limit: usize,
 ) -> Result<T, ReadError> {
-    check_size_within(text.len(), limit.min(u32::MAX as usize)).map_err(ReadError::Strict)?;
-    let (strict, typed) = rayon::join(|| check_strict_within(text, limit), || read_typed(text));
-    strict.map_err(ReadError::Strict)?;
-    typed
-}
-
-/// The typed pass of [`read_strict_within`]: `T` straight from the text.
-fn read_typed<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ReadError> {
+    check_strict_within(text, limit).map_err(ReadError::Strict)?;
     let mut de = serde_json::Deserializer::from_str(text);
     let value: T = serde_path_to_error::deserialize(&mut de).map_err(ReadError::Typed)?;
-    // a strict document ends where the value does; this only confirms it
+    // `check_strict` has seen the document end; this only confirms it.
     de.end().map_err(|e| ReadError::Strict(syntax_error(&e)))?;
     Ok(value)
 }

@@ -533,12 +533,12 @@ fn raw_tube(t: &Tube) -> RawTube {
 
 /// Strict JSON, read straight from the text (no tree), with the path of a
 /// typed error.
-pub(crate) fn read_raw<T: serde::de::DeserializeOwned + Send>(text: &str) -> Result<T, PlanError> {
+pub(crate) fn read_raw<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, PlanError> {
     read_raw_within(text, MAX_PLAN_BYTES)
 }
 
 /// [`read_raw`] of text of at most `limit` bytes.
-pub(crate) fn read_raw_within<T: serde::de::DeserializeOwned + Send>(
+pub(crate) fn read_raw_within<T: serde::de::DeserializeOwned>(
     text: &str,
     limit: usize,
 ) -> Result<T, PlanError> {
