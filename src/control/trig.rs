@@ -5,7 +5,7 @@
 //!
 //! [`sin_cos_n`] takes `N` arguments at once (the lanes of a stage; `N = 1`
 //! is [`sin_cos`], what the scalar first stage calls), with no branch on
-//! the values for `|x| < 2²⁰`:
+//! a single lane's value for `|x| < 2²⁰`:
 //!
 //! 1. **Reduction by π/2 (Cody-Waite, three parts).** `n = rint(x·2/π)` by
 //!    the `1.5·2⁵²` trick (its low bits are `n mod 4`, the quadrant). `π/2`
@@ -32,6 +32,15 @@
 //! 3. **The quadrant, branch-free**: `(s, c)`, `(c, −s)`, `(−s, −c)`,
 //!    `(−c, s)` for `n mod 4 = 0, 1, 2, 3`, by bit masks (a swap when `n`
 //!    is odd, a sign flip by XOR).
+//!
+//! 4. **Quadrant 0, shortened.** When every argument has `n = 0` (|x| up
+//!    to about π/4: a heading inside its band, where campaigns spend their
+//!    time), the reduction gives `y₀ = x + 0` (`−0` becomes `+0`) and
+//!    `y₁ = +0` exactly, and the select is the identity. The kernels are
+//!    then taken at `(x + 0, 0)` directly: the same bits, without the
+//!    reduction's chain of dependent sums at each of a substep's four
+//!    stages. The one test is on all lanes at once, so a lane's bits do
+//!    not depend on its neighbours.
 //!
 //! Arguments with `|x| ≥ 2²⁰`, `±∞` and NaN (a run whose heading has
 //! already left every band) take the slow path: the `libm` crate's
@@ -119,10 +128,24 @@ pub fn sin_cos_n<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
     let mut big = [0.0f64; N];
     let mut n = [0.0f64; N];
     let mut slow = false;
+    let mut turned = false;
     for j in 0..N {
         slow |= !in_fast_range(x[j]);
         big[j] = x[j] * INV_PIO2 + TO_INT;
         n[j] = big[j] - TO_INT;
+        turned |= n[j] != 0.0;
+    }
+    if !turned {
+        // Every lane in quadrant 0 (|x| ≲ π/4, a heading in its band;
+        // NaN has n = NaN and is `turned`): the reduction gives y₀ = x + 0,
+        // y₁ = +0 and the quadrant select the identity exactly, so
+        // skipping both gives the same bits (module docs, item 4).
+        for j in 0..N {
+            let y0 = x[j] + 0.0;
+            sin[j] = kernel_sin(y0, 0.0);
+            cos[j] = kernel_cos(y0, 0.0);
+        }
+        return (sin, cos);
     }
     for j in 0..N {
         let (xj, n) = (x[j], n[j]);
@@ -157,15 +180,6 @@ pub fn sin_cos_n<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
 /// scalar first stage of a substep calls).
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if x * INV_PIO2 + TO_INT - TO_INT == 0.0 {
-        // |x| ≲ π/4 (a heading in its band): for n = 0 the reduction of
-        // `sin_cos_n` gives y₀ = x, y₁ = +0 and quadrant 0 exactly, so
-        // skipping it gives the same bits (a branch that the lanes, which
-        // may mix quadrants, do not take).
-        // (`x + 0` is the reduction's y₀: it turns −0 into +0 as it does.)
-        let y0 = x + 0.0;
-        return (kernel_sin(y0, 0.0), kernel_cos(y0, 0.0));
-    }
     let (s, c) = sin_cos_n(&[x]);
     (s[0], c[0])
 }
@@ -267,9 +281,9 @@ mod tests {
     }
 
     #[test]
-    fn the_quadrant_zero_shortcut_gives_the_general_bits() {
-        // `sin_cos` skips the reduction for n = 0; the lanes never do (and
-        // a lane with n ≠ 0 next to it changes nothing).
+    fn the_quadrant_zero_shortcut_gives_the_reductions_bits() {
+        // `sin_cos_n` skips the reduction when every lane has n = 0; a lane
+        // with n ≠ 0 next to it (2.0) makes it take the reduction.
         let mut st = 3u64;
         let mut xs: Vec<f64> = (0..20_000)
             .map(|_| 1.6 * ((rng(&mut st) >> 11) as f64 / (1u64 << 53) as f64) - 0.8)
