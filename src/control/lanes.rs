@@ -179,37 +179,65 @@ impl<const M: usize> PlantLanes<M> {
             _ => {}
         }
     }
+}
 
-    /// `ẋ = f(x, u, w)` per lane, with the operations of
-    /// [`Plant::rhs`] in its order (nalgebra's matrix-vector product sums
-    /// the columns left to right).
+/// A plant model's right-hand side `ẋ = f(x, u, w)` in `M` lanes, with the
+/// operations of [`Plant::rhs`] in its order (nalgebra's matrix-vector
+/// product sums the columns left to right). One type per model, so that
+/// the kernel is compiled once per model ([`run_lanes_inlined`]): no
+/// branch on the model at its four evaluations per attempt, and each
+/// model's loop allocates its registers for its own arithmetic alone.
+trait Rhs<const M: usize> {
+    fn rhs(&self, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M>;
+}
+
+/// [`PlantLanes::SingleIntegrator`]'s gains.
+struct SingleRhs<'p, const M: usize>(&'p Lanes3<M>);
+
+impl<const M: usize> Rhs<M> for SingleRhs<'_, M> {
     #[inline(always)]
-    pub fn rhs(&self, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+    fn rhs(&self, _x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+        let g = self.0;
         let mut out = [[0.0; M]; D];
-        match self {
-            PlantLanes::SingleIntegrator { g } => {
-                for k in 0..D {
-                    for j in 0..M {
-                        out[k][j] = g[k][j] * u[k][j] + w[k][j];
-                    }
-                }
+        for k in 0..D {
+            for j in 0..M {
+                out[k][j] = g[k][j] * u[k][j] + w[k][j];
             }
-            PlantLanes::Omni => {
-                let (s, c) = sin_cos_n(&x[2]);
-                for j in 0..M {
-                    out[0][j] = c[j] * u[0][j] - s[j] * u[1][j] + w[0][j];
-                    out[1][j] = s[j] * u[0][j] + c[j] * u[1][j] + w[1][j];
-                    out[2][j] = u[2][j] + w[2][j];
-                }
-            }
-            PlantLanes::Linear { a, b } => {
-                for i in 0..D {
-                    for j in 0..M {
-                        let ax = a[i][0][j] * x[0][j] + a[i][1][j] * x[1][j] + a[i][2][j] * x[2][j];
-                        let bu = b[i][0][j] * u[0][j] + b[i][1][j] * u[1][j] + b[i][2][j] * u[2][j];
-                        out[i][j] = ax + bu + w[i][j];
-                    }
-                }
+        }
+        out
+    }
+}
+
+/// [`PlantLanes::Omni`].
+struct OmniRhs;
+
+impl<const M: usize> Rhs<M> for OmniRhs {
+    #[inline(always)]
+    fn rhs(&self, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+        let mut out = [[0.0; M]; D];
+        let (s, c) = sin_cos_n(&x[2]);
+        for j in 0..M {
+            out[0][j] = c[j] * u[0][j] - s[j] * u[1][j] + w[0][j];
+            out[1][j] = s[j] * u[0][j] + c[j] * u[1][j] + w[1][j];
+            out[2][j] = u[2][j] + w[2][j];
+        }
+        out
+    }
+}
+
+/// [`PlantLanes::Linear`]'s `A` and `B`.
+struct LinearRhs<'p, const M: usize>(&'p [Lanes3<M>; D], &'p [Lanes3<M>; D]);
+
+impl<const M: usize> Rhs<M> for LinearRhs<'_, M> {
+    #[inline(always)]
+    fn rhs(&self, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+        let (a, b) = (self.0, self.1);
+        let mut out = [[0.0; M]; D];
+        for i in 0..D {
+            for j in 0..M {
+                let ax = a[i][0][j] * x[0][j] + a[i][1][j] * x[1][j] + a[i][2][j] * x[2][j];
+                let bu = b[i][0][j] * u[0][j] + b[i][1][j] * u[1][j] + b[i][2][j] * u[2][j];
+                out[i][j] = ax + bu + w[i][j];
             }
         }
         out
@@ -358,9 +386,9 @@ struct StageAt<'a, const M: usize> {
 /// One continuous-evaluation stage from the previous one, `k`: the law at
 /// `at`, saturation, and the plant.
 #[inline(always)]
-fn stage<const M: usize>(
+fn stage<const M: usize, P: Rhs<M>>(
     a: &StepLanes<M>,
-    (g, plant): (&GainLanes<M>, &PlantLanes<M>),
+    (g, plant): (&GainLanes<M>, &P),
     at: &StageAt<'_, M>,
     k: &Lanes3<M>,
     fail: &mut [Option<(f64, TubeExit)>; M],
@@ -422,10 +450,10 @@ fn end_of_step<const M: usize>(
 /// evaluation), in the bands `mid` and `end` (`a.mid`, `a.end` with
 /// `inv_r`).
 #[inline(always)]
-fn step_continuous<const M: usize>(
+fn step_continuous<const M: usize, P: Rhs<M>>(
     a: &StepLanes<M>,
     (mid, end): (&BandLanes<M>, &BandLanes<M>),
-    gp: (&GainLanes<M>, &PlantLanes<M>),
+    gp: (&GainLanes<M>, &P),
     bounded: bool,
 ) -> StepOut<M> {
     let mut fail = [None; M];
@@ -460,10 +488,10 @@ fn step_continuous<const M: usize>(
 /// One RK4 attempt in `M` lanes with the input held (sampled loop), ending
 /// in the bands `end` (`a.end` with `inv_r`).
 #[inline(always)]
-fn step_held<const M: usize>(
+fn step_held<const M: usize, P: Rhs<M>>(
     a: &StepLanes<M>,
     end: &BandLanes<M>,
-    (g, plant): (&GainLanes<M>, &PlantLanes<M>),
+    (g, plant): (&GainLanes<M>, &P),
 ) -> StepOut<M> {
     let half = a.h.map(|h| 0.5 * h);
     let shifted = |k: &Lanes3<M>, hh: &[f64; M]| per_lane(|c, j| a.x[c][j] + k[c][j] * hh[j]);
@@ -519,7 +547,8 @@ impl<const M: usize> pulp::WithSimd for RunOp<'_, M> {
     }
 }
 
-/// [`run_lanes`]' body, inlined into each instruction set's instance.
+/// [`run_lanes`]' body, inlined into each instruction set's instance and
+/// there compiled once per plant model ([`Rhs`]).
 #[inline(always)]
 fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]) {
     let RunOp {
@@ -528,6 +557,21 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
         plant,
         sampled,
     } = op;
+    match plant {
+        PlantLanes::SingleIntegrator { g } => attempts(a, runs, &SingleRhs(g), sampled),
+        PlantLanes::Omni => attempts(a, runs, &OmniRhs, sampled),
+        PlantLanes::Linear { a: am, b } => attempts(a, runs, &LinearRhs(am, b), sampled),
+    }
+}
+
+/// [`run_lanes_inlined`] for the plant model `P`.
+#[inline(always)]
+fn attempts<const M: usize, P: Rhs<M>>(
+    a: &mut StepLanes<M>,
+    runs: &mut LaneRuns<M>,
+    plant: &P,
+    sampled: bool,
+) -> (StepOut<M>, [Hand; M]) {
     let mut hand = [Hand::None; M];
     // What stays the same over the call (the lanes' runs, gains and input
     // bounds change only outside the kernel), taken once: the gains'
@@ -588,9 +632,9 @@ fn run_lanes_inlined<const M: usize>(op: RunOp<'_, M>) -> (StepOut<M>, [Hand; M]
 /// [`run_lanes`]' body for one attempt, all lanes sampled or all
 /// continuous.
 #[inline(always)]
-fn step_inlined<const M: usize>(
+fn step_inlined<const M: usize, P: Rhs<M>>(
     a: &StepLanes<M>,
-    gp: (&GainLanes<M>, &PlantLanes<M>),
+    gp: (&GainLanes<M>, &P),
     (sampled, bounded): (bool, bool),
 ) -> StepOut<M> {
     // The bands at the stage times from each lane's segment polynomials
