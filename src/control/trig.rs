@@ -48,6 +48,44 @@
 //! multiply-add, so it too is the same bits on every CPU), per lane. `±∞`
 //! and NaN give NaN.
 //!
+//! **The stages' headings by angle addition** ([`Heading::near`]). A
+//! substep's first stage takes [`sin_cos_n`] at the state's heading `θ`;
+//! its other three stages are at headings `θ_s = θ + k·hh` that moved by
+//! a small `δ` (a campaign's `|δ|` is mostly `2⁻¹⁵…2⁻¹²`). With
+//! `δ = θ_s − θ` (rounded; exact when `θ`'s exponent is at least `δ`'s,
+//! by Dekker's Fast2Sum, so that `θ + δ = θ_s`) and `z = δ²`,
+//!
+//! - `sin δ ≈ σ = δ + z·δ·(S1 + z·(S2 + z·S3))` and
+//!   `cos δ − 1 ≈ m = z·(C1 + z·(C2 + z·C3))`, the Taylor coefficients
+//!   rounded to doubles ([`NEAR_LIMIT`] `= 2⁻⁶`: the first omitted terms are
+//!   below `2⁻⁶⁶·|δ|` and `2⁻⁶³`);
+//! - `sin θ_s = s + (s·m + c·σ)`, `cos θ_s = c + (c·m − s·σ)`, with `(s, c)`
+//!   the first stage's values.
+//!
+//! **Error bound**, `u = 2⁻⁵³`, for `|δ| < 2⁻⁶`: the computed values `S`,
+//! `C` satisfy `|S − sin θ_s| ≤ u·(3·|sin θ_s| + 9·|δ|)` and
+//! `|C − cos θ_s| ≤ u·(3·|cos θ_s| + 9·|δ|)` (plus `2⁻¹⁰⁷⁰` for subnormal
+//! values). Sketch, for the sine: `s` and `c` are within 1 ulp
+//! (`≤ 2u·|sin θ|`, `≤ 2u·|cos θ|`); `|σ − sin δ| ≤ 1.01·u·|δ|` (its
+//! last addition rounds, the correction `|z·δ·p| ≤ |δ|·2⁻¹⁴` carries a
+//! few `u` of itself, truncation `2⁻⁶⁶·|δ|`) and `|m − (cos δ − 1)| ≤
+//! 6.2u·δ²` (three roundings, truncation `δ²·z³/8! ≤ 3.2u·δ²`); the inner
+//! sum is then within `u·(3.01 + 1 + 1)·|δ| + 9.2u·δ² ≤ 5.2u·|δ|`
+//! of `sin θ·(cos δ − 1) + cos θ·sin δ` (the inputs' errors, the two
+//! products' and the sum's roundings); the last addition rounds by
+//! `≤ u·|sin θ_s|`; a rounded `δ` moves the target by `≤ u·|δ|`; and
+//! `|sin θ| ≤ |sin θ_s| + |δ|`. In all `3u·|sin θ_s| + 8.2u·|δ|`. Where
+//! `θ_s` is near a zero of the sine, cancellation leaves the bound absolute,
+//! `≈ 9u·|δ|` (the rotation's entries enter `ẋ` as absolute errors; the
+//! plant's own product `c·u₀ − s·u₁` rounds by `u·|u|`). The unit tests
+//! check the bound against the `libm` crate's `sin` and `cos` of `θ_s`
+//! (within 1 ulp themselves) on random and edge arguments; the largest
+//! error they see is printed.
+//!
+//! A lane whose `|δ|` is at or above the limit, or NaN (a NaN or infinite
+//! heading), takes [`sin_cos_n`] at `θ_s`; the choice is each lane's own,
+//! and a row of lanes all below it skips `sin_cos_n`.
+//!
 //! No fused multiply-add is formed (Rust never contracts `a * b + c`), so
 //! the bits do not depend on the instruction set the lanes are compiled
 //! for.
@@ -174,6 +212,95 @@ pub fn sin_cos_n<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
         }
     }
     (sin, cos)
+}
+
+/// Below this `|δ|` a stage heading `θ + δ` takes the angle addition
+/// ([`Heading::near`]): `2⁻⁶`, where the polynomials' truncation is below
+/// `2⁻⁶⁶·|δ|` (sine) and `2⁻⁶³` (cosine); see the module docs.
+pub const NEAR_LIMIT: f64 = 1.0 / 64.0;
+
+/// `|δ| <` [`NEAR_LIMIT`] (false for NaN): the angle addition's
+/// arguments.
+#[inline(always)]
+fn is_near(d: f64) -> bool {
+    d.abs() < NEAR_LIMIT
+}
+
+/// Taylor coefficients of `sin δ = δ + δ³·(S1 + δ²·(S2 + δ²·S3))` and
+/// `cos δ − 1 = δ²·(C1 + δ²·(C2 + δ²·C3))`, rounded to doubles.
+const NEAR_SIN: [f64; 3] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0];
+const NEAR_COS: [f64; 3] = [-0.5, 1.0 / 24.0, -1.0 / 720.0];
+
+/// The headings `θ_j` of `N` lanes with their sines and cosines (what a
+/// substep's first stage computes, for the other stages to start from).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Heading<const N: usize> {
+    /// `θ_j`.
+    pub theta: [f64; N],
+    /// `sin θ_j`.
+    pub sin: [f64; N],
+    /// `cos θ_j`.
+    pub cos: [f64; N],
+}
+
+impl<const N: usize> Default for Heading<N> {
+    fn default() -> Self {
+        Heading {
+            theta: [0.0; N],
+            sin: [0.0; N],
+            cos: [1.0; N],
+        }
+    }
+}
+
+impl<const N: usize> Heading<N> {
+    /// The headings `theta` by [`sin_cos_n`].
+    #[inline(always)]
+    pub fn of(theta: &[f64; N]) -> Heading<N> {
+        let (sin, cos) = sin_cos_n(theta);
+        Heading {
+            theta: *theta,
+            sin,
+            cos,
+        }
+    }
+
+    /// `(sin t_j, cos t_j)` of headings `t` near `self`'s, by angle
+    /// addition from `self`'s sines and cosines with `δ_j = t_j − θ_j` (see
+    /// the module docs for the error bound): each lane whose `|δ_j|` is at
+    /// or above [`NEAR_LIMIT`] (or NaN) takes [`sin_cos_n`] instead, by its
+    /// own `δ_j`, so a lane's bits do not depend on its neighbours.
+    #[inline(always)]
+    pub fn near(&self, t: &[f64; N]) -> ([f64; N], [f64; N]) {
+        let [s1, s2, s3] = NEAR_SIN;
+        let [c1, c2, c3] = NEAR_COS;
+        let mut sin = [0.0f64; N];
+        let mut cos = [0.0f64; N];
+        let mut delta = [0.0f64; N];
+        let mut far = false;
+        for j in 0..N {
+            delta[j] = t[j] - self.theta[j];
+            far |= !is_near(delta[j]);
+        }
+        for j in 0..N {
+            let d = delta[j];
+            let z = d * d;
+            let sd = d + z * d * (s1 + z * (s2 + z * s3));
+            let cm = z * (c1 + z * (c2 + z * c3));
+            let (s, c) = (self.sin[j], self.cos[j]);
+            sin[j] = s + (s * cm + c * sd);
+            cos[j] = c + (c * cm - s * sd);
+        }
+        if far {
+            let (fs, fc) = sin_cos_n(t);
+            for j in 0..N {
+                if !is_near(delta[j]) {
+                    (sin[j], cos[j]) = (fs[j], fc[j]);
+                }
+            }
+        }
+        (sin, cos)
+    }
 }
 
 /// `(sin x, cos x)`: the one-lane [`sin_cos_n`], the same bits (what the
@@ -328,6 +455,140 @@ mod tests {
                 let (s1, c1) = sin_cos(x[j]);
                 assert_eq!(s[j].to_bits(), s1.to_bits());
                 assert_eq!(c[j].to_bits(), c1.to_bits());
+                if j >= 4 {
+                    assert_eq!(
+                        (s4[j - 4].to_bits(), c4[j - 4].to_bits()),
+                        (s1.to_bits(), c1.to_bits())
+                    );
+                }
+            }
+        }
+    }
+
+    /// `(sin, cos)` of stage heading `ts` from the first stage at `theta`,
+    /// one lane.
+    fn near1(theta: f64, ts: f64) -> (f64, f64) {
+        let (s, c) = Heading::of(&[theta]).near(&[ts]);
+        (s[0], c[0])
+    }
+
+    /// The error of `near1(theta, ts)` against the `libm` crate's values at
+    /// `ts`, in units of the module docs' bound `u·(3|v| + 9|δ|)`, with
+    /// libm's own error (1 ulp) allowed on top; panics beyond 1.
+    fn near_error(theta: f64, ts: f64) -> f64 {
+        let u = f64::EPSILON / 2.0;
+        let d = (ts - theta).abs();
+        let (s, c) = near1(theta, ts);
+        let mut worst = 0.0f64;
+        for (got, want) in [(s, libm::sin(ts)), (c, libm::cos(ts))] {
+            let libm_ulp = want.abs().next_up() - want.abs();
+            let bound = u * (3.0 * want.abs() + 9.0 * d) + f64::from_bits(1 << 52) / 4.0;
+            let err = (got - want).abs();
+            assert!(
+                err <= bound + libm_ulp,
+                "θ = {theta:e}, θ_s = {ts:e}: {got:e} against libm {want:e}, error {err:e} > {bound:e} + {libm_ulp:e}"
+            );
+            worst = worst.max((err - libm_ulp).max(0.0) / bound);
+        }
+        worst
+    }
+
+    #[test]
+    fn stage_headings_by_angle_addition_are_within_their_bound() {
+        let mut st = 17u64;
+        let mut unif = || (rng(&mut st) >> 11) as f64 / (1u64 << 53) as f64;
+        let mut worst = 0.0f64;
+        for i in 0..400_000 {
+            let (a, b, c) = (unif(), unif(), unif());
+            let theta = match i % 4 {
+                // The heading's range, and well beyond it.
+                0 => 4.0 * a - 2.0,
+                1 => 400.0 * a - 200.0,
+                // Tiny headings (where θ_s's exponent may exceed θ's).
+                2 => (a - 0.5) * 2f64.powf(-40.0 * b),
+                // Next to multiples of π/2, where a sine or cosine is 0.
+                _ => (200.0 * a - 100.0).round() * std::f64::consts::FRAC_PI_2 + (b - 0.5) * 1e-3,
+            };
+            // δ = k·hh of every magnitude up to the limit, both signs.
+            let delta = (c - 0.5) * 2.0 * NEAR_LIMIT * 2f64.powf(-30.0 * unif());
+            let ts = theta + delta;
+            worst = worst.max(near_error(theta, ts));
+        }
+        // Edges: δ just below the limit, ±0, headings at 0 and near 2²⁰.
+        let below = NEAR_LIMIT.next_down();
+        for theta in [
+            0.0,
+            -0.0,
+            1e-300,
+            0.785,
+            -std::f64::consts::FRAC_PI_2,
+            3.0,
+            1_048_575.5,
+            2e6,
+        ] {
+            for ts in [theta + below, theta - below, theta, theta + 1e-300, -theta] {
+                if (ts - theta).abs() < NEAR_LIMIT {
+                    worst = worst.max(near_error(theta, ts));
+                }
+            }
+        }
+        println!("largest error: {worst:.3} of the bound");
+        assert!(worst <= 1.0);
+    }
+
+    #[test]
+    fn headings_at_or_beyond_the_limit_take_sin_cos_with_its_bits() {
+        let bits = |(s, c): (f64, f64)| (s.to_bits(), c.to_bits());
+        for theta in [0.0, 0.3, -2.0, 1e5] {
+            for d in [NEAR_LIMIT, -NEAR_LIMIT, 0.5, -3.0, 1e9] {
+                let ts = theta + d;
+                assert!((ts - theta).abs() >= NEAR_LIMIT);
+                assert_eq!(bits(near1(theta, ts)), bits(sin_cos(ts)), "{theta} {ts}");
+            }
+        }
+        // A NaN first heading (δ is NaN) takes `sin_cos` at the stage's.
+        assert_eq!(bits(near1(f64::NAN, 0.1)), bits(sin_cos(0.1)));
+        // A NaN or infinite stage heading gives NaN.
+        for (theta, ts) in [
+            (f64::NAN, f64::NAN),
+            (0.1, f64::NAN),
+            (f64::INFINITY, f64::INFINITY),
+            (0.1, f64::NEG_INFINITY),
+        ] {
+            let (s, c) = near1(theta, ts);
+            assert!(s.is_nan() && c.is_nan(), "{theta} {ts}");
+        }
+    }
+
+    #[test]
+    fn every_lane_gets_the_one_lane_bits_on_either_path() {
+        let mut st = 23u64;
+        let mut unif = || (rng(&mut st) >> 11) as f64 / (1u64 << 53) as f64;
+        for _ in 0..4096 {
+            let mut theta = [0.0f64; 8];
+            let mut ts = [0.0f64; 8];
+            for j in 0..8 {
+                theta[j] = 6.0 * (unif() - 0.5);
+                let r = unif();
+                ts[j] = theta[j]
+                    + if r < 0.1 {
+                        f64::NAN
+                    } else if r < 0.3 {
+                        4.0 * NEAR_LIMIT * (unif() - 0.5)
+                    } else {
+                        2e-3 * (unif() - 0.5)
+                    };
+            }
+            let (s, c) = Heading::of(&theta).near(&ts);
+            let t4: [f64; 4] = theta[4..].try_into().unwrap();
+            let s4: [f64; 4] = ts[4..].try_into().unwrap();
+            let (s4, c4) = Heading::of(&t4).near(&s4);
+            for j in 0..8 {
+                let (s1, c1) = near1(theta[j], ts[j]);
+                assert_eq!(
+                    (s[j].to_bits(), c[j].to_bits()),
+                    (s1.to_bits(), c1.to_bits())
+                );
                 if j >= 4 {
                     assert_eq!(
                         (s4[j - 4].to_bits(), c4[j - 4].to_bits()),
