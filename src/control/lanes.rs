@@ -48,7 +48,7 @@ use super::dynamics::Plant;
 use super::fast::{first_exit, lane, law_lanes, BandLanes, GainLanes, KeptLanes, Lanes3};
 use super::run::{LaneRuns, Now, Run, StepLanes, StepResult};
 use super::sim::{Disturbance, SimResult, SimSettings};
-use super::trig::sin_cos_n;
+use super::trig::Heading;
 use super::{State, TubeController, TubeExit, MAX_STATE_DIM};
 
 /// The most runs advanced together by [`simulate_lanes`]: one AVX-512
@@ -183,20 +183,42 @@ impl<const M: usize> PlantLanes<M> {
 
 /// A plant model's right-hand side `ẋ = f(x, u, w)` in `M` lanes, with the
 /// operations of [`Plant::rhs`] in its order (nalgebra's matrix-vector
-/// product sums the columns left to right). One type per model, so that
-/// the kernel is compiled once per model ([`run_lanes_inlined`]): no
+/// product sums the columns left to right), except the omni robot's
+/// rotation at a substep's later stages (below). One type per model, so
+/// that the kernel is compiled once per model ([`run_lanes_inlined`]): no
 /// branch on the model at its four evaluations per attempt, and each
 /// model's loop allocates its registers for its own arithmetic alone.
 trait Rhs<const M: usize> {
-    fn rhs(&self, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M>;
+    /// What a substep's first stage leaves its later stages: the omni
+    /// robot's headings with their sines and cosines, nothing for the
+    /// other models.
+    type First;
+    /// What the first stage at `x` leaves (a sampled attempt, whose first
+    /// stage's `ẋ` is its run's).
+    fn leave(&self, x: &Lanes3<M>) -> Self::First;
+    /// `ẋ` at the first stage `x`, the one of [`Plant::rhs`].
+    fn first(&self, x: &Lanes3<M>, at: &Self::First, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M>;
+    /// `ẋ` at a later stage's state `x` of the substep whose first stage
+    /// left `first`.
+    fn later(&self, first: &Self::First, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M>;
 }
 
 /// [`PlantLanes::SingleIntegrator`]'s gains.
 struct SingleRhs<'p, const M: usize>(&'p Lanes3<M>);
 
 impl<const M: usize> Rhs<M> for SingleRhs<'_, M> {
+    type First = ();
+
     #[inline(always)]
-    fn rhs(&self, _x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+    fn leave(&self, _x: &Lanes3<M>) {}
+
+    #[inline(always)]
+    fn first(&self, x: &Lanes3<M>, at: &(), u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+        self.later(at, x, u, w)
+    }
+
+    #[inline(always)]
+    fn later(&self, _first: &(), _x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
         let g = self.0;
         let mut out = [[0.0; M]; D];
         for k in 0..D {
@@ -208,14 +230,20 @@ impl<const M: usize> Rhs<M> for SingleRhs<'_, M> {
     }
 }
 
-/// [`PlantLanes::Omni`].
+/// [`PlantLanes::Omni`]: the rotation by `sin_cos_n` of the heading `x[2]`
+/// at a substep's first stage, and at its later stages `x[2] = θ + δ` by
+/// angle addition from the first stage's ([`Heading::near`]; a lane with
+/// `|δ| ≥ 2⁻⁶` or NaN takes `sin_cos_n` by its own `δ`).
 struct OmniRhs;
 
-impl<const M: usize> Rhs<M> for OmniRhs {
+impl OmniRhs {
     #[inline(always)]
-    fn rhs(&self, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+    fn rotated<const M: usize>(
+        (s, c): ([f64; M], [f64; M]),
+        u: &Lanes3<M>,
+        w: &Lanes3<M>,
+    ) -> Lanes3<M> {
         let mut out = [[0.0; M]; D];
-        let (s, c) = sin_cos_n(&x[2]);
         for j in 0..M {
             out[0][j] = c[j] * u[0][j] - s[j] * u[1][j] + w[0][j];
             out[1][j] = s[j] * u[0][j] + c[j] * u[1][j] + w[1][j];
@@ -225,12 +253,41 @@ impl<const M: usize> Rhs<M> for OmniRhs {
     }
 }
 
+impl<const M: usize> Rhs<M> for OmniRhs {
+    type First = Heading<M>;
+
+    #[inline(always)]
+    fn leave(&self, x: &Lanes3<M>) -> Heading<M> {
+        Heading::of(&x[2])
+    }
+
+    #[inline(always)]
+    fn first(&self, _x: &Lanes3<M>, at: &Heading<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+        OmniRhs::rotated((at.sin, at.cos), u, w)
+    }
+
+    #[inline(always)]
+    fn later(&self, first: &Heading<M>, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+        OmniRhs::rotated(first.near(&x[2]), u, w)
+    }
+}
+
 /// [`PlantLanes::Linear`]'s `A` and `B`.
 struct LinearRhs<'p, const M: usize>(&'p [Lanes3<M>; D], &'p [Lanes3<M>; D]);
 
 impl<const M: usize> Rhs<M> for LinearRhs<'_, M> {
+    type First = ();
+
     #[inline(always)]
-    fn rhs(&self, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+    fn leave(&self, _x: &Lanes3<M>) {}
+
+    #[inline(always)]
+    fn first(&self, x: &Lanes3<M>, at: &(), u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+        self.later(at, x, u, w)
+    }
+
+    #[inline(always)]
+    fn later(&self, _first: &(), x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
         let (a, b) = (self.0, self.1);
         let mut out = [[0.0; M]; D];
         for i in 0..D {
@@ -388,7 +445,7 @@ struct StageAt<'a, const M: usize> {
 #[inline(always)]
 fn stage<const M: usize, P: Rhs<M>>(
     a: &StepLanes<M>,
-    (g, plant): (&GainLanes<M>, &P),
+    (g, plant, first): (&GainLanes<M>, &P, &P::First),
     at: &StageAt<'_, M>,
     k: &Lanes3<M>,
     fail: &mut [Option<(f64, TubeExit)>; M],
@@ -399,9 +456,9 @@ fn stage<const M: usize, P: Rhs<M>>(
     note_exits(&a.n, (&at.b.r, at.wide), &e, at.tt, fail);
     let u = law_lanes(g, at.b, &e).kept.u;
     if bounded {
-        plant.rhs(&xx, &saturate(&u, &a.bound), &a.w)
+        plant.later(first, &xx, &saturate(&u, &a.bound), &a.w)
     } else {
-        plant.rhs(&xx, &u, &a.w)
+        plant.later(first, &xx, &u, &a.w)
     }
 }
 
@@ -453,7 +510,7 @@ fn end_of_step<const M: usize>(
 fn step_continuous<const M: usize, P: Rhs<M>>(
     a: &StepLanes<M>,
     (mid, end): (&BandLanes<M>, &BandLanes<M>),
-    gp: (&GainLanes<M>, &P),
+    gp: (&GainLanes<M>, &P, &P::First),
     bounded: bool,
 ) -> StepOut<M> {
     let mut fail = [None; M];
@@ -491,13 +548,13 @@ fn step_continuous<const M: usize, P: Rhs<M>>(
 fn step_held<const M: usize, P: Rhs<M>>(
     a: &StepLanes<M>,
     end: &BandLanes<M>,
-    (g, plant): (&GainLanes<M>, &P),
+    (g, plant, first): (&GainLanes<M>, &P, &P::First),
 ) -> StepOut<M> {
     let half = a.h.map(|h| 0.5 * h);
     let shifted = |k: &Lanes3<M>, hh: &[f64; M]| per_lane(|c, j| a.x[c][j] + k[c][j] * hh[j]);
-    let k2 = plant.rhs(&shifted(&a.k1, &half), &a.held, &a.w);
-    let k3 = plant.rhs(&shifted(&k2, &half), &a.held, &a.w);
-    let k4 = plant.rhs(&shifted(&k3, &a.h), &a.held, &a.w);
+    let k2 = plant.later(first, &shifted(&a.k1, &half), &a.held, &a.w);
+    let k3 = plant.later(first, &shifted(&k2, &half), &a.held, &a.w);
+    let k4 = plant.later(first, &shifted(&k3, &a.h), &a.held, &a.w);
     end_of_step(
         a,
         (g, end, &widths_positive(&end.r)),
@@ -582,7 +639,10 @@ fn attempts<const M: usize, P: Rhs<M>>(
     let bounded = a.bound.iter().any(|b| *b != f64::INFINITY);
     loop {
         let out = if sampled {
-            let out = step_inlined(a, (&g, plant), (true, bounded));
+            // (The first stage's `ẋ` is the run's; what it leaves the
+            // other stages is taken again here.)
+            let first = plant.leave(&a.x);
+            let out = step_inlined(a, (&g, plant, &first), (true, bounded));
             for (j, h) in hand.iter_mut().enumerate() {
                 if active[j] {
                     *h = Hand::Conclude;
@@ -592,12 +652,13 @@ fn attempts<const M: usize, P: Rhs<M>>(
         } else {
             // The first stage at each lane's state, as the scalar loop's
             // `rhs(x, saturate(u), w)`.
+            let first = plant.leave(&a.x);
             a.k1 = if bounded {
-                plant.rhs(&a.x, &saturate(&runs.now.u, &a.bound), &a.w)
+                plant.first(&a.x, &first, &saturate(&runs.now.u, &a.bound), &a.w)
             } else {
-                plant.rhs(&a.x, &runs.now.u, &a.w)
+                plant.first(&a.x, &first, &runs.now.u, &a.w)
             };
-            step_inlined(a, (&g, plant), (false, bounded))
+            step_inlined(a, (&g, plant, &first), (false, bounded))
         };
         let mut back = false;
         let mut took = [false; M];
@@ -634,7 +695,7 @@ fn attempts<const M: usize, P: Rhs<M>>(
 #[inline(always)]
 fn step_inlined<const M: usize, P: Rhs<M>>(
     a: &StepLanes<M>,
-    gp: (&GainLanes<M>, &P),
+    gp: (&GainLanes<M>, &P, &P::First),
     (sampled, bounded): (bool, bool),
 ) -> StepOut<M> {
     // The bands at the stage times from each lane's segment polynomials
