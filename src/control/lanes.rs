@@ -193,14 +193,19 @@ trait Rhs<const M: usize> {
     /// robot's headings with their sines and cosines, nothing for the
     /// other models.
     type First;
-    /// What the first stage at `x` leaves (a sampled attempt, whose first
-    /// stage's `ẋ` is its run's).
+    /// What `ẋ` at a stage needs of its state alone: the omni robot's
+    /// `(sin θ, cos θ)`, nothing for the other models. Taken before the
+    /// stage's law, which does not wait for it.
+    type Turn;
+    /// What the first stage at `x` leaves.
     fn leave(&self, x: &Lanes3<M>) -> Self::First;
-    /// `ẋ` at the first stage `x`, the one of [`Plant::rhs`].
-    fn first(&self, x: &Lanes3<M>, at: &Self::First, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M>;
-    /// `ẋ` at a later stage's state `x` of the substep whose first stage
-    /// left `first`.
-    fn later(&self, first: &Self::First, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M>;
+    /// [`Rhs::Turn`] at the first stage, `first` being what it leaves.
+    fn turn_first(&self, first: &Self::First) -> Self::Turn;
+    /// [`Rhs::Turn`] at a later stage's state `x` of the substep whose
+    /// first stage left `first`.
+    fn turn(&self, first: &Self::First, x: &Lanes3<M>) -> Self::Turn;
+    /// `ẋ` at the stage state `x` with its `turn`.
+    fn apply(&self, turn: &Self::Turn, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M>;
 }
 
 /// [`PlantLanes::SingleIntegrator`]'s gains.
@@ -208,17 +213,19 @@ struct SingleRhs<'p, const M: usize>(&'p Lanes3<M>);
 
 impl<const M: usize> Rhs<M> for SingleRhs<'_, M> {
     type First = ();
+    type Turn = ();
 
     #[inline(always)]
     fn leave(&self, _x: &Lanes3<M>) {}
 
     #[inline(always)]
-    fn first(&self, x: &Lanes3<M>, at: &(), u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
-        self.later(at, x, u, w)
-    }
+    fn turn_first(&self, _first: &()) {}
 
     #[inline(always)]
-    fn later(&self, _first: &(), _x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+    fn turn(&self, _first: &(), _x: &Lanes3<M>) {}
+
+    #[inline(always)]
+    fn apply(&self, _turn: &(), _x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
         let g = self.0;
         let mut out = [[0.0; M]; D];
         for k in 0..D {
@@ -236,10 +243,30 @@ impl<const M: usize> Rhs<M> for SingleRhs<'_, M> {
 /// `|δ| ≥ 2⁻⁶` or NaN takes `sin_cos_n` by its own `δ`).
 struct OmniRhs;
 
-impl OmniRhs {
+impl<const M: usize> Rhs<M> for OmniRhs {
+    type First = Heading<M>;
+    type Turn = ([f64; M], [f64; M]);
+
     #[inline(always)]
-    fn rotated<const M: usize>(
-        (s, c): ([f64; M], [f64; M]),
+    fn leave(&self, x: &Lanes3<M>) -> Heading<M> {
+        Heading::of(&x[2])
+    }
+
+    #[inline(always)]
+    fn turn_first(&self, first: &Heading<M>) -> ([f64; M], [f64; M]) {
+        (first.sin, first.cos)
+    }
+
+    #[inline(always)]
+    fn turn(&self, first: &Heading<M>, x: &Lanes3<M>) -> ([f64; M], [f64; M]) {
+        first.near(&x[2])
+    }
+
+    #[inline(always)]
+    fn apply(
+        &self,
+        (s, c): &([f64; M], [f64; M]),
+        _x: &Lanes3<M>,
         u: &Lanes3<M>,
         w: &Lanes3<M>,
     ) -> Lanes3<M> {
@@ -253,41 +280,24 @@ impl OmniRhs {
     }
 }
 
-impl<const M: usize> Rhs<M> for OmniRhs {
-    type First = Heading<M>;
-
-    #[inline(always)]
-    fn leave(&self, x: &Lanes3<M>) -> Heading<M> {
-        Heading::of(&x[2])
-    }
-
-    #[inline(always)]
-    fn first(&self, _x: &Lanes3<M>, at: &Heading<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
-        OmniRhs::rotated((at.sin, at.cos), u, w)
-    }
-
-    #[inline(always)]
-    fn later(&self, first: &Heading<M>, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
-        OmniRhs::rotated(first.near(&x[2]), u, w)
-    }
-}
-
 /// [`PlantLanes::Linear`]'s `A` and `B`.
 struct LinearRhs<'p, const M: usize>(&'p [Lanes3<M>; D], &'p [Lanes3<M>; D]);
 
 impl<const M: usize> Rhs<M> for LinearRhs<'_, M> {
     type First = ();
+    type Turn = ();
 
     #[inline(always)]
     fn leave(&self, _x: &Lanes3<M>) {}
 
     #[inline(always)]
-    fn first(&self, x: &Lanes3<M>, at: &(), u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
-        self.later(at, x, u, w)
-    }
+    fn turn_first(&self, _first: &()) {}
 
     #[inline(always)]
-    fn later(&self, _first: &(), x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+    fn turn(&self, _first: &(), _x: &Lanes3<M>) {}
+
+    #[inline(always)]
+    fn apply(&self, _turn: &(), x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
         let (a, b) = (self.0, self.1);
         let mut out = [[0.0; M]; D];
         for i in 0..D {
@@ -452,13 +462,16 @@ fn stage<const M: usize, P: Rhs<M>>(
     bounded: bool,
 ) -> Lanes3<M> {
     let xx = per_lane(|c, j| a.x[c][j] + k[c][j] * at.hh[j]);
+    // The plant's part that needs only the state (the omni robot's
+    // rotation) before the law, which does not wait for it.
+    let turn = plant.turn(first, &xx);
     let e = per_lane(|c, j| at.base[c][j] + k[c][j] * at.coef[c][j]);
     note_exits(&a.n, (&at.b.r, at.wide), &e, at.tt, fail);
     let u = law_lanes(g, at.b, &e).kept.u;
     if bounded {
-        plant.later(first, &xx, &saturate(&u, &a.bound), &a.w)
+        plant.apply(&turn, &xx, &saturate(&u, &a.bound), &a.w)
     } else {
-        plant.later(first, &xx, &u, &a.w)
+        plant.apply(&turn, &xx, &u, &a.w)
     }
 }
 
@@ -552,9 +565,13 @@ fn step_held<const M: usize, P: Rhs<M>>(
 ) -> StepOut<M> {
     let half = a.h.map(|h| 0.5 * h);
     let shifted = |k: &Lanes3<M>, hh: &[f64; M]| per_lane(|c, j| a.x[c][j] + k[c][j] * hh[j]);
-    let k2 = plant.later(first, &shifted(&a.k1, &half), &a.held, &a.w);
-    let k3 = plant.later(first, &shifted(&k2, &half), &a.held, &a.w);
-    let k4 = plant.later(first, &shifted(&k3, &a.h), &a.held, &a.w);
+    let later = |k: &Lanes3<M>, hh: &[f64; M]| {
+        let xx = shifted(k, hh);
+        plant.apply(&plant.turn(first, &xx), &xx, &a.held, &a.w)
+    };
+    let k2 = later(&a.k1, &half);
+    let k3 = later(&k2, &half);
+    let k4 = later(&k3, &a.h);
     end_of_step(
         a,
         (g, end, &widths_positive(&end.r)),
@@ -653,10 +670,11 @@ fn attempts<const M: usize, P: Rhs<M>>(
             // The first stage at each lane's state, as the scalar loop's
             // `rhs(x, saturate(u), w)`.
             let first = plant.leave(&a.x);
+            let turn = plant.turn_first(&first);
             a.k1 = if bounded {
-                plant.first(&a.x, &first, &saturate(&runs.now.u, &a.bound), &a.w)
+                plant.apply(&turn, &a.x, &saturate(&runs.now.u, &a.bound), &a.w)
             } else {
-                plant.first(&a.x, &first, &runs.now.u, &a.w)
+                plant.apply(&turn, &a.x, &runs.now.u, &a.w)
             };
             step_inlined(a, (&g, plant, &first), (false, bounded))
         };
