@@ -564,14 +564,9 @@ fn step_held<const M: usize, P: Rhs<M>>(
     (g, plant, first): (&GainLanes<M>, &P, &P::First),
 ) -> StepOut<M> {
     let half = a.h.map(|h| 0.5 * h);
-    let shifted = |k: &Lanes3<M>, hh: &[f64; M]| per_lane(|c, j| a.x[c][j] + k[c][j] * hh[j]);
-    let later = |k: &Lanes3<M>, hh: &[f64; M]| {
-        let xx = shifted(k, hh);
-        plant.apply(&plant.turn(first, &xx), &xx, &a.held, &a.w)
-    };
-    let k2 = later(&a.k1, &half);
-    let k3 = later(&k2, &half);
-    let k4 = later(&k3, &a.h);
+    let k2 = held_stage(a, (plant, first), &a.k1, &half);
+    let k3 = held_stage(a, (plant, first), &k2, &half);
+    let k4 = held_stage(a, (plant, first), &k3, &a.h);
     end_of_step(
         a,
         (g, end, &widths_positive(&end.r)),
@@ -580,6 +575,19 @@ fn step_held<const M: usize, P: Rhs<M>>(
         &k4,
         [None; M],
     )
+}
+
+/// One stage of a sampled attempt from the previous one, `k`: the plant at
+/// `x + k·hh` with the held input.
+#[inline(always)]
+fn held_stage<const M: usize, P: Rhs<M>>(
+    a: &StepLanes<M>,
+    (plant, first): (&P, &P::First),
+    k: &Lanes3<M>,
+    hh: &[f64; M],
+) -> Lanes3<M> {
+    let xx = per_lane(|c, j| a.x[c][j] + k[c][j] * hh[j]);
+    plant.apply(&plant.turn(first, &xx), &xx, &a.held, &a.w)
 }
 
 /// What the kernel hands back for a lane ([`run_lanes`]).
