@@ -11,8 +11,15 @@
 //!   them again at commit 7f4e2e8 (39 of the 156 changed). Session 16
 //!   changed the law's `ε` once more, on purpose (fdlibm's series in `e`
 //!   below `|e| < 0.1715`, a table-free logarithm above), and recorded them
-//!   again on branch ln16 (39 changed; see [`GOLDEN`]). The scalar loop is
-//!   therefore the one it was, operation for operation, since then.
+//!   again on branch ln16 (39 changed; see [`GOLDEN`]). Session 19
+//!   changed the omni robot's rotation at a substep's last three stages,
+//!   on purpose (angle addition from the first stage's sine and cosine,
+//!   `control::trig::Heading::near`, within about 1 ulp of the old
+//!   values): a position moves by `h/6` of such a rate difference, mostly
+//!   far below its own ulp, so none of the 156 digests moved (checked, not
+//!   recorded again). In longer campaigns a few runs do move (a step
+//!   decision flips: a few substeps in millions, the verdicts and margins
+//!   unchanged; docs/performance.md, session 19).
 //! - `lanes_give_every_run_bit_for_bit`: the batched lanes
 //!   (`control::simulate_lanes`) give every one of those runs the same
 //!   digest, whichever runs share the lanes and in whichever order they

@@ -7,7 +7,10 @@
 //!   `ẋ = R(θ) (v1, v2, ω) + w`, `R(θ)` the rotation by `θ` about the vertical
 //!   axis (`[[cos, −sin, 0], [sin, cos, 0], [0, 0, 1]]`; `sin` and `cos`
 //!   by [`super::trig::sin_cos`], the lanes' function, so a run's bits do
-//!   not depend on the CPU or on the lanes it shares);
+//!   not depend on the CPU or on the lanes it shares; this scalar `rhs` is
+//!   a sampled run's first stage and the reference kernel's, while the
+//!   lanes take a substep's later stages by angle addition,
+//!   [`super::trig::Heading::near`]);
 //! - `linear`: `ẋ = A x + B u + w` with `B + Bᵀ ≻ 0` (validated by the
 //!   scenario loader).
 

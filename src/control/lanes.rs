@@ -29,13 +29,23 @@
 //! law's `ε` of [`super::fast`] is elementwise, each lane choosing its
 //! series or logarithm by its own `e`, and so is the omni
 //! robot's `sin_cos`, [`super::trig::sin_cos_n`], vectorised across the
-//! lanes), and [`super::simulate`] *is* the
+//! lanes, at a substep's first stage, and the other three stages' by angle
+//! addition from it, [`super::trig::Heading::near`], each lane choosing
+//! the full `sin_cos` by its own heading change), and [`super::simulate`] *is* the
 //! one-lane case of the same kernel and the same [`super::run::Run`]. So a
 //! campaign's reports and certificates do not depend on which runs shared a
 //! batch, on the number of lanes or on the thread count
 //! (`tests/simulator_bits.rs` compares batched with scalar runs bit for
 //! bit, and the scalar runs with digests recorded before the lanes
 //! existed, recorded again once when session 15 changed the arithmetic).
+//!
+//! **One kernel per plant model.** The kernel's loop is compiled once for
+//! each model's right-hand side ([`Rhs`]: the single integrator, the omni
+//! robot, the linear plant), so its four evaluations per attempt do not
+//! branch on the model and each model's loop allocates its registers for
+//! its own arithmetic. A stage takes the part of `ẋ` that needs only its
+//! state (the omni robot's rotation) before its law, which does not wait
+//! for it. Neither changes an operation.
 //!
 //! A lane's run fails at the first of its stages (or its end) that leaves
 //! the tube, as alone; the kernel still computes that lane's later stages

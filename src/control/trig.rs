@@ -32,7 +32,6 @@
 //! 3. **The quadrant, branch-free**: `(s, c)`, `(c, −s)`, `(−s, −c)`,
 //!    `(−c, s)` for `n mod 4 = 0, 1, 2, 3`, by bit masks (a swap when `n`
 //!    is odd, a sign flip by XOR).
-//!
 //! 4. **Quadrant 0, shortened.** When every argument has `n = 0` (|x| up
 //!    to about π/4: a heading inside its band, where campaigns spend their
 //!    time), the reduction gives `y₀ = x + 0` (`−0` becomes `+0`) and
