@@ -218,10 +218,13 @@ trait Rhs<const M: usize> {
     fn apply(&self, turn: &Self::Turn, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M>;
 }
 
-/// [`PlantLanes::SingleIntegrator`]'s gains.
-struct SingleRhs<'p, const M: usize>(&'p Lanes3<M>);
+/// A model whose `ẋ` needs nothing of a stage's state before its law (all
+/// but the omni robot): [`Rhs`] with nothing to leave or turn.
+trait PlainRhs<const M: usize> {
+    fn rhs(&self, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M>;
+}
 
-impl<const M: usize> Rhs<M> for SingleRhs<'_, M> {
+impl<const M: usize, P: PlainRhs<M>> Rhs<M> for P {
     type First = ();
     type Turn = ();
 
@@ -235,7 +238,17 @@ impl<const M: usize> Rhs<M> for SingleRhs<'_, M> {
     fn turn(&self, _first: &(), _x: &Lanes3<M>) {}
 
     #[inline(always)]
-    fn apply(&self, _turn: &(), _x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+    fn apply(&self, _turn: &(), x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+        self.rhs(x, u, w)
+    }
+}
+
+/// [`PlantLanes::SingleIntegrator`]'s gains.
+struct SingleRhs<'p, const M: usize>(&'p Lanes3<M>);
+
+impl<const M: usize> PlainRhs<M> for SingleRhs<'_, M> {
+    #[inline(always)]
+    fn rhs(&self, _x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
         let g = self.0;
         let mut out = [[0.0; M]; D];
         for k in 0..D {
@@ -293,21 +306,9 @@ impl<const M: usize> Rhs<M> for OmniRhs {
 /// [`PlantLanes::Linear`]'s `A` and `B`.
 struct LinearRhs<'p, const M: usize>(&'p [Lanes3<M>; D], &'p [Lanes3<M>; D]);
 
-impl<const M: usize> Rhs<M> for LinearRhs<'_, M> {
-    type First = ();
-    type Turn = ();
-
+impl<const M: usize> PlainRhs<M> for LinearRhs<'_, M> {
     #[inline(always)]
-    fn leave(&self, _x: &Lanes3<M>) {}
-
-    #[inline(always)]
-    fn turn_first(&self, _first: &()) {}
-
-    #[inline(always)]
-    fn turn(&self, _first: &(), _x: &Lanes3<M>) {}
-
-    #[inline(always)]
-    fn apply(&self, _turn: &(), x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
+    fn rhs(&self, x: &Lanes3<M>, u: &Lanes3<M>, w: &Lanes3<M>) -> Lanes3<M> {
         let (a, b) = (self.0, self.1);
         let mut out = [[0.0; M]; D];
         for i in 0..D {
